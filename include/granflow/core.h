@@ -1,0 +1,49 @@
+/**
+ * @file core.h
+ * @brief Status codes, memory alignment and version of the granflow library.
+ *
+ * Every fallible call returns a ::gf_status. The library never allocates,
+ * prints, opens files or reads a clock; memory always comes from the caller.
+ */
+#ifndef GRANFLOW_CORE_H
+#define GRANFLOW_CORE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Alignment, in bytes, of every array the library places in a caller's buffer. */
+#define GF_ALIGN 64
+
+/** Result of every fallible library call. */
+typedef enum gf_status {
+    GF_OK = 0,          /**< success */
+    GF_ERR_ARG,         /**< an argument or configuration value is out of range */
+    GF_ERR_CAPACITY,    /**< the caller's buffer or a fixed capacity is too small */
+    GF_ERR_NANINF,      /**< a non-finite value was found; the previous state is kept */
+    GF_ERR_UNSTABLE,    /**< the requested step exceeds a stability limit */
+    GF_ERR_BUDGET,      /**< a caller-given work budget was exhausted */
+    GF_ERR_NOCONV,      /**< an iteration did not converge */
+    GF_ERR_OVERLAP,     /**< particles overlap in a placement */
+    GF_ERR_FORMAT       /**< a memory block or table is malformed */
+} gf_status;
+
+/** Name of a status code, e.g. "GF_ERR_CAPACITY". Never NULL. */
+const char *gf_status_str(gf_status s);
+
+/** Human description of a status code. Never NULL. */
+const char *gf_status_describe(gf_status s);
+
+/** SIMD level the library was compiled for: "none", "avx2" or "avx512". */
+const char *gf_simd_level(void);
+
+/** Library version string, "MAJOR.MINOR.PATCH". */
+const char *gf_version(void);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,125 @@
+/**
+ * @file dem.h
+ * @brief Soft-disk molecular dynamics of a shaken container (DEM).
+ *
+ * Contact law: linear spring-dashpot with a history-carrying tangential spring
+ * and Coulomb cap, term by term LAMMPS gran/hooke/history and
+ * fix wall/gran hooke/history (see the README, "Physics").
+ * Integrator: velocity Verlet (kick, drift, force, kick), the same splitting as
+ * LAMMPS fix nve/sphere, second order and symplectic for the conservative part.
+ *
+ * Memory: gf_dem_bytes() says how much; gf_dem_init() places everything in the
+ * caller's buffer; nothing grows afterwards. Two instances never interfere.
+ */
+#ifndef GRANFLOW_DEM_H
+#define GRANFLOW_DEM_H
+
+#include "core.h"
+#include "scene.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Opaque solver instance, placed in the caller's buffer by gf_dem_init(). */
+typedef struct gf_dem gf_dem;
+
+/** Read-only view of the particle state (structure of arrays, length n). */
+typedef struct gf_dem_view {
+    int n;                 /**< particles */
+    const float *x, *y;    /**< positions, lab frame */
+    const float *vx, *vy;  /**< velocities */
+    const float *w;        /**< spins (z component) */
+    const float *r;        /**< radii */
+    const float *m;        /**< masses */
+    const float *fx, *fy;  /**< total force at the current step */
+} gf_dem_view;
+
+/** Figures of the current step. */
+typedef struct gf_dem_stats {
+    long step;             /**< steps taken since init */
+    double time;           /**< step * dt */
+    double drive_time;     /**< time since driving started (0 while settling) */
+    double ke;             /**< translational kinetic energy, total */
+    double ke_rot;         /**< rotational kinetic energy, total */
+    double com_y;          /**< centre-of-mass height, lab frame */
+    double max_overlap;    /**< largest overlap since the last gf_dem_reset_max_overlap() */
+    double wall_y;         /**< floor offset (vertical drive) */
+    double wall_x;         /**< side-wall offset (horizontal drive) */
+    long rebuilds;         /**< neighbour-list rebuilds so far */
+    int pairs;             /**< pairs in the neighbour list */
+    int contacts;          /**< pairs in contact at the current step */
+    long driven_steps;     /**< steps taken with the drive on */
+    double mean_ke_driven; /**< total translational KE averaged over the driven steps */
+    double mean_com_y_driven; /**< centre-of-mass height averaged over the driven steps */
+} gf_dem_stats;
+
+/**
+ * Bytes gf_dem_init() needs for this scene, including 64-byte alignment slack.
+ * Returns 0 when the scene is rejected by gf_scene_check().
+ */
+size_t gf_dem_bytes(const gf_scene *s);
+
+/**
+ * Places a solver in @p buf (any alignment; @p size bytes). Particles are not
+ * placed yet: call gf_dem_place_lattice() or gf_dem_set_particles().
+ * @return GF_OK; GF_ERR_ARG for a rejected scene; GF_ERR_CAPACITY when
+ *         @p size < gf_dem_bytes(s); GF_ERR_UNSTABLE when dt exceeds the
+ *         contact law's stability limit (2 / omega_n of the stiffest pair).
+ */
+gf_status gf_dem_init(gf_dem **dem, const gf_scene *s, void *buf, size_t size);
+
+/**
+ * Places the scene's particles on its square lattice with jitter, diameters
+ * drawn uniformly, all from the scene's seed (draw order: for every site in
+ * fill order, diameter, then x jitter, then y jitter). Velocities and spins 0.
+ * @return GF_OK; GF_ERR_ARG when the lattice does not fit the container.
+ */
+gf_status gf_dem_place_lattice(gf_dem *dem);
+
+/**
+ * Sets the particles from caller arrays of length @p n (= scene count).
+ * Diameters @p d, each within [diameter_min, diameter_max] of the scene; spins @p w (may be NULL for 0). Masses follow from the
+ * scene's areal density. @return GF_OK; GF_ERR_ARG for a wrong n, a diameter
+ * <= 0 or a particle outside the container (index in *bad); GF_ERR_NANINF for
+ * a non-finite value; GF_ERR_OVERLAP when two particles overlap by more than
+ * @p max_overlap (indices in bad[0], bad[1]; bad may be NULL).
+ */
+gf_status gf_dem_set_particles(gf_dem *dem, int n, const float *x, const float *y,
+                               const float *vx, const float *vy, const float *w,
+                               const float *d, float max_overlap, int bad[2]);
+
+/**
+ * Advances @p nsteps time steps. The phase (settling, then driven) follows
+ * from the step count and the scene. On return the state is at a full step.
+ * @return GF_OK; GF_ERR_CAPACITY when the neighbour list overflows (the state
+ *         is that of the last completed step); GF_ERR_NANINF when a
+ *         non-finite value appears (the state is that of the last checked step).
+ */
+gf_status gf_dem_step(gf_dem *dem, long nsteps);
+
+/** The particle state (pointers stay valid for the instance's lifetime). */
+gf_dem_view gf_dem_get_view(const gf_dem *dem);
+
+/** Figures of the current step. */
+gf_dem_stats gf_dem_get_stats(const gf_dem *dem);
+
+/** Restarts the running maximum of the overlap. */
+void gf_dem_reset_max_overlap(gf_dem *dem);
+
+/**
+ * Largest stable time step of the contact law for this scene: 2 / omega_n with
+ * omega_n = sqrt(kn / m_eff_min) of the lightest pair (undamped limit).
+ */
+double gf_dem_dt_limit(const gf_scene *s);
+
+/** Contact time t_c = pi / sqrt(kn/m_eff - gamma_n^2/4) of a pair of masses m1, m2. */
+double gf_contact_time(double kn, double gamma_n, double m1, double m2);
+
+/** Restitution e = exp(-gamma_n t_c / 2) of a pair (linear spring-dashpot). */
+double gf_contact_restitution(double kn, double gamma_n, double m1, double m2);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

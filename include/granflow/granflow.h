@@ -1,0 +1,10 @@
+/**
+ * @file granflow.h
+ * @brief Umbrella header of the granflow library.
+ */
+#ifndef GRANFLOW_H
+#define GRANFLOW_H
+#include "core.h"
+#include "scene.h"
+#include "dem.h"
+#endif

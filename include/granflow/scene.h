@@ -1,0 +1,113 @@
+/**
+ * @file scene.h
+ * @brief The scene: a plain description of one run, filled by the caller.
+ *
+ * A scene mirrors the scene file format (see the README, "Scene files"). The
+ * library never reads files: the tools parse the file into this struct, and an
+ * embedded caller may fill it directly, starting from gf_scene_default().
+ * All quantities are dimensionless (mean diameter 1, mass of a diameter-1 disk
+ * 1, g = 1, time unit sqrt(d/g)).
+ */
+#ifndef GRANFLOW_SCENE_H
+#define GRANFLOW_SCENE_H
+
+#include "core.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** How particles are placed at the start. */
+typedef enum gf_placement {
+    GF_PLACE_LATTICE = 0, /**< square lattice from the floor, with jitter */
+    GF_PLACE_FILE         /**< caller supplies the particles (tools read a CSV) */
+} gf_placement;
+
+/** How the container is driven. */
+typedef enum gf_drive_mode {
+    GF_DRIVE_NONE = 0,    /**< walls at rest */
+    GF_DRIVE_VERTICAL,    /**< floor and lid move: A (1 - cos(2 pi t / T)) */
+    GF_DRIVE_HORIZONTAL   /**< both side walls move together */
+} gf_drive_mode;
+
+/** Longest scene name kept, including the terminating NUL. */
+#define GF_NAME_MAX 64
+
+/** One run, exactly as the scene file describes it. */
+typedef struct gf_scene {
+    /* [scene] */
+    char name[GF_NAME_MAX];   /**< identifier used in output names */
+    int dimension;            /**< 2 (disks); 3 is reserved */
+    uint64_t seed;            /**< seed for every random draw of the run */
+
+    /* [particles] */
+    int count;                /**< number of particles, 1 .. GF_MAX_PARTICLES */
+    double diameter_min;      /**< diameters drawn uniformly from [min, max] */
+    double diameter_max;
+    double areal_density;     /**< mass per unit area, mass = rho_a pi r^2 */
+    gf_placement placement;
+    double lattice_spacing;   /**< s > diameter_max */
+    double lattice_jitter;    /**< j >= 0 with 2 j + diameter_max < s */
+
+    /* [contact] model = hooke_history */
+    double kn, gamma_n, kt, gamma_t, mu;
+
+    /* [container] */
+    double width;             /**< side walls at x = 0 and x = width */
+    double height;            /**< lid at y = height; 0 for an open top */
+
+    /* [drive] */
+    gf_drive_mode drive;
+    double gamma;             /**< peak wall acceleration over g */
+    double period;            /**< T */
+
+    /* [gravity] */
+    double g;                 /**< pointing to -y */
+
+    /* [run] */
+    double dt;
+    double settle_time;       /**< undriven time before driving starts */
+    int cycles;               /**< driven periods */
+    int frames_per_cycle;     /**< phase bins per period */
+
+    /* [grid] */
+    double cell;              /**< coarse-graining cell edge */
+
+    /* [solver] (granflow's own keys) */
+    double skin;              /**< neighbour-list skin, in diameters (default 0.2) */
+    int neighbors;            /**< neighbour-list capacity per particle (default 12) */
+} gf_scene;
+
+/** Largest particle count a scene may ask for. */
+#define GF_MAX_PARTICLES 10000000
+
+/** A scene with every key at its documented default (the smoke-200 values). */
+gf_scene gf_scene_default(void);
+
+/** Where a scene check failed: the key and what it would accept. */
+typedef struct gf_scene_issue {
+    const char *key;       /**< "section.key", e.g. "particles.lattice_spacing" */
+    const char *accepted;  /**< what the key accepts, e.g. "a number > diameter_max" */
+} gf_scene_issue;
+
+/**
+ * Checks every value and every relation between values of a scene.
+ * @param s      the scene
+ * @param issue  filled with the first offending key when the scene is rejected (may be NULL)
+ * @return GF_OK, or GF_ERR_ARG with @p issue set.
+ */
+gf_status gf_scene_check(const gf_scene *s, gf_scene_issue *issue);
+
+/** Drive amplitude A = Gamma g (T / 2 pi)^2 (0 when the drive is off). */
+double gf_scene_amplitude(const gf_scene *s);
+
+/** Steps of settling: settle_time / dt, rounded. */
+long gf_scene_settle_steps(const gf_scene *s);
+
+/** Steps per cycle: period / dt, rounded (with drive none a cycle is still period long). */
+long gf_scene_cycle_steps(const gf_scene *s);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

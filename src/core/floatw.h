@@ -1,0 +1,127 @@
+/*
+ * Wide-float layer: one set of inline operations over GF_W float lanes.
+ *
+ * Kernels are written once against these operations. The body is chosen at
+ * compile time by GF_SIMD_AVX512, GF_SIMD_AVX2 or neither (portable scalar,
+ * a struct of GF_W floats that any C11 compiler builds, ARM included).
+ * Every operation is an IEEE single-precision operation correctly rounded in
+ * all bodies (add, sub, mul, div, sqrt, compare, select), with no fused
+ * multiply-add and no approximate reciprocal, so every body gives the same
+ * bits lane by lane.
+ */
+#ifndef GF_FLOATW_H
+#define GF_FLOATW_H
+
+#include <stdint.h>
+#include <math.h>
+
+#if defined(GF_SIMD_AVX512)
+#include <immintrin.h>
+#define GF_W 16
+typedef __m512 gf_floatw;
+typedef __mmask16 gf_maskw;
+static inline gf_floatw gf_setw(float a) { return _mm512_set1_ps(a); }
+static inline gf_floatw gf_loadw(const float *p) { return _mm512_load_ps(p); }
+static inline void gf_storew(float *p, gf_floatw a) { _mm512_store_ps(p, a); }
+static inline gf_floatw gf_gatherw(const float *base, const int32_t *idx)
+{
+    return _mm512_i32gather_ps(_mm512_load_si512((const void *)idx), base, 4);
+}
+static inline gf_floatw gf_addw(gf_floatw a, gf_floatw b) { return _mm512_add_ps(a, b); }
+static inline gf_floatw gf_subw(gf_floatw a, gf_floatw b) { return _mm512_sub_ps(a, b); }
+static inline gf_floatw gf_mulw(gf_floatw a, gf_floatw b) { return _mm512_mul_ps(a, b); }
+static inline gf_floatw gf_divw(gf_floatw a, gf_floatw b) { return _mm512_div_ps(a, b); }
+static inline gf_floatw gf_sqrtw(gf_floatw a) { return _mm512_sqrt_ps(a); }
+static inline gf_floatw gf_absw(gf_floatw a) { return _mm512_abs_ps(a); }
+static inline gf_floatw gf_maxw(gf_floatw a, gf_floatw b) { return _mm512_max_ps(a, b); }
+static inline gf_floatw gf_minw(gf_floatw a, gf_floatw b) { return _mm512_min_ps(a, b); }
+static inline gf_maskw gf_ltw(gf_floatw a, gf_floatw b) { return _mm512_cmp_ps_mask(a, b, _CMP_LT_OQ); }
+static inline gf_maskw gf_gtw(gf_floatw a, gf_floatw b) { return _mm512_cmp_ps_mask(a, b, _CMP_GT_OQ); }
+static inline gf_maskw gf_new(gf_floatw a, gf_floatw b) { return _mm512_cmp_ps_mask(a, b, _CMP_NEQ_UQ); }
+static inline gf_maskw gf_andm(gf_maskw a, gf_maskw b) { return (gf_maskw)(a & b); }
+static inline gf_maskw gf_andnotm(gf_maskw a, gf_maskw b) { return (gf_maskw)(~a & b); }
+/* a where m, else b */
+static inline gf_floatw gf_selectw(gf_maskw m, gf_floatw a, gf_floatw b) { return _mm512_mask_blend_ps(m, b, a); }
+static inline int gf_anym(gf_maskw m) { return m != 0; }
+static inline int gf_finitew(gf_floatw a)
+{
+    /* x - x is 0 for finite x and NaN otherwise */
+    gf_floatw z = _mm512_sub_ps(a, a);
+    return _mm512_cmp_ps_mask(z, z, _CMP_UNORD_Q) == 0;
+}
+#define GF_SIMD_NAME "avx512"
+
+#elif defined(GF_SIMD_AVX2)
+#include <immintrin.h>
+#define GF_W 8
+typedef __m256 gf_floatw;
+typedef __m256 gf_maskw;
+static inline gf_floatw gf_setw(float a) { return _mm256_set1_ps(a); }
+static inline gf_floatw gf_loadw(const float *p) { return _mm256_load_ps(p); }
+static inline void gf_storew(float *p, gf_floatw a) { _mm256_store_ps(p, a); }
+static inline gf_floatw gf_gatherw(const float *base, const int32_t *idx)
+{
+    return _mm256_i32gather_ps(base, _mm256_load_si256((const __m256i *)idx), 4);
+}
+static inline gf_floatw gf_addw(gf_floatw a, gf_floatw b) { return _mm256_add_ps(a, b); }
+static inline gf_floatw gf_subw(gf_floatw a, gf_floatw b) { return _mm256_sub_ps(a, b); }
+static inline gf_floatw gf_mulw(gf_floatw a, gf_floatw b) { return _mm256_mul_ps(a, b); }
+static inline gf_floatw gf_divw(gf_floatw a, gf_floatw b) { return _mm256_div_ps(a, b); }
+static inline gf_floatw gf_sqrtw(gf_floatw a) { return _mm256_sqrt_ps(a); }
+static inline gf_floatw gf_absw(gf_floatw a)
+{
+    return _mm256_andnot_ps(_mm256_set1_ps(-0.0f), a);
+}
+static inline gf_floatw gf_maxw(gf_floatw a, gf_floatw b) { return _mm256_max_ps(a, b); }
+static inline gf_floatw gf_minw(gf_floatw a, gf_floatw b) { return _mm256_min_ps(a, b); }
+static inline gf_maskw gf_ltw(gf_floatw a, gf_floatw b) { return _mm256_cmp_ps(a, b, _CMP_LT_OQ); }
+static inline gf_maskw gf_gtw(gf_floatw a, gf_floatw b) { return _mm256_cmp_ps(a, b, _CMP_GT_OQ); }
+static inline gf_maskw gf_new(gf_floatw a, gf_floatw b) { return _mm256_cmp_ps(a, b, _CMP_NEQ_UQ); }
+static inline gf_maskw gf_andm(gf_maskw a, gf_maskw b) { return _mm256_and_ps(a, b); }
+static inline gf_maskw gf_andnotm(gf_maskw a, gf_maskw b) { return _mm256_andnot_ps(a, b); }
+static inline gf_floatw gf_selectw(gf_maskw m, gf_floatw a, gf_floatw b) { return _mm256_blendv_ps(b, a, m); }
+static inline int gf_anym(gf_maskw m) { return _mm256_movemask_ps(m) != 0; }
+static inline int gf_finitew(gf_floatw a)
+{
+    gf_floatw z = _mm256_sub_ps(a, a);
+    return _mm256_movemask_ps(_mm256_cmp_ps(z, z, _CMP_UNORD_Q)) == 0;
+}
+#define GF_SIMD_NAME "avx2"
+
+#else
+/* Portable body: GF_W scalar lanes. Same lane width as AVX2 so that padding
+ * and loop structure are identical on every target. */
+#define GF_W 8
+typedef struct { float v[GF_W]; } gf_floatw;
+typedef struct { int v[GF_W]; } gf_maskw;
+#define GF_LANES(expr) do { for (int l_ = 0; l_ < GF_W; ++l_) { expr; } } while (0)
+static inline gf_floatw gf_setw(float a) { gf_floatw r; GF_LANES(r.v[l_] = a); return r; }
+static inline gf_floatw gf_loadw(const float *p) { gf_floatw r; GF_LANES(r.v[l_] = p[l_]); return r; }
+static inline void gf_storew(float *p, gf_floatw a) { GF_LANES(p[l_] = a.v[l_]); }
+static inline gf_floatw gf_gatherw(const float *base, const int32_t *idx)
+{
+    gf_floatw r; GF_LANES(r.v[l_] = base[idx[l_]]); return r;
+}
+static inline gf_floatw gf_addw(gf_floatw a, gf_floatw b) { GF_LANES(a.v[l_] = a.v[l_] + b.v[l_]); return a; }
+static inline gf_floatw gf_subw(gf_floatw a, gf_floatw b) { GF_LANES(a.v[l_] = a.v[l_] - b.v[l_]); return a; }
+static inline gf_floatw gf_mulw(gf_floatw a, gf_floatw b) { GF_LANES(a.v[l_] = a.v[l_] * b.v[l_]); return a; }
+static inline gf_floatw gf_divw(gf_floatw a, gf_floatw b) { GF_LANES(a.v[l_] = a.v[l_] / b.v[l_]); return a; }
+static inline gf_floatw gf_sqrtw(gf_floatw a) { GF_LANES(a.v[l_] = sqrtf(a.v[l_])); return a; }
+static inline gf_floatw gf_absw(gf_floatw a) { GF_LANES(a.v[l_] = fabsf(a.v[l_])); return a; }
+/* max/min return b when a lane compares false, as the x86 instructions do */
+static inline gf_floatw gf_maxw(gf_floatw a, gf_floatw b) { GF_LANES(a.v[l_] = a.v[l_] > b.v[l_] ? a.v[l_] : b.v[l_]); return a; }
+static inline gf_floatw gf_minw(gf_floatw a, gf_floatw b) { GF_LANES(a.v[l_] = a.v[l_] < b.v[l_] ? a.v[l_] : b.v[l_]); return a; }
+static inline gf_maskw gf_ltw(gf_floatw a, gf_floatw b) { gf_maskw m; GF_LANES(m.v[l_] = a.v[l_] < b.v[l_]); return m; }
+static inline gf_maskw gf_gtw(gf_floatw a, gf_floatw b) { gf_maskw m; GF_LANES(m.v[l_] = a.v[l_] > b.v[l_]); return m; }
+static inline gf_maskw gf_new(gf_floatw a, gf_floatw b) { gf_maskw m; GF_LANES(m.v[l_] = !(a.v[l_] == b.v[l_])); return m; }
+static inline gf_maskw gf_andm(gf_maskw a, gf_maskw b) { GF_LANES(a.v[l_] = a.v[l_] & b.v[l_]); return a; }
+static inline gf_maskw gf_andnotm(gf_maskw a, gf_maskw b) { GF_LANES(a.v[l_] = (!a.v[l_]) && b.v[l_]); return a; }
+static inline gf_floatw gf_selectw(gf_maskw m, gf_floatw a, gf_floatw b) { GF_LANES(a.v[l_] = m.v[l_] ? a.v[l_] : b.v[l_]); return a; }
+static inline int gf_anym(gf_maskw m) { int any = 0; GF_LANES(any |= m.v[l_]); return any; }
+static inline int gf_finitew(gf_floatw a) { int ok = 1; GF_LANES(ok &= isfinite(a.v[l_]) != 0); return ok; }
+#define GF_SIMD_NAME "none"
+#endif
+
+static inline gf_floatw gf_zerow(void) { return gf_setw(0.0f); }
+
+#endif

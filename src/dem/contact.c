@@ -1,0 +1,119 @@
+/*
+ * Pair contact forces: linear spring-dashpot with tangential spring history,
+ * written once over the wide-float layer (GF_W pairs a lane).
+ *
+ * For a pair i, j with d = x_i - x_j, r = |d|, R = r_i + r_j (contact: r < R):
+ *   v   = v_i - v_j,  v.d = vnnr,  v_n = d vnnr / r^2,  v_t = v - v_n
+ *   wr  = (r_i w_i + r_j w_j) / r,  v_tr = v_t - wr (-d_y, d_x)
+ *   F_n = d [kn (R - r) / r - m_eff gamma_n vnnr / r^2]          (= d ccel)
+ *   xi += v_tr dt;  xi -= (xi.d / r^2) d
+ *   F_t = -(kt xi + m_eff gamma_t v_tr); if |F_t| > mu |ccel r|:
+ *      xi = s (xi + m_eff gamma_t v_tr / kt) - m_eff gamma_t v_tr / kt,
+ *      F_t *= s,  s = mu |ccel r| / |F_t|    (F_t = 0 when |xi| was 0)
+ *   force on i: F_n + F_t (on j the opposite); torque factor -(d x F_t)/r,
+ *   multiplied by r_i for i and by r_j for j when forces are summed.
+ * This is the operation order of LAMMPS gran/hooke/history, in single
+ * precision. Pairs not in contact get zero force and lose their history.
+ */
+#include "dem_internal.h"
+
+float gf_dem_pair_forces(gf_dem *d, int p0, int p1, int *contacts)
+{
+    gf_pairs *P = &d->pairs[d->cur];
+    const gf_floatw kn = gf_setw(d->kn), gn = gf_setw(d->gn);
+    const gf_floatw kt = gf_setw(d->kt), gt = gf_setw(d->gt);
+    const gf_floatw mu = gf_setw(d->mu), dt = gf_setw(d->dt);
+    const gf_floatw zero = gf_zerow(), one = gf_setw(1.0f);
+    const int friction = d->mu > 0.0f;
+    gf_floatw maxov = zero;
+    int touching = 0;
+
+    for (int p = p0; p < p1; p += GF_W) {
+        const int32_t *ii = P->i + p, *jj = P->j + p;
+        gf_floatw dx = gf_subw(gf_gatherw(d->x, ii), gf_gatherw(d->x, jj));
+        gf_floatw dy = gf_subw(gf_gatherw(d->y, ii), gf_gatherw(d->y, jj));
+        gf_floatw ri = gf_gatherw(d->r, ii), rj = gf_gatherw(d->r, jj);
+        gf_floatw rsq = gf_addw(gf_mulw(dx, dx), gf_mulw(dy, dy));
+        gf_floatw radsum = gf_addw(ri, rj);
+        gf_maskw touch = gf_ltw(rsq, gf_mulw(radsum, radsum));
+
+        if (!gf_anym(touch)) {
+            gf_storew(d->pfx + p, zero);
+            gf_storew(d->pfy + p, zero);
+            gf_storew(d->ptq + p, zero);
+            gf_storew(P->hx + p, zero);
+            gf_storew(P->hy + p, zero);
+            continue;
+        }
+        /* lanes out of contact compute with r = 1 to stay finite, then are zeroed */
+        rsq = gf_selectw(touch, rsq, one);
+        gf_floatw r = gf_sqrtw(rsq);
+        gf_floatw rinv = gf_divw(one, r);
+        gf_floatw rsqinv = gf_divw(one, rsq);
+        gf_floatw meff = gf_loadw(P->meff + p);
+
+        gf_floatw vrx = gf_subw(gf_gatherw(d->vx, ii), gf_gatherw(d->vx, jj));
+        gf_floatw vry = gf_subw(gf_gatherw(d->vy, ii), gf_gatherw(d->vy, jj));
+        gf_floatw vnnr = gf_addw(gf_mulw(vrx, dx), gf_mulw(vry, dy));
+        gf_floatw damp = gf_mulw(gf_mulw(gf_mulw(meff, gn), vnnr), rsqinv);
+        gf_floatw ccel = gf_subw(gf_mulw(gf_mulw(kn, gf_subw(radsum, r)), rinv), damp);
+        gf_floatw fx = gf_mulw(dx, ccel), fy = gf_mulw(dy, ccel);
+        gf_floatw tq = zero;
+        maxov = gf_maxw(gf_selectw(touch, gf_subw(radsum, r), zero), maxov);
+
+        if (friction) {
+            gf_floatw vnx = gf_mulw(gf_mulw(dx, vnnr), rsqinv);
+            gf_floatw vny = gf_mulw(gf_mulw(dy, vnnr), rsqinv);
+            gf_floatw vtx = gf_subw(vrx, vnx), vty = gf_subw(vry, vny);
+            gf_floatw wi = gf_gatherw(d->w, ii), wj = gf_gatherw(d->w, jj);
+            gf_floatw wr = gf_mulw(gf_addw(gf_mulw(ri, wi), gf_mulw(rj, wj)), rinv);
+            /* v_tr = v_t - (dz wr2 - dy wr3, dx wr3 - dz wr1): in 2D +dy wr, -dx wr */
+            gf_floatw vtrx = gf_addw(vtx, gf_mulw(dy, wr));
+            gf_floatw vtry = gf_subw(vty, gf_mulw(dx, wr));
+            gf_floatw hx = gf_addw(gf_loadw(P->hx + p), gf_mulw(vtrx, dt));
+            gf_floatw hy = gf_addw(gf_loadw(P->hy + p), gf_mulw(vtry, dt));
+            gf_floatw shrmag = gf_sqrtw(gf_addw(gf_mulw(hx, hx), gf_mulw(hy, hy)));
+            gf_floatw rsht = gf_mulw(gf_addw(gf_mulw(hx, dx), gf_mulw(hy, dy)), rsqinv);
+            hx = gf_subw(hx, gf_mulw(rsht, dx));
+            hy = gf_subw(hy, gf_mulw(rsht, dy));
+            gf_floatw mgt = gf_mulw(meff, gt);
+            gf_floatw fs1 = gf_subw(zero, gf_addw(gf_mulw(kt, hx), gf_mulw(mgt, vtrx)));
+            gf_floatw fs2 = gf_subw(zero, gf_addw(gf_mulw(kt, hy), gf_mulw(mgt, vtry)));
+            gf_floatw fs = gf_sqrtw(gf_addw(gf_mulw(fs1, fs1), gf_mulw(fs2, fs2)));
+            gf_floatw fn = gf_mulw(mu, gf_absw(gf_mulw(ccel, r)));
+            gf_maskw slip = gf_gtw(fs, fn);
+            if (gf_anym(slip)) {
+                gf_floatw ratio = gf_divw(fn, gf_selectw(slip, fs, one));
+                gf_floatw ax = gf_divw(gf_mulw(mgt, vtrx), kt);
+                gf_floatw ay = gf_divw(gf_mulw(mgt, vtry), kt);
+                gf_floatw shx = gf_subw(gf_mulw(ratio, gf_addw(hx, ax)), ax);
+                gf_floatw shy = gf_subw(gf_mulw(ratio, gf_addw(hy, ay)), ay);
+                gf_maskw had = gf_andm(slip, gf_new(shrmag, zero));
+                /* slipping with zero spring: LAMMPS keeps xi and drops F_t */
+                gf_maskw none = gf_andnotm(had, slip);
+                hx = gf_selectw(had, shx, hx);
+                hy = gf_selectw(had, shy, hy);
+                fs1 = gf_selectw(had, gf_mulw(fs1, ratio), gf_selectw(none, zero, fs1));
+                fs2 = gf_selectw(had, gf_mulw(fs2, ratio), gf_selectw(none, zero, fs2));
+            }
+            fx = gf_addw(fx, fs1);
+            fy = gf_addw(fy, fs2);
+            /* torque on i is -r_i tor3, tor3 = (dx fs2 - dy fs1) / r */
+            tq = gf_subw(zero, gf_mulw(rinv, gf_subw(gf_mulw(dx, fs2), gf_mulw(dy, fs1))));
+            gf_storew(P->hx + p, gf_selectw(touch, hx, zero));
+            gf_storew(P->hy + p, gf_selectw(touch, hy, zero));
+        }
+        gf_storew(d->pfx + p, gf_selectw(touch, fx, zero));
+        gf_storew(d->pfy + p, gf_selectw(touch, fy, zero));
+        gf_storew(d->ptq + p, gf_selectw(touch, tq, zero));
+        _Alignas(64) float t[GF_W];
+        gf_storew(t, gf_selectw(touch, one, zero));
+        for (int l = 0; l < GF_W; ++l) touching += t[l] != 0.0f;
+    }
+    _Alignas(64) float m[GF_W];
+    float best = 0.0f;
+    gf_storew(m, maxov);
+    for (int l = 0; l < GF_W; ++l) best = m[l] > best ? m[l] : best;
+    *contacts += touching;
+    return best;
+}

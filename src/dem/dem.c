@@ -1,0 +1,373 @@
+/*
+ * DEM solver: memory plan, placement, and the time loop.
+ */
+#include <math.h>
+#include <string.h>
+#include "dem_internal.h"
+#include "../core/arena.h"
+
+static const double GF_PI = 3.14159265358979323846;
+
+typedef struct dem_dims {
+    int n, np, cap_pairs, ncx, ncy;
+    double cell, y_top;
+} dem_dims;
+
+static int round_up(int v, int m) { return (v + m - 1) / m * m; }
+
+static dem_dims dims_of(const gf_scene *s)
+{
+    dem_dims k;
+    k.n = s->count;
+    k.np = round_up(s->count + 2, GF_W);
+    k.cap_pairs = round_up((int)(((long)s->count * s->neighbors + 1) / 2), GF_W) + GF_W;
+    double A = gf_scene_amplitude(s);
+    k.cell = s->diameter_max + s->skin;
+    double xr = s->width + (s->drive == GF_DRIVE_HORIZONTAL ? 2.0 * A : 0.0);
+    double top;
+    if (s->height > 0.0) {
+        top = s->height;
+    } else {
+        /* open top: an estimate of the bed height; particles above it are
+         * clamped into the top row, which costs speed, never correctness */
+        top = (double)s->count * s->diameter_max * s->diameter_max / s->width;
+        if (s->placement == GF_PLACE_LATTICE) {
+            int cols = (int)floor(s->width / s->lattice_spacing);
+            if (cols < 1) cols = 1;
+            double rows = ceil((double)s->count / cols);
+            if (rows * s->lattice_spacing > top) top = rows * s->lattice_spacing;
+        }
+        top = 1.1 * top + 4.0 * s->diameter_max;
+    }
+    top += (s->drive == GF_DRIVE_VERTICAL ? 2.0 * A : 0.0);
+    k.y_top = top;
+    k.ncx = (int)ceil(xr / k.cell);
+    k.ncy = (int)ceil(top / k.cell);
+    if (k.ncx < 1) k.ncx = 1;
+    if (k.ncy < 1) k.ncy = 1;
+    return k;
+}
+
+/* One layout for both planning (a.base == NULL) and placing. */
+static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
+{
+    const int np = k->np, P = k->cap_pairs, nc = k->ncx * k->ncy;
+    float **pf[] = { &d->x, &d->y, &d->vx, &d->vy, &d->w, &d->r, &d->m, &d->hdtm, &d->hdti,
+                     &d->fx, &d->fy, &d->tq, &d->x0, &d->y0,
+                     &d->wall_h[0], &d->wall_h[1], &d->wall_h[2], &d->wall_h[3] };
+    for (size_t q = 0; q < sizeof pf / sizeof pf[0]; ++q) *pf[q] = GF_TAKE(a, float, np);
+    for (int b = 0; b < 2; ++b) {
+        d->pairs[b].i = GF_TAKE(a, int32_t, P);
+        d->pairs[b].j = GF_TAKE(a, int32_t, P);
+        d->pairs[b].meff = GF_TAKE(a, float, P);
+        d->pairs[b].hx = GF_TAKE(a, float, P);
+        d->pairs[b].hy = GF_TAKE(a, float, P);
+        d->pairs[b].start = GF_TAKE(a, int32_t, np + 1);
+    }
+    d->pfx = GF_TAKE(a, float, P);
+    d->pfy = GF_TAKE(a, float, P);
+    d->ptq = GF_TAKE(a, float, P);
+    d->inc_start = GF_TAKE(a, int32_t, np + 1);
+    d->inc = GF_TAKE(a, int32_t, 2 * P);
+    d->cell_start = GF_TAKE(a, int32_t, nc + 1);
+    d->cell_idx = GF_TAKE(a, int32_t, np);
+    d->pcell = GF_TAKE(a, int32_t, np);
+}
+
+size_t gf_dem_bytes(const gf_scene *s)
+{
+    if (gf_scene_check(s, NULL) != GF_OK) return 0;
+    dem_dims k = dims_of(s);
+    gf_arena a = gf_arena_plan();
+    gf_dem tmp;
+    (void)gf_arena_take(&a, sizeof(gf_dem));
+    layout(&a, &tmp, &k);
+    return a.used;
+}
+
+double gf_dem_dt_limit(const gf_scene *s)
+{
+    double rmin = 0.5 * s->diameter_min;
+    double mmin = s->areal_density * GF_PI * rmin * rmin;
+    double meff = 0.5 * mmin;
+    double k = s->kn;
+    if (s->mu > 0.0 && 3.0 * s->kt > k) k = 3.0 * s->kt; /* tangential mode with rolling */
+    return 2.0 / sqrt(k / meff);
+}
+
+double gf_contact_time(double kn, double gamma_n, double m1, double m2)
+{
+    double meff = m2 > 0.0 ? m1 * m2 / (m1 + m2) : m1;
+    double w2 = kn / meff - 0.25 * gamma_n * gamma_n;
+    return w2 > 0.0 ? GF_PI / sqrt(w2) : INFINITY;
+}
+
+double gf_contact_restitution(double kn, double gamma_n, double m1, double m2)
+{
+    double tc = gf_contact_time(kn, gamma_n, m1, m2);
+    return isfinite(tc) ? exp(-0.5 * gamma_n * tc) : 0.0;
+}
+
+static void set_ghosts(gf_dem *d)
+{
+    for (int i = d->n; i < d->np; ++i) {
+        d->x[i] = -1.0e6f * (float)(1 + i - d->n);
+        d->y[i] = -1.0e6f * (float)(1 + i - d->n);
+        d->vx[i] = d->vy[i] = d->w[i] = 0.0f;
+        d->r[i] = 0.0f;
+        d->m[i] = 0.0f;
+        d->hdtm[i] = d->hdti[i] = 0.0f;
+        d->fx[i] = d->fy[i] = d->tq[i] = 0.0f;
+        d->x0[i] = d->x[i];
+        d->y0[i] = d->y[i];
+    }
+}
+
+gf_status gf_dem_init(gf_dem **out, const gf_scene *s, void *buf, size_t size)
+{
+    if (!out || !s || !buf) return GF_ERR_ARG;
+    *out = NULL;
+    if (gf_scene_check(s, NULL) != GF_OK) return GF_ERR_ARG;
+    if (s->dt > gf_dem_dt_limit(s)) return GF_ERR_UNSTABLE;
+    dem_dims k = dims_of(s);
+    gf_arena a = gf_arena_make(buf, size);
+    gf_dem *d = GF_TAKE(&a, gf_dem, 1);
+    if (!d) return GF_ERR_CAPACITY;
+    memset(d, 0, sizeof *d);
+    layout(&a, d, &k);
+    if (a.overflow) return GF_ERR_CAPACITY;
+
+    d->scene = *s;
+    d->n = k.n;
+    d->np = k.np;
+    d->cap_pairs = k.cap_pairs;
+    d->ncx = k.ncx;
+    d->ncy = k.ncy;
+    d->cell_inv = (float)(1.0 / k.cell);
+    d->grid_x0 = 0.0f;
+    d->grid_y0 = 0.0f;
+    d->kn = (float)s->kn; d->gn = (float)s->gamma_n;
+    d->kt = (float)s->kt; d->gt = (float)s->gamma_t;
+    d->mu = (float)s->mu; d->dt = (float)s->dt; d->g = (float)s->g;
+    d->half_skin_sq = (float)(0.25 * s->skin * s->skin);
+    d->lid_y = (float)s->height;
+    d->amp = gf_scene_amplitude(s);
+    d->omega = 2.0 * GF_PI / s->period;
+    d->settle_steps = gf_scene_settle_steps(s);
+
+    memset(d->x, 0, sizeof(float) * (size_t)k.np);
+    for (int q = 0; q < GF_WALLS; ++q) memset(d->wall_h[q], 0, sizeof(float) * (size_t)k.np);
+    memset(d->pfx, 0, sizeof(float) * (size_t)k.cap_pairs);
+    memset(d->pfy, 0, sizeof(float) * (size_t)k.cap_pairs);
+    memset(d->ptq, 0, sizeof(float) * (size_t)k.cap_pairs);
+    for (int b = 0; b < 2; ++b) memset(d->pairs[b].start, 0, sizeof(int32_t) * (size_t)(k.np + 1));
+    set_ghosts(d);
+    d->need_rebuild = 1;
+    d->forces_valid = 0;
+    *out = d;
+    return GF_OK;
+}
+
+static void set_mass(gf_dem *d, int i, float diameter)
+{
+    double r = 0.5 * diameter;
+    double m = d->scene.areal_density * GF_PI * r * r;
+    d->r[i] = (float)r;
+    d->m[i] = (float)m;
+    d->hdtm[i] = (float)(0.5 * d->scene.dt / m);
+    d->hdti[i] = (float)(0.5 * d->scene.dt / (0.5 * m * r * r));
+}
+
+static void reset_dynamics(gf_dem *d)
+{
+    for (int q = 0; q < GF_WALLS; ++q) memset(d->wall_h[q], 0, sizeof(float) * (size_t)d->np);
+    for (int b = 0; b < 2; ++b) memset(d->pairs[b].start, 0, sizeof(int32_t) * (size_t)(d->np + 1));
+    d->npairs = d->npairs_pad = 0;
+    d->need_rebuild = 1;
+    d->forces_valid = 0;
+    d->step = 0;
+    d->max_overlap = 0.0f;
+    d->sum_ke = d->sum_com_y = 0.0;
+    d->driven_steps = 0;
+    d->total_mass = 0.0;
+    for (int i = 0; i < d->n; ++i) d->total_mass += d->m[i];
+}
+
+gf_status gf_dem_place_lattice(gf_dem *d)
+{
+    const gf_scene *s = &d->scene;
+    if (!d || s->placement != GF_PLACE_LATTICE) return GF_ERR_ARG;
+    const double sp = s->lattice_spacing, j = s->lattice_jitter;
+    int cols = (int)floor(s->width / sp);
+    if (cols < 1) return GF_ERR_ARG;
+    int rows = (d->n + cols - 1) / cols;
+    double top = (rows - 0.5) * sp + j + 0.5 * s->diameter_max;
+    if (s->height > 0.0 && top > s->height) return GF_ERR_ARG;
+    gf_rng rng = gf_rng_seed(s->seed);
+    for (int i = 0; i < d->n; ++i) {
+        int cx = i % cols, cy = i / cols;
+        double dia = s->diameter_min + (s->diameter_max - s->diameter_min) * gf_rng_uniform(&rng);
+        double jx = j * (2.0 * gf_rng_uniform(&rng) - 1.0);
+        double jy = j * (2.0 * gf_rng_uniform(&rng) - 1.0);
+        d->x[i] = (float)((cx + 0.5) * sp + jx);
+        d->y[i] = (float)((cy + 0.5) * sp + jy);
+        d->vx[i] = d->vy[i] = d->w[i] = 0.0f;
+        set_mass(d, i, (float)dia);
+    }
+    reset_dynamics(d);
+    return GF_OK;
+}
+
+gf_status gf_dem_set_particles(gf_dem *d, int n, const float *x, const float *y,
+                               const float *vx, const float *vy, const float *w,
+                               const float *dia, float max_overlap, int bad[2])
+{
+    if (!d || !x || !y || !vx || !vy || !dia) return GF_ERR_ARG;
+    if (bad) bad[0] = bad[1] = -1;
+    if (n != d->n) return GF_ERR_ARG;
+    const gf_scene *s = &d->scene;
+    for (int i = 0; i < n; ++i) {
+        float wi = w ? w[i] : 0.0f;
+        if (!isfinite(x[i]) || !isfinite(y[i]) || !isfinite(vx[i]) || !isfinite(vy[i]) ||
+            !isfinite(wi) || !isfinite(dia[i])) {
+            if (bad) bad[0] = i;
+            return GF_ERR_NANINF;
+        }
+        float r = 0.5f * dia[i];
+        /* diameters within the scene's range keep the cell list valid */
+        if (!(dia[i] >= (float)s->diameter_min * (1.0f - 1e-6f)) ||
+            !(dia[i] <= (float)s->diameter_max * (1.0f + 1e-6f)) || x[i] - r < -max_overlap || x[i] + r > (float)s->width + max_overlap ||
+            y[i] - r < -max_overlap || (s->height > 0.0 && y[i] + r > (float)s->height + max_overlap)) {
+            if (bad) bad[0] = i;
+            return GF_ERR_ARG;
+        }
+    }
+    /* overlap check through the solver's own cell list (cells >= d_max + skin) */
+    for (int i = 0; i < n; ++i) {
+        d->x[i] = x[i]; d->y[i] = y[i];
+        d->r[i] = 0.5f * dia[i];
+        d->m[i] = 1.0f;
+    }
+    for (int b = 0; b < 2; ++b) memset(d->pairs[b].start, 0, sizeof(int32_t) * (size_t)(d->np + 1));
+    gf_status st = gf_dem_rebuild(d);
+    if (st != GF_OK) return st;
+    const gf_pairs *P = &d->pairs[d->cur];
+    for (int p = 0; p < d->npairs; ++p) {
+        int i = P->i[p], j = P->j[p];
+        float dx = d->x[i] - d->x[j], dy = d->y[i] - d->y[j];
+        float ov = d->r[i] + d->r[j] - sqrtf(dx * dx + dy * dy);
+        if (ov > max_overlap) {
+            if (bad) { bad[0] = i < j ? i : j; bad[1] = i < j ? j : i; }
+            return GF_ERR_OVERLAP;
+        }
+    }
+    for (int i = 0; i < n; ++i) {
+        d->vx[i] = vx[i]; d->vy[i] = vy[i]; d->w[i] = w ? w[i] : 0.0f;
+        set_mass(d, i, dia[i]);
+    }
+    reset_dynamics(d);
+    return GF_OK;
+}
+
+/* Opening kick and drift of the first step of a call. */
+static float open_drift(gf_dem *d)
+{
+    float worst = 0.0f;
+    const float dt = d->dt;
+    for (int i = 0; i < d->n; ++i) {
+        d->vx[i] += d->hdtm[i] * d->fx[i];
+        d->vy[i] += d->hdtm[i] * d->fy[i];
+        d->w[i] += d->hdti[i] * d->tq[i];
+        d->x[i] += dt * d->vx[i];
+        d->y[i] += dt * d->vy[i];
+        float dx = d->x[i] - d->x0[i], dy = d->y[i] - d->y0[i];
+        float q = dx * dx + dy * dy;
+        if (q > worst) worst = q;
+    }
+    return worst;
+}
+
+static gf_status forces(gf_dem *d, int kick, int drift, gf_pass_out *po)
+{
+    if (d->need_rebuild) {
+        gf_status st = gf_dem_rebuild(d);
+        if (st != GF_OK) return st;
+    }
+    int contacts = 0;
+    float ov = gf_dem_pair_forces(d, 0, d->npairs_pad, &contacts);
+    gf_wall_state ws = gf_dem_walls_at(d, d->step);
+    *po = gf_dem_particle_pass(d, 0, d->np, &ws, kick, drift);
+    if (po->max_overlap < ov) po->max_overlap = ov;
+    d->contacts = contacts;
+    return po->finite ? GF_OK : GF_ERR_NANINF;
+}
+
+static void take_figures(gf_dem *d, const gf_pass_out *po)
+{
+    d->ke = po->ke;
+    d->ke_rot = po->ke_rot;
+    d->com_y = d->total_mass > 0.0 ? po->my / d->total_mass : 0.0;
+    if (po->max_overlap > d->max_overlap) d->max_overlap = po->max_overlap;
+    if (d->step > d->settle_steps) {
+        d->sum_ke += d->ke;
+        d->sum_com_y += d->com_y;
+        d->driven_steps++;
+    }
+}
+
+gf_status gf_dem_step(gf_dem *d, long nsteps)
+{
+    if (!d || nsteps < 0) return GF_ERR_ARG;
+    gf_pass_out po;
+    gf_status st;
+    if (!d->forces_valid) {
+        st = forces(d, 0, 0, &po);
+        if (st != GF_OK) return st;
+        d->forces_valid = 1;
+        take_figures(d, &po);
+    }
+    if (nsteps == 0) return GF_OK;
+    if (open_drift(d) > d->half_skin_sq) d->need_rebuild = 1;
+    for (long s = 0; s < nsteps; ++s) {
+        d->step++;
+        int more = s + 1 < nsteps;
+        st = forces(d, 1, more, &po);
+        if (st != GF_OK) { d->forces_valid = 0; return st; }
+        take_figures(d, &po);
+        if (more && po.max_disp_sq > d->half_skin_sq) d->need_rebuild = 1;
+    }
+    return GF_OK;
+}
+
+gf_dem_view gf_dem_get_view(const gf_dem *d)
+{
+    gf_dem_view v;
+    v.n = d->n;
+    v.x = d->x; v.y = d->y; v.vx = d->vx; v.vy = d->vy; v.w = d->w;
+    v.r = d->r; v.m = d->m; v.fx = d->fx; v.fy = d->fy;
+    return v;
+}
+
+gf_dem_stats gf_dem_get_stats(const gf_dem *d)
+{
+    gf_dem_stats st;
+    gf_wall_state ws = gf_dem_walls_at(d, d->step);
+    st.step = d->step;
+    st.time = (double)d->step * d->scene.dt;
+    st.drive_time = d->step > d->settle_steps ? (double)(d->step - d->settle_steps) * d->scene.dt : 0.0;
+    st.ke = d->ke;
+    st.ke_rot = d->ke_rot;
+    st.com_y = d->com_y;
+    st.max_overlap = d->max_overlap;
+    st.wall_y = ws.floor_y;
+    st.wall_x = ws.left_x;
+    st.rebuilds = d->rebuilds;
+    st.pairs = d->npairs;
+    st.contacts = d->contacts;
+    st.driven_steps = d->driven_steps;
+    st.mean_ke_driven = d->driven_steps ? d->sum_ke / d->driven_steps : 0.0;
+    st.mean_com_y_driven = d->driven_steps ? d->sum_com_y / d->driven_steps : 0.0;
+    return st;
+}
+
+void gf_dem_reset_max_overlap(gf_dem *d) { d->max_overlap = 0.0f; }

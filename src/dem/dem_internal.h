@@ -1,0 +1,111 @@
+/*
+ * Private layout of the DEM solver. Everything lives in the caller's buffer.
+ *
+ * Particles are stored as structure of arrays of length np (n real particles
+ * plus ghosts, padded to a multiple of GF_W). Ghosts sit far outside the
+ * container with zero radius: padded pair slots point at them and never touch.
+ *
+ * The neighbour list is a half list of pairs (i < j) with skin, sorted by i,
+ * with per-pair tangential-spring history (hx, hy). It is double-buffered so
+ * a rebuild carries the history of surviving pairs from the old list.
+ * The incidence list inc[] gives, for every particle, its pairs in ascending
+ * pair order (entry 2 p + side), so that forces are summed per particle in a
+ * fixed order whatever the number of threads or the SIMD width.
+ */
+#ifndef GF_DEM_INTERNAL_H
+#define GF_DEM_INTERNAL_H
+
+#include "granflow/dem.h"
+#include "../core/floatw.h"
+#include "../core/rng.h"
+
+enum { GF_WALL_FLOOR = 0, GF_WALL_LEFT, GF_WALL_RIGHT, GF_WALL_LID, GF_WALLS };
+
+typedef struct gf_pairs {
+    int32_t *i, *j;        /* particle indices, i < j */
+    float *meff;           /* m_i m_j / (m_i + m_j) */
+    float *hx, *hy;        /* tangential spring xi */
+    int32_t *start;        /* n + 1: first pair of particle i */
+} gf_pairs;
+
+struct gf_dem {
+    gf_scene scene;
+    int n;                 /* real particles */
+    int np;                /* padded particle count (multiple of GF_W) */
+    int cap_pairs;         /* pair capacity (multiple of GF_W) */
+
+    /* particle state */
+    float *x, *y, *vx, *vy, *w;
+    float *r, *m, *hdtm, *hdti;  /* radius, mass, dt/(2m), dt/(2I) */
+    float *fx, *fy, *tq;
+    float *x0, *y0;              /* positions at the last rebuild */
+    float *wall_h[GF_WALLS];     /* per-particle wall spring (scalar along the wall) */
+
+    /* neighbour list */
+    gf_pairs pairs[2];
+    int cur;               /* which pairs[] is live */
+    int npairs;            /* live pairs (unpadded) */
+    int npairs_pad;        /* rounded up to GF_W */
+    float *pfx, *pfy, *ptq;/* per-pair force on i and torque factor */
+    int32_t *inc_start;    /* n + 1 */
+    int32_t *inc;          /* 2 cap_pairs */
+
+    /* cell list */
+    int ncx, ncy;
+    float cell_inv;        /* 1 / cell edge */
+    float grid_x0, grid_y0;
+    int32_t *cell_start;   /* ncx ncy + 1 */
+    int32_t *cell_idx;     /* n */
+    int32_t *pcell;        /* n: cell of every particle */
+
+    /* constants */
+    float kn, gn, kt, gt, mu, dt, g;
+    float half_skin_sq;
+    float lid_y;           /* rest height of the lid, 0 without lid */
+    double amp, omega;     /* drive */
+    long settle_steps;
+
+    /* time and figures */
+    long step;
+    long rebuilds;
+    int need_rebuild;
+    int forces_valid;      /* f holds the forces of the current state */
+    int contacts;
+    double ke, ke_rot, com_y;
+    double total_mass;
+    double sum_ke, sum_com_y;  /* over driven steps */
+    long driven_steps;
+    float max_overlap;
+};
+
+/* neighbor.c */
+gf_status gf_dem_rebuild(gf_dem *d);
+
+/* contact.c: pair forces over pairs [p0, p1), p0 and p1 multiples of GF_W.
+ * Returns the largest overlap seen and adds the number of touching pairs. */
+float gf_dem_pair_forces(gf_dem *d, int p0, int p1, int *contacts);
+
+/* integrate.c */
+typedef struct gf_wall_state {
+    float floor_y, lid_y, left_x, right_x;   /* positions */
+    float vx, vy;                            /* velocity of the moving walls */
+    int moving_vertical;                     /* 1: floor and lid move, 0: side walls */
+} gf_wall_state;
+
+gf_wall_state gf_dem_walls_at(const gf_dem *d, long step);
+
+/* Sums forces of particles [a, b) (multiples of GF_W), adds walls and gravity;
+ * then, if kick != 0, the closing half kick; if drift != 0 the opening half
+ * kick of the next step and the drift. Returns 0 when a non-finite value
+ * appeared. */
+typedef struct gf_pass_out {
+    double ke, ke_rot, my;   /* full-step figures (after the closing kick) */
+    float max_overlap;       /* wall overlaps */
+    float max_disp_sq;       /* largest squared displacement since the rebuild */
+    int finite;
+} gf_pass_out;
+
+gf_pass_out gf_dem_particle_pass(gf_dem *d, int a, int b, const gf_wall_state *ws,
+                                 int kick, int drift);
+
+#endif

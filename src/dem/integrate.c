@@ -1,0 +1,200 @@
+/*
+ * Per-particle pass: force summation, walls, gravity and velocity Verlet.
+ *
+ * One step n -> n+1 is: forces F(x_n, v_{n-1/2}) ; v_n = v_{n-1/2} + dt F/(2m)
+ * (closing kick, full-step figures taken here) ; v_{n+1/2} = v_n + dt F/(2m)
+ * (opening kick) ; x_{n+1} = x_n + dt v_{n+1/2}. Spins follow the same kicks
+ * with dt tau / (2 I), I = m r^2 / 2. This is LAMMPS fix nve/sphere, with the
+ * closing kick of one step and the opening kick of the next in one pass.
+ *
+ * Walls are planes with inward normal n and tangent t = z x n. With gap
+ * h = distance from the centre to the plane (contact when |h| < r, normal kept
+ * inward), wall velocity u and wall spring s (one scalar per particle and wall):
+ *   v_n = (v - u).n,  v_t = (v - u).t - r w
+ *   F_n = kn (r - h) - m gamma_n v_n
+ *   s += v_t dt;  F_t = -(kt s + m gamma_t v_t), capped at mu |F_n| as for pairs
+ *   force F_n n + F_t t,  torque -r F_t
+ * which is LAMMPS fix wall/gran hooke/history with m_eff = m.
+ */
+#include <math.h>
+#include "dem_internal.h"
+
+gf_wall_state gf_dem_walls_at(const gf_dem *d, long step)
+{
+    gf_wall_state ws;
+    double t = step > d->settle_steps ? (double)(step - d->settle_steps) * d->dt : 0.0;
+    double off = 0.0, vel = 0.0;
+    if (d->amp > 0.0 && step > d->settle_steps) {
+        off = d->amp * (1.0 - cos(d->omega * t));
+        vel = d->amp * d->omega * sin(d->omega * t);
+    }
+    ws.moving_vertical = d->scene.drive == GF_DRIVE_VERTICAL;
+    ws.floor_y = 0.0f;
+    ws.lid_y = d->lid_y;
+    ws.left_x = 0.0f;
+    ws.right_x = (float)d->scene.width;
+    ws.vx = ws.vy = 0.0f;
+    if (d->scene.drive == GF_DRIVE_VERTICAL) {
+        ws.floor_y = (float)off;
+        ws.lid_y = (float)(d->lid_y + off);
+        ws.vy = (float)vel;
+    } else if (d->scene.drive == GF_DRIVE_HORIZONTAL) {
+        ws.left_x = (float)off;
+        ws.right_x = (float)(d->scene.width + off);
+        ws.vx = (float)vel;
+    }
+    return ws;
+}
+
+typedef struct wall_consts {
+    gf_floatw kn, gn, kt, gt, mu, dt, zero, one;
+    int friction;
+} wall_consts;
+
+/* One wall for GF_W particles: gap h, normal and tangential relative
+ * velocities (before the spin term); returns F_n, F_t and updates the spring. */
+static inline void wall_law(const wall_consts *c, gf_floatw h, gf_floatw vn, gf_floatw vtl,
+                            gf_floatw r, gf_floatw w, gf_floatw m, float *spring,
+                            gf_floatw *Fn, gf_floatw *Ft, gf_floatw *maxov)
+{
+    gf_maskw touch = gf_andm(gf_ltw(h, r), gf_gtw(h, gf_subw(c->zero, r)));
+    if (!gf_anym(touch)) {
+        *Fn = c->zero;
+        *Ft = c->zero;
+        gf_storew(spring, c->zero);
+        return;
+    }
+    gf_floatw fn = gf_subw(gf_mulw(c->kn, gf_subw(r, h)), gf_mulw(gf_mulw(m, c->gn), vn));
+    gf_floatw ft = c->zero;
+    *maxov = gf_maxw(gf_selectw(touch, gf_subw(r, h), c->zero), *maxov);
+    if (c->friction) {
+        gf_floatw vt = gf_subw(vtl, gf_mulw(r, w));
+        gf_floatw s = gf_addw(gf_loadw(spring), gf_mulw(vt, c->dt));
+        gf_floatw mgt = gf_mulw(m, c->gt);
+        ft = gf_subw(c->zero, gf_addw(gf_mulw(c->kt, s), gf_mulw(mgt, vt)));
+        gf_floatw fs = gf_absw(ft);
+        gf_floatw cap = gf_mulw(c->mu, gf_absw(fn));
+        gf_maskw slip = gf_gtw(fs, cap);
+        if (gf_anym(slip)) {
+            gf_floatw ratio = gf_divw(cap, gf_selectw(slip, fs, c->one));
+            gf_floatw a = gf_divw(gf_mulw(mgt, vt), c->kt);
+            gf_floatw ss = gf_subw(gf_mulw(ratio, gf_addw(s, a)), a);
+            gf_maskw had = gf_andm(slip, gf_new(s, c->zero));
+            gf_maskw none = gf_andnotm(had, slip);
+            s = gf_selectw(had, ss, s);
+            ft = gf_selectw(had, gf_mulw(ft, ratio), gf_selectw(none, c->zero, ft));
+        }
+        gf_storew(spring, gf_selectw(touch, s, c->zero));
+    }
+    *Fn = gf_selectw(touch, fn, c->zero);
+    *Ft = gf_selectw(touch, ft, c->zero);
+}
+
+gf_pass_out gf_dem_particle_pass(gf_dem *d, int a, int b, const gf_wall_state *ws,
+                                 int kick, int drift)
+{
+    wall_consts c;
+    c.kn = gf_setw(d->kn); c.gn = gf_setw(d->gn); c.kt = gf_setw(d->kt); c.gt = gf_setw(d->gt);
+    c.mu = gf_setw(d->mu); c.dt = gf_setw(d->dt); c.zero = gf_zerow(); c.one = gf_setw(1.0f);
+    c.friction = d->mu > 0.0f;
+    const gf_floatw g = gf_setw(d->g), dt = gf_setw(d->dt);
+    const gf_floatw floor_y = gf_setw(ws->floor_y), lid_y = gf_setw(ws->lid_y);
+    const gf_floatw left_x = gf_setw(ws->left_x), right_x = gf_setw(ws->right_x);
+    const gf_floatw uwx = gf_setw(ws->vx), uwy = gf_setw(ws->vy);
+    const int has_lid = d->lid_y > 0.0f;
+    const float *pfx = d->pfx, *pfy = d->pfy, *ptq = d->ptq;
+    gf_pass_out out = { 0.0, 0.0, 0.0, 0.0f, 0.0f, 1 };
+    gf_floatw maxov = gf_zerow(), maxdisp = gf_zerow(), fin = gf_zerow();
+
+    for (int base = a; base < b; base += GF_W) {
+        _Alignas(64) float sfx[GF_W], sfy[GF_W], stq[GF_W];
+        for (int l = 0; l < GF_W; ++l) {
+            int i = base + l;
+            float fx = 0.0f, fy = 0.0f, tq = 0.0f;
+            if (i < d->n) {
+                const float ri = d->r[i];
+                for (int k = d->inc_start[i]; k < d->inc_start[i + 1]; ++k) {
+                    int e = d->inc[k], p = e >> 1;
+                    if (e & 1) { fx -= pfx[p]; fy -= pfy[p]; }
+                    else { fx += pfx[p]; fy += pfy[p]; }
+                    tq += ri * ptq[p];
+                }
+            }
+            sfx[l] = fx; sfy[l] = fy; stq[l] = tq;
+        }
+        gf_floatw fx = gf_loadw(sfx), fy = gf_loadw(sfy), tq = gf_loadw(stq);
+        gf_floatw x = gf_loadw(d->x + base), y = gf_loadw(d->y + base);
+        gf_floatw vx = gf_loadw(d->vx + base), vy = gf_loadw(d->vy + base);
+        gf_floatw w = gf_loadw(d->w + base), r = gf_loadw(d->r + base), m = gf_loadw(d->m + base);
+        gf_floatw Fn, Ft;
+
+        /* gravity */
+        fy = gf_subw(fy, gf_mulw(m, g));
+        /* left wall: n = +x, t = +y */
+        wall_law(&c, gf_subw(x, left_x), gf_subw(vx, uwx), gf_subw(vy, uwy), r, w, m,
+                 d->wall_h[GF_WALL_LEFT] + base, &Fn, &Ft, &maxov);
+        fx = gf_addw(fx, Fn); fy = gf_addw(fy, Ft); tq = gf_subw(tq, gf_mulw(r, Ft));
+        /* right wall: n = -x, t = -y */
+        wall_law(&c, gf_subw(right_x, x), gf_subw(uwx, vx), gf_subw(uwy, vy), r, w, m,
+                 d->wall_h[GF_WALL_RIGHT] + base, &Fn, &Ft, &maxov);
+        fx = gf_subw(fx, Fn); fy = gf_subw(fy, Ft); tq = gf_subw(tq, gf_mulw(r, Ft));
+        /* floor: n = +y, t = -x */
+        wall_law(&c, gf_subw(y, floor_y), gf_subw(vy, uwy), gf_subw(uwx, vx), r, w, m,
+                 d->wall_h[GF_WALL_FLOOR] + base, &Fn, &Ft, &maxov);
+        fy = gf_addw(fy, Fn); fx = gf_subw(fx, Ft); tq = gf_subw(tq, gf_mulw(r, Ft));
+        if (has_lid) {
+            /* lid: n = -y, t = +x */
+            wall_law(&c, gf_subw(lid_y, y), gf_subw(uwy, vy), gf_subw(vx, uwx), r, w, m,
+                     d->wall_h[GF_WALL_LID] + base, &Fn, &Ft, &maxov);
+            fy = gf_subw(fy, Fn); fx = gf_addw(fx, Ft); tq = gf_subw(tq, gf_mulw(r, Ft));
+        }
+        gf_storew(d->fx + base, fx);
+        gf_storew(d->fy + base, fy);
+        gf_storew(d->tq + base, tq);
+
+        gf_floatw hm = gf_loadw(d->hdtm + base), hi = gf_loadw(d->hdti + base);
+        if (kick) {
+            vx = gf_addw(vx, gf_mulw(hm, fx));
+            vy = gf_addw(vy, gf_mulw(hm, fy));
+            w = gf_addw(w, gf_mulw(hi, tq));
+        }
+        {
+            /* full-step figures, summed in double per chunk in a fixed order */
+            _Alignas(64) float ke[GF_W], kr[GF_W], my[GF_W];
+            gf_storew(ke, gf_mulw(m, gf_addw(gf_mulw(vx, vx), gf_mulw(vy, vy))));
+            gf_storew(kr, gf_mulw(gf_mulw(m, gf_mulw(r, r)), gf_mulw(w, w)));
+            gf_storew(my, gf_mulw(m, y));
+            for (int l = 0; l < GF_W; ++l) {
+                out.ke += 0.5 * ke[l];
+                out.ke_rot += 0.25 * kr[l];
+                out.my += my[l];
+            }
+        }
+        if (drift) {
+            vx = gf_addw(vx, gf_mulw(hm, fx));
+            vy = gf_addw(vy, gf_mulw(hm, fy));
+            w = gf_addw(w, gf_mulw(hi, tq));
+            x = gf_addw(x, gf_mulw(dt, vx));
+            y = gf_addw(y, gf_mulw(dt, vy));
+            gf_storew(d->x + base, x);
+            gf_storew(d->y + base, y);
+            gf_floatw ddx = gf_subw(x, gf_loadw(d->x0 + base));
+            gf_floatw ddy = gf_subw(y, gf_loadw(d->y0 + base));
+            maxdisp = gf_maxw(gf_addw(gf_mulw(ddx, ddx), gf_mulw(ddy, ddy)), maxdisp);
+        }
+        gf_storew(d->vx + base, vx);
+        gf_storew(d->vy + base, vy);
+        gf_storew(d->w + base, w);
+        /* non-finite detection: 0 * x is NaN for inf and NaN */
+        fin = gf_addw(fin, gf_mulw(gf_zerow(), gf_addw(gf_addw(x, y), gf_addw(gf_addw(vx, vy), w))));
+    }
+    _Alignas(64) float t1[GF_W], t2[GF_W];
+    gf_storew(t1, maxov);
+    gf_storew(t2, maxdisp);
+    for (int l = 0; l < GF_W; ++l) {
+        if (t1[l] > out.max_overlap) out.max_overlap = t1[l];
+        if (t2[l] > out.max_disp_sq) out.max_disp_sq = t2[l];
+    }
+    out.finite = gf_finitew(fin);
+    return out;
+}

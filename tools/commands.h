@@ -1,0 +1,10 @@
+#ifndef GF_TOOLS_COMMANDS_H
+#define GF_TOOLS_COMMANDS_H
+#include "granflow/granflow.h"
+
+int cmd_run(int argc, char **argv);
+
+/* Seconds from a monotonic clock. */
+double now_seconds(void);
+
+#endif

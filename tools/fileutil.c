@@ -1,0 +1,89 @@
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include "fileutil.h"
+
+int file_slurp(const char *path, char **text, size_t max_bytes, char *err, size_t errlen)
+{
+    FILE *fp = fopen(path, "rb");
+    if (!fp) {
+        snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
+        return -1;
+    }
+    size_t cap = 1 << 16, n = 0, got;
+    char *t = malloc(cap);
+    if (!t) { fclose(fp); snprintf(err, errlen, "%s: out of memory", path); return -1; }
+    while ((got = fread(t + n, 1, cap - 1 - n, fp)) > 0) {
+        n += got;
+        if (n + 1 >= cap) {
+            if (cap >= max_bytes) {
+                free(t); fclose(fp);
+                snprintf(err, errlen, "%s: larger than %zu bytes", path, max_bytes);
+                return -1;
+            }
+            char *u = realloc(t, cap * 2);
+            if (!u) { free(t); fclose(fp); snprintf(err, errlen, "%s: out of memory", path); return -1; }
+            t = u;
+            cap *= 2;
+        }
+    }
+    int bad = ferror(fp);
+    fclose(fp);
+    if (bad) { free(t); snprintf(err, errlen, "%s: read error", path); return -1; }
+    t[n] = '\0';
+    if (strlen(t) != n) {
+        free(t);
+        snprintf(err, errlen, "%s: contains a NUL byte; accepted: a text file", path);
+        return -1;
+    }
+    *text = t;
+    return 0;
+}
+
+FILE *file_open_tmp(const char *path, char *tmp, size_t tmplen, char *err, size_t errlen)
+{
+    snprintf(tmp, tmplen, "%s.tmp.%ld", path, (long)getpid());
+    FILE *fp = fopen(tmp, "wb");
+    if (!fp) snprintf(err, errlen, "%s: cannot write: %s", tmp, strerror(errno));
+    return fp;
+}
+
+int file_commit(FILE *fp, const char *tmp, const char *path, char *err, size_t errlen)
+{
+    int bad = fflush(fp) != 0 || ferror(fp);
+    if (fsync(fileno(fp)) != 0) bad = 1;
+    if (fclose(fp) != 0) bad = 1;
+    if (bad) {
+        snprintf(err, errlen, "%s: write failed: %s", tmp, strerror(errno));
+        remove(tmp);
+        return -1;
+    }
+    if (rename(tmp, path) != 0) {
+        snprintf(err, errlen, "%s: cannot rename into place: %s", path, strerror(errno));
+        remove(tmp);
+        return -1;
+    }
+    return 0;
+}
+
+int file_mkdirs(const char *dir, char *err, size_t errlen)
+{
+    char buf[1024];
+    snprintf(buf, sizeof buf, "%s", dir);
+    for (char *p = buf + 1; *p; ++p) {
+        if (*p != '/') continue;
+        *p = '\0';
+        if (mkdir(buf, 0777) != 0 && errno != EEXIST) {
+            snprintf(err, errlen, "%s: cannot create folder: %s", buf, strerror(errno));
+            return -1;
+        }
+        *p = '/';
+    }
+    if (mkdir(buf, 0777) != 0 && errno != EEXIST) {
+        snprintf(err, errlen, "%s: cannot create folder: %s", buf, strerror(errno));
+        return -1;
+    }
+    return 0;
+}

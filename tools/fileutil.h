@@ -1,0 +1,15 @@
+/* File helpers of the tools: whole-file reads, and writes that go to a
+ * temporary name first and are renamed into place, so a crash mid-write never
+ * leaves a half file under the final name. */
+#ifndef GF_TOOLS_FILEUTIL_H
+#define GF_TOOLS_FILEUTIL_H
+
+#include <stdio.h>
+#include <stddef.h>
+
+int file_slurp(const char *path, char **text, size_t max_bytes, char *err, size_t errlen);
+FILE *file_open_tmp(const char *path, char *tmp, size_t tmplen, char *err, size_t errlen);
+int file_commit(FILE *fp, const char *tmp, const char *path, char *err, size_t errlen);
+int file_mkdirs(const char *dir, char *err, size_t errlen);
+
+#endif

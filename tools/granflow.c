@@ -1,0 +1,31 @@
+/*
+ * granflow: the command-line front end. All file work, clocks and printing
+ * live here and in the other files of tools/; the library does none of it.
+ */
+#include <stdio.h>
+#include <string.h>
+#include "commands.h"
+
+static void usage(FILE *fp)
+{
+    fprintf(fp,
+            "usage: granflow COMMAND [ARGS]\n"
+            "  run SCENE.ini [--set section.key=value]... [--dump FILE] [--out DIR] [--quiet]\n"
+            "      particle run: settling, then run.cycles driven periods\n"
+            "  version        library version and SIMD level\n");
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) { usage(stderr); return 2; }
+    const char *cmd = argv[1];
+    if (!strcmp(cmd, "run")) return cmd_run(argc - 2, argv + 2);
+    if (!strcmp(cmd, "version")) {
+        printf("granflow %s simd=%s\n", gf_version(), gf_simd_level());
+        return 0;
+    }
+    if (!strcmp(cmd, "-h") || !strcmp(cmd, "--help") || !strcmp(cmd, "help")) { usage(stdout); return 0; }
+    fprintf(stderr, "granflow: unknown command '%s'\n", cmd);
+    usage(stderr);
+    return 2;
+}
