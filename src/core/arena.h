@@ -21,7 +21,7 @@ typedef struct gf_arena {
 
 static inline gf_arena gf_arena_plan(void)
 {
-    gf_arena a = { NULL, 0, GF_ALIGN - 1, 0 }; /* slack for aligning the base */
+    gf_arena a = { NULL, 0, 0, 0 };
     return a;
 }
 
@@ -45,6 +45,10 @@ static inline void *gf_arena_take(gf_arena *a, size_t n)
     if (end > a->size) { a->overflow = 1; return NULL; }
     return a->base + start;
 }
+
+/* Bytes a caller must provide for what was planned: the blocks plus the
+ * slack that aligning an arbitrary base may cost. */
+static inline size_t gf_arena_bytes(const gf_arena *a) { return a->used + GF_ALIGN - 1; }
 
 #define GF_TAKE(a, type, count) ((type *)gf_arena_take((a), sizeof(type) * (size_t)(count)))
 

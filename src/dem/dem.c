@@ -82,7 +82,7 @@ size_t gf_dem_bytes(const gf_scene *s)
     gf_dem tmp;
     (void)gf_arena_take(&a, sizeof(gf_dem));
     layout(&a, &tmp, &k);
-    return a.used;
+    return gf_arena_bytes(&a);
 }
 
 double gf_dem_dt_limit(const gf_scene *s)

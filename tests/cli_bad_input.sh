@@ -1,0 +1,179 @@
+#!/usr/bin/env bash
+# Bad input to `granflow run`: every case must exit nonzero and say on stderr
+# which file (and line) is wrong and what is accepted. Plus one positive
+# round trip: --dump from the smoke scene, then placement = file from the dump.
+#
+# usage: cli_bad_input.sh GRANFLOW_BINARY SCRATCH_DIR
+set -u
+
+GF=${1:?usage: cli_bad_input.sh GRANFLOW_BINARY SCRATCH_DIR}
+T=${2:?usage: cli_bad_input.sh GRANFLOW_BINARY SCRATCH_DIR}
+HERE=$(cd "$(dirname "$0")" && pwd)
+SMOKE=$HERE/../scenes/smoke-200.ini
+
+mkdir -p "$T" || exit 1
+T=$(cd "$T" && pwd)
+
+pass=0
+fail=0
+ok() { pass=$((pass + 1)); echo "ok   $1"; }
+bad() { fail=$((fail + 1)); echo "FAIL $1"; shift; for m in "$@"; do echo "     $m"; done; }
+
+# expect_fail NAME "SUBSTR"... -- ARGS...: runs $GF ARGS, wants exit != 0 and
+# every SUBSTR in stderr.
+expect_fail() {
+    local name=$1; shift
+    local want=()
+    while [ $# -gt 0 ] && [ "$1" != "--" ]; do want+=("$1"); shift; done
+    shift
+    local out=$T/stdout.txt errf=$T/stderr.txt rc
+    "$GF" "$@" >"$out" 2>"$errf"
+    rc=$?
+    local err
+    err=$(cat "$errf")
+    if [ $rc -eq 0 ]; then bad "$name" "exit 0, expected nonzero" "stderr: $err"; return; fi
+    if [ $rc -ge 128 ]; then bad "$name" "killed by signal (exit $rc)" "stderr: $err"; return; fi
+    for w in "${want[@]}"; do
+        if [[ "$err" != *"$w"* ]]; then bad "$name" "stderr lacks: $w" "stderr: $err"; return; fi
+    done
+    ok "$name (exit $rc): $err"
+}
+
+# A small scene with placement = file; $1 = scene path, $2 = CSV name, $3 = count.
+write_file_scene() {
+    cat >"$1" <<EOF
+; two disks read from a CSV
+[scene]
+name = cli-bad
+dimension = 2
+seed = 1
+
+[particles]
+count = $3
+diameter_min = 0.8
+diameter_max = 1.2
+areal_density = 1.2732395447351628
+placement = file
+file = $2
+
+[contact]
+model = hooke_history
+kn = 1.0e5
+gamma_n = 63.4
+kt = 28571.428571428572
+gamma_t = 31.7
+mu = 0.5
+
+[container]
+width = 10
+height = 0
+
+[drive]
+mode = vertical
+gamma = 2.0
+period = 7.0
+
+[gravity]
+g = 1.0
+
+[run]
+dt = 1.4e-4
+settle_time = 0.01
+cycles = 0
+frames_per_cycle = 10
+
+[grid]
+cell = 1.0
+EOF
+}
+
+# --- the scene file itself ---
+expect_fail "missing scene file" "$T/no-such-scene.ini" "cannot open" -- run "$T/no-such-scene.ini"
+# GAP: the message for a missing file names the file and the reason but not "accepted".
+if [[ "$(cat "$T/stderr.txt")" != *accepted* ]]; then
+    echo "     GAP: no \"accepted\" in: $(cat "$T/stderr.txt")"
+fi
+
+expect_fail "unknown option" "'--bogus'" "accepted: --set section.key=value" -- \
+    run "$SMOKE" --bogus
+expect_fail "option without its value" "'--dump'" "accepted" -- run "$SMOKE" --dump
+expect_fail "two scenes" "second scene" "accepted: one SCENE.ini" -- run "$SMOKE" "$SMOKE"
+
+write_file_scene "$T/typo.ini" typo.csv 2
+sed -i 's/^kn = 1.0e5$/kn = 1.0e5x/' "$T/typo.ini"
+expect_fail "scene value does not parse" "$T/typo.ini:17:" "contact.kn" "accepted" -- run "$T/typo.ini"
+
+# --- particle CSVs ---
+write_file_scene "$T/overlap.ini" overlap.csv 2
+printf 'x,y,vx,vy,w,d\n2,0.6,0,0,0,1\n2.5,0.6,0,0,0,1\n' >"$T/overlap.csv"
+expect_fail "overlapping particles" "$T/overlap.csv" "particles 0 and 1" "data lines 2 and 3" \
+    "overlap" "accepted" -- run "$T/overlap.ini"
+
+write_file_scene "$T/outside.ini" outside.csv 2
+printf 'x,y,vx,vy,w,d\n2,0.6,0,0,0,1\n50,0.6,0,0,0,1\n' >"$T/outside.csv"
+expect_fail "particle outside the container" "$T/outside.csv:3:" "particle 1" "outside the container" \
+    "accepted" -- run "$T/outside.ini"
+
+write_file_scene "$T/bigd.ini" bigd.csv 2
+printf 'x,y,vx,vy,w,d\n2,0.6,0,0,0,1\n5,1.5,0,0,0,3\n' >"$T/bigd.csv"
+expect_fail "particle diameter above diameter_max" "$T/bigd.csv:3:" "particle 1" "accepted" -- run "$T/bigd.ini"
+
+write_file_scene "$T/count.ini" count.csv 2
+printf 'x,y,vx,vy,w,d\n2,0.6,0,0,0,1\n4,0.6,0,0,0,1\n6,0.6,0,0,0,1\n' >"$T/count.csv"
+expect_fail "particle count mismatch" "$T/count.ini:13:" "$T/count.csv" "holds 3 particles" \
+    "particles.count = 2" "accepted" -- run "$T/count.ini"
+
+write_file_scene "$T/csvbad.ini" csvbad.csv 2
+printf 'x,y,vx,vy,w,d\n2,0.6,0,0,0,1\n4,0.6,0,0,0\n' >"$T/csvbad.csv"
+expect_fail "particle CSV with too few columns" "$T/csvbad.csv:3:" "too few columns" "accepted" -- \
+    run "$T/csvbad.ini"
+
+write_file_scene "$T/nocsv.ini" nocsv.csv 2
+expect_fail "particle CSV missing" "$T/nocsv.csv" "cannot open" -- run "$T/nocsv.ini"
+
+# --- time step above the stability limit ---
+write_file_scene "$T/dt.ini" dt.csv 2
+printf 'x,y,vx,vy,w,d\n2,0.6,0,0,0,1\n4,0.6,0,0,0,1\n' >"$T/dt.csv"
+expect_fail "dt above the stability limit (--set)" "--set run.dt" "run.dt = 0.5" "stability limit" \
+    "accepted: dt <=" -- run "$T/dt.ini" --set run.dt=0.5
+sed -i 's/^dt = 1.4e-4$/dt = 0.5/' "$T/dt.ini"
+expect_fail "dt above the stability limit (file)" "$T/dt.ini:36:" "stability limit" "accepted: dt <=" -- \
+    run "$T/dt.ini"
+expect_fail "--set out of range" "--set run.cycles" "accepted" -- run "$SMOKE" --set run.cycles=-1
+expect_fail "--set malformed" "--set" "run.cycles" -- run "$SMOKE" --set run.cycles
+
+# --- positive round trip: lattice -> --dump -> placement = file ---
+roundtrip() {
+    local name=$1; shift
+    local rc last
+    "$GF" "$@" >"$T/stdout.txt" 2>"$T/stderr.txt"
+    rc=$?
+    last=$(tail -n 1 "$T/stdout.txt")
+    if [ $rc -ne 0 ]; then bad "$name" "exit $rc" "stderr: $(cat "$T/stderr.txt")"; return 1; fi
+    if [[ "$last" != "{"*'"status":"ok"'*"}" ]]; then bad "$name" "last stdout line: $last"; return 1; fi
+    ok "$name: $last"
+}
+if [ ! -r "$SMOKE" ]; then
+    bad "smoke scene readable" "$SMOKE"
+else
+    rm -f "$T/dump.csv"
+    if roundtrip "smoke-200 shortened with --dump" run "$SMOKE" --quiet --set run.settle_time=0.05 \
+        --set run.cycles=0 --dump "$T/dump.csv"; then
+        n=$(($(grep -c . "$T/dump.csv") - 1))
+        if [ "$(head -n 1 "$T/dump.csv")" = "x,y,vx,vy,w,d" ] && [ "$n" -eq 200 ]; then
+            ok "dump holds a header and 200 particles"
+        else
+            bad "dump holds a header and 200 particles" "header: $(head -n 1 "$T/dump.csv"), lines: $n"
+        fi
+        sed 's/^placement = lattice$/placement = file\nfile = dump.csv/' "$SMOKE" >"$T/from-dump.ini"
+        if grep -q '^file = dump.csv$' "$T/from-dump.ini"; then
+            roundtrip "smoke-200 from its dump (placement = file)" run "$T/from-dump.ini" --quiet \
+                --set run.settle_time=0.05 --set run.cycles=0
+        else
+            bad "rewrite smoke-200 to placement = file" "no 'placement = lattice' line in $SMOKE"
+        fi
+    fi
+fi
+
+echo "$pass passed, $fail failed"
+[ $fail -eq 0 ]

@@ -1,0 +1,391 @@
+/*
+ * DEM solver against analytic and independent results.
+ */
+#include <check.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "granflow/granflow.h"
+#include "dem/dem_internal.h"
+
+static const double PI = 3.14159265358979323846;
+
+typedef struct solver { gf_dem *d; void *buf; } solver;
+
+static solver make(const gf_scene *s)
+{
+    solver v;
+    size_t n = gf_dem_bytes(s);
+    ck_assert_uint_gt(n, 0);
+    v.buf = malloc(n);
+    ck_assert_ptr_nonnull(v.buf);
+    ck_assert_int_eq(gf_dem_init(&v.d, s, v.buf, n), GF_OK);
+    return v;
+}
+
+/* An empty frictionless box without gravity or drive, for collisions. */
+static gf_scene free_scene(int count, double kn, double gn, double dt)
+{
+    gf_scene s = gf_scene_default();
+    s.count = count;
+    s.diameter_min = 0.5;
+    s.diameter_max = 2.0;
+    s.placement = GF_PLACE_FILE;
+    s.kn = kn; s.gamma_n = gn; s.kt = 0.0; s.gamma_t = 0.0; s.mu = 0.0;
+    s.width = 40.0; s.height = 40.0;
+    s.drive = GF_DRIVE_NONE;
+    s.g = 0.0;
+    s.dt = dt;
+    s.settle_time = 0.0;
+    return s;
+}
+
+static double mass_of(const gf_scene *s, double d) { return s->areal_density * PI * 0.25 * d * d; }
+
+/* Overlap crossings by linear interpolation between steps: with delta_k the
+ * overlap after step k, the contact starts and ends where delta crosses 0. */
+typedef struct crossing { double t_in, t_out; int have_in, have_out; double prev; long k; } crossing;
+
+static void crossing_feed(crossing *c, double delta, double dt)
+{
+    if (c->k > 0) {
+        if (!c->have_in && c->prev <= 0.0 && delta > 0.0) {
+            c->t_in = dt * ((double)c->k - 1.0 + c->prev / (c->prev - delta));
+            c->have_in = 1;
+        } else if (c->have_in && !c->have_out && c->prev > 0.0 && delta <= 0.0) {
+            c->t_out = dt * ((double)c->k - 1.0 + c->prev / (c->prev - delta));
+            c->have_out = 1;
+        }
+    }
+    c->prev = delta;
+    c->k++;
+}
+
+/* Head-on: restitution and contact time of two disks and of a disk on a wall.
+ * Collisions sit near the origin, where single-precision positions resolve the
+ * overlap (1e-3 of a diameter) to 1e-4 of itself. dt = t_c / 500. */
+START_TEST(test_head_on)
+{
+    const double params[2][2] = { { 1.0e5, 63.4 }, { 4.0e4, 20.0 } };
+    const double diam[][2] = { { 1.0, 1.0 }, { 1.0, 2.0 }, { 0.5, 2.0 }, { 0.8, 1.2 } };
+    for (int p = 0; p < 2; ++p) {
+        for (size_t q = 0; q < sizeof diam / sizeof diam[0]; ++q) {
+            double kn = params[p][0], gn = params[p][1];
+            gf_scene s0 = free_scene(2, kn, gn, 1.0);
+            double m1 = mass_of(&s0, diam[q][0]), m2 = mass_of(&s0, diam[q][1]);
+            double tc = gf_contact_time(kn, gn, m1, m2);
+            gf_scene s = free_scene(2, kn, gn, tc / 500.0);
+            solver v = make(&s);
+            float x[2] = { 1.2f, 1.2f + 0.5f * (float)(diam[q][0] + diam[q][1]) + 0.002f };
+            float y[2] = { 20.0f, 20.0f }, vx[2] = { 1.0f, -1.0f }, vy[2] = { 0, 0 };
+            float d[2] = { (float)diam[q][0], (float)diam[q][1] };
+            ck_assert_int_eq(gf_dem_set_particles(v.d, 2, x, y, vx, vy, NULL, d, 0.0f, NULL), GF_OK);
+            crossing c = { 0, 0, 0, 0, 0, 0 };
+            for (int k = 0; k < 20000 && !c.have_out; ++k) {
+                gf_dem_view w = gf_dem_get_view(v.d);
+                crossing_feed(&c, (double)w.r[0] + w.r[1] - ((double)w.x[1] - w.x[0]), s.dt);
+                ck_assert_int_eq(gf_dem_step(v.d, 1), GF_OK);
+            }
+            ck_assert(c.have_out);
+            gf_dem_view w = gf_dem_get_view(v.d);
+            double e = (w.vx[1] - w.vx[0]) / 2.0;
+            double e_th = gf_contact_restitution(kn, gn, m1, m2);
+            ck_assert_msg(fabs(e / e_th - 1.0) < 0.005, "restitution %g vs %g (kn %g, d %g/%g)", e, e_th, kn,
+                          diam[q][0], diam[q][1]);
+            ck_assert_msg(fabs((c.t_out - c.t_in) / tc - 1.0) < 0.005, "contact time %g vs %g",
+                          c.t_out - c.t_in, tc);
+            double p0 = m1 - m2, p1 = m1 * w.vx[0] + m2 * w.vx[1];
+            ck_assert_msg(fabs(p1 - p0) < 1e-5 * (m1 + m2), "momentum %g vs %g", p1, p0);
+            free(v.buf);
+        }
+        /* a disk on the floor: m_eff = m */
+        for (size_t q = 0; q < 3; ++q) {
+            double kn = params[p][0], gn = params[p][1];
+            double dia = diam[q][1];
+            gf_scene s0 = free_scene(1, kn, gn, 1.0);
+            double m = mass_of(&s0, dia);
+            double tc = gf_contact_time(kn, gn, m, 0.0);
+            gf_scene s = free_scene(1, kn, gn, tc / 500.0);
+            solver v = make(&s);
+            float x = 20.0f, y = 0.5f * (float)dia + 0.002f, vx = 0.0f, vy = -1.0f, d = (float)dia;
+            ck_assert_int_eq(gf_dem_set_particles(v.d, 1, &x, &y, &vx, &vy, NULL, &d, 0.0f, NULL), GF_OK);
+            crossing c = { 0, 0, 0, 0, 0, 0 };
+            for (int k = 0; k < 20000 && !c.have_out; ++k) {
+                gf_dem_view w = gf_dem_get_view(v.d);
+                crossing_feed(&c, (double)w.r[0] - w.y[0], s.dt);
+                ck_assert_int_eq(gf_dem_step(v.d, 1), GF_OK);
+            }
+            ck_assert(c.have_out);
+            gf_dem_view w = gf_dem_get_view(v.d);
+            double e = w.vy[0] / 1.0, e_th = gf_contact_restitution(kn, gn, m, 0.0);
+            ck_assert_msg(fabs(e / e_th - 1.0) < 0.005, "wall restitution %g vs %g", e, e_th);
+            ck_assert_msg(fabs((c.t_out - c.t_in) / tc - 1.0) < 0.005, "wall contact time %g vs %g",
+                          c.t_out - c.t_in, tc);
+            free(v.buf);
+        }
+    }
+}
+END_TEST
+
+/* Total energy of a conservative system: kinetic + elastic (pairs and walls). */
+static double total_energy(const gf_dem *dm, const gf_scene *s)
+{
+    gf_dem_view v = gf_dem_get_view(dm);
+    double e = 0.0;
+    for (int i = 0; i < v.n; ++i) {
+        e += 0.5 * v.m[i] * ((double)v.vx[i] * v.vx[i] + (double)v.vy[i] * v.vy[i]);
+        e += 0.25 * v.m[i] * v.r[i] * v.r[i] * (double)v.w[i] * v.w[i];
+        e += v.m[i] * s->g * v.y[i];
+        double gaps[4] = { v.y[i], v.x[i], s->width - v.x[i], s->height > 0 ? s->height - v.y[i] : 1e9 };
+        for (int k = 0; k < 4; ++k)
+            if (gaps[k] < v.r[i]) e += 0.5 * s->kn * (v.r[i] - gaps[k]) * (v.r[i] - gaps[k]);
+        for (int j = i + 1; j < v.n; ++j) {
+            double dx = v.x[i] - v.x[j], dy = v.y[i] - v.y[j];
+            double ov = v.r[i] + v.r[j] - sqrt(dx * dx + dy * dy);
+            if (ov > 0) e += 0.5 * s->kn * ov * ov;
+        }
+    }
+    return e;
+}
+
+START_TEST(test_energy_conservation)
+{
+    /* a dense closed box: 300 disks at solid fraction ~0.5, random velocities */
+    gf_scene s = gf_scene_default();
+    s.count = 300;
+    s.kn = 1e5; s.gamma_n = 0.0; s.kt = 0.0; s.gamma_t = 0.0; s.mu = 0.0;
+    s.width = 20.0; s.height = 25.0;
+    s.drive = GF_DRIVE_NONE;
+    s.g = 0.0;
+    s.settle_time = 0.0;
+    solver v = make(&s);
+    ck_assert_int_eq(gf_dem_place_lattice(v.d), GF_OK);
+    gf_dem_view w = gf_dem_get_view(v.d);
+    float *vx = malloc(sizeof(float) * 300), *vy = malloc(sizeof(float) * 300), *d = malloc(sizeof(float) * 300);
+    float *x = malloc(sizeof(float) * 300), *y = malloc(sizeof(float) * 300);
+    unsigned seed = 12345;
+    for (int i = 0; i < 300; ++i) {
+        seed = seed * 1103515245u + 12345u; vx[i] = (float)((seed >> 8) % 2001) / 1000.0f - 1.0f;
+        seed = seed * 1103515245u + 12345u; vy[i] = (float)((seed >> 8) % 2001) / 1000.0f - 1.0f;
+        x[i] = w.x[i]; y[i] = w.y[i]; d[i] = 2.0f * w.r[i];
+    }
+    ck_assert_int_eq(gf_dem_set_particles(v.d, 300, x, y, vx, vy, NULL, d, 0.0f, NULL), GF_OK);
+    ck_assert_int_eq(gf_dem_step(v.d, 0), GF_OK);
+    double e0 = total_energy(v.d, &s), worst = 0.0;
+    for (int k = 0; k < 100; ++k) {
+        ck_assert_int_eq(gf_dem_step(v.d, 1000), GF_OK);
+        double e = total_energy(v.d, &s);
+        if (fabs(e / e0 - 1.0) > worst) worst = fabs(e / e0 - 1.0);
+    }
+    ck_assert_msg(worst < 1e-3, "energy drift %g over 1e5 steps", worst);
+    ck_assert_int_gt(gf_dem_get_stats(v.d).rebuilds, 10); /* the list was rebuilt along the way */
+    free(vx); free(vy); free(d); free(x); free(y); free(v.buf);
+}
+END_TEST
+
+/* A disk sliding without spin ends rolling at 2/3 of its speed (I = m r^2 / 2). */
+START_TEST(test_slide_to_roll)
+{
+    const double mus[2] = { 0.5, 0.2 };
+    for (int q = 0; q < 2; ++q) {
+        gf_scene s = gf_scene_default();
+        s.count = 1;
+        s.placement = GF_PLACE_FILE;
+        s.mu = mus[q];
+        s.width = 60.0;
+        s.drive = GF_DRIVE_NONE;
+        s.settle_time = 0.0;
+        solver v = make(&s);
+        float x = 5.0f, d = 1.0f, vx = 2.0f, vy = 0.0f;
+        float y = (float)(0.5 - 1.0 / s.kn); /* resting overlap m g / kn */
+        ck_assert_int_eq(gf_dem_set_particles(v.d, 1, &x, &y, &vx, &vy, NULL, &d, 0.01f, NULL), GF_OK);
+        /* sliding lasts v0 / (3 mu g); run five times that */
+        long steps = (long)(5.0 * 2.0 / (3.0 * mus[q]) / s.dt);
+        ck_assert_int_eq(gf_dem_step(v.d, steps), GF_OK);
+        gf_dem_view w = gf_dem_get_view(v.d);
+        ck_assert_msg(fabs(w.vx[0] / 2.0 - 2.0 / 3.0) < 0.005, "mu %g: rolling speed %g, expected %g", mus[q],
+                      w.vx[0], 4.0 / 3.0);
+        /* rolling: contact point at rest, w r = -v for rolling to +x */
+        ck_assert_msg(fabs(w.w[0] * w.r[0] + w.vx[0]) < 0.005 * w.vx[0], "not rolling: w r = %g, v = %g",
+                      w.w[0] * w.r[0], w.vx[0]);
+        free(v.buf);
+    }
+}
+END_TEST
+
+/* The neighbour list built through the cell list equals an O(N^2) search. */
+START_TEST(test_cells_vs_brute_force)
+{
+    for (int trial = 0; trial < 6; ++trial) {
+        gf_scene s = gf_scene_default();
+        s.count = 400;
+        s.diameter_min = 0.5; s.diameter_max = 1.5;
+        s.placement = GF_PLACE_FILE;
+        s.width = 20.0; s.height = trial % 2 ? 0.0 : 30.0;
+        s.skin = trial < 3 ? 0.2 : 0.5;
+        solver v = make(&s);
+        float x[400], y[400], z[400], d[400];
+        unsigned seed = 99u + (unsigned)trial;
+        for (int i = 0; i < 400; ++i) {
+            seed = seed * 1664525u + 1013904223u; d[i] = 0.5f + (float)(seed >> 8) / 16777216.0f;
+            seed = seed * 1664525u + 1013904223u; x[i] = 0.75f + 18.5f * (float)(seed >> 8) / 16777216.0f;
+            seed = seed * 1664525u + 1013904223u;
+            /* open-top trials put particles far above the planned grid too */
+            y[i] = 0.75f + (trial % 2 ? 200.0f : 28.5f) * (float)(seed >> 8) / 16777216.0f;
+            z[i] = 0.0f;
+        }
+        ck_assert_int_eq(gf_dem_set_particles(v.d, 400, x, y, z, z, NULL, d, 10.0f, NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_step(v.d, 0), GF_OK); /* builds the list for the first forces */
+        const gf_dem *dm = v.d;
+        const gf_pairs *P = &dm->pairs[dm->cur];
+        int listed = 0, expected = 0;
+        static unsigned char in_list[400][400];
+        memset(in_list, 0, sizeof in_list);
+        for (int p = 0; p < dm->npairs; ++p) {
+            ck_assert_int_lt(P->i[p], P->j[p]);
+            ck_assert_int_eq(in_list[P->i[p]][P->j[p]], 0); /* no duplicates */
+            in_list[P->i[p]][P->j[p]] = 1;
+            listed++;
+        }
+        for (int i = 0; i < 400; ++i)
+            for (int j = i + 1; j < 400; ++j) {
+                float dx = x[i] - x[j], dy = y[i] - y[j], cut = 0.5f * (d[i] + d[j]) + (float)s.skin;
+                int near = dx * dx + dy * dy < cut * cut;
+                expected += near;
+                ck_assert_msg(near == in_list[i][j], "pair %d %d: brute force %d, cell list %d", i, j, near,
+                              in_list[i][j]);
+            }
+        ck_assert_int_eq(listed, expected);
+        ck_assert_int_gt(expected, 100);
+        free(v.buf);
+    }
+}
+END_TEST
+
+/* The settled reference bed, undriven, comes to rest with small overlaps:
+ * kinetic energy falls by four orders of magnitude from the fall, stays below
+ * 1e-4 m g d per particle, and the centre of mass stops sinking. */
+START_TEST(test_settled_bed_rests)
+{
+    gf_scene s = gf_scene_default();
+    s.count = 2000; s.width = 50.0;
+    s.drive = GF_DRIVE_NONE;
+    s.seed = 12345;
+    solver v = make(&s);
+    ck_assert_int_eq(gf_dem_place_lattice(v.d), GF_OK);
+    double peak = 0.0;
+    for (int k = 0; k < 20; ++k) {             /* 14 time units: the bed falls and settles */
+        ck_assert_int_eq(gf_dem_step(v.d, 5000), GF_OK);
+        double ke = gf_dem_get_stats(v.d).ke / s.count;
+        if (ke > peak) peak = ke;
+    }
+    double y1 = gf_dem_get_stats(v.d).com_y;
+    gf_dem_reset_max_overlap(v.d);
+    ck_assert_int_eq(gf_dem_step(v.d, 50000), GF_OK);
+    gf_dem_stats st = gf_dem_get_stats(v.d);
+    double ke = st.ke / s.count;
+    ck_assert_msg(ke < 1e-4 * peak && ke < 1e-4, "bed not at rest: KE per particle %g (peak %g)", ke, peak);
+    ck_assert_msg(fabs(st.com_y - y1) < 0.005, "centre of mass still moving: %g -> %g", y1, st.com_y);
+    ck_assert_msg(st.max_overlap < 0.01, "max overlap %g of d", st.max_overlap);
+    free(v.buf);
+}
+END_TEST
+
+static uint64_t state_hash(const gf_dem *d)
+{
+    gf_dem_view v = gf_dem_get_view(d);
+    uint64_t h = 1469598103934665603ull;
+    const float *arr[] = { v.x, v.y, v.vx, v.vy, v.w };
+    for (int a = 0; a < 5; ++a)
+        for (int i = 0; i < v.n; ++i) {
+            uint32_t b;
+            memcpy(&b, &arr[a][i], 4);
+            h = (h ^ b) * 1099511628211ull;
+        }
+    return h;
+}
+
+/* Same scene, same seed, same build: same bits; two instances do not interfere. */
+START_TEST(test_determinism)
+{
+    gf_scene s = gf_scene_default();
+    s.settle_time = 0.7; /* 5000 steps settling, then driven */
+    gf_scene s2 = s;
+    s2.seed = 8;
+    solver a = make(&s), b = make(&s), c = make(&s2);
+    ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
+    ck_assert_int_eq(gf_dem_place_lattice(b.d), GF_OK);
+    ck_assert_int_eq(gf_dem_place_lattice(c.d), GF_OK);
+    for (int k = 0; k < 10; ++k) {  /* interleaved, in different chunkings */
+        ck_assert_int_eq(gf_dem_step(a.d, 1000), GF_OK);
+        ck_assert_int_eq(gf_dem_step(c.d, 700), GF_OK);
+        for (int q = 0; q < 4; ++q) ck_assert_int_eq(gf_dem_step(b.d, 250), GF_OK);
+    }
+    ck_assert_uint_eq(state_hash(a.d), state_hash(b.d));
+    ck_assert_uint_ne(state_hash(a.d), state_hash(c.d));
+    /* Golden hash of this short run (smoke scene defaults, 10000 steps). The
+     * wide-float layer gives the same bits for every SIMD level; a deliberate
+     * change of the physics or of the operation order updates this value. */
+    uint64_t h = state_hash(a.d);
+    ck_assert_msg(h == GF_TEST_GOLDEN_HASH, "state hash %016llx differs from the golden %016llx",
+                  (unsigned long long)h, (unsigned long long)GF_TEST_GOLDEN_HASH);
+    free(a.buf); free(b.buf); free(c.buf);
+}
+END_TEST
+
+/* Too little memory is a status; the lattice fills rows from the floor. */
+START_TEST(test_memory_and_lattice)
+{
+    gf_scene s = gf_scene_default();
+    size_t n = gf_dem_bytes(&s);
+    char *raw = malloc(n + 2 * GF_ALIGN);
+    /* the worst alignment: one byte past a 64-byte boundary */
+    char *odd = raw + (GF_ALIGN - (uintptr_t)raw % GF_ALIGN) % GF_ALIGN + 1;
+    void *buf = odd;
+    gf_dem *d = NULL;
+    ck_assert_int_eq(gf_dem_init(&d, &s, buf, n / 2), GF_ERR_CAPACITY);
+    ck_assert_ptr_null(d);
+    ck_assert_int_eq(gf_dem_init(&d, &s, odd, n - 1), GF_ERR_CAPACITY);
+    ck_assert_int_eq(gf_dem_init(&d, &s, odd, n), GF_OK); /* the plan holds the alignment slack */
+    ck_assert_uint_eq((uintptr_t)d % GF_ALIGN, 0);
+    ck_assert_int_eq(gf_dem_init(&d, &s, buf, n), GF_OK);
+    ck_assert_int_eq(gf_dem_place_lattice(d), GF_OK);
+    gf_dem_view v = gf_dem_get_view(d);
+    int cols = (int)floor(s.width / s.lattice_spacing);
+    for (int i = 0; i < v.n; ++i) {
+        double sx = (i % cols + 0.5) * s.lattice_spacing, sy = (i / cols + 0.5) * s.lattice_spacing;
+        ck_assert(fabs(v.x[i] - sx) <= s.lattice_jitter + 1e-5);
+        ck_assert(fabs(v.y[i] - sy) <= s.lattice_jitter + 1e-5);
+        ck_assert(2.0 * v.r[i] >= s.diameter_min - 1e-6 && 2.0 * v.r[i] <= s.diameter_max + 1e-6);
+        ck_assert(fabs(v.m[i] - s.areal_density * PI * v.r[i] * v.r[i]) < 1e-5);
+    }
+    gf_scene bad = s;
+    bad.dt = 0.5; /* passes the scene check (14 steps a cycle), fails the stability limit */
+    ck_assert_int_eq(gf_dem_init(&d, &bad, buf, n), GF_ERR_UNSTABLE);
+    bad = s;
+    bad.count = 0;
+    ck_assert_uint_eq(gf_dem_bytes(&bad), 0);
+    ck_assert_int_eq(gf_dem_init(&d, &bad, buf, n), GF_ERR_ARG);
+    free(raw);
+}
+END_TEST
+
+int main(void)
+{
+    Suite *su = suite_create("dem");
+    TCase *tc = tcase_create("physics");
+    tcase_set_timeout(tc, 300);
+    tcase_add_test(tc, test_head_on);
+    tcase_add_test(tc, test_energy_conservation);
+    tcase_add_test(tc, test_slide_to_roll);
+    tcase_add_test(tc, test_cells_vs_brute_force);
+    tcase_add_test(tc, test_settled_bed_rests);
+    tcase_add_test(tc, test_determinism);
+    tcase_add_test(tc, test_memory_and_lattice);
+    suite_add_tcase(su, tc);
+    SRunner *sr = srunner_create(su);
+    srunner_run_all(sr, CK_NORMAL);
+    int failed = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    return failed ? 1 : 0;
+}

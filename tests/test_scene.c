@@ -1,0 +1,439 @@
+/*
+ * Bad-input tests for the scene reader (scene_parse) and the particle CSV
+ * reader (particles_parse): every bad input must be rejected (-1) with a
+ * message that names the file, the line ("path:LINE:") where there is one,
+ * the key, and the accepted values ("accepted").
+ *
+ * Each case is one table entry: a few edits of the verbatim text of
+ * scenes/smoke-200.ini (or a whole CSV text) and the substrings the message
+ * must hold. In expected substrings, "{PREFIX}" stands for "PATH:N:" where N
+ * is the line of the edited text that starts with PREFIX, so the tables do
+ * not hard-code line numbers.
+ *
+ * Cases marked GAP are messages that today lack the word "accepted"; they
+ * still must fail and name file, line and key, and the test prints a note.
+ */
+#include <check.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "particles_io.h"
+#include "scene_io.h"
+
+#define SCENE_PATH "scenes/t.ini"
+#define CSV_PATH "data/p.csv"
+
+/* Verbatim copy of scenes/smoke-200.ini. */
+static const char SMOKE[] =
+    "; smoke-200: a small, fast scene for tests and CI (seconds, not minutes).\n"
+    "[scene]\n"
+    "name = smoke-200\n"
+    "dimension = 2\n"
+    "seed = 7\n"
+    "\n"
+    "[particles]\n"
+    "count = 200\n"
+    "diameter_min = 0.8\n"
+    "diameter_max = 1.2\n"
+    "areal_density = 1.2732395447351628\n"
+    "placement = lattice\n"
+    "lattice_spacing = 1.25\n"
+    "lattice_jitter = 0.02     ; each site moved uniformly in [-0.02, 0.02] in x and y\n"
+    "\n"
+    "[contact]\n"
+    "model = hooke_history\n"
+    "kn = 1.0e5\n"
+    "gamma_n = 63.4\n"
+    "kt = 28571.428571428572\n"
+    "gamma_t = 31.7\n"
+    "mu = 0.5\n"
+    "\n"
+    "[container]\n"
+    "width = 20\n"
+    "height = 0\n"
+    "\n"
+    "[drive]\n"
+    "mode = vertical\n"
+    "gamma = 2.0\n"
+    "period = 7.0\n"
+    "\n"
+    "[gravity]\n"
+    "g = 1.0\n"
+    "\n"
+    "[run]\n"
+    "dt = 1.4e-4\n"
+    "settle_time = 5.0\n"
+    "cycles = 2\n"
+    "frames_per_cycle = 10\n"
+    "\n"
+    "[grid]\n"
+    "cell = 1.0\n";
+
+#define DEL NULL /* as a replacement: delete the line */
+
+typedef struct edit {
+    const char *match; /* the first line starting with this ... */
+    const char *repl;  /* ... becomes this (may hold '\n'); DEL deletes it */
+} edit;
+
+typedef struct scene_case {
+    const char *name;
+    edit ed[2];
+    const char *sets[3];
+    const char *expect[6];
+    int gap; /* 1: message lacks "accepted" today (reported, not failed) */
+} scene_case;
+
+static const scene_case SCENE_CASES[] = {
+    /* --- lines the INI reader cannot read --- */
+    { "line without '='", { { "count = 200", "count 200" } }, { 0 },
+      { "{count 200}", "count", "expected 'key = value'" }, 1 },
+    { "malformed section header", { { "[contact]", "[contact" } }, { 0 },
+      { "{[contact}", "malformed section header", "[contact" }, 1 },
+    { "key before any section", { { "; smoke-200", "name = early" } }, { 0 },
+      { "{name = early}", "'name'", "before any [section]" }, 1 },
+    { "key without a value", { { "kn =", "kn =" } }, { 0 },
+      { "{kn =}", "contact.kn", "no value" }, 1 },
+    { "bad key name", { { "kn =", "k-n = 1e5" } }, { 0 },
+      { "{k-n}", "k-n", "bad key name" }, 1 },
+    { "repeated key", { { "count = 200", "count = 200\ncount = 300" } }, { 0 },
+      { "{count = 300}", "particles.count", "repeated", "first at line 8" }, 1 },
+    /* --- unknown names --- */
+    { "unknown section", { { "[grid]", "[grids]" } }, { 0 },
+      { "{cell =}", "[grids]", "unknown section", "accepted: scene, particles, contact" }, 0 },
+    { "unknown key lists accepted keys", { { "count = 200", "count = 200\ncolour = red" } }, { 0 },
+      { "{colour =}", "colour", "[particles]", "accepted: count, diameter_min, diameter_max" }, 0 },
+    { "unknown key in [run]", { { "dt =", "timestep = 1e-4" } }, { 0 },
+      { "{timestep =}", "timestep", "accepted: dt, settle_time, cycles, frames_per_cycle" }, 0 },
+    /* --- missing keys --- */
+    { "missing kn", { { "kn =", DEL } }, { 0 },
+      { SCENE_PATH ": missing key 'kn' in [contact]", "accepted: a number in (0, 1e12]" }, 0 },
+    { "missing drive.mode", { { "mode =", DEL } }, { 0 },
+      { SCENE_PATH ": missing key 'mode' in [drive]", "accepted: vertical, horizontal or none" }, 0 },
+    { "placement = file without file", { { "placement =", "placement = file" } }, { 0 },
+      { SCENE_PATH ": missing key 'file' in [particles]", "accepted: a path to a CSV" }, 0 },
+    /* --- values that do not parse --- */
+    { "count = abc", { { "count =", "count = abc" } }, { 0 },
+      { "{count =}", "particles.count", "'abc'", "accepted: an integer in 1 .. 10000000" }, 0 },
+    { "count = 1.5", { { "count =", "count = 1.5" } }, { 0 },
+      { "{count =}", "particles.count", "'1.5'", "accepted: an integer" }, 0 },
+    { "kn = 1e5x", { { "kn =", "kn = 1e5x" } }, { 0 },
+      { "{kn =}", "contact.kn", "'1e5x'", "accepted: a number in (0, 1e12]" }, 0 },
+    { "seed = -3", { { "seed =", "seed = -3" } }, { 0 },
+      { "{seed =}", "scene.seed", "'-3'", "accepted: an unsigned 64-bit integer" }, 0 },
+    { "seed overflows 64 bits", { { "seed =", "seed = 18446744073709551616" } }, { 0 },
+      { "{seed =}", "scene.seed", "accepted: an unsigned 64-bit integer" }, 0 },
+    { "name with a space", { { "name =", "name = smoke 200" } }, { 0 },
+      { "{name =}", "scene.name", "accepted: an identifier" }, 0 },
+    { "cycles = 2x", { { "cycles =", "cycles = 2x" } }, { 0 },
+      { "{cycles =}", "run.cycles", "accepted: an integer in 0 .. 100000000" }, 0 },
+    /* --- NaN and infinities --- */
+    { "kn = nan", { { "kn =", "kn = nan" } }, { 0 },
+      { "{kn =}", "contact.kn", "'nan'", "accepted" }, 0 },
+    { "mu = inf", { { "mu =", "mu = inf" } }, { 0 },
+      { "{mu =}", "contact.mu", "'inf'", "accepted: a number in [0, 100]" }, 0 },
+    { "dt = -infinity", { { "dt =", "dt = -infinity" } }, { 0 },
+      { "{dt =}", "run.dt", "accepted: a number in (0, 1]" }, 0 },
+    { "width = 1e999 (overflow)", { { "width =", "width = 1e999" } }, { 0 },
+      { "{width =}", "container.width", "accepted" }, 0 },
+    /* --- values out of range (gf_scene_check) --- */
+    { "count = 0", { { "count =", "count = 0" } }, { 0 },
+      { "{count =}", "particles.count = 0", "out of range", "accepted: an integer in 1 .. 10000000" }, 0 },
+    { "count = 20000000", { { "count =", "count = 20000000" } }, { 0 },
+      { "{count =}", "particles.count", "out of range", "accepted" }, 0 },
+    { "dt = 0", { { "dt =", "dt = 0" } }, { 0 },
+      { "{dt =}", "run.dt = 0", "out of range", "accepted: a number in (0, 1]" }, 0 },
+    { "mu = -1", { { "mu =", "mu = -1" } }, { 0 },
+      { "{mu =}", "contact.mu = -1", "accepted: a number in [0, 100]" }, 0 },
+    { "kn = 0", { { "kn =", "kn = 0" } }, { 0 },
+      { "{kn =}", "contact.kn = 0", "accepted: a number in (0, 1e12]" }, 0 },
+    { "diameter_max < diameter_min", { { "diameter_max =", "diameter_max = 0.5" } }, { 0 },
+      { "{diameter_max =}", "particles.diameter_max", "accepted: a number in [diameter_min, 100]" }, 0 },
+    { "lattice_spacing = diameter_max", { { "lattice_spacing =", "lattice_spacing = 1.2" } }, { 0 },
+      { "{lattice_spacing =}", "particles.lattice_spacing", "accepted: a number > diameter_max" }, 0 },
+    { "lattice_spacing < diameter_max", { { "lattice_spacing =", "lattice_spacing = 1.0" } }, { 0 },
+      { "{lattice_spacing =}", "particles.lattice_spacing", "accepted: a number > diameter_max" }, 0 },
+    { "lattice_jitter too large", { { "lattice_jitter =", "lattice_jitter = 0.1" } }, { 0 },
+      { "{lattice_jitter =}", "particles.lattice_jitter", "accepted: a number >= 0 with 2 jitter" }, 0 },
+    { "lattice_jitter < 0", { { "lattice_jitter =", "lattice_jitter = -0.01" } }, { 0 },
+      { "{lattice_jitter =}", "particles.lattice_jitter", "accepted" }, 0 },
+    { "frames_per_cycle = 0", { { "frames_per_cycle =", "frames_per_cycle = 0" } }, { 0 },
+      { "{frames_per_cycle =}", "run.frames_per_cycle = 0", "accepted: an integer in 1 .. min(100000, period / dt)" }, 0 },
+    { "frames_per_cycle > period / dt", { { "frames_per_cycle =", "frames_per_cycle = 60000" } }, { 0 },
+      { "{frames_per_cycle =}", "run.frames_per_cycle", "accepted" }, 0 },
+    { "grid.cell = 0.01 (too fine)", { { "cell =", "cell = 0.01" } }, { 0 },
+      { "{cell =}", "grid.cell = 0.01", "accepted: a number in [diameter_min / 4, width]" }, 0 },
+    { "grid.cell > width", { { "cell =", "cell = 25" } }, { 0 },
+      { "{cell =}", "grid.cell", "accepted: a number in [diameter_min / 4, width]" }, 0 },
+    { "height below 2 diameter_max", { { "height =", "height = 1" } }, { 0 },
+      { "{height =}", "container.height", "accepted: 0 (open top) or a number" }, 0 },
+    { "cycles = -1", { { "cycles =", "cycles = -1" } }, { 0 },
+      { "{cycles =}", "run.cycles", "accepted: an integer in 0 .. 100000000" }, 0 },
+    { "settle_time < 0", { { "settle_time =", "settle_time = -1" } }, { 0 },
+      { "{settle_time =}", "run.settle_time", "accepted" }, 0 },
+    { "dimension = 3", { { "dimension =", "dimension = 3" } }, { 0 },
+      { "{dimension =}", "scene.dimension = 3", "accepted: 2" }, 0 },
+    /* --- enums --- */
+    { "placement = spiral", { { "placement =", "placement = spiral" } }, { 0 },
+      { "{placement =}", "particles.placement", "'spiral'", "accepted: lattice or file" }, 0 },
+    { "drive mode = diagonal", { { "mode =", "mode = diagonal" } }, { 0 },
+      { "{mode =}", "drive.mode", "'diagonal'", "accepted: vertical, horizontal or none" }, 0 },
+    { "contact model = hertz", { { "model =", "model = hertz" } }, { 0 },
+      { "{model =}", "contact.model", "'hertz'", "accepted: hooke_history" }, 0 },
+    /* --- a lattice that does not fit under the lid --- */
+    { "lattice does not fit under the lid", { { "height =", "height = 5" } }, { 0 },
+      { "{count =}", "particles.count = 200", "does not fit", "container.height = 5", "accepted: count <=" }, 0 },
+    { "lattice does not fit: count large", { { "height =", "height = 20" }, { "count =", "count = 1000" } }, { 0 },
+      { "{count =}", "particles.count = 1000", "does not fit", "accepted: count <=" }, 0 },
+    /* --- --set overrides --- */
+    { "--set without '='", { { 0 } }, { "run.cycles" },
+      { "--set", "run.cycles", "expected section.key=value" }, 1 },
+    { "--set without a section", { { 0 } }, { "nosection=3" },
+      { "--set", "nosection=3", "expected section.key=value" }, 1 },
+    { "--set with an empty value", { { 0 } }, { "run.cycles=" },
+      { "--set", "run.cycles", "non-empty value" }, 1 },
+    { "--set out of range", { { 0 } }, { "run.dt=5" },
+      { "--set run.dt", "run.dt = 5", "out of range", "accepted: a number in (0, 1]" }, 0 },
+    { "--set does not parse", { { 0 } }, { "particles.count=many" },
+      { "--set particles.count", "'many'", "accepted: an integer in 1 .. 10000000" }, 0 },
+    { "--set nan", { { 0 } }, { "contact.kn=nan" },
+      { "--set contact.kn", "'nan'", "accepted" }, 0 },
+    { "--set unknown key", { { 0 } }, { "run.cycle=3" },
+      { "--set run.cycle", "unknown key 'cycle'", "accepted: dt, settle_time" }, 0 },
+    { "--set unknown section", { { 0 } }, { "runs.cycles=3" },
+      { "--set runs.cycles", "unknown section [runs]", "accepted: scene, particles" }, 0 },
+    { "--set makes the lattice overflow the lid", { { 0 } }, { "container.height=5" },
+      { "{count =}", "does not fit", "accepted" }, 0 },
+};
+#define N_SCENE_CASES ((int)(sizeof SCENE_CASES / sizeof SCENE_CASES[0]))
+
+typedef struct csv_case {
+    const char *name;
+    const char *text;
+    const char *expect[5];
+} csv_case;
+
+#define HDR "x,y,vx,vy,w,d\n"
+static const csv_case CSV_CASES[] = {
+    { "wrong header", "x,y,vx,vy,d\n1,1,0,0,1\n",
+      { CSV_PATH ":1:", "header 'x,y,vx,vy,d'", "accepted: x,y,vx,vy,w,d" } },
+    { "header with spaces", "x, y, vx, vy, w, d\n1,1,0,0,0,1\n",
+      { CSV_PATH ":1:", "header", "accepted: x,y,vx,vy,w,d" } },
+    { "no header, data first", "1,1,0,0,0,1\n",
+      { CSV_PATH ":1:", "header", "accepted: x,y,vx,vy,w,d" } },
+    { "too few columns", HDR "1,1,0,0,0\n",
+      { CSV_PATH ":2:", "column 5 (w)", "too few columns", "accepted: six comma-separated" } },
+    { "too many columns", HDR "1,1,0,0,0,1,7\n",
+      { CSV_PATH ":2:", "column 6 (d)", "too many columns", "accepted: six comma-separated" } },
+    { "not a number", HDR "1,abc,0,0,0,1\n",
+      { CSV_PATH ":2:", "column 2 (y)", "finite number", "accepted" } },
+    { "empty field", HDR "1,,0,0,0,1\n",
+      { CSV_PATH ":2:", "column 2 (y)", "accepted" } },
+    { "NaN", HDR "1,nan,0,0,0,1\n",
+      { CSV_PATH ":2:", "column 2 (y)", "finite number", "accepted" } },
+    { "infinite diameter", HDR "1,1,0,0,0,inf\n",
+      { CSV_PATH ":2:", "column 6 (d)", "accepted" } },
+    { "huge velocity", HDR "1,1,1e40,0,0,1\n",
+      { CSV_PATH ":2:", "column 3 (vx)", "accepted" } },
+    { "d = 0", HDR "1,1,0,0,0,0\n",
+      { CSV_PATH ":2:", "diameter d = 0", "accepted: d > 0" } },
+    { "d < 0", HDR "1,1,0,0,0,-1\n",
+      { CSV_PATH ":2:", "diameter d = -1", "accepted: d > 0" } },
+    { "bad line after good ones", HDR "1,1,0,0,0,1\n3,1,0,0,0,1\n\n5,1,0,0,0,x\n",
+      { CSV_PATH ":5:", "column 6 (d)", "accepted" } },
+    { "empty file", "",
+      { CSV_PATH ": empty file", "accepted: a header x,y,vx,vy,w,d" } },
+    { "blank lines only", "\n\n\n",
+      { CSV_PATH ": empty file", "accepted" } },
+};
+#define N_CSV_CASES ((int)(sizeof CSV_CASES / sizeof CSV_CASES[0]))
+
+/* Applies a case's edits to SMOKE; returns a malloc'd text. */
+static char *edited_scene(const scene_case *c)
+{
+    size_t cap = sizeof SMOKE + 1024;
+    char *out = malloc(cap);
+    ck_assert_ptr_nonnull(out);
+    out[0] = '\0';
+    int done[2] = { 0, 0 };
+    const char *p = SMOKE;
+    while (*p) {
+        const char *eol = strchr(p, '\n');
+        size_t len = eol ? (size_t)(eol - p) + 1 : strlen(p);
+        int replaced = 0;
+        for (int q = 0; q < 2; ++q) {
+            const edit *e = &c->ed[q];
+            if (!e->match || done[q] || strncmp(p, e->match, strlen(e->match))) continue;
+            done[q] = 1;
+            replaced = 1;
+            if (e->repl) {
+                strcat(out, e->repl);
+                strcat(out, "\n");
+            }
+            break;
+        }
+        if (!replaced) strncat(out, p, len);
+        p += len;
+    }
+    for (int q = 0; q < 2; ++q)
+        if (c->ed[q].match)
+            ck_assert_msg(done[q], "case '%s': no line starts with '%s'", c->name, c->ed[q].match);
+    return out;
+}
+
+/* Expands "{PREFIX}" into "PATH:N:" with N the line of text starting with PREFIX. */
+static void expand(const char *pat, const char *text, const char *path, char *out, size_t n)
+{
+    const char *open = strchr(pat, '{'), *close = open ? strchr(open, '}') : NULL;
+    if (!open || !close) { snprintf(out, n, "%s", pat); return; }
+    char prefix[128];
+    size_t lp = (size_t)(close - open - 1);
+    ck_assert_uint_lt(lp, sizeof prefix);
+    memcpy(prefix, open + 1, lp);
+    prefix[lp] = '\0';
+    int line = 0, found = 0;
+    const char *p = text;
+    while (*p && !found) {
+        ++line;
+        if (!strncmp(p, prefix, lp)) found = line;
+        const char *eol = strchr(p, '\n');
+        p = eol ? eol + 1 : p + strlen(p);
+    }
+    ck_assert_msg(found, "test bug: no line starts with '%s'", prefix);
+    snprintf(out, n, "%.*s%s:%d:%s", (int)(open - pat), pat, path, found, close + 1);
+}
+
+static void check_message(const char *name, const char *err, const char *const *expect, int n,
+                          const char *text, const char *path)
+{
+    for (int q = 0; q < n && expect[q]; ++q) {
+        char want[512];
+        expand(expect[q], text, path, want, sizeof want);
+        ck_assert_msg(strstr(err, want), "case '%s': message lacks \"%s\"; message: %s", name, want, err);
+    }
+}
+
+START_TEST(scene_bad_input)
+{
+    const scene_case *c = &SCENE_CASES[_i];
+    char *text = edited_scene(c);
+    int nsets = 0;
+    while (nsets < 3 && c->sets[nsets]) ++nsets;
+    scene_file sf;
+    char err[2048] = "";
+    int rc = scene_parse(&sf, SCENE_PATH, text, (char *const *)c->sets, nsets, err, sizeof err);
+    ck_assert_msg(rc == -1, "case '%s': scene_parse returned %d, expected -1 (err: %s)", c->name, rc, err);
+    ck_assert_msg(err[0], "case '%s': no message", c->name);
+    /* the file, or "--set" for an override */
+    ck_assert_msg(strstr(err, SCENE_PATH) || strstr(err, "--set"),
+                  "case '%s': message names neither the file nor --set: %s", c->name, err);
+    if (nsets > 0 && !strstr(c->expect[0], "{"))
+        ck_assert_msg(strstr(err, "--set"), "case '%s': message does not say --set: %s", c->name, err);
+    check_message(c->name, err, c->expect, 6, text, SCENE_PATH);
+    if (c->gap) {
+        if (!strstr(err, "accepted"))
+            printf("GAP (no \"accepted\") in case '%s': %s\n", c->name, err);
+    } else {
+        ck_assert_msg(strstr(err, "accepted"), "case '%s': message lacks \"accepted\": %s", c->name, err);
+    }
+    scene_free(&sf);
+    free(text);
+}
+END_TEST
+
+START_TEST(csv_bad_input)
+{
+    const csv_case *c = &CSV_CASES[_i];
+    particle_set ps;
+    char err[2048] = "";
+    int rc = particles_parse(&ps, CSV_PATH, c->text, err, sizeof err);
+    ck_assert_msg(rc == -1, "case '%s': particles_parse returned %d, expected -1", c->name, rc);
+    ck_assert_msg(strstr(err, CSV_PATH), "case '%s': message does not name the file: %s", c->name, err);
+    ck_assert_msg(strstr(err, "accepted"), "case '%s': message lacks \"accepted\": %s", c->name, err);
+    check_message(c->name, err, c->expect, 5, c->text, CSV_PATH);
+    particles_free(&ps);
+}
+END_TEST
+
+START_TEST(scene_smoke_parses)
+{
+    scene_file sf;
+    char err[2048] = "";
+    int rc = scene_parse(&sf, "scenes/smoke-200.ini", SMOKE, NULL, 0, err, sizeof err);
+    ck_assert_msg(rc == 0, "smoke-200 rejected: %s", err);
+    ck_assert_int_eq(gf_scene_check(&sf.s, NULL), GF_OK);
+    ck_assert_str_eq(sf.s.name, "smoke-200");
+    ck_assert_int_eq(sf.s.count, 200);
+    ck_assert(sf.s.kn == 1e5);
+    ck_assert_int_eq(sf.s.drive, GF_DRIVE_VERTICAL);
+    ck_assert_int_eq(sf.s.placement, GF_PLACE_LATTICE);
+    ck_assert(sf.s.lattice_jitter == 0.02);
+    ck_assert_int_eq(sf.s.cycles, 2);
+    ck_assert(sf.s.dt == 1.4e-4);
+    char where[600];
+    ck_assert_str_eq(scene_where(&sf, "contact.kn", where, sizeof where), "scenes/smoke-200.ini:18");
+    scene_free(&sf);
+}
+END_TEST
+
+START_TEST(scene_set_applies)
+{
+    scene_file sf;
+    char err[2048] = "";
+    char *sets[] = { "run.cycles=5", "drive.mode=horizontal", "solver.skin=0.3" };
+    int rc = scene_parse(&sf, "scenes/smoke-200.ini", SMOKE, sets, 3, err, sizeof err);
+    ck_assert_msg(rc == 0, "--set rejected: %s", err);
+    ck_assert_int_eq(sf.s.cycles, 5);
+    ck_assert_int_eq(sf.s.drive, GF_DRIVE_HORIZONTAL);
+    ck_assert(sf.s.skin == 0.3);
+    ck_assert_int_eq(sf.s.count, 200);
+    char where[600];
+    ck_assert_str_eq(scene_where(&sf, "run.cycles", where, sizeof where), "--set run.cycles");
+    scene_free(&sf);
+}
+END_TEST
+
+START_TEST(csv_three_particles)
+{
+    static const char text[] = "x,y,vx,vy,w,d\r\n"
+                               "1.5,0.75,0,0,0,1\r\n"
+                               "\n"
+                               "3,0.5,-0.25,1e-3,2,0.8\n"
+                               "4.5,2,0,0,0,1.2";
+    particle_set ps;
+    char err[2048] = "";
+    int rc = particles_parse(&ps, CSV_PATH, text, err, sizeof err);
+    ck_assert_msg(rc == 0, "rejected: %s", err);
+    ck_assert_int_eq(ps.n, 3);
+    ck_assert(ps.x[0] == 1.5f && ps.y[0] == 0.75f && ps.d[0] == 1.0f);
+    ck_assert(ps.x[1] == 3.0f && ps.vx[1] == -0.25f && ps.vy[1] == 1e-3f && ps.w[1] == 2.0f && ps.d[1] == 0.8f);
+    ck_assert(ps.x[2] == 4.5f && ps.y[2] == 2.0f && ps.d[2] == 1.2f);
+    particles_free(&ps);
+}
+END_TEST
+
+static Suite *scene_suite(void)
+{
+    Suite *s = suite_create("scene");
+    TCase *bad = tcase_create("bad_input");
+    tcase_add_loop_test(bad, scene_bad_input, 0, N_SCENE_CASES);
+    tcase_add_loop_test(bad, csv_bad_input, 0, N_CSV_CASES);
+    suite_add_tcase(s, bad);
+    TCase *good = tcase_create("positive");
+    tcase_add_test(good, scene_smoke_parses);
+    tcase_add_test(good, scene_set_applies);
+    tcase_add_test(good, csv_three_particles);
+    suite_add_tcase(s, good);
+    return s;
+}
+
+int main(void)
+{
+    SRunner *sr = srunner_create(scene_suite());
+    srunner_run_all(sr, CK_NORMAL);
+    int failed = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    printf("%d scene cases, %d particle CSV cases\n", N_SCENE_CASES, N_CSV_CASES);
+    return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
