@@ -111,7 +111,7 @@ expect_fail "overlapping particles" "$T/overlap.csv" "particles 0 and 1" "data l
 
 write_file_scene "$T/outside.ini" outside.csv 2
 printf 'x,y,vx,vy,w,d\n2,0.6,0,0,0,1\n50,0.6,0,0,0,1\n' >"$T/outside.csv"
-expect_fail "particle outside the container" "$T/outside.csv:3:" "particle 1" "outside the container" \
+expect_fail "particle outside the container" "$T/outside.csv:3:" "particle 1" "inside the container" \
     "accepted" -- run "$T/outside.ini"
 
 write_file_scene "$T/bigd.ini" bigd.csv 2

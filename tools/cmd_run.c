@@ -95,17 +95,26 @@ static gf_dem *make_solver(scene_file *sf, void **buf_out)
         }
         st = gf_dem_set_particles(dem, ps.n, ps.x, ps.y, ps.vx, ps.vy, ps.w, ps.d, 0.01f, bad);
         if (st != GF_OK) {
-            /* data line of particle k is line k + 2 (after the header) when there are no blank lines */
             if (st == GF_ERR_OVERLAP)
-                fprintf(stderr, "%s: particles %d and %d (data lines %d and %d) overlap by more than 1%% of a "
-                        "diameter; accepted: overlaps <= 0.01\n", sf->particle_file, bad[0], bad[1],
-                        bad[0] + 2, bad[1] + 2);
-            else if (st == GF_ERR_ARG && bad[0] >= 0)
-                fprintf(stderr, "%s:%d: particle %d lies outside the container [0, %g] x [0, %s] or its "
-                        "diameter %g is outside [diameter_min, diameter_max] = [%g, %g]; accepted: particles "
-                        "inside the container with diameters in range\n", sf->particle_file, bad[0] + 2,
-                        bad[0], s->width, s->height > 0 ? "height" : "inf", ps.d[bad[0]], s->diameter_min,
-                        s->diameter_max);
+                fprintf(stderr, "%s:%d: particles %d and %d (data lines %d and %d) overlap by more than 1%% "
+                        "of a diameter; accepted: overlaps <= 0.01\n", sf->particle_file, ps.line[bad[1]], bad[0],
+                        bad[1], ps.line[bad[0]], ps.line[bad[1]]);
+            else if (st == GF_ERR_ARG && bad[0] >= 0) {
+                int i = bad[0];
+                float dmin = (float)s->diameter_min, dmax = (float)s->diameter_max;
+                if (!(ps.d[i] >= dmin * (1.0f - 1e-6f) && ps.d[i] <= dmax * (1.0f + 1e-6f)))
+                    fprintf(stderr, "%s:%d: particle %d has diameter %g; accepted: diameters in "
+                            "[particles.diameter_min, particles.diameter_max] = [%g, %g]\n",
+                            sf->particle_file, ps.line[i], i, ps.d[i], s->diameter_min, s->diameter_max);
+                else if (s->height > 0)
+                    fprintf(stderr, "%s:%d: particle %d at (%g, %g) with diameter %g does not lie inside the "
+                            "container; accepted: disks within [0, %g] x [0, %g] (1%% overlap allowed)\n",
+                            sf->particle_file, ps.line[i], i, ps.x[i], ps.y[i], ps.d[i], s->width, s->height);
+                else
+                    fprintf(stderr, "%s:%d: particle %d at (%g, %g) with diameter %g does not lie inside the "
+                            "container; accepted: disks within [0, %g] x [0, inf) (1%% overlap allowed)\n",
+                            sf->particle_file, ps.line[i], i, ps.x[i], ps.y[i], ps.d[i], s->width);
+            }
             else
                 fprintf(stderr, "%s: particles rejected: %s\n", sf->particle_file, gf_status_describe(st));
             particles_free(&ps); free(buf);

@@ -9,7 +9,8 @@ int file_slurp(const char *path, char **text, size_t max_bytes, char *err, size_
 {
     FILE *fp = fopen(path, "rb");
     if (!fp) {
-        snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
+        snprintf(err, errlen, "%s: cannot open: %s; accepted: an existing, readable file", path,
+                 strerror(errno));
         return -1;
     }
     size_t cap = 1 << 16, n = 0, got;

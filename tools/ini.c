@@ -52,7 +52,7 @@ int ini_parse(ini_file *f, const char *path, const char *text, char *err, size_t
         char buf[1024];
         ++line;
         if (len >= sizeof buf) {
-            snprintf(err, errlen, "%s:%d: line longer than %zu characters", path, line, sizeof buf - 1);
+            snprintf(err, errlen, "%s:%d: line longer than %zu characters; accepted: shorter lines", path, line, sizeof buf - 1);
             return -1;
         }
         memcpy(buf, p, len);
@@ -61,7 +61,7 @@ int ini_parse(ini_file *f, const char *path, const char *text, char *err, size_t
         for (char *c = buf; *c; ++c) {
             if (*c == ';' || *c == '#') { *c = '\0'; break; }
             if (*c == '\0' || (unsigned char)*c < 0x09) {
-                snprintf(err, errlen, "%s:%d: control character in line", path, line);
+                snprintf(err, errlen, "%s:%d: control character in line; accepted: printable text", path, line);
                 return -1;
             }
         }
@@ -70,45 +70,49 @@ int ini_parse(ini_file *f, const char *path, const char *text, char *err, size_t
         if (*s == '[') {
             char *close = strchr(s, ']');
             if (!close || *trim(close + 1)) {
-                snprintf(err, errlen, "%s:%d: malformed section header '%s' (expected [name])", path, line, s);
+                snprintf(err, errlen, "%s:%d: malformed section header '%s'; accepted: [name]", path, line, s);
                 return -1;
             }
             *close = '\0';
             char *name = trim(s + 1);
             if (!valid_name(name) || strlen(name) >= sizeof section) {
-                snprintf(err, errlen, "%s:%d: bad section name '%s' (letters, digits, _)", path, line, name);
+                snprintf(err, errlen, "%s:%d: bad section name '%s'; accepted: letters, digits and _", path, line, name);
                 return -1;
             }
             snprintf(section, sizeof section, "%s", name);
+            if (f->nsec < (int)(sizeof f->sec / sizeof f->sec[0])) {
+                snprintf(f->sec[f->nsec].name, sizeof f->sec[0].name, "%s", name);
+                f->sec[f->nsec++].line = line;
+            }
             continue;
         }
         char *eq = strchr(s, '=');
         if (!eq) {
-            snprintf(err, errlen, "%s:%d: expected 'key = value' or '[section]', found '%s'", path, line, s);
+            snprintf(err, errlen, "%s:%d: cannot read '%s'; accepted: 'key = value', '[section]', a comment or a blank line", path, line, s);
             return -1;
         }
         *eq = '\0';
         char *key = trim(s), *val = trim(eq + 1);
         if (!valid_name(key) || strlen(key) >= sizeof f->e[0].key) {
-            snprintf(err, errlen, "%s:%d: bad key name '%s' (letters, digits, _)", path, line, key);
+            snprintf(err, errlen, "%s:%d: bad key name '%s'; accepted: letters, digits and _", path, line, key);
             return -1;
         }
         if (!*section) {
-            snprintf(err, errlen, "%s:%d: key '%s' before any [section]", path, line, key);
+            snprintf(err, errlen, "%s:%d: key '%s' before any [section]; accepted: keys inside a [section]", path, line, key);
             return -1;
         }
         if (!*val) {
-            snprintf(err, errlen, "%s:%d: key '%s.%s' has no value", path, line, section, key);
+            snprintf(err, errlen, "%s:%d: key '%s.%s' has no value; accepted: key = value", path, line, section, key);
             return -1;
         }
         if (strlen(val) >= sizeof f->e[0].value) {
-            snprintf(err, errlen, "%s:%d: value of '%s.%s' too long", path, line, section, key);
+            snprintf(err, errlen, "%s:%d: value of '%s.%s' too long; accepted: at most 511 characters", path, line, section, key);
             return -1;
         }
         for (int i = 0; i < f->n; ++i) {
             if (!strcmp(f->e[i].section, section) && !strcmp(f->e[i].key, key)) {
-                snprintf(err, errlen, "%s:%d: key '%s.%s' repeated (first at line %d)", path, line,
-                         section, key, f->e[i].line);
+                snprintf(err, errlen, "%s:%d: key '%s.%s' repeated (first at line %d); accepted: each key once", path,
+                         line, section, key, f->e[i].line);
                 return -1;
             }
         }
@@ -141,13 +145,13 @@ int ini_set(ini_file *f, const char *a, char *err, size_t errlen)
 {
     const char *dot = strchr(a, '.'), *eq = strchr(a, '=');
     if (!dot || !eq || dot > eq) {
-        snprintf(err, errlen, "--set '%s': expected section.key=value", a);
+        snprintf(err, errlen, "--set '%s': not an assignment; accepted: section.key=value", a);
         return -1;
     }
     char sec[32], key[48], val[512];
     size_t ls = (size_t)(dot - a), lk = (size_t)(eq - dot - 1);
     if (ls == 0 || ls >= sizeof sec || lk == 0 || lk >= sizeof key || strlen(eq + 1) >= sizeof val) {
-        snprintf(err, errlen, "--set '%s': expected section.key=value", a);
+        snprintf(err, errlen, "--set '%s': not an assignment; accepted: section.key=value", a);
         return -1;
     }
     memcpy(sec, a, ls); sec[ls] = '\0';
@@ -155,7 +159,7 @@ int ini_set(ini_file *f, const char *a, char *err, size_t errlen)
     snprintf(val, sizeof val, "%s", eq + 1);
     char *v = trim(val);
     if (!valid_name(sec) || !valid_name(key) || !*v) {
-        snprintf(err, errlen, "--set '%s': expected section.key=value with a non-empty value", a);
+        snprintf(err, errlen, "--set '%s': empty or malformed; accepted: section.key=value with a non-empty value", a);
         return -1;
     }
     ini_entry *e = ini_find(f, sec, key);

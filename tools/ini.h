@@ -16,6 +16,8 @@ typedef struct ini_file {
     char path[512];
     ini_entry *e;
     int n, cap;
+    struct { char name[32]; int line; } sec[64];  /* section headers, empty ones too */
+    int nsec;
 } ini_file;
 
 /* Parses text; on a malformed line writes "file:line: what" into err and

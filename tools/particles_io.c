@@ -14,6 +14,9 @@ static int grow(particle_set *ps, int cap)
         if (!p) return -1;
         *a[q] = p;
     }
+    int *l = realloc(ps->line, sizeof(int) * (size_t)cap);
+    if (!l) return -1;
+    ps->line = l;
     return 0;
 }
 
@@ -76,6 +79,7 @@ int particles_parse(particle_set *ps, const char *path, const char *text, char *
         }
         ps->x[ps->n] = v[0]; ps->y[ps->n] = v[1]; ps->vx[ps->n] = v[2];
         ps->vy[ps->n] = v[3]; ps->w[ps->n] = v[4]; ps->d[ps->n] = v[5];
+        ps->line[ps->n] = line;
         ps->n++;
     }
     if (!header) {
@@ -91,6 +95,7 @@ int particles_read(particle_set *ps, const char *path, char *err, size_t errlen)
     if (file_slurp(path, &text, 1u << 30, err, errlen)) return -1;
     int rc = particles_parse(ps, path, text, err, errlen);
     free(text);
+    if (rc) particles_free(ps);
     return rc;
 }
 
@@ -108,6 +113,6 @@ int particles_write(const char *path, const gf_dem_view *v, char *err, size_t er
 
 void particles_free(particle_set *ps)
 {
-    free(ps->x); free(ps->y); free(ps->vx); free(ps->vy); free(ps->w); free(ps->d);
+    free(ps->x); free(ps->y); free(ps->vx); free(ps->vy); free(ps->w); free(ps->d); free(ps->line);
     memset(ps, 0, sizeof *ps);
 }

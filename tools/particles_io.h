@@ -8,6 +8,7 @@
 typedef struct particle_set {
     int n;
     float *x, *y, *vx, *vy, *w, *d;
+    int *line;   /* line of each particle in its file */
 } particle_set;
 
 /* Reads a CSV; -1 with "file:line: what; accepted: ..." in err. */

@@ -26,7 +26,7 @@ typedef struct key_def {
 static const key_def KEYS[] = {
     { "scene", "name", K_STR, OFF(name), 1, "an identifier of letters, digits, '-', '_', '.' (at most 63)", {0}, {0} },
     { "scene", "dimension", K_INT, OFF(dimension), 1, "2", {0}, {0} },
-    { "scene", "seed", K_U64, OFF(seed), 1, "an unsigned 64-bit integer", {0}, {0} },
+    { "scene", "seed", K_U64, OFF(seed), 1, "a decimal integer in 0 .. 18446744073709551615", {0}, {0} },
     { "particles", "count", K_INT, OFF(count), 1, "an integer in 1 .. 10000000", {0}, {0} },
     { "particles", "diameter_min", K_NUM, OFF(diameter_min), 1, "a number in (0, 100]", {0}, {0} },
     { "particles", "diameter_max", K_NUM, OFF(diameter_max), 1, "a number in [diameter_min, 100]", {0}, {0} },
@@ -107,7 +107,7 @@ static int parse_entry(scene_file *sf, const key_def *k, ini_entry *e, char *err
     }
     case K_U64: {
         if (!isdigit((unsigned char)v[0])) goto bad;
-        unsigned long long u = strtoull(v, &end, 0);
+        unsigned long long u = strtoull(v, &end, 10);
         if (errno || *end) goto bad;
         *(uint64_t *)(void *)(base + k->off) = (uint64_t)u;
         return 0;
@@ -155,6 +155,13 @@ bad:
 static int finish(scene_file *sf, char *err, size_t errlen)
 {
     ini_file *f = &sf->ini;
+    for (int i = 0; i < f->nsec; ++i) {
+        if (!known_section(f->sec[i].name)) {
+            snprintf(err, errlen, "%s:%d: unknown section [%s]; accepted: scene, particles, contact, "
+                     "container, drive, gravity, run, grid, solver", f->path, f->sec[i].line, f->sec[i].name);
+            return -1;
+        }
+    }
     for (int i = 0; i < f->n; ++i) {
         ini_entry *e = &f->e[i];
         char where[600];

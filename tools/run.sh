@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Builds granflow and runs the default scene: the reference vertical shaker
+# (scenes/vshake-2000.ini) shortened to 10 driven cycles (about a minute).
+#   tools/run.sh                 default scene, results in out/vshake-2000-short/
+#   tools/run.sh SCENE.ini ...   any scene, with granflow run's options
+set -eu
+top=$(cd "$(dirname "$0")/.." && pwd)
+"$top/tools/setup.sh"
+cd "$top"
+if [ $# -gt 0 ]; then
+  exec build/tools/granflow run "$@"
+fi
+out=out/vshake-2000-short
+echo "granflow: running scenes/vshake-2000.ini for 10 cycles (the full scene has 100)" >&2
+build/tools/granflow run scenes/vshake-2000.ini --set run.cycles=10 --out "$out" --dump "$out/final.csv"
+echo "granflow: results in $out/ (summary.json, scene.ini, final.csv)." >&2
+echo "granflow: the full scene: build/tools/granflow run scenes/vshake-2000.ini --out out/vshake-2000" >&2
