@@ -40,14 +40,23 @@ lib_src = files(
   'src/dem/neighbor.c',
   'src/dem/contact.c',
   'src/dem/integrate.c',
+  'src/dem/step.c',
+  'src/dem/threads.c',
 )
+lib_deps = [m_dep]
+lib_args = simd_args
+thread_dep = dependency('threads', required: get_option('threads'))
+if thread_dep.found()
+  lib_deps += thread_dep
+  lib_args += ['-DGF_HAVE_PTHREADS']
+endif
 
 libgranflow = static_library('granflow', lib_src,
   include_directories: [inc, include_directories('src')],
-  c_args: simd_args,
-  dependencies: m_dep,
+  c_args: lib_args,
+  dependencies: lib_deps,
   install: true)
-granflow_dep = declare_dependency(link_with: libgranflow, include_directories: inc, dependencies: m_dep)
+granflow_dep = declare_dependency(link_with: libgranflow, include_directories: inc, dependencies: lib_deps)
 
 if get_option('tools')
   subdir('tools')

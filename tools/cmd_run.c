@@ -19,12 +19,13 @@ double now_seconds(void)
 typedef struct run_args {
     const char *scene, *dump, *out;
     char *sets[64];
-    int nsets, quiet;
+    int nsets, quiet, threads;
 } run_args;
 
 static int parse_args(run_args *a, int argc, char **argv)
 {
     memset(a, 0, sizeof *a);
+    a->threads = 1;
     for (int i = 0; i < argc; ++i) {
         const char *s = argv[i];
         int more = i + 1 < argc;
@@ -34,9 +35,18 @@ static int parse_args(run_args *a, int argc, char **argv)
         } else if (!strcmp(s, "--dump") && more) a->dump = argv[++i];
         else if (!strcmp(s, "--out") && more) a->out = argv[++i];
         else if (!strcmp(s, "--quiet")) a->quiet = 1;
+        else if (!strcmp(s, "--threads") && more) {
+            char *end;
+            long t = strtol(argv[++i], &end, 10);
+            if (*end || t < 1 || t > 64) {
+                fprintf(stderr, "granflow run: --threads '%s'; accepted: an integer in 1 .. 64\n", argv[i]);
+                return -1;
+            }
+            a->threads = (int)t;
+        }
         else if (s[0] == '-') {
             fprintf(stderr, "granflow run: unknown option '%s' (or it lacks its value); accepted: "
-                    "--set section.key=value, --dump FILE, --out DIR, --quiet\n", s);
+                    "--set section.key=value, --dump FILE, --out DIR, --threads N, --quiet\n", s);
             return -1;
         } else if (!a->scene) a->scene = s;
         else { fprintf(stderr, "granflow run: a second scene '%s'; accepted: one SCENE.ini\n", s); return -1; }
@@ -146,11 +156,11 @@ int cmd_run(int argc, char **argv)
     long total = settle + per * (long)s->cycles;
     double t0 = now_seconds(), last = t0;
     long done = 0;
-    gf_status st = gf_dem_step(dem, 0);
+    gf_status st = gf_dem_step_threads(dem, 0, a.threads);
     const long chunk = 1000;
     while (st == GF_OK && done < total) {
         long k = total - done < chunk ? total - done : chunk;
-        st = gf_dem_step(dem, k);
+        st = gf_dem_step_threads(dem, k, a.threads);
         if (st != GF_OK) break;
         done += k;
         double t = now_seconds();
@@ -173,9 +183,10 @@ int cmd_run(int argc, char **argv)
     char json[2048];
     snprintf(json, sizeof json,
              "{\"scene\":\"%s\",\"particles\":%d,\"steps\":%ld,\"wall_s\":%.4f,\"particle_steps_per_s\":%.6g,"
-             "\"mean_ke\":%.8g,\"mean_com_y\":%.8g,\"max_overlap\":%.6g,\"simd\":\"%s\",\"status\":\"%s\"}",
+             "\"mean_ke\":%.8g,\"mean_com_y\":%.8g,\"max_overlap\":%.6g,\"simd\":\"%s\",\"threads\":%d,"
+             "\"status\":\"%s\"}",
              s->name, s->count, ds.step, wall, wall > 0 ? (double)ds.step * s->count / wall : 0.0,
-             ds.mean_ke_driven / s->count, ds.mean_com_y_driven, ds.max_overlap / dmean, gf_simd_level(),
+             ds.mean_ke_driven / s->count, ds.mean_com_y_driven, ds.max_overlap / dmean, gf_simd_level(), a.threads,
              st == GF_OK ? "ok" : gf_status_str(st));
     int rc = st == GF_OK ? 0 : 1;
     if (a.dump) {

@@ -10,7 +10,7 @@ static void usage(FILE *fp)
 {
     fprintf(fp,
             "usage: granflow COMMAND [ARGS]\n"
-            "  run SCENE.ini [--set section.key=value]... [--dump FILE] [--out DIR] [--quiet]\n"
+            "  run SCENE.ini [--set section.key=value]... [--dump FILE] [--out DIR] [--threads N] [--quiet]\n"
             "      particle run: settling, then run.cycles driven periods\n"
             "  version        library version and SIMD level\n");
 }

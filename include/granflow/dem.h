@@ -98,6 +98,29 @@ gf_status gf_dem_set_particles(gf_dem *dem, int n, const float *x, const float *
  */
 gf_status gf_dem_step(gf_dem *dem, long nsteps);
 
+/**
+ * Prepares a team of @p nthreads workers (1 .. 64) for gf_dem_step_worker().
+ * Call once before launching the workers of each stepping call.
+ */
+gf_status gf_dem_team_begin(gf_dem *dem, int nthreads);
+
+/**
+ * One worker's part of gf_dem_step(): every worker tid = 0 .. nthreads-1 of
+ * the team must call it concurrently with the same @p nsteps. Workers meet at
+ * spin barriers (C11 atomics; no system call), so the caller may run them on
+ * any threads it owns (pthreads, an RTOS's tasks). Any team size gives the
+ * same bits as one worker. Every worker returns the same status.
+ */
+gf_status gf_dem_step_worker(gf_dem *dem, long nsteps, int tid, int nthreads);
+
+/**
+ * gf_dem_step() on @p nthreads POSIX threads (the calling thread is worker 0).
+ * Only in builds with the `threads` option; elsewhere it returns GF_ERR_ARG
+ * for nthreads > 1. Thread stacks are mapped by the C library's
+ * pthread_create, the only memory not taken from the caller's buffer.
+ */
+gf_status gf_dem_step_threads(gf_dem *dem, long nsteps, int nthreads);
+
 /** The particle state (pointers stay valid for the instance's lifetime). */
 gf_dem_view gf_dem_get_view(const gf_dem *dem);
 

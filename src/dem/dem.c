@@ -72,6 +72,7 @@ static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
     d->cell_start = GF_TAKE(a, int32_t, nc + 1);
     d->cell_idx = GF_TAKE(a, int32_t, np);
     d->pcell = GF_TAKE(a, int32_t, np);
+    d->chunk_sums = GF_TAKE(a, double, 3 * (np / GF_W));
 }
 
 size_t gf_dem_bytes(const gf_scene *s)
@@ -266,76 +267,6 @@ gf_status gf_dem_set_particles(gf_dem *d, int n, const float *x, const float *y,
         set_mass(d, i, dia[i]);
     }
     reset_dynamics(d);
-    return GF_OK;
-}
-
-/* Opening kick and drift of the first step of a call. */
-static float open_drift(gf_dem *d)
-{
-    float worst = 0.0f;
-    const float dt = d->dt;
-    for (int i = 0; i < d->n; ++i) {
-        d->vx[i] += d->hdtm[i] * d->fx[i];
-        d->vy[i] += d->hdtm[i] * d->fy[i];
-        d->w[i] += d->hdti[i] * d->tq[i];
-        d->x[i] += dt * d->vx[i];
-        d->y[i] += dt * d->vy[i];
-        float dx = d->x[i] - d->x0[i], dy = d->y[i] - d->y0[i];
-        float q = dx * dx + dy * dy;
-        if (q > worst) worst = q;
-    }
-    return worst;
-}
-
-static gf_status forces(gf_dem *d, int kick, int drift, gf_pass_out *po)
-{
-    if (d->need_rebuild) {
-        gf_status st = gf_dem_rebuild(d);
-        if (st != GF_OK) return st;
-    }
-    int contacts = 0;
-    float ov = gf_dem_pair_forces(d, 0, d->npairs_pad, &contacts);
-    gf_wall_state ws = gf_dem_walls_at(d, d->step);
-    *po = gf_dem_particle_pass(d, 0, d->np, &ws, kick, drift);
-    if (po->max_overlap < ov) po->max_overlap = ov;
-    d->contacts = contacts;
-    return po->finite ? GF_OK : GF_ERR_NANINF;
-}
-
-static void take_figures(gf_dem *d, const gf_pass_out *po)
-{
-    d->ke = po->ke;
-    d->ke_rot = po->ke_rot;
-    d->com_y = d->total_mass > 0.0 ? po->my / d->total_mass : 0.0;
-    if (po->max_overlap > d->max_overlap) d->max_overlap = po->max_overlap;
-    if (d->step > d->settle_steps) {
-        d->sum_ke += d->ke;
-        d->sum_com_y += d->com_y;
-        d->driven_steps++;
-    }
-}
-
-gf_status gf_dem_step(gf_dem *d, long nsteps)
-{
-    if (!d || nsteps < 0) return GF_ERR_ARG;
-    gf_pass_out po;
-    gf_status st;
-    if (!d->forces_valid) {
-        st = forces(d, 0, 0, &po);
-        if (st != GF_OK) return st;
-        d->forces_valid = 1;
-        take_figures(d, &po);
-    }
-    if (nsteps == 0) return GF_OK;
-    if (open_drift(d) > d->half_skin_sq) d->need_rebuild = 1;
-    for (long s = 0; s < nsteps; ++s) {
-        d->step++;
-        int more = s + 1 < nsteps;
-        st = forces(d, 1, more, &po);
-        if (st != GF_OK) { d->forces_valid = 0; return st; }
-        take_figures(d, &po);
-        if (more && po.max_disp_sq > d->half_skin_sq) d->need_rebuild = 1;
-    }
     return GF_OK;
 }
 

@@ -18,6 +18,7 @@
 #include "granflow/dem.h"
 #include "../core/floatw.h"
 #include "../core/rng.h"
+#include <stdatomic.h>
 
 enum { GF_WALL_FLOOR = 0, GF_WALL_LEFT, GF_WALL_RIGHT, GF_WALL_LID, GF_WALLS };
 
@@ -27,6 +28,23 @@ typedef struct gf_pairs {
     float *hx, *hy;        /* tangential spring xi */
     int32_t *start;        /* n + 1: first pair of particle i */
 } gf_pairs;
+
+#define GF_MAX_THREADS 64
+
+/* What each worker reports from its share of a phase (one cache line each). */
+typedef struct gf_worker_out {
+    _Alignas(64) float max_overlap;
+    float max_disp_sq;
+    int contacts;
+    int finite;
+} gf_worker_out;
+
+/* Sense-reversing spin barrier over C11 atomics: no system call, no clock. */
+typedef struct gf_barrier {
+    _Alignas(64) _Atomic int count;
+    _Alignas(64) _Atomic int sense;
+    int n;
+} gf_barrier;
 
 struct gf_dem {
     gf_scene scene;
@@ -75,6 +93,14 @@ struct gf_dem {
     double total_mass;
     double sum_ke, sum_com_y;  /* over driven steps */
     long driven_steps;
+    double *chunk_sums;        /* 3 per GF_W particles: ke, ke_rot, m y */
+
+    /* workers */
+    gf_barrier barrier;
+    int team;                  /* workers of the current gf_dem_step_worker call */
+    int team_forces_valid, team_need_rebuild; /* flags as the call began */
+    _Atomic int fail;          /* gf_status set by any worker */
+    gf_worker_out wout[GF_MAX_THREADS];
     float max_overlap;
 };
 
@@ -99,7 +125,6 @@ gf_wall_state gf_dem_walls_at(const gf_dem *d, long step);
  * kick of the next step and the drift. Returns 0 when a non-finite value
  * appeared. */
 typedef struct gf_pass_out {
-    double ke, ke_rot, my;   /* full-step figures (after the closing kick) */
     float max_overlap;       /* wall overlaps */
     float max_disp_sq;       /* largest squared displacement since the rebuild */
     int finite;
@@ -107,5 +132,11 @@ typedef struct gf_pass_out {
 
 gf_pass_out gf_dem_particle_pass(gf_dem *d, int a, int b, const gf_wall_state *ws,
                                  int kick, int drift);
+
+/* Opening kick and drift from stored forces over [a, b); returns the largest
+ * squared displacement since the rebuild. */
+float gf_dem_open_drift(gf_dem *d, int a, int b);
+
+
 
 #endif

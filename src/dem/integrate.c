@@ -103,7 +103,7 @@ gf_pass_out gf_dem_particle_pass(gf_dem *d, int a, int b, const gf_wall_state *w
     const gf_floatw uwx = gf_setw(ws->vx), uwy = gf_setw(ws->vy);
     const int has_lid = d->lid_y > 0.0f;
     const float *pfx = d->pfx, *pfy = d->pfy, *ptq = d->ptq;
-    gf_pass_out out = { 0.0, 0.0, 0.0, 0.0f, 0.0f, 1 };
+    gf_pass_out out = { 0.0f, 0.0f, 1 };
     gf_floatw maxov = gf_zerow(), maxdisp = gf_zerow(), fin = gf_zerow();
 
     for (int base = a; base < b; base += GF_W) {
@@ -159,16 +159,20 @@ gf_pass_out gf_dem_particle_pass(gf_dem *d, int a, int b, const gf_wall_state *w
             w = gf_addw(w, gf_mulw(hi, tq));
         }
         {
-            /* full-step figures, summed in double per chunk in a fixed order */
+            /* full-step figures, summed in double per chunk; the chunks are
+             * added in index order later, so thread count never changes bits */
             _Alignas(64) float ke[GF_W], kr[GF_W], my[GF_W];
             gf_storew(ke, gf_mulw(m, gf_addw(gf_mulw(vx, vx), gf_mulw(vy, vy))));
             gf_storew(kr, gf_mulw(gf_mulw(m, gf_mulw(r, r)), gf_mulw(w, w)));
             gf_storew(my, gf_mulw(m, y));
+            double ske = 0.0, skr = 0.0, smy = 0.0;
             for (int l = 0; l < GF_W; ++l) {
-                out.ke += 0.5 * ke[l];
-                out.ke_rot += 0.25 * kr[l];
-                out.my += my[l];
+                ske += 0.5 * ke[l];
+                skr += 0.25 * kr[l];
+                smy += my[l];
             }
+            double *cp = d->chunk_sums + 3 * (base / GF_W);
+            cp[0] = ske; cp[1] = skr; cp[2] = smy;
         }
         if (drift) {
             vx = gf_addw(vx, gf_mulw(hm, fx));
@@ -197,4 +201,31 @@ gf_pass_out gf_dem_particle_pass(gf_dem *d, int a, int b, const gf_wall_state *w
     }
     out.finite = gf_finitew(fin);
     return out;
+}
+
+float gf_dem_open_drift(gf_dem *d, int a, int b)
+{
+    const gf_floatw dt = gf_setw(d->dt);
+    gf_floatw maxdisp = gf_zerow();
+    for (int base = a; base < b; base += GF_W) {
+        gf_floatw hm = gf_loadw(d->hdtm + base), hi = gf_loadw(d->hdti + base);
+        gf_floatw vx = gf_addw(gf_loadw(d->vx + base), gf_mulw(hm, gf_loadw(d->fx + base)));
+        gf_floatw vy = gf_addw(gf_loadw(d->vy + base), gf_mulw(hm, gf_loadw(d->fy + base)));
+        gf_floatw w = gf_addw(gf_loadw(d->w + base), gf_mulw(hi, gf_loadw(d->tq + base)));
+        gf_floatw x = gf_addw(gf_loadw(d->x + base), gf_mulw(dt, vx));
+        gf_floatw y = gf_addw(gf_loadw(d->y + base), gf_mulw(dt, vy));
+        gf_storew(d->vx + base, vx);
+        gf_storew(d->vy + base, vy);
+        gf_storew(d->w + base, w);
+        gf_storew(d->x + base, x);
+        gf_storew(d->y + base, y);
+        gf_floatw ddx = gf_subw(x, gf_loadw(d->x0 + base));
+        gf_floatw ddy = gf_subw(y, gf_loadw(d->y0 + base));
+        maxdisp = gf_maxw(gf_addw(gf_mulw(ddx, ddx), gf_mulw(ddy, ddy)), maxdisp);
+    }
+    _Alignas(64) float t[GF_W];
+    gf_storew(t, maxdisp);
+    float best = 0.0f;
+    for (int l = 0; l < GF_W; ++l) best = t[l] > best ? t[l] : best;
+    return best;
 }

@@ -1,0 +1,179 @@
+/*
+ * The time loop, runnable by a team of workers.
+ *
+ * A step is three phases over shared arrays, separated by barriers:
+ *   1. (worker 0, rarely) neighbour-list rebuild;
+ *   2. pair forces, pairs split into contiguous blocks, one per worker;
+ *   3. per-particle pass (force sums, walls, gravity, kicks, drift),
+ *      particles split likewise.
+ * Every per-pair and per-particle result is computed by exactly one worker
+ * from inputs fixed by the previous phase, and sums across particles are
+ * formed in index order, so any team size gives the same bits.
+ */
+#include "dem_internal.h"
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+static inline void spin_pause(void) { _mm_pause(); }
+#elif defined(__aarch64__) || defined(__arm__)
+static inline void spin_pause(void) { __asm__ __volatile__("yield"); }
+#else
+static inline void spin_pause(void) {}
+#endif
+
+static void barrier_wait(gf_barrier *b, int *local_sense)
+{
+    if (b->n <= 1) return;
+    int s = !*local_sense;
+    *local_sense = s;
+    if (atomic_fetch_add_explicit(&b->count, 1, memory_order_acq_rel) == b->n - 1) {
+        atomic_store_explicit(&b->count, 0, memory_order_relaxed);
+        atomic_store_explicit(&b->sense, s, memory_order_release);
+    } else {
+        while (atomic_load_explicit(&b->sense, memory_order_acquire) != s) spin_pause();
+    }
+}
+
+/* [lo, hi) of n items in blocks of GF_W for worker t of nt */
+static void share(int n, int t, int nt, int *lo, int *hi)
+{
+    int chunks = n / GF_W;
+    *lo = (int)((long)chunks * t / nt) * GF_W;
+    *hi = (int)((long)chunks * (t + 1) / nt) * GF_W;
+}
+
+static void set_fail(gf_dem *d, gf_status st)
+{
+    int expected = GF_OK;
+    atomic_compare_exchange_strong(&d->fail, &expected, (int)st);
+}
+
+/* Worker 0 after phase 3: figures of the step, in a fixed order. */
+static void take_figures(gf_dem *d, int nt)
+{
+    double ke = 0.0, kr = 0.0, my = 0.0;
+    const int chunks = d->np / GF_W;
+    for (int c = 0; c < chunks; ++c) {
+        ke += d->chunk_sums[3 * c];
+        kr += d->chunk_sums[3 * c + 1];
+        my += d->chunk_sums[3 * c + 2];
+    }
+    int contacts = 0;
+    float ov = d->max_overlap;
+    for (int t = 0; t < nt; ++t) {
+        contacts += d->wout[t].contacts;
+        if (d->wout[t].max_overlap > ov) ov = d->wout[t].max_overlap;
+    }
+    d->ke = ke;
+    d->ke_rot = kr;
+    d->com_y = d->total_mass > 0.0 ? my / d->total_mass : 0.0;
+    d->contacts = contacts;
+    d->max_overlap = ov;
+    if (d->step > d->settle_steps) {
+        d->sum_ke += d->ke;
+        d->sum_com_y += d->com_y;
+        d->driven_steps++;
+    }
+}
+
+static int any_moved_far(const gf_dem *d, int nt)
+{
+    for (int t = 0; t < nt; ++t)
+        if (d->wout[t].max_disp_sq > d->half_skin_sq) return 1;
+    return 0;
+}
+
+static int all_finite(const gf_dem *d, int nt)
+{
+    for (int t = 0; t < nt; ++t)
+        if (!d->wout[t].finite) return 0;
+    return 1;
+}
+
+/* Phases 1-3 for the current d->step; kick/drift as in gf_dem_particle_pass. */
+static void force_phases(gf_dem *d, int tid, int nt, long step, int kick, int drift, int rebuild,
+                         int *sense)
+{
+    if (rebuild) {
+        if (tid == 0) {
+            gf_status st = gf_dem_rebuild(d);
+            if (st != GF_OK) set_fail(d, st);
+        }
+        barrier_wait(&d->barrier, sense);
+        if (atomic_load(&d->fail) != GF_OK) return;
+    }
+    int lo, hi, contacts = 0;
+    share(d->npairs_pad, tid, nt, &lo, &hi);
+    float ov = gf_dem_pair_forces(d, lo, hi, &contacts);
+    barrier_wait(&d->barrier, sense);
+    gf_wall_state ws = gf_dem_walls_at(d, step);
+    share(d->np, tid, nt, &lo, &hi);
+    gf_pass_out po = gf_dem_particle_pass(d, lo, hi, &ws, kick, drift);
+    gf_worker_out *o = &d->wout[tid];
+    o->max_overlap = po.max_overlap > ov ? po.max_overlap : ov;
+    o->max_disp_sq = po.max_disp_sq;
+    o->contacts = contacts;
+    o->finite = po.finite;
+    barrier_wait(&d->barrier, sense);
+}
+
+gf_status gf_dem_team_begin(gf_dem *d, int nthreads)
+{
+    if (!d || nthreads < 1 || nthreads > GF_MAX_THREADS) return GF_ERR_ARG;
+    atomic_store(&d->barrier.count, 0);
+    atomic_store(&d->barrier.sense, 0);
+    d->barrier.n = nthreads;
+    d->team = nthreads;
+    /* the workers decide from this snapshot: worker 0 changes the live flags */
+    d->team_forces_valid = d->forces_valid;
+    d->team_need_rebuild = d->need_rebuild;
+    atomic_store(&d->fail, GF_OK);
+    return GF_OK;
+}
+
+gf_status gf_dem_step_worker(gf_dem *d, long nsteps, int tid, int nt)
+{
+    if (!d || nsteps < 0 || nt != d->team || tid < 0 || tid >= nt) return GF_ERR_ARG;
+    int sense = 0;
+    long step = d->step;
+    if (!d->team_forces_valid) {
+        force_phases(d, tid, nt, step, 0, 0, d->team_need_rebuild, &sense);
+        if (atomic_load(&d->fail) != GF_OK) return (gf_status)atomic_load(&d->fail);
+        if (!all_finite(d, nt)) return GF_ERR_NANINF;
+        if (tid == 0) take_figures(d, nt);
+        barrier_wait(&d->barrier, &sense);
+        if (tid == 0) d->forces_valid = 1;
+    }
+    if (nsteps == 0) return GF_OK;
+    int lo, hi;
+    share(d->np, tid, nt, &lo, &hi);
+    d->wout[tid].max_disp_sq = gf_dem_open_drift(d, lo, hi);
+    barrier_wait(&d->barrier, &sense);
+    int rebuild = (d->team_forces_valid && d->team_need_rebuild) || any_moved_far(d, nt);
+    for (long s = 0; s < nsteps; ++s) {
+        int more = s + 1 < nsteps;
+        ++step;
+        force_phases(d, tid, nt, step, 1, more, rebuild, &sense);
+        if (atomic_load(&d->fail) != GF_OK) break;
+        int finite = all_finite(d, nt);
+        rebuild = any_moved_far(d, nt);
+        if (tid == 0) {
+            d->step = step;
+            if (finite) take_figures(d, nt);
+        }
+        if (!finite) { if (tid == 0) set_fail(d, GF_ERR_NANINF); break; }
+        /* worker 0 has read wout and the chunk sums before anyone writes them
+         * again: those writes come after the next pair-force barrier */
+    }
+    gf_status st = (gf_status)atomic_load(&d->fail);
+    barrier_wait(&d->barrier, &sense);
+    if (tid == 0 && st != GF_OK) d->forces_valid = 0;
+    return st;
+}
+
+gf_status gf_dem_step(gf_dem *d, long nsteps)
+{
+    if (!d) return GF_ERR_ARG;
+    gf_dem_team_begin(d, 1);
+    return gf_dem_step_worker(d, nsteps, 0, 1);
+}

@@ -1,0 +1,58 @@
+/*
+ * gf_dem_step_threads(): the worker team on POSIX threads. Compiled only with
+ * the `threads` build option; the portable library needs none of it.
+ */
+#include "dem_internal.h"
+
+#ifdef GF_HAVE_PTHREADS
+#include <pthread.h>
+
+typedef struct worker_arg {
+    gf_dem *d;
+    long nsteps;
+    int tid, nt;
+    gf_status st;
+    _Atomic int *gate;   /* 0: wait, 1: run, 2: the team could not be started */
+} worker_arg;
+
+static void *worker_main(void *p)
+{
+    worker_arg *a = p;
+    int g;
+    while ((g = atomic_load(a->gate)) == 0) {}
+    a->st = g == 1 ? gf_dem_step_worker(a->d, a->nsteps, a->tid, a->nt) : GF_ERR_ARG;
+    return NULL;
+}
+
+gf_status gf_dem_step_threads(gf_dem *d, long nsteps, int nthreads)
+{
+    if (!d || nthreads < 1 || nthreads > GF_MAX_THREADS) return GF_ERR_ARG;
+    if (nthreads == 1) return gf_dem_step(d, nsteps);
+    gf_status st = gf_dem_team_begin(d, nthreads);
+    if (st != GF_OK) return st;
+    pthread_t th[GF_MAX_THREADS];
+    worker_arg args[GF_MAX_THREADS];
+    _Atomic int gate = 0;
+    int started = 1;
+    for (int t = 0; t < nthreads; ++t) {
+        args[t].d = d; args[t].nsteps = nsteps; args[t].tid = t; args[t].nt = nthreads;
+        args[t].st = GF_OK; args[t].gate = &gate;
+    }
+    for (int t = 1; t < nthreads; ++t) {
+        if (pthread_create(&th[t], NULL, worker_main, &args[t]) != 0) break;
+        started++;
+    }
+    /* the workers wait at the gate until the whole team exists; if it cannot
+     * be started, they leave and the steps run on the calling thread alone */
+    atomic_store(&gate, started == nthreads ? 1 : 2);
+    if (started == nthreads) worker_main(&args[0]);
+    for (int t = 1; t < started; ++t) pthread_join(th[t], NULL);
+    return started == nthreads ? args[0].st : gf_dem_step(d, nsteps);
+}
+#else
+gf_status gf_dem_step_threads(gf_dem *d, long nsteps, int nthreads)
+{
+    if (nthreads == 1) return gf_dem_step(d, nsteps);
+    return GF_ERR_ARG;
+}
+#endif
