@@ -213,6 +213,29 @@ START_TEST(test_slide_to_roll)
 }
 END_TEST
 
+/* Only the driven walls move: under horizontal shaking a disk resting on the
+ * floor, away from the side walls, feels no drag (the floor is at rest). */
+START_TEST(test_static_walls_stay_static)
+{
+    gf_scene s = gf_scene_default();
+    s.count = 1;
+    s.placement = GF_PLACE_FILE;
+    s.width = 30.0;
+    s.drive = GF_DRIVE_HORIZONTAL;
+    s.gamma = 9.0; s.period = 3.5;
+    s.settle_time = 0.0;
+    solver v = make(&s);
+    float x = 15.0f, d = 1.0f, z = 0.0f, y = (float)(0.5 - 1.0 / s.kn);
+    ck_assert_int_eq(gf_dem_set_particles(v.d, 1, &x, &y, &z, &z, NULL, &d, 0.01f, NULL), GF_OK);
+    ck_assert_int_eq(gf_dem_step(v.d, gf_scene_cycle_steps(&s) / 2), GF_OK);
+    gf_dem_view w = gf_dem_get_view(v.d);
+    gf_dem_stats st = gf_dem_get_stats(v.d);
+    ck_assert_msg(st.wall_x > 1.0, "side walls did not move: offset %g", st.wall_x);
+    ck_assert_msg(fabsf(w.vx[0]) < 1e-5f && fabsf(w.w[0]) < 1e-5f, "disk dragged: vx %g w %g", w.vx[0], w.w[0]);
+    free(v.buf);
+}
+END_TEST
+
 /* The neighbour list built through the cell list equals an O(N^2) search. */
 START_TEST(test_cells_vs_brute_force)
 {
@@ -378,6 +401,7 @@ int main(void)
     tcase_add_test(tc, test_head_on);
     tcase_add_test(tc, test_energy_conservation);
     tcase_add_test(tc, test_slide_to_roll);
+    tcase_add_test(tc, test_static_walls_stay_static);
     tcase_add_test(tc, test_cells_vs_brute_force);
     tcase_add_test(tc, test_settled_bed_rests);
     tcase_add_test(tc, test_determinism);

@@ -6,6 +6,8 @@
  *   v   = v_i - v_j,  v.d = vnnr,  v_n = d vnnr / r^2,  v_t = v - v_n
  *   wr  = (r_i w_i + r_j w_j) / r,  v_tr = v_t - wr (-d_y, d_x)
  *   F_n = d [kn (R - r) / r - m_eff gamma_n vnnr / r^2]          (= d ccel)
+ *   (1/r^2 is formed as (1/r)^2 and 1/kt once: one division a pair fewer
+ *   than LAMMPS, the same in every SIMD body)
  *   xi += v_tr dt;  xi -= (xi.d / r^2) d
  *   F_t = -(kt xi + m_eff gamma_t v_tr); if |F_t| > mu |ccel r|:
  *      xi = s (xi + m_eff gamma_t v_tr / kt) - m_eff gamma_t v_tr / kt,
@@ -22,6 +24,7 @@ float gf_dem_pair_forces(gf_dem *d, int p0, int p1, int *contacts)
     gf_pairs *P = &d->pairs[d->cur];
     const gf_floatw kn = gf_setw(d->kn), gn = gf_setw(d->gn);
     const gf_floatw kt = gf_setw(d->kt), gt = gf_setw(d->gt);
+    const gf_floatw ikt = gf_setw(d->kt > 0.0f ? 1.0f / d->kt : 0.0f);
     const gf_floatw mu = gf_setw(d->mu), dt = gf_setw(d->dt);
     const gf_floatw zero = gf_zerow(), one = gf_setw(1.0f);
     const int friction = d->mu > 0.0f;
@@ -49,7 +52,7 @@ float gf_dem_pair_forces(gf_dem *d, int p0, int p1, int *contacts)
         rsq = gf_selectw(touch, rsq, one);
         gf_floatw r = gf_sqrtw(rsq);
         gf_floatw rinv = gf_divw(one, r);
-        gf_floatw rsqinv = gf_divw(one, rsq);
+        gf_floatw rsqinv = gf_mulw(rinv, rinv);
         gf_floatw meff = gf_loadw(P->meff + p);
 
         gf_floatw vrx = gf_subw(gf_gatherw(d->vx, ii), gf_gatherw(d->vx, jj));
@@ -72,7 +75,8 @@ float gf_dem_pair_forces(gf_dem *d, int p0, int p1, int *contacts)
             gf_floatw vtry = gf_subw(vty, gf_mulw(dx, wr));
             gf_floatw hx = gf_addw(gf_loadw(P->hx + p), gf_mulw(vtrx, dt));
             gf_floatw hy = gf_addw(gf_loadw(P->hy + p), gf_mulw(vtry, dt));
-            gf_floatw shrmag = gf_sqrtw(gf_addw(gf_mulw(hx, hx), gf_mulw(hy, hy)));
+            /* |xi| != 0 is tested on |xi|^2: the same condition without a sqrt */
+            gf_floatw shrsq = gf_addw(gf_mulw(hx, hx), gf_mulw(hy, hy));
             gf_floatw rsht = gf_mulw(gf_addw(gf_mulw(hx, dx), gf_mulw(hy, dy)), rsqinv);
             hx = gf_subw(hx, gf_mulw(rsht, dx));
             hy = gf_subw(hy, gf_mulw(rsht, dy));
@@ -84,11 +88,11 @@ float gf_dem_pair_forces(gf_dem *d, int p0, int p1, int *contacts)
             gf_maskw slip = gf_gtw(fs, fn);
             if (gf_anym(slip)) {
                 gf_floatw ratio = gf_divw(fn, gf_selectw(slip, fs, one));
-                gf_floatw ax = gf_divw(gf_mulw(mgt, vtrx), kt);
-                gf_floatw ay = gf_divw(gf_mulw(mgt, vtry), kt);
+                gf_floatw ax = gf_mulw(gf_mulw(mgt, vtrx), ikt);
+                gf_floatw ay = gf_mulw(gf_mulw(mgt, vtry), ikt);
                 gf_floatw shx = gf_subw(gf_mulw(ratio, gf_addw(hx, ax)), ax);
                 gf_floatw shy = gf_subw(gf_mulw(ratio, gf_addw(hy, ay)), ay);
-                gf_maskw had = gf_andm(slip, gf_new(shrmag, zero));
+                gf_maskw had = gf_andm(slip, gf_new(shrsq, zero));
                 /* slipping with zero spring: LAMMPS keeps xi and drops F_t */
                 gf_maskw none = gf_andnotm(had, slip);
                 hx = gf_selectw(had, shx, hx);

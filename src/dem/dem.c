@@ -69,6 +69,7 @@ static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
     d->ptq = GF_TAKE(a, float, P);
     d->inc_start = GF_TAKE(a, int32_t, np + 1);
     d->inc = GF_TAKE(a, int32_t, 2 * P);
+    d->inc_sign = GF_TAKE(a, float, 2 * P);
     d->cell_start = GF_TAKE(a, int32_t, nc + 1);
     d->cell_idx = GF_TAKE(a, int32_t, np);
     d->pcell = GF_TAKE(a, int32_t, np);

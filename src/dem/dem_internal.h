@@ -9,7 +9,7 @@
  * with per-pair tangential-spring history (hx, hy). It is double-buffered so
  * a rebuild carries the history of surviving pairs from the old list.
  * The incidence list inc[] gives, for every particle, its pairs in ascending
- * pair order (entry 2 p + side), so that forces are summed per particle in a
+ * pair order (with a sign: + for i, - for j), so that forces are summed per particle in a
  * fixed order whatever the number of threads or the SIMD width.
  */
 #ifndef GF_DEM_INTERNAL_H
@@ -66,7 +66,8 @@ struct gf_dem {
     int npairs_pad;        /* rounded up to GF_W */
     float *pfx, *pfy, *ptq;/* per-pair force on i and torque factor */
     int32_t *inc_start;    /* n + 1 */
-    int32_t *inc;          /* 2 cap_pairs */
+    int32_t *inc;          /* 2 cap_pairs: pair index */
+    float *inc_sign;       /* 2 cap_pairs: +1 where the particle is i, -1 where it is j */
 
     /* cell list */
     int ncx, ncy;

@@ -100,7 +100,10 @@ gf_pass_out gf_dem_particle_pass(gf_dem *d, int a, int b, const gf_wall_state *w
     const gf_floatw g = gf_setw(d->g), dt = gf_setw(d->dt);
     const gf_floatw floor_y = gf_setw(ws->floor_y), lid_y = gf_setw(ws->lid_y);
     const gf_floatw left_x = gf_setw(ws->left_x), right_x = gf_setw(ws->right_x);
-    const gf_floatw uwx = gf_setw(ws->vx), uwy = gf_setw(ws->vy);
+    /* only the driven walls move: floor and lid (vertical) or the side walls (horizontal) */
+    const gf_floatw zero = gf_zerow();
+    const gf_floatw side_ux = ws->moving_vertical ? zero : gf_setw(ws->vx);
+    const gf_floatw flat_uy = ws->moving_vertical ? gf_setw(ws->vy) : zero;
     const int has_lid = d->lid_y > 0.0f;
     const float *pfx = d->pfx, *pfy = d->pfy, *ptq = d->ptq;
     gf_pass_out out = { 0.0f, 0.0f, 1 };
@@ -113,10 +116,12 @@ gf_pass_out gf_dem_particle_pass(gf_dem *d, int a, int b, const gf_wall_state *w
             float fx = 0.0f, fy = 0.0f, tq = 0.0f;
             if (i < d->n) {
                 const float ri = d->r[i];
+                /* x + (-1) y == x - y exactly: the sign array only removes a branch */
                 for (int k = d->inc_start[i]; k < d->inc_start[i + 1]; ++k) {
-                    int e = d->inc[k], p = e >> 1;
-                    if (e & 1) { fx -= pfx[p]; fy -= pfy[p]; }
-                    else { fx += pfx[p]; fy += pfy[p]; }
+                    int p = d->inc[k];
+                    float sg = d->inc_sign[k];
+                    fx += sg * pfx[p];
+                    fy += sg * pfy[p];
                     tq += ri * ptq[p];
                 }
             }
@@ -131,20 +136,20 @@ gf_pass_out gf_dem_particle_pass(gf_dem *d, int a, int b, const gf_wall_state *w
         /* gravity */
         fy = gf_subw(fy, gf_mulw(m, g));
         /* left wall: n = +x, t = +y */
-        wall_law(&c, gf_subw(x, left_x), gf_subw(vx, uwx), gf_subw(vy, uwy), r, w, m,
+        wall_law(&c, gf_subw(x, left_x), gf_subw(vx, side_ux), vy, r, w, m,
                  d->wall_h[GF_WALL_LEFT] + base, &Fn, &Ft, &maxov);
         fx = gf_addw(fx, Fn); fy = gf_addw(fy, Ft); tq = gf_subw(tq, gf_mulw(r, Ft));
         /* right wall: n = -x, t = -y */
-        wall_law(&c, gf_subw(right_x, x), gf_subw(uwx, vx), gf_subw(uwy, vy), r, w, m,
+        wall_law(&c, gf_subw(right_x, x), gf_subw(side_ux, vx), gf_subw(zero, vy), r, w, m,
                  d->wall_h[GF_WALL_RIGHT] + base, &Fn, &Ft, &maxov);
         fx = gf_subw(fx, Fn); fy = gf_subw(fy, Ft); tq = gf_subw(tq, gf_mulw(r, Ft));
         /* floor: n = +y, t = -x */
-        wall_law(&c, gf_subw(y, floor_y), gf_subw(vy, uwy), gf_subw(uwx, vx), r, w, m,
+        wall_law(&c, gf_subw(y, floor_y), gf_subw(vy, flat_uy), gf_subw(zero, vx), r, w, m,
                  d->wall_h[GF_WALL_FLOOR] + base, &Fn, &Ft, &maxov);
         fy = gf_addw(fy, Fn); fx = gf_subw(fx, Ft); tq = gf_subw(tq, gf_mulw(r, Ft));
         if (has_lid) {
             /* lid: n = -y, t = +x */
-            wall_law(&c, gf_subw(lid_y, y), gf_subw(uwy, vy), gf_subw(vx, uwx), r, w, m,
+            wall_law(&c, gf_subw(lid_y, y), gf_subw(flat_uy, vy), vx, r, w, m,
                      d->wall_h[GF_WALL_LID] + base, &Fn, &Ft, &maxov);
             fy = gf_subw(fy, Fn); fx = gf_addw(fx, Ft); tq = gf_subw(tq, gf_mulw(r, Ft));
         }

@@ -102,8 +102,9 @@ gf_status gf_dem_rebuild(gf_dem *d)
     for (int i = 0; i < d->n; ++i) inc_count[i + 1] += inc_count[i];
     /* incidence: pairs in ascending order for every particle */
     for (int p = 0; p < np; ++p) {
-        d->inc[d->inc_start[nw->i[p]]++] = 2 * p;
-        d->inc[d->inc_start[nw->j[p]]++] = 2 * p + 1;
+        int ki = d->inc_start[nw->i[p]]++, kj = d->inc_start[nw->j[p]]++;
+        d->inc[ki] = p; d->inc_sign[ki] = 1.0f;
+        d->inc[kj] = p; d->inc_sign[kj] = -1.0f;
     }
     for (int i = d->n; i > 0; --i) d->inc_start[i] = d->inc_start[i - 1];
     d->inc_start[0] = 0;

@@ -12,9 +12,8 @@
  */
 #include "dem_internal.h"
 
-#if defined(__x86_64__) || defined(__i386__)
-#include <immintrin.h>
-static inline void spin_pause(void) { _mm_pause(); }
+#if (defined(__x86_64__) || defined(__i386__)) && defined(__GNUC__)
+static inline void spin_pause(void) { __builtin_ia32_pause(); }
 #elif defined(__aarch64__) || defined(__arm__)
 static inline void spin_pause(void) { __asm__ __volatile__("yield"); }
 #else
