@@ -53,7 +53,7 @@ static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
 {
     const int np = k->np, P = k->cap_pairs, nc = k->ncx * k->ncy;
     float **pf[] = { &d->x, &d->y, &d->vx, &d->vy, &d->w, &d->r, &d->m, &d->hdtm, &d->hdti,
-                     &d->fx, &d->fy, &d->tq, &d->x0, &d->y0,
+                     &d->fx, &d->fy, &d->tq, &d->x0, &d->y0, &d->xlo, &d->ylo,
                      &d->wall_h[0], &d->wall_h[1], &d->wall_h[2], &d->wall_h[3] };
     for (size_t q = 0; q < sizeof pf / sizeof pf[0]; ++q) *pf[q] = GF_TAKE(a, float, np);
     for (int b = 0; b < 2; ++b) {
@@ -182,6 +182,8 @@ static void set_mass(gf_dem *d, int i, float diameter)
 
 static void reset_dynamics(gf_dem *d)
 {
+    memset(d->xlo, 0, sizeof(float) * (size_t)d->np);
+    memset(d->ylo, 0, sizeof(float) * (size_t)d->np);
     for (int q = 0; q < GF_WALLS; ++q) memset(d->wall_h[q], 0, sizeof(float) * (size_t)d->np);
     for (int b = 0; b < 2; ++b) memset(d->pairs[b].start, 0, sizeof(int32_t) * (size_t)(d->np + 1));
     d->npairs = d->npairs_pad = 0;

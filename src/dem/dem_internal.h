@@ -57,6 +57,7 @@ struct gf_dem {
     float *r, *m, *hdtm, *hdti;  /* radius, mass, dt/(2m), dt/(2I) */
     float *fx, *fy, *tq;
     float *x0, *y0;              /* positions at the last rebuild */
+    float *xlo, *ylo;            /* rounding error carried by the drift */
     float *wall_h[GF_WALLS];     /* per-particle wall spring (scalar along the wall) */
 
     /* neighbour list */

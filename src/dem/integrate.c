@@ -46,6 +46,18 @@ gf_wall_state gf_dem_walls_at(const gf_dem *d, long step)
     return ws;
 }
 
+/* x + dt v with the rounding error carried in lo (Fast2Sum, |x| >= |dt v|
+ * in practice): a particle moving steadily at x = 50 would otherwise gain a
+ * systematic error of up to ulp(x) / (2 dt v), 1.7 % of its displacement. */
+static inline gf_floatw drift_comp(gf_floatw x, gf_floatw inc, float *lo_p)
+{
+    gf_floatw s = gf_addw(x, inc);
+    gf_floatw lo = gf_addw(gf_loadw(lo_p), gf_subw(inc, gf_subw(s, x)));
+    gf_floatw t = gf_addw(s, lo);
+    gf_storew(lo_p, gf_subw(lo, gf_subw(t, s)));
+    return t;
+}
+
 typedef struct wall_consts {
     gf_floatw kn, gn, kt, gt, mu, dt, zero, one;
     int friction;
@@ -183,8 +195,8 @@ gf_pass_out gf_dem_particle_pass(gf_dem *d, int a, int b, const gf_wall_state *w
             vx = gf_addw(vx, gf_mulw(hm, fx));
             vy = gf_addw(vy, gf_mulw(hm, fy));
             w = gf_addw(w, gf_mulw(hi, tq));
-            x = gf_addw(x, gf_mulw(dt, vx));
-            y = gf_addw(y, gf_mulw(dt, vy));
+            x = drift_comp(x, gf_mulw(dt, vx), d->xlo + base);
+            y = drift_comp(y, gf_mulw(dt, vy), d->ylo + base);
             gf_storew(d->x + base, x);
             gf_storew(d->y + base, y);
             gf_floatw ddx = gf_subw(x, gf_loadw(d->x0 + base));
@@ -217,8 +229,8 @@ float gf_dem_open_drift(gf_dem *d, int a, int b)
         gf_floatw vx = gf_addw(gf_loadw(d->vx + base), gf_mulw(hm, gf_loadw(d->fx + base)));
         gf_floatw vy = gf_addw(gf_loadw(d->vy + base), gf_mulw(hm, gf_loadw(d->fy + base)));
         gf_floatw w = gf_addw(gf_loadw(d->w + base), gf_mulw(hi, gf_loadw(d->tq + base)));
-        gf_floatw x = gf_addw(gf_loadw(d->x + base), gf_mulw(dt, vx));
-        gf_floatw y = gf_addw(gf_loadw(d->y + base), gf_mulw(dt, vy));
+        gf_floatw x = drift_comp(gf_loadw(d->x + base), gf_mulw(dt, vx), d->xlo + base);
+        gf_floatw y = drift_comp(gf_loadw(d->y + base), gf_mulw(dt, vy), d->ylo + base);
         gf_storew(d->vx + base, vx);
         gf_storew(d->vy + base, vy);
         gf_storew(d->w + base, w);
