@@ -56,7 +56,28 @@ libgranflow = static_library('granflow', lib_src,
   c_args: lib_args,
   dependencies: lib_deps,
   install: true)
+
 granflow_dep = declare_dependency(link_with: libgranflow, include_directories: inc, dependencies: lib_deps)
+
+# The library once more for every SIMD level this machine can run, so tests
+# compare the levels bit for bit and bench/ times each one side by side.
+simd_variant_args = {'none': []}
+if host_machine.cpu_family() == 'x86_64'
+  if cc.run('int main(void){return __builtin_cpu_supports("avx2") ? 0 : 1;}', name: 'runs AVX2').returncode() == 0
+    simd_variant_args += {'avx2': ['-mavx2', '-mno-fma', '-DGF_SIMD_AVX2']}
+  endif
+  if cc.run('int main(void){return __builtin_cpu_supports("avx512f") ? 0 : 1;}', name: 'runs AVX-512').returncode() == 0
+    simd_variant_args += {'avx512': ['-mavx512f', '-mavx2', '-mno-fma', '-DGF_SIMD_AVX512']}
+  endif
+endif
+simd_variants = {}
+foreach level, vargs : simd_variant_args
+  vlib = static_library('granflow_' + level, lib_src,
+    include_directories: [inc, include_directories('src')],
+    c_args: vargs + (thread_dep.found() ? ['-DGF_HAVE_PTHREADS'] : []),
+    dependencies: lib_deps)
+  simd_variants += {level: declare_dependency(link_with: vlib, include_directories: inc, dependencies: lib_deps)}
+endforeach
 
 if get_option('tools')
   subdir('tools')

@@ -1,6 +1,15 @@
 test_inc = include_directories('../src')
-test_args = simd_args + ['-DGF_TEST_GOLDEN_HASH=0xf69124b79a23cc24ull']
+golden = '-DGF_TEST_GOLDEN_HASH=0xf69124b79a23cc24ull'
+test_args = simd_args + [golden]
 test('dem', executable('test_dem', 'test_dem.c', dependencies: [granflow_dep, check_dep, m_dep],
      include_directories: test_inc, c_args: test_args), suite: 'dem', timeout: 600)
+# every other SIMD level this machine runs must reproduce the same golden
+# hash, i.e. the same bits as the build's own level
+foreach level, vdep : simd_variants
+  test('dem_determinism_' + level,
+       executable('test_dem_' + level, 'test_dem.c', dependencies: [vdep, check_dep, m_dep],
+                  include_directories: test_inc, c_args: simd_variant_args[level] + [golden]),
+       env: ['CK_RUN_CASE=determinism'], suite: 'simd', timeout: 600)
+endforeach
 test('scene', executable('test_scene', 'test_scene.c', dependencies: [tools_dep, check_dep]), suite: 'scene')
 test('cli_bad_input', find_program('bash'), args: [files('cli_bad_input.sh'), granflow_exe, meson.current_build_dir() / 'cli_tmp'], suite: 'scene')

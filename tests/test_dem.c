@@ -356,6 +356,24 @@ START_TEST(test_determinism)
 }
 END_TEST
 
+/* Two workers give the same bits as one, whatever the chunking of calls. */
+START_TEST(test_threads_same_bits)
+{
+    gf_scene s = gf_scene_default();
+    s.count = 2000; s.width = 50.0; s.settle_time = 0.7;
+    solver a = make(&s), b = make(&s);
+    ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
+    ck_assert_int_eq(gf_dem_place_lattice(b.d), GF_OK);
+    ck_assert_int_eq(gf_dem_step(a.d, 8000), GF_OK);
+    for (int k = 0; k < 8; ++k) ck_assert_int_eq(gf_dem_step_threads(b.d, 1000, 2), GF_OK);
+    ck_assert_uint_eq(state_hash(a.d), state_hash(b.d));
+    gf_dem_stats sa = gf_dem_get_stats(a.d), sb = gf_dem_get_stats(b.d);
+    ck_assert(sa.ke == sb.ke && sa.com_y == sb.com_y && sa.max_overlap == sb.max_overlap);
+    ck_assert(sa.mean_ke_driven == sb.mean_ke_driven && sa.contacts == sb.contacts);
+    free(a.buf); free(b.buf);
+}
+END_TEST
+
 /* Too little memory is a status; the lattice fills rows from the floor. */
 START_TEST(test_memory_and_lattice)
 {
@@ -396,6 +414,11 @@ END_TEST
 int main(void)
 {
     Suite *su = suite_create("dem");
+    TCase *det = tcase_create("determinism");
+    tcase_set_timeout(det, 300);
+    tcase_add_test(det, test_determinism);
+    tcase_add_test(det, test_threads_same_bits);
+    suite_add_tcase(su, det);
     TCase *tc = tcase_create("physics");
     tcase_set_timeout(tc, 300);
     tcase_add_test(tc, test_head_on);
@@ -404,7 +427,6 @@ int main(void)
     tcase_add_test(tc, test_static_walls_stay_static);
     tcase_add_test(tc, test_cells_vs_brute_force);
     tcase_add_test(tc, test_settled_bed_rests);
-    tcase_add_test(tc, test_determinism);
     tcase_add_test(tc, test_memory_and_lattice);
     suite_add_tcase(su, tc);
     SRunner *sr = srunner_create(su);
