@@ -1,1 +1,16 @@
-
+# Benchmarks: `meson test -C build --benchmark` (or `ninja -C build benchmark`).
+# Never part of the test suite: timings on a shared machine are not pass/fail.
+bench_scenes = [meson.project_source_root() / 'scenes/vshake-2000.ini',
+                meson.project_source_root() / 'scenes/hshake-2000.ini']
+if get_option('tools')
+  foreach level, vdep : simd_variants
+    exe = executable('bench_dem_' + level, 'bench_dem.c',
+      dependencies: [vdep, tools_dep], include_directories: include_directories('../src', '../tools'),
+      c_args: simd_variant_args[level] + ['-D_GNU_SOURCE'])
+    benchmark('dem_' + level, exe, args: bench_scenes, timeout: 1200)
+  endforeach
+  benchmark('peer_lammps', find_program('peer.sh'),
+    args: ['--granflow', granflow_exe, '--repeats', '3'], timeout: 3600)
+  benchmark('peer_lammps_2threads', find_program('peer.sh'),
+    args: ['--granflow', granflow_exe, '--repeats', '3', '--threads', '2'], timeout: 3600)
+endif

@@ -43,6 +43,7 @@ static inline gf_maskw gf_andnotm(gf_maskw a, gf_maskw b) { return (gf_maskw)(~a
 /* a where m, else b */
 static inline gf_floatw gf_selectw(gf_maskw m, gf_floatw a, gf_floatw b) { return _mm512_mask_blend_ps(m, b, a); }
 static inline int gf_anym(gf_maskw m) { return m != 0; }
+static inline int gf_countm(gf_maskw m) { return __builtin_popcount((unsigned)m); }
 static inline int gf_finitew(gf_floatw a)
 {
     /* x - x is 0 for finite x and NaN otherwise */
@@ -81,6 +82,7 @@ static inline gf_maskw gf_andm(gf_maskw a, gf_maskw b) { return _mm256_and_ps(a,
 static inline gf_maskw gf_andnotm(gf_maskw a, gf_maskw b) { return _mm256_andnot_ps(a, b); }
 static inline gf_floatw gf_selectw(gf_maskw m, gf_floatw a, gf_floatw b) { return _mm256_blendv_ps(b, a, m); }
 static inline int gf_anym(gf_maskw m) { return _mm256_movemask_ps(m) != 0; }
+static inline int gf_countm(gf_maskw m) { return __builtin_popcount((unsigned)_mm256_movemask_ps(m)); }
 static inline int gf_finitew(gf_floatw a)
 {
     gf_floatw z = _mm256_sub_ps(a, a);
@@ -118,6 +120,7 @@ static inline gf_maskw gf_andm(gf_maskw a, gf_maskw b) { GF_LANES(a.v[l_] = a.v[
 static inline gf_maskw gf_andnotm(gf_maskw a, gf_maskw b) { GF_LANES(a.v[l_] = (!a.v[l_]) && b.v[l_]); return a; }
 static inline gf_floatw gf_selectw(gf_maskw m, gf_floatw a, gf_floatw b) { GF_LANES(a.v[l_] = m.v[l_] ? a.v[l_] : b.v[l_]); return a; }
 static inline int gf_anym(gf_maskw m) { int any = 0; GF_LANES(any |= m.v[l_]); return any; }
+static inline int gf_countm(gf_maskw m) { int n = 0; GF_LANES(n += m.v[l_] != 0); return n; }
 static inline int gf_finitew(gf_floatw a) { int ok = 1; GF_LANES(ok &= isfinite(a.v[l_]) != 0); return ok; }
 #define GF_SIMD_NAME "none"
 #endif

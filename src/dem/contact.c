@@ -35,7 +35,8 @@ float gf_dem_pair_forces(gf_dem *d, int p0, int p1, int *contacts)
         const int32_t *ii = P->i + p, *jj = P->j + p;
         gf_floatw dx = gf_subw(gf_gatherw(d->x, ii), gf_gatherw(d->x, jj));
         gf_floatw dy = gf_subw(gf_gatherw(d->y, ii), gf_gatherw(d->y, jj));
-        gf_floatw ri = gf_gatherw(d->r, ii), rj = gf_gatherw(d->r, jj);
+        /* radii are fixed per pair: plain loads from the pair list, not gathers */
+        gf_floatw ri = gf_loadw(P->ri + p), rj = gf_loadw(P->rj + p);
         gf_floatw rsq = gf_addw(gf_mulw(dx, dx), gf_mulw(dy, dy));
         gf_floatw radsum = gf_addw(ri, rj);
         gf_maskw touch = gf_ltw(rsq, gf_mulw(radsum, radsum));
@@ -110,9 +111,7 @@ float gf_dem_pair_forces(gf_dem *d, int p0, int p1, int *contacts)
         gf_storew(d->pfx + p, gf_selectw(touch, fx, zero));
         gf_storew(d->pfy + p, gf_selectw(touch, fy, zero));
         gf_storew(d->ptq + p, gf_selectw(touch, tq, zero));
-        _Alignas(64) float t[GF_W];
-        gf_storew(t, gf_selectw(touch, one, zero));
-        for (int l = 0; l < GF_W; ++l) touching += t[l] != 0.0f;
+        touching += gf_countm(touch);
     }
     _Alignas(64) float m[GF_W];
     float best = 0.0f;

@@ -60,6 +60,8 @@ static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
         d->pairs[b].i = GF_TAKE(a, int32_t, P);
         d->pairs[b].j = GF_TAKE(a, int32_t, P);
         d->pairs[b].meff = GF_TAKE(a, float, P);
+        d->pairs[b].ri = GF_TAKE(a, float, P);
+        d->pairs[b].rj = GF_TAKE(a, float, P);
         d->pairs[b].hx = GF_TAKE(a, float, P);
         d->pairs[b].hy = GF_TAKE(a, float, P);
         d->pairs[b].start = GF_TAKE(a, int32_t, np + 1);

@@ -25,6 +25,7 @@ enum { GF_WALL_FLOOR = 0, GF_WALL_LEFT, GF_WALL_RIGHT, GF_WALL_LID, GF_WALLS };
 typedef struct gf_pairs {
     int32_t *i, *j;        /* particle indices, i < j */
     float *meff;           /* m_i m_j / (m_i + m_j) */
+    float *ri, *rj;        /* radii of i and j */
     float *hx, *hy;        /* tangential spring xi */
     int32_t *start;        /* n + 1: first pair of particle i */
 } gf_pairs;

@@ -74,6 +74,8 @@ gf_status gf_dem_rebuild(gf_dem *d)
                     nw->j[np] = j;
                     float mj = d->m[j];
                     nw->meff[np] = mi * mj / (mi + mj);
+                    nw->ri[np] = ri;
+                    nw->rj[np] = d->r[j];
                     float hx = 0.0f, hy = 0.0f;
                     for (int q = old_lo; q < old_hi; ++q) {
                         if (old->j[q] == j) { hx = old->hx[q]; hy = old->hy[q]; break; }
@@ -93,6 +95,7 @@ gf_status gf_dem_rebuild(gf_dem *d)
         nw->i[p] = d->n;
         nw->j[p] = d->n + 1;
         nw->meff[p] = 0.5f;
+        nw->ri[p] = nw->rj[p] = 0.0f;
         nw->hx[p] = 0.0f;
         nw->hy[p] = 0.0f;
     }
