@@ -246,6 +246,7 @@ START_TEST(test_cells_vs_brute_force)
         s.placement = GF_PLACE_FILE;
         s.width = 20.0; s.height = trial % 2 ? 0.0 : 30.0;
         s.skin = trial < 3 ? 0.2 : 0.5;
+        s.neighbors = 40;   /* random, overlapping configurations are crowded */
         solver v = make(&s);
         float x[400], y[400], z[400], d[400];
         unsigned seed = 99u + (unsigned)trial;
@@ -281,6 +282,13 @@ START_TEST(test_cells_vs_brute_force)
         ck_assert_int_eq(listed, expected);
         ck_assert_int_gt(expected, 100);
         free(v.buf);
+        if (trial % 2 == 0) {
+            /* the dense crowd with room for only 4 pairs a particle: a status, not a crash */
+            s.neighbors = 4;
+            v = make(&s);
+            ck_assert_int_eq(gf_dem_set_particles(v.d, 400, x, y, z, z, NULL, d, 10.0f, NULL), GF_ERR_CAPACITY);
+            free(v.buf);
+        }
     }
 }
 END_TEST

@@ -125,6 +125,10 @@ static gf_dem *make_solver(scene_file *sf, void **buf_out)
                             "container; accepted: disks within [0, %g] x [0, inf) (1%% overlap allowed)\n",
                             sf->particle_file, ps.line[i], i, ps.x[i], ps.y[i], ps.d[i], s->width);
             }
+            else if (st == GF_ERR_CAPACITY)
+                fprintf(stderr, "%s: some particle has more than solver.neighbors = %d neighbours; accepted: a "
+                        "larger solver.neighbors (at most 1024) for crowded or very polydisperse packings\n",
+                        sf->particle_file, s->neighbors);
             else
                 fprintf(stderr, "%s: particles rejected: %s\n", sf->particle_file, gf_status_describe(st));
             particles_free(&ps); free(buf);
@@ -176,7 +180,10 @@ int cmd_run(int argc, char **argv)
     double wall = now_seconds() - t0;
     if (!a.quiet && wall > 1.0) fprintf(stderr, "\n");
     gf_dem_stats ds = gf_dem_get_stats(dem);
-    if (st != GF_OK)
+    if (st == GF_ERR_CAPACITY)
+        fprintf(stderr, "%s: run stopped at step %ld: a particle has more than solver.neighbors = %d neighbours; "
+                "accepted: a larger solver.neighbors (at most 1024)\n", a.scene, ds.step, s->neighbors);
+    else if (st != GF_OK)
         fprintf(stderr, "%s: run stopped at step %ld: %s (%s)\n", a.scene, ds.step, gf_status_str(st),
                 gf_status_describe(st));
     double dmean = 0.5 * (s->diameter_min + s->diameter_max);

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds granflow and runs the default scene: the reference vertical shaker
-# (scenes/vshake-2000.ini) shortened to 10 driven cycles (about a minute).
+# (scenes/vshake-2000.ini) shortened to 20 driven cycles (under a minute on
+# two cores).
 #   tools/run.sh                 default scene, results in out/vshake-2000-short/
 #   tools/run.sh SCENE.ini ...   any scene, with granflow run's options
 set -eu
@@ -11,7 +12,9 @@ if [ $# -gt 0 ]; then
   exec build/tools/granflow run "$@"
 fi
 out=out/vshake-2000-short
-echo "granflow: running scenes/vshake-2000.ini for 10 cycles (the full scene has 100)" >&2
-build/tools/granflow run scenes/vshake-2000.ini --set run.cycles=10 --out "$out" --dump "$out/final.csv"
+threads=$(nproc 2>/dev/null || echo 1)
+[ "$threads" -le 2 ] || threads=2
+echo "granflow: running scenes/vshake-2000.ini for 20 cycles on $threads threads (the full scene has 100)" >&2
+build/tools/granflow run scenes/vshake-2000.ini --set run.cycles=20 --threads "$threads" --out "$out" --dump "$out/final.csv"
 echo "granflow: results in $out/ (summary.json, scene.ini, final.csv)." >&2
 echo "granflow: the full scene: build/tools/granflow run scenes/vshake-2000.ini --out out/vshake-2000" >&2

@@ -9,7 +9,7 @@
 static const double GF_PI = 3.14159265358979323846;
 
 typedef struct dem_dims {
-    int n, np, cap_pairs, ncx, ncy;
+    int n, np, cap_pairs, ncx, ncy, inc_k;
     double cell, y_top;
 } dem_dims;
 
@@ -20,6 +20,7 @@ static dem_dims dims_of(const gf_scene *s)
     dem_dims k;
     k.n = s->count;
     k.np = round_up(s->count + 2, GF_W);
+    k.inc_k = s->neighbors;
     k.cap_pairs = round_up((int)(((long)s->count * s->neighbors + 1) / 2), GF_W) + GF_W;
     double A = gf_scene_amplitude(s);
     k.cell = s->diameter_max + s->skin;
@@ -69,9 +70,10 @@ static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
     d->pfx = GF_TAKE(a, float, P);
     d->pfy = GF_TAKE(a, float, P);
     d->ptq = GF_TAKE(a, float, P);
-    d->inc_start = GF_TAKE(a, int32_t, np + 1);
-    d->inc = GF_TAKE(a, int32_t, 2 * P);
-    d->inc_sign = GF_TAKE(a, float, 2 * P);
+    d->inc_t = GF_TAKE(a, int32_t, (size_t)np * k->inc_k);
+    d->inc_sign_t = GF_TAKE(a, float, (size_t)np * k->inc_k);
+    d->inc_cnt = GF_TAKE(a, float, np);
+    d->chunk_kmax = GF_TAKE(a, int32_t, np / GF_W);
     d->cell_start = GF_TAKE(a, int32_t, nc + 1);
     d->cell_idx = GF_TAKE(a, int32_t, np);
     d->pcell = GF_TAKE(a, int32_t, np);
@@ -145,6 +147,11 @@ gf_status gf_dem_init(gf_dem **out, const gf_scene *s, void *buf, size_t size)
     d->n = k.n;
     d->np = k.np;
     d->cap_pairs = k.cap_pairs;
+    d->inc_k = k.inc_k;
+    memset(d->inc_t, 0, sizeof(int32_t) * (size_t)k.np * k.inc_k);
+    memset(d->inc_sign_t, 0, sizeof(float) * (size_t)k.np * k.inc_k);
+    memset(d->inc_cnt, 0, sizeof(float) * (size_t)k.np);
+    memset(d->chunk_kmax, 0, sizeof(int32_t) * (size_t)(k.np / GF_W));
     d->ncx = k.ncx;
     d->ncy = k.ncy;
     d->cell_inv = (float)(1.0 / k.cell);

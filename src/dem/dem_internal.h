@@ -8,9 +8,10 @@
  * The neighbour list is a half list of pairs (i < j) with skin, sorted by i,
  * with per-pair tangential-spring history (hx, hy). It is double-buffered so
  * a rebuild carries the history of surviving pairs from the old list.
- * The incidence list inc[] gives, for every particle, its pairs in ascending
- * pair order (with a sign: + for i, - for j), so that forces are summed per particle in a
- * fixed order whatever the number of threads or the SIMD width.
+ * The incidence table gives, for every particle, its pairs in ascending pair
+ * order (with a sign: + for i, - for j), at most K = scene.neighbors of them,
+ * so that forces are summed per particle in a fixed order whatever the number
+ * of threads or the SIMD width.
  */
 #ifndef GF_DEM_INTERNAL_H
 #define GF_DEM_INTERNAL_H
@@ -45,6 +46,7 @@ typedef struct gf_barrier {
     _Alignas(64) _Atomic int count;
     _Alignas(64) _Atomic int sense;
     int n;
+    void (*yield)(void);   /* called while waiting long; NULL: spin only */
 } gf_barrier;
 
 struct gf_dem {
@@ -67,9 +69,13 @@ struct gf_dem {
     int npairs;            /* live pairs (unpadded) */
     int npairs_pad;        /* rounded up to GF_W */
     float *pfx, *pfy, *ptq;/* per-pair force on i and torque factor */
-    int32_t *inc_start;    /* n + 1 */
-    int32_t *inc;          /* 2 cap_pairs: pair index */
-    float *inc_sign;       /* 2 cap_pairs: +1 where the particle is i, -1 where it is j */
+    /* incidence, transposed for GF_W-wide gathers: slot k of particle i is
+     * at [(i / GF_W) K + k] GF_W + i % GF_W, K = scene.neighbors */
+    int inc_k;
+    int32_t *inc_t;        /* np K: pair index */
+    float *inc_sign_t;     /* np K: +1 where the particle is i, -1 where it is j */
+    float *inc_cnt;        /* np: slots in use (as float, for lane compares) */
+    int32_t *chunk_kmax;   /* np / GF_W: largest count in the chunk */
 
     /* cell list */
     int ncx, ncy;

@@ -122,24 +122,24 @@ gf_pass_out gf_dem_particle_pass(gf_dem *d, int a, int b, const gf_wall_state *w
     gf_floatw maxov = gf_zerow(), maxdisp = gf_zerow(), fin = gf_zerow();
 
     for (int base = a; base < b; base += GF_W) {
-        _Alignas(64) float sfx[GF_W], sfy[GF_W], stq[GF_W];
-        for (int l = 0; l < GF_W; ++l) {
-            int i = base + l;
-            float fx = 0.0f, fy = 0.0f, tq = 0.0f;
-            if (i < d->n) {
-                const float ri = d->r[i];
-                /* x + (-1) y == x - y exactly: the sign array only removes a branch */
-                for (int k = d->inc_start[i]; k < d->inc_start[i + 1]; ++k) {
-                    int p = d->inc[k];
-                    float sg = d->inc_sign[k];
-                    fx += sg * pfx[p];
-                    fy += sg * pfy[p];
-                    tq += ri * ptq[p];
-                }
+        /* pair forces of GF_W particles at once, slot by slot in ascending
+         * pair order; lanes past their count keep their sum (select, so even
+         * the sign of a zero matches a one-particle-at-a-time sum) */
+        gf_floatw fx = gf_zerow(), fy = gf_zerow(), tq = gf_zerow();
+        {
+            const gf_floatw rr = gf_loadw(d->r + base), cnt = gf_loadw(d->inc_cnt + base);
+            const int32_t *it = d->inc_t + (size_t)base * d->inc_k;
+            const float *sg = d->inc_sign_t + (size_t)base * d->inc_k;
+            const int kmax = d->chunk_kmax[base / GF_W];
+            for (int k = 0; k < kmax; ++k) {
+                gf_maskw m = gf_ltw(gf_setw((float)k), cnt);
+                gf_floatw s = gf_loadw(sg + k * GF_W);
+                const int32_t *ix = it + k * GF_W;
+                fx = gf_selectw(m, gf_addw(fx, gf_mulw(s, gf_gatherw(pfx, ix))), fx);
+                fy = gf_selectw(m, gf_addw(fy, gf_mulw(s, gf_gatherw(pfy, ix))), fy);
+                tq = gf_selectw(m, gf_addw(tq, gf_mulw(rr, gf_gatherw(ptq, ix))), tq);
             }
-            sfx[l] = fx; sfy[l] = fy; stq[l] = tq;
         }
-        gf_floatw fx = gf_loadw(sfx), fy = gf_loadw(sfy), tq = gf_loadw(stq);
         gf_floatw x = gf_loadw(d->x + base), y = gf_loadw(d->y + base);
         gf_floatw vx = gf_loadw(d->vx + base), vy = gf_loadw(d->vy + base);
         gf_floatw w = gf_loadw(d->w + base), r = gf_loadw(d->r + base), m = gf_loadw(d->m + base);

@@ -99,18 +99,31 @@ gf_status gf_dem_rebuild(gf_dem *d)
         nw->hx[p] = 0.0f;
         nw->hy[p] = 0.0f;
     }
-    int32_t *inc_count = d->inc_start;     /* counts, then offsets */
-    memset(inc_count, 0, sizeof(int32_t) * (size_t)(d->n + 1));
-    for (int p = 0; p < np; ++p) { inc_count[nw->i[p] + 1]++; inc_count[nw->j[p] + 1]++; }
-    for (int i = 0; i < d->n; ++i) inc_count[i + 1] += inc_count[i];
-    /* incidence: pairs in ascending order for every particle */
+    /* incidence: count first, so an overflow leaves the old tables intact */
+    int32_t *cnt = d->pcell;             /* per-particle counters (cells are no longer needed) */
+    memset(cnt, 0, sizeof(int32_t) * (size_t)d->n);
     for (int p = 0; p < np; ++p) {
-        int ki = d->inc_start[nw->i[p]]++, kj = d->inc_start[nw->j[p]]++;
-        d->inc[ki] = p; d->inc_sign[ki] = 1.0f;
-        d->inc[kj] = p; d->inc_sign[kj] = -1.0f;
+        if (++cnt[nw->i[p]] > d->inc_k || ++cnt[nw->j[p]] > d->inc_k) return GF_ERR_CAPACITY;
     }
-    for (int i = d->n; i > 0; --i) d->inc_start[i] = d->inc_start[i - 1];
-    d->inc_start[0] = 0;
+    const int K = d->inc_k;
+    for (int c = 0; c < d->np / GF_W; ++c) {
+        int kmax = 0;
+        for (int l = 0; l < GF_W; ++l) {
+            int i = c * GF_W + l;
+            int ci = i < d->n ? cnt[i] : 0;
+            d->inc_cnt[i] = (float)ci;
+            if (ci > kmax) kmax = ci;
+        }
+        d->chunk_kmax[c] = kmax;
+    }
+    memset(cnt, 0, sizeof(int32_t) * (size_t)d->n);
+    for (int p = 0; p < np; ++p) {           /* ascending pair order in every particle's slots */
+        int i = nw->i[p], j = nw->j[p];
+        size_t si = ((size_t)(i / GF_W) * K + cnt[i]++) * GF_W + i % GF_W;
+        size_t sj = ((size_t)(j / GF_W) * K + cnt[j]++) * GF_W + j % GF_W;
+        d->inc_t[si] = p; d->inc_sign_t[si] = 1.0f;
+        d->inc_t[sj] = p; d->inc_sign_t[sj] = -1.0f;
+    }
 
     d->cur = 1 - d->cur;
     d->npairs = np;

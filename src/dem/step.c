@@ -20,6 +20,9 @@ static inline void spin_pause(void) { __asm__ __volatile__("yield"); }
 static inline void spin_pause(void) {}
 #endif
 
+/* Spins; after a while hands the core back through the team's yield hook
+ * (sched_yield under POSIX threads), so a machine with fewer free cores than
+ * workers degrades gracefully instead of burning whole time slices. */
 static void barrier_wait(gf_barrier *b, int *local_sense)
 {
     if (b->n <= 1) return;
@@ -29,7 +32,11 @@ static void barrier_wait(gf_barrier *b, int *local_sense)
         atomic_store_explicit(&b->count, 0, memory_order_relaxed);
         atomic_store_explicit(&b->sense, s, memory_order_release);
     } else {
-        while (atomic_load_explicit(&b->sense, memory_order_acquire) != s) spin_pause();
+        unsigned spins = 0;
+        while (atomic_load_explicit(&b->sense, memory_order_acquire) != s) {
+            spin_pause();
+            if (++spins >= 4096u && b->yield) { b->yield(); spins = 0; }
+        }
     }
 }
 
@@ -122,6 +129,7 @@ gf_status gf_dem_team_begin(gf_dem *d, int nthreads)
     atomic_store(&d->barrier.count, 0);
     atomic_store(&d->barrier.sense, 0);
     d->barrier.n = nthreads;
+    d->barrier.yield = NULL;
     d->team = nthreads;
     /* the workers decide from this snapshot: worker 0 changes the live flags */
     d->team_forces_valid = d->forces_valid;

@@ -6,6 +6,9 @@
 
 #ifdef GF_HAVE_PTHREADS
 #include <pthread.h>
+#include <sched.h>
+
+static void yield_core(void) { sched_yield(); }
 
 typedef struct worker_arg {
     gf_dem *d;
@@ -30,6 +33,7 @@ gf_status gf_dem_step_threads(gf_dem *d, long nsteps, int nthreads)
     if (nthreads == 1) return gf_dem_step(d, nsteps);
     gf_status st = gf_dem_team_begin(d, nthreads);
     if (st != GF_OK) return st;
+    d->barrier.yield = yield_core;
     pthread_t th[GF_MAX_THREADS];
     worker_arg args[GF_MAX_THREADS];
     _Atomic int gate = 0;
