@@ -74,6 +74,7 @@ static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
     d->inc_sign_t = GF_TAKE(a, float, (size_t)np * k->inc_k);
     d->inc_cnt = GF_TAKE(a, float, np);
     d->chunk_kmax = GF_TAKE(a, int32_t, np / GF_W);
+    d->chunk_cost = GF_TAKE(a, int32_t, np / GF_W + 1);
     d->cell_start = GF_TAKE(a, int32_t, nc + 1);
     d->cell_idx = GF_TAKE(a, int32_t, np);
     d->pcell = GF_TAKE(a, int32_t, np);
@@ -152,6 +153,7 @@ gf_status gf_dem_init(gf_dem **out, const gf_scene *s, void *buf, size_t size)
     memset(d->inc_sign_t, 0, sizeof(float) * (size_t)k.np * k.inc_k);
     memset(d->inc_cnt, 0, sizeof(float) * (size_t)k.np);
     memset(d->chunk_kmax, 0, sizeof(int32_t) * (size_t)(k.np / GF_W));
+    for (int c = 0; c <= k.np / GF_W; ++c) d->chunk_cost[c] = c; /* uniform until the first rebuild */
     d->ncx = k.ncx;
     d->ncy = k.ncy;
     d->cell_inv = (float)(1.0 / k.cell);

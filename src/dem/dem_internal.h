@@ -41,10 +41,13 @@ typedef struct gf_worker_out {
     int finite;
 } gf_worker_out;
 
-/* Sense-reversing spin barrier over C11 atomics: no system call, no clock. */
+/* Epoch barrier over C11 atomics: every worker publishes how many barriers it
+ * has reached on a cache line of its own and waits until all others have
+ * reached as many. No system call, no clock; one line transfer per pair of
+ * workers, which halves the latency of a shared counter on two cores. */
+typedef struct gf_epoch { _Alignas(64) _Atomic long v; } gf_epoch;
 typedef struct gf_barrier {
-    _Alignas(64) _Atomic int count;
-    _Alignas(64) _Atomic int sense;
+    gf_epoch epoch[GF_MAX_THREADS];
     int n;
     void (*yield)(void);   /* called while waiting long; NULL: spin only */
 } gf_barrier;
@@ -76,6 +79,7 @@ struct gf_dem {
     float *inc_sign_t;     /* np K: +1 where the particle is i, -1 where it is j */
     float *inc_cnt;        /* np: slots in use (as float, for lane compares) */
     int32_t *chunk_kmax;   /* np / GF_W: largest count in the chunk */
+    int32_t *chunk_cost;   /* np / GF_W + 1: prefix sum of the pass cost of the chunks */
 
     /* cell list */
     int ncx, ncy;
@@ -92,8 +96,9 @@ struct gf_dem {
     double amp, omega;     /* drive */
     long settle_steps;
 
-    /* time and figures */
-    long step;
+    /* time and figures: written by worker 0 every step, so kept off the cache
+     * lines of the read-mostly fields above (other workers read those) */
+    _Alignas(64) long step;
     long rebuilds;
     int need_rebuild;
     int forces_valid;      /* f holds the forces of the current state */
@@ -102,13 +107,13 @@ struct gf_dem {
     double total_mass;
     double sum_ke, sum_com_y;  /* over driven steps */
     long driven_steps;
-    double *chunk_sums;        /* 3 per GF_W particles: ke, ke_rot, m y */
+    _Alignas(64) double *chunk_sums; /* 3 per GF_W particles: ke, ke_rot, m y */
 
     /* workers */
     gf_barrier barrier;
     int team;                  /* workers of the current gf_dem_step_worker call */
     int team_forces_valid, team_need_rebuild; /* flags as the call began */
-    _Atomic int fail;          /* gf_status set by any worker */
+    _Alignas(64) _Atomic int fail; /* gf_status set by any worker */
     gf_worker_out wout[GF_MAX_THREADS];
     float max_overlap;
 };

@@ -106,6 +106,7 @@ gf_status gf_dem_rebuild(gf_dem *d)
         if (++cnt[nw->i[p]] > d->inc_k || ++cnt[nw->j[p]] > d->inc_k) return GF_ERR_CAPACITY;
     }
     const int K = d->inc_k;
+    d->chunk_cost[0] = 0;
     for (int c = 0; c < d->np / GF_W; ++c) {
         int kmax = 0;
         for (int l = 0; l < GF_W; ++l) {
@@ -115,6 +116,9 @@ gf_status gf_dem_rebuild(gf_dem *d)
             if (ci > kmax) kmax = ci;
         }
         d->chunk_kmax[c] = kmax;
+        /* cost of the chunk in the particle pass: its incidence slots plus
+         * about four slots' worth of walls and integration */
+        d->chunk_cost[c + 1] = d->chunk_cost[c] + kmax + 4;
     }
     memset(cnt, 0, sizeof(int32_t) * (size_t)d->n);
     for (int p = 0; p < np; ++p) {           /* ascending pair order in every particle's slots */

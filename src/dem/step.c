@@ -23,29 +23,40 @@ static inline void spin_pause(void) {}
 /* Spins; after a while hands the core back through the team's yield hook
  * (sched_yield under POSIX threads), so a machine with fewer free cores than
  * workers degrades gracefully instead of burning whole time slices. */
-static void barrier_wait(gf_barrier *b, int *local_sense)
+static void barrier_wait(gf_barrier *b, int tid, long *mine)
 {
     if (b->n <= 1) return;
-    int s = !*local_sense;
-    *local_sense = s;
-    if (atomic_fetch_add_explicit(&b->count, 1, memory_order_acq_rel) == b->n - 1) {
-        atomic_store_explicit(&b->count, 0, memory_order_relaxed);
-        atomic_store_explicit(&b->sense, s, memory_order_release);
-    } else {
+    long e = ++*mine;
+    atomic_store_explicit(&b->epoch[tid].v, e, memory_order_release);
+    for (int t = 0; t < b->n; ++t) {
+        if (t == tid) continue;
         unsigned spins = 0;
-        while (atomic_load_explicit(&b->sense, memory_order_acquire) != s) {
+        while (atomic_load_explicit(&b->epoch[t].v, memory_order_acquire) < e) {
             spin_pause();
             if (++spins >= 4096u && b->yield) { b->yield(); spins = 0; }
         }
     }
 }
 
-/* [lo, hi) of n items in blocks of GF_W for worker t of nt */
-static void share(int n, int t, int nt, int *lo, int *hi)
+/* [lo, hi) particles for worker t of nt, balanced by the chunks' pass cost */
+static void share_particles(const gf_dem *d, int t, int nt, int *lo, int *hi)
 {
-    int chunks = n / GF_W;
-    *lo = (int)((long)chunks * t / nt) * GF_W;
-    *hi = (int)((long)chunks * (t + 1) / nt) * GF_W;
+    const int chunks = d->np / GF_W;
+    const int32_t *cost = d->chunk_cost;
+    long total = cost[chunks];
+    int bounds[2];
+    for (int e = 0; e < 2; ++e) {
+        long target = total * (t + e) / nt;
+        int a = 0, b = chunks;          /* first chunk c with cost[c] >= target */
+        while (a < b) {
+            int m = (a + b) / 2;
+            if (cost[m] < target) a = m + 1; else b = m;
+        }
+        bounds[e] = a;
+    }
+    if (t == nt - 1) bounds[1] = chunks;
+    *lo = bounds[0] * GF_W;
+    *hi = bounds[1] * GF_W;
 }
 
 static void set_fail(gf_dem *d, gf_status st)
@@ -98,36 +109,39 @@ static int all_finite(const gf_dem *d, int nt)
 
 /* Phases 1-3 for the current d->step; kick/drift as in gf_dem_particle_pass. */
 static void force_phases(gf_dem *d, int tid, int nt, long step, int kick, int drift, int rebuild,
-                         int *sense)
+                         long *sense)
 {
     if (rebuild) {
         if (tid == 0) {
             gf_status st = gf_dem_rebuild(d);
             if (st != GF_OK) set_fail(d, st);
         }
-        barrier_wait(&d->barrier, sense);
+        barrier_wait(&d->barrier, tid, sense);
         if (atomic_load(&d->fail) != GF_OK) return;
     }
     int lo, hi, contacts = 0;
-    share(d->npairs_pad, tid, nt, &lo, &hi);
-    float ov = gf_dem_pair_forces(d, lo, hi, &contacts);
-    barrier_wait(&d->barrier, sense);
+    share_particles(d, tid, nt, &lo, &hi);
+    /* the pairs whose i this worker owns (the list is grouped by i), so the
+     * forces it sums next were mostly computed on its own core */
+    const int32_t *start = d->pairs[d->cur].start;
+    int plo = tid == 0 ? 0 : start[lo < d->n ? lo : d->n] / GF_W * GF_W;
+    int phi = tid == nt - 1 ? d->npairs_pad : start[hi < d->n ? hi : d->n] / GF_W * GF_W;
+    float ov = gf_dem_pair_forces(d, plo, phi, &contacts);
+    barrier_wait(&d->barrier, tid, sense);
     gf_wall_state ws = gf_dem_walls_at(d, step);
-    share(d->np, tid, nt, &lo, &hi);
     gf_pass_out po = gf_dem_particle_pass(d, lo, hi, &ws, kick, drift);
     gf_worker_out *o = &d->wout[tid];
     o->max_overlap = po.max_overlap > ov ? po.max_overlap : ov;
     o->max_disp_sq = po.max_disp_sq;
     o->contacts = contacts;
     o->finite = po.finite;
-    barrier_wait(&d->barrier, sense);
+    barrier_wait(&d->barrier, tid, sense);
 }
 
 gf_status gf_dem_team_begin(gf_dem *d, int nthreads)
 {
     if (!d || nthreads < 1 || nthreads > GF_MAX_THREADS) return GF_ERR_ARG;
-    atomic_store(&d->barrier.count, 0);
-    atomic_store(&d->barrier.sense, 0);
+    for (int t = 0; t < nthreads; ++t) atomic_store(&d->barrier.epoch[t].v, 0);
     d->barrier.n = nthreads;
     d->barrier.yield = NULL;
     d->team = nthreads;
@@ -141,21 +155,21 @@ gf_status gf_dem_team_begin(gf_dem *d, int nthreads)
 gf_status gf_dem_step_worker(gf_dem *d, long nsteps, int tid, int nt)
 {
     if (!d || nsteps < 0 || nt != d->team || tid < 0 || tid >= nt) return GF_ERR_ARG;
-    int sense = 0;
+    long sense = 0;   /* barriers this worker has reached */
     long step = d->step;
     if (!d->team_forces_valid) {
         force_phases(d, tid, nt, step, 0, 0, d->team_need_rebuild, &sense);
         if (atomic_load(&d->fail) != GF_OK) return (gf_status)atomic_load(&d->fail);
         if (!all_finite(d, nt)) return GF_ERR_NANINF;
         if (tid == 0) take_figures(d, nt);
-        barrier_wait(&d->barrier, &sense);
+        barrier_wait(&d->barrier, tid, &sense);
         if (tid == 0) d->forces_valid = 1;
     }
     if (nsteps == 0) return GF_OK;
     int lo, hi;
-    share(d->np, tid, nt, &lo, &hi);
+    share_particles(d, tid, nt, &lo, &hi);
     d->wout[tid].max_disp_sq = gf_dem_open_drift(d, lo, hi);
-    barrier_wait(&d->barrier, &sense);
+    barrier_wait(&d->barrier, tid, &sense);
     int rebuild = (d->team_forces_valid && d->team_need_rebuild) || any_moved_far(d, nt);
     for (long s = 0; s < nsteps; ++s) {
         int more = s + 1 < nsteps;
@@ -173,7 +187,7 @@ gf_status gf_dem_step_worker(gf_dem *d, long nsteps, int tid, int nt)
          * again: those writes come after the next pair-force barrier */
     }
     gf_status st = (gf_status)atomic_load(&d->fail);
-    barrier_wait(&d->barrier, &sense);
+    barrier_wait(&d->barrier, tid, &sense);
     if (tid == 0 && st != GF_OK) d->forces_valid = 0;
     return st;
 }
