@@ -88,3 +88,18 @@ int file_mkdirs(const char *dir, char *err, size_t errlen)
     }
     return 0;
 }
+
+int text_next_line(const char **p, char *buf, size_t n)
+{
+    const char *s = *p;
+    if (!*s) return 0;
+    const char *eol = strchr(s, '\n');
+    size_t len = eol ? (size_t)(eol - s) : strlen(s);
+    *p = eol ? eol + 1 : s + len;
+    size_t keep = len < n ? len : n - 1;
+    memcpy(buf, s, keep);
+    buf[keep] = '\0';
+    if (len >= n) return -1;
+    if (keep && buf[keep - 1] == '\r') buf[keep - 1] = '\0';
+    return 1;
+}

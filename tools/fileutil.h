@@ -12,4 +12,9 @@ FILE *file_open_tmp(const char *path, char *tmp, size_t tmplen, char *err, size_
 int file_commit(FILE *fp, const char *tmp, const char *path, char *err, size_t errlen);
 int file_mkdirs(const char *dir, char *err, size_t errlen);
 
+/* Copies the next line of *p (without its newline and a trailing '\r') into
+ * buf and advances *p; 1 on success, 0 at the end of the text, -1 when the
+ * line does not fit (buf then holds its start). */
+int text_next_line(const char **p, char *buf, size_t n);
+
 #endif

@@ -46,18 +46,14 @@ int ini_parse(ini_file *f, const char *path, const char *text, char *err, size_t
     char section[32] = "";
     int line = 0;
     const char *p = text;
-    while (*p) {
-        const char *eol = strchr(p, '\n');
-        size_t len = eol ? (size_t)(eol - p) : strlen(p);
-        char buf[1024];
+    char buf[1024];
+    int got;
+    while ((got = text_next_line(&p, buf, sizeof buf)) != 0) {
         ++line;
-        if (len >= sizeof buf) {
+        if (got < 0) {
             snprintf(err, errlen, "%s:%d: line longer than %zu characters; accepted: shorter lines", path, line, sizeof buf - 1);
             return -1;
         }
-        memcpy(buf, p, len);
-        buf[len] = '\0';
-        p = eol ? eol + 1 : p + len;
         for (char *c = buf; *c; ++c) {
             if (*c == ';' || *c == '#') { *c = '\0'; break; }
             if (*c == '\0' || (unsigned char)*c < 0x09) {

@@ -26,19 +26,14 @@ int particles_parse(particle_set *ps, const char *path, const char *text, char *
     int cap = 0, line = 0;
     const char *p = text;
     int header = 0;
-    while (*p) {
-        const char *eol = strchr(p, '\n');
-        size_t len = eol ? (size_t)(eol - p) : strlen(p);
-        char buf[512];
+    char buf[512];
+    int got;
+    while ((got = text_next_line(&p, buf, sizeof buf)) != 0) {
         ++line;
-        if (len >= sizeof buf) {
-            snprintf(err, errlen, "%s:%d: line too long (at most %zu characters)", path, line, sizeof buf - 1);
+        if (got < 0) {
+            snprintf(err, errlen, "%s:%d: line too long; accepted: at most %zu characters", path, line, sizeof buf - 1);
             return -1;
         }
-        memcpy(buf, p, len);
-        buf[len] = '\0';
-        if (len && buf[len - 1] == '\r') buf[len - 1] = '\0';
-        p = eol ? eol + 1 : p + len;
         if (!buf[0]) continue;
         if (!header) {
             if (strcmp(buf, "x,y,vx,vy,w,d")) {
