@@ -85,21 +85,20 @@ static int bench_scene(const char *path)
     t = BEST_OF(5, 50, gf_dem_rebuild(d));
     figure(name, "rebuild_ns_per_particle", 1e9 * t / s->count, "ns");
 
-    /* whole driven steps from the settled state; the particle pass above kicked
-     * the velocities once more, which only perturbs the state slightly */
-    d->step = gf_scene_settle_steps(s);
-    const long steps = 20000;
+    /* whole driven steps: every team size starts from the same settled
+     * state (a fresh instance, same seed, same bits) and runs the same 1.2
+     * cycles, so the figures compare like with like */
     for (int threads = 1; threads <= 2; ++threads) {
-        double best = 1e30;
-        for (int r = 0; r < 3; ++r) {
-            double t0 = now();
-            gf_dem_step_threads(d, steps, threads);
-            double dt = now() - t0;
-            if (dt < best) best = dt;
-        }
+        gf_dem *e;
+        if (gf_dem_init(&e, s, buf, bytes) != GF_OK || gf_dem_place_lattice(e) != GF_OK) return 1;
+        gf_dem_step(e, gf_scene_settle_steps(s));
+        const long steps = 60000;
+        double t0 = now();
+        gf_dem_step_threads(e, steps, threads);
+        double dt = now() - t0;
         char fig[64];
         snprintf(fig, sizeof fig, "particle_steps_per_s_threads%d", threads);
-        figure(name, fig, (double)steps * s->count / best, "1/s");
+        figure(name, fig, (double)steps * s->count / dt, "1/s");
     }
     free(buf);
     scene_free(&sf);
