@@ -210,8 +210,8 @@ static void reset_dynamics(gf_dem *d)
 
 gf_status gf_dem_place_lattice(gf_dem *d)
 {
+    if (!d || d->scene.placement != GF_PLACE_LATTICE) return GF_ERR_ARG;
     const gf_scene *s = &d->scene;
-    if (!d || s->placement != GF_PLACE_LATTICE) return GF_ERR_ARG;
     const double sp = s->lattice_spacing, j = s->lattice_jitter;
     int cols = (int)floor(s->width / sp);
     if (cols < 1) return GF_ERR_ARG;
