@@ -9,6 +9,7 @@ if get_option('tools')
       c_args: simd_variant_args[level] + ['-D_GNU_SOURCE'])
     benchmark('dem_' + level, exe, args: bench_scenes, timeout: 1200)
   endforeach
+  benchmark('peer_lammps_contacts', find_program('peer_micro.sh'), args: ['--granflow', granflow_exe])
   benchmark('peer_lammps', find_program('peer.sh'),
     args: ['--granflow', granflow_exe, '--repeats', '3'], timeout: 3600)
   benchmark('peer_lammps_2threads', find_program('peer.sh'),
