@@ -83,18 +83,20 @@ START_TEST(test_head_on)
             crossing c = { 0, 0, 0, 0, 0, 0 };
             for (int k = 0; k < 20000 && !c.have_out; ++k) {
                 gf_dem_view w = gf_dem_get_view(v.d);
-                crossing_feed(&c, (double)w.r[0] + w.r[1] - ((double)w.x[1] - w.x[0]), s.dt);
+                int a = w.slot[0], b = w.slot[1];
+                crossing_feed(&c, (double)w.r[a] + w.r[b] - ((double)w.x[b] - w.x[a]), s.dt);
                 ck_assert_int_eq(gf_dem_step(v.d, 1), GF_OK);
             }
             ck_assert(c.have_out);
             gf_dem_view w = gf_dem_get_view(v.d);
-            double e = (w.vx[1] - w.vx[0]) / 2.0;
+            int a = w.slot[0], b = w.slot[1];
+            double e = (w.vx[b] - w.vx[a]) / 2.0;
             double e_th = gf_contact_restitution(kn, gn, m1, m2);
             ck_assert_msg(fabs(e / e_th - 1.0) < 0.005, "restitution %g vs %g (kn %g, d %g/%g)", e, e_th, kn,
                           diam[q][0], diam[q][1]);
             ck_assert_msg(fabs((c.t_out - c.t_in) / tc - 1.0) < 0.005, "contact time %g vs %g",
                           c.t_out - c.t_in, tc);
-            double p0 = m1 - m2, p1 = m1 * w.vx[0] + m2 * w.vx[1];
+            double p0 = m1 - m2, p1 = m1 * w.vx[a] + m2 * w.vx[b];
             ck_assert_msg(fabs(p1 - p0) < 1e-5 * (m1 + m2), "momentum %g vs %g", p1, p0);
             free(v.buf);
         }
@@ -167,7 +169,8 @@ START_TEST(test_energy_conservation)
     for (int i = 0; i < 300; ++i) {
         seed = seed * 1103515245u + 12345u; vx[i] = (float)((seed >> 8) % 2001) / 1000.0f - 1.0f;
         seed = seed * 1103515245u + 12345u; vy[i] = (float)((seed >> 8) % 2001) / 1000.0f - 1.0f;
-        x[i] = w.x[i]; y[i] = w.y[i]; d[i] = 2.0f * w.r[i];
+        int k = w.slot[i];
+        x[i] = w.x[k]; y[i] = w.y[k]; d[i] = 2.0f * w.r[k];
     }
     ck_assert_int_eq(gf_dem_set_particles(v.d, 300, x, y, vx, vy, NULL, d, 0.0f, NULL), GF_OK);
     ck_assert_int_eq(gf_dem_step(v.d, 0), GF_OK);
@@ -236,6 +239,15 @@ START_TEST(test_static_walls_stay_static)
 }
 END_TEST
 
+/* Cell of a position, clamped into the grid as the solver does. */
+static int cell_of(const gf_dem *d, float x, float y)
+{
+    float fx = (x - d->grid_x0) * d->cell_inv, fy = (y - d->grid_y0) * d->cell_inv;
+    int cx = fx < 0 ? 0 : (fx > d->ncx - 1 ? d->ncx - 1 : (int)fx);
+    int cy = fy < 0 ? 0 : (fy > d->ncy - 1 ? d->ncy - 1 : (int)fy);
+    return cy * d->ncx + cx;
+}
+
 /* The neighbour list built through the cell list equals an O(N^2) search. */
 START_TEST(test_cells_vs_brute_force)
 {
@@ -267,9 +279,16 @@ START_TEST(test_cells_vs_brute_force)
         memset(in_list, 0, sizeof in_list);
         for (int p = 0; p < dm->npairs; ++p) {
             ck_assert_int_lt(P->i[p], P->j[p]);
-            ck_assert_int_eq(in_list[P->i[p]][P->j[p]], 0); /* no duplicates */
-            in_list[P->i[p]][P->j[p]] = 1;
+            int a = dm->id[P->i[p]], b = dm->id[P->j[p]];   /* slots -> the particles we placed */
+            if (a > b) { int t = a; a = b; b = t; }
+            ck_assert_int_eq(in_list[a][b], 0); /* no duplicates */
+            in_list[a][b] = 1;
             listed++;
+        }
+        /* the slots are in cell order: cells never decrease along the slots */
+        for (int k = 1; k < 400; ++k) {
+            int ca = cell_of(dm, dm->x[k - 1], dm->y[k - 1]), cb = cell_of(dm, dm->x[k], dm->y[k]);
+            ck_assert_int_le(ca, cb);
         }
         for (int i = 0; i < 400; ++i)
             for (int j = i + 1; j < 400; ++j) {
@@ -290,6 +309,60 @@ START_TEST(test_cells_vs_brute_force)
             free(v.buf);
         }
     }
+}
+END_TEST
+
+/* The renumbering at a rebuild carries every tangential spring to its pair:
+ * seen from the lower particle number, the spring after the rebuild equals
+ * the one before, bit for bit, including pairs whose slot order flipped. */
+START_TEST(test_history_follows_renumbering)
+{
+    gf_scene s = gf_scene_default();
+    s.count = 600; s.width = 25.0; s.settle_time = 0.3;
+    solver v = make(&s);
+    gf_dem *d = v.d;
+    ck_assert_int_eq(gf_dem_place_lattice(d), GF_OK);
+    const int n = s.count;
+    float *hx = calloc((size_t)n * n, sizeof(float)), *hy = calloc((size_t)n * n, sizeof(float));
+    unsigned char *had = calloc((size_t)n * n, 1);
+    int32_t *slot_before = malloc(sizeof(int32_t) * (size_t)n);
+    ck_assert(hx && hy && had && slot_before);
+    long flipped = 0, moved = 0, carried = 0;
+    ck_assert_int_eq(gf_dem_step(d, 20000), GF_OK);   /* a settled, then shaken bed */
+    for (int round = 0; round < 60; ++round) {
+        ck_assert_int_eq(gf_dem_step(d, 97), GF_OK);
+        const gf_pairs *P = &d->pairs[d->cur];
+        memcpy(slot_before, d->slot, sizeof(int32_t) * (size_t)n);
+        memset(had, 0, (size_t)n * n);
+        for (int p = 0; p < d->npairs; ++p) {       /* springs seen from the lower particle number */
+            int a = d->id[P->i[p]], b = d->id[P->j[p]];
+            float sg = a < b ? 1.0f : -1.0f;
+            size_t key = a < b ? (size_t)a * n + b : (size_t)b * n + a;
+            hx[key] = sg * P->hx[p];
+            hy[key] = sg * P->hy[p];
+            had[key] = 1;
+        }
+        ck_assert_int_eq(gf_dem_rebuild(d), GF_OK);
+        P = &d->pairs[d->cur];
+        for (int k = 0; k < n; ++k) moved += d->slot[k] != slot_before[k];
+        for (int p = 0; p < d->npairs; ++p) {
+            int a = d->id[P->i[p]], b = d->id[P->j[p]];   /* P->i < P->j: slot order now */
+            float sg = a < b ? 1.0f : -1.0f;
+            size_t key = a < b ? (size_t)a * n + b : (size_t)b * n + a;
+            float ex = had[key] ? hx[key] : 0.0f, ey = had[key] ? hy[key] : 0.0f;
+            ck_assert_msg(sg * P->hx[p] == ex && sg * P->hy[p] == ey,
+                          "round %d: spring of %d-%d (%g, %g) became (%g, %g)", round, a, b, ex, ey,
+                          sg * P->hx[p], sg * P->hy[p]);
+            if (had[key] && (ex != 0.0f || ey != 0.0f)) {
+                carried++;
+                flipped += slot_before[a] > slot_before[b];  /* a came after b before the rebuild */
+            }
+        }
+    }
+    /* the test must have seen renumbering and flips of loaded springs */
+    ck_assert_msg(moved > 1000 && carried > 5000 && flipped > 20, "moved %ld, carried %ld, flipped %ld", moved,
+                  carried, flipped);
+    free(hx); free(hy); free(had); free(slot_before); free(v.buf);
 }
 END_TEST
 
@@ -328,9 +401,9 @@ static uint64_t state_hash(const gf_dem *d)
     uint64_t h = 1469598103934665603ull;
     const float *arr[] = { v.x, v.y, v.vx, v.vy, v.w };
     for (int a = 0; a < 5; ++a)
-        for (int i = 0; i < v.n; ++i) {
+        for (int p = 0; p < v.n; ++p) {       /* particle order, independent of the slots */
             uint32_t b;
-            memcpy(&b, &arr[a][i], 4);
+            memcpy(&b, &arr[a][v.slot[p]], 4);
             h = (h ^ b) * 1099511628211ull;
         }
     return h;
@@ -401,8 +474,9 @@ START_TEST(test_memory_and_lattice)
     ck_assert_int_eq(gf_dem_place_lattice(d), GF_OK);
     gf_dem_view v = gf_dem_get_view(d);
     int cols = (int)floor(s.width / s.lattice_spacing);
-    for (int i = 0; i < v.n; ++i) {
-        double sx = (i % cols + 0.5) * s.lattice_spacing, sy = (i / cols + 0.5) * s.lattice_spacing;
+    for (int p = 0; p < v.n; ++p) {
+        int i = v.slot[p];
+        double sx = (p % cols + 0.5) * s.lattice_spacing, sy = (p / cols + 0.5) * s.lattice_spacing;
         ck_assert(fabs(v.x[i] - sx) <= s.lattice_jitter + 1e-5);
         ck_assert(fabs(v.y[i] - sy) <= s.lattice_jitter + 1e-5);
         ck_assert(2.0 * v.r[i] >= s.diameter_min - 1e-6 && 2.0 * v.r[i] <= s.diameter_max + 1e-6);
@@ -434,6 +508,7 @@ int main(void)
     tcase_add_test(tc, test_slide_to_roll);
     tcase_add_test(tc, test_static_walls_stay_static);
     tcase_add_test(tc, test_cells_vs_brute_force);
+    tcase_add_test(tc, test_history_follows_renumbering);
     tcase_add_test(tc, test_settled_bed_rests);
     tcase_add_test(tc, test_memory_and_lattice);
     suite_add_tcase(su, tc);

@@ -100,9 +100,11 @@ int particles_write(const char *path, const gf_dem_view *v, char *err, size_t er
     FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen);
     if (!fp) return -1;
     fprintf(fp, "x,y,vx,vy,w,d\n");
-    for (int i = 0; i < v->n; ++i)
+    for (int p = 0; p < v->n; ++p) {         /* in particle order, whatever the slots */
+        int i = v->slot[p];
         fprintf(fp, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", v->x[i], v->y[i], v->vx[i], v->vy[i], v->w[i],
                 2.0f * v->r[i]);
+    }
     return file_commit(fp, tmp, path, err, errlen);
 }
 

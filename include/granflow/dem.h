@@ -24,7 +24,11 @@ extern "C" {
 /** Opaque solver instance, placed in the caller's buffer by gf_dem_init(). */
 typedef struct gf_dem gf_dem;
 
-/** Read-only view of the particle state (structure of arrays, length n). */
+/** Read-only view of the particle state (structure of arrays, length n).
+ *  The arrays are indexed by storage slot, not by particle: every neighbour
+ *  list rebuild renumbers the slots in cell order (for memory locality), so
+ *  particle p (the p-th of gf_dem_set_particles or of the lattice) is at slot
+ *  slot[p]. The pointers are valid until the next step. */
 typedef struct gf_dem_view {
     int n;                 /**< particles */
     const float *x, *y;    /**< positions, lab frame */
@@ -33,6 +37,8 @@ typedef struct gf_dem_view {
     const float *r;        /**< radii */
     const float *m;        /**< masses */
     const float *fx, *fy;  /**< total force at the current step */
+    const int32_t *id;     /**< id[k]: the particle held by slot k */
+    const int32_t *slot;   /**< slot[p]: the slot of particle p; particle p is x[slot[p]], ... */
 } gf_dem_view;
 
 /** Figures of the current step. */
@@ -121,7 +127,7 @@ gf_status gf_dem_step_worker(gf_dem *dem, long nsteps, int tid, int nthreads);
  */
 gf_status gf_dem_step_threads(gf_dem *dem, long nsteps, int nthreads);
 
-/** The particle state (pointers stay valid for the instance's lifetime). */
+/** The particle state, by slot (see gf_dem_view); valid until the next step. */
 gf_dem_view gf_dem_get_view(const gf_dem *dem);
 
 /** Figures of the current step. */

@@ -55,7 +55,8 @@ static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
     const int np = k->np, P = k->cap_pairs, nc = k->ncx * k->ncy;
     float **pf[] = { &d->x, &d->y, &d->vx, &d->vy, &d->w, &d->r, &d->m, &d->hdtm, &d->hdti,
                      &d->fx, &d->fy, &d->tq, &d->x0, &d->y0, &d->xlo, &d->ylo,
-                     &d->wall_h[0], &d->wall_h[1], &d->wall_h[2], &d->wall_h[3] };
+                     &d->wall_h[0], &d->wall_h[1], &d->wall_h[2], &d->wall_h[3],
+                     &d->sort_x, &d->sort_y, &d->sort_r };
     for (size_t q = 0; q < sizeof pf / sizeof pf[0]; ++q) *pf[q] = GF_TAKE(a, float, np);
     for (int b = 0; b < 2; ++b) {
         d->pairs[b].i = GF_TAKE(a, int32_t, P);
@@ -75,6 +76,8 @@ static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
     d->inc_cnt = GF_TAKE(a, float, np);
     d->chunk_kmax = GF_TAKE(a, int32_t, np / GF_W);
     d->chunk_cost = GF_TAKE(a, int32_t, np / GF_W + 1);
+    d->id = GF_TAKE(a, int32_t, np);
+    d->slot = GF_TAKE(a, int32_t, np);
     d->cell_start = GF_TAKE(a, int32_t, nc + 1);
     d->cell_idx = GF_TAKE(a, int32_t, np);
     d->pcell = GF_TAKE(a, int32_t, np);
@@ -113,6 +116,11 @@ double gf_contact_restitution(double kn, double gamma_n, double m1, double m2)
 {
     double tc = gf_contact_time(kn, gamma_n, m1, m2);
     return isfinite(tc) ? exp(-0.5 * gamma_n * tc) : 0.0;
+}
+
+static void reset_ids(gf_dem *d)
+{
+    for (int k = 0; k < d->np; ++k) d->id[k] = d->slot[k] = k;
 }
 
 static void set_ghosts(gf_dem *d)
@@ -175,6 +183,7 @@ gf_status gf_dem_init(gf_dem **out, const gf_scene *s, void *buf, size_t size)
     memset(d->ptq, 0, sizeof(float) * (size_t)k.cap_pairs);
     for (int b = 0; b < 2; ++b) memset(d->pairs[b].start, 0, sizeof(int32_t) * (size_t)(k.np + 1));
     set_ghosts(d);
+    reset_ids(d);
     d->need_rebuild = 1;
     d->forces_valid = 0;
     *out = d;
@@ -219,6 +228,7 @@ gf_status gf_dem_place_lattice(gf_dem *d)
     double top = (rows - 0.5) * sp + j + 0.5 * s->diameter_max;
     if (s->height > 0.0 && top > s->height) return GF_ERR_ARG;
     gf_rng rng = gf_rng_seed(s->seed);
+    reset_ids(d);
     for (int i = 0; i < d->n; ++i) {
         int cx = i % cols, cy = i / cols;
         double dia = s->diameter_min + (s->diameter_max - s->diameter_min) * gf_rng_uniform(&rng);
@@ -257,7 +267,9 @@ gf_status gf_dem_set_particles(gf_dem *d, int n, const float *x, const float *y,
             return GF_ERR_ARG;
         }
     }
-    /* overlap check through the solver's own cell list (cells >= d_max + skin) */
+    /* overlap check through the solver's own cell list (cells >= d_max + skin);
+     * the rebuild renumbers the slots, id[] gives back the caller's numbers */
+    reset_ids(d);
     for (int i = 0; i < n; ++i) {
         d->x[i] = x[i]; d->y[i] = y[i];
         d->r[i] = 0.5f * dia[i];
@@ -272,13 +284,15 @@ gf_status gf_dem_set_particles(gf_dem *d, int n, const float *x, const float *y,
         float dx = d->x[i] - d->x[j], dy = d->y[i] - d->y[j];
         float ov = d->r[i] + d->r[j] - sqrtf(dx * dx + dy * dy);
         if (ov > max_overlap) {
-            if (bad) { bad[0] = i < j ? i : j; bad[1] = i < j ? j : i; }
+            int a = d->id[i], b = d->id[j];
+            if (bad) { bad[0] = a < b ? a : b; bad[1] = a < b ? b : a; }
             return GF_ERR_OVERLAP;
         }
     }
     for (int i = 0; i < n; ++i) {
-        d->vx[i] = vx[i]; d->vy[i] = vy[i]; d->w[i] = w ? w[i] : 0.0f;
-        set_mass(d, i, dia[i]);
+        int k = d->slot[i];
+        d->vx[k] = vx[i]; d->vy[k] = vy[i]; d->w[k] = w ? w[i] : 0.0f;
+        set_mass(d, k, dia[i]);
     }
     reset_dynamics(d);
     return GF_OK;
@@ -290,6 +304,7 @@ gf_dem_view gf_dem_get_view(const gf_dem *d)
     v.n = d->n;
     v.x = d->x; v.y = d->y; v.vx = d->vx; v.vy = d->vy; v.w = d->w;
     v.r = d->r; v.m = d->m; v.fx = d->fx; v.fy = d->fy;
+    v.id = d->id; v.slot = d->slot;
     return v;
 }
 

@@ -4,6 +4,9 @@
  * Particles are stored as structure of arrays of length np (n real particles
  * plus ghosts, padded to a multiple of GF_W). Ghosts sit far outside the
  * container with zero radius: padded pair slots point at them and never touch.
+ * Slots are renumbered in cell order at every rebuild; id[] and slot[] map
+ * between slots and the particle numbers the caller gave. The array pointers
+ * below change at a rebuild (the buffers rotate), never their number.
  *
  * The neighbour list is a half list of pairs (i < j) with skin, sorted by i,
  * with per-pair tangential-spring history (hx, hy). It is double-buffered so
@@ -65,6 +68,9 @@ struct gf_dem {
     float *x0, *y0;              /* positions at the last rebuild */
     float *xlo, *ylo;            /* rounding error carried by the drift */
     float *wall_h[GF_WALLS];     /* per-particle wall spring (scalar along the wall) */
+    int32_t *id;                 /* particle held by slot k (rebuilds renumber the slots) */
+    int32_t *slot;               /* slot of particle p: slot[id[k]] = k */
+    float *sort_x, *sort_y, *sort_r; /* rebuild: positions and radii in the new order; spares after */
 
     /* neighbour list */
     gf_pairs pairs[2];
