@@ -191,10 +191,10 @@ int cmd_run(int argc, char **argv)
     char json[2048];
     snprintf(json, sizeof json,
              "{\"scene\":\"%s\",\"particles\":%d,\"steps\":%ld,\"wall_s\":%.4f,\"particle_steps_per_s\":%.6g,"
-             "\"mean_ke\":%.8g,\"mean_com_y\":%.8g,\"max_overlap\":%.6g,\"simd\":\"%s\",\"threads\":%d,"
+             "\"mean_ke\":%.8g,\"mean_com_y\":%.8g,\"max_overlap\":%.6g,\"rebuilds\":%ld,\"simd\":\"%s\",\"threads\":%d,"
              "\"status\":\"%s\"}",
              s->name, s->count, ds.step, wall, wall > 0 ? (double)ds.step * s->count / wall : 0.0,
-             ds.mean_ke_driven / s->count, ds.mean_com_y_driven, ds.max_overlap / dmean, gf_simd_level(), a.threads,
+             ds.mean_ke_driven / s->count, ds.mean_com_y_driven, ds.max_overlap / dmean, ds.rebuilds, gf_simd_level(), a.threads,
              st == GF_OK ? "ok" : gf_status_str(st));
     int rc = st == GF_OK ? 0 : 1;
     if (a.dump) {

@@ -42,7 +42,14 @@ typedef struct gf_worker_out {
     float max_disp_sq;
     int contacts;
     int finite;
+    long wait_pairs;       /* spins at the barrier after the pair forces */
+    long wait_pass;        /* spins at the barrier after the particle pass */
 } gf_worker_out;
+
+/* Shares of the workers, as boundaries in 1/GF_CUT_ONE of the work: worker t
+ * takes [cut[t], cut[t + 1]). They follow the waits at the barriers (see
+ * step.c); they decide who computes what, never what is computed. */
+#define GF_CUT_ONE 65536
 
 /* Epoch barrier over C11 atomics: every worker publishes how many barriers it
  * has reached on a cache line of its own and waits until all others have
@@ -119,6 +126,8 @@ struct gf_dem {
     gf_barrier barrier;
     int team;                  /* workers of the current gf_dem_step_worker call */
     int team_forces_valid, team_need_rebuild; /* flags as the call began */
+    int cut_team;              /* team size the cuts below were made for */
+    int cut_pairs[GF_MAX_THREADS + 1], cut_pass[GF_MAX_THREADS + 1];
     _Alignas(64) _Atomic int fail; /* gf_status set by any worker */
     gf_worker_out wout[GF_MAX_THREADS];
     float max_overlap;

@@ -23,40 +23,72 @@ static inline void spin_pause(void) {}
 /* Spins; after a while hands the core back through the team's yield hook
  * (sched_yield under POSIX threads), so a machine with fewer free cores than
  * workers degrades gracefully instead of burning whole time slices. */
-static void barrier_wait(gf_barrier *b, int tid, long *mine)
+static long barrier_wait(gf_barrier *b, int tid, long *mine)
 {
-    if (b->n <= 1) return;
-    long e = ++*mine;
+    if (b->n <= 1) return 0;
+    long e = ++*mine, total = 0;
     atomic_store_explicit(&b->epoch[tid].v, e, memory_order_release);
     for (int t = 0; t < b->n; ++t) {
         if (t == tid) continue;
         unsigned spins = 0;
         while (atomic_load_explicit(&b->epoch[t].v, memory_order_acquire) < e) {
             spin_pause();
+            total++;
             if (++spins >= 4096u && b->yield) { b->yield(); spins = 0; }
         }
     }
+    return total;
 }
 
-/* [lo, hi) particles for worker t of nt, balanced by the chunks' pass cost */
-static void share_particles(const gf_dem *d, int t, int nt, int *lo, int *hi)
+/* [lo, hi) particles of the worker whose share of the pass cost is
+ * [c0, c1) (in 1/GF_CUT_ONE), in whole chunks of GF_W */
+static void share_particles(const gf_dem *d, int c0, int c1, int *lo, int *hi)
 {
     const int chunks = d->np / GF_W;
     const int32_t *cost = d->chunk_cost;
     long total = cost[chunks];
     int bounds[2];
+    const int cut[2] = { c0, c1 };
     for (int e = 0; e < 2; ++e) {
-        long target = total * (t + e) / nt;
+        long target = total * cut[e] / GF_CUT_ONE;
         int a = 0, b = chunks;          /* first chunk c with cost[c] >= target */
         while (a < b) {
             int m = (a + b) / 2;
             if (cost[m] < target) a = m + 1; else b = m;
         }
-        bounds[e] = a;
+        bounds[e] = cut[e] >= GF_CUT_ONE ? chunks : a;
     }
-    if (t == nt - 1) bounds[1] = chunks;
     *lo = bounds[0] * GF_W;
     *hi = bounds[1] * GF_W;
+}
+
+/* [lo, hi) pairs of the worker whose share of the pairs is [c0, c1) */
+static void share_pairs(const gf_dem *d, int c0, int c1, int *lo, int *hi)
+{
+    const long blocks = d->npairs_pad / GF_W;
+    *lo = (int)(blocks * c0 / GF_CUT_ONE) * GF_W;
+    *hi = c1 >= GF_CUT_ONE ? d->npairs_pad : (int)(blocks * c1 / GF_CUT_ONE) * GF_W;
+}
+
+/* Load balance without a clock: a worker that waits at a barrier had too
+ * little work before it. Each boundary moves by 1/4096 of the work a step
+ * towards the worker that waited longer. Every worker applies the same rule
+ * to the same published waits, so all hold the same cuts. The shares decide
+ * only who computes which pair or particle, never the result. */
+enum { GF_CUT_STEP = GF_CUT_ONE / 4096 };
+
+static void rebalance(int *cut, int nt, const gf_worker_out *wo, int pass)
+{
+    int old[GF_MAX_THREADS + 1];
+    for (int t = 0; t <= nt; ++t) old[t] = cut[t];
+    for (int t = 1; t < nt; ++t) {
+        long below = pass ? wo[t - 1].wait_pass : wo[t - 1].wait_pairs;
+        long above = pass ? wo[t].wait_pass : wo[t].wait_pairs;
+        int c = old[t] + (below > above ? GF_CUT_STEP : (above > below ? -GF_CUT_STEP : 0));
+        if (c <= old[t - 1]) c = old[t - 1] + 1;
+        if (c >= old[t + 1]) c = old[t + 1] - 1;
+        cut[t] = c;
+    }
 }
 
 static void set_fail(gf_dem *d, gf_status st)
@@ -107,9 +139,15 @@ static int all_finite(const gf_dem *d, int nt)
     return 1;
 }
 
-/* Phases 1-3 for the current d->step; kick/drift as in gf_dem_particle_pass. */
+/* The cuts a worker steps with: its own copy, kept equal in all workers. */
+typedef struct worker_cuts { int pairs[GF_MAX_THREADS + 1], pass[GF_MAX_THREADS + 1]; } worker_cuts;
+
+/* Phases 1-3 for the current d->step; kick/drift as in gf_dem_particle_pass.
+ * The waits of the previous step are read where no worker can be writing
+ * them: wait_pairs after the last barrier of that step, wait_pass after the
+ * pair barrier of this one. */
 static void force_phases(gf_dem *d, int tid, int nt, long step, int kick, int drift, int rebuild,
-                         long *sense)
+                         worker_cuts *wc, int adapt, long *sense)
 {
     if (rebuild) {
         if (tid == 0) {
@@ -119,23 +157,23 @@ static void force_phases(gf_dem *d, int tid, int nt, long step, int kick, int dr
         barrier_wait(&d->barrier, tid, sense);
         if (atomic_load(&d->fail) != GF_OK) return;
     }
-    int lo, hi, contacts = 0;
-    share_particles(d, tid, nt, &lo, &hi);
-    /* the pairs whose i this worker owns (the list is grouped by i), so the
-     * forces it sums next were mostly computed on its own core */
-    const int32_t *start = d->pairs[d->cur].start;
-    int plo = tid == 0 ? 0 : start[lo < d->n ? lo : d->n] / GF_W * GF_W;
-    int phi = tid == nt - 1 ? d->npairs_pad : start[hi < d->n ? hi : d->n] / GF_W * GF_W;
+    gf_worker_out *o = &d->wout[tid];
+    if (adapt) rebalance(wc->pairs, nt, d->wout, 0);
+    int plo, phi, contacts = 0;
+    share_pairs(d, wc->pairs[tid], wc->pairs[tid + 1], &plo, &phi);
     float ov = gf_dem_pair_forces(d, plo, phi, &contacts);
-    barrier_wait(&d->barrier, tid, sense);
+    long wpairs = barrier_wait(&d->barrier, tid, sense);
+    if (adapt) rebalance(wc->pass, nt, d->wout, 1);
+    o->wait_pairs = wpairs;
+    int lo, hi;
+    share_particles(d, wc->pass[tid], wc->pass[tid + 1], &lo, &hi);
     gf_wall_state ws = gf_dem_walls_at(d, step);
     gf_pass_out po = gf_dem_particle_pass(d, lo, hi, &ws, kick, drift);
-    gf_worker_out *o = &d->wout[tid];
     o->max_overlap = po.max_overlap > ov ? po.max_overlap : ov;
     o->max_disp_sq = po.max_disp_sq;
     o->contacts = contacts;
     o->finite = po.finite;
-    barrier_wait(&d->barrier, tid, sense);
+    o->wait_pass = barrier_wait(&d->barrier, tid, sense);
 }
 
 gf_status gf_dem_team_begin(gf_dem *d, int nthreads)
@@ -148,6 +186,12 @@ gf_status gf_dem_team_begin(gf_dem *d, int nthreads)
     /* the workers decide from this snapshot: worker 0 changes the live flags */
     d->team_forces_valid = d->forces_valid;
     d->team_need_rebuild = d->need_rebuild;
+    if (d->cut_team != nthreads) {       /* even shares to begin with */
+        for (int t = 0; t <= nthreads; ++t)
+            d->cut_pairs[t] = d->cut_pass[t] = (int)((long)GF_CUT_ONE * t / nthreads);
+        d->cut_team = nthreads;
+    }
+    for (int t = 0; t < nthreads; ++t) d->wout[t].wait_pairs = d->wout[t].wait_pass = 0;
     atomic_store(&d->fail, GF_OK);
     return GF_OK;
 }
@@ -157,8 +201,11 @@ gf_status gf_dem_step_worker(gf_dem *d, long nsteps, int tid, int nt)
     if (!d || nsteps < 0 || nt != d->team || tid < 0 || tid >= nt) return GF_ERR_ARG;
     long sense = 0;   /* barriers this worker has reached */
     long step = d->step;
+    worker_cuts wc;
+    for (int t = 0; t <= nt; ++t) { wc.pairs[t] = d->cut_pairs[t]; wc.pass[t] = d->cut_pass[t]; }
+    const int adapt = nt > 1;
     if (!d->team_forces_valid) {
-        force_phases(d, tid, nt, step, 0, 0, d->team_need_rebuild, &sense);
+        force_phases(d, tid, nt, step, 0, 0, d->team_need_rebuild, &wc, 0, &sense);
         if (atomic_load(&d->fail) != GF_OK) return (gf_status)atomic_load(&d->fail);
         if (!all_finite(d, nt)) return GF_ERR_NANINF;
         if (tid == 0) take_figures(d, nt);
@@ -167,14 +214,14 @@ gf_status gf_dem_step_worker(gf_dem *d, long nsteps, int tid, int nt)
     }
     if (nsteps == 0) return GF_OK;
     int lo, hi;
-    share_particles(d, tid, nt, &lo, &hi);
+    share_particles(d, wc.pass[tid], wc.pass[tid + 1], &lo, &hi);
     d->wout[tid].max_disp_sq = gf_dem_open_drift(d, lo, hi);
     barrier_wait(&d->barrier, tid, &sense);
     int rebuild = (d->team_forces_valid && d->team_need_rebuild) || any_moved_far(d, nt);
     for (long s = 0; s < nsteps; ++s) {
         int more = s + 1 < nsteps;
         ++step;
-        force_phases(d, tid, nt, step, 1, more, rebuild, &sense);
+        force_phases(d, tid, nt, step, 1, more, rebuild, &wc, adapt && s > 0, &sense);
         if (atomic_load(&d->fail) != GF_OK) break;
         int finite = all_finite(d, nt);
         rebuild = any_moved_far(d, nt);
@@ -188,7 +235,10 @@ gf_status gf_dem_step_worker(gf_dem *d, long nsteps, int tid, int nt)
     }
     gf_status st = (gf_status)atomic_load(&d->fail);
     barrier_wait(&d->barrier, tid, &sense);
-    if (tid == 0 && st != GF_OK) d->forces_valid = 0;
+    if (tid == 0) {
+        if (st != GF_OK) d->forces_valid = 0;
+        for (int t = 0; t <= nt; ++t) { d->cut_pairs[t] = wc.pairs[t]; d->cut_pass[t] = wc.pass[t]; }
+    }
     return st;
 }
 
