@@ -3,10 +3,12 @@
  *   FIGURE VALUE UNIT  cpu="..." simd=LEVEL
  * micro: ns per pair of the contact kernel, ns per particle of the
  * neighbour-list rebuild and of the per-particle pass; macro: particle-steps
- * per second of whole steps on 1 and 2 workers; memory: bytes of the plan.
+ * per second of whole steps on 1 and 2 workers, and of two independent
+ * instances at once (the two cores' capacity); memory: bytes of the plan.
  *
  *   bench_dem [SCENE.ini ...]   (default: scenes/vshake-2000.ini scenes/hshake-2000.ini)
  */
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -54,6 +56,48 @@ static void figure(const char *scene, const char *name, double v, const char *un
         for (int c_ = 0; c_ < (calls); ++c_) { stmt; } \
         double t_ = (now() - t0_) / (calls); if (t_ < best_) best_ = t_; } best_; })
 
+static double median3(const double *v)
+{
+    double a = v[0], b = v[1], c = v[2];
+    if (a > b) { double t = a; a = b; b = t; }
+    if (b > c) { double t = b; b = c; c = t; }
+    if (a > b) { double t = a; a = b; b = t; }
+    return b;
+}
+
+typedef struct lone { gf_dem *d; long steps; double t; } lone;
+
+static void *lone_main(void *p)
+{
+    lone *l = p;
+    double t0 = now();
+    gf_dem_step(l->d, l->steps);
+    l->t = now() - t0;
+    return NULL;
+}
+
+/* Steps two instances at once, each on a thread of its own. */
+static void run_pair_timed(gf_dem *e[2], long steps, double t[2])
+{
+    lone l[2] = { { e[0], steps, 0.0 }, { e[1], steps, 0.0 } };
+    pthread_t th;
+    if (pthread_create(&th, NULL, lone_main, &l[1]) != 0) {
+        lone_main(&l[1]);
+        lone_main(&l[0]);
+    } else {
+        lone_main(&l[0]);
+        pthread_join(th, NULL);
+    }
+    t[0] = l[0].t;
+    t[1] = l[1].t;
+}
+
+static void run_pair(gf_dem *e[2], long steps)
+{
+    double t[2];
+    run_pair_timed(e, steps, t);
+}
+
 static int bench_scene(const char *path)
 {
     char err[2048];
@@ -77,29 +121,51 @@ static int bench_scene(const char *path)
     figure(name, "contacts_per_particle", (double)st.contacts / s->count, "contacts");
 
     int contacts = 0;
-    double t = BEST_OF(5, 200, gf_dem_pair_forces(d, 0, d->npairs_pad, &contacts));
+    gf_pstate cur = gf_dem_cur(d), alt = gf_dem_alt(d);
+    double t = BEST_OF(5, 200, gf_dem_pair_forces(d, &cur, d->seg_lo[0], d->seg_hi[0], &contacts));
     figure(name, "contact_kernel_ns_per_pair", 1e9 * t / d->npairs, "ns");
     gf_wall_state ws = gf_dem_walls_at(d, d->step);
-    t = BEST_OF(5, 200, gf_dem_particle_pass(d, 0, d->np, &ws, 1, 0));
+    t = BEST_OF(5, 200, gf_dem_particle_pass(d, &cur, &alt, 0, d->np, &ws, 1, 0, 0));
     figure(name, "particle_pass_ns_per_particle", 1e9 * t / s->count, "ns");
-    t = BEST_OF(5, 50, gf_dem_rebuild(d));
+    t = BEST_OF(5, 50, gf_dem_rebuild(d, 1));
     figure(name, "rebuild_ns_per_particle", 1e9 * t / s->count, "ns");
 
-    /* whole driven steps: every team size starts from the same settled
-     * state (a fresh instance, same seed, same bits) and runs the same 1.2
-     * cycles, so the figures compare like with like */
-    for (int threads = 1; threads <= 2; ++threads) {
-        gf_dem *e;
-        if (gf_dem_init(&e, s, buf, bytes) != GF_OK || gf_dem_place_lattice(e) != GF_OK) return 1;
-        gf_dem_step(e, gf_scene_settle_steps(s));
-        const long steps = 60000;
+    /* whole driven steps, three ways, interleaved and repeated (the machine
+     * is shared: its speed drifts within a run):
+     *   threads1  one instance on one worker
+     *   threads2  the same instance on a team of two
+     *   two_instances  two independent instances at once, one a core: what
+     *             the two cores deliver to perfectly parallel work just then,
+     *             the ceiling of threads2 (capacity = two_instances/threads1)
+     * Both instances start from the same settled state. */
+    void *buf2 = malloc(bytes);
+    gf_dem *e[2];
+    if (!buf2 || gf_dem_init(&e[0], s, buf, bytes) != GF_OK || gf_dem_init(&e[1], s, buf2, bytes) != GF_OK ||
+        gf_dem_place_lattice(e[0]) != GF_OK || gf_dem_place_lattice(e[1]) != GF_OK)
+        return 1;
+    const long steps = 30000;
+    run_pair(e, gf_scene_settle_steps(s));
+    enum { REPS = 3 };
+    double r1[REPS], r2[REPS], rc[REPS];
+    for (int rep = 0; rep < REPS; ++rep) {
         double t0 = now();
-        gf_dem_step_threads(e, steps, threads);
-        double dt = now() - t0;
-        char fig[64];
-        snprintf(fig, sizeof fig, "particle_steps_per_s_threads%d", threads);
-        figure(name, fig, (double)steps * s->count / dt, "1/s");
+        gf_dem_step(e[0], steps);
+        r1[rep] = (double)steps * s->count / (now() - t0);
+        t0 = now();
+        gf_dem_step_threads(e[0], steps, 2);
+        r2[rep] = (double)steps * s->count / (now() - t0);
+        double tt[2];
+        run_pair_timed(e, steps, tt);
+        rc[rep] = (double)steps * s->count / tt[0] + (double)steps * s->count / tt[1];
     }
+    double m1 = median3(r1), m2 = median3(r2), mc = median3(rc);
+    figure(name, "particle_steps_per_s_threads1", m1, "1/s");
+    figure(name, "particle_steps_per_s_threads2", m2, "1/s");
+    figure(name, "particle_steps_per_s_two_instances", mc, "1/s");
+    figure(name, "speedup_threads2", m2 / m1, "x");
+    figure(name, "two_core_capacity", mc / m1, "x");
+    figure(name, "threads2_share_of_capacity", (m2 / m1) / (mc / m1), "");
+    free(buf2);
     free(buf);
     scene_free(&sf);
     return 0;

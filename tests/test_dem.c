@@ -342,7 +342,7 @@ START_TEST(test_history_follows_renumbering)
             hy[key] = sg * P->hy[p];
             had[key] = 1;
         }
-        ck_assert_int_eq(gf_dem_rebuild(d), GF_OK);
+        ck_assert_int_eq(gf_dem_rebuild(d, 1), GF_OK);
         P = &d->pairs[d->cur];
         for (int k = 0; k < n; ++k) moved += d->slot[k] != slot_before[k];
         for (int p = 0; p < d->npairs; ++p) {

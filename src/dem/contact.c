@@ -19,7 +19,7 @@
  */
 #include "dem_internal.h"
 
-float gf_dem_pair_forces(gf_dem *d, int p0, int p1, int *contacts)
+float gf_dem_pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *contacts)
 {
     gf_pairs *P = &d->pairs[d->cur];
     const gf_floatw kn = gf_setw(d->kn), gn = gf_setw(d->gn);
@@ -30,11 +30,12 @@ float gf_dem_pair_forces(gf_dem *d, int p0, int p1, int *contacts)
     const int friction = d->mu > 0.0f;
     gf_floatw maxov = zero;
     int touching = 0;
+    const float *X = cur->x, *Y = cur->y, *VX = cur->vx, *VY = cur->vy, *WS = cur->w;
 
     for (int p = p0; p < p1; p += GF_W) {
         const int32_t *ii = P->i + p, *jj = P->j + p;
-        gf_floatw dx = gf_subw(gf_gatherw(d->x, ii), gf_gatherw(d->x, jj));
-        gf_floatw dy = gf_subw(gf_gatherw(d->y, ii), gf_gatherw(d->y, jj));
+        gf_floatw dx = gf_subw(gf_gatherw(X, ii), gf_gatherw(X, jj));
+        gf_floatw dy = gf_subw(gf_gatherw(Y, ii), gf_gatherw(Y, jj));
         /* radii are fixed per pair: plain loads from the pair list, not gathers */
         gf_floatw ri = gf_loadw(P->ri + p), rj = gf_loadw(P->rj + p);
         gf_floatw rsq = gf_addw(gf_mulw(dx, dx), gf_mulw(dy, dy));
@@ -56,8 +57,8 @@ float gf_dem_pair_forces(gf_dem *d, int p0, int p1, int *contacts)
         gf_floatw rsqinv = gf_mulw(rinv, rinv);
         gf_floatw meff = gf_loadw(P->meff + p);
 
-        gf_floatw vrx = gf_subw(gf_gatherw(d->vx, ii), gf_gatherw(d->vx, jj));
-        gf_floatw vry = gf_subw(gf_gatherw(d->vy, ii), gf_gatherw(d->vy, jj));
+        gf_floatw vrx = gf_subw(gf_gatherw(VX, ii), gf_gatherw(VX, jj));
+        gf_floatw vry = gf_subw(gf_gatherw(VY, ii), gf_gatherw(VY, jj));
         gf_floatw vnnr = gf_addw(gf_mulw(vrx, dx), gf_mulw(vry, dy));
         gf_floatw damp = gf_mulw(gf_mulw(gf_mulw(meff, gn), vnnr), rsqinv);
         gf_floatw ccel = gf_subw(gf_mulw(gf_mulw(kn, gf_subw(radsum, r)), rinv), damp);
@@ -69,7 +70,7 @@ float gf_dem_pair_forces(gf_dem *d, int p0, int p1, int *contacts)
             gf_floatw vnx = gf_mulw(gf_mulw(dx, vnnr), rsqinv);
             gf_floatw vny = gf_mulw(gf_mulw(dy, vnnr), rsqinv);
             gf_floatw vtx = gf_subw(vrx, vnx), vty = gf_subw(vry, vny);
-            gf_floatw wi = gf_gatherw(d->w, ii), wj = gf_gatherw(d->w, jj);
+            gf_floatw wi = gf_gatherw(WS, ii), wj = gf_gatherw(WS, jj);
             gf_floatw wr = gf_mulw(gf_addw(gf_mulw(ri, wi), gf_mulw(rj, wj)), rinv);
             /* v_tr = v_t - (dz wr2 - dy wr3, dx wr3 - dz wr1): in 2D +dy wr, -dx wr */
             gf_floatw vtrx = gf_addw(vtx, gf_mulw(dy, wr));

@@ -56,7 +56,8 @@ static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
     float **pf[] = { &d->x, &d->y, &d->vx, &d->vy, &d->w, &d->r, &d->m, &d->hdtm, &d->hdti,
                      &d->fx, &d->fy, &d->tq, &d->x0, &d->y0, &d->xlo, &d->ylo,
                      &d->wall_h[0], &d->wall_h[1], &d->wall_h[2], &d->wall_h[3],
-                     &d->sort_x, &d->sort_y, &d->sort_r };
+                     &d->sort_x, &d->sort_y, &d->sort_r,
+                     &d->x_alt, &d->y_alt, &d->vx_alt, &d->vy_alt, &d->w_alt };
     for (size_t q = 0; q < sizeof pf / sizeof pf[0]; ++q) *pf[q] = GF_TAKE(a, float, np);
     for (int b = 0; b < 2; ++b) {
         d->pairs[b].i = GF_TAKE(a, int32_t, P);
@@ -66,7 +67,8 @@ static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
         d->pairs[b].rj = GF_TAKE(a, float, P);
         d->pairs[b].hx = GF_TAKE(a, float, P);
         d->pairs[b].hy = GF_TAKE(a, float, P);
-        d->pairs[b].start = GF_TAKE(a, int32_t, np + 1);
+        d->pairs[b].start = GF_TAKE(a, int32_t, np);
+        d->pairs[b].stop = GF_TAKE(a, int32_t, np);
     }
     d->pfx = GF_TAKE(a, float, P);
     d->pfy = GF_TAKE(a, float, P);
@@ -81,7 +83,8 @@ static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
     d->cell_start = GF_TAKE(a, int32_t, nc + 1);
     d->cell_idx = GF_TAKE(a, int32_t, np);
     d->pcell = GF_TAKE(a, int32_t, np);
-    d->chunk_sums = GF_TAKE(a, double, 3 * (np / GF_W));
+    d->chunk_sums[0] = GF_TAKE(a, double, 3 * (np / GF_W));
+    d->chunk_sums[1] = GF_TAKE(a, double, 3 * (np / GF_W));
 }
 
 size_t gf_dem_bytes(const gf_scene *s)
@@ -135,7 +138,22 @@ static void set_ghosts(gf_dem *d)
         d->fx[i] = d->fy[i] = d->tq[i] = 0.0f;
         d->x0[i] = d->x[i];
         d->y0[i] = d->y[i];
+        d->x_alt[i] = d->x[i]; d->y_alt[i] = d->y[i];
+        d->vx_alt[i] = d->vy_alt[i] = d->w_alt[i] = 0.0f;
     }
+}
+
+static void clear_lists(gf_dem *d)
+{
+    for (int b = 0; b < 2; ++b) {
+        memset(d->pairs[b].start, 0, sizeof(int32_t) * (size_t)d->np);
+        memset(d->pairs[b].stop, 0, sizeof(int32_t) * (size_t)d->np);
+    }
+    d->npairs = 0;
+    d->seg_team = 1;
+    d->seg_lo[0] = d->seg_own[0] = d->seg_hi[0] = 0;
+    d->part_lo[0] = 0;
+    d->part_hi[0] = d->np;
 }
 
 gf_status gf_dem_init(gf_dem **out, const gf_scene *s, void *buf, size_t size)
@@ -181,8 +199,11 @@ gf_status gf_dem_init(gf_dem **out, const gf_scene *s, void *buf, size_t size)
     memset(d->pfx, 0, sizeof(float) * (size_t)k.cap_pairs);
     memset(d->pfy, 0, sizeof(float) * (size_t)k.cap_pairs);
     memset(d->ptq, 0, sizeof(float) * (size_t)k.cap_pairs);
-    for (int b = 0; b < 2; ++b) memset(d->pairs[b].start, 0, sizeof(int32_t) * (size_t)(k.np + 1));
     set_ghosts(d);
+    clear_lists(d);
+    d->cut_frac[0] = 0;
+    d->cut_frac[1] = GF_CUT_ONE;
+    d->cut_step = GF_CUT_ONE / 64;
     reset_ids(d);
     d->need_rebuild = 1;
     d->forces_valid = 0;
@@ -205,8 +226,7 @@ static void reset_dynamics(gf_dem *d)
     memset(d->xlo, 0, sizeof(float) * (size_t)d->np);
     memset(d->ylo, 0, sizeof(float) * (size_t)d->np);
     for (int q = 0; q < GF_WALLS; ++q) memset(d->wall_h[q], 0, sizeof(float) * (size_t)d->np);
-    for (int b = 0; b < 2; ++b) memset(d->pairs[b].start, 0, sizeof(int32_t) * (size_t)(d->np + 1));
-    d->npairs = d->npairs_pad = 0;
+    clear_lists(d);
     d->need_rebuild = 1;
     d->forces_valid = 0;
     d->step = 0;
@@ -275,8 +295,8 @@ gf_status gf_dem_set_particles(gf_dem *d, int n, const float *x, const float *y,
         d->r[i] = 0.5f * dia[i];
         d->m[i] = 1.0f;
     }
-    for (int b = 0; b < 2; ++b) memset(d->pairs[b].start, 0, sizeof(int32_t) * (size_t)(d->np + 1));
-    gf_status st = gf_dem_rebuild(d);
+    clear_lists(d);
+    gf_status st = gf_dem_rebuild(d, 1);
     if (st != GF_OK) return st;
     const gf_pairs *P = &d->pairs[d->cur];
     for (int p = 0; p < d->npairs; ++p) {

@@ -31,8 +31,11 @@ typedef struct gf_pairs {
     float *meff;           /* m_i m_j / (m_i + m_j) */
     float *ri, *rj;        /* radii of i and j */
     float *hx, *hy;        /* tangential spring xi */
-    int32_t *start;        /* n + 1: first pair of particle i */
+    int32_t *start, *stop; /* n: the pairs [start, stop) of which particle i is the first */
 } gf_pairs;
+
+/* The positions and velocities one step reads (cur) or writes (nxt). */
+typedef struct gf_pstate { float *x, *y, *vx, *vy, *w; } gf_pstate;
 
 #define GF_MAX_THREADS 64
 
@@ -42,13 +45,12 @@ typedef struct gf_worker_out {
     float max_disp_sq;
     int contacts;
     int finite;
-    long wait_pairs;       /* spins at the barrier after the pair forces */
-    long wait_pass;        /* spins at the barrier after the particle pass */
 } gf_worker_out;
 
-/* Shares of the workers, as boundaries in 1/GF_CUT_ONE of the work: worker t
- * takes [cut[t], cut[t + 1]). They follow the waits at the barriers (see
- * step.c); they decide who computes what, never what is computed. */
+/* Spins a worker has waited at barriers, published on a line of its own. */
+typedef struct gf_wait { _Alignas(64) long spins; } gf_wait;
+
+/* Shares of the workers, as boundaries in 1/GF_CUT_ONE of the work. */
 #define GF_CUT_ONE 65536
 
 /* Epoch barrier over C11 atomics: every worker publishes how many barriers it
@@ -75,15 +77,27 @@ struct gf_dem {
     float *x0, *y0;              /* positions at the last rebuild */
     float *xlo, *ylo;            /* rounding error carried by the drift */
     float *wall_h[GF_WALLS];     /* per-particle wall spring (scalar along the wall) */
+    float *x_alt, *y_alt, *vx_alt, *vy_alt, *w_alt; /* the other buffer: a step reads one, writes the other */
     int32_t *id;                 /* particle held by slot k (rebuilds renumber the slots) */
     int32_t *slot;               /* slot of particle p: slot[id[k]] = k */
     float *sort_x, *sort_y, *sort_r; /* rebuild: positions and radii in the new order; spares after */
 
-    /* neighbour list */
+    /* neighbour list, laid out for a team of seg_team workers: worker t
+     * computes the entries [seg_lo[t], seg_hi[t]) and owns the particles
+     * [part_lo[t], part_hi[t]); its entries are the pairs that touch its
+     * particles, in the order of the whole list (pairs across a boundary are
+     * held, and computed, by both workers). Entries [seg_lo[t], seg_own[t])
+     * are pairs whose first particle another worker owns. */
     gf_pairs pairs[2];
     int cur;               /* which pairs[] is live */
-    int npairs;            /* live pairs (unpadded) */
-    int npairs_pad;        /* rounded up to GF_W */
+    int npairs;            /* distinct pairs */
+    int seg_team;
+    int seg_lo[GF_MAX_THREADS], seg_own[GF_MAX_THREADS], seg_hi[GF_MAX_THREADS];
+    int part_lo[GF_MAX_THREADS], part_hi[GF_MAX_THREADS];
+    int cut_frac[GF_MAX_THREADS + 1]; /* shares of the pass and pair cost, 1/GF_CUT_ONE */
+    int cut_step;                     /* how far a boundary moves at the next rebuild */
+    int cut_sign[GF_MAX_THREADS + 1]; /* direction of its last move */
+    long wait_mark[GF_MAX_THREADS];   /* waits of each worker at the last rebuild */
     float *pfx, *pfy, *ptq;/* per-pair force on i and torque factor */
     /* incidence, transposed for GF_W-wide gathers: slot k of particle i is
      * at [(i / GF_W) K + k] GF_W + i % GF_W, K = scene.neighbors */
@@ -120,25 +134,38 @@ struct gf_dem {
     double total_mass;
     double sum_ke, sum_com_y;  /* over driven steps */
     long driven_steps;
-    _Alignas(64) double *chunk_sums; /* 3 per GF_W particles: ke, ke_rot, m y */
+    _Alignas(64) double *chunk_sums[2]; /* by step parity, 3 per GF_W particles: ke, ke_rot, m y */
 
     /* workers */
     gf_barrier barrier;
     int team;                  /* workers of the current gf_dem_step_worker call */
-    int team_forces_valid, team_need_rebuild; /* flags as the call began */
-    int cut_team;              /* team size the cuts below were made for */
-    int cut_pairs[GF_MAX_THREADS + 1], cut_pass[GF_MAX_THREADS + 1];
+    int team_forces_valid, team_need_rebuild, team_relayout; /* flags as the call began */
     _Alignas(64) _Atomic int fail; /* gf_status set by any worker */
-    gf_worker_out wout[GF_MAX_THREADS];
+    gf_worker_out wout[3][GF_MAX_THREADS]; /* by step parity; [2] for the first forces of a call */
+    gf_wait waited[GF_MAX_THREADS];
     float max_overlap;
 };
 
-/* neighbor.c */
-gf_status gf_dem_rebuild(gf_dem *d);
+/* neighbor.c: rebuild (renumbering the particles) laid out for nt workers */
+gf_status gf_dem_rebuild(gf_dem *d, int nt);
+/* the live list laid out again for nt workers, without renumbering */
+gf_status gf_dem_relayout(gf_dem *d, int nt);
+/* current state of the particle arrays */
+static inline gf_pstate gf_dem_cur(const gf_dem *d)
+{
+    gf_pstate s = { d->x, d->y, d->vx, d->vy, d->w };
+    return s;
+}
+static inline gf_pstate gf_dem_alt(const gf_dem *d)
+{
+    gf_pstate s = { d->x_alt, d->y_alt, d->vx_alt, d->vy_alt, d->w_alt };
+    return s;
+}
 
-/* contact.c: pair forces over pairs [p0, p1), p0 and p1 multiples of GF_W.
- * Returns the largest overlap seen and adds the number of touching pairs. */
-float gf_dem_pair_forces(gf_dem *d, int p0, int p1, int *contacts);
+/* contact.c: pair forces over list entries [p0, p1), multiples of GF_W, at
+ * the state cur. Returns the largest overlap seen and adds the number of
+ * touching pairs. */
+float gf_dem_pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *contacts);
 
 /* integrate.c */
 typedef struct gf_wall_state {
@@ -151,20 +178,20 @@ gf_wall_state gf_dem_walls_at(const gf_dem *d, long step);
 
 /* Sums forces of particles [a, b) (multiples of GF_W), adds walls and gravity;
  * then, if kick != 0, the closing half kick; if drift != 0 the opening half
- * kick of the next step and the drift. Returns 0 when a non-finite value
- * appeared. */
+ * kick of the next step and the drift. Reads cur; when kick or drift, writes
+ * the whole new state of [a, b) to nxt; the figures go to chunk_sums[par]. */
 typedef struct gf_pass_out {
     float max_overlap;       /* wall overlaps */
     float max_disp_sq;       /* largest squared displacement since the rebuild */
     int finite;
 } gf_pass_out;
 
-gf_pass_out gf_dem_particle_pass(gf_dem *d, int a, int b, const gf_wall_state *ws,
-                                 int kick, int drift);
+gf_pass_out gf_dem_particle_pass(gf_dem *d, const gf_pstate *cur, const gf_pstate *nxt, int a, int b,
+                                 const gf_wall_state *ws, int kick, int drift, int par);
 
-/* Opening kick and drift from stored forces over [a, b); returns the largest
- * squared displacement since the rebuild. */
-float gf_dem_open_drift(gf_dem *d, int a, int b);
+/* Opening kick and drift from stored forces over [a, b), cur to nxt; returns
+ * the largest squared displacement since the rebuild. */
+float gf_dem_open_drift(gf_dem *d, const gf_pstate *cur, const gf_pstate *nxt, int a, int b);
 
 
 

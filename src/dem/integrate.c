@@ -102,8 +102,8 @@ static inline void wall_law(const wall_consts *c, gf_floatw h, gf_floatw vn, gf_
     *Ft = gf_selectw(touch, ft, c->zero);
 }
 
-gf_pass_out gf_dem_particle_pass(gf_dem *d, int a, int b, const gf_wall_state *ws,
-                                 int kick, int drift)
+gf_pass_out gf_dem_particle_pass(gf_dem *d, const gf_pstate *cur, const gf_pstate *nxt, int a, int b,
+                                 const gf_wall_state *ws, int kick, int drift, int par)
 {
     wall_consts c;
     c.kn = gf_setw(d->kn); c.gn = gf_setw(d->gn); c.kt = gf_setw(d->kt); c.gt = gf_setw(d->gt);
@@ -140,9 +140,9 @@ gf_pass_out gf_dem_particle_pass(gf_dem *d, int a, int b, const gf_wall_state *w
                 tq = gf_selectw(m, gf_addw(tq, gf_mulw(rr, gf_gatherw(ptq, ix))), tq);
             }
         }
-        gf_floatw x = gf_loadw(d->x + base), y = gf_loadw(d->y + base);
-        gf_floatw vx = gf_loadw(d->vx + base), vy = gf_loadw(d->vy + base);
-        gf_floatw w = gf_loadw(d->w + base), r = gf_loadw(d->r + base), m = gf_loadw(d->m + base);
+        gf_floatw x = gf_loadw(cur->x + base), y = gf_loadw(cur->y + base);
+        gf_floatw vx = gf_loadw(cur->vx + base), vy = gf_loadw(cur->vy + base);
+        gf_floatw w = gf_loadw(cur->w + base), r = gf_loadw(d->r + base), m = gf_loadw(d->m + base);
         gf_floatw Fn, Ft;
 
         /* gravity */
@@ -188,7 +188,7 @@ gf_pass_out gf_dem_particle_pass(gf_dem *d, int a, int b, const gf_wall_state *w
                 skr += 0.25 * kr[l];
                 smy += my[l];
             }
-            double *cp = d->chunk_sums + 3 * (base / GF_W);
+            double *cp = d->chunk_sums[par] + 3 * (base / GF_W);
             cp[0] = ske; cp[1] = skr; cp[2] = smy;
         }
         if (drift) {
@@ -197,15 +197,17 @@ gf_pass_out gf_dem_particle_pass(gf_dem *d, int a, int b, const gf_wall_state *w
             w = gf_addw(w, gf_mulw(hi, tq));
             x = drift_comp(x, gf_mulw(dt, vx), d->xlo + base);
             y = drift_comp(y, gf_mulw(dt, vy), d->ylo + base);
-            gf_storew(d->x + base, x);
-            gf_storew(d->y + base, y);
             gf_floatw ddx = gf_subw(x, gf_loadw(d->x0 + base));
             gf_floatw ddy = gf_subw(y, gf_loadw(d->y0 + base));
             maxdisp = gf_maxw(gf_addw(gf_mulw(ddx, ddx), gf_mulw(ddy, ddy)), maxdisp);
         }
-        gf_storew(d->vx + base, vx);
-        gf_storew(d->vy + base, vy);
-        gf_storew(d->w + base, w);
+        if (kick || drift) {
+            gf_storew(nxt->x + base, x);
+            gf_storew(nxt->y + base, y);
+            gf_storew(nxt->vx + base, vx);
+            gf_storew(nxt->vy + base, vy);
+            gf_storew(nxt->w + base, w);
+        }
         /* non-finite detection: 0 * x is NaN for inf and NaN */
         fin = gf_addw(fin, gf_mulw(gf_zerow(), gf_addw(gf_addw(x, y), gf_addw(gf_addw(vx, vy), w))));
     }
@@ -220,22 +222,22 @@ gf_pass_out gf_dem_particle_pass(gf_dem *d, int a, int b, const gf_wall_state *w
     return out;
 }
 
-float gf_dem_open_drift(gf_dem *d, int a, int b)
+float gf_dem_open_drift(gf_dem *d, const gf_pstate *cur, const gf_pstate *nxt, int a, int b)
 {
     const gf_floatw dt = gf_setw(d->dt);
     gf_floatw maxdisp = gf_zerow();
     for (int base = a; base < b; base += GF_W) {
         gf_floatw hm = gf_loadw(d->hdtm + base), hi = gf_loadw(d->hdti + base);
-        gf_floatw vx = gf_addw(gf_loadw(d->vx + base), gf_mulw(hm, gf_loadw(d->fx + base)));
-        gf_floatw vy = gf_addw(gf_loadw(d->vy + base), gf_mulw(hm, gf_loadw(d->fy + base)));
-        gf_floatw w = gf_addw(gf_loadw(d->w + base), gf_mulw(hi, gf_loadw(d->tq + base)));
-        gf_floatw x = drift_comp(gf_loadw(d->x + base), gf_mulw(dt, vx), d->xlo + base);
-        gf_floatw y = drift_comp(gf_loadw(d->y + base), gf_mulw(dt, vy), d->ylo + base);
-        gf_storew(d->vx + base, vx);
-        gf_storew(d->vy + base, vy);
-        gf_storew(d->w + base, w);
-        gf_storew(d->x + base, x);
-        gf_storew(d->y + base, y);
+        gf_floatw vx = gf_addw(gf_loadw(cur->vx + base), gf_mulw(hm, gf_loadw(d->fx + base)));
+        gf_floatw vy = gf_addw(gf_loadw(cur->vy + base), gf_mulw(hm, gf_loadw(d->fy + base)));
+        gf_floatw w = gf_addw(gf_loadw(cur->w + base), gf_mulw(hi, gf_loadw(d->tq + base)));
+        gf_floatw x = drift_comp(gf_loadw(cur->x + base), gf_mulw(dt, vx), d->xlo + base);
+        gf_floatw y = drift_comp(gf_loadw(cur->y + base), gf_mulw(dt, vy), d->ylo + base);
+        gf_storew(nxt->vx + base, vx);
+        gf_storew(nxt->vy + base, vy);
+        gf_storew(nxt->w + base, w);
+        gf_storew(nxt->x + base, x);
+        gf_storew(nxt->y + base, y);
         gf_floatw ddx = gf_subw(x, gf_loadw(d->x0 + base));
         gf_floatw ddy = gf_subw(y, gf_loadw(d->y0 + base));
         maxdisp = gf_maxw(gf_addw(gf_mulw(ddx, ddx), gf_mulw(ddy, ddy)), maxdisp);

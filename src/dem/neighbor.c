@@ -13,6 +13,13 @@
  * History of the tangential spring is carried from the old list to the new
  * one through the permutation: the new pair (a, b) was the old pair
  * (perm[a], perm[b]), found among the old pairs of the lower old index.
+ *
+ * The whole list (grouped by first particle, ascending) is then laid out for
+ * the team of workers: worker t holds, in the order of the whole list, every
+ * pair that touches its band of particles. A pair across a band boundary is
+ * held by both workers, so each sums forces only from entries it computed
+ * itself, and every particle sees its pairs in the order of the whole list:
+ * the sums, and the bits, do not depend on the team.
  */
 #include <string.h>
 #include "dem_internal.h"
@@ -62,7 +69,7 @@ static void permute_f(const gf_dem *d, float **arr, float **spare, const int32_t
 static inline void old_spring(const gf_pairs *old, int oa, int ob, float *hx, float *hy)
 {
     int lo = oa < ob ? oa : ob, hi = oa < ob ? ob : oa;
-    for (int q = old->start[lo]; q < old->start[lo + 1]; ++q) {
+    for (int q = old->start[lo]; q < old->stop[lo]; ++q) {
         if (old->j[q] == hi) {
             float sg = oa < ob ? 1.0f : -1.0f;
             *hx = sg * old->hx[q];
@@ -74,22 +81,209 @@ static inline void old_spring(const gf_pairs *old, int oa, int ob, float *hx, fl
     *hy = 0.0f;
 }
 
+static inline int round_w(int v) { return (v + GF_W - 1) / GF_W * GF_W; }
+
+static void copy_pair(gf_pairs *to, int q, const gf_pairs *from, int p)
+{
+    to->i[q] = from->i[p]; to->j[q] = from->j[p];
+    to->meff[q] = from->meff[p];
+    to->ri[q] = from->ri[p]; to->rj[q] = from->rj[p];
+    to->hx[q] = from->hx[p]; to->hy[q] = from->hy[p];
+}
+
+/* ghost pairs (ghosts n and n + 1 are far apart and never touch) */
+static void pad_pairs(const gf_dem *d, gf_pairs *P, int from, int to)
+{
+    for (int p = from; p < to; ++p) {
+        P->i[p] = d->n;
+        P->j[p] = d->n + 1;
+        P->meff[p] = 0.5f;
+        P->ri[p] = P->rj[p] = 0.0f;
+        P->hx[p] = P->hy[p] = 0.0f;
+    }
+}
+
+/* Per-particle pair counts of the whole list G into d->pcell (the cells are
+ * no longer needed); GF_ERR_CAPACITY when one exceeds the incidence table. */
+static gf_status count_incidence(gf_dem *d, const gf_pairs *G)
+{
+    int32_t *cnt = d->pcell;
+    memset(cnt, 0, sizeof(int32_t) * (size_t)d->n);
+    for (int i = 0; i < d->n; ++i)
+        for (int p = G->start[i]; p < G->stop[i]; ++p)
+            if (++cnt[i] > d->inc_k || ++cnt[G->j[p]] > d->inc_k) return GF_ERR_CAPACITY;
+    return GF_OK;
+}
+
+/* Pass cost of every chunk (its incidence slots, about four slots of walls
+ * and integration) plus its share of the pair kernel, as a prefix sum. */
+static void chunk_costs(gf_dem *d, const gf_pairs *G)
+{
+    const int32_t *cnt = d->pcell;
+    d->chunk_cost[0] = 0;
+    for (int c = 0; c < d->np / GF_W; ++c) {
+        int kmax = 0, own = 0;
+        for (int l = 0; l < GF_W; ++l) {
+            int i = c * GF_W + l;
+            int ci = i < d->n ? cnt[i] : 0;
+            d->inc_cnt[i] = (float)ci;
+            if (ci > kmax) kmax = ci;
+            if (i < d->n) own += G->stop[i] - G->start[i];
+        }
+        d->chunk_kmax[c] = kmax;
+        d->chunk_cost[c + 1] = d->chunk_cost[c] + 2 * (kmax + 4) + (9 * own + GF_W - 1) / GF_W;
+    }
+}
+
+/* Particle bands from the shares cut_frac of the chunk costs. */
+static void cut_bands(gf_dem *d, int nt)
+{
+    const int chunks = d->np / GF_W;
+    const long total = d->chunk_cost[chunks];
+    int prev = 0;
+    for (int t = 0; t < nt; ++t) {
+        int b;
+        if (t == nt - 1) {
+            b = chunks;
+        } else {
+            long target = total * d->cut_frac[t + 1] / GF_CUT_ONE;
+            int lo = 0, hi = chunks;     /* first chunk boundary with cost >= target */
+            while (lo < hi) {
+                int m = (lo + hi) / 2;
+                if (d->chunk_cost[m] < target) lo = m + 1; else hi = m;
+            }
+            b = lo < prev ? prev : lo;
+        }
+        d->part_lo[t] = prev * GF_W;
+        d->part_hi[t] = b * GF_W;
+        prev = b;
+    }
+}
+
+/* Entries the layout of G for nt workers takes (with padding). */
+static long layout_size(const gf_dem *d, int nt, const gf_pairs *G)
+{
+    if (nt == 1) return round_w(d->npairs);
+    long total = 0;
+    for (int t = 0; t < nt; ++t) {
+        const int lo = d->part_lo[t], hi = d->part_hi[t] < d->n ? d->part_hi[t] : d->n;
+        int cross = 0, own = 0;
+        for (int i = 0; i < (lo < d->n ? lo : d->n); ++i)
+            for (int p = G->start[i]; p < G->stop[i]; ++p) cross += G->j[p] >= lo && G->j[p] < hi;
+        for (int i = lo; i < hi; ++i) own += G->stop[i] - G->start[i];
+        total += round_w(cross) + round_w(own);
+    }
+    return total;
+}
+
+/* Lays G out for nt workers into the live buffer and fills the incidence
+ * table; with one worker G itself becomes live. The capacity was checked. */
+static void lay_out(gf_dem *d, int nt, int g)
+{
+    gf_pairs *G = &d->pairs[g];
+    if (nt == 1) {
+        int pad = round_w(d->npairs);
+        pad_pairs(d, G, d->npairs, pad);
+        d->cur = g;
+        d->seg_lo[0] = d->seg_own[0] = 0;
+        d->seg_hi[0] = pad;
+        d->part_lo[0] = 0;
+        d->part_hi[0] = d->np;
+    } else {
+        gf_pairs *L = &d->pairs[1 - g];
+        int q = 0;
+        for (int t = 0; t < nt; ++t) {
+            const int lo = d->part_lo[t], hi = d->part_hi[t] < d->n ? d->part_hi[t] : d->n;
+            d->seg_lo[t] = q;
+            for (int i = 0; i < (lo < d->n ? lo : d->n); ++i)
+                for (int p = G->start[i]; p < G->stop[i]; ++p)
+                    if (G->j[p] >= lo && G->j[p] < hi) copy_pair(L, q++, G, p);
+            pad_pairs(d, L, q, round_w(q));
+            q = round_w(q);
+            d->seg_own[t] = q;
+            for (int i = lo; i < hi; ++i) {
+                L->start[i] = q;
+                for (int p = G->start[i]; p < G->stop[i]; ++p) copy_pair(L, q++, G, p);
+                L->stop[i] = q;
+            }
+            pad_pairs(d, L, q, round_w(q));
+            q = round_w(q);
+            d->seg_hi[t] = q;
+        }
+        d->cur = 1 - g;
+    }
+    d->seg_team = nt;
+    /* incidence: every particle's slots in its own worker's entries, in
+     * ascending entry order, which is the order of the whole list */
+    const gf_pairs *P = &d->pairs[d->cur];
+    const int K = d->inc_k;
+    int32_t *cnt = d->pcell;
+    memset(cnt, 0, sizeof(int32_t) * (size_t)d->n);
+    for (int t = 0; t < nt; ++t) {
+        const int lo = d->part_lo[t], hi = d->part_hi[t];
+        for (int p = d->seg_lo[t]; p < d->seg_hi[t]; ++p) {
+            const int e[2] = { P->i[p], P->j[p] };
+            if (e[0] >= d->n) continue;          /* padding */
+            for (int k = 0; k < 2; ++k) {
+                int i = e[k];
+                if (i < lo || i >= hi) continue;
+                size_t si = ((size_t)(i / GF_W) * K + cnt[i]++) * GF_W + i % GF_W;
+                d->inc_t[si] = p;
+                d->inc_sign_t[si] = k == 0 ? 1.0f : -1.0f;
+            }
+        }
+    }
+}
+
+/* Moves the band boundaries towards balance from the waits of the workers
+ * since the last rebuild: a worker that waited longer had less to do. The
+ * step halves when a boundary turns back and grows while it keeps going, so
+ * it settles near balance and still follows a bed that changes. */
+static void rebalance(gf_dem *d, int nt)
+{
+    if (nt != d->seg_team || nt == 1) {
+        for (int t = 0; t <= nt; ++t) { d->cut_frac[t] = (int)((long)GF_CUT_ONE * t / nt); d->cut_sign[t] = 0; }
+        d->cut_step = GF_CUT_ONE / 64;
+        for (int t = 0; t < nt; ++t) d->wait_mark[t] = d->waited[t].spins;
+        return;
+    }
+    int turned = 0, kept = 0;
+    long wait[GF_MAX_THREADS];
+    for (int t = 0; t < nt; ++t) {
+        wait[t] = d->waited[t].spins - d->wait_mark[t];
+        d->wait_mark[t] = d->waited[t].spins;
+    }
+    for (int t = 1; t < nt; ++t) {
+        int sg = wait[t - 1] > wait[t] ? 1 : (wait[t] > wait[t - 1] ? -1 : 0);
+        if (sg && d->cut_sign[t] == -sg) turned++;
+        if (sg && d->cut_sign[t] == sg) kept++;
+        int c = d->cut_frac[t] + sg * d->cut_step;
+        if (c <= d->cut_frac[t - 1]) c = d->cut_frac[t - 1] + 1;
+        if (c >= d->cut_frac[t + 1]) c = d->cut_frac[t + 1] - 1;
+        d->cut_frac[t] = c;
+        d->cut_sign[t] = sg;
+    }
+    if (turned) d->cut_step = d->cut_step / 2 > GF_CUT_ONE / 4096 ? d->cut_step / 2 : GF_CUT_ONE / 4096;
+    else if (kept) d->cut_step = d->cut_step * 3 / 2 < GF_CUT_ONE / 32 ? d->cut_step * 3 / 2 : GF_CUT_ONE / 32;
+}
+
 /*
  * Rebuild with reordering: particles are renumbered in cell order (rows of
  * cells bottom to top, stable within a cell), so that a block of GF_W slots
  * is a patch of the container, the gathers of the pair kernel stay in a few
- * cache lines, and each worker's particles and pairs are a band of the
- * container that the other worker touches only along its edge. The new list
- * is built on positions gathered into cell order; only when it fits are the
- * particle arrays permuted, so a capacity failure leaves the state intact.
+ * cache lines, and each worker's particles are a band of the container that
+ * the other workers touch only along its edges. The new list is built on
+ * positions gathered into cell order; only when it fits are the particle
+ * arrays permuted, so a capacity failure leaves the state intact.
  * id[] follows the particles: slot k holds particle id[k].
  */
-gf_status gf_dem_rebuild(gf_dem *d)
+gf_status gf_dem_rebuild(gf_dem *d, int nt)
 {
     build_cells(d);
     const int32_t *perm = d->cell_idx;   /* new slot k <- old slot perm[k] */
     const gf_pairs *old = &d->pairs[d->cur];
-    gf_pairs *nw = &d->pairs[1 - d->cur];
+    const int g = 1 - d->cur;
+    gf_pairs *nw = &d->pairs[g];
     const float skin = (float)d->scene.skin;
     float *sx = d->sort_x, *sy = d->sort_y, *sr = d->sort_r;
     for (int k = 0; k < d->n; ++k) {
@@ -130,48 +324,25 @@ gf_status gf_dem_rebuild(gf_dem *d)
                     }
                 }
             }
+            nw->stop[i] = np;
         }
     }
-    nw->start[d->n] = np;
-    /* pad with ghost pairs (ghosts n and n + 1 are far apart and never touch) */
-    int pad = (np + GF_W - 1) / GF_W * GF_W;
-    if (pad > d->cap_pairs) return GF_ERR_CAPACITY;
-    for (int p = np; p < pad; ++p) {
-        nw->i[p] = d->n;
-        nw->j[p] = d->n + 1;
-        nw->meff[p] = 0.5f;
-        nw->ri[p] = nw->rj[p] = 0.0f;
-        nw->hx[p] = 0.0f;
-        nw->hy[p] = 0.0f;
+    /* everything that can fail is checked before the state changes */
+    const int npairs_old = d->npairs;
+    d->npairs = np;
+    gf_status st = count_incidence(d, nw);
+    if (st == GF_OK) {
+        rebalance(d, nt);
+        chunk_costs(d, nw);
+        cut_bands(d, nt);
+        if (layout_size(d, nt, nw) > d->cap_pairs) st = GF_ERR_CAPACITY;
     }
-    /* incidence: count first, so an overflow leaves the old tables intact */
-    int32_t *cnt = d->pcell;             /* per-particle counters (cells are no longer needed) */
-    memset(cnt, 0, sizeof(int32_t) * (size_t)d->n);
-    for (int p = 0; p < np; ++p) {
-        if (++cnt[nw->i[p]] > d->inc_k || ++cnt[nw->j[p]] > d->inc_k) return GF_ERR_CAPACITY;
-    }
-    const int K = d->inc_k;
-    d->chunk_cost[0] = 0;
-    for (int c = 0; c < d->np / GF_W; ++c) {
-        int kmax = 0;
-        for (int l = 0; l < GF_W; ++l) {
-            int i = c * GF_W + l;
-            int ci = i < d->n ? cnt[i] : 0;
-            d->inc_cnt[i] = (float)ci;
-            if (ci > kmax) kmax = ci;
-        }
-        d->chunk_kmax[c] = kmax;
-        /* cost of the chunk in the particle pass: its incidence slots plus
-         * about four slots' worth of walls and integration */
-        d->chunk_cost[c + 1] = d->chunk_cost[c] + kmax + 4;
-    }
-    memset(cnt, 0, sizeof(int32_t) * (size_t)d->n);
-    for (int p = 0; p < np; ++p) {           /* ascending pair order in every particle's slots */
-        int i = nw->i[p], j = nw->j[p];
-        size_t si = ((size_t)(i / GF_W) * K + cnt[i]++) * GF_W + i % GF_W;
-        size_t sj = ((size_t)(j / GF_W) * K + cnt[j]++) * GF_W + j % GF_W;
-        d->inc_t[si] = p; d->inc_sign_t[si] = 1.0f;
-        d->inc_t[sj] = p; d->inc_sign_t[sj] = -1.0f;
+    if (st != GF_OK) {
+        /* positions, velocities and springs are intact; the bands and
+         * incidence counts are not, so the next step rebuilds */
+        d->npairs = npairs_old;
+        d->need_rebuild = 1;
+        return st;
     }
 
     /* the list fits: move the particles to their new slots (x, y, r are
@@ -188,11 +359,34 @@ gf_status gf_dem_rebuild(gf_dem *d)
     int32_t *ti = d->id; d->id = d->slot; d->slot = ti;
     for (int k = 0; k < d->n; ++k) d->slot[d->id[k]] = k;
 
-    d->cur = 1 - d->cur;
-    d->npairs = np;
-    d->npairs_pad = pad;
+    lay_out(d, nt, g);
     for (int i = 0; i < d->n; ++i) { d->x0[i] = d->x[i]; d->y0[i] = d->y[i]; }
     d->rebuilds++;
     d->need_rebuild = 0;
+    return GF_OK;
+}
+
+gf_status gf_dem_relayout(gf_dem *d, int nt)
+{
+    if (nt == d->seg_team) return GF_OK;
+    const gf_pairs *L = &d->pairs[d->cur];
+    const int g = 1 - d->cur;
+    gf_pairs *G = &d->pairs[g];
+    int q = 0;
+    for (int i = 0; i < d->n; ++i) {         /* the whole list: first particles in order */
+        int a = L->start[i], b = L->stop[i];
+        G->start[i] = q;
+        for (int p = a; p < b; ++p) copy_pair(G, q++, L, p);
+        G->stop[i] = q;
+    }
+    gf_status st = count_incidence(d, G);
+    if (st == GF_OK) {
+        rebalance(d, nt);
+        chunk_costs(d, G);
+        cut_bands(d, nt);
+        if (layout_size(d, nt, G) > d->cap_pairs) st = GF_ERR_CAPACITY;
+    }
+    if (st != GF_OK) { d->need_rebuild = 1; return st; }
+    lay_out(d, nt, g);
     return GF_OK;
 }

@@ -1,14 +1,17 @@
 /*
  * The time loop, runnable by a team of workers.
  *
- * A step is three phases over shared arrays, separated by barriers:
- *   1. (worker 0, rarely) neighbour-list rebuild;
- *   2. pair forces, pairs split into contiguous blocks, one per worker;
- *   3. per-particle pass (force sums, walls, gravity, kicks, drift),
- *      particles split likewise.
- * Every per-pair and per-particle result is computed by exactly one worker
- * from inputs fixed by the previous phase, and sums across particles are
- * formed in index order, so any team size gives the same bits.
+ * A step is one phase and one barrier: every worker computes the pair
+ * entries it holds (the pairs touching its band of particles, see
+ * neighbor.c), then sums, applies walls and gravity, kicks and drifts its own
+ * particles. Positions and velocities are double-buffered: a step reads one
+ * buffer and writes the other, so no worker ever writes what another may
+ * still read, and the barrier at the end of the step is the only one (plus
+ * one around a rebuild, which worker 0 does alone). Per-step figures are
+ * double-buffered by step parity for the same reason.
+ * Every pair and particle result is the same whoever computes it, and sums
+ * across particles are formed in index order, so any team size gives the
+ * same bits.
  */
 #include "dem_internal.h"
 
@@ -22,7 +25,8 @@ static inline void spin_pause(void) {}
 
 /* Spins; after a while hands the core back through the team's yield hook
  * (sched_yield under POSIX threads), so a machine with fewer free cores than
- * workers degrades gracefully instead of burning whole time slices. */
+ * workers degrades gracefully instead of burning whole time slices.
+ * Returns the spins it waited. */
 static long barrier_wait(gf_barrier *b, int tid, long *mine)
 {
     if (b->n <= 1) return 0;
@@ -40,78 +44,28 @@ static long barrier_wait(gf_barrier *b, int tid, long *mine)
     return total;
 }
 
-/* [lo, hi) particles of the worker whose share of the pass cost is
- * [c0, c1) (in 1/GF_CUT_ONE), in whole chunks of GF_W */
-static void share_particles(const gf_dem *d, int c0, int c1, int *lo, int *hi)
-{
-    const int chunks = d->np / GF_W;
-    const int32_t *cost = d->chunk_cost;
-    long total = cost[chunks];
-    int bounds[2];
-    const int cut[2] = { c0, c1 };
-    for (int e = 0; e < 2; ++e) {
-        long target = total * cut[e] / GF_CUT_ONE;
-        int a = 0, b = chunks;          /* first chunk c with cost[c] >= target */
-        while (a < b) {
-            int m = (a + b) / 2;
-            if (cost[m] < target) a = m + 1; else b = m;
-        }
-        bounds[e] = cut[e] >= GF_CUT_ONE ? chunks : a;
-    }
-    *lo = bounds[0] * GF_W;
-    *hi = bounds[1] * GF_W;
-}
-
-/* [lo, hi) pairs of the worker whose share of the pairs is [c0, c1) */
-static void share_pairs(const gf_dem *d, int c0, int c1, int *lo, int *hi)
-{
-    const long blocks = d->npairs_pad / GF_W;
-    *lo = (int)(blocks * c0 / GF_CUT_ONE) * GF_W;
-    *hi = c1 >= GF_CUT_ONE ? d->npairs_pad : (int)(blocks * c1 / GF_CUT_ONE) * GF_W;
-}
-
-/* Load balance without a clock: a worker that waits at a barrier had too
- * little work before it. Each boundary moves by 1/4096 of the work a step
- * towards the worker that waited longer. Every worker applies the same rule
- * to the same published waits, so all hold the same cuts. The shares decide
- * only who computes which pair or particle, never the result. */
-enum { GF_CUT_STEP = GF_CUT_ONE / 4096 };
-
-static void rebalance(int *cut, int nt, const gf_worker_out *wo, int pass)
-{
-    int old[GF_MAX_THREADS + 1];
-    for (int t = 0; t <= nt; ++t) old[t] = cut[t];
-    for (int t = 1; t < nt; ++t) {
-        long below = pass ? wo[t - 1].wait_pass : wo[t - 1].wait_pairs;
-        long above = pass ? wo[t].wait_pass : wo[t].wait_pairs;
-        int c = old[t] + (below > above ? GF_CUT_STEP : (above > below ? -GF_CUT_STEP : 0));
-        if (c <= old[t - 1]) c = old[t - 1] + 1;
-        if (c >= old[t + 1]) c = old[t + 1] - 1;
-        cut[t] = c;
-    }
-}
-
 static void set_fail(gf_dem *d, gf_status st)
 {
     int expected = GF_OK;
     atomic_compare_exchange_strong(&d->fail, &expected, (int)st);
 }
 
-/* Worker 0 after phase 3: figures of the step, in a fixed order. */
-static void take_figures(gf_dem *d, int nt)
+/* Worker 0 after a step's barrier: figures of the step, in a fixed order. */
+static void take_figures(gf_dem *d, int nt, int par, int out)
 {
     double ke = 0.0, kr = 0.0, my = 0.0;
     const int chunks = d->np / GF_W;
+    const double *cs = d->chunk_sums[par];
     for (int c = 0; c < chunks; ++c) {
-        ke += d->chunk_sums[3 * c];
-        kr += d->chunk_sums[3 * c + 1];
-        my += d->chunk_sums[3 * c + 2];
+        ke += cs[3 * c];
+        kr += cs[3 * c + 1];
+        my += cs[3 * c + 2];
     }
     int contacts = 0;
     float ov = d->max_overlap;
     for (int t = 0; t < nt; ++t) {
-        contacts += d->wout[t].contacts;
-        if (d->wout[t].max_overlap > ov) ov = d->wout[t].max_overlap;
+        contacts += d->wout[out][t].contacts;
+        if (d->wout[out][t].max_overlap > ov) ov = d->wout[out][t].max_overlap;
     }
     d->ke = ke;
     d->ke_rot = kr;
@@ -125,55 +79,71 @@ static void take_figures(gf_dem *d, int nt)
     }
 }
 
-static int any_moved_far(const gf_dem *d, int nt)
+static int any_moved_far(const gf_dem *d, int nt, int out)
 {
     for (int t = 0; t < nt; ++t)
-        if (d->wout[t].max_disp_sq > d->half_skin_sq) return 1;
+        if (d->wout[out][t].max_disp_sq > d->half_skin_sq) return 1;
     return 0;
 }
 
-static int all_finite(const gf_dem *d, int nt)
+static int all_finite(const gf_dem *d, int nt, int out)
 {
     for (int t = 0; t < nt; ++t)
-        if (!d->wout[t].finite) return 0;
+        if (!d->wout[out][t].finite) return 0;
     return 1;
 }
 
-/* The cuts a worker steps with: its own copy, kept equal in all workers. */
-typedef struct worker_cuts { int pairs[GF_MAX_THREADS + 1], pass[GF_MAX_THREADS + 1]; } worker_cuts;
+/* What one worker carries from step to step. */
+typedef struct worker {
+    gf_dem *d;
+    int tid, nt;
+    long sense;            /* barriers reached */
+    long waited;           /* spins waited at step barriers, in all calls */
+    gf_pstate cur, nxt;    /* the buffers this step reads and writes */
+} worker;
 
-/* Phases 1-3 for the current d->step; kick/drift as in gf_dem_particle_pass.
- * The waits of the previous step are read where no worker can be writing
- * them: wait_pairs after the last barrier of that step, wait_pass after the
- * pair barrier of this one. */
-static void force_phases(gf_dem *d, int tid, int nt, long step, int kick, int drift, int rebuild,
-                         worker_cuts *wc, int adapt, long *sense)
+static void wait_all(worker *k) { barrier_wait(&k->d->barrier, k->tid, &k->sense); }
+
+/* Worker 0 rebuilds while the others wait; then all take the new pointers. */
+static int rebuild_phase(worker *k)
 {
-    if (rebuild) {
-        if (tid == 0) {
-            gf_status st = gf_dem_rebuild(d);
-            if (st != GF_OK) set_fail(d, st);
-        }
-        barrier_wait(&d->barrier, tid, sense);
-        if (atomic_load(&d->fail) != GF_OK) return;
+    gf_dem *d = k->d;
+    if (k->tid == 0) {
+        d->x = k->cur.x; d->y = k->cur.y; d->vx = k->cur.vx; d->vy = k->cur.vy; d->w = k->cur.w;
+        d->x_alt = k->nxt.x; d->y_alt = k->nxt.y; d->vx_alt = k->nxt.vx; d->vy_alt = k->nxt.vy;
+        d->w_alt = k->nxt.w;
+        gf_status st = gf_dem_rebuild(d, k->nt);
+        if (st != GF_OK) set_fail(d, st);
     }
-    gf_worker_out *o = &d->wout[tid];
-    if (adapt) rebalance(wc->pairs, nt, d->wout, 0);
-    int plo, phi, contacts = 0;
-    share_pairs(d, wc->pairs[tid], wc->pairs[tid + 1], &plo, &phi);
-    float ov = gf_dem_pair_forces(d, plo, phi, &contacts);
-    long wpairs = barrier_wait(&d->barrier, tid, sense);
-    if (adapt) rebalance(wc->pass, nt, d->wout, 1);
-    o->wait_pairs = wpairs;
-    int lo, hi;
-    share_particles(d, wc->pass[tid], wc->pass[tid + 1], &lo, &hi);
+    wait_all(k);
+    if (atomic_load(&d->fail) != GF_OK) return 0;
+    k->cur = gf_dem_cur(d);
+    k->nxt = gf_dem_alt(d);
+    return 1;
+}
+
+/* Pair forces and the particle pass of one step; out is the wout buffer. */
+static void force_phase(worker *k, long step, int kick, int drift, int par, int out)
+{
+    gf_dem *d = k->d;
+    const int t = k->tid;
+    int dummy = 0, contacts = 0;
+    /* entries of pairs whose first particle another worker owns: computed
+     * here too, counted there */
+    float ov = gf_dem_pair_forces(d, &k->cur, d->seg_lo[t], d->seg_own[t], &dummy);
+    float ov2 = gf_dem_pair_forces(d, &k->cur, d->seg_own[t], d->seg_hi[t], &contacts);
+    if (ov2 > ov) ov = ov2;
     gf_wall_state ws = gf_dem_walls_at(d, step);
-    gf_pass_out po = gf_dem_particle_pass(d, lo, hi, &ws, kick, drift);
+    gf_pass_out po = gf_dem_particle_pass(d, &k->cur, &k->nxt, d->part_lo[t], d->part_hi[t], &ws, kick, drift,
+                                          par);
+    gf_worker_out *o = &d->wout[out][t];
     o->max_overlap = po.max_overlap > ov ? po.max_overlap : ov;
     o->max_disp_sq = po.max_disp_sq;
     o->contacts = contacts;
     o->finite = po.finite;
-    o->wait_pass = barrier_wait(&d->barrier, tid, sense);
+    d->waited[t].spins = k->waited;      /* read by worker 0 at a rebuild */
+    k->waited += barrier_wait(&d->barrier, t, &k->sense);
+    if (kick || drift) { gf_pstate s = k->cur; k->cur = k->nxt; k->nxt = s; }
 }
 
 gf_status gf_dem_team_begin(gf_dem *d, int nthreads)
@@ -186,12 +156,7 @@ gf_status gf_dem_team_begin(gf_dem *d, int nthreads)
     /* the workers decide from this snapshot: worker 0 changes the live flags */
     d->team_forces_valid = d->forces_valid;
     d->team_need_rebuild = d->need_rebuild;
-    if (d->cut_team != nthreads) {       /* even shares to begin with */
-        for (int t = 0; t <= nthreads; ++t)
-            d->cut_pairs[t] = d->cut_pass[t] = (int)((long)GF_CUT_ONE * t / nthreads);
-        d->cut_team = nthreads;
-    }
-    for (int t = 0; t < nthreads; ++t) d->wout[t].wait_pairs = d->wout[t].wait_pass = 0;
+    d->team_relayout = d->seg_team != nthreads;
     atomic_store(&d->fail, GF_OK);
     return GF_OK;
 }
@@ -199,45 +164,61 @@ gf_status gf_dem_team_begin(gf_dem *d, int nthreads)
 gf_status gf_dem_step_worker(gf_dem *d, long nsteps, int tid, int nt)
 {
     if (!d || nsteps < 0 || nt != d->team || tid < 0 || tid >= nt) return GF_ERR_ARG;
-    long sense = 0;   /* barriers this worker has reached */
+    worker k = { d, tid, nt, 0, d->waited[tid].spins, gf_dem_cur(d), gf_dem_alt(d) };
     long step = d->step;
-    worker_cuts wc;
-    for (int t = 0; t <= nt; ++t) { wc.pairs[t] = d->cut_pairs[t]; wc.pass[t] = d->cut_pass[t]; }
-    const int adapt = nt > 1;
-    if (!d->team_forces_valid) {
-        force_phases(d, tid, nt, step, 0, 0, d->team_need_rebuild, &wc, 0, &sense);
+    /* a list laid out for another team is laid out again: same pairs, same
+     * order, no change of bits */
+    if (d->team_relayout) {
+        if (tid == 0) {
+            gf_status st = gf_dem_relayout(d, nt);
+            if (st != GF_OK) set_fail(d, st);
+        }
+        wait_all(&k);
         if (atomic_load(&d->fail) != GF_OK) return (gf_status)atomic_load(&d->fail);
-        if (!all_finite(d, nt)) return GF_ERR_NANINF;
-        if (tid == 0) take_figures(d, nt);
-        barrier_wait(&d->barrier, tid, &sense);
+    }
+    int rebuild = d->team_need_rebuild;
+    if (!d->team_forces_valid) {
+        if (rebuild && !rebuild_phase(&k)) return (gf_status)atomic_load(&d->fail);
+        rebuild = 0;
+        force_phase(&k, step, 0, 0, (int)(step & 1), 2);
+        if (!all_finite(d, nt, 2)) return GF_ERR_NANINF;
+        if (tid == 0) take_figures(d, nt, (int)(step & 1), 2);
         if (tid == 0) d->forces_valid = 1;
     }
-    if (nsteps == 0) return GF_OK;
-    int lo, hi;
-    share_particles(d, wc.pass[tid], wc.pass[tid + 1], &lo, &hi);
-    d->wout[tid].max_disp_sq = gf_dem_open_drift(d, lo, hi);
-    barrier_wait(&d->barrier, tid, &sense);
-    int rebuild = (d->team_forces_valid && d->team_need_rebuild) || any_moved_far(d, nt);
+    if (nsteps == 0) {
+        wait_all(&k);   /* worker 0 has taken the figures */
+        return GF_OK;
+    }
+    {
+        /* the opening kick and drift of the first step, from stored forces */
+        int out = (int)(step & 1);
+        d->wout[out][tid].max_disp_sq = gf_dem_open_drift(d, &k.cur, &k.nxt, d->part_lo[tid], d->part_hi[tid]);
+        wait_all(&k);
+        gf_pstate s = k.cur; k.cur = k.nxt; k.nxt = s;
+        rebuild = rebuild || any_moved_far(d, nt, out);
+    }
     for (long s = 0; s < nsteps; ++s) {
         int more = s + 1 < nsteps;
         ++step;
-        force_phases(d, tid, nt, step, 1, more, rebuild, &wc, adapt && s > 0, &sense);
-        if (atomic_load(&d->fail) != GF_OK) break;
-        int finite = all_finite(d, nt);
-        rebuild = any_moved_far(d, nt);
+        int par = (int)(step & 1);
+        if (rebuild && !rebuild_phase(&k)) break;
+        force_phase(&k, step, 1, more, par, par);
+        int finite = all_finite(d, nt, par);
+        rebuild = any_moved_far(d, nt, par);
         if (tid == 0) {
             d->step = step;
-            if (finite) take_figures(d, nt);
+            if (finite) take_figures(d, nt, par, par);
         }
         if (!finite) { if (tid == 0) set_fail(d, GF_ERR_NANINF); break; }
-        /* worker 0 has read wout and the chunk sums before anyone writes them
-         * again: those writes come after the next pair-force barrier */
+        /* what was read here from wout[par] and chunk_sums[par] is written
+         * again two steps on, after the next barrier */
     }
     gf_status st = (gf_status)atomic_load(&d->fail);
-    barrier_wait(&d->barrier, tid, &sense);
+    wait_all(&k);
     if (tid == 0) {
         if (st != GF_OK) d->forces_valid = 0;
-        for (int t = 0; t <= nt; ++t) { d->cut_pairs[t] = wc.pairs[t]; d->cut_pass[t] = wc.pass[t]; }
+        d->x = k.cur.x; d->y = k.cur.y; d->vx = k.cur.vx; d->vy = k.cur.vy; d->w = k.cur.w;
+        d->x_alt = k.nxt.x; d->y_alt = k.nxt.y; d->vx_alt = k.nxt.vx; d->vy_alt = k.nxt.vy; d->w_alt = k.nxt.w;
     }
     return st;
 }
