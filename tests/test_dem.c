@@ -442,12 +442,26 @@ START_TEST(test_threads_same_bits)
 {
     gf_scene s = gf_scene_default();
     s.count = 2000; s.width = 50.0; s.settle_time = 0.7;
-    solver a = make(&s), b = make(&s);
+    solver a = make(&s), b = make(&s), c = make(&s);
     ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
     ck_assert_int_eq(gf_dem_place_lattice(b.d), GF_OK);
+    ck_assert_int_eq(gf_dem_place_lattice(c.d), GF_OK);
     ck_assert_int_eq(gf_dem_step(a.d, 8000), GF_OK);
     for (int k = 0; k < 8; ++k) ck_assert_int_eq(gf_dem_step_threads(b.d, 1000, 2), GF_OK);
+    /* the team changes between calls: the list is laid out again each time */
+    for (int k = 0; k < 8; ++k) ck_assert_int_eq(gf_dem_step_threads(c.d, 1000, 1 + (k + 1) % 2), GF_OK);
     ck_assert_uint_eq(state_hash(a.d), state_hash(b.d));
+    ck_assert_uint_eq(state_hash(a.d), state_hash(c.d));
+    free(c.buf);
+    /* more workers than cores: three and five bands */
+    solver e = make(&s), f = make(&s);
+    ck_assert_int_eq(gf_dem_place_lattice(e.d), GF_OK);
+    ck_assert_int_eq(gf_dem_place_lattice(f.d), GF_OK);
+    ck_assert_int_eq(gf_dem_step(e.d, 2000), GF_OK);
+    ck_assert_int_eq(gf_dem_step_threads(f.d, 1000, 3), GF_OK);
+    ck_assert_int_eq(gf_dem_step_threads(f.d, 1000, 5), GF_OK);
+    ck_assert_uint_eq(state_hash(e.d), state_hash(f.d));
+    free(e.buf); free(f.buf);
     gf_dem_stats sa = gf_dem_get_stats(a.d), sb = gf_dem_get_stats(b.d);
     ck_assert(sa.ke == sb.ke && sa.com_y == sb.com_y && sa.max_overlap == sb.max_overlap);
     ck_assert(sa.mean_ke_driven == sb.mean_ke_driven && sa.contacts == sb.contacts);
