@@ -42,6 +42,7 @@ lib_src = files(
   'src/dem/integrate.c',
   'src/dem/step.c',
   'src/dem/threads.c',
+  'src/fields/fields.c',
 )
 lib_deps = [m_dep]
 lib_args = simd_args

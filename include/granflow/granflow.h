@@ -7,4 +7,5 @@
 #include "core.h"
 #include "scene.h"
 #include "dem.h"
+#include "fields.h"
 #endif

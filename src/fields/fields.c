@@ -1,0 +1,328 @@
+/*
+ * Phase-resolved coarse-grained fields (see include/granflow/fields.h).
+ *
+ * Layout of the sums, all int64 in units of 2^-24: for every frame, one
+ * sample counter (in whole samples), then nx ny cells of GF_FS_COUNT sums,
+ * then 2 wall_cells sums (normal, tangential force).
+ */
+#include <math.h>
+#include <string.h>
+#include "granflow/fields.h"
+#include "../dem/dem_internal.h"
+#include "../core/arena.h"
+
+static const double GF_PI = 3.14159265358979323846;
+static const double FIX = 16777216.0; /* 2^24 */
+
+struct gf_fields {
+    gf_fields_dims k;
+    double width, height;   /* extent of the grid */
+    double period;
+    int drive;
+    size_t frame_len;       /* integers per frame */
+    int64_t *sums;
+};
+
+gf_fields_dims gf_fields_dims_of(const gf_scene *s)
+{
+    gf_fields_dims k;
+    memset(&k, 0, sizeof k);
+    k.frames = s->drive == GF_DRIVE_NONE ? 1 : s->frames_per_cycle;
+    k.nx = (int)floor(s->width / s->cell + 0.5);
+    if (k.nx < 1) k.nx = 1;
+    k.cx = s->width / k.nx;
+    k.cy = s->cell;
+    double h = s->height;
+    if (h <= 0.0) {
+        double dm = 0.5 * (s->diameter_min + s->diameter_max);
+        h = 2.0 * s->count * 0.25 * GF_PI * dm * dm / (0.82 * s->width) + 2.0 * s->diameter_max;
+    }
+    k.ny = (int)ceil(h / k.cy);
+    if (k.ny < 1) k.ny = 1;
+    k.wall_cells = 2 * k.nx + 2 * k.ny;
+    k.nsums = (size_t)k.frames * (1 + (size_t)k.nx * k.ny * GF_FS_COUNT + 2 * (size_t)k.wall_cells);
+    return k;
+}
+
+size_t gf_fields_bytes(const gf_scene *s)
+{
+    if (!s || gf_scene_check(s, NULL) != GF_OK) return 0;
+    gf_fields_dims k = gf_fields_dims_of(s);
+    gf_arena a = gf_arena_plan();
+    (void)gf_arena_take(&a, sizeof(gf_fields));
+    (void)gf_arena_take(&a, sizeof(int64_t) * k.nsums);
+    return gf_arena_bytes(&a);
+}
+
+gf_status gf_fields_init(gf_fields **out, const gf_scene *s, void *buf, size_t size)
+{
+    if (!out || !s || !buf) return GF_ERR_ARG;
+    *out = NULL;
+    if (gf_scene_check(s, NULL) != GF_OK) return GF_ERR_ARG;
+    gf_fields_dims k = gf_fields_dims_of(s);
+    gf_arena a = gf_arena_make(buf, size);
+    gf_fields *f = GF_TAKE(&a, gf_fields, 1);
+    int64_t *sums = GF_TAKE(&a, int64_t, k.nsums);
+    if (!f || !sums || a.overflow) return GF_ERR_CAPACITY;
+    f->k = k;
+    f->width = k.nx * k.cx;
+    f->height = k.ny * k.cy;
+    f->period = s->period;
+    f->drive = (int)s->drive;
+    f->frame_len = 1 + (size_t)k.nx * k.ny * GF_FS_COUNT + 2 * (size_t)k.wall_cells;
+    f->sums = sums;
+    gf_fields_clear(f);
+    *out = f;
+    return GF_OK;
+}
+
+void gf_fields_clear(gf_fields *f)
+{
+    if (f) memset(f->sums, 0, sizeof(int64_t) * f->k.nsums);
+}
+
+gf_fields_dims gf_fields_get_dims(const gf_fields *f) { return f->k; }
+const int64_t *gf_fields_sums(const gf_fields *f) { return f->sums; }
+int64_t *gf_fields_sums_mut(gf_fields *f) { return f->sums; }
+
+/* Area of the part of a disk of radius r centred at the origin with X < u
+ * and Y < v. With s(X) = sqrt(r^2 - X^2), the strip at X contributes
+ * clamp(v, -s, s) + s, integrated through S(X) = (X s + r^2 asin(X / r)) / 2. */
+static double prim(double X, double r)
+{
+    double q = X / r;
+    q = q < -1.0 ? -1.0 : (q > 1.0 ? 1.0 : q);
+    double s = r * r - X * X;
+    return 0.5 * (X * (s > 0.0 ? sqrt(s) : 0.0) + r * r * asin(q));
+}
+
+static double quadrant(double u, double v, double r)
+{
+    if (u <= -r || v <= -r) return 0.0;
+    if (u > r) u = r;
+    if (v >= r) return 2.0 * (prim(u, r) - prim(-r, r));
+    double a = sqrt(r * r - v * v);   /* |X| < a: the strip is cut at Y = v */
+    double area = 0.0;
+    if (v >= 0.0) {
+        double e = u < -a ? u : -a;   /* whole strips left of -a */
+        area += 2.0 * (prim(e, r) - prim(-r, r));
+    }
+    if (u > -a) {
+        double e = u < a ? u : a;
+        area += v * (e + a) + prim(e, r) - prim(-a, r);
+    }
+    if (v >= 0.0 && u > a) area += 2.0 * (prim(u, r) - prim(a, r));
+    return area;
+}
+
+double gf_disk_rect_area(double x0, double y0, double r, double xa, double xb, double ya, double yb)
+{
+    if (!(r > 0.0) || !(xb > xa) || !(yb > ya)) return 0.0;
+    xa -= x0; xb -= x0; ya -= y0; yb -= y0;
+    double A = quadrant(xb, yb, r) - quadrant(xa, yb, r) - quadrant(xb, ya, r) + quadrant(xa, ya, r);
+    return A > 0.0 ? A : 0.0;
+}
+
+static inline int64_t fix(double v) { return (int64_t)llround(v * FIX); }
+
+static int frame_of(const gf_fields *f, const gf_dem *d)
+{
+    if (f->k.frames == 1) return 0;
+    double t = (double)(d->step - d->settle_steps) * d->scene.dt;
+    double ph = fmod(t / f->period, 1.0);
+    int fr = (int)floor(ph * f->k.frames);
+    return fr < 0 ? 0 : (fr >= f->k.frames ? f->k.frames - 1 : fr);
+}
+
+static inline int cell_index(double v, double c)
+{
+    double q = floor(v / c);
+    return q < -1.0 ? -1 : (q > 1e9 ? 1000000000 : (int)q);
+}
+
+/* adds a contact-force dyad to the cell of point (px, py) */
+static void add_contact(const gf_fields *f, int64_t *cells, double px, double py, double fx, double fy, double lx,
+                        double ly)
+{
+    int ix = cell_index(px, f->k.cx), iy = cell_index(py, f->k.cy);
+    if (ix < 0 || ix >= f->k.nx || iy < 0 || iy >= f->k.ny) return;
+    int64_t *c = cells + ((size_t)iy * f->k.nx + ix) * GF_FS_COUNT;
+    c[GF_FS_CXX] += fix(fx * lx);
+    c[GF_FS_CXY] += fix(0.5 * (fx * ly + fy * lx));
+    c[GF_FS_CYY] += fix(fy * ly);
+}
+
+/* wall force of a particle as the wall law gives it at the current state
+ * (the spring as stored after the step's update) */
+static void wall_force(const gf_dem *d, double h, double vn, double vt_lin, double r, double w, double m, double spring,
+                       double *fn, double *ft)
+{
+    *fn = *ft = 0.0;
+    if (!(h < r && h > -r)) return;
+    *fn = d->kn * (r - h) - m * d->gn * vn;
+    if (d->mu > 0.0f) {
+        double vt = vt_lin - r * w;
+        double t = -(d->kt * spring + m * d->gt * vt);
+        double cap = d->mu * fabs(*fn);
+        if (fabs(t) > cap) t = t > 0 ? cap : -cap;
+        *ft = t;
+    }
+}
+
+gf_status gf_fields_sample(gf_fields *f, const gf_dem *d, int *added)
+{
+    if (added) *added = 0;
+    if (!f || !d) return GF_ERR_ARG;
+    if (d->scene.drive != GF_DRIVE_NONE && d->step <= d->settle_steps) return GF_OK;
+    const int fr = frame_of(f, d);
+    int64_t *base = f->sums + (size_t)fr * f->frame_len;
+    int64_t *cells = base + 1;
+    int64_t *walls = cells + (size_t)f->k.nx * f->k.ny * GF_FS_COUNT;
+    const gf_wall_state ws = gf_dem_walls_at(d, d->step);
+    const double ox = ws.left_x, oy = ws.floor_y;
+    const double cx = f->k.cx, cy = f->k.cy;
+    const int nx = f->k.nx, ny = f->k.ny;
+
+    for (int i = 0; i < d->n; ++i) {
+        const double x = d->x[i] - ox, y = d->y[i] - oy, r = d->r[i], m = d->m[i];
+        if (!isfinite(x) || !isfinite(y)) return GF_ERR_NANINF;
+        const double vx = d->vx[i] - (ws.moving_vertical ? 0.0 : ws.vx), vy = d->vy[i] - (ws.moving_vertical ? ws.vy : 0.0);
+        const double area = GF_PI * r * r;
+        int ix0 = cell_index(x - r, cx), ix1 = cell_index(x + r, cx);
+        int iy0 = cell_index(y - r, cy), iy1 = cell_index(y + r, cy);
+        if (ix0 < 0) ix0 = 0;
+        if (iy0 < 0) iy0 = 0;
+        if (ix1 >= nx) ix1 = nx - 1;
+        if (iy1 >= ny) iy1 = ny - 1;
+        for (int iy = iy0; iy <= iy1; ++iy)
+            for (int ix = ix0; ix <= ix1; ++ix) {
+                double a = gf_disk_rect_area(x, y, r, ix * cx, (ix + 1) * cx, iy * cy, (iy + 1) * cy);
+                if (a <= 0.0) continue;
+                double wm = m * a / area;
+                int64_t *c = cells + ((size_t)iy * nx + ix) * GF_FS_COUNT;
+                c[GF_FS_AREA] += fix(a);
+                c[GF_FS_MASS] += fix(wm);
+                c[GF_FS_PX] += fix(wm * vx);
+                c[GF_FS_PY] += fix(wm * vy);
+                c[GF_FS_KXX] += fix(wm * vx * vx);
+                c[GF_FS_KXY] += fix(wm * vx * vy);
+                c[GF_FS_KYY] += fix(wm * vy * vy);
+            }
+        /* walls: floor and lid cells along x, side cells along y */
+        double fn, ft;
+        const double wall_h[4] = { d->wall_h[GF_WALL_FLOOR][i], d->wall_h[GF_WALL_LID][i],
+                                   d->wall_h[GF_WALL_LEFT][i], d->wall_h[GF_WALL_RIGHT][i] };
+        const double uy = ws.moving_vertical ? ws.vy : 0.0, ux = ws.moving_vertical ? 0.0 : ws.vx;
+        const double w = d->w[i];
+        int kx = cell_index(x, cx), ky = cell_index(y, cy);
+        kx = kx < 0 ? 0 : (kx >= nx ? nx - 1 : kx);
+        ky = ky < 0 ? 0 : (ky >= ny ? ny - 1 : ky);
+        wall_force(d, d->y[i] - ws.floor_y, d->vy[i] - uy, -(d->vx[i]), r, w, m, wall_h[0], &fn, &ft);
+        if (fn != 0.0 || ft != 0.0) { walls[2 * kx] += fix(fn); walls[2 * kx + 1] += fix(ft); }
+        if (d->lid_y > 0.0f) {
+            wall_force(d, ws.lid_y - d->y[i], uy - d->vy[i], d->vx[i], r, w, m, wall_h[1], &fn, &ft);
+            if (fn != 0.0 || ft != 0.0) { walls[2 * (nx + kx)] += fix(fn); walls[2 * (nx + kx) + 1] += fix(ft); }
+        }
+        wall_force(d, d->x[i] - ws.left_x, d->vx[i] - ux, d->vy[i], r, w, m, wall_h[2], &fn, &ft);
+        if (fn != 0.0 || ft != 0.0) { walls[2 * (2 * nx + ky)] += fix(fn); walls[2 * (2 * nx + ky) + 1] += fix(ft); }
+        wall_force(d, ws.right_x - d->x[i], ux - d->vx[i], -(d->vy[i]), r, w, m, wall_h[3], &fn, &ft);
+        if (fn != 0.0 || ft != 0.0) {
+            walls[2 * (2 * nx + ny + ky)] += fix(fn);
+            walls[2 * (2 * nx + ny + ky) + 1] += fix(ft);
+        }
+    }
+    /* contacts of the live list: each worker's own entries hold every pair once */
+    const gf_pairs *P = &d->pairs[d->cur];
+    for (int t = 0; t < d->seg_team; ++t)
+        for (int p = d->seg_own[t]; p < d->seg_hi[t]; ++p) {
+            int i = P->i[p], j = P->j[p];
+            if (i >= d->n) continue;
+            double fx = d->pfx[p], fy = d->pfy[p];
+            if (fx == 0.0 && fy == 0.0) continue;
+            double lx = (double)d->x[i] - d->x[j], ly = (double)d->y[i] - d->y[j];
+            double s = P->rj[p] / (P->ri[p] + P->rj[p]);   /* contact point from j towards i */
+            add_contact(f, cells, d->x[j] - ox + s * lx, d->y[j] - oy + s * ly, fx, fy, lx, ly);
+        }
+    base[0] += 1;
+    if (added) *added = 1;
+    return GF_OK;
+}
+
+gf_status gf_fields_merge(gf_fields *into, const gf_fields *from)
+{
+    if (!into || !from) return GF_ERR_ARG;
+    if (into->k.frames != from->k.frames || into->k.nx != from->k.nx || into->k.ny != from->k.ny ||
+        into->k.cx != from->k.cx || into->k.cy != from->k.cy)
+        return GF_ERR_ARG;
+    for (size_t q = 0; q < into->k.nsums; ++q) into->sums[q] += from->sums[q];
+    return GF_OK;
+}
+
+long gf_fields_samples(const gf_fields *f, int frame)
+{
+    if (!f || frame < -1 || frame >= f->k.frames) return 0;
+    long n = 0;
+    for (int fr = 0; fr < f->k.frames; ++fr)
+        if (frame == -1 || fr == frame) n += (long)f->sums[(size_t)fr * f->frame_len];
+    return n;
+}
+
+gf_status gf_fields_cell(const gf_fields *f, int frame, int ix, int iy, gf_field_cell *out)
+{
+    if (!f || !out || frame < -1 || frame >= f->k.frames || ix < 0 || ix >= f->k.nx || iy < 0 || iy >= f->k.ny)
+        return GF_ERR_ARG;
+    double s[GF_FS_COUNT] = { 0 };
+    long n = 0;
+    for (int fr = 0; fr < f->k.frames; ++fr) {
+        if (frame != -1 && fr != frame) continue;
+        const int64_t *b = f->sums + (size_t)fr * f->frame_len;
+        n += (long)b[0];
+        const int64_t *c = b + 1 + ((size_t)iy * f->k.nx + ix) * GF_FS_COUNT;
+        for (int q = 0; q < GF_FS_COUNT; ++q) s[q] += (double)c[q] / FIX;
+    }
+    memset(out, 0, sizeof *out);
+    if (n == 0) return GF_OK;
+    const double A = f->k.cx * f->k.cy;
+    out->phi = s[GF_FS_AREA] / (n * A);
+    out->mass = s[GF_FS_MASS] / n;
+    out->sxx = s[GF_FS_CXX] / (n * A);
+    out->sxy = s[GF_FS_CXY] / (n * A);
+    out->syy = s[GF_FS_CYY] / (n * A);
+    if (s[GF_FS_MASS] > 0.0) {
+        const double M = s[GF_FS_MASS];
+        out->vx = s[GF_FS_PX] / M;
+        out->vy = s[GF_FS_PY] / M;
+        double kxx = s[GF_FS_KXX] - M * out->vx * out->vx;
+        double kxy = s[GF_FS_KXY] - M * out->vx * out->vy;
+        double kyy = s[GF_FS_KYY] - M * out->vy * out->vy;
+        out->T = 0.5 * (kxx + kyy) / M;
+        if (out->T < 0.0) out->T = 0.0;   /* rounding of an exactly uniform flow */
+        out->sxx += kxx / (n * A);
+        out->sxy += kxy / (n * A);
+        out->syy += kyy / (n * A);
+    }
+    return GF_OK;
+}
+
+gf_status gf_fields_wall(const gf_fields *f, int frame, int wall, int k, double *fn, double *ft)
+{
+    if (!f || !fn || !ft || frame < -1 || frame >= f->k.frames || wall < 0 || wall >= GF_FW_COUNT || k < 0)
+        return GF_ERR_ARG;
+    const int len = wall < GF_FW_LEFT ? f->k.nx : f->k.ny;
+    if (k >= len) return GF_ERR_ARG;
+    const int off = wall == GF_FW_FLOOR ? 0 : wall == GF_FW_LID ? f->k.nx : wall == GF_FW_LEFT ? 2 * f->k.nx
+                                                                                               : 2 * f->k.nx + f->k.ny;
+    double a = 0.0, b = 0.0;
+    long n = 0;
+    for (int fr = 0; fr < f->k.frames; ++fr) {
+        if (frame != -1 && fr != frame) continue;
+        const int64_t *base = f->sums + (size_t)fr * f->frame_len;
+        n += (long)base[0];
+        const int64_t *w = base + 1 + (size_t)f->k.nx * f->k.ny * GF_FS_COUNT;
+        a += (double)w[2 * (off + k)] / FIX;
+        b += (double)w[2 * (off + k) + 1] / FIX;
+    }
+    *fn = n ? a / n : 0.0;
+    *ft = n ? b / n : 0.0;
+    return GF_OK;
+}

@@ -1,0 +1,331 @@
+/*
+ * Coarse-grained fields against exact and independent results.
+ */
+#include <check.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "granflow/granflow.h"
+
+static const double PI = 3.14159265358979323846;
+
+typedef struct rig { gf_dem *d; gf_fields *f; void *b1, *b2; } rig;
+
+static rig make(const gf_scene *s)
+{
+    rig g;
+    size_t n1 = gf_dem_bytes(s), n2 = gf_fields_bytes(s);
+    ck_assert_uint_gt(n1, 0);
+    ck_assert_uint_gt(n2, 0);
+    g.b1 = malloc(n1);
+    g.b2 = malloc(n2);
+    ck_assert_int_eq(gf_dem_init(&g.d, s, g.b1, n1), GF_OK);
+    ck_assert_int_eq(gf_fields_init(&g.f, s, g.b2, n2), GF_OK);
+    return g;
+}
+
+static void drop(rig *g) { free(g->b1); free(g->b2); }
+
+/* a closed, undriven box without gravity: a sample is the state as placed */
+static gf_scene box(int count, double w, double h, double cell, double dmin, double dmax)
+{
+    gf_scene s = gf_scene_default();
+    s.count = count;
+    s.placement = GF_PLACE_FILE;
+    s.diameter_min = dmin; s.diameter_max = dmax;
+    s.width = w; s.height = h;
+    s.drive = GF_DRIVE_NONE;
+    s.g = 0.0;
+    s.settle_time = 0.0;
+    s.cell = cell;
+    return s;
+}
+
+static unsigned lcg(unsigned *s) { *s = *s * 1664525u + 1013904223u; return *s >> 8; }
+static double unif(unsigned *s) { return (lcg(s) + 0.5) / 16777216.0; }
+static double gauss(unsigned *s) { return sqrt(-2.0 * log(unif(s))) * cos(2.0 * PI * unif(s)); }
+
+/* area by the midpoint rule over 200000 strips: an independent quadrature */
+static double strip_area(double x0, double y0, double r, double xa, double xb, double ya, double yb)
+{
+    const int N = 200000;
+    double lo_x = fmax(xa, x0 - r), hi_x = fmin(xb, x0 + r);
+    if (hi_x <= lo_x) return 0.0;
+    double a = 0.0, h = (hi_x - lo_x) / N;
+    for (int k = 0; k < N; ++k) {
+        double X = lo_x + (k + 0.5) * h;
+        double s = sqrt(r * r - (X - x0) * (X - x0));
+        double lo = fmax(y0 - s, ya), hi = fmin(y0 + s, yb);
+        if (hi > lo) a += (hi - lo) * h;
+    }
+    return a;
+}
+
+START_TEST(test_disk_rect_area)
+{
+    const double r = 0.6;
+    ck_assert(fabs(gf_disk_rect_area(1, 1, r, -5, 5, -5, 5) - PI * r * r) < 1e-12);
+    ck_assert(fabs(gf_disk_rect_area(1, 1, r, 1, 5, -5, 5) - 0.5 * PI * r * r) < 1e-12);
+    ck_assert(fabs(gf_disk_rect_area(1, 1, r, 1, 5, 1, 5) - 0.25 * PI * r * r) < 1e-12);
+    ck_assert(gf_disk_rect_area(1, 1, r, 2, 5, -5, 5) == 0.0);
+    unsigned seed = 7;
+    for (int k = 0; k < 200; ++k) {
+        double xa = 2.0 * unif(&seed) - 0.3, ya = 2.0 * unif(&seed) - 0.3;
+        double xb = xa + 1.5 * unif(&seed), yb = ya + 1.5 * unif(&seed);
+        double exact = gf_disk_rect_area(1, 1, r, xa, xb, ya, yb);
+        double quad = strip_area(1, 1, r, xa, xb, ya, yb);
+        ck_assert_msg(fabs(exact - quad) < 2e-6, "rect [%g %g]x[%g %g]: %g vs quadrature %g", xa, xb, ya, yb, exact,
+                      quad);
+    }
+}
+END_TEST
+
+/* A touching square lattice of equal disks, offset from the cells: every
+ * interior cell of one lattice spacing holds pi/4 of solid. */
+START_TEST(test_lattice_solid_fraction)
+{
+    enum { NX = 20, NY = 10 };
+    gf_scene s = box(NX * NY, 20.0, 12.0, 1.0, 1.0, 1.0);
+    rig g = make(&s);
+    float x[NX * NY], y[NX * NY], z[NX * NY], d[NX * NY];
+    for (int k = 0; k < NX * NY; ++k) {
+        x[k] = (float)(0.5 + k % NX);
+        y[k] = (float)(0.8 + k / NX);   /* rows straddle the cell rows */
+        z[k] = 0.0f; d[k] = 1.0f;
+    }
+    x[0] += 0.0f;
+    ck_assert_int_eq(gf_dem_set_particles(g.d, NX * NY, x, y, z, z, NULL, d, 1e-4f, NULL), GF_OK);
+    ck_assert_int_eq(gf_dem_step(g.d, 0), GF_OK);
+    int added = 0;
+    ck_assert_int_eq(gf_fields_sample(g.f, g.d, &added), GF_OK);
+    ck_assert_int_eq(added, 1);
+    gf_fields_dims k = gf_fields_get_dims(g.f);
+    ck_assert_int_eq(k.nx, 20);
+    int checked = 0;
+    for (int iy = 1; iy < NY - 1; ++iy)
+        for (int ix = 0; ix < NX; ++ix) {
+            gf_field_cell c;
+            ck_assert_int_eq(gf_fields_cell(g.f, 0, ix, iy, &c), GF_OK);
+            ck_assert_msg(fabs(c.phi / (PI / 4.0) - 1.0) < 0.01, "cell %d %d: phi %g", ix, iy, c.phi);
+            checked++;
+        }
+    ck_assert_int_eq(checked, NX * (NY - 2));
+    drop(&g);
+}
+END_TEST
+
+/* random disks in a closed box with random velocities */
+static rig random_box(unsigned seed, float vx0, float vy0, double spread, float *xs, float *ys)
+{
+    gf_scene s = box(300, 30.0, 30.0, 1.0, 0.8, 1.2);
+    rig g = make(&s);
+    float x[300], y[300], vx[300], vy[300], d[300];
+    for (int k = 0; k < 300; ++k) {        /* a jittered 20 x 15 lattice: no overlaps */
+        d[k] = (float)(0.8 + 0.4 * unif(&seed));
+        x[k] = (float)(1.5 * (k % 20) + 0.8 + 0.1 * unif(&seed));
+        y[k] = (float)(1.5 * (k / 20) + 0.8 + 0.1 * unif(&seed));
+        vx[k] = vx0 + (float)(spread * gauss(&seed));
+        vy[k] = vy0 + (float)(spread * gauss(&seed));
+        if (xs) { xs[k] = vx[k]; ys[k] = vy[k]; }
+    }
+    ck_assert_int_eq(gf_dem_set_particles(g.d, 300, x, y, vx, vy, NULL, d, 0.0f, NULL), GF_OK);
+    ck_assert_int_eq(gf_dem_step(g.d, 0), GF_OK);
+    return g;
+}
+
+START_TEST(test_momentum_sum)
+{
+    float vx[300], vy[300];
+    rig g = random_box(11, 0.1f, -0.05f, 0.5, vx, vy);
+    ck_assert_int_eq(gf_fields_sample(g.f, g.d, NULL), GF_OK);
+    gf_dem_view v = gf_dem_get_view(g.d);
+    double px = 0.0, py = 0.0, M = 0.0;
+    for (int k = 0; k < v.n; ++k) { px += v.m[k] * v.vx[k]; py += v.m[k] * v.vy[k]; M += v.m[k]; }
+    gf_fields_dims k = gf_fields_get_dims(g.f);
+    double cpx = 0.0, cpy = 0.0, cm = 0.0;
+    for (int iy = 0; iy < k.ny; ++iy)
+        for (int ix = 0; ix < k.nx; ++ix) {
+            gf_field_cell c;
+            gf_fields_cell(g.f, 0, ix, iy, &c);
+            cpx += c.mass * c.vx; cpy += c.mass * c.vy; cm += c.mass;
+        }
+    ck_assert_msg(fabs(cm - M) < 1e-6 * M, "mass %g vs %g", cm, M);
+    ck_assert_msg(fabs(cpx - px) < 1e-5 && fabs(cpy - py) < 1e-5, "momentum (%g %g) vs (%g %g)", cpx, cpy, px, py);
+    drop(&g);
+}
+END_TEST
+
+START_TEST(test_uniform_translation)
+{
+    rig g = random_box(12, 0.3f, -0.2f, 0.0, NULL, NULL);
+    ck_assert_int_eq(gf_fields_sample(g.f, g.d, NULL), GF_OK);
+    gf_fields_dims k = gf_fields_get_dims(g.f);
+    int occupied = 0;
+    for (int iy = 0; iy < k.ny; ++iy)
+        for (int ix = 0; ix < k.nx; ++ix) {
+            gf_field_cell c;
+            gf_fields_cell(g.f, 0, ix, iy, &c);
+            if (c.mass < 1e-3) continue;
+            occupied++;
+            ck_assert_msg(fabs(c.vx - 0.3) < 1e-5 && fabs(c.vy + 0.2) < 1e-5, "cell %d %d: u = (%g, %g)", ix, iy,
+                          c.vx, c.vy);
+            ck_assert_msg(c.T < 1e-6, "cell %d %d: T = %g", ix, iy, c.T);
+        }
+    ck_assert_int_gt(occupied, 300);
+    drop(&g);
+}
+END_TEST
+
+/* Velocities drawn from a Maxwellian of variance sigma^2 per component: one
+ * cell over the whole box (mean removed, so the within-cell estimate is
+ * biased by (N - 1) / N only), twenty realisations. */
+START_TEST(test_maxwellian_temperature)
+{
+    const double sigma = 0.2;
+    double T = 0.0;
+    const int R = 20;
+    for (int rr = 0; rr < R; ++rr) {
+        gf_scene s = box(300, 30.0, 30.0, 30.0, 0.8, 1.2);
+        rig g = make(&s);
+        unsigned seed = 100u + (unsigned)rr;
+        float x[300], y[300], vx[300], vy[300], d[300];
+        for (int k = 0; k < 300; ++k) {
+            d[k] = 1.0f;   /* equal masses: the mass-weighted mean is the plain mean */
+            x[k] = (float)(1.5 * (k % 20) + 0.8);
+            y[k] = (float)(1.5 * (k / 20) + 0.8);
+            vx[k] = (float)(sigma * gauss(&seed));
+            vy[k] = (float)(sigma * gauss(&seed));
+        }
+        s.diameter_min = s.diameter_max = 1.0;
+        ck_assert_int_eq(gf_dem_set_particles(g.d, 300, x, y, vx, vy, NULL, d, 0.0f, NULL), GF_OK);
+        ck_assert_int_eq(gf_fields_sample(g.f, g.d, NULL), GF_OK);
+        gf_field_cell c;
+        gf_fields_cell(g.f, 0, 0, 0, &c);
+        T += c.T / R;
+        drop(&g);
+    }
+    double expect = sigma * sigma * (1.0 - 1.0 / 300.0);
+    /* standard error of the mean of 6000 squared normals: sqrt(2 / 6000) = 1.8 % */
+    ck_assert_msg(fabs(T / expect - 1.0) < 0.055, "T %g, expected %g", T, expect);
+}
+END_TEST
+
+/* Two accumulators merged equal one that saw every sample, bit for bit. */
+START_TEST(test_merge_exact)
+{
+    rig a = random_box(21, 0.0f, 0.0f, 0.5, NULL, NULL), b = random_box(22, 0.1f, 0.0f, 0.3, NULL, NULL);
+    gf_scene s = box(300, 30.0, 30.0, 1.0, 0.8, 1.2);
+    size_t n = gf_fields_bytes(&s);
+    void *bw = malloc(n), *bh = malloc(n);
+    gf_fields *whole, *half;
+    ck_assert_int_eq(gf_fields_init(&whole, &s, bw, n), GF_OK);
+    ck_assert_int_eq(gf_fields_init(&half, &s, bh, n), GF_OK);
+    for (int k = 0; k < 3; ++k) {
+        ck_assert_int_eq(gf_fields_sample(whole, a.d, NULL), GF_OK);
+        ck_assert_int_eq(gf_fields_sample(a.f, a.d, NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_step(a.d, 50), GF_OK);
+    }
+    for (int k = 0; k < 2; ++k) {
+        ck_assert_int_eq(gf_fields_sample(whole, b.d, NULL), GF_OK);
+        ck_assert_int_eq(gf_fields_sample(b.f, b.d, NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_step(b.d, 50), GF_OK);
+    }
+    ck_assert_int_eq(gf_fields_merge(half, b.f), GF_OK);   /* in the other order */
+    ck_assert_int_eq(gf_fields_merge(half, a.f), GF_OK);
+    gf_fields_dims k = gf_fields_get_dims(whole);
+    ck_assert(memcmp(gf_fields_sums(whole), gf_fields_sums(half), sizeof(int64_t) * k.nsums) == 0);
+    ck_assert_int_eq(gf_fields_samples(half, -1), 5);
+    /* grids that differ do not merge */
+    gf_scene s2 = s;
+    s2.cell = 1.5;
+    size_t n2 = gf_fields_bytes(&s2);
+    void *b2 = malloc(n2);
+    gf_fields *other;
+    ck_assert_int_eq(gf_fields_init(&other, &s2, b2, n2), GF_OK);
+    ck_assert_int_eq(gf_fields_merge(half, other), GF_ERR_ARG);
+    free(b2); free(bw); free(bh); drop(&a); drop(&b);
+}
+END_TEST
+
+/* A bed at rest: the floor and the friction of the side walls carry its
+ * weight (the side walls can hold part of it, or press it down, depending on
+ * how the bed came to rest), and the side walls push equally hard. */
+START_TEST(test_floor_carries_weight)
+{
+    gf_scene s = gf_scene_default();
+    s.count = 200; s.width = 20.0;
+    s.drive = GF_DRIVE_NONE;
+    s.settle_time = 0.0;
+    rig g = make(&s);
+    ck_assert_int_eq(gf_dem_place_lattice(g.d), GF_OK);
+    ck_assert_int_eq(gf_dem_step(g.d, 120000), GF_OK);   /* falls and comes to rest */
+    for (int k = 0; k < 10; ++k) {
+        ck_assert_int_eq(gf_dem_step(g.d, 100), GF_OK);
+        ck_assert_int_eq(gf_fields_sample(g.f, g.d, NULL), GF_OK);
+    }
+    gf_fields_dims k = gf_fields_get_dims(g.f);
+    double F = 0.0, side = 0.0, lift = 0.0;
+    for (int q = 0; q < k.nx; ++q) {
+        double fn, ft;
+        gf_fields_wall(g.f, 0, GF_FW_FLOOR, q, &fn, &ft);
+        F += fn;
+    }
+    for (int q = 0; q < k.ny; ++q) {
+        double fl, fr, tl, tr;
+        gf_fields_wall(g.f, 0, GF_FW_LEFT, q, &fl, &tl);
+        gf_fields_wall(g.f, 0, GF_FW_RIGHT, q, &fr, &tr);
+        side += fl - fr;
+        lift += tl - tr;   /* tangents: +y on the left wall, -y on the right */
+    }
+    gf_dem_view v = gf_dem_get_view(g.d);
+    double M = 0.0;
+    for (int q = 0; q < v.n; ++q) M += v.m[q];
+    gf_dem_stats st = gf_dem_get_stats(g.d);
+    ck_assert_msg(fabs((F + lift) / (M * s.g) - 1.0) < 0.01, "floor %g + side-wall friction %g, weight %g (ke %g)", F,
+                  lift, M * s.g, st.ke);
+    ck_assert_msg(fabs(side) < 0.01 * M * s.g, "side walls push unevenly: %g", side);
+    drop(&g);
+}
+END_TEST
+
+START_TEST(test_bad_grid)
+{
+    gf_scene s = gf_scene_default();
+    s.cell = 0.1 * s.diameter_min;          /* finer than a quarter of the smallest disk */
+    gf_scene_issue is;
+    ck_assert_int_eq(gf_scene_check(&s, &is), GF_ERR_ARG);
+    ck_assert_str_eq(is.key, "grid.cell");
+    ck_assert_uint_eq(gf_fields_bytes(&s), 0);
+    char buf[256];
+    gf_fields *f;
+    ck_assert_int_eq(gf_fields_init(&f, &s, buf, sizeof buf), GF_ERR_ARG);
+    s = gf_scene_default();
+    s.frames_per_cycle = 0;
+    ck_assert_int_eq(gf_scene_check(&s, &is), GF_ERR_ARG);
+    ck_assert_str_eq(is.key, "run.frames_per_cycle");
+    ck_assert_uint_eq(gf_fields_bytes(&s), 0);
+    s = gf_scene_default();
+    ck_assert_int_eq(gf_fields_init(&f, &s, buf, sizeof buf), GF_ERR_CAPACITY);  /* buffer too small */
+}
+END_TEST
+
+int main(void)
+{
+    Suite *su = suite_create("fields");
+    TCase *tc = tcase_create("fields");
+    tcase_set_timeout(tc, 300);
+    tcase_add_test(tc, test_disk_rect_area);
+    tcase_add_test(tc, test_lattice_solid_fraction);
+    tcase_add_test(tc, test_momentum_sum);
+    tcase_add_test(tc, test_uniform_translation);
+    tcase_add_test(tc, test_maxwellian_temperature);
+    tcase_add_test(tc, test_merge_exact);
+    tcase_add_test(tc, test_floor_carries_weight);
+    tcase_add_test(tc, test_bad_grid);
+    suite_add_tcase(su, tc);
+    SRunner *sr = srunner_create(su);
+    srunner_run_all(sr, CK_NORMAL);
+    int failed = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
