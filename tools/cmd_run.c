@@ -5,6 +5,7 @@
 #include <string.h>
 #include <time.h>
 #include "commands.h"
+#include "fields_out.h"
 #include "fileutil.h"
 #include "particles_io.h"
 #include "scene_io.h"
@@ -159,15 +160,45 @@ int cmd_run(int argc, char **argv)
     const gf_scene *s = &sf.s;
     long settle = gf_scene_settle_steps(s), per = gf_scene_cycle_steps(s);
     long total = settle + per * (long)s->cycles;
+    /* fields: with --out, sampled in the driven phase so that every frame of
+     * every cycle gets about five samples */
+    gf_fields *fld = NULL;
+    void *fbuf = NULL;
+    long every = 0;
+    double t_fields = 0.0;
+    long samples = 0;
+    if (a.out) {
+        size_t fb = gf_fields_bytes(s);
+        fbuf = fb ? malloc(fb) : NULL;
+        if (!fbuf || gf_fields_init(&fld, s, fbuf, fb) != GF_OK) {
+            fprintf(stderr, "%s: cannot set up the field accumulator (%zu bytes)\n", a.scene, fb);
+            free(fbuf); free(buf); scene_free(&sf);
+            return 2;
+        }
+        every = per / (5L * (s->drive == GF_DRIVE_NONE ? 1 : s->frames_per_cycle));
+        if (every < 1) every = 1;
+    }
     double t0 = now_seconds(), last = t0;
     long done = 0;
     gf_status st = gf_dem_step_threads(dem, 0, a.threads);
     const long chunk = 1000;
     while (st == GF_OK && done < total) {
         long k = total - done < chunk ? total - done : chunk;
+        if (fld && done + k > settle) {             /* stop at the next sample */
+            long next = done < settle ? settle + every : done + every - (done - settle) % every;
+            if (next - done < k) k = next - done;
+        }
         st = gf_dem_step_threads(dem, k, a.threads);
         if (st != GF_OK) break;
         done += k;
+        if (fld && done > settle && (done - settle) % every == 0) {
+            double ts = now_seconds();
+            int added = 0;
+            st = gf_fields_sample(fld, dem, &added);
+            samples += added;
+            t_fields += now_seconds() - ts;
+            if (st != GF_OK) break;
+        }
         double t = now_seconds();
         if (!a.quiet && t - last > 1.0) {
             double rate = (double)done * s->count / (t - t0);
@@ -192,9 +223,10 @@ int cmd_run(int argc, char **argv)
     snprintf(json, sizeof json,
              "{\"scene\":\"%s\",\"particles\":%d,\"steps\":%ld,\"wall_s\":%.4f,\"particle_steps_per_s\":%.6g,"
              "\"mean_ke\":%.8g,\"mean_com_y\":%.8g,\"max_overlap\":%.6g,\"rebuilds\":%ld,\"simd\":\"%s\",\"threads\":%d,"
+             "\"field_samples\":%ld,\"fields_s\":%.4f,"
              "\"status\":\"%s\"}",
              s->name, s->count, ds.step, wall, wall > 0 ? (double)ds.step * s->count / wall : 0.0,
-             ds.mean_ke_driven / s->count, ds.mean_com_y_driven, ds.max_overlap / dmean, ds.rebuilds, gf_simd_level(), a.threads,
+             ds.mean_ke_driven / s->count, ds.mean_com_y_driven, ds.max_overlap / dmean, ds.rebuilds, gf_simd_level(), a.threads, samples, t_fields,
              st == GF_OK ? "ok" : gf_status_str(st));
     int rc = st == GF_OK ? 0 : 1;
     if (a.dump) {
@@ -207,12 +239,14 @@ int cmd_run(int argc, char **argv)
         FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, sizeof err);
         if (fp) { scene_write(fp, &sf); if (file_commit(fp, tmp, path, err, sizeof err)) fp = NULL; }
         if (!fp) { fprintf(stderr, "%s\n", err); rc = 1; }
+        if (fld && samples > 0 && fields_write_all(a.out, fld, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; }
         snprintf(path, sizeof path, "%s/summary.json", a.out);
         fp = file_open_tmp(path, tmp, sizeof tmp, err, sizeof err);
         if (fp) { fprintf(fp, "%s\n", json); if (file_commit(fp, tmp, path, err, sizeof err)) fp = NULL; }
         if (!fp) { fprintf(stderr, "%s\n", err); rc = 1; }
     }
     printf("%s\n", json);
+    free(fbuf);
     free(buf);
     scene_free(&sf);
     return rc;

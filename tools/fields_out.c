@@ -1,0 +1,209 @@
+/*
+ * Field outputs: tables a script reads, VTK a ParaView user opens, and PNG
+ * pictures a person looks at.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "fields_out.h"
+#include "fileutil.h"
+#include "png.h"
+
+static int write_csv(const char *dir, const gf_fields *f, int avg, char *err, size_t errlen)
+{
+    char path[1100], tmp[1200];
+    snprintf(path, sizeof path, "%s/%s", dir, avg ? "cycle_avg.csv" : "fields.csv");
+    FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen);
+    if (!fp) return -1;
+    gf_fields_dims k = gf_fields_get_dims(f);
+    fprintf(fp, "%six,iy,x,y,phi,vx,vy,T,sxx,sxy,syy\n", avg ? "" : "frame,");
+    for (int fr = avg ? -1 : 0; fr < (avg ? 0 : k.frames); ++fr)
+        for (int iy = 0; iy < k.ny; ++iy)
+            for (int ix = 0; ix < k.nx; ++ix) {
+                gf_field_cell c;
+                gf_fields_cell(f, fr, ix, iy, &c);
+                if (!avg) fprintf(fp, "%d,", fr);
+                fprintf(fp, "%d,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", ix, iy, (ix + 0.5) * k.cx,
+                        (iy + 0.5) * k.cy, c.phi, c.vx, c.vy, c.T, c.sxx, c.sxy, c.syy);
+            }
+    return file_commit(fp, tmp, path, err, errlen);
+}
+
+/* legacy VTK, structured points with cell data */
+static int write_vtk(const char *dir, const gf_fields *f, int fr, char *err, size_t errlen)
+{
+    char path[1100], tmp[1200];
+    if (fr < 0) snprintf(path, sizeof path, "%s/cycle_avg.vtk", dir);
+    else snprintf(path, sizeof path, "%s/fields_%03d.vtk", dir, fr);
+    FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen);
+    if (!fp) return -1;
+    gf_fields_dims k = gf_fields_get_dims(f);
+    fprintf(fp, "# vtk DataFile Version 3.0\ngranflow fields, %s %d\nASCII\nDATASET STRUCTURED_POINTS\n",
+            fr < 0 ? "cycle average" : "frame", fr < 0 ? 0 : fr);
+    fprintf(fp, "DIMENSIONS %d %d 2\nORIGIN 0 0 0\nSPACING %.9g %.9g %.9g\nCELL_DATA %d\n", k.nx + 1, k.ny + 1, k.cx,
+            k.cy, k.cx, k.nx * k.ny);
+    const char *names[] = { "phi", "T" };
+    for (int q = 0; q < 2; ++q) {
+        fprintf(fp, "SCALARS %s double 1\nLOOKUP_TABLE default\n", names[q]);
+        for (int iy = 0; iy < k.ny; ++iy)
+            for (int ix = 0; ix < k.nx; ++ix) {
+                gf_field_cell c;
+                gf_fields_cell(f, fr, ix, iy, &c);
+                fprintf(fp, "%.6g\n", q ? c.T : c.phi);
+            }
+    }
+    fprintf(fp, "VECTORS velocity double\n");
+    for (int iy = 0; iy < k.ny; ++iy)
+        for (int ix = 0; ix < k.nx; ++ix) {
+            gf_field_cell c;
+            gf_fields_cell(f, fr, ix, iy, &c);
+            fprintf(fp, "%.6g %.6g 0\n", c.vx, c.vy);
+        }
+    fprintf(fp, "TENSORS stress double\n");
+    for (int iy = 0; iy < k.ny; ++iy)
+        for (int ix = 0; ix < k.nx; ++ix) {
+            gf_field_cell c;
+            gf_fields_cell(f, fr, ix, iy, &c);
+            fprintf(fp, "%.6g %.6g 0\n%.6g %.6g 0\n0 0 0\n", c.sxx, c.sxy, c.sxy, c.syy);
+        }
+    return file_commit(fp, tmp, path, err, errlen);
+}
+
+static int cmp_double(const void *p, const void *q)
+{
+    double a = *(const double *)p, b = *(const double *)q;
+    return a < b ? -1 : (a > b ? 1 : 0);
+}
+
+static double pick(const gf_field_cell *c, int q) { return q == 0 ? c->vx : q == 1 ? c->vy : q == 2 ? c->T : c->phi; }
+
+/* 10 x 10 montage of the frames of one cycle (fewer frames: as many tiles as
+ * frames). Signed fields: black = -max, mid grey = 0, white = +max; T and phi
+ * from black (0) to white (max). Scale: the 99th percentile of |value|, so a
+ * few wild cells do not wash the picture out. Rows of cells go up. */
+static int write_montage(const char *dir, const gf_fields *f, int q, char *err, size_t errlen)
+{
+    static const char *names[] = { "vx", "vy", "T", "phi" };
+    gf_fields_dims k = gf_fields_get_dims(f);
+    const int S = 3, gap = 2, cols = 10;
+    const int tiles = k.frames, rows = (tiles + cols - 1) / cols;
+    const int tw = k.nx * S + gap, th = k.ny * S + gap;
+    const int W = cols * tw + gap, H = rows * th + gap;
+    const size_t ncell = (size_t)tiles * k.nx * k.ny;
+    double *v = malloc(sizeof(double) * ncell), *a = malloc(sizeof(double) * ncell);
+    uint8_t *pix = malloc((size_t)W * H * 3);
+    if (!v || !a || !pix) { free(v); free(a); free(pix); snprintf(err, errlen, "out of memory"); return -1; }
+    size_t nz = 0;
+    for (int fr = 0; fr < tiles; ++fr)
+        for (int iy = 0; iy < k.ny; ++iy)
+            for (int ix = 0; ix < k.nx; ++ix) {
+                gf_field_cell c;
+                gf_fields_cell(f, fr, ix, iy, &c);
+                double x = pick(&c, q);
+                v[((size_t)fr * k.ny + iy) * k.nx + ix] = c.mass > 0.0 ? x : NAN;
+                if (c.mass > 0.0) a[nz++] = fabs(x);
+            }
+    double scale = 0.0;
+    if (nz) {                                    /* the 99th percentile of |value| */
+        qsort(a, nz, sizeof(double), cmp_double);
+        scale = a[(nz - 1) * 99 / 100];
+    }
+    if (!(scale > 0.0)) scale = 1.0;
+    memset(pix, 40, (size_t)W * H * 3);          /* dark frame between tiles */
+    const int signed_field = q < 2;
+    for (int fr = 0; fr < tiles; ++fr) {
+        int ox = gap + (fr % cols) * tw, oy = gap + (fr / cols) * th;
+        for (int iy = 0; iy < k.ny; ++iy)
+            for (int ix = 0; ix < k.nx; ++ix) {
+                double x = v[((size_t)fr * k.ny + iy) * k.nx + ix];
+                uint8_t r, g, b;
+                if (isnan(x)) { r = 20; g = 40; b = 90; }    /* empty: dark blue */
+                else {
+                    double t = signed_field ? 0.5 + 0.5 * x / scale : x / scale;
+                    t = t < 0.0 ? 0.0 : (t > 1.0 ? 1.0 : t);
+                    r = g = b = (uint8_t)lround(255.0 * t);
+                }
+                for (int py = 0; py < S; ++py)
+                    for (int px = 0; px < S; ++px) {
+                        int X = ox + ix * S + px, Y = oy + (k.ny - 1 - iy) * S + py;
+                        uint8_t *p = pix + ((size_t)Y * W + X) * 3;
+                        p[0] = r; p[1] = g; p[2] = b;
+                    }
+            }
+    }
+    char path[1100];
+    snprintf(path, sizeof path, "%s/montage_%s.png", dir, names[q]);
+    int rc = png_write(path, pix, W, H, 3, err, errlen);
+    free(v); free(a); free(pix);
+    return rc;
+}
+
+static void put(uint8_t *pix, int W, int H, int x, int y, uint8_t r, uint8_t g, uint8_t b)
+{
+    if (x < 0 || y < 0 || x >= W || y >= H) return;
+    uint8_t *p = pix + ((size_t)y * W + x) * 3;
+    p[0] = r; p[1] = g; p[2] = b;
+}
+
+/* cycle-averaged velocity as arrows (red) over phi (grey) */
+static int write_velocity(const char *dir, const gf_fields *f, char *err, size_t errlen)
+{
+    gf_fields_dims k = gf_fields_get_dims(f);
+    const int S = 12, W = k.nx * S, H = k.ny * S;
+    uint8_t *pix = malloc((size_t)W * H * 3);
+    if (!pix) { snprintf(err, errlen, "out of memory"); return -1; }
+    double vmax = 0.0, pmax = 0.0;
+    for (int iy = 0; iy < k.ny; ++iy)
+        for (int ix = 0; ix < k.nx; ++ix) {
+            gf_field_cell c;
+            gf_fields_cell(f, -1, ix, iy, &c);
+            double s = hypot(c.vx, c.vy);
+            if (c.phi > 0.05 && s > vmax) vmax = s;
+            if (c.phi > pmax) pmax = c.phi;
+        }
+    if (!(vmax > 0.0)) vmax = 1.0;
+    if (!(pmax > 0.0)) pmax = 1.0;
+    for (int iy = 0; iy < k.ny; ++iy)
+        for (int ix = 0; ix < k.nx; ++ix) {
+            gf_field_cell c;
+            gf_fields_cell(f, -1, ix, iy, &c);
+            uint8_t g = (uint8_t)lround(255.0 * (c.phi / pmax > 1.0 ? 1.0 : c.phi / pmax));
+            for (int py = 0; py < S; ++py)
+                for (int px = 0; px < S; ++px) put(pix, W, H, ix * S + px, (k.ny - 1 - iy) * S + py, g, g, g);
+        }
+    for (int iy = 0; iy < k.ny; ++iy)
+        for (int ix = 0; ix < k.nx; ++ix) {
+            gf_field_cell c;
+            gf_fields_cell(f, -1, ix, iy, &c);
+            if (c.phi < 0.05) continue;
+            double cx = (ix + 0.5) * S, cy = (k.ny - 1 - iy + 0.5) * S;
+            double len = 0.9 * S * hypot(c.vx, c.vy) / vmax, ang = atan2(-c.vy, c.vx);
+            double ex = cx + len * cos(ang), ey = cy + len * sin(ang);
+            int steps = (int)(len * 2) + 1;
+            for (int t = 0; t <= steps; ++t)
+                put(pix, W, H, (int)lround(cx + (ex - cx) * t / steps), (int)lround(cy + (ey - cy) * t / steps), 220, 30, 30);
+            for (int side = -1; side <= 1; side += 2) {   /* arrow head */
+                double ha = ang + 3.14159265358979 + side * 0.5, hl = 0.35 * len;
+                for (int t = 0; t <= 4; ++t)
+                    put(pix, W, H, (int)lround(ex + hl * cos(ha) * t / 4), (int)lround(ey + hl * sin(ha) * t / 4), 220, 30, 30);
+            }
+            put(pix, W, H, (int)cx, (int)cy, 30, 30, 220);
+        }
+    char path[1100];
+    snprintf(path, sizeof path, "%s/velocity.png", dir);
+    int rc = png_write(path, pix, W, H, 3, err, errlen);
+    free(pix);
+    return rc;
+}
+
+int fields_write_all(const char *dir, const gf_fields *f, char *err, size_t errlen)
+{
+    if (write_csv(dir, f, 0, err, errlen) || write_csv(dir, f, 1, err, errlen)) return -1;
+    gf_fields_dims k = gf_fields_get_dims(f);
+    for (int fr = -1; fr < k.frames; ++fr)
+        if (write_vtk(dir, f, fr, err, errlen)) return -1;
+    for (int q = 0; q < 4; ++q)
+        if (write_montage(dir, f, q, err, errlen)) return -1;
+    return write_velocity(dir, f, err, errlen);
+}
