@@ -267,6 +267,18 @@ static void rebalance(gf_dem *d, int nt)
     else if (kept) d->cut_step = d->cut_step * 3 / 2 < GF_CUT_ONE / 32 ? d->cut_step * 3 / 2 : GF_CUT_ONE / 32;
 }
 
+/* Counts, balances and cuts the bands for the whole list G; fails, before
+ * anything is laid out, when the incidence or the layout would overflow. */
+static gf_status plan_layout(gf_dem *d, int nt, const gf_pairs *G)
+{
+    gf_status st = count_incidence(d, G);
+    if (st != GF_OK) return st;
+    rebalance(d, nt);
+    chunk_costs(d, G);
+    cut_bands(d, nt);
+    return layout_size(d, nt, G) > d->cap_pairs ? GF_ERR_CAPACITY : GF_OK;
+}
+
 /*
  * Rebuild with reordering: particles are renumbered in cell order (rows of
  * cells bottom to top, stable within a cell), so that a block of GF_W slots
@@ -330,13 +342,7 @@ gf_status gf_dem_rebuild(gf_dem *d, int nt)
     /* everything that can fail is checked before the state changes */
     const int npairs_old = d->npairs;
     d->npairs = np;
-    gf_status st = count_incidence(d, nw);
-    if (st == GF_OK) {
-        rebalance(d, nt);
-        chunk_costs(d, nw);
-        cut_bands(d, nt);
-        if (layout_size(d, nt, nw) > d->cap_pairs) st = GF_ERR_CAPACITY;
-    }
+    gf_status st = plan_layout(d, nt, nw);
     if (st != GF_OK) {
         /* positions, velocities and springs are intact; the bands and
          * incidence counts are not, so the next step rebuilds */
@@ -379,13 +385,7 @@ gf_status gf_dem_relayout(gf_dem *d, int nt)
         for (int p = a; p < b; ++p) copy_pair(G, q++, L, p);
         G->stop[i] = q;
     }
-    gf_status st = count_incidence(d, G);
-    if (st == GF_OK) {
-        rebalance(d, nt);
-        chunk_costs(d, G);
-        cut_bands(d, nt);
-        if (layout_size(d, nt, G) > d->cap_pairs) st = GF_ERR_CAPACITY;
-    }
+    gf_status st = plan_layout(d, nt, G);
     if (st != GF_OK) { d->need_rebuild = 1; return st; }
     lay_out(d, nt, g);
     return GF_OK;
