@@ -104,14 +104,21 @@ typedef struct worker {
 
 static void wait_all(worker *k) { barrier_wait(&k->d->barrier, k->tid, &k->sense); }
 
+/* Worker 0, while no other worker runs: the instance takes the worker's
+ * buffers as its current and spare state. */
+static void publish_state(const worker *k)
+{
+    gf_dem *d = k->d;
+    d->x = k->cur.x; d->y = k->cur.y; d->vx = k->cur.vx; d->vy = k->cur.vy; d->w = k->cur.w;
+    d->x_alt = k->nxt.x; d->y_alt = k->nxt.y; d->vx_alt = k->nxt.vx; d->vy_alt = k->nxt.vy; d->w_alt = k->nxt.w;
+}
+
 /* Worker 0 rebuilds while the others wait; then all take the new pointers. */
 static int rebuild_phase(worker *k)
 {
     gf_dem *d = k->d;
     if (k->tid == 0) {
-        d->x = k->cur.x; d->y = k->cur.y; d->vx = k->cur.vx; d->vy = k->cur.vy; d->w = k->cur.w;
-        d->x_alt = k->nxt.x; d->y_alt = k->nxt.y; d->vx_alt = k->nxt.vx; d->vy_alt = k->nxt.vy;
-        d->w_alt = k->nxt.w;
+        publish_state(k);
         gf_status st = gf_dem_rebuild(d, k->nt);
         if (st != GF_OK) set_fail(d, st);
     }
@@ -217,8 +224,7 @@ gf_status gf_dem_step_worker(gf_dem *d, long nsteps, int tid, int nt)
     wait_all(&k);
     if (tid == 0) {
         if (st != GF_OK) d->forces_valid = 0;
-        d->x = k.cur.x; d->y = k.cur.y; d->vx = k.cur.vx; d->vy = k.cur.vy; d->w = k.cur.w;
-        d->x_alt = k.nxt.x; d->y_alt = k.nxt.y; d->vx_alt = k.nxt.vx; d->vy_alt = k.nxt.vy; d->w_alt = k.nxt.w;
+        publish_state(&k);
     }
     return st;
 }
