@@ -93,7 +93,6 @@ START_TEST(test_lattice_solid_fraction)
         y[k] = (float)(0.8 + k / NX);   /* rows straddle the cell rows */
         z[k] = 0.0f; d[k] = 1.0f;
     }
-    x[0] += 0.0f;
     ck_assert_int_eq(gf_dem_set_particles(g.d, NX * NY, x, y, z, z, NULL, d, 1e-4f, NULL), GF_OK);
     ck_assert_int_eq(gf_dem_step(g.d, 0), GF_OK);
     int added = 0;
@@ -196,7 +195,6 @@ START_TEST(test_maxwellian_temperature)
             vx[k] = (float)(sigma * gauss(&seed));
             vy[k] = (float)(sigma * gauss(&seed));
         }
-        s.diameter_min = s.diameter_max = 1.0;
         ck_assert_int_eq(gf_dem_set_particles(g.d, 300, x, y, vx, vy, NULL, d, 0.0f, NULL), GF_OK);
         ck_assert_int_eq(gf_fields_sample(g.f, g.d, NULL), GF_OK);
         gf_field_cell c;

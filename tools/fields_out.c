@@ -10,63 +10,50 @@
 #include "fileutil.h"
 #include "png.h"
 
-static int write_csv(const char *dir, const gf_fields *f, int avg, char *err, size_t errlen)
+/* Fields of every cell of frame fr (-1: the cycle average), row by row. */
+static void load_frame(const gf_fields *f, int fr, gf_field_cell *cells)
 {
-    char path[1100], tmp[1200];
-    snprintf(path, sizeof path, "%s/%s", dir, avg ? "cycle_avg.csv" : "fields.csv");
-    FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen);
-    if (!fp) return -1;
     gf_fields_dims k = gf_fields_get_dims(f);
-    fprintf(fp, "%six,iy,x,y,phi,vx,vy,T,sxx,sxy,syy\n", avg ? "" : "frame,");
-    for (int fr = avg ? -1 : 0; fr < (avg ? 0 : k.frames); ++fr)
-        for (int iy = 0; iy < k.ny; ++iy)
-            for (int ix = 0; ix < k.nx; ++ix) {
-                gf_field_cell c;
-                gf_fields_cell(f, fr, ix, iy, &c);
-                if (!avg) fprintf(fp, "%d,", fr);
-                fprintf(fp, "%d,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", ix, iy, (ix + 0.5) * k.cx,
-                        (iy + 0.5) * k.cy, c.phi, c.vx, c.vy, c.T, c.sxx, c.sxy, c.syy);
-            }
-    return file_commit(fp, tmp, path, err, errlen);
+    for (int iy = 0; iy < k.ny; ++iy)
+        for (int ix = 0; ix < k.nx; ++ix) gf_fields_cell(f, fr, ix, iy, &cells[(size_t)iy * k.nx + ix]);
+}
+
+static const char CSV_HEAD[] = "ix,iy,x,y,phi,vx,vy,T,sxx,sxy,syy\n";
+
+static void csv_rows(FILE *fp, const gf_fields_dims *k, int fr, const gf_field_cell *cells)
+{
+    for (int iy = 0; iy < k->ny; ++iy)
+        for (int ix = 0; ix < k->nx; ++ix) {
+            const gf_field_cell *c = &cells[(size_t)iy * k->nx + ix];
+            if (fr >= 0) fprintf(fp, "%d,", fr);
+            fprintf(fp, "%d,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", ix, iy, (ix + 0.5) * k->cx,
+                    (iy + 0.5) * k->cy, c->phi, c->vx, c->vy, c->T, c->sxx, c->sxy, c->syy);
+        }
 }
 
 /* legacy VTK, structured points with cell data */
-static int write_vtk(const char *dir, const gf_fields *f, int fr, char *err, size_t errlen)
+static int write_vtk(const char *dir, const gf_fields_dims *k, int fr, const gf_field_cell *cells, char *err,
+                     size_t errlen)
 {
     char path[1100], tmp[1200];
     if (fr < 0) snprintf(path, sizeof path, "%s/cycle_avg.vtk", dir);
     else snprintf(path, sizeof path, "%s/fields_%03d.vtk", dir, fr);
     FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen);
     if (!fp) return -1;
-    gf_fields_dims k = gf_fields_get_dims(f);
+    const size_t n = (size_t)k->nx * k->ny;
     fprintf(fp, "# vtk DataFile Version 3.0\ngranflow fields, %s %d\nASCII\nDATASET STRUCTURED_POINTS\n",
             fr < 0 ? "cycle average" : "frame", fr < 0 ? 0 : fr);
-    fprintf(fp, "DIMENSIONS %d %d 2\nORIGIN 0 0 0\nSPACING %.9g %.9g %.9g\nCELL_DATA %d\n", k.nx + 1, k.ny + 1, k.cx,
-            k.cy, k.cx, k.nx * k.ny);
-    const char *names[] = { "phi", "T" };
-    for (int q = 0; q < 2; ++q) {
-        fprintf(fp, "SCALARS %s double 1\nLOOKUP_TABLE default\n", names[q]);
-        for (int iy = 0; iy < k.ny; ++iy)
-            for (int ix = 0; ix < k.nx; ++ix) {
-                gf_field_cell c;
-                gf_fields_cell(f, fr, ix, iy, &c);
-                fprintf(fp, "%.6g\n", q ? c.T : c.phi);
-            }
-    }
+    fprintf(fp, "DIMENSIONS %d %d 2\nORIGIN 0 0 0\nSPACING %.9g %.9g %.9g\nCELL_DATA %zu\n", k->nx + 1, k->ny + 1,
+            k->cx, k->cy, k->cx, n);
+    fprintf(fp, "SCALARS phi double 1\nLOOKUP_TABLE default\n");
+    for (size_t c = 0; c < n; ++c) fprintf(fp, "%.6g\n", cells[c].phi);
+    fprintf(fp, "SCALARS T double 1\nLOOKUP_TABLE default\n");
+    for (size_t c = 0; c < n; ++c) fprintf(fp, "%.6g\n", cells[c].T);
     fprintf(fp, "VECTORS velocity double\n");
-    for (int iy = 0; iy < k.ny; ++iy)
-        for (int ix = 0; ix < k.nx; ++ix) {
-            gf_field_cell c;
-            gf_fields_cell(f, fr, ix, iy, &c);
-            fprintf(fp, "%.6g %.6g 0\n", c.vx, c.vy);
-        }
+    for (size_t c = 0; c < n; ++c) fprintf(fp, "%.6g %.6g 0\n", cells[c].vx, cells[c].vy);
     fprintf(fp, "TENSORS stress double\n");
-    for (int iy = 0; iy < k.ny; ++iy)
-        for (int ix = 0; ix < k.nx; ++ix) {
-            gf_field_cell c;
-            gf_fields_cell(f, fr, ix, iy, &c);
-            fprintf(fp, "%.6g %.6g 0\n%.6g %.6g 0\n0 0 0\n", c.sxx, c.sxy, c.sxy, c.syy);
-        }
+    for (size_t c = 0; c < n; ++c)
+        fprintf(fp, "%.6g %.6g 0\n%.6g %.6g 0\n0 0 0\n", cells[c].sxx, cells[c].sxy, cells[c].sxy, cells[c].syy);
     return file_commit(fp, tmp, path, err, errlen);
 }
 
@@ -82,28 +69,23 @@ static double pick(const gf_field_cell *c, int q) { return q == 0 ? c->vx : q ==
  * frames). Signed fields: black = -max, mid grey = 0, white = +max; T and phi
  * from black (0) to white (max). Scale: the 99th percentile of |value|, so a
  * few wild cells do not wash the picture out. Rows of cells go up. */
-static int write_montage(const char *dir, const gf_fields *f, int q, char *err, size_t errlen)
+static const char *const MONTAGE_NAMES[] = { "vx", "vy", "T", "phi" };
+
+/* v: the field of every cell of every frame, NAN where the cell is empty */
+static int write_montage(const char *dir, const gf_fields_dims *kp, int q, const double *v, char *err, size_t errlen)
 {
-    static const char *names[] = { "vx", "vy", "T", "phi" };
-    gf_fields_dims k = gf_fields_get_dims(f);
+    const gf_fields_dims k = *kp;
     const int S = 3, gap = 2, cols = 10;
     const int tiles = k.frames, rows = (tiles + cols - 1) / cols;
     const int tw = k.nx * S + gap, th = k.ny * S + gap;
     const int W = cols * tw + gap, H = rows * th + gap;
     const size_t ncell = (size_t)tiles * k.nx * k.ny;
-    double *v = malloc(sizeof(double) * ncell), *a = malloc(sizeof(double) * ncell);
+    double *a = malloc(sizeof(double) * ncell);
     uint8_t *pix = malloc((size_t)W * H * 3);
-    if (!v || !a || !pix) { free(v); free(a); free(pix); snprintf(err, errlen, "out of memory"); return -1; }
+    if (!a || !pix) { free(a); free(pix); snprintf(err, errlen, "out of memory"); return -1; }
     size_t nz = 0;
-    for (int fr = 0; fr < tiles; ++fr)
-        for (int iy = 0; iy < k.ny; ++iy)
-            for (int ix = 0; ix < k.nx; ++ix) {
-                gf_field_cell c;
-                gf_fields_cell(f, fr, ix, iy, &c);
-                double x = pick(&c, q);
-                v[((size_t)fr * k.ny + iy) * k.nx + ix] = c.mass > 0.0 ? x : NAN;
-                if (c.mass > 0.0) a[nz++] = fabs(x);
-            }
+    for (size_t c = 0; c < ncell; ++c)
+        if (!isnan(v[c])) a[nz++] = fabs(v[c]);
     double scale = 0.0;
     if (nz) {                                    /* the 99th percentile of |value| */
         qsort(a, nz, sizeof(double), cmp_double);
@@ -133,9 +115,9 @@ static int write_montage(const char *dir, const gf_fields *f, int q, char *err, 
             }
     }
     char path[1100];
-    snprintf(path, sizeof path, "%s/montage_%s.png", dir, names[q]);
+    snprintf(path, sizeof path, "%s/montage_%s.png", dir, MONTAGE_NAMES[q]);
     int rc = png_write(path, pix, W, H, 3, err, errlen);
-    free(v); free(a); free(pix);
+    free(a); free(pix);
     return rc;
 }
 
@@ -147,17 +129,16 @@ static void put(uint8_t *pix, int W, int H, int x, int y, uint8_t r, uint8_t g, 
 }
 
 /* cycle-averaged velocity as arrows (red) over phi (grey) */
-static int write_velocity(const char *dir, const gf_fields *f, char *err, size_t errlen)
+static int write_velocity(const char *dir, const gf_fields_dims *kp, const gf_field_cell *avg, char *err, size_t errlen)
 {
-    gf_fields_dims k = gf_fields_get_dims(f);
+    const gf_fields_dims k = *kp;
     const int S = 12, W = k.nx * S, H = k.ny * S;
     uint8_t *pix = malloc((size_t)W * H * 3);
     if (!pix) { snprintf(err, errlen, "out of memory"); return -1; }
     double vmax = 0.0, pmax = 0.0;
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
-            gf_field_cell c;
-            gf_fields_cell(f, -1, ix, iy, &c);
+            const gf_field_cell c = avg[(size_t)iy * k.nx + ix];
             double s = hypot(c.vx, c.vy);
             if (c.phi > 0.05 && s > vmax) vmax = s;
             if (c.phi > pmax) pmax = c.phi;
@@ -166,16 +147,14 @@ static int write_velocity(const char *dir, const gf_fields *f, char *err, size_t
     if (!(pmax > 0.0)) pmax = 1.0;
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
-            gf_field_cell c;
-            gf_fields_cell(f, -1, ix, iy, &c);
+            const gf_field_cell c = avg[(size_t)iy * k.nx + ix];
             uint8_t g = (uint8_t)lround(255.0 * (c.phi / pmax > 1.0 ? 1.0 : c.phi / pmax));
             for (int py = 0; py < S; ++py)
                 for (int px = 0; px < S; ++px) put(pix, W, H, ix * S + px, (k.ny - 1 - iy) * S + py, g, g, g);
         }
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
-            gf_field_cell c;
-            gf_fields_cell(f, -1, ix, iy, &c);
+            const gf_field_cell c = avg[(size_t)iy * k.nx + ix];
             if (c.phi < 0.05) continue;
             double cx = (ix + 0.5) * S, cy = (k.ny - 1 - iy + 0.5) * S;
             double len = 0.9 * S * hypot(c.vx, c.vy) / vmax, ang = atan2(-c.vy, c.vx);
@@ -197,13 +176,46 @@ static int write_velocity(const char *dir, const gf_fields *f, char *err, size_t
     return rc;
 }
 
+/* Every frame is formed once and goes to fields.csv, its VTK file and the
+ * montages' tables; the cycle average to cycle_avg.csv, cycle_avg.vtk and
+ * velocity.png. */
 int fields_write_all(const char *dir, const gf_fields *f, char *err, size_t errlen)
 {
-    if (write_csv(dir, f, 0, err, errlen) || write_csv(dir, f, 1, err, errlen)) return -1;
-    gf_fields_dims k = gf_fields_get_dims(f);
-    for (int fr = -1; fr < k.frames; ++fr)
-        if (write_vtk(dir, f, fr, err, errlen)) return -1;
+    const gf_fields_dims k = gf_fields_get_dims(f);
+    const size_t n = (size_t)k.nx * k.ny, ncell = n * k.frames;
+    gf_field_cell *cells = malloc(sizeof(gf_field_cell) * n);
+    double *vals = malloc(sizeof(double) * 4 * ncell);
+    char path[1100], tmp[1200];
+    FILE *fp = NULL;
+    int rc = -1;
+    if (!cells || !vals) { snprintf(err, errlen, "%s: out of memory for the field outputs", dir); goto done; }
+    snprintf(path, sizeof path, "%s/fields.csv", dir);
+    if (!(fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen))) goto done;
+    fprintf(fp, "frame,%s", CSV_HEAD);
+    for (int fr = 0; fr < k.frames; ++fr) {
+        load_frame(f, fr, cells);
+        csv_rows(fp, &k, fr, cells);
+        if (write_vtk(dir, &k, fr, cells, err, errlen)) goto done;
+        for (size_t c = 0; c < n; ++c)
+            for (int q = 0; q < 4; ++q)
+                vals[q * ncell + (size_t)fr * n + c] = cells[c].mass > 0.0 ? pick(&cells[c], q) : NAN;
+    }
+    if (file_commit(fp, tmp, path, err, errlen)) { fp = NULL; goto done; }
+    fp = NULL;
     for (int q = 0; q < 4; ++q)
-        if (write_montage(dir, f, q, err, errlen)) return -1;
-    return write_velocity(dir, f, err, errlen);
+        if (write_montage(dir, &k, q, vals + q * ncell, err, errlen)) goto done;
+    load_frame(f, -1, cells);
+    snprintf(path, sizeof path, "%s/cycle_avg.csv", dir);
+    if (!(fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen))) goto done;
+    fprintf(fp, "%s", CSV_HEAD);
+    csv_rows(fp, &k, -1, cells);
+    if (file_commit(fp, tmp, path, err, errlen)) { fp = NULL; goto done; }
+    fp = NULL;
+    if (write_vtk(dir, &k, -1, cells, err, errlen)) goto done;
+    rc = write_velocity(dir, &k, cells, err, errlen);
+done:
+    if (fp) { fclose(fp); remove(tmp); }   /* a file left half written */
+    free(cells);
+    free(vals);
+    return rc;
 }
