@@ -9,6 +9,8 @@ if get_option('tools')
       c_args: simd_variant_args[level] + ['-D_GNU_SOURCE'])
     benchmark('dem_' + level, exe, args: bench_scenes, timeout: 1200)
   endforeach
+  benchmark('fields', executable('bench_fields', 'bench_fields.c', dependencies: [granflow_dep, tools_dep],
+    include_directories: include_directories('../tools')), args: bench_scenes[0])
   benchmark('peer_lammps_contacts', find_program('peer_micro.sh'), args: ['--granflow', granflow_exe])
   benchmark('peer_lammps', find_program('peer.sh'),
     args: ['--granflow', granflow_exe, '--repeats', '3'], timeout: 3600)

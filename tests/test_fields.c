@@ -286,6 +286,73 @@ START_TEST(test_floor_carries_weight)
 }
 END_TEST
 
+/* One disk over several cells: the area of every cell is the exact overlap
+ * (to the 2^-24 of the fixed point), on a coarse and a fine grid. */
+START_TEST(test_sample_cell_areas)
+{
+    const double cells[2] = { 1.0, 0.25 };
+    for (int g2 = 0; g2 < 2; ++g2) {
+        gf_scene s = box(1, 10.0, 10.0, cells[g2], 0.8, 1.2);
+        rig g = make(&s);
+        float x = 4.3f, y = 5.7f, vx = 0.0f, vy = 0.0f, d = 1.17f;
+        ck_assert_int_eq(gf_dem_set_particles(g.d, 1, &x, &y, &vx, &vy, NULL, &d, 0.0f, NULL), GF_OK);
+        ck_assert_int_eq(gf_fields_sample(g.f, g.d, NULL), GF_OK);
+        gf_fields_dims k = gf_fields_get_dims(g.f);
+        double total = 0.0;
+        for (int iy = 0; iy < k.ny; ++iy)
+            for (int ix = 0; ix < k.nx; ++ix) {
+                gf_field_cell c;
+                gf_fields_cell(g.f, 0, ix, iy, &c);
+                double a = c.phi * k.cx * k.cy;
+                double e = gf_disk_rect_area(x, y, 0.5 * d, ix * k.cx, (ix + 1) * k.cx, iy * k.cy, (iy + 1) * k.cy);
+                ck_assert_msg(fabs(a - e) < 1e-7, "cell %g: (%d, %d) area %.9g, exact %.9g", k.cx, ix, iy, a, e);
+                total += a;
+            }
+        ck_assert_msg(fabs(total - 0.25 * PI * (double)d * d) < 1e-6, "disk area %g", total);
+        drop(&g);
+    }
+}
+END_TEST
+
+/* Dissipation: summed over a whole binary collision (sampled every step), the
+ * power the accumulator records equals the kinetic energy the pair lost,
+ * head-on without friction (where it is the normal dashpot alone) and
+ * oblique with friction (rotation counted; the spring's energy left when the
+ * contact opens is lost too, and is small). */
+START_TEST(test_collision_dissipation)
+{
+    for (int oblique = 0; oblique < 2; ++oblique) {
+        gf_scene s = box(2, 20.0, 20.0, 1.0, 0.8, 1.2);
+        if (!oblique) s.mu = 0.0;
+        rig g = make(&s);
+        float x[2] = { 9.0f, 10.05f }, y[2] = { 10.0f, oblique ? 10.4f : 10.0f };
+        float vx[2] = { 0.5f, -0.5f }, vy[2] = { 0.0f, 0.0f }, d[2] = { 1.0f, 1.0f };
+        ck_assert_int_eq(gf_dem_set_particles(g.d, 2, x, y, vx, vy, NULL, d, 0.0f, NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_step(g.d, 0), GF_OK);
+        gf_dem_stats a = gf_dem_get_stats(g.d);
+        const int steps = 4000;
+        for (int k = 0; k < steps; ++k) {
+            ck_assert_int_eq(gf_dem_step(g.d, 1), GF_OK);
+            ck_assert_int_eq(gf_fields_sample(g.f, g.d, NULL), GF_OK);
+        }
+        gf_dem_stats b = gf_dem_get_stats(g.d);
+        gf_fields_dims k = gf_fields_get_dims(g.f);
+        double P = 0.0;   /* mean dissipated power over the samples */
+        for (int iy = 0; iy < k.ny; ++iy)
+            for (int ix = 0; ix < k.nx; ++ix) {
+                gf_field_cell c;
+                gf_fields_cell(g.f, 0, ix, iy, &c);
+                P += c.diss * k.cx * k.cy;
+            }
+        double lost = (a.ke + a.ke_rot) - (b.ke + b.ke_rot), recorded = P * steps * s.dt;
+        ck_assert_msg(lost > 0.05 * a.ke, "no collision happened (lost %g of %g)", lost, a.ke);
+        ck_assert_msg(fabs(recorded / lost - 1.0) < (oblique ? 0.03 : 0.01), "%s: dissipation %g, energy lost %g",
+                      oblique ? "oblique" : "head-on", recorded, lost);
+        drop(&g);
+    }
+}
+END_TEST
+
 START_TEST(test_bad_grid)
 {
     gf_scene s = gf_scene_default();
@@ -319,6 +386,8 @@ int main(void)
     tcase_add_test(tc, test_maxwellian_temperature);
     tcase_add_test(tc, test_merge_exact);
     tcase_add_test(tc, test_floor_carries_weight);
+    tcase_add_test(tc, test_sample_cell_areas);
+    tcase_add_test(tc, test_collision_dissipation);
     tcase_add_test(tc, test_bad_grid);
     suite_add_tcase(su, tc);
     SRunner *sr = srunner_create(su);

@@ -16,6 +16,10 @@
  * the cells it overlaps, and sum of w = 1 inside the container). A contact
  * belongs to the cell of its contact point. Positions are taken in the
  * container's frame (relative to the floor and the left wall).
+ *   D    = dissipated power per area: the normal dashpot m_eff gamma_n v_n^2
+ *          of every contact plus, tangentially, m_eff gamma_t |v_t|^2 while it
+ *          sticks or |F_t . v_t| while it slides; in the cell of the contact
+ *          point (a wall contact: in the particle's cell)
  * Wall cells (floor, lid, left, right; one per cell along the wall) sum the
  * normal and tangential force the particles put on the wall.
  *
@@ -37,7 +41,7 @@ typedef struct gf_fields gf_fields;
 
 /** Sums per (frame, cell). */
 enum { GF_FS_AREA, GF_FS_MASS, GF_FS_PX, GF_FS_PY, GF_FS_KXX, GF_FS_KXY, GF_FS_KYY,
-       GF_FS_CXX, GF_FS_CXY, GF_FS_CYY, GF_FS_COUNT };
+       GF_FS_CXX, GF_FS_CXY, GF_FS_CYY, GF_FS_DISS, GF_FS_COUNT };
 /** Walls of the wall cells. */
 enum { GF_FW_FLOOR, GF_FW_LID, GF_FW_LEFT, GF_FW_RIGHT, GF_FW_COUNT };
 
@@ -55,6 +59,7 @@ typedef struct gf_field_cell {
     double phi, vx, vy, T;
     double sxx, sxy, syy;  /**< total stress (kinetic + contact), compression positive */
     double mass;           /**< mean mass in the cell */
+    double diss;           /**< dissipated power per area */
 } gf_field_cell;
 
 /** Grid of @p s: nx = round(width / cell), ny from the height of the

@@ -123,7 +123,12 @@ double gf_disk_rect_area(double x0, double y0, double r, double xa, double xb, d
     return A > 0.0 ? A : 0.0;
 }
 
-static inline int64_t fix(double v) { return (int64_t)llround(v * FIX); }
+/* to fixed point, rounding half away from zero (inline: llround is a call) */
+static inline int64_t fix(double v)
+{
+    double q = v * FIX;
+    return (int64_t)(q < 0.0 ? q - 0.5 : q + 0.5);
+}
 
 static int frame_of(const gf_fields *f, const gf_dem *d)
 {
@@ -140,33 +145,58 @@ static inline int cell_index(double v, double c)
     return q < -1.0 ? -1 : (q > 1e9 ? 1000000000 : (int)q);
 }
 
-/* adds a contact-force dyad to the cell of point (px, py) */
-static void add_contact(const gf_fields *f, int64_t *cells, double px, double py, double fx, double fy, double lx,
-                        double ly)
+/* Areas of the disk (x, y, r) in the cells [ix0, ix0 + mu) x [iy0, iy0 + mv)
+ * of edges cx, cy: every cell is the inclusion-exclusion of the areas below
+ * and left of its four corners, and neighbouring cells share corners, so a
+ * disk over m x m cells costs (m + 1)^2 corner areas instead of 4 m^2. */
+enum { SPAN_MAX = 12 };
+static void disk_cell_areas(double x, double y, double r, int ix0, int iy0, int mu, int mv, double cx, double cy,
+                            double *area)
 {
-    int ix = cell_index(px, f->k.cx), iy = cell_index(py, f->k.cy);
-    if (ix < 0 || ix >= f->k.nx || iy < 0 || iy >= f->k.ny) return;
-    int64_t *c = cells + ((size_t)iy * f->k.nx + ix) * GF_FS_COUNT;
-    c[GF_FS_CXX] += fix(fx * lx);
-    c[GF_FS_CXY] += fix(0.5 * (fx * ly + fy * lx));
-    c[GF_FS_CYY] += fix(fy * ly);
+    double Q[(SPAN_MAX + 1) * (SPAN_MAX + 1)];
+    for (int b = 0; b <= mv; ++b) {
+        const double v = (iy0 + b) * cy - y;
+        for (int a = 0; a <= mu; ++a) Q[b * (mu + 1) + a] = quadrant((ix0 + a) * cx - x, v, r);
+    }
+    for (int b = 0; b < mv; ++b)
+        for (int a = 0; a < mu; ++a) {
+            const double *q = Q + b * (mu + 1) + a;
+            double A = q[mu + 2] - q[mu + 1] - q[1] + q[0];
+            area[b * mu + a] = A > 0.0 ? A : 0.0;
+        }
+}
+
+/* Power dissipated in a contact: the normal dashpot m_eff gamma_n v_n^2 and,
+ * tangentially, the dashpot m_eff gamma_t |v_t|^2 while the contact sticks or
+ * the friction power |F_t . v_t| while it slides (|F_t| at the Coulomb bound). */
+static double contact_dissipation(const gf_dem *d, double meff, double fn, double ftx, double fty, double vn,
+                                  double vtx, double vty)
+{
+    double P = meff * d->gn * vn * vn;
+    if (d->mu > 0.0f) {
+        double ft = sqrt(ftx * ftx + fty * fty);
+        if (ft >= d->mu * fabs(fn) * (1.0 - 1e-5)) P += fabs(ftx * vtx + fty * vty);
+        else P += meff * d->gt * (vtx * vtx + vty * vty);
+    }
+    return P;
 }
 
 /* wall force of a particle as the wall law gives it at the current state
- * (the spring as stored after the step's update) */
+ * (the spring as stored after the step's update); *diss gets its dissipation */
 static void wall_force(const gf_dem *d, double h, double vn, double vt_lin, double r, double w, double m, double spring,
-                       double *fn, double *ft)
+                       double *fn, double *ft, double *diss)
 {
-    *fn = *ft = 0.0;
+    *fn = *ft = *diss = 0.0;
     if (!(h < r && h > -r)) return;
     *fn = d->kn * (r - h) - m * d->gn * vn;
+    double vt = vt_lin - r * w;
     if (d->mu > 0.0f) {
-        double vt = vt_lin - r * w;
         double t = -(d->kt * spring + m * d->gt * vt);
         double cap = d->mu * fabs(*fn);
         if (fabs(t) > cap) t = t > 0 ? cap : -cap;
         *ft = t;
     }
+    *diss = contact_dissipation(d, m, *fn, *ft, 0.0, vn, vt, 0.0);
 }
 
 gf_status gf_fields_sample(gf_fields *f, const gf_dem *d, int *added)
@@ -182,25 +212,52 @@ gf_status gf_fields_sample(gf_fields *f, const gf_dem *d, int *added)
     const double ox = ws.left_x, oy = ws.floor_y;
     const double cx = f->k.cx, cy = f->k.cy;
     const int nx = f->k.nx, ny = f->k.ny;
+    /* velocities in the container's frame (only the driven walls move) */
+    const double ux = ws.moving_vertical ? 0.0 : ws.vx, uy = ws.moving_vertical ? ws.vy : 0.0;
 
+    for (int i = 0; i < d->n; ++i)
+        if (!isfinite(d->x[i]) || !isfinite(d->y[i]) || !isfinite(d->vx[i]) || !isfinite(d->vy[i]))
+            return GF_ERR_NANINF;
     for (int i = 0; i < d->n; ++i) {
         const double x = d->x[i] - ox, y = d->y[i] - oy, r = d->r[i], m = d->m[i];
-        if (!isfinite(x) || !isfinite(y)) return GF_ERR_NANINF;
-        const double vx = d->vx[i] - (ws.moving_vertical ? 0.0 : ws.vx), vy = d->vy[i] - (ws.moving_vertical ? ws.vy : 0.0);
-        const double area = GF_PI * r * r;
+        const double vx = d->vx[i] - ux, vy = d->vy[i] - uy;
+        const double mpa = m / (GF_PI * r * r);   /* mass per area */
         int ix0 = cell_index(x - r, cx), ix1 = cell_index(x + r, cx);
         int iy0 = cell_index(y - r, cy), iy1 = cell_index(y + r, cy);
         if (ix0 < 0) ix0 = 0;
         if (iy0 < 0) iy0 = 0;
         if (ix1 >= nx) ix1 = nx - 1;
         if (iy1 >= ny) iy1 = ny - 1;
-        for (int iy = iy0; iy <= iy1; ++iy)
-            for (int ix = ix0; ix <= ix1; ++ix) {
-                double a = gf_disk_rect_area(x, y, r, ix * cx, (ix + 1) * cx, iy * cy, (iy + 1) * cy);
-                if (a <= 0.0) continue;
-                double wm = m * a / area;
-                int64_t *c = cells + ((size_t)iy * nx + ix) * GF_FS_COUNT;
-                c[GF_FS_AREA] += fix(a);
+        int mu = ix1 - ix0 + 1;
+        const int mv = iy1 - iy0 + 1;
+        double area[SPAN_MAX * SPAN_MAX];
+        if (mu > 0 && mv > 0 && mu <= SPAN_MAX && mv <= SPAN_MAX)
+            disk_cell_areas(x, y, r, ix0, iy0, mu, mv, cx, cy, area);
+        else if (mu > 0 && mv > 0) {
+            /* a disk over more than SPAN_MAX cells: cell by cell (slow, exact) */
+            for (int iy = iy0; iy <= iy1; ++iy)
+                for (int ix = ix0; ix <= ix1; ++ix) {
+                    double a = gf_disk_rect_area(x, y, r, ix * cx, (ix + 1) * cx, iy * cy, (iy + 1) * cy);
+                    if (a <= 0.0) continue;
+                    double wm = mpa * a;
+                    int64_t *c = cells + ((size_t)iy * nx + ix) * GF_FS_COUNT;
+                    c[GF_FS_AREA] += fix(a);
+                    c[GF_FS_MASS] += fix(wm);
+                    c[GF_FS_PX] += fix(wm * vx);
+                    c[GF_FS_PY] += fix(wm * vy);
+                    c[GF_FS_KXX] += fix(wm * vx * vx);
+                    c[GF_FS_KXY] += fix(wm * vx * vy);
+                    c[GF_FS_KYY] += fix(wm * vy * vy);
+                }
+            mu = 0;
+        }
+        for (int b = 0; b < mv && mu > 0; ++b)
+            for (int a = 0; a < mu; ++a) {
+                const double A = area[b * mu + a];
+                if (A <= 0.0) continue;
+                const double wm = mpa * A;
+                int64_t *c = cells + ((size_t)(iy0 + b) * nx + ix0 + a) * GF_FS_COUNT;
+                c[GF_FS_AREA] += fix(A);
                 c[GF_FS_MASS] += fix(wm);
                 c[GF_FS_PX] += fix(wm * vx);
                 c[GF_FS_PY] += fix(wm * vy);
@@ -208,28 +265,33 @@ gf_status gf_fields_sample(gf_fields *f, const gf_dem *d, int *added)
                 c[GF_FS_KXY] += fix(wm * vx * vy);
                 c[GF_FS_KYY] += fix(wm * vy * vy);
             }
-        /* walls: floor and lid cells along x, side cells along y */
-        double fn, ft;
-        const double wall_h[4] = { d->wall_h[GF_WALL_FLOOR][i], d->wall_h[GF_WALL_LID][i],
-                                   d->wall_h[GF_WALL_LEFT][i], d->wall_h[GF_WALL_RIGHT][i] };
-        const double uy = ws.moving_vertical ? ws.vy : 0.0, ux = ws.moving_vertical ? 0.0 : ws.vx;
+        /* walls: floor and lid cells along x, side cells along y; a wall
+         * contact dissipates in the particle's cell */
+        double fn, ft, P, diss = 0.0;
         const double w = d->w[i];
         int kx = cell_index(x, cx), ky = cell_index(y, cy);
         kx = kx < 0 ? 0 : (kx >= nx ? nx - 1 : kx);
         ky = ky < 0 ? 0 : (ky >= ny ? ny - 1 : ky);
-        wall_force(d, d->y[i] - ws.floor_y, d->vy[i] - uy, -(d->vx[i]), r, w, m, wall_h[0], &fn, &ft);
-        if (fn != 0.0 || ft != 0.0) { walls[2 * kx] += fix(fn); walls[2 * kx + 1] += fix(ft); }
+        wall_force(d, d->y[i] - ws.floor_y, d->vy[i] - uy, -(double)d->vx[i], r, w, m, d->wall_h[GF_WALL_FLOOR][i], &fn, &ft, &P);
+        if (fn != 0.0 || ft != 0.0) { walls[2 * kx] += fix(fn); walls[2 * kx + 1] += fix(ft); diss += P; }
         if (d->lid_y > 0.0f) {
-            wall_force(d, ws.lid_y - d->y[i], uy - d->vy[i], d->vx[i], r, w, m, wall_h[1], &fn, &ft);
-            if (fn != 0.0 || ft != 0.0) { walls[2 * (nx + kx)] += fix(fn); walls[2 * (nx + kx) + 1] += fix(ft); }
+            wall_force(d, ws.lid_y - d->y[i], uy - d->vy[i], d->vx[i], r, w, m, d->wall_h[GF_WALL_LID][i], &fn, &ft, &P);
+            if (fn != 0.0 || ft != 0.0) { walls[2 * (nx + kx)] += fix(fn); walls[2 * (nx + kx) + 1] += fix(ft); diss += P; }
         }
-        wall_force(d, d->x[i] - ws.left_x, d->vx[i] - ux, d->vy[i], r, w, m, wall_h[2], &fn, &ft);
-        if (fn != 0.0 || ft != 0.0) { walls[2 * (2 * nx + ky)] += fix(fn); walls[2 * (2 * nx + ky) + 1] += fix(ft); }
-        wall_force(d, ws.right_x - d->x[i], ux - d->vx[i], -(d->vy[i]), r, w, m, wall_h[3], &fn, &ft);
+        wall_force(d, d->x[i] - ws.left_x, d->vx[i] - ux, d->vy[i], r, w, m, d->wall_h[GF_WALL_LEFT][i], &fn, &ft, &P);
+        if (fn != 0.0 || ft != 0.0) {
+            walls[2 * (2 * nx + ky)] += fix(fn);
+            walls[2 * (2 * nx + ky) + 1] += fix(ft);
+            diss += P;
+        }
+        wall_force(d, ws.right_x - d->x[i], ux - d->vx[i], -(double)d->vy[i], r, w, m, d->wall_h[GF_WALL_RIGHT][i], &fn, &ft, &P);
         if (fn != 0.0 || ft != 0.0) {
             walls[2 * (2 * nx + ny + ky)] += fix(fn);
             walls[2 * (2 * nx + ny + ky) + 1] += fix(ft);
+            diss += P;
         }
+        if (diss > 0.0 && ky < ny && y >= 0.0 && y < ny * cy)
+            cells[((size_t)ky * nx + kx) * GF_FS_COUNT + GF_FS_DISS] += fix(diss);
     }
     /* contacts of the live list: each worker's own entries hold every pair once */
     const gf_pairs *P = &d->pairs[d->cur];
@@ -240,8 +302,24 @@ gf_status gf_fields_sample(gf_fields *f, const gf_dem *d, int *added)
             double fx = d->pfx[p], fy = d->pfy[p];
             if (fx == 0.0 && fy == 0.0) continue;
             double lx = (double)d->x[i] - d->x[j], ly = (double)d->y[i] - d->y[j];
+            double l = sqrt(lx * lx + ly * ly);
+            if (!(l > 0.0)) continue;
             double s = P->rj[p] / (P->ri[p] + P->rj[p]);   /* contact point from j towards i */
-            add_contact(f, cells, d->x[j] - ox + s * lx, d->y[j] - oy + s * ly, fx, fy, lx, ly);
+            double px = d->x[j] - ox + s * lx, py = d->y[j] - oy + s * ly;
+            int ix = cell_index(px, cx), iy = cell_index(py, cy);
+            if (ix < 0 || ix >= nx || iy < 0 || iy >= ny) continue;
+            int64_t *c = cells + ((size_t)iy * nx + ix) * GF_FS_COUNT;
+            c[GF_FS_CXX] += fix(fx * lx);
+            c[GF_FS_CXY] += fix(0.5 * (fx * ly + fy * lx));
+            c[GF_FS_CYY] += fix(fy * ly);
+            /* relative velocity of the contact point, split as the contact law does */
+            const double nxu = lx / l, nyu = ly / l;
+            const double vrx = (double)d->vx[i] - d->vx[j], vry = (double)d->vy[i] - d->vy[j];
+            const double vn = vrx * nxu + vry * nyu;
+            const double wr = ((double)P->ri[p] * d->w[i] + (double)P->rj[p] * d->w[j]);
+            const double vtx = vrx - vn * nxu + nyu * wr, vty = vry - vn * nyu - nxu * wr;
+            const double fn = fx * nxu + fy * nyu;
+            c[GF_FS_DISS] += fix(contact_dissipation(d, P->meff[p], fn, fx - fn * nxu, fy - fn * nyu, vn, vtx, vty));
         }
     base[0] += 1;
     if (added) *added = 1;
@@ -288,6 +366,7 @@ gf_status gf_fields_cell(const gf_fields *f, int frame, int ix, int iy, gf_field
     out->sxx = s[GF_FS_CXX] / (n * A);
     out->sxy = s[GF_FS_CXY] / (n * A);
     out->syy = s[GF_FS_CYY] / (n * A);
+    out->diss = s[GF_FS_DISS] / (n * A);
     if (s[GF_FS_MASS] > 0.0) {
         const double M = s[GF_FS_MASS];
         out->vx = s[GF_FS_PX] / M;
