@@ -175,5 +175,55 @@ else
     fi
 fi
 
+# --- the field grid ---
+expect_fail "grid finer than allowed" "grid.cell" "accepted: a number in [diameter_min / 4, width]" -- \
+    run "$SMOKE" --set grid.cell=0.1
+expect_fail "zero frames per cycle" "run.frames_per_cycle" "accepted: an integer in 1" -- \
+    run "$SMOKE" --set run.frames_per_cycle=0
+expect_fail "samples per frame not a number" "--samples-per-frame" "accepted: an integer in 1 .. 1000" -- \
+    run "$SMOKE" --samples-per-frame 0
+
+# --- ensembles and accumulator files ---
+expect_fail "ensemble without --realizations" "--realizations N is required" -- ensemble "$SMOKE"
+expect_fail "ensemble of zero realizations" "--realizations '0'" "accepted: an integer in 1" -- \
+    ensemble "$SMOKE" --realizations 0
+expect_fail "ensemble of an undriven scene" "needs a driven scene" "accepted" -- \
+    ensemble "$SMOKE" --realizations 2 --set drive.mode=none --out "$T/ens-none"
+E=$T/ens
+rm -rf "$E"
+if "$GF" ensemble "$SMOKE" --realizations 3 --threads 2 --quiet --set run.settle_time=1 --set run.cycles=1 \
+    --out "$E" >"$T/ens.json" 2>"$T/ens.err"; then
+    ok "ensemble of 3 realizations, 2 at a time"
+    # merging the realizations' files in another order gives the same sums (same checksum)
+    if "$GF" merge "$E/realizations/seed_9.gff" "$E/realizations/seed_7.gff" "$E/realizations/seed_8.gff" \
+        -o "$T/merged.gff" >/dev/null 2>"$T/merge.err" &&
+        [ "$(grep -a '^checksum' "$T/merged.gff")" = "$(grep -a '^checksum' "$E/fields.gff")" ]; then
+        ok "merge of the realizations equals the ensemble's accumulator"
+    else
+        bad "merge of the realizations equals the ensemble's accumulator" "$(cat "$T/merge.err")"
+    fi
+    cp "$T/merged.gff" "$T/keep.gff"
+    expect_fail "merge of a realization twice" "seed 7" "count it twice" "accepted: distinct seeds" -- \
+        merge "$E/fields.gff" "$E/realizations/seed_7.gff" -o "$T/merged.gff"
+    if cmp -s "$T/merged.gff" "$T/keep.gff"; then ok "a failed merge leaves its output file as it was"
+    else bad "a failed merge leaves its output file as it was"; fi
+    expect_fail "merge of a file that is not an accumulator" "$SMOKE" "not a granflow accumulator" "accepted" -- \
+        merge "$SMOKE" -o "$T/x.gff"
+    head -c 3000 "$E/fields.gff" >"$T/cut.gff"
+    expect_fail "merge of a truncated accumulator" "$T/cut.gff" "truncated" -- merge "$T/cut.gff" -o "$T/x.gff"
+    cp "$E/fields.gff" "$T/flip.gff"
+    size=$(stat -c %s "$T/flip.gff")
+    printf '\x55' | dd of="$T/flip.gff" bs=1 seek=$((size - 100)) conv=notrunc 2>/dev/null
+    expect_fail "merge of an accumulator with a damaged sum" "$T/flip.gff" "checksum mismatch" -- \
+        merge "$T/flip.gff" -o "$T/x.gff"
+    "$GF" ensemble "$SMOKE" --realizations 1 --seed 100 --quiet --set run.settle_time=1 --set run.cycles=1 \
+        --set contact.mu=0.3 --out "$T/ens-mu" >/dev/null 2>&1
+    expect_fail "merge of accumulators of different scenes" "different scenes" "[contact] mu = 0.5" "[contact] mu = 0.29" \
+        "accepted: accumulators of one scene" -- merge "$E/fields.gff" "$T/ens-mu/fields.gff" -o "$T/x.gff"
+    expect_fail "merge with nothing to write" "nothing to write" -- merge "$E/fields.gff"
+else
+    bad "ensemble of 3 realizations, 2 at a time" "$(cat "$T/ens.err")"
+fi
+
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

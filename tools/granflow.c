@@ -12,6 +12,11 @@ static void usage(FILE *fp)
             "usage: granflow COMMAND [ARGS]\n"
             "  run SCENE.ini [--set section.key=value]... [--dump FILE] [--out DIR] [--threads N] [--quiet]\n"
             "      particle run: settling, then run.cycles driven periods\n"
+            "      with --out DIR: phase-resolved fields (fields.gff, CSV, VTK, PNG, summary.json)\n"
+            "  ensemble SCENE.ini --realizations N [--threads T] [--seed S] [--out DIR] [--resume]\n"
+            "      N seeds of the scene, T at a time, merged into DIR/fields.gff and its outputs\n"
+            "  merge IN.gff... [-o OUT.gff] [--out DIR] [--allow-duplicates]\n"
+            "      adds accumulators of one scene exactly (e.g. from the tasks of a job array)\n"
             "  version        library version and SIMD level\n");
 }
 
@@ -20,6 +25,8 @@ int main(int argc, char **argv)
     if (argc < 2) { usage(stderr); return 2; }
     const char *cmd = argv[1];
     if (!strcmp(cmd, "run")) return cmd_run(argc - 2, argv + 2);
+    if (!strcmp(cmd, "ensemble")) return cmd_ensemble(argc - 2, argv + 2);
+    if (!strcmp(cmd, "merge")) return cmd_merge(argc - 2, argv + 2);
     if (!strcmp(cmd, "version")) {
         printf("granflow %s simd=%s\n", gf_version(), gf_simd_level());
         return 0;

@@ -1,6 +1,7 @@
 tools_lib = static_library('granflow_tools',
-  'ini.c', 'scene_io.c', 'particles_io.c', 'fileutil.c', 'png.c', 'fields_out.c',
+  'ini.c', 'scene_io.c', 'particles_io.c', 'fileutil.c', 'png.c', 'fields_out.c', 'fields_io.c', 'fields_diag.c', 'solver_run.c',
   dependencies: granflow_dep)
 tools_dep = declare_dependency(link_with: tools_lib, include_directories: include_directories('.'),
   dependencies: granflow_dep)
-granflow_exe = executable('granflow', 'granflow.c', 'cmd_run.c', dependencies: tools_dep, install: true)
+granflow_exe = executable('granflow', 'granflow.c', 'cmd_run.c', 'cmd_ensemble.c',
+  dependencies: [tools_dep, dependency('threads')], install: true)

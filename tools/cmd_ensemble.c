@@ -1,0 +1,249 @@
+/*
+ * granflow ensemble: N realizations (seeds) of a scene, T at a time, each on
+ * one core; every realization's accumulator is kept under
+ * DIR/realizations/seed_S.gff and all are merged into DIR/fields.gff with the
+ * outputs of granflow run. granflow merge: the same merge over files made
+ * anywhere (for example by the tasks of a batch job array).
+ */
+#include <inttypes.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+#include "commands.h"
+#include "fields_diag.h"
+#include "fields_io.h"
+#include "fields_out.h"
+#include "fileutil.h"
+#include "solver_run.h"
+
+int write_run_outputs(const char *dir, const fields_file *ff, const char *run_json, char *err, size_t errlen);
+
+typedef struct ensemble {
+    scene_file sf;
+    const char *dir;
+    int n, threads, samples_per_frame, resume, quiet;
+    uint64_t seed0;
+    pthread_mutex_t lock;
+    int next, done, failed, reused;
+    fields_file total;
+    double t0, step_s, fields_s;
+} ensemble;
+
+/* one realization: the scene with seed s, run from scratch or read back */
+static int one(ensemble *e, int k)
+{
+    char err[2048], path[1200];
+    scene_file sf = e->sf;
+    sf.s.seed = e->seed0 + (uint64_t)k;
+    memset(&sf.ini, 0, sizeof sf.ini);   /* messages without line numbers; the caller's ini stays */
+    snprintf(path, sizeof path, "%s/realizations/seed_%" PRIu64 ".gff", e->dir, sf.s.seed);
+    fields_file ff;
+    double t0 = now_seconds();
+    int reused = 0;
+    if (e->resume && access(path, F_OK) == 0) {
+        if (fields_file_read(path, &ff, err, sizeof err)) {
+            fprintf(stderr, "ensemble: %s\n", err);
+            return -1;
+        }
+        reused = 1;
+    } else {
+        void *buf = NULL;
+        gf_dem *dem = make_solver(&sf, &buf);
+        if (!dem) return -1;
+        if (fields_file_new(&ff, &sf, err, sizeof err)) { fprintf(stderr, "%s\n", err); free(buf); return -1; }
+        drive_opts o = { 1, 1, e->samples_per_frame };
+        drive_result r;
+        gf_status st = drive_solver(dem, &sf.s, ff.f, &o, &r);
+        free(buf);
+        if (st != GF_OK) {
+            fprintf(stderr, "ensemble: seed %" PRIu64 " stopped: %s (%s)\n", sf.s.seed, gf_status_str(st),
+                    gf_status_describe(st));
+            fields_file_free(&ff);
+            return -1;
+        }
+        realization rec = { sf.s.seed, sf.s.cycles, r.samples, fields_phi_max(ff.f) };
+        ff.real = malloc(sizeof rec);
+        if (!ff.real) { fields_file_free(&ff); return -1; }
+        ff.real[0] = rec;
+        ff.nreal = 1;
+        if (fields_file_write(path, &ff, err, sizeof err)) {
+            fprintf(stderr, "%s\n", err);
+            fields_file_free(&ff);
+            return -1;
+        }
+        pthread_mutex_lock(&e->lock);
+        e->step_s += r.wall_s - r.fields_s;
+        e->fields_s += r.fields_s;
+        pthread_mutex_unlock(&e->lock);
+    }
+    pthread_mutex_lock(&e->lock);
+    int rc = fields_file_merge(&e->total, "the ensemble", &ff, path, 0, err, sizeof err);
+    if (rc) fprintf(stderr, "ensemble: %s\n", err);
+    else {
+        e->done++;
+        e->reused += reused;
+        if (!e->quiet)
+            fprintf(stderr, "ensemble %s: seed %" PRIu64 " %s (%d/%d), %.1f s, %.0f s since start\n", sf.s.name,
+                    sf.s.seed, reused ? "read back" : "done", e->done, e->n, now_seconds() - t0, now_seconds() - e->t0);
+    }
+    pthread_mutex_unlock(&e->lock);
+    fields_file_free(&ff);
+    return rc;
+}
+
+static void *worker(void *p)
+{
+    ensemble *e = p;
+    for (;;) {
+        pthread_mutex_lock(&e->lock);
+        int k = e->next < e->n ? e->next++ : -1;
+        pthread_mutex_unlock(&e->lock);
+        if (k < 0) return NULL;
+        if (one(e, k)) {
+            pthread_mutex_lock(&e->lock);
+            e->failed++;
+            pthread_mutex_unlock(&e->lock);
+        }
+    }
+}
+
+static int int_arg(const char *cmd, const char *opt, const char *v, long lo, long hi, long *out)
+{
+    char *end;
+    long t = strtol(v, &end, 10);
+    if (*v == '\0' || *end || t < lo || t > hi) {
+        fprintf(stderr, "granflow %s: %s '%s'; accepted: an integer in %ld .. %ld\n", cmd, opt, v, lo, hi);
+        return -1;
+    }
+    *out = t;
+    return 0;
+}
+
+int cmd_ensemble(int argc, char **argv)
+{
+    const char *scene = NULL, *dir = NULL;
+    char *sets[64];
+    int nsets = 0, have_seed = 0;
+    long n = 0, threads = 2, spf = 0, seed = 0;
+    ensemble e;
+    memset(&e, 0, sizeof e);
+    for (int i = 0; i < argc; ++i) {
+        const char *s = argv[i];
+        int more = i + 1 < argc;
+        if (!strcmp(s, "--realizations") && more) { if (int_arg("ensemble", s, argv[++i], 1, 100000, &n)) return 2; }
+        else if (!strcmp(s, "--threads") && more) { if (int_arg("ensemble", s, argv[++i], 1, 64, &threads)) return 2; }
+        else if (!strcmp(s, "--samples-per-frame") && more) { if (int_arg("ensemble", s, argv[++i], 1, 1000, &spf)) return 2; }
+        else if (!strcmp(s, "--seed") && more) {
+            if (int_arg("ensemble", s, argv[++i], 0, 0x7fffffffffffffffL, &seed)) return 2;
+            have_seed = 1;
+        }
+        else if (!strcmp(s, "--out") && more) dir = argv[++i];
+        else if (!strcmp(s, "--resume")) e.resume = 1;
+        else if (!strcmp(s, "--quiet")) e.quiet = 1;
+        else if (!strcmp(s, "--set") && more) {
+            if (nsets == 64) { fprintf(stderr, "granflow ensemble: more than 64 --set options\n"); return 2; }
+            sets[nsets++] = argv[++i];
+        } else if (s[0] == '-') {
+            fprintf(stderr, "granflow ensemble: unknown option '%s' (or it lacks its value); accepted: --realizations N, "
+                    "--threads T, --seed S, --out DIR, --resume, --samples-per-frame N, --set section.key=value, --quiet\n", s);
+            return 2;
+        } else if (!scene) scene = s;
+        else { fprintf(stderr, "granflow ensemble: a second scene '%s'; accepted: one SCENE.ini\n", s); return 2; }
+    }
+    if (!scene || n == 0) {
+        fprintf(stderr, "granflow ensemble: %s; usage: granflow ensemble SCENE.ini --realizations N [--threads T] "
+                "[--out DIR]\n", !scene ? "no scene given" : "--realizations N is required");
+        return 2;
+    }
+    char err[2048], path[1100];
+    if (scene_load(&e.sf, scene, sets, nsets, err, sizeof err)) { fprintf(stderr, "%s\n", err); scene_free(&e.sf); return 2; }
+    if (e.sf.s.drive == GF_DRIVE_NONE || e.sf.s.cycles < 1) {
+        fprintf(stderr, "%s: an ensemble of phase-resolved fields needs a driven scene; accepted: drive.mode = vertical "
+                "or horizontal and run.cycles >= 1\n", scene);
+        scene_free(&e.sf);
+        return 2;
+    }
+    char defdir[600];
+    if (!dir) { snprintf(defdir, sizeof defdir, "out/%s-ensemble", e.sf.s.name); dir = defdir; }
+    snprintf(path, sizeof path, "%s/realizations", dir);
+    if (file_mkdirs(path, err, sizeof err)) { fprintf(stderr, "%s\n", err); scene_free(&e.sf); return 2; }
+    e.dir = dir;
+    e.n = (int)n;
+    e.threads = (int)(threads < n ? threads : n);
+    e.samples_per_frame = (int)spf;
+    e.seed0 = have_seed ? (uint64_t)seed : e.sf.s.seed;
+    if (fields_file_new(&e.total, &e.sf, err, sizeof err)) { fprintf(stderr, "%s\n", err); scene_free(&e.sf); return 2; }
+    pthread_mutex_init(&e.lock, NULL);
+    e.t0 = now_seconds();
+    pthread_t th[64];
+    int started = 0;
+    for (int t = 1; t < e.threads; ++t)
+        if (pthread_create(&th[started], NULL, worker, &e) == 0) started++;
+    worker(&e);
+    for (int t = 0; t < started; ++t) pthread_join(th[t], NULL);
+    double wall = now_seconds() - e.t0;
+    char json[1024];
+    snprintf(json, sizeof json,
+             "\"scene\":\"%s\",\"ensemble\":{\"realizations\":%d,\"done\":%d,\"read_back\":%d,\"failed\":%d,"
+             "\"first_seed\":%" PRIu64 ",\"concurrent\":%d,\"wall_s\":%.3f,\"stepping_s\":%.3f,\"fields_s\":%.3f},"
+             "\"status\":\"%s\"", e.sf.s.name, e.n, e.done, e.reused, e.failed, e.seed0, e.threads, wall, e.step_s,
+             e.fields_s, e.failed ? "incomplete" : "ok");
+    int rc = e.failed ? 1 : 0;
+    if (e.done > 0 && write_run_outputs(dir, &e.total, json, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; }
+    printf("{%s}\n", json);
+    pthread_mutex_destroy(&e.lock);
+    fields_file_free(&e.total);
+    scene_free(&e.sf);
+    return rc;
+}
+
+int cmd_merge(int argc, char **argv)
+{
+    const char *outfile = NULL, *dir = NULL;
+    const char *in[4096];
+    int nin = 0, dupes = 0;
+    for (int i = 0; i < argc; ++i) {
+        const char *s = argv[i];
+        int more = i + 1 < argc;
+        if (!strcmp(s, "-o") && more) outfile = argv[++i];
+        else if (!strcmp(s, "--out") && more) dir = argv[++i];
+        else if (!strcmp(s, "--allow-duplicates")) dupes = 1;
+        else if (s[0] == '-') {
+            fprintf(stderr, "granflow merge: unknown option '%s' (or it lacks its value); accepted: -o FILE.gff, --out DIR, "
+                    "--allow-duplicates\n", s);
+            return 2;
+        } else if (nin == 4096) { fprintf(stderr, "granflow merge: more than 4096 inputs\n"); return 2; }
+        else in[nin++] = s;
+    }
+    if (nin == 0 || (!outfile && !dir)) {
+        fprintf(stderr, "granflow merge: %s; usage: granflow merge IN.gff... [-o OUT.gff] [--out DIR]\n",
+                nin == 0 ? "no input files" : "nothing to write: give -o OUT.gff, --out DIR or both");
+        return 2;
+    }
+    char err[2048];
+    fields_file total;
+    if (fields_file_read(in[0], &total, err, sizeof err)) { fprintf(stderr, "%s\n", err); return 2; }
+    for (int k = 1; k < nin; ++k) {
+        fields_file ff;
+        if (fields_file_read(in[k], &ff, err, sizeof err)) { fprintf(stderr, "%s\n", err); fields_file_free(&total); return 2; }
+        int bad = fields_file_merge(&total, in[0], &ff, in[k], dupes, err, sizeof err);
+        fields_file_free(&ff);
+        if (bad) { fprintf(stderr, "granflow merge: %s\n", err); fields_file_free(&total); return 2; }
+    }
+    int rc = 0;
+    if (outfile && fields_file_write(outfile, &total, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; }
+    char json[512];
+    snprintf(json, sizeof json, "\"scene\":\"%s\",\"merged_files\":%d,\"realizations\":%d,\"samples\":%ld",
+             total.sf.s.name, nin, total.nreal, gf_fields_samples(total.f, -1));
+    if (dir) {
+        if (file_mkdirs(dir, err, sizeof err) || write_run_outputs(dir, &total, json, err, sizeof err)) {
+            fprintf(stderr, "%s\n", err);
+            rc = 1;
+        }
+    }
+    printf("{%s}\n", json);
+    fields_file_free(&total);
+    return rc;
+}

@@ -1,0 +1,148 @@
+/* Solver set-up and the stepping loop shared by granflow run and ensemble. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "commands.h"
+#include "particles_io.h"
+#include "solver_run.h"
+#include <time.h>
+
+double now_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Builds a solver for the scene in a fresh buffer; prints why on failure. */
+gf_dem *make_solver(scene_file *sf, void **buf_out)
+{
+    char err[2048];
+    const gf_scene *s = &sf->s;
+    size_t bytes = gf_dem_bytes(s);
+    void *buf = malloc(bytes);
+    gf_dem *dem = NULL;
+    if (!buf) { fprintf(stderr, "granflow: cannot allocate %zu bytes\n", bytes); return NULL; }
+    gf_status st = gf_dem_init(&dem, s, buf, bytes);
+    if (st == GF_ERR_UNSTABLE) {
+        char where[600];
+        double dm = 0.5 * (s->diameter_min + s->diameter_max);
+        double mean_mass = s->areal_density * 3.14159265358979 * 0.25 * dm * dm;
+        fprintf(stderr, "%s: run.dt = %g exceeds the contact law's stability limit %.4g (2 / omega_n of the "
+                "lightest pair); accepted: dt <= %.4g (t_c / 50 = %.4g is the usual choice)\n",
+                scene_where(sf, "run.dt", where, sizeof where), s->dt, gf_dem_dt_limit(s), gf_dem_dt_limit(s),
+                gf_contact_time(s->kn, s->gamma_n, mean_mass, mean_mass) / 50.0);
+        free(buf);
+        return NULL;
+    }
+    if (st != GF_OK) {
+        fprintf(stderr, "%s: solver init failed: %s\n", sf->ini.path, gf_status_describe(st));
+        free(buf);
+        return NULL;
+    }
+    if (s->placement == GF_PLACE_LATTICE) {
+        st = gf_dem_place_lattice(dem);
+        if (st != GF_OK) {
+            fprintf(stderr, "%s: the lattice does not fit the container\n", sf->ini.path);
+            free(buf);
+            return NULL;
+        }
+    } else {
+        particle_set ps;
+        if (particles_read(&ps, sf->particle_file, err, sizeof err)) {
+            fprintf(stderr, "%s\n", err);
+            free(buf);
+            return NULL;
+        }
+        int bad[2];
+        char where[600];
+        scene_where(sf, "particles.file", where, sizeof where);
+        if (ps.n != s->count) {
+            fprintf(stderr, "%s: %s holds %d particles but particles.count = %d; accepted: equal counts\n",
+                    where, sf->particle_file, ps.n, s->count);
+            particles_free(&ps); free(buf);
+            return NULL;
+        }
+        st = gf_dem_set_particles(dem, ps.n, ps.x, ps.y, ps.vx, ps.vy, ps.w, ps.d, 0.01f, bad);
+        if (st != GF_OK) {
+            if (st == GF_ERR_OVERLAP)
+                fprintf(stderr, "%s:%d: particles %d and %d (data lines %d and %d) overlap by more than 1%% "
+                        "of a diameter; accepted: overlaps <= 0.01\n", sf->particle_file, ps.line[bad[1]], bad[0],
+                        bad[1], ps.line[bad[0]], ps.line[bad[1]]);
+            else if (st == GF_ERR_ARG && bad[0] >= 0) {
+                int i = bad[0];
+                float dmin = (float)s->diameter_min, dmax = (float)s->diameter_max;
+                if (!(ps.d[i] >= dmin * (1.0f - 1e-6f) && ps.d[i] <= dmax * (1.0f + 1e-6f)))
+                    fprintf(stderr, "%s:%d: particle %d has diameter %g; accepted: diameters in "
+                            "[particles.diameter_min, particles.diameter_max] = [%g, %g]\n",
+                            sf->particle_file, ps.line[i], i, ps.d[i], s->diameter_min, s->diameter_max);
+                else if (s->height > 0)
+                    fprintf(stderr, "%s:%d: particle %d at (%g, %g) with diameter %g does not lie inside the "
+                            "container; accepted: disks within [0, %g] x [0, %g] (1%% overlap allowed)\n",
+                            sf->particle_file, ps.line[i], i, ps.x[i], ps.y[i], ps.d[i], s->width, s->height);
+                else
+                    fprintf(stderr, "%s:%d: particle %d at (%g, %g) with diameter %g does not lie inside the "
+                            "container; accepted: disks within [0, %g] x [0, inf) (1%% overlap allowed)\n",
+                            sf->particle_file, ps.line[i], i, ps.x[i], ps.y[i], ps.d[i], s->width);
+            }
+            else if (st == GF_ERR_CAPACITY)
+                fprintf(stderr, "%s: some particle has more than solver.neighbors = %d neighbours; accepted: a "
+                        "larger solver.neighbors (at most 1024) for crowded or very polydisperse packings\n",
+                        sf->particle_file, s->neighbors);
+            else
+                fprintf(stderr, "%s: particles rejected: %s\n", sf->particle_file, gf_status_describe(st));
+            particles_free(&ps); free(buf);
+            return NULL;
+        }
+        particles_free(&ps);
+    }
+    *buf_out = buf;
+    return dem;
+}
+
+
+gf_status drive_solver(gf_dem *dem, const gf_scene *s, gf_fields *fld, const drive_opts *o, drive_result *r)
+{
+    long settle = gf_scene_settle_steps(s), per = gf_scene_cycle_steps(s);
+    long total = settle + per * (long)s->cycles;
+    int frames = s->drive == GF_DRIVE_NONE ? 1 : s->frames_per_cycle;
+    long every = per / ((long)(o->samples_per_frame > 0 ? o->samples_per_frame : 5) * frames);
+    if (every < 1) every = 1;
+    memset(r, 0, sizeof *r);
+    double t0 = now_seconds(), last = t0;
+    long done = 0;
+    gf_status st = gf_dem_step_threads(dem, 0, o->threads);
+    const long chunk = 1000;
+    while (st == GF_OK && done < total) {
+        long k = total - done < chunk ? total - done : chunk;
+        if (fld && done + k > settle) {             /* stop at the next sample */
+            long next = done < settle ? settle + every : done + every - (done - settle) % every;
+            if (next - done < k) k = next - done;
+        }
+        st = gf_dem_step_threads(dem, k, o->threads);
+        if (st != GF_OK) break;
+        done += k;
+        if (fld && done > settle && (done - settle) % every == 0) {
+            double ts = now_seconds();
+            int added = 0;
+            st = gf_fields_sample(fld, dem, &added);
+            r->samples += added;
+            r->fields_s += now_seconds() - ts;
+            if (st != GF_OK) break;
+        }
+        double t = now_seconds();
+        if (!o->quiet && t - last > 1.0) {
+            double rate = (double)done * s->count / (t - t0);
+            long cyc = done > settle ? (done - settle) / per : 0;
+            fprintf(stderr, "\r%s: %s, cycle %ld/%d, %.3g particle-steps/s, %.0f s left   ", s->name,
+                    done <= settle ? "settling" : "driven", cyc, s->cycles, rate,
+                    (double)(total - done) * s->count / rate);
+            last = t;
+        }
+    }
+    r->wall_s = now_seconds() - t0;
+    if (!o->quiet && r->wall_s > 1.0) fprintf(stderr, "\n");
+    r->status = st;
+    return st;
+}

@@ -1,0 +1,27 @@
+/* Solver set-up and the stepping loop shared by granflow run and ensemble. */
+#ifndef GF_TOOLS_SOLVER_RUN_H
+#define GF_TOOLS_SOLVER_RUN_H
+#include "granflow/granflow.h"
+#include "scene_io.h"
+
+/* Builds a solver for the scene in a fresh buffer (*buf_out, to free) and
+ * places the particles; prints why on failure and returns NULL. */
+gf_dem *make_solver(scene_file *sf, void **buf_out);
+
+typedef struct drive_opts {
+    int threads;            /* workers of the solver */
+    int quiet;              /* no progress line */
+    int samples_per_frame;  /* field samples per frame and cycle (0: 5) */
+} drive_opts;
+
+typedef struct drive_result {
+    gf_status status;
+    double wall_s;          /* whole loop */
+    double fields_s;        /* of which field sampling */
+    long samples;
+} drive_result;
+
+/* Settles and drives the scene's cycles; with fld, samples the driven phase
+ * evenly, samples_per_frame times a frame and cycle. */
+gf_status drive_solver(gf_dem *dem, const gf_scene *s, gf_fields *fld, const drive_opts *o, drive_result *r);
+#endif
