@@ -17,3 +17,8 @@ test('fields', executable('test_fields', 'test_fields.c', dependencies: [granflo
      c_args: simd_args), suite: 'fields', timeout: 600)
 test('convection', executable('test_convection', 'test_convection.c', dependencies: [granflow_dep, check_dep, m_dep],
      c_args: simd_args), suite: 'fields', timeout: 900)
+python3 = find_program('python3', required: false)
+if python3.found()
+  test('outputs', python3, args: [files('check_outputs.py'), granflow_exe, meson.current_build_dir() / 'outputs_tmp'],
+       suite: 'fields')
+endif

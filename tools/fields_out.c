@@ -72,14 +72,17 @@ static double pick(const gf_field_cell *c, int q) { return q == 0 ? c->vx : q ==
 static const char *const MONTAGE_NAMES[] = { "vx", "vy", "T", "phi" };
 
 /* v: the field of every cell of every frame, NAN where the cell is empty */
-static int write_montage(const char *dir, const gf_fields_dims *kp, int q, const double *v, char *err, size_t errlen)
+static int write_montage(const char *dir, const gf_fields_dims *kp, int nshow, int q, const double *v, double *scale_out,
+                         char *err, size_t errlen)
 {
-    const gf_fields_dims k = *kp;
+    gf_fields_dims k = *kp;
+    const int ny_all = k.ny;
+    k.ny = nshow;
     const int S = 3, gap = 2, cols = 10;
     const int tiles = k.frames, rows = (tiles + cols - 1) / cols;
     const int tw = k.nx * S + gap, th = k.ny * S + gap;
     const int W = cols * tw + gap, H = rows * th + gap;
-    const size_t ncell = (size_t)tiles * k.nx * k.ny;
+    const size_t ncell = (size_t)tiles * k.nx * ny_all;
     double *a = malloc(sizeof(double) * ncell);
     uint8_t *pix = malloc((size_t)W * H * 3);
     if (!a || !pix) { free(a); free(pix); snprintf(err, errlen, "out of memory"); return -1; }
@@ -92,13 +95,14 @@ static int write_montage(const char *dir, const gf_fields_dims *kp, int q, const
         scale = a[(nz - 1) * 99 / 100];
     }
     if (!(scale > 0.0)) scale = 1.0;
+    *scale_out = scale;
     memset(pix, 40, (size_t)W * H * 3);          /* dark frame between tiles */
     const int signed_field = q < 2;
     for (int fr = 0; fr < tiles; ++fr) {
         int ox = gap + (fr % cols) * tw, oy = gap + (fr / cols) * th;
         for (int iy = 0; iy < k.ny; ++iy)
             for (int ix = 0; ix < k.nx; ++ix) {
-                double x = v[((size_t)fr * k.ny + iy) * k.nx + ix];
+                double x = v[((size_t)fr * ny_all + iy) * k.nx + ix];
                 uint8_t r, g, b;
                 if (isnan(x)) { r = 20; g = 40; b = 90; }    /* empty: dark blue */
                 else {
@@ -128,36 +132,45 @@ static void put(uint8_t *pix, int W, int H, int x, int y, uint8_t r, uint8_t g, 
     p[0] = r; p[1] = g; p[2] = b;
 }
 
-/* cycle-averaged velocity as arrows (red) over phi (grey) */
-static int write_velocity(const char *dir, const gf_fields_dims *kp, const gf_field_cell *avg, char *err, size_t errlen)
+/* cycle-averaged velocity as arrows (red) over phi (grey, white = the
+ * largest phi); an arrow of a cell's width is the 95th percentile of the
+ * speed in the bed (phi >= 0.3), longer ones are drawn at 1.5 widths */
+static int write_velocity(const char *dir, const gf_fields_dims *kp, int nshow, const gf_field_cell *avg,
+                          double *speed_scale, char *err, size_t errlen)
 {
     const gf_fields_dims k = *kp;
-    const int S = 12, W = k.nx * S, H = k.ny * S;
+    const int S = 12, W = k.nx * S, H = nshow * S;
     uint8_t *pix = malloc((size_t)W * H * 3);
-    if (!pix) { snprintf(err, errlen, "out of memory"); return -1; }
-    double vmax = 0.0, pmax = 0.0;
+    double *sp = malloc(sizeof(double) * (size_t)k.nx * k.ny);
+    if (!pix || !sp) { free(pix); free(sp); snprintf(err, errlen, "out of memory"); return -1; }
+    double pmax = 0.0;
+    size_t ns = 0;
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
             const gf_field_cell c = avg[(size_t)iy * k.nx + ix];
-            double s = hypot(c.vx, c.vy);
-            if (c.phi > 0.05 && s > vmax) vmax = s;
+            if (c.phi >= 0.3) sp[ns++] = hypot(c.vx, c.vy);
             if (c.phi > pmax) pmax = c.phi;
         }
-    if (!(vmax > 0.0)) vmax = 1.0;
+    double vref = 0.0;
+    if (ns) { qsort(sp, ns, sizeof(double), cmp_double); vref = sp[(ns - 1) * 95 / 100]; }
+    free(sp);
+    if (!(vref > 0.0)) vref = 1.0;
     if (!(pmax > 0.0)) pmax = 1.0;
-    for (int iy = 0; iy < k.ny; ++iy)
+    *speed_scale = vref;
+    for (int iy = 0; iy < nshow; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
             const gf_field_cell c = avg[(size_t)iy * k.nx + ix];
             uint8_t g = (uint8_t)lround(255.0 * (c.phi / pmax > 1.0 ? 1.0 : c.phi / pmax));
             for (int py = 0; py < S; ++py)
-                for (int px = 0; px < S; ++px) put(pix, W, H, ix * S + px, (k.ny - 1 - iy) * S + py, g, g, g);
+                for (int px = 0; px < S; ++px) put(pix, W, H, ix * S + px, (nshow - 1 - iy) * S + py, g, g, g);
         }
-    for (int iy = 0; iy < k.ny; ++iy)
+    for (int iy = 0; iy < nshow; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
             const gf_field_cell c = avg[(size_t)iy * k.nx + ix];
             if (c.phi < 0.05) continue;
-            double cx = (ix + 0.5) * S, cy = (k.ny - 1 - iy + 0.5) * S;
-            double len = 0.9 * S * hypot(c.vx, c.vy) / vmax, ang = atan2(-c.vy, c.vx);
+            double cx = (ix + 0.5) * S, cy = (nshow - 1 - iy + 0.5) * S;
+            double len = S * hypot(c.vx, c.vy) / vref, ang = atan2(-c.vy, c.vx);
+            if (len > 1.5 * S) len = 1.5 * S;
             double ex = cx + len * cos(ang), ey = cy + len * sin(ang);
             int steps = (int)(len * 2) + 1;
             for (int t = 0; t <= steps; ++t)
@@ -174,6 +187,26 @@ static int write_velocity(const char *dir, const gf_fields_dims *kp, const gf_fi
     int rc = png_write(path, pix, W, H, 3, err, errlen);
     free(pix);
     return rc;
+}
+
+/* rows the pictures show: up to two above the highest row any frame fills
+ * to a solid fraction of 0.02 (an open top leaves the upper grid empty) */
+static int rows_shown(const gf_fields *f)
+{
+    const gf_fields_dims k = gf_fields_get_dims(f);
+    int top = 0;
+    for (int iy = 0; iy < k.ny; ++iy)
+        for (int fr = 0; fr < k.frames && top <= iy; ++fr) {
+            double a = 0.0;
+            for (int ix = 0; ix < k.nx; ++ix) {
+                gf_field_cell c;
+                gf_fields_cell(f, fr, ix, iy, &c);
+                a += c.phi;
+            }
+            if (a / k.nx >= 0.02) top = iy + 1;
+        }
+    top += 2;
+    return top < 1 ? 1 : (top > k.ny ? k.ny : top);
 }
 
 /* Every frame is formed once and goes to fields.csv, its VTK file and the
@@ -202,8 +235,10 @@ int fields_write_all(const char *dir, const gf_fields *f, char *err, size_t errl
     }
     if (file_commit(fp, tmp, path, err, errlen)) { fp = NULL; goto done; }
     fp = NULL;
+    const int nshow = rows_shown(f);
+    double scales[5];
     for (int q = 0; q < 4; ++q)
-        if (write_montage(dir, &k, q, vals + q * ncell, err, errlen)) goto done;
+        if (write_montage(dir, &k, nshow, q, vals + q * ncell, &scales[q], err, errlen)) goto done;
     load_frame(f, -1, cells);
     snprintf(path, sizeof path, "%s/cycle_avg.csv", dir);
     if (!(fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen))) goto done;
@@ -212,7 +247,20 @@ int fields_write_all(const char *dir, const gf_fields *f, char *err, size_t errl
     if (file_commit(fp, tmp, path, err, errlen)) { fp = NULL; goto done; }
     fp = NULL;
     if (write_vtk(dir, &k, -1, cells, err, errlen)) goto done;
-    rc = write_velocity(dir, &k, cells, err, errlen);
+    if (write_velocity(dir, &k, nshow, cells, &scales[4], err, errlen)) goto done;
+    /* what the grey levels and arrows of the pictures mean */
+    snprintf(path, sizeof path, "%s/pictures.json", dir);
+    if (!(fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen))) goto done;
+    fprintf(fp, "{\"rows_shown\":%d,\"rows\":%d,\"tiles\":\"frames of one cycle, left to right, top to bottom\",\n"
+            " \"montage_vx\":{\"black\":%.5g,\"grey\":0,\"white\":%.5g},\n"
+            " \"montage_vy\":{\"black\":%.5g,\"grey\":0,\"white\":%.5g},\n"
+            " \"montage_T\":{\"black\":0,\"white\":%.5g},\n \"montage_phi\":{\"black\":0,\"white\":%.5g},\n"
+            " \"empty_cells\":\"dark blue\",\n"
+            " \"velocity\":{\"arrow_of_one_cell\":%.5g,\"longest_arrow_cells\":1.5,\"grey\":\"phi, white = largest\"}}\n",
+            nshow, k.ny, -scales[0], scales[0], -scales[1], scales[1], scales[2], scales[3], scales[4]);
+    if (file_commit(fp, tmp, path, err, errlen)) { fp = NULL; goto done; }
+    fp = NULL;
+    rc = 0;
 done:
     if (fp) { fclose(fp); remove(tmp); }   /* a file left half written */
     free(cells);

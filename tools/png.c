@@ -1,7 +1,10 @@
 /*
- * PNG writer: signature, IHDR, one IDAT holding a zlib stream of stored
- * (uncompressed) deflate blocks, IEND. CRC-32 and Adler-32 as the PNG and
- * zlib specifications define them.
+ * PNG writer: signature, IHDR, one IDAT holding a zlib stream, IEND. The
+ * deflate stream is one block with the fixed Huffman codes of RFC 1951 and
+ * greedy LZ77 matches found through a hash of three bytes (a few candidates
+ * each): the pictures are blocks of flat colour, which this shrinks about a
+ * hundredfold. CRC-32 and Adler-32 as the PNG and zlib specifications define
+ * them.
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -43,6 +46,91 @@ static void chunk(FILE *fp, const char *type, const uint8_t *data, size_t n)
     fwrite(t, 1, 4, fp);
 }
 
+/* LSB-first bit writer into a buffer sized for the worst case */
+typedef struct bits { uint8_t *p; size_t n; uint32_t acc; int fill; } bits;
+
+static void put(bits *b, uint32_t v, int n)
+{
+    b->acc |= v << b->fill;
+    b->fill += n;
+    while (b->fill >= 8) { b->p[b->n++] = (uint8_t)b->acc; b->acc >>= 8; b->fill -= 8; }
+}
+
+/* a Huffman code of n bits, sent most significant bit first */
+static void put_code(bits *b, uint32_t code, int n)
+{
+    uint32_t r = 0;
+    for (int k = 0; k < n; ++k) r |= ((code >> k) & 1u) << (n - 1 - k);
+    put(b, r, n);
+}
+
+static void put_lit(bits *b, int v)
+{
+    if (v < 144) put_code(b, 0x30u + (uint32_t)v, 8);
+    else if (v < 256) put_code(b, 0x190u + (uint32_t)(v - 144), 9);
+    else if (v < 280) put_code(b, (uint32_t)(v - 256), 7);
+    else put_code(b, 0xc0u + (uint32_t)(v - 280), 8);
+}
+
+static const uint16_t LEN_BASE[29] = { 3, 4, 5, 6, 7, 8, 9, 10, 11, 13, 15, 17, 19, 23, 27, 31, 35, 43, 51, 59, 67, 83,
+                                       99, 115, 131, 163, 195, 227, 258 };
+static const uint8_t LEN_EXTRA[29] = { 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 0 };
+static const uint16_t DIST_BASE[30] = { 1, 2, 3, 4, 5, 7, 9, 13, 17, 25, 33, 49, 65, 97, 129, 193, 257, 385, 513, 769,
+                                        1025, 1537, 2049, 3073, 4097, 6145, 8193, 12289, 16385, 24577 };
+static const uint8_t DIST_EXTRA[30] = { 0, 0, 0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6, 7, 7, 8, 8, 9, 9, 10, 10, 11, 11,
+                                        12, 12, 13, 13 };
+
+static void put_match(bits *b, int len, int dist)
+{
+    int c = 28;
+    while (LEN_BASE[c] > len) --c;
+    put_lit(b, 257 + c);
+    if (LEN_EXTRA[c]) put(b, (uint32_t)(len - LEN_BASE[c]), LEN_EXTRA[c]);
+    int e = 29;
+    while (DIST_BASE[e] > dist) --e;
+    put_code(b, (uint32_t)e, 5);
+    if (DIST_EXTRA[e]) put(b, (uint32_t)(dist - DIST_BASE[e]), DIST_EXTRA[e]);
+}
+
+enum { HASH_BITS = 15, WINDOW = 32768, CHAIN = 8 };
+
+/* one fixed-Huffman block over in[0, n); out must hold n + n / 8 + 64 bytes */
+static size_t deflate_fixed(const uint8_t *in, size_t n, uint8_t *out, int32_t *head, int32_t *prev)
+{
+    bits b = { out, 0, 0, 0 };
+    put(&b, 1, 1);   /* BFINAL */
+    put(&b, 1, 2);   /* BTYPE = fixed Huffman */
+    for (size_t k = 0; k < (1u << HASH_BITS); ++k) head[k] = -1;
+    size_t i = 0;
+    while (i < n) {
+        int best = 0, dist = 0;
+        if (i + 3 <= n) {
+            uint32_t h = ((uint32_t)in[i] << 10 ^ (uint32_t)in[i + 1] << 5 ^ in[i + 2]) & ((1u << HASH_BITS) - 1);
+            int32_t c = head[h];
+            for (int t = 0; t < CHAIN && c >= 0 && i - (size_t)c <= WINDOW; ++t, c = prev[c % WINDOW]) {
+                size_t lim = n - i < 258 ? n - i : 258, l = 0;
+                while (l < lim && in[c + l] == in[i + l]) ++l;
+                if ((int)l > best) { best = (int)l; dist = (int)(i - (size_t)c); if (l == lim) break; }
+            }
+            prev[i % WINDOW] = head[h];
+            head[h] = (int32_t)i;
+        }
+        if (best >= 3) {
+            put_match(&b, best, dist);
+            /* the matched bytes enter the hash too, so later runs find them */
+            for (size_t j = i + 1; j < i + (size_t)best && j + 3 <= n; ++j) {
+                uint32_t h = ((uint32_t)in[j] << 10 ^ (uint32_t)in[j + 1] << 5 ^ in[j + 2]) & ((1u << HASH_BITS) - 1);
+                prev[j % WINDOW] = head[h];
+                head[h] = (int32_t)j;
+            }
+            i += (size_t)best;
+        } else put_lit(&b, in[i++]);
+    }
+    put_lit(&b, 256);
+    if (b.fill) put(&b, 0, 8 - b.fill);
+    return b.n;
+}
+
 int png_write(const char *path, const uint8_t *pix, int w, int h, int channels, char *err, size_t errlen)
 {
     if (w < 1 || h < 1 || (channels != 1 && channels != 3)) {
@@ -51,27 +139,25 @@ int png_write(const char *path, const uint8_t *pix, int w, int h, int channels, 
     }
     crc_init();
     const size_t row = (size_t)w * channels + 1, raw_n = row * (size_t)h;
-    const size_t blocks = (raw_n + 65534) / 65535;
-    const size_t z_n = 2 + raw_n + 5 * blocks + 4;
+    const size_t z_n = 2 + raw_n + raw_n / 8 + 64 + 4;
     uint8_t *z = malloc(z_n);
     uint8_t *raw = malloc(raw_n);
-    if (!z || !raw) { free(z); free(raw); snprintf(err, errlen, "%s: out of memory", path); return -1; }
+    int32_t *head = malloc(sizeof(int32_t) << HASH_BITS), *prev = malloc(sizeof(int32_t) * WINDOW);
+    if (!z || !raw || !head || !prev) {
+        free(z); free(raw); free(head); free(prev);
+        snprintf(err, errlen, "%s: out of memory", path);
+        return -1;
+    }
     for (int y = 0; y < h; ++y) {
         raw[(size_t)y * row] = 0;                        /* filter: none */
         memcpy(raw + (size_t)y * row + 1, pix + (size_t)y * w * channels, (size_t)w * channels);
     }
     size_t q = 0;
     z[q++] = 0x78; z[q++] = 0x01;                        /* zlib: deflate, 32K window */
+    q += deflate_fixed(raw, raw_n, z + q, head, prev);
+    free(head); free(prev);
     uint32_t a = 1, b = 0;
-    for (size_t off = 0; off < raw_n; off += 65535) {
-        size_t n = raw_n - off < 65535 ? raw_n - off : 65535;
-        z[q++] = off + n == raw_n ? 1 : 0;               /* BFINAL, BTYPE = stored */
-        z[q++] = (uint8_t)n; z[q++] = (uint8_t)(n >> 8);
-        z[q++] = (uint8_t)~n; z[q++] = (uint8_t)(~n >> 8);
-        memcpy(z + q, raw + off, n);
-        for (size_t k = 0; k < n; ++k) { a = (a + raw[off + k]) % 65521u; b = (b + a) % 65521u; }
-        q += n;
-    }
+    for (size_t k = 0; k < raw_n; ++k) { a = (a + raw[k]) % 65521u; b = (b + a) % 65521u; }
     be32(z + q, (b << 16) | a);
     q += 4;
     char tmp[1200];
