@@ -43,6 +43,8 @@ lib_src = files(
   'src/dem/step.c',
   'src/dem/threads.c',
   'src/fields/fields.c',
+  'src/fit/lm.c',
+  'src/fit/roll.c',
 )
 lib_deps = [m_dep]
 lib_args = simd_args

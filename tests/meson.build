@@ -15,3 +15,5 @@ test('scene', executable('test_scene', 'test_scene.c', dependencies: [tools_dep,
 test('cli_bad_input', find_program('bash'), args: [files('cli_bad_input.sh'), granflow_exe, meson.current_build_dir() / 'cli_tmp'], suite: 'scene')
 test('fields', executable('test_fields', 'test_fields.c', dependencies: [granflow_dep, check_dep, m_dep],
      c_args: simd_args), suite: 'fields', timeout: 600)
+test('fit', executable('test_fit', 'test_fit.c', dependencies: [granflow_dep, check_dep, m_dep]),
+     suite: 'fit', timeout: 60)
