@@ -5,7 +5,8 @@
  * cycle-averaged solid fraction is at least 0.3), grains go up in the
  * central third and down within two diameters of the side walls, each by
  * more than a tenth of the bed's rms cycle-averaged vertical velocity, for
- * two seeds.
+ * two seeds; and the analytic roll profile of gf_fit_roll describes the
+ * bed's cycle-averaged v_z (R^2 > 0.6, v0 > 0: up in the centre).
  */
 #include <check.h>
 #include <math.h>
@@ -36,6 +37,8 @@ static void rolls(uint64_t seed)
     }
     gf_fields_dims k = gf_fields_get_dims(f);
     double up = 0, down = 0, sq = 0;
+    double *fx = malloc(sizeof(double) * 3 * (size_t)k.nx * k.ny), *fz = fx + k.nx * k.ny, *fv = fz + k.nx * k.ny;
+    long nf = 0;
     int nu = 0, nd = 0, nb = 0;
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
@@ -44,6 +47,7 @@ static void rolls(uint64_t seed)
             if (c.phi < 0.3) continue;
             double x = (ix + 0.5) * k.cx, wall = fmin(x, s.width - x);
             sq += c.vy * c.vy; nb++;
+            fx[nf] = x - 0.5 * s.width; fz[nf] = (iy + 0.5) * k.cy; fv[nf] = c.vy; nf++;
             if (x > s.width / 3 && x < 2 * s.width / 3) { up += c.vy; nu++; }
             if (wall < 2.0 * 0.5 * (s.diameter_min + s.diameter_max)) { down += c.vy; nd++; }
         }
@@ -55,6 +59,10 @@ static void rolls(uint64_t seed)
                   (unsigned long long)seed, up, rms);
     ck_assert_msg(down < -0.1 * rms, "seed %llu: walls %g (rms %g): grains do not sink at the walls",
                   (unsigned long long)seed, down, rms);
+    gf_roll_fit rf;
+    ck_assert_int_eq(gf_fit_roll(fx, fz, fv, NULL, nf, 0.5 * s.width, NULL, &rf), GF_OK);
+    ck_assert_msg(rf.r2 > 0.6 && rf.v0 > 0, "seed %llu: roll fit R^2 %g, v0 %g", (unsigned long long)seed, rf.r2, rf.v0);
+    free(fx);
     free(b1);
     free(b2);
 }

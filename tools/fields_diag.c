@@ -14,7 +14,9 @@
  *   column next to each wall and of the central third, over the bed's rows;
  * maximum density per realization (fields_phi_max): its histogram over the
  *   realizations, mean and standard deviation (the width is the spread the
- *   paper calls non-local noise).
+ *   paper calls non-local noise);
+ * roll fit: gf_fit_roll over the bed's cells (unit weights), x from the
+ *   centre, z from the floor (cell centres), v the cycle-averaged v_z.
  */
 #include <math.h>
 #include <stdlib.h>
@@ -198,6 +200,36 @@ void fields_summary_json(FILE *fp, const fields_file *ff)
         fprintf(fp, "]");
     }
     fprintf(fp, "}");
+
+    /* the analytic roll profile against the cycle-averaged vertical velocity */
+    size_t nc = (size_t)k.nx * k.ny, m = 0;
+    double *px = malloc(sizeof(double) * 3 * nc);
+    if (px) {
+        double *pz = px + nc, *pv = pz + nc;
+        for (int iy = 0; iy < k.ny; ++iy)
+            for (int ix = 0; ix < k.nx; ++ix) {
+                const gf_field_cell *c = &g.cyc[(size_t)iy * k.nx + ix];
+                if (c->phi < BED_PHI) continue;
+                px[m] = (ix + 0.5) * k.cx - 0.5 * w;
+                pz[m] = (iy + 0.5) * k.cy;
+                pv[m] = c->vy;
+                m++;
+            }
+        gf_roll_fit rf;
+        gf_status st = gf_fit_roll(px, pz, pv, NULL, (long)m, 0.5 * w, NULL, &rf);
+        fprintf(fp, ",\n \"roll_fit\":{\"status\":\"%s\",\"cells\":%zu,\"v0\":", gf_status_str(st), m);
+        json_num(fp, rf.v0);
+        fprintf(fp, ",\"k\":"); json_num(fp, rf.k);
+        fprintf(fp, ",\"l_z\":"); json_num(fp, rf.lz);
+        fprintf(fp, ",\"se_v0\":"); json_num(fp, rf.se_v0);
+        fprintf(fp, ",\"se_k\":"); json_num(fp, rf.se_k);
+        fprintf(fp, ",\"se_l_z\":"); json_num(fp, rf.se_lz);
+        fprintf(fp, ",\"kL\":"); json_num(fp, rf.k * 0.5 * w);
+        fprintf(fp, ",\"R2\":"); json_num(fp, rf.r2);
+        fprintf(fp, ",\"rms\":"); json_num(fp, rf.rms);
+        fprintf(fp, "}");
+        free(px);
+    }
 
     convection_check cc = fields_convection(f, s);
     fprintf(fp, ",\n \"convection\":{\"vz_center\":%.5g,\"vz_walls\":%.5g,\"cells_center\":%d,\"cells_walls\":%d,"
