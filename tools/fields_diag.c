@@ -2,6 +2,7 @@
  * Diagnostics of the phase-resolved fields. Regions (cell centres):
  *   bed    cycle-averaged solid fraction >= BED_PHI
  *   walls  bed cells within two mean diameters of a side wall
+ *   floor  bed cells within two mean diameters of the floor (or lid), not near a side wall
  *   bulk   bed cells farther than two mean diameters from every wall
  * fluctuation ratio of a region: sqrt(sum M 2T / sum M |u|^2) over its
  *   (frame, cell)s, M the cell's mass, u its phase-resolved mean velocity in
@@ -97,7 +98,7 @@ void fields_summary_json(FILE *fp, const fields_file *ff)
             ff->nreal, BED_PHI);
 
     /* fluctuations and dissipation over the bed's (frame, cell)s */
-    double fl[2] = { 0, 0 }, mn[2] = { 0, 0 };   /* [0] bulk, [1] walls */
+    double fl[3] = { 0, 0, 0 }, mn[3] = { 0, 0, 0 };   /* [0] bulk, [1] side walls, [2] floor (or lid) */
     double n = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0, sz = 0, szz = 0, syz = 0;
     double ln = 0, lx = 0, ly = 0, lxx = 0, lxy = 0;
     for (int fr = 0; fr < k.frames; ++fr) {
@@ -110,7 +111,7 @@ void fields_summary_json(FILE *fp, const fields_file *ff)
                 if (c.mass <= 0.0) continue;
                 double y = (iy + 0.5) * k.cy, dwall = side_dist(&k, ix);
                 double dfloor = y, dlid = s->height > 0 ? s->height - y : 1e30;
-                int region = dwall < near ? 1 : (dfloor > near && dlid > near ? 0 : -1);
+                int region = dwall < near ? 1 : (dfloor > near && dlid > near ? 0 : 2);
                 if (region >= 0) {
                     fl[region] += c.mass * 2.0 * c.T;
                     mn[region] += c.mass * (c.vx * c.vx + c.vy * c.vy);
@@ -128,6 +129,8 @@ void fields_summary_json(FILE *fp, const fields_file *ff)
     json_num(fp, mn[0] > 0 ? sqrt(fl[0] / mn[0]) : NAN);
     fprintf(fp, ",\"walls\":");
     json_num(fp, mn[1] > 0 ? sqrt(fl[1] / mn[1]) : NAN);
+    fprintf(fp, ",\"floor\":");
+    json_num(fp, mn[2] > 0 ? sqrt(fl[2] / mn[2]) : NAN);
     fprintf(fp, ",\"wall_band\":%.4g}", near);
     fprintf(fp, ",\n \"dissipation\":{\"cells\":%.0f,\"pearson_T32\":", n);
     json_num(fp, pearson(n, sx, sy, sxx, syy, sxy));

@@ -89,13 +89,17 @@ static int write_montage(const char *dir, const gf_fields_dims *kp, int nshow, i
     size_t nz = 0;
     for (size_t c = 0; c < ncell; ++c)
         if (!isnan(v[c])) a[nz++] = fabs(v[c]);
-    double scale = 0.0;
+    double scale = 0.0, lo = 0.0;
     if (nz) {                                    /* the 99th percentile of |value| */
         qsort(a, nz, sizeof(double), cmp_double);
         scale = a[(nz - 1) * 99 / 100];
+        /* phi: black at the 20th percentile, so the bed's density waves show
+         * instead of a white block (the dilute surface goes black) */
+        if (q == 3) lo = a[(nz - 1) * 20 / 100];
     }
-    if (!(scale > 0.0)) scale = 1.0;
-    *scale_out = scale;
+    if (!(scale > lo)) { scale = lo + 1.0; }
+    scale_out[0] = scale;
+    scale_out[1] = lo;
     memset(pix, 40, (size_t)W * H * 3);          /* dark frame between tiles */
     const int signed_field = q < 2;
     for (int fr = 0; fr < tiles; ++fr) {
@@ -106,7 +110,7 @@ static int write_montage(const char *dir, const gf_fields_dims *kp, int nshow, i
                 uint8_t r, g, b;
                 if (isnan(x)) { r = 20; g = 40; b = 90; }    /* empty: dark blue */
                 else {
-                    double t = signed_field ? 0.5 + 0.5 * x / scale : x / scale;
+                    double t = signed_field ? 0.5 + 0.5 * x / scale : (x - lo) / (scale - lo);
                     t = t < 0.0 ? 0.0 : (t > 1.0 ? 1.0 : t);
                     r = g = b = (uint8_t)lround(255.0 * t);
                 }
@@ -236,9 +240,13 @@ int fields_write_all(const char *dir, const gf_fields *f, char *err, size_t errl
     if (file_commit(fp, tmp, path, err, errlen)) { fp = NULL; goto done; }
     fp = NULL;
     const int nshow = rows_shown(f);
-    double scales[5];
-    for (int q = 0; q < 4; ++q)
-        if (write_montage(dir, &k, nshow, q, vals + q * ncell, &scales[q], err, errlen)) goto done;
+    double scales[5], lows[5];
+    for (int q = 0; q < 4; ++q) {
+        double sl[2];
+        if (write_montage(dir, &k, nshow, q, vals + q * ncell, sl, err, errlen)) goto done;
+        scales[q] = sl[0];
+        lows[q] = sl[1];
+    }
     load_frame(f, -1, cells);
     snprintf(path, sizeof path, "%s/cycle_avg.csv", dir);
     if (!(fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen))) goto done;
@@ -254,10 +262,10 @@ int fields_write_all(const char *dir, const gf_fields *f, char *err, size_t errl
     fprintf(fp, "{\"rows_shown\":%d,\"rows\":%d,\"tiles\":\"frames of one cycle, left to right, top to bottom\",\n"
             " \"montage_vx\":{\"black\":%.5g,\"grey\":0,\"white\":%.5g},\n"
             " \"montage_vy\":{\"black\":%.5g,\"grey\":0,\"white\":%.5g},\n"
-            " \"montage_T\":{\"black\":0,\"white\":%.5g},\n \"montage_phi\":{\"black\":0,\"white\":%.5g},\n"
+            " \"montage_T\":{\"black\":0,\"white\":%.5g},\n \"montage_phi\":{\"black\":%.5g,\"white\":%.5g},\n"
             " \"empty_cells\":\"dark blue\",\n"
             " \"velocity\":{\"arrow_of_one_cell\":%.5g,\"longest_arrow_cells\":1.5,\"grey\":\"phi, white = largest\"}}\n",
-            nshow, k.ny, -scales[0], scales[0], -scales[1], scales[1], scales[2], scales[3], scales[4]);
+            nshow, k.ny, -scales[0], scales[0], -scales[1], scales[1], scales[2], lows[3], scales[3], scales[4]);
     if (file_commit(fp, tmp, path, err, errlen)) { fp = NULL; goto done; }
     fp = NULL;
     rc = 0;
