@@ -17,6 +17,8 @@ static void usage(FILE *fp)
             "      N seeds of the scene, T at a time, merged into DIR/fields.gff and its outputs\n"
             "  merge IN.gff... [-o OUT.gff] [--out DIR] [--allow-duplicates]\n"
             "      adds accumulators of one scene exactly (e.g. from the tasks of a job array)\n"
+            "  calibrate DIR [--frames A-B] [-o FILE.ini]\n"
+            "      p0, rho_c, c, eta0 and wall slip of the hydrodynamic model from DIR/fields.gff\n"
             "  version        library version and SIMD level\n");
 }
 
@@ -27,6 +29,7 @@ int main(int argc, char **argv)
     if (!strcmp(cmd, "run")) return cmd_run(argc - 2, argv + 2);
     if (!strcmp(cmd, "ensemble")) return cmd_ensemble(argc - 2, argv + 2);
     if (!strcmp(cmd, "merge")) return cmd_merge(argc - 2, argv + 2);
+    if (!strcmp(cmd, "calibrate")) return cmd_calibrate(argc - 2, argv + 2);
     if (!strcmp(cmd, "version")) {
         printf("granflow %s simd=%s\n", gf_version(), gf_simd_level());
         return 0;
