@@ -218,7 +218,17 @@ int cmd_calibrate(int argc, char **argv)
     gf_lm_options o = gf_lm_default_options();
     o.lower[1] = rho_max * (1.0 + 1e-6);
     o.upper[1] = 1.0;
-    double q0[2] = { 0.0, 1.02 * rho_max };
+    /* start: for a fixed rho_c, ln p0 is the mean of ln P + ln(1 - rho/rho_c);
+     * scan rho_c / rho_max over 1.0005 .. 1.5 and polish the best */
+    double q0[2] = { 0.0, 1.02 * rho_max }, best = INFINITY;
+    for (int t = 0; t <= 200 && P.n > 0; ++t) {
+        double rc_try = rho_max * (1.0 + 0.0005 * pow(1000.0, t / 200.0));
+        double m = 0.0, ss = 0.0;
+        for (long i = 0; i < P.n; ++i) m += P.y[i] + log(1.0 - P.x[i] / rc_try);
+        m /= P.n;
+        for (long i = 0; i < P.n; ++i) { double r = P.y[i] - m + log(1.0 - P.x[i] / rc_try); ss += r * r; }
+        if (ss < best) { best = ss; q0[0] = m; q0[1] = rc_try; }
+    }
     gf_lm_result rp;
     gf_status stp = P.n >= 3 ? gf_lm_fit(&pp, &o, q0, &rp) : GF_ERR_ARG;
     double p0 = exp(rp.p[0]), rho_c = rp.p[1];
