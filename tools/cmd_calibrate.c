@@ -64,7 +64,7 @@ static double model_pressure(void *ctx, long i, const double *q, double *d)
     const calib_pts *p = ctx;
     double u = 1.0 - p->x[i] / q[1];
     if (!(u > 0.0)) return NAN;
-    if (d) { d[0] = 1.0; d[1] = (p->x[i] / (q[1] * q[1])) / u; }
+    if (d) { d[0] = 1.0; d[1] = -(p->x[i] / (q[1] * q[1])) / u; }
     return q[0] - log(u);
 }
 
