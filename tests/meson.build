@@ -24,3 +24,5 @@ if python3.found()
 endif
 test('fit', executable('test_fit', 'test_fit.c', dependencies: [granflow_dep, check_dep, m_dep]),
      suite: 'fit', timeout: 60)
+test('calibrate', executable('test_calibrate', 'test_calibrate.c', dependencies: [tools_dep, check_dep, m_dep]),
+     suite: 'hydro')
