@@ -221,6 +221,19 @@ if "$GF" ensemble "$SMOKE" --realizations 3 --threads 2 --quiet --set run.settle
     expect_fail "merge of accumulators of different scenes" "different scenes" "[contact] mu = 0.5" "[contact] mu = 0.29" \
         "accepted: accumulators of one scene" -- merge "$E/fields.gff" "$T/ens-mu/fields.gff" -o "$T/x.gff"
     expect_fail "merge with nothing to write" "nothing to write" -- merge "$E/fields.gff"
+    "$GF" ensemble "$SMOKE" --realizations 1 --quiet --set run.settle_time=1 --set run.cycles=1 \
+        --set grid.cell=2 --out "$T/ens-gridded" >/dev/null 2>&1
+    # compare: a run against itself is exact; against another seed finite; grids must match
+    if "$GF" compare "$E/fields.gff" "$E/fields.gff" >"$T/cmp.json" 2>"$T/cmp.err" &&
+        grep -q '"mean":{"vx":0,"vy":0,"phi":0}' "$T/cmp.json"; then
+        ok "compare of an accumulator with itself gives zero errors"
+    else
+        bad "compare of an accumulator with itself gives zero errors" "$(cat "$T/cmp.json" "$T/cmp.err")"
+    fi
+    expect_fail "compare of different grids" "the grids differ" "accepted: the same scene grid" -- \
+        compare "$E/fields.gff" "$T/ens-gridded/fields.gff"
+    expect_fail "compare with one input" "two inputs needed" -- compare "$E/fields.gff"
+
 else
     bad "ensemble of 3 realizations, 2 at a time" "$(cat "$T/ens.err")"
 fi

@@ -353,6 +353,40 @@ START_TEST(test_collision_dissipation)
 }
 END_TEST
 
+/* Cell fields added as a continuum model's sample come back as given
+ * (mass-weighted: velocity and stress exact to the fixed point, T = 0). */
+START_TEST(test_add_cells)
+{
+    gf_scene s = box(1, 8.0, 6.0, 1.0, 0.8, 1.2);
+    size_t nb = gf_fields_bytes(&s);
+    void *b = malloc(nb);
+    gf_fields *f;
+    ck_assert_int_eq(gf_fields_init(&f, &s, b, nb), GF_OK);
+    gf_fields_dims k = gf_fields_get_dims(f);
+    float phi[48], vx[48], vz[48], sxx[48], sxy[48], syy[48];
+    ck_assert_int_eq(k.nx * k.ny, 48);
+    for (int c = 0; c < 48; ++c) {
+        phi[c] = 0.1f + 0.015f * c; vx[c] = 0.01f * c - 0.2f; vz[c] = 0.3f - 0.02f * c;
+        sxx[c] = 2.0f + c; sxy[c] = -0.5f * c; syy[c] = 3.0f - c;
+    }
+    ck_assert_int_eq(gf_fields_add_cells(f, 0, 1.5, phi, vx, vz, sxx, sxy, syy), GF_OK);
+    ck_assert_int_eq(gf_fields_add_cells(f, 0, 1.5, phi, vx, vz, sxx, sxy, syy), GF_OK);
+    for (int c = 0; c < 48; ++c) {
+        gf_field_cell q;
+        gf_fields_cell(f, 0, c % k.nx, c / k.nx, &q);
+        ck_assert(fabs(q.phi - phi[c]) < 1e-6 && fabs(q.vx - vx[c]) < 1e-6 && fabs(q.vy - vz[c]) < 1e-6);
+        ck_assert(fabs(q.sxx - sxx[c]) < 1e-5 && fabs(q.sxy - sxy[c]) < 1e-5 && fabs(q.syy - syy[c]) < 1e-5);
+        ck_assert(q.T < 1e-6);
+    }
+    ck_assert_int_eq(gf_fields_samples(f, 0), 2);
+    phi[7] = NAN;
+    ck_assert_int_eq(gf_fields_add_cells(f, 0, 1.5, phi, vx, vz, NULL, NULL, NULL), GF_ERR_NANINF);
+    ck_assert_int_eq(gf_fields_samples(f, 0), 2);   /* nothing added */
+    ck_assert_int_eq(gf_fields_add_cells(f, 1, 1.5, phi, vx, vz, NULL, NULL, NULL), GF_ERR_ARG);  /* one frame only */
+    free(b);
+}
+END_TEST
+
 START_TEST(test_bad_grid)
 {
     gf_scene s = gf_scene_default();
@@ -388,6 +422,7 @@ int main(void)
     tcase_add_test(tc, test_floor_carries_weight);
     tcase_add_test(tc, test_sample_cell_areas);
     tcase_add_test(tc, test_collision_dissipation);
+    tcase_add_test(tc, test_add_cells);
     tcase_add_test(tc, test_bad_grid);
     suite_add_tcase(su, tc);
     SRunner *sr = srunner_create(su);

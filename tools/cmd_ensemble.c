@@ -14,6 +14,7 @@
 #include "commands.h"
 #include "fields_diag.h"
 #include "fields_io.h"
+#include "fields_compare.h"
 #include "fields_out.h"
 #include "fileutil.h"
 #include "solver_run.h"
@@ -245,5 +246,52 @@ int cmd_merge(int argc, char **argv)
     }
     printf("{%s}\n", json);
     fields_file_free(&total);
+    return rc;
+}
+
+/* granflow compare MODEL REF [--out DIR]: relative L2 errors of one field
+ * accumulator against another (directories holding fields.gff, or files) */
+static void gff_path(const char *a, char *out, size_t n)
+{
+    size_t l = strlen(a);
+    if (l > 4 && !strcmp(a + l - 4, ".gff")) snprintf(out, n, "%s", a);
+    else snprintf(out, n, "%s/fields.gff", a);
+}
+
+int cmd_compare(int argc, char **argv)
+{
+    const char *in[2] = { NULL, NULL }, *dir = NULL;
+    int nin = 0;
+    for (int i = 0; i < argc; ++i) {
+        if (!strcmp(argv[i], "--out") && i + 1 < argc) dir = argv[++i];
+        else if (argv[i][0] == '-') {
+            fprintf(stderr, "granflow compare: unknown option '%s' (or it lacks its value); accepted: --out DIR\n", argv[i]);
+            return 2;
+        } else if (nin < 2) in[nin++] = argv[i];
+        else { fprintf(stderr, "granflow compare: a third input '%s'; accepted: MODEL REFERENCE\n", argv[i]); return 2; }
+    }
+    if (nin < 2) {
+        fprintf(stderr, "granflow compare: two inputs needed; usage: granflow compare MODEL REFERENCE [--out DIR] "
+                "(each a directory with fields.gff, or a .gff file)\n");
+        return 2;
+    }
+    char pa[1100], pb[1100], err[2048];
+    gff_path(in[0], pa, sizeof pa);
+    gff_path(in[1], pb, sizeof pb);
+    fields_file a, b;
+    if (fields_file_read(pa, &a, err, sizeof err)) { fprintf(stderr, "granflow compare: %s\n", err); return 2; }
+    if (fields_file_read(pb, &b, err, sizeof err)) { fprintf(stderr, "granflow compare: %s\n", err); fields_file_free(&a); return 2; }
+    int rc = 0;
+    if (dir && file_mkdirs(dir, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 2; }
+    if (!rc) {
+        printf("{\"model\":\"%s\",\"reference\":\"%s\",\"l2\":", pa, pb);
+        if (fields_compare(a.f, b.f, stdout, dir, err, sizeof err)) {
+            printf("null}\n");
+            fprintf(stderr, "granflow compare: %s and %s: %s\n", pa, pb, err);
+            rc = 2;
+        } else printf("}\n");
+    }
+    fields_file_free(&a);
+    fields_file_free(&b);
     return rc;
 }

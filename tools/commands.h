@@ -6,6 +6,7 @@ int cmd_run(int argc, char **argv);
 int cmd_ensemble(int argc, char **argv);
 int cmd_merge(int argc, char **argv);
 int cmd_calibrate(int argc, char **argv);
+int cmd_compare(int argc, char **argv);
 
 /* Seconds from a monotonic clock. */
 double now_seconds(void);

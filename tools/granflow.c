@@ -19,6 +19,8 @@ static void usage(FILE *fp)
             "      adds accumulators of one scene exactly (e.g. from the tasks of a job array)\n"
             "  calibrate DIR [--frames A-B] [-o FILE.ini]\n"
             "      p0, rho_c, c, eta0 and wall slip of the hydrodynamic model from DIR/fields.gff\n"
+            "  compare MODEL REFERENCE [--out DIR]\n"
+            "      relative L2 error of vx, vy and phi, frame by frame, and side-by-side pictures\n"
             "  version        library version and SIMD level\n");
 }
 
@@ -30,6 +32,7 @@ int main(int argc, char **argv)
     if (!strcmp(cmd, "ensemble")) return cmd_ensemble(argc - 2, argv + 2);
     if (!strcmp(cmd, "merge")) return cmd_merge(argc - 2, argv + 2);
     if (!strcmp(cmd, "calibrate")) return cmd_calibrate(argc - 2, argv + 2);
+    if (!strcmp(cmd, "compare")) return cmd_compare(argc - 2, argv + 2);
     if (!strcmp(cmd, "version")) {
         printf("granflow %s simd=%s\n", gf_version(), gf_simd_level());
         return 0;

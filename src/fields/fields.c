@@ -326,6 +326,36 @@ gf_status gf_fields_sample(gf_fields *f, const gf_dem *d, int *added)
     return GF_OK;
 }
 
+gf_status gf_fields_add_cells(gf_fields *f, int frame, double rho_s, const float *phi, const float *vx, const float *vz,
+                              const float *sxx, const float *sxy, const float *syy)
+{
+    if (!f || !phi || !vx || !vz || frame < 0 || frame >= f->k.frames || !(rho_s > 0.0)) return GF_ERR_ARG;
+    const size_t n = (size_t)f->k.nx * f->k.ny;
+    for (size_t c = 0; c < n; ++c)
+        if (!isfinite(phi[c]) || !isfinite(vx[c]) || !isfinite(vz[c]) || (sxx && !isfinite(sxx[c])) ||
+            (sxy && !isfinite(sxy[c])) || (syy && !isfinite(syy[c])))
+            return GF_ERR_NANINF;
+    int64_t *base = f->sums + (size_t)frame * f->frame_len;
+    int64_t *cells = base + 1;
+    const double A = f->k.cx * f->k.cy;
+    for (size_t c = 0; c < n; ++c) {
+        int64_t *q = cells + c * GF_FS_COUNT;
+        const double M = rho_s * phi[c] * A, u = vx[c], w = vz[c];
+        q[GF_FS_AREA] += fix(phi[c] * A);
+        q[GF_FS_MASS] += fix(M);
+        q[GF_FS_PX] += fix(M * u);
+        q[GF_FS_PY] += fix(M * w);
+        q[GF_FS_KXX] += fix(M * u * u);
+        q[GF_FS_KXY] += fix(M * u * w);
+        q[GF_FS_KYY] += fix(M * w * w);
+        if (sxx) q[GF_FS_CXX] += fix(sxx[c] * A);
+        if (sxy) q[GF_FS_CXY] += fix(sxy[c] * A);
+        if (syy) q[GF_FS_CYY] += fix(syy[c] * A);
+    }
+    base[0] += 1;
+    return GF_OK;
+}
+
 gf_status gf_fields_merge(gf_fields *into, const gf_fields *from)
 {
     if (!into || !from) return GF_ERR_ARG;

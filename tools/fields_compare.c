@@ -1,0 +1,147 @@
+/*
+ * Model against reference, per field q in (vx, vy, phi) and frame:
+ *   e_q = sqrt(sum_c M_c (q_model - q_ref)^2) / sqrt(sum_c M_c q_ref^2)
+ * weighted by the reference's mass M_c in the cell (so the dilute gas above
+ * the bed, where a few grains make the mean velocity noise, counts as
+ * little as it weighs); the
+ * mean of e_q over the frames with samples in both, and e_q of the cycle
+ * averages.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "fields_compare.h"
+#include "png.h"
+
+static double pick(const gf_field_cell *c, int q) { return q == 0 ? c->vx : q == 1 ? c->vy : c->phi; }
+
+static void rel_l2(const gf_fields *a, const gf_fields *b, int fr, double e[3])
+{
+    gf_fields_dims k = gf_fields_get_dims(b);
+    double num[3] = { 0, 0, 0 }, den[3] = { 0, 0, 0 };
+    for (int iy = 0; iy < k.ny; ++iy)
+        for (int ix = 0; ix < k.nx; ++ix) {
+            gf_field_cell m, r;
+            gf_fields_cell(a, fr, ix, iy, &m);
+            gf_fields_cell(b, fr, ix, iy, &r);
+            if (r.mass <= 0) continue;
+            for (int q = 0; q < 3; ++q) {
+                double d = pick(&m, q) - pick(&r, q);
+                num[q] += r.mass * d * d;
+                den[q] += r.mass * pick(&r, q) * pick(&r, q);
+            }
+        }
+    for (int q = 0; q < 3; ++q) e[q] = den[q] > 0 ? sqrt(num[q] / den[q]) : NAN;
+}
+
+static const char *NAMES[3] = { "vx", "vy", "phi" };
+
+static int cmp_abs(const void *p, const void *q)
+{
+    double a = *(const double *)p, b = *(const double *)q;
+    return a < b ? -1 : a > b;
+}
+
+/* the pct-th percentile of |q| over the reference's frames (fr = -2: all
+ * frames; -1: the cycle average, bed cells only) */
+static double percentile(const gf_fields *b, int q, int fr, int pct)
+{
+    gf_fields_dims k = gf_fields_get_dims(b);
+    int f0 = fr == -2 ? 0 : fr, f1 = fr == -2 ? k.frames - 1 : fr;
+    size_t cap = (size_t)k.nx * k.ny * (size_t)(f1 - f0 + 1), n = 0;
+    double *v = malloc(sizeof(double) * cap);
+    if (!v) return 1.0;
+    for (int f = f0; f <= f1; ++f)
+        for (int iy = 0; iy < k.ny; ++iy)
+            for (int ix = 0; ix < k.nx; ++ix) {
+                gf_field_cell c;
+                gf_fields_cell(b, f, ix, iy, &c);
+                if (c.mass > 0 && (fr != -1 || c.phi >= 0.3)) v[n++] = fabs(pick(&c, q));
+            }
+    double r = 1.0;
+    if (n) { qsort(v, n, sizeof *v, cmp_abs); r = v[(n - 1) * (size_t)pct / 100]; }
+    free(v);
+    return r > 0 ? r : 1.0;
+}
+
+static int picture(const gf_fields *a, const gf_fields *b, int q, const char *dir, char *err, size_t errlen)
+{
+    gf_fields_dims k = gf_fields_get_dims(b);
+    int rows = 1;   /* up to two rows above the highest the reference's bed reaches */
+    for (int iy = 0; iy < k.ny; ++iy)
+        for (int f = 0; f < k.frames && rows < iy + 3; ++f) {
+            double s = 0.0;
+            for (int ix = 0; ix < k.nx; ++ix) { gf_field_cell c; gf_fields_cell(b, f, ix, iy, &c); s += c.phi; }
+            if (s / k.nx >= 0.02) rows = iy + 3;
+        }
+    if (rows > k.ny) rows = k.ny;
+    const int S = 3, gap = 2, tiles = 11, W = tiles * (k.nx * S + gap) + gap, H = 2 * (rows * S + gap) + gap;
+    uint8_t *pix = malloc((size_t)W * H * 3);
+    if (!pix) { snprintf(err, errlen, "out of memory"); return -1; }
+    memset(pix, 40, (size_t)W * H * 3);
+    const double s_frames = percentile(b, q, -2, 99), s_cycle = percentile(b, q, -1, 95);
+    for (int t = 0; t < tiles; ++t) {
+        int fr = t == tiles - 1 ? -1 : t * k.frames / (tiles - 1);
+        double scale = fr < 0 ? s_cycle : s_frames;
+        for (int row = 0; row < 2; ++row) {
+            const gf_fields *src = row ? b : a;
+            int ox = gap + t * (k.nx * S + gap), oy = gap + row * (rows * S + gap);
+            for (int iy = 0; iy < rows; ++iy)
+                for (int ix = 0; ix < k.nx; ++ix) {
+                    gf_field_cell c;
+                    gf_fields_cell(src, fr, ix, iy, &c);
+                    uint8_t r, g, bl;
+                    if (c.mass <= 0) { r = 20; g = 40; bl = 90; }
+                    else {
+                        double v = q < 2 ? 0.5 + 0.5 * pick(&c, q) / scale : pick(&c, q) / scale;
+                        v = v < 0 ? 0 : (v > 1 ? 1 : v);
+                        r = g = bl = (uint8_t)lround(255 * v);
+                    }
+                    for (int py = 0; py < S; ++py)
+                        for (int px = 0; px < S; ++px) {
+                            uint8_t *p = pix + ((size_t)(oy + (rows - 1 - iy) * S + py) * W + ox + ix * S + px) * 3;
+                            p[0] = r; p[1] = g; p[2] = bl;
+                        }
+                }
+        }
+    }
+    char path[1100];
+    snprintf(path, sizeof path, "%s/compare_%s.png", dir, NAMES[q]);
+    int rc = png_write(path, pix, W, H, 3, err, errlen);
+    free(pix);
+    return rc;
+}
+
+int fields_compare(const gf_fields *a, const gf_fields *b, FILE *json, const char *dir, char *err, size_t errlen)
+{
+    gf_fields_dims ka = gf_fields_get_dims(a), kb = gf_fields_get_dims(b);
+    if (ka.nx != kb.nx || ka.ny != kb.ny || ka.frames != kb.frames || ka.cx != kb.cx || ka.cy != kb.cy) {
+        snprintf(err, errlen, "the grids differ (%d frames of %d x %d cells against %d of %d x %d); accepted: the same "
+                 "scene grid ([grid] cell, container, run.frames_per_cycle)", ka.frames, ka.nx, ka.ny, kb.frames, kb.nx,
+                 kb.ny);
+        return -1;
+    }
+    if (gf_fields_samples(a, -1) == 0 || gf_fields_samples(b, -1) == 0) {
+        snprintf(err, errlen, "no samples to compare");
+        return -1;
+    }
+    double mean[3] = { 0, 0, 0 };
+    int used = 0;
+    fprintf(json, "{\"frames\":[");
+    for (int fr = 0; fr < kb.frames; ++fr) {
+        if (gf_fields_samples(a, fr) == 0 || gf_fields_samples(b, fr) == 0) continue;
+        double e[3];
+        rel_l2(a, b, fr, e);
+        fprintf(json, "%s{\"frame\":%d,\"vx\":%.4g,\"vy\":%.4g,\"phi\":%.4g}", used ? "," : "", fr, e[0], e[1], e[2]);
+        for (int q = 0; q < 3; ++q) mean[q] += e[q];
+        used++;
+    }
+    double ec[3];
+    rel_l2(a, b, -1, ec);
+    fprintf(json, "],\"mean\":{\"vx\":%.4g,\"vy\":%.4g,\"phi\":%.4g},\"cycle_average\":{\"vx\":%.4g,\"vy\":%.4g,\"phi\":%.4g}}",
+            mean[0] / used, mean[1] / used, mean[2] / used, ec[0], ec[1], ec[2]);
+    if (dir)
+        for (int q = 0; q < 3; ++q)
+            if (picture(a, b, q, dir, err, errlen)) return -1;
+    return 0;
+}
