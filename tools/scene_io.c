@@ -16,44 +16,69 @@ typedef struct key_def {
     const char *section, *key;
     ktype type;
     size_t off;           /* offset in gf_scene (unused for K_PATH) */
-    int required;         /* 1 always, 2 only for lattice, 3 only for file, 4 unless drive none */
+    int required;         /* 1 always, 2 only for lattice, 3 only for file, 4 unless drive none,
+                             5 for hydrodynamic runs */
     const char *accepted; /* for parse errors */
     const char *choices[5];
     int values[5];
+    int hydro;            /* off is into scene_file.hydro, not gf_scene */
 } key_def;
 
 #define OFF(f) offsetof(gf_scene, f)
+#define HOFF(f) offsetof(hydro_keys, f)
+#define NUM_H(k, req, acc) { "hydro", #k, K_NUM, HOFF(k), req, acc, {0}, {0}, 1 }
 static const key_def KEYS[] = {
-    { "scene", "name", K_STR, OFF(name), 1, "an identifier of letters, digits, '-', '_', '.' (at most 63)", {0}, {0} },
-    { "scene", "dimension", K_INT, OFF(dimension), 1, "2", {0}, {0} },
-    { "scene", "seed", K_U64, OFF(seed), 1, "a decimal integer in 0 .. 18446744073709551615", {0}, {0} },
-    { "particles", "count", K_INT, OFF(count), 1, "an integer in 1 .. 10000000", {0}, {0} },
-    { "particles", "diameter_min", K_NUM, OFF(diameter_min), 1, "a number in (0, 100]", {0}, {0} },
-    { "particles", "diameter_max", K_NUM, OFF(diameter_max), 1, "a number in [diameter_min, 100]", {0}, {0} },
-    { "particles", "areal_density", K_NUM, OFF(areal_density), 1, "a number in (0, 1e6]", {0}, {0} },
-    { "particles", "placement", K_ENUM, OFF(placement), 1, "lattice or file", { "lattice", "file" }, { GF_PLACE_LATTICE, GF_PLACE_FILE } },
-    { "particles", "lattice_spacing", K_NUM, OFF(lattice_spacing), 2, "a number > diameter_max", {0}, {0} },
-    { "particles", "lattice_jitter", K_NUM, OFF(lattice_jitter), 0, "a number >= 0 with 2 jitter + diameter_max < lattice_spacing", {0}, {0} },
-    { "particles", "file", K_PATH, 0, 3, "a path to a CSV with header x,y,vx,vy,w,d", {0}, {0} },
-    { "contact", "model", K_ENUM, 0, 1, "hooke_history", { "hooke_history" }, { 0 } },
-    { "contact", "kn", K_NUM, OFF(kn), 1, "a number in (0, 1e12]", {0}, {0} },
-    { "contact", "gamma_n", K_NUM, OFF(gamma_n), 1, "a number in [0, 1e9]", {0}, {0} },
-    { "contact", "kt", K_NUM, OFF(kt), 1, "a number in [0, 1e12]", {0}, {0} },
-    { "contact", "gamma_t", K_NUM, OFF(gamma_t), 1, "a number in [0, 1e9]", {0}, {0} },
-    { "contact", "mu", K_NUM, OFF(mu), 1, "a number in [0, 100]", {0}, {0} },
-    { "container", "width", K_NUM, OFF(width), 1, "a number in [2 diameter_max, 1e6]", {0}, {0} },
-    { "container", "height", K_NUM, OFF(height), 1, "0 (open top) or a number in [2 diameter_max, 1e6]", {0}, {0} },
-    { "drive", "mode", K_ENUM, OFF(drive), 1, "vertical, horizontal or none", { "none", "vertical", "horizontal" }, { GF_DRIVE_NONE, GF_DRIVE_VERTICAL, GF_DRIVE_HORIZONTAL } },
-    { "drive", "gamma", K_NUM, OFF(gamma), 4, "a number in [0, 1000]", {0}, {0} },
-    { "drive", "period", K_NUM, OFF(period), 1, "a number in (0, 1e6]", {0}, {0} },
-    { "gravity", "g", K_NUM, OFF(g), 1, "a number in [0, 1000]", {0}, {0} },
-    { "run", "dt", K_NUM, OFF(dt), 1, "a number in (0, 1]", {0}, {0} },
-    { "run", "settle_time", K_NUM, OFF(settle_time), 1, "a number >= 0", {0}, {0} },
-    { "run", "cycles", K_INT, OFF(cycles), 1, "an integer in 0 .. 100000000", {0}, {0} },
-    { "run", "frames_per_cycle", K_INT, OFF(frames_per_cycle), 1, "an integer in 1 .. min(100000, period / dt)", {0}, {0} },
-    { "grid", "cell", K_NUM, OFF(cell), 1, "a number in [diameter_min / 4, width]", {0}, {0} },
-    { "solver", "skin", K_NUM, OFF(skin), 0, "a number in [0, 10]", {0}, {0} },
-    { "solver", "neighbors", K_INT, OFF(neighbors), 0, "an integer in 4 .. 1024", {0}, {0} },
+    { "scene", "name", K_STR, OFF(name), 1, "an identifier of letters, digits, '-', '_', '.' (at most 63)", {0}, {0}, 0 },
+    { "scene", "dimension", K_INT, OFF(dimension), 1, "2", {0}, {0}, 0 },
+    { "scene", "seed", K_U64, OFF(seed), 1, "a decimal integer in 0 .. 18446744073709551615", {0}, {0}, 0 },
+    { "particles", "count", K_INT, OFF(count), 1, "an integer in 1 .. 10000000", {0}, {0}, 0 },
+    { "particles", "diameter_min", K_NUM, OFF(diameter_min), 1, "a number in (0, 100]", {0}, {0}, 0 },
+    { "particles", "diameter_max", K_NUM, OFF(diameter_max), 1, "a number in [diameter_min, 100]", {0}, {0}, 0 },
+    { "particles", "areal_density", K_NUM, OFF(areal_density), 1, "a number in (0, 1e6]", {0}, {0}, 0 },
+    { "particles", "placement", K_ENUM, OFF(placement), 1, "lattice or file", { "lattice", "file" }, { GF_PLACE_LATTICE, GF_PLACE_FILE }, 0 },
+    { "particles", "lattice_spacing", K_NUM, OFF(lattice_spacing), 2, "a number > diameter_max", {0}, {0}, 0 },
+    { "particles", "lattice_jitter", K_NUM, OFF(lattice_jitter), 0, "a number >= 0 with 2 jitter + diameter_max < lattice_spacing", {0}, {0}, 0 },
+    { "particles", "file", K_PATH, 0, 3, "a path to a CSV with header x,y,vx,vy,w,d", {0}, {0}, 0 },
+    { "contact", "model", K_ENUM, 0, 1, "hooke_history", { "hooke_history" }, { 0 }, 0 },
+    { "contact", "kn", K_NUM, OFF(kn), 1, "a number in (0, 1e12]", {0}, {0}, 0 },
+    { "contact", "gamma_n", K_NUM, OFF(gamma_n), 1, "a number in [0, 1e9]", {0}, {0}, 0 },
+    { "contact", "kt", K_NUM, OFF(kt), 1, "a number in [0, 1e12]", {0}, {0}, 0 },
+    { "contact", "gamma_t", K_NUM, OFF(gamma_t), 1, "a number in [0, 1e9]", {0}, {0}, 0 },
+    { "contact", "mu", K_NUM, OFF(mu), 1, "a number in [0, 100]", {0}, {0}, 0 },
+    { "container", "width", K_NUM, OFF(width), 1, "a number in [2 diameter_max, 1e6]", {0}, {0}, 0 },
+    { "container", "height", K_NUM, OFF(height), 1, "0 (open top) or a number in [2 diameter_max, 1e6]", {0}, {0}, 0 },
+    { "drive", "mode", K_ENUM, OFF(drive), 1, "vertical, horizontal or none", { "none", "vertical", "horizontal" }, { GF_DRIVE_NONE, GF_DRIVE_VERTICAL, GF_DRIVE_HORIZONTAL }, 0 },
+    { "drive", "gamma", K_NUM, OFF(gamma), 4, "a number in [0, 1000]", {0}, {0}, 0 },
+    { "drive", "period", K_NUM, OFF(period), 1, "a number in (0, 1e6]", {0}, {0}, 0 },
+    { "gravity", "g", K_NUM, OFF(g), 1, "a number in [0, 1000]", {0}, {0}, 0 },
+    { "run", "dt", K_NUM, OFF(dt), 1, "a number in (0, 1]", {0}, {0}, 0 },
+    { "run", "settle_time", K_NUM, OFF(settle_time), 1, "a number >= 0", {0}, {0}, 0 },
+    { "run", "cycles", K_INT, OFF(cycles), 1, "an integer in 0 .. 100000000", {0}, {0}, 0 },
+    { "run", "frames_per_cycle", K_INT, OFF(frames_per_cycle), 1, "an integer in 1 .. min(100000, period / dt)", {0}, {0}, 0 },
+    { "grid", "cell", K_NUM, OFF(cell), 1, "a number in [diameter_min / 4, width]", {0}, {0}, 0 },
+    { "solver", "skin", K_NUM, OFF(skin), 0, "a number in [0, 10]", {0}, {0}, 0 },
+    { "solver", "neighbors", K_INT, OFF(neighbors), 0, "an integer in 4 .. 1024", {0}, {0}, 0 },
+    NUM_H(material_density, 0, "a number in (0, 1e6]"),
+    NUM_H(p0, 5, "a number in (0, 1e12]"),
+    NUM_H(rho_c, 5, "a number in (0, 1]"),
+    NUM_H(c, 5, "a number in [0, 100]"),
+    NUM_H(eta0, 5, "a number in [0, 1e12]"),
+    NUM_H(zeta0, 0, "a number in [0, 1e12]"),
+    NUM_H(domain_height, 0, "a number > 0 (with a lid: container.height)"),
+    NUM_H(fill_phi, 5, "a number in (0, rho_c)"),
+    NUM_H(fill_height, 5, "a number in (0, domain_height]"),
+    NUM_H(rho_floor, 0, "a number in (0, fill_phi)"),
+    NUM_H(rho_max_ratio, 0, "a number in (0, 1)"),
+    NUM_H(eta_max, 0, "0 (no cap) or a number > 0"),
+    { "hydro", "wall_bc", K_ENUM, HOFF(wall_bc), 0, "no_slip, free_slip or navier", { "no_slip", "free_slip", "navier" },
+      { HYDRO_NO_SLIP, HYDRO_FREE_SLIP, HYDRO_NAVIER }, 1 },
+    NUM_H(slip_length, 0, "a number >= 0"),
+    NUM_H(noise, 0, "a number >= 0"),
+    { "hydro", "advection", K_ENUM, HOFF(advection), 0, "false or true", { "false", "true" }, { 0, 1 }, 1 },
+    { "hydro", "scheme", K_ENUM, HOFF(scheme), 0, "plain or rkl2", { "plain", "rkl2" }, { HYDRO_PLAIN, HYDRO_RKL2 }, 1 },
+    NUM_H(cfl, 0, "a number in (0, 1]"),
+    NUM_H(tick, 0, "0 (period / (5 frames_per_cycle)) or a number > 0"),
+    { "hydro", "max_substeps", K_INT, HOFF(max_substeps), 0, "an integer in 1 .. 1000000000", {0}, {0}, 1 },
 };
 #define NKEYS (sizeof KEYS / sizeof KEYS[0])
 
@@ -91,7 +116,7 @@ static int parse_entry(scene_file *sf, const key_def *k, ini_entry *e, char *err
     char where[600];
     if (e->line) snprintf(where, sizeof where, "%s:%d", sf->ini.path, e->line);
     else snprintf(where, sizeof where, "--set %s.%s", e->section, e->key);
-    char *base = (char *)&sf->s;
+    char *base = k->hydro ? (char *)&sf->hydro : (char *)&sf->s;
     char *end = NULL;
     const char *v = e->value;
     errno = 0;
@@ -115,7 +140,8 @@ static int parse_entry(scene_file *sf, const key_def *k, ini_entry *e, char *err
     case K_INT: {
         long l = strtol(v, &end, 10);
         if (errno || *end || end == v || l < -2147483647L || l > 2147483647L) goto bad;
-        *(int *)(void *)(base + k->off) = (int)l;
+        if (k->hydro) *(long *)(void *)(base + k->off) = l;   /* the hydro integers are long */
+        else *(int *)(void *)(base + k->off) = (int)l;
         return 0;
     }
     case K_NUM: {
@@ -127,7 +153,7 @@ static int parse_entry(scene_file *sf, const key_def *k, ini_entry *e, char *err
     case K_ENUM:
         for (int i = 0; i < 5 && k->choices[i]; ++i) {
             if (!strcmp(v, k->choices[i])) {
-                if (k->off) /* contact.model has a single choice and no field */
+                if (k->off || k->hydro) /* contact.model has a single choice and no field */
                     *(int *)(void *)(base + k->off) = k->values[i];
                 return 0;
             }
@@ -152,13 +178,63 @@ bad:
     return -1;
 }
 
+static void hydro_defaults(hydro_keys *h)
+{
+    memset(h, 0, sizeof *h);
+    h->material_density = 1.2732395447351628;   /* 4 / pi */
+    h->zeta0 = -1.0;                            /* unset: zeta0 = eta0 */
+    h->rho_floor = 1e-3;
+    h->rho_max_ratio = 0.999;
+    h->wall_bc = HYDRO_NO_SLIP;
+    h->scheme = HYDRO_RKL2;
+    h->cfl = 0.5;
+    h->max_substeps = 1000000;
+}
+
+/* ranges of the [hydro] keys, with the key's place in the message */
+static int hydro_check(scene_file *sf, char *err, size_t errlen)
+{
+    hydro_keys *h = &sf->hydro;
+    const gf_scene *s = &sf->s;
+    if (h->zeta0 < 0.0) h->zeta0 = h->eta0;
+    if (h->domain_height <= 0.0) h->domain_height = s->height > 0.0 ? s->height : 2.0 * h->fill_height;
+    const char *key = NULL, *acc = NULL;
+#define HCHK(cond, k, a) if (!key && !(cond)) { key = k; acc = a; }
+    HCHK(h->material_density > 0 && h->material_density <= 1e6, "material_density", "a number in (0, 1e6]");
+    HCHK(h->p0 > 0 && h->p0 <= 1e12, "p0", "a number in (0, 1e12]");
+    HCHK(h->rho_c > 0 && h->rho_c <= 1, "rho_c", "a number in (0, 1]");
+    HCHK(h->c >= 0 && h->c <= 100, "c", "a number in [0, 100]");
+    HCHK(h->eta0 >= 0 && h->eta0 <= 1e12, "eta0", "a number in [0, 1e12]");
+    HCHK(h->zeta0 >= 0 && h->zeta0 <= 1e12, "zeta0", "a number in [0, 1e12]");
+    HCHK(h->fill_phi > 0 && h->fill_phi < h->rho_c, "fill_phi", "a number in (0, rho_c)");
+    HCHK(h->fill_height > 0 && h->fill_height <= h->domain_height, "fill_height", "a number in (0, domain_height]");
+    HCHK(s->height <= 0 || h->domain_height == s->height, "domain_height", "container.height when the container has a lid");
+    HCHK(h->rho_floor > 0 && h->rho_floor < h->fill_phi, "rho_floor", "a number in (0, fill_phi)");
+    HCHK(h->rho_max_ratio > 0 && h->rho_max_ratio < 1, "rho_max_ratio", "a number in (0, 1)");
+    HCHK(h->eta_max >= 0, "eta_max", "0 (no cap) or a number > 0");
+    HCHK(h->slip_length >= 0, "slip_length", "a number >= 0");
+    HCHK(h->noise >= 0, "noise", "a number >= 0");
+    HCHK(h->cfl > 0 && h->cfl <= 1, "cfl", "a number in (0, 1]");
+    HCHK(h->tick >= 0, "tick", "0 (period / (5 frames_per_cycle)) or a number > 0");
+    HCHK(h->max_substeps >= 1 && h->max_substeps <= 1000000000L, "max_substeps", "an integer in 1 .. 1000000000");
+#undef HCHK
+    if (!key) return 0;
+    char dotted[64], where[600];
+    snprintf(dotted, sizeof dotted, "hydro.%s", key);
+    scene_where(sf, dotted, where, sizeof where);
+    ini_entry *e = ini_find(&sf->ini, "hydro", key);
+    snprintf(err, errlen, "%s: hydro.%s = %s is out of range; accepted: %s", where, key, e ? e->value : "(missing or default)",
+             acc);
+    return -1;
+}
+
 static int finish(scene_file *sf, char *err, size_t errlen)
 {
     ini_file *f = &sf->ini;
     for (int i = 0; i < f->nsec; ++i) {
         if (!known_section(f->sec[i].name)) {
             snprintf(err, errlen, "%s:%d: unknown section [%s]; accepted: scene, particles, contact, "
-                     "container, drive, gravity, run, grid, solver", f->path, f->sec[i].line, f->sec[i].name);
+                     "container, drive, gravity, run, grid, solver, hydro", f->path, f->sec[i].line, f->sec[i].name);
             return -1;
         }
     }
@@ -169,7 +245,7 @@ static int finish(scene_file *sf, char *err, size_t errlen)
         else snprintf(where, sizeof where, "--set %s.%s", e->section, e->key);
         if (!known_section(e->section)) {
             snprintf(err, errlen, "%s: unknown section [%s]; accepted: scene, particles, contact, "
-                     "container, drive, gravity, run, grid, solver", where, e->section);
+                     "container, drive, gravity, run, grid, solver, hydro", where, e->section);
             return -1;
         }
         const key_def *k = find_def(e->section, e->key);
@@ -188,9 +264,10 @@ static int finish(scene_file *sf, char *err, size_t errlen)
     }
     for (size_t q = 0; q < NKEYS; ++q) {
         const key_def *k = &KEYS[q];
-        int need = k->required == 1 ||
-                   (k->required == 2 && sf->s.placement == GF_PLACE_LATTICE) ||
-                   (k->required == 3 && sf->s.placement == GF_PLACE_FILE) ||
+        const int particle_key = !strcmp(k->section, "particles") || !strcmp(k->section, "contact");
+        int need = (k->required == 1 && !(sf->hydro_mode && particle_key)) || (k->required == 5 && sf->hydro_mode) ||
+                   (k->required == 2 && sf->s.placement == GF_PLACE_LATTICE && !sf->hydro_mode) ||
+                   (k->required == 3 && sf->s.placement == GF_PLACE_FILE && !sf->hydro_mode) ||
                    (k->required == 4 && sf->s.drive != GF_DRIVE_NONE);
         if (need && !ini_find(f, k->section, k->key)) {
             snprintf(err, errlen, "%s: missing key '%s' in [%s]; accepted: %s", f->path, k->key,
@@ -210,7 +287,9 @@ static int finish(scene_file *sf, char *err, size_t errlen)
                  e ? e->value : "(default)", is.accepted);
         return -1;
     }
-    if (sf->s.placement == GF_PLACE_LATTICE) {
+    for (int i = 0; i < f->nsec; ++i) sf->hydro.present |= !strcmp(f->sec[i].name, "hydro");
+    if (sf->hydro.present && hydro_check(sf, err, errlen)) return -1;
+    if (sf->s.placement == GF_PLACE_LATTICE && !sf->hydro_mode) {
         const gf_scene *s = &sf->s;
         int cols = (int)floor(s->width / s->lattice_spacing);
         int rows = (s->count + cols - 1) / cols;
@@ -234,7 +313,20 @@ int scene_parse(scene_file *sf, const char *path, const char *text, char *const 
 {
     memset(sf, 0, sizeof *sf);
     sf->s = gf_scene_default();
+    hydro_defaults(&sf->hydro);
     if (ini_parse(&sf->ini, path, text, err, errlen)) return -1;
+    for (int i = 0; i < nsets; ++i)
+        if (ini_set(&sf->ini, sets[i], err, errlen)) return -1;
+    return finish(sf, err, errlen);
+}
+
+static int load(scene_file *sf, const char *path, char *const *sets, int nsets, int hydro, char *err, size_t errlen)
+{
+    memset(sf, 0, sizeof *sf);
+    sf->s = gf_scene_default();
+    hydro_defaults(&sf->hydro);
+    sf->hydro_mode = hydro;
+    if (ini_load(&sf->ini, path, err, errlen)) return -1;
     for (int i = 0; i < nsets; ++i)
         if (ini_set(&sf->ini, sets[i], err, errlen)) return -1;
     return finish(sf, err, errlen);
@@ -242,12 +334,12 @@ int scene_parse(scene_file *sf, const char *path, const char *text, char *const 
 
 int scene_load(scene_file *sf, const char *path, char *const *sets, int nsets, char *err, size_t errlen)
 {
-    memset(sf, 0, sizeof *sf);
-    sf->s = gf_scene_default();
-    if (ini_load(&sf->ini, path, err, errlen)) return -1;
-    for (int i = 0; i < nsets; ++i)
-        if (ini_set(&sf->ini, sets[i], err, errlen)) return -1;
-    return finish(sf, err, errlen);
+    return load(sf, path, sets, nsets, 0, err, errlen);
+}
+
+int scene_load_hydro(scene_file *sf, const char *path, char *const *sets, int nsets, char *err, size_t errlen)
+{
+    return load(sf, path, sets, nsets, 1, err, errlen);
 }
 
 void scene_write(FILE *fp, const scene_file *sf)
@@ -272,6 +364,17 @@ void scene_write(FILE *fp, const scene_file *sf)
             s->dt, s->settle_time, s->cycles, s->frames_per_cycle);
     fprintf(fp, "[grid]\ncell = %.17g\n\n", s->cell);
     fprintf(fp, "[solver]\nskin = %.17g\nneighbors = %d\n", s->skin, s->neighbors);
+    const hydro_keys *h = &sf->hydro;
+    if (h->present) {
+        static const char *bcs[] = { "no_slip", "free_slip", "navier" }, *schemes[] = { "plain", "rkl2" };
+        fprintf(fp, "\n[hydro]\nmaterial_density = %.17g\np0 = %.17g\nrho_c = %.17g\nc = %.17g\neta0 = %.17g\n"
+                "zeta0 = %.17g\ndomain_height = %.17g\nfill_phi = %.17g\nfill_height = %.17g\nrho_floor = %.17g\n"
+                "rho_max_ratio = %.17g\neta_max = %.17g\nwall_bc = %s\nslip_length = %.17g\nnoise = %.17g\n"
+                "advection = %s\nscheme = %s\ncfl = %.17g\ntick = %.17g\nmax_substeps = %ld\n",
+                h->material_density, h->p0, h->rho_c, h->c, h->eta0, h->zeta0, h->domain_height, h->fill_phi,
+                h->fill_height, h->rho_floor, h->rho_max_ratio, h->eta_max, bcs[h->wall_bc], h->slip_length, h->noise,
+                h->advection ? "true" : "false", schemes[h->scheme], h->cfl, h->tick, h->max_substeps);
+    }
 }
 
 void scene_free(scene_file *sf) { ini_free(&sf->ini); }

@@ -6,8 +6,28 @@
 #include "granflow/scene.h"
 #include "ini.h"
 
+/* [hydro]: the continuum model (SCENES.md), as written; granflow hydro
+ * turns it into the library's configuration. */
+typedef enum { HYDRO_NO_SLIP, HYDRO_FREE_SLIP, HYDRO_NAVIER } hydro_wall_bc;
+typedef enum { HYDRO_PLAIN, HYDRO_RKL2 } hydro_scheme;
+typedef struct hydro_keys {
+    int present;               /* the file has a [hydro] section */
+    double material_density, p0, rho_c, c, eta0, zeta0;
+    double domain_height, fill_phi, fill_height, rho_floor, rho_max_ratio, eta_max;
+    int wall_bc;               /* hydro_wall_bc */
+    double slip_length, noise;
+    int advection;
+    /* granflow's own keys */
+    int scheme;                /* hydro_scheme: plain explicit or Runge-Kutta-Legendre for the viscous terms */
+    double cfl;                /* fraction of the stability limit a step takes */
+    double tick;               /* control tick the model is advanced by (0: period / (5 frames_per_cycle)) */
+    long max_substeps;         /* work budget per tick */
+} hydro_keys;
+
 typedef struct scene_file {
     gf_scene s;
+    hydro_keys hydro;
+    int hydro_mode;            /* loading for granflow hydro */
     char particle_file[512];   /* particles.file resolved against the scene's folder */
     ini_file ini;              /* kept for line numbers */
 } scene_file;
@@ -16,6 +36,10 @@ typedef struct scene_file {
  * Returns 0, or -1 with a message in err. */
 int scene_load(scene_file *sf, const char *path, char *const *sets, int nsets,
                char *err, size_t errlen);
+
+/* For a hydrodynamic run: [particles] and [contact] may be left out (their
+ * defaults stand) and [hydro] is required. */
+int scene_load_hydro(scene_file *sf, const char *path, char *const *sets, int nsets, char *err, size_t errlen);
 
 /* The same from text already in memory (for tests). */
 int scene_parse(scene_file *sf, const char *path, const char *text, char *const *sets, int nsets,
