@@ -43,6 +43,7 @@ lib_src = files(
   'src/dem/step.c',
   'src/dem/threads.c',
   'src/fields/fields.c',
+  'src/hydro/hydro.c',
 )
 lib_deps = [m_dep]
 lib_args = simd_args

@@ -22,3 +22,5 @@ if python3.found()
   test('outputs', python3, args: [files('check_outputs.py'), granflow_exe, meson.current_build_dir() / 'outputs_tmp'],
        suite: 'fields')
 endif
+test('hydro', executable('test_hydro', 'test_hydro.c', dependencies: [granflow_dep, check_dep, m_dep]),
+     suite: 'hydro', timeout: 600)

@@ -8,4 +8,5 @@
 #include "scene.h"
 #include "dem.h"
 #include "fields.h"
+#include "hydro.h"
 #endif

@@ -1,0 +1,215 @@
+/**
+ * @file hydro.h
+ * @brief Fixed-grid hydrodynamic stepper of the dense granular continuum.
+ *
+ * Two-dimensional (x across, z up), in the frame of the container, for the
+ * solid (area) fraction rho and the velocity v:
+ *   d(rho)/dt + div(rho v) = 0
+ *   rho_s rho dv/dt = div sigma + f            (+ optional rho_s rho v.grad v)
+ *   sigma = -p I + eta (grad v + grad v^T - (2/3) I div v) + zeta I div v + xi
+ *   p = p0 / (1 - rho/rho_c),  eta = eta0 e^(c / (1 - rho/rho_c)),
+ *   zeta = zeta0 e^(c / (1 - rho/rho_c))
+ *   f = rho_s rho (-g z + g_x x - a_wall(t)),  a_wall = -A w^2 sin(w t + phase)
+ *     along z (vertical drive) or x (horizontal), A = Gamma g / w^2, w = 2 pi / period
+ * xi is an optional white-noise stress. Units are those of the scene
+ * (diameter 1, g = 1, time sqrt(d / g)); rho_s = 4/pi gives a diameter-1
+ * disk mass 1, so the "mass" of the stats counts diameter-1 disks.
+ *
+ * The grid is staggered (MAC): rho, p, eta, zeta at the centres of nx x nz
+ * cells, vx on the (nx + 1) x nz vertical faces, vz on the nx x (nz + 1)
+ * horizontal faces. Every array the stepper uses lives in the caller's buffer
+ * (gf_hydro_bytes, gf_hydro_init); nothing is allocated, printed or timed.
+ * The math block on top of src/hydro/hydro.c gives the discretisation and
+ * the derivation of the stability limits.
+ *
+ * Regularisation, all set by the caller and never silent:
+ *  - rho / rho_c is bounded by rho_max_frac in p, eta and zeta (not in the
+ *    mass: mass is conserved exactly); the cells clamped are counted;
+ *  - eta and zeta are capped at eta_max; the cells capped are counted;
+ *  - where a face's density is below rho_floor the face's mass is taken as
+ *    rho_s rho_floor (forces are divided by it); a cell with rho < rho_floor
+ *    is "empty". Forces, gravity included, are formed as densities first, so a
+ *    hydrostatic balance holds in empty cells too.
+ */
+#ifndef GRANFLOW_HYDRO_H
+#define GRANFLOW_HYDRO_H
+
+#include "core.h"
+#include "scene.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct gf_hydro gf_hydro;
+
+/** Condition for the velocity tangential to a wall (the normal one is 0).
+ *  With the ghost value u_g mirrored across the wall from the first interior
+ *  value u_1 (distance h/2 each side, h the cell edge across the wall):
+ *    NOSLIP:   u_g = -u_1                      (u = 0 at the wall)
+ *    FREESLIP: u_g =  u_1                      (du/dn = 0: no shear stress)
+ *    NAVIER:   u_g = (2 L - h) / (2 L + h) u_1 (u_wall = L du/dn, slip length
+ *              L = slip[]; a friction coefficient beta, tau = beta u_wall,
+ *              is L = eta / beta) */
+typedef enum gf_hydro_wall { GF_HYDRO_NOSLIP = 0, GF_HYDRO_FREESLIP, GF_HYDRO_NAVIER } gf_hydro_wall;
+
+/** Index of a wall in gf_hydro_config::wall and ::slip. */
+enum { GF_HYDRO_FLOOR = 0, GF_HYDRO_LEFT, GF_HYDRO_RIGHT, GF_HYDRO_LID };
+
+/** Integration of the viscous stress. */
+typedef enum gf_hydro_scheme {
+    GF_HYDRO_PLAIN = 0, /**< one explicit step for everything (symplectic Euler) */
+    GF_HYDRO_RKL2       /**< viscous stress by Runge-Kutta-Legendre super-steps */
+} gf_hydro_scheme;
+
+/** Most stages of an RKL2 super-step (covers (s^2 + s - 2) / 4 = 16448
+ *  plain viscous steps). */
+#define GF_HYDRO_RKL_MAX_STAGES 256
+
+/** Largest magnitude accepted for any real parameter (state is float). */
+#define GF_HYDRO_BIG 1e30
+
+/** Everything the stepper needs; start from gf_hydro_default_config(). */
+typedef struct gf_hydro_config {
+    int nx, nz;            /**< cells across and up, 2 .. 16384 each, nx nz <= 2^24 */
+    double width, height;  /**< domain [0, width] x [0, height] (lid or not), > 0 */
+    double p0;             /**< pressure scale, >= 0 */
+    double rho_c;          /**< random close packing, (0, 1] */
+    double c;              /**< viscosity divergence exponent, >= 0 */
+    double eta0, zeta0;    /**< shear and bulk viscosity scales, >= 0 */
+    double rho_s;          /**< material density, > 0 (default 4/pi) */
+    double g;              /**< gravity along -z, any sign */
+    double g_x;            /**< constant body acceleration along +x (a tilt or a
+                                channel's driving), any sign; default 0 */
+    gf_drive_mode drive;   /**< GF_DRIVE_NONE, _VERTICAL or _HORIZONTAL */
+    double gamma;          /**< peak drive acceleration over g, >= 0 */
+    double period;         /**< drive period, > 0 */
+    double phase;          /**< drive phase [rad], default 0 (the form above);
+                                -pi/2 gives a_wall = A w^2 cos(w t), the wall
+                                A (1 - cos w t) of the particle simulation */
+    gf_hydro_wall wall[4]; /**< indexed by GF_HYDRO_FLOOR .. GF_HYDRO_LID */
+    double slip[4];        /**< Navier slip length of each wall, >= 0 */
+    int lid;               /**< 1: the top is a wall (wall[GF_HYDRO_LID]); 0: open
+                                top: no material crosses the top edge and there is
+                                no shear stress there; size height so the bed stays
+                                below it (stats.top_rho tells) */
+    int periodic_x;        /**< 1: x is periodic (left and right walls unused) */
+    int advection;         /**< 1: include rho_s rho v.grad v (upwind); default 0 */
+    gf_hydro_scheme viscous_scheme;
+    double cfl;            /**< fraction of the stability limit taken, (0, 1] */
+    double rho_max_frac;   /**< bound of rho/rho_c in p, eta, zeta, (0, 0.999999] */
+    double eta_max;        /**< cap of eta and zeta, > 0 */
+    double rho_floor;      /**< least density dividing a force, (0, rho_c / 2] */
+    double noise;          /**< noise stress amplitude, >= 0 (0: off): every
+                                component of xi is noise N(0,1) / sqrt(dt dx dz),
+                                fresh every sub-step (white in space and time) */
+    uint64_t seed;         /**< seed of the noise */
+} gf_hydro_config;
+
+/** Defaults: a 50 x 40 grid on 50 x 80 with an open top, no-slip walls,
+ *  vshake-like material (p0 1, rho_c 0.85, c 0.15, eta0 = zeta0 = 0.1,
+ *  rho_s 4/pi, g 1), drive off (gamma 2, period 7 preset), plain scheme,
+ *  cfl 0.8, rho_max_frac 0.999, eta_max 1e6, rho_floor 1e-3, no noise. */
+gf_hydro_config gf_hydro_default_config(void);
+
+/**
+ * Checks every field of a configuration.
+ * @param c        the configuration
+ * @param bad_key  set to the name of the first offending field ("nx",
+ *                 "rho_c", "wall[2]", ...) on failure; may be NULL
+ * @return GF_OK or GF_ERR_ARG.
+ */
+gf_status gf_hydro_check(const gf_hydro_config *c, const char **bad_key);
+
+/** Bytes of caller memory a stepper for @p c needs (0 if @p c is invalid):
+ *  about 4 (nx + 3)(nz + 3) bytes times 17 arrays, 21 with RKL2. */
+size_t gf_hydro_bytes(const gf_hydro_config *c);
+
+/**
+ * Places a stepper in @p buf (no alignment needed). The state starts empty:
+ * rho = 0, v = 0, t = 0.
+ * @return GF_OK, GF_ERR_ARG (bad config or NULL), GF_ERR_CAPACITY (size < gf_hydro_bytes).
+ */
+gf_status gf_hydro_init(gf_hydro **h, const gf_hydro_config *c, void *buf, size_t size);
+
+/** Sets the density of every cell: nx nz values, row by row from the floor
+ *  (rho[k nx + i] is cell i across, k up), each finite and >= 0. Velocities
+ *  are kept. Resets stats.mass_rounding.
+ *  @return GF_OK, GF_ERR_NANINF (a value not finite) or GF_ERR_ARG (negative);
+ *  on failure nothing changes. */
+gf_status gf_hydro_set_density(gf_hydro *h, const float *rho);
+
+/** Sets the face velocities: @p vx (nx + 1) nz values, vx[k (nx + 1) + i] on
+ *  the face x = i dx; @p vz nx (nz + 1) values, vz[k nx + i] on z = k dz.
+ *  Either may be NULL (kept). Values on walls are replaced by 0; with
+ *  periodic x, vx on i = nx is replaced by the value on i = 0.
+ *  @return GF_OK or GF_ERR_NANINF (nothing changes). */
+gf_status gf_hydro_set_velocity(gf_hydro *h, const float *vx, const float *vz);
+
+/**
+ * Advances the state by @p tick (> 0) in as many sub-steps as stability
+ * needs, each at most the current gf_hydro_dt_limit (the last two sub-steps
+ * share what is left of the tick, so the tick is met exactly).
+ * @param max_substeps  work budget, >= 1
+ * @return GF_OK; GF_ERR_BUDGET when the tick needs more than max_substeps
+ *   sub-steps (refused at once when the present limit already says so);
+ *   GF_ERR_NANINF when a value stopped being finite; GF_ERR_ARG for a bad
+ *   tick or budget. On every failure the state (rho, v, t, step count) is
+ *   the one at the start of the call.
+ */
+gf_status gf_hydro_advance(gf_hydro *h, double tick, long max_substeps);
+
+/**
+ * The sub-step the stepper takes from the present state: cfl times the
+ * combined limit of the scheme (see hydro.c), with RKL2 the super-step.
+ * The raw limits, without cfl, go to the pointers that are not NULL:
+ * @param adv       1 / (largest outflow rate of a cell): donor-cell positivity
+ * @param acoustic  2 / sqrt(largest acoustic eigenvalue bound)
+ * @param viscous   2 / (largest viscous eigenvalue bound): a plain step's limit
+ * Limits that do not bind are HUGE_VAL.
+ */
+double gf_hydro_dt_limit(const gf_hydro *h, double *adv, double *acoustic, double *viscous);
+
+/** Read access to the live arrays (valid until the next call that changes
+ *  the state). Element (i, k) of every array is at [k * stride + i]:
+ *  rho, p, eta for cells i < nx, k < nz; vx_face for i <= nx, k < nz;
+ *  vz_face for i < nx, k <= nz. */
+typedef struct gf_hydro_view {
+    int nx, nz, stride;
+    double dx, dz, t;
+    const float *rho, *vx_face, *vz_face, *p, *eta;
+} gf_hydro_view;
+
+gf_hydro_view gf_hydro_get_view(const gf_hydro *h);
+
+/** Velocity at the centre of cell (ix, iz): the mean of its two faces. */
+void gf_hydro_cell_velocity(const gf_hydro *h, int ix, int iz, double *vx, double *vz);
+
+/** Density (packed nx nz, as gf_hydro_set_density takes it) into @p out. */
+void gf_hydro_copy_density(const gf_hydro *h, float *out);
+
+/** Counters and diagnostics. "Last call" is the last gf_hydro_advance. */
+typedef struct gf_hydro_stats {
+    long steps;          /**< sub-steps since init (part of the state) */
+    long substeps_last;  /**< sub-steps of the last call (tried, if it failed) */
+    double dt_last;      /**< last sub-step */
+    double t;            /**< time of the state */
+    long clamped_rho;    /**< most cells with rho > rho_max_frac rho_c in one sub-step of the last call */
+    long clamped_eta;    /**< most cells with eta or zeta at eta_max in one sub-step of the last call */
+    long empty;          /**< cells with rho < rho_floor now */
+    double mass;         /**< rho_s sum of rho dx dz now (double sum) */
+    double mass_rounding;/**< change of mass since gf_hydro_set_density that the
+                              float rounding of the cell updates explains (the
+                              flux differences themselves cancel exactly) */
+    double top_rho;      /**< largest rho in the top row (open top: keep it small) */
+    int rkl_stages;      /**< stages of the last sub-step (1: a plain viscous step) */
+    long rhs_evals;      /**< viscous-stress evaluations since init, failed calls included */
+    long rhs_evals_last; /**< the same, in the last call */
+} gf_hydro_stats;
+
+gf_hydro_stats gf_hydro_get_stats(const gf_hydro *h);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
