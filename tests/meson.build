@@ -26,3 +26,5 @@ test('fit', executable('test_fit', 'test_fit.c', dependencies: [granflow_dep, ch
      suite: 'fit', timeout: 60)
 test('calibrate', executable('test_calibrate', 'test_calibrate.c', dependencies: [tools_dep, check_dep, m_dep]),
      suite: 'hydro')
+test('hydro', executable('test_hydro', 'test_hydro.c', dependencies: [granflow_dep, check_dep, m_dep]),
+     suite: 'hydro', timeout: 600)

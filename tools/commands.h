@@ -7,6 +7,7 @@ int cmd_ensemble(int argc, char **argv);
 int cmd_merge(int argc, char **argv);
 int cmd_calibrate(int argc, char **argv);
 int cmd_compare(int argc, char **argv);
+int cmd_hydro(int argc, char **argv);
 
 /* Seconds from a monotonic clock. */
 double now_seconds(void);

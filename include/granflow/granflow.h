@@ -9,4 +9,5 @@
 #include "dem.h"
 #include "fields.h"
 #include "fit.h"
+#include "hydro.h"
 #endif
