@@ -235,7 +235,7 @@ int cmd_hydro(int argc, char **argv)
         fprintf(stderr, "%s: the model stopped at t = %g (%s: %s)%s\n", a.scene, hst.t, gf_status_str(st),
                 gf_status_describe(st), st == GF_ERR_BUDGET ? "; accepted: a larger hydro.max_substeps, a smaller "
                 "hydro.tick, or hydro.scheme = rkl2" : "");
-    char json[3072];
+    static char json[1 << 17];
     int n = snprintf(json, sizeof json,
              "\"scene\":\"%s\",\"model\":\"hydro\",\"nx\":%d,\"nz\":%d,\"bytes\":%zu,\"tick\":%.6g,\"ticks\":%ld,"
              "\"wall_s\":%.4f,\"settle_s\":%.4f,\"model_s_per_cycle\":%.5g,\"max_substeps_per_tick\":%ld,"
