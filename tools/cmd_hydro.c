@@ -36,9 +36,11 @@ static gf_hydro_config hydro_config(const scene_file *sf, int driven)
     c.nx = (int)floor(s->width / s->cell + 0.5);
     if (c.nx < 2) c.nx = 2;
     c.width = s->width;
-    c.height = h->domain_height;
-    c.nz = (int)floor(c.height / s->cell + 0.5);
+    /* rows of one cell edge up to the domain's top, as a particle run's
+     * fields grid has them (the domain ends on a whole cell) */
+    c.nz = (int)ceil(h->domain_height / s->cell - 1e-9);
     if (c.nz < 2) c.nz = 2;
+    c.height = c.nz * s->cell;
     c.p0 = h->p0; c.rho_c = h->rho_c; c.c = h->c; c.eta0 = h->eta0; c.zeta0 = h->zeta0;
     c.rho_s = h->material_density;
     c.g = s->g;
@@ -169,7 +171,7 @@ int cmd_hydro(int argc, char **argv)
      * container's height (so the scene.ini of the outputs shows a height
      * where the particle run has an open top) */
     scene_file gsf = sf;
-    gsf.s.height = s->height > 0.0 ? s->height : h->domain_height;
+    gsf.s.height = s->height > 0.0 ? s->height : cd.height;
     fields_file ff;
     memset(&ff, 0, sizeof ff);
     int rc = 0;
@@ -177,8 +179,8 @@ int cmd_hydro(int argc, char **argv)
     gf_fields_dims fk = gf_fields_get_dims(ff.f);
     if (fk.nx != nx || fk.ny != nz) {
         fprintf(stderr, "%s: the model's grid (%d x %d from [grid] cell and hydro.domain_height = %g) differs from the "
-                "fields grid (%d x %d); accepted: hydro.domain_height equal to the fields' height, %g\n", a.scene, nx, nz,
-                h->domain_height, fk.nx, fk.ny, fk.ny * fk.cy);
+                "fields grid (%d x %d); accepted: a cell that divides the container's width\n", a.scene, nx, nz,
+                h->domain_height, fk.nx, fk.ny);
         rc = 2;
         goto done;
     }
@@ -241,7 +243,7 @@ int cmd_hydro(int argc, char **argv)
              "\"wall_s\":%.4f,\"settle_s\":%.4f,\"model_s_per_cycle\":%.5g,\"max_substeps_per_tick\":%ld,"
              "\"substeps\":%ld,\"rhs_evals\":%ld,\"scheme\":\"%s\",\"clamped_rho_max\":%ld,\"clamped_eta_max\":%ld,"
              "\"mass_drift\":%.3g,\"settle_substeps\":%ld,\"samples\":%ld,\"status\":\"%s\"",
-             s->name, nx, nz, 2 * hb, tick, done_ticks, wall, t_settle, s->cycles ? t_model / s->cycles : 0.0, max_sub,
+             s->name, nx, nz, hb, tick, done_ticks, wall, t_settle, s->cycles ? t_model / s->cycles : 0.0, max_sub,
              hst.steps, hst.rhs_evals, cd.viscous_scheme == GF_HYDRO_RKL2 ? "rkl2" : "plain", clamped_rho, clamped_eta,
              mass0 > 0 ? hst.mass / mass0 - 1.0 : 0.0, ss.steps, samples, st == GF_OK ? "ok" : gf_status_str(st));
     if (st != GF_OK) rc = 1;
