@@ -6,6 +6,7 @@
 #include <check.h>
 #include <float.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "granflow/granflow.h"
@@ -37,7 +38,7 @@ static void set_uniform(rig *r, float rho)
 }
 
 /* density from a function of the cell-centre height */
-__attribute__((unused)) static void set_profile(rig *r, double (*f)(double z, const void *ctx), const void *ctx)
+static void set_profile(rig *r, double (*f)(double z, const void *ctx), const void *ctx)
 {
     const int nx = r->c.nx, nz = r->c.nz;
     const double dz = r->c.height / nz;
@@ -48,7 +49,7 @@ __attribute__((unused)) static void set_profile(rig *r, double (*f)(double z, co
     free(a);
 }
 
-__attribute__((unused)) static double max_speed(const gf_hydro *h)
+static double max_speed(const gf_hydro *h)
 {
     gf_hydro_view v = gf_hydro_get_view(h);
     double m = 0.0;
@@ -192,6 +193,435 @@ START_TEST(test_shear_wave_rkl2)
 }
 END_TEST
 
+/* ------------------------------------------------------ hydrostatic column */
+
+/* With p = p0 / (1 - u), u = rho / rho_c, the balance dp/dz = -rho_s g rho
+ * reads (dp/drho / rho) drho = -rho_s g dz, and
+ *   int p0 / (rho_c u (1 - u)^2) du = (p0 / rho_c) [ln(u / (1 - u)) + 1 / (1 - u)]
+ * (partial fractions 1/u + 1/(1-u) + 1/(1-u)^2), so the steady profile is
+ *   F(u(z)) = F(u(0)) - rho_s g rho_c z / p0,  F(u) = ln(u / (1 - u)) + 1 / (1 - u),
+ * implicit in u; F increases from -inf to +inf on (0, 1), so it inverts by
+ * bisection. u(0) follows from the mass of the column. */
+static double F_hs(double u) { return log(u / (1.0 - u)) + 1.0 / (1.0 - u); }
+
+static double F_hs_inv(double y)
+{
+    double lo = 1e-300, hi = 1.0 - 1e-16;
+    for (int it = 0; it < 200; ++it) {
+        double mid = 0.5 * (lo + hi);
+        if (F_hs(mid) < y) lo = mid; else hi = mid;
+    }
+    return 0.5 * (lo + hi);
+}
+
+/* integral of u(z) over [0, H] by Simpson's rule */
+static double column_u_integral(double u0, double K, double H)
+{
+    const int n = 4000;
+    double f0 = F_hs(u0), h = H / n, sum = 0.0;
+    for (int j = 0; j <= n; ++j) {
+        double w = (j == 0 || j == n) ? 1.0 : (j % 2 ? 4.0 : 2.0);
+        sum += w * F_hs_inv(f0 - K * j * h);
+    }
+    return sum * h / 3.0;
+}
+
+/* Closed column of 64 cells (two wide, free-slip sides) from a uniform
+ * start, damped by viscosity to rest: the profile matches the implicit
+ * solution with the same mass within 1 % in every cell (measured: 0.04 %). */
+START_TEST(test_hydrostatic_column)
+{
+    gf_hydro_config c = gf_hydro_default_config();
+    c.nx = 2; c.nz = 64; c.width = 20.0; c.height = 6.0;
+    c.p0 = 1.0; c.rho_c = 1.0; c.c = 0.1; c.eta0 = 0.3; c.zeta0 = 0.3; c.rho_s = 1.0; c.g = 1.0;
+    c.wall[GF_HYDRO_LEFT] = c.wall[GF_HYDRO_RIGHT] = GF_HYDRO_FREESLIP;
+    c.lid = 1;
+    rig r = make(&c);
+    set_uniform(&r, 0.5f);
+    const double M = gf_hydro_get_stats(r.h).mass;
+    double v = 1.0;
+    for (int n = 0; n < 200 && (n < 10 || v > 1e-7); ++n) {
+        ck_assert_int_eq(gf_hydro_advance(r.h, 1.0, 1000000), GF_OK);
+        v = max_speed(r.h);
+    }
+    ck_assert_msg(v < 1e-6, "not at rest: |v| = %g", v);
+    gf_hydro_stats st = gf_hydro_get_stats(r.h);
+    ck_assert(fabs(st.mass - M) < 1e-5 * M);
+    /* the column's u integral, from the cells */
+    gf_hydro_view w = gf_hydro_get_view(r.h);
+    double U = 0.0;
+    for (int k = 0; k < c.nz; ++k) U += w.rho[k * w.stride] / c.rho_c * w.dz;
+    const double K = c.rho_s * c.g * c.rho_c / c.p0;
+    double lo = 1e-6, hi = 1.0 - 1e-9;
+    for (int it = 0; it < 100; ++it) {
+        double mid = 0.5 * (lo + hi);
+        if (column_u_integral(mid, K, c.height) < U) lo = mid; else hi = mid;
+    }
+    const double u0 = 0.5 * (lo + hi);
+    double worst = 0.0;
+    for (int k = 0; k < c.nz; ++k) {
+        double z = (k + 0.5) * w.dz, exact = c.rho_c * F_hs_inv(F_hs(u0) - K * z);
+        for (int i = 0; i < c.nx; ++i) {
+            double e = fabs(w.rho[k * w.stride + i] / exact - 1.0);
+            worst = fmax(worst, e);
+        }
+    }
+    ck_assert_msg(worst < 0.01, "hydrostatic profile off by %g (u(0) = %g)", worst, u0);
+    fprintf(stderr, "hydrostatic: worst relative error %.3g, u(0) %.4f, u(H) %.4f, t %.0f\n", worst, u0,
+            F_hs_inv(F_hs(u0) - K * c.height), st.t);
+    drop(&r);
+}
+END_TEST
+
+/* ------------------------------------------------------------ channel flow */
+
+typedef struct channel { double a, b, rho_c, c, eta0, H; } channel;
+
+static double ch_rho(double z, const void *p)
+{
+    const channel *q = p;
+    return q->a + q->b * z / q->H;
+}
+
+static double ch_eta(const channel *q, double z)
+{
+    double u = ch_rho(z, q) / q->rho_c;
+    return q->eta0 * exp(q->c / (1.0 - u));
+}
+
+/* Simpson over [0, z] of f(z') / eta(z'), f = 1 or the mass M(z') = int_0^z' rho */
+static double ch_int(const channel *q, double z, int with_mass)
+{
+    const int n = 2000;
+    double h = z / n, sum = 0.0;
+    for (int j = 0; j <= n; ++j) {
+        double y = j * h, w = (j == 0 || j == n) ? 1.0 : (j % 2 ? 4.0 : 2.0);
+        double m = with_mass ? q->a * y + 0.5 * q->b * y * y / q->H : 1.0;
+        sum += w * m / ch_eta(q, y);
+    }
+    return sum * h / 3.0;
+}
+
+/* Steady flow driven by the body force g_x between no-slip floor and lid,
+ * periodic in x, density rising linearly across the channel (fixed: nothing
+ * varies along x and there is no pressure, so the fluxes cancel exactly) and
+ * eta = eta0 exp(c / (1 - rho/rho_c)) varying 14-fold. Exact:
+ *   d/dz (eta dvx/dz) = -rho_s g_x rho,  tau = eta vx' = tau0 - rho_s g_x M(z),
+ *   vx(z) = int_0^z (tau0 - rho_s g_x M) / eta,  tau0 from vx(H) = 0,
+ * by quadrature. Both schemes within 1 % of the peak speed (measured: 0.02 %). */
+START_TEST(test_channel_flow)
+{
+    const channel q = { 0.3, 0.55, 1.0, 0.5, 1.0, 1.0 };
+    for (int scheme = 0; scheme < 2; ++scheme) {
+        gf_hydro_config c = gf_hydro_default_config();
+        c.nx = 2; c.nz = 48; c.width = 2.0; c.height = q.H;
+        c.periodic_x = 1; c.lid = 1;
+        c.p0 = 0.0; c.g = 0.0; c.g_x = 1.0; c.rho_s = 1.0;
+        c.rho_c = q.rho_c; c.c = q.c; c.eta0 = q.eta0; c.zeta0 = 0.2;
+        c.viscous_scheme = scheme ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN;
+        rig r = make(&c);
+        set_profile(&r, ch_rho, &q);
+        ck_assert_int_eq(gf_hydro_advance(r.h, 1.0, 2000000), GF_OK);
+        double tau0 = c.rho_s * c.g_x * ch_int(&q, q.H, 1) / ch_int(&q, q.H, 0);
+        gf_hydro_view w = gf_hydro_get_view(r.h);
+        double vmax = 0.0, worst = 0.0;
+        double exact[48];
+        for (int k = 0; k < c.nz; ++k) {
+            double z = (k + 0.5) * w.dz;
+            exact[k] = tau0 * ch_int(&q, z, 0) - c.rho_s * c.g_x * ch_int(&q, z, 1);
+            vmax = fmax(vmax, fabs(exact[k]));
+        }
+        for (int k = 0; k < c.nz; ++k)
+            for (int i = 0; i <= c.nx; ++i) worst = fmax(worst, fabs(w.vx_face[k * w.stride + i] - exact[k]));
+        ck_assert_msg(worst < 0.01 * vmax, "scheme %d: channel flow off by %g of %g", scheme, worst, vmax);
+        ck_assert(max_speed(r.h) < 1.5 * vmax);
+        for (int k = 0; k <= c.nz; ++k) ck_assert(w.vz_face[k * w.stride] == 0.0f);
+        gf_hydro_stats st = gf_hydro_get_stats(r.h);
+        fprintf(stderr, "channel (%s): error %.3g of peak %.4g, %ld sub-steps, %ld viscous evaluations\n",
+                scheme ? "rkl2" : "plain", worst / vmax, vmax, st.steps, st.rhs_evals);
+        drop(&r);
+    }
+}
+END_TEST
+
+/* Start-up of the same channel, viscous-dominated: RKL2 reaches the plain
+ * scheme's profile at t = 0.01 within 0.5 % of the peak speed (measured:
+ * 0.1 %) with fewer than a fifth of its viscous evaluations. */
+START_TEST(test_rkl2_against_plain)
+{
+    const channel q = { 0.3, 0.55, 1.0, 0.5, 1.0, 1.0 };
+    float prof[2][48];
+    long evals[2];
+    for (int scheme = 0; scheme < 2; ++scheme) {
+        gf_hydro_config c = gf_hydro_default_config();
+        c.nx = 2; c.nz = 48; c.width = 2.0; c.height = q.H;
+        c.periodic_x = 1; c.lid = 1;
+        c.p0 = 0.0; c.g = 0.0; c.g_x = 1.0; c.rho_s = 1.0;
+        c.rho_c = q.rho_c; c.c = q.c; c.eta0 = q.eta0; c.zeta0 = 0.2;
+        c.viscous_scheme = scheme ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN;
+        rig r = make(&c);
+        set_profile(&r, ch_rho, &q);
+        for (int n = 0; n < 10; ++n) ck_assert_int_eq(gf_hydro_advance(r.h, 0.001, 100000), GF_OK);
+        gf_hydro_view w = gf_hydro_get_view(r.h);
+        for (int k = 0; k < c.nz; ++k) prof[scheme][k] = w.vx_face[k * w.stride];
+        evals[scheme] = gf_hydro_get_stats(r.h).rhs_evals;
+        drop(&r);
+    }
+    double vmax = 0.0, diff = 0.0;
+    for (int k = 0; k < 48; ++k) {
+        vmax = fmax(vmax, fabs(prof[0][k]));
+        diff = fmax(diff, fabs(prof[0][k] - prof[1][k]));
+    }
+    fprintf(stderr, "rkl2 vs plain: difference %.3g of peak %.4g; viscous evaluations %ld plain, %ld rkl2 (%.1fx)\n",
+            diff / vmax, vmax, evals[0], evals[1], (double)evals[0] / evals[1]);
+    ck_assert_msg(diff < 0.005 * vmax, "RKL2 differs by %g of %g", diff, vmax);
+    ck_assert_msg(evals[1] * 5 < evals[0], "RKL2 %ld evaluations, plain %ld", evals[1], evals[0]);
+}
+END_TEST
+
+/* ------------------------------------------------------- mass conservation */
+
+static double bed(double z, const void *p)
+{
+    (void)p;
+    return z < 16.0 ? 0.6 : 0.02;
+}
+
+/* 1e5 sub-steps of a horizontally shaken, stratified box with advection and
+ * noise, closed walls: the mass drifts by less than 1e-5 relative (measured
+ * about 1e-7), and the drift is the accumulated rounding of the cell updates
+ * to 1e-12 (the flux differences cancel exactly). */
+START_TEST(test_mass_conservation)
+{
+    gf_hydro_config c = gf_hydro_default_config();
+    c.nx = 32; c.nz = 32; c.width = 32.0; c.height = 32.0; c.lid = 1;
+    c.drive = GF_DRIVE_HORIZONTAL; c.gamma = 1.0; c.period = 7.0;
+    c.advection = 1; c.noise = 0.02; c.seed = 99;
+    rig r = make(&c);
+    set_profile(&r, bed, NULL);
+    const double M = gf_hydro_get_stats(r.h).mass;
+    double vpeak = 0.0;
+    while (gf_hydro_get_stats(r.h).steps < 100000) {
+        ck_assert_int_eq(gf_hydro_advance(r.h, 0.1, 100000), GF_OK);
+        vpeak = fmax(vpeak, max_speed(r.h));
+    }
+    gf_hydro_stats st = gf_hydro_get_stats(r.h);
+    double drift = st.mass - M;
+    fprintf(stderr, "mass: %ld steps to t = %.1f, peak speed %.3g, drift %.3g relative, drift - rounding %.3g\n",
+            st.steps, st.t, vpeak, drift / M, (drift - st.mass_rounding) / M);
+    ck_assert_msg(fabs(drift) < 1e-5 * M, "mass drift %g of %g", drift, M);
+    ck_assert_msg(fabs(drift - st.mass_rounding) < 1e-12 * M, "drift %g, rounding %g", drift, st.mass_rounding);
+    ck_assert_msg(vpeak > 0.1, "not lively: peak speed %g", vpeak);
+    drop(&r);
+}
+END_TEST
+
+/* ------------------------------------------------------------- stiff cases */
+
+/* A bed near its hydrostatic balance (the profile of the column test)
+ * with u = 0.999 on the floor: p0 is set so the weight above is carried
+ * there, the bed is about 11 high and the space above it empty. */
+static const double STIFF_P0 = 0.012, STIFF_U0 = 0.999;
+
+static double stiff_rho(double z, const void *p)
+{
+    (void)p;
+    const double rc = 0.85, K = (4.0 / PI) * 1.0 * rc / STIFF_P0;
+    return rc * F_hs_inv(F_hs(STIFF_U0) - K * z);
+}
+
+static gf_hydro_config stiff_config(gf_hydro_scheme scheme, double cfl)
+{
+    gf_hydro_config c = gf_hydro_default_config();
+    c.nx = 16; c.nz = 16; c.width = 16.0; c.height = 16.0; c.lid = 1;
+    c.p0 = STIFF_P0; c.rho_c = 0.85;
+    /* eta from 1e-6 (u = 0) to 1e4 (u = 0.999): ten decades */
+    c.eta0 = 1e-6; c.zeta0 = 1e-6; c.c = log(1e10) / (1.0 / (1.0 - STIFF_U0) - 1.0);
+    c.eta_max = 1e5; c.rho_max_frac = 0.9995;
+    c.drive = GF_DRIVE_HORIZONTAL; c.gamma = 0.5; c.period = 1.0;
+    c.viscous_scheme = scheme; c.cfl = cfl;
+    return c;
+}
+
+typedef struct snap { float rho[256], vx[17 * 16], vz[16 * 17]; double t; long steps; } snap;
+
+static void take(const gf_hydro *h, snap *s)
+{
+    gf_hydro_view v = gf_hydro_get_view(h);
+    memset(s, 0, sizeof *s);
+    for (int k = 0; k < 16; ++k)
+        for (int i = 0; i < 16; ++i) s->rho[k * 16 + i] = v.rho[k * v.stride + i];
+    for (int k = 0; k < 16; ++k)
+        for (int i = 0; i <= 16; ++i) s->vx[k * 17 + i] = v.vx_face[k * v.stride + i];
+    for (int k = 0; k <= 16; ++k)
+        for (int i = 0; i < 16; ++i) s->vz[k * 16 + i] = v.vz_face[k * v.stride + i];
+    s->t = v.t;
+    s->steps = gf_hydro_get_stats(h).steps;
+}
+
+static int same(const snap *a, const snap *b) { return !memcmp(a, b, sizeof *a); }
+
+/* The bed above (rho to 0.999 rho_c, eta across ten decades, an empty
+ * space over it) shaken sideways, a tick of 0.2: thousands of plain viscous
+ * limits. Both schemes: GF_OK within the budget, every value finite, rho
+ * within [0, rho_c]; GF_ERR_BUDGET below it with the state unchanged.
+ * Against a plain run at cfl 0.1 (8x smaller steps) at t = 0.2, the largest
+ * difference of any face velocity over the peak speed (0.10) and of any cell
+ * density over rho_c, measured: plain (cfl 0.8) 9e-5 and 5e-7, RKL2 (cfl 0.8,
+ * steps 200x longer, s = 33) 2.3e-2 and 1e-4, largest near the free
+ * surface; asserted: 1e-3, 1e-5 and 5e-2, 1e-3. */
+START_TEST(test_stiff)
+{
+    const double tick = 0.2;
+    snap ref, s0, s1;
+    {
+        gf_hydro_config c = stiff_config(GF_HYDRO_PLAIN, 0.1);
+        rig r = make(&c);
+        set_profile(&r, stiff_rho, NULL);
+        ck_assert_int_eq(gf_hydro_advance(r.h, tick, 10000000), GF_OK);
+        take(r.h, &ref);
+        drop(&r);
+    }
+    double vref = 0.0;
+    for (int j = 0; j < 17 * 16; ++j) vref = fmax(vref, fmax(fabs(ref.vx[j]), fabs(ref.vz[j])));
+    ck_assert(vref > 0.01);
+    for (int scheme = 0; scheme < 2; ++scheme) {
+        gf_hydro_config c = stiff_config(scheme ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN, 0.8);
+        rig r = make(&c);
+        set_profile(&r, stiff_rho, NULL);
+        double adv, ac, visc, dt = gf_hydro_dt_limit(r.h, &adv, &ac, &visc);
+        ck_assert_msg(tick > 1000.0 * visc, "tick not stiff: viscous limit %g", visc);
+        ck_assert(visc < 1e-2 * ac);    /* viscosity is the stiff part */
+        /* too small a budget: refused at once, state unchanged */
+        take(r.h, &s0);
+        long need = (long)ceil(tick / dt);
+        ck_assert_int_eq(gf_hydro_advance(r.h, tick, need / 2), GF_ERR_BUDGET);
+        take(r.h, &s1);
+        ck_assert(same(&s0, &s1));
+        /* the budget the start admits: the limit shrinks as the bed moves, so
+         * the call overruns inside its loop, and restores the start */
+        gf_status st = gf_hydro_advance(r.h, tick, need);
+        take(r.h, &s1);
+        if (st == GF_ERR_BUDGET) ck_assert(same(&s0, &s1));
+        else ck_assert_int_eq(st, GF_OK);
+        if (st == GF_OK) {   /* start again */
+            drop(&r);
+            r = make(&c);
+            set_profile(&r, stiff_rho, NULL);
+        }
+        ck_assert_int_eq(gf_hydro_advance(r.h, tick, 10 * need), GF_OK);
+        gf_hydro_stats sts = gf_hydro_get_stats(r.h);
+        take(r.h, &s1);
+        double dv = 0.0, dr = 0.0;
+        for (int j = 0; j < 17 * 16; ++j) {
+            ck_assert(isfinite(s1.vx[j]) && isfinite(s1.vz[j]));
+            dv = fmax(dv, fmax(fabs(s1.vx[j] - ref.vx[j]), fabs(s1.vz[j] - ref.vz[j])));
+        }
+        for (int j = 0; j < 256; ++j) {
+            ck_assert(s1.rho[j] >= 0.0f && s1.rho[j] <= 0.85f);
+            dr = fmax(dr, fabs(s1.rho[j] - ref.rho[j]) / 0.85);
+        }
+        fprintf(stderr,
+                "stiff (%s): dt %.3g (adv %.3g, acoustic %.3g, viscous %.3g), %ld sub-steps, %ld evaluations, "
+                "s = %d, overrun in the loop: %s; vs reference: v %.3g of peak %.3g, rho %.3g of rho_c\n",
+                scheme ? "rkl2" : "plain", dt, adv, ac, visc, sts.steps, sts.rhs_evals, sts.rkl_stages,
+                st == GF_ERR_BUDGET ? "yes" : "no", dv / vref, vref, dr);
+        ck_assert_msg(dv < (scheme ? 5e-2 : 1e-3) * vref, "velocity off the reference by %g of %g", dv, vref);
+        ck_assert_msg(dr < (scheme ? 1e-3 : 1e-5), "density off the reference by %g of rho_c", dr);
+        drop(&r);
+    }
+}
+END_TEST
+
+/* Regularisation is never silent: cells past rho_max_frac rho_c and cells
+ * whose eta or zeta hit eta_max are counted. */
+START_TEST(test_clamps_counted)
+{
+    gf_hydro_config c = stiff_config(GF_HYDRO_PLAIN, 0.8);
+    c.rho_max_frac = 0.999; c.eta_max = 100.0;
+    rig r = make(&c);
+    float rho[256];
+    for (int j = 0; j < 256; ++j) rho[j] = 0.3f;
+    rho[3] = 0.85f * 0.9999f;   /* past rho_max_frac: p, eta, zeta use 0.999 */
+    rho[4] = 0.85f * 0.9989f;   /* eta = 1e-6 e^(c / 0.0011) = 1e-6 e^21 > 100, u not clamped */
+    ck_assert_int_eq(gf_hydro_set_density(r.h, rho), GF_OK);
+    ck_assert_int_eq(gf_hydro_advance(r.h, 1e-4, 100000), GF_OK);
+    gf_hydro_stats st = gf_hydro_get_stats(r.h);
+    ck_assert_int_eq(st.clamped_rho, 1);
+    ck_assert_int_eq(st.clamped_eta, 2);
+    gf_hydro_view v = gf_hydro_get_view(r.h);
+    ck_assert(fabs(v.p[3] - c.p0 / (1.0 - 0.999)) < 1e-3 * v.p[3]);
+    ck_assert(v.eta[3] == 100.0f && v.eta[4] == 100.0f);
+    drop(&r);
+}
+END_TEST
+
+/* -------------------------------------------------------- non-finite input */
+
+START_TEST(test_naninf)
+{
+    gf_hydro_config c = stiff_config(GF_HYDRO_PLAIN, 0.8);
+    rig r = make(&c);
+    set_profile(&r, stiff_rho, NULL);
+    ck_assert_int_eq(gf_hydro_advance(r.h, 0.01, 100000), GF_OK);
+    snap s0, s1;
+    take(r.h, &s0);
+    float rho[256];
+    gf_hydro_copy_density(r.h, rho);
+    rho[77] = NAN;
+    ck_assert_int_eq(gf_hydro_set_density(r.h, rho), GF_ERR_NANINF);
+    rho[77] = INFINITY;
+    ck_assert_int_eq(gf_hydro_set_density(r.h, rho), GF_ERR_NANINF);
+    rho[77] = -0.1f;
+    ck_assert_int_eq(gf_hydro_set_density(r.h, rho), GF_ERR_ARG);
+    float vx[17 * 16] = { 0 };
+    vx[40] = NAN;
+    ck_assert_int_eq(gf_hydro_set_velocity(r.h, vx, NULL), GF_ERR_NANINF);
+    take(r.h, &s1);
+    ck_assert(same(&s0, &s1));
+    drop(&r);
+    /* a noise stress beyond float range overflows inside the call: the call
+     * fails and the state is the one at its start */
+    c.noise = 1e30;
+    r = make(&c);
+    set_profile(&r, stiff_rho, NULL);
+    take(r.h, &s0);
+    ck_assert_int_eq(gf_hydro_advance(r.h, 0.5, 100000), GF_ERR_NANINF);
+    ck_assert_int_gt(gf_hydro_get_stats(r.h).substeps_last, 0);
+    take(r.h, &s1);
+    ck_assert(same(&s0, &s1));
+    drop(&r);
+}
+END_TEST
+
+/* The noise depends on (seed, step, place) only: the same seed gives the
+ * same bits whatever else happens, another seed other bits. */
+START_TEST(test_noise_reproducible)
+{
+    gf_hydro_config c = wave_config(GF_HYDRO_PLAIN);
+    c.p0 = 1.0; c.noise = 0.05; c.seed = 7;
+    snap a, b;
+    rig r1 = make(&c), r2 = make(&c);
+    set_uniform(&r1, 0.5f);
+    set_uniform(&r2, 0.5f);
+    ck_assert_int_eq(gf_hydro_advance(r1.h, 1.0, 100000), GF_OK);
+    ck_assert_int_eq(gf_hydro_advance(r2.h, 1.0, 100000), GF_OK);
+    take(r1.h, &a);
+    take(r2.h, &b);
+    ck_assert(same(&a, &b));
+    ck_assert(max_speed(r1.h) > 0.0);
+    drop(&r2);
+    c.seed = 8;
+    r2 = make(&c);
+    set_uniform(&r2, 0.5f);
+    ck_assert_int_eq(gf_hydro_advance(r2.h, 1.0, 100000), GF_OK);
+    take(r2.h, &b);
+    ck_assert(!same(&a, &b));
+    drop(&r1);
+    drop(&r2);
+}
+END_TEST
+
 START_TEST(test_bad_config)
 {
     const char *key = NULL;
@@ -258,6 +688,14 @@ int main(void)
     tcase_add_test(tc, test_bad_config);
     tcase_add_test(tc, test_shear_wave_plain);
     tcase_add_test(tc, test_shear_wave_rkl2);
+    tcase_add_test(tc, test_hydrostatic_column);
+    tcase_add_test(tc, test_channel_flow);
+    tcase_add_test(tc, test_rkl2_against_plain);
+    tcase_add_test(tc, test_mass_conservation);
+    tcase_add_test(tc, test_stiff);
+    tcase_add_test(tc, test_clamps_counted);
+    tcase_add_test(tc, test_naninf);
+    tcase_add_test(tc, test_noise_reproducible);
     suite_add_tcase(su, tc);
     SRunner *sr = srunner_create(su);
     srunner_run_all(sr, CK_NORMAL);

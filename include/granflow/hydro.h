@@ -122,7 +122,7 @@ gf_hydro_config gf_hydro_default_config(void);
 gf_status gf_hydro_check(const gf_hydro_config *c, const char **bad_key);
 
 /** Bytes of caller memory a stepper for @p c needs (0 if @p c is invalid):
- *  about 4 (nx + 3)(nz + 3) bytes times 17 arrays, 21 with RKL2. */
+ *  about 4 (nx + 3)(nz + 3) bytes times 19 arrays, 25 with RKL2. */
 size_t gf_hydro_bytes(const gf_hydro_config *c);
 
 /**
@@ -197,7 +197,8 @@ typedef struct gf_hydro_stats {
     long clamped_rho;    /**< most cells with rho > rho_max_frac rho_c in one sub-step of the last call */
     long clamped_eta;    /**< most cells with eta or zeta at eta_max in one sub-step of the last call */
     long empty;          /**< cells with rho < rho_floor now */
-    double mass;         /**< rho_s sum of rho dx dz now (double sum) */
+    double mass;         /**< rho_s sum of rho dx dz now (double sum, with the
+                              float low parts the compensated update keeps) */
     double mass_rounding;/**< change of mass since gf_hydro_set_density that the
                               float rounding of the cell updates explains (the
                               flux differences themselves cancel exactly) */

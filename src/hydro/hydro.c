@@ -43,7 +43,11 @@
  *   used with + in one cell and - in the other, so the flux differences sum
  *   to zero exactly with closed walls; the sum of rho changes only by the
  *   rounding of the cell updates, which is accumulated (in double) for the
- *   stats: mass(t) - mass(0) = mass_rounding.
+ *   stats: mass(t) - mass(0) = mass_rounding. The update is compensated
+ *   (rho keeps a float low part, Fast2Sum): near equilibrium the increments
+ *   of a small step fall below half an ulp of rho and plain float addition
+ *   would drop them at every step, freezing the density while a creeping
+ *   flow goes on (seen in the hydrostatic test before this).
  *
  * Time: the plain explicit reference is symplectic (forward-backward) Euler:
  *   v^{n+1} = v^n + dt a(rho^n, v^n, t^n),  rho^{n+1} from the fluxes of
@@ -119,8 +123,8 @@
 #include "granflow/hydro.h"
 #include "../core/arena.h"
 
-#define NARR_PLAIN 17
-#define NARR_RKL 23
+#define NARR_PLAIN 19
+#define NARR_RKL 25
 
 struct gf_hydro {
     gf_hydro_config c;
@@ -133,12 +137,12 @@ struct gf_hydro {
     float p0, inv_rc, umax, rho_s, rho_floor, inv_floor, cexp;
     float log_eta0, log_zeta0, log_cap;
     double amp_w2, omega;
-    /* state */
-    float *rho, *vx, *vz;
+    /* state (lo: the low part of rho, see mass_update) */
+    float *rho, *vx, *vz, *lo;
     double t, rounding;
     long steps;
     /* the state at the start of a call */
-    float *b_rho, *b_vx, *b_vz;
+    float *b_rho, *b_vx, *b_vz, *b_lo;
     double b_t, b_rounding;
     long b_steps;
     /* derived from the state by prepare() */
@@ -236,7 +240,7 @@ static gf_hydro *layout(const gf_hydro_config *c, gf_arena *a)
     memset(h, 0, sizeof *h);
     float **dst[NARR_RKL] = { &h->rho, &h->vx, &h->vz, &h->b_rho, &h->b_vx, &h->b_vz, &h->p, &h->eta,
                               &h->zeta, &h->etac, &h->mx, &h->mz, &h->vx2, &h->vz2, &h->sxx, &h->szz,
-                              &h->sxz, &h->l0x, &h->l0z, &h->v3x, &h->v3z, &h->fhx, &h->fhz };
+                              &h->sxz, &h->lo, &h->b_lo, &h->l0x, &h->l0z, &h->v3x, &h->v3z, &h->fhx, &h->fhz };
     for (int k = 0; k < narr; ++k) {
         *dst[k] = arr[k];
         memset(arr[k], 0, sizeof(float) * n);
@@ -628,14 +632,21 @@ static void mass_update(gf_hydro *h, double dt)
             float w = vz[c];
             fz[c] = az * w * (w > 0.0f ? rho[c - P] : rho[c]);
         }
+    /* compensated: lo carries what the float addition lost (Fast2Sum, exact
+     * while |y| <= rho), so increments below half an ulp of rho still add up
+     * over many small steps instead of being rounded away for ever */
+    float *lo = h->lo;
     double rnd = 0.0;
     for (int k = 0; k < nz; ++k)
         for (int i = 0; i < nx; ++i) {
             size_t c = AT(h, i, k);
-            float old = rho[c];
-            float nw = old + ((fx[c] - fx[c + 1]) + (fz[c] - fz[c + P]));
+            float old = rho[c], olo = lo[c];
+            float y = ((fx[c] - fx[c + 1]) + (fz[c] - fz[c + P])) + olo;
+            float nw = old + y;
+            float nlo = y - (nw - old);
             rho[c] = nw;
-            rnd += ((double)nw - (double)old) -
+            lo[c] = nlo;
+            rnd += (((double)nw - (double)old) + ((double)nlo - (double)olo)) -
                    (((double)fx[c] - (double)fx[c + 1]) + ((double)fz[c] - (double)fz[c + P]));
         }
     h->rounding += rnd;
@@ -714,6 +725,7 @@ gf_status gf_hydro_set_density(gf_hydro *h, const float *rho)
         if (rho[j] < 0.0f) return GF_ERR_ARG;
     }
     for (int k = 0; k < h->nz; ++k) memcpy(h->rho + AT(h, 0, k), rho + (size_t)k * h->nx, sizeof(float) * h->nx);
+    memset(h->lo, 0, sizeof(float) * h->N);
     h->rounding = 0.0;
     return prepare(h);
 }
@@ -741,6 +753,7 @@ static void save(gf_hydro *h)
     memcpy(h->b_rho, h->rho, b);
     memcpy(h->b_vx, h->vx, b);
     memcpy(h->b_vz, h->vz, b);
+    memcpy(h->b_lo, h->lo, b);
     h->b_t = h->t; h->b_steps = h->steps; h->b_rounding = h->rounding;
 }
 
@@ -750,6 +763,7 @@ static void restore(gf_hydro *h)
     memcpy(h->rho, h->b_rho, b);
     memcpy(h->vx, h->b_vx, b);
     memcpy(h->vz, h->b_vz, b);
+    memcpy(h->lo, h->b_lo, b);
     h->t = h->b_t; h->steps = h->b_steps; h->rounding = h->b_rounding;
     (void)prepare(h);
 }
@@ -821,7 +835,7 @@ gf_hydro_stats gf_hydro_get_stats(const gf_hydro *h)
     gf_hydro_stats s;
     double m = 0.0;
     for (int k = 0; k < h->nz; ++k)
-        for (int i = 0; i < h->nx; ++i) m += h->rho[AT(h, i, k)];
+        for (int i = 0; i < h->nx; ++i) m += (double)h->rho[AT(h, i, k)] + (double)h->lo[AT(h, i, k)];
     const double cell = h->c.rho_s * h->dx * h->dz;
     s.steps = h->steps;
     s.substeps_last = h->substeps_last;
