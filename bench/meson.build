@@ -17,3 +17,5 @@ if get_option('tools')
   benchmark('peer_lammps_2threads', find_program('peer.sh'),
     args: ['--granflow', granflow_exe, '--repeats', '3', '--threads', '2'], timeout: 3600)
 endif
+benchmark('hydro', executable('bench_hydro', 'bench_hydro.c', dependencies: [granflow_dep],
+  c_args: ['-D_GNU_SOURCE']))

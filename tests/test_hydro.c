@@ -228,7 +228,7 @@ static double column_u_integral(double u0, double K, double H)
 
 /* Closed column of 64 cells (two wide, free-slip sides) from a uniform
  * start, damped by viscosity to rest: the profile matches the implicit
- * solution with the same mass within 1 % in every cell (measured: 0.04 %). */
+ * solution with the same mass within 1 % in every cell (measured: 0.01 %). */
 START_TEST(test_hydrostatic_column)
 {
     gf_hydro_config c = gf_hydro_default_config();
@@ -308,7 +308,8 @@ static double ch_int(const channel *q, double z, int with_mass)
  * eta = eta0 exp(c / (1 - rho/rho_c)) varying 14-fold. Exact:
  *   d/dz (eta dvx/dz) = -rho_s g_x rho,  tau = eta vx' = tau0 - rho_s g_x M(z),
  *   vx(z) = int_0^z (tau0 - rho_s g_x M) / eta,  tau0 from vx(H) = 0,
- * by quadrature. Both schemes within 1 % of the peak speed (measured: 0.02 %). */
+ * by quadrature. Both schemes within 1 % of the peak speed (measured: 0.09 %,
+ * the O(dz^2) error of the grid; plain 320000 sub-steps, RKL2 20 of ~250 stages). */
 START_TEST(test_channel_flow)
 {
     const channel q = { 0.3, 0.55, 1.0, 0.5, 1.0, 1.0 };
@@ -346,7 +347,8 @@ END_TEST
 
 /* Start-up of the same channel, viscous-dominated: RKL2 reaches the plain
  * scheme's profile at t = 0.01 within 0.5 % of the peak speed (measured:
- * 0.1 %) with fewer than a fifth of its viscous evaluations. */
+ * 0.04 %) with fewer than a fifth of its viscous evaluations (measured:
+ * 3200 against 360, 8.9x). */
 START_TEST(test_rkl2_against_plain)
 {
     const channel q = { 0.3, 0.55, 1.0, 0.5, 1.0, 1.0 };
@@ -389,8 +391,9 @@ static double bed(double z, const void *p)
 
 /* 1e5 sub-steps of a horizontally shaken, stratified box with advection and
  * noise, closed walls: the mass drifts by less than 1e-5 relative (measured
- * about 1e-7), and the drift is the accumulated rounding of the cell updates
- * to 1e-12 (the flux differences cancel exactly). */
+ * 4e-11 with the compensated update; 2e-8 without it), and the drift is the
+ * accumulated rounding of the cell updates to 1e-12 (measured 4e-16: the
+ * flux differences cancel exactly). */
 START_TEST(test_mass_conservation)
 {
     gf_hydro_config c = gf_hydro_default_config();

@@ -136,6 +136,8 @@ struct gf_hydro {
     float alpha[4];      /* ghost factor of each wall (floor, left, right, top) */
     float p0, inv_rc, umax, rho_s, rho_floor, inv_floor, cexp;
     float log_eta0, log_zeta0, log_cap;
+    float th_eta, th_zeta, x_top, eta0f, zeta0f;   /* one-exp path, see prepare */
+    int one_exp;
     double amp_w2, omega;
     /* state (lo: the low part of rho, see mass_update) */
     float *rho, *vx, *vz, *lo;
@@ -159,6 +161,11 @@ struct gf_hydro {
 };
 
 #define AT(h, i, k) ((size_t)((k) + 1) * (size_t)(h)->P + (size_t)((i) + 1))
+
+/* plain selects: libm's fmaxf is a call here (no fast-math) and blocks
+ * vectorisation; the operands are finite or the state check catches them */
+static inline float maxf(float a, float b) { return a > b ? a : b; }
+static inline float minf(float a, float b) { return a < b ? a : b; }
 
 gf_hydro_config gf_hydro_default_config(void)
 {
@@ -311,6 +318,7 @@ static gf_status prepare(gf_hydro *h)
     const int nx = h->nx, nz = h->nz, P = h->P;
     const float p0 = h->p0, inv_rc = h->inv_rc, umax = h->umax, cexp = h->cexp;
     const float le = h->log_eta0, lz = h->log_zeta0, cap = h->log_cap, emax = (float)h->c.eta_max;
+    const int one_exp = h->one_exp;
     float *rho = h->rho, *p = h->p, *eta = h->eta, *zeta = h->zeta, *dp = h->sxz, *ie = h->sxx;
     int bad = 0;
     long ncr = 0, nce = 0, nem = 0;
@@ -328,14 +336,25 @@ static gf_status prepare(gf_hydro *h)
             float iv = 1.0f / (1.0f - u);
             p[c] = p0 * iv;
             dp[c] = p0 * inv_rc * iv * iv;
-            float x = cexp * iv, ye = x + le, yz = x + lz;
-            int ce = ye > cap, cz = yz > cap;
-            eta[c] = ce ? emax : expf(ye);
-            zeta[c] = cz ? emax : expf(yz);
+            float x = cexp * iv;
+            int ce, cz;
+            if (one_exp) {   /* eta0 e^x <= eta_max iff x <= th_eta; e^x_top is finite */
+                float e = expf(minf(x, h->x_top));
+                ce = x > h->th_eta;
+                cz = x > h->th_zeta;
+                eta[c] = ce ? emax : h->eta0f * e;
+                zeta[c] = cz ? emax : h->zeta0f * e;
+            } else {         /* in the log domain, so e^x alone cannot overflow */
+                float ye = x + le, yz = x + lz;
+                ce = ye > cap;
+                cz = yz > cap;
+                eta[c] = ce ? emax : expf(ye);
+                zeta[c] = cz ? emax : expf(yz);
+            }
             nce += ce | cz;
         }
         if (k == nz - 1)
-            for (int i = 0; i < nx; ++i) top = fmaxf(top, rho[AT(h, i, k)]);
+            for (int i = 0; i < nx; ++i) top = maxf(top, rho[AT(h, i, k)]);
     }
     ghost_cells(h, p);
     ghost_cells(h, eta);
@@ -353,11 +372,11 @@ static gf_status prepare(gf_hydro *h)
             size_t c = AT(h, i, k);
             if (i < h->ix0 || i >= h->ix1) { h->mx[c] = 0.0f; continue; }
             float rf = 0.5f * (rho[c - 1] + rho[c]);
-            float m = 1.0f / (rs * fmaxf(rf, fl));
-            float ll = fmaxf(2.0f * eta[c - 1], 2.0f * zeta[c - 1] + two3 * eta[c - 1]);
-            float lr = fmaxf(2.0f * eta[c], 2.0f * zeta[c] + two3 * eta[c]);
+            float m = 1.0f / (rs * maxf(rf, fl));
+            float ll = maxf(2.0f * eta[c - 1], 2.0f * zeta[c - 1] + two3 * eta[c - 1]);
+            float lr = maxf(2.0f * eta[c], 2.0f * zeta[c] + two3 * eta[c]);
             float b = (2.0f * (ll + lr) * idx2 + 4.0f * (h->etac[c] + h->etac[c + P]) * idz2) * m;
-            lamv = fmaxf(lamv, b);
+            lamv = maxf(lamv, b);
             h->mx[c] = m;
         }
     if (h->c.periodic_x)
@@ -367,11 +386,11 @@ static gf_status prepare(gf_hydro *h)
             size_t c = AT(h, i, k);
             if (k == 0 || k == nz) { h->mz[c] = 0.0f; continue; }
             float rf = 0.5f * (rho[c - P] + rho[c]);
-            float m = 1.0f / (rs * fmaxf(rf, fl));
-            float lb = fmaxf(2.0f * eta[c - P], 2.0f * zeta[c - P] + two3 * eta[c - P]);
-            float lt = fmaxf(2.0f * eta[c], 2.0f * zeta[c] + two3 * eta[c]);
+            float m = 1.0f / (rs * maxf(rf, fl));
+            float lb = maxf(2.0f * eta[c - P], 2.0f * zeta[c - P] + two3 * eta[c - P]);
+            float lt = maxf(2.0f * eta[c], 2.0f * zeta[c] + two3 * eta[c]);
             float b = (2.0f * (lb + lt) * idz2 + 4.0f * (h->etac[c] + h->etac[c + 1]) * idx2) * m;
-            lamv = fmaxf(lamv, b);
+            lamv = maxf(lamv, b);
             h->mz[c] = m;
         }
     float lamac = 0.0f, radv = 0.0f;
@@ -379,12 +398,12 @@ static gf_status prepare(gf_hydro *h)
     for (int k = 0; k < nz; ++k)
         for (int i = 0; i < nx; ++i) {
             size_t c = AT(h, i, k);
-            float w = (fmaxf(rho[c - 1], rho[c]) * mx[c] + fmaxf(rho[c], rho[c + 1]) * mx[c + 1]) * idx2 +
-                      (fmaxf(rho[c - P], rho[c]) * mz[c] + fmaxf(rho[c], rho[c + P]) * mz[c + P]) * idz2;
-            lamac = fmaxf(lamac, 2.0f * dp[c] * w);
+            float w = (maxf(rho[c - 1], rho[c]) * mx[c] + maxf(rho[c], rho[c + 1]) * mx[c + 1]) * idx2 +
+                      (maxf(rho[c - P], rho[c]) * mz[c] + maxf(rho[c], rho[c + P]) * mz[c + P]) * idz2;
+            lamac = maxf(lamac, 2.0f * dp[c] * w);
             float r = (fabsf(vx[c]) + fabsf(vx[c + 1])) * h->idx + (fabsf(vz[c]) + fabsf(vz[c + P])) * h->idz;
             bad |= !(r <= FLT_MAX);
-            radv = fmaxf(radv, r);
+            radv = maxf(radv, r);
         }
     h->lam_v = lamv;
     h->lam_ac = lamac;
@@ -521,7 +540,7 @@ static void explicit_update(gf_hydro *h, const float *vx, const float *vz, float
     for (int k = 0; k < nz; ++k)
         for (int i = h->ix0; i < h->ix1; ++i) {
             size_t c = AT(h, i, k);
-            float fill = fminf(0.5f * (rho[c - 1] + rho[c]) * inf, 1.0f);
+            float fill = minf(0.5f * (rho[c - 1] + rho[c]) * inf, 1.0f);
             float a = force_x(h, c) + bx * fill;
             if (adv) {
                 float u = vx[c], w = 0.25f * (vz[c - 1] + vz[c] + vz[c - 1 + P] + vz[c + P]);
@@ -534,7 +553,7 @@ static void explicit_update(gf_hydro *h, const float *vx, const float *vz, float
     for (int k = 1; k < nz; ++k)
         for (int i = 0; i < nx; ++i) {
             size_t c = AT(h, i, k);
-            float fill = fminf(0.5f * (rho[c - P] + rho[c]) * inf, 1.0f);
+            float fill = minf(0.5f * (rho[c - P] + rho[c]) * inf, 1.0f);
             float a = force_z(h, c) + bz * fill;
             if (adv) {
                 float w = vz[c], u = 0.25f * (vx[c - P] + vx[c - P + 1] + vx[c] + vx[c + 1]);
@@ -708,6 +727,20 @@ gf_status gf_hydro_init(gf_hydro **out, const gf_hydro_config *c, void *buf, siz
     h->log_eta0 = c->eta0 > 0.0 ? (float)log(c->eta0) : -INFINITY;
     h->log_zeta0 = c->zeta0 > 0.0 ? (float)log(c->zeta0) : -INFINITY;
     h->log_cap = (float)log(c->eta_max);
+    {   /* caps as thresholds on x = c / (1 - u); one expf serves eta and zeta
+         * while e^x stays finite up to the larger threshold that applies */
+        double te = c->eta0 > 0.0 ? log(c->eta_max / c->eta0) : HUGE_VAL;
+        double tz = c->zeta0 > 0.0 ? log(c->eta_max / c->zeta0) : HUGE_VAL;
+        double top = 0.0;
+        if (c->eta0 > 0.0) top = te;
+        if (c->zeta0 > 0.0 && (c->eta0 == 0.0 || tz > top)) top = tz;
+        h->one_exp = top <= 80.0;
+        h->th_eta = (float)te;
+        h->th_zeta = (float)tz;
+        h->x_top = (float)top;
+        h->eta0f = (float)c->eta0;
+        h->zeta0f = (float)c->zeta0;
+    }
     h->omega = 2.0 * 3.14159265358979323846 / c->period;
     h->amp_w2 = c->drive == GF_DRIVE_NONE ? 0.0 : c->gamma * c->g;   /* A w^2 = Gamma g */
     h->stages_last = 1;
