@@ -345,6 +345,37 @@ START_TEST(test_channel_flow)
 }
 END_TEST
 
+/* Navier walls, constant eta, uniform density: u(0) = L u'(0) at the floor
+ * (and the mirror at the lid) with eta u'' = -G, G = rho_s rho g_x, gives
+ *   u(z) = G / (2 eta) (z (H - z) + L H).
+ * The ghost form (2L - h)/(2L + h) imposes the condition on the mean of the
+ * two values beside the wall, so the grid is off by O(h^2): within 0.5 % of
+ * the peak on 32 cells (measured: 0.07 %). */
+START_TEST(test_navier_slip)
+{
+    gf_hydro_config c = gf_hydro_default_config();
+    const double H = 1.0, L = 0.1, eta = 2.0, rho = 0.5;
+    c.nx = 2; c.nz = 32; c.width = 2.0; c.height = H;
+    c.periodic_x = 1; c.lid = 1;
+    c.p0 = 0.0; c.g = 0.0; c.g_x = 1.0; c.rho_s = 1.0; c.c = 0.0; c.eta0 = eta; c.zeta0 = 0.0;
+    c.wall[GF_HYDRO_FLOOR] = c.wall[GF_HYDRO_LID] = GF_HYDRO_NAVIER;
+    c.slip[GF_HYDRO_FLOOR] = c.slip[GF_HYDRO_LID] = L;
+    rig r = make(&c);
+    set_uniform(&r, (float)rho);
+    ck_assert_int_eq(gf_hydro_advance(r.h, 1.0, 1000000), GF_OK);
+    const double G = c.rho_s * rho * c.g_x, peak = G / (2.0 * eta) * (0.25 * H * H + L * H);
+    gf_hydro_view w = gf_hydro_get_view(r.h);
+    double worst = 0.0;
+    for (int k = 0; k < c.nz; ++k) {
+        double z = (k + 0.5) * w.dz, exact = G / (2.0 * eta) * (z * (H - z) + L * H);
+        worst = fmax(worst, fabs(w.vx_face[k * w.stride] - exact));
+    }
+    fprintf(stderr, "navier: error %.3g of peak %.4g\n", worst / peak, peak);
+    ck_assert_msg(worst < 0.005 * peak, "Navier channel off by %g of %g", worst, peak);
+    drop(&r);
+}
+END_TEST
+
 /* Start-up of the same channel, viscous-dominated: RKL2 reaches the plain
  * scheme's profile at t = 0.01 within 0.5 % of the peak speed (measured:
  * 0.04 %) with fewer than a fifth of its viscous evaluations (measured:
@@ -693,6 +724,7 @@ int main(void)
     tcase_add_test(tc, test_shear_wave_rkl2);
     tcase_add_test(tc, test_hydrostatic_column);
     tcase_add_test(tc, test_channel_flow);
+    tcase_add_test(tc, test_navier_slip);
     tcase_add_test(tc, test_rkl2_against_plain);
     tcase_add_test(tc, test_mass_conservation);
     tcase_add_test(tc, test_stiff);

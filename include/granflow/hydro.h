@@ -59,7 +59,11 @@ enum { GF_HYDRO_FLOOR = 0, GF_HYDRO_LEFT, GF_HYDRO_RIGHT, GF_HYDRO_LID };
 /** Integration of the viscous stress. */
 typedef enum gf_hydro_scheme {
     GF_HYDRO_PLAIN = 0, /**< one explicit step for everything (symplectic Euler) */
-    GF_HYDRO_RKL2       /**< viscous stress by Runge-Kutta-Legendre super-steps */
+    GF_HYDRO_RKL2       /**< viscous stress by Runge-Kutta-Legendre super-steps
+                             (s stages cover (s^2+s-2)/4 plain viscous limits;
+                             a stiff viscous mode is damped by only about 1/2 per
+                             super-step, so an approach to a steady state takes
+                             about log2(1/tolerance) super-steps) */
 } gf_hydro_scheme;
 
 /** Most stages of an RKL2 super-step (covers (s^2 + s - 2) / 4 = 16448
@@ -182,7 +186,8 @@ typedef struct gf_hydro_view {
 
 gf_hydro_view gf_hydro_get_view(const gf_hydro *h);
 
-/** Velocity at the centre of cell (ix, iz): the mean of its two faces. */
+/** Velocity at the centre of cell (ix, iz): the mean of its two faces
+ *  (0 outside 0 <= ix < nx, 0 <= iz < nz). */
 void gf_hydro_cell_velocity(const gf_hydro *h, int ix, int iz, double *vx, double *vz);
 
 /** Density (packed nx nz, as gf_hydro_set_density takes it) into @p out. */

@@ -853,6 +853,11 @@ gf_hydro_view gf_hydro_get_view(const gf_hydro *h)
 
 void gf_hydro_cell_velocity(const gf_hydro *h, int ix, int iz, double *vx, double *vz)
 {
+    if (ix < 0 || ix >= h->nx || iz < 0 || iz >= h->nz) {
+        if (vx) *vx = 0.0;
+        if (vz) *vz = 0.0;
+        return;
+    }
     size_t c = AT(h, ix, iz);
     if (vx) *vx = 0.5 * ((double)h->vx[c] + (double)h->vx[c + 1]);
     if (vz) *vz = 0.5 * ((double)h->vz[c] + (double)h->vz[c + h->P]);
