@@ -59,7 +59,11 @@ enum { GF_HYDRO_FLOOR = 0, GF_HYDRO_LEFT, GF_HYDRO_RIGHT, GF_HYDRO_LID };
 /** Integration of the viscous stress. */
 typedef enum gf_hydro_scheme {
     GF_HYDRO_PLAIN = 0, /**< one explicit step for everything (symplectic Euler) */
-    GF_HYDRO_RKL2       /**< viscous stress by Runge-Kutta-Legendre super-steps */
+    GF_HYDRO_RKL2       /**< viscous stress by Runge-Kutta-Legendre super-steps
+                             (s stages cover (s^2+s-2)/4 plain viscous limits;
+                             a stiff viscous mode is damped by only about 1/2 per
+                             super-step, so an approach to a steady state takes
+                             about log2(1/tolerance) super-steps) */
 } gf_hydro_scheme;
 
 /** Most stages of an RKL2 super-step (covers (s^2 + s - 2) / 4 = 16448
@@ -122,7 +126,7 @@ gf_hydro_config gf_hydro_default_config(void);
 gf_status gf_hydro_check(const gf_hydro_config *c, const char **bad_key);
 
 /** Bytes of caller memory a stepper for @p c needs (0 if @p c is invalid):
- *  about 4 (nx + 3)(nz + 3) bytes times 17 arrays, 21 with RKL2. */
+ *  about 4 (nx + 3)(nz + 3) bytes times 19 arrays, 25 with RKL2. */
 size_t gf_hydro_bytes(const gf_hydro_config *c);
 
 /**
@@ -182,7 +186,8 @@ typedef struct gf_hydro_view {
 
 gf_hydro_view gf_hydro_get_view(const gf_hydro *h);
 
-/** Velocity at the centre of cell (ix, iz): the mean of its two faces. */
+/** Velocity at the centre of cell (ix, iz): the mean of its two faces
+ *  (0 outside 0 <= ix < nx, 0 <= iz < nz). */
 void gf_hydro_cell_velocity(const gf_hydro *h, int ix, int iz, double *vx, double *vz);
 
 /** Density (packed nx nz, as gf_hydro_set_density takes it) into @p out. */
@@ -197,7 +202,8 @@ typedef struct gf_hydro_stats {
     long clamped_rho;    /**< most cells with rho > rho_max_frac rho_c in one sub-step of the last call */
     long clamped_eta;    /**< most cells with eta or zeta at eta_max in one sub-step of the last call */
     long empty;          /**< cells with rho < rho_floor now */
-    double mass;         /**< rho_s sum of rho dx dz now (double sum) */
+    double mass;         /**< rho_s sum of rho dx dz now (double sum, with the
+                              float low parts the compensated update keeps) */
     double mass_rounding;/**< change of mass since gf_hydro_set_density that the
                               float rounding of the cell updates explains (the
                               flux differences themselves cancel exactly) */
