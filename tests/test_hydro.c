@@ -656,6 +656,42 @@ START_TEST(test_noise_reproducible)
 }
 END_TEST
 
+/* Walls at rest in the lab (walls_in_lab), horizontal drive, uniform
+ * material between a no-slip floor and lid, periodic in x: in the lab the
+ * material stays at rest (nothing moves it), so in the container's frame it
+ * moves as a whole at -v_drive(t) = -A w sin(w t) (phase -pi/2): the body
+ * force -a_wall and the sliding walls agree. With the walls at rest in the
+ * container's frame instead, the walls hold the material back and it does
+ * not follow -v_drive. The walls' velocity is held over a sub-step (at most
+ * period / GF_HYDRO_DRIVE_STEPS), first order in time: measured 2.5 % of
+ * A w over two periods on 16 cells, both schemes; asserted within 4 %. */
+START_TEST(test_walls_in_lab)
+{
+    for (int run = 0; run < 3; ++run) {
+        const int lab = run > 0;
+        gf_hydro_config c = gf_hydro_default_config();
+        c.nx = 2; c.nz = 16; c.width = 2.0; c.height = 4.0;
+        c.periodic_x = 1; c.lid = 1; c.walls_in_lab = lab;
+        c.p0 = 0.0; c.g = 1.0; c.rho_s = 1.0; c.c = 0.0; c.eta0 = 0.5; c.zeta0 = 0.0;
+        c.drive = GF_DRIVE_HORIZONTAL; c.gamma = 1.0; c.period = 2.0; c.phase = -0.5 * PI;
+        c.viscous_scheme = run == 2 ? GF_HYDRO_PLAIN : GF_HYDRO_RKL2;
+        rig r = make(&c);
+        set_uniform(&r, 0.6f);
+        const double w = 2.0 * PI / c.period, A = c.gamma * c.g / (w * w);
+        double worst = 0.0;
+        for (int q = 1; q <= 40; ++q) {
+            ck_assert_int_eq(gf_hydro_advance(r.h, 0.1, 1000000), GF_OK);
+            gf_hydro_view v = gf_hydro_get_view(r.h);
+            double target = -A * w * sin(w * v.t);
+            for (int k = 0; k < c.nz; ++k) worst = fmax(worst, fabs(v.vx_face[k * v.stride] - target));
+        }
+        if (lab) ck_assert_msg(worst < 0.04 * A * w, "walls in the lab: off -v_drive by %g of %g", worst, A * w);
+        else ck_assert_msg(worst > 0.2 * A * w, "walls moving with the container: off -v_drive by only %g", worst);
+        drop(&r);
+    }
+}
+END_TEST
+
 START_TEST(test_bad_config)
 {
     const char *key = NULL;
@@ -731,6 +767,7 @@ int main(void)
     tcase_add_test(tc, test_clamps_counted);
     tcase_add_test(tc, test_naninf);
     tcase_add_test(tc, test_noise_reproducible);
+    tcase_add_test(tc, test_walls_in_lab);
     suite_add_tcase(su, tc);
     SRunner *sr = srunner_create(su);
     srunner_run_all(sr, CK_NORMAL);

@@ -51,6 +51,7 @@ static gf_hydro_config hydro_config(const scene_file *sf, int driven)
     static const gf_hydro_wall bc[3] = { GF_HYDRO_NOSLIP, GF_HYDRO_FREESLIP, GF_HYDRO_NAVIER };
     for (int w = 0; w < 4; ++w) { c.wall[w] = bc[h->wall_bc]; c.slip[w] = h->slip_length; }
     c.lid = s->height > 0.0;
+    c.walls_in_lab = h->walls_in_lab;
     c.advection = h->advection;
     c.viscous_scheme = h->scheme == HYDRO_RKL2 ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN;
     c.cfl = h->cfl;

@@ -22,6 +22,7 @@ typedef struct hydro_keys {
     double cfl;                /* fraction of the stability limit a step takes */
     double tick;               /* control tick the model is advanced by (0: period / (5 frames_per_cycle)) */
     long max_substeps;         /* work budget per tick */
+    int walls_in_lab;          /* the walls the drive does not move stay in the lab (as the particle walls) */
 } hydro_keys;
 
 typedef struct scene_file {

@@ -50,7 +50,9 @@ typedef struct gf_hydro gf_hydro;
  *    FREESLIP: u_g =  u_1                      (du/dn = 0: no shear stress)
  *    NAVIER:   u_g = (2 L - h) / (2 L + h) u_1 (u_wall = L du/dn, slip length
  *              L = slip[]; a friction coefficient beta, tau = beta u_wall,
- *              is L = eta / beta) */
+ *              is L = eta / beta)
+ *  A wall that slides at U (walls_in_lab) applies the same to u - U:
+ *  u_g = U + alpha (u_1 - U). */
 typedef enum gf_hydro_wall { GF_HYDRO_NOSLIP = 0, GF_HYDRO_FREESLIP, GF_HYDRO_NAVIER } gf_hydro_wall;
 
 /** Index of a wall in gf_hydro_config::wall and ::slip. */
@@ -69,6 +71,10 @@ typedef enum gf_hydro_scheme {
 /** Most stages of an RKL2 super-step (covers (s^2 + s - 2) / 4 = 16448
  *  plain viscous steps). */
 #define GF_HYDRO_RKL_MAX_STAGES 256
+
+/** Fewest sub-steps a driven model takes per period: the drive's force and
+ *  the walls' motion are held over a sub-step, first order in time. */
+#define GF_HYDRO_DRIVE_STEPS 200
 
 /** Largest magnitude accepted for any real parameter (state is float). */
 #define GF_HYDRO_BIG 1e30
@@ -98,6 +104,15 @@ typedef struct gf_hydro_config {
                                 no shear stress there; size height so the bed stays
                                 below it (stats.top_rho tells) */
     int periodic_x;        /**< 1: x is periodic (left and right walls unused) */
+    int walls_in_lab;      /**< 1: the walls the drive does not move stay at rest in
+                                the lab, as in the particle scenes (vertical drive:
+                                the floor and lid move, the side walls stay; so in
+                                the container's frame the side walls slide along z
+                                at -v_drive(t); horizontal drive: the floor and lid
+                                slide along x at -v_drive(t)), with
+                                v_drive(t) = A w (cos(w t + phase) - cos(phase)) the
+                                moving walls' velocity; 0 (default): every wall is
+                                at rest in the container's frame */
     int advection;         /**< 1: include rho_s rho v.grad v (upwind); default 0 */
     gf_hydro_scheme viscous_scheme;
     double cfl;            /**< fraction of the stability limit taken, (0, 1] */

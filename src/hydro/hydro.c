@@ -32,7 +32,10 @@
  * Walls: the normal velocity is 0; the tangential one has the ghost
  *   u_g = alpha u_1, alpha = -1 (no-slip), +1 (free-slip), (2L - h)/(2L + h)
  *   (Navier, slip length L: the mean (u_1 + u_g)/2 on the wall equals L times
- *   the difference (u_1 - u_g)/h). Ghost cells copy their interior neighbour
+ *   the difference (u_1 - u_g)/h); a wall sliding at U (walls_in_lab: the
+ *   walls at rest in the lab move at -v_drive(t) in the container's frame,
+ *   set at the start of each sub-step) gets u_g = U + alpha (u_1 - U).
+ *   Ghost cells copy their interior neighbour
  *   (zero gradient: only eta_c reads them). An open top is impermeable and
  *   free of shear. Periodic x: ghosts copy the opposite side.
  *
@@ -134,6 +137,7 @@ struct gf_hydro {
     double dx, dz;
     float idx, idz, idx2, idz2;
     float alpha[4];      /* ghost factor of each wall (floor, left, right, top) */
+    float wall_u[4];     /* tangential velocity of each wall in the model's frame (walls_in_lab) */
     float p0, inv_rc, umax, rho_s, rho_floor, inv_floor, cexp;
     float log_eta0, log_zeta0, log_cap;
     float th_eta, th_zeta, x_top, eta0f, zeta0f;   /* one-exp path, see prepare */
@@ -178,7 +182,7 @@ gf_hydro_config gf_hydro_default_config(void)
     c.g = 1.0; c.g_x = 0.0;
     c.drive = GF_DRIVE_NONE; c.gamma = 2.0; c.period = 7.0; c.phase = 0.0;
     for (int k = 0; k < 4; ++k) { c.wall[k] = GF_HYDRO_NOSLIP; c.slip[k] = 0.0; }
-    c.lid = 0; c.periodic_x = 0; c.advection = 0;
+    c.lid = 0; c.periodic_x = 0; c.walls_in_lab = 0; c.advection = 0;
     c.viscous_scheme = GF_HYDRO_PLAIN;
     c.cfl = 0.8;
     c.rho_max_frac = 0.999;
@@ -217,6 +221,7 @@ gf_status gf_hydro_check(const gf_hydro_config *c, const char **bad_key)
     else if (!real_in(c->phase, -B, B)) bad = "phase";
     else if (c->lid != 0 && c->lid != 1) bad = "lid";
     else if (c->periodic_x != 0 && c->periodic_x != 1) bad = "periodic_x";
+    else if (c->walls_in_lab != 0 && c->walls_in_lab != 1) bad = "walls_in_lab";
     else if (c->advection != 0 && c->advection != 1) bad = "advection";
     else if (c->viscous_scheme != GF_HYDRO_PLAIN && c->viscous_scheme != GF_HYDRO_RKL2) bad = "viscous_scheme";
     else if (!(c->cfl > 0.0 && c->cfl <= 1.0)) bad = "cfl";
@@ -298,13 +303,17 @@ static void ghost_vel(const gf_hydro *h, float *vx, float *vz)
     }
     float *lo = vx + AT(h, -1, -1), *b0 = vx + AT(h, -1, 0);
     float *hi = vx + AT(h, -1, nz), *b1 = vx + AT(h, -1, nz - 1);
-    for (int i = 0; i < nx + 3; ++i) { lo[i] = af * b0[i]; hi[i] = at * b1[i]; }
+    const float uf = (1.0f - af) * h->wall_u[GF_HYDRO_FLOOR], ut = (1.0f - at) * h->wall_u[GF_HYDRO_LID];
+    for (int i = 0; i < nx + 3; ++i) { lo[i] = af * b0[i] + uf; hi[i] = at * b1[i] + ut; }
     float *f0 = vz + AT(h, 0, 0), *f1 = vz + AT(h, 0, nz);
     for (int i = 0; i < nx; ++i) { f0[i] = 0.0f; f1[i] = 0.0f; }
     for (int k = 0; k <= nz; ++k) {
         float *r = vz + AT(h, 0, k);
         if (h->c.periodic_x) { r[-1] = r[nx - 1]; r[nx] = r[0]; }
-        else { r[-1] = al * r[0]; r[nx] = ar * r[nx - 1]; }
+        else {
+            r[-1] = al * r[0] + (1.0f - al) * h->wall_u[GF_HYDRO_LEFT];
+            r[nx] = ar * r[nx - 1] + (1.0f - ar) * h->wall_u[GF_HYDRO_RIGHT];
+        }
     }
 }
 
@@ -442,6 +451,12 @@ static double step_size(const gf_hydro *h)
     if (rkl && h->lam_v > 0.0) {
         const double S = GF_HYDRO_RKL_MAX_STAGES;
         double most = h->c.cfl * (2.0 / h->lam_v) * 0.25 * (S * S + S - 2.0);
+        if (dt > most) dt = most;
+    }
+    /* a driven model samples its forcing (and the walls' motion, which is
+     * held for a sub-step) at least GF_HYDRO_DRIVE_STEPS times a period */
+    if (h->c.drive != GF_DRIVE_NONE && h->amp_w2 > 0.0) {
+        double most = h->c.period / GF_HYDRO_DRIVE_STEPS;
         if (dt > most) dt = most;
     }
     return dt;
@@ -675,6 +690,13 @@ static void substep(gf_hydro *h, double dt, int s)
 {
     double ph = h->omega * h->t + h->c.phase;
     double drive = h->amp_w2 * sin(ph);   /* -a_wall */
+    if (h->c.walls_in_lab && h->omega > 0.0) {
+        /* the walls at rest in the lab slide at -v_drive in the model's frame */
+        float u = (float)(-(h->amp_w2 / h->omega) * (cos(ph) - cos(h->c.phase)));
+        int vert = h->c.drive == GF_DRIVE_VERTICAL, horiz = h->c.drive == GF_DRIVE_HORIZONTAL;
+        h->wall_u[GF_HYDRO_LEFT] = h->wall_u[GF_HYDRO_RIGHT] = vert ? u : 0.0f;
+        h->wall_u[GF_HYDRO_FLOOR] = h->wall_u[GF_HYDRO_LID] = horiz ? u : 0.0f;
+    }
     float bx = (float)(h->c.g_x + (h->c.drive == GF_DRIVE_HORIZONTAL ? drive : 0.0));
     float bz = (float)(-h->c.g + (h->c.drive == GF_DRIVE_VERTICAL ? drive : 0.0));
     float ns = h->c.noise > 0.0 ? (float)(h->c.noise / sqrt(dt * h->dx * h->dz)) : 0.0f;
@@ -717,6 +739,7 @@ gf_status gf_hydro_init(gf_hydro **out, const gf_hydro_config *c, void *buf, siz
     h->alpha[GF_HYDRO_LEFT] = ghost_factor(c->wall[GF_HYDRO_LEFT], c->slip[GF_HYDRO_LEFT], h->dx);
     h->alpha[GF_HYDRO_RIGHT] = ghost_factor(c->wall[GF_HYDRO_RIGHT], c->slip[GF_HYDRO_RIGHT], h->dx);
     h->alpha[GF_HYDRO_LID] = c->lid ? ghost_factor(c->wall[GF_HYDRO_LID], c->slip[GF_HYDRO_LID], h->dz) : 1.0f;
+    for (int w = 0; w < 4; ++w) h->wall_u[w] = 0.0f;
     h->p0 = (float)c->p0;
     h->inv_rc = (float)(1.0 / c->rho_c);
     h->umax = (float)c->rho_max_frac;
