@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Error against run time of the hydrodynamic model, grids 16 to 128 across.
 
-Runs `granflow hydro SCENE` for one driven cycle (after run.settle_time of
+Runs `granflow hydro SCENE` for one driven cycle (after 7 time units of
 settling) at nx = 16, 32, 64, 128 cells across, with the Runge-Kutta-Legendre
 viscous super-steps (rkl2) and, where it finishes in reasonable time, the
 plain explicit scheme. Each run's cycle-averaged velocity is averaged onto
@@ -26,7 +26,7 @@ COARSE = 16
 def run(nx, scheme):
     d = os.path.join(out, '%s_%d' % (scheme, nx))
     cmd = [gf, 'hydro', scene, '--quiet', '--out', d, '--set', 'grid.cell=%r' % (WIDTH / nx),
-           '--set', 'run.cycles=1', '--set', 'hydro.scheme=' + scheme]
+           '--set', 'run.cycles=1', '--set', 'run.settle_time=7', '--set', 'hydro.scheme=' + scheme]
     r = subprocess.run(cmd, check=True, capture_output=True, text=True)
     return json.loads(r.stdout.strip().splitlines()[-1]), os.path.join(d, 'cycle_avg.csv')
 

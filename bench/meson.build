@@ -11,6 +11,12 @@ if get_option('tools')
   endforeach
   benchmark('fields', executable('bench_fields', 'bench_fields.c', dependencies: [granflow_dep, tools_dep],
     include_directories: include_directories('../tools')), args: bench_scenes[0])
+  py = find_program('python3', required: false)
+  if py.found()
+    benchmark('hydro_convergence', py, args: [files('hydro_convergence.py'), granflow_exe,
+      meson.project_source_root() / 'scenes/vshake-2000-hydro.ini', meson.current_build_dir() / 'hydro_convergence'],
+      timeout: 3600)
+  endif
   benchmark('peer_lammps_contacts', find_program('peer_micro.sh'), args: ['--granflow', granflow_exe])
   benchmark('peer_lammps', find_program('peer.sh'),
     args: ['--granflow', granflow_exe, '--repeats', '3'], timeout: 3600)

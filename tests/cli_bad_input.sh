@@ -238,5 +238,29 @@ else
     bad "ensemble of 3 realizations, 2 at a time" "$(cat "$T/ens.err")"
 fi
 
+# --- the hydrodynamic model ---
+H=$T/hydro.ini
+{ cat "$SMOKE"; printf '\n[hydro]\np0 = 1\nrho_c = 0.85\nc = 0.15\neta0 = 2\nfill_phi = 0.8\nfill_height = 8\ndomain_height = 22\neta_max = 1e4\n'; } >"$H"
+expect_fail "hydro without a [hydro] section" "no [hydro] section" "accepted" -- hydro "$SMOKE"
+sed 's/^rho_c = 0.85$/rho_c = 2/' "$H" >"$T/hydro-rc.ini"
+expect_fail "hydro with rho_c out of range" "$T/hydro-rc.ini:" "hydro.rho_c = 2 is out of range" \
+    "accepted: a number in (0, 1]" -- hydro "$T/hydro-rc.ini"
+sed '/^p0 = 1$/d' "$H" >"$T/hydro-nop0.ini"
+expect_fail "hydro without p0" "missing key 'p0' in [hydro]" "accepted" -- hydro "$T/hydro-nop0.ini"
+expect_fail "hydro with an unknown [hydro] key" "unknown key 'viscosity' in [hydro]" "accepted: material_density" -- \
+    hydro "$H" --set hydro.viscosity=3
+expect_fail "hydro over its work budget" "GF_ERR_BUDGET" "accepted: a larger hydro.max_substeps" -- \
+    hydro "$H" --quiet --set run.settle_time=0.1 --set hydro.max_substeps=1 --set hydro.tick=1
+if "$GF" hydro "$H" --quiet --set run.settle_time=1 --set run.cycles=1 --out "$T/hydro-out" >"$T/hydro.json" 2>"$T/hydro.err" &&
+    [ -s "$T/hydro-out/fields.csv" ] && [ -s "$T/hydro-out/velocity.png" ] && grep -q '"status":"ok"' "$T/hydro.json"; then
+    ok "hydro run of one cycle writes the particle run's outputs"
+else
+    bad "hydro run of one cycle writes the particle run's outputs" "$(cat "$T/hydro.err")"
+fi
+expect_fail "calibrate without a directory" "no directory given" -- calibrate
+expect_fail "calibrate of a directory without fields" "$T/nothing/fields.gff" "cannot open" -- calibrate "$T/nothing"
+expect_fail "calibrate of frames out of range" "--frames '50'" "accepted: A or A-B with 0 <= A <= B < 10" -- \
+    calibrate "$T/hydro-out" --frames 50
+
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -126,6 +126,22 @@ int cmd_calibrate(int argc, char **argv)
                     R.se_c, eta0, R.se_eta0, R.eta0_wall);
             fprintf(fp, "zeta0 = %.6g       ; not measured: taken equal to eta0\n", eta0);
             fprintf(fp, "material_density = %.17g\n", s->areal_density);
+            /* the initial fill: the bed's solid area at its mean density */
+            double area = 0.0, sphi = 0.0, sw = 0.0;
+            for (int iy = 0; iy < k.ny; ++iy)
+                for (int ix = 0; ix < k.nx; ++ix) {
+                    gf_field_cell c;
+                    gf_fields_cell(ff.f, -1, ix, iy, &c);
+                    area += c.phi * k.cx * k.cy;
+                    if (c.phi >= 0.3) { sphi += c.phi * c.phi; sw += c.phi; }
+                }
+            double fill_phi = sw > 0 ? sphi / sw : 0.0;
+            if (fill_phi > 0)
+                fprintf(fp, "fill_phi = %.6g        ; the bed's mean solid fraction\nfill_height = %.6g     ; its solid "
+                        "area over width x fill_phi\ndomain_height = %.6g   ; the fields' grid\n", fill_phi,
+                        area / (k.nx * k.cx * fill_phi), k.ny * k.cy);
+            fprintf(fp, "eta_max = %.6g       ; regularisation: 20 x eta at the densest state seen\n",
+                    20.0 * eta0 * exp(cc / (1.0 - rho_max / rho_c)));
             fprintf(fp, "wall_bc = navier\nslip_length = %.6g   ; wall friction %.3g (tau = -beta v_slip, correlation %.2f)\n",
                     R.slip_length, R.beta, R.slip_corr);
             if (file_commit(fp, tmp, section_out, err, sizeof err)) fp = NULL;

@@ -265,6 +265,16 @@ static int finish(scene_file *sf, char *err, size_t errlen)
         }
         if (parse_entry(sf, k, e, err, errlen)) return -1;
     }
+    if (sf->hydro_mode) {
+        int has = 0;
+        for (int i = 0; i < f->nsec; ++i) has |= !strcmp(f->sec[i].name, "hydro");
+        for (int i = 0; i < f->n && !has; ++i) has |= !strcmp(f->e[i].section, "hydro");
+        if (!has) {
+            snprintf(err, errlen, "%s: no [hydro] section; accepted: a scene with the model's keys p0, rho_c, c, eta0, "
+                     "fill_phi, fill_height (granflow calibrate writes them)", f->path);
+            return -1;
+        }
+    }
     for (size_t q = 0; q < NKEYS; ++q) {
         const key_def *k = &KEYS[q];
         const int particle_key = !strcmp(k->section, "particles") || !strcmp(k->section, "contact");
