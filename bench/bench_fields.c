@@ -13,37 +13,11 @@
 #include <string.h>
 #include <time.h>
 #include "granflow/granflow.h"
+#include "bench_util.h"
 #include "scene_io.h"
 
-static double now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
-static char cpu[128] = "unknown";
-
-static void read_cpu(void)
-{
-    FILE *fp = fopen("/proc/cpuinfo", "r");
-    char line[512];
-    if (!fp) return;
-    while (fgets(line, sizeof line, fp))
-        if (!strncmp(line, "model name", 10)) {
-            char *c = strchr(line, ':');
-            if (c) snprintf(cpu, sizeof cpu, "%s", c + 2);
-            cpu[strcspn(cpu, "\n")] = '\0';
-            break;
-        }
-    fclose(fp);
-}
-
-static void figure(const char *scene, const char *name, double v, const char *unit)
-{
-    printf("%s.%s %.4g %s cpu=\"%s\" simd=%s\n", scene, name, v, unit, cpu, gf_simd_level());
-    fflush(stdout);
-}
+static void figure(const char *scene, const char *name, double v, const char *unit) { bench_figure(scene, name, v, unit); }
 
 static int bench_scene(const char *path)
 {

@@ -145,6 +145,18 @@ static inline int cell_index(double v, double c)
     return q < -1.0 ? -1 : (q > 1e9 ? 1000000000 : (int)q);
 }
 
+/* adds to one cell's sums a share: area A, mass m moving at (vx, vy) */
+static inline void add_share(int64_t *c, double A, double m, double vx, double vy)
+{
+    c[GF_FS_AREA] += fix(A);
+    c[GF_FS_MASS] += fix(m);
+    c[GF_FS_PX] += fix(m * vx);
+    c[GF_FS_PY] += fix(m * vy);
+    c[GF_FS_KXX] += fix(m * vx * vx);
+    c[GF_FS_KXY] += fix(m * vx * vy);
+    c[GF_FS_KYY] += fix(m * vy * vy);
+}
+
 /* Areas of the disk (x, y, r) in the cells [ix0, ix0 + mu) x [iy0, iy0 + mv)
  * of edges cx, cy: every cell is the inclusion-exclusion of the areas below
  * and left of its four corners, and neighbouring cells share corners, so a
@@ -238,16 +250,7 @@ gf_status gf_fields_sample(gf_fields *f, const gf_dem *d, int *added)
             for (int iy = iy0; iy <= iy1; ++iy)
                 for (int ix = ix0; ix <= ix1; ++ix) {
                     double a = gf_disk_rect_area(x, y, r, ix * cx, (ix + 1) * cx, iy * cy, (iy + 1) * cy);
-                    if (a <= 0.0) continue;
-                    double wm = mpa * a;
-                    int64_t *c = cells + ((size_t)iy * nx + ix) * GF_FS_COUNT;
-                    c[GF_FS_AREA] += fix(a);
-                    c[GF_FS_MASS] += fix(wm);
-                    c[GF_FS_PX] += fix(wm * vx);
-                    c[GF_FS_PY] += fix(wm * vy);
-                    c[GF_FS_KXX] += fix(wm * vx * vx);
-                    c[GF_FS_KXY] += fix(wm * vx * vy);
-                    c[GF_FS_KYY] += fix(wm * vy * vy);
+                    if (a > 0.0) add_share(cells + ((size_t)iy * nx + ix) * GF_FS_COUNT, a, mpa * a, vx, vy);
                 }
             mu = 0;
         }
@@ -255,15 +258,7 @@ gf_status gf_fields_sample(gf_fields *f, const gf_dem *d, int *added)
             for (int a = 0; a < mu; ++a) {
                 const double A = area[b * mu + a];
                 if (A <= 0.0) continue;
-                const double wm = mpa * A;
-                int64_t *c = cells + ((size_t)(iy0 + b) * nx + ix0 + a) * GF_FS_COUNT;
-                c[GF_FS_AREA] += fix(A);
-                c[GF_FS_MASS] += fix(wm);
-                c[GF_FS_PX] += fix(wm * vx);
-                c[GF_FS_PY] += fix(wm * vy);
-                c[GF_FS_KXX] += fix(wm * vx * vx);
-                c[GF_FS_KXY] += fix(wm * vx * vy);
-                c[GF_FS_KYY] += fix(wm * vy * vy);
+                add_share(cells + ((size_t)(iy0 + b) * nx + ix0 + a) * GF_FS_COUNT, A, mpa * A, vx, vy);
             }
         /* walls: floor and lid cells along x, side cells along y; a wall
          * contact dissipates in the particle's cell */
@@ -340,14 +335,7 @@ gf_status gf_fields_add_cells(gf_fields *f, int frame, double rho_s, const float
     const double A = f->k.cx * f->k.cy;
     for (size_t c = 0; c < n; ++c) {
         int64_t *q = cells + c * GF_FS_COUNT;
-        const double M = rho_s * phi[c] * A, u = vx[c], w = vz[c];
-        q[GF_FS_AREA] += fix(phi[c] * A);
-        q[GF_FS_MASS] += fix(M);
-        q[GF_FS_PX] += fix(M * u);
-        q[GF_FS_PY] += fix(M * w);
-        q[GF_FS_KXX] += fix(M * u * u);
-        q[GF_FS_KXY] += fix(M * u * w);
-        q[GF_FS_KYY] += fix(M * w * w);
+        add_share(q, phi[c] * A, rho_s * phi[c] * A, vx[c], vz[c]);
         if (sxx) q[GF_FS_CXX] += fix(sxx[c] * A);
         if (sxy) q[GF_FS_CXY] += fix(sxy[c] * A);
         if (syy) q[GF_FS_CYY] += fix(syy[c] * A);
