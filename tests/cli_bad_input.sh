@@ -262,5 +262,14 @@ expect_fail "calibrate of a directory without fields" "$T/nothing/fields.gff" "c
 expect_fail "calibrate of frames out of range" "--frames '50'" "accepted: A or A-B with 0 <= A <= B < 10" -- \
     calibrate "$T/hydro-out" --frames 50
 
+# the fields of one and of two workers are the same bits (the same checksum of the sums)
+"$GF" run "$SMOKE" --quiet --threads 1 --set run.settle_time=1 --set run.cycles=1 --out "$T/thr1" >/dev/null 2>&1
+"$GF" run "$SMOKE" --quiet --threads 2 --set run.settle_time=1 --set run.cycles=1 --out "$T/thr2" >/dev/null 2>&1
+if [ -s "$T/thr1/fields.gff" ] && [ "$(grep -a '^checksum' "$T/thr1/fields.gff")" = "$(grep -a '^checksum' "$T/thr2/fields.gff")" ]; then
+    ok "fields of one and two workers are the same bits"
+else
+    bad "fields of one and two workers are the same bits"
+fi
+
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
