@@ -271,5 +271,17 @@ else
     bad "fields of one and two workers are the same bits"
 fi
 
+# taps: one row of tap,phi per tap, the bulk packing in a physical range
+if "$GF" run "$SMOKE" --quiet --set drive.mode=taps --set drive.period=1 --set drive.tap_rest=2 \
+    --set run.settle_time=5 --set run.cycles=4 --out "$T/taps" >/dev/null 2>"$T/taps.err" &&
+    [ "$(head -n 1 "$T/taps/taps.csv")" = "tap,phi" ] && [ "$(($(wc -l <"$T/taps/taps.csv") - 1))" -eq 4 ] &&
+    awk -F, 'NR > 1 && ($2 < 0.6 || $2 > 0.9) { bad = 1 } END { exit bad }' "$T/taps/taps.csv"; then
+    ok "taps write taps.csv: 4 taps, bulk packing in [0.6, 0.9]"
+else
+    bad "taps write taps.csv: 4 taps, bulk packing in [0.6, 0.9]" "$(cat "$T/taps.err" "$T/taps/taps.csv" 2>/dev/null)"
+fi
+expect_fail "taps with a negative rest" "drive.tap_rest" "accepted: a number in [0, 1e6]" -- \
+    run "$SMOKE" --set drive.mode=taps --set drive.tap_rest=-1
+
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -470,6 +470,48 @@ START_TEST(test_threads_same_bits)
 END_TEST
 
 /* Too little memory is a status; the lattice fills rows from the floor. */
+/* Taps: each cycle is one period of the vertical wall motion A (1 - cos w t)
+ * followed by tap_rest at rest (the floor back at 0, at rest); the cycle is
+ * (period + tap_rest) / dt steps. Checked step by step over three cycles
+ * against the formula; and a tapped bed ends every rest near rest. */
+START_TEST(test_taps_drive)
+{
+    gf_scene s = gf_scene_default();
+    s.drive = GF_DRIVE_TAPS;
+    s.period = 1.0;
+    s.tap_rest = 3.0;
+    s.settle_time = 4.0;
+    s.cycles = 3;
+    ck_assert_int_eq(gf_scene_check(&s, NULL), GF_OK);
+    ck_assert_int_eq(gf_scene_cycle_steps(&s), lround((1.0 + s.tap_rest) / s.dt));
+    size_t n = gf_dem_bytes(&s);
+    void *buf = malloc(n);
+    gf_dem *d;
+    ck_assert_int_eq(gf_dem_init(&d, &s, buf, n), GF_OK);
+    ck_assert_int_eq(gf_dem_place_lattice(d), GF_OK);
+    const long settle = gf_scene_settle_steps(&s), per = gf_scene_cycle_steps(&s), tap = lround(s.period / s.dt);
+    const double A = gf_scene_amplitude(&s), w = 2.0 * 3.14159265358979323846 / s.period;
+    for (long k = 0; k <= 3 * per; k += 7) {
+        gf_wall_state ws = gf_dem_walls_at(d, settle + k);
+        long in = k % per;
+        double t = in * s.dt, off = in < tap ? A * (1.0 - cos(w * t)) : 0.0, vel = in < tap ? A * w * sin(w * t) : 0.0;
+        ck_assert_msg(fabs(ws.floor_y - off) < 1e-5 && fabs(ws.vy - vel) < 1e-4, "step %ld: floor %g v %g, expected %g %g",
+                      k, ws.floor_y, ws.vy, off, vel);
+        ck_assert(ws.moving_vertical);
+    }
+    ck_assert_int_eq(gf_dem_step(d, settle + tap / 2), GF_OK);
+    double ke_tap = gf_dem_get_stats(d).ke;
+    ck_assert_int_eq(gf_dem_step(d, per - tap / 2), GF_OK);   /* to the end of the first rest */
+    double ke_rest = gf_dem_get_stats(d).ke;
+    ck_assert_msg(ke_rest < 0.05 * ke_tap, "after the rest ke %g, during the tap %g", ke_rest, ke_tap);
+    s.tap_rest = -1.0;
+    gf_scene_issue is;
+    ck_assert_int_eq(gf_scene_check(&s, &is), GF_ERR_ARG);
+    ck_assert_str_eq(is.key, "drive.tap_rest");
+    free(buf);
+}
+END_TEST
+
 START_TEST(test_memory_and_lattice)
 {
     gf_scene s = gf_scene_default();
@@ -525,6 +567,7 @@ int main(void)
     tcase_add_test(tc, test_history_follows_renumbering);
     tcase_add_test(tc, test_settled_bed_rests);
     tcase_add_test(tc, test_memory_and_lattice);
+    tcase_add_test(tc, test_taps_drive);
     suite_add_tcase(su, tc);
     SRunner *sr = srunner_create(su);
     srunner_run_all(sr, CK_NORMAL);

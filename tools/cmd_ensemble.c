@@ -54,7 +54,7 @@ static int one(ensemble *e, int k)
         gf_dem *dem = make_solver(&sf, &buf);
         if (!dem) return -1;
         if (fields_file_new(&ff, &sf, err, sizeof err)) { fprintf(stderr, "%s\n", err); free(buf); return -1; }
-        drive_opts o = { 1, 1, e->samples_per_frame };
+        drive_opts o = { 1, 1, e->samples_per_frame, NULL, NULL };
         drive_result r;
         gf_status st = drive_solver(dem, &sf.s, ff.f, &o, &r);
         free(buf);

@@ -89,6 +89,50 @@ int write_run_outputs(const char *dir, const fields_file *ff, const char *run_js
     return rc;
 }
 
+/* Taps: the packing fraction of the bulk after every tap and its rest, over
+ * x in [2 d, width - 2 d] and y in [2 d, top - 3 d] above the floor, d the
+ * largest diameter and top the mean height of the highest 2 % of the disks'
+ * tops (away from the walls and from the loose surface); exact disk areas. */
+typedef struct tap_log { long n, cap; double *phi; const gf_scene *s; } tap_log;
+
+static double bulk_packing(const gf_dem *dem, const gf_scene *s)
+{
+    gf_dem_view v = gf_dem_get_view(dem);
+    const double d = s->diameter_max;
+    int n = v.n, m = n / 50 > 0 ? n / 50 : 1;
+    double *tops = malloc(sizeof(double) * (size_t)n);
+    if (!tops) return NAN;
+    for (int i = 0; i < n; ++i) tops[i] = (double)v.y[i] + v.r[i];
+    double top = 0.0;
+    for (int q = 0; q < m; ++q) {   /* the m highest, by selection */
+        int b = q;
+        for (int i = q + 1; i < n; ++i) if (tops[i] > tops[b]) b = i;
+        double t = tops[q]; tops[q] = tops[b]; tops[b] = t;
+        top += tops[q];
+    }
+    free(tops);
+    top /= m;
+    double xa = 2 * d, xb = s->width - 2 * d, ya = 2 * d, yb = top - 3 * d;
+    if (!(xb > xa && yb > ya)) return NAN;
+    double a = 0.0;
+    for (int i = 0; i < n; ++i) a += gf_disk_rect_area(v.x[i], v.y[i], v.r[i], xa, xb, ya, yb);
+    return a / ((xb - xa) * (yb - ya));
+}
+
+static void on_tap(void *ctx, const gf_dem *dem, long cycle)
+{
+    tap_log *t = ctx;
+    (void)cycle;
+    if (t->n == t->cap) {
+        long cap = t->cap ? 2 * t->cap : 256;
+        double *p = realloc(t->phi, sizeof(double) * (size_t)cap);
+        if (!p) return;
+        t->phi = p;
+        t->cap = cap;
+    }
+    t->phi[t->n++] = bulk_packing(dem, t->s);
+}
+
 int cmd_run(int argc, char **argv)
 {
     run_args a;
@@ -113,7 +157,9 @@ int cmd_run(int argc, char **argv)
         free(buf); scene_free(&sf);
         return 2;
     }
-    drive_opts o = { a.threads, a.quiet, a.samples_per_frame };
+    tap_log taps = { 0, 0, NULL, s };
+    drive_opts o = { a.threads, a.quiet, a.samples_per_frame, NULL, NULL };
+    if (s->drive == GF_DRIVE_TAPS) { o.on_cycle = on_tap; o.ctx = &taps; }
     drive_result res;
     gf_status st = drive_solver(dem, s, ff.f, &o, &res);
     gf_dem_stats ds = gf_dem_get_stats(dem);
@@ -136,6 +182,11 @@ int cmd_run(int argc, char **argv)
              ds.mean_com_y_driven, ds.max_overlap / dmean, ds.rebuilds, gf_simd_level(), a.threads, res.samples,
              res.fields_s, res.fields_s / cyc, (res.wall_s - res.fields_s) / cyc,
              st == GF_OK ? "ok" : gf_status_str(st));
+    if (s->drive == GF_DRIVE_TAPS) {
+        size_t l = strlen(json);
+        snprintf(json + l, sizeof json - l, ",\"taps\":%ld,\"phi_first\":%.6g,\"phi_last\":%.6g", taps.n,
+                 taps.n ? taps.phi[0] : NAN, taps.n ? taps.phi[taps.n - 1] : NAN);
+    }
     int rc = st == GF_OK ? 0 : 1;
     if (a.dump) {
         gf_dem_view v = gf_dem_get_view(dem);
@@ -148,7 +199,19 @@ int cmd_run(int argc, char **argv)
             if (ff.real) { ff.real[0] = r; ff.nreal = 1; }
         }
         if (write_run_outputs(a.out, &ff, json, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; }
+        if (s->drive == GF_DRIVE_TAPS) {
+            char path[1100], tmp[1200];
+            snprintf(path, sizeof path, "%s/taps.csv", a.out);
+            FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, sizeof err);
+            if (fp) {
+                fprintf(fp, "tap,phi\n");
+                for (long q = 0; q < taps.n; ++q) fprintf(fp, "%ld,%.8g\n", q + 1, taps.phi[q]);
+                if (file_commit(fp, tmp, path, err, sizeof err)) fp = NULL;
+            }
+            if (!fp) { fprintf(stderr, "%s\n", err); rc = 1; }
+        }
     }
+    free(taps.phi);
     printf("{%s}\n", json);
     fields_file_free(&ff);
     free(buf);

@@ -47,7 +47,8 @@ static const key_def KEYS[] = {
     { "contact", "mu", K_NUM, OFF(mu), 1, "a number in [0, 100]", {0}, {0}, 0 },
     { "container", "width", K_NUM, OFF(width), 1, "a number in [2 diameter_max, 1e6]", {0}, {0}, 0 },
     { "container", "height", K_NUM, OFF(height), 1, "0 (open top) or a number in [2 diameter_max, 1e6]", {0}, {0}, 0 },
-    { "drive", "mode", K_ENUM, OFF(drive), 1, "vertical, horizontal or none", { "none", "vertical", "horizontal" }, { GF_DRIVE_NONE, GF_DRIVE_VERTICAL, GF_DRIVE_HORIZONTAL }, 0 },
+    { "drive", "mode", K_ENUM, OFF(drive), 1, "vertical, horizontal, taps or none", { "none", "vertical", "horizontal", "taps" }, { GF_DRIVE_NONE, GF_DRIVE_VERTICAL, GF_DRIVE_HORIZONTAL, GF_DRIVE_TAPS }, 0 },
+    { "drive", "tap_rest", K_NUM, OFF(tap_rest), 0, "a number in [0, 1e6] (time at rest after each tap)", {0}, {0}, 0 },
     { "drive", "gamma", K_NUM, OFF(gamma), 4, "a number in [0, 1000]", {0}, {0}, 0 },
     { "drive", "period", K_NUM, OFF(period), 1, "a number in (0, 1e6]", {0}, {0}, 0 },
     { "gravity", "g", K_NUM, OFF(g), 1, "a number in [0, 1000]", {0}, {0}, 0 },
@@ -358,7 +359,7 @@ int scene_load_hydro(scene_file *sf, const char *path, char *const *sets, int ns
 void scene_write(FILE *fp, const scene_file *sf)
 {
     const gf_scene *s = &sf->s;
-    static const char *drives[] = { "none", "vertical", "horizontal" };
+    static const char *drives[] = { "none", "vertical", "horizontal", "taps" };
     fprintf(fp, "; written by granflow %s: every key resolved\n", gf_version());
     fprintf(fp, "[scene]\nname = %s\ndimension = %d\nseed = %" PRIu64 "\n\n", s->name, s->dimension, s->seed);
     fprintf(fp, "[particles]\ncount = %d\ndiameter_min = %.17g\ndiameter_max = %.17g\nareal_density = %.17g\n",
@@ -371,7 +372,9 @@ void scene_write(FILE *fp, const scene_file *sf)
     fprintf(fp, "[contact]\nmodel = hooke_history\nkn = %.17g\ngamma_n = %.17g\nkt = %.17g\ngamma_t = %.17g\nmu = %.17g\n\n",
             s->kn, s->gamma_n, s->kt, s->gamma_t, s->mu);
     fprintf(fp, "[container]\nwidth = %.17g\nheight = %.17g\n\n", s->width, s->height);
-    fprintf(fp, "[drive]\nmode = %s\ngamma = %.17g\nperiod = %.17g\n\n", drives[s->drive], s->gamma, s->period);
+    fprintf(fp, "[drive]\nmode = %s\ngamma = %.17g\nperiod = %.17g\n", drives[s->drive], s->gamma, s->period);
+    if (s->drive == GF_DRIVE_TAPS) fprintf(fp, "tap_rest = %.17g\n", s->tap_rest);
+    fprintf(fp, "\n");
     fprintf(fp, "[gravity]\ng = %.17g\n\n", s->g);
     fprintf(fp, "[run]\ndt = %.17g\nsettle_time = %.17g\ncycles = %d\nframes_per_cycle = %d\n\n",
             s->dt, s->settle_time, s->cycles, s->frames_per_cycle);

@@ -120,6 +120,10 @@ gf_status drive_solver(gf_dem *dem, const gf_scene *s, gf_fields *fld, const dri
             long next = done < settle ? settle + every : done + every - (done - settle) % every;
             if (next - done < k) k = next - done;
         }
+        if (o->on_cycle && done + k > settle) {     /* and at the end of the cycle */
+            long next = done < settle ? settle + per : done + per - (done - settle) % per;
+            if (next - done < k) k = next - done;
+        }
         st = gf_dem_step_threads(dem, k, o->threads);
         if (st != GF_OK) break;
         done += k;
@@ -131,6 +135,7 @@ gf_status drive_solver(gf_dem *dem, const gf_scene *s, gf_fields *fld, const dri
             r->fields_s += now_seconds() - ts;
             if (st != GF_OK) break;
         }
+        if (o->on_cycle && done > settle && (done - settle) % per == 0) o->on_cycle(o->ctx, dem, (done - settle) / per);
         double t = now_seconds();
         if (!o->quiet && t - last > 1.0) {
             double rate = (double)done * s->count / (t - t0);

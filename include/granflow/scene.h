@@ -27,7 +27,10 @@ typedef enum gf_placement {
 typedef enum gf_drive_mode {
     GF_DRIVE_NONE = 0,    /**< walls at rest */
     GF_DRIVE_VERTICAL,    /**< floor and lid move: A (1 - cos(2 pi t / T)) */
-    GF_DRIVE_HORIZONTAL   /**< both side walls move together */
+    GF_DRIVE_HORIZONTAL,  /**< both side walls move together */
+    GF_DRIVE_TAPS         /**< taps: the floor (and lid) makes one period of the
+                               vertical motion, then rests for tap_rest; a cycle
+                               is one tap and its rest */
 } gf_drive_mode;
 
 /** Longest scene name kept, including the terminating NUL. */
@@ -60,6 +63,7 @@ typedef struct gf_scene {
     gf_drive_mode drive;
     double gamma;             /**< peak wall acceleration over g */
     double period;            /**< T */
+    double tap_rest;          /**< taps: time at rest after each tap (>= 0) */
 
     /* [gravity] */
     double g;                 /**< pointing to -y */
@@ -98,13 +102,20 @@ typedef struct gf_scene_issue {
  */
 gf_status gf_scene_check(const gf_scene *s, gf_scene_issue *issue);
 
+/** 1 when the drive moves the floor and lid (vertical shaking or taps). */
+int gf_drive_moves_floor(gf_drive_mode m);
+
+/** Length of a driven cycle: period, plus tap_rest for taps. */
+double gf_scene_cycle_time(const gf_scene *s);
+
 /** Drive amplitude A = Gamma g (T / 2 pi)^2 (0 when the drive is off). */
 double gf_scene_amplitude(const gf_scene *s);
 
 /** Steps of settling: settle_time / dt, rounded. */
 long gf_scene_settle_steps(const gf_scene *s);
 
-/** Steps per cycle: period / dt, rounded (with drive none a cycle is still period long). */
+/** Steps per cycle: period / dt, rounded (with drive none a cycle is still
+ *  period long; with taps a cycle is (period + tap_rest) / dt). */
 long gf_scene_cycle_steps(const gf_scene *s);
 
 #ifdef __cplusplus

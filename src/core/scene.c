@@ -32,6 +32,7 @@ gf_scene gf_scene_default(void)
     s.drive = GF_DRIVE_VERTICAL;
     s.gamma = 2.0;
     s.period = 7.0;
+    s.tap_rest = 0.0;
     s.g = 1.0;
     s.dt = 1.4e-4;
     s.settle_time = 5.0;
@@ -52,7 +53,11 @@ double gf_scene_amplitude(const gf_scene *s)
 
 long gf_scene_settle_steps(const gf_scene *s) { return lround(s->settle_time / s->dt); }
 
-long gf_scene_cycle_steps(const gf_scene *s) { return lround(s->period / s->dt); }
+int gf_drive_moves_floor(gf_drive_mode m) { return m == GF_DRIVE_VERTICAL || m == GF_DRIVE_TAPS; }
+
+double gf_scene_cycle_time(const gf_scene *s) { return s->period + (s->drive == GF_DRIVE_TAPS ? s->tap_rest : 0.0); }
+
+long gf_scene_cycle_steps(const gf_scene *s) { return lround(gf_scene_cycle_time(s) / s->dt); }
 
 #define REJECT(k, a) do { if (issue) { issue->key = (k); issue->accepted = (a); } return GF_ERR_ARG; } while (0)
 #define NUM_OK(v) (isfinite(v))
@@ -89,8 +94,10 @@ gf_status gf_scene_check(const gf_scene *s, gf_scene_issue *issue)
     if (!NUM_OK(s->height) || s->height < 0.0 || s->height > 1e6 ||
         (s->height > 0.0 && s->height < 2.0 * s->diameter_max))
         REJECT("container.height", "0 (open top) or a number in [2 diameter_max, 1e6]");
-    if (s->drive != GF_DRIVE_NONE && s->drive != GF_DRIVE_VERTICAL && s->drive != GF_DRIVE_HORIZONTAL)
-        REJECT("drive.mode", "vertical, horizontal or none");
+    if (s->drive != GF_DRIVE_NONE && s->drive != GF_DRIVE_VERTICAL && s->drive != GF_DRIVE_HORIZONTAL &&
+        s->drive != GF_DRIVE_TAPS)
+        REJECT("drive.mode", "vertical, horizontal, taps or none");
+    if (!NUM_OK(s->tap_rest) || s->tap_rest < 0.0 || s->tap_rest > 1e6) REJECT("drive.tap_rest", "a number in [0, 1e6]");
     if (!NUM_OK(s->gamma) || s->gamma < 0.0 || s->gamma > 1000.0) REJECT("drive.gamma", "a number in [0, 1000]");
     if (!NUM_OK(s->period) || !(s->period > 0.0) || s->period > 1e6) REJECT("drive.period", "a number in (0, 1e6]");
     if (!NUM_OK(s->g) || s->g < 0.0 || s->g > 1e3) REJECT("gravity.g", "a number in [0, 1000]");
@@ -100,7 +107,7 @@ gf_status gf_scene_check(const gf_scene *s, gf_scene_issue *issue)
     if (s->cycles < 0 || s->cycles > 100000000) REJECT("run.cycles", "an integer in 0 .. 100000000");
     if (gf_scene_cycle_steps(s) < 1) REJECT("drive.period", "a number >= dt (at least one step per cycle)");
     if (s->frames_per_cycle < 1 || s->frames_per_cycle > gf_scene_cycle_steps(s) || s->frames_per_cycle > 100000)
-        REJECT("run.frames_per_cycle", "an integer in 1 .. min(100000, period / dt)");
+        REJECT("run.frames_per_cycle", "an integer in 1 .. min(100000, steps per cycle)");
     if (!NUM_OK(s->cell) || s->cell < 0.25 * s->diameter_min || s->cell > s->width)
         REJECT("grid.cell", "a number in [diameter_min / 4, width]");
     if (!NUM_OK(s->skin) || s->skin < 0.0 || s->skin > 10.0) REJECT("solver.skin", "a number in [0, 10]");

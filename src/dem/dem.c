@@ -40,7 +40,7 @@ static dem_dims dims_of(const gf_scene *s)
         }
         top = 1.1 * top + 4.0 * s->diameter_max;
     }
-    top += (s->drive == GF_DRIVE_VERTICAL ? 2.0 * A : 0.0);
+    top += (gf_drive_moves_floor(s->drive) ? 2.0 * A : 0.0);
     k.y_top = top;
     k.ncx = (int)ceil(xr / k.cell);
     k.ncy = (int)ceil(top / k.cell);

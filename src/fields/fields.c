@@ -67,7 +67,7 @@ gf_status gf_fields_init(gf_fields **out, const gf_scene *s, void *buf, size_t s
     f->k = k;
     f->width = k.nx * k.cx;
     f->height = k.ny * k.cy;
-    f->period = s->period;
+    f->period = gf_scene_cycle_time(s);
     f->drive = (int)s->drive;
     f->frame_len = 1 + (size_t)k.nx * k.ny * GF_FS_COUNT + 2 * (size_t)k.wall_cells;
     f->sums = sums;
