@@ -112,7 +112,7 @@ static const scene_case SCENE_CASES[] = {
     { "missing kn", { { "kn =", DEL } }, { 0 },
       { SCENE_PATH ": missing key 'kn' in [contact]", "accepted: a number in (0, 1e12]" }, 0 },
     { "missing drive.mode", { { "mode =", DEL } }, { 0 },
-      { SCENE_PATH ": missing key 'mode' in [drive]", "accepted: vertical, horizontal or none" }, 0 },
+      { SCENE_PATH ": missing key 'mode' in [drive]", "accepted: vertical, horizontal, taps or none" }, 0 },
     { "placement = file without file", { { "placement =", "placement = file" } }, { 0 },
       { SCENE_PATH ": missing key 'file' in [particles]", "accepted: a path to a CSV" }, 0 },
     /* --- values that do not parse --- */
@@ -161,7 +161,7 @@ static const scene_case SCENE_CASES[] = {
     { "lattice_jitter < 0", { { "lattice_jitter =", "lattice_jitter = -0.01" } }, { 0 },
       { "{lattice_jitter =}", "particles.lattice_jitter", "accepted" }, 0 },
     { "frames_per_cycle = 0", { { "frames_per_cycle =", "frames_per_cycle = 0" } }, { 0 },
-      { "{frames_per_cycle =}", "run.frames_per_cycle = 0", "accepted: an integer in 1 .. min(100000, period / dt)" }, 0 },
+      { "{frames_per_cycle =}", "run.frames_per_cycle = 0", "accepted: an integer in 1 .. min(100000, steps per cycle)" }, 0 },
     { "frames_per_cycle > period / dt", { { "frames_per_cycle =", "frames_per_cycle = 60000" } }, { 0 },
       { "{frames_per_cycle =}", "run.frames_per_cycle", "accepted" }, 0 },
     { "grid.cell = 0.01 (too fine)", { { "cell =", "cell = 0.01" } }, { 0 },
@@ -180,7 +180,7 @@ static const scene_case SCENE_CASES[] = {
     { "placement = spiral", { { "placement =", "placement = spiral" } }, { 0 },
       { "{placement =}", "particles.placement", "'spiral'", "accepted: lattice or file" }, 0 },
     { "drive mode = diagonal", { { "mode =", "mode = diagonal" } }, { 0 },
-      { "{mode =}", "drive.mode", "'diagonal'", "accepted: vertical, horizontal or none" }, 0 },
+      { "{mode =}", "drive.mode", "'diagonal'", "accepted: vertical, horizontal, taps or none" }, 0 },
     { "contact model = hertz", { { "model =", "model = hertz" } }, { 0 },
       { "{model =}", "contact.model", "'hertz'", "accepted: hooke_history" }, 0 },
     /* --- a lattice that does not fit under the lid --- */
