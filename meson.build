@@ -45,6 +45,7 @@ lib_src = files(
   'src/fields/fields.c',
   'src/fit/lm.c',
   'src/fit/roll.c',
+  'src/fit/compaction.c',
   'src/hydro/hydro.c',
 )
 lib_deps = [m_dep]

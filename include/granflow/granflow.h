@@ -9,5 +9,6 @@
 #include "dem.h"
 #include "fields.h"
 #include "fit.h"
+#include "compaction.h"
 #include "hydro.h"
 #endif
