@@ -28,3 +28,5 @@ test('calibrate', executable('test_calibrate', 'test_calibrate.c', dependencies:
      suite: 'hydro')
 test('hydro', executable('test_hydro', 'test_hydro.c', dependencies: [granflow_dep, check_dep, m_dep]),
      suite: 'hydro', timeout: 600)
+test('compaction', executable('test_compaction', 'test_compaction.c', dependencies: [granflow_dep, check_dep, m_dep]),
+     suite: 'fit', timeout: 60)

@@ -124,6 +124,10 @@ typedef struct gf_compaction_fit {
  * <= 1e-12 of max |rho|), and a significant rise of rho with ln t
  * (weighted straight line in ln(1 + t/t_ref), slope > GF_COMPACTION_TREND_Z
  * standard errors), which turns away pure noise and decreasing data.
+ * Caveat: on fewer than about 8 points the test is weak both ways: the
+ * law's curvature counts as scatter (4 noise-free log-law points over three
+ * decades give z = 2.6, "no_trend"), and on 6 points of pure noise z > 3
+ * about 2 % of the time (Student's t with 4 degrees of freedom).
  *
  * Start point: for fixed (B, tau) the law is linear in (rho_c, A), solved in
  * closed form; a 48 x 48 grid of B in [1e-3, 1e3] and tau in
@@ -200,8 +204,8 @@ typedef struct gf_compaction_ode_stats {
  * RK45: Dormand-Prince 5(4) on d delta/dx = -exp(x + ln(r t_c) - c/delta),
  * x = ln(1 + t / t_c), t_c = delta0 e^{s0} / r (the initial rate closes delta0 in t_c),
  * per-step error <= rtol |delta|, stepping onto each output time; the
- * equation contracts, so the global error stays near rtol (measured: below
- * 10 rtol to t = 1e12 / K, see tests/test_compaction.c).
+ * equation contracts, so the global error stays near rtol (measured against
+ * the quadrature over K t = 1e-3 .. 1e20: 4e-11 at rtol 1e-10, 7e-7 at 1e-6).
  *
  * @param delta0   initial distance to close packing, > 0, with c / delta0 <= 690
  * @param r        F / eta0, > 0, units of rho per tap
