@@ -8,6 +8,7 @@ int cmd_merge(int argc, char **argv);
 int cmd_calibrate(int argc, char **argv);
 int cmd_compare(int argc, char **argv);
 int cmd_hydro(int argc, char **argv);
+int cmd_fit(int argc, char **argv);
 
 /* Seconds from a monotonic clock. */
 double now_seconds(void);

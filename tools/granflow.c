@@ -23,6 +23,9 @@ static void usage(FILE *fp)
             "      the continuum model of [hydro]: settle, drive run.cycles periods, fields as a particle run's\n"
             "  compare MODEL REFERENCE [--out DIR]\n"
             "      relative L2 error of vx, vy and phi, frame by frame, and side-by-side pictures\n"
+            "  fit knight FILE.csv [--from T] [--plot FILE.svg]\n"
+            "  fit loglaw FILE.csv [--from T] [--knight] [--plot FILE.svg]\n"
+            "      compaction laws fitted to a tapping series (CSV header t,rho): JSON on stdout, SVG with --plot\n"
             "  version        library version and SIMD level\n");
 }
 
@@ -36,6 +39,7 @@ int main(int argc, char **argv)
     if (!strcmp(cmd, "calibrate")) return cmd_calibrate(argc - 2, argv + 2);
     if (!strcmp(cmd, "compare")) return cmd_compare(argc - 2, argv + 2);
     if (!strcmp(cmd, "hydro")) return cmd_hydro(argc - 2, argv + 2);
+    if (!strcmp(cmd, "fit")) return cmd_fit(argc - 2, argv + 2);
     if (!strcmp(cmd, "version")) {
         printf("granflow %s simd=%s\n", gf_version(), gf_simd_level());
         return 0;

@@ -3,5 +3,5 @@ tools_lib = static_library('granflow_tools',
   dependencies: granflow_dep)
 tools_dep = declare_dependency(link_with: tools_lib, include_directories: include_directories('.'),
   dependencies: granflow_dep)
-granflow_exe = executable('granflow', 'granflow.c', 'cmd_run.c', 'cmd_ensemble.c', 'cmd_calibrate.c', 'cmd_hydro.c',
+granflow_exe = executable('granflow', 'granflow.c', 'cmd_run.c', 'cmd_ensemble.c', 'cmd_calibrate.c', 'cmd_hydro.c', 'cmd_fit.c',
   dependencies: [tools_dep, dependency('threads')], install: true)

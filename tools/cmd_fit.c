@@ -1,0 +1,607 @@
+/* granflow fit knight|loglaw FILE.csv: the compaction laws of
+ * include/granflow/compaction.h fitted to a tapping series read from a CSV
+ * (header `t,rho`, further columns ignored); one JSON object on stdout and,
+ * with --plot, an SVG of the data and the fitted curves.
+ *
+ * Exit status: 0 when every fit converged (status "ok", or "weak" /
+ * "at_bound", which are reported on stderr too); 1 when the data do not
+ * determine a law (constant, no trend, undetermined, no convergence: the
+ * JSON says which); 2 for bad input (arguments, file, header, values, too
+ * few points), with a message that says what, where and what is accepted.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "commands.h"
+#include "fileutil.h"
+
+#define FIT_USAGE "usage: granflow fit knight FILE.csv [--from T] [--plot FILE.svg]\n" \
+                  "       granflow fit loglaw FILE.csv [--from T] [--knight] [--plot FILE.svg]\n"
+#define FIT_OPTIONS "--from T, --plot FILE.svg"
+
+typedef struct sample { double t, rho; long line; } sample;
+
+typedef struct series {
+    double *t, *rho;
+    long *line;      /* file line of each point, after sorting */
+    long n;
+    int sorted;      /* 1 when the file was already in non-decreasing t */
+} series;
+
+static void series_free(series *s)
+{
+    free(s->t);
+    free(s->rho);
+    free(s->line);
+    memset(s, 0, sizeof *s);
+}
+
+static char *trim(char *s)
+{
+    while (*s == ' ' || *s == '\t') s++;
+    char *e = s + strlen(s);
+    while (e > s && (e[-1] == ' ' || e[-1] == '\t')) *--e = '\0';
+    return s;
+}
+
+/* Splits line in place at commas into at most nf fields; returns the count. */
+static int split_fields(char *line, char **f, int nf)
+{
+    int k = 0;
+    char *p = line;
+    while (k < nf) {
+        char *c = strchr(p, ',');
+        if (c) *c = '\0';
+        f[k++] = trim(p);
+        if (!c) break;
+        p = c + 1;
+    }
+    return k;
+}
+
+static int parse_number(const char *s, double *v)
+{
+    if (!*s) return 0;
+    char *end;
+    *v = strtod(s, &end);
+    return *end == '\0' && isfinite(*v);
+}
+
+static int by_t(const void *a, const void *b)
+{
+    const sample *x = a, *y = b;
+    if (x->t < y->t) return -1;
+    if (x->t > y->t) return 1;
+    return (x->line > y->line) - (x->line < y->line);   /* stable: file order for ties */
+}
+
+/* Reads FILE: comment lines (#) and blank lines anywhere, then the header
+ * naming t and rho as its first two columns, then data. Returns 0 or prints
+ * the reason and returns -1. */
+static int read_series(const char *path, series *out)
+{
+    memset(out, 0, sizeof *out);
+    char err[1400];
+    char *text = NULL;
+    if (file_slurp(path, &text, (size_t)1 << 28, err, sizeof err)) {
+        fprintf(stderr, "granflow fit: %s\n", err);
+        return -1;
+    }
+    const char *p = text;
+    if ((unsigned char)p[0] == 0xEF && (unsigned char)p[1] == 0xBB && (unsigned char)p[2] == 0xBF) p += 3;
+    enum { LINE_MAX_LEN = 65536 };
+    char *buf = malloc(LINE_MAX_LEN);
+    sample *v = NULL;
+    long n = 0, cap = 0, lineno = 0;
+    int have_header = 0, rc = -1;
+    if (!buf) { fprintf(stderr, "granflow fit: out of memory\n"); goto done; }
+    for (;;) {
+        int got = text_next_line(&p, buf, LINE_MAX_LEN);
+        if (got == 0) break;
+        lineno++;
+        if (got < 0) {
+            fprintf(stderr, "granflow fit: %s:%ld: line longer than %d characters; accepted: CSV lines 't,rho[,...]'\n",
+                    path, lineno, LINE_MAX_LEN - 1);
+            goto done;
+        }
+        char *s = trim(buf);
+        if (!*s || *s == '#') continue;
+        char *f[3];
+        int nf = split_fields(s, f, 3);
+        if (!have_header) {
+            double dummy;
+            if (parse_number(f[0], &dummy)) {
+                fprintf(stderr, "granflow fit: %s:%ld: no header line (this line holds numbers); accepted: a first line "
+                        "'t,rho' naming the columns (further columns may follow and are ignored)\n", path, lineno);
+                goto done;
+            }
+            if (nf < 2 || strcmp(f[0], "t") || strcmp(f[1], "rho")) {
+                fprintf(stderr, "granflow fit: %s:%ld: header '%s%s%s' does not start with the columns t,rho; accepted: "
+                        "a header 't,rho' (further columns may follow and are ignored)\n", path, lineno, f[0],
+                        nf > 1 ? "," : "", nf > 1 ? f[1] : "");
+                goto done;
+            }
+            have_header = 1;
+            continue;
+        }
+        if (nf < 2) {
+            fprintf(stderr, "granflow fit: %s:%ld: one column '%s', two needed; accepted: 't,rho' values such as "
+                    "'100,0.612'\n", path, lineno, f[0]);
+            goto done;
+        }
+        double t, rho;
+        if (!parse_number(f[0], &t) || t < 0.0) {
+            fprintf(stderr, "granflow fit: %s:%ld: t = '%s' is not a number >= 0; accepted: a finite decimal number of "
+                    "taps, t >= 0\n", path, lineno, f[0]);
+            goto done;
+        }
+        if (!parse_number(f[1], &rho)) {
+            fprintf(stderr, "granflow fit: %s:%ld: rho = '%s' is not a number; accepted: a finite decimal number\n",
+                    path, lineno, f[1]);
+            goto done;
+        }
+        if (n == cap) {
+            long nc = cap ? 2 * cap : 256;
+            sample *u = realloc(v, sizeof *v * (size_t)nc);
+            if (!u) { fprintf(stderr, "granflow fit: out of memory\n"); goto done; }
+            v = u;
+            cap = nc;
+        }
+        v[n].t = t;
+        v[n].rho = rho;
+        v[n].line = lineno;
+        n++;
+    }
+    if (!have_header) {
+        fprintf(stderr, "granflow fit: %s: empty (no header and no data); accepted: a header 't,rho' and one line "
+                "'t,rho' per measurement\n", path);
+        goto done;
+    }
+    out->sorted = 1;
+    for (long i = 1; i < n; ++i)
+        if (v[i].t < v[i - 1].t) out->sorted = 0;
+    if (!out->sorted) qsort(v, (size_t)n, sizeof *v, by_t);
+    out->t = malloc(sizeof(double) * (size_t)(n ? n : 1));
+    out->rho = malloc(sizeof(double) * (size_t)(n ? n : 1));
+    out->line = malloc(sizeof(long) * (size_t)(n ? n : 1));
+    if (!out->t || !out->rho || !out->line) { fprintf(stderr, "granflow fit: out of memory\n"); series_free(out); goto done; }
+    for (long i = 0; i < n; ++i) {
+        out->t[i] = v[i].t;
+        out->rho[i] = v[i].rho;
+        out->line[i] = v[i].line;
+    }
+    out->n = n;
+    rc = 0;
+done:
+    free(v);
+    free(buf);
+    free(text);
+    return rc;
+}
+
+/* ---- JSON -------------------------------------------------------------- */
+
+static void jnum(FILE *fp, double v)
+{
+    if (isfinite(v)) fprintf(fp, "%.10g", v);
+    else fprintf(fp, "null");
+}
+
+static void jstr(FILE *fp, const char *s)
+{
+    fputc('"', fp);
+    for (; *s; ++s) {
+        unsigned char ch = (unsigned char)*s;
+        if (ch == '"' || ch == '\\') fprintf(fp, "\\%c", ch);
+        else if (ch < 0x20) fprintf(fp, "\\u%04x", ch);
+        else fputc(ch, fp);
+    }
+    fputc('"', fp);
+}
+
+static const char *fit_status(const gf_compaction_fit *f) { return gf_compaction_issue_str(f->issue); }
+
+static void json_fit(FILE *fp, const gf_compaction_fit *f, int knight, double from)
+{
+    static const char *kn[4] = { "rho_c", "A", "B", "tau" }, *ln[3] = { "rho_c", "c", "K" };
+    const char **nm = knight ? kn : ln;
+    fprintf(fp, "\"law\":\"%s\",\"from\":", knight ? "knight" : "loglaw");
+    jnum(fp, from);
+    fprintf(fp, ",\"points\":%ld,\"status\":\"%s\",\"library_status\":\"%s\"", f->n_used, fit_status(f),
+            gf_status_str(f->status));
+    for (int j = 0; j < f->nparams; ++j) {
+        fprintf(fp, ",\"%s\":", nm[j]);
+        jnum(fp, f->p[j]);
+    }
+    fprintf(fp, ",\"se\":{");
+    for (int j = 0; j < f->nparams; ++j) {
+        fprintf(fp, "%s\"%s\":", j ? "," : "", nm[j]);
+        jnum(fp, f->se[j]);
+    }
+    fprintf(fp, "},\"rms\":");
+    jnum(fp, f->rms);
+    fprintf(fp, ",\"r2\":");
+    jnum(fp, f->r2);
+    fprintf(fp, ",\"iterations\":%d,\"trend_z\":", f->iterations);
+    jnum(fp, f->trend_z);
+    fprintf(fp, ",\"t_range\":[");
+    jnum(fp, f->t_min);
+    fputc(',', fp);
+    jnum(fp, f->t_max);
+    fprintf(fp, "]");
+}
+
+/* ---- SVG --------------------------------------------------------------- */
+
+static void xml_text(FILE *fp, const char *s)
+{
+    for (; *s; ++s) {
+        if (*s == '&') fputs("&amp;", fp);
+        else if (*s == '<') fputs("&lt;", fp);
+        else if (*s == '>') fputs("&gt;", fp);
+        else if (*s == '"') fputs("&quot;", fp);
+        else if ((unsigned char)*s >= 0x20 || *s == '\t') fputc(*s, fp);
+    }
+}
+
+/* step of about (hi - lo) / 6 from 1, 2, 5 x 10^k */
+static double nice_step(double span)
+{
+    double raw = span / 6.0, mag = pow(10.0, floor(log10(raw))), f = raw / mag;
+    return (f < 1.5 ? 1.0 : f < 3.5 ? 2.0 : f < 7.5 ? 5.0 : 10.0) * mag;
+}
+
+typedef struct plot_frame {
+    double x0, x1, y0, y1;    /* pixel box of the plot area */
+    double d0, d1;            /* decades shown: log10 t in [d0, d1] */
+    double r0, r1;            /* rho shown */
+} plot_frame;
+
+static double px(const plot_frame *P, double t) { return P->x0 + (log10(t) - P->d0) / (P->d1 - P->d0) * (P->x1 - P->x0); }
+static double py(const plot_frame *P, double r) { return P->y1 - (r - P->r0) / (P->r1 - P->r0) * (P->y1 - P->y0); }
+
+typedef struct curve {
+    const gf_compaction_fit *f;
+    int knight;
+    double t_lo;              /* drawn from here to the right edge */
+    const char *label, *color, *dash;
+} curve;
+
+static double curve_at(const curve *c, double t)
+{
+    const double *p = c->f->p;
+    return c->knight ? gf_knight_rho(t, p[0], p[1], p[2], p[3]) : gf_loglaw_rho(t, p[0], p[1], p[2]);
+}
+
+static int write_plot(const char *svg, const char *csv, const series *S, double from, const curve *cv, int ncv)
+{
+    enum { NC = 400 };
+    plot_frame P = { 86.0, 730.0, 48.0, 418.0, 0, 0, 0, 0 };
+    const double W = 760.0, H = 490.0;
+    double tmin = INFINITY, tmax = -INFINITY, rmin = INFINITY, rmax = -INFINITY;
+    long hidden = 0;
+    for (long i = 0; i < S->n; ++i) {
+        if (!(S->t[i] > 0.0)) { hidden++; continue; }
+        tmin = fmin(tmin, S->t[i]);
+        tmax = fmax(tmax, S->t[i]);
+        rmin = fmin(rmin, S->rho[i]);
+        rmax = fmax(rmax, S->rho[i]);
+    }
+    if (!isfinite(tmin)) {
+        fprintf(stderr, "granflow fit: --plot %s: no point with t > 0 to show on a log t axis\n", svg);
+        return -1;
+    }
+    P.d0 = floor(log10(tmin));
+    P.d1 = ceil(log10(tmax));
+    if (P.d1 <= P.d0) P.d1 = P.d0 + 1.0;
+    /* the curves may reach beyond the data, but only a little is worth showing */
+    double span = fmax(rmax - rmin, 1e-6 * fmax(fabs(rmax), 1.0));
+    for (int k = 0; k < ncv; ++k)
+        for (int i = 0; i < NC; ++i) {
+            double t = pow(10.0, P.d0 + (P.d1 - P.d0) * i / (NC - 1));
+            if (t < cv[k].t_lo) continue;
+            double r = curve_at(&cv[k], t);
+            if (!isfinite(r)) continue;
+            rmin = fmin(rmin, fmax(r, rmin - 0.25 * span));
+            rmax = fmax(rmax, fmin(r, rmax + 0.25 * span));
+        }
+    double pad = 0.05 * (rmax - rmin > 0 ? rmax - rmin : span);
+    P.r0 = rmin - pad;
+    P.r1 = rmax + pad;
+
+    char tmp[1200], err[1400];
+    FILE *fp = file_open_tmp(svg, tmp, sizeof tmp, err, sizeof err);
+    if (!fp) { fprintf(stderr, "granflow fit: --plot: %s\n", err); return -1; }
+    fprintf(fp, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    fprintf(fp, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%g\" height=\"%g\" viewBox=\"0 0 %g %g\" "
+            "font-family=\"Helvetica, Arial, sans-serif\" font-size=\"12\">\n", W, H, W, H);
+    fprintf(fp, "<rect width=\"%g\" height=\"%g\" fill=\"white\"/>\n", W, H);
+    fprintf(fp, "<defs><clipPath id=\"plot\"><rect x=\"%g\" y=\"%g\" width=\"%g\" height=\"%g\"/></clipPath></defs>\n",
+            P.x0, P.y0, P.x1 - P.x0, P.y1 - P.y0);
+    fprintf(fp, "<text x=\"%g\" y=\"26\" font-size=\"14\" text-anchor=\"middle\">", 0.5 * (P.x0 + P.x1));
+    xml_text(fp, csv);
+    fprintf(fp, ": compaction</text>\n");
+
+    /* grid and ticks: decades with labels 10^k, minor ticks 2..9 */
+    fprintf(fp, "<g stroke=\"#e4e4e4\" stroke-width=\"1\">\n");
+    for (double d = P.d0; d <= P.d1 + 1e-9; d += 1.0)
+        fprintf(fp, "<line x1=\"%.2f\" y1=\"%g\" x2=\"%.2f\" y2=\"%g\"/>\n", px(&P, pow(10.0, d)), P.y0,
+                px(&P, pow(10.0, d)), P.y1);
+    double ys = nice_step(P.r1 - P.r0);
+    for (double r = ceil(P.r0 / ys) * ys; r <= P.r1; r += ys)
+        fprintf(fp, "<line x1=\"%g\" y1=\"%.2f\" x2=\"%g\" y2=\"%.2f\"/>\n", P.x0, py(&P, r), P.x1, py(&P, r));
+    fprintf(fp, "</g>\n<g stroke=\"black\" stroke-width=\"1\">\n");
+    for (double d = P.d0; d <= P.d1 + 1e-9; d += 1.0) {
+        double x = px(&P, pow(10.0, d));
+        fprintf(fp, "<line x1=\"%.2f\" y1=\"%g\" x2=\"%.2f\" y2=\"%g\"/>\n", x, P.y1, x, P.y1 + 6);
+        if (d < P.d1 - 1e-9)
+            for (int m = 2; m <= 9; ++m) {
+                double xm = px(&P, m * pow(10.0, d));
+                fprintf(fp, "<line x1=\"%.2f\" y1=\"%g\" x2=\"%.2f\" y2=\"%g\"/>\n", xm, P.y1, xm, P.y1 + 3);
+            }
+    }
+    for (double r = ceil(P.r0 / ys) * ys; r <= P.r1; r += ys)
+        fprintf(fp, "<line x1=\"%g\" y1=\"%.2f\" x2=\"%g\" y2=\"%.2f\"/>\n", P.x0 - 6, py(&P, r), P.x0, py(&P, r));
+    fprintf(fp, "</g>\n<g text-anchor=\"middle\">\n");
+    for (double d = P.d0; d <= P.d1 + 1e-9; d += 1.0)
+        fprintf(fp, "<text x=\"%.2f\" y=\"%g\">10<tspan dy=\"-6\" font-size=\"9\">%d</tspan></text>\n",
+                px(&P, pow(10.0, d)), P.y1 + 22, (int)d);
+    fprintf(fp, "</g>\n<g text-anchor=\"end\">\n");
+    for (double r = ceil(P.r0 / ys) * ys; r <= P.r1; r += ys)
+        fprintf(fp, "<text x=\"%g\" y=\"%.2f\">%.4g</text>\n", P.x0 - 9, py(&P, r) + 4, fabs(r) < 1e-9 * ys ? 0.0 : r);
+    fprintf(fp, "</g>\n");
+    fprintf(fp, "<rect x=\"%g\" y=\"%g\" width=\"%g\" height=\"%g\" fill=\"none\" stroke=\"black\"/>\n", P.x0, P.y0,
+            P.x1 - P.x0, P.y1 - P.y0);
+    fprintf(fp, "<text x=\"%g\" y=\"%g\" text-anchor=\"middle\">t (taps)</text>\n", 0.5 * (P.x0 + P.x1), P.y1 + 46);
+    fprintf(fp, "<text transform=\"translate(24 %g) rotate(-90)\" text-anchor=\"middle\">density &#961;</text>\n",
+            0.5 * (P.y0 + P.y1));
+
+    /* --from, data, curves */
+    if (from > 0.0 && log10(from) > P.d0 && log10(from) < P.d1)
+        fprintf(fp, "<line x1=\"%.2f\" y1=\"%g\" x2=\"%.2f\" y2=\"%g\" stroke=\"#888\" stroke-dasharray=\"3 3\"/>\n"
+                "<text x=\"%.2f\" y=\"%g\" fill=\"#666\" font-size=\"10\">--from %g</text>\n",
+                px(&P, from), P.y0, px(&P, from), P.y1, px(&P, from) + 4, P.y1 - 6, from);
+    /* the data lie inside the frame by construction: not clipped, so points on the edge stay whole */
+    fprintf(fp, "<g stroke=\"#1f4e99\" stroke-width=\"1\">\n");
+    for (long i = 0; i < S->n; ++i) {
+        if (!(S->t[i] > 0.0)) continue;
+        int used = S->t[i] >= from;
+        fprintf(fp, "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"2.6\" fill=\"%s\"/>\n", px(&P, S->t[i]), py(&P, S->rho[i]),
+                used ? "#1f4e99" : "none");
+    }
+    fprintf(fp, "</g>\n<g clip-path=\"url(#plot)\">\n");
+    for (int k = 0; k < ncv; ++k) {
+        int open = 0;
+        for (int i = 0; i < NC; ++i) {
+            double t = pow(10.0, P.d0 + (P.d1 - P.d0) * i / (NC - 1));
+            double r = t >= cv[k].t_lo ? curve_at(&cv[k], t) : NAN;
+            if (!isfinite(r)) {
+                if (open) fprintf(fp, "\"/>\n");
+                open = 0;
+                continue;
+            }
+            if (!open)
+                fprintf(fp, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"2\"%s%s%s points=\"", cv[k].color,
+                        cv[k].dash ? " stroke-dasharray=\"" : "", cv[k].dash ? cv[k].dash : "", cv[k].dash ? "\"" : "");
+            fprintf(fp, "%s%.2f,%.2f", open ? " " : "", px(&P, t), py(&P, r));
+            open = 1;
+        }
+        if (open) fprintf(fp, "\"/>\n");
+    }
+    fprintf(fp, "</g>\n");
+
+    /* legend, top left (the data rise to the right) */
+    double lx = P.x0 + 12, ly = P.y0 + 12, lh = 18.0 * (ncv + 1 + (from > 0.0) + (hidden > 0)) + 8;
+    fprintf(fp, "<rect x=\"%g\" y=\"%g\" width=\"300\" height=\"%g\" fill=\"white\" fill-opacity=\"0.9\" "
+            "stroke=\"#999\"/>\n", lx, ly, lh);
+    double yy = ly + 17;
+    fprintf(fp, "<circle cx=\"%g\" cy=\"%g\" r=\"2.6\" fill=\"#1f4e99\" stroke=\"#1f4e99\"/><text x=\"%g\" y=\"%g\">"
+            "data (%ld points)</text>\n", lx + 14, yy - 4, lx + 30, yy, S->n - hidden);
+    if (from > 0.0) {
+        yy += 18;
+        fprintf(fp, "<circle cx=\"%g\" cy=\"%g\" r=\"2.6\" fill=\"none\" stroke=\"#1f4e99\"/><text x=\"%g\" y=\"%g\">"
+                "data with t &lt; --from</text>\n", lx + 14, yy - 4, lx + 30, yy);
+    }
+    for (int k = 0; k < ncv; ++k) {
+        yy += 18;
+        fprintf(fp, "<line x1=\"%g\" y1=\"%g\" x2=\"%g\" y2=\"%g\" stroke=\"%s\" stroke-width=\"2\"%s%s%s/>"
+                "<text x=\"%g\" y=\"%g\">", lx + 6, yy - 4, lx + 24, yy - 4, cv[k].color,
+                cv[k].dash ? " stroke-dasharray=\"" : "", cv[k].dash ? cv[k].dash : "", cv[k].dash ? "\"" : "",
+                lx + 30, yy);
+        xml_text(fp, cv[k].label);
+        fprintf(fp, "</text>\n");
+    }
+    if (hidden > 0) {
+        yy += 18;
+        fprintf(fp, "<text x=\"%g\" y=\"%g\" fill=\"#666\">%ld point%s at t = 0 not shown (log axis)</text>\n", lx + 6,
+                yy, hidden, hidden == 1 ? "" : "s");
+    }
+    fprintf(fp, "</svg>\n");
+    if (file_commit(fp, tmp, svg, err, sizeof err)) {
+        fprintf(stderr, "granflow fit: --plot: %s\n", err);
+        return -1;
+    }
+    return 0;
+}
+
+/* ---- the command ------------------------------------------------------- */
+
+static int fit_failed(const gf_compaction_fit *f) { return f->status != GF_OK; }
+
+static void report_issue(const char *path, const char *what, const gf_compaction_fit *f)
+{
+    if (f->issue == GF_COMPACTION_FIT_OK) return;
+    fprintf(stderr, "granflow fit: %s: %s fit: %s (%s)%s\n", path, what, gf_compaction_issue_str(f->issue),
+            gf_compaction_issue_describe(f->issue),
+            f->issue == GF_COMPACTION_FIT_NO_TREND ? "; accepted: data whose rho rises with ln t" : "");
+}
+
+/* points the law would use: t >= from (and t > 0 for the log law) */
+static long count_used(const series *S, double from, int loglaw, long *first)
+{
+    long c = 0;
+    *first = -1;
+    for (long i = 0; i < S->n; ++i)
+        if (S->t[i] >= from && (!loglaw || S->t[i] > 0.0)) {
+            if (*first < 0) *first = i;
+            c++;
+        }
+    return c;
+}
+
+int cmd_fit(int argc, char **argv)
+{
+    if (argc < 1) {
+        fprintf(stderr, "granflow fit: no law given\n" FIT_USAGE);
+        return 2;
+    }
+    const char *law = argv[0];
+    int knight = !strcmp(law, "knight"), loglaw = !strcmp(law, "loglaw");
+    if (!knight && !loglaw) {
+        fprintf(stderr, "granflow fit: unknown law '%s'; accepted: knight, loglaw\n" FIT_USAGE, law);
+        return 2;
+    }
+    const char *path = NULL, *plot = NULL, *from_arg = NULL;
+    int also_knight = 0;
+    for (int i = 1; i < argc; ++i) {
+        const char *a = argv[i];
+        if (!strcmp(a, "--from") || !strcmp(a, "--plot")) {
+            if (i + 1 >= argc) {
+                fprintf(stderr, "granflow fit %s: '%s' needs a value; accepted: --from T (a number of taps), "
+                        "--plot FILE.svg\n", law, a);
+                return 2;
+            }
+            if (!strcmp(a, "--from")) from_arg = argv[++i];
+            else plot = argv[++i];
+        } else if (!strcmp(a, "--knight") && loglaw) {
+            also_knight = 1;
+        } else if (a[0] == '-' && a[1] != '\0') {
+            fprintf(stderr, "granflow fit %s: unknown option '%s'; accepted: %s%s\n", law, a, FIT_OPTIONS,
+                    loglaw ? ", --knight" : " (--knight belongs to 'fit loglaw')");
+            return 2;
+        } else if (!path) {
+            path = a;
+        } else {
+            fprintf(stderr, "granflow fit %s: a second file '%s'; accepted: one FILE.csv\n", law, a);
+            return 2;
+        }
+    }
+    if (!path) {
+        fprintf(stderr, "granflow fit %s: no CSV file given\n" FIT_USAGE, law);
+        return 2;
+    }
+    double from = 0.0;
+    if (from_arg) {
+        char *end;
+        from = strtod(from_arg, &end);
+        if (!*from_arg || *end || !isfinite(from) || from < 0.0) {
+            fprintf(stderr, "granflow fit %s: --from '%s'; accepted: a number of taps >= 0\n", law, from_arg);
+            return 2;
+        }
+    }
+
+    series S;
+    if (read_series(path, &S)) return 2;
+    const int need = knight ? 5 : 4;
+    long first, used = count_used(&S, from, loglaw, &first);
+    double tlast = S.n ? S.t[S.n - 1] : NAN;
+    if (S.n > 0 && used == 0 && from > tlast) {
+        fprintf(stderr, "granflow fit %s: --from %g is beyond the data: the largest t in %s is %g (line %ld); accepted: "
+                "--from T with T <= %g, leaving at least %d points\n", law, from, path, tlast, S.line[S.n - 1], tlast,
+                need);
+        series_free(&S);
+        return 2;
+    }
+    if (used < need) {
+        if (S.n == 0)
+            fprintf(stderr, "granflow fit %s: %s: a header but no data lines; the %s law needs at least %d points; "
+                    "accepted: one line 't,rho' per measurement\n", law, path, knight ? "Knight" : "log", need);
+        else
+            fprintf(stderr, "granflow fit %s: %s: %ld data point%s with t >= %g%s (of %ld, lines %ld-%ld); the %s law "
+                    "needs at least %d; accepted: at least %d points there, or a smaller --from\n", law, path, used,
+                    used == 1 ? "" : "s", from, loglaw ? " and t > 0" : "", S.n, S.line[0], S.line[S.n - 1],
+                    knight ? "Knight" : "log", need, need);
+        series_free(&S);
+        return 2;
+    }
+    if (also_knight && S.n < 5) {
+        fprintf(stderr, "granflow fit loglaw --knight: %s: %ld data points; Knight's law (fitted to every point) needs "
+                "at least 5; accepted: at least 5 points, or no --knight\n", path, S.n);
+        series_free(&S);
+        return 2;
+    }
+    if (!S.sorted) fprintf(stderr, "granflow fit: %s: rows not in increasing t; sorted by t\n", path);
+
+    gf_compaction_fit main_fit, kfit;
+    if (knight) gf_fit_knight(S.t, S.rho, NULL, S.n, from, NULL, &main_fit);
+    else gf_fit_loglaw(S.t, S.rho, NULL, S.n, from, NULL, &main_fit);
+    if (also_knight) gf_fit_knight(S.t, S.rho, NULL, S.n, 0.0, NULL, &kfit);
+
+    printf("{\"file\":");
+    jstr(stdout, path);
+    printf(",");
+    json_fit(stdout, &main_fit, knight, from);
+    if (loglaw) {
+        printf(",\"one_over_K\":");
+        jnum(stdout, 1.0 / main_fit.p[GF_LOGLAW_K]);
+    }
+    if (also_knight) {
+        printf(",\"knight\":{");
+        json_fit(stdout, &kfit, 1, 0.0);
+        /* Knight = log law in t + tau: c = A/B, K = exp(1/B) / tau. The
+         * hydrodynamic reading tau = c eta0 / F = 1 / K holds for B >> 1. */
+        const double *k = kfit.p, *l = main_fit.p;
+        double ab = k[GF_KNIGHT_A] / k[GF_KNIGHT_B], Kk = exp(1.0 / k[GF_KNIGHT_B]) / k[GF_KNIGHT_TAU];
+        printf("},\"mapping\":{\"c\":");
+        jnum(stdout, l[GF_LOGLAW_C]);
+        printf(",\"A_over_B\":");
+        jnum(stdout, ab);
+        printf(",\"c_rel_diff\":");
+        jnum(stdout, l[GF_LOGLAW_C] / ab - 1.0);
+        printf(",\"tau_knight\":");
+        jnum(stdout, k[GF_KNIGHT_TAU]);
+        printf(",\"tau_hydro\":");   /* c eta0 / F = 1 / K */
+        jnum(stdout, 1.0 / l[GF_LOGLAW_K]);
+        printf(",\"tau_late_time\":");   /* exp(1/B) / K, the exact late-time identity */
+        jnum(stdout, exp(1.0 / k[GF_KNIGHT_B]) / l[GF_LOGLAW_K]);
+        printf(",\"K\":");
+        jnum(stdout, l[GF_LOGLAW_K]);
+        printf(",\"K_knight\":");
+        jnum(stdout, Kk);
+        printf(",\"K_rel_diff\":");
+        jnum(stdout, l[GF_LOGLAW_K] / Kk - 1.0);
+        printf(",\"rho_c_diff\":");
+        jnum(stdout, l[GF_LOGLAW_RHO_C] - k[GF_KNIGHT_RHO_C]);
+        printf("}");
+    }
+    int rc = fit_failed(&main_fit) || (also_knight && fit_failed(&kfit)) ? 1 : 0;
+    if (plot) {
+        curve cv[2];
+        int ncv = 0;
+        char lab[2][160];
+        const gf_compaction_fit *kf = knight ? &main_fit : (also_knight ? &kfit : NULL);
+        if (kf && isfinite(kf->p[0])) {
+            snprintf(lab[ncv], sizeof lab[ncv], "Knight: rho_c %.4g, A %.3g, B %.3g, tau %.3g", kf->p[0], kf->p[1],
+                     kf->p[2], kf->p[3]);
+            cv[ncv] = (curve){ kf, 1, knight ? from : 0.0, lab[ncv], "#c0392b", NULL };
+            ncv++;
+        }
+        if (loglaw && isfinite(main_fit.p[0])) {
+            snprintf(lab[ncv], sizeof lab[ncv], "log law: rho_c %.4g, c %.3g, K %.3g", main_fit.p[0], main_fit.p[1],
+                     main_fit.p[2]);
+            cv[ncv] = (curve){ &main_fit, 0, main_fit.t_min, lab[ncv], "#1e8449", "7 4" };
+            ncv++;
+        }
+        if (write_plot(plot, path, &S, from, cv, ncv)) rc = rc ? rc : 1;
+        else {
+            printf(",\"plot\":");
+            jstr(stdout, plot);
+        }
+    }
+    printf("}\n");
+    report_issue(path, knight ? "Knight" : "log-law", &main_fit);
+    if (also_knight) report_issue(path, "Knight (every point)", &kfit);
+    series_free(&S);
+    return rc;
+}
