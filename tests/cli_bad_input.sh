@@ -262,5 +262,69 @@ expect_fail "calibrate of a directory without fields" "$T/nothing/fields.gff" "c
 expect_fail "calibrate of frames out of range" "--frames '50'" "accepted: A or A-B with 0 <= A <= B < 10" -- \
     calibrate "$T/hydro-out" --frames 50
 
+# --- compaction fits: granflow fit knight|loglaw FILE.csv ---
+# fit_bad NAME "SUBSTR"... -- ARGS: like expect_fail, but bad input must exit with status 2 exactly.
+fit_bad() {
+    local name=$1; shift
+    local want=()
+    while [ $# -gt 0 ] && [ "$1" != "--" ]; do want+=("$1"); shift; done
+    shift
+    local rc err
+    "$GF" "$@" >"$T/stdout.txt" 2>"$T/stderr.txt"
+    rc=$?
+    err=$(cat "$T/stderr.txt")
+    if [ $rc -ne 2 ]; then bad "$name" "exit $rc, expected 2" "stderr: $err"; return; fi
+    for w in "${want[@]}"; do
+        if [[ "$err" != *"$w"* ]]; then bad "$name" "stderr lacks: $w" "stderr: $err"; return; fi
+    done
+    ok "$name (exit 2): $err"
+}
+# Knight's law with rho_c 0.64, A 0.07, B 0.3, tau 2 on 60 log-spaced taps 1..1e4, a third column ignored
+awk 'BEGIN { OFS = ","; print "t,rho,run"; srand(5)
+             for (i = 0; i < 60; i++) { t = 10 ^ (4 * i / 59); r = 0.64 - 0.07 / (1 + 0.3 * log(1 + t / 2))
+                                        print t, r + 0.0005 * (rand() - 0.5), "a" } }' >"$T/knight.csv"
+fit_bad "fit: missing file" "$T/no-such.csv" "cannot open" "accepted" -- fit knight "$T/no-such.csv"
+printf '1,0.60\n2,0.61\n3,0.62\n' >"$T/nohead.csv"
+fit_bad "fit: missing header" "$T/nohead.csv:1:" "no header" "accepted: a first line 't,rho'" -- fit knight "$T/nohead.csv"
+printf 't,rho\n1,0.60\n2,0.61\n4,O.62\n' >"$T/badval.csv"
+fit_bad "fit: bad value with its line" "$T/badval.csv:4:" "rho = 'O.62'" "accepted: a finite decimal number" -- \
+    fit loglaw "$T/badval.csv"
+printf 't,rho\n1,0.60\n2,0.61\n4,0.62\n8,0.625\n' >"$T/few.csv"
+fit_bad "fit: too few points" "$T/few.csv" "4 data points" "needs at least 5" "accepted: at least 5" -- \
+    fit knight "$T/few.csv"
+fit_bad "fit: --from beyond the data" "--from 1e+06 is beyond the data" "$T/knight.csv is 10000 (line 61)" \
+    "accepted: --from T with T <= 10000" -- fit loglaw "$T/knight.csv" --from 1e6
+fit_bad "fit: unknown option" "unknown option '--bogus'" "accepted: --from T, --plot FILE.svg, --knight" -- \
+    fit loglaw "$T/knight.csv" --bogus
+fit_bad "fit: unknown law" "unknown law 'kinght'" "accepted: knight, loglaw" -- fit kinght "$T/knight.csv"
+fit_bad "fit: --from not a number" "--from 'soon'" "accepted: a number of taps >= 0" -- \
+    fit knight "$T/knight.csv" --from soon
+# positive: both laws, the JSON's status and the SVG
+rm -f "$T/knight.svg" "$T/loglaw.svg"
+if "$GF" fit knight "$T/knight.csv" --plot "$T/knight.svg" >"$T/knight.json" 2>"$T/knight.err" &&
+    grep -q '^{.*"law":"knight".*"status":"ok".*}$' "$T/knight.json" && [ "$(wc -l <"$T/knight.json")" -eq 1 ] &&
+    [ -s "$T/knight.svg" ] && grep -q '</svg>' "$T/knight.svg"; then
+    ok "fit knight of a synthetic curve: status ok, one JSON line, SVG written"
+else
+    bad "fit knight of a synthetic curve: status ok, one JSON line, SVG written" "$(cat "$T/knight.json" "$T/knight.err")"
+fi
+if "$GF" fit loglaw "$T/knight.csv" --from 100 --knight --plot "$T/loglaw.svg" >"$T/loglaw.json" 2>"$T/loglaw.err" &&
+    grep -q '"knight":{.*"status":"ok"' "$T/loglaw.json" && grep -q '"mapping":{"c":' "$T/loglaw.json" &&
+    [ -s "$T/loglaw.svg" ]; then
+    ok "fit loglaw --knight: both fits and the mapping, SVG written"
+else
+    bad "fit loglaw --knight: both fits and the mapping, SVG written" "$(cat "$T/loglaw.json" "$T/loglaw.err")"
+fi
+if command -v python3 >/dev/null 2>&1; then
+    if python3 -c 'import json, sys, xml.dom.minidom
+for f in sys.argv[1:3]: json.load(open(f))
+for f in sys.argv[3:]: xml.dom.minidom.parse(f)' "$T/knight.json" "$T/loglaw.json" "$T/knight.svg" "$T/loglaw.svg" \
+        2>"$T/parse.err"; then
+        ok "fit: the JSON and the SVG files parse"
+    else
+        bad "fit: the JSON and the SVG files parse" "$(cat "$T/parse.err")"
+    fi
+fi
+
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -518,9 +518,10 @@ int cmd_fit(int argc, char **argv)
             fprintf(stderr, "granflow fit %s: %s: a header but no data lines; the %s law needs at least %d points; "
                     "accepted: one line 't,rho' per measurement\n", law, path, knight ? "Knight" : "log", need);
         else
-            fprintf(stderr, "granflow fit %s: %s: %ld data point%s with t >= %g%s (of %ld, lines %ld-%ld); the %s law "
+            fprintf(stderr, "granflow fit %s: %s: %ld data point%s with t %s %g%s (of %ld, lines %ld-%ld); the %s law "
                     "needs at least %d; accepted: at least %d points there, or a smaller --from\n", law, path, used,
-                    used == 1 ? "" : "s", from, loglaw ? " and t > 0" : "", S.n, S.line[0], S.line[S.n - 1],
+                    used == 1 ? "" : "s", loglaw && from <= 0.0 ? ">" : ">=", from,
+                    loglaw && from > 0.0 ? " (and t > 0)" : "", S.n, S.line[0], S.line[S.n - 1],
                     knight ? "Knight" : "log", need, need);
         series_free(&S);
         return 2;
