@@ -1,6 +1,6 @@
 /* granflow fit knight|loglaw FILE.csv: the compaction laws of
  * include/granflow/compaction.h fitted to a tapping series read from a CSV
- * (header `t,rho`, further columns ignored); one JSON object on stdout and,
+ * (header `t,rho`, or `tap,phi` as in taps.csv; further columns ignored); one JSON object on stdout and,
  * with --plot, an SVG of the data and the fitted curves.
  *
  * Exit status: 0 when every fit converged (status "ok", or "weak" /
@@ -116,10 +116,11 @@ static int read_series(const char *path, series *out)
                         "'t,rho' naming the columns (further columns may follow and are ignored)\n", path, lineno);
                 goto done;
             }
-            if (nf < 2 || strcmp(f[0], "t") || strcmp(f[1], "rho")) {
+            /* t,rho; or tap,phi as granflow run writes taps.csv */
+            if (nf < 2 || !((!strcmp(f[0], "t") && !strcmp(f[1], "rho")) || (!strcmp(f[0], "tap") && !strcmp(f[1], "phi")))) {
                 fprintf(stderr, "granflow fit: %s:%ld: header '%s%s%s' does not start with the columns t,rho; accepted: "
-                        "a header 't,rho' (further columns may follow and are ignored)\n", path, lineno, f[0],
-                        nf > 1 ? "," : "", nf > 1 ? f[1] : "");
+                        "a header 't,rho' or 'tap,phi' (further columns may follow and are ignored)\n", path, lineno,
+                        f[0], nf > 1 ? "," : "", nf > 1 ? f[1] : "");
                 goto done;
             }
             have_header = 1;
