@@ -77,8 +77,8 @@ typedef enum gf_compaction_issue {
     GF_COMPACTION_FIT_UNDETERMINED, /**< the data do not determine every parameter: singular
                                        normal matrix at the result (GF_ERR_NOCONV) */
     GF_COMPACTION_FIT_NOCONV,     /**< no convergence within max_iter (GF_ERR_NOCONV) */
-    GF_COMPACTION_FIT_AT_BOUND,   /**< converged with rho_c on its bound, the largest rho used
-                                       (or K t_min on 1): the law does not bend the data's way (GF_OK) */
+    GF_COMPACTION_FIT_AT_BOUND,   /**< converged with K t_min on its bound 1 (log law): the law
+                                       does not bend the data's way (GF_OK) */
     GF_COMPACTION_FIT_WEAK        /**< converged, but a standard error exceeds its parameter (GF_OK) */
 } gf_compaction_issue;
 
@@ -103,7 +103,8 @@ typedef struct gf_compaction_fit {
     long first;                 /**< index of the first used point (the tail starts there) */
     long n_used;                /**< used points: index >= first, w_i > 0 */
     double t_min, t_max;        /**< t range of the used points */
-    double rho_max;             /**< largest rho used: the lower bound of rho_c */
+    double rho_max;             /**< largest rho used (rho_c, the asymptote, may lie below it:
+                                     noisy data scatter above the curve) */
     double trend_z;             /**< slope of rho on ln(1 + t / t_ref) over its standard error,
                                      t_ref the smallest positive used t (see GF_COMPACTION_TREND_Z) */
     double scan_ssr;            /**< SSR at the best grid point of the start scan */
@@ -132,11 +133,11 @@ typedef struct gf_compaction_fit {
  * Start point: for fixed (B, tau) the law is linear in (rho_c, A), solved in
  * closed form; a 48 x 48 grid of B in [1e-3, 1e3] and tau in
  * [1e-3 t_ref, 10 t_max] (both log-spaced) is scanned for the least SSR with
- * A > 0 and rho_c >= rho_max (rho_c held at rho_max where the unconstrained
- * value falls below). On more than 2000 points the scan uses every k-th.
+ * A > 0 (rho_c free: it is the curve's asymptote, and noisy data scatter
+ * above the curve). On more than 2000 points the scan uses every k-th.
  *
  * Polish: gf_lm_fit() with the analytic Jacobian in q = (rho_c, ln A, ln B,
- * ln tau), so A, B, tau > 0 by construction, with rho_c >= rho_max. The
+ * ln tau), so A, B, tau > 0 by construction. The
  * covariance of p = (rho_c, A, B, tau) is G cov(q) G, G = diag(1, A, B, tau)
  * (the linearised covariance does not depend on the parametrisation).
  *
@@ -158,10 +159,10 @@ gf_status gf_fit_knight(const double *t, const double *rho, const double *w, lon
  *
  * Start point: for fixed K the law is linear in (rho_c, c); ln(K t_min) is
  * scanned over 160 log-spaced values in [1e-2, 1e3] (K t_min > 1 keeps every
- * used point in the domain) with c > 0 and rho_c >= rho_max.
+ * used point in the domain) with c > 0.
  *
  * Polish: gf_lm_fit() with the analytic Jacobian in q = (rho_c, ln c, ln K),
- * rho_c >= rho_max, ln K >= -ln t_min (a trial point on that bound has an
+ * ln K >= -ln t_min (a trial point on that bound has an
  * infinite residual and is rejected). Covariance of p = (rho_c, c, K) by
  * G = diag(1, c, K).
  *

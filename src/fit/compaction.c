@@ -17,7 +17,7 @@
  * Start points: with the shape parameters fixed each law is linear in
  * (rho_c, amplitude), y = rho_c - a g_i, whose weighted least squares is
  * closed form; the shape parameters are scanned on a log grid (compaction.h
- * gives the ranges) and the best feasible grid point (a > 0, rho_c >= max rho)
+ * gives the ranges) and the best feasible grid point (a > 0)
  * starts Levenberg-Marquardt.
  *
  * Trend test: the weighted straight line rho = b0 + b1 x, x = ln(1 + t/t_ref),
@@ -91,7 +91,7 @@ const char *gf_compaction_issue_describe(gf_compaction_issue issue)
         return "rho does not rise significantly with ln t (slope below 3 standard errors): noise or dilation";
     case GF_COMPACTION_FIT_UNDETERMINED: return "the data do not determine every parameter";
     case GF_COMPACTION_FIT_NOCONV: return "the fit did not converge";
-    case GF_COMPACTION_FIT_AT_BOUND: return "rho_c ended on its bound, the largest rho used: the law does not bend the data's way";
+    case GF_COMPACTION_FIT_AT_BOUND: return "K t_min ended on its bound 1: the law does not bend the data's way";
     case GF_COMPACTION_FIT_WEAK: return "a standard error exceeds its parameter";
     }
     return "unknown issue";
@@ -241,7 +241,7 @@ static gf_status check_tail(const double *t, const double *rho, const double *w,
 }
 
 /* Best rho_c, a for y = rho_c - a g over the strided tail at one grid point,
- * with a > 0 and rho_c >= rho_max. The sums are of yc = y - ybar. Returns
+ * with a > 0 (rho_c free). The sums are of yc = y - ybar. Returns
  * the SSR, or INFINITY when infeasible. */
 typedef struct lin_sums { double sw, sg, sgg, sy, sgy, syy; } lin_sums;
 
@@ -252,11 +252,7 @@ static double lin_best(const lin_sums *S, double ybar, double rho_max, double *r
     double cov = S->sgy - S->sg * S->sy / S->sw;
     double A = -cov / var_g, off = (S->sy + A * S->sg) / S->sw;
     double ssr = S->syy - S->sy * S->sy / S->sw - cov * cov / var_g;
-    if (ybar + off < rho_max) {   /* held on the bound: a alone */
-        off = rho_max - ybar;
-        A = (off * S->sg - S->sgy) / S->sgg;
-        ssr = off * off * S->sw - 2.0 * off * S->sy + S->syy - 2.0 * A * (off * S->sg - S->sgy) + A * A * S->sgg;
-    }
+    (void)rho_max;   /* rho_c is the curve's asymptote: noisy data may lie above it */
     if (!(A > 0.0) || !isfinite(ssr)) return INFINITY;
     *rho_c = ybar + off;
     *a = A;
@@ -293,7 +289,7 @@ static double scan_knight(const double *t, const double *rho, const double *w, l
                 add_point(&S, wi, 1.0 / (1.0 + B * log1p(t[i] / tau)), rho[i] - ti->ybar);
             }
             if (!(S.sw > 0.0)) continue;
-            double rc, A, s = lin_best(&S, ti->ybar, ti->rho_max, &rc, &A);
+            double rc = 0.0, A = 0.0, s = lin_best(&S, ti->ybar, ti->rho_max, &rc, &A);
             if (s < best) {
                 best = s;
                 q0[0] = rc; q0[1] = log(A); q0[2] = log(B); q0[3] = log(tau);
@@ -319,7 +315,7 @@ static double scan_loglaw(const double *t, const double *rho, const double *w, l
             add_point(&S, wi, 1.0 / (u + (log(t[i]) - lt0)), rho[i] - ti->ybar);
         }
         if (!(S.sw > 0.0)) continue;
-        double rc, c, s = lin_best(&S, ti->ybar, ti->rho_max, &rc, &c);
+        double rc = 0.0, c = 0.0, s = lin_best(&S, ti->ybar, ti->rho_max, &rc, &c);
         if (s < best) {
             best = s;
             q0[0] = rc; q0[1] = log(c); q0[2] = u - lt0;
@@ -349,7 +345,6 @@ static gf_status fit_law(const double *t, const double *rho, const double *w, lo
         o.lower[j] = -INFINITY;
         o.upper[j] = INFINITY;
     }
-    o.lower[0] = ti.rho_max;
     if (law == LAW_LOG) o.lower[2] = -log(ti.t_min);
     law_ctx cx = { t + ti.first };
     gf_lm_problem pr = { np, n - ti.first, law == LAW_KNIGHT ? knight_model : loglaw_model, 1, rho + ti.first,
@@ -374,7 +369,7 @@ static gf_status fit_law(const double *t, const double *rho, const double *w, lo
     if (s == GF_ERR_NOCONV)
         return stop(out, s, out->lm.degenerate ? GF_COMPACTION_FIT_UNDETERMINED : GF_COMPACTION_FIT_NOCONV);
     if (s != GF_OK) return stop(out, s, GF_COMPACTION_FIT_NOCONV);
-    unsigned bound_bits = 1u | (law == LAW_LOG ? 1u << 2 : 0u);
+    unsigned bound_bits = law == LAW_LOG ? 1u << 2 : 0u;
     if (out->lm.at_bound & bound_bits) return stop(out, GF_OK, GF_COMPACTION_FIT_AT_BOUND);
     for (int j = 0; j < np; ++j)
         if (!(out->se[j] <= fabs(out->p[j]))) return stop(out, GF_OK, GF_COMPACTION_FIT_WEAK);
