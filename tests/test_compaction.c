@@ -20,21 +20,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include "granflow/granflow.h"
+#include "test_rng.h"
 
-static const double PI = 3.14159265358979323846;
 
-/* xorshift64* with Box-Muller: a seeded generator of the test's own */
-typedef struct trng { uint64_t s; } trng;
-static double tr_unif(trng *r)
-{
-    r->s ^= r->s >> 12;
-    r->s ^= r->s << 25;
-    r->s ^= r->s >> 27;
-    return ((double)((r->s * 0x2545F4914F6CDD1Dull) >> 11) + 0.5) / 9007199254740992.0;
-}
-static double tr_gauss(trng *r) { return sqrt(-2.0 * log(tr_unif(r))) * cos(2.0 * PI * tr_unif(r)); }
-
-static int close_rel(double a, double b, double tol) { return fabs(a - b) <= tol * fabs(b); }
 
 /* the brief's curve: rho_c 0.64, A 0.07, B 0.3, tau 2 on 60 log-spaced taps 1 .. 1e4 */
 static const double KN[4] = { 0.64, 0.07, 0.3, 2.0 };

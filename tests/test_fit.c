@@ -8,21 +8,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include "granflow/granflow.h"
+#include "test_rng.h"
 
-static const double PI = 3.14159265358979323846;
 
-/* xorshift64* with Box-Muller: a seeded generator of the test's own */
-typedef struct trng { uint64_t s; } trng;
-static double tr_unif(trng *r)
-{
-    r->s ^= r->s >> 12;
-    r->s ^= r->s << 25;
-    r->s ^= r->s >> 27;
-    return ((double)((r->s * 0x2545F4914F6CDD1Dull) >> 11) + 0.5) / 9007199254740992.0;
-}
-static double tr_gauss(trng *r) { return sqrt(-2.0 * log(tr_unif(r))) * cos(2.0 * PI * tr_unif(r)); }
-
-static int close_rel(double a, double b, double tol) { return fabs(a - b) <= tol * fabs(b); }
 
 /* ---- models ------------------------------------------------------------ */
 
