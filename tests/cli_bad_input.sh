@@ -347,5 +347,19 @@ for f in sys.argv[3:]: xml.dom.minidom.parse(f)' "$T/knight.json" "$T/loglaw.jso
     fi
 fi
 
+# fit onset: two synthetic Knight curves; the late-time law holds from some tap on, for each Gamma
+for g in 1 2; do
+    awk -v B=$((g)) 'BEGIN { print "t,rho"; for (i = 0; i < 60; i++) { t = exp(log(10000) * i / 59); printf "%.9g,%.12g\n", t, 0.64 - 0.07 / (1 + 0.3 * B * log(1 + t / 2)) } }' >"$T/onset_$g.csv"
+done
+if "$GF" fit onset 1=$T/onset_1.csv 2=$T/onset_2.csv --from 1000 --percent 0.5 --plot "$T/onset.svg" >"$T/onset.json" 2>"$T/onset.err" &&
+    [ "$(grep -o '"onset_status":"GF_OK"' "$T/onset.json" | wc -l)" -eq 2 ] && [ -s "$T/onset.svg" ]; then
+    ok "fit onset of two curves: both onsets found, SVG written"
+else
+    bad "fit onset of two curves: both onsets found, SVG written" "$(cat "$T/onset.json" "$T/onset.err")"
+fi
+expect_fail "fit onset with a curve lacking its Gamma" "accepted: GAMMA=FILE.csv" -- fit onset "$T/onset_1.csv"
+expect_fail "fit onset with a bad percentage" "--percent '0'" "accepted: a percentage > 0" -- \
+    fit onset 1=$T/onset_1.csv --percent 0
+
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -628,6 +628,38 @@ START_TEST(test_ensemble_many)
 }
 END_TEST
 
+/* The onset of the late-time law: data that follow the log law exactly from
+ * t1 = 100 on and lie 2 % lower before it. The late-time fit (t >= 200)
+ * recovers the law, and the onset found is the first point at or after t1
+ * (1 % tolerance): exactly where the construction put it. */
+START_TEST(test_onset)
+{
+    const double rc = 0.84, c = 0.05, K = 3.0;
+    double t[80], rho[80];
+    long first_law = -1;
+    for (int i = 0; i < 80; ++i) {
+        t[i] = pow(10.0, 4.0 * i / 79.0);   /* 1 .. 1e4 */
+        rho[i] = gf_loglaw_rho(t[i], rc, c, K);
+        if (t[i] < 100.0) rho[i] *= 0.98;
+        else if (first_law < 0) first_law = i;
+    }
+    gf_compaction_fit f;
+    ck_assert_int_eq(gf_fit_loglaw(t, rho, NULL, 80, 200.0, NULL, &f), GF_OK);
+    ck_assert(close_rel(f.p[GF_LOGLAW_C], c, 1e-6));
+    gf_compaction_onset o;
+    ck_assert_int_eq(gf_compaction_find_onset(t, rho, 80, &f, 1.0, &o), GF_OK);
+    ck_assert_int_eq(o.index, first_law);
+    ck_assert(o.t >= 100.0 && o.t == t[first_law]);
+    ck_assert(o.worst_before > 0.019 && o.worst_before < 0.021);   /* the 2 % step just before */
+    /* a failed fit and a bad tolerance are refused */
+    gf_compaction_fit bad = f;
+    bad.status = GF_ERR_NOCONV;
+    ck_assert_int_eq(gf_compaction_find_onset(t, rho, 80, &bad, 1.0, &o), GF_ERR_ARG);
+    ck_assert_int_eq(o.status, GF_ERR_NOCONV);
+    ck_assert_int_eq(gf_compaction_find_onset(t, rho, 80, &f, 0.0, &o), GF_ERR_ARG);
+}
+END_TEST
+
 int main(void)
 {
     Suite *su = suite_create("compaction");
@@ -642,6 +674,7 @@ int main(void)
     tcase_add_test(fits, test_loglaw_exact_and_noise);
     tcase_add_test(fits, test_identity_c_is_A_over_B);
     tcase_add_test(fits, test_degenerate);
+    tcase_add_test(fits, test_onset);
     suite_add_tcase(su, fits);
     TCase *ode = tcase_create("ode");
     tcase_add_test(ode, test_ode_exact);

@@ -17,7 +17,8 @@
 #include "fileutil.h"
 
 #define FIT_USAGE "usage: granflow fit knight FILE.csv [--from T] [--plot FILE.svg]\n" \
-                  "       granflow fit loglaw FILE.csv [--from T] [--knight] [--plot FILE.svg]\n"
+                  "       granflow fit loglaw FILE.csv [--from T] [--knight] [--plot FILE.svg]\n" \
+                  "       granflow fit onset GAMMA=FILE.csv ... [--from T] [--percent P] [--plot FILE.svg]\n"
 #define FIT_OPTIONS "--from T, --plot FILE.svg"
 
 typedef struct sample { double t, rho; long line; } sample;
@@ -451,6 +452,131 @@ static long count_used(const series *S, double from, int loglaw, long *first)
     return c;
 }
 
+/* granflow fit onset G=FILE.csv ... [--from T] [--percent P] [--plot FILE.svg]:
+ * for every curve (Gamma G), the log law fitted to t >= T and the density
+ * from which on it holds within P % (gf_compaction_find_onset); one JSON
+ * object, and an SVG of the onset density against Gamma. */
+static int cmd_onset(int argc, char **argv)
+{
+    const char *plot = NULL;
+    double from = 0.0, percent = 0.5;
+    double gam[64];
+    const char *files[64];
+    int nc = 0;
+    for (int i = 1; i < argc; ++i) {
+        const char *a = argv[i];
+        if ((!strcmp(a, "--from") || !strcmp(a, "--percent") || !strcmp(a, "--plot")) && i + 1 < argc) {
+            const char *v = argv[++i];
+            if (!strcmp(a, "--plot")) { plot = v; continue; }
+            char *end;
+            double x = strtod(v, &end);
+            if (!*v || *end || !isfinite(x) || x < 0.0 || (!strcmp(a, "--percent") && !(x > 0.0))) {
+                fprintf(stderr, "granflow fit onset: %s '%s'; accepted: %s\n", a, v,
+                        !strcmp(a, "--from") ? "a number of taps >= 0" : "a percentage > 0");
+                return 2;
+            }
+            if (!strcmp(a, "--from")) from = x; else percent = x;
+        } else if (a[0] == '-') {
+            fprintf(stderr, "granflow fit onset: unknown option '%s' (or it lacks its value); accepted: --from T, "
+                    "--percent P, --plot FILE.svg\n", a);
+            return 2;
+        } else {
+            const char *eq = strchr(a, '=');
+            char *end;
+            double g = eq ? strtod(a, &end) : NAN;
+            if (!eq || end != eq || !isfinite(g) || !eq[1]) {
+                fprintf(stderr, "granflow fit onset: '%s'; accepted: GAMMA=FILE.csv, e.g. 1.5=taps.csv\n", a);
+                return 2;
+            }
+            if (nc == 64) { fprintf(stderr, "granflow fit onset: more than 64 curves\n"); return 2; }
+            gam[nc] = g;
+            files[nc++] = eq + 1;
+        }
+    }
+    if (nc == 0) {
+        fprintf(stderr, "granflow fit onset: no curves; usage: granflow fit onset GAMMA=FILE.csv ... [--from T] "
+                "[--percent P] [--plot FILE.svg]\n");
+        return 2;
+    }
+    double orho[64], ot[64];
+    int ok[64];
+    printf("{\"percent\":%g,\"from\":%g,\"curves\":[", percent, from);
+    for (int k = 0; k < nc; ++k) {
+        series S;
+        if (read_series(files[k], &S)) { printf("]}\n"); return 2; }
+        gf_compaction_fit f;
+        gf_fit_loglaw(S.t, S.rho, NULL, S.n, from, NULL, &f);
+        gf_compaction_onset o;
+        gf_compaction_find_onset(S.t, S.rho, S.n, &f, percent, &o);
+        ok[k] = o.status == GF_OK;
+        orho[k] = o.rho;
+        ot[k] = o.t;
+        printf("%s\n {\"gamma\":%g,\"file\":", k ? "," : "", gam[k]);
+        jstr(stdout, files[k]);
+        printf(",\"fit\":\"%s\",\"rho_c\":", fit_status(&f));
+        jnum(stdout, f.p[GF_LOGLAW_RHO_C]);
+        printf(",\"c\":"); jnum(stdout, f.p[GF_LOGLAW_C]);
+        printf(",\"K\":"); jnum(stdout, f.p[GF_LOGLAW_K]);
+        printf(",\"onset_status\":\"%s\",\"onset_t\":", gf_status_str(o.status));
+        jnum(stdout, o.t);
+        printf(",\"onset_rho\":"); jnum(stdout, o.rho);
+        printf(",\"deviation_before\":"); jnum(stdout, o.worst_before);
+        printf("}");
+        if (!ok[k]) fprintf(stderr, "granflow fit onset: %s (Gamma %g): %s\n", files[k], gam[k],
+                            f.status != GF_OK ? "the late-time fit failed" : "not even the last point is within the tolerance");
+        series_free(&S);
+    }
+    printf("]}\n");
+    if (plot) {
+        char tmp[1200], err[1024];
+        FILE *fp = file_open_tmp(plot, tmp, sizeof tmp, err, sizeof err);
+        if (!fp) { fprintf(stderr, "%s\n", err); return 1; }
+        double g0 = INFINITY, g1 = -INFINITY, r0 = INFINITY, r1 = -INFINITY;
+        for (int k = 0; k < nc; ++k) {
+            g0 = fmin(g0, gam[k]); g1 = fmax(g1, gam[k]);
+            if (ok[k]) { r0 = fmin(r0, orho[k]); r1 = fmax(r1, orho[k]); }
+        }
+        if (!(g1 > g0)) { g0 -= 0.5; g1 += 0.5; }
+        if (!(r1 > r0)) { r0 = isfinite(r0) ? r0 - 0.01 : 0.5; r1 = isfinite(r1) ? r1 + 0.01 : 0.9; }
+        { double dg = 0.1 * (g1 - g0), dr = 0.1 * (r1 - r0); g0 -= dg; g1 += dg; r0 -= dr; r1 += dr; }
+        const double W = 560, H = 380, L = 70, R = 20, T = 30, B = 50;
+        fprintf(fp, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%g\" height=\"%g\" font-family=\"sans-serif\" "
+                "font-size=\"12\">\n<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n", W, H);
+        fprintf(fp, "<text x=\"%g\" y=\"18\" text-anchor=\"middle\">onset of the log law within %g %% (fit from t = %g)</text>\n",
+                W / 2, percent, from);
+        fprintf(fp, "<rect x=\"%g\" y=\"%g\" width=\"%g\" height=\"%g\" fill=\"none\" stroke=\"black\"/>\n", L, T,
+                W - L - R, H - T - B);
+        for (int q = 0; q <= 4; ++q) {
+            double g = g0 + (g1 - g0) * q / 4, r = r0 + (r1 - r0) * q / 4;
+            double x = L + (W - L - R) * q / 4, y = H - B - (H - T - B) * q / 4;
+            fprintf(fp, "<text x=\"%g\" y=\"%g\" text-anchor=\"middle\">%.3g</text>\n", x, H - B + 16, g);
+            fprintf(fp, "<text x=\"%g\" y=\"%g\" text-anchor=\"end\">%.4g</text>\n", L - 6, y + 4, r);
+        }
+        fprintf(fp, "<text x=\"%g\" y=\"%g\" text-anchor=\"middle\">Gamma</text>\n", (L + W - R) / 2, H - 12);
+        fprintf(fp, "<text x=\"16\" y=\"%g\" transform=\"rotate(-90 16 %g)\" text-anchor=\"middle\">onset density</text>\n",
+                (T + H - B) / 2, (T + H - B) / 2);
+        fprintf(fp, "<polyline fill=\"none\" stroke=\"#c0392b\" points=\"");
+        for (int k = 0; k < nc; ++k)
+            if (ok[k])
+                fprintf(fp, "%.1f,%.1f ", L + (gam[k] - g0) / (g1 - g0) * (W - L - R),
+                        H - B - (orho[k] - r0) / (r1 - r0) * (H - T - B));
+        fprintf(fp, "\"/>\n");
+        for (int k = 0; k < nc; ++k) {
+            if (!ok[k]) continue;
+            double x = L + (gam[k] - g0) / (g1 - g0) * (W - L - R), y = H - B - (orho[k] - r0) / (r1 - r0) * (H - T - B);
+            int right = x > W / 2;   /* labels towards the middle, inside the frame */
+            fprintf(fp, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"4\" fill=\"#c0392b\"/><text x=\"%.1f\" y=\"%.1f\" "
+                    "text-anchor=\"%s\">from tap %.3g</text>\n", x, y, right ? x - 6 : x + 6, y - 8,
+                    right ? "end" : "start", ot[k]);
+        }
+        fprintf(fp, "</svg>\n");
+        if (file_commit(fp, tmp, plot, err, sizeof err)) { fprintf(stderr, "%s\n", err); return 1; }
+    }
+    for (int k = 0; k < nc; ++k)
+        if (!ok[k]) return 1;
+    return 0;
+}
+
 int cmd_fit(int argc, char **argv)
 {
     if (argc < 1) {
@@ -458,9 +584,10 @@ int cmd_fit(int argc, char **argv)
         return 2;
     }
     const char *law = argv[0];
+    if (!strcmp(law, "onset")) return cmd_onset(argc, argv);
     int knight = !strcmp(law, "knight"), loglaw = !strcmp(law, "loglaw");
     if (!knight && !loglaw) {
-        fprintf(stderr, "granflow fit: unknown law '%s'; accepted: knight, loglaw\n" FIT_USAGE, law);
+        fprintf(stderr, "granflow fit: unknown law '%s'; accepted: knight, loglaw, onset\n" FIT_USAGE, law);
         return 2;
     }
     const char *path = NULL, *plot = NULL, *from_arg = NULL;

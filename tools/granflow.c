@@ -25,7 +25,9 @@ static void usage(FILE *fp)
             "      relative L2 error of vx, vy and phi, frame by frame, and side-by-side pictures\n"
             "  fit knight FILE.csv [--from T] [--plot FILE.svg]\n"
             "  fit loglaw FILE.csv [--from T] [--knight] [--plot FILE.svg]\n"
-            "      compaction laws fitted to a tapping series (CSV header t,rho): JSON on stdout, SVG with --plot\n"
+            "      compaction laws fitted to a tapping series (CSV header t,rho or tap,phi): JSON, SVG with --plot\n"
+            "  fit onset GAMMA=FILE.csv ... [--from T] [--percent P] [--plot FILE.svg]\n"
+            "      where the late-time log law starts to hold, curve by curve, against Gamma\n"
             "  version        library version and SIMD level\n");
 }
 

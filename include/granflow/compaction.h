@@ -171,6 +171,33 @@ gf_status gf_fit_knight(const double *t, const double *rho, const double *w, lon
 gf_status gf_fit_loglaw(const double *t, const double *rho, const double *w, long n, double from_t,
                         const gf_lm_options *opt, gf_compaction_fit *out);
 
+/* ---- where the late-time law starts to hold --------------------------- */
+
+/** Onset of the late-time law in one compaction curve (the paper's Fig. 1b:
+ *  the line in the (rho, Gamma) plane above which the log law holds). */
+typedef struct gf_compaction_onset {
+    gf_status status;       /**< GF_OK, or the status of the late-time fit */
+    long index;             /**< first point from which on every later point is within the tolerance */
+    double t, rho;          /**< its time and density: the onset */
+    double worst_before;    /**< relative deviation of the point just before the onset (NaN: none) */
+} gf_compaction_onset;
+
+/**
+ * Given a late-time log-law fit @p fit (from gf_fit_loglaw on t >= some T),
+ * walks back from the last point and stops at the first point where the fit
+ * deviates from the data by more than @p percent per cent of the data,
+ * |rho_fit(t_i) - rho_i| > percent / 100 rho_i (or where the law is not
+ * defined, K t <= 1). The onset is the point after it: the earliest from
+ * which on the fit holds for every later point.
+ * @param t, rho  n points, t non-decreasing (as given to the fit)
+ * @param percent tolerance in per cent of the density, > 0
+ * @return GF_OK; GF_ERR_ARG for bad arguments or a fit that did not succeed
+ *         (out->status then says which); GF_ERR_NOCONV when not even the last
+ *         point is within the tolerance.
+ */
+gf_status gf_compaction_find_onset(const double *t, const double *rho, long n, const gf_compaction_fit *fit,
+                                   double percent, gf_compaction_onset *out);
+
 /* ---- the reduced equation ---------------------------------------------- */
 
 /** How gf_compaction_ode() solves d delta/dt = -(F/eta0) exp(-c/delta). */

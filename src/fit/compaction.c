@@ -652,3 +652,28 @@ gf_status gf_compaction_ensemble(const gf_compaction_ensemble_def *def, long n_o
         for (long k = 0; k < n_out; ++k) std_out[k] = sqrt(fmax(std_out[k], 0.0) / Wrun);
     return GF_OK;
 }
+
+gf_status gf_compaction_find_onset(const double *t, const double *rho, long n, const gf_compaction_fit *fit,
+                                   double percent, gf_compaction_onset *out)
+{
+    if (!out) return GF_ERR_ARG;
+    out->status = GF_ERR_ARG;
+    out->index = -1;
+    out->t = out->rho = out->worst_before = NAN;
+    if (!t || !rho || !fit || n < 1 || !(percent > 0.0) || fit->nparams != 3) return GF_ERR_ARG;
+    if (fit->status != GF_OK) { out->status = fit->status; return GF_ERR_ARG; }
+    const double rc = fit->p[GF_LOGLAW_RHO_C], c = fit->p[GF_LOGLAW_C], K = fit->p[GF_LOGLAW_K];
+    long i = n;
+    while (i > 0) {
+        double r = gf_loglaw_rho(t[i - 1], rc, c, K);
+        double dev = isfinite(r) ? fabs(r - rho[i - 1]) / fabs(rho[i - 1]) : INFINITY;
+        if (!(dev <= 0.01 * percent)) { out->worst_before = dev; break; }
+        --i;
+    }
+    if (i == n) { out->status = GF_ERR_NOCONV; return GF_ERR_NOCONV; }   /* not even the last point agrees */
+    out->index = i;
+    out->t = t[i];
+    out->rho = rho[i];
+    out->status = GF_OK;
+    return GF_OK;
+}
