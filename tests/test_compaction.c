@@ -660,6 +660,60 @@ START_TEST(test_onset)
 }
 END_TEST
 
+/* The one-dimensional column: the hydrodynamic stepper (gf_hydro, reused)
+ * on a column of 8 cells (periodic in x, no pressure, c = 0.3, eta0 = 1,
+ * rho_c = 0.85), filled to 6 cells at rho = 0.68 and compacting under its
+ * weight with a periodic forcing (gravity modulated by a vertical drive,
+ * Gamma = 0.5, period 1). The bottom cell's delta = 1 - rho/rho_c follows the
+ * reduced equation d delta/dt = -r exp(-c/delta) with r = (rho/rho_c) S / (4/3
+ * eta0), S the weight above the cell's centre, since in 1D sigma_zz = (4/3)
+ * eta dv/dz: measured delta / delta_ode = 1.039, 1.012, 1.005, 1.0016 at
+ * t = 3, 10, 30, 100 (asserted within 5 %, then 1.5 % from t = 10, and
+ * closing). Both differ from the bare log law c / ln(t r / c) early and
+ * approach it slowly: (log law - ode) / ode = 1.01, 0.87, 0.77, 0.68 at those
+ * times (asserted falling; its leading order is 2 ln s / ln(K t), see above). */
+START_TEST(test_column_reduced_equation)
+{
+    const int nz = 8;
+    const double rc = 0.85, cc = 0.3;
+    gf_hydro_config c = gf_hydro_default_config();
+    c.nx = 2; c.nz = nz; c.width = 2.0; c.height = 8.0; c.periodic_x = 1; c.lid = 1;
+    c.p0 = 0.0; c.rho_c = rc; c.c = cc; c.eta0 = 1.0; c.zeta0 = 0.0; c.rho_s = 1.0; c.g = 1.0;
+    c.drive = GF_DRIVE_VERTICAL; c.gamma = 0.5; c.period = 1.0;
+    c.viscous_scheme = GF_HYDRO_RKL2; c.eta_max = 1e30; c.rho_max_frac = 0.999999;
+    size_t b = gf_hydro_bytes(&c);
+    void *buf = malloc(b);
+    gf_hydro *h;
+    ck_assert_int_eq(gf_hydro_init(&h, &c, buf, b), GF_OK);
+    float rho[16];
+    for (int i = 0; i < 2 * nz; ++i) rho[i] = i / 2 < 6 ? 0.68f : 0.001f;
+    ck_assert_int_eq(gf_hydro_set_density(h, rho), GF_OK);
+    const double ts[4] = { 3, 10, 30, 100 };
+    double dl[4], t = 0.0;
+    for (int q = 0; q < 4; ++q) {
+        ck_assert_int_eq(gf_hydro_advance(h, ts[q] - t, 100000000), GF_OK);
+        t = ts[q];
+        dl[q] = 1.0 - gf_hydro_get_view(h).rho[0] / rc;
+    }
+    gf_hydro_view v = gf_hydro_get_view(h);
+    double M = 0.0;
+    for (int k = 0; k < nz; ++k) M += v.rho[k * v.stride] * v.dz;
+    const double S = (M - 0.5 * v.rho[0] * v.dz) * c.g, r = (1.0 - dl[3]) * S * 0.75 / c.eta0;
+    double ode[4];
+    ck_assert_int_eq(gf_compaction_ode(0.2, r, cc, GF_COMPACTION_QUADRATURE, 1e-10, 4, ts, ode, NULL), GF_OK);
+    double prev_gap = INFINITY, prev_log = INFINITY;
+    for (int q = 0; q < 4; ++q) {
+        double gap = fabs(dl[q] / ode[q] - 1.0), lg = cc / log(ts[q] * r / cc), off = lg / ode[q] - 1.0;
+        ck_assert_msg(gap < (q == 0 ? 0.05 : 0.015), "t %g: column delta %g, reduced equation %g", ts[q], dl[q], ode[q]);
+        ck_assert_msg(q < 2 || gap < prev_gap, "t %g: the column does not close on the reduced equation", ts[q]);
+        ck_assert_msg(off > 0.0 && off < prev_log, "t %g: the log law's offset %g does not fall", ts[q], off);
+        prev_gap = gap;
+        prev_log = off;
+    }
+    free(buf);
+}
+END_TEST
+
 int main(void)
 {
     Suite *su = suite_create("compaction");
@@ -681,6 +735,7 @@ int main(void)
     tcase_add_test(ode, test_ode_methods_agree);
     tcase_add_test(ode, test_ode_late_time);
     tcase_add_test(ode, test_ode_bad_input);
+    tcase_add_test(ode, test_column_reduced_equation);
     suite_add_tcase(su, ode);
     TCase *ens = tcase_create("ensemble");
     tcase_add_test(ens, test_ensemble_single_and_pair);

@@ -153,7 +153,7 @@ struct gf_hydro {
     long b_steps;
     /* derived from the state by prepare() */
     float *p, *eta, *zeta, *etac, *mx, *mz;
-    double lam_v, lam_ac, r_adv, top_rho;
+    double lam_v, lam_ac, r_adv, r_pack, top_rho;
     long n_clamp_rho, n_clamp_eta, n_empty;
     /* scratch: second velocity set, stresses (also fluxes), RKL2 sets */
     float *vx2, *vz2, *sxx, *szz, *sxz;
@@ -161,6 +161,7 @@ struct gf_hydro {
     /* counters of the last call */
     long substeps_last, clamp_rho_last, clamp_eta_last, rhs_evals, rhs_evals_last;
     double dt_last;
+    double dt_ramp, b_dt_ramp; /* last sub-step, from which super-steps may at most double; 0: start afresh */
     int stages_last;
 };
 
@@ -402,7 +403,8 @@ static gf_status prepare(gf_hydro *h)
             lamv = maxf(lamv, b);
             h->mz[c] = m;
         }
-    float lamac = 0.0f, radv = 0.0f;
+    float lamac = 0.0f, radv = 0.0f, rpack = 0.0f;
+    const float rcf = (float)h->c.rho_c;
     const float *vx = h->vx, *vz = h->vz, *mx = h->mx, *mz = h->mz;
     for (int k = 0; k < nz; ++k)
         for (int i = 0; i < nx; ++i) {
@@ -413,10 +415,16 @@ static gf_status prepare(gf_hydro *h)
             float r = (fabsf(vx[c]) + fabsf(vx[c + 1])) * h->idx + (fabsf(vz[c]) + fabsf(vz[c + P])) * h->idz;
             bad |= !(r <= FLT_MAX);
             radv = maxf(radv, r);
+            /* compaction: rho grows at rho (-div v); near rho_c the gap
+             * rho_c - rho, not rho, sets how far a step may go */
+            float cmp = -((vx[c + 1] - vx[c]) * h->idx + (vz[c + P] - vz[c]) * h->idz);
+            float gap = rcf - rho[c];
+            if (cmp > 0.0f && rho[c] >= fl && gap > 0.0f) rpack = maxf(rpack, rho[c] * cmp / gap);
         }
     h->lam_v = lamv;
     h->lam_ac = lamac;
     h->r_adv = radv;
+    h->r_pack = rpack;
     h->n_clamp_rho = ncr;
     h->n_clamp_eta = nce;
     h->n_empty = nem;
@@ -451,6 +459,20 @@ static double step_size(const gf_hydro *h)
     if (rkl && h->lam_v > 0.0) {
         const double S = GF_HYDRO_RKL_MAX_STAGES;
         double most = h->c.cfl * (2.0 / h->lam_v) * 0.25 * (S * S + S - 2.0);
+        if (dt > most) dt = most;
+    }
+    /* super-steps at most double from one sub-step to the next, and a state
+     * at rest starts at the plain limit: with no velocity yet, nothing else
+     * would keep a long first super-step from compacting in one jump */
+    if (rkl && (h->dt_ramp > 0.0 || h->r_adv == 0.0)) {
+        double plain = root_step(h, 1), most = h->dt_ramp > 0.0 ? 2.0 * h->dt_ramp : plain;
+        if (most < plain) most = plain;
+        if (dt > most) dt = most;
+    }
+    /* a step closes at most GF_HYDRO_PACK_STEP of the gap to close packing,
+     * so a long (super-)step cannot jump to rho_c where eta diverges */
+    if (h->r_pack > 0.0) {
+        double most = h->c.cfl * GF_HYDRO_PACK_STEP / h->r_pack;
         if (dt > most) dt = most;
     }
     /* a driven model samples its forcing (and the walls' motion, which is
@@ -715,6 +737,7 @@ static void substep(gf_hydro *h, double dt, int s)
     mass_update(h, dt);
     h->steps++;
     h->dt_last = dt;
+    h->dt_ramp = dt;
     h->stages_last = h->c.viscous_scheme == GF_HYDRO_PLAIN ? 1 : s;
 }
 
@@ -783,6 +806,7 @@ gf_status gf_hydro_set_density(gf_hydro *h, const float *rho)
     for (int k = 0; k < h->nz; ++k) memcpy(h->rho + AT(h, 0, k), rho + (size_t)k * h->nx, sizeof(float) * h->nx);
     memset(h->lo, 0, sizeof(float) * h->N);
     h->rounding = 0.0;
+    h->dt_ramp = 0.0;
     return prepare(h);
 }
 
@@ -800,6 +824,7 @@ gf_status gf_hydro_set_velocity(gf_hydro *h, const float *vx, const float *vz)
     if (vz)
         for (int k = 0; k <= nz; ++k) memcpy(h->vz + AT(h, 0, k), vz + (size_t)k * nx, sizeof(float) * nx);
     ghost_vel(h, h->vx, h->vz);
+    h->dt_ramp = 0.0;
     return prepare(h);
 }
 
@@ -810,7 +835,7 @@ static void save(gf_hydro *h)
     memcpy(h->b_vx, h->vx, b);
     memcpy(h->b_vz, h->vz, b);
     memcpy(h->b_lo, h->lo, b);
-    h->b_t = h->t; h->b_steps = h->steps; h->b_rounding = h->rounding;
+    h->b_t = h->t; h->b_steps = h->steps; h->b_rounding = h->rounding; h->b_dt_ramp = h->dt_ramp;
 }
 
 static void restore(gf_hydro *h)
@@ -820,7 +845,7 @@ static void restore(gf_hydro *h)
     memcpy(h->vx, h->b_vx, b);
     memcpy(h->vz, h->b_vz, b);
     memcpy(h->lo, h->b_lo, b);
-    h->t = h->b_t; h->steps = h->b_steps; h->rounding = h->b_rounding;
+    h->t = h->b_t; h->steps = h->b_steps; h->rounding = h->b_rounding; h->dt_ramp = h->b_dt_ramp;
     (void)prepare(h);
 }
 
