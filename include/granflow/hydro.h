@@ -76,10 +76,11 @@ typedef enum gf_hydro_scheme {
  *  the walls' motion are held over a sub-step, first order in time. */
 #define GF_HYDRO_DRIVE_STEPS 200
 
-/** Largest fraction of a cell's gap to close packing, rho_c - rho, that one
- *  sub-step may close (times cfl): an accuracy limit where eta(rho) is
- *  steep, so that a long super-step cannot jump to rho_c. */
-#define GF_HYDRO_PACK_STEP 0.1
+/** Largest fraction of a cell's gap to the density bound,
+ *  rho_max_frac rho_c - rho, that one sub-step may close (times cfl): an
+ *  accuracy limit where eta(rho) is steep, so that a long super-step cannot
+ *  jump to rho_c (cells at the bound, where p and eta stay, are exempt). */
+#define GF_HYDRO_PACK_STEP 1.0
 
 /** Largest magnitude accepted for any real parameter (state is float). */
 #define GF_HYDRO_BIG 1e30

@@ -404,7 +404,7 @@ static gf_status prepare(gf_hydro *h)
             h->mz[c] = m;
         }
     float lamac = 0.0f, radv = 0.0f, rpack = 0.0f;
-    const float rcf = (float)h->c.rho_c;
+    const float rcf = (float)h->c.rho_c, mxf = (float)h->c.rho_max_frac;
     const float *vx = h->vx, *vz = h->vz, *mx = h->mx, *mz = h->mz;
     for (int k = 0; k < nz; ++k)
         for (int i = 0; i < nx; ++i) {
@@ -418,7 +418,7 @@ static gf_status prepare(gf_hydro *h)
             /* compaction: rho grows at rho (-div v); near rho_c the gap
              * rho_c - rho, not rho, sets how far a step may go */
             float cmp = -((vx[c + 1] - vx[c]) * h->idx + (vz[c + P] - vz[c]) * h->idz);
-            float gap = rcf - rho[c];
+            float gap = rcf * mxf - rho[c];   /* beyond the bound p and eta no longer change */
             if (cmp > 0.0f && rho[c] >= fl && gap > 0.0f) rpack = maxf(rpack, rho[c] * cmp / gap);
         }
     h->lam_v = lamv;
