@@ -299,14 +299,15 @@ static int write_plot(const char *svg, const char *csv, const series *S, double 
     if (P.d1 <= P.d0) P.d1 = P.d0 + 1.0;
     /* the curves may reach beyond the data, but only a little is worth showing */
     double span = fmax(rmax - rmin, 1e-6 * fmax(fabs(rmax), 1.0));
+    const double lo_cap = rmin - 0.25 * span, hi_cap = rmax + 0.25 * span;   /* from the data alone */
     for (int k = 0; k < ncv; ++k)
         for (int i = 0; i < NC; ++i) {
             double t = pow(10.0, P.d0 + (P.d1 - P.d0) * i / (NC - 1));
             if (t < cv[k].t_lo) continue;
             double r = curve_at(&cv[k], t);
             if (!isfinite(r)) continue;
-            rmin = fmin(rmin, fmax(r, rmin - 0.25 * span));
-            rmax = fmax(rmax, fmin(r, rmax + 0.25 * span));
+            rmin = fmin(rmin, fmax(r, lo_cap));
+            rmax = fmax(rmax, fmin(r, hi_cap));
         }
     double pad = 0.05 * (rmax - rmin > 0 ? rmax - rmin : span);
     P.r0 = rmin - pad;
