@@ -48,9 +48,7 @@ int cmd_calibrate(int argc, char **argv)
         return 2;
     }
     char path[1100], err[2048];
-    size_t dl = strlen(dir);
-    if (dl > 4 && !strcmp(dir + dl - 4, ".gff")) snprintf(path, sizeof path, "%s", dir);
-    else snprintf(path, sizeof path, "%s/fields.gff", dir);
+    fields_gff_path(dir, path, sizeof path);
     fields_file ff;
     if (fields_file_read(path, &ff, err, sizeof err)) { fprintf(stderr, "granflow calibrate: %s\n", err); return 2; }
     const gf_fields_dims k = gf_fields_get_dims(ff.f);

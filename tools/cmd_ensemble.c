@@ -251,13 +251,6 @@ int cmd_merge(int argc, char **argv)
 
 /* granflow compare MODEL REF [--out DIR]: relative L2 errors of one field
  * accumulator against another (directories holding fields.gff, or files) */
-static void gff_path(const char *a, char *out, size_t n)
-{
-    size_t l = strlen(a);
-    if (l > 4 && !strcmp(a + l - 4, ".gff")) snprintf(out, n, "%s", a);
-    else snprintf(out, n, "%s/fields.gff", a);
-}
-
 int cmd_compare(int argc, char **argv)
 {
     const char *in[2] = { NULL, NULL }, *dir = NULL;
@@ -276,8 +269,8 @@ int cmd_compare(int argc, char **argv)
         return 2;
     }
     char pa[1100], pb[1100], err[2048];
-    gff_path(in[0], pa, sizeof pa);
-    gff_path(in[1], pb, sizeof pb);
+    fields_gff_path(in[0], pa, sizeof pa);
+    fields_gff_path(in[1], pb, sizeof pb);
     fields_file a, b;
     if (fields_file_read(pa, &a, err, sizeof err)) { fprintf(stderr, "granflow compare: %s\n", err); return 2; }
     if (fields_file_read(pb, &b, err, sizeof err)) { fprintf(stderr, "granflow compare: %s\n", err); fields_file_free(&a); return 2; }

@@ -250,9 +250,7 @@ int cmd_hydro(int argc, char **argv)
     if (st != GF_OK) rc = 1;
     if (a.compare && samples > 0) {
         char path[1100];
-        size_t l = strlen(a.compare);
-        if (l > 4 && !strcmp(a.compare + l - 4, ".gff")) snprintf(path, sizeof path, "%s", a.compare);
-        else snprintf(path, sizeof path, "%s/fields.gff", a.compare);
+        fields_gff_path(a.compare, path, sizeof path);
         fields_file ref;
         if (fields_file_read(path, &ref, err, sizeof err)) { fprintf(stderr, "granflow hydro: --compare: %s\n", err); rc = 1; }
         else {

@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "fields_compare.h"
+#include "fields_out.h"
 #include "png.h"
 
 static double pick(const gf_field_cell *c, int q) { return q == 0 ? c->vx : q == 1 ? c->vy : c->phi; }
@@ -64,17 +65,10 @@ static double percentile(const gf_fields *b, int q, int fr, int pct)
     return r > 0 ? r : 1.0;
 }
 
-static int picture(const gf_fields *a, const gf_fields *b, int q, const char *dir, char *err, size_t errlen)
+/* rows: how many rows from the floor to show (those the reference's bed reaches) */
+static int picture(const gf_fields *a, const gf_fields *b, int q, int rows, const char *dir, char *err, size_t errlen)
 {
     gf_fields_dims k = gf_fields_get_dims(b);
-    int rows = 1;   /* up to two rows above the highest the reference's bed reaches */
-    for (int iy = 0; iy < k.ny; ++iy)
-        for (int f = 0; f < k.frames && rows < iy + 3; ++f) {
-            double s = 0.0;
-            for (int ix = 0; ix < k.nx; ++ix) { gf_field_cell c; gf_fields_cell(b, f, ix, iy, &c); s += c.phi; }
-            if (s / k.nx >= 0.02) rows = iy + 3;
-        }
-    if (rows > k.ny) rows = k.ny;
     const int S = 3, gap = 2, tiles = 11, W = tiles * (k.nx * S + gap) + gap, H = 2 * (rows * S + gap) + gap;
     uint8_t *pix = malloc((size_t)W * H * 3);
     if (!pix) { snprintf(err, errlen, "out of memory"); return -1; }
@@ -140,8 +134,10 @@ int fields_compare(const gf_fields *a, const gf_fields *b, FILE *json, const cha
     rel_l2(a, b, -1, ec);
     fprintf(json, "],\"mean\":{\"vx\":%.4g,\"vy\":%.4g,\"phi\":%.4g},\"cycle_average\":{\"vx\":%.4g,\"vy\":%.4g,\"phi\":%.4g}}",
             mean[0] / used, mean[1] / used, mean[2] / used, ec[0], ec[1], ec[2]);
-    if (dir)
+    if (dir) {
+        const int rows = fields_rows_shown(b);
         for (int q = 0; q < 3; ++q)
-            if (picture(a, b, q, dir, err, errlen)) return -1;
+            if (picture(a, b, q, rows, dir, err, errlen)) return -1;
+    }
     return 0;
 }

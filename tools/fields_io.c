@@ -23,6 +23,13 @@
 
 static const char MAGIC[] = "granflow-fields 1";
 
+void fields_gff_path(const char *arg, char *out, size_t n)
+{
+    size_t l = strlen(arg);
+    if (l > 4 && !strcmp(arg + l - 4, ".gff")) snprintf(out, n, "%s", arg);
+    else snprintf(out, n, "%s/fields.gff", arg);
+}
+
 double fields_phi_max(const gf_fields *f)
 {
     gf_fields_dims k = gf_fields_get_dims(f);

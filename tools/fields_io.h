@@ -25,6 +25,10 @@ typedef struct fields_file {
     int nreal;
 } fields_file;
 
+/* The accumulator a command names: ARG itself when it ends in .gff,
+ * else ARG/fields.gff (a directory of granflow run, ensemble or merge). */
+void fields_gff_path(const char *arg, char *out, size_t n);
+
 /* Largest solid fraction over the frames and 3 x 3-cell blocks of f. */
 double fields_phi_max(const gf_fields *f);
 

@@ -195,7 +195,7 @@ static int write_velocity(const char *dir, const gf_fields_dims *kp, int nshow, 
 
 /* rows the pictures show: up to two above the highest row any frame fills
  * to a solid fraction of 0.02 (an open top leaves the upper grid empty) */
-static int rows_shown(const gf_fields *f)
+int fields_rows_shown(const gf_fields *f)
 {
     const gf_fields_dims k = gf_fields_get_dims(f);
     int top = 0;
@@ -239,7 +239,7 @@ int fields_write_all(const char *dir, const gf_fields *f, char *err, size_t errl
     }
     if (file_commit(fp, tmp, path, err, errlen)) { fp = NULL; goto done; }
     fp = NULL;
-    const int nshow = rows_shown(f);
+    const int nshow = fields_rows_shown(f);
     double scales[5], lows[5];
     for (int q = 0; q < 4; ++q) {
         double sl[2];

@@ -102,6 +102,15 @@ gf_dem *make_solver(scene_file *sf, void **buf_out)
 }
 
 
+/* k, shortened so that a chunk from done ends on the next multiple of
+ * `every` steps after settling, when it would pass one */
+static long stop_at(long done, long k, long settle, long every)
+{
+    if (done + k <= settle) return k;
+    long next = done < settle ? settle + every : done + every - (done - settle) % every;
+    return next - done < k ? next - done : k;
+}
+
 gf_status drive_solver(gf_dem *dem, const gf_scene *s, gf_fields *fld, const drive_opts *o, drive_result *r)
 {
     long settle = gf_scene_settle_steps(s), per = gf_scene_cycle_steps(s);
@@ -116,14 +125,8 @@ gf_status drive_solver(gf_dem *dem, const gf_scene *s, gf_fields *fld, const dri
     const long chunk = 1000;
     while (st == GF_OK && done < total) {
         long k = total - done < chunk ? total - done : chunk;
-        if (fld && done + k > settle) {             /* stop at the next sample */
-            long next = done < settle ? settle + every : done + every - (done - settle) % every;
-            if (next - done < k) k = next - done;
-        }
-        if (o->on_cycle && done + k > settle) {     /* and at the end of the cycle */
-            long next = done < settle ? settle + per : done + per - (done - settle) % per;
-            if (next - done < k) k = next - done;
-        }
+        if (fld) k = stop_at(done, k, settle, every);             /* the next sample */
+        if (o->on_cycle) k = stop_at(done, k, settle, per);       /* the end of the cycle */
         st = gf_dem_step_threads(dem, k, o->threads);
         if (st != GF_OK) break;
         done += k;
