@@ -47,6 +47,7 @@ lib_src = files(
   'src/fit/roll.c',
   'src/fit/compaction.c',
   'src/hydro/hydro.c',
+  'src/mix/mix.c',
 )
 lib_deps = [m_dep]
 lib_args = simd_args

@@ -30,3 +30,5 @@ test('hydro', executable('test_hydro', 'test_hydro.c', dependencies: [granflow_d
      suite: 'hydro', timeout: 600)
 test('compaction', executable('test_compaction', 'test_compaction.c', dependencies: [granflow_dep, check_dep, m_dep]),
      suite: 'fit', timeout: 60)
+test('mix', executable('test_mix', 'test_mix.c', dependencies: [granflow_dep, check_dep, m_dep]),
+     suite: 'mix', timeout: 300)

@@ -11,4 +11,5 @@
 #include "fit.h"
 #include "compaction.h"
 #include "hydro.h"
+#include "mix.h"
 #endif

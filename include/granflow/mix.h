@@ -1,0 +1,164 @@
+/**
+ * @file mix.h
+ * @brief Mixing: tracers through a gridded, time-periodic velocity field.
+ *
+ * A flow is given on a grid of nx x ny cells of cx x cy covering the
+ * container [0, nx cx] x [0, ny cy] (x across from the left wall, y up from
+ * the floor), either steady (frames = 1: a cycle average) or as frames
+ * phase-resolved frames of one period, frame k standing for phase
+ * (k + 1/2) / frames. Between frames the velocity is linear in phase
+ * (periodically wrapped); in space it is bilinear between cell centres.
+ *
+ * Walls: the four sides of the grid. Each field is extended by one ghost
+ * layer, mirrored so that the normal velocity falls linearly to zero on the
+ * wall and the tangential one keeps its last value (free slip); so the
+ * interpolated flow never points out of the container, and a position that
+ * a finite step or a noise kick takes past a wall is reflected back in.
+ *
+ * Empty cells (density below rho_min in a frame: above a free surface, or
+ * under a bed in flight) carry no velocity of their own; they take the mean
+ * of their filled neighbours, layer by layer outwards, so that tracers near
+ * a free surface move with the surface.
+ *
+ * Advection is the classical fourth-order Runge-Kutta scheme (error
+ * O(h^4) per unit time for a smooth field). Noise is an Euler-Maruyama step
+ * after each deterministic step h (Lie splitting, weak order 1):
+ *     x += (grad(rho D) / rho) h + sqrt(2 D h) xi,    xi ~ N(0, 1) per axis,
+ * with D a uniform diffusivity or one per cell. The drift term keeps a
+ * distribution of tracers proportional to rho at rest under diffusion alone
+ * (it is the Ito form of Fick's law for the tracer fraction in a medium of
+ * density rho); it is evaluated by central differences between cell centres
+ * and, where rho changes steeply (a free surface), limited to 2 D / cell.
+ *
+ * Mixing indices of a two-colour set of tracers are counted over square
+ * sample cells of side sample_cell (the last column and row cut by the wall):
+ * with p the overall fraction of colour 1, c_i the fraction in cell i and n_i
+ * its tracers,
+ *     s^2   = sum n_i (c_i - p)^2 / sum n_i          (count-weighted)
+ *     s0^2  = p (1 - p)                              (fully segregated)
+ *     sr^2  = p (1 - p) K / N                        (random: K cells hold tracers, N tracers)
+ *     Lacey M = (s0^2 - s^2) / (s0^2 - sr^2),  intensity of segregation I = s^2 / s0^2.
+ * M is 0 for a segregated start and reaches 1 (within binomial noise) when
+ * the colours are randomly mixed at the scale of the sample cell.
+ *
+ * Unmixed regions are found by the finite-time Lyapunov exponent of the
+ * deterministic period map: for a seed, the Jacobian of the map is formed
+ * each period by central differences of four neighbours at distance delta
+ * (re-placed around the seed every period), and the product over K periods
+ * gives lambda = ln(largest singular value) / K per period. Regular motion
+ * (a closed orbit, sheared or not) separates neighbours at most linearly in
+ * time, chaotic motion exponentially; gf_mix_ftle_threshold() gives the
+ * dividing value used by the tools.
+ *
+ * Everything lives in the caller's buffer (gf_mix_bytes first); no call
+ * allocates, prints or reads a clock.
+ */
+#ifndef GRANFLOW_MIX_H
+#define GRANFLOW_MIX_H
+
+#include "core.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct gf_mixer gf_mixer;
+
+/** A gridded flow and the mixer's settings. Arrays are row by row from the
+ *  floor, frame after frame: frames * ny * nx values. */
+typedef struct gf_flow_desc {
+    int nx, ny;             /**< cells across and up, each at least 2 */
+    int frames;             /**< 1 (steady) or the phase frames of one period */
+    float cx, cy;           /**< cell edges, > 0 */
+    float period;           /**< duration of one period, > 0 */
+    const float *vx, *vy;   /**< velocity per frame and cell */
+    const float *rho;       /**< density per frame and cell (solid fraction), or NULL: uniform 1 */
+    float rho_min;          /**< a cell with rho below is empty (its velocity is filled in), >= 0 */
+    const float *diff;      /**< diffusivity per cell (ny * nx, one for all frames), or NULL */
+    float diffusivity;      /**< uniform diffusivity when diff is NULL; 0: no noise */
+    float sample_cell;      /**< side of the mixing index's sample cells, > 0 */
+    uint64_t seed;          /**< noise and seeding draws */
+} gf_flow_desc;
+
+/** Where gf_mix_check found a fault: the array ("vx", "rho", ...; NULL for a
+ *  scalar setting, then key names it) and the flat index of the value. */
+typedef struct gf_mix_fault {
+    const char *array;
+    const char *key;
+    long index;
+} gf_mix_fault;
+
+/** Checks a description: sizes and settings in range (GF_ERR_ARG), every
+ *  array value finite (GF_ERR_NANINF), rho and diff not negative
+ *  (GF_ERR_ARG). On a fault fills @p where (may be NULL). */
+gf_status gf_mix_check(const gf_flow_desc *d, gf_mix_fault *where);
+
+/** Bytes a mixer for @p d needs; 0 when gf_mix_check fails. */
+size_t gf_mix_bytes(const gf_flow_desc *d);
+
+/** Places a mixer in @p buf (GF_ALIGN-aligned or not): copies the flow,
+ *  fills empty cells and forms the noise fields. The description's arrays
+ *  are not used afterwards. */
+gf_status gf_mix_init(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_mix_fault *where);
+
+/** Container size nx cx by ny cy. */
+void gf_mix_extent(const gf_mixer *m, float *width, float *height);
+
+/** Largest speed over the frames and cells (after filling). */
+float gf_mix_max_speed(const gf_mixer *m);
+
+/** Suggested steps per period: the largest speed moves at most a quarter of
+ *  a cell per step, and at least 4 steps. */
+int gf_mix_steps_per_period(const gf_mixer *m);
+
+/** Self-diffusivity of a dense gas of disks of @p diameter at solid
+ *  fraction phi and granular temperature T (velocity variance per axis), in
+ *  the first Enskog approximation: D = diameter sqrt(pi T) / (8 phi chi),
+ *  chi = (1 - 7 phi / 16) / (1 - phi)^2 the pair correlation at contact
+ *  (Henderson). Inelasticity is left out (it changes D by a factor of order
+ *  (1 + e) / 2). 0 where phi or T is not positive or phi >= 1. */
+float gf_mix_enskog_diffusivity(float phi, float T, float diameter);
+
+/** Velocity at (x, y) and time t (phase t / period). */
+void gf_mix_velocity(const gf_mixer *m, float x, float y, double t, float *vx, float *vy);
+
+/** Places n tracers with probability proportional to the frame-averaged rho
+ *  of the filled cells (stratified: cell k of the cumulative weight gets its
+ *  share to within one tracer), uniformly inside each cell. */
+gf_status gf_mix_seed(gf_mixer *m, float *x, float *y, int n);
+
+/** Advances n tracers from time t0 by @p periods periods of @p steps steps
+ *  each: RK4, then with @p noise an Euler-Maruyama kick per step. Positions
+ *  stay in the container. GF_ERR_NANINF (nothing moved) for a non-finite
+ *  position, GF_ERR_ARG for n < 0, steps < 1, periods < 0. */
+gf_status gf_mix_advect(gf_mixer *m, float *x, float *y, int n, double t0, int periods, int steps, int noise);
+
+/** Colour 0 / 1 of a two-colour start: axis 0 splits left from right at the
+ *  container's middle, axis 1 bottom from top at the tracers' median height. */
+gf_status gf_mix_colour_halves(const gf_mixer *m, const float *x, const float *y, int n, int axis, uint8_t *colour);
+
+/** Colour 0 .. bands-1 by bands: axis 0 vertical stripes of equal width,
+ *  axis 1 horizontal layers holding equal numbers of tracers. */
+gf_status gf_mix_colour_bands(const gf_mixer *m, const float *x, const float *y, int n, int axis, int bands,
+                              uint8_t *colour);
+
+/** Mixing indices of tracers of colours 0 / 1 (see the file comment).
+ *  GF_ERR_ARG when a colour is absent or n < 2. */
+gf_status gf_mix_indices(gf_mixer *m, const float *x, const float *y, const uint8_t *colour, int n,
+                         double *lacey, double *segregation);
+
+/** Finite-time Lyapunov exponent per period of the deterministic map over
+ *  @p periods periods (@p steps each) from t0 for n seeds, neighbours at
+ *  distance delta (> 0, below a cell). Seeds are not moved. */
+gf_status gf_mix_ftle(gf_mixer *m, const float *x, const float *y, int n, double t0, int periods, int steps,
+                      float delta, float *lambda);
+
+/** The dividing exponent after K periods: 2 ln(K) / K. A seed below it
+ *  separated from its neighbours no faster than K^2 (a sheared regular
+ *  orbit); one above it, faster (chaotic). */
+double gf_mix_ftle_threshold(int periods);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

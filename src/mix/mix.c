@@ -1,0 +1,681 @@
+/*
+ * Tracers through a gridded, time-periodic flow (see granflow/mix.h).
+ *
+ * Storage, all in the caller's buffer:
+ *   u, v       frames padded grids (nx + 2) x (ny + 2): the ghost layer
+ *              mirrors each component (odd across the walls it is normal
+ *              to, even along the others)
+ *   bu, bv     one padded grid: the flow blended to the current stage's
+ *              phase, so a stage costs four reads per component per tracer
+ *   drx, dry   padded noise drift grad(rho D) / rho (even ghosts)
+ *   sig        padded sqrt(2 D) (even ghosts)
+ *   wcum       cumulative frame-averaged rho of the filled cells (seeding)
+ *   counts     per sample cell: tracers and tracers of colour 1
+ *   work       the Runge-Kutta registers of one chunk of tracers
+ * Tracers are moved a chunk at a time, every step of the chunk against one
+ * blended grid, in loops over tracers without branches (the compiler turns
+ * the reads into gathers).
+ */
+#include <math.h>
+#include <string.h>
+#include "granflow/mix.h"
+#include "core/arena.h"
+#include "core/rng.h"
+
+#define CHUNK 2048
+#define FTLE_PTS 5
+/* per FTLE seed: its points (2 FTLE_PTS), the Jacobian product (4), the
+ * stencil widths (2) and the product's log scale (a double: 2) */
+#define FTLE_FLOATS (2 * FTLE_PTS + 8)
+
+struct gf_mixer {
+    int nx, ny, frames, px, py;     /* px, py: padded sizes */
+    float cx, cy, icx, icy, width, height, period;
+    float sample, umax;
+    int scx, scy;                   /* sample cells */
+    int noise;                      /* any D > 0 */
+    float *u, *v, *bu, *bv, *drx, *dry, *sig;
+    double *wcum;
+    int *counts;
+    float *work;                    /* 6 CHUNK: stage position, slope, sum */
+    float *ftle;                    /* FTLE_FLOATS per seed of a chunk */
+    double blended;                 /* phase of bu, bv (NAN: none) */
+    gf_rng rng;
+};
+
+/* ---- checks and layout ------------------------------------------------ */
+
+static gf_status fault(gf_mix_fault *w, gf_status s, const char *array, const char *key, long index)
+{
+    if (w) { w->array = array; w->key = key; w->index = index; }
+    return s;
+}
+
+static gf_status check_array(const float *a, long n, int nonneg, const char *name, gf_mix_fault *w)
+{
+    for (long i = 0; i < n; ++i) {
+        if (!isfinite(a[i])) return fault(w, GF_ERR_NANINF, name, NULL, i);
+        if (nonneg && a[i] < 0.0f) return fault(w, GF_ERR_ARG, name, NULL, i);
+    }
+    return GF_OK;
+}
+
+gf_status gf_mix_check(const gf_flow_desc *d, gf_mix_fault *w)
+{
+    if (!d) return fault(w, GF_ERR_ARG, NULL, "desc", -1);
+    if (d->nx < 2 || d->nx > 1 << 16) return fault(w, GF_ERR_ARG, NULL, "nx", -1);
+    if (d->ny < 2 || d->ny > 1 << 16) return fault(w, GF_ERR_ARG, NULL, "ny", -1);
+    if (d->frames < 1 || d->frames > 1 << 16) return fault(w, GF_ERR_ARG, NULL, "frames", -1);
+    if (!(d->cx > 0.0f) || !isfinite(d->cx)) return fault(w, GF_ERR_ARG, NULL, "cx", -1);
+    if (!(d->cy > 0.0f) || !isfinite(d->cy)) return fault(w, GF_ERR_ARG, NULL, "cy", -1);
+    if (!(d->period > 0.0f) || !isfinite(d->period)) return fault(w, GF_ERR_ARG, NULL, "period", -1);
+    if (!(d->rho_min >= 0.0f) || !isfinite(d->rho_min)) return fault(w, GF_ERR_ARG, NULL, "rho_min", -1);
+    if (!(d->diffusivity >= 0.0f) || !isfinite(d->diffusivity)) return fault(w, GF_ERR_ARG, NULL, "diffusivity", -1);
+    if (!(d->sample_cell > 0.0f) || !isfinite(d->sample_cell)) return fault(w, GF_ERR_ARG, NULL, "sample_cell", -1);
+    if ((double)d->nx * d->ny * d->frames > 1e9) return fault(w, GF_ERR_ARG, NULL, "frames", -1);
+    double w_ = d->nx * (double)d->cx, h_ = d->ny * (double)d->cy;
+    if (w_ / d->sample_cell * (h_ / d->sample_cell) > 1e8) return fault(w, GF_ERR_ARG, NULL, "sample_cell", -1);
+    if (!d->vx) return fault(w, GF_ERR_ARG, "vx", NULL, -1);
+    if (!d->vy) return fault(w, GF_ERR_ARG, "vy", NULL, -1);
+    const long n = (long)d->nx * d->ny * d->frames;
+    gf_status s;
+    if ((s = check_array(d->vx, n, 0, "vx", w)) != GF_OK) return s;
+    if ((s = check_array(d->vy, n, 0, "vy", w)) != GF_OK) return s;
+    if (d->rho && (s = check_array(d->rho, n, 1, "rho", w)) != GF_OK) return s;
+    if (d->diff && (s = check_array(d->diff, (long)d->nx * d->ny, 1, "diff", w)) != GF_OK) return s;
+    if (w) { w->array = NULL; w->key = NULL; w->index = -1; }
+    return GF_OK;
+}
+
+static void sample_grid(const gf_flow_desc *d, int *scx, int *scy)
+{
+    *scx = (int)ceil(d->nx * (double)d->cx / d->sample_cell - 1e-6);
+    *scy = (int)ceil(d->ny * (double)d->cy / d->sample_cell - 1e-6);
+    if (*scx < 1) *scx = 1;
+    if (*scy < 1) *scy = 1;
+}
+
+static void layout(gf_arena *a, gf_mixer **m, const gf_flow_desc *d)
+{
+    const size_t pad = (size_t)(d->nx + 2) * (d->ny + 2);
+    const size_t cells = (size_t)d->nx * d->ny;
+    int scx, scy;
+    sample_grid(d, &scx, &scy);
+    gf_mixer *mm = GF_TAKE(a, gf_mixer, 1);
+    float *u = GF_TAKE(a, float, pad * d->frames);
+    float *v = GF_TAKE(a, float, pad * d->frames);
+    float *bu = GF_TAKE(a, float, pad);
+    float *bv = GF_TAKE(a, float, pad);
+    float *drx = GF_TAKE(a, float, pad);
+    float *dry = GF_TAKE(a, float, pad);
+    float *sig = GF_TAKE(a, float, pad);
+    double *wcum = GF_TAKE(a, double, cells);
+    int *counts = GF_TAKE(a, int, (size_t)2 * scx * scy);
+    float *work = GF_TAKE(a, float, (size_t)6 * CHUNK);
+    float *ftle = GF_TAKE(a, float, (size_t)(CHUNK / FTLE_PTS) * FTLE_FLOATS);
+    if (!mm) { *m = NULL; return; }
+    mm->u = u; mm->v = v; mm->bu = bu; mm->bv = bv; mm->drx = drx; mm->dry = dry; mm->sig = sig;
+    mm->wcum = wcum; mm->counts = counts; mm->work = work; mm->ftle = ftle;
+    mm->scx = scx; mm->scy = scy;
+    *m = mm;
+}
+
+size_t gf_mix_bytes(const gf_flow_desc *d)
+{
+    if (gf_mix_check(d, NULL) != GF_OK) return 0;
+    gf_arena a = gf_arena_plan();
+    gf_mixer *m;
+    layout(&a, &m, d);
+    return gf_arena_bytes(&a);
+}
+
+/* ---- set-up ------------------------------------------------------------- */
+
+static inline float rho_at(const gf_flow_desc *d, long i) { return d->rho ? d->rho[i] : 1.0f; }
+
+/* Fills the empty cells of one frame (mark 0) with the mean of their filled
+ * 4-neighbours, layer by layer; a layer reads only cells filled before it.
+ * Uses the ghost-free interior of the padded grids u, v. */
+static void fill_frame(float *u, float *v, uint16_t *mark, int nx, int ny, int pxs)
+{
+    int any = 0;
+    for (int i = 0; i < nx * ny; ++i) any |= mark[i];
+    if (!any) {
+        for (int j = 0; j < ny; ++j)
+            for (int i = 0; i < nx; ++i) u[(j + 1) * pxs + i + 1] = v[(j + 1) * pxs + i + 1] = 0.0f;
+        return;
+    }
+    for (int layer = 2; layer < nx + ny + 3 && layer < 65535; ++layer) {
+        int todo = 0;
+        for (int j = 0; j < ny; ++j)
+            for (int i = 0; i < nx; ++i) {
+                if (mark[j * nx + i]) continue;
+                float su = 0.0f, sv = 0.0f;
+                int k = 0;
+                static const int di[4] = { -1, 1, 0, 0 }, dj[4] = { 0, 0, -1, 1 };
+                for (int q = 0; q < 4; ++q) {
+                    int a = i + di[q], b = j + dj[q];
+                    if (a < 0 || a >= nx || b < 0 || b >= ny) continue;
+                    int mk = mark[b * nx + a];
+                    if (mk == 0 || mk >= layer) continue;
+                    su += u[(b + 1) * pxs + a + 1];
+                    sv += v[(b + 1) * pxs + a + 1];
+                    ++k;
+                }
+                if (k) {
+                    u[(j + 1) * pxs + i + 1] = su / (float)k;
+                    v[(j + 1) * pxs + i + 1] = sv / (float)k;
+                    mark[j * nx + i] = (uint16_t)layer;
+                } else {
+                    ++todo;
+                }
+            }
+        if (!todo) break;
+    }
+}
+
+/* Ghost layer of a padded grid: odd (negated) across the walls normal to
+ * the component, even along the others. */
+static void ghosts(float *g, int nx, int ny, int odd_x, int odd_y)
+{
+    const int pxs = nx + 2;
+    const float sx = odd_x ? -1.0f : 1.0f, sy = odd_y ? -1.0f : 1.0f;
+    for (int j = 1; j <= ny; ++j) {
+        g[j * pxs] = sx * g[j * pxs + 1];
+        g[j * pxs + nx + 1] = sx * g[j * pxs + nx];
+    }
+    for (int i = 0; i < pxs; ++i) {
+        g[i] = sy * g[pxs + i];
+        g[(ny + 1) * pxs + i] = sy * g[ny * pxs + i];
+    }
+}
+
+gf_status gf_mix_init(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_mix_fault *where)
+{
+    if (!out || !buf) return fault(where, GF_ERR_ARG, NULL, out ? "buf" : "out", -1);
+    *out = NULL;
+    gf_status s = gf_mix_check(d, where);
+    if (s != GF_OK) return s;
+    gf_arena a = gf_arena_make(buf, size);
+    gf_mixer *m;
+    layout(&a, &m, d);
+    if (a.overflow || !m) return fault(where, GF_ERR_CAPACITY, NULL, "size", -1);
+    const int nx = d->nx, ny = d->ny, pxs = nx + 2;
+    const size_t pad = (size_t)pxs * (ny + 2), cells = (size_t)nx * ny;
+    m->nx = nx; m->ny = ny; m->frames = d->frames; m->px = pxs; m->py = ny + 2;
+    m->cx = d->cx; m->cy = d->cy; m->icx = 1.0f / d->cx; m->icy = 1.0f / d->cy;
+    m->width = nx * d->cx; m->height = ny * d->cy; m->period = d->period;
+    m->sample = d->sample_cell;
+    m->blended = NAN;
+    m->rng = gf_rng_seed(d->seed);
+
+    /* velocities: copy, fill the empty cells, mirror into the ghosts. The
+     * fill's marks (a 16-bit layer number per cell) borrow the drift grid,
+     * free until the noise set-up. */
+    uint16_t *mark = (uint16_t *)(void *)m->drx;   /* pad floats >= 2 cells bytes */
+    float umax = 0.0f;
+    for (int k = 0; k < d->frames; ++k) {
+        float *u = m->u + (size_t)k * pad, *v = m->v + (size_t)k * pad;
+        const long off = (long)k * (long)cells;
+        for (int j = 0; j < ny; ++j)
+            for (int i = 0; i < nx; ++i) {
+                long c = off + (long)j * nx + i;
+                int filled = rho_at(d, c) >= d->rho_min && (d->rho == NULL || rho_at(d, c) > 0.0f);
+                mark[j * nx + i] = (uint16_t)filled;
+                u[(j + 1) * pxs + i + 1] = filled ? d->vx[c] : 0.0f;
+                v[(j + 1) * pxs + i + 1] = filled ? d->vy[c] : 0.0f;
+            }
+        fill_frame(u, v, mark, nx, ny, pxs);
+        ghosts(u, nx, ny, 1, 0);
+        ghosts(v, nx, ny, 0, 1);
+        for (size_t c = 0; c < pad; ++c) {
+            float sp = sqrtf(u[c] * u[c] + v[c] * v[c]);
+            if (sp > umax) umax = sp;
+        }
+    }
+    m->umax = umax;
+
+    /* frame-averaged density of the filled cells: seeding weights */
+    double tot = 0.0;
+    for (size_t c = 0; c < cells; ++c) {
+        double r = 0.0;
+        for (int k = 0; k < d->frames; ++k) {
+            float q = rho_at(d, (long)(k * cells + c));
+            if (q >= d->rho_min) r += q;
+        }
+        tot += r / d->frames;
+        m->wcum[c] = tot;
+    }
+
+    /* noise: sig = sqrt(2 D), drift = grad(rho D) / rho, limited to 2 D / cell */
+    float *rd = m->bu, *dd = m->bv;    /* rho and D per interior cell, scratch */
+    m->noise = 0;
+    for (size_t c = 0; c < cells; ++c) {
+        rd[c] = (float)((c ? m->wcum[c] - m->wcum[c - 1] : m->wcum[0]));
+        dd[c] = d->diff ? d->diff[c] : d->diffusivity;
+        if (dd[c] > 0.0f) m->noise = 1;
+    }
+    memset(m->drx, 0, pad * sizeof(float));
+    memset(m->dry, 0, pad * sizeof(float));
+    memset(m->sig, 0, pad * sizeof(float));
+    for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i) {
+            const int c = j * nx + i;
+            const float D = dd[c], r = rd[c];
+            m->sig[(j + 1) * pxs + i + 1] = sqrtf(2.0f * D);
+            if (!(r > 0.0f) || !(D > 0.0f)) continue;
+            const int il = i > 0 ? i - 1 : i, ir = i < nx - 1 ? i + 1 : i;
+            const int jb = j > 0 ? j - 1 : j, jt = j < ny - 1 ? j + 1 : j;
+            float gx = (ir > il) ? (rd[j * nx + ir] * dd[j * nx + ir] - rd[j * nx + il] * dd[j * nx + il])
+                                       / ((float)(ir - il) * d->cx * r) : 0.0f;
+            float gy = (jt > jb) ? (rd[jt * nx + i] * dd[jt * nx + i] - rd[jb * nx + i] * dd[jb * nx + i])
+                                       / ((float)(jt - jb) * d->cy * r) : 0.0f;
+            const float lx = 2.0f * D / d->cx, ly = 2.0f * D / d->cy;
+            m->drx[(j + 1) * pxs + i + 1] = gx > lx ? lx : (gx < -lx ? -lx : gx);
+            m->dry[(j + 1) * pxs + i + 1] = gy > ly ? ly : (gy < -ly ? -ly : gy);
+        }
+    ghosts(m->drx, nx, ny, 0, 0);
+    ghosts(m->dry, nx, ny, 0, 0);
+    ghosts(m->sig, nx, ny, 0, 0);
+    *out = m;
+    return fault(where, GF_OK, NULL, NULL, -1);
+}
+
+void gf_mix_extent(const gf_mixer *m, float *width, float *height)
+{
+    if (width) *width = m ? m->width : 0.0f;
+    if (height) *height = m ? m->height : 0.0f;
+}
+
+float gf_mix_max_speed(const gf_mixer *m) { return m ? m->umax : 0.0f; }
+
+int gf_mix_steps_per_period(const gf_mixer *m)
+{
+    if (!m) return 0;
+    double c = m->cx < m->cy ? m->cx : m->cy;
+    double s = ceil(m->umax * (double)m->period / (0.25 * c));
+    if (s < 4) s = 4;
+    if (s > 1e6) s = 1e6;
+    return (int)s;
+}
+
+float gf_mix_enskog_diffusivity(float phi, float T, float diameter)
+{
+    if (!(phi > 0.0f) || !(T > 0.0f) || !(diameter > 0.0f) || phi >= 1.0f) return 0.0f;
+    /* Enskog self-diffusion of hard disks, D = sigma sqrt(pi T) / (8 phi chi),
+     * with the contact value chi = (1 - 7 phi / 16) / (1 - phi)^2 */
+    float chi = (1.0f - 7.0f * phi / 16.0f) / ((1.0f - phi) * (1.0f - phi));
+    return diameter * sqrtf(3.14159265f * T) / (8.0f * phi * chi);
+}
+
+/* ---- interpolation ------------------------------------------------------ */
+
+/* The grid geometry the interpolation reads, by value, for loops over tracers. */
+typedef struct grid_geom { float icx, icy, hx, hy; int nx, ny, px; } grid_geom;
+
+static inline grid_geom geom_of(const gf_mixer *m)
+{
+    grid_geom g = { m->icx, m->icy, (float)m->nx + 0.5f, (float)m->ny + 0.5f, m->nx, m->ny, m->px };
+    return g;
+}
+
+/* out[k] = padded grid g at (x[k], y[k]), bilinear between cell centres and
+ * clamped into the container; written so that the compiler gathers (nothing
+ * it stores can alias what it reads). */
+static void interp_block(grid_geom q, const float *restrict g, const float *restrict x, const float *restrict y,
+                         float *restrict out, int n)
+{
+    for (int k = 0; k < n; ++k) {
+        float gx = x[k] * q.icx + 0.5f, gy = y[k] * q.icy + 0.5f;
+        gx = gx < 0.5f ? 0.5f : (gx > q.hx ? q.hx : gx);
+        gy = gy < 0.5f ? 0.5f : (gy > q.hy ? q.hy : gy);
+        int i = (int)gx, j = (int)gy;
+        i = i > q.nx ? q.nx : i;
+        j = j > q.ny ? q.ny : j;
+        const float fx = gx - (float)i, fy = gy - (float)j;
+        const int c = j * q.px + i;
+        const float lo = g[c] + fx * (g[c + 1] - g[c]);
+        const float hi = g[c + q.px] + fx * (g[c + q.px + 1] - g[c + q.px]);
+        out[k] = lo + fy * (hi - lo);
+    }
+}
+
+/* Frames around time t and the weight of the later one. */
+static void phase_of(const gf_mixer *m, double t, int *k0, int *k1, float *a)
+{
+    if (m->frames == 1) { *k0 = *k1 = 0; *a = 0.0f; return; }
+    double s = t / m->period * m->frames - 0.5;
+    double fl = floor(s);
+    long k = (long)fmod(fl, (double)m->frames);
+    if (k < 0) k += m->frames;
+    *k0 = (int)k;
+    *k1 = (int)((k + 1) % m->frames);
+    *a = (float)(s - fl);
+}
+
+void gf_mix_velocity(const gf_mixer *m, float x, float y, double t, float *vx, float *vy)
+{
+    int k0, k1;
+    float a;
+    phase_of(m, t, &k0, &k1, &a);
+    const size_t pad = (size_t)m->px * m->py;
+    const float *u0 = m->u + k0 * pad, *u1 = m->u + k1 * pad, *v0 = m->v + k0 * pad, *v1 = m->v + k1 * pad;
+    const grid_geom q = geom_of(m);
+    float ua, ub, va, vb;
+    interp_block(q, u0, &x, &y, &ua, 1);
+    interp_block(q, u1, &x, &y, &ub, 1);
+    interp_block(q, v0, &x, &y, &va, 1);
+    interp_block(q, v1, &x, &y, &vb, 1);
+    *vx = ua + a * (ub - ua);
+    *vy = va + a * (vb - va);
+}
+
+/* Grids of the flow at time t: a frame itself, or the blend of two into
+ * bu, bv (kept while t keeps its phase). */
+static void flow_at(gf_mixer *m, double t, const float **gu, const float **gv)
+{
+    int k0, k1;
+    float a;
+    phase_of(m, t, &k0, &k1, &a);
+    const size_t pad = (size_t)m->px * m->py;
+    if (m->frames == 1 || a == 0.0f) { *gu = m->u + k0 * pad; *gv = m->v + k0 * pad; return; }
+    double ph = fmod(t / m->period, 1.0);
+    if (!(ph == m->blended)) {
+        const float *u0 = m->u + k0 * pad, *u1 = m->u + k1 * pad, *v0 = m->v + k0 * pad, *v1 = m->v + k1 * pad;
+        float *restrict bu = m->bu, *restrict bv = m->bv;
+        for (size_t c = 0; c < pad; ++c) {
+            bu[c] = u0[c] + a * (u1[c] - u0[c]);
+            bv[c] = v0[c] + a * (v1[c] - v0[c]);
+        }
+        m->blended = ph;
+    }
+    *gu = m->bu;
+    *gv = m->bv;
+}
+
+/* ---- stepping ----------------------------------------------------------- */
+
+static inline float keep_in(float x, float w)
+{
+    x = x < 0.0f ? -x : x;           /* reflect once, then clamp */
+    x = x > w ? 2.0f * w - x : x;
+    return x < 0.0f ? 0.0f : (x > w ? w : x);
+}
+
+/* One RK4 step of n <= CHUNK points from t over h. */
+static void rk4_step(gf_mixer *m, float *restrict x, float *restrict y, int n, double t, float h)
+{
+    float *restrict sx = m->work, *restrict sy = sx + CHUNK;
+    float *restrict kx = sy + CHUNK, *restrict ky = kx + CHUNK;
+    float *restrict ax = ky + CHUNK, *restrict ay = ax + CHUNK;
+    static const float cstage[4] = { 0.0f, 0.5f, 0.5f, 1.0f };
+    static const float wstage[4] = { 1.0f, 2.0f, 2.0f, 1.0f };
+    const float w = m->width, hh = m->height;
+    const grid_geom q = geom_of(m);
+    for (int s = 0; s < 4; ++s) {
+        const float *gu, *gv;
+        flow_at(m, t + (double)cstage[s] * h, &gu, &gv);
+        const float c = cstage[s] * h, ws = wstage[s];
+        if (s == 0) {
+            for (int i = 0; i < n; ++i) { sx[i] = x[i]; sy[i] = y[i]; }
+        } else {
+            for (int i = 0; i < n; ++i) {
+                sx[i] = x[i] + c * kx[i];
+                sy[i] = y[i] + c * ky[i];
+            }
+        }
+        interp_block(q, gu, sx, sy, kx, n);
+        interp_block(q, gv, sx, sy, ky, n);
+        if (s == 0) {
+            for (int i = 0; i < n; ++i) { ax[i] = kx[i]; ay[i] = ky[i]; }
+        } else {
+            for (int i = 0; i < n; ++i) { ax[i] += ws * kx[i]; ay[i] += ws * ky[i]; }
+        }
+    }
+    const float h6 = h / 6.0f;
+    for (int i = 0; i < n; ++i) {
+        x[i] = keep_in(x[i] + h6 * ax[i], w);
+        y[i] = keep_in(y[i] + h6 * ay[i], hh);
+    }
+}
+
+/* Two standard normal draws from one 64-bit number (Box-Muller, float). */
+static inline void normal_pair(gf_rng *r, float *a, float *b)
+{
+    uint64_t z = gf_rng_next(r);
+    float u1 = ((float)(uint32_t)(z >> 40) + 0.5f) * 0x1.0p-24f;   /* (0, 1) */
+    float u2 = (float)(uint32_t)((z >> 16) & 0xFFFFFFu) * 0x1.0p-24f;
+    float rad = sqrtf(-2.0f * logf(u1));
+    float ang = 6.28318531f * u2;
+    *a = rad * cosf(ang);
+    *b = rad * sinf(ang);
+}
+
+static void noise_step(gf_mixer *m, float *restrict x, float *restrict y, int n, float h)
+{
+    float *restrict gx = m->work, *restrict gy = gx + CHUNK;
+    float *restrict s = gy + CHUNK, *restrict dx = s + CHUNK, *restrict dy = dx + CHUNK;
+    const float sh = sqrtf(h), w = m->width, hh = m->height;
+    const grid_geom q = geom_of(m);
+    for (int i = 0; i < n; ++i) normal_pair(&m->rng, &gx[i], &gy[i]);
+    interp_block(q, m->sig, x, y, s, n);
+    interp_block(q, m->drx, x, y, dx, n);
+    interp_block(q, m->dry, x, y, dy, n);
+    for (int i = 0; i < n; ++i) {
+        x[i] = keep_in(x[i] + dx[i] * h + s[i] * sh * gx[i], w);
+        y[i] = keep_in(y[i] + dy[i] * h + s[i] * sh * gy[i], hh);
+    }
+}
+
+static gf_status check_points(const gf_mixer *m, const float *x, const float *y, int n)
+{
+    if (!m || n < 0 || (n > 0 && (!x || !y))) return GF_ERR_ARG;
+    for (int i = 0; i < n; ++i)
+        if (!isfinite(x[i]) || !isfinite(y[i])) return GF_ERR_NANINF;
+    return GF_OK;
+}
+
+/* Advances n <= CHUNK points from t0 over periods of steps each. */
+static void advect_chunk(gf_mixer *m, float *x, float *y, int n, double t0, int periods, int steps, int noise)
+{
+    const double h = (double)m->period / steps;
+    for (int p = 0; p < periods; ++p)
+        for (int s = 0; s < steps; ++s) {
+            const double t = t0 + (double)p * m->period + s * h;
+            rk4_step(m, x, y, n, t, (float)h);
+            if (noise) noise_step(m, x, y, n, (float)h);
+        }
+}
+
+gf_status gf_mix_advect(gf_mixer *m, float *x, float *y, int n, double t0, int periods, int steps, int noise)
+{
+    gf_status st = check_points(m, x, y, n);
+    if (st != GF_OK) return st;
+    if (steps < 1 || periods < 0 || !isfinite(t0)) return GF_ERR_ARG;
+    noise = noise && m->noise;
+    /* keep_in first, so a start on or outside a wall is taken in */
+    for (int i = 0; i < n; ++i) { x[i] = keep_in(x[i], m->width); y[i] = keep_in(y[i], m->height); }
+    for (int c = 0; c < n; c += CHUNK) {
+        int k = n - c < CHUNK ? n - c : CHUNK;
+        advect_chunk(m, x + c, y + c, k, t0, periods, steps, noise);
+    }
+    return GF_OK;
+}
+
+/* ---- seeding and colours ------------------------------------------------ */
+
+gf_status gf_mix_seed(gf_mixer *m, float *x, float *y, int n)
+{
+    if (!m || n < 0 || (n > 0 && (!x || !y))) return GF_ERR_ARG;
+    const size_t cells = (size_t)m->nx * m->ny;
+    const double tot = m->wcum[cells - 1];
+    if (!(tot > 0.0)) return GF_ERR_ARG;
+    size_t c = 0;
+    for (int k = 0; k < n; ++k) {
+        double q = (k + 0.5) / n * tot;
+        while (c + 1 < cells && m->wcum[c] <= q) ++c;
+        const int i = (int)(c % (size_t)m->nx), j = (int)(c / (size_t)m->nx);
+        x[k] = ((float)i + (float)gf_rng_uniform(&m->rng)) * m->cx;
+        y[k] = ((float)j + (float)gf_rng_uniform(&m->rng)) * m->cy;
+    }
+    return GF_OK;
+}
+
+/* Height below which a fraction q of the tracers lie (bisection on counts). */
+static float quantile_y(const gf_mixer *m, const float *y, int n, double q)
+{
+    float lo = 0.0f, hi = m->height;
+    const double want = q * n;
+    for (int it = 0; it < 40; ++it) {
+        float mid = 0.5f * (lo + hi);
+        long below = 0;
+        for (int i = 0; i < n; ++i) below += y[i] < mid;
+        if ((double)below < want) lo = mid; else hi = mid;
+    }
+    return 0.5f * (lo + hi);
+}
+
+gf_status gf_mix_colour_halves(const gf_mixer *m, const float *x, const float *y, int n, int axis, uint8_t *colour)
+{
+    return gf_mix_colour_bands(m, x, y, n, axis, 2, colour);
+}
+
+gf_status gf_mix_colour_bands(const gf_mixer *m, const float *x, const float *y, int n, int axis, int bands,
+                              uint8_t *colour)
+{
+    gf_status st = check_points(m, x, y, n);
+    if (st != GF_OK) return st;
+    if (!colour || (axis != 0 && axis != 1) || bands < 2 || bands > 255) return GF_ERR_ARG;
+    if (axis == 0) {
+        for (int i = 0; i < n; ++i) {
+            int b = (int)(x[i] / m->width * bands);
+            colour[i] = (uint8_t)(b < 0 ? 0 : (b >= bands ? bands - 1 : b));
+        }
+        return GF_OK;
+    }
+    for (int i = 0; i < n; ++i) colour[i] = 0;
+    for (int b = 1; b < bands; ++b) {
+        const float cut = quantile_y(m, y, n, (double)b / bands);
+        for (int i = 0; i < n; ++i)
+            if (y[i] >= cut) colour[i] = (uint8_t)b;
+    }
+    return GF_OK;
+}
+
+/* ---- indices ------------------------------------------------------------ */
+
+gf_status gf_mix_indices(gf_mixer *m, const float *x, const float *y, const uint8_t *colour, int n,
+                         double *lacey, double *segregation)
+{
+    gf_status st = check_points(m, x, y, n);
+    if (st != GF_OK) return st;
+    if (!colour || n < 2) return GF_ERR_ARG;
+    const int ncell = m->scx * m->scy;
+    memset(m->counts, 0, (size_t)2 * ncell * sizeof(int));
+    long ones = 0;
+    const float is = 1.0f / m->sample;
+    for (int i = 0; i < n; ++i) {
+        int a = (int)(x[i] * is), b = (int)(y[i] * is);
+        a = a < 0 ? 0 : (a >= m->scx ? m->scx - 1 : a);
+        b = b < 0 ? 0 : (b >= m->scy ? m->scy - 1 : b);
+        const int c = b * m->scx + a;
+        m->counts[2 * c] += 1;
+        m->counts[2 * c + 1] += colour[i] != 0;
+        ones += colour[i] != 0;
+    }
+    if (ones == 0 || ones == n) return GF_ERR_ARG;
+    const double p = (double)ones / n;
+    double s2 = 0.0;
+    long occupied = 0;
+    for (int c = 0; c < ncell; ++c) {
+        const int k = m->counts[2 * c];
+        if (!k) continue;
+        ++occupied;
+        const double ci = (double)m->counts[2 * c + 1] / k;
+        s2 += k * (ci - p) * (ci - p);
+    }
+    s2 /= n;
+    const double s0 = p * (1.0 - p), sr = s0 * (double)occupied / n;
+    if (lacey) *lacey = s0 > sr ? (s0 - s2) / (s0 - sr) : 0.0;
+    if (segregation) *segregation = s2 / s0;
+    return GF_OK;
+}
+
+/* ---- finite-time Lyapunov exponents ------------------------------------ */
+
+double gf_mix_ftle_threshold(int periods)
+{
+    return periods > 1 ? 2.0 * log((double)periods) / periods : INFINITY;
+}
+
+/* Places the four neighbours of each seed around its centre (point 0),
+ * shifted inwards where a wall is nearer than delta. */
+static void place_stencil(const gf_mixer *m, float *px, float *py, int ns, float delta)
+{
+    for (int s = 0; s < ns; ++s) {
+        float *X = px + FTLE_PTS * s, *Y = py + FTLE_PTS * s;
+        float xc = X[0], yc = Y[0];
+        xc = xc < delta ? delta : (xc > m->width - delta ? m->width - delta : xc);
+        yc = yc < delta ? delta : (yc > m->height - delta ? m->height - delta : yc);
+        X[1] = xc + delta; Y[1] = Y[0];
+        X[2] = xc - delta; Y[2] = Y[0];
+        X[3] = X[0]; Y[3] = yc + delta;
+        X[4] = X[0]; Y[4] = yc - delta;
+    }
+}
+
+gf_status gf_mix_ftle(gf_mixer *m, const float *x, const float *y, int n, double t0, int periods, int steps,
+                      float delta, float *lambda)
+{
+    gf_status st = check_points(m, x, y, n);
+    if (st != GF_OK) return st;
+    const float dmax = 0.5f * (m->width < m->height ? m->width : m->height);
+    if (!lambda || periods < 1 || steps < 1 || !(delta > 0.0f) || !(delta < dmax) || !isfinite(t0)) return GF_ERR_ARG;
+    const int per = CHUNK / FTLE_PTS;
+    float *px = m->ftle, *py = px + per * FTLE_PTS;
+    float *mat = py + per * FTLE_PTS, *ex = mat + 4 * per, *ey = ex + per;
+    double *lsum = (double *)(void *)(ey + per);   /* at 16 per floats from an aligned base */
+    for (int c0 = 0; c0 < n; c0 += per) {
+        const int ns = n - c0 < per ? n - c0 : per;
+        for (int s = 0; s < ns; ++s) {
+            px[FTLE_PTS * s] = keep_in(x[c0 + s], m->width);
+            py[FTLE_PTS * s] = keep_in(y[c0 + s], m->height);
+            mat[4 * s] = 1.0f; mat[4 * s + 1] = 0.0f; mat[4 * s + 2] = 0.0f; mat[4 * s + 3] = 1.0f;
+            lsum[s] = 0.0;
+        }
+        for (int p = 0; p < periods; ++p) {
+            place_stencil(m, px, py, ns, delta);
+            for (int s = 0; s < ns; ++s) {
+                ex[s] = px[FTLE_PTS * s + 1] - px[FTLE_PTS * s + 2];
+                ey[s] = py[FTLE_PTS * s + 3] - py[FTLE_PTS * s + 4];
+            }
+            advect_chunk(m, px, py, ns * FTLE_PTS, t0 + (double)p * m->period, 1, steps, 0);
+            for (int s = 0; s < ns; ++s) {
+                const float *X = px + FTLE_PTS * s, *Y = py + FTLE_PTS * s;
+                const float j00 = (X[1] - X[2]) / ex[s], j10 = (Y[1] - Y[2]) / ex[s];
+                const float j01 = (X[3] - X[4]) / ey[s], j11 = (Y[3] - Y[4]) / ey[s];
+                float *M = mat + 4 * s;
+                const float a = j00 * M[0] + j01 * M[2], b = j00 * M[1] + j01 * M[3];
+                const float c = j10 * M[0] + j11 * M[2], d = j10 * M[1] + j11 * M[3];
+                float sc = fabsf(a);
+                sc = fabsf(b) > sc ? fabsf(b) : sc;
+                sc = fabsf(c) > sc ? fabsf(c) : sc;
+                sc = fabsf(d) > sc ? fabsf(d) : sc;
+                if (!(sc > 0.0f) || !isfinite(sc)) sc = 1.0f;
+                M[0] = a / sc; M[1] = b / sc; M[2] = c / sc; M[3] = d / sc;
+                lsum[s] += log((double)sc);
+            }
+        }
+        for (int s = 0; s < ns; ++s) {
+            const float *M = mat + 4 * s;
+            /* largest singular value of M: sqrt of the largest eigenvalue of M^T M */
+            const double a = (double)M[0] * M[0] + (double)M[2] * M[2];
+            const double b = (double)M[0] * M[1] + (double)M[2] * M[3];
+            const double d = (double)M[1] * M[1] + (double)M[3] * M[3];
+            const double tr = 0.5 * (a + d), disc = sqrt(0.25 * (a - d) * (a - d) + b * b);
+            const double ev = tr + disc;
+            lambda[c0 + s] = (float)((0.5 * log(ev > 1e-300 ? ev : 1e-300) + lsum[s]) / periods);
+        }
+    }
+    return GF_OK;
+}

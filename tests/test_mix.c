@@ -1,0 +1,667 @@
+/*
+ * Mixing stage against exact and independent results: rigid rotation
+ * (closed orbits, no mixing without noise, interface diffusion with it),
+ * the time-periodic double gyre (area conservation, chaos outside islands
+ * against an independent double-precision integration of the analytic
+ * field), walls, the noise drift, the indices, bad input.
+ */
+#include <check.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "granflow/granflow.h"
+#include "test_rng.h"
+
+static const double PI = 3.14159265358979323846;
+
+/* A gridded flow owned by a test. */
+typedef struct flow {
+    gf_flow_desc d;
+    float *vx, *vy, *rho;
+    gf_mixer *m;
+    void *buf;
+} flow;
+
+typedef void (*field_fn)(double x, double y, double t, const void *ctx, double *u, double *v);
+
+static flow make_flow(int nx, int ny, int frames, double w, double h, double period, field_fn f, const void *ctx)
+{
+    flow fl;
+    memset(&fl, 0, sizeof fl);
+    const size_t n = (size_t)nx * ny * frames;
+    fl.vx = malloc(n * sizeof(float));
+    fl.vy = malloc(n * sizeof(float));
+    for (int k = 0; k < frames; ++k) {
+        double t = (frames == 1 ? 0.0 : (k + 0.5) / frames) * period;
+        for (int j = 0; j < ny; ++j)
+            for (int i = 0; i < nx; ++i) {
+                double u, v;
+                f((i + 0.5) * w / nx, (j + 0.5) * h / ny, t, ctx, &u, &v);
+                fl.vx[((size_t)k * ny + j) * nx + i] = (float)u;
+                fl.vy[((size_t)k * ny + j) * nx + i] = (float)v;
+            }
+    }
+    fl.d.nx = nx; fl.d.ny = ny; fl.d.frames = frames;
+    fl.d.cx = (float)(w / nx); fl.d.cy = (float)(h / ny);
+    fl.d.period = (float)period;
+    fl.d.vx = fl.vx; fl.d.vy = fl.vy;
+    fl.d.sample_cell = (float)(w / 20);
+    fl.d.seed = 99;
+    return fl;
+}
+
+static void init_flow(flow *fl)
+{
+    size_t bytes = gf_mix_bytes(&fl->d);
+    ck_assert_uint_gt(bytes, 0);
+    fl->buf = malloc(bytes);
+    gf_mix_fault w;
+    ck_assert_int_eq(gf_mix_init(&fl->m, &fl->d, fl->buf, bytes, &w), GF_OK);
+}
+
+static void drop_flow(flow *fl)
+{
+    free(fl->vx); free(fl->vy); free(fl->rho); free(fl->buf);
+}
+
+/* ---- rigid rotation ---------------------------------------------------- */
+
+typedef struct rot { double xc, yc, om, r1, r2; } rot;
+
+/* rigid rotation for r < r1, falling as cos^2 to rest at r2 */
+static void rot_field(double x, double y, double t, const void *ctx, double *u, double *v)
+{
+    (void)t;
+    const rot *p = ctx;
+    double dx = x - p->xc, dy = y - p->yc, r = sqrt(dx * dx + dy * dy), w = 1.0;
+    if (r > p->r2) w = 0.0;
+    else if (r > p->r1) { double c = cos(0.5 * PI * (r - p->r1) / (p->r2 - p->r1)); w = c * c; }
+    *u = -p->om * dy * w;
+    *v = p->om * dx * w;
+}
+
+/* n points uniform in the disk of radius r0 around (xc, yc) */
+static void disk_points(float *x, float *y, int n, double xc, double yc, double r0, uint64_t seed)
+{
+    trng g = { 0x9E3779B97F4A7C15ull ^ (uint64_t)(seed) };
+    for (int i = 0; i < n;) {
+        double a = 2.0 * tr_unif(&g) - 1.0, b = 2.0 * tr_unif(&g) - 1.0;
+        if (a * a + b * b >= 1.0) continue;
+        x[i] = (float)(xc + r0 * a);
+        y[i] = (float)(yc + r0 * b);
+        ++i;
+    }
+}
+
+START_TEST(test_rotation_closed_orbits)
+{
+    /* a turn takes 8 periods; a point in the rigid core comes back to where it
+     * started after each turn, to the RK4 error and float rounding:
+     * RK4 at Omega h = 2 pi / 160 errs by about r (Omega h)^5 / 120 per step,
+     * 1e-8 r, so the tolerance 2e-3 is float rounding over 1280 steps of
+     * positions near 20 (1e-6 each, summed at random) with margin */
+    rot p = { 20.0, 20.0, 2.0 * PI / 80.0, 15.0, 19.0 };
+    flow fl = make_flow(80, 80, 1, 40.0, 40.0, 10.0, rot_field, &p);
+    init_flow(&fl);
+    enum { N = 2000 };
+    float x[N], y[N], x0[N], y0[N];
+    disk_points(x, y, N, 20.0, 20.0, 13.0, 1);
+    memcpy(x0, x, sizeof x); memcpy(y0, y, sizeof y);
+    double worst = 0.0, worst_r = 0.0;
+    for (int turn = 0; turn < 8; ++turn) {
+        ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, turn * 80.0, 8, 20, 0), GF_OK);
+        for (int i = 0; i < N; ++i) {
+            worst = fmax(worst, hypot(x[i] - x0[i], y[i] - y0[i]));
+            double r = hypot(x[i] - 20.0, y[i] - 20.0), r0 = hypot(x0[i] - 20.0, y0[i] - 20.0);
+            worst_r = fmax(worst_r, fabs(r - r0));
+        }
+    }
+    ck_assert_msg(worst < 2e-3, "a core point misses its start by %g after whole turns", worst);
+    ck_assert_msg(worst_r < 2e-3, "radius drifts by %g", worst_r);
+
+    /* the finite-time Lyapunov exponent of a rigid rotation is 0: the map is
+     * a rotation, every singular value 1 (float differences at delta = 0.01
+     * over 8 periods: |lambda| below 1e-3) */
+    float lam[200];
+    ck_assert_int_eq(gf_mix_ftle(fl.m, x0, y0, 200, 0.0, 8, 20, 0.01f, lam), GF_OK);
+    for (int i = 0; i < 200; ++i) ck_assert_msg(fabsf(lam[i]) < 1e-3f, "lambda %g at seed %d", lam[i], i);
+    ck_assert(gf_mix_ftle_threshold(8) > 1e-3);
+    drop_flow(&fl);
+}
+END_TEST
+
+START_TEST(test_rotation_no_mixing_without_noise)
+{
+    /* left and right halves of the disk turn rigidly: the Lacey index of the
+     * advected tracers equals that of the start rotated exactly (the sample
+     * cells cut the turned interface) within 0.01, and stays far below 0.9 */
+    rot p = { 20.0, 20.0, 2.0 * PI / 80.0, 15.0, 19.0 };
+    flow fl = make_flow(80, 80, 1, 40.0, 40.0, 10.0, rot_field, &p);
+    fl.d.sample_cell = 1.0f;
+    init_flow(&fl);
+    enum { N = 40000 };
+    float *x = malloc(N * sizeof(float)), *y = malloc(N * sizeof(float));
+    float *xe = malloc(N * sizeof(float)), *ye = malloc(N * sizeof(float));
+    uint8_t *col = malloc(N);
+    disk_points(x, y, N, 20.0, 20.0, 13.0, 2);
+    ck_assert_int_eq(gf_mix_colour_halves(fl.m, x, y, N, 0, col), GF_OK);
+    double lac, seg;
+    ck_assert_int_eq(gf_mix_indices(fl.m, x, y, col, N, &lac, &seg), GF_OK);
+    ck_assert_msg(fabs(lac) < 0.01, "segregated start: Lacey %g", lac);
+    double x0 = 0, y0 = 0;
+    for (int per = 1; per <= 12; ++per) {
+        ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, (per - 1) * 10.0, 1, 20, 1), GF_OK);
+        /* exact rotation of the start by Omega t */
+        disk_points(xe, ye, N, 20.0, 20.0, 13.0, 2);
+        double th = p.om * per * 10.0;
+        for (int i = 0; i < N; ++i) {
+            double dx = xe[i] - 20.0, dy = ye[i] - 20.0;
+            xe[i] = (float)(20.0 + cos(th) * dx - sin(th) * dy);
+            ye[i] = (float)(20.0 + sin(th) * dx + cos(th) * dy);
+        }
+        double le, se;
+        ck_assert_int_eq(gf_mix_indices(fl.m, x, y, col, N, &lac, &seg), GF_OK);
+        ck_assert_int_eq(gf_mix_indices(fl.m, xe, ye, col, N, &le, &se), GF_OK);
+        ck_assert_msg(fabs(lac - le) < 0.01, "period %d: Lacey %g, exact rotation %g", per, lac, le);
+        ck_assert_msg(lac < 0.3, "period %d: Lacey %g without noise", per, lac);
+        x0 += lac; y0 += le;
+    }
+    free(x); free(y); free(xe); free(ye); free(col);
+    drop_flow(&fl);
+}
+END_TEST
+
+/* integral of 1 - erf(u)^2 over the real line (midpoint rule, |u| < 8) */
+static double erf_gap_integral(void)
+{
+    double s = 0.0, du = 1e-4;
+    for (double u = -8.0 + 0.5 * du; u < 8.0; u += du) s += (1.0 - erf(u) * erf(u)) * du;
+    return s;
+}
+
+START_TEST(test_rotation_noise_diffuses)
+{
+    /* With noise the interface between the halves spreads as erf(s / sqrt(4 D t))
+     * while it turns: the fraction c of colour 1 loses variance c (1 - c)
+     * per area, so for tracers uniform in a disk of radius R and a diameter
+     * as interface,
+     *     M(t) = 4 S = 2 R sqrt(4 D t) I / (pi R^2),  I = int (1 - erf^2) du,
+     * as long as sqrt(4 D t) is small against R and large against the
+     * sample cell (cell averaging then costs under 1 %). Lacey's
+     * normalisation removes the binomial noise of the cells exactly. The
+     * interface's two ends at the rim, where tracers thin out, and the
+     * sampling noise (0.5 % at 60000 tracers) make the tolerance 8 %. */
+    rot p = { 20.0, 20.0, 2.0 * PI / 40.0, 16.0, 19.5 };
+    flow fl = make_flow(80, 80, 1, 40.0, 40.0, 1.0, rot_field, &p);
+    const double D = 0.01, R = 14.0;
+    fl.d.diffusivity = (float)D;
+    fl.d.sample_cell = 0.4f;
+    init_flow(&fl);
+    enum { N = 60000 };
+    float *x = malloc(N * sizeof(float)), *y = malloc(N * sizeof(float));
+    uint8_t *col = malloc(N);
+    disk_points(x, y, N, 20.0, 20.0, R, 3);
+    ck_assert_int_eq(gf_mix_colour_halves(fl.m, x, y, N, 0, col), GF_OK);
+    const double I = erf_gap_integral();
+    ck_assert_msg(fabs(I - 2.0 * sqrt(2.0 / PI)) < 1e-6, "quadrature %g", I);   /* closed form 2 sqrt(2 / pi) */
+    const int at[3] = { 9, 25, 49 };   /* sqrt(4 D t) = 0.6, 1.0, 1.4 */
+    int done = 0;
+    double prev = 0.0;
+    for (int k = 0; k < 3; ++k) {
+        ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, done, at[k] - done, 4, 1), GF_OK);
+        done = at[k];
+        double lac, seg;
+        ck_assert_int_eq(gf_mix_indices(fl.m, x, y, col, N, &lac, &seg), GF_OK);
+        double pred = 2.0 * R * sqrt(4.0 * D * done) * I / (PI * R * R);
+        fprintf(stderr, "rotation with noise, t = %d: Lacey %g, diffusion %g\n", done, lac, pred);
+        ck_assert_msg(fabs(lac / pred - 1.0) < 0.08, "t = %d: Lacey %g, diffusion predicts %g", done, lac, pred);
+        ck_assert(lac > prev);
+        prev = lac;
+    }
+    free(x); free(y); free(col);
+    drop_flow(&fl);
+}
+END_TEST
+
+/* ---- double gyre -------------------------------------------------------- */
+
+typedef struct gyre { double A, eps, om; } gyre;
+
+static void gyre_field(double x, double y, double t, const void *ctx, double *u, double *v)
+{
+    const gyre *g = ctx;
+    double a = g->eps * sin(g->om * t), b = 1.0 - 2.0 * a;
+    double f = a * x * x + b * x, df = 2.0 * a * x + b;
+    *u = -PI * g->A * sin(PI * f) * cos(PI * y);
+    *v = PI * g->A * cos(PI * f) * sin(PI * y) * df;
+}
+
+/* the period map of the analytic field in double precision (RK4, 400 steps) */
+static void gyre_map(const gyre *g, double *x, double *y, double t0, int periods)
+{
+    const double T = 2.0 * PI / g->om;
+    const int steps = 400;
+    const double h = T / steps;
+    for (int p = 0; p < periods; ++p)
+        for (int s = 0; s < steps; ++s) {
+            double t = t0 + p * T + s * h, u1, v1, u2, v2, u3, v3, u4, v4;
+            gyre_field(*x, *y, t, g, &u1, &v1);
+            gyre_field(*x + 0.5 * h * u1, *y + 0.5 * h * v1, t + 0.5 * h, g, &u2, &v2);
+            gyre_field(*x + 0.5 * h * u2, *y + 0.5 * h * v2, t + 0.5 * h, g, &u3, &v3);
+            gyre_field(*x + h * u3, *y + h * v3, t + h, g, &u4, &v4);
+            *x += h / 6.0 * (u1 + 2 * u2 + 2 * u3 + u4);
+            *y += h / 6.0 * (v1 + 2 * v2 + 2 * v3 + v4);
+        }
+}
+
+/* the independent FTLE of the analytic map (same stencil and renormalising) */
+static double gyre_ftle(const gyre *g, double x, double y, int periods, double delta)
+{
+    double M[4] = { 1, 0, 0, 1 }, ls = 0.0;
+    for (int p = 0; p < periods; ++p) {
+        double xc = fmin(fmax(x, delta), 2.0 - delta), yc = fmin(fmax(y, delta), 1.0 - delta);
+        double X[5] = { x, xc + delta, xc - delta, x, x }, Y[5] = { y, y, y, yc + delta, yc - delta };
+        for (int k = 0; k < 5; ++k) gyre_map(g, &X[k], &Y[k], p * 2.0 * PI / g->om, 1);
+        double j00 = (X[1] - X[2]) / (2 * delta), j10 = (Y[1] - Y[2]) / (2 * delta);
+        double j01 = (X[3] - X[4]) / (2 * delta), j11 = (Y[3] - Y[4]) / (2 * delta);
+        double a = j00 * M[0] + j01 * M[2], b = j00 * M[1] + j01 * M[3];
+        double c = j10 * M[0] + j11 * M[2], d = j10 * M[1] + j11 * M[3];
+        double sc = fmax(fmax(fabs(a), fabs(b)), fmax(fabs(c), fabs(d)));
+        M[0] = a / sc; M[1] = b / sc; M[2] = c / sc; M[3] = d / sc;
+        ls += log(sc);
+        x = X[0]; y = Y[0];
+    }
+    double A = M[0] * M[0] + M[2] * M[2], B = M[0] * M[1] + M[2] * M[3], Dd = M[1] * M[1] + M[3] * M[3];
+    double ev = 0.5 * (A + Dd) + sqrt(0.25 * (A - Dd) * (A - Dd) + B * B);
+    return (0.5 * log(ev) + ls) / periods;
+}
+
+static flow gyre_flow(int nx, const gyre *g)
+{
+    flow fl = make_flow(nx, nx / 2, 40, 2.0, 1.0, 2.0 * PI / g->om, gyre_field, g);
+    fl.d.sample_cell = 0.1f;
+    init_flow(&fl);
+    return fl;
+}
+
+/* Mean relative change of area over one period of 12 material disks
+ * (radius 0.08, boundaries of 4000 tracers, shoelace areas). A region's area
+ * is conserved exactly by a divergence-free flow whatever its size, so this
+ * measures the map alone, with no difference stencil. Disks whose boundary
+ * the period stretches past 0.01 between neighbouring tracers (two of them,
+ * drawn into filaments through the hyperbolic region) are left out: their
+ * polygons no longer resolve the curve. */
+static double gyre_area_error(flow *fl)
+{
+    enum { B = 4000, R = 12 };
+    float *x = malloc(sizeof(float) * B * R), *y = malloc(sizeof(float) * B * R);
+    double a0[R];
+    for (int r = 0; r < R; ++r) {
+        const double xc = 0.25 + 0.3 * (r % 6), yc = r < 6 ? 0.3 : 0.7, rad = 0.08;
+        for (int k = 0; k < B; ++k) {
+            x[r * B + k] = (float)(xc + rad * cos(2.0 * PI * k / B));
+            y[r * B + k] = (float)(yc + rad * sin(2.0 * PI * k / B));
+        }
+    }
+    for (int r = 0; r < R; ++r) {
+        double a = 0.0;
+        for (int k = 0; k < B; ++k) {
+            int q = (k + 1) % B;
+            a += (double)x[r * B + k] * y[r * B + q] - (double)x[r * B + q] * y[r * B + k];
+        }
+        a0[r] = 0.5 * a;
+    }
+    ck_assert_int_eq(gf_mix_advect(fl->m, x, y, B * R, 0.0, 1, 200, 0), GF_OK);
+    double sum = 0.0;
+    int used = 0;
+    for (int r = 0; r < R; ++r) {
+        double a = 0.0, seg = 0.0;
+        for (int k = 0; k < B; ++k) {
+            int q = (k + 1) % B;
+            a += (double)x[r * B + k] * y[r * B + q] - (double)x[r * B + q] * y[r * B + k];
+            seg = fmax(seg, hypot(x[r * B + q] - x[r * B + k], y[r * B + q] - y[r * B + k]));
+        }
+        if (seg > 0.01) continue;
+        sum += fabs(0.5 * a / a0[r] - 1.0);
+        ++used;
+    }
+    free(x); free(y);
+    ck_assert_int_ge(used, 8);
+    return sum / used;
+}
+
+START_TEST(test_gyre_area)
+{
+    /* The analytic field is divergence-free; the gridded one only to the
+     * bilinear interpolation's O(cell^2) error (blending two frames
+     * linearly in phase adds none; RK4 at 200 steps a period errs by
+     * O(h^4), 1e-9). So areas change little (measured 1.1e-5 at 100 x 50
+     * cells) and about fourfold less when the cells halve (2.5e-6), down
+     * to float rounding near 1e-6 (400 x 200). */
+    gyre g = { 0.1, 0.25, 2.0 * PI / 10.0 };
+    flow c = gyre_flow(100, &g), f = gyre_flow(200, &g);
+    double ec = gyre_area_error(&c), ef = gyre_area_error(&f);
+    fprintf(stderr, "area error coarse %g fine %g\n", ec, ef);
+    ck_assert_msg(ef < 1e-5, "fine grid: mean relative area change %g", ef);
+    ck_assert_msg(ec / ef > 2.5, "coarse %g, fine %g: not second order", ec, ef);
+    drop_flow(&c); drop_flow(&f);
+}
+END_TEST
+
+START_TEST(test_gyre_chaos_and_islands)
+{
+    /* FTLE over 15 periods on a grid of seeds: the gridded flow's verdict
+     * (above or below gf_mix_ftle_threshold) against the analytic field's
+     * in double precision agrees on at least 90 % of the seeds (the two
+     * differ near the threshold only); chaos covers over 90 % of the
+     * container and both find the same islands (at these parameters they are
+     * small: about 2 % of the seeds at 15 periods, near (0.9, 0.46) and
+     * (1.65, 0.56)). */
+    gyre g = { 0.1, 0.25, 2.0 * PI / 10.0 };
+    flow fl = gyre_flow(200, &g);
+    enum { SX = 24, SY = 12, S = SX * SY, K = 15 };
+    float x[S], y[S], lam[S];
+    for (int s = 0; s < S; ++s) {
+        x[s] = (float)(2.0 * ((s % SX) + 0.5) / SX);
+        y[s] = (float)(1.0 * ((s / SX) + 0.5) / SY);
+    }
+    ck_assert_int_eq(gf_mix_ftle(fl.m, x, y, S, 0.0, K, 100, 1e-3f, lam), GF_OK);
+    const double thr = gf_mix_ftle_threshold(K);
+    int agree = 0, chaotic = 0, chaotic_ref = 0, island = 0;
+    for (int s = 0; s < S; ++s) {
+        double ref = gyre_ftle(&g, x[s], y[s], K, 1e-5);
+        int a = lam[s] > thr, b = ref > thr;
+        agree += a == b;
+        chaotic += a;
+        chaotic_ref += b;
+        island += !a && !b;
+    }
+    fprintf(stderr, "gyre FTLE: %d of %d seeds chaotic (analytic %d), verdicts agree on %d\n", chaotic, S,
+            chaotic_ref, agree);
+    ck_assert_msg(agree >= 0.9 * S, "verdicts agree on %d of %d seeds", agree, S);
+    ck_assert_msg(chaotic_ref > 0.9 * S, "reference: %d of %d chaotic", chaotic_ref, S);
+    ck_assert_msg(chaotic > 0.9 * S, "gridded: %d of %d chaotic", chaotic, S);
+    ck_assert_msg(island >= 2, "%d seeds regular in both", island);
+    drop_flow(&fl);
+}
+END_TEST
+
+START_TEST(test_gyre_mixes_steady_does_not)
+{
+    /* Left against right: the oscillating separatrix carries lobes across
+     * x = 1, the steady gyres (eps = 0) never cross it. Without noise, the
+     * time-periodic flow's Lacey index climbs past 0.5 in 30 periods; the
+     * steady flow's stays below 0.1. */
+    gyre g = { 0.1, 0.25, 2.0 * PI / 10.0 }, s0 = { 0.1, 0.0, 2.0 * PI / 10.0 };
+    flow fl = gyre_flow(200, &g), st = gyre_flow(200, &s0);
+    enum { N = 20000 };
+    float *x = malloc(N * sizeof(float)), *y = malloc(N * sizeof(float));
+    float *x2 = malloc(N * sizeof(float)), *y2 = malloc(N * sizeof(float));
+    uint8_t *col = malloc(N);
+    ck_assert_int_eq(gf_mix_seed(fl.m, x, y, N), GF_OK);
+    memcpy(x2, x, N * sizeof(float)); memcpy(y2, y, N * sizeof(float));
+    ck_assert_int_eq(gf_mix_colour_halves(fl.m, x, y, N, 0, col), GF_OK);
+    ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, 0.0, 30, 100, 0), GF_OK);
+    ck_assert_int_eq(gf_mix_advect(st.m, x2, y2, N, 0.0, 30, 100, 0), GF_OK);
+    double lt, ls, seg;
+    ck_assert_int_eq(gf_mix_indices(fl.m, x, y, col, N, &lt, &seg), GF_OK);
+    ck_assert_int_eq(gf_mix_indices(st.m, x2, y2, col, N, &ls, &seg), GF_OK);
+    fprintf(stderr, "gyre left/right Lacey after 30 periods: %g (steady: %g)\n", lt, ls);
+    ck_assert_msg(lt > 0.5, "time-periodic gyre: Lacey %g after 30 periods", lt);
+    ck_assert_msg(ls < 0.1, "steady gyre: Lacey %g after 30 periods", ls);
+    free(x); free(y); free(x2); free(y2); free(col);
+    drop_flow(&fl); drop_flow(&st);
+}
+END_TEST
+
+/* ---- walls, noise drift, fill, indices ---------------------------------- */
+
+static void push_out(double x, double y, double t, const void *ctx, double *u, double *v)
+{
+    (void)ctx;
+    *u = 3.0 * (x - 5.0) + sin(t);
+    *v = -2.0 + 3.0 * (y - 2.0);
+}
+
+START_TEST(test_tracers_stay_inside)
+{
+    /* a flow that pushes out through every wall, and strong noise */
+    flow fl = make_flow(10, 4, 5, 10.0, 4.0, 2.0, push_out, NULL);
+    fl.d.diffusivity = 5.0f;
+    init_flow(&fl);
+    enum { N = 5000 };
+    float x[N], y[N];
+    trng g = { 0x9E3779B97F4A7C15ull ^ (uint64_t)(7) };
+    for (int i = 0; i < N; ++i) { x[i] = (float)(10.0 * tr_unif(&g)); y[i] = (float)(4.0 * tr_unif(&g)); }
+    for (int rep = 0; rep < 20; ++rep) {
+        ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, rep * 2.0, 1, 7, rep & 1), GF_OK);
+        for (int i = 0; i < N; ++i)
+            ck_assert_msg(x[i] >= 0.0f && x[i] <= 10.0f && y[i] >= 0.0f && y[i] <= 4.0f,
+                          "tracer %d at (%g, %g)", i, x[i], y[i]);
+    }
+    /* the interpolated normal velocity vanishes on the walls */
+    float u, v;
+    gf_mix_velocity(fl.m, 0.0f, 2.0f, 0.3, &u, &v);
+    ck_assert_float_eq_tol(u, 0.0f, 1e-6f);
+    gf_mix_velocity(fl.m, 10.0f, 1.0f, 0.3, &u, &v);
+    ck_assert_float_eq_tol(u, 0.0f, 1e-6f);
+    gf_mix_velocity(fl.m, 3.0f, 0.0f, 0.3, &u, &v);
+    ck_assert_float_eq_tol(v, 0.0f, 1e-6f);
+    drop_flow(&fl);
+}
+END_TEST
+
+static void at_rest(double x, double y, double t, const void *ctx, double *u, double *v)
+{
+    (void)x; (void)y; (void)t; (void)ctx;
+    *u = 0.0; *v = 0.0;
+}
+
+START_TEST(test_drift_keeps_density)
+{
+    /* At rest, with rho rising linearly with height (1 to 3) and D = 0.05,
+     * tracers seeded in proportion to rho keep that profile under noise: the
+     * drift grad(rho D) / rho balances the diffusion. Without it they would
+     * spread evenly. Chi-square of 10 height bins after a diffusion time
+     * H^2 / D against the seeded profile, 9 degrees of freedom: below 30
+     * (p = 0.0004); a uniform end state gives thousands. */
+    flow fl = make_flow(8, 20, 1, 8.0, 10.0, 1.0, at_rest, NULL);
+    fl.rho = malloc(8 * 20 * sizeof(float));
+    for (int j = 0; j < 20; ++j)
+        for (int i = 0; i < 8; ++i) fl.rho[j * 8 + i] = 1.0f + 2.0f * (j + 0.5f) / 20.0f;
+    fl.d.rho = fl.rho;
+    fl.d.diffusivity = 0.05f;
+    init_flow(&fl);
+    enum { N = 40000 };
+    float *x = malloc(N * sizeof(float)), *y = malloc(N * sizeof(float));
+    ck_assert_int_eq(gf_mix_seed(fl.m, x, y, N), GF_OK);
+    ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, 0.0, 2000, 2, 1), GF_OK);
+    double chi = 0.0;
+    for (int b = 0; b < 10; ++b) {
+        long k = 0;
+        for (int i = 0; i < N; ++i) k += (int)(y[i] / 1.0f) == b;
+        double lo = b * 1.0, hi = lo + 1.0;   /* rho = 1 + 0.2 y: mass share of the bin */
+        double e = N * ((hi - lo) + 0.1 * (hi * hi - lo * lo)) / (10.0 + 0.1 * 100.0);
+        chi += (k - e) * (k - e) / e;
+    }
+    ck_assert_msg(chi < 30.0, "chi-square %g against the density profile", chi);
+    free(x); free(y);
+    drop_flow(&fl);
+}
+END_TEST
+
+static void shear(double x, double y, double t, const void *ctx, double *u, double *v)
+{
+    (void)x; (void)t; (void)ctx;
+    *u = 0.5 + 0.1 * y;
+    *v = 0.0;
+}
+
+START_TEST(test_empty_cells_filled)
+{
+    /* the upper half is empty in every frame: its cells take the velocity of
+     * the highest filled row (mean of filled neighbours, layer by layer) */
+    flow fl = make_flow(6, 10, 2, 6.0, 10.0, 1.0, shear, NULL);
+    fl.rho = malloc(6 * 10 * 2 * sizeof(float));
+    for (int k = 0; k < 2; ++k)
+        for (int j = 0; j < 10; ++j)
+            for (int i = 0; i < 6; ++i) fl.rho[(k * 10 + j) * 6 + i] = j < 5 ? 0.8f : 0.0f;
+    fl.d.rho = fl.rho;
+    fl.d.rho_min = 0.05f;
+    init_flow(&fl);
+    float u, v;
+    for (int j = 5; j < 10; ++j) {
+        gf_mix_velocity(fl.m, 3.0f, j + 0.5f, 0.25, &u, &v);
+        ck_assert_float_eq_tol(u, 0.5f + 0.1f * 4.5f, 1e-6f);
+        ck_assert_float_eq_tol(v, 0.0f, 1e-7f);
+    }
+    gf_mix_velocity(fl.m, 3.0f, 2.5f, 0.25, &u, &v);
+    ck_assert_float_eq_tol(u, 0.5f + 0.1f * 2.5f, 1e-6f);
+    /* seeding follows rho: nothing in the empty half */
+    float x[1000], y[1000];
+    ck_assert_int_eq(gf_mix_seed(fl.m, x, y, 1000), GF_OK);
+    for (int i = 0; i < 1000; ++i) ck_assert(y[i] <= 5.0f);
+    drop_flow(&fl);
+}
+END_TEST
+
+START_TEST(test_indices_exact)
+{
+    /* Against a direct count: one tracer colour pattern on a 4 x 4 sample
+     * grid, computed here from the definitions. */
+    flow fl = make_flow(4, 4, 1, 4.0, 4.0, 1.0, at_rest, NULL);
+    fl.d.sample_cell = 1.0f;
+    init_flow(&fl);
+    enum { N = 1600 };
+    float x[N], y[N];
+    uint8_t col[N];
+    trng g = { 0x9E3779B97F4A7C15ull ^ (uint64_t)(11) };
+    int cnt[16] = { 0 }, one[16] = { 0 }, ones = 0;
+    for (int i = 0; i < N; ++i) {
+        x[i] = (float)(4.0 * tr_unif(&g));
+        y[i] = (float)(4.0 * tr_unif(&g));
+        int c = (int)y[i] * 4 + (int)x[i];
+        col[i] = tr_unif(&g) < 0.2 + 0.04 * c;
+        cnt[c]++; one[c] += col[i]; ones += col[i];
+    }
+    double p = (double)ones / N, s2 = 0.0;
+    for (int c = 0; c < 16; ++c) s2 += cnt[c] * pow((double)one[c] / cnt[c] - p, 2.0);
+    s2 /= N;
+    double s0 = p * (1 - p), sr = s0 * 16.0 / N;
+    double lac, seg;
+    ck_assert_int_eq(gf_mix_indices(fl.m, x, y, col, N, &lac, &seg), GF_OK);
+    ck_assert_double_eq_tol(lac, (s0 - s2) / (s0 - sr), 1e-12);
+    ck_assert_double_eq_tol(seg, s2 / s0, 1e-12);
+    /* colours drawn at random: s2 / sr follows chi2_15 / 15 nearly, so
+     * Lacey is 1 within 4 sqrt(2 / 15) sr / (s0 - sr) */
+    for (int i = 0; i < N; ++i) col[i] = tr_unif(&g) < 0.5;
+    ck_assert_int_eq(gf_mix_indices(fl.m, x, y, col, N, &lac, &seg), GF_OK);
+    ck_assert_msg(fabs(lac - 1.0) < 4.0 * sqrt(2.0 / 15.0) * (16.0 / N) / (1.0 - 16.0 / N),
+                  "random colours: Lacey %g", lac);
+    /* segregated by halves: 0 */
+    ck_assert_int_eq(gf_mix_colour_halves(fl.m, x, y, N, 1, col), GF_OK);
+    ck_assert_int_eq(gf_mix_indices(fl.m, x, y, col, N, &lac, &seg), GF_OK);
+    ck_assert_double_eq_tol(lac, 0.0, 0.02);   /* the median height cuts a row of cells */
+    drop_flow(&fl);
+}
+END_TEST
+
+START_TEST(test_enskog)
+{
+    /* D = sigma sqrt(pi T) / (8 phi chi), chi = (1 - 7 phi / 16) / (1 - phi)^2: at phi = 0.5,
+     * chi = 0.78125 / 0.25 = 3.125, T = 0.04, sigma = 1: D = sqrt(0.04 pi) / 12.5 */
+    ck_assert_float_eq_tol(gf_mix_enskog_diffusivity(0.5f, 0.04f, 1.0f), (float)(sqrt(0.04 * PI) / 12.5), 1e-6f);
+    ck_assert_float_eq(gf_mix_enskog_diffusivity(0.0f, 0.04f, 1.0f), 0.0f);
+    ck_assert_float_eq(gf_mix_enskog_diffusivity(0.5f, -1.0f, 1.0f), 0.0f);
+}
+END_TEST
+
+START_TEST(test_bad_input)
+{
+    flow fl = make_flow(6, 5, 3, 6.0, 5.0, 1.0, shear, NULL);
+    gf_mix_fault w;
+    /* NaN and infinity in a velocity: named with their index */
+    fl.vx[17] = NAN;
+    ck_assert_int_eq(gf_mix_check(&fl.d, &w), GF_ERR_NANINF);
+    ck_assert_str_eq(w.array, "vx");
+    ck_assert_int_eq(w.index, 17);
+    ck_assert_uint_eq(gf_mix_bytes(&fl.d), 0);
+    fl.vx[17] = 0.0f;
+    fl.vy[89] = INFINITY;
+    ck_assert_int_eq(gf_mix_check(&fl.d, &w), GF_ERR_NANINF);
+    ck_assert_str_eq(w.array, "vy");
+    ck_assert_int_eq(w.index, 89);
+    fl.vy[89] = 0.0f;
+    /* the wrong size: a grid of one cell, no frames, no period */
+    gf_flow_desc d = fl.d;
+    d.nx = 1;
+    ck_assert_int_eq(gf_mix_check(&d, &w), GF_ERR_ARG);
+    ck_assert_str_eq(w.key, "nx");
+    d = fl.d; d.frames = 0;
+    ck_assert_int_eq(gf_mix_check(&d, &w), GF_ERR_ARG);
+    ck_assert_str_eq(w.key, "frames");
+    d = fl.d; d.period = -1.0f;
+    ck_assert_int_eq(gf_mix_check(&d, &w), GF_ERR_ARG);
+    ck_assert_str_eq(w.key, "period");
+    d = fl.d; d.vy = NULL;
+    ck_assert_int_eq(gf_mix_check(&d, &w), GF_ERR_ARG);
+    ck_assert_str_eq(w.array, "vy");
+    d = fl.d; d.diffusivity = NAN;
+    ck_assert_int_eq(gf_mix_check(&d, &w), GF_ERR_ARG);
+    ck_assert_str_eq(w.key, "diffusivity");
+    /* a short buffer */
+    size_t bytes = gf_mix_bytes(&fl.d);
+    void *buf = malloc(bytes);
+    gf_mixer *m;
+    ck_assert_int_eq(gf_mix_init(&m, &fl.d, buf, bytes / 2, &w), GF_ERR_CAPACITY);
+    ck_assert_ptr_null(m);
+    ck_assert_int_eq(gf_mix_init(&m, &fl.d, buf, bytes, &w), GF_OK);
+    /* a NaN tracer: refused, nothing moved */
+    float x[3] = { 1.0f, NAN, 2.0f }, y[3] = { 1.0f, 1.0f, 1.0f };
+    ck_assert_int_eq(gf_mix_advect(m, x, y, 3, 0.0, 1, 4, 0), GF_ERR_NANINF);
+    ck_assert_float_eq(x[0], 1.0f);
+    ck_assert_float_eq(x[2], 2.0f);
+    ck_assert_int_eq(gf_mix_advect(m, x, y, 3, 0.0, 1, 0, 0), GF_ERR_NANINF);
+    x[1] = 3.0f;
+    ck_assert_int_eq(gf_mix_advect(m, x, y, 3, 0.0, 1, 0, 0), GF_ERR_ARG);
+    float lam[3];
+    ck_assert_int_eq(gf_mix_ftle(m, x, y, 3, 0.0, 1, 4, 0.0f, lam), GF_ERR_ARG);
+    uint8_t col[3] = { 1, 1, 1 };
+    double l, s;
+    ck_assert_int_eq(gf_mix_indices(m, x, y, col, 3, &l, &s), GF_ERR_ARG);   /* one colour only */
+    free(buf);
+    drop_flow(&fl);
+}
+END_TEST
+
+int main(void)
+{
+    Suite *su = suite_create("mix");
+    TCase *rot = tcase_create("rotation");
+    tcase_add_test(rot, test_rotation_closed_orbits);
+    tcase_add_test(rot, test_rotation_no_mixing_without_noise);
+    tcase_add_test(rot, test_rotation_noise_diffuses);
+    tcase_set_timeout(rot, 120);
+    suite_add_tcase(su, rot);
+    TCase *gy = tcase_create("gyre");
+    tcase_add_test(gy, test_gyre_area);
+    tcase_add_test(gy, test_gyre_chaos_and_islands);
+    tcase_add_test(gy, test_gyre_mixes_steady_does_not);
+    tcase_set_timeout(gy, 120);
+    suite_add_tcase(su, gy);
+    TCase *misc = tcase_create("misc");
+    tcase_add_test(misc, test_tracers_stay_inside);
+    tcase_add_test(misc, test_drift_keeps_density);
+    tcase_add_test(misc, test_empty_cells_filled);
+    tcase_add_test(misc, test_indices_exact);
+    tcase_add_test(misc, test_enskog);
+    tcase_add_test(misc, test_bad_input);
+    tcase_set_timeout(misc, 120);
+    suite_add_tcase(su, misc);
+    SRunner *sr = srunner_create(su);
+    srunner_run_all(sr, CK_NORMAL);
+    int failed = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
