@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+#include "args.h"
 #include "commands.h"
 #include "fields_diag.h"
 #include "fields_io.h"
@@ -108,18 +109,6 @@ static void *worker(void *p)
             pthread_mutex_unlock(&e->lock);
         }
     }
-}
-
-static int int_arg(const char *cmd, const char *opt, const char *v, long lo, long hi, long *out)
-{
-    char *end;
-    long t = strtol(v, &end, 10);
-    if (*v == '\0' || *end || t < lo || t > hi) {
-        fprintf(stderr, "granflow %s: %s '%s'; accepted: an integer in %ld .. %ld\n", cmd, opt, v, lo, hi);
-        return -1;
-    }
-    *out = t;
-    return 0;
 }
 
 int cmd_ensemble(int argc, char **argv)

@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include "args.h"
 #include "commands.h"
 #include "fields_out.h"
 #include "fileutil.h"
@@ -35,20 +36,12 @@ static int parse_args(run_args *a, int argc, char **argv)
         else if (!strcmp(s, "--out") && more) a->out = argv[++i];
         else if (!strcmp(s, "--quiet")) a->quiet = 1;
         else if (!strcmp(s, "--threads") && more) {
-            char *end;
-            long t = strtol(argv[++i], &end, 10);
-            if (*end || t < 1 || t > 64) {
-                fprintf(stderr, "granflow run: --threads '%s'; accepted: an integer in 1 .. 64\n", argv[i]);
-                return -1;
-            }
+            long t;
+            if (int_arg("run", s, argv[++i], 1, 64, &t)) return -1;
             a->threads = (int)t;
         } else if (!strcmp(s, "--samples-per-frame") && more) {
-            char *end;
-            long t = strtol(argv[++i], &end, 10);
-            if (*end || t < 1 || t > 1000) {
-                fprintf(stderr, "granflow run: --samples-per-frame '%s'; accepted: an integer in 1 .. 1000\n", argv[i]);
-                return -1;
-            }
+            long t;
+            if (int_arg("run", s, argv[++i], 1, 1000, &t)) return -1;
             a->samples_per_frame = (int)t;
         }
         else if (s[0] == '-') {
@@ -122,7 +115,7 @@ static double bulk_packing(const gf_dem *dem, const gf_scene *s)
 static void on_tap(void *ctx, const gf_dem *dem, long cycle)
 {
     tap_log *t = ctx;
-    (void)cycle;
+    if (cycle == 0) return;   /* the start, before the first tap */
     if (t->n == t->cap) {
         long cap = t->cap ? 2 * t->cap : 256;
         double *p = realloc(t->phi, sizeof(double) * (size_t)cap);
@@ -131,6 +124,85 @@ static void on_tap(void *ctx, const gf_dem *dem, long cycle)
         t->cap = cap;
     }
     t->phi[t->n++] = bulk_packing(dem, t->s);
+}
+
+/* The particles' own mixing: coloured by halves (left/right of the
+ * container's middle, below/above the median height) when driving starts,
+ * and the Lacey index of each colouring over sample cells of 2.5 mean
+ * diameters (as granflow mix's default) at the end of every cycle, in the
+ * container's frame. */
+typedef struct particle_mix {
+    const gf_scene *s;
+    float width, height, sample;
+    uint8_t *lr_id, *tb_id, *lr, *tb;   /* colours by particle id, and by slot */
+    float *x, *y;
+    int *counts;
+    double *lacey;                      /* 2 per cycle: left/right, top/bottom */
+    long n, cap;
+    int failed;
+} particle_mix;
+
+static int cmp_float(const void *a, const void *b)
+{
+    float p = *(const float *)a, q = *(const float *)b;
+    return p < q ? -1 : p > q;
+}
+
+static void on_mix_cycle(void *ctx, const gf_dem *dem, long cycle)
+{
+    particle_mix *pm = ctx;
+    if (pm->failed) return;
+    gf_dem_view v = gf_dem_get_view(dem);
+    gf_dem_stats ds = gf_dem_get_stats(dem);
+    const int n = v.n;
+    if (!pm->x) {
+        pm->x = malloc(sizeof(float) * n); pm->y = malloc(sizeof(float) * n);
+        pm->lr_id = malloc(n); pm->tb_id = malloc(n); pm->lr = malloc(n); pm->tb = malloc(n);
+        pm->counts = malloc(sizeof(int) * 2 * (size_t)gf_mix_sample_cells(pm->width, pm->height, pm->sample));
+        if (!pm->x || !pm->y || !pm->lr_id || !pm->tb_id || !pm->lr || !pm->tb || !pm->counts) { pm->failed = 1; return; }
+    }
+    for (int k = 0; k < n; ++k) {
+        pm->x[k] = (float)(v.x[k] - ds.wall_x);
+        pm->y[k] = (float)(v.y[k] - ds.wall_y);
+    }
+    if (cycle == 0) {
+        float *ys = malloc(sizeof(float) * n);
+        if (!ys) { pm->failed = 1; return; }
+        memcpy(ys, pm->y, sizeof(float) * n);
+        qsort(ys, (size_t)n, sizeof(float), cmp_float);
+        const float med = ys[n / 2];
+        free(ys);
+        for (int k = 0; k < n; ++k) {
+            pm->lr_id[v.id[k]] = pm->x[k] >= 0.5f * pm->width;
+            pm->tb_id[v.id[k]] = pm->y[k] >= med;
+        }
+    }
+    for (int k = 0; k < n; ++k) { pm->lr[k] = pm->lr_id[v.id[k]]; pm->tb[k] = pm->tb_id[v.id[k]]; }
+    if (pm->n == pm->cap) {
+        long cap = pm->cap ? 2 * pm->cap : 256;
+        double *p = realloc(pm->lacey, sizeof(double) * 2 * (size_t)cap);
+        if (!p) { pm->failed = 1; return; }
+        pm->lacey = p;
+        pm->cap = cap;
+    }
+    double *l = pm->lacey + 2 * pm->n;
+    if (gf_mix_indices_counted(pm->x, pm->y, pm->lr, n, pm->width, pm->height, pm->sample, pm->counts, &l[0], NULL)
+        || gf_mix_indices_counted(pm->x, pm->y, pm->tb, n, pm->width, pm->height, pm->sample, pm->counts, &l[1], NULL))
+        l[0] = l[1] = NAN;
+    pm->n++;
+}
+
+static void particle_mix_free(particle_mix *pm)
+{
+    free(pm->x); free(pm->y); free(pm->lr_id); free(pm->tb_id); free(pm->lr); free(pm->tb); free(pm->counts);
+    free(pm->lacey);
+}
+
+static int first_reaching(const particle_mix *pm, int which, double level)
+{
+    for (long c = 0; c < pm->n; ++c)
+        if (pm->lacey[2 * c + which] >= level) return (int)c;
+    return -1;
 }
 
 int cmd_run(int argc, char **argv)
@@ -160,6 +232,17 @@ int cmd_run(int argc, char **argv)
     tap_log taps = { 0, 0, NULL, s };
     drive_opts o = { a.threads, a.quiet, a.samples_per_frame, NULL, NULL };
     if (s->drive == GF_DRIVE_TAPS) { o.on_cycle = on_tap; o.ctx = &taps; }
+    particle_mix pmix;
+    memset(&pmix, 0, sizeof pmix);
+    if (a.out && s->drive != GF_DRIVE_TAPS && s->drive != GF_DRIVE_NONE) {
+        const gf_fields_dims k = gf_fields_dims_of(s);
+        pmix.s = s;
+        pmix.width = (float)s->width;
+        pmix.height = (float)(k.ny * k.cy);
+        pmix.sample = (float)(2.5 * 0.5 * (s->diameter_min + s->diameter_max));
+        o.on_cycle = on_mix_cycle;
+        o.ctx = &pmix;
+    }
     drive_result res;
     gf_status st = drive_solver(dem, s, ff.f, &o, &res);
     gf_dem_stats ds = gf_dem_get_stats(dem);
@@ -187,6 +270,16 @@ int cmd_run(int argc, char **argv)
         snprintf(json + l, sizeof json - l, ",\"taps\":%ld,\"phi_first\":%.6g,\"phi_last\":%.6g", taps.n,
                  taps.n ? taps.phi[0] : NAN, taps.n ? taps.phi[taps.n - 1] : NAN);
     }
+    if (pmix.n > 0) {
+        size_t l = strlen(json);
+        int c1 = first_reaching(&pmix, 0, 0.9), c2 = first_reaching(&pmix, 1, 0.9);
+        char b1[16], b2[16];
+        snprintf(b1, sizeof b1, c1 < 0 ? "null" : "%d", c1);
+        snprintf(b2, sizeof b2, c2 < 0 ? "null" : "%d", c2);
+        snprintf(json + l, sizeof json - l, ",\"particle_cycles_to_lacey_0.9_left_right\":%s,"
+                 "\"particle_cycles_to_lacey_0.9_top_bottom\":%s,\"particle_lacey_end\":[%.4f,%.4f]", b1, b2,
+                 pmix.lacey[2 * (pmix.n - 1)], pmix.lacey[2 * (pmix.n - 1) + 1]);
+    }
     int rc = st == GF_OK ? 0 : 1;
     if (a.dump) {
         gf_dem_view v = gf_dem_get_view(dem);
@@ -211,6 +304,19 @@ int cmd_run(int argc, char **argv)
             if (!fp) { fprintf(stderr, "%s\n", err); rc = 1; }
         }
     }
+    if (a.out && pmix.n > 0) {
+        char path[1100], tmp[1200];
+        snprintf(path, sizeof path, "%s/particle_mixing.csv", a.out);
+        FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, sizeof err);
+        if (fp) {
+            fprintf(fp, "cycle,lacey_lr,lacey_tb\n");
+            for (long q = 0; q < pmix.n; ++q) fprintf(fp, "%ld,%.6f,%.6f\n", q, pmix.lacey[2 * q], pmix.lacey[2 * q + 1]);
+            if (file_commit(fp, tmp, path, err, sizeof err)) fp = NULL;
+        }
+        if (!fp) { fprintf(stderr, "%s\n", err); rc = 1; }
+    }
+    if (pmix.failed) { fprintf(stderr, "%s: out of memory for the particles' mixing indices\n", a.scene); rc = 1; }
+    particle_mix_free(&pmix);
     free(taps.phi);
     printf("{%s}\n", json);
     fields_file_free(&ff);

@@ -28,6 +28,11 @@ static void usage(FILE *fp)
             "      compaction laws fitted to a tapping series (CSV header t,rho or tap,phi): JSON, SVG with --plot\n"
             "  fit onset GAMMA=FILE.csv ... [--from T] [--percent P] [--plot FILE.svg]\n"
             "      where the late-time log law starts to hold, curve by curve, against Gamma\n"
+            "  mix DIR [--cycles N] [--diffusivity D|enskog[:F]] [--tracers N] [--flow frames|average] [--out DIR] ...\n"
+            "      tracers through the flow of DIR/fields.gff: mixing.csv (Lacey, segregation per cycle), summary.json,\n"
+            "      bands.png, poincare.png, ftle.png (default DIR/mix)\n"
+            "  compare-mixers A.ini|DIR ... [--out DIR] [--threads N] [--set section.key=value] [mix options]\n"
+            "      runs each scene (or takes its fields) through mix and ranks them by cycles to Lacey 0.9\n"
             "  version        library version and SIMD level\n");
 }
 
@@ -42,6 +47,8 @@ int main(int argc, char **argv)
     if (!strcmp(cmd, "compare")) return cmd_compare(argc - 2, argv + 2);
     if (!strcmp(cmd, "hydro")) return cmd_hydro(argc - 2, argv + 2);
     if (!strcmp(cmd, "fit")) return cmd_fit(argc - 2, argv + 2);
+    if (!strcmp(cmd, "mix")) return cmd_mix(argc - 2, argv + 2);
+    if (!strcmp(cmd, "compare-mixers")) return cmd_compare_mixers(argc - 2, argv + 2);
     if (!strcmp(cmd, "version")) {
         printf("granflow %s simd=%s\n", gf_version(), gf_simd_level());
         return 0;

@@ -123,10 +123,12 @@ gf_status drive_solver(gf_dem *dem, const gf_scene *s, gf_fields *fld, const dri
     long done = 0;
     gf_status st = gf_dem_step_threads(dem, 0, o->threads);
     const long chunk = 1000;
+    if (st == GF_OK && o->on_cycle && settle == 0) o->on_cycle(o->ctx, dem, 0);
     while (st == GF_OK && done < total) {
         long k = total - done < chunk ? total - done : chunk;
         if (fld) k = stop_at(done, k, settle, every);             /* the next sample */
         if (o->on_cycle) k = stop_at(done, k, settle, per);       /* the end of the cycle */
+        if (o->on_cycle && done < settle && done + k > settle) k = settle - done;   /* and the start of driving */
         st = gf_dem_step_threads(dem, k, o->threads);
         if (st != GF_OK) break;
         done += k;
@@ -138,7 +140,7 @@ gf_status drive_solver(gf_dem *dem, const gf_scene *s, gf_fields *fld, const dri
             r->fields_s += now_seconds() - ts;
             if (st != GF_OK) break;
         }
-        if (o->on_cycle && done > settle && (done - settle) % per == 0) o->on_cycle(o->ctx, dem, (done - settle) / per);
+        if (o->on_cycle && done >= settle && (done - settle) % per == 0) o->on_cycle(o->ctx, dem, (done - settle) / per);
         double t = now_seconds();
         if (!o->quiet && t - last > 1.0) {
             double rate = (double)done * s->count / (t - t0);

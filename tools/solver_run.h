@@ -12,7 +12,8 @@ typedef struct drive_opts {
     int threads;            /* workers of the solver */
     int quiet;              /* no progress line */
     int samples_per_frame;  /* field samples per frame and cycle (0: 5) */
-    /* called at the end of every driven cycle (with taps: every tap and its rest) */
+    /* called when driving starts (cycle 0) and at the end of every driven
+     * cycle (with taps: every tap and its rest) */
     void (*on_cycle)(void *ctx, const gf_dem *dem, long cycle);
     void *ctx;
 } drive_opts;

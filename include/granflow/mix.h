@@ -147,6 +147,16 @@ gf_status gf_mix_colour_bands(const gf_mixer *m, const float *x, const float *y,
 gf_status gf_mix_indices(gf_mixer *m, const float *x, const float *y, const uint8_t *colour, int n,
                          double *lacey, double *segregation);
 
+/** Sample cells of side @p sample over width x height (the last column and
+ *  row cut by the wall); 0 for a size out of range. */
+long gf_mix_sample_cells(float width, float height, float sample);
+
+/** The indices of any two-colour set of points in [0, width] x [0, height]
+ *  (particles, say), without a mixer: @p counts holds
+ *  2 gf_mix_sample_cells(width, height, sample) ints of scratch. */
+gf_status gf_mix_indices_counted(const float *x, const float *y, const uint8_t *colour, int n, float width,
+                                 float height, float sample, int *counts, double *lacey, double *segregation);
+
 /** Finite-time Lyapunov exponent per period of the deterministic map over
  *  @p periods periods (@p steps each) from t0 for n seeds, neighbours at
  *  distance delta (> 0, below a cell). Seeds are not moved. */

@@ -32,7 +32,6 @@ struct gf_mixer {
     int nx, ny, frames, px, py;     /* px, py: padded sizes */
     float cx, cy, icx, icy, width, height, period;
     float sample, umax;
-    int scx, scy;                   /* sample cells */
     int noise;                      /* any D > 0 */
     float *u, *v, *bu, *bv, *drx, *dry, *sig;
     double *wcum;
@@ -73,8 +72,8 @@ gf_status gf_mix_check(const gf_flow_desc *d, gf_mix_fault *w)
     if (!(d->diffusivity >= 0.0f) || !isfinite(d->diffusivity)) return fault(w, GF_ERR_ARG, NULL, "diffusivity", -1);
     if (!(d->sample_cell > 0.0f) || !isfinite(d->sample_cell)) return fault(w, GF_ERR_ARG, NULL, "sample_cell", -1);
     if ((double)d->nx * d->ny * d->frames > 1e9) return fault(w, GF_ERR_ARG, NULL, "frames", -1);
-    double w_ = d->nx * (double)d->cx, h_ = d->ny * (double)d->cy;
-    if (w_ / d->sample_cell * (h_ / d->sample_cell) > 1e8) return fault(w, GF_ERR_ARG, NULL, "sample_cell", -1);
+    if (gf_mix_sample_cells(d->nx * d->cx, d->ny * d->cy, d->sample_cell) < 1)
+        return fault(w, GF_ERR_ARG, NULL, "sample_cell", -1);
     if (!d->vx) return fault(w, GF_ERR_ARG, "vx", NULL, -1);
     if (!d->vy) return fault(w, GF_ERR_ARG, "vy", NULL, -1);
     const long n = (long)d->nx * d->ny * d->frames;
@@ -87,20 +86,12 @@ gf_status gf_mix_check(const gf_flow_desc *d, gf_mix_fault *w)
     return GF_OK;
 }
 
-static void sample_grid(const gf_flow_desc *d, int *scx, int *scy)
-{
-    *scx = (int)ceil(d->nx * (double)d->cx / d->sample_cell - 1e-6);
-    *scy = (int)ceil(d->ny * (double)d->cy / d->sample_cell - 1e-6);
-    if (*scx < 1) *scx = 1;
-    if (*scy < 1) *scy = 1;
-}
 
 static void layout(gf_arena *a, gf_mixer **m, const gf_flow_desc *d)
 {
     const size_t pad = (size_t)(d->nx + 2) * (d->ny + 2);
     const size_t cells = (size_t)d->nx * d->ny;
-    int scx, scy;
-    sample_grid(d, &scx, &scy);
+    const long ncell = gf_mix_sample_cells(d->nx * d->cx, d->ny * d->cy, d->sample_cell);
     gf_mixer *mm = GF_TAKE(a, gf_mixer, 1);
     float *u = GF_TAKE(a, float, pad * d->frames);
     float *v = GF_TAKE(a, float, pad * d->frames);
@@ -110,13 +101,12 @@ static void layout(gf_arena *a, gf_mixer **m, const gf_flow_desc *d)
     float *dry = GF_TAKE(a, float, pad);
     float *sig = GF_TAKE(a, float, pad);
     double *wcum = GF_TAKE(a, double, cells);
-    int *counts = GF_TAKE(a, int, (size_t)2 * scx * scy);
+    int *counts = GF_TAKE(a, int, (size_t)2 * (ncell > 0 ? ncell : 1));
     float *work = GF_TAKE(a, float, (size_t)6 * CHUNK);
     float *ftle = GF_TAKE(a, float, (size_t)(CHUNK / FTLE_PTS) * FTLE_FLOATS);
     if (!mm) { *m = NULL; return; }
     mm->u = u; mm->v = v; mm->bu = bu; mm->bv = bv; mm->drx = drx; mm->dry = dry; mm->sig = sig;
     mm->wcum = wcum; mm->counts = counts; mm->work = work; mm->ftle = ftle;
-    mm->scx = scx; mm->scy = scy;
     *m = mm;
 }
 
@@ -564,34 +554,45 @@ gf_status gf_mix_colour_bands(const gf_mixer *m, const float *x, const float *y,
 
 /* ---- indices ------------------------------------------------------------ */
 
-gf_status gf_mix_indices(gf_mixer *m, const float *x, const float *y, const uint8_t *colour, int n,
-                         double *lacey, double *segregation)
+long gf_mix_sample_cells(float width, float height, float sample)
 {
-    gf_status st = check_points(m, x, y, n);
-    if (st != GF_OK) return st;
-    if (!colour || n < 2) return GF_ERR_ARG;
-    const int ncell = m->scx * m->scy;
-    memset(m->counts, 0, (size_t)2 * ncell * sizeof(int));
+    if (!(width > 0.0f) || !(height > 0.0f) || !(sample > 0.0f) || !isfinite(width) || !isfinite(height)) return 0;
+    double a = ceil((double)width / sample - 1e-6), b = ceil((double)height / sample - 1e-6);
+    if (a < 1) a = 1;
+    if (b < 1) b = 1;
+    return a * b > 1e8 ? 0 : (long)(a * b);
+}
+
+gf_status gf_mix_indices_counted(const float *x, const float *y, const uint8_t *colour, int n, float width,
+                                 float height, float sample, int *counts, double *lacey, double *segregation)
+{
+    const long ncell = gf_mix_sample_cells(width, height, sample);
+    if (!x || !y || !colour || !counts || n < 2 || ncell < 1) return GF_ERR_ARG;
+    for (int i = 0; i < n; ++i)
+        if (!isfinite(x[i]) || !isfinite(y[i])) return GF_ERR_NANINF;
+    const int scx = (int)ceil((double)width / sample - 1e-6) > 0 ? (int)ceil((double)width / sample - 1e-6) : 1;
+    const int scy = (int)(ncell / scx);
+    memset(counts, 0, (size_t)2 * ncell * sizeof(int));
     long ones = 0;
-    const float is = 1.0f / m->sample;
+    const float is = 1.0f / sample;
     for (int i = 0; i < n; ++i) {
         int a = (int)(x[i] * is), b = (int)(y[i] * is);
-        a = a < 0 ? 0 : (a >= m->scx ? m->scx - 1 : a);
-        b = b < 0 ? 0 : (b >= m->scy ? m->scy - 1 : b);
-        const int c = b * m->scx + a;
-        m->counts[2 * c] += 1;
-        m->counts[2 * c + 1] += colour[i] != 0;
+        a = x[i] < 0.0f ? 0 : (a >= scx ? scx - 1 : a);
+        b = y[i] < 0.0f ? 0 : (b >= scy ? scy - 1 : b);
+        const long c = (long)b * scx + a;
+        counts[2 * c] += 1;
+        counts[2 * c + 1] += colour[i] != 0;
         ones += colour[i] != 0;
     }
     if (ones == 0 || ones == n) return GF_ERR_ARG;
     const double p = (double)ones / n;
     double s2 = 0.0;
     long occupied = 0;
-    for (int c = 0; c < ncell; ++c) {
-        const int k = m->counts[2 * c];
+    for (long c = 0; c < ncell; ++c) {
+        const int k = counts[2 * c];
         if (!k) continue;
         ++occupied;
-        const double ci = (double)m->counts[2 * c + 1] / k;
+        const double ci = (double)counts[2 * c + 1] / k;
         s2 += k * (ci - p) * (ci - p);
     }
     s2 /= n;
@@ -599,6 +600,13 @@ gf_status gf_mix_indices(gf_mixer *m, const float *x, const float *y, const uint
     if (lacey) *lacey = s0 > sr ? (s0 - s2) / (s0 - sr) : 0.0;
     if (segregation) *segregation = s2 / s0;
     return GF_OK;
+}
+
+gf_status gf_mix_indices(gf_mixer *m, const float *x, const float *y, const uint8_t *colour, int n,
+                         double *lacey, double *segregation)
+{
+    if (!m) return GF_ERR_ARG;
+    return gf_mix_indices_counted(x, y, colour, n, m->width, m->height, m->sample, m->counts, lacey, segregation);
 }
 
 /* ---- finite-time Lyapunov exponents ------------------------------------ */

@@ -1,0 +1,163 @@
+/*
+ * granflow mix DIR: the mixing stage on the fields of a run.
+ * granflow compare-mixers A.ini|DIR ...: the whole chain for each scene (or
+ * the fields already computed), ranked.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include "args.h"
+#include "commands.h"
+#include "fileutil.h"
+#include "mix_run.h"
+
+static void print_result(const mix_result *r)
+{
+    char a[32], b[32];
+    if (r->cyc_lr < 0) snprintf(a, sizeof a, "never (%d)", r->cycles); else snprintf(a, sizeof a, "%d", r->cyc_lr);
+    if (r->cyc_tb < 0) snprintf(b, sizeof b, "never (%d)", r->cycles); else snprintf(b, sizeof b, "%d", r->cyc_tb);
+    printf("%s: cycles to Lacey 0.9: left/right %s, top/bottom %s; Lacey at %d: %.3f / %.3f; unmixed fraction %.3f; "
+           "D %.3g; %.1f s\n", r->name, a, b, r->cycles, r->lacey_lr, r->lacey_tb, r->unmixed, r->diffusivity,
+           r->seconds);
+}
+
+int cmd_mix(int argc, char **argv)
+{
+    mix_opts o;
+    mix_opts_default(&o);
+    const char *src = NULL, *out = NULL;
+    for (int i = 0; i < argc; ++i) {
+        int t = mix_take_option(&o, "mix", argc, argv, &i);
+        if (t < 0) return 2;
+        if (t) continue;
+        const char *s = argv[i];
+        if (!strcmp(s, "--out") && i + 1 < argc) out = argv[++i];
+        else if (!strcmp(s, "--quiet")) o.quiet = 1;
+        else if (s[0] == '-') {
+            fprintf(stderr, "granflow mix: unknown option '%s' (or it lacks its value); accepted: --out DIR, %s\n", s,
+                    MIX_OPTIONS);
+            return 2;
+        } else if (!src) src = s;
+        else { fprintf(stderr, "granflow mix: a second source '%s'; accepted: one DIR (or FILE.gff)\n", s); return 2; }
+    }
+    if (!src) {
+        fprintf(stderr, "granflow mix: no fields given; usage: granflow mix DIR [options], DIR from granflow run, "
+                "ensemble or hydro --out\n");
+        return 2;
+    }
+    char def[1100], err[1400];
+    if (!out) {
+        size_t L = strlen(src);
+        if (L > 4 && !strcmp(src + L - 4, ".gff")) snprintf(def, sizeof def, "%.*s_mix", (int)(L - 4), src);
+        else snprintf(def, sizeof def, "%s/mix", src);
+        out = def;
+    }
+    mix_result r;
+    if (mix_fields(src, &o, out, &r, err, sizeof err)) { fprintf(stderr, "granflow mix: %s\n", err); return 1; }
+    if (!o.quiet) print_result(&r);
+    printf("wrote %s/mixing.csv, summary.json, bands.png, poincare.png, ftle.png\n", out);
+    return 0;
+}
+
+static int is_dir(const char *p)
+{
+    struct stat st;
+    return stat(p, &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+/* never within the budget sorts last, then fewer cycles, then less unmixed */
+static int rank(const void *pa, const void *pb)
+{
+    const mix_result *a = pa, *b = pb;
+    int ca = a->cyc_lr < 0 || a->cyc_tb < 0 ? 1 << 30 : (a->cyc_lr > a->cyc_tb ? a->cyc_lr : a->cyc_tb);
+    int cb = b->cyc_lr < 0 || b->cyc_tb < 0 ? 1 << 30 : (b->cyc_lr > b->cyc_tb ? b->cyc_lr : b->cyc_tb);
+    if (ca != cb) return ca < cb ? -1 : 1;
+    if (a->unmixed != b->unmixed) return a->unmixed < b->unmixed ? -1 : 1;
+    return 0;
+}
+
+int cmd_compare_mixers(int argc, char **argv)
+{
+    mix_opts o;
+    mix_opts_default(&o);
+    const char *out = "mixers";
+    const char *src[64];
+    char *sets[64];
+    int ns = 0, nsets = 0;
+    long threads = 2;
+    for (int i = 0; i < argc; ++i) {
+        int t = mix_take_option(&o, "compare-mixers", argc, argv, &i);
+        if (t < 0) return 2;
+        if (t) continue;
+        const char *s = argv[i];
+        if (!strcmp(s, "--out") && i + 1 < argc) out = argv[++i];
+        else if (!strcmp(s, "--quiet")) o.quiet = 1;
+        else if (!strcmp(s, "--threads") && i + 1 < argc) {
+            if (int_arg("compare-mixers", s, argv[++i], 1, 64, &threads)) return 2;
+        } else if (!strcmp(s, "--set") && i + 1 < argc) {
+            if (nsets == 64) { fprintf(stderr, "granflow compare-mixers: more than 64 --set options\n"); return 2; }
+            sets[nsets++] = argv[++i];
+        } else if (s[0] == '-') {
+            fprintf(stderr, "granflow compare-mixers: unknown option '%s' (or it lacks its value); accepted: --out DIR, "
+                    "--threads N, --set section.key=value (for the particle runs), %s\n", s, MIX_OPTIONS);
+            return 2;
+        } else if (ns == 64) {
+            fprintf(stderr, "granflow compare-mixers: more than 64 mixers\n");
+            return 2;
+        } else src[ns++] = s;
+    }
+    if (ns < 1) {
+        fprintf(stderr, "granflow compare-mixers: no mixers given; usage: granflow compare-mixers A.ini|DIR ... "
+                "[options] (a scene is run first, a DIR of granflow run/ensemble/hydro is used as it is)\n");
+        return 2;
+    }
+    char err[1400];
+    if (file_mkdirs(out, err, sizeof err)) { fprintf(stderr, "granflow compare-mixers: %s\n", err); return 1; }
+    mix_result res[64];
+    for (int k = 0; k < ns; ++k) {
+        char fields[1100], mixdir[1200];
+        size_t L = strlen(src[k]);
+        if (L > 4 && !strcmp(src[k] + L - 4, ".ini")) {
+            /* the particle chain first: granflow run SCENE --out OUT/NAME */
+            const char *base = strrchr(src[k], '/');
+            base = base ? base + 1 : src[k];
+            snprintf(fields, sizeof fields, "%s/%.*s", out, (int)(strlen(base) - 4), base);
+            char thr[16];
+            snprintf(thr, sizeof thr, "%ld", threads);
+            char *av[8 + 2 * 64];
+            int ac = 0;
+            av[ac++] = (char *)src[k];
+            av[ac++] = "--out"; av[ac++] = fields;
+            av[ac++] = "--threads"; av[ac++] = thr;
+            av[ac++] = "--quiet";
+            for (int q = 0; q < nsets; ++q) { av[ac++] = "--set"; av[ac++] = sets[q]; }
+            if (!o.quiet) fprintf(stderr, "granflow compare-mixers: running %s into %s\n", src[k], fields);
+            int rc = cmd_run(ac, av);
+            if (rc) { fprintf(stderr, "granflow compare-mixers: the run of %s failed\n", src[k]); return 1; }
+        } else if (is_dir(src[k]) || (L > 4 && !strcmp(src[k] + L - 4, ".gff"))) {
+            snprintf(fields, sizeof fields, "%s", src[k]);
+        } else {
+            fprintf(stderr, "granflow compare-mixers: '%s' is neither a scene (.ini) nor a directory of fields nor a "
+                    ".gff file\n", src[k]);
+            return 2;
+        }
+        snprintf(mixdir, sizeof mixdir, "%s/mix_%d", out, k + 1);
+        if (mix_fields(fields, &o, mixdir, &res[k], err, sizeof err)) {
+            fprintf(stderr, "granflow compare-mixers: %s\n", err);
+            return 1;
+        }
+        if (!o.quiet) print_result(&res[k]);
+    }
+    qsort(res, (size_t)ns, sizeof res[0], rank);
+    printf("rank  mixer                 cycles to Lacey 0.9 (l/r, t/b)   Lacey at end (l/r, t/b)   unmixed   D\n");
+    for (int k = 0; k < ns; ++k) {
+        char a[24], b[24];
+        if (res[k].cyc_lr < 0) snprintf(a, sizeof a, "never"); else snprintf(a, sizeof a, "%d", res[k].cyc_lr);
+        if (res[k].cyc_tb < 0) snprintf(b, sizeof b, "never"); else snprintf(b, sizeof b, "%d", res[k].cyc_tb);
+        printf("%4d  %-20s  %8s %8s                    %6.3f %6.3f             %6.3f   %.3g\n", k + 1, res[k].name, a,
+               b, res[k].lacey_lr, res[k].lacey_tb, res[k].unmixed, res[k].diffusivity);
+    }
+    printf("(budget %ld cycles; ranked by cycles to Lacey 0.9 for both starts, then by unmixed fraction)\n", o.cycles);
+    return 0;
+}

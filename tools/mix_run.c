@@ -1,0 +1,461 @@
+/*
+ * The mixing stage on a run's fields (granflow mix, compare-mixers):
+ * the flow from fields.gff, tracers through it, the indices per cycle, the
+ * finite-time Lyapunov exponents, and the pictures.
+ */
+#include "mix_run.h"
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "args.h"
+#include "commands.h"
+#include "fields_io.h"
+#include "fields_out.h"
+#include "fileutil.h"
+#include "png.h"
+
+const char MIX_OPTIONS[] =
+    "--cycles N, --tracers N, --diffusivity D|enskog[:F], --flow frames|average, --steps N, --sample-cell S, "
+    "--rho-min R, --bands N, --ftle-periods K, --poincare-periods K, --seed S, --quiet";
+
+void mix_opts_default(mix_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    o->cycles = 500;
+    o->tracers = 20000;
+    o->bands = 8;
+    o->poincare_periods = 300;
+    o->seed = 1;
+    o->rho_min = 0.05;
+}
+
+int mix_take_option(mix_opts *o, const char *cmd, int argc, char **argv, int *i)
+{
+    const char *s = argv[*i];
+    const int more = *i + 1 < argc;
+    if (!more) return 0;
+    const char *v = argv[*i + 1];
+    int rc = 1;
+    if (!strcmp(s, "--cycles")) rc = int_arg(cmd, s, v, 1, 1000000, &o->cycles) ? -1 : 1;
+    else if (!strcmp(s, "--tracers")) rc = int_arg(cmd, s, v, 100, 100000000, &o->tracers) ? -1 : 1;
+    else if (!strcmp(s, "--steps")) rc = int_arg(cmd, s, v, 1, 100000, &o->steps) ? -1 : 1;
+    else if (!strcmp(s, "--bands")) rc = int_arg(cmd, s, v, 2, 64, &o->bands) ? -1 : 1;
+    else if (!strcmp(s, "--ftle-periods")) rc = int_arg(cmd, s, v, 2, 1000000, &o->ftle_periods) ? -1 : 1;
+    else if (!strcmp(s, "--poincare-periods")) rc = int_arg(cmd, s, v, 1, 100000, &o->poincare_periods) ? -1 : 1;
+    else if (!strcmp(s, "--seed")) rc = int_arg(cmd, s, v, 0, 0x7fffffffffffffffL, &o->seed) ? -1 : 1;
+    else if (!strcmp(s, "--sample-cell")) rc = num_arg(cmd, s, v, 1e-3, 1e6, &o->sample_cell) ? -1 : 1;
+    else if (!strcmp(s, "--rho-min")) rc = num_arg(cmd, s, v, 0.0, 1.0, &o->rho_min) ? -1 : 1;
+    else if (!strcmp(s, "--flow")) {
+        if (!strcmp(v, "frames")) o->average = 0;
+        else if (!strcmp(v, "average")) o->average = 1;
+        else {
+            fprintf(stderr, "granflow %s: --flow '%s'; accepted: frames (the phase-resolved period) or average "
+                    "(the cycle-averaged flow)\n", cmd, v);
+            rc = -1;
+        }
+    } else if (!strcmp(s, "--diffusivity")) {
+        if (!strncmp(v, "enskog", 6) && (v[6] == '\0' || v[6] == ':')) {
+            o->enskog = 1;
+            o->diffusivity = 1.0;
+            if (v[6] == ':' && num_arg(cmd, "--diffusivity enskog:F", v + 7, 0.0, 1e6, &o->diffusivity)) rc = -1;
+        } else {
+            char *end;
+            double d = strtod(v, &end);
+            if (*v == '\0' || *end || !isfinite(d) || d < 0.0) {
+                fprintf(stderr, "granflow %s: --diffusivity '%s'; accepted: a number >= 0 (0: no noise), or "
+                        "enskog, or enskog:F (F times the Enskog diffusivity of each cell's phi and T)\n", cmd, v);
+                rc = -1;
+            }
+            o->enskog = 0;
+            o->diffusivity = d;
+        }
+    } else return 0;
+    if (rc == 1) *i += 1;
+    return rc;
+}
+
+/* ---- the flow ----------------------------------------------------------- */
+
+typedef struct flow_data {
+    gf_flow_desc d;
+    float *vx, *vy, *rho, *diff;
+    double *phi_avg;        /* cycle-averaged solid fraction per cell */
+    int nshow;              /* rows the pictures show */
+    double dmean;
+} flow_data;
+
+static void flow_free(flow_data *fd)
+{
+    free(fd->vx); free(fd->vy); free(fd->rho); free(fd->diff); free(fd->phi_avg);
+}
+
+static int flow_from_fields(const fields_file *ff, const char *path, const mix_opts *o, flow_data *fd, char *err,
+                            size_t errlen)
+{
+    memset(fd, 0, sizeof *fd);
+    const gf_fields_dims k = gf_fields_get_dims(ff->f);
+    const int F = o->average ? 1 : k.frames;
+    const size_t cells = (size_t)k.nx * k.ny, n = cells * F;
+    for (int fr = 0; fr < k.frames; ++fr)
+        if (gf_fields_samples(ff->f, fr) == 0) {
+            snprintf(err, errlen, "%s: frame %d of %d has no samples; accepted: fields of a run that sampled every "
+                     "frame (run.cycles >= 1)", path, fr, k.frames);
+            return -1;
+        }
+    fd->vx = malloc(n * sizeof(float));
+    fd->vy = malloc(n * sizeof(float));
+    fd->rho = malloc(n * sizeof(float));
+    fd->diff = malloc(cells * sizeof(float));
+    fd->phi_avg = malloc(cells * sizeof(double));
+    if (!fd->vx || !fd->vy || !fd->rho || !fd->diff || !fd->phi_avg) {
+        flow_free(fd);
+        snprintf(err, errlen, "out of memory for a flow of %zu values", n);
+        return -1;
+    }
+    double tmax = 0.0, dsum = 0.0, wsum = 0.0;
+    const gf_scene *sc = &ff->sf.s;
+    fd->dmean = 0.5 * (sc->diameter_min + sc->diameter_max);
+    for (int fr = 0; fr < F; ++fr)
+        for (int iy = 0; iy < k.ny; ++iy)
+            for (int ix = 0; ix < k.nx; ++ix) {
+                gf_field_cell c;
+                gf_fields_cell(ff->f, o->average ? -1 : fr, ix, iy, &c);
+                const size_t i = (size_t)fr * cells + (size_t)iy * k.nx + ix;
+                fd->vx[i] = (float)c.vx;
+                fd->vy[i] = (float)c.vy;
+                fd->rho[i] = (float)c.phi;
+            }
+    for (int iy = 0; iy < k.ny; ++iy)
+        for (int ix = 0; ix < k.nx; ++ix) {
+            gf_field_cell c;
+            gf_fields_cell(ff->f, -1, ix, iy, &c);
+            const size_t i = (size_t)iy * k.nx + ix;
+            fd->phi_avg[i] = c.phi;
+            if (c.T > tmax) tmax = c.T;
+            float D = o->enskog ? (float)(o->diffusivity * gf_mix_enskog_diffusivity((float)c.phi, (float)c.T,
+                                                                                      (float)fd->dmean))
+                                : (float)o->diffusivity;
+            fd->diff[i] = c.phi >= o->rho_min ? D : 0.0f;
+            dsum += c.phi * fd->diff[i];
+            wsum += c.phi;
+        }
+    if (o->enskog && !(tmax > 0.0)) {
+        flow_free(fd);
+        snprintf(err, errlen, "%s: --diffusivity enskog needs a granular temperature, and these fields have none "
+                 "(a continuum model's run); accepted there: --diffusivity D with a number", path);
+        return -1;
+    }
+    gf_flow_desc *d = &fd->d;
+    d->nx = k.nx; d->ny = k.ny; d->frames = F;
+    d->cx = (float)k.cx; d->cy = (float)k.cy;
+    d->period = (float)gf_scene_cycle_time(sc);
+    d->vx = fd->vx; d->vy = fd->vy; d->rho = fd->rho;
+    d->rho_min = (float)o->rho_min;
+    d->diff = fd->diff;
+    d->sample_cell = (float)(o->sample_cell > 0.0 ? o->sample_cell : 2.5 * fd->dmean);
+    d->seed = (uint64_t)o->seed;
+    d->diffusivity = (float)(wsum > 0.0 ? dsum / wsum : 0.0);   /* reported; diff is used */
+    fd->nshow = fields_rows_shown(ff->f);
+    return 0;
+}
+
+/* ---- pictures ----------------------------------------------------------- */
+
+typedef struct canvas { uint8_t *pix; int w, h; } canvas;
+
+static void dot(canvas *c, int x, int y, const uint8_t rgb[3])
+{
+    if (x < 0 || y < 0 || x >= c->w || y >= c->h) return;
+    memcpy(c->pix + ((size_t)y * c->w + x) * 3, rgb, 3);
+}
+
+static void disk(canvas *c, double x, double y, double r, const uint8_t rgb[3])
+{
+    int r0 = (int)ceil(r);
+    for (int dy = -r0; dy <= r0; ++dy)
+        for (int dx = -r0; dx <= r0; ++dx)
+            if (dx * dx + dy * dy <= r * r + 0.25) dot(c, (int)lround(x) + dx, (int)lround(y) + dy, rgb);
+}
+
+static void fill_rect(canvas *c, int x0, int y0, int w, int h, const uint8_t rgb[3])
+{
+    for (int y = y0; y < y0 + h; ++y)
+        for (int x = x0; x < x0 + w; ++x) dot(c, x, y, rgb);
+}
+
+/* bed cells light grey, the rest white, in a panel at (ox, oy) of S pixels a cell */
+static void bed_background(canvas *c, const flow_data *fd, int ox, int oy, int S)
+{
+    static const uint8_t bed[3] = { 225, 225, 225 }, air[3] = { 255, 255, 255 };
+    for (int iy = 0; iy < fd->nshow; ++iy)
+        for (int ix = 0; ix < fd->d.nx; ++ix)
+            fill_rect(c, ox + ix * S, oy + (fd->nshow - 1 - iy) * S, S, S,
+                      fd->phi_avg[(size_t)iy * fd->d.nx + ix] >= fd->d.rho_min ? bed : air);
+}
+
+static void hue(double h, uint8_t rgb[3])
+{
+    h = 6.0 * (h - floor(h));
+    int i = (int)h;
+    double f = h - i, q = 1.0 - f;
+    double r = 0, g = 0, b = 0;
+    switch (i) {
+    case 0: r = 1; g = f; break;
+    case 1: r = q; g = 1; break;
+    case 2: g = 1; b = f; break;
+    case 3: g = q; b = 1; break;
+    case 4: r = f; b = 1; break;
+    default: r = 1; b = q; break;
+    }
+    rgb[0] = (uint8_t)(20 + 170 * r); rgb[1] = (uint8_t)(20 + 150 * g); rgb[2] = (uint8_t)(20 + 170 * b);
+}
+
+/* 2 x 3 panels: vertical bands (top row) and horizontal layers (bottom), at
+ * cycles 0, 1 and N; a tracer is a disk that covers its share of the bed */
+static int write_bands(const char *out, const flow_data *fd, const float *const pos[3][2], int n,
+                       const uint8_t *cv, const uint8_t *ch, char *err, size_t errlen)
+{
+    const int S = 8, gap = 6, pw = fd->d.nx * S, ph = fd->nshow * S;
+    canvas c = { NULL, 3 * pw + 4 * gap, 2 * ph + 3 * gap };
+    c.pix = malloc((size_t)c.w * c.h * 3);
+    if (!c.pix) { snprintf(err, errlen, "out of memory"); return -1; }
+    memset(c.pix, 90, (size_t)c.w * c.h * 3);
+    double bed = 0.0;
+    for (size_t i = 0; i < (size_t)fd->d.nx * fd->d.ny; ++i) bed += fd->phi_avg[i] >= fd->d.rho_min;
+    const double r = fmax(1.0, 1.1 * sqrt(bed * S * S / (3.14159 * n)));
+    static const uint8_t col[2][3] = { { 25, 55, 140 }, { 245, 175, 40 } };
+    for (int row = 0; row < 2; ++row)
+        for (int k = 0; k < 3; ++k) {
+            const int ox = gap + k * (pw + gap), oy = gap + row * (ph + gap);
+            bed_background(&c, fd, ox, oy, S);
+            const float *x = pos[k][0], *y = pos[k][1];
+            const uint8_t *cc = row ? ch : cv;
+            for (int i = 0; i < n; ++i) {
+                double px = ox + x[i] / fd->d.cx * S, py = oy + ph - y[i] / fd->d.cy * S;
+                if (py < oy) continue;
+                disk(&c, px, py, r, col[cc[i] & 1]);
+            }
+        }
+    char path[1200];
+    snprintf(path, sizeof path, "%s/bands.png", out);
+    int rc = png_write(path, c.pix, c.w, c.h, 3, err, errlen);
+    free(c.pix);
+    return rc;
+}
+
+/* lambda per seed cell: blue below the threshold (regular), through white
+ * at it, to red at three times it (chaotic); empty cells grey */
+static int write_ftle(const char *out, const flow_data *fd, const float *lam, const int *cell_of_seed, int ns,
+                      double thr, char *err, size_t errlen)
+{
+    const int S = 10, W = fd->d.nx * S, H = fd->nshow * S;
+    canvas c = { malloc((size_t)W * H * 3), W, H };
+    if (!c.pix) { snprintf(err, errlen, "out of memory"); return -1; }
+    memset(c.pix, 150, (size_t)W * H * 3);
+    for (int s = 0; s < ns; ++s) {
+        const int ix = cell_of_seed[s] % fd->d.nx, iy = cell_of_seed[s] / fd->d.nx;
+        if (iy >= fd->nshow) continue;
+        double q = lam[s] / thr;   /* 1 at the threshold */
+        uint8_t rgb[3];
+        if (q <= 1.0) {
+            double a = q < 0.0 ? 0.0 : q;
+            rgb[0] = (uint8_t)(30 + 200 * a); rgb[1] = (uint8_t)(70 + 160 * a); rgb[2] = (uint8_t)(200 + 30 * a);
+        } else {
+            double a = fmin(1.0, (q - 1.0) / 2.0);
+            rgb[0] = (uint8_t)(230 - 20 * a); rgb[1] = (uint8_t)(230 - 200 * a); rgb[2] = (uint8_t)(230 - 200 * a);
+        }
+        fill_rect(&c, ix * S, (fd->nshow - 1 - iy) * S, S, S, rgb);
+    }
+    char path[1200];
+    snprintf(path, sizeof path, "%s/ftle.png", out);
+    int rc = png_write(path, c.pix, W, H, 3, err, errlen);
+    free(c.pix);
+    return rc;
+}
+
+/* ---- the run ------------------------------------------------------------ */
+
+static void json_cycles(FILE *fp, const char *key, int c)
+{
+    if (c < 0) fprintf(fp, "  \"%s\": null,\n", key);
+    else fprintf(fp, "  \"%s\": %d,\n", key, c);
+}
+
+int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *r, char *err, size_t errlen)
+{
+    char path[1100];
+    fields_gff_path(src, path, sizeof path);
+    fields_file ff;
+    memset(&ff, 0, sizeof ff);
+    if (fields_file_read(path, &ff, err, errlen)) return -1;
+    flow_data fd;
+    if (flow_from_fields(&ff, path, o, &fd, err, errlen)) { fields_file_free(&ff); return -1; }
+    memset(r, 0, sizeof *r);
+    snprintf(r->name, sizeof r->name, "%s", ff.sf.s.name);
+    r->cycles = (int)o->cycles;
+    r->diffusivity = fd.d.diffusivity;
+    const double t_start = now_seconds();
+
+    int rc = -1;
+    gf_mix_fault where;
+    void *buf = NULL;
+    float *x = NULL, *y = NULL, *snap = NULL, *sx = NULL, *sy = NULL, *lam = NULL;
+    uint8_t *clr = NULL, *ctb = NULL, *cbv = NULL, *cbh = NULL;
+    int *seed_cell = NULL;
+    FILE *csv = NULL, *js = NULL;
+    char tmp[1200];
+    gf_mixer *m = NULL;
+    const size_t bytes = gf_mix_bytes(&fd.d);
+    gf_status st = bytes ? GF_OK : gf_mix_check(&fd.d, &where);
+    if (st == GF_OK && !(buf = malloc(bytes))) { snprintf(err, errlen, "out of memory (%zu bytes)", bytes); goto done; }
+    if (st == GF_OK) st = gf_mix_init(&m, &fd.d, buf, bytes, &where);
+    if (st != GF_OK) {
+        snprintf(err, errlen, "%s: the flow is refused (%s: %s%s%s, index %ld)", path, gf_status_str(st),
+                 where.array ? where.array : "", where.array && where.key ? " " : "", where.key ? where.key : "",
+                 where.index);
+        goto done;
+    }
+    const int n = (int)o->tracers;
+    const int steps = o->steps ? (int)o->steps : gf_mix_steps_per_period(m);
+    const int noise = fd.d.diffusivity > 0.0f;
+    x = malloc(sizeof(float) * n); y = malloc(sizeof(float) * n);
+    snap = malloc(sizeof(float) * 4 * (size_t)n);
+    clr = malloc(n); ctb = malloc(n); cbv = malloc(n); cbh = malloc(n);
+    if (!x || !y || !snap || !clr || !ctb || !cbv || !cbh) { snprintf(err, errlen, "out of memory"); goto done; }
+    gf_mix_seed(m, x, y, n);
+    gf_mix_colour_halves(m, x, y, n, 0, clr);
+    gf_mix_colour_halves(m, x, y, n, 1, ctb);
+    gf_mix_colour_bands(m, x, y, n, 0, (int)o->bands, cbv);
+    gf_mix_colour_bands(m, x, y, n, 1, (int)o->bands, cbh);
+    memcpy(snap, x, sizeof(float) * n);
+    memcpy(snap + n, y, sizeof(float) * n);
+
+    if (file_mkdirs(out, err, errlen)) goto done;
+    snprintf(path, sizeof path, "%s/mixing.csv", out);
+    if (!(csv = file_open_tmp(path, tmp, sizeof tmp, err, errlen))) goto done;
+    fprintf(csv, "cycle,lacey,segregation,lacey_lr,segregation_lr,lacey_tb,segregation_tb\n");
+    r->cyc_lr = r->cyc_tb = -1;
+    for (long c = 0; c <= o->cycles; ++c) {
+        if (c > 0) gf_mix_advect(m, x, y, n, (double)(c - 1) * fd.d.period, 1, steps, noise);
+        if (c == 1) { memcpy(snap + 2 * (size_t)n, x, sizeof(float) * n); memcpy(snap + 3 * (size_t)n, y, sizeof(float) * n); }
+        double l1, s1, l2, s2;
+        gf_mix_indices(m, x, y, clr, n, &l1, &s1);
+        gf_mix_indices(m, x, y, ctb, n, &l2, &s2);
+        if (r->cyc_lr < 0 && l1 >= 0.9) r->cyc_lr = (int)c;
+        if (r->cyc_tb < 0 && l2 >= 0.9) r->cyc_tb = (int)c;
+        const int worse = l1 < l2;
+        fprintf(csv, "%ld,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f\n", c, worse ? l1 : l2, worse ? s1 : s2, l1, s1, l2, s2);
+        r->lacey_lr = l1;
+        r->lacey_tb = l2;
+    }
+    if (file_commit(csv, tmp, path, err, errlen)) { csv = NULL; goto done; }
+    csv = NULL;
+    const double t_tracers = now_seconds() - t_start;
+
+    /* FTLE: a seed at every cell centre of the bed, weighted by its phi */
+    const int K = (int)(o->ftle_periods ? o->ftle_periods : (o->cycles > 1 ? o->cycles : 2));
+    const size_t cells = (size_t)fd.d.nx * fd.d.ny;
+    sx = malloc(sizeof(float) * cells); sy = malloc(sizeof(float) * cells);
+    lam = malloc(sizeof(float) * cells); seed_cell = malloc(sizeof(int) * cells);
+    if (!sx || !sy || !lam || !seed_cell) { snprintf(err, errlen, "out of memory"); goto done; }
+    int ns = 0;
+    for (size_t i = 0; i < cells; ++i)
+        if (fd.phi_avg[i] >= fd.d.rho_min) {
+            sx[ns] = (float)(((double)(i % fd.d.nx) + 0.5) * fd.d.cx);
+            sy[ns] = (float)(((double)(i / fd.d.nx) + 0.5) * fd.d.cy);
+            seed_cell[ns++] = (int)i;
+        }
+    gf_mix_ftle(m, sx, sy, ns, 0.0, K, steps, 0.05f * fd.d.cx, lam);
+    const double thr = gf_mix_ftle_threshold(K);
+    double wreg = 0.0, wall = 0.0, lmean = 0.0;
+    for (int s = 0; s < ns; ++s) {
+        const double w = fd.phi_avg[seed_cell[s]];
+        wall += w;
+        lmean += w * lam[s];
+        if (lam[s] < thr) wreg += w;
+    }
+    r->unmixed = wall > 0.0 ? wreg / wall : 0.0;
+    lmean = wall > 0.0 ? lmean / wall : 0.0;
+    const double t_ftle = now_seconds() - t_start - t_tracers;
+
+    /* pictures */
+    const float *pos[3][2] = { { snap, snap + n }, { snap + 2 * (size_t)n, snap + 3 * (size_t)n }, { x, y } };
+    if (o->cycles < 1) { pos[1][0] = x; pos[1][1] = y; }
+    if (write_bands(out, &fd, pos, n, cbv, cbh, err, errlen)) goto done;
+    if (write_ftle(out, &fd, lam, seed_cell, ns, thr, err, errlen)) goto done;
+    {
+        /* Poincare section: seeds on the bed's mid-height line and on the
+         * verticals at a quarter and three quarters of the width, without noise */
+        enum { NH = 32, NV = 12, NP = NH + 2 * NV };
+        float px[NP], py[NP];
+        double ymid = 0.0, wy = 0.0, ytop = 0.0;
+        for (size_t i = 0; i < cells; ++i) {
+            double yc = ((double)(i / fd.d.nx) + 0.5) * fd.d.cy;
+            ymid += fd.phi_avg[i] * yc;
+            wy += fd.phi_avg[i];
+            if (fd.phi_avg[i] >= 0.3 && yc > ytop) ytop = yc;
+        }
+        ymid = wy > 0.0 ? ymid / wy : 0.5 * fd.d.ny * fd.d.cy;
+        if (!(ytop > 0.0)) ytop = 2.0 * ymid;
+        float wdt, hgt;
+        gf_mix_extent(m, &wdt, &hgt);
+        for (int k = 0; k < NH; ++k) { px[k] = (float)(wdt * (k + 0.5) / NH); py[k] = (float)ymid; }
+        for (int k = 0; k < NV; ++k) {
+            px[NH + k] = 0.25f * wdt; py[NH + k] = (float)(ytop * (k + 0.5) / NV);
+            px[NH + NV + k] = 0.75f * wdt; py[NH + NV + k] = (float)(ytop * (k + 0.5) / NV);
+        }
+        const int S = 10, W = fd.d.nx * S, H = fd.nshow * S;
+        canvas c = { malloc((size_t)W * H * 3), W, H };
+        if (!c.pix) { snprintf(err, errlen, "out of memory"); goto done; }
+        bed_background(&c, &fd, 0, 0, S);
+        for (long p = 0; p < o->poincare_periods; ++p) {
+            gf_mix_advect(m, px, py, NP, (double)p * fd.d.period, 1, steps, 0);
+            for (int k = 0; k < NP; ++k) {
+                uint8_t rgb[3];
+                hue(k * 0.618034, rgb);
+                const int qx = (int)(px[k] / fd.d.cx * S), qy = (int)(H - py[k] / fd.d.cy * S);
+                fill_rect(&c, qx, qy, 2, 2, rgb);
+            }
+        }
+        snprintf(path, sizeof path, "%s/poincare.png", out);
+        int prc = png_write(path, c.pix, W, H, 3, err, errlen);
+        free(c.pix);
+        if (prc) goto done;
+    }
+    r->seconds = now_seconds() - t_start;
+
+    snprintf(path, sizeof path, "%s/summary.json", out);
+    if (!(js = file_open_tmp(path, tmp, sizeof tmp, err, errlen))) goto done;
+    fprintf(js, "{\n  \"source\": \"%s\",\n  \"scene\": \"%s\",\n", src, r->name);
+    fprintf(js, "  \"flow\": \"%s\",\n  \"frames\": %d,\n  \"period\": %.6g,\n", o->average ? "average" : "frames",
+            fd.d.frames, fd.d.period);
+    fprintf(js, "  \"cycles\": %ld,\n  \"tracers\": %d,\n  \"steps_per_period\": %d,\n  \"max_speed\": %.6g,\n",
+            o->cycles, n, steps, gf_mix_max_speed(m));
+    fprintf(js, "  \"diffusivity\": \"%s\",\n  \"diffusivity_factor\": %.6g,\n  \"diffusivity_mean\": %.6g,\n",
+            o->enskog ? "enskog" : "uniform", o->diffusivity, fd.d.diffusivity);
+    fprintf(js, "  \"sample_cell\": %.6g,\n  \"rho_min\": %.6g,\n  \"seed\": %ld,\n", fd.d.sample_cell, fd.d.rho_min,
+            o->seed);
+    json_cycles(js, "cycles_to_lacey_0.9_left_right", r->cyc_lr);
+    json_cycles(js, "cycles_to_lacey_0.9_top_bottom", r->cyc_tb);
+    json_cycles(js, "cycles_to_lacey_0.9", r->cyc_lr < 0 || r->cyc_tb < 0 ? -1
+                                           : (r->cyc_lr > r->cyc_tb ? r->cyc_lr : r->cyc_tb));
+    fprintf(js, "  \"lacey_end_left_right\": %.6f,\n  \"lacey_end_top_bottom\": %.6f,\n", r->lacey_lr, r->lacey_tb);
+    fprintf(js, "  \"unmixed_fraction\": %.6f,\n  \"unmixed_method\": \"mass fraction of bed cells whose FTLE over "
+            "ftle_periods is below 2 ln(K) / K per period\",\n", r->unmixed);
+    fprintf(js, "  \"ftle_periods\": %d,\n  \"ftle_threshold\": %.6g,\n  \"ftle_mean\": %.6g,\n  \"ftle_seeds\": %d,\n",
+            K, thr, lmean, ns);
+    fprintf(js, "  \"seconds_tracers\": %.3f,\n  \"seconds_ftle\": %.3f,\n  \"seconds\": %.3f\n}\n", t_tracers, t_ftle,
+            r->seconds);
+    if (file_commit(js, tmp, path, err, errlen)) { js = NULL; goto done; }
+    js = NULL;
+    rc = 0;
+done:
+    if (csv) { fclose(csv); remove(tmp); }
+    if (js) { fclose(js); remove(tmp); }
+    free(buf); free(x); free(y); free(snap); free(sx); free(sy); free(lam); free(seed_cell);
+    free(clr); free(ctb); free(cbv); free(cbh);
+    flow_free(&fd);
+    fields_file_free(&ff);
+    return rc;
+}

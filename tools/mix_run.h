@@ -1,0 +1,41 @@
+/* The mixing stage on a run's fields: granflow mix and compare-mixers. */
+#ifndef GF_TOOLS_MIX_RUN_H
+#define GF_TOOLS_MIX_RUN_H
+#include <stddef.h>
+
+typedef struct mix_opts {
+    long cycles;          /* periods the tracers are followed */
+    long tracers;
+    long steps;           /* RK4 steps per period (0: from the flow's speed) */
+    long bands;           /* bands of the band pictures */
+    long ftle_periods;    /* 0: cycles */
+    long poincare_periods;
+    long seed;
+    double diffusivity;   /* uniform D; with enskog, a factor on the Enskog D */
+    int enskog;           /* D per cell from phi and T */
+    double sample_cell;   /* side of the index's sample cells, in grid cells' x edge (0: 2.5 mean diameters) */
+    double rho_min;       /* solid fraction below which a cell is empty */
+    int average;          /* the cycle-averaged flow instead of the phase frames */
+    int quiet;
+} mix_opts;
+
+typedef struct mix_result {
+    char name[64];
+    int cycles;
+    int cyc_lr, cyc_tb;   /* first cycle with Lacey >= 0.9, -1: never within cycles */
+    double lacey_lr, lacey_tb;  /* at the end */
+    double unmixed;       /* mass fraction of regular seeds */
+    double diffusivity;   /* mean D over the bed */
+    double seconds;
+} mix_result;
+
+void mix_opts_default(mix_opts *o);
+/* Takes the mixing option at argv[*i] (advancing *i past its value): 1 when
+ * taken, 0 when it is not one, -1 after printing what is wrong. */
+int mix_take_option(mix_opts *o, const char *cmd, int argc, char **argv, int *i);
+/* Options text for usage and messages. */
+extern const char MIX_OPTIONS[];
+/* Runs the mixing stage on SRC (a directory of granflow run / ensemble /
+ * hydro, or its .gff) into OUT. 0, or -1 with err. */
+int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *r, char *err, size_t errlen);
+#endif
