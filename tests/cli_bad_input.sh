@@ -262,6 +262,41 @@ expect_fail "calibrate of a directory without fields" "$T/nothing/fields.gff" "c
 expect_fail "calibrate of frames out of range" "--frames '50'" "accepted: A or A-B with 0 <= A <= B < 10" -- \
     calibrate "$T/hydro-out" --frames 50
 
+# --- mixing ---
+expect_fail "mix without fields" "no fields given" "usage: granflow mix DIR" -- mix
+expect_fail "mix of a directory without fields" "$T/nothing/fields.gff" "cannot open" -- mix "$T/nothing"
+expect_fail "mix of zero cycles" "--cycles '0'" "accepted: an integer in 1 .. 1000000" -- mix "$T/hydro-out" --cycles 0
+expect_fail "mix with a negative diffusivity" "--diffusivity '-1'" "accepted: a number >= 0" -- \
+    mix "$T/hydro-out" --diffusivity -1
+expect_fail "mix with a bad Enskog factor" "--diffusivity enskog:F 'x'" "accepted: a number in 0" -- \
+    mix "$T/hydro-out" --diffusivity enskog:x
+expect_fail "mix with an unknown flow" "--flow 'mean'" "accepted: frames" -- mix "$T/hydro-out" --flow mean
+expect_fail "mix with too few tracers" "--tracers '10'" "accepted: an integer in 100" -- mix "$T/hydro-out" --tracers 10
+expect_fail "mix with an unknown option" "unknown option '--noise'" "accepted: --out DIR" -- mix "$T/hydro-out" --noise 1
+rm -rf "$T/mix-x"
+expect_fail "mix with Enskog noise on a continuum run" "needs a granular temperature" "accepted there: --diffusivity D" -- \
+    mix "$T/hydro-out" --diffusivity enskog --out "$T/mix-x"
+[ ! -e "$T/mix-x" ] && ok "a refused mix writes no directory" || bad "a refused mix writes no directory"
+head -c 2000 "$T/hydro-out/fields.gff" >"$T/cut-mix.gff"
+expect_fail "mix of a truncated accumulator" "$T/cut-mix.gff" "truncated" -- mix "$T/cut-mix.gff"
+if "$GF" mix "$T/hydro-out" --cycles 3 --tracers 500 --diffusivity 0.01 --ftle-periods 3 --poincare-periods 3 \
+    --quiet --out "$T/mix-h" >/dev/null 2>"$T/mix.err" && [ "$(wc -l <"$T/mix-h/mixing.csv")" -eq 5 ] &&
+    [ -s "$T/mix-h/bands.png" ] && grep -q '"flow": "frames"' "$T/mix-h/summary.json"; then
+    ok "mix of a continuum run's fields with uniform noise"
+else
+    bad "mix of a continuum run's fields with uniform noise" "$(cat "$T/mix.err")"
+fi
+expect_fail "compare-mixers without mixers" "no mixers given" -- compare-mixers
+expect_fail "compare-mixers of a file that is no mixer" "'$SMOKE.csv' is neither a scene" -- \
+    compare-mixers "$SMOKE.csv" --out "$T/cm"
+if "$GF" compare-mixers "$T/hydro-out" "$T/mix-h/../hydro-out" --cycles 2 --tracers 400 --ftle-periods 2 \
+    --poincare-periods 2 --quiet --out "$T/cm" >"$T/cm.txt" 2>"$T/cm.err" && grep -q "^   1  " "$T/cm.txt" &&
+    grep -q "^   2  " "$T/cm.txt"; then
+    ok "compare-mixers ranks two sets of fields"
+else
+    bad "compare-mixers ranks two sets of fields" "$(cat "$T/cm.txt" "$T/cm.err")"
+fi
+
 # the fields of one and of two workers are the same bits (the same checksum of the sums)
 "$GF" run "$SMOKE" --quiet --threads 1 --set run.settle_time=1 --set run.cycles=1 --out "$T/thr1" >/dev/null 2>&1
 "$GF" run "$SMOKE" --quiet --threads 2 --set run.settle_time=1 --set run.cycles=1 --out "$T/thr2" >/dev/null 2>&1

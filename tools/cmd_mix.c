@@ -20,6 +20,9 @@ static void print_result(const mix_result *r)
     printf("%s: cycles to Lacey 0.9: left/right %s, top/bottom %s; Lacey at %d: %.3f / %.3f; unmixed fraction %.3f; "
            "D %.3g; %.1f s\n", r->name, a, b, r->cycles, r->lacey_lr, r->lacey_tb, r->unmixed, r->diffusivity,
            r->seconds);
+    if (r->truth_cycles > 0)
+        printf("%s: against the particles' own indices over %ld cycles: rms difference of Lacey %.3f (left/right), "
+               "%.3f (top/bottom)\n", r->name, r->truth_cycles, r->truth_rms[0], r->truth_rms[1]);
 }
 
 int cmd_mix(int argc, char **argv)

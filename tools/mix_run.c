@@ -140,7 +140,9 @@ static int flow_from_fields(const fields_file *ff, const char *path, const mix_o
             dsum += c.phi * fd->diff[i];
             wsum += c.phi;
         }
-    if (o->enskog && !(tmax > 0.0)) {
+    /* a continuum model's fields carry no realization records (granflow
+     * hydro writes none) and their T is only the spread between samples */
+    if (o->enskog && (ff->nreal == 0 || !(tmax > 0.0))) {
         flow_free(fd);
         snprintf(err, errlen, "%s: --diffusivity enskog needs a granular temperature, and these fields have none "
                  "(a continuum model's run); accepted there: --diffusivity D with a number", path);
@@ -274,6 +276,103 @@ static int write_ftle(const char *out, const flow_data *fd, const float *lam, co
     return rc;
 }
 
+/* ---- the particles' own indices, when the run recorded them ------------- */
+
+typedef struct truth { long n; double *l; } truth;   /* 2 per cycle: left/right, top/bottom */
+
+/* SRC/particle_mixing.csv (or beside SRC.gff); n = 0 when there is none */
+static void truth_read(const char *src, truth *t)
+{
+    memset(t, 0, sizeof *t);
+    char path[1200];
+    size_t L = strlen(src);
+    if (L > 4 && !strcmp(src + L - 4, ".gff")) {
+        const char *slash = strrchr(src, '/');
+        if (slash) snprintf(path, sizeof path, "%.*s/particle_mixing.csv", (int)(slash - src), src);
+        else snprintf(path, sizeof path, "particle_mixing.csv");
+    } else snprintf(path, sizeof path, "%s/particle_mixing.csv", src);
+    FILE *fp = fopen(path, "r");
+    if (!fp) return;
+    char line[256];
+    long cap = 0;
+    if (!fgets(line, sizeof line, fp) || strncmp(line, "cycle,lacey_lr,lacey_tb", 23)) { fclose(fp); return; }
+    while (fgets(line, sizeof line, fp)) {
+        long c;
+        double a, b;
+        if (sscanf(line, "%ld,%lf,%lf", &c, &a, &b) != 3 || c != t->n) break;
+        if (t->n == cap) {
+            cap = cap ? 2 * cap : 256;
+            double *q = realloc(t->l, sizeof(double) * 2 * (size_t)cap);
+            if (!q) break;
+            t->l = q;
+        }
+        t->l[2 * t->n] = a;
+        t->l[2 * t->n + 1] = b;
+        t->n++;
+    }
+    fclose(fp);
+}
+
+/* Lacey against cycles: tracers solid, particles dashed, 0.9 dotted */
+static int write_curves(const char *out, const double *lac, long ncyc, const truth *t, const char *title, char *err,
+                        size_t errlen)
+{
+    char path[1200], tmp[1300];
+    snprintf(path, sizeof path, "%s/mixing.svg", out);
+    FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen);
+    if (!fp) return -1;
+    const double X0 = 70, X1 = 610, Y0 = 40, Y1 = 360;
+    const double cmax = ncyc > 1 ? (double)(ncyc - 1) : 1.0;
+#define PX(c) (X0 + (c) / cmax * (X1 - X0))
+#define PY(v) (Y1 - ((v) < -0.05 ? -0.05 : ((v) > 1.05 ? 1.05 : (v))) / 1.1 * (Y1 - Y0) - 0.05 / 1.1 * (Y1 - Y0))
+    fprintf(fp, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"660\" height=\"420\" font-family=\"sans-serif\" "
+                "font-size=\"12\">\n<rect width=\"660\" height=\"420\" fill=\"white\"/>\n");
+    fprintf(fp, "<text x=\"%g\" y=\"24\" font-size=\"14\">", X0);
+    for (const char *c = title; *c; ++c) {
+        if (*c == '<') fputs("&lt;", fp); else if (*c == '&') fputs("&amp;", fp); else fputc(*c, fp);
+    }
+    fprintf(fp, "</text>\n<rect x=\"%g\" y=\"%g\" width=\"%g\" height=\"%g\" fill=\"none\" stroke=\"black\"/>\n",
+            X0, Y0, X1 - X0, Y1 - Y0);
+    for (int k = 0; k <= 5; ++k) {
+        double v = 0.2 * k;
+        fprintf(fp, "<text x=\"%g\" y=\"%g\" text-anchor=\"end\">%.1f</text>\n", X0 - 6, PY(v) + 4, v);
+    }
+    double step = pow(10.0, floor(log10(cmax / 5.0)));
+    if (step < 1.0) step = 1.0;
+    if (cmax / step > 25.0) step *= 5.0; else if (cmax / step > 10.0) step *= 2.0;
+    for (double c = 0.0; c <= cmax + 1e-9; c += step)
+        fprintf(fp, "<text x=\"%g\" y=\"%g\" text-anchor=\"middle\">%g</text>\n", PX(c), Y1 + 18, c);
+    fprintf(fp, "<text x=\"%g\" y=\"%g\" text-anchor=\"middle\">cycles</text>\n", 0.5 * (X0 + X1), Y1 + 38);
+    fprintf(fp, "<text x=\"18\" y=\"%g\" transform=\"rotate(-90 18 %g)\" text-anchor=\"middle\">Lacey index</text>\n",
+            0.5 * (Y0 + Y1), 0.5 * (Y0 + Y1));
+    fprintf(fp, "<line x1=\"%g\" y1=\"%g\" x2=\"%g\" y2=\"%g\" stroke=\"grey\" stroke-dasharray=\"2,3\"/>\n", X0, PY(0.9),
+            X1, PY(0.9));
+    static const char *const colour[2] = { "#1f3c8c", "#e0901a" };
+    static const char *const name[2] = { "left/right", "top/bottom" };
+    for (int w = 0; w < 2; ++w) {
+        fprintf(fp, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.6\" points=\"", colour[w]);
+        for (long c = 0; c < ncyc; ++c) fprintf(fp, "%.1f,%.1f ", PX((double)c), PY(lac[2 * c + w]));
+        fprintf(fp, "\"/>\n");
+        if (t->n > 0) {
+            fprintf(fp, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.2\" stroke-dasharray=\"6,4\" points=\"",
+                    colour[w]);
+            for (long c = 0; c < t->n && c < ncyc; ++c) fprintf(fp, "%.1f,%.1f ", PX((double)c), PY(t->l[2 * c + w]));
+            fprintf(fp, "\"/>\n");
+        }
+        fprintf(fp, "<line x1=\"%g\" y1=\"%g\" x2=\"%g\" y2=\"%g\" stroke=\"%s\" stroke-width=\"1.6\"/>"
+                    "<text x=\"%g\" y=\"%g\">tracers, %s</text>\n", X0 + 10, Y0 + 16 + 16 * w, X0 + 34, Y0 + 16 + 16 * w,
+                colour[w], X0 + 40, Y0 + 20 + 16 * w, name[w]);
+        if (t->n > 0)
+            fprintf(fp, "<line x1=\"%g\" y1=\"%g\" x2=\"%g\" y2=\"%g\" stroke=\"%s\" stroke-dasharray=\"6,4\"/>"
+                        "<text x=\"%g\" y=\"%g\">particles, %s</text>\n", X0 + 210, Y0 + 16 + 16 * w, X0 + 234,
+                    Y0 + 16 + 16 * w, colour[w], X0 + 240, Y0 + 20 + 16 * w, name[w]);
+    }
+#undef PX
+#undef PY
+    fprintf(fp, "</svg>\n");
+    return file_commit(fp, tmp, path, err, errlen);
+}
+
 /* ---- the run ------------------------------------------------------------ */
 
 static void json_cycles(FILE *fp, const char *key, int c)
@@ -303,6 +402,8 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     float *x = NULL, *y = NULL, *snap = NULL, *sx = NULL, *sy = NULL, *lam = NULL;
     uint8_t *clr = NULL, *ctb = NULL, *cbv = NULL, *cbh = NULL;
     int *seed_cell = NULL;
+    double *curve = NULL;
+    truth tr = { 0, NULL };
     FILE *csv = NULL, *js = NULL;
     char tmp[1200];
     gf_mixer *m = NULL;
@@ -335,6 +436,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     snprintf(path, sizeof path, "%s/mixing.csv", out);
     if (!(csv = file_open_tmp(path, tmp, sizeof tmp, err, errlen))) goto done;
     fprintf(csv, "cycle,lacey,segregation,lacey_lr,segregation_lr,lacey_tb,segregation_tb\n");
+    if (!(curve = malloc(sizeof(double) * 2 * (size_t)(o->cycles + 1)))) { snprintf(err, errlen, "out of memory"); goto done; }
     r->cyc_lr = r->cyc_tb = -1;
     for (long c = 0; c <= o->cycles; ++c) {
         if (c > 0) gf_mix_advect(m, x, y, n, (double)(c - 1) * fd.d.period, 1, steps, noise);
@@ -348,6 +450,8 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
         fprintf(csv, "%ld,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f\n", c, worse ? l1 : l2, worse ? s1 : s2, l1, s1, l2, s2);
         r->lacey_lr = l1;
         r->lacey_tb = l2;
+        curve[2 * c] = l1;
+        curve[2 * c + 1] = l2;
     }
     if (file_commit(csv, tmp, path, err, errlen)) { csv = NULL; goto done; }
     csv = NULL;
@@ -425,6 +529,28 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     }
     r->seconds = now_seconds() - t_start;
 
+    /* against the particles' own indices, when the run recorded them */
+    truth_read(src, &tr);
+    double rms[2] = { 0.0, 0.0 };
+    long common = tr.n < o->cycles + 1 ? tr.n : o->cycles + 1;
+    int pc[2] = { -1, -1 };
+    for (long c = 0; c < common; ++c)
+        for (int w = 0; w < 2; ++w) {
+            double e = curve[2 * c + w] - tr.l[2 * c + w];
+            rms[w] += e * e;
+            if (pc[w] < 0 && tr.l[2 * c + w] >= 0.9) pc[w] = (int)c;
+        }
+    if (common > 0) { rms[0] = sqrt(rms[0] / common); rms[1] = sqrt(rms[1] / common); }
+    r->truth_cycles = common > 0 ? common - 1 : 0;
+    r->truth_rms[0] = rms[0];
+    r->truth_rms[1] = rms[1];
+    {
+        char title[200];
+        snprintf(title, sizeof title, "%s: %s flow, D %s %.3g, %d tracers", r->name, o->average ? "cycle-averaged" : "phase-resolved",
+                 o->enskog ? "Enskog x" : "=", o->enskog ? o->diffusivity : o->diffusivity, n);
+        if (write_curves(out, curve, o->cycles + 1, &tr, title, err, errlen)) goto done;
+    }
+
     snprintf(path, sizeof path, "%s/summary.json", out);
     if (!(js = file_open_tmp(path, tmp, sizeof tmp, err, errlen))) goto done;
     fprintf(js, "{\n  \"source\": \"%s\",\n  \"scene\": \"%s\",\n", src, r->name);
@@ -445,6 +571,16 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
             "ftle_periods is below 2 ln(K) / K per period\",\n", r->unmixed);
     fprintf(js, "  \"ftle_periods\": %d,\n  \"ftle_threshold\": %.6g,\n  \"ftle_mean\": %.6g,\n  \"ftle_seeds\": %d,\n",
             K, thr, lmean, ns);
+    if (common > 0) {
+        fprintf(js, "  \"particles\": { \"cycles_compared\": %ld, \"rms_lacey_left_right\": %.4f, "
+                "\"rms_lacey_top_bottom\": %.4f, \"lacey_end_left_right\": %.4f, \"lacey_end_top_bottom\": %.4f,\n",
+                common - 1, rms[0], rms[1], tr.l[2 * (common - 1)], tr.l[2 * (common - 1) + 1]);
+        fprintf(js, "    \"cycles_to_lacey_0.9_left_right\": ");
+        if (pc[0] < 0) fprintf(js, "null"); else fprintf(js, "%d", pc[0]);
+        fprintf(js, ", \"cycles_to_lacey_0.9_top_bottom\": ");
+        if (pc[1] < 0) fprintf(js, "null"); else fprintf(js, "%d", pc[1]);
+        fprintf(js, " },\n");
+    }
     fprintf(js, "  \"seconds_tracers\": %.3f,\n  \"seconds_ftle\": %.3f,\n  \"seconds\": %.3f\n}\n", t_tracers, t_ftle,
             r->seconds);
     if (file_commit(js, tmp, path, err, errlen)) { js = NULL; goto done; }
@@ -454,7 +590,7 @@ done:
     if (csv) { fclose(csv); remove(tmp); }
     if (js) { fclose(js); remove(tmp); }
     free(buf); free(x); free(y); free(snap); free(sx); free(sy); free(lam); free(seed_cell);
-    free(clr); free(ctb); free(cbv); free(cbh);
+    free(clr); free(ctb); free(cbv); free(cbh); free(curve); free(tr.l);
     flow_free(&fd);
     fields_file_free(&ff);
     return rc;

@@ -27,6 +27,8 @@ typedef struct mix_result {
     double unmixed;       /* mass fraction of regular seeds */
     double diffusivity;   /* mean D over the bed */
     double seconds;
+    long truth_cycles;    /* cycles compared with the particles' own indices (0: none recorded) */
+    double truth_rms[2];  /* rms difference of Lacey, left/right and top/bottom */
 } mix_result;
 
 void mix_opts_default(mix_opts *o);
