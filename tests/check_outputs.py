@@ -66,6 +66,47 @@ for p in vtks:
     except Exception as e:
         fails.append('%s: %s' % (p, e))
 print('ok   %d VTK files' % len(vtks) if not fails else '')
+
+# the particles' own mixing indices, one row per cycle from the start of driving
+pm = open(os.path.join(out, 'particle_mixing.csv')).read().splitlines()
+if pm[0] != 'cycle,lacey_lr,lacey_tb' or any(not (-0.5 < float(l.split(',')[1]) < 1.5) for l in pm[1:]):
+    fails.append('particle_mixing.csv: header %r or Lacey out of range' % pm[0])
+else:
+    print('ok   particle_mixing.csv: %d rows' % (len(pm) - 1))
+
+# granflow mix on the same run: CSV, JSON, PNG and SVG read back independently
+mixd = os.path.join(scratch, 'mix')
+shutil.rmtree(mixd, ignore_errors=True)
+subprocess.run([gf, 'mix', out, '--cycles', '4', '--tracers', '3000', '--diffusivity', 'enskog', '--quiet',
+                '--poincare-periods', '20', '--out', mixd], check=True, stdout=subprocess.DEVNULL)
+rows = open(os.path.join(mixd, 'mixing.csv')).read().splitlines()
+head = 'cycle,lacey,segregation,lacey_lr,segregation_lr,lacey_tb,segregation_tb'
+vals = [[float(v) for v in r.split(',')] for r in rows[1:]]
+if rows[0] != head or len(vals) != 5 or any(r[1] != min(r[3], r[5]) for r in vals) or \
+        any(abs(r[2] - (r[4] if r[3] <= r[5] else r[6])) > 1e-12 for r in vals):
+    fails.append('mixing.csv: header %r, %d rows, or the worse start not in lacey/segregation' % (rows[0], len(vals)))
+else:
+    print('ok   mixing.csv: %d rows' % len(vals))
+ms = json.load(open(os.path.join(mixd, 'summary.json')))
+need = ('cycles_to_lacey_0.9', 'unmixed_fraction', 'ftle_threshold', 'tracers', 'cycles', 'diffusivity_mean', 'particles')
+missing = [k for k in need if k not in ms]
+if missing or not (0.0 <= ms['unmixed_fraction'] <= 1.0) or ms['particles']['cycles_compared'] != 2:
+    fails.append('mix summary.json: missing %r or values out of range: %r' % (missing, ms))
+else:
+    print('ok   mix summary.json (particles compared over %d cycles)' % ms['particles']['cycles_compared'])
+for name in ('bands.png', 'poincare.png', 'ftle.png'):
+    try:
+        w, h = png(os.path.join(mixd, name))
+        print('ok   mix %s %dx%d' % (name, w, h))
+    except Exception as e:
+        fails.append('mix %s: %s' % (name, e))
+try:
+    import xml.dom.minidom
+    xml.dom.minidom.parse(os.path.join(mixd, 'mixing.svg'))
+    print('ok   mixing.svg parses')
+except Exception as e:
+    fails.append('mixing.svg: %s' % e)
+
 for m in fails:
     print('FAIL ' + m)
 sys.exit(1 if fails else 0)

@@ -30,5 +30,11 @@ test('hydro', executable('test_hydro', 'test_hydro.c', dependencies: [granflow_d
      suite: 'hydro', timeout: 600)
 test('compaction', executable('test_compaction', 'test_compaction.c', dependencies: [granflow_dep, check_dep, m_dep]),
      suite: 'fit', timeout: 60)
-test('mix', executable('test_mix', 'test_mix.c', dependencies: [granflow_dep, check_dep, m_dep]),
-     suite: 'mix', timeout: 300)
+mix_golden = '-DGF_TEST_MIX_GOLDEN=0xce798e3e97e26860ull'
+test('mix', executable('test_mix', 'test_mix.c', dependencies: [granflow_dep, check_dep, m_dep],
+     c_args: [mix_golden]), suite: 'mix', timeout: 300)
+foreach level, vdep : simd_variants
+  test('mix_determinism_' + level,
+       executable('test_mix_' + level, 'test_mix.c', dependencies: [vdep, check_dep, m_dep], c_args: [mix_golden]),
+       env: ['CK_RUN_CASE=determinism'], suite: 'simd', timeout: 120)
+endforeach

@@ -635,6 +635,37 @@ START_TEST(test_bad_input)
 }
 END_TEST
 
+/* Same bits on every SIMD level: the flow's loops vectorise without
+ * reordering any sum, and the noise draws are scalar. The hash of the
+ * tracers after three noisy periods of the double gyre is the build's
+ * golden value (tests/meson.build), which every level must reproduce. */
+START_TEST(test_determinism)
+{
+    gyre g = { 0.1, 0.25, 2.0 * PI / 10.0 };
+    flow fl = make_flow(60, 30, 8, 2.0, 1.0, 10.0, gyre_field, &g);
+    fl.d.diffusivity = 1e-4f;
+    init_flow(&fl);
+    enum { N = 3000 };
+    float x[N], y[N];
+    ck_assert_int_eq(gf_mix_seed(fl.m, x, y, N), GF_OK);
+    ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, 0.0, 3, 37, 1), GF_OK);
+    uint64_t h = 0xcbf29ce484222325ull;
+    for (int i = 0; i < N; ++i) {
+        uint32_t a, b;
+        memcpy(&a, &x[i], 4);
+        memcpy(&b, &y[i], 4);
+        h = (h ^ a) * 0x100000001b3ull;
+        h = (h ^ b) * 0x100000001b3ull;
+    }
+    fprintf(stderr, "mix hash 0x%016llx (simd %s)\n", (unsigned long long)h, gf_simd_level());
+#ifdef GF_TEST_MIX_GOLDEN
+    ck_assert_msg(h == GF_TEST_MIX_GOLDEN, "hash 0x%016llx, golden 0x%016llx", (unsigned long long)h,
+                  (unsigned long long)GF_TEST_MIX_GOLDEN);
+#endif
+    drop_flow(&fl);
+}
+END_TEST
+
 int main(void)
 {
     Suite *su = suite_create("mix");
@@ -657,6 +688,9 @@ int main(void)
     tcase_add_test(misc, test_indices_exact);
     tcase_add_test(misc, test_enskog);
     tcase_add_test(misc, test_bad_input);
+    TCase *det = tcase_create("determinism");
+    tcase_add_test(det, test_determinism);
+    suite_add_tcase(su, det);
     tcase_set_timeout(misc, 120);
     suite_add_tcase(su, misc);
     SRunner *sr = srunner_create(su);
