@@ -23,5 +23,10 @@ if get_option('tools')
   benchmark('peer_lammps_2threads', find_program('peer.sh'),
     args: ['--granflow', granflow_exe, '--repeats', '3', '--threads', '2'], timeout: 3600)
 endif
+# the mixing stage on every SIMD level; bench/mix_levels.sh runs them interleaved
+foreach level, vdep : simd_variants
+  benchmark('mix_' + level, executable('bench_mix_' + level, 'bench_mix.c', dependencies: [vdep],
+    c_args: ['-D_GNU_SOURCE']))
+endforeach
 benchmark('hydro', executable('bench_hydro', 'bench_hydro.c', dependencies: [granflow_dep],
   c_args: ['-D_GNU_SOURCE']))
