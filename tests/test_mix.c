@@ -333,17 +333,18 @@ static double gyre_area_error(flow *fl)
 
 START_TEST(test_gyre_area)
 {
-    /* The analytic field is divergence-free; the gridded one only to the
-     * bilinear interpolation's O(cell^2) error (blending two frames
-     * linearly in phase adds none; RK4 at 200 steps a period errs by
-     * O(h^4), 1e-9). So areas change little (measured 1.1e-5 at 100 x 50
-     * cells) and about fourfold less when the cells halve (2.5e-6), down
-     * to float rounding near 1e-6 (400 x 200). */
+    /* The analytic field is divergence-free; the gridded one only to
+     * O(cell^2): the faces take the mean of two cell-centre samples, and
+     * the staggered bilinear interpolant is divergence-free over each cell
+     * but not at every point in it (blending two frames linearly in phase
+     * adds nothing; RK4 at 200 steps a period errs by O(h^4), 1e-9). So
+     * areas change little (measured 1.5e-4 at 100 x 50 cells) and about
+     * fourfold less when the cells halve (3.8e-5). */
     gyre g = { 0.1, 0.25, 2.0 * PI / 10.0 };
     flow c = gyre_flow(100, &g), f = gyre_flow(200, &g);
     double ec = gyre_area_error(&c), ef = gyre_area_error(&f);
     fprintf(stderr, "area error coarse %g fine %g\n", ec, ef);
-    ck_assert_msg(ef < 1e-5, "fine grid: mean relative area change %g", ef);
+    ck_assert_msg(ef < 1e-4, "fine grid: mean relative area change %g", ef);
     ck_assert_msg(ec / ef > 2.5, "coarse %g, fine %g: not second order", ec, ef);
     drop_flow(&c); drop_flow(&f);
 }
@@ -412,6 +413,66 @@ START_TEST(test_gyre_mixes_steady_does_not)
     ck_assert_msg(ls < 0.1, "steady gyre: Lacey %g after 30 periods", ls);
     free(x); free(y); free(x2); free(y2); free(col);
     drop_flow(&fl); drop_flow(&st);
+}
+END_TEST
+
+/* Total variation distance between the tracers' distribution over 10 x 5
+ * boxes of [0, 2] x [0, 1] and the uniform one. */
+static double uniform_deviation(const float *x, const float *y, int n)
+{
+    int cnt[50] = { 0 };
+    for (int i = 0; i < n; ++i) {
+        int a = (int)(x[i] * 5.0f), b = (int)(y[i] * 5.0f);
+        a = a > 9 ? 9 : a; b = b > 4 ? 4 : b;
+        cnt[b * 10 + a]++;
+    }
+    double d = 0.0;
+    for (int c = 0; c < 50; ++c) d += fabs((double)cnt[c] / n - 0.02);
+    return 0.5 * d;
+}
+
+START_TEST(test_projection_keeps_density)
+{
+    /* The steady gyre (eps = 0) on 40 x 20 cells, sampled with frozen noise
+     * of 0.03 per cell (a particle field's sampling error; the flow's top
+     * speed is 0.31): the noise has a divergence, and over 150 periods
+     * tracers that start uniform gather in its sinks. The projection removes
+     * the divergence of the mean flux (to the solver's tolerance: no face is
+     * empty here), the conservative interpolation keeps it removed inside
+     * the cells, and the tracers stay uniform to their scatter over the 50
+     * boxes (about 0.03 for 10000 tracers after the flow has shuffled them;
+     * measured 0.028 at 150 periods, against 0.36 unprojected and bilinear). */
+    gyre g = { 0.1, 0.0, 2.0 * PI / 10.0 };
+    flow a = make_flow(40, 20, 1, 2.0, 1.0, 10.0, gyre_field, &g), b;
+    trng r = { 12345 };
+    for (int c = 0; c < 40 * 20; ++c) { a.vx[c] += (float)(0.03 * tr_gauss(&r)); a.vy[c] += (float)(0.03 * tr_gauss(&r)); }
+    b = a;
+    b.vx = malloc(sizeof(float) * 800); b.vy = malloc(sizeof(float) * 800);
+    memcpy(b.vx, a.vx, sizeof(float) * 800); memcpy(b.vy, a.vy, sizeof(float) * 800);
+    b.d.vx = b.vx; b.d.vy = b.vy;
+    b.d.project = 1;
+    b.d.interp = GF_MIX_CONSERVATIVE;
+    init_flow(&a);
+    init_flow(&b);
+    int it;
+    float d0, d1;
+    gf_mix_projection(b.m, &it, &d0, &d1);
+    ck_assert_msg(d1 < 1e-4f * d0, "divergence %g before, %g after (%d iterations)", d0, d1, it);
+    enum { N = 10000, P = 150 };
+    float *x = malloc(N * sizeof(float)), *y = malloc(N * sizeof(float));
+    float *x2 = malloc(N * sizeof(float)), *y2 = malloc(N * sizeof(float));
+    ck_assert_int_eq(gf_mix_seed(a.m, x, y, N), GF_OK);
+    memcpy(x2, x, N * sizeof(float)); memcpy(y2, y, N * sizeof(float));
+    const int sa = gf_mix_steps_per_period(a.m), sb = gf_mix_steps_per_period(b.m);
+    ck_assert_int_eq(gf_mix_advect(a.m, x, y, N, 0.0, P, sa, 0), GF_OK);
+    ck_assert_int_eq(gf_mix_advect(b.m, x2, y2, N, 0.0, P, sb, 0), GF_OK);
+    double ua = uniform_deviation(x, y, N), ub = uniform_deviation(x2, y2, N);
+    fprintf(stderr, "projection: divergence %g -> %g in %d iterations; deviation from uniform after %d periods "
+            "(%d, %d steps each): %.3f without, %.3f with\n", d0, d1, it, P, sa, sb, ua, ub);
+    ck_assert_msg(ub < 0.045, "projected: deviation %g", ub);
+    ck_assert_msg(ua > 2.0 * ub, "unprojected %g against projected %g", ua, ub);
+    free(x); free(y); free(x2); free(y2);
+    drop_flow(&a); drop_flow(&b);
 }
 END_TEST
 
@@ -679,6 +740,7 @@ int main(void)
     tcase_add_test(gy, test_gyre_area);
     tcase_add_test(gy, test_gyre_chaos_and_islands);
     tcase_add_test(gy, test_gyre_mixes_steady_does_not);
+    tcase_add_test(gy, test_projection_keeps_density);
     tcase_set_timeout(gy, 120);
     suite_add_tcase(su, gy);
     TCase *misc = tcase_create("misc");

@@ -153,13 +153,17 @@ int cmd_compare_mixers(int argc, char **argv)
         if (!o.quiet) print_result(&res[k]);
     }
     qsort(res, (size_t)ns, sizeof res[0], rank);
-    printf("rank  mixer                 cycles to Lacey 0.9 (l/r, t/b)   Lacey at end (l/r, t/b)   unmixed   D\n");
+    printf("rank  mixer                 cycles to Lacey 0.9   time to 0.9   Lacey at end    unmixed   D\n"
+           "                              l/r      t/b                       l/r    t/b\n");
     for (int k = 0; k < ns; ++k) {
-        char a[24], b[24];
-        if (res[k].cyc_lr < 0) snprintf(a, sizeof a, "never"); else snprintf(a, sizeof a, "%d", res[k].cyc_lr);
-        if (res[k].cyc_tb < 0) snprintf(b, sizeof b, "never"); else snprintf(b, sizeof b, "%d", res[k].cyc_tb);
-        printf("%4d  %-20s  %8s %8s                    %6.3f %6.3f             %6.3f   %.3g\n", k + 1, res[k].name, a,
-               b, res[k].lacey_lr, res[k].lacey_tb, res[k].unmixed, res[k].diffusivity);
+        char a[24], b[24], t[24];
+        const mix_result *q = &res[k];
+        if (q->cyc_lr < 0) snprintf(a, sizeof a, "never"); else snprintf(a, sizeof a, "%d", q->cyc_lr);
+        if (q->cyc_tb < 0) snprintf(b, sizeof b, "never"); else snprintf(b, sizeof b, "%d", q->cyc_tb);
+        if (q->cyc_lr < 0 || q->cyc_tb < 0) snprintf(t, sizeof t, "never");
+        else snprintf(t, sizeof t, "%.4g", (q->cyc_lr > q->cyc_tb ? q->cyc_lr : q->cyc_tb) * q->period);
+        printf("%4d  %-20s  %8s %8s   %11s   %6.3f %6.3f    %6.3f   %.3g\n", k + 1, q->name, a, b, t, q->lacey_lr,
+               q->lacey_tb, q->unmixed, q->diffusivity);
     }
     printf("(budget %ld cycles; ranked by cycles to Lacey 0.9 for both starts, then by unmixed fraction)\n", o.cycles);
     return 0;

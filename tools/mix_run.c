@@ -17,7 +17,7 @@
 
 const char MIX_OPTIONS[] =
     "--cycles N, --tracers N, --diffusivity D|enskog[:F], --flow frames|average, --steps N, --sample-cell S, "
-    "--rho-min R, --bands N, --ftle-periods K, --poincare-periods K, --seed S, --quiet";
+    "--rho-min R, --bands N, --ftle-periods K, --poincare-periods K, --seed S, --interp conservative|bilinear, --no-project, --quiet";
 
 void mix_opts_default(mix_opts *o)
 {
@@ -33,6 +33,7 @@ void mix_opts_default(mix_opts *o)
 int mix_take_option(mix_opts *o, const char *cmd, int argc, char **argv, int *i)
 {
     const char *s = argv[*i];
+    if (!strcmp(s, "--no-project")) { o->no_project = 1; return 1; }
     const int more = *i + 1 < argc;
     if (!more) return 0;
     const char *v = argv[*i + 1];
@@ -46,7 +47,15 @@ int mix_take_option(mix_opts *o, const char *cmd, int argc, char **argv, int *i)
     else if (!strcmp(s, "--seed")) rc = int_arg(cmd, s, v, 0, 0x7fffffffffffffffL, &o->seed) ? -1 : 1;
     else if (!strcmp(s, "--sample-cell")) rc = num_arg(cmd, s, v, 1e-3, 1e6, &o->sample_cell) ? -1 : 1;
     else if (!strcmp(s, "--rho-min")) rc = num_arg(cmd, s, v, 0.0, 1.0, &o->rho_min) ? -1 : 1;
-    else if (!strcmp(s, "--flow")) {
+    else if (!strcmp(s, "--interp")) {
+        if (!strcmp(v, "conservative")) o->bilinear = 0;
+        else if (!strcmp(v, "bilinear")) o->bilinear = 1;
+        else {
+            fprintf(stderr, "granflow %s: --interp '%s'; accepted: conservative (divergence-free in every cell) or "
+                    "bilinear (smoother, second order)\n", cmd, v);
+            rc = -1;
+        }
+    } else if (!strcmp(s, "--flow")) {
         if (!strcmp(v, "frames")) o->average = 0;
         else if (!strcmp(v, "average")) o->average = 1;
         else {
@@ -157,6 +166,8 @@ static int flow_from_fields(const fields_file *ff, const char *path, const mix_o
     d->diff = fd->diff;
     d->sample_cell = (float)(o->sample_cell > 0.0 ? o->sample_cell : 2.5 * fd->dmean);
     d->seed = (uint64_t)o->seed;
+    d->project = !o->no_project;
+    d->interp = o->bilinear ? GF_MIX_BILINEAR : GF_MIX_CONSERVATIVE;
     d->diffusivity = (float)(wsum > 0.0 ? dsum / wsum : 0.0);   /* reported; diff is used */
     fd->nshow = fields_rows_shown(ff->f);
     return 0;
@@ -373,6 +384,46 @@ static int write_curves(const char *out, const double *lac, long ncyc, const tru
     return file_commit(fp, tmp, path, err, errlen);
 }
 
+/* Half the summed |tracer share - mass share| over the sample cells: 0 when
+ * the tracers are spread as the bed's period-mean mass, 1 when they sit where
+ * it has none. */
+static double density_deviation(const flow_data *fd, const float *x, const float *y, int n)
+{
+    const float s = fd->d.sample_cell;
+    const long nc = gf_mix_sample_cells(fd->d.nx * fd->d.cx, fd->d.ny * fd->d.cy, s);
+    const int scx = (int)ceil(fd->d.nx * (double)fd->d.cx / s - 1e-6);
+    double *mass = calloc((size_t)nc, sizeof(double)), *cnt = calloc((size_t)nc, sizeof(double));
+    if (!mass || !cnt) { free(mass); free(cnt); return NAN; }
+    double mt = 0.0;
+    const int scy = (int)(nc / scx);
+    for (int iy = 0; iy < fd->d.ny; ++iy)
+        for (int ix = 0; ix < fd->d.nx; ++ix) {
+            const double ph = fd->phi_avg[(size_t)iy * fd->d.nx + ix];
+            if (ph < fd->d.rho_min) continue;
+            /* the cell's mass shared by overlap area among the sample cells */
+            const double x0 = ix * fd->d.cx, x1 = x0 + fd->d.cx, y0 = iy * fd->d.cy, y1 = y0 + fd->d.cy;
+            for (int b = (int)(y0 / s); b <= (int)(y1 / s) && b < scy; ++b)
+                for (int a = (int)(x0 / s); a <= (int)(x1 / s) && a < scx; ++a) {
+                    const double ox = fmin(x1, (a + 1.0) * s) - fmax(x0, a * (double)s);
+                    const double oy = fmin(y1, (b + 1.0) * s) - fmax(y0, b * (double)s);
+                    if (ox <= 0.0 || oy <= 0.0) continue;
+                    mass[(long)b * scx + a] += ph * ox * oy;
+                    mt += ph * ox * oy;
+                }
+        }
+    for (int i = 0; i < n; ++i) {
+        int a = (int)(x[i] / s), b = (int)(y[i] / s);
+        long c = (long)b * scx + (a < scx ? a : scx - 1);
+        if (c >= nc) c = nc - 1;
+        if (c < 0) c = 0;
+        cnt[c] += 1.0;
+    }
+    double dev = 0.0;
+    for (long c = 0; c < nc; ++c) dev += fabs(cnt[c] / n - (mt > 0.0 ? mass[c] / mt : 0.0));
+    free(mass); free(cnt);
+    return 0.5 * dev;
+}
+
 /* ---- the run ------------------------------------------------------------ */
 
 static void json_cycles(FILE *fp, const char *key, int c)
@@ -394,6 +445,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     snprintf(r->name, sizeof r->name, "%s", ff.sf.s.name);
     r->cycles = (int)o->cycles;
     r->diffusivity = fd.d.diffusivity;
+    r->period = fd.d.period;
     const double t_start = now_seconds();
 
     int rc = -1;
@@ -431,6 +483,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     gf_mix_colour_bands(m, x, y, n, 1, (int)o->bands, cbh);
     memcpy(snap, x, sizeof(float) * n);
     memcpy(snap + n, y, sizeof(float) * n);
+    r->density_dev[0] = density_deviation(&fd, x, y, n);
 
     if (file_mkdirs(out, err, errlen)) goto done;
     snprintf(path, sizeof path, "%s/mixing.csv", out);
@@ -455,6 +508,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     }
     if (file_commit(csv, tmp, path, err, errlen)) { csv = NULL; goto done; }
     csv = NULL;
+    r->density_dev[1] = density_deviation(&fd, x, y, n);
     const double t_tracers = now_seconds() - t_start;
 
     /* FTLE: a seed at every cell centre of the bed, weighted by its phi */
@@ -560,6 +614,16 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
             o->cycles, n, steps, gf_mix_max_speed(m));
     fprintf(js, "  \"diffusivity\": \"%s\",\n  \"diffusivity_factor\": %.6g,\n  \"diffusivity_mean\": %.6g,\n",
             o->enskog ? "enskog" : "uniform", o->diffusivity, fd.d.diffusivity);
+    {
+        int pit;
+        float d0, d1;
+        gf_mix_projection(m, &pit, &d0, &d1);
+        fprintf(js, "  \"interp\": \"%s\",\n", o->bilinear ? "bilinear" : "conservative");
+        fprintf(js, "  \"projection\": { \"on\": %s, \"iterations\": %d, \"mean_flux_divergence_before\": %.4g, "
+                "\"after\": %.4g },\n", fd.d.project ? "true" : "false", pit, d0, d1);
+        fprintf(js, "  \"tracer_density_deviation\": { \"start\": %.4f, \"end\": %.4f },\n", r->density_dev[0],
+                r->density_dev[1]);
+    }
     fprintf(js, "  \"sample_cell\": %.6g,\n  \"rho_min\": %.6g,\n  \"seed\": %ld,\n", fd.d.sample_cell, fd.d.rho_min,
             o->seed);
     json_cycles(js, "cycles_to_lacey_0.9_left_right", r->cyc_lr);

@@ -16,17 +16,21 @@ typedef struct mix_opts {
     double sample_cell;   /* side of the index's sample cells, in grid cells' x edge (0: 2.5 mean diameters) */
     double rho_min;       /* solid fraction below which a cell is empty */
     int average;          /* the cycle-averaged flow instead of the phase frames */
+    int bilinear;         /* GF_MIX_BILINEAR instead of GF_MIX_CONSERVATIVE */
+    int no_project;       /* keep the flow's mean divergence (gf_flow_desc.project off) */
     int quiet;
 } mix_opts;
 
 typedef struct mix_result {
     char name[64];
     int cycles;
+    double period;        /* of one cycle */
     int cyc_lr, cyc_tb;   /* first cycle with Lacey >= 0.9, -1: never within cycles */
     double lacey_lr, lacey_tb;  /* at the end */
     double unmixed;       /* mass fraction of regular seeds */
     double diffusivity;   /* mean D over the bed */
     double seconds;
+    double density_dev[2];  /* tracers against the bed's mass over the sample cells, start and end */
     long truth_cycles;    /* cycles compared with the particles' own indices (0: none recorded) */
     double truth_rms[2];  /* rms difference of Lacey, left/right and top/bottom */
 } mix_result;

@@ -7,11 +7,12 @@
  * the floor), either steady (frames = 1: a cycle average) or as frames
  * phase-resolved frames of one period, frame k standing for phase
  * (k + 1/2) / frames. Between frames the velocity is linear in phase
- * (periodically wrapped); in space it is bilinear between cell centres.
+ * (periodically wrapped). In space the mixer keeps each component on the
+ * faces normal to it (a staggered grid: the mass-weighted mean of the two
+ * cells), read bilinearly or conservatively (gf_mix_interp).
  *
- * Walls: the four sides of the grid. Each field is extended by one ghost
- * layer, mirrored so that the normal velocity falls linearly to zero on the
- * wall and the tangential one keeps its last value (free slip); so the
+ * Walls: the four sides of the grid. The faces on a wall carry no normal
+ * velocity and the tangential one keeps its last value (free slip); so the
  * interpolated flow never points out of the container, and a position that
  * a finite step or a noise kick takes past a wall is reflected back in.
  *
@@ -64,6 +65,19 @@ extern "C" {
 
 typedef struct gf_mixer gf_mixer;
 
+/** How the face velocities are read between faces. */
+typedef enum gf_mix_interp {
+    /** bilinear: each component linear across and along its faces;
+     *  second order for a smooth flow, divergence-free only to O(cell^2) */
+    GF_MIX_BILINEAR = 0,
+    /** conservative: each component linear across the cell between its two
+     *  faces and constant along them (the lowest-order Raviart-Thomas
+     *  field); inside every cell the divergence is exactly the cell's
+     *  discrete one, so after the projection a steady flow keeps areas
+     *  exactly and tracers keep the bed's density; first order along faces */
+    GF_MIX_CONSERVATIVE = 1
+} gf_mix_interp;
+
 /** A gridded flow and the mixer's settings. Arrays are row by row from the
  *  floor, frame after frame: frames * ny * nx values. */
 typedef struct gf_flow_desc {
@@ -78,6 +92,8 @@ typedef struct gf_flow_desc {
     float diffusivity;      /**< uniform diffusivity when diff is NULL; 0: no noise */
     float sample_cell;      /**< side of the mixing index's sample cells, > 0 */
     uint64_t seed;          /**< noise and seeding draws */
+    int project;            /**< nonzero: make the period-mean mass flux divergence-free (see below) */
+    gf_mix_interp interp;   /**< how velocities are read between faces */
 } gf_flow_desc;
 
 /** Where gf_mix_check found a fault: the array ("vx", "rho", ...; NULL for a
@@ -100,6 +116,16 @@ size_t gf_mix_bytes(const gf_flow_desc *d);
  *  fills empty cells and forms the noise fields. The description's arrays
  *  are not used afterwards. */
 gf_status gf_mix_init(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_mix_fault *where);
+
+/** The projection (gf_flow_desc.project): a velocity sampled from particles
+ *  carries noise whose period mean has a divergence, and over hundreds of
+ *  periods tracers pile up in its sinks (a real bed keeps its density). So
+ *  a potential phi with div(rho_f grad phi) = div <rho u> (the period-mean
+ *  mass flux over the faces, rho_f the faces' mean density, floored at 1e-3
+ *  of its largest value; no flux through the walls) is solved by conjugate
+ *  gradients, and grad phi is taken off every frame's face velocities. Reports the iterations and the rms divergence of the mean
+ *  flux, relative to |flux| / cell, before and after. */
+void gf_mix_projection(const gf_mixer *m, int *iterations, float *div_before, float *div_after);
 
 /** Container size nx cx by ny cy. */
 void gf_mix_extent(const gf_mixer *m, float *width, float *height);

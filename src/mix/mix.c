@@ -2,10 +2,13 @@
  * Tracers through a gridded, time-periodic flow (see granflow/mix.h).
  *
  * Storage, all in the caller's buffer:
- *   u, v       frames padded grids (nx + 2) x (ny + 2): the ghost layer
- *              mirrors each component (odd across the walls it is normal
- *              to, even along the others)
- *   bu, bv     one padded grid: the flow blended to the current stage's
+ *   u, v       frames staggered grids: u on the x-faces of the cells,
+ *              (nx + 1) x (ny + 2), v on the y-faces, (nx + 2) x (ny + 1);
+ *              the faces on the walls hold 0 and a ghost row (column)
+ *              repeats the last one along the walls (free slip). A face
+ *              takes the mass-weighted mean of its two cells, so the mass
+ *              flux through it is the mean of theirs.
+ *   bu, bv     one such pair: the flow blended to the current stage's
  *              phase, so a stage costs four reads per component per tracer
  *   drx, dry   padded noise drift grad(rho D) / rho (even ghosts)
  *   sig        padded sqrt(2 D) (even ghosts)
@@ -29,16 +32,20 @@
 #define FTLE_FLOATS (2 * FTLE_PTS + 8)
 
 struct gf_mixer {
-    int nx, ny, frames, px, py;     /* px, py: padded sizes */
+    int nx, ny, frames, px, py;     /* px, py: padded cell-centred sizes (nx + 2, ny + 2) */
+    size_t nu, nv;                  /* floats per frame of u and v */
     float cx, cy, icx, icy, width, height, period;
     float sample, umax;
     int noise;                      /* any D > 0 */
+    int conservative;               /* face values constant along their faces */
     float *u, *v, *bu, *bv, *drx, *dry, *sig;
     double *wcum;
     int *counts;
     float *work;                    /* 6 CHUNK: stage position, slope, sum */
     float *ftle;                    /* FTLE_FLOATS per seed of a chunk */
     double blended;                 /* phase of bu, bv (NAN: none) */
+    int proj_iters;                 /* conjugate-gradient iterations of the projection */
+    float div_before, div_after;    /* relative divergence of the mean mass flux */
     gf_rng rng;
 };
 
@@ -71,6 +78,7 @@ gf_status gf_mix_check(const gf_flow_desc *d, gf_mix_fault *w)
     if (!(d->rho_min >= 0.0f) || !isfinite(d->rho_min)) return fault(w, GF_ERR_ARG, NULL, "rho_min", -1);
     if (!(d->diffusivity >= 0.0f) || !isfinite(d->diffusivity)) return fault(w, GF_ERR_ARG, NULL, "diffusivity", -1);
     if (!(d->sample_cell > 0.0f) || !isfinite(d->sample_cell)) return fault(w, GF_ERR_ARG, NULL, "sample_cell", -1);
+    if (d->interp != GF_MIX_BILINEAR && d->interp != GF_MIX_CONSERVATIVE) return fault(w, GF_ERR_ARG, NULL, "interp", -1);
     if ((double)d->nx * d->ny * d->frames > 1e9) return fault(w, GF_ERR_ARG, NULL, "frames", -1);
     if (gf_mix_sample_cells(d->nx * d->cx, d->ny * d->cy, d->sample_cell) < 1)
         return fault(w, GF_ERR_ARG, NULL, "sample_cell", -1);
@@ -90,13 +98,14 @@ gf_status gf_mix_check(const gf_flow_desc *d, gf_mix_fault *w)
 static void layout(gf_arena *a, gf_mixer **m, const gf_flow_desc *d)
 {
     const size_t pad = (size_t)(d->nx + 2) * (d->ny + 2);
+    const size_t nu = (size_t)(d->nx + 1) * (d->ny + 2), nv = (size_t)(d->nx + 2) * (d->ny + 1);
     const size_t cells = (size_t)d->nx * d->ny;
     const long ncell = gf_mix_sample_cells(d->nx * d->cx, d->ny * d->cy, d->sample_cell);
     gf_mixer *mm = GF_TAKE(a, gf_mixer, 1);
-    float *u = GF_TAKE(a, float, pad * d->frames);
-    float *v = GF_TAKE(a, float, pad * d->frames);
-    float *bu = GF_TAKE(a, float, pad);
-    float *bv = GF_TAKE(a, float, pad);
+    float *u = GF_TAKE(a, float, nu * d->frames);
+    float *v = GF_TAKE(a, float, nv * d->frames);
+    float *bu = GF_TAKE(a, float, nu);
+    float *bv = GF_TAKE(a, float, nv);
     float *drx = GF_TAKE(a, float, pad);
     float *dry = GF_TAKE(a, float, pad);
     float *sig = GF_TAKE(a, float, pad);
@@ -107,6 +116,7 @@ static void layout(gf_arena *a, gf_mixer **m, const gf_flow_desc *d)
     if (!mm) { *m = NULL; return; }
     mm->u = u; mm->v = v; mm->bu = bu; mm->bv = bv; mm->drx = drx; mm->dry = dry; mm->sig = sig;
     mm->wcum = wcum; mm->counts = counts; mm->work = work; mm->ftle = ftle;
+    mm->nu = nu; mm->nv = nv;
     *m = mm;
 }
 
@@ -123,16 +133,22 @@ size_t gf_mix_bytes(const gf_flow_desc *d)
 
 static inline float rho_at(const gf_flow_desc *d, long i) { return d->rho ? d->rho[i] : 1.0f; }
 
-/* Fills the empty cells of one frame (mark 0) with the mean of their filled
- * 4-neighbours, layer by layer; a layer reads only cells filled before it.
- * Uses the ghost-free interior of the padded grids u, v. */
-static void fill_frame(float *u, float *v, uint16_t *mark, int nx, int ny, int pxs)
+/* Density of frame k's cell c as the flux sees it: 0 in an empty cell. */
+static inline float flux_rho(const gf_flow_desc *d, long i)
+{
+    float r = rho_at(d, i);
+    return r >= d->rho_min && r > 0.0f ? r : 0.0f;
+}
+
+/* Fills the empty cells of one frame (mark 0) of the cell arrays u, v
+ * (nx x ny) with the mean of their filled 4-neighbours, layer by layer; a
+ * layer reads only cells filled before it. */
+static void fill_frame(float *u, float *v, uint16_t *mark, int nx, int ny)
 {
     int any = 0;
     for (int i = 0; i < nx * ny; ++i) any |= mark[i];
     if (!any) {
-        for (int j = 0; j < ny; ++j)
-            for (int i = 0; i < nx; ++i) u[(j + 1) * pxs + i + 1] = v[(j + 1) * pxs + i + 1] = 0.0f;
+        for (int i = 0; i < nx * ny; ++i) u[i] = v[i] = 0.0f;
         return;
     }
     for (int layer = 2; layer < nx + ny + 3 && layer < 65535; ++layer) {
@@ -148,13 +164,13 @@ static void fill_frame(float *u, float *v, uint16_t *mark, int nx, int ny, int p
                     if (a < 0 || a >= nx || b < 0 || b >= ny) continue;
                     int mk = mark[b * nx + a];
                     if (mk == 0 || mk >= layer) continue;
-                    su += u[(b + 1) * pxs + a + 1];
-                    sv += v[(b + 1) * pxs + a + 1];
+                    su += u[b * nx + a];
+                    sv += v[b * nx + a];
                     ++k;
                 }
                 if (k) {
-                    u[(j + 1) * pxs + i + 1] = su / (float)k;
-                    v[(j + 1) * pxs + i + 1] = sv / (float)k;
+                    u[j * nx + i] = su / (float)k;
+                    v[j * nx + i] = sv / (float)k;
                     mark[j * nx + i] = (uint16_t)layer;
                 } else {
                     ++todo;
@@ -162,6 +178,38 @@ static void fill_frame(float *u, float *v, uint16_t *mark, int nx, int ny, int p
             }
         if (!todo) break;
     }
+}
+
+/* Faces of frame k from its filled cell velocities uc, vc and densities:
+ * the mass-weighted mean of the two cells (the plain mean where both are
+ * empty), 0 on the walls, ghost rows / columns along the walls repeated. */
+static void faces_of(gf_mixer *m, const gf_flow_desc *d, int k, const float *uc, const float *vc)
+{
+    const int nx = m->nx, ny = m->ny, su = nx + 1, sv = nx + 2;
+    const long off = (long)k * nx * ny;
+    float *u = m->u + (size_t)k * m->nu, *v = m->v + (size_t)k * m->nv;
+    for (int j = 0; j < ny; ++j)
+        for (int i = 0; i <= nx; ++i) {
+            float val = 0.0f;
+            if (i > 0 && i < nx) {
+                const int l = j * nx + i - 1, r = l + 1;
+                const float rl = flux_rho(d, off + l), rr = flux_rho(d, off + r);
+                val = rl + rr > 0.0f ? (rl * uc[l] + rr * uc[r]) / (rl + rr) : 0.5f * (uc[l] + uc[r]);
+            }
+            u[(j + 1) * su + i] = val;
+        }
+    for (int i = 0; i <= nx; ++i) { u[i] = u[su + i]; u[(ny + 1) * su + i] = u[ny * su + i]; }
+    for (int j = 0; j <= ny; ++j)
+        for (int i = 0; i < nx; ++i) {
+            float val = 0.0f;
+            if (j > 0 && j < ny) {
+                const int b = (j - 1) * nx + i, t = b + nx;
+                const float rb = flux_rho(d, off + b), rt = flux_rho(d, off + t);
+                val = rb + rt > 0.0f ? (rb * vc[b] + rt * vc[t]) / (rb + rt) : 0.5f * (vc[b] + vc[t]);
+            }
+            v[j * sv + i + 1] = val;
+        }
+    for (int j = 0; j <= ny; ++j) { v[j * sv] = v[j * sv + 1]; v[j * sv + nx + 1] = v[j * sv + nx]; }
 }
 
 /* Ghost layer of a padded grid: odd (negated) across the walls normal to
@@ -180,6 +228,169 @@ static void ghosts(float *g, int nx, int ny, int odd_x, int odd_y)
     }
 }
 
+/* ---- mass-consistent mean flow ------------------------------------------ */
+
+/* Period-mean mass flux through every face (fu: x-faces as u, fv: y-faces
+ * as v, plain (nx + 1) x ny and nx x (ny + 1) arrays) and the face
+ * densities (ru, rv), from the face velocities and the cells' densities. */
+static void mean_flux(const gf_mixer *m, const gf_flow_desc *d, float *fu, float *fv, float *ru, float *rv)
+{
+    const int nx = m->nx, ny = m->ny, su = nx + 1, sv = nx + 2;
+    const size_t cells = (size_t)nx * ny;
+    for (int q = 0; q < (nx + 1) * ny; ++q) fu[q] = ru[q] = 0.0f;
+    for (int q = 0; q < nx * (ny + 1); ++q) fv[q] = rv[q] = 0.0f;
+    for (int k = 0; k < m->frames; ++k) {
+        const float *u = m->u + (size_t)k * m->nu, *v = m->v + (size_t)k * m->nv;
+        const long off = (long)(k * cells);
+        for (int j = 0; j < ny; ++j)
+            for (int i = 1; i < nx; ++i) {
+                const float r = 0.5f * (flux_rho(d, off + j * nx + i - 1) + flux_rho(d, off + j * nx + i));
+                ru[j * su + i] += r;
+                fu[j * su + i] += r * u[(j + 1) * su + i];
+            }
+        for (int j = 1; j < ny; ++j)
+            for (int i = 0; i < nx; ++i) {
+                const float r = 0.5f * (flux_rho(d, off + (j - 1) * nx + i) + flux_rho(d, off + j * nx + i));
+                rv[j * nx + i] += r;
+                fv[j * nx + i] += r * v[j * sv + i + 1];
+            }
+    }
+    const float f = 1.0f / (float)m->frames;
+    for (int q = 0; q < (nx + 1) * ny; ++q) { fu[q] *= f; ru[q] *= f; }
+    for (int q = 0; q < nx * (ny + 1); ++q) { fv[q] *= f; rv[q] *= f; }
+}
+
+/* Divergence of face fluxes fu, fv per cell into out. */
+static void divergence(const gf_mixer *m, const float *fu, const float *fv, float *out)
+{
+    const int nx = m->nx, ny = m->ny, su = nx + 1;
+    for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i)
+            out[j * nx + i] = (fu[j * su + i + 1] - fu[j * su + i]) / m->cx + (fv[(j + 1) * nx + i] - fv[j * nx + i]) / m->cy;
+}
+
+/* rms divergence of the period-mean mass flux, relative to the mean |flux|
+ * over a cell: 0 for a flow that keeps the tracers' density. The noise
+ * grids serve as scratch (called before they are set). */
+static float mean_flux_divergence(gf_mixer *m, const gf_flow_desc *d)
+{
+    const int nx = m->nx, ny = m->ny;
+    float *fu = m->sig, *fv = m->drx, *ru = m->dry, *rv = m->bu, *dv = m->bv;
+    mean_flux(m, d, fu, fv, ru, rv);
+    divergence(m, fu, fv, dv);
+    double s2 = 0.0, f = 0.0;
+    for (int q = 0; q < nx * ny; ++q) s2 += (double)dv[q] * dv[q];
+    for (int q = 0; q < (nx + 1) * ny; ++q) f += fabs((double)fu[q]);
+    for (int q = 0; q < nx * (ny + 1); ++q) f += fabs((double)fv[q]);
+    const double h = m->cx < m->cy ? m->cx : m->cy, faces = (double)(nx + 1) * ny + (double)nx * (ny + 1);
+    return f > 0.0 ? (float)(sqrt(s2 / (nx * ny)) / (f / faces / h)) : 0.0f;
+}
+
+/* A potential phi per cell with div(rho_f grad phi) = div <rho u> (rho_f
+ * the faces' period-mean density, at least 1e-3 of its largest value so
+ * that empty regions stay coupled; no flux through the walls), by conjugate
+ * gradients with a diagonal preconditioner; grad phi on every face is then
+ * taken off every frame's face velocity, and the period-mean flux keeps a
+ * divergence only next to faces below the 1e-3 floor. Returns the
+ * iterations. */
+static int project_flow(gf_mixer *m, const gf_flow_desc *d)
+{
+    const int nx = m->nx, ny = m->ny, su = nx + 1, sv = nx + 2;
+    const size_t cells = (size_t)nx * ny;
+    /* scratch: face fluxes and densities first, then the solver's vectors */
+    float *ru = m->sig, *rv = m->drx, *fu = m->dry, *fv = m->bu, *r = m->bv;
+    mean_flux(m, d, fu, fv, ru, rv);
+    divergence(m, fu, fv, r);
+    float *phi = fu, *p = fv;
+    float rmax = 0.0f;
+    for (int k = 0; k < (nx + 1) * ny; ++k) rmax = ru[k] > rmax ? ru[k] : rmax;
+    for (int k = 0; k < nx * (ny + 1); ++k) rmax = rv[k] > rmax ? rv[k] : rmax;
+    const float eps = rmax > 0.0f ? 1e-3f * rmax : 1.0f;
+    for (int k = 0; k < (nx + 1) * ny; ++k) ru[k] = ru[k] > eps ? ru[k] : eps;
+    for (int k = 0; k < nx * (ny + 1); ++k) rv[k] = rv[k] > eps ? rv[k] : eps;
+    const float ix2 = 1.0f / (m->cx * m->cx), iy2 = 1.0f / (m->cy * m->cy);
+    /* A phi = -div(rho_f grad phi) (the wall faces carry none), b = -div F with its mean removed */
+#define AW(i, j) ((i) > 0 ? ru[(j) * su + (i)] * ix2 : 0.0f)
+#define AE(i, j) ((i) < nx - 1 ? ru[(j) * su + (i) + 1] * ix2 : 0.0f)
+#define AS(i, j) ((j) > 0 ? rv[(j) * nx + (i)] * iy2 : 0.0f)
+#define AN(i, j) ((j) < ny - 1 ? rv[((j) + 1) * nx + (i)] * iy2 : 0.0f)
+    double mean = 0.0;
+    for (size_t c = 0; c < cells; ++c) mean += r[c];
+    mean /= (double)cells;
+    double rr0 = 0.0;
+    for (size_t c = 0; c < cells; ++c) {
+        r[c] = -(r[c] - (float)mean);
+        phi[c] = 0.0f;
+        rr0 += (double)r[c] * r[c];
+    }
+    if (!(rr0 > 0.0)) return 0;
+    /* one more vector (A p, then z): the seeding weights, set afterwards */
+    float *aq = (float *)(void *)m->wcum;
+    double rz = 0.0;
+    for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i) {
+            const int c = j * nx + i;
+            p[c] = r[c] / (AW(i, j) + AE(i, j) + AS(i, j) + AN(i, j));
+            rz += (double)r[c] * p[c];
+        }
+    int it = 0;
+    const int max_it = 4 * (int)cells;
+    for (; it < max_it; ++it) {
+        double pq = 0.0;
+        for (int j = 0; j < ny; ++j)
+            for (int i = 0; i < nx; ++i) {
+                const int c = j * nx + i;
+                float a = 0.0f;
+                if (i > 0) a += AW(i, j) * (p[c] - p[c - 1]);
+                if (i < nx - 1) a += AE(i, j) * (p[c] - p[c + 1]);
+                if (j > 0) a += AS(i, j) * (p[c] - p[c - nx]);
+                if (j < ny - 1) a += AN(i, j) * (p[c] - p[c + nx]);
+                aq[c] = a;
+                pq += (double)p[c] * a;
+            }
+        if (!(pq > 0.0)) break;
+        const float alpha = (float)(rz / pq);
+        double rr = 0.0;
+        for (size_t c = 0; c < cells; ++c) {
+            phi[c] += alpha * p[c];
+            r[c] -= alpha * aq[c];
+            rr += (double)r[c] * r[c];
+        }
+        if (rr <= 1e-12 * rr0) { ++it; break; }
+        double rz1 = 0.0;
+        for (int j = 0; j < ny; ++j)
+            for (int i = 0; i < nx; ++i) {
+                const int c = j * nx + i;
+                aq[c] = r[c] / (AW(i, j) + AE(i, j) + AS(i, j) + AN(i, j));   /* z */
+                rz1 += (double)r[c] * aq[c];
+            }
+        const float beta = (float)(rz1 / rz);
+        rz = rz1;
+        for (size_t c = 0; c < cells; ++c) p[c] = aq[c] + beta * p[c];
+    }
+#undef AW
+#undef AE
+#undef AS
+#undef AN
+    for (int k = 0; k < m->frames; ++k) {
+        float *u = m->u + (size_t)k * m->nu, *v = m->v + (size_t)k * m->nv;
+        for (int j = 0; j < ny; ++j)
+            for (int i = 1; i < nx; ++i) u[(j + 1) * su + i] -= (phi[j * nx + i] - phi[j * nx + i - 1]) / m->cx;
+        for (int i = 0; i <= nx; ++i) { u[i] = u[su + i]; u[(ny + 1) * su + i] = u[ny * su + i]; }
+        for (int j = 1; j < ny; ++j)
+            for (int i = 0; i < nx; ++i) v[j * sv + i + 1] -= (phi[j * nx + i] - phi[(j - 1) * nx + i]) / m->cy;
+        for (int j = 0; j <= ny; ++j) { v[j * sv] = v[j * sv + 1]; v[j * sv + nx + 1] = v[j * sv + nx]; }
+    }
+    return it;
+}
+
+void gf_mix_projection(const gf_mixer *m, int *iterations, float *div_before, float *div_after)
+{
+    if (iterations) *iterations = m ? m->proj_iters : 0;
+    if (div_before) *div_before = m ? m->div_before : 0.0f;
+    if (div_after) *div_after = m ? m->div_after : 0.0f;
+}
+
 gf_status gf_mix_init(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_mix_fault *where)
 {
     if (!out || !buf) return fault(where, GF_ERR_ARG, NULL, out ? "buf" : "out", -1);
@@ -196,34 +407,37 @@ gf_status gf_mix_init(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t s
     m->cx = d->cx; m->cy = d->cy; m->icx = 1.0f / d->cx; m->icy = 1.0f / d->cy;
     m->width = nx * d->cx; m->height = ny * d->cy; m->period = d->period;
     m->sample = d->sample_cell;
+    m->conservative = d->interp == GF_MIX_CONSERVATIVE;
     m->blended = NAN;
     m->rng = gf_rng_seed(d->seed);
 
-    /* velocities: copy, fill the empty cells, mirror into the ghosts. The
-     * fill's marks (a 16-bit layer number per cell) borrow the drift grid,
-     * free until the noise set-up. */
+    /* velocities: copy, fill the empty cells, average onto the faces. The
+     * fill's marks (a 16-bit layer number per cell) and the cell arrays
+     * borrow the noise grids, free until the noise set-up. */
     uint16_t *mark = (uint16_t *)(void *)m->drx;   /* pad floats >= 2 cells bytes */
-    float umax = 0.0f;
+    float *uc = m->sig, *vc = m->dry;
     for (int k = 0; k < d->frames; ++k) {
-        float *u = m->u + (size_t)k * pad, *v = m->v + (size_t)k * pad;
         const long off = (long)k * (long)cells;
-        for (int j = 0; j < ny; ++j)
-            for (int i = 0; i < nx; ++i) {
-                long c = off + (long)j * nx + i;
-                int filled = rho_at(d, c) >= d->rho_min && (d->rho == NULL || rho_at(d, c) > 0.0f);
-                mark[j * nx + i] = (uint16_t)filled;
-                u[(j + 1) * pxs + i + 1] = filled ? d->vx[c] : 0.0f;
-                v[(j + 1) * pxs + i + 1] = filled ? d->vy[c] : 0.0f;
-            }
-        fill_frame(u, v, mark, nx, ny, pxs);
-        ghosts(u, nx, ny, 1, 0);
-        ghosts(v, nx, ny, 0, 1);
-        for (size_t c = 0; c < pad; ++c) {
-            float sp = sqrtf(u[c] * u[c] + v[c] * v[c]);
-            if (sp > umax) umax = sp;
+        for (size_t c = 0; c < cells; ++c) {
+            const int filled = flux_rho(d, off + (long)c) > 0.0f;
+            mark[c] = (uint16_t)filled;
+            uc[c] = filled ? d->vx[off + (long)c] : 0.0f;
+            vc[c] = filled ? d->vy[off + (long)c] : 0.0f;
         }
+        fill_frame(uc, vc, mark, nx, ny);
+        faces_of(m, d, k, uc, vc);
     }
-    m->umax = umax;
+    m->proj_iters = 0;
+    m->div_before = m->div_after = mean_flux_divergence(m, d);
+    if (d->project) {
+        m->proj_iters = project_flow(m, d);
+        m->div_after = mean_flux_divergence(m, d);
+    }
+    float umax = 0.0f;
+    for (size_t c = 0; c < m->nu * d->frames; ++c) umax = fabsf(m->u[c]) > umax ? fabsf(m->u[c]) : umax;
+    float vmax = 0.0f;
+    for (size_t c = 0; c < m->nv * d->frames; ++c) vmax = fabsf(m->v[c]) > vmax ? fabsf(m->v[c]) : vmax;
+    m->umax = sqrtf(umax * umax + vmax * vmax);
 
     /* frame-averaged density of the filled cells: seeding weights */
     double tot = 0.0;
@@ -301,28 +515,43 @@ float gf_mix_enskog_diffusivity(float phi, float T, float diameter)
 /* ---- interpolation ------------------------------------------------------ */
 
 /* The grid geometry the interpolation reads, by value, for loops over tracers. */
-typedef struct grid_geom { float icx, icy, hx, hy; int nx, ny, px; } grid_geom;
+/* Where a padded grid's values sit, by value for the loops over tracers:
+ * grid coordinate g = x / cell + o, clamped to [lo, hi], base index
+ * floor(g) at most imax; px values a row. */
+typedef struct grid_geom { float icx, icy, ox, oy, lox, hix, loy, hiy, tx, ty; int imax, jmax, px; } grid_geom;
 
-static inline grid_geom geom_of(const gf_mixer *m)
+/* kind 0: cell centres (noise grids), 1: x-faces (u), 2: y-faces (v). The
+ * conservative interpolation keeps a face value constant along its face
+ * (tx or ty 0: the index is the cell's, the weight across it is dropped). */
+static inline grid_geom geom_of(const gf_mixer *m, int kind)
 {
-    grid_geom g = { m->icx, m->icy, (float)m->nx + 0.5f, (float)m->ny + 0.5f, m->nx, m->ny, m->px };
+    const float nx = (float)m->nx, ny = (float)m->ny;
+    grid_geom g = { m->icx, m->icy, 0.5f, 0.5f, 0.5f, nx + 0.5f, 0.5f, ny + 0.5f, 1.0f, 1.0f, m->nx, m->ny, m->nx + 2 };
+    if (kind == 1) {
+        g.ox = 0.0f; g.lox = 0.0f; g.hix = nx; g.imax = m->nx - 1; g.px = m->nx + 1;
+        if (m->conservative) { g.oy = 1.0f; g.loy = 1.0f; g.hiy = ny + 0.999f; g.ty = 0.0f; }
+    }
+    if (kind == 2) {
+        g.oy = 0.0f; g.loy = 0.0f; g.hiy = ny; g.jmax = m->ny - 1;
+        if (m->conservative) { g.ox = 1.0f; g.lox = 1.0f; g.hix = nx + 0.999f; g.tx = 0.0f; }
+    }
     return g;
 }
 
-/* out[k] = padded grid g at (x[k], y[k]), bilinear between cell centres and
+/* out[k] = padded grid g at (x[k], y[k]), bilinear between its nodes and
  * clamped into the container; written so that the compiler gathers (nothing
  * it stores can alias what it reads). */
 static void interp_block(grid_geom q, const float *restrict g, const float *restrict x, const float *restrict y,
                          float *restrict out, int n)
 {
     for (int k = 0; k < n; ++k) {
-        float gx = x[k] * q.icx + 0.5f, gy = y[k] * q.icy + 0.5f;
-        gx = gx < 0.5f ? 0.5f : (gx > q.hx ? q.hx : gx);
-        gy = gy < 0.5f ? 0.5f : (gy > q.hy ? q.hy : gy);
+        float gx = x[k] * q.icx + q.ox, gy = y[k] * q.icy + q.oy;
+        gx = gx < q.lox ? q.lox : (gx > q.hix ? q.hix : gx);
+        gy = gy < q.loy ? q.loy : (gy > q.hiy ? q.hiy : gy);
         int i = (int)gx, j = (int)gy;
-        i = i > q.nx ? q.nx : i;
-        j = j > q.ny ? q.ny : j;
-        const float fx = gx - (float)i, fy = gy - (float)j;
+        i = i > q.imax ? q.imax : i;
+        j = j > q.jmax ? q.jmax : j;
+        const float fx = (gx - (float)i) * q.tx, fy = (gy - (float)j) * q.ty;
         const int c = j * q.px + i;
         const float lo = g[c] + fx * (g[c + 1] - g[c]);
         const float hi = g[c + q.px] + fx * (g[c + q.px + 1] - g[c + q.px]);
@@ -348,14 +577,13 @@ void gf_mix_velocity(const gf_mixer *m, float x, float y, double t, float *vx, f
     int k0, k1;
     float a;
     phase_of(m, t, &k0, &k1, &a);
-    const size_t pad = (size_t)m->px * m->py;
-    const float *u0 = m->u + k0 * pad, *u1 = m->u + k1 * pad, *v0 = m->v + k0 * pad, *v1 = m->v + k1 * pad;
-    const grid_geom q = geom_of(m);
+    const float *u0 = m->u + k0 * m->nu, *u1 = m->u + k1 * m->nu, *v0 = m->v + k0 * m->nv, *v1 = m->v + k1 * m->nv;
+    const grid_geom qu = geom_of(m, 1), qv = geom_of(m, 2);
     float ua, ub, va, vb;
-    interp_block(q, u0, &x, &y, &ua, 1);
-    interp_block(q, u1, &x, &y, &ub, 1);
-    interp_block(q, v0, &x, &y, &va, 1);
-    interp_block(q, v1, &x, &y, &vb, 1);
+    interp_block(qu, u0, &x, &y, &ua, 1);
+    interp_block(qu, u1, &x, &y, &ub, 1);
+    interp_block(qv, v0, &x, &y, &va, 1);
+    interp_block(qv, v1, &x, &y, &vb, 1);
     *vx = ua + a * (ub - ua);
     *vy = va + a * (vb - va);
 }
@@ -367,16 +595,13 @@ static void flow_at(gf_mixer *m, double t, const float **gu, const float **gv)
     int k0, k1;
     float a;
     phase_of(m, t, &k0, &k1, &a);
-    const size_t pad = (size_t)m->px * m->py;
-    if (m->frames == 1 || a == 0.0f) { *gu = m->u + k0 * pad; *gv = m->v + k0 * pad; return; }
+    if (m->frames == 1 || a == 0.0f) { *gu = m->u + k0 * m->nu; *gv = m->v + k0 * m->nv; return; }
     double ph = fmod(t / m->period, 1.0);
     if (!(ph == m->blended)) {
-        const float *u0 = m->u + k0 * pad, *u1 = m->u + k1 * pad, *v0 = m->v + k0 * pad, *v1 = m->v + k1 * pad;
+        const float *u0 = m->u + k0 * m->nu, *u1 = m->u + k1 * m->nu, *v0 = m->v + k0 * m->nv, *v1 = m->v + k1 * m->nv;
         float *restrict bu = m->bu, *restrict bv = m->bv;
-        for (size_t c = 0; c < pad; ++c) {
-            bu[c] = u0[c] + a * (u1[c] - u0[c]);
-            bv[c] = v0[c] + a * (v1[c] - v0[c]);
-        }
+        for (size_t c = 0; c < m->nu; ++c) bu[c] = u0[c] + a * (u1[c] - u0[c]);
+        for (size_t c = 0; c < m->nv; ++c) bv[c] = v0[c] + a * (v1[c] - v0[c]);
         m->blended = ph;
     }
     *gu = m->bu;
@@ -401,7 +626,7 @@ static void rk4_step(gf_mixer *m, float *restrict x, float *restrict y, int n, d
     static const float cstage[4] = { 0.0f, 0.5f, 0.5f, 1.0f };
     static const float wstage[4] = { 1.0f, 2.0f, 2.0f, 1.0f };
     const float w = m->width, hh = m->height;
-    const grid_geom q = geom_of(m);
+    const grid_geom qu = geom_of(m, 1), qv = geom_of(m, 2);
     for (int s = 0; s < 4; ++s) {
         const float *gu, *gv;
         flow_at(m, t + (double)cstage[s] * h, &gu, &gv);
@@ -414,8 +639,8 @@ static void rk4_step(gf_mixer *m, float *restrict x, float *restrict y, int n, d
                 sy[i] = y[i] + c * ky[i];
             }
         }
-        interp_block(q, gu, sx, sy, kx, n);
-        interp_block(q, gv, sx, sy, ky, n);
+        interp_block(qu, gu, sx, sy, kx, n);
+        interp_block(qv, gv, sx, sy, ky, n);
         if (s == 0) {
             for (int i = 0; i < n; ++i) { ax[i] = kx[i]; ay[i] = ky[i]; }
         } else {
@@ -446,7 +671,7 @@ static void noise_step(gf_mixer *m, float *restrict x, float *restrict y, int n,
     float *restrict gx = m->work, *restrict gy = gx + CHUNK;
     float *restrict s = gy + CHUNK, *restrict dx = s + CHUNK, *restrict dy = dx + CHUNK;
     const float sh = sqrtf(h), w = m->width, hh = m->height;
-    const grid_geom q = geom_of(m);
+    const grid_geom q = geom_of(m, 0);
     for (int i = 0; i < n; ++i) normal_pair(&m->rng, &gx[i], &gy[i]);
     interp_block(q, m->sig, x, y, s, n);
     interp_block(q, m->drx, x, y, dx, n);
