@@ -91,4 +91,15 @@ check_dep = dependency('check', required: get_option('tests'))
 if check_dep.found()
   subdir('tests')
 endif
-subdir('bench')
+# bench/ times host programs with the host's clock: not for cross builds
+if not meson.is_cross_build()
+  subdir('bench')
+endif
+
+# The library alone through a short reference scene, printing what every stage
+# computed; tools/cross.sh runs it on other targets and compares the output.
+# Not built for bare metal (system none), where only the library is built.
+if host_machine.system() != 'none'
+  selfcheck_exe = executable('granflow_selfcheck', 'tests/selfcheck.c', dependencies: granflow_dep)
+  test('selfcheck', selfcheck_exe, suite: 'selfcheck', timeout: 300)
+endif

@@ -1,0 +1,360 @@
+/*
+ * Self-check of the library alone: a short reference scene through every
+ * stage, printing what each stage computed, one figure a line:
+ *
+ *     <stage>.<figure> <rule> <value>    [# decimal value]
+ *
+ * <value> is an integer (counts, 64-bit hashes in hex) or a C99 hexadecimal
+ * float (%a), so that the text carries the exact bits. <rule> says how
+ * another target's run of this program must agree with this one
+ * (tools/selfcheck_compare.py compares two outputs):
+ *     exact      the same bits: the stage does only IEEE single or double
+ *                operations in a fixed order (the build has no FMA
+ *                contraction, -ffp-contract=off), so every target agrees
+ *     rel=TOL    within a relative TOL of the larger magnitude: the figure
+ *                goes through the C library's transcendental functions
+ *                (exp, log, pow, ...), which are not correctly rounded and
+ *                may differ by an ulp between C libraries (or between code
+ *                paths of one C library on different CPUs); the stage's
+ *                comment says why TOL
+ *     note       reported when it differs, never a failure: the hash or
+ *                count of a stage whose figures have tolerances (an ulp
+ *                anywhere changes a hash)
+ *
+ * The program links only the library and the C library (printf). Every
+ * buffer is static: like a firmware caller, it asks each stage for the bytes
+ * it needs and hands it memory; nothing is allocated. It exits 1 when a
+ * library call fails or a figure is not finite, 2 when a buffer is too small.
+ *
+ * Stages run in the order of the table at the bottom; a stage may use what
+ * earlier ones left in the context (fields samples the particles of dem). A
+ * new stage is a function putting its figures with put_*() and one row of
+ * the table.
+ */
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+#include "granflow/granflow.h"
+
+/* ---- figures ------------------------------------------------------------ */
+
+static const char *stage_name = "";
+static int failures = 0;
+
+/* rule: "exact" or "note" */
+static void put_int(const char *fig, const char *rule, long long v)
+{
+    printf("%s.%s %s %lld\n", stage_name, fig, rule, v);
+}
+
+/* rule: "exact" or "note" */
+static void put_hash(const char *fig, const char *rule, uint64_t h)
+{
+    printf("%s.%s %s %016llx\n", stage_name, fig, rule, (unsigned long long)h);
+}
+
+/* rule: "exact" or "rel=TOL" */
+static void put_real(const char *fig, const char *rule, double v)
+{
+    if (!isfinite(v)) {
+        fprintf(stderr, "selfcheck: %s.%s is not finite\n", stage_name, fig);
+        failures++;
+    }
+    printf("%s.%s %s %a  # %.9g\n", stage_name, fig, rule, v, v);
+}
+
+/* A library call that must succeed; a failure is counted and reported. */
+static int ok(gf_status st, const char *what)
+{
+    if (st == GF_OK) return 1;
+    fprintf(stderr, "selfcheck: %s.%s: %s (%s)\n", stage_name, what, gf_status_str(st), gf_status_describe(st));
+    failures++;
+    return 0;
+}
+
+/* FNV-1a over 32-bit words: the bits of float arrays, in a fixed order */
+typedef struct hash { uint64_t h; } hash;
+static hash hash_start(void) { hash h = { 1469598103934665603ull }; return h; }
+static void hash_u32(hash *h, uint32_t w) { h->h = (h->h ^ w) * 1099511628211ull; }
+static void hash_u64(hash *h, uint64_t w) { hash_u32(h, (uint32_t)w); hash_u32(h, (uint32_t)(w >> 32)); }
+static void hash_float(hash *h, float f)
+{
+    uint32_t w;
+    memcpy(&w, &f, sizeof w);
+    hash_u32(h, w);
+}
+
+/* ---- caller memory -------------------------------------------------------- */
+
+static _Alignas(64) unsigned char dem_mem[1u << 20];
+static _Alignas(64) unsigned char fields_mem[3u << 20];
+static _Alignas(64) unsigned char hydro_mem[1u << 20];
+
+static int fits(size_t need, size_t have, const char *what)
+{
+    if (need > 0 && need <= have) return 1;
+    fprintf(stderr, "selfcheck: %s needs %zu bytes, the static buffer has %zu\n", what, need, have);
+    return 0;
+}
+
+/* ---- the reference scene -------------------------------------------------- */
+
+/* smoke-200 (gf_scene_default: 200 disks of diameter 0.8-1.2 in a box 20
+ * wide, open top, vertical shaking at Gamma 2, T 7) settled for 0.7 time
+ * units (5000 steps), then driven. 50 phase frames of 1000 steps each. */
+static gf_scene reference_scene(void)
+{
+    gf_scene s = gf_scene_default();
+    strcpy(s.name, "selfcheck");
+    s.settle_time = 0.7;
+    s.frames_per_cycle = 50;
+    return s;
+}
+
+typedef struct context {
+    gf_scene scene;
+    gf_dem *dem;        /* dem: the particles, at the end of its run */
+} context;
+
+/* Particle state in particle order (independent of the slot layout). */
+static uint64_t dem_state_hash(const gf_dem *d)
+{
+    gf_dem_view v = gf_dem_get_view(d);
+    hash h = hash_start();
+    const float *arr[] = { v.x, v.y, v.vx, v.vy, v.w };
+    for (int a = 0; a < 5; ++a)
+        for (int p = 0; p < v.n; ++p) hash_float(&h, arr[a][v.slot[p]]);
+    return h.h;
+}
+
+/* ---- stages -------------------------------------------------------------- */
+
+/* Particles: 5000 steps settling and 5000 driven, in chunks of 500. Float
+ * kernels, double sums of the figures and the drive's cos/sin once a step
+ * (rounded to float before use): exact. The hash is the one the golden
+ * test of tests/test_dem.c takes of the same run (default scene, settle
+ * 0.7, 10000 steps). */
+static int stage_dem(context *c)
+{
+    c->scene = reference_scene();
+    size_t need = gf_dem_bytes(&c->scene);
+    if (!fits(need, sizeof dem_mem, "gf_dem")) return 2;
+    if (!ok(gf_dem_init(&c->dem, &c->scene, dem_mem, sizeof dem_mem), "init")) return 1;
+    if (!ok(gf_dem_place_lattice(c->dem), "place_lattice")) return 1;
+    put_hash("placed", "exact", dem_state_hash(c->dem));
+    for (int k = 0; k < 20; ++k)
+        if (!ok(gf_dem_step(c->dem, 500), "step")) return 1;
+    gf_dem_stats st = gf_dem_get_stats(c->dem);
+    put_int("steps", "exact", st.step);
+    put_hash("state", "exact", dem_state_hash(c->dem));
+    put_real("ke", "exact", st.ke);
+    put_real("ke_rot", "exact", st.ke_rot);
+    put_real("com_y", "exact", st.com_y);
+    put_real("wall_y", "exact", st.wall_y);
+    put_real("max_overlap", "exact", st.max_overlap);
+    put_real("mean_ke_driven", "exact", st.mean_ke_driven);
+    put_real("mean_com_y_driven", "exact", st.mean_com_y_driven);
+    put_int("rebuilds", "exact", st.rebuilds);
+    put_int("pairs", "exact", st.pairs);
+    put_int("contacts", "exact", st.contacts);
+    return 0;
+}
+
+/* Fields: the particles of dem 5000 steps further, sampled every 100 steps
+ * (5 phase frames of 10 samples). A particle's share of a cell is an exact
+ * disk-rectangle area (double asin and sqrt; the C library's asin is
+ * within an ulp, and the sums are rounded to integers of 2^-24, which an
+ * ulp of the area moves only when it lands on a rounding boundary): exact.
+ * The cell figures are sums over the cycle-averaged cells. */
+static int stage_fields(context *c)
+{
+    static gf_fields *f;
+    size_t need = gf_fields_bytes(&c->scene);
+    if (!fits(need, sizeof fields_mem, "gf_fields")) return 2;
+    if (!ok(gf_fields_init(&f, &c->scene, fields_mem, sizeof fields_mem), "init")) return 1;
+    for (int k = 0; k < 50; ++k) {
+        if (!ok(gf_dem_step(c->dem, 100), "dem_step")) return 1;
+        int added = 0;
+        if (!ok(gf_fields_sample(f, c->dem, &added), "sample")) return 1;
+        if (!added) {
+            fprintf(stderr, "selfcheck: fields: a driven sample was not added\n");
+            return 1;
+        }
+    }
+    gf_fields_dims dm = gf_fields_get_dims(f);
+    const int64_t *sums = gf_fields_sums(f);
+    hash h = hash_start();
+    for (size_t k = 0; k < dm.nsums; ++k) hash_u64(&h, (uint64_t)sums[k]);
+    put_int("nx", "exact", dm.nx);
+    put_int("ny", "exact", dm.ny);
+    put_int("samples", "exact", gf_fields_samples(f, -1));
+    int frames_used = 0;
+    for (int fr = 0; fr < dm.frames; ++fr) frames_used += gf_fields_samples(f, fr) > 0;
+    put_int("frames_sampled", "exact", frames_used);
+    put_hash("sums", "exact", h.h);
+    double area = 0.0, mass = 0.0, px = 0.0, py = 0.0, temp = 0.0, pressure = 0.0, diss = 0.0;
+    for (int iy = 0; iy < dm.ny; ++iy)
+        for (int ix = 0; ix < dm.nx; ++ix) {
+            gf_field_cell cell;
+            if (!ok(gf_fields_cell(f, -1, ix, iy, &cell), "cell")) return 1;
+            area += cell.phi * dm.cx * dm.cy;
+            mass += cell.mass;
+            px += cell.mass * cell.vx;
+            py += cell.mass * cell.vy;
+            temp += cell.mass * cell.T;
+            pressure += 0.5 * (cell.sxx + cell.syy) * dm.cx * dm.cy;
+            diss += cell.diss * dm.cx * dm.cy;
+        }
+    put_real("solid_area", "exact", area);
+    put_real("mass", "exact", mass);
+    put_real("momentum_x", "exact", px);
+    put_real("momentum_y", "exact", py);
+    put_real("mass_T", "exact", temp);
+    put_real("pressure_area", "exact", pressure);
+    put_real("dissipation", "exact", diss);
+    double fn = 0.0, ft = 0.0;
+    for (int k = 0; k < dm.nx; ++k) {
+        double n1, t1;
+        if (!ok(gf_fields_wall(f, -1, GF_FW_FLOOR, k, &n1, &t1), "wall")) return 1;
+        fn += n1;
+        ft += t1;
+    }
+    put_real("floor_fn", "exact", fn);
+    put_real("floor_ft", "exact", ft);
+    return 0;
+}
+
+/* Hydrodynamics: the continuum model of the same bed (vshake-2000-hydro's
+ * calibrated material: p0, rho_c, c, eta0 = zeta0, Navier walls) on a
+ * 20 x 24 grid, 20 wide and 40 high, filled to phi 0.8 up to z = 10,
+ * shaken as the particles (Gamma 2, T 7, the wall A (1 - cos w t)), RKL2
+ * viscous super-steps, advection on; 20 ticks of 0.05. The pressure and
+ * viscosity go through expf and logf, the drive through sin and cos: an ulp
+ * there may move a cell's float by an ulp, which the following sub-steps
+ * carry; rel=1e-5 bounds what a few hundred sub-steps can make of ulps at
+ * float precision (6e-8). */
+static int stage_hydro(context *c)
+{
+    (void)c;
+    gf_hydro_config hc = gf_hydro_default_config();
+    hc.nx = 20; hc.nz = 24;
+    hc.width = 20.0; hc.height = 40.0;
+    hc.p0 = 1.01957; hc.rho_c = 0.847511; hc.c = 0.141786;
+    hc.eta0 = 2.81373; hc.zeta0 = 2.81373;
+    for (int w = 0; w < 4; ++w) { hc.wall[w] = GF_HYDRO_NAVIER; hc.slip[w] = 2.75512; }
+    hc.drive = GF_DRIVE_VERTICAL; hc.gamma = 2.0; hc.period = 7.0;
+    hc.phase = -0.5 * 3.14159265358979323846;
+    hc.walls_in_lab = 1;
+    hc.advection = 1;
+    hc.viscous_scheme = GF_HYDRO_RKL2;
+    size_t need = gf_hydro_bytes(&hc);
+    if (!fits(need, sizeof hydro_mem, "gf_hydro")) return 2;
+    gf_hydro *h;
+    if (!ok(gf_hydro_init(&h, &hc, hydro_mem, sizeof hydro_mem), "init")) return 1;
+    static float rho[20 * 24];
+    for (int k = 0; k < hc.nz; ++k)
+        for (int i = 0; i < hc.nx; ++i) rho[k * hc.nx + i] = k < 6 ? 0.8f : 0.0f;
+    if (!ok(gf_hydro_set_density(h, rho), "set_density")) return 1;
+    for (int n = 0; n < 20; ++n)
+        if (!ok(gf_hydro_advance(h, 0.05, 100000), "advance")) return 1;
+    gf_hydro_stats st = gf_hydro_get_stats(h);
+    gf_hydro_view v = gf_hydro_get_view(h);
+    hash hs = hash_start();
+    double sum_rho = 0.0, sum_rho2 = 0.0, sum_v2 = 0.0, sum_p = 0.0;
+    for (int k = 0; k < v.nz; ++k)
+        for (int i = 0; i < v.nx; ++i) {
+            float r = v.rho[k * v.stride + i];
+            hash_float(&hs, r);
+            sum_rho += r;
+            sum_rho2 += (double)r * r;
+            sum_p += v.p[k * v.stride + i];
+        }
+    for (int k = 0; k < v.nz; ++k)
+        for (int i = 0; i <= v.nx; ++i) {
+            float u = v.vx_face[k * v.stride + i];
+            hash_float(&hs, u);
+            sum_v2 += (double)u * u;
+        }
+    for (int k = 0; k <= v.nz; ++k)
+        for (int i = 0; i < v.nx; ++i) {
+            float u = v.vz_face[k * v.stride + i];
+            hash_float(&hs, u);
+            sum_v2 += (double)u * u;
+        }
+    put_int("steps", "note", st.steps);
+    put_int("rhs_evals", "note", st.rhs_evals);
+    put_hash("state", "note", hs.h);
+    put_real("t", "rel=1e-12", st.t);
+    put_real("mass", "rel=1e-5", st.mass);
+    put_real("sum_rho", "rel=1e-5", sum_rho);
+    put_real("sum_rho2", "rel=1e-5", sum_rho2);
+    put_real("sum_p", "rel=1e-5", sum_p);
+    put_real("sum_v2", "rel=1e-5", sum_v2);
+    put_real("top_rho", "rel=1e-5", st.top_rho);
+    return 0;
+}
+
+/* Fits: Knight's law and the log law on a curve computed in double from
+ * known parameters with a fixed pseudo-random scatter of 1e-4 (integer
+ * generator). Both go through exp, log, log1p and pow; an ulp there moves
+ * the least-squares optimum by far less than 1e-9 of a parameter: rel=1e-9
+ * (iteration counts are not compared: they may differ by one). */
+static int stage_fit(context *c)
+{
+    (void)c;
+    enum { N = 60 };
+    static double t[N], rho[N];
+    uint64_t s = 0x2545F4914F6CDD1Dull;
+    double tk = 1.0;
+    for (int i = 0; i < N; ++i) {
+        s = s * 6364136223846793005ull + 1442695040888963407ull;
+        double u = (double)(s >> 11) * 0x1.0p-53 - 0.5;     /* exact in double */
+        t[i] = tk;
+        rho[i] = gf_knight_rho(tk, 0.86, 0.12, 0.6, 3.0) + 2e-4 * u;
+        tk *= 1.2;
+    }
+    gf_compaction_fit kf, lf;
+    if (!ok(gf_fit_knight(t, rho, NULL, N, 0.0, NULL, &kf), "knight")) return 1;
+    put_real("knight_rho_c", "rel=1e-9", kf.p[GF_KNIGHT_RHO_C]);
+    put_real("knight_A", "rel=1e-9", kf.p[GF_KNIGHT_A]);
+    put_real("knight_B", "rel=1e-9", kf.p[GF_KNIGHT_B]);
+    put_real("knight_tau", "rel=1e-9", kf.p[GF_KNIGHT_TAU]);
+    put_real("knight_rms", "rel=1e-9", kf.rms);
+    if (!ok(gf_fit_loglaw(t, rho, NULL, N, 100.0, NULL, &lf), "loglaw")) return 1;
+    put_int("loglaw_used", "exact", lf.n_used);
+    put_real("loglaw_rho_c", "rel=1e-9", lf.p[GF_LOGLAW_RHO_C]);
+    put_real("loglaw_c", "rel=1e-9", lf.p[GF_LOGLAW_C]);
+    put_real("loglaw_K", "rel=1e-9", lf.p[GF_LOGLAW_K]);
+    put_real("loglaw_rms", "rel=1e-9", lf.rms);
+    return 0;
+}
+
+/* ---- the table of stages -------------------------------------------------- */
+
+typedef struct stage {
+    const char *name;
+    int (*run)(context *c);   /* 0, or the exit status of a failure */
+} stage;
+
+static const stage stages[] = {
+    { "dem", stage_dem },
+    { "fields", stage_fields },
+    { "hydro", stage_hydro },
+    { "fit", stage_fit },
+};
+
+int main(void)
+{
+    static context c;
+    printf("# granflow %s selfcheck, simd %s\n", gf_version(), gf_simd_level());
+    for (size_t k = 0; k < sizeof stages / sizeof stages[0]; ++k) {
+        stage_name = stages[k].name;
+        int rc = stages[k].run(&c);
+        if (rc) {
+            fprintf(stderr, "selfcheck: stage %s failed\n", stage_name);
+            return rc;
+        }
+    }
+    return failures ? 1 : 0;
+}
