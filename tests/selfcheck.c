@@ -4,13 +4,18 @@
  *
  *     <stage>.<figure> <rule> <value>    [# decimal value]
  *
- * <value> is an integer (counts, 64-bit hashes in hex) or a C99 hexadecimal
- * float (%a), so that the text carries the exact bits. <rule> says how
- * another target's run of this program must agree with this one
+ * <value> carries the exact bits: i:<decimal> an integer (a count),
+ * x:<16 hex digits> a 64-bit hash, d:<16 hex digits> the bits of a double
+ * (IEEE binary64; not printf's %a, which newlib's printf lacks). <rule>
+ * says how another target's run of this program must agree with this one
  * (tools/selfcheck_compare.py compares two outputs):
- *     exact      the same bits: the stage does only IEEE single or double
+ *     exact      the same bits: the stage does IEEE single and double
  *                operations in a fixed order (the build has no FMA
- *                contraction, -ffp-contract=off), so every target agrees
+ *                contraction, -ffp-contract=off), and what it takes from
+ *                the C library's functions it rounds so coarsely (to float,
+ *                to integers of 2^-24) that an ulp there shows only where
+ *                it crosses a rounding boundary (about 2^-29 of the time;
+ *                never in the stand-in runs below)
  *     rel=TOL    within a relative TOL of the larger magnitude: the figure
  *                goes through the C library's transcendental functions
  *                (exp, log, pow, ...), which are not correctly rounded and
@@ -45,13 +50,13 @@ static int failures = 0;
 /* rule: "exact" or "note" */
 static void put_int(const char *fig, const char *rule, long long v)
 {
-    printf("%s.%s %s %lld\n", stage_name, fig, rule, v);
+    printf("%s.%s %s i:%lld\n", stage_name, fig, rule, v);
 }
 
 /* rule: "exact" or "note" */
 static void put_hash(const char *fig, const char *rule, uint64_t h)
 {
-    printf("%s.%s %s %016llx\n", stage_name, fig, rule, (unsigned long long)h);
+    printf("%s.%s %s x:%016llx\n", stage_name, fig, rule, (unsigned long long)h);
 }
 
 /* rule: "exact" or "rel=TOL" */
@@ -61,7 +66,9 @@ static void put_real(const char *fig, const char *rule, double v)
         fprintf(stderr, "selfcheck: %s.%s is not finite\n", stage_name, fig);
         failures++;
     }
-    printf("%s.%s %s %a  # %.9g\n", stage_name, fig, rule, v, v);
+    uint64_t b;
+    memcpy(&b, &v, sizeof b);
+    printf("%s.%s %s d:%016llx  # %.9g\n", stage_name, fig, rule, (unsigned long long)b, v);
 }
 
 /* A library call that must succeed; a failure is counted and reported. */
@@ -94,7 +101,8 @@ static _Alignas(64) unsigned char hydro_mem[1u << 20];
 static int fits(size_t need, size_t have, const char *what)
 {
     if (need > 0 && need <= have) return 1;
-    fprintf(stderr, "selfcheck: %s needs %zu bytes, the static buffer has %zu\n", what, need, have);
+    fprintf(stderr, "selfcheck: %s needs %lu bytes, the static buffer has %lu\n", what, (unsigned long)need,
+            (unsigned long)have);
     return 0;
 }
 
@@ -228,16 +236,23 @@ static int stage_fields(context *c)
 /* Hydrodynamics: the continuum model of the same bed (vshake-2000-hydro's
  * calibrated material: p0, rho_c, c, eta0 = zeta0, Navier walls) on a
  * 20 x 24 grid, 20 wide and 40 high, filled to phi 0.8 up to z = 10,
- * shaken as the particles (Gamma 2, T 7, the wall A (1 - cos w t)), RKL2
- * viscous super-steps, advection on; 20 ticks of 0.05. The pressure and
- * viscosity go through expf and logf, the drive through sin and cos: an ulp
- * there may move a cell's float by an ulp, which the following sub-steps
- * carry; rel=1e-5 bounds what a few hundred sub-steps can make of ulps at
- * float precision (6e-8). */
-static int stage_hydro(context *c)
+ * shaken as the particles (Gamma 2, T 7, the wall A (1 - cos w t)),
+ * advection on. The viscosity goes through expf once per cell and sub-step,
+ * the drive through sin and cos once per sub-step: C libraries differ there
+ * by an ulp now and then, and the sub-steps carry such a difference on.
+ *
+ * Tolerances here and in fit: at least ten times the largest relative
+ * change of the figure over 24 runs on x86-64 with a stand-in C library
+ * that moves one result in four of every transcendental function by an ulp
+ * (tests/selfcheck_ulp.c; `tools/cross.sh tolerances` runs them and prints
+ * the changes and the margins). The changes are quoted with each stage;
+ * the exact figures of dem and fields stay the same in all 24 runs. */
+typedef struct hydro_rules { const char *mass, *sum_rho, *sum_rho2, *sum_p, *sum_v2; } hydro_rules;
+
+static int run_hydro(gf_hydro_scheme scheme, int ticks, double tick, const hydro_rules *rule)
 {
-    (void)c;
-    gf_hydro_config hc = gf_hydro_default_config();
+    static gf_hydro_config hc;
+    hc = gf_hydro_default_config();
     hc.nx = 20; hc.nz = 24;
     hc.width = 20.0; hc.height = 40.0;
     hc.p0 = 1.01957; hc.rho_c = 0.847511; hc.c = 0.141786;
@@ -247,7 +262,7 @@ static int stage_hydro(context *c)
     hc.phase = -0.5 * 3.14159265358979323846;
     hc.walls_in_lab = 1;
     hc.advection = 1;
-    hc.viscous_scheme = GF_HYDRO_RKL2;
+    hc.viscous_scheme = scheme;
     size_t need = gf_hydro_bytes(&hc);
     if (!fits(need, sizeof hydro_mem, "gf_hydro")) return 2;
     gf_hydro *h;
@@ -256,8 +271,8 @@ static int stage_hydro(context *c)
     for (int k = 0; k < hc.nz; ++k)
         for (int i = 0; i < hc.nx; ++i) rho[k * hc.nx + i] = k < 6 ? 0.8f : 0.0f;
     if (!ok(gf_hydro_set_density(h, rho), "set_density")) return 1;
-    for (int n = 0; n < 20; ++n)
-        if (!ok(gf_hydro_advance(h, 0.05, 100000), "advance")) return 1;
+    for (int n = 0; n < ticks; ++n)
+        if (!ok(gf_hydro_advance(h, tick, 1000000), "advance")) return 1;
     gf_hydro_stats st = gf_hydro_get_stats(h);
     gf_hydro_view v = gf_hydro_get_view(h);
     hash hs = hash_start();
@@ -286,20 +301,47 @@ static int stage_hydro(context *c)
     put_int("rhs_evals", "note", st.rhs_evals);
     put_hash("state", "note", hs.h);
     put_real("t", "rel=1e-12", st.t);
-    put_real("mass", "rel=1e-5", st.mass);
-    put_real("sum_rho", "rel=1e-5", sum_rho);
-    put_real("sum_rho2", "rel=1e-5", sum_rho2);
-    put_real("sum_p", "rel=1e-5", sum_p);
-    put_real("sum_v2", "rel=1e-5", sum_v2);
+    put_real("mass", rule->mass, st.mass);
+    put_real("sum_rho", rule->sum_rho, sum_rho);
+    put_real("sum_rho2", rule->sum_rho2, sum_rho2);
+    put_real("sum_p", rule->sum_p, sum_p);
+    put_real("sum_v2", rule->sum_v2, sum_v2);
     put_real("top_rho", "rel=1e-5", st.top_rho);
     return 0;
 }
 
+/* RKL2 super-steps (about 90 stages each), 20 ticks of 0.05: 72 sub-steps.
+ * A super-step of s stages evaluates a polynomial of degree s in the stiff
+ * viscous eigenvalues, whose slope there grows like s^2: an ulp of eta
+ * (6e-8) comes out as about 1e-4 of the velocities (with the plain scheme
+ * below, 1e-7). Measured: mass 1.8e-10, sum_rho 5.7e-9, sum_rho2 3.3e-7,
+ * sum_p 2.7e-6, sum_v2 8.6e-5. */
+static int stage_hydro(context *c)
+{
+    (void)c;
+    static const hydro_rules rule = { "rel=1e-8", "rel=1e-7", "rel=1e-5", "rel=1e-4", "rel=1e-2" };
+    return run_hydro(GF_HYDRO_RKL2, 20, 0.05, &rule);
+}
+
+/* The plain explicit scheme, where an ulp stays about an ulp: 5 ticks of
+ * 0.01, 1117 sub-steps. Measured: mass 7.5e-13, sum_rho 2.4e-11, sum_rho2
+ * 2.9e-13, sum_p 0 (p follows from rho alone: the bound of sum_rho),
+ * sum_v2 1.2e-7. */
+static int stage_hydro_plain(context *c)
+{
+    (void)c;
+    static const hydro_rules rule = { "rel=1e-11", "rel=1e-9", "rel=1e-11", "rel=1e-9", "rel=1e-5" };
+    return run_hydro(GF_HYDRO_PLAIN, 5, 0.01, &rule);
+}
+
 /* Fits: Knight's law and the log law on a curve computed in double from
  * known parameters with a fixed pseudo-random scatter of 1e-4 (integer
- * generator). Both go through exp, log, log1p and pow; an ulp there moves
- * the least-squares optimum by far less than 1e-9 of a parameter: rel=1e-9
- * (iteration counts are not compared: they may differ by one). */
+ * generator). Both go through exp, log, log1p and pow; an ulp there changes
+ * the path of the Levenberg-Marquardt iteration, which stops within its
+ * step tolerance (xtol 1e-10, scaled) of the optimum, so two C libraries
+ * agree to about that times the problem's conditioning. Measured: Knight
+ * rho_c 5.8e-11, A 9.0e-10, B 2.2e-9, tau 4.9e-9, rms 2.8e-13; log law
+ * rho_c 3.2e-12, c 2.2e-10, K 8.0e-10, rms 3.0e-13. */
 static int stage_fit(context *c)
 {
     (void)c;
@@ -317,16 +359,16 @@ static int stage_fit(context *c)
     gf_compaction_fit kf, lf;
     if (!ok(gf_fit_knight(t, rho, NULL, N, 0.0, NULL, &kf), "knight")) return 1;
     put_real("knight_rho_c", "rel=1e-9", kf.p[GF_KNIGHT_RHO_C]);
-    put_real("knight_A", "rel=1e-9", kf.p[GF_KNIGHT_A]);
-    put_real("knight_B", "rel=1e-9", kf.p[GF_KNIGHT_B]);
-    put_real("knight_tau", "rel=1e-9", kf.p[GF_KNIGHT_TAU]);
-    put_real("knight_rms", "rel=1e-9", kf.rms);
+    put_real("knight_A", "rel=1e-8", kf.p[GF_KNIGHT_A]);
+    put_real("knight_B", "rel=1e-7", kf.p[GF_KNIGHT_B]);
+    put_real("knight_tau", "rel=1e-7", kf.p[GF_KNIGHT_TAU]);
+    put_real("knight_rms", "rel=1e-11", kf.rms);
     if (!ok(gf_fit_loglaw(t, rho, NULL, N, 100.0, NULL, &lf), "loglaw")) return 1;
     put_int("loglaw_used", "exact", lf.n_used);
-    put_real("loglaw_rho_c", "rel=1e-9", lf.p[GF_LOGLAW_RHO_C]);
-    put_real("loglaw_c", "rel=1e-9", lf.p[GF_LOGLAW_C]);
-    put_real("loglaw_K", "rel=1e-9", lf.p[GF_LOGLAW_K]);
-    put_real("loglaw_rms", "rel=1e-9", lf.rms);
+    put_real("loglaw_rho_c", "rel=1e-10", lf.p[GF_LOGLAW_RHO_C]);
+    put_real("loglaw_c", "rel=1e-8", lf.p[GF_LOGLAW_C]);
+    put_real("loglaw_K", "rel=1e-8", lf.p[GF_LOGLAW_K]);
+    put_real("loglaw_rms", "rel=1e-11", lf.rms);
     return 0;
 }
 
@@ -341,6 +383,7 @@ static const stage stages[] = {
     { "dem", stage_dem },
     { "fields", stage_fields },
     { "hydro", stage_hydro },
+    { "hydro_plain", stage_hydro_plain },
     { "fit", stage_fit },
 };
 
