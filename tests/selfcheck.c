@@ -170,7 +170,7 @@ static int stage_dem(context *c)
 }
 
 /* Fields: the particles of dem 5000 steps further, sampled every 100 steps
- * (5 phase frames of 10 samples). A particle's share of a cell is an exact
+ * (50 samples in six phase frames of 1000 steps). A particle's share of a cell is an exact
  * disk-rectangle area (double asin and sqrt; the C library's asin is
  * within an ulp, and the sums are rounded to integers of 2^-24, which an
  * ulp of the area moves only when it lands on a rounding boundary): exact.
@@ -311,11 +311,12 @@ static int run_hydro(gf_hydro_scheme scheme, int ticks, double tick, const hydro
 }
 
 /* RKL2 super-steps (about 90 stages each), 20 ticks of 0.05: 72 sub-steps.
- * A super-step of s stages evaluates a polynomial of degree s in the stiff
- * viscous eigenvalues, whose slope there grows like s^2: an ulp of eta
- * (6e-8) comes out as about 1e-4 of the velocities (with the plain scheme
- * below, 1e-7). Measured: mass 1.8e-10, sum_rho 5.7e-9, sum_rho2 3.3e-7,
- * sum_p 2.7e-6, sum_v2 8.6e-5. */
+ * A super-step of s stages multiplies a stiff viscous mode by a polynomial
+ * of degree s in lambda dt, with lambda dt up to about s^2 / 2, so a
+ * relative change of lambda (an ulp of eta, 6e-8) changes the factor about
+ * s^2 times as much: it comes out as about 1e-4 of the velocities (with the
+ * plain scheme below, lambda dt <= 2, 1e-7). Measured: mass 1.8e-10,
+ * sum_rho 5.7e-9, sum_rho2 3.3e-7, sum_p 2.7e-6, sum_v2 8.6e-5. */
 static int stage_hydro(context *c)
 {
     (void)c;

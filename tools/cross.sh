@@ -119,10 +119,12 @@ compare() {
 }
 
 # the reference: the self-check for x86-64 with simd none, run here
+t=$(date +%s.%N)
 x86=build-cross/x86-64
 configure $x86 "${common[@]}"
 build $x86 granflow_selfcheck
 $x86/granflow_selfcheck > build-cross/selfcheck-x86-64.txt
+echo "cross: x86-64 reference in $(since "$t") s" >&2
 
 # ---- Cortex-M7 --------------------------------------------------------------
 if [ $do_m7 = 1 ]; then
