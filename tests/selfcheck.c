@@ -373,6 +373,90 @@ static int stage_fit(context *c)
     return 0;
 }
 
+/* Mixing: a time-periodic double gyre on 40 x 20 cells and 8 frames (the
+ * flow set-up, the projection and the advection use only + - * / and
+ * comparisons, so they are exact when the samples are), projected and read
+ * conservatively;
+ * 2000 tracers for 2 periods without noise (exact), their Lacey index
+ * (exact), and FTLE over 2 periods (log: rel 1e-5). The noise draws go
+ * through logf, sqrtf, sinf and cosf: one noisy period of a rigid rotation
+ * (no chaos to amplify an ulp), compared by the mean radius (rel 1e-5). */
+static _Alignas(64) unsigned char mix_mem[256u << 10];
+
+/* A double gyre of polynomials, psi = 1.5 g(f(x)) h(y), g(s) = s^2 (2 - s)^2,
+ * h(y) = y^2 (1 - y)^2, f = a x^2 + (1 - 2 a) x with a following a triangle
+ * wave of amplitude 0.25 over the frames: only + - * /, so the samples are
+ * the same bits everywhere. */
+static void gyre_sample(float *vx, float *vy, int nx, int ny, int frames)
+{
+    for (int k = 0; k < frames; ++k) {
+        const float ph = ((float)k + 0.5f) / (float)frames;               /* (0, 1) */
+        const float tri = ph < 0.25f ? 4.0f * ph : (ph < 0.75f ? 2.0f - 4.0f * ph : 4.0f * ph - 4.0f);
+        const float a = 0.25f * tri, b = 1.0f - 2.0f * a;
+        for (int j = 0; j < ny; ++j)
+            for (int i = 0; i < nx; ++i) {
+                const float x = 2.0f * ((float)i + 0.5f) / (float)nx, y = ((float)j + 0.5f) / (float)ny;
+                const float f = a * x * x + b * x, df = 2.0f * a * x + b;
+                const float g = f * f * (2.0f - f) * (2.0f - f), dg = 2.0f * f * (2.0f - f) * (2.0f - 2.0f * f);
+                const float h = y * y * (1.0f - y) * (1.0f - y), dh = 2.0f * y * (1.0f - y) * (1.0f - 2.0f * y);
+                vx[(k * ny + j) * nx + i] = -1.5f * g * dh;
+                vy[(k * ny + j) * nx + i] = 1.5f * dg * df * h;
+            }
+    }
+}
+
+static int stage_mix(context *c)
+{
+    (void)c;
+    enum { NX = 40, NY = 20, F = 8, N = 2000 };
+    static float vx[NX * NY * F], vy[NX * NY * F], x[N], y[N], lam[200];
+    static uint8_t col[N];
+    gyre_sample(vx, vy, NX, NY, F);
+    gf_flow_desc d;
+    memset(&d, 0, sizeof d);
+    d.nx = NX; d.ny = NY; d.frames = F; d.cx = 2.0f / NX; d.cy = 1.0f / NY; d.period = 10.0f;
+    d.vx = vx; d.vy = vy; d.sample_cell = 0.1f; d.seed = 5; d.project = 1; d.interp = GF_MIX_CONSERVATIVE;
+    const size_t need = gf_mix_bytes(&d);
+    if (!fits(need, sizeof mix_mem, "mixer")) return 1;
+    gf_mixer *m;
+    if (!ok(gf_mix_init(&m, &d, mix_mem, sizeof mix_mem, NULL), "init")) return 1;
+    int it;
+    float d0, d1;
+    gf_mix_projection(m, &it, &d0, &d1);
+    put_int("projection_iterations", "exact", it);
+    put_real("divergence_after", "exact", d1);
+    if (!ok(gf_mix_seed(m, x, y, N), "seed") || !ok(gf_mix_colour_halves(m, x, y, N, 0, col), "colour")) return 1;
+    const int steps = gf_mix_steps_per_period(m);
+    put_int("steps_per_period", "exact", steps);
+    if (!ok(gf_mix_advect(m, x, y, N, 0.0, 2, steps, 0), "advect")) return 1;
+    hash h = hash_start();
+    for (int i = 0; i < N; ++i) { hash_float(&h, x[i]); hash_float(&h, y[i]); }
+    put_hash("tracers", "exact", h.h);
+    double lac, seg;
+    if (!ok(gf_mix_indices(m, x, y, col, N, &lac, &seg), "indices")) return 1;
+    put_real("lacey", "exact", lac);
+    put_real("segregation", "exact", seg);
+    if (!ok(gf_mix_ftle(m, x, y, 200, 0.0, 2, steps, 1e-3f, lam), "ftle")) return 1;
+    double ls = 0.0;
+    for (int i = 0; i < 200; ++i) ls += lam[i];
+    put_real("ftle_mean", "rel=1e-5", ls / 200.0);
+    /* rigid rotation with noise */
+    for (int j = 0; j < NY; ++j)
+        for (int i = 0; i < NX; ++i) {
+            const float px = 2.0f * ((float)i + 0.5f) / NX - 1.0f, py = ((float)j + 0.5f) / NY - 0.5f;
+            vx[j * NX + i] = -0.05f * py;
+            vy[j * NX + i] = 0.05f * px;
+        }
+    d.frames = 1; d.diffusivity = 1e-5f; d.project = 0; d.interp = GF_MIX_BILINEAR;
+    if (!ok(gf_mix_init(&m, &d, mix_mem, sizeof mix_mem, NULL), "init_rotation")) return 1;
+    for (int i = 0; i < N; ++i) { x[i] = 0.8f + 0.4f * (float)(i % 40) / 40.0f; y[i] = 0.3f + 0.4f * (float)(i / 40) / 50.0f; }
+    if (!ok(gf_mix_advect(m, x, y, N, 0.0, 1, 40, 1), "advect_noise")) return 1;
+    double r = 0.0;
+    for (int i = 0; i < N; ++i) r += sqrt((double)(x[i] - 1.0f) * (x[i] - 1.0f) + (double)(y[i] - 0.5f) * (y[i] - 0.5f));
+    put_real("noisy_mean_radius", "rel=1e-5", r / N);
+    return 0;
+}
+
 /* ---- the table of stages -------------------------------------------------- */
 
 typedef struct stage {
@@ -386,6 +470,7 @@ static const stage stages[] = {
     { "hydro", stage_hydro },
     { "hydro_plain", stage_hydro_plain },
     { "fit", stage_fit },
+    { "mix", stage_mix },
 };
 
 int main(void)

@@ -25,21 +25,69 @@ static void print_result(const mix_result *r)
                "%.3f (top/bottom)\n", r->name, r->truth_cycles, r->truth_rms[0], r->truth_rms[1]);
 }
 
+/* --fit-diffusivity: the factor F on the Enskog diffusivity whose tracers
+ * follow the particles' own Lacey indices best (least squares over both
+ * starts and every cycle recorded), by golden-section search on [0, 2] to
+ * 0.02; quick runs (no FTLE, a one-period Poincare section) into OUT/fit.
+ * Leaves o->diffusivity = F, o->enskog = 1. */
+static int fit_diffusivity(const char *src, mix_opts *o, const char *out, char *err, size_t errlen)
+{
+    mix_opts q = *o;
+    q.enskog = 1;
+    q.ftle_periods = 2;
+    q.poincare_periods = 1;
+    q.quiet = 1;
+    char dir[1200];
+    snprintf(dir, sizeof dir, "%s/fit", out);
+    mix_result r;
+    double a = 0.0, b = 2.0;
+    const double g = 0.6180339887498949;
+    double x1 = b - g * (b - a), x2 = a + g * (b - a), f1 = 0.0, f2 = 0.0;
+    for (int k = 0; k < 2; ++k) {
+        q.diffusivity = k ? x2 : x1;
+        if (mix_fields(src, &q, dir, &r, err, errlen)) return -1;
+        if (r.truth_cycles < 1) {
+            snprintf(err, errlen, "--fit-diffusivity needs the particles' own indices, %s/particle_mixing.csv, which "
+                     "granflow run --out writes (an ensemble or a continuum run has none)", src);
+            return -1;
+        }
+        const double f = r.truth_rms[0] * r.truth_rms[0] + r.truth_rms[1] * r.truth_rms[1];
+        if (k) f2 = f; else f1 = f;
+        if (!o->quiet) printf("fit: F %.4f: rms %.4f (left/right), %.4f (top/bottom)\n", q.diffusivity,
+                              r.truth_rms[0], r.truth_rms[1]);
+    }
+    while (b - a > 0.02) {
+        if (f1 < f2) { b = x2; x2 = x1; f2 = f1; x1 = b - g * (b - a); q.diffusivity = x1; }
+        else { a = x1; x1 = x2; f1 = f2; x2 = a + g * (b - a); q.diffusivity = x2; }
+        if (mix_fields(src, &q, dir, &r, err, errlen)) return -1;
+        double f = r.truth_rms[0] * r.truth_rms[0] + r.truth_rms[1] * r.truth_rms[1];
+        if (q.diffusivity == x1) f1 = f; else f2 = f;
+        if (!o->quiet) printf("fit: F %.4f: rms %.4f (left/right), %.4f (top/bottom)\n", q.diffusivity,
+                              r.truth_rms[0], r.truth_rms[1]);
+    }
+    o->enskog = 1;
+    o->diffusivity = f1 < f2 ? x1 : x2;
+    printf("fit: the particles mix as tracers with %.3f times the Enskog diffusivity\n", o->diffusivity);
+    return 0;
+}
+
 int cmd_mix(int argc, char **argv)
 {
     mix_opts o;
     mix_opts_default(&o);
     const char *src = NULL, *out = NULL;
+    int fit = 0;
     for (int i = 0; i < argc; ++i) {
         int t = mix_take_option(&o, "mix", argc, argv, &i);
         if (t < 0) return 2;
         if (t) continue;
         const char *s = argv[i];
         if (!strcmp(s, "--out") && i + 1 < argc) out = argv[++i];
+        else if (!strcmp(s, "--fit-diffusivity")) fit = 1;
         else if (!strcmp(s, "--quiet")) o.quiet = 1;
         else if (s[0] == '-') {
-            fprintf(stderr, "granflow mix: unknown option '%s' (or it lacks its value); accepted: --out DIR, %s\n", s,
-                    MIX_OPTIONS);
+            fprintf(stderr, "granflow mix: unknown option '%s' (or it lacks its value); accepted: --out DIR, "
+                    "--fit-diffusivity, %s\n", s, MIX_OPTIONS);
             return 2;
         } else if (!src) src = s;
         else { fprintf(stderr, "granflow mix: a second source '%s'; accepted: one DIR (or FILE.gff)\n", s); return 2; }
@@ -57,6 +105,7 @@ int cmd_mix(int argc, char **argv)
         out = def;
     }
     mix_result r;
+    if (fit && fit_diffusivity(src, &o, out, err, sizeof err)) { fprintf(stderr, "granflow mix: %s\n", err); return 1; }
     if (mix_fields(src, &o, out, &r, err, sizeof err)) { fprintf(stderr, "granflow mix: %s\n", err); return 1; }
     if (!o.quiet) print_result(&r);
     printf("wrote %s/mixing.csv, summary.json, bands.png, poincare.png, ftle.png\n", out);
