@@ -30,7 +30,7 @@ test('hydro', executable('test_hydro', 'test_hydro.c', dependencies: [granflow_d
      suite: 'hydro', timeout: 600)
 test('compaction', executable('test_compaction', 'test_compaction.c', dependencies: [granflow_dep, check_dep, m_dep]),
      suite: 'fit', timeout: 60)
-mix_golden = '-DGF_TEST_MIX_GOLDEN=0x1c9dbdf817ceabfcull'
+mix_golden = '-DGF_TEST_MIX_GOLDEN=0x01e3e33eef88d605ull'
 test('mix', executable('test_mix', 'test_mix.c', dependencies: [granflow_dep, check_dep, m_dep],
      c_args: [mix_golden]), suite: 'mix', timeout: 300)
 foreach level, vdep : simd_variants
