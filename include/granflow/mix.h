@@ -185,7 +185,10 @@ gf_status gf_mix_indices_counted(const float *x, const float *y, const uint8_t *
 
 /** Finite-time Lyapunov exponent per period of the deterministic map over
  *  @p periods periods (@p steps each) from t0 for n seeds, neighbours at
- *  distance delta (> 0, below a cell). Seeds are not moved. */
+ *  distance delta (> 0, below a cell). Seeds are not moved. The map is that
+ *  of the bilinear read of the mixer's faces whatever its gf_mix_interp (the
+ *  conservative read jumps along faces, which a small stencil would take
+ *  for stretching). */
 gf_status gf_mix_ftle(gf_mixer *m, const float *x, const float *y, int n, double t0, int periods, int steps,
                       float delta, float *lambda);
 

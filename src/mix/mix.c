@@ -869,6 +869,12 @@ gf_status gf_mix_ftle(gf_mixer *m, const float *x, const float *y, int n, double
     if (st != GF_OK) return st;
     const float dmax = 0.5f * (m->width < m->height ? m->width : m->height);
     if (!lambda || periods < 1 || steps < 1 || !(delta > 0.0f) || !(delta < dmax) || !isfinite(t0)) return GF_ERR_ARG;
+    /* the exponents of the smooth (bilinear) read of the same faces: the
+     * conservative read jumps along faces, and a stencil straddling a jump
+     * would take it for stretching */
+    const int conservative = m->conservative;
+    m->conservative = 0;
+    m->blended = NAN;
     const int per = CHUNK / FTLE_PTS;
     float *px = m->ftle, *py = px + per * FTLE_PTS;
     float *mat = py + per * FTLE_PTS, *ex = mat + 4 * per, *ey = ex + per;
@@ -915,5 +921,6 @@ gf_status gf_mix_ftle(gf_mixer *m, const float *x, const float *y, int n, double
             lambda[c0 + s] = (float)((0.5 * log(ev > 1e-300 ? ev : 1e-300) + lsum[s]) / periods);
         }
     }
+    m->conservative = conservative;
     return GF_OK;
 }
