@@ -32,23 +32,44 @@ message('granflow SIMD level: ' + simd)
 
 inc = include_directories('include')
 
-lib_src = files(
-  'src/core/status.c',
-  'src/core/rng.c',
-  'src/core/scene.c',
-  'src/dem/dem.c',
-  'src/dem/neighbor.c',
-  'src/dem/contact.c',
-  'src/dem/integrate.c',
-  'src/dem/step.c',
-  'src/dem/threads.c',
-  'src/fields/fields.c',
-  'src/fit/lm.c',
-  'src/fit/roll.c',
-  'src/fit/compaction.c',
-  'src/hydro/hydro.c',
-  'src/mix/mix.c',
-)
+# Stages: the library holds what the options keep. fields samples the
+# particles, so it needs them; the others stand alone.
+have = {}
+foreach st : ['particles', 'fields', 'hydro', 'fit', 'mix', 'noise']
+  have += {st: get_option(st)}
+endforeach
+if have['fields'] and not have['particles']
+  error('-Dfields=true needs -Dparticles=true (the fields sample the particle solver)')
+endif
+lib_src = files('src/core/status.c', 'src/core/rng.c', 'src/core/scene.c')
+if have['particles']
+  lib_src += files('src/dem/dem.c', 'src/dem/neighbor.c', 'src/dem/contact.c', 'src/dem/integrate.c',
+                   'src/dem/step.c', 'src/dem/threads.c')
+endif
+if have['fields']
+  lib_src += files('src/fields/fields.c')
+endif
+if have['fit']
+  lib_src += files('src/fit/lm.c', 'src/fit/roll.c', 'src/fit/compaction.c')
+endif
+if have['hydro']
+  lib_src += files('src/hydro/hydro.c')
+endif
+if have['mix']
+  lib_src += files('src/mix/mix.c')
+endif
+conf = configuration_data()
+foreach st, on : have
+  conf.set10('GF_HAVE_' + st.to_upper(), on)
+endforeach
+subdir('include/granflow')
+# every stage and feature: what the tools, most tests and bench/ need
+have_all = true
+foreach st, on : have
+  have_all = have_all and on
+endforeach
+message('granflow profile: ' + (have_all ? 'every stage and feature' : 'a reduced one'))
+
 lib_deps = [m_dep]
 lib_args = simd_args
 thread_dep = dependency('threads', required: get_option('threads'))
@@ -85,7 +106,11 @@ foreach level, vargs : simd_variant_args
   simd_variants += {level: declare_dependency(link_with: vlib, include_directories: inc, dependencies: lib_deps)}
 endforeach
 
-if get_option('tools')
+have_tools = get_option('tools') and have_all
+if get_option('tools') and not have_all
+  message('the granflow tool needs every stage and feature: not built in this profile')
+endif
+if have_tools
   subdir('tools')
 endif
 check_dep = dependency('check', required: get_option('tests'))
@@ -93,7 +118,7 @@ if check_dep.found()
   subdir('tests')
 endif
 # bench/ times host programs with the host's clock: not for cross builds
-if not meson.is_cross_build()
+if not meson.is_cross_build() and have_all
   subdir('bench')
 endif
 

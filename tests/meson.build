@@ -1,6 +1,9 @@
+# Each suite needs its stages (and the tool's, the tool); a reduced profile
+# runs the suites of what it holds.
 test_inc = include_directories('../src')
 golden = '-DGF_TEST_GOLDEN_HASH=0xf69124b79a23cc24ull'
 test_args = simd_args + [golden]
+if have['particles']
 test('dem', executable('test_dem', 'test_dem.c', dependencies: [granflow_dep, check_dep, m_dep],
      include_directories: test_inc, c_args: test_args), suite: 'dem', timeout: 600)
 # every other SIMD level this machine runs must reproduce the same golden
@@ -11,25 +14,39 @@ foreach level, vdep : simd_variants
                   include_directories: test_inc, c_args: simd_variant_args[level] + [golden]),
        env: ['CK_RUN_CASE=determinism'], suite: 'simd', timeout: 600)
 endforeach
+endif
+if have_tools
 test('scene', executable('test_scene', 'test_scene.c', dependencies: [tools_dep, check_dep]), suite: 'scene')
 test('cli_bad_input', find_program('bash'), args: [files('cli_bad_input.sh'), granflow_exe, meson.current_build_dir() / 'cli_tmp'], suite: 'scene')
+endif
+if have['fields']
 test('fields', executable('test_fields', 'test_fields.c', dependencies: [granflow_dep, check_dep, m_dep],
      c_args: simd_args), suite: 'fields', timeout: 600)
 test('convection', executable('test_convection', 'test_convection.c', dependencies: [granflow_dep, check_dep, m_dep],
      c_args: simd_args), suite: 'fields', timeout: 900)
+endif
 python3 = find_program('python3', required: false)
-if python3.found()
+if python3.found() and have_tools
   test('outputs', python3, args: [files('check_outputs.py'), granflow_exe, meson.current_build_dir() / 'outputs_tmp'],
        suite: 'fields')
 endif
+if have['fit']
 test('fit', executable('test_fit', 'test_fit.c', dependencies: [granflow_dep, check_dep, m_dep]),
      suite: 'fit', timeout: 60)
+endif
+if have_tools
 test('calibrate', executable('test_calibrate', 'test_calibrate.c', dependencies: [tools_dep, check_dep, m_dep]),
      suite: 'hydro')
+endif
+if have['hydro']
 test('hydro', executable('test_hydro', 'test_hydro.c', dependencies: [granflow_dep, check_dep, m_dep]),
      suite: 'hydro', timeout: 600)
+endif
+if have['fit'] and have['hydro']
 test('compaction', executable('test_compaction', 'test_compaction.c', dependencies: [granflow_dep, check_dep, m_dep]),
      suite: 'fit', timeout: 60)
+endif
+if have['mix'] and have['noise']
 mix_golden = '-DGF_TEST_MIX_GOLDEN=0x01e3e33eef88d605ull'
 test('mix', executable('test_mix', 'test_mix.c', dependencies: [granflow_dep, check_dep, m_dep],
      c_args: [mix_golden]), suite: 'mix', timeout: 300)
@@ -38,3 +55,4 @@ foreach level, vdep : simd_variants
        executable('test_mix_' + level, 'test_mix.c', dependencies: [vdep, check_dep, m_dep], c_args: [mix_golden]),
        env: ['CK_RUN_CASE=determinism'], suite: 'simd', timeout: 120)
 endforeach
+endif

@@ -48,19 +48,19 @@ static const char *stage_name = "";
 static int failures = 0;
 
 /* rule: "exact" or "note" */
-static void put_int(const char *fig, const char *rule, long long v)
+static inline void put_int(const char *fig, const char *rule, long long v)
 {
     printf("%s.%s %s i:%lld\n", stage_name, fig, rule, v);
 }
 
 /* rule: "exact" or "note" */
-static void put_hash(const char *fig, const char *rule, uint64_t h)
+static inline void put_hash(const char *fig, const char *rule, uint64_t h)
 {
     printf("%s.%s %s x:%016llx\n", stage_name, fig, rule, (unsigned long long)h);
 }
 
 /* rule: "exact" or "rel=TOL" */
-static void put_real(const char *fig, const char *rule, double v)
+static inline void put_real(const char *fig, const char *rule, double v)
 {
     if (!isfinite(v)) {
         fprintf(stderr, "selfcheck: %s.%s is not finite\n", stage_name, fig);
@@ -82,10 +82,10 @@ static int ok(gf_status st, const char *what)
 
 /* FNV-1a over 32-bit words: the bits of float arrays, in a fixed order */
 typedef struct hash { uint64_t h; } hash;
-static hash hash_start(void) { hash h = { 1469598103934665603ull }; return h; }
-static void hash_u32(hash *h, uint32_t w) { h->h = (h->h ^ w) * 1099511628211ull; }
-static void hash_u64(hash *h, uint64_t w) { hash_u32(h, (uint32_t)w); hash_u32(h, (uint32_t)(w >> 32)); }
-static void hash_float(hash *h, float f)
+static inline hash hash_start(void) { hash h = { 1469598103934665603ull }; return h; }
+static inline void hash_u32(hash *h, uint32_t w) { h->h = (h->h ^ w) * 1099511628211ull; }
+static inline void hash_u64(hash *h, uint64_t w) { hash_u32(h, (uint32_t)w); hash_u32(h, (uint32_t)(w >> 32)); }
+static inline void hash_float(hash *h, float f)
 {
     uint32_t w;
     memcpy(&w, &f, sizeof w);
@@ -94,11 +94,17 @@ static void hash_float(hash *h, float f)
 
 /* ---- caller memory -------------------------------------------------------- */
 
+#if GF_HAVE_PARTICLES
 static _Alignas(64) unsigned char dem_mem[1u << 20];
+#endif
+#if GF_HAVE_FIELDS
 static _Alignas(64) unsigned char fields_mem[3u << 20];
+#endif
+#if GF_HAVE_HYDRO
 static _Alignas(64) unsigned char hydro_mem[1u << 20];
+#endif
 
-static int fits(size_t need, size_t have, const char *what)
+static inline int fits(size_t need, size_t have, const char *what)
 {
     if (need > 0 && need <= have) return 1;
     fprintf(stderr, "selfcheck: %s needs %lu bytes, the static buffer has %lu\n", what, (unsigned long)need,
@@ -111,7 +117,7 @@ static int fits(size_t need, size_t have, const char *what)
 /* smoke-200 (gf_scene_default: 200 disks of diameter 0.8-1.2 in a box 20
  * wide, open top, vertical shaking at Gamma 2, T 7) settled for 0.7 time
  * units (5000 steps), then driven. 50 phase frames of 1000 steps each. */
-static gf_scene reference_scene(void)
+static inline gf_scene reference_scene(void)
 {
     gf_scene s = gf_scene_default();
     strcpy(s.name, "selfcheck");
@@ -122,9 +128,12 @@ static gf_scene reference_scene(void)
 
 typedef struct context {
     gf_scene scene;
+#if GF_HAVE_PARTICLES
     gf_dem *dem;        /* dem: the particles, at the end of its run */
+#endif
 } context;
 
+#if GF_HAVE_PARTICLES
 /* Particle state in particle order (independent of the slot layout). */
 static uint64_t dem_state_hash(const gf_dem *d)
 {
@@ -136,8 +145,11 @@ static uint64_t dem_state_hash(const gf_dem *d)
     return h.h;
 }
 
+#endif
+
 /* ---- stages -------------------------------------------------------------- */
 
+#if GF_HAVE_PARTICLES
 /* Particles: 5000 steps settling and 5000 driven, in chunks of 500. Float
  * kernels, double sums of the figures and the drive's cos/sin once a step
  * (rounded to float before use): exact. The hash is the one the golden
@@ -168,7 +180,9 @@ static int stage_dem(context *c)
     put_int("contacts", "exact", st.contacts);
     return 0;
 }
+#endif
 
+#if GF_HAVE_FIELDS
 /* Fields: the particles of dem 5000 steps further, sampled every 100 steps
  * (50 samples in six phase frames of 1000 steps). A particle's share of a cell is an exact
  * disk-rectangle area (double asin and sqrt; the C library's asin is
@@ -233,6 +247,9 @@ static int stage_fields(context *c)
     return 0;
 }
 
+#endif
+
+#if GF_HAVE_HYDRO
 /* Hydrodynamics: the continuum model of the same bed (vshake-2000-hydro's
  * calibrated material: p0, rho_c, c, eta0 = zeta0, Navier walls) on a
  * 20 x 24 grid, 20 wide and 40 high, filled to phi 0.8 up to z = 10,
@@ -335,6 +352,9 @@ static int stage_hydro_plain(context *c)
     return run_hydro(GF_HYDRO_PLAIN, 5, 0.01, &rule);
 }
 
+#endif
+
+#if GF_HAVE_FIT
 /* Fits: Knight's law and the log law on a curve computed in double from
  * known parameters with a fixed pseudo-random scatter of 1e-4 (integer
  * generator). Both go through exp, log, log1p and pow; an ulp there changes
@@ -373,6 +393,9 @@ static int stage_fit(context *c)
     return 0;
 }
 
+#endif
+
+#if GF_HAVE_MIX
 /* Mixing: a time-periodic double gyre on 40 x 20 cells and 8 frames (the
  * flow set-up, the projection and the advection use only + - * / and
  * comparisons, so they are exact when the samples are), projected and read
@@ -440,6 +463,7 @@ static int stage_mix(context *c)
     double ls = 0.0;
     for (int i = 0; i < 200; ++i) ls += lam[i];
     put_real("ftle_mean", "rel=1e-5", ls / 200.0);
+#if GF_HAVE_NOISE
     /* rigid rotation with noise */
     for (int j = 0; j < NY; ++j)
         for (int i = 0; i < NX; ++i) {
@@ -454,8 +478,10 @@ static int stage_mix(context *c)
     double r = 0.0;
     for (int i = 0; i < N; ++i) r += sqrt((double)(x[i] - 1.0f) * (x[i] - 1.0f) + (double)(y[i] - 0.5f) * (y[i] - 0.5f));
     put_real("noisy_mean_radius", "rel=1e-5", r / N);
+#endif
     return 0;
 }
+#endif
 
 /* ---- the table of stages -------------------------------------------------- */
 
@@ -465,19 +491,30 @@ typedef struct stage {
 } stage;
 
 static const stage stages[] = {
+#if GF_HAVE_PARTICLES
     { "dem", stage_dem },
+#endif
+#if GF_HAVE_FIELDS
     { "fields", stage_fields },
+#endif
+#if GF_HAVE_HYDRO
     { "hydro", stage_hydro },
     { "hydro_plain", stage_hydro_plain },
+#endif
+#if GF_HAVE_FIT
     { "fit", stage_fit },
+#endif
+#if GF_HAVE_MIX
     { "mix", stage_mix },
+#endif
+    { NULL, NULL }
 };
 
 int main(void)
 {
     static context c;
     printf("# granflow %s selfcheck, simd %s\n", gf_version(), gf_simd_level());
-    for (size_t k = 0; k < sizeof stages / sizeof stages[0]; ++k) {
+    for (size_t k = 0; stages[k].name; ++k) {
         stage_name = stages[k].name;
         int rc = stages[k].run(&c);
         if (rc) {

@@ -89,7 +89,8 @@ typedef struct gf_flow_desc {
     const float *rho;       /**< density per frame and cell (solid fraction), or NULL: uniform 1 */
     float rho_min;          /**< a cell with rho below is empty (its velocity is filled in), >= 0 */
     const float *diff;      /**< diffusivity per cell (ny * nx, one for all frames), or NULL */
-    float diffusivity;      /**< uniform diffusivity when diff is NULL; 0: no noise */
+    float diffusivity;      /**< uniform diffusivity when diff is NULL; 0: no noise (the only value
+                                 a build without noise, -Dnoise=false, accepts) */
     float sample_cell;      /**< side of the mixing index's sample cells, > 0 */
     uint64_t seed;          /**< noise and seeding draws */
     int project;            /**< nonzero: make the period-mean mass flux divergence-free (see below) */

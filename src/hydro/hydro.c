@@ -124,6 +124,7 @@
 #include <math.h>
 #include <string.h>
 #include "granflow/hydro.h"
+#include "granflow/config.h"
 #include "../core/arena.h"
 
 #define NARR_PLAIN 19
@@ -230,6 +231,7 @@ gf_status gf_hydro_check(const gf_hydro_config *c, const char **bad_key)
     else if (!real_in(c->eta_max, 1e-30, B)) bad = "eta_max";
     else if (!(c->rho_floor > 0.0 && c->rho_floor <= 0.5 * c->rho_c)) bad = "rho_floor";
     else if (!real_in(c->noise, 0.0, B)) bad = "noise";
+    else if (!GF_HAVE_NOISE && c->noise != 0.0) bad = "noise";   /* compiled out (-Dnoise=false) */
     if (!bad && c) {
         for (int k = 0; k < 4 && !bad; ++k) {
             if (c->wall[k] != GF_HYDRO_NOSLIP && c->wall[k] != GF_HYDRO_FREESLIP && c->wall[k] != GF_HYDRO_NAVIER)
@@ -494,6 +496,7 @@ static inline uint64_t hash64(uint64_t x)
     return x;
 }
 
+#if GF_HAVE_NOISE
 /* Two standard normal numbers for (seed, step, place, component). */
 static inline void normal2(uint64_t seed, uint64_t step, uint64_t place, uint64_t comp, float *n1, float *n2)
 {
@@ -505,6 +508,7 @@ static inline void normal2(uint64_t seed, uint64_t step, uint64_t place, uint64_
     *n1 = r * cosf(a);
     *n2 = r * sinf(a);
 }
+#endif
 
 /* --------------------------------------------------------------- kernels */
 
@@ -528,12 +532,14 @@ static void stress(gf_hydro *h, const float *vx, const float *vz, int visc, int 
                 b = 2.0f * e * ezz + d;
             }
             if (pres) { a -= p[c]; b -= p[c]; }
+#if GF_HAVE_NOISE
             if (ns > 0.0f) {
                 float n1, n2;
                 normal2(seed, step, (uint64_t)k * (uint64_t)nx + (uint64_t)i, 0, &n1, &n2);
                 a += ns * n1;
                 b += ns * n2;
             }
+#endif
             sxx[c] = a;
             szz[c] = b;
         }
@@ -545,11 +551,13 @@ static void stress(gf_hydro *h, const float *vx, const float *vz, int visc, int 
             size_t c = AT(h, i, k);
             float s = 0.0f;
             if (visc) s = etac[c] * ((vx[c] - vx[c - P]) * idz + (vz[c] - vz[c - 1]) * idx);
+#if GF_HAVE_NOISE
             if (ns > 0.0f && k > 0 && k < nz && (per || (i > 0 && i < nx))) {
                 float n1, n2;
                 normal2(seed, step, (uint64_t)k * (uint64_t)(nx + 1) + (uint64_t)i, 1, &n1, &n2);
                 s += ns * n1;
             }
+#endif
             sxz[c] = s;
         }
         if (per) sxz[AT(h, nx, k)] = sxz[AT(h, 0, k)];

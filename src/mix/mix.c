@@ -22,6 +22,7 @@
 #include <math.h>
 #include <string.h>
 #include "granflow/mix.h"
+#include "granflow/config.h"
 #include "core/arena.h"
 #include "core/rng.h"
 
@@ -77,6 +78,8 @@ gf_status gf_mix_check(const gf_flow_desc *d, gf_mix_fault *w)
     if (!(d->period > 0.0f) || !isfinite(d->period)) return fault(w, GF_ERR_ARG, NULL, "period", -1);
     if (!(d->rho_min >= 0.0f) || !isfinite(d->rho_min)) return fault(w, GF_ERR_ARG, NULL, "rho_min", -1);
     if (!(d->diffusivity >= 0.0f) || !isfinite(d->diffusivity)) return fault(w, GF_ERR_ARG, NULL, "diffusivity", -1);
+    if (!GF_HAVE_NOISE && (d->diffusivity > 0.0f || d->diff))   /* compiled out (-Dnoise=false) */
+        return fault(w, GF_ERR_ARG, NULL, "diffusivity", -1);
     if (!(d->sample_cell > 0.0f) || !isfinite(d->sample_cell)) return fault(w, GF_ERR_ARG, NULL, "sample_cell", -1);
     if (d->interp != GF_MIX_BILINEAR && d->interp != GF_MIX_CONSERVATIVE) return fault(w, GF_ERR_ARG, NULL, "interp", -1);
     if ((double)d->nx * d->ny * d->frames > 1e9) return fault(w, GF_ERR_ARG, NULL, "frames", -1);
@@ -654,6 +657,7 @@ static void rk4_step(gf_mixer *m, float *restrict x, float *restrict y, int n, d
     }
 }
 
+#if GF_HAVE_NOISE
 /* Two standard normal draws (Marsaglia's polar method, float): a point
  * uniform in the unit disk from 24-bit coordinates of one 64-bit number,
  * redrawn outside it (a fifth of the time); no sine or cosine. */
@@ -686,6 +690,7 @@ static void noise_step(gf_mixer *m, float *restrict x, float *restrict y, int n,
         y[i] = keep_in(y[i] + dy[i] * h + s[i] * sh * gy[i], hh);
     }
 }
+#endif
 
 static gf_status check_points(const gf_mixer *m, const float *x, const float *y, int n)
 {
@@ -703,7 +708,11 @@ static void advect_chunk(gf_mixer *m, float *x, float *y, int n, double t0, int 
         for (int s = 0; s < steps; ++s) {
             const double t = t0 + (double)p * m->period + s * h;
             rk4_step(m, x, y, n, t, (float)h);
+#if GF_HAVE_NOISE
             if (noise) noise_step(m, x, y, n, (float)h);
+#else
+            (void)noise;
+#endif
         }
 }
 
