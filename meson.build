@@ -76,11 +76,13 @@ if host_machine.cpu_family() == 'x86_64'
   endif
 endif
 simd_variants = {}
+simd_variant_libs = []
 foreach level, vargs : simd_variant_args
   vlib = static_library('granflow_' + level, lib_src,
     include_directories: [inc, include_directories('src')],
     c_args: vargs + (thread_dep.found() ? ['-DGF_HAVE_PTHREADS'] : []),
     dependencies: lib_deps)
+  simd_variant_libs += vlib
   simd_variants += {level: declare_dependency(link_with: vlib, include_directories: inc, dependencies: lib_deps)}
 endforeach
 

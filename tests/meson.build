@@ -30,3 +30,27 @@ test('hydro', executable('test_hydro', 'test_hydro.c', dependencies: [granflow_d
      suite: 'hydro', timeout: 600)
 test('compaction', executable('test_compaction', 'test_compaction.c', dependencies: [granflow_dep, check_dep, m_dep]),
      suite: 'fit', timeout: 60)
+
+# The library calls no allocator, stdio, file or clock function: statically
+# on the archives (their undefined symbols) ...
+if get_option('b_sanitize') == 'none' and not get_option('b_coverage')
+  test('symbols', find_program('bash'),
+       args: [files('check_symbols.sh')] + (thread_dep.found() ? ['--threads'] : []) +
+             [libgranflow] + simd_variant_libs, suite: 'safety')
+endif
+# ... and at run time, every forbidden function wrapped (-Wl,--wrap) while
+# the main entry points run
+nolibc_wrapped = ['malloc', 'calloc', 'realloc', 'reallocarray', 'aligned_alloc', 'posix_memalign', 'memalign',
+  'valloc', 'free', 'strdup', 'strndup', 'fopen', 'freopen', 'fdopen', 'tmpfile', 'fopen64', 'freopen64', 'tmpfile64', 'fclose', 'fflush', 'fread',
+  'fwrite', 'fputs', 'puts', 'fputc', 'putchar', 'fgets', 'fgetc', 'getchar', 'perror', 'remove', 'rename',
+  'printf', 'fprintf', 'snprintf', 'sprintf', 'vprintf', 'vfprintf', 'vsnprintf', 'vsprintf', 'fscanf', 'sscanf',
+  'vfscanf', 'vsscanf', 'open', 'open64', 'close', 'read', 'write', 'time', 'clock', 'clock_gettime', 'gettimeofday',
+  'abort', 'exit']
+if cc.has_link_argument('-Wl,--wrap=malloc')
+  nolibc_link = []
+  foreach f : nolibc_wrapped
+    nolibc_link += '-Wl,--wrap=' + f
+  endforeach
+  test('nolibc', executable('test_nolibc', 'test_nolibc.c', dependencies: [granflow_dep, check_dep, m_dep],
+       link_args: nolibc_link), suite: 'safety', timeout: 120)
+endif
