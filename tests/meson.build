@@ -54,3 +54,4 @@ if cc.has_link_argument('-Wl,--wrap=malloc')
   test('nolibc', executable('test_nolibc', 'test_nolibc.c', dependencies: [granflow_dep, check_dep, m_dep],
        link_args: nolibc_link), suite: 'safety', timeout: 120)
 endif
+subdir('fuzz')

@@ -1,4 +1,5 @@
 #include <errno.h>
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -56,16 +57,19 @@ int particles_parse(particle_set *ps, const char *path, const char *text, char *
             char *end;
             errno = 0;
             double d = strtod(s, &end);
+            /* the bound holds for the value as stored (a float), so that what
+             * particles_write prints of it (%.9g) is read again */
+            float f = (float)(isfinite(d) && fabs(d) <= 1e31 ? d : 1e31);
             static const char *names[] = { "x", "y", "vx", "vy", "w", "d" };
-            if (end == s || errno == ERANGE || !isfinite(d) || fabs(d) > 1e30 ||
+            if (end == s || errno == ERANGE || (d != 0.0 && fabs(d) < DBL_MIN) || !(fabsf(f) <= 1e30f) ||
                 (c < 5 && *end != ',') || (c == 5 && *end != '\0')) {
-                snprintf(err, errlen, "%s:%d: column %d (%s) does not hold a finite number%s; accepted: "
-                         "six comma-separated finite numbers x,y,vx,vy,w,d", path, line, c + 1, names[c],
-                         (c < 5 && *end == '\0') ? " or the line has too few columns" :
+                snprintf(err, errlen, "%s:%d: column %d (%s) does not hold a finite number of magnitude at most "
+                         "1e30%s; accepted: six comma-separated finite numbers x,y,vx,vy,w,d", path, line, c + 1,
+                         names[c], (c < 5 && *end == '\0') ? " or the line has too few columns" :
                          (c == 5 && *end == ',') ? " or the line has too many columns" : "");
                 return -1;
             }
-            v[c] = (float)d;
+            v[c] = f;
             s = end + 1;
         }
         if (!(v[5] > 0.0f)) {

@@ -4,6 +4,7 @@
  */
 #include <ctype.h>
 #include <errno.h>
+#include <float.h>
 #include <inttypes.h>
 #include <math.h>
 #include <stdlib.h>
@@ -36,7 +37,7 @@ static const key_def KEYS[] = {
     { "particles", "diameter_max", K_NUM, OFF(diameter_max), 1, "a number in [diameter_min, 100]", {0}, {0}, 0 },
     { "particles", "areal_density", K_NUM, OFF(areal_density), 1, "a number in (0, 1e6]", {0}, {0}, 0 },
     { "particles", "placement", K_ENUM, OFF(placement), 1, "lattice or file", { "lattice", "file" }, { GF_PLACE_LATTICE, GF_PLACE_FILE }, 0 },
-    { "particles", "lattice_spacing", K_NUM, OFF(lattice_spacing), 2, "a number > diameter_max", {0}, {0}, 0 },
+    { "particles", "lattice_spacing", K_NUM, OFF(lattice_spacing), 2, "a number in (diameter_max, container.width]", {0}, {0}, 0 },
     { "particles", "lattice_jitter", K_NUM, OFF(lattice_jitter), 0, "a number >= 0 with 2 jitter + diameter_max < lattice_spacing", {0}, {0}, 0 },
     { "particles", "file", K_PATH, 0, 3, "a path to a CSV with header x,y,vx,vy,w,d", {0}, {0}, 0 },
     { "contact", "model", K_ENUM, 0, 1, "hooke_history", { "hooke_history" }, { 0 }, 0 },
@@ -149,6 +150,13 @@ static int parse_entry(scene_file *sf, const key_def *k, ini_entry *e, char *err
     }
     case K_NUM: {
         double d = strtod(v, &end);
+        /* out of range and subnormal values are refused alike, however
+         * written (strtod flags 4.9e-324 but not 0x1p-1074) */
+        if (!*end && end != v && ((errno == ERANGE && fabs(d) <= DBL_MIN) || (d != 0.0 && fabs(d) < DBL_MIN))) {
+            snprintf(err, errlen, "%s: %s.%s = '%s' is too small to be represented (magnitude below 2.2e-308); "
+                     "accepted: 0 or %s", where, e->section, e->key, v, k->accepted);
+            return -1;
+        }
         if (errno == ERANGE || *end || end == v || !isfinite(d)) goto bad;
         *(double *)(void *)(base + k->off) = d;
         return 0;
@@ -305,33 +313,48 @@ static int finish(scene_file *sf, char *err, size_t errlen)
     if (sf->hydro.present && hydro_check(sf, err, errlen)) return -1;
     if (sf->s.placement == GF_PLACE_LATTICE && !sf->hydro_mode) {
         const gf_scene *s = &sf->s;
-        int cols = (int)floor(s->width / s->lattice_spacing);
+        /* gf_scene_check holds lattice_spacing <= width: one column at least */
+        double cd = floor(s->width / s->lattice_spacing);
+        int cols = cd >= s->count ? s->count : (int)cd;
         int rows = (s->count + cols - 1) / cols;
         double top = (rows - 0.5) * s->lattice_spacing + s->lattice_jitter + 0.5 * s->diameter_max;
         if (s->height > 0.0 && top > s->height) {
             char where[600];
             scene_where(sf, "particles.count", where, sizeof where);
+            double fit = cols * floor((s->height - 0.5 * s->diameter_max - s->lattice_jitter) / s->lattice_spacing + 0.5);
             snprintf(err, errlen, "%s: particles.count = %d does not fit: the lattice needs %d rows of %d "
-                     "(top at %.4g) but container.height = %.4g; accepted: count <= %d, or a wider or taller "
+                     "(top at %.4g) but container.height = %.4g; accepted: count <= %.0f, or a wider or taller "
                      "container, or a smaller lattice_spacing", where, s->count, rows, cols, top,
-                     s->height, cols * (int)floor((s->height - 0.5 * s->diameter_max - s->lattice_jitter) /
-                                                  s->lattice_spacing + 0.5));
+                     s->height, fit > 0.0 ? fit : 0.0);
             return -1;
         }
     }
     return 0;
 }
 
-int scene_parse(scene_file *sf, const char *path, const char *text, char *const *sets, int nsets,
-                char *err, size_t errlen)
+static int parse_text(scene_file *sf, const char *path, const char *text, char *const *sets, int nsets, int hydro,
+                      char *err, size_t errlen)
 {
     memset(sf, 0, sizeof *sf);
     sf->s = gf_scene_default();
     hydro_defaults(&sf->hydro);
+    sf->hydro_mode = hydro;
     if (ini_parse(&sf->ini, path, text, err, errlen)) return -1;
     for (int i = 0; i < nsets; ++i)
         if (ini_set(&sf->ini, sets[i], err, errlen)) return -1;
     return finish(sf, err, errlen);
+}
+
+int scene_parse(scene_file *sf, const char *path, const char *text, char *const *sets, int nsets,
+                char *err, size_t errlen)
+{
+    return parse_text(sf, path, text, sets, nsets, 0, err, errlen);
+}
+
+int scene_parse_hydro(scene_file *sf, const char *path, const char *text, char *const *sets, int nsets,
+                      char *err, size_t errlen)
+{
+    return parse_text(sf, path, text, sets, nsets, 1, err, errlen);
 }
 
 static int load(scene_file *sf, const char *path, char *const *sets, int nsets, int hydro, char *err, size_t errlen)

@@ -45,6 +45,8 @@ int scene_load_hydro(scene_file *sf, const char *path, char *const *sets, int ns
 /* The same from text already in memory (for tests). */
 int scene_parse(scene_file *sf, const char *path, const char *text, char *const *sets, int nsets,
                 char *err, size_t errlen);
+int scene_parse_hydro(scene_file *sf, const char *path, const char *text, char *const *sets, int nsets,
+                      char *err, size_t errlen);
 
 /* "file:line" (or "--set") of a key, for messages. */
 const char *scene_where(scene_file *sf, const char *dotted_key, char *buf, size_t n);

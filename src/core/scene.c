@@ -77,8 +77,9 @@ gf_status gf_scene_check(const gf_scene *s, gf_scene_issue *issue)
     if (s->placement != GF_PLACE_LATTICE && s->placement != GF_PLACE_FILE)
         REJECT("particles.placement", "lattice or file");
     if (s->placement == GF_PLACE_LATTICE) {
-        if (!NUM_OK(s->lattice_spacing) || !(s->lattice_spacing > s->diameter_max))
-            REJECT("particles.lattice_spacing", "a number > diameter_max");
+        if (!NUM_OK(s->lattice_spacing) || !(s->lattice_spacing > s->diameter_max) ||
+            !(s->lattice_spacing <= s->width))
+            REJECT("particles.lattice_spacing", "a number in (diameter_max, container.width]");
         if (!NUM_OK(s->lattice_jitter) || s->lattice_jitter < 0.0 ||
             !(2.0 * s->lattice_jitter + s->diameter_max < s->lattice_spacing))
             REJECT("particles.lattice_jitter", "a number >= 0 with 2 jitter + diameter_max < lattice_spacing");
