@@ -4,7 +4,9 @@
  * micro: ns per pair of the contact kernel, ns per particle of the
  * neighbour-list rebuild and of the per-particle pass; macro: particle-steps
  * per second of whole steps on 1 and 2 workers, and of two independent
- * instances at once (the two cores' capacity); memory: bytes of the plan.
+ * instances at once (the two cores' capacity), and of calls of 1, 10 and
+ * 100 steps; the fixed cost of a call (call_setup_us) against a step
+ * (step_us); memory: bytes of the plan.
  *
  *   bench_dem [SCENE.ini ...]   (default: scenes/vshake-2000.ini scenes/hshake-2000.ini)
  */
@@ -100,6 +102,12 @@ static int bench_scene(const char *path)
     figure(name, "particle_pass_ns_per_particle", 1e9 * t / s->count, "ns");
     t = BEST_OF(5, 50, gf_dem_rebuild(d, 1));
     figure(name, "rebuild_ns_per_particle", 1e9 * t / s->count, "ns");
+    /* the fixed cost of a stepping call: setting up the team (and keeping
+     * the state a failed call returns to) */
+    t = BEST_OF(5, 200, gf_dem_team_begin(d, 1));
+    figure(name, "call_setup_us", 1e6 * t, "us");
+    t = BEST_OF(3, 5, gf_dem_step(d, 100)) / 100.0;
+    figure(name, "step_us", 1e6 * t, "us");
 
     /* whole driven steps, three ways, interleaved and repeated (the machine
      * is shared: its speed drifts within a run):
@@ -136,6 +144,24 @@ static int bench_scene(const char *path)
     figure(name, "speedup_threads2", m2 / m1, "x");
     figure(name, "two_core_capacity", mc / m1, "x");
     figure(name, "threads2_share_of_capacity", (m2 / m1) / (mc / m1), "");
+
+    /* calls of 1, 10 and 100 steps, as a control loop makes them, against
+     * the long calls above: what a call costs beyond its steps shows here on
+     * a quiet machine; the fixed part of it (gf_dem_team_begin, which keeps
+     * the state for a failed call to return to) is timed alone above */
+    const long short_steps = 3000;
+    const int lens[3] = { 1, 10, 100 };
+    for (int q = 0; q < 3; ++q) {
+        double r[REPS];
+        for (int rep = 0; rep < REPS; ++rep) {
+            double t0 = now();
+            for (long c = 0; c < short_steps / lens[q]; ++c) gf_dem_step(e[0], lens[q]);
+            r[rep] = (double)short_steps * s->count / (now() - t0);
+        }
+        char fig[64];
+        snprintf(fig, sizeof fig, "particle_steps_per_s_calls_of_%d", lens[q]);
+        figure(name, fig, median3(r), "1/s");
+    }
     free(buf2);
     free(buf);
     scene_free(&sf);

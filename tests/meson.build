@@ -55,3 +55,6 @@ if cc.has_link_argument('-Wl,--wrap=malloc')
        link_args: nolibc_link), suite: 'safety', timeout: 120)
 endif
 subdir('fuzz')
+# a failed step, sample or advance leaves the state it began with
+test('naninf', executable('test_naninf', 'test_naninf.c', dependencies: [granflow_dep, check_dep, m_dep],
+     include_directories: test_inc, c_args: simd_args), suite: 'safety', timeout: 300)

@@ -61,8 +61,9 @@ typedef struct gf_dem_stats {
 } gf_dem_stats;
 
 /**
- * Bytes gf_dem_init() needs for this scene, including 64-byte alignment slack.
- * Returns 0 when the scene is rejected by gf_scene_check().
+ * Bytes gf_dem_init() needs for this scene, including 64-byte alignment slack
+ * and the copy of the state that lets a failed call leave the state it
+ * began with. Returns 0 when the scene is rejected by gf_scene_check().
  */
 size_t gf_dem_bytes(const gf_scene *s);
 
@@ -89,7 +90,9 @@ gf_status gf_dem_place_lattice(gf_dem *dem);
  * scene's areal density. @return GF_OK; GF_ERR_ARG for a wrong n, a diameter
  * <= 0 or a particle outside the container (index in *bad); GF_ERR_NANINF for
  * a non-finite value; GF_ERR_OVERLAP when two particles overlap by more than
- * @p max_overlap (indices in bad[0], bad[1]; bad may be NULL).
+ * @p max_overlap (indices in bad[0], bad[1]; bad may be NULL);
+ * GF_ERR_CAPACITY when a particle has more neighbours than the scene allows.
+ * On every failure the particles the solver had are kept.
  */
 gf_status gf_dem_set_particles(gf_dem *dem, int n, const float *x, const float *y,
                                const float *vx, const float *vy, const float *w,
@@ -98,15 +101,25 @@ gf_status gf_dem_set_particles(gf_dem *dem, int n, const float *x, const float *
 /**
  * Advances @p nsteps time steps. The phase (settling, then driven) follows
  * from the step count and the scene. On return the state is at a full step.
- * @return GF_OK; GF_ERR_CAPACITY when the neighbour list overflows (the state
- *         is that of the last completed step); GF_ERR_NANINF when a
- *         non-finite value appears (the state is that of the last checked step).
+ * @return GF_OK; GF_ERR_NANINF when a position, velocity, spin, radius or
+ *         stored force is not finite as the call begins (refused before
+ *         anything changes) or a value stops being finite on the way (a run
+ *         out of control); GF_ERR_CAPACITY when the neighbour list overflows.
+ *         On every failure the state is the one the call began with, bit for
+ *         bit: particles, contact springs, forces, figures, step count and
+ *         the neighbour list (same pairs, same order), so the run can go on
+ *         from there as if the call had not been made. The price is a copy of
+ *         the state at every call (about 14 floats a particle and 5 a listed
+ *         pair; see bench/ for its time).
  */
 gf_status gf_dem_step(gf_dem *dem, long nsteps);
 
 /**
  * Prepares a team of @p nthreads workers (1 .. 64) for gf_dem_step_worker().
- * Call once before launching the workers of each stepping call.
+ * Call once before launching the workers of each stepping call; it keeps the
+ * state for a failed call to return to. @return GF_OK; GF_ERR_ARG;
+ * GF_ERR_NANINF when the state is not finite (see gf_dem_step): the workers
+ * then return that at once and nothing changes.
  */
 gf_status gf_dem_team_begin(gf_dem *dem, int nthreads);
 
@@ -115,7 +128,9 @@ gf_status gf_dem_team_begin(gf_dem *dem, int nthreads);
  * the team must call it concurrently with the same @p nsteps. Workers meet at
  * spin barriers (C11 atomics; no system call), so the caller may run them on
  * any threads it owns (pthreads, an RTOS's tasks). Any team size gives the
- * same bits as one worker. Every worker returns the same status.
+ * same bits as one worker. Every worker returns the same status. On failure
+ * worker 0 puts back the state of the call's start before it returns; use
+ * the state once every worker has returned.
  */
 gf_status gf_dem_step_worker(gf_dem *dem, long nsteps, int tid, int nthreads);
 

@@ -76,7 +76,11 @@ gf_status gf_fields_init(gf_fields **out, const gf_scene *s, void *buf, size_t s
 void gf_fields_clear(gf_fields *f);
 
 /** Adds the current state of @p dem to the frame of its phase. While the bed
- *  settles (before driving starts) nothing is added and *added is 0. */
+ *  settles (before driving starts) nothing is added and *added is 0.
+ *  @return GF_OK; GF_ERR_ARG for NULL; GF_ERR_NANINF, with nothing added,
+ *  when a position, velocity, spin, radius, mass, wall spring or contact
+ *  force of the particle state is not finite. Sums saturate at +-2^38 per
+ *  term (a value that large means a run out of control). */
 gf_status gf_fields_sample(gf_fields *f, const gf_dem *dem, int *added);
 
 /** Adds one sample of cell-centred fields on the accumulator's own grid to

@@ -168,7 +168,8 @@ gf_status gf_hydro_set_density(gf_hydro *h, const float *rho);
  *  the face x = i dx; @p vz nx (nz + 1) values, vz[k nx + i] on z = k dz.
  *  Either may be NULL (kept). Values on walls are replaced by 0; with
  *  periodic x, vx on i = nx is replaced by the value on i = 0.
- *  @return GF_OK or GF_ERR_NANINF (nothing changes). */
+ *  @return GF_OK or GF_ERR_NANINF (nothing changes) for a value that is not
+ *  finite or so large (near FLT_MAX) that the stability bounds overflow. */
 gf_status gf_hydro_set_velocity(gf_hydro *h, const float *vx, const float *vz);
 
 /**
@@ -178,7 +179,8 @@ gf_status gf_hydro_set_velocity(gf_hydro *h, const float *vx, const float *vz);
  * @param max_substeps  work budget, >= 1
  * @return GF_OK; GF_ERR_BUDGET when the tick needs more than max_substeps
  *   sub-steps (refused at once when the present limit already says so);
- *   GF_ERR_NANINF when a value stopped being finite; GF_ERR_ARG for a bad
+ *   GF_ERR_NANINF when a value stopped being finite (or was not finite at
+ *   the start: refused before anything changes); GF_ERR_ARG for a bad
  *   tick or budget. On every failure the state (rho, v, t, step count) is
  *   the one at the start of the call.
  */

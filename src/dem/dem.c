@@ -15,6 +15,14 @@ typedef struct dem_dims {
 
 static int round_up(int v, int m) { return (v + m - 1) / m * m; }
 
+/* A cell or site count from a non-negative real ratio, as an int in
+ * [1, hi]: converting a value beyond int (a tiny cell, a huge drive
+ * amplitude) would be undefined. */
+static int count_of(double v, int hi) { return !(v >= 1.0) ? 1 : (v >= (double)hi ? hi : (int)v); }
+
+/* Columns of the scene's lattice (at least one, at most the particles). */
+static int lattice_columns(const gf_scene *s) { return count_of(floor(s->width / s->lattice_spacing), s->count); }
+
 static dem_dims dims_of(const gf_scene *s)
 {
     dem_dims k;
@@ -33,8 +41,7 @@ static dem_dims dims_of(const gf_scene *s)
          * clamped into the top row, which costs speed, never correctness */
         top = (double)s->count * s->diameter_max * s->diameter_max / s->width;
         if (s->placement == GF_PLACE_LATTICE) {
-            int cols = (int)floor(s->width / s->lattice_spacing);
-            if (cols < 1) cols = 1;
+            int cols = lattice_columns(s);
             double rows = ceil((double)s->count / cols);
             if (rows * s->lattice_spacing > top) top = rows * s->lattice_spacing;
         }
@@ -42,10 +49,10 @@ static dem_dims dims_of(const gf_scene *s)
     }
     top += (gf_drive_moves_floor(s->drive) ? 2.0 * A : 0.0);
     k.y_top = top;
-    k.ncx = (int)ceil(xr / k.cell);
-    k.ncy = (int)ceil(top / k.cell);
-    if (k.ncx < 1) k.ncx = 1;
-    if (k.ncy < 1) k.ncy = 1;
+    /* at most 2^16 cells across and 2^24 in all: beyond, positions are
+     * clamped into the border cells (correct, only slower) */
+    k.ncx = count_of(ceil(xr / k.cell), 1 << 16);
+    k.ncy = count_of(ceil(top / k.cell), (1 << 24) / k.ncx);
     return k;
 }
 
@@ -85,6 +92,13 @@ static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
     d->pcell = GF_TAKE(a, int32_t, np);
     d->chunk_sums[0] = GF_TAKE(a, double, 3 * (np / GF_W));
     d->chunk_sums[1] = GF_TAKE(a, double, 3 * (np / GF_W));
+    gf_dem_undo *u = &d->undo;
+    for (int q = 0; q < GF_UNDO_PART; ++q) u->part[q] = GF_TAKE(a, float, np);
+    float **uf[] = { &u->hx, &u->hy, &u->pfx, &u->pfy, &u->ptq };
+    for (size_t q = 0; q < sizeof uf / sizeof uf[0]; ++q) *uf[q] = GF_TAKE(a, float, P);
+    u->id = GF_TAKE(a, int32_t, np);
+    float **ul[] = { &u->r, &u->m, &u->hdtm, &u->hdti, &u->x0, &u->y0 };
+    for (size_t q = 0; q < sizeof ul / sizeof ul[0]; ++q) *ul[q] = GF_TAKE(a, float, np);
 }
 
 size_t gf_dem_bytes(const gf_scene *s)
@@ -169,16 +183,16 @@ gf_status gf_dem_init(gf_dem **out, const gf_scene *s, void *buf, size_t size)
     memset(d, 0, sizeof *d);
     layout(&a, d, &k);
     if (a.overflow) return GF_ERR_CAPACITY;
+    /* every array starts at zero: an instance stepped before its particles
+     * are placed holds finite values (disks of radius 0 at the origin) */
+    unsigned char *arrays = (unsigned char *)(d + 1);
+    memset(arrays, 0, (size_t)(a.base + a.used - arrays));
 
     d->scene = *s;
     d->n = k.n;
     d->np = k.np;
     d->cap_pairs = k.cap_pairs;
     d->inc_k = k.inc_k;
-    memset(d->inc_t, 0, sizeof(int32_t) * (size_t)k.np * k.inc_k);
-    memset(d->inc_sign_t, 0, sizeof(float) * (size_t)k.np * k.inc_k);
-    memset(d->inc_cnt, 0, sizeof(float) * (size_t)k.np);
-    memset(d->chunk_kmax, 0, sizeof(int32_t) * (size_t)(k.np / GF_W));
     for (int c = 0; c <= k.np / GF_W; ++c) d->chunk_cost[c] = c; /* uniform until the first rebuild */
     d->ncx = k.ncx;
     d->ncy = k.ncy;
@@ -194,11 +208,6 @@ gf_status gf_dem_init(gf_dem **out, const gf_scene *s, void *buf, size_t size)
     d->omega = 2.0 * GF_PI / s->period;
     d->settle_steps = gf_scene_settle_steps(s);
 
-    memset(d->x, 0, sizeof(float) * (size_t)k.np);
-    for (int q = 0; q < GF_WALLS; ++q) memset(d->wall_h[q], 0, sizeof(float) * (size_t)k.np);
-    memset(d->pfx, 0, sizeof(float) * (size_t)k.cap_pairs);
-    memset(d->pfy, 0, sizeof(float) * (size_t)k.cap_pairs);
-    memset(d->ptq, 0, sizeof(float) * (size_t)k.cap_pairs);
     set_ghosts(d);
     clear_lists(d);
     d->cut_frac[0] = 0;
@@ -242,8 +251,8 @@ gf_status gf_dem_place_lattice(gf_dem *d)
     if (!d || d->scene.placement != GF_PLACE_LATTICE) return GF_ERR_ARG;
     const gf_scene *s = &d->scene;
     const double sp = s->lattice_spacing, j = s->lattice_jitter;
-    int cols = (int)floor(s->width / sp);
-    if (cols < 1) return GF_ERR_ARG;
+    if (!(s->width >= sp)) return GF_ERR_ARG;
+    int cols = lattice_columns(s);
     int rows = (d->n + cols - 1) / cols;
     double top = (rows - 0.5) * sp + j + 0.5 * s->diameter_max;
     if (s->height > 0.0 && top > s->height) return GF_ERR_ARG;
@@ -288,7 +297,11 @@ gf_status gf_dem_set_particles(gf_dem *d, int n, const float *x, const float *y,
         }
     }
     /* overlap check through the solver's own cell list (cells >= d_max + skin);
-     * the rebuild renumbers the slots, id[] gives back the caller's numbers */
+     * the rebuild renumbers the slots, id[] gives back the caller's numbers.
+     * Until the particles are accepted the old ones are kept (the old state
+     * need not be finite: these replace it). */
+    (void)gf_dem_undo_save(d);
+    gf_dem_undo_layout(d);
     reset_ids(d);
     for (int i = 0; i < n; ++i) {
         d->x[i] = x[i]; d->y[i] = y[i];
@@ -297,7 +310,10 @@ gf_status gf_dem_set_particles(gf_dem *d, int n, const float *x, const float *y,
     }
     clear_lists(d);
     gf_status st = gf_dem_rebuild(d, 1);
-    if (st != GF_OK) return st;
+    if (st != GF_OK) {
+        gf_dem_undo_restore(d);
+        return st;
+    }
     const gf_pairs *P = &d->pairs[d->cur];
     for (int p = 0; p < d->npairs; ++p) {
         int i = P->i[p], j = P->j[p];
@@ -306,6 +322,7 @@ gf_status gf_dem_set_particles(gf_dem *d, int n, const float *x, const float *y,
         if (ov > max_overlap) {
             int a = d->id[i], b = d->id[j];
             if (bad) { bad[0] = a < b ? a : b; bad[1] = a < b ? b : a; }
+            gf_dem_undo_restore(d);
             return GF_ERR_OVERLAP;
         }
     }
@@ -351,3 +368,117 @@ gf_dem_stats gf_dem_get_stats(const gf_dem *d)
 }
 
 void gf_dem_reset_max_overlap(gf_dem *d) { d->max_overlap = 0.0f; }
+
+/* ---------------------------------------------------------------- undo */
+
+/* Copies n floats; 1 when every one is finite (an exponent of all ones is
+ * an infinity or a NaN; tested on the bits, which vectorises). */
+static int copy_finite(float *dst, const float *src, int n)
+{
+    uint32_t bad = 0;
+    for (int i = 0; i < n; ++i) {
+        uint32_t u;
+        memcpy(&u, &src[i], sizeof u);
+        bad |= (u & 0x7f800000u) == 0x7f800000u;
+        dst[i] = src[i];
+    }
+    return !bad;
+}
+
+static int all_finite(const float *a, int n)
+{
+    uint32_t bad = 0;
+    for (int i = 0; i < n; ++i) {
+        uint32_t u;
+        memcpy(&u, &a[i], sizeof u);
+        bad |= (u & 0x7f800000u) == 0x7f800000u;
+    }
+    return !bad;
+}
+
+static void undo_arrays(gf_dem *d, float *a[GF_UNDO_PART])
+{
+    float *p[GF_UNDO_PART] = { d->x, d->y, d->vx, d->vy, d->w, d->fx, d->fy, d->tq, d->xlo, d->ylo };
+    for (int q = 0; q < GF_WALLS; ++q) p[GF_UNDO_WALL + q] = d->wall_h[q];
+    memcpy(a, p, sizeof p);
+}
+
+gf_status gf_dem_undo_save(gf_dem *d)
+{
+    gf_dem_undo *u = &d->undo;
+    float *a[GF_UNDO_PART];
+    undo_arrays(d, a);
+    /* positions, velocities, spins and radii are checked; the stored forces
+     * too when the next step uses them */
+    const int checked = d->forces_valid ? GF_UNDO_XLO : GF_UNDO_FX;
+    int ok = all_finite(d->r, d->np);
+    for (int q = 0; q < GF_UNDO_PART; ++q) ok &= copy_finite(u->part[q], a[q], d->np) | (q >= checked);
+    const gf_pairs *P = &d->pairs[d->cur];
+    const int e = d->seg_hi[d->seg_team - 1];
+    const size_t b = sizeof(float) * (size_t)e;
+    memcpy(u->hx, P->hx, b); memcpy(u->hy, P->hy, b);
+    memcpy(u->pfx, d->pfx, b); memcpy(u->pfy, d->pfy, b); memcpy(u->ptq, d->ptq, b);
+    u->entries = e;
+    u->layout_saved = 0;
+    u->step = d->step; u->rebuilds = d->rebuilds; u->driven_steps = d->driven_steps;
+    u->need_rebuild = d->need_rebuild; u->forces_valid = d->forces_valid; u->contacts = d->contacts;
+    u->npairs = d->npairs; u->seg_team = d->seg_team; u->cut_step = d->cut_step;
+    u->ke = d->ke; u->ke_rot = d->ke_rot; u->com_y = d->com_y; u->sum_ke = d->sum_ke; u->sum_com_y = d->sum_com_y;
+    u->max_overlap = d->max_overlap;
+    memcpy(u->cut_frac, d->cut_frac, sizeof u->cut_frac);
+    memcpy(u->cut_sign, d->cut_sign, sizeof u->cut_sign);
+    memcpy(u->wait_mark, d->wait_mark, sizeof u->wait_mark);
+    return ok ? GF_OK : GF_ERR_NANINF;
+}
+
+void gf_dem_undo_layout(gf_dem *d)
+{
+    gf_dem_undo *u = &d->undo;
+    if (u->layout_saved) return;
+    const size_t b = sizeof(float) * (size_t)d->np;
+    memcpy(u->id, d->id, sizeof(int32_t) * (size_t)d->np);
+    memcpy(u->r, d->r, b); memcpy(u->m, d->m, b); memcpy(u->hdtm, d->hdtm, b); memcpy(u->hdti, d->hdti, b);
+    memcpy(u->x0, d->x0, b); memcpy(u->y0, d->y0, b);
+    u->layout_saved = 1;
+}
+
+void gf_dem_undo_restore(gf_dem *d)
+{
+    gf_dem_undo *u = &d->undo;
+    if (u->layout_saved) {
+        const size_t b = sizeof(float) * (size_t)d->np;
+        memcpy(d->id, u->id, sizeof(int32_t) * (size_t)d->np);
+        for (int k = 0; k < d->np; ++k) d->slot[d->id[k]] = k;
+        memcpy(d->r, u->r, b); memcpy(d->m, u->m, b); memcpy(d->hdtm, u->hdtm, b); memcpy(d->hdti, u->hdti, b);
+        memcpy(d->x0, u->x0, b); memcpy(d->y0, u->y0, b);
+        memcpy(d->cut_frac, u->cut_frac, sizeof u->cut_frac);
+        memcpy(d->cut_sign, u->cut_sign, sizeof u->cut_sign);
+        memcpy(d->wait_mark, u->wait_mark, sizeof u->wait_mark);
+        d->cut_step = u->cut_step;
+        if (u->need_rebuild) {
+            clear_lists(d);   /* the lists were empty, waiting for a rebuild */
+        } else if (gf_dem_relist(d, u->seg_team) != GF_OK || d->npairs != u->npairs ||
+                   d->seg_hi[d->seg_team - 1] != u->entries) {
+            /* not expected (see gf_dem_relist): the particles are put back
+             * and the next call rebuilds the list from them */
+            clear_lists(d);
+            u->need_rebuild = 1;
+            u->forces_valid = 0;
+            u->npairs = 0;
+            u->entries = 0;
+        }
+        u->layout_saved = 0;
+    }
+    float *a[GF_UNDO_PART];
+    undo_arrays(d, a);
+    for (int q = 0; q < GF_UNDO_PART; ++q) memcpy(a[q], u->part[q], sizeof(float) * (size_t)d->np);
+    gf_pairs *P = &d->pairs[d->cur];
+    const size_t b = sizeof(float) * (size_t)u->entries;
+    memcpy(P->hx, u->hx, b); memcpy(P->hy, u->hy, b);
+    memcpy(d->pfx, u->pfx, b); memcpy(d->pfy, u->pfy, b); memcpy(d->ptq, u->ptq, b);
+    d->step = u->step; d->rebuilds = u->rebuilds; d->driven_steps = u->driven_steps;
+    d->need_rebuild = u->need_rebuild; d->forces_valid = u->forces_valid; d->contacts = u->contacts;
+    d->npairs = u->npairs;
+    d->ke = u->ke; d->ke_rot = u->ke_rot; d->com_y = u->com_y; d->sum_ke = u->sum_ke; d->sum_com_y = u->sum_com_y;
+    d->max_overlap = u->max_overlap;
+}

@@ -64,6 +64,31 @@ typedef struct gf_barrier {
     void (*yield)(void);   /* called while waiting long; NULL: spin only */
 } gf_barrier;
 
+/* What a stepping call may change, as it was when the call began
+ * (gf_dem_team_begin), so that a failed call puts it all back: the
+ * per-particle state, the springs and pair forces of the live entries and
+ * the figures, copied at every call; the particle order and radii, masses
+ * and rebuild positions only once the call changes the layout (a rebuild or
+ * a relayout), since then the live list is built again from them
+ * (gf_dem_relist). */
+enum { GF_UNDO_X, GF_UNDO_Y, GF_UNDO_VX, GF_UNDO_VY, GF_UNDO_W, GF_UNDO_FX, GF_UNDO_FY, GF_UNDO_TQ,
+       GF_UNDO_XLO, GF_UNDO_YLO, GF_UNDO_WALL, GF_UNDO_PART = GF_UNDO_WALL + GF_WALLS };
+typedef struct gf_dem_undo {
+    float *part[GF_UNDO_PART];         /* np each */
+    float *hx, *hy, *pfx, *pfy, *ptq;  /* cap_pairs each; entries of them in use */
+    int32_t *id;                       /* np; with the five below: saved on a layout change */
+    float *r, *m, *hdtm, *hdti, *x0, *y0;
+    int entries;
+    int layout_saved;                  /* the call changed the layout; the arrays above hold the old one */
+    gf_status refused;                 /* the state at the call's start was not finite */
+    long step, rebuilds, driven_steps;
+    int need_rebuild, forces_valid, contacts, npairs, seg_team, cut_step;
+    double ke, ke_rot, com_y, sum_ke, sum_com_y;
+    float max_overlap;
+    int cut_frac[GF_MAX_THREADS + 1], cut_sign[GF_MAX_THREADS + 1];
+    long wait_mark[GF_MAX_THREADS];
+} gf_dem_undo;
+
 struct gf_dem {
     gf_scene scene;
     int n;                 /* real particles */
@@ -144,12 +169,24 @@ struct gf_dem {
     gf_worker_out wout[3][GF_MAX_THREADS]; /* by step parity; [2] for the first forces of a call */
     gf_wait waited[GF_MAX_THREADS];
     float max_overlap;
+    gf_dem_undo undo;
 };
 
 /* neighbor.c: rebuild (renumbering the particles) laid out for nt workers */
 gf_status gf_dem_rebuild(gf_dem *d, int nt);
 /* the live list laid out again for nt workers, without renumbering */
 gf_status gf_dem_relayout(gf_dem *d, int nt);
+/* the live list built again at x0, y0 in the present order (see neighbor.c) */
+gf_status gf_dem_relist(gf_dem *d, int nt);
+
+/* dem.c: the state at the start of a call, kept and put back (gf_dem_undo).
+ * save: GF_ERR_NANINF (nothing kept, nothing changed) when a position,
+ * velocity, spin, radius or stored force is not finite; layout: before a
+ * rebuild or relayout (worker 0); restore: after a failed call, by worker 0
+ * once every worker has stopped. */
+gf_status gf_dem_undo_save(gf_dem *d);
+void gf_dem_undo_layout(gf_dem *d);
+void gf_dem_undo_restore(gf_dem *d);
 /* current state of the particle arrays */
 static inline gf_pstate gf_dem_cur(const gf_dem *d)
 {

@@ -26,17 +26,19 @@
 
 static inline int clampi(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
-static void build_cells(gf_dem *d)
+/* Cells of the positions xs, ys (the n real particles). */
+static void build_cells(gf_dem *d, const float *xs, const float *ys)
 {
     const int ncell = d->ncx * d->ncy;
     int32_t *cs = d->cell_start;
     memset(cs, 0, sizeof(int32_t) * (size_t)(ncell + 1));
     for (int i = 0; i < d->n; ++i) {
-        /* float -> int conversion of a huge value is undefined: clamp in float */
-        float fx = (d->x[i] - d->grid_x0) * d->cell_inv;
-        float fy = (d->y[i] - d->grid_y0) * d->cell_inv;
-        fx = fx < 0.0f ? 0.0f : (fx > (float)(d->ncx - 1) ? (float)(d->ncx - 1) : fx);
-        fy = fy < 0.0f ? 0.0f : (fy > (float)(d->ncy - 1) ? (float)(d->ncy - 1) : fy);
+        /* float -> int conversion of a huge value (or a NaN) is undefined:
+         * clamp in float, NaN to cell 0 */
+        float fx = (xs[i] - d->grid_x0) * d->cell_inv;
+        float fy = (ys[i] - d->grid_y0) * d->cell_inv;
+        fx = !(fx >= 0.0f) ? 0.0f : (fx > (float)(d->ncx - 1) ? (float)(d->ncx - 1) : fx);
+        fy = !(fy >= 0.0f) ? 0.0f : (fy > (float)(d->ncy - 1) ? (float)(d->ncy - 1) : fy);
         int c = clampi((int)fy, 0, d->ncy - 1) * d->ncx + clampi((int)fx, 0, d->ncx - 1);
         d->pcell[i] = c;
         cs[c + 1]++;
@@ -289,21 +291,15 @@ static gf_status plan_layout(gf_dem *d, int nt, const gf_pairs *G)
  * arrays permuted, so a capacity failure leaves the state intact.
  * id[] follows the particles: slot k holds particle id[k].
  */
-gf_status gf_dem_rebuild(gf_dem *d, int nt)
+/* The pairs of the positions sx, sy and radii sr, which are in cell order
+ * (slot k of the new order is old slot perm[k]), into nw: per first particle
+ * in ascending order, with the spring of the old list (or 0 when old is
+ * NULL). The number of pairs, or -1 when they exceed the capacity. */
+static int list_pairs(const gf_dem *d, const int32_t *perm, const float *sx, const float *sy, const float *sr,
+                      const gf_pairs *old, gf_pairs *nw)
 {
-    build_cells(d);
-    const int32_t *perm = d->cell_idx;   /* new slot k <- old slot perm[k] */
-    const gf_pairs *old = &d->pairs[d->cur];
-    const int g = 1 - d->cur;
-    gf_pairs *nw = &d->pairs[g];
     const float skin = (float)d->scene.skin;
-    float *sx = d->sort_x, *sy = d->sort_y, *sr = d->sort_r;
-    for (int k = 0; k < d->n; ++k) {
-        int o = perm[k];
-        sx[k] = d->x[o]; sy[k] = d->y[o]; sr[k] = d->r[o];
-    }
     int np = 0;
-
     for (int c = 0; c < d->ncx * d->ncy; ++c) {
         const int cx = c % d->ncx, cy = c / d->ncx;
         for (int i = d->cell_start[c]; i < d->cell_start[c + 1]; ++i) {
@@ -323,7 +319,7 @@ gf_status gf_dem_rebuild(gf_dem *d, int nt)
                         float dx = xi - sx[j], dy = yi - sy[j];
                         float cut = ri + sr[j] + skin;
                         if (dx * dx + dy * dy >= cut * cut) continue;
-                        if (np >= d->cap_pairs) return GF_ERR_CAPACITY; /* state untouched */
+                        if (np >= d->cap_pairs) return -1;
                         const int oj = perm[j];
                         const float mj = d->m[oj];
                         nw->i[np] = i;
@@ -331,7 +327,8 @@ gf_status gf_dem_rebuild(gf_dem *d, int nt)
                         nw->meff[np] = mi * mj / (mi + mj);
                         nw->ri[np] = ri;
                         nw->rj[np] = sr[j];
-                        old_spring(old, oi, oj, &nw->hx[np], &nw->hy[np]);
+                        if (old) old_spring(old, oi, oj, &nw->hx[np], &nw->hy[np]);
+                        else nw->hx[np] = nw->hy[np] = 0.0f;
                         np++;
                     }
                 }
@@ -339,6 +336,23 @@ gf_status gf_dem_rebuild(gf_dem *d, int nt)
             nw->stop[i] = np;
         }
     }
+    return np;
+}
+
+gf_status gf_dem_rebuild(gf_dem *d, int nt)
+{
+    build_cells(d, d->x, d->y);
+    const int32_t *perm = d->cell_idx;   /* new slot k <- old slot perm[k] */
+    const gf_pairs *old = &d->pairs[d->cur];
+    const int g = 1 - d->cur;
+    gf_pairs *nw = &d->pairs[g];
+    float *sx = d->sort_x, *sy = d->sort_y, *sr = d->sort_r;
+    for (int k = 0; k < d->n; ++k) {
+        int o = perm[k];
+        sx[k] = d->x[o]; sy[k] = d->y[o]; sr[k] = d->r[o];
+    }
+    const int np = list_pairs(d, perm, sx, sy, sr, old, nw);
+    if (np < 0) return GF_ERR_CAPACITY; /* state untouched */
     /* everything that can fail is checked before the state changes */
     const int npairs_old = d->npairs;
     d->npairs = np;
@@ -387,6 +401,35 @@ gf_status gf_dem_relayout(gf_dem *d, int nt)
     }
     gf_status st = plan_layout(d, nt, G);
     if (st != GF_OK) { d->need_rebuild = 1; return st; }
+    lay_out(d, nt, g);
+    return GF_OK;
+}
+
+/*
+ * The live list built again from the positions of the last rebuild (x0, y0)
+ * in the present order, with zero springs, and laid out for nt workers on
+ * the present bands (cut_frac as it is, no rebalancing). x0, y0 are in cell
+ * order after a rebuild, so the cells give back the present order and the
+ * pair loop the very pairs, in the very order, of that rebuild, and the
+ * layout the same entries: this undoes any rebuild or relayout since, once
+ * the particle arrays of that time are back (gf_dem_undo_restore; the caller
+ * puts the springs back too). GF_ERR_FORMAT when x0, y0 are not in cell order.
+ */
+gf_status gf_dem_relist(gf_dem *d, int nt)
+{
+    build_cells(d, d->x0, d->y0);
+    for (int k = 0; k < d->n; ++k)
+        if (d->cell_idx[k] != k) return GF_ERR_FORMAT;
+    const int g = 1 - d->cur;
+    gf_pairs *nw = &d->pairs[g];
+    const int np = list_pairs(d, d->cell_idx, d->x0, d->y0, d->r, NULL, nw);
+    if (np < 0) return GF_ERR_CAPACITY;
+    d->npairs = np;
+    gf_status st = count_incidence(d, nw);
+    if (st != GF_OK) return st;
+    chunk_costs(d, nw);
+    cut_bands(d, nt);
+    if (layout_size(d, nt, nw) > d->cap_pairs) return GF_ERR_CAPACITY;
     lay_out(d, nt, g);
     return GF_OK;
 }

@@ -119,6 +119,7 @@ static int rebuild_phase(worker *k)
     gf_dem *d = k->d;
     if (k->tid == 0) {
         publish_state(k);
+        gf_dem_undo_layout(d);
         gf_status st = gf_dem_rebuild(d, k->nt);
         if (st != GF_OK) set_fail(d, st);
     }
@@ -165,37 +166,42 @@ gf_status gf_dem_team_begin(gf_dem *d, int nthreads)
     d->team_need_rebuild = d->need_rebuild;
     d->team_relayout = d->seg_team != nthreads;
     atomic_store(&d->fail, GF_OK);
-    return GF_OK;
+    /* the state as the call begins, put back if the call fails; a state
+     * that is not finite is refused before anything changes */
+    d->undo.refused = gf_dem_undo_save(d);
+    return d->undo.refused;
 }
 
 gf_status gf_dem_step_worker(gf_dem *d, long nsteps, int tid, int nt)
 {
     if (!d || nsteps < 0 || nt != d->team || tid < 0 || tid >= nt) return GF_ERR_ARG;
+    if (d->undo.refused != GF_OK) return d->undo.refused;   /* nothing was changed */
     worker k = { d, tid, nt, 0, d->waited[tid].spins, gf_dem_cur(d), gf_dem_alt(d) };
     long step = d->step;
     /* a list laid out for another team is laid out again: same pairs, same
      * order, no change of bits */
     if (d->team_relayout) {
         if (tid == 0) {
+            gf_dem_undo_layout(d);
             gf_status st = gf_dem_relayout(d, nt);
             if (st != GF_OK) set_fail(d, st);
         }
         wait_all(&k);
-        if (atomic_load(&d->fail) != GF_OK) return (gf_status)atomic_load(&d->fail);
+        if (atomic_load(&d->fail) != GF_OK) goto done;
     }
     int rebuild = d->team_need_rebuild;
     if (!d->team_forces_valid) {
-        if (rebuild && !rebuild_phase(&k)) return (gf_status)atomic_load(&d->fail);
+        if (rebuild && !rebuild_phase(&k)) goto done;
         rebuild = 0;
         force_phase(&k, step, 0, 0, (int)(step & 1), 2);
-        if (!all_finite(d, nt, 2)) return GF_ERR_NANINF;
+        if (!all_finite(d, nt, 2)) {
+            if (tid == 0) set_fail(d, GF_ERR_NANINF);
+            goto done;
+        }
         if (tid == 0) take_figures(d, nt, (int)(step & 1), 2);
         if (tid == 0) d->forces_valid = 1;
     }
-    if (nsteps == 0) {
-        wait_all(&k);   /* worker 0 has taken the figures */
-        return GF_OK;
-    }
+    if (nsteps == 0) goto done;   /* worker 0 has taken the figures by the barrier there */
     {
         /* the opening kick and drift of the first step, from stored forces */
         int out = (int)(step & 1);
@@ -220,11 +226,15 @@ gf_status gf_dem_step_worker(gf_dem *d, long nsteps, int tid, int nt)
         /* what was read here from wout[par] and chunk_sums[par] is written
          * again two steps on, after the next barrier */
     }
-    gf_status st = (gf_status)atomic_load(&d->fail);
+done:
+    /* every status was set before this barrier, so all workers read the same */
     wait_all(&k);
+    gf_status st = (gf_status)atomic_load(&d->fail);
     if (tid == 0) {
-        if (st != GF_OK) d->forces_valid = 0;
         publish_state(&k);
+        /* a failed call leaves the state of its start: particles, springs,
+         * forces, figures, time and (rebuilt) neighbour list */
+        if (st != GF_OK) gf_dem_undo_restore(d);
     }
     return st;
 }
@@ -232,6 +242,7 @@ gf_status gf_dem_step_worker(gf_dem *d, long nsteps, int tid, int nt)
 gf_status gf_dem_step(gf_dem *d, long nsteps)
 {
     if (!d) return GF_ERR_ARG;
-    gf_dem_team_begin(d, 1);
+    gf_status st = gf_dem_team_begin(d, 1);
+    if (st != GF_OK) return st;
     return gf_dem_step_worker(d, nsteps, 0, 1);
 }

@@ -28,8 +28,11 @@ gf_fields_dims gf_fields_dims_of(const gf_scene *s)
     gf_fields_dims k;
     memset(&k, 0, sizeof k);
     k.frames = s->drive == GF_DRIVE_NONE ? 1 : s->frames_per_cycle;
-    k.nx = (int)floor(s->width / s->cell + 0.5);
-    if (k.nx < 1) k.nx = 1;
+    /* cells from real ratios, as ints in [1, 2^20] (a larger value would
+     * not convert; such a grid would not fit in memory anyway) */
+    const double cmax = 1048576.0;
+    double nxd = floor(s->width / s->cell + 0.5);
+    k.nx = !(nxd >= 1.0) ? 1 : (nxd > cmax ? (int)cmax : (int)nxd);
     k.cx = s->width / k.nx;
     k.cy = s->cell;
     double h = s->height;
@@ -37,8 +40,8 @@ gf_fields_dims gf_fields_dims_of(const gf_scene *s)
         double dm = 0.5 * (s->diameter_min + s->diameter_max);
         h = 2.0 * s->count * 0.25 * GF_PI * dm * dm / (0.82 * s->width) + 2.0 * s->diameter_max;
     }
-    k.ny = (int)ceil(h / k.cy);
-    if (k.ny < 1) k.ny = 1;
+    double nyd = ceil(h / k.cy);
+    k.ny = !(nyd >= 1.0) ? 1 : (nyd > cmax ? (int)cmax : (int)nyd);
     k.wall_cells = 2 * k.nx + 2 * k.ny;
     k.nsums = (size_t)k.frames * (1 + (size_t)k.nx * k.ny * GF_FS_COUNT + 2 * (size_t)k.wall_cells);
     return k;
@@ -123,10 +126,14 @@ double gf_disk_rect_area(double x0, double y0, double r, double xa, double xb, d
     return A > 0.0 ? A : 0.0;
 }
 
-/* to fixed point, rounding half away from zero (inline: llround is a call) */
+/* to fixed point, rounding half away from zero (inline: llround is a call);
+ * beyond +-2^62 units (about 2.7e11, a particle at a wild speed) it
+ * saturates, since converting a larger value to int64_t is undefined */
 static inline int64_t fix(double v)
 {
+    const double lim = 4611686018427387904.0;   /* 2^62 */
     double q = v * FIX;
+    q = q < -lim ? -lim : (q > lim ? lim : q);
     return (int64_t)(q < 0.0 ? q - 0.5 : q + 0.5);
 }
 
@@ -227,9 +234,17 @@ gf_status gf_fields_sample(gf_fields *f, const gf_dem *d, int *added)
     /* velocities in the container's frame (only the driven walls move) */
     const double ux = ws.moving_vertical ? 0.0 : ws.vx, uy = ws.moving_vertical ? ws.vy : 0.0;
 
-    for (int i = 0; i < d->n; ++i)
-        if (!isfinite(d->x[i]) || !isfinite(d->y[i]) || !isfinite(d->vx[i]) || !isfinite(d->vy[i]))
-            return GF_ERR_NANINF;
+    /* everything the sums are formed from, before any is added: a value
+     * that is not finite adds nothing */
+    for (int i = 0; i < d->n; ++i) {
+        int ok = isfinite(d->x[i]) && isfinite(d->y[i]) && isfinite(d->vx[i]) && isfinite(d->vy[i]) &&
+                 isfinite(d->w[i]) && isfinite(d->r[i]) && isfinite(d->m[i]);
+        for (int q = 0; q < GF_WALLS; ++q) ok = ok && isfinite(d->wall_h[q][i]);
+        if (!ok) return GF_ERR_NANINF;
+    }
+    for (int t = 0; t < d->seg_team; ++t)
+        for (int p = d->seg_own[t]; p < d->seg_hi[t]; ++p)
+            if (!isfinite(d->pfx[p]) || !isfinite(d->pfy[p])) return GF_ERR_NANINF;
     for (int i = 0; i < d->n; ++i) {
         const double x = d->x[i] - ox, y = d->y[i] - oy, r = d->r[i], m = d->m[i];
         const double vx = d->vx[i] - ux, vy = d->vy[i] - uy;

@@ -795,47 +795,31 @@ gf_status gf_hydro_init(gf_hydro **out, const gf_hydro_config *c, void *buf, siz
     return GF_OK;
 }
 
-gf_status gf_hydro_set_density(gf_hydro *h, const float *rho)
+/* Copies n floats; 1 when every one is finite (tested on the exponent bits,
+ * which vectorises). */
+static int copy_finite(float *dst, const float *src, size_t n)
 {
-    if (!h || !rho) return GF_ERR_ARG;
-    const size_t n = (size_t)h->nx * (size_t)h->nz;
-    for (size_t j = 0; j < n; ++j) {
-        if (!(fabsf(rho[j]) <= FLT_MAX)) return GF_ERR_NANINF;
-        if (rho[j] < 0.0f) return GF_ERR_ARG;
+    uint32_t bad = 0;
+    for (size_t i = 0; i < n; ++i) {
+        uint32_t u;
+        memcpy(&u, &src[i], sizeof u);
+        bad |= (u & 0x7f800000u) == 0x7f800000u;
+        dst[i] = src[i];
     }
-    for (int k = 0; k < h->nz; ++k) memcpy(h->rho + AT(h, 0, k), rho + (size_t)k * h->nx, sizeof(float) * h->nx);
-    memset(h->lo, 0, sizeof(float) * h->N);
-    h->rounding = 0.0;
-    h->dt_ramp = 0.0;
-    return prepare(h);
+    return !bad;
 }
 
-gf_status gf_hydro_set_velocity(gf_hydro *h, const float *vx, const float *vz)
-{
-    if (!h) return GF_ERR_ARG;
-    const int nx = h->nx, nz = h->nz;
-    const size_t nvx = (size_t)(nx + 1) * nz, nvz = (size_t)nx * (nz + 1);
-    for (size_t j = 0; vx && j < nvx; ++j)
-        if (!(fabsf(vx[j]) <= FLT_MAX)) return GF_ERR_NANINF;
-    for (size_t j = 0; vz && j < nvz; ++j)
-        if (!(fabsf(vz[j]) <= FLT_MAX)) return GF_ERR_NANINF;
-    if (vx)
-        for (int k = 0; k < nz; ++k) memcpy(h->vx + AT(h, 0, k), vx + (size_t)k * (nx + 1), sizeof(float) * (nx + 1));
-    if (vz)
-        for (int k = 0; k <= nz; ++k) memcpy(h->vz + AT(h, 0, k), vz + (size_t)k * nx, sizeof(float) * nx);
-    ghost_vel(h, h->vx, h->vz);
-    h->dt_ramp = 0.0;
-    return prepare(h);
-}
-
-static void save(gf_hydro *h)
+/* Keeps the state for restore(); 0 when a density or velocity (ghosts
+ * included) is not finite. */
+static int save(gf_hydro *h)
 {
     const size_t b = sizeof(float) * h->N;
-    memcpy(h->b_rho, h->rho, b);
-    memcpy(h->b_vx, h->vx, b);
-    memcpy(h->b_vz, h->vz, b);
+    int ok = copy_finite(h->b_rho, h->rho, h->N);
+    ok &= copy_finite(h->b_vx, h->vx, h->N);
+    ok &= copy_finite(h->b_vz, h->vz, h->N);
     memcpy(h->b_lo, h->lo, b);
     h->b_t = h->t; h->b_steps = h->steps; h->b_rounding = h->rounding; h->b_dt_ramp = h->dt_ramp;
+    return ok;
 }
 
 static void restore(gf_hydro *h)
@@ -849,6 +833,47 @@ static void restore(gf_hydro *h)
     (void)prepare(h);
 }
 
+gf_status gf_hydro_set_density(gf_hydro *h, const float *rho)
+{
+    if (!h || !rho) return GF_ERR_ARG;
+    const size_t n = (size_t)h->nx * (size_t)h->nz;
+    for (size_t j = 0; j < n; ++j) {
+        if (!(fabsf(rho[j]) <= FLT_MAX)) return GF_ERR_NANINF;
+        if (rho[j] < 0.0f) return GF_ERR_ARG;
+    }
+    (void)save(h);
+    for (int k = 0; k < h->nz; ++k) memcpy(h->rho + AT(h, 0, k), rho + (size_t)k * h->nx, sizeof(float) * h->nx);
+    memset(h->lo, 0, sizeof(float) * h->N);
+    h->rounding = 0.0;
+    h->dt_ramp = 0.0;
+    gf_status st = prepare(h);
+    if (st != GF_OK) restore(h);
+    return st;
+}
+
+gf_status gf_hydro_set_velocity(gf_hydro *h, const float *vx, const float *vz)
+{
+    if (!h) return GF_ERR_ARG;
+    const int nx = h->nx, nz = h->nz;
+    const size_t nvx = (size_t)(nx + 1) * nz, nvz = (size_t)nx * (nz + 1);
+    for (size_t j = 0; vx && j < nvx; ++j)
+        if (!(fabsf(vx[j]) <= FLT_MAX)) return GF_ERR_NANINF;
+    for (size_t j = 0; vz && j < nvz; ++j)
+        if (!(fabsf(vz[j]) <= FLT_MAX)) return GF_ERR_NANINF;
+    /* finite values can still overflow the stability bounds (|v| near
+     * FLT_MAX): then the old state comes back */
+    (void)save(h);
+    if (vx)
+        for (int k = 0; k < nz; ++k) memcpy(h->vx + AT(h, 0, k), vx + (size_t)k * (nx + 1), sizeof(float) * (nx + 1));
+    if (vz)
+        for (int k = 0; k <= nz; ++k) memcpy(h->vz + AT(h, 0, k), vz + (size_t)k * nx, sizeof(float) * nx);
+    ghost_vel(h, h->vx, h->vz);
+    h->dt_ramp = 0.0;
+    gf_status st = prepare(h);
+    if (st != GF_OK) restore(h);
+    return st;
+}
+
 gf_status gf_hydro_advance(gf_hydro *h, double tick, long max_substeps)
 {
     if (!h || !(tick > 0.0 && tick <= GF_HYDRO_BIG) || max_substeps < 1) return GF_ERR_ARG;
@@ -858,7 +883,9 @@ gf_status gf_hydro_advance(gf_hydro *h, double tick, long max_substeps)
     h->clamp_eta_last = h->n_clamp_eta;
     double dt0 = step_size(h);
     if (!(dt0 > 0.0) || tick > dt0 * (double)max_substeps) return GF_ERR_BUDGET;
-    save(h);
+    /* a state made non-finite behind the stepper's back is refused before
+     * anything, derived fields included, changes */
+    if (!save(h)) return GF_ERR_NANINF;
     const double t_end = h->t + tick;
     const int rkl = h->c.viscous_scheme == GF_HYDRO_RKL2;
     for (long n = 0;; ++n) {
