@@ -64,7 +64,7 @@ for t in "${targets[@]}"; do
         >"$dir/fuzz-$t.log" 2>&1
     rc=$?
     set -e
-    grep -E '^#[0-9]+ +DONE|^stat::|^Done|ERROR|SUMMARY|artifact' "$dir/fuzz-$t.log" || true
+    grep -E '^#[0-9]+[[:space:]]+DONE|^stat::|^Done|ERROR|SUMMARY|artifact' "$dir/fuzz-$t.log" || true
     [ $rc -eq 0 ] || { echo "fuzz.sh: $t stopped on a finding (exit $rc); log: $dir/fuzz-$t.log" >&2; status=1; }
     if [ $merge = 1 ]; then
         "$dir/tests/fuzz/fuzz_$t" -merge=1 "$top/tests/fuzz/corpus/$t" "$work" >"$dir/merge-$t.log" 2>&1

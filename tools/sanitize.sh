@@ -10,10 +10,11 @@
 #   tools/sanitize.sh [meson test args]  e.g. one suite: --suite dem
 #
 # Left out by default, for CI time: dem_determinism_none, the golden run of
-# test_dem on the portable scalar body, which takes about two minutes under
+# test_dem on the portable scalar body, which alone takes two minutes under
 # the sanitizers (the AVX2 body has the same lane width and kernels and runs
-# in dem_determinism_avx2 in seconds). Measured on two shared cores: the
-# default set in about 1.5 minutes after a build of 2 minutes, --all in 2.7.
+# in dem_determinism_avx2 in seconds). Only the targets the tests need are
+# built (no benchmarks). Measured on two shared cores: 2 min 40 s from an
+# empty build directory (1 min 20 s of it the tests), 1 min 20 s once built.
 set -eu
 top=$(cd "$(dirname "$0")/.." && pwd)
 dir=${GF_SANITIZE_DIR:-$top/build-sanitize}
@@ -40,20 +41,39 @@ if [ ! -f "$dir/build.ninja" ]; then
 else
     meson configure "$dir" "${opts[@]}" >/dev/null
 fi
-ninja -C "$dir" >/dev/null
 
 # halt at the first error of either sanitizer, with a stack trace
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0:halt_on_error=1:detect_stack_use_after_return=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 
 if [ $# -gt 0 ]; then
+    ninja -C "$dir" >/dev/null
     exec meson test -C "$dir" --print-errorlogs "$@"
 fi
-if [ $all = 1 ]; then
-    exec meson test -C "$dir" --print-errorlogs --timeout-multiplier 4
-fi
-# every test but the slow one, by name
-mapfile -t names < <(meson test -C "$dir" --list 2>/dev/null | sed -n 's|^granflow:[^ ]* / ||p' |
-                     grep -v -x -e dem_determinism_none)
-echo "sanitize.sh: running ${#names[@]} tests under ASan+UBSan in $dir (left out: dem_determinism_none)" >&2
-exec meson test -C "$dir" --print-errorlogs --timeout-multiplier 4 "${names[@]}"
+# the tests to run, by name, and only what they need is built (not the
+# benchmarks): meson's own list of the targets each test depends on
+skip='dem_determinism_none'
+[ $all = 1 ] && skip=''
+mapfile -t plan < <(meson introspect "$dir" --tests --targets | python3 -c '
+import json, os, sys
+skip, top = sys.argv[1], sys.argv[2]
+j = json.load(sys.stdin)
+tests = [t for t in j["tests"] if t["name"] != skip]
+ids = {d for t in tests for d in t["depends"]}
+for t in j["targets"]:
+    if t["id"] in ids:
+        for f in t["filename"]:
+            print("target " + os.path.relpath(f, top))
+for t in tests:
+    print("test " + t["name"])' "$skip" "$dir")
+targets=() names=()
+for line in "${plan[@]}"; do
+    case "$line" in
+        "target "*) targets+=("${line#target }") ;;
+        "test "*) names+=("${line#test }") ;;
+    esac
+done
+[ ${#names[@]} -gt 0 ] || { echo "sanitize.sh: no tests found in $dir (configure with tests enabled: the check library)" >&2; exit 2; }
+ninja -C "$dir" "${targets[@]}" >/dev/null
+echo "sanitize.sh: running ${#names[@]} tests under ASan+UBSan in $dir${skip:+ (left out: $skip)}" >&2
+exec meson test -C "$dir" --no-rebuild --print-errorlogs --timeout-multiplier 4 "${names[@]}"

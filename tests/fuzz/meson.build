@@ -6,6 +6,10 @@ fuzz_targets = {
   'scene': [meson.current_source_dir() / 'corpus/scene', meson.project_source_root() / 'scenes'],
   'particles': [meson.current_source_dir() / 'corpus/particles'],
 }
+if get_option('fuzz') and not cc.has_argument('-fsanitize=fuzzer')
+  error('-Dfuzz=true needs a compiler that takes -fsanitize=fuzzer (clang with libFuzzer); ' +
+        'tools/fuzz.sh sets up such a build with CC=clang')
+endif
 foreach name, corpus : fuzz_targets
   test('fuzz_corpus_' + name,
        executable('fuzz_' + name + '_corpus', 'fuzz_' + name + '.c', 'corpus_main.c', dependencies: tools_dep),
