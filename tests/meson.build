@@ -46,15 +46,16 @@ nolibc_wrapped = ['malloc', 'calloc', 'realloc', 'reallocarray', 'aligned_alloc'
   'printf', 'fprintf', 'snprintf', 'sprintf', 'vprintf', 'vfprintf', 'vsnprintf', 'vsprintf', 'fscanf', 'sscanf',
   'vfscanf', 'vsscanf', 'open', 'open64', 'close', 'read', 'write', 'time', 'clock', 'clock_gettime', 'gettimeofday',
   'abort', 'exit']
+team_args = thread_dep.found() ? ['-DGF_TEST_THREADS'] : []
 if cc.has_link_argument('-Wl,--wrap=malloc')
   nolibc_link = []
   foreach f : nolibc_wrapped
     nolibc_link += '-Wl,--wrap=' + f
   endforeach
   test('nolibc', executable('test_nolibc', 'test_nolibc.c', dependencies: [granflow_dep, check_dep, m_dep],
-       link_args: nolibc_link), suite: 'safety', timeout: 120)
+       link_args: nolibc_link, c_args: team_args), suite: 'safety', timeout: 120)
 endif
 subdir('fuzz')
 # a failed step, sample or advance leaves the state it began with
 test('naninf', executable('test_naninf', 'test_naninf.c', dependencies: [granflow_dep, check_dep, m_dep],
-     include_directories: test_inc, c_args: simd_args), suite: 'safety', timeout: 300)
+     include_directories: test_inc, c_args: simd_args + team_args), suite: 'safety', timeout: 300)

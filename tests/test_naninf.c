@@ -24,6 +24,14 @@
 #include "granflow/granflow.h"
 #include "dem/dem_internal.h"
 
+/* the largest team the build runs gf_dem_step_threads with (2 with the
+ * threads option; tests/meson.build says which) */
+#ifdef GF_TEST_THREADS
+#define TEAM 2
+#else
+#define TEAM 1
+#endif
+
 static void *dup(const void *p, size_t n)
 {
     void *q = malloc(n ? n : 1);
@@ -236,7 +244,7 @@ START_TEST(test_dem_refuses_nonfinite)
     int cases = 0;
     for (size_t t = 0; t < sizeof target / sizeof target[0]; ++t)
         for (int b = 0; b < 3; ++b)
-            for (int workers = 1; workers <= 2; ++workers) {
+            for (int workers = 1; workers <= TEAM; ++workers) {
                 char what[96];
                 snprintf(what, sizeof what, "%s = %s at slot %d, %d worker(s)", target[t], bad_name[b], k, workers);
                 /* the arrays move at a rebuild: take them afresh */
@@ -252,10 +260,10 @@ START_TEST(test_dem_refuses_nonfinite)
                 arr[k] = keep;
                 cases++;
             }
-    ck_assert_int_eq(cases, 48);
+    ck_assert_int_eq(cases, 8 * 3 * TEAM);
     /* put back, the instance runs on as if nothing had happened */
     ck_assert_uint_eq(state_hash(a.d), state_hash(twin.d));
-    ck_assert_int_eq(gf_dem_step_threads(a.d, 300, 2), GF_OK);
+    ck_assert_int_eq(gf_dem_step_threads(a.d, 300, TEAM), GF_OK);
     ck_assert_int_eq(gf_dem_step(twin.d, 300), GF_OK);
     ck_assert_uint_eq(state_hash(a.d), state_hash(twin.d));
     free(a.buf); free(twin.buf);
@@ -275,7 +283,7 @@ START_TEST(test_dem_refuses_nonfinite_fresh)
     ASSERT_INTACT(a.d, before, "vy = NaN before the first step");
     ck_assert_int_eq(gf_dem_step(a.d, 0), GF_ERR_NANINF);
     ASSERT_INTACT(a.d, before, "vy = NaN, nsteps = 0");
-    ck_assert_int_eq(gf_dem_step_threads(a.d, 10, 2), GF_ERR_NANINF);
+    ck_assert_int_eq(gf_dem_step_threads(a.d, 10, TEAM), GF_ERR_NANINF);
     ASSERT_INTACT(a.d, before, "vy = NaN, two workers");
     snap_free(&before);
     a.d->vy[17] = 0.0f;   /* through the instance: a failed call may leave the arrays elsewhere */
@@ -294,7 +302,7 @@ START_TEST(test_dem_undoes_blowup_after_rebuild)
 {
     gf_scene s = bed_scene();
     const long settle = 30000;
-    for (int workers = 1; workers <= 2; ++workers) {
+    for (int workers = 1; workers <= TEAM; ++workers) {
         solver a = settled_bed(&s, settle), probe = settled_bed(&s, settle), twin = settled_bed(&s, settle);
         /* the list as this team lays it out (bands balanced by the waits
          * of the workers, so different in each instance) */
@@ -622,7 +630,7 @@ int main(void)
     tcase_add_test(tc, test_dem_refuses_nonfinite);
     tcase_add_test(tc, test_dem_refuses_nonfinite_fresh);
     tcase_add_test(tc, test_dem_undoes_blowup_after_rebuild);
-    tcase_add_loop_test(tc, test_dem_undoes_capacity, 0, 2);
+    tcase_add_loop_test(tc, test_dem_undoes_capacity, 0, TEAM);
     tcase_add_test(tc, test_dem_set_particles_keeps_state);
     suite_add_tcase(su, tc);
     TCase *tf = tcase_create("fields_hydro");

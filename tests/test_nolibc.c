@@ -23,6 +23,13 @@
 #include <sys/time.h>
 #include "granflow/granflow.h"
 
+/* the team gf_dem_step_threads runs with (2 with the threads option) */
+#ifdef GF_TEST_THREADS
+#define TEAM 2
+#else
+#define TEAM 1
+#endif
+
 /* ---- the guard --------------------------------------------------------- */
 
 static atomic_int armed;
@@ -216,7 +223,7 @@ START_TEST(test_dem_and_fields)
     ck_assert_int_eq(st, GF_OK);
     int added = 0;
     for (int k = 0; k < 4; ++k) {
-        IN_LIB(st = gf_dem_step_threads(d, 25, 2));
+        IN_LIB(st = gf_dem_step_threads(d, 25, TEAM));
         ck_assert_int_eq(st, GF_OK);
         IN_LIB(st = gf_fields_sample(f, d, &added));
         ck_assert_int_eq(st, GF_OK);
@@ -247,7 +254,7 @@ START_TEST(test_dem_and_fields)
     }
     IN_LIB(st = gf_dem_set_particles(d, n, x, y, vx, vy, w, dia, 0.5f, bad));
     ck_assert_int_eq(st, GF_OK);
-    IN_LIB(st = gf_dem_step_threads(d, 30, 2));
+    IN_LIB(st = gf_dem_step_threads(d, 30, TEAM));
     ck_assert_int_eq(st, GF_OK);
     x[7] = NAN;
     IN_LIB(st = gf_dem_set_particles(d, n, x, y, vx, vy, w, dia, 0.5f, bad));
