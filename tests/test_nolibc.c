@@ -332,6 +332,57 @@ static double m_exp(void *ctx, long i, const double *p, double *d)
     return p[0] * e + p[2];
 }
 
+START_TEST(test_mix)
+{
+    /* a gyre with phase frames and empty cells, projected; tracers with
+     * noise, indices, FTLE, Enskog diffusivity */
+    enum { NX = 20, NY = 10, F = 4, N = 3000 };
+    float *vx = malloc(sizeof(float) * NX * NY * F), *vy = malloc(sizeof(float) * NX * NY * F);
+    float *rho = malloc(sizeof(float) * NX * NY * F);
+    float *x = malloc(sizeof(float) * N), *y = malloc(sizeof(float) * N), lam[50];
+    uint8_t *col = malloc(N);
+    ck_assert(vx && vy && rho && x && y && col);
+    for (int k = 0; k < F; ++k)
+        for (int j = 0; j < NY; ++j)
+            for (int i = 0; i < NX; ++i) {
+                const int c = (k * NY + j) * NX + i;
+                vx[c] = 0.1f * (float)(j - NY / 2) + 0.01f * (float)k;
+                vy[c] = -0.05f * (float)(i - NX / 2);
+                rho[c] = j < 8 ? 0.7f : 0.0f;
+            }
+    gf_flow_desc d;
+    memset(&d, 0, sizeof d);
+    d.nx = NX; d.ny = NY; d.frames = F; d.cx = 1.0f; d.cy = 1.0f; d.period = 5.0f;
+    d.vx = vx; d.vy = vy; d.rho = rho; d.rho_min = 0.05f; d.sample_cell = 2.0f;
+    d.diffusivity = 0.01f; d.seed = 3; d.project = 1; d.interp = GF_MIX_CONSERVATIVE;
+    gf_status st = GF_OK;
+    size_t nb = 0;
+    IN_LIB(nb = gf_mix_bytes(&d));
+    ck_assert_uint_gt(nb, 0);
+    void *buf = malloc(nb);
+    gf_mixer *m = NULL;
+    gf_mix_fault w;
+    IN_LIB(st = gf_mix_init(&m, &d, buf, nb, &w));
+    ck_assert_int_eq(st, GF_OK);
+    double l = 0.0, sg = 0.0;
+    float D = 0.0f;
+    int steps = 0;
+    IN_LIB(st = gf_mix_seed(m, x, y, N); steps = gf_mix_steps_per_period(m);
+           gf_mix_colour_halves(m, x, y, N, 0, col);
+           st = st != GF_OK ? st : gf_mix_advect(m, x, y, N, 0.0, 3, steps, 1);
+           st = st != GF_OK ? st : gf_mix_indices(m, x, y, col, N, &l, &sg);
+           st = st != GF_OK ? st : gf_mix_ftle(m, x, y, 50, 0.0, 2, steps, 0.05f, lam);
+           D = gf_mix_enskog_diffusivity(0.6f, 0.01f, 1.0f));
+    ck_assert_int_eq(st, GF_OK);
+    ck_assert(D > 0.0f);
+    /* a refused flow: a NaN, named */
+    vx[5] = NAN;
+    IN_LIB(st = gf_mix_check(&d, &w));
+    ck_assert_int_eq(st, GF_ERR_NANINF);
+    free(vx); free(vy); free(rho); free(x); free(y); free(col); free(buf);
+}
+END_TEST
+
 START_TEST(test_fits)
 {
     enum { N = 60 };
@@ -403,6 +454,7 @@ int main(void)
     tcase_add_test(tc, test_dem_and_fields);
     tcase_add_test(tc, test_hydro);
     tcase_add_test(tc, test_fits);
+    tcase_add_test(tc, test_mix);
     suite_add_tcase(su, tc);
     SRunner *sr = srunner_create(su);
     srunner_run_all(sr, CK_NORMAL);
