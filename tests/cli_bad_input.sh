@@ -262,6 +262,17 @@ expect_fail "calibrate of a directory without fields" "$T/nothing/fields.gff" "c
 expect_fail "calibrate of frames out of range" "--frames '50'" "accepted: A or A-B with 0 <= A <= B < 10" -- \
     calibrate "$T/hydro-out" --frames 50
 
+# --- plan ---
+expect_fail "plan without a scene" "no scene given" "usage: granflow plan" -- plan
+expect_fail "plan with bad tracers" "--tracers 'x'" "accepted: an integer in 0" -- plan "$SMOKE" --tracers x
+expect_fail "plan of a missing scene" "$T/none.ini" -- plan "$T/none.ini"
+if "$GF" plan "$SMOKE" >"$T/plan.txt" 2>&1 && grep -q "^  particles .* [1-9][0-9]* *[1-9][0-9]* " "$T/plan.txt" &&
+    grep -q "^  total" "$T/plan.txt"; then
+    ok "plan prints the bytes and the code size of every stage"
+else
+    bad "plan prints the bytes and the code size of every stage" "$(cat "$T/plan.txt")"
+fi
+
 # --- mixing ---
 expect_fail "mix without fields" "no fields given" "usage: granflow mix DIR" -- mix
 expect_fail "mix of a directory without fields" "$T/nothing/fields.gff" "cannot open" -- mix "$T/nothing"

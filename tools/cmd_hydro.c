@@ -28,7 +28,7 @@ int write_run_outputs(const char *dir, const fields_file *ff, const char *run_js
 static const double PI = 3.14159265358979323846;
 
 /* the library's configuration from the scene's keys */
-static gf_hydro_config hydro_config(const scene_file *sf, int driven)
+gf_hydro_config hydro_config(const scene_file *sf, int driven)
 {
     const gf_scene *s = &sf->s;
     const hydro_keys *h = &sf->hydro;

@@ -11,6 +11,12 @@ int cmd_hydro(int argc, char **argv);
 int cmd_fit(int argc, char **argv);
 int cmd_mix(int argc, char **argv);
 int cmd_compare_mixers(int argc, char **argv);
+int cmd_plan(int argc, char **argv);
+
+/* The hydrodynamic model's configuration from a scene's keys (cmd_hydro.c);
+ * driven = 0: the settling phase's (no drive). */
+#include "scene_io.h"
+gf_hydro_config hydro_config(const scene_file *sf, int driven);
 
 /* Seconds from a monotonic clock. */
 double now_seconds(void);

@@ -33,6 +33,8 @@ static void usage(FILE *fp)
             "      bands.png, poincare.png, ftle.png (default DIR/mix)\n"
             "  compare-mixers A.ini|DIR ... [--out DIR] [--threads N] [--set section.key=value] [mix options]\n"
             "      runs each scene (or takes its fields) through mix and ranks them by cycles to Lacey 0.9\n"
+            "  plan SCENE.ini [--tracers N]\n"
+            "      bytes every stage's buffer needs for the scene, and the code size of every stage of this build\n"
             "  version        library version and SIMD level\n");
 }
 
@@ -48,6 +50,7 @@ int main(int argc, char **argv)
     if (!strcmp(cmd, "hydro")) return cmd_hydro(argc - 2, argv + 2);
     if (!strcmp(cmd, "fit")) return cmd_fit(argc - 2, argv + 2);
     if (!strcmp(cmd, "mix")) return cmd_mix(argc - 2, argv + 2);
+    if (!strcmp(cmd, "plan")) return cmd_plan(argc - 2, argv + 2);
     if (!strcmp(cmd, "compare-mixers")) return cmd_compare_mixers(argc - 2, argv + 2);
     if (!strcmp(cmd, "version")) {
         printf("granflow %s simd=%s\n", gf_version(), gf_simd_level());

@@ -3,5 +3,7 @@ tools_lib = static_library('granflow_tools',
   dependencies: granflow_dep)
 tools_dep = declare_dependency(link_with: tools_lib, include_directories: include_directories('.'),
   dependencies: granflow_dep)
-granflow_exe = executable('granflow', 'granflow.c', 'cmd_run.c', 'cmd_ensemble.c', 'cmd_calibrate.c', 'cmd_hydro.c', 'cmd_fit.c', 'cmd_mix.c',
+stage_sizes_h = custom_target('stage_sizes.h', input: libgranflow, output: 'stage_sizes.h',
+  command: [find_program('stage_sizes.sh'), '@INPUT@', '@OUTPUT@'])
+granflow_exe = executable('granflow', 'granflow.c', 'cmd_plan.c', stage_sizes_h, 'cmd_run.c', 'cmd_ensemble.c', 'cmd_calibrate.c', 'cmd_hydro.c', 'cmd_fit.c', 'cmd_mix.c',
   dependencies: [tools_dep, dependency('threads')], install: true)

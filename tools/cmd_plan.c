@@ -1,0 +1,97 @@
+/*
+ * granflow plan SCENE.ini: for that scene and this build, the bytes the
+ * caller's buffer of every stage needs and the code size of every stage
+ * (size(1) on the library's objects when the tool was built).
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "commands.h"
+#include "scene_io.h"
+#include "stage_sizes.h"
+
+static const struct stage_size *code_of(const char *stage)
+{
+    for (size_t k = 0; k < sizeof STAGE_SIZES / sizeof STAGE_SIZES[0]; ++k)
+        if (!strcmp(STAGE_SIZES[k].stage, stage)) return &STAGE_SIZES[k];
+    return NULL;
+}
+
+static void row(const char *stage, const char *what, double bytes, long *tot_b, long *tot_t)
+{
+    const struct stage_size *z = code_of(stage);
+    printf("  %-10s %-44s %12.0f %10ld %6ld %6ld\n", stage, what, bytes, z ? z->text : 0L, z ? z->data : 0L,
+           z ? z->bss : 0L);
+    *tot_b += (long)bytes;
+    *tot_t += z ? z->text : 0L;
+}
+
+int cmd_plan(int argc, char **argv)
+{
+    const char *path = NULL;
+    long tracers = 20000;
+    char *sets[64];
+    int nsets = 0;
+    for (int i = 0; i < argc; ++i) {
+        if (!strcmp(argv[i], "--set") && i + 1 < argc) {
+            if (nsets == 64) { fprintf(stderr, "granflow plan: more than 64 --set options\n"); return 2; }
+            sets[nsets++] = argv[++i];
+        } else if (!strcmp(argv[i], "--tracers") && i + 1 < argc) {
+            char *end;
+            tracers = strtol(argv[++i], &end, 10);
+            if (*end || tracers < 0 || tracers > 100000000) {
+                fprintf(stderr, "granflow plan: --tracers '%s'; accepted: an integer in 0 .. 100000000\n", argv[i]);
+                return 2;
+            }
+        } else if (argv[i][0] == '-') {
+            fprintf(stderr, "granflow plan: unknown option '%s' (or it lacks its value); accepted: --set "
+                    "section.key=value, --tracers N\n", argv[i]);
+            return 2;
+        } else if (!path) path = argv[i];
+        else { fprintf(stderr, "granflow plan: a second scene '%s'; accepted: one SCENE.ini\n", argv[i]); return 2; }
+    }
+    if (!path) { fprintf(stderr, "granflow plan: no scene given; usage: granflow plan SCENE.ini [--tracers N]\n"); return 2; }
+    scene_file sf;
+    char err[2048];
+    if (scene_load(&sf, path, sets, nsets, err, sizeof err)) {
+        scene_free(&sf);
+        if (scene_load_hydro(&sf, path, sets, nsets, err, sizeof err)) { fprintf(stderr, "%s\n", err); scene_free(&sf); return 2; }
+    }
+    const gf_scene *s = &sf.s;
+    long tb = 0, tt = 0;
+    printf("granflow plan for %s (%s), library %s, simd %s\n", path, s->name, gf_version(), gf_simd_level());
+    printf("  %-10s %-44s %12s %10s %6s %6s\n", "stage", "what the caller's buffer holds", "bytes", "text", "data", "bss");
+    row("core", "scene, status, random numbers (no buffer)", 0, &tb, &tt);
+    char what[128];
+    snprintf(what, sizeof what, "%d particles, pairs, cells, history", s->count);
+    row("particles", what, (double)gf_dem_bytes(s), &tb, &tt);
+    const gf_fields_dims k = gf_fields_dims_of(s);
+    snprintf(what, sizeof what, "%d frames x %d x %d cells of sums", k.frames, k.nx, k.ny);
+    row("fields", what, (double)gf_fields_bytes(s), &tb, &tt);
+    if (sf.hydro.present) {
+        gf_hydro_config c = hydro_config(&sf, 1);
+        snprintf(what, sizeof what, "%d x %d cells, %s", c.nx, c.nz, c.viscous_scheme == GF_HYDRO_RKL2 ? "RKL2" : "plain");
+        row("hydro", what, (double)gf_hydro_bytes(&c), &tb, &tt);
+    } else {
+        row("hydro", "(no [hydro] section)", 0, &tb, &tt);
+    }
+    row("fit", "none: the caller's arrays and the stack", 0, &tb, &tt);
+    /* the mixer of this scene's fields, phase-resolved, and its tracers */
+    const size_t n = (size_t)k.nx * k.ny * k.frames;
+    float *z = calloc(n ? n : 1, sizeof(float));
+    if (!z) { fprintf(stderr, "granflow plan: out of memory\n"); scene_free(&sf); return 1; }
+    gf_flow_desc d;
+    memset(&d, 0, sizeof d);
+    d.nx = k.nx; d.ny = k.ny; d.frames = k.frames; d.cx = (float)k.cx; d.cy = (float)k.cy;
+    d.period = (float)gf_scene_cycle_time(s); d.vx = z; d.vy = z; d.sample_cell = (float)(2.5 * 0.5 * (s->diameter_min + s->diameter_max));
+    snprintf(what, sizeof what, "flow of %d frames, projection, noise grids", k.frames);
+    row("mix", what, (double)gf_mix_bytes(&d), &tb, &tt);
+    snprintf(what, sizeof what, "%ld tracers: x, y and 4 colourings", tracers);
+    printf("  %-10s %-44s %12.0f\n", "", what, (double)tracers * 12.0);
+    tb += tracers * 12;
+    free(z);
+    printf("  %-10s %-44s %12ld %10ld\n", "total", "", tb, tt);
+    printf("(text: code and constants of each stage in this build, from size(1) on the library's objects)\n");
+    scene_free(&sf);
+    return 0;
+}
