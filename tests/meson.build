@@ -3,7 +3,12 @@
 test_inc = include_directories('../src')
 golden = '-DGF_TEST_GOLDEN_HASH=0xf69124b79a23cc24ull'
 test_args = simd_args + [golden]
-if have['particles']
+if have['particles'] and not have['friction']
+  # the frictionless cases only: the others need friction
+  test('dem_frictionless', executable('test_dem', 'test_dem.c', dependencies: [granflow_dep, check_dep, m_dep],
+       include_directories: test_inc, c_args: test_args), env: ['CK_RUN_CASE=frictionless'], suite: 'dem', timeout: 600)
+endif
+if have['particles'] and have['friction']
 test('dem', executable('test_dem', 'test_dem.c', dependencies: [granflow_dep, check_dep, m_dep],
      include_directories: test_inc, c_args: test_args), suite: 'dem', timeout: 600)
 # every other SIMD level this machine runs must reproduce the same golden

@@ -123,6 +123,9 @@ static inline gf_scene reference_scene(void)
     strcpy(s.name, "selfcheck");
     s.settle_time = 0.7;
     s.frames_per_cycle = 50;
+#if !GF_HAVE_FRICTION
+    s.mu = 0.0;   /* a build without friction takes frictionless scenes only */
+#endif
     return s;
 }
 

@@ -549,6 +549,50 @@ START_TEST(test_memory_and_lattice)
 }
 END_TEST
 
+#if GF_HAVE_FRICTION
+/* The kernel specialised to a frictionless scene keeps no tangential
+ * springs; the general one runs the full tangential path, whose forces are
+ * zero when mu = 0 (the Coulomb bound is 0). Both must give the same bits
+ * on a shaken, dense bed, and the specialised one needs less memory (two
+ * springs of two floats a pair slot, in both pair buffers and the undo copy). */
+START_TEST(test_frictionless_kernel_same_bits)
+{
+    gf_scene s = gf_scene_default();
+    s.mu = 0.0;
+    s.settle_time = 3.0;   /* the lattice falls and packs, then the floor shakes */
+    gf_scene g = s;
+    g.general_kernel = 1;
+    solver a = make(&s), b = make(&g);
+    const size_t na = gf_dem_bytes(&s), nb = gf_dem_bytes(&g);
+    ck_assert_msg(na < nb, "specialised %zu bytes, general %zu", na, nb);
+    ck_assert_ptr_null(a.d->pairs[0].hx);
+    ck_assert_ptr_nonnull(b.d->pairs[0].hx);
+    ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
+    ck_assert_int_eq(gf_dem_place_lattice(b.d), GF_OK);
+    int most = 0;
+    for (int k = 0; k < 40; ++k) {
+        ck_assert_int_eq(gf_dem_step(a.d, 1000), GF_OK);
+        ck_assert_int_eq(gf_dem_step(b.d, 1000), GF_OK);
+        gf_dem_stats st = gf_dem_get_stats(a.d);
+        most = st.contacts > most ? st.contacts : most;
+    }
+    ck_assert_msg(most > 100, "at most %d contacts: not a bed in contact", most);
+    gf_dem_view va = gf_dem_get_view(a.d), vb = gf_dem_get_view(b.d);
+    ck_assert_int_eq(va.n, vb.n);
+    for (int p = 0; p < va.n; ++p) {
+        const int i = va.slot[p], j = vb.slot[p];
+        ck_assert(va.x[i] == vb.x[j] && va.y[i] == vb.y[j] && va.vx[i] == vb.vx[j] && va.vy[i] == vb.vy[j]);
+        ck_assert(va.w[i] == vb.w[j]);
+    }
+    gf_dem_stats sa = gf_dem_get_stats(a.d), sb = gf_dem_get_stats(b.d);
+    ck_assert_int_eq(sa.contacts, sb.contacts);
+    ck_assert(sa.ke == sb.ke);
+    free(a.buf);
+    free(b.buf);
+}
+END_TEST
+#endif
+
 int main(void)
 {
     Suite *su = suite_create("dem");
@@ -557,10 +601,17 @@ int main(void)
     tcase_add_test(det, test_determinism);
     tcase_add_test(det, test_threads_same_bits);
     suite_add_tcase(su, det);
+    /* what a build without friction runs too (CK_RUN_CASE=frictionless) */
+    TCase *fl = tcase_create("frictionless");
+    tcase_set_timeout(fl, 300);
+    tcase_add_test(fl, test_head_on);
+    tcase_add_test(fl, test_energy_conservation);
+#if GF_HAVE_FRICTION
+    tcase_add_test(fl, test_frictionless_kernel_same_bits);
+#endif
+    suite_add_tcase(su, fl);
     TCase *tc = tcase_create("physics");
     tcase_set_timeout(tc, 300);
-    tcase_add_test(tc, test_head_on);
-    tcase_add_test(tc, test_energy_conservation);
     tcase_add_test(tc, test_slide_to_roll);
     tcase_add_test(tc, test_static_walls_stay_static);
     tcase_add_test(tc, test_cells_vs_brute_force);

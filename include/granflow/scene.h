@@ -54,6 +54,9 @@ typedef struct gf_scene {
 
     /* [contact] model = hooke_history */
     double kn, gamma_n, kt, gamma_t, mu;
+    int general_kernel;       /**< 1: the full contact kernel (tangential springs, their history, torques)
+                                   even for a frictionless scene; 0 (default): the kernel specialised to the
+                                   scene, which for mu = 0 keeps no history (same results, less memory) */
 
     /* [container] */
     double width;             /**< side walls at x = 0 and x = width */

@@ -5,6 +5,7 @@
 #include <math.h>
 #include <string.h>
 #include "granflow/scene.h"
+#include "granflow/config.h"
 
 static const double GF_PI = 3.14159265358979323846;
 
@@ -87,6 +88,9 @@ gf_status gf_scene_check(const gf_scene *s, gf_scene_issue *issue)
     if (!NUM_OK(s->kn) || !(s->kn > 0.0) || s->kn > 1e12) REJECT("contact.kn", "a number in (0, 1e12]");
     if (!NUM_OK(s->gamma_n) || s->gamma_n < 0.0 || s->gamma_n > 1e9) REJECT("contact.gamma_n", "a number in [0, 1e9]");
     if (!NUM_OK(s->mu) || s->mu < 0.0 || s->mu > 100.0) REJECT("contact.mu", "a number in [0, 100]");
+    if (!GF_HAVE_FRICTION && s->mu != 0.0)
+        REJECT("contact.mu", "0: this build leaves friction out (-Dfriction=false)");
+    if (s->general_kernel != 0 && s->general_kernel != 1) REJECT("solver.general_kernel", "0 or 1");
     if (!NUM_OK(s->kt) || s->kt < 0.0 || s->kt > 1e12 || (s->mu > 0.0 && !(s->kt > 0.0)))
         REJECT("contact.kt", "a number in [0, 1e12], > 0 when mu > 0");
     if (!NUM_OK(s->gamma_t) || s->gamma_t < 0.0 || s->gamma_t > 1e9) REJECT("contact.gamma_t", "a number in [0, 1e9]");

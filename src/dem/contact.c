@@ -27,7 +27,10 @@ float gf_dem_pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *c
     const gf_floatw ikt = gf_setw(d->kt > 0.0f ? 1.0f / d->kt : 0.0f);
     const gf_floatw mu = gf_setw(d->mu), dt = gf_setw(d->dt);
     const gf_floatw zero = gf_zerow(), one = gf_setw(1.0f);
-    const int friction = d->mu > 0.0f;
+    /* the tangential path runs where the pairs keep springs: friction, or
+     * the general kernel asked for a frictionless scene (then its forces
+     * come out zero: the Coulomb bound mu |F_n| is 0) */
+    const int friction = GF_HAVE_FRICTION && P->hx != NULL;
     gf_floatw maxov = zero;
     int touching = 0;
     const float *X = cur->x, *Y = cur->y, *VX = cur->vx, *VY = cur->vy, *WS = cur->w;
@@ -46,8 +49,10 @@ float gf_dem_pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *c
             gf_storew(d->pfx + p, zero);
             gf_storew(d->pfy + p, zero);
             gf_storew(d->ptq + p, zero);
-            gf_storew(P->hx + p, zero);
-            gf_storew(P->hy + p, zero);
+            if (friction) {
+                gf_storew(P->hx + p, zero);
+                gf_storew(P->hy + p, zero);
+            }
             continue;
         }
         /* lanes out of contact compute with r = 1 to stay finite, then are zeroed */

@@ -10,6 +10,7 @@ static const double GF_PI = 3.14159265358979323846;
 
 typedef struct dem_dims {
     int n, np, cap_pairs, ncx, ncy, inc_k;
+    int history;            /* pairs keep tangential springs (friction or the general kernel) */
     double cell, y_top;
 } dem_dims;
 
@@ -29,6 +30,7 @@ static dem_dims dims_of(const gf_scene *s)
     k.n = s->count;
     k.np = round_up(s->count + 2, GF_W);
     k.inc_k = s->neighbors;
+    k.history = gf_dem_scene_history(s);
     k.cap_pairs = round_up((int)(((long)s->count * s->neighbors + 1) / 2), GF_W) + GF_W;
     double A = gf_scene_amplitude(s);
     k.cell = s->diameter_max + s->skin;
@@ -72,8 +74,8 @@ static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
         d->pairs[b].meff = GF_TAKE(a, float, P);
         d->pairs[b].ri = GF_TAKE(a, float, P);
         d->pairs[b].rj = GF_TAKE(a, float, P);
-        d->pairs[b].hx = GF_TAKE(a, float, P);
-        d->pairs[b].hy = GF_TAKE(a, float, P);
+        d->pairs[b].hx = k->history ? GF_TAKE(a, float, P) : NULL;
+        d->pairs[b].hy = k->history ? GF_TAKE(a, float, P) : NULL;
         d->pairs[b].start = GF_TAKE(a, int32_t, np);
         d->pairs[b].stop = GF_TAKE(a, int32_t, np);
     }
@@ -94,8 +96,8 @@ static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
     d->chunk_sums[1] = GF_TAKE(a, double, 3 * (np / GF_W));
     gf_dem_undo *u = &d->undo;
     for (int q = 0; q < GF_UNDO_PART; ++q) u->part[q] = GF_TAKE(a, float, np);
-    float **uf[] = { &u->hx, &u->hy, &u->pfx, &u->pfy, &u->ptq };
-    for (size_t q = 0; q < sizeof uf / sizeof uf[0]; ++q) *uf[q] = GF_TAKE(a, float, P);
+    float **uf[] = { &u->pfx, &u->pfy, &u->ptq, &u->hx, &u->hy };
+    for (size_t q = 0; q < sizeof uf / sizeof uf[0]; ++q) *uf[q] = q < 3 || k->history ? GF_TAKE(a, float, P) : NULL;
     u->id = GF_TAKE(a, int32_t, np);
     float **ul[] = { &u->r, &u->m, &u->hdtm, &u->hdti, &u->x0, &u->y0 };
     for (size_t q = 0; q < sizeof ul / sizeof ul[0]; ++q) *ul[q] = GF_TAKE(a, float, np);
@@ -416,7 +418,7 @@ gf_status gf_dem_undo_save(gf_dem *d)
     const gf_pairs *P = &d->pairs[d->cur];
     const int e = d->seg_hi[d->seg_team - 1];
     const size_t b = sizeof(float) * (size_t)e;
-    memcpy(u->hx, P->hx, b); memcpy(u->hy, P->hy, b);
+    if (P->hx) { memcpy(u->hx, P->hx, b); memcpy(u->hy, P->hy, b); }
     memcpy(u->pfx, d->pfx, b); memcpy(u->pfy, d->pfy, b); memcpy(u->ptq, d->ptq, b);
     u->entries = e;
     u->layout_saved = 0;
@@ -474,7 +476,7 @@ void gf_dem_undo_restore(gf_dem *d)
     for (int q = 0; q < GF_UNDO_PART; ++q) memcpy(a[q], u->part[q], sizeof(float) * (size_t)d->np);
     gf_pairs *P = &d->pairs[d->cur];
     const size_t b = sizeof(float) * (size_t)u->entries;
-    memcpy(P->hx, u->hx, b); memcpy(P->hy, u->hy, b);
+    if (P->hx) { memcpy(P->hx, u->hx, b); memcpy(P->hy, u->hy, b); }
     memcpy(d->pfx, u->pfx, b); memcpy(d->pfy, u->pfy, b); memcpy(d->ptq, u->ptq, b);
     d->step = u->step; d->rebuilds = u->rebuilds; d->driven_steps = u->driven_steps;
     d->need_rebuild = u->need_rebuild; d->forces_valid = u->forces_valid; d->contacts = u->contacts;

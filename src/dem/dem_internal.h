@@ -20,6 +20,7 @@
 #define GF_DEM_INTERNAL_H
 
 #include "granflow/dem.h"
+#include "granflow/config.h"
 #include "../core/floatw.h"
 #include "../core/rng.h"
 #include <stdatomic.h>
@@ -203,6 +204,13 @@ static inline gf_pstate gf_dem_alt(const gf_dem *d)
  * the state cur. Returns the largest overlap seen and adds the number of
  * touching pairs. */
 float gf_dem_pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *contacts);
+
+/* Whether the pairs of a scene keep tangential springs: with friction, or
+ * when the general kernel is asked for; never in a build without friction. */
+static inline int gf_dem_scene_history(const gf_scene *s)
+{
+    return GF_HAVE_FRICTION && (s->mu > 0.0 || s->general_kernel);
+}
 
 /* integrate.c */
 typedef struct gf_wall_state {

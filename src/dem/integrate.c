@@ -115,7 +115,7 @@ gf_pass_out gf_dem_particle_pass(gf_dem *d, const gf_pstate *cur, const gf_pstat
     wall_consts c;
     c.kn = gf_setw(d->kn); c.gn = gf_setw(d->gn); c.kt = gf_setw(d->kt); c.gt = gf_setw(d->gt);
     c.mu = gf_setw(d->mu); c.dt = gf_setw(d->dt); c.zero = gf_zerow(); c.one = gf_setw(1.0f);
-    c.friction = d->mu > 0.0f;
+    c.friction = GF_HAVE_FRICTION && d->mu > 0.0f;
     const gf_floatw g = gf_setw(d->g), dt = gf_setw(d->dt);
     const gf_floatw floor_y = gf_setw(ws->floor_y), lid_y = gf_setw(ws->lid_y);
     const gf_floatw left_x = gf_setw(ws->left_x), right_x = gf_setw(ws->right_x);

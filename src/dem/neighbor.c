@@ -90,7 +90,7 @@ static void copy_pair(gf_pairs *to, int q, const gf_pairs *from, int p)
     to->i[q] = from->i[p]; to->j[q] = from->j[p];
     to->meff[q] = from->meff[p];
     to->ri[q] = from->ri[p]; to->rj[q] = from->rj[p];
-    to->hx[q] = from->hx[p]; to->hy[q] = from->hy[p];
+    if (to->hx) { to->hx[q] = from->hx[p]; to->hy[q] = from->hy[p]; }
 }
 
 /* ghost pairs (ghosts n and n + 1 are far apart and never touch) */
@@ -101,7 +101,7 @@ static void pad_pairs(const gf_dem *d, gf_pairs *P, int from, int to)
         P->j[p] = d->n + 1;
         P->meff[p] = 0.5f;
         P->ri[p] = P->rj[p] = 0.0f;
-        P->hx[p] = P->hy[p] = 0.0f;
+        if (P->hx) P->hx[p] = P->hy[p] = 0.0f;
     }
 }
 
@@ -327,8 +327,8 @@ static int list_pairs(const gf_dem *d, const int32_t *perm, const float *sx, con
                         nw->meff[np] = mi * mj / (mi + mj);
                         nw->ri[np] = ri;
                         nw->rj[np] = sr[j];
-                        if (old) old_spring(old, oi, oj, &nw->hx[np], &nw->hy[np]);
-                        else nw->hx[np] = nw->hy[np] = 0.0f;
+                        if (nw->hx && old) old_spring(old, oi, oj, &nw->hx[np], &nw->hy[np]);
+                        else if (nw->hx) nw->hx[np] = nw->hy[np] = 0.0f;
                         np++;
                     }
                 }
