@@ -263,6 +263,8 @@ expect_fail "calibrate of frames out of range" "--frames '50'" "accepted: A or A
     calibrate "$T/hydro-out" --frames 50
 
 # --- plan ---
+expect_fail "run with a general_kernel that is neither 0 nor 1" "solver.general_kernel = 2 is out of range" \
+    "accepted: 0 or 1" -- run "$SMOKE" --set solver.general_kernel=2
 expect_fail "plan without a scene" "no scene given" "usage: granflow plan" -- plan
 expect_fail "plan with bad tracers" "--tracers 'x'" "accepted: an integer in 0" -- plan "$SMOKE" --tracers x
 expect_fail "plan of a missing scene" "$T/none.ini" -- plan "$T/none.ini"

@@ -54,8 +54,14 @@ int cmd_plan(int argc, char **argv)
     scene_file sf;
     char err[2048];
     if (scene_load(&sf, path, sets, nsets, err, sizeof err)) {
+        /* a continuum model's scene may leave the particle sections out */
+        char err2[2048];
         scene_free(&sf);
-        if (scene_load_hydro(&sf, path, sets, nsets, err, sizeof err)) { fprintf(stderr, "%s\n", err); scene_free(&sf); return 2; }
+        if (scene_load_hydro(&sf, path, sets, nsets, err2, sizeof err2)) {
+            fprintf(stderr, "%s\n", err);
+            scene_free(&sf);
+            return 2;
+        }
     }
     const gf_scene *s = &sf.s;
     long tb = 0, tt = 0;

@@ -60,6 +60,7 @@ static const key_def KEYS[] = {
     { "grid", "cell", K_NUM, OFF(cell), 1, "a number in [diameter_min / 4, width]", {0}, {0}, 0 },
     { "solver", "skin", K_NUM, OFF(skin), 0, "a number in [0, 10]", {0}, {0}, 0 },
     { "solver", "neighbors", K_INT, OFF(neighbors), 0, "an integer in 4 .. 1024", {0}, {0}, 0 },
+    { "solver", "general_kernel", K_INT, OFF(general_kernel), 0, "0 (the kernel specialised to the scene) or 1 (the full one)", {0}, {0}, 0 },
     NUM_H(material_density, 0, "a number in (0, 1e6]"),
     NUM_H(p0, 5, "a number in (0, 1e12]"),
     NUM_H(rho_c, 5, "a number in (0, 1]"),
@@ -402,7 +403,7 @@ void scene_write(FILE *fp, const scene_file *sf)
     fprintf(fp, "[run]\ndt = %.17g\nsettle_time = %.17g\ncycles = %d\nframes_per_cycle = %d\n\n",
             s->dt, s->settle_time, s->cycles, s->frames_per_cycle);
     fprintf(fp, "[grid]\ncell = %.17g\n\n", s->cell);
-    fprintf(fp, "[solver]\nskin = %.17g\nneighbors = %d\n", s->skin, s->neighbors);
+    fprintf(fp, "[solver]\nskin = %.17g\nneighbors = %d\ngeneral_kernel = %d\n", s->skin, s->neighbors, s->general_kernel);
     const hydro_keys *h = &sf->hydro;
     if (h->present) {
         static const char *bcs[] = { "no_slip", "free_slip", "navier" }, *schemes[] = { "plain", "rkl2" };
