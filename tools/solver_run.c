@@ -27,12 +27,13 @@ gf_dem *make_solver(scene_file *sf, void **buf_out)
     gf_status st = gf_dem_init(&dem, s, buf, bytes);
     if (st == GF_ERR_UNSTABLE) {
         char where[600];
-        double dm = 0.5 * (s->diameter_min + s->diameter_max);
-        double mean_mass = s->areal_density * 3.14159265358979 * 0.25 * dm * dm;
-        fprintf(stderr, "%s: run.dt = %g exceeds the contact law's stability limit %.4g (2 / omega_n of the "
-                "lightest pair); accepted: dt <= %.4g (t_c / 50 = %.4g is the usual choice)\n",
+        double mmin = s->areal_density * 3.14159265358979 * 0.25 * s->diameter_min * s->diameter_min;
+        fprintf(stderr, "%s: run.dt = %g exceeds the contact law's stability limit %.4g (t_0 / 10, t_0 the "
+                "undamped contact time of the lightest pair, or 0.5 / gamma when the dashpot is stronger; "
+                "see gf_dem_dt_limit); accepted: dt <= %.4g (t_c / 50 = %.4g for the lightest pair is the "
+                "usual choice)\n",
                 scene_where(sf, "run.dt", where, sizeof where), s->dt, gf_dem_dt_limit(s), gf_dem_dt_limit(s),
-                gf_contact_time(s->kn, s->gamma_n, mean_mass, mean_mass) / 50.0);
+                gf_contact_time(s->kn, s->gamma_n, mmin, mmin) / 50.0);
         free(buf);
         return NULL;
     }

@@ -71,8 +71,8 @@ size_t gf_dem_bytes(const gf_scene *s);
  * Places a solver in @p buf (any alignment; @p size bytes). Particles are not
  * placed yet: call gf_dem_place_lattice() or gf_dem_set_particles().
  * @return GF_OK; GF_ERR_ARG for a rejected scene; GF_ERR_CAPACITY when
- *         @p size < gf_dem_bytes(s); GF_ERR_UNSTABLE when dt exceeds the
- *         contact law's stability limit (2 / omega_n of the stiffest pair).
+ *         @p size < gf_dem_bytes(s); GF_ERR_UNSTABLE when dt exceeds
+ *         gf_dem_dt_limit(s).
  */
 gf_status gf_dem_init(gf_dem **dem, const gf_scene *s, void *buf, size_t size);
 
@@ -152,8 +152,17 @@ gf_dem_stats gf_dem_get_stats(const gf_dem *dem);
 void gf_dem_reset_max_overlap(gf_dem *dem);
 
 /**
- * Largest stable time step of the contact law for this scene: 2 / omega_n with
- * omega_n = sqrt(kn / m_eff_min) of the lightest pair (undamped limit).
+ * Largest time step gf_dem_init() accepts for this scene: t_0 / 10, with
+ * t_0 = pi / omega_0 the undamped contact time of the lightest pair,
+ * omega_0 = sqrt(k / m_eff_min), k = max(kn, 3 kt when mu > 0) (3 kt: the
+ * tangential spring of two disks that also roll), and at most 0.5 / gamma,
+ * gamma = max(gamma_n, 3 gamma_t when mu > 0), for the explicit dashpot.
+ * The bound of a single spring under velocity Verlet, 2 / omega_0 = 6.4 t_0/10,
+ * is not enough: a disk held by several contacts has faster modes, and a
+ * settled bed already explodes at 0.9 x 2 / omega_0 (tests/test_extreme.c).
+ * t_0 / 10 keeps every mode of a packing stable (the Gershgorin bound of
+ * six contacts with kn + 3 kt each is 2.5 t_0 / 10) and the restitution
+ * within about 3 % (the reference scenes use t_c / 50).
  */
 double gf_dem_dt_limit(const gf_scene *s);
 

@@ -112,14 +112,22 @@ size_t gf_dem_bytes(const gf_scene *s)
     return gf_arena_bytes(&a);
 }
 
+/* t_0 / 10, t_0 = pi / omega_0 the undamped contact time of the lightest
+ * pair (the stiffest mode: kn, or 3 kt for the tangential spring of two disks
+ * that also roll), and at most 0.5 / gamma for the explicit dashpot. Not the
+ * single-spring bound 2 / omega_0: a light disk held by several contacts has
+ * modes above omega_0, and a settled bed of the smoke scene at 0.9 x 2 / omega_0
+ * explodes (tests/test_extreme.c). */
 double gf_dem_dt_limit(const gf_scene *s)
 {
     double rmin = 0.5 * s->diameter_min;
     double mmin = s->areal_density * GF_PI * rmin * rmin;
     double meff = 0.5 * mmin;
-    double k = s->kn;
+    double k = s->kn, g = s->gamma_n;
     if (s->mu > 0.0 && 3.0 * s->kt > k) k = 3.0 * s->kt; /* tangential mode with rolling */
-    return 2.0 / sqrt(k / meff);
+    if (s->mu > 0.0 && 3.0 * s->gamma_t > g) g = 3.0 * s->gamma_t;
+    double lim = 0.1 * GF_PI / sqrt(k / meff);
+    return g > 0.0 && 0.5 / g < lim ? 0.5 / g : lim;
 }
 
 double gf_contact_time(double kn, double gamma_n, double m1, double m2)
