@@ -301,6 +301,290 @@ START_TEST(test_dt_limit)
 }
 END_TEST
 
+/* Fastest a disk can leave a wall that moves at up to V: a ball bouncing on
+ * it returns (gravity, dissipation) at most as fast as it left, and leaves
+ * again at e u + (1 + e) V, so u <= (1 + e) V / (1 - e) with e the largest
+ * restitution of the scene (the lightest pair's). The bed as a whole stays
+ * far below; the bound is what a run out of control breaks. */
+static double bounce_bound(const gf_scene *s)
+{
+    double m = mass_of(s, s->diameter_min);
+    double e = gf_contact_restitution(s->kn, s->gamma_n, m, m);
+    double V = s->gamma * s->g * s->period / (2.0 * PI);
+    return (1.0 + e) / (1.0 - e) * V;
+}
+
+typedef struct run_figures { double ke_max, ov_max, ke_bound, ov_bound; long steps; } run_figures;
+
+/* Steps a driven scene in chunks, checking after each: every disk finite and
+ * in the box, KE below 1/2 M u^2 (u = bounce_bound), overlap below the impact
+ * bound 2 u sqrt(m_max / kn) (a disk at u onto a wall at -u, the wall's m_eff
+ * = m the largest). */
+static run_figures run_checked(solver v, const gf_scene *s, long steps, long chunk)
+{
+    run_figures f = { 0, 0, 0, 0, 0 };
+    gf_dem_view w = gf_dem_get_view(v.d);
+    double M = 0.0;
+    for (int i = 0; i < w.n; ++i) M += w.m[i];
+    double u = bounce_bound(s), mmax = mass_of(s, s->diameter_max);
+    f.ke_bound = 0.5 * M * u * u;
+    f.ov_bound = 2.0 * u * sqrt(mmax / s->kn);
+    for (long k = 0; k < steps; k += chunk) {
+        ck_assert_int_eq(gf_dem_step(v.d, chunk), GF_OK);
+        gf_dem_stats st = gf_dem_get_stats(v.d);
+        assert_inside(v.d, s, f.ov_bound);
+        ck_assert_msg(isfinite(st.ke) && st.ke < f.ke_bound, "KE %g above %g at step %ld", st.ke, f.ke_bound,
+                      st.step);
+        ck_assert_msg(st.max_overlap < f.ov_bound, "overlap %g above %g at step %ld", st.max_overlap,
+                      f.ov_bound, st.step);
+        f.ke_max = fmax(f.ke_max, st.ke);
+        f.ov_max = st.max_overlap;
+        f.steps = st.step;
+    }
+    return f;
+}
+
+/* Gamma = 20 (period 1: A = 0.51, peak wall speed V = 3.2), the smoke
+ * scene's 200 disks settled for 4 time units, then 3 periods, vertical and
+ * horizontal. Bounds as in run_checked: u = 11 V = 36, KE < 1/2 M u^2,
+ * overlap < 2 u sqrt(m_max / kn) = 0.27. Measured: see the printed line
+ * (vertical: KE up to 1.1e3 of the bound 1.2e5, overlap 0.03; horizontal
+ * KE 1.7e3, overlap 0.04). */
+START_TEST(test_gamma20)
+{
+    for (int mode = 0; mode < 2; ++mode) {
+        gf_scene s = gf_scene_default();
+        s.drive = mode ? GF_DRIVE_HORIZONTAL : GF_DRIVE_VERTICAL;
+        s.gamma = 20.0; s.period = 1.0; s.settle_time = 4.0;
+        solver v = make(&s);
+        ck_assert_int_eq(gf_dem_place_lattice(v.d), GF_OK);
+        long steps = gf_scene_settle_steps(&s) + 3 * gf_scene_cycle_steps(&s);
+        run_figures f = run_checked(v, &s, steps, 500);
+        gf_dem_stats st = gf_dem_get_stats(v.d);
+        fprintf(stderr, "Gamma 20 %s: %ld steps, KE max %.4g (bound %.4g), mean driven KE %.4g, max overlap %.4g "
+                "(bound %.4g), contacts %d\n", mode ? "horizontal" : "vertical", f.steps, f.ke_max, f.ke_bound,
+                st.mean_ke_driven, f.ov_max, f.ov_bound, st.contacts);
+        ck_assert_int_eq(st.driven_steps, 3 * gf_scene_cycle_steps(&s));
+        /* the drive does reach the bed: far livelier than at rest */
+        ck_assert_msg(st.mean_ke_driven > 10.0, "driven KE %g", st.mean_ke_driven);
+        free(v.buf);
+    }
+}
+END_TEST
+
+/* Hexagonal packing of 195 disks of diameter 1 (10 rows, 20 and 19 a row)
+ * filling a width-20 box whose lid presses the top row by 1e-4, shaken
+ * vertically at Gamma = 20 (floor and lid move together). The bed is held:
+ * it cannot leave the container's motion, so its KE stays near
+ * 1/2 M V^2 (asserted below 1/2 M (1.5 V)^2), and its contacts carry at most
+ * the bed's weight at the peak acceleration, rows m (Gamma + 1) g a column,
+ * a compression of rows m (Gamma + 1) g / kn = 2.1e-3 on a floor contact.
+ * That is exceeded for three reasons: the drive starts at its full
+ * acceleration (a load applied at once overshoots to twice its static
+ * compression), the bed's own compression under gravity opens a gap under
+ * the lid that the bed crosses and lands across at each turn, and force
+ * chains load some contacts above the mean. Asserted: below 6 times the
+ * static figure, 1.3e-2 (1.3 % of a diameter). Measured over 10 periods
+ * (3 in the test): 9.3e-3 in the first period (the start), 1.3e-3 .. 7.2e-3
+ * later, peaks at the turns where the lid pushes the bed down; KE peaks at
+ * 1.05e3 against 1/2 M V^2 = 0.99e3 (the bed moves with the box), no growth
+ * from period to period. */
+START_TEST(test_lid_full)
+{
+    gf_scene s = gf_scene_default();
+    enum { ROWS = 10, N = 10 * 20 - 5 };
+    s.count = N;
+    s.diameter_min = s.diameter_max = 1.0;
+    s.placement = GF_PLACE_FILE;
+    s.width = 20.0;
+    s.height = 0.5 + (ROWS - 1) * 0.5 * sqrt(3.0) + 0.5 - 1e-4;
+    s.gamma = 20.0; s.period = 1.0; s.settle_time = 0.0;
+    float x[N], y[N], z[N], d[N];
+    int n = 0;
+    for (int j = 0; j < ROWS; ++j)
+        for (int i = 0; i < (j % 2 ? 19 : 20); ++i) {
+            x[n] = (float)((j % 2 ? 1.0 : 0.5) + i);
+            y[n] = (float)(0.5 + j * 0.5 * sqrt(3.0));
+            z[n] = 0.0f; d[n] = 1.0f;
+            ++n;
+        }
+    ck_assert_int_eq(n, N);
+    solver v = make(&s);
+    int bad[2];
+    ck_assert_int_eq(gf_dem_set_particles(v.d, N, x, y, z, z, NULL, d, 0.01f, bad), GF_OK);
+    const double M = N * mass_of(&s, 1.0), V = s.gamma * s.g * s.period / (2.0 * PI);
+    const double ov_bound = 6.0 * ROWS * mass_of(&s, 1.0) * (s.gamma + 1.0) * s.g / s.kn;
+    double ke_max = 0.0, ov = 0.0;
+    for (long k = 0; k < 3 * gf_scene_cycle_steps(&s); k += 500) {
+        ck_assert_int_eq(gf_dem_step(v.d, 500), GF_OK);
+        gf_dem_stats st = gf_dem_get_stats(v.d);
+        assert_inside(v.d, &s, ov_bound);
+        ke_max = fmax(ke_max, st.ke);
+        ov = st.max_overlap;
+        ck_assert_msg(st.ke < 0.5 * M * 2.25 * V * V, "KE %g at step %ld", st.ke, st.step);
+        ck_assert_msg(ov < ov_bound, "overlap %g above %g", ov, ov_bound);
+    }
+    gf_dem_stats st = gf_dem_get_stats(v.d);
+    fprintf(stderr, "full lid, Gamma 20: KE max %.4g (1/2 M V^2 = %.4g), max overlap %.4g (bound %.4g), "
+            "contacts %d\n", ke_max, 0.5 * M * V * V, ov, ov_bound, st.contacts);
+    ck_assert_msg(ke_max > 0.5 * 0.5 * M * V * V, "the bed does not follow the container: KE %g", ke_max);
+    free(v.buf);
+}
+END_TEST
+
+/* 10 000 disks of diameter 1 in 10 columns of 1000 in a width-10 box
+ * (touching the side walls and each other sideways with zero overlap),
+ * each column compressed to its static state: the contact under disk k
+ * (k = 0 at the top) carries (k + 1) m g, so its overlap is (k + 1) m g / kn
+ * and the floor's 1000 m g / kn = 0.01. Undriven, 2000 steps. The column
+ * stands: largest overlap within 1 % of 0.01, no disk moves sideways, KE
+ * stays at the level of the float rounding of positions near y = 1000
+ * (ulp 6.1e-5, elastic energy kn ulp^2 / 2 = 1.9e-4 a contact: asserted
+ * KE < 10 000 x that). Measured: see the printed line. */
+START_TEST(test_column_10000)
+{
+    enum { COLS = 10, ROWS = 1000, N = COLS * ROWS };
+    gf_scene s = gf_scene_default();
+    s.count = N;
+    s.diameter_min = s.diameter_max = 1.0;
+    s.placement = GF_PLACE_FILE;
+    s.width = COLS;
+    s.drive = GF_DRIVE_NONE; s.settle_time = 0.0;
+    float *x = malloc(sizeof(float) * N), *y = malloc(sizeof(float) * N), *z = calloc(N, sizeof(float));
+    float *d = malloc(sizeof(float) * N);
+    const double m = mass_of(&s, 1.0), f = m * s.g / s.kn;
+    for (int i = 0; i < COLS; ++i) {
+        double yc = 0.5 - ROWS * f;    /* the floor carries all ROWS */
+        for (int j = 0; j < ROWS; ++j) {
+            int p = j * COLS + i;
+            x[p] = (float)(0.5 + i); y[p] = (float)yc; d[p] = 1.0f;
+            yc += 1.0 - (ROWS - 1 - j) * f; /* the contact above row j carries ROWS - 1 - j */
+        }
+    }
+    solver v = make(&s);
+    ck_assert_int_eq(gf_dem_set_particles(v.d, N, x, y, z, z, NULL, d, 0.02f, NULL), GF_OK);
+    double ke_max = 0.0;
+    for (int c = 0; c < 4; ++c) {
+        gf_status st = gf_dem_step(v.d, 500);
+        ck_assert_msg(st == GF_OK, "step: %s", gf_status_str(st));
+        ke_max = fmax(ke_max, gf_dem_get_stats(v.d).ke);
+        assert_inside(v.d, &s, 0.011);
+    }
+    gf_dem_stats st = gf_dem_get_stats(v.d);
+    gf_dem_view w = gf_dem_get_view(v.d);
+    double dx = 0.0;
+    for (int p = 0; p < N; ++p) dx = fmax(dx, fabs(w.x[w.slot[p]] - x[p]));
+    const double ulp = ldexp(1.0, -14), ke_lim = 1e4 * 0.5 * s.kn * ulp * ulp;
+    fprintf(stderr, "column 10000: max overlap %.5g (static %.5g), KE max %.3g (limit %.3g), sideways %.3g, "
+            "contacts %d, pairs %d\n", st.max_overlap, ROWS * f, ke_max, ke_lim, dx, st.contacts, st.pairs);
+    ck_assert_msg(fabs(st.max_overlap / (ROWS * f) - 1.0) < 0.01, "overlap %g vs static %g", st.max_overlap,
+                  ROWS * f);
+    ck_assert_msg(ke_max < ke_lim, "KE %g", ke_max);
+    ck_assert_msg(dx < 1e-5, "a column bends: %g sideways", dx);
+    free(x); free(y); free(z); free(d); free(v.buf);
+}
+END_TEST
+
+/* Diameters 0.4 .. 2.0 (1:5; masses 1:25).
+ * (a) A disk of diameter 2 ringed by 18 of diameter 0.4 touching it (the
+ * ring holds 2 pi 1.2 / 0.4 = 18.8): 18 neighbours are more than
+ * solver.neighbors = 12 allows, so gf_dem_set_particles says GF_ERR_CAPACITY
+ * and keeps the disks it had; with 24 it takes them, and the cluster dropped
+ * on the floor from rest (the small disks roll off and fall) stays within
+ * the box with overlaps below the impact bound v sqrt(m_max / kn),
+ * v = sqrt(2 g h), h = 3.8 the top of the ring.
+ * (b) 200 disks on a lattice of spacing 2.05 in a width-40 box, settling 14
+ * time units with solver.neighbors = 12, then 24: each run completes or
+ * stops with GF_ERR_CAPACITY and the state of the call's start (step count,
+ * positions); the run that completes keeps its energy below its start, its
+ * overlaps below the impact bound v sqrt(m_max / kn), v = sqrt(2 g rows
+ * (s - d_min)), every disk in the box, and comes to rest. Measured: see the
+ * printed lines. */
+START_TEST(test_ratio_1_5)
+{
+    {
+        enum { RING = 18, N = RING + 1 };
+        float x[N], y[N], z[N], d[N];
+        x[0] = 10.0f; y[0] = 2.4f; d[0] = 2.0f;
+        for (int k = 0; k < RING; ++k) {
+            double a = 2.0 * PI * k / RING;
+            x[k + 1] = (float)(10.0 + 1.1995 * cos(a)); y[k + 1] = (float)(2.4 + 1.1995 * sin(a));
+            d[k + 1] = 0.4f;
+        }
+        for (int k = 0; k < N; ++k) { y[k] += 0.001f; z[k] = 0.0f; }
+        for (int pass = 0; pass < 2; ++pass) {
+            gf_scene s = gf_scene_default();
+            s.count = N;
+            s.diameter_min = 0.4; s.diameter_max = 2.0;
+            s.placement = GF_PLACE_FILE; s.drive = GF_DRIVE_NONE; s.settle_time = 0.0;
+            s.neighbors = pass ? 24 : 12;
+            solver v = make(&s);
+            gf_status st = gf_dem_set_particles(v.d, N, x, y, z, z, NULL, d, 0.01f, NULL);
+            if (!pass) {
+                ck_assert_int_eq(st, GF_ERR_CAPACITY);
+                gf_dem_view w = gf_dem_get_view(v.d);
+                for (int i = 0; i < N; ++i) ck_assert(w.r[i] == 0.0f); /* the empty start is kept */
+            } else {
+                ck_assert_int_eq(st, GF_OK);
+                const double bound = sqrt(2.0 * s.g * 3.8) * sqrt(mass_of(&s, 2.0) / s.kn);
+                ck_assert_int_eq(gf_dem_step(v.d, 1), GF_OK);
+                ck_assert_int_ge(gf_dem_get_stats(v.d).contacts, RING); /* the ring touches the disk */
+                for (int c = 0; c < 10; ++c) {
+                    ck_assert_int_eq(gf_dem_step(v.d, 1000), GF_OK);
+                    assert_inside(v.d, &s, bound);
+                }
+                gf_dem_stats a = gf_dem_get_stats(v.d);
+                fprintf(stderr, "ring of 18 on a d = 2 disk: neighbors 12 -> GF_ERR_CAPACITY; 24: max overlap %.3g "
+                        "(bound %.3g), contacts %d\n", a.max_overlap, bound, a.contacts);
+                ck_assert_msg(a.max_overlap < bound, "overlap %g above %g", a.max_overlap, bound);
+            }
+            free(v.buf);
+        }
+    }
+    for (int pass = 0; pass < 2; ++pass) {
+        gf_scene s = gf_scene_default();
+        s.diameter_min = 0.4; s.diameter_max = 2.0;
+        s.lattice_spacing = 2.05; s.width = 40.0;
+        s.drive = GF_DRIVE_NONE; s.settle_time = 14.0;
+        s.neighbors = pass ? 24 : 12;
+        solver v = make(&s);
+        ck_assert_int_eq(gf_dem_place_lattice(v.d), GF_OK);
+        const double e0 = mech_energy(v.d, s.g);
+        const int cols = (int)floor(s.width / s.lattice_spacing), rows = (s.count + cols - 1) / cols;
+        const double vimp = sqrt(2.0 * s.g * rows * (s.lattice_spacing - s.diameter_min));
+        const double bound = vimp * sqrt(mass_of(&s, s.diameter_max) / s.kn);
+        const long total = gf_scene_settle_steps(&s);
+        gf_status st = GF_OK;
+        for (long k = 0; k < total && st == GF_OK; k += 2000) {
+            long chunk = total - k < 2000 ? total - k : 2000;
+            gf_dem_stats b = gf_dem_get_stats(v.d);
+            float y0 = gf_dem_get_view(v.d).y[0];
+            st = gf_dem_step(v.d, chunk);
+            if (st == GF_ERR_CAPACITY) {
+                ck_assert_int_eq(gf_dem_get_stats(v.d).step, b.step);
+                ck_assert(gf_dem_get_view(v.d).y[0] == y0);
+                break;
+            }
+            ck_assert_msg(st == GF_OK, "step: %s", gf_status_str(st));
+            double e = mech_energy(v.d, s.g);
+            ck_assert_msg(e <= e0 + 1e-6 * fabs(e0), "energy %g above its start %g", e, e0);
+            assert_inside(v.d, &s, bound);
+        }
+        gf_dem_stats a = gf_dem_get_stats(v.d);
+        fprintf(stderr, "ratio 1:5, neighbors %d: %s at step %ld of %ld, max overlap %.4g (bound %.4g), KE %.3g, "
+                "contacts %d, pairs %d\n", s.neighbors, gf_status_str(st), a.step, total, a.max_overlap, bound,
+                a.ke, a.contacts, a.pairs);
+        if (st == GF_OK) {
+            ck_assert_int_eq(a.step, total);
+            ck_assert_msg(a.max_overlap < bound, "overlap %g above %g", a.max_overlap, bound);
+            ck_assert_msg(a.ke < 1e-3 * (e0 - mech_energy(v.d, s.g)), "not settled: KE %g", a.ke);
+        }
+        if (pass) ck_assert_int_eq(st, GF_OK);
+        free(v.buf);
+    }
+}
+END_TEST
+
 int main(void)
 {
     Suite *su = suite_create("extreme");
@@ -309,6 +593,10 @@ int main(void)
     tcase_add_test(tc, test_stiff_collisions);
     tcase_add_test(tc, test_stiff_bed);
     tcase_add_test(tc, test_dt_limit);
+    tcase_add_test(tc, test_gamma20);
+    tcase_add_test(tc, test_lid_full);
+    tcase_add_test(tc, test_column_10000);
+    tcase_add_test(tc, test_ratio_1_5);
     suite_add_tcase(su, tc);
     SRunner *sr = srunner_create(su);
     srunner_run_all(sr, CK_NORMAL);

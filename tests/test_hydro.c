@@ -567,6 +567,99 @@ START_TEST(test_stiff)
 }
 END_TEST
 
+/* rho -> rho_c: the stiff bed with its lowest two rows at rho = rho_c itself
+ * (u = 1: p and eta only finite through the clip at rho_max_frac = 0.9995;
+ * eta capped at eta_max = 1e5, eleven decades above the empty space's 1e-6),
+ * shaken sideways and advanced by fixed control ticks with a fixed budget of
+ * sub-steps per tick. Each tick either completes (GF_OK) or says
+ * GF_ERR_BUDGET with the state of its start, bit for bit; the caller then
+ * repeats it with twice the budget, until it completes. After every completed tick: every value
+ * finite, rho in [0, rho_c] (the clip keeps the pressure finite, nothing is
+ * pushed past rho_c), and the mass conserved to 1e-6 relative (the drift is
+ * the float rounding the compensated update reports, to 1e-12).
+ * RKL2: five ticks of 0.2, budget 60 super-steps. The plain viscous limit
+ * is 1.2e-6 here (the step 0.8 of it: 270 000 sub-steps a tick of 0.2): that
+ * tick is refused at once with a budget of 1e4 and no work done, and two
+ * ticks of 0.005 are taken instead (budget: the start's sub-step plus a
+ * quarter, 6738; measured 5390 sub-steps a tick). Measured with RKL2: 16
+ * refusals in the 5 ticks, at most 86 super-steps a tick; mass drift 3e-13
+ * (plain 4e-15); the floor rows stay at rho_c, 32 cells clipped.
+ * Noticed: from rest the RKL2 stepper starts at the plain sub-step and
+ * doubles it each super-step, but its up-front budget check divides the
+ * tick by that first sub-step, so the first tick is refused (13 times here)
+ * until the budget reaches 270 000, though it then takes only about 90
+ * super-steps. Conservative, so it stays as it is. */
+static void ticks_at_rho_c(gf_hydro_scheme scheme, double tick, int nticks, long budget)
+{
+    gf_hydro_config c = stiff_config(scheme, 0.8);
+    rig r = make(&c);
+    set_profile(&r, stiff_rho, NULL);
+    float rho[256];
+    gf_hydro_copy_density(r.h, rho);
+    for (int j = 0; j < 32; ++j) rho[j] = 0.85f;
+    ck_assert_int_eq(gf_hydro_set_density(r.h, rho), GF_OK);
+    double visc;
+    (void)gf_hydro_dt_limit(r.h, NULL, NULL, &visc);
+    ck_assert_msg(tick > 1000.0 * visc, "tick not stiff: viscous limit %g", visc);
+    if (budget <= 0) budget = (long)ceil(1.25 * tick / gf_hydro_dt_limit(r.h, NULL, NULL, NULL));
+    const double M = gf_hydro_get_stats(r.h).mass;
+    int refused = 0;
+    long most = 0, clamped = 0;
+    double rmax = 0.0, drift = 0.0;
+    for (int t = 0; t < nticks; ++t) {
+        snap s0, s1;
+        take(r.h, &s0);
+        gf_status st = gf_hydro_advance(r.h, tick, budget);
+        for (long b = 2 * budget; st == GF_ERR_BUDGET && b <= 16384 * budget; b *= 2) {
+            take(r.h, &s1);
+            ck_assert(same(&s0, &s1));
+            ++refused;
+            st = gf_hydro_advance(r.h, tick, b);
+        }
+        ck_assert_msg(st == GF_OK, "tick %d: %s", t, gf_status_str(st));
+        take(r.h, &s1);
+        ck_assert(fabs(s1.t - (t + 1) * tick) < 1e-9);
+        for (int j = 0; j < 17 * 16; ++j) ck_assert(isfinite(s1.vx[j]) && isfinite(s1.vz[j]));
+        for (int j = 0; j < 256; ++j) {
+            ck_assert_msg(s1.rho[j] >= 0.0f && s1.rho[j] <= 0.85f, "rho %g in cell %d", s1.rho[j], j);
+            rmax = fmax(rmax, s1.rho[j] / 0.85);
+        }
+        gf_hydro_stats hs = gf_hydro_get_stats(r.h);
+        drift = hs.mass - M;
+        ck_assert_msg(fabs(drift) < 1e-6 * M, "mass drift %g of %g", drift, M);
+        ck_assert_msg(fabs(drift - hs.mass_rounding) < 1e-12 * M, "drift %g, rounding %g", drift, hs.mass_rounding);
+        if (hs.substeps_last > most) most = hs.substeps_last;
+        if (hs.clamped_rho > clamped) clamped = hs.clamped_rho;
+    }
+    fprintf(stderr, "at rho_c (%s): viscous limit %.3g, tick %g, budget %ld, %d refusals in %d ticks, "
+            "most sub-steps a tick %ld, largest rho %.6f rho_c, clipped cells up to %ld, mass drift %.3g relative\n",
+            scheme == GF_HYDRO_RKL2 ? "rkl2" : "plain", visc, tick, budget, refused, nticks, most, rmax, clamped,
+            drift / M);
+    drop(&r);
+}
+
+START_TEST(test_stiff_at_rho_c)
+{
+    ticks_at_rho_c(GF_HYDRO_RKL2, 0.2, 5, 60);
+    /* the plain scheme: a tick of 0.2 is far over a budget of 1e4, refused at once */
+    gf_hydro_config c = stiff_config(GF_HYDRO_PLAIN, 0.8);
+    rig r = make(&c);
+    set_profile(&r, stiff_rho, NULL);
+    float rho[256];
+    gf_hydro_copy_density(r.h, rho);
+    for (int j = 0; j < 32; ++j) rho[j] = 0.85f;
+    ck_assert_int_eq(gf_hydro_set_density(r.h, rho), GF_OK);
+    snap s0, s1;
+    take(r.h, &s0);
+    ck_assert_int_eq(gf_hydro_advance(r.h, 0.2, 10000), GF_ERR_BUDGET);
+    take(r.h, &s1);
+    ck_assert(same(&s0, &s1));
+    ck_assert_int_eq(gf_hydro_get_stats(r.h).rhs_evals, 0); /* refused before any work */
+    drop(&r);
+    ticks_at_rho_c(GF_HYDRO_PLAIN, 0.005, 2, 0);
+}
+END_TEST
+
 /* Regularisation is never silent: cells past rho_max_frac rho_c and cells
  * whose eta or zeta hit eta_max are counted. */
 START_TEST(test_clamps_counted)
@@ -764,6 +857,7 @@ int main(void)
     tcase_add_test(tc, test_rkl2_against_plain);
     tcase_add_test(tc, test_mass_conservation);
     tcase_add_test(tc, test_stiff);
+    tcase_add_test(tc, test_stiff_at_rho_c);
     tcase_add_test(tc, test_clamps_counted);
     tcase_add_test(tc, test_naninf);
     tcase_add_test(tc, test_noise_reproducible);
