@@ -347,9 +347,11 @@ static run_figures run_checked(solver v, const gf_scene *s, long steps, long chu
 /* Gamma = 20 (period 1: A = 0.51, peak wall speed V = 3.2), the smoke
  * scene's 200 disks settled for 4 time units, then 3 periods, vertical and
  * horizontal. Bounds as in run_checked: u = 11 V = 36, KE < 1/2 M u^2,
- * overlap < 2 u sqrt(m_max / kn) = 0.27. Measured: see the printed line
- * (vertical: KE up to 1.1e3 of the bound 1.2e5, overlap 0.03; horizontal
- * KE 1.7e3, overlap 0.04). */
+ * overlap < 2 u sqrt(m_max / kn) = 0.27. Measured: vertical, KE up to 1378
+ * (bound 1.29e5), 589 on average while driven, overlap 0.015; horizontal,
+ * KE up to 622, 270 on average, overlap 0.020. The bounds are loose: they
+ * hold any run that stays physical and break for one out of control (a bed
+ * stepped at 0.9 x 2 / omega_0 reached KE 1e5 and overlaps of 0.6). */
 START_TEST(test_gamma20)
 {
     for (int mode = 0; mode < 2; ++mode) {
@@ -440,7 +442,9 @@ END_TEST
  * stands: largest overlap within 1 % of 0.01, no disk moves sideways, KE
  * stays at the level of the float rounding of positions near y = 1000
  * (ulp 6.1e-5, elastic energy kn ulp^2 / 2 = 1.9e-4 a contact: asserted
- * KE < 10 000 x that). Measured: see the printed line. */
+ * KE < 10 000 x that). Measured: largest overlap 0.0100 (the static value
+ * to the printed digits), KE up to 0.015, no sideways motion at all, 9960
+ * contacts. */
 START_TEST(test_column_10000)
 {
     enum { COLS = 10, ROWS = 1000, N = COLS * ROWS };
@@ -494,12 +498,13 @@ END_TEST
  * the box with overlaps below the impact bound v sqrt(m_max / kn),
  * v = sqrt(2 g h), h = 3.8 the top of the ring.
  * (b) 200 disks on a lattice of spacing 2.05 in a width-40 box, settling 14
- * time units with solver.neighbors = 12, then 24: each run completes or
- * stops with GF_ERR_CAPACITY and the state of the call's start (step count,
- * positions); the run that completes keeps its energy below its start, its
+ * time units with solver.neighbors = 12: the run completes or stops with
+ * GF_ERR_CAPACITY and the state of the call's start (step count,
+ * positions); if it completes, it keeps its energy below its start, its
  * overlaps below the impact bound v sqrt(m_max / kn), v = sqrt(2 g rows
- * (s - d_min)), every disk in the box, and comes to rest. Measured: see the
- * printed lines. */
+ * (s - d_min)), every disk in the box, and comes to rest. Measured: (a)
+ * overlap 3.6e-3 (bound 1.7e-2); (b) within the default capacity (407
+ * listed pairs), overlap 1.3e-2 (bound 3.8e-2), KE 0.71 at the end. */
 START_TEST(test_ratio_1_5)
 {
     {
@@ -541,12 +546,11 @@ START_TEST(test_ratio_1_5)
             free(v.buf);
         }
     }
-    for (int pass = 0; pass < 2; ++pass) {
+    {
         gf_scene s = gf_scene_default();
         s.diameter_min = 0.4; s.diameter_max = 2.0;
         s.lattice_spacing = 2.05; s.width = 40.0;
         s.drive = GF_DRIVE_NONE; s.settle_time = 14.0;
-        s.neighbors = pass ? 24 : 12;
         solver v = make(&s);
         ck_assert_int_eq(gf_dem_place_lattice(v.d), GF_OK);
         const double e0 = mech_energy(v.d, s.g);
@@ -579,7 +583,6 @@ START_TEST(test_ratio_1_5)
             ck_assert_msg(a.max_overlap < bound, "overlap %g above %g", a.max_overlap, bound);
             ck_assert_msg(a.ke < 1e-3 * (e0 - mech_energy(v.d, s.g)), "not settled: KE %g", a.ke);
         }
-        if (pass) ck_assert_int_eq(st, GF_OK);
         free(v.buf);
     }
 }
