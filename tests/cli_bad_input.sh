@@ -139,6 +139,30 @@ expect_fail "dt above the stability limit (--set)" "--set run.dt" "run.dt = 0.5"
 sed -i 's/^dt = 1.4e-4$/dt = 0.5/' "$T/dt.ini"
 expect_fail "dt above the stability limit (file)" "$T/dt.ini:36:" "stability limit" "accepted: dt <=" -- \
     run "$T/dt.ini"
+# the limit is t_0 / 10 of the lightest pair (two d = 0.8 disks: 5.62e-4):
+# just above it refused, just below it run
+sed -i 's/^dt = 0.5$/dt = 1.4e-4/' "$T/dt.ini"
+expect_fail "dt just above the stability limit" "--set run.dt" "stability limit 0.000562" "t_0 / 10" \
+    "accepted: dt <= 0.000562" -- run "$T/dt.ini" --set run.dt=5.7e-4
+if "$GF" run "$T/dt.ini" --set run.dt=5.6e-4 --quiet >"$T/dt_ok.json" 2>"$T/dt_ok.err"; then
+    ok "dt just below the stability limit runs"
+else
+    bad "dt just below the stability limit runs" "$(cat "$T/dt_ok.err")"
+fi
+
+# --- contact capacity: a disk of diameter 2 ringed by 18 of diameter 0.4 ---
+write_file_scene "$T/ring.ini" ring.csv 19
+awk 'BEGIN { print "x,y,vx,vy,w,d"; print "10,2.401,0,0,0,2";
+             for (k = 0; k < 18; k++) { a = 2 * 3.14159265358979 * k / 18;
+                 printf "%.7f,%.7f,0,0,0,0.4\n", 10 + 1.1995 * cos(a), 2.401 + 1.1995 * sin(a) } }' >"$T/ring.csv"
+RING_SETS=(--set particles.diameter_min=0.4 --set particles.diameter_max=2.0 --set container.width=20)
+expect_fail "more neighbours than solver.neighbors" "--set solver.neighbors" "more than solver.neighbors = 12" \
+    "accepted: a larger solver.neighbors" -- run "$T/ring.ini" "${RING_SETS[@]}" --set solver.neighbors=12
+if "$GF" run "$T/ring.ini" "${RING_SETS[@]}" --set solver.neighbors=24 --quiet >"$T/ring_ok.json" 2>"$T/ring_ok.err"; then
+    ok "the ring with solver.neighbors = 24 runs"
+else
+    bad "the ring with solver.neighbors = 24 runs" "$(cat "$T/ring_ok.err")"
+fi
 expect_fail "--set out of range" "--set run.cycles" "accepted" -- run "$SMOKE" --set run.cycles=-1
 expect_fail "--set malformed" "--set" "run.cycles" -- run "$SMOKE" --set run.cycles
 

@@ -246,9 +246,13 @@ int cmd_run(int argc, char **argv)
     drive_result res;
     gf_status st = drive_solver(dem, s, ff.f, &o, &res);
     gf_dem_stats ds = gf_dem_get_stats(dem);
-    if (st == GF_ERR_CAPACITY)
+    if (st == GF_ERR_CAPACITY) {
+        char where[600];
         fprintf(stderr, "%s: run stopped at step %ld: a particle has more than solver.neighbors = %d neighbours; "
-                "accepted: a larger solver.neighbors (at most 1024)\n", a.scene, ds.step, s->neighbors);
+                "accepted: a larger solver.neighbors (at most 1024; crowded or very polydisperse packings, "
+                "e.g. diameters 1:5, need about 24)\n",
+                scene_where(&sf, "solver.neighbors", where, sizeof where), ds.step, s->neighbors);
+    }
     else if (st != GF_OK)
         fprintf(stderr, "%s: run stopped at step %ld: %s (%s)\n", a.scene, ds.step, gf_status_str(st),
                 gf_status_describe(st));

@@ -87,10 +87,12 @@ gf_dem *make_solver(scene_file *sf, void **buf_out)
                             "container; accepted: disks within [0, %g] x [0, inf) (1%% overlap allowed)\n",
                             sf->particle_file, ps.line[i], i, ps.x[i], ps.y[i], ps.d[i], s->width);
             }
-            else if (st == GF_ERR_CAPACITY)
-                fprintf(stderr, "%s: some particle has more than solver.neighbors = %d neighbours; accepted: a "
-                        "larger solver.neighbors (at most 1024) for crowded or very polydisperse packings\n",
-                        sf->particle_file, s->neighbors);
+            else if (st == GF_ERR_CAPACITY) {
+                char key[600];
+                fprintf(stderr, "%s: some particle of %s has more than solver.neighbors = %d neighbours; accepted: "
+                        "a larger solver.neighbors (at most 1024) for crowded or very polydisperse packings\n",
+                        scene_where(sf, "solver.neighbors", key, sizeof key), sf->particle_file, s->neighbors);
+            }
             else
                 fprintf(stderr, "%s: particles rejected: %s\n", sf->particle_file, gf_status_describe(st));
             particles_free(&ps); free(buf);
