@@ -11,6 +11,8 @@
  *   dt_limit          gf_dem_dt_limit against its formula; init refuses a dt
  *                     above it and accepts one at it; a collision at the limit
  *                     keeps the restitution within 3 %
+ *   allow_unstable_dt the flag that insists on a dt above the limit: a
+ *                     blow-up is found and stops the step (GF_ERR_UNSTABLE)
  *   gamma20           Gamma = 20, vertical and horizontal: in the box, energy
  *                     below the bouncing-ball bound, overlaps below impact
  *   lid_full          a lid on a bed that fills the container, Gamma = 20
@@ -588,6 +590,74 @@ START_TEST(test_ratio_1_5)
 }
 END_TEST
 
+/* Insisting: run.allow_unstable_dt. The smoke bed settled for 8 time units
+ * at its own dt, then taken over by a solver with dt = 0.9 x 2 / omega_0
+ * (the single-spring bound, 5.7 times gf_dem_dt_limit) and the flag set:
+ * init accepts it, and the step finds the blow-up (an overlap past
+ * diameter_min / 4) and returns GF_ERR_UNSTABLE with the state of the
+ * call's start, bit for bit. Without the flag the same bed at that dt
+ * is refused at init. At 0.5 x 2 / omega_0 (3.2 x the limit) the flagged
+ * run stays in control: GF_OK, overlaps below the settled bed's 6e-3 x 2.
+ * Measured: at 0.9 the call from step 40 to 50 failed (at step 40, kept,
+ * KE was already 5.8e3 against 1.6e-3 at the start, overlap 0.11; without
+ * the watch KE reached 1e5 and overlaps 0.6 within 1000 steps); at 0.5,
+ * GF_OK after 4000 steps, overlap 7.7e-4, KE 1.6e-3. */
+START_TEST(test_allow_unstable_dt)
+{
+    gf_scene s = gf_scene_default();
+    s.drive = GF_DRIVE_NONE; s.settle_time = 0.0;
+    solver a = make(&s);
+    ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
+    ck_assert_int_eq(gf_dem_step(a.d, (long)(8.0 / s.dt)), GF_OK);
+    const double ov_settled = gf_dem_get_stats(a.d).max_overlap;
+    enum { N = 200 };
+    float x[N], y[N], vx[N], vy[N], w[N], d[N];
+    gf_dem_view v = gf_dem_get_view(a.d);
+    for (int p = 0; p < N; ++p) {
+        int k = v.slot[p];
+        x[p] = v.x[k]; y[p] = v.y[k]; vx[p] = v.vx[k]; vy[p] = v.vy[k]; w[p] = v.w[k]; d[p] = 2.0f * v.r[k];
+    }
+    free(a.buf);
+    const double m = mass_of(&s, s.diameter_min), w0 = sqrt(s.kn / (0.5 * m));
+    const double fracs[2] = { 0.9, 0.5 };
+    for (int q = 0; q < 2; ++q) {
+        gf_scene u = s;
+        u.dt = fracs[q] * 2.0 / w0;
+        ck_assert(u.dt > 3.0 * gf_dem_dt_limit(&u));
+        size_t n = gf_dem_bytes(&u);
+        void *buf = malloc(n);
+        gf_dem *dm = NULL;
+        ck_assert_int_eq(gf_dem_init(&dm, &u, buf, n), GF_ERR_UNSTABLE);
+        u.allow_unstable_dt = 1;
+        ck_assert_int_eq(gf_dem_init(&dm, &u, buf, n), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(dm, N, x, y, vx, vy, w, d, 0.05f, NULL), GF_OK);
+        gf_status st = GF_OK;
+        long k;
+        for (k = 0; k < 4000 && st == GF_OK; k += 10) {
+            gf_dem_view b = gf_dem_get_view(dm);
+            float y0 = b.y[0], vy0 = b.vy[0];
+            long s0 = gf_dem_get_stats(dm).step;
+            st = gf_dem_step(dm, 10);
+            if (st != GF_OK) {
+                gf_dem_view c = gf_dem_get_view(dm);
+                ck_assert_int_eq(gf_dem_get_stats(dm).step, s0);
+                ck_assert(c.y[0] == y0 && c.vy[0] == vy0);
+            }
+        }
+        gf_dem_stats t = gf_dem_get_stats(dm);
+        fprintf(stderr, "allow_unstable_dt at %.1f x 2 / omega_0 (%.2f x the limit): %s after %ld steps, max overlap "
+                "%.3g, KE %.3g\n", fracs[q], u.dt / gf_dem_dt_limit(&u), gf_status_str(st), k, t.max_overlap, t.ke);
+        if (q == 0) {
+            ck_assert_int_eq(st, GF_ERR_UNSTABLE);
+        } else {
+            ck_assert_int_eq(st, GF_OK);
+            ck_assert_msg(t.max_overlap < 2.0 * ov_settled, "overlap %g", t.max_overlap);
+        }
+        free(buf);
+    }
+}
+END_TEST
+
 int main(void)
 {
     Suite *su = suite_create("extreme");
@@ -596,6 +666,7 @@ int main(void)
     tcase_add_test(tc, test_stiff_collisions);
     tcase_add_test(tc, test_stiff_bed);
     tcase_add_test(tc, test_dt_limit);
+    tcase_add_test(tc, test_allow_unstable_dt);
     tcase_add_test(tc, test_gamma20);
     tcase_add_test(tc, test_lid_full);
     tcase_add_test(tc, test_column_10000);

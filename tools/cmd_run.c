@@ -253,7 +253,13 @@ int cmd_run(int argc, char **argv)
                 "e.g. diameters 1:5, need about 24)\n",
                 scene_where(&sf, "solver.neighbors", where, sizeof where), ds.step, s->neighbors);
     }
-    else if (st != GF_OK)
+    else if (st == GF_ERR_UNSTABLE) {
+        char where[600];
+        fprintf(stderr, "%s: run stopped at step %ld: an overlap passed diameter_min / 4 = %g, the run blew up "
+                "at run.dt = %g (run.allow_unstable_dt = true lets dt exceed the contact law's stability limit "
+                "%.4g); accepted: dt <= %.4g\n", scene_where(&sf, "run.allow_unstable_dt", where, sizeof where),
+                ds.step, 0.25 * s->diameter_min, s->dt, gf_dem_dt_limit(s), gf_dem_dt_limit(s));
+    } else if (st != GF_OK)
         fprintf(stderr, "%s: run stopped at step %ld: %s (%s)\n", a.scene, ds.step, gf_status_str(st),
                 gf_status_describe(st));
     double dmean = 0.5 * (s->diameter_min + s->diameter_max);

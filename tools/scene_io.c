@@ -57,6 +57,7 @@ static const key_def KEYS[] = {
     { "run", "settle_time", K_NUM, OFF(settle_time), 1, "a number >= 0", {0}, {0}, 0 },
     { "run", "cycles", K_INT, OFF(cycles), 1, "an integer in 0 .. 100000000", {0}, {0}, 0 },
     { "run", "frames_per_cycle", K_INT, OFF(frames_per_cycle), 1, "an integer in 1 .. min(100000, period / dt)", {0}, {0}, 0 },
+    { "run", "allow_unstable_dt", K_ENUM, OFF(allow_unstable_dt), 0, "false or true", { "false", "true" }, { 0, 1 }, 0 },
     { "grid", "cell", K_NUM, OFF(cell), 1, "a number in [diameter_min / 4, width]", {0}, {0}, 0 },
     { "solver", "skin", K_NUM, OFF(skin), 0, "a number in [0, 10]", {0}, {0}, 0 },
     { "solver", "neighbors", K_INT, OFF(neighbors), 0, "an integer in 4 .. 1024", {0}, {0}, 0 },
@@ -399,8 +400,10 @@ void scene_write(FILE *fp, const scene_file *sf)
     if (s->drive == GF_DRIVE_TAPS) fprintf(fp, "tap_rest = %.17g\n", s->tap_rest);
     fprintf(fp, "\n");
     fprintf(fp, "[gravity]\ng = %.17g\n\n", s->g);
-    fprintf(fp, "[run]\ndt = %.17g\nsettle_time = %.17g\ncycles = %d\nframes_per_cycle = %d\n\n",
+    fprintf(fp, "[run]\ndt = %.17g\nsettle_time = %.17g\ncycles = %d\nframes_per_cycle = %d\n",
             s->dt, s->settle_time, s->cycles, s->frames_per_cycle);
+    if (s->allow_unstable_dt) fprintf(fp, "allow_unstable_dt = true\n");
+    fprintf(fp, "\n");
     fprintf(fp, "[grid]\ncell = %.17g\n\n", s->cell);
     fprintf(fp, "[solver]\nskin = %.17g\nneighbors = %d\n", s->skin, s->neighbors);
     const hydro_keys *h = &sf->hydro;

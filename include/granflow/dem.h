@@ -72,7 +72,7 @@ size_t gf_dem_bytes(const gf_scene *s);
  * placed yet: call gf_dem_place_lattice() or gf_dem_set_particles().
  * @return GF_OK; GF_ERR_ARG for a rejected scene; GF_ERR_CAPACITY when
  *         @p size < gf_dem_bytes(s); GF_ERR_UNSTABLE when dt exceeds
- *         gf_dem_dt_limit(s).
+ *         gf_dem_dt_limit(s) (unless the scene sets allow_unstable_dt).
  */
 gf_status gf_dem_init(gf_dem **dem, const gf_scene *s, void *buf, size_t size);
 
@@ -104,7 +104,9 @@ gf_status gf_dem_set_particles(gf_dem *dem, int n, const float *x, const float *
  * @return GF_OK; GF_ERR_NANINF when a position, velocity, spin, radius or
  *         stored force is not finite as the call begins (refused before
  *         anything changes) or a value stops being finite on the way (a run
- *         out of control); GF_ERR_CAPACITY when the neighbour list overflows.
+ *         out of control); GF_ERR_CAPACITY when the neighbour list overflows;
+ *         GF_ERR_UNSTABLE, only for a scene with allow_unstable_dt, when an
+ *         overlap passes diameter_min / 4 (a blow-up).
  *         On every failure the state is the one the call began with, bit for
  *         bit: particles, contact springs, forces, figures, step count and
  *         the neighbour list (same pairs, same order), so the run can go on

@@ -73,6 +73,10 @@ typedef struct gf_scene {
     double settle_time;       /**< undriven time before driving starts */
     int cycles;               /**< driven periods */
     int frames_per_cycle;     /**< phase bins per period */
+    int allow_unstable_dt;    /**< 1: gf_dem_init accepts a dt above gf_dem_dt_limit, and
+                                   gf_dem_step then watches for a blow-up instead (an
+                                   overlap beyond diameter_min / 4: GF_ERR_UNSTABLE);
+                                   0 (default): such a dt is refused */
 
     /* [grid] */
     double cell;              /**< coarse-graining cell edge */

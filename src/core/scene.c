@@ -105,6 +105,7 @@ gf_status gf_scene_check(const gf_scene *s, gf_scene_issue *issue)
     if (!NUM_OK(s->dt) || !(s->dt > 0.0) || s->dt > 1.0) REJECT("run.dt", "a number in (0, 1]");
     if (!NUM_OK(s->settle_time) || s->settle_time < 0.0 || s->settle_time / s->dt > 1e12)
         REJECT("run.settle_time", "a number >= 0 with settle_time / dt <= 1e12");
+    if (s->allow_unstable_dt != 0 && s->allow_unstable_dt != 1) REJECT("run.allow_unstable_dt", "false or true");
     if (s->cycles < 0 || s->cycles > 100000000) REJECT("run.cycles", "an integer in 0 .. 100000000");
     if (gf_scene_cycle_steps(s) < 1) REJECT("drive.period", "a number >= dt (at least one step per cycle)");
     if (s->frames_per_cycle < 1 || s->frames_per_cycle > gf_scene_cycle_steps(s) || s->frames_per_cycle > 100000)

@@ -183,7 +183,7 @@ gf_status gf_dem_init(gf_dem **out, const gf_scene *s, void *buf, size_t size)
     if (!out || !s || !buf) return GF_ERR_ARG;
     *out = NULL;
     if (gf_scene_check(s, NULL) != GF_OK) return GF_ERR_ARG;
-    if (s->dt > gf_dem_dt_limit(s)) return GF_ERR_UNSTABLE;
+    if (s->dt > gf_dem_dt_limit(s) && !s->allow_unstable_dt) return GF_ERR_UNSTABLE;
     dem_dims k = dims_of(s);
     gf_arena a = gf_arena_make(buf, size);
     gf_dem *d = GF_TAKE(&a, gf_dem, 1);

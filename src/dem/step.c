@@ -93,6 +93,19 @@ static int all_finite(const gf_dem *d, int nt, int out)
     return 1;
 }
 
+/* A run let past the time-step limit (run.allow_unstable_dt) is watched:
+ * an overlap beyond a quarter of the smallest diameter is far outside the
+ * linear contact law and means the run has lost control; it stops with
+ * GF_ERR_UNSTABLE and the state of the call's start. */
+static int blown_up(const gf_dem *d, int nt, int out)
+{
+    if (!d->scene.allow_unstable_dt) return 0;
+    const float lim = 0.25f * (float)d->scene.diameter_min;
+    for (int t = 0; t < nt; ++t)
+        if (d->wout[out][t].max_overlap > lim) return 1;
+    return 0;
+}
+
 /* What one worker carries from step to step. */
 typedef struct worker {
     gf_dem *d;
@@ -223,6 +236,7 @@ gf_status gf_dem_step_worker(gf_dem *d, long nsteps, int tid, int nt)
             if (finite) take_figures(d, nt, par, par);
         }
         if (!finite) { if (tid == 0) set_fail(d, GF_ERR_NANINF); break; }
+        if (blown_up(d, nt, par)) { if (tid == 0) set_fail(d, GF_ERR_UNSTABLE); break; }
         /* what was read here from wout[par] and chunk_sums[par] is written
          * again two steps on, after the next barrier */
     }
