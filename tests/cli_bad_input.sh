@@ -199,6 +199,17 @@ else
     fi
 fi
 
+# --- insisting on a dt above the limit: a settled bed blows up, and says so ---
+if "$GF" run "$SMOKE" --quiet --set drive.mode=none --set run.settle_time=8 --set run.cycles=0 \
+    --dump "$T/settled.csv" >/dev/null 2>"$T/settled.err"; then
+    sed 's/^placement = lattice$/placement = file\nfile = settled.csv/' "$SMOKE" >"$T/settled.ini"
+    expect_fail "a blow-up with run.allow_unstable_dt" "--set run.allow_unstable_dt" "blew up" \
+        "accepted: dt <= 0.000562" -- run "$T/settled.ini" --set drive.mode=none --set run.settle_time=1 \
+        --set run.cycles=0 --set run.dt=3.4e-3 --set run.allow_unstable_dt=true
+else
+    bad "settle smoke-200 for the blow-up case" "$(cat "$T/settled.err")"
+fi
+
 # --- the field grid ---
 expect_fail "grid finer than allowed" "grid.cell" "accepted: a number in [diameter_min / 4, width]" -- \
     run "$SMOKE" --set grid.cell=0.1

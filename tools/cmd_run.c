@@ -255,7 +255,7 @@ int cmd_run(int argc, char **argv)
     }
     else if (st == GF_ERR_UNSTABLE) {
         char where[600];
-        fprintf(stderr, "%s: run stopped at step %ld: an overlap passed diameter_min / 4 = %g, the run blew up "
+        fprintf(stderr, "%s: run stopped in the steps after step %ld (kept): an overlap passed diameter_min / 4 = %g, the run blew up "
                 "at run.dt = %g (run.allow_unstable_dt = true lets dt exceed the contact law's stability limit "
                 "%.4g); accepted: dt <= %.4g\n", scene_where(&sf, "run.allow_unstable_dt", where, sizeof where),
                 ds.step, 0.25 * s->diameter_min, s->dt, gf_dem_dt_limit(s), gf_dem_dt_limit(s));
