@@ -180,10 +180,11 @@ static collision collide(gf_scene s, double d1, double d2)
  * pair (two d = 0.8 disks: t_c = 5.63e-4, dt = 1.13e-5). Heavier pairs and the
  * floor get more steps per contact. The integrator must give the analytic
  * damped oscillator: restitution e = exp(-gamma_n t_c / 2), contact time t_c
- * and peak overlap (peak_overlap; at most 2.8e-4 of a diameter here, the
- * impact estimate v sqrt(m_eff / kn)). Measured: |e / e_th - 1| <= 2.2e-3,
- * |t / t_c - 1| <= 1.1e-3, |peak / peak_th - 1| <= 3.2e-3 (the peak is sampled
- * once a step); asserted 1e-2, 5e-3, 1e-2. */
+ * and peak overlap (peak_overlap: 2.2e-4 .. 4.7e-4 here, below the undamped
+ * impact estimate v sqrt(m_eff / kn), also asserted). Measured:
+ * |e / e_th - 1| <= 5.0e-3 (0.8 on 1.2), |t / t_c - 1| <= 2.0e-3 (every pair
+ * 1.7e-3 .. 2.0e-3 short), |peak / peak_th - 1| <= 1.2e-3 (the peak is
+ * sampled once a step); asserted 1e-2, 5e-3, 1e-2. */
 START_TEST(test_stiff_collisions)
 {
     const double pairs[][2] = { { 0.8, 0.8 }, { 0.8, 1.2 }, { 1.2, 1.2 }, { 0.8, 0.0 }, { 1.2, 0.0 } };
