@@ -162,9 +162,11 @@ void gf_dem_reset_max_overlap(gf_dem *dem);
  * The bound of a single spring under velocity Verlet, 2 / omega_0 = 6.4 t_0/10,
  * is not enough: a disk held by several contacts has faster modes, and a
  * settled bed already explodes at 0.9 x 2 / omega_0 (tests/test_extreme.c).
- * t_0 / 10 keeps every mode of a packing stable (the Gershgorin bound of
- * six contacts with kn + 3 kt each is 2.5 t_0 / 10) and the restitution
- * within about 3 % (the reference scenes use t_c / 50).
+ * t_0 / 10 keeps every mode of a packing stable (Gershgorin: six contacts
+ * of stiffness kn + 3 kt <= 2 k each on a lightest disk give
+ * omega_max^2 <= 12 omega_0^2, so dt < 2 / omega_max holds up to about
+ * 1.8 t_0 / 10) and the restitution within about 3 % (the reference
+ * scenes use t_c / 50).
  */
 double gf_dem_dt_limit(const gf_scene *s);
 
