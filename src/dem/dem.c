@@ -114,14 +114,22 @@ size_t gf_dem_bytes(const gf_scene *s)
     return gf_arena_bytes(&a);
 }
 
+/* t_0 / 10, t_0 = pi / omega_0 the undamped contact time of the lightest
+ * pair (the stiffest mode: kn, or 3 kt for the tangential spring of two disks
+ * that also roll), and at most 0.5 / gamma for the explicit dashpot. Not the
+ * single-spring bound 2 / omega_0: a light disk held by several contacts has
+ * modes above omega_0, and a settled bed of the smoke scene at 0.9 x 2 / omega_0
+ * explodes (tests/test_extreme.c). */
 double gf_dem_dt_limit(const gf_scene *s)
 {
     double rmin = 0.5 * s->diameter_min;
     double mmin = s->areal_density * GF_PI * rmin * rmin;
     double meff = 0.5 * mmin;
-    double k = s->kn;
+    double k = s->kn, g = s->gamma_n;
     if (s->mu > 0.0 && 3.0 * s->kt > k) k = 3.0 * s->kt; /* tangential mode with rolling */
-    return 2.0 / sqrt(k / meff);
+    if (s->mu > 0.0 && 3.0 * s->gamma_t > g) g = 3.0 * s->gamma_t;
+    double lim = 0.1 * GF_PI / sqrt(k / meff);
+    return g > 0.0 && 0.5 / g < lim ? 0.5 / g : lim;
 }
 
 double gf_contact_time(double kn, double gamma_n, double m1, double m2)
@@ -177,7 +185,7 @@ gf_status gf_dem_init(gf_dem **out, const gf_scene *s, void *buf, size_t size)
     if (!out || !s || !buf) return GF_ERR_ARG;
     *out = NULL;
     if (gf_scene_check(s, NULL) != GF_OK) return GF_ERR_ARG;
-    if (s->dt > gf_dem_dt_limit(s)) return GF_ERR_UNSTABLE;
+    if (s->dt > gf_dem_dt_limit(s) && !s->allow_unstable_dt) return GF_ERR_UNSTABLE;
     dem_dims k = dims_of(s);
     gf_arena a = gf_arena_make(buf, size);
     gf_dem *d = GF_TAKE(&a, gf_dem, 1);
