@@ -44,7 +44,8 @@ endif
 lib_src = files('src/core/status.c', 'src/core/rng.c', 'src/core/scene.c')
 if have['particles']
   lib_src += files('src/dem/dem.c', 'src/dem/neighbor.c', 'src/dem/contact.c', 'src/dem/integrate.c',
-                   'src/dem/step.c', 'src/dem/threads.c')
+                   'src/dem/step.c', 'src/dem/threads.c',
+                   'src/dem/checkpoint.c')
 endif
 if have['fields']
   lib_src += files('src/fields/fields.c')

@@ -142,6 +142,68 @@ gf_status gf_dem_step_worker(gf_dem *dem, long nsteps, int tid, int nthreads);
  */
 gf_status gf_dem_step_threads(gf_dem *dem, long nsteps, int nthreads);
 
+/**
+ * Bytes gf_dem_checkpoint() writes for the present state (it changes with the
+ * neighbour list; query it right before each checkpoint). 0 for NULL.
+ */
+size_t gf_dem_checkpoint_bytes(const gf_dem *dem);
+
+/**
+ * Writes the complete state into @p buf: particles by slot, spins, forces,
+ * wall springs, the live neighbour list with its tangential springs, pair
+ * forces and team layout, step and rebuild counters, and the running figures
+ * (max overlap, the sums behind mean_ke_driven and mean_com_y_driven). The
+ * drive phase follows from the step count; the DEM draws no random numbers
+ * once placed, so there is no generator state. The block starts with a
+ * header (magic "GFDEMCK", format version, byte-order mark, size, a
+ * fingerprint of the scene's physics and the solver's dimensions) and ends
+ * with a 64-bit FNV-1a checksum of all before it. It is meant for the same
+ * build on the same kind of machine; a block of another byte order or
+ * version is refused.
+ * @return GF_OK; GF_ERR_ARG for NULL; GF_ERR_CAPACITY when @p size is less
+ *         than gf_dem_checkpoint_bytes(). The state is not changed.
+ */
+gf_status gf_dem_checkpoint(const gf_dem *dem, void *buf, size_t size);
+
+/**
+ * Checks, without changing anything, that @p buf holds a checkpoint that
+ * gf_dem_restore() would accept for @p dem.
+ * @return GF_OK; GF_ERR_FORMAT for a block that is damaged, truncated,
+ *         extended, of another format version or byte order, or whose
+ *         counts this instance cannot hold; GF_ERR_ARG for NULL or for a sound
+ *         checkpoint of another scene (particle count, diameters, density,
+ *         contact law, container, drive, gravity, dt, settling or solver keys
+ *         differ; the seed and the run length may differ).
+ */
+gf_status gf_dem_checkpoint_check(const gf_dem *dem, const void *buf, size_t size);
+
+/**
+ * Puts back the state a checkpoint holds into @p dem, an instance of the same
+ * scene (placed or not). Stepping on from there gives the same bits as the
+ * run that wrote the checkpoint stepping on, for any team size.
+ * @return what gf_dem_checkpoint_check() returns, plus GF_ERR_FORMAT when an
+ *         index in the block points outside the instance; on every failure
+ *         the state is the one the call found, bit for bit.
+ */
+gf_status gf_dem_restore(gf_dem *dem, const void *buf, size_t size);
+
+/**
+ * A bounded step for a control loop: advances up to @p steps_wanted steps
+ * (one control tick) while the work stays within @p budget, counted in pair
+ * evaluations plus particle updates (a step costs the entries of the live
+ * neighbour list plus the particle count, known before the step is taken, so
+ * a step is never begun that would pass the budget). Steps are taken one at a
+ * time; any split of a tick into calls gives the same bits as one call of
+ * gf_dem_step() with the same total.
+ * @param steps_done steps taken by this call (may be NULL).
+ * @return GF_OK when all steps were taken; GF_ERR_BUDGET when the budget ran
+ *         out first: the state is that after *steps_done whole steps,
+ *         consistent, and the next call continues from there exactly;
+ *         GF_ERR_ARG for a negative count or budget; any status of
+ *         gf_dem_step(), with the state after the steps that succeeded.
+ */
+gf_status gf_dem_advance(gf_dem *dem, long steps_wanted, long budget, long *steps_done);
+
 /** The particle state, by slot (see gf_dem_view); valid until the next step. */
 gf_dem_view gf_dem_get_view(const gf_dem *dem);
 
