@@ -55,7 +55,9 @@ static int one(ensemble *e, int k)
         gf_dem *dem = make_solver(&sf, &buf);
         if (!dem) return -1;
         if (fields_file_new(&ff, &sf, err, sizeof err)) { fprintf(stderr, "%s\n", err); free(buf); return -1; }
-        drive_opts o = { 1, 1, e->samples_per_frame, NULL, NULL };
+        drive_opts o;
+        memset(&o, 0, sizeof o);
+        o.threads = 1; o.quiet = 1; o.samples_per_frame = e->samples_per_frame;
         drive_result r;
         gf_status st = drive_solver(dem, &sf.s, ff.f, &o, &r);
         free(buf);

@@ -14,12 +14,14 @@
 #include "particles_io.h"
 #include "scene_io.h"
 #include "solver_run.h"
+#include "checkpoint_io.h"
 
 
 typedef struct run_args {
-    const char *scene, *dump, *out;
+    const char *scene, *dump, *out, *checkpoint, *resume;
     char *sets[64];
     int nsets, quiet, threads, samples_per_frame;
+    long checkpoint_every, stop_after;
 } run_args;
 
 static int parse_args(run_args *a, int argc, char **argv)
@@ -43,15 +45,30 @@ static int parse_args(run_args *a, int argc, char **argv)
             long t;
             if (int_arg("run", s, argv[++i], 1, 1000, &t)) return -1;
             a->samples_per_frame = (int)t;
-        }
+        } else if (!strcmp(s, "--checkpoint-every") && more) {
+            if (int_arg("run", s, argv[++i], 1, 1000000000, &a->checkpoint_every)) return -1;
+        } else if (!strcmp(s, "--stop-after") && more) {
+            if (int_arg("run", s, argv[++i], 1, 1000000000, &a->stop_after)) return -1;
+        } else if (!strcmp(s, "--checkpoint") && more) a->checkpoint = argv[++i];
+        else if (!strcmp(s, "--resume") && more) a->resume = argv[++i];
         else if (s[0] == '-') {
             fprintf(stderr, "granflow run: unknown option '%s' (or it lacks its value); accepted: "
-                    "--set section.key=value, --dump FILE, --out DIR, --threads N, --samples-per-frame N, --quiet\n", s);
+                    "--set section.key=value, --dump FILE, --out DIR, --threads N, --samples-per-frame N, --checkpoint-every N, --checkpoint FILE, --resume FILE, --stop-after N, --quiet\n", s);
             return -1;
         } else if (!a->scene) a->scene = s;
         else { fprintf(stderr, "granflow run: a second scene '%s'; accepted: one SCENE.ini\n", s); return -1; }
     }
     if (!a->scene) { fprintf(stderr, "granflow run: no scene given; usage: granflow run SCENE.ini [options]\n"); return -1; }
+    if (a->checkpoint_every && !a->checkpoint && !a->out) {
+        fprintf(stderr, "granflow run: --checkpoint-every needs a place for the checkpoint; accepted: --out DIR "
+                "(writes DIR/checkpoint.gfc) or --checkpoint FILE\n");
+        return -1;
+    }
+    if ((a->stop_after || a->checkpoint) && !a->checkpoint_every) {
+        fprintf(stderr, "granflow run: %s without --checkpoint-every; accepted: --checkpoint-every N with it\n",
+                a->stop_after ? "--stop-after" : "--checkpoint");
+        return -1;
+    }
     return 0;
 }
 
@@ -148,6 +165,28 @@ static int cmp_float(const void *a, const void *b)
     return p < q ? -1 : p > q;
 }
 
+static int pmix_alloc(particle_mix *pm, int n)
+{
+    pm->x = malloc(sizeof(float) * n); pm->y = malloc(sizeof(float) * n);
+    pm->lr_id = malloc(n); pm->tb_id = malloc(n); pm->lr = malloc(n); pm->tb = malloc(n);
+    pm->counts = malloc(sizeof(int) * 2 * (size_t)gf_mix_sample_cells(pm->width, pm->height, pm->sample));
+    if (!pm->x || !pm->y || !pm->lr_id || !pm->tb_id || !pm->lr || !pm->tb || !pm->counts) { pm->failed = 1; return -1; }
+    return 0;
+}
+
+/* Room for cycles entries of Lacey indices. */
+static int pmix_reserve(particle_mix *pm, long cycles)
+{
+    if (cycles <= pm->cap) return 0;
+    long cap = pm->cap ? 2 * pm->cap : 256;
+    if (cap < cycles) cap = cycles;
+    double *p = realloc(pm->lacey, sizeof(double) * 2 * (size_t)cap);
+    if (!p) { pm->failed = 1; return -1; }
+    pm->lacey = p;
+    pm->cap = cap;
+    return 0;
+}
+
 static void on_mix_cycle(void *ctx, const gf_dem *dem, long cycle)
 {
     particle_mix *pm = ctx;
@@ -155,12 +194,7 @@ static void on_mix_cycle(void *ctx, const gf_dem *dem, long cycle)
     gf_dem_view v = gf_dem_get_view(dem);
     gf_dem_stats ds = gf_dem_get_stats(dem);
     const int n = v.n;
-    if (!pm->x) {
-        pm->x = malloc(sizeof(float) * n); pm->y = malloc(sizeof(float) * n);
-        pm->lr_id = malloc(n); pm->tb_id = malloc(n); pm->lr = malloc(n); pm->tb = malloc(n);
-        pm->counts = malloc(sizeof(int) * 2 * (size_t)gf_mix_sample_cells(pm->width, pm->height, pm->sample));
-        if (!pm->x || !pm->y || !pm->lr_id || !pm->tb_id || !pm->lr || !pm->tb || !pm->counts) { pm->failed = 1; return; }
-    }
+    if (!pm->x && pmix_alloc(pm, n)) return;
     for (int k = 0; k < n; ++k) {
         pm->x[k] = (float)(v.x[k] - ds.wall_x);
         pm->y[k] = (float)(v.y[k] - ds.wall_y);
@@ -178,13 +212,7 @@ static void on_mix_cycle(void *ctx, const gf_dem *dem, long cycle)
         }
     }
     for (int k = 0; k < n; ++k) { pm->lr[k] = pm->lr_id[v.id[k]]; pm->tb[k] = pm->tb_id[v.id[k]]; }
-    if (pm->n == pm->cap) {
-        long cap = pm->cap ? 2 * pm->cap : 256;
-        double *p = realloc(pm->lacey, sizeof(double) * 2 * (size_t)cap);
-        if (!p) { pm->failed = 1; return; }
-        pm->lacey = p;
-        pm->cap = cap;
-    }
+    if (pmix_reserve(pm, pm->n + 1)) return;
     double *l = pm->lacey + 2 * pm->n;
     if (gf_mix_indices_counted(pm->x, pm->y, pm->lr, n, pm->width, pm->height, pm->sample, pm->counts, &l[0], NULL)
         || gf_mix_indices_counted(pm->x, pm->y, pm->tb, n, pm->width, pm->height, pm->sample, pm->counts, &l[1], NULL))
@@ -203,6 +231,179 @@ static int first_reaching(const particle_mix *pm, int which, double level)
     for (long c = 0; c < pm->n; ++c)
         if (pm->lacey[2 * c + which] >= level) return (int)c;
     return -1;
+}
+
+/* ------------------------------------------------------------ checkpoints */
+
+/* What a checkpoint of granflow run holds (parts of the .gfc file): the
+ * resolved scene text, the run's position (steps done, field samples), the
+ * DEM state (gf_dem_checkpoint), the field sums, the particles' colours and
+ * Lacey indices so far, and the taps' packing fractions so far. */
+typedef struct run_ckpt {
+    const char *path;
+    const char *scene_text;
+    const fields_file *ff;      /* ff->f NULL without --out */
+    const particle_mix *pm;     /* pm->s NULL when the run does not colour */
+    const tap_log *taps;
+    long stop_after, settle, per;
+    int failed;
+} run_ckpt;
+
+static char *scene_text_of(const scene_file *sf)
+{
+    char *text = NULL;
+    size_t len = 0;
+    FILE *fp = open_memstream(&text, &len);
+    if (!fp) return NULL;
+    scene_write(fp, sf);
+    if (fclose(fp) != 0) { free(text); return NULL; }
+    return text;
+}
+
+static int on_checkpoint(void *ctx, const gf_dem *dem, long done, long samples)
+{
+    run_ckpt *c = ctx;
+    char err[2048];
+    const size_t db = gf_dem_checkpoint_bytes(dem);
+    void *dbuf = malloc(db);
+    const int64_t run[2] = { done, samples };
+    unsigned char *mix = NULL;
+    ck_part parts[6];
+    int np = 0, rc = -1;
+    if (!dbuf || gf_dem_checkpoint(dem, dbuf, db) != GF_OK) {
+        snprintf(err, sizeof err, "%s: cannot take the checkpoint (%zu bytes)", c->path, db);
+        goto out;
+    }
+    parts[np++] = (ck_part){ "scene", c->scene_text, strlen(c->scene_text) };
+    parts[np++] = (ck_part){ "run", run, sizeof run };
+    parts[np++] = (ck_part){ "dem", dbuf, db };
+    if (c->ff->f) {
+        gf_fields_dims k = gf_fields_get_dims(c->ff->f);
+        parts[np++] = (ck_part){ "fields", gf_fields_sums(c->ff->f), sizeof(int64_t) * k.nsums };
+    }
+    if (c->pm->s && c->pm->lr_id) {
+        const size_t n = (size_t)gf_dem_get_view(dem).n, cnt = (size_t)c->pm->n;
+        const size_t mb = sizeof(int64_t) + 2 * n + 2 * sizeof(double) * cnt;
+        mix = malloc(mb);
+        if (!mix) { snprintf(err, sizeof err, "%s: out of memory", c->path); goto out; }
+        const int64_t m = (int64_t)cnt;
+        memcpy(mix, &m, sizeof m);
+        memcpy(mix + sizeof m, c->pm->lr_id, n);
+        memcpy(mix + sizeof m + n, c->pm->tb_id, n);
+        if (cnt) memcpy(mix + sizeof m + 2 * n, c->pm->lacey, 2 * sizeof(double) * cnt);
+        parts[np++] = (ck_part){ "mix", mix, mb };
+    }
+    if (c->taps->n) parts[np++] = (ck_part){ "taps", c->taps->phi, sizeof(double) * (size_t)c->taps->n };
+    rc = ckfile_write(c->path, parts, np, err, sizeof err);
+out:
+    free(dbuf);
+    free(mix);
+    /* a checkpoint that cannot be written costs that checkpoint, not the run
+     * (the previous one stays under its name); the exit status says so */
+    if (rc) { fprintf(stderr, "%s (the run goes on)\n", err); c->failed = 1; }
+    return c->stop_after && (done - c->settle) / c->per >= c->stop_after;
+}
+
+/* Puts the run where the checkpoint at path left it. 0, or -1 after saying
+ * why on stderr (nothing is written anywhere then). */
+static int resume_from(const char *path, const run_ckpt *c, gf_dem *dem, fields_file *ff, particle_mix *pm,
+                       tap_log *taps, long *done, long *samples)
+{
+    char err[2048];
+    ckfile f;
+    if (ckfile_read(path, &f, err, sizeof err)) { fprintf(stderr, "%s\n", err); return -1; }
+    int rc = -1;
+    size_t b;
+    const char *what = NULL;
+    const unsigned char *p = ckfile_find(&f, "scene", &b);
+    char *text = p ? malloc(b + 1) : NULL;
+    if (!text) { what = "no scene part"; goto bad; }
+    memcpy(text, p, b);
+    text[b] = '\0';
+    char key[128], la[300], lb[300];
+    if (strlen(text) != b) { free(text); what = "a scene part with a NUL byte"; goto bad; }
+    if (scene_text_diff(text, c->scene_text, key, sizeof key, la, lb, sizeof la)) {
+        fprintf(stderr, "%s: the checkpoint is of another scene: %s differs (checkpoint: '%s'; this run: '%s'); "
+                "accepted: the scene file and --set options of the run that wrote it\n", path, key, la, lb);
+        free(text);
+        goto out;
+    }
+    free(text);
+    int64_t run[2];
+    p = ckfile_find(&f, "run", &b);
+    if (!p || b != sizeof run) { what = "no run part of 16 bytes"; goto bad; }
+    memcpy(run, p, sizeof run);
+    p = ckfile_find(&f, "dem", &b);
+    if (!p) { what = "no dem part"; goto bad; }
+    gf_status st = gf_dem_restore(dem, p, b);
+    if (st == GF_ERR_ARG) {
+        fprintf(stderr, "%s: the DEM state is of another scene (particles, contact law, container, drive or dt); "
+                "accepted: a checkpoint of this scene\n", path);
+        goto out;
+    }
+    if (st != GF_OK) {
+        fprintf(stderr, "%s: the DEM state is not one this build reads (%s: another granflow version, another "
+                "machine's byte order, or a damaged part); accepted: a checkpoint written by this build\n", path,
+                gf_status_str(st));
+        goto out;
+    }
+    if (gf_dem_get_stats(dem).step != run[0] || run[0] <= c->settle || (run[0] - c->settle) % c->per ||
+        run[1] < 0) {
+        what = "a run position that does not match its DEM state";
+        goto bad;
+    }
+    p = ckfile_find(&f, "fields", &b);
+    if (ff->f) {
+        gf_fields_dims k = gf_fields_get_dims(ff->f);
+        if (!p) {
+            fprintf(stderr, "%s: the checkpoint holds no field sums (written by a run without --out); accepted: "
+                    "resume with the options of the run that wrote it\n", path);
+            goto out;
+        }
+        if (b != sizeof(int64_t) * k.nsums) { what = "field sums of another grid"; goto bad; }
+        memcpy(gf_fields_sums_mut(ff->f), p, b);
+    } else if (p) {
+        fprintf(stderr, "%s: the checkpoint holds field sums (written by a run with --out); accepted: resume with "
+                "--out DIR\n", path);
+        goto out;
+    }
+    p = ckfile_find(&f, "mix", &b);
+    if (pm->s) {
+        const size_t n = (size_t)gf_dem_get_view(dem).n;
+        int64_t cnt;
+        if (!p || b < sizeof cnt) { what = "no mix part (the particles' colours)"; goto bad; }
+        memcpy(&cnt, p, sizeof cnt);
+        if (cnt < 1 || cnt > run[0] || b != sizeof cnt + 2 * n + 2 * sizeof(double) * (size_t)cnt) {
+            what = "a mix part of the wrong size";
+            goto bad;
+        }
+        if (pmix_alloc(pm, (int)n) || pmix_reserve(pm, cnt)) { fprintf(stderr, "%s: out of memory\n", path); goto out; }
+        memcpy(pm->lr_id, p + sizeof cnt, n);
+        memcpy(pm->tb_id, p + sizeof cnt + n, n);
+        memcpy(pm->lacey, p + sizeof cnt + 2 * n, 2 * sizeof(double) * (size_t)cnt);
+        pm->n = cnt;
+    } else if (p) {
+        what = "a mix part this run does not use";
+        goto bad;
+    }
+    p = ckfile_find(&f, "taps", &b);
+    if (p) {
+        if (b % sizeof(double)) { what = "a taps part of the wrong size"; goto bad; }
+        taps->n = taps->cap = (long)(b / sizeof(double));
+        taps->phi = malloc(b ? b : 1);
+        if (!taps->phi) { fprintf(stderr, "%s: out of memory\n", path); goto out; }
+        memcpy(taps->phi, p, b);
+    }
+    *done = run[0];
+    *samples = run[1];
+    rc = 0;
+    goto out;
+bad:
+    fprintf(stderr, "%s: a sound file but not a checkpoint of granflow run: %s; accepted: a checkpoint written by "
+            "granflow run --checkpoint-every\n", path, what);
+out:
+    ckfile_free(&f);
+    return rc;
 }
 
 int cmd_run(int argc, char **argv)
@@ -230,7 +431,9 @@ int cmd_run(int argc, char **argv)
         return 2;
     }
     tap_log taps = { 0, 0, NULL, s };
-    drive_opts o = { a.threads, a.quiet, a.samples_per_frame, NULL, NULL };
+    drive_opts o;
+    memset(&o, 0, sizeof o);
+    o.threads = a.threads; o.quiet = a.quiet; o.samples_per_frame = a.samples_per_frame;
     if (s->drive == GF_DRIVE_TAPS) { o.on_cycle = on_tap; o.ctx = &taps; }
     particle_mix pmix;
     memset(&pmix, 0, sizeof pmix);
@@ -243,8 +446,35 @@ int cmd_run(int argc, char **argv)
         o.on_cycle = on_mix_cycle;
         o.ctx = &pmix;
     }
+    /* checkpoints: where they go, and the run they resume */
+    char ck_path[1100];
+    snprintf(ck_path, sizeof ck_path, "%s", a.checkpoint ? a.checkpoint : "");
+    if (!a.checkpoint && a.out) snprintf(ck_path, sizeof ck_path, "%s/checkpoint.gfc", a.out);
+    run_ckpt ck = { ck_path, NULL, &ff, &pmix, &taps, a.stop_after, gf_scene_settle_steps(s), gf_scene_cycle_steps(s), 0 };
+    char *scene_text = NULL;
+    if (a.checkpoint_every || a.resume) {
+        scene_text = scene_text_of(&sf);
+        if (!scene_text) { fprintf(stderr, "%s: out of memory\n", a.scene); free(buf); scene_free(&sf); return 2; }
+        ck.scene_text = scene_text;
+    }
+    if (a.resume && resume_from(a.resume, &ck, dem, &ff, &pmix, &taps, &o.start, &o.start_samples)) {
+        particle_mix_free(&pmix); free(taps.phi); fields_file_free(&ff); free(scene_text); free(buf); scene_free(&sf);
+        return 2;
+    }
+    if (a.checkpoint_every) {
+        o.checkpoint_every = a.checkpoint_every;
+        o.on_checkpoint = on_checkpoint;
+        o.ck_ctx = &ck;
+    }
     drive_result res;
     gf_status st = drive_solver(dem, s, ff.f, &o, &res);
+    if (res.stopped) {
+        gf_dem_stats ds = gf_dem_get_stats(dem);
+        fprintf(stderr, "%s: stopped after driven cycle %ld (step %ld) as --stop-after asks; the run goes on with "
+                "--resume %s\n", a.scene, (ds.step - ck.settle) / ck.per, ds.step, ck_path);
+        particle_mix_free(&pmix); free(taps.phi); fields_file_free(&ff); free(scene_text); free(buf); scene_free(&sf);
+        return 0;
+    }
     gf_dem_stats ds = gf_dem_get_stats(dem);
     if (st == GF_ERR_CAPACITY)
         fprintf(stderr, "%s: run stopped at step %ld: a particle has more than solver.neighbors = %d neighbours; "
@@ -280,7 +510,8 @@ int cmd_run(int argc, char **argv)
                  "\"particle_cycles_to_lacey_0.9_top_bottom\":%s,\"particle_lacey_end\":[%.4f,%.4f]", b1, b2,
                  pmix.lacey[2 * (pmix.n - 1)], pmix.lacey[2 * (pmix.n - 1) + 1]);
     }
-    int rc = st == GF_OK ? 0 : 1;
+    int rc = st == GF_OK && !ck.failed ? 0 : 1;
+    free(scene_text);
     if (a.dump) {
         gf_dem_view v = gf_dem_get_view(dem);
         if (particles_write(a.dump, &v, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; }

@@ -120,14 +120,16 @@ gf_status drive_solver(gf_dem *dem, const gf_scene *s, gf_fields *fld, const dri
     if (every < 1) every = 1;
     memset(r, 0, sizeof *r);
     double t0 = now_seconds(), last = t0;
-    long done = 0;
+    long done = o->start;
+    r->samples = o->start_samples;
     gf_status st = gf_dem_step_threads(dem, 0, o->threads);
     const long chunk = 1000;
-    if (st == GF_OK && o->on_cycle && settle == 0) o->on_cycle(o->ctx, dem, 0);
+    const long ck_steps = o->on_checkpoint && o->checkpoint_every > 0 ? per * o->checkpoint_every : 0;
+    if (st == GF_OK && o->on_cycle && settle == 0 && done == 0) o->on_cycle(o->ctx, dem, 0);
     while (st == GF_OK && done < total) {
         long k = total - done < chunk ? total - done : chunk;
         if (fld) k = stop_at(done, k, settle, every);             /* the next sample */
-        if (o->on_cycle) k = stop_at(done, k, settle, per);       /* the end of the cycle */
+        if (o->on_cycle || ck_steps) k = stop_at(done, k, settle, per);   /* the end of the cycle */
         if (o->on_cycle && done < settle && done + k > settle) k = settle - done;   /* and the start of driving */
         st = gf_dem_step_threads(dem, k, o->threads);
         if (st != GF_OK) break;
@@ -141,9 +143,13 @@ gf_status drive_solver(gf_dem *dem, const gf_scene *s, gf_fields *fld, const dri
             if (st != GF_OK) break;
         }
         if (o->on_cycle && done >= settle && (done - settle) % per == 0) o->on_cycle(o->ctx, dem, (done - settle) / per);
+        if (ck_steps && done > settle && (done - settle) % ck_steps == 0) {
+            r->stopped = o->on_checkpoint(o->ck_ctx, dem, done, r->samples);
+            if (r->stopped) break;
+        }
         double t = now_seconds();
         if (!o->quiet && t - last > 1.0) {
-            double rate = (double)done * s->count / (t - t0);
+            double rate = (double)(done - o->start) * s->count / (t - t0);
             long cyc = done > settle ? (done - settle) / per : 0;
             fprintf(stderr, "\r%s: %s, cycle %ld/%d, %.3g particle-steps/s, %.0f s left   ", s->name,
                     done <= settle ? "settling" : "driven", cyc, s->cycles, rate,

@@ -16,6 +16,15 @@ typedef struct drive_opts {
      * cycle (with taps: every tap and its rest) */
     void (*on_cycle)(void *ctx, const gf_dem *dem, long cycle);
     void *ctx;
+    /* a run resumed from a checkpoint: the steps it had done and the field
+     * samples it had taken (0, 0 for a fresh run) */
+    long start, start_samples;
+    /* called every checkpoint_every driven cycles (after that cycle's sample
+     * and on_cycle) with the steps done and samples taken; a nonzero return
+     * stops the loop there (drive_result.stopped) */
+    long checkpoint_every;
+    int (*on_checkpoint)(void *ctx, const gf_dem *dem, long done, long samples);
+    void *ck_ctx;
 } drive_opts;
 
 typedef struct drive_result {
@@ -23,6 +32,7 @@ typedef struct drive_result {
     double wall_s;          /* whole loop */
     double fields_s;        /* of which field sampling */
     long samples;
+    int stopped;            /* on_checkpoint asked to stop (its return value) */
 } drive_result;
 
 /* Settles and drives the scene's cycles; with fld, samples the driven phase
