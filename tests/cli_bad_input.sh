@@ -396,5 +396,75 @@ expect_fail "fit onset with a curve lacking its Gamma" "accepted: GAMMA=FILE.csv
 expect_fail "fit onset with a bad percentage" "--percent '0'" "accepted: a percentage > 0" -- \
     fit onset 1=$T/onset_1.csv --percent 0
 
+# ---- checkpoints: a run stopped after cycle 1 and resumed ends with the bits
+# of one that ran through (fields.gff checksum, particle_mixing.csv, figures)
+CK="--quiet --set run.settle_time=1 --set run.cycles=3"
+"$GF" run "$SMOKE" $CK --out "$T/ck_full" >/dev/null 2>"$T/ck.err"
+"$GF" run "$SMOKE" $CK --out "$T/ck_part" --checkpoint-every 1 --stop-after 1 >/dev/null 2>>"$T/ck.err"
+stopped_outputs=$(ls "$T/ck_part" | tr '\n' ' ')
+cp "$T/ck_part/checkpoint.gfc" "$T/ck1.gfc"
+"$GF" run "$SMOKE" $CK --out "$T/ck_part" --checkpoint-every 1 --resume "$T/ck1.gfc" >/dev/null 2>>"$T/ck.err"
+figures() { grep -o '"\(steps\|mean_ke\|mean_com_y\|max_overlap\|rebuilds\|field_samples\|particle_lacey_end\)":[^,]*' "$1"; }
+if [ "$stopped_outputs" = "checkpoint.gfc " ] && [ -s "$T/ck_full/fields.gff" ] &&
+    [ "$(grep -a '^checksum' "$T/ck_full/fields.gff")" = "$(grep -a '^checksum' "$T/ck_part/fields.gff")" ] &&
+    cmp -s "$T/ck_full/particle_mixing.csv" "$T/ck_part/particle_mixing.csv" &&
+    [ "$(figures "$T/ck_full/summary.json")" = "$(figures "$T/ck_part/summary.json")" ]; then
+    ok "run stopped after cycle 1 of 3 and resumed: fields.gff checksum, particle_mixing.csv and figures of the run through"
+else
+    bad "run stopped after cycle 1 of 3 and resumed: same bits as the run through" "$stopped_outputs" "$(cat "$T/ck.err")"
+fi
+# the same for taps, whose packing fractions so far travel in the checkpoint
+TK="--quiet --set drive.mode=taps --set drive.period=1 --set drive.tap_rest=2 --set run.settle_time=1 --set run.cycles=3"
+"$GF" run "$SMOKE" $TK --out "$T/tk_full" >/dev/null 2>"$T/tk.err"
+"$GF" run "$SMOKE" $TK --out "$T/tk_part" --checkpoint-every 2 --stop-after 2 >/dev/null 2>>"$T/tk.err"
+"$GF" run "$SMOKE" $TK --out "$T/tk_part" --resume "$T/tk_part/checkpoint.gfc" >/dev/null 2>>"$T/tk.err"
+if [ -s "$T/tk_full/taps.csv" ] && cmp -s "$T/tk_full/taps.csv" "$T/tk_part/taps.csv" &&
+    [ "$(grep -a '^checksum' "$T/tk_full/fields.gff")" = "$(grep -a '^checksum' "$T/tk_part/fields.gff")" ]; then
+    ok "taps stopped after tap 2 of 3 and resumed: taps.csv and fields.gff of the run through"
+else
+    bad "taps stopped after tap 2 of 3 and resumed" "$(cat "$T/tk.err")"
+fi
+# bad checkpoints and options: refused with a message, the checkpoint file kept as it was
+cp "$T/ck1.gfc" "$T/ck_keep.gfc"
+sz=$(stat -c %s "$T/ck1.gfc")
+cp "$T/ck1.gfc" "$T/ck_flip.gfc"
+printf '\125' | dd of="$T/ck_flip.gfc" bs=1 seek=$((sz / 2)) conv=notrunc 2>/dev/null
+head -c $((sz - 1000)) "$T/ck1.gfc" >"$T/ck_trunc.gfc"
+expect_fail "resume from a damaged checkpoint" "$T/ck_flip.gfc" "checksum mismatch" "accepted" -- \
+    run "$SMOKE" $CK --out "$T/ck_bad" --resume "$T/ck_flip.gfc"
+expect_fail "resume from a truncated checkpoint" "$T/ck_trunc.gfc" "truncated" "accepted" -- \
+    run "$SMOKE" $CK --out "$T/ck_bad" --resume "$T/ck_trunc.gfc"
+expect_fail "resume from a checkpoint of another scene" "$T/ck1.gfc" "another scene" "drive.gamma" \
+    "checkpoint: 'gamma = 2'" "this run: 'gamma = 2.5'" "accepted" -- \
+    run "$SMOKE" $CK --set drive.gamma=2.5 --out "$T/ck_bad" --resume "$T/ck1.gfc"
+expect_fail "resume from a checkpoint of a longer run" "another scene" "run.cycles" -- \
+    run "$SMOKE" $CK --set run.cycles=2 --out "$T/ck_bad" --resume "$T/ck1.gfc"
+expect_fail "resume from a file that is not a checkpoint" "$SMOKE" "not a granflow checkpoint" "accepted" -- \
+    run "$SMOKE" $CK --out "$T/ck_bad" --resume "$SMOKE"
+expect_fail "resume from a missing checkpoint" "$T/no-such.gfc" "cannot open" -- \
+    run "$SMOKE" $CK --out "$T/ck_bad" --resume "$T/no-such.gfc"
+expect_fail "resume with fields from a run without --out" "holds field sums" "accepted: resume with --out" -- \
+    run "$SMOKE" $CK --resume "$T/ck1.gfc"
+expect_fail "--checkpoint-every 0" "--checkpoint-every" "accepted" -- run "$SMOKE" $CK --out "$T/ck_bad" --checkpoint-every 0
+expect_fail "--checkpoint-every without a place" "--checkpoint-every" "accepted: --out DIR" -- \
+    run "$SMOKE" $CK --checkpoint-every 1
+expect_fail "--stop-after without --checkpoint-every" "--stop-after" "accepted: --checkpoint-every" -- \
+    run "$SMOKE" $CK --out "$T/ck_bad" --stop-after 1
+if cmp -s "$T/ck1.gfc" "$T/ck_keep.gfc" && [ ! -e "$T/ck_bad/fields.gff" ]; then
+    ok "refused resumes leave the checkpoint as it was and write no outputs"
+else
+    bad "refused resumes leave the checkpoint as it was and write no outputs"
+fi
+# a checkpoint that cannot be written costs that checkpoint, not the run
+"$GF" run "$SMOKE" --quiet --set run.settle_time=1 --set run.cycles=1 --out "$T/ck_nodir" --checkpoint-every 1 \
+    --checkpoint "$T/no-such-dir/ck.gfc" >/dev/null 2>"$T/ck_nodir.err"
+rc=$?
+if [ $rc -eq 1 ] && grep -q "no-such-dir/ck.gfc" "$T/ck_nodir.err" && grep -q "the run goes on" "$T/ck_nodir.err" &&
+    [ -s "$T/ck_nodir/fields.gff" ]; then
+    ok "an unwritable checkpoint: said on stderr, exit 1, the run's outputs written"
+else
+    bad "an unwritable checkpoint: said on stderr, exit 1, the run's outputs written" "exit $rc" "$(cat "$T/ck_nodir.err")"
+fi
+
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -491,7 +491,7 @@ int cmd_run(int argc, char **argv)
              "\"rebuilds\":%ld,\"simd\":\"%s\",\"threads\":%d,\"field_samples\":%ld,\"fields_s\":%.4f,"
              "\"fields_s_per_cycle\":%.5g,\"stepping_s_per_cycle\":%.5g,\"status\":\"%s\"",
              s->name, s->seed, s->count, ds.step, res.wall_s,
-             res.wall_s > 0 ? (double)ds.step * s->count / res.wall_s : 0.0, ds.mean_ke_driven / s->count,
+             res.wall_s > 0 ? (double)(ds.step - o.start) * s->count / res.wall_s : 0.0, ds.mean_ke_driven / s->count,
              ds.mean_com_y_driven, ds.max_overlap / dmean, ds.rebuilds, gf_simd_level(), a.threads, res.samples,
              res.fields_s, res.fields_s / cyc, (res.wall_s - res.fields_s) / cyc,
              st == GF_OK ? "ok" : gf_status_str(st));
