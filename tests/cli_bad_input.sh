@@ -399,6 +399,7 @@ expect_fail "fit onset with a bad percentage" "--percent '0'" "accepted: a perce
 # ---- checkpoints: a run stopped after cycle 1 and resumed ends with the bits
 # of one that ran through (fields.gff checksum, particle_mixing.csv, figures)
 CK="--quiet --set run.settle_time=1 --set run.cycles=3"
+rm -rf "$T"/ck_* "$T"/tk_* "$T"/ck1.gfc   # a scratch directory of an earlier run
 "$GF" run "$SMOKE" $CK --out "$T/ck_full" >/dev/null 2>"$T/ck.err"
 "$GF" run "$SMOKE" $CK --out "$T/ck_part" --checkpoint-every 1 --stop-after 1 >/dev/null 2>>"$T/ck.err"
 stopped_outputs=$(ls "$T/ck_part" | tr '\n' ' ')
