@@ -325,6 +325,7 @@ START_TEST(test_two_hydro_instances)
     c2.drive = GF_DRIVE_HORIZONTAL;
     c2.gamma = 0.7;
     rig a1 = make_hydro(&c1), a2 = make_hydro(&c2), b1 = make_hydro(&c1), b2 = make_hydro(&c2);
+    const uint64_t h1 = hydro_hash(a1.h, &c1), h2 = hydro_hash(a2.h, &c2);
     for (int k = 0; k < 20; ++k) {
         ck_assert_int_eq(gf_hydro_advance(a1.h, 0.01, 100000), GF_OK);
     }
@@ -338,7 +339,43 @@ START_TEST(test_two_hydro_instances)
     ck_assert_uint_eq(hydro_hash(a1.h, &c1), hydro_hash(b1.h, &c1));
     ck_assert_uint_eq(hydro_hash(a2.h, &c2), hydro_hash(b2.h, &c2));
     ck_assert_uint_ne(hydro_hash(a1.h, &c1), hydro_hash(a2.h, &c2));
+    /* the beds moved: the comparison is of states that evolved */
+    ck_assert_uint_ne(hydro_hash(a1.h, &c1), h1);
+    ck_assert_uint_ne(hydro_hash(a2.h, &c2), h2);
     free(a1.buf); free(a2.buf); free(b1.buf); free(b2.buf);
+}
+END_TEST
+
+/* gf_hydro_advance's budget (max sub-steps a tick may take): a tick over
+ * budget returns GF_ERR_BUDGET with the state of the call's start (refused
+ * at once, or put back after an overrun inside the loop), and the same tick
+ * asked again with room continues exactly: the bits of an instance that was
+ * never refused. */
+START_TEST(test_hydro_budget_resumes)
+{
+    gf_hydro_config c = gf_hydro_default_config();
+    rig a = make_hydro(&c), ref = make_hydro(&c);
+    for (int k = 0; k < 5; ++k) {   /* a moving bed first */
+        ck_assert_int_eq(gf_hydro_advance(a.h, 0.01, 100000), GF_OK);
+        ck_assert_int_eq(gf_hydro_advance(ref.h, 0.01, 100000), GF_OK);
+    }
+    const double dt = gf_hydro_dt_limit(a.h, NULL, NULL, NULL);
+    const double tick = 40.0 * dt;
+    const uint64_t h0 = hydro_hash(a.h, &c);
+    const long steps0 = gf_hydro_get_stats(a.h).steps;
+    for (long budget = 1; budget <= 41; budget += 4) {
+        gf_status st = gf_hydro_advance(a.h, tick, budget);
+        if (st == GF_OK) break;
+        ck_assert_int_eq(st, GF_ERR_BUDGET);
+        ck_assert_uint_eq(hydro_hash(a.h, &c), h0);
+        ck_assert_int_eq(gf_hydro_get_stats(a.h).steps, steps0);
+        if (budget == 41) ck_assert_msg(0, "a tick of 40 limits is refused with a budget of 41");
+    }
+    if (hydro_hash(a.h, &c) == h0) ck_assert_int_eq(gf_hydro_advance(a.h, tick, 100000), GF_OK);
+    ck_assert_int_eq(gf_hydro_advance(ref.h, tick, 100000), GF_OK);
+    ck_assert_uint_eq(hydro_hash(a.h, &c), hydro_hash(ref.h, &c));
+    ck_assert_uint_ne(hydro_hash(a.h, &c), h0);
+    free(a.buf); free(ref.buf);
 }
 END_TEST
 #endif
@@ -425,6 +462,7 @@ int main(void)
     tcase_add_test(tc, test_two_dem_instances);
 #if GF_HAVE_HYDRO
     tcase_add_test(tc, test_two_hydro_instances);
+    tcase_add_test(tc, test_hydro_budget_resumes);
 #endif
 #if GF_HAVE_MIX
     tcase_add_test(tc, test_two_mixers);
