@@ -263,6 +263,23 @@ START_TEST(test_dem_and_fields)
     y[7] = y[8];
     IN_LIB(st = gf_dem_set_particles(d, n, x, y, vx, vy, w, dia, 0.01f, bad));
     ck_assert_int_eq(st, GF_ERR_OVERLAP);
+    /* checkpoint, a refused and a good restore, the bounded step */
+    size_t nc = 0;
+    IN_LIB(nc = gf_dem_checkpoint_bytes(d));
+    unsigned char *ck = malloc(nc);
+    ck_assert_ptr_nonnull(ck);
+    IN_LIB(st = gf_dem_checkpoint(d, ck, nc));
+    ck_assert_int_eq(st, GF_OK);
+    ck[nc / 2] ^= 1;
+    IN_LIB(st = gf_dem_restore(d, ck, nc));
+    ck_assert_int_eq(st, GF_ERR_FORMAT);
+    ck[nc / 2] ^= 1;
+    IN_LIB(st = gf_dem_restore(d, ck, nc));
+    ck_assert_int_eq(st, GF_OK);
+    long done = 0;
+    IN_LIB(st = gf_dem_advance(d, 20, 5L * n, &done));
+    ck_assert_int_eq(st, GF_ERR_BUDGET);
+    free(ck);
     const char *txt = NULL;
     for (int c = GF_OK; c <= GF_ERR_FORMAT; ++c) {
         IN_LIB(txt = gf_status_str((gf_status)c));

@@ -159,7 +159,7 @@ size_t gf_dem_checkpoint_bytes(const gf_dem *dem);
  * fingerprint of the scene's physics and the solver's dimensions) and ends
  * with a 64-bit FNV-1a checksum of all before it. It is meant for the same
  * build on the same kind of machine; a block of another byte order or
- * version is refused.
+ * version is refused. Call it between stepping calls, never while workers run.
  * @return GF_OK; GF_ERR_ARG for NULL; GF_ERR_CAPACITY when @p size is less
  *         than gf_dem_checkpoint_bytes(). The state is not changed.
  */
