@@ -227,6 +227,50 @@ START_TEST(test_restore_refuses_crafted)
 }
 END_TEST
 
+/* Blocks mutated by a writer that keeps the checksum right (one word set to
+ * a random value, or to a small or huge integer, then the checksum made to
+ * match), 600 of them: each is refused with the state untouched, or accepted
+ * and then stepped; nothing reads or writes outside the instance (the
+ * sanitizer build, tools/sanitize.sh, checks that part). */
+START_TEST(test_restore_mutated)
+{
+    gf_scene s = short_scene();
+    s.count = 37;
+    solver a = placed(&s), b = placed(&s);
+    ck_assert_int_eq(gf_dem_step(a.d, 2500), GF_OK);
+    ck_assert_int_eq(gf_dem_step(b.d, 300), GF_OK);
+    size_t n;
+    unsigned char *c = snapshot(a.d, &n), *m = malloc(n);
+    uint64_t r = 12345;
+    int refused = 0, taken = 0;
+    for (int k = 0; k < 600; ++k) {
+        memcpy(m, c, n);
+        r = r * 6364136223846793005ull + 1442695040888963407ull;
+        const size_t at = (size_t)(r >> 33) % ((n - 8) / 4) * 4;
+        const uint32_t pick[4] = { (uint32_t)(r >> 7), 1u << 30, (uint32_t)-1, (uint32_t)(r >> 60) };
+        uint32_t v = pick[k % 4];
+        memcpy(m + at, &v, 4);
+        const uint64_t sum = fnv(1469598103934665603ull, m, n - 8);
+        memcpy(m + n - 8, &sum, 8);
+        const uint64_t hb = state_hash(b.d);
+        gf_status st = gf_dem_restore(b.d, m, n);
+        if (st != GF_OK) {
+            ck_assert(st == GF_ERR_FORMAT || st == GF_ERR_ARG);
+            ck_assert_uint_eq(state_hash(b.d), hb);
+            refused++;
+            continue;
+        }
+        taken++;
+        st = gf_dem_step(b.d, 20);
+        ck_assert(st == GF_OK || st == GF_ERR_NANINF || st == GF_ERR_CAPACITY);
+        ck_assert_int_eq(gf_dem_restore(b.d, c, n), GF_OK);   /* a sound state for the next round */
+    }
+    ck_assert_int_gt(refused, 0);
+    ck_assert_int_gt(taken, 0);
+    free(c); free(m); free(a.buf); free(b.buf);
+}
+END_TEST
+
 /* The bounded step: a tick cut into pieces by the budget ends with the same
  * bits as one gf_dem_step() call; a budget below one step takes none. */
 START_TEST(test_advance_budget)
@@ -458,6 +502,7 @@ int main(void)
 #endif
     tcase_add_test(tc, test_restore_refuses);
     tcase_add_test(tc, test_restore_refuses_crafted);
+    tcase_add_test(tc, test_restore_mutated);
     tcase_add_test(tc, test_advance_budget);
     tcase_add_test(tc, test_two_dem_instances);
 #if GF_HAVE_HYDRO

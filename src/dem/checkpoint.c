@@ -146,13 +146,17 @@ static int scalars_valid(const gf_dem *d, const ck_scalars *c)
     if (c->npairs < 0 || c->npairs > c->entries) return 0;
     if (c->step < 0 || c->driven_steps < 0 || c->driven_steps > c->step || c->rebuilds < 0) return 0;
     if ((c->need_rebuild | 1) != 1 || (c->forces_valid | 1) != 1) return 0;
-    int prev = 0;
+    /* the kernels take entries and particles in blocks of GF_W */
+    int prev = 0, pprev = 0;
     for (int t = 0; t < c->seg_team; ++t) {
         if (c->seg_lo[t] != prev || c->seg_own[t] < c->seg_lo[t] || c->seg_hi[t] < c->seg_own[t]) return 0;
-        if (c->part_lo[t] < 0 || c->part_hi[t] < c->part_lo[t] || c->part_hi[t] > d->np) return 0;
+        if ((c->seg_own[t] | c->seg_hi[t]) % GF_W) return 0;
+        if (c->part_lo[t] != pprev || c->part_hi[t] < c->part_lo[t] || c->part_hi[t] > d->np) return 0;
+        if (c->part_hi[t] % GF_W) return 0;
         prev = c->seg_hi[t];
+        pprev = c->part_hi[t];
     }
-    return prev == c->entries;
+    return prev == c->entries && pprev == d->np;
 }
 
 /* Index arrays of the block point inside the instance: slots form a
@@ -160,7 +164,9 @@ static int scalars_valid(const gf_dem *d, const ck_scalars *c)
 static int indices_valid(gf_dem *d, const ck_section *sec, const unsigned char *in, int e)
 {
     const unsigned char *p = in;
-    const int32_t *ids = NULL, *pi = NULL, *pj = NULL, *st = NULL, *sp = NULL, *inc = NULL;
+    const int32_t *ids = NULL, *pi = NULL, *pj = NULL, *st = NULL, *sp = NULL, *inc = NULL, *kmax = NULL,
+                  *cost = NULL;
+    const float *cnt = NULL;
     const gf_pairs *P = &d->pairs[d->cur];
     for (int q = 0; q < CK_MAX_SECTIONS && sec[q].p; ++q) {
         if (sec[q].p == d->id) ids = (const int32_t *)p;
@@ -169,6 +175,9 @@ static int indices_valid(gf_dem *d, const ck_section *sec, const unsigned char *
         else if (sec[q].p == P->start) st = (const int32_t *)p;
         else if (sec[q].p == P->stop) sp = (const int32_t *)p;
         else if (sec[q].p == d->inc_t) inc = (const int32_t *)p;
+        else if (sec[q].p == d->chunk_kmax) kmax = (const int32_t *)p;
+        else if (sec[q].p == d->chunk_cost) cost = (const int32_t *)p;
+        else if (sec[q].p == d->inc_cnt) cnt = (const float *)p;
         p += sec[q].bytes;
     }
     /* pcell is scratch (written before every read): it marks the slots seen */
@@ -197,6 +206,23 @@ static int indices_valid(gf_dem *d, const ck_section *sec, const unsigned char *
         int32_t a;
         memcpy(&a, &inc[k], sizeof a);
         if (a < 0 || a >= d->cap_pairs) return 0;   /* slots beyond a count may be stale */
+    }
+    /* incidence counts and their chunk maxima within the K slots a particle
+     * has; chunk costs ascending from 0 */
+    for (int k = 0; k < d->np; ++k) {
+        float v;
+        memcpy(&v, &cnt[k], sizeof v);
+        if (!(v >= 0.0f && v <= (float)d->inc_k) || v != (float)(int)v) return 0;
+    }
+    int32_t c0 = 0;
+    memcpy(&c0, cost, sizeof c0);
+    if (c0 != 0) return 0;
+    for (int c = 0; c < d->np / GF_W; ++c) {
+        int32_t m, a, b;
+        memcpy(&m, &kmax[c], sizeof m);
+        memcpy(&a, &cost[c], sizeof a);
+        memcpy(&b, &cost[c + 1], sizeof b);
+        if (m < 0 || m > d->inc_k || b < a) return 0;
     }
     return 1;
 }
