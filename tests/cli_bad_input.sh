@@ -404,15 +404,31 @@ rm -rf "$T"/ck_* "$T"/tk_* "$T"/ck1.gfc   # a scratch directory of an earlier ru
 "$GF" run "$SMOKE" $CK --out "$T/ck_part" --checkpoint-every 1 --stop-after 1 >/dev/null 2>>"$T/ck.err"
 stopped_outputs=$(ls "$T/ck_part" | tr '\n' ' ')
 cp "$T/ck_part/checkpoint.gfc" "$T/ck1.gfc"
-"$GF" run "$SMOKE" $CK --out "$T/ck_part" --checkpoint-every 1 --resume "$T/ck1.gfc" >/dev/null 2>>"$T/ck.err"
+# resumed on two workers: the team changes the layout of the work, not the bits
+"$GF" run "$SMOKE" $CK --out "$T/ck_part" --checkpoint-every 1 --threads 2 --resume "$T/ck1.gfc" >/dev/null 2>>"$T/ck.err"
 figures() { grep -o '"\(steps\|mean_ke\|mean_com_y\|max_overlap\|rebuilds\|field_samples\|particle_lacey_end\)":[^,]*' "$1"; }
 if [ "$stopped_outputs" = "checkpoint.gfc " ] && [ -s "$T/ck_full/fields.gff" ] &&
     [ "$(grep -a '^checksum' "$T/ck_full/fields.gff")" = "$(grep -a '^checksum' "$T/ck_part/fields.gff")" ] &&
     cmp -s "$T/ck_full/particle_mixing.csv" "$T/ck_part/particle_mixing.csv" &&
     [ "$(figures "$T/ck_full/summary.json")" = "$(figures "$T/ck_part/summary.json")" ]; then
-    ok "run stopped after cycle 1 of 3 and resumed: fields.gff checksum, particle_mixing.csv and figures of the run through"
+    ok "run stopped after cycle 1 of 3 and resumed on two workers: fields.gff checksum, particle_mixing.csv and figures of the run through"
 else
     bad "run stopped after cycle 1 of 3 and resumed: same bits as the run through" "$stopped_outputs" "$(cat "$T/ck.err")"
+fi
+# a run killed (SIGKILL) as soon as its first checkpoint is under the name, whenever
+# that lands, resumes from the checkpoint it left to the bits of the run through
+"$GF" run "$SMOKE" $CK --out "$T/ck_kill" --checkpoint-every 1 --checkpoint "$T/ck_kill.gfc" >/dev/null 2>&1 &
+kpid=$!
+for _ in $(seq 1 400); do [ -e "$T/ck_kill.gfc" ] && break; kill -0 $kpid 2>/dev/null || break; sleep 0.01; done
+kill -9 $kpid 2>/dev/null
+wait $kpid 2>/dev/null
+"$GF" run "$SMOKE" $CK --out "$T/ck_kill2" --resume "$T/ck_kill.gfc" >/dev/null 2>"$T/ck_kill.err"
+if [ -s "$T/ck_kill2/fields.gff" ] &&
+    [ "$(grep -a '^checksum' "$T/ck_full/fields.gff")" = "$(grep -a '^checksum' "$T/ck_kill2/fields.gff")" ] &&
+    cmp -s "$T/ck_full/particle_mixing.csv" "$T/ck_kill2/particle_mixing.csv"; then
+    ok "a killed run resumed from the checkpoint it left: the bits of the run through"
+else
+    bad "a killed run resumed from the checkpoint it left: the bits of the run through" "$(cat "$T/ck_kill.err")"
 fi
 # the same for taps, whose packing fractions so far travel in the checkpoint
 TK="--quiet --set drive.mode=taps --set drive.period=1 --set drive.tap_rest=2 --set run.settle_time=1 --set run.cycles=3"
