@@ -13,6 +13,8 @@ static void usage(FILE *fp)
             "  run SCENE.ini [--set section.key=value]... [--dump FILE] [--out DIR] [--threads N] [--quiet]\n"
             "      particle run: settling, then run.cycles driven periods\n"
             "      with --out DIR: phase-resolved fields (fields.gff, CSV, VTK, PNG, summary.json)\n"
+            "      --checkpoint-every N [--checkpoint FILE] [--stop-after N]: a checkpoint every N driven cycles\n"
+            "      (default DIR/checkpoint.gfc); --resume FILE goes on from one with the same bits\n"
             "  ensemble SCENE.ini --realizations N [--threads T] [--seed S] [--out DIR] [--resume]\n"
             "      N seeds of the scene, T at a time, merged into DIR/fields.gff and its outputs\n"
             "  merge IN.gff... [-o OUT.gff] [--out DIR] [--allow-duplicates]\n"
