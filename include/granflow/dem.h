@@ -192,8 +192,8 @@ gf_status gf_dem_restore(gf_dem *dem, const void *buf, size_t size);
  * (one control tick) while the work stays within @p budget, counted in pair
  * evaluations plus particle updates (a step costs the entries of the live
  * neighbour list plus the particle count, known before the step is taken, so
- * a step is never begun that would pass the budget; a neighbour-list rebuild
- * a step needs, every few hundred steps, is not counted). Steps are taken one
+ * a step is never begun that would pass the budget; the neighbour-list
+ * rebuild a step may need is not counted). Steps are taken one
  * at a time, so each pays the copy of the state gf_dem_step() keeps for a
  * failed call (see there); any split of a tick into calls gives the same bits
  * as one call of gf_dem_step() with the same total.
