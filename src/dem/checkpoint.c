@@ -57,7 +57,7 @@ static uint64_t fingerprint(const gf_dem *d)
                          s->gamma_t, s->mu, s->width, s->height, s->gamma, s->period, s->tap_rest, s->g,
                          s->dt, s->settle_time, s->skin };
     const int64_t k[] = { s->count, s->neighbors, (int64_t)s->drive, d->n, d->np, d->cap_pairs, d->inc_k,
-                          d->ncx, d->ncy, (int64_t)sizeof(ck_scalars) };
+                          d->ncx, d->ncy, (int64_t)sizeof(ck_scalars), d->pairs[0].hx != NULL };
     return fnv(fnv(FNV0, v, sizeof v), k, sizeof k);
 }
 
@@ -74,8 +74,10 @@ static int sections(const gf_dem *d, int e, ck_section *o)
     o[q++] = (ck_section){ d->id, sizeof(int32_t) * np };
     o[q++] = (ck_section){ P->i, sizeof(int32_t) * (size_t)e };
     o[q++] = (ck_section){ P->j, sizeof(int32_t) * (size_t)e };
-    float *pe[] = { P->meff, P->ri, P->rj, P->hx, P->hy, d->pfx, d->pfy, d->ptq };
-    for (size_t a = 0; a < sizeof pe / sizeof pe[0]; ++a) o[q++] = (ck_section){ pe[a], fe };
+    /* a scene whose pairs keep no tangential springs has no hx, hy */
+    float *pe[] = { P->meff, P->ri, P->rj, d->pfx, d->pfy, d->ptq, P->hx, P->hy };
+    for (size_t a = 0; a < sizeof pe / sizeof pe[0]; ++a)
+        if (pe[a]) o[q++] = (ck_section){ pe[a], fe };
     o[q++] = (ck_section){ P->start, sizeof(int32_t) * np };
     o[q++] = (ck_section){ P->stop, sizeof(int32_t) * np };
     o[q++] = (ck_section){ d->inc_t, sizeof(int32_t) * np * (size_t)d->inc_k };
