@@ -124,6 +124,32 @@ START_TEST(test_restore_same_bits)
 }
 END_TEST
 
+/* A frictionless scene (the pairs may keep no springs): the same. */
+START_TEST(test_restore_frictionless)
+{
+    gf_scene s = short_scene();
+    s.mu = 0.0;
+    s.kt = 0.0;
+    s.gamma_t = 0.0;
+    solver ref = placed(&s), a = placed(&s), b = make(&s);
+    ck_assert_int_eq(gf_dem_step(ref.d, 3000), GF_OK);
+    ck_assert_int_eq(gf_dem_step(a.d, 2345), GF_OK);
+    size_t n;
+    unsigned char *c = snapshot(a.d, &n);
+    ck_assert_int_eq(gf_dem_restore(b.d, c, n), GF_OK);
+    ck_assert_int_eq(gf_dem_step(b.d, 655), GF_OK);
+    ck_assert_uint_eq(state_hash(b.d), state_hash(ref.d));
+    /* and a checkpoint of the frictional scene is of another scene here */
+    gf_scene sf = short_scene();
+    solver f = placed(&sf);
+    size_t nf;
+    unsigned char *cf = snapshot(f.d, &nf);
+    ck_assert_int_eq(gf_dem_restore(b.d, cf, nf), GF_ERR_ARG);
+    ck_assert_uint_eq(state_hash(b.d), state_hash(ref.d));
+    free(c); free(cf); free(ref.buf); free(a.buf); free(b.buf); free(f.buf);
+}
+END_TEST
+
 #ifdef GF_TEST_THREADS
 /* A checkpoint of a run on two workers, restored and run on one: the same
  * bits (the team only changes the layout of the list). */
@@ -497,6 +523,7 @@ int main(void)
     TCase *tc = tcase_create("core");
     tcase_set_timeout(tc, 600);
     tcase_add_test(tc, test_restore_same_bits);
+    tcase_add_test(tc, test_restore_frictionless);
 #ifdef GF_TEST_THREADS
     tcase_add_test(tc, test_restore_across_teams);
 #endif
