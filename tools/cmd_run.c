@@ -337,8 +337,9 @@ static int resume_from(const char *path, const run_ckpt *c, gf_dem *dem, fields_
     if (!p) { what = "no dem part"; goto bad; }
     gf_status st = gf_dem_restore(dem, p, b);
     if (st == GF_ERR_ARG) {
-        fprintf(stderr, "%s: the DEM state is of another scene (particles, contact law, container, drive or dt); "
-                "accepted: a checkpoint of this scene\n", path);
+        /* the scene texts are equal: the solver's dimensions differ, i.e. the build */
+        fprintf(stderr, "%s: the scene is the same but the DEM state was written by another build (another SIMD "
+                "width, granflow version or friction option); accepted: a checkpoint written by this build\n", path);
         goto out;
     }
     if (st != GF_OK) {
