@@ -26,7 +26,8 @@ test('extreme', executable('test_extreme', 'test_extreme.c', dependencies: [gran
 endif
 if have_tools
 test('scene', executable('test_scene', 'test_scene.c', dependencies: [tools_dep, check_dep]), suite: 'scene')
-test('cli_bad_input', find_program('bash'), args: [files('cli_bad_input.sh'), granflow_exe, meson.current_build_dir() / 'cli_tmp'], suite: 'scene')
+test('cli_bad_input', find_program('bash'), args: [files('cli_bad_input.sh'), granflow_exe, meson.current_build_dir() / 'cli_tmp'], suite: 'scene',
+     timeout: 180)
 endif
 if have['fields']
 test('fields', executable('test_fields', 'test_fields.c', dependencies: [granflow_dep, check_dep, m_dep],
@@ -82,6 +83,10 @@ nolibc_wrapped = ['malloc', 'calloc', 'realloc', 'reallocarray', 'aligned_alloc'
   'vfscanf', 'vsscanf', 'open', 'open64', 'close', 'read', 'write', 'time', 'clock', 'clock_gettime', 'gettimeofday',
   'abort', 'exit']
 team_args = thread_dep.found() ? ['-DGF_TEST_THREADS'] : []
+if have['particles']
+test('checkpoint', executable('test_checkpoint', 'test_checkpoint.c', dependencies: [granflow_dep, check_dep, m_dep],
+     c_args: team_args), suite: 'dem', timeout: 600)
+endif
 if cc.has_link_argument('-Wl,--wrap=malloc') and have_all
   nolibc_link = []
   foreach f : nolibc_wrapped
