@@ -13,18 +13,7 @@
 #include "granflow/granflow.h"
 #include "granflow/config.h"
 
-typedef struct solver { gf_dem *d; void *buf; } solver;
-
-static solver make(const gf_scene *s)
-{
-    solver v;
-    size_t n = gf_dem_bytes(s);
-    ck_assert_uint_gt(n, 0);
-    v.buf = malloc(n);
-    ck_assert_ptr_nonnull(v.buf);
-    ck_assert_int_eq(gf_dem_init(&v.d, s, v.buf, n), GF_OK);
-    return v;
-}
+#include "test_solver.h"
 
 static solver placed(const gf_scene *s)
 {

@@ -32,18 +32,7 @@
 
 static const double PI = 3.14159265358979323846;
 
-typedef struct solver { gf_dem *d; void *buf; } solver;
-
-static solver make(const gf_scene *s)
-{
-    solver v;
-    size_t n = gf_dem_bytes(s);
-    ck_assert_uint_gt(n, 0);
-    v.buf = malloc(n);
-    ck_assert_ptr_nonnull(v.buf);
-    ck_assert_int_eq(gf_dem_init(&v.d, s, v.buf, n), GF_OK);
-    return v;
-}
+#include "test_solver.h"
 
 static double mass_of(const gf_scene *s, double d) { return s->areal_density * PI * 0.25 * d * d; }
 

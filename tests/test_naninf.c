@@ -179,18 +179,7 @@ static uint64_t state_hash(const gf_dem *d)
     return h;
 }
 
-typedef struct solver { gf_dem *d; void *buf; } solver;
-
-static solver make(const gf_scene *s)
-{
-    solver v;
-    size_t n = gf_dem_bytes(s);
-    ck_assert_uint_gt(n, 0);
-    v.buf = malloc(n);
-    ck_assert_ptr_nonnull(v.buf);
-    ck_assert_int_eq(gf_dem_init(&v.d, s, v.buf, n), GF_OK);
-    return v;
-}
+#include "test_solver.h"
 
 /* 300 disks falling onto the floor and settling, without drive: contacts
  * with friction, springs on the floor and between disks */
