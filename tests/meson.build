@@ -84,8 +84,10 @@ nolibc_wrapped = ['malloc', 'calloc', 'realloc', 'reallocarray', 'aligned_alloc'
   'abort', 'exit']
 team_args = thread_dep.found() ? ['-DGF_TEST_THREADS'] : []
 if have['particles']
+if have['friction'] and have['lid']
 test('checkpoint', executable('test_checkpoint', 'test_checkpoint.c', dependencies: [granflow_dep, check_dep, m_dep],
      c_args: team_args), suite: 'dem', timeout: 600)
+endif
 endif
 if cc.has_link_argument('-Wl,--wrap=malloc') and have_all
   nolibc_link = []

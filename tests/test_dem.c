@@ -21,7 +21,7 @@ static gf_scene free_scene(int count, double kn, double gn, double dt)
     s.diameter_max = 2.0;
     s.placement = GF_PLACE_FILE;
     s.kn = kn; s.gamma_n = gn; s.kt = 0.0; s.gamma_t = 0.0; s.mu = 0.0;
-    s.width = 40.0; s.height = 40.0;
+    s.width = 40.0; s.height = GF_HAVE_LID ? 40.0 : 0.0;   /* a build without the lid: an open box */
     s.drive = GF_DRIVE_NONE;
     s.g = 0.0;
     s.dt = dt;
@@ -594,7 +594,11 @@ int main(void)
     TCase *fl = tcase_create("frictionless");
     tcase_set_timeout(fl, 300);
     tcase_add_test(fl, test_head_on);
-    tcase_add_test(fl, test_energy_conservation);
+#if GF_HAVE_LID
+    tcase_add_test(fl, test_energy_conservation);   /* a gas in a closed box */
+#else
+    (void)test_energy_conservation;
+#endif
 #if GF_HAVE_FRICTION
     tcase_add_test(fl, test_frictionless_kernel_same_bits);
 #endif

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the reduced profiles of the library and runs the suites each holds:
 #   hydro-mix       hydrodynamics and mixing only (no particles, fields, fits)
-#   particles       the particle solver only, without friction and noise
+#   particles       the particle solver only, without friction, lid and noise
 # (the full profile is build/, which tools/test.sh runs), and prints the
 # code size of every stage of every profile (size(1) on the archive's
 # objects, host compiler, release). Extra arguments go to meson setup.
@@ -13,7 +13,7 @@ cd "$top"
 "$top/tools/setup.sh" >/dev/null   # dependencies and build/ (the full profile)
 declare -A opts=(
   [hydro-mix]="-Dparticles=false -Dfields=false -Dfit=false"
-  [particles]="-Dfields=false -Dhydro=false -Dfit=false -Dmix=false -Dnoise=false -Dfriction=false"
+  [particles]="-Dfields=false -Dhydro=false -Dfit=false -Dmix=false -Dnoise=false -Dfriction=false -Dlid=false"
 )
 sizes_only=0
 [ "${1:-}" = --sizes ] && { sizes_only=1; shift; }

@@ -99,6 +99,8 @@ gf_status gf_scene_check(const gf_scene *s, gf_scene_issue *issue)
     if (!NUM_OK(s->height) || s->height < 0.0 || s->height > 1e6 ||
         (s->height > 0.0 && s->height < 2.0 * s->diameter_max))
         REJECT("container.height", "0 (open top) or a number in [2 diameter_max, 1e6]");
+    if (!GF_HAVE_LID && s->height != 0.0)
+        REJECT("container.height", "0 (open top): this build leaves the lid out (-Dlid=false)");
     if (s->drive != GF_DRIVE_NONE && s->drive != GF_DRIVE_VERTICAL && s->drive != GF_DRIVE_HORIZONTAL &&
         s->drive != GF_DRIVE_TAPS)
         REJECT("drive.mode", "vertical, horizontal, taps or none");

@@ -123,7 +123,7 @@ gf_pass_out gf_dem_particle_pass(gf_dem *d, const gf_pstate *cur, const gf_pstat
     const gf_floatw zero = gf_zerow();
     const gf_floatw side_ux = ws->moving_vertical ? zero : gf_setw(ws->vx);
     const gf_floatw flat_uy = ws->moving_vertical ? gf_setw(ws->vy) : zero;
-    const int has_lid = d->lid_y > 0.0f;
+    const int has_lid = GF_HAVE_LID && d->lid_y > 0.0f;
     const float *pfx = d->pfx, *pfy = d->pfy, *ptq = d->ptq;
     gf_pass_out out = { 0.0f, 0.0f, 1 };
     gf_floatw maxov = gf_zerow(), maxdisp = gf_zerow(), fin = gf_zerow();

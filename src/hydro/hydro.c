@@ -222,6 +222,7 @@ gf_status gf_hydro_check(const gf_hydro_config *c, const char **bad_key)
     else if (!real_in(c->period, 1e-30, B)) bad = "period";
     else if (!real_in(c->phase, -B, B)) bad = "phase";
     else if (c->lid != 0 && c->lid != 1) bad = "lid";
+    else if (!GF_HAVE_LID && c->lid) bad = "lid";   /* compiled out (-Dlid=false) */
     else if (c->periodic_x != 0 && c->periodic_x != 1) bad = "periodic_x";
     else if (c->walls_in_lab != 0 && c->walls_in_lab != 1) bad = "walls_in_lab";
     else if (c->advection != 0 && c->advection != 1) bad = "advection";
