@@ -184,7 +184,7 @@ if [ $do_m7 = 1 ]; then
   # resolves on the target, and run on qemu's Cortex-M7 board
   elf=build-cross/selfcheck-cortex-m7.elf
   crt0=$(arm-none-eabi-gcc $m7cpu -print-file-name=rdimon-crt0.o)
-  arm-none-eabi-gcc $m7cpu -std=c11 -O2 -ffp-contract=off -Wall -Wextra -Werror -Iinclude \
+  arm-none-eabi-gcc $m7cpu -std=c11 -O2 -ffp-contract=off -Wall -Wextra -Werror -Iinclude -I$m7/include \
     tests/selfcheck.c cross/mps2-an500-start.c $m7/libgranflow.a -lm --specs=rdimon.specs \
     -nostartfiles "$crt0" -T cross/mps2-an500.ld -Wl,--gc-sections -o $elf \
     >build-cross/cortex-m7.link.log 2>&1 || { cat build-cross/cortex-m7.link.log >&2; exit 1; }
