@@ -233,18 +233,16 @@ static void ghosts(float *g, int nx, int ny, int odd_x, int odd_y)
 
 /* ---- mass-consistent mean flow ------------------------------------------ */
 
-/* Mass flux through every face (fu: x-faces as u, fv: y-faces as v, plain
- * (nx + 1) x ny and nx x (ny + 1) arrays) and the face densities (ru, rv),
- * from the face velocities and the cells' densities, averaged over frames
- * k0 .. k1 - 1. */
-static void mean_flux(const gf_mixer *m, const gf_flow_desc *d, int k0, int k1, float *fu, float *fv, float *ru,
-                      float *rv)
+/* Period-mean mass flux through every face (fu: x-faces as u, fv: y-faces
+ * as v, plain (nx + 1) x ny and nx x (ny + 1) arrays) and the face
+ * densities (ru, rv), from the face velocities and the cells' densities. */
+static void mean_flux(const gf_mixer *m, const gf_flow_desc *d, float *fu, float *fv, float *ru, float *rv)
 {
     const int nx = m->nx, ny = m->ny, su = nx + 1, sv = nx + 2;
     const size_t cells = (size_t)nx * ny;
     for (int q = 0; q < (nx + 1) * ny; ++q) fu[q] = ru[q] = 0.0f;
     for (int q = 0; q < nx * (ny + 1); ++q) fv[q] = rv[q] = 0.0f;
-    for (int k = k0; k < k1; ++k) {
+    for (int k = 0; k < m->frames; ++k) {
         const float *u = m->u + (size_t)k * m->nu, *v = m->v + (size_t)k * m->nv;
         const long off = (long)(k * cells);
         for (int j = 0; j < ny; ++j)
@@ -260,7 +258,7 @@ static void mean_flux(const gf_mixer *m, const gf_flow_desc *d, int k0, int k1, 
                 fv[j * nx + i] += r * v[j * sv + i + 1];
             }
     }
-    const float f = 1.0f / (float)(k1 - k0);
+    const float f = 1.0f / (float)m->frames;
     for (int q = 0; q < (nx + 1) * ny; ++q) { fu[q] *= f; ru[q] *= f; }
     for (int q = 0; q < nx * (ny + 1); ++q) { fv[q] *= f; rv[q] *= f; }
 }
@@ -274,39 +272,21 @@ static void divergence(const gf_mixer *m, const float *fu, const float *fv, floa
             out[j * nx + i] = (fu[j * su + i + 1] - fu[j * su + i]) / m->cx + (fv[(j + 1) * nx + i] - fv[j * nx + i]) / m->cy;
 }
 
-/* The rate of change of frame k's density, (rho_{k+1} - rho_{k-1}) / (2 dt)
- * over the frame spacing dt = period / frames (0 for a steady flow), added
- * to out: with it, out holds the continuity residual d rho / dt + div(rho u). */
-static void add_density_rate(const gf_mixer *m, const gf_flow_desc *d, int k, float *out)
-{
-    if (m->frames < 2) return;
-    const size_t cells = (size_t)m->nx * m->ny;
-    const int kp = (k + 1) % m->frames, km = (k + m->frames - 1) % m->frames;
-    const float f = (float)m->frames / (2.0f * m->period);
-    for (size_t c = 0; c < cells; ++c)
-        out[c] += f * (flux_rho(d, (long)(kp * cells + c)) - flux_rho(d, (long)(km * cells + c)));
-}
-
-/* rms continuity residual d rho / dt + div(rho u) over the frames and
- * cells, relative to the mean |flux| over a cell: 0 for a flow whose tracers
- * keep the bed's density. The noise grids serve as scratch (called before
- * they are set). */
+/* rms divergence of the period-mean mass flux, relative to the mean |flux|
+ * over a cell: 0 for a flow that keeps the tracers' density. The noise
+ * grids serve as scratch (called before they are set). */
 static float mean_flux_divergence(gf_mixer *m, const gf_flow_desc *d)
 {
     const int nx = m->nx, ny = m->ny;
     float *fu = m->sig, *fv = m->drx, *ru = m->dry, *rv = m->bu, *dv = m->bv;
+    mean_flux(m, d, fu, fv, ru, rv);
+    divergence(m, fu, fv, dv);
     double s2 = 0.0, f = 0.0;
-    for (int k = 0; k < m->frames; ++k) {
-        mean_flux(m, d, k, k + 1, fu, fv, ru, rv);
-        divergence(m, fu, fv, dv);
-        add_density_rate(m, d, k, dv);
-        for (int q = 0; q < nx * ny; ++q) s2 += (double)dv[q] * dv[q];
-        for (int q = 0; q < (nx + 1) * ny; ++q) f += fabs((double)fu[q]);
-        for (int q = 0; q < nx * (ny + 1); ++q) f += fabs((double)fv[q]);
-    }
-    const double h = m->cx < m->cy ? m->cx : m->cy;
-    const double faces = ((double)(nx + 1) * ny + (double)nx * (ny + 1)) * m->frames;
-    return f > 0.0 ? (float)(sqrt(s2 / ((double)nx * ny * m->frames)) / (f / faces / h)) : 0.0f;
+    for (int q = 0; q < nx * ny; ++q) s2 += (double)dv[q] * dv[q];
+    for (int q = 0; q < (nx + 1) * ny; ++q) f += fabs((double)fu[q]);
+    for (int q = 0; q < nx * (ny + 1); ++q) f += fabs((double)fv[q]);
+    const double h = m->cx < m->cy ? m->cx : m->cy, faces = (double)(nx + 1) * ny + (double)nx * (ny + 1);
+    return f > 0.0 ? (float)(sqrt(s2 / (nx * ny)) / (f / faces / h)) : 0.0f;
 }
 
 /* A potential phi per cell with div(rho_f grad phi) = div <rho u> (rho_f
@@ -316,15 +296,14 @@ static float mean_flux_divergence(gf_mixer *m, const gf_flow_desc *d)
  * taken off every frame's face velocity, and the period-mean flux keeps a
  * divergence only next to faces below the 1e-3 floor. Returns the
  * iterations. */
-static int project_frame(gf_mixer *m, const gf_flow_desc *d, int frame)
+static int project_flow(gf_mixer *m, const gf_flow_desc *d)
 {
     const int nx = m->nx, ny = m->ny, su = nx + 1, sv = nx + 2;
     const size_t cells = (size_t)nx * ny;
     /* scratch: face fluxes and densities first, then the solver's vectors */
     float *ru = m->sig, *rv = m->drx, *fu = m->dry, *fv = m->bu, *r = m->bv;
-    mean_flux(m, d, frame, frame + 1, fu, fv, ru, rv);
+    mean_flux(m, d, fu, fv, ru, rv);
     divergence(m, fu, fv, r);
-    add_density_rate(m, d, frame, r);
     float *phi = fu, *p = fv;
     float rmax = 0.0f;
     for (int k = 0; k < (nx + 1) * ny; ++k) rmax = ru[k] > rmax ? ru[k] : rmax;
@@ -396,7 +375,7 @@ static int project_frame(gf_mixer *m, const gf_flow_desc *d, int frame)
 #undef AE
 #undef AS
 #undef AN
-    for (int k = frame; k < frame + 1; ++k) {
+    for (int k = 0; k < m->frames; ++k) {
         float *u = m->u + (size_t)k * m->nu, *v = m->v + (size_t)k * m->nv;
         for (int j = 0; j < ny; ++j)
             for (int i = 1; i < nx; ++i) u[(j + 1) * su + i] -= (phi[j * nx + i] - phi[j * nx + i - 1]) / m->cx;
@@ -405,15 +384,6 @@ static int project_frame(gf_mixer *m, const gf_flow_desc *d, int frame)
             for (int i = 0; i < nx; ++i) v[j * sv + i + 1] -= (phi[j * nx + i] - phi[(j - 1) * nx + i]) / m->cy;
         for (int j = 0; j <= ny; ++j) { v[j * sv] = v[j * sv + 1]; v[j * sv + nx + 1] = v[j * sv + nx]; }
     }
-    return it;
-}
-
-/* Every frame projected on its own continuity equation; the iterations of
- * all frames. */
-static int project_flow(gf_mixer *m, const gf_flow_desc *d)
-{
-    int it = 0;
-    for (int k = 0; k < m->frames; ++k) it += project_frame(m, d, k);
     return it;
 }
 
