@@ -249,17 +249,6 @@ typedef struct run_ckpt {
     int failed;
 } run_ckpt;
 
-static char *scene_text_of(const scene_file *sf)
-{
-    char *text = NULL;
-    size_t len = 0;
-    FILE *fp = open_memstream(&text, &len);
-    if (!fp) return NULL;
-    scene_write(fp, sf);
-    if (fclose(fp) != 0) { free(text); return NULL; }
-    return text;
-}
-
 static int on_checkpoint(void *ctx, const gf_dem *dem, long done, long samples)
 {
     run_ckpt *c = ctx;
@@ -454,7 +443,7 @@ int cmd_run(int argc, char **argv)
     run_ckpt ck = { ck_path, NULL, &ff, &pmix, &taps, a.stop_after, gf_scene_settle_steps(s), gf_scene_cycle_steps(s), 0 };
     char *scene_text = NULL;
     if (a.checkpoint_every || a.resume) {
-        scene_text = scene_text_of(&sf);
+        scene_text = scene_to_text(&sf);
         if (!scene_text) { fprintf(stderr, "%s: out of memory\n", a.scene); free(buf); scene_free(&sf); return 2; }
         ck.scene_text = scene_text;
     }

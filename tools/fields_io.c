@@ -61,17 +61,6 @@ static uint64_t fnv1a(const int64_t *v, size_t n)
     return h;
 }
 
-static char *scene_to_text(const scene_file *sf)
-{
-    char *text = NULL;
-    size_t len = 0;
-    FILE *fp = open_memstream(&text, &len);
-    if (!fp) return NULL;
-    scene_write(fp, sf);
-    if (fclose(fp) != 0) { free(text); return NULL; }
-    return text;
-}
-
 static int alloc_fields(fields_file *ff, char *err, size_t errlen, const char *what)
 {
     size_t fb = gf_fields_bytes(&ff->sf.s);

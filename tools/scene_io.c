@@ -422,3 +422,14 @@ void scene_write(FILE *fp, const scene_file *sf)
 }
 
 void scene_free(scene_file *sf) { ini_free(&sf->ini); }
+
+char *scene_to_text(const scene_file *sf)
+{
+    char *text = NULL;
+    size_t len = 0;
+    FILE *fp = open_memstream(&text, &len);
+    if (!fp) return NULL;
+    scene_write(fp, sf);
+    if (fclose(fp) != 0) { free(text); return NULL; }
+    return text;
+}

@@ -54,6 +54,10 @@ const char *scene_where(scene_file *sf, const char *dotted_key, char *buf, size_
 /* Writes the scene with every key resolved. */
 void scene_write(FILE *fp, const scene_file *sf);
 
+/* The scene as scene_write() writes it, in a malloc'd string (NULL when out
+ * of memory). */
+char *scene_to_text(const scene_file *sf);
+
 void scene_free(scene_file *sf);
 
 #endif

@@ -5,6 +5,7 @@
 #include <string.h>
 #include "dem_internal.h"
 #include "../core/arena.h"
+#include "../core/finite.h"
 
 static const double GF_PI = 3.14159265358979323846;
 
@@ -381,30 +382,6 @@ void gf_dem_reset_max_overlap(gf_dem *d) { d->max_overlap = 0.0f; }
 
 /* ---------------------------------------------------------------- undo */
 
-/* Copies n floats; 1 when every one is finite (an exponent of all ones is
- * an infinity or a NaN; tested on the bits, which vectorises). */
-static int copy_finite(float *dst, const float *src, int n)
-{
-    uint32_t bad = 0;
-    for (int i = 0; i < n; ++i) {
-        uint32_t u;
-        memcpy(&u, &src[i], sizeof u);
-        bad |= (u & 0x7f800000u) == 0x7f800000u;
-        dst[i] = src[i];
-    }
-    return !bad;
-}
-
-static int all_finite(const float *a, int n)
-{
-    uint32_t bad = 0;
-    for (int i = 0; i < n; ++i) {
-        uint32_t u;
-        memcpy(&u, &a[i], sizeof u);
-        bad |= (u & 0x7f800000u) == 0x7f800000u;
-    }
-    return !bad;
-}
 
 static void undo_arrays(gf_dem *d, float *a[GF_UNDO_PART])
 {
@@ -421,8 +398,8 @@ gf_status gf_dem_undo_save(gf_dem *d)
     /* positions, velocities, spins and radii are checked; the stored forces
      * too when the next step uses them */
     const int checked = d->forces_valid ? GF_UNDO_XLO : GF_UNDO_FX;
-    int ok = all_finite(d->r, d->np);
-    for (int q = 0; q < GF_UNDO_PART; ++q) ok &= copy_finite(u->part[q], a[q], d->np) | (q >= checked);
+    int ok = gf_all_finite(d->r, (size_t)d->np);
+    for (int q = 0; q < GF_UNDO_PART; ++q) ok &= gf_copy_finite(u->part[q], a[q], (size_t)d->np) | (q >= checked);
     const gf_pairs *P = &d->pairs[d->cur];
     const int e = d->seg_hi[d->seg_team - 1];
     const size_t b = sizeof(float) * (size_t)e;

@@ -126,6 +126,7 @@
 #include "granflow/hydro.h"
 #include "granflow/config.h"
 #include "../core/arena.h"
+#include "../core/finite.h"
 
 #define NARR_PLAIN 19
 #define NARR_RKL 25
@@ -804,28 +805,15 @@ gf_status gf_hydro_init(gf_hydro **out, const gf_hydro_config *c, void *buf, siz
     return GF_OK;
 }
 
-/* Copies n floats; 1 when every one is finite (tested on the exponent bits,
- * which vectorises). */
-static int copy_finite(float *dst, const float *src, size_t n)
-{
-    uint32_t bad = 0;
-    for (size_t i = 0; i < n; ++i) {
-        uint32_t u;
-        memcpy(&u, &src[i], sizeof u);
-        bad |= (u & 0x7f800000u) == 0x7f800000u;
-        dst[i] = src[i];
-    }
-    return !bad;
-}
 
 /* Keeps the state for restore(); 0 when a density or velocity (ghosts
  * included) is not finite. */
 static int save(gf_hydro *h)
 {
     const size_t b = sizeof(float) * h->N;
-    int ok = copy_finite(h->b_rho, h->rho, h->N);
-    ok &= copy_finite(h->b_vx, h->vx, h->N);
-    ok &= copy_finite(h->b_vz, h->vz, h->N);
+    int ok = gf_copy_finite(h->b_rho, h->rho, h->N);
+    ok &= gf_copy_finite(h->b_vx, h->vx, h->N);
+    ok &= gf_copy_finite(h->b_vz, h->vz, h->N);
     memcpy(h->b_lo, h->lo, b);
     h->b_t = h->t; h->b_steps = h->steps; h->b_rounding = h->rounding; h->b_dt_ramp = h->dt_ramp;
     return ok;
