@@ -144,7 +144,7 @@ static uint64_t dem_state_hash(const gf_dem *d)
     hash h = hash_start();
     const float *arr[] = { v.x, v.y, v.vx, v.vy, v.w };
     for (int a = 0; a < 5; ++a)
-        for (int p = 0; p < v.n; ++p) hash_float(&h, arr[a][v.slot[p]]);
+        for (int p = 0; p < v.n; ++p) hash_float(&h, arr[a] ? arr[a][v.slot[p]] : 0.0f);   /* no spins kept: 0 */
     return h.h;
 }
 

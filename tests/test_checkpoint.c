@@ -38,7 +38,10 @@ static uint64_t state_hash(const gf_dem *d)
     uint64_t h = 1469598103934665603ull;
     const float *arr[] = { v.x, v.y, v.vx, v.vy, v.w, v.fx, v.fy };
     for (int a = 0; a < 7; ++a)
-        for (int p = 0; p < v.n; ++p) h = fnv(h, &arr[a][v.slot[p]], 4);
+        for (int p = 0; p < v.n; ++p) {
+            const float val = arr[a] ? arr[a][v.slot[p]] : 0.0f;   /* no spins kept: 0 */
+            h = fnv(h, &val, 4);
+        }
     const double fig[] = { s.ke, s.ke_rot, s.com_y, s.max_overlap, s.mean_ke_driven, s.mean_com_y_driven };
     const long cnt[] = { s.step, s.rebuilds, s.driven_steps, s.pairs, s.contacts };
     return fnv(fnv(h, fig, sizeof fig), cnt, sizeof cnt);

@@ -124,9 +124,10 @@ static double total_energy(const gf_dem *dm, const gf_scene *s)
     gf_dem_view v = gf_dem_get_view(dm);
     double e = 0.0;
     for (int i = 0; i < v.n; ++i) {
-        e += 0.5 * v.m[i] * ((double)v.vx[i] * v.vx[i] + (double)v.vy[i] * v.vy[i]);
-        e += 0.25 * v.m[i] * v.r[i] * v.r[i] * (double)v.w[i] * v.w[i];
-        e += v.m[i] * s->g * v.y[i];
+        const double m = gf_dem_view_m(&v, i), r = gf_dem_view_r(&v, i), w = gf_dem_view_w(&v, i);
+        e += 0.5 * m * ((double)v.vx[i] * v.vx[i] + (double)v.vy[i] * v.vy[i]);
+        e += 0.25 * m * r * r * w * w;
+        e += m * s->g * v.y[i];
         double gaps[4] = { v.y[i], v.x[i], s->width - v.x[i], s->height > 0 ? s->height - v.y[i] : 1e9 };
         for (int k = 0; k < 4; ++k)
             if (gaps[k] < v.r[i]) e += 0.5 * s->kn * (v.r[i] - gaps[k]) * (v.r[i] - gaps[k]);
@@ -392,7 +393,8 @@ static uint64_t state_hash(const gf_dem *d)
     for (int a = 0; a < 5; ++a)
         for (int p = 0; p < v.n; ++p) {       /* particle order, independent of the slots */
             uint32_t b;
-            memcpy(&b, &arr[a][v.slot[p]], 4);
+            const float val = arr[a] ? arr[a][v.slot[p]] : 0.0f;   /* no spins kept: 0 */
+            memcpy(&b, &val, 4);
             h = (h ^ b) * 1099511628211ull;
         }
     return h;
@@ -571,7 +573,7 @@ START_TEST(test_frictionless_kernel_same_bits)
     for (int p = 0; p < va.n; ++p) {
         const int i = va.slot[p], j = vb.slot[p];
         ck_assert(va.x[i] == vb.x[j] && va.y[i] == vb.y[j] && va.vx[i] == vb.vx[j] && va.vy[i] == vb.vy[j]);
-        ck_assert(va.w[i] == vb.w[j]);
+        ck_assert(gf_dem_view_w(&va, i) == gf_dem_view_w(&vb, j));
     }
     gf_dem_stats sa = gf_dem_get_stats(a.d), sb = gf_dem_get_stats(b.d);
     ck_assert_int_eq(sa.contacts, sb.contacts);

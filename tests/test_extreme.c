@@ -58,8 +58,10 @@ static double mech_energy(const gf_dem *d, double g)
     gf_dem_view v = gf_dem_get_view(d);
     double e = 0.0;
     for (int i = 0; i < v.n; ++i)
-        e += 0.5 * v.m[i] * ((double)v.vx[i] * v.vx[i] + (double)v.vy[i] * v.vy[i]) +
-             0.25 * v.m[i] * v.r[i] * v.r[i] * (double)v.w[i] * v.w[i] + v.m[i] * g * v.y[i];
+        e += 0.5 * gf_dem_view_m(&v, i) * ((double)v.vx[i] * v.vx[i] + (double)v.vy[i] * v.vy[i]) +
+             0.25 * gf_dem_view_m(&v, i) * gf_dem_view_r(&v, i) * gf_dem_view_r(&v, i) * (double)gf_dem_view_w(&v, i) *
+                 gf_dem_view_w(&v, i) +
+             gf_dem_view_m(&v, i) * g * v.y[i];
     return e;
 }
 
@@ -71,13 +73,14 @@ static void assert_inside(const gf_dem *d, const gf_scene *s, double ov)
     gf_dem_stats st = gf_dem_get_stats(d);
     for (int i = 0; i < v.n; ++i) {
         ck_assert_msg(isfinite(v.x[i]) && isfinite(v.y[i]) && isfinite(v.vx[i]) && isfinite(v.vy[i]) &&
-                      isfinite(v.w[i]), "slot %d not finite", i);
-        double lo = st.wall_x + v.r[i] - ov, hi = st.wall_x + s->width - v.r[i] + ov;
+                      isfinite(gf_dem_view_w(&v, i)), "slot %d not finite", i);
+        const double r = gf_dem_view_r(&v, i);
+        double lo = st.wall_x + r - ov, hi = st.wall_x + s->width - r + ov;
         ck_assert_msg(v.x[i] >= lo && v.x[i] <= hi, "slot %d at x = %g outside [%g, %g]", i, v.x[i], lo, hi);
-        ck_assert_msg(v.y[i] >= st.wall_y + v.r[i] - ov, "slot %d at y = %g below the floor %g", i, v.y[i],
+        ck_assert_msg(v.y[i] >= st.wall_y + r - ov, "slot %d at y = %g below the floor %g", i, v.y[i],
                       st.wall_y);
         if (s->height > 0.0)
-            ck_assert_msg(v.y[i] <= st.wall_y + s->height - v.r[i] + ov, "slot %d at y = %g above the lid %g", i,
+            ck_assert_msg(v.y[i] <= st.wall_y + s->height - r + ov, "slot %d at y = %g above the lid %g", i,
                           v.y[i], st.wall_y + s->height);
     }
 }
@@ -605,7 +608,7 @@ START_TEST(test_allow_unstable_dt)
     gf_dem_view v = gf_dem_get_view(a.d);
     for (int p = 0; p < N; ++p) {
         int k = v.slot[p];
-        x[p] = v.x[k]; y[p] = v.y[k]; vx[p] = v.vx[k]; vy[p] = v.vy[k]; w[p] = v.w[k]; d[p] = 2.0f * v.r[k];
+        x[p] = v.x[k]; y[p] = v.y[k]; vx[p] = v.vx[k]; vy[p] = v.vy[k]; w[p] = gf_dem_view_w(&v, k); d[p] = 2.0f * gf_dem_view_r(&v, k);
     }
     free(a.buf);
     const double m = mass_of(&s, s.diameter_min), w0 = sqrt(s.kn / (0.5 * m));

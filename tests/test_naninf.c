@@ -173,7 +173,8 @@ static uint64_t state_hash(const gf_dem *d)
     for (size_t a = 0; a < sizeof arr / sizeof arr[0]; ++a)
         for (int p = 0; p < v.n; ++p) {
             uint32_t b;
-            memcpy(&b, &arr[a][v.slot[p]], 4);
+            const float val = arr[a] ? arr[a][v.slot[p]] : 0.0f;   /* no spins kept: 0 */
+            memcpy(&b, &val, 4);
             h = (h ^ b) * 1099511628211ull;
         }
     return h;
@@ -387,7 +388,7 @@ START_TEST(test_dem_set_particles_keeps_state)
     float *x = buf, *y = buf + n, *vx = buf + 2 * n, *vy = buf + 3 * n, *w = buf + 4 * n, *dia = buf + 5 * n;
     for (int p = 0; p < n; ++p) {
         int i = v.slot[p];
-        x[p] = v.x[i]; y[p] = v.y[i]; vx[p] = v.vx[i]; vy[p] = v.vy[i]; w[p] = v.w[i]; dia[p] = 2.0f * v.r[i];
+        x[p] = v.x[i]; y[p] = v.y[i]; vx[p] = v.vx[i]; vy[p] = v.vy[i]; w[p] = gf_dem_view_w(&v, i); dia[p] = 2.0f * gf_dem_view_r(&v, i);
     }
     float *cols[] = { x, y, vx, vy, w, dia };
     const char *names[] = { "x", "y", "vx", "vy", "w", "d" };

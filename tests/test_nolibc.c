@@ -249,7 +249,7 @@ START_TEST(test_dem_and_fields)
     float *x = a, *y = a + n, *vx = a + 2 * n, *vy = a + 3 * n, *w = a + 4 * n, *dia = a + 5 * n;
     for (int p = 0; p < n; ++p) {
         int k = v.slot[p];
-        x[p] = v.x[k]; y[p] = v.y[k]; vx[p] = v.vx[k]; vy[p] = v.vy[k]; w[p] = v.w[k];
+        x[p] = v.x[k]; y[p] = v.y[k]; vx[p] = v.vx[k]; vy[p] = v.vy[k]; w[p] = gf_dem_view_w(&v, k);
         dia[p] = 2.0f * v.r[k];
     }
     IN_LIB(st = gf_dem_set_particles(d, n, x, y, vx, vy, w, dia, 0.5f, bad));

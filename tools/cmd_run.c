@@ -112,7 +112,7 @@ static double bulk_packing(const gf_dem *dem, const gf_scene *s)
     int n = v.n, m = n / 50 > 0 ? n / 50 : 1;
     double *tops = malloc(sizeof(double) * (size_t)n);
     if (!tops) return NAN;
-    for (int i = 0; i < n; ++i) tops[i] = (double)v.y[i] + v.r[i];
+    for (int i = 0; i < n; ++i) tops[i] = (double)v.y[i] + gf_dem_view_r(&v, i);
     double top = 0.0;
     for (int q = 0; q < m; ++q) {   /* the m highest, by selection */
         int b = q;
@@ -125,7 +125,7 @@ static double bulk_packing(const gf_dem *dem, const gf_scene *s)
     double xa = 2 * d, xb = s->width - 2 * d, ya = 2 * d, yb = top - 3 * d;
     if (!(xb > xa && yb > ya)) return NAN;
     double a = 0.0;
-    for (int i = 0; i < n; ++i) a += gf_disk_rect_area(v.x[i], v.y[i], v.r[i], xa, xb, ya, yb);
+    for (int i = 0; i < n; ++i) a += gf_disk_rect_area(v.x[i], v.y[i], gf_dem_view_r(&v, i), xa, xb, ya, yb);
     return a / ((xb - xa) * (yb - ya));
 }
 

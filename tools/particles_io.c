@@ -106,8 +106,8 @@ int particles_write(const char *path, const gf_dem_view *v, char *err, size_t er
     fprintf(fp, "x,y,vx,vy,w,d\n");
     for (int p = 0; p < v->n; ++p) {         /* in particle order, whatever the slots */
         int i = v->slot[p];
-        fprintf(fp, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", v->x[i], v->y[i], v->vx[i], v->vy[i], v->w[i],
-                2.0f * v->r[i]);
+        fprintf(fp, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", v->x[i], v->y[i], v->vx[i], v->vy[i], gf_dem_view_w(v, i),
+                2.0f * gf_dem_view_r(v, i));
     }
     return file_commit(fp, tmp, path, err, errlen);
 }

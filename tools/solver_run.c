@@ -74,7 +74,13 @@ gf_dem *make_solver(scene_file *sf, void **buf_out)
             else if (st == GF_ERR_ARG && bad[0] >= 0) {
                 int i = bad[0];
                 float dmin = (float)s->diameter_min, dmax = (float)s->diameter_max;
-                if (!(ps.d[i] >= dmin * (1.0f - 1e-6f) && ps.d[i] <= dmax * (1.0f + 1e-6f)))
+                if (ps.w[i] != 0.0f && !gf_dem_get_view(dem).w)
+                    fprintf(stderr, "%s:%d: particle %d has spin %g, but this scene keeps no spins "
+                            "(it has no friction, or the build leaves rotation out: no torque acts, so a spin would "
+                            "never change nor matter); accepted: spin 0, or contact.mu > 0 or "
+                            "solver.general_kernel = 1 in a build with rotation\n",
+                            sf->particle_file, ps.line[i], i, ps.w[i]);
+                else if (!(ps.d[i] >= dmin * (1.0f - 1e-6f) && ps.d[i] <= dmax * (1.0f + 1e-6f)))
                     fprintf(stderr, "%s:%d: particle %d has diameter %g; accepted: diameters in "
                             "[particles.diameter_min, particles.diameter_max] = [%g, %g]\n",
                             sf->particle_file, ps.line[i], i, ps.d[i], s->diameter_min, s->diameter_max);

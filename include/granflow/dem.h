@@ -33,13 +33,27 @@ typedef struct gf_dem_view {
     int n;                 /**< particles */
     const float *x, *y;    /**< positions, lab frame */
     const float *vx, *vy;  /**< velocities */
-    const float *w;        /**< spins (z component) */
-    const float *r;        /**< radii */
-    const float *m;        /**< masses */
+    const float *w;        /**< spins (z component); NULL for an instance without spin (gf_dem_view_w) */
+    const float *r;        /**< radii; NULL for a monodisperse instance, whose radius is @c radius */
+    const float *m;        /**< masses; NULL for a monodisperse instance, whose mass is @c mass */
+    float radius, mass;    /**< the one radius and mass of a monodisperse instance, else 0 */
     const float *fx, *fy;  /**< total force at the current step */
     const int32_t *id;     /**< id[k]: the particle held by slot k */
     const int32_t *slot;   /**< slot[p]: the slot of particle p; particle p is x[slot[p]], ... */
 } gf_dem_view;
+
+/* What an instance keeps follows from its scene (gf_dem_init): a scene
+ * without friction (mu = 0) has no spins, since no torque ever acts, nor
+ * does any scene of a build without rotation; a scene with
+ * diameter_min = diameter_max keeps one radius and mass, not one a
+ * particle or a pair. solver.general_kernel = 1 keeps everything (the same
+ * results, more memory). These read a view whatever it keeps. */
+/** Radius of slot @p k. */
+static inline float gf_dem_view_r(const gf_dem_view *v, int k) { return v->r ? v->r[k] : v->radius; }
+/** Mass of slot @p k. */
+static inline float gf_dem_view_m(const gf_dem_view *v, int k) { return v->m ? v->m[k] : v->mass; }
+/** Spin of slot @p k (0 for an instance without spin). */
+static inline float gf_dem_view_w(const gf_dem_view *v, int k) { return v->w ? v->w[k] : 0.0f; }
 
 /** Figures of the current step. */
 typedef struct gf_dem_stats {
@@ -88,7 +102,8 @@ gf_status gf_dem_place_lattice(gf_dem *dem);
  * Sets the particles from caller arrays of length @p n (= scene count).
  * Diameters @p d, each within [diameter_min, diameter_max] of the scene; spins @p w (may be NULL for 0). Masses follow from the
  * scene's areal density. @return GF_OK; GF_ERR_ARG for a wrong n, a diameter
- * <= 0 or a particle outside the container (index in *bad); GF_ERR_NANINF for
+ * <= 0, a particle outside the container, or a spin other than 0 for an
+ * instance without spin (index in *bad); GF_ERR_NANINF for
  * a non-finite value; GF_ERR_OVERLAP when two particles overlap by more than
  * @p max_overlap (indices in bad[0], bad[1]; bad may be NULL);
  * GF_ERR_CAPACITY when a particle has more neighbours than the scene allows.

@@ -15,6 +15,15 @@
 #include <stdint.h>
 #include <math.h>
 
+/* A kernel body written once with constant flags and instantiated per
+ * variant: forced inline, so that each instance drops the branches of the
+ * flags it does not have. */
+#if defined(__GNUC__)
+#define GF_ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define GF_ALWAYS_INLINE inline
+#endif
+
 #if defined(GF_SIMD_AVX512)
 #include <immintrin.h>
 #define GF_W 16

@@ -57,7 +57,7 @@ static uint64_t fingerprint(const gf_dem *d)
                          s->gamma_t, s->mu, s->width, s->height, s->gamma, s->period, s->tap_rest, s->g,
                          s->dt, s->settle_time, s->skin };
     const int64_t k[] = { s->count, s->neighbors, (int64_t)s->drive, d->n, d->np, d->cap_pairs, d->inc_k,
-                          d->ncx, d->ncy, (int64_t)sizeof(ck_scalars), d->pairs[0].hx != NULL };
+                          d->ncx, d->ncy, (int64_t)sizeof(ck_scalars), d->pairs[0].hx != NULL, d->spin, d->mono };
     return fnv(fnv(FNV0, v, sizeof v), k, sizeof k);
 }
 
@@ -70,11 +70,14 @@ static int sections(const gf_dem *d, int e, ck_section *o)
     float *pf[] = { d->x, d->y, d->vx, d->vy, d->w, d->r, d->m, d->hdtm, d->hdti, d->fx, d->fy, d->tq,
                     d->x0, d->y0, d->xlo, d->ylo, d->wall_h[0], d->wall_h[1], d->wall_h[2], d->wall_h[3],
                     d->inc_cnt };
-    for (size_t a = 0; a < sizeof pf / sizeof pf[0]; ++a) o[q++] = (ck_section){ pf[a], fn };
+    /* what the instance does not keep (spins, radii, wall springs) is NULL */
+    for (size_t a = 0; a < sizeof pf / sizeof pf[0]; ++a)
+        if (pf[a]) o[q++] = (ck_section){ pf[a], fn };
     o[q++] = (ck_section){ d->id, sizeof(int32_t) * np };
     o[q++] = (ck_section){ P->i, sizeof(int32_t) * (size_t)e };
     o[q++] = (ck_section){ P->j, sizeof(int32_t) * (size_t)e };
-    /* a scene whose pairs keep no tangential springs has no hx, hy */
+    /* a scene whose pairs keep no tangential springs has no hx, hy; one
+     * without spin no ptq; a monodisperse one no meff, ri, rj */
     float *pe[] = { P->meff, P->ri, P->rj, d->pfx, d->pfy, d->ptq, P->hx, P->hy };
     for (size_t a = 0; a < sizeof pe / sizeof pe[0]; ++a)
         if (pe[a]) o[q++] = (ck_section){ pe[a], fe };
@@ -280,7 +283,8 @@ gf_status gf_dem_restore(gf_dem *d, const void *buf, size_t size)
     float *alt[] = { d->x_alt, d->y_alt, d->vx_alt, d->vy_alt, d->w_alt };
     const float *cur[] = { d->x, d->y, d->vx, d->vy, d->w };
     for (int a = 0; a < 5; ++a)
-        for (int k = d->n; k < d->np; ++k) alt[a][k] = cur[a][k];
+        if (alt[a])
+            for (int k = d->n; k < d->np; ++k) alt[a][k] = cur[a][k];
     d->undo.layout_saved = 0;
     d->undo.refused = GF_OK;
     return GF_OK;

@@ -16,10 +16,17 @@
  *   multiplied by r_i for i and by r_j for j when forces are summed.
  * This is the operation order of LAMMPS gran/hooke/history, in single
  * precision. Pairs not in contact get zero force and lose their history.
+ *
+ * The body is instantiated for what the instance keeps: the tangential path
+ * only where pairs keep springs, the spin terms (wr and the torque) only
+ * with spin, and for a monodisperse instance R and m_eff as constants
+ * instead of per-pair loads. A variant computes what it keeps in the same
+ * order as the full kernel, so the results are the same bits.
  */
 #include "dem_internal.h"
 
-float gf_dem_pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *contacts)
+static GF_ALWAYS_INLINE float pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *contacts,
+                                           const int friction, const int spin, const int mono)
 {
     gf_pairs *P = &d->pairs[d->cur];
     const gf_floatw kn = gf_setw(d->kn), gn = gf_setw(d->gn);
@@ -27,10 +34,7 @@ float gf_dem_pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *c
     const gf_floatw ikt = gf_setw(d->kt > 0.0f ? 1.0f / d->kt : 0.0f);
     const gf_floatw mu = gf_setw(d->mu), dt = gf_setw(d->dt);
     const gf_floatw zero = gf_zerow(), one = gf_setw(1.0f);
-    /* the tangential path runs where the pairs keep springs: friction, or
-     * the general kernel asked for a frictionless scene (then its forces
-     * come out zero: the Coulomb bound mu |F_n| is 0) */
-    const int friction = GF_HAVE_FRICTION && P->hx != NULL;
+    const gf_floatw mono_r = gf_setw(d->mono_r), mono_meff = gf_setw(d->mono_meff);
     gf_floatw maxov = zero;
     int touching = 0;
     const float *X = cur->x, *Y = cur->y, *VX = cur->vx, *VY = cur->vy, *WS = cur->w;
@@ -40,7 +44,7 @@ float gf_dem_pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *c
         gf_floatw dx = gf_subw(gf_gatherw(X, ii), gf_gatherw(X, jj));
         gf_floatw dy = gf_subw(gf_gatherw(Y, ii), gf_gatherw(Y, jj));
         /* radii are fixed per pair: plain loads from the pair list, not gathers */
-        gf_floatw ri = gf_loadw(P->ri + p), rj = gf_loadw(P->rj + p);
+        gf_floatw ri = mono ? mono_r : gf_loadw(P->ri + p), rj = mono ? mono_r : gf_loadw(P->rj + p);
         gf_floatw rsq = gf_addw(gf_mulw(dx, dx), gf_mulw(dy, dy));
         gf_floatw radsum = gf_addw(ri, rj);
         gf_maskw touch = gf_ltw(rsq, gf_mulw(radsum, radsum));
@@ -48,7 +52,7 @@ float gf_dem_pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *c
         if (!gf_anym(touch)) {
             gf_storew(d->pfx + p, zero);
             gf_storew(d->pfy + p, zero);
-            gf_storew(d->ptq + p, zero);
+            if (spin) gf_storew(d->ptq + p, zero);
             if (friction) {
                 gf_storew(P->hx + p, zero);
                 gf_storew(P->hy + p, zero);
@@ -60,7 +64,7 @@ float gf_dem_pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *c
         gf_floatw r = gf_sqrtw(rsq);
         gf_floatw rinv = gf_divw(one, r);
         gf_floatw rsqinv = gf_mulw(rinv, rinv);
-        gf_floatw meff = gf_loadw(P->meff + p);
+        gf_floatw meff = mono ? mono_meff : gf_loadw(P->meff + p);
 
         gf_floatw vrx = gf_subw(gf_gatherw(VX, ii), gf_gatherw(VX, jj));
         gf_floatw vry = gf_subw(gf_gatherw(VY, ii), gf_gatherw(VY, jj));
@@ -75,11 +79,14 @@ float gf_dem_pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *c
             gf_floatw vnx = gf_mulw(gf_mulw(dx, vnnr), rsqinv);
             gf_floatw vny = gf_mulw(gf_mulw(dy, vnnr), rsqinv);
             gf_floatw vtx = gf_subw(vrx, vnx), vty = gf_subw(vry, vny);
-            gf_floatw wi = gf_gatherw(WS, ii), wj = gf_gatherw(WS, jj);
-            gf_floatw wr = gf_mulw(gf_addw(gf_mulw(ri, wi), gf_mulw(rj, wj)), rinv);
-            /* v_tr = v_t - (dz wr2 - dy wr3, dx wr3 - dz wr1): in 2D +dy wr, -dx wr */
-            gf_floatw vtrx = gf_addw(vtx, gf_mulw(dy, wr));
-            gf_floatw vtry = gf_subw(vty, gf_mulw(dx, wr));
+            gf_floatw vtrx = vtx, vtry = vty;
+            if (spin) {
+                gf_floatw wi = gf_gatherw(WS, ii), wj = gf_gatherw(WS, jj);
+                gf_floatw wr = gf_mulw(gf_addw(gf_mulw(ri, wi), gf_mulw(rj, wj)), rinv);
+                /* v_tr = v_t - (dz wr2 - dy wr3, dx wr3 - dz wr1): in 2D +dy wr, -dx wr */
+                vtrx = gf_addw(vtx, gf_mulw(dy, wr));
+                vtry = gf_subw(vty, gf_mulw(dx, wr));
+            }
             gf_floatw hx = gf_addw(gf_loadw(P->hx + p), gf_mulw(vtrx, dt));
             gf_floatw hy = gf_addw(gf_loadw(P->hy + p), gf_mulw(vtry, dt));
             /* |xi| != 0 is tested on |xi|^2: the same condition without a sqrt */
@@ -110,13 +117,13 @@ float gf_dem_pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *c
             fx = gf_addw(fx, fs1);
             fy = gf_addw(fy, fs2);
             /* torque on i is -r_i tor3, tor3 = (dx fs2 - dy fs1) / r */
-            tq = gf_subw(zero, gf_mulw(rinv, gf_subw(gf_mulw(dx, fs2), gf_mulw(dy, fs1))));
+            if (spin) tq = gf_subw(zero, gf_mulw(rinv, gf_subw(gf_mulw(dx, fs2), gf_mulw(dy, fs1))));
             gf_storew(P->hx + p, gf_selectw(touch, hx, zero));
             gf_storew(P->hy + p, gf_selectw(touch, hy, zero));
         }
         gf_storew(d->pfx + p, gf_selectw(touch, fx, zero));
         gf_storew(d->pfy + p, gf_selectw(touch, fy, zero));
-        gf_storew(d->ptq + p, gf_selectw(touch, tq, zero));
+        if (spin) gf_storew(d->ptq + p, gf_selectw(touch, tq, zero));
         touching += gf_countm(touch);
     }
     _Alignas(64) float m[GF_W];
@@ -125,4 +132,21 @@ float gf_dem_pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *c
     for (int l = 0; l < GF_W; ++l) best = m[l] > best ? m[l] : best;
     *contacts += touching;
     return best;
+}
+
+/* The variants a build can need: the tangential path where the pairs keep
+ * springs (friction, or the general kernel asked for a frictionless scene,
+ * whose tangential forces then come out zero: the Coulomb bound mu |F_n| is
+ * 0), spins where the instance keeps them, constants for one radius. A
+ * build without friction, rotation or polydispersity folds the variants it
+ * cannot reach. */
+float gf_dem_pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *contacts)
+{
+    const int friction = GF_HAVE_FRICTION && d->pairs[d->cur].hx != NULL;
+    const int spin = GF_HAVE_ROTATION && d->spin, mono = !GF_HAVE_POLYDISPERSE || d->mono;
+    if (friction) {
+        if (spin) return mono ? pair_forces(d, cur, p0, p1, contacts, 1, 1, 1) : pair_forces(d, cur, p0, p1, contacts, 1, 1, 0);
+        return mono ? pair_forces(d, cur, p0, p1, contacts, 1, 0, 1) : pair_forces(d, cur, p0, p1, contacts, 1, 0, 0);
+    }
+    return mono ? pair_forces(d, cur, p0, p1, contacts, 0, 0, 1) : pair_forces(d, cur, p0, p1, contacts, 0, 0, 0);
 }

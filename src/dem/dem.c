@@ -11,7 +11,9 @@ static const double GF_PI = 3.14159265358979323846;
 
 typedef struct dem_dims {
     int n, np, cap_pairs, ncx, ncy, inc_k;
-    int history;            /* pairs keep tangential springs (friction or the general kernel) */
+    int history;            /* pairs and walls keep tangential springs (friction or the general kernel) */
+    int spin;               /* spins and torques (gf_dem_scene_spin) */
+    int mono;               /* one radius for all (gf_dem_scene_mono) */
     double cell, y_top;
 } dem_dims;
 
@@ -32,6 +34,8 @@ static dem_dims dims_of(const gf_scene *s)
     k.np = round_up(s->count + 2, GF_W);
     k.inc_k = s->neighbors;
     k.history = gf_dem_scene_history(s);
+    k.spin = gf_dem_scene_spin(s);
+    k.mono = gf_dem_scene_mono(s);
     k.cap_pairs = round_up((int)(((long)s->count * s->neighbors + 1) / 2), GF_W) + GF_W;
     double A = gf_scene_amplitude(s);
     k.cell = s->diameter_max + s->skin;
@@ -59,30 +63,35 @@ static dem_dims dims_of(const gf_scene *s)
     return k;
 }
 
-/* One layout for both planning (a.base == NULL) and placing. */
+/* One layout for both planning (a.base == NULL) and placing. What the
+ * scene does not need is left out (NULL): the springs and wall springs
+ * without history, the spins and torques without spin, the per-particle and
+ * per-pair radii and masses of a monodisperse scene, and their undo copies. */
 static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
 {
     const int np = k->np, P = k->cap_pairs, nc = k->ncx * k->ncy;
-    float **pf[] = { &d->x, &d->y, &d->vx, &d->vy, &d->w, &d->r, &d->m, &d->hdtm, &d->hdti,
-                     &d->fx, &d->fy, &d->tq, &d->x0, &d->y0, &d->xlo, &d->ylo,
-                     &d->wall_h[0], &d->wall_h[1], &d->wall_h[2], &d->wall_h[3],
-                     &d->sort_x, &d->sort_y, &d->sort_r,
-                     &d->x_alt, &d->y_alt, &d->vx_alt, &d->vy_alt, &d->w_alt };
-    for (size_t q = 0; q < sizeof pf / sizeof pf[0]; ++q) *pf[q] = GF_TAKE(a, float, np);
+    const int S = k->spin, R = !k->mono, H = k->history;
+    struct { float **p; int keep; } pf[] = {
+        { &d->x, 1 }, { &d->y, 1 }, { &d->vx, 1 }, { &d->vy, 1 }, { &d->w, S }, { &d->r, R }, { &d->m, R },
+        { &d->hdtm, R }, { &d->hdti, R && S }, { &d->fx, 1 }, { &d->fy, 1 }, { &d->tq, S }, { &d->x0, 1 },
+        { &d->y0, 1 }, { &d->xlo, 1 }, { &d->ylo, 1 }, { &d->wall_h[0], H }, { &d->wall_h[1], H },
+        { &d->wall_h[2], H }, { &d->wall_h[3], H }, { &d->sort_x, 1 }, { &d->sort_y, 1 }, { &d->sort_r, R },
+        { &d->x_alt, 1 }, { &d->y_alt, 1 }, { &d->vx_alt, 1 }, { &d->vy_alt, 1 }, { &d->w_alt, S } };
+    for (size_t q = 0; q < sizeof pf / sizeof pf[0]; ++q) *pf[q].p = pf[q].keep ? GF_TAKE(a, float, np) : NULL;
     for (int b = 0; b < 2; ++b) {
         d->pairs[b].i = GF_TAKE(a, int32_t, P);
         d->pairs[b].j = GF_TAKE(a, int32_t, P);
-        d->pairs[b].meff = GF_TAKE(a, float, P);
-        d->pairs[b].ri = GF_TAKE(a, float, P);
-        d->pairs[b].rj = GF_TAKE(a, float, P);
-        d->pairs[b].hx = k->history ? GF_TAKE(a, float, P) : NULL;
-        d->pairs[b].hy = k->history ? GF_TAKE(a, float, P) : NULL;
+        d->pairs[b].meff = R ? GF_TAKE(a, float, P) : NULL;
+        d->pairs[b].ri = R ? GF_TAKE(a, float, P) : NULL;
+        d->pairs[b].rj = R ? GF_TAKE(a, float, P) : NULL;
+        d->pairs[b].hx = H ? GF_TAKE(a, float, P) : NULL;
+        d->pairs[b].hy = H ? GF_TAKE(a, float, P) : NULL;
         d->pairs[b].start = GF_TAKE(a, int32_t, np);
         d->pairs[b].stop = GF_TAKE(a, int32_t, np);
     }
     d->pfx = GF_TAKE(a, float, P);
     d->pfy = GF_TAKE(a, float, P);
-    d->ptq = GF_TAKE(a, float, P);
+    d->ptq = S ? GF_TAKE(a, float, P) : NULL;
     d->inc_t = GF_TAKE(a, int32_t, (size_t)np * k->inc_k);
     d->inc_sign_t = GF_TAKE(a, float, (size_t)np * k->inc_k);
     d->inc_cnt = GF_TAKE(a, float, np);
@@ -96,12 +105,19 @@ static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
     d->chunk_sums[0] = GF_TAKE(a, double, 3 * (np / GF_W));
     d->chunk_sums[1] = GF_TAKE(a, double, 3 * (np / GF_W));
     gf_dem_undo *u = &d->undo;
-    for (int q = 0; q < GF_UNDO_PART; ++q) u->part[q] = GF_TAKE(a, float, np);
-    float **uf[] = { &u->pfx, &u->pfy, &u->ptq, &u->hx, &u->hy };
-    for (size_t q = 0; q < sizeof uf / sizeof uf[0]; ++q) *uf[q] = q < 3 || k->history ? GF_TAKE(a, float, P) : NULL;
+    for (int q = 0; q < GF_UNDO_PART; ++q) {
+        int keep = q == GF_UNDO_W || q == GF_UNDO_TQ ? S : (q >= GF_UNDO_WALL ? H : 1);
+        u->part[q] = keep ? GF_TAKE(a, float, np) : NULL;
+    }
+    u->pfx = GF_TAKE(a, float, P);
+    u->pfy = GF_TAKE(a, float, P);
+    u->ptq = S ? GF_TAKE(a, float, P) : NULL;
+    u->hx = H ? GF_TAKE(a, float, P) : NULL;
+    u->hy = H ? GF_TAKE(a, float, P) : NULL;
     u->id = GF_TAKE(a, int32_t, np);
-    float **ul[] = { &u->r, &u->m, &u->hdtm, &u->hdti, &u->x0, &u->y0 };
-    for (size_t q = 0; q < sizeof ul / sizeof ul[0]; ++q) *ul[q] = GF_TAKE(a, float, np);
+    struct { float **p; int keep; } ul[] = { { &u->r, R }, { &u->m, R }, { &u->hdtm, R }, { &u->hdti, R && S },
+                                             { &u->x0, 1 }, { &u->y0, 1 } };
+    for (size_t q = 0; q < sizeof ul / sizeof ul[0]; ++q) *ul[q].p = ul[q].keep ? GF_TAKE(a, float, np) : NULL;
 }
 
 size_t gf_dem_bytes(const gf_scene *s)
@@ -151,21 +167,52 @@ static void reset_ids(gf_dem *d)
     for (int k = 0; k < d->np; ++k) d->id[k] = d->slot[k] = k;
 }
 
+/* Ghosts: zero radius and mass, far apart (the arrays start at zero, and
+ * the arrays an instance leaves out need nothing). */
 static void set_ghosts(gf_dem *d)
 {
     for (int i = d->n; i < d->np; ++i) {
         d->x[i] = -1.0e6f * (float)(1 + i - d->n);
         d->y[i] = -1.0e6f * (float)(1 + i - d->n);
-        d->vx[i] = d->vy[i] = d->w[i] = 0.0f;
-        d->r[i] = 0.0f;
-        d->m[i] = 0.0f;
-        d->hdtm[i] = d->hdti[i] = 0.0f;
-        d->fx[i] = d->fy[i] = d->tq[i] = 0.0f;
+        d->vx[i] = d->vy[i] = 0.0f;
+        d->fx[i] = d->fy[i] = 0.0f;
         d->x0[i] = d->x[i];
         d->y0[i] = d->y[i];
         d->x_alt[i] = d->x[i]; d->y_alt[i] = d->y[i];
-        d->vx_alt[i] = d->vy_alt[i] = d->w_alt[i] = 0.0f;
+        d->vx_alt[i] = d->vy_alt[i] = 0.0f;
     }
+}
+
+/* Radius, mass, dt/(2m) and dt/(2I) of a disk of this diameter. */
+typedef struct disk_consts { float r, m, hdtm, hdti; } disk_consts;
+static disk_consts disk_of(const gf_scene *s, float diameter)
+{
+    double r = 0.5 * diameter;
+    double m = s->areal_density * GF_PI * r * r;
+    disk_consts c = { (float)r, (float)m, (float)(0.5 * s->dt / m), (float)(0.5 * s->dt / (0.5 * m * r * r)) };
+    return c;
+}
+
+/* The constants of a monodisperse instance: those set_mass gives every disk
+ * of the general kernel, so both give the same bits; rows of GF_W lanes for
+ * chunks of real particles, of the last real ones and ghosts, of ghosts. */
+static void set_mono(gf_dem *d)
+{
+    disk_consts c = disk_of(&d->scene, (float)d->scene.diameter_min);
+    d->mono_r = c.r;
+    d->mono_m = c.m;
+    d->mono_meff = c.m * c.m / (c.m + c.m);   /* m_i m_j / (m_i + m_j) as the pair list forms it */
+    d->mono_hdtm = c.hdtm;
+    d->mono_hdti = c.hdti;
+    const int last = d->n / GF_W * GF_W;     /* first slot of the chunk that holds ghosts */
+    for (int kind = 0; kind < 3; ++kind)
+        for (int l = 0; l < GF_W; ++l) {
+            int real = kind == 0 || (kind == 1 && last + l < d->n);
+            d->mono_row[kind][GF_ROW_R][l] = real ? c.r : 0.0f;
+            d->mono_row[kind][GF_ROW_M][l] = real ? c.m : 0.0f;
+            d->mono_row[kind][GF_ROW_HDTM][l] = real ? c.hdtm : 0.0f;
+            d->mono_row[kind][GF_ROW_HDTI][l] = real ? c.hdti : 0.0f;
+        }
 }
 
 static void clear_lists(gf_dem *d)
@@ -202,6 +249,8 @@ gf_status gf_dem_init(gf_dem **out, const gf_scene *s, void *buf, size_t size)
     d->scene = *s;
     d->n = k.n;
     d->np = k.np;
+    d->spin = k.spin;
+    d->mono = k.mono;
     d->cap_pairs = k.cap_pairs;
     d->inc_k = k.inc_k;
     for (int c = 0; c <= k.np / GF_W; ++c) d->chunk_cost[c] = c; /* uniform until the first rebuild */
@@ -219,6 +268,7 @@ gf_status gf_dem_init(gf_dem **out, const gf_scene *s, void *buf, size_t size)
     d->omega = 2.0 * GF_PI / s->period;
     d->settle_steps = gf_scene_settle_steps(s);
 
+    set_mono(d);
     set_ghosts(d);
     clear_lists(d);
     d->cut_frac[0] = 0;
@@ -231,21 +281,23 @@ gf_status gf_dem_init(gf_dem **out, const gf_scene *s, void *buf, size_t size)
     return GF_OK;
 }
 
+/* a monodisperse instance keeps no per-particle values: nothing to set */
 static void set_mass(gf_dem *d, int i, float diameter)
 {
-    double r = 0.5 * diameter;
-    double m = d->scene.areal_density * GF_PI * r * r;
-    d->r[i] = (float)r;
-    d->m[i] = (float)m;
-    d->hdtm[i] = (float)(0.5 * d->scene.dt / m);
-    d->hdti[i] = (float)(0.5 * d->scene.dt / (0.5 * m * r * r));
+    if (d->mono) return;
+    disk_consts c = disk_of(&d->scene, diameter);
+    d->r[i] = c.r;
+    d->m[i] = c.m;
+    d->hdtm[i] = c.hdtm;
+    if (d->hdti) d->hdti[i] = c.hdti;
 }
 
 static void reset_dynamics(gf_dem *d)
 {
     memset(d->xlo, 0, sizeof(float) * (size_t)d->np);
     memset(d->ylo, 0, sizeof(float) * (size_t)d->np);
-    for (int q = 0; q < GF_WALLS; ++q) memset(d->wall_h[q], 0, sizeof(float) * (size_t)d->np);
+    for (int q = 0; q < GF_WALLS; ++q)
+        if (d->wall_h[q]) memset(d->wall_h[q], 0, sizeof(float) * (size_t)d->np);
     clear_lists(d);
     d->need_rebuild = 1;
     d->forces_valid = 0;
@@ -254,7 +306,7 @@ static void reset_dynamics(gf_dem *d)
     d->sum_ke = d->sum_com_y = 0.0;
     d->driven_steps = 0;
     d->total_mass = 0.0;
-    for (int i = 0; i < d->n; ++i) d->total_mass += d->m[i];
+    for (int i = 0; i < d->n; ++i) d->total_mass += gf_dem_m(d, i);
 }
 
 gf_status gf_dem_place_lattice(gf_dem *d)
@@ -276,7 +328,8 @@ gf_status gf_dem_place_lattice(gf_dem *d)
         double jy = j * (2.0 * gf_rng_uniform(&rng) - 1.0);
         d->x[i] = (float)((cx + 0.5) * sp + jx);
         d->y[i] = (float)((cy + 0.5) * sp + jy);
-        d->vx[i] = d->vy[i] = d->w[i] = 0.0f;
+        d->vx[i] = d->vy[i] = 0.0f;
+        if (d->w) d->w[i] = 0.0f;
         set_mass(d, i, (float)dia);
     }
     reset_dynamics(d);
@@ -298,6 +351,12 @@ gf_status gf_dem_set_particles(gf_dem *d, int n, const float *x, const float *y,
             if (bad) bad[0] = i;
             return GF_ERR_NANINF;
         }
+        /* an instance without spin (no friction, or no rotation built in)
+         * cannot hold one: it would be lost */
+        if (wi != 0.0f && !d->w) {
+            if (bad) bad[0] = i;
+            return GF_ERR_ARG;
+        }
         float r = 0.5f * dia[i];
         /* diameters within the scene's range keep the cell list valid */
         if (!(dia[i] >= (float)s->diameter_min * (1.0f - 1e-6f)) ||
@@ -316,8 +375,7 @@ gf_status gf_dem_set_particles(gf_dem *d, int n, const float *x, const float *y,
     reset_ids(d);
     for (int i = 0; i < n; ++i) {
         d->x[i] = x[i]; d->y[i] = y[i];
-        d->r[i] = 0.5f * dia[i];
-        d->m[i] = 1.0f;
+        if (d->r) { d->r[i] = 0.5f * dia[i]; d->m[i] = 1.0f; }
     }
     clear_lists(d);
     gf_status st = gf_dem_rebuild(d, 1);
@@ -329,7 +387,7 @@ gf_status gf_dem_set_particles(gf_dem *d, int n, const float *x, const float *y,
     for (int p = 0; p < d->npairs; ++p) {
         int i = P->i[p], j = P->j[p];
         float dx = d->x[i] - d->x[j], dy = d->y[i] - d->y[j];
-        float ov = d->r[i] + d->r[j] - sqrtf(dx * dx + dy * dy);
+        float ov = gf_dem_r(d, i) + gf_dem_r(d, j) - sqrtf(dx * dx + dy * dy);
         if (ov > max_overlap) {
             int a = d->id[i], b = d->id[j];
             if (bad) { bad[0] = a < b ? a : b; bad[1] = a < b ? b : a; }
@@ -339,7 +397,8 @@ gf_status gf_dem_set_particles(gf_dem *d, int n, const float *x, const float *y,
     }
     for (int i = 0; i < n; ++i) {
         int k = d->slot[i];
-        d->vx[k] = vx[i]; d->vy[k] = vy[i]; d->w[k] = w ? w[i] : 0.0f;
+        d->vx[k] = vx[i]; d->vy[k] = vy[i];
+        if (d->w) d->w[k] = w ? w[i] : 0.0f;
         set_mass(d, k, dia[i]);
     }
     reset_dynamics(d);
@@ -352,6 +411,8 @@ gf_dem_view gf_dem_get_view(const gf_dem *d)
     v.n = d->n;
     v.x = d->x; v.y = d->y; v.vx = d->vx; v.vy = d->vy; v.w = d->w;
     v.r = d->r; v.m = d->m; v.fx = d->fx; v.fy = d->fy;
+    v.radius = d->mono ? d->mono_r : 0.0f;
+    v.mass = d->mono ? d->mono_m : 0.0f;
     v.id = d->id; v.slot = d->slot;
     return v;
 }
@@ -398,13 +459,15 @@ gf_status gf_dem_undo_save(gf_dem *d)
     /* positions, velocities, spins and radii are checked; the stored forces
      * too when the next step uses them */
     const int checked = d->forces_valid ? GF_UNDO_XLO : GF_UNDO_FX;
-    int ok = gf_all_finite(d->r, (size_t)d->np);
-    for (int q = 0; q < GF_UNDO_PART; ++q) ok &= gf_copy_finite(u->part[q], a[q], (size_t)d->np) | (q >= checked);
+    int ok = !d->r || gf_all_finite(d->r, (size_t)d->np);
+    for (int q = 0; q < GF_UNDO_PART; ++q)
+        if (a[q]) ok &= gf_copy_finite(u->part[q], a[q], (size_t)d->np) | (q >= checked);
     const gf_pairs *P = &d->pairs[d->cur];
     const int e = d->seg_hi[d->seg_team - 1];
     const size_t b = sizeof(float) * (size_t)e;
     if (P->hx) { memcpy(u->hx, P->hx, b); memcpy(u->hy, P->hy, b); }
-    memcpy(u->pfx, d->pfx, b); memcpy(u->pfy, d->pfy, b); memcpy(u->ptq, d->ptq, b);
+    memcpy(u->pfx, d->pfx, b); memcpy(u->pfy, d->pfy, b);
+    if (d->ptq) memcpy(u->ptq, d->ptq, b);
     u->entries = e;
     u->layout_saved = 0;
     u->step = d->step; u->rebuilds = d->rebuilds; u->driven_steps = d->driven_steps;
@@ -424,7 +487,8 @@ void gf_dem_undo_layout(gf_dem *d)
     if (u->layout_saved) return;
     const size_t b = sizeof(float) * (size_t)d->np;
     memcpy(u->id, d->id, sizeof(int32_t) * (size_t)d->np);
-    memcpy(u->r, d->r, b); memcpy(u->m, d->m, b); memcpy(u->hdtm, d->hdtm, b); memcpy(u->hdti, d->hdti, b);
+    if (d->r) { memcpy(u->r, d->r, b); memcpy(u->m, d->m, b); memcpy(u->hdtm, d->hdtm, b); }
+    if (d->hdti) memcpy(u->hdti, d->hdti, b);
     memcpy(u->x0, d->x0, b); memcpy(u->y0, d->y0, b);
     u->layout_saved = 1;
 }
@@ -436,7 +500,8 @@ void gf_dem_undo_restore(gf_dem *d)
         const size_t b = sizeof(float) * (size_t)d->np;
         memcpy(d->id, u->id, sizeof(int32_t) * (size_t)d->np);
         for (int k = 0; k < d->np; ++k) d->slot[d->id[k]] = k;
-        memcpy(d->r, u->r, b); memcpy(d->m, u->m, b); memcpy(d->hdtm, u->hdtm, b); memcpy(d->hdti, u->hdti, b);
+        if (d->r) { memcpy(d->r, u->r, b); memcpy(d->m, u->m, b); memcpy(d->hdtm, u->hdtm, b); }
+        if (d->hdti) memcpy(d->hdti, u->hdti, b);
         memcpy(d->x0, u->x0, b); memcpy(d->y0, u->y0, b);
         memcpy(d->cut_frac, u->cut_frac, sizeof u->cut_frac);
         memcpy(d->cut_sign, u->cut_sign, sizeof u->cut_sign);
@@ -458,11 +523,13 @@ void gf_dem_undo_restore(gf_dem *d)
     }
     float *a[GF_UNDO_PART];
     undo_arrays(d, a);
-    for (int q = 0; q < GF_UNDO_PART; ++q) memcpy(a[q], u->part[q], sizeof(float) * (size_t)d->np);
+    for (int q = 0; q < GF_UNDO_PART; ++q)
+        if (a[q]) memcpy(a[q], u->part[q], sizeof(float) * (size_t)d->np);
     gf_pairs *P = &d->pairs[d->cur];
     const size_t b = sizeof(float) * (size_t)u->entries;
     if (P->hx) { memcpy(P->hx, u->hx, b); memcpy(P->hy, u->hy, b); }
-    memcpy(d->pfx, u->pfx, b); memcpy(d->pfy, u->pfy, b); memcpy(d->ptq, u->ptq, b);
+    memcpy(d->pfx, u->pfx, b); memcpy(d->pfy, u->pfy, b);
+    if (d->ptq) memcpy(d->ptq, u->ptq, b);
     d->step = u->step; d->rebuilds = u->rebuilds; d->driven_steps = u->driven_steps;
     d->need_rebuild = u->need_rebuild; d->forces_valid = u->forces_valid; d->contacts = u->contacts;
     d->npairs = u->npairs;

@@ -40,6 +40,9 @@ typedef struct gf_pstate { float *x, *y, *vx, *vy, *w; } gf_pstate;
 
 #define GF_MAX_THREADS 64
 
+/* Rows of a monodisperse instance's per-particle constants (gf_dem.mono_row). */
+enum { GF_ROW_R, GF_ROW_M, GF_ROW_HDTM, GF_ROW_HDTI, GF_ROW_Q };
+
 /* What each worker reports from its share of a phase (one cache line each). */
 typedef struct gf_worker_out {
     _Alignas(64) float max_overlap;
@@ -98,11 +101,11 @@ struct gf_dem {
 
     /* particle state */
     float *x, *y, *vx, *vy, *w;
-    float *r, *m, *hdtm, *hdti;  /* radius, mass, dt/(2m), dt/(2I) */
-    float *fx, *fy, *tq;
+    float *r, *m, *hdtm, *hdti;  /* radius, mass, dt/(2m), dt/(2I); NULL when mono */
+    float *fx, *fy, *tq;         /* w, w_alt, tq, hdti (and ptq) are NULL without spin */
     float *x0, *y0;              /* positions at the last rebuild */
     float *xlo, *ylo;            /* rounding error carried by the drift */
-    float *wall_h[GF_WALLS];     /* per-particle wall spring (scalar along the wall) */
+    float *wall_h[GF_WALLS];     /* per-particle wall spring (scalar along the wall); NULL without history */
     float *x_alt, *y_alt, *vx_alt, *vy_alt, *w_alt; /* the other buffer: a step reads one, writes the other */
     int32_t *id;                 /* particle held by slot k (rebuilds renumber the slots) */
     int32_t *slot;               /* slot of particle p: slot[id[k]] = k */
@@ -141,6 +144,15 @@ struct gf_dem {
     int32_t *cell_start;   /* ncx ncy + 1 */
     int32_t *cell_idx;     /* n */
     int32_t *pcell;        /* n: cell of every particle */
+
+    /* What the kernels of this instance carry, fixed at init from the scene
+     * and the build (gf_dem_scene_spin, gf_dem_scene_mono): without spin no
+     * spins, torques or dt/(2I); a monodisperse instance no per-particle or
+     * per-pair radius, mass, dt/(2m) or m_eff, but the constants below, and
+     * for the particle pass rows of GF_W lanes by chunk kind (gf_dem_row). */
+    int spin, mono;
+    float mono_r, mono_m, mono_meff, mono_hdtm, mono_hdti;
+    _Alignas(64) float mono_row[3][GF_ROW_Q][GF_W];
 
     /* constants */
     float kn, gn, kt, gt, mu, dt, g;
@@ -210,6 +222,36 @@ float gf_dem_pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *c
 static inline int gf_dem_scene_history(const gf_scene *s)
 {
     return GF_HAVE_FRICTION && (s->mu > 0.0 || s->general_kernel);
+}
+
+/* Whether an instance of the scene keeps spins: rotation built in and a
+ * tangential law that can turn the disks (the pairs keep springs). Without
+ * them every torque is zero and spins never change. */
+static inline int gf_dem_scene_spin(const gf_scene *s) { return GF_HAVE_ROTATION && gf_dem_scene_history(s); }
+
+/* Whether an instance of the scene has one radius for every particle: a
+ * build without polydispersity, or equal diameters unless the general
+ * kernel is asked for. */
+static inline int gf_dem_scene_mono(const gf_scene *s)
+{
+    return !GF_HAVE_POLYDISPERSE || (s->diameter_min == s->diameter_max && !s->general_kernel);
+}
+
+/* Per-particle values of slot k whatever the instance keeps (ghosts, the
+ * slots from n on, have radius and mass 0). */
+static inline float gf_dem_r(const gf_dem *d, int k) { return d->r ? d->r[k] : (k < d->n ? d->mono_r : 0.0f); }
+static inline float gf_dem_m(const gf_dem *d, int k) { return d->m ? d->m[k] : (k < d->n ? d->mono_m : 0.0f); }
+static inline float gf_dem_w(const gf_dem *d, int k) { return d->w ? d->w[k] : 0.0f; }
+static inline float gf_dem_meff(const gf_dem *d, const gf_pairs *P, int p) { return P->meff ? P->meff[p] : d->mono_meff; }
+
+/* GF_W values of a per-particle array from slot base on: the array's own,
+ * or for a monodisperse instance the row of constant q for the chunk's kind
+ * (all real, real then ghosts, all ghosts). */
+static inline const float *gf_dem_row(const gf_dem *d, const float *arr, int q, int base)
+{
+    if (arr) return arr + base;
+    const int kind = base + GF_W <= d->n ? 0 : (base >= d->n ? 2 : 1);
+    return d->mono_row[kind][q];
 }
 
 /* integrate.c */

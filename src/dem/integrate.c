@@ -80,7 +80,7 @@ static inline void wall_law(const wall_consts *c, gf_floatw h, gf_floatw vn, gf_
     if (!gf_anym(touch)) {
         *Fn = c->zero;
         *Ft = c->zero;
-        gf_storew(spring, c->zero);
+        if (spring) gf_storew(spring, c->zero);
         return;
     }
     gf_floatw fn = gf_subw(gf_mulw(c->kn, gf_subw(r, h)), gf_mulw(gf_mulw(m, c->gn), vn));
@@ -109,8 +109,15 @@ static inline void wall_law(const wall_consts *c, gf_floatw h, gf_floatw vn, gf_
     *Ft = gf_selectw(touch, ft, c->zero);
 }
 
-gf_pass_out gf_dem_particle_pass(gf_dem *d, const gf_pstate *cur, const gf_pstate *nxt, int a, int b,
-                                 const gf_wall_state *ws, int kick, int drift, int par)
+/* The wall spring of wall q for the chunk at base; NULL where the instance
+ * keeps none (no tangential law). */
+static inline float *wall_spring(const gf_dem *d, int q, int base) { return d->wall_h[q] ? d->wall_h[q] + base : NULL; }
+
+/* The pass, instantiated with and without spins (without: no torque sums,
+ * no spin kicks or stores, rotational energy 0); a monodisperse instance
+ * reads its radius, mass and dt/(2m) from constant rows (gf_dem_row). */
+static GF_ALWAYS_INLINE gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_pstate *nxt, int a, int b,
+                                                  const gf_wall_state *ws, int kick, int drift, int par, const int spin)
 {
     wall_consts c;
     c.kn = gf_setw(d->kn); c.gn = gf_setw(d->gn); c.kt = gf_setw(d->kt); c.gt = gf_setw(d->gt);
@@ -134,7 +141,7 @@ gf_pass_out gf_dem_particle_pass(gf_dem *d, const gf_pstate *cur, const gf_pstat
          * the sign of a zero matches a one-particle-at-a-time sum) */
         gf_floatw fx = gf_zerow(), fy = gf_zerow(), tq = gf_zerow();
         {
-            const gf_floatw rr = gf_loadw(d->r + base), cnt = gf_loadw(d->inc_cnt + base);
+            const gf_floatw rr = gf_loadw(gf_dem_row(d, d->r, GF_ROW_R, base)), cnt = gf_loadw(d->inc_cnt + base);
             const int32_t *it = d->inc_t + (size_t)base * d->inc_k;
             const float *sg = d->inc_sign_t + (size_t)base * d->inc_k;
             const int kmax = d->chunk_kmax[base / GF_W];
@@ -144,50 +151,53 @@ gf_pass_out gf_dem_particle_pass(gf_dem *d, const gf_pstate *cur, const gf_pstat
                 const int32_t *ix = it + k * GF_W;
                 fx = gf_selectw(m, gf_addw(fx, gf_mulw(s, gf_gatherw(pfx, ix))), fx);
                 fy = gf_selectw(m, gf_addw(fy, gf_mulw(s, gf_gatherw(pfy, ix))), fy);
-                tq = gf_selectw(m, gf_addw(tq, gf_mulw(rr, gf_gatherw(ptq, ix))), tq);
+                if (spin) tq = gf_selectw(m, gf_addw(tq, gf_mulw(rr, gf_gatherw(ptq, ix))), tq);
             }
         }
         gf_floatw x = gf_loadw(cur->x + base), y = gf_loadw(cur->y + base);
         gf_floatw vx = gf_loadw(cur->vx + base), vy = gf_loadw(cur->vy + base);
-        gf_floatw w = gf_loadw(cur->w + base), r = gf_loadw(d->r + base), m = gf_loadw(d->m + base);
+        gf_floatw w = spin ? gf_loadw(cur->w + base) : gf_zerow();
+        gf_floatw r = gf_loadw(gf_dem_row(d, d->r, GF_ROW_R, base)), m = gf_loadw(gf_dem_row(d, d->m, GF_ROW_M, base));
         gf_floatw Fn, Ft;
 
         /* gravity */
         fy = gf_subw(fy, gf_mulw(m, g));
         /* left wall: n = +x, t = +y */
         wall_law(&c, gf_subw(x, left_x), gf_subw(vx, side_ux), vy, r, w, m,
-                 d->wall_h[GF_WALL_LEFT] + base, &Fn, &Ft, &maxov);
+                 wall_spring(d, GF_WALL_LEFT, base), &Fn, &Ft, &maxov);
         fx = gf_addw(fx, Fn); fy = gf_addw(fy, Ft); tq = gf_subw(tq, gf_mulw(r, Ft));
         /* right wall: n = -x, t = -y */
         wall_law(&c, gf_subw(right_x, x), gf_subw(side_ux, vx), gf_subw(zero, vy), r, w, m,
-                 d->wall_h[GF_WALL_RIGHT] + base, &Fn, &Ft, &maxov);
+                 wall_spring(d, GF_WALL_RIGHT, base), &Fn, &Ft, &maxov);
         fx = gf_subw(fx, Fn); fy = gf_subw(fy, Ft); tq = gf_subw(tq, gf_mulw(r, Ft));
         /* floor: n = +y, t = -x */
         wall_law(&c, gf_subw(y, floor_y), gf_subw(vy, flat_uy), gf_subw(zero, vx), r, w, m,
-                 d->wall_h[GF_WALL_FLOOR] + base, &Fn, &Ft, &maxov);
+                 wall_spring(d, GF_WALL_FLOOR, base), &Fn, &Ft, &maxov);
         fy = gf_addw(fy, Fn); fx = gf_subw(fx, Ft); tq = gf_subw(tq, gf_mulw(r, Ft));
         if (has_lid) {
             /* lid: n = -y, t = +x */
             wall_law(&c, gf_subw(lid_y, y), gf_subw(flat_uy, vy), vx, r, w, m,
-                     d->wall_h[GF_WALL_LID] + base, &Fn, &Ft, &maxov);
+                     wall_spring(d, GF_WALL_LID, base), &Fn, &Ft, &maxov);
             fy = gf_subw(fy, Fn); fx = gf_addw(fx, Ft); tq = gf_subw(tq, gf_mulw(r, Ft));
         }
         gf_storew(d->fx + base, fx);
         gf_storew(d->fy + base, fy);
-        gf_storew(d->tq + base, tq);
+        if (spin) gf_storew(d->tq + base, tq);
 
-        gf_floatw hm = gf_loadw(d->hdtm + base), hi = gf_loadw(d->hdti + base);
+        gf_floatw hm = gf_loadw(gf_dem_row(d, d->hdtm, GF_ROW_HDTM, base));
+        gf_floatw hi = spin ? gf_loadw(gf_dem_row(d, d->hdti, GF_ROW_HDTI, base)) : gf_zerow();
         if (kick) {
             vx = gf_addw(vx, gf_mulw(hm, fx));
             vy = gf_addw(vy, gf_mulw(hm, fy));
-            w = gf_addw(w, gf_mulw(hi, tq));
+            if (spin) w = gf_addw(w, gf_mulw(hi, tq));
         }
         {
             /* full-step figures, summed in double per chunk; the chunks are
              * added in index order later, so thread count never changes bits */
             _Alignas(64) float ke[GF_W], kr[GF_W], my[GF_W];
             gf_storew(ke, gf_mulw(m, gf_addw(gf_mulw(vx, vx), gf_mulw(vy, vy))));
-            gf_storew(kr, gf_mulw(gf_mulw(m, gf_mulw(r, r)), gf_mulw(w, w)));
+            if (spin) gf_storew(kr, gf_mulw(gf_mulw(m, gf_mulw(r, r)), gf_mulw(w, w)));
+            else gf_storew(kr, gf_zerow());
             gf_storew(my, gf_mulw(m, y));
             double ske = 0.0, skr = 0.0, smy = 0.0;
             for (int l = 0; l < GF_W; ++l) {
@@ -201,7 +211,7 @@ gf_pass_out gf_dem_particle_pass(gf_dem *d, const gf_pstate *cur, const gf_pstat
         if (drift) {
             vx = gf_addw(vx, gf_mulw(hm, fx));
             vy = gf_addw(vy, gf_mulw(hm, fy));
-            w = gf_addw(w, gf_mulw(hi, tq));
+            if (spin) w = gf_addw(w, gf_mulw(hi, tq));
             x = drift_comp(x, gf_mulw(dt, vx), d->xlo + base);
             y = drift_comp(y, gf_mulw(dt, vy), d->ylo + base);
             gf_floatw ddx = gf_subw(x, gf_loadw(d->x0 + base));
@@ -213,7 +223,7 @@ gf_pass_out gf_dem_particle_pass(gf_dem *d, const gf_pstate *cur, const gf_pstat
             gf_storew(nxt->y + base, y);
             gf_storew(nxt->vx + base, vx);
             gf_storew(nxt->vy + base, vy);
-            gf_storew(nxt->w + base, w);
+            if (spin) gf_storew(nxt->w + base, w);
         }
         /* non-finite detection: 0 * x is NaN for inf and NaN */
         fin = gf_addw(fin, gf_mulw(gf_zerow(), gf_addw(gf_addw(x, y), gf_addw(gf_addw(vx, vy), w))));
@@ -229,20 +239,29 @@ gf_pass_out gf_dem_particle_pass(gf_dem *d, const gf_pstate *cur, const gf_pstat
     return out;
 }
 
+gf_pass_out gf_dem_particle_pass(gf_dem *d, const gf_pstate *cur, const gf_pstate *nxt, int a, int b,
+                                 const gf_wall_state *ws, int kick, int drift, int par)
+{
+    if (GF_HAVE_ROTATION && d->spin) return particle_pass(d, cur, nxt, a, b, ws, kick, drift, par, 1);
+    return particle_pass(d, cur, nxt, a, b, ws, kick, drift, par, 0);
+}
+
 float gf_dem_open_drift(gf_dem *d, const gf_pstate *cur, const gf_pstate *nxt, int a, int b)
 {
     const gf_floatw dt = gf_setw(d->dt);
     gf_floatw maxdisp = gf_zerow();
     for (int base = a; base < b; base += GF_W) {
-        gf_floatw hm = gf_loadw(d->hdtm + base), hi = gf_loadw(d->hdti + base);
+        gf_floatw hm = gf_loadw(gf_dem_row(d, d->hdtm, GF_ROW_HDTM, base));
         gf_floatw vx = gf_addw(gf_loadw(cur->vx + base), gf_mulw(hm, gf_loadw(d->fx + base)));
         gf_floatw vy = gf_addw(gf_loadw(cur->vy + base), gf_mulw(hm, gf_loadw(d->fy + base)));
-        gf_floatw w = gf_addw(gf_loadw(cur->w + base), gf_mulw(hi, gf_loadw(d->tq + base)));
+        if (d->w) {
+            gf_floatw hi = gf_loadw(gf_dem_row(d, d->hdti, GF_ROW_HDTI, base));
+            gf_storew(nxt->w + base, gf_addw(gf_loadw(cur->w + base), gf_mulw(hi, gf_loadw(d->tq + base))));
+        }
         gf_floatw x = drift_comp(gf_loadw(cur->x + base), gf_mulw(dt, vx), d->xlo + base);
         gf_floatw y = drift_comp(gf_loadw(cur->y + base), gf_mulw(dt, vy), d->ylo + base);
         gf_storew(nxt->vx + base, vx);
         gf_storew(nxt->vy + base, vy);
-        gf_storew(nxt->w + base, w);
         gf_storew(nxt->x + base, x);
         gf_storew(nxt->y + base, y);
         gf_floatw ddx = gf_subw(x, gf_loadw(d->x0 + base));

@@ -58,6 +58,7 @@ static void build_cells(gf_dem *d, const float *xs, const float *ys)
 static void permute_f(const gf_dem *d, float **arr, float **spare, const int32_t *perm)
 {
     float *a = *arr, *t = *spare;
+    if (!a) return;   /* an array the instance does not keep */
     for (int k = 0; k < d->n; ++k) t[k] = a[perm[k]];
     for (int k = d->n; k < d->np; ++k) t[k] = a[k];
     *arr = t;
@@ -88,8 +89,7 @@ static inline int round_w(int v) { return (v + GF_W - 1) / GF_W * GF_W; }
 static void copy_pair(gf_pairs *to, int q, const gf_pairs *from, int p)
 {
     to->i[q] = from->i[p]; to->j[q] = from->j[p];
-    to->meff[q] = from->meff[p];
-    to->ri[q] = from->ri[p]; to->rj[q] = from->rj[p];
+    if (to->meff) { to->meff[q] = from->meff[p]; to->ri[q] = from->ri[p]; to->rj[q] = from->rj[p]; }
     if (to->hx) { to->hx[q] = from->hx[p]; to->hy[q] = from->hy[p]; }
 }
 
@@ -99,8 +99,7 @@ static void pad_pairs(const gf_dem *d, gf_pairs *P, int from, int to)
     for (int p = from; p < to; ++p) {
         P->i[p] = d->n;
         P->j[p] = d->n + 1;
-        P->meff[p] = 0.5f;
-        P->ri[p] = P->rj[p] = 0.0f;
+        if (P->meff) { P->meff[p] = 0.5f; P->ri[p] = P->rj[p] = 0.0f; }
         if (P->hx) P->hx[p] = P->hy[p] = 0.0f;
     }
 }
@@ -291,7 +290,8 @@ static gf_status plan_layout(gf_dem *d, int nt, const gf_pairs *G)
  * arrays permuted, so a capacity failure leaves the state intact.
  * id[] follows the particles: slot k holds particle id[k].
  */
-/* The pairs of the positions sx, sy and radii sr, which are in cell order
+/* The pairs of the positions sx, sy and radii sr (NULL: the one radius of a
+ * monodisperse instance), which are in cell order
  * (slot k of the new order is old slot perm[k]), into nw: per first particle
  * in ascending order, with the spring of the old list (or 0 when old is
  * NULL). The number of pairs, or -1 when they exceed the capacity. */
@@ -305,7 +305,7 @@ static int list_pairs(const gf_dem *d, const int32_t *perm, const float *sx, con
         for (int i = d->cell_start[c]; i < d->cell_start[c + 1]; ++i) {
             nw->start[i] = np;
             const int oi = perm[i];
-            const float xi = sx[i], yi = sy[i], ri = sr[i], mi = d->m[oi];
+            const float xi = sx[i], yi = sy[i], ri = sr ? sr[i] : d->mono_r, mi = d->m ? d->m[oi] : 0.0f;
             for (int oy = -1; oy <= 1; ++oy) {
                 int yy = cy + oy;
                 if (yy < 0 || yy >= d->ncy) continue;
@@ -317,16 +317,19 @@ static int list_pairs(const gf_dem *d, const int32_t *perm, const float *sx, con
                     if (j0 <= i) j0 = i + 1;   /* half list: j > i */
                     for (int j = j0; j < j1; ++j) {
                         float dx = xi - sx[j], dy = yi - sy[j];
-                        float cut = ri + sr[j] + skin;
+                        const float rj = sr ? sr[j] : d->mono_r;
+                        float cut = ri + rj + skin;
                         if (dx * dx + dy * dy >= cut * cut) continue;
                         if (np >= d->cap_pairs) return -1;
                         const int oj = perm[j];
-                        const float mj = d->m[oj];
                         nw->i[np] = i;
                         nw->j[np] = j;
-                        nw->meff[np] = mi * mj / (mi + mj);
-                        nw->ri[np] = ri;
-                        nw->rj[np] = sr[j];
+                        if (nw->meff) {
+                            const float mj = d->m[oj];
+                            nw->meff[np] = mi * mj / (mi + mj);
+                            nw->ri[np] = ri;
+                            nw->rj[np] = rj;
+                        }
                         if (nw->hx && old) old_spring(old, oi, oj, &nw->hx[np], &nw->hy[np]);
                         else if (nw->hx) nw->hx[np] = nw->hy[np] = 0.0f;
                         np++;
@@ -349,7 +352,8 @@ gf_status gf_dem_rebuild(gf_dem *d, int nt)
     float *sx = d->sort_x, *sy = d->sort_y, *sr = d->sort_r;
     for (int k = 0; k < d->n; ++k) {
         int o = perm[k];
-        sx[k] = d->x[o]; sy[k] = d->y[o]; sr[k] = d->r[o];
+        sx[k] = d->x[o]; sy[k] = d->y[o];
+        if (sr) sr[k] = d->r[o];
     }
     const int np = list_pairs(d, perm, sx, sy, sr, old, nw);
     if (np < 0) return GF_ERR_CAPACITY; /* state untouched */
@@ -367,7 +371,10 @@ gf_status gf_dem_rebuild(gf_dem *d, int nt)
 
     /* the list fits: move the particles to their new slots (x, y, r are
      * already gathered; their old buffers become the spares) */
-    for (int k = d->n; k < d->np; ++k) { sx[k] = d->x[k]; sy[k] = d->y[k]; sr[k] = d->r[k]; }
+    for (int k = d->n; k < d->np; ++k) {
+        sx[k] = d->x[k]; sy[k] = d->y[k];
+        if (sr) sr[k] = d->r[k];
+    }
     float *t;
     t = d->x; d->x = sx; d->sort_x = t;
     t = d->y; d->y = sy; d->sort_y = t;

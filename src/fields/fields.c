@@ -238,15 +238,15 @@ gf_status gf_fields_sample(gf_fields *f, const gf_dem *d, int *added)
      * that is not finite adds nothing */
     for (int i = 0; i < d->n; ++i) {
         int ok = isfinite(d->x[i]) && isfinite(d->y[i]) && isfinite(d->vx[i]) && isfinite(d->vy[i]) &&
-                 isfinite(d->w[i]) && isfinite(d->r[i]) && isfinite(d->m[i]);
-        for (int q = 0; q < GF_WALLS; ++q) ok = ok && isfinite(d->wall_h[q][i]);
+                 isfinite(gf_dem_w(d, i)) && isfinite(gf_dem_r(d, i)) && isfinite(gf_dem_m(d, i));
+        for (int q = 0; q < GF_WALLS; ++q) ok = ok && (!d->wall_h[q] || isfinite(d->wall_h[q][i]));
         if (!ok) return GF_ERR_NANINF;
     }
     for (int t = 0; t < d->seg_team; ++t)
         for (int p = d->seg_own[t]; p < d->seg_hi[t]; ++p)
             if (!isfinite(d->pfx[p]) || !isfinite(d->pfy[p])) return GF_ERR_NANINF;
     for (int i = 0; i < d->n; ++i) {
-        const double x = d->x[i] - ox, y = d->y[i] - oy, r = d->r[i], m = d->m[i];
+        const double x = d->x[i] - ox, y = d->y[i] - oy, r = gf_dem_r(d, i), m = gf_dem_m(d, i);
         const double vx = d->vx[i] - ux, vy = d->vy[i] - uy;
         const double mpa = m / (GF_PI * r * r);   /* mass per area */
         int ix0 = cell_index(x - r, cx), ix1 = cell_index(x + r, cx);
@@ -278,23 +278,26 @@ gf_status gf_fields_sample(gf_fields *f, const gf_dem *d, int *added)
         /* walls: floor and lid cells along x, side cells along y; a wall
          * contact dissipates in the particle's cell */
         double fn, ft, P, diss = 0.0;
-        const double w = d->w[i];
+        const double w = gf_dem_w(d, i);
+        /* wall springs: none without a tangential law (then mu = 0 and they are not read) */
+        double sp[GF_WALLS];
+        for (int q = 0; q < GF_WALLS; ++q) sp[q] = d->wall_h[q] ? d->wall_h[q][i] : 0.0;
         int kx = cell_index(x, cx), ky = cell_index(y, cy);
         kx = kx < 0 ? 0 : (kx >= nx ? nx - 1 : kx);
         ky = ky < 0 ? 0 : (ky >= ny ? ny - 1 : ky);
-        wall_force(d, d->y[i] - ws.floor_y, d->vy[i] - uy, -(double)d->vx[i], r, w, m, d->wall_h[GF_WALL_FLOOR][i], &fn, &ft, &P);
+        wall_force(d, d->y[i] - ws.floor_y, d->vy[i] - uy, -(double)d->vx[i], r, w, m, sp[GF_WALL_FLOOR], &fn, &ft, &P);
         if (fn != 0.0 || ft != 0.0) { walls[2 * kx] += fix(fn); walls[2 * kx + 1] += fix(ft); diss += P; }
         if (d->lid_y > 0.0f) {
-            wall_force(d, ws.lid_y - d->y[i], uy - d->vy[i], d->vx[i], r, w, m, d->wall_h[GF_WALL_LID][i], &fn, &ft, &P);
+            wall_force(d, ws.lid_y - d->y[i], uy - d->vy[i], d->vx[i], r, w, m, sp[GF_WALL_LID], &fn, &ft, &P);
             if (fn != 0.0 || ft != 0.0) { walls[2 * (nx + kx)] += fix(fn); walls[2 * (nx + kx) + 1] += fix(ft); diss += P; }
         }
-        wall_force(d, d->x[i] - ws.left_x, d->vx[i] - ux, d->vy[i], r, w, m, d->wall_h[GF_WALL_LEFT][i], &fn, &ft, &P);
+        wall_force(d, d->x[i] - ws.left_x, d->vx[i] - ux, d->vy[i], r, w, m, sp[GF_WALL_LEFT], &fn, &ft, &P);
         if (fn != 0.0 || ft != 0.0) {
             walls[2 * (2 * nx + ky)] += fix(fn);
             walls[2 * (2 * nx + ky) + 1] += fix(ft);
             diss += P;
         }
-        wall_force(d, ws.right_x - d->x[i], ux - d->vx[i], -(double)d->vy[i], r, w, m, d->wall_h[GF_WALL_RIGHT][i], &fn, &ft, &P);
+        wall_force(d, ws.right_x - d->x[i], ux - d->vx[i], -(double)d->vy[i], r, w, m, sp[GF_WALL_RIGHT], &fn, &ft, &P);
         if (fn != 0.0 || ft != 0.0) {
             walls[2 * (2 * nx + ny + ky)] += fix(fn);
             walls[2 * (2 * nx + ny + ky) + 1] += fix(ft);
@@ -314,7 +317,8 @@ gf_status gf_fields_sample(gf_fields *f, const gf_dem *d, int *added)
             double lx = (double)d->x[i] - d->x[j], ly = (double)d->y[i] - d->y[j];
             double l = sqrt(lx * lx + ly * ly);
             if (!(l > 0.0)) continue;
-            double s = P->rj[p] / (P->ri[p] + P->rj[p]);   /* contact point from j towards i */
+            const double ri = gf_dem_r(d, i), rj = gf_dem_r(d, j);   /* as the pair list holds them */
+            double s = rj / (ri + rj);   /* contact point from j towards i */
             double px = d->x[j] - ox + s * lx, py = d->y[j] - oy + s * ly;
             int ix = cell_index(px, cx), iy = cell_index(py, cy);
             if (ix < 0 || ix >= nx || iy < 0 || iy >= ny) continue;
@@ -326,10 +330,10 @@ gf_status gf_fields_sample(gf_fields *f, const gf_dem *d, int *added)
             const double nxu = lx / l, nyu = ly / l;
             const double vrx = (double)d->vx[i] - d->vx[j], vry = (double)d->vy[i] - d->vy[j];
             const double vn = vrx * nxu + vry * nyu;
-            const double wr = ((double)P->ri[p] * d->w[i] + (double)P->rj[p] * d->w[j]);
+            const double wr = ri * gf_dem_w(d, i) + rj * gf_dem_w(d, j);
             const double vtx = vrx - vn * nxu + nyu * wr, vty = vry - vn * nyu - nxu * wr;
             const double fn = fx * nxu + fy * nyu;
-            c[GF_FS_DISS] += fix(contact_dissipation(d, P->meff[p], fn, fx - fn * nxu, fy - fn * nyu, vn, vtx, vty));
+            c[GF_FS_DISS] += fix(contact_dissipation(d, gf_dem_meff(d, P, p), fn, fx - fn * nxu, fy - fn * nyu, vn, vtx, vty));
         }
     base[0] += 1;
     if (added) *added = 1;
