@@ -12,13 +12,14 @@ static const double PI = 3.14159265358979323846;
 
 #include "test_solver.h"
 
-/* An empty frictionless box without gravity or drive, for collisions. */
-static gf_scene free_scene(int count, double kn, double gn, double dt)
+/* An empty frictionless box without gravity or drive, for collisions, with
+ * diameters in [dmin, dmax] (equal: the monodisperse kernel). */
+static gf_scene free_scene(int count, double kn, double gn, double dt, double dmin, double dmax)
 {
     gf_scene s = gf_scene_default();
     s.count = count;
-    s.diameter_min = 0.5;
-    s.diameter_max = 2.0;
+    s.diameter_min = dmin;
+    s.diameter_max = dmax;
     s.placement = GF_PLACE_FILE;
     s.kn = kn; s.gamma_n = gn; s.kt = 0.0; s.gamma_t = 0.0; s.mu = 0.0;
     s.width = 40.0; s.height = GF_HAVE_LID ? 40.0 : 0.0;   /* a build without the lid: an open box */
@@ -51,20 +52,28 @@ static void crossing_feed(crossing *c, double delta, double dt)
 }
 
 /* Head-on: restitution and contact time of two disks and of a disk on a wall.
+ * Each scene's diameter range is that of its disks, so equal disks run the
+ * monodisperse kernel (constant radius and mass) and unequal ones the
+ * per-particle one; a build without polydispersity runs the equal ones.
  * Collisions sit near the origin, where single-precision positions resolve the
  * overlap (1e-3 of a diameter) to 1e-4 of itself. dt = t_c / 500. */
 START_TEST(test_head_on)
 {
     const double params[2][2] = { { 1.0e5, 63.4 }, { 4.0e4, 20.0 } };
     const double diam[][2] = { { 1.0, 1.0 }, { 1.0, 2.0 }, { 0.5, 2.0 }, { 0.8, 1.2 } };
+    int mono_runs = 0;
     for (int p = 0; p < 2; ++p) {
         for (size_t q = 0; q < sizeof diam / sizeof diam[0]; ++q) {
             double kn = params[p][0], gn = params[p][1];
-            gf_scene s0 = free_scene(2, kn, gn, 1.0);
+            const double lo = fmin(diam[q][0], diam[q][1]), hi = fmax(diam[q][0], diam[q][1]);
+            if (!GF_HAVE_POLYDISPERSE && lo != hi) continue;
+            gf_scene s0 = free_scene(2, kn, gn, 1.0, lo, hi);
             double m1 = mass_of(&s0, diam[q][0]), m2 = mass_of(&s0, diam[q][1]);
             double tc = gf_contact_time(kn, gn, m1, m2);
-            gf_scene s = free_scene(2, kn, gn, tc / 500.0);
+            gf_scene s = free_scene(2, kn, gn, tc / 500.0, lo, hi);
             solver v = make(&s);
+            ck_assert_int_eq(v.d->mono, lo == hi);
+            mono_runs += v.d->mono;
             float x[2] = { 1.2f, 1.2f + 0.5f * (float)(diam[q][0] + diam[q][1]) + 0.002f };
             float y[2] = { 20.0f, 20.0f }, vx[2] = { 1.0f, -1.0f }, vy[2] = { 0, 0 };
             float d[2] = { (float)diam[q][0], (float)diam[q][1] };
@@ -73,7 +82,7 @@ START_TEST(test_head_on)
             for (int k = 0; k < 20000 && !c.have_out; ++k) {
                 gf_dem_view w = gf_dem_get_view(v.d);
                 int a = w.slot[0], b = w.slot[1];
-                crossing_feed(&c, (double)w.r[a] + w.r[b] - ((double)w.x[b] - w.x[a]), s.dt);
+                crossing_feed(&c, (double)gf_dem_view_r(&w, a) + gf_dem_view_r(&w, b) - ((double)w.x[b] - w.x[a]), s.dt);
                 ck_assert_int_eq(gf_dem_step(v.d, 1), GF_OK);
             }
             ck_assert(c.have_out);
@@ -93,17 +102,17 @@ START_TEST(test_head_on)
         for (size_t q = 0; q < 3; ++q) {
             double kn = params[p][0], gn = params[p][1];
             double dia = diam[q][1];
-            gf_scene s0 = free_scene(1, kn, gn, 1.0);
+            gf_scene s0 = free_scene(1, kn, gn, 1.0, dia, dia);
             double m = mass_of(&s0, dia);
             double tc = gf_contact_time(kn, gn, m, 0.0);
-            gf_scene s = free_scene(1, kn, gn, tc / 500.0);
+            gf_scene s = free_scene(1, kn, gn, tc / 500.0, dia, dia);
             solver v = make(&s);
             float x = 20.0f, y = 0.5f * (float)dia + 0.002f, vx = 0.0f, vy = -1.0f, d = (float)dia;
             ck_assert_int_eq(gf_dem_set_particles(v.d, 1, &x, &y, &vx, &vy, NULL, &d, 0.0f, NULL), GF_OK);
             crossing c = { 0, 0, 0, 0, 0, 0 };
             for (int k = 0; k < 20000 && !c.have_out; ++k) {
                 gf_dem_view w = gf_dem_get_view(v.d);
-                crossing_feed(&c, (double)w.r[0] - w.y[0], s.dt);
+                crossing_feed(&c, (double)gf_dem_view_r(&w, 0) - w.y[0], s.dt);
                 ck_assert_int_eq(gf_dem_step(v.d, 1), GF_OK);
             }
             ck_assert(c.have_out);
@@ -115,6 +124,7 @@ START_TEST(test_head_on)
             free(v.buf);
         }
     }
+    ck_assert_int_eq(mono_runs, 2);   /* the pair of diameter-1 disks, at both stiffnesses */
 }
 END_TEST
 
@@ -540,49 +550,154 @@ START_TEST(test_memory_and_lattice)
 }
 END_TEST
 
-#if GF_HAVE_FRICTION
-/* The kernel specialised to a frictionless scene keeps no tangential
- * springs; the general one runs the full tangential path, whose forces are
- * zero when mu = 0 (the Coulomb bound is 0). Both must give the same bits
- * on a shaken, dense bed, and the specialised one needs less memory (two
- * springs of two floats a pair slot, in both pair buffers and the undo copy). */
-START_TEST(test_frictionless_kernel_same_bits)
+/* Bytes a kernel variant leaves out, as a range: at least the arrays
+ * themselves (f floats a pair slot, q floats a particle slot, a arrays in
+ * all), at most that and the 64-byte alignment slack of each array. */
+static void assert_saving(size_t spec, size_t gen, const gf_dem *d, int f, int q, int a, const char *what)
 {
-    gf_scene s = gf_scene_default();
-    s.mu = 0.0;
-    s.settle_time = 3.0;   /* the lattice falls and packs, then the floor shakes */
-    gf_scene g = s;
+    const size_t lo = sizeof(float) * ((size_t)f * d->cap_pairs + (size_t)q * d->np);
+    const size_t hi = lo + 64u * (size_t)a;
+    ck_assert_msg(gen > spec && gen - spec >= lo && gen - spec <= hi,
+                  "%s: specialised %zu bytes, general %zu: saving %zu outside [%zu, %zu]", what, spec, gen,
+                  gen - spec, lo, hi);
+}
+
+/* A scene run by the kernel specialised to it and by the general one
+ * (solver.general_kernel = 1) on a shaken, dense bed: the same bits in
+ * positions, velocities, spins and figures after 40000 steps. */
+static void assert_kernels_same_bits(const gf_scene *s, solver *spec, solver *gen)
+{
+    gf_scene g = *s;
     g.general_kernel = 1;
-    solver a = make(&s), b = make(&g);
-    const size_t na = gf_dem_bytes(&s), nb = gf_dem_bytes(&g);
-    ck_assert_msg(na < nb, "specialised %zu bytes, general %zu", na, nb);
-    ck_assert_ptr_null(a.d->pairs[0].hx);
-    ck_assert_ptr_nonnull(b.d->pairs[0].hx);
-    ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
-    ck_assert_int_eq(gf_dem_place_lattice(b.d), GF_OK);
+    *spec = make(s);
+    *gen = make(&g);
+    ck_assert_int_eq(gf_dem_place_lattice(spec->d), GF_OK);
+    ck_assert_int_eq(gf_dem_place_lattice(gen->d), GF_OK);
     int most = 0;
     for (int k = 0; k < 40; ++k) {
-        ck_assert_int_eq(gf_dem_step(a.d, 1000), GF_OK);
-        ck_assert_int_eq(gf_dem_step(b.d, 1000), GF_OK);
-        gf_dem_stats st = gf_dem_get_stats(a.d);
+        ck_assert_int_eq(gf_dem_step(spec->d, 1000), GF_OK);
+        ck_assert_int_eq(gf_dem_step(gen->d, 1000), GF_OK);
+        gf_dem_stats st = gf_dem_get_stats(spec->d);
         most = st.contacts > most ? st.contacts : most;
     }
     ck_assert_msg(most > 100, "at most %d contacts: not a bed in contact", most);
-    gf_dem_view va = gf_dem_get_view(a.d), vb = gf_dem_get_view(b.d);
+    gf_dem_view va = gf_dem_get_view(spec->d), vb = gf_dem_get_view(gen->d);
     ck_assert_int_eq(va.n, vb.n);
     for (int p = 0; p < va.n; ++p) {
         const int i = va.slot[p], j = vb.slot[p];
         ck_assert(va.x[i] == vb.x[j] && va.y[i] == vb.y[j] && va.vx[i] == vb.vx[j] && va.vy[i] == vb.vy[j]);
         ck_assert(gf_dem_view_w(&va, i) == gf_dem_view_w(&vb, j));
+        ck_assert(gf_dem_view_r(&va, i) == gf_dem_view_r(&vb, j) && gf_dem_view_m(&va, i) == gf_dem_view_m(&vb, j));
     }
-    gf_dem_stats sa = gf_dem_get_stats(a.d), sb = gf_dem_get_stats(b.d);
+    gf_dem_stats sa = gf_dem_get_stats(spec->d), sb = gf_dem_get_stats(gen->d);
     ck_assert_int_eq(sa.contacts, sb.contacts);
-    ck_assert(sa.ke == sb.ke);
+    ck_assert(sa.ke == sb.ke && sa.ke_rot == sb.ke_rot && sa.com_y == sb.com_y && sa.mean_ke_driven == sb.mean_ke_driven);
+    ck_assert_int_eq(sa.rebuilds, sb.rebuilds);
+}
+
+/* Spins, torques and wall springs a frictionless instance leaves out: per
+ * pair slot the springs (hx, hy in both buffers and the undo copy) and the
+ * torque factor with its copy; per particle w, its spare, tq, dt/(2I), four
+ * wall springs and the undo copies of w, tq, the wall springs and dt/(2I). */
+enum { NOSPIN_F = 6 + 2, NOSPIN_Q = 4 + 4 + 2 + 4 + 1, NOSPIN_A = NOSPIN_F + NOSPIN_Q };
+/* Radii and masses a monodisperse instance leaves out: per pair slot m_eff,
+ * r_i, r_j in both buffers; per particle r, m, dt/(2m), dt/(2I), the
+ * rebuild's gather buffer of r and the undo copies of the first four. */
+enum { MONO_F = 6, MONO_Q = 9, MONO_A = MONO_F + MONO_Q };
+
+#if GF_HAVE_FRICTION && GF_HAVE_ROTATION
+/* The kernel specialised to a frictionless scene keeps no tangential
+ * springs and no spins; the general one runs the full tangential path,
+ * whose forces are zero when mu = 0 (the Coulomb bound is 0), and
+ * integrates spins whose torques are zero. */
+START_TEST(test_frictionless_kernel_same_bits)
+{
+    gf_scene s = gf_scene_default();
+    s.mu = 0.0;
+    s.settle_time = 3.0;   /* the lattice falls and packs, then the floor shakes */
+    solver a, b;
+    assert_kernels_same_bits(&s, &a, &b);
+    ck_assert(!a.d->mono && !a.d->spin && b.d->spin);
+    ck_assert_ptr_null(a.d->pairs[0].hx);
+    ck_assert_ptr_null(gf_dem_get_view(a.d).w);
+    ck_assert_ptr_null(a.d->ptq);
+    ck_assert_ptr_null(a.d->wall_h[0]);
+    ck_assert_ptr_nonnull(b.d->pairs[0].hx);
+    ck_assert_ptr_nonnull(gf_dem_get_view(b.d).w);
+    gf_scene g = s;
+    g.general_kernel = 1;
+    assert_saving(gf_dem_bytes(&s), gf_dem_bytes(&g), a.d, NOSPIN_F, NOSPIN_Q, NOSPIN_A, "frictionless");
     free(a.buf);
     free(b.buf);
 }
 END_TEST
 #endif
+
+#if GF_HAVE_POLYDISPERSE
+/* One diameter: the kernel keeps one radius and mass (and the lanes of the
+ * ghost chunk from constant rows); the general one keeps them per particle
+ * and per pair. With friction and spins, 207 disks (a last chunk of real
+ * disks, then one of ghosts only, at 16 lanes); without friction, 200 (a
+ * chunk of real disks and ghosts). */
+START_TEST(test_monodisperse_kernel_same_bits)
+{
+    for (int fr = GF_HAVE_FRICTION ? 0 : 1; fr < 2; ++fr) {
+        gf_scene s = gf_scene_default();
+        s.diameter_min = s.diameter_max = 1.0;
+        s.count = fr == 0 ? 207 : 200;
+        s.mu = fr == 0 ? 0.5 : 0.0;
+        s.settle_time = 3.0;
+        solver a, b;
+        assert_kernels_same_bits(&s, &a, &b);
+        ck_assert(a.d->mono && !b.d->mono);
+        ck_assert_ptr_null(gf_dem_get_view(a.d).r);
+        ck_assert_ptr_null(a.d->pairs[0].ri);
+        ck_assert(gf_dem_get_view(a.d).radius == 0.5f);
+        gf_scene g = s;
+        g.general_kernel = 1;
+        const int nospin = b.d->spin && !a.d->spin;
+        /* without spin as well: dt/(2I) and its undo copy are in both lists */
+        assert_saving(gf_dem_bytes(&s), gf_dem_bytes(&g), a.d, MONO_F + (nospin ? NOSPIN_F : 0),
+                      MONO_Q + (nospin ? NOSPIN_Q - 2 : 0), MONO_A + (nospin ? NOSPIN_A - 2 : 0),
+                      fr == 0 ? "monodisperse" : "monodisperse, frictionless");
+        free(a.buf);
+        free(b.buf);
+    }
+}
+END_TEST
+#endif
+
+/* A spin for an instance that keeps none is refused with its index, and
+ * the particles the solver had are kept. */
+START_TEST(test_spin_refused_without_spin)
+{
+    gf_scene s = gf_scene_default();
+    s.mu = 0.0;
+    s.kt = 0.0;
+    solver v = make(&s);
+    ck_assert_ptr_null(gf_dem_get_view(v.d).w);
+    ck_assert_int_eq(gf_dem_place_lattice(v.d), GF_OK);
+    const int n = s.count;
+    float *x = malloc(sizeof(float) * 6 * n);
+    float *y = x + n, *vx = y + n, *vy = vx + n, *w = vy + n, *d = w + n;
+    gf_dem_view v0 = gf_dem_get_view(v.d);
+    for (int p = 0; p < n; ++p) {
+        const int k = v0.slot[p];
+        x[p] = v0.x[k]; y[p] = v0.y[k]; vx[p] = 0.25f; vy[p] = 0.0f; w[p] = 0.0f; d[p] = 2.0f * gf_dem_view_r(&v0, k);
+    }
+    const float x3 = v0.x[v0.slot[3]];
+    w[7] = 0.5f;
+    int bad[2];
+    ck_assert_int_eq(gf_dem_set_particles(v.d, n, x, y, vx, vy, w, d, 0.01f, bad), GF_ERR_ARG);
+    ck_assert_int_eq(bad[0], 7);
+    gf_dem_view v1 = gf_dem_get_view(v.d);
+    ck_assert(v1.x[v1.slot[3]] == x3 && v1.vx[v1.slot[3]] == 0.0f);   /* the lattice, at rest, is kept */
+    w[7] = 0.0f;   /* zero spins are what the instance holds: accepted */
+    ck_assert_int_eq(gf_dem_set_particles(v.d, n, x, y, vx, vy, w, d, 0.01f, bad), GF_OK);
+    free(x);
+    free(v.buf);
+}
+END_TEST
 
 int main(void)
 {
@@ -601,9 +716,13 @@ int main(void)
 #else
     (void)test_energy_conservation;
 #endif
-#if GF_HAVE_FRICTION
+#if GF_HAVE_FRICTION && GF_HAVE_ROTATION
     tcase_add_test(fl, test_frictionless_kernel_same_bits);
 #endif
+#if GF_HAVE_POLYDISPERSE
+    tcase_add_test(fl, test_monodisperse_kernel_same_bits);
+#endif
+    tcase_add_test(fl, test_spin_refused_without_spin);
     suite_add_tcase(su, fl);
     TCase *tc = tcase_create("physics");
     tcase_set_timeout(tc, 300);
