@@ -111,9 +111,9 @@ endforeach
 
 have_tools = get_option('tools') and have_all
 if get_option('tools') and not have_all
-  message('the granflow tool needs every stage and feature: not built in this profile')
+  message('the granflow tool needs every stage and feature: this profile builds granflow-plan alone')
 endif
-if have_tools
+if get_option('tools') and host_machine.system() != 'none'
   subdir('tools')
 endif
 check_dep = dependency('check', required: get_option('tests'))

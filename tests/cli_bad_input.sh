@@ -118,6 +118,12 @@ write_file_scene "$T/bigd.ini" bigd.csv 2
 printf 'x,y,vx,vy,w,d\n2,0.6,0,0,0,1\n5,1.5,0,0,0,3\n' >"$T/bigd.csv"
 expect_fail "particle diameter above diameter_max" "$T/bigd.csv:3:" "particle 1" "accepted" -- run "$T/bigd.ini"
 
+write_file_scene "$T/spin.ini" spin.csv 2
+sed -i 's/^mu = 0.5$/mu = 0/' "$T/spin.ini"
+printf 'x,y,vx,vy,w,d\n2,0.6,0,0,0,1\n5,0.6,0,0,0.75,1\n' >"$T/spin.csv"
+expect_fail "a spin for a frictionless scene (which keeps none)" "$T/spin.csv:3:" "particle 1" "spin 0.75" \
+    "keeps no spins" "accepted: spin 0" -- run "$T/spin.ini"
+
 write_file_scene "$T/count.ini" count.csv 2
 printf 'x,y,vx,vy,w,d\n2,0.6,0,0,0,1\n4,0.6,0,0,0,1\n6,0.6,0,0,0,1\n' >"$T/count.csv"
 expect_fail "particle count mismatch" "$T/count.ini:13:" "$T/count.csv" "holds 3 particles" \

@@ -126,6 +126,9 @@ static inline gf_scene reference_scene(void)
 #if !GF_HAVE_FRICTION
     s.mu = 0.0;   /* a build without friction takes frictionless scenes only */
 #endif
+#if !GF_HAVE_POLYDISPERSE
+    s.diameter_min = s.diameter_max = 1.0;   /* nor one without polydispersity several diameters */
+#endif
     return s;
 }
 

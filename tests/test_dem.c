@@ -550,6 +550,7 @@ START_TEST(test_memory_and_lattice)
 }
 END_TEST
 
+#if (GF_HAVE_FRICTION && GF_HAVE_ROTATION) || GF_HAVE_POLYDISPERSE
 /* Bytes a kernel variant leaves out, as a range: at least the arrays
  * themselves (f floats a pair slot, q floats a particle slot, a arrays in
  * all), at most that and the 64-byte alignment slack of each array. */
@@ -594,6 +595,8 @@ static void assert_kernels_same_bits(const gf_scene *s, solver *spec, solver *ge
     ck_assert(sa.ke == sb.ke && sa.ke_rot == sb.ke_rot && sa.com_y == sb.com_y && sa.mean_ke_driven == sb.mean_ke_driven);
     ck_assert_int_eq(sa.rebuilds, sb.rebuilds);
 }
+
+#endif
 
 /* Spins, torques and wall springs a frictionless instance leaves out: per
  * pair slot the springs (hx, hy in both buffers and the undo copy) and the
@@ -656,9 +659,12 @@ START_TEST(test_monodisperse_kernel_same_bits)
         gf_scene g = s;
         g.general_kernel = 1;
         const int nospin = b.d->spin && !a.d->spin;
-        /* without spin as well: dt/(2I) and its undo copy are in both lists */
-        assert_saving(gf_dem_bytes(&s), gf_dem_bytes(&g), a.d, MONO_F + (nospin ? NOSPIN_F : 0),
-                      MONO_Q + (nospin ? NOSPIN_Q - 2 : 0), MONO_A + (nospin ? NOSPIN_A - 2 : 0),
+        /* dt/(2I) and its undo copy: in the mono list where the general
+         * kernel keeps spins, and then in both lists when the specialised
+         * one keeps none; none of them where neither keeps spins */
+        const int q = MONO_Q - (b.d->spin ? 0 : 2) + (nospin ? NOSPIN_Q - 2 : 0);
+        const int na = MONO_A - (b.d->spin ? 0 : 2) + (nospin ? NOSPIN_A - 2 : 0);
+        assert_saving(gf_dem_bytes(&s), gf_dem_bytes(&g), a.d, MONO_F + (nospin ? NOSPIN_F : 0), q, na,
                       fr == 0 ? "monodisperse" : "monodisperse, frictionless");
         free(a.buf);
         free(b.buf);
@@ -674,6 +680,8 @@ START_TEST(test_spin_refused_without_spin)
     gf_scene s = gf_scene_default();
     s.mu = 0.0;
     s.kt = 0.0;
+    if (!GF_HAVE_POLYDISPERSE) s.diameter_min = s.diameter_max = 1.0;
+    if (!GF_HAVE_LID) s.height = 0.0;
     solver v = make(&s);
     ck_assert_ptr_null(gf_dem_get_view(v.d).w);
     ck_assert_int_eq(gf_dem_place_lattice(v.d), GF_OK);

@@ -16,7 +16,9 @@ int cmd_plan(int argc, char **argv);
 /* The hydrodynamic model's configuration from a scene's keys (cmd_hydro.c);
  * driven = 0: the settling phase's (no drive). */
 #include "scene_io.h"
+#if GF_HAVE_HYDRO
 gf_hydro_config hydro_config(const scene_file *sf, int driven);
+#endif
 
 /* Seconds from a monotonic clock. */
 double now_seconds(void);

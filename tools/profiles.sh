@@ -2,6 +2,10 @@
 # Builds the reduced profiles of the library and runs the suites each holds:
 #   hydro-mix       hydrodynamics and mixing only (no particles, fields, fits)
 #   particles       the particle solver only, without friction, lid and noise
+#   smallest        the particle solver only, and of it only what a frictionless
+#                   bed of equal disks in an open box needs: no friction, rotation,
+#                   polydispersity, lid or noise (with granflow-plan, whose table
+#                   for scenes/smallest-400.ini the README shows)
 # (the full profile is build/, which tools/test.sh runs), and prints the
 # code size of every stage of every profile (size(1) on the archive's
 # objects, host compiler, release). Extra arguments go to meson setup.
@@ -14,20 +18,23 @@ cd "$top"
 declare -A opts=(
   [hydro-mix]="-Dparticles=false -Dfields=false -Dfit=false"
   [particles]="-Dfields=false -Dhydro=false -Dfit=false -Dmix=false -Dnoise=false -Dfriction=false -Dlid=false"
+  [smallest]="-Dfields=false -Dhydro=false -Dfit=false -Dmix=false -Dnoise=false -Dfriction=false -Dlid=false -Drotation=false -Dpolydisperse=false"
 )
 sizes_only=0
 [ "${1:-}" = --sizes ] && { sizes_only=1; shift; }
-for p in hydro-mix particles; do
+for p in hydro-mix particles smallest; do
   d=build-prof/$p
   if [ $sizes_only = 0 ]; then
-    [ -f "$d/build.ninja" ] || meson setup "$d" ${opts[$p]} -Dtools=false "$@" >/dev/null
+    tools=false
+    [ $p = smallest ] && tools=true   # granflow-plan
+    [ -f "$d/build.ninja" ] || meson setup "$d" ${opts[$p]} -Dtools=$tools "$@" >/dev/null
     ninja -C "$d" >/dev/null
     echo "profiles: $p (${opts[$p]})"
     meson test -C "$d" --print-errorlogs 2>&1 | grep -E '^ *[0-9]+/[0-9]+ |^(Ok|Fail):' | sed 's/^/  /'
   fi
 done
 printf '%-12s %8s %8s %8s %8s %8s %8s %9s\n' profile core particles fields fit hydro mix total
-for d in build build-prof/hydro-mix build-prof/particles; do
+for d in build build-prof/hydro-mix build-prof/particles build-prof/smallest; do
   [ -f "$d/libgranflow.a" ] || continue
   name=$([ "$d" = build ] && echo full || basename "$d")
   size "$d/libgranflow.a" | awk -v n="$name" 'NR > 1 {

@@ -74,7 +74,7 @@ gf_status gf_scene_check(const gf_scene *s, gf_scene_issue *issue)
     if (!NUM_OK(s->diameter_max) || s->diameter_max < s->diameter_min || s->diameter_max > 100.0)
         REJECT("particles.diameter_max", "a number in [diameter_min, 100]");
     if (!GF_HAVE_POLYDISPERSE && s->diameter_max != s->diameter_min)
-        REJECT("particles.diameter_max", "diameter_min: this build leaves polydispersity out (-Dpolydisperse=false)");
+        REJECT("particles.diameter_max", "equal to particles.diameter_min (this build leaves polydispersity out, -Dpolydisperse=false)");
     if (!NUM_OK(s->areal_density) || !(s->areal_density > 0.0) || s->areal_density > 1e6)
         REJECT("particles.areal_density", "a number in (0, 1e6]");
     if (s->placement != GF_PLACE_LATTICE && s->placement != GF_PLACE_FILE)

@@ -143,7 +143,7 @@ static GF_ALWAYS_INLINE float pair_forces(gf_dem *d, const gf_pstate *cur, int p
 float gf_dem_pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *contacts)
 {
     const int friction = GF_HAVE_FRICTION && d->pairs[d->cur].hx != NULL;
-    const int spin = GF_HAVE_ROTATION && d->spin, mono = !GF_HAVE_POLYDISPERSE || d->mono;
+    const int spin = GF_DEM_CAN_SPIN && d->spin, mono = !GF_HAVE_POLYDISPERSE || d->mono;
     if (friction) {
         if (spin) return mono ? pair_forces(d, cur, p0, p1, contacts, 1, 1, 1) : pair_forces(d, cur, p0, p1, contacts, 1, 1, 0);
         return mono ? pair_forces(d, cur, p0, p1, contacts, 1, 0, 1) : pair_forces(d, cur, p0, p1, contacts, 1, 0, 0);

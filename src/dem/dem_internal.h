@@ -239,17 +239,29 @@ static inline int gf_dem_scene_mono(const gf_scene *s)
 
 /* Per-particle values of slot k whatever the instance keeps (ghosts, the
  * slots from n on, have radius and mass 0). */
-static inline float gf_dem_r(const gf_dem *d, int k) { return d->r ? d->r[k] : (k < d->n ? d->mono_r : 0.0f); }
-static inline float gf_dem_m(const gf_dem *d, int k) { return d->m ? d->m[k] : (k < d->n ? d->mono_m : 0.0f); }
-static inline float gf_dem_w(const gf_dem *d, int k) { return d->w ? d->w[k] : 0.0f; }
-static inline float gf_dem_meff(const gf_dem *d, const gf_pairs *P, int p) { return P->meff ? P->meff[p] : d->mono_meff; }
+/* (a build without polydispersity or spins folds the tests: the arrays are
+ * never there) */
+#define GF_DEM_CAN_SPIN (GF_HAVE_FRICTION && GF_HAVE_ROTATION)
+static inline float gf_dem_r(const gf_dem *d, int k)
+{
+    return GF_HAVE_POLYDISPERSE && d->r ? d->r[k] : (k < d->n ? d->mono_r : 0.0f);
+}
+static inline float gf_dem_m(const gf_dem *d, int k)
+{
+    return GF_HAVE_POLYDISPERSE && d->m ? d->m[k] : (k < d->n ? d->mono_m : 0.0f);
+}
+static inline float gf_dem_w(const gf_dem *d, int k) { return GF_DEM_CAN_SPIN && d->w ? d->w[k] : 0.0f; }
+static inline float gf_dem_meff(const gf_dem *d, const gf_pairs *P, int p)
+{
+    return GF_HAVE_POLYDISPERSE && P->meff ? P->meff[p] : d->mono_meff;
+}
 
 /* GF_W values of a per-particle array from slot base on: the array's own,
  * or for a monodisperse instance the row of constant q for the chunk's kind
  * (all real, real then ghosts, all ghosts). */
 static inline const float *gf_dem_row(const gf_dem *d, const float *arr, int q, int base)
 {
-    if (arr) return arr + base;
+    if (GF_HAVE_POLYDISPERSE && arr) return arr + base;
     const int kind = base + GF_W <= d->n ? 0 : (base >= d->n ? 2 : 1);
     return d->mono_row[kind][q];
 }

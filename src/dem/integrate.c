@@ -242,7 +242,7 @@ static GF_ALWAYS_INLINE gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cu
 gf_pass_out gf_dem_particle_pass(gf_dem *d, const gf_pstate *cur, const gf_pstate *nxt, int a, int b,
                                  const gf_wall_state *ws, int kick, int drift, int par)
 {
-    if (GF_HAVE_ROTATION && d->spin) return particle_pass(d, cur, nxt, a, b, ws, kick, drift, par, 1);
+    if (GF_DEM_CAN_SPIN && d->spin) return particle_pass(d, cur, nxt, a, b, ws, kick, drift, par, 1);
     return particle_pass(d, cur, nxt, a, b, ws, kick, drift, par, 0);
 }
 
@@ -254,7 +254,7 @@ float gf_dem_open_drift(gf_dem *d, const gf_pstate *cur, const gf_pstate *nxt, i
         gf_floatw hm = gf_loadw(gf_dem_row(d, d->hdtm, GF_ROW_HDTM, base));
         gf_floatw vx = gf_addw(gf_loadw(cur->vx + base), gf_mulw(hm, gf_loadw(d->fx + base)));
         gf_floatw vy = gf_addw(gf_loadw(cur->vy + base), gf_mulw(hm, gf_loadw(d->fy + base)));
-        if (d->w) {
+        if (GF_DEM_CAN_SPIN && d->w) {
             gf_floatw hi = gf_loadw(gf_dem_row(d, d->hdti, GF_ROW_HDTI, base));
             gf_storew(nxt->w + base, gf_addw(gf_loadw(cur->w + base), gf_mulw(hi, gf_loadw(d->tq + base))));
         }

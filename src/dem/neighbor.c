@@ -89,8 +89,8 @@ static inline int round_w(int v) { return (v + GF_W - 1) / GF_W * GF_W; }
 static void copy_pair(gf_pairs *to, int q, const gf_pairs *from, int p)
 {
     to->i[q] = from->i[p]; to->j[q] = from->j[p];
-    if (to->meff) { to->meff[q] = from->meff[p]; to->ri[q] = from->ri[p]; to->rj[q] = from->rj[p]; }
-    if (to->hx) { to->hx[q] = from->hx[p]; to->hy[q] = from->hy[p]; }
+    if (GF_HAVE_POLYDISPERSE && to->meff) { to->meff[q] = from->meff[p]; to->ri[q] = from->ri[p]; to->rj[q] = from->rj[p]; }
+    if (GF_HAVE_FRICTION && to->hx) { to->hx[q] = from->hx[p]; to->hy[q] = from->hy[p]; }
 }
 
 /* ghost pairs (ghosts n and n + 1 are far apart and never touch) */
@@ -99,8 +99,8 @@ static void pad_pairs(const gf_dem *d, gf_pairs *P, int from, int to)
     for (int p = from; p < to; ++p) {
         P->i[p] = d->n;
         P->j[p] = d->n + 1;
-        if (P->meff) { P->meff[p] = 0.5f; P->ri[p] = P->rj[p] = 0.0f; }
-        if (P->hx) P->hx[p] = P->hy[p] = 0.0f;
+        if (GF_HAVE_POLYDISPERSE && P->meff) { P->meff[p] = 0.5f; P->ri[p] = P->rj[p] = 0.0f; }
+        if (GF_HAVE_FRICTION && P->hx) P->hx[p] = P->hy[p] = 0.0f;
     }
 }
 
@@ -299,13 +299,16 @@ static int list_pairs(const gf_dem *d, const int32_t *perm, const float *sx, con
                       const gf_pairs *old, gf_pairs *nw)
 {
     const float skin = (float)d->scene.skin;
+    /* one radius: no radii to read or pair masses to keep (folded in a
+     * build without polydispersity) */
+    const int mono = !GF_HAVE_POLYDISPERSE || !sr;
     int np = 0;
     for (int c = 0; c < d->ncx * d->ncy; ++c) {
         const int cx = c % d->ncx, cy = c / d->ncx;
         for (int i = d->cell_start[c]; i < d->cell_start[c + 1]; ++i) {
             nw->start[i] = np;
             const int oi = perm[i];
-            const float xi = sx[i], yi = sy[i], ri = sr ? sr[i] : d->mono_r, mi = d->m ? d->m[oi] : 0.0f;
+            const float xi = sx[i], yi = sy[i], ri = mono ? d->mono_r : sr[i], mi = mono ? 0.0f : d->m[oi];
             for (int oy = -1; oy <= 1; ++oy) {
                 int yy = cy + oy;
                 if (yy < 0 || yy >= d->ncy) continue;
@@ -317,14 +320,14 @@ static int list_pairs(const gf_dem *d, const int32_t *perm, const float *sx, con
                     if (j0 <= i) j0 = i + 1;   /* half list: j > i */
                     for (int j = j0; j < j1; ++j) {
                         float dx = xi - sx[j], dy = yi - sy[j];
-                        const float rj = sr ? sr[j] : d->mono_r;
+                        const float rj = mono ? d->mono_r : sr[j];
                         float cut = ri + rj + skin;
                         if (dx * dx + dy * dy >= cut * cut) continue;
                         if (np >= d->cap_pairs) return -1;
                         const int oj = perm[j];
                         nw->i[np] = i;
                         nw->j[np] = j;
-                        if (nw->meff) {
+                        if (!mono) {
                             const float mj = d->m[oj];
                             nw->meff[np] = mi * mj / (mi + mj);
                             nw->ri[np] = ri;
