@@ -2,11 +2,16 @@
 # runs the suites of what it holds.
 test_inc = include_directories('../src')
 golden = '-DGF_TEST_GOLDEN_HASH=0xf69124b79a23cc24ull'
-test_args = simd_args + [golden]
+# the kernel variants' goldens (test_determinism_variants)
+golden_variants = '-DGF_TEST_GOLDEN_VARIANTS={0x41c1b577b990b5c9ull,0x468a9438471c9fbfull,0x8a9ad67ea125beb1ull}'
+test_args = simd_args + [golden, golden_variants]
 if have['particles'] and not have['friction']
   # the frictionless cases only: the others need friction
   test('dem_frictionless', executable('test_dem', 'test_dem.c', dependencies: [granflow_dep, check_dep, m_dep],
        include_directories: test_inc, c_args: test_args), env: ['CK_RUN_CASE=frictionless'], suite: 'dem', timeout: 600)
+  # the frictionless kernel variants give the bits of the full build
+  test('dem_variants', executable('test_dem_variants', 'test_dem.c', dependencies: [granflow_dep, check_dep, m_dep],
+       include_directories: test_inc, c_args: test_args), env: ['CK_RUN_CASE=variants'], suite: 'dem', timeout: 600)
 endif
 if have['particles'] and have['friction']
 test('dem', executable('test_dem', 'test_dem.c', dependencies: [granflow_dep, check_dep, m_dep],
@@ -16,7 +21,7 @@ test('dem', executable('test_dem', 'test_dem.c', dependencies: [granflow_dep, ch
 foreach level, vdep : simd_variants
   test('dem_determinism_' + level,
        executable('test_dem_' + level, 'test_dem.c', dependencies: [vdep, check_dep, m_dep],
-                  include_directories: test_inc, c_args: simd_variant_args[level] + [golden]),
+                  include_directories: test_inc, c_args: simd_variant_args[level] + [golden, golden_variants]),
        env: ['CK_RUN_CASE=determinism'], suite: 'simd', timeout: 600)
 endforeach
 # stiff contacts, the time-step limit, Gamma = 20, a full lid, a tall column,

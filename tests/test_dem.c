@@ -438,6 +438,36 @@ START_TEST(test_determinism)
 }
 END_TEST
 
+/* The kernel variants on every SIMD level: the default scene as
+ * monodisperse with friction, polydisperse without and monodisperse
+ * without, 10000 steps each; the hashes must be the same on every level
+ * (inlined variants there, one function with flags on the portable body).
+ * Goldens as for test_determinism; each variant is checked against the
+ * general kernel in its own test. */
+#ifndef GF_TEST_GOLDEN_VARIANTS
+#define GF_TEST_GOLDEN_VARIANTS { 0, 0, 0 }
+#endif
+START_TEST(test_determinism_variants)
+{
+    static const uint64_t golden[3] = GF_TEST_GOLDEN_VARIANTS;
+    for (int v = 0; v < 3; ++v) {
+        gf_scene s = gf_scene_default();
+        s.settle_time = 0.7;
+        if (v != 1) s.diameter_min = s.diameter_max = 1.0;
+        if (v != 0) { s.mu = 0.0; s.kt = 0.0; s.gamma_t = 0.0; }
+        if ((!GF_HAVE_FRICTION || !GF_HAVE_ROTATION) && s.mu > 0.0) continue;   /* other physics */
+        if (!GF_HAVE_POLYDISPERSE && s.diameter_min != s.diameter_max) continue;
+        solver a = make(&s);
+        ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
+        ck_assert_int_eq(gf_dem_step(a.d, 10000), GF_OK);
+        uint64_t h = state_hash(a.d);
+        ck_assert_msg(h == golden[v], "variant %d: state hash 0x%016llxull differs from the golden 0x%016llxull", v,
+                      (unsigned long long)h, (unsigned long long)golden[v]);
+        free(a.buf);
+    }
+}
+END_TEST
+
 /* Two workers give the same bits as one, whatever the chunking of calls. */
 START_TEST(test_threads_same_bits)
 {
@@ -714,7 +744,14 @@ int main(void)
     tcase_set_timeout(det, 300);
     tcase_add_test(det, test_determinism);
     tcase_add_test(det, test_threads_same_bits);
+    tcase_add_test(det, test_determinism_variants);
     suite_add_tcase(su, det);
+    /* the variants alone, for the reduced profiles (CK_RUN_CASE=variants):
+     * a build that compiles features out gives the full build's bits */
+    TCase *var = tcase_create("variants");
+    tcase_set_timeout(var, 300);
+    tcase_add_test(var, test_determinism_variants);
+    suite_add_tcase(su, var);
     /* what a build without friction runs too (CK_RUN_CASE=frictionless) */
     TCase *fl = tcase_create("frictionless");
     tcase_set_timeout(fl, 300);

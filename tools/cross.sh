@@ -170,6 +170,17 @@ if [ $do_m7 = 1 ]; then
     }' build-cross/m7-sizes.txt
   echo "  (text: buildtype release, -O3; text -Os: buildtype minsize; dcalls: call sites of software"
   echo "   double precision, the run-time's __aeabi_d* routines and the C library's double functions)"
+  # the smallest profile (tools/profiles.sh): particles only, frictionless,
+  # non-rotating, monodisperse, open box, no noise
+  m7min=build-cross/cortex-m7-smallest
+  configure $m7min --cross-file cross/cortex-m7.ini "${common[@]}" -Dfields=false -Dhydro=false -Dfit=false \
+    -Dmix=false -Dnoise=false -Dfriction=false -Dlid=false -Drotation=false -Dpolydisperse=false
+  build $m7min libgranflow.a
+  echo "  smallest profile (particles only; no friction, rotation, polydispersity, lid, noise), -O3:"
+  for o in $m7min/libgranflow.a.p/*.o; do
+    b=$(basename "$o"); st=${b#src_}; st=${st%%_*}
+    echo "$st $(arm-none-eabi-size "$o" | tail -1 | awk '{ print $1 }')"
+  done | awk '{ t[$1] += $2; tot += $2 } END { printf "    core %d, particles %d, total %d text bytes\n", t["core"], t["dem"], tot }'
   if [ $double = 1 ]; then
     echo "functions calling software double precision (call sites, routines):"
     for o in $m7/libgranflow.a.p/*.o; do

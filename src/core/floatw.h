@@ -15,13 +15,20 @@
 #include <stdint.h>
 #include <math.h>
 
-/* A kernel body written once with constant flags and instantiated per
- * variant: forced inline, so that each instance drops the branches of the
- * flags it does not have. */
-#if defined(__GNUC__)
-#define GF_ALWAYS_INLINE inline __attribute__((always_inline))
+/* A kernel body written once with flags for what the instance keeps
+ * (GF_VARIANT in front of it). On the SIMD bodies it is forced inline, so
+ * each call with constant flags is a variant without the branches it does
+ * not take. On the portable body (firmware, where code size counts more)
+ * it stays one function that tests its flags: the same operations in the
+ * same order, so the same bits, at a fraction of the code. */
+#if defined(__GNUC__) && (defined(GF_SIMD_AVX512) || defined(GF_SIMD_AVX2))
+#define GF_VARIANT static inline __attribute__((always_inline))
+#elif defined(__GNUC__) && !defined(__clang__)
+#define GF_VARIANT static __attribute__((noinline, noclone))
+#elif defined(__GNUC__)
+#define GF_VARIANT static __attribute__((noinline))
 #else
-#define GF_ALWAYS_INLINE inline
+#define GF_VARIANT static
 #endif
 
 #if defined(GF_SIMD_AVX512)

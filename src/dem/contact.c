@@ -25,9 +25,12 @@
  */
 #include "dem_internal.h"
 
-static GF_ALWAYS_INLINE float pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *contacts,
-                                           const int friction, const int spin, const int mono)
+GF_VARIANT float pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *contacts,
+                      const int with_friction, const int with_spin, const int with_mono)
 {
+    /* what a build leaves out folds here, whether or not the body is inlined */
+    const int friction = GF_HAVE_FRICTION && with_friction, spin = GF_DEM_CAN_SPIN && with_spin;
+    const int mono = !GF_HAVE_POLYDISPERSE || with_mono;
     gf_pairs *P = &d->pairs[d->cur];
     const gf_floatw kn = gf_setw(d->kn), gn = gf_setw(d->gn);
     const gf_floatw kt = gf_setw(d->kt), gt = gf_setw(d->gt);

@@ -116,9 +116,10 @@ static inline float *wall_spring(const gf_dem *d, int q, int base) { return d->w
 /* The pass, instantiated with and without spins (without: no torque sums,
  * no spin kicks or stores, rotational energy 0); a monodisperse instance
  * reads its radius, mass and dt/(2m) from constant rows (gf_dem_row). */
-static GF_ALWAYS_INLINE gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_pstate *nxt, int a, int b,
-                                                  const gf_wall_state *ws, int kick, int drift, int par, const int spin)
+GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_pstate *nxt, int a, int b,
+                                   const gf_wall_state *ws, int kick, int drift, int par, const int with_spin)
 {
+    const int spin = GF_DEM_CAN_SPIN && with_spin;   /* folded in a build that cannot spin */
     wall_consts c;
     c.kn = gf_setw(d->kn); c.gn = gf_setw(d->gn); c.kt = gf_setw(d->kt); c.gt = gf_setw(d->gt);
     c.mu = gf_setw(d->mu); c.dt = gf_setw(d->dt); c.zero = gf_zerow(); c.one = gf_setw(1.0f);
