@@ -703,6 +703,44 @@ START_TEST(test_monodisperse_kernel_same_bits)
 END_TEST
 #endif
 
+/* A checkpoint of a monodisperse, frictionless instance (which keeps no
+ * radii, springs or spins) restores into a fresh instance and goes on with
+ * the same bits; it is smaller than the general kernel's. */
+START_TEST(test_checkpoint_mono_frictionless)
+{
+    gf_scene s = gf_scene_default();
+    s.diameter_min = s.diameter_max = 1.0;
+    s.mu = 0.0; s.kt = 0.0; s.gamma_t = 0.0;
+    s.settle_time = 0.3;
+    solver a = make(&s), b = make(&s);
+    ck_assert(a.d->mono && !a.d->spin);
+    ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
+    ck_assert_int_eq(gf_dem_step(a.d, 3000), GF_OK);
+    const size_t n = gf_dem_checkpoint_bytes(a.d);
+    void *ck = malloc(n);
+    ck_assert_int_eq(gf_dem_checkpoint(a.d, ck, n), GF_OK);
+    ck_assert_int_eq(gf_dem_step(a.d, 2000), GF_OK);
+    ck_assert_int_eq(gf_dem_restore(b.d, ck, n), GF_OK);
+    ck_assert_int_eq(gf_dem_step(b.d, 2000), GF_OK);
+    ck_assert_uint_eq(state_hash(a.d), state_hash(b.d));
+    ck_assert(gf_dem_get_stats(a.d).mean_ke_driven == gf_dem_get_stats(b.d).mean_ke_driven);
+#if GF_HAVE_POLYDISPERSE
+    gf_scene g = s;
+    g.general_kernel = 1;
+    solver c = make(&g);
+    ck_assert_int_eq(gf_dem_place_lattice(c.d), GF_OK);
+    ck_assert_int_eq(gf_dem_step(c.d, 3000), GF_OK);
+    ck_assert_uint_lt(n, gf_dem_checkpoint_bytes(c.d));
+    /* the general kernel's instance is of another layout: refused */
+    ck_assert_int_eq(gf_dem_restore(c.d, ck, n), GF_ERR_ARG);
+    free(c.buf);
+#endif
+    free(ck);
+    free(a.buf);
+    free(b.buf);
+}
+END_TEST
+
 /* A spin for an instance that keeps none is refused with its index, and
  * the particles the solver had are kept. */
 START_TEST(test_spin_refused_without_spin)
@@ -768,6 +806,7 @@ int main(void)
     tcase_add_test(fl, test_monodisperse_kernel_same_bits);
 #endif
     tcase_add_test(fl, test_spin_refused_without_spin);
+    tcase_add_test(fl, test_checkpoint_mono_frictionless);
     suite_add_tcase(su, fl);
     TCase *tc = tcase_create("physics");
     tcase_set_timeout(tc, 300);

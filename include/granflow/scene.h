@@ -54,9 +54,11 @@ typedef struct gf_scene {
 
     /* [contact] model = hooke_history */
     double kn, gamma_n, kt, gamma_t, mu;
-    int general_kernel;       /**< 1: the full contact kernel (tangential springs, their history, torques)
-                                   even for a frictionless scene; 0 (default): the kernel specialised to the
-                                   scene, which for mu = 0 keeps no history (same results, less memory) */
+    int general_kernel;       /**< 1: the full particle kernel (tangential springs and their history,
+                                   spins and torques, per-particle and per-pair radii and masses) whatever
+                                   the scene; 0 (default): the kernel specialised to the scene, which keeps
+                                   no springs or spins for mu = 0 and one radius for equal diameters
+                                   (the same results, less memory, faster without friction) */
 
     /* [container] */
     double width;             /**< side walls at x = 0 and x = width */
