@@ -35,7 +35,7 @@ inc = include_directories('include')
 # Stages: the library holds what the options keep. fields samples the
 # particles, so it needs them; the others stand alone.
 have = {}
-foreach st : ['particles', 'fields', 'hydro', 'fit', 'mix', 'friction', 'rotation', 'polydisperse', 'lid', 'noise']
+foreach st : ['particles', 'fields', 'hydro', 'fit', 'mix', 'online', 'friction', 'rotation', 'polydisperse', 'lid', 'noise']
   have += {st: get_option(st)}
 endforeach
 if have['fields'] and not have['particles']
@@ -58,6 +58,9 @@ if have['hydro']
 endif
 if have['mix']
   lib_src += files('src/mix/mix.c')
+endif
+if have['online']
+  lib_src += files('src/online/envelope.c')
 endif
 conf = configuration_data()
 foreach st, on : have

@@ -28,7 +28,8 @@ typedef enum gf_status {
     GF_ERR_BUDGET,      /**< a caller-given work budget was exhausted */
     GF_ERR_NOCONV,      /**< an iteration did not converge */
     GF_ERR_OVERLAP,     /**< particles overlap in a placement */
-    GF_ERR_FORMAT       /**< a memory block or table is malformed */
+    GF_ERR_FORMAT,      /**< a memory block or table is malformed */
+    GF_ERR_RANGE        /**< a query lies outside what a table covers */
 } gf_status;
 
 /** Name of a status code, e.g. "GF_ERR_CAPACITY". Never NULL. */

@@ -24,4 +24,7 @@
 #if GF_HAVE_MIX
 #include "mix.h"
 #endif
+#if GF_HAVE_ONLINE
+#include "envelope.h"
+#endif
 #endif

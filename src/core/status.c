@@ -13,6 +13,7 @@ const char *gf_status_str(gf_status s)
     case GF_ERR_NOCONV: return "GF_ERR_NOCONV";
     case GF_ERR_OVERLAP: return "GF_ERR_OVERLAP";
     case GF_ERR_FORMAT: return "GF_ERR_FORMAT";
+    case GF_ERR_RANGE: return "GF_ERR_RANGE";
     }
     return "GF_ERR_UNKNOWN";
 }
@@ -29,6 +30,7 @@ const char *gf_status_describe(gf_status s)
     case GF_ERR_NOCONV: return "the iteration did not converge";
     case GF_ERR_OVERLAP: return "particles overlap";
     case GF_ERR_FORMAT: return "a memory block or table is malformed";
+    case GF_ERR_RANGE: return "the query lies outside what the table covers";
     }
     return "unknown status";
 }
