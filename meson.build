@@ -61,6 +61,9 @@ if have['mix']
 endif
 if have['online']
   lib_src += files('src/online/envelope.c')
+  if have['hydro'] and have['mix']
+    lib_src += files('src/online/refine.c')
+  endif
 endif
 conf = configuration_data()
 foreach st, on : have

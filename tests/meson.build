@@ -72,6 +72,11 @@ foreach level, vdep : simd_variants
 endforeach
 endif
 
+if have['online']
+test('online', executable('test_online', 'test_online.c', dependencies: [granflow_dep, check_dep, m_dep]),
+     suite: 'online', timeout: 300)
+endif
+
 # The library calls no allocator, stdio, file or clock function: statically
 # on the archives (their undefined symbols) ...
 if get_option('b_sanitize') == 'none' and not get_option('b_coverage')

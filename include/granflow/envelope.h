@@ -31,6 +31,7 @@
 #define GRANFLOW_ENVELOPE_H
 
 #include "core.h"
+#include "granflow/config.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -104,7 +105,7 @@ typedef struct gf_env_estimate {
     float sigma[GF_ENV_NQ];     /**< uncertainty: the corners' standard errors interpolated, combined in
                                      quadrature with the interpolation error */
     float interp_err[GF_ENV_NQ];/**< the interpolation error estimate: t (1 - t) |second difference| / 2
-                                     along each axis, from the nodes around the cell (0 with two nodes) */
+                                     along each axis, the largest of the cell's corners (0 with two nodes) */
     uint32_t censored;          /**< bit q: a corner used was a lower bound, so is the value */
 } gf_env_estimate;
 
@@ -118,6 +119,91 @@ typedef struct gf_env_estimate {
  *         setting that is not finite; GF_ERR_ARG for NULL.
  */
 gf_status gf_env_query(const gf_env_table *t, float gamma, float period, gf_env_estimate *e);
+
+#if GF_HAVE_HYDRO && GF_HAVE_MIX
+#include "hydro.h"
+#include "mix.h"
+
+/*
+ * Refinement: at the setting in force, the calibrated continuum model of
+ * the table's estimate is driven for a few periods, one period of it is
+ * recorded as phase frames, and tracers follow that flow period by period
+ * until both Lacey indices (left/right and top/bottom starts) reach the
+ * target, all in ticks of bounded work. Work is counted in units of one
+ * cell stage of the model (a cell's viscous-stress evaluation: a plain
+ * sub-step is one stage per cell, an RKL2 super-step of s stages s per
+ * cell) and one tracer step (one RK4 step of one tracer, its noise kick
+ * included). A tick never begins a piece of work whose bound passes what
+ * is left of its budget: the next model sub-step is bounded by twice the
+ * stages of the last (super-steps at most double in length, so their stage
+ * count grows by less than that), a tracer chunk by its size times the
+ * steps of a period; building the mixer from the frames is one piece of
+ * gf_refine_status.next_work units.
+ */
+typedef struct gf_refiner gf_refiner;
+
+typedef struct gf_refine_config {
+    gf_hydro_config model;   /**< grid, walls, material and scheme of the model; its drive, gamma, period,
+                                  p0, rho_c, c, eta0 = zeta0 and the slip of Navier walls are set from the
+                                  setting and the estimate at init */
+    float fill_height;       /**< the start: solid fraction fill_phi below this height, rho_floor above */
+    float fill_phi;
+    int settle_periods;      /**< driven periods before one is recorded, >= 1 */
+    int frames;              /**< phase frames of the recorded period, 4 .. 1000 */
+    int tracers;             /**< 100 .. 10^7 */
+    int max_periods;         /**< periods the tracers are followed at most, >= 1 */
+    int steps_per_period;    /**< RK4 steps a period; 0: from the flow's speed (gf_mix_steps_per_period) */
+    float lacey_target;      /**< (0, 1); 0.9 as the table's cycles */
+    float sample_cell;       /**< side of the mixing index's sample cells, > 0 */
+    float rho_min;           /**< a cell below this solid fraction is empty for the mixer */
+    int noise;               /**< 1: tracers diffuse with the estimate's mean diffusivity */
+    uint64_t seed;
+} gf_refine_config;
+
+/** Defaults for @p model: 4 settle periods, 20 frames, 4000 tracers, 400
+ *  periods at most, steps from the flow, target 0.9, sample cells of 2.5
+ *  cells, rho_min 0.05, noise on; fill_height and fill_phi 0 (set them). */
+gf_refine_config gf_refine_default_config(const gf_hydro_config *model);
+
+/** Bytes of a refiner (0 when the configuration is refused). */
+size_t gf_refine_bytes(const gf_refine_config *c);
+
+/**
+ * Places a refiner in @p buf for the setting and estimate @p e (from
+ * gf_env_query; an estimate outside the envelope is accepted as the caller
+ * asks, since e->inside says so). @return GF_OK; GF_ERR_ARG for a refused
+ * configuration or estimate (the model's check included); GF_ERR_CAPACITY.
+ */
+gf_status gf_refine_init(gf_refiner **r, const gf_refine_config *c, const gf_env_estimate *e, void *buf,
+                         size_t size);
+
+/** Where a refinement is. */
+typedef enum gf_refine_phase { GF_REFINE_SETTLE = 0, GF_REFINE_RECORD, GF_REFINE_BUILD, GF_REFINE_MIX,
+                               GF_REFINE_DONE } gf_refine_phase;
+
+typedef struct gf_refine_status {
+    gf_refine_phase phase;
+    double model_time;        /**< of the model */
+    int periods_mixed;        /**< periods the tracers have completed */
+    float lacey_lr, lacey_tb; /**< after the last completed period */
+    float lacey0_lr, lacey0_tb;/**< at the start (a sample cell across the colours' boundary is partly mixed) */
+    float cycles_lr, cycles_tb;/**< first period at which each reached the target; -1 not yet (or never, when done) */
+    long work_tick;           /**< units spent by the last tick */
+    long work_total;          /**< units spent since init */
+    long next_work;           /**< bound of the next piece of work: a tick needs at least this budget to progress */
+    float progress;           /**< rough fraction done, 0 .. 1 */
+} gf_refine_status;
+
+/**
+ * One control tick: does pieces of work while their bounds fit in @p budget.
+ * @return GF_OK when the refinement is done (or was already); GF_ERR_BUDGET
+ *         when there is more to do (the next tick goes on; a tick with a
+ *         budget below next_work makes no progress); GF_ERR_NANINF or
+ *         GF_ERR_NOCONV when the model failed (its state is that before the
+ *         failing sub-step); GF_ERR_ARG for NULL or a negative budget.
+ */
+gf_status gf_refine_tick(gf_refiner *r, long budget, gf_refine_status *out);
+#endif
 
 #ifdef __cplusplus
 }

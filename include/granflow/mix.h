@@ -113,6 +113,11 @@ gf_status gf_mix_check(const gf_flow_desc *d, gf_mix_fault *where);
 /** Bytes a mixer for @p d needs; 0 when gf_mix_check fails. */
 size_t gf_mix_bytes(const gf_flow_desc *d);
 
+/** The same for a description whose arrays are not filled yet (they are
+ *  not read; the layout depends on the sizes and settings only): what
+ *  gf_mix_bytes gives once they are. 0 when a size or setting is refused. */
+size_t gf_mix_bytes_plan(const gf_flow_desc *d);
+
 /** Places a mixer in @p buf (GF_ALIGN-aligned or not): copies the flow,
  *  fills empty cells and forms the noise fields. The description's arrays
  *  are not used afterwards. */

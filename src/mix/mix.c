@@ -67,7 +67,8 @@ static gf_status check_array(const float *a, long n, int nonneg, const char *nam
     return GF_OK;
 }
 
-gf_status gf_mix_check(const gf_flow_desc *d, gf_mix_fault *w)
+/* The sizes and scalar settings of a description, not its arrays. */
+static gf_status gf_mix_check_settings(const gf_flow_desc *d, gf_mix_fault *w)
 {
     if (!d) return fault(w, GF_ERR_ARG, NULL, "desc", -1);
     if (d->nx < 2 || d->nx > 1 << 16) return fault(w, GF_ERR_ARG, NULL, "nx", -1);
@@ -85,6 +86,13 @@ gf_status gf_mix_check(const gf_flow_desc *d, gf_mix_fault *w)
     if ((double)d->nx * d->ny * d->frames > 1e9) return fault(w, GF_ERR_ARG, NULL, "frames", -1);
     if (gf_mix_sample_cells(d->nx * d->cx, d->ny * d->cy, d->sample_cell) < 1)
         return fault(w, GF_ERR_ARG, NULL, "sample_cell", -1);
+    return GF_OK;
+}
+
+gf_status gf_mix_check(const gf_flow_desc *d, gf_mix_fault *w)
+{
+    gf_status s0 = gf_mix_check_settings(d, w);
+    if (s0 != GF_OK) return s0;
     if (!d->vx) return fault(w, GF_ERR_ARG, "vx", NULL, -1);
     if (!d->vy) return fault(w, GF_ERR_ARG, "vy", NULL, -1);
     const long n = (long)d->nx * d->ny * d->frames;
@@ -121,6 +129,15 @@ static void layout(gf_arena *a, gf_mixer **m, const gf_flow_desc *d)
     mm->wcum = wcum; mm->counts = counts; mm->work = work; mm->ftle = ftle;
     mm->nu = nu; mm->nv = nv;
     *m = mm;
+}
+
+size_t gf_mix_bytes_plan(const gf_flow_desc *d)
+{
+    if (gf_mix_check_settings(d, NULL) != GF_OK) return 0;   /* the arrays are not read */
+    gf_arena a = gf_arena_plan();
+    gf_mixer *m;
+    layout(&a, &m, d);
+    return gf_arena_bytes(&a);
 }
 
 size_t gf_mix_bytes(const gf_flow_desc *d)

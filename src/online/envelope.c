@@ -8,8 +8,9 @@
  * interpolation of a smooth f along one axis is t (1 - t) h^2 f'' / 2; the
  * second difference of the nodes, D2 = f(x-) - 2 f(x) + f(x+) = h^2 f'' (for
  * equal spacing, and to first order otherwise), gives the estimate
- * t (1 - t) |D2| / 2, taken at the node nearest the point along that axis
- * with neighbours on both sides, on the row or column nearest the point.
+ * t (1 - t) |D2| / 2, with the largest |D2| of the cell's corners (see
+ * second_diff). Both axes' estimates add: exact for a field quadratic in
+ * each axis whose curvatures have one sign, an upper bound otherwise.
  * In log, the estimate is relative: |v| (exp(e) - 1).
  */
 #include <math.h>
@@ -186,18 +187,37 @@ static double seen(const gf_env_table *t, int g, int p, int q)
     return (t->log_mask >> q & 1u) ? log(v) : v;
 }
 
-/* Second difference along Gamma (axis 0) or period (axis 1) at the node
- * nearest the point with neighbours on both sides, on the nearest line. */
-static double second_diff(const gf_env_table *t, int axis, int g, int p, float tg, float tp, int q)
+/* Second difference along Gamma (axis 0) or period (axis 1) at interior
+ * node c of line l (the other axis' node). */
+static double d2_at(const gf_env_table *t, int axis, int c, int l, int q)
+{
+    if (axis == 0) return seen(t, c - 1, l, q) - 2.0 * seen(t, c, l, q) + seen(t, c + 1, l, q);
+    return seen(t, l, c - 1, q) - 2.0 * seen(t, l, c, q) + seen(t, l, c + 1, q);
+}
+
+/* The largest |second difference| at the cell's two ends along one axis,
+ * on its two lines across: at an interior node its own, at an end of the
+ * table the two nearest interior ones extrapolated linearly (the curvature
+ * of a smooth field at its second order), so a curvature that grows
+ * towards the edge or passes zero at an inner node is not missed. */
+static double second_diff(const gf_env_table *t, int axis, int g, int p, int q)
 {
     const int n = axis == 0 ? t->ng : t->np;
     if (n < 3) return 0.0;
-    int c = axis == 0 ? g + (tg > 0.5f) : p + (tp > 0.5f);
-    if (c < 1) c = 1;
-    if (c > n - 2) c = n - 2;
-    const int row = axis == 0 ? p + (tp > 0.5f) : g + (tg > 0.5f);
-    if (axis == 0) return seen(t, c - 1, row, q) - 2.0 * seen(t, c, row, q) + seen(t, c + 1, row, q);
-    return seen(t, row, c - 1, q) - 2.0 * seen(t, row, c, q) + seen(t, row, c + 1, q);
+    const int at = axis == 0 ? g : p, base = axis == 0 ? p : g;
+    double worst = 0.0;
+    for (int e = 0; e < 2; ++e) {
+        const int c = at + e;
+        for (int l = base; l < base + 2; ++l) {
+            double d;
+            if (c >= 1 && c <= n - 2) d = d2_at(t, axis, c, l, q);
+            else if (n < 4) d = d2_at(t, axis, 1, l, q);
+            else if (c == 0) d = 2.0 * d2_at(t, axis, 1, l, q) - d2_at(t, axis, 2, l, q);
+            else d = 2.0 * d2_at(t, axis, n - 2, l, q) - d2_at(t, axis, n - 3, l, q);
+            if (fabs(d) > worst) worst = fabs(d);
+        }
+    }
+    return worst;
 }
 
 gf_status gf_env_query(const gf_env_table *t, float gamma, float period, gf_env_estimate *e)
@@ -235,8 +255,7 @@ gf_status gf_env_query(const gf_env_table *t, float gamma, float period, gf_env_
             }
             v = lg ? exp(a) : a;
         }
-        double ie = 0.5 * tg * (1.0 - tg) * fabs(second_diff(t, 0, g, p, tg, tp, q)) +
-                    0.5 * tp * (1.0 - tp) * fabs(second_diff(t, 1, g, p, tg, tp, q));
+        double ie = 0.5 * tg * (1.0 - tg) * second_diff(t, 0, g, p, q) + 0.5 * tp * (1.0 - tp) * second_diff(t, 1, g, p, q);
         if (lg) ie = fabs(v) * expm1(ie);
         e->value[q] = (float)v;
         e->interp_err[q] = (float)ie;

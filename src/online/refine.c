@@ -1,0 +1,343 @@
+/*
+ * Refinement of the tabulated mixing estimate in ticks of bounded work (see
+ * granflow/envelope.h): drive the calibrated model, record one period as
+ * phase frames (sampled at the frame centres, (k + 1/2) T / F, where the
+ * mixer reads them), build the mixer, then follow tracers period by period.
+ *
+ * Everything lives in the caller's buffer: the refiner, the model, the
+ * frames (vx, vy, phi per frame and cell), the mixer, the tracers and their
+ * two colourings.
+ */
+#include <math.h>
+#include <string.h>
+#include "granflow/envelope.h"
+#include "../core/arena.h"
+
+#define MIX_CHUNK 2048   /* tracers advanced by one call at most */
+
+struct gf_refiner {
+    gf_refine_config c;
+    gf_hydro_config model;       /* with the estimate's parameters */
+    gf_hydro *h;
+    float *fvx, *fvy, *fphi;     /* frames x cells */
+    float *scratch;              /* cells */
+    gf_mixer *mix;
+    size_t mix_bytes;
+    void *mix_buf;
+    float *x, *y;
+    uint8_t *col_lr, *col_tb;
+    float diffusivity;
+    int cells, steps;
+    long last_stages;            /* stages per cell of the last model sub-step */
+    int frame;                   /* next frame to record */
+    int tracer_done;             /* tracers through the present period */
+    gf_refine_status st;
+};
+
+gf_refine_config gf_refine_default_config(const gf_hydro_config *model)
+{
+    gf_refine_config c;
+    memset(&c, 0, sizeof c);
+    if (model) c.model = *model;
+    c.settle_periods = 4;
+    c.frames = 20;
+    c.tracers = 4000;
+    c.max_periods = 400;
+    c.steps_per_period = 0;
+    c.lacey_target = 0.9f;
+    c.sample_cell = model && model->nx > 0 ? 2.5f * (float)(model->width / model->nx) : 1.0f;
+    c.rho_min = 0.05f;
+    c.noise = 1;
+    c.seed = 1;
+    return c;
+}
+
+/* The flow description of a refiner's frames (arrays may be NULL: planning). */
+static gf_flow_desc flow_of(const gf_refine_config *c, const gf_hydro_config *m, const float *vx, const float *vy,
+                            const float *phi, float diffusivity)
+{
+    gf_flow_desc d;
+    memset(&d, 0, sizeof d);
+    d.nx = m->nx;
+    d.ny = m->nz;
+    d.frames = c->frames;
+    d.cx = (float)(m->width / m->nx);
+    d.cy = (float)(m->height / m->nz);
+    d.period = (float)m->period;
+    d.vx = vx; d.vy = vy; d.rho = phi;
+    d.rho_min = c->rho_min;
+    d.diffusivity = diffusivity;
+    d.sample_cell = c->sample_cell;
+    d.seed = c->seed;
+    d.project = 1;
+    d.interp = GF_MIX_CONSERVATIVE;
+    return d;
+}
+
+static int config_ok(const gf_refine_config *c)
+{
+    return c->settle_periods >= 1 && c->settle_periods <= 100000 && c->frames >= 4 && c->frames <= 1000 &&
+           c->tracers >= 100 && c->tracers <= 10000000 && c->max_periods >= 1 && c->max_periods <= 1000000 &&
+           c->steps_per_period >= 0 && c->steps_per_period <= 100000 && c->lacey_target > 0.0f &&
+           c->lacey_target < 1.0f && isfinite(c->fill_height) && c->fill_height > 0.0f &&
+           c->fill_height <= (float)c->model.height && isfinite(c->fill_phi) && c->fill_phi > 0.0f &&
+           c->fill_phi < 1.0f && isfinite(c->rho_min) && c->rho_min >= 0.0f && (c->noise == 0 || c->noise == 1);
+}
+
+static void layout(gf_arena *a, gf_refiner **out, const gf_refine_config *c, size_t hydro_bytes, size_t mix_bytes)
+{
+    const size_t cells = (size_t)c->model.nx * c->model.nz, fc = cells * (size_t)c->frames;
+    const size_t n = (size_t)c->tracers;
+    gf_refiner *r = GF_TAKE(a, gf_refiner, 1);
+    void *hb = gf_arena_take(a, hydro_bytes);
+    float *fvx = GF_TAKE(a, float, fc), *fvy = GF_TAKE(a, float, fc), *fphi = GF_TAKE(a, float, fc);
+    float *scratch = GF_TAKE(a, float, cells);
+    void *mb = gf_arena_take(a, mix_bytes);
+    float *x = GF_TAKE(a, float, n), *y = GF_TAKE(a, float, n);
+    uint8_t *lr = GF_TAKE(a, uint8_t, n), *tb = GF_TAKE(a, uint8_t, n);
+    *out = r;
+    if (!r || a->overflow) return;
+    r->h = hb;   /* placed by gf_hydro_init */
+    r->fvx = fvx; r->fvy = fvy; r->fphi = fphi; r->scratch = scratch;
+    r->mix_buf = mb; r->mix_bytes = mix_bytes;
+    r->x = x; r->y = y; r->col_lr = lr; r->col_tb = tb;
+}
+
+/* The model with the setting's drive and the estimate's parameters. */
+static gf_hydro_config model_of(const gf_refine_config *c, const gf_env_estimate *e)
+{
+    gf_hydro_config m = c->model;
+    m.gamma = e->gamma;
+    m.period = e->period;
+    if (m.drive == GF_DRIVE_NONE) m.drive = GF_DRIVE_VERTICAL;
+    m.p0 = e->value[GF_ENV_P0];
+    m.rho_c = e->value[GF_ENV_RHO_C];
+    m.c = e->value[GF_ENV_C];
+    m.eta0 = m.zeta0 = e->value[GF_ENV_ETA0];
+    for (int w = 0; w < 4; ++w)
+        if (m.wall[w] == GF_HYDRO_NAVIER) m.slip[w] = e->value[GF_ENV_SLIP];
+    return m;
+}
+
+static int estimate_ok(const gf_env_estimate *e)
+{
+    for (int q = 0; q < GF_ENV_NQ; ++q)
+        if (!isfinite(e->value[q])) return 0;
+    return isfinite(e->gamma) && isfinite(e->period) && e->period > 0.0f && e->value[GF_ENV_DIFF] >= 0.0f;
+}
+
+size_t gf_refine_bytes(const gf_refine_config *c)
+{
+    if (!c || !config_ok(c)) return 0;
+    const size_t hb = gf_hydro_bytes(&c->model);
+    const gf_flow_desc d = flow_of(c, &c->model, NULL, NULL, NULL, 0.0f);
+    const size_t mb = gf_mix_bytes_plan(&d);
+    if (!hb || !mb) return 0;
+    gf_arena a = gf_arena_plan();
+    gf_refiner *r;
+    layout(&a, &r, c, hb, mb);
+    return gf_arena_bytes(&a);
+}
+
+gf_status gf_refine_init(gf_refiner **out, const gf_refine_config *c, const gf_env_estimate *e, void *buf,
+                         size_t size)
+{
+    if (!out || !c || !e || !buf) return GF_ERR_ARG;
+    *out = NULL;
+    if (!config_ok(c) || !estimate_ok(e)) return GF_ERR_ARG;
+    const gf_hydro_config m = model_of(c, e);
+    if (gf_hydro_check(&m, NULL) != GF_OK) return GF_ERR_ARG;
+    const size_t hb = gf_hydro_bytes(&m);
+    const float diff = c->noise && GF_HAVE_NOISE ? e->value[GF_ENV_DIFF] : 0.0f;
+    const gf_flow_desc d = flow_of(c, &m, NULL, NULL, NULL, diff);
+    const size_t mb = gf_mix_bytes_plan(&d);
+    if (!hb || !mb) return GF_ERR_ARG;
+    gf_arena a = gf_arena_make(buf, size);
+    gf_refiner *r;
+    layout(&a, &r, c, hb, mb);
+    if (!r || a.overflow) return GF_ERR_CAPACITY;
+    gf_hydro *h;
+    gf_status st = gf_hydro_init(&h, &m, r->h, hb);
+    if (st != GF_OK) return st;
+    r->h = h;
+    r->c = *c;
+    r->model = m;
+    r->diffusivity = diff;
+    r->cells = m.nx * m.nz;
+    r->mix = NULL;
+    r->steps = 0;
+    r->last_stages = 1;
+    r->frame = 0;
+    r->tracer_done = 0;
+    memset(&r->st, 0, sizeof r->st);
+    r->st.phase = GF_REFINE_SETTLE;
+    r->st.cycles_lr = r->st.cycles_tb = -1.0f;
+    /* the start: a flat bed */
+    const double dz = m.height / m.nz;
+    for (int k = 0; k < m.nz; ++k)
+        for (int i = 0; i < m.nx; ++i)
+            r->scratch[k * m.nx + i] = (k + 0.5) * dz < c->fill_height ? c->fill_phi : (float)m.rho_floor;
+    st = gf_hydro_set_density(h, r->scratch);
+    if (st != GF_OK) return st;
+    *out = r;
+    return GF_OK;
+}
+
+/* Time at which the present phase of the model ends (settle) or the next
+ * frame is sampled (record). */
+static double model_target(const gf_refiner *r)
+{
+    const double T = r->model.period;
+    if (r->st.phase == GF_REFINE_SETTLE) return r->c.settle_periods * T;
+    return r->c.settle_periods * T + (r->frame + 0.5) * T / r->c.frames;
+}
+
+/* Frame k from the model's present state: cell-centre velocity and phi. */
+static void record_frame(gf_refiner *r, int k)
+{
+    const int nx = r->model.nx, nz = r->model.nz;
+    float *vx = r->fvx + (size_t)k * r->cells, *vy = r->fvy + (size_t)k * r->cells;
+    gf_hydro_copy_density(r->h, r->fphi + (size_t)k * r->cells);
+    for (int iz = 0; iz < nz; ++iz)
+        for (int ix = 0; ix < nx; ++ix) {
+            double u, w;
+            gf_hydro_cell_velocity(r->h, ix, iz, &u, &w);
+            vx[iz * nx + ix] = (float)u;
+            vy[iz * nx + ix] = (float)w;
+        }
+}
+
+/* One model sub-step towards the target time, if its bound fits. 1: taken;
+ * 0: it does not fit; -1 with *err: the model failed. */
+static int model_substep(gf_refiner *r, long *left, gf_status *err)
+{
+    const long bound = 2 * r->last_stages * (long)r->cells;
+    r->st.next_work = bound;
+    if (bound > *left) return 0;
+    const double t = gf_hydro_get_view(r->h).t, target = model_target(r);
+    double dt = gf_hydro_dt_limit(r->h, NULL, NULL, NULL);
+    if (!(dt > 0.0) || !isfinite(dt)) { *err = GF_ERR_NANINF; return -1; }
+    if (t + dt > target) dt = target - t;
+    gf_status st = gf_hydro_advance(r->h, dt, 1);
+    for (int k = 0; k < 4 && st == GF_ERR_BUDGET; ++k) {   /* the limit fell at the start: a shorter step */
+        dt *= 0.5;
+        st = gf_hydro_advance(r->h, dt, 1);
+    }
+    const gf_hydro_stats hs = gf_hydro_get_stats(r->h);
+    const long spent = hs.rhs_evals_last * (long)r->cells;
+    *left -= spent;
+    r->st.work_tick += spent;
+    if (st != GF_OK) { *err = st; return -1; }
+    r->last_stages = hs.rhs_evals_last > 0 ? hs.rhs_evals_last : 1;
+    if (gf_hydro_get_view(r->h).t >= target) {
+        if (r->st.phase == GF_REFINE_SETTLE) {
+            r->st.phase = GF_REFINE_RECORD;
+        } else {
+            record_frame(r, r->frame);
+            if (++r->frame == r->c.frames) r->st.phase = GF_REFINE_BUILD;
+        }
+    }
+    return 1;
+}
+
+/* Work of building the mixer from the frames: the copy and fill of every
+ * frame and the projection's conjugate gradients, as a bound in units. */
+static long build_work(const gf_refiner *r) { return 64L * r->cells * (r->c.frames + 8); }
+
+static gf_status build_mixer(gf_refiner *r)
+{
+    const gf_flow_desc d = flow_of(&r->c, &r->model, r->fvx, r->fvy, r->fphi, r->diffusivity);
+    gf_status st = gf_mix_init(&r->mix, &d, r->mix_buf, r->mix_bytes, NULL);
+    if (st != GF_OK) return st;
+    r->steps = r->c.steps_per_period > 0 ? r->c.steps_per_period : gf_mix_steps_per_period(r->mix);
+    if (r->steps < 1) r->steps = 1;
+    const int n = r->c.tracers;
+    if ((st = gf_mix_seed(r->mix, r->x, r->y, n)) != GF_OK) return st;
+    if ((st = gf_mix_colour_halves(r->mix, r->x, r->y, n, 0, r->col_lr)) != GF_OK) return st;
+    if ((st = gf_mix_colour_halves(r->mix, r->x, r->y, n, 1, r->col_tb)) != GF_OK) return st;
+    double l_lr, l_tb, s;
+    if ((st = gf_mix_indices(r->mix, r->x, r->y, r->col_lr, n, &l_lr, &s)) != GF_OK) return st;
+    if ((st = gf_mix_indices(r->mix, r->x, r->y, r->col_tb, n, &l_tb, &s)) != GF_OK) return st;
+    r->st.lacey0_lr = r->st.lacey_lr = (float)l_lr;
+    r->st.lacey0_tb = r->st.lacey_tb = (float)l_tb;
+    return GF_OK;
+}
+
+/* The indices after a completed period; reaching the target is recorded. */
+static gf_status indices(gf_refiner *r)
+{
+    double l_lr, l_tb, s;
+    gf_status st = gf_mix_indices(r->mix, r->x, r->y, r->col_lr, r->c.tracers, &l_lr, &s);
+    if (st == GF_OK) st = gf_mix_indices(r->mix, r->x, r->y, r->col_tb, r->c.tracers, &l_tb, &s);
+    if (st != GF_OK) return st;
+    r->st.lacey_lr = (float)l_lr;
+    r->st.lacey_tb = (float)l_tb;
+    const int p = r->st.periods_mixed;
+    if (r->st.cycles_lr < 0.0f && l_lr >= r->c.lacey_target) r->st.cycles_lr = (float)p;
+    if (r->st.cycles_tb < 0.0f && l_tb >= r->c.lacey_target) r->st.cycles_tb = (float)p;
+    if ((r->st.cycles_lr >= 0.0f && r->st.cycles_tb >= 0.0f) || p >= r->c.max_periods) r->st.phase = GF_REFINE_DONE;
+    return GF_OK;
+}
+
+static void progress(gf_refiner *r)
+{
+    const double T = r->model.period, tm = gf_hydro_get_view(r->h).t;
+    const double model_end = (r->c.settle_periods + 1) * T;
+    /* the model's periods and the tracers' weighed as a third and two thirds */
+    double f = tm / model_end / 3.0;
+    if (r->st.phase >= GF_REFINE_MIX) f = 1.0 / 3.0 + 2.0 / 3.0 * r->st.periods_mixed / r->c.max_periods;
+    if (r->st.phase == GF_REFINE_DONE) f = 1.0;
+    r->st.progress = (float)(f > 1.0 ? 1.0 : f);
+    r->st.model_time = tm;
+}
+
+gf_status gf_refine_tick(gf_refiner *r, long budget, gf_refine_status *out)
+{
+    if (!r || budget < 0) return GF_ERR_ARG;
+    long left = budget;
+    gf_status fail = GF_OK;
+    r->st.work_tick = 0;
+    for (;;) {
+        if (r->st.phase == GF_REFINE_SETTLE || r->st.phase == GF_REFINE_RECORD) {
+            int k = model_substep(r, &left, &fail);
+            if (k <= 0) break;
+        } else if (r->st.phase == GF_REFINE_BUILD) {
+            const long w = build_work(r);
+            r->st.next_work = w;
+            if (w > left) break;
+            if ((fail = build_mixer(r)) != GF_OK) break;
+            left -= w;
+            r->st.work_tick += w;
+            r->st.phase = GF_REFINE_MIX;
+        } else if (r->st.phase == GF_REFINE_MIX) {
+            /* a chunk of tracers through the present period, as many as fit */
+            const int n = r->c.tracers - r->tracer_done;
+            long fit = left / r->steps;
+            int k = n < MIX_CHUNK ? n : MIX_CHUNK;
+            if (fit < k) k = (int)fit;
+            r->st.next_work = r->steps;   /* one tracer through the period */
+            if (k < 1) break;
+            const double t0 = (double)r->st.periods_mixed * r->model.period;
+            fail = gf_mix_advect(r->mix, r->x + r->tracer_done, r->y + r->tracer_done, k, t0, 1, r->steps,
+                                 r->diffusivity > 0.0f);
+            if (fail != GF_OK) break;
+            left -= (long)k * r->steps;
+            r->st.work_tick += (long)k * r->steps;
+            r->tracer_done += k;
+            if (r->tracer_done == r->c.tracers) {
+                /* the indices cost a pass over the tracers: within the
+                 * bound of their chunks' work */
+                r->tracer_done = 0;
+                r->st.periods_mixed++;
+                if ((fail = indices(r)) != GF_OK) break;
+            }
+        } else {
+            break;
+        }
+    }
+    r->st.work_total += r->st.work_tick;
+    progress(r);
+    if (out) *out = r->st;
+    if (fail != GF_OK) return fail;
+    return r->st.phase == GF_REFINE_DONE ? GF_OK : GF_ERR_BUDGET;
+}
