@@ -32,5 +32,10 @@ foreach level, vdep : simd_variants
   benchmark('mix_' + level, executable('bench_mix_' + level, 'bench_mix.c', dependencies: [vdep],
     c_args: ['-D_GNU_SOURCE']))
 endforeach
+# the online estimate: table queries and refinement ticks at several budgets
+benchmark('online', executable('bench_online', 'bench_online.c', dependencies: [granflow_dep],
+  c_args: ['-D_GNU_SOURCE']), timeout: 1800)
+benchmark('online_coarse', executable('bench_online_c', 'bench_online.c', dependencies: [granflow_dep],
+  c_args: ['-D_GNU_SOURCE']), args: ['25', '40', 'rkl2'], timeout: 1800)
 benchmark('hydro', executable('bench_hydro', 'bench_hydro.c', dependencies: [granflow_dep],
   c_args: ['-D_GNU_SOURCE']))

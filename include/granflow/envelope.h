@@ -132,12 +132,14 @@ gf_status gf_env_query(const gf_env_table *t, float gamma, float period, gf_env_
  * target, all in ticks of bounded work. Work is counted in units of one
  * cell stage of the model (a cell's viscous-stress evaluation: a plain
  * sub-step is one stage per cell, an RKL2 super-step of s stages s per
- * cell) and one tracer step (one RK4 step of one tracer, its noise kick
- * included). A tick never begins a piece of work whose bound passes what
- * is left of its budget: the next model sub-step is bounded by twice the
- * stages of the last (super-steps at most double in length, so their stage
- * count grows by less than that), a tracer chunk by its size times the
- * steps of a period; building the mixer from the frames is one piece of
+ * cell, plus 3 per cell for what every sub-step's call costs besides) and
+ * of a tracer step: 2 units for one RK4 step of one tracer, 3 with its
+ * noise kick; a unit is about 10 ns on one x86-64 core
+ * (bench/bench_online.c). A tick
+ * never begins a piece of work whose bound passes what is left of its
+ * budget: the next model sub-step's stages are known before it is taken
+ * (gf_hydro_stages), a tracer chunk costs its size times the steps of a
+ * period; building the mixer from the frames is one piece of
  * gf_refine_status.next_work units.
  */
 typedef struct gf_refiner gf_refiner;

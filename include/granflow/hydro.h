@@ -197,6 +197,13 @@ gf_status gf_hydro_advance(gf_hydro *h, double tick, long max_substeps);
  */
 double gf_hydro_dt_limit(const gf_hydro *h, double *adv, double *acoustic, double *viscous);
 
+/** Viscous stages (stress evaluations per cell) a single sub-step of @p dt
+ *  (at most gf_hydro_dt_limit) from the present state takes: 1 for the
+ *  plain scheme or a step within the plain limit, s for an RKL2 super-step
+ *  of s stages. 0 for NULL or a bad dt. A caller's bound on a sub-step's
+ *  work before taking it. */
+int gf_hydro_stages(const gf_hydro *h, double dt);
+
 /** Read access to the live arrays (valid until the next call that changes
  *  the state). Element (i, k) of every array is at [k * stride + i]:
  *  rho, p, eta for cells i < nx, k < nz; vx_face for i <= nx, k < nz;

@@ -455,6 +455,12 @@ static int stages_for(const gf_hydro *h, double dt)
     return s > GF_HYDRO_RKL_MAX_STAGES ? GF_HYDRO_RKL_MAX_STAGES : s;
 }
 
+int gf_hydro_stages(const gf_hydro *h, double dt)
+{
+    if (!h || !(dt > 0.0) || !isfinite(dt)) return 0;
+    return h->c.viscous_scheme == GF_HYDRO_RKL2 ? stages_for(h, dt) : 1;
+}
+
 /* The largest sub-step of the scheme from the present bounds. */
 static double step_size(const gf_hydro *h)
 {

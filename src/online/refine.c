@@ -28,7 +28,6 @@ struct gf_refiner {
     uint8_t *col_lr, *col_tb;
     float diffusivity;
     int cells, steps;
-    long last_stages;            /* stages per cell of the last model sub-step */
     int frame;                   /* next frame to record */
     int tracer_done;             /* tracers through the present period */
     gf_refine_status st;
@@ -69,7 +68,10 @@ static gf_flow_desc flow_of(const gf_refine_config *c, const gf_hydro_config *m,
     d.diffusivity = diffusivity;
     d.sample_cell = c->sample_cell;
     d.seed = c->seed;
-    d.project = 1;
+    /* no projection: the model's mass update is conservative, so its flow
+     * keeps the bed's density by construction (the projection is for flows
+     * sampled from particles), and the build stays one short piece */
+    d.project = 0;
     d.interp = GF_MIX_CONSERVATIVE;
     return d;
 }
@@ -166,7 +168,6 @@ gf_status gf_refine_init(gf_refiner **out, const gf_refine_config *c, const gf_e
     r->cells = m.nx * m.nz;
     r->mix = NULL;
     r->steps = 0;
-    r->last_stages = 1;
     r->frame = 0;
     r->tracer_done = 0;
     memset(&r->st, 0, sizeof r->st);
@@ -209,26 +210,31 @@ static void record_frame(gf_refiner *r, int k)
 
 /* One model sub-step towards the target time, if its bound fits. 1: taken;
  * 0: it does not fit; -1 with *err: the model failed. */
+/* A model sub-step costs its stages and, per call, the stability limit, the
+ * copy the model keeps for a failed call and the stats: about three stages'
+ * worth of passes over the cells (measured, bench/bench_online.c). */
+#define SUBSTEP_OVERHEAD 3L
+
 static int model_substep(gf_refiner *r, long *left, gf_status *err)
 {
-    const long bound = 2 * r->last_stages * (long)r->cells;
-    r->st.next_work = bound;
-    if (bound > *left) return 0;
     const double t = gf_hydro_get_view(r->h).t, target = model_target(r);
     double dt = gf_hydro_dt_limit(r->h, NULL, NULL, NULL);
     if (!(dt > 0.0) || !isfinite(dt)) { *err = GF_ERR_NANINF; return -1; }
     if (t + dt > target) dt = target - t;
+    /* the stages of this very sub-step, known before it is taken */
+    const long bound = ((long)gf_hydro_stages(r->h, dt) + SUBSTEP_OVERHEAD) * (long)r->cells;
+    r->st.next_work = bound;
+    if (bound > *left) return 0;
     gf_status st = gf_hydro_advance(r->h, dt, 1);
     for (int k = 0; k < 4 && st == GF_ERR_BUDGET; ++k) {   /* the limit fell at the start: a shorter step */
         dt *= 0.5;
         st = gf_hydro_advance(r->h, dt, 1);
     }
     const gf_hydro_stats hs = gf_hydro_get_stats(r->h);
-    const long spent = hs.rhs_evals_last * (long)r->cells;
+    const long spent = (hs.rhs_evals_last + SUBSTEP_OVERHEAD) * (long)r->cells;   /* as counted by the model */
     *left -= spent;
     r->st.work_tick += spent;
     if (st != GF_OK) { *err = st; return -1; }
-    r->last_stages = hs.rhs_evals_last > 0 ? hs.rhs_evals_last : 1;
     if (gf_hydro_get_view(r->h).t >= target) {
         if (r->st.phase == GF_REFINE_SETTLE) {
             r->st.phase = GF_REFINE_RECORD;
@@ -240,9 +246,15 @@ static int model_substep(gf_refiner *r, long *left, gf_status *err)
     return 1;
 }
 
-/* Work of building the mixer from the frames: the copy and fill of every
- * frame and the projection's conjugate gradients, as a bound in units. */
-static long build_work(const gf_refiner *r) { return 64L * r->cells * (r->c.frames + 8); }
+/* Work of building the mixer from the frames (the copy and the fill of the
+ * empty cells of every frame, the noise fields), as a bound in units:
+ * measured at about 2 units a cell and frame (bench/bench_online.c), taken
+ * as 8. */
+static long build_work(const gf_refiner *r) { return 8L * r->cells * (r->c.frames + 2); }
+
+/* Units of one tracer step: an RK4 step costs about twice a model unit,
+ * three times with the noise kick. */
+static long tracer_step_units(const gf_refiner *r) { return r->diffusivity > 0.0f ? 3 : 2; }
 
 static gf_status build_mixer(gf_refiner *r)
 {
@@ -312,17 +324,18 @@ gf_status gf_refine_tick(gf_refiner *r, long budget, gf_refine_status *out)
         } else if (r->st.phase == GF_REFINE_MIX) {
             /* a chunk of tracers through the present period, as many as fit */
             const int n = r->c.tracers - r->tracer_done;
-            long fit = left / r->steps;
+            const long per = (long)r->steps * tracer_step_units(r);
+            long fit = left / per;
             int k = n < MIX_CHUNK ? n : MIX_CHUNK;
             if (fit < k) k = (int)fit;
-            r->st.next_work = r->steps;   /* one tracer through the period */
+            r->st.next_work = per;   /* one tracer through the period */
             if (k < 1) break;
             const double t0 = (double)r->st.periods_mixed * r->model.period;
             fail = gf_mix_advect(r->mix, r->x + r->tracer_done, r->y + r->tracer_done, k, t0, 1, r->steps,
                                  r->diffusivity > 0.0f);
             if (fail != GF_OK) break;
-            left -= (long)k * r->steps;
-            r->st.work_tick += (long)k * r->steps;
+            left -= (long)k * per;
+            r->st.work_tick += (long)k * per;
             r->tracer_done += k;
             if (r->tracer_done == r->c.tracers) {
                 /* the indices cost a pass over the tracers: within the
