@@ -18,6 +18,7 @@
 #include "fields_compare.h"
 #include "fields_out.h"
 #include "fileutil.h"
+#include "realization.h"
 #include "solver_run.h"
 
 int write_run_outputs(const char *dir, const fields_file *ff, const char *run_json, char *err, size_t errlen);
@@ -37,49 +38,20 @@ typedef struct ensemble {
 static int one(ensemble *e, int k)
 {
     char err[2048], path[1200];
-    scene_file sf = e->sf;
-    sf.s.seed = e->seed0 + (uint64_t)k;
-    memset(&sf.ini, 0, sizeof sf.ini);   /* messages without line numbers; the caller's ini stays */
-    snprintf(path, sizeof path, "%s/realizations/seed_%" PRIu64 ".gff", e->dir, sf.s.seed);
+    const uint64_t seed = e->seed0 + (uint64_t)k;
+    snprintf(path, sizeof path, "%s/realizations/seed_%" PRIu64 ".gff", e->dir, seed);
     fields_file ff;
     double t0 = now_seconds();
-    int reused = 0;
-    if (e->resume && access(path, F_OK) == 0) {
-        if (fields_file_read(path, &ff, err, sizeof err)) {
-            fprintf(stderr, "ensemble: %s\n", err);
-            return -1;
-        }
-        reused = 1;
-    } else {
-        void *buf = NULL;
-        gf_dem *dem = make_solver(&sf, &buf);
-        if (!dem) return -1;
-        if (fields_file_new(&ff, &sf, err, sizeof err)) { fprintf(stderr, "%s\n", err); free(buf); return -1; }
-        drive_opts o;
-        memset(&o, 0, sizeof o);
-        o.threads = 1; o.quiet = 1; o.samples_per_frame = e->samples_per_frame;
-        drive_result r;
-        gf_status st = drive_solver(dem, &sf.s, ff.f, &o, &r);
-        free(buf);
-        if (st != GF_OK) {
-            fprintf(stderr, "ensemble: seed %" PRIu64 " stopped: %s (%s)\n", sf.s.seed, gf_status_str(st),
-                    gf_status_describe(st));
-            fields_file_free(&ff);
-            return -1;
-        }
-        realization rec = { sf.s.seed, sf.s.cycles, r.samples, fields_phi_max(ff.f) };
-        ff.real = malloc(sizeof rec);
-        if (!ff.real) { fields_file_free(&ff); return -1; }
-        ff.real[0] = rec;
-        ff.nreal = 1;
-        if (fields_file_write(path, &ff, err, sizeof err)) {
-            fprintf(stderr, "%s\n", err);
-            fields_file_free(&ff);
-            return -1;
-        }
+    realization_cost cost;
+    if (realization_fields(&e->sf, seed, path, e->resume, e->samples_per_frame, &ff, &cost)) {
+        fprintf(stderr, "ensemble: seed %" PRIu64 " failed\n", seed);
+        return -1;
+    }
+    const int reused = cost.reused;
+    if (!reused) {
         pthread_mutex_lock(&e->lock);
-        e->step_s += r.wall_s - r.fields_s;
-        e->fields_s += r.fields_s;
+        e->step_s += cost.step_s;
+        e->fields_s += cost.fields_s;
         pthread_mutex_unlock(&e->lock);
     }
     pthread_mutex_lock(&e->lock);
@@ -89,8 +61,8 @@ static int one(ensemble *e, int k)
         e->done++;
         e->reused += reused;
         if (!e->quiet)
-            fprintf(stderr, "ensemble %s: seed %" PRIu64 " %s (%d/%d), %.1f s, %.0f s since start\n", sf.s.name,
-                    sf.s.seed, reused ? "read back" : "done", e->done, e->n, now_seconds() - t0, now_seconds() - e->t0);
+            fprintf(stderr, "ensemble %s: seed %" PRIu64 " %s (%d/%d), %.1f s, %.0f s since start\n", e->sf.s.name,
+                    seed, reused ? "read back" : "done", e->done, e->n, now_seconds() - t0, now_seconds() - e->t0);
     }
     pthread_mutex_unlock(&e->lock);
     fields_file_free(&ff);

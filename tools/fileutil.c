@@ -43,6 +43,38 @@ int file_slurp(const char *path, char **text, size_t max_bytes, char *err, size_
     return 0;
 }
 
+int file_read_bytes(const char *path, unsigned char **data, size_t *n, size_t max_bytes, char *err, size_t errlen)
+{
+    FILE *fp = fopen(path, "rb");
+    if (!fp) {
+        snprintf(err, errlen, "%s: cannot open: %s; accepted: an existing, readable file", path, strerror(errno));
+        return -1;
+    }
+    size_t cap = 4096, len = 0, got;
+    unsigned char *b = malloc(cap);
+    if (!b) { fclose(fp); snprintf(err, errlen, "%s: out of memory", path); return -1; }
+    while ((got = fread(b + len, 1, cap - len, fp)) > 0) {
+        len += got;
+        if (len == cap) {
+            if (cap >= max_bytes) {
+                free(b); fclose(fp);
+                snprintf(err, errlen, "%s: larger than %zu bytes", path, max_bytes);
+                return -1;
+            }
+            unsigned char *u = realloc(b, cap * 2);
+            if (!u) { free(b); fclose(fp); snprintf(err, errlen, "%s: out of memory", path); return -1; }
+            b = u;
+            cap *= 2;
+        }
+    }
+    int bad = ferror(fp);
+    fclose(fp);
+    if (bad) { free(b); snprintf(err, errlen, "%s: read error", path); return -1; }
+    *data = b;
+    *n = len;
+    return 0;
+}
+
 FILE *file_open_tmp(const char *path, char *tmp, size_t tmplen, char *err, size_t errlen)
 {
     snprintf(tmp, tmplen, "%s.tmp.%ld", path, (long)getpid());

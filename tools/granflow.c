@@ -35,6 +35,12 @@ static void usage(FILE *fp)
             "      bands.png, poincare.png, ftle.png (default DIR/mix)\n"
             "  compare-mixers A.ini|DIR ... [--out DIR] [--threads N] [--set section.key=value] [mix options]\n"
             "      runs each scene (or takes its fields) through mix and ranks them by cycles to Lacey 0.9\n"
+            "  envelope SCENE.ini --gamma A:B:N --period P:Q:M [--realizations R] [--threads T] [--out DIR]\n"
+            "           [--only K | --assemble] [--set section.key=value]... [mix options]\n"
+            "      every drive setting of the grid: R realizations, calibration and mixing with uncertainties,\n"
+            "      into DIR/envelope.gfe (the controller's table) and envelope.csv; resumable, one setting a job with --only\n"
+            "  envelope-query TABLE.gfe GAMMA PERIOD\n"
+            "      the table's interpolated estimate at one setting, with uncertainties and inside/outside\n"
             "  plan SCENE.ini [--tracers N]\n"
             "      bytes every stage's buffer needs for the scene, and the code size of every stage of this build\n"
             "  version        library version and SIMD level\n");
@@ -52,6 +58,8 @@ int main(int argc, char **argv)
     if (!strcmp(cmd, "hydro")) return cmd_hydro(argc - 2, argv + 2);
     if (!strcmp(cmd, "fit")) return cmd_fit(argc - 2, argv + 2);
     if (!strcmp(cmd, "mix")) return cmd_mix(argc - 2, argv + 2);
+    if (!strcmp(cmd, "envelope")) return cmd_envelope(argc - 2, argv + 2);
+    if (!strcmp(cmd, "envelope-query")) return cmd_envelope_query(argc - 2, argv + 2);
     if (!strcmp(cmd, "plan")) return cmd_plan(argc - 2, argv + 2);
     if (!strcmp(cmd, "compare-mixers")) return cmd_compare_mixers(argc - 2, argv + 2);
     if (!strcmp(cmd, "version")) {

@@ -6,13 +6,17 @@
  * hundredfold. CRC-32 and Adler-32 as the PNG and zlib specifications define
  * them.
  */
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "png.h"
 #include "fileutil.h"
 
+/* filled once, before any use, even when pictures are written from several
+ * threads at a time (granflow envelope --threads) */
 static uint32_t crc_table[256];
+static pthread_once_t crc_once = PTHREAD_ONCE_INIT;
 
 static void crc_init(void)
 {
@@ -137,7 +141,7 @@ int png_write(const char *path, const uint8_t *pix, int w, int h, int channels, 
         snprintf(err, errlen, "%s: bad image size %dx%d", path, w, h);
         return -1;
     }
-    crc_init();
+    pthread_once(&crc_once, crc_init);
     const size_t row = (size_t)w * channels + 1, raw_n = row * (size_t)h;
     const size_t z_n = 2 + raw_n + raw_n / 8 + 64 + 4;
     uint8_t *z = malloc(z_n);

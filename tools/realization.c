@@ -1,0 +1,55 @@
+/* One realization of a scene's fields (see realization.h). */
+#include "realization.h"
+#include <inttypes.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+#include "solver_run.h"
+
+int realization_fields(const scene_file *sf0, uint64_t seed, const char *path, int resume, int samples_per_frame,
+                       fields_file *ff, realization_cost *cost)
+{
+    char err[2048];
+    memset(cost, 0, sizeof *cost);
+    scene_file sf = *sf0;
+    sf.s.seed = seed;
+    memset(&sf.ini, 0, sizeof sf.ini);   /* messages without line numbers; the caller's ini stays */
+    if (resume && access(path, F_OK) == 0) {
+        if (fields_file_read(path, ff, err, sizeof err)) {
+            fprintf(stderr, "%s\n", err);
+            return -1;
+        }
+        cost->reused = 1;
+        return 0;
+    }
+    void *buf = NULL;
+    gf_dem *dem = make_solver(&sf, &buf);
+    if (!dem) return -1;
+    if (fields_file_new(ff, &sf, err, sizeof err)) { fprintf(stderr, "%s\n", err); free(buf); return -1; }
+    drive_opts o;
+    memset(&o, 0, sizeof o);
+    o.threads = 1; o.quiet = 1; o.samples_per_frame = samples_per_frame;
+    drive_result r;
+    gf_status st = drive_solver(dem, &sf.s, ff->f, &o, &r);
+    free(buf);
+    if (st != GF_OK) {
+        fprintf(stderr, "%s: seed %" PRIu64 " stopped: %s (%s)\n", sf.s.name, seed, gf_status_str(st),
+                gf_status_describe(st));
+        fields_file_free(ff);
+        return -1;
+    }
+    realization rec = { seed, sf.s.cycles, r.samples, fields_phi_max(ff->f) };
+    ff->real = malloc(sizeof rec);
+    if (!ff->real) { fields_file_free(ff); fprintf(stderr, "out of memory\n"); return -1; }
+    ff->real[0] = rec;
+    ff->nreal = 1;
+    if (fields_file_write(path, ff, err, sizeof err)) {
+        fprintf(stderr, "%s\n", err);
+        fields_file_free(ff);
+        return -1;
+    }
+    cost->step_s = r.wall_s - r.fields_s;
+    cost->fields_s = r.fields_s;
+    return 0;
+}

@@ -1,0 +1,21 @@
+/* One realization (one seed) of a scene's phase-resolved fields, shared by
+ * granflow ensemble and granflow envelope. */
+#ifndef GF_TOOLS_REALIZATION_H
+#define GF_TOOLS_REALIZATION_H
+#include <stdint.h>
+#include "fields_io.h"
+#include "scene_io.h"
+
+typedef struct realization_cost {
+    double step_s, fields_s;   /* stepping and field sampling of a run made now (0 when read back) */
+    int reused;                /* 1: the file was there and was read back */
+} realization_cost;
+
+/* The fields of scene sf with seed `seed` in *ff (to free): read back from
+ * path when resume is set and the file exists, else run from scratch on one
+ * worker and written to path (through a temporary name, so a killed run
+ * leaves no half file). samples_per_frame 0: the default. 0, or -1 after
+ * printing why on stderr. */
+int realization_fields(const scene_file *sf, uint64_t seed, const char *path, int resume, int samples_per_frame,
+                       fields_file *ff, realization_cost *cost);
+#endif
