@@ -33,6 +33,9 @@ if have_tools
 test('scene', executable('test_scene', 'test_scene.c', dependencies: [tools_dep, check_dep]), suite: 'scene')
 test('cli_bad_input', find_program('bash'), args: [files('cli_bad_input.sh'), granflow_exe, meson.current_build_dir() / 'cli_tmp'], suite: 'scene',
      timeout: 180)
+# granflow envelope end to end on a tiny scene, envelope-query and granflow-host
+test('envelope', find_program('bash'), args: [files('envelope_e2e.sh'), granflow_exe, host_exe,
+     meson.current_build_dir() / 'envelope_tmp'], suite: 'online', timeout: 120)
 endif
 if have['fields']
 test('fields', executable('test_fields', 'test_fields.c', dependencies: [granflow_dep, check_dep, m_dep],

@@ -14,3 +14,7 @@ else
 # a reduced profile: the full tool needs every stage; the plan works in any
 plan_exe = executable('granflow-plan', 'plan_main.c', plan_src, dependencies: [granflow_dep, m_dep], install: true)
 endif
+# the control loop of the integration example: the library's online stage and stdio only
+if have['online']
+  host_exe = executable('granflow-host', 'host_loop.c', dependencies: [granflow_dep, m_dep], install: true)
+endif
