@@ -537,5 +537,98 @@ else
     bad "an unwritable checkpoint: said on stderr, exit 1, the run's outputs written" "exit $rc" "$(cat "$T/ck_nodir.err")"
 fi
 
+# ---- granflow envelope, envelope-query and granflow-host: bad grids, tables, schedules
+HOST=$(dirname "$GF")/granflow-host
+rm -rf "$T/env"   # the scratch directory of an earlier run
+EA=("$SMOKE" --realizations 1 --out "$T/env" --set run.cycles=1 --set run.settle_time=1 --cycles 2 --tracers 100
+    --ftle-periods 2 --poincare-periods 1)
+expect_fail "envelope: --gamma not A:B:N" "--gamma '1:2'" "not of the form A:B:N" "accepted: A:B:N" -- \
+    envelope "${EA[@]}" --gamma 1:2 --period 6:8:2
+expect_fail "envelope: --gamma with N < 2" "--gamma '1:2:1'" "N = 1 nodes" "integer N in 2 .. 256" -- \
+    envelope "${EA[@]}" --gamma 1:2:1 --period 6:8:2
+expect_fail "envelope: --gamma with N not an integer" "N = 2.5 nodes" "accepted: A:B:N" -- \
+    envelope "${EA[@]}" --gamma 1:2:2.5 --period 6:8:2
+expect_fail "envelope: --gamma with A >= B" "--gamma '2:1:3'" "A = 2 is not below B = 1" "accepted: A:B:N" -- \
+    envelope "${EA[@]}" --gamma 2:1:3 --period 6:8:2
+expect_fail "envelope: --period with A = B" "--period '7:7:2'" "is not below B" -- \
+    envelope "${EA[@]}" --gamma 1:2:2 --period 7:7:2
+expect_fail "envelope: --gamma not a number" "--gamma 'x:2:3'" "A = 'x' is not a number" "accepted: A:B:N" -- \
+    envelope "${EA[@]}" --gamma x:2:3 --period 6:8:2
+expect_fail "envelope: --period with N not a number" "N = 'three' is not a number" -- \
+    envelope "${EA[@]}" --gamma 1:2:2 --period 6:8:three
+expect_fail "envelope: --period starting at 0" "--period '0:8:2'" "accepted: A > 0" -- \
+    envelope "${EA[@]}" --gamma 1:2:2 --period 0:8:2
+expect_fail "envelope: a setting the scene refuses" "setting 0 (g1.5_p1e-05)" "drive.period" -- \
+    envelope "${EA[@]}" --gamma 1.5:2:2 --period 0.00001:8:2
+expect_fail "envelope: --set drive.gamma" "--set drive.gamma=2" "accepted: --gamma A:B:N" -- \
+    envelope "${EA[@]}" --gamma 1:2:2 --period 6:8:2 --set drive.gamma=2
+expect_fail "envelope: --only beyond the grid" "--only 4" "accepted: 0 .. 3" "Gamma fastest" -- \
+    envelope "${EA[@]}" --gamma 1:2:2 --period 6:8:2 --only 4
+expect_fail "envelope: --only with --assemble" "--only and --assemble together" -- \
+    envelope "${EA[@]}" --gamma 1:2:2 --period 6:8:2 --only 1 --assemble
+expect_fail "envelope: no --period" "--period P:Q:M is required" -- envelope "${EA[@]}" --gamma 1:2:2
+expect_fail "envelope: --assemble before anything is computed" "4 of 4 settings are not computed yet" \
+    "0 (g1.5_p6), 1 (g2.5_p6), 2 (g1.5_p8), 3 (g2.5_p8)" "--only K" -- \
+    envelope "${EA[@]}" --gamma 1.5:2.5:2 --period 6:8:2 --assemble
+# a real table to damage
+if "$GF" envelope "${EA[@]}" --gamma 1.5:2.5:2 --period 6:8:2 --quiet >"$T/env.out" 2>"$T/env.err" &&
+    [ -s "$T/env/envelope.gfe" ]; then
+    ok "envelope of a 2 x 2 grid for the table cases"
+else
+    bad "envelope of a 2 x 2 grid for the table cases" "$(cat "$T/env.err")"
+fi
+expect_fail "envelope: a setting of another scene" "was computed for another scene or other options" \
+    "accepted: the scene, --set" -- envelope "${EA[@]}" --gamma 1.5:2.5:2 --period 6:8:2 --set contact.mu=0.4
+G=$T/env/envelope.gfe
+gsz=$(stat -c %s "$G")
+cp "$G" "$T/flip.gfe"
+printf '\125' | dd of="$T/flip.gfe" bs=1 seek=$((gsz / 2)) conv=notrunc 2>/dev/null
+head -c $((gsz - 10)) "$G" >"$T/trunc.gfe"
+cp "$G" "$T/vers.gfe"
+printf '\007' | dd of="$T/vers.gfe" bs=1 seek=8 conv=notrunc 2>/dev/null
+expect_fail "envelope-query: missing table" "$T/no-such.gfe" "cannot open" "accepted" -- \
+    envelope-query "$T/no-such.gfe" 2 7
+expect_fail "envelope-query: a byte flipped" "$T/flip.gfe" "checksum does not match" "accepted: an envelope table" -- \
+    envelope-query "$T/flip.gfe" 2 7
+expect_fail "envelope-query: truncated" "$T/trunc.gfe" "truncated" -- envelope-query "$T/trunc.gfe" 2 7
+expect_fail "envelope-query: another version" "$T/vers.gfe" "another format version" "(version 1)" -- \
+    envelope-query "$T/vers.gfe" 2 7
+expect_fail "envelope-query: not a table" "$SMOKE" "not an envelope table (magic)" -- envelope-query "$SMOKE" 2 7
+expect_fail "envelope-query: Gamma not a number" "GAMMA 'two'" "accepted: a finite number" -- envelope-query "$G" two 7
+expect_fail "envelope-query: a missing argument" "usage: granflow envelope-query TABLE.gfe GAMMA PERIOD" -- \
+    envelope-query "$G" 2
+# granflow-host: the same table faults, and schedules with a bad line
+host_fail() {
+    local name=$1; shift
+    local want=()
+    while [ $# -gt 0 ] && [ "$1" != "--" ]; do want+=("$1"); shift; done
+    shift
+    local rc err
+    "$HOST" "$@" >"$T/stdout.txt" 2>"$T/stderr.txt"
+    rc=$?
+    err=$(cat "$T/stderr.txt")
+    if [ $rc -ne 2 ]; then bad "$name" "exit $rc, expected 2" "stderr: $err"; return; fi
+    for w in "${want[@]}"; do
+        if [[ "$err" != *"$w"* ]]; then bad "$name" "stderr lacks: $w" "stderr: $err"; return; fi
+    done
+    ok "$name (exit 2): $err"
+}
+printf 'time,gamma,period\n0,2,7\n1,2.2\n' >"$T/sched_short.csv"
+printf 'time,gamma,period\n0,2,7\n1,2.x,7\n' >"$T/sched_nan.csv"
+printf 'time,gamma,period\n0,2,7\n1,2.2,7\n1,2.4,7\n' >"$T/sched_time.csv"
+printf 't,g,p\n0,2,7\n' >"$T/sched_head.csv"
+host_fail "host: a schedule line with two fields" "$T/sched_short.csv:3:" "'1,2.2'" \
+    "accepted: three finite numbers time,gamma,period" -- "$G" "$T/sched_short.csv"
+host_fail "host: a schedule line with a bad number" "$T/sched_nan.csv:3:" "'1,2.x,7'" -- "$G" "$T/sched_nan.csv"
+host_fail "host: schedule times not ascending" "$T/sched_time.csv:4:" "accepted: ascending times" -- \
+    "$G" "$T/sched_time.csv"
+host_fail "host: a schedule without its header" "$T/sched_head.csv:1:" "accepted: a first line 'time,gamma,period'" -- \
+    "$G" "$T/sched_head.csv"
+host_fail "host: a missing schedule" "$T/no-such.csv" "cannot open" -- "$G" "$T/no-such.csv"
+host_fail "host: a damaged table" "$T/flip.gfe" "checksum does not match" -- "$T/flip.gfe" "$HERE/../tools/host_schedule_example.csv"
+host_fail "host: a truncated table" "$T/trunc.gfe" "truncated" -- "$T/trunc.gfe" "$HERE/../tools/host_schedule_example.csv"
+host_fail "host: a missing table" "$T/no-such.gfe" "cannot open" -- "$T/no-such.gfe" "$HERE/../tools/host_schedule_example.csv"
+host_fail "host: --rate 0" "--rate '0'" "accepted: control ticks a second" -- "$G" "$HERE/../tools/host_schedule_example.csv" --rate 0
+
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -765,10 +765,17 @@ int cmd_envelope_query(int argc, char **argv)
                 argc);
         return 2;
     }
-    double g, p;
-    if (num_arg("envelope-query", "GAMMA", argv[1], -1e30, 1e30, &g) ||
-        num_arg("envelope-query", "PERIOD", argv[2], -1e30, 1e30, &p))
-        return 2;
+    double x[2];
+    for (int i = 0; i < 2; ++i) {
+        char *end;
+        x[i] = strtod(argv[1 + i], &end);
+        if (!*argv[1 + i] || *end || !isfinite(x[i]) || fabs(x[i]) > 3e38) {
+            fprintf(stderr, "granflow envelope-query: %s '%s'; accepted: a finite number (single precision)\n",
+                    i ? "PERIOD" : "GAMMA", argv[1 + i]);
+            return 2;
+        }
+    }
+    const double g = x[0], p = x[1];
     char err[1400];
     unsigned char *block;
     size_t n;
