@@ -374,13 +374,15 @@ expect_fail "taps with a negative rest" "drive.tap_rest" "accepted: a number in 
 
 # --- compaction fits: granflow fit knight|loglaw FILE.csv ---
 # fit_bad NAME "SUBSTR"... -- ARGS: like expect_fail, but bad input must exit with status 2 exactly.
-fit_bad() {
-    local name=$1; shift
+# exit2_of BINARY NAME "SUBSTR"... -- ARGS: the same for another program.
+fit_bad() { exit2_of "$GF" "$@"; }
+exit2_of() {
+    local bin=$1 name=$2; shift 2
     local want=()
     while [ $# -gt 0 ] && [ "$1" != "--" ]; do want+=("$1"); shift; done
     shift
     local rc err
-    "$GF" "$@" >"$T/stdout.txt" 2>"$T/stderr.txt"
+    "$bin" "$@" >"$T/stdout.txt" 2>"$T/stderr.txt"
     rc=$?
     err=$(cat "$T/stderr.txt")
     if [ $rc -ne 2 ]; then bad "$name" "exit $rc, expected 2" "stderr: $err"; return; fi
@@ -598,21 +600,7 @@ expect_fail "envelope-query: Gamma not a number" "GAMMA 'two'" "accepted: a fini
 expect_fail "envelope-query: a missing argument" "usage: granflow envelope-query TABLE.gfe GAMMA PERIOD" -- \
     envelope-query "$G" 2
 # granflow-host: the same table faults, and schedules with a bad line
-host_fail() {
-    local name=$1; shift
-    local want=()
-    while [ $# -gt 0 ] && [ "$1" != "--" ]; do want+=("$1"); shift; done
-    shift
-    local rc err
-    "$HOST" "$@" >"$T/stdout.txt" 2>"$T/stderr.txt"
-    rc=$?
-    err=$(cat "$T/stderr.txt")
-    if [ $rc -ne 2 ]; then bad "$name" "exit $rc, expected 2" "stderr: $err"; return; fi
-    for w in "${want[@]}"; do
-        if [[ "$err" != *"$w"* ]]; then bad "$name" "stderr lacks: $w" "stderr: $err"; return; fi
-    done
-    ok "$name (exit 2): $err"
-}
+host_fail() { exit2_of "$HOST" "$@"; }
 printf 'time,gamma,period\n0,2,7\n1,2.2\n' >"$T/sched_short.csv"
 printf 'time,gamma,period\n0,2,7\n1,2.x,7\n' >"$T/sched_nan.csv"
 printf 'time,gamma,period\n0,2,7\n1,2.2,7\n1,2.4,7\n' >"$T/sched_time.csv"

@@ -129,10 +129,10 @@ fi
 # the host loop on the example schedule (times 0 .. 8 at 10 Hz: 81 ticks)
 "$HOST" "$D/envelope.gfe" "$SCHED" --rate 10 >"$T/host.csv" 2>"$T/host.err"
 rc=$?
-if [ $rc -eq 0 ] && [ "$(head -1 "$T/host.csv")" = "time,gamma,period,cycles_lr,cycles_lr_sigma,cycles_tb,cycles_tb_sigma,unmixed,unmixed_sigma,bound,status" ] &&
+if [ $rc -eq 0 ] && [ "$(head -1 "$T/host.csv")" = "time,gamma,period,cycles_lr,cycles_lr_sigma,cycles_lr_lower,cycles_tb,cycles_tb_sigma,cycles_tb_lower,unmixed,unmixed_sigma,status" ] &&
     [ "$(tail -n +2 "$T/host.csv" | wc -l)" -eq 81 ] &&
-    [ "$(awk -F, '$2 == 3.5 && $11 == "outside"' "$T/host.csv" | wc -l)" -eq 10 ] &&
-    [ "$(awk -F, 'NR > 1 && $2 != 3.5 && $11 != "inside"' "$T/host.csv" | wc -l)" -eq 0 ]; then
+    [ "$(awk -F, '$2 == 3.5 && $12 == "outside"' "$T/host.csv" | wc -l)" -eq 10 ] &&
+    [ "$(awk -F, 'NR > 1 && $2 != 3.5 && $12 != "inside"' "$T/host.csv" | wc -l)" -eq 0 ]; then
     ok "granflow-host: 81 ticks at 10 Hz, outside exactly on the second beyond the grid"
 else
     bad "granflow-host on the example schedule" "exit $rc" "$(cat "$T/host.err")" "$(head -5 "$T/host.csv")"

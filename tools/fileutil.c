@@ -5,7 +5,7 @@
 #include <unistd.h>
 #include "fileutil.h"
 
-int file_slurp(const char *path, char **text, size_t max_bytes, char *err, size_t errlen)
+int file_read_bytes(const char *path, unsigned char **data, size_t *len, size_t max_bytes, char *err, size_t errlen)
 {
     FILE *fp = fopen(path, "rb");
     if (!fp) {
@@ -14,7 +14,7 @@ int file_slurp(const char *path, char **text, size_t max_bytes, char *err, size_
         return -1;
     }
     size_t cap = 1 << 16, n = 0, got;
-    char *t = malloc(cap);
+    unsigned char *t = malloc(cap);
     if (!t) { fclose(fp); snprintf(err, errlen, "%s: out of memory", path); return -1; }
     while ((got = fread(t + n, 1, cap - 1 - n, fp)) > 0) {
         n += got;
@@ -24,7 +24,7 @@ int file_slurp(const char *path, char **text, size_t max_bytes, char *err, size_
                 snprintf(err, errlen, "%s: larger than %zu bytes", path, max_bytes);
                 return -1;
             }
-            char *u = realloc(t, cap * 2);
+            unsigned char *u = realloc(t, cap * 2);
             if (!u) { free(t); fclose(fp); snprintf(err, errlen, "%s: out of memory", path); return -1; }
             t = u;
             cap *= 2;
@@ -34,44 +34,22 @@ int file_slurp(const char *path, char **text, size_t max_bytes, char *err, size_
     fclose(fp);
     if (bad) { free(t); snprintf(err, errlen, "%s: read error", path); return -1; }
     t[n] = '\0';
-    if (strlen(t) != n) {
+    *data = t;
+    *len = n;
+    return 0;
+}
+
+int file_slurp(const char *path, char **text, size_t max_bytes, char *err, size_t errlen)
+{
+    unsigned char *t;
+    size_t n;
+    if (file_read_bytes(path, &t, &n, max_bytes, err, errlen)) return -1;
+    if (strlen((const char *)t) != n) {
         free(t);
         snprintf(err, errlen, "%s: contains a NUL byte; accepted: a text file", path);
         return -1;
     }
-    *text = t;
-    return 0;
-}
-
-int file_read_bytes(const char *path, unsigned char **data, size_t *n, size_t max_bytes, char *err, size_t errlen)
-{
-    FILE *fp = fopen(path, "rb");
-    if (!fp) {
-        snprintf(err, errlen, "%s: cannot open: %s; accepted: an existing, readable file", path, strerror(errno));
-        return -1;
-    }
-    size_t cap = 4096, len = 0, got;
-    unsigned char *b = malloc(cap);
-    if (!b) { fclose(fp); snprintf(err, errlen, "%s: out of memory", path); return -1; }
-    while ((got = fread(b + len, 1, cap - len, fp)) > 0) {
-        len += got;
-        if (len == cap) {
-            if (cap >= max_bytes) {
-                free(b); fclose(fp);
-                snprintf(err, errlen, "%s: larger than %zu bytes", path, max_bytes);
-                return -1;
-            }
-            unsigned char *u = realloc(b, cap * 2);
-            if (!u) { free(b); fclose(fp); snprintf(err, errlen, "%s: out of memory", path); return -1; }
-            b = u;
-            cap *= 2;
-        }
-    }
-    int bad = ferror(fp);
-    fclose(fp);
-    if (bad) { free(b); snprintf(err, errlen, "%s: read error", path); return -1; }
-    *data = b;
-    *n = len;
+    *text = (char *)t;
     return 0;
 }
 

@@ -8,7 +8,8 @@
 #include <stddef.h>
 
 int file_slurp(const char *path, char **text, size_t max_bytes, char *err, size_t errlen);
-/* A whole binary file into a malloc'd block (*data, *n). 0, or -1 with err. */
+/* A whole file into a malloc'd block (*data, *n bytes, and a NUL after them):
+ * 0, or -1 with err. file_slurp: the same for text, refusing a NUL byte. */
 int file_read_bytes(const char *path, unsigned char **data, size_t *n, size_t max_bytes, char *err, size_t errlen);
 FILE *file_open_tmp(const char *path, char *tmp, size_t tmplen, char *err, size_t errlen);
 int file_commit(FILE *fp, const char *tmp, const char *path, char *err, size_t errlen);

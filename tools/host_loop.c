@@ -20,10 +20,13 @@
  * The loop runs from the first row's time to the last one's.
  *
  * Output, one line a tick:
- *   time,gamma,period,cycles_lr,cycles_lr_sigma,cycles_tb,cycles_tb_sigma,unmixed,unmixed_sigma,bound,status
- * bound: "lower" when a cycle count is a lower bound (the table's runs never
- * reached Lacey 0.9 there), else "-"; status: inside, or outside (the values
- * are then those of the envelope's nearest edge: do not trust them).
+ *   time,gamma,period,cycles_lr,cycles_lr_sigma,cycles_lr_lower,cycles_tb,cycles_tb_sigma,cycles_tb_lower,
+ *   unmixed,unmixed_sigma,status
+ * cycles_*: drive cycles to Lacey 0.9 from a left/right or top/bottom start,
+ * with one standard error; *_lower 1 when that count is a lower bound (a
+ * table node it comes from never reached 0.9 within the cycles followed);
+ * status: inside, or outside (the values are then those of the envelope's
+ * nearest edge, clamped: treat them as unknown).
  *
  * Only this file, the library and the C library's stdio: no other granflow
  * tool code, so it is the whole of what an integration needs.
@@ -144,7 +147,8 @@ int main(int argc, char **argv)
     if (!rows || load_schedule(sched_path, rows, &nrows)) { free(rows); free(block); return 2; }
 
     /* the control loop: tick k at time t0 + k / rate */
-    printf("time,gamma,period,cycles_lr,cycles_lr_sigma,cycles_tb,cycles_tb_sigma,unmixed,unmixed_sigma,bound,status\n");
+    printf("time,gamma,period,cycles_lr,cycles_lr_sigma,cycles_lr_lower,cycles_tb,cycles_tb_sigma,cycles_tb_lower,"
+           "unmixed,unmixed_sigma,status\n");
     const double t0 = rows[0].t, t1 = rows[nrows - 1].t;
     int in_force = 0;
     for (long k = 0;; ++k) {
@@ -155,11 +159,11 @@ int main(int argc, char **argv)
         gf_env_estimate e;
         gf_status st = gf_env_query(&table, (float)r->gamma, (float)r->period, &e);
         if (st != GF_OK && st != GF_ERR_RANGE) continue;   /* not finite: cannot happen with a checked schedule */
-        const uint32_t cyc = (1u << GF_ENV_CYCLES_LR) | (1u << GF_ENV_CYCLES_TB);
-        printf("%.6g,%.6g,%.6g,%.4g,%.3g,%.4g,%.3g,%.4g,%.3g,%s,%s\n", t, r->gamma, r->period,
-               (double)e.value[GF_ENV_CYCLES_LR], (double)e.sigma[GF_ENV_CYCLES_LR], (double)e.value[GF_ENV_CYCLES_TB],
-               (double)e.sigma[GF_ENV_CYCLES_TB], (double)e.value[GF_ENV_UNMIXED], (double)e.sigma[GF_ENV_UNMIXED],
-               e.censored & cyc ? "lower" : "-", e.inside ? "inside" : "outside");
+        printf("%.6g,%.6g,%.6g,%.4g,%.3g,%u,%.4g,%.3g,%u,%.4g,%.3g,%s\n", t, r->gamma, r->period,
+               (double)e.value[GF_ENV_CYCLES_LR], (double)e.sigma[GF_ENV_CYCLES_LR],
+               (unsigned)(e.censored >> GF_ENV_CYCLES_LR & 1u), (double)e.value[GF_ENV_CYCLES_TB],
+               (double)e.sigma[GF_ENV_CYCLES_TB], (unsigned)(e.censored >> GF_ENV_CYCLES_TB & 1u),
+               (double)e.value[GF_ENV_UNMIXED], (double)e.sigma[GF_ENV_UNMIXED], e.inside ? "inside" : "outside");
     }
     free(rows);
     free(block);

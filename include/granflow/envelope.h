@@ -92,7 +92,8 @@ typedef struct gf_env_table {
  * @p size (a truncated or extended block), node counts, the checksum, then
  * every node: ascending finite settings, finite values and uncertainties.
  * @return GF_OK; GF_ERR_ARG for NULL; GF_ERR_FORMAT for anything else (the
- *         first fault found is in @p why when not NULL: a short text).
+ *         first fault found is in @p why when not NULL: a short text). On a
+ *         refusal @p t is cleared, so gf_env_query() on it is GF_ERR_ARG.
  */
 gf_status gf_env_table_open(gf_env_table *t, const void *block, size_t size, const char **why);
 

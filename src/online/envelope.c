@@ -115,10 +115,8 @@ static uint32_t node_censor(const gf_env_table *t, int g, int p)
 static float gamma_node(const gf_env_table *t, int g) { return get_f(gamma_at(t) + 4u * g); }
 static float period_node(const gf_env_table *t, int p) { return get_f(period_at(t) + 4u * p); }
 
-gf_status gf_env_table_open(gf_env_table *t, const void *block, size_t size, const char **why)
+static gf_status open_block(gf_env_table *t, const void *block, size_t size, const char **why)
 {
-    if (why) *why = NULL;
-    if (!t || !block) return GF_ERR_ARG;
     memset(t, 0, sizeof *t);
     const unsigned char *b = block;
     if (size < ENV_HEADER + 8u) return bad(why, "shorter than a header");
@@ -162,6 +160,17 @@ gf_status gf_env_table_open(gf_env_table *t, const void *block, size_t size, con
     t->period_lo = period_node(t, 0);
     t->period_hi = period_node(t, t->np - 1);
     return GF_OK;
+}
+
+gf_status gf_env_table_open(gf_env_table *t, const void *block, size_t size, const char **why)
+{
+    if (why) *why = NULL;
+    if (!t || !block) return GF_ERR_ARG;
+    gf_status st = open_block(t, block, size, why);
+    /* a refused block leaves no table behind: gf_env_query() then refuses
+     * t (GF_ERR_ARG) instead of reading the faulty nodes */
+    if (st != GF_OK) memset(t, 0, sizeof *t);
+    return st;
 }
 
 /* The cell [k, k + 1] holding x among n ascending nodes (x within them) and
