@@ -1,0 +1,187 @@
+/*
+ * The continuum model's run (granflow hydro, granflow report): settle the
+ * [hydro] model with the drive off, hand its state to a driven stepper and
+ * add every tick's state to an accumulator on the particle run's grid.
+ *
+ * Stress written to the fields (compression positive, s = -sigma):
+ *   s_xx = p - eta (2 dvx/dx - (2/3) div v) - zeta div v, likewise s_zz,
+ *   s_xz = -eta (dvx/dz + dvz/dx), gradients by central differences of the
+ *   cell-centred velocity (one-sided at the edges); T = 0.
+ * Frame of a tick: the phase of its end time since driving began.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "commands.h"
+#include "hydro_run.h"
+
+static const double PI = 3.14159265358979323846;
+
+/* the library's configuration from the scene's keys */
+gf_hydro_config hydro_config(const scene_file *sf, int driven)
+{
+    const gf_scene *s = &sf->s;
+    const hydro_keys *h = &sf->hydro;
+    gf_hydro_config c = gf_hydro_default_config();
+    c.nx = (int)floor(s->width / s->cell + 0.5);
+    if (c.nx < 2) c.nx = 2;
+    c.width = s->width;
+    /* rows of one cell edge up to the domain's top, as a particle run's
+     * fields grid has them (the domain ends on a whole cell) */
+    c.nz = (int)ceil(h->domain_height / s->cell - 1e-9);
+    if (c.nz < 2) c.nz = 2;
+    c.height = c.nz * s->cell;
+    c.p0 = h->p0; c.rho_c = h->rho_c; c.c = h->c; c.eta0 = h->eta0; c.zeta0 = h->zeta0;
+    c.rho_s = h->material_density;
+    c.g = s->g;
+    c.drive = driven ? s->drive : GF_DRIVE_NONE;
+    c.gamma = s->gamma;
+    c.period = s->period;
+    c.phase = -0.5 * PI;   /* the particle walls: offset A (1 - cos w t), acceleration A w^2 cos w t */
+    static const gf_hydro_wall bc[3] = { GF_HYDRO_NOSLIP, GF_HYDRO_FREESLIP, GF_HYDRO_NAVIER };
+    for (int w = 0; w < 4; ++w) { c.wall[w] = bc[h->wall_bc]; c.slip[w] = h->slip_length; }
+    c.lid = s->height > 0.0;
+    c.walls_in_lab = h->walls_in_lab;
+    c.advection = h->advection;
+    c.viscous_scheme = h->scheme == HYDRO_RKL2 ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN;
+    c.cfl = h->cfl;
+    c.rho_max_frac = h->rho_max_ratio;
+    c.eta_max = h->eta_max > 0.0 ? h->eta_max : GF_HYDRO_BIG;
+    c.rho_floor = h->rho_floor;
+    c.noise = h->noise;
+    c.seed = s->seed;
+    return c;
+}
+
+/* the state as cell fields for the accumulator */
+static void cell_fields(const gf_hydro *m, const gf_hydro_config *c, float *phi, float *vx, float *vz, float *sxx,
+                        float *sxy, float *syy)
+{
+    gf_hydro_view v = gf_hydro_get_view(m);
+    const int nx = v.nx, nz = v.nz;
+    for (int k = 0; k < nz; ++k)
+        for (int i = 0; i < nx; ++i) {
+            double a, b;
+            gf_hydro_cell_velocity(m, i, k, &a, &b);
+            phi[k * nx + i] = v.rho[k * v.stride + i];
+            vx[k * nx + i] = (float)a;
+            vz[k * nx + i] = (float)b;
+        }
+    for (int k = 0; k < nz; ++k)
+        for (int i = 0; i < nx; ++i) {
+            const size_t q = (size_t)k * nx + i;
+            double dvxdx = (v.vx_face[k * v.stride + i + 1] - v.vx_face[k * v.stride + i]) / v.dx;
+            double dvzdz = (v.vz_face[(k + 1) * v.stride + i] - v.vz_face[k * v.stride + i]) / v.dz;
+            int il = i > 0 ? i - 1 : i, ir = i + 1 < nx ? i + 1 : i, kd = k > 0 ? k - 1 : k, ku = k + 1 < nz ? k + 1 : k;
+            double dvzdx = (vz[k * nx + ir] - vz[k * nx + il]) / ((ir - il) * v.dx);
+            double dvxdz = (vx[ku * nx + i] - vx[kd * nx + i]) / ((ku - kd) * v.dz);
+            double eta = v.eta[k * v.stride + i], div = dvxdx + dvzdz;
+            double zeta = c->eta0 > 0.0 ? eta * c->zeta0 / c->eta0 : 0.0;
+            double p = v.p[k * v.stride + i];
+            sxx[q] = (float)(p - eta * (2.0 * dvxdx - 2.0 / 3.0 * div) - zeta * div);
+            syy[q] = (float)(p - eta * (2.0 * dvzdz - 2.0 / 3.0 * div) - zeta * div);
+            sxy[q] = (float)(-eta * (dvxdz + dvzdx));
+        }
+}
+
+int hydro_run(const scene_file *sf, int quiet, fields_file *ff, hydro_run_result *r, char *err, size_t errlen)
+{
+    memset(r, 0, sizeof *r);
+    memset(ff, 0, sizeof *ff);
+    const gf_scene *s = &sf->s;
+    const hydro_keys *h = &sf->hydro;
+    gf_hydro_config cs = hydro_config(sf, 0), cd = hydro_config(sf, 1);
+    const char *bad = NULL;
+    if (gf_hydro_check(&cd, &bad) != GF_OK) {
+        snprintf(err, errlen, "%s: the model's configuration is out of range at '%s' (from [hydro], [grid] cell, "
+                 "[container] and [drive]); see SCENES.md for the accepted values", s->name, bad ? bad : "?");
+        return -1;
+    }
+    const size_t hb = gf_hydro_bytes(&cd);
+    const int nx = cd.nx, nz = cd.nz;
+    const size_t nc = (size_t)nx * nz;
+    void *b1 = malloc(hb), *b2 = malloc(hb);
+    float *arr = malloc(sizeof(float) * nc * 6);
+    float *fx = malloc(sizeof(float) * (size_t)(nx + 1) * nz), *fz = malloc(sizeof(float) * (size_t)nx * (nz + 1));
+    gf_hydro *hs = NULL, *hd = NULL;
+    int rc = -1;
+    if (!b1 || !b2 || !arr || !fx || !fz || gf_hydro_init(&hs, &cs, b1, hb) != GF_OK ||
+        gf_hydro_init(&hd, &cd, b2, hb) != GF_OK) {
+        snprintf(err, errlen, "%s: cannot set up the model (%zu bytes)", s->name, hb);
+        goto done;
+    }
+    float *phi = arr, *vx = arr + nc, *vz = arr + 2 * nc, *sxx = arr + 3 * nc, *sxy = arr + 4 * nc, *syy = arr + 5 * nc;
+    for (int k = 0; k < nz; ++k)
+        for (int i = 0; i < nx; ++i)
+            phi[k * nx + i] = (k + 0.5) * (cd.height / nz) < h->fill_height ? (float)h->fill_phi : (float)h->rho_floor;
+    gf_hydro_set_density(hs, phi);
+
+    /* the accumulator on the model's grid: the scene with its domain as the
+     * container's height (so the scene.ini of the outputs shows a height
+     * where the particle run has an open top) */
+    scene_file gsf = *sf;
+    gsf.s.height = s->height > 0.0 ? s->height : cd.height;
+    if (fields_file_new(ff, &gsf, err, errlen)) goto done;
+    gf_fields_dims fk = gf_fields_get_dims(ff->f);
+    if (fk.nx != nx || fk.ny != nz) {
+        snprintf(err, errlen, "%s: the model's grid (%d x %d from [grid] cell and hydro.domain_height = %g) differs "
+                 "from the fields grid (%d x %d); accepted: a cell that divides the container's width", s->name, nx, nz,
+                 h->domain_height, fk.nx, fk.ny);
+        goto done;
+    }
+    r->bytes = hb; r->nx = nx; r->nz = nz; r->rkl2 = cd.viscous_scheme == GF_HYDRO_RKL2;
+    const double tick = h->tick > 0.0 ? h->tick : s->period / (5.0 * s->frames_per_cycle);
+    const long settle_ticks = (long)ceil(s->settle_time / tick - 1e-9);
+    const long per_cycle = (long)floor(s->period / tick + 0.5), total = per_cycle * s->cycles;
+    r->tick = tick;
+    r->per_cycle = per_cycle;
+    double t0 = now_seconds(), last = t0;
+    gf_status st = GF_OK;
+    for (long q = 0; q < settle_ticks && st == GF_OK; ++q) st = gf_hydro_advance(hs, tick, h->max_substeps);
+    r->settle_steps = gf_hydro_get_stats(hs).steps;
+    if (st == GF_OK) {
+        gf_hydro_view v = gf_hydro_get_view(hs);
+        for (int k = 0; k < nz; ++k)
+            for (int i = 0; i <= nx; ++i) fx[k * (nx + 1) + i] = v.vx_face[k * v.stride + i];
+        for (int k = 0; k <= nz; ++k)
+            for (int i = 0; i < nx; ++i) fz[k * nx + i] = v.vz_face[k * v.stride + i];
+        gf_hydro_copy_density(hs, phi);
+        gf_hydro_set_density(hd, phi);
+        gf_hydro_set_velocity(hd, fx, fz);
+    }
+    r->settle_s = now_seconds() - t0;
+    const double mass0 = gf_hydro_get_stats(hd).mass;
+    while (st == GF_OK && r->ticks < total) {
+        double ta = now_seconds();
+        st = gf_hydro_advance(hd, tick, h->max_substeps);
+        r->model_s += now_seconds() - ta;
+        if (st != GF_OK) break;
+        r->ticks++;
+        gf_hydro_stats hs2 = gf_hydro_get_stats(hd);
+        if (hs2.substeps_last > r->max_sub) r->max_sub = hs2.substeps_last;
+        if (hs2.clamped_rho > r->clamped_rho) r->clamped_rho = hs2.clamped_rho;
+        if (hs2.clamped_eta > r->clamped_eta) r->clamped_eta = hs2.clamped_eta;
+        double ph = fmod(r->ticks * tick / s->period, 1.0);
+        int frame = (int)floor(ph * s->frames_per_cycle);
+        if (frame >= s->frames_per_cycle) frame = s->frames_per_cycle - 1;
+        cell_fields(hd, &cd, phi, vx, vz, sxx, sxy, syy);
+        if (gf_fields_add_cells(ff->f, frame, cd.rho_s, phi, vx, vz, sxx, sxy, syy) == GF_OK) r->samples++;
+        double t = now_seconds();
+        if (!quiet && t - last > 1.0) {
+            fprintf(stderr, "\r%s (hydro): cycle %ld/%d, %.0f s left   ", s->name, r->ticks / per_cycle, s->cycles,
+                    (t - t0) / r->ticks * (total - r->ticks));
+            last = t;
+        }
+    }
+    r->wall_s = now_seconds() - t0;
+    if (!quiet && r->wall_s > 1.0) fprintf(stderr, "\n");
+    r->last = gf_hydro_get_stats(hd);
+    r->status = st;
+    r->mass_drift = mass0 > 0 ? r->last.mass / mass0 - 1.0 : 0.0;
+    rc = 0;
+done:
+    if (rc) fields_file_free(ff);
+    free(arr); free(fx); free(fz); free(b1); free(b2);
+    return rc;
+}
