@@ -49,7 +49,8 @@ test('calibrate', executable('test_calibrate', 'test_calibrate.c', dependencies:
      suite: 'hydro')
 endif
 if have['hydro']
-test('hydro', executable('test_hydro', 'test_hydro.c', dependencies: [granflow_dep, check_dep, m_dep]),
+test('hydro', executable('test_hydro', 'test_hydro.c', dependencies: [granflow_dep, check_dep, m_dep],
+     include_directories: include_directories('../tools')),
      suite: 'hydro', timeout: 600)
 endif
 if have['fit'] and have['hydro']

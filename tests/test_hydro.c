@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "granflow/granflow.h"
+#include "hydro_ref.h"
 
 static const double PI = 3.14159265358979323846;
 
@@ -195,36 +196,7 @@ END_TEST
 
 /* ------------------------------------------------------ hydrostatic column */
 
-/* With p = p0 / (1 - u), u = rho / rho_c, the balance dp/dz = -rho_s g rho
- * reads (dp/drho / rho) drho = -rho_s g dz, and
- *   int p0 / (rho_c u (1 - u)^2) du = (p0 / rho_c) [ln(u / (1 - u)) + 1 / (1 - u)]
- * (partial fractions 1/u + 1/(1-u) + 1/(1-u)^2), so the steady profile is
- *   F(u(z)) = F(u(0)) - rho_s g rho_c z / p0,  F(u) = ln(u / (1 - u)) + 1 / (1 - u),
- * implicit in u; F increases from -inf to +inf on (0, 1), so it inverts by
- * bisection. u(0) follows from the mass of the column. */
-static double F_hs(double u) { return log(u / (1.0 - u)) + 1.0 / (1.0 - u); }
-
-static double F_hs_inv(double y)
-{
-    double lo = 1e-300, hi = 1.0 - 1e-16;
-    for (int it = 0; it < 200; ++it) {
-        double mid = 0.5 * (lo + hi);
-        if (F_hs(mid) < y) lo = mid; else hi = mid;
-    }
-    return 0.5 * (lo + hi);
-}
-
-/* integral of u(z) over [0, H] by Simpson's rule */
-static double column_u_integral(double u0, double K, double H)
-{
-    const int n = 4000;
-    double f0 = F_hs(u0), h = H / n, sum = 0.0;
-    for (int j = 0; j <= n; ++j) {
-        double w = (j == 0 || j == n) ? 1.0 : (j % 2 ? 4.0 : 2.0);
-        sum += w * F_hs_inv(f0 - K * j * h);
-    }
-    return sum * h / 3.0;
-}
+/* The exact profile: tools/hydro_ref.h. */
 
 /* Closed column of 64 cells (two wide, free-slip sides) from a uniform
  * start, damped by viscosity to rest: the profile matches the implicit
@@ -252,15 +224,10 @@ START_TEST(test_hydrostatic_column)
     double U = 0.0;
     for (int k = 0; k < c.nz; ++k) U += w.rho[k * w.stride] / c.rho_c * w.dz;
     const double K = c.rho_s * c.g * c.rho_c / c.p0;
-    double lo = 1e-6, hi = 1.0 - 1e-9;
-    for (int it = 0; it < 100; ++it) {
-        double mid = 0.5 * (lo + hi);
-        if (column_u_integral(mid, K, c.height) < U) lo = mid; else hi = mid;
-    }
-    const double u0 = 0.5 * (lo + hi);
+    const double u0 = hs_u0(U, K, c.height);
     double worst = 0.0;
     for (int k = 0; k < c.nz; ++k) {
-        double z = (k + 0.5) * w.dz, exact = c.rho_c * F_hs_inv(F_hs(u0) - K * z);
+        double z = (k + 0.5) * w.dz, exact = hs_rho(z, u0, K, c.rho_c);
         for (int i = 0; i < c.nx; ++i) {
             double e = fabs(w.rho[k * w.stride + i] / exact - 1.0);
             worst = fmax(worst, e);
@@ -268,39 +235,16 @@ START_TEST(test_hydrostatic_column)
     }
     ck_assert_msg(worst < 0.01, "hydrostatic profile off by %g (u(0) = %g)", worst, u0);
     fprintf(stderr, "hydrostatic: worst relative error %.3g, u(0) %.4f, u(H) %.4f, t %.0f\n", worst, u0,
-            F_hs_inv(F_hs(u0) - K * c.height), st.t);
+            hs_F_inv(hs_F(u0) - K * c.height), st.t);
     drop(&r);
 }
 END_TEST
 
 /* ------------------------------------------------------------ channel flow */
 
-typedef struct channel { double a, b, rho_c, c, eta0, H; } channel;
+typedef channel_ref channel;
 
-static double ch_rho(double z, const void *p)
-{
-    const channel *q = p;
-    return q->a + q->b * z / q->H;
-}
-
-static double ch_eta(const channel *q, double z)
-{
-    double u = ch_rho(z, q) / q->rho_c;
-    return q->eta0 * exp(q->c / (1.0 - u));
-}
-
-/* Simpson over [0, z] of f(z') / eta(z'), f = 1 or the mass M(z') = int_0^z' rho */
-static double ch_int(const channel *q, double z, int with_mass)
-{
-    const int n = 2000;
-    double h = z / n, sum = 0.0;
-    for (int j = 0; j <= n; ++j) {
-        double y = j * h, w = (j == 0 || j == n) ? 1.0 : (j % 2 ? 4.0 : 2.0);
-        double m = with_mass ? q->a * y + 0.5 * q->b * y * y / q->H : 1.0;
-        sum += w * m / ch_eta(q, y);
-    }
-    return sum * h / 3.0;
-}
+static double ch_rho(double z, const void *p) { return channel_rho(p, z); }
 
 /* Steady flow driven by the body force g_x between no-slip floor and lid,
  * periodic in x, density rising linearly across the channel (fixed: nothing
@@ -323,13 +267,13 @@ START_TEST(test_channel_flow)
         rig r = make(&c);
         set_profile(&r, ch_rho, &q);
         ck_assert_int_eq(gf_hydro_advance(r.h, 1.0, 2000000), GF_OK);
-        double tau0 = c.rho_s * c.g_x * ch_int(&q, q.H, 1) / ch_int(&q, q.H, 0);
+        double tau0 = channel_tau0(&q, c.rho_s * c.g_x);
         gf_hydro_view w = gf_hydro_get_view(r.h);
         double vmax = 0.0, worst = 0.0;
         double exact[48];
         for (int k = 0; k < c.nz; ++k) {
             double z = (k + 0.5) * w.dz;
-            exact[k] = tau0 * ch_int(&q, z, 0) - c.rho_s * c.g_x * ch_int(&q, z, 1);
+            exact[k] = channel_vx(&q, c.rho_s * c.g_x, tau0, z);
             vmax = fmax(vmax, fabs(exact[k]));
         }
         for (int k = 0; k < c.nz; ++k)
@@ -461,7 +405,7 @@ static double stiff_rho(double z, const void *p)
 {
     (void)p;
     const double rc = 0.85, K = (4.0 / PI) * 1.0 * rc / STIFF_P0;
-    return rc * F_hs_inv(F_hs(STIFF_U0) - K * z);
+    return rc * hs_F_inv(hs_F(STIFF_U0) - K * z);
 }
 
 static gf_hydro_config stiff_config(gf_hydro_scheme scheme, double cfl)
@@ -811,6 +755,13 @@ START_TEST(test_bad_config)
     ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "rho_max_frac");
     b = c; b.cfl = 1.5;
     ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "cfl");
+    /* allow_unstable lifts the cap to GF_HYDRO_CFL_UNSTABLE_MAX, no further */
+    b = c; b.cfl = 1.5; b.allow_unstable = 1;
+    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_OK);
+    b.cfl = 2.0 * GF_HYDRO_CFL_UNSTABLE_MAX;
+    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "cfl");
+    b = c; b.allow_unstable = 2;
+    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "allow_unstable");
     b = c; b.rho_floor = 0.0;
     ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "rho_floor");
     b = c; b.eta_max = 0.0;

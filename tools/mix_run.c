@@ -173,6 +173,68 @@ static int flow_from_fields(const fields_file *ff, const char *path, const mix_o
     return 0;
 }
 
+/* ---- the tracers --------------------------------------------------------- */
+
+/* A mixer for the flow in a fresh buffer (*buf, to free); NULL with err. */
+static gf_mixer *mixer_new(const flow_data *fd, const char *path, void **buf, char *err, size_t errlen)
+{
+    gf_mix_fault where;
+    gf_mixer *m = NULL;
+    *buf = NULL;
+    const size_t bytes = gf_mix_bytes(&fd->d);
+    gf_status st = bytes ? GF_OK : gf_mix_check(&fd->d, &where);
+    if (st == GF_OK && !(*buf = malloc(bytes))) { snprintf(err, errlen, "out of memory (%zu bytes)", bytes); return NULL; }
+    if (st == GF_OK) st = gf_mix_init(&m, &fd->d, *buf, bytes, &where);
+    if (st != GF_OK) {
+        snprintf(err, errlen, "%s: the flow is refused (%s: %s%s%s, index %ld)", path, gf_status_str(st),
+                 where.array ? where.array : "", where.array && where.key ? " " : "", where.key ? where.key : "",
+                 where.index);
+        return NULL;
+    }
+    return m;
+}
+
+/* Cycle c of the tracers: c = 0 measures the start, c > 0 first advances
+ * one period; Lacey and segregation of the left/right and top/bottom halves. */
+static void tracer_cycle(gf_mixer *m, const flow_data *fd, float *x, float *y, int n, long c, int steps, int noise,
+                         const uint8_t *clr, const uint8_t *ctb, double *l1, double *s1, double *l2, double *s2)
+{
+    if (c > 0) gf_mix_advect(m, x, y, n, (double)(c - 1) * fd->d.period, 1, steps, noise);
+    gf_mix_indices(m, x, y, clr, n, l1, s1);
+    gf_mix_indices(m, x, y, ctb, n, l2, s2);
+}
+
+int mix_curve(const fields_file *ff, const mix_opts *o, double *curve, int *steps_used, char *err, size_t errlen)
+{
+    flow_data fd;
+    if (flow_from_fields(ff, ff->sf.s.name, o, &fd, err, errlen)) return -1;
+    void *buf = NULL;
+    float *x = NULL, *y = NULL;
+    uint8_t *clr = NULL, *ctb = NULL;
+    int rc = -1;
+    gf_mixer *m = mixer_new(&fd, ff->sf.s.name, &buf, err, errlen);
+    if (!m) goto done;
+    const int n = (int)o->tracers;
+    const int steps = o->steps ? (int)o->steps : gf_mix_steps_per_period(m);
+    x = malloc(sizeof(float) * n); y = malloc(sizeof(float) * n);
+    clr = malloc(n); ctb = malloc(n);
+    if (!x || !y || !clr || !ctb) { snprintf(err, errlen, "out of memory"); goto done; }
+    gf_mix_seed(m, x, y, n);
+    gf_mix_colour_halves(m, x, y, n, 0, clr);
+    gf_mix_colour_halves(m, x, y, n, 1, ctb);
+    for (long c = 0; c <= o->cycles; ++c) {
+        double s1, s2;
+        tracer_cycle(m, &fd, x, y, n, c, steps, fd.d.diffusivity > 0.0f, clr, ctb, &curve[2 * c], &s1,
+                     &curve[2 * c + 1], &s2);
+    }
+    if (steps_used) *steps_used = steps;
+    rc = 0;
+done:
+    free(buf); free(x); free(y); free(clr); free(ctb);
+    flow_free(&fd);
+    return rc;
+}
+
 /* ---- pictures ----------------------------------------------------------- */
 
 typedef struct canvas { uint8_t *pix; int w, h; } canvas;
@@ -449,7 +511,6 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     const double t_start = now_seconds();
 
     int rc = -1;
-    gf_mix_fault where;
     void *buf = NULL;
     float *x = NULL, *y = NULL, *snap = NULL, *sx = NULL, *sy = NULL, *lam = NULL;
     uint8_t *clr = NULL, *ctb = NULL, *cbv = NULL, *cbh = NULL;
@@ -458,17 +519,8 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     truth tr = { 0, NULL };
     FILE *csv = NULL, *js = NULL;
     char tmp[1200];
-    gf_mixer *m = NULL;
-    const size_t bytes = gf_mix_bytes(&fd.d);
-    gf_status st = bytes ? GF_OK : gf_mix_check(&fd.d, &where);
-    if (st == GF_OK && !(buf = malloc(bytes))) { snprintf(err, errlen, "out of memory (%zu bytes)", bytes); goto done; }
-    if (st == GF_OK) st = gf_mix_init(&m, &fd.d, buf, bytes, &where);
-    if (st != GF_OK) {
-        snprintf(err, errlen, "%s: the flow is refused (%s: %s%s%s, index %ld)", path, gf_status_str(st),
-                 where.array ? where.array : "", where.array && where.key ? " " : "", where.key ? where.key : "",
-                 where.index);
-        goto done;
-    }
+    gf_mixer *m = mixer_new(&fd, path, &buf, err, errlen);
+    if (!m) goto done;
     const int n = (int)o->tracers;
     const int steps = o->steps ? (int)o->steps : gf_mix_steps_per_period(m);
     const int noise = fd.d.diffusivity > 0.0f;
@@ -492,11 +544,9 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     if (!(curve = malloc(sizeof(double) * 2 * (size_t)(o->cycles + 1)))) { snprintf(err, errlen, "out of memory"); goto done; }
     r->cyc_lr = r->cyc_tb = -1;
     for (long c = 0; c <= o->cycles; ++c) {
-        if (c > 0) gf_mix_advect(m, x, y, n, (double)(c - 1) * fd.d.period, 1, steps, noise);
-        if (c == 1) { memcpy(snap + 2 * (size_t)n, x, sizeof(float) * n); memcpy(snap + 3 * (size_t)n, y, sizeof(float) * n); }
         double l1, s1, l2, s2;
-        gf_mix_indices(m, x, y, clr, n, &l1, &s1);
-        gf_mix_indices(m, x, y, ctb, n, &l2, &s2);
+        tracer_cycle(m, &fd, x, y, n, c, steps, noise, clr, ctb, &l1, &s1, &l2, &s2);
+        if (c == 1) { memcpy(snap + 2 * (size_t)n, x, sizeof(float) * n); memcpy(snap + 3 * (size_t)n, y, sizeof(float) * n); }
         if (r->cyc_lr < 0 && l1 >= 0.9) r->cyc_lr = (int)c;
         if (r->cyc_tb < 0 && l2 >= 0.9) r->cyc_tb = (int)c;
         const int worse = l1 < l2;

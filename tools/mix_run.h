@@ -44,4 +44,10 @@ extern const char MIX_OPTIONS[];
 /* Runs the mixing stage on SRC (a directory of granflow run / ensemble /
  * hydro, or its .gff) into OUT. 0, or -1 with err. */
 int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *r, char *err, size_t errlen);
+/* The Lacey curves alone, no files: tracers through the flow of ff for
+ * o->cycles periods, curve[2 c] left/right and curve[2 c + 1] top/bottom for
+ * c = 0 .. cycles (2 (cycles + 1) values); *steps_used the RK4 steps per
+ * period taken (may be NULL). 0, or -1 with err. */
+struct fields_file;
+int mix_curve(const struct fields_file *ff, const mix_opts *o, double *curve, int *steps_used, char *err, size_t errlen);
 #endif

@@ -121,7 +121,8 @@ typedef struct gf_hydro_config {
                                 at rest in the container's frame */
     int advection;         /**< 1: include rho_s rho v.grad v (upwind); default 0 */
     gf_hydro_scheme viscous_scheme;
-    double cfl;            /**< fraction of the stability limit taken, (0, 1] */
+    double cfl;            /**< fraction of the stability limit taken, (0, 1]
+                                (up to GF_HYDRO_CFL_UNSTABLE_MAX with allow_unstable) */
     double rho_max_frac;   /**< bound of rho/rho_c in p, eta, zeta, (0, 0.999999] */
     double eta_max;        /**< cap of eta and zeta, > 0 */
     double rho_floor;      /**< least density dividing a force, (0, rho_c / 2] */
@@ -129,7 +130,14 @@ typedef struct gf_hydro_config {
                                 component of xi is noise N(0,1) / sqrt(dt dx dz),
                                 fresh every sub-step (white in space and time) */
     uint64_t seed;         /**< seed of the noise */
+    int allow_unstable;    /**< 1: cfl may exceed 1 (up to GF_HYDRO_CFL_UNSTABLE_MAX), so a
+                                caller can measure where the scheme really loses
+                                stability (granflow report's stability map); nothing
+                                then guards the step, watch the state; 0 (default) */
 } gf_hydro_config;
+
+/** Largest cfl gf_hydro_check accepts with allow_unstable set. */
+#define GF_HYDRO_CFL_UNSTABLE_MAX 64.0
 
 /** Defaults: a 50 x 40 grid on 50 x 80 with an open top, no-slip walls,
  *  vshake-like material (p0 1, rho_c 0.85, c 0.15, eta0 = zeta0 = 0.1,

@@ -228,7 +228,8 @@ gf_status gf_hydro_check(const gf_hydro_config *c, const char **bad_key)
     else if (c->walls_in_lab != 0 && c->walls_in_lab != 1) bad = "walls_in_lab";
     else if (c->advection != 0 && c->advection != 1) bad = "advection";
     else if (c->viscous_scheme != GF_HYDRO_PLAIN && c->viscous_scheme != GF_HYDRO_RKL2) bad = "viscous_scheme";
-    else if (!(c->cfl > 0.0 && c->cfl <= 1.0)) bad = "cfl";
+    else if (c->allow_unstable != 0 && c->allow_unstable != 1) bad = "allow_unstable";
+    else if (!(c->cfl > 0.0 && c->cfl <= (c->allow_unstable ? GF_HYDRO_CFL_UNSTABLE_MAX : 1.0))) bad = "cfl";
     else if (!(c->rho_max_frac > 0.0 && c->rho_max_frac <= 0.999999)) bad = "rho_max_frac";
     else if (!real_in(c->eta_max, 1e-30, B)) bad = "eta_max";
     else if (!(c->rho_floor > 0.0 && c->rho_floor <= 0.5 * c->rho_c)) bad = "rho_floor";
