@@ -15,6 +15,7 @@
 #include <string.h>
 #include "commands.h"
 #include "fileutil.h"
+#include "svgplot.h"
 
 #define FIT_USAGE "usage: granflow fit knight FILE.csv [--from T] [--plot FILE.svg]\n" \
                   "       granflow fit loglaw FILE.csv [--from T] [--knight] [--plot FILE.svg]\n" \
@@ -236,33 +237,6 @@ static void json_fit(FILE *fp, const gf_compaction_fit *f, int knight, double fr
 
 /* ---- SVG --------------------------------------------------------------- */
 
-static void xml_text(FILE *fp, const char *s)
-{
-    for (; *s; ++s) {
-        if (*s == '&') fputs("&amp;", fp);
-        else if (*s == '<') fputs("&lt;", fp);
-        else if (*s == '>') fputs("&gt;", fp);
-        else if (*s == '"') fputs("&quot;", fp);
-        else if ((unsigned char)*s >= 0x20 || *s == '\t') fputc(*s, fp);
-    }
-}
-
-/* step of about (hi - lo) / 6 from 1, 2, 5 x 10^k */
-static double nice_step(double span)
-{
-    double raw = span / 6.0, mag = pow(10.0, floor(log10(raw))), f = raw / mag;
-    return (f < 1.5 ? 1.0 : f < 3.5 ? 2.0 : f < 7.5 ? 5.0 : 10.0) * mag;
-}
-
-typedef struct plot_frame {
-    double x0, x1, y0, y1;    /* pixel box of the plot area */
-    double d0, d1;            /* decades shown: log10 t in [d0, d1] */
-    double r0, r1;            /* rho shown */
-} plot_frame;
-
-static double px(const plot_frame *P, double t) { return P->x0 + (log10(t) - P->d0) / (P->d1 - P->d0) * (P->x1 - P->x0); }
-static double py(const plot_frame *P, double r) { return P->y1 - (r - P->r0) / (P->r1 - P->r0) * (P->y1 - P->y0); }
-
 typedef struct curve {
     const gf_compaction_fit *f;
     int knight;
@@ -279,7 +253,7 @@ static double curve_at(const curve *c, double t)
 static int write_plot(const char *svg, const char *csv, const series *S, double from, const curve *cv, int ncv)
 {
     enum { NC = 400 };
-    plot_frame P = { 86.0, 730.0, 48.0, 418.0, 0, 0, 0, 0 };
+    svg_frame P = { 86.0, 730.0, 48.0, 418.0, 0, 0, 0, 0, 1, 0 };
     const double W = 760.0, H = 490.0;
     double tmin = INFINITY, tmax = -INFINITY, rmin = INFINITY, rmax = -INFINITY;
     long hidden = 0;
@@ -294,15 +268,15 @@ static int write_plot(const char *svg, const char *csv, const series *S, double 
         fprintf(stderr, "granflow fit: --plot %s: no point with t > 0 to show on a log t axis\n", svg);
         return -1;
     }
-    P.d0 = floor(log10(tmin));
-    P.d1 = ceil(log10(tmax));
-    if (P.d1 <= P.d0) P.d1 = P.d0 + 1.0;
+    P.a0 = floor(log10(tmin));
+    P.a1 = ceil(log10(tmax));
+    if (P.a1 <= P.a0) P.a1 = P.a0 + 1.0;
     /* the curves may reach beyond the data, but only a little is worth showing */
     double span = fmax(rmax - rmin, 1e-6 * fmax(fabs(rmax), 1.0));
     const double lo_cap = rmin - 0.25 * span, hi_cap = rmax + 0.25 * span;   /* from the data alone */
     for (int k = 0; k < ncv; ++k)
         for (int i = 0; i < NC; ++i) {
-            double t = pow(10.0, P.d0 + (P.d1 - P.d0) * i / (NC - 1));
+            double t = pow(10.0, P.a0 + (P.a1 - P.a0) * i / (NC - 1));
             if (t < cv[k].t_lo) continue;
             double r = curve_at(&cv[k], t);
             if (!isfinite(r)) continue;
@@ -310,8 +284,8 @@ static int write_plot(const char *svg, const char *csv, const series *S, double 
             rmax = fmax(rmax, fmin(r, hi_cap));
         }
     double pad = 0.05 * (rmax - rmin > 0 ? rmax - rmin : span);
-    P.r0 = rmin - pad;
-    P.r1 = rmax + pad;
+    P.b0 = rmin - pad;
+    P.b1 = rmax + pad;
 
     char tmp[1200], err[1400];
     FILE *fp = file_open_tmp(svg, tmp, sizeof tmp, err, sizeof err);
@@ -323,61 +297,29 @@ static int write_plot(const char *svg, const char *csv, const series *S, double 
     fprintf(fp, "<defs><clipPath id=\"plot\"><rect x=\"%g\" y=\"%g\" width=\"%g\" height=\"%g\"/></clipPath></defs>\n",
             P.x0, P.y0, P.x1 - P.x0, P.y1 - P.y0);
     fprintf(fp, "<text x=\"%g\" y=\"26\" font-size=\"14\" text-anchor=\"middle\">", 0.5 * (P.x0 + P.x1));
-    xml_text(fp, csv);
+    svg_xml_text(fp, csv);
     fprintf(fp, ": compaction</text>\n");
 
-    /* grid and ticks: decades with labels 10^k, minor ticks 2..9 */
-    fprintf(fp, "<g stroke=\"#e4e4e4\" stroke-width=\"1\">\n");
-    for (double d = P.d0; d <= P.d1 + 1e-9; d += 1.0)
-        fprintf(fp, "<line x1=\"%.2f\" y1=\"%g\" x2=\"%.2f\" y2=\"%g\"/>\n", px(&P, pow(10.0, d)), P.y0,
-                px(&P, pow(10.0, d)), P.y1);
-    double ys = nice_step(P.r1 - P.r0);
-    for (double r = ceil(P.r0 / ys) * ys; r <= P.r1; r += ys)
-        fprintf(fp, "<line x1=\"%g\" y1=\"%.2f\" x2=\"%g\" y2=\"%.2f\"/>\n", P.x0, py(&P, r), P.x1, py(&P, r));
-    fprintf(fp, "</g>\n<g stroke=\"black\" stroke-width=\"1\">\n");
-    for (double d = P.d0; d <= P.d1 + 1e-9; d += 1.0) {
-        double x = px(&P, pow(10.0, d));
-        fprintf(fp, "<line x1=\"%.2f\" y1=\"%g\" x2=\"%.2f\" y2=\"%g\"/>\n", x, P.y1, x, P.y1 + 6);
-        if (d < P.d1 - 1e-9)
-            for (int m = 2; m <= 9; ++m) {
-                double xm = px(&P, m * pow(10.0, d));
-                fprintf(fp, "<line x1=\"%.2f\" y1=\"%g\" x2=\"%.2f\" y2=\"%g\"/>\n", xm, P.y1, xm, P.y1 + 3);
-            }
-    }
-    for (double r = ceil(P.r0 / ys) * ys; r <= P.r1; r += ys)
-        fprintf(fp, "<line x1=\"%g\" y1=\"%.2f\" x2=\"%g\" y2=\"%.2f\"/>\n", P.x0 - 6, py(&P, r), P.x0, py(&P, r));
-    fprintf(fp, "</g>\n<g text-anchor=\"middle\">\n");
-    for (double d = P.d0; d <= P.d1 + 1e-9; d += 1.0)
-        fprintf(fp, "<text x=\"%.2f\" y=\"%g\">10<tspan dy=\"-6\" font-size=\"9\">%d</tspan></text>\n",
-                px(&P, pow(10.0, d)), P.y1 + 22, (int)d);
-    fprintf(fp, "</g>\n<g text-anchor=\"end\">\n");
-    for (double r = ceil(P.r0 / ys) * ys; r <= P.r1; r += ys)
-        fprintf(fp, "<text x=\"%g\" y=\"%.2f\">%.4g</text>\n", P.x0 - 9, py(&P, r) + 4, fabs(r) < 1e-9 * ys ? 0.0 : r);
-    fprintf(fp, "</g>\n");
-    fprintf(fp, "<rect x=\"%g\" y=\"%g\" width=\"%g\" height=\"%g\" fill=\"none\" stroke=\"black\"/>\n", P.x0, P.y0,
-            P.x1 - P.x0, P.y1 - P.y0);
-    fprintf(fp, "<text x=\"%g\" y=\"%g\" text-anchor=\"middle\">t (taps)</text>\n", 0.5 * (P.x0 + P.x1), P.y1 + 46);
-    fprintf(fp, "<text transform=\"translate(24 %g) rotate(-90)\" text-anchor=\"middle\">density &#961;</text>\n",
-            0.5 * (P.y0 + P.y1));
+    svg_axes(fp, &P, "t (taps)", "density \xcf\x81");
 
     /* --from, data, curves */
-    if (from > 0.0 && log10(from) > P.d0 && log10(from) < P.d1)
+    if (from > 0.0 && log10(from) > P.a0 && log10(from) < P.a1)
         fprintf(fp, "<line x1=\"%.2f\" y1=\"%g\" x2=\"%.2f\" y2=\"%g\" stroke=\"#888\" stroke-dasharray=\"3 3\"/>\n"
                 "<text x=\"%.2f\" y=\"%g\" fill=\"#666\" font-size=\"10\">--from %g</text>\n",
-                px(&P, from), P.y0, px(&P, from), P.y1, px(&P, from) + 4, P.y1 - 6, from);
+                svg_px(&P, from), P.y0, svg_px(&P, from), P.y1, svg_px(&P, from) + 4, P.y1 - 6, from);
     /* the data lie inside the frame by construction: not clipped, so points on the edge stay whole */
     fprintf(fp, "<g stroke=\"#1f4e99\" stroke-width=\"1\">\n");
     for (long i = 0; i < S->n; ++i) {
         if (!(S->t[i] > 0.0)) continue;
         int used = S->t[i] >= from;
-        fprintf(fp, "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"2.6\" fill=\"%s\"/>\n", px(&P, S->t[i]), py(&P, S->rho[i]),
+        fprintf(fp, "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"2.6\" fill=\"%s\"/>\n", svg_px(&P, S->t[i]), svg_py(&P, S->rho[i]),
                 used ? "#1f4e99" : "none");
     }
     fprintf(fp, "</g>\n<g clip-path=\"url(#plot)\">\n");
     for (int k = 0; k < ncv; ++k) {
         int open = 0;
         for (int i = 0; i < NC; ++i) {
-            double t = pow(10.0, P.d0 + (P.d1 - P.d0) * i / (NC - 1));
+            double t = pow(10.0, P.a0 + (P.a1 - P.a0) * i / (NC - 1));
             double r = t >= cv[k].t_lo ? curve_at(&cv[k], t) : NAN;
             if (!isfinite(r)) {
                 if (open) fprintf(fp, "\"/>\n");
@@ -387,7 +329,7 @@ static int write_plot(const char *svg, const char *csv, const series *S, double 
             if (!open)
                 fprintf(fp, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"2\"%s%s%s points=\"", cv[k].color,
                         cv[k].dash ? " stroke-dasharray=\"" : "", cv[k].dash ? cv[k].dash : "", cv[k].dash ? "\"" : "");
-            fprintf(fp, "%s%.2f,%.2f", open ? " " : "", px(&P, t), py(&P, r));
+            fprintf(fp, "%s%.2f,%.2f", open ? " " : "", svg_px(&P, t), svg_py(&P, r));
             open = 1;
         }
         if (open) fprintf(fp, "\"/>\n");
@@ -412,7 +354,7 @@ static int write_plot(const char *svg, const char *csv, const series *S, double 
                 "<text x=\"%g\" y=\"%g\">", lx + 6, yy - 4, lx + 24, yy - 4, cv[k].color,
                 cv[k].dash ? " stroke-dasharray=\"" : "", cv[k].dash ? cv[k].dash : "", cv[k].dash ? "\"" : "",
                 lx + 30, yy);
-        xml_text(fp, cv[k].label);
+        svg_xml_text(fp, cv[k].label);
         fprintf(fp, "</text>\n");
     }
     if (hidden > 0) {

@@ -1,5 +1,5 @@
 tools_lib = static_library('granflow_tools',
-  'ini.c', 'scene_io.c', 'particles_io.c', 'fileutil.c', 'png.c', 'fields_out.c', 'fields_io.c', 'fields_diag.c', 'solver_run.c', 'checkpoint_io.c', 'calibrate.c', 'fields_compare.c', 'args.c', 'mix_run.c', 'hydro_run.c',
+  'ini.c', 'scene_io.c', 'particles_io.c', 'fileutil.c', 'png.c', 'fields_out.c', 'fields_io.c', 'fields_diag.c', 'solver_run.c', 'checkpoint_io.c', 'calibrate.c', 'fields_compare.c', 'args.c', 'mix_run.c', 'hydro_run.c', 'svgplot.c',
   dependencies: granflow_dep)
 tools_dep = declare_dependency(link_with: tools_lib, include_directories: include_directories('.'),
   dependencies: granflow_dep)
