@@ -35,6 +35,9 @@ static void usage(FILE *fp)
             "      bands.png, poincare.png, ftle.png (default DIR/mix)\n"
             "  compare-mixers A.ini|DIR ... [--out DIR] [--threads N] [--set section.key=value] [mix options]\n"
             "      runs each scene (or takes its fields) through mix and ranks them by cycles to Lacey 0.9\n"
+            "  report [--quick] [--out DIR] [--scenes DIR] [--threads N]\n"
+            "      accuracy against run time of every stage: DIR/report.html (inline SVG), report.csv, a table\n"
+            "      (default DIR out/report; --quick: the CI subset, under two minutes)\n"
             "  plan SCENE.ini [--tracers N]\n"
             "      bytes every stage's buffer needs for the scene, and the code size of every stage of this build\n"
             "  version        library version and SIMD level\n");
@@ -53,6 +56,7 @@ int main(int argc, char **argv)
     if (!strcmp(cmd, "fit")) return cmd_fit(argc - 2, argv + 2);
     if (!strcmp(cmd, "mix")) return cmd_mix(argc - 2, argv + 2);
     if (!strcmp(cmd, "plan")) return cmd_plan(argc - 2, argv + 2);
+    if (!strcmp(cmd, "report")) return cmd_report(argc - 2, argv + 2);
     if (!strcmp(cmd, "compare-mixers")) return cmd_compare_mixers(argc - 2, argv + 2);
     if (!strcmp(cmd, "version")) {
         printf("granflow %s simd=%s\n", gf_version(), gf_simd_level());

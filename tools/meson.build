@@ -5,5 +5,6 @@ tools_dep = declare_dependency(link_with: tools_lib, include_directories: includ
   dependencies: granflow_dep)
 stage_sizes_h = custom_target('stage_sizes.h', input: libgranflow, output: 'stage_sizes.h',
   command: [find_program('stage_sizes.sh'), '@INPUT@', '@OUTPUT@'])
-granflow_exe = executable('granflow', 'granflow.c', 'cmd_plan.c', stage_sizes_h, 'cmd_run.c', 'cmd_ensemble.c', 'cmd_calibrate.c', 'cmd_hydro.c', 'cmd_fit.c', 'cmd_mix.c',
+granflow_exe = executable('granflow', 'granflow.c', 'cmd_plan.c', stage_sizes_h, 'cmd_run.c', 'cmd_ensemble.c', 'cmd_calibrate.c', 'cmd_hydro.c', 'cmd_fit.c', 'cmd_mix.c', 'cmd_report.c', 'report_cases.c',
+  c_args: ['-DGF_SCENES_DIR="' + meson.project_source_root() / 'scenes' + '"'],
   dependencies: [tools_dep, dependency('threads')], install: true)
