@@ -40,6 +40,11 @@ if python3.found() and have_tools
   test('outputs', python3, args: [files('check_outputs.py'), granflow_exe, meson.current_build_dir() / 'outputs_tmp'],
        suite: 'fields')
 endif
+# granflow report --quick: the page, its figures and the CSV (what CI runs)
+if python3.found() and have_tools
+  test('report', python3, args: [files('check_report.py'), granflow_exe, meson.current_build_dir() / 'report_tmp'],
+       suite: 'report', timeout: 600)
+endif
 if have['fit']
 test('fit', executable('test_fit', 'test_fit.c', dependencies: [granflow_dep, check_dep, m_dep]),
      suite: 'fit', timeout: 60)

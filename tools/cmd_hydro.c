@@ -74,7 +74,7 @@ int cmd_hydro(int argc, char **argv)
     const gf_scene *s = &sf.s;
     fields_file ff;
     hydro_run_result r;
-    if (hydro_run(&sf, a.quiet, &ff, &r, err, sizeof err)) {
+    if (hydro_run(&sf, a.quiet, 0, &ff, &r, err, sizeof err)) {
         fprintf(stderr, "%s\n", err);
         scene_free(&sf);
         return 2;

@@ -20,7 +20,7 @@
 #define GF_SCENES_DIR "scenes"
 #endif
 
-#define REPORT_OPTIONS "--quick, --out DIR, --scenes DIR, --threads N"
+#define REPORT_OPTIONS "--quick, --out DIR, --scenes DIR, --threads N, --only STAGE"
 
 int report_add(report *r, const char *stage, const char *kase, const char *param, double value, double error,
                double seconds)
@@ -166,19 +166,31 @@ int cmd_report(int argc, char **argv)
     r.threads = 1;
     r.scenes = GF_SCENES_DIR;
     const char *out = "out/report";
+    static const char *const key[5] = { "particles", "fields", "hydro", "online", "stability" };
+    int only = -1;
     for (int i = 0; i < argc; ++i) {
         const char *a = argv[i];
         const int more = i + 1 < argc;
         if (!strcmp(a, "--quick")) r.quick = 1;
-        else if (!strcmp(a, "--out") || !strcmp(a, "--scenes") || !strcmp(a, "--threads")) {
+        else if (!strcmp(a, "--out") || !strcmp(a, "--scenes") || !strcmp(a, "--threads") || !strcmp(a, "--only")) {
             if (!more || !argv[i + 1][0]) {
                 fprintf(stderr, "granflow report: %s needs a value; accepted: %s\n", a,
-                        !strcmp(a, "--threads") ? "--threads N with N in 1 .. 64" : "a directory after it");
+                        !strcmp(a, "--threads") ? "--threads N with N in 1 .. 64"
+                        : !strcmp(a, "--only") ? "particles, fields, hydro, online or stability" : "a directory after it");
                 return 2;
             }
             const char *v = argv[++i];
             if (!strcmp(a, "--out")) out = v;
             else if (!strcmp(a, "--scenes")) r.scenes = v;
+            else if (!strcmp(a, "--only")) {
+                for (int k = 0; k < 5; ++k)
+                    if (!strcmp(v, key[k])) only = k;
+                if (only < 0) {
+                    fprintf(stderr, "granflow report: --only '%s' is not a stage; accepted: particles, fields (with "
+                            "mixing and the model against the particles), hydro, online or stability\n", v);
+                    return 2;
+                }
+            }
             else {
                 long n;
                 if (int_arg("granflow report", "--threads", v, 1, 64, &n)) return 2;
@@ -216,6 +228,7 @@ int cmd_report(int argc, char **argv)
     const double t0 = now_seconds();
     int rc = 0;
     for (int k = 0; k < 5; ++k) {
+        if (only >= 0 && k != only) continue;
         fprintf(stderr, "granflow report: %s ...\n", what[k]);
         double ts = now_seconds();
         if (run[k](&r, err, sizeof err)) {

@@ -85,7 +85,8 @@ static void cell_fields(const gf_hydro *m, const gf_hydro_config *c, float *phi,
         }
 }
 
-int hydro_run(const scene_file *sf, int quiet, fields_file *ff, hydro_run_result *r, char *err, size_t errlen)
+int hydro_run(const scene_file *sf, int quiet, int skip_cycles, fields_file *ff, hydro_run_result *r, char *err,
+              size_t errlen)
 {
     memset(r, 0, sizeof *r);
     memset(ff, 0, sizeof *ff);
@@ -133,7 +134,7 @@ int hydro_run(const scene_file *sf, int quiet, fields_file *ff, hydro_run_result
     r->bytes = hb; r->nx = nx; r->nz = nz; r->rkl2 = cd.viscous_scheme == GF_HYDRO_RKL2;
     const double tick = h->tick > 0.0 ? h->tick : s->period / (5.0 * s->frames_per_cycle);
     const long settle_ticks = (long)ceil(s->settle_time / tick - 1e-9);
-    const long per_cycle = (long)floor(s->period / tick + 0.5), total = per_cycle * s->cycles;
+    const long per_cycle = (long)floor(s->period / tick + 0.5), total = per_cycle * (s->cycles + skip_cycles);
     r->tick = tick;
     r->per_cycle = per_cycle;
     double t0 = now_seconds(), last = t0;
@@ -165,6 +166,7 @@ int hydro_run(const scene_file *sf, int quiet, fields_file *ff, hydro_run_result
         double ph = fmod(r->ticks * tick / s->period, 1.0);
         int frame = (int)floor(ph * s->frames_per_cycle);
         if (frame >= s->frames_per_cycle) frame = s->frames_per_cycle - 1;
+        if (r->ticks <= (long)skip_cycles * per_cycle) continue;
         cell_fields(hd, &cd, phi, vx, vz, sxx, sxy, syy);
         if (gf_fields_add_cells(ff->f, frame, cd.rho_s, phi, vx, vz, sxx, sxy, syy) == GF_OK) r->samples++;
         double t = now_seconds();

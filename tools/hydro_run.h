@@ -17,9 +17,11 @@ typedef struct hydro_run_result {
 } hydro_run_result;
 
 /* Sets up *ff (an accumulator of sf's grid, domain_height high) and runs the
- * model: settle_time undriven, then cycles driven periods in ticks. Returns 0
+ * model: settle_time undriven, then skip_cycles driven periods that are not
+ * sampled (the start-up), then cycles driven periods in ticks. Returns 0
  * when the model ran (r->status says how it ended: the run may have stopped
  * early), -1 with err when it could not be set up (bad configuration, grid
  * mismatch, memory); *ff is then freed. */
-int hydro_run(const scene_file *sf, int quiet, fields_file *ff, hydro_run_result *r, char *err, size_t errlen);
+int hydro_run(const scene_file *sf, int quiet, int skip_cycles, fields_file *ff, hydro_run_result *r, char *err,
+              size_t errlen);
 #endif

@@ -154,6 +154,12 @@ int report_particles(report *r, char *err, size_t errlen)
     for (int i = 0; i < ND; ++i) {
         const double dt = tc / div[i];
         collision a = collide_library(&s, dt, 1.0), b = collide_double(s.kn, s.gamma_n, m, m, dt, 1.0);
+        /* the fastest of a few repeats: a collision lasts micro- to milliseconds */
+        for (int rep = 0; rep < 4; ++rep) {
+            collision a2 = collide_library(&s, dt, 1.0), b2 = collide_double(s.kn, s.gamma_n, m, m, dt, 1.0);
+            a.seconds = fmin(a.seconds, a2.seconds);
+            b.seconds = fmin(b.seconds, b2.seconds);
+        }
         if (a.st != GF_OK || a.steps == 0) {
             snprintf(err, errlen, "report: the collision at dt = t_c/%d did not finish (%s)", div[i], gf_status_str(a.st));
             scene_free(&sf);
@@ -497,16 +503,17 @@ int report_fields_mixing(report *r, char *err, size_t errlen)
     /* the model of smoke-200 against its particle fields */
     {
         static const int F[] = { 1, 2, 4 };
+        const int SKIP = 1;   /* the first driven cycle is the start-up: the bed dilates */
         const int nf = r->quick ? 2 : 3;
         double xv[3], ev[3], ep[3];
         labels LV;
         memset(&LV, 0, sizeof LV);
         for (int i = 0; i < nf; ++i) {
             scene_file m;
-            if (model_of(r, &sf, sf.s.cell / F[i], r->quick ? 1 : 2, &m, err, errlen)) goto done;
+            if (model_of(r, &sf, sf.s.cell / F[i], 1, &m, err, errlen)) goto done;
             fields_file mf;
             hydro_run_result hr;
-            if (hydro_run(&m, 1, &mf, &hr, err, errlen)) { scene_free(&m); goto done; }
+            if (hydro_run(&m, 1, SKIP, &mf, &hr, err, errlen)) { scene_free(&m); goto done; }
             if (hr.status != GF_OK) {
                 snprintf(err, errlen, "report: the model of smoke-200 at %d x %d stopped (%s)", hr.nx, hr.nz,
                          gf_status_str(hr.status));
@@ -532,11 +539,13 @@ int report_fields_mixing(report *r, char *err, size_t errlen)
         report_figure(r, "hydro_particles", &P,
             "The continuum model with vshake-2000's calibrated material keys (scenes/vshake-2000-hydro.ini: the same "
             "disks and contacts) on smoke-200's container, filled with its 200 disks at phi 0.8, settled 7 time units, "
-            "then %d driven cycle%s on grids 1, 2%s times finer than the particle fields' %d x %d cells; its cycle "
-            "average is averaged onto the particles' cells and compared over the bed (particle phi >= 0.3). The error "
-            "of the velocity stays near %.2g whatever the grid: it is the model's (a continuum of a bed 10 disks deep, "
-            "one short run against %d particle cycles), not the grid's.",
-            r->quick ? 1 : 2, r->quick ? "" : "s", nf > 2 ? " and 4" : "", dims.nx, dims.ny, ev[nf - 1], C);
+            "driven one cycle unsampled (the start-up, in which the bed dilates: sampled, it doubles the error) and one "
+            "sampled, on grids 1, 2%s times finer than the particle fields' %d x %d cells; its cycle average is "
+            "averaged onto the particles' cells and compared over the bed (particle phi >= 0.3) with the %d-cycle "
+            "particle fields above. The velocity's error, %.2g to %.2g, hardly moves with the grid: it is the "
+            "model's (a continuum for a bed 10 disks deep, one cycle against the particles' %d), not the grid's; "
+            "phi is within %.2g.",
+            nf > 2 ? " and 4" : "", dims.nx, dims.ny, C, ev[0], ev[nf - 1], C, ep[nf - 1]);
         report_note(r, "hydro vs particles (smoke-200): velocity L2 %.2g, phi L2 %.2g on the finest model grid", ev[nf - 1],
                     ep[nf - 1]);
     }
@@ -727,7 +736,7 @@ int report_online(report *r, char *err, size_t errlen)
         sf.s.cycles = 1;
         fields_file ff;
         hydro_run_result hr;
-        if (hydro_run(&sf, 1, &ff, &hr, err, errlen)) { scene_free(&sf); free(curve); return -1; }
+        if (hydro_run(&sf, 1, 0, &ff, &hr, err, errlen)) { scene_free(&sf); free(curve); return -1; }
         if (hr.status != GF_OK) {
             snprintf(err, errlen, "report: the vshake-2000 model at %d x %d stopped (%s)", hr.nx, hr.nz,
                      gf_status_str(hr.status));
@@ -847,7 +856,7 @@ static int hydro_stable(const gf_hydro_config *base, double frac, double cfl, lo
 }
 
 /* the stepper's own limit at cfl 1 and its viscous part */
-static double hydro_limit(const gf_hydro_config *base, double frac, double *viscous)
+static double hydro_limit(const gf_hydro_config *base, double frac, double *viscous, double *acoustic)
 {
     gf_hydro_config c = *base;
     c.cfl = 1.0;
@@ -857,9 +866,10 @@ static double hydro_limit(const gf_hydro_config *base, double frac, double *visc
     float *rho = malloc(sizeof(float) * c.nx * c.nz);
     for (int j = 0; rho && j < c.nx * c.nz; ++j) rho[j] = (float)(frac * c.rho_c);
     if (rho) gf_hydro_set_density(h, rho);
-    double vis = NAN, lim = gf_hydro_dt_limit(h, NULL, NULL, &vis);
+    double vis = NAN, ac = NAN, lim = gf_hydro_dt_limit(h, NULL, &ac, &vis);
     free(rho); free(buf);
-    if (viscous) *viscous = vis;
+    *viscous = vis;
+    *acoustic = ac;
     return lim;
 }
 
@@ -955,7 +965,7 @@ int report_stability(report *r, char *err, size_t errlen)
     gf_hydro_config c = gf_hydro_default_config();
     c.nx = c.nz = 16; c.width = c.height = 16.0; c.lid = 1; c.g = 0.0;
     static const double CC[] = { 0.05, 0.1, 0.2, 0.5, 1.0 }, RR[] = { 0.5, 0.7, 0.8, 0.9, 0.95 };
-    double xc[5], mc[5], lc[5], vc[5], xr[5], mr[5], lr[5], vr[5];
+    double xc[5], mc[5], lc[5], vc[5], ac[5], xr[5], mr[5], lr[5], vr[5], ar[5];
     const long hsteps = r->quick ? 300 : 600;
     for (int j = 0; j < 2; ++j)
         for (int i = 0; i < 5; ++i) {
@@ -965,39 +975,41 @@ int report_stability(report *r, char *err, size_t errlen)
             hyd_ctx q = { &u, frac, hsteps };
             double t0 = now_seconds();
             double x = bisect(hyd_ok, &q, 0.5, GF_HYDRO_CFL_UNSTABLE_MAX, r->quick ? 6 : 8);
-            double ts = now_seconds() - t0, vis = NAN;
-            double l = hydro_limit(&u, frac, &vis);
+            double ts = now_seconds() - t0, vis = NAN, aco = NAN;
+            double l = hydro_limit(&u, frac, &vis, &aco);
             char p[48];
             if (j == 0) {
-                xc[i] = CC[i]; mc[i] = x * l; lc[i] = l; vc[i] = vis;
+                xc[i] = CC[i]; mc[i] = x * l; lc[i] = l; vc[i] = vis; ac[i] = aco;
                 snprintf(p, sizeof p, "c=%g", CC[i]);
             } else {
-                xr[i] = 1.0 / (1.0 - RR[i]); mr[i] = x * l; lr[i] = l; vr[i] = vis;
+                xr[i] = 1.0 / (1.0 - RR[i]); mr[i] = x * l; lr[i] = l; vr[i] = vis; ar[i] = aco;
                 snprintf(p, sizeof p, "rho/rho_c=%g", RR[i]);
             }
             report_add(r, "stability", "hydro_largest_stable_dt", p, j ? RR[i] : CC[i], x * l, ts);
             report_add(r, "stability", "hydro_dt_limit", p, j ? RR[i] : CC[i], l, 0.0);
         }
-    svg_series SC[3] = {
+    svg_series SC[4] = {
         { "largest stable dt, measured", COLOUR[0], NULL, xc, mc, NULL, 5, 0 },
         { "the stepper's limit (cfl 1)", COLOUR[1], "5 3", xc, lc, NULL, 5, 1 },
         { "its viscous part 2/lambda_visc", COLOUR[5], "2 3", xc, vc, NULL, 5, -1 },
+        { "its acoustic part", COLOUR[2], "2 3", xc, ac, NULL, 5, -1 },
     };
     svg_plot PC = { "stability: the plain hydro step against c (rho/rho_c = 0.8)", "c", "time step", NULL, 700, 460, 0, 1,
-                    1, SC, 3 };
+                    1, SC, 4 };
     report_figure(r, "stability_hydro_c", &PC,
         "The plain explicit hydro stepper on a closed 16 x 16 box of uniform phi = 0.8 rho_c, face velocities "
         "perturbed by 1e-4, no gravity (vshake-like p0 1, rho_c 0.85, eta0 0.1), %ld sub-steps at cfl times its "
         "own limit, cfl > 1 allowed by gf_hydro_config.allow_unstable; stable = the speed stays finite and below "
-        "1e4 times its start. Bisection in cfl. eta = eta0 exp(c/(1 - rho/rho_c)) grows with c, and the step with "
-        "it: measured %.2f to %.2f times the limit.", hsteps, mc[0] / lc[0], mc[4] / lc[4]);
-    svg_series SR[3] = {
+        "1e4 times its start. Bisection in cfl. Below c = 0.2 the acoustic bound (p = p0/(1 - rho/rho_c)) binds, "
+        "above it eta = eta0 exp(c/(1 - rho/rho_c)) and the viscous one: measured %.2f to %.2f times the limit.", hsteps, mc[0] / lc[0], mc[4] / lc[4]);
+    svg_series SR[4] = {
         { "largest stable dt, measured", COLOUR[0], NULL, xr, mr, NULL, 5, 0 },
         { "the stepper's limit (cfl 1)", COLOUR[1], "5 3", xr, lr, NULL, 5, 1 },
         { "its viscous part 2/lambda_visc", COLOUR[5], "2 3", xr, vr, NULL, 5, -1 },
+        { "its acoustic part", COLOUR[2], "2 3", xr, ar, NULL, 5, -1 },
     };
     svg_plot PR = { "stability: the plain hydro step against rho/rho_c (c = 0.15)", "1 / (1 - rho/rho_c)", "time step",
-                    NULL, 700, 460, 0, 1, 1, SR, 3 };
+                    NULL, 700, 460, 0, 1, 1, SR, 4 };
     report_figure(r, "stability_hydro_rho", &PR,
         "The same box at c = 0.15 and rho/rho_c = 0.5 .. 0.95 (x: 1/(1 - rho/rho_c), the argument of the "
         "exponential and the pressure's divergence). Measured %.2f to %.2f times the limit: the stepper's bound "

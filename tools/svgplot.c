@@ -188,9 +188,24 @@ void svg_plot_write(FILE *fp, const svg_plot *p)
     double lw = 0.0;
     for (int k = 0; k < p->ns; ++k) lw = fmax(lw, 6.4 * (double)strlen(p->s[k].label ? p->s[k].label : ""));
     lw += 44.0;
-    const double lx = F.x1 - lw - 8, ly = F.y0 + 8;
+    const double lh = 18.0 * p->ns + 8;
+    /* the corner whose box covers the fewest points and labels (upper right first) */
+    double lx = F.x1 - lw - 8, ly = F.y0 + 8;
+    int best = -1;
+    for (int corner = 0; corner < 4; ++corner) {
+        double cx = corner % 2 ? F.x0 + 8 : F.x1 - lw - 8, cy = corner < 2 ? F.y0 + 8 : F.y1 - lh - 8;
+        int cover = 0;
+        for (int k = 0; k < p->ns; ++k)
+            for (int i = 0; i < p->s[k].n; ++i) {
+                if (!shown(p->s[k].x[i], p->logx) || !shown(p->s[k].y[i], p->logy)) continue;
+                double x = svg_px(&F, p->s[k].x[i]), y = svg_py(&F, p->s[k].y[i]);
+                double reach = p->s[k].point_label ? 60.0 : 6.0;   /* a label runs to the right */
+                if (x + reach > cx && x - 6 < cx + lw && y + 6 > cy && y - 14 < cy + lh) cover++;
+            }
+        if (best < 0 || cover < best) { best = cover; lx = cx; ly = cy; }
+    }
     fprintf(fp, "<rect x=\"%g\" y=\"%g\" width=\"%g\" height=\"%g\" fill=\"white\" fill-opacity=\"0.85\" stroke=\"#999\"/>\n",
-            lx, ly, lw, 18.0 * p->ns + 8);
+            lx, ly, lw, lh);
     for (int k = 0; k < p->ns; ++k) {
         const svg_series *s = &p->s[k];
         double yy = ly + 17 + 18.0 * k;
