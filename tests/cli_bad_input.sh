@@ -531,5 +531,19 @@ else
     bad "an unwritable checkpoint: said on stderr, exit 1, the run's outputs written" "exit $rc" "$(cat "$T/ck_nodir.err")"
 fi
 
+# granflow report: every bad option is refused before any case runs
+expect_fail "report: unknown option" "granflow report" "'--bogus'" "accepted: --quick, --out DIR" -- report --bogus
+expect_fail "report: a scene given" "unexpected argument" "takes no scene" "accepted" -- report "$SMOKE"
+expect_fail "report: --out without its value" "--out needs a value" "accepted: a directory" -- report --out
+expect_fail "report: --threads 0" "--threads" "accepted" -- report --threads 0 --out "$T/rep_bad"
+expect_fail "report: --threads not a number" "--threads" "accepted" -- report --threads two --out "$T/rep_bad"
+expect_fail "report: --only not a stage" "--only 'bogus'" "accepted: particles, fields" -- report --only bogus
+expect_fail "report: --scenes without the scenes" "--scenes $T" "smoke-200.ini" "accepted" -- \
+    report --scenes "$T" --out "$T/rep_bad"
+echo x >"$T/rep_file"
+expect_fail "report: --out is a file" "--out $T/rep_file/sub" "accepted: a directory" -- \
+    report --only stability --out "$T/rep_file/sub"
+if [ ! -e "$T/rep_bad" ]; then ok "report: refused options write nothing"; else bad "report: refused options write nothing"; fi
+
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

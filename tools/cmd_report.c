@@ -193,7 +193,7 @@ int cmd_report(int argc, char **argv)
             }
             else {
                 long n;
-                if (int_arg("granflow report", "--threads", v, 1, 64, &n)) return 2;
+                if (int_arg("report", "--threads", v, 1, 64, &n)) return 2;
                 r.threads = (int)n;
             }
         } else if (a[0] == '-') {
