@@ -50,17 +50,6 @@ static void set_profile(rig *r, double (*f)(double z, const void *ctx), const vo
     free(a);
 }
 
-static double max_speed(const gf_hydro *h)
-{
-    gf_hydro_view v = gf_hydro_get_view(h);
-    double m = 0.0;
-    for (int k = 0; k < v.nz; ++k)
-        for (int i = 0; i <= v.nx; ++i) m = fmax(m, fabs(v.vx_face[k * v.stride + i]));
-    for (int k = 0; k <= v.nz; ++k)
-        for (int i = 0; i < v.nx; ++i) m = fmax(m, fabs(v.vz_face[k * v.stride + i]));
-    return m;
-}
-
 /* The divergence-free mode of stream function sin(a pi x/W) sin(b pi z/H)
  * taken at the corners: with free-slip walls an exact eigenvector of the
  * discrete viscous operator, eigenvalue eta (kx^2 + kz^2) / (rho_s rho) with
@@ -214,7 +203,7 @@ START_TEST(test_hydrostatic_column)
     double v = 1.0;
     for (int n = 0; n < 200 && (n < 10 || v > 1e-7); ++n) {
         ck_assert_int_eq(gf_hydro_advance(r.h, 1.0, 1000000), GF_OK);
-        v = max_speed(r.h);
+        v = hydro_max_face_speed(r.h);
     }
     ck_assert_msg(v < 1e-6, "not at rest: |v| = %g", v);
     gf_hydro_stats st = gf_hydro_get_stats(r.h);
@@ -279,7 +268,7 @@ START_TEST(test_channel_flow)
         for (int k = 0; k < c.nz; ++k)
             for (int i = 0; i <= c.nx; ++i) worst = fmax(worst, fabs(w.vx_face[k * w.stride + i] - exact[k]));
         ck_assert_msg(worst < 0.01 * vmax, "scheme %d: channel flow off by %g of %g", scheme, worst, vmax);
-        ck_assert(max_speed(r.h) < 1.5 * vmax);
+        ck_assert(hydro_max_face_speed(r.h) < 1.5 * vmax);
         for (int k = 0; k <= c.nz; ++k) ck_assert(w.vz_face[k * w.stride] == 0.0f);
         gf_hydro_stats st = gf_hydro_get_stats(r.h);
         fprintf(stderr, "channel (%s): error %.3g of peak %.4g, %ld sub-steps, %ld viscous evaluations\n",
@@ -381,7 +370,7 @@ START_TEST(test_mass_conservation)
     double vpeak = 0.0;
     while (gf_hydro_get_stats(r.h).steps < 100000) {
         ck_assert_int_eq(gf_hydro_advance(r.h, 0.1, 100000), GF_OK);
-        vpeak = fmax(vpeak, max_speed(r.h));
+        vpeak = fmax(vpeak, hydro_max_face_speed(r.h));
     }
     gf_hydro_stats st = gf_hydro_get_stats(r.h);
     double drift = st.mass - M;
@@ -680,7 +669,7 @@ START_TEST(test_noise_reproducible)
     take(r1.h, &a);
     take(r2.h, &b);
     ck_assert(same(&a, &b));
-    ck_assert(max_speed(r1.h) > 0.0);
+    ck_assert(hydro_max_face_speed(r1.h) > 0.0);
     drop(&r2);
     c.seed = 8;
     r2 = make(&c);

@@ -1,7 +1,8 @@
 /*
  * Exact steady states of the hydrodynamic model, in double precision and
- * libm only (header-only, so tests/test_hydro.c and granflow report take
- * the same formulas without linking the tools).
+ * libm only, and the state's largest speed (header-only, so
+ * tests/test_hydro.c and granflow report take the same formulas without
+ * linking the tools).
  *
  * Hydrostatic column. With p = p0 / (1 - u), u = rho / rho_c, the balance
  * dp/dz = -rho_s g rho reads (dp/drho / rho) drho = -rho_s g dz, and
@@ -21,6 +22,19 @@
 #ifndef GF_TOOLS_HYDRO_REF_H
 #define GF_TOOLS_HYDRO_REF_H
 #include <math.h>
+#include "granflow/hydro.h"
+
+/* Largest |velocity| on any face of the stepper's state (how close to rest). */
+static inline double hydro_max_face_speed(const gf_hydro *h)
+{
+    gf_hydro_view v = gf_hydro_get_view(h);
+    double m = 0.0;
+    for (int k = 0; k < v.nz; ++k)
+        for (int i = 0; i <= v.nx; ++i) m = fmax(m, fabs(v.vx_face[k * v.stride + i]));
+    for (int k = 0; k <= v.nz; ++k)
+        for (int i = 0; i < v.nx; ++i) m = fmax(m, fabs(v.vz_face[k * v.stride + i]));
+    return m;
+}
 
 static inline double hs_F(double u) { return log(u / (1.0 - u)) + 1.0 / (1.0 - u); }
 

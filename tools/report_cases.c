@@ -561,17 +561,6 @@ done:
 
 /* ---- hydro against exact solutions -------------------------------------- */
 
-static double max_face_speed(const gf_hydro *h)
-{
-    gf_hydro_view v = gf_hydro_get_view(h);
-    double m = 0.0;
-    for (int k = 0; k < v.nz; ++k)
-        for (int i = 0; i <= v.nx; ++i) m = fmax(m, fabs(v.vx_face[k * v.stride + i]));
-    for (int k = 0; k <= v.nz; ++k)
-        for (int i = 0; i < v.nx; ++i) m = fmax(m, fabs(v.vz_face[k * v.stride + i]));
-    return m;
-}
-
 typedef struct hcase { double err, seconds; long substeps; gf_status st; } hcase;
 
 static gf_hydro *hydro_new(const gf_hydro_config *c, void **buf)
@@ -606,7 +595,7 @@ static hcase column_case(int nz, gf_hydro_scheme scheme)
     double v = 1.0;
     for (int n = 0; n < 400 && (n < 10 || v > 1e-7) && r.st == GF_OK; ++n) {
         r.st = gf_hydro_advance(h, 1.0, 100000000);
-        v = max_face_speed(h);
+        v = hydro_max_face_speed(h);
     }
     r.seconds = now_seconds() - t0;
     gf_hydro_view w = gf_hydro_get_view(h);
@@ -843,12 +832,12 @@ static int hydro_stable(const gf_hydro_config *base, double frac, double cfl, lo
         for (int j = 0; j < nx * (nz + 1); ++j) { z = z * 6364136223846793005ull + 1442695040888963407ull; vz[j] = (float)(1e-4 * ((double)(z >> 11) / 9007199254740992.0 - 0.5)); }
         gf_hydro_set_density(h, rho);
         gf_hydro_set_velocity(h, vx, vz);
-        const double v0 = max_face_speed(h);
+        const double v0 = hydro_max_face_speed(h);
         ok = 1;
         for (long k = 0; k < steps && ok; ++k) {
             double dt = gf_hydro_dt_limit(h, NULL, NULL, NULL);
             if (gf_hydro_advance(h, dt, 4) != GF_OK) ok = 0;
-            else if (!(max_face_speed(h) < 1e4 * v0)) ok = 0;
+            else if (!(hydro_max_face_speed(h) < 1e4 * v0)) ok = 0;
         }
     }
     free(rho); free(vx); free(vz); free(buf);
