@@ -98,6 +98,44 @@ static int write_svgs(const report *r, const char *dir, char *err, size_t errlen
     return 0;
 }
 
+/* One plot of every stage's main error against its wall time: the page's
+ * first figure (cases with a reference point of error 0 drop that point). */
+static void overview(report *r)
+{
+    static const struct { const char *stage, *kase, *label, *color; int marker; } C[] = {
+        { "particles", "restitution_float", "particles: restitution (dt)", "#1f4e99", 0 },
+        { "fields", "se_phi", "fields: standard error of phi (cycles)", "#d0641e", 1 },
+        { "hydro", "channel_plain", "hydro: channel, plain (grid)", "#2a8a3a", 2 },
+        { "hydro", "channel_rkl2", "hydro: channel, RKL2 (grid)", "#2a8a3a", 0 },
+        { "mixing", "tracers", "mixing: Lacey curve (tracers)", "#9b2fae", 1 },
+        { "online", "mixing_time", "online: cycles to Lacey 0.9 (grid)", "#b22", 2 },
+    };
+    enum { NC = sizeof C / sizeof C[0] };
+    static double xs[NC][16], ys[NC][16];
+    svg_series S[NC];
+    int ns = 0;
+    for (int c = 0; c < (int)NC; ++c) {
+        int n = 0;
+        for (int i = 0; i < r->nrows && n < 16; ++i)
+            if (!strcmp(r->rows[i].stage, C[c].stage) && !strcmp(r->rows[i].kase, C[c].kase)) {
+                xs[c][n] = r->rows[i].seconds;
+                ys[c][n++] = r->rows[i].error;
+            }
+        if (!n) continue;
+        svg_series t = { C[c].label, C[c].color, strstr(C[c].kase, "rkl2") ? "5 3" : NULL, xs[c], ys[c], NULL, n,
+                         C[c].marker };
+        S[ns++] = t;
+    }
+    if (!ns) return;
+    svg_plot P = { "accuracy against run time, every stage", "wall seconds", "error (each stage's own measure)",
+                   "10 Hz: 100 ms", 760, 500, 0.1, 1, 1, S, ns };
+    report_figure(r, "overview", &P,
+        "Each stage's main case from the sections below on one log-log plot: what a second of computing buys in "
+        "accuracy. The measures differ (relative error of the restitution, standard error of phi per cell, relative "
+        "error of the channel's velocity, rms error of the Lacey index, relative error of the predicted mixing "
+        "time); the dashed line is the 100 ms a 10 Hz controller allows per tick.");
+}
+
 static const char *const STAGES[] = { "particles", "fields", "hydro", "mixing", "online", "stability" };
 
 static int write_html(const report *r, const char *dir, double total, char *err, size_t errlen)
@@ -128,7 +166,13 @@ static int write_html(const report *r, const char *dir, double total, char *err,
         fprintf(fp, "</li>\n");
     }
     fprintf(fp, "</ul>\n");
-    /* figures, each followed by its stage's rows when the stage changes */
+    for (int i = 0; i < r->nfigs; ++i)
+        if (!strcmp(r->figs[i].name, "overview")) {
+            fprintf(fp, "<h2>overview</h2>\n<figure>\n%s<figcaption>", r->figs[i].svg);
+            svg_xml_text(fp, r->figs[i].text ? r->figs[i].text : "");
+            fprintf(fp, "</figcaption>\n</figure>\n");
+        }
+    /* each stage: its figures, then its rows */
     for (int s = 0; s < 6; ++s) {
         int any = 0;
         for (int i = 0; i < r->nrows; ++i) any |= !strcmp(r->rows[i].stage, STAGES[s]);
@@ -243,6 +287,7 @@ int cmd_report(int argc, char **argv)
         if (k == 1) r.stage_s[3] = ts;
     }
     const double total = now_seconds() - t0;
+    if (rc == 0) overview(&r);
     printf("%-10s %-28s %-22s %12s %12s\n", "stage", "case", "param", "error", "seconds");
     for (int i = 0; i < r.nrows; ++i) {
         const report_row *w = &r.rows[i];
