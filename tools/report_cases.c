@@ -716,8 +716,9 @@ int report_online(report *r, char *err, size_t errlen)
     mo.diffusivity = 0.0244;   /* the Enskog mean of vshake-2000's particles (bench/results/mixing/hydro_D.txt) */
     double *curve = malloc(sizeof(double) * 2 * (size_t)(mo.cycles + 1));
     if (!curve) { snprintf(err, errlen, "report: out of memory"); return -1; }
-    double tm[4], tt[4], cyc[4], per_tick[4];
+    double tm[4], tt[4], cyc[4], per_tick[4], tf[4], cf[4];
     int nzs[4];
+    const long FEW = 500;
     for (int i = 0; i < ng; ++i) {
         scene_file sf;
         if (load_scene(r, "vshake-2000-hydro.ini", 1, &sf, err, errlen)) { free(curve); return -1; }
@@ -735,17 +736,25 @@ int report_online(report *r, char *err, size_t errlen)
         double t0 = now_seconds();
         int rc = mix_curve(&ff, &mo, curve, NULL, err, errlen);
         double tmix = now_seconds() - t0;
+        int c = cycles_to(curve, mo.cycles, 1);
+        cyc[i] = c < 0 ? (double)mo.cycles + 1 : c;
+        /* the same with few tracers: a cheaper, noisier prediction */
+        mix_opts few = mo;
+        few.tracers = FEW;
+        t0 = now_seconds();
+        if (!rc) rc = mix_curve(&ff, &few, curve, NULL, err, errlen);
+        tf[i] = hr.model_s + now_seconds() - t0;
+        c = cycles_to(curve, mo.cycles, 1);
+        cf[i] = c < 0 ? (double)mo.cycles + 1 : c;
         fields_file_free(&ff);
         scene_free(&sf);
         if (rc) { free(curve); return -1; }
-        int c = cycles_to(curve, mo.cycles, 1);
-        cyc[i] = c < 0 ? (double)mo.cycles + 1 : c;
         tm[i] = hr.model_s;
         tt[i] = hr.model_s + tmix;
         per_tick[i] = hr.model_s / (double)hr.ticks;
         nzs[i] = hr.nz;
     }
-    double ex[4], et[4];
+    double ex[4], et[4], ef[4];
     labels L;
     memset(&L, 0, sizeof L);
     for (int i = 0; i < ng; ++i) {
@@ -756,25 +765,35 @@ int report_online(report *r, char *err, size_t errlen)
         snprintf(p, sizeof p, "grid=%dx%d", NX[i], nzs[i]);
         report_add(r, "online", i == ng - 1 ? "mixing_time_reference" : "mixing_time", p, NX[i], ex[i], tt[i]);
         report_add(r, "online", "model_tick", p, NX[i], ex[i], per_tick[i]);
+        ef[i] = fabs(cf[i] / cyc[ng - 1] - 1.0);
+        report_add(r, "online", "mixing_time_500_tracers", p, NX[i], ef[i], tf[i]);
     }
-    svg_series S[2] = {
-        { "model, one period + tracers' prediction", COLOUR[0], NULL, tt, ex, L.p, ng - 1, 0 },
-        { "model's period alone", COLOUR[5], "4 3", tm, et, NULL, ng - 1, 1 },
+    char lab[64];
+    snprintf(lab, sizeof lab, "model's period + %ld tracers' prediction", tracers);
+    labels LF;
+    memset(&LF, 0, sizeof LF);
+    for (int i = 0; i < ng; ++i) label_set(&LF, i, "%d x %d: %.0f", NX[i], nzs[i], cf[i]);
+    svg_series S[3] = {
+        { lab, COLOUR[0], NULL, tt, ex, L.p, ng - 1, 0 },
+        { "model's period + 500 tracers' prediction", COLOUR[1], NULL, tf, ef, LF.p, ng, 1 },
+        { "model's period alone (error of the first)", COLOUR[5], "4 3", tm, et, NULL, ng - 1, 2 },
     };
     svg_plot P = { "online: seconds per estimate against the error of the predicted mixing time",
                    "wall seconds per estimate (one control tick)", "relative error of cycles to Lacey 0.9", "10 Hz: 100 ms",
-                   720, 460, 0.1, 1, 1, S, 2 };
+                   720, 460, 0.1, 1, 1, S, 3 };
     report_figure(r, "online", &P,
         "The calibrated model of vshake-2000 (scenes/vshake-2000-hydro.ini, RKL2) on grids %d to %d cells across, "
-        "settled, one driven period (ticks of period/500), then %ld tracers (uniform D = 0.0244, the particles' "
-        "Enskog mean) through that period's phase-resolved flow until the top/bottom Lacey index reaches 0.9; the "
-        "error is the relative difference of that cycle count from the %d-across grid's (%.0f cycles; labels: grid "
-        "and cycles). One estimate (a period of the model plus the prediction) costs %.3g s on the %d-across grid and "
-        "%.3g s on the reference; the model alone %.3g ms per tick of period/500 on %d across. A 10 Hz controller "
-        "(100 ms a tick, dashed) %s.",
-        NX[0], NX[ng - 1], tracers, NX[ng - 1], cyc[ng - 1], tt[0], NX[0], tt[ng - 1], 1e3 * per_tick[0], NX[0],
-        tt[0] < 0.1 ? "can afford the coarsest estimate" : "cannot afford even the coarsest estimate in one tick: it "
-        "has to spread an estimate over several ticks or run the prediction less often");
+        "settled, one driven period (ticks of period/500), then tracers (uniform D = 0.0244, the particles' Enskog "
+        "mean) through that period's phase-resolved flow until the top/bottom Lacey index reaches 0.9; the error is "
+        "the relative difference of that cycle count from the %d-across grid's with %ld tracers (%.0f cycles; "
+        "labels: grid and cycles). One estimate (a period of the model plus the prediction) costs %.3g s on %d "
+        "across with %ld tracers, %.3g s with %ld, and %.3g s on the reference; the model alone %.3g ms per tick "
+        "of period/500 on %d across. The budget of a 10 Hz controller (100 ms a tick, dashed) %s.",
+        NX[0], NX[ng - 1], NX[ng - 1], tracers, cyc[ng - 1], tt[0], NX[0], tracers, tf[0], FEW, tt[ng - 1],
+        1e3 * per_tick[0], NX[0],
+        tf[0] < 0.1 ? "holds the coarsest grid with few tracers, at the error shown: a finer estimate has to be "
+        "spread over several ticks or refreshed less often"
+                    : "holds no estimate of this kind: it has to be spread over several ticks or refreshed less often");
     report_note(r, "online: cycles to Lacey 0.9 = %.0f on the %d-across model (%.3g s per estimate), %.0f on %d across "
                 "(%.3g s, error %.2g)", cyc[ng - 1], NX[ng - 1], tt[ng - 1], cyc[0], NX[0], tt[0], ex[0]);
     free(curve);

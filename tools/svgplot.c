@@ -178,7 +178,10 @@ void svg_plot_write(FILE *fp, const svg_plot *p)
             double x = svg_px(&F, s->x[i]), y = svg_py(&F, s->y[i]);
             marker(fp, s->marker, x, y, s->color);
             if (s->point_label && s->point_label[i]) {
-                fprintf(fp, "<text x=\"%.2f\" y=\"%.2f\" font-size=\"9\" fill=\"%s\">", x + 5, y - 5, s->color);
+                /* to the left of the point where the label would leave the frame */
+                const int left = x + 5.4 * (double)strlen(s->point_label[i]) + 5 > F.x1;
+                fprintf(fp, "<text x=\"%.2f\" y=\"%.2f\" font-size=\"9\" fill=\"%s\"%s>", left ? x - 5 : x + 5,
+                        y - 5, s->color, left ? " text-anchor=\"end\"" : "");
                 svg_xml_text(fp, s->point_label[i]);
                 fprintf(fp, "</text>\n");
             }
