@@ -74,8 +74,9 @@ typedef struct collision { double e, energy_err, seconds; long steps; gf_status 
 /* Head-on collision of two diameter-1 disks in the library (float): e from
  * the relative velocity after contact; the energy balance kinetic +
  * 0.5 kn delta^2 + dissipated (m_eff gamma_n v_n^2, trapezoid in time)
- * against the start, its largest departure over the run. */
-static collision collide_library(const gf_scene *base, double dt, double v0)
+ * against the start, its largest departure over the run. The pair meets at
+ * x = xmid (the float positions' rounding grows with |x|). */
+static collision collide_library(const gf_scene *base, double dt, double v0, float xmid)
 {
     collision c = { 0, 0, 0, 0, GF_OK };
     gf_scene s = *base;
@@ -84,7 +85,7 @@ static collision collide_library(const gf_scene *base, double dt, double v0)
     void *buf = malloc(n);
     gf_dem *d = NULL;
     if (!buf || (c.st = gf_dem_init(&d, &s, buf, n)) != GF_OK) { free(buf); if (c.st == GF_OK) c.st = GF_ERR_CAPACITY; return c; }
-    const float x[2] = { 9.49f, 10.51f }, y[2] = { 5.0f, 5.0f }, vx[2] = { (float)(0.5 * v0), (float)(-0.5 * v0) };
+    const float x[2] = { xmid - 0.51f, xmid + 0.51f }, y[2] = { 5.0f, 5.0f }, vx[2] = { (float)(0.5 * v0), (float)(-0.5 * v0) };
     const float vy[2] = { 0, 0 }, dd[2] = { 1.0f, 1.0f };
     if ((c.st = gf_dem_set_particles(d, 2, x, y, vx, vy, NULL, dd, 0.0f, NULL)) != GF_OK) { free(buf); return c; }
     gf_dem_view v = gf_dem_get_view(d);
@@ -119,10 +120,14 @@ static collision collide_library(const gf_scene *base, double dt, double v0)
 static collision collide_double(double kn, double gn, double m1, double m2, double dt, double v0)
 {
     collision c = { 0, 0, 0, 0, GF_OK };
-    const double me = m1 * m2 / (m1 + m2);
-    double s = 10.51 - 9.49, w = -v0, f = 0.0;
-    int touched = 0;
+    /* the inputs read, and the result written, through volatiles between the
+     * clock's calls, so the compiler cannot move the loop out of the timing */
+    volatile double in[2] = { kn, gn };
     const double t0 = now_seconds();
+    kn = in[0]; gn = in[1];
+    const double me = m1 * m2 / (m1 + m2);
+    double s = 1.02, w = -v0, f = 0.0;
+    int touched = 0;
     for (long k = 0; k < 10000000; ++k) {
         w += 0.5 * dt * f / me;
         s += dt * w;
@@ -132,6 +137,8 @@ static collision collide_double(double kn, double gn, double m1, double m2, doub
         if (delta > 0.0) touched = 1;
         else if (touched && s > 1.02) { c.e = w / v0; c.steps = k + 1; break; }
     }
+    volatile double out = c.e;
+    c.e = out;
     c.seconds = now_seconds() - t0;
     return c;
 }
@@ -148,17 +155,20 @@ int report_particles(report *r, char *err, size_t errlen)
     const double tc = gf_contact_time(s.kn, s.gamma_n, m, m), e_exact = gf_contact_restitution(s.kn, s.gamma_n, m, m);
     static const int div[] = { 10, 20, 50, 100, 200 };
     enum { ND = 5 };
-    double tl[ND], el[ND], td[ND], ed[ND], ee[ND], dfl[ND];
+    double tl[ND], el[ND], td[ND], ed[ND], ee[ND], dfl[ND], t2[ND], e2[ND], d2[ND];
     labels L;
     memset(&L, 0, sizeof L);
     for (int i = 0; i < ND; ++i) {
         const double dt = tc / div[i];
-        collision a = collide_library(&s, dt, 1.0), b = collide_double(s.kn, s.gamma_n, m, m, dt, 1.0);
+        collision a = collide_library(&s, dt, 1.0, 10.0f), b = collide_double(s.kn, s.gamma_n, m, m, dt, 1.0);
+        collision a1 = collide_library(&s, dt, 1.0, 2.0f);
         /* the fastest of a few repeats: a collision lasts micro- to milliseconds */
         for (int rep = 0; rep < 4; ++rep) {
-            collision a2 = collide_library(&s, dt, 1.0), b2 = collide_double(s.kn, s.gamma_n, m, m, dt, 1.0);
+            collision a2 = collide_library(&s, dt, 1.0, 10.0f), b2 = collide_double(s.kn, s.gamma_n, m, m, dt, 1.0);
+            collision a3 = collide_library(&s, dt, 1.0, 2.0f);
             a.seconds = fmin(a.seconds, a2.seconds);
             b.seconds = fmin(b.seconds, b2.seconds);
+            a1.seconds = fmin(a1.seconds, a3.seconds);
         }
         if (a.st != GF_OK || a.steps == 0) {
             snprintf(err, errlen, "report: the collision at dt = t_c/%d did not finish (%s)", div[i], gf_status_str(a.st));
@@ -169,6 +179,7 @@ int report_particles(report *r, char *err, size_t errlen)
         td[i] = b.seconds; ed[i] = fabs(b.e / e_exact - 1.0);
         ee[i] = a.energy_err;
         dfl[i] = fabs(a.e / b.e - 1.0);
+        t2[i] = a1.seconds; e2[i] = fabs(a1.e / e_exact - 1.0); d2[i] = fabs(a1.e / b.e - 1.0);
         char p[48];
         snprintf(p, sizeof p, "dt=tc/%d", div[i]);
         label_set(&L, i, "tc/%d", div[i]);
@@ -176,6 +187,8 @@ int report_particles(report *r, char *err, size_t errlen)
         report_add(r, "particles", "restitution_double", p, dt, ed[i], td[i]);
         report_add(r, "particles", "energy_balance", p, dt, ee[i], tl[i]);
         report_add(r, "particles", "float_vs_double", p, dt, dfl[i], tl[i]);
+        report_add(r, "particles", "restitution_float_at_x2", p, dt, e2[i], t2[i]);
+        report_add(r, "particles", "float_vs_double_at_x2", p, dt, d2[i], t2[i]);
     }
     /* mean_ke of a short driven run of smoke-200 against the finest step */
     const int cyc = r->quick ? 1 : 3;
@@ -208,29 +221,35 @@ int report_particles(report *r, char *err, size_t errlen)
         snprintf(p, sizeof p, "dt=tc/%d", div[i]);
         report_add(r, "particles", i == ND - 1 ? "mean_ke_reference" : "mean_ke", p, tc / div[i], mke[i], mt[i]);
     }
-    svg_series S[4] = {
-        { "restitution, library (float)", COLOUR[0], NULL, tl, el, L.p, ND, 0 },
-        { "restitution, same scheme in double", COLOUR[1], "5 3", td, ed, NULL, ND, 1 },
-        { "energy balance, library", COLOUR[2], NULL, tl, ee, NULL, ND, 2 },
+    svg_series S[5] = {
+        { "restitution, float, pair at x = 10", COLOUR[0], NULL, tl, el, L.p, ND, 0 },
+        { "restitution, float, pair at x = 2", COLOUR[4], NULL, t2, e2, NULL, ND, 2 },
+        { "restitution, double (tools/)", COLOUR[1], "5 3", td, ed, NULL, ND, 1 },
+        { "energy balance, float, x = 10", COLOUR[2], NULL, tl, ee, NULL, ND, 2 },
         { "mean_ke of smoke-200 vs t_c/200", COLOUR[3], NULL, mt, mke, L.p, ND - 1, 0 },
     };
     char title[160];
     snprintf(title, sizeof title, "particles: time step t_c/10 .. t_c/200 (t_c = %.3g, e = %.4f)", tc, e_exact);
-    svg_plot P = { title, "wall seconds", "relative error", NULL, 700, 460, 0, 1, 1, S, 4 };
+    svg_plot P = { title, "wall seconds", "relative error", NULL, 720, 480, 0, 1, 1, S, 5 };
     report_figure(r, "particles", &P,
         "An isolated head-on collision of two diameter-1 disks of smoke-200's contacts (kn %.3g, gamma_n %.3g) at "
         "dt = t_c/10 ... t_c/200: the measured restitution against e = exp(-gamma_n t_c/2) = %.5f "
         "(gf_contact_restitution), the largest departure of the energy balance (kinetic + elastic + dissipated) from "
         "its start, and the same velocity-Verlet collision stepped in double precision in tools/ as an independent "
-        "reference. The restitution error falls from %.2g at t_c/10 to %.2g at t_c/200 (double: %.2g to %.2g); the "
-        "float library and the double scheme differ by %.2g at t_c/200, so single precision is %s at that step. "
+        "reference (fastest of five repeats each). The double scheme's error falls steadily: %.2g at t_c/10, %.2g at "
+        "t_c/50, %.2g at t_c/200. The float library's, with the pair meeting at x = 10 (mid-container), does not: "
+        "%.2g, %.2g, %.2g, because from about t_c/20 on its difference from the double run (%.2g at t_c/50, %.2g "
+        "at t_c/200) exceeds the truncation error; the same collision at x = 2 differs from the double run by only "
+        "%.2g and %.2g, and follows it (%.2g at t_c/200). The cause is the float positions' rounding, which grows "
+        "with |x|: the overlap (at most 0.2 %% of a diameter here) is a difference of two positions. So single "
+        "precision limits the restitution to about 0.2 to 1 %% in a container 20 wide, whatever the step below "
+        "t_c/20, and a check of the contact law finer than that needs the double reference. "
         "mean_ke: %d driven cycle%s of smoke-200, each dt against t_c/200 (%.3g per particle); the differences at "
         "fine steps are the chaos of the bed (runs with different steps separate), not the step's truncation error.",
-        s.kn, s.gamma_n, e_exact, el[0], el[ND - 1], ed[0], ed[ND - 1], dfl[ND - 1],
-        dfl[ND - 1] < 0.1 * ed[ND - 1] ? "not what limits the restitution" : "already visible next to the truncation error",
-        cyc, cyc == 1 ? "" : "s", mk[ND - 1]);
-    report_note(r, "particles: restitution error %.2g (t_c/50, float) vs %.2g (double); mean_ke at t_c/50 off by %.2g "
-                "from t_c/200", el[2], ed[2], mke[2]);
+        s.kn, s.gamma_n, e_exact, ed[0], ed[2], ed[ND - 1], el[0], el[2], el[ND - 1], dfl[2], dfl[ND - 1], d2[2],
+        d2[ND - 1], e2[ND - 1], cyc, cyc == 1 ? "" : "s", mk[ND - 1]);
+    report_note(r, "particles: restitution error at t_c/50 %.2g (float, pair at x = 10), %.2g (float, x = 2), %.2g "
+                "(double); mean_ke at t_c/50 off by %.2g from t_c/200", el[2], e2[2], ed[2], mke[2]);
     scene_free(&sf);
     return 0;
 }
@@ -684,11 +703,16 @@ int report_hydro(report *r, char *err, size_t errlen)
         "closed column of height 6 settling from uniform phi 0.5 to the implicit hydrostatic profile of "
         "p = p0/(1 - rho/rho_c) (largest relative error of rho; run until the speed is below 1e-7), and the channel "
         "between no-slip walls driven by a body force with eta varying 14-fold across (largest error of vx over the "
-        "peak, at t = 1). Both are second order in the cell size: column %.2g -> %.2g, channel %.2g -> %.2g (plain). "
+        "peak, at t = 1). Both are second order in the cell size: column %.2g -> %.2g, channel %.2g -> %.2g (RKL2). "
         "The plain explicit scheme's cost grows as nz^3 (the viscous limit goes as dz^2); RKL2 reaches the same error "
-        "(channel at %d cells: %.2g against %.2g) in %.3g s instead of %.3g s.",
-        NZ[0], NZ[ng - 1], e[0][0], e[0][ng - 1], e[2][0], e[2][ng - 1], NZ[ng - 1], e[3][ng - 1], e[2][ng - 1],
-        x[3][ng - 1], x[2][ng - 1]);
+        "(channel at %d cells: %.2g, plain %.2g) in %.3g s instead of %.3g s.%s",
+        NZ[0], NZ[ng - 1], e[0][0], e[0][ng - 1], e[3][0], e[3][ng - 1], NZ[ng - 1], e[3][ng - 1], e[2][ng - 1],
+        x[3][ng - 1], x[2][ng - 1],
+        e[2][ng - 1] > 1.5 * e[3][ng - 1]
+            ? " The plain channel's error rises again on the finest grid, where it takes millions of sub-steps in "
+              "single precision; RKL2 on the same grid and time does not, so the likely cause is the rounding of that "
+              "many small float updates, not the grid (not checked further here)."
+            : "");
     report_note(r, "hydro: channel error %.2g at %d cells (plain %.3g s, RKL2 %.3g s); column %.2g", e[2][ng - 1],
                 NZ[ng - 1], x[2][ng - 1], x[3][ng - 1], e[0][ng - 1]);
     return 0;
