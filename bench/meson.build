@@ -17,6 +17,8 @@ if get_option('tools')
       meson.project_source_root() / 'scenes/vshake-2000-hydro.ini', meson.current_build_dir() / 'hydro_convergence'],
       timeout: 3600)
   endif
+  # the full accuracy-against-run-time report (granflow report; --quick is the test 'report')
+  benchmark('report', granflow_exe, args: ['report', '--out', meson.current_build_dir() / 'report'], timeout: 1800)
   benchmark('peer_lammps_contacts', find_program('peer_micro.sh'), args: ['--granflow', granflow_exe])
   benchmark('peer_lammps', find_program('peer.sh'),
     args: ['--granflow', granflow_exe, '--repeats', '3'], timeout: 3600)

@@ -281,10 +281,9 @@ int cmd_report(int argc, char **argv)
             break;
         }
         ts = now_seconds() - ts;
-        /* the wall time by page section: fields+mixing share a stage run */
-        static const int sect[5] = { 0, 1, 2, 4, 5 };
-        r.stage_s[sect[k]] += ts;
-        if (k == 1) r.stage_s[3] = ts;
+        /* the wall time by page section (report_fields_mixing books its own three) */
+        static const int sect[5] = { 0, -1, 2, 4, 5 };
+        if (sect[k] >= 0) r.stage_s[sect[k]] += ts;
     }
     const double total = now_seconds() - t0;
     if (rc == 0) overview(&r);

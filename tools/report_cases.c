@@ -395,6 +395,7 @@ int report_fields_mixing(report *r, char *err, size_t errlen)
     q.t = calloc((size_t)C + 1, sizeof(double));
     double *curve = NULL, *ref = NULL;
     if (!q.prev || !q.val || !q.t) { snprintf(err, errlen, "report: out of memory"); goto done; }
+    double t_stage = now_seconds();
     gf_dem *d = make_solver(&sf, &buf);
     if (!d) { snprintf(err, errlen, "report: cannot set up smoke-200"); goto done; }
     drive_opts o;
@@ -438,6 +439,8 @@ int report_fields_mixing(report *r, char *err, size_t errlen)
                     (int)ns[k - 1], slope);
     }
 
+    r->stage_s[1] += now_seconds() - t_stage;   /* the page's sections: fields, hydro, mixing */
+    t_stage = now_seconds();
     /* mixing: tracers and step through these fields */
     {
         mix_opts mo;
@@ -519,6 +522,8 @@ int report_fields_mixing(report *r, char *err, size_t errlen)
         free(ref_fine);
     }
 
+    r->stage_s[3] += now_seconds() - t_stage;
+    t_stage = now_seconds();
     /* the model of smoke-200 against its particle fields */
     {
         static const int F[] = { 1, 2, 4 };
@@ -565,6 +570,7 @@ int report_fields_mixing(report *r, char *err, size_t errlen)
             "model's (a continuum for a bed 10 disks deep, one cycle against the particles' %d), not the grid's; "
             "phi is within %.2g.",
             nf > 2 ? " and 4" : "", dims.nx, dims.ny, C, ev[0], ev[nf - 1], C, ep[nf - 1]);
+        r->stage_s[2] += now_seconds() - t_stage;
         report_note(r, "hydro vs particles (smoke-200): velocity L2 %.2g, phi L2 %.2g on the finest model grid", ev[nf - 1],
                     ep[nf - 1]);
     }
@@ -713,8 +719,8 @@ int report_hydro(report *r, char *err, size_t errlen)
               "single precision; RKL2 on the same grid and time does not, so the likely cause is the rounding of that "
               "many small float updates, not the grid (not checked further here)."
             : "");
-    report_note(r, "hydro: channel error %.2g at %d cells (plain %.3g s, RKL2 %.3g s); column %.2g", e[2][ng - 1],
-                NZ[ng - 1], x[2][ng - 1], x[3][ng - 1], e[0][ng - 1]);
+    report_note(r, "hydro: channel error at %d cells %.2g with RKL2 in %.3g s, %.2g plain in %.3g s; column %.2g",
+                NZ[ng - 1], e[3][ng - 1], x[3][ng - 1], e[2][ng - 1], x[2][ng - 1], e[0][ng - 1]);
     return 0;
 }
 
