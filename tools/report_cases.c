@@ -287,10 +287,25 @@ static void on_cycle_rec(void *ctx, const gf_dem *dem, long c)
     memcpy(q->prev, cur, sizeof(int64_t) * q->nsums);
 }
 
+/* drive options of the report's particle runs: quiet, the report's threads */
+static drive_opts o1_quiet_make(const report *r)
+{
+    drive_opts o;
+    memset(&o, 0, sizeof o);
+    o.threads = r->threads;
+    o.quiet = 1;
+    return o;
+}
+
 /* mean over the bed's cells (mean phi >= 0.3 over all cycles) of the standard
- * error of the first n cycles' values of component k */
+ * error of the first n cycles' values of component k, sigma estimated without
+ * bias (s / c4(n)) */
 static double mean_se(const cycle_rec *q, int n, int k)
 {
+    /* the sample standard deviation underestimates sigma by c4(n) on average
+     * (0.80 for n = 2, 0.97 for 8): divided out, so that the mean over cells
+     * of independent samples falls as n^-1/2 exactly */
+    const double c4 = sqrt(2.0 / (n - 1)) * exp(lgamma(0.5 * n) - lgamma(0.5 * (n - 1)));
     double sum = 0.0;
     int cnt = 0;
     for (int i = 0; i < q->cells; ++i) {
@@ -304,7 +319,7 @@ static double mean_se(const cycle_rec *q, int n, int k)
             double d = q->val[3 * ((size_t)c * q->cells + i) + k] - m;
             s2 += d * d;
         }
-        sum += sqrt(s2 / (n - 1) / n);
+        sum += sqrt(s2 / (n - 1) / n) / c4;
         cnt++;
     }
     return cnt ? sum / cnt : NAN;
@@ -421,22 +436,87 @@ int report_fields_mixing(report *r, char *err, size_t errlen)
             report_add(r, "fields", "se_velocity", p, n, sv[k], tt[k]);
         }
         const double slope = log(sp[k - 1] / sp[0]) / log(ns[k - 1] / ns[0]);
-        svg_series S[2] = {
-            { "phi: standard error per cell", COLOUR[0], NULL, tt, sp, L.p, k, 0 },
-            { "v (vx, vy): standard error per cell", COLOUR[1], NULL, tt, sv, L.p, k, 1 },
+        /* realizations: independent seeds of the scene, one driven cycle each,
+         * every one paying its own settling */
+        const int RN = r->quick ? 8 : 16;
+        cycle_rec rq;
+        memset(&rq, 0, sizeof rq);
+        rq.cells = q.cells; rq.nx = q.nx; rq.ny = q.ny; rq.cycles = RN;
+        rq.val = calloc(3 * (size_t)q.cells * RN, sizeof(double));
+        if (!rq.val) { snprintf(err, errlen, "report: out of memory"); goto done; }
+        double rt[17];
+        rt[0] = 0.0;
+        const drive_opts oq = o1_quiet_make(r);
+        for (int i = 0; i < RN; ++i) {
+            scene_file one = sf;
+            one.s.seed = sf.s.seed + 1000u + (uint64_t)i;
+            one.s.cycles = 1;
+            fields_file f1;
+            void *b1 = NULL;
+            if (fields_file_new(&f1, &one, err, errlen)) { free(rq.val); goto done; }
+            gf_dem *d1 = make_solver(&one, &b1);
+            drive_result r1;
+            gf_status s1 = d1 ? drive_solver(d1, &one.s, f1.f, &oq, &r1) : GF_ERR_ARG;
+            if (s1 != GF_OK) {
+                snprintf(err, errlen, "report: realization %d of smoke-200 failed (%s)", i, gf_status_str(s1));
+                free(b1); fields_file_free(&f1); free(rq.val);
+                goto done;
+            }
+            rt[i + 1] = rt[i] + r1.wall_s;
+            for (int c = 0; c < q.cells; ++c) {
+                gf_field_cell fc;
+                gf_fields_cell(f1.f, -1, c % q.nx, c / q.nx, &fc);
+                double *v = rq.val + 3 * ((size_t)i * q.cells + c);
+                v[0] = fc.phi; v[1] = fc.vx; v[2] = fc.vy;
+            }
+            free(b1);
+            fields_file_free(&f1);
+        }
+        double rn[8], rp[8], rv[8], rtt[8];
+        labels LR;
+        memset(&LR, 0, sizeof LR);
+        int kr = 0;
+        for (int n = 2; n <= RN && kr < 8; n *= 2, ++kr) {
+            rn[kr] = n;
+            rp[kr] = mean_se(&rq, n, 0);
+            rv[kr] = 0.5 * (mean_se(&rq, n, 1) + mean_se(&rq, n, 2));
+            rtt[kr] = rt[n];
+            label_set(&LR, kr, "%d", n);
+            char p[48];
+            snprintf(p, sizeof p, "realizations=%d", n);
+            report_add(r, "fields", "se_phi_realizations", p, n, rp[kr], rtt[kr]);
+            report_add(r, "fields", "se_velocity_realizations", p, n, rv[kr], rtt[kr]);
+        }
+        free(rq.val);
+        const double rslope = log(rp[kr - 1] / rp[0]) / log(rn[kr - 1] / rn[0]);
+        svg_series S[4] = {
+            { "phi, N cycles of one run", COLOUR[0], NULL, tt, sp, L.p, k, 0 },
+            { "v (vx, vy), N cycles of one run", COLOUR[1], NULL, tt, sv, L.p, k, 1 },
+            { "phi, N realizations of 1 cycle", COLOUR[0], "5 3", rtt, rp, LR.p, kr, 2 },
+            { "v, N realizations of 1 cycle", COLOUR[1], "5 3", rtt, rv, NULL, kr, 2 },
         };
-        svg_plot P = { "fields: driven cycles of smoke-200 against the statistical error", "wall seconds (driven cycles)",
-                       "standard error (phi; v in sqrt(g d))", NULL, 700, 460, 0, 1, 1, S, 2 };
+        svg_plot P = { "fields: cycles and realizations of smoke-200 against the statistical error", "wall seconds",
+                       "standard error per cell (phi; v in sqrt(g d))", NULL, 720, 480, 0, 1, 1, S, 4 };
         report_figure(r, "fields", &P,
-            "smoke-200 (200 disks, Gamma 2), %d driven cycles on %d x %d cells, %d phase frames: every cycle's "
-            "cycle-averaged phi and velocity per cell, and for the first N cycles (N = 2, 4, ...) the standard error of "
-            "their mean (sample standard deviation over sqrt(N)), averaged over the bed's cells (mean phi >= 0.3). "
-            "The error of phi falls as N^%.2f (independent cycles: -0.5), from %.3g at N = 2 to %.3g at N = %d; that "
-            "of v from %.3g to %.3g. Consecutive cycles are taken as independent samples. Times are the driven "
-            "cycles' wall time (settling excluded, %.1f s of this run in all).",
-            C, dims.nx, dims.ny, dims.frames, slope, sp[0], sp[k - 1], (int)ns[k - 1], sv[0], sv[k - 1], dr.wall_s);
-        report_note(r, "fields: standard error of phi %.3g after 2 cycles, %.3g after %d (slope %.2f)", sp[0], sp[k - 1],
-                    (int)ns[k - 1], slope);
+            "smoke-200 (200 disks, Gamma 2) on %d x %d cells, %d phase frames. Solid: one run of %d driven cycles, "
+            "every cycle's cycle-averaged phi and velocity per cell, and for the first N cycles (N = 2, 4, ...) the "
+            "standard error of their mean (sample standard deviation, unbiased by c4(N), over sqrt(N)), averaged over the bed's cells "
+            "(mean phi >= 0.3); times are the driven cycles' (settling excluded). Dashed: N independent realizations "
+            "(seeds), each settled and driven one cycle, their cycle averages treated alike; times include every "
+            "realization's settling. Over cycles the error of phi falls as N^%.2f, from %.3g at N = 2 to %.3g at "
+            "N = %d (v: %.3g to %.3g), %s; over realizations as N^%.2f (%.3g to %.3g at N = %d). The exponents come "
+            "from few samples (one run, N up to %d), so they are good to about 0.1. %s: each realization pays its own "
+            "settling (%.2f s for %d realizations against %.2f s for %d cycles).",
+            dims.nx, dims.ny, dims.frames, C, slope, sp[0], sp[k - 1], (int)ns[k - 1], sv[0], sv[k - 1],
+            fabs(slope + 0.5) < 0.1 ? "close to the N^-0.5 of independent samples"
+                                    : "not the N^-0.5 of independent samples: consecutive cycles are correlated",
+            rslope, rp[0], rp[kr - 1], (int)rn[kr - 1], C,
+            sp[k - 1] <= rp[kr - 1] && tt[k - 1] <= rtt[kr - 1] ? "Here one long run gives the smaller error for less time"
+                                                                 : "The realizations are the better buy here, though",
+            rtt[kr - 1], (int)rn[kr - 1], tt[k - 1], (int)ns[k - 1]);
+        report_note(r, "fields: standard error of phi %.3g after 2 cycles, %.3g after %d (slope %.2f); over "
+                    "realizations %.3g to %.3g (slope %.2f)", sp[0], sp[k - 1], (int)ns[k - 1], slope, rp[0],
+                    rp[kr - 1], rslope);
     }
 
     r->stage_s[1] += now_seconds() - t_stage;   /* the page's sections: fields, hydro, mixing */
