@@ -505,14 +505,13 @@ int report_fields_mixing(report *r, char *err, size_t errlen)
             "(seeds), each settled and driven one cycle, their cycle averages treated alike; times include every "
             "realization's settling. Over cycles the error of phi falls as N^%.2f, from %.3g at N = 2 to %.3g at "
             "N = %d (v: %.3g to %.3g), %s; over realizations as N^%.2f (%.3g to %.3g at N = %d). The exponents come "
-            "from few samples (one run, N up to %d), so they are good to about 0.1. %s: each realization pays its own "
-            "settling (%.2f s for %d realizations against %.2f s for %d cycles).",
+            "from few samples (one run, N up to %d), so they are good to about 0.1. Per cost, error x sqrt(seconds) "
+            "(constant for independent samples): %.3g for the cycles of one run, %.3g for realizations, which pay "
+            "their own settling (%.2f s for %d realizations, %.2f s for %d cycles).",
             dims.nx, dims.ny, dims.frames, C, slope, sp[0], sp[k - 1], (int)ns[k - 1], sv[0], sv[k - 1],
             fabs(slope + 0.5) < 0.1 ? "close to the N^-0.5 of independent samples"
                                     : "not the N^-0.5 of independent samples: consecutive cycles are correlated",
-            rslope, rp[0], rp[kr - 1], (int)rn[kr - 1], C,
-            sp[k - 1] <= rp[kr - 1] && tt[k - 1] <= rtt[kr - 1] ? "Here one long run gives the smaller error for less time"
-                                                                 : "The realizations are the better buy here, though",
+            rslope, rp[0], rp[kr - 1], (int)rn[kr - 1], C, sp[k - 1] * sqrt(tt[k - 1]), rp[kr - 1] * sqrt(rtt[kr - 1]),
             rtt[kr - 1], (int)rn[kr - 1], tt[k - 1], (int)ns[k - 1]);
         report_note(r, "fields: standard error of phi %.3g after 2 cycles, %.3g after %d (slope %.2f); over "
                     "realizations %.3g to %.3g (slope %.2f)", sp[0], sp[k - 1], (int)ns[k - 1], slope, rp[0],
