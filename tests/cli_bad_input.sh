@@ -617,6 +617,19 @@ host_fail "host: a damaged table" "$T/flip.gfe" "checksum does not match" -- "$T
 host_fail "host: a truncated table" "$T/trunc.gfe" "truncated" -- "$T/trunc.gfe" "$HERE/../tools/host_schedule_example.csv"
 host_fail "host: a missing table" "$T/no-such.gfe" "cannot open" -- "$T/no-such.gfe" "$HERE/../tools/host_schedule_example.csv"
 host_fail "host: --rate 0" "--rate '0'" "accepted: control ticks a second" -- "$G" "$HERE/../tools/host_schedule_example.csv" --rate 0
+# granflow report: every bad option is refused before any case runs
+expect_fail "report: unknown option" "granflow report" "'--bogus'" "accepted: --quick, --out DIR" -- report --bogus
+expect_fail "report: a scene given" "unexpected argument" "takes no scene" "accepted" -- report "$SMOKE"
+expect_fail "report: --out without its value" "--out needs a value" "accepted: a directory" -- report --out
+expect_fail "report: --threads 0" "--threads" "accepted" -- report --threads 0 --out "$T/rep_bad"
+expect_fail "report: --threads not a number" "--threads" "accepted" -- report --threads two --out "$T/rep_bad"
+expect_fail "report: --only not a stage" "--only 'bogus'" "accepted: particles, fields" -- report --only bogus
+expect_fail "report: --scenes without the scenes" "--scenes $T" "smoke-200.ini" "accepted" -- \
+    report --scenes "$T" --out "$T/rep_bad"
+echo x >"$T/rep_file"
+expect_fail "report: --out is a file" "--out $T/rep_file/sub" "accepted: a directory" -- \
+    report --only stability --out "$T/rep_file/sub"
+if [ ! -e "$T/rep_bad" ]; then ok "report: refused options write nothing"; else bad "report: refused options write nothing"; fi
 
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

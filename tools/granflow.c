@@ -41,6 +41,9 @@ static void usage(FILE *fp)
             "      into DIR/envelope.gfe (the controller's table) and envelope.csv; resumable, one setting a job with --only\n"
             "  envelope-query TABLE.gfe GAMMA PERIOD\n"
             "      the table's interpolated estimate at one setting, with uncertainties and inside/outside\n"
+            "  report [--quick] [--out DIR] [--scenes DIR] [--threads N]\n"
+            "      accuracy against run time of every stage: DIR/report.html (inline SVG), report.csv, a table\n"
+            "      (default DIR out/report; --quick: the CI subset, under two minutes)\n"
             "  plan SCENE.ini [--tracers N]\n"
             "      bytes every stage's buffer needs for the scene, and the code size of every stage of this build\n"
             "  version        library version and SIMD level\n");
@@ -61,6 +64,7 @@ int main(int argc, char **argv)
     if (!strcmp(cmd, "envelope")) return cmd_envelope(argc - 2, argv + 2);
     if (!strcmp(cmd, "envelope-query")) return cmd_envelope_query(argc - 2, argv + 2);
     if (!strcmp(cmd, "plan")) return cmd_plan(argc - 2, argv + 2);
+    if (!strcmp(cmd, "report")) return cmd_report(argc - 2, argv + 2);
     if (!strcmp(cmd, "compare-mixers")) return cmd_compare_mixers(argc - 2, argv + 2);
     if (!strcmp(cmd, "version")) {
         printf("granflow %s simd=%s\n", gf_version(), gf_simd_level());
