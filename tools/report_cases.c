@@ -607,7 +607,7 @@ int report_fields_mixing(report *r, char *err, size_t errlen)
     {
         static const int F[] = { 1, 2, 4 };
         const int SKIP = 1;   /* the first driven cycle is the start-up: the bed dilates */
-        const int nf = r->quick ? 2 : 3;
+        const int nf = r->quick ? 1 : 3;   /* quick: the particle grid only (the finer one costs a minute) */
         double xv[3], ev[3], ep[3];
         labels LV;
         memset(&LV, 0, sizeof LV);
