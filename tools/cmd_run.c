@@ -15,6 +15,7 @@
 #include "scene_io.h"
 #include "solver_run.h"
 #include "checkpoint_io.h"
+#include "particle_out.h"
 
 
 typedef struct run_args {
@@ -22,15 +23,20 @@ typedef struct run_args {
     char *sets[64];
     int nsets, quiet, threads, samples_per_frame;
     long checkpoint_every, stop_after;
+    particle_out_opts po;
 } run_args;
 
 static int parse_args(run_args *a, int argc, char **argv)
 {
     memset(a, 0, sizeof *a);
     a->threads = 1;
+    particle_out_defaults(&a->po);
     for (int i = 0; i < argc; ++i) {
         const char *s = argv[i];
         int more = i + 1 < argc;
+        int took = particle_out_arg(&a->po, argc, argv, &i);
+        if (took < 0) return -1;
+        if (took) continue;
         if (!strcmp(s, "--set") && more) {
             if (a->nsets == 64) { fprintf(stderr, "granflow run: more than 64 --set options\n"); return -1; }
             a->sets[a->nsets++] = argv[++i];
@@ -53,7 +59,8 @@ static int parse_args(run_args *a, int argc, char **argv)
         else if (!strcmp(s, "--resume") && more) a->resume = argv[++i];
         else if (s[0] == '-') {
             fprintf(stderr, "granflow run: unknown option '%s' (or it lacks its value); accepted: "
-                    "--set section.key=value, --dump FILE, --out DIR, --threads N, --samples-per-frame N, --checkpoint-every N, --checkpoint FILE, --resume FILE, --stop-after N, --quiet\n", s);
+                    "--set section.key=value, --dump FILE, --out DIR, --threads N, --samples-per-frame N, --checkpoint-every N, --checkpoint FILE, --resume FILE, --stop-after N, --quiet, %s\n", s,
+                    particle_out_usage);
             return -1;
         } else if (!a->scene) a->scene = s;
         else { fprintf(stderr, "granflow run: a second scene '%s'; accepted: one SCENE.ini\n", s); return -1; }
@@ -456,8 +463,26 @@ int cmd_run(int argc, char **argv)
         o.on_checkpoint = on_checkpoint;
         o.ck_ctx = &ck;
     }
+    particle_out *pout = NULL;
+    if (a.po.traj || a.po.png_dir) {
+        pout = particle_out_begin(&a.po, s, o.start, err, sizeof err);
+        if (!pout) {
+            fprintf(stderr, "%s\n", err);
+            particle_mix_free(&pmix); free(taps.phi); fields_file_free(&ff); free(scene_text); free(buf); scene_free(&sf);
+            return 2;
+        }
+        o.watch_next = particle_out_next;
+        o.on_watch = particle_out_watch;
+        o.watch_ctx = pout;
+    }
     drive_result res;
     gf_status st = drive_solver(dem, s, ff.f, &o, &res);
+    long pout_frames = 0, pout_pictures = 0;
+    int pout_failed = 0;
+    if (pout && particle_out_end(pout, &pout_frames, &pout_pictures, err, sizeof err)) {
+        fprintf(stderr, "%s\n", err);
+        pout_failed = 1;
+    }
     if (res.stopped) {
         gf_dem_stats ds = gf_dem_get_stats(dem);
         fprintf(stderr, "%s: stopped after driven cycle %ld (step %ld) as --stop-after asks; the run goes on with "
@@ -510,7 +535,11 @@ int cmd_run(int argc, char **argv)
                  "\"particle_cycles_to_lacey_0.9_top_bottom\":%s,\"particle_lacey_end\":[%.4f,%.4f]", b1, b2,
                  pmix.lacey[2 * (pmix.n - 1)], pmix.lacey[2 * (pmix.n - 1) + 1]);
     }
-    int rc = st == GF_OK && !ck.failed ? 0 : 1;
+    if (a.po.traj || a.po.png_dir) {
+        size_t l = strlen(json);
+        snprintf(json + l, sizeof json - l, ",\"trajectory_frames\":%ld,\"snapshots\":%ld", pout_frames, pout_pictures);
+    }
+    int rc = st == GF_OK && !ck.failed && !pout_failed ? 0 : 1;
     free(scene_text);
     if (a.dump) {
         gf_dem_view v = gf_dem_get_view(dem);

@@ -135,11 +135,17 @@ gf_status drive_solver(gf_dem *dem, const gf_scene *s, gf_fields *fld, const dri
     const long chunk = 1000;
     const long ck_steps = o->on_checkpoint && o->checkpoint_every > 0 ? per * o->checkpoint_every : 0;
     if (st == GF_OK && o->on_cycle && settle == 0 && done == 0) o->on_cycle(o->ctx, dem, 0);
+    long watch = o->on_watch ? o->watch_next(o->watch_ctx, done - 1) : -1;
+    if (st == GF_OK && watch == done) {
+        o->on_watch(o->watch_ctx, dem, done);
+        watch = o->watch_next(o->watch_ctx, done);
+    }
     while (st == GF_OK && done < total) {
         long k = total - done < chunk ? total - done : chunk;
         if (fld) k = stop_at(done, k, settle, every);             /* the next sample */
         if (o->on_cycle || ck_steps) k = stop_at(done, k, settle, per);   /* the end of the cycle */
         if (o->on_cycle && done < settle && done + k > settle) k = settle - done;   /* and the start of driving */
+        if (watch > done && watch - done < k) k = watch - done;             /* and the next watch point */
         st = gf_dem_step_threads(dem, k, o->threads);
         if (st != GF_OK) break;
         done += k;
@@ -152,6 +158,10 @@ gf_status drive_solver(gf_dem *dem, const gf_scene *s, gf_fields *fld, const dri
             if (st != GF_OK) break;
         }
         if (o->on_cycle && done >= settle && (done - settle) % per == 0) o->on_cycle(o->ctx, dem, (done - settle) / per);
+        if (watch == done) {
+            o->on_watch(o->watch_ctx, dem, done);
+            watch = o->watch_next(o->watch_ctx, done);
+        }
         if (ck_steps && done > settle && (done - settle) % ck_steps == 0) {
             r->stopped = o->on_checkpoint(o->ck_ctx, dem, done, r->samples);
             if (r->stopped) break;

@@ -25,6 +25,13 @@ typedef struct drive_opts {
     long checkpoint_every;
     int (*on_checkpoint)(void *ctx, const gf_dem *dem, long done, long samples);
     void *ck_ctx;
+    /* watch points (particle output): watch_next(ctx, done) names the next
+     * step count > done at which on_watch wants the state (-1: none); the
+     * loop stops there and calls on_watch. A watch at the run's first step
+     * count is asked with done = start - 1. Chunking never changes the bits. */
+    long (*watch_next)(void *ctx, long done);
+    void (*on_watch)(void *ctx, const gf_dem *dem, long done);
+    void *watch_ctx;
 } drive_opts;
 
 typedef struct drive_result {
