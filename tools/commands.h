@@ -12,6 +12,7 @@ int cmd_fit(int argc, char **argv);
 int cmd_mix(int argc, char **argv);
 int cmd_compare_mixers(int argc, char **argv);
 int cmd_plan(int argc, char **argv);
+int cmd_regress(int argc, char **argv);
 
 /* The hydrodynamic model's configuration from a scene's keys (cmd_hydro.c);
  * driven = 0: the settling phase's (no drive). */

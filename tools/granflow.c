@@ -15,6 +15,9 @@ static void usage(FILE *fp)
             "      with --out DIR: phase-resolved fields (fields.gff, CSV, VTK, PNG, summary.json)\n"
             "      --checkpoint-every N [--checkpoint FILE] [--stop-after N]: a checkpoint every N driven cycles\n"
             "      (default DIR/checkpoint.gfc); --resume FILE goes on from one with the same bits\n"
+            "      --trajectory FILE.xyz|FILE.vtk --every N [--from T] [--to T] [--max-trajectory-mb M]: particle frames\n"
+            "      (extended XYZ for OVITO, legacy VTK series for ParaView); --snapshot-png DIR [--snapshot-phases P,..]\n"
+            "      [--snapshot-cycles A-B|all] [--snapshot-colour speed|tag] [--snapshot-width PX]: pictures of the disks\n"
             "  ensemble SCENE.ini --realizations N [--threads T] [--seed S] [--out DIR] [--resume]\n"
             "      N seeds of the scene, T at a time, merged into DIR/fields.gff and its outputs\n"
             "  merge IN.gff... [-o OUT.gff] [--out DIR] [--allow-duplicates]\n"
@@ -37,6 +40,9 @@ static void usage(FILE *fp)
             "      runs each scene (or takes its fields) through mix and ranks them by cycles to Lacey 0.9\n"
             "  plan SCENE.ini [--tracers N]\n"
             "      bytes every stage's buffer needs for the scene, and the code size of every stage of this build\n"
+            "  regress MANIFEST [--update] [--junit FILE] [--work DIR] [--baseline FILE] [--quiet]\n"
+            "      runs the manifest's cases, compares every figure with the baseline under its tolerance, a table and\n"
+            "      JUnit XML; exit 1 on a regression; --update rewrites the baseline and says what moved\n"
             "  version        library version and SIMD level\n");
 }
 
@@ -52,6 +58,7 @@ int main(int argc, char **argv)
     if (!strcmp(cmd, "hydro")) return cmd_hydro(argc - 2, argv + 2);
     if (!strcmp(cmd, "fit")) return cmd_fit(argc - 2, argv + 2);
     if (!strcmp(cmd, "mix")) return cmd_mix(argc - 2, argv + 2);
+    if (!strcmp(cmd, "regress")) return cmd_regress(argc - 2, argv + 2);
     if (!strcmp(cmd, "plan")) return cmd_plan(argc - 2, argv + 2);
     if (!strcmp(cmd, "compare-mixers")) return cmd_compare_mixers(argc - 2, argv + 2);
     if (!strcmp(cmd, "version")) {

@@ -3,12 +3,12 @@ stage_sizes_h = custom_target('stage_sizes.h', input: libgranflow, output: 'stag
 plan_src = ['cmd_plan.c', stage_sizes_h, 'ini.c', 'scene_io.c', 'fileutil.c'] + (have['hydro'] ? ['hydro_config.c'] : [])
 if have_all
 tools_lib = static_library('granflow_tools',
-  'ini.c', 'scene_io.c', 'particles_io.c', 'fileutil.c', 'png.c', 'fields_out.c', 'fields_io.c', 'fields_diag.c', 'solver_run.c', 'checkpoint_io.c', 'calibrate.c', 'fields_compare.c', 'args.c', 'mix_run.c', 'particle_out.c',
+  'ini.c', 'scene_io.c', 'particles_io.c', 'fileutil.c', 'png.c', 'fields_out.c', 'fields_io.c', 'fields_diag.c', 'solver_run.c', 'checkpoint_io.c', 'calibrate.c', 'fields_compare.c', 'args.c', 'mix_run.c', 'particle_out.c', 'flatjson.c',
   'hydro_config.c',
   dependencies: granflow_dep)
 tools_dep = declare_dependency(link_with: tools_lib, include_directories: include_directories('.'),
   dependencies: granflow_dep)
-granflow_exe = executable('granflow', 'granflow.c', 'cmd_plan.c', stage_sizes_h, 'cmd_run.c', 'cmd_ensemble.c', 'cmd_calibrate.c', 'cmd_hydro.c', 'cmd_fit.c', 'cmd_mix.c',
+granflow_exe = executable('granflow', 'granflow.c', 'cmd_plan.c', stage_sizes_h, 'cmd_run.c', 'cmd_ensemble.c', 'cmd_calibrate.c', 'cmd_hydro.c', 'cmd_fit.c', 'cmd_mix.c', 'cmd_regress.c',
   dependencies: [tools_dep, dependency('threads')], install: true)
 else
 # a reduced profile: the full tool needs every stage; the plan works in any
