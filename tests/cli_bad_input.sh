@@ -537,5 +537,38 @@ else
     bad "an unwritable checkpoint: said on stderr, exit 1, the run's outputs written" "exit $rc" "$(cat "$T/ck_nodir.err")"
 fi
 
+# --- particle output: trajectories and snapshots ---
+VS=$HERE/../scenes/vshake-2000.ini
+expect_fail "trajectory of an unknown format" "--trajectory '$T/t.vtp'" "unknown format" "accepted: a name ending in .xyz" -- \
+    run "$SMOKE" --trajectory "$T/t.vtp" --every 100
+expect_fail "trajectory without --every" "without --every" "accepted: --every N" -- run "$SMOKE" --trajectory "$T/t.xyz"
+expect_fail "--every without --trajectory" "go with --trajectory" "accepted" -- run "$SMOKE" --every 100
+expect_fail "--every 0" "--every '0'" "accepted: an integer in 1" -- run "$SMOKE" --trajectory "$T/t.xyz" --every 0
+expect_fail "--from after --to" "--from 9 is after --to 3" "accepted: from <= to" -- \
+    run "$SMOKE" --trajectory "$T/t.xyz" --every 100 --from 9 --to 3
+expect_fail "a window past the run" "would hold no frame" "accepted" -- \
+    run "$SMOKE" --trajectory "$T/t.xyz" --every 100 --from 1000 --to 2000
+expect_fail "an absurd trajectory (every step of vshake-2000)" "would write about" "2000 particles" \
+    "accepted: at most --max-trajectory-mb 1024" "larger --every" -- run "$VS" --trajectory "$T/t.xyz" --every 1
+expect_fail "too many VTK files" "would write about" "one file each" "100000 files" -- \
+    run "$VS" --trajectory "$T/t.vtk" --every 10 --max-trajectory-mb 1e7
+expect_fail "snapshot cycles past the run" "--snapshot-cycles 1-5 passes the run's last driven cycle 2" \
+    "accepted: cycles in 1 .. 2" -- run "$SMOKE" --snapshot-png "$T/snaps" --snapshot-cycles 1-5
+expect_fail "snapshot cycles malformed" "--snapshot-cycles '3-1'" "accepted: a driven cycle N" -- \
+    run "$SMOKE" --snapshot-png "$T/snaps" --snapshot-cycles 3-1
+expect_fail "snapshot phase out of range" "--snapshot-phases '0,1.5'" "in [0, 1]" -- \
+    run "$SMOKE" --snapshot-png "$T/snaps" --snapshot-phases 0,1.5
+expect_fail "snapshot colouring unknown" "--snapshot-colour 'heat'" "accepted: speed" -- \
+    run "$SMOKE" --snapshot-png "$T/snaps" --snapshot-colour heat
+expect_fail "--snapshot-phases without --snapshot-png" "go with --snapshot-png DIR" "accepted" -- \
+    run "$SMOKE" --snapshot-phases 0.5
+expect_fail "snapshots of an undriven scene" "needs driven cycles" "drive.mode = none" -- \
+    run "$SMOKE" --set drive.mode=none --snapshot-png "$T/snaps"
+if [ ! -e "$T/t.xyz" ] && [ ! -e "$T/snaps" ]; then
+    ok "refused particle output writes nothing"
+else
+    bad "refused particle output writes nothing" "$(ls -d "$T"/t.xyz "$T"/snaps 2>&1)"
+fi
+
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

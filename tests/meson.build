@@ -45,6 +45,15 @@ if python3.found() and have_tools
   test('outputs', python3, args: [files('check_outputs.py'), granflow_exe, meson.current_build_dir() / 'outputs_tmp'],
        suite: 'fields')
 endif
+if python3.found() and have_tools
+  # granflow regress: the quick manifest over the reference scenes against its
+  # committed baseline, and the command itself (a changed baseline, bands,
+  # --update, JUnit structure, bad manifests)
+  test('regress_quick', python3, args: [files('regress_check.py'), granflow_exe, meson.current_build_dir() / 'regress_tmp', 'quick'],
+       suite: 'regress', timeout: 300)
+  test('regress_self', python3, args: [files('regress_check.py'), granflow_exe, meson.current_build_dir() / 'regress_self_tmp', 'self'],
+       suite: 'regress', timeout: 120)
+endif
 if have['fit']
 test('fit', executable('test_fit', 'test_fit.c', dependencies: [granflow_dep, check_dep, m_dep]),
      suite: 'fit', timeout: 60)

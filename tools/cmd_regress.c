@@ -128,8 +128,8 @@ static int add_rule(manifest *m, rcase *c, int line, const char *pattern, const 
         return manifest_error(m, line, what, TOL_ACCEPTED);
     }
     if (r[*n].t.kind == T_BAND && c && c->nseeds < 2) {
-        snprintf(what, sizeof what, "a band tolerance in case [%s], which runs %s", c->name,
-                 c->nseeds ? "one seed" : "no seeds line");
+        snprintf(what, sizeof what, "a band tolerance in case [%s], which has %s", c->name,
+                 c->nseeds ? "one seed" : "no seeds line before it");
         return manifest_error(m, line, what, "band K in a case with seeds = S1 S2 ... (two or more), given before it");
     }
     (*n)++;

@@ -464,7 +464,7 @@ int cmd_run(int argc, char **argv)
         o.ck_ctx = &ck;
     }
     particle_out *pout = NULL;
-    if (a.po.traj || a.po.png_dir) {
+    if (particle_out_wanted(&a.po)) {
         pout = particle_out_begin(&a.po, s, o.start, err, sizeof err);
         if (!pout) {
             fprintf(stderr, "%s\n", err);

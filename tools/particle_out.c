@@ -118,8 +118,14 @@ int particle_out_arg(particle_out_opts *o, int argc, char **argv, int *i)
         if (int_arg("run", s, v, 64, 8000, &t)) return -1;
         o->width_px = (int)t;
     } else return 0;
+    if (!strncmp(s, "--snapshot-", 11) && strcmp(s, "--snapshot-png")) o->png_opts = 1;
     *i += 1;
     return 1;
+}
+
+int particle_out_wanted(const particle_out_opts *o)
+{
+    return o->traj || o->png_dir || o->every || o->have_from || o->have_to || o->png_opts;
 }
 
 /* ----------------------------------------------------------------- state */
@@ -314,6 +320,12 @@ particle_out *particle_out_begin(const particle_out_opts *o, const gf_scene *s, 
     if (!o->traj && (o->every || o->have_from || o->have_to)) {
         snprintf(err, errlen, "granflow run: --every, --from and --to go with --trajectory FILE; accepted: "
                  "--trajectory FILE.xyz|FILE.vtk --every N [--from T] [--to T]");
+        free(po);
+        return NULL;
+    }
+    if (!o->png_dir && o->png_opts) {
+        snprintf(err, errlen, "granflow run: --snapshot-phases, --snapshot-cycles, --snapshot-colour and "
+                 "--snapshot-width go with --snapshot-png DIR; accepted: --snapshot-png DIR [those options]");
         free(po);
         return NULL;
     }

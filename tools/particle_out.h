@@ -21,7 +21,7 @@ typedef struct particle_out_opts {
     long cyc_lo, cyc_hi;       /* --snapshot-cycles A[-B] (1-based driven cycles; default the last) */
     int tag;                   /* --snapshot-colour speed (0) | tag (1) */
     int width_px;              /* --snapshot-width PX (default 800) */
-    int have_from, have_to, have_cycles;
+    int have_from, have_to, have_cycles, png_opts;   /* png_opts: a --snapshot-* option given */
 } particle_out_opts;
 
 /* Defaults. */
@@ -30,6 +30,9 @@ void particle_out_defaults(particle_out_opts *o);
 /* Takes argv[*i] (and its value) when it is one of the options above: 1 when
  * taken (*i advanced past the value), 0 when not ours, -1 after a message. */
 int particle_out_arg(particle_out_opts *o, int argc, char **argv, int *i);
+
+/* 1 when any of the options was given (particle_out_begin then checks them). */
+int particle_out_wanted(const particle_out_opts *o);
 
 /* The usage text of the options. */
 extern const char particle_out_usage[];
