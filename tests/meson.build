@@ -51,6 +51,9 @@ if python3.found() and have_tools
   # --update, JUnit structure, bad manifests)
   test('regress_quick', python3, args: [files('regress_check.py'), granflow_exe, meson.current_build_dir() / 'regress_tmp', 'quick'],
        suite: 'regress', timeout: 300)
+  # --trajectory (extended XYZ, VTK) and --snapshot-png read back independently
+  test('particle_output', python3, args: [files('particle_output_check.py'), granflow_exe, meson.current_build_dir() / 'particle_output_tmp'],
+       suite: 'scene', timeout: 120)
   test('regress_self', python3, args: [files('regress_check.py'), granflow_exe, meson.current_build_dir() / 'regress_self_tmp', 'self'],
        suite: 'regress', timeout: 120)
 endif
