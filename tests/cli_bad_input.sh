@@ -564,6 +564,9 @@ expect_fail "--snapshot-phases without --snapshot-png" "go with --snapshot-png D
     run "$SMOKE" --snapshot-phases 0.5
 expect_fail "snapshots of an undriven scene" "needs driven cycles" "drive.mode = none" -- \
     run "$SMOKE" --set drive.mode=none --snapshot-png "$T/snaps"
+expect_fail "tag colouring of a resumed run" "--snapshot-colour tag takes the halves when driving starts" \
+    "accepted: speed colouring with --resume" -- run "$SMOKE" $CK --out "$T/ck_tag" --resume "$T/ck1.gfc" \
+    --snapshot-png "$T/snaps" --snapshot-colour tag
 if [ ! -e "$T/t.xyz" ] && [ ! -e "$T/snaps" ]; then
     ok "refused particle output writes nothing"
 else
