@@ -162,12 +162,12 @@ static void fail(particle_out *po, const char *what)
 }
 
 /* The height the pictures and the XYZ cell show: the lid, or with an open
- * top 0.6 of the field grid (which holds twice the packed bed). */
+ * top 0.72 of the field grid (which holds twice the packed bed). */
 static double shown_height(const gf_scene *s)
 {
     if (s->height > 0) return s->height;
     gf_fields_dims k = gf_fields_dims_of(s);
-    return 0.6 * k.ny * k.cy;
+    return 0.72 * k.ny * k.cy;
 }
 
 static int begin_trajectory(particle_out *po, long start, long total, char *err, size_t errlen)
