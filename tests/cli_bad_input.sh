@@ -539,8 +539,8 @@ fi
 
 # --- particle output: trajectories and snapshots ---
 VS=$HERE/../scenes/vshake-2000.ini
-expect_fail "trajectory of an unknown format" "--trajectory '$T/t.vtp'" "unknown format" "accepted: a name ending in .xyz" -- \
-    run "$SMOKE" --trajectory "$T/t.vtp" --every 100
+expect_fail "trajectory of an unknown format" "--trajectory '$T/t.dcd'" "unknown format" "accepted: a name ending in .xyz" -- \
+    run "$SMOKE" --trajectory "$T/t.dcd" --every 100
 expect_fail "trajectory without --every" "without --every" "accepted: --every N" -- run "$SMOKE" --trajectory "$T/t.xyz"
 expect_fail "--every without --trajectory" "go with --trajectory" "accepted" -- run "$SMOKE" --every 100
 expect_fail "--every 0" "--every '0'" "accepted: an integer in 1" -- run "$SMOKE" --trajectory "$T/t.xyz" --every 0

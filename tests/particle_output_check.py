@@ -7,7 +7,9 @@
   particle CSV that placement = file reads, run for zero steps and dumped, gives
   the same positions to the bit;
 - VTK: each legacy POLYDATA file's points, vertices and point arrays against its
-  declared count, and its points equal to the XYZ frame of the same step;
+  declared count, and its points equal to the XYZ frame of the same step; the
+  same for the XML series (.vtp, read with xml.etree) and its .pvd collection
+  (a file a frame, timestep = Step x dt);
 - PNG: decoded with zlib (every PNG filter type), the picture's size, the
   container's walls, and the two-colour tag at the start of driving: the left
   half's colour left of the middle, the right half's right of it, in equal parts;
@@ -15,6 +17,7 @@
 
 usage: particle_output_check.py GRANFLOW SCRATCH_DIR"""
 import json, os, re, shutil, struct, subprocess, sys, zlib
+import xml.etree.ElementTree as ET
 
 gf, scratch = sys.argv[1], os.path.abspath(sys.argv[2])
 here = os.path.dirname(os.path.abspath(__file__))
@@ -138,6 +141,29 @@ for k, (comment, rows) in enumerate(frames):
         check('%s: POINTS, VERTICES, radius, spin, velocity of 200; points = the XYZ frame' % os.path.basename(p), True)
     except Exception as e:  # noqa: BLE001
         check(os.path.basename(p), False, repr(e))
+
+
+vp = os.path.join(scratch, 'x.vtp')
+run(smoke, *cyc1, '--trajectory', vp, '--every', str(every))
+try:
+    pvd = ET.parse(os.path.join(scratch, 'x.pvd')).getroot()
+    ds = pvd.find('Collection').findall('DataSet')
+    assert [d.get('file') for d in ds] == ['x_%06d.vtp' % k for k in range(len(frames))], 'pvd files'
+    assert all(abs(float(d.get('timestep')) - st * DT) < 1e-6 * (1 + st * DT) for d, st in zip(ds, steps)), 'pvd times'
+    for k, (comment, rows) in enumerate(frames):
+        piece = ET.parse(os.path.join(scratch, ds[k].get('file'))).getroot().find('PolyData/Piece')
+        assert piece.get('NumberOfPoints') == '200' and piece.get('NumberOfVerts') == '200'
+        arr = {a.get('Name'): a.text.split() for a in piece.find('PointData')}
+        assert len(arr['radius']) == 200 and len(arr['spin']) == 200 and len(arr['velocity']) == 600
+        pts = piece.find('Points/DataArray').text.split()
+        assert len(pts) == 600 and all(float(pts[3 * j]) == float(x[1]) and float(pts[3 * j + 1]) == float(x[2])
+                                       for j, x in enumerate(rows)), 'points differ from the XYZ'
+        verts = {a.get('Name'): list(map(int, a.text.split())) for a in piece.find('Verts')}
+        assert verts['connectivity'] == list(range(200)) and verts['offsets'] == list(range(1, 201))
+    check('x.pvd lists %d .vtp frames with their times; each: 200 points = the XYZ frame, radius, spin, velocity, '
+          'one vertex a point' % len(ds), True)
+except Exception as e:  # noqa: BLE001
+    check('VTP series and its .pvd', False, repr(e))
 
 
 # --- PNG ----------------------------------------------------------------------

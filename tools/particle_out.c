@@ -10,7 +10,9 @@
  *   comment line of key=value pairs (Lattice, Properties, Time, Step, the
  *   walls' offsets), then "A x y 0 vx vy 0 w r" rows;
  *   legacy VTK (.vtk; ParaView): one POLYDATA file per frame, STEM_NNNNNN.vtk,
- *   points with vertices, radius, spin and velocity as point data.
+ *   points with vertices, radius, spin and velocity as point data;
+ *   VTK XML (.vtp; ParaView): the same as STEM_NNNNNN.vtp, and STEM.pvd, the
+ *   collection of the frames with their times.
  *
  * Snapshots are PNG pictures at phases p of driven cycles c (1-based): the
  * state at step settle + (c - 1 + p) x steps_per_cycle, disks drawn to scale
@@ -26,7 +28,7 @@
 #include "png.h"
 
 const char particle_out_usage[] =
-    "--trajectory FILE.xyz|FILE.vtk --every N [--from T] [--to T] [--max-trajectory-mb M], "
+    "--trajectory FILE.xyz|FILE.vtk|FILE.vtp --every N [--from T] [--to T] [--max-trajectory-mb M], "
     "--snapshot-png DIR [--snapshot-phases P,P,...] [--snapshot-cycles A[-B]|all] [--snapshot-colour speed|tag] "
     "[--snapshot-width PX]";
 
@@ -130,7 +132,7 @@ int particle_out_wanted(const particle_out_opts *o)
 
 /* ----------------------------------------------------------------- state */
 
-enum { FMT_XYZ, FMT_VTK };
+enum { FMT_XYZ, FMT_VTK, FMT_VTP };
 
 struct particle_out {
     particle_out_opts o;
@@ -139,6 +141,8 @@ struct particle_out {
     long first, last;        /* trajectory window in steps */
     FILE *fp;                /* XYZ: the open file (temporary name) */
     char tmp[1200], stem[1100];
+    double *times;           /* VTP: the time of every frame, for the .pvd collection */
+    long ntimes;
     long frames;
     struct snap *snaps;      /* snapshot steps, ascending, distinct */
     long nsnap, next_snap, pictures;
@@ -181,10 +185,11 @@ static int begin_trajectory(particle_out *po, long start, long total, char *err,
     }
     if (ends_with(o->traj, ".xyz") || ends_with(o->traj, ".extxyz")) po->fmt = FMT_XYZ;
     else if (ends_with(o->traj, ".vtk")) po->fmt = FMT_VTK;
+    else if (ends_with(o->traj, ".vtp")) po->fmt = FMT_VTP;
     else {
         snprintf(err, errlen, "granflow run: --trajectory '%s': unknown format; accepted: a name ending in .xyz or "
-                 ".extxyz (extended XYZ, one file) or .vtk (legacy VTK polydata, one file per frame: "
-                 "NAME_000000.vtk, ...)", o->traj);
+                 ".extxyz (extended XYZ, one file), .vtk (legacy VTK polydata, one file per frame: "
+                 "NAME_000000.vtk, ...) or .vtp (VTK XML polydata, one file per frame and NAME.pvd)", o->traj);
         return -1;
     }
     const double tend = total * s->dt;
@@ -208,13 +213,14 @@ static int begin_trajectory(particle_out *po, long start, long total, char *err,
         return -1;
     }
     /* rows of about 9 numbers; the estimate errs on the large side */
-    const double row = po->fmt == FMT_XYZ ? 110.0 : 100.0;
+    const double row = po->fmt == FMT_VTP ? 120.0 : po->fmt == FMT_XYZ ? 110.0 : 100.0;
     const double mb = (double)nframes * (s->count * row + 300.0) / 1e6;
-    if (mb > o->max_mb || (po->fmt == FMT_VTK && nframes > 100000)) {
+    const int series = po->fmt != FMT_XYZ;
+    if (mb > o->max_mb || (series && nframes > 100000)) {
         snprintf(err, errlen, "granflow run: --trajectory %s would write about %.0f MB (%ld frames of %d particles%s); "
                  "accepted: at most --max-trajectory-mb %g MB%s: take a larger --every or a narrower --from/--to",
-                 o->traj, mb, nframes, s->count, po->fmt == FMT_VTK ? ", one file each" : "", o->max_mb,
-                 po->fmt == FMT_VTK ? " and 100000 files" : "");
+                 o->traj, mb, nframes, s->count, series ? ", one file each" : "", o->max_mb,
+                 series ? " and 100000 files" : "");
         return -1;
     }
     po->first = a;
@@ -227,6 +233,10 @@ static int begin_trajectory(particle_out *po, long start, long total, char *err,
         if (l >= sizeof po->stem) { snprintf(err, errlen, "granflow run: --trajectory name too long"); return -1; }
         memcpy(po->stem, o->traj, l);
         po->stem[l] = '\0';
+        if (po->fmt == FMT_VTP && !(po->times = malloc(sizeof(double) * (size_t)nframes))) {
+            snprintf(err, errlen, "out of memory");
+            return -1;
+        }
     }
     return 0;
 }
@@ -319,7 +329,7 @@ particle_out *particle_out_begin(const particle_out_opts *o, const gf_scene *s, 
     const long total = gf_scene_settle_steps(s) + gf_scene_cycle_steps(s) * (long)s->cycles;
     if (!o->traj && (o->every || o->have_from || o->have_to)) {
         snprintf(err, errlen, "granflow run: --every, --from and --to go with --trajectory FILE; accepted: "
-                 "--trajectory FILE.xyz|FILE.vtk --every N [--from T] [--to T]");
+                 "--trajectory FILE.xyz|FILE.vtk|FILE.vtp --every N [--from T] [--to T]");
         free(po);
         return NULL;
     }
@@ -389,6 +399,55 @@ static void vtk_frame(particle_out *po, const gf_dem *dem)
     for (int p = 0; p < v.n; ++p) fprintf(fp, "%.7g\n", gf_dem_view_w(&v, v.slot[p]));
     fprintf(fp, "VECTORS velocity float\n");
     for (int p = 0; p < v.n; ++p) fprintf(fp, "%.7g %.7g 0\n", v.vx[v.slot[p]], v.vy[v.slot[p]]);
+    if (file_commit(fp, tmp, path, err, sizeof err)) fail(po, err);
+}
+
+/* VTK XML polydata, ASCII: the same points and arrays as the legacy file. */
+static void vtp_frame(particle_out *po, const gf_dem *dem)
+{
+    char path[1200], tmp[1300], err[1200];
+    snprintf(path, sizeof path, "%s_%06ld.vtp", po->stem, po->frames);
+    FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, sizeof err);
+    if (!fp) { fail(po, err); return; }
+    gf_dem_view v = gf_dem_get_view(dem);
+    gf_dem_stats ds = gf_dem_get_stats(dem);
+    const int n = v.n;
+    fprintf(fp, "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
+            "<PolyData>\n<FieldData><DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" "
+            "format=\"ascii\">%.9g</DataArray></FieldData>\n<Piece NumberOfPoints=\"%d\" NumberOfVerts=\"%d\" "
+            "NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n"
+            "<PointData Scalars=\"radius\" Vectors=\"velocity\">\n"
+            "<DataArray type=\"Float32\" Name=\"radius\" format=\"ascii\">\n", ds.time, n, n);
+    for (int p = 0; p < n; ++p) fprintf(fp, "%.7g\n", gf_dem_view_r(&v, v.slot[p]));
+    fprintf(fp, "</DataArray>\n<DataArray type=\"Float32\" Name=\"spin\" format=\"ascii\">\n");
+    for (int p = 0; p < n; ++p) fprintf(fp, "%.7g\n", gf_dem_view_w(&v, v.slot[p]));
+    fprintf(fp, "</DataArray>\n<DataArray type=\"Float32\" Name=\"velocity\" NumberOfComponents=\"3\" format=\"ascii\">\n");
+    for (int p = 0; p < n; ++p) fprintf(fp, "%.7g %.7g 0\n", v.vx[v.slot[p]], v.vy[v.slot[p]]);
+    fprintf(fp, "</DataArray>\n</PointData>\n<Points>\n<DataArray type=\"Float32\" NumberOfComponents=\"3\" "
+            "format=\"ascii\">\n");
+    for (int p = 0; p < n; ++p) fprintf(fp, "%.9g %.9g 0\n", v.x[v.slot[p]], v.y[v.slot[p]]);
+    fprintf(fp, "</DataArray>\n</Points>\n<Verts>\n<DataArray type=\"Int32\" Name=\"connectivity\" format=\"ascii\">\n");
+    for (int p = 0; p < n; ++p) fprintf(fp, "%d\n", p);
+    fprintf(fp, "</DataArray>\n<DataArray type=\"Int32\" Name=\"offsets\" format=\"ascii\">\n");
+    for (int p = 0; p < n; ++p) fprintf(fp, "%d\n", p + 1);
+    fprintf(fp, "</DataArray>\n</Verts>\n</Piece>\n</PolyData>\n</VTKFile>\n");
+    if (file_commit(fp, tmp, path, err, sizeof err)) { fail(po, err); return; }
+    po->times[po->ntimes++] = ds.time;
+}
+
+/* NAME.pvd: the frames as one time series with their times (ParaView). */
+static void write_pvd(particle_out *po)
+{
+    char path[1200], tmp[1300], err[1200];
+    snprintf(path, sizeof path, "%s.pvd", po->stem);
+    FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, sizeof err);
+    if (!fp) { fail(po, err); return; }
+    const char *base = strrchr(po->stem, '/');
+    base = base ? base + 1 : po->stem;
+    fprintf(fp, "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
+    for (long k = 0; k < po->ntimes; ++k)
+        fprintf(fp, "<DataSet timestep=\"%.9g\" part=\"0\" file=\"%s_%06ld.vtp\"/>\n", po->times[k], base, k);
+    fprintf(fp, "</Collection>\n</VTKFile>\n");
     if (file_commit(fp, tmp, path, err, sizeof err)) fail(po, err);
 }
 
@@ -510,7 +569,8 @@ void particle_out_watch(void *ctx, const gf_dem *dem, long done)
     }
     if (po->first >= 0 && done >= po->first && done <= po->last && done % po->o.every == 0) {
         if (po->fmt == FMT_XYZ) xyz_frame(po, dem);
-        else vtk_frame(po, dem);
+        else if (po->fmt == FMT_VTK) vtk_frame(po, dem);
+        else vtp_frame(po, dem);
         po->frames++;
     }
     for (long k = po->next_snap; k < po->nsnap && po->snaps[k].step <= done; ++k)
@@ -526,13 +586,14 @@ int particle_out_end(particle_out *po, long *frames, long *pictures, char *err, 
         if (po->failed) { fclose(po->fp); remove(po->tmp); }
         else if (file_commit(po->fp, po->tmp, po->o.traj, e, sizeof e)) fail(po, e);
     }
+    if (po->fmt == FMT_VTP && po->ntimes && !po->failed) write_pvd(po);
     if (po->failed) {
         rc = -1;
         if (err) snprintf(err, errlen, "%s", po->err);
     }
     if (frames) *frames = po->frames;
     if (pictures) *pictures = po->pictures;
-    free(po->snaps); free(po->tag_id);
+    free(po->snaps); free(po->tag_id); free(po->times);
     free(po);
     return rc;
 }
