@@ -67,6 +67,9 @@ if mode == 'quick':
         check('JUnit structure (%d testcases)' % len(j), True)
         n = int(re.search(r'(\d+) failures?\n', out).group(1))
         check('JUnit failures agree with the table', sum(1 for v in j.values() if v) == n)
+        props = {p.get('name'): p.get('value') for p in ET.parse(xml).getroot().find('testsuite/properties')}
+        check('JUnit properties: this build\'s and the baseline\'s SIMD level and machine %s' % props,
+              all(props.get(k) for k in ('simd', 'machine', 'baseline_simd', 'baseline_machine')))
         cases = re.findall(r'^\[([^\]]+)\]', out, re.M)
         check('a testsuite per case', sorted({s for s, _ in j}) == sorted(cases), cases)
     except Exception as e:  # noqa: BLE001

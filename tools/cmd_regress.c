@@ -769,8 +769,19 @@ typedef struct case_result {
     double secs;
 } case_result;
 
-static int write_junit(const char *path, const manifest *m, const case_result *cr, char *err, size_t errlen)
+/* One <property>, its value escaped. */
+static void xml_property(FILE *fp, const char *name, const char *value)
 {
+    fprintf(fp, "<property name=\"%s\" value=\"", name);
+    xml_text(fp, value);
+    fprintf(fp, "\"/>");
+}
+
+static int write_junit(const char *path, const manifest *m, const case_result *cr, const baseline *b,
+                       char *err, size_t errlen)
+{
+    char mach[500];
+    machine_text(mach, sizeof mach);
     char tmp[1400];
     FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen);
     if (!fp) return -1;
@@ -792,8 +803,14 @@ static int write_junit(const char *path, const manifest *m, const case_result *c
         xml_text(fp, c->name);
         fprintf(fp, "\" tests=\"%d\" failures=\"%d\" errors=\"0\" skipped=\"%d\" time=\"%.3f\">\n", 1 + cr[k].nrows,
                 cr[k].nfail + cr[k].run_failed, skipped, cr[k].secs);
-        fprintf(fp, "    <properties><property name=\"simd\" value=\"%s\"/><property name=\"granflow\" value=\"%s\"/>"
-                "</properties>\n", gf_simd_level(), gf_version());
+        fprintf(fp, "    <properties>");
+        xml_property(fp, "granflow", gf_version());
+        xml_property(fp, "simd", gf_simd_level());
+        xml_property(fp, "machine", mach);
+        xml_property(fp, "baseline", m->baseline);
+        xml_property(fp, "baseline_simd", b->simd);
+        xml_property(fp, "baseline_machine", b->machine);
+        fprintf(fp, "</properties>\n");
         fprintf(fp, "    <testcase classname=\"");
         xml_text(fp, c->name);
         fprintf(fp, "\" name=\"command\" time=\"%.3f\">", cr[k].secs);
@@ -915,7 +932,7 @@ int cmd_regress(int argc, char **argv)
         }
     }
     int rc = total_fail ? 1 : 0;
-    if (junit && !update && write_junit(junit, &m, cr, err, sizeof err)) {
+    if (junit && !update && write_junit(junit, &m, cr, &b, err, sizeof err)) {
         fprintf(stderr, "granflow regress: %s\n", err);
         rc = 2;
     }
