@@ -924,7 +924,8 @@ int cmd_regress(int argc, char **argv)
         if (c->nseeds) printf(" (seeds:%s%d)", " ", c->nseeds);
         printf(": %d figures, %d failed, %.1f s%s\n", cr[k].nrows, cr[k].nfail, cr[k].secs,
                bc ? "" : " (not in the baseline: run --update)");
-        printf("  %-46s %-16s %-16s %-18s %s\n", "figure", "baseline", "now", "tolerance", "result");
+        if (!quiet || cr[k].nfail)
+            printf("  %-46s %-16s %-16s %-18s %s\n", "figure", "baseline", "now", "tolerance", "result");
         for (int i = 0; i < cr[k].nrows; ++i) {
             const row *w = &cr[k].rows[i];
             if (quiet && !failed(w->result)) continue;
