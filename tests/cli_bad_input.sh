@@ -567,10 +567,10 @@ expect_fail "snapshots of an undriven scene" "needs driven cycles" "drive.mode =
 expect_fail "tag colouring of a resumed run" "--snapshot-colour tag takes the halves when driving starts" \
     "accepted: speed colouring with --resume" -- run "$SMOKE" $CK --out "$T/ck_tag" --resume "$T/ck1.gfc" \
     --snapshot-png "$T/snaps" --snapshot-colour tag
-if [ ! -e "$T/t.xyz" ] && [ ! -e "$T/snaps" ]; then
+if [ ! -e "$T/t.xyz" ] && [ ! -e "$T/snaps" ] && [ ! -e "$T/ck_tag" ]; then
     ok "refused particle output writes nothing"
 else
-    bad "refused particle output writes nothing" "$(ls -d "$T"/t.xyz "$T"/snaps 2>&1)"
+    bad "refused particle output writes nothing" "$(ls -d "$T"/t.xyz "$T"/snaps "$T"/ck_tag 2>&1)"
 fi
 
 echo "$pass passed, $fail failed"

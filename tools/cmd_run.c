@@ -414,7 +414,6 @@ int cmd_run(int argc, char **argv)
         scene_free(&sf);
         return 2;
     }
-    if (a.out && file_mkdirs(a.out, err, sizeof err)) { fprintf(stderr, "%s\n", err); scene_free(&sf); return 2; }
     void *buf = NULL;
     gf_dem *dem = make_solver(&sf, &buf);
     if (!dem) { scene_free(&sf); return 2; }
@@ -474,6 +473,13 @@ int cmd_run(int argc, char **argv)
         o.watch_next = particle_out_next;
         o.on_watch = particle_out_watch;
         o.watch_ctx = pout;
+    }
+    /* what the run writes, only once every option has been checked */
+    if ((a.out && file_mkdirs(a.out, err, sizeof err)) || (pout && particle_out_open(pout, err, sizeof err))) {
+        fprintf(stderr, "%s\n", err);
+        particle_out_end(pout, NULL, NULL, NULL, 0);
+        particle_mix_free(&pmix); free(taps.phi); fields_file_free(&ff); free(scene_text); free(buf); scene_free(&sf);
+        return 2;
     }
     drive_result res;
     gf_status st = drive_solver(dem, s, ff.f, &o, &res);

@@ -225,10 +225,7 @@ static int begin_trajectory(particle_out *po, long start, long total, char *err,
     }
     po->first = a;
     po->last = b;
-    if (po->fmt == FMT_XYZ) {
-        po->fp = file_open_tmp(o->traj, po->tmp, sizeof po->tmp, err, errlen);
-        if (!po->fp) return -1;
-    } else {
+    if (po->fmt != FMT_XYZ) {
         size_t l = strlen(o->traj) - 4;
         if (l >= sizeof po->stem) { snprintf(err, errlen, "granflow run: --trajectory name too long"); return -1; }
         memcpy(po->stem, o->traj, l);
@@ -303,7 +300,6 @@ static int begin_snapshots(particle_out *po, long start, long total, char *err, 
         po->tag_id = calloc((size_t)s->count, 1);
         if (!po->tag_id) { snprintf(err, errlen, "out of memory"); return -1; }
     }
-    if (file_mkdirs(o->png_dir, err, errlen)) return -1;
     /* a fixed view for every picture: the container over its whole stroke */
     const double A = gf_scene_amplitude(s), pad = 0.04 * s->width + s->diameter_max;
     const int horiz = s->drive == GF_DRIVE_HORIZONTAL;
@@ -345,6 +341,16 @@ particle_out *particle_out_begin(const particle_out_opts *o, const gf_scene *s, 
         return NULL;
     }
     return po;
+}
+
+int particle_out_open(particle_out *po, char *err, size_t errlen)
+{
+    if (po->o.traj && po->fmt == FMT_XYZ) {
+        po->fp = file_open_tmp(po->o.traj, po->tmp, sizeof po->tmp, err, errlen);
+        if (!po->fp) return -1;
+    }
+    if (po->o.png_dir && file_mkdirs(po->o.png_dir, err, errlen)) return -1;
+    return 0;
 }
 
 long particle_out_next(void *ctx, long done)

@@ -39,11 +39,15 @@ extern const char particle_out_usage[];
 
 typedef struct particle_out particle_out;
 
-/* Checks the options against the scene (window, sizes, cycles) and opens the
- * outputs; start is the step count the run begins at (a resumed run's).
+/* Checks the options against the scene (window, sizes, cycles) and plans
+ * the frames and pictures (no file is touched); start is the step count the run begins at (a resumed run's).
  * NULL with a message in err (what, and what is accepted). */
 particle_out *particle_out_begin(const particle_out_opts *o, const gf_scene *s, long start, char *err,
                                  size_t errlen);
+
+/* Opens the XYZ file (under a temporary name) and makes the snapshot
+ * directory: nothing is written before this. 0, or -1 with err. */
+int particle_out_open(particle_out *po, char *err, size_t errlen);
 
 /* The hooks of drive_opts (watch_next, on_watch); ctx is the particle_out. */
 long particle_out_next(void *ctx, long done);
