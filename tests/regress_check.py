@@ -116,6 +116,17 @@ else:
     except Exception as e:  # noqa: BLE001
         check('JUnit structure', False, e)
 
+    # a figure the baseline lacks is new, one it has and the run not is missing: both fail
+    nb = re.sub(r'^rebuilds .*\n', '', text, count=1, flags=re.M)
+    nb = nb.replace('case smoke\n', 'case smoke\nretired_figure 3\n', 1)
+    nbp = os.path.join(d, 'newmissing.baseline')
+    open(nbp, 'w').write(nb)
+    rc, out, err = regress(man, '--work', work, '--baseline', nbp, '--quiet')
+    rows = [l.split() for l in out.splitlines() if 'FAIL' in l]
+    check('a figure the baseline lacks fails as new, one the run lacks as missing (exit %d)' % rc,
+          rc == 1 and ['rebuilds', '-'] == rows[0][:2] and rows[0][-1] == '(new)' and rows[1][0] == 'retired_figure'
+          and rows[1][-1] == '(missing)' and len(rows) == 2, rows)
+
     # --update against the changed baseline says what moved
     rc, out, err = regress(man, '--work', work, '--baseline', badp, '--update')
     check('--update says what moved', rc == 0 and re.search(r'\[smoke\] mean_ke: \S+ -> %s' % re.escape(m.group(1)), out)

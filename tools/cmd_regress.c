@@ -909,6 +909,10 @@ int cmd_regress(int argc, char **argv)
     for (int k = 0; k < m.n; ++k) {
         const rcase *c = &m.c[k];
         const bcase *bc = bl == 0 ? baseline_find(&b, c->name) : NULL;
+        if (isatty(2)) {   /* where someone watches: which case is running */
+            fprintf(stderr, "[%s] running granflow %s ...\n", c->name, c->argv[0]);
+            fflush(stderr);
+        }
         if (run_case(&m, c, work, &now[k], &cr[k].secs, cr[k].run_err, sizeof cr[k].run_err)) {
             cr[k].run_failed = 1;
             total_fail++;
