@@ -94,20 +94,27 @@ int main(int argc, char **argv)
     char pre[64];
     snprintf(pre, sizeof pre, "online.refine_%dx%d_%s", nx, nz, rkl2 ? "rkl2" : "plain");
     bench_figure(pre, "bytes", (double)rb, "B");
-    const long budgets[4] = { 10000, 50000, 200000, 1000000 };
+    const long budgets[4] = { 10000, 40000, 200000, 1000000 };
     for (int b = 0; b < 4; ++b) {
         gf_refiner *r;
         if (gf_refine_init(&r, &c, &e, buf, rb) != GF_OK) return 1;
         gf_refine_status st;
+        memset(&st, 0, sizeof st);
         gf_status rc;
-        double longest[GF_REFINE_DONE + 1] = { 0 }, spent = 0.0;
+        double longest[GF_REFINE_DONE + 1] = { 0 }, spent = 0.0, ph_s[GF_REFINE_DONE + 1] = { 0 };
+        long ph_units[GF_REFINE_DONE + 1] = { 0 };
         long ticks = 0, units = 0, stalled = 0;
         /* the model's part of the refinement and a few mixing periods */
         do {
+            const gf_refine_phase before = ticks ? st.phase : GF_REFINE_SETTLE;
             double a = cpu_now();
             rc = gf_refine_tick(r, budgets[b], &st);
             double d = cpu_now() - a;
-            if (d > longest[st.phase]) longest[st.phase] = d;
+            /* a tick that built the mixer counts as the build's */
+            const int ph = before <= GF_REFINE_BUILD && st.phase >= GF_REFINE_MIX ? GF_REFINE_BUILD : (int)st.phase;
+            if (d > longest[ph]) longest[ph] = d;
+            ph_s[ph] += d;
+            ph_units[ph] += st.work_tick;
             spent += d;
             units += st.work_tick;
             ticks++;
@@ -128,6 +135,12 @@ int main(int argc, char **argv)
         bench_figure(pre, name, (double)ticks, stalled >= 3 ? "ticks (stalled: the budget is below a piece)" : "ticks");
         snprintf(name, sizeof name, "budget_%ld.ns_per_unit", budgets[b]);
         bench_figure(pre, name, 1e9 * spent / (double)(units > 0 ? units : 1), "ns");
+        static const char *const phn[] = { "settle", "record", "build", "mix" };
+        for (int ph = 0; ph < 4; ++ph) {
+            if (!ph_units[ph]) continue;
+            snprintf(name, sizeof name, "budget_%ld.ns_per_unit_%s", budgets[b], phn[ph]);
+            bench_figure(pre, name, 1e9 * ph_s[ph] / (double)ph_units[ph], "ns");
+        }
     }
     free(buf);
     free(block);

@@ -59,7 +59,7 @@ work = os.path.join(scratch, 'work')
 os.makedirs(scratch, exist_ok=True)
 if mode == 'quick':
     xml = os.path.join(scratch, 'quick.xml')
-    rc, out, err = regress(os.path.join(root, 'regress', 'quick.manifest'), '--work', work, '--junit', xml)
+    rc, out, err = regress(os.path.join(root, 'tests', 'regress', 'quick.manifest'), '--work', work, '--junit', xml)
     print(out)
     check('quick manifest passes against its committed baseline (exit %d)' % rc, rc == 0, err)
     try:

@@ -682,6 +682,85 @@ START_TEST(test_noise_reproducible)
 }
 END_TEST
 
+/* gf_hydro_advance_within, the bounded control tick: the stiff bed above
+ * (RKL2 super-steps of about 30 stages, and the plain scheme) advanced over
+ * 0.05 in calls of a few passes each (budgets cycling 4, 5, ..., 10) ends
+ * with the same bits as one gf_hydro_advance over the same interval; no call
+ * makes more passes than its budget; between calls the view is the state
+ * of a completed sub-step (t only on sub-step ends, step count consistent);
+ * the call that needs the next piece says so (GF_ERR_BUDGET, 0 passes with a
+ * budget below gf_hydro_next_passes). A call with another end drops the
+ * super-step in progress and still gives the state of advance over the new
+ * interval. */
+START_TEST(test_advance_within_same_bits)
+{
+    const double tick = 0.05;
+    for (int scheme = 0; scheme < 2; ++scheme) {
+        gf_hydro_config c = stiff_config(scheme ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN, 0.8);
+        snap ref, got;
+        rig a = make(&c), b = make(&c);
+        set_profile(&a, stiff_rho, NULL);
+        set_profile(&b, stiff_rho, NULL);
+        ck_assert_int_eq(gf_hydro_advance(a.h, tick, 10000000), GF_OK);
+        take(a.h, &ref);
+        const long steps = gf_hydro_get_stats(a.h).steps;
+        if (scheme) ck_assert_int_ge(gf_hydro_get_stats(a.h).rkl_stages, 10);
+        long calls = 0, total = 0, most = 0;
+        gf_status st;
+        do {
+            const long budget = GF_HYDRO_PASSES_RKL_BEGIN + calls % 7;
+            long used = -1;
+            const long need = gf_hydro_next_passes(b.h, tick);
+            ck_assert_int_ge(need, 1);
+            ck_assert_int_le(need, GF_HYDRO_PASSES_RKL_BEGIN);
+            if (need > 1) {   /* below the next piece: nothing happens */
+                snap s0, s1;
+                take(b.h, &s0);
+                ck_assert_int_eq(gf_hydro_advance_within(b.h, tick, need - 1, &used), GF_ERR_BUDGET);
+                ck_assert_int_eq(used, 0);
+                take(b.h, &s1);
+                ck_assert(same(&s0, &s1));
+            }
+            st = gf_hydro_advance_within(b.h, tick, budget, &used);
+            ck_assert(st == GF_OK || st == GF_ERR_BUDGET);
+            ck_assert_int_le(used, budget);
+            ck_assert_int_ge(used, 1);
+            total += used;
+            most = used > most ? used : most;
+            ck_assert(gf_hydro_get_view(b.h).t <= tick);
+            ck_assert_int_le(++calls, 1000000);
+        } while (st == GF_ERR_BUDGET);
+        take(b.h, &got);
+        ck_assert_msg(same(&ref, &got), "scheme %d: advance_within differs from advance", scheme);
+        ck_assert_int_eq(gf_hydro_get_stats(b.h).steps, steps);
+        if (scheme) ck_assert_int_gt(calls, steps);   /* the super-steps were cut */
+        /* another end drops the super-step in progress */
+        drop(&a);
+        a = make(&c);
+        set_profile(&a, stiff_rho, NULL);
+        rig d = make(&c);
+        set_profile(&d, stiff_rho, NULL);
+        long used;
+        ck_assert_int_eq(gf_hydro_advance_within(d.h, 2.0 * tick, GF_HYDRO_PASSES_RKL_BEGIN + 1, &used), GF_ERR_BUDGET);
+        while ((st = gf_hydro_advance_within(d.h, tick, 5, &used)) == GF_ERR_BUDGET) {}
+        ck_assert_int_eq(st, GF_OK);
+        ck_assert_int_eq(gf_hydro_advance(a.h, tick, 10000000), GF_OK);
+        take(a.h, &ref);
+        take(d.h, &got);
+        ck_assert(same(&ref, &got));
+        /* bad arguments */
+        ck_assert_int_eq(gf_hydro_advance_within(d.h, tick, 5, &used), GF_ERR_ARG);   /* not after t */
+        ck_assert_int_eq(gf_hydro_advance_within(d.h, NAN, 5, &used), GF_ERR_ARG);
+        ck_assert_int_eq(gf_hydro_advance_within(d.h, 2.0 * tick, -1, &used), GF_ERR_ARG);
+        ck_assert_int_eq(gf_hydro_advance_within(NULL, 1.0, 5, &used), GF_ERR_ARG);
+        ck_assert_int_eq(gf_hydro_next_passes(d.h, tick), 0);
+        drop(&a);
+        drop(&b);
+        drop(&d);
+    }
+}
+END_TEST
+
 /* Walls at rest in the lab (walls_in_lab), horizontal drive, uniform
  * material between a no-slip floor and lid, periodic in x: in the lab the
  * material stays at rest (nothing moves it), so in the container's frame it
@@ -802,6 +881,7 @@ int main(void)
     tcase_add_test(tc, test_naninf);
     tcase_add_test(tc, test_noise_reproducible);
     tcase_add_test(tc, test_walls_in_lab);
+    tcase_add_test(tc, test_advance_within_same_bits);
     suite_add_tcase(su, tc);
     SRunner *sr = srunner_create(su);
     srunner_run_all(sr, CK_NORMAL);

@@ -299,7 +299,11 @@ START_TEST(test_refine_budget)
     ck_assert(a.st.lacey_lr == b.st.lacey_lr && a.st.lacey_tb == b.st.lacey_tb);
     ck_assert(a.st.cycles_lr == b.st.cycles_lr && a.st.cycles_tb == b.st.cycles_tb);
     ck_assert(a.st.model_time == b.st.model_time);
-    ck_assert_int_eq(a.st.work_total, b.st.work_total);
+    /* the same pieces but for the tracers' steps, cut into more chunks by
+     * the smaller budget: each chunk pays the step's blend (a unit a cell),
+     * at most one more chunk a tick */
+    ck_assert_int_ge(a.st.work_total, b.st.work_total);
+    ck_assert_int_le(a.st.work_total - b.st.work_total, a.ticks * 16L * 24L);
     /* a budget below the next piece makes no progress and says what it needs */
     const size_t n = gf_refine_bytes(&c);
     void *buf = malloc(n);

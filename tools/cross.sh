@@ -4,7 +4,7 @@
 # the same self-check built here for x86-64 with simd none. Installs missing
 # packages with apt-get (Debian).
 #
-#   m7          Cortex-M7 with the single-precision FPU (cross/cortex-m7.ini,
+#   m7          Cortex-M7 with the single-precision FPU (tools/cross/cortex-m7.ini,
 #               gcc-arm-none-eabi, newlib): the library, warning-free
 #               (werror); a table of the code size of every stage from
 #               arm-none-eabi-size on the stage's objects, at the release
@@ -12,7 +12,7 @@
 #               double precision (the FPU computes single only); then the
 #               self-check linked with newlib for qemu's mps2-an500 board
 #               (a Cortex-M7) and run there (qemu-system-arm, semihosting)
-#   aarch64     aarch64 Linux (cross/aarch64-linux.ini, gcc-aarch64-linux-gnu,
+#   aarch64     aarch64 Linux (tools/cross/aarch64-linux.ini, gcc-aarch64-linux-gnu,
 #               static): the self-check under qemu-aarch64 (qemu-user)
 #   tolerances  the self-check on x86-64 with a stand-in C library that
 #               moves one result in four of every transcendental function by
@@ -131,10 +131,10 @@ if [ $do_m7 = 1 ]; then
   t=$(date +%s.%N)
   m7=build-cross/cortex-m7
   m7s=build-cross/cortex-m7-Os
-  # the flags of cross/cortex-m7.ini, for the program linked by hand below
+  # the flags of tools/cross/cortex-m7.ini, for the program linked by hand below
   m7cpu="-mcpu=cortex-m7 -mfpu=fpv5-sp-d16 -mfloat-abi=hard -mthumb"
-  configure $m7 --cross-file cross/cortex-m7.ini "${common[@]}"
-  configure $m7s --cross-file cross/cortex-m7.ini "${common[@]}" -Dbuildtype=minsize
+  configure $m7 --cross-file tools/cross/cortex-m7.ini "${common[@]}"
+  configure $m7s --cross-file tools/cross/cortex-m7.ini "${common[@]}" -Dbuildtype=minsize
   build $m7 libgranflow.a
   build $m7s libgranflow.a
   no_fused $m7 arm-none-eabi-objdump '\svf(n)?m(a|s)\.'
@@ -173,7 +173,7 @@ if [ $do_m7 = 1 ]; then
   # the smallest profile (tools/profiles.sh): particles only, frictionless,
   # non-rotating, monodisperse, open box, no noise
   m7min=build-cross/cortex-m7-smallest
-  configure $m7min --cross-file cross/cortex-m7.ini "${common[@]}" -Dfields=false -Dhydro=false -Dfit=false \
+  configure $m7min --cross-file tools/cross/cortex-m7.ini "${common[@]}" -Dfields=false -Dhydro=false -Dfit=false \
     -Dmix=false -Dnoise=false -Dfriction=false -Dlid=false -Drotation=false -Dpolydisperse=false
   build $m7min libgranflow.a
   echo "  smallest profile (particles only; no friction, rotation, polydispersity, lid, noise), -O3:"
@@ -196,8 +196,8 @@ if [ $do_m7 = 1 ]; then
   elf=build-cross/selfcheck-cortex-m7.elf
   crt0=$(arm-none-eabi-gcc $m7cpu -print-file-name=rdimon-crt0.o)
   arm-none-eabi-gcc $m7cpu -std=c11 -O2 -ffp-contract=off -Wall -Wextra -Werror -Iinclude -I$m7/include \
-    tests/selfcheck.c cross/mps2-an500-start.c $m7/libgranflow.a -lm --specs=rdimon.specs \
-    -nostartfiles "$crt0" -T cross/mps2-an500.ld -Wl,--gc-sections -o $elf \
+    tests/selfcheck.c tools/cross/mps2-an500-start.c $m7/libgranflow.a -lm --specs=rdimon.specs \
+    -nostartfiles "$crt0" -T tools/cross/mps2-an500.ld -Wl,--gc-sections -o $elf \
     >build-cross/cortex-m7.link.log 2>&1 || { cat build-cross/cortex-m7.link.log >&2; exit 1; }
   if [ -s build-cross/cortex-m7.link.log ]; then cat build-cross/cortex-m7.link.log >&2; exit 1; fi
   arm-none-eabi-size $elf | awk 'NR == 2 {
@@ -216,7 +216,7 @@ fi
 if [ $do_a64 = 1 ]; then
   t=$(date +%s.%N)
   a64=build-cross/aarch64
-  configure $a64 --cross-file cross/aarch64-linux.ini "${common[@]}"
+  configure $a64 --cross-file tools/cross/aarch64-linux.ini "${common[@]}"
   build $a64 granflow_selfcheck
   no_fused $a64 aarch64-linux-gnu-objdump '\s(fmadd|fmsub|fnmadd|fnmsub|fmla|fmls)\s'
   ta=$(date +%s.%N)

@@ -131,17 +131,18 @@ gf_status gf_env_query(const gf_env_table *t, float gamma, float period, gf_env_
  * recorded as phase frames, and tracers follow that flow period by period
  * until both Lacey indices (left/right and top/bottom starts) reach the
  * target, all in ticks of bounded work. Work is counted in units of one
- * cell stage of the model (a cell's viscous-stress evaluation: a plain
- * sub-step is one stage per cell, an RKL2 super-step of s stages s per
- * cell, plus 3 per cell for what every sub-step's call costs besides) and
- * of a tracer step: 2 units for one RK4 step of one tracer, 3 with its
- * noise kick; a unit is about 10 ns on one x86-64 core
- * (bench/bench_online.c). A tick
- * never begins a piece of work whose bound passes what is left of its
- * budget: the next model sub-step's stages are known before it is taken
- * (gf_hydro_stages), a tracer chunk costs its size times the steps of a
- * period; building the mixer from the frames is one piece of
- * gf_refine_status.next_work units.
+ * pass of the model over one cell (gf_hydro_advance_within: an RKL2
+ * super-step is cut between its stages, so no model piece costs more than
+ * GF_HYDRO_PASSES_RKL_BEGIN units a cell however stiff the model), of the
+ * mixer's build (gf_mix_build_*: 2 units a cell to start, 8 a frame, 10 to
+ * finish, 8 a tracer for the tracers' start) and of the tracers: a piece
+ * is one RK4 step of a chunk of them (5 units a tracer, 7 with the noise
+ * kick, and a unit a cell for the step's blend of the frames). A tick
+ * never begins a piece whose bound passes what is left of its budget;
+ * gf_refine_status.next_work is the bound of the next piece, the smallest
+ * budget with which a tick makes progress. The largest piece is a few
+ * passes over the cells or the tracers' start, so a tick of a fixed budget
+ * has a fixed cost (bench/bench_online.c measures it: README).
  */
 typedef struct gf_refiner gf_refiner;
 

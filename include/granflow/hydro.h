@@ -194,6 +194,42 @@ gf_status gf_hydro_set_velocity(gf_hydro *h, const float *vx, const float *vz);
  */
 gf_status gf_hydro_advance(gf_hydro *h, double tick, long max_substeps);
 
+/** Work of the pieces of gf_hydro_advance_within, in passes over the cells
+ *  (a pass: about the work of one evaluation of the right-hand side). A
+ *  sub-step of the plain scheme costs PLAIN_BEGIN + END passes; an RKL2
+ *  super-step of s stages RKL_BEGIN + (s - 1) + END (its first stage is in
+ *  the beginning). The beginning includes the copy of the state that comes
+ *  back on failure; the end, the mass update and the new bounds. */
+#define GF_HYDRO_PASSES_PLAIN_BEGIN 3
+#define GF_HYDRO_PASSES_RKL_BEGIN 4
+#define GF_HYDRO_PASSES_END 4
+
+/**
+ * Advances the state towards the time @p t_end in pieces of bounded work,
+ * at most @p max_passes passes over the cells in this call: a control tick
+ * of fixed cost however stiff the model. The sub-steps are those of
+ * gf_hydro_advance over the same interval, and the result the same bits,
+ * whatever the budgets of the calls; an RKL2 super-step is cut between its
+ * stages, and the next call with the same @p t_end goes on with it.
+ * Between calls the state (view, rho, v, t) is that of the last completed
+ * sub-step; a super-step in progress is dropped by a call with another
+ * t_end, by gf_hydro_advance and by gf_hydro_set_density / _velocity.
+ * @param passes  passes made (may be NULL)
+ * @return GF_OK when t reached t_end; GF_ERR_BUDGET when the budget ran out
+ *   first (nothing lost: call again; gf_hydro_next_passes says how much the
+ *   next piece needs, a budget of GF_HYDRO_PASSES_RKL_BEGIN or more always
+ *   makes progress); GF_ERR_NANINF when a sub-step made a value that is not
+ *   finite: the state is the one at the start of that sub-step;
+ *   GF_ERR_ARG for t_end not after the present time, not finite or more
+ *   than GF_HYDRO_BIG ahead, or a negative budget.
+ */
+gf_status gf_hydro_advance_within(gf_hydro *h, double t_end, long max_passes, long *passes);
+
+/** Passes the next piece of gf_hydro_advance_within(h, t_end, ...) takes:
+ *  the smallest budget with which that call makes progress; 0 for t_end
+ *  not after the present time. */
+long gf_hydro_next_passes(const gf_hydro *h, double t_end);
+
 /**
  * The sub-step the stepper takes from the present state: cfl times the
  * combined limit of the scheme (see hydro.c), with RKL2 the super-step.

@@ -120,8 +120,28 @@ size_t gf_mix_bytes_plan(const gf_flow_desc *d);
 
 /** Places a mixer in @p buf (GF_ALIGN-aligned or not): copies the flow,
  *  fills empty cells and forms the noise fields. The description's arrays
- *  are not used afterwards. */
+ *  are not used afterwards. The same as gf_mix_build_start, a
+ *  gf_mix_build_frame for every frame and gf_mix_build_finish, after
+ *  gf_mix_check of every array (nothing is placed for a refused one). */
 gf_status gf_mix_init(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_mix_fault *where);
+
+/**
+ * The build of gf_mix_init in pieces of bounded work, for a control loop
+ * (the same bits as gf_mix_init). gf_mix_build_start checks the sizes and
+ * settings (and @p d->diff), places the mixer and reads no frame:
+ * O(cells). gf_mix_build_frame takes the next frame (0, 1, ... in order),
+ * checking its arrays: a few passes over the cells. gf_mix_build_finish the
+ * period-mean parts (flux divergence, seeding weights, noise grids): a few
+ * passes, plus the projection's iterations when @p d->project is set (not
+ * bounded: the refinement sets project = 0). Every piece takes the same
+ * @p d. Until the finish the mixer is refused by seed, advect, indices and
+ * ftle (GF_ERR_ARG). A frame whose arrays are refused (GF_ERR_NANINF or
+ * GF_ERR_ARG with @p where) is not taken: a corrected one may be given.
+ */
+gf_status gf_mix_build_start(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_mix_fault *where);
+gf_status gf_mix_build_frame(gf_mixer *m, const gf_flow_desc *d, gf_mix_fault *where);
+gf_status gf_mix_build_finish(gf_mixer *m, const gf_flow_desc *d, gf_mix_fault *where);
+
 
 /** The projection (gf_flow_desc.project): a velocity sampled from particles
  *  carries noise whose period mean has a divergence, and over hundreds of
@@ -164,6 +184,16 @@ gf_status gf_mix_seed(gf_mixer *m, float *x, float *y, int n);
  *  stay in the container. GF_ERR_NANINF (nothing moved) for a non-finite
  *  position, GF_ERR_ARG for n < 0, steps < 1, periods < 0. */
 gf_status gf_mix_advect(gf_mixer *m, float *x, float *y, int n, double t0, int periods, int steps, int noise);
+
+/** Part of one period of gf_mix_advect: steps @p first <= s < @p last of
+ *  the @p steps of the period that starts at @p t0 (the same times, so
+ *  without noise the steps of a period taken in any parts give the same
+ *  bits as gf_mix_advect over it). A call costs its tracers' steps and,
+ *  per step, about three blends of two frames' faces (cheap beside the
+ *  steps of a few hundred tracers). GF_ERR_ARG for first < 0, last <
+ *  first or last > steps. */
+gf_status gf_mix_advect_steps(gf_mixer *m, float *x, float *y, int n, double t0, int steps, int first, int last,
+                              int noise);
 
 /** Colour 0 / 1 of a two-colour start: axis 0 splits left from right at the
  *  container's middle, axis 1 bottom from top at the tracers' median height. */

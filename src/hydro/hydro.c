@@ -165,6 +165,12 @@ struct gf_hydro {
     double dt_last;
     double dt_ramp, b_dt_ramp; /* last sub-step, from which super-steps may at most double; 0: start afresh */
     int stages_last;
+    /* a sub-step in progress (gf_hydro_advance_within): its size, stages,
+     * the next stage, the end it was sized for and the RKL2 sets Y(j-1),
+     * Y(j-2); 0 stages: none */
+    double ss_dt, ss_tend, ss_w1;
+    int ss_s, ss_j, ss_last;
+    float *ss_p1x, *ss_p1z, *ss_p2x, *ss_p2z;
 };
 
 #define AT(h, i, k) ((size_t)((k) + 1) * (size_t)(h)->P + (size_t)((i) + 1))
@@ -646,12 +652,14 @@ static void combine(gf_hydro *h, float *ox, float *oz, const float *x1, const fl
 
 static double rkl_b(int j) { return j < 2 ? 1.0 / 3.0 : ((double)j * j + j - 2.0) / (2.0 * j * (j + 1.0)); }
 
-/* One RKL2 super-step of dv/dt = viscous(v) + fh from Y0 = h->vx; the
- * result becomes h->vx, h->vz. s = 1 is one forward Euler step. */
-static void rkl_step(gf_hydro *h, double dt, int s)
+/* RKL2 super-steps of dv/dt = viscous(v) + fh from Y0 = h->vx, stage by
+ * stage: rkl_first forms Y1, rkl_stage Y(j) from Y(j-1) and Y(j-2), and
+ * rkl_finish makes Y(s) the state. Y0 is never written, so h->vx is the
+ * state at the start until the last stage is in. s = 1 is one forward
+ * Euler step. */
+static void rkl_first(gf_hydro *h, double dt, int s)
 {
-    float *y0x = h->vx, *y0z = h->vz;
-    float *ax = h->vx2, *az = h->vz2, *bx = h->v3x, *bz = h->v3z;   /* free sets */
+    float *y0x = h->vx, *y0z = h->vz, *ax = h->vx2, *az = h->vz2;
     stress(h, y0x, y0z, 1, 0, 0.0f);
     h->rhs_evals++;
     h->rhs_evals_last++;
@@ -661,27 +669,40 @@ static void rkl_step(gf_hydro *h, double dt, int s)
     const float m1 = (float)(s > 1 ? rkl_b(1) * w1 * dt : dt);
     for (size_t j = 0; j < h->N; ++j) { ax[j] = y0x[j] + m1 * h->l0x[j]; az[j] = y0z[j] + m1 * h->l0z[j]; }
     ghost_vel(h, ax, az);
-    float *p1x = ax, *p1z = az, *p2x = y0x, *p2z = y0z;   /* Y(j-1), Y(j-2) */
-    for (int j = 2; j <= s; ++j) {
-        double bj = rkl_b(j), bj1 = rkl_b(j - 1), bj2 = rkl_b(j - 2);
-        double mu = (2.0 * j - 1.0) / j * bj / bj1, nu = -(j - 1.0) / j * bj / bj2;
-        double mt = mu * w1 * dt, gt = -(1.0 - bj1) * mu * w1 * dt;
-        stress(h, p1x, p1z, 1, 0, 0.0f);
-        h->rhs_evals++;
-        h->rhs_evals_last++;
-        float *ox = j == 2 ? bx : p2x, *oz = j == 2 ? bz : p2z;
-        combine(h, ox, oz, p1x, p1z, p2x, p2z, y0x, y0z, h->l0x, h->l0z, (float)mu, (float)nu,
-                (float)(1.0 - mu - nu), (float)mt, (float)gt);
-        p2x = p1x; p2z = p1z;
-        p1x = ox; p1z = oz;
-    }
+    h->ss_w1 = w1;
+    h->ss_p1x = ax; h->ss_p1z = az; h->ss_p2x = y0x; h->ss_p2z = y0z;
+    h->ss_j = 2;
+}
+
+static void rkl_stage(gf_hydro *h)
+{
+    const int j = h->ss_j;
+    const double dt = h->ss_dt, w1 = h->ss_w1;
+    float *y0x = h->vx, *y0z = h->vz, *bx = h->v3x, *bz = h->v3z;
+    float *p1x = h->ss_p1x, *p1z = h->ss_p1z, *p2x = h->ss_p2x, *p2z = h->ss_p2z;
+    double bj = rkl_b(j), bj1 = rkl_b(j - 1), bj2 = rkl_b(j - 2);
+    double mu = (2.0 * j - 1.0) / j * bj / bj1, nu = -(j - 1.0) / j * bj / bj2;
+    double mt = mu * w1 * dt, gt = -(1.0 - bj1) * mu * w1 * dt;
+    stress(h, p1x, p1z, 1, 0, 0.0f);
+    h->rhs_evals++;
+    h->rhs_evals_last++;
+    float *ox = j == 2 ? bx : p2x, *oz = j == 2 ? bz : p2z;
+    combine(h, ox, oz, p1x, p1z, p2x, p2z, y0x, y0z, h->l0x, h->l0z, (float)mu, (float)nu,
+            (float)(1.0 - mu - nu), (float)mt, (float)gt);
+    h->ss_p2x = p1x; h->ss_p2z = p1z;
+    h->ss_p1x = ox; h->ss_p1z = oz;
+    h->ss_j = j + 1;
+}
+
+static void rkl_finish(gf_hydro *h)
+{
     /* the sets {Y0, A, B} hold Y_s in p1; the other two become scratch */
-    float *sets_x[3] = { y0x, ax, bx }, *sets_z[3] = { y0z, az, bz };
+    float *sets_x[3] = { h->vx, h->vx2, h->v3x }, *sets_z[3] = { h->vz, h->vz2, h->v3z };
     float *fx[2], *fz[2];
     int r = 0;
     for (int q = 0; q < 3; ++q)
-        if (sets_x[q] != p1x) { fx[r] = sets_x[q]; fz[r] = sets_z[q]; r++; }
-    h->vx = p1x; h->vz = p1z;
+        if (sets_x[q] != h->ss_p1x) { fx[r] = sets_x[q]; fz[r] = sets_z[q]; r++; }
+    h->vx = h->ss_p1x; h->vz = h->ss_p1z;
     h->vx2 = fx[0]; h->vz2 = fz[0];
     h->v3x = fx[1]; h->v3z = fz[1];
 }
@@ -725,7 +746,11 @@ static void mass_update(gf_hydro *h, double dt)
     h->rounding += rnd;
 }
 
-static void substep(gf_hydro *h, double dt, int s)
+/* A sub-step in three parts: sub_begin (the forcing, and the plain update
+ * or the first RKL2 stage), the further stages (rkl_stage, while ss_j <=
+ * ss_s) and sub_end (the new velocities become the state, the mass
+ * update). */
+static void sub_begin(gf_hydro *h, double dt, int s)
 {
     double ph = h->omega * h->t + h->c.phase;
     double drive = h->amp_w2 * sin(ph);   /* -a_wall */
@@ -739,23 +764,43 @@ static void substep(gf_hydro *h, double dt, int s)
     float bx = (float)(h->c.g_x + (h->c.drive == GF_DRIVE_HORIZONTAL ? drive : 0.0));
     float bz = (float)(-h->c.g + (h->c.drive == GF_DRIVE_VERTICAL ? drive : 0.0));
     float ns = h->c.noise > 0.0 ? (float)(h->c.noise / sqrt(dt * h->dx * h->dz)) : 0.0f;
+    h->ss_dt = dt;
     if (h->c.viscous_scheme == GF_HYDRO_PLAIN) {
         stress(h, h->vx, h->vz, 1, 1, ns);
         h->rhs_evals++;
         h->rhs_evals_last++;
         explicit_update(h, h->vx, h->vz, h->vx2, h->vz2, dt, 1.0f, bx, bz);
-        float *t = h->vx; h->vx = h->vx2; h->vx2 = t;
-        t = h->vz; h->vz = h->vz2; h->vz2 = t;
+        h->ss_s = 1;
+        h->ss_j = 2;
     } else {
         stress(h, h->vx, h->vz, 0, 1, ns);
         explicit_update(h, h->vx, h->vz, h->fhx, h->fhz, 1.0, 0.0f, bx, bz);
-        rkl_step(h, dt, s);
+        h->ss_s = s;
+        rkl_first(h, dt, s);
     }
-    mass_update(h, dt);
+}
+
+static void sub_end(gf_hydro *h)
+{
+    if (h->c.viscous_scheme == GF_HYDRO_PLAIN) {
+        float *t = h->vx; h->vx = h->vx2; h->vx2 = t;
+        t = h->vz; h->vz = h->vz2; h->vz2 = t;
+    } else {
+        rkl_finish(h);
+    }
+    mass_update(h, h->ss_dt);
     h->steps++;
-    h->dt_last = dt;
-    h->dt_ramp = dt;
-    h->stages_last = h->c.viscous_scheme == GF_HYDRO_PLAIN ? 1 : s;
+    h->dt_last = h->ss_dt;
+    h->dt_ramp = h->ss_dt;
+    h->stages_last = h->ss_s;
+    h->ss_s = 0;
+}
+
+static void substep(gf_hydro *h, double dt, int s)
+{
+    sub_begin(h, dt, s);
+    while (h->ss_j <= h->ss_s) rkl_stage(h);
+    sub_end(h);
 }
 
 /* ------------------------------------------------------------------- API */
@@ -829,6 +874,7 @@ static int save(gf_hydro *h)
 static void restore(gf_hydro *h)
 {
     const size_t b = sizeof(float) * h->N;
+    h->ss_s = 0;
     memcpy(h->rho, h->b_rho, b);
     memcpy(h->vx, h->b_vx, b);
     memcpy(h->vz, h->b_vz, b);
@@ -846,6 +892,7 @@ gf_status gf_hydro_set_density(gf_hydro *h, const float *rho)
         if (rho[j] < 0.0f) return GF_ERR_ARG;
     }
     (void)save(h);
+    h->ss_s = 0;
     for (int k = 0; k < h->nz; ++k) memcpy(h->rho + AT(h, 0, k), rho + (size_t)k * h->nx, sizeof(float) * h->nx);
     memset(h->lo, 0, sizeof(float) * h->N);
     h->rounding = 0.0;
@@ -867,6 +914,7 @@ gf_status gf_hydro_set_velocity(gf_hydro *h, const float *vx, const float *vz)
     /* finite values can still overflow the stability bounds (|v| near
      * FLT_MAX): then the old state comes back */
     (void)save(h);
+    h->ss_s = 0;
     if (vx)
         for (int k = 0; k < nz; ++k) memcpy(h->vx + AT(h, 0, k), vx + (size_t)k * (nx + 1), sizeof(float) * (nx + 1));
     if (vz)
@@ -881,6 +929,7 @@ gf_status gf_hydro_set_velocity(gf_hydro *h, const float *vx, const float *vz)
 gf_status gf_hydro_advance(gf_hydro *h, double tick, long max_substeps)
 {
     if (!h || !(tick > 0.0 && tick <= GF_HYDRO_BIG) || max_substeps < 1) return GF_ERR_ARG;
+    h->ss_s = 0;   /* a sub-step of gf_hydro_advance_within in progress is dropped */
     h->substeps_last = 0;
     h->rhs_evals_last = 0;
     h->clamp_rho_last = h->n_clamp_rho;
@@ -909,6 +958,77 @@ gf_status gf_hydro_advance(gf_hydro *h, double tick, long max_substeps)
         if (last) break;
     }
     return GF_OK;
+}
+
+/* The size of the next sub-step towards t_end, as gf_hydro_advance sizes
+ * it (the last two share what is left); *last: it ends at t_end. */
+static double next_dt(const gf_hydro *h, double t_end, int *last)
+{
+    double rem = t_end - h->t, dt = step_size(h);
+    *last = 0;
+    if (rem <= dt) { dt = rem; *last = 1; }
+    else if (rem < 2.0 * dt) dt = 0.5 * rem;
+    return dt;
+}
+
+static long begin_passes(const gf_hydro *h)
+{
+    return h->c.viscous_scheme == GF_HYDRO_PLAIN ? GF_HYDRO_PASSES_PLAIN_BEGIN : GF_HYDRO_PASSES_RKL_BEGIN;
+}
+
+long gf_hydro_next_passes(const gf_hydro *h, double t_end)
+{
+    if (!h || !(t_end > h->t) || !isfinite(t_end)) return 0;
+    if (h->ss_s > 0 && h->ss_tend == t_end) return h->ss_j <= h->ss_s ? 1 : GF_HYDRO_PASSES_END;
+    return begin_passes(h);
+}
+
+gf_status gf_hydro_advance_within(gf_hydro *h, double t_end, long max_passes, long *passes)
+{
+    if (passes) *passes = 0;
+    if (!h || !isfinite(t_end) || !(t_end > h->t) || t_end - h->t > GF_HYDRO_BIG || max_passes < 0)
+        return GF_ERR_ARG;
+    if (h->ss_s > 0 && h->ss_tend != t_end) h->ss_s = 0;   /* sized for another end: dropped */
+    long used = 0;
+    gf_status st = GF_OK;
+    h->substeps_last = 0;
+    h->rhs_evals_last = 0;
+    h->clamp_rho_last = h->n_clamp_rho;
+    h->clamp_eta_last = h->n_clamp_eta;
+    const int rkl = h->c.viscous_scheme == GF_HYDRO_RKL2;
+    for (;;) {
+        if (h->ss_s == 0) {
+            if (h->t >= t_end) break;
+            if (used + begin_passes(h) > max_passes) { st = GF_ERR_BUDGET; break; }
+            int last;
+            double dt = next_dt(h, t_end, &last);
+            if (!(dt > 0.0)) { st = GF_ERR_NANINF; break; }
+            /* the state this sub-step starts from comes back if it fails */
+            if (!save(h)) { st = GF_ERR_NANINF; break; }
+            h->ss_tend = t_end;
+            h->ss_last = last;
+            sub_begin(h, dt, rkl ? stages_for(h, dt) : 1);
+            used += begin_passes(h);
+        } else if (h->ss_j <= h->ss_s) {
+            if (used + 1 > max_passes) { st = GF_ERR_BUDGET; break; }
+            rkl_stage(h);
+            used += 1;
+        } else {
+            if (used + GF_HYDRO_PASSES_END > max_passes) { st = GF_ERR_BUDGET; break; }
+            const double dt = h->ss_dt;
+            const int last = h->ss_last;
+            sub_end(h);
+            used += GF_HYDRO_PASSES_END;
+            h->t = last ? t_end : h->t + dt;
+            h->substeps_last++;
+            st = prepare(h);
+            if (h->n_clamp_rho > h->clamp_rho_last) h->clamp_rho_last = h->n_clamp_rho;
+            if (h->n_clamp_eta > h->clamp_eta_last) h->clamp_eta_last = h->n_clamp_eta;
+            if (st != GF_OK) { restore(h); break; }
+        }
+    }
+    if (passes) *passes = used;
+    return st;
 }
 
 double gf_hydro_dt_limit(const gf_hydro *h, double *adv, double *acoustic, double *viscous)

@@ -41,6 +41,9 @@ struct gf_mixer {
     int conservative;               /* face values constant along their faces */
     float *u, *v, *bu, *bv, *drx, *dry, *sig;
     double *wcum;
+    float *mfu, *mfv, *mru, *mrv;   /* the period-mean flux and face densities, summed frame by frame */
+    int built;                      /* frames taken by gf_mix_build_frame; frames + 1: finished */
+    float max_u, max_v;             /* the largest |u| and |v| of the frames so far */
     int *counts;
     float *work;                    /* 6 CHUNK: stage position, slope, sum */
     float *ftle;                    /* FTLE_FLOATS per seed of a chunk */
@@ -121,12 +124,15 @@ static void layout(gf_arena *a, gf_mixer **m, const gf_flow_desc *d)
     float *dry = GF_TAKE(a, float, pad);
     float *sig = GF_TAKE(a, float, pad);
     double *wcum = GF_TAKE(a, double, cells);
+    const size_t fxs = (size_t)(d->nx + 1) * d->ny, fys = (size_t)d->nx * (d->ny + 1);
+    float *mfu = GF_TAKE(a, float, fxs), *mru = GF_TAKE(a, float, fxs);
+    float *mfv = GF_TAKE(a, float, fys), *mrv = GF_TAKE(a, float, fys);
     int *counts = GF_TAKE(a, int, (size_t)2 * (ncell > 0 ? ncell : 1));
     float *work = GF_TAKE(a, float, (size_t)6 * CHUNK);
     float *ftle = GF_TAKE(a, float, (size_t)(CHUNK / FTLE_PTS) * FTLE_FLOATS);
     if (!mm) { *m = NULL; return; }
     mm->u = u; mm->v = v; mm->bu = bu; mm->bv = bv; mm->drx = drx; mm->dry = dry; mm->sig = sig;
-    mm->wcum = wcum; mm->counts = counts; mm->work = work; mm->ftle = ftle;
+    mm->wcum = wcum; mm->mfu = mfu; mm->mfv = mfv; mm->mru = mru; mm->mrv = mrv; mm->counts = counts; mm->work = work; mm->ftle = ftle;
     mm->nu = nu; mm->nv = nv;
     *m = mm;
 }
@@ -163,40 +169,51 @@ static inline float flux_rho(const gf_flow_desc *d, long i)
 /* Fills the empty cells of one frame (mark 0) of the cell arrays u, v
  * (nx x ny) with the mean of their filled 4-neighbours, layer by layer; a
  * layer reads only cells filled before it. */
-static void fill_frame(float *u, float *v, uint16_t *mark, int nx, int ny)
+static void fill_frame(float *u, float *v, uint16_t *mark, int nx, int ny, int32_t *queue)
 {
+    const int n = nx * ny;
     int any = 0;
-    for (int i = 0; i < nx * ny; ++i) any |= mark[i];
+    for (int i = 0; i < n; ++i) any |= mark[i];
     if (!any) {
-        for (int i = 0; i < nx * ny; ++i) u[i] = v[i] = 0.0f;
+        for (int i = 0; i < n; ++i) u[i] = v[i] = 0.0f;
         return;
     }
-    for (int layer = 2; layer < nx + ny + 3 && layer < 65535; ++layer) {
-        int todo = 0;
-        for (int j = 0; j < ny; ++j)
-            for (int i = 0; i < nx; ++i) {
-                if (mark[j * nx + i]) continue;
-                float su = 0.0f, sv = 0.0f;
-                int k = 0;
-                static const int di[4] = { -1, 1, 0, 0 }, dj[4] = { 0, 0, -1, 1 };
-                for (int q = 0; q < 4; ++q) {
-                    int a = i + di[q], b = j + dj[q];
-                    if (a < 0 || a >= nx || b < 0 || b >= ny) continue;
-                    int mk = mark[b * nx + a];
-                    if (mk == 0 || mk >= layer) continue;
-                    su += u[b * nx + a];
-                    sv += v[b * nx + a];
-                    ++k;
-                }
-                if (k) {
-                    u[j * nx + i] = su / (float)k;
-                    v[j * nx + i] = sv / (float)k;
-                    mark[j * nx + i] = (uint16_t)layer;
-                } else {
-                    ++todo;
-                }
+    /* breadth first: layer L holds the empty cells next to layer L - 1
+     * (layer 1: the filled cells), in queue[lo, hi); each takes the mean of
+     * its neighbours of the layers before, which are final by then */
+    static const int di[4] = { -1, 1, 0, 0 }, dj[4] = { 0, 0, -1, 1 };
+    int hi = 0;
+    for (int c = 0; c < n; ++c)
+        if (mark[c]) queue[hi++] = c;
+    int lo = 0;
+    for (int layer = 2; layer < nx + ny + 3 && layer < 65535 && lo < hi; ++layer) {
+        const int end = hi;
+        for (int q = lo; q < end; ++q) {
+            const int c = queue[q], i = c % nx, j = c / nx;
+            for (int e = 0; e < 4; ++e) {
+                const int a = i + di[e], b = j + dj[e];
+                if (a < 0 || a >= nx || b < 0 || b >= ny || mark[b * nx + a]) continue;
+                mark[b * nx + a] = (uint16_t)layer;
+                queue[hi++] = b * nx + a;
             }
-        if (!todo) break;
+        }
+        lo = end;
+        for (int q = lo; q < hi; ++q) {
+            const int c = queue[q], i = c % nx, j = c / nx;
+            float su = 0.0f, sv = 0.0f;
+            int k = 0;
+            for (int e = 0; e < 4; ++e) {
+                const int a = i + di[e], b = j + dj[e];
+                if (a < 0 || a >= nx || b < 0 || b >= ny) continue;
+                const int mk = mark[b * nx + a];
+                if (mk == 0 || mk >= layer) continue;
+                su += u[b * nx + a];
+                sv += v[b * nx + a];
+                ++k;
+            }
+            u[c] = su / (float)k;   /* k >= 1: c was reached from the layer before */
+            v[c] = sv / (float)k;
+        }
     }
 }
 
@@ -253,31 +270,47 @@ static void ghosts(float *g, int nx, int ny, int odd_x, int odd_y)
 /* Period-mean mass flux through every face (fu: x-faces as u, fv: y-faces
  * as v, plain (nx + 1) x ny and nx x (ny + 1) arrays) and the face
  * densities (ru, rv), from the face velocities and the cells' densities. */
-static void mean_flux(const gf_mixer *m, const gf_flow_desc *d, float *fu, float *fv, float *ru, float *rv)
+/* Adds frame k's mass flux and face densities to fu, fv, ru, rv. */
+static void flux_frame(const gf_mixer *m, const gf_flow_desc *d, int k, float *fu, float *fv, float *ru, float *rv)
 {
     const int nx = m->nx, ny = m->ny, su = nx + 1, sv = nx + 2;
     const size_t cells = (size_t)nx * ny;
+    const float *u = m->u + (size_t)k * m->nu, *v = m->v + (size_t)k * m->nv;
+    const long off = (long)(k * cells);
+    for (int j = 0; j < ny; ++j)
+        for (int i = 1; i < nx; ++i) {
+            const float r = 0.5f * (flux_rho(d, off + j * nx + i - 1) + flux_rho(d, off + j * nx + i));
+            ru[j * su + i] += r;
+            fu[j * su + i] += r * u[(j + 1) * su + i];
+        }
+    for (int j = 1; j < ny; ++j)
+        for (int i = 0; i < nx; ++i) {
+            const float r = 0.5f * (flux_rho(d, off + (j - 1) * nx + i) + flux_rho(d, off + j * nx + i));
+            rv[j * nx + i] += r;
+            fv[j * nx + i] += r * v[j * sv + i + 1];
+        }
+}
+
+static void flux_zero(const gf_mixer *m, float *fu, float *fv, float *ru, float *rv)
+{
+    const int nx = m->nx, ny = m->ny;
     for (int q = 0; q < (nx + 1) * ny; ++q) fu[q] = ru[q] = 0.0f;
     for (int q = 0; q < nx * (ny + 1); ++q) fv[q] = rv[q] = 0.0f;
-    for (int k = 0; k < m->frames; ++k) {
-        const float *u = m->u + (size_t)k * m->nu, *v = m->v + (size_t)k * m->nv;
-        const long off = (long)(k * cells);
-        for (int j = 0; j < ny; ++j)
-            for (int i = 1; i < nx; ++i) {
-                const float r = 0.5f * (flux_rho(d, off + j * nx + i - 1) + flux_rho(d, off + j * nx + i));
-                ru[j * su + i] += r;
-                fu[j * su + i] += r * u[(j + 1) * su + i];
-            }
-        for (int j = 1; j < ny; ++j)
-            for (int i = 0; i < nx; ++i) {
-                const float r = 0.5f * (flux_rho(d, off + (j - 1) * nx + i) + flux_rho(d, off + j * nx + i));
-                rv[j * nx + i] += r;
-                fv[j * nx + i] += r * v[j * sv + i + 1];
-            }
-    }
+}
+
+static void flux_scale(const gf_mixer *m, float *fu, float *fv, float *ru, float *rv)
+{
+    const int nx = m->nx, ny = m->ny;
     const float f = 1.0f / (float)m->frames;
     for (int q = 0; q < (nx + 1) * ny; ++q) { fu[q] *= f; ru[q] *= f; }
     for (int q = 0; q < nx * (ny + 1); ++q) { fv[q] *= f; rv[q] *= f; }
+}
+
+static void mean_flux(const gf_mixer *m, const gf_flow_desc *d, float *fu, float *fv, float *ru, float *rv)
+{
+    flux_zero(m, fu, fv, ru, rv);
+    for (int k = 0; k < m->frames; ++k) flux_frame(m, d, k, fu, fv, ru, rv);
+    flux_scale(m, fu, fv, ru, rv);
 }
 
 /* Divergence of face fluxes fu, fv per cell into out. */
@@ -292,11 +325,10 @@ static void divergence(const gf_mixer *m, const float *fu, const float *fv, floa
 /* rms divergence of the period-mean mass flux, relative to the mean |flux|
  * over a cell: 0 for a flow that keeps the tracers' density. The noise
  * grids serve as scratch (called before they are set). */
-static float mean_flux_divergence(gf_mixer *m, const gf_flow_desc *d)
+static float flux_divergence_norm(gf_mixer *m, const float *fu, const float *fv)
 {
     const int nx = m->nx, ny = m->ny;
-    float *fu = m->sig, *fv = m->drx, *ru = m->dry, *rv = m->bu, *dv = m->bv;
-    mean_flux(m, d, fu, fv, ru, rv);
+    float *dv = m->bv;
     divergence(m, fu, fv, dv);
     double s2 = 0.0, f = 0.0;
     for (int q = 0; q < nx * ny; ++q) s2 += (double)dv[q] * dv[q];
@@ -304,6 +336,13 @@ static float mean_flux_divergence(gf_mixer *m, const gf_flow_desc *d)
     for (int q = 0; q < nx * (ny + 1); ++q) f += fabs((double)fv[q]);
     const double h = m->cx < m->cy ? m->cx : m->cy, faces = (double)(nx + 1) * ny + (double)nx * (ny + 1);
     return f > 0.0 ? (float)(sqrt(s2 / (nx * ny)) / (f / faces / h)) : 0.0f;
+}
+
+static float mean_flux_divergence(gf_mixer *m, const gf_flow_desc *d)
+{
+    float *fu = m->sig, *fv = m->drx, *ru = m->dry, *rv = m->bu;
+    mean_flux(m, d, fu, fv, ru, rv);
+    return flux_divergence_norm(m, fu, fv);
 }
 
 /* A potential phi per cell with div(rho_f grad phi) = div <rho u> (rho_f
@@ -411,63 +450,110 @@ void gf_mix_projection(const gf_mixer *m, int *iterations, float *div_before, fl
     if (div_after) *div_after = m ? m->div_after : 0.0f;
 }
 
-gf_status gf_mix_init(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_mix_fault *where)
+static gf_status check_frame(const gf_flow_desc *d, int k, gf_mix_fault *w)
+{
+    const long cells = (long)d->nx * d->ny, off = (long)k * cells;
+    const float *arr[3] = { d->vx, d->vy, d->rho };
+    static const char *const name[3] = { "vx", "vy", "rho" };
+    for (int q = 0; q < 3; ++q) {
+        if (!arr[q]) continue;
+        gf_status s = check_array(arr[q] + off, cells, q == 2, name[q], w);
+        if (s != GF_OK) { if (w) w->index += off; return s; }
+    }
+    return GF_OK;
+}
+
+gf_status gf_mix_build_start(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_mix_fault *where)
 {
     if (!out || !buf) return fault(where, GF_ERR_ARG, NULL, out ? "buf" : "out", -1);
     *out = NULL;
-    gf_status s = gf_mix_check(d, where);
+    gf_status s = gf_mix_check_settings(d, where);
     if (s != GF_OK) return s;
+    if (!d->vx) return fault(where, GF_ERR_ARG, "vx", NULL, -1);
+    if (!d->vy) return fault(where, GF_ERR_ARG, "vy", NULL, -1);
+    if (d->diff && (s = check_array(d->diff, (long)d->nx * d->ny, 1, "diff", where)) != GF_OK) return s;
     gf_arena a = gf_arena_make(buf, size);
     gf_mixer *m;
     layout(&a, &m, d);
     if (a.overflow || !m) return fault(where, GF_ERR_CAPACITY, NULL, "size", -1);
-    const int nx = d->nx, ny = d->ny, pxs = nx + 2;
-    const size_t pad = (size_t)pxs * (ny + 2), cells = (size_t)nx * ny;
-    m->nx = nx; m->ny = ny; m->frames = d->frames; m->px = pxs; m->py = ny + 2;
+    const int nx = d->nx, ny = d->ny;
+    m->nx = nx; m->ny = ny; m->frames = d->frames; m->px = nx + 2; m->py = ny + 2;
     m->cx = d->cx; m->cy = d->cy; m->icx = 1.0f / d->cx; m->icy = 1.0f / d->cy;
     m->width = nx * d->cx; m->height = ny * d->cy; m->period = d->period;
     m->sample = d->sample_cell;
     m->conservative = d->interp == GF_MIX_CONSERVATIVE;
     m->blended = NAN;
     m->rng = gf_rng_seed(d->seed);
+    m->umax = m->max_u = m->max_v = 0.0f;
+    m->built = 0;
+    flux_zero(m, m->mfu, m->mfv, m->mru, m->mrv);
+    for (long c = 0; c < (long)nx * ny; ++c) m->wcum[c] = 0.0;
+    *out = m;
+    return fault(where, GF_OK, NULL, NULL, -1);
+}
 
-    /* velocities: copy, fill the empty cells, average onto the faces. The
-     * fill's marks (a 16-bit layer number per cell) and the cell arrays
-     * borrow the noise grids, free until the noise set-up. */
+/* Frame k: velocities copied, empty cells filled, averaged onto the faces;
+ * its share of the period-mean flux, of the largest speed and of the
+ * density weights. The fill's marks (a 16-bit layer number per cell), the
+ * cell arrays and the fill's queue borrow the noise grids and bu, free
+ * until the finish. */
+gf_status gf_mix_build_frame(gf_mixer *m, const gf_flow_desc *d, gf_mix_fault *where)
+{
+    if (!m || !d || d->nx != m->nx || d->ny != m->ny || d->frames != m->frames || m->built >= m->frames)
+        return fault(where, GF_ERR_ARG, NULL, m && m->built >= m->frames ? "frames" : "desc", -1);
+    const int k = m->built, nx = m->nx, ny = m->ny;
+    gf_status s = check_frame(d, k, where);
+    if (s != GF_OK) return s;
+    const size_t cells = (size_t)nx * ny;
+    const long off = (long)k * (long)cells;
     uint16_t *mark = (uint16_t *)(void *)m->drx;   /* pad floats >= 2 cells bytes */
     float *uc = m->sig, *vc = m->dry;
-    for (int k = 0; k < d->frames; ++k) {
-        const long off = (long)k * (long)cells;
-        for (size_t c = 0; c < cells; ++c) {
-            const int filled = flux_rho(d, off + (long)c) > 0.0f;
-            mark[c] = (uint16_t)filled;
-            uc[c] = filled ? d->vx[off + (long)c] : 0.0f;
-            vc[c] = filled ? d->vy[off + (long)c] : 0.0f;
-        }
-        fill_frame(uc, vc, mark, nx, ny);
-        faces_of(m, d, k, uc, vc);
+    for (size_t c = 0; c < cells; ++c) {
+        const int filled = flux_rho(d, off + (long)c) > 0.0f;
+        mark[c] = (uint16_t)filled;
+        uc[c] = filled ? d->vx[off + (long)c] : 0.0f;
+        vc[c] = filled ? d->vy[off + (long)c] : 0.0f;
     }
+    fill_frame(uc, vc, mark, nx, ny, (int32_t *)(void *)m->bu);   /* bu: nu >= cells floats */
+    faces_of(m, d, k, uc, vc);
+    flux_frame(m, d, k, m->mfu, m->mfv, m->mru, m->mrv);
+    const float *u = m->u + (size_t)k * m->nu, *v = m->v + (size_t)k * m->nv;
+    for (size_t c = 0; c < m->nu; ++c) m->max_u = fabsf(u[c]) > m->max_u ? fabsf(u[c]) : m->max_u;
+    for (size_t c = 0; c < m->nv; ++c) m->max_v = fabsf(v[c]) > m->max_v ? fabsf(v[c]) : m->max_v;
+    for (size_t c = 0; c < cells; ++c) {
+        float q = rho_at(d, off + (long)c);
+        if (q >= d->rho_min) m->wcum[c] += q;
+    }
+    m->built = k + 1;
+    return fault(where, GF_OK, NULL, NULL, -1);
+}
+/* The period-mean parts: the mean flux's divergence (and the projection
+ * when asked), the largest speed, the seeding weights and the noise. */
+gf_status gf_mix_build_finish(gf_mixer *m, const gf_flow_desc *d, gf_mix_fault *where)
+{
+    if (!m || !d || d->nx != m->nx || d->ny != m->ny || d->frames != m->frames || m->built != m->frames)
+        return fault(where, GF_ERR_ARG, NULL, m && m->built != m->frames ? "frames" : "desc", -1);
+    const int nx = m->nx, ny = m->ny, pxs = nx + 2;
+    const size_t pad = (size_t)pxs * (ny + 2), cells = (size_t)nx * ny;
+    flux_scale(m, m->mfu, m->mfv, m->mru, m->mrv);
     m->proj_iters = 0;
-    m->div_before = m->div_after = mean_flux_divergence(m, d);
+    m->div_before = m->div_after = flux_divergence_norm(m, m->mfu, m->mfv);
     if (d->project) {
         m->proj_iters = project_flow(m, d);
         m->div_after = mean_flux_divergence(m, d);
+        float umax = 0.0f, vmax = 0.0f;
+        for (size_t c = 0; c < m->nu * d->frames; ++c) umax = fabsf(m->u[c]) > umax ? fabsf(m->u[c]) : umax;
+        for (size_t c = 0; c < m->nv * d->frames; ++c) vmax = fabsf(m->v[c]) > vmax ? fabsf(m->v[c]) : vmax;
+        m->max_u = umax;
+        m->max_v = vmax;
     }
-    float umax = 0.0f;
-    for (size_t c = 0; c < m->nu * d->frames; ++c) umax = fabsf(m->u[c]) > umax ? fabsf(m->u[c]) : umax;
-    float vmax = 0.0f;
-    for (size_t c = 0; c < m->nv * d->frames; ++c) vmax = fabsf(m->v[c]) > vmax ? fabsf(m->v[c]) : vmax;
-    m->umax = sqrtf(umax * umax + vmax * vmax);
+    m->umax = sqrtf(m->max_u * m->max_u + m->max_v * m->max_v);
 
-    /* frame-averaged density of the filled cells: seeding weights */
+    /* frame-averaged density of the filled cells (summed frame by frame):
+     * seeding weights */
     double tot = 0.0;
     for (size_t c = 0; c < cells; ++c) {
-        double r = 0.0;
-        for (int k = 0; k < d->frames; ++k) {
-            float q = rho_at(d, (long)(k * cells + c));
-            if (q >= d->rho_min) r += q;
-        }
-        tot += r / d->frames;
+        tot += m->wcum[c] / d->frames;
         m->wcum[c] = tot;
     }
 
@@ -501,8 +587,21 @@ gf_status gf_mix_init(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t s
     ghosts(m->drx, nx, ny, 0, 0);
     ghosts(m->dry, nx, ny, 0, 0);
     ghosts(m->sig, nx, ny, 0, 0);
-    *out = m;
+    m->built = m->frames + 1;
     return fault(where, GF_OK, NULL, NULL, -1);
+}
+
+gf_status gf_mix_init(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_mix_fault *where)
+{
+    if (!out || !buf) return fault(where, GF_ERR_ARG, NULL, out ? "buf" : "out", -1);
+    *out = NULL;
+    gf_mixer *m = NULL;
+    gf_status s = gf_mix_check(d, where);   /* every array before anything is placed */
+    if (s == GF_OK) s = gf_mix_build_start(&m, d, buf, size, where);
+    for (int k = 0; s == GF_OK && k < d->frames; ++k) s = gf_mix_build_frame(m, d, where);
+    if (s == GF_OK) s = gf_mix_build_finish(m, d, where);
+    if (s == GF_OK) *out = m;
+    return s;
 }
 
 void gf_mix_extent(const gf_mixer *m, float *width, float *height)
@@ -709,20 +808,25 @@ static void noise_step(gf_mixer *m, float *restrict x, float *restrict y, int n,
 }
 #endif
 
+/* a mixer whose build is not finished is refused as no mixer */
+static int ready(const gf_mixer *m) { return m && m->built == m->frames + 1; }
+
 static gf_status check_points(const gf_mixer *m, const float *x, const float *y, int n)
 {
-    if (!m || n < 0 || (n > 0 && (!x || !y))) return GF_ERR_ARG;
+    if (!ready(m) || n < 0 || (n > 0 && (!x || !y))) return GF_ERR_ARG;
     for (int i = 0; i < n; ++i)
         if (!isfinite(x[i]) || !isfinite(y[i])) return GF_ERR_NANINF;
     return GF_OK;
 }
 
-/* Advances n <= CHUNK points from t0 over periods of steps each. */
-static void advect_chunk(gf_mixer *m, float *x, float *y, int n, double t0, int periods, int steps, int noise)
+/* Advances n <= CHUNK points from t0 over periods of steps each; with
+ * periods = 1, steps s0 <= s < s1 of the period only. */
+static void advect_chunk(gf_mixer *m, float *x, float *y, int n, double t0, int periods, int steps, int s0, int s1,
+                         int noise)
 {
     const double h = (double)m->period / steps;
     for (int p = 0; p < periods; ++p)
-        for (int s = 0; s < steps; ++s) {
+        for (int s = s0; s < s1; ++s) {
             const double t = t0 + (double)p * m->period + s * h;
             rk4_step(m, x, y, n, t, (float)h);
 #if GF_HAVE_NOISE
@@ -743,7 +847,23 @@ gf_status gf_mix_advect(gf_mixer *m, float *x, float *y, int n, double t0, int p
     for (int i = 0; i < n; ++i) { x[i] = keep_in(x[i], m->width); y[i] = keep_in(y[i], m->height); }
     for (int c = 0; c < n; c += CHUNK) {
         int k = n - c < CHUNK ? n - c : CHUNK;
-        advect_chunk(m, x + c, y + c, k, t0, periods, steps, noise);
+        advect_chunk(m, x + c, y + c, k, t0, periods, steps, 0, steps, noise);
+    }
+    return GF_OK;
+}
+
+gf_status gf_mix_advect_steps(gf_mixer *m, float *x, float *y, int n, double t0, int steps, int first, int last,
+                              int noise)
+{
+    gf_status st = check_points(m, x, y, n);
+    if (st != GF_OK) return st;
+    if (steps < 1 || first < 0 || last < first || last > steps || !isfinite(t0)) return GF_ERR_ARG;
+    noise = noise && m->noise;
+    if (first == 0)
+        for (int i = 0; i < n; ++i) { x[i] = keep_in(x[i], m->width); y[i] = keep_in(y[i], m->height); }
+    for (int c = 0; c < n; c += CHUNK) {
+        int k = n - c < CHUNK ? n - c : CHUNK;
+        advect_chunk(m, x + c, y + c, k, t0, 1, steps, first, last, noise);
     }
     return GF_OK;
 }
@@ -752,7 +872,7 @@ gf_status gf_mix_advect(gf_mixer *m, float *x, float *y, int n, double t0, int p
 
 gf_status gf_mix_seed(gf_mixer *m, float *x, float *y, int n)
 {
-    if (!m || n < 0 || (n > 0 && (!x || !y))) return GF_ERR_ARG;
+    if (!ready(m) || n < 0 || (n > 0 && (!x || !y))) return GF_ERR_ARG;
     const size_t cells = (size_t)m->nx * m->ny;
     const double tot = m->wcum[cells - 1];
     if (!(tot > 0.0)) return GF_ERR_ARG;
@@ -861,7 +981,7 @@ gf_status gf_mix_indices_counted(const float *x, const float *y, const uint8_t *
 gf_status gf_mix_indices(gf_mixer *m, const float *x, const float *y, const uint8_t *colour, int n,
                          double *lacey, double *segregation)
 {
-    if (!m) return GF_ERR_ARG;
+    if (!ready(m)) return GF_ERR_ARG;
     return gf_mix_indices_counted(x, y, colour, n, m->width, m->height, m->sample, m->counts, lacey, segregation);
 }
 
@@ -919,7 +1039,7 @@ gf_status gf_mix_ftle(gf_mixer *m, const float *x, const float *y, int n, double
                 ex[s] = px[FTLE_PTS * s + 1] - px[FTLE_PTS * s + 2];
                 ey[s] = py[FTLE_PTS * s + 3] - py[FTLE_PTS * s + 4];
             }
-            advect_chunk(m, px, py, ns * FTLE_PTS, t0 + (double)p * m->period, 1, steps, 0);
+            advect_chunk(m, px, py, ns * FTLE_PTS, t0 + (double)p * m->period, 1, steps, 0, steps, 0);
             for (int s = 0; s < ns; ++s) {
                 const float *X = px + FTLE_PTS * s, *Y = py + FTLE_PTS * s;
                 const float j00 = (X[1] - X[2]) / ex[s], j10 = (Y[1] - Y[2]) / ex[s];

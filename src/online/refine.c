@@ -29,7 +29,9 @@ struct gf_refiner {
     float diffusivity;
     int cells, steps;
     int frame;                   /* next frame to record */
-    int tracer_done;             /* tracers through the present period */
+    int built;                   /* the build's frames taken, frames + 1 after its finish */
+    int tracer_done;             /* tracers through the present step */
+    int step;                    /* the present step of the period */
     gf_refine_status st;
 };
 
@@ -169,7 +171,9 @@ gf_status gf_refine_init(gf_refiner **out, const gf_refine_config *c, const gf_e
     r->mix = NULL;
     r->steps = 0;
     r->frame = 0;
+    r->built = 0;
     r->tracer_done = 0;
+    r->step = 0;
     memset(&r->st, 0, sizeof r->st);
     r->st.phase = GF_REFINE_SETTLE;
     r->st.cycles_lr = r->st.cycles_tb = -1.0f;
@@ -208,59 +212,85 @@ static void record_frame(gf_refiner *r, int k)
         }
 }
 
-/* One model sub-step towards the target time, if its bound fits. 1: taken;
- * 0: it does not fit; -1 with *err: the model failed. */
-/* A model sub-step costs its stages and, per call, the stability limit, the
- * copy the model keeps for a failed call and the stats: about three stages'
- * worth of passes over the cells (measured, bench/bench_online.c). */
-#define SUBSTEP_OVERHEAD 3L
+/* The model towards the target time (the end of settling or the next
+ * frame), in the pieces of gf_hydro_advance_within: a pass over the cells
+ * is a unit a cell, and an RKL2 super-step is cut between its stages, so
+ * no piece costs more than GF_HYDRO_PASSES_RKL_BEGIN units a cell however
+ * stiff the model. 1: the target was reached; 0: the budget ran out (the
+ * rest goes on at the next tick); -1 with *err: the model failed. */
+#define RECORD_UNITS 2L
 
-static int model_substep(gf_refiner *r, long *left, gf_status *err)
+static int model_work(gf_refiner *r, long *left, gf_status *err)
 {
-    const double t = gf_hydro_get_view(r->h).t, target = model_target(r);
-    double dt = gf_hydro_dt_limit(r->h, NULL, NULL, NULL);
-    if (!(dt > 0.0) || !isfinite(dt)) { *err = GF_ERR_NANINF; return -1; }
-    if (t + dt > target) dt = target - t;
-    /* the stages of this very sub-step, known before it is taken */
-    const long bound = ((long)gf_hydro_stages(r->h, dt) + SUBSTEP_OVERHEAD) * (long)r->cells;
-    r->st.next_work = bound;
-    if (bound > *left) return 0;
-    gf_status st = gf_hydro_advance(r->h, dt, 1);
-    for (int k = 0; k < 4 && st == GF_ERR_BUDGET; ++k) {   /* the limit fell at the start: a shorter step */
-        dt *= 0.5;
-        st = gf_hydro_advance(r->h, dt, 1);
-    }
-    const gf_hydro_stats hs = gf_hydro_get_stats(r->h);
-    const long spent = (hs.rhs_evals_last + SUBSTEP_OVERHEAD) * (long)r->cells;   /* as counted by the model */
-    *left -= spent;
-    r->st.work_tick += spent;
+    const double target = model_target(r);
+    const long cells = r->cells;
+    long passes = 0;
+    /* a frame's record (density and cell velocities) costs RECORD_UNITS a
+     * cell when the target is reached: kept back from the model's share */
+    const long keep = r->st.phase == GF_REFINE_RECORD ? RECORD_UNITS : 0;
+    if (*left / cells < keep) { r->st.next_work = (keep + gf_hydro_next_passes(r->h, target)) * cells; return 0; }
+    gf_status st = gf_hydro_advance_within(r->h, target, *left / cells - keep, &passes);
+    *left -= passes * cells;
+    r->st.work_tick += passes * cells;
+    r->st.next_work = (gf_hydro_next_passes(r->h, target) + keep) * cells;
+    if (st == GF_ERR_BUDGET) return 0;
     if (st != GF_OK) { *err = st; return -1; }
-    if (gf_hydro_get_view(r->h).t >= target) {
-        if (r->st.phase == GF_REFINE_SETTLE) {
-            r->st.phase = GF_REFINE_RECORD;
-        } else {
-            record_frame(r, r->frame);
-            if (++r->frame == r->c.frames) r->st.phase = GF_REFINE_BUILD;
-        }
+    if (r->st.phase == GF_REFINE_SETTLE) {
+        r->st.phase = GF_REFINE_RECORD;
+    } else {
+        record_frame(r, r->frame);
+        *left -= keep * cells;
+        r->st.work_tick += keep * cells;
+        if (++r->frame == r->c.frames) r->st.phase = GF_REFINE_BUILD;
     }
     return 1;
 }
 
-/* Work of building the mixer from the frames (the copy and the fill of the
- * empty cells of every frame, the noise fields), as a bound in units:
- * measured at about 2 units a cell and frame (bench/bench_online.c), taken
- * as 8. */
-static long build_work(const gf_refiner *r) { return 8L * r->cells * (r->c.frames + 2); }
+/* Bounds of the pieces of the mixer's build (gf_mix_build_*), in units a
+ * cell: the start clears the mixer's sums; a frame is copied, its empty
+ * cells filled (breadth first), averaged onto the faces and added to the
+ * period-mean flux, the largest speed and the seeding weights (about six
+ * passes); the finish forms the divergence, the weights and the noise grids
+ * (about eight). */
+#define BUILD_START_UNITS 2L
+#define BUILD_FRAME_UNITS 8L
+#define BUILD_FINISH_UNITS 10L
+#define BUILD_TRACER_UNITS 8L   /* a tracer's seed, two colours and two indices */
 
-/* Units of one tracer step: an RK4 step costs about twice a model unit,
- * three times with the noise kick. */
-static long tracer_step_units(const gf_refiner *r) { return r->diffusivity > 0.0f ? 3 : 2; }
+/* Units of one tracer step: an RK4 step of one tracer costs about five
+ * model units, seven with the noise kick (measured, bench/bench_online.c:
+ * the same nanoseconds per unit in every phase). */
+static long tracer_step_units(const gf_refiner *r) { return r->diffusivity > 0.0f ? 7 : 5; }
 
-static gf_status build_mixer(gf_refiner *r)
+/* The next piece of the build: the start, the next frame, the finish, or
+ * the tracers' start (seeds, colours, indices: a few passes over the
+ * tracers). */
+static long build_piece_units(const gf_refiner *r)
+{
+    const long cells = r->cells;
+    if (!r->mix) return BUILD_START_UNITS * cells;
+    if (r->built < r->c.frames) return BUILD_FRAME_UNITS * cells;
+    if (r->built == r->c.frames) return BUILD_FINISH_UNITS * cells;
+    return BUILD_TRACER_UNITS * (long)r->c.tracers;
+}
+
+/* One piece of the build; 1 when the mixer is ready. */
+static gf_status build_piece(gf_refiner *r, int *ready)
 {
     const gf_flow_desc d = flow_of(&r->c, &r->model, r->fvx, r->fvy, r->fphi, r->diffusivity);
-    gf_status st = gf_mix_init(&r->mix, &d, r->mix_buf, r->mix_bytes, NULL);
-    if (st != GF_OK) return st;
+    gf_status st;
+    *ready = 0;
+    if (!r->mix) return gf_mix_build_start(&r->mix, &d, r->mix_buf, r->mix_bytes, NULL);
+    if (r->built < r->c.frames) {
+        st = gf_mix_build_frame(r->mix, &d, NULL);
+        if (st == GF_OK) r->built++;
+        return st;
+    }
+    if (r->built == r->c.frames) {
+        if ((st = gf_mix_build_finish(r->mix, &d, NULL)) == GF_OK) r->built++;
+        return st;
+    }
+    /* the tracers' start */
     r->steps = r->c.steps_per_period > 0 ? r->c.steps_per_period : gf_mix_steps_per_period(r->mix);
     if (r->steps < 1) r->steps = 1;
     const int n = r->c.tracers;
@@ -272,6 +302,7 @@ static gf_status build_mixer(gf_refiner *r)
     if ((st = gf_mix_indices(r->mix, r->x, r->y, r->col_tb, n, &l_tb, &s)) != GF_OK) return st;
     r->st.lacey0_lr = r->st.lacey_lr = (float)l_lr;
     r->st.lacey0_tb = r->st.lacey_tb = (float)l_tb;
+    *ready = 1;
     return GF_OK;
 }
 
@@ -311,38 +342,44 @@ gf_status gf_refine_tick(gf_refiner *r, long budget, gf_refine_status *out)
     r->st.work_tick = 0;
     for (;;) {
         if (r->st.phase == GF_REFINE_SETTLE || r->st.phase == GF_REFINE_RECORD) {
-            int k = model_substep(r, &left, &fail);
+            int k = model_work(r, &left, &fail);
             if (k <= 0) break;
         } else if (r->st.phase == GF_REFINE_BUILD) {
-            const long w = build_work(r);
+            const long w = build_piece_units(r);
             r->st.next_work = w;
             if (w > left) break;
-            if ((fail = build_mixer(r)) != GF_OK) break;
+            int ready;
+            if ((fail = build_piece(r, &ready)) != GF_OK) break;
             left -= w;
             r->st.work_tick += w;
-            r->st.phase = GF_REFINE_MIX;
+            if (ready) r->st.phase = GF_REFINE_MIX;
         } else if (r->st.phase == GF_REFINE_MIX) {
-            /* a chunk of tracers through the present period, as many as fit */
+            /* the present step of the period for a chunk of tracers, as
+             * many as fit: a piece costs their steps and the step's blends
+             * of the frames (a unit a cell) */
             const int n = r->c.tracers - r->tracer_done;
-            const long per = (long)r->steps * tracer_step_units(r);
-            long fit = left / per;
+            const long per = tracer_step_units(r), blend = r->cells;
+            long fit = (left - blend) / per;
             int k = n < MIX_CHUNK ? n : MIX_CHUNK;
-            if (fit < k) k = (int)fit;
-            r->st.next_work = per;   /* one tracer through the period */
+            if (fit < k) k = fit > 0 ? (int)fit : 0;
+            r->st.next_work = blend + per;   /* one tracer's step */
             if (k < 1) break;
             const double t0 = (double)r->st.periods_mixed * r->model.period;
-            fail = gf_mix_advect(r->mix, r->x + r->tracer_done, r->y + r->tracer_done, k, t0, 1, r->steps,
-                                 r->diffusivity > 0.0f);
+            fail = gf_mix_advect_steps(r->mix, r->x + r->tracer_done, r->y + r->tracer_done, k, t0, r->steps,
+                                       r->step, r->step + 1, r->diffusivity > 0.0f);
             if (fail != GF_OK) break;
-            left -= (long)k * per;
-            r->st.work_tick += (long)k * per;
+            left -= blend + (long)k * per;
+            r->st.work_tick += blend + (long)k * per;
             r->tracer_done += k;
             if (r->tracer_done == r->c.tracers) {
-                /* the indices cost a pass over the tracers: within the
-                 * bound of their chunks' work */
                 r->tracer_done = 0;
-                r->st.periods_mixed++;
-                if ((fail = indices(r)) != GF_OK) break;
+                if (++r->step == r->steps) {
+                    /* the indices cost a pass over the tracers: within
+                     * the bound of their steps' work */
+                    r->step = 0;
+                    r->st.periods_mixed++;
+                    if ((fail = indices(r)) != GF_OK) break;
+                }
             }
         } else {
             break;
