@@ -15,6 +15,12 @@
 
 /* CPU time of this thread: a tick's own cost, without the time the shared
  * machine gives to others while it runs */
+static int cmp_double(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
 static double cpu_now(void)
 {
     struct timespec ts;
@@ -94,6 +100,16 @@ int main(int argc, char **argv)
     char pre[64];
     snprintf(pre, sizeof pre, "online.refine_%dx%d_%s", nx, nz, rkl2 ? "rkl2" : "plain");
     bench_figure(pre, "bytes", (double)rb, "B");
+    {
+        gf_refiner *r;
+        gf_refine_status st;
+        if (gf_refine_init(&r, &c, &e, buf, rb) != GF_OK) return 1;
+        (void)gf_refine_tick(r, 0, &st);
+        bench_figure(pre, "min_budget", (double)st.min_budget, "units (the largest piece: no tick stalls)");
+    }
+    enum { CAP = 1 << 22 };
+    double *tick_s = malloc(sizeof(double) * CAP);
+    if (!tick_s) return 1;
     const long budgets[4] = { 10000, 40000, 200000, 1000000 };
     for (int b = 0; b < 4; ++b) {
         gf_refiner *r;
@@ -101,9 +117,10 @@ int main(int argc, char **argv)
         gf_refine_status st;
         memset(&st, 0, sizeof st);
         gf_status rc;
+        double worst_d = 0.0;
         double longest[GF_REFINE_DONE + 1] = { 0 }, spent = 0.0, ph_s[GF_REFINE_DONE + 1] = { 0 };
         long ph_units[GF_REFINE_DONE + 1] = { 0 };
-        long ticks = 0, units = 0, stalled = 0;
+        long ticks = 0, units = 0, stalled = 0, at_longest = 0;
         /* the model's part of the refinement and a few mixing periods */
         do {
             const gf_refine_phase before = ticks ? st.phase : GF_REFINE_SETTLE;
@@ -113,6 +130,8 @@ int main(int argc, char **argv)
             /* a tick that built the mixer counts as the build's */
             const int ph = before <= GF_REFINE_BUILD && st.phase >= GF_REFINE_MIX ? GF_REFINE_BUILD : (int)st.phase;
             if (d > longest[ph]) longest[ph] = d;
+            if (d >= longest[ph] && d >= worst_d) { worst_d = d; at_longest = ticks; }
+            if (ticks < CAP) tick_s[ticks] = d;
             ph_s[ph] += d;
             ph_units[ph] += st.work_tick;
             spent += d;
@@ -125,6 +144,16 @@ int main(int argc, char **argv)
         for (int ph = 0; ph <= GF_REFINE_DONE; ++ph) worst = longest[ph] > worst ? longest[ph] : worst;
         snprintf(name, sizeof name, "budget_%ld.longest_tick_ms", budgets[b]);
         bench_figure(pre, name, 1e3 * worst, "ms");
+        {
+            /* the machine is shared: the longest tick but one in a thousand */
+            long n = ticks < CAP ? ticks : CAP;
+            qsort(tick_s, (size_t)n, sizeof *tick_s, cmp_double);
+            snprintf(name, sizeof name, "budget_%ld.p999_tick_ms", budgets[b]);
+            bench_figure(pre, name, n ? 1e3 * tick_s[(long)(0.999 * (double)(n - 1))] : 0.0,
+                         "ms (99.9th percentile of the ticks)");
+            snprintf(name, sizeof name, "budget_%ld.longest_tick_index", budgets[b]);
+            bench_figure(pre, name, (double)at_longest, "(tick number of the longest)");
+        }
         snprintf(name, sizeof name, "budget_%ld.longest_model_tick_ms", budgets[b]);
         bench_figure(pre, name, 1e3 * (longest[GF_REFINE_SETTLE] > longest[GF_REFINE_RECORD] ? longest[GF_REFINE_SETTLE] : longest[GF_REFINE_RECORD]), "ms");
         snprintf(name, sizeof name, "budget_%ld.longest_mix_tick_ms", budgets[b]);
@@ -142,6 +171,7 @@ int main(int argc, char **argv)
             bench_figure(pre, name, 1e9 * ph_s[ph] / (double)ph_units[ph], "ns");
         }
     }
+    free(tick_s);
     free(buf);
     free(block);
     return sink == 12345.0;

@@ -318,6 +318,38 @@ START_TEST(test_refine_budget)
 }
 END_TEST
 
+/* The smallest budget that never stalls (gf_refine_status.min_budget, the
+ * largest piece) carries a refinement through, with RKL2 super-steps cut
+ * between their stages, to the same result as one huge budget; the plain
+ * scheme likewise. Every tick within its budget and making progress
+ * (run_refine). */
+START_TEST(test_refine_min_budget)
+{
+    for (int scheme = 0; scheme < 2; ++scheme) {
+        gf_refine_config c = small_refine(400, 2);
+        c.model.viscous_scheme = scheme ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN;
+        gf_env_estimate e = vshake_estimate(2.0f);
+        const size_t n = gf_refine_bytes(&c);
+        void *buf = malloc(n);
+        gf_refiner *r;
+        gf_refine_status s;
+        ck_assert_int_eq(gf_refine_init(&r, &c, &e, buf, n), GF_OK);
+        ck_assert_int_eq(gf_refine_tick(r, 0, &s), GF_ERR_BUDGET);
+        ck_assert_int_eq(s.work_tick, 0);
+        const long cells = 16 * 24;
+        ck_assert_int_ge(s.min_budget, 10 * cells);   /* at least the build's finish */
+        ck_assert_int_ge(s.min_budget, s.next_work);
+        free(buf);
+        refine_run a = run_refine(&c, &e, s.min_budget), b = run_refine(&c, &e, 1L << 40);
+        ck_assert_int_gt(a.ticks, 10 * b.ticks);
+        ck_assert_int_le(a.worst_tick, s.min_budget);
+        ck_assert(a.st.lacey_lr == b.st.lacey_lr && a.st.lacey_tb == b.st.lacey_tb);
+        ck_assert(a.st.model_time == b.st.model_time);
+        ck_assert_int_eq(a.st.periods_mixed, b.st.periods_mixed);
+    }
+}
+END_TEST
+
 /* A bed not driven (Gamma 0) barely flows: without noise the indices stay
  * at their start (which is not 0: sample cells across the colours'
  * boundary are partly mixed); a driven one mixes top and bottom well
@@ -380,6 +412,7 @@ int main(void)
     TCase *rf = tcase_create("refine");
     tcase_set_timeout(rf, 300);
     tcase_add_test(rf, test_refine_budget);
+    tcase_add_test(rf, test_refine_min_budget);
     tcase_add_test(rf, test_refine_physics);
     tcase_add_test(rf, test_refine_bad_input);
     suite_add_tcase(su, rf);

@@ -137,7 +137,8 @@ gf_status gf_env_query(const gf_env_table *t, float gamma, float period, gf_env_
  * mixer's build (gf_mix_build_*: 2 units a cell to start, 8 a frame, 10 to
  * finish, 8 a tracer for the tracers' start) and of the tracers: a piece
  * is one RK4 step of a chunk of them (5 units a tracer, 7 with the noise
- * kick, and a unit a cell for the step's blend of the frames). A tick
+ * kick, and a unit a cell for the step's blend of the frames), and after
+ * every period their two indices (4 units a tracer). A tick
  * never begins a piece whose bound passes what is left of its budget;
  * gf_refine_status.next_work is the bound of the next piece, the smallest
  * budget with which a tick makes progress. The largest piece is a few
@@ -195,6 +196,7 @@ typedef struct gf_refine_status {
     long work_tick;           /**< units spent by the last tick */
     long work_total;          /**< units spent since init */
     long next_work;           /**< bound of the next piece of work: a tick needs at least this budget to progress */
+    long min_budget;          /**< the largest piece's bound: a budget of this or more never stalls a tick */
     float progress;           /**< rough fraction done, 0 .. 1 */
 } gf_refine_status;
 

@@ -14,6 +14,15 @@
 #include "../core/arena.h"
 
 #define MIX_CHUNK 2048   /* tracers advanced by one call at most */
+/* bounds of the pieces, in units a cell or a tracer (see below) */
+#define RECORD_UNITS 2L
+#define BUILD_START_UNITS 2L
+#define BUILD_FRAME_UNITS 8L
+#define BUILD_FINISH_UNITS 10L
+#define BUILD_TRACER_UNITS 8L   /* a tracer's seed, two colours and two indices */
+#define INDEX_UNITS 4L          /* a tracer's share of the two indices after a period */
+
+static long tracer_step_units(const gf_refiner *r);
 
 struct gf_refiner {
     gf_refine_config c;
@@ -177,6 +186,18 @@ gf_status gf_refine_init(gf_refiner **out, const gf_refine_config *c, const gf_e
     memset(&r->st, 0, sizeof r->st);
     r->st.phase = GF_REFINE_SETTLE;
     r->st.cycles_lr = r->st.cycles_tb = -1.0f;
+    {
+        /* the largest piece: with this budget no tick stalls */
+        const long cells = r->cells, tr = c->tracers;
+        long most = (GF_HYDRO_PASSES_RKL_BEGIN > GF_HYDRO_PASSES_END ? GF_HYDRO_PASSES_RKL_BEGIN : GF_HYDRO_PASSES_END);
+        most = (most + RECORD_UNITS) * cells;
+        const long b = BUILD_FINISH_UNITS * cells, t = BUILD_TRACER_UNITS * tr, m = cells + tracer_step_units(r);
+        if (b > most) most = b;
+        if (t > most) most = t;
+        if (m > most) most = m;
+        if (INDEX_UNITS * tr > most) most = INDEX_UNITS * tr;
+        r->st.min_budget = most;
+    }
     /* the start: a flat bed */
     const double dz = m.height / m.nz;
     for (int k = 0; k < m.nz; ++k)
@@ -218,7 +239,6 @@ static void record_frame(gf_refiner *r, int k)
  * no piece costs more than GF_HYDRO_PASSES_RKL_BEGIN units a cell however
  * stiff the model. 1: the target was reached; 0: the budget ran out (the
  * rest goes on at the next tick); -1 with *err: the model failed. */
-#define RECORD_UNITS 2L
 
 static int model_work(gf_refiner *r, long *left, gf_status *err)
 {
@@ -252,10 +272,6 @@ static int model_work(gf_refiner *r, long *left, gf_status *err)
  * period-mean flux, the largest speed and the seeding weights (about six
  * passes); the finish forms the divergence, the weights and the noise grids
  * (about eight). */
-#define BUILD_START_UNITS 2L
-#define BUILD_FRAME_UNITS 8L
-#define BUILD_FINISH_UNITS 10L
-#define BUILD_TRACER_UNITS 8L   /* a tracer's seed, two colours and two indices */
 
 /* Units of one tracer step: an RK4 step of one tracer costs about five
  * model units, seven with the noise kick (measured, bench/bench_online.c:
@@ -353,6 +369,16 @@ gf_status gf_refine_tick(gf_refiner *r, long budget, gf_refine_status *out)
             left -= w;
             r->st.work_tick += w;
             if (ready) r->st.phase = GF_REFINE_MIX;
+        } else if (r->st.phase == GF_REFINE_MIX && r->step == r->steps) {
+            /* the period is complete: its indices, a piece of their own */
+            const long w = INDEX_UNITS * (long)r->c.tracers;
+            r->st.next_work = w;
+            if (w > left) break;
+            r->step = 0;
+            r->st.periods_mixed++;
+            if ((fail = indices(r)) != GF_OK) break;
+            left -= w;
+            r->st.work_tick += w;
         } else if (r->st.phase == GF_REFINE_MIX) {
             /* the present step of the period for a chunk of tracers, as
              * many as fit: a piece costs their steps and the step's blends
@@ -373,13 +399,7 @@ gf_status gf_refine_tick(gf_refiner *r, long budget, gf_refine_status *out)
             r->tracer_done += k;
             if (r->tracer_done == r->c.tracers) {
                 r->tracer_done = 0;
-                if (++r->step == r->steps) {
-                    /* the indices cost a pass over the tracers: within
-                     * the bound of their steps' work */
-                    r->step = 0;
-                    r->st.periods_mixed++;
-                    if ((fail = indices(r)) != GF_OK) break;
-                }
+                r->step++;   /* at steps: the indices are next */
             }
         } else {
             break;
