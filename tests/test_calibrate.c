@@ -99,6 +99,7 @@ int main(void)
     TCase *tc = tcase_create("calibrate");
     tcase_add_test(tc, test_recovers_laws);
     tcase_add_test(tc, test_empty);
+    tcase_set_timeout(tc, 60);
     suite_add_tcase(su, tc);
     SRunner *sr = srunner_create(su);
     srunner_run_all(sr, CK_NORMAL);

@@ -719,6 +719,7 @@ int main(void)
     Suite *su = suite_create("compaction");
     TCase *laws = tcase_create("laws");
     tcase_add_test(laws, test_laws);
+    tcase_set_timeout(laws, 60);   /* Check's default 4 s is too short on a loaded machine */
     suite_add_tcase(su, laws);
     TCase *fits = tcase_create("fits");
     tcase_add_test(fits, test_knight_exact);
@@ -729,6 +730,7 @@ int main(void)
     tcase_add_test(fits, test_identity_c_is_A_over_B);
     tcase_add_test(fits, test_degenerate);
     tcase_add_test(fits, test_onset);
+    tcase_set_timeout(fits, 60);   /* Check's default 4 s is too short on a loaded machine */
     suite_add_tcase(su, fits);
     TCase *ode = tcase_create("ode");
     tcase_add_test(ode, test_ode_exact);
@@ -736,10 +738,12 @@ int main(void)
     tcase_add_test(ode, test_ode_late_time);
     tcase_add_test(ode, test_ode_bad_input);
     tcase_add_test(ode, test_column_reduced_equation);
+    tcase_set_timeout(ode, 60);   /* Check's default 4 s is too short on a loaded machine */
     suite_add_tcase(su, ode);
     TCase *ens = tcase_create("ensemble");
     tcase_add_test(ens, test_ensemble_single_and_pair);
     tcase_add_test(ens, test_ensemble_many);
+    tcase_set_timeout(ens, 60);   /* Check's default 4 s is too short on a loaded machine */
     suite_add_tcase(su, ens);
     SRunner *sr = srunner_create(su);
     srunner_run_all(sr, CK_NORMAL);

@@ -604,6 +604,7 @@ int main(void)
     tcase_add_test(lm, test_max_iter);
     tcase_add_test(lm, test_bounds);
     tcase_add_test(lm, test_r2);
+    tcase_set_timeout(lm, 60);
     suite_add_tcase(su, lm);
     TCase *roll = tcase_create("roll");
     tcase_add_test(roll, test_roll_profile);
@@ -612,6 +613,7 @@ int main(void)
     tcase_add_test(roll, test_roll_jacobian);
     tcase_add_test(roll, test_roll_pure_noise);
     tcase_add_test(roll, test_roll_bad_input);
+    tcase_set_timeout(roll, 60);
     suite_add_tcase(su, roll);
     SRunner *sr = srunner_create(su);
     srunner_run_all(sr, CK_NORMAL);

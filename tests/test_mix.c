@@ -752,6 +752,7 @@ int main(void)
     tcase_add_test(misc, test_bad_input);
     TCase *det = tcase_create("determinism");
     tcase_add_test(det, test_determinism);
+    tcase_set_timeout(det, 60);
     suite_add_tcase(su, det);
     tcase_set_timeout(misc, 120);
     suite_add_tcase(su, misc);

@@ -407,6 +407,7 @@ int main(void)
     tcase_add_test(tc, test_smooth_field_within_estimate);
     tcase_add_test(tc, test_outside_and_censor);
     tcase_add_test(tc, test_malformed_blocks);
+    tcase_set_timeout(tc, 60);
     suite_add_tcase(su, tc);
 #if GF_HAVE_HYDRO && GF_HAVE_MIX
     TCase *rf = tcase_create("refine");

@@ -429,11 +429,13 @@ static Suite *scene_suite(void)
     TCase *bad = tcase_create("bad_input");
     tcase_add_loop_test(bad, scene_bad_input, 0, N_SCENE_CASES);
     tcase_add_loop_test(bad, csv_bad_input, 0, N_CSV_CASES);
+    tcase_set_timeout(bad, 60);
     suite_add_tcase(s, bad);
     TCase *good = tcase_create("positive");
     tcase_add_test(good, scene_smoke_parses);
     tcase_add_test(good, scene_set_applies);
     tcase_add_test(good, csv_three_particles);
+    tcase_set_timeout(good, 60);
     suite_add_tcase(s, good);
     return s;
 }

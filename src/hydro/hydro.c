@@ -178,6 +178,14 @@ struct gf_hydro {
 /* plain selects: libm's fmaxf is a call here (no fast-math) and blocks
  * vectorisation; the operands are finite or the state check catches them */
 static inline float maxf(float a, float b) { return a > b ? a : b; }
+
+/* Velocities and forces below GF_HYDRO_TINY are 0: a bed starting from
+ * rest otherwise carries values that decay into the subnormal range, which
+ * x86 cores compute many times slower (measured: early refinement ticks
+ * 3-4 times their budget's cost, bench/bench_online.c); far below any
+ * physical speed. Branch-free, so the loops stay vectorised. */
+#define GF_HYDRO_TINY 1e-20f
+static inline float flush_tiny(float v) { return fabsf(v) < GF_HYDRO_TINY ? 0.0f : v; }
 static inline float minf(float a, float b) { return a < b ? a : b; }
 
 gf_hydro_config gf_hydro_default_config(void)
@@ -608,7 +616,7 @@ static void explicit_update(gf_hydro *h, const float *vx, const float *vz, float
                 float uz = w > 0.0f ? (u - vx[c - P]) * idz : (vx[c + P] - u) * idz;
                 a -= u * ux + w * uz;
             }
-            ox[c] = keep * vx[c] + fdt * a;
+            ox[c] = flush_tiny(keep * vx[c] + fdt * a);
         }
     for (int k = 1; k < nz; ++k)
         for (int i = 0; i < nx; ++i) {
@@ -621,7 +629,7 @@ static void explicit_update(gf_hydro *h, const float *vx, const float *vz, float
                 float wz = w > 0.0f ? (w - vz[c - P]) * idz : (vz[c + P] - w) * idz;
                 a -= u * wx + w * wz;
             }
-            oz[c] = keep * vz[c] + fdt * a;
+            oz[c] = flush_tiny(keep * vz[c] + fdt * a);
         }
     if (keep != 0.0f) ghost_vel(h, ox, oz);
 }
@@ -639,13 +647,13 @@ static void combine(gf_hydro *h, float *ox, float *oz, const float *x1, const fl
         for (int i = h->ix0; i < h->ix1; ++i) {
             size_t c = AT(h, i, k);
             float L = force_x(h, c) + h->fhx[c];
-            ox[c] = x1 ? mu * x1[c] + nu * x2[c] + r0 * x0[c] + mt * L + gt * lx[c] : L;
+            ox[c] = flush_tiny(x1 ? mu * x1[c] + nu * x2[c] + r0 * x0[c] + mt * L + gt * lx[c] : L);
         }
     for (int k = 1; k < nz; ++k)
         for (int i = 0; i < nx; ++i) {
             size_t c = AT(h, i, k);
             float L = force_z(h, c) + h->fhz[c];
-            oz[c] = z1 ? mu * z1[c] + nu * z2[c] + r0 * z0[c] + mt * L + gt * lz[c] : L;
+            oz[c] = flush_tiny(z1 ? mu * z1[c] + nu * z2[c] + r0 * z0[c] + mt * L + gt * lz[c] : L);
         }
     if (x1) ghost_vel(h, ox, oz);
 }
@@ -667,7 +675,7 @@ static void rkl_first(gf_hydro *h, double dt, int s)
     const double w1 = s > 1 ? 4.0 / ((double)s * s + s - 2.0) : 0.0;
     /* Y1 = Y0 + b1 w1 dt L(Y0) (s = 1: Y0 + dt L(Y0)); l0 is 0 off the moving faces */
     const float m1 = (float)(s > 1 ? rkl_b(1) * w1 * dt : dt);
-    for (size_t j = 0; j < h->N; ++j) { ax[j] = y0x[j] + m1 * h->l0x[j]; az[j] = y0z[j] + m1 * h->l0z[j]; }
+    for (size_t j = 0; j < h->N; ++j) { ax[j] = flush_tiny(y0x[j] + m1 * h->l0x[j]); az[j] = flush_tiny(y0z[j] + m1 * h->l0z[j]); }
     ghost_vel(h, ax, az);
     h->ss_w1 = w1;
     h->ss_p1x = ax; h->ss_p1z = az; h->ss_p2x = y0x; h->ss_p2z = y0z;
