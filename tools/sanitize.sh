@@ -48,7 +48,7 @@ export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 
 if [ $# -gt 0 ]; then
     ninja -C "$dir" >/dev/null
-    export CK_TIMEOUT_MULTIPLIER=4
+    export CK_TIMEOUT_MULTIPLIER=8
     exec meson test -C "$dir" --print-errorlogs "$@"
 fi
 # the tests to run, by name, and only what they need is built (not the
@@ -78,5 +78,5 @@ done
 ninja -C "$dir" "${targets[@]}" >/dev/null
 echo "sanitize.sh: running ${#names[@]} tests under ASan+UBSan in $dir${skip:+ (left out: $skip)}" >&2
 # the suites' own Check timeouts stretch as meson's do (sanitized code runs several times slower)
-export CK_TIMEOUT_MULTIPLIER=4
-exec meson test -C "$dir" --no-rebuild --print-errorlogs --timeout-multiplier 4 "${names[@]}"
+export CK_TIMEOUT_MULTIPLIER=8
+exec meson test -C "$dir" --no-rebuild --print-errorlogs --timeout-multiplier 8 "${names[@]}"
