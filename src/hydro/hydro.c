@@ -934,6 +934,29 @@ gf_status gf_hydro_set_velocity(gf_hydro *h, const float *vx, const float *vz)
     return st;
 }
 
+/* The size of the next sub-step towards t_end, as gf_hydro_advance sizes
+ * it (the last two share what is left); *last: it ends at t_end. */
+static double next_dt(const gf_hydro *h, double t_end, int *last)
+{
+    double rem = t_end - h->t, dt = step_size(h);
+    *last = 0;
+    if (rem <= dt) { dt = rem; *last = 1; }
+    else if (rem < 2.0 * dt) dt = 0.5 * rem;
+    return dt;
+}
+
+/* After a sub-step: the time (t_end itself for the last), the count, the
+ * bounds of the new state and the clamp counters of the call. */
+static gf_status close_substep(gf_hydro *h, double dt, int last, double t_end)
+{
+    h->t = last ? t_end : h->t + dt;
+    h->substeps_last++;
+    gf_status st = prepare(h);
+    if (h->n_clamp_rho > h->clamp_rho_last) h->clamp_rho_last = h->n_clamp_rho;
+    if (h->n_clamp_eta > h->clamp_eta_last) h->clamp_eta_last = h->n_clamp_eta;
+    return st;
+}
+
 gf_status gf_hydro_advance(gf_hydro *h, double tick, long max_substeps)
 {
     if (!h || !(tick > 0.0 && tick <= GF_HYDRO_BIG) || max_substeps < 1) return GF_ERR_ARG;
@@ -950,33 +973,15 @@ gf_status gf_hydro_advance(gf_hydro *h, double tick, long max_substeps)
     const double t_end = h->t + tick;
     const int rkl = h->c.viscous_scheme == GF_HYDRO_RKL2;
     for (long n = 0;; ++n) {
-        double rem = t_end - h->t;
         if (n == max_substeps) { restore(h); return GF_ERR_BUDGET; }
-        double dt = step_size(h);
-        int last = 0;
-        if (rem <= dt) { dt = rem; last = 1; }
-        else if (rem < 2.0 * dt) dt = 0.5 * rem;
+        int last;
+        const double dt = next_dt(h, t_end, &last);
         substep(h, dt, rkl ? stages_for(h, dt) : 1);
-        h->t = last ? t_end : h->t + dt;
-        h->substeps_last = n + 1;
-        gf_status st = prepare(h);
-        if (h->n_clamp_rho > h->clamp_rho_last) h->clamp_rho_last = h->n_clamp_rho;
-        if (h->n_clamp_eta > h->clamp_eta_last) h->clamp_eta_last = h->n_clamp_eta;
+        gf_status st = close_substep(h, dt, last, t_end);
         if (st != GF_OK) { restore(h); return st; }
         if (last) break;
     }
     return GF_OK;
-}
-
-/* The size of the next sub-step towards t_end, as gf_hydro_advance sizes
- * it (the last two share what is left); *last: it ends at t_end. */
-static double next_dt(const gf_hydro *h, double t_end, int *last)
-{
-    double rem = t_end - h->t, dt = step_size(h);
-    *last = 0;
-    if (rem <= dt) { dt = rem; *last = 1; }
-    else if (rem < 2.0 * dt) dt = 0.5 * rem;
-    return dt;
 }
 
 static long begin_passes(const gf_hydro *h)
@@ -1027,11 +1032,7 @@ gf_status gf_hydro_advance_within(gf_hydro *h, double t_end, long max_passes, lo
             const int last = h->ss_last;
             sub_end(h);
             used += GF_HYDRO_PASSES_END;
-            h->t = last ? t_end : h->t + dt;
-            h->substeps_last++;
-            st = prepare(h);
-            if (h->n_clamp_rho > h->clamp_rho_last) h->clamp_rho_last = h->n_clamp_rho;
-            if (h->n_clamp_eta > h->clamp_eta_last) h->clamp_eta_last = h->n_clamp_eta;
+            st = close_substep(h, dt, last, t_end);
             if (st != GF_OK) { restore(h); break; }
         }
     }
