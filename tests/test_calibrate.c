@@ -1,12 +1,20 @@
 /*
- * granflow calibrate against a synthetic accumulator whose fields follow the
- * model's laws exactly: p = p0 / (1 - rho/rho_c) as the mean stress, shear
- * stress eta(rho) times the discrete shear rate the calibration measures,
- * side-wall forces eta(rho) times the wall gradient. The fit must return the
- * laws' parameters (the fixed point of the sums rounds at 2^-24).
+ * granflow calibrate against synthetic accumulators.
+ *
+ * test_recovers_laws: fields that follow the model's laws exactly in the
+ * calibrator's own discrete terms (shear stress eta(rho) times the central
+ * difference it measures, side-wall forces eta(rho) times its wall
+ * gradient) on unit cells: the fit must return the laws' parameters (the
+ * fixed point of the sums rounds at 2^-24). Being built from the
+ * calibrator's formulas on cell = 1, it cannot see a cell size missing.
+ *
+ * test_analytic_flow: an analytic flow with exact derivatives on non-unit,
+ * non-square cells, against the truncation error the calibrator's
+ * differences must show (see there).
  */
 #include <check.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "calibrate.h"
@@ -19,10 +27,10 @@ static const char SCENE[] =
     "[container]\nwidth = 24\nheight = 20\n[drive]\nmode = vertical\ngamma = 2\nperiod = 7\n[gravity]\ng = 1\n"
     "[run]\ndt = 1.4e-4\nsettle_time = 1\ncycles = 1\nframes_per_cycle = 4\n[grid]\ncell = 1\n";
 
-static const double P0 = 1.2, RHO_C = 0.85, C = 0.15, ETA0 = 2.5;
+static const double P0 = 1.2, RHO_C = 0.85, C = 0.15, ETA0 = 2.5, PI = 3.14159265358979323846;
 
 static double phi_at(int ix, int iy) { return 0.80 - 0.28 * iy / 19.0 + 0.004 * ((ix * 7 + iy * 3) % 5); }
-static double vz_at(int ix) { return 0.2 * sin(2.0 * 3.14159265358979 * (ix + 0.5) / 24.0); }
+static double vz_at(int ix) { return 0.2 * sin(2.0 * PI * (ix + 0.5) / 24.0); }
 static double shape(double phi) { return exp(C / (1.0 - phi / RHO_C)); }
 static int64_t fx(double v) { return (int64_t)llround(v * 16777216.0); }
 
@@ -75,7 +83,139 @@ START_TEST(test_recovers_laws)
 }
 END_TEST
 
-/* An empty accumulator: no bed, so no fit, and a clear status, no crash. */
+/*
+ * An analytic flow, independent of the calibrator's discrete formulas, on
+ * cells that are neither unit nor square (cx = width / nx differs from
+ * cy = [grid] cell), so a cell size dropped, doubled or swapped in
+ * tools/calibrate.c changes what it measures.
+ *
+ * The flow (container frame, x from the left wall, z above the floor, W the
+ * width, values taken at the cell centres; a sampled one, not a solution of
+ * the momentum equation: the calibrator tests the laws locally):
+ *   phi(z) = 0.80 - 0.014 z                      (0.52 .. 0.80 < rho_c)
+ *   v_z(x) = v_w + U (sin(k x) + k b),   k = pi / W
+ *   v_x(x, z) = V sin(k x) sin(q z),     q = theta / cy,  theta = k cx
+ * v_w the side walls' velocity in the floor's frame (they stay in the lab
+ * while the floor moves: -A omega sin(omega t)); v_z meets the Navier
+ * condition v - v_w = b |dv_z/dx| at both side walls (slip length b), v_x
+ * vanishes on them. Laws: p = p0 / (1 - phi/rho_c) as the mean stress;
+ * sigma_xz = eta(phi) (dv_x/dz + dv_z/dx) with the EXACT derivatives;
+ * the side walls' tangential force per wall cell = the exact wall stress
+ * eta(phi) U k times the cell's height cy, directed against the slip.
+ *
+ * What the calibrator must see, from its central differences: for a sine,
+ * [sin(k(x + h)) - sin(k(x - h))] / 2h = k cos(kx) sin(kh) / (kh), so with
+ * the wavenumbers chosen so that k cx = q cy = theta both terms of the shear
+ * rate come out as the exact rate times sin(theta)/theta in every cell:
+ * c is unchanged and eta0 is ETA0 theta / sin(theta), an O(h^2) truncation
+ * of theta^2/6 (7e-4 for cell 0.5, 6e-3 for cell 1.5). At the wall it
+ * takes |v_1 - v_0| / cx = U k cos(theta) sin(theta/2) / (theta/2) (the
+ * gradient at x = cx instead of the wall; the sine has no curvature at the
+ * wall, so this too is O(h^2)): eta0_wall = ETA0 / (cos(theta) sinc(theta/2)).
+ * The slip fit takes the first cell's velocity, at x = cx/2, for the
+ * wall's: it returns b + sin(theta/2)/k (about b + cx/2), times the bulk
+ * eta0's factor theta/sin(theta) and eta(mean phi) / mean(eta) over the wall
+ * cells (it forms eta at the mean wall density; eta is convex in phi, so
+ * that ratio is below 1). The remaining error is the sums' rounding at
+ * 2^-24: a velocity difference of 0.03 between cells of mass 0.25 (cell
+ * 0.5) is rounded to about 1e-5 of itself, so the tolerance is 1e-4.
+ */
+typedef struct analytic { double width, cell; } analytic;
+
+static const analytic FLOWS[] = { { 24.2, 0.5 }, { 24.72, 1.5 } };   /* cx 0.5042 (nx 48), 1.545 (nx 16) */
+static const double U_Z = 0.2, V_X = 0.1, SLIP_B = 1.0, GAMMA = 2.0, PERIOD = 7.0;
+enum { FRAMES = 10, FRAME = 1 };   /* one sample in frame 1: omega t = 0.3 pi, where sin and cos differ */
+
+static double eta_of(double phi) { return ETA0 * shape(phi); }
+static double phi_of(double z) { return 0.80 - 0.014 * z; }
+
+START_TEST(test_analytic_flow)
+{
+    const analytic *a = &FLOWS[_i];
+    char text[2048], err[2048];
+    snprintf(text, sizeof text,
+             "[scene]\nname = analytic\ndimension = 2\nseed = 1\n"
+             "[particles]\ncount = 200\ndiameter_min = 0.8\ndiameter_max = 1.2\nareal_density = 1.2732395447351628\n"
+             "placement = lattice\nlattice_spacing = 1.25\nlattice_jitter = 0.02\n"
+             "[contact]\nmodel = hooke_history\nkn = 1e5\ngamma_n = 63.4\nkt = 28571\ngamma_t = 31.7\nmu = 0.5\n"
+             "[container]\nwidth = %.17g\nheight = 20\n[drive]\nmode = vertical\ngamma = %.17g\nperiod = %.17g\n"
+             "[gravity]\ng = 1\n[run]\ndt = 1.4e-4\nsettle_time = 1\ncycles = 1\nframes_per_cycle = %d\n"
+             "[grid]\ncell = %.17g\n", a->width, GAMMA, PERIOD, FRAMES, a->cell);
+    scene_file sf;
+    ck_assert_int_eq(scene_parse(&sf, "analytic.ini", text, NULL, 0, err, sizeof err), 0);
+    fields_file ff;
+    ck_assert_int_eq(fields_file_new(&ff, &sf, err, sizeof err), 0);
+    const gf_fields_dims k = gf_fields_get_dims(ff.f);
+    const int nx = k.nx, ny = k.ny;
+    const double cx = a->width / nx, cy = a->cell, A = cx * cy, W = a->width;
+    ck_assert_int_eq(nx, (int)floor(a->width / a->cell + 0.5));
+    ck_assert_int_eq(ny, (int)ceil(20.0 / a->cell));
+    ck_assert(fabs(k.cx - cx) < 1e-12 && fabs(k.cy - cy) < 1e-12);
+    ck_assert(fabs(cx / cy - 1.0) > 0.008);   /* not square */
+    const double kx = PI / W, theta = kx * cx, kz = theta / cy;
+    /* the side walls in the floor's frame at the frame's centre: the floor
+     * moves as A (1 - cos(omega t)), A = Gamma g / omega^2 */
+    const double om = 2.0 * PI / PERIOD, tmid = (FRAME + 0.5) * PERIOD / FRAMES;
+    const double vw = -(GAMMA * 1.0 / om) * sin(om * tmid);
+    int64_t *base = gf_fields_sums_mut(ff.f) + (size_t)FRAME * (1 + (size_t)nx * ny * GF_FS_COUNT + 2 * (size_t)k.wall_cells);
+    base[0] = 1;
+    int64_t *cells = base + 1, *walls = cells + (size_t)nx * ny * GF_FS_COUNT;
+    for (int iy = 0; iy < ny; ++iy)
+        for (int ix = 0; ix < nx; ++ix) {
+            const double x = (ix + 0.5) * cx, z = (iy + 0.5) * cy, phi = phi_of(z), M = 1.2732395447351628 * phi * A;
+            const double vz = vw + U_Z * (sin(kx * x) + kx * SLIP_B), vx = V_X * sin(kx * x) * sin(kz * z);
+            const double rate = V_X * kz * sin(kx * x) * cos(kz * z) + U_Z * kx * cos(kx * x);   /* exact */
+            const double p = P0 / (1.0 - phi / RHO_C);
+            int64_t *c = cells + ((size_t)iy * nx + ix) * GF_FS_COUNT;
+            c[GF_FS_AREA] = fx(phi * A);
+            c[GF_FS_MASS] = fx(M);
+            c[GF_FS_PX] = fx(M * vx);
+            c[GF_FS_PY] = fx(M * vz);
+            c[GF_FS_KXX] = fx(M * vx * vx);   /* no fluctuations: T = 0, no kinetic stress */
+            c[GF_FS_KXY] = fx(M * vx * vz);
+            c[GF_FS_KYY] = fx(M * vz * vz);
+            c[GF_FS_CXX] = fx(p * A);
+            c[GF_FS_CYY] = fx(p * A);
+            c[GF_FS_CXY] = fx(-eta_of(phi) * rate * A);   /* s = -sigma */
+        }
+    /* side walls: the upward force on the medium is -eta U k cy on both
+     * (the wall holds back the faster medium); stored along +z on the left
+     * wall, along -z on the right (tools/calibrate.c, src/fields) */
+    double mean_eta = 0.0, mean_phi = 0.0;
+    for (int iy = 0; iy < ny; ++iy) {
+        const double phi = phi_of((iy + 0.5) * cy), up = -eta_of(phi) * U_Z * kx * cy;
+        walls[2 * (2 * nx + iy) + 1] = fx(up);
+        walls[2 * (2 * nx + ny + iy) + 1] = fx(-up);
+        mean_eta += eta_of(phi) / ny;
+        mean_phi += phi / ny;
+    }
+    calib_result r;
+    ck_assert_int_eq(calibrate_fields(&ff, -1, -1, &r), 0);
+    ck_assert_int_eq(r.st_pressure, GF_OK);
+    ck_assert_int_eq(r.st_visc, GF_OK);
+    const double sinc = sin(theta) / theta, sinc2 = sin(0.5 * theta) / (0.5 * theta);
+    ck_assert_msg(fabs(r.p0 / P0 - 1) < 1e-5 && fabs(r.rho_c / RHO_C - 1) < 1e-6, "p0 %.9g rho_c %.9g", r.p0, r.rho_c);
+    ck_assert_msg(fabs(r.c / C - 1) < 1e-4, "c %.9g", r.c);
+    ck_assert_msg(fabs(r.eta0 * sinc / ETA0 - 1) < 1e-4, "eta0 %.9g, expected %.9g (truncation sinc %.6f)", r.eta0,
+                  ETA0 / sinc, sinc);
+    ck_assert_msg(fabs(r.eta0 / ETA0 - 1) < 1.05 * theta * theta / 6, "eta0 %.9g off by more than theta^2/6", r.eta0);
+    ck_assert_msg(fabs(r.eta0_wall * cos(theta) * sinc2 / ETA0 - 1) < 1e-4, "eta0 at the walls %.9g, expected %.9g",
+                  r.eta0_wall, ETA0 / (cos(theta) * sinc2));
+    ck_assert_int_eq(r.n_wall, 2 * ny);
+    ck_assert_int_eq(r.n_slip, 2 * ny);
+    const double b_est = (1.0 / sinc) * (eta_of(mean_phi) / mean_eta) * (SLIP_B + sin(0.5 * theta) / kx);
+    ck_assert_msg(fabs(r.slip_length / b_est - 1) < 1e-4, "slip length %.9g, expected %.9g", r.slip_length, b_est);
+    ck_assert_msg(fabs(r.beta / (kx * mean_eta / (sin(0.5 * theta) + kx * SLIP_B)) - 1) < 1e-4, "beta %.9g", r.beta);
+    ck_assert_int_gt(r.n_pressure, 100);
+    ck_assert_int_gt(r.n_visc, 50);
+    calib_result_free(&r);
+    fields_file_free(&ff);
+    scene_free(&sf);
+}
+END_TEST
+
+/* An empty accumulator: no bed, so no fit, a clear status, NaN for every
+ * fitted number, no crash. */
 START_TEST(test_empty)
 {
     scene_file sf;
@@ -87,6 +227,11 @@ START_TEST(test_empty)
     ck_assert_int_eq(calibrate_fields(&ff, -1, -1, &r), 0);
     ck_assert_int_eq(r.st_pressure, GF_ERR_ARG);
     ck_assert_int_ne(r.st_visc, GF_OK);
+    /* no fit, so no numbers: NaN, not whatever the unfilled results held */
+    ck_assert_msg(isnan(r.p0) && isnan(r.se_p0) && isnan(r.rms_pressure), "p0 %g se %g rms %g", r.p0, r.se_p0,
+                  r.rms_pressure);
+    ck_assert_msg(isnan(r.eta0) && isnan(r.c) && isnan(r.se_c) && isnan(r.rms_visc), "eta0 %g c %g", r.eta0, r.c);
+    ck_assert(isnan(r.eta0_wall) && isnan(r.slip_length));
     calib_result_free(&r);
     fields_file_free(&ff);
     scene_free(&sf);
@@ -98,6 +243,7 @@ int main(void)
     Suite *su = suite_create("calibrate");
     TCase *tc = tcase_create("calibrate");
     tcase_add_test(tc, test_recovers_laws);
+    tcase_add_loop_test(tc, test_analytic_flow, 0, (int)(sizeof FLOWS / sizeof FLOWS[0]));
     tcase_add_test(tc, test_empty);
     tcase_set_timeout(tc, 60);
     suite_add_tcase(su, tc);

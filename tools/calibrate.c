@@ -78,6 +78,16 @@ static double model_visc(void *ctx, long i, const double *q, double *d)
     return q[0] + q[1] / u;
 }
 
+/* the result of a fit that was not run (too few points): NaN throughout,
+ * so that no caller reads the uninitialised figures of an unfilled result */
+static void lm_not_run(gf_lm_result *r)
+{
+    memset(r, 0, sizeof *r);
+    r->status = GF_ERR_ARG;
+    for (int i = 0; i < GF_LM_MAX_PARAMS; ++i) r->p[i] = r->se[i] = NAN;
+    r->ssr = r->s2 = r->rms = r->r2 = NAN;
+}
+
 static int cmp_d(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
@@ -176,6 +186,7 @@ int calibrate_fields(const fields_file *ff, int fa, int fb, calib_result *r)
         if (ss < best) { best = ss; q0[0] = m; q0[1] = rc_try; }
     }
     gf_lm_result rp;
+    lm_not_run(&rp);
     gf_status stp = P.n >= 3 ? gf_lm_fit(&pp, &o, q0, &rp) : GF_ERR_ARG;
     double p0 = exp(rp.p[0]), rho_c = rp.p[1];
     if (stp != GF_OK && stp != GF_ERR_NOCONV) rho_c = 1.01 * rho_max;
@@ -194,6 +205,7 @@ int calibrate_fields(const fields_file *ff, int fa, int fb, calib_result *r)
     gf_lm_problem pv = { 2, E.n, model_visc, 1, E.y, NULL, &vc };
     double v0[2] = { 0.0, 0.1 };
     gf_lm_result rv;
+    lm_not_run(&rv);
     gf_status stv = E.n >= 3 ? gf_lm_fit(&pv, NULL, v0, &rv) : GF_ERR_ARG;
     double eta0 = exp(rv.p[0]), cc = rv.p[1];
     /* 3. eta0 at the walls */
