@@ -136,5 +136,16 @@ endif
 # Not built for bare metal (system none), where only the library is built.
 if host_machine.system() != 'none'
   selfcheck_exe = executable('granflow_selfcheck', 'tests/selfcheck.c', dependencies: granflow_dep)
-  test('selfcheck', selfcheck_exe, suite: 'selfcheck', timeout: 300)
+  # the full profile's figures against the committed reference
+  # (tests/selfcheck.ref, this program's output on x86-64; exact figures
+  # bit for bit, the others within their tolerances); a reduced profile has
+  # fewer stages and only runs it
+  py_sc = find_program('python3', required: false)
+  if have_all and py_sc.found() and not meson.is_cross_build()
+    test('selfcheck', find_program('bash'), args: [files('tests/selfcheck_check.sh'), selfcheck_exe,
+         files('tools/selfcheck_compare.py'), files('tests/selfcheck.ref'),
+         meson.current_build_dir() / 'selfcheck.out'], suite: 'selfcheck', timeout: 300)
+  else
+    test('selfcheck', selfcheck_exe, suite: 'selfcheck', timeout: 300)
+  endif
 endif

@@ -1,9 +1,13 @@
 # Each suite needs its stages (and the tool's, the tool); a reduced profile
 # runs the suites of what it holds.
+# The CI's own check (tools/ci_selftest.sh): a test in every profile that
+# passes, and fails when GF_CI_CANARY=1, so that a CI script that swallows a
+# failing test shows up.
+test('canary', find_program('bash'), args: ['-c', 'test "${GF_CI_CANARY:-0}" != 1'], suite: 'canary')
 test_inc = include_directories('../src')
-golden = '-DGF_TEST_GOLDEN_HASH=0xf69124b79a23cc24ull'
+golden = '-DGF_TEST_GOLDEN_HASH=0x81cdd1e04a9a5249ull'
 # the kernel variants' goldens (test_determinism_variants)
-golden_variants = '-DGF_TEST_GOLDEN_VARIANTS={0x41c1b577b990b5c9ull,0x468a9438471c9fbfull,0x8a9ad67ea125beb1ull}'
+golden_variants = '-DGF_TEST_GOLDEN_VARIANTS={0xf7b9785a97aa3901ull,0x67e40ea078443ebfull,0xcde705d6dbff038dull}'
 test_args = simd_args + [golden, golden_variants]
 if have['particles'] and not have['friction']
   # the frictionless cases only: the others need friction

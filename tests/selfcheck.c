@@ -41,6 +41,7 @@
 #include <stdio.h>
 #include <string.h>
 #include "granflow/granflow.h"
+#include "test_bed.h"
 
 /* ---- figures ------------------------------------------------------------ */
 
@@ -114,21 +115,15 @@ static inline int fits(size_t need, size_t have, const char *what)
 
 /* ---- the reference scene -------------------------------------------------- */
 
-/* smoke-200 (gf_scene_default: 200 disks of diameter 0.8-1.2 in a box 20
- * wide, open top, vertical shaking at Gamma 2, T 7) settled for 0.7 time
- * units (5000 steps), then driven. 50 phase frames of 1000 steps each. */
+/* The dense bed of the determinism checks (tests/test_bed.h: 200 disks
+ * settled for 8 time units, then shaken sideways at Gamma 1, T 2), where
+ * most disks touch and a fifth of the contacts slide: a contact or friction
+ * difference between targets shows in its bits. 50 phase frames a cycle. */
 static inline gf_scene reference_scene(void)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = dense_bed_scene();
     strcpy(s.name, "selfcheck");
-    s.settle_time = 0.7;
     s.frames_per_cycle = 50;
-#if !GF_HAVE_FRICTION
-    s.mu = 0.0;   /* a build without friction takes frictionless scenes only */
-#endif
-#if !GF_HAVE_POLYDISPERSE
-    s.diameter_min = s.diameter_max = 1.0;   /* nor one without polydispersity several diameters */
-#endif
     return s;
 }
 
@@ -156,11 +151,11 @@ static uint64_t dem_state_hash(const gf_dem *d)
 /* ---- stages -------------------------------------------------------------- */
 
 #if GF_HAVE_PARTICLES
-/* Particles: 5000 steps settling and 5000 driven, in chunks of 500. Float
- * kernels, double sums of the figures and the drive's cos/sin once a step
- * (rounded to float before use): exact. The hash is the one the golden
- * test of tests/test_dem.c takes of the same run (default scene, settle
- * 0.7, 10000 steps). */
+/* Particles: the dense bed settled and through its first driven cycle
+ * (71 429 steps), in chunks of 500. Float kernels, double sums of the
+ * figures and the drive's cos/sin once a step (rounded to float before
+ * use): exact. The hash is the one the golden test of tests/test_dem.c
+ * takes of the same run. */
 static int stage_dem(context *c)
 {
     c->scene = reference_scene();
@@ -169,8 +164,9 @@ static int stage_dem(context *c)
     if (!ok(gf_dem_init(&c->dem, &c->scene, dem_mem, sizeof dem_mem), "init")) return 1;
     if (!ok(gf_dem_place_lattice(c->dem), "place_lattice")) return 1;
     put_hash("placed", "exact", dem_state_hash(c->dem));
-    for (int k = 0; k < 20; ++k)
-        if (!ok(gf_dem_step(c->dem, 500), "step")) return 1;
+    const long end = dense_bed_steps(&c->scene);
+    for (long k = 0; k < end; k += 500)
+        if (!ok(gf_dem_step(c->dem, end - k < 500 ? end - k : 500), "step")) return 1;
     gf_dem_stats st = gf_dem_get_stats(c->dem);
     put_int("steps", "exact", st.step);
     put_hash("state", "exact", dem_state_hash(c->dem));
@@ -190,8 +186,8 @@ static int stage_dem(context *c)
 
 #if GF_HAVE_FIELDS
 /* Fields: the particles of dem 5000 steps further, sampled every 100 steps
- * (50 samples in six phase frames of 1000 steps). A particle's share of a cell is an exact
- * disk-rectangle area (double asin and sqrt; the C library's asin is
+ * (50 samples, in the 18 phase frames of 286 steps those steps span). A
+ * particle's share of a cell is an exact disk-rectangle area (double asin and sqrt; the C library's asin is
  * within an ulp, and the sums are rounded to integers of 2^-24, which an
  * ulp of the area moves only when it lands on a rounding boundary): exact.
  * The cell figures are sums over the cycle-averaged cells. */

@@ -14,6 +14,7 @@
 #include "granflow/config.h"
 
 #include "test_solver.h"
+#include "test_bed.h"
 
 static solver placed(const gf_scene *s)
 {
@@ -67,24 +68,53 @@ static gf_scene short_scene(void)
     return s;
 }
 
+/* An instance restored from checkpoint @p c (what a placed and settled
+ * instance would be, without running the settling again). */
+static solver restored(const gf_scene *s, const unsigned char *c, size_t n)
+{
+    solver v = make(s);
+    ck_assert_int_eq(gf_dem_restore(v.d, c, n), GF_OK);
+    return v;
+}
+
+/* The dense bed (tests/test_bed.h) 2000 steps before the end of its
+ * settling, where most disks touch and springs are loaded: the start of
+ * the runs below, as a checkpoint (caller frees). */
+static unsigned char *dense_start(const gf_scene *s, long *t0, size_t *n)
+{
+    *t0 = gf_scene_settle_steps(s) - 2000;
+    solver v = placed(s);
+    ck_assert_int_eq(gf_dem_step(v.d, *t0), GF_OK);
+    ck_assert_int_gt(gf_dem_get_stats(v.d).contacts, s->count);   /* over 2 contacts a disk */
+    unsigned char *c = snapshot(v.d, n);
+    free(v.buf);
+    return c;
+}
+
 /* Stopped at several points (settling, at the start of driving, driven),
  * restored into a fresh instance and run on: the same bits as straight
- * through, and the checkpoints at the end are equal byte for byte. */
+ * through, and the checkpoints at the end are equal byte for byte. On the
+ * dense bed: settling in contact, then shaken sideways, so that a spring or
+ * wall spring the checkpoint lost would change the bits. */
 START_TEST(test_restore_same_bits)
 {
-    const gf_scene s = short_scene();
-    const long total = 4000;
-    const long stops[] = { 0, 1, 1000, gf_scene_settle_steps(&s), 3333 };
-    solver ref = placed(&s);
-    ck_assert_int_eq(gf_dem_step(ref.d, total), GF_OK);
+    const gf_scene s = dense_bed_scene();
+    long t0;
+    size_t n0;
+    unsigned char *c0 = dense_start(&s, &t0, &n0);
+    const long total = t0 + 4000;
+    const long stops[] = { t0, t0 + 1, t0 + 1000, gf_scene_settle_steps(&s), t0 + 3333 };
+    solver ref = restored(&s, c0, n0);
+    ck_assert_int_eq(gf_dem_step(ref.d, total - t0), GF_OK);
     const uint64_t want = state_hash(ref.d);
     size_t nref;
     unsigned char *cref = snapshot(ref.d, &nref);
     ck_assert_int_gt(gf_dem_get_stats(ref.d).driven_steps, 0);
     ck_assert_int_gt(gf_dem_get_stats(ref.d).rebuilds, 1);
+    ck_assert_int_gt(gf_dem_get_stats(ref.d).contacts, s.count / 2);
     for (size_t k = 0; k < sizeof stops / sizeof stops[0]; ++k) {
-        solver a = placed(&s);
-        ck_assert_int_eq(gf_dem_step(a.d, stops[k]), GF_OK);
+        solver a = restored(&s, c0, n0);
+        ck_assert_int_eq(gf_dem_step(a.d, stops[k] - t0), GF_OK);
         size_t n;
         unsigned char *c = snapshot(a.d, &n);
         ck_assert_int_eq(gf_dem_checkpoint_check(a.d, c, n), GF_OK);
@@ -104,15 +134,15 @@ START_TEST(test_restore_same_bits)
      * with another seed (the seed only places the particles) */
     gf_scene s2 = s;
     s2.seed = 5;
-    solver a = placed(&s), b = placed(&s2);
+    solver a = restored(&s, c0, n0), b = placed(&s2);
     ck_assert_int_eq(gf_dem_step(a.d, 1500), GF_OK);
     ck_assert_int_eq(gf_dem_step(b.d, 2700), GF_OK);
     size_t n;
     unsigned char *c = snapshot(a.d, &n);
     ck_assert_int_eq(gf_dem_restore(b.d, c, n), GF_OK);
-    ck_assert_int_eq(gf_dem_step(b.d, total - 1500), GF_OK);
+    ck_assert_int_eq(gf_dem_step(b.d, total - t0 - 1500), GF_OK);
     ck_assert_uint_eq(state_hash(b.d), want);
-    free(c); free(a.buf); free(b.buf); free(cref); free(ref.buf);
+    free(c); free(c0); free(a.buf); free(b.buf); free(cref); free(ref.buf);
 }
 END_TEST
 
@@ -147,8 +177,11 @@ END_TEST
  * bits (the team only changes the layout of the list). */
 START_TEST(test_restore_across_teams)
 {
-    const gf_scene s = short_scene();
-    solver ref = placed(&s), a = placed(&s), b = make(&s);
+    const gf_scene s = dense_bed_scene();   /* in contact: settling, then shaken */
+    long t0;
+    size_t n0;
+    unsigned char *c0 = dense_start(&s, &t0, &n0);
+    solver ref = restored(&s, c0, n0), a = restored(&s, c0, n0), b = make(&s);
     ck_assert_int_eq(gf_dem_step(ref.d, 3000), GF_OK);
     ck_assert_int_eq(gf_dem_step_threads(a.d, 1700, 2), GF_OK);
     size_t n;
@@ -156,7 +189,7 @@ START_TEST(test_restore_across_teams)
     ck_assert_int_eq(gf_dem_restore(b.d, c, n), GF_OK);
     ck_assert_int_eq(gf_dem_step(b.d, 1300), GF_OK);
     ck_assert_uint_eq(state_hash(b.d), state_hash(ref.d));
-    free(c); free(ref.buf); free(a.buf); free(b.buf);
+    free(c); free(c0); free(ref.buf); free(a.buf); free(b.buf);
 }
 END_TEST
 #endif

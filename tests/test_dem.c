@@ -3,6 +3,7 @@
  */
 #include <check.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "granflow/granflow.h"
@@ -11,6 +12,7 @@
 static const double PI = 3.14159265358979323846;
 
 #include "test_solver.h"
+#include "test_bed.h"
 
 /* An empty frictionless box without gravity or drive, for collisions, with
  * diameters in [dmin, dmax] (equal: the monodisperse kernel). */
@@ -410,56 +412,148 @@ static uint64_t state_hash(const gf_dem *d)
     return h;
 }
 
-/* Same scene, same seed, same build: same bits; two instances do not interfere. */
+/* What the bed's contacts do at the state a step leaves (x_{n+1},
+ * v_{n+1/2}: what the next force evaluation reads): pairs in contact, of
+ * them those whose trial tangential force exceeds mu |F_n| (they slide at
+ * that evaluation; the contact law redone in double from the pair's spring),
+ * and disks that touch another disk or a wall. */
+typedef struct bed_counts { int contacts, sliding, touched; } bed_counts;
+
+static bed_counts count_bed(const gf_dem *d)
+{
+    const gf_pairs *P = &d->pairs[d->cur];
+    unsigned char *t = calloc((size_t)d->n, 1);
+    ck_assert_ptr_nonnull(t);
+    bed_counts c = { 0, 0, 0 };
+    for (int p = 0; p < d->npairs; ++p) {
+        const int i = P->i[p], j = P->j[p];
+        const double ri = d->mono ? d->mono_r : P->ri[p], rj = d->mono ? d->mono_r : P->rj[p];
+        const double meff = d->mono ? d->mono_meff : P->meff[p];
+        const double dx = (double)d->x[i] - d->x[j], dy = (double)d->y[i] - d->y[j];
+        const double rsq = dx * dx + dy * dy, R = ri + rj;
+        if (rsq >= R * R) continue;
+        c.contacts++;
+        t[i] = t[j] = 1;
+        if (!P->hx) continue;
+        const double r = sqrt(rsq), vx = (double)d->vx[i] - d->vx[j], vy = (double)d->vy[i] - d->vy[j];
+        const double vn = (vx * dx + vy * dy) / rsq, fn = d->kn * (R - r) - meff * d->gn * vn * r;
+        double vtx = vx - dx * vn, vty = vy - dy * vn;
+        if (d->w) {
+            const double wr = (ri * d->w[i] + rj * d->w[j]) / r;
+            vtx += dy * wr;
+            vty -= dx * wr;
+        }
+        double hx = P->hx[p] + vtx * d->dt, hy = P->hy[p] + vty * d->dt;
+        const double along = (hx * dx + hy * dy) / rsq;
+        hx -= along * dx;
+        hy -= along * dy;
+        const double f1 = d->kt * hx + meff * d->gt * vtx, f2 = d->kt * hy + meff * d->gt * vty;
+        c.sliding += sqrt(f1 * f1 + f2 * f2) > d->mu * fabs(fn);
+    }
+    const gf_wall_state ws = gf_dem_walls_at(d, d->step);
+    for (int k = 0; k < d->n; ++k) {
+        const float r = d->mono ? d->mono_r : d->r[k];
+        t[k] |= d->y[k] - ws.floor_y < r || d->x[k] - ws.left_x < r || ws.right_x - d->x[k] < r;
+        c.touched += t[k];
+    }
+    free(t);
+    return c;
+}
+
+/* Steps to step @p to in calls of @p chunk steps (the last one shorter). */
+static void step_to(gf_dem *d, long to, long chunk)
+{
+    for (long k = gf_dem_get_stats(d).step; k < to; k += chunk)
+        ck_assert_int_eq(gf_dem_step(d, to - k < chunk ? to - k : chunk), GF_OK);
+}
+
+/* The contacts of the dense bed over its driven cycle, sampled every 500
+ * steps from the end of settling to @p end: asserted to be a bed where most
+ * disks touch and many contacts slide, and printed (the test log). */
+static void assert_dense_driven(gf_dem *d, long end, const char *what)
+{
+    const int n = d->n;
+    const bed_counts at_rest = count_bed(d);
+    long contacts = 0, sliding = 0, touched = 0, k = 0;
+    int fewest = n * 10;
+    while (gf_dem_get_stats(d).step < end) {
+        step_to(d, gf_dem_get_stats(d).step + 500 < end ? gf_dem_get_stats(d).step + 500 : end, 500);
+        const bed_counts c = count_bed(d);
+        contacts += c.contacts; sliding += c.sliding; touched += c.touched; ++k;
+        fewest = c.contacts < fewest ? c.contacts : fewest;
+    }
+    printf("%s: settled %d contacts (%.2f a disk), %d of %d disks touching, %d sliding; driven cycle (%ld samples): "
+           "%.1f contacts, %.1f sliding, %.1f disks touching on average, fewest contacts %d\n",
+           what, at_rest.contacts, 2.0 * at_rest.contacts / n, at_rest.touched, n, at_rest.sliding, k,
+           (double)contacts / k, (double)sliding / k, (double)touched / k, fewest);
+    fflush(stdout);
+    /* settled: a jammed packing of disks has 3-4 contacts a disk less its
+     * rattlers; asked for at least 2.2 and 75 % touching (measured: 2.45
+     * to 3.1, 82 to 99 %) */
+    ck_assert_msg(at_rest.contacts >= 1.1 * n && at_rest.touched >= 0.75 * n, "%s: not a settled bed", what);
+    /* driven: most disks touch at every sample, and a tenth of the contacts
+     * slide on average (without friction: nothing slides) */
+    ck_assert_msg(fewest >= n / 4 && touched >= 0.6 * n * k, "%s: not a bed in contact while driven", what);
+    if (d->mu > 0.0f) ck_assert_msg(sliding >= contacts / 10, "%s: %ld of %ld contacts slide", what, sliding, contacts);
+}
+
+/* Same scene, same seed, same build: same bits; two instances do not
+ * interfere. On the dense bed (tests/test_bed.h): settled, then one cycle
+ * of sideways shaking. */
 START_TEST(test_determinism)
 {
-    gf_scene s = gf_scene_default();
-    s.settle_time = 0.7; /* 5000 steps settling, then driven */
+    gf_scene s = dense_bed_scene();
     gf_scene s2 = s;
     s2.seed = 8;
+    const long settle = gf_scene_settle_steps(&s), end = dense_bed_steps(&s);
     solver a = make(&s), b = make(&s), c = make(&s2);
     ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
     ck_assert_int_eq(gf_dem_place_lattice(b.d), GF_OK);
     ck_assert_int_eq(gf_dem_place_lattice(c.d), GF_OK);
-    for (int k = 0; k < 10; ++k) {  /* interleaved, in different chunkings */
-        ck_assert_int_eq(gf_dem_step(a.d, 1000), GF_OK);
-        ck_assert_int_eq(gf_dem_step(c.d, 700), GF_OK);
-        for (int q = 0; q < 4; ++q) ck_assert_int_eq(gf_dem_step(b.d, 250), GF_OK);
+    for (long k = 0; k < settle; k += 10000) {   /* interleaved, in different chunkings */
+        const long to = k + 10000 < settle ? k + 10000 : settle;
+        step_to(a.d, to, 1000);
+        step_to(c.d, to, 700);
+        step_to(b.d, to, 250);
     }
+    assert_dense_driven(a.d, end, "determinism");
+    step_to(b.d, end, 333);
+    step_to(c.d, end, 5000);
     ck_assert_uint_eq(state_hash(a.d), state_hash(b.d));
     ck_assert_uint_ne(state_hash(a.d), state_hash(c.d));
-    /* Golden hash of this short run (smoke scene defaults, 10000 steps). The
-     * wide-float layer gives the same bits for every SIMD level; a deliberate
-     * change of the physics or of the operation order updates this value. */
+    /* Golden hash of this run. The wide-float layer gives the same bits for
+     * every SIMD level; a deliberate change of the physics or of the
+     * operation order updates this value. */
     uint64_t h = state_hash(a.d);
-    ck_assert_msg(h == GF_TEST_GOLDEN_HASH, "state hash %016llx differs from the golden %016llx",
+    ck_assert_msg(h == GF_TEST_GOLDEN_HASH, "state hash 0x%016llxull differs from the golden 0x%016llxull",
                   (unsigned long long)h, (unsigned long long)GF_TEST_GOLDEN_HASH);
     free(a.buf); free(b.buf); free(c.buf);
 }
 END_TEST
 
-/* The kernel variants on every SIMD level: the default scene as
- * monodisperse with friction, polydisperse without and monodisperse
- * without, 10000 steps each; the hashes must be the same on every level
- * (inlined variants there, one function with flags on the portable body).
- * Goldens as for test_determinism; each variant is checked against the
- * general kernel in its own test. */
+/* The kernel variants on every SIMD level: the dense bed as monodisperse
+ * with friction, polydisperse without and monodisperse without, to the end
+ * of its driven cycle; the hashes must be the same on every level (inlined
+ * variants there, one function with flags on the portable body). Goldens
+ * as for test_determinism; each variant is checked against the general
+ * kernel in its own test. */
 #ifndef GF_TEST_GOLDEN_VARIANTS
 #define GF_TEST_GOLDEN_VARIANTS { 0, 0, 0 }
 #endif
 START_TEST(test_determinism_variants)
 {
     static const uint64_t golden[3] = GF_TEST_GOLDEN_VARIANTS;
+    static const char *const names[3] = { "monodisperse", "frictionless", "monodisperse frictionless" };
     for (int v = 0; v < 3; ++v) {
-        gf_scene s = gf_scene_default();
-        s.settle_time = 0.7;
+        gf_scene s = dense_bed_scene();
         if (v != 1) s.diameter_min = s.diameter_max = 1.0;
         if (v != 0) { s.mu = 0.0; s.kt = 0.0; s.gamma_t = 0.0; }
         if ((!GF_HAVE_FRICTION || !GF_HAVE_ROTATION) && s.mu > 0.0) continue;   /* other physics */
         if (!GF_HAVE_POLYDISPERSE && s.diameter_min != s.diameter_max) continue;
         solver a = make(&s);
         ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
-        ck_assert_int_eq(gf_dem_step(a.d, 10000), GF_OK);
+        step_to(a.d, gf_scene_settle_steps(&s), 10000);
+        assert_dense_driven(a.d, dense_bed_steps(&s), names[v]);
         uint64_t h = state_hash(a.d);
         ck_assert_msg(h == golden[v], "variant %d: state hash 0x%016llxull differs from the golden 0x%016llxull", v,
                       (unsigned long long)h, (unsigned long long)golden[v]);
@@ -468,35 +562,38 @@ START_TEST(test_determinism_variants)
 }
 END_TEST
 
-/* Two workers give the same bits as one, whatever the chunking of calls. */
+/* Two workers give the same bits as one, whatever the chunking of calls,
+ * on a dense bed of 600 disks: settled once (12 time units), restored from
+ * its checkpoint into every instance, then shaken for 8000 steps. */
 START_TEST(test_threads_same_bits)
 {
-    gf_scene s = gf_scene_default();
-    s.count = 2000; s.width = 50.0; s.settle_time = 0.7;
-    solver a = make(&s), b = make(&s), c = make(&s);
+    gf_scene s = dense_bed_scene();
+    s.count = 600; s.width = 30.0; s.settle_time = 12.0;
+    const long settle = gf_scene_settle_steps(&s);
+    solver a = make(&s), b = make(&s), c = make(&s), e = make(&s), f = make(&s);
     ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
-    ck_assert_int_eq(gf_dem_place_lattice(b.d), GF_OK);
-    ck_assert_int_eq(gf_dem_place_lattice(c.d), GF_OK);
-    ck_assert_int_eq(gf_dem_step(a.d, 8000), GF_OK);
+    step_to(a.d, settle, 20000);
+    const size_t nck = gf_dem_checkpoint_bytes(a.d);
+    void *ck = malloc(nck);
+    ck_assert_int_eq(gf_dem_checkpoint(a.d, ck, nck), GF_OK);
+    gf_dem *all[4] = { b.d, c.d, e.d, f.d };
+    for (int k = 0; k < 4; ++k) ck_assert_int_eq(gf_dem_restore(all[k], ck, nck), GF_OK);
+    assert_dense_driven(a.d, settle + 8000, "threads");
     for (int k = 0; k < 8; ++k) ck_assert_int_eq(gf_dem_step_threads(b.d, 1000, 2), GF_OK);
     /* the team changes between calls: the list is laid out again each time */
     for (int k = 0; k < 8; ++k) ck_assert_int_eq(gf_dem_step_threads(c.d, 1000, 1 + (k + 1) % 2), GF_OK);
+    /* more workers than cores: three and five bands */
+    for (int k = 0; k < 4; ++k) ck_assert_int_eq(gf_dem_step_threads(e.d, 2000, 3), GF_OK);
+    for (int k = 0; k < 4; ++k) ck_assert_int_eq(gf_dem_step_threads(f.d, 2000, 5), GF_OK);
     ck_assert_uint_eq(state_hash(a.d), state_hash(b.d));
     ck_assert_uint_eq(state_hash(a.d), state_hash(c.d));
-    free(c.buf);
-    /* more workers than cores: three and five bands */
-    solver e = make(&s), f = make(&s);
-    ck_assert_int_eq(gf_dem_place_lattice(e.d), GF_OK);
-    ck_assert_int_eq(gf_dem_place_lattice(f.d), GF_OK);
-    ck_assert_int_eq(gf_dem_step(e.d, 2000), GF_OK);
-    ck_assert_int_eq(gf_dem_step_threads(f.d, 1000, 3), GF_OK);
-    ck_assert_int_eq(gf_dem_step_threads(f.d, 1000, 5), GF_OK);
-    ck_assert_uint_eq(state_hash(e.d), state_hash(f.d));
-    free(e.buf); free(f.buf);
-    gf_dem_stats sa = gf_dem_get_stats(a.d), sb = gf_dem_get_stats(b.d);
+    ck_assert_uint_eq(state_hash(a.d), state_hash(e.d));
+    ck_assert_uint_eq(state_hash(a.d), state_hash(f.d));
+    gf_dem_stats sa = gf_dem_get_stats(a.d), sb = gf_dem_get_stats(b.d), sf = gf_dem_get_stats(f.d);
     ck_assert(sa.ke == sb.ke && sa.com_y == sb.com_y && sa.max_overlap == sb.max_overlap);
     ck_assert(sa.mean_ke_driven == sb.mean_ke_driven && sa.contacts == sb.contacts);
-    free(a.buf); free(b.buf);
+    ck_assert(sa.ke == sf.ke && sa.ke_rot == sf.ke_rot && sa.contacts == sf.contacts);
+    free(ck); free(a.buf); free(b.buf); free(c.buf); free(e.buf); free(f.buf);
 }
 END_TEST
 
