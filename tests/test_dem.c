@@ -218,6 +218,182 @@ START_TEST(test_slide_to_roll)
 }
 END_TEST
 
+/* The friction coefficient, independently of the rolling end state: an
+ * oblique impact whose tangential slip is large enough to last the whole
+ * contact (relative tangential speed 10 against the 3 mu (1 + e) v_n that
+ * rolling contact would need for disks, I = m r^2 / 2: 2.7 at mu 0.5, 4.3
+ * at 0.8) slides at every step, so the tangential force is mu |F_n| at
+ * every step of the contact. Taken from the force on the disk step by step,
+ * split along the line of centres as it turns (the slip turns it by 0.07
+ * over the contact): sum |F_t| = mu sum |F_n| within 0.2 % (the first and
+ * last steps of the contact, where the force is small, aside), and the
+ * forces are the ones applied: their sum times dt is the momentum change
+ * within 1e-4. Both the pair law (contact.c), a pair of equal disks, and
+ * the wall law (integrate.c), a disk striking the floor. The rolling state
+ * (test_slide_to_roll) does not depend on mu. */
+START_TEST(test_sliding_impulse_mu)
+{
+    const double mus[3] = { 0.5, 0.2, 0.8 };
+    for (int q = 0; q < 3; ++q) {
+        for (int wall = 0; wall < 2; ++wall) {
+            gf_scene s = free_scene(wall ? 1 : 2, 1e5, 63.4, 1.4e-4, 1.0, 1.0);
+            s.mu = mus[q]; s.kt = 2.0 / 7.0 * 1e5; s.gamma_t = 31.7;
+            solver v = make(&s);
+            float x[2] = { 10.0f, 11.002f }, y[2] = { 20.0f, 20.0f };
+            float vx[2] = { 0.5f, -0.5f }, vy[2] = { 5.0f, -5.0f }, d[2] = { 1.0f, 1.0f };
+            if (wall) { x[0] = 10.0f; y[0] = 0.502f; vx[0] = 10.0f; vy[0] = -1.0f; }
+            ck_assert_int_eq(gf_dem_set_particles(v.d, wall ? 1 : 2, x, y, vx, vy, NULL, d, 0.0f, NULL), GF_OK);
+            gf_dem_view w = gf_dem_get_view(v.d);
+            const int a = w.slot[0];
+            const double m = gf_dem_view_m(&w, a), u0 = w.vx[a], w0 = w.vy[a];
+            double ft_sum = 0.0, fn_sum = 0.0, px = 0.0, py = 0.0;
+            int touching = 0, done = 0, steps = 0;
+            for (int k = 0; k < 20000 && !done; ++k) {
+                ck_assert_int_eq(gf_dem_step(v.d, 1), GF_OK);
+                w = gf_dem_get_view(v.d);
+                /* the normal: along the line of centres (pair), +y (floor) */
+                double nx = 0.0, ny = 1.0;
+                if (!wall) {
+                    const int b = w.slot[1];
+                    const double dx = (double)w.x[a] - w.x[b], dy = (double)w.y[a] - w.y[b], r = sqrt(dx * dx + dy * dy);
+                    nx = dx / r; ny = dy / r;
+                }
+                const double fn = w.fx[a] * nx + w.fy[a] * ny, ft = -w.fx[a] * ny + w.fy[a] * nx;
+                px += w.fx[a] * s.dt;
+                py += w.fy[a] * s.dt;
+                if (fn == 0.0 && ft == 0.0) { done = touching; continue; }
+                touching = 1;
+                ++steps;
+                if (fabs(fn) < 0.05 * s.kn * 1e-3) continue;   /* the first and last steps */
+                ft_sum += fabs(ft);
+                fn_sum += fabs(fn);
+            }
+            ck_assert(done && steps > 20);
+            w = gf_dem_get_view(v.d);
+            ck_assert_msg(fabs(m * (w.vx[a] - u0) - px) < 1e-4 * m * 10.0 && fabs(m * (w.vy[a] - w0) - py) < 1e-4 * m * 10.0,
+                          "mu %g %s: momentum change (%g, %g), forces times dt (%g, %g)", mus[q],
+                          wall ? "floor" : "pair", m * (w.vx[a] - u0), m * (w.vy[a] - w0), px, py);
+            ck_assert_msg(fabs(ft_sum / (mus[q] * fn_sum) - 1.0) < 0.002,
+                          "mu %g %s: sum |F_t| %g, mu sum |F_n| %g (ratio %g)", mus[q], wall ? "floor" : "pair",
+                          ft_sum, mus[q] * fn_sum, ft_sum / (mus[q] * fn_sum));
+            free(v.buf);
+        }
+    }
+}
+END_TEST
+
+/* The drive as a disk feels it: disks held by the moving walls follow the
+ * wall offset A (1 - cos(2 pi t / T)) with A = Gamma g (T / 2 pi)^2,
+ * computed here from the scene's Gamma and T. Sideways: three disks of
+ * diameter 1 side by side between the side walls of a box 2.996 wide, on a
+ * frictionless floor (their mean position); vertical: one disk resting on
+ * the floor at Gamma 0.5 < 1, so it never leaves it. The displacement from
+ * the rest position is asserted within 1e-3 A + 2e-5 (the contacts'
+ * compression changes with the load: m a / kn < 3e-5) over one period,
+ * every 50 steps, and the velocity within 1.5 % of the peak wall speed (the
+ * drive starts at its full acceleration and rings the contact springs:
+ * measured 0.2 % vertical, 0.6 % for the chain of three): a wrong
+ * amplitude, period or phase (sin for 1 - cos) fails by 30 % and more. */
+START_TEST(test_drive_followed)
+{
+    for (int mode = 0; mode < 2; ++mode) {
+        gf_scene s = gf_scene_default();
+        const int n = mode ? 3 : 1;
+        s.count = n;
+        s.placement = GF_PLACE_FILE;
+        s.diameter_min = s.diameter_max = 1.0;
+        s.drive = mode ? GF_DRIVE_HORIZONTAL : GF_DRIVE_VERTICAL;
+        s.gamma = mode ? 3.0 : 0.5;
+        s.period = mode ? 3.5 : 7.0;
+        s.width = mode ? 2.996 : 10.0;
+        s.settle_time = 1.0;
+        if (mode) { s.mu = 0.0; s.kt = 0.0; s.gamma_t = 0.0; }   /* sideways: a frictionless floor */
+        solver v = make(&s);
+        const float yr = (float)(0.5 - 1.0 / s.kn);
+        float x[3] = { mode ? 0.499f : 5.0f, 1.498f, 2.497f }, y[3] = { yr, yr, yr }, z[3] = { 0, 0, 0 };
+        float d[3] = { 1, 1, 1 };
+        ck_assert_int_eq(gf_dem_set_particles(v.d, n, x, y, z, z, NULL, d, 0.01f, NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_step(v.d, gf_scene_settle_steps(&s)), GF_OK);
+        const double om = 2.0 * PI / s.period, A = s.gamma * s.g / (om * om);
+        double rest = 0.0;
+        gf_dem_view w = gf_dem_get_view(v.d);
+        for (int i = 0; i < n; ++i) rest += (mode ? w.x[i] : w.y[i]) / n;
+        const long per = gf_scene_cycle_steps(&s);
+        double worst = 0.0, worst_v = 0.0;
+        for (long k = 50; k <= per; k += 50) {
+            ck_assert_int_eq(gf_dem_step(v.d, 50), GF_OK);
+            w = gf_dem_get_view(v.d);
+            const double t = k * s.dt, off = A * (1.0 - cos(om * t)), vel = A * om * sin(om * t);
+            double got = -rest, gv = 0.0;
+            for (int i = 0; i < n; ++i) {
+                got += (mode ? w.x[i] : w.y[i]) / n;
+                gv += (mode ? w.vx[i] : w.vy[i]) / n;
+            }
+            worst = fmax(worst, fabs(got - off));
+            worst_v = fmax(worst_v, fabs(gv - vel));
+        }
+        ck_assert_msg(worst < 1e-3 * A + 2e-5, "%s drive: the disk is %g off A (1 - cos w t), A = %g",
+                      mode ? "sideways" : "vertical", worst, A);
+        ck_assert_msg(worst_v < 0.015 * A * om, "%s drive: velocity %g off A w sin w t, A w = %g",
+                      mode ? "sideways" : "vertical", worst_v, A * om);
+        free(v.buf);
+    }
+}
+END_TEST
+
+/* The wall's velocity in the contact law: a disk meeting a wall that moves
+ * towards it at u leaves at u + e (u - v_in) (restitution relative to the
+ * wall, e of the wall contact, m_eff = m). The wall moves at its peak speed
+ * u = A w = 1 when they meet (t = T/4: the wall's acceleration is 0 there
+ * and changes by A w^3 t_c = 6e-3 of u over the contact, symmetrically).
+ * The left wall under sideways drive (gravity along the wall, the floor
+ * frictionless), the disk coming at v_in = -0.5; the floor under vertical
+ * drive, the disk falling from v = -0.5 to v_in = -0.5 - g T/4 and losing
+ * g t_c more while in contact. The velocity is read at the step the
+ * contact ends. Asserted within 0.5 %: a law that left the wall's velocity
+ * out of the damping term rebounds 1.6 % slower, one with twice the
+ * wall's velocity 2.7 % faster. */
+START_TEST(test_moving_wall_rebound)
+{
+    for (int mode = 0; mode < 2; ++mode) {
+        gf_scene s = free_scene(1, 1e5, 63.4, 1.4e-4, 1.0, 1.0);
+        s.drive = mode ? GF_DRIVE_HORIZONTAL : GF_DRIVE_VERTICAL;
+        s.period = 7.0;
+        s.g = 1.0;
+        const double om = 2.0 * PI / s.period, A = 1.0 / om;   /* peak wall speed 1 */
+        s.gamma = A * om * om / s.g;
+        s.settle_time = 0.0;
+        solver v = make(&s);
+        /* the wall is at A (1 - cos(pi / 2)) = A at T/4: the disk starts
+         * where it reaches the wall then */
+        const double meet = 0.25 * s.period, fall = mode ? 0.0 : 0.5 * s.g * meet * meet;
+        const double at = A + 0.5 + 0.5 * meet + fall + 1e-3;
+        float x = mode ? (float)at : 20.0f, y = mode ? (float)(0.5 - 1.0 / s.kn) : (float)at, d = 1.0f;
+        float vx = mode ? -0.5f : 0.0f, vy = mode ? 0.0f : -0.5f;
+        ck_assert_int_eq(gf_dem_set_particles(v.d, 1, &x, &y, &vx, &vy, NULL, &d, 0.01f, NULL), GF_OK);
+        gf_dem_view w = gf_dem_get_view(v.d);
+        const double m = gf_dem_view_m(&w, 0), e = gf_contact_restitution(s.kn, s.gamma_n, m, 0.0);
+        const double tc = gf_contact_time(s.kn, s.gamma_n, m, 0.0);
+        ck_assert_int_eq(gf_dem_step(v.d, lround((meet - 20.0 * tc) / s.dt)), GF_OK);
+        int in = 0, out = 0;
+        for (int k = 0; k < 100000 && !out; ++k) {   /* to the step the contact ends */
+            ck_assert_int_eq(gf_dem_step(v.d, 1), GF_OK);
+            w = gf_dem_get_view(v.d);
+            const gf_dem_stats st = gf_dem_get_stats(v.d);
+            const double gap = mode ? w.x[0] - st.wall_x - 0.5 : w.y[0] - st.wall_y - 0.5;
+            if (gap < 0.0) in = 1;
+            else out = in;
+        }
+        ck_assert(out);
+        const double vin = mode ? -0.5 : -0.5 - s.g * meet, got = mode ? w.vx[0] : w.vy[0];
+        const double want = 1.0 + e * (1.0 - vin) - (mode ? 0.0 : s.g * tc);
+        ck_assert_msg(fabs(got / want - 1.0) < 0.005, "%s wall: rebound %g, expected u + e (u - v) = %g",
+                      mode ? "left" : "floor", got, want);
+        free(v.buf);
+    }
+}
+END_TEST
+
 /* Only the driven walls move: under horizontal shaking a disk resting on the
  * floor, away from the side walls, feels no drag (the floor is at rest). */
 START_TEST(test_static_walls_stay_static)
@@ -908,6 +1084,9 @@ int main(void)
     TCase *tc = tcase_create("physics");
     tcase_set_timeout(tc, 300);
     tcase_add_test(tc, test_slide_to_roll);
+    tcase_add_test(tc, test_sliding_impulse_mu);
+    tcase_add_test(tc, test_drive_followed);
+    tcase_add_test(tc, test_moving_wall_rebound);
     tcase_add_test(tc, test_static_walls_stay_static);
     tcase_add_test(tc, test_cells_vs_brute_force);
     tcase_add_test(tc, test_history_follows_renumbering);

@@ -341,12 +341,18 @@ static run_figures run_checked(solver v, const gf_scene *s, long steps, long chu
 
 /* Gamma = 20 (period 1: A = 0.51, peak wall speed V = 3.2), the smoke
  * scene's 200 disks settled for 4 time units, then 3 periods, vertical and
- * horizontal. Bounds as in run_checked: u = 11 V = 36, KE < 1/2 M u^2,
- * overlap < 2 u sqrt(m_max / kn) = 0.27. Measured: vertical, KE up to 1378
- * (bound 1.29e5), 589 on average while driven, overlap 0.015; horizontal,
- * KE up to 622, 270 on average, overlap 0.020. The bounds are loose: they
- * hold any run that stays physical and break for one out of control (a bed
- * stepped at 0.9 x 2 / omega_0 reached KE 1e5 and overlaps of 0.6). */
+ * horizontal. Stability first, with the loose bounds of run_checked (u =
+ * 11 V = 36, KE < 1/2 M u^2, overlap < 2 u sqrt(m_max / kn) = 0.27), what a
+ * run out of control breaks (a bed stepped at 0.9 x 2 / omega_0 reached KE
+ * 1e5 and overlaps of 0.6). Then the physics of a bed driven by walls at
+ * speed V: a disk leaves a wall at most at about (1 + e) V and loses energy
+ * in every collision after, so the bed's KE stays below 1/2 M (2 V)^2 and
+ * an impact at a relative speed of 2 V overlaps at most 2 V sqrt(m_max /
+ * kn) = 0.049; and the drive reaches the bed: its mean KE while driven is
+ * at least a tenth of 1/2 M V^2, V from the scene's Gamma and T (a drive at
+ * Gamma 4 gives 1/25 of that V^2). Measured: vertical, KE up to 1378
+ * (1.35 x 1/2 M V^2, bound 4), 589 on average (0.58, bound 0.1), overlap
+ * 0.015; horizontal, KE up to 622, 270 on average (0.26), overlap 0.020. */
 START_TEST(test_gamma20)
 {
     for (int mode = 0; mode < 2; ++mode) {
@@ -358,12 +364,20 @@ START_TEST(test_gamma20)
         long steps = gf_scene_settle_steps(&s) + 3 * gf_scene_cycle_steps(&s);
         run_figures f = run_checked(v, &s, steps, 500);
         gf_dem_stats st = gf_dem_get_stats(v.d);
-        fprintf(stderr, "Gamma 20 %s: %ld steps, KE max %.4g (bound %.4g), mean driven KE %.4g, max overlap %.4g "
-                "(bound %.4g), contacts %d\n", mode ? "horizontal" : "vertical", f.steps, f.ke_max, f.ke_bound,
-                st.mean_ke_driven, f.ov_max, f.ov_bound, st.contacts);
+        gf_dem_view w = gf_dem_get_view(v.d);
+        double M = 0.0;
+        for (int i = 0; i < w.n; ++i) M += gf_dem_view_m(&w, i);
+        const double V = 20.0 * s.g * 1.0 / (2.0 * PI), ke_wall = 0.5 * M * V * V;
+        const double ov_phys = 2.0 * (2.0 * V) * sqrt(mass_of(&s, s.diameter_max) / s.kn);
+        fprintf(stderr, "Gamma 20 %s: %ld steps, KE max %.4g (%.3g x 1/2 M V^2), mean driven KE %.4g (%.3g x), "
+                "max overlap %.4g (bound %.4g), contacts %d\n", mode ? "horizontal" : "vertical", f.steps, f.ke_max,
+                f.ke_max / ke_wall, st.mean_ke_driven, st.mean_ke_driven / ke_wall, f.ov_max, ov_phys, st.contacts);
         ck_assert_int_eq(st.driven_steps, 3 * gf_scene_cycle_steps(&s));
-        /* the drive does reach the bed: far livelier than at rest */
-        ck_assert_msg(st.mean_ke_driven > 10.0, "driven KE %g", st.mean_ke_driven);
+        ck_assert_msg(f.ke_max < 4.0 * ke_wall, "KE %g above 1/2 M (2 V)^2 = %g", f.ke_max, 4.0 * ke_wall);
+        ck_assert_msg(f.ov_max < ov_phys, "overlap %g above 2 (2 V) sqrt(m / kn) = %g", f.ov_max, ov_phys);
+        /* the drive does reach the bed, at the strength of Gamma 20 */
+        ck_assert_msg(st.mean_ke_driven > 0.1 * ke_wall, "driven KE %g, below a tenth of 1/2 M V^2 = %g",
+                      st.mean_ke_driven, ke_wall);
         free(v.buf);
     }
 }
@@ -373,7 +387,7 @@ END_TEST
  * filling a width-20 box whose lid presses the top row by 1e-4, shaken
  * vertically at Gamma = 20 (floor and lid move together). The bed is held:
  * it cannot leave the container's motion, so its KE stays near
- * 1/2 M V^2 (asserted below 1/2 M (1.5 V)^2), and its contacts carry at most
+ * 1/2 M V^2 (asserted below), and its contacts carry at most
  * the bed's weight at the peak acceleration, rows m (Gamma + 1) g a column,
  * a compression of rows m (Gamma + 1) g / kn = 2.1e-3 on a floor contact.
  * That is exceeded for three reasons: the drive starts at its full
@@ -411,20 +425,40 @@ START_TEST(test_lid_full)
     ck_assert_int_eq(gf_dem_set_particles(v.d, N, x, y, z, z, NULL, d, 0.01f, bad), GF_OK);
     const double M = N * mass_of(&s, 1.0), V = s.gamma * s.g * s.period / (2.0 * PI);
     const double ov_bound = 6.0 * ROWS * mass_of(&s, 1.0) * (s.gamma + 1.0) * s.g / s.kn;
-    double ke_max = 0.0, ov = 0.0;
-    for (long k = 0; k < 3 * gf_scene_cycle_steps(&s); k += 500) {
-        ck_assert_int_eq(gf_dem_step(v.d, 500), GF_OK);
+    double ke_max = 0.0, ov = 0.0, dv_max = 0.0, dv_rms = 0.0;
+    int samples = 0;
+    for (long k = 0; k < 3 * gf_scene_cycle_steps(&s); k += 250) {
+        ck_assert_int_eq(gf_dem_step(v.d, 250), GF_OK);
         gf_dem_stats st = gf_dem_get_stats(v.d);
         assert_inside(v.d, &s, ov_bound);
         ke_max = fmax(ke_max, st.ke);
+        /* the bed's mean velocity against the container's, V sin(w t) at the
+         * half step the view's velocities belong to */
+        gf_dem_view w = gf_dem_get_view(v.d);
+        double py = 0.0;
+        for (int i = 0; i < w.n; ++i) py += w.vy[i] / (double)w.n;
+        const double t = ((double)st.step + 0.5) * s.dt, dv = py - V * sin(2.0 * PI * t / s.period);
+        dv_max = fmax(dv_max, fabs(dv));
+        dv_rms += dv * dv;
+        ++samples;
         ov = st.max_overlap;
-        ck_assert_msg(st.ke < 0.5 * M * 2.25 * V * V, "KE %g at step %ld", st.ke, st.step);
-        ck_assert_msg(ov < ov_bound, "overlap %g above %g", ov, ov_bound);
+            ck_assert_msg(ov < ov_bound, "overlap %g above %g", ov, ov_bound);
     }
     gf_dem_stats st = gf_dem_get_stats(v.d);
+    dv_rms = sqrt(dv_rms / samples);
     fprintf(stderr, "full lid, Gamma 20: KE max %.4g (1/2 M V^2 = %.4g), max overlap %.4g (bound %.4g), "
-            "contacts %d\n", ke_max, 0.5 * M * V * V, ov, ov_bound, st.contacts);
-    ck_assert_msg(ke_max > 0.5 * 0.5 * M * V * V, "the bed does not follow the container: KE %g", ke_max);
+            "contacts %d; bed velocity - container velocity: rms %.3g, largest %.3g (V = %.3g)\n", ke_max,
+            0.5 * M * V * V, ov, ov_bound, st.contacts, dv_rms, dv_max, V);
+    /* The bed moves with the container: its mean velocity follows the
+     * container's V sin(w t) within 5 % of V rms (measured 1.8 %; the
+     * largest departures, 9 %, at the turns where the bed crosses the gap
+     * under the lid), and its KE peaks at 1/2 M V^2 within [0.9, 1.25]
+     * (sampled 28 times a period: the sampled peak of sin^2 is above 0.98;
+     * measured 1.05). A drive 10 % fast or slow fails the first. */
+    ck_assert_msg(dv_rms < 0.05 * V, "the bed does not follow the container: rms velocity difference %g, V %g",
+                  dv_rms, V);
+    ck_assert_msg(ke_max > 0.9 * 0.5 * M * V * V && ke_max < 1.25 * 0.5 * M * V * V,
+                  "KE peaks at %g, 1/2 M V^2 = %g", ke_max, 0.5 * M * V * V);
     free(v.buf);
 }
 END_TEST
