@@ -127,6 +127,15 @@ START_TEST(test_head_on)
         }
     }
     ck_assert_int_eq(mono_runs, 2);   /* the pair of diameter-1 disks, at both stiffnesses */
+    /* the formulas the runs are held to, against the reference scenes'
+     * figures (SCENES.md: kn 1e5, gamma_n 63.4, two diameter-1 disks of mass
+     * 1: e = 0.7999, t_c = 7.04e-3) and against e = exp(-gamma_n t_c / 2),
+     * t_c = pi / sqrt(kn / m_eff - gamma_n^2 / 4) written out here */
+    ck_assert_msg(fabs(gf_contact_restitution(1e5, 63.4, 1.0, 1.0) - 0.7999) < 1e-4, "e of the reference pair");
+    ck_assert_msg(fabs(gf_contact_time(1e5, 63.4, 1.0, 1.0) - 7.04e-3) < 0.005e-3, "t_c of the reference pair");
+    const double tc_ref = PI / sqrt(2.0 * 4.0e4 / 1.5 - 0.25 * 20.0 * 20.0);   /* m_eff = 0.75 */
+    ck_assert(fabs(gf_contact_time(4.0e4, 20.0, 1.0, 3.0) / tc_ref - 1.0) < 1e-12);
+    ck_assert(fabs(gf_contact_restitution(4.0e4, 20.0, 1.0, 3.0) / exp(-0.5 * 20.0 * tc_ref) - 1.0) < 1e-12);
 }
 END_TEST
 
@@ -278,6 +287,63 @@ START_TEST(test_sliding_impulse_mu)
                           ft_sum, mus[q] * fn_sum, ft_sum / (mus[q] * fn_sum));
             free(v.buf);
         }
+    }
+}
+END_TEST
+
+/* The tangential spring and its damping: a disk resting on the floor and
+ * nudged sideways (v0 = 0.002: the spring force stays below mu m g, it
+ * sticks) rocks on its contact spring. The slip velocity u = v + w r obeys
+ * u'' = -(3 kt / m) u - 3 gamma_t u' (the force -(kt xi + m gamma_t u)
+ * acts on both the translation, 1/m, and the spin, r^2 / I = 2 / m), so it
+ * rings at w0 = sqrt(3 kt / m) with damping ratio z = 3 gamma_t / (2 w0).
+ * Measured from the zero crossings of u (the period, within 0.3 %) and
+ * from the ratio of successive peaks (the log decrement 2 pi z / sqrt(1 -
+ * z^2), within 3 %); without damping the peaks stay within 1 %. */
+START_TEST(test_tangential_ringing)
+{
+    const double gts[2] = { 0.0, 15.0 };
+    for (int q = 0; q < 2; ++q) {
+        gf_scene s = gf_scene_default();
+        s.count = 1;
+        s.placement = GF_PLACE_FILE;
+        s.diameter_min = s.diameter_max = 1.0;
+        s.drive = GF_DRIVE_NONE;
+        s.gamma_t = gts[q];
+        s.settle_time = 0.0;
+        solver v = make(&s);
+        float x = 5.0f, y = (float)(0.5 - 1.0 / s.kn), vx = 0.002f, vy = 0.0f, d = 1.0f;
+        ck_assert_int_eq(gf_dem_set_particles(v.d, 1, &x, &y, &vx, &vy, NULL, &d, 0.01f, NULL), GF_OK);
+        const double m = 1.0, w0 = sqrt(3.0 * s.kt / m), z = 3.0 * s.gamma_t / (2.0 * w0);
+        double prev = 0.0, t_first = -1.0, t_last = -1.0, peak = 0.0, peaks[8];
+        int crossings = 0, npk = 0;
+        for (long k = 1; k <= 40000 && crossings < 9; ++k) {
+            ck_assert_int_eq(gf_dem_step(v.d, 1), GF_OK);
+            gf_dem_view w = gf_dem_get_view(v.d);
+            const double u = w.vx[0] + w.w[0] * 0.5;
+            if (k > 1 && ((prev > 0.0 && u <= 0.0) || (prev < 0.0 && u >= 0.0))) {
+                const double t = s.dt * ((double)k - 1.0 + prev / (prev - u));
+                if (crossings == 0) t_first = t;
+                t_last = t;
+                if (crossings > 0 && npk < 8) peaks[npk++] = peak;
+                crossings++;
+                peak = 0.0;
+            }
+            peak = fmax(peak, fabs(u));
+            prev = u;
+        }
+        ck_assert_int_eq(crossings, 9);
+        const double period = 2.0 * (t_last - t_first) / 8.0, want = 2.0 * PI / (w0 * sqrt(1.0 - z * z));
+        ck_assert_msg(fabs(period / want - 1.0) < 0.003, "gamma_t %g: period %g, expected 2 pi / w_d = %g", gts[q],
+                      period, want);
+        /* peaks of |u| half a period apart: each the last by exp(-pi z / sqrt(1 - z^2)) */
+        const double dec = log(peaks[1] / peaks[npk - 1]) / (npk - 2), want_dec = PI * z / sqrt(1.0 - z * z);
+        if (q == 0)
+            ck_assert_msg(fabs(dec) < 0.01, "undamped: peaks fall by %g a half period", dec);
+        else
+            ck_assert_msg(fabs(dec / want_dec - 1.0) < 0.03, "gamma_t %g: decrement %g a half period, expected %g",
+                          gts[q], dec, want_dec);
+        free(v.buf);
     }
 }
 END_TEST
@@ -1085,6 +1151,7 @@ int main(void)
     tcase_set_timeout(tc, 300);
     tcase_add_test(tc, test_slide_to_roll);
     tcase_add_test(tc, test_sliding_impulse_mu);
+    tcase_add_test(tc, test_tangential_ringing);
     tcase_add_test(tc, test_drive_followed);
     tcase_add_test(tc, test_moving_wall_rebound);
     tcase_add_test(tc, test_static_walls_stay_static);
