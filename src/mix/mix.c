@@ -383,8 +383,10 @@ static int project_flow(gf_mixer *m, const gf_flow_desc *d)
         rr0 += (double)r[c] * r[c];
     }
     if (!(rr0 > 0.0)) return 0;
-    /* one more vector (A p, then z): the seeding weights, set afterwards */
-    float *aq = (float *)(void *)m->wcum;
+    /* one more vector (A p, then z): the build's period-mean flux, whose
+     * divergence is taken before the projection (not the seeding weights:
+     * gf_mix_build_frame has summed them into wcum already) */
+    float *aq = m->mfu;
     double rz = 0.0;
     for (int j = 0; j < ny; ++j)
         for (int i = 0; i < nx; ++i) {
