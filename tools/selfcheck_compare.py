@@ -10,7 +10,8 @@ rule decides (tests/selfcheck.c explains the rules):
   rel=TOL  |a - b| <= TOL max(|a|, |b|), values i:<integer> or
            d:<the 16 hex digits of a double's bits>
   note     a difference is reported, never a failure
-All outputs must hold the same figures in the same order.
+A NaN or an infinity in one output and not the same bits in the other is
+outside every tolerance. All outputs must hold the same figures in the same order.
 
 The first form prints one row per stage (figures, bitwise identical, largest
 relative deviation) and every difference. --spread takes many runs against
@@ -19,6 +20,7 @@ and prints, for every figure with a tolerance, the largest deviation over
 the runs and how many times it fits in the tolerance. Exits 1 when a run
 breaks a rule, 2 on unreadable input.
 """
+import math
 import struct
 import sys
 
@@ -71,8 +73,14 @@ def compare(ref, oth, names):
         a, b = number(va), number(vb)
         dev = None
         if a is not None and b is not None:
-            scale = max(abs(a), abs(b))
-            dev = abs(a - b) / scale if scale > 0 else 0.0
+            if not (math.isfinite(a) and math.isfinite(b)):
+                # different bits and one a NaN or an infinity: no tolerance
+                # holds it (NaN compares false with everything, and the
+                # relative deviation came out 0 or NaN, within any tolerance)
+                dev = math.inf
+            else:
+                scale = max(abs(a), abs(b))
+                dev = abs(a - b) / scale if scale > 0 else 0.0
         what = f'{key}: {names[0]} {va}, {names[1]} {vb}' + (f' (relative {dev:.3g})' if dev is not None else '')
         if rule == 'note':
             out.append((key, rule, False, dev, 'note', what))
