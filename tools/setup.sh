@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Shared set-up of tools/run.sh and tools/test.sh: installs any missing build
-# dependency with apt-get (Debian), then configures and builds build/.
-# Extra arguments go to `meson setup` (e.g. -Dsimd=none).
-set -eu
+# dependency with apt-get (Debian), then configures and builds build/ (or
+# $GF_BUILD_DIR). Extra arguments go to `meson setup` (e.g. -Dsimd=none).
+# Exits non-zero when an install, the configuration or the build fails.
+set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 need=()
 command -v meson >/dev/null 2>&1 || need+=(meson)
@@ -18,9 +19,15 @@ if [ ${#need[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq "${need[@]}" >/dev/null
 fi
 cd "$top"
-if [ ! -f build/build.ninja ]; then
-  meson setup build "$@" >/dev/null
+dir=${GF_BUILD_DIR:-build}
+# quiet when it works; the tool's whole output when it fails
+quiet() {
+  local out
+  out=$("$@" 2>&1) || { printf '%s\n' "$out" >&2; echo "setup.sh: failed in $dir: $*" >&2; exit 1; }
+}
+if [ ! -f "$dir/build.ninja" ]; then
+  quiet meson setup "$dir" "$@"
 elif [ $# -gt 0 ]; then
-  meson configure build "$@" >/dev/null
+  quiet meson configure "$dir" "$@"
 fi
-ninja -C build >/dev/null
+quiet ninja -C "$dir"
