@@ -28,8 +28,13 @@
 # Comparisons: tools/selfcheck_compare.py (bitwise, or within the tolerance
 # each figure states); outputs in build-cross/selfcheck-*.txt. Exits non-zero
 # when a build fails or warns, a fused multiply-add shows up in the library's
-# code, or a target disagrees with x86-64.
-set -eu
+# code, a self-check exits non-zero (on qemu too), or a target disagrees
+# with x86-64 (every step runs; the status covers them all).
+# GF_CI_CANARY=1 (the CI's own check, tools/ci_selftest.sh): one figure of
+# the x86-64 reference is changed in its last bit before the comparisons
+# (build-cross/selfcheck-x86-64-canary.txt), so that every comparison must
+# fail and the script with it.
+set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 cd "$top"
 
@@ -42,7 +47,7 @@ for a in "$@"; do
     --objects) objects=1 ;;
     --double) double=1 ;;
     --wipe) wipe=1 ;;
-    -h|--help) sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,36p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "cross.sh: unknown argument $a (m7, aarch64, tolerances, --objects, --double, --wipe)" >&2; exit 2 ;;
   esac
 done
@@ -106,7 +111,8 @@ build() {
 # and would change the bits)
 no_fused() {
   local n
-  n=$("$2" -d "$1"/libgranflow.a.p/*.o | grep -cE "$3" || true)
+  "$2" -d "$1"/libgranflow.a.p/*.o >"$1.objdump.txt" || { echo "cross: $2 failed on $1's library" >&2; exit 1; }
+  n=$(grep -cE "$3" "$1.objdump.txt" || true)
   if [ "$n" != 0 ]; then
     echo "cross: $n fused multiply-add instructions in $1's library" >&2
     exit 1
@@ -115,7 +121,21 @@ no_fused() {
 
 # compare NAME OUTPUT: against the x86-64 reference
 compare() {
-  python3 tools/selfcheck_compare.py build-cross/selfcheck-x86-64.txt "$2" --names x86-64 "$1" || status=1
+  python3 tools/selfcheck_compare.py "$ref" "$2" --names x86-64 "$1" ||
+    { echo "cross: $1 disagrees with x86-64 ($2 against $ref)" >&2; status=1; }
+}
+
+# selfcheck NAME OUTPUT COMMAND...: runs a self-check (its status in rc);
+# one exiting non-zero fails
+selfcheck() {
+  local name=$1 out=$2
+  shift 2
+  rc=0
+  "$@" >"$out" || rc=$?
+  if [ $rc != 0 ]; then
+    echo "cross: the $name self-check exited with $rc ($*; output in $out)" >&2
+    status=1
+  fi
 }
 
 # the reference: the self-check for x86-64 with simd none, run here
@@ -123,7 +143,18 @@ t=$(date +%s.%N)
 x86=build-cross/x86-64
 configure $x86 "${common[@]}"
 build $x86 granflow_selfcheck
-$x86/granflow_selfcheck > build-cross/selfcheck-x86-64.txt
+ref=build-cross/selfcheck-x86-64.txt
+$x86/granflow_selfcheck >$ref || { echo "cross: the x86-64 reference self-check exited with $? ($ref)" >&2; exit 1; }
+if [ "${GF_CI_CANARY:-0}" = 1 ]; then
+  # the first exact figure held as a double's bits, its last bit flipped
+  awk '!done && $2 == "exact" && $3 ~ /^d:/ && length($3) == 18 {
+         i = index("0123456789abcdef", substr($3, 18, 1))
+         n = substr($3, 1, 17) substr("1032547698badcfe", i, 1)
+         printf "cross: GF_CI_CANARY=1: reference %s changed from %s to %s\n", $1, $3, n > "/dev/stderr"
+         $3 = n; done = 1 }
+       { print }' $ref >build-cross/selfcheck-x86-64-canary.txt
+  ref=build-cross/selfcheck-x86-64-canary.txt
+fi
 echo "cross: x86-64 reference in $(since "$t") s" >&2
 
 # ---- Cortex-M7 --------------------------------------------------------------
@@ -146,7 +177,8 @@ if [ $do_m7 = 1 ]; then
     for o in $m7/libgranflow.a.p/*.o; do
       b=$(basename "$o")
       st=${b#src_}; st=${st%%_*}
-      read -r tx da bs _ < <(arm-none-eabi-size "$o" | tail -1)
+      sz=$(arm-none-eabi-size "$o" | tail -1)
+      read -r tx da bs _ <<<"$sz"
       txs=$(arm-none-eabi-size "$m7s/libgranflow.a.p/$b" | tail -1 | awk '{ print $1 }')
       dc=$(arm-none-eabi-readelf -rW "$o" | awk -v re="$dsyms" '$3 ~ /R_ARM_THM_(CALL|JUMP24)/ && $5 ~ re { n++ } END { print n + 0 }')
       echo "$st $tx $da $bs $txs $dc ${b%.o}"
@@ -204,11 +236,9 @@ if [ $do_m7 = 1 ]; then
     printf "  self-check program with newlib (printf, libm): text %d, data %d, bss %d (its static buffers)\n", $1, $2, $3 }'
   echo "cross: Cortex-M7 built in $(since "$t") s" >&2
   ta=$(date +%s.%N)
-  rc=0
-  timeout 900 qemu-system-arm -M mps2-an500 -nographic -monitor none -serial none \
-    -semihosting-config enable=on,target=native -kernel $elf > build-cross/selfcheck-cortex-m7.txt || rc=$?
+  selfcheck Cortex-M7 build-cross/selfcheck-cortex-m7.txt timeout 900 qemu-system-arm -M mps2-an500 -nographic \
+    -monitor none -serial none -semihosting-config enable=on,target=native -kernel $elf
   echo "cross: the Cortex-M7 self-check ran $(since "$ta") s on qemu-system-arm mps2-an500 (exit $rc)" >&2
-  [ $rc = 0 ] || status=1
   compare cortex-m7 build-cross/selfcheck-cortex-m7.txt
 fi
 
@@ -220,10 +250,8 @@ if [ $do_a64 = 1 ]; then
   build $a64 granflow_selfcheck
   no_fused $a64 aarch64-linux-gnu-objdump '\s(fmadd|fmsub|fnmadd|fnmsub|fmla|fmls)\s'
   ta=$(date +%s.%N)
-  rc=0
-  qemu-aarch64 $a64/granflow_selfcheck > build-cross/selfcheck-aarch64.txt || rc=$?
+  selfcheck aarch64 build-cross/selfcheck-aarch64.txt qemu-aarch64 $a64/granflow_selfcheck
   echo "cross: the aarch64 self-check ran $(since "$ta") s under qemu-aarch64 (exit $rc)" >&2
-  [ $rc = 0 ] || status=1
   compare aarch64 build-cross/selfcheck-aarch64.txt
   echo "cross: aarch64 in $(since "$t") s" >&2
 fi
@@ -234,16 +262,21 @@ if [ $do_tol = 1 ]; then
   cc -std=c11 -O2 -Wall -Wextra -Werror -shared -fPIC tests/selfcheck_ulp.c -o build-cross/selfcheck_ulp.so -ldl
   runs=()
   for seed in $(seq 1 24); do
-    GF_ULP_SEED=$seed LD_PRELOAD="$top/build-cross/selfcheck_ulp.so" $x86/granflow_selfcheck \
-      > build-cross/selfcheck-ulp-$seed.txt
+    selfcheck "stand-in C library (seed $seed)" build-cross/selfcheck-ulp-$seed.txt \
+      env GF_ULP_SEED=$seed LD_PRELOAD="$top/build-cross/selfcheck_ulp.so" $x86/granflow_selfcheck
     runs+=(build-cross/selfcheck-ulp-$seed.txt)
   done
   echo "stand-in C library (an ulp on one result in four of every transcendental function):"
-  python3 tools/selfcheck_compare.py --spread build-cross/selfcheck-x86-64.txt "${runs[@]}" || status=1
-  GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX2,-FMA,-AVX512F $x86/granflow_selfcheck > build-cross/selfcheck-x86-64-nofma.txt
+  python3 tools/selfcheck_compare.py --spread "$ref" "${runs[@]}" ||
+    { echo "cross: a stand-in C library's run breaks a tolerance (build-cross/selfcheck-ulp-*.txt against $ref)" >&2; status=1; }
+  selfcheck "x86-64 libm without FMA" build-cross/selfcheck-x86-64-nofma.txt \
+    env GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX2,-FMA,-AVX512F $x86/granflow_selfcheck
   compare x86-64-libm-without-FMA build-cross/selfcheck-x86-64-nofma.txt
   echo "cross: tolerances in $(since "$t") s" >&2
 fi
 
+if [ $status != 0 ]; then
+  echo "cross: FAILED (the messages above say which step) in $(since "$t0") s" >&2
+  exit 1
+fi
 echo "cross: done in $(since "$t0") s" >&2
-exit $status
