@@ -3,7 +3,7 @@
 
 usage: validate_mixing.py GRANFLOW SCENE.ini OUT [--setting GAMMA:PERIOD[:NAME]]...
            [--seeds N] [--horizon H] [--field-cycles F] [--no-model] [--table TABLE.gfe]
-           [--mix-opt OPT]... [--set section.key=value]...
+           [--mix-opt OPT]... [--set section.key=value]... [--model-set section.key=value]...
 
 For every drive setting (the scene's own when none is given):
   grains     N particle runs (seeds 1001 .. 1000 + N) of H driven cycles; their
@@ -12,8 +12,9 @@ For every drive setting (the scene's own when none is given):
   fields     one more particle run of F cycles (seed 2001), its fields mixed by
              `granflow mix --cycles H` (estimate a)
   model      `granflow calibrate` on those fields, the calibrated continuum model
-             driven 2 cycles (`granflow hydro`), its fields mixed the same way
-             (estimate b; --no-model leaves it out)
+             driven 2 cycles (`granflow hydro`, with the --model-set overrides, e.g.
+             hydro.eta_max=1e4: the calibrated cap makes the stepper very stiff),
+             its fields mixed the same way (estimate b; --no-model leaves it out)
   table      `granflow envelope-query TABLE GAMMA PERIOD` (estimate c: cycles to
              Lacey 0.9 only), when --table is given
 Per setting and start: the grains' cycles to Lacey 0.9 (mean, spread over the
@@ -43,7 +44,7 @@ def parse(argv):
         sys.stdout.write(__doc__)
         sys.exit(0 if argv[:1] in (['-h'], ['--help']) else 2)
     o = {'gf': argv[0], 'scene': argv[1], 'out': argv[2], 'settings': [], 'seeds': 3, 'horizon': 30,
-         'field_cycles': 6, 'model': True, 'table': None, 'mix': [], 'set': []}
+         'field_cycles': 6, 'model': True, 'table': None, 'mix': [], 'set': [], 'model_set': []}
     a = argv[3:]
     i = 0
     while i < len(a):
@@ -80,9 +81,11 @@ def parse(argv):
             o['mix'] += v.split()
         elif k == '--set':
             o['set'].append(v)
+        elif k == '--model-set':
+            o['model_set'].append(v)
         else:
             die("unknown option '%s' (accepted: --setting, --seeds, --horizon, --field-cycles, --no-model, "
-                "--table, --mix-opt, --set)" % k)
+                "--table, --mix-opt, --set, --model-set)" % k)
     return o
 
 
@@ -253,7 +256,11 @@ def main(argv):
             with open(model_ini, 'w') as f:
                 f.write(open(os.path.join(fd, 'scene.ini')).read() + '\n' + open(os.path.join(md_dir, 'hydro.ini')).read())
             hd = os.path.join(md_dir, 'hydro')
-            hc = cached_run([gf, 'hydro', model_ini, '--set', 'run.cycles=2', '--quiet', '--out', hd], hd, 'summary.json')
+            ms = []
+            for v in o['model_set']:
+                ms += ['--set', v]
+            hc = cached_run([gf, 'hydro', model_ini, '--set', 'run.cycles=2'] + ms + ['--quiet', '--out', hd], hd,
+                            'summary.json')
             slim(hd)
             mm = cached_run([gf, 'mix', hd, '--cycles', str(h), '--out', os.path.join(hd, 'mix')] + o['mix'],
                             os.path.join(hd, 'mix'), 'summary.json')
