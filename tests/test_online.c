@@ -3,11 +3,13 @@
  * every malformed block, the query outside, and the refinement's budget.
  */
 #include <check.h>
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <stdio.h>
 #include <string.h>
 #include "granflow/granflow.h"
+#include "test_rng.h"
 
 enum { NG = 5, NP = 4 };
 static const float GAM[NG] = { 1.0f, 1.5f, 2.0f, 2.5f, 3.0f };
@@ -224,6 +226,386 @@ START_TEST(test_malformed_blocks)
 }
 END_TEST
 
+/* ---- a table a controller can trust: what open refuses, what it answers */
+
+/* Where node (g, p) of an ng x np block is, and its value q, sigma q and
+ * censor mask (granflow/envelope.h). */
+static size_t node_off(int ng, int np, int g, int p) { return 48u + 4u * (size_t)(ng + np) + 76u * (size_t)(g + ng * p); }
+#define AT_VALUE(g, p, q) (node_off(NG, NP, g, p) + 4u * (q))
+#define AT_SIGMA(g, p, q) (node_off(NG, NP, g, p) + 36u + 4u * (q))
+#define AT_CENSOR(g, p) (node_off(NG, NP, g, p) + 72u)
+#define AT_GAMMA(g) (48u + 4u * (g))
+#define AT_PERIOD(p) (48u + 4u * (NG + (p)))
+
+/* The base table b with one float (or word) changed at off, resealed:
+ * refused with GF_ERR_FORMAT, the reason exactly want, the fault at
+ * (fg, fp, fq), and the table left unusable. */
+static void refused_at(const unsigned char *b, size_t n, size_t off, const void *word, const char *want, int fg, int fp,
+                       int fq, const char *what)
+{
+    unsigned char *c = malloc(n);
+    memcpy(c, b, n);
+    memcpy(c + off, word, 4);
+    reseal(c, n);
+    gf_env_table t;
+    const char *why = NULL;
+    gf_status st = gf_env_table_open(&t, c, n, &why);
+    ck_assert_msg(st == GF_ERR_FORMAT, "%s: status %s", what, gf_status_str(st));
+    ck_assert_msg(why && !strcmp(why, want), "%s: reason '%s', expected '%s'", what, why ? why : "(none)", want);
+    ck_assert_msg(t.fault_g == fg && t.fault_p == fp && t.fault_q == fq, "%s: fault at (%d, %d, %d), expected (%d, %d, %d)",
+                  what, t.fault_g, t.fault_p, t.fault_q, fg, fp, fq);
+    gf_env_estimate e;
+    ck_assert_int_eq(gf_env_query(&t, GAM[1], PER[1], &e), GF_ERR_ARG);
+    free(c);
+}
+static void refused_f(const unsigned char *b, size_t n, size_t off, float v, const char *want, int fg, int fp, int fq,
+                      const char *what)
+{
+    refused_at(b, n, off, &v, want, fg, fp, fq, what);
+}
+
+/* Every fault of a table whose checksum is sound: its own status, message
+ * and place. Before, open took any finite value, setting and mask: a node
+ * of 5.7e34 in log (the first case) answered an infinite sigma and
+ * interp_err, linear values of +-3e38 side by side an infinite one, Gamma
+ * nodes -3e38 and 3e38 side by side (a cell wider than a float) NaN, and a
+ * censor bit beyond the nine quantities was passed on to the estimate. */
+START_TEST(test_refused_ranges)
+{
+    size_t n;
+    unsigned char *b = make_table(&n, 1, LOG_MASK);
+    const float subnormal = 1e-40f;
+    /* values: huge, not finite, beyond 1e30; log ones not positive or tiny */
+    refused_f(b, n, AT_VALUE(1, 2, GF_ENV_ETA0), 5.7e34f, "eta0: a node value not finite or beyond +-1e30", 1, 2,
+              GF_ENV_ETA0, "eta0 of 5.7e34");
+    refused_f(b, n, AT_VALUE(2, 1, GF_ENV_SLIP), -3e38f, "slip: a node value not finite or beyond +-1e30", 2, 1,
+              GF_ENV_SLIP, "slip of -3e38");
+    refused_f(b, n, AT_VALUE(0, 0, GF_ENV_C), INFINITY, "c: a node value not finite or beyond +-1e30", 0, 0, GF_ENV_C,
+              "an infinite c");
+    refused_f(b, n, AT_VALUE(4, 3, GF_ENV_UNMIXED), NAN, "unmixed: a node value not finite or beyond +-1e30", 4, 3,
+              GF_ENV_UNMIXED, "a NaN unmixed");
+    refused_f(b, n, AT_VALUE(3, 0, GF_ENV_RHO_C), 1.01e30f, "rho_c: a node value not finite or beyond +-1e30", 3, 0,
+              GF_ENV_RHO_C, "rho_c just beyond 1e30");
+    refused_f(b, n, AT_VALUE(1, 1, GF_ENV_P0), 0.0f, "p0: a log-interpolated value not positive or below 1e-30", 1, 1,
+              GF_ENV_P0, "p0 of 0 in log");
+    refused_f(b, n, AT_VALUE(1, 1, GF_ENV_DIFF), -2.0f, "diffusivity: a log-interpolated value not positive or below 1e-30",
+              1, 1, GF_ENV_DIFF, "a negative diffusivity in log");
+    refused_f(b, n, AT_VALUE(2, 3, GF_ENV_CYCLES_TB), 0.99e-30f,
+              "cycles_tb: a log-interpolated value not positive or below 1e-30", 2, 3, GF_ENV_CYCLES_TB,
+              "cycles_tb below 1e-30 in log");
+    refused_f(b, n, AT_VALUE(0, 2, GF_ENV_CYCLES_LR), subnormal,
+              "cycles_lr: a log-interpolated value not positive or below 1e-30", 0, 2, GF_ENV_CYCLES_LR,
+              "a subnormal cycles_lr in log");
+    /* uncertainties: negative, not finite, beyond 1e30 */
+    refused_f(b, n, AT_SIGMA(3, 2, GF_ENV_RHO_C), -0.5f, "rho_c: a node uncertainty not finite, negative or beyond 1e30", 3,
+              2, GF_ENV_RHO_C, "a negative sigma");
+    refused_f(b, n, AT_SIGMA(0, 1, GF_ENV_ETA0), INFINITY, "eta0: a node uncertainty not finite, negative or beyond 1e30",
+              0, 1, GF_ENV_ETA0, "an infinite sigma");
+    refused_f(b, n, AT_SIGMA(4, 0, GF_ENV_SLIP), NAN, "slip: a node uncertainty not finite, negative or beyond 1e30", 4, 0,
+              GF_ENV_SLIP, "a NaN sigma");
+    refused_f(b, n, AT_SIGMA(2, 2, GF_ENV_C), 2e30f, "c: a node uncertainty not finite, negative or beyond 1e30", 2, 2,
+              GF_ENV_C, "a sigma of 2e30");
+    /* censor mask and log mask: bits beyond the nine quantities */
+    uint32_t w = 1u << GF_ENV_NQ;
+    refused_at(b, n, AT_CENSOR(3, 1), &w, "a censor mask with bits beyond the nine quantities", 3, 1, -1, "censor bit 9");
+    w = 0x80000000u | 1u;
+    refused_at(b, n, AT_CENSOR(0, 0), &w, "a censor mask with bits beyond the nine quantities", 0, 0, -1, "censor bit 31");
+    w = LOG_MASK | 1u << 12;
+    refused_at(b, n, 36, &w, "a log mask with bits beyond the nine quantities", -1, -1, -1, "log mask bit 12");
+    /* Gamma nodes: not finite, beyond 1e30, subnormal, equal, descending */
+    const char *g_range = "a Gamma node not finite, beyond +-1e30 or nonzero below 1e-30";
+    refused_f(b, n, AT_GAMMA(0), -INFINITY, g_range, 0, -1, -1, "Gamma node -inf");
+    refused_f(b, n, AT_GAMMA(2), NAN, g_range, 2, -1, -1, "a NaN Gamma node");
+    refused_f(b, n, AT_GAMMA(0), -3e38f, g_range, 0, -1, -1, "Gamma node -3e38");
+    refused_f(b, n, AT_GAMMA(4), 1.5e30f, g_range, 4, -1, -1, "Gamma node 1.5e30");
+    refused_f(b, n, AT_GAMMA(0), subnormal, g_range, 0, -1, -1, "a subnormal Gamma node");
+    refused_f(b, n, AT_GAMMA(0), -0.5e-30f, g_range, 0, -1, -1, "Gamma node -5e-31");
+    refused_f(b, n, AT_GAMMA(3), GAM[2], "Gamma nodes not strictly ascending", 3, -1, -1, "two equal Gamma nodes");
+    refused_f(b, n, AT_GAMMA(1), 0.5f, "Gamma nodes not strictly ascending", 1, -1, -1, "Gamma nodes descending");
+    /* period nodes: 0, negative, subnormal, below 1e-30, infinite, beyond 1e30, equal, descending */
+    const char *p_range = "a period node not finite or not within 1e-30 .. 1e30";
+    refused_f(b, n, AT_PERIOD(0), 0.0f, p_range, -1, 0, -1, "period node 0");
+    refused_f(b, n, AT_PERIOD(0), -4.0f, p_range, -1, 0, -1, "a negative period node");
+    refused_f(b, n, AT_PERIOD(0), subnormal, p_range, -1, 0, -1, "a subnormal period node");
+    refused_f(b, n, AT_PERIOD(0), 0.9e-30f, p_range, -1, 0, -1, "period node 9e-31");
+    refused_f(b, n, AT_PERIOD(3), INFINITY, p_range, -1, 3, -1, "an infinite period node");
+    refused_f(b, n, AT_PERIOD(3), 1.1e30f, p_range, -1, 3, -1, "period node 1.1e30");
+    refused_f(b, n, AT_PERIOD(2), PER[1], "period nodes not strictly ascending", -1, 2, -1, "two equal period nodes");
+    refused_f(b, n, AT_PERIOD(1), 3.0f, "period nodes not strictly ascending", -1, 1, -1, "period nodes descending");
+    /* a fault of the header or the checksum is of no node */
+    unsigned char *c = malloc(n);
+    memcpy(c, b, n);
+    c[n / 2] ^= 1;
+    gf_env_table t;
+    ck_assert_int_eq(gf_env_table_open(&t, c, n, NULL), GF_ERR_FORMAT);
+    ck_assert(t.fault_g == -1 && t.fault_p == -1 && t.fault_q == -1 && t.block == NULL);
+    ck_assert_int_eq(gf_env_table_open(&t, b, n, NULL), GF_OK);
+    ck_assert(t.fault_g == -1 && t.fault_p == -1 && t.fault_q == -1);
+    /* the writer refuses what the reader does */
+    gf_env_node nodes[NG * NP];
+    for (int k = 0; k < NG * NP; ++k) {
+        for (int q = 0; q < GF_ENV_NQ; ++q) { nodes[k].value[q] = 1.0f; nodes[k].sigma[q] = 0.1f; }
+        nodes[k].censored = 0;
+    }
+    ck_assert_int_eq(gf_env_table_write(c, n, NG, GAM, NP, PER, nodes, LOG_MASK, 0u), GF_OK);
+    nodes[7].value[GF_ENV_SLIP] = 5.7e34f;
+    ck_assert_int_eq(gf_env_table_write(c, n, NG, GAM, NP, PER, nodes, LOG_MASK, 0u), GF_ERR_ARG);
+    nodes[7].value[GF_ENV_SLIP] = 1.0f;
+    nodes[7].sigma[GF_ENV_C] = 2e30f;
+    ck_assert_int_eq(gf_env_table_write(c, n, NG, GAM, NP, PER, nodes, LOG_MASK, 0u), GF_ERR_ARG);
+    nodes[7].sigma[GF_ENV_C] = 0.1f;
+    nodes[7].value[GF_ENV_ETA0] = 1e-31f;
+    ck_assert_int_eq(gf_env_table_write(c, n, NG, GAM, NP, PER, nodes, LOG_MASK, 0u), GF_ERR_ARG);
+    ck_assert_int_eq(gf_env_table_write(c, n, NG, GAM, NP, PER, nodes, LOG_MASK & ~(1u << GF_ENV_ETA0), 0u), GF_OK);
+    nodes[7].value[GF_ENV_ETA0] = 1.0f;
+    nodes[7].censored = 1u << GF_ENV_NQ;
+    ck_assert_int_eq(gf_env_table_write(c, n, NG, GAM, NP, PER, nodes, LOG_MASK, 0u), GF_ERR_ARG);
+    nodes[7].censored = 0;
+    float gam[NG], per[NP];
+    memcpy(gam, GAM, sizeof gam);
+    memcpy(per, PER, sizeof per);
+    gam[0] = subnormal;
+    ck_assert_int_eq(gf_env_table_write(c, n, NG, gam, NP, PER, nodes, LOG_MASK, 0u), GF_ERR_ARG);
+    gam[0] = 0.0f;
+    ck_assert_int_eq(gf_env_table_write(c, n, NG, gam, NP, PER, nodes, LOG_MASK, 0u), GF_OK);
+    per[NP - 1] = 2e30f;
+    ck_assert_int_eq(gf_env_table_write(c, n, NG, GAM, NP, per, nodes, LOG_MASK, 0u), GF_ERR_ARG);
+    free(b);
+    free(c);
+}
+END_TEST
+
+/* Checks an estimate: status and inside agree, everything finite, the
+ * uncertainties not negative, values within the quantity's node range.
+ * (Plain tests, Check's assertions only on a failure: each of them costs a
+ * write to Check's log, too many for the property test's queries.) */
+static void check_estimate(gf_status st, const gf_env_estimate *e, const float lo[GF_ENV_NQ], const float hi[GF_ENV_NQ],
+                           const char *what)
+{
+    if (!((st == GF_OK && e->inside) || (st == GF_ERR_RANGE && !e->inside)))
+        ck_abort_msg("%s: status %s, inside %d", what, gf_status_str(st), e->inside);
+    if (!isfinite(e->gamma) || !isfinite(e->period)) ck_abort_msg("%s: setting %g, %g", what, e->gamma, e->period);
+    for (int q = 0; q < GF_ENV_NQ; ++q) {
+        if (!isfinite(e->value[q]) || !isfinite(e->sigma[q]) || !isfinite(e->interp_err[q]))
+            ck_abort_msg("%s: %s value %g sigma %g interp_err %g", what, gf_env_qty_name(q), e->value[q], e->sigma[q],
+                         e->interp_err[q]);
+        if (!(e->sigma[q] >= 0.0f && e->interp_err[q] >= 0.0f && e->sigma[q] >= e->interp_err[q]))
+            ck_abort_msg("%s: %s sigma %g interp_err %g", what, gf_env_qty_name(q), e->sigma[q], e->interp_err[q]);
+        if (!(e->interp_err[q] <= GF_ENV_ERR_MAX))
+            ck_abort_msg("%s: %s interp_err %g", what, gf_env_qty_name(q), e->interp_err[q]);
+        const float slack = 1e-6f * fmaxf(fabsf(lo[q]), fabsf(hi[q]));
+        if (!(e->value[q] >= lo[q] - slack && e->value[q] <= hi[q] + slack))
+            ck_abort_msg("%s: %s value %g beyond %g .. %g", what, gf_env_qty_name(q), e->value[q], lo[q], hi[q]);
+    }
+}
+
+/* The edges of the ranges are accepted and answered: linear values of
+ * +-1e30 side by side with sigmas of 1e30, log values of 1e-30 beside 1e30
+ * (their estimate is the ceiling), settings at +-1e30 and one float apart. */
+START_TEST(test_extreme_edges_finite)
+{
+    enum { G = 4, P = 3 };
+    const float gam[G] = { -GF_ENV_MAX, 0.0f, GF_ENV_TINY, nextafterf(GF_ENV_TINY, 1.0f) };
+    const float per[P] = { GF_ENV_TINY, 1.0f, GF_ENV_MAX };
+    gf_env_node nodes[G * P];
+    for (int k = 0; k < G * P; ++k) {
+        const int odd = (k % G + k / G) & 1;
+        for (int q = 0; q < GF_ENV_NQ; ++q) {
+            nodes[k].value[q] = (LOG_MASK >> q & 1u) ? (odd ? GF_ENV_MAX : GF_ENV_TINY) : (odd ? GF_ENV_MAX : -GF_ENV_MAX);
+            nodes[k].sigma[q] = GF_ENV_MAX;
+        }
+        nodes[k].censored = 0x1ffu;
+    }
+    const size_t n = gf_env_table_bytes(G, P);
+    unsigned char *b = malloc(n);
+    ck_assert_int_eq(gf_env_table_write(b, n, G, gam, P, per, nodes, LOG_MASK, 1u), GF_OK);
+    gf_env_table t;
+    const char *why = NULL;
+    ck_assert_msg(gf_env_table_open(&t, b, n, &why) == GF_OK, "refused: %s", why);
+    float lo[GF_ENV_NQ], hi[GF_ENV_NQ];
+    for (int q = 0; q < GF_ENV_NQ; ++q) {
+        lo[q] = (LOG_MASK >> q & 1u) ? GF_ENV_TINY : -GF_ENV_MAX;
+        hi[q] = GF_ENV_MAX;
+    }
+    int capped = 0;
+    double worst_linear = 0.0;
+    for (int a = -2; a <= 2 * G; ++a)
+        for (int c = -2; c <= 2 * P; ++c) {
+            /* nodes, midpoints between them (in double), and beyond */
+            const int ga = a < 0 ? 0 : (a / 2 >= G - 1 ? G - 2 : a / 2), pc = c < 0 ? 0 : (c / 2 >= P - 1 ? P - 2 : c / 2);
+            const float g = a < 0 ? -FLT_MAX : (a >= 2 * G - 1 ? FLT_MAX
+                                  : (a & 1 ? (float)(0.5 * gam[ga] + 0.5 * gam[ga + 1]) : gam[a / 2]));
+            const float p = c < 0 ? -1.0f : (c >= 2 * P - 1 ? FLT_MAX
+                                  : (c & 1 ? (float)(0.5 * per[pc] + 0.5 * per[pc + 1]) : per[c / 2]));
+            gf_env_estimate e;
+            gf_status st = gf_env_query(&t, g, p, &e);
+            char what[80];
+            snprintf(what, sizeof what, "query %g, %g", g, p);
+            check_estimate(st, &e, lo, hi, what);
+            for (int q = 0; q < GF_ENV_NQ; ++q) {
+                if ((LOG_MASK >> q & 1u) && e.interp_err[q] == GF_ENV_ERR_MAX) capped++;
+                if (!(LOG_MASK >> q & 1u) && e.interp_err[q] > worst_linear) worst_linear = e.interp_err[q];
+            }
+            ck_assert(e.censored == 0x1ffu);
+        }
+    ck_assert_msg(capped > 0, "no log estimate reached the ceiling");
+    ck_assert_msg(worst_linear > GF_ENV_MAX && worst_linear <= 3.0 * GF_ENV_MAX, "linear interp_err up to %g",
+                  worst_linear);
+    free(b);
+}
+END_TEST
+
+/* A float of the extreme kinds the ranges allow: the edges, 0 and -0,
+ * random magnitudes over 60 decades, ordinary figures. */
+static float extreme_float(trng *r, int positive)
+{
+    const double u = tr_unif(r);
+    float v;
+    if (u < 0.15) v = GF_ENV_MAX;
+    else if (u < 0.25) v = GF_ENV_TINY;
+    else if (u < 0.3) v = positive ? GF_ENV_TINY : (tr_unif(r) < 0.5 ? 0.0f : -0.0f);
+    else if (u < 0.7) v = (float)pow(10.0, -30.0 + 60.0 * tr_unif(r));
+    else v = (float)(0.1 + 10.0 * tr_unif(r));
+    if (v > GF_ENV_MAX) v = GF_ENV_MAX;
+    if (v < GF_ENV_TINY && v != 0.0f) v = GF_ENV_TINY;
+    return (!positive && tr_unif(r) < 0.5) ? -v : v;
+}
+
+static int by_float(const void *a, const void *b)
+{
+    const float x = *(const float *)a, y = *(const float *)b;
+    return (x > y) - (x < y);
+}
+
+/* Ascending settings, strictly: extreme magnitudes, runs of adjacent
+ * floats, or ordinary spacing. 0 when the draw has equal nodes. */
+static int extreme_axis(trng *r, float *v, int n, int positive)
+{
+    const double u = tr_unif(r);
+    if (u < 0.3) {
+        float x = positive ? (float)pow(10.0, -30.0 + 59.0 * tr_unif(r)) : extreme_float(r, 0);
+        if (x > 1e29f) x = 1e29f;
+        for (int k = 0; k < n; ++k) { v[k] = x; x = nextafterf(x, INFINITY); if (x != 0.0f && fabsf(x) < GF_ENV_TINY) x = GF_ENV_TINY; }
+    } else if (u < 0.7) {
+        for (int k = 0; k < n; ++k) v[k] = extreme_float(r, positive);
+        qsort(v, (size_t)n, sizeof *v, by_float);
+    } else {
+        const double x0 = positive ? 0.5 + tr_unif(r) : 4.0 * tr_unif(r) - 2.0;
+        for (int k = 0; k < n; ++k) v[k] = (float)(x0 + k * (0.25 + tr_unif(r)));
+    }
+    for (int k = 1; k < n; ++k)
+        if (!(v[k] > v[k - 1])) return 0;
+    return 1;
+}
+
+/* A query setting: within the axis (uniform in double, at a node, between
+ * two adjacent ones), just beyond it, or far out. */
+static float extreme_query(trng *r, const float *v, int n)
+{
+    const double u = tr_unif(r);
+    const int k = (int)(tr_unif(r) * (n - 1));
+    if (u < 0.3) return (float)(v[0] + (v[n - 1] - (double)v[0]) * tr_unif(r));
+    if (u < 0.45) return v[k];
+    if (u < 0.7) return (float)(v[k] + (v[k + 1] - (double)v[k]) * tr_unif(r));
+    if (u < 0.8) return nextafterf(tr_unif(r) < 0.5 ? v[0] : v[n - 1], tr_unif(r) < 0.5 ? -INFINITY : INFINITY);
+    if (u < 0.9) return tr_unif(r) < 0.5 ? -FLT_MAX : FLT_MAX;
+    return (float)(tr_gauss(r) * pow(10.0, 38.0 * tr_unif(r)));
+}
+
+/* The property: random valid-but-extreme blocks (built byte by byte, the
+ * checksum recomputed), accepted by open, answer random queries inside and
+ * outside with finite values and sigmas; and the writer accepts exactly
+ * the node sets open accepts, writing the same bytes. */
+START_TEST(test_extreme_blocks_property)
+{
+    trng r = { 0x5eed0e1e0f0ull };
+    enum { MAXN = 9 };
+    unsigned char *blk = malloc(gf_env_table_bytes(MAXN, MAXN)), *w = malloc(gf_env_table_bytes(MAXN, MAXN));
+    int accepted = 0, refused = 0, queries = 0;
+    for (int it = 0; it < 3000; ++it) {
+        const int ng = 2 + (int)(tr_unif(&r) * (MAXN - 1)), np = 2 + (int)(tr_unif(&r) * (MAXN - 1));
+        float gam[MAXN], per[MAXN];
+        if (!extreme_axis(&r, gam, ng, 0) || !extreme_axis(&r, per, np, 1)) { --it; continue; }
+        const uint32_t log_mask = (uint32_t)(tr_unif(&r) * 512.0);
+        gf_env_node nodes[MAXN * MAXN];
+        /* per quantity, a kind of field: all extreme, alternating, smooth */
+        for (int q = 0; q < GF_ENV_NQ; ++q) {
+            const int lg = log_mask >> q & 1u, kind = (int)(tr_unif(&r) * 3.0);
+            for (int k = 0; k < ng * np; ++k) {
+                float v = extreme_float(&r, lg);
+                if (kind == 1) v = ((k % ng + k / ng) & 1) ? GF_ENV_MAX : (lg ? GF_ENV_TINY : -GF_ENV_MAX);
+                if (kind == 2) v = (float)(lg ? 1.0 + k : 0.5 * k);
+                nodes[k].value[q] = v;
+                nodes[k].sigma[q] = fabsf(extreme_float(&r, 0));
+            }
+        }
+        for (int k = 0; k < ng * np; ++k) nodes[k].censored = (uint32_t)(tr_unif(&r) * 512.0);
+        /* now and then a fault: open must refuse it, as must the writer */
+        const int fault = tr_unif(&r) < 0.1;
+        if (fault) {
+            const int k = (int)(tr_unif(&r) * ng * np), q = (int)(tr_unif(&r) * GF_ENV_NQ);
+            const float bad[] = { NAN, INFINITY, 1.5e30f, -3e38f, 1e-40f, -1.0f };
+            const float f = bad[(int)(tr_unif(&r) * 6)];
+            if (tr_unif(&r) < 0.5) nodes[k].sigma[q] = f < 0.0f || !(fabsf(f) <= GF_ENV_MAX) ? f : -f;
+            else nodes[k].value[q] = (log_mask >> q & 1u) || !(fabsf(f) <= GF_ENV_MAX) ? f : 2e30f;
+        }
+        const size_t n = gf_env_table_bytes(ng, np);
+        memset(blk, 0, 48);
+        memcpy(blk, "GFENV1\0", 8);
+        uint32_t u32[7] = { GF_ENV_VERSION, 0x01020304u, 0, 0, (uint32_t)ng, (uint32_t)np, GF_ENV_NQ };
+        const uint64_t total = n, sid = 99u;
+        memcpy(blk + 8, u32, 8);
+        memcpy(blk + 16, &total, 8);
+        memcpy(blk + 24, u32 + 4, 12);
+        memcpy(blk + 36, &log_mask, 4);
+        memcpy(blk + 40, &sid, 8);
+        memcpy(blk + 48, gam, 4u * ng);
+        memcpy(blk + 48 + 4 * ng, per, 4u * np);
+        for (int k = 0; k < ng * np; ++k) {
+            unsigned char *o = blk + node_off(ng, np, k % ng, k / ng);
+            memcpy(o, nodes[k].value, 36);
+            memcpy(o + 36, nodes[k].sigma, 36);
+            memcpy(o + 72, &nodes[k].censored, 4);
+        }
+        reseal(blk, n);
+        gf_env_table t;
+        const char *why = NULL;
+        const gf_status st = gf_env_table_open(&t, blk, n, &why);
+        const gf_status wst = gf_env_table_write(w, n, ng, gam, np, per, nodes, log_mask, sid);
+        if ((st == GF_OK) != (wst == GF_OK))
+            ck_abort_msg("block %d: open %s (%s), write %s", it, gf_status_str(st), why ? why : "", gf_status_str(wst));
+        if (st != GF_OK) {
+            if (!fault) ck_abort_msg("block %d: a valid block refused: %s", it, why);
+            refused++;
+            continue;
+        }
+        if (fault) ck_abort_msg("block %d: a faulty block accepted", it);
+        if (memcmp(w, blk, n)) ck_abort_msg("block %d: the writer writes other bytes", it);
+        accepted++;
+        float lo[GF_ENV_NQ], hi[GF_ENV_NQ];
+        for (int q = 0; q < GF_ENV_NQ; ++q) {
+            lo[q] = hi[q] = nodes[0].value[q];
+            for (int k = 1; k < ng * np; ++k) {
+                lo[q] = fminf(lo[q], nodes[k].value[q]);
+                hi[q] = fmaxf(hi[q], nodes[k].value[q]);
+            }
+        }
+        for (int k = 0; k < 40; ++k, ++queries) {
+            const float g = extreme_query(&r, gam, ng), p = extreme_query(&r, per, np);
+            gf_env_estimate e;
+            const gf_status qs = gf_env_query(&t, g, p, &e);
+            char what[96];
+            snprintf(what, sizeof what, "block %d, query %.9g, %.9g", it, g, p);
+            check_estimate(qs, &e, lo, hi, what);
+        }
+    }
+    ck_assert_msg(accepted > 2000 && refused > 100, "%d accepted, %d refused", accepted, refused);
+    printf("extreme blocks: %d accepted (%d queries, all finite), %d faulty ones refused\n", accepted, queries, refused);
+    free(blk);
+    free(w);
+}
+END_TEST
+
 #if GF_HAVE_HYDRO && GF_HAVE_MIX
 /* A small model of a shaken bed (plain scheme, 16 x 24 cells), the
  * estimate of vshake-2000-hydro's calibration. */
@@ -407,6 +789,9 @@ int main(void)
     tcase_add_test(tc, test_smooth_field_within_estimate);
     tcase_add_test(tc, test_outside_and_censor);
     tcase_add_test(tc, test_malformed_blocks);
+    tcase_add_test(tc, test_refused_ranges);
+    tcase_add_test(tc, test_extreme_edges_finite);
+    tcase_add_test(tc, test_extreme_blocks_property);
     tcase_set_timeout(tc, 60);
     suite_add_tcase(su, tc);
 #if GF_HAVE_HYDRO && GF_HAVE_MIX

@@ -19,13 +19,29 @@
  *   32      4           nq: quantities per node (GF_ENV_NQ)
  *   36      4           log mask: bit q set, quantity q is interpolated in log
  *   40      8           scene id (what the table was computed for; the writer's choice)
- *   48      4 ng        Gamma nodes, strictly ascending, finite
- *   ..      4 np        period nodes, strictly ascending, finite, > 0
+ *   48      4 ng        Gamma nodes, strictly ascending
+ *   ..      4 np        period nodes, strictly ascending, > 0
  *   ..      ng np node  nodes, Gamma fastest (node g + ng p): nq values,
  *                       nq uncertainties (one standard error, >= 0), a
  *                       uint32 censor mask (bit q: value q is a lower bound,
  *                       e.g. cycles to Lacey 0.9 not reached within the run)
  *   end-8   8           FNV-1a 64 of every byte before it
+ *
+ * Accepted ranges (gf_env_table_write refuses, and gf_env_table_open
+ * refuses, anything else; every float must be finite):
+ *  - log mask and censor masks: bits 0 .. GF_ENV_NQ - 1 only;
+ *  - Gamma nodes: |x| <= GF_ENV_MAX and either 0 or |x| >= GF_ENV_TINY;
+ *    period nodes: GF_ENV_TINY <= x <= GF_ENV_MAX (no subnormal setting, so
+ *    a cell's width is a normal float whatever the FPU's flush-to-zero mode);
+ *  - values: |v| <= GF_ENV_MAX; a quantity of the log mask
+ *    GF_ENV_TINY <= v <= GF_ENV_MAX at every node;
+ *  - uncertainties: 0 <= s <= GF_ENV_MAX (-0 is 0).
+ * Within them every query of an accepted table is finite: a value within
+ * its corners' range, interp_err <= 3 GF_ENV_MAX for a linear quantity, and
+ * for a log quantity (whose relative error estimate exp(e) - 1 can pass
+ * any float when neighbouring nodes differ by many orders of magnitude) at
+ * most GF_ENV_ERR_MAX, an estimate that says the table cannot place the
+ * value; sigma <= sqrt(GF_ENV_MAX^2 + interp_err^2).
  */
 #ifndef GRANFLOW_ENVELOPE_H
 #define GRANFLOW_ENVELOPE_H
@@ -38,6 +54,13 @@ extern "C" {
 #endif
 
 #define GF_ENV_VERSION 1u
+
+/** Largest magnitude of a setting node, a value or an uncertainty of a table. */
+#define GF_ENV_MAX 1e30f
+/** Smallest magnitude of a nonzero setting node and of a log-interpolated value. */
+#define GF_ENV_TINY 1e-30f
+/** Ceiling of gf_env_estimate.interp_err (reached only by log quantities). */
+#define GF_ENV_ERR_MAX 1e36f
 
 /** What a node holds, in this order. */
 typedef enum gf_env_qty {
@@ -69,9 +92,11 @@ size_t gf_env_table_bytes(int ng, int np);
 /**
  * Writes a table block into @p buf: nodes[g + ng p] at gamma[g], period[p].
  * @return GF_OK; GF_ERR_CAPACITY when size < gf_env_table_bytes(ng, np);
- *         GF_ERR_ARG for sizes out of range or nodes not strictly ascending
- *         (period > 0); GF_ERR_NANINF for a value or uncertainty that is not
- *         finite (a lower bound is a finite value with its censor bit).
+ *         GF_ERR_ARG for sizes out of range, nodes not strictly ascending,
+ *         anything else out of the accepted ranges above (censor bits beyond
+ *         GF_ENV_NQ included; those of @p log_mask are dropped);
+ *         GF_ERR_NANINF for a value or uncertainty that is not finite (a
+ *         lower bound is a finite value with its censor bit).
  */
 gf_status gf_env_table_write(void *buf, size_t size, int ng, const float *gamma, int np, const float *period,
                              const gf_env_node *nodes, uint32_t log_mask, uint64_t scene_id);
@@ -85,16 +110,28 @@ typedef struct gf_env_table {
     uint32_t version, log_mask;
     uint64_t scene_id, checksum;
     float gamma_lo, gamma_hi, period_lo, period_hi;
+    /** Where the fault gf_env_table_open() refused is: the Gamma node or
+     *  node column fault_g, the period node or node row fault_p and the
+     *  quantity fault_q (gf_env_qty); -1 where the fault is not of one
+     *  (e.g. fault_p = fault_q = -1 for Gamma node fault_g). All -1 when the
+     *  table is accepted or the fault is in the header or the checksum. */
+    int fault_g, fault_p, fault_q;
 } gf_env_table;
 
 /**
  * Validates a block and describes it in @p t. Checks, in order: size at
  * least a header, magic, byte order, version, the header's total against
- * @p size (a truncated or extended block), node counts, the checksum, then
- * every node: ascending finite settings, finite values and uncertainties.
+ * @p size (a truncated or extended block), node counts, the checksum, the
+ * log mask, then the Gamma and the period nodes (ascending, within range),
+ * then every node in the order of the block, every quantity in order: value,
+ * uncertainty, then its censor mask (the ranges above).
  * @return GF_OK; GF_ERR_ARG for NULL; GF_ERR_FORMAT for anything else (the
- *         first fault found is in @p why when not NULL: a short text). On a
- *         refusal @p t is cleared, so gf_env_query() on it is GF_ERR_ARG.
+ *         first fault found is in @p why when not NULL: a short text, which
+ *         for a node's value or uncertainty starts with the quantity's
+ *         name, e.g. "eta0: a node value not finite or beyond +-1e30"; the
+ *         node is in t->fault_g, fault_p, the quantity in fault_q). On a
+ *         refusal @p t is cleared but for the fault_* fields, so
+ *         gf_env_query() on it is GF_ERR_ARG.
  */
 gf_status gf_env_table_open(gf_env_table *t, const void *block, size_t size, const char **why);
 
@@ -106,7 +143,8 @@ typedef struct gf_env_estimate {
     float sigma[GF_ENV_NQ];     /**< uncertainty: the corners' standard errors interpolated, combined in
                                      quadrature with the interpolation error */
     float interp_err[GF_ENV_NQ];/**< the interpolation error estimate: t (1 - t) |second difference| / 2
-                                     along each axis, the largest of the cell's corners (0 with two nodes) */
+                                     along each axis, the largest of the cell's corners (0 with two nodes);
+                                     in log, |value| (exp(that) - 1), at most GF_ENV_ERR_MAX */
     uint32_t censored;          /**< bit q: a corner used was a lower bound, so is the value */
 } gf_env_estimate;
 

@@ -11,9 +11,20 @@
  * the copy kept for a failed call) are not part of it: every step writes them
  * before it reads them. Restoring it into an instance of the same scene
  * continues the run bit for bit, as if it had never stopped.
+ *
+ * A block is restored only when it holds a state a run of the instance can
+ * reach (state_valid): a sound checksum says the bytes are those written,
+ * not that a writer wrote them. Beyond the counts and indices, every value
+ * the next steps read is checked, so that no block makes them leave the
+ * container or divide by what placement never gives (tests/fuzz/
+ * fuzz_checkpoint.c tries): see state_valid.
  */
+#include <float.h>
+#include <math.h>
 #include <string.h>
 #include "dem_internal.h"
+
+static const double CK_PI = 3.14159265358979323846;
 
 #define CK_MAGIC "GFDEMCK"   /* 7 characters and the NUL */
 #define CK_VERSION 1u
@@ -161,7 +172,26 @@ static int scalars_valid(const gf_dem *d, const ck_scalars *c)
         prev = c->seg_hi[t];
         pprev = c->part_hi[t];
     }
-    return prev == c->entries && pprev == d->np;
+    if (prev != c->entries || pprev != d->np) return 0;
+    /* counters far from overflowing as steps go on (2^62 steps, or spins,
+     * are beyond any run), the figures finite */
+    const int64_t far = (int64_t)1 << 62;
+    if (c->step >= far || c->rebuilds >= far || c->contacts < 0) return 0;
+    const double fig[] = { c->ke, c->ke_rot, c->com_y, c->total_mass, c->sum_ke, c->sum_com_y, c->max_overlap };
+    for (size_t k = 0; k < sizeof fig / sizeof fig[0]; ++k)
+        if (!isfinite(fig[k])) return 0;
+    /* the team's load balance (neighbor.c, rebalance and cut_bands): shares
+     * ascending from 0 to GF_CUT_ONE over the layout's team, directions of
+     * -1, 0, 1, a step within the range rebalance keeps, waits counted up */
+    if (c->cut_frac[0] != 0 || c->cut_frac[c->seg_team] != GF_CUT_ONE) return 0;
+    for (int t = 1; t <= c->seg_team; ++t)
+        if (c->cut_frac[t] <= c->cut_frac[t - 1]) return 0;
+    for (int t = 0; t <= GF_MAX_THREADS; ++t)
+        if (c->cut_sign[t] < -1 || c->cut_sign[t] > 1) return 0;
+    if (c->cut_step < GF_CUT_ONE / 4096 || c->cut_step > GF_CUT_ONE / 32) return 0;
+    for (int t = 0; t < GF_MAX_THREADS; ++t)
+        if (c->waited[t] < 0 || c->waited[t] >= far || c->wait_mark[t] < 0 || c->wait_mark[t] > c->waited[t]) return 0;
+    return 1;
 }
 
 /* Index arrays of the block point inside the instance: slots form a
@@ -232,6 +262,118 @@ static int indices_valid(gf_dem *d, const ck_section *sec, const unsigned char *
     return 1;
 }
 
+/* The block's copy of the instance's array p (NULL for an array the
+ * instance does not keep), among the ns sections that start at in. */
+static const unsigned char *in_block(const ck_section *sec, int ns, const unsigned char *in, const void *p)
+{
+    if (!p) return NULL;
+    for (int q = 0; q < ns; ++q) {
+        if (sec[q].p == p) return in;
+        in += sec[q].bytes;
+    }
+    return NULL;
+}
+static float fl_at(const unsigned char *a, int k) { float v; memcpy(&v, a + 4u * (size_t)k, 4); return v; }
+static int32_t i32_at(const unsigned char *a, int k) { int32_t v; memcpy(&v, a + 4u * (size_t)k, 4); return v; }
+static int all_finite_at(const unsigned char *a, int n)
+{
+    for (int k = 0; k < n; ++k)
+        if (!isfinite(fl_at(a, k))) return 0;
+    return 1;
+}
+
+/*
+ * The state is one a run of this instance can hold (what the next steps
+ * read, from the block, before anything is copied):
+ *  - every per-particle and live-pair float finite;
+ *  - each ghost slot as init left it (no step changes one): its own id (so
+ *    the first n slots hold the n particles, the ids being a permutation),
+ *    far outside at rest, with radius, mass, dt/(2m) and dt/(2I) 0, no
+ *    drift residual;
+ *  - radii within the scene's diameters, and mass, dt/(2m), dt/(2I) those
+ *    placement gives the radius, bit for bit;
+ *  - every centre within the walls at the block's step (an overlap of at
+ *    most the radius, as gf_dem_set_particles places within max_overlap);
+ *  - no disk fast enough to pass a wall head on: speed, and the spin's
+ *    surface speed, at most V = r_min sqrt(kn / m_max), and the stored
+ *    forces (when the next step kicks with them) change no speed by more;
+ *  - drift residuals (xlo, ylo) of a rounding, at most FLT_EPSILON (|x| + 1);
+ *  - every live entry a pair of real particles i < j, or the padding pair
+ *    (n, n + 1), with the radii and pair mass of its two disks.
+ */
+static int state_valid(const gf_dem *d, const ck_scalars *c, const unsigned char *in)
+{
+    ck_section sec[CK_MAX_SECTIONS];
+    const int ns = sections(d, c->entries, sec), n = d->n, np = d->np, e = c->entries;
+    const gf_pairs *P = &d->pairs[d->cur];
+#define AT(arr) in_block(sec, ns, in, (arr))
+    const unsigned char *x = AT(d->x), *y = AT(d->y), *vx = AT(d->vx), *vy = AT(d->vy), *w = AT(d->w),
+                        *r = AT(d->r), *m = AT(d->m), *hdtm = AT(d->hdtm), *hdti = AT(d->hdti), *fx = AT(d->fx),
+                        *fy = AT(d->fy), *tq = AT(d->tq), *x0 = AT(d->x0), *y0 = AT(d->y0), *xlo = AT(d->xlo),
+                        *ylo = AT(d->ylo), *id = AT(d->id), *pi = AT(P->i), *pj = AT(P->j), *meff = AT(P->meff),
+                        *ri = AT(P->ri), *rj = AT(P->rj);
+    const float *part[] = { d->x, d->y, d->vx, d->vy, d->w, d->r, d->m, d->hdtm, d->hdti, d->fx, d->fy, d->tq,
+                            d->x0, d->y0, d->xlo, d->ylo, d->wall_h[0], d->wall_h[1], d->wall_h[2], d->wall_h[3] };
+    for (size_t a = 0; a < sizeof part / sizeof part[0]; ++a)
+        if (part[a] && !all_finite_at(AT(part[a]), np)) return 0;
+    const float *pair[] = { P->meff, P->ri, P->rj, d->pfx, d->pfy, d->ptq, P->hx, P->hy };
+    for (size_t a = 0; a < sizeof pair / sizeof pair[0]; ++a)
+        if (pair[a] && !all_finite_at(AT(pair[a]), e)) return 0;
+    if (!x || !y || !vx || !vy || !fx || !fy || !x0 || !y0 || !xlo || !ylo || !id || !pi || !pj) return 0;
+#undef AT
+    const gf_scene *s = &d->scene;
+    for (int k = n; k < np; ++k) {
+        const float gx = -1.0e6f * (float)(1 + k - n);
+        if (i32_at(id, k) != k || fl_at(x, k) != gx || fl_at(y, k) != gx || fl_at(x0, k) != gx ||
+            fl_at(y0, k) != gx || fl_at(vx, k) != 0.0f || fl_at(vy, k) != 0.0f || fl_at(xlo, k) != 0.0f ||
+            fl_at(ylo, k) != 0.0f || (w && fl_at(w, k) != 0.0f) || (r && fl_at(r, k) != 0.0f) ||
+            (m && fl_at(m, k) != 0.0f) || (hdtm && fl_at(hdtm, k) != 0.0f) || (hdti && fl_at(hdti, k) != 0.0f))
+            return 0;
+    }
+    const double rmin = 0.5 * s->diameter_min, rmax = 0.5 * s->diameter_max;
+    const double vmax = rmin * sqrt(s->kn / (s->areal_density * CK_PI * rmax * rmax));
+    const gf_wall_state ws = gf_dem_walls_at(d, (long)c->step);
+    for (int k = 0; k < n; ++k) {
+        const float rk = r ? fl_at(r, k) : d->mono_r;
+        float mk = d->mono_m, hm = d->mono_hdtm, hi = d->mono_hdti;
+        if (r) {
+            if (!(rk >= (float)rmin * (1.0f - 1e-6f) && rk <= (float)rmax * (1.0f + 1e-6f))) return 0;
+            /* disk_of (dem.c) of the diameter 2 r */
+            const double rd = 0.5 * (double)(2.0f * rk), md = s->areal_density * CK_PI * rd * rd;
+            mk = (float)md;
+            hm = (float)(0.5 * s->dt / md);
+            hi = (float)(0.5 * s->dt / (0.5 * md * rd * rd));
+            if (!m || !hdtm || fl_at(m, k) != mk || fl_at(hdtm, k) != hm || (hdti && fl_at(hdti, k) != hi)) return 0;
+        }
+        const float xk = fl_at(x, k), yk = fl_at(y, k);
+        if (!(xk >= ws.left_x && xk <= ws.right_x && yk >= ws.floor_y && (d->lid_y <= 0.0f || yk <= ws.lid_y))) return 0;
+        const double u = fl_at(vx, k), v = fl_at(vy, k), wk = w ? (double)fl_at(w, k) * rk : 0.0;
+        if (!(u * u + v * v <= vmax * vmax && fabs(wk) <= vmax)) return 0;
+        if (c->forces_valid) {
+            const double ku = (double)fl_at(fx, k) * hm, kv = (double)fl_at(fy, k) * hm;
+            const double kw = tq && w ? (double)fl_at(tq, k) * hi * rk : 0.0;
+            if (!(ku * ku + kv * kv <= vmax * vmax && fabs(kw) <= vmax)) return 0;
+        }
+        if (!(fabsf(fl_at(xlo, k)) <= FLT_EPSILON * (fabsf(xk) + 1.0f) &&
+              fabsf(fl_at(ylo, k)) <= FLT_EPSILON * (fabsf(yk) + 1.0f)))
+            return 0;
+    }
+    for (int q = 0; q < e; ++q) {
+        const int32_t a = i32_at(pi, q), b = i32_at(pj, q);
+        if (a == n && b == n + 1) {
+            if (meff && (fl_at(meff, q) != 0.5f || fl_at(ri, q) != 0.0f || fl_at(rj, q) != 0.0f)) return 0;
+            continue;
+        }
+        if (!(a >= 0 && a < b && b < n)) return 0;
+        if (meff && r) {
+            const float ma = fl_at(m, a), mb = fl_at(m, b);
+            if (fl_at(ri, q) != fl_at(r, a) || fl_at(rj, q) != fl_at(r, b) || fl_at(meff, q) != ma * mb / (ma + mb))
+                return 0;
+        }
+    }
+    return 1;
+}
+
 gf_status gf_dem_checkpoint_check(const gf_dem *d, const void *buf, size_t size)
 {
     if (!d || !buf) return GF_ERR_ARG;
@@ -249,6 +391,7 @@ gf_status gf_dem_checkpoint_check(const gf_dem *d, const void *buf, size_t size)
     ck_scalars c;
     memcpy(&c, in + sizeof h, sizeof c);
     if (!scalars_valid(d, &c) || bytes_for(d, c.entries) != size) return GF_ERR_FORMAT;
+    if (!state_valid(d, &c, in + sizeof h + sizeof c)) return GF_ERR_FORMAT;
     return GF_OK;
 }
 

@@ -12,6 +12,16 @@
  * second_diff). Both axes' estimates add: exact for a field quadratic in
  * each axis whose curvatures have one sign, an upper bound otherwise.
  * In log, the estimate is relative: |v| (exp(e) - 1).
+ *
+ * Finite answers: the open refuses what the query cannot answer (see the
+ * ranges of granflow/envelope.h). With |v|, sigma <= M = GF_ENV_MAX, a
+ * second difference is at most 4 M, its extrapolation to an end 12 M, so
+ * interp_err <= 2 (1/8) 12 M = 3 M and sigma <= sqrt(10) M: finite floats.
+ * In log the second differences are of logs within [log TINY, log M], but
+ * exp(e) - 1 of them is not bounded by a float: that estimate, computed in
+ * double (at most M e^207, finite), is capped at GF_ENV_ERR_MAX. Settings
+ * are never subnormal, so a cell's width b - a > 0 is a normal float
+ * (at least ulp(TINY)) even with flush-to-zero, and finite (|a|, |b| <= M).
  */
 #include <math.h>
 #include <string.h>
@@ -41,10 +51,18 @@ size_t gf_env_table_bytes(int ng, int np)
     return ENV_HEADER + 4u * (size_t)(ng + np) + ENV_NODE_BYTES * (size_t)ng * (size_t)np + 8u;
 }
 
-static int ascending(const float *v, int n, float above)
+/* The accepted ranges (granflow/envelope.h); NaN fails every one. */
+static int gamma_ok(float x) { return fabsf(x) <= GF_ENV_MAX && (x == 0.0f || fabsf(x) >= GF_ENV_TINY); }
+static int period_ok(float x) { return x >= GF_ENV_TINY && x <= GF_ENV_MAX; }
+static int value_ok(float v) { return fabsf(v) <= GF_ENV_MAX; }
+static int log_value_ok(float v) { return v >= GF_ENV_TINY; }   /* after value_ok */
+static int sigma_ok(float s) { return s >= 0.0f && s <= GF_ENV_MAX; }
+#define ENV_QTY_BITS ((1u << GF_ENV_NQ) - 1u)
+
+static int ascending(const float *v, int n, int (*ok)(float))
 {
     for (int k = 0; k < n; ++k)
-        if (!isfinite(v[k]) || !(v[k] > above) || (k > 0 && !(v[k] > v[k - 1]))) return 0;
+        if (!ok(v[k]) || (k > 0 && !(v[k] > v[k - 1]))) return 0;
     return 1;
 }
 
@@ -61,13 +79,16 @@ gf_status gf_env_table_write(void *buf, size_t size, int ng, const float *gamma,
     const size_t total = gf_env_table_bytes(ng, np);
     if (!total) return GF_ERR_ARG;
     if (size < total) return GF_ERR_CAPACITY;
-    if (!ascending(gamma, ng, -INFINITY) || !ascending(period, np, 0.0f)) return GF_ERR_ARG;
-    for (int k = 0; k < ng * np; ++k)
+    if (!ascending(gamma, ng, gamma_ok) || !ascending(period, np, period_ok)) return GF_ERR_ARG;
+    for (int k = 0; k < ng * np; ++k) {
         for (int q = 0; q < GF_ENV_NQ; ++q) {
-            if (!isfinite(nodes[k].value[q]) || !isfinite(nodes[k].sigma[q])) return GF_ERR_NANINF;
-            if (nodes[k].sigma[q] < 0.0f) return GF_ERR_ARG;
-            if ((log_mask >> q & 1u) && !(nodes[k].value[q] > 0.0f)) return GF_ERR_ARG;   /* log of it */
+            const float v = nodes[k].value[q], sg = nodes[k].sigma[q];
+            if (!isfinite(v) || !isfinite(sg)) return GF_ERR_NANINF;
+            if (!value_ok(v) || !sigma_ok(sg)) return GF_ERR_ARG;
+            if ((log_mask >> q & 1u) && !log_value_ok(v)) return GF_ERR_ARG;   /* log of it */
         }
+        if (nodes[k].censored & ~ENV_QTY_BITS) return GF_ERR_ARG;
+    }
     unsigned char *o = buf;
     memset(o, 0, ENV_HEADER);
     memcpy(o, ENV_MAGIC, 8);
@@ -77,7 +98,7 @@ gf_status gf_env_table_write(void *buf, size_t size, int ng, const float *gamma,
     put_u32(o + 24, (uint32_t)ng);
     put_u32(o + 28, (uint32_t)np);
     put_u32(o + 32, (uint32_t)GF_ENV_NQ);
-    put_u32(o + 36, log_mask & ((1u << GF_ENV_NQ) - 1u));
+    put_u32(o + 36, log_mask & ENV_QTY_BITS);
     put_u64(o + 40, scene_id);
     unsigned char *p = o + ENV_HEADER;
     memcpy(p, gamma, 4u * (size_t)ng); p += 4u * (size_t)ng;
@@ -96,6 +117,22 @@ static gf_status bad(const char **why, const char *what)
     if (why) *why = what;
     return GF_ERR_FORMAT;
 }
+
+/* A fault at node (g, p), quantity q (-1: not of one), said in t. */
+static gf_status bad_at(gf_env_table *t, int g, int p, int q, const char **why, const char *what)
+{
+    t->fault_g = g;
+    t->fault_p = p;
+    t->fault_q = q;
+    return bad(why, what);
+}
+
+/* The faults of a quantity, each starting with its name (QTY_NAMES). */
+#define PER_QTY(text) { "p0: " text, "rho_c: " text, "c: " text, "eta0: " text, "slip: " text, \
+                        "diffusivity: " text, "cycles_lr: " text, "cycles_tb: " text, "unmixed: " text }
+static const char *const BAD_VALUE[GF_ENV_NQ] = PER_QTY("a node value not finite or beyond +-1e30");
+static const char *const BAD_SIGMA[GF_ENV_NQ] = PER_QTY("a node uncertainty not finite, negative or beyond 1e30");
+static const char *const BAD_LOG[GF_ENV_NQ] = PER_QTY("a log-interpolated value not positive or below 1e-30");
 
 /* where the parts of a table are */
 static const unsigned char *gamma_at(const gf_env_table *t) { return t->block + ENV_HEADER; }
@@ -119,6 +156,7 @@ static float period_node(const gf_env_table *t, int p) { return get_f(period_at(
 static gf_status open_block(gf_env_table *t, const void *block, size_t size, const char **why)
 {
     memset(t, 0, sizeof *t);
+    t->fault_g = t->fault_p = t->fault_q = -1;
     const unsigned char *b = block;
     if (size < ENV_HEADER + 8u) return bad(why, "shorter than a header");
     if (memcmp(b, ENV_MAGIC, 8) != 0) return bad(why, "not an envelope table (magic)");
@@ -140,22 +178,29 @@ static gf_status open_block(gf_env_table *t, const void *block, size_t size, con
     t->log_mask = get_u32(b + 36);
     t->scene_id = get_u64(b + 40);
     t->checksum = get_u64(b + total - 8u);
+    if (t->log_mask & ~ENV_QTY_BITS) return bad(why, "a log mask with bits beyond the nine quantities");
     for (int g = 0; g < t->ng; ++g) {
         const float v = gamma_node(t, g);
-        if (!isfinite(v) || (g > 0 && !(v > gamma_node(t, g - 1)))) return bad(why, "Gamma nodes not finite and ascending");
+        if (!gamma_ok(v))
+            return bad_at(t, g, -1, -1, why, "a Gamma node not finite, beyond +-1e30 or nonzero below 1e-30");
+        if (g > 0 && !(v > gamma_node(t, g - 1))) return bad_at(t, g, -1, -1, why, "Gamma nodes not strictly ascending");
     }
     for (int p = 0; p < t->np; ++p) {
         const float v = period_node(t, p);
-        if (!isfinite(v) || !(v > 0.0f) || (p > 0 && !(v > period_node(t, p - 1))))
-            return bad(why, "period nodes not finite, positive and ascending");
+        if (!period_ok(v)) return bad_at(t, -1, p, -1, why, "a period node not finite or not within 1e-30 .. 1e30");
+        if (p > 0 && !(v > period_node(t, p - 1))) return bad_at(t, -1, p, -1, why, "period nodes not strictly ascending");
     }
     for (int p = 0; p < t->np; ++p)
-        for (int g = 0; g < t->ng; ++g)
+        for (int g = 0; g < t->ng; ++g) {
             for (int q = 0; q < GF_ENV_NQ; ++q) {
                 const float v = node_value(t, g, p, q), s = node_sigma(t, g, p, q);
-                if (!isfinite(v) || !isfinite(s) || s < 0.0f) return bad(why, "a node value or uncertainty not finite");
-                if ((t->log_mask >> q & 1u) && !(v > 0.0f)) return bad(why, "a log-interpolated value not positive");
+                if (!value_ok(v)) return bad_at(t, g, p, q, why, BAD_VALUE[q]);
+                if ((t->log_mask >> q & 1u) && !log_value_ok(v)) return bad_at(t, g, p, q, why, BAD_LOG[q]);
+                if (!sigma_ok(s)) return bad_at(t, g, p, q, why, BAD_SIGMA[q]);
             }
+            if (node_censor(t, g, p) & ~ENV_QTY_BITS)
+                return bad_at(t, g, p, -1, why, "a censor mask with bits beyond the nine quantities");
+        }
     t->gamma_lo = gamma_node(t, 0);
     t->gamma_hi = gamma_node(t, t->ng - 1);
     t->period_lo = period_node(t, 0);
@@ -168,9 +213,16 @@ gf_status gf_env_table_open(gf_env_table *t, const void *block, size_t size, con
     if (why) *why = NULL;
     if (!t || !block) return GF_ERR_ARG;
     gf_status st = open_block(t, block, size, why);
-    /* a refused block leaves no table behind: gf_env_query() then refuses
-     * t (GF_ERR_ARG) instead of reading the faulty nodes */
-    if (st != GF_OK) memset(t, 0, sizeof *t);
+    /* a refused block leaves no table behind (but where its fault is):
+     * gf_env_query() then refuses t (GF_ERR_ARG) instead of reading the
+     * faulty nodes */
+    if (st != GF_OK) {
+        const int fg = t->fault_g, fp = t->fault_p, fq = t->fault_q;
+        memset(t, 0, sizeof *t);
+        t->fault_g = fg;
+        t->fault_p = fp;
+        t->fault_q = fq;
+    }
     return st;
 }
 
@@ -266,6 +318,7 @@ gf_status gf_env_query(const gf_env_table *t, float gamma, float period, gf_env_
         }
         double ie = 0.5 * tg * (1.0 - tg) * second_diff(t, 0, g, p, q) + 0.5 * tp * (1.0 - tp) * second_diff(t, 1, g, p, q);
         if (lg) ie = fabs(v) * expm1(ie);
+        if (ie > GF_ENV_ERR_MAX) ie = GF_ENV_ERR_MAX;   /* log only: see the top */
         e->value[q] = (float)v;
         e->interp_err[q] = (float)ie;
         e->sigma[q] = (float)sqrt(sig * sig + ie * ie);

@@ -1,10 +1,13 @@
-# Fuzz targets of the scene and particle readers. Every build runs the
-# corpus (tests/fuzz/corpus/ and the reference scenes) through the targets as
-# a regression test; with -Dfuzz=true (clang, see tools/fuzz.sh) the same
-# targets are also linked with libFuzzer.
+# Fuzz targets of the scene and particle readers and of the binary blocks an
+# embedder loads (envelope tables, DEM checkpoints). Every build runs the
+# corpus (tests/fuzz/corpus/, see its README.md, and the reference scenes)
+# through the targets as a regression test; with -Dfuzz=true (clang, see
+# tools/fuzz.sh) the same targets are also linked with libFuzzer.
 fuzz_targets = {
   'scene': [meson.current_source_dir() / 'corpus/scene', meson.project_source_root() / 'scenes'],
   'particles': [meson.current_source_dir() / 'corpus/particles'],
+  'envelope': [meson.current_source_dir() / 'corpus/envelope'],
+  'checkpoint': [meson.current_source_dir() / 'corpus/checkpoint'],
 }
 if get_option('fuzz') and not cc.has_argument('-fsanitize=fuzzer')
   error('-Dfuzz=true needs a compiler that takes -fsanitize=fuzzer (clang with libFuzzer); ' +
