@@ -790,8 +790,11 @@ START_TEST(test_determinism_variants)
         gf_scene s = dense_bed_scene();
         if (v != 1) s.diameter_min = s.diameter_max = 1.0;
         if (v != 0) { s.mu = 0.0; s.kt = 0.0; s.gamma_t = 0.0; }
-        if ((!GF_HAVE_FRICTION || !GF_HAVE_ROTATION) && s.mu > 0.0) continue;   /* other physics */
-        if (!GF_HAVE_POLYDISPERSE && s.diameter_min != s.diameter_max) continue;
+        /* a build without friction or polydispersity runs the variants it
+         * can hold (dense_bed_scene has already made the scene fit the build:
+         * decide by the variant, not by the scene) */
+        if ((!GF_HAVE_FRICTION || !GF_HAVE_ROTATION) && v == 0) continue;
+        if (!GF_HAVE_POLYDISPERSE && v == 1) continue;
         solver a = make(&s);
         ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
         step_to(a.d, gf_scene_settle_steps(&s), 10000);
