@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# Fuzzes the scene reader and the particle CSV reader with libFuzzer (clang),
+# Fuzzes the scene reader, the particle CSV reader, the envelope table
+# (gf_env_table_open, checksum fixed up) and the DEM checkpoint (gf_dem_restore,
+# checksum fixed up) with libFuzzer (clang),
 # under AddressSanitizer and UndefinedBehaviorSanitizer, in a build directory
 # of its own (build-fuzz/, or $GF_FUZZ_DIR).
 #
 #   tools/fuzz.sh [--merge] [TARGET] [SECONDS]
-#     TARGET   scene, particles or all (default all)
+#     TARGET   scene, particles, envelope, checkpoint or all (default all)
 #     SECONDS  per target (default 180)
 #     --merge  afterwards, add the new inputs that reach new code to
 #              tests/fuzz/corpus/TARGET/ (libFuzzer's -merge=1)
@@ -32,9 +34,9 @@ if [ "${1-}" = --merge ]; then merge=1; shift; fi
 target=${1:-all}
 secs=${2:-180}
 case "$target" in
-    scene|particles) targets=("$target") ;;
-    all) targets=(scene particles) ;;
-    *) echo "fuzz.sh: unknown target '$target'; accepted: scene, particles or all" >&2; exit 2 ;;
+    scene|particles|envelope|checkpoint) targets=("$target") ;;
+    all) targets=(scene particles envelope checkpoint) ;;
+    *) echo "fuzz.sh: unknown target '$target'; accepted: scene, particles, envelope, checkpoint or all" >&2; exit 2 ;;
 esac
 case "$secs" in
     ''|*[!0-9]*) echo "fuzz.sh: SECONDS '$secs' is not accepted; accepted: a whole number of seconds" >&2; exit 2 ;;
