@@ -212,6 +212,10 @@ def main(argv):
     if not o['settings']:
         o['settings'] = [(None, None, 'scene')]
     rows, ranks = [], {}
+    # the mixing outputs of each option set apart, so that runs of other
+    # options reuse the particle and model runs
+    mixdir = 'mix' + ('' if not o['mix'] else '-' + ''.join(ch if ch.isalnum() or ch in '.:' else '_'
+                                                         for ch in '_'.join(o['mix'])))
     md = ['# Mixing estimate against the grains', '',
           'scene %s, %d seeds, horizon %d cycles, fields from %d cycles, mix options: %s' %
           (o['scene'], o['seeds'], h, o['field_cycles'], ' '.join(o['mix']) or '(defaults)'), '']
@@ -243,9 +247,9 @@ def main(argv):
                          '--out', fd], fd, 'summary.json')
         slim(fd)
         ests, costs = {}, {}
-        mc = cached_run([gf, 'mix', fd, '--cycles', str(h), '--out', os.path.join(fd, 'mix')] + o['mix'],
-                        os.path.join(fd, 'mix'), 'summary.json')
-        ests['fields'] = read_curve(os.path.join(fd, 'mix', 'mixing.csv'), ('lacey_lr', 'lacey_tb'))
+        mc = cached_run([gf, 'mix', fd, '--cycles', str(h), '--out', os.path.join(fd, mixdir)] + o['mix'],
+                        os.path.join(fd, mixdir), 'summary.json')
+        ests['fields'] = read_curve(os.path.join(fd, mixdir, 'mixing.csv'), ('lacey_lr', 'lacey_tb'))
         costs['fields'] = (fc['cpu_s'] + mc['cpu_s'], fc['cpu_s'], o['field_cycles'])
         # estimate (b): the continuum model calibrated on those fields
         if o['model']:
@@ -262,9 +266,9 @@ def main(argv):
             hc = cached_run([gf, 'hydro', model_ini, '--set', 'run.cycles=2'] + ms + ['--quiet', '--out', hd], hd,
                             'summary.json')
             slim(hd)
-            mm = cached_run([gf, 'mix', hd, '--cycles', str(h), '--out', os.path.join(hd, 'mix')] + o['mix'],
-                            os.path.join(hd, 'mix'), 'summary.json')
-            ests['model'] = read_curve(os.path.join(hd, 'mix', 'mixing.csv'), ('lacey_lr', 'lacey_tb'))
+            mm = cached_run([gf, 'mix', hd, '--cycles', str(h), '--out', os.path.join(hd, mixdir)] + o['mix'],
+                            os.path.join(hd, mixdir), 'summary.json')
+            ests['model'] = read_curve(os.path.join(hd, mixdir, 'mixing.csv'), ('lacey_lr', 'lacey_tb'))
             costs['model'] = (fc['cpu_s'] + cc['cpu_s'] + hc['cpu_s'] + mm['cpu_s'], fc['cpu_s'], o['field_cycles'])
         # estimate (c): the table, cycles only
         table = None
@@ -313,22 +317,24 @@ def main(argv):
         md.append('')
         md.append('![%s](%s.svg)' % (name, name))
         md.append('')
-        # the later of the two starts, for the ranking (censored: the horizon + 1)
-        def later(curve_pair):
+        # the ranking key: cycles to Lacey 0.9 of the later start (never
+        # within the horizon: h + 1), then the lower of the two Lacey indices
+        # at the horizon, higher first
+        def key(curve_pair):
             v = [cycles_to(c[:h + 1]) for c in curve_pair]
-            return max(h + 1 if x is None else x for x in v)
-        ranks.setdefault('grains', []).append((later([band[0][2], band[1][2]]), name))
+            return (max(h + 1 if x is None else x for x in v), -min(c[min(h, len(c) - 1)] for c in curve_pair))
+        ranks.setdefault('grains', []).append((key([band[0][2], band[1][2]]), name))
         for name_e, cur in ests.items():
-            ranks.setdefault(name_e, []).append((later(cur), name))
+            ranks.setdefault(name_e, []).append((key(cur), name))
         sys.stderr.write('validate_mixing.py: %s done\n' % name)
     with open(os.path.join(o['out'], 'validation.csv'), 'w', newline='') as f:
         w = csv.DictWriter(f, fieldnames=['setting', 'gamma', 'period', 'start', 'source', 'cycles_to_0.9',
                                           'cycles_per_seed', 'rms_lacey', 'core_s', 'particle_cycles'])
         w.writeheader()
         w.writerows(rows)
-    md += ['## Ranking by cycles to Lacey 0.9 (the later start; past the horizon: %d)' % (h + 1), '']
+    md += ['## Ranking: cycles to Lacey 0.9 of the later start, then the lower Lacey index at cycle %d' % h, '']
     for src, r in ranks.items():
-        md.append('- %s: %s' % (src, ', '.join('%s (%s)' % (n, fmt_cycles(None if c > h else c, h))
+        md.append('- %s: %s' % (src, ', '.join('%s (%s, %.2f)' % (n, fmt_cycles(None if c[0] > h else c[0], h), -c[1])
                                               for c, n in sorted(r))))
     same = all([n for _, n in sorted(r)] == [n for _, n in sorted(ranks['grains'])] for r in ranks.values())
     md += ['', 'estimates rank the settings as the grains do: %s' % ('yes' if same else 'no'), '']
