@@ -387,6 +387,113 @@ START_TEST(test_add_cells)
 }
 END_TEST
 
+/* Non-square cells: width 5 with cell 2 gives nx = round(2.5) = 3 cells of
+ * cx = 5/3 across and cy = 2 up (cx / cy = 0.83). Disks wholly inside a cell
+ * give it pi r^2 / (cx cy) each; one disk straddling a vertical cell edge
+ * is split as the independent strip quadrature gives. Tolerance 1e-6 on
+ * phi: the fixed point rounds each share to 2^-24 (6e-8), the quadrature is
+ * good to 2e-6 in area (/ 3.3 cell area); a cx^2 normalisation would be off
+ * by cy / cx - 1 = 20 %. The total solid area is the sum of the disk areas. */
+START_TEST(test_nonsquare_cells_phi)
+{
+    enum { N = 6 };
+    gf_scene s = box(N, 5.0, 8.0, 2.0, 0.8, 1.2);
+    rig g = make(&s);
+    gf_fields_dims k = gf_fields_get_dims(g.f);
+    ck_assert_int_eq(k.nx, 3);
+    ck_assert_int_eq(k.ny, 4);
+    ck_assert(fabs(k.cx - 5.0 / 3.0) < 1e-12 && fabs(k.cy - 2.0) < 1e-12);
+    /* cells (0,0), (1,0) twice, (2,1), (1,2) inside; the last straddles x = cx at row 3 */
+    const int cix[N - 1] = { 0, 1, 1, 2, 1 }, ciy[N - 1] = { 0, 0, 0, 1, 2 };
+    float x[N] = { 0.8f, 2.2f, 2.8f, 4.2f, 2.5f, 1.9f }, y[N] = { 1.1f, 0.8f, 1.45f, 2.9f, 5.0f, 7.0f };
+    float v[N] = { 0 }, d[N] = { 1.2f, 0.8f, 0.9f, 1.1f, 1.0f, 1.2f };
+    ck_assert_int_eq(gf_dem_set_particles(g.d, N, x, y, v, v, NULL, d, 0.0f, NULL), GF_OK);
+    ck_assert_int_eq(gf_fields_sample(g.f, g.d, NULL), GF_OK);
+    const double A = k.cx * k.cy;
+    double expect[3 * 4] = { 0 }, disks = 0.0;
+    for (int p = 0; p < N - 1; ++p) {
+        double r = 0.5 * (double)d[p];
+        /* wholly inside its cell */
+        ck_assert(x[p] - r > cix[p] * k.cx && x[p] + r < (cix[p] + 1) * k.cx);
+        ck_assert(y[p] - r > ciy[p] * k.cy && y[p] + r < (ciy[p] + 1) * k.cy);
+        expect[ciy[p] * 3 + cix[p]] += PI * r * r / A;
+    }
+    const double rs = 0.5 * (double)d[N - 1];
+    for (int ix = 0; ix < 3; ++ix)
+        expect[3 * 3 + ix] += strip_area(x[N - 1], y[N - 1], rs, ix * k.cx, (ix + 1) * k.cx, 3 * k.cy, 4 * k.cy) / A;
+    ck_assert(expect[9] > 0.05 && expect[10] > 0.05);   /* it does straddle */
+    for (int p = 0; p < N; ++p) disks += 0.25 * PI * (double)d[p] * d[p];
+    double total = 0.0;
+    for (int iy = 0; iy < 4; ++iy)
+        for (int ix = 0; ix < 3; ++ix) {
+            gf_field_cell c;
+            ck_assert_int_eq(gf_fields_cell(g.f, 0, ix, iy, &c), GF_OK);
+            ck_assert_msg(fabs(c.phi - expect[iy * 3 + ix]) < 1e-6, "cell %d %d: phi %.9g, expected %.9g", ix, iy, c.phi,
+                          expect[iy * 3 + ix]);
+            total += c.phi * A;
+        }
+    ck_assert_msg(fabs(total - disks) < 1e-6, "solid area %.9g, disks %.9g", total, disks);
+    drop(&g);
+}
+END_TEST
+
+/* Two unequal disks (r 0.6 and 0.4) pressed together at rest, no gravity,
+ * branch at 37 degrees: the contact belongs to the cell of the contact point,
+ * r_j / (r_i + r_j) of the branch from j (cell (4, 5)); the point r_i / (r_i + r_j)
+ * of the way lies in cell (5, 6). That cell alone gets the contact stress
+ * F l (x) l / (|l| A), F = kn (r_i + r_j - |l|) the linear spring (velocities
+ * 0: no dashpot, no kinetic stress); it matches the solver's force on the
+ * disk too. Tolerance 1e-4 relative: float positions and force (the overlap
+ * 0.02 is a difference of floats near 1); every other cell is 0 to 1e-9. */
+START_TEST(test_contact_point_unequal)
+{
+    gf_scene s = box(2, 10.0, 10.0, 1.0, 0.8, 1.2);
+    rig g = make(&s);
+    const double l0 = 0.98, ux = 0.8, uy = 0.6;
+    float x[2] = { 4.6f, (float)(4.6 + l0 * ux) }, y[2] = { 5.7f, (float)(5.7 + l0 * uy) };
+    float v[2] = { 0.0f, 0.0f }, d[2] = { 0.8f, 1.2f };
+    ck_assert_int_eq(gf_dem_set_particles(g.d, 2, x, y, v, v, NULL, d, 0.05f, NULL), GF_OK);
+    ck_assert_int_eq(gf_dem_step(g.d, 0), GF_OK);
+    ck_assert_int_eq(gf_dem_get_stats(g.d).contacts, 1);
+    ck_assert_int_eq(gf_fields_sample(g.f, g.d, NULL), GF_OK);
+    gf_dem_view vw = gf_dem_get_view(g.d);
+    const int j = vw.slot[0], i = vw.slot[1];   /* j the small disk */
+    double lx = (double)vw.x[i] - vw.x[j], ly = (double)vw.y[i] - vw.y[j], l = sqrt(lx * lx + ly * ly);
+    double ri = gf_dem_view_r(&vw, i), rj = gf_dem_view_r(&vw, j);
+    ck_assert(fabs(ri - 0.6) < 1e-6 && fabs(rj - 0.4) < 1e-6);
+    double F = s.kn * (ri + rj - l);
+    ck_assert_msg(fabs(vw.fx[i] - F * lx / l) < 1e-4 * F && fabs(vw.fy[i] - F * ly / l) < 1e-4 * F,
+                  "force on the disk (%g %g), spring %g", vw.fx[i], vw.fy[i], F);
+    /* the right and the wrong contact point, in cells */
+    double s0 = rj / (ri + rj), s1 = ri / (ri + rj);
+    ck_assert_int_eq((int)floor(vw.x[j] + s0 * lx), 4);
+    ck_assert_int_eq((int)floor(vw.y[j] + s0 * ly), 5);
+    ck_assert_int_eq((int)floor(vw.x[j] + s1 * lx), 5);
+    ck_assert_int_eq((int)floor(vw.y[j] + s1 * ly), 6);
+    gf_fields_dims k = gf_fields_get_dims(g.f);
+    const double A = k.cx * k.cy;
+    const double exx = F * lx * lx / l / A, exy = F * lx * ly / l / A, eyy = F * ly * ly / l / A;
+    double txx = 0.0, txy = 0.0, tyy = 0.0;
+    for (int iy = 0; iy < k.ny; ++iy)
+        for (int ix = 0; ix < k.nx; ++ix) {
+            gf_field_cell c;
+            ck_assert_int_eq(gf_fields_cell(g.f, 0, ix, iy, &c), GF_OK);
+            txx += c.sxx; txy += c.sxy; tyy += c.syy;
+            if (ix == 4 && iy == 5) {
+                ck_assert_msg(fabs(c.sxx - exx) < 1e-4 * exx && fabs(c.sxy - exy) < 1e-4 * exx &&
+                                  fabs(c.syy - eyy) < 1e-4 * exx,
+                              "contact cell: s = (%g %g %g), expected (%g %g %g)", c.sxx, c.sxy, c.syy, exx, exy, eyy);
+            } else {
+                ck_assert_msg(fabs(c.sxx) < 1e-9 && fabs(c.sxy) < 1e-9 && fabs(c.syy) < 1e-9,
+                              "cell %d %d has stress (%g %g %g)", ix, iy, c.sxx, c.sxy, c.syy);
+            }
+        }
+    /* the total: the virial sum over the one contact over the cell area */
+    ck_assert(fabs(txx - exx) < 1e-4 * exx && fabs(txy - exy) < 1e-4 * exx && fabs(tyy - eyy) < 1e-4 * exx);
+    drop(&g);
+}
+END_TEST
+
 START_TEST(test_bad_grid)
 {
     gf_scene s = gf_scene_default();
@@ -424,6 +531,8 @@ int main(void)
     tcase_add_test(tc, test_collision_dissipation);
     tcase_add_test(tc, test_add_cells);
     tcase_add_test(tc, test_bad_grid);
+    tcase_add_test(tc, test_nonsquare_cells_phi);
+    tcase_add_test(tc, test_contact_point_unequal);
     suite_add_tcase(su, tc);
     SRunner *sr = srunner_create(su);
     srunner_run_all(sr, CK_NORMAL);
