@@ -140,8 +140,11 @@ int cmd_calibrate(int argc, char **argv)
                         area / (k.nx * k.cx * fill_phi), k.ny * k.cy);
             fprintf(fp, "eta_max = %.6g       ; regularisation: 20 x eta at the densest state seen\n",
                     20.0 * eta0 * exp(cc / (1.0 - rho_max / rho_c)));
-            fprintf(fp, "wall_bc = navier\nslip_length = %.6g   ; wall friction %.3g (tau = -beta v_slip, correlation %.2f)\n",
-                    R.slip_length, R.beta, R.slip_corr);
+            if (isfinite(R.slip_length) && R.slip_length >= 0.0)
+                fprintf(fp, "wall_bc = navier\nslip_length = %.6g   ; wall friction %.3g (tau = -beta v_slip, correlation %.2f)\n",
+                        R.slip_length, R.beta, R.slip_corr);
+            else   /* no slip fit (too few wall samples, e.g. walls that do not slide past the bed) */
+                fprintf(fp, "wall_bc = no_slip   ; the Navier slip could not be fitted from these fields\n");
             if (file_commit(fp, tmp, section_out, err, sizeof err)) fp = NULL;
             else fprintf(stderr, "granflow calibrate: [hydro] section written to %s\n", section_out);
         }
