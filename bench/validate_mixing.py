@@ -14,7 +14,9 @@ For every drive setting (the scene's own when none is given):
   model      `granflow calibrate` on those fields, the calibrated continuum model
              driven 2 cycles (`granflow hydro`, with the --model-set overrides, e.g.
              hydro.eta_max=1e4: the calibrated cap makes the stepper very stiff),
-             its fields mixed the same way (estimate b; --no-model leaves it out)
+             its fields mixed the same way (estimate b; --no-model leaves it out;
+             an Enskog diffusivity, which needs the temperature a model's fields
+             lack, is replaced by the particle fields' mean diffusivity)
   table      `granflow envelope-query TABLE GAMMA PERIOD` (estimate c: cycles to
              Lacey 0.9 only), when --table is given
 Per setting and start: the grains' cycles to Lacey 0.9 (mean, spread over the
@@ -266,7 +268,14 @@ def main(argv):
             hc = cached_run([gf, 'hydro', model_ini, '--set', 'run.cycles=2'] + ms + ['--quiet', '--out', hd], hd,
                             'summary.json')
             slim(hd)
-            mm = cached_run([gf, 'mix', hd, '--cycles', str(h), '--out', os.path.join(hd, mixdir)] + o['mix'],
+            # a model's fields carry no temperature: an Enskog diffusivity
+            # is taken from the particle fields' mean (their mix summary)
+            mopt = list(o['mix'])
+            for q, v in enumerate(mopt):
+                if v.startswith('enskog'):
+                    dm = json.load(open(os.path.join(fd, mixdir, 'summary.json'))).get('diffusivity_mean')
+                    mopt[q] = '%g' % (dm or 0.0)
+            mm = cached_run([gf, 'mix', hd, '--cycles', str(h), '--out', os.path.join(hd, mixdir)] + mopt,
                             os.path.join(hd, mixdir), 'summary.json')
             ests['model'] = read_curve(os.path.join(hd, mixdir, 'mixing.csv'), ('lacey_lr', 'lacey_tb'))
             costs['model'] = (fc['cpu_s'] + cc['cpu_s'] + hc['cpu_s'] + mm['cpu_s'], fc['cpu_s'], o['field_cycles'])
