@@ -17,7 +17,8 @@
  * not that a writer wrote them. Beyond the counts and indices, every value
  * the next steps read is checked, so that no block makes them leave the
  * container or divide by what placement never gives (tests/fuzz/
- * fuzz_checkpoint.c tries): see state_valid.
+ * fuzz_checkpoint.c tries): see state_valid, and incidence_valid for the
+ * table through which the particle pass sums the pair forces.
  */
 #include <float.h>
 #include <math.h>
@@ -374,6 +375,70 @@ static int state_valid(const gf_dem *d, const ck_scalars *c, const unsigned char
     return 1;
 }
 
+/*
+ * The incidence table is the one the layout of the block's list gives
+ * (neighbor.c, lay_out), unless the next step rebuilds the list, and the
+ * table with it, before it reads it (need_rebuild; a failed rebuild leaves
+ * the counts of a list that was never laid out). The particle pass sums
+ * slot s of particle k as sign * (pair force of entry inc_t), so a slot of
+ * another entry, or a sign other than +1 where k is the entry's first disk
+ * and -1 where it is the second, gives a disk a force no contact exerts
+ * (a sign of -1e33 throws it out of the box in one step). Exactly:
+ *  - the count of a real particle an integer of 0 .. K, of a ghost 0, and
+ *    each chunk's largest count its chunk_kmax;
+ *  - the slots of particle k of band t name, in strictly ascending order,
+ *    entries of worker t's segment [seg_lo, seg_hi) that have k as an end,
+ *    with its sign;
+ *  - as many slots in all as the segments hold ends of real pairs within
+ *    their own band.
+ * Slots name distinct (entry, end) couples (ascending within a particle,
+ * and an end names its particle), so the last count makes them all the
+ * couples: the table lay_out writes, slot for slot.
+ */
+static int incidence_valid(const gf_dem *d, const ck_scalars *c, const unsigned char *in)
+{
+    if (c->need_rebuild) return 1;
+    ck_section sec[CK_MAX_SECTIONS];
+    const int ns = sections(d, c->entries, sec), n = d->n, K = d->inc_k;
+    const gf_pairs *P = &d->pairs[d->cur];
+    const unsigned char *pi = in_block(sec, ns, in, P->i), *pj = in_block(sec, ns, in, P->j),
+                        *it = in_block(sec, ns, in, d->inc_t), *sg = in_block(sec, ns, in, d->inc_sign_t),
+                        *cnt = in_block(sec, ns, in, d->inc_cnt), *kmax = in_block(sec, ns, in, d->chunk_kmax);
+    if (!pi || !pj || !it || !sg || !cnt || !kmax) return 0;
+    long slots = 0, ends = 0;
+    for (int t = 0; t < c->seg_team; ++t) {
+        const int lo = c->part_lo[t], hi = c->part_hi[t];
+        for (int k = lo; k < hi; ++k) {
+            const float cf = fl_at(cnt, k);
+            if (!(cf >= 0.0f && cf <= (float)(k < n ? K : 0)) || cf != (float)(int)cf) return 0;
+            int prev = c->seg_lo[t] - 1;
+            for (int s = 0; s < (int)cf; ++s) {
+                const int si = ((k / GF_W) * K + s) * GF_W + k % GF_W, p = i32_at(it, si);
+                const float sign = fl_at(sg, si);
+                if (!(p > prev && p < c->seg_hi[t])) return 0;
+                if (!((i32_at(pi, p) == k && sign == 1.0f) || (i32_at(pj, p) == k && sign == -1.0f))) return 0;
+                prev = p;
+            }
+            slots += (long)cf;
+        }
+        for (int p = c->seg_lo[t]; p < c->seg_hi[t]; ++p) {
+            const int32_t a = i32_at(pi, p), b = i32_at(pj, p);
+            if (a >= n) continue;   /* padding */
+            ends += (a >= lo && a < hi) + (b >= lo && b < hi);
+        }
+    }
+    if (slots != ends) return 0;
+    for (int q = 0; q < d->np / GF_W; ++q) {
+        int m = 0;
+        for (int l = 0; l < GF_W; ++l) {
+            const int v = (int)fl_at(cnt, q * GF_W + l);
+            m = v > m ? v : m;
+        }
+        if (i32_at(kmax, q) != m) return 0;
+    }
+    return 1;
+}
+
 gf_status gf_dem_checkpoint_check(const gf_dem *d, const void *buf, size_t size)
 {
     if (!d || !buf) return GF_ERR_ARG;
@@ -391,7 +456,8 @@ gf_status gf_dem_checkpoint_check(const gf_dem *d, const void *buf, size_t size)
     ck_scalars c;
     memcpy(&c, in + sizeof h, sizeof c);
     if (!scalars_valid(d, &c) || bytes_for(d, c.entries) != size) return GF_ERR_FORMAT;
-    if (!state_valid(d, &c, in + sizeof h + sizeof c)) return GF_ERR_FORMAT;
+    if (!state_valid(d, &c, in + sizeof h + sizeof c) || !incidence_valid(d, &c, in + sizeof h + sizeof c))
+        return GF_ERR_FORMAT;
     return GF_OK;
 }
 
