@@ -696,6 +696,102 @@ START_TEST(test_bad_input)
 }
 END_TEST
 
+/* ---- frame phase --------------------------------------------------------- */
+
+typedef struct osc { double U, T; } osc;
+
+/* spatially uniform, oscillating in time: u = U cos(2 pi t / T), v = 0 */
+static void oscillate(double x, double y, double t, const void *ctx, double *u, double *v)
+{
+    (void)x; (void)y;
+    const osc *p = ctx;
+    *u = p->U * cos(2.0 * PI * t / p->T);
+    *v = 0.0;
+}
+
+/* The mixer's reading of centre-sampled frames: frame k holds u((k + 1/2) T / F),
+ * linear in between (periodically wrapped). Computed here independently. */
+static double osc_interp(const osc *p, int F, double t)
+{
+    double s = t / p->T * F - 0.5, k = floor(s), a = s - k;
+    double u0 = p->U * cos(2.0 * PI * (k + 0.5) / F), u1 = p->U * cos(2.0 * PI * (k + 1.5) / F);
+    return u0 + a * (u1 - u0);
+}
+
+/* Integral of osc_interp over [0, t] for t a multiple of T / (2F): the
+ * breakpoints (k + 1/2) T / F are multiples of T / (2F), so the trapezoid
+ * rule with that step is exact for the piecewise-linear interpolant. */
+static double osc_interp_integral(const osc *p, int F, double t)
+{
+    const double hs = p->T / (2.0 * F);
+    const long n = lround(t / hs);
+    double sum = 0.0;
+    for (long i = 0; i < n; ++i) sum += 0.5 * hs * (osc_interp(p, F, i * hs) + osc_interp(p, F, (i + 1) * hs));
+    return sum;
+}
+
+/* The frames are phase-resolved at their centres, (k + 1/2) T / F (as the
+ * fields sampler writes them): a uniform u(t) = U cos(2 pi t / T) sampled
+ * there must come back from gf_mix_velocity and move a tracer as the
+ * analytic x0 + U T / (2 pi) sin(2 pi t / T). Reading the frames at k T / F
+ * (or any shift of a fraction of a frame) shifts u in time by T / (2F). */
+START_TEST(test_frame_phase_centres)
+{
+    enum { F = 16, NX = 16, NY = 4, STEPS = 128 };
+    const osc p = { 0.2 * PI, 1.0 };               /* amplitude U T / (2 pi) = 0.1 */
+    flow fl = make_flow(NX, NY, F, 1.0, 0.25, p.T, oscillate, &p);
+    init_flow(&fl);
+    /* piecewise-linear interpolation error of cos: h^2 / 8 max|u''| with
+     * h = T / F, i.e. U (2 pi / F)^2 / 8 = 0.0193 U (F = 16). A shift of the
+     * frames by half a frame moves u by up to U sin(pi / F) = 0.195 U (10x),
+     * a quarter frame by U sin(pi / 2F) = 0.098 U (5x). */
+    const double tol_u = p.U * (2.0 * PI / F) * (2.0 * PI / F) / 8.0;
+    const float x0 = 0.45f, y0 = 0.125f;          /* >= 6 cells from the side walls, mid-height */
+    double worst = 0.0;
+    for (int j = -8; j < 8 * F + 8; ++j) {        /* eighths of a frame, across the wrap at t = 0 and t = T */
+        const double t = j * p.T / (8.0 * F);
+        float u, v;
+        gf_mix_velocity(fl.m, x0, y0, t, &u, &v);
+        const double exact = p.U * cos(2.0 * PI * t / p.T);
+        ck_assert_msg(fabs(u - osc_interp(&p, F, t)) < 2e-6,
+                      "t = %g: u = %.7f, centre-sampled interpolant %.7f", t, u, osc_interp(&p, F, t));
+        ck_assert_msg(fabs(u - exact) <= tol_u + 1e-6, "t = %g: u = %.6f, U cos(2 pi t / T) = %.6f (tol %.4f)", t, u, exact,
+                      tol_u);
+        ck_assert_float_eq_tol(v, 0.0f, 1e-7f);
+        if (fabs(u - exact) > worst) worst = fabs(u - exact);
+    }
+    /* at the frames' centres the frames' own values */
+    for (int k = 0; k < F; ++k) {
+        float u, v;
+        gf_mix_velocity(fl.m, x0, y0, (k + 0.5) * p.T / F, &u, &v);
+        ck_assert_float_eq_tol(u, (float)(p.U * cos(2.0 * PI * (k + 0.5) / F)), 1e-6f);
+    }
+    /* displacement from t = 0 over T/8, T/4, T/2, 3T/4: RK4 steps of T / 128
+     * put the breakpoints on step boundaries and integrate the linear pieces
+     * exactly, so x - x0 is the interpolant's integral to float rounding; the
+     * interpolant's integral is within t U (2 pi / F)^2 / 8 of the analytic
+     * one (0.0030 at t = T/4, amplitude 0.1). A half-frame shift changes the
+     * displacement at T/4 by 0.1 (1 - cos(pi/16) + sin(pi/16)) = 0.021 (7x),
+     * a quarter frame by 0.010 (3.4x); at T/2 by 0.039 and 0.020. */
+    static const int lasts[4] = { 16, 32, 64, 96 };
+    for (int c = 0; c < 4; ++c) {
+        float x = x0, y = y0;
+        ck_assert_int_eq(gf_mix_advect_steps(fl.m, &x, &y, 1, 0.0, STEPS, 0, lasts[c], 0), GF_OK);
+        const double t = lasts[c] * p.T / STEPS;
+        const double exact = p.U * p.T / (2.0 * PI) * sin(2.0 * PI * t / p.T);
+        const double interp = osc_interp_integral(&p, F, t);
+        const double tol_x = t * tol_u;
+        ck_assert_msg(fabs((x - x0) - interp) < 1e-5, "t = %g: dx = %.7f, interpolant's integral %.7f", t, x - x0,
+                      interp);
+        ck_assert_msg(fabs((x - x0) - exact) <= tol_x, "t = %g: dx = %.6f, U T / (2 pi) sin = %.6f (tol %.4f)", t,
+                      x - x0, exact, tol_x);
+        ck_assert_float_eq_tol(y, y0, 1e-6f);
+    }
+    fprintf(stderr, "frame phase: worst |u - U cos| %.4f U (tol %.4f U)\n", worst / p.U, tol_u / p.U);
+    drop_flow(&fl);
+}
+END_TEST
+
 /* Same bits on every SIMD level: the flow's loops vectorise without
  * reordering any sum, and the noise draws are scalar. The hash of the
  * tracers after three noisy periods of the double gyre is the build's
@@ -750,6 +846,7 @@ int main(void)
     tcase_add_test(misc, test_indices_exact);
     tcase_add_test(misc, test_enskog);
     tcase_add_test(misc, test_bad_input);
+    tcase_add_test(misc, test_frame_phase_centres);
     TCase *det = tcase_create("determinism");
     tcase_add_test(det, test_determinism);
     tcase_set_timeout(det, 60);
