@@ -693,8 +693,9 @@ static bed_counts count_bed(const gf_dem *d)
         c.sliding += sqrt(f1 * f1 + f2 * f2) > d->mu * fabs(fn);
     }
     const gf_wall_state ws = gf_dem_walls_at(d, d->step);
+    const gf_dem_view v = gf_dem_get_view(d);
     for (int k = 0; k < d->n; ++k) {
-        const float r = d->mono ? d->mono_r : d->r[k];
+        const float r = gf_dem_view_r(&v, k);
         t[k] |= d->y[k] - ws.floor_y < r || d->x[k] - ws.left_x < r || ws.right_x - d->x[k] < r;
         c.touched += t[k];
     }
@@ -718,8 +719,10 @@ static void assert_dense_driven(gf_dem *d, long end, const char *what)
     const bed_counts at_rest = count_bed(d);
     long contacts = 0, sliding = 0, touched = 0, k = 0;
     int fewest = n * 10;
-    while (gf_dem_get_stats(d).step < end) {
-        step_to(d, gf_dem_get_stats(d).step + 500 < end ? gf_dem_get_stats(d).step + 500 : end, 500);
+    for (long at = gf_dem_get_stats(d).step; at < end;) {
+        const long m = end - at < 500 ? end - at : 500;
+        ck_assert_int_eq(gf_dem_step(d, m), GF_OK);
+        at += m;
         const bed_counts c = count_bed(d);
         contacts += c.contacts; sliding += c.sliding; touched += c.touched; ++k;
         fewest = c.contacts < fewest ? c.contacts : fewest;
