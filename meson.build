@@ -57,7 +57,7 @@ if have['hydro']
   lib_src += files('src/hydro/hydro.c')
 endif
 if have['mix']
-  lib_src += files('src/mix/mix.c')
+  lib_src += files('src/mix/mix.c', 'src/mix/dispersion.c')
 endif
 if have['online']
   lib_src += files('src/online/envelope.c')

@@ -638,6 +638,76 @@ START_TEST(test_enskog)
 }
 END_TEST
 
+/* Particles with a known diffusivity D_x(x) = D0 (1 + x / W), D_y = 2 D_x
+ * displaced over a period T by a sheared mean map (dx = s y, dy = a sin x)
+ * plus Gaussian steps of variance 2 D T per axis: the dispersion field
+ * gives D back. The shear spreads the displacements of one cell by
+ * (s cy)^2 / 12, two thirds of 2 D_x T here, which must be taken off. */
+START_TEST(test_dispersion_recovers_diffusivity)
+{
+    enum { NX = 10, NY = 8, PER_CELL = 1000 };
+    const float cx = 1.0f, cy = 1.0f, T = 2.0f;
+    const double D0 = 0.02, sh = 0.8, amp = 0.3, W = NX * cx;
+    double *sums = calloc((size_t)NX * NY * GF_DISP_SUMS, sizeof(double));
+    const int n = NX * NY * PER_CELL;
+    float *x0 = malloc(sizeof(float) * n), *y0 = malloc(sizeof(float) * n);
+    float *x1 = malloc(sizeof(float) * n), *y1 = malloc(sizeof(float) * n);
+    trng r = { 0x9e3779b97f4a7c15ull };
+    for (int k = 0; k < n; ++k) {
+        x0[k] = (float)(tr_unif(&r) * W);
+        y0[k] = (float)(tr_unif(&r) * NY * cy);
+        const double Dx = D0 * (1.0 + x0[k] / W), Dy = 2.0 * Dx;
+        x1[k] = (float)(x0[k] + sh * y0[k] + sqrt(2.0 * Dx * T) * tr_gauss(&r));
+        y1[k] = (float)(y0[k] + amp * sin(x0[k]) + sqrt(2.0 * Dy * T) * tr_gauss(&r));
+    }
+    ck_assert_int_eq(gf_mix_dispersion_add(NX, NY, cx, cy, x0, y0, x1, y1, n, sums), GF_OK);
+    float *D = malloc(sizeof(float) * NX * NY), *Dx = malloc(sizeof(float) * NX * NY);
+    float *Dy = malloc(sizeof(float) * NX * NY);
+    gf_dispersion_stats st;
+    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, T, sums, 1, 100.0, D, Dx, Dy, &st), GF_OK);
+    ck_assert_double_eq_tol(st.samples, n, 0.5);
+    /* interior cells: a 3 x 3 block pools about 9000 samples, whose raw
+     * variance (1.5 times 2 D_x T with the shear's spread) has a relative
+     * standard error of sqrt(2 / 9000) = 1.5 %, 2.2 % of D_x; 9 % is four
+     * of them */
+    for (int j = 1; j < NY - 1; ++j)
+        for (int i = 1; i < NX - 1; ++i) {
+            const size_t c = (size_t)j * NX + i;
+            const double want = D0 * (1.0 + (i + 0.5) * cx / W);
+            ck_assert_msg(close_rel(Dx[c], want, 0.09), "D_x of cell (%d, %d): %g, want %g", i, j, Dx[c], want);
+            ck_assert_msg(close_rel(Dy[c], 2.0 * want, 0.09), "D_y of cell (%d, %d): %g, want %g", i, j, Dy[c],
+                          2.0 * want);
+            ck_assert_float_eq_tol(D[c], 0.5f * (Dx[c] + Dy[c]), 1e-6f * D[c]);
+        }
+    /* the whole grid: 80 000 samples, 0.7 % standard error; the mean D_x is 1.5 D0 */
+    ck_assert_msg(close_rel(st.dx, 1.5 * D0, 0.03), "grid D_x %g, want %g", st.dx, 1.5 * D0);
+    ck_assert_msg(close_rel(st.dy, 3.0 * D0, 0.03), "grid D_y %g, want %g", st.dy, 3.0 * D0);
+    /* the spread taken off: (s cy)^2 / 12 + <(a cos x)^2> / 12 of a raw
+     * variance of 2 (1.5 D0) T + 2 (3 D0) T plus that: 0.057 / 0.417 = 0.137 */
+    ck_assert_msg(fabs(st.bias_share - 0.137) < 0.01, "bias share %g, want 0.137", st.bias_share);
+    /* a cell never visited takes the grid's value */
+    memset(sums + (size_t)(3 * NX + 4) * GF_DISP_SUMS, 0, sizeof(double) * GF_DISP_SUMS);
+    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, T, sums, 0, 100.0, D, Dx, Dy, &st), GF_OK);
+    ck_assert_float_eq_tol(Dx[3 * NX + 4], (float)st.dx, 1e-6f);
+    /* bad input: named statuses, nothing added */
+    x0[7] = NAN;
+    ck_assert_int_eq(gf_mix_dispersion_add(NX, NY, cx, cy, x0, y0, x1, y1, n, sums), GF_ERR_NANINF);
+    ck_assert_double_eq(sums[GF_DISP_N], sums[GF_DISP_N]);
+    const double before = st.samples;
+    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, T, sums, 0, 100.0, D, NULL, NULL, &st), GF_OK);
+    ck_assert_double_eq(st.samples, before);
+    ck_assert_int_eq(gf_mix_dispersion_add(0, NY, cx, cy, x0, y0, x1, y1, n, sums), GF_ERR_ARG);
+    ck_assert_int_eq(gf_mix_dispersion_add(NX, NY, -1.0f, cy, x0, y0, x1, y1, n, sums), GF_ERR_ARG);
+    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, 0.0f, sums, 0, 1.0, D, NULL, NULL, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, T, sums, 65, 1.0, D, NULL, NULL, NULL), GF_ERR_ARG);
+    sums[5 * GF_DISP_SUMS + GF_DISP_XX] = -1.0;
+    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, T, sums, 0, 1.0, D, NULL, NULL, NULL), GF_ERR_ARG);
+    sums[5 * GF_DISP_SUMS + GF_DISP_XX] = INFINITY;
+    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, T, sums, 0, 1.0, D, NULL, NULL, NULL), GF_ERR_NANINF);
+    free(sums); free(x0); free(y0); free(x1); free(y1); free(D); free(Dx); free(Dy);
+}
+END_TEST
+
 START_TEST(test_bad_input)
 {
     flow fl = make_flow(6, 5, 3, 6.0, 5.0, 1.0, shear, NULL);
@@ -845,6 +915,7 @@ int main(void)
     tcase_add_test(misc, test_empty_cells_filled);
     tcase_add_test(misc, test_indices_exact);
     tcase_add_test(misc, test_enskog);
+    tcase_add_test(misc, test_dispersion_recovers_diffusivity);
     tcase_add_test(misc, test_bad_input);
     tcase_add_test(misc, test_frame_phase_centres);
     TCase *det = tcase_create("determinism");

@@ -163,6 +163,47 @@ float gf_mix_max_speed(const gf_mixer *m);
  *  a cell per step, and at least 4 steps. */
 int gf_mix_steps_per_period(const gf_mixer *m);
 
+/** Sums per cell of gf_mix_dispersion_add: samples, displacement and its
+ *  square per axis. */
+enum { GF_DISP_N, GF_DISP_X, GF_DISP_Y, GF_DISP_XX, GF_DISP_YY, GF_DISP_SUMS };
+
+/** The particles' own dispersion, measured: adds the displacements
+ *  (x1 - x0, y1 - y0) of n particles over one period, each to the cell of
+ *  its start (x0, y0) on the grid of nx x ny cells of cx x cy (a start
+ *  outside the grid counts in the nearest edge cell), to
+ *  sums[cell GF_DISP_SUMS + k] (nx ny GF_DISP_SUMS doubles, the caller's).
+ *  Positions at the same phase of consecutive periods, in the container's
+ *  frame. GF_ERR_NANINF, nothing added, for a non-finite position. */
+gf_status gf_mix_dispersion_add(int nx, int ny, float cx, float cy, const float *x0, const float *y0,
+                                const float *x1, const float *y1, int n, double *sums);
+
+/** What gf_mix_dispersion_field saw over the whole grid. */
+typedef struct gf_dispersion_stats {
+    double samples;      /**< displacements summed */
+    double dof;          /**< their degrees of freedom (samples less one per cell used) */
+    double dx, dy;       /**< the grid's pooled diffusivity per axis */
+    double bias_share;   /**< share of the raw variance taken off as the mean flow's spread in a cell */
+} gf_dispersion_stats;
+
+/**
+ * The self-diffusivity of the particles per cell from dispersion sums: in a
+ * cell, the variance of the one-period displacement per axis about the
+ * cell's mean, less the spread of the mean displacement across the cell
+ * (the central-difference gradients g of the cell means, per cell width:
+ * g^2 / 12 per direction, what a deterministic period map that varies
+ * linearly across the cell gives), pooled over the (2 pool + 1)^2 block of
+ * cells around it weighted by degrees of freedom (samples - 1 per cell),
+ * over 2 period: D_x and D_y. @p diff gets (D_x + D_y) / 2, the isotropic
+ * diffusivity gf_flow_desc.diff takes; @p dx_out, @p dy_out (may be NULL)
+ * each axis. A block of fewer than @p min_dof degrees of freedom (a cell
+ * the particles hardly visit) takes the whole grid's pooled value. The
+ * relative standard error of a pooled value is about sqrt(2 / dof).
+ * GF_ERR_ARG for a size out of range, pool outside [0, 64], a negative
+ * count or square; GF_ERR_NANINF for a non-finite sum.
+ */
+gf_status gf_mix_dispersion_field(int nx, int ny, float cx, float cy, float period, const double *sums, int pool,
+                                  double min_dof, float *diff, float *dx_out, float *dy_out, gf_dispersion_stats *st);
+
 /** Self-diffusivity of a dense gas of disks of @p diameter at solid
  *  fraction phi and granular temperature T (velocity variance per axis), in
  *  the first Enskog approximation: D = diameter sqrt(pi T) / (8 phi chi),

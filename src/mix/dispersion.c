@@ -1,0 +1,136 @@
+/*
+ * The particles' own dispersion over one period (see granflow/mix.h,
+ * gf_mix_dispersion_add and gf_mix_dispersion_field).
+ */
+#include <math.h>
+#include <string.h>
+#include "granflow/mix.h"
+
+static int grid_ok(int nx, int ny, float cx, float cy)
+{
+    return nx >= 1 && ny >= 1 && (long)nx * ny <= 100000000L && cx > 0.0f && cy > 0.0f && isfinite(cx) &&
+           isfinite(cy);
+}
+
+gf_status gf_mix_dispersion_add(int nx, int ny, float cx, float cy, const float *x0, const float *y0,
+                                const float *x1, const float *y1, int n, double *sums)
+{
+    if (!grid_ok(nx, ny, cx, cy) || n < 0 || !sums || (n > 0 && (!x0 || !y0 || !x1 || !y1))) return GF_ERR_ARG;
+    for (int k = 0; k < n; ++k)
+        if (!isfinite(x0[k]) || !isfinite(y0[k]) || !isfinite(x1[k]) || !isfinite(y1[k])) return GF_ERR_NANINF;
+    const double icx = 1.0 / cx, icy = 1.0 / cy;
+    for (int k = 0; k < n; ++k) {
+        const double gx = x0[k] * icx, gy = y0[k] * icy;
+        const int i = gx < 0.0 ? 0 : (gx >= nx ? nx - 1 : (int)gx);
+        const int j = gy < 0.0 ? 0 : (gy >= ny ? ny - 1 : (int)gy);
+        const double dx = (double)x1[k] - x0[k], dy = (double)y1[k] - y0[k];
+        double *s = sums + ((size_t)j * nx + i) * GF_DISP_SUMS;
+        s[GF_DISP_N] += 1.0;
+        s[GF_DISP_X] += dx;
+        s[GF_DISP_Y] += dy;
+        s[GF_DISP_XX] += dx * dx;
+        s[GF_DISP_YY] += dy * dy;
+    }
+    return GF_OK;
+}
+
+/* mean displacement of a cell along axis a (0: x, 1: y); 0 for a cell of
+ * fewer than two samples, *ok 0 then */
+static double mean_of(const double *s, int a, int *ok)
+{
+    *ok = s[GF_DISP_N] >= 2.0;
+    return *ok ? s[a ? GF_DISP_Y : GF_DISP_X] / s[GF_DISP_N] : 0.0;
+}
+
+/* derivative of the cell means along one direction, per cell: central
+ * where both neighbours hold samples, one-sided where one does, else 0 */
+static double slope(const double *sums, int nx, int ny, int i, int j, int di, int dj, int a)
+{
+    int oc, op, om;
+    const double mc = mean_of(sums + ((size_t)j * nx + i) * GF_DISP_SUMS, a, &oc);
+    double mp = 0.0, mm = 0.0;
+    op = om = 0;
+    if (i + di < nx && j + dj < ny) mp = mean_of(sums + ((size_t)(j + dj) * nx + i + di) * GF_DISP_SUMS, a, &op);
+    if (i - di >= 0 && j - dj >= 0) mm = mean_of(sums + ((size_t)(j - dj) * nx + i - di) * GF_DISP_SUMS, a, &om);
+    if (op && om) return 0.5 * (mp - mm);
+    if (op && oc) return mp - mc;
+    if (om && oc) return mc - mm;
+    return 0.0;
+}
+
+gf_status gf_mix_dispersion_field(int nx, int ny, float cx, float cy, float period, const double *sums, int pool,
+                                  double min_dof, float *diff, float *dx_out, float *dy_out, gf_dispersion_stats *st)
+{
+    if (!grid_ok(nx, ny, cx, cy) || !(period > 0.0f) || !isfinite(period) || !sums || !diff || pool < 0 ||
+        pool > 64 || !(min_dof >= 0.0) || !isfinite(min_dof))
+        return GF_ERR_ARG;
+    const size_t cells = (size_t)nx * ny;
+    for (size_t c = 0; c < cells * GF_DISP_SUMS; ++c)
+        if (!isfinite(sums[c])) return GF_ERR_NANINF;
+    for (size_t c = 0; c < cells; ++c)
+        if (sums[c * GF_DISP_SUMS + GF_DISP_N] < 0.0 || sums[c * GF_DISP_SUMS + GF_DISP_XX] < 0.0 ||
+            sums[c * GF_DISP_SUMS + GF_DISP_YY] < 0.0)
+            return GF_ERR_ARG;
+    /* pass 1: each cell's variance about its mean, less the spread of the
+     * mean displacement across the cell (a linear field over a cell of unit
+     * width has variance g^2 / 12 per direction), summed over the grid
+     * with the weight of its degrees of freedom */
+    double tot_dof = 0.0, tot_vx = 0.0, tot_vy = 0.0, tot_n = 0.0, tot_bias = 0.0, tot_raw = 0.0;
+    for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i) {
+            const size_t c = (size_t)j * nx + i;
+            const double *s = sums + c * GF_DISP_SUMS;
+            const double N = s[GF_DISP_N];
+            tot_n += N;
+            if (N < 2.0) continue;
+            const double mx = s[GF_DISP_X] / N, my = s[GF_DISP_Y] / N;
+            const double vx = fmax(0.0, (s[GF_DISP_XX] - N * mx * mx) / (N - 1.0));
+            const double vy = fmax(0.0, (s[GF_DISP_YY] - N * my * my) / (N - 1.0));
+            const double gxx = slope(sums, nx, ny, i, j, 1, 0, 0), gxy = slope(sums, nx, ny, i, j, 0, 1, 0);
+            const double gyx = slope(sums, nx, ny, i, j, 1, 0, 1), gyy = slope(sums, nx, ny, i, j, 0, 1, 1);
+            const double bx = (gxx * gxx + gxy * gxy) / 12.0, by = (gyx * gyx + gyy * gyy) / 12.0;
+            tot_dof += N - 1.0;
+            tot_vx += (N - 1.0) * fmax(0.0, vx - bx);
+            tot_vy += (N - 1.0) * fmax(0.0, vy - by);
+            tot_raw += (N - 1.0) * (vx + vy);
+            tot_bias += (N - 1.0) * (fmin(vx, bx) + fmin(vy, by));
+        }
+    const double i2p = 1.0 / (2.0 * (double)period);
+    const double gdx = tot_dof > 0.0 ? tot_vx / tot_dof * i2p : 0.0, gdy = tot_dof > 0.0 ? tot_vy / tot_dof * i2p : 0.0;
+    /* pass 2: pooled over the (2 pool + 1)^2 block; a block with fewer
+     * degrees of freedom than min_dof takes the whole grid's value */
+    for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i) {
+            double dof = 0.0, ax = 0.0, ay = 0.0;
+            for (int jj = j - pool; jj <= j + pool; ++jj)
+                for (int ii = i - pool; ii <= i + pool; ++ii) {
+                    if (ii < 0 || jj < 0 || ii >= nx || jj >= ny) continue;
+                    const double *s = sums + ((size_t)jj * nx + ii) * GF_DISP_SUMS;
+                    const double N = s[GF_DISP_N];
+                    if (N < 2.0) continue;
+                    const double mx = s[GF_DISP_X] / N, my = s[GF_DISP_Y] / N;
+                    const double vx = fmax(0.0, (s[GF_DISP_XX] - N * mx * mx) / (N - 1.0));
+                    const double vy = fmax(0.0, (s[GF_DISP_YY] - N * my * my) / (N - 1.0));
+                    const double gxx = slope(sums, nx, ny, ii, jj, 1, 0, 0), gxy = slope(sums, nx, ny, ii, jj, 0, 1, 0);
+                    const double gyx = slope(sums, nx, ny, ii, jj, 1, 0, 1), gyy = slope(sums, nx, ny, ii, jj, 0, 1, 1);
+                    dof += N - 1.0;
+                    ax += (N - 1.0) * fmax(0.0, vx - (gxx * gxx + gxy * gxy) / 12.0);
+                    ay += (N - 1.0) * fmax(0.0, vy - (gyx * gyx + gyy * gyy) / 12.0);
+                }
+            const size_t c = (size_t)j * nx + i;
+            const double Dx = dof >= min_dof && dof > 0.0 ? ax / dof * i2p : gdx;
+            const double Dy = dof >= min_dof && dof > 0.0 ? ay / dof * i2p : gdy;
+            diff[c] = (float)(0.5 * (Dx + Dy));
+            if (dx_out) dx_out[c] = (float)Dx;
+            if (dy_out) dy_out[c] = (float)Dy;
+        }
+    if (st) {
+        memset(st, 0, sizeof *st);
+        st->samples = tot_n;
+        st->dof = tot_dof;
+        st->dx = gdx;
+        st->dy = gdy;
+        st->bias_share = tot_raw > 0.0 ? tot_bias / tot_raw : 0.0;
+    }
+    return GF_OK;
+}
