@@ -34,6 +34,7 @@ static int fit_diffusivity(const char *src, mix_opts *o, const char *out, char *
 {
     mix_opts q = *o;
     q.enskog = 1;
+    q.measured = 0;
     q.ftle_periods = 2;
     q.poincare_periods = 1;
     q.quiet = 1;
@@ -66,6 +67,7 @@ static int fit_diffusivity(const char *src, mix_opts *o, const char *out, char *
                               r.truth_rms[0], r.truth_rms[1]);
     }
     o->enskog = 1;
+    o->measured = 0;
     o->diffusivity = f1 < f2 ? x1 : x2;
     printf("fit: the particles mix as tracers with %.3f times the Enskog diffusivity\n", o->diffusivity);
     return 0;

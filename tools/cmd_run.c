@@ -16,6 +16,7 @@
 #include "solver_run.h"
 #include "checkpoint_io.h"
 #include "particle_out.h"
+#include "dispersion_io.h"
 
 
 typedef struct run_args {
@@ -164,6 +165,13 @@ typedef struct particle_mix {
     double *lacey;                      /* 2 per cycle: left/right, top/bottom */
     long n, cap;
     int failed;
+    /* the grains' dispersion over lags of 1 to 8 cycles (dispersion.csv):
+     * the positions at the last 8 cycle ends by id (cycle c in row c mod 8),
+     * and the start positions by slot */
+    float *hx, *hy, *x0, *y0, *x1, *y1, *cxi, *cyi;
+    int *nnh;                           /* each particle's nearest neighbour at those cycle ends, by id */
+    long have;                          /* consecutive cycle ends held (at most 8) */
+    dispersion disp;
 } particle_mix;
 
 static int cmp_float(const void *a, const void *b)
@@ -177,7 +185,14 @@ static int pmix_alloc(particle_mix *pm, int n)
     pm->x = malloc(sizeof(float) * n); pm->y = malloc(sizeof(float) * n);
     pm->lr_id = malloc(n); pm->tb_id = malloc(n); pm->lr = malloc(n); pm->tb = malloc(n);
     pm->counts = malloc(sizeof(int) * 2 * (size_t)gf_mix_sample_cells(pm->width, pm->height, pm->sample));
-    if (!pm->x || !pm->y || !pm->lr_id || !pm->tb_id || !pm->lr || !pm->tb || !pm->counts) { pm->failed = 1; return -1; }
+    pm->hx = malloc(sizeof(float) * 8 * (size_t)n); pm->hy = malloc(sizeof(float) * 8 * (size_t)n);
+    pm->x0 = malloc(sizeof(float) * n); pm->y0 = malloc(sizeof(float) * n);
+    pm->x1 = malloc(sizeof(float) * n); pm->y1 = malloc(sizeof(float) * n);
+    pm->cxi = malloc(sizeof(float) * n); pm->cyi = malloc(sizeof(float) * n);
+    pm->nnh = malloc(sizeof(int) * 8 * (size_t)n);
+    if (!pm->x || !pm->y || !pm->lr_id || !pm->tb_id || !pm->lr || !pm->tb || !pm->counts || !pm->hx ||
+        !pm->hy || !pm->x0 || !pm->y0 || !pm->x1 || !pm->y1 || !pm->cxi || !pm->cyi || !pm->nnh ||
+        !pm->disp.sums[0][0]) { pm->failed = 1; return -1; }
     return 0;
 }
 
@@ -191,6 +206,45 @@ static int pmix_reserve(particle_mix *pm, long cycles)
     if (!p) { pm->failed = 1; return -1; }
     pm->lacey = p;
     pm->cap = cap;
+    return 0;
+}
+
+/* nn[id] = the id of the particle whose centre is nearest to particle id's
+ * (x, y by id, in the container's frame), by a grid of cells of side h (the
+ * largest diameter: a nearest neighbour in a packing is nearer than that,
+ * and a lone particle further away keeps itself, which adds nothing). */
+static int nearest_ids(const float *x, const float *y, int n, double h, int *nn)
+{
+    float xmin = x[0], xmax = x[0], ymin = y[0], ymax = y[0];
+    for (int i = 1; i < n; ++i) {
+        xmin = fminf(xmin, x[i]); xmax = fmaxf(xmax, x[i]);
+        ymin = fminf(ymin, y[i]); ymax = fmaxf(ymax, y[i]);
+    }
+    const int gx = (int)((xmax - xmin) / h) + 1, gy = (int)((ymax - ymin) / h) + 1;
+    if ((double)gx * gy > 1e8) return -1;
+    int *head = malloc(sizeof(int) * (size_t)gx * gy), *next = malloc(sizeof(int) * (size_t)n);
+    if (!head || !next) { free(head); free(next); return -1; }
+    for (long c = 0; c < (long)gx * gy; ++c) head[c] = -1;
+    for (int i = 0; i < n; ++i) {
+        const int a = (int)((x[i] - xmin) / h), b = (int)((y[i] - ymin) / h);
+        next[i] = head[(long)b * gx + a];
+        head[(long)b * gx + a] = i;
+    }
+    for (int i = 0; i < n; ++i) {
+        const int a = (int)((x[i] - xmin) / h), b = (int)((y[i] - ymin) / h);
+        double best = 1e300;
+        nn[i] = i;
+        for (int bb = b - 1; bb <= b + 1; ++bb)
+            for (int aa = a - 1; aa <= a + 1; ++aa) {
+                if (aa < 0 || bb < 0 || aa >= gx || bb >= gy) continue;
+                for (int j = head[(long)bb * gx + aa]; j >= 0; j = next[j]) {
+                    if (j == i) continue;
+                    const double dx = x[j] - x[i], dy = y[j] - y[i], r2 = dx * dx + dy * dy;
+                    if (r2 < best) { best = r2; nn[i] = j; }
+                }
+            }
+    }
+    free(head); free(next);
     return 0;
 }
 
@@ -219,6 +273,37 @@ static void on_mix_cycle(void *ctx, const gf_dem *dem, long cycle)
         }
     }
     for (int k = 0; k < n; ++k) { pm->lr[k] = pm->lr_id[v.id[k]]; pm->tb[k] = pm->tb_id[v.id[k]]; }
+    /* the relative dispersion of neighbours: for each particle i and the
+     * particle j nearest to it L cycles ago, the difference of their
+     * displacements over the L cycles, over sqrt 2 (so that its variance is
+     * one particle's when the two move independently), from the pair's
+     * midpoint then. Motion the two share (the bed sloshing as a block, a
+     * wave) cancels: what is left is what separates neighbours, i.e. mixes. */
+    dispersion *d = &pm->disp;
+    const int half = 2 * cycle > pm->s->cycles;
+    for (int k = 0; k < n; ++k) { pm->cxi[v.id[k]] = pm->x[k]; pm->cyi[v.id[k]] = pm->y[k]; }
+    for (int l = 0; l < DISP_LAGS; ++l) {
+        const int L = dispersion_lags[l];
+        if (pm->have < L) continue;
+        const size_t r = (size_t)((cycle - L) & 7) * n;
+        const float *hx = pm->hx + r, *hy = pm->hy + r;
+        const int *nn = pm->nnh + r;
+        for (int i = 0; i < n; ++i) {
+            const int j = nn[i];
+            pm->x0[i] = 0.5f * (hx[i] + hx[j]);
+            pm->y0[i] = 0.5f * (hy[i] + hy[j]);
+            pm->x1[i] = pm->x0[i] + 0.70710678f * ((pm->cxi[i] - hx[i]) - (pm->cxi[j] - hx[j]));
+            pm->y1[i] = pm->y0[i] + 0.70710678f * ((pm->cyi[i] - hy[i]) - (pm->cyi[j] - hy[j]));
+        }
+        gf_mix_dispersion_add(d->nx, d->ny, (float)d->cx, (float)d->cy, pm->x0, pm->y0, pm->x1, pm->y1, n,
+                              d->sums[l][half]);
+    }
+    if (pm->have > 0) d->cycles++;
+    const size_t r = (size_t)(cycle & 7) * n;
+    memcpy(pm->hx + r, pm->cxi, sizeof(float) * n);
+    memcpy(pm->hy + r, pm->cyi, sizeof(float) * n);
+    if (nearest_ids(pm->cxi, pm->cyi, n, pm->s->diameter_max, pm->nnh + r)) { pm->failed = 1; return; }
+    if (pm->have < 8) pm->have++;
     if (pmix_reserve(pm, pm->n + 1)) return;
     double *l = pm->lacey + 2 * pm->n;
     if (gf_mix_indices_counted(pm->x, pm->y, pm->lr, n, pm->width, pm->height, pm->sample, pm->counts, &l[0], NULL)
@@ -231,6 +316,9 @@ static void particle_mix_free(particle_mix *pm)
 {
     free(pm->x); free(pm->y); free(pm->lr_id); free(pm->tb_id); free(pm->lr); free(pm->tb); free(pm->counts);
     free(pm->lacey);
+    free(pm->hx); free(pm->hy); free(pm->x0); free(pm->y0); free(pm->x1); free(pm->y1); free(pm->cxi);
+    free(pm->cyi); free(pm->nnh);
+    dispersion_free(&pm->disp);
 }
 
 static int first_reaching(const particle_mix *pm, int which, double level)
@@ -263,8 +351,8 @@ static int on_checkpoint(void *ctx, const gf_dem *dem, long done, long samples)
     const size_t db = gf_dem_checkpoint_bytes(dem);
     void *dbuf = malloc(db);
     const int64_t run[2] = { done, samples };
-    unsigned char *mix = NULL;
-    ck_part parts[6];
+    unsigned char *mix = NULL, *dsp = NULL;
+    ck_part parts[7];
     int np = 0, rc = -1;
     if (!dbuf || gf_dem_checkpoint(dem, dbuf, db) != GF_OK) {
         snprintf(err, sizeof err, "%s: cannot take the checkpoint (%zu bytes)", c->path, db);
@@ -288,12 +376,28 @@ static int on_checkpoint(void *ctx, const gf_dem *dem, long done, long samples)
         memcpy(mix + sizeof m + n, c->pm->tb_id, n);
         if (cnt) memcpy(mix + sizeof m + 2 * n, c->pm->lacey, 2 * sizeof(double) * cnt);
         parts[np++] = (ck_part){ "mix", mix, mb };
+        const dispersion *d = &c->pm->disp;
+        const size_t cells = (size_t)d->nx * d->ny * GF_DISP_SUMS;
+        const size_t db2 = 2 * sizeof(int64_t) + 16 * sizeof(float) * n + 8 * sizeof(int) * n +
+                           2 * DISP_LAGS * sizeof(double) * cells;
+        dsp = malloc(db2);
+        if (!dsp) { snprintf(err, sizeof err, "%s: out of memory", c->path); goto out; }
+        const int64_t dc[2] = { d->cycles, c->pm->have };
+        unsigned char *q = dsp;
+        memcpy(q, dc, sizeof dc); q += sizeof dc;
+        memcpy(q, c->pm->hx, 8 * sizeof(float) * n); q += 8 * sizeof(float) * n;
+        memcpy(q, c->pm->hy, 8 * sizeof(float) * n); q += 8 * sizeof(float) * n;
+        memcpy(q, c->pm->nnh, 8 * sizeof(int) * n); q += 8 * sizeof(int) * n;
+        for (int l = 0; l < DISP_LAGS; ++l)
+            for (int h = 0; h < 2; ++h) { memcpy(q, d->sums[l][h], sizeof(double) * cells); q += sizeof(double) * cells; }
+        parts[np++] = (ck_part){ "dispersion", dsp, db2 };
     }
     if (c->taps->n) parts[np++] = (ck_part){ "taps", c->taps->phi, sizeof(double) * (size_t)c->taps->n };
     rc = ckfile_write(c->path, parts, np, err, sizeof err);
 out:
     free(dbuf);
     free(mix);
+    free(dsp);
     /* a checkpoint that cannot be written costs that checkpoint, not the run
      * (the previous one stays under its name); the exit status says so */
     if (rc) { fprintf(stderr, "%s (the run goes on)\n", err); c->failed = 1; }
@@ -379,6 +483,29 @@ static int resume_from(const char *path, const run_ckpt *c, gf_dem *dem, fields_
         memcpy(pm->tb_id, p + sizeof cnt + n, n);
         memcpy(pm->lacey, p + sizeof cnt + 2 * n, 2 * sizeof(double) * (size_t)cnt);
         pm->n = cnt;
+        /* the dispersion so far; a checkpoint of a build before it has none:
+         * the sums then start with the next cycle */
+        dispersion *d = &pm->disp;
+        const size_t cells = (size_t)d->nx * d->ny * GF_DISP_SUMS;
+        p = ckfile_find(&f, "dispersion", &b);
+        if (p) {
+            int64_t dc[2];
+            if (b != sizeof dc + 16 * sizeof(float) * n + 8 * sizeof(int) * n + 2 * DISP_LAGS * sizeof(double) * cells) {
+                what = "a dispersion part of the wrong size";
+                goto bad;
+            }
+            memcpy(dc, p, sizeof dc); p += sizeof dc;
+            if (dc[0] < 0 || dc[1] < 0 || dc[1] > 8) { what = "a dispersion part with bad counts"; goto bad; }
+            memcpy(pm->hx, p, 8 * sizeof(float) * n); p += 8 * sizeof(float) * n;
+            memcpy(pm->hy, p, 8 * sizeof(float) * n); p += 8 * sizeof(float) * n;
+            memcpy(pm->nnh, p, 8 * sizeof(int) * n); p += 8 * sizeof(int) * n;
+            for (size_t q = 0; q < 8 * n; ++q)
+                if (pm->nnh[q] < 0 || pm->nnh[q] >= (int)n) { what = "a dispersion part with bad neighbours"; goto bad; }
+            for (int l = 0; l < DISP_LAGS; ++l)
+                for (int h = 0; h < 2; ++h) { memcpy(d->sums[l][h], p, sizeof(double) * cells); p += sizeof(double) * cells; }
+            d->cycles = (long)dc[0];
+            pm->have = (long)dc[1];
+        }
     } else if (p) {
         what = "a mix part this run does not use";
         goto bad;
@@ -439,6 +566,11 @@ int cmd_run(int argc, char **argv)
         pmix.width = (float)s->width;
         pmix.height = (float)(k.ny * k.cy);
         pmix.sample = (float)(2.5 * 0.5 * (s->diameter_min + s->diameter_max));
+        if (dispersion_new(&pmix.disp, k.nx, k.ny, k.cx, k.cy, gf_scene_cycle_time(s))) {
+            fprintf(stderr, "%s: out of memory\n", a.scene);
+            fields_file_free(&ff); free(buf); scene_free(&sf);
+            return 2;
+        }
         o.on_cycle = on_mix_cycle;
         o.ctx = &pmix;
     }
@@ -580,6 +712,11 @@ int cmd_run(int argc, char **argv)
             if (file_commit(fp, tmp, path, err, sizeof err)) fp = NULL;
         }
         if (!fp) { fprintf(stderr, "%s\n", err); rc = 1; }
+        snprintf(path, sizeof path, "%s/dispersion.csv", a.out);
+        if (pmix.disp.cycles > 0 && dispersion_write(path, &pmix.disp, err, sizeof err)) {
+            fprintf(stderr, "%s\n", err);
+            rc = 1;
+        }
     }
     if (pmix.failed) { fprintf(stderr, "%s: out of memory for the particles' mixing indices\n", a.scene); rc = 1; }
     particle_mix_free(&pmix);

@@ -14,9 +14,12 @@
 #include "fields_out.h"
 #include "fileutil.h"
 #include "png.h"
+#include "dispersion_io.h"
 
 const char MIX_OPTIONS[] =
-    "--cycles N, --tracers N, --diffusivity D|enskog[:F], --flow frames|average, --steps N, --sample-cell S, "
+    "--cycles N, --tracers N, --diffusivity D|enskog[:F]|measured[:F], --dispersion PATH, --dispersion-pool K, "
+    "--dispersion-lag L, "
+    "--flow frames|average, --steps N, --sample-cell S, "
     "--rho-min R, --bands N, --ftle-periods K, --poincare-periods K, --seed S, --interp conservative|bilinear, --no-project, --quiet";
 
 void mix_opts_default(mix_opts *o)
@@ -28,6 +31,9 @@ void mix_opts_default(mix_opts *o)
     o->poincare_periods = 300;
     o->seed = 1;
     o->rho_min = 0.05;
+    o->measured = -1;   /* measured when the run has it, else the uniform diffusivity (0) */
+    o->dpool = 2;
+    o->dlag = 4;
 }
 
 int mix_take_option(mix_opts *o, const char *cmd, int argc, char **argv, int *i)
@@ -47,6 +53,16 @@ int mix_take_option(mix_opts *o, const char *cmd, int argc, char **argv, int *i)
     else if (!strcmp(s, "--seed")) rc = int_arg(cmd, s, v, 0, 0x7fffffffffffffffL, &o->seed) ? -1 : 1;
     else if (!strcmp(s, "--sample-cell")) rc = num_arg(cmd, s, v, 1e-3, 1e6, &o->sample_cell) ? -1 : 1;
     else if (!strcmp(s, "--rho-min")) rc = num_arg(cmd, s, v, 0.0, 1.0, &o->rho_min) ? -1 : 1;
+    else if (!strcmp(s, "--dispersion")) o->dispersion = v;
+    else if (!strcmp(s, "--dispersion-pool")) rc = int_arg(cmd, s, v, 0, 64, &o->dpool) ? -1 : 1;
+    else if (!strcmp(s, "--dispersion-lag")) {
+        rc = int_arg(cmd, s, v, 1, 8, &o->dlag) ? -1 : 1;
+        if (rc == 1 && o->dlag != 1 && o->dlag != 2 && o->dlag != 4 && o->dlag != 8) {
+            fprintf(stderr, "granflow %s: --dispersion-lag %ld; accepted: 1, 2, 4 or 8 (the lags granflow run "
+                    "measures)\n", cmd, o->dlag);
+            rc = -1;
+        }
+    }
     else if (!strcmp(s, "--interp")) {
         if (!strcmp(v, "conservative")) o->bilinear = 0;
         else if (!strcmp(v, "bilinear")) o->bilinear = 1;
@@ -66,17 +82,25 @@ int mix_take_option(mix_opts *o, const char *cmd, int argc, char **argv, int *i)
     } else if (!strcmp(s, "--diffusivity")) {
         if (!strncmp(v, "enskog", 6) && (v[6] == '\0' || v[6] == ':')) {
             o->enskog = 1;
+            o->measured = 0;
             o->diffusivity = 1.0;
             if (v[6] == ':' && num_arg(cmd, "--diffusivity enskog:F", v + 7, 0.0, 1e6, &o->diffusivity)) rc = -1;
+        } else if (!strncmp(v, "measured", 8) && (v[8] == '\0' || v[8] == ':')) {
+            o->enskog = 0;
+            o->measured = 1;
+            o->diffusivity = 1.0;
+            if (v[8] == ':' && num_arg(cmd, "--diffusivity measured:F", v + 9, 0.0, 1e6, &o->diffusivity)) rc = -1;
         } else {
             char *end;
             double d = strtod(v, &end);
             if (*v == '\0' || *end || !isfinite(d) || d < 0.0) {
-                fprintf(stderr, "granflow %s: --diffusivity '%s'; accepted: a number >= 0 (0: no noise), or "
-                        "enskog, or enskog:F (F times the Enskog diffusivity of each cell's phi and T)\n", cmd, v);
+                fprintf(stderr, "granflow %s: --diffusivity '%s'; accepted: a number >= 0 (0: no noise), "
+                        "measured or measured:F (F times the grains' own dispersion, dispersion.csv of the run), "
+                        "enskog or enskog:F (F times the Enskog diffusivity of each cell's phi and T)\n", cmd, v);
                 rc = -1;
             }
             o->enskog = 0;
+            o->measured = 0;
             o->diffusivity = d;
         }
     } else return 0;
@@ -99,8 +123,54 @@ static void flow_free(flow_data *fd)
     free(fd->vx); free(fd->vy); free(fd->rho); free(fd->diff); free(fd->phi_avg);
 }
 
-static int flow_from_fields(const fields_file *ff, const char *path, const mix_opts *o, flow_data *fd, char *err,
-                            size_t errlen)
+/* The dispersion sums for SRC (*d->sums[0] NULL: none): o->dispersion (a
+ * dispersion.csv or the run directory holding one) when given, else SRC's
+ * own (beside its fields.gff), read when the diffusivity is measured or
+ * left to the default; their grid must be that of the fields. 0, or -1
+ * with err (--diffusivity measured without a file, a bad file, another
+ * grid). */
+static int dispersion_for(const char *src, const mix_opts *o, const fields_file *ff, dispersion *d, char *err,
+                          size_t errlen)
+{
+    memset(d, 0, sizeof *d);
+    if (o->measured == 0 && !o->dispersion) return 0;
+    char path[1200];
+    const char *a = o->dispersion ? o->dispersion : src;
+    const size_t L = a ? strlen(a) : 0;
+    if (!a) return 0;
+    if (L > 4 && !strcmp(a + L - 4, ".csv")) snprintf(path, sizeof path, "%s", a);
+    else if (L > 4 && !strcmp(a + L - 4, ".gff")) {
+        const char *slash = strrchr(a, '/');
+        if (slash) snprintf(path, sizeof path, "%.*s/dispersion.csv", (int)(slash - a), a);
+        else snprintf(path, sizeof path, "dispersion.csv");
+    } else snprintf(path, sizeof path, "%s/dispersion.csv", a);
+    char e2[1400];
+    int rc = dispersion_read(path, d, e2, sizeof e2);
+    if (rc == 1 && o->measured < 0 && !o->dispersion) return 0;   /* the default, and nothing measured */
+    if (rc == 1) {
+        snprintf(err, errlen, "%s: no such file; --diffusivity measured and --dispersion need the grains' "
+                 "dispersion, which granflow run --out writes (dispersion.csv, a run that drives); accepted: "
+                 "--dispersion RUN_DIR of such a run, or --diffusivity D with a number", path);
+        return -1;
+    }
+    if (rc) { snprintf(err, errlen, "%s", e2); return -1; }
+    const gf_fields_dims k = gf_fields_get_dims(ff->f);
+    const double per = gf_scene_cycle_time(&ff->sf.s);
+    if (d->nx != k.nx || d->ny != k.ny || fabs(d->cx - k.cx) > 1e-6 * k.cx || fabs(d->cy - k.cy) > 1e-6 * k.cy ||
+        fabs(d->period - per) > 1e-6 * per) {
+        snprintf(err, errlen, "%s: a dispersion on %d x %d cells of %g x %g over a period %g, but the fields are on "
+                 "%d x %d cells of %g x %g with a period %g; accepted: the dispersion of a run of the same scene "
+                 "grid and drive period", path, d->nx, d->ny, d->cx, d->cy, d->period, k.nx, k.ny, k.cx, k.cy, per);
+        dispersion_free(d);
+        return -1;
+    }
+    return 0;
+}
+
+/* The flow of ff; with dsums (the grains' dispersion sums on its grid), D
+ * per cell from them (o->diffusivity times it). */
+static int flow_from_fields(const fields_file *ff, const char *path, const mix_opts *o, const double *dsums,
+                            flow_data *fd, char *err, size_t errlen)
 {
     memset(fd, 0, sizeof *fd);
     const gf_fields_dims k = gf_fields_get_dims(ff->f);
@@ -124,6 +194,14 @@ static int flow_from_fields(const fields_file *ff, const char *path, const mix_o
     }
     double tmax = 0.0, dsum = 0.0, wsum = 0.0;
     const gf_scene *sc = &ff->sf.s;
+    if (dsums && gf_mix_dispersion_field(k.nx, k.ny, (float)k.cx, (float)k.cy,
+                                         (float)(o->dlag * gf_scene_cycle_time(sc)), dsums, (int)o->dpool, 30.0,
+                                         fd->diff, NULL, NULL, NULL) != GF_OK) {
+        flow_free(fd);
+        snprintf(err, errlen, "%s: the dispersion sums are refused (a negative count or square, or a non-finite "
+                 "sum); accepted: dispersion.csv as granflow run writes it", path);
+        return -1;
+    }
     fd->dmean = 0.5 * (sc->diameter_min + sc->diameter_max);
     for (int fr = 0; fr < F; ++fr)
         for (int iy = 0; iy < k.ny; ++iy)
@@ -142,9 +220,10 @@ static int flow_from_fields(const fields_file *ff, const char *path, const mix_o
             const size_t i = (size_t)iy * k.nx + ix;
             fd->phi_avg[i] = c.phi;
             if (c.T > tmax) tmax = c.T;
-            float D = o->enskog ? (float)(o->diffusivity * gf_mix_enskog_diffusivity((float)c.phi, (float)c.T,
-                                                                                      (float)fd->dmean))
-                                : (float)o->diffusivity;
+            float D = dsums ? (float)(o->measured == 1 ? o->diffusivity * fd->diff[i] : fd->diff[i])
+                      : o->enskog ? (float)(o->diffusivity * gf_mix_enskog_diffusivity((float)c.phi, (float)c.T,
+                                                                                       (float)fd->dmean))
+                      : (float)o->diffusivity;
             fd->diff[i] = c.phi >= o->rho_min ? D : 0.0f;
             dsum += c.phi * fd->diff[i];
             wsum += c.phi;
@@ -207,7 +286,12 @@ static void tracer_cycle(gf_mixer *m, const flow_data *fd, float *x, float *y, i
 int mix_curve(const fields_file *ff, const mix_opts *o, double *curve, int *steps_used, char *err, size_t errlen)
 {
     flow_data fd;
-    if (flow_from_fields(ff, ff->sf.s.name, o, &fd, err, errlen)) return -1;
+    if (o->measured == 1) {
+        snprintf(err, errlen, "%s: the tracer curve alone takes no dispersion; accepted: --diffusivity D or enskog",
+                 ff->sf.s.name);
+        return -1;
+    }
+    if (flow_from_fields(ff, ff->sf.s.name, o, NULL, &fd, err, errlen)) return -1;
     void *buf = NULL;
     float *x = NULL, *y = NULL;
     uint8_t *clr = NULL, *ctb = NULL;
@@ -501,9 +585,36 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     fields_file ff;
     memset(&ff, 0, sizeof ff);
     if (fields_file_read(path, &ff, err, errlen)) return -1;
+    dispersion dsp;
+    if (dispersion_for(src, o, &ff, &dsp, err, errlen)) { fields_file_free(&ff); return -1; }
+    double *dtot = NULL;
+    int dlag_used = 0;
+    if (dsp.sums[0][0]) {
+        dtot = malloc(sizeof(double) * (size_t)dsp.nx * dsp.ny * GF_DISP_SUMS);
+        if (!dtot) { snprintf(err, errlen, "out of memory"); dispersion_free(&dsp); fields_file_free(&ff); return -1; }
+        /* the lag asked for, or the longest shorter one with samples (a run
+         * of fewer cycles than the lag has none at it) */
+        int l = 0;
+        while (l + 1 < DISP_LAGS && dispersion_lags[l] < o->dlag) ++l;
+        for (;; --l) {
+            dispersion_get(&dsp, l, -1, dtot);
+            double cnt = 0.0;
+            for (size_t c = 0; c < (size_t)dsp.nx * dsp.ny; ++c) cnt += dtot[c * GF_DISP_SUMS + GF_DISP_N];
+            if (cnt > 0.0 || l == 0) break;
+        }
+        dlag_used = dispersion_lags[l];
+    }
     flow_data fd;
-    if (flow_from_fields(&ff, path, o, &fd, err, errlen)) { fields_file_free(&ff); return -1; }
+    mix_opts ou = *o;
+    if (dlag_used) ou.dlag = dlag_used;
+    if (flow_from_fields(&ff, path, &ou, dtot, &fd, err, errlen)) {
+        free(dtot); dispersion_free(&dsp); fields_file_free(&ff);
+        return -1;
+    }
     memset(r, 0, sizeof *r);
+    snprintf(r->dsource, sizeof r->dsource, "%s", dtot ? "measured" : o->enskog ? "enskog"
+                                                   : o->diffusivity == 0.0 ? "none" : "uniform");
+    const double dfactor = dtot && o->measured < 0 ? 1.0 : o->diffusivity;
     snprintf(r->name, sizeof r->name, "%s", ff.sf.s.name);
     r->cycles = (int)o->cycles;
     r->diffusivity = fd.d.diffusivity;
@@ -650,8 +761,13 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     r->truth_rms[1] = rms[1];
     {
         char title[200];
-        snprintf(title, sizeof title, "%s: %s flow, D %s %.3g, %d tracers", r->name, o->average ? "cycle-averaged" : "phase-resolved",
-                 o->enskog ? "Enskog x" : "=", o->enskog ? o->diffusivity : o->diffusivity, n);
+        if (dtot)
+            snprintf(title, sizeof title, "%s: %s flow, D %.3g x the grains' dispersion (mean %.3g), %d tracers",
+                     r->name, o->average ? "cycle-averaged" : "phase-resolved", dfactor, fd.d.diffusivity, n);
+        else
+            snprintf(title, sizeof title, "%s: %s flow, D %s %.3g, %d tracers", r->name,
+                     o->average ? "cycle-averaged" : "phase-resolved", o->enskog ? "Enskog x" : "=",
+                     o->diffusivity, n);
         if (write_curves(out, curve, o->cycles + 1, &tr, title, err, errlen)) goto done;
     }
 
@@ -663,7 +779,25 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     fprintf(js, "  \"cycles\": %ld,\n  \"tracers\": %d,\n  \"steps_per_period\": %d,\n  \"max_speed\": %.6g,\n",
             o->cycles, n, steps, gf_mix_max_speed(m));
     fprintf(js, "  \"diffusivity\": \"%s\",\n  \"diffusivity_factor\": %.6g,\n  \"diffusivity_mean\": %.6g,\n",
-            o->enskog ? "enskog" : "uniform", o->diffusivity, fd.d.diffusivity);
+            r->dsource, dfactor, fd.d.diffusivity);
+    if (dtot) {
+        fprintf(js, "  \"dispersion_cycles\": %ld,\n  \"dispersion_pool\": %ld,\n  \"dispersion_lag\": %ld,\n"
+                "  \"dispersion_by_lag\": [", dsp.cycles, o->dpool, (long)dlag_used);
+        double *tmp_s = malloc(sizeof(double) * (size_t)dsp.nx * dsp.ny * GF_DISP_SUMS);
+        float *tmp_d = malloc(sizeof(float) * (size_t)dsp.nx * dsp.ny);
+        for (int l = 0; tmp_s && tmp_d && l < DISP_LAGS; ++l) {
+            gf_dispersion_stats st;
+            dispersion_get(&dsp, l, -1, tmp_s);
+            if (gf_mix_dispersion_field(dsp.nx, dsp.ny, (float)dsp.cx, (float)dsp.cy,
+                                        (float)(dispersion_lags[l] * dsp.period), tmp_s, 0, 30.0, tmp_d, NULL, NULL,
+                                        &st) != GF_OK)
+                continue;
+            fprintf(js, "%s\n    { \"lag\": %d, \"samples\": %.0f, \"dx\": %.5g, \"dy\": %.5g, \"bias_share\": %.3f }",
+                    l ? "," : "", dispersion_lags[l], st.samples, st.dx, st.dy, st.bias_share);
+        }
+        fprintf(js, " ],\n");
+        free(tmp_s); free(tmp_d);
+    }
     {
         int pit;
         float d0, d1;
@@ -706,6 +840,8 @@ done:
     free(buf); free(x); free(y); free(snap); free(sx); free(sy); free(lam); free(seed_cell);
     free(clr); free(ctb); free(cbv); free(cbh); free(curve); free(tr.l);
     flow_free(&fd);
+    free(dtot);
+    dispersion_free(&dsp);
     fields_file_free(&ff);
     return rc;
 }

@@ -13,6 +13,11 @@ typedef struct mix_opts {
     long seed;
     double diffusivity;   /* uniform D; with enskog, a factor on the Enskog D */
     int enskog;           /* D per cell from phi and T */
+    int measured;         /* D per cell from the grains' own dispersion, times diffusivity (-1: when the run
+                             measured it, else none) */
+    const char *dispersion;  /* --dispersion PATH: the dispersion.csv (or its run directory) to read (NULL: SRC's) */
+    long dpool;           /* cells each side pooled into a cell's dispersion (--dispersion-pool) */
+    long dlag;            /* periods of the displacements D is measured over (--dispersion-lag: 1, 2, 4, 8) */
     double sample_cell;   /* side of the index's sample cells, in grid cells' x edge (0: 2.5 mean diameters) */
     double rho_min;       /* solid fraction below which a cell is empty */
     int average;          /* the cycle-averaged flow instead of the phase frames */
@@ -29,6 +34,7 @@ typedef struct mix_result {
     double lacey_lr, lacey_tb;  /* at the end */
     double unmixed;       /* mass fraction of regular seeds */
     double diffusivity;   /* mean D over the bed */
+    char dsource[32];     /* where D came from: none, uniform, enskog, measured */
     double seconds;
     double density_dev[2];  /* tracers against the bed's mass over the sample cells, start and end */
     long truth_cycles;    /* cycles compared with the particles' own indices (0: none recorded) */

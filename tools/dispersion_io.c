@@ -1,0 +1,125 @@
+/* dispersion.csv: see dispersion_io.h. */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "granflow/granflow.h"
+#include "dispersion_io.h"
+#include "fileutil.h"
+
+static const char HEAD[] = "# granflow dispersion 3";
+static const char COLS[] = "lag,half,ix,iy,n,sum_dx,sum_dy,sum_dx2,sum_dy2";
+const int dispersion_lags[DISP_LAGS] = { 1, 2, 4, 8 };
+
+int dispersion_new(dispersion *d, int nx, int ny, double cx, double cy, double period)
+{
+    memset(d, 0, sizeof *d);
+    d->nx = nx; d->ny = ny; d->cx = cx; d->cy = cy; d->period = period;
+    const size_t n = (size_t)nx * ny * GF_DISP_SUMS;
+    for (int l = 0; l < DISP_LAGS; ++l)
+        for (int h = 0; h < 2; ++h)
+            if (!(d->sums[l][h] = calloc(n, sizeof(double)))) { dispersion_free(d); return -1; }
+    return 0;
+}
+
+void dispersion_free(dispersion *d)
+{
+    for (int l = 0; l < DISP_LAGS; ++l)
+        for (int h = 0; h < 2; ++h) { free(d->sums[l][h]); d->sums[l][h] = NULL; }
+}
+
+void dispersion_get(const dispersion *d, int l, int h, double *out)
+{
+    const size_t n = (size_t)d->nx * d->ny * GF_DISP_SUMS;
+    for (size_t k = 0; k < n; ++k)
+        out[k] = h < 0 ? d->sums[l][0][k] + d->sums[l][1][k] : d->sums[l][h][k];
+}
+
+int dispersion_write(const char *path, const dispersion *d, char *err, size_t errlen)
+{
+    char tmp[1200];
+    FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen);
+    if (!fp) return -1;
+    fprintf(fp, "%s: relative displacements of neighbours (a particle less its nearest neighbour at the start, "
+            "over sqrt 2) over a lag of 1, 2, 4 and 8 periods (container frame), summed by the cell of the pair's "
+            "start; half 0: those that end in the first half of the driven cycles, half 1: in the second\n", HEAD);
+    fprintf(fp, "# nx %d ny %d cx %.17g cy %.17g period %.17g cycles %ld\n%s\n", d->nx, d->ny, d->cx, d->cy,
+            d->period, d->cycles, COLS);
+    for (int l = 0; l < DISP_LAGS; ++l)
+        for (int h = 0; h < 2; ++h)
+            for (int j = 0; j < d->ny; ++j)
+                for (int i = 0; i < d->nx; ++i) {
+                    const double *s = d->sums[l][h] + ((size_t)j * d->nx + i) * GF_DISP_SUMS;
+                    if (s[GF_DISP_N] == 0.0) continue;
+                    fprintf(fp, "%d,%d,%d,%d,%.17g,%.17g,%.17g,%.17g,%.17g\n", dispersion_lags[l], h, i, j,
+                            s[GF_DISP_N], s[GF_DISP_X], s[GF_DISP_Y], s[GF_DISP_XX], s[GF_DISP_YY]);
+                }
+    return file_commit(fp, tmp, path, err, errlen);
+}
+
+int dispersion_read(const char *path, dispersion *d, char *err, size_t errlen)
+{
+    memset(d, 0, sizeof *d);
+    FILE *probe = fopen(path, "rb");
+    if (!probe) {
+        snprintf(err, errlen, "%s: %s", path, strerror(errno));
+        return errno == ENOENT ? 1 : -1;
+    }
+    fclose(probe);
+    char *text = NULL;
+    if (file_slurp(path, &text, (size_t)1 << 30, err, errlen)) return -1;
+    const char *p = text;
+    char line[512];
+    int ln = 0, rc = -1;
+    if (text_next_line(&p, line, sizeof line) != 1 || strncmp(line, HEAD, sizeof HEAD - 1)) {
+        snprintf(err, errlen, "%s:1: not a dispersion file of granflow run; accepted: a first line starting '%s'",
+                 path, HEAD);
+        goto out;
+    }
+    ln = 2;
+    int nx, ny;
+    double cx, cy, per;
+    long cyc;
+    if (text_next_line(&p, line, sizeof line) != 1 ||
+        sscanf(line, "# nx %d ny %d cx %lf cy %lf period %lf cycles %ld", &nx, &ny, &cx, &cy, &per, &cyc) != 6 ||
+        nx < 1 || ny < 1 || (long)nx * ny > 100000000L || !(cx > 0.0) || !(cy > 0.0) || !(per > 0.0) ||
+        !isfinite(cx) || !isfinite(cy) || !isfinite(per) || cyc < 0) {
+        snprintf(err, errlen, "%s:2: '%s'; accepted: '# nx N ny N cx C cy C period P cycles K' with N >= 1 and "
+                 "C, P > 0", path, line);
+        goto out;
+    }
+    ln = 3;
+    if (text_next_line(&p, line, sizeof line) != 1 || strcmp(line, COLS)) {
+        snprintf(err, errlen, "%s:3: '%s'; accepted: the column line '%s'", path, line, COLS);
+        goto out;
+    }
+    if (dispersion_new(d, nx, ny, cx, cy, per)) { snprintf(err, errlen, "%s: out of memory", path); goto out; }
+    d->cycles = cyc;
+    int r;
+    while ((r = text_next_line(&p, line, sizeof line)) == 1) {
+        ++ln;
+        if (!line[0]) continue;
+        int lag, l = -1, h, i, j, used = -1;
+        double v[5];
+        int got = sscanf(line, "%d,%d,%d,%d,%lf,%lf,%lf,%lf,%lf%n", &lag, &h, &i, &j, &v[0], &v[1], &v[2], &v[3],
+                         &v[4], &used);
+        for (int q = 0; q < DISP_LAGS; ++q)
+            if (got == 9 && lag == dispersion_lags[q]) l = q;
+        if (got != 9 || l < 0 || line[used] != '\0' || h < 0 || h > 1 || i < 0 || i >= nx || j < 0 || j >= ny || !isfinite(v[0]) ||
+            !isfinite(v[1]) || !isfinite(v[2]) || !isfinite(v[3]) || !isfinite(v[4]) || v[0] < 0.0 || v[3] < 0.0 ||
+            v[4] < 0.0) {
+            snprintf(err, errlen, "%s:%d: '%s'; accepted: lag (1, 2, 4 or 8), half (0 or 1), ix in [0, %d), iy in "
+                     "[0, %d), then five finite sums, the count and the two squares not negative", path, ln, line, nx,
+                     ny);
+            goto out;
+        }
+        memcpy(d->sums[l][h] + ((size_t)j * nx + i) * GF_DISP_SUMS, v, sizeof v);
+    }
+    if (r < 0) { snprintf(err, errlen, "%s:%d: a line longer than %zu bytes", path, ln + 1, sizeof line); goto out; }
+    rc = 0;
+out:
+    if (rc) dispersion_free(d);
+    free(text);
+    return rc;
+}

@@ -1,0 +1,31 @@
+/* The particles' dispersion sums of a run (dispersion.csv): the
+ * displacements of the grains over a lag of L periods (L = 1, 2, 4, 8), by
+ * the cell of their start (gf_mix_dispersion_add), in two halves: the
+ * displacements that end in the first half of the driven cycles and in the
+ * second, so that an estimate can be made of each half and its spread be
+ * seen. */
+#ifndef GF_TOOLS_DISPERSION_IO_H
+#define GF_TOOLS_DISPERSION_IO_H
+#include <stddef.h>
+
+enum { DISP_LAGS = 4 };
+extern const int dispersion_lags[DISP_LAGS];   /* 1, 2, 4, 8 periods */
+
+typedef struct dispersion {
+    int nx, ny;
+    double cx, cy, period;
+    long cycles;                   /* driven cycles the sums have seen */
+    double *sums[DISP_LAGS][2];    /* nx ny GF_DISP_SUMS each: per lag, half 0 and half 1 */
+} dispersion;
+
+/* Zeroed sums for a grid. 0, or -1 (out of memory). */
+int dispersion_new(dispersion *d, int nx, int ny, double cx, double cy, double period);
+void dispersion_free(dispersion *d);
+/* The sums of lag index l, half h (0, 1; -1: both added), into out (nx ny
+ * GF_DISP_SUMS doubles). */
+void dispersion_get(const dispersion *d, int l, int h, double *out);
+int dispersion_write(const char *path, const dispersion *d, char *err, size_t errlen);
+/* Reads path; every line checked (what, which line, what is accepted).
+ * 0, -1 with err; 1 when the file does not exist (err says so too). */
+int dispersion_read(const char *path, dispersion *d, char *err, size_t errlen);
+#endif
