@@ -275,6 +275,10 @@ def main(argv):
                 if v.startswith('enskog'):
                     dm = json.load(open(os.path.join(fd, mixdir, 'summary.json'))).get('diffusivity_mean')
                     mopt[q] = '%g' % (dm or 0.0)
+            # the grains' measured dispersion (the mixer's default) comes
+            # from the particle run the model was calibrated on
+            if '--diffusivity' not in mopt and os.path.exists(os.path.join(fd, 'dispersion.csv')):
+                mopt += ['--dispersion', fd]
             mm = cached_run([gf, 'mix', hd, '--cycles', str(h), '--out', os.path.join(hd, mixdir)] + mopt,
                             os.path.join(hd, mixdir), 'summary.json')
             ests['model'] = read_curve(os.path.join(hd, mixdir, 'mixing.csv'), ('lacey_lr', 'lacey_tb'))

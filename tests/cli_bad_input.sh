@@ -340,6 +340,33 @@ if "$GF" mix "$T/hydro-out" --cycles 3 --tracers 500 --diffusivity 0.01 --ftle-p
 else
     bad "mix of a continuum run's fields with uniform noise" "$(cat "$T/mix.err")"
 fi
+# the grains' dispersion: a driven run writes it and its first half; mix reads
+# it by default, states the halves' spread, and refuses a bad file by line
+if "$GF" run "$SMOKE" --quiet --set run.settle_time=1 --set run.cycles=6 --out "$T/disp" >/dev/null 2>"$T/disp.err" &&
+    [ -s "$T/disp/dispersion.csv" ] && [ -s "$T/disp/fields-first.gff" ] &&
+    "$GF" mix "$T/disp" --cycles 3 --tracers 500 --ftle-periods 2 --poincare-periods 2 --out "$T/disp-mix" \
+        >"$T/disp-mix.txt" 2>>"$T/disp.err" &&
+    grep -q '"diffusivity": "measured"' "$T/disp-mix/summary.json" &&
+    grep -q '"sigma_lacey_rms_left_right"' "$T/disp-mix/summary.json" &&
+    grep -q "uncertainty (the two halves of the 6 particle cycles)" "$T/disp-mix.txt" &&
+    [ "$(wc -l <"$T/disp-mix/mixing_halves.csv")" -eq 5 ]; then
+    ok "a driven run's dispersion and halves, mixed by default with their spread"
+else
+    bad "a driven run's dispersion and halves, mixed by default with their spread" "$(cat "$T/disp.err")"
+fi
+rm -rf "$T/disp-bad"; mkdir -p "$T/disp-bad"
+cp "$T/disp/fields.gff" "$T/disp-bad/"
+expect_fail "mix --diffusivity measured without a dispersion" "$T/disp-bad/dispersion.csv: no such file" \
+    "accepted: --dispersion RUN_DIR" -- mix "$T/disp-bad" --diffusivity measured --out "$T/disp-bad/m"
+sed '5s/^\([0-9]*\),\([0-9]*\),\([0-9]*\),\([0-9]*\),[^,]*,/\1,\2,\3,\4,-3,/' "$T/disp/dispersion.csv" >"$T/disp-bad/dispersion.csv"
+expect_fail "mix of a dispersion with a negative count" "$T/disp-bad/dispersion.csv:5:" \
+    "accepted: lag (1, 2, 4 or 8)" -- mix "$T/disp-bad" --out "$T/disp-bad/m"
+sed '2s/nx [0-9]*/nx 700/' "$T/disp/dispersion.csv" >"$T/disp-bad/dispersion.csv"
+expect_fail "mix of a dispersion on another grid" "a dispersion on 700 x" "accepted: the dispersion of a run of the same" \
+    -- mix "$T/disp-bad" --out "$T/disp-bad/m"
+expect_fail "mix with a dispersion lag it does not measure" "--dispersion-lag 3" "accepted: 1, 2, 4 or 8" -- \
+    mix "$T/disp" --dispersion-lag 3
+[ ! -e "$T/disp-bad/m" ] && ok "a refused dispersion writes nothing" || bad "a refused dispersion writes nothing"
 expect_fail "compare-mixers without mixers" "no mixers given" -- compare-mixers
 expect_fail "compare-mixers of a file that is no mixer" "'$SMOKE.csv' is neither a scene" -- \
     compare-mixers "$SMOKE.csv" --out "$T/cm"

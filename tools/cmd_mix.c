@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <math.h>
 #include "args.h"
 #include "commands.h"
 #include "fileutil.h"
@@ -20,6 +21,26 @@ static void print_result(const mix_result *r)
     printf("%s: cycles to Lacey 0.9: left/right %s, top/bottom %s; Lacey at %d: %.3f / %.3f; unmixed fraction %.3f; "
            "D %.3g; %.1f s\n", r->name, a, b, r->cycles, r->lacey_lr, r->lacey_tb, r->unmixed, r->diffusivity,
            r->seconds);
+    printf("%s: diffusivity: %s\n", r->name, r->dsource);
+    if (r->halves) {
+        char c[2][64];
+        for (int w = 0; w < 2; ++w) {
+            if (r->sigma_cyc[w] >= 0.0) snprintf(c[w], sizeof c[w], "+- %.1f cycles", r->sigma_cyc[w]);
+            else if (r->cyc_half[w][0] < 0 && r->cyc_half[w][1] < 0 && (w ? r->cyc_tb : r->cyc_lr) < 0)
+                snprintf(c[w], sizeof c[w], "no half reaches 0.9");
+            else snprintf(c[w], sizeof c[w], "a half does not reach 0.9");
+        }
+        printf("%s: uncertainty (the two halves of the %ld particle cycles): Lacey +- %.3f / %.3f (rms), cycles to "
+               "0.9 %s / %s\n", r->name, r->field_cycles, r->sigma_rms[0], r->sigma_rms[1], c[0], c[1]);
+        if (r->noisy)
+            printf("%s: too noisy to say: the fields of %ld particle cycles give the Lacey curve within %.3f and the "
+                   "cycles to 0.9 within %s; about %.0f particle cycles would bring it within 0.05 and 20 %%\n",
+                   r->name, r->field_cycles, fmax(r->sigma_rms[0], r->sigma_rms[1]),
+                   r->sigma_cyc[0] < 0.0 || r->sigma_cyc[1] < 0.0 ? "nothing (a half never gets there)" : "their spread",
+                   r->need_cycles);
+    } else
+        printf("%s: uncertainty: unknown (the run kept no halves: fields-first.gff, a run of granflow before them, "
+               "an ensemble or a model)\n", r->name);
     if (r->truth_cycles > 0)
         printf("%s: against the particles' own indices over %ld cycles: rms difference of Lacey %.3f (left/right), "
                "%.3f (top/bottom)\n", r->name, r->truth_cycles, r->truth_rms[0], r->truth_rms[1]);

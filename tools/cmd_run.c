@@ -280,11 +280,11 @@ static void on_mix_cycle(void *ctx, const gf_dem *dem, long cycle)
      * midpoint then. Motion the two share (the bed sloshing as a block, a
      * wave) cancels: what is left is what separates neighbours, i.e. mixes. */
     dispersion *d = &pm->disp;
-    const int half = 2 * cycle > pm->s->cycles;
     for (int k = 0; k < n; ++k) { pm->cxi[v.id[k]] = pm->x[k]; pm->cyi[v.id[k]] = pm->y[k]; }
     for (int l = 0; l < DISP_LAGS; ++l) {
         const int L = dispersion_lags[l];
         if (pm->have < L) continue;
+        const int half = 2 * cycle - L > pm->s->cycles;   /* by the window's middle */
         const size_t r = (size_t)((cycle - L) & 7) * n;
         const float *hx = pm->hx + r, *hy = pm->hy + r;
         const int *nn = pm->nnh + r;
@@ -338,6 +338,7 @@ typedef struct run_ckpt {
     const char *path;
     const char *scene_text;
     const fields_file *ff;      /* ff->f NULL without --out */
+    const fields_file *ff_first;   /* the first half's samples (->f NULL: none) */
     const particle_mix *pm;     /* pm->s NULL when the run does not colour */
     const tap_log *taps;
     long stop_after, settle, per;
@@ -352,7 +353,7 @@ static int on_checkpoint(void *ctx, const gf_dem *dem, long done, long samples)
     void *dbuf = malloc(db);
     const int64_t run[2] = { done, samples };
     unsigned char *mix = NULL, *dsp = NULL;
-    ck_part parts[7];
+    ck_part parts[8];
     int np = 0, rc = -1;
     if (!dbuf || gf_dem_checkpoint(dem, dbuf, db) != GF_OK) {
         snprintf(err, sizeof err, "%s: cannot take the checkpoint (%zu bytes)", c->path, db);
@@ -364,6 +365,8 @@ static int on_checkpoint(void *ctx, const gf_dem *dem, long done, long samples)
     if (c->ff->f) {
         gf_fields_dims k = gf_fields_get_dims(c->ff->f);
         parts[np++] = (ck_part){ "fields", gf_fields_sums(c->ff->f), sizeof(int64_t) * k.nsums };
+        if (c->ff_first->f)
+            parts[np++] = (ck_part){ "fields_first", gf_fields_sums(c->ff_first->f), sizeof(int64_t) * k.nsums };
     }
     if (c->pm->s && c->pm->lr_id) {
         const size_t n = (size_t)gf_dem_get_view(dem).n, cnt = (size_t)c->pm->n;
@@ -406,8 +409,8 @@ out:
 
 /* Puts the run where the checkpoint at path left it. 0, or -1 after saying
  * why on stderr (nothing is written anywhere then). */
-static int resume_from(const char *path, const run_ckpt *c, gf_dem *dem, fields_file *ff, particle_mix *pm,
-                       tap_log *taps, long *done, long *samples)
+static int resume_from(const char *path, const run_ckpt *c, gf_dem *dem, fields_file *ff, fields_file *ff_first,
+                       particle_mix *pm, tap_log *taps, long *done, long *samples)
 {
     char err[2048];
     ckfile f;
@@ -463,6 +466,13 @@ static int resume_from(const char *path, const run_ckpt *c, gf_dem *dem, fields_
         }
         if (b != sizeof(int64_t) * k.nsums) { what = "field sums of another grid"; goto bad; }
         memcpy(gf_fields_sums_mut(ff->f), p, b);
+        /* the first half's sums; a checkpoint of a build before them has
+         * none, and the run then writes no halves */
+        p = ckfile_find(&f, "fields_first", &b);
+        if (ff_first->f && p) {
+            if (b != sizeof(int64_t) * k.nsums) { what = "first-half field sums of another grid"; goto bad; }
+            memcpy(gf_fields_sums_mut(ff_first->f), p, b);
+        } else if (ff_first->f) fields_file_free(ff_first);
     } else if (p) {
         fprintf(stderr, "%s: the checkpoint holds field sums (written by a run with --out); accepted: resume with "
                 "--out DIR\n", path);
@@ -553,6 +563,15 @@ int cmd_run(int argc, char **argv)
         free(buf); scene_free(&sf);
         return 2;
     }
+    /* the first half's samples, for the estimate's own spread (fields-first.gff) */
+    fields_file ff_first;
+    memset(&ff_first, 0, sizeof ff_first);
+    if (a.out && s->drive != GF_DRIVE_TAPS && s->drive != GF_DRIVE_NONE && s->cycles >= 2 &&
+        fields_file_new(&ff_first, &sf, err, sizeof err)) {
+        fprintf(stderr, "%s\n", err);
+        fields_file_free(&ff); free(buf); scene_free(&sf);
+        return 2;
+    }
     tap_log taps = { 0, 0, NULL, s };
     drive_opts o;
     memset(&o, 0, sizeof o);
@@ -578,17 +597,20 @@ int cmd_run(int argc, char **argv)
     char ck_path[1100];
     snprintf(ck_path, sizeof ck_path, "%s", a.checkpoint ? a.checkpoint : "");
     if (!a.checkpoint && a.out) snprintf(ck_path, sizeof ck_path, "%s/checkpoint.gfc", a.out);
-    run_ckpt ck = { ck_path, NULL, &ff, &pmix, &taps, a.stop_after, gf_scene_settle_steps(s), gf_scene_cycle_steps(s), 0 };
+    run_ckpt ck = { ck_path, NULL, &ff, &ff_first, &pmix, &taps, a.stop_after, gf_scene_settle_steps(s),
+                    gf_scene_cycle_steps(s), 0 };
     char *scene_text = NULL;
     if (a.checkpoint_every || a.resume) {
         scene_text = scene_to_text(&sf);
         if (!scene_text) { fprintf(stderr, "%s: out of memory\n", a.scene); free(buf); scene_free(&sf); return 2; }
         ck.scene_text = scene_text;
     }
-    if (a.resume && resume_from(a.resume, &ck, dem, &ff, &pmix, &taps, &o.start, &o.start_samples)) {
-        particle_mix_free(&pmix); free(taps.phi); fields_file_free(&ff); free(scene_text); free(buf); scene_free(&sf);
+    if (a.resume && resume_from(a.resume, &ck, dem, &ff, &ff_first, &pmix, &taps, &o.start, &o.start_samples)) {
+        particle_mix_free(&pmix); free(taps.phi); fields_file_free(&ff); fields_file_free(&ff_first);
+        free(scene_text); free(buf); scene_free(&sf);
         return 2;
     }
+    o.fld_first = ff_first.f;
     if (a.checkpoint_every) {
         o.checkpoint_every = a.checkpoint_every;
         o.on_checkpoint = on_checkpoint;
@@ -690,6 +712,18 @@ int cmd_run(int argc, char **argv)
             if (ff.real) { ff.real[0] = r; ff.nreal = 1; }
         }
         if (write_run_outputs(a.out, &ff, json, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; }
+        if (ff_first.f && ff.real) {
+            char path[1100];
+            ff_first.real = malloc(sizeof *ff_first.real);
+            if (ff_first.real) {
+                ff_first.real[0] = ff.real[0];
+                ff_first.real[0].cycles = s->cycles / 2;
+                ff_first.real[0].samples = gf_fields_samples(ff_first.f, -1);
+                ff_first.nreal = 1;
+            }
+            snprintf(path, sizeof path, "%s/fields-first.gff", a.out);
+            if (fields_file_write(path, &ff_first, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; }
+        }
         if (s->drive == GF_DRIVE_TAPS) {
             char path[1100], tmp[1200];
             snprintf(path, sizeof path, "%s/taps.csv", a.out);
@@ -723,6 +757,7 @@ int cmd_run(int argc, char **argv)
     free(taps.phi);
     printf("{%s}\n", json);
     fields_file_free(&ff);
+    fields_file_free(&ff_first);
     free(buf);
     scene_free(&sf);
     return rc;

@@ -43,7 +43,8 @@ int dispersion_write(const char *path, const dispersion *d, char *err, size_t er
     if (!fp) return -1;
     fprintf(fp, "%s: relative displacements of neighbours (a particle less its nearest neighbour at the start, "
             "over sqrt 2) over a lag of 1, 2, 4 and 8 periods (container frame), summed by the cell of the pair's "
-            "start; half 0: those that end in the first half of the driven cycles, half 1: in the second\n", HEAD);
+            "start; half 0: those whose window's middle lies in the first half of the driven cycles, half 1: in the "
+            "second\n", HEAD);
     fprintf(fp, "# nx %d ny %d cx %.17g cy %.17g period %.17g cycles %ld\n%s\n", d->nx, d->ny, d->cx, d->cy,
             d->period, d->cycles, COLS);
     for (int l = 0; l < DISP_LAGS; ++l)

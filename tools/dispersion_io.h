@@ -1,8 +1,8 @@
 /* The particles' dispersion sums of a run (dispersion.csv): the
  * displacements of the grains over a lag of L periods (L = 1, 2, 4, 8), by
  * the cell of their start (gf_mix_dispersion_add), in two halves: the
- * displacements that end in the first half of the driven cycles and in the
- * second, so that an estimate can be made of each half and its spread be
+ * displacements whose window's middle lies in the first half of the driven
+ * cycles and in the second, so that an estimate can be made of each half and its spread be
  * seen. */
 #ifndef GF_TOOLS_DISPERSION_IO_H
 #define GF_TOOLS_DISPERSION_IO_H

@@ -283,15 +283,13 @@ static void tracer_cycle(gf_mixer *m, const flow_data *fd, float *x, float *y, i
     gf_mix_indices(m, x, y, ctb, n, l2, s2);
 }
 
-int mix_curve(const fields_file *ff, const mix_opts *o, double *curve, int *steps_used, char *err, size_t errlen)
+/* The Lacey curves of the tracers through ff's flow, D from dsums when
+ * given (see mix_curve). */
+static int curve_with(const fields_file *ff, const mix_opts *o, const double *dsums, double *curve, int *steps_used,
+                      char *err, size_t errlen)
 {
     flow_data fd;
-    if (o->measured == 1) {
-        snprintf(err, errlen, "%s: the tracer curve alone takes no dispersion; accepted: --diffusivity D or enskog",
-                 ff->sf.s.name);
-        return -1;
-    }
-    if (flow_from_fields(ff, ff->sf.s.name, o, NULL, &fd, err, errlen)) return -1;
+    if (flow_from_fields(ff, ff->sf.s.name, o, dsums, &fd, err, errlen)) return -1;
     void *buf = NULL;
     float *x = NULL, *y = NULL;
     uint8_t *clr = NULL, *ctb = NULL;
@@ -317,6 +315,73 @@ done:
     free(buf); free(x); free(y); free(clr); free(ctb);
     flow_free(&fd);
     return rc;
+}
+
+int mix_curve(const fields_file *ff, const mix_opts *o, double *curve, int *steps_used, char *err, size_t errlen)
+{
+    if (o->measured == 1) {
+        snprintf(err, errlen, "%s: the tracer curve alone takes no dispersion; accepted: --diffusivity D or enskog",
+                 ff->sf.s.name);
+        return -1;
+    }
+    return curve_with(ff, o, NULL, curve, steps_used, err, errlen);
+}
+
+/* The estimate's own spread: the curves of the two halves in time of the
+ * particle run, its first half's fields (fields-first.gff beside gff) and
+ * the rest (the whole less the first), each with its half of the
+ * dispersion (lag index l, when dsp holds one). 1 when the run kept no
+ * halves, 0 with ca, cb (2 (cycles + 1) each), -1 with err. */
+static int half_curves(const char *gff, const fields_file *ff, const dispersion *dsp, int l, const mix_opts *o,
+                       double *ca, double *cb, char *err, size_t errlen)
+{
+    char fp[1200];
+    const size_t L = strlen(gff);
+    if (L >= 10 && !strcmp(gff + L - 10, "fields.gff")) snprintf(fp, sizeof fp, "%.*sfields-first.gff", (int)(L - 10), gff);
+    else return 1;
+    FILE *probe = fopen(fp, "rb");
+    if (!probe) return 1;
+    fclose(probe);
+    fields_file fa, fb;
+    memset(&fa, 0, sizeof fa);
+    memset(&fb, 0, sizeof fb);
+    double *ds = NULL;
+    int rc = -1;
+    if (fields_file_read(fp, &fa, err, errlen) || fields_file_read(gff, &fb, err, errlen)) goto out;
+    const gf_fields_dims ka = gf_fields_get_dims(fa.f), kb = gf_fields_get_dims(fb.f);
+    if (ka.nsums != kb.nsums || ka.nx != kb.nx || ka.ny != kb.ny || ka.frames != kb.frames) {
+        snprintf(err, errlen, "%s: another grid than %s's; accepted: the first half granflow run wrote beside it", fp,
+                 gff);
+        goto out;
+    }
+    int64_t *sb = gf_fields_sums_mut(fb.f);
+    const int64_t *sa = gf_fields_sums(fa.f);
+    for (size_t k = 0; k < kb.nsums; ++k) sb[k] -= sa[k];
+    for (int fr = 0; fr < ka.frames; ++fr)
+        if (gf_fields_samples(fa.f, fr) <= 0 || gf_fields_samples(fb.f, fr) <= 0) { rc = 1; goto out; }
+    (void)ff;
+    if (dsp && dsp->sums[0][0]) {
+        ds = malloc(sizeof(double) * (size_t)dsp->nx * dsp->ny * GF_DISP_SUMS);
+        if (!ds) { snprintf(err, errlen, "out of memory"); goto out; }
+    }
+    for (int h = 0; h < 2; ++h) {
+        if (ds) dispersion_get(dsp, l, h, ds);
+        if (curve_with(h ? &fb : &fa, o, ds, h ? cb : ca, NULL, err, errlen)) goto out;
+    }
+    rc = 0;
+out:
+    free(ds);
+    fields_file_free(&fa);
+    fields_file_free(&fb);
+    return rc;
+}
+
+/* first cycle of a curve (stride 2, offset w) at or above 0.9; -1: never */
+static int first_09(const double *c, long cycles, int w)
+{
+    for (long q = 0; q <= cycles; ++q)
+        if (c[2 * q + w] >= 0.9) return (int)q;
+    return -1;
 }
 
 /* ---- pictures ----------------------------------------------------------- */
@@ -588,7 +653,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     dispersion dsp;
     if (dispersion_for(src, o, &ff, &dsp, err, errlen)) { fields_file_free(&ff); return -1; }
     double *dtot = NULL;
-    int dlag_used = 0;
+    int dlag_used = 0, dlag_idx = 0;
     if (dsp.sums[0][0]) {
         dtot = malloc(sizeof(double) * (size_t)dsp.nx * dsp.ny * GF_DISP_SUMS);
         if (!dtot) { snprintf(err, errlen, "out of memory"); dispersion_free(&dsp); fields_file_free(&ff); return -1; }
@@ -603,6 +668,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
             if (cnt > 0.0 || l == 0) break;
         }
         dlag_used = dispersion_lags[l];
+        dlag_idx = l;
     }
     flow_data fd;
     mix_opts ou = *o;
@@ -626,7 +692,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     float *x = NULL, *y = NULL, *snap = NULL, *sx = NULL, *sy = NULL, *lam = NULL;
     uint8_t *clr = NULL, *ctb = NULL, *cbv = NULL, *cbh = NULL;
     int *seed_cell = NULL;
-    double *curve = NULL;
+    double *curve = NULL, *ca = NULL, *cb = NULL;
     truth tr = { 0, NULL };
     FILE *csv = NULL, *js = NULL;
     char tmp[1200];
@@ -670,6 +736,50 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     if (file_commit(csv, tmp, path, err, errlen)) { csv = NULL; goto done; }
     csv = NULL;
     r->density_dev[1] = density_deviation(&fd, x, y, n);
+    /* the estimate's own spread: the two halves in time of the particle run */
+    for (int q = 0; q < ff.nreal; ++q) r->field_cycles += ff.real[q].cycles;
+    if (!(ca = malloc(sizeof(double) * 4 * (size_t)(o->cycles + 1)))) { snprintf(err, errlen, "out of memory"); goto done; }
+    cb = ca + 2 * (o->cycles + 1);
+    {
+        char gff[1100];
+        fields_gff_path(src, gff, sizeof gff);
+        mix_opts oh = *o;
+        if (dlag_used) oh.dlag = dlag_used;
+        const int hr = half_curves(gff, &ff, dtot ? &dsp : NULL, dlag_idx, &oh, ca, cb, err, errlen);
+        if (hr < 0) goto done;
+        r->halves = hr == 0;
+    }
+    if (r->halves) {
+        snprintf(path, sizeof path, "%s/mixing_halves.csv", out);
+        if (!(csv = file_open_tmp(path, tmp, sizeof tmp, err, errlen))) goto done;
+        fprintf(csv, "cycle,lacey_lr_first,lacey_tb_first,lacey_lr_second,lacey_tb_second\n");
+        for (long c = 0; c <= o->cycles; ++c)
+            fprintf(csv, "%ld,%.6f,%.6f,%.6f,%.6f\n", c, ca[2 * c], ca[2 * c + 1], cb[2 * c], cb[2 * c + 1]);
+        if (file_commit(csv, tmp, path, err, errlen)) { csv = NULL; goto done; }
+        csv = NULL;
+    }
+    if (r->halves) {
+        double need = 0.0;
+        for (int w = 0; w < 2; ++w) {
+            double e2 = 0.0;
+            for (long c = 0; c <= o->cycles; ++c) {
+                const double e = 0.5 * (ca[2 * c + w] - cb[2 * c + w]);
+                e2 += e * e;
+            }
+            r->sigma_rms[w] = sqrt(e2 / (double)(o->cycles + 1));
+            r->cyc_half[w][0] = first_09(ca, o->cycles, w);
+            r->cyc_half[w][1] = first_09(cb, o->cycles, w);
+            const int cw = w ? r->cyc_tb : r->cyc_lr;
+            const int a = r->cyc_half[w][0], b = r->cyc_half[w][1];
+            r->sigma_cyc[w] = a >= 0 && b >= 0 ? 0.5 * fabs((double)a - b) : -1.0;
+            if (r->sigma_rms[w] > 0.05) need = fmax(need, r->field_cycles * pow(r->sigma_rms[w] / 0.05, 2.0));
+            if (cw > 0 && r->sigma_cyc[w] > 0.2 * cw)
+                need = fmax(need, r->field_cycles * pow(r->sigma_cyc[w] / (0.2 * cw), 2.0));
+            if ((cw >= 0 || a >= 0 || b >= 0) && r->sigma_cyc[w] < 0.0) r->noisy = 1;
+        }
+        if (need > 0.0) r->noisy = 1;
+        r->need_cycles = r->noisy ? ceil(fmax(need, 2.0 * r->field_cycles)) : 0.0;
+    }
     const double t_tracers = now_seconds() - t_start;
 
     /* FTLE: a seed at every cell centre of the bed, weighted by its phi */
@@ -815,6 +925,23 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     json_cycles(js, "cycles_to_lacey_0.9", r->cyc_lr < 0 || r->cyc_tb < 0 ? -1
                                            : (r->cyc_lr > r->cyc_tb ? r->cyc_lr : r->cyc_tb));
     fprintf(js, "  \"lacey_end_left_right\": %.6f,\n  \"lacey_end_top_bottom\": %.6f,\n", r->lacey_lr, r->lacey_tb);
+    fprintf(js, "  \"field_cycles\": %ld,\n", r->field_cycles);
+    if (r->halves) {
+        fprintf(js, "  \"uncertainty\": { \"method\": \"the two halves in time of the particle run, each mixed alone; "
+                "sigma = |A - B| / 2\",\n    \"sigma_lacey_rms_left_right\": %.4f, \"sigma_lacey_rms_top_bottom\": %.4f,\n",
+                r->sigma_rms[0], r->sigma_rms[1]);
+        for (int w = 0; w < 2; ++w) {
+            fprintf(js, "    \"cycles_to_lacey_0.9_halves_%s\": [", w ? "top_bottom" : "left_right");
+            for (int h = 0; h < 2; ++h)
+                if (r->cyc_half[w][h] < 0) fprintf(js, "%snull", h ? ", " : "");
+                else fprintf(js, "%s%d", h ? ", " : "", r->cyc_half[w][h]);
+            fprintf(js, "], \"sigma_cycles_%s\": ", w ? "top_bottom" : "left_right");
+            if (r->sigma_cyc[w] < 0.0) fprintf(js, "null,\n"); else fprintf(js, "%.1f,\n", r->sigma_cyc[w]);
+        }
+        fprintf(js, "    \"verdict\": \"%s\", \"particle_cycles_needed\": %.0f },\n",
+                r->noisy ? "too noisy" : "within 0.05 in Lacey and 20 %% in cycles", r->need_cycles);
+    } else
+        fprintf(js, "  \"uncertainty\": null,\n");
     fprintf(js, "  \"unmixed_fraction\": %.6f,\n  \"unmixed_method\": \"mass fraction of bed cells whose FTLE over "
             "ftle_periods is below 2 ln(K) / K per period\",\n", r->unmixed);
     fprintf(js, "  \"ftle_periods\": %d,\n  \"ftle_threshold\": %.6g,\n  \"ftle_mean\": %.6g,\n  \"ftle_seeds\": %d,\n",
@@ -838,7 +965,7 @@ done:
     if (csv) { fclose(csv); remove(tmp); }
     if (js) { fclose(js); remove(tmp); }
     free(buf); free(x); free(y); free(snap); free(sx); free(sy); free(lam); free(seed_cell);
-    free(clr); free(ctb); free(cbv); free(cbh); free(curve); free(tr.l);
+    free(clr); free(ctb); free(cbv); free(cbh); free(curve); free(ca); free(tr.l);
     flow_free(&fd);
     free(dtot);
     dispersion_free(&dsp);

@@ -39,6 +39,14 @@ typedef struct mix_result {
     double density_dev[2];  /* tracers against the bed's mass over the sample cells, start and end */
     long truth_cycles;    /* cycles compared with the particles' own indices (0: none recorded) */
     double truth_rms[2];  /* rms difference of Lacey, left/right and top/bottom */
+    /* the estimate's own spread, from the two halves in time of the particle run */
+    int halves;           /* 1: the run kept them and both were mixed */
+    double sigma_rms[2];  /* rms over the cycles of |A - B| / 2, the standard error of the whole's Lacey */
+    int cyc_half[2][2];   /* cycles to 0.9 of half A and B, left/right and top/bottom (-1: never) */
+    double sigma_cyc[2];  /* |cA - cB| / 2 (-1: a half never reaches 0.9 where the whole does, or neither) */
+    long field_cycles;    /* particle cycles behind the fields */
+    int noisy;            /* 1: the spread exceeds 0.05 in Lacey or 20 % in cycles */
+    double need_cycles;   /* particle cycles that would bring it within (0: enough) */
 } mix_result;
 
 void mix_opts_default(mix_opts *o);

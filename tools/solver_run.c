@@ -153,6 +153,8 @@ gf_status drive_solver(gf_dem *dem, const gf_scene *s, gf_fields *fld, const dri
             double ts = now_seconds();
             int added = 0;
             st = gf_fields_sample(fld, dem, &added);
+            if (st == GF_OK && o->fld_first && 2 * (done - settle) <= per * (long)s->cycles)
+                st = gf_fields_sample(o->fld_first, dem, &added);
             r->samples += added;
             r->fields_s += now_seconds() - ts;
             if (st != GF_OK) break;

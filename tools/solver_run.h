@@ -32,6 +32,10 @@ typedef struct drive_opts {
     long (*watch_next)(void *ctx, long done);
     void (*on_watch)(void *ctx, const gf_dem *dem, long done);
     void *watch_ctx;
+    /* a second accumulator that also takes the samples of the first half of
+     * the driven cycles (2 (t - settling) <= the run's driven time), so that
+     * an estimate can be made of each half (NULL: none) */
+    gf_fields *fld_first;
 } drive_opts;
 
 typedef struct drive_result {
