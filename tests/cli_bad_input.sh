@@ -493,8 +493,10 @@ figures() { grep -o '"\(steps\|mean_ke\|mean_com_y\|max_overlap\|rebuilds\|field
 if [ "$stopped_outputs" = "checkpoint.gfc " ] && [ -s "$T/ck_full/fields.gff" ] &&
     [ "$(grep -a '^checksum' "$T/ck_full/fields.gff")" = "$(grep -a '^checksum' "$T/ck_part/fields.gff")" ] &&
     cmp -s "$T/ck_full/particle_mixing.csv" "$T/ck_part/particle_mixing.csv" &&
+    cmp -s "$T/ck_full/dispersion.csv" "$T/ck_part/dispersion.csv" &&
+    [ "$(grep -a '^checksum' "$T/ck_full/fields-first.gff")" = "$(grep -a '^checksum' "$T/ck_part/fields-first.gff")" ] &&
     [ "$(figures "$T/ck_full/summary.json")" = "$(figures "$T/ck_part/summary.json")" ]; then
-    ok "run stopped after cycle 1 of 3 and resumed on two workers: fields.gff checksum, particle_mixing.csv and figures of the run through"
+    ok "run stopped after cycle 1 of 3 and resumed on two workers: fields.gff and fields-first.gff checksums, particle_mixing.csv, dispersion.csv and figures of the run through"
 else
     bad "run stopped after cycle 1 of 3 and resumed: same bits as the run through" "$stopped_outputs" "$(cat "$T/ck.err")"
 fi

@@ -185,11 +185,11 @@ static int pmix_alloc(particle_mix *pm, int n)
     pm->x = malloc(sizeof(float) * n); pm->y = malloc(sizeof(float) * n);
     pm->lr_id = malloc(n); pm->tb_id = malloc(n); pm->lr = malloc(n); pm->tb = malloc(n);
     pm->counts = malloc(sizeof(int) * 2 * (size_t)gf_mix_sample_cells(pm->width, pm->height, pm->sample));
-    pm->hx = malloc(sizeof(float) * 8 * (size_t)n); pm->hy = malloc(sizeof(float) * 8 * (size_t)n);
+    pm->hx = calloc(8 * (size_t)n, sizeof(float)); pm->hy = calloc(8 * (size_t)n, sizeof(float));
     pm->x0 = malloc(sizeof(float) * n); pm->y0 = malloc(sizeof(float) * n);
     pm->x1 = malloc(sizeof(float) * n); pm->y1 = malloc(sizeof(float) * n);
     pm->cxi = malloc(sizeof(float) * n); pm->cyi = malloc(sizeof(float) * n);
-    pm->nnh = malloc(sizeof(int) * 8 * (size_t)n);
+    pm->nnh = calloc(8 * (size_t)n, sizeof(int));
     if (!pm->x || !pm->y || !pm->lr_id || !pm->tb_id || !pm->lr || !pm->tb || !pm->counts || !pm->hx ||
         !pm->hy || !pm->x0 || !pm->y0 || !pm->x1 || !pm->y1 || !pm->cxi || !pm->cyi || !pm->nnh ||
         !pm->disp.sums[0][0]) { pm->failed = 1; return -1; }

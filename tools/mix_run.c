@@ -939,7 +939,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
             if (r->sigma_cyc[w] < 0.0) fprintf(js, "null,\n"); else fprintf(js, "%.1f,\n", r->sigma_cyc[w]);
         }
         fprintf(js, "    \"verdict\": \"%s\", \"particle_cycles_needed\": %.0f },\n",
-                r->noisy ? "too noisy" : "within 0.05 in Lacey and 20 %% in cycles", r->need_cycles);
+                r->noisy ? "too noisy" : "within 0.05 in Lacey and 20 % in cycles", r->need_cycles);
     } else
         fprintf(js, "  \"uncertainty\": null,\n");
     fprintf(js, "  \"unmixed_fraction\": %.6f,\n  \"unmixed_method\": \"mass fraction of bed cells whose FTLE over "
