@@ -33,10 +33,13 @@ static void print_result(const mix_result *r)
         printf("%s: uncertainty (the two halves of the %ld particle cycles): Lacey +- %.3f / %.3f (rms), cycles to "
                "0.9 %s / %s\n", r->name, r->field_cycles, r->sigma_rms[0], r->sigma_rms[1], c[0], c[1]);
         if (r->noisy)
-            printf("%s: too noisy to say: the fields of %ld particle cycles give the Lacey curve within %.3f and the "
-                   "cycles to 0.9 within %s; about %.0f particle cycles would bring it within 0.05 and 20 %%\n",
+            printf("%s: too noisy to say: the fields of %ld particle cycles give the Lacey curve within %.3f%s; "
+                   "about %.0f particle cycles would bring it within 0.05 and 20 %% (at least twice these)\n",
                    r->name, r->field_cycles, fmax(r->sigma_rms[0], r->sigma_rms[1]),
-                   r->sigma_cyc[0] < 0.0 || r->sigma_cyc[1] < 0.0 ? "nothing (a half never gets there)" : "their spread",
+                   (r->cyc_lr >= 0 && r->sigma_cyc[0] < 0.0) || (r->cyc_tb >= 0 && r->sigma_cyc[1] < 0.0) ||
+                   (r->cyc_lr < 0 && (r->cyc_half[0][0] >= 0 || r->cyc_half[0][1] >= 0)) ||
+                   (r->cyc_tb < 0 && (r->cyc_half[1][0] >= 0 || r->cyc_half[1][1] >= 0))
+                       ? ", and the cycles to 0.9 not at all (one half gets there, the other not)" : "",
                    r->need_cycles);
     } else
         printf("%s: uncertainty: unknown (the run kept no halves: fields-first.gff, a run of granflow before them, "
