@@ -123,6 +123,18 @@ static void flow_free(flow_data *fd)
     free(fd->vx); free(fd->vy); free(fd->rho); free(fd->diff); free(fd->phi_avg);
 }
 
+/* The file `name` of the run SRC names: in SRC's directory when SRC is a
+ * .gff file, else in SRC (a run directory). */
+static void beside_source(const char *src, const char *name, char *out, size_t n)
+{
+    const size_t L = strlen(src);
+    if (L > 4 && !strcmp(src + L - 4, ".gff")) {
+        const char *slash = strrchr(src, '/');
+        if (slash) snprintf(out, n, "%.*s/%s", (int)(slash - src), src, name);
+        else snprintf(out, n, "%s", name);
+    } else snprintf(out, n, "%s/%s", src, name);
+}
+
 /* The dispersion sums for SRC (*d->sums[0] NULL: none): o->dispersion (a
  * dispersion.csv or the run directory holding one) when given, else SRC's
  * own (beside its fields.gff), read when the diffusivity is measured or
@@ -139,11 +151,7 @@ static int dispersion_for(const char *src, const mix_opts *o, const fields_file 
     const size_t L = a ? strlen(a) : 0;
     if (!a) return 0;
     if (L > 4 && !strcmp(a + L - 4, ".csv")) snprintf(path, sizeof path, "%s", a);
-    else if (L > 4 && !strcmp(a + L - 4, ".gff")) {
-        const char *slash = strrchr(a, '/');
-        if (slash) snprintf(path, sizeof path, "%.*s/dispersion.csv", (int)(slash - a), a);
-        else snprintf(path, sizeof path, "dispersion.csv");
-    } else snprintf(path, sizeof path, "%s/dispersion.csv", a);
+    else beside_source(a, "dispersion.csv", path, sizeof path);
     char e2[1400];
     int rc = dispersion_read(path, d, e2, sizeof e2);
     if (rc == 1 && o->measured < 0 && !o->dispersion) return 0;   /* the default, and nothing measured */
@@ -507,12 +515,7 @@ static void truth_read(const char *src, truth *t)
 {
     memset(t, 0, sizeof *t);
     char path[1200];
-    size_t L = strlen(src);
-    if (L > 4 && !strcmp(src + L - 4, ".gff")) {
-        const char *slash = strrchr(src, '/');
-        if (slash) snprintf(path, sizeof path, "%.*s/particle_mixing.csv", (int)(slash - src), src);
-        else snprintf(path, sizeof path, "particle_mixing.csv");
-    } else snprintf(path, sizeof path, "%s/particle_mixing.csv", src);
+    beside_source(src, "particle_mixing.csv", path, sizeof path);
     FILE *fp = fopen(path, "r");
     if (!fp) return;
     char line[256];

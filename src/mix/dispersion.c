@@ -58,6 +58,26 @@ static double slope(const double *sums, int nx, int ny, int i, int j, int di, in
     return 0.0;
 }
 
+/* Cell (i, j): its displacement variance per axis about its mean (v) and
+ * the spread of the mean displacement across it (b: a linear field over a
+ * cell of unit width has variance g^2 / 12 per direction, g the slopes of
+ * the cell means); returns the degrees of freedom, samples - 1 (0 for a
+ * cell of fewer than two samples, v and b then untouched). */
+static double cell_variance(const double *sums, int nx, int ny, int i, int j, double v[2], double b[2])
+{
+    const double *s = sums + ((size_t)j * nx + i) * GF_DISP_SUMS;
+    const double N = s[GF_DISP_N];
+    if (N < 2.0) return 0.0;
+    const double mx = s[GF_DISP_X] / N, my = s[GF_DISP_Y] / N;
+    v[0] = fmax(0.0, (s[GF_DISP_XX] - N * mx * mx) / (N - 1.0));
+    v[1] = fmax(0.0, (s[GF_DISP_YY] - N * my * my) / (N - 1.0));
+    const double gxx = slope(sums, nx, ny, i, j, 1, 0, 0), gxy = slope(sums, nx, ny, i, j, 0, 1, 0);
+    const double gyx = slope(sums, nx, ny, i, j, 1, 0, 1), gyy = slope(sums, nx, ny, i, j, 0, 1, 1);
+    b[0] = (gxx * gxx + gxy * gxy) / 12.0;
+    b[1] = (gyx * gyx + gyy * gyy) / 12.0;
+    return N - 1.0;
+}
+
 gf_status gf_mix_dispersion_field(int nx, int ny, float cx, float cy, float period, const double *sums, int pool,
                                   double min_dof, float *diff, float *dx_out, float *dy_out, gf_dispersion_stats *st)
 {
@@ -71,29 +91,21 @@ gf_status gf_mix_dispersion_field(int nx, int ny, float cx, float cy, float peri
         if (sums[c * GF_DISP_SUMS + GF_DISP_N] < 0.0 || sums[c * GF_DISP_SUMS + GF_DISP_XX] < 0.0 ||
             sums[c * GF_DISP_SUMS + GF_DISP_YY] < 0.0)
             return GF_ERR_ARG;
-    /* pass 1: each cell's variance about its mean, less the spread of the
-     * mean displacement across the cell (a linear field over a cell of unit
-     * width has variance g^2 / 12 per direction), summed over the grid
-     * with the weight of its degrees of freedom */
+    /* pass 1: each cell's variance less the mean flow's spread across it
+     * (cell_variance), summed over the grid with the weight of its degrees
+     * of freedom */
     double tot_dof = 0.0, tot_vx = 0.0, tot_vy = 0.0, tot_n = 0.0, tot_bias = 0.0, tot_raw = 0.0;
     for (int j = 0; j < ny; ++j)
         for (int i = 0; i < nx; ++i) {
-            const size_t c = (size_t)j * nx + i;
-            const double *s = sums + c * GF_DISP_SUMS;
-            const double N = s[GF_DISP_N];
-            tot_n += N;
-            if (N < 2.0) continue;
-            const double mx = s[GF_DISP_X] / N, my = s[GF_DISP_Y] / N;
-            const double vx = fmax(0.0, (s[GF_DISP_XX] - N * mx * mx) / (N - 1.0));
-            const double vy = fmax(0.0, (s[GF_DISP_YY] - N * my * my) / (N - 1.0));
-            const double gxx = slope(sums, nx, ny, i, j, 1, 0, 0), gxy = slope(sums, nx, ny, i, j, 0, 1, 0);
-            const double gyx = slope(sums, nx, ny, i, j, 1, 0, 1), gyy = slope(sums, nx, ny, i, j, 0, 1, 1);
-            const double bx = (gxx * gxx + gxy * gxy) / 12.0, by = (gyx * gyx + gyy * gyy) / 12.0;
-            tot_dof += N - 1.0;
-            tot_vx += (N - 1.0) * fmax(0.0, vx - bx);
-            tot_vy += (N - 1.0) * fmax(0.0, vy - by);
-            tot_raw += (N - 1.0) * (vx + vy);
-            tot_bias += (N - 1.0) * (fmin(vx, bx) + fmin(vy, by));
+            double v[2], bb[2];
+            tot_n += sums[((size_t)j * nx + i) * GF_DISP_SUMS + GF_DISP_N];
+            const double dof = cell_variance(sums, nx, ny, i, j, v, bb);
+            if (dof == 0.0) continue;
+            tot_dof += dof;
+            tot_vx += dof * fmax(0.0, v[0] - bb[0]);
+            tot_vy += dof * fmax(0.0, v[1] - bb[1]);
+            tot_raw += dof * (v[0] + v[1]);
+            tot_bias += dof * (fmin(v[0], bb[0]) + fmin(v[1], bb[1]));
         }
     const double i2p = 1.0 / (2.0 * (double)period);
     const double gdx = tot_dof > 0.0 ? tot_vx / tot_dof * i2p : 0.0, gdy = tot_dof > 0.0 ? tot_vy / tot_dof * i2p : 0.0;
@@ -105,17 +117,12 @@ gf_status gf_mix_dispersion_field(int nx, int ny, float cx, float cy, float peri
             for (int jj = j - pool; jj <= j + pool; ++jj)
                 for (int ii = i - pool; ii <= i + pool; ++ii) {
                     if (ii < 0 || jj < 0 || ii >= nx || jj >= ny) continue;
-                    const double *s = sums + ((size_t)jj * nx + ii) * GF_DISP_SUMS;
-                    const double N = s[GF_DISP_N];
-                    if (N < 2.0) continue;
-                    const double mx = s[GF_DISP_X] / N, my = s[GF_DISP_Y] / N;
-                    const double vx = fmax(0.0, (s[GF_DISP_XX] - N * mx * mx) / (N - 1.0));
-                    const double vy = fmax(0.0, (s[GF_DISP_YY] - N * my * my) / (N - 1.0));
-                    const double gxx = slope(sums, nx, ny, ii, jj, 1, 0, 0), gxy = slope(sums, nx, ny, ii, jj, 0, 1, 0);
-                    const double gyx = slope(sums, nx, ny, ii, jj, 1, 0, 1), gyy = slope(sums, nx, ny, ii, jj, 0, 1, 1);
-                    dof += N - 1.0;
-                    ax += (N - 1.0) * fmax(0.0, vx - (gxx * gxx + gxy * gxy) / 12.0);
-                    ay += (N - 1.0) * fmax(0.0, vy - (gyx * gyx + gyy * gyy) / 12.0);
+                    double v[2], bb[2];
+                    const double d = cell_variance(sums, nx, ny, ii, jj, v, bb);
+                    if (d == 0.0) continue;
+                    dof += d;
+                    ax += d * fmax(0.0, v[0] - bb[0]);
+                    ay += d * fmax(0.0, v[1] - bb[1]);
                 }
             const size_t c = (size_t)j * nx + i;
             const double Dx = dof >= min_dof && dof > 0.0 ? ax / dof * i2p : gdx;
