@@ -348,6 +348,9 @@ if "$GF" run "$SMOKE" --quiet --set run.settle_time=1 --set run.cycles=6 --out "
         >"$T/disp-mix.txt" 2>>"$T/disp.err" &&
     grep -q '"diffusivity": "measured"' "$T/disp-mix/summary.json" &&
     grep -q '"sigma_lacey_rms_left_right"' "$T/disp-mix/summary.json" &&
+    grep -q '"flow_dx"' "$T/disp-mix/summary.json" &&
+    awk 'NR == 2 { for (i = 1; i < NF; ++i) if ($i == "pair_r2") r = $(i + 1) } END { exit !(r > 0.5 && r < 4) }' \
+        "$T/disp/dispersion.csv" &&
     grep -q "uncertainty (the two halves of the 6 particle cycles)" "$T/disp-mix.txt" &&
     [ "$(wc -l <"$T/disp-mix/mixing_halves.csv")" -eq 5 ]; then
     ok "a driven run's dispersion and halves, mixed by default with their spread"
@@ -364,6 +367,11 @@ expect_fail "mix of a dispersion with a negative count" "$T/disp-bad/dispersion.
 sed '2s/nx [0-9]*/nx 700/' "$T/disp/dispersion.csv" >"$T/disp-bad/dispersion.csv"
 expect_fail "mix of a dispersion on another grid" "a dispersion on 700 x" "accepted: the dispersion of a run of the same" \
     -- mix "$T/disp-bad" --out "$T/disp-bad/m"
+sed '2s/pair_r2 [^ ]*/pair_r2 -1/' "$T/disp/dispersion.csv" >"$T/disp-bad/dispersion.csv"
+expect_fail "mix of a dispersion with a negative pair distance" "$T/disp-bad/dispersion.csv:2: pair_r2" \
+    "accepted: a number >= 0" -- mix "$T/disp-bad" --out "$T/disp-bad/m"
+expect_fail "mix with a negative count of flow pairs" "--dispersion-flow-pairs" -- \
+    mix "$T/disp" --dispersion-flow-pairs -5
 expect_fail "mix with a dispersion lag it does not measure" "--dispersion-lag 3" "accepted: 1, 2, 4 or 8" -- \
     mix "$T/disp" --dispersion-lag 3
 [ ! -e "$T/disp-bad/m" ] && ok "a refused dispersion writes nothing" || bad "a refused dispersion writes nothing"

@@ -664,7 +664,7 @@ START_TEST(test_dispersion_recovers_diffusivity)
     float *D = malloc(sizeof(float) * NX * NY), *Dx = malloc(sizeof(float) * NX * NY);
     float *Dy = malloc(sizeof(float) * NX * NY);
     gf_dispersion_stats st;
-    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, T, sums, 1, 100.0, D, Dx, Dy, &st), GF_OK);
+    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, T, sums, NULL, 1, 100.0, D, Dx, Dy, &st), GF_OK);
     ck_assert_double_eq_tol(st.samples, n, 0.5);
     /* interior cells: a 3 x 3 block pools about 9000 samples, whose raw
      * variance (1.5 times 2 D_x T with the shear's spread) has a relative
@@ -687,24 +687,99 @@ START_TEST(test_dispersion_recovers_diffusivity)
     ck_assert_msg(fabs(st.bias_share - 0.137) < 0.01, "bias share %g, want 0.137", st.bias_share);
     /* a cell never visited takes the grid's value */
     memset(sums + (size_t)(3 * NX + 4) * GF_DISP_SUMS, 0, sizeof(double) * GF_DISP_SUMS);
-    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, T, sums, 0, 100.0, D, Dx, Dy, &st), GF_OK);
+    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, T, sums, NULL, 0, 100.0, D, Dx, Dy, &st), GF_OK);
     ck_assert_float_eq_tol(Dx[3 * NX + 4], (float)st.dx, 1e-6f);
     /* bad input: named statuses, nothing added */
     x0[7] = NAN;
     ck_assert_int_eq(gf_mix_dispersion_add(NX, NY, cx, cy, x0, y0, x1, y1, n, sums), GF_ERR_NANINF);
     ck_assert_double_eq(sums[GF_DISP_N], sums[GF_DISP_N]);
     const double before = st.samples;
-    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, T, sums, 0, 100.0, D, NULL, NULL, &st), GF_OK);
+    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, T, sums, NULL, 0, 100.0, D, NULL, NULL, &st), GF_OK);
     ck_assert_double_eq(st.samples, before);
     ck_assert_int_eq(gf_mix_dispersion_add(0, NY, cx, cy, x0, y0, x1, y1, n, sums), GF_ERR_ARG);
     ck_assert_int_eq(gf_mix_dispersion_add(NX, NY, -1.0f, cy, x0, y0, x1, y1, n, sums), GF_ERR_ARG);
-    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, 0.0f, sums, 0, 1.0, D, NULL, NULL, NULL), GF_ERR_ARG);
-    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, T, sums, 65, 1.0, D, NULL, NULL, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, 0.0f, sums, NULL, 0, 1.0, D, NULL, NULL, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, T, sums, NULL, 65, 1.0, D, NULL, NULL, NULL), GF_ERR_ARG);
     sums[5 * GF_DISP_SUMS + GF_DISP_XX] = -1.0;
-    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, T, sums, 0, 1.0, D, NULL, NULL, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, T, sums, NULL, 0, 1.0, D, NULL, NULL, NULL), GF_ERR_ARG);
     sums[5 * GF_DISP_SUMS + GF_DISP_XX] = INFINITY;
-    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, T, sums, 0, 1.0, D, NULL, NULL, NULL), GF_ERR_NANINF);
+    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, cx, cy, T, sums, NULL, 0, 1.0, D, NULL, NULL, NULL), GF_ERR_NANINF);
     free(sums); free(x0); free(y0); free(x1); free(y1); free(D); free(Dx); free(Dy);
+}
+END_TEST
+
+/* Neighbour pairs a distance l apart, their relative displacement over
+ * sqrt 2 over a period T: a strain of the mean map (dx = s r_y, dy = a r_x
+ * for a separation r) plus each particle's own Gaussian steps of variance
+ * 2 D T per axis. The strain's part has a cell mean of 0 and no gradient,
+ * so the g^2 / 12 of a one-particle map cannot see it; the same pairs under
+ * the mean map alone (flow sums, noise-free) carry it, and taking their
+ * variance off gives D back. */
+static void strained_pairs(double *sums, int nx, int ny, int n, double D, int noisy, trng *r)
+{
+    const double s = 0.5, a = 0.4, l = 1.0, T = 2.0;
+    float *x0 = malloc(sizeof(float) * n), *y0 = malloc(sizeof(float) * n);
+    float *x1 = malloc(sizeof(float) * n), *y1 = malloc(sizeof(float) * n);
+    for (int k = 0; k < n; ++k) {
+        x0[k] = (float)(tr_unif(r) * nx);
+        y0[k] = (float)(tr_unif(r) * ny);
+        const double th = 2.0 * PI * tr_unif(r), rx = l * cos(th), ry = l * sin(th);
+        const double Dx = D * (1.0 + x0[k] / nx), Dy = 2.0 * Dx;
+        x1[k] = (float)(x0[k] + s * ry / sqrt(2.0) + (noisy ? sqrt(2.0 * Dx * T) * tr_gauss(r) : 0.0));
+        y1[k] = (float)(y0[k] + a * rx / sqrt(2.0) + (noisy ? sqrt(2.0 * Dy * T) * tr_gauss(r) : 0.0));
+    }
+    ck_assert_int_eq(gf_mix_dispersion_add(nx, ny, 1.0f, 1.0f, x0, y0, x1, y1, n, sums), GF_OK);
+    free(x0); free(y0); free(x1); free(y1);
+}
+
+START_TEST(test_dispersion_less_the_flow)
+{
+    enum { NX = 10, NY = 8, PER_CELL = 1000 };
+    const float T = 2.0f;
+    const double D0 = 0.02;
+    double *g = calloc((size_t)NX * NY * GF_DISP_SUMS, sizeof(double));
+    double *f = calloc((size_t)NX * NY * GF_DISP_SUMS, sizeof(double));
+    trng r = { 0x243f6a8885a308d3ull };
+    strained_pairs(g, NX, NY, NX * NY * PER_CELL, D0, 1, &r);
+    strained_pairs(f, NX, NY, NX * NY * 2 * PER_CELL, D0, 0, &r);
+    float *D = malloc(sizeof(float) * NX * NY), *Dx = malloc(sizeof(float) * NX * NY);
+    float *Dy = malloc(sizeof(float) * NX * NY);
+    gf_dispersion_stats st;
+    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, 1.0f, 1.0f, T, g, f, 1, 100.0, D, Dx, Dy, &st), GF_OK);
+    /* the flow's own: (s l)^2 / 4 and (a l)^2 / 4 over 2 T */
+    ck_assert_msg(close_rel(st.flow_dx, 0.25 * 0.25 / 4.0, 0.02), "flow D_x %g, want %g", st.flow_dx, 0.25 / 16.0);
+    ck_assert_msg(close_rel(st.flow_dy, 0.16 * 0.25 / 4.0, 0.02), "flow D_y %g, want %g", st.flow_dy, 0.16 / 16.0);
+    /* the grains' raw: their own 1.5 D0, 3 D0 and the flow's */
+    ck_assert_msg(close_rel(st.raw_dx, 1.5 * D0 + 0.25 / 16.0, 0.03), "raw D_x %g", st.raw_dx);
+    ck_assert_msg(close_rel(st.raw_dy, 3.0 * D0 + 0.16 / 16.0, 0.03), "raw D_y %g", st.raw_dy);
+    /* a 3 x 3 block: 9000 grain samples of a raw variance 1.5 (x) and 1.2
+     * (y) times 2 D T, 18 000 flow samples: a standard error of about 3 %
+     * of D_x and 2 % of D_y; 12 % is four of them */
+    for (int j = 1; j < NY - 1; ++j)
+        for (int i = 1; i < NX - 1; ++i) {
+            const size_t c = (size_t)j * NX + i;
+            const double want = D0 * (1.0 + (i + 0.5) / NX);
+            ck_assert_msg(close_rel(Dx[c], want, 0.12), "D_x of cell (%d, %d): %g, want %g", i, j, Dx[c], want);
+            ck_assert_msg(close_rel(Dy[c], 2.0 * want, 0.12), "D_y of cell (%d, %d): %g, want %g", i, j, Dy[c],
+                          2.0 * want);
+        }
+    ck_assert_msg(close_rel(st.dx, 1.5 * D0, 0.03), "grid D_x %g, want %g", st.dx, 1.5 * D0);
+    ck_assert_msg(close_rel(st.dy, 3.0 * D0, 0.03), "grid D_y %g, want %g", st.dy, 3.0 * D0);
+    /* without the flow's pairs the strain counts as diffusion: D_x too
+     * large by the flow's 0.0156, half the grains' own */
+    gf_dispersion_stats s0;
+    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, 1.0f, 1.0f, T, g, NULL, 1, 100.0, D, Dx, Dy, &s0), GF_OK);
+    ck_assert_msg(s0.dx > 1.3 * st.dx, "without the flow D_x %g, with %g", s0.dx, st.dx);
+    /* a flow stronger than the grains' motion: 0, never negative */
+    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, 1.0f, 1.0f, T, f, g, 1, 100.0, D, Dx, Dy, &st), GF_OK);
+    for (int c = 0; c < NX * NY; ++c) ck_assert_float_eq(D[c], 0.0f);
+    /* bad flow sums: named statuses */
+    f[3 * GF_DISP_SUMS + GF_DISP_YY] = NAN;
+    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, 1.0f, 1.0f, T, g, f, 1, 100.0, D, NULL, NULL, NULL),
+                     GF_ERR_NANINF);
+    f[3 * GF_DISP_SUMS + GF_DISP_YY] = -1.0;
+    ck_assert_int_eq(gf_mix_dispersion_field(NX, NY, 1.0f, 1.0f, T, g, f, 1, 100.0, D, NULL, NULL, NULL), GF_ERR_ARG);
+    free(g); free(f); free(D); free(Dx); free(Dy);
 }
 END_TEST
 
@@ -916,6 +991,7 @@ int main(void)
     tcase_add_test(misc, test_indices_exact);
     tcase_add_test(misc, test_enskog);
     tcase_add_test(misc, test_dispersion_recovers_diffusivity);
+    tcase_add_test(misc, test_dispersion_less_the_flow);
     tcase_add_test(misc, test_bad_input);
     tcase_add_test(misc, test_frame_phase_centres);
     TCase *det = tcase_create("determinism");

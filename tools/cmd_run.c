@@ -312,6 +312,26 @@ static void on_mix_cycle(void *ctx, const gf_dem *dem, long cycle)
     pm->n++;
 }
 
+/* The mean square distance of a particle to its nearest neighbour at the
+ * last cycle end (what the pairs of the dispersion are apart; a resumed run
+ * has the same, its neighbours and positions are in the checkpoint). */
+static double pair_r2_last(const particle_mix *pm)
+{
+    if (pm->have < 1 || pm->n < 1 || !pm->hx) return 0.0;
+    const int n = pm->s->count;
+    const size_t r = (size_t)((pm->n - 1) & 7) * n;
+    double s = 0.0;
+    long k = 0;
+    for (int i = 0; i < n; ++i) {
+        const int j = pm->nnh[r + i];
+        if (j == i) continue;
+        const double dx = pm->hx[r + j] - pm->hx[r + i], dy = pm->hy[r + j] - pm->hy[r + i];
+        s += dx * dx + dy * dy;
+        ++k;
+    }
+    return k ? s / k : 0.0;
+}
+
 static void particle_mix_free(particle_mix *pm)
 {
     free(pm->x); free(pm->y); free(pm->lr_id); free(pm->tb_id); free(pm->lr); free(pm->tb); free(pm->counts);
@@ -747,6 +767,7 @@ int cmd_run(int argc, char **argv)
         }
         if (!fp) { fprintf(stderr, "%s\n", err); rc = 1; }
         snprintf(path, sizeof path, "%s/dispersion.csv", a.out);
+        pmix.disp.pair_r2 = pair_r2_last(&pmix);
         if (pmix.disp.cycles > 0 && dispersion_write(path, &pmix.disp, err, sizeof err)) {
             fprintf(stderr, "%s\n", err);
             rc = 1;

@@ -44,9 +44,9 @@ int dispersion_write(const char *path, const dispersion *d, char *err, size_t er
     fprintf(fp, "%s: relative displacements of neighbours (a particle less its nearest neighbour at the start, "
             "over sqrt 2) over a lag of 1, 2, 4 and 8 periods (container frame), summed by the cell of the pair's "
             "start; half 0: those whose window's middle lies in the first half of the driven cycles, half 1: in the "
-            "second\n", HEAD);
-    fprintf(fp, "# nx %d ny %d cx %.17g cy %.17g period %.17g cycles %ld\n%s\n", d->nx, d->ny, d->cx, d->cy,
-            d->period, d->cycles, COLS);
+            "second; pair_r2: the mean square distance of a particle to its nearest neighbour\n", HEAD);
+    fprintf(fp, "# nx %d ny %d cx %.17g cy %.17g period %.17g cycles %ld pair_r2 %.17g\n%s\n", d->nx, d->ny, d->cx,
+            d->cy, d->period, d->cycles, d->pair_r2, COLS);
     for (int l = 0; l < DISP_LAGS; ++l)
         for (int h = 0; h < 2; ++h)
             for (int j = 0; j < d->ny; ++j)
@@ -86,8 +86,15 @@ int dispersion_read(const char *path, dispersion *d, char *err, size_t errlen)
         sscanf(line, "# nx %d ny %d cx %lf cy %lf period %lf cycles %ld", &nx, &ny, &cx, &cy, &per, &cyc) != 6 ||
         nx < 1 || ny < 1 || (long)nx * ny > 100000000L || !(cx > 0.0) || !(cy > 0.0) || !(per > 0.0) ||
         !isfinite(cx) || !isfinite(cy) || !isfinite(per) || cyc < 0) {
-        snprintf(err, errlen, "%s:2: '%s'; accepted: '# nx N ny N cx C cy C period P cycles K' with N >= 1 and "
-                 "C, P > 0", path, line);
+        snprintf(err, errlen, "%s:2: '%s'; accepted: '# nx N ny N cx C cy C period P cycles K [pair_r2 R]' with "
+                 "N >= 1 and C, P, R > 0", path, line);
+        goto out;
+    }
+    double r2 = 0.0;   /* a file of a run before it was recorded has none */
+    const char *pr = strstr(line, " pair_r2 ");
+    if (pr && (sscanf(pr, " pair_r2 %lf", &r2) != 1 || !(r2 >= 0.0) || !isfinite(r2))) {
+        snprintf(err, errlen, "%s:2: pair_r2 in '%s'; accepted: a number >= 0 (the mean square distance of "
+                 "neighbours)", path, line);
         goto out;
     }
     ln = 3;
@@ -97,6 +104,7 @@ int dispersion_read(const char *path, dispersion *d, char *err, size_t errlen)
     }
     if (dispersion_new(d, nx, ny, cx, cy, per)) { snprintf(err, errlen, "%s: out of memory", path); goto out; }
     d->cycles = cyc;
+    d->pair_r2 = r2;
     int r;
     while ((r = text_next_line(&p, line, sizeof line)) == 1) {
         ++ln;

@@ -15,6 +15,7 @@ typedef struct dispersion {
     int nx, ny;
     double cx, cy, period;
     long cycles;                   /* driven cycles the sums have seen */
+    double pair_r2;                /* mean square distance of the pairs' neighbours (0: not recorded) */
     double *sums[DISP_LAGS][2];    /* nx ny GF_DISP_SUMS each: per lag, half 0 and half 1 */
 } dispersion;
 

@@ -18,7 +18,7 @@
 
 const char MIX_OPTIONS[] =
     "--cycles N, --tracers N, --diffusivity D|enskog[:F]|measured[:F], --dispersion PATH, --dispersion-pool K, "
-    "--dispersion-lag L, "
+    "--dispersion-lag L, --dispersion-flow-pairs N, "
     "--flow frames|average, --steps N, --sample-cell S, "
     "--rho-min R, --bands N, --ftle-periods K, --poincare-periods K, --seed S, --interp conservative|bilinear, --no-project, --quiet";
 
@@ -34,6 +34,7 @@ void mix_opts_default(mix_opts *o)
     o->measured = -1;   /* measured when the run has it, else the uniform diffusivity (0) */
     o->dpool = 2;
     o->dlag = 4;
+    o->flow_pairs = 4000;
 }
 
 int mix_take_option(mix_opts *o, const char *cmd, int argc, char **argv, int *i)
@@ -55,6 +56,7 @@ int mix_take_option(mix_opts *o, const char *cmd, int argc, char **argv, int *i)
     else if (!strcmp(s, "--rho-min")) rc = num_arg(cmd, s, v, 0.0, 1.0, &o->rho_min) ? -1 : 1;
     else if (!strcmp(s, "--dispersion")) o->dispersion = v;
     else if (!strcmp(s, "--dispersion-pool")) rc = int_arg(cmd, s, v, 0, 64, &o->dpool) ? -1 : 1;
+    else if (!strcmp(s, "--dispersion-flow-pairs")) rc = int_arg(cmd, s, v, 0, 1000000, &o->flow_pairs) ? -1 : 1;
     else if (!strcmp(s, "--dispersion-lag")) {
         rc = int_arg(cmd, s, v, 1, 8, &o->dlag) ? -1 : 1;
         if (rc == 1 && o->dlag != 1 && o->dlag != 2 && o->dlag != 4 && o->dlag != 8) {
@@ -116,12 +118,16 @@ typedef struct flow_data {
     double *phi_avg;        /* cycle-averaged solid fraction per cell */
     int nshow;              /* rows the pictures show */
     double dmean;
+    double *fsums[4];       /* the mean flow's own pairs' dispersion sums at lags 1, 2, 4, 8 (NULL: not made) */
 } flow_data;
 
 static void flow_free(flow_data *fd)
 {
     free(fd->vx); free(fd->vy); free(fd->rho); free(fd->diff); free(fd->phi_avg);
+    for (int l = 0; l < 4; ++l) { free(fd->fsums[l]); fd->fsums[l] = NULL; }
 }
+
+static gf_mixer *mixer_new(const flow_data *fd, const char *path, void **buf, char *err, size_t errlen);
 
 /* The file `name` of the run SRC names: in SRC's directory when SRC is a
  * .gff file, else in SRC (a run directory). */
@@ -175,10 +181,69 @@ static int dispersion_for(const char *src, const mix_opts *o, const fields_file 
     return 0;
 }
 
+/* The mean flow's own dispersion of neighbour pairs, the part of the
+ * grains' that the tracers get from the flow already: npairs pairs of
+ * tracers sqrt(r2) apart (directions turned by the golden angle), their
+ * midpoints placed as gf_mix_seed places tracers, at phase 0 (where the
+ * grains' pairs start: cycle ends), advected without noise; after 1, 2, 4
+ * and 8 periods (up to maxlag) their relative displacement over sqrt 2,
+ * from the midpoint, summed like the grains' (gf_mix_dispersion_add) into
+ * out[l] (allocated here, zeroed; the caller frees them). 0, or -1 with
+ * err. */
+static int flow_pair_sums(const flow_data *fd, const char *path, double r2, int npairs, long steps_opt, int maxlag,
+                          double *out[4], char *err, size_t errlen)
+{
+    const gf_flow_desc *d = &fd->d;
+    const size_t cells = (size_t)d->nx * d->ny, np = (size_t)npairs;
+    void *buf = NULL;
+    float *x = malloc(sizeof(float) * 2 * np), *y = malloc(sizeof(float) * 2 * np);
+    float *mx = malloc(sizeof(float) * np), *my = malloc(sizeof(float) * np);   /* the midpoints at the start */
+    float *sx = malloc(sizeof(float) * np), *sy = malloc(sizeof(float) * np);   /* the separations then */
+    float *ex = malloc(sizeof(float) * np), *ey = malloc(sizeof(float) * np);   /* midpoint + relative move / sqrt 2 */
+    int rc = -1;
+    gf_mixer *m = NULL;
+    if (!x || !y || !mx || !my || !sx || !sy || !ex || !ey) { snprintf(err, errlen, "out of memory"); goto done; }
+    if (!(m = mixer_new(fd, path, &buf, err, errlen))) goto done;
+    gf_mix_seed(m, mx, my, npairs);
+    /* partners inside the container (one at a wall moves its midpoint a little) */
+    const double h = 0.5 * sqrt(r2), turn = 2.399963229728653;   /* pi (3 - sqrt 5) */
+    const float W = (float)d->nx * d->cx, H = (float)d->ny * d->cy;
+    for (size_t k = 0; k < np; ++k) {
+        const double c = cos(turn * (double)k) * h, sn = sin(turn * (double)k) * h;
+        x[2 * k] = fminf(fmaxf((float)(mx[k] + c), 0.0f), W);
+        y[2 * k] = fminf(fmaxf((float)(my[k] + sn), 0.0f), H);
+        x[2 * k + 1] = fminf(fmaxf((float)(mx[k] - c), 0.0f), W);
+        y[2 * k + 1] = fminf(fmaxf((float)(my[k] - sn), 0.0f), H);
+        mx[k] = 0.5f * (x[2 * k] + x[2 * k + 1]);
+        my[k] = 0.5f * (y[2 * k] + y[2 * k + 1]);
+        sx[k] = x[2 * k] - x[2 * k + 1];
+        sy[k] = y[2 * k] - y[2 * k + 1];
+    }
+    const int steps = steps_opt ? (int)steps_opt : gf_mix_steps_per_period(m);
+    int done_p = 0;
+    for (int l = 0; l < 4 && (1 << l) <= maxlag; ++l) {
+        const int L = 1 << l;   /* 1, 2, 4, 8 */
+        if (!(out[l] = calloc(cells * GF_DISP_SUMS, sizeof(double)))) { snprintf(err, errlen, "out of memory"); goto done; }
+        gf_mix_advect(m, x, y, 2 * npairs, (double)done_p * d->period, L - done_p, steps, 0);
+        done_p = L;
+        for (size_t k = 0; k < np; ++k) {
+            ex[k] = (float)(mx[k] + 0.70710678 * ((double)(x[2 * k] - x[2 * k + 1]) - sx[k]));
+            ey[k] = (float)(my[k] + 0.70710678 * ((double)(y[2 * k] - y[2 * k + 1]) - sy[k]));
+        }
+        gf_mix_dispersion_add(d->nx, d->ny, d->cx, d->cy, mx, my, ex, ey, npairs, out[l]);
+    }
+    rc = 0;
+done:
+    free(buf); free(x); free(y); free(mx); free(my); free(sx); free(sy); free(ex); free(ey);
+    return rc;
+}
+
 /* The flow of ff; with dsums (the grains' dispersion sums on its grid), D
- * per cell from them (o->diffusivity times it). */
+ * per cell from them (o->diffusivity times it), less the mean flow's own
+ * part (flow_pair_sums, o->flow_pairs of them, all four lags with
+ * all_lags, else up to o->dlag). */
 static int flow_from_fields(const fields_file *ff, const char *path, const mix_opts *o, const double *dsums,
-                            flow_data *fd, char *err, size_t errlen)
+                            int all_lags, flow_data *fd, char *err, size_t errlen)
 {
     memset(fd, 0, sizeof *fd);
     const gf_fields_dims k = gf_fields_get_dims(ff->f);
@@ -193,7 +258,7 @@ static int flow_from_fields(const fields_file *ff, const char *path, const mix_o
     fd->vx = malloc(n * sizeof(float));
     fd->vy = malloc(n * sizeof(float));
     fd->rho = malloc(n * sizeof(float));
-    fd->diff = malloc(cells * sizeof(float));
+    fd->diff = calloc(cells, sizeof(float));
     fd->phi_avg = malloc(cells * sizeof(double));
     if (!fd->vx || !fd->vy || !fd->rho || !fd->diff || !fd->phi_avg) {
         flow_free(fd);
@@ -202,14 +267,6 @@ static int flow_from_fields(const fields_file *ff, const char *path, const mix_o
     }
     double tmax = 0.0, dsum = 0.0, wsum = 0.0;
     const gf_scene *sc = &ff->sf.s;
-    if (dsums && gf_mix_dispersion_field(k.nx, k.ny, (float)k.cx, (float)k.cy,
-                                         (float)(o->dlag * gf_scene_cycle_time(sc)), dsums, (int)o->dpool, 30.0,
-                                         fd->diff, NULL, NULL, NULL) != GF_OK) {
-        flow_free(fd);
-        snprintf(err, errlen, "%s: the dispersion sums are refused (a negative count or square, or a non-finite "
-                 "sum); accepted: dispersion.csv as granflow run writes it", path);
-        return -1;
-    }
     fd->dmean = 0.5 * (sc->diameter_min + sc->diameter_max);
     for (int fr = 0; fr < F; ++fr)
         for (int iy = 0; iy < k.ny; ++iy)
@@ -221,6 +278,36 @@ static int flow_from_fields(const fields_file *ff, const char *path, const mix_o
                 fd->vy[i] = (float)c.vy;
                 fd->rho[i] = (float)c.phi;
             }
+    gf_flow_desc *d = &fd->d;
+    d->nx = k.nx; d->ny = k.ny; d->frames = F;
+    d->cx = (float)k.cx; d->cy = (float)k.cy;
+    d->period = (float)gf_scene_cycle_time(sc);
+    d->vx = fd->vx; d->vy = fd->vy; d->rho = fd->rho;
+    d->rho_min = (float)o->rho_min;
+    d->diff = fd->diff;   /* zero until the dispersion is known */
+    d->sample_cell = (float)(o->sample_cell > 0.0 ? o->sample_cell : 2.5 * fd->dmean);
+    d->seed = (uint64_t)o->seed;
+    d->project = !o->no_project;
+    d->interp = o->bilinear ? GF_MIX_BILINEAR : GF_MIX_CONSERVATIVE;
+    int li = 0;
+    while (li < 3 && (1 << li) < o->dlag) ++li;
+    const float lag_t = (float)((1 << li) * gf_scene_cycle_time(sc));
+    if (dsums && o->flow_pairs > 0) {
+        /* the grains' pairs' distance; a dispersion of a run before it was
+         * recorded: the mean diameter, about the contact distance */
+        const double r2 = o->pair_r2 > 0.0 ? o->pair_r2 : fd->dmean * fd->dmean;
+        if (flow_pair_sums(fd, path, r2, (int)o->flow_pairs, o->steps, all_lags ? 8 : 1 << li, fd->fsums, err, errlen)) {
+            flow_free(fd);
+            return -1;
+        }
+    }
+    if (dsums && gf_mix_dispersion_field(k.nx, k.ny, (float)k.cx, (float)k.cy, lag_t, dsums, fd->fsums[li],
+                                         (int)o->dpool, 30.0, fd->diff, NULL, NULL, NULL) != GF_OK) {
+        flow_free(fd);
+        snprintf(err, errlen, "%s: the dispersion sums are refused (a negative count or square, or a non-finite "
+                 "sum); accepted: dispersion.csv as granflow run writes it", path);
+        return -1;
+    }
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
             gf_field_cell c;
@@ -244,17 +331,6 @@ static int flow_from_fields(const fields_file *ff, const char *path, const mix_o
                  "(a continuum model's run); accepted there: --diffusivity D with a number", path);
         return -1;
     }
-    gf_flow_desc *d = &fd->d;
-    d->nx = k.nx; d->ny = k.ny; d->frames = F;
-    d->cx = (float)k.cx; d->cy = (float)k.cy;
-    d->period = (float)gf_scene_cycle_time(sc);
-    d->vx = fd->vx; d->vy = fd->vy; d->rho = fd->rho;
-    d->rho_min = (float)o->rho_min;
-    d->diff = fd->diff;
-    d->sample_cell = (float)(o->sample_cell > 0.0 ? o->sample_cell : 2.5 * fd->dmean);
-    d->seed = (uint64_t)o->seed;
-    d->project = !o->no_project;
-    d->interp = o->bilinear ? GF_MIX_BILINEAR : GF_MIX_CONSERVATIVE;
     d->diffusivity = (float)(wsum > 0.0 ? dsum / wsum : 0.0);   /* reported; diff is used */
     fd->nshow = fields_rows_shown(ff->f);
     return 0;
@@ -297,7 +373,7 @@ static int curve_with(const fields_file *ff, const mix_opts *o, const double *ds
                       char *err, size_t errlen)
 {
     flow_data fd;
-    if (flow_from_fields(ff, ff->sf.s.name, o, dsums, &fd, err, errlen)) return -1;
+    if (flow_from_fields(ff, ff->sf.s.name, o, dsums, 0, &fd, err, errlen)) return -1;
     void *buf = NULL;
     float *x = NULL, *y = NULL;
     uint8_t *clr = NULL, *ctb = NULL;
@@ -676,7 +752,8 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     flow_data fd;
     mix_opts ou = *o;
     if (dlag_used) ou.dlag = dlag_used;
-    if (flow_from_fields(&ff, path, &ou, dtot, &fd, err, errlen)) {
+    ou.pair_r2 = dsp.sums[0][0] ? dsp.pair_r2 : 0.0;
+    if (flow_from_fields(&ff, path, &ou, dtot, 1, &fd, err, errlen)) {
         free(dtot); dispersion_free(&dsp); fields_file_free(&ff);
         return -1;
     }
@@ -746,8 +823,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     {
         char gff[1100];
         fields_gff_path(src, gff, sizeof gff);
-        mix_opts oh = *o;
-        if (dlag_used) oh.dlag = dlag_used;
+        mix_opts oh = ou;
         const int hr = half_curves(gff, &ff, dtot ? &dsp : NULL, dlag_idx, &oh, ca, cb, err, errlen);
         if (hr < 0) goto done;
         r->halves = hr == 0;
@@ -895,18 +971,20 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
             r->dsource, dfactor, fd.d.diffusivity);
     if (dtot) {
         fprintf(js, "  \"dispersion_cycles\": %ld,\n  \"dispersion_pool\": %ld,\n  \"dispersion_lag\": %ld,\n"
-                "  \"dispersion_by_lag\": [", dsp.cycles, o->dpool, (long)dlag_used);
+                "  \"dispersion_flow_pairs\": %ld,\n  \"dispersion_pair_r2\": %.5g,\n"
+                "  \"dispersion_by_lag\": [", dsp.cycles, o->dpool, (long)dlag_used, o->flow_pairs, dsp.pair_r2);
         double *tmp_s = malloc(sizeof(double) * (size_t)dsp.nx * dsp.ny * GF_DISP_SUMS);
         float *tmp_d = malloc(sizeof(float) * (size_t)dsp.nx * dsp.ny);
         for (int l = 0; tmp_s && tmp_d && l < DISP_LAGS; ++l) {
             gf_dispersion_stats st;
             dispersion_get(&dsp, l, -1, tmp_s);
             if (gf_mix_dispersion_field(dsp.nx, dsp.ny, (float)dsp.cx, (float)dsp.cy,
-                                        (float)(dispersion_lags[l] * dsp.period), tmp_s, 0, 30.0, tmp_d, NULL, NULL,
-                                        &st) != GF_OK)
+                                        (float)(dispersion_lags[l] * dsp.period), tmp_s, fd.fsums[l], 0, 30.0, tmp_d,
+                                        NULL, NULL, &st) != GF_OK)
                 continue;
-            fprintf(js, "%s\n    { \"lag\": %d, \"samples\": %.0f, \"dx\": %.5g, \"dy\": %.5g, \"bias_share\": %.3f }",
-                    l ? "," : "", dispersion_lags[l], st.samples, st.dx, st.dy, st.bias_share);
+            fprintf(js, "%s\n    { \"lag\": %d, \"samples\": %.0f, \"dx\": %.5g, \"dy\": %.5g, \"flow_dx\": %.5g, "
+                    "\"flow_dy\": %.5g, \"bias_share\": %.3f }", l ? "," : "", dispersion_lags[l], st.samples, st.dx,
+                    st.dy, st.flow_dx, st.flow_dy, st.bias_share);
         }
         fprintf(js, " ],\n");
         free(tmp_s); free(tmp_d);

@@ -18,6 +18,9 @@ typedef struct mix_opts {
     const char *dispersion;  /* --dispersion PATH: the dispersion.csv (or its run directory) to read (NULL: SRC's) */
     long dpool;           /* cells each side pooled into a cell's dispersion (--dispersion-pool) */
     long dlag;            /* periods of the displacements D is measured over (--dispersion-lag: 1, 2, 4, 8) */
+    long flow_pairs;      /* tracer pairs that measure the mean flow's own part of the grains' dispersion
+                             (--dispersion-flow-pairs; 0: none taken off) */
+    double pair_r2;       /* not an option: the grains' pairs' mean square distance, from the dispersion */
     double sample_cell;   /* side of the index's sample cells, in grid cells' x edge (0: 2.5 mean diameters) */
     double rho_min;       /* solid fraction below which a cell is empty */
     int average;          /* the cycle-averaged flow instead of the phase frames */

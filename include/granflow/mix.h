@@ -182,27 +182,38 @@ typedef struct gf_dispersion_stats {
     double samples;      /**< displacements summed */
     double dof;          /**< their degrees of freedom (samples less one per cell used) */
     double dx, dy;       /**< the grid's pooled diffusivity per axis */
-    double bias_share;   /**< share of the raw variance taken off as the mean flow's spread in a cell */
+    double bias_share;   /**< share of the raw variance taken off as the mean flow's (its spread in a cell, or its pairs') */
+    double flow_dx, flow_dy; /**< with flow sums: the mean flow's own pairs' variance over 2 period, per axis */
+    double raw_dx, raw_dy;   /**< the grains' variance over 2 period, per axis, nothing taken off */
 } gf_dispersion_stats;
 
 /**
  * The self-diffusivity of the particles per cell from dispersion sums: in a
- * cell, the variance of the one-period displacement per axis about the
- * cell's mean, less the spread of the mean displacement across the cell
- * (the central-difference gradients g of the cell means, per cell width:
- * g^2 / 12 per direction, what a deterministic period map that varies
- * linearly across the cell gives), pooled over the (2 pool + 1)^2 block of
- * cells around it weighted by degrees of freedom (samples - 1 per cell),
- * over 2 period: D_x and D_y. @p diff gets (D_x + D_y) / 2, the isotropic
- * diffusivity gf_flow_desc.diff takes; @p dx_out, @p dy_out (may be NULL)
- * each axis. A block of fewer than @p min_dof degrees of freedom (a cell
- * the particles hardly visit) takes the whole grid's pooled value. The
- * relative standard error of a pooled value is about sqrt(2 / dof).
- * GF_ERR_ARG for a size out of range, pool outside [0, 64], a negative
- * count or square; GF_ERR_NANINF for a non-finite sum.
+ * cell, the variance of the displacements over a lag of @p period per axis
+ * about the cell's mean, less what the mean flow does alone, pooled over
+ * the (2 pool + 1)^2 block of cells around it weighted by degrees of
+ * freedom (samples - 1 per cell), over 2 period: D_x and D_y.
+ *
+ * What the mean flow does alone: with @p flow_sums (may be NULL; sums of
+ * the same kind and grid: the same displacements made by the mean flow's
+ * period map, e.g. of tracer pairs as far apart as the grains' neighbours),
+ * the block's mean variance of those is taken off the grains'. Without, the
+ * spread of the cells' mean displacement across a cell (the central-
+ * difference gradients g of the cell means, per cell width: g^2 / 12 per
+ * direction, what a period map that varies linearly across the cell gives)
+ * is taken off each cell's. Never below 0.
+ *
+ * @p diff gets (D_x + D_y) / 2, the isotropic diffusivity gf_flow_desc.diff
+ * takes; @p dx_out, @p dy_out (may be NULL) each axis. A block of fewer than
+ * @p min_dof degrees of freedom (a cell the particles hardly visit) takes
+ * the whole grid's pooled value. The relative standard error of a pooled
+ * value is about sqrt(2 / dof). GF_ERR_ARG for a size out of range, pool
+ * outside [0, 64], a negative count or square; GF_ERR_NANINF for a
+ * non-finite sum.
  */
-gf_status gf_mix_dispersion_field(int nx, int ny, float cx, float cy, float period, const double *sums, int pool,
-                                  double min_dof, float *diff, float *dx_out, float *dy_out, gf_dispersion_stats *st);
+gf_status gf_mix_dispersion_field(int nx, int ny, float cx, float cy, float period, const double *sums,
+                                  const double *flow_sums, int pool, double min_dof, float *diff, float *dx_out,
+                                  float *dy_out, gf_dispersion_stats *st);
 
 /** Self-diffusivity of a dense gas of disks of @p diameter at solid
  *  fraction phi and granular temperature T (velocity variance per axis), in

@@ -78,66 +78,112 @@ static double cell_variance(const double *sums, int nx, int ny, int i, int j, do
     return N - 1.0;
 }
 
-gf_status gf_mix_dispersion_field(int nx, int ny, float cx, float cy, float period, const double *sums, int pool,
-                                  double min_dof, float *diff, float *dx_out, float *dy_out, gf_dispersion_stats *st)
+/* The variances of a block of cells [i0, i1] x [j0, j1] summed with the
+ * weight of their degrees of freedom: the grains' (g), the share of the
+ * mean flow's spread taken off (b, the g^2 / 12 of cell_variance, only
+ * without flow sums), and the flow's pairs' own (f, with flow sums). */
+typedef struct block { double dof, vx, vy, raw, bias, fdof, fx, fy; } block;
+
+static void block_add(const double *sums, const double *flow, int nx, int ny, int i0, int i1, int j0, int j1,
+                      block *a)
+{
+    memset(a, 0, sizeof *a);
+    for (int j = j0 < 0 ? 0 : j0; j <= j1 && j < ny; ++j)
+        for (int i = i0 < 0 ? 0 : i0; i <= i1 && i < nx; ++i) {
+            double v[2], bb[2];
+            const double dof = cell_variance(sums, nx, ny, i, j, v, bb);
+            if (dof > 0.0) {
+                if (flow) bb[0] = bb[1] = 0.0;
+                a->dof += dof;
+                a->vx += dof * fmax(0.0, v[0] - bb[0]);
+                a->vy += dof * fmax(0.0, v[1] - bb[1]);
+                a->raw += dof * (v[0] + v[1]);
+                a->bias += dof * (fmin(v[0], bb[0]) + fmin(v[1], bb[1]));
+            }
+            if (!flow) continue;
+            const double fd = cell_variance(flow, nx, ny, i, j, v, bb);
+            if (fd == 0.0) continue;
+            a->fdof += fd;
+            a->fx += fd * v[0];
+            a->fy += fd * v[1];
+        }
+}
+
+/* the block's D per axis: the grains' mean variance less the flow's, over
+ * 2 period; 0 where the flow's is larger */
+static void block_d(const block *a, double i2p, double *Dx, double *Dy)
+{
+    const double fx = a->fdof > 0.0 ? a->fx / a->fdof : 0.0, fy = a->fdof > 0.0 ? a->fy / a->fdof : 0.0;
+    *Dx = fmax(0.0, a->vx / a->dof - fx) * i2p;
+    *Dy = fmax(0.0, a->vy / a->dof - fy) * i2p;
+}
+
+static gf_status sums_ok(const double *s, size_t cells)
+{
+    for (size_t c = 0; c < cells * GF_DISP_SUMS; ++c)
+        if (!isfinite(s[c])) return GF_ERR_NANINF;
+    for (size_t c = 0; c < cells; ++c)
+        if (s[c * GF_DISP_SUMS + GF_DISP_N] < 0.0 || s[c * GF_DISP_SUMS + GF_DISP_XX] < 0.0 ||
+            s[c * GF_DISP_SUMS + GF_DISP_YY] < 0.0)
+            return GF_ERR_ARG;
+    return GF_OK;
+}
+
+gf_status gf_mix_dispersion_field(int nx, int ny, float cx, float cy, float period, const double *sums,
+                                  const double *flow_sums, int pool, double min_dof, float *diff, float *dx_out,
+                                  float *dy_out, gf_dispersion_stats *st)
 {
     if (!grid_ok(nx, ny, cx, cy) || !(period > 0.0f) || !isfinite(period) || !sums || !diff || pool < 0 ||
         pool > 64 || !(min_dof >= 0.0) || !isfinite(min_dof))
         return GF_ERR_ARG;
     const size_t cells = (size_t)nx * ny;
-    for (size_t c = 0; c < cells * GF_DISP_SUMS; ++c)
-        if (!isfinite(sums[c])) return GF_ERR_NANINF;
-    for (size_t c = 0; c < cells; ++c)
-        if (sums[c * GF_DISP_SUMS + GF_DISP_N] < 0.0 || sums[c * GF_DISP_SUMS + GF_DISP_XX] < 0.0 ||
-            sums[c * GF_DISP_SUMS + GF_DISP_YY] < 0.0)
-            return GF_ERR_ARG;
-    /* pass 1: each cell's variance less the mean flow's spread across it
-     * (cell_variance), summed over the grid with the weight of its degrees
-     * of freedom */
-    double tot_dof = 0.0, tot_vx = 0.0, tot_vy = 0.0, tot_n = 0.0, tot_bias = 0.0, tot_raw = 0.0;
-    for (int j = 0; j < ny; ++j)
-        for (int i = 0; i < nx; ++i) {
-            double v[2], bb[2];
-            tot_n += sums[((size_t)j * nx + i) * GF_DISP_SUMS + GF_DISP_N];
-            const double dof = cell_variance(sums, nx, ny, i, j, v, bb);
-            if (dof == 0.0) continue;
-            tot_dof += dof;
-            tot_vx += dof * fmax(0.0, v[0] - bb[0]);
-            tot_vy += dof * fmax(0.0, v[1] - bb[1]);
-            tot_raw += dof * (v[0] + v[1]);
-            tot_bias += dof * (fmin(v[0], bb[0]) + fmin(v[1], bb[1]));
-        }
+    gf_status rc = sums_ok(sums, cells);
+    if (rc == GF_OK && flow_sums) rc = sums_ok(flow_sums, cells);
+    if (rc != GF_OK) return rc;
     const double i2p = 1.0 / (2.0 * (double)period);
-    const double gdx = tot_dof > 0.0 ? tot_vx / tot_dof * i2p : 0.0, gdy = tot_dof > 0.0 ? tot_vy / tot_dof * i2p : 0.0;
-    /* pass 2: pooled over the (2 pool + 1)^2 block; a block with fewer
-     * degrees of freedom than min_dof takes the whole grid's value */
+    /* the whole grid, then each cell's (2 pool + 1)^2 block; a block with
+     * fewer degrees of freedom than min_dof takes the whole grid's value */
+    block g;
+    block_add(sums, flow_sums, nx, ny, 0, nx - 1, 0, ny - 1, &g);
+    double gdx = 0.0, gdy = 0.0;
+    if (g.dof > 0.0) block_d(&g, i2p, &gdx, &gdy);
     for (int j = 0; j < ny; ++j)
         for (int i = 0; i < nx; ++i) {
-            double dof = 0.0, ax = 0.0, ay = 0.0;
-            for (int jj = j - pool; jj <= j + pool; ++jj)
-                for (int ii = i - pool; ii <= i + pool; ++ii) {
-                    if (ii < 0 || jj < 0 || ii >= nx || jj >= ny) continue;
-                    double v[2], bb[2];
-                    const double d = cell_variance(sums, nx, ny, ii, jj, v, bb);
-                    if (d == 0.0) continue;
-                    dof += d;
-                    ax += d * fmax(0.0, v[0] - bb[0]);
-                    ay += d * fmax(0.0, v[1] - bb[1]);
-                }
+            block a;
+            block_add(sums, flow_sums, nx, ny, i - pool, i + pool, j - pool, j + pool, &a);
+            double Dx = gdx, Dy = gdy;
+            if (a.dof >= min_dof && a.dof > 0.0) block_d(&a, i2p, &Dx, &Dy);
             const size_t c = (size_t)j * nx + i;
-            const double Dx = dof >= min_dof && dof > 0.0 ? ax / dof * i2p : gdx;
-            const double Dy = dof >= min_dof && dof > 0.0 ? ay / dof * i2p : gdy;
             diff[c] = (float)(0.5 * (Dx + Dy));
             if (dx_out) dx_out[c] = (float)Dx;
             if (dy_out) dy_out[c] = (float)Dy;
         }
     if (st) {
         memset(st, 0, sizeof *st);
-        st->samples = tot_n;
-        st->dof = tot_dof;
+        double n = 0.0;
+        for (size_t c = 0; c < cells; ++c) n += sums[c * GF_DISP_SUMS + GF_DISP_N];
+        st->samples = n;
+        st->dof = g.dof;
         st->dx = gdx;
         st->dy = gdy;
-        st->bias_share = tot_raw > 0.0 ? tot_bias / tot_raw : 0.0;
+        const double fx = g.fdof > 0.0 ? g.fx / g.fdof : 0.0, fy = g.fdof > 0.0 ? g.fy / g.fdof : 0.0;
+        const double off = flow_sums ? fmin(g.vx / fmax(g.dof, 1.0), fx) + fmin(g.vy / fmax(g.dof, 1.0), fy)
+                                     : g.bias / fmax(g.dof, 1.0);
+        st->bias_share = g.raw > 0.0 ? off * g.dof / g.raw : 0.0;
+        st->flow_dx = fx * i2p;
+        st->flow_dy = fy * i2p;
+        if (g.dof > 0.0) {
+            /* the raw variances per axis, nothing taken off */
+            double rx = 0.0, ry = 0.0;
+            for (int j = 0; j < ny; ++j)
+                for (int i = 0; i < nx; ++i) {
+                    double v[2], bb[2];
+                    const double d = cell_variance(sums, nx, ny, i, j, v, bb);
+                    if (d > 0.0) { rx += d * v[0]; ry += d * v[1]; }
+                }
+            st->raw_dx = rx / g.dof * i2p;
+            st->raw_dy = ry / g.dof * i2p;
+        }
     }
     return GF_OK;
 }
