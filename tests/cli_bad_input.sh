@@ -611,11 +611,16 @@ expect_fail "envelope: --assemble before anything is computed" "4 of 4 settings 
     envelope "${EA[@]}" --gamma 1.5:2.5:2 --period 6:8:2 --assemble
 # a real table to damage
 if "$GF" envelope "${EA[@]}" --gamma 1.5:2.5:2 --period 6:8:2 --quiet >"$T/env.out" 2>"$T/env.err" &&
-    [ -s "$T/env/envelope.gfe" ]; then
-    ok "envelope of a 2 x 2 grid for the table cases"
+    [ -s "$T/env/envelope.gfe" ] && [ "$(ls "$T"/env/settings/*/dispersion.csv | wc -l)" -eq 4 ] &&
+    [ "$(ls "$T"/env/settings/*/realizations/seed_*_dispersion.csv | wc -l)" -eq 4 ] &&
+    [ "$(grep -l '"diffusivity": "measured"' "$T"/env/settings/*/mix/summary.json \
+        "$T"/env/settings/*/realizations/seed_*_mix/summary.json | wc -l)" -eq 8 ]; then
+    ok "envelope of a 2 x 2 grid for the table cases, each setting and realization mixed with its grains' dispersion"
 else
-    bad "envelope of a 2 x 2 grid for the table cases" "$(cat "$T/env.err")"
+    bad "envelope of a 2 x 2 grid for the table cases" "$(cat "$T/env.err"; ls -R "$T/env/settings" | head -30)"
 fi
+expect_fail "envelope: --dispersion of one run for every setting" "every setting measures its own" \
+    "accepted: --diffusivity measured" -- envelope "${EA[@]}" --gamma 1.5:2.5:2 --period 6:8:2 --dispersion "$T/disp"
 expect_fail "envelope: a setting of another scene" "was computed for another scene or other options" \
     "accepted: the scene, --set" -- envelope "${EA[@]}" --gamma 1.5:2.5:2 --period 6:8:2 --set contact.mu=0.4
 G=$T/env/envelope.gfe

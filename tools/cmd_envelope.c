@@ -30,6 +30,7 @@
 #include "calibrate.h"
 #include "commands.h"
 #include "fields_io.h"
+#include "dispersion_io.h"
 #include "fileutil.h"
 #include "mix_run.h"
 #include "realization.h"
@@ -300,12 +301,14 @@ static double std_err(const double *v, int n)
     return sqrt(ss / (m - 1) / m);
 }
 
-static void realization_paths(const envelope *e, int k, int r, char *gff, size_t n1, char *mixdir, size_t n2)
+static void realization_paths(const envelope *e, int k, int r, char *gff, size_t n1, char *mixdir, size_t n2,
+                              char *disp, size_t n3)
 {
     char dir[1100];
     setting_dir(e, k, dir, sizeof dir);
     snprintf(gff, n1, "%s/realizations/seed_%" PRIu64 ".gff", dir, e->seed0 + (uint64_t)r);
     snprintf(mixdir, n2, "%s/realizations/seed_%" PRIu64 "_mix", dir, e->seed0 + (uint64_t)r);
+    snprintf(disp, n3, "%s/realizations/seed_%" PRIu64 "_dispersion.csv", dir, e->seed0 + (uint64_t)r);
 }
 
 /* Phase 0, task t: realization t % R of setting todo[t / R]: its fields,
@@ -313,9 +316,9 @@ static void realization_paths(const envelope *e, int k, int r, char *gff, size_t
 static int do_realization(envelope *e, int t)
 {
     const int i = t / e->R, r = t % e->R, k = e->todo[i];
-    char err[2048], gff[1300], mixdir[1300], name[64];
+    char err[2048], gff[1300], mixdir[1300], disp[1300], name[64];
     setting_name(e, k, name, sizeof name);
-    realization_paths(e, k, r, gff, sizeof gff, mixdir, sizeof mixdir);
+    realization_paths(e, k, r, gff, sizeof gff, mixdir, sizeof mixdir, disp, sizeof disp);
     scene_file sf;
     if (setting_scene(e, k, &sf, err, sizeof err)) { fprintf(stderr, "granflow envelope: %s\n", err); return -1; }
     char rdir[1300];
@@ -324,7 +327,9 @@ static int do_realization(envelope *e, int t)
     fields_file ff;
     realization_cost cost;
     const double t0 = now_seconds();
-    int rc = realization_fields(&sf, e->seed0 + (uint64_t)r, gff, 1, 0, &ff, &cost);
+    /* the grains' own dispersion, for the measured diffusivity */
+    const int measure = e->mo.measured != 0;
+    int rc = realization_fields(&sf, e->seed0 + (uint64_t)r, gff, measure ? disp : NULL, 1, 0, &ff, &cost);
     scene_free(&sf);
     if (rc) return -1;
     real_res *q = &e->rr[(size_t)i * e->R + r];
@@ -334,7 +339,9 @@ static int do_realization(envelope *e, int t)
     calib_result_free(&cr);
     fields_file_free(&ff);
     mix_result mr;
-    if (mix_fields(gff, &e->mo, mixdir, &mr, err, sizeof err)) {
+    mix_opts mo = e->mo;
+    if (measure && access(disp, F_OK) == 0) mo.dispersion = disp;
+    if (mix_fields(gff, &mo, mixdir, &mr, err, sizeof err)) {
         fprintf(stderr, "granflow envelope: setting %d (%s), seed %" PRIu64 ": %s\n", k, name, e->seed0 + (uint64_t)r,
                 err);
         return -1;
@@ -379,9 +386,11 @@ static int do_setting(envelope *e, int i)
     if (fields_file_new(&total, &sf, err, sizeof err)) { scene_free(&sf); fprintf(stderr, "%s\n", err); return -1; }
     scene_free(&sf);
     int rc = 0;
+    dispersion dtot;   /* the realizations' dispersions summed: the setting's, beside its fields */
+    memset(&dtot, 0, sizeof dtot);
     for (int r = 0; r < e->R && !rc; ++r) {
-        char gff[1300], md[1300];
-        realization_paths(e, k, r, gff, sizeof gff, md, sizeof md);
+        char gff[1300], md[1300], dp[1300];
+        realization_paths(e, k, r, gff, sizeof gff, md, sizeof md, dp, sizeof dp);
         fields_file ff;
         if (fields_file_read(gff, &ff, err, sizeof err)) { fprintf(stderr, "granflow envelope: %s\n", err); rc = -1; break; }
         if (fields_file_merge(&total, "the setting's fields", &ff, gff, 0, err, sizeof err)) {
@@ -389,7 +398,22 @@ static int do_setting(envelope *e, int i)
             rc = -1;
         }
         fields_file_free(&ff);
+        if (rc || e->mo.measured == 0 || access(dp, F_OK) != 0) continue;
+        dispersion d1;
+        if (dispersion_read(dp, &d1, err, sizeof err)) { fprintf(stderr, "granflow envelope: %s\n", err); rc = -1; break; }
+        if (!dtot.sums[0][0] ? dispersion_new(&dtot, d1.nx, d1.ny, d1.cx, d1.cy, d1.period) : 0) rc = -1;
+        if (!rc && dispersion_add(&dtot, &d1)) {
+            fprintf(stderr, "granflow envelope: %s: another grid than the setting's other realizations\n", dp);
+            rc = -1;
+        }
+        dispersion_free(&d1);
     }
+    snprintf(path, sizeof path, "%s/dispersion.csv", dir);
+    if (!rc && dtot.sums[0][0] && dispersion_write(path, &dtot, err, sizeof err)) {
+        fprintf(stderr, "granflow envelope: %s\n", err);
+        rc = -1;
+    }
+    dispersion_free(&dtot);
     snprintf(path, sizeof path, "%s/fields.gff", dir);
     if (!rc && fields_file_write(path, &total, err, sizeof err)) { fprintf(stderr, "granflow envelope: %s\n", err); rc = -1; }
     calib_result cr;
@@ -648,6 +672,11 @@ int cmd_envelope(int argc, char **argv)
                 !e.scene ? "no scene given" : !have_g ? "--gamma A:B:N is required" : "--period P:Q:M is required");
         return 2;
     }
+    if (e.mo.dispersion) {
+        fprintf(stderr, "granflow envelope: --dispersion %s: every setting measures its own grains' dispersion; "
+                "accepted: --diffusivity measured[:F] (the default) or --diffusivity D\n", e.mo.dispersion);
+        return 2;
+    }
     if (only >= 0 && assemble_only) {
         fprintf(stderr, "granflow envelope: --only and --assemble together; accepted: one of them (--only K computes "
                 "setting K, --assemble gathers the settings computed)\n");
@@ -682,9 +711,10 @@ int cmd_envelope(int argc, char **argv)
     const mix_opts *m = &e.mo;
     snprintf(e.opts_text, sizeof e.opts_text,
              "realizations=%d cycles=%ld tracers=%ld steps=%ld ftle_periods=%ld seed=%ld diffusivity=%.17g enskog=%d "
+             "measured=%d dispersion_pool=%ld dispersion_lag=%ld dispersion_flow_pairs=%ld "
              "sample_cell=%.17g rho_min=%.17g average=%d bilinear=%d no_project=%d", e.R, m->cycles, m->tracers,
-             m->steps, m->ftle_periods, m->seed, m->diffusivity, m->enskog, m->sample_cell, m->rho_min, m->average,
-             m->bilinear, m->no_project);
+             m->steps, m->ftle_periods, m->seed, m->diffusivity, m->enskog, m->measured, m->dpool, m->dlag,
+             m->flow_pairs, m->sample_cell, m->rho_min, m->average, m->bilinear, m->no_project);
     char *text = scene_to_text(&sf);
     scene_free(&sf);
     if (!text) { fprintf(stderr, "out of memory\n"); return 1; }

@@ -29,6 +29,19 @@ void dispersion_free(dispersion *d)
         for (int h = 0; h < 2; ++h) { free(d->sums[l][h]); d->sums[l][h] = NULL; }
 }
 
+int dispersion_add(dispersion *d, const dispersion *a)
+{
+    if (a->nx != d->nx || a->ny != d->ny || a->cx != d->cx || a->cy != d->cy || a->period != d->period) return -1;
+    const size_t n = (size_t)d->nx * d->ny * GF_DISP_SUMS;
+    for (int l = 0; l < DISP_LAGS; ++l)
+        for (int h = 0; h < 2; ++h)
+            for (size_t k = 0; k < n; ++k) d->sums[l][h][k] += a->sums[l][h][k];
+    const long c = d->cycles + a->cycles;
+    d->pair_r2 = c > 0 ? (d->pair_r2 * (double)d->cycles + a->pair_r2 * (double)a->cycles) / (double)c : 0.0;
+    d->cycles = c;
+    return 0;
+}
+
 void dispersion_get(const dispersion *d, int l, int h, double *out)
 {
     const size_t n = (size_t)d->nx * d->ny * GF_DISP_SUMS;

@@ -22,6 +22,9 @@ typedef struct dispersion {
 /* Zeroed sums for a grid. 0, or -1 (out of memory). */
 int dispersion_new(dispersion *d, int nx, int ny, double cx, double cy, double period);
 void dispersion_free(dispersion *d);
+/* Adds a's sums and cycles to d's (pair_r2 their mean by cycles). 0, or -1
+ * for another grid or period. */
+int dispersion_add(dispersion *d, const dispersion *a);
 /* The sums of lag index l, half h (0, 1; -1: both added), into out (nx ny
  * GF_DISP_SUMS doubles). */
 void dispersion_get(const dispersion *d, int l, int h, double *out);

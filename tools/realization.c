@@ -6,16 +6,20 @@
 #include <string.h>
 #include <unistd.h>
 #include "solver_run.h"
+#include "particle_mix.h"
 
-int realization_fields(const scene_file *sf0, uint64_t seed, const char *path, int resume, int samples_per_frame,
-                       fields_file *ff, realization_cost *cost)
+int realization_fields(const scene_file *sf0, uint64_t seed, const char *path, const char *disp_path, int resume,
+                       int samples_per_frame, fields_file *ff, realization_cost *cost)
 {
     char err[2048];
     memset(cost, 0, sizeof *cost);
     scene_file sf = *sf0;
     sf.s.seed = seed;
     memset(&sf.ini, 0, sizeof sf.ini);   /* messages without line numbers; the caller's ini stays */
-    if (resume && access(path, F_OK) == 0) {
+    const int drives = sf0->s.drive != GF_DRIVE_TAPS && sf0->s.drive != GF_DRIVE_NONE;
+    if (!drives) disp_path = NULL;
+    /* a run kept from before its dispersion was recorded is made again */
+    if (resume && access(path, F_OK) == 0 && (!disp_path || access(disp_path, F_OK) == 0)) {
         if (fields_file_read(path, ff, err, sizeof err)) {
             fprintf(stderr, "%s\n", err);
             return -1;
@@ -30,9 +34,24 @@ int realization_fields(const scene_file *sf0, uint64_t seed, const char *path, i
     drive_opts o;
     memset(&o, 0, sizeof o);
     o.threads = 1; o.quiet = 1; o.samples_per_frame = samples_per_frame;
+    particle_mix pm;
+    memset(&pm, 0, sizeof pm);
+    if (disp_path) {
+        if (particle_mix_init(&pm, &sf.s)) { fprintf(stderr, "out of memory\n"); fields_file_free(ff); free(buf); return -1; }
+        o.on_cycle = particle_mix_on_cycle;
+        o.ctx = &pm;
+    }
     drive_result r;
     gf_status st = drive_solver(dem, &sf.s, ff->f, &o, &r);
     free(buf);
+    if (st == GF_OK && disp_path) {
+        pm.disp.pair_r2 = particle_mix_pair_r2(&pm);
+        int bad = pm.failed;
+        if (bad) fprintf(stderr, "%s: out of memory for the grains' dispersion\n", sf.s.name);
+        else if ((bad = dispersion_write(disp_path, &pm.disp, err, sizeof err))) fprintf(stderr, "%s\n", err);
+        if (bad) { particle_mix_free(&pm); fields_file_free(ff); return -1; }
+    }
+    particle_mix_free(&pm);
     if (st != GF_OK) {
         fprintf(stderr, "%s: seed %" PRIu64 " stopped: %s (%s)\n", sf.s.name, seed, gf_status_str(st),
                 gf_status_describe(st));

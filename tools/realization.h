@@ -14,8 +14,10 @@ typedef struct realization_cost {
 /* The fields of scene sf with seed `seed` in *ff (to free): read back from
  * path when resume is set and the file exists, else run from scratch on one
  * worker and written to path (through a temporary name, so a killed run
- * leaves no half file). samples_per_frame 0: the default. 0, or -1 after
- * printing why on stderr. */
-int realization_fields(const scene_file *sf, uint64_t seed, const char *path, int resume, int samples_per_frame,
-                       fields_file *ff, realization_cost *cost);
+ * leaves no half file). With disp_path (may be NULL) and a scene that
+ * drives, the grains' dispersion goes there too (dispersion.csv's format),
+ * and a kept run without it is made again. samples_per_frame 0: the
+ * default. 0, or -1 after printing why on stderr. */
+int realization_fields(const scene_file *sf, uint64_t seed, const char *path, const char *disp_path, int resume,
+                       int samples_per_frame, fields_file *ff, realization_cost *cost);
 #endif
