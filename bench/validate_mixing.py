@@ -252,6 +252,7 @@ def main(argv):
         mc = cached_run([gf, 'mix', fd, '--cycles', str(h), '--out', os.path.join(fd, mixdir)] + o['mix'],
                         os.path.join(fd, mixdir), 'summary.json')
         ests['fields'] = read_curve(os.path.join(fd, mixdir, 'mixing.csv'), ('lacey_lr', 'lacey_tb'))
+        stated = {'fields': json.load(open(os.path.join(fd, mixdir, 'summary.json'))).get('uncertainty')}
         costs['fields'] = (fc['cpu_s'] + mc['cpu_s'], fc['cpu_s'], o['field_cycles'])
         # estimate (b): the continuum model calibrated on those fields
         if o['model']:
@@ -299,34 +300,40 @@ def main(argv):
             name, 'the scene\'s drive' if g is None else 'Gamma %g, period %g' % (g, t), o['seeds'])
         svg_plot(os.path.join(o['out'], name + '.svg'), title, h, band, ests)
         md += ['## %s' % title, '',
-               '| start | source | cycles to Lacey 0.9 | rms Lacey difference over %d cycles | core-seconds |' % h,
-               '|---|---|---|---|---|']
+               '| start | source | cycles to Lacey 0.9 | rms Lacey difference over %d cycles | stated error (verdict) | core-seconds |' % h,
+               '|---|---|---|---|---|---|']
         for s, start in enumerate(('left/right', 'bottom/top')):
             per_seed = [cycles_to(c) for c in curves[s]]
             reached = [v for v in per_seed if v is not None]
             mean = sum(reached) / len(reached) if len(reached) == len(per_seed) else None
             spread = '%s' % ', '.join(fmt_cycles(v, h) for v in per_seed)
-            md.append('| %s | grains (%d seeds) | %s (seeds: %s) | - | %.0f |' %
+            md.append('| %s | grains (%d seeds) | %s (seeds: %s) | - | - | %.0f |' %
                       (start, o['seeds'], fmt_cycles(None if mean is None else round(mean), h), spread, gcost))
             rows.append({'setting': name, 'gamma': g, 'period': t, 'start': start, 'source': 'grains',
                          'cycles_to_0.9': '' if mean is None else '%.2f' % mean,
                          'cycles_per_seed': ' '.join(fmt_cycles(v, h) for v in per_seed), 'rms_lacey': '',
+                         'stated_sigma': '', 'verdict': '',
                          'core_s': '%.1f' % gcost, 'particle_cycles': o['seeds'] * h})
             for name_e, cur in ests.items():
                 ce = cycles_to(cur[s][:h + 1])
                 r = rms(cur[s][:h + 1], band[s][2])
-                md.append('| %s | %s | %s | %.3f | %.0f (%d particle cycles) |' %
-                          (start, name_e, fmt_cycles(ce, h), r, costs[name_e][0], costs[name_e][2]))
+                u = stated.get(name_e) or {}
+                key = ('sigma_lacey_total_left_right', 'sigma_lacey_total_top_bottom')[s]
+                st = '%.3f (%s)' % (u[key], u.get('verdict', '?')) if key in u else '-'
+                md.append('| %s | %s | %s | %.3f | %s | %.0f (%d particle cycles) |' %
+                          (start, name_e, fmt_cycles(ce, h), r, st, costs[name_e][0], costs[name_e][2]))
                 rows.append({'setting': name, 'gamma': g, 'period': t, 'start': start, 'source': name_e,
                              'cycles_to_0.9': '' if ce is None else ce, 'cycles_per_seed': '', 'rms_lacey': '%.4f' % r,
+                             'stated_sigma': '%.4f' % u[key] if key in u else '', 'verdict': u.get('verdict', ''),
                              'core_s': '%.1f' % costs[name_e][0], 'particle_cycles': costs[name_e][2]})
             if table and ('cycles_lr', 'cycles_tb')[s] in table:
                 v, sg, lower = table[('cycles_lr', 'cycles_tb')[s]]
-                md.append('| %s | table (%s) | %s%.1f +- %.1f | - | 0 at query |' %
+                md.append('| %s | table (%s) | %s%.1f +- %.1f | - | - | 0 at query |' %
                           (start, table.get('status', '?'), '>=' if lower else '', v, sg))
                 rows.append({'setting': name, 'gamma': g, 'period': t, 'start': start, 'source': 'table',
                              'cycles_to_0.9': '%s%.2f' % ('>=' if lower else '', v), 'cycles_per_seed': '',
-                             'rms_lacey': '', 'core_s': '0', 'particle_cycles': 0})
+                             'rms_lacey': '', 'stated_sigma': '%.4f' % sg, 'verdict': table.get('status', ''),
+                             'core_s': '0', 'particle_cycles': 0})
         md.append('')
         md.append('![%s](%s.svg)' % (name, name))
         md.append('')
@@ -342,7 +349,8 @@ def main(argv):
         sys.stderr.write('validate_mixing.py: %s done\n' % name)
     with open(os.path.join(o['out'], 'validation.csv'), 'w', newline='') as f:
         w = csv.DictWriter(f, fieldnames=['setting', 'gamma', 'period', 'start', 'source', 'cycles_to_0.9',
-                                          'cycles_per_seed', 'rms_lacey', 'core_s', 'particle_cycles'])
+                                          'cycles_per_seed', 'rms_lacey', 'stated_sigma', 'verdict', 'core_s',
+                                          'particle_cycles'])
         w.writeheader()
         w.writerows(rows)
     md += ['## Ranking: cycles to Lacey 0.9 of the later start, then the lower Lacey index at cycle %d' % h, '']

@@ -47,6 +47,10 @@ static void print_result(const mix_result *r)
     if (r->truth_cycles > 0)
         printf("%s: against the particles' own indices over %ld cycles: rms difference of Lacey %.3f (left/right), "
                "%.3f (top/bottom)\n", r->name, r->truth_cycles, r->truth_rms[0], r->truth_rms[1]);
+    if (r->departs)
+        printf("%s: not to be trusted at this drive: the tracers depart from the run's own grains by %.3f rms within "
+               "its %ld cycles (more than 0.05), and further beyond them; the particles' own run is the answer here\n",
+               r->name, fmax(r->truth_rms[0], r->truth_rms[1]), r->truth_cycles);
 }
 
 /* --fit-diffusivity: the factor F on the Enskog diffusivity whose tracers

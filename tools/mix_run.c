@@ -948,6 +948,9 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     r->truth_cycles = common > 0 ? common - 1 : 0;
     r->truth_rms[0] = rms[0];
     r->truth_rms[1] = rms[1];
+    /* the model's own error where it can be seen: against the run's grains
+     * over the run's cycles (beyond them it is larger, not smaller) */
+    r->departs = r->truth_cycles >= 4 && fmax(rms[0], rms[1]) > 0.05;
     {
         char title[200];
         if (dtot)
@@ -1019,8 +1022,16 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
             fprintf(js, "], \"sigma_cycles_%s\": ", w ? "top_bottom" : "left_right");
             if (r->sigma_cyc[w] < 0.0) fprintf(js, "null,\n"); else fprintf(js, "%.1f,\n", r->sigma_cyc[w]);
         }
+        /* the error stated: the halves' spread and the model's departure
+         * from the run's own grains, in quadrature */
+        if (r->truth_cycles > 0)
+            fprintf(js, "    \"model_rms_own_grains_left_right\": %.4f, \"model_rms_own_grains_top_bottom\": %.4f, "
+                    "\"own_grains_cycles\": %ld,\n    \"sigma_lacey_total_left_right\": %.4f, "
+                    "\"sigma_lacey_total_top_bottom\": %.4f,\n", r->truth_rms[0], r->truth_rms[1], r->truth_cycles,
+                    hypot(r->sigma_rms[0], r->truth_rms[0]), hypot(r->sigma_rms[1], r->truth_rms[1]));
         fprintf(js, "    \"verdict\": \"%s\", \"particle_cycles_needed\": %.0f },\n",
-                r->noisy ? "too noisy" : "within 0.05 in Lacey and 20 % in cycles", r->need_cycles);
+                r->departs ? "departs from its own grains" : r->noisy ? "too noisy"
+                           : "within 0.05 in Lacey and 20 % in cycles", r->need_cycles);
     } else
         fprintf(js, "  \"uncertainty\": null,\n");
     fprintf(js, "  \"unmixed_fraction\": %.6f,\n  \"unmixed_method\": \"mass fraction of bed cells whose FTLE over "

@@ -49,6 +49,7 @@ typedef struct mix_result {
     double sigma_cyc[2];  /* |cA - cB| / 2 (-1: a half never reaches 0.9 where the whole does, or neither) */
     long field_cycles;    /* particle cycles behind the fields */
     int noisy;            /* 1: the spread exceeds 0.05 in Lacey or 20 % in cycles */
+    int departs;          /* 1: the tracers depart from the run's own grains by more than 0.05 rms (4+ cycles) */
     double need_cycles;   /* particle cycles that would bring it within (0: enough) */
 } mix_result;
 
