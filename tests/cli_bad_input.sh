@@ -364,8 +364,16 @@ if "$GF" mix "$T/disp" --cycles 6 --tracers 500 --ftle-periods 2 --poincare-peri
         >"$T/disp-mix6.txt" 2>>"$T/disp.err" &&
     grep -q '"verdict": "departs from its own grains"' "$T/disp-mix6/summary.json" &&
     grep -q "not to be trusted at this drive: the tracers depart from the run's own grains by 0.1" "$T/disp-mix6.txt" &&
-    grep -q '"verdict": "within 0.05' "$T/disp-mix/summary.json"; then
-    ok "an estimate that departs from its run's own grains says so"
+    grep -q '"verdict": "within 0.05' "$T/disp-mix/summary.json" &&
+    python3 - "$T/disp-mix6/summary.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+c = s['dispersion_lag_choice']['rms']
+best = min(c, key=lambda q: q['left_right'] + q['top_bottom'])['lag']
+sys.exit(0 if s['dispersion_lag'] == best and len(c) >= 3 else 1)
+PY
+then
+    ok "an estimate that departs from its run's own grains says so; auto chose the lag that follows them best"
 else
     bad "an estimate that departs from its run's own grains says so" "$(cat "$T/disp-mix6.txt" "$T/disp.err")"
 fi
@@ -384,7 +392,7 @@ expect_fail "mix of a dispersion with a negative pair distance" "$T/disp-bad/dis
     "accepted: a number >= 0" -- mix "$T/disp-bad" --out "$T/disp-bad/m"
 expect_fail "mix with a negative count of flow pairs" "--dispersion-flow-pairs" -- \
     mix "$T/disp" --dispersion-flow-pairs -5
-expect_fail "mix with a dispersion lag it does not measure" "--dispersion-lag 3" "accepted: 1, 2, 4 or 8" -- \
+expect_fail "mix with a dispersion lag it does not measure" "--dispersion-lag 3" "accepted: auto, 1, 2, 4 or 8" -- \
     mix "$T/disp" --dispersion-lag 3
 [ ! -e "$T/disp-bad/m" ] && ok "a refused dispersion writes nothing" || bad "a refused dispersion writes nothing"
 expect_fail "compare-mixers without mixers" "no mixers given" -- compare-mixers

@@ -33,7 +33,7 @@ void mix_opts_default(mix_opts *o)
     o->rho_min = 0.05;
     o->measured = -1;   /* measured when the run has it, else the uniform diffusivity (0) */
     o->dpool = 2;
-    o->dlag = 4;
+    o->dlag = 0;   /* auto */
     o->flow_pairs = 4000;
 }
 
@@ -57,10 +57,11 @@ int mix_take_option(mix_opts *o, const char *cmd, int argc, char **argv, int *i)
     else if (!strcmp(s, "--dispersion")) o->dispersion = v;
     else if (!strcmp(s, "--dispersion-pool")) rc = int_arg(cmd, s, v, 0, 64, &o->dpool) ? -1 : 1;
     else if (!strcmp(s, "--dispersion-flow-pairs")) rc = int_arg(cmd, s, v, 0, 1000000, &o->flow_pairs) ? -1 : 1;
+    else if (!strcmp(s, "--dispersion-lag") && v && !strcmp(v, "auto")) { o->dlag = 0; rc = 1; }
     else if (!strcmp(s, "--dispersion-lag")) {
         rc = int_arg(cmd, s, v, 1, 8, &o->dlag) ? -1 : 1;
         if (rc == 1 && o->dlag != 1 && o->dlag != 2 && o->dlag != 4 && o->dlag != 8) {
-            fprintf(stderr, "granflow %s: --dispersion-lag %ld; accepted: 1, 2, 4 or 8 (the lags granflow run "
+            fprintf(stderr, "granflow %s: --dispersion-lag %ld; accepted: auto, 1, 2, 4 or 8 (the lags granflow run "
                     "measures)\n", cmd, o->dlag);
             rc = -1;
         }
@@ -732,20 +733,54 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     dispersion dsp;
     if (dispersion_for(src, o, &ff, &dsp, err, errlen)) { fields_file_free(&ff); return -1; }
     double *dtot = NULL;
-    int dlag_used = 0, dlag_idx = 0;
+    int dlag_used = 0, dlag_idx = 0, lag_chosen = 0;   /* lag_chosen: the cycles auto chose the lag over */
+    double r_lag_rms[DISP_LAGS][2];
     if (dsp.sums[0][0]) {
         dtot = malloc(sizeof(double) * (size_t)dsp.nx * dsp.ny * GF_DISP_SUMS);
         if (!dtot) { snprintf(err, errlen, "out of memory"); dispersion_free(&dsp); fields_file_free(&ff); return -1; }
         /* the lag asked for, or the longest shorter one with samples (a run
-         * of fewer cycles than the lag has none at it) */
+         * of fewer cycles than the lag has none at it); auto: the lag whose
+         * tracers follow the run's own grains best over the run's cycles
+         * (both starts, rms), lag 4 when the run recorded no grains' indices */
         int l = 0;
-        while (l + 1 < DISP_LAGS && dispersion_lags[l] < o->dlag) ++l;
+        while (l + 1 < DISP_LAGS && dispersion_lags[l] < (o->dlag ? o->dlag : 4)) ++l;
         for (;; --l) {
             dispersion_get(&dsp, l, -1, dtot);
             double cnt = 0.0;
             for (size_t c = 0; c < (size_t)dsp.nx * dsp.ny; ++c) cnt += dtot[c * GF_DISP_SUMS + GF_DISP_N];
             if (cnt > 0.0 || l == 0) break;
         }
+        truth tl;
+        truth_read(src, &tl);
+        if (o->dlag == 0 && tl.n >= 5) {
+            double best = INFINITY;
+            int lbest = l;
+            mix_opts oc = *o;
+            oc.cycles = tl.n - 1;
+            oc.pair_r2 = dsp.pair_r2;
+            double *cv = malloc(sizeof(double) * 2 * (size_t)tl.n);
+            for (int q = 0; cv && q < DISP_LAGS; ++q) {
+                dispersion_get(&dsp, q, -1, dtot);
+                double cnt = 0.0;
+                for (size_t c = 0; c < (size_t)dsp.nx * dsp.ny; ++c) cnt += dtot[c * GF_DISP_SUMS + GF_DISP_N];
+                r_lag_rms[q][0] = r_lag_rms[q][1] = -1.0;
+                if (!(cnt > 0.0)) continue;
+                oc.dlag = dispersion_lags[q];
+                if (curve_with(&ff, &oc, dtot, cv, NULL, err, errlen)) { free(cv); cv = NULL; break; }
+                double e[2] = { 0.0, 0.0 };
+                for (long c = 0; c < tl.n; ++c)
+                    for (int w = 0; w < 2; ++w) e[w] += (cv[2 * c + w] - tl.l[2 * c + w]) * (cv[2 * c + w] - tl.l[2 * c + w]);
+                r_lag_rms[q][0] = sqrt(e[0] / tl.n);
+                r_lag_rms[q][1] = sqrt(e[1] / tl.n);
+                if (r_lag_rms[q][0] + r_lag_rms[q][1] < best) { best = r_lag_rms[q][0] + r_lag_rms[q][1]; lbest = q; }
+            }
+            if (!cv) { free(tl.l); free(dtot); dispersion_free(&dsp); fields_file_free(&ff); return -1; }
+            free(cv);
+            l = lbest;
+            lag_chosen = (int)tl.n - 1;
+            dispersion_get(&dsp, l, -1, dtot);
+        }
+        free(tl.l);
         dlag_used = dispersion_lags[l];
         dlag_idx = l;
     }
@@ -991,6 +1026,19 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
         }
         fprintf(js, " ],\n");
         free(tmp_s); free(tmp_d);
+        if (lag_chosen) {
+            fprintf(js, "  \"dispersion_lag_choice\": { \"method\": \"auto: the lag whose tracers follow the run's own "
+                    "grains best over its %d cycles (sum of both starts' rms; the own-grains figures below are then "
+                    "fitted ones, held-out checks are other seeds and longer horizons)\", \"rms\": [", lag_chosen);
+            int first = 1;
+            for (int q = 0; q < DISP_LAGS; ++q) {
+                if (r_lag_rms[q][0] < 0.0) continue;
+                fprintf(js, "%s{ \"lag\": %d, \"left_right\": %.4f, \"top_bottom\": %.4f }", first ? "" : ", ",
+                        dispersion_lags[q], r_lag_rms[q][0], r_lag_rms[q][1]);
+                first = 0;
+            }
+            fprintf(js, "] },\n");
+        }
     }
     {
         int pit;
