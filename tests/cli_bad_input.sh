@@ -633,6 +633,8 @@ expect_fail "envelope: --assemble before anything is computed" "4 of 4 settings 
 if "$GF" envelope "${EA[@]}" --gamma 1.5:2.5:2 --period 6:8:2 --quiet >"$T/env.out" 2>"$T/env.err" &&
     [ -s "$T/env/envelope.gfe" ] && [ "$(ls "$T"/env/settings/*/dispersion.csv | wc -l)" -eq 4 ] &&
     [ "$(ls "$T"/env/settings/*/realizations/seed_*_dispersion.csv | wc -l)" -eq 4 ] &&
+    [ "$(ls "$T"/env/settings/*/realizations/seed_*_particle_mixing.csv "$T"/env/settings/*/particle_mixing.csv |
+        wc -l)" -eq 8 ] && grep -q '"particles": {' "$T"/env/settings/g1.5_p6/mix/summary.json &&
     [ "$(grep -l '"diffusivity": "measured"' "$T"/env/settings/*/mix/summary.json \
         "$T"/env/settings/*/realizations/seed_*_mix/summary.json | wc -l)" -eq 8 ]; then
     ok "envelope of a 2 x 2 grid for the table cases, each setting and realization mixed with its grains' dispersion"

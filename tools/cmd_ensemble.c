@@ -43,7 +43,7 @@ static int one(ensemble *e, int k)
     fields_file ff;
     double t0 = now_seconds();
     realization_cost cost;
-    if (realization_fields(&e->sf, seed, path, NULL, e->resume, e->samples_per_frame, &ff, &cost)) {
+    if (realization_fields(&e->sf, seed, path, 0, e->resume, e->samples_per_frame, &ff, &cost)) {
         fprintf(stderr, "ensemble: seed %" PRIu64 " failed\n", seed);
         return -1;
     }

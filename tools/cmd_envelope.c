@@ -319,6 +319,7 @@ static int do_realization(envelope *e, int t)
     char err[2048], gff[1300], mixdir[1300], disp[1300], name[64];
     setting_name(e, k, name, sizeof name);
     realization_paths(e, k, r, gff, sizeof gff, mixdir, sizeof mixdir, disp, sizeof disp);
+    (void)disp;
     scene_file sf;
     if (setting_scene(e, k, &sf, err, sizeof err)) { fprintf(stderr, "granflow envelope: %s\n", err); return -1; }
     char rdir[1300];
@@ -327,9 +328,9 @@ static int do_realization(envelope *e, int t)
     fields_file ff;
     realization_cost cost;
     const double t0 = now_seconds();
-    /* the grains' own dispersion, for the measured diffusivity */
-    const int measure = e->mo.measured != 0;
-    int rc = realization_fields(&sf, e->seed0 + (uint64_t)r, gff, measure ? disp : NULL, 1, 0, &ff, &cost);
+    /* with the grains' own mixing beside (seed_N_dispersion.csv for the
+     * measured diffusivity, seed_N_particle_mixing.csv for its lag) */
+    int rc = realization_fields(&sf, e->seed0 + (uint64_t)r, gff, 1, 1, 0, &ff, &cost);
     scene_free(&sf);
     if (rc) return -1;
     real_res *q = &e->rr[(size_t)i * e->R + r];
@@ -339,9 +340,7 @@ static int do_realization(envelope *e, int t)
     calib_result_free(&cr);
     fields_file_free(&ff);
     mix_result mr;
-    mix_opts mo = e->mo;
-    if (measure && access(disp, F_OK) == 0) mo.dispersion = disp;
-    if (mix_fields(gff, &mo, mixdir, &mr, err, sizeof err)) {
+    if (mix_fields(gff, &e->mo, mixdir, &mr, err, sizeof err)) {
         fprintf(stderr, "granflow envelope: setting %d (%s), seed %" PRIu64 ": %s\n", k, name, e->seed0 + (uint64_t)r,
                 err);
         return -1;
@@ -361,6 +360,52 @@ static int do_realization(envelope *e, int t)
                 e->seed0 + (uint64_t)r, cost.reused ? "read back" : "done", dt);
     pthread_mutex_unlock(&e->lock);
     return 0;
+}
+
+/* DIR/particle_mixing.csv of setting k: the mean over the realizations of
+ * their grains' Lacey indices (seed_N_particle_mixing.csv), over the cycles
+ * all of them have, the truth the merged fields' tracers are held to. 1
+ * when a realization has none (nothing written), 0, -1 with err. */
+static int mean_particle_curves(const envelope *e, int k, const char *out, char *err, size_t errlen)
+{
+    double *sum = NULL;
+    long n = -1;
+    int rc;
+    for (int r = 0; r < e->R; ++r) {
+        char gff[1300], md[1300], dp[1300], path[1400];
+        realization_paths(e, k, r, gff, sizeof gff, md, sizeof md, dp, sizeof dp);
+        snprintf(path, sizeof path, "%.*s_particle_mixing.csv", (int)strlen(gff) - 4, gff);
+        FILE *fp = fopen(path, "r");
+        if (!fp) { free(sum); return 1; }
+        char line[256];
+        long c = 0;
+        long cy;
+        double a, b;
+        if (!fgets(line, sizeof line, fp) || strncmp(line, "cycle,lacey_lr,lacey_tb", 23)) c = -1;
+        while (c >= 0 && fgets(line, sizeof line, fp) && sscanf(line, "%ld,%lf,%lf", &cy, &a, &b) == 3 && cy == c) {
+            if (n >= 0 && c >= n) break;
+            if (n < 0) {
+                double *q = realloc(sum, sizeof(double) * 2 * (size_t)(c + 1));
+                if (!q) { fclose(fp); free(sum); snprintf(err, errlen, "out of memory"); return -1; }
+                sum = q;
+                sum[2 * c] = sum[2 * c + 1] = 0.0;
+            }
+            sum[2 * c] += a;
+            sum[2 * c + 1] += b;
+            ++c;
+        }
+        fclose(fp);
+        if (c <= 0) { free(sum); snprintf(err, errlen, "%s: no Lacey indices; accepted: cycle,lacey_lr,lacey_tb lines", path); return -1; }
+        n = n < 0 || c < n ? c : n;
+    }
+    char tmp[1300];
+    FILE *fp = file_open_tmp(out, tmp, sizeof tmp, err, errlen);
+    if (!fp) { free(sum); return -1; }
+    fprintf(fp, "cycle,lacey_lr,lacey_tb\n");
+    for (long c = 0; c < n; ++c) fprintf(fp, "%ld,%.6f,%.6f\n", c, sum[2 * c] / e->R, sum[2 * c + 1] / e->R);
+    rc = file_commit(fp, tmp, out, err, errlen);
+    free(sum);
+    return rc;
 }
 
 /* Phase 1, task i: setting todo[i]: merge, calibrate, mix, setting.json. */
@@ -414,6 +459,11 @@ static int do_setting(envelope *e, int i)
         rc = -1;
     }
     dispersion_free(&dtot);
+    snprintf(path, sizeof path, "%s/particle_mixing.csv", dir);
+    if (!rc && mean_particle_curves(e, k, path, err, sizeof err) < 0) {
+        fprintf(stderr, "granflow envelope: %s\n", err);
+        rc = -1;
+    }
     snprintf(path, sizeof path, "%s/fields.gff", dir);
     if (!rc && fields_file_write(path, &total, err, sizeof err)) { fprintf(stderr, "granflow envelope: %s\n", err); rc = -1; }
     calib_result cr;

@@ -550,15 +550,9 @@ int cmd_run(int argc, char **argv)
         }
     }
     if (a.out && pmix.n > 0) {
-        char path[1100], tmp[1200];
+        char path[1100];
         snprintf(path, sizeof path, "%s/particle_mixing.csv", a.out);
-        FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, sizeof err);
-        if (fp) {
-            fprintf(fp, "cycle,lacey_lr,lacey_tb\n");
-            for (long q = 0; q < pmix.n; ++q) fprintf(fp, "%ld,%.6f,%.6f\n", q, pmix.lacey[2 * q], pmix.lacey[2 * q + 1]);
-            if (file_commit(fp, tmp, path, err, sizeof err)) fp = NULL;
-        }
-        if (!fp) { fprintf(stderr, "%s\n", err); rc = 1; }
+        if (particle_mix_write_curve(&pmix, path, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; }
         snprintf(path, sizeof path, "%s/dispersion.csv", a.out);
         pmix.disp.pair_r2 = particle_mix_pair_r2(&pmix);
         if (pmix.disp.cycles > 0 && dispersion_write(path, &pmix.disp, err, sizeof err)) {

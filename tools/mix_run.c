@@ -130,15 +130,18 @@ static void flow_free(flow_data *fd)
 
 static gf_mixer *mixer_new(const flow_data *fd, const char *path, void **buf, char *err, size_t errlen);
 
-/* The file `name` of the run SRC names: in SRC's directory when SRC is a
- * .gff file, else in SRC (a run directory). */
+/* The file `name` of the run SRC names: in SRC (a run directory); beside
+ * SRC when it is a .gff file: DIR/name for DIR/fields.gff (granflow run's),
+ * DIR/X_name for any other DIR/X.gff (a realization of granflow envelope). */
 static void beside_source(const char *src, const char *name, char *out, size_t n)
 {
     const size_t L = strlen(src);
     if (L > 4 && !strcmp(src + L - 4, ".gff")) {
         const char *slash = strrchr(src, '/');
-        if (slash) snprintf(out, n, "%.*s/%s", (int)(slash - src), src, name);
-        else snprintf(out, n, "%s", name);
+        const char *base = slash ? slash + 1 : src;
+        const int dl = slash ? (int)(slash - src) + 1 : 0, bl = (int)(src + L - 4 - base);
+        if (bl == 6 && !strncmp(base, "fields", 6)) snprintf(out, n, "%.*s%s", dl, src, name);
+        else snprintf(out, n, "%.*s%.*s_%s", dl, src, bl, base, name);
     } else snprintf(out, n, "%s/%s", src, name);
 }
 

@@ -4,6 +4,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include "granflow/mix.h"
+#include "fileutil.h"
+#include <stdio.h>
 
 int particle_mix_init(particle_mix *pm, const gf_scene *s)
 {
@@ -197,3 +199,13 @@ int particle_mix_first(const particle_mix *pm, int which, double level)
  * resolved scene text, the run's position (steps done, field samples), the
  * DEM state (gf_dem_checkpoint), the field sums, the particles' colours and
  * Lacey indices so far, and the taps' packing fractions so far. */
+
+int particle_mix_write_curve(const particle_mix *pm, const char *path, char *err, size_t errlen)
+{
+    char tmp[1200];
+    FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen);
+    if (!fp) return -1;
+    fprintf(fp, "cycle,lacey_lr,lacey_tb\n");
+    for (long q = 0; q < pm->n; ++q) fprintf(fp, "%ld,%.6f,%.6f\n", q, pm->lacey[2 * q], pm->lacey[2 * q + 1]);
+    return file_commit(fp, tmp, path, err, errlen);
+}

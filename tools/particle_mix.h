@@ -45,5 +45,7 @@ int pmix_reserve(particle_mix *pm, long cycles);
 double particle_mix_pair_r2(const particle_mix *pm);
 /* First cycle whose index (0: left/right, 1: top/bottom) reaches level; -1: none. */
 int particle_mix_first(const particle_mix *pm, int which, double level);
+/* particle_mixing.csv: cycle,lacey_lr,lacey_tb. 0, or -1 with err. */
+int particle_mix_write_curve(const particle_mix *pm, const char *path, char *err, size_t errlen);
 void particle_mix_free(particle_mix *pm);
 #endif

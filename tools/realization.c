@@ -8,9 +8,18 @@
 #include "solver_run.h"
 #include "particle_mix.h"
 
-int realization_fields(const scene_file *sf0, uint64_t seed, const char *path, const char *disp_path, int resume,
+int realization_fields(const scene_file *sf0, uint64_t seed, const char *path, int grains, int resume,
                        int samples_per_frame, fields_file *ff, realization_cost *cost)
 {
+    /* the grains' own mixing beside path: X.gff -> X_dispersion.csv, X_particle_mixing.csv */
+    char disp_buf[1200], curve_path[1200];
+    const char *disp_path = NULL;
+    const size_t L = strlen(path);
+    if (grains && L > 4 && !strcmp(path + L - 4, ".gff")) {
+        snprintf(disp_buf, sizeof disp_buf, "%.*s_dispersion.csv", (int)(L - 4), path);
+        snprintf(curve_path, sizeof curve_path, "%.*s_particle_mixing.csv", (int)(L - 4), path);
+        disp_path = disp_buf;
+    }
     char err[2048];
     memset(cost, 0, sizeof *cost);
     scene_file sf = *sf0;
@@ -19,7 +28,8 @@ int realization_fields(const scene_file *sf0, uint64_t seed, const char *path, c
     const int drives = sf0->s.drive != GF_DRIVE_TAPS && sf0->s.drive != GF_DRIVE_NONE;
     if (!drives) disp_path = NULL;
     /* a run kept from before its dispersion was recorded is made again */
-    if (resume && access(path, F_OK) == 0 && (!disp_path || access(disp_path, F_OK) == 0)) {
+    if (resume && access(path, F_OK) == 0 &&
+        (!disp_path || (access(disp_path, F_OK) == 0 && access(curve_path, F_OK) == 0))) {
         if (fields_file_read(path, ff, err, sizeof err)) {
             fprintf(stderr, "%s\n", err);
             return -1;
@@ -48,7 +58,9 @@ int realization_fields(const scene_file *sf0, uint64_t seed, const char *path, c
         pm.disp.pair_r2 = particle_mix_pair_r2(&pm);
         int bad = pm.failed;
         if (bad) fprintf(stderr, "%s: out of memory for the grains' dispersion\n", sf.s.name);
-        else if ((bad = dispersion_write(disp_path, &pm.disp, err, sizeof err))) fprintf(stderr, "%s\n", err);
+        else if ((bad = dispersion_write(disp_path, &pm.disp, err, sizeof err) ||
+                        particle_mix_write_curve(&pm, curve_path, err, sizeof err)))
+            fprintf(stderr, "%s\n", err);
         if (bad) { particle_mix_free(&pm); fields_file_free(ff); return -1; }
     }
     particle_mix_free(&pm);

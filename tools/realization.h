@@ -14,10 +14,12 @@ typedef struct realization_cost {
 /* The fields of scene sf with seed `seed` in *ff (to free): read back from
  * path when resume is set and the file exists, else run from scratch on one
  * worker and written to path (through a temporary name, so a killed run
- * leaves no half file). With disp_path (may be NULL) and a scene that
- * drives, the grains' dispersion goes there too (dispersion.csv's format),
- * and a kept run without it is made again. samples_per_frame 0: the
- * default. 0, or -1 after printing why on stderr. */
-int realization_fields(const scene_file *sf, uint64_t seed, const char *path, const char *disp_path, int resume,
+ * leaves no half file). With grains set, a path X.gff and a scene that
+ * drives, the grains' own mixing goes beside it too: X_dispersion.csv and
+ * X_particle_mixing.csv (the formats of granflow run's dispersion.csv and
+ * particle_mixing.csv, which granflow mix X.gff finds), and a kept run
+ * without them is made again. samples_per_frame 0: the default. 0, or -1
+ * after printing why on stderr. */
+int realization_fields(const scene_file *sf, uint64_t seed, const char *path, int grains, int resume,
                        int samples_per_frame, fields_file *ff, realization_cost *cost);
 #endif
