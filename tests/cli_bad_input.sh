@@ -360,7 +360,7 @@ fi
 # the tracers' departure from the run's own grains: smoke-200's top/bottom
 # runs 0.10 rms off its grains over the 6 cycles (0.11 over the first 3,
 # too few to judge), and the estimate says it is not to be trusted
-if "$GF" mix "$T/disp" --cycles 6 --tracers 500 --ftle-periods 2 --poincare-periods 2 --out "$T/disp-mix6" \
+if "$GF" mix "$T/disp" --cycles 6 --dispersion-lag auto --tracers 500 --ftle-periods 2 --poincare-periods 2 --out "$T/disp-mix6" \
         >"$T/disp-mix6.txt" 2>>"$T/disp.err" &&
     grep -q '"verdict": "departs from its own grains"' "$T/disp-mix6/summary.json" &&
     grep -q "not to be trusted at this drive: the tracers depart from the run's own grains by 0.1" "$T/disp-mix6.txt" &&

@@ -33,7 +33,7 @@ void mix_opts_default(mix_opts *o)
     o->rho_min = 0.05;
     o->measured = -1;   /* measured when the run has it, else the uniform diffusivity (0) */
     o->dpool = 2;
-    o->dlag = 0;   /* auto */
+    o->dlag = 4;   /* auto (0) fits the first cycles and fails beyond them: see bench/results/mixing_validation */
     o->flow_pairs = 4000;
 }
 
