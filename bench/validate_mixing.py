@@ -151,9 +151,10 @@ def fmt_cycles(v, h):
     return '>%d' % h if v is None else '%d' % v
 
 
-def svg_plot(path, title, h, grains, ests):
+def svg_plot(path, title, h, grains, ests, table=None):
     """Lacey against cycles for both starts side by side: the grains' band and
-    mean, each estimate's curve."""
+    mean, each estimate's curve, and the table's cycles to 0.9 (a diamond on
+    the 0.9 line with its sigma; an arrow for a lower bound) when given."""
     W, H, ml, mr, mt, mb = 980, 420, 60, 20, 50, 60
     pw = (W - ml - mr - 40) / 2.0
     ph = H - mt - mb
@@ -187,12 +188,23 @@ def svg_plot(path, title, h, grains, ests):
         for name, curves in ests.items():
             out.append('<polyline points="%s" fill="none" stroke="%s" stroke-width="1.6"/>'
                        % (' '.join('%.1f,%.1f' % (X(c), Y(v)) for c, v in enumerate(curves[s][:h + 1])), colours[name]))
+        tk = ('cycles_lr', 'cycles_tb')[s]
+        if table and tk in table:
+            v, sg, lower = table[tk]
+            xv, y9 = X(min(v, h)), Y(0.9)
+            out.append('<line x1="%.1f" y1="%.1f" x2="%.1f" y2="%.1f" stroke="#2ca02c" stroke-width="2"/>'
+                       % (X(max(0.0, min(h, v - sg))), y9, X(min(h, v + sg)), y9))
+            out.append('<path d="M %.1f %.1f l 6 6 l -6 6 l -6 -6 z" fill="#2ca02c"/>' % (xv, y9 - 6))
+            if lower or v > h:
+                out.append('<text x="%.1f" y="%.1f" fill="#2ca02c">&gt;</text>' % (xv + 8, y9 + 4))
     out.append('<text x="18" y="%.1f" transform="rotate(-90 18 %.1f)" text-anchor="middle">Lacey index</text>'
                % (mt + ph / 2, mt + ph / 2))
     lx = ml + 10
     legend = [('#999', 'grains: min-max over seeds', 8), ('black', 'grains: mean', 2)] + \
              [(colours[n], 'estimate from the %s' % ('particle fields' if n == 'fields' else 'calibrated model'), 2)
               for n in ests]
+    if table and ('cycles_lr' in table or 'cycles_tb' in table):
+        legend.append(('#2ca02c', 'envelope table: cycles to 0.9 +- sigma (diamond on the 0.9 line)', 3))
     for k, (c, text, wdt) in enumerate(legend):
         y = mt + 14 + 16 * k
         out.append('<line x1="%d" y1="%d" x2="%d" y2="%d" stroke="%s" stroke-width="%d"%s/>'
@@ -298,7 +310,7 @@ def main(argv):
                     table['status'] = line.split(':')[0].split()[1]
         title = '%s: %s, %d seeds (grains) against the estimates' % (
             name, 'the scene\'s drive' if g is None else 'Gamma %g, period %g' % (g, t), o['seeds'])
-        svg_plot(os.path.join(o['out'], name + '.svg'), title, h, band, ests)
+        svg_plot(os.path.join(o['out'], name + '.svg'), title, h, band, ests, table)
         md += ['## %s' % title, '',
                '| start | source | cycles to Lacey 0.9 | rms Lacey difference over %d cycles | stated error (verdict) | core-seconds |' % h,
                '|---|---|---|---|---|---|']
