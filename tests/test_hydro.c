@@ -136,6 +136,43 @@ START_TEST(test_shear_wave_plain)
 }
 END_TEST
 
+/* A longitudinal wave vx = A sin(a pi x / W), vz = 0 (free-slip walls, no
+ * pressure, g = 0): an eigenvector of the discrete viscous operator with
+ * eigenvalue (zeta + (2 - k) eta) kx^2 / (rho_s rho), k = 2/3 for the
+ * paper's stress and 1 for the 2D deviator (gf_hydro_stress): every plain
+ * step multiplies it by 1 - dt lambda. The amplitude is small, so the
+ * density it moves changes lambda by about 1e-6 a step. 1e-4 relative. */
+START_TEST(test_longitudinal_wave_stress)
+{
+    for (int form = 0; form < 2; ++form) {
+        gf_hydro_config c = wave_config(GF_HYDRO_PLAIN);
+        c.stress = form ? GF_HYDRO_STRESS_2D : GF_HYDRO_STRESS_PAPER;
+        rig r = make(&c);
+        set_uniform(&r, 0.5f);
+        const int a = 3;
+        const double dx = c.width / c.nx;
+        float mx[17 * 16], mz[16 * 17];
+        for (int k = 0; k < c.nz; ++k)
+            for (int i = 0; i <= c.nx; ++i) mx[k * (c.nx + 1) + i] = (float)(1e-4 * sin(a * PI * i * dx / c.width));
+        memset(mz, 0, sizeof mz);
+        ck_assert_int_eq(gf_hydro_set_velocity(r.h, mx, mz), GF_OK);
+        const double kx2 = (2.0 - 2.0 * cos(a * PI * dx / c.width)) / (dx * dx);
+        const double kk = form ? 1.0 : 2.0 / 3.0;
+        const double lam = (c.zeta0 + (2.0 - kk) * c.eta0) * kx2 / (c.rho_s * 0.5);
+        double amp = project(r.h, mx, mz);
+        for (int n = 0; n < 20; ++n) {
+            double tick = 0.9 * gf_hydro_dt_limit(r.h, NULL, NULL, NULL);
+            ck_assert_int_eq(gf_hydro_advance(r.h, tick, 10), GF_OK);
+            double next = project(r.h, mx, mz), G = 1.0 - tick * lam;
+            ck_assert_msg(fabs(next / amp / G - 1.0) < 1e-4, "%s stress, step %d: ratio %.9g, exact %.9g",
+                          form ? "2D" : "paper", n, next / amp, G);
+            amp = next;
+        }
+        drop(&r);
+    }
+}
+END_TEST
+
 /* R_s(z) = a_s + b_s P_s(1 + w1 z), the RKL2 stability polynomial */
 static double rkl2_poly(int s, double z)
 {
@@ -871,6 +908,7 @@ int main(void)
     tcase_add_test(tc, test_shear_wave_plain);
     tcase_add_test(tc, test_shear_wave_rkl2);
     tcase_add_test(tc, test_hydrostatic_column);
+    tcase_add_test(tc, test_longitudinal_wave_stress);
     tcase_add_test(tc, test_channel_flow);
     tcase_add_test(tc, test_navier_slip);
     tcase_add_test(tc, test_rkl2_against_plain);

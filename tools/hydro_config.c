@@ -35,6 +35,7 @@ gf_hydro_config hydro_config(const scene_file *sf, int driven)
     c.walls_in_lab = h->walls_in_lab;
     c.advection = h->advection;
     c.viscous_scheme = h->scheme == HYDRO_RKL2 ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN;
+    c.stress = h->stress_2d ? GF_HYDRO_STRESS_2D : GF_HYDRO_STRESS_PAPER;
     c.cfl = h->cfl;
     c.rho_max_frac = h->rho_max_ratio;
     c.eta_max = h->eta_max > 0.0 ? h->eta_max : GF_HYDRO_BIG;

@@ -80,6 +80,8 @@ static const key_def KEYS[] = {
     NUM_H(noise, 0, "a number >= 0"),
     { "hydro", "advection", K_ENUM, HOFF(advection), 0, "false or true", { "false", "true" }, { 0, 1 }, 1 },
     { "hydro", "scheme", K_ENUM, HOFF(scheme), 0, "plain or rkl2", { "plain", "rkl2" }, { HYDRO_PLAIN, HYDRO_RKL2 }, 1 },
+    { "hydro", "stress", K_ENUM, HOFF(stress_2d), 0, "paper (zeta - 2/3 eta, the reference) or 2d (zeta - eta)",
+      { "paper", "2d" }, { 0, 1 }, 1 },
     NUM_H(cfl, 0, "a number in (0, 1]"),
     NUM_H(tick, 0, "0 (period / (5 frames_per_cycle)) or a number > 0"),
     { "hydro", "max_substeps", K_INT, HOFF(max_substeps), 0, "an integer in 1 .. 1000000000", {0}, {0}, 1 },
@@ -413,10 +415,12 @@ void scene_write(FILE *fp, const scene_file *sf)
         fprintf(fp, "\n[hydro]\nmaterial_density = %.17g\np0 = %.17g\nrho_c = %.17g\nc = %.17g\neta0 = %.17g\n"
                 "zeta0 = %.17g\ndomain_height = %.17g\nfill_phi = %.17g\nfill_height = %.17g\nrho_floor = %.17g\n"
                 "rho_max_ratio = %.17g\neta_max = %.17g\nwall_bc = %s\nslip_length = %.17g\nnoise = %.17g\n"
-                "advection = %s\nscheme = %s\ncfl = %.17g\ntick = %.17g\nmax_substeps = %ld\nwalls_in_lab = %s\n",
+                "advection = %s\nscheme = %s\nstress = %s\ncfl = %.17g\ntick = %.17g\nmax_substeps = %ld\n"
+                "walls_in_lab = %s\n",
                 h->material_density, h->p0, h->rho_c, h->c, h->eta0, h->zeta0, h->domain_height, h->fill_phi,
                 h->fill_height, h->rho_floor, h->rho_max_ratio, h->eta_max, bcs[h->wall_bc], h->slip_length, h->noise,
-                h->advection ? "true" : "false", schemes[h->scheme], h->cfl, h->tick, h->max_substeps,
+                h->advection ? "true" : "false", schemes[h->scheme], h->stress_2d ? "2d" : "paper", h->cfl, h->tick,
+                h->max_substeps,
                 h->walls_in_lab ? "true" : "false");
     }
 }

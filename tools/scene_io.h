@@ -19,6 +19,7 @@ typedef struct hydro_keys {
     int advection;
     /* granflow's own keys */
     int scheme;                /* hydro_scheme: plain explicit or Runge-Kutta-Legendre for the viscous terms */
+    int stress_2d;             /* 1: the 2D deviatoric stress (zeta - eta) div v; 0: the paper's (zeta - 2/3 eta) */
     double cfl;                /* fraction of the stability limit a step takes */
     double tick;               /* control tick the model is advanced by (0: period / (5 frames_per_cycle)) */
     long max_substeps;         /* work budget per tick */

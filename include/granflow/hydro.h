@@ -85,6 +85,15 @@ typedef enum gf_hydro_scheme {
 /** Largest magnitude accepted for any real parameter (state is float). */
 #define GF_HYDRO_BIG 1e30
 
+/** The isotropic part of the viscous stress, tau = eta (grad v + grad v^T)
+ *  + (zeta - k eta) I div v. GF_HYDRO_STRESS_PAPER: k = 2/3, the paper's
+ *  (three-dimensional) form, the reference; in two dimensions it leaves a
+ *  bulk viscosity of zeta + eta / 3 (the trace-free part of the strain is
+ *  e - I div v / 2 in 2D). GF_HYDRO_STRESS_2D: k = 1, the two-dimensional
+ *  deviator, bulk viscosity zeta. A longitudinal mode decays at
+ *  (zeta + (2 - k) eta) k_x^2 / (rho_s rho). */
+typedef enum gf_hydro_stress { GF_HYDRO_STRESS_PAPER = 0, GF_HYDRO_STRESS_2D = 1 } gf_hydro_stress;
+
 /** Everything the stepper needs; start from gf_hydro_default_config(). */
 typedef struct gf_hydro_config {
     int nx, nz;            /**< cells across and up, 2 .. 16384 each, nx nz <= 2^24 */
@@ -121,6 +130,7 @@ typedef struct gf_hydro_config {
                                 at rest in the container's frame */
     int advection;         /**< 1: include rho_s rho v.grad v (upwind); default 0 */
     gf_hydro_scheme viscous_scheme;
+    gf_hydro_stress stress; /**< the isotropic part of tau (below); default the paper's */
     double cfl;            /**< fraction of the stability limit taken, (0, 1]
                                 (up to GF_HYDRO_CFL_UNSTABLE_MAX with allow_unstable) */
     double rho_max_frac;   /**< bound of rho/rho_c in p, eta, zeta, (0, 0.999999] */

@@ -4,7 +4,8 @@
  * Equations (x across, z up, container frame; rho the solid fraction):
  *   d(rho)/dt = -div(rho v)
  *   rho_s rho dv/dt = div sigma + f   [- rho_s rho v.grad v with advection on]
- *   sigma = -p I + tau + xi,  tau = eta (grad v + grad v^T) + (zeta - 2/3 eta) I div v
+ *   sigma = -p I + tau + xi,  tau = eta (grad v + grad v^T) + (zeta - k eta) I div v,
+ *   k = 2/3 (the paper's form, default) or 1 (the 2D deviator, gf_hydro_stress)
  *   p = p0 / (1 - u), eta = eta0 e^(c / (1 - u)), zeta = zeta0 e^(c / (1 - u)),
  *   u = min(max(rho, 0) / rho_c, rho_max_frac); eta, zeta capped at eta_max
  *   f = rho_s rho b,  b = (g_x + A w^2 sin(w t + phase) [horizontal drive],
@@ -20,7 +21,7 @@
  * values (two columns on the right for vx), so each stencil is one loop with
  * neighbour offsets +-1 (x) and +-P (z):
  *   cells      exx = (vx[c+1] - vx[c]) / dx,  ezz = (vz[c+P] - vz[c]) / dz
- *              sxx = 2 eta exx + (zeta - 2/3 eta)(exx + ezz) - p   (szz alike)
+ *              sxx = 2 eta exx + (zeta - k eta)(exx + ezz) - p   (szz alike)
  *   corners    sxz = eta_c ((vx[c] - vx[c-P]) / dz + (vz[c] - vz[c-1]) / dx),
  *              eta_c the harmonic mean of the four cells around the corner
  *              (continuity of the shear stress across a layer of viscosity)
@@ -78,11 +79,11 @@
  * Stability limits (computed from the state before every sub-step):
  *   Viscous: the viscous force is -M^-1 K v with M = diag(rho_s max(rho_f,
  *   rho_floor)) and K the Hessian of the dissipation
- *     Phi = sum_cells [2 eta (exx^2 + ezz^2) + (zeta - 2/3 eta)(exx + ezz)^2]
+ *     Phi = sum_cells [2 eta (exx^2 + ezz^2) + (zeta - k eta)(exx + ezz)^2]
  *           + sum_corners eta_c (gz + gx)^2     (times dx dz),
  *   so lambda_max(M^-1 K) <= max over faces of B_f m_f (Rayleigh quotient)
- *   with, from 2 eta (x^2+y^2) + (zeta - 2/3 eta)(x+y)^2 <= l (x^2+y^2),
- *   l = max(2 eta, 2 zeta + 2/3 eta), (a+b)^2 <= 2(a^2+b^2) and
+ *   with, from 2 eta (x^2+y^2) + (zeta - k eta)(x+y)^2 <= l (x^2+y^2),
+ *   l = max(2 eta, 2 zeta + (2 - 2k) eta), (a+b)^2 <= 2(a^2+b^2) and
  *   (u_1 - u_2)^2 <= 2(u_1^2 + u_2^2):
  *     vx face: B = 2 (l_left + l_right) / dx^2 + 4 (eta_c,below + eta_c,above) / dz^2
  *     vz face: B = 2 (l_below + l_above) / dz^2 + 4 (eta_c,left + eta_c,right) / dx^2
@@ -242,6 +243,7 @@ gf_status gf_hydro_check(const gf_hydro_config *c, const char **bad_key)
     else if (c->walls_in_lab != 0 && c->walls_in_lab != 1) bad = "walls_in_lab";
     else if (c->advection != 0 && c->advection != 1) bad = "advection";
     else if (c->viscous_scheme != GF_HYDRO_PLAIN && c->viscous_scheme != GF_HYDRO_RKL2) bad = "viscous_scheme";
+    else if (c->stress != GF_HYDRO_STRESS_PAPER && c->stress != GF_HYDRO_STRESS_2D) bad = "stress";
     else if (c->allow_unstable != 0 && c->allow_unstable != 1) bad = "allow_unstable";
     else if (!(c->cfl > 0.0 && c->cfl <= (c->allow_unstable ? GF_HYDRO_CFL_UNSTABLE_MAX : 1.0))) bad = "cfl";
     else if (!(c->rho_max_frac > 0.0 && c->rho_max_frac <= 0.999999)) bad = "rho_max_frac";
@@ -339,6 +341,9 @@ static void ghost_vel(const gf_hydro *h, float *vx, float *vz)
 
 /* ------------------------------------------------------- derived fields */
 
+/* k of the stress's isotropic part (gf_hydro_stress) */
+static float stress_k(const gf_hydro *h) { return h->c.stress == GF_HYDRO_STRESS_2D ? 1.0f : 2.0f / 3.0f; }
+
 /* From rho and v: p, eta, zeta (with ghosts), corner viscosities, face
  * inverse masses, the stability bounds and the counters. NANINF if any state
  * value is not finite. */
@@ -394,7 +399,10 @@ static gf_status prepare(gf_hydro *h)
             size_t c = AT(h, i, k);
             h->etac[c] = 4.0f / (ie[c - P - 1] + ie[c - P] + ie[c - 1] + ie[c]);
         }
-    const float rs = h->rho_s, fl = h->rho_floor, idx2 = h->idx2, idz2 = h->idz2, two3 = 2.0f / 3.0f;
+    /* l = max(2 eta, 2 zeta + (2 - 2 k) eta): the largest eigenvalue of the
+     * dissipation 2 eta (x^2 + y^2) + (zeta - k eta)(x + y)^2 */
+    const float rs = h->rho_s, fl = h->rho_floor, idx2 = h->idx2, idz2 = h->idz2,
+                lk = 2.0f - 2.0f * stress_k(h);
     float lamv = 0.0f;
     for (int k = 0; k < nz; ++k)
         for (int i = 0; i <= nx; ++i) {
@@ -402,8 +410,8 @@ static gf_status prepare(gf_hydro *h)
             if (i < h->ix0 || i >= h->ix1) { h->mx[c] = 0.0f; continue; }
             float rf = 0.5f * (rho[c - 1] + rho[c]);
             float m = 1.0f / (rs * maxf(rf, fl));
-            float ll = maxf(2.0f * eta[c - 1], 2.0f * zeta[c - 1] + two3 * eta[c - 1]);
-            float lr = maxf(2.0f * eta[c], 2.0f * zeta[c] + two3 * eta[c]);
+            float ll = maxf(2.0f * eta[c - 1], 2.0f * zeta[c - 1] + lk * eta[c - 1]);
+            float lr = maxf(2.0f * eta[c], 2.0f * zeta[c] + lk * eta[c]);
             float b = (2.0f * (ll + lr) * idx2 + 4.0f * (h->etac[c] + h->etac[c + P]) * idz2) * m;
             lamv = maxf(lamv, b);
             h->mx[c] = m;
@@ -416,8 +424,8 @@ static gf_status prepare(gf_hydro *h)
             if (k == 0 || k == nz) { h->mz[c] = 0.0f; continue; }
             float rf = 0.5f * (rho[c - P] + rho[c]);
             float m = 1.0f / (rs * maxf(rf, fl));
-            float lb = maxf(2.0f * eta[c - P], 2.0f * zeta[c - P] + two3 * eta[c - P]);
-            float lt = maxf(2.0f * eta[c], 2.0f * zeta[c] + two3 * eta[c]);
+            float lb = maxf(2.0f * eta[c - P], 2.0f * zeta[c - P] + lk * eta[c - P]);
+            float lt = maxf(2.0f * eta[c], 2.0f * zeta[c] + lk * eta[c]);
             float b = (2.0f * (lb + lt) * idz2 + 4.0f * (h->etac[c] + h->etac[c + 1]) * idx2) * m;
             lamv = maxf(lamv, b);
             h->mz[c] = m;
@@ -540,7 +548,7 @@ static inline void normal2(uint64_t seed, uint64_t step, uint64_t place, uint64_
 static void stress(gf_hydro *h, const float *vx, const float *vz, int visc, int pres, float ns)
 {
     const int nx = h->nx, nz = h->nz, P = h->P;
-    const float idx = h->idx, idz = h->idz, two3 = 2.0f / 3.0f;
+    const float idx = h->idx, idz = h->idz, kk = stress_k(h);
     const float *eta = h->eta, *zeta = h->zeta, *p = h->p, *etac = h->etac;
     float *sxx = h->sxx, *szz = h->szz, *sxz = h->sxz;
     const uint64_t seed = h->c.seed, step = (uint64_t)h->steps;
@@ -550,7 +558,7 @@ static void stress(gf_hydro *h, const float *vx, const float *vz, int visc, int 
             float a = 0.0f, b = 0.0f;
             if (visc) {
                 float exx = (vx[c + 1] - vx[c]) * idx, ezz = (vz[c + P] - vz[c]) * idz;
-                float e = eta[c], d = (zeta[c] - two3 * e) * (exx + ezz);
+                float e = eta[c], d = (zeta[c] - kk * e) * (exx + ezz);
                 a = 2.0f * e * exx + d;
                 b = 2.0f * e * ezz + d;
             }
