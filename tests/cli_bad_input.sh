@@ -271,6 +271,15 @@ if "$GF" ensemble "$SMOKE" --realizations 3 --threads 2 --quiet --set run.settle
     else
         bad "compare of an accumulator with itself gives zero errors" "$(cat "$T/cmp.json" "$T/cmp.err")"
     fi
+    # its pictures: a montage per field and the same, labelled (title, rows, tiles, grey scales with values)
+    if "$GF" compare "$E/fields.gff" "$E/fields.gff" --out "$T/cmp-out" >/dev/null 2>"$T/cmp.err" &&
+        [ -s "$T/cmp-out/compare_vy.png" ] && grep -q 'href="compare_vy.png"' "$T/cmp-out/compare_vy.svg" &&
+        grep -q '>reference</text>' "$T/cmp-out/compare_vy.svg" && grep -q '>cycle average</text>' "$T/cmp-out/compare_phi.svg" &&
+        grep -q 'frame tiles (velocity' "$T/cmp-out/compare_vx.svg"; then
+        ok "compare writes its montages labelled (compare_*.svg beside compare_*.png)"
+    else
+        bad "compare writes its montages labelled" "$(cat "$T/cmp.err"; ls "$T/cmp-out")"
+    fi
     expect_fail "compare of different grids" "the grids differ" "accepted: the same scene grid" -- \
         compare "$E/fields.gff" "$T/ens-gridded/fields.gff"
     expect_fail "compare with one input" "two inputs needed" -- compare "$E/fields.gff"

@@ -13,6 +13,7 @@
 #include "fields_compare.h"
 #include "fields_out.h"
 #include "png.h"
+#include "fileutil.h"
 
 static double pick(const gf_field_cell *c, int q) { return q == 0 ? c->vx : q == 1 ? c->vy : c->phi; }
 
@@ -103,7 +104,49 @@ static int picture(const gf_fields *a, const gf_fields *b, int q, int rows, cons
     snprintf(path, sizeof path, "%s/compare_%s.png", dir, NAMES[q]);
     int rc = png_write(path, pix, W, H, 3, err, errlen);
     free(pix);
-    return rc;
+    if (rc) return rc;
+    /* the same montage, labelled: compare_Q.svg shows compare_Q.png with a
+     * title, the rows and tiles named and the grey scales' values */
+    const int ml = 110, mt = 64, mb = 96, SW = W + ml + 20, SH = H + mt + mb;
+    const char *what = q == 0 ? "horizontal velocity vx" : q == 1 ? "vertical velocity vy" : "solid fraction phi";
+    snprintf(path, sizeof path, "%s/compare_%s.svg", dir, NAMES[q]);
+    char tmp[1200];
+    FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen);
+    if (!fp) return -1;
+    fprintf(fp, "<svg xmlns=\"http://www.w3.org/2000/svg\" xmlns:xlink=\"http://www.w3.org/1999/xlink\" width=\"%d\" "
+            "height=\"%d\" font-family=\"sans-serif\" font-size=\"13\">\n<rect width=\"100%%\" height=\"100%%\" "
+            "fill=\"white\"/>\n", SW, SH);
+    fprintf(fp, "<text x=\"%d\" y=\"24\" font-size=\"16\">%s: the model (top row) against the reference (bottom "
+            "row), %d of the %d phase frames of a cycle and the cycle average</text>\n", ml, what, tiles - 1, k.frames);
+    fprintf(fp, "<image x=\"%d\" y=\"%d\" width=\"%d\" height=\"%d\" xlink:href=\"compare_%s.png\" "
+            "href=\"compare_%s.png\"/>\n", ml, mt, W, H, NAMES[q], NAMES[q]);
+    for (int t = 0; t < tiles; ++t) {
+        const int fr = t == tiles - 1 ? -1 : t * k.frames / (tiles - 1), cx = ml + gap + t * (k.nx * S + gap) + k.nx * S / 2;
+        if (fr < 0) fprintf(fp, "<text x=\"%d\" y=\"%d\" text-anchor=\"middle\">cycle average</text>\n", cx, mt - 8);
+        else fprintf(fp, "<text x=\"%d\" y=\"%d\" text-anchor=\"middle\">frame %d (phase %.2f)</text>\n", cx, mt - 8,
+                     fr, (double)fr / k.frames);
+    }
+    for (int row = 0; row < 2; ++row)
+        fprintf(fp, "<text x=\"%d\" y=\"%d\" text-anchor=\"end\">%s</text>\n", ml - 8,
+                mt + gap + row * (rows * S + gap) + rows * S / 2 + 5, row ? "reference" : "model");
+    /* the grey scales: the frames' and the cycle average's */
+    for (int b2 = 0; b2 < 2; ++b2) {
+        const double sc = b2 ? s_cycle : s_frames, lo = q < 2 ? -sc : 0.0;
+        const int bx = ml + b2 * 520, by = mt + H + 30, bw = 300;
+        fprintf(fp, "<defs><linearGradient id=\"g%d\"><stop offset=\"0\" stop-color=\"black\"/><stop offset=\"1\" "
+                "stop-color=\"white\"/></linearGradient></defs>\n<rect x=\"%d\" y=\"%d\" width=\"%d\" height=\"14\" "
+                "fill=\"url(#g%d)\" stroke=\"black\"/>\n", b2, bx, by, bw, b2);
+        for (int tk = 0; tk <= 4; ++tk)
+            fprintf(fp, "<text x=\"%d\" y=\"%d\" text-anchor=\"middle\">%.3g</text>\n", bx + bw * tk / 4, by + 30,
+                    lo + (sc - lo) * tk / 4.0);
+        fprintf(fp, "<text x=\"%d\" y=\"%d\">%s (%s)</text>\n", bx, by - 6,
+                b2 ? "cycle average tile" : "frame tiles", q < 2 ? "velocity, grey 0; clipped beyond" : "solid fraction");
+    }
+    fprintf(fp, "<rect x=\"%d\" y=\"%d\" width=\"14\" height=\"14\" fill=\"rgb(20,40,90)\"/><text x=\"%d\" "
+            "y=\"%d\">no grains (reference) or no material (model) in the cell</text>\n", ml + 1040, mt + H + 30,
+            ml + 1060, mt + H + 42);
+    fprintf(fp, "</svg>\n");
+    return file_commit(fp, tmp, path, err, errlen);
 }
 
 int fields_compare(const gf_fields *a, const gf_fields *b, FILE *json, const char *dir, char *err, size_t errlen)
