@@ -173,6 +173,38 @@ START_TEST(test_longitudinal_wave_stress)
 }
 END_TEST
 
+/* The defaults run the simple case: the library's default grid and
+ * budget, cells of 0.2, p0 = rho_c = g = 1, eta0 = zeta0 = c = 0.1, RKL2,
+ * a uniform fill at 0.5 under a lid: one call of 200 time units settles it
+ * (measured: 8614 sub-steps under the default budget of 1e6, 0.15 %) to within 1 %
+ * of the exact hydrostatic profile in every cell the bed fills. */
+START_TEST(test_default_budget_settles)
+{
+    gf_hydro_config c = gf_hydro_default_config();
+    c.p0 = 1.0; c.rho_c = 1.0; c.c = 0.1; c.eta0 = 0.1; c.zeta0 = 0.1; c.g = 1.0; c.rho_s = 1.0;
+    c.viscous_scheme = GF_HYDRO_RKL2;
+    c.width = c.nx * 0.2; c.height = c.nz * 0.2;
+    c.lid = 1;
+    rig r = make(&c);
+    set_uniform(&r, 0.5f);
+    ck_assert_int_eq(gf_hydro_advance(r.h, 200.0, 1000000), GF_OK);
+    ck_assert_msg(hydro_max_face_speed(r.h) < 1e-4, "not at rest: |v| = %g", hydro_max_face_speed(r.h));
+    gf_hydro_view w = gf_hydro_get_view(r.h);
+    double U = 0.0;
+    for (int k = 0; k < c.nz; ++k) U += w.rho[k * w.stride] / c.rho_c * w.dz;
+    const double K = c.rho_s * c.g * c.rho_c / c.p0, u0 = hs_u0(U, K, c.height);
+    double worst = 0.0;
+    for (int k = 0; k < c.nz; ++k) {
+        const double exact = hs_rho((k + 0.5) * w.dz, u0, K, c.rho_c);
+        for (int i = 0; i < c.nx; ++i) worst = fmax(worst, fabs(w.rho[k * w.stride + i] / exact - 1.0));
+    }
+    ck_assert_msg(worst < 0.01, "profile off by %g", worst);
+    fprintf(stderr, "default budget: %ld sub-steps for 200 time units, profile within %.3g\n",
+            gf_hydro_get_stats(r.h).substeps_last, worst);
+    drop(&r);
+}
+END_TEST
+
 /* R_s(z) = a_s + b_s P_s(1 + w1 z), the RKL2 stability polynomial */
 static double rkl2_poly(int s, double z)
 {
@@ -909,6 +941,7 @@ int main(void)
     tcase_add_test(tc, test_shear_wave_rkl2);
     tcase_add_test(tc, test_hydrostatic_column);
     tcase_add_test(tc, test_longitudinal_wave_stress);
+    tcase_add_test(tc, test_default_budget_settles);
     tcase_add_test(tc, test_channel_flow);
     tcase_add_test(tc, test_navier_slip);
     tcase_add_test(tc, test_rkl2_against_plain);
