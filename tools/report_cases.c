@@ -825,7 +825,7 @@ int report_online(report *r, char *err, size_t errlen)
     mo.diffusivity = 0.0244;   /* the Enskog mean of vshake-2000's particles (bench/results/mixing/hydro_D.txt) */
     double *curve = malloc(sizeof(double) * 2 * (size_t)(mo.cycles + 1));
     if (!curve) { snprintf(err, errlen, "report: out of memory"); return -1; }
-    double tm[4], tt[4], cyc[4], per_tick[4], tf[4], cf[4];
+    double tt[4], cyc[4], per_tick[4], tf[4], cf[4];
     int nzs[4];
     const long FEW = 500;
     for (int i = 0; i < ng; ++i) {
@@ -858,23 +858,29 @@ int report_online(report *r, char *err, size_t errlen)
         fields_file_free(&ff);
         scene_free(&sf);
         if (rc) { free(curve); return -1; }
-        tm[i] = hr.model_s;
         tt[i] = hr.model_s + tmix;
         per_tick[i] = hr.model_s / (double)hr.ticks;
         nzs[i] = hr.nz;
     }
-    double ex[4], et[4], ef[4];
+    /* the truth: the grains' own mixing of vshake-2000 (Gamma 2, T 7) from
+     * bottom/top, three particle runs of 120 cycles (seeds 1001-1003) that
+     * reach Lacey 0.9 at 108, 83 and 103 cycles
+     * (bench/results/mixing_validation/validation-vshake-120.md) */
+    static const double GRAINS[3] = { 108.0, 83.0, 103.0 };
+    const double gm = (GRAINS[0] + GRAINS[1] + GRAINS[2]) / 3.0;
+    const double gspread = fmax(fabs(GRAINS[0] / gm - 1.0), fmax(fabs(GRAINS[1] / gm - 1.0), fabs(GRAINS[2] / gm - 1.0)));
+    double ex[4], ef[4];
     labels L;
     memset(&L, 0, sizeof L);
     for (int i = 0; i < ng; ++i) {
-        ex[i] = i == ng - 1 ? 0.0 : fabs(cyc[i] / cyc[ng - 1] - 1.0);
-        et[i] = ex[i];
+        ex[i] = fabs(cyc[i] / gm - 1.0);
         label_set(&L, i, "%d x %d: %.0f", NX[i], nzs[i], cyc[i]);
         char p[48];
         snprintf(p, sizeof p, "grid=%dx%d", NX[i], nzs[i]);
-        report_add(r, "online", i == ng - 1 ? "mixing_time_reference" : "mixing_time", p, NX[i], ex[i], tt[i]);
+        report_add(r, "online", "mixing_time_vs_grains", p, NX[i], ex[i], tt[i]);
+        report_add(r, "online", "mixing_time_vs_finest", p, NX[i], fabs(cyc[i] / cyc[ng - 1] - 1.0), tt[i]);
         report_add(r, "online", "model_tick", p, NX[i], ex[i], per_tick[i]);
-        ef[i] = fabs(cf[i] / cyc[ng - 1] - 1.0);
+        ef[i] = fabs(cf[i] / gm - 1.0);
         report_add(r, "online", "mixing_time_500_tracers", p, NX[i], ef[i], tf[i]);
     }
     char lab[64];
@@ -882,29 +888,33 @@ int report_online(report *r, char *err, size_t errlen)
     labels LF;
     memset(&LF, 0, sizeof LF);
     for (int i = 0; i < ng; ++i) label_set(&LF, i, "%d x %d: %.0f", NX[i], nzs[i], cf[i]);
+    double xs[2] = { tf[0] < tt[0] ? tf[0] : tt[0], tt[ng - 1] }, ys[2] = { gspread, gspread };
     svg_series S[3] = {
-        { lab, COLOUR[0], NULL, tt, ex, L.p, ng - 1, 0 },
+        { lab, COLOUR[0], NULL, tt, ex, L.p, ng, 0 },
         { "model's period + 500 tracers' prediction", COLOUR[1], NULL, tf, ef, LF.p, ng, 1 },
-        { "model's period alone (error of the first)", COLOUR[5], "4 3", tm, et, NULL, ng - 1, 2 },
+        { "the grains' own spread over three seeds", COLOUR[5], "4 3", xs, ys, NULL, 2, 2 },
     };
-    svg_plot P = { "online: seconds per estimate against the error of the predicted mixing time",
-                   "wall seconds per estimate (one control tick)", "relative error of cycles to Lacey 0.9", "10 Hz: 100 ms",
-                   720, 460, 0.1, 1, 1, S, 3 };
+    svg_plot P = { "online: seconds per estimate against its error from the grains' mixing time",
+                   "wall seconds per estimate (one control tick)", "relative error of cycles to Lacey 0.9 (vs the grains)",
+                   "10 Hz: 100 ms", 720, 460, 0.1, 1, 1, S, 3 };
     report_figure(r, "online", &P,
         "The calibrated model of vshake-2000 (scenes/vshake-2000-hydro.ini, RKL2) on grids %d to %d cells across, "
         "settled, one driven period (ticks of period/500), then tracers (uniform D = 0.0244, the particles' Enskog "
         "mean) through that period's phase-resolved flow until the top/bottom Lacey index reaches 0.9; the error is "
-        "the relative difference of that cycle count from the %d-across grid's with %ld tracers (%.0f cycles; "
-        "labels: grid and cycles). One estimate (a period of the model plus the prediction) costs %.3g s on %d "
-        "across with %ld tracers, %.3g s with %ld, and %.3g s on the reference; the model alone %.3g ms per tick "
-        "of period/500 on %d across. The budget of a 10 Hz controller (100 ms a tick, dashed) %s.",
-        NX[0], NX[ng - 1], NX[ng - 1], tracers, cyc[ng - 1], tt[0], NX[0], tracers, tf[0], FEW, tt[ng - 1],
-        1e3 * per_tick[0], NX[0],
+        "the relative difference of that cycle count from the grains' own: three particle runs of vshake-2000 of "
+        "120 cycles reach it at %.0f, %.0f and %.0f cycles (mean %.0f; bench/results/mixing_validation), a spread of "
+        "%.2g (dashed). Labels: grid and cycles. The finest grid, %d across, gives %.0f cycles. One estimate (a "
+        "period of the model plus the prediction) costs %.3g s on %d across with %ld tracers, %.3g s with %ld, and "
+        "%.3g s on the finest; the model alone %.3g ms per tick of period/500 on %d across. The budget of a 10 Hz "
+        "controller (100 ms a tick) %s.",
+        NX[0], NX[ng - 1], GRAINS[0], GRAINS[1], GRAINS[2], gm, gspread, NX[ng - 1], cyc[ng - 1], tt[0], NX[0],
+        tracers, tf[0], FEW, tt[ng - 1], 1e3 * per_tick[0], NX[0],
         tf[0] < 0.1 ? "holds the coarsest grid with few tracers, at the error shown: a finer estimate has to be "
         "spread over several ticks or refreshed less often"
                     : "holds no estimate of this kind: it has to be spread over several ticks or refreshed less often");
-    report_note(r, "online: cycles to Lacey 0.9 = %.0f on the %d-across model (%.3g s per estimate), %.0f on %d across "
-                "(%.3g s, error %.2g)", cyc[ng - 1], NX[ng - 1], tt[ng - 1], cyc[0], NX[0], tt[0], ex[0]);
+    report_note(r, "online: cycles to Lacey 0.9 = %.0f on the %d-across model (%.3g s per estimate, error %.2g against "
+                "the grains' %.0f), %.0f on %d across (%.3g s, error %.2g)", cyc[ng - 1], NX[ng - 1], tt[ng - 1],
+                ex[ng - 1], gm, cyc[0], NX[0], tt[0], ex[0]);
     free(curve);
     return 0;
 }
