@@ -266,8 +266,15 @@ if "$GF" ensemble "$SMOKE" --realizations 3 --threads 2 --quiet --set run.settle
         --set grid.cell=2 --out "$T/ens-gridded" >/dev/null 2>&1
     # compare: a run against itself is exact; against another seed finite; grids must match
     if "$GF" compare "$E/fields.gff" "$E/fields.gff" >"$T/cmp.json" 2>"$T/cmp.err" &&
-        grep -q '"mean":{"vx":0,"vy":0,"phi":0}' "$T/cmp.json"; then
-        ok "compare of an accumulator with itself gives zero errors"
+        grep -q '"mean":{"vx":0,"vy":0,"phi":0}' "$T/cmp.json" &&
+        python3 - "$T/cmp.json" <<'PY'
+import json, sys
+r = json.loads(open(sys.argv[1]).read().strip().splitlines()[-1])['l2']['regions']['bins']
+ok = len(r) == 10 and all(abs(sum(b['mass'].values()) - 1) < 2e-3 and not any(b['vy'].values()) for b in r)
+sys.exit(0 if ok else 1)
+PY
+    then
+        ok "compare of an accumulator with itself gives zero errors (in every region; the regions' mass shares sum to 1)"
     else
         bad "compare of an accumulator with itself gives zero errors" "$(cat "$T/cmp.json" "$T/cmp.err")"
     fi

@@ -38,6 +38,35 @@ static void rel_l2(const gf_fields *a, const gf_fields *b, int fr, double e[3])
 
 static const char *NAMES[3] = { "vx", "vy", "phi" };
 
+/* Where the error lives: each reference cell with mass in one region, the
+ * first that holds of floor (the 3 rows on the floor), walls (the 3
+ * columns along each side wall), surface (reference phi below 0.4: the
+ * free surface, the flight gap, the gas above) and bulk (the rest). */
+enum { REG_FLOOR, REG_WALLS, REG_SURFACE, REG_BULK, NREG };
+static const char *REG_NAMES[NREG] = { "floor", "walls", "surface", "bulk" };
+
+/* the squared error sum_c M_c (q_model - q_ref)^2 of frame fr by region
+ * (rows 0-2: vx, vy, phi), and row 3 the reference's mass there */
+static void region_sq(const gf_fields *a, const gf_fields *b, int fr, double sq[4][NREG])
+{
+    gf_fields_dims k = gf_fields_get_dims(b);
+    memset(sq, 0, sizeof(double) * 4 * NREG);
+    for (int iy = 0; iy < k.ny; ++iy)
+        for (int ix = 0; ix < k.nx; ++ix) {
+            gf_field_cell m, r;
+            gf_fields_cell(a, fr, ix, iy, &m);
+            gf_fields_cell(b, fr, ix, iy, &r);
+            if (r.mass <= 0) continue;
+            const int g = iy < 3 ? REG_FLOOR : (ix < 3 || ix >= k.nx - 3) ? REG_WALLS
+                        : r.phi < 0.4 ? REG_SURFACE : REG_BULK;
+            for (int q = 0; q < 3; ++q) {
+                double d = pick(&m, q) - pick(&r, q);
+                sq[q][g] += r.mass * d * d;
+            }
+            sq[3][g] += r.mass;
+        }
+}
+
 static int cmp_abs(const void *p, const void *q)
 {
     double a = *(const double *)p, b = *(const double *)q;
@@ -173,9 +202,34 @@ int fields_compare(const gf_fields *a, const gf_fields *b, FILE *json, const cha
         for (int q = 0; q < 3; ++q) mean[q] += e[q];
         used++;
     }
+    /* the squared error's share by region, in 10 bins of phase */
+    fprintf(json, "],\"regions\":{\"method\":\"share of the frames' summed squared error (mass-weighted) by region "
+            "of the reference cell: floor = 3 rows on the floor, walls = 3 columns along each side, surface = "
+            "reference phi < 0.4, bulk = the rest; mass: the region's share of the reference's mass\",\"bins\":[");
+    for (int bin = 0; bin < 10; ++bin) {
+        double sq[4][NREG], tot[4][NREG];
+        memset(tot, 0, sizeof tot);
+        for (int fr = bin * kb.frames / 10; fr < (bin + 1) * kb.frames / 10; ++fr) {
+            if (gf_fields_samples(a, fr) == 0 || gf_fields_samples(b, fr) == 0) continue;
+            region_sq(a, b, fr, sq);
+            for (int q = 0; q < 4; ++q)
+                for (int g = 0; g < NREG; ++g) tot[q][g] += sq[q][g];
+        }
+        fprintf(json, "%s{\"phase\":[%.2f,%.2f]", bin ? "," : "", bin / 10.0, (bin + 1) / 10.0);
+        for (int q = 0; q < 4; ++q) {
+            double all = 0.0;
+            for (int g = 0; g < NREG; ++g) all += tot[q][g];
+            fprintf(json, ",\"%s\":{", q < 3 ? NAMES[q] : "mass");
+            for (int g = 0; g < NREG; ++g)
+                fprintf(json, "%s\"%s\":%.3f", g ? "," : "", REG_NAMES[g], all > 0.0 ? tot[q][g] / all : 0.0);
+            fprintf(json, "}");
+        }
+        fprintf(json, "}");
+    }
+    fprintf(json, "]}");
     double ec[3];
     rel_l2(a, b, -1, ec);
-    fprintf(json, "],\"mean\":{\"vx\":%.4g,\"vy\":%.4g,\"phi\":%.4g},\"cycle_average\":{\"vx\":%.4g,\"vy\":%.4g,\"phi\":%.4g}}",
+    fprintf(json, ",\"mean\":{\"vx\":%.4g,\"vy\":%.4g,\"phi\":%.4g},\"cycle_average\":{\"vx\":%.4g,\"vy\":%.4g,\"phi\":%.4g}}",
             mean[0] / used, mean[1] / used, mean[2] / used, ec[0], ec[1], ec[2]);
     if (dir) {
         const int rows = fields_rows_shown(b);
