@@ -287,8 +287,22 @@ PY
     else
         bad "compare writes its montages labelled" "$(cat "$T/cmp.err"; ls "$T/cmp-out")"
     fi
-    expect_fail "compare of different grids" "the grids differ" "accepted: the same scene grid" -- \
-        compare "$E/fields.gff" "$T/ens-gridded/fields.gff"
+    # a model on cells twice the reference's is read at the reference's cell centres
+    if "$GF" compare "$T/ens-gridded/fields.gff" "$E/fields.gff" >"$T/cmp2.json" 2>"$T/cmp.err" &&
+        python3 - "$T/cmp2.json" <<'PY'
+import json, math, sys
+m = json.loads(open(sys.argv[1]).read().strip().splitlines()[-1])['l2']['mean']
+sys.exit(0 if all(math.isfinite(v) and 0 < v < 10 for v in m.values()) else 1)
+PY
+    then
+        ok "compare of a model on coarser cells against the reference's (finite, nonzero errors)"
+    else
+        bad "compare of a model on coarser cells" "$(cat "$T/cmp2.json" "$T/cmp.err")"
+    fi
+    "$GF" ensemble "$SMOKE" --realizations 1 --quiet --set run.settle_time=1 --set run.cycles=1 \
+        --set run.frames_per_cycle=5 --out "$T/ens-frames" >/dev/null 2>&1
+    expect_fail "compare of different phase frames" "the grids differ" \
+        "accepted: the same container and run.frames_per_cycle" -- compare "$E/fields.gff" "$T/ens-frames/fields.gff"
     expect_fail "compare with one input" "two inputs needed" -- compare "$E/fields.gff"
 
 else

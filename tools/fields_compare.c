@@ -17,6 +17,23 @@
 
 static double pick(const gf_field_cell *c, int q) { return q == 0 ? c->vx : q == 1 ? c->vy : c->phi; }
 
+/* The cell of a (the model) at the centre of cell (ix, iy) of b (the
+ * reference): the same cell on one grid, the coarse cell holding it when the
+ * model's grid is coarser, a cell of the fine grid when finer (the grids
+ * cover the same container: fields_compare checks). */
+static void model_cell(const gf_fields *a, const gf_fields *b, int fr, int ix, int iy, gf_field_cell *m)
+{
+    const gf_fields_dims ka = gf_fields_get_dims(a), kb = gf_fields_get_dims(b);
+    int i = ix, j = iy;
+    if (ka.nx != kb.nx || ka.ny != kb.ny) {
+        i = (int)(((double)ix + 0.5) * kb.cx / ka.cx);
+        j = (int)(((double)iy + 0.5) * kb.cy / ka.cy);
+        if (i >= ka.nx) i = ka.nx - 1;
+        if (j >= ka.ny) j = ka.ny - 1;
+    }
+    gf_fields_cell(a, fr, i, j, m);
+}
+
 static void rel_l2(const gf_fields *a, const gf_fields *b, int fr, double e[3])
 {
     gf_fields_dims k = gf_fields_get_dims(b);
@@ -24,7 +41,7 @@ static void rel_l2(const gf_fields *a, const gf_fields *b, int fr, double e[3])
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
             gf_field_cell m, r;
-            gf_fields_cell(a, fr, ix, iy, &m);
+            model_cell(a, b, fr, ix, iy, &m);
             gf_fields_cell(b, fr, ix, iy, &r);
             if (r.mass <= 0) continue;
             for (int q = 0; q < 3; ++q) {
@@ -54,7 +71,7 @@ static void region_sq(const gf_fields *a, const gf_fields *b, int fr, double sq[
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
             gf_field_cell m, r;
-            gf_fields_cell(a, fr, ix, iy, &m);
+            model_cell(a, b, fr, ix, iy, &m);
             gf_fields_cell(b, fr, ix, iy, &r);
             if (r.mass <= 0) continue;
             const int g = iy < 3 ? REG_FLOOR : (ix < 3 || ix >= k.nx - 3) ? REG_WALLS
@@ -113,7 +130,8 @@ static int picture(const gf_fields *a, const gf_fields *b, int q, int rows, cons
             for (int iy = 0; iy < rows; ++iy)
                 for (int ix = 0; ix < k.nx; ++ix) {
                     gf_field_cell c;
-                    gf_fields_cell(src, fr, ix, iy, &c);
+                    if (row) gf_fields_cell(src, fr, ix, iy, &c);
+                    else model_cell(a, b, fr, ix, iy, &c);
                     uint8_t r, g, bl;
                     if (c.mass <= 0) { r = 20; g = 40; bl = 90; }
                     else {
@@ -181,10 +199,13 @@ static int picture(const gf_fields *a, const gf_fields *b, int q, int rows, cons
 int fields_compare(const gf_fields *a, const gf_fields *b, FILE *json, const char *dir, char *err, size_t errlen)
 {
     gf_fields_dims ka = gf_fields_get_dims(a), kb = gf_fields_get_dims(b);
-    if (ka.nx != kb.nx || ka.ny != kb.ny || ka.frames != kb.frames || ka.cx != kb.cx || ka.cy != kb.cy) {
-        snprintf(err, errlen, "the grids differ (%d frames of %d x %d cells against %d of %d x %d); accepted: the same "
-                 "scene grid ([grid] cell, container, run.frames_per_cycle)", ka.frames, ka.nx, ka.ny, kb.frames, kb.nx,
-                 kb.ny);
+    /* one container and one set of phase frames; the cells may differ (the
+     * model read at the reference's cell centres) */
+    const double wa = ka.nx * ka.cx, wb = kb.nx * kb.cx, ha = ka.ny * ka.cy, hb = kb.ny * kb.cy;
+    if (ka.frames != kb.frames || fabs(wa - wb) > 1e-9 * wb || fabs(ha - hb) > 1e-9 * hb) {
+        snprintf(err, errlen, "the grids differ (%d frames of %d x %d cells of %g x %g against %d of %d x %d of %g x "
+                 "%g); accepted: the same container and run.frames_per_cycle (the cells may differ: [grid] cell)",
+                 ka.frames, ka.nx, ka.ny, ka.cx, ka.cy, kb.frames, kb.nx, kb.ny, kb.cx, kb.cy);
         return -1;
     }
     if (gf_fields_samples(a, -1) == 0 || gf_fields_samples(b, -1) == 0) {
