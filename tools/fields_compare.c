@@ -34,25 +34,6 @@ static void model_cell(const gf_fields *a, const gf_fields *b, int fr, int ix, i
     gf_fields_cell(a, fr, i, j, m);
 }
 
-static void rel_l2(const gf_fields *a, const gf_fields *b, int fr, double e[3])
-{
-    gf_fields_dims k = gf_fields_get_dims(b);
-    double num[3] = { 0, 0, 0 }, den[3] = { 0, 0, 0 };
-    for (int iy = 0; iy < k.ny; ++iy)
-        for (int ix = 0; ix < k.nx; ++ix) {
-            gf_field_cell m, r;
-            model_cell(a, b, fr, ix, iy, &m);
-            gf_fields_cell(b, fr, ix, iy, &r);
-            if (r.mass <= 0) continue;
-            for (int q = 0; q < 3; ++q) {
-                double d = pick(&m, q) - pick(&r, q);
-                num[q] += r.mass * d * d;
-                den[q] += r.mass * pick(&r, q) * pick(&r, q);
-            }
-        }
-    for (int q = 0; q < 3; ++q) e[q] = den[q] > 0 ? sqrt(num[q] / den[q]) : NAN;
-}
-
 static const char *NAMES[3] = { "vx", "vy", "phi" };
 
 /* Where the error lives: each reference cell with mass in one region, the
@@ -62,12 +43,14 @@ static const char *NAMES[3] = { "vx", "vy", "phi" };
 enum { REG_FLOOR, REG_WALLS, REG_SURFACE, REG_BULK, NREG };
 static const char *REG_NAMES[NREG] = { "floor", "walls", "surface", "bulk" };
 
-/* the squared error sum_c M_c (q_model - q_ref)^2 of frame fr by region
- * (rows 0-2: vx, vy, phi), and row 3 the reference's mass there */
-static void region_sq(const gf_fields *a, const gf_fields *b, int fr, double sq[4][NREG])
+/* One pass over frame fr (-1: the cycle averages): the squared error
+ * sum_c M_c (q_model - q_ref)^2 by region (rows 0-2 of sq: vx, vy, phi),
+ * row 3 the reference's mass there, and den[q] = sum_c M_c q_ref^2 */
+static void frame_sums(const gf_fields *a, const gf_fields *b, int fr, double sq[4][NREG], double den[3])
 {
     gf_fields_dims k = gf_fields_get_dims(b);
     memset(sq, 0, sizeof(double) * 4 * NREG);
+    den[0] = den[1] = den[2] = 0.0;
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
             gf_field_cell m, r;
@@ -79,9 +62,20 @@ static void region_sq(const gf_fields *a, const gf_fields *b, int fr, double sq[
             for (int q = 0; q < 3; ++q) {
                 double d = pick(&m, q) - pick(&r, q);
                 sq[q][g] += r.mass * d * d;
+                den[q] += r.mass * pick(&r, q) * pick(&r, q);
             }
             sq[3][g] += r.mass;
         }
+}
+
+/* the relative L2 error per field from frame_sums */
+static void rel_l2(const double sq[4][NREG], const double den[3], double e[3])
+{
+    for (int q = 0; q < 3; ++q) {
+        double num = 0.0;
+        for (int g = 0; g < NREG; ++g) num += sq[q][g];
+        e[q] = den[q] > 0 ? sqrt(num / den[q]) : NAN;
+    }
 }
 
 static int cmp_abs(const void *p, const void *q)
@@ -212,15 +206,22 @@ int fields_compare(const gf_fields *a, const gf_fields *b, FILE *json, const cha
         snprintf(err, errlen, "no samples to compare");
         return -1;
     }
-    double mean[3] = { 0, 0, 0 };
+    /* each frame once: its errors, and its squared error by region added to
+     * its bin of phase (bin k holds frames k F / 10 .. (k + 1) F / 10 - 1) */
+    double mean[3] = { 0, 0, 0 }, tot[10][4][NREG];
+    memset(tot, 0, sizeof tot);
     int used = 0;
     fprintf(json, "{\"frames\":[");
-    for (int fr = 0; fr < kb.frames; ++fr) {
+    for (int fr = 0, bin = 0; fr < kb.frames; ++fr) {
+        while (bin < 9 && fr >= (bin + 1) * kb.frames / 10) ++bin;
         if (gf_fields_samples(a, fr) == 0 || gf_fields_samples(b, fr) == 0) continue;
-        double e[3];
-        rel_l2(a, b, fr, e);
+        double sq[4][NREG], den[3], e[3];
+        frame_sums(a, b, fr, sq, den);
+        rel_l2(sq, den, e);
         fprintf(json, "%s{\"frame\":%d,\"vx\":%.4g,\"vy\":%.4g,\"phi\":%.4g}", used ? "," : "", fr, e[0], e[1], e[2]);
         for (int q = 0; q < 3; ++q) mean[q] += e[q];
+        for (int q = 0; q < 4; ++q)
+            for (int g = 0; g < NREG; ++g) tot[bin][q][g] += sq[q][g];
         used++;
     }
     /* the squared error's share by region, in 10 bins of phase */
@@ -228,28 +229,21 @@ int fields_compare(const gf_fields *a, const gf_fields *b, FILE *json, const cha
             "of the reference cell: floor = 3 rows on the floor, walls = 3 columns along each side, surface = "
             "reference phi < 0.4, bulk = the rest; mass: the region's share of the reference's mass\",\"bins\":[");
     for (int bin = 0; bin < 10; ++bin) {
-        double sq[4][NREG], tot[4][NREG];
-        memset(tot, 0, sizeof tot);
-        for (int fr = bin * kb.frames / 10; fr < (bin + 1) * kb.frames / 10; ++fr) {
-            if (gf_fields_samples(a, fr) == 0 || gf_fields_samples(b, fr) == 0) continue;
-            region_sq(a, b, fr, sq);
-            for (int q = 0; q < 4; ++q)
-                for (int g = 0; g < NREG; ++g) tot[q][g] += sq[q][g];
-        }
         fprintf(json, "%s{\"phase\":[%.2f,%.2f]", bin ? "," : "", bin / 10.0, (bin + 1) / 10.0);
         for (int q = 0; q < 4; ++q) {
             double all = 0.0;
-            for (int g = 0; g < NREG; ++g) all += tot[q][g];
+            for (int g = 0; g < NREG; ++g) all += tot[bin][q][g];
             fprintf(json, ",\"%s\":{", q < 3 ? NAMES[q] : "mass");
             for (int g = 0; g < NREG; ++g)
-                fprintf(json, "%s\"%s\":%.3f", g ? "," : "", REG_NAMES[g], all > 0.0 ? tot[q][g] / all : 0.0);
+                fprintf(json, "%s\"%s\":%.3f", g ? "," : "", REG_NAMES[g], all > 0.0 ? tot[bin][q][g] / all : 0.0);
             fprintf(json, "}");
         }
         fprintf(json, "}");
     }
     fprintf(json, "]}");
-    double ec[3];
-    rel_l2(a, b, -1, ec);
+    double sq[4][NREG], den[3], ec[3];
+    frame_sums(a, b, -1, sq, den);
+    rel_l2(sq, den, ec);
     fprintf(json, ",\"mean\":{\"vx\":%.4g,\"vy\":%.4g,\"phi\":%.4g},\"cycle_average\":{\"vx\":%.4g,\"vy\":%.4g,\"phi\":%.4g}}",
             mean[0] / used, mean[1] / used, mean[2] / used, ec[0], ec[1], ec[2]);
     if (dir) {
