@@ -31,6 +31,7 @@
 #include "commands.h"
 #include "fields_io.h"
 #include "dispersion_io.h"
+#include "particle_mix.h"
 #include "fileutil.h"
 #include "mix_run.h"
 #include "realization.h"
@@ -375,28 +376,23 @@ static int mean_particle_curves(const envelope *e, int k, const char *out, char 
         char gff[1300], md[1300], dp[1300], path[1400];
         realization_paths(e, k, r, gff, sizeof gff, md, sizeof md, dp, sizeof dp);
         snprintf(path, sizeof path, "%.*s_particle_mixing.csv", (int)strlen(gff) - 4, gff);
-        FILE *fp = fopen(path, "r");
-        if (!fp) { free(sum); return 1; }
-        char line[256];
-        long c = 0;
-        long cy;
-        double a, b;
-        if (!fgets(line, sizeof line, fp) || strncmp(line, "cycle,lacey_lr,lacey_tb", 23)) c = -1;
-        while (c >= 0 && fgets(line, sizeof line, fp) && sscanf(line, "%ld,%lf,%lf", &cy, &a, &b) == 3 && cy == c) {
-            if (n >= 0 && c >= n) break;
-            if (n < 0) {
-                double *q = realloc(sum, sizeof(double) * 2 * (size_t)(c + 1));
-                if (!q) { fclose(fp); free(sum); snprintf(err, errlen, "out of memory"); return -1; }
-                sum = q;
-                sum[2 * c] = sum[2 * c + 1] = 0.0;
-            }
-            sum[2 * c] += a;
-            sum[2 * c + 1] += b;
-            ++c;
+        if (access(path, F_OK) != 0) { free(sum); return 1; }
+        double *l;
+        const long c = particle_mix_read_curve(path, &l);
+        if (c <= 0) {
+            free(l); free(sum);
+            snprintf(err, errlen, "%s: no Lacey indices; accepted: cycle,lacey_lr,lacey_tb lines", path);
+            return -1;
         }
-        fclose(fp);
-        if (c <= 0) { free(sum); snprintf(err, errlen, "%s: no Lacey indices; accepted: cycle,lacey_lr,lacey_tb lines", path); return -1; }
-        n = n < 0 || c < n ? c : n;
+        const long m = n < 0 || c < n ? c : n;   /* the cycles every realization has */
+        if (!sum && !(sum = calloc(2 * (size_t)m, sizeof(double)))) {
+            free(l);
+            snprintf(err, errlen, "out of memory");
+            return -1;
+        }
+        for (long q = 0; q < 2 * m; ++q) sum[q] += l[q];
+        free(l);
+        n = m;
     }
     char tmp[1300];
     FILE *fp = file_open_tmp(out, tmp, sizeof tmp, err, errlen);

@@ -15,6 +15,7 @@
 #include "fileutil.h"
 #include "png.h"
 #include "dispersion_io.h"
+#include "particle_mix.h"
 
 const char MIX_OPTIONS[] =
     "--cycles N, --tracers N, --diffusivity D|enskog[:F]|measured[:F], --dispersion PATH, --dispersion-pool K, "
@@ -420,8 +421,8 @@ int mix_curve(const fields_file *ff, const mix_opts *o, double *curve, int *step
  * the rest (the whole less the first), each with its half of the
  * dispersion (lag index l, when dsp holds one). 1 when the run kept no
  * halves, 0 with ca, cb (2 (cycles + 1) each), -1 with err. */
-static int half_curves(const char *gff, const fields_file *ff, const dispersion *dsp, int l, const mix_opts *o,
-                       double *ca, double *cb, char *err, size_t errlen)
+static int half_curves(const char *gff, const dispersion *dsp, int l, const mix_opts *o, double *ca, double *cb,
+                       char *err, size_t errlen)
 {
     char fp[1200];
     const size_t L = strlen(gff);
@@ -447,7 +448,6 @@ static int half_curves(const char *gff, const fields_file *ff, const dispersion 
     for (size_t k = 0; k < kb.nsums; ++k) sb[k] -= sa[k];
     for (int fr = 0; fr < ka.frames; ++fr)
         if (gf_fields_samples(fa.f, fr) <= 0 || gf_fields_samples(fb.f, fr) <= 0) { rc = 1; goto out; }
-    (void)ff;
     if (dsp && dsp->sums[0][0]) {
         ds = malloc(sizeof(double) * (size_t)dsp->nx * dsp->ny * GF_DISP_SUMS);
         if (!ds) { snprintf(err, errlen, "out of memory"); goto out; }
@@ -462,6 +462,15 @@ out:
     fields_file_free(&fa);
     fields_file_free(&fb);
     return rc;
+}
+
+/* The sums of lag index l (both halves) into out; 1 when they hold any sample */
+static int lag_sums(const dispersion *d, int l, double *out)
+{
+    dispersion_get(d, l, -1, out);
+    double cnt = 0.0;
+    for (size_t c = 0; c < (size_t)d->nx * d->ny; ++c) cnt += out[c * GF_DISP_SUMS + GF_DISP_N];
+    return cnt > 0.0;
 }
 
 /* first cycle of a curve (stride 2, offset w) at or above 0.9; -1: never */
@@ -593,29 +602,9 @@ typedef struct truth { long n; double *l; } truth;   /* 2 per cycle: left/right,
 /* SRC/particle_mixing.csv (or beside SRC.gff); n = 0 when there is none */
 static void truth_read(const char *src, truth *t)
 {
-    memset(t, 0, sizeof *t);
     char path[1200];
     beside_source(src, "particle_mixing.csv", path, sizeof path);
-    FILE *fp = fopen(path, "r");
-    if (!fp) return;
-    char line[256];
-    long cap = 0;
-    if (!fgets(line, sizeof line, fp) || strncmp(line, "cycle,lacey_lr,lacey_tb", 23)) { fclose(fp); return; }
-    while (fgets(line, sizeof line, fp)) {
-        long c;
-        double a, b;
-        if (sscanf(line, "%ld,%lf,%lf", &c, &a, &b) != 3 || c != t->n) break;
-        if (t->n == cap) {
-            cap = cap ? 2 * cap : 256;
-            double *q = realloc(t->l, sizeof(double) * 2 * (size_t)cap);
-            if (!q) break;
-            t->l = q;
-        }
-        t->l[2 * t->n] = a;
-        t->l[2 * t->n + 1] = b;
-        t->n++;
-    }
-    fclose(fp);
+    t->n = particle_mix_read_curve(path, &t->l);
 }
 
 /* Lacey against cycles: tracers solid, particles dashed, 0.9 dotted */
@@ -733,57 +722,54 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     fields_file ff;
     memset(&ff, 0, sizeof ff);
     if (fields_file_read(path, &ff, err, errlen)) return -1;
+    /* the particles' own indices, when the run recorded them: the lag's
+     * choice (auto) and the estimate's check against them */
+    truth tr;
+    truth_read(src, &tr);
     dispersion dsp;
-    if (dispersion_for(src, o, &ff, &dsp, err, errlen)) { fields_file_free(&ff); return -1; }
+    if (dispersion_for(src, o, &ff, &dsp, err, errlen)) { free(tr.l); fields_file_free(&ff); return -1; }
     double *dtot = NULL;
     int dlag_used = 0, dlag_idx = 0, lag_chosen = 0;   /* lag_chosen: the cycles auto chose the lag over */
     double r_lag_rms[DISP_LAGS][2];
     if (dsp.sums[0][0]) {
         dtot = malloc(sizeof(double) * (size_t)dsp.nx * dsp.ny * GF_DISP_SUMS);
-        if (!dtot) { snprintf(err, errlen, "out of memory"); dispersion_free(&dsp); fields_file_free(&ff); return -1; }
+        if (!dtot) {
+            snprintf(err, errlen, "out of memory");
+            free(tr.l); dispersion_free(&dsp); fields_file_free(&ff);
+            return -1;
+        }
         /* the lag asked for, or the longest shorter one with samples (a run
          * of fewer cycles than the lag has none at it); auto: the lag whose
          * tracers follow the run's own grains best over the run's cycles
          * (both starts, rms), lag 4 when the run recorded no grains' indices */
         int l = 0;
         while (l + 1 < DISP_LAGS && dispersion_lags[l] < (o->dlag ? o->dlag : 4)) ++l;
-        for (;; --l) {
-            dispersion_get(&dsp, l, -1, dtot);
-            double cnt = 0.0;
-            for (size_t c = 0; c < (size_t)dsp.nx * dsp.ny; ++c) cnt += dtot[c * GF_DISP_SUMS + GF_DISP_N];
-            if (cnt > 0.0 || l == 0) break;
-        }
-        truth tl;
-        truth_read(src, &tl);
-        if (o->dlag == 0 && tl.n >= 5) {
+        while (!lag_sums(&dsp, l, dtot) && l > 0) --l;
+        if (o->dlag == 0 && tr.n >= 5) {
             double best = INFINITY;
             int lbest = l;
             mix_opts oc = *o;
-            oc.cycles = tl.n - 1;
+            oc.cycles = tr.n - 1;
             oc.pair_r2 = dsp.pair_r2;
-            double *cv = malloc(sizeof(double) * 2 * (size_t)tl.n);
+            double *cv = malloc(sizeof(double) * 2 * (size_t)tr.n);
             for (int q = 0; cv && q < DISP_LAGS; ++q) {
-                dispersion_get(&dsp, q, -1, dtot);
-                double cnt = 0.0;
-                for (size_t c = 0; c < (size_t)dsp.nx * dsp.ny; ++c) cnt += dtot[c * GF_DISP_SUMS + GF_DISP_N];
                 r_lag_rms[q][0] = r_lag_rms[q][1] = -1.0;
-                if (!(cnt > 0.0)) continue;
+                if (!lag_sums(&dsp, q, dtot)) continue;
                 oc.dlag = dispersion_lags[q];
                 if (curve_with(&ff, &oc, dtot, cv, NULL, err, errlen)) { free(cv); cv = NULL; break; }
                 double e[2] = { 0.0, 0.0 };
-                for (long c = 0; c < tl.n; ++c)
-                    for (int w = 0; w < 2; ++w) e[w] += (cv[2 * c + w] - tl.l[2 * c + w]) * (cv[2 * c + w] - tl.l[2 * c + w]);
-                r_lag_rms[q][0] = sqrt(e[0] / tl.n);
-                r_lag_rms[q][1] = sqrt(e[1] / tl.n);
+                for (long c = 0; c < tr.n; ++c)
+                    for (int w = 0; w < 2; ++w) e[w] += (cv[2 * c + w] - tr.l[2 * c + w]) * (cv[2 * c + w] - tr.l[2 * c + w]);
+                r_lag_rms[q][0] = sqrt(e[0] / tr.n);
+                r_lag_rms[q][1] = sqrt(e[1] / tr.n);
                 if (r_lag_rms[q][0] + r_lag_rms[q][1] < best) { best = r_lag_rms[q][0] + r_lag_rms[q][1]; lbest = q; }
             }
-            if (!cv) { free(tl.l); free(dtot); dispersion_free(&dsp); fields_file_free(&ff); return -1; }
+            if (!cv) { free(tr.l); free(dtot); dispersion_free(&dsp); fields_file_free(&ff); return -1; }
             free(cv);
             l = lbest;
-            lag_chosen = (int)tl.n - 1;
+            lag_chosen = (int)tr.n - 1;
             dispersion_get(&dsp, l, -1, dtot);
         }
-        free(tl.l);
         dlag_used = dispersion_lags[l];
         dlag_idx = l;
     }
@@ -792,7 +778,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     if (dlag_used) ou.dlag = dlag_used;
     ou.pair_r2 = dsp.sums[0][0] ? dsp.pair_r2 : 0.0;
     if (flow_from_fields(&ff, path, &ou, dtot, 1, &fd, err, errlen)) {
-        free(dtot); dispersion_free(&dsp); fields_file_free(&ff);
+        free(tr.l); free(dtot); dispersion_free(&dsp); fields_file_free(&ff);
         return -1;
     }
     memset(r, 0, sizeof *r);
@@ -811,7 +797,6 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     uint8_t *clr = NULL, *ctb = NULL, *cbv = NULL, *cbh = NULL;
     int *seed_cell = NULL;
     double *curve = NULL, *ca = NULL, *cb = NULL;
-    truth tr = { 0, NULL };
     FILE *csv = NULL, *js = NULL;
     char tmp[1200];
     gf_mixer *m = mixer_new(&fd, path, &buf, err, errlen);
@@ -861,8 +846,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     {
         char gff[1100];
         fields_gff_path(src, gff, sizeof gff);
-        mix_opts oh = ou;
-        const int hr = half_curves(gff, &ff, dtot ? &dsp : NULL, dlag_idx, &oh, ca, cb, err, errlen);
+        const int hr = half_curves(gff, dtot ? &dsp : NULL, dlag_idx, &ou, ca, cb, err, errlen);
         if (hr < 0) goto done;
         r->halves = hr == 0;
     }
@@ -972,7 +956,6 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     r->seconds = now_seconds() - t_start;
 
     /* against the particles' own indices, when the run recorded them */
-    truth_read(src, &tr);
     double rms[2] = { 0.0, 0.0 };
     long common = tr.n < o->cycles + 1 ? tr.n : o->cycles + 1;
     int pc[2] = { -1, -1 };

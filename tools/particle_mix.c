@@ -209,3 +209,29 @@ int particle_mix_write_curve(const particle_mix *pm, const char *path, char *err
     for (long q = 0; q < pm->n; ++q) fprintf(fp, "%ld,%.6f,%.6f\n", q, pm->lacey[2 * q], pm->lacey[2 * q + 1]);
     return file_commit(fp, tmp, path, err, errlen);
 }
+
+long particle_mix_read_curve(const char *path, double **lacey)
+{
+    *lacey = NULL;
+    FILE *fp = fopen(path, "r");
+    if (!fp) return 0;
+    char line[256];
+    long n = 0, cap = 0;
+    if (!fgets(line, sizeof line, fp) || strncmp(line, "cycle,lacey_lr,lacey_tb", 23)) { fclose(fp); return 0; }
+    while (fgets(line, sizeof line, fp)) {
+        long c;
+        double a, b;
+        if (sscanf(line, "%ld,%lf,%lf", &c, &a, &b) != 3 || c != n) break;
+        if (n == cap) {
+            cap = cap ? 2 * cap : 256;
+            double *q = realloc(*lacey, sizeof(double) * 2 * (size_t)cap);
+            if (!q) break;
+            *lacey = q;
+        }
+        (*lacey)[2 * n] = a;
+        (*lacey)[2 * n + 1] = b;
+        n++;
+    }
+    fclose(fp);
+    return n;
+}

@@ -47,5 +47,10 @@ double particle_mix_pair_r2(const particle_mix *pm);
 int particle_mix_first(const particle_mix *pm, int which, double level);
 /* particle_mixing.csv: cycle,lacey_lr,lacey_tb. 0, or -1 with err. */
 int particle_mix_write_curve(const particle_mix *pm, const char *path, char *err, size_t errlen);
+/* Reads such a file: *lacey (to free; 2 per cycle, left/right and
+ * top/bottom) and the cycles read, from 0 on, up to the first line that is
+ * not the next cycle's; 0 (and *lacey NULL) for a missing file or another
+ * header. */
+long particle_mix_read_curve(const char *path, double **lacey);
 void particle_mix_free(particle_mix *pm);
 #endif
