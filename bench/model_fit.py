@@ -39,13 +39,13 @@ def read_hydro(path):
 
 
 def to_x(p):
+    """the search's coordinates: logs, and rho_c in (0.5, 1) by its logit"""
     return [math.log(p['p0']), math.log((p['rho_c'] - 0.5) / (1.0 - p['rho_c'] + 1e-9)), math.log(p['c']),
             math.log(p['eta0']), math.log(max(p['zeta0'], 1e-6)), math.log(p['slip_length'])]
 
 
 def to_p(x):
-    r = 0.5 + 0.5 / (1.0 + math.exp(-x[1])) * 1.0
-    return {'p0': math.exp(x[0]), 'rho_c': min(1.0, 0.5 + (r - 0.5)), 'c': math.exp(x[2]), 'eta0': math.exp(x[3]),
+    return {'p0': math.exp(x[0]), 'rho_c': 0.5 + 0.5 / (1.0 + math.exp(-x[1])), 'c': math.exp(x[2]), 'eta0': math.exp(x[3]),
             'zeta0': math.exp(x[4]), 'slip_length': math.exp(x[5])}
 
 
