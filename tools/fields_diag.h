@@ -10,6 +10,6 @@
 typedef struct convection_check { double vz_center, vz_walls; int cells_center, cells_walls; } convection_check;
 convection_check fields_convection(const gf_fields *f, const gf_scene *s);
 
-/* Writes one JSON object with every diagnostic (see the README, "Fields"). */
+/* Writes one JSON object with every diagnostic (tools/README.md, "Outputs of granflow run ... --out DIR"). */
 void fields_summary_json(FILE *fp, const fields_file *ff);
 #endif

@@ -4,7 +4,7 @@
  *
  * Contact law: linear spring-dashpot with a history-carrying tangential spring
  * and Coulomb cap, term by term LAMMPS gran/hooke/history and
- * fix wall/gran hooke/history (see the README, "Physics").
+ * fix wall/gran hooke/history (include/README.md, "Physics").
  * Integrator: velocity Verlet (kick, drift, force, kick), the same splitting as
  * LAMMPS fix nve/sphere, second order and symplectic for the conservative part.
  *

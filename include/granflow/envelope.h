@@ -181,7 +181,7 @@ gf_status gf_env_query(const gf_env_table *t, float gamma, float period, gf_env_
  * gf_refine_status.next_work is the bound of the next piece, the smallest
  * budget with which a tick makes progress. The largest piece is a few
  * passes over the cells or the tracers' start, so a tick of a fixed budget
- * has a fixed cost (bench/bench_online.c measures it: README).
+ * has a fixed cost (bench/bench_online.c measures it: bench/README.md).
  */
 typedef struct gf_refiner gf_refiner;
 

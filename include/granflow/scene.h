@@ -2,7 +2,7 @@
  * @file scene.h
  * @brief The scene: a plain description of one run, filled by the caller.
  *
- * A scene mirrors the scene file format (see the README, "Scene files"). The
+ * A scene mirrors the scene file format (tools/README.md, "Scene files"). The
  * library never reads files: the tools parse the file into this struct, and an
  * embedded caller may fill it directly, starting from gf_scene_default().
  * All quantities are dimensionless (mean diameter 1, mass of a diameter-1 disk
