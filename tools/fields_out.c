@@ -8,7 +8,7 @@
 #include <string.h>
 #include "fields_out.h"
 #include "fileutil.h"
-#include "png.h"
+#include "raster.h"
 
 /* Fields of every cell of frame fr (-1: the cycle average), row by row. */
 static void load_frame(const gf_fields *f, int fr, gf_field_cell *cells)
@@ -68,8 +68,23 @@ static double pick(const gf_field_cell *c, int q) { return q == 0 ? c->vx : q ==
 /* 10 x 10 montage of the frames of one cycle (fewer frames: as many tiles as
  * frames). Signed fields: black = -max, mid grey = 0, white = +max; T and phi
  * from black (0) to white (max). Scale: the 99th percentile of |value|, so a
- * few wild cells do not wash the picture out. Rows of cells go up. */
+ * few wild cells do not wash the picture out. Rows of cells go up. Each
+ * picture has a title, every tile its frame and phase and axes in grain
+ * diameters (lengths are in mean diameters), and a grey bar with the values
+ * of black and white. */
 static const char *const MONTAGE_NAMES[] = { "vx", "vy", "T", "phi" };
+static const char *const MONTAGE_WHAT[] = { "horizontal velocity vx", "vertical velocity vy",
+                                            "granular temperature T", "solid fraction phi" };
+static const char *const MONTAGE_BAR[] = { "vx [sqrt(g d)]", "vy [sqrt(g d)]", "T [g d]", "phi" };
+
+static const uint8_t EMPTY_RGB[3] = { 20, 40, 90 };   /* a cell no grain entered: dark blue */
+
+/* pixels a cell: 3, or more so a tile is at least 100 pixels wide */
+static int cell_pixels(int nx)
+{
+    int S = (100 + nx - 1) / nx;
+    return S < 3 ? 3 : (S > 12 ? 12 : S);
+}
 
 /* v: the field of every cell of every frame, NAN where the cell is empty */
 static int write_montage(const char *dir, const gf_fields_dims *kp, int nshow, int q, const double *v, double *scale_out,
@@ -78,14 +93,12 @@ static int write_montage(const char *dir, const gf_fields_dims *kp, int nshow, i
     gf_fields_dims k = *kp;
     const int ny_all = k.ny;
     k.ny = nshow;
-    const int S = 3, gap = 2, cols = 10;
+    const int S = cell_pixels(k.nx), cols = k.frames < 10 ? k.frames : 10;
     const int tiles = k.frames, rows = (tiles + cols - 1) / cols;
-    const int tw = k.nx * S + gap, th = k.ny * S + gap;
-    const int W = cols * tw + gap, H = rows * th + gap;
+    const int tw = k.nx * S, th = k.ny * S, gx = 16, gy = 24;
     const size_t ncell = (size_t)tiles * k.nx * ny_all;
     double *a = malloc(sizeof(double) * ncell);
-    uint8_t *pix = malloc((size_t)W * H * 3);
-    if (!a || !pix) { free(a); free(pix); snprintf(err, errlen, "out of memory"); return -1; }
+    if (!a) { snprintf(err, errlen, "out of memory"); return -1; }
     size_t nz = 0;
     for (size_t c = 0; c < ncell; ++c)
         if (!isnan(v[c])) a[nz++] = fabs(v[c]);
@@ -97,43 +110,56 @@ static int write_montage(const char *dir, const gf_fields_dims *kp, int nshow, i
          * instead of a white block (the dilute surface goes black) */
         if (q == 3) lo = a[(nz - 1) * 20 / 100];
     }
+    free(a);
     if (!(scale > lo)) { scale = lo + 1.0; }
     scale_out[0] = scale;
     scale_out[1] = lo;
-    memset(pix, 40, (size_t)W * H * 3);          /* dark frame between tiles */
     const int signed_field = q < 2;
+    char title[160], sub[400];
+    snprintf(title, sizeof title, "montage_%s: %s", MONTAGE_NAMES[q], MONTAGE_WHAT[q]);
+    snprintf(sub, sizeof sub, "the %d phase frames of one drive cycle (fr = frame, ph = phase), left to right, top to "
+             "bottom\nx, y in grain diameters d; grey clipped at the bar's ends%s", k.frames,
+             q == 3 ? " (black: phi's 20th percentile)" : " (the 99th percentile of the magnitude)");
+    const int ml = RS_AX_MARGIN_LEFT + 8, mt = rs_title_height(sub) + 14, mr = 130, mb = RS_AX_MARGIN_BOTTOM + 8;
+    const int gw = cols * tw + (cols - 1) * gx, gh = rows * th + (rows - 1) * gy;
+    int W = ml + gw + mr, H = mt + gh + mb;
+    if (W < rs_title_width(title, sub)) W = rs_title_width(title, sub);
+    if (H < mt + 190) H = mt + 190;
+    rs_canvas c;
+    if (rs_init(&c, W, H, RS_PAPER, err, errlen)) return -1;
+    rs_title(&c, title, sub);
     for (int fr = 0; fr < tiles; ++fr) {
-        int ox = gap + (fr % cols) * tw, oy = gap + (fr / cols) * th;
+        const int col = fr % cols, row = fr / cols;
+        const int ox = ml + col * (tw + gx), oy = mt + row * (th + gy);
         for (int iy = 0; iy < k.ny; ++iy)
             for (int ix = 0; ix < k.nx; ++ix) {
                 double x = v[((size_t)fr * ny_all + iy) * k.nx + ix];
-                uint8_t r, g, b;
-                if (isnan(x)) { r = 20; g = 40; b = 90; }    /* empty: dark blue */
-                else {
-                    double t = signed_field ? 0.5 + 0.5 * x / scale : (x - lo) / (scale - lo);
-                    t = t < 0.0 ? 0.0 : (t > 1.0 ? 1.0 : t);
-                    r = g = b = (uint8_t)lround(255.0 * t);
-                }
-                for (int py = 0; py < S; ++py)
-                    for (int px = 0; px < S; ++px) {
-                        int X = ox + ix * S + px, Y = oy + (k.ny - 1 - iy) * S + py;
-                        uint8_t *p = pix + ((size_t)Y * W + X) * 3;
-                        p[0] = r; p[1] = g; p[2] = b;
-                    }
+                uint8_t rgb[3];
+                if (isnan(x)) memcpy(rgb, EMPTY_RGB, 3);
+                else rs_map_grey(signed_field ? 0.5 + 0.5 * x / scale : (x - lo) / (scale - lo), NULL, rgb);
+                rs_fill(&c, ox + ix * S, oy + (k.ny - 1 - iy) * S, S, S, rgb);
             }
+        const int last_row = row == rows - 1 || fr + cols >= tiles;
+        rs_axes(&c, ox, oy, tw, th, 0.0, k.nx * k.cx, 0.0, k.ny * k.cy,
+                (col == 0 ? RS_AX_LEFT : 0) | (last_row ? RS_AX_BOTTOM : 0) |
+                (fr == (rows - 1) * cols ? RS_AX_NAMES : 0), "x [d]", "y [d]");
+        char lab[40];
+        snprintf(lab, sizeof lab, "fr %d ph %.2f", fr, (double)fr / k.frames);
+        rs_text(&c, ox, oy - 13, lab, 1, RS_INK);
     }
+    const int bx = ml + gw + 24, by = mt + 4, bh = gh - 8 < 120 ? 120 : (gh - 8 > 260 ? 260 : gh - 8);
+    rs_colorbar(&c, bx, by, 14, bh, signed_field ? -scale : lo, scale, rs_map_grey, NULL, MONTAGE_BAR[q]);
+    const uint8_t sw[1][3] = { { EMPTY_RGB[0], EMPTY_RGB[1], EMPTY_RGB[2] } };
+    const char *const nm[1] = { "no grains" };
+    rs_legend(&c, bx, by + bh + 14, 1, sw, nm);
+    rs_meta(&c, "granflow:tile", "%d %d %d %d", ml, mt, tw, th);
+    rs_meta(&c, "granflow:tiles", "%d %d %d %d %d", tiles, cols, tw + gx, th + gy, S);
+    rs_meta(&c, "granflow:colorbar", "%d %d %d %d %.6g %.6g", bx, by, 14, bh, signed_field ? -scale : lo, scale);
     char path[1100];
     snprintf(path, sizeof path, "%s/montage_%s.png", dir, MONTAGE_NAMES[q]);
-    int rc = png_write(path, pix, W, H, 3, err, errlen);
-    free(a); free(pix);
+    int rc = rs_write_png(&c, path, err, errlen);
+    rs_free(&c);
     return rc;
-}
-
-static void put(uint8_t *pix, int W, int H, int x, int y, uint8_t r, uint8_t g, uint8_t b)
-{
-    if (x < 0 || y < 0 || x >= W || y >= H) return;
-    uint8_t *p = pix + ((size_t)y * W + x) * 3;
-    p[0] = r; p[1] = g; p[2] = b;
 }
 
 /* cycle-averaged velocity as arrows (red) over phi (grey, white = the
@@ -143,10 +169,9 @@ static int write_velocity(const char *dir, const gf_fields_dims *kp, int nshow, 
                           double *speed_scale, char *err, size_t errlen)
 {
     const gf_fields_dims k = *kp;
-    const int S = 12, W = k.nx * S, H = nshow * S;
-    uint8_t *pix = malloc((size_t)W * H * 3);
+    const int S = 12, pw = k.nx * S, ph = nshow * S;
     double *sp = malloc(sizeof(double) * (size_t)k.nx * k.ny);
-    if (!pix || !sp) { free(pix); free(sp); snprintf(err, errlen, "out of memory"); return -1; }
+    if (!sp) { snprintf(err, errlen, "out of memory"); return -1; }
     double pmax = 0.0;
     size_t ns = 0;
     for (int iy = 0; iy < k.ny; ++iy)
@@ -161,35 +186,65 @@ static int write_velocity(const char *dir, const gf_fields_dims *kp, int nshow, 
     if (!(vref > 0.0)) vref = 1.0;
     if (!(pmax > 0.0)) pmax = 1.0;
     *speed_scale = vref;
+    const char *title = "velocity: the cycle-averaged velocity over phi";
+    const char *sub = "red arrows: velocity (blue dot: the cell's centre), grey: solid fraction phi\n"
+                      "x, y in grain diameters d";
+    const int ml = RS_AX_MARGIN_LEFT + 8, mt = rs_title_height(sub) + 6, mr = 250, mb = RS_AX_MARGIN_BOTTOM + 8;
+    int W = ml + pw + mr, H = mt + ph + mb;
+    if (W < rs_title_width(title, sub)) W = rs_title_width(title, sub);
+    if (H < mt + 200) H = mt + 200;
+    rs_canvas cv;
+    if (rs_init(&cv, W, H, RS_PAPER, err, errlen)) return -1;
+    rs_title(&cv, title, sub);
+    const int ox = ml, oy = mt;
     for (int iy = 0; iy < nshow; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
             const gf_field_cell c = avg[(size_t)iy * k.nx + ix];
-            uint8_t g = (uint8_t)lround(255.0 * (c.phi / pmax > 1.0 ? 1.0 : c.phi / pmax));
-            for (int py = 0; py < S; ++py)
-                for (int px = 0; px < S; ++px) put(pix, W, H, ix * S + px, (nshow - 1 - iy) * S + py, g, g, g);
+            uint8_t g[3];
+            rs_map_grey(c.phi / pmax, NULL, g);
+            rs_fill(&cv, ox + ix * S, oy + (nshow - 1 - iy) * S, S, S, g);
         }
+    static const uint8_t red[3] = { 220, 30, 30 }, blue[3] = { 30, 30, 220 };
     for (int iy = 0; iy < nshow; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
             const gf_field_cell c = avg[(size_t)iy * k.nx + ix];
             if (c.phi < 0.05) continue;
-            double cx = (ix + 0.5) * S, cy = (nshow - 1 - iy + 0.5) * S;
+            double cx = ox + (ix + 0.5) * S, cy = oy + (nshow - 1 - iy + 0.5) * S;
             double len = S * hypot(c.vx, c.vy) / vref, ang = atan2(-c.vy, c.vx);
             if (len > 1.5 * S) len = 1.5 * S;
             double ex = cx + len * cos(ang), ey = cy + len * sin(ang);
             int steps = (int)(len * 2) + 1;
             for (int t = 0; t <= steps; ++t)
-                put(pix, W, H, (int)lround(cx + (ex - cx) * t / steps), (int)lround(cy + (ey - cy) * t / steps), 220, 30, 30);
+                rs_px(&cv, (int)lround(cx + (ex - cx) * t / steps), (int)lround(cy + (ey - cy) * t / steps), red);
             for (int side = -1; side <= 1; side += 2) {   /* arrow head */
                 double ha = ang + 3.14159265358979 + side * 0.5, hl = 0.35 * len;
                 for (int t = 0; t <= 4; ++t)
-                    put(pix, W, H, (int)lround(ex + hl * cos(ha) * t / 4), (int)lround(ey + hl * sin(ha) * t / 4), 220, 30, 30);
+                    rs_px(&cv, (int)lround(ex + hl * cos(ha) * t / 4), (int)lround(ey + hl * sin(ha) * t / 4), red);
             }
-            put(pix, W, H, (int)cx, (int)cy, 30, 30, 220);
+            rs_px(&cv, (int)cx, (int)cy, blue);
         }
+    rs_axes(&cv, ox, oy, pw, ph, 0.0, k.nx * k.cx, 0.0, nshow * k.cy, RS_AX_LEFT | RS_AX_BOTTOM | RS_AX_NAMES,
+            "x [d]", "y [d]");
+    const int bx = ox + pw + 24, by = oy + 14, bh = ph - 20 < 120 ? 120 : (ph - 20 > 240 ? 240 : ph - 20);
+    rs_colorbar(&cv, bx, by, 14, bh, 0.0, pmax, rs_map_grey, NULL, "phi");
+    /* the arrow's key: one cell long */
+    const int kx = bx + 80, ky = by + 8;
+    rs_fill(&cv, kx - 2, ky - 2, S + 24, S + 4, (const uint8_t[3]){ 200, 200, 200 });
+    for (int t = 0; t <= 2 * S; ++t) rs_px(&cv, kx + t / 2, ky + S / 2, red);
+    for (int side = -1; side <= 1; side += 2)
+        for (int t = 0; t <= 4; ++t)
+            rs_px(&cv, (int)lround(kx + S - 0.35 * S * cos(0.5) * t / 4),
+                  (int)lround(ky + S / 2 + side * 0.35 * S * sin(0.5) * t / 4), red);
+    char lab[120];
+    snprintf(lab, sizeof lab, "one cell (%.3g d):\n%.3g sqrt(g d)\n(95th percentile\nof the bed's speed;\n"
+             "capped at 1.5 cells)", k.cx, vref);
+    rs_text(&cv, kx, ky + S + 6, lab, 1, RS_INK);
+    rs_meta(&cv, "granflow:area", "%d %d %d %d", ox, oy, pw, ph);
+    rs_meta(&cv, "granflow:colorbar", "%d %d %d %d %.6g %.6g", bx, by, 14, bh, 0.0, pmax);
     char path[1100];
     snprintf(path, sizeof path, "%s/velocity.png", dir);
-    int rc = png_write(path, pix, W, H, 3, err, errlen);
-    free(pix);
+    int rc = rs_write_png(&cv, path, err, errlen);
+    rs_free(&cv);
     return rc;
 }
 

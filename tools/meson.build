@@ -3,7 +3,7 @@ stage_sizes_h = custom_target('stage_sizes.h', input: libgranflow, output: 'stag
 plan_src = ['cmd_plan.c', stage_sizes_h, 'ini.c', 'scene_io.c', 'fileutil.c'] + (have['hydro'] ? ['hydro_config.c'] : [])
 if have_all
 tools_lib = static_library('granflow_tools',
-  'ini.c', 'scene_io.c', 'particles_io.c', 'fileutil.c', 'png.c', 'fields_out.c', 'fields_io.c', 'fields_diag.c', 'solver_run.c', 'checkpoint_io.c', 'calibrate.c', 'fields_compare.c', 'args.c', 'mix_run.c', 'dispersion_io.c', 'particle_mix.c', 'realization.c',
+  'ini.c', 'scene_io.c', 'particles_io.c', 'fileutil.c', 'png.c', 'raster.c', 'fields_out.c', 'fields_io.c', 'fields_diag.c', 'solver_run.c', 'checkpoint_io.c', 'calibrate.c', 'fields_compare.c', 'args.c', 'mix_run.c', 'dispersion_io.c', 'particle_mix.c', 'realization.c',
   'hydro_config.c', 'hydro_run.c', 'svgplot.c', 'particle_out.c', 'flatjson.c',
   dependencies: granflow_dep)
 tools_dep = declare_dependency(link_with: tools_lib, include_directories: include_directories('.'),

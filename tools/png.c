@@ -137,6 +137,12 @@ static size_t deflate_fixed(const uint8_t *in, size_t n, uint8_t *out, int32_t *
 
 int png_write(const char *path, const uint8_t *pix, int w, int h, int channels, char *err, size_t errlen)
 {
+    return png_write_text(path, pix, w, h, channels, 0, NULL, NULL, err, errlen);
+}
+
+int png_write_text(const char *path, const uint8_t *pix, int w, int h, int channels, int ntext,
+                   const char *const *key, const char *const *val, char *err, size_t errlen)
+{
     if (w < 1 || h < 1 || (channels != 1 && channels != 3)) {
         snprintf(err, errlen, "%s: bad image size %dx%d", path, w, h);
         return -1;
@@ -174,6 +180,17 @@ int png_write(const char *path, const uint8_t *pix, int w, int h, int channels, 
     be32(ihdr + 4, (uint32_t)h);
     ihdr[8] = 8; ihdr[9] = channels == 3 ? 2 : 0; ihdr[10] = 0; ihdr[11] = 0; ihdr[12] = 0;
     chunk(fp, "IHDR", ihdr, 13);
+    for (int k = 0; k < ntext; ++k) {
+        /* tEXt: keyword, a zero byte, the text (no terminator) */
+        const size_t kl = strlen(key[k]), vl = strlen(val[k]);
+        uint8_t *t = kl >= 1 && kl <= 79 ? malloc(kl + 1 + vl) : NULL;
+        if (!t) continue;
+        memcpy(t, key[k], kl);
+        t[kl] = 0;
+        memcpy(t + kl + 1, val[k], vl);
+        chunk(fp, "tEXt", t, kl + 1 + vl);
+        free(t);
+    }
     chunk(fp, "IDAT", z, q);
     chunk(fp, "IEND", NULL, 0);
     free(z); free(raw);
