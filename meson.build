@@ -93,6 +93,13 @@ libgranflow = static_library('granflow', lib_src,
 
 granflow_dep = declare_dependency(link_with: libgranflow, include_directories: inc, dependencies: lib_deps)
 
+# granflow.pc, for programs built against the installed library
+# (#include <granflow/granflow.h>; cc app.c $(pkg-config --cflags --libs granflow))
+pkg = import('pkgconfig')
+pkg.generate(libgranflow,
+  name: 'granflow',
+  description: 'Vibrated granular media: particle solver, fields, continuum model, fits and mixing (no allocation, no I/O)')
+
 # The library once more for every SIMD level this machine can run, so tests
 # compare the levels bit for bit and bench/ times each one side by side.
 simd_variant_args = {'none': []}

@@ -138,3 +138,21 @@ if have['particles'] and have['fields'] and have['hydro']
   test('naninf', executable('test_naninf', 'test_naninf.c', dependencies: [granflow_dep, check_dep, m_dep],
        include_directories: test_inc, c_args: simd_args + team_args), suite: 'safety', timeout: 300)
 endif
+# the build installed into a scratch DESTDIR: headers (config.h too), the
+# static library, granflow.pc and the tools; then tools/examples/embed.c
+# built against that tree with pkg-config alone (-std=c11 -pedantic -Werror)
+# and run (issue 21). The example links the plain archive: not with
+# sanitizers or coverage, whose runtimes the .pc does not name.
+pkg_config_prog = find_program('pkg-config', 'pkgconf', required: false)
+if pkg_config_prog.found() and not meson.is_cross_build() and get_option('b_sanitize') == 'none' and not get_option('b_coverage')
+  install_exes = have_tools ? ['granflow'] : ['granflow-plan']
+  if have['online']
+    install_exes += 'granflow-host'
+  endif
+  test('install', find_program('bash'),
+       args: [files('install_check.sh'), find_program('meson').full_path(), meson.project_build_root(),
+              meson.current_build_dir() / 'install_tmp', meson.project_version(),
+              get_option('prefix') / get_option('bindir'), files('../tools/examples/embed.c')] + install_exes,
+       env: ['GF_CC=' + ' '.join(cc.cmd_array()), 'GF_PKG_CONFIG=' + pkg_config_prog.full_path()],
+       suite: 'install', timeout: 120, is_parallel: false)
+endif
