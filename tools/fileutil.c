@@ -57,7 +57,9 @@ FILE *file_open_tmp(const char *path, char *tmp, size_t tmplen, char *err, size_
 {
     snprintf(tmp, tmplen, "%s.tmp.%ld", path, (long)getpid());
     FILE *fp = fopen(tmp, "wb");
-    if (!fp) snprintf(err, errlen, "%s: cannot write: %s", tmp, strerror(errno));
+    if (!fp)
+        snprintf(err, errlen, "%s: cannot write (through the temporary %s): %s; accepted: a path in an existing, "
+                 "writable folder", path, tmp, strerror(errno));
     return fp;
 }
 
@@ -67,7 +69,7 @@ int file_commit(FILE *fp, const char *tmp, const char *path, char *err, size_t e
     if (fsync(fileno(fp)) != 0) bad = 1;
     if (fclose(fp) != 0) bad = 1;
     if (bad) {
-        snprintf(err, errlen, "%s: write failed: %s", tmp, strerror(errno));
+        snprintf(err, errlen, "%s: write failed (through the temporary %s): %s", path, tmp, strerror(errno));
         remove(tmp);
         return -1;
     }
@@ -96,9 +98,73 @@ int file_mkdirs(const char *dir, char *err, size_t errlen)
         snprintf(err, errlen, "%s: cannot create folder: %s", buf, strerror(errno));
         return -1;
     }
+    struct stat sb;
+    if (stat(buf, &sb) != 0 || !S_ISDIR(sb.st_mode)) {
+        snprintf(err, errlen, "%s: exists and is not a folder; accepted: a folder, or a path where one can be "
+                 "made", buf);
+        return -1;
+    }
     return 0;
 }
 
+/* Creates and removes a probe file at probe (exclusive create: nothing of
+ * the user's is touched); 0, or -1 with errno set. */
+static int probe_write(const char *probe)
+{
+    FILE *fp = fopen(probe, "wx");
+    if (!fp) return -1;
+    int bad = fputc('p', fp) == EOF;
+    if (fclose(fp) != 0) bad = 1;
+    int e = errno;
+    remove(probe);
+    errno = e;
+    return bad ? -1 : 0;
+}
+
+int file_check_writable(const char *path, char *err, size_t errlen)
+{
+    struct stat sb;
+    if (stat(path, &sb) == 0 && S_ISDIR(sb.st_mode)) {
+        snprintf(err, errlen, "%s: is a folder; accepted: a file path in an existing, writable folder", path);
+        return -1;
+    }
+    char probe[1200];
+    snprintf(probe, sizeof probe, "%s.probe.%ld", path, (long)getpid());
+    if (probe_write(probe)) {
+        snprintf(err, errlen, "%s: cannot be written: %s; accepted: a file path in an existing, writable folder", path,
+                 strerror(errno));
+        return -1;
+    }
+    return 0;
+}
+
+int file_check_dir_writable(const char *dir, char *err, size_t errlen)
+{
+    /* the folder, or the nearest of its parents that exists (nothing is made) */
+    char buf[1024];
+    snprintf(buf, sizeof buf, "%s", dir);
+    struct stat sb;
+    for (;;) {
+        if (stat(buf, &sb) == 0) break;
+        char *slash = strrchr(buf, '/');
+        if (!slash) { snprintf(buf, sizeof buf, "."); continue; }
+        if (slash == buf) { buf[1] = '\0'; continue; }
+        *slash = '\0';
+    }
+    if (!S_ISDIR(sb.st_mode)) {
+        snprintf(err, errlen, "%s: %s%s is not a folder; accepted: a folder, or a path where one can be made", dir,
+                 strcmp(buf, dir) ? "its part " : "", strcmp(buf, dir) ? buf : "exists and");
+        return -1;
+    }
+    char probe[1200];
+    snprintf(probe, sizeof probe, "%s/.granflow-probe.%ld", buf, (long)getpid());
+    if (probe_write(probe)) {
+        snprintf(err, errlen, "%s: cannot write into %s: %s; accepted: a writable folder", dir,
+                 strcmp(buf, dir) ? buf : "this folder", strerror(errno));
+        return -1;
+    }
+    return 0;
+}
 int text_next_line(const char **p, char *buf, size_t n)
 {
     const char *s = *p;

@@ -128,8 +128,8 @@ gf_status drive_solver(gf_dem *dem, const gf_scene *s, gf_fields *fld, const dri
     long every = per / ((long)(o->samples_per_frame > 0 ? o->samples_per_frame : 5) * frames);
     if (every < 1) every = 1;
     memset(r, 0, sizeof *r);
-    double t0 = now_seconds(), last = t0;
-    long done = o->start;
+    double t0 = now_seconds(), last = t0, rate = 0.0;
+    long done = o->start, last_done = done;
     r->samples = o->start_samples;
     gf_status st = gf_dem_step_threads(dem, 0, o->threads);
     const long chunk = 1000;
@@ -146,6 +146,10 @@ gf_status drive_solver(gf_dem *dem, const gf_scene *s, gf_fields *fld, const dri
         if (o->on_cycle || ck_steps) k = stop_at(done, k, settle, per);   /* the end of the cycle */
         if (o->on_cycle && done < settle && done + k > settle) k = settle - done;   /* and the start of driving */
         if (watch > done && watch - done < k) k = watch - done;             /* and the next watch point */
+        if (o->stop && *o->stop) {
+            if (done < settle) { r->interrupted = (int)*o->stop; break; }
+            k = stop_at(done, k, settle, per);                              /* on to the cycle's end */
+        }
         st = gf_dem_step_threads(dem, k, o->threads);
         if (st != GF_OK) break;
         done += k;
@@ -168,9 +172,20 @@ gf_status drive_solver(gf_dem *dem, const gf_scene *s, gf_fields *fld, const dri
             r->stopped = o->on_checkpoint(o->ck_ctx, dem, done, r->samples);
             if (r->stopped) break;
         }
+        if (o->stop && *o->stop && done > settle && (done - settle) % per == 0) {
+            r->interrupted = (int)*o->stop;
+            if (o->on_checkpoint && o->checkpoint_every > 0 && (done - settle) % ck_steps != 0) {
+                o->on_checkpoint(o->ck_ctx, dem, done, r->samples);
+                r->interrupt_checkpoint = 1;
+            } else if (ck_steps) r->interrupt_checkpoint = 1;
+            break;
+        }
         double t = now_seconds();
         if (!o->quiet && t - last > 1.0) {
-            double rate = (double)(done - o->start) * s->count / (t - t0);
+            /* the rate of the last stretch, smoothed: settling has no samples and is faster than driving */
+            double now_rate = (double)(done - last_done) * s->count / (t - last);
+            rate = rate > 0.0 && (done > settle) == (last_done > settle) ? 0.7 * rate + 0.3 * now_rate : now_rate;
+            last_done = done;
             long cyc = done > settle ? (done - settle) / per : 0;
             fprintf(stderr, "\r%s: %s, cycle %ld/%d, %.3g particle-steps/s, %.0f s left   ", s->name,
                     done <= settle ? "settling" : "driven", cyc, s->cycles, rate,

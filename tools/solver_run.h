@@ -2,6 +2,7 @@
 #ifndef GF_TOOLS_SOLVER_RUN_H
 #define GF_TOOLS_SOLVER_RUN_H
 #include "granflow/granflow.h"
+#include <signal.h>
 #include "scene_io.h"
 
 /* Builds a solver for the scene in a fresh buffer (*buf_out, to free) and
@@ -36,6 +37,11 @@ typedef struct drive_opts {
      * the driven cycles (2 (t - settling) <= the run's driven time), so that
      * an estimate can be made of each half (NULL: none) */
     gf_fields *fld_first;
+    /* set (to the signal's number) by a signal handler: the loop runs on to
+     * the end of the driven cycle in progress (at once while settling),
+     * takes that cycle's sample, on_cycle and, with on_checkpoint, a
+     * checkpoint there, and stops (drive_result.interrupted). NULL: none */
+    volatile sig_atomic_t *stop;
 } drive_opts;
 
 typedef struct drive_result {
@@ -44,6 +50,8 @@ typedef struct drive_result {
     double fields_s;        /* of which field sampling */
     long samples;
     int stopped;            /* on_checkpoint asked to stop (its return value) */
+    int interrupted;        /* the signal that stopped the loop (drive_opts.stop), or 0 */
+    int interrupt_checkpoint; /* 1: a checkpoint was written where it stopped */
 } drive_result;
 
 /* Settles and drives the scene's cycles; with fld, samples the driven phase
