@@ -13,7 +13,7 @@
 #include "fields_io.h"
 #include "fields_out.h"
 #include "fileutil.h"
-#include "png.h"
+#include "raster.h"
 #include "dispersion_io.h"
 #include "particle_mix.h"
 
@@ -483,36 +483,30 @@ static int first_09(const double *c, long cycles, int w)
 
 /* ---- pictures ----------------------------------------------------------- */
 
-typedef struct canvas { uint8_t *pix; int w, h; } canvas;
+/* bed cells light grey, the rest white, in a panel at (ox, oy) of S pixels a cell */
+static const uint8_t BED_RGB[3] = { 225, 225, 225 }, AIR_RGB[3] = { 255, 255, 255 };
 
-static void dot(canvas *c, int x, int y, const uint8_t rgb[3])
+static void bed_background(rs_canvas *c, const flow_data *fd, int ox, int oy, int S)
 {
-    if (x < 0 || y < 0 || x >= c->w || y >= c->h) return;
-    memcpy(c->pix + ((size_t)y * c->w + x) * 3, rgb, 3);
+    for (int iy = 0; iy < fd->nshow; ++iy)
+        for (int ix = 0; ix < fd->d.nx; ++ix)
+            rs_fill(c, ox + ix * S, oy + (fd->nshow - 1 - iy) * S, S, S,
+                    fd->phi_avg[(size_t)iy * fd->d.nx + ix] >= fd->d.rho_min ? BED_RGB : AIR_RGB);
 }
 
-static void disk(canvas *c, double x, double y, double r, const uint8_t rgb[3])
+/* the panel's axes: the container's x and y in mean grain diameters */
+static void panel_axes(rs_canvas *c, const flow_data *fd, int ox, int oy, int S, int flags)
+{
+    rs_axes(c, ox, oy, fd->d.nx * S, fd->nshow * S, 0.0, fd->d.nx * fd->d.cx / fd->dmean, 0.0,
+            fd->nshow * fd->d.cy / fd->dmean, flags, "x [d]", "y [d]");
+}
+
+static void disk(rs_canvas *c, double x, double y, double r, const uint8_t rgb[3])
 {
     int r0 = (int)ceil(r);
     for (int dy = -r0; dy <= r0; ++dy)
         for (int dx = -r0; dx <= r0; ++dx)
-            if (dx * dx + dy * dy <= r * r + 0.25) dot(c, (int)lround(x) + dx, (int)lround(y) + dy, rgb);
-}
-
-static void fill_rect(canvas *c, int x0, int y0, int w, int h, const uint8_t rgb[3])
-{
-    for (int y = y0; y < y0 + h; ++y)
-        for (int x = x0; x < x0 + w; ++x) dot(c, x, y, rgb);
-}
-
-/* bed cells light grey, the rest white, in a panel at (ox, oy) of S pixels a cell */
-static void bed_background(canvas *c, const flow_data *fd, int ox, int oy, int S)
-{
-    static const uint8_t bed[3] = { 225, 225, 225 }, air[3] = { 255, 255, 255 };
-    for (int iy = 0; iy < fd->nshow; ++iy)
-        for (int ix = 0; ix < fd->d.nx; ++ix)
-            fill_rect(c, ox + ix * S, oy + (fd->nshow - 1 - iy) * S, S, S,
-                      fd->phi_avg[(size_t)iy * fd->d.nx + ix] >= fd->d.rho_min ? bed : air);
+            if (dx * dx + dy * dy <= r * r + 0.25) rs_px(c, (int)lround(x) + dx, (int)lround(y) + dy, rgb);
 }
 
 static void hue(double h, uint8_t rgb[3])
@@ -526,29 +520,44 @@ static void hue(double h, uint8_t rgb[3])
     case 1: r = q; g = 1; break;
     case 2: g = 1; b = f; break;
     case 3: g = q; b = 1; break;
-    case 4: r = f; b = 1; break;
     default: r = 1; b = q; break;
+    case 4: r = f; b = 1; break;
     }
     rgb[0] = (uint8_t)(20 + 170 * r); rgb[1] = (uint8_t)(20 + 150 * g); rgb[2] = (uint8_t)(20 + 170 * b);
 }
 
+static int write_picture(const rs_canvas *c, const char *out, const char *name, char *err, size_t errlen)
+{
+    char path[1200];
+    snprintf(path, sizeof path, "%s/%s", out, name);
+    return rs_write_png(c, path, err, errlen);
+}
+
 /* 2 x 3 panels: vertical bands (top row) and horizontal layers (bottom), at
  * cycles 0, 1 and N; a tracer is a disk that covers its share of the bed */
-static int write_bands(const char *out, const flow_data *fd, const float *const pos[3][2], int n,
-                       const uint8_t *cv, const uint8_t *ch, char *err, size_t errlen)
+static int write_bands(const char *out, const flow_data *fd, const char *scene, const float *const pos[3][2], int n,
+                       const uint8_t *cv, const uint8_t *ch, long bands, long cycles, char *err, size_t errlen)
 {
-    const int S = 8, gap = 6, pw = fd->d.nx * S, ph = fd->nshow * S;
-    canvas c = { NULL, 3 * pw + 4 * gap, 2 * ph + 3 * gap };
-    c.pix = malloc((size_t)c.w * c.h * 3);
-    if (!c.pix) { snprintf(err, errlen, "out of memory"); return -1; }
-    memset(c.pix, 90, (size_t)c.w * c.h * 3);
+    const int S = 8, pw = fd->d.nx * S, ph = fd->nshow * S, gx = 22, gy = 30;
+    char title[200], sub[300];
+    snprintf(title, sizeof title, "bands: %s, tracers by their band at the start", scene);
+    snprintf(sub, sizeof sub, "%d tracers in %ld vertical bands (top row) and %ld horizontal layers (bottom row), "
+             "at cycles 0, 1 and %ld\nof the flow; x, y in grain diameters d", n, bands, bands, cycles);
+    const int ml = RS_AX_MARGIN_LEFT + 8, mt = rs_title_height(sub) + 14, mb = RS_AX_MARGIN_BOTTOM + 74;
+    int W = ml + 3 * pw + 2 * gx + 16, H = mt + 2 * ph + gy + mb;
+    if (W < rs_title_width(title, sub)) W = rs_title_width(title, sub);
+    if (W < ml + 330) W = ml + 330;
+    rs_canvas c;
+    if (rs_init(&c, W, H, RS_PAPER, err, errlen)) return -1;
+    rs_title(&c, title, sub);
     double bed = 0.0;
     for (size_t i = 0; i < (size_t)fd->d.nx * fd->d.ny; ++i) bed += fd->phi_avg[i] >= fd->d.rho_min;
     const double r = fmax(1.0, 1.1 * sqrt(bed * S * S / (3.14159 * n)));
     static const uint8_t col[2][3] = { { 25, 55, 140 }, { 245, 175, 40 } };
+    const long cyc[3] = { 0, cycles < 1 ? 0 : 1, cycles };
     for (int row = 0; row < 2; ++row)
         for (int k = 0; k < 3; ++k) {
-            const int ox = gap + k * (pw + gap), oy = gap + row * (ph + gap);
+            const int ox = ml + k * (pw + gx), oy = mt + row * (ph + gy);
             bed_background(&c, fd, ox, oy, S);
             const float *x = pos[k][0], *y = pos[k][1];
             const uint8_t *cc = row ? ch : cv;
@@ -557,41 +566,145 @@ static int write_bands(const char *out, const flow_data *fd, const float *const 
                 if (py < oy) continue;
                 disk(&c, px, py, r, col[cc[i] & 1]);
             }
+            rs_fill(&c, ox + pw, oy - 12, gx, ph + 12, RS_PAPER);   /* disks past the right wall */
+            panel_axes(&c, fd, ox, oy, S, (k == 0 ? RS_AX_LEFT : 0) | (row == 1 ? RS_AX_BOTTOM : 0) |
+                                          (row == 1 && k == 0 ? RS_AX_NAMES : 0));
+            char lab[60];
+            snprintf(lab, sizeof lab, "%s, cycle %ld", row ? "layers" : "bands", cyc[k]);
+            rs_text(&c, ox, oy - 13, lab, 1, RS_INK);
         }
-    char path[1200];
-    snprintf(path, sizeof path, "%s/bands.png", out);
-    int rc = png_write(path, c.pix, c.w, c.h, 3, err, errlen);
-    free(c.pix);
+    const uint8_t sw[4][3] = { { col[0][0], col[0][1], col[0][2] }, { col[1][0], col[1][1], col[1][2] },
+                               { BED_RGB[0], BED_RGB[1], BED_RGB[2] }, { AIR_RGB[0], AIR_RGB[1], AIR_RGB[2] } };
+    const char *const nm[4] = { "bands 1, 3, 5, ... at cycle 0 (left to right; layers: bottom to top)",
+                                "bands 2, 4, 6, ... at cycle 0", "the bed (cycle-averaged phi >= rho_min)",
+                                "outside the bed" };
+    rs_legend(&c, ml, mt + 2 * ph + gy + RS_AX_MARGIN_BOTTOM + 6, 4, sw, nm);
+    rs_meta(&c, "granflow:area", "%d %d %d %d", ml, mt, pw, ph);
+    rs_meta(&c, "granflow:panels", "3 2 %d %d", pw + gx, ph + gy);
+    int rc = write_picture(&c, out, "bands.png", err, errlen);
+    rs_free(&c);
     return rc;
 }
 
-/* lambda per seed cell: blue below the threshold (regular), through white
- * at it, to red at three times it (chaotic); empty cells grey */
-static int write_ftle(const char *out, const flow_data *fd, const float *lam, const int *cell_of_seed, int ns,
-                      double thr, char *err, size_t errlen)
+/* The FTLE's two classes: regular (below the threshold thr) in blues, dark
+ * at 0 to light at thr; chaotic (at or above it) in reds, light at thr to
+ * dark at 3 thr and beyond. t: lambda / (3 thr). */
+static void ftle_map(double t, const void *ctx, uint8_t rgb[3])
 {
-    const int S = 10, W = fd->d.nx * S, H = fd->nshow * S;
-    canvas c = { malloc((size_t)W * H * 3), W, H };
-    if (!c.pix) { snprintf(err, errlen, "out of memory"); return -1; }
-    memset(c.pix, 150, (size_t)W * H * 3);
+    (void)ctx;
+    const double q = 3.0 * (t < 0.0 ? 0.0 : t);   /* lambda / thr */
+    if (q < 1.0) {
+        rgb[0] = (uint8_t)lround(25 + 125 * q); rgb[1] = (uint8_t)lround(55 + 140 * q); rgb[2] = (uint8_t)lround(160 + 85 * q);
+    } else {
+        const double a = fmin(1.0, (q - 1.0) / 2.0);
+        rgb[0] = (uint8_t)lround(245 - 85 * a); rgb[1] = (uint8_t)lround(150 - 135 * a); rgb[2] = (uint8_t)lround(130 - 115 * a);
+    }
+}
+
+/* lambda per seed cell by ftle_map; cells without a seed (outside the bed) grey */
+static int write_ftle(const char *out, const flow_data *fd, const char *scene, const float *lam,
+                      const int *cell_of_seed, int ns, double thr, int K, double unmixed, char *err, size_t errlen)
+{
+    static const uint8_t none[3] = { 150, 150, 150 };
+    const int S = 10, pw = fd->d.nx * S, ph = fd->nshow * S;
+    int nchaos = 0;
+    for (int s = 0; s < ns; ++s) nchaos += !(lam[s] < thr);
+    char title[200], sub[400];
+    snprintf(title, sizeof title, "ftle: %s, finite-time Lyapunov exponent", scene);
+    snprintf(sub, sizeof sub, "of the noise-free period map over K = %d periods, one seed a bed cell; x, y in grain "
+             "diameters d\nregular (blue): FTLE below 2 ln(K) / K = %.3g per period, chaotic (red): at or above it",
+             K, thr);
+    const int ml = RS_AX_MARGIN_LEFT + 8, mt = rs_title_height(sub) + 8, mb = RS_AX_MARGIN_BOTTOM + 56;
+    int W = ml + pw + 170, H = mt + ph + mb;
+    if (W < rs_title_width(title, sub)) W = rs_title_width(title, sub);
+    if (H < mt + 220) H = mt + 220;
+    rs_canvas c;
+    if (rs_init(&c, W, H, RS_PAPER, err, errlen)) return -1;
+    rs_title(&c, title, sub);
+    rs_fill(&c, ml, mt, pw, ph, none);
     for (int s = 0; s < ns; ++s) {
         const int ix = cell_of_seed[s] % fd->d.nx, iy = cell_of_seed[s] / fd->d.nx;
         if (iy >= fd->nshow) continue;
-        double q = lam[s] / thr;   /* 1 at the threshold */
         uint8_t rgb[3];
-        if (q <= 1.0) {
-            double a = q < 0.0 ? 0.0 : q;
-            rgb[0] = (uint8_t)(30 + 200 * a); rgb[1] = (uint8_t)(70 + 160 * a); rgb[2] = (uint8_t)(200 + 30 * a);
-        } else {
-            double a = fmin(1.0, (q - 1.0) / 2.0);
-            rgb[0] = (uint8_t)(230 - 20 * a); rgb[1] = (uint8_t)(230 - 200 * a); rgb[2] = (uint8_t)(230 - 200 * a);
-        }
-        fill_rect(&c, ix * S, (fd->nshow - 1 - iy) * S, S, S, rgb);
+        ftle_map(lam[s] / (3.0 * thr), NULL, rgb);
+        rs_fill(&c, ml + ix * S, mt + (fd->nshow - 1 - iy) * S, S, S, rgb);
     }
-    char path[1200];
-    snprintf(path, sizeof path, "%s/ftle.png", out);
-    int rc = png_write(path, c.pix, W, H, 3, err, errlen);
-    free(c.pix);
+    panel_axes(&c, fd, ml, mt, S, RS_AX_LEFT | RS_AX_BOTTOM | RS_AX_NAMES);
+    const int bx = ml + pw + 24, by = mt + 14, bh = ph - 20 < 150 ? 150 : (ph - 20 > 240 ? 240 : ph - 20);
+    rs_colorbar(&c, bx, by, 14, bh, 0.0, 3.0 * thr, ftle_map, NULL, "FTLE [1/period]");
+    /* the threshold on the bar */
+    const int ty = by + (int)lround((1.0 - 1.0 / 3.0) * (bh - 1));
+    rs_fill(&c, bx - 4, ty, 22, 1, RS_INK);
+    rs_text(&c, bx + 56, ty - 3, "< threshold", 1, RS_INK);
+    const uint8_t sw[3][3] = { { 90, 125, 205 }, { 220, 100, 85 }, { none[0], none[1], none[2] } };
+    char l0[120], l1[120];
+    snprintf(l0, sizeof l0, "regular: %.1f %% of the bed's mass (%d of %d seeds)", 100.0 * unmixed, ns - nchaos, ns);
+    snprintf(l1, sizeof l1, "chaotic: %.1f %% (%d seeds)%s", 100.0 * (1.0 - unmixed), nchaos,
+             nchaos ? "" : ": none in this flow over K periods");
+    const char *const nm[3] = { l0, l1, "no seed (outside the bed)" };
+    rs_legend(&c, ml, mt + ph + RS_AX_MARGIN_BOTTOM + 6, 3, sw, nm);
+    rs_meta(&c, "granflow:area", "%d %d %d %d", ml, mt, pw, ph);
+    rs_meta(&c, "granflow:colorbar", "%d %d %d %d %.6g %.6g", bx, by, 14, bh, 0.0, 3.0 * thr);
+    rs_meta(&c, "granflow:ftle", "threshold %.6g seeds %d chaotic %d", thr, ns, nchaos);
+    int rc = write_picture(&c, out, "ftle.png", err, errlen);
+    rs_free(&c);
+    return rc;
+}
+
+/* Poincare section: seeds on the bed's mid-height line and on the verticals
+ * at a quarter and three quarters of the width, without noise, a dot where
+ * each is after every period */
+static int write_poincare(const char *out, const flow_data *fd, const char *scene, gf_mixer *m, long periods,
+                          int steps, char *err, size_t errlen)
+{
+    enum { NH = 32, NV = 12, NP = NH + 2 * NV };
+    float px[NP], py[NP];
+    const size_t cells = (size_t)fd->d.nx * fd->d.ny;
+    double ymid = 0.0, wy = 0.0, ytop = 0.0;
+    for (size_t i = 0; i < cells; ++i) {
+        double yc = ((double)(i / fd->d.nx) + 0.5) * fd->d.cy;
+        ymid += fd->phi_avg[i] * yc;
+        wy += fd->phi_avg[i];
+        if (fd->phi_avg[i] >= 0.3 && yc > ytop) ytop = yc;
+    }
+    ymid = wy > 0.0 ? ymid / wy : 0.5 * fd->d.ny * fd->d.cy;
+    if (!(ytop > 0.0)) ytop = 2.0 * ymid;
+    float wdt, hgt;
+    gf_mix_extent(m, &wdt, &hgt);
+    for (int k = 0; k < NH; ++k) { px[k] = (float)(wdt * (k + 0.5) / NH); py[k] = (float)ymid; }
+    for (int k = 0; k < NV; ++k) {
+        px[NH + k] = 0.25f * wdt; py[NH + k] = (float)(ytop * (k + 0.5) / NV);
+        px[NH + NV + k] = 0.75f * wdt; py[NH + NV + k] = (float)(ytop * (k + 0.5) / NV);
+    }
+    const int S = 10, pw = fd->d.nx * S, ph = fd->nshow * S;
+    char title[200], sub[400];
+    snprintf(title, sizeof title, "poincare: %s, Poincare section of the flow", scene);
+    snprintf(sub, sizeof sub, "%d seeds (one colour each: %d on the bed's mid-height, %d on each of the verticals at "
+             "1/4 and 3/4\nof the width), a dot after each of %ld periods, no noise: closed curves are islands "
+             "(unmixed), scatter is chaos\nx, y in grain diameters d", NP, NH, NV, periods);
+    const int ml = RS_AX_MARGIN_LEFT + 8, mt = rs_title_height(sub) + 8, mb = RS_AX_MARGIN_BOTTOM + 40;
+    int W = ml + pw + 24, H = mt + ph + mb;
+    if (W < rs_title_width(title, sub)) W = rs_title_width(title, sub);
+    rs_canvas c;
+    if (rs_init(&c, W, H, RS_PAPER, err, errlen)) return -1;
+    rs_title(&c, title, sub);
+    bed_background(&c, fd, ml, mt, S);
+    for (long p = 0; p < periods; ++p) {
+        gf_mix_advect(m, px, py, NP, (double)p * fd->d.period, 1, steps, 0);
+        for (int k = 0; k < NP; ++k) {
+            uint8_t rgb[3];
+            hue(k * 0.618034, rgb);
+            const int qx = (int)(px[k] / fd->d.cx * S), qy = (int)(ph - py[k] / fd->d.cy * S);
+            if (qx >= 0 && qx < pw - 1 && qy >= 0 && qy < ph - 1) rs_fill(&c, ml + qx, mt + qy, 2, 2, rgb);
+        }
+    }
+    panel_axes(&c, fd, ml, mt, S, RS_AX_LEFT | RS_AX_BOTTOM | RS_AX_NAMES);
+    const uint8_t sw[2][3] = { { BED_RGB[0], BED_RGB[1], BED_RGB[2] }, { AIR_RGB[0], AIR_RGB[1], AIR_RGB[2] } };
+    const char *const nm[2] = { "the bed (cycle-averaged phi >= rho_min)", "outside the bed" };
+    rs_legend(&c, ml, mt + ph + RS_AX_MARGIN_BOTTOM + 6, 2, sw, nm);
+    rs_meta(&c, "granflow:area", "%d %d %d %d", ml, mt, pw, ph);
+    int rc = write_picture(&c, out, "poincare.png", err, errlen);
+    rs_free(&c);
     return rc;
 }
 
@@ -912,47 +1025,9 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     /* pictures */
     const float *pos[3][2] = { { snap, snap + n }, { snap + 2 * (size_t)n, snap + 3 * (size_t)n }, { x, y } };
     if (o->cycles < 1) { pos[1][0] = x; pos[1][1] = y; }
-    if (write_bands(out, &fd, pos, n, cbv, cbh, err, errlen)) goto done;
-    if (write_ftle(out, &fd, lam, seed_cell, ns, thr, err, errlen)) goto done;
-    {
-        /* Poincare section: seeds on the bed's mid-height line and on the
-         * verticals at a quarter and three quarters of the width, without noise */
-        enum { NH = 32, NV = 12, NP = NH + 2 * NV };
-        float px[NP], py[NP];
-        double ymid = 0.0, wy = 0.0, ytop = 0.0;
-        for (size_t i = 0; i < cells; ++i) {
-            double yc = ((double)(i / fd.d.nx) + 0.5) * fd.d.cy;
-            ymid += fd.phi_avg[i] * yc;
-            wy += fd.phi_avg[i];
-            if (fd.phi_avg[i] >= 0.3 && yc > ytop) ytop = yc;
-        }
-        ymid = wy > 0.0 ? ymid / wy : 0.5 * fd.d.ny * fd.d.cy;
-        if (!(ytop > 0.0)) ytop = 2.0 * ymid;
-        float wdt, hgt;
-        gf_mix_extent(m, &wdt, &hgt);
-        for (int k = 0; k < NH; ++k) { px[k] = (float)(wdt * (k + 0.5) / NH); py[k] = (float)ymid; }
-        for (int k = 0; k < NV; ++k) {
-            px[NH + k] = 0.25f * wdt; py[NH + k] = (float)(ytop * (k + 0.5) / NV);
-            px[NH + NV + k] = 0.75f * wdt; py[NH + NV + k] = (float)(ytop * (k + 0.5) / NV);
-        }
-        const int S = 10, W = fd.d.nx * S, H = fd.nshow * S;
-        canvas c = { malloc((size_t)W * H * 3), W, H };
-        if (!c.pix) { snprintf(err, errlen, "out of memory"); goto done; }
-        bed_background(&c, &fd, 0, 0, S);
-        for (long p = 0; p < o->poincare_periods; ++p) {
-            gf_mix_advect(m, px, py, NP, (double)p * fd.d.period, 1, steps, 0);
-            for (int k = 0; k < NP; ++k) {
-                uint8_t rgb[3];
-                hue(k * 0.618034, rgb);
-                const int qx = (int)(px[k] / fd.d.cx * S), qy = (int)(H - py[k] / fd.d.cy * S);
-                fill_rect(&c, qx, qy, 2, 2, rgb);
-            }
-        }
-        snprintf(path, sizeof path, "%s/poincare.png", out);
-        int prc = png_write(path, c.pix, W, H, 3, err, errlen);
-        free(c.pix);
-        if (prc) goto done;
-    }
+    if (write_bands(out, &fd, r->name, pos, n, cbv, cbh, o->bands, o->cycles, err, errlen)) goto done;
+    if (write_ftle(out, &fd, r->name, lam, seed_cell, ns, thr, K, r->unmixed, err, errlen)) goto done;
+    if (write_poincare(out, &fd, r->name, m, o->poincare_periods, steps, err, errlen)) goto done;
     r->seconds = now_seconds() - t_start;
 
     /* against the particles' own indices, when the run recorded them */
