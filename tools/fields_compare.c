@@ -12,7 +12,7 @@
 #include <string.h>
 #include "fields_compare.h"
 #include "fields_out.h"
-#include "png.h"
+#include "raster.h"
 #include "fileutil.h"
 
 static double pick(const gf_field_cell *c, int q) { return q == 0 ? c->vx : q == 1 ? c->vy : c->phi; }
@@ -106,50 +106,86 @@ static double percentile(const gf_fields *b, int q, int fr, int pct)
     return r > 0 ? r : 1.0;
 }
 
-/* rows: how many rows from the floor to show (those the reference's bed reaches) */
+/* rows: how many rows from the floor to show (those the reference's bed
+ * reaches). The PNG: a title, the rows named (model above reference), each
+ * tile's frame and phase (the last: the cycle average, on its own scale),
+ * axes in grain diameters, a grey bar for each scale; compare_Q.svg shows it
+ * with the same in vector text. */
 static int picture(const gf_fields *a, const gf_fields *b, int q, int rows, const char *dir, char *err, size_t errlen)
 {
+    static const uint8_t empty[3] = { 20, 40, 90 };
     gf_fields_dims k = gf_fields_get_dims(b);
-    const int S = 3, gap = 2, tiles = 11, W = tiles * (k.nx * S + gap) + gap, H = 2 * (rows * S + gap) + gap;
-    uint8_t *pix = malloc((size_t)W * H * 3);
-    if (!pix) { snprintf(err, errlen, "out of memory"); return -1; }
-    memset(pix, 40, (size_t)W * H * 3);
+    int S = (80 + k.nx - 1) / k.nx;
+    S = S < 3 ? 3 : (S > 10 ? 10 : S);
+    const int tiles = 11, tw = k.nx * S, th = rows * S, gx = 12, gavg = 26, gy = 12;
+    const char *what = q == 0 ? "horizontal velocity vx" : q == 1 ? "vertical velocity vy" : "solid fraction phi";
+    const char *unit = q < 2 ? "sqrt(g d)" : "1";
+    char title[200], sub[400];
+    snprintf(title, sizeof title, "compare_%s: %s, model (top row) against reference (bottom row)", NAMES[q], what);
+    snprintf(sub, sizeof sub, "%d of the %d phase frames of a cycle (fr = frame, ph = phase) and, right, the cycle "
+             "average on its own scale\nx, y in grain diameters d; grey clipped at the bars' ends; %s in %s",
+             tiles - 1, k.frames, NAMES[q], unit);
+    const int ml = RS_AX_MARGIN_LEFT + 70, mt = rs_title_height(sub) + 14, mb = RS_AX_MARGIN_BOTTOM + 26;
+    const int gw = tiles * tw + (tiles - 2) * gx + gavg, gh = 2 * th + gy;
+    const int bars = 2 * 96;
+    int W = ml + gw + 24 + bars, H = mt + gh + mb;
+    if (W < rs_title_width(title, sub)) W = rs_title_width(title, sub);
+    if (H < mt + 200) H = mt + 200;
+    rs_canvas cv;
+    if (rs_init(&cv, W, H, RS_PAPER, err, errlen)) return -1;
+    rs_title(&cv, title, sub);
     const double s_frames = percentile(b, q, -2, 99), s_cycle = percentile(b, q, -1, 95);
     for (int t = 0; t < tiles; ++t) {
         int fr = t == tiles - 1 ? -1 : t * k.frames / (tiles - 1);
         double scale = fr < 0 ? s_cycle : s_frames;
+        const int ox = ml + t * (tw + gx) + (fr < 0 ? gavg - gx : 0);
         for (int row = 0; row < 2; ++row) {
             const gf_fields *src = row ? b : a;
-            int ox = gap + t * (k.nx * S + gap), oy = gap + row * (rows * S + gap);
+            const int oy = mt + row * (th + gy);
             for (int iy = 0; iy < rows; ++iy)
                 for (int ix = 0; ix < k.nx; ++ix) {
                     gf_field_cell c;
                     if (row) gf_fields_cell(src, fr, ix, iy, &c);
                     else model_cell(a, b, fr, ix, iy, &c);
-                    uint8_t r, g, bl;
-                    if (c.mass <= 0) { r = 20; g = 40; bl = 90; }
-                    else {
-                        double v = q < 2 ? 0.5 + 0.5 * pick(&c, q) / scale : pick(&c, q) / scale;
-                        v = v < 0 ? 0 : (v > 1 ? 1 : v);
-                        r = g = bl = (uint8_t)lround(255 * v);
-                    }
-                    for (int py = 0; py < S; ++py)
-                        for (int px = 0; px < S; ++px) {
-                            uint8_t *p = pix + ((size_t)(oy + (rows - 1 - iy) * S + py) * W + ox + ix * S + px) * 3;
-                            p[0] = r; p[1] = g; p[2] = bl;
-                        }
+                    uint8_t rgb[3];
+                    if (c.mass <= 0) memcpy(rgb, empty, 3);
+                    else rs_map_grey(q < 2 ? 0.5 + 0.5 * pick(&c, q) / scale : pick(&c, q) / scale, NULL, rgb);
+                    rs_fill(&cv, ox + ix * S, oy + (rows - 1 - iy) * S, S, S, rgb);
                 }
+            rs_axes(&cv, ox, oy, tw, th, 0.0, k.nx * k.cx, 0.0, rows * k.cy,
+                    (t == 0 ? RS_AX_LEFT : 0) | (row ? RS_AX_BOTTOM : 0) | (row && t == 0 ? RS_AX_NAMES : 0),
+                    "x [d]", "y [d]");
         }
+        char lab[40];
+        if (fr < 0) snprintf(lab, sizeof lab, "cycle avg");
+        else snprintf(lab, sizeof lab, "fr %d ph %.2f", fr, (double)fr / k.frames);
+        rs_text(&cv, ox, mt - 13, lab, 1, RS_INK);
     }
+    for (int row = 0; row < 2; ++row) {
+        const int cy = mt + row * (th + gy) + th / 2;
+        rs_text(&cv, 8, cy - 10, row ? "reference" : "model", 1, RS_INK);
+        rs_text(&cv, 8, cy + 2, row ? "(bottom)" : "(top)", 1, RS_GRID);
+    }
+    const int bx = ml + gw + 24, by = mt + 4, bh = gh - 8 < 110 ? 110 : gh - 8;
+    char name[40];
+    snprintf(name, sizeof name, "frames");
+    rs_colorbar(&cv, bx, by, 14, bh, q < 2 ? -s_frames : 0.0, s_frames, rs_map_grey, NULL, name);
+    snprintf(name, sizeof name, "cycle avg");
+    rs_colorbar(&cv, bx + 96, by, 14, bh, q < 2 ? -s_cycle : 0.0, s_cycle, rs_map_grey, NULL, name);
+    const uint8_t sw[1][3] = { { empty[0], empty[1], empty[2] } };
+    const char *const nm[1] = { "no grains (reference) or no material (model) in the cell" };
+    rs_legend(&cv, ml, mt + gh + RS_AX_MARGIN_BOTTOM + 4, 1, sw, nm);
+    rs_meta(&cv, "granflow:tile", "%d %d %d %d", ml, mt, tw, th);
+    rs_meta(&cv, "granflow:rows", "model %d reference %d", mt, mt + th + gy);
+    rs_meta(&cv, "granflow:colorbar", "%d %d %d %d %.6g %.6g", bx, by, 14, bh, q < 2 ? -s_frames : 0.0, s_frames);
     char path[1100];
     snprintf(path, sizeof path, "%s/compare_%s.png", dir, NAMES[q]);
-    int rc = png_write(path, pix, W, H, 3, err, errlen);
-    free(pix);
+    int rc = rs_write_png(&cv, path, err, errlen);
+    rs_free(&cv);
     if (rc) return rc;
-    /* the same montage, labelled: compare_Q.svg shows compare_Q.png with a
-     * title, the rows and tiles named and the grey scales' values */
-    const int ml = 110, mt = 64, mb = 96, SW = W + ml + 20, SH = H + mt + mb;
-    const char *what = q == 0 ? "horizontal velocity vx" : q == 1 ? "vertical velocity vy" : "solid fraction phi";
+    /* compare_Q.svg: compare_Q.png under a title, with the rows, the tiles
+     * and the grey scales' values in vector text */
+    const int sl = 110, st = 64, sb = 96, SW = W + sl + 20, SH = H + st + sb;
     snprintf(path, sizeof path, "%s/compare_%s.svg", dir, NAMES[q]);
     char tmp[1200];
     FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen);
@@ -158,34 +194,35 @@ static int picture(const gf_fields *a, const gf_fields *b, int q, int rows, cons
             "height=\"%d\" font-family=\"sans-serif\" font-size=\"13\">\n<rect width=\"100%%\" height=\"100%%\" "
             "fill=\"white\"/>\n", SW, SH);
     fprintf(fp, "<text x=\"%d\" y=\"24\" font-size=\"16\">%s: the model (top row) against the reference (bottom "
-            "row), %d of the %d phase frames of a cycle and the cycle average</text>\n", ml, what, tiles - 1, k.frames);
+            "row), %d of the %d phase frames of a cycle and the cycle average</text>\n", sl, what, tiles - 1, k.frames);
     fprintf(fp, "<image x=\"%d\" y=\"%d\" width=\"%d\" height=\"%d\" xlink:href=\"compare_%s.png\" "
-            "href=\"compare_%s.png\"/>\n", ml, mt, W, H, NAMES[q], NAMES[q]);
+            "href=\"compare_%s.png\"/>\n", sl, st, W, H, NAMES[q], NAMES[q]);
     for (int t = 0; t < tiles; ++t) {
-        const int fr = t == tiles - 1 ? -1 : t * k.frames / (tiles - 1), cx = ml + gap + t * (k.nx * S + gap) + k.nx * S / 2;
-        if (fr < 0) fprintf(fp, "<text x=\"%d\" y=\"%d\" text-anchor=\"middle\">cycle average</text>\n", cx, mt - 8);
-        else fprintf(fp, "<text x=\"%d\" y=\"%d\" text-anchor=\"middle\">frame %d (phase %.2f)</text>\n", cx, mt - 8,
-                     fr, (double)fr / k.frames);
+        const int fr = t == tiles - 1 ? -1 : t * k.frames / (tiles - 1);
+        const int cx = sl + ml + t * (tw + gx) + (fr < 0 ? gavg - gx : 0) + tw / 2;
+        if (fr < 0) fprintf(fp, "<text x=\"%d\" y=\"%d\" text-anchor=\"middle\">cycle average</text>\n", cx, st - 8);
+        else fprintf(fp, "<text x=\"%d\" y=\"%d\" text-anchor=\"middle\">frame %d (phase %.2f)</text>\n", cx,
+                     st - 8 - 16 * (t % 2), fr, (double)fr / k.frames);
     }
     for (int row = 0; row < 2; ++row)
-        fprintf(fp, "<text x=\"%d\" y=\"%d\" text-anchor=\"end\">%s</text>\n", ml - 8,
-                mt + gap + row * (rows * S + gap) + rows * S / 2 + 5, row ? "reference" : "model");
+        fprintf(fp, "<text x=\"%d\" y=\"%d\" text-anchor=\"end\">%s</text>\n", sl - 8,
+                st + mt + row * (th + gy) + th / 2 + 5, row ? "reference" : "model");
     /* the grey scales: the frames' and the cycle average's */
     for (int b2 = 0; b2 < 2; ++b2) {
         const double sc = b2 ? s_cycle : s_frames, lo = q < 2 ? -sc : 0.0;
-        const int bx = ml + b2 * 520, by = mt + H + 30, bw = 300;
+        const int bx2 = sl + b2 * 520, by2 = st + H + 30, bw = 300;
         fprintf(fp, "<defs><linearGradient id=\"g%d\"><stop offset=\"0\" stop-color=\"black\"/><stop offset=\"1\" "
                 "stop-color=\"white\"/></linearGradient></defs>\n<rect x=\"%d\" y=\"%d\" width=\"%d\" height=\"14\" "
-                "fill=\"url(#g%d)\" stroke=\"black\"/>\n", b2, bx, by, bw, b2);
+                "fill=\"url(#g%d)\" stroke=\"black\"/>\n", b2, bx2, by2, bw, b2);
         for (int tk = 0; tk <= 4; ++tk)
-            fprintf(fp, "<text x=\"%d\" y=\"%d\" text-anchor=\"middle\">%.3g</text>\n", bx + bw * tk / 4, by + 30,
+            fprintf(fp, "<text x=\"%d\" y=\"%d\" text-anchor=\"middle\">%.3g</text>\n", bx2 + bw * tk / 4, by2 + 30,
                     lo + (sc - lo) * tk / 4.0);
-        fprintf(fp, "<text x=\"%d\" y=\"%d\">%s (%s)</text>\n", bx, by - 6,
+        fprintf(fp, "<text x=\"%d\" y=\"%d\">%s (%s)</text>\n", bx2, by2 - 6,
                 b2 ? "cycle average tile" : "frame tiles", q < 2 ? "velocity, grey 0; clipped beyond" : "solid fraction");
     }
     fprintf(fp, "<rect x=\"%d\" y=\"%d\" width=\"14\" height=\"14\" fill=\"rgb(20,40,90)\"/><text x=\"%d\" "
-            "y=\"%d\">no grains (reference) or no material (model) in the cell</text>\n", ml + 1040, mt + H + 30,
-            ml + 1060, mt + H + 42);
+            "y=\"%d\">no grains (reference) or no material (model) in the cell</text>\n", sl + 1040, st + H + 30,
+            sl + 1060, st + H + 42);
     fprintf(fp, "</svg>\n");
     return file_commit(fp, tmp, path, err, errlen);
 }

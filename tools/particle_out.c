@@ -25,7 +25,7 @@
 #include "args.h"
 #include "fileutil.h"
 #include "particle_out.h"
-#include "png.h"
+#include "raster.h"
 
 const char particle_out_usage[] =
     "--trajectory FILE.xyz|FILE.vtk|FILE.vtp --every N [--from T] [--to T] [--max-trajectory-mb M], "
@@ -472,6 +472,12 @@ static void speed_colour(double t, uint8_t c[3])
     for (int q = 0; q < 3; ++q) c[q] = (uint8_t)lround(stop[k][q] + f * (stop[k + 1][q] - stop[k][q]));
 }
 
+static void speed_map(double t, const void *ctx, uint8_t rgb[3])
+{
+    (void)ctx;
+    speed_colour(t, rgb);
+}
+
 static void blend(uint8_t *p, const uint8_t c[3], double a)
 {
     for (int q = 0; q < 3; ++q) p[q] = (uint8_t)lround(p[q] + a * (c[q] - p[q]));
@@ -523,6 +529,49 @@ static void mean_velocity(const gf_dem_view *v, double *vx, double *vy)
     *vy = m > 0 ? py / m : 0.0;
 }
 
+/* The scene (W x H pixels) framed: a title, axes in grain diameters, the
+ * colour bar of the speeds or the legend of the tags. */
+static int framed(const particle_out *po, long step, double time, const struct snap *sn, const uint8_t *scene, int W,
+                  int H, char *err, size_t errlen)
+{
+    const gf_scene *s = po->s;
+    const double d = 0.5 * (s->diameter_min + s->diameter_max), vu = s->g > 0 ? sqrt(s->g * d) : 1.0;
+    char title[200], sub[400];
+    snprintf(title, sizeof title, "%s: cycle %ld, phase %.3f", s->name, sn->cycle, sn->phase);
+    snprintf(sub, sizeof sub, "step %ld, t = %.4g; %d disks to scale in the lab frame, the walls where the drive has "
+             "them\nx, y in grain diameters d; colour: %s", step, time, s->count,
+             po->tag_id ? "the half of the container each disk was in when driving started"
+                        : "speed relative to the disks' mean velocity");
+    const int ml = RS_AX_MARGIN_LEFT + 8, mt = rs_title_height(sub) + 6, mr = 190, mb = RS_AX_MARGIN_BOTTOM + 8;
+    int CW = ml + W + mr, CH = mt + H + mb;
+    if (CW < rs_title_width(title, sub)) CW = rs_title_width(title, sub);
+    if (CH < mt + 170) CH = mt + 170;
+    rs_canvas c;
+    if (rs_init(&c, CW, CH, RS_PAPER, err, errlen)) return -1;
+    rs_title(&c, title, sub);
+    for (int y = 0; y < H; ++y) memcpy(c.pix + ((size_t)(mt + y) * CW + ml) * 3, scene + (size_t)y * W * 3, (size_t)W * 3);
+    rs_axes(&c, ml, mt, W, H, po->view_x0 / d, po->view_x1 / d, po->view_y0 / d, po->view_y1 / d,
+            RS_AX_LEFT | RS_AX_BOTTOM | RS_AX_NAMES, "x [d]", "y [d]");
+    const int bx = ml + W + 24, by = mt + 14;
+    if (po->tag_id) {
+        static const uint8_t sw[2][3] = { { 235, 125, 30 }, { 40, 105, 200 } };
+        const char *const nm[2] = { "left half at the start\nof driving", "right half" };
+        rs_legend(&c, bx, by, 1, sw, nm);
+        rs_legend(&c, bx, by + 28, 1, sw + 1, nm + 1);
+    } else {
+        const int bh = H - 40 < 120 ? 120 : (H - 40 > 260 ? 260 : H - 40);
+        rs_colorbar(&c, bx, by, 14, bh, 0.0, po->vscale / vu, speed_map, NULL, s->g > 0 ? "|v - <v>| [sqrt(g d)]" : "|v - <v>|");
+        rs_text(&c, bx, by + bh + 8, "top: that speed\nand faster (a quarter\nof the floor's peak)", 1, RS_INK);
+        rs_meta(&c, "granflow:colorbar", "%d %d %d %d %.6g %.6g", bx, by, 14, bh, 0.0, po->vscale / vu);
+    }
+    rs_meta(&c, "granflow:area", "%d %d %d %d", ml, mt, W, H);
+    char path[1200];
+    snprintf(path, sizeof path, "%s/snap_c%04ld_p%04ld.png", po->o.png_dir, sn->cycle, lround(sn->phase * 1000));
+    const int rc = rs_write_png(&c, path, err, errlen);
+    rs_free(&c);
+    return rc;
+}
+
 static void picture(particle_out *po, const gf_dem *dem, const struct snap *sn)
 {
     const gf_scene *s = po->s;
@@ -557,9 +606,8 @@ static void picture(particle_out *po, const gf_dem *dem, const struct snap *sn)
     }
 #undef PX
 #undef PY
-    char path[1200], err[1200];
-    snprintf(path, sizeof path, "%s/snap_c%04ld_p%04ld.png", po->o.png_dir, sn->cycle, lround(sn->phase * 1000));
-    if (png_write(path, pix, W, H, 3, err, sizeof err)) fail(po, err);
+    char err[1200];
+    if (framed(po, ds.step, ds.time, sn, pix, W, H, err, sizeof err)) fail(po, err);
     else po->pictures++;
     free(pix);
 }
