@@ -30,4 +30,25 @@ if [ ! -f "$dir/build.ninja" ]; then
 elif [ $# -gt 0 ]; then
   quiet meson configure "$dir" "$@"
 fi
-quiet ninja -C "$dir"
+# the build with a progress line ([done/total] on stderr, one line
+# rewritten when stderr is a terminal); the compiler's whole output only
+# when it fails
+todo=$(ninja -C "$dir" -n 2>/dev/null | grep -c '^\[' || true)
+if [ "${todo:-0}" -gt 0 ]; then
+  echo "granflow: building in $dir/ (one to three minutes from scratch on two cores)" >&2
+  log=$(mktemp)
+  t0=$(date +%s)
+  set +e
+  ninja -C "$dir" 2>&1 | tee "$log" | { last=""; while IFS= read -r l; do
+      case $l in \[*/*\]*) p=${l%%]*}]; if [ -t 2 ]; then printf '\r  %s' "$p" >&2; else
+          n=${p#[}; n=${n%%/*}; tot=${p#*/}; tot=${tot%]}
+          # a line at every quarter of the build when stderr is a log
+          if [ $((4 * n / tot)) != "$last" ]; then last=$((4 * n / tot)); echo "  $p" >&2; fi; fi ;; esac
+    done; }
+  rc=${PIPESTATUS[0]}
+  set -e
+  [ -t 2 ] && printf '\n' >&2
+  if [ "$rc" != 0 ]; then cat "$log" >&2; rm -f "$log"; echo "setup.sh: the build failed in $dir" >&2; exit 1; fi
+  rm -f "$log"
+  echo "granflow: built in $(( $(date +%s) - t0 )) s" >&2
+fi
