@@ -16,10 +16,11 @@ shutil.rmtree(out, ignore_errors=True)
 subprocess.run([gf, 'run', scene, '--quiet', '--out', out], check=True, stdout=subprocess.DEVNULL)
 fails = []
 
-def png(path):
+def png(path, full=False):
+    """the size (and with full: the tEXt entries and the RGB rows) of a PNG"""
     d = open(path, 'rb').read()
     assert d[:8] == b'\x89PNG\r\n\x1a\n', 'signature'
-    i, idat, dims = 8, b'', None
+    i, idat, dims, text = 8, b'', None, {}
     while i < len(d):
         n, = struct.unpack('>I', d[i:i + 4])
         t, c = d[i + 4:i + 8], d[i + 8:i + 8 + n]
@@ -30,11 +31,60 @@ def png(path):
             dims = (w, h, 3 if ctype == 2 else 1)
         elif t == b'IDAT':
             idat += c
+        elif t == b'tEXt':
+            k, v = c.split(b'\0', 1)
+            text[k.decode('latin-1')] = v.decode('latin-1')
         i += 12 + n
     w, h, ch = dims
     raw = zlib.decompress(idat)
     assert len(raw) == (w * ch + 1) * h, 'decoded %d bytes, expected %d' % (len(raw), (w * ch + 1) * h)
-    return w, h
+    if not full:
+        return w, h
+    assert ch == 3 and all(raw[y * (3 * w + 1)] == 0 for y in range(h)), 'RGB rows of filter 0 (the writer\'s)'
+    rows = [raw[y * (3 * w + 1) + 1:(y + 1) * (3 * w + 1)] for y in range(h)]
+    return w, h, text, rows
+
+INK = bytes((25, 25, 30))
+
+def pixel(rows, x, y):
+    return tuple(rows[y][3 * x:3 * x + 3])
+
+def labelled(name, path, want_area=None, bar=None):
+    """A picture a person can read: a title (the Title entry and its ink at the
+    top), the data area (granflow:area or granflow:tile) inside margins that
+    hold the axes' labels, the frame around it, tick labels left of it and
+    under it; want_area (w, h): the data area's size in pixels; bar: the
+    colour bar's top and bottom colours (granflow:colorbar's ends), which its
+    labels' values follow. Returns the text entries and rows."""
+    w, h, text, rows = png(path, True)
+    assert text.get('Title'), 'no title'
+    top_ink = sum(rows[y].count(INK) for y in range(6, 26))
+    assert top_ink > 40 * len(text['Title']) // 4, 'the title is not drawn (%d ink pixels)' % top_ink
+    ax, ay, aw, ah = map(int, (text.get('granflow:area') or text['granflow:tile']).split())
+    if want_area:
+        assert (aw, ah) == tuple(want_area), 'data area %dx%d, want %dx%d' % (aw, ah, want_area[0], want_area[1])
+    assert ax >= 50 and ay >= 40 and w >= ax + aw + 16 and h >= ay + ah + 30, \
+        'margins: area %dx%d at (%d, %d) in %dx%d' % (aw, ah, ax, ay, w, h)
+    assert all(pixel(rows, x, ay - 1) == tuple(INK) for x in range(ax - 1, ax + aw + 1)), 'no frame over the area'
+    assert sum(rows[y][3 * (ax - 48):3 * (ax - 6)].count(INK) for y in range(ay, ay + ah)) > 20, 'no y tick labels'
+    below = ay + ah   # x tick labels: under the area, or under the lowest row of panels
+    if 'granflow:panels' in text:
+        ncol, nrow, pitch_x, pitch_y = map(int, text['granflow:panels'].split())
+        below += (nrow - 1) * pitch_y
+    assert sum(rows[y][3 * ax:3 * (ax + aw)].count(INK) for y in range(below + 6, below + 16)) > 20, \
+        'no x tick labels'
+    if bar:
+        bx, by, bw, bh, lo, hi = text['granflow:colorbar'].split()
+        bx, by, bw, bh = int(bx), int(by), int(bw), int(bh)
+        assert pixel(rows, bx + bw // 2, by) == bar[0] and pixel(rows, bx + bw // 2, by + bh - 1) == bar[1], \
+            'colour bar ends %r %r, want %r %r' % (pixel(rows, bx + bw // 2, by), pixel(rows, bx + bw // 2, by + bh - 1),
+                                                   bar[0], bar[1])
+        for yy in (by, by + bh - 1):
+            assert sum(rows[y][3 * (bx + bw + 5):3 * (bx + bw + 45)].count(INK) for y in range(yy - 4, yy + 6)) > 6, \
+                'colour bar without a value at y = %d' % yy
+    print('ok   %s: %dx%d, titled %r, data %dx%d at (%d, %d)%s' % (name, w, h, text['Title'], aw, ah, ax, ay,
+                                                                   ', colour bar' if bar else ''))
+    return text, rows
 
 for p in sorted(glob.glob(os.path.join(out, '*.png'))):
     try:
@@ -45,6 +95,28 @@ for p in sorted(glob.glob(os.path.join(out, '*.png'))):
 
 meta = json.load(open(os.path.join(out, 'summary.json')))
 f = meta['fields']
+pj = json.load(open(os.path.join(out, 'pictures.json')))
+S = min(12, max(3, -(-100 // f['nx'])))   # pixels a cell: tiles at least 100 wide
+for q in ('vx', 'vy', 'T', 'phi'):
+    try:
+        text, rows = labelled('montage_%s.png' % q, os.path.join(out, 'montage_%s.png' % q),
+                              (f['nx'] * S, pj['rows_shown'] * S), ((255, 255, 255), (0, 0, 0)))
+        lo, hi = map(float, text['granflow:colorbar'].split()[4:])
+        m = pj['montage_' + q]
+        assert abs(lo - m['black']) <= 1e-4 * abs(hi) and abs(hi - m['white']) <= 1e-4 * abs(hi), \
+            'colour bar %g .. %g, pictures.json %r' % (lo, hi, m)
+        tiles, cols, px, py, s_ = map(int, text['granflow:tiles'].split())
+        assert tiles == f['frames'] and s_ == S, 'tiles %d (frames %d), %d px a cell' % (tiles, f['frames'], s_)
+        w_, h_ = len(rows[0]) // 3, len(rows)
+        assert w_ >= 58 + cols * f['nx'] * S + 100 and h_ >= 60 + (tiles + cols - 1) // cols * pj['rows_shown'] * S, \
+            'montage %dx%d too small for its tiles, axes and colour bar' % (w_, h_)
+    except Exception as e:
+        fails.append('montage_%s.png: %s' % (q, e))
+try:
+    labelled('velocity.png', os.path.join(out, 'velocity.png'), (f['nx'] * 12, pj['rows_shown'] * 12),
+             ((255, 255, 255), (0, 0, 0)))
+except Exception as e:
+    fails.append('velocity.png: %s' % e)
 cells = f['nx'] * f['ny']
 want = 'frame,ix,iy,x,y,phi,vx,vy,T,sxx,sxy,syy'
 for name, head, rows in (('fields.csv', want, cells * f['frames']), ('cycle_avg.csv', want[6:], cells)):
@@ -224,6 +296,28 @@ for name in ('bands.png', 'poincare.png', 'ftle.png'):
         print('ok   mix %s %dx%d' % (name, w, h))
     except Exception as e:
         fails.append('mix %s: %s' % (name, e))
+rows_shown = json.load(open(os.path.join(out, 'pictures.json')))['rows_shown']
+try:
+    labelled('mix bands.png', os.path.join(mixd, 'bands.png'), (f['nx'] * 8, rows_shown * 8))
+    labelled('mix poincare.png', os.path.join(mixd, 'poincare.png'), (f['nx'] * 10, rows_shown * 10))
+    # ftle.png: the classes of summary.json, regular in blues, chaotic in reds,
+    # each drawn when it has seeds, and its legend's count
+    text, rows = labelled('mix ftle.png', os.path.join(mixd, 'ftle.png'), (f['nx'] * 10, rows_shown * 10),
+                          ((160, 15, 15), (25, 55, 160)))
+    fl = text['granflow:ftle'].split()
+    thr, nseeds, nchaos = float(fl[1]), int(fl[3]), int(fl[5])
+    assert abs(thr - ms['ftle_threshold']) <= 1e-5 * thr and nseeds == ms['ftle_seeds'], (fl, ms['ftle_threshold'])
+    assert (nchaos == 0) == (ms['unmixed_fraction'] == 1.0) and (nchaos == nseeds) == (ms['unmixed_fraction'] == 0.0)
+    ax, ay, aw, ah = map(int, text['granflow:area'].split())
+    px = [pixel(rows, x, y) for y in range(ay, ay + ah) for x in range(ax, ax + aw)]
+    red = sum(1 for r, g, b in px if r > b + 60 and r > g + 40)
+    blue = sum(1 for r, g, b in px if b > r + 60)
+    assert (red > 0) == (nchaos > 0) and (blue > 0) == (nchaos < nseeds), \
+        'ftle.png: %d red, %d blue pixels for %d chaotic seeds of %d' % (red, blue, nchaos, nseeds)
+    print('ok   mix ftle.png: %d chaotic of %d seeds (unmixed fraction %.3f), %d red and %d blue pixels'
+          % (nchaos, nseeds, ms['unmixed_fraction'], red, blue))
+except Exception as e:
+    fails.append('mix pictures: %s' % e)
 try:
     import xml.dom.minidom
     xml.dom.minidom.parse(os.path.join(mixd, 'mixing.svg'))

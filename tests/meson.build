@@ -35,6 +35,8 @@ test('extreme', executable('test_extreme', 'test_extreme.c', dependencies: [gran
 endif
 if have_tools
 test('scene', executable('test_scene', 'test_scene.c', dependencies: [tools_dep, check_dep]), suite: 'scene')
+# the pictures' raster: font, text, ticks, axes, colour bar, legend read back pixel by pixel
+test('raster', executable('test_raster', 'test_raster.c', dependencies: [tools_dep, check_dep, m_dep]), suite: 'outputs')
 test('cli_bad_input', find_program('bash'), args: [files('cli_bad_input.sh'), granflow_exe, meson.current_build_dir() / 'cli_tmp'], suite: 'scene',
      timeout: 180)
 # granflow envelope end to end on a tiny scene, envelope-query and granflow-host

@@ -170,7 +170,7 @@ except Exception as e:  # noqa: BLE001
 def png(path):
     b = open(path, 'rb').read()
     assert b[:8] == b'\x89PNG\r\n\x1a\n'
-    i, idat = 8, b''
+    i, idat, text = 8, b'', {}
     while i < len(b):
         n, = struct.unpack('>I', b[i:i + 4])
         typ, c = b[i + 4:i + 8], b[i + 8:i + 8 + n]
@@ -179,6 +179,9 @@ def png(path):
             assert depth == 8 and ctype == 2
         elif typ == b'IDAT':
             idat += c
+        elif typ == b'tEXt':
+            k, v = c.split(b'\0', 1)
+            text[k.decode('latin-1')] = v.decode('latin-1')
         i += 12 + n
     raw, bpp, stride = zlib.decompress(idat), 3, 3 * w
     out, prev = [], bytearray(stride)
@@ -196,7 +199,7 @@ def png(path):
                 row[x] = (row[x] + (a if pa <= pb and pa <= pc else up if pb <= pc else ul)) & 255
         out.append(bytes(row))
         prev = row
-    return w, h, out
+    return w, h, out, text
 
 
 tag = os.path.join(scratch, 'tag')
@@ -204,10 +207,16 @@ run(smoke, *cyc1, '--snapshot-png', tag, '--snapshot-cycles', '1', '--snapshot-p
     '--snapshot-colour', 'tag', '--snapshot-width', '400')
 names = sorted(os.listdir(tag))
 check('tag snapshots: one file a phase %s' % names, names == ['snap_c0001_p0000.png', 'snap_c0001_p0500.png'])
-w, h, rows = png(os.path.join(tag, 'snap_c0001_p0000.png'))
+W, H, full, text = png(os.path.join(tag, 'snap_c0001_p0000.png'))
+# the scene: the data area of the picture (granflow:area), --snapshot-width
+# pixels wide, inside margins with the title, the axes and the legend
+ax, ay, w, h = map(int, text.get('granflow:area', '0 0 0 0').split())
+rows = [r[3 * ax:3 * (ax + w)] for r in full[ay:ay + h]]
 pad = 0.04 * 20 + 1.2                 # the view: the container with a margin, cells of width / (20 + 2 pad)
 sx = 400 / (20 + 2 * pad)
-check('picture 400 wide, %d high' % h, w == 400 and h > 100)
+check('picture: the scene 400 wide, %d high, at (%d, %d) in %dx%d with a title %r' % (h, ax, ay, W, H, text.get('Title')),
+      w == 400 and h > 100 and ax >= 50 and ay >= 40 and W > ax + w + 100 and H > ay + h + 30 and
+      text.get('Title') == 'smoke-200: cycle 1, phase 0.000')
 orange, blue = [], []
 for y, r in enumerate(rows):
     for x in range(w):
@@ -218,11 +227,26 @@ mid = (pad + 10) * sx
 check('tag at the start of driving: left half (%d px, mean x %.0f) left of the middle %.0f, right half (%d px, mean x %.0f) right of it'
       % (len(orange), sum(orange) / max(1, len(orange)), mid, len(blue), sum(blue) / max(1, len(blue))),
       orange and blue and max(orange) < mid + sx and min(blue) > mid - sx and 0.8 < len(orange) / len(blue) < 1.25)
+# the legend beside the scene: a swatch of each colour and its name
+right = [r[3 * (ax + w):] for r in full]
+ink = sum(r.count(b'\x19\x19\x1e') for r in right)
+check('the tag legend right of the scene: both swatches and %d ink pixels of names' % ink,
+      any(b'\xeb\x7d\x1e' in r for r in right) and any(b'\x28\x69\xc8' in r for r in right) and ink > 200)
 wall = int(pad * sx) - 1
 dark = sum(1 for r in rows if r[3 * wall:3 * wall + 3] == b'\x1e\x1e\x1e')
 check('the left wall drawn at x = %d px (%d dark pixels down the column)' % (wall, dark), dark > h // 3)
-ws_, hs_, _ = png(os.path.join(scratch, 'speed', 'snap_c0001_p0300.png'))
-check('speed snapshot decodes (%dx%d)' % (ws_, hs_), ws_ == 800)
+ws_, hs_, srows, stext = png(os.path.join(scratch, 'speed', 'snap_c0001_p0300.png'))
+sa = list(map(int, stext.get('granflow:area', '0 0 0 0').split()))
+bar = stext.get('granflow:colorbar', '').split()
+ends = ()
+if len(bar) == 6:
+    bx, by, bw, bh = map(int, bar[:4])
+    ends = (srows[by][3 * (bx + bw // 2):3 * (bx + bw // 2) + 3], srows[by + bh - 1][3 * (bx + bw // 2):3 * (bx + bw // 2) + 3])
+# the speed colours: dark violet (at rest) to pale yellow (a quarter of the floor's peak speed A 2 pi / T)
+check('speed snapshot decodes (%dx%d, scene %r), its colour bar from dark violet %r (0) to pale yellow %r (%s)'
+      % (ws_, hs_, sa, ends[1] if ends else None, ends[0] if ends else None, bar[5] if len(bar) == 6 else None),
+      sa[2] == 800 and ws_ > 800 and len(bar) == 6 and float(bar[4]) == 0.0 and float(bar[5]) > 0.0 and
+      ends == (bytes((250, 240, 150)), bytes((20, 12, 60))))
 
 print('%d failed' % len(fails))
 sys.exit(1 if fails else 0)
