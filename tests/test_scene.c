@@ -15,6 +15,7 @@
  */
 #include <check.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -423,6 +424,169 @@ START_TEST(csv_three_particles)
 }
 END_TEST
 
+/* ---- numbers as scene_write() writes them -------------------------------- */
+
+/* the double keys of a scene file and where they are in a scene_file */
+typedef struct num_key { const char *name; double *v; } num_key;
+static int scene_num_keys(scene_file *sf, num_key *k)
+{
+    gf_scene *s = &sf->s;
+    hydro_keys *h = &sf->hydro;
+    int n = 0;
+#define NK(nm, field) k[n++] = (num_key){ nm, &(field) }
+    NK("diameter_min", s->diameter_min); NK("diameter_max", s->diameter_max); NK("areal_density", s->areal_density);
+    NK("lattice_spacing", s->lattice_spacing); NK("lattice_jitter", s->lattice_jitter);
+    NK("kn", s->kn); NK("gamma_n", s->gamma_n); NK("kt", s->kt); NK("gamma_t", s->gamma_t); NK("mu", s->mu);
+    NK("width", s->width); NK("height", s->height); NK("gamma", s->gamma); NK("period", s->period);
+    NK("tap_rest", s->tap_rest); NK("g", s->g); NK("dt", s->dt); NK("settle_time", s->settle_time);
+    NK("cell", s->cell); NK("skin", s->skin);
+    NK("material_density", h->material_density); NK("p0", h->p0); NK("rho_c", h->rho_c); NK("c", h->c);
+    NK("eta0", h->eta0); NK("zeta0", h->zeta0); NK("domain_height", h->domain_height); NK("fill_phi", h->fill_phi);
+    NK("fill_height", h->fill_height); NK("rho_floor", h->rho_floor); NK("rho_max_ratio", h->rho_max_ratio);
+    NK("eta_max", h->eta_max); NK("slip_length", h->slip_length); NK("noise", h->noise); NK("cfl", h->cfl);
+    NK("tick", h->tick);
+#undef NK
+    return n;
+}
+
+/* smoke-200 with taps and a [hydro] section: every double key is written */
+static void smoke_all_keys(scene_file *sf)
+{
+    char err[2048] = "";
+    ck_assert_msg(scene_parse(sf, "scenes/smoke-200.ini", SMOKE, NULL, 0, err, sizeof err) == 0, "%s", err);
+    sf->s.drive = GF_DRIVE_TAPS;
+    sf->hydro.present = 1;
+}
+
+/* The value of "NAME = " at the start of a line of text (NULL if none),
+ * copied into buf up to the end of the line. */
+static const char *value_of(const char *text, const char *name, char *buf, size_t n)
+{
+    size_t len = strlen(name);
+    for (const char *p = text; p && *p; p = strchr(p, '\n'), p = p ? p + 1 : NULL) {
+        if (strncmp(p, name, len) || strncmp(p + len, " = ", 3)) continue;
+        const char *v = p + len + 3, *e = strchr(v, '\n');
+        size_t m = e ? (size_t)(e - v) : strlen(v);
+        if (m >= n) m = n - 1;
+        memcpy(buf, v, m);
+        buf[m] = '\0';
+        return buf;
+    }
+    return NULL;
+}
+
+static uint64_t bits_of(double v)
+{
+    uint64_t b;
+    memcpy(&b, &v, sizeof b);
+    return b;
+}
+
+/* significant digits of a %g text: the digits of its mantissa, leading zeros
+ * (and the point) left out */
+static int sig_digits(const char *t)
+{
+    int n = 0, lead = 1;
+    for (; *t && *t != 'e' && *t != 'E'; ++t) {
+        if (*t < '0' || *t > '9') continue;
+        if (lead && *t == '0') continue;
+        lead = 0;
+        n++;
+    }
+    return n;
+}
+
+/* splitmix64: the draws of the round trips below */
+static uint64_t mix64(uint64_t *x)
+{
+    uint64_t z = (*x += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+}
+
+START_TEST(scene_numbers_shortest)
+{
+    scene_file sf;
+    smoke_all_keys(&sf);
+    sf.s.gamma = 0.1 + 0.2;   /* 0.30000000000000004: takes all 17 digits */
+    sf.s.period = 1.0 / 3.0;  /* 16 digits */
+    char *text = scene_to_text(&sf);
+    ck_assert_ptr_nonnull(text);
+    char v[64];
+    static const struct { const char *key, *text; } want[] = {
+        { "dt", "0.00014" }, { "gamma_n", "63.4" }, { "kn", "100000" }, { "lattice_jitter", "0.02" },
+        { "cell", "1" }, { "height", "0" }, { "settle_time", "5" }, { "areal_density", "1.2732395447351628" },
+        { "kt", "28571.428571428572" }, { "gamma", "0.30000000000000004" }, { "period", "0.3333333333333333" },
+    };
+    for (size_t i = 0; i < sizeof want / sizeof want[0]; ++i) {
+        ck_assert_msg(value_of(text, want[i].key, v, sizeof v), "no '%s = ' in\n%s", want[i].key, text);
+        ck_assert_msg(!strcmp(v, want[i].text), "%s written as '%s', not '%s'", want[i].key, v, want[i].text);
+    }
+    free(text);
+    scene_free(&sf);
+}
+END_TEST
+
+START_TEST(scene_numbers_round_trip)
+{
+    scene_file sf;
+    smoke_all_keys(&sf);
+    num_key keys[64];
+    const int nk = scene_num_keys(&sf, keys);
+    uint64_t seed = 0x5ce9e5eedull;
+    long checked = 0, short_ones = 0;
+    for (int round = 0; round < 400; ++round) {
+        /* half the keys any finite double (random bits: every exponent,
+         * subnormals and signed zeros among them), half a decimal of at most
+         * 15 digits, which must come back that short */
+        int is_short[64];
+        for (int i = 0; i < nk; ++i) {
+            uint64_t r = mix64(&seed);
+            is_short[i] = (int)((r >> 7) & 1);
+            if (is_short[i]) {
+                char dec[64];
+                int digits = 1 + (int)(r % 15), e = (int)((r >> 8) % 61) - 30;
+                long long m = (long long)(mix64(&seed) % 1000000000000000ull);
+                long long lim = 1;
+                for (int d = 0; d < digits; ++d) lim *= 10;
+                snprintf(dec, sizeof dec, "%s%llde%d", (r >> 20) & 1 ? "-" : "", m % lim, e);
+                *keys[i].v = strtod(dec, NULL);
+            } else {
+                double d;
+                do {
+                    uint64_t b = mix64(&seed);
+                    if ((round & 7) == 0) b &= 0x800fffffffffffffull;   /* subnormals and zeros */
+                    memcpy(&d, &b, sizeof d);
+                } while (!isfinite(d));
+                *keys[i].v = d;
+            }
+        }
+        char *text = scene_to_text(&sf);
+        ck_assert_ptr_nonnull(text);
+        for (int i = 0; i < nk; ++i) {
+            char v[64], *end;
+            ck_assert_msg(value_of(text, keys[i].name, v, sizeof v), "no '%s = ' in\n%s", keys[i].name, text);
+            double back = strtod(v, &end);
+            ck_assert_msg(*end == '\0' && end != v, "%s written as '%s': not a number", keys[i].name, v);
+            ck_assert_msg(bits_of(back) == bits_of(*keys[i].v), "%s: %.17g (%016llx) written as '%s', read back %016llx",
+                          keys[i].name, *keys[i].v, (unsigned long long)bits_of(*keys[i].v), v,
+                          (unsigned long long)bits_of(back));
+            ck_assert_msg(sig_digits(v) <= 17, "%s written with %d digits: '%s'", keys[i].name, sig_digits(v), v);
+            if (is_short[i]) {
+                ck_assert_msg(sig_digits(v) <= 15, "%s: a decimal of 15 digits or fewer written as '%s'", keys[i].name, v);
+                short_ones++;
+            }
+            checked++;
+        }
+        free(text);
+    }
+    ck_assert_int_eq(checked, 400L * nk);
+    ck_assert(short_ones > checked / 3);
+    scene_free(&sf);
+}
+END_TEST
+
 static Suite *scene_suite(void)
 {
     Suite *s = suite_create("scene");
@@ -435,6 +599,8 @@ static Suite *scene_suite(void)
     tcase_add_test(good, scene_smoke_parses);
     tcase_add_test(good, scene_set_applies);
     tcase_add_test(good, csv_three_particles);
+    tcase_add_test(good, scene_numbers_shortest);
+    tcase_add_test(good, scene_numbers_round_trip);
     tcase_set_timeout(good, 60);
     suite_add_tcase(s, good);
     return s;

@@ -383,44 +383,64 @@ int scene_load_hydro(scene_file *sf, const char *path, char *const *sets, int ns
     return load(sf, path, sets, nsets, 1, err, errlen);
 }
 
+/* A double as the shortest of %.15g, %.16g and %.17g that strtod reads back
+ * to the same bits (%.17g always does, but writes 1.4e-4 as
+ * 0.00013999999999999999): what a person typed comes back as typed, and
+ * the file still holds the exact value. In a struct so that a call can
+ * stand in an argument list: the array lives to the end of the full
+ * expression (C11 6.2.4). */
+typedef struct num_text { char s[32]; } num_text;
+static num_text num(double v)
+{
+    num_text t;
+    for (int digits = 15; digits <= 17; ++digits) {
+        snprintf(t.s, sizeof t.s, "%.*g", digits, v);
+        double back = strtod(t.s, NULL);
+        if (memcmp(&back, &v, sizeof v) == 0) break;
+    }
+    return t;
+}
+
 void scene_write(FILE *fp, const scene_file *sf)
 {
     const gf_scene *s = &sf->s;
     static const char *drives[] = { "none", "vertical", "horizontal", "taps" };
     fprintf(fp, "; written by granflow %s: every key resolved\n", gf_version());
     fprintf(fp, "[scene]\nname = %s\ndimension = %d\nseed = %" PRIu64 "\n\n", s->name, s->dimension, s->seed);
-    fprintf(fp, "[particles]\ncount = %d\ndiameter_min = %.17g\ndiameter_max = %.17g\nareal_density = %.17g\n",
-            s->count, s->diameter_min, s->diameter_max, s->areal_density);
+    fprintf(fp, "[particles]\ncount = %d\ndiameter_min = %s\ndiameter_max = %s\nareal_density = %s\n",
+            s->count, num(s->diameter_min).s, num(s->diameter_max).s, num(s->areal_density).s);
     if (s->placement == GF_PLACE_LATTICE)
-        fprintf(fp, "placement = lattice\nlattice_spacing = %.17g\nlattice_jitter = %.17g\n\n",
-                s->lattice_spacing, s->lattice_jitter);
+        fprintf(fp, "placement = lattice\nlattice_spacing = %s\nlattice_jitter = %s\n\n",
+                num(s->lattice_spacing).s, num(s->lattice_jitter).s);
     else
         fprintf(fp, "placement = file\nfile = %s\n\n", sf->particle_file);
-    fprintf(fp, "[contact]\nmodel = hooke_history\nkn = %.17g\ngamma_n = %.17g\nkt = %.17g\ngamma_t = %.17g\nmu = %.17g\n\n",
-            s->kn, s->gamma_n, s->kt, s->gamma_t, s->mu);
-    fprintf(fp, "[container]\nwidth = %.17g\nheight = %.17g\n\n", s->width, s->height);
-    fprintf(fp, "[drive]\nmode = %s\ngamma = %.17g\nperiod = %.17g\n", drives[s->drive], s->gamma, s->period);
-    if (s->drive == GF_DRIVE_TAPS) fprintf(fp, "tap_rest = %.17g\n", s->tap_rest);
+    fprintf(fp, "[contact]\nmodel = hooke_history\nkn = %s\ngamma_n = %s\nkt = %s\ngamma_t = %s\nmu = %s\n\n",
+            num(s->kn).s, num(s->gamma_n).s, num(s->kt).s, num(s->gamma_t).s, num(s->mu).s);
+    fprintf(fp, "[container]\nwidth = %s\nheight = %s\n\n", num(s->width).s, num(s->height).s);
+    fprintf(fp, "[drive]\nmode = %s\ngamma = %s\nperiod = %s\n", drives[s->drive], num(s->gamma).s, num(s->period).s);
+    if (s->drive == GF_DRIVE_TAPS) fprintf(fp, "tap_rest = %s\n", num(s->tap_rest).s);
     fprintf(fp, "\n");
-    fprintf(fp, "[gravity]\ng = %.17g\n\n", s->g);
-    fprintf(fp, "[run]\ndt = %.17g\nsettle_time = %.17g\ncycles = %d\nframes_per_cycle = %d\n",
-            s->dt, s->settle_time, s->cycles, s->frames_per_cycle);
+    fprintf(fp, "[gravity]\ng = %s\n\n", num(s->g).s);
+    fprintf(fp, "[run]\ndt = %s\nsettle_time = %s\ncycles = %d\nframes_per_cycle = %d\n",
+            num(s->dt).s, num(s->settle_time).s, s->cycles, s->frames_per_cycle);
     if (s->allow_unstable_dt) fprintf(fp, "allow_unstable_dt = true\n");
     fprintf(fp, "\n");
-    fprintf(fp, "[grid]\ncell = %.17g\n\n", s->cell);
-    fprintf(fp, "[solver]\nskin = %.17g\nneighbors = %d\ngeneral_kernel = %d\n", s->skin, s->neighbors, s->general_kernel);
+    fprintf(fp, "[grid]\ncell = %s\n\n", num(s->cell).s);
+    fprintf(fp, "[solver]\nskin = %s\nneighbors = %d\ngeneral_kernel = %d\n", num(s->skin).s, s->neighbors,
+            s->general_kernel);
     const hydro_keys *h = &sf->hydro;
     if (h->present) {
         static const char *bcs[] = { "no_slip", "free_slip", "navier" }, *schemes[] = { "plain", "rkl2" };
-        fprintf(fp, "\n[hydro]\nmaterial_density = %.17g\np0 = %.17g\nrho_c = %.17g\nc = %.17g\neta0 = %.17g\n"
-                "zeta0 = %.17g\ndomain_height = %.17g\nfill_phi = %.17g\nfill_height = %.17g\nrho_floor = %.17g\n"
-                "rho_max_ratio = %.17g\neta_max = %.17g\nwall_bc = %s\nslip_length = %.17g\nnoise = %.17g\n"
-                "advection = %s\nscheme = %s\nstress = %s\ncfl = %.17g\ntick = %.17g\nmax_substeps = %ld\n"
+        fprintf(fp, "\n[hydro]\nmaterial_density = %s\np0 = %s\nrho_c = %s\nc = %s\neta0 = %s\n"
+                "zeta0 = %s\ndomain_height = %s\nfill_phi = %s\nfill_height = %s\nrho_floor = %s\n"
+                "rho_max_ratio = %s\neta_max = %s\nwall_bc = %s\nslip_length = %s\nnoise = %s\n"
+                "advection = %s\nscheme = %s\nstress = %s\ncfl = %s\ntick = %s\nmax_substeps = %ld\n"
                 "walls_in_lab = %s\n",
-                h->material_density, h->p0, h->rho_c, h->c, h->eta0, h->zeta0, h->domain_height, h->fill_phi,
-                h->fill_height, h->rho_floor, h->rho_max_ratio, h->eta_max, bcs[h->wall_bc], h->slip_length, h->noise,
-                h->advection ? "true" : "false", schemes[h->scheme], h->stress_2d ? "2d" : "paper", h->cfl, h->tick,
-                h->max_substeps,
+                num(h->material_density).s, num(h->p0).s, num(h->rho_c).s, num(h->c).s, num(h->eta0).s,
+                num(h->zeta0).s, num(h->domain_height).s, num(h->fill_phi).s, num(h->fill_height).s,
+                num(h->rho_floor).s, num(h->rho_max_ratio).s, num(h->eta_max).s, bcs[h->wall_bc],
+                num(h->slip_length).s, num(h->noise).s, h->advection ? "true" : "false", schemes[h->scheme],
+                h->stress_2d ? "2d" : "paper", num(h->cfl).s, num(h->tick).s, h->max_substeps,
                 h->walls_in_lab ? "true" : "false");
     }
 }
