@@ -96,7 +96,7 @@ fi
 
 expect_fail "unknown option" "'--bogus'" "accepted: --set section.key=value" -- \
     run "$SMOKE" --bogus
-expect_fail "option without its value" "'--dump'" "accepted" -- run "$SMOKE" --dump
+expect_fail "option without its value" "--dump needs a value" "accepted" -- run "$SMOKE" --dump
 expect_fail "two scenes" "second scene" "accepted: one SCENE.ini" -- run "$SMOKE" "$SMOKE"
 
 write_file_scene "$T/typo.ini" typo.csv 2

@@ -158,3 +158,8 @@ if pkg_config_prog.found() and not meson.is_cross_build() and get_option('b_sani
        env: ['GF_CC=' + ' '.join(cc.cmd_array()), 'GF_PKG_CONFIG=' + pkg_config_prog.full_path()],
        suite: 'install', timeout: 120, is_parallel: false)
 endif
+# every command's --help, -h and help CMD, its options taken as the help lists them, --opt=VALUE
+if have_tools
+test('cli_help', find_program('bash'), args: [files('cli_help.sh'), granflow_exe, meson.current_build_dir() / 'cli_help_tmp'],
+     suite: 'scene', depends: [host_exe], timeout: 180)
+endif

@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "args.h"
 #include "calibrate.h"
 #include "commands.h"
 #include "fileutil.h"
@@ -29,19 +30,43 @@ static void num(FILE *fp, double v)
     else fprintf(fp, "null");
 }
 
+enum { C_FRAMES = 1, C_OUT };
+
+static const gf_opt CALIBRATE_OPTS[] = {
+    { .name = "--frames", .type = GF_STR, .metavar = "A-B", .key = C_FRAMES,
+      .help = "fits the phase frames A to B (or the one frame A)", .def = "the cycle average",
+      .accepted = "A or A-B with 0 <= A <= B < the fields' frames" },
+    { .name = "-o", .type = GF_STR, .metavar = "FILE.ini", .key = C_OUT,
+      .help = "where the [hydro] section goes", .def = "hydro.ini beside DIR/fields.gff",
+      .accepted = "a file path (replaced whole)" },
+    { .name = NULL }
+};
+static const gf_opt *const CALIBRATE_TABLES[] = { CALIBRATE_OPTS, NULL };
+static const gf_cmd CALIBRATE_CMD = {
+    .prog = "granflow", .name = "calibrate", .synopsis = "DIR [--frames A-B] [-o FILE.ini]",
+    .tables = CALIBRATE_TABLES,
+    .about = "p0, rho_c, c, eta0 and the wall slip of the hydrodynamic model fitted to DIR/fields.gff (from\n"
+             "granflow run --out, ensemble or merge): JSON on stdout and a [hydro] section",
+};
+
+typedef struct calibrate_args { const char *dir, *frames, *out; } calibrate_args;
+
+static int calibrate_arg(void *ctx, const gf_arg *g)
+{
+    calibrate_args *a = ctx;
+    if (g->key == C_FRAMES) a->frames = g->val;
+    else if (g->key == C_OUT) a->out = g->val;
+    else if (!a->dir) a->dir = g->val;
+    else { fprintf(stderr, "granflow calibrate: a second directory '%s'; accepted: one DIR\n", g->val); return -1; }
+    return 0;
+}
+
 int cmd_calibrate(int argc, char **argv)
 {
-    const char *dir = NULL, *frames_arg = NULL, *section_out = NULL;
-    for (int i = 0; i < argc; ++i) {
-        if (!strcmp(argv[i], "--frames") && i + 1 < argc) frames_arg = argv[++i];
-        else if (!strcmp(argv[i], "-o") && i + 1 < argc) section_out = argv[++i];
-        else if (argv[i][0] == '-') {
-            fprintf(stderr, "granflow calibrate: unknown option '%s' (or it lacks its value); accepted: --frames A-B, "
-                    "-o FILE.ini\n", argv[i]);
-            return 2;
-        } else if (!dir) dir = argv[i];
-        else { fprintf(stderr, "granflow calibrate: a second directory '%s'; accepted: one DIR\n", argv[i]); return 2; }
-    }
+    calibrate_args ca = { NULL, NULL, NULL };
+    int pr = gf_parse(&CALIBRATE_CMD, argc, argv, calibrate_arg, &ca);
+    if (pr) return GF_PARSE_EXIT(pr);
+    const char *dir = ca.dir, *frames_arg = ca.frames, *section_out = ca.out;
     if (!dir) {
         fprintf(stderr, "granflow calibrate: no directory given; usage: granflow calibrate DIR [--frames A-B] [-o FILE.ini] "
                 "(DIR holds fields.gff from granflow run --out, ensemble or merge)\n");

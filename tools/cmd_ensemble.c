@@ -85,37 +85,79 @@ static void *worker(void *p)
     }
 }
 
+enum { E_REAL = 1, E_THREADS, E_SPF, E_SEED, E_OUT, E_RESUME, E_QUIET, E_SET };
+
+static const gf_opt ENSEMBLE_OPTS[] = {
+    { .name = "--realizations", .type = GF_INT, .metavar = "N", .key = E_REAL, .lo = 1, .hi = 100000,
+      .help = "the realizations (seeds S, S + 1, ...); required" },
+    { .name = "--threads", .type = GF_INT, .metavar = "T", .key = E_THREADS, .lo = 1, .hi = 64,
+      .help = "realizations run at a time, one core each", .def = "2" },
+    { .name = "--seed", .type = GF_INT, .metavar = "S", .key = E_SEED, .lo = 0, .hi = 0x1p63,
+      .help = "the first seed", .def = "the scene's scene.seed" },
+    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = E_OUT,
+      .help = "DIR/fields.gff, the outputs of granflow run and DIR/realizations/seed_S.gff",
+      .def = "out/NAME-ensemble", .accepted = "a directory (made when missing)" },
+    { .name = "--resume", .type = GF_FLAG, .key = E_RESUME,
+      .help = "reads back the realizations DIR/realizations holds instead of running them again" },
+    { .name = "--samples-per-frame", .type = GF_INT, .metavar = "N", .key = E_SPF, .lo = 1, .hi = 1000,
+      .help = "field samples taken in each phase frame of a cycle", .def = "5" },
+    { .name = "--set", .type = GF_STR, .metavar = "section.key=value", .key = E_SET,
+      .help = "sets a key of the scene file (up to 64, one --set each)",
+      .accepted = "a key of the scene's sections and a value it accepts, e.g. run.cycles=4" },
+    { .name = "--quiet", .type = GF_FLAG, .key = E_QUIET, .help = "no progress on stderr" },
+    { .name = NULL }
+};
+static const gf_opt *const ENSEMBLE_TABLES[] = { ENSEMBLE_OPTS, NULL };
+static const gf_cmd ENSEMBLE_CMD = {
+    .prog = "granflow", .name = "ensemble", .synopsis = "SCENE.ini --realizations N [options]",
+    .tables = ENSEMBLE_TABLES,
+    .about = "N seeds of a driven scene, T at a time, merged into DIR/fields.gff and its outputs; every\n"
+             "realization's accumulator is kept under DIR/realizations/seed_S.gff",
+};
+
+typedef struct ensemble_args {
+    const char *scene, *dir;
+    char *sets[64];
+    int nsets, have_seed, resume, quiet;
+    long n, threads, spf, seed;
+} ensemble_args;
+
+static int ensemble_arg(void *ctx, const gf_arg *g)
+{
+    ensemble_args *a = ctx;
+    switch (g->key) {
+    case 0:
+        if (a->scene) { fprintf(stderr, "granflow ensemble: a second scene '%s'; accepted: one SCENE.ini\n", g->val); return -1; }
+        a->scene = g->val;
+        return 0;
+    case E_REAL: a->n = g->l; return 0;
+    case E_THREADS: a->threads = g->l; return 0;
+    case E_SPF: a->spf = g->l; return 0;
+    case E_SEED: a->seed = g->l; a->have_seed = 1; return 0;
+    case E_OUT: a->dir = g->val; return 0;
+    case E_RESUME: a->resume = 1; return 0;
+    case E_QUIET: a->quiet = 1; return 0;
+    case E_SET:
+        if (a->nsets == 64) { fprintf(stderr, "granflow ensemble: more than 64 --set options\n"); return -1; }
+        a->sets[a->nsets++] = (char *)g->val;
+        return 0;
+    }
+    return -1;
+}
+
 int cmd_ensemble(int argc, char **argv)
 {
-    const char *scene = NULL, *dir = NULL;
-    char *sets[64];
-    int nsets = 0, have_seed = 0;
-    long n = 0, threads = 2, spf = 0, seed = 0;
+    ensemble_args a = { .threads = 2 };
+    int pr = gf_parse(&ENSEMBLE_CMD, argc, argv, ensemble_arg, &a);
+    if (pr) return GF_PARSE_EXIT(pr);
+    const char *scene = a.scene, *dir = a.dir;
+    char **sets = a.sets;
+    const int nsets = a.nsets, have_seed = a.have_seed;
+    const long n = a.n, threads = a.threads, spf = a.spf, seed = a.seed;
     ensemble e;
     memset(&e, 0, sizeof e);
-    for (int i = 0; i < argc; ++i) {
-        const char *s = argv[i];
-        int more = i + 1 < argc;
-        if (!strcmp(s, "--realizations") && more) { if (int_arg("ensemble", s, argv[++i], 1, 100000, &n)) return 2; }
-        else if (!strcmp(s, "--threads") && more) { if (int_arg("ensemble", s, argv[++i], 1, 64, &threads)) return 2; }
-        else if (!strcmp(s, "--samples-per-frame") && more) { if (int_arg("ensemble", s, argv[++i], 1, 1000, &spf)) return 2; }
-        else if (!strcmp(s, "--seed") && more) {
-            if (int_arg("ensemble", s, argv[++i], 0, 0x7fffffffffffffffL, &seed)) return 2;
-            have_seed = 1;
-        }
-        else if (!strcmp(s, "--out") && more) dir = argv[++i];
-        else if (!strcmp(s, "--resume")) e.resume = 1;
-        else if (!strcmp(s, "--quiet")) e.quiet = 1;
-        else if (!strcmp(s, "--set") && more) {
-            if (nsets == 64) { fprintf(stderr, "granflow ensemble: more than 64 --set options\n"); return 2; }
-            sets[nsets++] = argv[++i];
-        } else if (s[0] == '-') {
-            fprintf(stderr, "granflow ensemble: unknown option '%s' (or it lacks its value); accepted: --realizations N, "
-                    "--threads T, --seed S, --out DIR, --resume, --samples-per-frame N, --set section.key=value, --quiet\n", s);
-            return 2;
-        } else if (!scene) scene = s;
-        else { fprintf(stderr, "granflow ensemble: a second scene '%s'; accepted: one SCENE.ini\n", s); return 2; }
-    }
+    e.resume = a.resume;
+    e.quiet = a.quiet;
     if (!scene || n == 0) {
         fprintf(stderr, "granflow ensemble: %s; usage: granflow ensemble SCENE.ini --realizations N [--threads T] "
                 "[--out DIR]\n", !scene ? "no scene given" : "--realizations N is required");
@@ -163,24 +205,56 @@ int cmd_ensemble(int argc, char **argv)
     return rc;
 }
 
+enum { M_OUTFILE = 1, M_OUT, M_DUPES };
+
+static const gf_opt MERGE_OPTS[] = {
+    { .name = "-o", .type = GF_STR, .metavar = "OUT.gff", .key = M_OUTFILE,
+      .help = "writes the merged accumulator to OUT.gff", .def = "none",
+      .accepted = "a file path (the file is replaced whole, or left as it was)" },
+    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = M_OUT,
+      .help = "writes the merged fields and the outputs of granflow run into DIR", .def = "none",
+      .accepted = "a directory (made when missing)" },
+    { .name = "--allow-duplicates", .type = GF_FLAG, .key = M_DUPES,
+      .help = "adds a realization (seed) that is in two inputs twice instead of refusing" },
+    { .name = NULL }
+};
+static const gf_opt *const MERGE_TABLES[] = { MERGE_OPTS, NULL };
+static const gf_cmd MERGE_CMD = {
+    .prog = "granflow", .name = "merge", .synopsis = "IN.gff... [-o OUT.gff] [--out DIR] [--allow-duplicates]",
+    .tables = MERGE_TABLES,
+    .about = "adds accumulators of one scene exactly (e.g. from the tasks of a job array); -o, --out or both",
+};
+
+typedef struct merge_args {
+    const char *outfile, *dir;
+    const char *in[4096];
+    int nin, dupes;
+} merge_args;
+
+static int merge_arg(void *ctx, const gf_arg *g)
+{
+    merge_args *a = ctx;
+    switch (g->key) {
+    case 0:
+        if (a->nin == 4096) { fprintf(stderr, "granflow merge: more than 4096 inputs\n"); return -1; }
+        a->in[a->nin++] = g->val;
+        return 0;
+    case M_OUTFILE: a->outfile = g->val; return 0;
+    case M_OUT: a->dir = g->val; return 0;
+    case M_DUPES: a->dupes = 1; return 0;
+    }
+    return -1;
+}
+
 int cmd_merge(int argc, char **argv)
 {
-    const char *outfile = NULL, *dir = NULL;
-    const char *in[4096];
-    int nin = 0, dupes = 0;
-    for (int i = 0; i < argc; ++i) {
-        const char *s = argv[i];
-        int more = i + 1 < argc;
-        if (!strcmp(s, "-o") && more) outfile = argv[++i];
-        else if (!strcmp(s, "--out") && more) dir = argv[++i];
-        else if (!strcmp(s, "--allow-duplicates")) dupes = 1;
-        else if (s[0] == '-') {
-            fprintf(stderr, "granflow merge: unknown option '%s' (or it lacks its value); accepted: -o FILE.gff, --out DIR, "
-                    "--allow-duplicates\n", s);
-            return 2;
-        } else if (nin == 4096) { fprintf(stderr, "granflow merge: more than 4096 inputs\n"); return 2; }
-        else in[nin++] = s;
-    }
+    static merge_args a;
+    memset(&a, 0, sizeof a);
+    int pr = gf_parse(&MERGE_CMD, argc, argv, merge_arg, &a);
+    if (pr) return GF_PARSE_EXIT(pr);
+    const char *outfile = a.outfile, *dir = a.dir;
+    const char **in = a.in;
+    const int nin = a.nin, dupes = a.dupes;
     if (nin == 0 || (!outfile && !dir)) {
         fprintf(stderr, "granflow merge: %s; usage: granflow merge IN.gff... [-o OUT.gff] [--out DIR]\n",
                 nin == 0 ? "no input files" : "nothing to write: give -o OUT.gff, --out DIR or both");
@@ -214,18 +288,37 @@ int cmd_merge(int argc, char **argv)
 
 /* granflow compare MODEL REF [--out DIR]: relative L2 errors of one field
  * accumulator against another (directories holding fields.gff, or files) */
+static const gf_opt COMPARE_OPTS[] = {
+    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = 1,
+      .help = "side-by-side pictures of the two, field by field (compare_*.png, compare_*.svg)", .def = "none",
+      .accepted = "a directory (made when missing)" },
+    { .name = NULL }
+};
+static const gf_opt *const COMPARE_TABLES[] = { COMPARE_OPTS, NULL };
+static const gf_cmd COMPARE_CMD = {
+    .prog = "granflow", .name = "compare", .synopsis = "MODEL REFERENCE [--out DIR]", .tables = COMPARE_TABLES,
+    .about = "relative L2 error of vx, vy and phi, frame by frame and by region, as JSON on stdout; MODEL and\n"
+             "REFERENCE are directories holding fields.gff, or .gff files",
+};
+
+typedef struct compare_args { const char *in[2], *dir; int nin; } compare_args;
+
+static int compare_arg(void *ctx, const gf_arg *g)
+{
+    compare_args *a = ctx;
+    if (g->key) { a->dir = g->val; return 0; }
+    if (a->nin == 2) { fprintf(stderr, "granflow compare: a third input '%s'; accepted: MODEL REFERENCE\n", g->val); return -1; }
+    a->in[a->nin++] = g->val;
+    return 0;
+}
+
 int cmd_compare(int argc, char **argv)
 {
-    const char *in[2] = { NULL, NULL }, *dir = NULL;
-    int nin = 0;
-    for (int i = 0; i < argc; ++i) {
-        if (!strcmp(argv[i], "--out") && i + 1 < argc) dir = argv[++i];
-        else if (argv[i][0] == '-') {
-            fprintf(stderr, "granflow compare: unknown option '%s' (or it lacks its value); accepted: --out DIR\n", argv[i]);
-            return 2;
-        } else if (nin < 2) in[nin++] = argv[i];
-        else { fprintf(stderr, "granflow compare: a third input '%s'; accepted: MODEL REFERENCE\n", argv[i]); return 2; }
-    }
+    compare_args ca = { { NULL, NULL }, NULL, 0 };
+    int pr = gf_parse(&COMPARE_CMD, argc, argv, compare_arg, &ca);
+    if (pr) return GF_PARSE_EXIT(pr);
+    const char **in = ca.in, *dir = ca.dir;
+    const int nin = ca.nin;
     if (nin < 2) {
         fprintf(stderr, "granflow compare: two inputs needed; usage: granflow compare MODEL REFERENCE [--out DIR] "
                 "(each a directory with fields.gff, or a .gff file)\n");

@@ -122,11 +122,12 @@ static int setting_fingerprint(envelope *e, int k, uint64_t *fp, char *err, size
     return 0;
 }
 
-/* --gamma / --period A:B:N: N evenly spaced nodes from A to B */
-static int parse_axis(const char *opt, const char *v, double lo, int open_lo, axis *a)
+/* --gamma / --period A:B:N: N evenly spaced nodes from A to B (what_ok:
+ * the option's accepted text) */
+static int parse_axis(const char *opt, const char *v, const char *what_ok, double lo, int open_lo, axis *a)
 {
-    const char *accepted = "accepted: A:B:N with numbers A < B and an integer N in 2 .. 256 (N nodes evenly spaced "
-                           "from A to B)";
+    char accepted[400];
+    snprintf(accepted, sizeof accepted, "accepted: %s", what_ok);
     char buf[256];
     snprintf(buf, sizeof buf, "%s", v);
     char *c1 = strchr(buf, ':'), *c2 = c1 ? strchr(c1 + 1, ':') : NULL;
@@ -673,45 +674,91 @@ static int assemble(envelope *e)
     return 0;
 }
 
+enum { EN_GAMMA = 1, EN_PERIOD, EN_THREADS, EN_REAL, EN_ONLY, EN_ASSEMBLE, EN_OUT, EN_QUIET, EN_SET };
+
+#define AXIS_ACCEPTED "A:B:N with numbers A < B and an integer N in 2 .. 256 (N nodes evenly spaced from A to B)"
+static const gf_opt ENVELOPE_OPTS[] = {
+    { .name = "--gamma", .type = GF_STR, .metavar = "A:B:N", .key = EN_GAMMA,
+      .help = "the grid's drive.gamma nodes; required", .accepted = AXIS_ACCEPTED },
+    { .name = "--period", .type = GF_STR, .metavar = "P:Q:M", .key = EN_PERIOD,
+      .help = "the grid's drive.period nodes (P > 0); required", .accepted = AXIS_ACCEPTED },
+    { .name = "--realizations", .type = GF_INT, .metavar = "R", .key = EN_REAL, .lo = 1, .hi = 1024,
+      .help = "particle runs (seeds) of every setting", .def = "2" },
+    { .name = "--threads", .type = GF_INT, .metavar = "T", .key = EN_THREADS, .lo = 1, .hi = 64,
+      .help = "workers, one realization or setting each", .def = "1" },
+    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = EN_OUT,
+      .help = "DIR/envelope.gfe (the controller's table), envelope.csv and DIR/settings/", .def = "out/NAME-envelope",
+      .accepted = "a directory (made when missing)" },
+    { .name = "--only", .type = GF_INT, .metavar = "K", .key = EN_ONLY, .lo = 0, .hi = 65535,
+      .help = "computes setting K alone (one setting a job; Gamma fastest: K = g + N p)", .def = "every setting" },
+    { .name = "--assemble", .type = GF_FLAG, .key = EN_ASSEMBLE,
+      .help = "gathers the settings computed (with --only) into the table, computing none" },
+    { .name = "--set", .type = GF_STR, .metavar = "section.key=value", .key = EN_SET,
+      .help = "sets a key of the scene (up to 64, one --set each; not drive.gamma or drive.period)",
+      .accepted = "a key of the scene's sections and a value it accepts, e.g. run.cycles=4" },
+    { .name = "--quiet", .type = GF_FLAG, .key = EN_QUIET, .help = "no progress on stderr" },
+    { .name = NULL }
+};
+static const gf_opt *const ENVELOPE_TABLES[] = { ENVELOPE_OPTS, MIX_OPTS, NULL };
+static const gf_cmd ENVELOPE_CMD = {
+    .prog = "granflow", .name = "envelope", .synopsis = "SCENE.ini --gamma A:B:N --period P:Q:M [options]",
+    .tables = ENVELOPE_TABLES,
+    .about = "every drive setting of the grid: R realizations, calibration and mixing with uncertainties, into\n"
+             "DIR/envelope.gfe (the controller's table) and envelope.csv; resumable (settings computed before\n"
+             "are skipped), one setting a job with --only",
+};
+
+typedef struct envelope_args {
+    envelope *e;
+    char **sets;
+    long threads, R, only;
+    int assemble_only, have_g, have_p;
+} envelope_args;
+
+static int envelope_arg(void *ctx, const gf_arg *g)
+{
+    envelope_args *a = ctx;
+    envelope *e = a->e;
+    if (g->key >= MIX_KEY_FIRST) return mix_set_option(&e->mo, g);
+    switch (g->key) {
+    case 0:
+        if (e->scene) { fprintf(stderr, "granflow envelope: a second scene '%s'; accepted: one SCENE.ini\n", g->val); return -1; }
+        e->scene = g->val;
+        return 0;
+    case EN_GAMMA: a->have_g = 1; return parse_axis(g->name, g->val, g->opt->accepted, 0.0, 0, &e->ga);
+    case EN_PERIOD: a->have_p = 1; return parse_axis(g->name, g->val, g->opt->accepted, 0.0, 1, &e->pa);
+    case EN_THREADS: a->threads = g->l; return 0;
+    case EN_REAL: a->R = g->l; return 0;
+    case EN_ONLY: a->only = g->l; return 0;
+    case EN_ASSEMBLE: a->assemble_only = 1; return 0;
+    case EN_OUT: e->dir = g->val; return 0;
+    case EN_QUIET: e->quiet = 1; return 0;
+    case EN_SET: {
+        const char *v = g->val;
+        if (e->nsets == 64) { fprintf(stderr, "granflow envelope: more than 64 --set options\n"); return -1; }
+        if (!strncmp(v, "drive.gamma=", 12) || !strncmp(v, "drive.period=", 13)) {
+            fprintf(stderr, "granflow envelope: --set %s: the grid gives drive.gamma and drive.period; accepted: "
+                    "--gamma A:B:N and --period P:Q:M for them, --set for any other key\n", v);
+            return -1;
+        }
+        a->sets[e->nsets++] = (char *)v;
+        return 0;
+    }
+    }
+    return -1;
+}
+
 int cmd_envelope(int argc, char **argv)
 {
     envelope e;
     memset(&e, 0, sizeof e);
     mix_opts_default(&e.mo);
     char *sets[66];
-    long threads = 1, R = 2, only = -1;
-    int assemble_only = 0, have_g = 0, have_p = 0;
-    for (int i = 0; i < argc; ++i) {
-        int t = mix_take_option(&e.mo, "envelope", argc, argv, &i);
-        if (t < 0) return 2;
-        if (t) continue;
-        const char *s = argv[i];
-        const int more = i + 1 < argc;
-        if (!strcmp(s, "--gamma") && more) { if (parse_axis(s, argv[++i], 0.0, 0, &e.ga)) return 2; have_g = 1; }
-        else if (!strcmp(s, "--period") && more) { if (parse_axis(s, argv[++i], 0.0, 1, &e.pa)) return 2; have_p = 1; }
-        else if (!strcmp(s, "--threads") && more) { if (int_arg("envelope", s, argv[++i], 1, 64, &threads)) return 2; }
-        else if (!strcmp(s, "--realizations") && more) { if (int_arg("envelope", s, argv[++i], 1, 1024, &R)) return 2; }
-        else if (!strcmp(s, "--only") && more) { if (int_arg("envelope", s, argv[++i], 0, 65535, &only)) return 2; }
-        else if (!strcmp(s, "--assemble")) assemble_only = 1;
-        else if (!strcmp(s, "--out") && more) e.dir = argv[++i];
-        else if (!strcmp(s, "--quiet")) e.quiet = 1;
-        else if (!strcmp(s, "--set") && more) {
-            const char *v = argv[++i];
-            if (e.nsets == 64) { fprintf(stderr, "granflow envelope: more than 64 --set options\n"); return 2; }
-            if (!strncmp(v, "drive.gamma=", 12) || !strncmp(v, "drive.period=", 13)) {
-                fprintf(stderr, "granflow envelope: --set %s: the grid gives drive.gamma and drive.period; accepted: "
-                        "--gamma A:B:N and --period P:Q:M for them, --set for any other key\n", v);
-                return 2;
-            }
-            sets[e.nsets++] = (char *)v;
-        } else if (s[0] == '-') {
-            fprintf(stderr, "granflow envelope: unknown option '%s' (or it lacks its value); accepted: --gamma A:B:N, "
-                    "--period P:Q:M, --realizations R, --threads T, --out DIR, --only K, --assemble, "
-                    "--set section.key=value, %s\n", s, MIX_OPTIONS);
-            return 2;
-        } else if (!e.scene) e.scene = s;
-        else { fprintf(stderr, "granflow envelope: a second scene '%s'; accepted: one SCENE.ini\n", s); return 2; }
-    }
+    envelope_args ea = { &e, sets, 1, 2, -1, 0, 0, 0 };
+    int pr = gf_parse(&ENVELOPE_CMD, argc, argv, envelope_arg, &ea);
+    if (pr) return GF_PARSE_EXIT(pr);
+    const long threads = ea.threads, R = ea.R, only = ea.only;
+    const int assemble_only = ea.assemble_only, have_g = ea.have_g, have_p = ea.have_p;
     if (!e.scene || !have_g || !have_p) {
         fprintf(stderr, "granflow envelope: %s; usage: granflow envelope SCENE.ini --gamma A:B:N --period P:Q:M "
                 "[--realizations R] [--threads T] [--out DIR] [--only K | --assemble] [--set k=v]... [mix options]\n",
@@ -834,13 +881,33 @@ int cmd_envelope(int argc, char **argv)
 }
 
 /* granflow envelope-query TABLE.gfe GAMMA PERIOD */
+static const gf_cmd ENVELOPE_QUERY_CMD = {
+    .prog = "granflow", .name = "envelope-query", .synopsis = "TABLE.gfe GAMMA PERIOD", .numbers_positional = 1,
+    .about = "the table's interpolated estimate at one drive setting, with uncertainties, and whether the\n"
+             "setting lies inside the envelope (outside: the values of its nearest edge, clamped)",
+};
+
+typedef struct query_args { char *w[3]; int n; } query_args;
+
+static int query_arg(void *ctx, const gf_arg *g)
+{
+    query_args *a = ctx;
+    if (a->n < 3) a->w[a->n] = (char *)g->val;
+    a->n++;
+    return 0;
+}
+
 int cmd_envelope_query(int argc, char **argv)
 {
-    if (argc != 3) {
+    query_args qa = { { NULL, NULL, NULL }, 0 };
+    int pr = gf_parse(&ENVELOPE_QUERY_CMD, argc, argv, query_arg, &qa);
+    if (pr) return GF_PARSE_EXIT(pr);
+    if (qa.n != 3) {
         fprintf(stderr, "granflow envelope-query: %d arguments; usage: granflow envelope-query TABLE.gfe GAMMA PERIOD\n",
-                argc);
+                qa.n);
         return 2;
     }
+    argv = qa.w;
     double x[2];
     for (int i = 0; i < 2; ++i) {
         char *end;

@@ -13,14 +13,62 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "args.h"
 #include "commands.h"
 #include "fileutil.h"
 #include "svgplot.h"
 
 #define FIT_USAGE "usage: granflow fit knight FILE.csv [--from T] [--plot FILE.svg]\n" \
                   "       granflow fit loglaw FILE.csv [--from T] [--knight] [--plot FILE.svg]\n" \
-                  "       granflow fit onset GAMMA=FILE.csv ... [--from T] [--percent P] [--plot FILE.svg]\n"
-#define FIT_OPTIONS "--from T, --plot FILE.svg"
+                  "       granflow fit onset GAMMA=FILE.csv ... [--from T] [--percent P] [--plot FILE.svg]\n" \
+                  "       granflow fit knight|loglaw|onset --help: the options\n"
+
+/* ---- the options of the three forms ----------------------------------- */
+
+enum { F_FROM = 1, F_PLOT, F_KNIGHT, F_PERCENT };
+
+static const gf_opt FIT_OPTS[] = {
+    { .name = "--from", .type = GF_NUM, .metavar = "T", .key = F_FROM, .lo = 0.0, .hi = HUGE_VAL,
+      .help = "fits the points with t >= T", .def = "0", .accepted = "a number of taps >= 0" },
+    { .name = "--plot", .type = GF_STR, .metavar = "FILE.svg", .key = F_PLOT,
+      .help = "an SVG of the data and the fitted curves", .def = "none", .accepted = "a file path (replaced whole)" },
+    { .name = NULL }
+};
+static const gf_opt FIT_LOGLAW_OPTS[] = {
+    { .name = "--knight", .type = GF_FLAG, .key = F_KNIGHT,
+      .help = "Knight's law fitted to every point as well, and the mapping between the two" },
+    { .name = NULL }
+};
+static const gf_opt FIT_ONSET_OPTS[] = {
+    { .name = "--from", .type = GF_NUM, .metavar = "T", .key = F_FROM, .lo = 0.0, .hi = HUGE_VAL,
+      .help = "the late-time log law is fitted to t >= T", .def = "0", .accepted = "a number of taps >= 0" },
+    { .name = "--percent", .type = GF_NUM, .metavar = "P", .key = F_PERCENT, .lo = 0.0, .hi = HUGE_VAL,
+      .help = "the law holds where the data are within P % of it", .def = "0.5", .accepted = "a percentage > 0" },
+    { .name = "--plot", .type = GF_STR, .metavar = "FILE.svg", .key = F_PLOT,
+      .help = "an SVG of the onset density against Gamma", .def = "none", .accepted = "a file path (replaced whole)" },
+    { .name = NULL }
+};
+static const gf_opt *const FIT_KNIGHT_TABLES[] = { FIT_OPTS, NULL };
+static const gf_opt *const FIT_LOGLAW_TABLES[] = { FIT_OPTS, FIT_LOGLAW_OPTS, NULL };
+static const gf_opt *const FIT_ONSET_TABLES[] = { FIT_ONSET_OPTS, NULL };
+static const gf_cmd FIT_KNIGHT_CMD = {
+    .prog = "granflow", .name = "fit knight", .synopsis = "FILE.csv [--from T] [--plot FILE.svg]",
+    .tables = FIT_KNIGHT_TABLES,
+    .about = "Knight's law rho(t) = rho_c - A / (1 + B ln(1 + t / tau)) fitted to a tapping series (CSV header\n"
+             "t,rho or tap,phi as granflow run writes taps.csv); one JSON object on stdout",
+};
+static const gf_cmd FIT_LOGLAW_CMD = {
+    .prog = "granflow", .name = "fit loglaw", .synopsis = "FILE.csv [--from T] [--knight] [--plot FILE.svg]",
+    .tables = FIT_LOGLAW_TABLES,
+    .about = "the late-time log law rho(t) = rho_c - c / ln(K t) fitted to a tapping series (CSV header t,rho\n"
+             "or tap,phi); one JSON object on stdout",
+};
+static const gf_cmd FIT_ONSET_CMD = {
+    .prog = "granflow", .name = "fit onset", .synopsis = "GAMMA=FILE.csv ... [--from T] [--percent P] [--plot FILE.svg]",
+    .tables = FIT_ONSET_TABLES,
+    .about = "where the late-time log law starts to hold, curve by curve (one tapping series a Gamma), against\n"
+             "Gamma; one JSON object on stdout",
+};
 
 typedef struct sample { double t, rho; long line; } sample;
 
@@ -399,43 +447,48 @@ static long count_used(const series *S, double from, int loglaw, long *first)
  * for every curve (Gamma G), the log law fitted to t >= T and the density
  * from which on it holds within P % (gf_compaction_find_onset); one JSON
  * object, and an SVG of the onset density against Gamma. */
-static int cmd_onset(int argc, char **argv)
-{
-    const char *plot = NULL;
-    double from = 0.0, percent = 0.5;
+typedef struct onset_args {
+    const char *plot;
+    double from, percent;
     double gam[64];
     const char *files[64];
-    int nc = 0;
-    for (int i = 1; i < argc; ++i) {
-        const char *a = argv[i];
-        if ((!strcmp(a, "--from") || !strcmp(a, "--percent") || !strcmp(a, "--plot")) && i + 1 < argc) {
-            const char *v = argv[++i];
-            if (!strcmp(a, "--plot")) { plot = v; continue; }
-            char *end;
-            double x = strtod(v, &end);
-            if (!*v || *end || !isfinite(x) || x < 0.0 || (!strcmp(a, "--percent") && !(x > 0.0))) {
-                fprintf(stderr, "granflow fit onset: %s '%s'; accepted: %s\n", a, v,
-                        !strcmp(a, "--from") ? "a number of taps >= 0" : "a percentage > 0");
-                return 2;
-            }
-            if (!strcmp(a, "--from")) from = x; else percent = x;
-        } else if (a[0] == '-') {
-            fprintf(stderr, "granflow fit onset: unknown option '%s' (or it lacks its value); accepted: --from T, "
-                    "--percent P, --plot FILE.svg\n", a);
-            return 2;
-        } else {
-            const char *eq = strchr(a, '=');
-            char *end;
-            double g = eq ? strtod(a, &end) : NAN;
-            if (!eq || end != eq || !isfinite(g) || !eq[1]) {
-                fprintf(stderr, "granflow fit onset: '%s'; accepted: GAMMA=FILE.csv, e.g. 1.5=taps.csv\n", a);
-                return 2;
-            }
-            if (nc == 64) { fprintf(stderr, "granflow fit onset: more than 64 curves\n"); return 2; }
-            gam[nc] = g;
-            files[nc++] = eq + 1;
-        }
+    int nc;
+} onset_args;
+
+static int onset_arg(void *ctx, const gf_arg *g)
+{
+    onset_args *a = ctx;
+    switch (g->key) {
+    case F_PLOT: a->plot = g->val; return 0;
+    case F_FROM: a->from = g->d; return 0;
+    case F_PERCENT:
+        if (!(g->d > 0.0)) return gf_arg_bad(g);
+        a->percent = g->d;
+        return 0;
     }
+    const char *w = g->val, *eq = strchr(w, '=');
+    char *end;
+    double gm = eq ? strtod(w, &end) : NAN;
+    if (!eq || end != eq || !isfinite(gm) || !eq[1]) {
+        fprintf(stderr, "granflow fit onset: '%s'; accepted: GAMMA=FILE.csv, e.g. 1.5=taps.csv\n", w);
+        return -1;
+    }
+    if (a->nc == 64) { fprintf(stderr, "granflow fit onset: more than 64 curves\n"); return -1; }
+    a->gam[a->nc] = gm;
+    a->files[a->nc++] = eq + 1;
+    return 0;
+}
+
+static int cmd_onset(int argc, char **argv)
+{
+    onset_args a = { .percent = 0.5 };
+    int pr = gf_parse(&FIT_ONSET_CMD, argc - 1, argv + 1, onset_arg, &a);
+    if (pr) return GF_PARSE_EXIT(pr);
+    const char *plot = a.plot;
+    const double from = a.from, percent = a.percent;
+    const double *gam = a.gam;
+    const char **files = a.files;
+    const int nc = a.nc;
     if (nc == 0) {
         fprintf(stderr, "granflow fit onset: no curves; usage: granflow fit onset GAMMA=FILE.csv ... [--from T] "
                 "[--percent P] [--plot FILE.svg]\n");
@@ -520,6 +573,24 @@ static int cmd_onset(int argc, char **argv)
     return 0;
 }
 
+typedef struct law_args { const gf_cmd *cmd; const char *path, *plot; double from; int also_knight; } law_args;
+
+static int law_arg(void *ctx, const gf_arg *g)
+{
+    law_args *a = ctx;
+    switch (g->key) {
+    case F_FROM: a->from = g->d; return 0;
+    case F_PLOT: a->plot = g->val; return 0;
+    case F_KNIGHT: a->also_knight = 1; return 0;
+    }
+    if (a->path) {
+        fprintf(stderr, "granflow %s: a second file '%s'; accepted: one FILE.csv\n", a->cmd->name, g->val);
+        return -1;
+    }
+    a->path = g->val;
+    return 0;
+}
+
 int cmd_fit(int argc, char **argv)
 {
     if (argc < 1) {
@@ -527,49 +598,30 @@ int cmd_fit(int argc, char **argv)
         return 2;
     }
     const char *law = argv[0];
+    if (!strcmp(law, "--help") || !strcmp(law, "-h")) {
+        printf("usage: granflow fit knight|loglaw|onset ARGS [options]; the three forms:\n\n");
+        gf_help(stdout, &FIT_KNIGHT_CMD);
+        printf("\n");
+        gf_help(stdout, &FIT_LOGLAW_CMD);
+        printf("\n");
+        gf_help(stdout, &FIT_ONSET_CMD);
+        return 0;
+    }
     if (!strcmp(law, "onset")) return cmd_onset(argc, argv);
     int knight = !strcmp(law, "knight"), loglaw = !strcmp(law, "loglaw");
     if (!knight && !loglaw) {
         fprintf(stderr, "granflow fit: unknown law '%s'; accepted: knight, loglaw, onset\n" FIT_USAGE, law);
         return 2;
     }
-    const char *path = NULL, *plot = NULL, *from_arg = NULL;
-    int also_knight = 0;
-    for (int i = 1; i < argc; ++i) {
-        const char *a = argv[i];
-        if (!strcmp(a, "--from") || !strcmp(a, "--plot")) {
-            if (i + 1 >= argc) {
-                fprintf(stderr, "granflow fit %s: '%s' needs a value; accepted: --from T (a number of taps), "
-                        "--plot FILE.svg\n", law, a);
-                return 2;
-            }
-            if (!strcmp(a, "--from")) from_arg = argv[++i];
-            else plot = argv[++i];
-        } else if (!strcmp(a, "--knight") && loglaw) {
-            also_knight = 1;
-        } else if (a[0] == '-' && a[1] != '\0') {
-            fprintf(stderr, "granflow fit %s: unknown option '%s'; accepted: %s%s\n", law, a, FIT_OPTIONS,
-                    loglaw ? ", --knight" : " (--knight belongs to 'fit loglaw')");
-            return 2;
-        } else if (!path) {
-            path = a;
-        } else {
-            fprintf(stderr, "granflow fit %s: a second file '%s'; accepted: one FILE.csv\n", law, a);
-            return 2;
-        }
-    }
+    law_args la = { knight ? &FIT_KNIGHT_CMD : &FIT_LOGLAW_CMD, NULL, NULL, 0.0, 0 };
+    int pr = gf_parse(la.cmd, argc - 1, argv + 1, law_arg, &la);
+    if (pr) return GF_PARSE_EXIT(pr);
+    const char *path = la.path, *plot = la.plot;
+    const int also_knight = la.also_knight;
+    const double from = la.from;
     if (!path) {
         fprintf(stderr, "granflow fit %s: no CSV file given\n" FIT_USAGE, law);
         return 2;
-    }
-    double from = 0.0;
-    if (from_arg) {
-        char *end;
-        from = strtod(from_arg, &end);
-        if (!*from_arg || *end || !isfinite(from) || from < 0.0) {
-            fprintf(stderr, "granflow fit %s: --from '%s'; accepted: a number of taps >= 0\n", law, from_arg);
-            return 2;
-        }
     }
 
     series S;

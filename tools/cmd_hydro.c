@@ -17,6 +17,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "args.h"
 #include "commands.h"
 #include "fields_compare.h"
 #include "fields_io.h"
@@ -31,25 +32,53 @@ typedef struct hydro_args {
     int nsets, quiet;
 } hydro_args;
 
+enum { H_SET = 1, H_OUT, H_COMPARE, H_QUIET };
+
+static const gf_opt HYDRO_OPTS[] = {
+    { .name = "--set", .type = GF_STR, .metavar = "section.key=value", .key = H_SET,
+      .help = "sets a key of the scene file, [hydro] included (up to 64, one --set each)",
+      .accepted = "a key of the scene's sections and a value it accepts, e.g. hydro.tick=0.01" },
+    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = H_OUT,
+      .help = "the model's fields and the outputs of granflow run into DIR", .def = "none",
+      .accepted = "a directory (made when missing)" },
+    { .name = "--compare", .type = GF_STR, .metavar = "DIR", .key = H_COMPARE,
+      .help = "the model's errors against a particle run's fields (JSON; pictures with --out)", .def = "none",
+      .accepted = "a directory holding fields.gff, or a .gff file" },
+    { .name = "--quiet", .type = GF_FLAG, .key = H_QUIET, .help = "no progress on stderr" },
+    { .name = NULL }
+};
+static const gf_opt *const HYDRO_TABLES[] = { HYDRO_OPTS, NULL };
+static const gf_cmd HYDRO_CMD = {
+    .prog = "granflow", .name = "hydro", .synopsis = "SCENE.ini [options]", .tables = HYDRO_TABLES,
+    .about = "the continuum model of the scene's [hydro] section: settled for run.settle_time, driven for\n"
+             "run.cycles periods; its fields on the particle run's grid, one JSON line on stdout",
+};
+
+static int hydro_arg(void *ctx, const gf_arg *g)
+{
+    hydro_args *a = ctx;
+    switch (g->key) {
+    case 0:
+        if (a->scene) { fprintf(stderr, "granflow hydro: a second scene '%s'; accepted: one SCENE.ini\n", g->val); return -1; }
+        a->scene = g->val;
+        return 0;
+    case H_SET:
+        if (a->nsets == 64) { fprintf(stderr, "granflow hydro: more than 64 --set options\n"); return -1; }
+        a->sets[a->nsets++] = (char *)g->val;
+        return 0;
+    case H_OUT: a->out = g->val; return 0;
+    case H_COMPARE: a->compare = g->val; return 0;
+    case H_QUIET: a->quiet = 1; return 0;
+    }
+    return -1;
+}
+
+/* 0, 1 after the help, -1 after a message */
 static int parse(hydro_args *a, int argc, char **argv)
 {
     memset(a, 0, sizeof *a);
-    for (int i = 0; i < argc; ++i) {
-        const char *s = argv[i];
-        int more = i + 1 < argc;
-        if (!strcmp(s, "--set") && more) {
-            if (a->nsets == 64) { fprintf(stderr, "granflow hydro: more than 64 --set options\n"); return -1; }
-            a->sets[a->nsets++] = argv[++i];
-        } else if (!strcmp(s, "--out") && more) a->out = argv[++i];
-        else if (!strcmp(s, "--compare") && more) a->compare = argv[++i];
-        else if (!strcmp(s, "--quiet")) a->quiet = 1;
-        else if (s[0] == '-') {
-            fprintf(stderr, "granflow hydro: unknown option '%s' (or it lacks its value); accepted: --set section.key=value, "
-                    "--out DIR, --compare DIR, --quiet\n", s);
-            return -1;
-        } else if (!a->scene) a->scene = s;
-        else { fprintf(stderr, "granflow hydro: a second scene '%s'; accepted: one SCENE.ini\n", s); return -1; }
-    }
+    int r = gf_parse(&HYDRO_CMD, argc, argv, hydro_arg, a);
+    if (r) return r;
     if (!a->scene) { fprintf(stderr, "granflow hydro: no scene given; usage: granflow hydro SCENE.ini [options]\n"); return -1; }
     return 0;
 }
@@ -58,7 +87,8 @@ int cmd_hydro(int argc, char **argv)
 {
     hydro_args a;
     char err[2048];
-    if (parse(&a, argc, argv)) return 2;
+    int pr = parse(&a, argc, argv);
+    if (pr) return GF_PARSE_EXIT(pr);
     scene_file sf;
     if (scene_load_hydro(&sf, a.scene, a.sets, a.nsets, err, sizeof err)) {
         fprintf(stderr, "%s\n", err);

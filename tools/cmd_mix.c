@@ -101,27 +101,61 @@ static int fit_diffusivity(const char *src, mix_opts *o, const char *out, char *
     return 0;
 }
 
+enum { MX_OUT = 1, MX_FIT, MX_QUIET, MX_THREADS, MX_SET };
+
+static const gf_opt MIX_CMD_OPTS[] = {
+    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = MX_OUT,
+      .help = "mixing.csv (Lacey and segregation per cycle), summary.json, bands.png, poincare.png, ftle.png",
+      .def = "DIR/mix of the source (SRC_mix for a .gff)", .accepted = "a directory (made when missing)" },
+    { .name = "--fit-diffusivity", .type = GF_FLAG, .key = MX_FIT,
+      .help = "first finds the factor on the Enskog diffusivity whose tracers follow the particles' own indices "
+              "best (quick runs into OUT/fit)" },
+    { .name = "--quiet", .type = GF_FLAG, .key = MX_QUIET, .help = "no figures on stdout but the files written" },
+    { .name = NULL }
+};
+static const gf_opt *const MIX_CMD_TABLES[] = { MIX_CMD_OPTS, MIX_OPTS, NULL };
+static const gf_cmd MIX_CMD = {
+    .prog = "granflow", .name = "mix", .synopsis = "DIR|FILE.gff [options]", .tables = MIX_CMD_TABLES,
+    .about = "tracers through the flow of DIR/fields.gff (granflow run, ensemble or hydro --out): Lacey indices\n"
+             "per cycle, their uncertainty from the run's halves, the Poincare section and the FTLE",
+};
+
+typedef struct mix_args {
+    mix_opts o;
+    const char *src, *out;
+    int fit;
+    const char *srcs[64];
+    char *sets[64];
+    int ns, nsets;
+    long threads;
+} mix_args;
+
+static int mix_arg(void *ctx, const gf_arg *g)
+{
+    mix_args *a = ctx;
+    if (g->key >= MIX_KEY_FIRST) return mix_set_option(&a->o, g);
+    switch (g->key) {
+    case 0:
+        if (a->src) { fprintf(stderr, "granflow mix: a second source '%s'; accepted: one DIR (or FILE.gff)\n", g->val); return -1; }
+        a->src = g->val;
+        return 0;
+    case MX_OUT: a->out = g->val; return 0;
+    case MX_FIT: a->fit = 1; return 0;
+    case MX_QUIET: a->o.quiet = 1; return 0;
+    }
+    return -1;
+}
+
 int cmd_mix(int argc, char **argv)
 {
-    mix_opts o;
-    mix_opts_default(&o);
-    const char *src = NULL, *out = NULL;
-    int fit = 0;
-    for (int i = 0; i < argc; ++i) {
-        int t = mix_take_option(&o, "mix", argc, argv, &i);
-        if (t < 0) return 2;
-        if (t) continue;
-        const char *s = argv[i];
-        if (!strcmp(s, "--out") && i + 1 < argc) out = argv[++i];
-        else if (!strcmp(s, "--fit-diffusivity")) fit = 1;
-        else if (!strcmp(s, "--quiet")) o.quiet = 1;
-        else if (s[0] == '-') {
-            fprintf(stderr, "granflow mix: unknown option '%s' (or it lacks its value); accepted: --out DIR, "
-                    "--fit-diffusivity, %s\n", s, MIX_OPTIONS);
-            return 2;
-        } else if (!src) src = s;
-        else { fprintf(stderr, "granflow mix: a second source '%s'; accepted: one DIR (or FILE.gff)\n", s); return 2; }
-    }
+    mix_args a;
+    memset(&a, 0, sizeof a);
+    mix_opts_default(&a.o);
+    int pr = gf_parse(&MIX_CMD, argc, argv, mix_arg, &a);
+    if (pr) return GF_PARSE_EXIT(pr);
+    mix_opts o = a.o;
+    const char *src = a.src, *out = a.out;
+    const int fit = a.fit;
     if (!src) {
         fprintf(stderr, "granflow mix: no fields given; usage: granflow mix DIR [options], DIR from granflow run, "
                 "ensemble or hydro --out\n");
@@ -159,36 +193,61 @@ static int rank(const void *pa, const void *pb)
     return 0;
 }
 
+static const gf_opt COMPARE_MIXERS_OPTS[] = {
+    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = MX_OUT,
+      .help = "the particle runs (DIR/NAME) and each mixer's mixing (DIR/mix_K)", .def = "mixers",
+      .accepted = "a directory (made when missing)" },
+    { .name = "--threads", .type = GF_INT, .metavar = "N", .key = MX_THREADS, .lo = 1, .hi = 64,
+      .help = "worker threads of each particle run", .def = "2" },
+    { .name = "--set", .type = GF_STR, .metavar = "section.key=value", .key = MX_SET,
+      .help = "sets a key of every scene for the particle runs (up to 64, one --set each)",
+      .accepted = "a key of the scene's sections and a value it accepts, e.g. run.cycles=4" },
+    { .name = "--quiet", .type = GF_FLAG, .key = MX_QUIET, .help = "no progress and no figures but the ranking" },
+    { .name = NULL }
+};
+static const gf_opt *const COMPARE_MIXERS_TABLES[] = { COMPARE_MIXERS_OPTS, MIX_OPTS, NULL };
+static const gf_cmd COMPARE_MIXERS_CMD = {
+    .prog = "granflow", .name = "compare-mixers", .synopsis = "A.ini|DIR ... [options]",
+    .tables = COMPARE_MIXERS_TABLES,
+    .about = "runs each scene (A.ini, with granflow run) or takes its fields (a DIR of granflow run, ensemble or\n"
+             "hydro, or a .gff) through mix and ranks them by cycles to Lacey 0.9",
+};
+
+static int compare_mixers_arg(void *ctx, const gf_arg *g)
+{
+    mix_args *a = ctx;
+    if (g->key >= MIX_KEY_FIRST) return mix_set_option(&a->o, g);
+    switch (g->key) {
+    case 0:
+        if (a->ns == 64) { fprintf(stderr, "granflow compare-mixers: more than 64 mixers\n"); return -1; }
+        a->srcs[a->ns++] = g->val;
+        return 0;
+    case MX_OUT: a->out = g->val; return 0;
+    case MX_QUIET: a->o.quiet = 1; return 0;
+    case MX_THREADS: a->threads = g->l; return 0;
+    case MX_SET:
+        if (a->nsets == 64) { fprintf(stderr, "granflow compare-mixers: more than 64 --set options\n"); return -1; }
+        a->sets[a->nsets++] = (char *)g->val;
+        return 0;
+    }
+    return -1;
+}
+
 int cmd_compare_mixers(int argc, char **argv)
 {
-    mix_opts o;
-    mix_opts_default(&o);
-    const char *out = "mixers";
-    const char *src[64];
-    char *sets[64];
-    int ns = 0, nsets = 0;
-    long threads = 2;
-    for (int i = 0; i < argc; ++i) {
-        int t = mix_take_option(&o, "compare-mixers", argc, argv, &i);
-        if (t < 0) return 2;
-        if (t) continue;
-        const char *s = argv[i];
-        if (!strcmp(s, "--out") && i + 1 < argc) out = argv[++i];
-        else if (!strcmp(s, "--quiet")) o.quiet = 1;
-        else if (!strcmp(s, "--threads") && i + 1 < argc) {
-            if (int_arg("compare-mixers", s, argv[++i], 1, 64, &threads)) return 2;
-        } else if (!strcmp(s, "--set") && i + 1 < argc) {
-            if (nsets == 64) { fprintf(stderr, "granflow compare-mixers: more than 64 --set options\n"); return 2; }
-            sets[nsets++] = argv[++i];
-        } else if (s[0] == '-') {
-            fprintf(stderr, "granflow compare-mixers: unknown option '%s' (or it lacks its value); accepted: --out DIR, "
-                    "--threads N, --set section.key=value (for the particle runs), %s\n", s, MIX_OPTIONS);
-            return 2;
-        } else if (ns == 64) {
-            fprintf(stderr, "granflow compare-mixers: more than 64 mixers\n");
-            return 2;
-        } else src[ns++] = s;
-    }
+    mix_args a;
+    memset(&a, 0, sizeof a);
+    mix_opts_default(&a.o);
+    a.out = "mixers";
+    a.threads = 2;
+    int pr = gf_parse(&COMPARE_MIXERS_CMD, argc, argv, compare_mixers_arg, &a);
+    if (pr) return GF_PARSE_EXIT(pr);
+    mix_opts o = a.o;
+    const char *out = a.out;
+    const char **src = a.srcs;
+    char **sets = a.sets;
+    const int ns = a.ns, nsets = a.nsets;
+    const long threads = a.threads;
     if (ns < 1) {
         fprintf(stderr, "granflow compare-mixers: no mixers given; usage: granflow compare-mixers A.ini|DIR ... "
                 "[options] (a scene is run first, a DIR of granflow run/ensemble/hydro is used as it is)\n");

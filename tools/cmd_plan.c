@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "args.h"
 #include "commands.h"
 #include "scene_io.h"
 #include "stage_sizes.h"
@@ -48,31 +49,69 @@ static const char *build_profile(void)
     return buf;
 }
 
+enum { P_SET = 1, P_TRACERS };
+
+static const gf_opt PLAN_OPTS[] = {
+    { .name = "--set", .type = GF_STR, .metavar = "section.key=value", .key = P_SET,
+      .help = "sets a key of the scene file (up to 64, one --set each)",
+      .accepted = "a key of the scene's sections and a value it accepts, e.g. particles.count=5000" },
+    { .name = "--tracers", .type = GF_INT, .metavar = "N", .key = P_TRACERS, .lo = 0, .hi = 100000000,
+      .help = "the tracers the mixer's buffer is planned for", .def = "20000" },
+    { .name = NULL }
+};
+static const gf_opt *const PLAN_TABLES[] = { PLAN_OPTS, NULL };
+static const char PLAN_ABOUT[] =
+    "bytes every stage's buffer needs for the scene in this build, and the code size of every stage";
+static const gf_cmd PLAN_CMD = {
+    .prog = "granflow", .name = "plan", .synopsis = "SCENE.ini [options]", .tables = PLAN_TABLES, .about = PLAN_ABOUT,
+};
+/* the same as the program of the reduced profiles (plan_main.c) */
+static const gf_cmd PLAN_ALONE_CMD = {
+    .prog = "granflow-plan", .synopsis = "SCENE.ini [options]", .tables = PLAN_TABLES, .about = PLAN_ABOUT,
+};
+
+typedef struct plan_args { const gf_cmd *cmd; const char *path; char *sets[64]; int nsets; long tracers; } plan_args;
+
+static int plan_arg(void *ctx, const gf_arg *g)
+{
+    plan_args *a = ctx;
+    switch (g->key) {
+    case 0:
+        if (a->path) { fprintf(stderr, "granflow plan: a second scene '%s'; accepted: one SCENE.ini\n", g->val); return -1; }
+        a->path = g->val;
+        return 0;
+    case P_SET:
+        if (a->nsets == 64) { fprintf(stderr, "granflow plan: more than 64 --set options\n"); return -1; }
+        a->sets[a->nsets++] = (char *)g->val;
+        return 0;
+    case P_TRACERS: a->tracers = g->l; return 0;
+    }
+    return -1;
+}
+
+static int plan(plan_args *a, int argc, char **argv);
+
 int cmd_plan(int argc, char **argv)
 {
-    const char *path = NULL;
-    long tracers = 20000;
-    char *sets[64];
-    int nsets = 0;
-    for (int i = 0; i < argc; ++i) {
-        if (!strcmp(argv[i], "--set") && i + 1 < argc) {
-            if (nsets == 64) { fprintf(stderr, "granflow plan: more than 64 --set options\n"); return 2; }
-            sets[nsets++] = argv[++i];
-        } else if (!strcmp(argv[i], "--tracers") && i + 1 < argc) {
-            char *end;
-            tracers = strtol(argv[++i], &end, 10);
-            if (*end || tracers < 0 || tracers > 100000000) {
-                fprintf(stderr, "granflow plan: --tracers '%s'; accepted: an integer in 0 .. 100000000\n", argv[i]);
-                return 2;
-            }
-        } else if (argv[i][0] == '-') {
-            fprintf(stderr, "granflow plan: unknown option '%s' (or it lacks its value); accepted: --set "
-                    "section.key=value, --tracers N\n", argv[i]);
-            return 2;
-        } else if (!path) path = argv[i];
-        else { fprintf(stderr, "granflow plan: a second scene '%s'; accepted: one SCENE.ini\n", argv[i]); return 2; }
-    }
-    if (!path) { fprintf(stderr, "granflow plan: no scene given; usage: granflow plan SCENE.ini [--tracers N]\n"); return 2; }
+    plan_args a = { .cmd = &PLAN_CMD, .tracers = 20000 };
+    return plan(&a, argc, argv);
+}
+
+int cmd_plan_alone(int argc, char **argv)
+{
+    plan_args a = { .cmd = &PLAN_ALONE_CMD, .tracers = 20000 };
+    return plan(&a, argc, argv);
+}
+
+static int plan(plan_args *a, int argc, char **argv)
+{
+    int pr = gf_parse(a->cmd, argc, argv, plan_arg, a);
+    if (pr) return GF_PARSE_EXIT(pr);
+    if (!a->path) { fprintf(stderr, "granflow plan: no scene given; usage: granflow plan SCENE.ini [--tracers N]\n"); return 2; }
+    const char *path = a->path;
+    char **sets = a->sets;
+    const int nsets = a->nsets;
+    const long tracers = a->tracers;
     scene_file sf;
     char err[2048];
     if (scene_load(&sf, path, sets, nsets, err, sizeof err)) {

@@ -29,6 +29,7 @@
 #include <time.h>
 #include <unistd.h>
 #include <fcntl.h>
+#include "args.h"
 #include "commands.h"
 #include "fields_io.h"
 #include "fileutil.h"
@@ -853,27 +854,54 @@ static void usage_error(const char *what)
             "[--work DIR] [--baseline FILE] [--quiet]\n", what);
 }
 
+enum { RG_UPDATE = 1, RG_QUIET, RG_JUNIT, RG_WORK, RG_BASELINE };
+
+static const gf_opt REGRESS_OPTS[] = {
+    { .name = "--update", .type = GF_FLAG, .key = RG_UPDATE,
+      .help = "rewrites the baseline from this build and says what moved" },
+    { .name = "--junit", .type = GF_STR, .metavar = "FILE", .key = RG_JUNIT,
+      .help = "the cases' results as JUnit XML", .def = "none", .accepted = "a file path (replaced whole)" },
+    { .name = "--work", .type = GF_STR, .metavar = "DIR", .key = RG_WORK,
+      .help = "where the cases' runs write", .def = "regress_work", .accepted = "a directory (made when missing)" },
+    { .name = "--baseline", .type = GF_STR, .metavar = "FILE", .key = RG_BASELINE,
+      .help = "the baseline to compare with (or to write with --update)", .def = "the manifest's baseline = FILE",
+      .accepted = "a baseline file as granflow regress --update writes it" },
+    { .name = "--quiet", .type = GF_FLAG, .key = RG_QUIET, .help = "no progress on stderr" },
+    { .name = NULL }
+};
+static const gf_opt *const REGRESS_TABLES[] = { REGRESS_OPTS, NULL };
+static const gf_cmd REGRESS_CMD = {
+    .prog = "granflow", .name = "regress", .synopsis = "MANIFEST [options]", .tables = REGRESS_TABLES,
+    .about = "runs the manifest's cases, compares every figure with the baseline under its tolerance: a table\n"
+             "and JUnit XML; exit 1 on a regression",
+};
+
+typedef struct regress_args { const char *mpath, *junit, *work, *bpath; int update, quiet; } regress_args;
+
+static int regress_arg(void *ctx, const gf_arg *g)
+{
+    regress_args *a = ctx;
+    switch (g->key) {
+    case 0:
+        if (a->mpath) { usage_error("a second manifest"); return -1; }
+        a->mpath = g->val;
+        return 0;
+    case RG_UPDATE: a->update = 1; return 0;
+    case RG_QUIET: a->quiet = 1; return 0;
+    case RG_JUNIT: a->junit = g->val; return 0;
+    case RG_WORK: a->work = g->val; return 0;
+    case RG_BASELINE: a->bpath = g->val; return 0;
+    }
+    return -1;
+}
+
 int cmd_regress(int argc, char **argv)
 {
-    const char *mpath = NULL, *junit = NULL, *work_arg = "regress_work", *bpath = NULL;
-    int update = 0, quiet = 0;
-    for (int i = 0; i < argc; ++i) {
-        const char *s = argv[i];
-        int more = i + 1 < argc;
-        if (!strcmp(s, "--update")) update = 1;
-        else if (!strcmp(s, "--quiet")) quiet = 1;
-        else if (!strcmp(s, "--junit") && more) junit = argv[++i];
-        else if (!strcmp(s, "--work") && more) work_arg = argv[++i];
-        else if (!strcmp(s, "--baseline") && more) bpath = argv[++i];
-        else if (s[0] == '-') {
-            char what[300];
-            snprintf(what, sizeof what, "unknown option '%s' (or it lacks its value); accepted: --update, --junit FILE, "
-                     "--work DIR, --baseline FILE, --quiet", s);
-            usage_error(what);
-            return 2;
-        } else if (!mpath) mpath = s;
-        else { usage_error("a second manifest"); return 2; }
-    }
+    regress_args ra = { NULL, NULL, "regress_work", NULL, 0, 0 };
+    int pr = gf_parse(&REGRESS_CMD, argc, argv, regress_arg, &ra);
+    if (pr) return GF_PARSE_EXIT(pr);
+    const char *mpath = ra.mpath, *junit = ra.junit, *work_arg = ra.work, *bpath = ra.bpath;
+    const int update = ra.update, quiet = ra.quiet;
     if (!mpath) { usage_error("no manifest given"); return 2; }
     manifest m;
     if (manifest_load(&m, mpath)) { free(m.c); return 2; }

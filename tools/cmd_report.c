@@ -20,7 +20,55 @@
 #define GF_SCENES_DIR "scenes"
 #endif
 
-#define REPORT_OPTIONS "--quick, --out DIR, --scenes DIR, --threads N, --only STAGE"
+enum { RP_QUICK = 1, RP_OUT, RP_SCENES, RP_THREADS, RP_ONLY };
+
+static const gf_opt REPORT_OPTS[] = {
+    { .name = "--quick", .type = GF_FLAG, .key = RP_QUICK, .help = "the CI subset of the cases, under two minutes" },
+    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = RP_OUT,
+      .help = "DIR/report.html (inline SVG), report.csv and every figure as NAME.svg", .def = "out/report",
+      .accepted = "a directory that can be created and written" },
+    { .name = "--scenes", .type = GF_STR, .metavar = "DIR", .key = RP_SCENES,
+      .help = "where the cases' scenes are", .def = GF_SCENES_DIR,
+      .accepted = "a directory holding the project's scenes (smoke-200.ini and vshake-2000-hydro.ini)" },
+    { .name = "--threads", .type = GF_INT, .metavar = "N", .key = RP_THREADS, .lo = 1, .hi = 64,
+      .help = "worker threads of the particle cases", .def = "1" },
+    { .name = "--only", .type = GF_STR, .metavar = "STAGE", .key = RP_ONLY,
+      .help = "the cases of one stage", .def = "every stage",
+      .accepted = "particles, fields (with mixing and the model against the particles), hydro, online or stability" },
+    { .name = NULL }
+};
+static const gf_opt *const REPORT_TABLES[] = { REPORT_OPTS, NULL };
+static const gf_cmd REPORT_CMD = {
+    .prog = "granflow", .name = "report", .synopsis = "[options]", .tables = REPORT_TABLES,
+    .about = "accuracy against run time of every stage on a fixed set of cases: DIR/report.html (inline SVG,\n"
+             "nothing fetched), report.csv, each figure as SVG, and a table on stdout",
+};
+
+typedef struct report_args { report *r; const char *out; int only; } report_args;
+
+static int report_arg(void *ctx, const gf_arg *g)
+{
+    static const char *const key[5] = { "particles", "fields", "hydro", "online", "stability" };
+    report_args *a = ctx;
+    switch (g->key) {
+    case 0: {
+        char list[600];
+        fprintf(stderr, "granflow report: unexpected argument '%s' (the report takes no scene: it runs a fixed "
+                "set of cases); accepted: %s\n", g->val, gf_option_list(&REPORT_CMD, list, sizeof list));
+        return -1;
+    }
+    case RP_QUICK: a->r->quick = 1; return 0;
+    case RP_OUT: a->out = g->val; return 0;
+    case RP_SCENES: a->r->scenes = g->val; return 0;
+    case RP_THREADS: a->r->threads = (int)g->l; return 0;
+    case RP_ONLY:
+        for (int k = 0; k < 5; ++k)
+            if (!strcmp(g->val, key[k])) { a->only = k; return 0; }
+        fprintf(stderr, "granflow report: --only '%s' is not a stage; accepted: %s\n", g->val, g->opt->accepted);
+        return -1;
+    }
+    return -1;
+}
 
 int report_add(report *r, const char *stage, const char *kase, const char *param, double value, double error,
                double seconds)
@@ -209,46 +257,11 @@ int cmd_report(int argc, char **argv)
     memset(&r, 0, sizeof r);
     r.threads = 1;
     r.scenes = GF_SCENES_DIR;
-    const char *out = "out/report";
-    static const char *const key[5] = { "particles", "fields", "hydro", "online", "stability" };
-    int only = -1;
-    for (int i = 0; i < argc; ++i) {
-        const char *a = argv[i];
-        const int more = i + 1 < argc;
-        if (!strcmp(a, "--quick")) r.quick = 1;
-        else if (!strcmp(a, "--out") || !strcmp(a, "--scenes") || !strcmp(a, "--threads") || !strcmp(a, "--only")) {
-            if (!more || !argv[i + 1][0]) {
-                fprintf(stderr, "granflow report: %s needs a value; accepted: %s\n", a,
-                        !strcmp(a, "--threads") ? "--threads N with N in 1 .. 64"
-                        : !strcmp(a, "--only") ? "particles, fields, hydro, online or stability" : "a directory after it");
-                return 2;
-            }
-            const char *v = argv[++i];
-            if (!strcmp(a, "--out")) out = v;
-            else if (!strcmp(a, "--scenes")) r.scenes = v;
-            else if (!strcmp(a, "--only")) {
-                for (int k = 0; k < 5; ++k)
-                    if (!strcmp(v, key[k])) only = k;
-                if (only < 0) {
-                    fprintf(stderr, "granflow report: --only '%s' is not a stage; accepted: particles, fields (with "
-                            "mixing and the model against the particles), hydro, online or stability\n", v);
-                    return 2;
-                }
-            }
-            else {
-                long n;
-                if (int_arg("report", "--threads", v, 1, 64, &n)) return 2;
-                r.threads = (int)n;
-            }
-        } else if (a[0] == '-') {
-            fprintf(stderr, "granflow report: unknown option '%s'; accepted: " REPORT_OPTIONS "\n", a);
-            return 2;
-        } else {
-            fprintf(stderr, "granflow report: unexpected argument '%s' (the report takes no scene: it runs a fixed "
-                    "set of cases); accepted: " REPORT_OPTIONS "\n", a);
-            return 2;
-        }
-    }
+    report_args ra = { &r, "out/report", -1 };
+    int pr = gf_parse(&REPORT_CMD, argc, argv, report_arg, &ra);
+    if (pr) return GF_PARSE_EXIT(pr);
+    const char *out = ra.out;
+    const int only = ra.only;
     char err[2048];
     {
         char probe[1100];

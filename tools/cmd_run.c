@@ -28,45 +28,114 @@ typedef struct run_args {
     particle_out_opts po;
 } run_args;
 
+enum { R_SET = 1, R_DUMP, R_OUT, R_QUIET, R_THREADS, R_SPF, R_CK_EVERY, R_CK, R_RESUME, R_STOP, R_PARTICLE_OUT };
+
+static const gf_opt RUN_OPTS[] = {
+    { .name = "--set", .type = GF_STR, .metavar = "section.key=value", .key = R_SET,
+      .help = "sets a key of the scene file for this run (up to 64, one --set each)",
+      .accepted = "a key of the scene's sections and a value it accepts, e.g. run.cycles=4" },
+    { .name = "--dump", .type = GF_STR, .metavar = "FILE", .key = R_DUMP,
+      .help = "writes the particles at the end (CSV x,y,vx,vy,w,d, which placement = file reads)",
+      .def = "none", .accepted = "a file path" },
+    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = R_OUT,
+      .help = "phase-resolved fields into DIR: fields.gff, CSV, VTK, PNG, summary.json (and taps.csv, "
+              "particle_mixing.csv, dispersion.csv)", .def = "none (no fields)",
+      .accepted = "a directory (made when missing)" },
+    { .name = "--threads", .type = GF_INT, .metavar = "N", .key = R_THREADS, .lo = 1, .hi = 64,
+      .help = "worker threads of the particle solver (the bits do not depend on it)", .def = "1" },
+    { .name = "--samples-per-frame", .type = GF_INT, .metavar = "N", .key = R_SPF, .lo = 1, .hi = 1000,
+      .help = "field samples taken in each phase frame of a cycle", .def = "5" },
+    { .name = "--checkpoint-every", .type = GF_INT, .metavar = "N", .key = R_CK_EVERY, .lo = 1, .hi = 1e9,
+      .help = "a checkpoint every N driven cycles (needs --out DIR or --checkpoint FILE)", .def = "none" },
+    { .name = "--checkpoint", .type = GF_STR, .metavar = "FILE", .key = R_CK,
+      .help = "where the checkpoints go (with --checkpoint-every)", .def = "DIR/checkpoint.gfc of --out",
+      .accepted = "a file path" },
+    { .name = "--resume", .type = GF_STR, .metavar = "FILE", .key = R_RESUME,
+      .help = "goes on from a checkpoint of the same scene and options, to the same bits", .def = "none",
+      .accepted = "a checkpoint written by granflow run --checkpoint-every" },
+    { .name = "--stop-after", .type = GF_INT, .metavar = "N", .key = R_STOP, .lo = 1, .hi = 1e9,
+      .help = "stops after driven cycle N, at a checkpoint (with --checkpoint-every)", .def = "run.cycles" },
+    { .name = "--quiet", .type = GF_FLAG, .key = R_QUIET, .help = "no progress on stderr" },
+    { .name = NULL }
+};
+
+/* the options of particle_out.c (particle_out_arg checks and takes them) */
+static const gf_opt PARTICLE_OUT_OPTS[] = {
+    { .name = "--trajectory", .type = GF_STR, .metavar = "FILE", .key = R_PARTICLE_OUT,
+      .help = "particle frames (with --every): extended XYZ for OVITO, a VTK series for ParaView", .def = "none",
+      .accepted = "a name ending in .xyz, .extxyz, .vtk or .vtp" },
+    { .name = "--every", .type = GF_INT, .metavar = "N", .key = R_PARTICLE_OUT, .lo = 1, .hi = 1e9,
+      .help = "a trajectory frame at every step count that is a multiple of N" },
+    { .name = "--from", .type = GF_NUM, .metavar = "T", .key = R_PARTICLE_OUT, .lo = 0, .hi = 1e12,
+      .help = "the trajectory's first time (step x dt, settling included)", .def = "0" },
+    { .name = "--to", .type = GF_NUM, .metavar = "T", .key = R_PARTICLE_OUT, .lo = 0, .hi = 1e12,
+      .help = "the trajectory's last time", .def = "the end of the run" },
+    { .name = "--max-trajectory-mb", .type = GF_NUM, .metavar = "M", .key = R_PARTICLE_OUT, .lo = 1e-3, .hi = 1e7,
+      .help = "refuses a trajectory larger than M megabytes", .def = "1024" },
+    { .name = "--snapshot-png", .type = GF_STR, .metavar = "DIR", .key = R_PARTICLE_OUT,
+      .help = "PNG pictures of the disks at phases of driven cycles", .def = "none",
+      .accepted = "a directory (made when missing)" },
+    { .name = "--snapshot-phases", .type = GF_STR, .metavar = "P,P,...", .key = R_PARTICLE_OUT,
+      .help = "the phases of the drive cycle pictured", .def = "0,0.25,0.5,0.75",
+      .accepted = "up to 64 comma-separated phases in [0, 1]" },
+    { .name = "--snapshot-cycles", .type = GF_STR, .metavar = "A[-B]|all", .key = R_PARTICLE_OUT,
+      .help = "the driven cycles pictured (1-based)", .def = "the last",
+      .accepted = "a driven cycle N, a range A-B with 1 <= A <= B, or all" },
+    { .name = "--snapshot-colour", .type = GF_STR, .metavar = "speed|tag", .key = R_PARTICLE_OUT,
+      .alias = "--snapshot-color", .help = "the disks' colours", .def = "speed",
+      .accepted = "speed (relative to the disks' mean velocity) or tag (left and right halves when driving starts)" },
+    { .name = "--snapshot-width", .type = GF_INT, .metavar = "PX", .key = R_PARTICLE_OUT, .lo = 64, .hi = 8000,
+      .help = "the pictures' width in pixels", .def = "800" },
+    { .name = NULL }
+};
+
+static const gf_opt *const RUN_TABLES[] = { RUN_OPTS, PARTICLE_OUT_OPTS, NULL };
+
+static const gf_cmd RUN_CMD = {
+    .prog = "granflow", .name = "run", .synopsis = "SCENE.ini [options]", .tables = RUN_TABLES,
+    .about = "the particle run of a scene: settling, then run.cycles driven periods; one JSON line on stdout\n"
+             "with --out DIR the phase-resolved fields; checkpoints to stop and resume; particle trajectories\n"
+             "and snapshots",
+};
+
+static int run_arg(void *ctx, const gf_arg *g)
+{
+    run_args *a = ctx;
+    switch (g->key) {
+    case 0:
+        if (a->scene) { fprintf(stderr, "granflow run: a second scene '%s'; accepted: one SCENE.ini\n", g->val); return -1; }
+        a->scene = g->val;
+        return 0;
+    case R_SET:
+        if (a->nsets == 64) { fprintf(stderr, "granflow run: more than 64 --set options\n"); return -1; }
+        a->sets[a->nsets++] = (char *)g->val;
+        return 0;
+    case R_DUMP: a->dump = g->val; return 0;
+    case R_OUT: a->out = g->val; return 0;
+    case R_QUIET: a->quiet = 1; return 0;
+    case R_THREADS: a->threads = (int)g->l; return 0;
+    case R_SPF: a->samples_per_frame = (int)g->l; return 0;
+    case R_CK_EVERY: a->checkpoint_every = g->l; return 0;
+    case R_STOP: a->stop_after = g->l; return 0;
+    case R_CK: a->checkpoint = g->val; return 0;
+    case R_RESUME: a->resume = g->val; return 0;
+    case R_PARTICLE_OUT: {
+        char *av[2] = { (char *)g->opt->name, (char *)g->val };
+        int i = 0;
+        return particle_out_arg(&a->po, 2, av, &i) == 1 ? 0 : -1;
+    }
+    }
+    return -1;
+}
+
+/* 0, 1 after the help, -1 after a message */
 static int parse_args(run_args *a, int argc, char **argv)
 {
     memset(a, 0, sizeof *a);
     a->threads = 1;
     particle_out_defaults(&a->po);
-    for (int i = 0; i < argc; ++i) {
-        const char *s = argv[i];
-        int more = i + 1 < argc;
-        int took = particle_out_arg(&a->po, argc, argv, &i);
-        if (took < 0) return -1;
-        if (took) continue;
-        if (!strcmp(s, "--set") && more) {
-            if (a->nsets == 64) { fprintf(stderr, "granflow run: more than 64 --set options\n"); return -1; }
-            a->sets[a->nsets++] = argv[++i];
-        } else if (!strcmp(s, "--dump") && more) a->dump = argv[++i];
-        else if (!strcmp(s, "--out") && more) a->out = argv[++i];
-        else if (!strcmp(s, "--quiet")) a->quiet = 1;
-        else if (!strcmp(s, "--threads") && more) {
-            long t;
-            if (int_arg("run", s, argv[++i], 1, 64, &t)) return -1;
-            a->threads = (int)t;
-        } else if (!strcmp(s, "--samples-per-frame") && more) {
-            long t;
-            if (int_arg("run", s, argv[++i], 1, 1000, &t)) return -1;
-            a->samples_per_frame = (int)t;
-        } else if (!strcmp(s, "--checkpoint-every") && more) {
-            if (int_arg("run", s, argv[++i], 1, 1000000000, &a->checkpoint_every)) return -1;
-        } else if (!strcmp(s, "--stop-after") && more) {
-            if (int_arg("run", s, argv[++i], 1, 1000000000, &a->stop_after)) return -1;
-        } else if (!strcmp(s, "--checkpoint") && more) a->checkpoint = argv[++i];
-        else if (!strcmp(s, "--resume") && more) a->resume = argv[++i];
-        else if (s[0] == '-') {
-            fprintf(stderr, "granflow run: unknown option '%s' (or it lacks its value); accepted: "
-                    "--set section.key=value, --dump FILE, --out DIR, --threads N, --samples-per-frame N, --checkpoint-every N, --checkpoint FILE, --resume FILE, --stop-after N, --quiet, %s\n", s,
-                    particle_out_usage);
-            return -1;
-        } else if (!a->scene) a->scene = s;
-        else { fprintf(stderr, "granflow run: a second scene '%s'; accepted: one SCENE.ini\n", s); return -1; }
-    }
+    int r = gf_parse(&RUN_CMD, argc, argv, run_arg, a);
+    if (r) return r;
     if (!a->scene) { fprintf(stderr, "granflow run: no scene given; usage: granflow run SCENE.ini [options]\n"); return -1; }
     if (a->checkpoint_every && !a->checkpoint && !a->out) {
         fprintf(stderr, "granflow run: --checkpoint-every needs a place for the checkpoint; accepted: --out DIR "
@@ -362,7 +431,8 @@ int cmd_run(int argc, char **argv)
 {
     run_args a;
     char err[2048];
-    if (parse_args(&a, argc, argv)) return 2;
+    int pr = parse_args(&a, argc, argv);
+    if (pr) return GF_PARSE_EXIT(pr);
     scene_file sf;
     if (scene_load(&sf, a.scene, a.sets, a.nsets, err, sizeof err)) {
         fprintf(stderr, "%s\n", err);

@@ -12,6 +12,8 @@ int cmd_fit(int argc, char **argv);
 int cmd_mix(int argc, char **argv);
 int cmd_compare_mixers(int argc, char **argv);
 int cmd_plan(int argc, char **argv);
+/* granflow plan as the program granflow-plan (its name in the help and messages) */
+int cmd_plan_alone(int argc, char **argv);
 int cmd_envelope(int argc, char **argv);
 int cmd_envelope_query(int argc, char **argv);
 int cmd_report(int argc, char **argv);

@@ -1,84 +1,107 @@
 /*
  * granflow: the command-line front end. All file work, clocks and printing
  * live here and in the other files of tools/; the library does none of it.
+ * Every command's options are its own table (tools/args.h), which gives
+ * both its parser and its --help.
  */
 #include <stdio.h>
 #include <string.h>
+#include "args.h"
 #include "commands.h"
+
+static int cmd_version(int argc, char **argv);
+static int cmd_help(int argc, char **argv);
+
+/* the commands, in the order the help lists them */
+static const struct command {
+    const char *name;
+    int (*fn)(int argc, char **argv);
+    const char *what;
+} COMMANDS[] = {
+    { "run", cmd_run, "the particle run of a scene; with --out DIR its phase-resolved fields" },
+    { "ensemble", cmd_ensemble, "N seeds of a scene, T at a time, merged into one accumulator and its outputs" },
+    { "merge", cmd_merge, "adds accumulators of one scene exactly (e.g. from the tasks of a job array)" },
+    { "calibrate", cmd_calibrate, "p0, rho_c, c, eta0 and wall slip of the hydrodynamic model from a run's fields" },
+    { "hydro", cmd_hydro, "the continuum model of [hydro], its fields as a particle run's" },
+    { "compare", cmd_compare, "relative L2 error of vx, vy and phi of two fields, frame by frame, and pictures" },
+    { "fit", cmd_fit, "compaction laws (knight, loglaw) fitted to a tapping series; onset of the log law" },
+    { "mix", cmd_mix, "tracers through the flow of a run's fields: Lacey indices per cycle, Poincare, FTLE" },
+    { "compare-mixers", cmd_compare_mixers, "runs each scene (or takes its fields) through mix and ranks them" },
+    { "envelope", cmd_envelope, "every drive setting of a grid: calibration and mixing with uncertainties, a table" },
+    { "envelope-query", cmd_envelope_query, "an envelope table's interpolated estimate at one drive setting" },
+    { "report", cmd_report, "accuracy against run time of every stage: report.html, report.csv" },
+    { "plan", cmd_plan, "bytes every stage's buffer needs for a scene, and the code size of every stage" },
+    { "regress", cmd_regress, "runs a manifest's cases against a baseline under tolerances; JUnit XML" },
+    { "version", cmd_version, "library version and SIMD level" },
+    { "help", cmd_help, "the commands, or with COMMAND that command's options (as COMMAND --help)" },
+};
+enum { NCOMMANDS = sizeof COMMANDS / sizeof COMMANDS[0] };
 
 static void usage(FILE *fp)
 {
-    fprintf(fp,
-            "usage: granflow COMMAND [ARGS]\n"
-            "  run SCENE.ini [--set section.key=value]... [--dump FILE] [--out DIR] [--threads N] [--quiet]\n"
-            "      particle run: settling, then run.cycles driven periods\n"
-            "      with --out DIR: phase-resolved fields (fields.gff, CSV, VTK, PNG, summary.json)\n"
-            "      --checkpoint-every N [--checkpoint FILE] [--stop-after N]: a checkpoint every N driven cycles\n"
-            "      (default DIR/checkpoint.gfc); --resume FILE goes on from one with the same bits\n"
-            "      --trajectory FILE.xyz|.vtk|.vtp --every N [--from T] [--to T] [--max-trajectory-mb M]: particle frames\n"
-            "      (extended XYZ for OVITO, VTK series for ParaView); --snapshot-png DIR [--snapshot-phases P,..]\n"
-            "      [--snapshot-cycles A-B|all] [--snapshot-colour speed|tag] [--snapshot-width PX]: pictures of the disks\n"
-            "  ensemble SCENE.ini --realizations N [--threads T] [--seed S] [--out DIR] [--resume]\n"
-            "      N seeds of the scene, T at a time, merged into DIR/fields.gff and its outputs\n"
-            "  merge IN.gff... [-o OUT.gff] [--out DIR] [--allow-duplicates]\n"
-            "      adds accumulators of one scene exactly (e.g. from the tasks of a job array)\n"
-            "  calibrate DIR [--frames A-B] [-o FILE.ini]\n"
-            "      p0, rho_c, c, eta0 and wall slip of the hydrodynamic model from DIR/fields.gff\n"
-            "  hydro SCENE.ini [--set section.key=value]... [--out DIR] [--compare DIR] [--quiet]\n"
-            "      the continuum model of [hydro]: settle, drive run.cycles periods, fields as a particle run's\n"
-            "  compare MODEL REFERENCE [--out DIR]\n"
-            "      relative L2 error of vx, vy and phi, frame by frame, and side-by-side pictures\n"
-            "  fit knight FILE.csv [--from T] [--plot FILE.svg]\n"
-            "  fit loglaw FILE.csv [--from T] [--knight] [--plot FILE.svg]\n"
-            "      compaction laws fitted to a tapping series (CSV header t,rho or tap,phi): JSON, SVG with --plot\n"
-            "  fit onset GAMMA=FILE.csv ... [--from T] [--percent P] [--plot FILE.svg]\n"
-            "      where the late-time log law starts to hold, curve by curve, against Gamma\n"
-            "  mix DIR [--cycles N] [--diffusivity D|enskog[:F]] [--tracers N] [--flow frames|average] [--out DIR] ...\n"
-            "      tracers through the flow of DIR/fields.gff: mixing.csv (Lacey, segregation per cycle), summary.json,\n"
-            "      bands.png, poincare.png, ftle.png (default DIR/mix)\n"
-            "  compare-mixers A.ini|DIR ... [--out DIR] [--threads N] [--set section.key=value] [mix options]\n"
-            "      runs each scene (or takes its fields) through mix and ranks them by cycles to Lacey 0.9\n"
-            "  envelope SCENE.ini --gamma A:B:N --period P:Q:M [--realizations R] [--threads T] [--out DIR]\n"
-            "           [--only K | --assemble] [--set section.key=value]... [mix options]\n"
-            "      every drive setting of the grid: R realizations, calibration and mixing with uncertainties,\n"
-            "      into DIR/envelope.gfe (the controller's table) and envelope.csv; resumable, one setting a job with --only\n"
-            "  envelope-query TABLE.gfe GAMMA PERIOD\n"
-            "      the table's interpolated estimate at one setting, with uncertainties and inside/outside\n"
-            "  report [--quick] [--out DIR] [--scenes DIR] [--threads N]\n"
-            "      accuracy against run time of every stage: DIR/report.html (inline SVG), report.csv, a table\n"
-            "      (default DIR out/report; --quick: the CI subset, under two minutes)\n"
-            "  plan SCENE.ini [--tracers N]\n"
-            "      bytes every stage's buffer needs for the scene, and the code size of every stage of this build\n"
-            "  regress MANIFEST [--update] [--junit FILE] [--work DIR] [--baseline FILE] [--quiet]\n"
-            "      runs the manifest's cases, compares every figure with the baseline under its tolerance, a table and\n"
-            "      JUnit XML; exit 1 on a regression; --update rewrites the baseline and says what moved\n"
-            "  version        library version and SIMD level\n");
+    fprintf(fp, "usage: granflow COMMAND [ARGS]   (granflow COMMAND --help: its arguments and options)\n"
+                "       granflow --version, granflow --help\n"
+                "commands:\n");
+    for (int k = 0; k < NCOMMANDS; ++k) fprintf(fp, "  %-16s %s\n", COMMANDS[k].name, COMMANDS[k].what);
+}
+
+static const struct command *find_command(const char *name)
+{
+    for (int k = 0; k < NCOMMANDS; ++k)
+        if (!strcmp(COMMANDS[k].name, name)) return &COMMANDS[k];
+    return NULL;
+}
+
+static int no_args(void *ctx, const gf_arg *a)
+{
+    (void)ctx;
+    fprintf(stderr, "granflow %s: unexpected argument '%s'; accepted: none\n", a->cmd->name, a->val);
+    return -1;
+}
+
+static int cmd_version(int argc, char **argv)
+{
+    static const gf_cmd c = { .prog = "granflow", .name = "version", .synopsis = "",
+                              .about = "prints the library version and the SIMD level of this build (also granflow "
+                                       "--version)" };
+    int r = gf_parse(&c, argc, argv, no_args, NULL);
+    if (r) return GF_PARSE_EXIT(r);
+    printf("granflow %s simd=%s\n", gf_version(), gf_simd_level());
+    return 0;
+}
+
+/* granflow help [COMMAND [ARGS]]: COMMAND ARGS --help, or the command list */
+static int cmd_help(int argc, char **argv)
+{
+    if (argc == 0) { usage(stdout); return 0; }
+    if (argv[0][0] == '-') {
+        static const gf_cmd c = { .prog = "granflow", .name = "help", .synopsis = "[COMMAND [SUBCOMMAND]]",
+                                  .about = "without COMMAND: the commands, one line each; with it: the usage and "
+                                           "options of COMMAND,\nthe same as granflow COMMAND --help" };
+        int r = gf_parse(&c, argc, argv, no_args, NULL);
+        if (r) return GF_PARSE_EXIT(r);
+    }
+    const struct command *k = find_command(argv[0]);
+    if (!k) {
+        fprintf(stderr, "granflow help: unknown command '%s'; see granflow --help for the commands\n", argv[0]);
+        return 2;
+    }
+    char *av[16];
+    int ac = 0;
+    for (int i = 1; i < argc && ac < 14; ++i) av[ac++] = argv[i];
+    av[ac++] = "--help";
+    av[ac] = NULL;
+    return k->fn(ac, av);
 }
 
 int main(int argc, char **argv)
 {
     if (argc < 2) { usage(stderr); return 2; }
     const char *cmd = argv[1];
-    if (!strcmp(cmd, "run")) return cmd_run(argc - 2, argv + 2);
-    if (!strcmp(cmd, "ensemble")) return cmd_ensemble(argc - 2, argv + 2);
-    if (!strcmp(cmd, "merge")) return cmd_merge(argc - 2, argv + 2);
-    if (!strcmp(cmd, "calibrate")) return cmd_calibrate(argc - 2, argv + 2);
-    if (!strcmp(cmd, "compare")) return cmd_compare(argc - 2, argv + 2);
-    if (!strcmp(cmd, "hydro")) return cmd_hydro(argc - 2, argv + 2);
-    if (!strcmp(cmd, "fit")) return cmd_fit(argc - 2, argv + 2);
-    if (!strcmp(cmd, "mix")) return cmd_mix(argc - 2, argv + 2);
-    if (!strcmp(cmd, "envelope")) return cmd_envelope(argc - 2, argv + 2);
-    if (!strcmp(cmd, "envelope-query")) return cmd_envelope_query(argc - 2, argv + 2);
-    if (!strcmp(cmd, "regress")) return cmd_regress(argc - 2, argv + 2);
-    if (!strcmp(cmd, "plan")) return cmd_plan(argc - 2, argv + 2);
-    if (!strcmp(cmd, "report")) return cmd_report(argc - 2, argv + 2);
-    if (!strcmp(cmd, "compare-mixers")) return cmd_compare_mixers(argc - 2, argv + 2);
-    if (!strcmp(cmd, "version")) {
-        printf("granflow %s simd=%s\n", gf_version(), gf_simd_level());
-        return 0;
-    }
-    if (!strcmp(cmd, "-h") || !strcmp(cmd, "--help") || !strcmp(cmd, "help")) { usage(stdout); return 0; }
-    fprintf(stderr, "granflow: unknown command '%s'\n", cmd);
-    usage(stderr);
+    if (!strcmp(cmd, "-h") || !strcmp(cmd, "--help")) { usage(stdout); return 0; }
+    if (!strcmp(cmd, "--version")) return cmd_version(argc - 2, argv + 2);
+    const struct command *k = find_command(cmd);
+    if (k) return k->fn(argc - 2, argv + 2);
+    fprintf(stderr, "granflow: unknown command '%s'; see granflow --help for the commands\n", cmd);
     return 2;
 }

@@ -29,13 +29,15 @@
  * nearest edge, clamped: treat them as unknown).
  *
  * Only this file, the library and the C library's stdio: no other granflow
- * tool code, so it is the whole of what an integration needs.
+ * tool code but the command line's parser (tools/args.c, as every granflow
+ * program's), so the loop here is the whole of what an integration needs.
  */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "granflow/envelope.h"
+#include "args.h"
 
 #define MAX_TABLE (1u << 24)   /* 16 MB: far above a 256 x 256 table (5 MB) */
 #define MAX_ROWS 100000
@@ -104,26 +106,42 @@ static int load_schedule(const char *path, row *rows, int *nrows)
     return rc;
 }
 
+/* the command line: one table gives the parser and --help (tools/args.h) */
+static const gf_opt HOST_OPTS[] = {
+    { .name = "--rate", .type = GF_NUM, .metavar = "HZ", .key = 1, .lo = 0.01, .hi = 1e5,
+      .help = "control ticks a second", .def = "10", .accepted = "control ticks a second, 0.01 .. 1e5" },
+    { .name = NULL }
+};
+static const gf_opt *const HOST_TABLES[] = { HOST_OPTS, NULL };
+static const gf_cmd HOST_CMD = {
+    .prog = "granflow-host", .synopsis = "TABLE.gfe SCHEDULE.csv [--rate HZ]", .tables = HOST_TABLES,
+    .about = "the control loop on a host: the envelope table (granflow envelope's envelope.gfe) queried every\n"
+             "tick at the drive setting of the schedule (CSV time,gamma,period); one CSV line a tick on stdout",
+};
+
+typedef struct host_args { const char *table, *sched; double rate; } host_args;
+
+static int host_arg(void *ctx, const gf_arg *g)
+{
+    host_args *a = ctx;
+    if (g->key) a->rate = g->d;
+    else if (!a->table) a->table = g->val;
+    else if (!a->sched) a->sched = g->val;
+    else {
+        fprintf(stderr, "granflow-host: a third argument '%s'; usage: granflow-host TABLE.gfe SCHEDULE.csv [--rate HZ]\n",
+                g->val);
+        return -1;
+    }
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
-    const char *table_path = NULL, *sched_path = NULL;
-    double rate = 10.0;
-    for (int i = 1; i < argc; ++i) {
-        if (!strcmp(argv[i], "--rate") && i + 1 < argc) {
-            char *end;
-            rate = strtod(argv[++i], &end);
-            if (*end || !(rate >= 0.01 && rate <= 1e5)) {
-                fprintf(stderr, "granflow-host: --rate '%s'; accepted: control ticks a second, 0.01 .. 1e5\n", argv[i]);
-                return 2;
-            }
-        } else if (argv[i][0] == '-' && argv[i][1]) {
-            fprintf(stderr, "granflow-host: unknown option '%s'; usage: granflow-host TABLE.gfe SCHEDULE.csv [--rate HZ]\n",
-                    argv[i]);
-            return 2;
-        } else if (!table_path) table_path = argv[i];
-        else if (!sched_path) sched_path = argv[i];
-        else { fprintf(stderr, "granflow-host: a third argument '%s'; usage: granflow-host TABLE.gfe SCHEDULE.csv [--rate HZ]\n", argv[i]); return 2; }
-    }
+    host_args ha = { NULL, NULL, 10.0 };
+    int pr = gf_parse(&HOST_CMD, argc - 1, argv + 1, host_arg, &ha);
+    if (pr) return GF_PARSE_EXIT(pr);
+    const char *table_path = ha.table, *sched_path = ha.sched;
+    const double rate = ha.rate;
     if (!sched_path) {
         fprintf(stderr, "granflow-host: usage: granflow-host TABLE.gfe SCHEDULE.csv [--rate HZ] (schedule: CSV "
                 "time,gamma,period)\n");

@@ -1,6 +1,6 @@
 stage_sizes_h = custom_target('stage_sizes.h', input: libgranflow, output: 'stage_sizes.h',
   command: [find_program('stage_sizes.sh'), '@INPUT@', '@OUTPUT@'])
-plan_src = ['cmd_plan.c', stage_sizes_h, 'ini.c', 'scene_io.c', 'fileutil.c'] + (have['hydro'] ? ['hydro_config.c'] : [])
+plan_src = ['cmd_plan.c', stage_sizes_h, 'args.c', 'ini.c', 'scene_io.c', 'fileutil.c'] + (have['hydro'] ? ['hydro_config.c'] : [])
 if have_all
 tools_lib = static_library('granflow_tools',
   'ini.c', 'scene_io.c', 'particles_io.c', 'fileutil.c', 'png.c', 'raster.c', 'fields_out.c', 'fields_io.c', 'fields_diag.c', 'solver_run.c', 'checkpoint_io.c', 'calibrate.c', 'fields_compare.c', 'args.c', 'mix_run.c', 'dispersion_io.c', 'particle_mix.c', 'realization.c',
@@ -17,5 +17,5 @@ plan_exe = executable('granflow-plan', 'plan_main.c', plan_src, dependencies: [g
 endif
 # the control loop of the integration example: the library's online stage and stdio only
 if have['online']
-  host_exe = executable('granflow-host', 'host_loop.c', dependencies: [granflow_dep, m_dep], install: true)
+  host_exe = executable('granflow-host', 'host_loop.c', 'args.c', dependencies: [granflow_dep, m_dep], install: true)
 endif

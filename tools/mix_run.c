@@ -17,11 +17,51 @@
 #include "dispersion_io.h"
 #include "particle_mix.h"
 
-const char MIX_OPTIONS[] =
-    "--cycles N, --tracers N, --diffusivity D|enskog[:F]|measured[:F], --dispersion PATH, --dispersion-pool K, "
-    "--dispersion-lag L, --dispersion-flow-pairs N, "
-    "--flow frames|average, --steps N, --sample-cell S, "
-    "--rho-min R, --bands N, --ftle-periods K, --poincare-periods K, --seed S, --interp conservative|bilinear, --no-project, --quiet";
+const gf_opt MIX_OPTS[] = {
+    { .name = "--cycles", .type = GF_INT, .metavar = "N", .key = MIX_CYCLES, .lo = 1, .hi = 1000000,
+      .help = "drive periods the tracers are followed", .def = "500" },
+    { .name = "--tracers", .type = GF_INT, .metavar = "N", .key = MIX_TRACERS, .lo = 100, .hi = 100000000,
+      .help = "tracers seeded over the bed", .def = "20000" },
+    { .name = "--diffusivity", .type = GF_STR, .metavar = "D|enskog[:F]|measured[:F]", .key = MIX_DIFFUSIVITY,
+      .help = "the tracers' noise", .def = "measured when the run wrote dispersion.csv, else 0",
+      .accepted = "a number >= 0 (0: no noise), measured or measured:F (F times the grains' own dispersion, "
+                  "dispersion.csv of the run), enskog or enskog:F (F times the Enskog diffusivity of each cell's phi "
+                  "and T)" },
+    { .name = "--dispersion", .type = GF_STR, .metavar = "PATH", .key = MIX_DISPERSION,
+      .help = "the grains' dispersion to read", .def = "the run's own, beside its fields.gff",
+      .accepted = "a dispersion.csv, or the run directory holding one" },
+    { .name = "--dispersion-pool", .type = GF_INT, .metavar = "K", .key = MIX_DPOOL, .lo = 0, .hi = 64,
+      .help = "cells each side pooled into a cell's measured dispersion", .def = "2" },
+    { .name = "--dispersion-lag", .type = GF_STR, .metavar = "L", .key = MIX_DLAG,
+      .help = "periods the measured dispersion's displacements span", .def = "4",
+      .accepted = "auto, 1, 2, 4 or 8 (the lags granflow run measures)" },
+    { .name = "--dispersion-flow-pairs", .type = GF_INT, .metavar = "N", .key = MIX_FLOW_PAIRS, .lo = 0, .hi = 1000000,
+      .help = "tracer pairs that measure the mean flow's own part of the grains' dispersion (0: none taken off)",
+      .def = "4000" },
+    { .name = "--flow", .type = GF_STR, .metavar = "frames|average", .key = MIX_FLOW,
+      .help = "the flow the tracers follow", .def = "frames",
+      .accepted = "frames (the phase-resolved period) or average (the cycle-averaged flow)" },
+    { .name = "--steps", .type = GF_INT, .metavar = "N", .key = MIX_STEPS, .lo = 1, .hi = 100000,
+      .help = "RK4 steps per period", .def = "from the flow's speed" },
+    { .name = "--sample-cell", .type = GF_NUM, .metavar = "S", .key = MIX_SAMPLE_CELL, .lo = 1e-3, .hi = 1e6,
+      .help = "side of the mixing index's sample cells, in grid cells", .def = "2.5 mean diameters" },
+    { .name = "--rho-min", .type = GF_NUM, .metavar = "R", .key = MIX_RHO_MIN, .lo = 0.0, .hi = 1.0,
+      .help = "solid fraction below which a cell is empty", .def = "0.05" },
+    { .name = "--bands", .type = GF_INT, .metavar = "N", .key = MIX_BANDS, .lo = 2, .hi = 64,
+      .help = "bands of the band pictures", .def = "8" },
+    { .name = "--ftle-periods", .type = GF_INT, .metavar = "K", .key = MIX_FTLE, .lo = 2, .hi = 1000000,
+      .help = "periods of the finite-time Lyapunov exponents", .def = "--cycles" },
+    { .name = "--poincare-periods", .type = GF_INT, .metavar = "K", .key = MIX_POINCARE, .lo = 1, .hi = 100000,
+      .help = "periods of the Poincare section", .def = "300" },
+    { .name = "--seed", .type = GF_INT, .metavar = "S", .key = MIX_SEED, .lo = 0, .hi = 0x1p63,
+      .help = "seed of the tracers' noise", .def = "1" },
+    { .name = "--interp", .type = GF_STR, .metavar = "conservative|bilinear", .key = MIX_INTERP,
+      .help = "how the flow is read between cell centres", .def = "conservative",
+      .accepted = "conservative (divergence-free in every cell) or bilinear (smoother, second order)" },
+    { .name = "--no-project", .type = GF_FLAG, .key = MIX_NO_PROJECT,
+      .help = "keeps the flow's mean divergence (no projection onto a divergence-free flow)" },
+    { .name = NULL }
+};
 
 void mix_opts_default(mix_opts *o)
 {
@@ -38,78 +78,70 @@ void mix_opts_default(mix_opts *o)
     o->flow_pairs = 4000;
 }
 
-int mix_take_option(mix_opts *o, const char *cmd, int argc, char **argv, int *i)
+int mix_set_option(mix_opts *o, const gf_arg *a)
 {
-    const char *s = argv[*i];
-    if (!strcmp(s, "--no-project")) { o->no_project = 1; return 1; }
-    const int more = *i + 1 < argc;
-    if (!more) return 0;
-    const char *v = argv[*i + 1];
-    int rc = 1;
-    if (!strcmp(s, "--cycles")) rc = int_arg(cmd, s, v, 1, 1000000, &o->cycles) ? -1 : 1;
-    else if (!strcmp(s, "--tracers")) rc = int_arg(cmd, s, v, 100, 100000000, &o->tracers) ? -1 : 1;
-    else if (!strcmp(s, "--steps")) rc = int_arg(cmd, s, v, 1, 100000, &o->steps) ? -1 : 1;
-    else if (!strcmp(s, "--bands")) rc = int_arg(cmd, s, v, 2, 64, &o->bands) ? -1 : 1;
-    else if (!strcmp(s, "--ftle-periods")) rc = int_arg(cmd, s, v, 2, 1000000, &o->ftle_periods) ? -1 : 1;
-    else if (!strcmp(s, "--poincare-periods")) rc = int_arg(cmd, s, v, 1, 100000, &o->poincare_periods) ? -1 : 1;
-    else if (!strcmp(s, "--seed")) rc = int_arg(cmd, s, v, 0, 0x7fffffffffffffffL, &o->seed) ? -1 : 1;
-    else if (!strcmp(s, "--sample-cell")) rc = num_arg(cmd, s, v, 1e-3, 1e6, &o->sample_cell) ? -1 : 1;
-    else if (!strcmp(s, "--rho-min")) rc = num_arg(cmd, s, v, 0.0, 1.0, &o->rho_min) ? -1 : 1;
-    else if (!strcmp(s, "--dispersion")) o->dispersion = v;
-    else if (!strcmp(s, "--dispersion-pool")) rc = int_arg(cmd, s, v, 0, 64, &o->dpool) ? -1 : 1;
-    else if (!strcmp(s, "--dispersion-flow-pairs")) rc = int_arg(cmd, s, v, 0, 1000000, &o->flow_pairs) ? -1 : 1;
-    else if (!strcmp(s, "--dispersion-lag") && v && !strcmp(v, "auto")) { o->dlag = 0; rc = 1; }
-    else if (!strcmp(s, "--dispersion-lag")) {
-        rc = int_arg(cmd, s, v, 1, 8, &o->dlag) ? -1 : 1;
-        if (rc == 1 && o->dlag != 1 && o->dlag != 2 && o->dlag != 4 && o->dlag != 8) {
-            fprintf(stderr, "granflow %s: --dispersion-lag %ld; accepted: auto, 1, 2, 4 or 8 (the lags granflow run "
-                    "measures)\n", cmd, o->dlag);
-            rc = -1;
+    const char *v = a->val;
+    switch (a->key) {
+    case MIX_CYCLES: o->cycles = a->l; return 0;
+    case MIX_TRACERS: o->tracers = a->l; return 0;
+    case MIX_STEPS: o->steps = a->l; return 0;
+    case MIX_BANDS: o->bands = a->l; return 0;
+    case MIX_FTLE: o->ftle_periods = a->l; return 0;
+    case MIX_POINCARE: o->poincare_periods = a->l; return 0;
+    case MIX_SEED: o->seed = a->l; return 0;
+    case MIX_SAMPLE_CELL: o->sample_cell = a->d; return 0;
+    case MIX_RHO_MIN: o->rho_min = a->d; return 0;
+    case MIX_DISPERSION: o->dispersion = v; return 0;
+    case MIX_DPOOL: o->dpool = a->l; return 0;
+    case MIX_FLOW_PAIRS: o->flow_pairs = a->l; return 0;
+    case MIX_NO_PROJECT: o->no_project = 1; return 0;
+    case MIX_DLAG: {
+        if (!strcmp(v, "auto")) { o->dlag = 0; return 0; }
+        char *end;
+        long l = strtol(v, &end, 10);
+        if (*end || (l != 1 && l != 2 && l != 4 && l != 8)) {
+            char label[128];
+            fprintf(stderr, "%s: --dispersion-lag %s; accepted: %s\n", gf_label(a->cmd, label, sizeof label), v,
+                    a->opt->accepted);
+            return -1;
         }
+        o->dlag = l;
+        return 0;
     }
-    else if (!strcmp(s, "--interp")) {
+    case MIX_INTERP:
         if (!strcmp(v, "conservative")) o->bilinear = 0;
         else if (!strcmp(v, "bilinear")) o->bilinear = 1;
-        else {
-            fprintf(stderr, "granflow %s: --interp '%s'; accepted: conservative (divergence-free in every cell) or "
-                    "bilinear (smoother, second order)\n", cmd, v);
-            rc = -1;
-        }
-    } else if (!strcmp(s, "--flow")) {
+        else return gf_arg_bad(a);
+        return 0;
+    case MIX_FLOW:
         if (!strcmp(v, "frames")) o->average = 0;
         else if (!strcmp(v, "average")) o->average = 1;
-        else {
-            fprintf(stderr, "granflow %s: --flow '%s'; accepted: frames (the phase-resolved period) or average "
-                    "(the cycle-averaged flow)\n", cmd, v);
-            rc = -1;
-        }
-    } else if (!strcmp(s, "--diffusivity")) {
+        else return gf_arg_bad(a);
+        return 0;
+    case MIX_DIFFUSIVITY: {
+        const char *cmd = a->cmd->name;
         if (!strncmp(v, "enskog", 6) && (v[6] == '\0' || v[6] == ':')) {
             o->enskog = 1;
             o->measured = 0;
             o->diffusivity = 1.0;
-            if (v[6] == ':' && num_arg(cmd, "--diffusivity enskog:F", v + 7, 0.0, 1e6, &o->diffusivity)) rc = -1;
+            if (v[6] == ':' && num_arg(cmd, "--diffusivity enskog:F", v + 7, 0.0, 1e6, &o->diffusivity)) return -1;
         } else if (!strncmp(v, "measured", 8) && (v[8] == '\0' || v[8] == ':')) {
             o->enskog = 0;
             o->measured = 1;
             o->diffusivity = 1.0;
-            if (v[8] == ':' && num_arg(cmd, "--diffusivity measured:F", v + 9, 0.0, 1e6, &o->diffusivity)) rc = -1;
+            if (v[8] == ':' && num_arg(cmd, "--diffusivity measured:F", v + 9, 0.0, 1e6, &o->diffusivity)) return -1;
         } else {
             char *end;
             double d = strtod(v, &end);
-            if (*v == '\0' || *end || !isfinite(d) || d < 0.0) {
-                fprintf(stderr, "granflow %s: --diffusivity '%s'; accepted: a number >= 0 (0: no noise), "
-                        "measured or measured:F (F times the grains' own dispersion, dispersion.csv of the run), "
-                        "enskog or enskog:F (F times the Enskog diffusivity of each cell's phi and T)\n", cmd, v);
-                rc = -1;
-            }
+            if (*v == '\0' || *end || !isfinite(d) || d < 0.0) return gf_arg_bad(a);
             o->enskog = 0;
             o->measured = 0;
             o->diffusivity = d;
         }
-    } else return 0;
-    if (rc == 1) *i += 1;
-    return rc;
+        return 0;
+    }
+    }
+    return -1;
 }
 
 /* ---- the flow ----------------------------------------------------------- */

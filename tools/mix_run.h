@@ -2,6 +2,7 @@
 #ifndef GF_TOOLS_MIX_RUN_H
 #define GF_TOOLS_MIX_RUN_H
 #include <stddef.h>
+#include "args.h"
 
 typedef struct mix_opts {
     long cycles;          /* periods the tracers are followed */
@@ -54,11 +55,17 @@ typedef struct mix_result {
 } mix_result;
 
 void mix_opts_default(mix_opts *o);
-/* Takes the mixing option at argv[*i] (advancing *i past its value): 1 when
- * taken, 0 when it is not one, -1 after printing what is wrong. */
-int mix_take_option(mix_opts *o, const char *cmd, int argc, char **argv, int *i);
-/* Options text for usage and messages. */
-extern const char MIX_OPTIONS[];
+/* The mixing options: one table (tools/args.h) that mix, compare-mixers and
+ * envelope append to their own; its keys are MIX_KEY_FIRST and above. */
+enum {
+    MIX_KEY_FIRST = 1000, MIX_CYCLES = MIX_KEY_FIRST, MIX_TRACERS, MIX_DIFFUSIVITY, MIX_DISPERSION, MIX_DPOOL,
+    MIX_DLAG, MIX_FLOW_PAIRS, MIX_FLOW, MIX_STEPS, MIX_SAMPLE_CELL, MIX_RHO_MIN, MIX_BANDS, MIX_FTLE, MIX_POINCARE,
+    MIX_SEED, MIX_INTERP, MIX_NO_PROJECT
+};
+extern const gf_opt MIX_OPTS[];
+/* Sets the mixing option a (a->key >= MIX_KEY_FIRST, its number checked by
+ * the parser): 0, or -1 after printing what is wrong. */
+int mix_set_option(mix_opts *o, const gf_arg *a);
 /* Runs the mixing stage on SRC (a directory of granflow run / ensemble /
  * hydro, or its .gff) into OUT. 0, or -1 with err. */
 int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *r, char *err, size_t errlen);
