@@ -644,7 +644,8 @@ static int write_ftle(const char *out, const flow_data *fd, const char *scene, c
     char title[200], sub[400];
     snprintf(title, sizeof title, "ftle: %s, finite-time Lyapunov exponent", scene);
     snprintf(sub, sizeof sub, "of the noise-free period map over K = %d periods, one seed a bed cell; x, y in grain "
-             "diameters d\nregular (blue): FTLE below 2 ln(K) / K = %.3g per period, chaotic (red): at or above it",
+             "diameters d\nregular (blue): FTLE below 2 ln(K) / K = %.3g per period (below 0 as 0), chaotic (red): at or "
+             "above it",
              K, thr);
     const int ml = RS_AX_MARGIN_LEFT + 8, mt = rs_title_height(sub) + 8, mb = RS_AX_MARGIN_BOTTOM + 56;
     int W = ml + pw + 170, H = mt + ph + mb;
@@ -671,7 +672,7 @@ static int write_ftle(const char *out, const flow_data *fd, const char *scene, c
     const uint8_t sw[3][3] = { { 90, 125, 205 }, { 220, 100, 85 }, { none[0], none[1], none[2] } };
     char l0[120], l1[120];
     snprintf(l0, sizeof l0, "regular: %.1f %% of the bed's mass (%d of %d seeds)", 100.0 * unmixed, ns - nchaos, ns);
-    snprintf(l1, sizeof l1, "chaotic: %.1f %% (%d seeds)%s", 100.0 * (1.0 - unmixed), nchaos,
+    snprintf(l1, sizeof l1, "chaotic: %.1f %% (%d seed%s)%s", 100.0 * (1.0 - unmixed), nchaos, nchaos == 1 ? "" : "s",
              nchaos ? "" : ": none in this flow over K periods");
     const char *const nm[3] = { l0, l1, "no seed (outside the bed)" };
     rs_legend(&c, ml, mt + ph + RS_AX_MARGIN_BOTTOM + 6, 3, sw, nm);
