@@ -87,6 +87,18 @@ const char *gf_option_list(const gf_cmd *c, char *buf, size_t n)
     return buf;
 }
 
+/* one option's line of the help: what it does, its default, what it accepts */
+static void help_line(FILE *fp, const gf_opt *o, int width)
+{
+    char w[160], acc[600];
+    opt_words(o, w, sizeof w);
+    fprintf(fp, "  %-*s  %s", width, w, o->help ? o->help : "");
+    if (o->alias) fprintf(fp, " (also %s)", o->alias);
+    if (o->def) fprintf(fp, "; default %s", o->def);
+    if (o->type != GF_FLAG) fprintf(fp, "; accepted: %s", gf_accepted(o, acc, sizeof acc));
+    fprintf(fp, "\n");
+}
+
 void gf_help(FILE *fp, const gf_cmd *c)
 {
     char label[128];
@@ -109,15 +121,7 @@ void gf_help(FILE *fp, const gf_cmd *c)
     if (width > 30) width = 30;
     fprintf(fp, "options:\n");
     for (const gf_opt *const *t = c->tables; t && *t; ++t)
-        for (const gf_opt *o = *t; o->name; ++o) {
-            char w[160], acc[600];
-            opt_words(o, w, sizeof w);
-            fprintf(fp, "  %-*s  %s", width, w, o->help ? o->help : "");
-            if (o->alias) fprintf(fp, " (also %s)", o->alias);
-            if (o->def) fprintf(fp, "; default %s", o->def);
-            if (o->type != GF_FLAG) fprintf(fp, "; accepted: %s", gf_accepted(o, acc, sizeof acc));
-            fprintf(fp, "\n");
-        }
+        for (const gf_opt *o = *t; o->name; ++o) help_line(fp, o, width);
     fprintf(fp, "  %-*s  this help\n", width, "-h, --help");
 }
 
