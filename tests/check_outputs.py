@@ -308,6 +308,13 @@ try:
     thr, nseeds, nchaos = float(fl[1]), int(fl[3]), int(fl[5])
     assert abs(thr - ms['ftle_threshold']) <= 1e-5 * thr and nseeds == ms['ftle_seeds'], (fl, ms['ftle_threshold'])
     assert (nchaos == 0) == (ms['unmixed_fraction'] == 1.0) and (nchaos == nseeds) == (ms['unmixed_fraction'] == 0.0)
+    # the bar (0 .. 3 thr): blues below the threshold, reds from it up
+    bx, by, bw, bh = map(int, text['granflow:colorbar'].split()[:4])
+    for frac, want in ((0.05, 'blue'), (0.3, 'blue'), (0.36, 'red'), (0.6, 'red'), (0.95, 'red')):
+        r, g, b = pixel(rows, bx + bw // 2, by + round((1 - frac) * (bh - 1)))
+        got = 'red' if r > b + 60 and r > g + 40 else 'blue' if b > r + 60 else 'neither'
+        assert got == want, 'ftle.png colour bar at %.2f of 3 x the threshold: %s (%d, %d, %d), want %s' % (
+            frac, got, r, g, b, want)
     ax, ay, aw, ah = map(int, text['granflow:area'].split())
     px = [pixel(rows, x, y) for y in range(ay, ay + ah) for x in range(ax, ax + aw)]
     red = sum(1 for r, g, b in px if r > b + 60 and r > g + 40)

@@ -152,9 +152,12 @@ START_TEST(test_axes_and_legend)
     ck_assert(same(at(&c, x, y + h + 2), RS_INK));
     ck_assert(same(at(&c, x + w / 2, y + h + 2), RS_INK));
     ck_assert(same(at(&c, x + w - 1, y + h + 2), RS_INK));
-    ck_assert(count(&c, x - 10, y + h + 6, w + 20, 10, RS_INK) > 5 * 10);
-    /* y labels left of the frame, the names */
-    ck_assert(count(&c, x - RS_AX_MARGIN_LEFT + 12, y, RS_AX_MARGIN_LEFT - 12, h, RS_INK) > 4 * 10);
+    const int d0 = dots(rs_glyph('0')), d1 = dots(rs_glyph('1')), d2 = dots(rs_glyph('2')), d5 = dots(rs_glyph('5'));
+    /* x labels 0 5 10 15 20 under them, every dot */
+    ck_assert_int_eq(count(&c, x - 10, y + h + 6, w + 20, 10, RS_INK), 3 * d0 + 2 * d1 + 2 * d5 + d2);
+    /* y labels 0 5 10 15 left of the frame and its ticks, every dot; the names */
+    ck_assert_int_eq(count(&c, x - RS_AX_MARGIN_LEFT + 12, y - 5, RS_AX_MARGIN_LEFT - 19, h + 10, RS_INK),
+                     2 * d0 + 2 * d1 + 2 * d5);
     ck_assert_int_eq(count(&c, x - RS_AX_MARGIN_LEFT + 2, y, RS_GLYPH_H, h, RS_INK),
                      dots(rs_glyph('y')) + dots(rs_glyph('[')) + dots(rs_glyph('d')) + dots(rs_glyph(']')));
     ck_assert(count(&c, x, y + h + 18, w, 10, RS_INK) >= dots(rs_glyph('x')) + dots(rs_glyph('d')));
