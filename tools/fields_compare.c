@@ -119,11 +119,11 @@ static int picture(const gf_fields *a, const gf_fields *b, int q, int rows, cons
     S = S < 3 ? 3 : (S > 10 ? 10 : S);
     const int tiles = 11, tw = k.nx * S, th = rows * S, gx = 12, gavg = 26, gy = 12;
     const char *what = q == 0 ? "horizontal velocity vx" : q == 1 ? "vertical velocity vy" : "solid fraction phi";
-    const char *unit = q < 2 ? "sqrt(g d)" : "1";
+    const char *unit = q < 2 ? "in sqrt(g d)" : "a fraction, no unit";
     char title[200], sub[400];
     snprintf(title, sizeof title, "compare_%s: %s, model (top row) against reference (bottom row)", NAMES[q], what);
     snprintf(sub, sizeof sub, "%d of the %d phase frames of a cycle (fr = frame, ph = phase) and, right, the cycle "
-             "average on its own scale\nx, y in grain diameters d; grey clipped at the bars' ends; %s in %s",
+             "average on its own scale\nx, y in grain diameters d; grey clipped at the bars' ends; %s %s",
              tiles - 1, k.frames, NAMES[q], unit);
     const int ml = RS_AX_MARGIN_LEFT + 70, mt = rs_title_height(sub) + 14, mb = RS_AX_MARGIN_BOTTOM + 26;
     const int gw = tiles * tw + (tiles - 2) * gx + gavg, gh = 2 * th + gy;

@@ -545,7 +545,8 @@ static int framed(const particle_out *po, long step, double time, const struct s
     const int ml = RS_AX_MARGIN_LEFT + 8, mt = rs_title_height(sub) + 6, mr = 190, mb = RS_AX_MARGIN_BOTTOM + 8;
     int CW = ml + W + mr, CH = mt + H + mb;
     if (CW < rs_title_width(title, sub)) CW = rs_title_width(title, sub);
-    if (CH < mt + 170) CH = mt + 170;
+    const int bh = H - 40 < 120 ? 120 : (H - 40 > 260 ? 260 : H - 40);
+    if (CH < mt + 14 + bh + 8 + 3 * RS_LINE + 6) CH = mt + 14 + bh + 8 + 3 * RS_LINE + 6;
     rs_canvas c;
     if (rs_init(&c, CW, CH, RS_PAPER, err, errlen)) return -1;
     rs_title(&c, title, sub);
@@ -559,7 +560,6 @@ static int framed(const particle_out *po, long step, double time, const struct s
         rs_legend(&c, bx, by, 1, sw, nm);
         rs_legend(&c, bx, by + 28, 1, sw + 1, nm + 1);
     } else {
-        const int bh = H - 40 < 120 ? 120 : (H - 40 > 260 ? 260 : H - 40);
         rs_colorbar(&c, bx, by, 14, bh, 0.0, po->vscale / vu, speed_map, NULL, s->g > 0 ? "|v - <v>| [sqrt(g d)]" : "|v - <v>|");
         rs_text(&c, bx, by + bh + 8, "top: that speed\nand faster (a quarter\nof the floor's peak)", 1, RS_INK);
         rs_meta(&c, "granflow:colorbar", "%d %d %d %d %.6g %.6g", bx, by, 14, bh, 0.0, po->vscale / vu);
