@@ -259,7 +259,7 @@ if "$GF" ensemble "$SMOKE" --realizations 3 --threads 2 --quiet --set run.settle
         merge "$T/flip.gff" -o "$T/x.gff"
     "$GF" ensemble "$SMOKE" --realizations 1 --seed 100 --quiet --set run.settle_time=1 --set run.cycles=1 \
         --set contact.mu=0.3 --out "$T/ens-mu" >/dev/null 2>&1
-    expect_fail "merge of accumulators of different scenes" "different scenes" "[contact] mu = 0.5" "[contact] mu = 0.29" \
+    expect_fail "merge of accumulators of different scenes" "different scenes" "[contact] mu = 0.5" "[contact] mu = 0.3" \
         "accepted: accumulators of one scene" -- merge "$E/fields.gff" "$T/ens-mu/fields.gff" -o "$T/x.gff"
     expect_fail "merge with nothing to write" "nothing to write" -- merge "$E/fields.gff"
     "$GF" ensemble "$SMOKE" --realizations 1 --quiet --set run.settle_time=1 --set run.cycles=1 \
@@ -619,15 +619,16 @@ if cmp -s "$T/ck1.gfc" "$T/ck_keep.gfc" && [ ! -e "$T/ck_bad/fields.gff" ]; then
 else
     bad "refused resumes leave the checkpoint as it was and write no outputs"
 fi
-# a checkpoint that cannot be written costs that checkpoint, not the run
+# a checkpoint path that cannot be written is refused before the first step
+# (tests/cli_outputs.sh has the other output paths and interruption)
 "$GF" run "$SMOKE" --quiet --set run.settle_time=1 --set run.cycles=1 --out "$T/ck_nodir" --checkpoint-every 1 \
     --checkpoint "$T/no-such-dir/ck.gfc" >/dev/null 2>"$T/ck_nodir.err"
 rc=$?
-if [ $rc -eq 1 ] && grep -q "no-such-dir/ck.gfc" "$T/ck_nodir.err" && grep -q "the run goes on" "$T/ck_nodir.err" &&
-    [ -s "$T/ck_nodir/fields.gff" ]; then
-    ok "an unwritable checkpoint: said on stderr, exit 1, the run's outputs written"
+if [ $rc -eq 2 ] && grep -q "no-such-dir/ck.gfc" "$T/ck_nodir.err" && grep -q "accepted" "$T/ck_nodir.err" &&
+    [ ! -e "$T/ck_nodir/fields.gff" ]; then
+    ok "an unwritable checkpoint path: refused before the run, exit 2, nothing written"
 else
-    bad "an unwritable checkpoint: said on stderr, exit 1, the run's outputs written" "exit $rc" "$(cat "$T/ck_nodir.err")"
+    bad "an unwritable checkpoint path: refused before the run, exit 2, nothing written" "exit $rc" "$(cat "$T/ck_nodir.err")"
 fi
 
 # ---- granflow envelope, envelope-query and granflow-host: bad grids, tables, schedules

@@ -39,6 +39,9 @@ test('scene', executable('test_scene', 'test_scene.c', dependencies: [tools_dep,
 test('raster', executable('test_raster', 'test_raster.c', dependencies: [tools_dep, check_dep, m_dep]), suite: 'outputs')
 test('cli_bad_input', find_program('bash'), args: [files('cli_bad_input.sh'), granflow_exe, meson.current_build_dir() / 'cli_tmp'], suite: 'scene',
      timeout: 180)
+# output paths checked before any step; SIGINT and SIGTERM stop a run cleanly
+test('cli_outputs', find_program('bash'), args: [files('cli_outputs.sh'), granflow_exe, meson.current_build_dir() / 'cli_outputs_tmp'],
+     suite: 'scene', timeout: 180)
 # granflow envelope end to end on a tiny scene, envelope-query and granflow-host
 test('envelope', find_program('bash'), args: [files('envelope_e2e.sh'), granflow_exe, host_exe,
      meson.current_build_dir() / 'envelope_tmp'], suite: 'online', timeout: 120)

@@ -3,6 +3,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <signal.h>
 #include <time.h>
 #include "args.h"
 #include "commands.h"
@@ -427,6 +428,45 @@ out:
     return rc;
 }
 
+/* SIGINT and SIGTERM: the first asks the loop to stop at the end of the
+ * cycle in progress; a second one ends the process at once. */
+static volatile sig_atomic_t run_stop;
+
+static void on_stop_signal(int sig)
+{
+    if (run_stop) { signal(sig, SIG_DFL); raise(sig); return; }
+    run_stop = sig;
+}
+
+static void catch_stop_signals(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+}
+
+/* Every path the run will write, checked before any work: a bad one costs
+ * nothing and is named as the user gave it. */
+static int check_out_paths(const run_args *a)
+{
+    char err[1400];
+    struct { const char *opt, *path; int dir; } p[] = {
+        { "--out", a->out, 1 }, { "--dump", a->dump, 0 }, { "--checkpoint", a->checkpoint, 0 },
+        { "--trajectory", a->po.traj, 0 }, { "--snapshot-png", a->po.png_dir, 1 },
+    };
+    for (size_t i = 0; i < sizeof p / sizeof p[0]; ++i) {
+        if (!p[i].path) continue;
+        if (p[i].dir ? file_check_dir_writable(p[i].path, err, sizeof err) : file_check_writable(p[i].path, err, sizeof err)) {
+            fprintf(stderr, "granflow run: %s %s\n", p[i].opt, err);
+            return -1;
+        }
+    }
+    return 0;
+}
+
 int cmd_run(int argc, char **argv)
 {
     run_args a;
@@ -511,15 +551,23 @@ int cmd_run(int argc, char **argv)
         o.on_watch = particle_out_watch;
         o.watch_ctx = pout;
     }
-    /* what the run writes, only once every option has been checked */
-    if ((a.out && file_mkdirs(a.out, err, sizeof err)) || (pout && particle_out_open(pout, err, sizeof err))) {
-        fprintf(stderr, "%s\n", err);
+    /* what the run writes, only once every option has been checked, and
+     * every path it will write checked before the first step */
+    int bad_path = check_out_paths(&a) != 0;
+    if (!bad_path && a.out && file_mkdirs(a.out, err, sizeof err)) { fprintf(stderr, "%s\n", err); bad_path = 1; }
+    if (!bad_path && pout && particle_out_open(pout, err, sizeof err)) { fprintf(stderr, "%s\n", err); bad_path = 1; }
+    if (bad_path) {
         particle_out_end(pout, NULL, NULL, NULL, 0);
         particle_mix_free(&pmix); free(taps.phi); fields_file_free(&ff); free(scene_text); free(buf); scene_free(&sf);
         return 2;
     }
     drive_result res;
+    run_stop = 0;
+    o.stop = &run_stop;
+    catch_stop_signals();
     gf_status st = drive_solver(dem, s, ff.f, &o, &res);
+    signal(SIGINT, SIG_DFL);
+    signal(SIGTERM, SIG_DFL);
     long pout_frames = 0, pout_pictures = 0;
     int pout_failed = 0;
     if (pout && particle_out_end(pout, &pout_frames, &pout_pictures, err, sizeof err)) {
@@ -562,7 +610,7 @@ int cmd_run(int argc, char **argv)
              res.wall_s > 0 ? (double)(ds.step - o.start) * s->count / res.wall_s : 0.0, ds.mean_ke_driven / s->count,
              ds.mean_com_y_driven, ds.max_overlap / dmean, ds.rebuilds, gf_simd_level(), a.threads, res.samples,
              res.fields_s, res.fields_s / cyc, (res.wall_s - res.fields_s) / cyc,
-             st == GF_OK ? "ok" : gf_status_str(st));
+             res.interrupted ? "interrupted" : st == GF_OK ? "ok" : gf_status_str(st));
     if (s->drive == GF_DRIVE_TAPS) {
         size_t l = strlen(json);
         snprintf(json + l, sizeof json - l, ",\"taps\":%ld,\"phi_first\":%.6g,\"phi_last\":%.6g", taps.n,
@@ -583,10 +631,20 @@ int cmd_run(int argc, char **argv)
         snprintf(json + l, sizeof json - l, ",\"trajectory_frames\":%ld,\"snapshots\":%ld", pout_frames, pout_pictures);
     }
     int rc = st == GF_OK && !ck.failed && !pout_failed ? 0 : 1;
+    if (res.interrupted) {
+        const long cycles_done = ds.step > ck.settle ? (ds.step - ck.settle) / ck.per : 0;
+        fprintf(stderr, "granflow run: %s: interrupted by %s %s; the outputs hold the %ld driven cycles done and "
+                "say \"status\":\"interrupted\"; %s%s\n", a.scene, res.interrupted == SIGINT ? "SIGINT" : "SIGTERM",
+                cycles_done ? "at the end of a driven cycle" : "while settling", cycles_done,
+                res.interrupt_checkpoint ? "it goes on with --resume " : "no checkpoint was written (--checkpoint-every N "
+                "makes one on interruption)", res.interrupt_checkpoint ? ck_path : "");
+        rc = 128 + res.interrupted;
+    }
+    int outputs_failed = 0;
     free(scene_text);
     if (a.dump) {
         gf_dem_view v = gf_dem_get_view(dem);
-        if (particles_write(a.dump, &v, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; }
+        if (particles_write(a.dump, &v, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; outputs_failed = 1; }
     }
     if (a.out) {
         if (ff.nreal == 0 && res.samples > 0) {
@@ -594,7 +652,7 @@ int cmd_run(int argc, char **argv)
             ff.real = malloc(sizeof r);
             if (ff.real) { ff.real[0] = r; ff.nreal = 1; }
         }
-        if (write_run_outputs(a.out, &ff, json, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; }
+        if (write_run_outputs(a.out, &ff, json, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; outputs_failed = 1; }
         if (ff_first.f && ff.real) {
             char path[1100];
             ff_first.real = malloc(sizeof *ff_first.real);
@@ -605,7 +663,7 @@ int cmd_run(int argc, char **argv)
                 ff_first.nreal = 1;
             }
             snprintf(path, sizeof path, "%s/fields-first.gff", a.out);
-            if (fields_file_write(path, &ff_first, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; }
+            if (fields_file_write(path, &ff_first, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; outputs_failed = 1; }
         }
         if (s->drive == GF_DRIVE_TAPS) {
             char path[1100], tmp[1200];
@@ -616,24 +674,26 @@ int cmd_run(int argc, char **argv)
                 for (long q = 0; q < taps.n; ++q) fprintf(fp, "%ld,%.8g\n", q + 1, taps.phi[q]);
                 if (file_commit(fp, tmp, path, err, sizeof err)) fp = NULL;
             }
-            if (!fp) { fprintf(stderr, "%s\n", err); rc = 1; }
+            if (!fp) { fprintf(stderr, "%s\n", err); rc = 1; outputs_failed = 1; }
         }
     }
     if (a.out && pmix.n > 0) {
         char path[1100];
         snprintf(path, sizeof path, "%s/particle_mixing.csv", a.out);
-        if (particle_mix_write_curve(&pmix, path, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; }
+        if (particle_mix_write_curve(&pmix, path, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; outputs_failed = 1; }
         snprintf(path, sizeof path, "%s/dispersion.csv", a.out);
         pmix.disp.pair_r2 = particle_mix_pair_r2(&pmix);
         if (pmix.disp.cycles > 0 && dispersion_write(path, &pmix.disp, err, sizeof err)) {
             fprintf(stderr, "%s\n", err);
             rc = 1;
+            outputs_failed = 1;
         }
     }
     if (pmix.failed) { fprintf(stderr, "%s: out of memory for the particles' mixing indices\n", a.scene); rc = 1; }
     particle_mix_free(&pmix);
     free(taps.phi);
-    printf("{%s}\n", json);
+    if (res.interrupted && rc == 1) rc = 128 + res.interrupted;   /* the signal's status wins */
+    printf("{%s,\"outputs\":\"%s\"}\n", json, outputs_failed || pout_failed || ck.failed ? "failed" : "ok");
     fields_file_free(&ff);
     fields_file_free(&ff_first);
     free(buf);

@@ -1,0 +1,95 @@
+#!/usr/bin/env bash
+# Outputs of `granflow run` that cannot be written, and interruption.
+#
+# A bad output path (an existing file as --out, a folder or an unreachable
+# path as --dump, --checkpoint or --trajectory) is refused before any step:
+# exit 2 at once, the message names the option and the user's path (never a
+# temporary name), and nothing is created. SIGINT and SIGTERM stop a run at
+# the end of the driven cycle in progress: exit 128 + the signal, a message,
+# the outputs written with "status":"interrupted", a checkpoint when
+# --checkpoint-every is set; resumed from it, the run ends with the same
+# fields and grains' mixing as one that ran through.
+#
+# usage: cli_outputs.sh GRANFLOW_BINARY SCRATCH_DIR
+set -u
+GF=${1:?usage: cli_outputs.sh GRANFLOW_BINARY SCRATCH_DIR}
+T=${2:?usage: cli_outputs.sh GRANFLOW_BINARY SCRATCH_DIR}
+HERE=$(cd "$(dirname "$0")" && pwd)
+SMOKE=$HERE/../scenes/smoke-200.ini
+rm -rf "$T" && mkdir -p "$T" || exit 1
+T=$(cd "$T" && pwd)
+pass=0 fail=0
+ok() { pass=$((pass + 1)); echo "ok   $1"; }
+bad() { fail=$((fail + 1)); echo "FAIL $1"; shift; for m in "$@"; do echo "     $m"; done; }
+
+# bad_path NAME "SUBSTR"... -- ARGS: exit 2 within a few seconds (no stepping:
+# 2000 cycles of smoke-200 would take minutes), every SUBSTR in stderr, no
+# temporary name in it
+bad_path() {
+    local name=$1; shift
+    local want=()
+    while [ "$1" != "--" ]; do want+=("$1"); shift; done
+    shift
+    local t0=$SECONDS rc err
+    "$GF" run "$SMOKE" --set run.cycles=2000 --quiet "$@" >"$T/out.txt" 2>"$T/err.txt"
+    rc=$?
+    err=$(cat "$T/err.txt")
+    if [ $rc -ne 2 ]; then bad "$name" "exit $rc, expected 2" "stderr: $err"; return; fi
+    if [ $((SECONDS - t0)) -gt 20 ]; then bad "$name" "refused only after $((SECONDS - t0)) s"; return; fi
+    if [[ "$err" == *".tmp."* || "$err" == *".probe."* ]]; then bad "$name" "names a temporary file: $err"; return; fi
+    for w in "${want[@]}"; do
+        if [[ "$err" != *"$w"* ]]; then bad "$name" "stderr lacks: $w" "stderr: $err"; return; fi
+    done
+    ok "$name: $err"
+}
+
+echo "a file the user keeps" >"$T/keep.txt"
+bad_path "--out is an existing file" "--out $T/keep.txt" "not a folder" "accepted" -- --out "$T/keep.txt"
+if [ "$(cat "$T/keep.txt")" = "a file the user keeps" ]; then ok "the existing file is untouched"
+else bad "the existing file is untouched" "it changed"; fi
+bad_path "--dump in a folder that does not exist" "--dump $T/no/such/dir/f.csv" "cannot be written" "accepted" -- \
+    --dump "$T/no/such/dir/f.csv"
+bad_path "--dump is a folder" "--dump $T" "is a folder" "accepted" -- --dump "$T"
+bad_path "--checkpoint in /proc" "--checkpoint /proc/granflow-x/c.gfc" "cannot be written" -- \
+    --checkpoint-every 1 --checkpoint /proc/granflow-x/c.gfc
+bad_path "--trajectory in a folder that does not exist" "--trajectory $T/nope/t.xyz" "cannot be written" -- \
+    --trajectory "$T/nope/t.xyz" --every 100000
+if [ ! -e "$T/no" ] && [ ! -e "$T/nope" ] && [ -z "$(ls "$T" | grep -v -e keep.txt -e out.txt -e err.txt)" ]; then
+    ok "a refused run creates nothing"
+else bad "a refused run creates nothing" "found: $(ls "$T")"; fi
+
+# the reference: 40 cycles straight through
+"$GF" run "$SMOKE" --set run.cycles=40 --quiet --out "$T/through" >"$T/through.json" 2>"$T/through.err" ||
+    bad "the run straight through" "$(cat "$T/through.err")"
+
+for sig in INT TERM; do
+    d=$T/int_$sig
+    "$GF" run "$SMOKE" --set run.cycles=40 --out "$d" --checkpoint-every 1000 --quiet >"$T/$sig.json" 2>"$T/$sig.err" &
+    pid=$!
+    # settling of smoke-200 takes about half a second and 40 cycles about
+    # five: 1.5 s is inside driving, long before the end; the first regular
+    # checkpoint (cycle 1000) is never reached, so the interruption writes it
+    sleep 1.5
+    kill -$sig $pid
+    wait $pid
+    rc=$?
+    want=130; [ $sig = TERM ] && want=143
+    err=$(cat "$T/$sig.err")
+    if [ $rc -ne $want ]; then bad "SIG$sig: exit $want" "exit $rc" "stderr: $err"; continue; fi
+    ok "SIG$sig: exit $rc"
+    if [[ "$err" == *"interrupted by SIG$sig"* && "$err" == *"--resume"* ]]; then ok "SIG$sig: the message: $err"
+    else bad "SIG$sig: the message says so and how to go on" "stderr: $err"; fi
+    if grep -q '"status":"interrupted"' "$d/summary.json" && grep -q '"status":"interrupted"' "$T/$sig.json"; then
+        ok "SIG$sig: summary.json and the JSON line say interrupted"
+    else bad "SIG$sig: the outputs are marked incomplete" "$(tail -c 200 "$T/$sig.json")"; fi
+    if [ -s "$d/checkpoint.gfc" ]; then ok "SIG$sig: a checkpoint where it stopped"
+    else bad "SIG$sig: a checkpoint where it stopped" "none in $d"; continue; fi
+    "$GF" run "$SMOKE" --set run.cycles=40 --out "$d" --quiet --resume "$d/checkpoint.gfc" >"$T/$sig.resumed.json" \
+        2>"$T/$sig.resumed.err" || { bad "SIG$sig: resumed" "$(cat "$T/$sig.resumed.err")"; continue; }
+    if cmp -s "$d/fields.gff" "$T/through/fields.gff" && cmp -s "$d/particle_mixing.csv" "$T/through/particle_mixing.csv"
+    then ok "SIG$sig: resumed, the same fields.gff and particle_mixing.csv as straight through"
+    else bad "SIG$sig: resumed, the same outputs as straight through" "fields.gff or particle_mixing.csv differ"; fi
+done
+
+echo "$pass passed, $fail failed"
+[ $fail -eq 0 ]
