@@ -91,5 +91,19 @@ for sig in INT TERM; do
     else bad "SIG$sig: resumed, the same outputs as straight through" "fields.gff or particle_mixing.csv differ"; fi
 done
 
+# an ensemble on two threads (realizations finish in any order) and a merge
+# of the same realizations in reverse order write the same file as one
+# thread: the same sums, realization lines by seed, the smallest seed's scene
+E=("$SMOKE" --realizations 3 --seed 500 --set run.cycles=1 --set run.settle_time=1 --quiet)
+if "$GF" ensemble "${E[@]}" --threads 2 --out "$T/ens2" >/dev/null 2>"$T/ens.err" &&
+   "$GF" ensemble "${E[@]}" --threads 1 --out "$T/ens1" >/dev/null 2>>"$T/ens.err" &&
+   "$GF" merge "$T"/ens1/realizations/seed_502.gff "$T"/ens1/realizations/seed_501.gff \
+       "$T"/ens1/realizations/seed_500.gff -o "$T/rev.gff" >/dev/null 2>>"$T/ens.err"; then
+    if cmp -s "$T/ens1/fields.gff" "$T/ens2/fields.gff" && cmp -s "$T/ens1/fields.gff" "$T/rev.gff"; then
+        ok "ensemble on 1 and 2 threads and a reversed merge: the same fields.gff"
+    else bad "ensemble on 1 and 2 threads and a reversed merge: the same fields.gff" \
+        "$(cmp "$T/ens1/fields.gff" "$T/ens2/fields.gff"; cmp "$T/ens1/fields.gff" "$T/rev.gff")"; fi
+else bad "ensemble and merge ran" "$(cat "$T/ens.err")"; fi
+
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

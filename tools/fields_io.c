@@ -264,12 +264,31 @@ int fields_file_merge(fields_file *into, const char *into_name, const fields_fil
         snprintf(err, errlen, "%s and %s: the grids differ; accepted: accumulators of one scene", into_name, from_name);
         return -1;
     }
+    if (from->nreal && (into->nreal == 0 || from->real[0].seed < into->real[0].seed)) {
+        /* the scene of the smallest seed stands for the whole (an ensemble starts
+         * from a template without realizations), so the order of merging does
+         * not matter */
+        char *text = strdup(from->scene_text);
+        if (!text) { snprintf(err, errlen, "out of memory"); return -1; }
+        free(into->scene_text);
+        into->scene_text = text;
+        into->sf.s.seed = from->sf.s.seed;
+        into->sf.s.cycles = from->sf.s.cycles;
+    }
     if (from->nreal) {
         realization *r = realloc(into->real, sizeof *r * (size_t)(into->nreal + from->nreal));
         if (!r) { snprintf(err, errlen, "out of memory"); return -1; }
         memcpy(r + into->nreal, from->real, sizeof *r * (size_t)from->nreal);
         into->real = r;
         into->nreal += from->nreal;
+        /* by seed (insertion: stable for duplicates), so that any split and
+         * order of merging writes the same file */
+        for (int i = 1; i < into->nreal; ++i) {
+            realization v = r[i];
+            int j = i;
+            for (; j > 0 && r[j - 1].seed > v.seed; --j) r[j] = r[j - 1];
+            r[j] = v;
+        }
     }
     return 0;
 }
