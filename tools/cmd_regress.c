@@ -153,7 +153,8 @@ static int parse_command(manifest *m, rcase *c, int line, const char *v)
                               "[options] (granflow's own commands; --out and --quiet are added)");
     }
     for (int i = 1; i < c->argc; ++i) {
-        if (!strcmp(c->argv[i], "--out") || !strcmp(c->argv[i], "--quiet")) {
+        if (!strcmp(c->argv[i], "--out") || !strcmp(c->argv[i], "--quiet") || !strncmp(c->argv[i], "--out=", 6) ||
+            !strncmp(c->argv[i], "--quiet=", 8)) {
             char what[300];
             snprintf(what, sizeof what, "the command of [%s] gives %s", c->name, c->argv[i]);
             return manifest_error(m, line, what, "a command without --out and --quiet (regress adds them)");
