@@ -39,6 +39,12 @@ test('scene', executable('test_scene', 'test_scene.c', dependencies: [tools_dep,
 test('raster', executable('test_raster', 'test_raster.c', dependencies: [tools_dep, check_dep, m_dep]), suite: 'outputs')
 test('cli_bad_input', find_program('bash'), args: [files('cli_bad_input.sh'), granflow_exe, meson.current_build_dir() / 'cli_tmp'], suite: 'scene',
      timeout: 180)
+# every command and option the docs name is one granflow's --help lists
+python3_docs = find_program('python3', required: false)
+if python3_docs.found()
+  test('docs', python3_docs, args: [files('readme_check.py'), granflow_exe, files('../README.md', '../tools/README.md',
+       '../bench/README.md', '../include/README.md', '../tests/README.md')], suite: 'scene')
+endif
 # output paths checked before any step; SIGINT and SIGTERM stop a run cleanly
 test('cli_outputs', find_program('bash'), args: [files('cli_outputs.sh'), granflow_exe, meson.current_build_dir() / 'cli_outputs_tmp'],
      suite: 'scene', timeout: 180)
