@@ -7,7 +7,8 @@ viscous super-steps (rkl2) and, where it finishes in reasonable time, the
 plain explicit scheme. Each run's cycle-averaged velocity is averaged onto
 the 16-across grid (mass-weighted boxes) and compared with the finest rkl2
 run: e = sqrt(sum M |v - v_ref|^2 / sum M |v_ref|^2). With --particles DIR the
-same error against a particle run's cycle_avg.csv is given too.
+same error against a particle run's cycle_avg.csv is given too (a run written
+with `granflow run ... --csv`).
 Prints a table (one row per run) and writes an SVG plot of error against the
 model's seconds per cycle.
 
@@ -25,7 +26,7 @@ COARSE = 16
 
 def run(nx, scheme):
     d = os.path.join(out, '%s_%d' % (scheme, nx))
-    cmd = [gf, 'hydro', scene, '--quiet', '--out', d, '--set', 'grid.cell=%r' % (WIDTH / nx),
+    cmd = [gf, 'hydro', scene, '--quiet', '--csv', '--out', d, '--set', 'grid.cell=%r' % (WIDTH / nx),
            '--set', 'run.cycles=1', '--set', 'run.settle_time=7', '--set', 'hydro.scheme=' + scheme]
     r = subprocess.run(cmd, check=True, capture_output=True, text=True)
     return json.loads(r.stdout.strip().splitlines()[-1]), os.path.join(d, 'cycle_avg.csv')

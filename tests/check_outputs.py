@@ -13,7 +13,7 @@ gf, scratch = sys.argv[1], sys.argv[2]
 scene = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'scenes', 'smoke-200.ini')
 out = os.path.join(scratch, 'outputs')
 shutil.rmtree(out, ignore_errors=True)
-subprocess.run([gf, 'run', scene, '--quiet', '--out', out], check=True, stdout=subprocess.DEVNULL)
+subprocess.run([gf, 'run', scene, '--quiet', '--csv', '--vtk', '--out', out], check=True, stdout=subprocess.DEVNULL)
 fails = []
 
 def png(path, full=False):

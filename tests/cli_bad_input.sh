@@ -325,7 +325,7 @@ expect_fail "hydro with an unknown stress form" "hydro.stress" "accepted: paper 
 expect_fail "hydro over its work budget" "GF_ERR_BUDGET" "accepted: a larger hydro.max_substeps" -- \
     hydro "$H" --quiet --set run.settle_time=0.1 --set hydro.max_substeps=1 --set hydro.tick=1
 if "$GF" hydro "$H" --quiet --set run.settle_time=1 --set run.cycles=1 --out "$T/hydro-out" >"$T/hydro.json" 2>"$T/hydro.err" &&
-    [ -s "$T/hydro-out/fields.csv" ] && [ -s "$T/hydro-out/velocity.png" ] && grep -q '"status":"ok"' "$T/hydro.json" &&
+    [ -s "$T/hydro-out/fields.gff" ] && [ ! -e "$T/hydro-out/fields.csv" ] && [ -s "$T/hydro-out/velocity.png" ] && grep -q '"status":"ok"' "$T/hydro.json" &&
     "$GF" hydro "$H" --quiet --set run.settle_time=1 --set run.cycles=1 --set hydro.stress=2d --out "$T/hydro-2d" \
         >/dev/null 2>>"$T/hydro.err" && grep -q '^stress = 2d$' "$T/hydro-2d/scene.ini"; then
     ok "hydro run of one cycle writes the particle run's outputs"

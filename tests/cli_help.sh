@@ -37,14 +37,15 @@ run() {
 # the parser are both held to (a new option goes here too).
 MIX="--cycles --tracers --diffusivity --dispersion --dispersion-pool --dispersion-lag --dispersion-flow-pairs --flow
      --steps --sample-cell --rho-min --bands --ftle-periods --poincare-periods --seed --interp --no-project"
+FORMATS="--csv --vtk"   # the field outputs' tables and VTK, on request
 declare -A WANT=(
     [run]="--set --dump --out --threads --samples-per-frame --checkpoint-every --checkpoint --resume --stop-after
            --quiet --trajectory --every --from --to --max-trajectory-mb --snapshot-png --snapshot-phases
-           --snapshot-cycles --snapshot-colour --snapshot-width"
-    [ensemble]="--realizations --threads --seed --out --resume --samples-per-frame --set --quiet"
-    [merge]="-o --out --allow-duplicates"
+           --snapshot-cycles --snapshot-colour --snapshot-width $FORMATS"
+    [ensemble]="--realizations --threads --seed --out --resume --samples-per-frame --set --quiet $FORMATS"
+    [merge]="-o --out --allow-duplicates $FORMATS"
     [calibrate]="--frames -o"
-    [hydro]="--set --out --compare --quiet"
+    [hydro]="--set --out --compare --quiet $FORMATS"
     [compare]="--out"
     [fit knight]="--from --plot"
     [fit loglaw]="--from --plot --knight"

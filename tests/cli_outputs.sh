@@ -62,6 +62,12 @@ else bad "a refused run creates nothing" "found: $(ls "$T")"; fi
 "$GF" run "$SMOKE" --set run.cycles=40 --quiet --out "$T/through" >"$T/through.json" 2>"$T/through.err" ||
     bad "the run straight through" "$(cat "$T/through.err")"
 
+# the default outputs are light: no tables or VTK unless asked
+if [ -s "$T/through/fields.gff" ] && [ -s "$T/through/montage_vx.png" ] && [ ! -e "$T/through/fields.csv" ] &&
+   [ ! -e "$T/through/cycle_avg.csv" ] && [ -z "$(find "$T/through" -name '*.vtk')" ]; then
+    ok "default outputs: fields.gff and pictures, no CSV or VTK"
+else bad "default outputs: fields.gff and pictures, no CSV or VTK" "$(ls "$T/through")"; fi
+
 for sig in INT TERM; do
     d=$T/int_$sig
     "$GF" run "$SMOKE" --set run.cycles=40 --out "$d" --checkpoint-every 1000 --quiet >"$T/$sig.json" 2>"$T/$sig.err" &

@@ -21,7 +21,6 @@
 #include "realization.h"
 #include "solver_run.h"
 
-int write_run_outputs(const char *dir, const fields_file *ff, const char *run_json, char *err, size_t errlen);
 
 typedef struct ensemble {
     scene_file sf;
@@ -107,7 +106,7 @@ static const gf_opt ENSEMBLE_OPTS[] = {
     { .name = "--quiet", .type = GF_FLAG, .key = E_QUIET, .help = "no progress on stderr" },
     { .name = NULL }
 };
-static const gf_opt *const ENSEMBLE_TABLES[] = { ENSEMBLE_OPTS, NULL };
+static const gf_opt *const ENSEMBLE_TABLES[] = { ENSEMBLE_OPTS, FIELD_FORMAT_OPTS, NULL };
 static const gf_cmd ENSEMBLE_CMD = {
     .prog = "granflow", .name = "ensemble", .synopsis = "SCENE.ini --realizations N [options]",
     .tables = ENSEMBLE_TABLES,
@@ -118,7 +117,7 @@ static const gf_cmd ENSEMBLE_CMD = {
 typedef struct ensemble_args {
     const char *scene, *dir;
     char *sets[64];
-    int nsets, have_seed, resume, quiet;
+    int nsets, have_seed, resume, quiet, formats;
     long n, threads, spf, seed;
 } ensemble_args;
 
@@ -137,6 +136,8 @@ static int ensemble_arg(void *ctx, const gf_arg *g)
     case E_OUT: a->dir = g->val; return 0;
     case E_RESUME: a->resume = 1; return 0;
     case E_QUIET: a->quiet = 1; return 0;
+    case FIELDS_OPT_CSV: a->formats |= FIELDS_CSV; return 0;
+    case FIELDS_OPT_VTK: a->formats |= FIELDS_VTK; return 0;
     case E_SET:
         if (a->nsets == 64) { fprintf(stderr, "granflow ensemble: more than 64 --set options\n"); return -1; }
         a->sets[a->nsets++] = (char *)g->val;
@@ -197,7 +198,7 @@ int cmd_ensemble(int argc, char **argv)
              "\"status\":\"%s\"", e.sf.s.name, e.n, e.done, e.reused, e.failed, e.seed0, e.threads, wall, e.step_s,
              e.fields_s, e.failed ? "incomplete" : "ok");
     int rc = e.failed ? 1 : 0;
-    if (e.done > 0 && write_run_outputs(dir, &e.total, json, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; }
+    if (e.done > 0 && write_run_outputs(dir, &e.total, json, a.formats, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; }
     printf("{%s}\n", json);
     pthread_mutex_destroy(&e.lock);
     fields_file_free(&e.total);
@@ -218,7 +219,7 @@ static const gf_opt MERGE_OPTS[] = {
       .help = "adds a realization (seed) that is in two inputs twice instead of refusing" },
     { .name = NULL }
 };
-static const gf_opt *const MERGE_TABLES[] = { MERGE_OPTS, NULL };
+static const gf_opt *const MERGE_TABLES[] = { MERGE_OPTS, FIELD_FORMAT_OPTS, NULL };
 static const gf_cmd MERGE_CMD = {
     .prog = "granflow", .name = "merge", .synopsis = "IN.gff... [-o OUT.gff] [--out DIR] [--allow-duplicates]",
     .tables = MERGE_TABLES,
@@ -228,7 +229,7 @@ static const gf_cmd MERGE_CMD = {
 typedef struct merge_args {
     const char *outfile, *dir;
     const char *in[4096];
-    int nin, dupes;
+    int nin, dupes, formats;
 } merge_args;
 
 static int merge_arg(void *ctx, const gf_arg *g)
@@ -242,6 +243,8 @@ static int merge_arg(void *ctx, const gf_arg *g)
     case M_OUTFILE: a->outfile = g->val; return 0;
     case M_OUT: a->dir = g->val; return 0;
     case M_DUPES: a->dupes = 1; return 0;
+    case FIELDS_OPT_CSV: a->formats |= FIELDS_CSV; return 0;
+    case FIELDS_OPT_VTK: a->formats |= FIELDS_VTK; return 0;
     }
     return -1;
 }
@@ -276,7 +279,7 @@ int cmd_merge(int argc, char **argv)
     snprintf(json, sizeof json, "\"scene\":\"%s\",\"merged_files\":%d,\"realizations\":%d,\"samples\":%ld",
              total.sf.s.name, nin, total.nreal, gf_fields_samples(total.f, -1));
     if (dir) {
-        if (file_mkdirs(dir, err, sizeof err) || write_run_outputs(dir, &total, json, err, sizeof err)) {
+        if (file_mkdirs(dir, err, sizeof err) || write_run_outputs(dir, &total, json, a.formats, err, sizeof err)) {
             fprintf(stderr, "%s\n", err);
             rc = 1;
         }

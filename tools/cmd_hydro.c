@@ -21,15 +21,15 @@
 #include "commands.h"
 #include "fields_compare.h"
 #include "fields_io.h"
+#include "fields_out.h"
 #include "fileutil.h"
 #include "hydro_run.h"
 
-int write_run_outputs(const char *dir, const fields_file *ff, const char *run_json, char *err, size_t errlen);
 
 typedef struct hydro_args {
     const char *scene, *out, *compare;
     char *sets[64];
-    int nsets, quiet;
+    int nsets, quiet, formats;
 } hydro_args;
 
 enum { H_SET = 1, H_OUT, H_COMPARE, H_QUIET };
@@ -47,7 +47,7 @@ static const gf_opt HYDRO_OPTS[] = {
     { .name = "--quiet", .type = GF_FLAG, .key = H_QUIET, .help = "no progress on stderr" },
     { .name = NULL }
 };
-static const gf_opt *const HYDRO_TABLES[] = { HYDRO_OPTS, NULL };
+static const gf_opt *const HYDRO_TABLES[] = { HYDRO_OPTS, FIELD_FORMAT_OPTS, NULL };
 static const gf_cmd HYDRO_CMD = {
     .prog = "granflow", .name = "hydro", .synopsis = "SCENE.ini [options]", .tables = HYDRO_TABLES,
     .about = "the continuum model of the scene's [hydro] section: settled for run.settle_time, driven for\n"
@@ -69,6 +69,8 @@ static int hydro_arg(void *ctx, const gf_arg *g)
     case H_OUT: a->out = g->val; return 0;
     case H_COMPARE: a->compare = g->val; return 0;
     case H_QUIET: a->quiet = 1; return 0;
+    case FIELDS_OPT_CSV: a->formats |= FIELDS_CSV; return 0;
+    case FIELDS_OPT_VTK: a->formats |= FIELDS_VTK; return 0;
     }
     return -1;
 }
@@ -148,7 +150,7 @@ int cmd_hydro(int argc, char **argv)
         }
     }
     if (a.out) {
-        if (file_mkdirs(a.out, err, sizeof err) || write_run_outputs(a.out, &ff, json, err, sizeof err)) {
+        if (file_mkdirs(a.out, err, sizeof err) || write_run_outputs(a.out, &ff, json, a.formats, err, sizeof err)) {
             fprintf(stderr, "%s\n", err);
             rc = 1;
         }

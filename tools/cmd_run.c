@@ -24,7 +24,7 @@
 typedef struct run_args {
     const char *scene, *dump, *out, *checkpoint, *resume;
     char *sets[64];
-    int nsets, quiet, threads, samples_per_frame;
+    int nsets, quiet, threads, samples_per_frame, formats;
     long checkpoint_every, stop_after;
     particle_out_opts po;
 } run_args;
@@ -39,8 +39,8 @@ static const gf_opt RUN_OPTS[] = {
       .help = "writes the particles at the end (CSV x,y,vx,vy,w,d, which placement = file reads)",
       .def = "none", .accepted = "a file path" },
     { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = R_OUT,
-      .help = "phase-resolved fields into DIR: fields.gff, CSV, VTK, PNG, summary.json (and taps.csv, "
-              "particle_mixing.csv, dispersion.csv)", .def = "none (no fields)",
+      .help = "phase-resolved fields into DIR: fields.gff, PNG pictures, summary.json (and taps.csv, "
+              "particle_mixing.csv, dispersion.csv; tables and VTK with --csv, --vtk)", .def = "none (no fields)",
       .accepted = "a directory (made when missing)" },
     { .name = "--threads", .type = GF_INT, .metavar = "N", .key = R_THREADS, .lo = 1, .hi = 64,
       .help = "worker threads of the particle solver (the bits do not depend on it)", .def = "1" },
@@ -90,7 +90,7 @@ static const gf_opt PARTICLE_OUT_OPTS[] = {
     { .name = NULL }
 };
 
-static const gf_opt *const RUN_TABLES[] = { RUN_OPTS, PARTICLE_OUT_OPTS, NULL };
+static const gf_opt *const RUN_TABLES[] = { RUN_OPTS, FIELD_FORMAT_OPTS, PARTICLE_OUT_OPTS, NULL };
 
 static const gf_cmd RUN_CMD = {
     .prog = "granflow", .name = "run", .synopsis = "SCENE.ini [options]", .tables = RUN_TABLES,
@@ -114,6 +114,8 @@ static int run_arg(void *ctx, const gf_arg *g)
     case R_DUMP: a->dump = g->val; return 0;
     case R_OUT: a->out = g->val; return 0;
     case R_QUIET: a->quiet = 1; return 0;
+    case FIELDS_OPT_CSV: a->formats |= FIELDS_CSV; return 0;
+    case FIELDS_OPT_VTK: a->formats |= FIELDS_VTK; return 0;
     case R_THREADS: a->threads = (int)g->l; return 0;
     case R_SPF: a->samples_per_frame = (int)g->l; return 0;
     case R_CK_EVERY: a->checkpoint_every = g->l; return 0;
@@ -153,7 +155,8 @@ static int parse_args(run_args *a, int argc, char **argv)
 
 /* Writes DIR/scene.ini, DIR/fields.gff, the field outputs and DIR/summary.json
  * (run figures in run_json, an object's members without braces). */
-int write_run_outputs(const char *dir, const fields_file *ff, const char *run_json, char *err, size_t errlen)
+int write_run_outputs(const char *dir, const fields_file *ff, const char *run_json, int formats, char *err,
+                      size_t errlen)
 {
     char path[1100], tmp[1200];
     int rc = 0;
@@ -163,7 +166,7 @@ int write_run_outputs(const char *dir, const fields_file *ff, const char *run_js
     if (gf_fields_samples(ff->f, -1) > 0) {
         snprintf(path, sizeof path, "%s/fields.gff", dir);
         if (fields_file_write(path, ff, err, errlen)) return -1;
-        if (fields_write_all(dir, ff->f, err, errlen)) return -1;
+        if (fields_write_all(dir, ff->f, formats, err, errlen)) return -1;
     }
     snprintf(path, sizeof path, "%s/summary.json", dir);
     fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen);
@@ -652,7 +655,7 @@ int cmd_run(int argc, char **argv)
             ff.real = malloc(sizeof r);
             if (ff.real) { ff.real[0] = r; ff.nreal = 1; }
         }
-        if (write_run_outputs(a.out, &ff, json, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; outputs_failed = 1; }
+        if (write_run_outputs(a.out, &ff, json, a.formats, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; outputs_failed = 1; }
         if (ff_first.f && ff.real) {
             char path[1100];
             ff_first.real = malloc(sizeof *ff_first.real);

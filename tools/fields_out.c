@@ -271,7 +271,15 @@ int fields_rows_shown(const gf_fields *f)
 /* Every frame is formed once and goes to fields.csv, its VTK file and the
  * montages' tables; the cycle average to cycle_avg.csv, cycle_avg.vtk and
  * velocity.png. */
-int fields_write_all(const char *dir, const gf_fields *f, char *err, size_t errlen)
+const gf_opt FIELD_FORMAT_OPTS[] = {
+    { .name = "--csv", .type = GF_FLAG, .key = FIELDS_OPT_CSV,
+      .help = "the fields as tables too: fields.csv (every frame and cell) and cycle_avg.csv (25 MB for vshake-2000)" },
+    { .name = "--vtk", .type = GF_FLAG, .key = FIELDS_OPT_VTK,
+      .help = "the fields for ParaView too: fields_FRAME.vtk and cycle_avg.vtk (26 MB for vshake-2000)" },
+    { .name = NULL }
+};
+
+int fields_write_all(const char *dir, const gf_fields *f, int formats, char *err, size_t errlen)
 {
     const gf_fields_dims k = gf_fields_get_dims(f);
     const size_t n = (size_t)k.nx * k.ny, ncell = n * k.frames;
@@ -282,17 +290,17 @@ int fields_write_all(const char *dir, const gf_fields *f, char *err, size_t errl
     int rc = -1;
     if (!cells || !vals) { snprintf(err, errlen, "%s: out of memory for the field outputs", dir); goto done; }
     snprintf(path, sizeof path, "%s/fields.csv", dir);
-    if (!(fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen))) goto done;
-    fprintf(fp, "frame,%s", CSV_HEAD);
+    if ((formats & FIELDS_CSV) && !(fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen))) goto done;
+    if (fp) fprintf(fp, "frame,%s", CSV_HEAD);
     for (int fr = 0; fr < k.frames; ++fr) {
         load_frame(f, fr, cells);
-        csv_rows(fp, &k, fr, cells);
-        if (write_vtk(dir, &k, fr, cells, err, errlen)) goto done;
+        if (fp) csv_rows(fp, &k, fr, cells);
+        if ((formats & FIELDS_VTK) && write_vtk(dir, &k, fr, cells, err, errlen)) goto done;
         for (size_t c = 0; c < n; ++c)
             for (int q = 0; q < 4; ++q)
                 vals[q * ncell + (size_t)fr * n + c] = cells[c].mass > 0.0 ? pick(&cells[c], q) : NAN;
     }
-    if (file_commit(fp, tmp, path, err, errlen)) { fp = NULL; goto done; }
+    if (fp && file_commit(fp, tmp, path, err, errlen)) { fp = NULL; goto done; }
     fp = NULL;
     const int nshow = fields_rows_shown(f);
     double scales[5], lows[5];
@@ -303,13 +311,15 @@ int fields_write_all(const char *dir, const gf_fields *f, char *err, size_t errl
         lows[q] = sl[1];
     }
     load_frame(f, -1, cells);
-    snprintf(path, sizeof path, "%s/cycle_avg.csv", dir);
-    if (!(fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen))) goto done;
-    fprintf(fp, "%s", CSV_HEAD);
-    csv_rows(fp, &k, -1, cells);
-    if (file_commit(fp, tmp, path, err, errlen)) { fp = NULL; goto done; }
-    fp = NULL;
-    if (write_vtk(dir, &k, -1, cells, err, errlen)) goto done;
+    if (formats & FIELDS_CSV) {
+        snprintf(path, sizeof path, "%s/cycle_avg.csv", dir);
+        if (!(fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen))) goto done;
+        fprintf(fp, "%s", CSV_HEAD);
+        csv_rows(fp, &k, -1, cells);
+        if (file_commit(fp, tmp, path, err, errlen)) { fp = NULL; goto done; }
+        fp = NULL;
+    }
+    if ((formats & FIELDS_VTK) && write_vtk(dir, &k, -1, cells, err, errlen)) goto done;
     if (write_velocity(dir, &k, nshow, cells, &scales[4], err, errlen)) goto done;
     /* what the grey levels and arrows of the pictures mean */
     snprintf(path, sizeof path, "%s/pictures.json", dir);

@@ -19,6 +19,6 @@ threads=$(nproc 2>/dev/null || echo 1)
 echo "granflow: running scenes/vshake-2000.ini for 20 cycles on $threads threads (the full scene has 100)" >&2
 build/tools/granflow run scenes/vshake-2000.ini --set run.cycles=20 --threads "$threads" --out "$out" --dump "$out/final.csv"
 build/tools/granflow mix "$out" --cycles 100
-echo "granflow: results in $out/ (summary.json, scene.ini, final.csv; fields: fields.gff, CSV, VTK, montage_*.png, velocity.png;" >&2
+echo "granflow: results in $out/ (summary.json, scene.ini, final.csv; fields: fields.gff, montage_*.png, velocity.png (--csv, --vtk: tables, VTK);" >&2
 echo "          particle_mixing.csv; mixing: mix/mixing.csv, mix/summary.json, mix/*.png, mix/mixing.svg)." >&2
 echo "granflow: the full scene: build/tools/granflow run scenes/vshake-2000.ini --out out/vshake-2000" >&2
