@@ -65,7 +65,7 @@ if mode == 'quick':
     try:
         j = junit(xml)
         check('JUnit structure (%d testcases)' % len(j), True)
-        n = int(re.search(r'(\d+) failures?\n', out).group(1))
+        n = int(re.search(r'(\d+) failures?\b', out).group(1))
         check('JUnit failures agree with the table', sum(1 for v in j.values() if v) == n)
         props = {p.get('name'): p.get('value') for p in ET.parse(xml).getroot().find('testsuite/properties')}
         check('JUnit properties: this build\'s and the baseline\'s SIMD level and machine %s' % props,
@@ -101,7 +101,7 @@ else:
     badp = os.path.join(d, 'changed.baseline')
     open(badp, 'w').write(bad)
     xml = os.path.join(d, 'changed.xml')
-    rc, out, err = regress(man, '--work', work, '--baseline', badp, '--junit', xml)
+    rc, out, err = regress(man, '--work', work, '--baseline', badp, '--junit', xml, '--verbose')
     rows = [l for l in out.splitlines() if 'FAIL' in l]
     check('a changed baseline fails: exit 1 (got %d)' % rc, rc == 1, out[-1500:], err)
     check('the table names the changed figure, and only it',

@@ -852,10 +852,10 @@ static int write_junit(const char *path, const manifest *m, const case_result *c
 static void usage_error(const char *what)
 {
     fprintf(stderr, "granflow regress: %s; usage: granflow regress MANIFEST [--update] [--junit FILE] "
-            "[--work DIR] [--baseline FILE] [--quiet]\n", what);
+            "[--work DIR] [--baseline FILE] [--quiet] [--verbose]\n", what);
 }
 
-enum { RG_UPDATE = 1, RG_QUIET, RG_JUNIT, RG_WORK, RG_BASELINE };
+enum { RG_UPDATE = 1, RG_QUIET, RG_JUNIT, RG_WORK, RG_BASELINE, RG_VERBOSE };
 
 static const gf_opt REGRESS_OPTS[] = {
     { .name = "--update", .type = GF_FLAG, .key = RG_UPDATE,
@@ -863,11 +863,14 @@ static const gf_opt REGRESS_OPTS[] = {
     { .name = "--junit", .type = GF_STR, .metavar = "FILE", .key = RG_JUNIT,
       .help = "the cases' results as JUnit XML", .def = "none", .accepted = "a file path (replaced whole)" },
     { .name = "--work", .type = GF_STR, .metavar = "DIR", .key = RG_WORK,
-      .help = "where the cases' runs write", .def = "regress_work", .accepted = "a directory (made when missing)" },
+      .help = "where the cases' runs write", .def = "out/regress_work", .accepted = "a directory (made when missing)" },
     { .name = "--baseline", .type = GF_STR, .metavar = "FILE", .key = RG_BASELINE,
       .help = "the baseline to compare with (or to write with --update)", .def = "the manifest's baseline = FILE",
       .accepted = "a baseline file as granflow regress --update writes it" },
-    { .name = "--quiet", .type = GF_FLAG, .key = RG_QUIET, .help = "no progress on stderr" },
+    { .name = "--quiet", .type = GF_FLAG, .key = RG_QUIET,
+      .help = "no progress on stderr, and of the cases that pass nothing but the closing line" },
+    { .name = "--verbose", .type = GF_FLAG, .key = RG_VERBOSE,
+      .help = "every figure of every case in the table (by default only the failing ones)" },
     { .name = NULL }
 };
 static const gf_opt *const REGRESS_TABLES[] = { REGRESS_OPTS, NULL };
@@ -877,7 +880,7 @@ static const gf_cmd REGRESS_CMD = {
              "and JUnit XML; exit 1 on a regression",
 };
 
-typedef struct regress_args { const char *mpath, *junit, *work, *bpath; int update, quiet; } regress_args;
+typedef struct regress_args { const char *mpath, *junit, *work, *bpath; int update, quiet, verbose; } regress_args;
 
 static int regress_arg(void *ctx, const gf_arg *g)
 {
@@ -889,6 +892,7 @@ static int regress_arg(void *ctx, const gf_arg *g)
         return 0;
     case RG_UPDATE: a->update = 1; return 0;
     case RG_QUIET: a->quiet = 1; return 0;
+    case RG_VERBOSE: a->verbose = 1; return 0;
     case RG_JUNIT: a->junit = g->val; return 0;
     case RG_WORK: a->work = g->val; return 0;
     case RG_BASELINE: a->bpath = g->val; return 0;
@@ -898,11 +902,11 @@ static int regress_arg(void *ctx, const gf_arg *g)
 
 int cmd_regress(int argc, char **argv)
 {
-    regress_args ra = { NULL, NULL, "regress_work", NULL, 0, 0 };
+    regress_args ra = { NULL, NULL, "out/regress_work", NULL, 0, 0, 0 };
     int pr = gf_parse(&REGRESS_CMD, argc, argv, regress_arg, &ra);
     if (pr) return GF_PARSE_EXIT(pr);
     const char *mpath = ra.mpath, *junit = ra.junit, *work_arg = ra.work, *bpath = ra.bpath;
-    const int update = ra.update, quiet = ra.quiet;
+    const int update = ra.update, quiet = ra.quiet, verbose = ra.verbose;
     if (!mpath) { usage_error("no manifest given"); return 2; }
     manifest m;
     if (manifest_load(&m, mpath)) { free(m.c); return 2; }
@@ -938,30 +942,32 @@ int cmd_regress(int argc, char **argv)
     for (int k = 0; k < m.n; ++k) {
         const rcase *c = &m.c[k];
         const bcase *bc = bl == 0 ? baseline_find(&b, c->name) : NULL;
-        if (isatty(2)) {   /* where someone watches: which case is running */
+        if (!quiet && isatty(2)) {   /* where someone watches: which case is running */
             fprintf(stderr, "[%s] running granflow %s ...\n", c->name, c->argv[0]);
             fflush(stderr);
         }
         if (run_case(&m, c, work, &now[k], &cr[k].secs, cr[k].run_err, sizeof cr[k].run_err)) {
             cr[k].run_failed = 1;
             total_fail++;
-            printf("\n[%s] %s: FAIL: %s\n", c->name, c->argv[0], cr[k].run_err);
+            printf("[%s] %s: FAIL: %s\n", c->name, c->argv[0], cr[k].run_err);
             continue;
         }
         if (update) continue;
         cr[k].rows = compare_case(&m, c, &now[k], bc, &cr[k].nrows);
         for (int i = 0; i < cr[k].nrows; ++i) cr[k].nfail += failed(cr[k].rows[i].result);
         total_fail += cr[k].nfail;
-        printf("\n[%s] granflow", c->name);
+        /* a line a case; its table when it fails (every figure with --verbose) */
+        if (quiet && !cr[k].nfail && !verbose) continue;
+        printf("[%s] granflow", c->name);
         for (int i = 0; i < c->argc; ++i) printf(" %s", c->argv[i]);
         if (c->nseeds) printf(" (seeds:%s%d)", " ", c->nseeds);
         printf(": %d figures, %d failed, %.1f s%s\n", cr[k].nrows, cr[k].nfail, cr[k].secs,
                bc ? "" : " (not in the baseline: run --update)");
-        if (!quiet || cr[k].nfail)
+        if (verbose || cr[k].nfail)
             printf("  %-46s %-16s %-16s %-18s %s\n", "figure", "baseline", "now", "tolerance", "result");
         for (int i = 0; i < cr[k].nrows; ++i) {
             const row *w = &cr[k].rows[i];
-            if (quiet && !failed(w->result)) continue;
+            if (!verbose && !failed(w->result)) continue;
             printf("  %-46s %-16s %-16s %-18s %s\n", w->name, w->base, w->now, w->tol, RESULT[w->result]);
         }
     }
@@ -1015,8 +1021,8 @@ int cmd_regress(int argc, char **argv)
             } else printf("wrote %s (simd=%s, %s)\n", m.baseline, gf_simd_level(), mach);
         }
     } else
-        printf("\n%s: %d case%s, %d failure%s\n", total_fail ? "REGRESSION" : "ok", m.n, m.n == 1 ? "" : "s",
-               total_fail, total_fail == 1 ? "" : "s");
+        printf("%s: %d case%s, %d failure%s%s\n", total_fail ? "REGRESSION" : "ok", m.n, m.n == 1 ? "" : "s",
+               total_fail, total_fail == 1 ? "" : "s", total_fail || verbose ? "" : " (--verbose: every figure)");
     for (int k = 0; k < m.n; ++k) { free(now[k].f); free(cr[k].rows); }
     free(now);
     free(cr);
