@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 #include "args.h"
 #include "commands.h"
 #include "fields_io.h"
@@ -16,6 +17,24 @@
 #include "raster.h"
 #include "dispersion_io.h"
 #include "particle_mix.h"
+
+/* A progress line on stderr for the long parts of a mix: rewritten in place
+ * on a terminal, a line every 10 s in a log; nothing with --quiet or in the
+ * first 2 s. done of total; *last holds the time of the last line (0: none). */
+static void mix_progress(const mix_opts *o, const char *name, const char *what, long done, long total, double t0,
+                         double *last)
+{
+    if (o->quiet) return;
+    const double t = now_seconds();
+    const int tty = isatty(2);
+    if (done < total && (t - t0 < 2.0 || t - *last < (tty ? 0.5 : 10.0))) return;
+    if (done >= total && *last == 0.0) return;   /* quick: said nothing, says nothing */
+    const double left = done > 0 ? (t - t0) * (double)(total - done) / (double)done : 0.0;
+    fprintf(stderr, tty ? "\rgranflow mix %s: %s %ld/%ld, %.0f s left   " : "granflow mix %s: %s %ld/%ld, %.0f s left\n",
+            name, what, done, total, left);
+    if (done >= total && tty) fprintf(stderr, "\n");
+    *last = t;
+}
 
 const gf_opt MIX_OPTS[] = {
     { .name = "--cycles", .type = GF_INT, .metavar = "N", .key = MIX_CYCLES, .lo = 1, .hi = 1000000,
@@ -969,8 +988,10 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     fprintf(csv, "cycle,lacey,segregation,lacey_lr,segregation_lr,lacey_tb,segregation_tb\n");
     if (!(curve = malloc(sizeof(double) * 2 * (size_t)(o->cycles + 1)))) { snprintf(err, errlen, "out of memory"); goto done; }
     r->cyc_lr = r->cyc_tb = -1;
+    double shown = 0.0;
     for (long c = 0; c <= o->cycles; ++c) {
         double l1, s1, l2, s2;
+        mix_progress(o, ff.sf.s.name, "tracers, cycle", c, o->cycles, t_start, &shown);
         tracer_cycle(m, &fd, x, y, n, c, steps, noise, clr, ctb, &l1, &s1, &l2, &s2);
         if (c == 1) { memcpy(snap + 2 * (size_t)n, x, sizeof(float) * n); memcpy(snap + 3 * (size_t)n, y, sizeof(float) * n); }
         if (r->cyc_lr < 0 && l1 >= 0.9) r->cyc_lr = (int)c;
@@ -982,9 +1003,13 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
         curve[2 * c] = l1;
         curve[2 * c + 1] = l2;
     }
+    mix_progress(o, ff.sf.s.name, "tracers, cycle", o->cycles, o->cycles, t_start, &shown);
     if (file_commit(csv, tmp, path, err, errlen)) { csv = NULL; goto done; }
     csv = NULL;
     r->density_dev[1] = density_deviation(&fd, x, y, n);
+    if (!o->quiet && now_seconds() - t_start > 2.0)
+        fprintf(stderr, "granflow mix %s: the estimate again on each half of the run's cycles (its spread), then "
+                "the FTLE over %ld periods\n", ff.sf.s.name, o->ftle_periods ? o->ftle_periods : o->cycles);
     /* the estimate's own spread: the two halves in time of the particle run */
     for (int q = 0; q < ff.nreal; ++q) r->field_cycles += ff.real[q].cycles;
     if (!(ca = malloc(sizeof(double) * 4 * (size_t)(o->cycles + 1)))) { snprintf(err, errlen, "out of memory"); goto done; }
