@@ -726,7 +726,7 @@ expect_fail "report: --only not a stage" "--only 'bogus'" "accepted: particles, 
 expect_fail "report: --scenes without the scenes" "--scenes $T" "smoke-200.ini" "accepted" -- \
     report --scenes "$T" --out "$T/rep_bad"
 echo x >"$T/rep_file"
-expect_fail "report: --out is a file" "--out $T/rep_file/sub" "accepted: a directory" -- \
+expect_fail "report: --out is a file" "--out $T/rep_file/sub" "is not a folder" "accepted: a folder" -- \
     report --only stability --out "$T/rep_file/sub"
 if [ ! -e "$T/rep_bad" ]; then ok "report: refused options write nothing"; else bad "report: refused options write nothing"; fi
 # --- particle output: trajectories and snapshots ---

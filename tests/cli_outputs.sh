@@ -58,6 +58,33 @@ if [ ! -e "$T/no" ] && [ ! -e "$T/nope" ] && [ -z "$(ls "$T" | grep -v -e keep.t
     ok "a refused run creates nothing"
 else bad "a refused run creates nothing" "found: $(ls "$T")"; fi
 
+# every command checks its output paths as it reads its options
+# other_cmd NAME "SUBSTR" -- ARGS: exit 2 at once, SUBSTR in stderr, nothing made
+other_cmd() {
+    local name=$1 want=$2; shift 3
+    local rc err
+    timeout 20 "$GF" "$@" >"$T/out.txt" 2>"$T/err.txt"
+    rc=$?
+    err=$(cat "$T/err.txt")
+    if [ $rc -eq 2 ] && [[ "$err" == *"$want"* ]] && [[ "$err" == *"accepted"* ]]; then ok "$name: $err"
+    else bad "$name" "exit $rc" "stderr: $err"; fi
+}
+other_cmd "mix --out an existing file" "--out $T/keep.txt: exists and is not a folder" -- mix "$T" --out "$T/keep.txt"
+other_cmd "ensemble --out=unreachable" "--out $T/keep.txt/sub" -- \
+    ensemble "$SMOKE" --realizations 1 --out="$T/keep.txt/sub"
+other_cmd "hydro --out an existing file" "--out $T/keep.txt" -- hydro "$HERE/../scenes/vshake-2000-hydro.ini" --out "$T/keep.txt"
+other_cmd "merge -o a folder" "-o $T: is a folder" -- merge "$T/a.gff" -o "$T"
+other_cmd "calibrate -o in a missing folder" "-o $T/none/m.ini: cannot be written" -- calibrate "$T" -o "$T/none/m.ini"
+other_cmd "fit --plot in a missing folder" "--plot $T/none/p.svg: cannot be written" -- \
+    fit knight "$T/t.csv" --plot "$T/none/p.svg"
+other_cmd "regress --junit in a missing folder" "--junit $T/none/j.xml: cannot be written" -- \
+    regress "$HERE/regress/quick.manifest" --junit "$T/none/j.xml"
+other_cmd "report --out an existing file" "--out $T/keep.txt" -- report --quick --out "$T/keep.txt"
+other_cmd "envelope --out an existing file" "--out $T/keep.txt" -- \
+    envelope "$SMOKE" --gamma 1:2:2 --period 6:7:2 --out "$T/keep.txt"
+if [ "$(cat "$T/keep.txt")" = "a file the user keeps" ] && [ ! -e "$T/none" ]; then ok "the refusals touched nothing"
+else bad "the refusals touched nothing" "$(ls "$T")"; fi
+
 # the reference: 40 cycles straight through
 "$GF" run "$SMOKE" --set run.cycles=40 --quiet --out "$T/through" >"$T/through.json" 2>"$T/through.err" ||
     bad "the run straight through" "$(cat "$T/through.err")"

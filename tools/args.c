@@ -1,4 +1,5 @@
 #include "args.h"
+#include "fileutil.h"
 #include <limits.h>
 #include <math.h>
 #include <stdio.h>
@@ -231,6 +232,12 @@ int gf_parse(const gf_cmd *c, int argc, char **argv, gf_arg_fn fn, void *ctx)
             if (!eq) ++i;
             a.val = v;
             if ((o->type == GF_INT || o->type == GF_NUM) && take_number(&a)) return -1;
+            char why[1400];
+            if ((o->writes == GF_WRITES_FILE && file_check_writable(v, why, sizeof why)) ||
+                (o->writes == GF_WRITES_DIR && file_check_dir_writable(v, why, sizeof why))) {
+                fprintf(stderr, "%s: %s %s\n", label, name, why);
+                return -1;
+            }
         }
         if (fn(ctx, &a)) return -1;
     }

@@ -29,7 +29,12 @@ typedef struct gf_opt {
     double lo, hi;         /* GF_INT, GF_NUM: the range */
     int key;               /* handed to the command with the value; 0 is a positional word */
     const char *alias;     /* another spelling (NULL: none) */
+    int writes;            /* GF_WRITES_FILE, GF_WRITES_DIR: a path the command will write, checked as
+                              it is parsed (before any work): a file that can be made there, a folder
+                              that is one or can be made; 0: not an output */
 } gf_opt;
+
+enum { GF_WRITES_FILE = 1, GF_WRITES_DIR = 2 };
 
 /* A command: how it is called and its options. */
 typedef struct gf_cmd {

@@ -36,7 +36,7 @@ static const gf_opt CALIBRATE_OPTS[] = {
     { .name = "--frames", .type = GF_STR, .metavar = "A-B", .key = C_FRAMES,
       .help = "fits the phase frames A to B (or the one frame A)", .def = "the cycle average",
       .accepted = "A or A-B with 0 <= A <= B < the fields' frames" },
-    { .name = "-o", .type = GF_STR, .metavar = "FILE.ini", .key = C_OUT,
+    { .name = "-o", .type = GF_STR, .metavar = "FILE.ini", .key = C_OUT, .writes = GF_WRITES_FILE,
       .help = "where the [hydro] section goes", .def = "hydro.ini beside DIR/fields.gff",
       .accepted = "a file path (replaced whole)" },
     { .name = NULL }

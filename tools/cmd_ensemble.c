@@ -93,7 +93,7 @@ static const gf_opt ENSEMBLE_OPTS[] = {
       .help = "realizations run at a time, one core each", .def = "2" },
     { .name = "--seed", .type = GF_INT, .metavar = "S", .key = E_SEED, .lo = 0, .hi = 0x1p63,
       .help = "the first seed", .def = "the scene's scene.seed" },
-    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = E_OUT,
+    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = E_OUT, .writes = GF_WRITES_DIR,
       .help = "DIR/fields.gff, the outputs of granflow run and DIR/realizations/seed_S.gff",
       .def = "out/NAME-ensemble", .accepted = "a directory (made when missing)" },
     { .name = "--resume", .type = GF_FLAG, .key = E_RESUME,
@@ -209,10 +209,10 @@ int cmd_ensemble(int argc, char **argv)
 enum { M_OUTFILE = 1, M_OUT, M_DUPES };
 
 static const gf_opt MERGE_OPTS[] = {
-    { .name = "-o", .type = GF_STR, .metavar = "OUT.gff", .key = M_OUTFILE,
+    { .name = "-o", .type = GF_STR, .metavar = "OUT.gff", .key = M_OUTFILE, .writes = GF_WRITES_FILE,
       .help = "writes the merged accumulator to OUT.gff", .def = "none",
       .accepted = "a file path (the file is replaced whole, or left as it was)" },
-    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = M_OUT,
+    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = M_OUT, .writes = GF_WRITES_DIR,
       .help = "writes the merged fields and the outputs of granflow run into DIR", .def = "none",
       .accepted = "a directory (made when missing)" },
     { .name = "--allow-duplicates", .type = GF_FLAG, .key = M_DUPES,
@@ -292,7 +292,7 @@ int cmd_merge(int argc, char **argv)
 /* granflow compare MODEL REF [--out DIR]: relative L2 errors of one field
  * accumulator against another (directories holding fields.gff, or files) */
 static const gf_opt COMPARE_OPTS[] = {
-    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = 1,
+    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = 1, .writes = GF_WRITES_DIR,
       .help = "side-by-side pictures of the two, field by field (compare_*.png, compare_*.svg)", .def = "none",
       .accepted = "a directory (made when missing)" },
     { .name = NULL }

@@ -686,7 +686,7 @@ static const gf_opt ENVELOPE_OPTS[] = {
       .help = "particle runs (seeds) of every setting", .def = "2" },
     { .name = "--threads", .type = GF_INT, .metavar = "T", .key = EN_THREADS, .lo = 1, .hi = 64,
       .help = "workers, one realization or setting each", .def = "1" },
-    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = EN_OUT,
+    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = EN_OUT, .writes = GF_WRITES_DIR,
       .help = "DIR/envelope.gfe (the controller's table), envelope.csv and DIR/settings/", .def = "out/NAME-envelope",
       .accepted = "a directory (made when missing)" },
     { .name = "--only", .type = GF_INT, .metavar = "K", .key = EN_ONLY, .lo = 0, .hi = 65535,

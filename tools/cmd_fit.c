@@ -30,7 +30,7 @@ enum { F_FROM = 1, F_PLOT, F_KNIGHT, F_PERCENT };
 static const gf_opt FIT_OPTS[] = {
     { .name = "--from", .type = GF_NUM, .metavar = "T", .key = F_FROM, .lo = 0.0, .hi = HUGE_VAL,
       .help = "fits the points with t >= T", .def = "0", .accepted = "a number of taps >= 0" },
-    { .name = "--plot", .type = GF_STR, .metavar = "FILE.svg", .key = F_PLOT,
+    { .name = "--plot", .type = GF_STR, .metavar = "FILE.svg", .key = F_PLOT, .writes = GF_WRITES_FILE,
       .help = "an SVG of the data and the fitted curves", .def = "none", .accepted = "a file path (replaced whole)" },
     { .name = NULL }
 };
@@ -44,7 +44,7 @@ static const gf_opt FIT_ONSET_OPTS[] = {
       .help = "the late-time log law is fitted to t >= T", .def = "0", .accepted = "a number of taps >= 0" },
     { .name = "--percent", .type = GF_NUM, .metavar = "P", .key = F_PERCENT, .lo = 0.0, .hi = HUGE_VAL,
       .help = "the law holds where the data are within P % of it", .def = "0.5", .accepted = "a percentage > 0" },
-    { .name = "--plot", .type = GF_STR, .metavar = "FILE.svg", .key = F_PLOT,
+    { .name = "--plot", .type = GF_STR, .metavar = "FILE.svg", .key = F_PLOT, .writes = GF_WRITES_FILE,
       .help = "an SVG of the onset density against Gamma", .def = "none", .accepted = "a file path (replaced whole)" },
     { .name = NULL }
 };

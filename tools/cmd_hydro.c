@@ -38,7 +38,7 @@ static const gf_opt HYDRO_OPTS[] = {
     { .name = "--set", .type = GF_STR, .metavar = "section.key=value", .key = H_SET,
       .help = "sets a key of the scene file, [hydro] included (up to 64, one --set each)",
       .accepted = "a key of the scene's sections and a value it accepts, e.g. hydro.tick=0.01" },
-    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = H_OUT,
+    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = H_OUT, .writes = GF_WRITES_DIR,
       .help = "the model's fields and the outputs of granflow run into DIR", .def = "none",
       .accepted = "a directory (made when missing)" },
     { .name = "--compare", .type = GF_STR, .metavar = "DIR", .key = H_COMPARE,

@@ -104,7 +104,7 @@ static int fit_diffusivity(const char *src, mix_opts *o, const char *out, char *
 enum { MX_OUT = 1, MX_FIT, MX_QUIET, MX_THREADS, MX_SET };
 
 static const gf_opt MIX_CMD_OPTS[] = {
-    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = MX_OUT,
+    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = MX_OUT, .writes = GF_WRITES_DIR,
       .help = "mixing.csv (Lacey and segregation per cycle), summary.json, bands.png, poincare.png, ftle.png",
       .def = "DIR/mix of the source (SRC_mix for a .gff)", .accepted = "a directory (made when missing)" },
     { .name = "--fit-diffusivity", .type = GF_FLAG, .key = MX_FIT,
@@ -194,7 +194,7 @@ static int rank(const void *pa, const void *pb)
 }
 
 static const gf_opt COMPARE_MIXERS_OPTS[] = {
-    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = MX_OUT,
+    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = MX_OUT, .writes = GF_WRITES_DIR,
       .help = "the particle runs (DIR/NAME) and each mixer's mixing (DIR/mix_K)", .def = "mixers",
       .accepted = "a directory (made when missing)" },
     { .name = "--threads", .type = GF_INT, .metavar = "N", .key = MX_THREADS, .lo = 1, .hi = 64,

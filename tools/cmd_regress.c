@@ -860,9 +860,9 @@ enum { RG_UPDATE = 1, RG_QUIET, RG_JUNIT, RG_WORK, RG_BASELINE, RG_VERBOSE };
 static const gf_opt REGRESS_OPTS[] = {
     { .name = "--update", .type = GF_FLAG, .key = RG_UPDATE,
       .help = "rewrites the baseline from this build and says what moved" },
-    { .name = "--junit", .type = GF_STR, .metavar = "FILE", .key = RG_JUNIT,
+    { .name = "--junit", .type = GF_STR, .metavar = "FILE", .key = RG_JUNIT, .writes = GF_WRITES_FILE,
       .help = "the cases' results as JUnit XML", .def = "none", .accepted = "a file path (replaced whole)" },
-    { .name = "--work", .type = GF_STR, .metavar = "DIR", .key = RG_WORK,
+    { .name = "--work", .type = GF_STR, .metavar = "DIR", .key = RG_WORK, .writes = GF_WRITES_DIR,
       .help = "where the cases' runs write", .def = "out/regress_work", .accepted = "a directory (made when missing)" },
     { .name = "--baseline", .type = GF_STR, .metavar = "FILE", .key = RG_BASELINE,
       .help = "the baseline to compare with (or to write with --update)", .def = "the manifest's baseline = FILE",

@@ -24,7 +24,7 @@ enum { RP_QUICK = 1, RP_OUT, RP_SCENES, RP_THREADS, RP_ONLY };
 
 static const gf_opt REPORT_OPTS[] = {
     { .name = "--quick", .type = GF_FLAG, .key = RP_QUICK, .help = "the CI subset of the cases, under two minutes" },
-    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = RP_OUT,
+    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = RP_OUT, .writes = GF_WRITES_DIR,
       .help = "DIR/report.html (inline SVG), report.csv and every figure as NAME.svg", .def = "out/report",
       .accepted = "a directory that can be created and written" },
     { .name = "--scenes", .type = GF_STR, .metavar = "DIR", .key = RP_SCENES,

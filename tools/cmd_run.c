@@ -35,10 +35,10 @@ static const gf_opt RUN_OPTS[] = {
     { .name = "--set", .type = GF_STR, .metavar = "section.key=value", .key = R_SET,
       .help = "sets a key of the scene file for this run (up to 64, one --set each)",
       .accepted = "a key of the scene's sections and a value it accepts, e.g. run.cycles=4" },
-    { .name = "--dump", .type = GF_STR, .metavar = "FILE", .key = R_DUMP,
+    { .name = "--dump", .type = GF_STR, .metavar = "FILE", .key = R_DUMP, .writes = GF_WRITES_FILE,
       .help = "writes the particles at the end (CSV x,y,vx,vy,w,d, which placement = file reads)",
       .def = "none", .accepted = "a file path" },
-    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = R_OUT,
+    { .name = "--out", .type = GF_STR, .metavar = "DIR", .key = R_OUT, .writes = GF_WRITES_DIR,
       .help = "phase-resolved fields into DIR: fields.gff, PNG pictures, summary.json (and taps.csv, "
               "particle_mixing.csv, dispersion.csv; tables and VTK with --csv, --vtk)", .def = "none (no fields)",
       .accepted = "a directory (made when missing)" },
@@ -48,7 +48,7 @@ static const gf_opt RUN_OPTS[] = {
       .help = "field samples taken in each phase frame of a cycle", .def = "5" },
     { .name = "--checkpoint-every", .type = GF_INT, .metavar = "N", .key = R_CK_EVERY, .lo = 1, .hi = 1e9,
       .help = "a checkpoint every N driven cycles (needs --out DIR or --checkpoint FILE)", .def = "none" },
-    { .name = "--checkpoint", .type = GF_STR, .metavar = "FILE", .key = R_CK,
+    { .name = "--checkpoint", .type = GF_STR, .metavar = "FILE", .key = R_CK, .writes = GF_WRITES_FILE,
       .help = "where the checkpoints go (with --checkpoint-every)", .def = "DIR/checkpoint.gfc of --out",
       .accepted = "a file path" },
     { .name = "--resume", .type = GF_STR, .metavar = "FILE", .key = R_RESUME,
@@ -62,7 +62,7 @@ static const gf_opt RUN_OPTS[] = {
 
 /* the options of particle_out.c (particle_out_arg checks and takes them) */
 static const gf_opt PARTICLE_OUT_OPTS[] = {
-    { .name = "--trajectory", .type = GF_STR, .metavar = "FILE", .key = R_PARTICLE_OUT,
+    { .name = "--trajectory", .type = GF_STR, .metavar = "FILE", .key = R_PARTICLE_OUT, .writes = GF_WRITES_FILE,
       .help = "particle frames (with --every): extended XYZ for OVITO, a VTK series for ParaView", .def = "none",
       .accepted = "a name ending in .xyz, .extxyz, .vtk or .vtp" },
     { .name = "--every", .type = GF_INT, .metavar = "N", .key = R_PARTICLE_OUT, .lo = 1, .hi = 1e9,
@@ -73,7 +73,7 @@ static const gf_opt PARTICLE_OUT_OPTS[] = {
       .help = "the trajectory's last time", .def = "the end of the run" },
     { .name = "--max-trajectory-mb", .type = GF_NUM, .metavar = "M", .key = R_PARTICLE_OUT, .lo = 1e-3, .hi = 1e7,
       .help = "refuses a trajectory larger than M megabytes", .def = "1024" },
-    { .name = "--snapshot-png", .type = GF_STR, .metavar = "DIR", .key = R_PARTICLE_OUT,
+    { .name = "--snapshot-png", .type = GF_STR, .metavar = "DIR", .key = R_PARTICLE_OUT, .writes = GF_WRITES_DIR,
       .help = "PNG pictures of the disks at phases of driven cycles", .def = "none",
       .accepted = "a directory (made when missing)" },
     { .name = "--snapshot-phases", .type = GF_STR, .metavar = "P,P,...", .key = R_PARTICLE_OUT,

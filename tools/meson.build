@@ -17,5 +17,5 @@ plan_exe = executable('granflow-plan', 'plan_main.c', plan_src, dependencies: [g
 endif
 # the control loop of the integration example: the library's online stage and stdio only
 if have['online']
-  host_exe = executable('granflow-host', 'host_loop.c', 'args.c', dependencies: [granflow_dep, m_dep], install: true)
+  host_exe = executable('granflow-host', 'host_loop.c', 'args.c', 'fileutil.c', dependencies: [granflow_dep, m_dep], install: true)
 endif
