@@ -10,6 +10,13 @@
  *
  * Memory: gf_dem_bytes() says how much; gf_dem_init() places everything in the
  * caller's buffer; nothing grows afterwards. Two instances never interfere.
+ *
+ * Cost (this project's x86-64 machine, AVX-512, one worker; bench_dem,
+ * bench/README.md): 5.1 ns a pair in the contact kernel (about 2.3 pairs a
+ * particle in a dense bed), 8.2 ns a particle in the particle pass, 81 ns a
+ * particle per neighbour-list rebuild (every few hundred steps), 2.9 us of
+ * set-up per call; vshake-2000 (2000 disks, 50 000 steps a cycle) about 1.5
+ * to 3 s a driven cycle. Memory: 1.35 to 1.76 MB for 2000 disks.
  */
 #ifndef GRANFLOW_DEM_H
 #define GRANFLOW_DEM_H

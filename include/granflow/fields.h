@@ -25,6 +25,12 @@
  *
  * Sums are 64-bit integers in units of 2^-24, so accumulators of separate
  * runs (seeds, machines) merge exactly and in any order.
+ *
+ * Cost (bench_fields): a sample costs about 170 ns a particle against 14 ns
+ * a particle for a step; at five samples a frame (vshake-2000: 500 samples a
+ * cycle of 50 000 steps) that is 12 % on top of the stepping. Memory: frames
+ * x cells x (GF_FS_COUNT + the wall sums) 64-bit integers, 35.6 MB for
+ * vshake-2000 (100 frames of 50 x 80 cells).
  */
 #ifndef GRANFLOW_FIELDS_H
 #define GRANFLOW_FIELDS_H

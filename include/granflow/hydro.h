@@ -30,6 +30,11 @@
  *    rho_s rho_floor (forces are divided by it); a cell with rho < rho_floor
  *    is "empty". Forces, gravity included, are formed as densities first, so a
  *    hydrostatic balance holds in empty cells too.
+ *
+ * Cost (one core, RKL2, the vshake-2000-hydro material): a driven period
+ * takes 6.5 s on 50 x 80 cells, 0.31 s on 20 x 32 and 0.044 s on 10 x 16
+ * (bench/results/hydro_cost_by_grid.md); the cost goes with the cells and
+ * with the viscous limit, that is with the viscosity cap eta_max.
  */
 #ifndef GRANFLOW_HYDRO_H
 #define GRANFLOW_HYDRO_H

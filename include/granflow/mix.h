@@ -53,6 +53,11 @@
  *
  * Everything lives in the caller's buffer (gf_mix_bytes first); no call
  * allocates, prints or reads a clock.
+ *
+ * Cost: a tracer step is one RK4 step (four bilinear reads of the faces
+ * of two frames) and, with noise, one Euler-Maruyama kick; the steps a
+ * period follow from the largest speed (gf_mix_steps_per_period). In the
+ * online refinement (bench_online) a unit of tracer work costs 11 to 17 ns.
  */
 #ifndef GRANFLOW_MIX_H
 #define GRANFLOW_MIX_H
