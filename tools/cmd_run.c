@@ -451,25 +451,6 @@ static void catch_stop_signals(void)
     sigaction(SIGTERM, &sa, NULL);
 }
 
-/* Every path the run will write, checked before any work: a bad one costs
- * nothing and is named as the user gave it. */
-static int check_out_paths(const run_args *a)
-{
-    char err[1400];
-    struct { const char *opt, *path; int dir; } p[] = {
-        { "--out", a->out, 1 }, { "--dump", a->dump, 0 }, { "--checkpoint", a->checkpoint, 0 },
-        { "--trajectory", a->po.traj, 0 }, { "--snapshot-png", a->po.png_dir, 1 },
-    };
-    for (size_t i = 0; i < sizeof p / sizeof p[0]; ++i) {
-        if (!p[i].path) continue;
-        if (p[i].dir ? file_check_dir_writable(p[i].path, err, sizeof err) : file_check_writable(p[i].path, err, sizeof err)) {
-            fprintf(stderr, "granflow run: %s %s\n", p[i].opt, err);
-            return -1;
-        }
-    }
-    return 0;
-}
-
 int cmd_run(int argc, char **argv)
 {
     run_args a;
@@ -554,10 +535,10 @@ int cmd_run(int argc, char **argv)
         o.on_watch = particle_out_watch;
         o.watch_ctx = pout;
     }
-    /* what the run writes, only once every option has been checked, and
-     * every path it will write checked before the first step */
-    int bad_path = check_out_paths(&a) != 0;
-    if (!bad_path && a.out && file_mkdirs(a.out, err, sizeof err)) { fprintf(stderr, "%s\n", err); bad_path = 1; }
+    /* what the run writes, only once every option has been checked */
+    /* the output paths were checked as the options were read (gf_opt.writes) */
+    int bad_path = 0;
+    if (a.out && file_mkdirs(a.out, err, sizeof err)) { fprintf(stderr, "%s\n", err); bad_path = 1; }
     if (!bad_path && pout && particle_out_open(pout, err, sizeof err)) { fprintf(stderr, "%s\n", err); bad_path = 1; }
     if (bad_path) {
         particle_out_end(pout, NULL, NULL, NULL, 0);
