@@ -255,7 +255,7 @@ if "$GF" ensemble "$SMOKE" --realizations 3 --threads 2 --quiet --set run.settle
     cp "$E/fields.gff" "$T/flip.gff"
     size=$(stat -c %s "$T/flip.gff")
     printf '\x55' | dd of="$T/flip.gff" bs=1 seek=$((size - 100)) conv=notrunc 2>/dev/null
-    expect_fail "merge of an accumulator with a damaged sum" "$T/flip.gff" "checksum mismatch" -- \
+    expect_fail "merge of an accumulator with a damaged sum" "$T/flip.gff" "the sums are damaged" -- \
         merge "$T/flip.gff" -o "$T/x.gff"
     "$GF" ensemble "$SMOKE" --realizations 1 --seed 100 --quiet --set run.settle_time=1 --set run.cycles=1 \
         --set contact.mu=0.3 --out "$T/ens-mu" >/dev/null 2>&1
@@ -619,12 +619,12 @@ if cmp -s "$T/ck1.gfc" "$T/ck_keep.gfc" && [ ! -e "$T/ck_bad/fields.gff" ]; then
 else
     bad "refused resumes leave the checkpoint as it was and write no outputs"
 fi
-# a checkpoint path that cannot be written is refused before the first step
+# a checkpoint path that cannot be written (under a file) is refused before the first step
 # (tests/cli_outputs.sh has the other output paths and interruption)
 "$GF" run "$SMOKE" --quiet --set run.settle_time=1 --set run.cycles=1 --out "$T/ck_nodir" --checkpoint-every 1 \
-    --checkpoint "$T/no-such-dir/ck.gfc" >/dev/null 2>"$T/ck_nodir.err"
+    --checkpoint "$T/ck_nodir.err/ck.gfc" >/dev/null 2>"$T/ck_nodir.err"
 rc=$?
-if [ $rc -eq 2 ] && grep -q "no-such-dir/ck.gfc" "$T/ck_nodir.err" && grep -q "accepted" "$T/ck_nodir.err" &&
+if [ $rc -eq 2 ] && grep -q "ck_nodir.err/ck.gfc" "$T/ck_nodir.err" && grep -q "accepted" "$T/ck_nodir.err" &&
     [ ! -e "$T/ck_nodir/fields.gff" ]; then
     ok "an unwritable checkpoint path: refused before the run, exit 2, nothing written"
 else

@@ -47,14 +47,14 @@ echo "a file the user keeps" >"$T/keep.txt"
 bad_path "--out is an existing file" "--out $T/keep.txt" "not a folder" "accepted" -- --out "$T/keep.txt"
 if [ "$(cat "$T/keep.txt")" = "a file the user keeps" ]; then ok "the existing file is untouched"
 else bad "the existing file is untouched" "it changed"; fi
-bad_path "--dump in a folder that does not exist" "--dump $T/no/such/dir/f.csv" "cannot be written" "accepted" -- \
-    --dump "$T/no/such/dir/f.csv"
+bad_path "--dump under a file" "--dump $T/keep.txt/no/f.csv" "cannot be written" "accepted" -- \
+    --dump "$T/keep.txt/no/f.csv"
 bad_path "--dump is a folder" "--dump $T" "is a folder" "accepted" -- --dump "$T"
 bad_path "--checkpoint in /proc" "--checkpoint /proc/granflow-x/c.gfc" "cannot be written" -- \
     --checkpoint-every 1 --checkpoint /proc/granflow-x/c.gfc
-bad_path "--trajectory in a folder that does not exist" "--trajectory $T/nope/t.xyz" "cannot be written" -- \
-    --trajectory "$T/nope/t.xyz" --every 100000
-if [ ! -e "$T/no" ] && [ ! -e "$T/nope" ] && [ -z "$(ls "$T" | grep -v -e keep.txt -e out.txt -e err.txt)" ]; then
+bad_path "--trajectory under a file" "--trajectory $T/keep.txt/t.xyz" "cannot be written" -- \
+    --trajectory "$T/keep.txt/t.xyz" --every 100000
+if [ -z "$(ls "$T" | grep -v -e keep.txt -e out.txt -e err.txt)" ]; then
     ok "a refused run creates nothing"
 else bad "a refused run creates nothing" "found: $(ls "$T")"; fi
 
@@ -74,16 +74,24 @@ other_cmd "ensemble --out=unreachable" "--out $T/keep.txt/sub" -- \
     ensemble "$SMOKE" --realizations 1 --out="$T/keep.txt/sub"
 other_cmd "hydro --out an existing file" "--out $T/keep.txt" -- hydro "$HERE/../scenes/vshake-2000-hydro.ini" --out "$T/keep.txt"
 other_cmd "merge -o a folder" "-o $T: is a folder" -- merge "$T/a.gff" -o "$T"
-other_cmd "calibrate -o in a missing folder" "-o $T/none/m.ini: cannot be written" -- calibrate "$T" -o "$T/none/m.ini"
-other_cmd "fit --plot in a missing folder" "--plot $T/none/p.svg: cannot be written" -- \
-    fit knight "$T/t.csv" --plot "$T/none/p.svg"
-other_cmd "regress --junit in a missing folder" "--junit $T/none/j.xml: cannot be written" -- \
-    regress "$HERE/regress/quick.manifest" --junit "$T/none/j.xml"
+other_cmd "calibrate -o under a file" "-o $T/keep.txt/m.ini: cannot be written" -- calibrate "$T" -o "$T/keep.txt/m.ini"
+other_cmd "fit --plot in /proc" "--plot /proc/none/p.svg: cannot be written" -- \
+    fit knight "$T/t.csv" --plot /proc/none/p.svg
+other_cmd "regress --junit under a file" "--junit $T/keep.txt/j.xml: cannot be written" -- \
+    regress "$HERE/regress/quick.manifest" --junit "$T/keep.txt/j.xml"
 other_cmd "report --out an existing file" "--out $T/keep.txt" -- report --quick --out "$T/keep.txt"
 other_cmd "envelope --out an existing file" "--out $T/keep.txt" -- \
     envelope "$SMOKE" --gamma 1:2:2 --period 6:7:2 --out "$T/keep.txt"
 if [ "$(cat "$T/keep.txt")" = "a file the user keeps" ] && [ ! -e "$T/none" ]; then ok "the refusals touched nothing"
 else bad "the refusals touched nothing" "$(ls "$T")"; fi
+
+# a file in a folder that does not exist yet is fine: the folders are made
+# (the default run writes --dump DIR/final.csv beside --out DIR)
+if "$GF" run "$SMOKE" --set run.cycles=1 --set run.settle_time=1 --quiet --out "$T/newout" --dump "$T/newout/final.csv" \
+       >/dev/null 2>"$T/new.err" && "$GF" run "$SMOKE" --set run.cycles=1 --set run.settle_time=1 --quiet \
+       --dump "$T/made/on/the/way.csv" >/dev/null 2>>"$T/new.err" && [ -s "$T/newout/final.csv" ] &&
+   [ -s "$T/made/on/the/way.csv" ]; then ok "a --dump into a folder not made yet: made, written"
+else bad "a --dump into a folder not made yet: made, written" "$(cat "$T/new.err")"; fi
 
 # the reference: 40 cycles straight through
 "$GF" run "$SMOKE" --set run.cycles=40 --quiet --out "$T/through" >"$T/through.json" 2>"$T/through.err" ||
@@ -137,6 +145,29 @@ if "$GF" ensemble "${E[@]}" --threads 2 --out "$T/ens2" >/dev/null 2>"$T/ens.err
     else bad "ensemble on 1 and 2 threads and a reversed merge: the same fields.gff" \
         "$(cmp "$T/ens1/fields.gff" "$T/ens2/fields.gff"; cmp "$T/ens1/fields.gff" "$T/rev.gff")"; fi
 else bad "ensemble and merge ran" "$(cat "$T/ens.err")"; fi
+
+# fields.gff keeps its sums 7 bits a byte ("data varint"); a file of the
+# raw form of earlier versions ("data", 8 bytes a sum) still reads, to the
+# same sums
+if command -v python3 >/dev/null && [ -s "$T/ens1/fields.gff" ]; then
+    python3 - "$T/ens1/fields.gff" "$T/raw.gff" <<'PY'
+import struct, sys
+b = open(sys.argv[1], 'rb').read()
+i = b.index(b'\ndata varint\n')
+vals, z, s = [], 0, 0
+for c in b[i + len(b'\ndata varint\n'):]:
+    z |= (c & 0x7f) << s
+    s += 7
+    if not c & 0x80:
+        vals.append((z >> 1) ^ -(z & 1))
+        z, s = 0, 0
+open(sys.argv[2], 'wb').write(b[:i] + b'\ndata\n' + struct.pack('<%dq' % len(vals), *vals))
+PY
+    if "$GF" merge "$T/raw.gff" -o "$T/from_raw.gff" >/dev/null 2>"$T/raw.err" && cmp -s "$T/from_raw.gff" "$T/ens1/fields.gff" &&
+       [ "$(stat -c %s "$T/ens1/fields.gff")" -lt "$(stat -c %s "$T/raw.gff")" ]; then
+        ok "an accumulator of the raw form reads to the same sums; the varint form is smaller ($(stat -c %s "$T/ens1/fields.gff") against $(stat -c %s "$T/raw.gff") bytes)"
+    else bad "an accumulator of the raw form reads to the same sums" "$(cat "$T/raw.err")"; fi
+fi
 
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

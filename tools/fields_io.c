@@ -104,14 +104,22 @@ int fields_file_write(const char *path, const fields_file *ff, char *err, size_t
     for (int r = 0; r < ff->nreal; ++r)
         fprintf(fp, "realization %" PRIu64 " %d %ld %a\n", ff->real[r].seed, ff->real[r].cycles,
                 ff->real[r].samples, ff->real[r].phi_max);
-    fprintf(fp, "checksum %016" PRIx64 "\nscene %zu\n%sdata\n", fnv1a(sums, k.nsums), strlen(ff->scene_text),
+    fprintf(fp, "checksum %016" PRIx64 "\nscene %zu\n%sdata varint\n", fnv1a(sums, k.nsums), strlen(ff->scene_text),
             ff->scene_text);
-    unsigned char b[8 * 512];
+    /* each sum zigzag-mapped (0, -1, 1, -2, ... to 0, 1, 2, 3, ...) and
+     * written 7 bits a byte, low first, the high bit saying more follow:
+     * empty cells take a byte, a typical sum 4 to 5 (35.6 MB of raw sums of
+     * vshake-2000 become about 13 MB); the sums read back exactly */
+    unsigned char b[10 * 512];
     for (size_t q = 0; q < k.nsums;) {
         size_t m = 0;
-        for (; m < 512 && q < k.nsums; ++m, ++q)
-            for (int j = 0; j < 8; ++j) b[8 * m + j] = (unsigned char)(((uint64_t)sums[q] >> (8 * j)) & 0xffu);
-        fwrite(b, 8, m, fp);
+        for (int c = 0; c < 512 && q < k.nsums; ++c, ++q) {
+            const uint64_t v = (uint64_t)sums[q], z = (v << 1) ^ (0 - (v >> 63));
+            uint64_t x = z;
+            while (x >= 0x80u) { b[m++] = (unsigned char)(x | 0x80u); x >>= 7; }
+            b[m++] = (unsigned char)x;
+        }
+        fwrite(b, 1, m, fp);
     }
     return file_commit(fp, tmp, path, err, errlen);
 }
@@ -175,7 +183,8 @@ int fields_file_read(const char *path, fields_file *ff, char *err, size_t errlen
     if (!ff->scene_text || fread(ff->scene_text, 1, scene_len, fp) != scene_len)
         BAD("%s: the embedded scene is cut short (truncated file?)", path);
     ff->scene_text[scene_len] = '\0';
-    if (header_line(fp, line, sizeof line) || strcmp(line, "data"))
+    int varint = 0;
+    if (header_line(fp, line, sizeof line) || !(!strcmp(line, "data") || (varint = !strcmp(line, "data varint"))))
         BAD("%s: no 'data' line after the embedded scene (damaged file?)", path);
     {
         char perr[2048];
@@ -190,7 +199,19 @@ int fields_file_read(const char *path, fields_file *ff, char *err, size_t errlen
     {
         int64_t *sums = gf_fields_sums_mut(ff->f);
         unsigned char b[8 * 512];
-        for (size_t q = 0; q < nsums;) {
+        for (size_t q = 0; varint && q < nsums; ++q) {   /* the form fields_file_write writes */
+            uint64_t z = 0;
+            int c, s = 0;
+            do {
+                if ((c = fgetc(fp)) == EOF) BAD("%s: %zu of %zu sums present (truncated file?)", path, q, nsums);
+                if (s > 63) BAD("%s: sum %zu is not a valid number: the sums are damaged; accepted: a file as "
+                                "granflow wrote it", path, q);
+                z |= (uint64_t)(c & 0x7f) << s;
+                s += 7;
+            } while (c & 0x80);
+            sums[q] = (int64_t)((z >> 1) ^ (0 - (z & 1u)));
+        }
+        for (size_t q = 0; !varint && q < nsums;) {   /* raw little-endian, as earlier versions wrote */
             size_t want = nsums - q < 512 ? nsums - q : 512;
             if (fread(b, 8, want, fp) != want)
                 BAD("%s: %zu of %zu sums present (truncated file?)", path, q, nsums);
@@ -200,7 +221,9 @@ int fields_file_read(const char *path, fields_file *ff, char *err, size_t errlen
                 sums[q] = (int64_t)x;
             }
         }
-        if (fgetc(fp) != EOF) BAD("%s: bytes after the last sum (damaged or concatenated file?)", path);
+        if (fgetc(fp) != EOF)
+            BAD("%s: bytes after the last sum: the sums are damaged (or the file concatenated); accepted: a file as "
+                "granflow wrote it", path);
         if (fnv1a(sums, nsums) != sum_want)
             BAD("%s: checksum mismatch: the sums are damaged; accepted: a file as granflow wrote it", path);
     }

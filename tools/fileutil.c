@@ -57,6 +57,16 @@ FILE *file_open_tmp(const char *path, char *tmp, size_t tmplen, char *err, size_
 {
     snprintf(tmp, tmplen, "%s.tmp.%ld", path, (long)getpid());
     FILE *fp = fopen(tmp, "wb");
+    if (!fp && errno == ENOENT) {   /* its folder not made yet: make it, as the path checks promise */
+        char dir[1024];
+        snprintf(dir, sizeof dir, "%s", path);
+        char *slash = strrchr(dir, '/');
+        if (slash && slash != dir) {
+            *slash = '\0';
+            char e2[1200];
+            if (file_mkdirs(dir, e2, sizeof e2) == 0) fp = fopen(tmp, "wb");
+        }
+    }
     if (!fp)
         snprintf(err, errlen, "%s: cannot write (through the temporary %s): %s; accepted: a path in an existing, "
                  "writable folder", path, tmp, strerror(errno));
@@ -125,14 +135,31 @@ int file_check_writable(const char *path, char *err, size_t errlen)
 {
     struct stat sb;
     if (stat(path, &sb) == 0 && S_ISDIR(sb.st_mode)) {
-        snprintf(err, errlen, "%s: is a folder; accepted: a file path in an existing, writable folder", path);
+        snprintf(err, errlen, "%s: is a folder; accepted: a file path whose folder is writable or can be made", path);
         return -1;
+    }
+    /* its folder, or where that does not exist yet the nearest parent that
+     * does (the writers make the folders on the way) */
+    char dir[1024];
+    snprintf(dir, sizeof dir, "%s", path);
+    char *slash = strrchr(dir, '/');
+    if (!slash) snprintf(dir, sizeof dir, ".");
+    else if (slash == dir) dir[1] = '\0';
+    else *slash = '\0';
+    if (stat(dir, &sb) != 0) {
+        if (file_check_dir_writable(dir, err, errlen)) {
+            char why[1100];
+            snprintf(why, sizeof why, "%s", err);
+            snprintf(err, errlen, "%s: cannot be written (its folder %s)", path, why);
+            return -1;
+        }
+        return 0;
     }
     char probe[1200];
     snprintf(probe, sizeof probe, "%s.probe.%ld", path, (long)getpid());
-    if (probe_write(probe)) {
-        snprintf(err, errlen, "%s: cannot be written: %s; accepted: a file path in an existing, writable folder", path,
-                 strerror(errno));
+    if (!S_ISDIR(sb.st_mode) || probe_write(probe)) {
+        snprintf(err, errlen, "%s: cannot be written: %s; accepted: a file path whose folder is writable or can be "
+                 "made", path, S_ISDIR(sb.st_mode) ? strerror(errno) : "its folder is a file");
         return -1;
     }
     return 0;

@@ -211,19 +211,16 @@ wait_job() {
   fi
 }
 
-# sums_equal A B: the same accumulator sums in two .gff files (checksum
-# line, nsums, the data bytes, the set of realization lines), whatever the
-# order of their realizations in the header
+# sums_equal A B: the same accumulator in two .gff files: since merging
+# keeps the realizations by seed and the smallest seed's scene, whatever the
+# split, the order or the threads, that is the same bytes (the checksum line
+# is named when they differ)
 sums_equal() {
-  local a=$1 b=$2 na nb
+  local a=$1 b=$2
   if [ ! -f "$a" ] || [ ! -f "$b" ]; then say "missing $a or $b"; return 1; fi
   [ "$(grep -am1 '^checksum ' "$a")" = "$(grep -am1 '^checksum ' "$b")" ] ||
     { say "checksum lines differ: $a: $(grep -am1 '^checksum ' "$a"); $b: $(grep -am1 '^checksum ' "$b")"; return 1; }
-  na=$(sed -n '2s/.* nsums \([0-9]*\).*/\1/p' "$a"); nb=$(sed -n '2s/.* nsums \([0-9]*\).*/\1/p' "$b")
-  if [ -z "$na" ] || [ "$na" != "$nb" ]; then say "nsums differ: $na, $nb"; return 1; fi
-  cmp -s <(tail -c $((8 * na)) "$a") <(tail -c $((8 * na)) "$b") || { say "sums of $a and $b differ"; return 1; }
-  [ "$(grep -a '^realization ' "$a" | sort)" = "$(grep -a '^realization ' "$b" | sort)" ] ||
-    { say "realizations of $a and $b differ"; return 1; }
+  cmp -s "$a" "$b" || { say "$a and $b differ"; return 1; }
 }
 
 # canary: one byte of the file's last 8 changed (a sum, or the table's checksum)
