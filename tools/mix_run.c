@@ -991,7 +991,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     double shown = 0.0;
     for (long c = 0; c <= o->cycles; ++c) {
         double l1, s1, l2, s2;
-        mix_progress(o, ff.sf.s.name, "tracers, cycle", c, o->cycles, t_start, &shown);
+        if (c < o->cycles) mix_progress(o, ff.sf.s.name, "tracers, cycle", c, o->cycles, t_start, &shown);
         tracer_cycle(m, &fd, x, y, n, c, steps, noise, clr, ctb, &l1, &s1, &l2, &s2);
         if (c == 1) { memcpy(snap + 2 * (size_t)n, x, sizeof(float) * n); memcpy(snap + 3 * (size_t)n, y, sizeof(float) * n); }
         if (r->cyc_lr < 0 && l1 >= 0.9) r->cyc_lr = (int)c;
