@@ -112,6 +112,7 @@ static int plan(plan_args *a, int argc, char **argv)
     char **sets = a->sets;
     const int nsets = a->nsets;
     const long tracers = a->tracers;
+    (void)tracers;   /* read only by a build with the mixing stage */
     scene_file sf;
     char err[2048];
     if (scene_load(&sf, path, sets, nsets, err, sizeof err)) {
