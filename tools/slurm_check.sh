@@ -281,7 +281,7 @@ EOF
       bad "ensemble: the merged file is not the direct run's (--threads 1)"
     fi
     if sums_equal all.gff direct-t2/fields.gff && sums_equal all.gff reverse.gff; then
-      say "ensemble: the same sums as direct --threads 2 and as the merge in the reverse order"
+      say "ensemble: the same bytes as direct --threads 2 and as the merge in the reverse order"
     else
       bad "ensemble: sums differ from direct --threads 2 or the reversed merge"
     fi
