@@ -7,12 +7,14 @@
  * with another instance must end with the very same bits (tolerance 0).
  */
 #include <check.h>
+#include "check_main.h"
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include "granflow/granflow.h"
 #include "granflow/config.h"
 
+#include "builders.h"
 #include "test_solver.h"
 #include "test_bed.h"
 
@@ -23,29 +25,22 @@ static solver placed(const gf_scene *s)
     return v;
 }
 
-static uint64_t fnv(uint64_t h, const void *p, size_t n)
-{
-    const unsigned char *b = p;
-    for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
-    return h;
-}
-
 /* Positions, velocities, spins and forces in particle order, and the
  * figures: independent of the slot numbering. */
 static uint64_t state_hash(const gf_dem *d)
 {
     gf_dem_view v = gf_dem_get_view(d);
     gf_dem_stats s = gf_dem_get_stats(d);
-    uint64_t h = 1469598103934665603ull;
+    uint64_t h = FNV1A_BASIS;
     const float *arr[] = { v.x, v.y, v.vx, v.vy, v.w, v.fx, v.fy };
     for (int a = 0; a < 7; ++a)
         for (int p = 0; p < v.n; ++p) {
             const float val = arr[a] ? arr[a][v.slot[p]] : 0.0f;   /* no spins kept: 0 */
-            h = fnv(h, &val, 4);
+            h = fnv1a(h, &val, 4);
         }
     const double fig[] = { s.ke, s.ke_rot, s.com_y, s.max_overlap, s.mean_ke_driven, s.mean_com_y_driven };
     const long cnt[] = { s.step, s.rebuilds, s.driven_steps, s.pairs, s.contacts };
-    return fnv(fnv(h, fig, sizeof fig), cnt, sizeof cnt);
+    return fnv1a(fnv1a(h, fig, sizeof fig), cnt, sizeof cnt);
 }
 
 /* The checkpoint of an instance, in a fresh block (caller frees). */
@@ -270,7 +265,7 @@ START_TEST(test_restore_refuses_crafted)
     ck_assert_uint_gt(at, 0);
     int32_t big = 1 << 30;
     memcpy(c + at + 8, &big, 4);
-    uint64_t sum = fnv(1469598103934665603ull, c, n - 8);
+    uint64_t sum = fnv1a(FNV1A_BASIS, c, n - 8);
     memcpy(c + n - 8, &sum, 8);
     solver b = make(&s);
     ck_assert_int_eq(gf_dem_restore(b.d, c, n), GF_ERR_FORMAT);
@@ -301,7 +296,7 @@ START_TEST(test_restore_mutated)
         const uint32_t pick[4] = { (uint32_t)(r >> 7), 1u << 30, (uint32_t)-1, (uint32_t)(r >> 60) };
         uint32_t v = pick[k % 4];
         memcpy(m + at, &v, 4);
-        const uint64_t sum = fnv(1469598103934665603ull, m, n - 8);
+        const uint64_t sum = fnv1a(FNV1A_BASIS, m, n - 8);
         memcpy(m + n - 8, &sum, 8);
         const uint64_t hb = state_hash(b.d);
         gf_status st = gf_dem_restore(b.d, m, n);
@@ -388,27 +383,15 @@ START_TEST(test_two_dem_instances)
 END_TEST
 
 #if GF_HAVE_HYDRO
-typedef struct rig { gf_hydro *h; void *buf; } rig;
-
-static rig make_hydro(const gf_hydro_config *c)
-{
-    rig r;
-    size_t n = gf_hydro_bytes(c);
-    ck_assert_uint_gt(n, 0);
-    r.buf = malloc(n);
-    ck_assert_int_eq(gf_hydro_init(&r.h, c, r.buf, n), GF_OK);
-    return r;
-}
-
 static uint64_t hydro_hash(const gf_hydro *h, const gf_hydro_config *c)
 {
     gf_hydro_view v = gf_hydro_get_view(h);
-    uint64_t x = 1469598103934665603ull;
-    for (int k = 0; k < c->nz; ++k) x = fnv(x, v.rho + (size_t)k * v.stride, sizeof(float) * (size_t)c->nx);
-    for (int k = 0; k < c->nz; ++k) x = fnv(x, v.vx_face + (size_t)k * v.stride, sizeof(float) * (size_t)c->nx);
-    for (int k = 0; k < c->nz; ++k) x = fnv(x, v.vz_face + (size_t)k * v.stride, sizeof(float) * (size_t)c->nx);
+    uint64_t x = FNV1A_BASIS;
+    for (int k = 0; k < c->nz; ++k) x = fnv1a(x, v.rho + (size_t)k * v.stride, sizeof(float) * (size_t)c->nx);
+    for (int k = 0; k < c->nz; ++k) x = fnv1a(x, v.vx_face + (size_t)k * v.stride, sizeof(float) * (size_t)c->nx);
+    for (int k = 0; k < c->nz; ++k) x = fnv1a(x, v.vz_face + (size_t)k * v.stride, sizeof(float) * (size_t)c->nx);
     const double t = gf_hydro_get_stats(h).t;
-    return fnv(x, &t, sizeof t);
+    return fnv1a(x, &t, sizeof t);
 }
 
 /* Two hydrodynamic steppers, a vertically and a horizontally shaken bed on
@@ -419,7 +402,7 @@ START_TEST(test_two_hydro_instances)
     c2.nx = c1.nx / 2 + 3;
     c2.drive = GF_DRIVE_HORIZONTAL;
     c2.gamma = 0.7;
-    rig a1 = make_hydro(&c1), a2 = make_hydro(&c2), b1 = make_hydro(&c1), b2 = make_hydro(&c2);
+    hydro_rig a1 = make_hydro(&c1), a2 = make_hydro(&c2), b1 = make_hydro(&c1), b2 = make_hydro(&c2);
     const uint64_t h1 = hydro_hash(a1.h, &c1), h2 = hydro_hash(a2.h, &c2);
     for (int k = 0; k < 20; ++k) {
         ck_assert_int_eq(gf_hydro_advance(a1.h, 0.01, 100000), GF_OK);
@@ -437,7 +420,7 @@ START_TEST(test_two_hydro_instances)
     /* the beds moved: the comparison is of states that evolved */
     ck_assert_uint_ne(hydro_hash(a1.h, &c1), h1);
     ck_assert_uint_ne(hydro_hash(a2.h, &c2), h2);
-    free(a1.buf); free(a2.buf); free(b1.buf); free(b2.buf);
+    drop_hydro(&a1); drop_hydro(&a2); drop_hydro(&b1); drop_hydro(&b2);
 }
 END_TEST
 
@@ -449,7 +432,7 @@ END_TEST
 START_TEST(test_hydro_budget_resumes)
 {
     gf_hydro_config c = gf_hydro_default_config();
-    rig a = make_hydro(&c), ref = make_hydro(&c);
+    hydro_rig a = make_hydro(&c), ref = make_hydro(&c);
     for (int k = 0; k < 5; ++k) {   /* a moving bed first */
         ck_assert_int_eq(gf_hydro_advance(a.h, 0.01, 100000), GF_OK);
         ck_assert_int_eq(gf_hydro_advance(ref.h, 0.01, 100000), GF_OK);
@@ -470,47 +453,35 @@ START_TEST(test_hydro_budget_resumes)
     ck_assert_int_eq(gf_hydro_advance(ref.h, tick, 100000), GF_OK);
     ck_assert_uint_eq(hydro_hash(a.h, &c), hydro_hash(ref.h, &c));
     ck_assert_uint_ne(hydro_hash(a.h, &c), h0);
-    free(a.buf); free(ref.buf);
+    drop_hydro(&a); drop_hydro(&ref);
 }
 END_TEST
 #endif
 
 #if GF_HAVE_MIX
-/* A cellular flow on a grid for the mixer: u = A sin(k x) cos(k y) + shift
- * in time, sampled per frame. */
-typedef struct flow { gf_flow_desc d; float *vx, *vy; gf_mixer *m; void *buf; } flow;
+/* A cellular flow on a grid for the mixer: u = A sin(k x) cos(k y), shifted
+ * in x through the period; sampled per frame (make_flow, builders.h). */
+typedef struct cell_ctx { double amp, w, h; } cell_ctx;
 
-static flow make_flow(int nx, int ny, int frames, float w, float h, float amp, uint64_t seed, float diff)
+static void cellular(double x, double y, double t, const void *ctx, double *u, double *v)
 {
-    flow f;
-    memset(&f, 0, sizeof f);
-    const size_t n = (size_t)nx * ny * frames;
-    f.vx = malloc(n * sizeof(float));
-    f.vy = malloc(n * sizeof(float));
-    const double kx = 2.0 * 3.14159265358979 / w, ky = 3.14159265358979 / h;
-    for (int q = 0; q < frames; ++q)
-        for (int j = 0; j < ny; ++j)
-            for (int i = 0; i < nx; ++i) {
-                double x = (i + 0.5) * w / nx, y = (j + 0.5) * h / ny, ph = 0.4 * sin(2.0 * 3.14159265358979 * q / frames);
-                f.vx[((size_t)q * ny + j) * nx + i] = (float)(amp * sin(kx * x + ph) * cos(ky * y));
-                f.vy[((size_t)q * ny + j) * nx + i] = (float)(-amp * kx / ky * cos(kx * x + ph) * sin(ky * y));
-            }
-    f.d.nx = nx; f.d.ny = ny; f.d.frames = frames;
-    f.d.cx = w / nx; f.d.cy = h / ny;
-    f.d.period = 1.0f;
-    f.d.vx = f.vx; f.d.vy = f.vy;
+    const cell_ctx *c = ctx;
+    const double kx = 2.0 * 3.14159265358979 / c->w, ky = 3.14159265358979 / c->h;
+    const double ph = 0.4 * sin(2.0 * 3.14159265358979 * t);
+    *u = c->amp * sin(kx * x + ph) * cos(ky * y);
+    *v = -c->amp * kx / ky * cos(kx * x + ph) * sin(ky * y);
+}
+
+static flow cell_flow(int nx, int ny, int frames, float w, float h, float amp, uint64_t seed, float diff)
+{
+    const cell_ctx c = { amp, w, h };
+    flow f = make_flow(nx, ny, frames, w, h, 1.0, cellular, &c);
     f.d.sample_cell = w / 10;
     f.d.seed = seed;
     f.d.diffusivity = diff;
-    size_t bytes = gf_mix_bytes(&f.d);
-    ck_assert_uint_gt(bytes, 0);
-    f.buf = malloc(bytes);
-    gf_mix_fault where;
-    ck_assert_int_eq(gf_mix_init(&f.m, &f.d, f.buf, bytes, &where), GF_OK);
+    init_flow(&f);
     return f;
 }
-
-static void drop_flow(flow *f) { free(f->vx); free(f->vy); free(f->buf); }
 
 enum { NTR = 2000 };
 
@@ -521,8 +492,8 @@ START_TEST(test_two_mixers)
 {
     const float diff = GF_HAVE_NOISE ? 1e-3f : 0.0f;
     const int noise = GF_HAVE_NOISE;
-    flow a1 = make_flow(24, 12, 4, 2.0f, 1.0f, 0.5f, 7, diff), a2 = make_flow(16, 16, 1, 1.0f, 1.0f, 0.3f, 8, diff);
-    flow b1 = make_flow(24, 12, 4, 2.0f, 1.0f, 0.5f, 7, diff), b2 = make_flow(16, 16, 1, 1.0f, 1.0f, 0.3f, 8, diff);
+    flow a1 = cell_flow(24, 12, 4, 2.0f, 1.0f, 0.5f, 7, diff), a2 = cell_flow(16, 16, 1, 1.0f, 1.0f, 0.3f, 8, diff);
+    flow b1 = cell_flow(24, 12, 4, 2.0f, 1.0f, 0.5f, 7, diff), b2 = cell_flow(16, 16, 1, 1.0f, 1.0f, 0.3f, 8, diff);
     static float x[4][NTR], y[4][NTR];
     ck_assert_int_eq(gf_mix_seed(a1.m, x[0], y[0], NTR), GF_OK);
     ck_assert_int_eq(gf_mix_seed(a2.m, x[1], y[1], NTR), GF_OK);
@@ -542,7 +513,7 @@ START_TEST(test_two_mixers)
 END_TEST
 #endif
 
-int main(void)
+static Suite *checkpoint_suite(void)
 {
     Suite *su = suite_create("checkpoint");
     TCase *tc = tcase_create("core");
@@ -565,9 +536,7 @@ int main(void)
     tcase_add_test(tc, test_two_mixers);
 #endif
     suite_add_tcase(su, tc);
-    SRunner *sr = srunner_create(su);
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+    return su;
 }
+
+CHECK_MAIN(checkpoint_suite)

@@ -14,6 +14,7 @@
  * at 1e20, within 1.5e-3 of the asymptote (2 ln s - 2/s) / ln(K t).
  */
 #include <check.h>
+#include "check_main.h"
 #include <float.h>
 #include <math.h>
 #include <stdint.h>
@@ -714,7 +715,7 @@ START_TEST(test_column_reduced_equation)
 }
 END_TEST
 
-int main(void)
+static Suite *compaction_suite(void)
 {
     Suite *su = suite_create("compaction");
     TCase *laws = tcase_create("laws");
@@ -745,9 +746,7 @@ int main(void)
     tcase_add_test(ens, test_ensemble_many);
     tcase_set_timeout(ens, 60);   /* Check's default 4 s is too short on a loaded machine */
     suite_add_tcase(su, ens);
-    SRunner *sr = srunner_create(su);
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+    return su;
 }
+
+CHECK_MAIN(compaction_suite)

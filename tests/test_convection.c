@@ -9,6 +9,7 @@
  * bed's cycle-averaged v_z (R^2 > 0.6, v0 > 0: up in the centre).
  */
 #include <check.h>
+#include "check_main.h"
 #include <math.h>
 #include <stdlib.h>
 #include "granflow/granflow.h"
@@ -70,16 +71,14 @@ static void rolls(uint64_t seed)
 START_TEST(test_rolls) { rolls(_i == 0 ? 12345u : 777u); }
 END_TEST
 
-int main(void)
+static Suite *convection_suite(void)
 {
-    Suite *su = suite_create("convection");
+    Suite *su = suite_create("fields.convection");
     TCase *tc = tcase_create("convection");
     tcase_set_timeout(tc, 600);
     tcase_add_loop_test(tc, test_rolls, 0, 2);
     suite_add_tcase(su, tc);
-    SRunner *sr = srunner_create(su);
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+    return su;
 }
+
+CHECK_MAIN(convection_suite)

@@ -2,6 +2,7 @@
  * DEM solver against analytic and independent results.
  */
 #include <check.h>
+#include "check_main.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -9,49 +10,9 @@
 #include "granflow/granflow.h"
 #include "dem/dem_internal.h"
 
-static const double PI = 3.14159265358979323846;
-
+#include "builders.h"
 #include "test_solver.h"
 #include "test_bed.h"
-
-/* An empty frictionless box without gravity or drive, for collisions, with
- * diameters in [dmin, dmax] (equal: the monodisperse kernel). */
-static gf_scene free_scene(int count, double kn, double gn, double dt, double dmin, double dmax)
-{
-    gf_scene s = gf_scene_default();
-    s.count = count;
-    s.diameter_min = dmin;
-    s.diameter_max = dmax;
-    s.placement = GF_PLACE_FILE;
-    s.kn = kn; s.gamma_n = gn; s.kt = 0.0; s.gamma_t = 0.0; s.mu = 0.0;
-    s.width = 40.0; s.height = GF_HAVE_LID ? 40.0 : 0.0;   /* a build without the lid: an open box */
-    s.drive = GF_DRIVE_NONE;
-    s.g = 0.0;
-    s.dt = dt;
-    s.settle_time = 0.0;
-    return s;
-}
-
-static double mass_of(const gf_scene *s, double d) { return s->areal_density * PI * 0.25 * d * d; }
-
-/* Overlap crossings by linear interpolation between steps: with delta_k the
- * overlap after step k, the contact starts and ends where delta crosses 0. */
-typedef struct crossing { double t_in, t_out; int have_in, have_out; double prev; long k; } crossing;
-
-static void crossing_feed(crossing *c, double delta, double dt)
-{
-    if (c->k > 0) {
-        if (!c->have_in && c->prev <= 0.0 && delta > 0.0) {
-            c->t_in = dt * ((double)c->k - 1.0 + c->prev / (c->prev - delta));
-            c->have_in = 1;
-        } else if (c->have_in && !c->have_out && c->prev > 0.0 && delta <= 0.0) {
-            c->t_out = dt * ((double)c->k - 1.0 + c->prev / (c->prev - delta));
-            c->have_out = 1;
-        }
-    }
-    c->prev = delta;
-    c->k++;
-}
 
 /* Head-on: restitution and contact time of two disks and of a disk on a wall.
  * Each scene's diameter range is that of its disks, so equal disks run the
@@ -69,10 +30,11 @@ START_TEST(test_head_on)
             double kn = params[p][0], gn = params[p][1];
             const double lo = fmin(diam[q][0], diam[q][1]), hi = fmax(diam[q][0], diam[q][1]);
             if (!GF_HAVE_POLYDISPERSE && lo != hi) continue;
-            gf_scene s0 = free_scene(2, kn, gn, 1.0, lo, hi);
+            gf_scene s0 = free_scene(2, 40.0, lo, hi);
             double m1 = mass_of(&s0, diam[q][0]), m2 = mass_of(&s0, diam[q][1]);
             double tc = gf_contact_time(kn, gn, m1, m2);
-            gf_scene s = free_scene(2, kn, gn, tc / 500.0, lo, hi);
+            gf_scene s = free_scene(2, 40.0, lo, hi);
+            s.kn = kn; s.gamma_n = gn; s.dt = tc / 500.0;
             solver v = make(&s);
             ck_assert_int_eq(v.d->mono, lo == hi);
             mono_runs += v.d->mono;
@@ -80,7 +42,7 @@ START_TEST(test_head_on)
             float y[2] = { 20.0f, 20.0f }, vx[2] = { 1.0f, -1.0f }, vy[2] = { 0, 0 };
             float d[2] = { (float)diam[q][0], (float)diam[q][1] };
             ck_assert_int_eq(gf_dem_set_particles(v.d, 2, x, y, vx, vy, NULL, d, 0.0f, NULL), GF_OK);
-            crossing c = { 0, 0, 0, 0, 0, 0 };
+            crossing c = { 0 };
             for (int k = 0; k < 20000 && !c.have_out; ++k) {
                 gf_dem_view w = gf_dem_get_view(v.d);
                 int a = w.slot[0], b = w.slot[1];
@@ -104,14 +66,15 @@ START_TEST(test_head_on)
         for (size_t q = 0; q < 3; ++q) {
             double kn = params[p][0], gn = params[p][1];
             double dia = diam[q][1];
-            gf_scene s0 = free_scene(1, kn, gn, 1.0, dia, dia);
+            gf_scene s0 = free_scene(1, 40.0, dia, dia);
             double m = mass_of(&s0, dia);
             double tc = gf_contact_time(kn, gn, m, 0.0);
-            gf_scene s = free_scene(1, kn, gn, tc / 500.0, dia, dia);
+            gf_scene s = free_scene(1, 40.0, dia, dia);
+            s.kn = kn; s.gamma_n = gn; s.dt = tc / 500.0;
             solver v = make(&s);
             float x = 20.0f, y = 0.5f * (float)dia + 0.002f, vx = 0.0f, vy = -1.0f, d = (float)dia;
             ck_assert_int_eq(gf_dem_set_particles(v.d, 1, &x, &y, &vx, &vy, NULL, &d, 0.0f, NULL), GF_OK);
-            crossing c = { 0, 0, 0, 0, 0, 0 };
+            crossing c = { 0 };
             for (int k = 0; k < 20000 && !c.have_out; ++k) {
                 gf_dem_view w = gf_dem_get_view(v.d);
                 crossing_feed(&c, (double)gf_dem_view_r(&w, 0) - w.y[0], s.dt);
@@ -245,7 +208,8 @@ START_TEST(test_sliding_impulse_mu)
     const double mus[3] = { 0.5, 0.2, 0.8 };
     for (int q = 0; q < 3; ++q) {
         for (int wall = 0; wall < 2; ++wall) {
-            gf_scene s = free_scene(wall ? 1 : 2, 1e5, 63.4, 1.4e-4, 1.0, 1.0);
+            gf_scene s = free_scene(wall ? 1 : 2, 40.0, 1.0, 1.0);
+            s.kn = 1e5; s.gamma_n = 63.4; s.dt = 1.4e-4;
             s.mu = mus[q]; s.kt = 2.0 / 7.0 * 1e5; s.gamma_t = 31.7;
             solver v = make(&s);
             float x[2] = { 10.0f, 11.002f }, y[2] = { 20.0f, 20.0f };
@@ -422,7 +386,8 @@ END_TEST
 START_TEST(test_moving_wall_rebound)
 {
     for (int mode = 0; mode < 2; ++mode) {
-        gf_scene s = free_scene(1, 1e5, 63.4, 1.4e-4, 1.0, 1.0);
+        gf_scene s = free_scene(1, 40.0, 1.0, 1.0);
+        s.kn = 1e5; s.gamma_n = 63.4; s.dt = 1.4e-4;
         s.drive = mode ? GF_DRIVE_HORIZONTAL : GF_DRIVE_VERTICAL;
         s.period = 7.0;
         s.g = 1.0;
@@ -639,21 +604,6 @@ START_TEST(test_settled_bed_rests)
 }
 END_TEST
 
-static uint64_t state_hash(const gf_dem *d)
-{
-    gf_dem_view v = gf_dem_get_view(d);
-    uint64_t h = 1469598103934665603ull;
-    const float *arr[] = { v.x, v.y, v.vx, v.vy, v.w };
-    for (int a = 0; a < 5; ++a)
-        for (int p = 0; p < v.n; ++p) {       /* particle order, independent of the slots */
-            uint32_t b;
-            const float val = arr[a] ? arr[a][v.slot[p]] : 0.0f;   /* no spins kept: 0 */
-            memcpy(&b, &val, 4);
-            h = (h ^ b) * 1099511628211ull;
-        }
-    return h;
-}
-
 /* What the bed's contacts do at the state a step leaves (x_{n+1},
  * v_{n+1/2}: what the next force evaluation reads): pairs in contact, of
  * them those whose trial tangential force exceeds mu |F_n| (they slide at
@@ -764,12 +714,12 @@ START_TEST(test_determinism)
     assert_dense_driven(a.d, end, "determinism");
     step_to(b.d, end, 333);
     step_to(c.d, end, 5000);
-    ck_assert_uint_eq(state_hash(a.d), state_hash(b.d));
-    ck_assert_uint_ne(state_hash(a.d), state_hash(c.d));
+    ck_assert_uint_eq(particle_hash(a.d, 0), particle_hash(b.d, 0));
+    ck_assert_uint_ne(particle_hash(a.d, 0), particle_hash(c.d, 0));
     /* Golden hash of this run. The wide-float layer gives the same bits for
      * every SIMD level; a deliberate change of the physics or of the
      * operation order updates this value. */
-    uint64_t h = state_hash(a.d);
+    uint64_t h = particle_hash(a.d, 0);
     ck_assert_msg(h == GF_TEST_GOLDEN_HASH, "state hash 0x%016llxull differs from the golden 0x%016llxull",
                   (unsigned long long)h, (unsigned long long)GF_TEST_GOLDEN_HASH);
     free(a.buf); free(b.buf); free(c.buf);
@@ -802,7 +752,7 @@ START_TEST(test_determinism_variants)
         ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
         step_to(a.d, gf_scene_settle_steps(&s), 10000);
         assert_dense_driven(a.d, dense_bed_steps(&s), names[v]);
-        uint64_t h = state_hash(a.d);
+        uint64_t h = particle_hash(a.d, 0);
         ck_assert_msg(h == golden[v], "variant %d: state hash 0x%016llxull differs from the golden 0x%016llxull", v,
                       (unsigned long long)h, (unsigned long long)golden[v]);
         free(a.buf);
@@ -833,10 +783,10 @@ START_TEST(test_threads_same_bits)
     /* more workers than cores: three and five bands */
     for (int k = 0; k < 4; ++k) ck_assert_int_eq(gf_dem_step_threads(e.d, 2000, 3), GF_OK);
     for (int k = 0; k < 4; ++k) ck_assert_int_eq(gf_dem_step_threads(f.d, 2000, 5), GF_OK);
-    ck_assert_uint_eq(state_hash(a.d), state_hash(b.d));
-    ck_assert_uint_eq(state_hash(a.d), state_hash(c.d));
-    ck_assert_uint_eq(state_hash(a.d), state_hash(e.d));
-    ck_assert_uint_eq(state_hash(a.d), state_hash(f.d));
+    ck_assert_uint_eq(particle_hash(a.d, 0), particle_hash(b.d, 0));
+    ck_assert_uint_eq(particle_hash(a.d, 0), particle_hash(c.d, 0));
+    ck_assert_uint_eq(particle_hash(a.d, 0), particle_hash(e.d, 0));
+    ck_assert_uint_eq(particle_hash(a.d, 0), particle_hash(f.d, 0));
     gf_dem_stats sa = gf_dem_get_stats(a.d), sb = gf_dem_get_stats(b.d), sf = gf_dem_get_stats(f.d);
     ck_assert(sa.ke == sb.ke && sa.com_y == sb.com_y && sa.max_overlap == sb.max_overlap);
     ck_assert(sa.mean_ke_driven == sb.mean_ke_driven && sa.contacts == sb.contacts);
@@ -1067,7 +1017,7 @@ START_TEST(test_checkpoint_mono_frictionless)
     ck_assert_int_eq(gf_dem_step(a.d, 2000), GF_OK);
     ck_assert_int_eq(gf_dem_restore(b.d, ck, n), GF_OK);
     ck_assert_int_eq(gf_dem_step(b.d, 2000), GF_OK);
-    ck_assert_uint_eq(state_hash(a.d), state_hash(b.d));
+    ck_assert_uint_eq(particle_hash(a.d, 0), particle_hash(b.d, 0));
     ck_assert(gf_dem_get_stats(a.d).mean_ke_driven == gf_dem_get_stats(b.d).mean_ke_driven);
 #if GF_HAVE_POLYDISPERSE
     gf_scene g = s;
@@ -1120,7 +1070,7 @@ START_TEST(test_spin_refused_without_spin)
 }
 END_TEST
 
-int main(void)
+static Suite *dem_suite(void)
 {
     Suite *su = suite_create("dem");
     TCase *det = tcase_create("determinism");
@@ -1167,9 +1117,7 @@ int main(void)
     tcase_add_test(tc, test_memory_and_lattice);
     tcase_add_test(tc, test_taps_drive);
     suite_add_tcase(su, tc);
-    SRunner *sr = srunner_create(su);
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? 1 : 0;
+    return su;
 }
+
+CHECK_MAIN(dem_suite)

@@ -24,17 +24,15 @@
  * Figures measured on the development machine are quoted where asserted.
  */
 #include <check.h>
+#include "check_main.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "granflow/granflow.h"
 
-static const double PI = 3.14159265358979323846;
-
+#include "builders.h"
 #include "test_solver.h"
-
-static double mass_of(const gf_scene *s, double d) { return s->areal_density * PI * 0.25 * d * d; }
 
 /* The reference contacts (vshake-2000) made f times stiffer, the dashpots
  * scaled by sqrt(f) so the restitution stays 0.80. */
@@ -85,25 +83,6 @@ static void assert_inside(const gf_dem *d, const gf_scene *s, double ov)
     }
 }
 
-/* Overlap crossings by linear interpolation between steps. */
-typedef struct crossing { double t_in, t_out, prev, peak; int have_in, have_out; long k; } crossing;
-
-static void crossing_feed(crossing *c, double delta, double dt)
-{
-    if (c->k > 0) {
-        if (!c->have_in && c->prev <= 0.0 && delta > 0.0) {
-            c->t_in = dt * ((double)c->k - 1.0 + c->prev / (c->prev - delta));
-            c->have_in = 1;
-        } else if (c->have_in && !c->have_out && c->prev > 0.0 && delta <= 0.0) {
-            c->t_out = dt * ((double)c->k - 1.0 + c->prev / (c->prev - delta));
-            c->have_out = 1;
-        }
-    }
-    if (delta > c->peak) c->peak = delta;
-    c->prev = delta;
-    c->k++;
-}
-
 /* Peak overlap of delta'' + gamma delta' + w0^2 delta = 0 from delta = 0,
  * delta' = v: delta = v / wd e^(-gamma t / 2) sin(wd t), largest where
  * tan(wd t) = 2 wd / gamma. */
@@ -114,21 +93,6 @@ static double peak_overlap(double kn, double gn, double meff, double v)
     return v / wd * exp(-0.5 * gn * t) * sin(wd * t);
 }
 
-/* A frictionless empty box without gravity, for collisions. */
-static gf_scene free_scene(int count, double dmin, double dmax)
-{
-    gf_scene s = gf_scene_default();
-    s.count = count;
-    s.diameter_min = dmin; s.diameter_max = dmax;
-    s.placement = GF_PLACE_FILE;
-    s.mu = 0.0; s.kt = 0.0; s.gamma_t = 0.0;
-    s.width = 10.0; s.height = 10.0;
-    s.drive = GF_DRIVE_NONE;
-    s.g = 0.0;
-    s.settle_time = 0.0;
-    return s;
-}
-
 typedef struct collision { double e, tc, peak; } collision;
 
 /* Head-on collision at relative speed 2 (disks) or of a disk at speed 1 onto
@@ -137,8 +101,7 @@ static collision collide(gf_scene s, double d1, double d2)
 {
     solver v = make(&s);
     collision out;
-    crossing c;
-    memset(&c, 0, sizeof c);
+    crossing c = { 0 };
     if (d2 > 0.0) {
         float x[2] = { 1.2f, 1.2f + 0.5f * (float)(d1 + d2) + 0.01f }, y[2] = { 3.0f, 3.0f };
         float vx[2] = { 1.0f, -1.0f }, vy[2] = { 0, 0 }, d[2] = { (float)d1, (float)d2 };
@@ -180,7 +143,7 @@ static collision collide(gf_scene s, double d1, double d2)
 START_TEST(test_stiff_collisions)
 {
     const double pairs[][2] = { { 0.8, 0.8 }, { 0.8, 1.2 }, { 1.2, 1.2 }, { 0.8, 0.0 }, { 1.2, 0.0 } };
-    gf_scene s = free_scene(2, 0.8, 1.2);
+    gf_scene s = free_scene(2, 10.0, 0.8, 1.2);
     stiffen(&s, 100.0);
     s.dt = tc_lightest(&s) / 50.0;
     ck_assert(s.dt < 1.2e-5 && s.dt > 1.1e-5);
@@ -285,7 +248,7 @@ START_TEST(test_dt_limit)
     ck_assert_int_eq(gf_dem_init(&d, &a, buf, n), GF_OK);
     free(buf);
 
-    gf_scene c = free_scene(2, 0.8, 1.2);
+    gf_scene c = free_scene(2, 10.0, 0.8, 1.2);
     c.dt = gf_dem_dt_limit(&c);
     double m = mass_of(&c, 0.8);
     collision r = collide(c, 0.8, 0.8);
@@ -685,9 +648,9 @@ START_TEST(test_allow_unstable_dt)
 }
 END_TEST
 
-int main(void)
+static Suite *extreme_suite(void)
 {
-    Suite *su = suite_create("extreme");
+    Suite *su = suite_create("dem.extreme");
     TCase *tc = tcase_create("extreme");
     tcase_set_timeout(tc, 300);
     tcase_add_test(tc, test_stiff_collisions);
@@ -699,9 +662,7 @@ int main(void)
     tcase_add_test(tc, test_column_10000);
     tcase_add_test(tc, test_ratio_1_5);
     suite_add_tcase(su, tc);
-    SRunner *sr = srunner_create(su);
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? 1 : 0;
+    return su;
 }
+
+CHECK_MAIN(extreme_suite)

@@ -2,12 +2,12 @@
  * Coarse-grained fields against exact and independent results.
  */
 #include <check.h>
+#include "check_main.h"
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include "granflow/granflow.h"
-
-static const double PI = 3.14159265358979323846;
+#include "builders.h"
 
 typedef struct rig { gf_dem *d; gf_fields *f; void *b1, *b2; } rig;
 
@@ -515,7 +515,7 @@ START_TEST(test_bad_grid)
 }
 END_TEST
 
-int main(void)
+static Suite *fields_suite(void)
 {
     Suite *su = suite_create("fields");
     TCase *tc = tcase_create("fields");
@@ -534,9 +534,7 @@ int main(void)
     tcase_add_test(tc, test_nonsquare_cells_phi);
     tcase_add_test(tc, test_contact_point_unequal);
     suite_add_tcase(su, tc);
-    SRunner *sr = srunner_create(su);
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+    return su;
 }
+
+CHECK_MAIN(fields_suite)

@@ -3,26 +3,20 @@
  * independent results.
  */
 #include <check.h>
+#include "check_main.h"
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 #include "granflow/granflow.h"
+#include "builders.h"
 #include "test_rng.h"
 
 
 
 /* ---- models ------------------------------------------------------------ */
 
-typedef struct xy { const double *x; } xy;
-
-/* a exp(-b x) + c */
-static double m_exp(void *ctx, long i, const double *p, double *d)
-{
-    double x = ((const xy *)ctx)->x[i], e = exp(-p[1] * x);
-    if (d) { d[0] = e; d[1] = -p[0] * x * e; d[2] = 1.0; }
-    return p[0] * e + p[2];
-}
+/* xy (the abscissae) and m_exp, a exp(-b x) + c: builders.h */
 
 /* c0 + c1 x + c2 x^2 */
 static double m_quad(void *ctx, long i, const double *p, double *d)
@@ -590,7 +584,7 @@ START_TEST(test_roll_bad_input)
 }
 END_TEST
 
-int main(void)
+static Suite *fit_suite(void)
 {
     Suite *su = suite_create("fit");
     TCase *lm = tcase_create("lm");
@@ -615,9 +609,7 @@ int main(void)
     tcase_add_test(roll, test_roll_bad_input);
     tcase_set_timeout(roll, 60);
     suite_add_tcase(su, roll);
-    SRunner *sr = srunner_create(su);
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+    return su;
 }
+
+CHECK_MAIN(fit_suite)

@@ -4,6 +4,7 @@
  * cases, RKL2 against the plain scheme, bad input.
  */
 #include <check.h>
+#include "check_main.h"
 #include <float.h>
 #include <math.h>
 #include <stdio.h>
@@ -11,25 +12,9 @@
 #include <string.h>
 #include "granflow/granflow.h"
 #include "hydro_ref.h"
+#include "builders.h"
 
-static const double PI = 3.14159265358979323846;
-
-typedef struct rig { gf_hydro *h; void *buf; gf_hydro_config c; } rig;
-
-static rig make(const gf_hydro_config *c)
-{
-    rig r;
-    size_t n = gf_hydro_bytes(c);
-    ck_assert_uint_gt(n, 0);
-    r.buf = malloc(n);
-    r.c = *c;
-    ck_assert_int_eq(gf_hydro_init(&r.h, c, r.buf, n), GF_OK);
-    return r;
-}
-
-static void drop(rig *r) { free(r->buf); }
-
-static void set_uniform(rig *r, float rho)
+static void set_uniform(hydro_rig *r, float rho)
 {
     size_t n = (size_t)r->c.nx * r->c.nz;
     float *a = malloc(sizeof(float) * n);
@@ -39,7 +24,7 @@ static void set_uniform(rig *r, float rho)
 }
 
 /* density from a function of the cell-centre height */
-static void set_profile(rig *r, double (*f)(double z, const void *ctx), const void *ctx)
+static void set_profile(hydro_rig *r, double (*f)(double z, const void *ctx), const void *ctx)
 {
     const int nx = r->c.nx, nz = r->c.nz;
     const double dz = r->c.height / nz;
@@ -112,7 +97,7 @@ static double mode_lambda(const gf_hydro_config *c, int a, int b, double rho)
 START_TEST(test_shear_wave_plain)
 {
     gf_hydro_config c = wave_config(GF_HYDRO_PLAIN);
-    rig r = make(&c);
+    hydro_rig r = make_hydro(&c);
     set_uniform(&r, 0.5f);
     const int a = 1, b = 5;
     float mx[17 * 16], mz[16 * 17];
@@ -132,7 +117,7 @@ START_TEST(test_shear_wave_plain)
         amp = next;
     }
     ck_assert(amp < 0.5);   /* it did decay */
-    drop(&r);
+    drop_hydro(&r);
 }
 END_TEST
 
@@ -147,7 +132,7 @@ START_TEST(test_longitudinal_wave_stress)
     for (int form = 0; form < 2; ++form) {
         gf_hydro_config c = wave_config(GF_HYDRO_PLAIN);
         c.stress = form ? GF_HYDRO_STRESS_2D : GF_HYDRO_STRESS_PAPER;
-        rig r = make(&c);
+        hydro_rig r = make_hydro(&c);
         set_uniform(&r, 0.5f);
         const int a = 3;
         const double dx = c.width / c.nx;
@@ -168,7 +153,7 @@ START_TEST(test_longitudinal_wave_stress)
                           form ? "2D" : "paper", n, next / amp, G);
             amp = next;
         }
-        drop(&r);
+        drop_hydro(&r);
     }
 }
 END_TEST
@@ -185,7 +170,7 @@ START_TEST(test_default_budget_settles)
     c.viscous_scheme = GF_HYDRO_RKL2;
     c.width = c.nx * 0.2; c.height = c.nz * 0.2;
     c.lid = 1;
-    rig r = make(&c);
+    hydro_rig r = make_hydro(&c);
     set_uniform(&r, 0.5f);
     ck_assert_int_eq(gf_hydro_advance(r.h, 200.0, 1000000), GF_OK);
     ck_assert_msg(hydro_max_face_speed(r.h) < 1e-4, "not at rest: |v| = %g", hydro_max_face_speed(r.h));
@@ -201,7 +186,7 @@ START_TEST(test_default_budget_settles)
     ck_assert_msg(worst < 0.01, "profile off by %g", worst);
     fprintf(stderr, "default budget: %ld sub-steps for 200 time units, profile within %.3g\n",
             gf_hydro_get_stats(r.h).substeps_last, worst);
-    drop(&r);
+    drop_hydro(&r);
 }
 END_TEST
 
@@ -223,7 +208,7 @@ static double rkl2_poly(int s, double z)
 START_TEST(test_shear_wave_rkl2)
 {
     gf_hydro_config c = wave_config(GF_HYDRO_RKL2);
-    rig r = make(&c);
+    hydro_rig r = make_hydro(&c);
     set_uniform(&r, 0.5f);
     const int modes[2][2] = { { 1, 3 }, { 2, 7 } };
     float mx[17 * 16], mz[16 * 17];
@@ -248,7 +233,7 @@ START_TEST(test_shear_wave_rkl2)
             amp = next;
         }
     }
-    drop(&r);
+    drop_hydro(&r);
 }
 END_TEST
 
@@ -266,7 +251,7 @@ START_TEST(test_hydrostatic_column)
     c.p0 = 1.0; c.rho_c = 1.0; c.c = 0.1; c.eta0 = 0.3; c.zeta0 = 0.3; c.rho_s = 1.0; c.g = 1.0;
     c.wall[GF_HYDRO_LEFT] = c.wall[GF_HYDRO_RIGHT] = GF_HYDRO_FREESLIP;
     c.lid = 1;
-    rig r = make(&c);
+    hydro_rig r = make_hydro(&c);
     set_uniform(&r, 0.5f);
     const double M = gf_hydro_get_stats(r.h).mass;
     double v = 1.0;
@@ -294,7 +279,7 @@ START_TEST(test_hydrostatic_column)
     ck_assert_msg(worst < 0.01, "hydrostatic profile off by %g (u(0) = %g)", worst, u0);
     fprintf(stderr, "hydrostatic: worst relative error %.3g, u(0) %.4f, u(H) %.4f, t %.0f\n", worst, u0,
             hs_F_inv(hs_F(u0) - K * c.height), st.t);
-    drop(&r);
+    drop_hydro(&r);
 }
 END_TEST
 
@@ -322,7 +307,7 @@ START_TEST(test_channel_flow)
         c.p0 = 0.0; c.g = 0.0; c.g_x = 1.0; c.rho_s = 1.0;
         c.rho_c = q.rho_c; c.c = q.c; c.eta0 = q.eta0; c.zeta0 = 0.2;
         c.viscous_scheme = scheme ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN;
-        rig r = make(&c);
+        hydro_rig r = make_hydro(&c);
         set_profile(&r, ch_rho, &q);
         ck_assert_int_eq(gf_hydro_advance(r.h, 1.0, 2000000), GF_OK);
         double tau0 = channel_tau0(&q, c.rho_s * c.g_x);
@@ -342,7 +327,7 @@ START_TEST(test_channel_flow)
         gf_hydro_stats st = gf_hydro_get_stats(r.h);
         fprintf(stderr, "channel (%s): error %.3g of peak %.4g, %ld sub-steps, %ld viscous evaluations\n",
                 scheme ? "rkl2" : "plain", worst / vmax, vmax, st.steps, st.rhs_evals);
-        drop(&r);
+        drop_hydro(&r);
     }
 }
 END_TEST
@@ -362,7 +347,7 @@ START_TEST(test_navier_slip)
     c.p0 = 0.0; c.g = 0.0; c.g_x = 1.0; c.rho_s = 1.0; c.c = 0.0; c.eta0 = eta; c.zeta0 = 0.0;
     c.wall[GF_HYDRO_FLOOR] = c.wall[GF_HYDRO_LID] = GF_HYDRO_NAVIER;
     c.slip[GF_HYDRO_FLOOR] = c.slip[GF_HYDRO_LID] = L;
-    rig r = make(&c);
+    hydro_rig r = make_hydro(&c);
     set_uniform(&r, (float)rho);
     ck_assert_int_eq(gf_hydro_advance(r.h, 1.0, 1000000), GF_OK);
     const double G = c.rho_s * rho * c.g_x, peak = G / (2.0 * eta) * (0.25 * H * H + L * H);
@@ -374,7 +359,7 @@ START_TEST(test_navier_slip)
     }
     fprintf(stderr, "navier: error %.3g of peak %.4g\n", worst / peak, peak);
     ck_assert_msg(worst < 0.005 * peak, "Navier channel off by %g of %g", worst, peak);
-    drop(&r);
+    drop_hydro(&r);
 }
 END_TEST
 
@@ -394,13 +379,13 @@ START_TEST(test_rkl2_against_plain)
         c.p0 = 0.0; c.g = 0.0; c.g_x = 1.0; c.rho_s = 1.0;
         c.rho_c = q.rho_c; c.c = q.c; c.eta0 = q.eta0; c.zeta0 = 0.2;
         c.viscous_scheme = scheme ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN;
-        rig r = make(&c);
+        hydro_rig r = make_hydro(&c);
         set_profile(&r, ch_rho, &q);
         for (int n = 0; n < 10; ++n) ck_assert_int_eq(gf_hydro_advance(r.h, 0.001, 100000), GF_OK);
         gf_hydro_view w = gf_hydro_get_view(r.h);
         for (int k = 0; k < c.nz; ++k) prof[scheme][k] = w.vx_face[k * w.stride];
         evals[scheme] = gf_hydro_get_stats(r.h).rhs_evals;
-        drop(&r);
+        drop_hydro(&r);
     }
     double vmax = 0.0, diff = 0.0;
     for (int k = 0; k < 48; ++k) {
@@ -433,7 +418,7 @@ START_TEST(test_mass_conservation)
     c.nx = 32; c.nz = 32; c.width = 32.0; c.height = 32.0; c.lid = 1;
     c.drive = GF_DRIVE_HORIZONTAL; c.gamma = 1.0; c.period = 7.0;
     c.advection = 1; c.noise = 0.02; c.seed = 99;
-    rig r = make(&c);
+    hydro_rig r = make_hydro(&c);
     set_profile(&r, bed, NULL);
     const double M = gf_hydro_get_stats(r.h).mass;
     double vpeak = 0.0;
@@ -448,7 +433,7 @@ START_TEST(test_mass_conservation)
     ck_assert_msg(fabs(drift) < 1e-5 * M, "mass drift %g of %g", drift, M);
     ck_assert_msg(fabs(drift - st.mass_rounding) < 1e-12 * M, "drift %g, rounding %g", drift, st.mass_rounding);
     ck_assert_msg(vpeak > 0.1, "not lively: peak speed %g", vpeak);
-    drop(&r);
+    drop_hydro(&r);
 }
 END_TEST
 
@@ -512,18 +497,18 @@ START_TEST(test_stiff)
     snap ref, s0, s1;
     {
         gf_hydro_config c = stiff_config(GF_HYDRO_PLAIN, 0.1);
-        rig r = make(&c);
+        hydro_rig r = make_hydro(&c);
         set_profile(&r, stiff_rho, NULL);
         ck_assert_int_eq(gf_hydro_advance(r.h, tick, 10000000), GF_OK);
         take(r.h, &ref);
-        drop(&r);
+        drop_hydro(&r);
     }
     double vref = 0.0;
     for (int j = 0; j < 17 * 16; ++j) vref = fmax(vref, fmax(fabs(ref.vx[j]), fabs(ref.vz[j])));
     ck_assert(vref > 0.01);
     for (int scheme = 0; scheme < 2; ++scheme) {
         gf_hydro_config c = stiff_config(scheme ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN, 0.8);
-        rig r = make(&c);
+        hydro_rig r = make_hydro(&c);
         set_profile(&r, stiff_rho, NULL);
         double adv, ac, visc, dt = gf_hydro_dt_limit(r.h, &adv, &ac, &visc);
         ck_assert_msg(tick > 1000.0 * visc, "tick not stiff: viscous limit %g", visc);
@@ -541,8 +526,8 @@ START_TEST(test_stiff)
         if (st == GF_ERR_BUDGET) ck_assert(same(&s0, &s1));
         else ck_assert_int_eq(st, GF_OK);
         if (st == GF_OK) {   /* start again */
-            drop(&r);
-            r = make(&c);
+            drop_hydro(&r);
+            r = make_hydro(&c);
             set_profile(&r, stiff_rho, NULL);
         }
         ck_assert_int_eq(gf_hydro_advance(r.h, tick, 10 * need), GF_OK);
@@ -564,7 +549,7 @@ START_TEST(test_stiff)
                 st == GF_ERR_BUDGET ? "yes" : "no", dv / vref, vref, dr);
         ck_assert_msg(dv < (scheme ? 5e-2 : 1e-3) * vref, "velocity off the reference by %g of %g", dv, vref);
         ck_assert_msg(dr < (scheme ? 1e-3 : 1e-5), "density off the reference by %g of rho_c", dr);
-        drop(&r);
+        drop_hydro(&r);
     }
 }
 END_TEST
@@ -594,7 +579,7 @@ END_TEST
 static void ticks_at_rho_c(gf_hydro_scheme scheme, double tick, int nticks, long budget)
 {
     gf_hydro_config c = stiff_config(scheme, 0.8);
-    rig r = make(&c);
+    hydro_rig r = make_hydro(&c);
     set_profile(&r, stiff_rho, NULL);
     float rho[256];
     gf_hydro_copy_density(r.h, rho);
@@ -637,7 +622,7 @@ static void ticks_at_rho_c(gf_hydro_scheme scheme, double tick, int nticks, long
             "most sub-steps a tick %ld, largest rho %.6f rho_c, clipped cells up to %ld, mass drift %.3g relative\n",
             scheme == GF_HYDRO_RKL2 ? "rkl2" : "plain", visc, tick, budget, refused, nticks, most, rmax, clamped,
             drift / M);
-    drop(&r);
+    drop_hydro(&r);
 }
 
 START_TEST(test_stiff_at_rho_c)
@@ -645,7 +630,7 @@ START_TEST(test_stiff_at_rho_c)
     ticks_at_rho_c(GF_HYDRO_RKL2, 0.2, 5, 60);
     /* the plain scheme: a tick of 0.2 is far over a budget of 1e4, refused at once */
     gf_hydro_config c = stiff_config(GF_HYDRO_PLAIN, 0.8);
-    rig r = make(&c);
+    hydro_rig r = make_hydro(&c);
     set_profile(&r, stiff_rho, NULL);
     float rho[256];
     gf_hydro_copy_density(r.h, rho);
@@ -657,7 +642,7 @@ START_TEST(test_stiff_at_rho_c)
     take(r.h, &s1);
     ck_assert(same(&s0, &s1));
     ck_assert_int_eq(gf_hydro_get_stats(r.h).rhs_evals, 0); /* refused before any work */
-    drop(&r);
+    drop_hydro(&r);
     ticks_at_rho_c(GF_HYDRO_PLAIN, 0.005, 2, 0);
 }
 END_TEST
@@ -668,7 +653,7 @@ START_TEST(test_clamps_counted)
 {
     gf_hydro_config c = stiff_config(GF_HYDRO_PLAIN, 0.8);
     c.rho_max_frac = 0.999; c.eta_max = 100.0;
-    rig r = make(&c);
+    hydro_rig r = make_hydro(&c);
     float rho[256];
     for (int j = 0; j < 256; ++j) rho[j] = 0.3f;
     rho[3] = 0.85f * 0.9999f;   /* past rho_max_frac: p, eta, zeta use 0.999 */
@@ -681,7 +666,7 @@ START_TEST(test_clamps_counted)
     gf_hydro_view v = gf_hydro_get_view(r.h);
     ck_assert(fabs(v.p[3] - c.p0 / (1.0 - 0.999)) < 1e-3 * v.p[3]);
     ck_assert(v.eta[3] == 100.0f && v.eta[4] == 100.0f);
-    drop(&r);
+    drop_hydro(&r);
 }
 END_TEST
 
@@ -690,7 +675,7 @@ END_TEST
 START_TEST(test_naninf)
 {
     gf_hydro_config c = stiff_config(GF_HYDRO_PLAIN, 0.8);
-    rig r = make(&c);
+    hydro_rig r = make_hydro(&c);
     set_profile(&r, stiff_rho, NULL);
     ck_assert_int_eq(gf_hydro_advance(r.h, 0.01, 100000), GF_OK);
     snap s0, s1;
@@ -708,18 +693,18 @@ START_TEST(test_naninf)
     ck_assert_int_eq(gf_hydro_set_velocity(r.h, vx, NULL), GF_ERR_NANINF);
     take(r.h, &s1);
     ck_assert(same(&s0, &s1));
-    drop(&r);
+    drop_hydro(&r);
     /* a noise stress beyond float range overflows inside the call: the call
      * fails and the state is the one at its start */
     c.noise = 1e30;
-    r = make(&c);
+    r = make_hydro(&c);
     set_profile(&r, stiff_rho, NULL);
     take(r.h, &s0);
     ck_assert_int_eq(gf_hydro_advance(r.h, 0.5, 100000), GF_ERR_NANINF);
     ck_assert_int_gt(gf_hydro_get_stats(r.h).substeps_last, 0);
     take(r.h, &s1);
     ck_assert(same(&s0, &s1));
-    drop(&r);
+    drop_hydro(&r);
 }
 END_TEST
 
@@ -730,7 +715,7 @@ START_TEST(test_noise_reproducible)
     gf_hydro_config c = wave_config(GF_HYDRO_PLAIN);
     c.p0 = 1.0; c.noise = 0.05; c.seed = 7;
     snap a, b;
-    rig r1 = make(&c), r2 = make(&c);
+    hydro_rig r1 = make_hydro(&c), r2 = make_hydro(&c);
     set_uniform(&r1, 0.5f);
     set_uniform(&r2, 0.5f);
     ck_assert_int_eq(gf_hydro_advance(r1.h, 1.0, 100000), GF_OK);
@@ -739,15 +724,15 @@ START_TEST(test_noise_reproducible)
     take(r2.h, &b);
     ck_assert(same(&a, &b));
     ck_assert(hydro_max_face_speed(r1.h) > 0.0);
-    drop(&r2);
+    drop_hydro(&r2);
     c.seed = 8;
-    r2 = make(&c);
+    r2 = make_hydro(&c);
     set_uniform(&r2, 0.5f);
     ck_assert_int_eq(gf_hydro_advance(r2.h, 1.0, 100000), GF_OK);
     take(r2.h, &b);
     ck_assert(!same(&a, &b));
-    drop(&r1);
-    drop(&r2);
+    drop_hydro(&r1);
+    drop_hydro(&r2);
 }
 END_TEST
 
@@ -767,7 +752,7 @@ START_TEST(test_advance_within_same_bits)
     for (int scheme = 0; scheme < 2; ++scheme) {
         gf_hydro_config c = stiff_config(scheme ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN, 0.8);
         snap ref, got;
-        rig a = make(&c), b = make(&c);
+        hydro_rig a = make_hydro(&c), b = make_hydro(&c);
         set_profile(&a, stiff_rho, NULL);
         set_profile(&b, stiff_rho, NULL);
         ck_assert_int_eq(gf_hydro_advance(a.h, tick, 10000000), GF_OK);
@@ -804,10 +789,10 @@ START_TEST(test_advance_within_same_bits)
         ck_assert_int_eq(gf_hydro_get_stats(b.h).steps, steps);
         if (scheme) ck_assert_int_gt(calls, steps);   /* the super-steps were cut */
         /* another end drops the super-step in progress */
-        drop(&a);
-        a = make(&c);
+        drop_hydro(&a);
+        a = make_hydro(&c);
         set_profile(&a, stiff_rho, NULL);
-        rig d = make(&c);
+        hydro_rig d = make_hydro(&c);
         set_profile(&d, stiff_rho, NULL);
         long used;
         ck_assert_int_eq(gf_hydro_advance_within(d.h, 2.0 * tick, GF_HYDRO_PASSES_RKL_BEGIN + 1, &used), GF_ERR_BUDGET);
@@ -823,9 +808,9 @@ START_TEST(test_advance_within_same_bits)
         ck_assert_int_eq(gf_hydro_advance_within(d.h, 2.0 * tick, -1, &used), GF_ERR_ARG);
         ck_assert_int_eq(gf_hydro_advance_within(NULL, 1.0, 5, &used), GF_ERR_ARG);
         ck_assert_int_eq(gf_hydro_next_passes(d.h, tick), 0);
-        drop(&a);
-        drop(&b);
-        drop(&d);
+        drop_hydro(&a);
+        drop_hydro(&b);
+        drop_hydro(&d);
     }
 }
 END_TEST
@@ -849,7 +834,7 @@ START_TEST(test_walls_in_lab)
         c.p0 = 0.0; c.g = 1.0; c.rho_s = 1.0; c.c = 0.0; c.eta0 = 0.5; c.zeta0 = 0.0;
         c.drive = GF_DRIVE_HORIZONTAL; c.gamma = 1.0; c.period = 2.0; c.phase = -0.5 * PI;
         c.viscous_scheme = run == 2 ? GF_HYDRO_PLAIN : GF_HYDRO_RKL2;
-        rig r = make(&c);
+        hydro_rig r = make_hydro(&c);
         set_uniform(&r, 0.6f);
         const double w = 2.0 * PI / c.period, A = c.gamma * c.g / (w * w);
         double worst = 0.0;
@@ -861,7 +846,7 @@ START_TEST(test_walls_in_lab)
         }
         if (lab) ck_assert_msg(worst < 0.04 * A * w, "walls in the lab: off -v_drive by %g of %g", worst, A * w);
         else ck_assert_msg(worst > 0.2 * A * w, "walls moving with the container: off -v_drive by only %g", worst);
-        drop(&r);
+        drop_hydro(&r);
     }
 }
 END_TEST
@@ -931,7 +916,7 @@ START_TEST(test_bad_config)
 }
 END_TEST
 
-int main(void)
+static Suite *hydro_suite(void)
 {
     Suite *su = suite_create("hydro");
     TCase *tc = tcase_create("hydro");
@@ -954,9 +939,7 @@ int main(void)
     tcase_add_test(tc, test_walls_in_lab);
     tcase_add_test(tc, test_advance_within_same_bits);
     suite_add_tcase(su, tc);
-    SRunner *sr = srunner_create(su);
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+    return su;
 }
+
+CHECK_MAIN(hydro_suite)

@@ -6,64 +6,16 @@
  * field), walls, the noise drift, the indices, bad input.
  */
 #include <check.h>
+#include "check_main.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "granflow/granflow.h"
+#include "builders.h"
 #include "test_rng.h"
 
-static const double PI = 3.14159265358979323846;
-
-/* A gridded flow owned by a test. */
-typedef struct flow {
-    gf_flow_desc d;
-    float *vx, *vy, *rho;
-    gf_mixer *m;
-    void *buf;
-} flow;
-
-typedef void (*field_fn)(double x, double y, double t, const void *ctx, double *u, double *v);
-
-static flow make_flow(int nx, int ny, int frames, double w, double h, double period, field_fn f, const void *ctx)
-{
-    flow fl;
-    memset(&fl, 0, sizeof fl);
-    const size_t n = (size_t)nx * ny * frames;
-    fl.vx = malloc(n * sizeof(float));
-    fl.vy = malloc(n * sizeof(float));
-    for (int k = 0; k < frames; ++k) {
-        double t = (frames == 1 ? 0.0 : (k + 0.5) / frames) * period;
-        for (int j = 0; j < ny; ++j)
-            for (int i = 0; i < nx; ++i) {
-                double u, v;
-                f((i + 0.5) * w / nx, (j + 0.5) * h / ny, t, ctx, &u, &v);
-                fl.vx[((size_t)k * ny + j) * nx + i] = (float)u;
-                fl.vy[((size_t)k * ny + j) * nx + i] = (float)v;
-            }
-    }
-    fl.d.nx = nx; fl.d.ny = ny; fl.d.frames = frames;
-    fl.d.cx = (float)(w / nx); fl.d.cy = (float)(h / ny);
-    fl.d.period = (float)period;
-    fl.d.vx = fl.vx; fl.d.vy = fl.vy;
-    fl.d.sample_cell = (float)(w / 20);
-    fl.d.seed = 99;
-    return fl;
-}
-
-static void init_flow(flow *fl)
-{
-    size_t bytes = gf_mix_bytes(&fl->d);
-    ck_assert_uint_gt(bytes, 0);
-    fl->buf = malloc(bytes);
-    gf_mix_fault w;
-    ck_assert_int_eq(gf_mix_init(&fl->m, &fl->d, fl->buf, bytes, &w), GF_OK);
-}
-
-static void drop_flow(flow *fl)
-{
-    free(fl->vx); free(fl->vy); free(fl->rho); free(fl->buf);
-}
+/* flow, make_flow, init_flow, drop_flow: builders.h */
 
 /* ---- rigid rotation ---------------------------------------------------- */
 
@@ -968,7 +920,7 @@ START_TEST(test_determinism)
 }
 END_TEST
 
-int main(void)
+static Suite *mix_suite(void)
 {
     Suite *su = suite_create("mix");
     TCase *rot = tcase_create("rotation");
@@ -1000,9 +952,7 @@ int main(void)
     suite_add_tcase(su, det);
     tcase_set_timeout(misc, 120);
     suite_add_tcase(su, misc);
-    SRunner *sr = srunner_create(su);
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+    return su;
 }
+
+CHECK_MAIN(mix_suite)

@@ -16,6 +16,7 @@
  * non-finite (or overflowing) density or velocity changes nothing.
  */
 #include <check.h>
+#include "check_main.h"
 #include <float.h>
 #include <math.h>
 #include <stdio.h>
@@ -23,14 +24,7 @@
 #include <string.h>
 #include "granflow/granflow.h"
 #include "dem/dem_internal.h"
-
-/* the largest team the build runs gf_dem_step_threads with (2 with the
- * threads option; tests/meson.build says which) */
-#ifdef GF_TEST_THREADS
-#define TEAM 2
-#else
-#define TEAM 1
-#endif
+#include "builders.h"
 
 static void *dup(const void *p, size_t n)
 {
@@ -164,22 +158,6 @@ static const char *snap_diff(const dem_snap *a, const dem_snap *b)
         snap_free(&after_); \
     } while (0)
 
-/* FNV-1a over the particle state in particle order */
-static uint64_t state_hash(const gf_dem *d)
-{
-    gf_dem_view v = gf_dem_get_view(d);
-    uint64_t h = 1469598103934665603ull;
-    const float *arr[] = { v.x, v.y, v.vx, v.vy, v.w, v.fx, v.fy };
-    for (size_t a = 0; a < sizeof arr / sizeof arr[0]; ++a)
-        for (int p = 0; p < v.n; ++p) {
-            uint32_t b;
-            const float val = arr[a] ? arr[a][v.slot[p]] : 0.0f;   /* no spins kept: 0 */
-            memcpy(&b, &val, 4);
-            h = (h ^ b) * 1099511628211ull;
-        }
-    return h;
-}
-
 #include "test_solver.h"
 
 /* 300 disks falling onto the floor and settling, without drive: contacts
@@ -252,10 +230,10 @@ START_TEST(test_dem_refuses_nonfinite)
             }
     ck_assert_int_eq(cases, 8 * 3 * TEAM);
     /* put back, the instance runs on as if nothing had happened */
-    ck_assert_uint_eq(state_hash(a.d), state_hash(twin.d));
+    ck_assert_uint_eq(particle_hash(a.d, 1), particle_hash(twin.d, 1));
     ck_assert_int_eq(gf_dem_step_threads(a.d, 300, TEAM), GF_OK);
     ck_assert_int_eq(gf_dem_step(twin.d, 300), GF_OK);
-    ck_assert_uint_eq(state_hash(a.d), state_hash(twin.d));
+    ck_assert_uint_eq(particle_hash(a.d, 1), particle_hash(twin.d, 1));
     free(a.buf); free(twin.buf);
 }
 END_TEST
@@ -320,10 +298,10 @@ START_TEST(test_dem_undoes_blowup_after_rebuild)
         snap_free(&before);
         a.d->w[k] = keep;
         a.d->vx[q] = keep_v;
-        ck_assert_uint_eq(state_hash(a.d), state_hash(twin.d));
+        ck_assert_uint_eq(particle_hash(a.d, 1), particle_hash(twin.d, 1));
         ck_assert_int_eq(gf_dem_step_threads(a.d, 400, workers), GF_OK);
         ck_assert_int_eq(gf_dem_step(twin.d, 400), GF_OK);
-        ck_assert_uint_eq(state_hash(a.d), state_hash(twin.d));
+        ck_assert_uint_eq(particle_hash(a.d, 1), particle_hash(twin.d, 1));
         free(a.buf); free(probe.buf); free(twin.buf);
     }
 }
@@ -363,14 +341,14 @@ START_TEST(test_dem_undoes_capacity)
         failed = 1;
     }
     ck_assert_msg(failed, "the list never overflowed");
-    ck_assert_uint_eq(state_hash(a.d), state_hash(twin.d));
+    ck_assert_uint_eq(particle_hash(a.d, 1), particle_hash(twin.d, 1));
     /* in short calls the run gets as far as the list allows, then stops on
      * the same step both times */
     long ga = 0, gb = 0;
     while (gf_dem_step_threads(a.d, 7, workers) == GF_OK) ga++;
     while (gf_dem_step(twin.d, 7) == GF_OK) gb++;
     ck_assert_int_eq(ga, gb);
-    ck_assert_uint_eq(state_hash(a.d), state_hash(twin.d));
+    ck_assert_uint_eq(particle_hash(a.d, 1), particle_hash(twin.d, 1));
     free(a.buf); free(twin.buf);
 }
 END_TEST
@@ -612,9 +590,9 @@ START_TEST(test_hydro_refuses_nonfinite)
 }
 END_TEST
 
-int main(void)
+static Suite *naninf_suite(void)
 {
-    Suite *su = suite_create("naninf");
+    Suite *su = suite_create("safety.naninf");
     TCase *tc = tcase_create("dem");
     tcase_set_timeout(tc, 300);
     tcase_add_test(tc, test_dem_refuses_nonfinite);
@@ -628,9 +606,7 @@ int main(void)
     tcase_add_test(tf, test_fields_refuse_nonfinite);
     tcase_add_test(tf, test_hydro_refuses_nonfinite);
     suite_add_tcase(su, tf);
-    SRunner *sr = srunner_create(su);
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? 1 : 0;
+    return su;
 }
+
+CHECK_MAIN(naninf_suite)

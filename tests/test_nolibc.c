@@ -13,6 +13,7 @@
  * this test checks it on the code paths actually run, threads included.
  */
 #include <check.h>
+#include "check_main.h"
 #include <math.h>
 #include <stdarg.h>
 #include <stdatomic.h>
@@ -22,13 +23,7 @@
 #include <time.h>
 #include <sys/time.h>
 #include "granflow/granflow.h"
-
-/* the team gf_dem_step_threads runs with (2 with the threads option) */
-#ifdef GF_TEST_THREADS
-#define TEAM 2
-#else
-#define TEAM 1
-#endif
+#include "builders.h"
 
 /* ---- the guard --------------------------------------------------------- */
 
@@ -340,15 +335,6 @@ START_TEST(test_hydro)
 }
 END_TEST
 
-typedef struct line_ctx { const double *x; } line_ctx;
-
-static double m_exp(void *ctx, long i, const double *p, double *d)
-{
-    double x = ((const line_ctx *)ctx)->x[i], e = exp(-p[1] * x);
-    if (d) { d[0] = e; d[1] = -p[0] * x * e; d[2] = 1.0; }
-    return p[0] * e + p[2];
-}
-
 START_TEST(test_mix)
 {
     /* a gyre with phase frames and empty cells, projected; tracers with
@@ -412,7 +398,7 @@ START_TEST(test_fits)
         rho[i] = gf_knight_rho(t[i], 0.64, 0.07, 0.3, 2.0);
     }
     /* Levenberg-Marquardt, analytic and by differences */
-    line_ctx lc = { x };
+    xy lc = { x };
     gf_lm_problem pr = { 3, N, m_exp, 1, y, NULL, &lc };
     const double p0[3] = { 1.0, 1.0, 0.0 };
     gf_lm_result r;
@@ -462,9 +448,9 @@ START_TEST(test_fits)
 }
 END_TEST
 
-int main(void)
+static Suite *nolibc_suite(void)
 {
-    Suite *su = suite_create("nolibc");
+    Suite *su = suite_create("safety.nolibc");
     TCase *tc = tcase_create("guard");
     tcase_set_timeout(tc, 120);
     tcase_add_test(tc, test_guard_sees_calls);
@@ -473,9 +459,7 @@ int main(void)
     tcase_add_test(tc, test_fits);
     tcase_add_test(tc, test_mix);
     suite_add_tcase(su, tc);
-    SRunner *sr = srunner_create(su);
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? 1 : 0;
+    return su;
 }
+
+CHECK_MAIN(nolibc_suite)

@@ -3,12 +3,14 @@
  * every malformed block, the query outside, and the refinement's budget.
  */
 #include <check.h>
+#include "check_main.h"
 #include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <stdio.h>
 #include <string.h>
 #include "granflow/granflow.h"
+#include "builders.h"
 #include "test_rng.h"
 
 enum { NG = 5, NP = 4 };
@@ -153,13 +155,7 @@ START_TEST(test_outside_and_censor)
 }
 END_TEST
 
-static uint64_t fnv(const unsigned char *p, size_t n)
-{
-    uint64_t h = 1469598103934665603ull;
-    for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
-    return h;
-}
-static void reseal(unsigned char *b, size_t n) { uint64_t h = fnv(b, n - 8); memcpy(b + n - 8, &h, 8); }
+static void reseal(unsigned char *b, size_t n) { uint64_t h = fnv1a(FNV1A_BASIS, b, n - 8); memcpy(b + n - 8, &h, 8); }
 
 static void expect_format(const void *b, size_t n, const char *want, const char *what)
 {
@@ -780,7 +776,7 @@ START_TEST(test_refine_bad_input)
 END_TEST
 #endif
 
-int main(void)
+static Suite *online_suite(void)
 {
     Suite *su = suite_create("online");
     TCase *tc = tcase_create("table");
@@ -803,9 +799,7 @@ int main(void)
     tcase_add_test(rf, test_refine_bad_input);
     suite_add_tcase(su, rf);
 #endif
-    SRunner *sr = srunner_create(su);
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? 1 : 0;
+    return su;
 }
+
+CHECK_MAIN(online_suite)

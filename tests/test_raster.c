@@ -2,6 +2,7 @@
  * frame, the colour bar and the legend, drawn into canvases and read back
  * pixel by pixel. */
 #include <check.h>
+#include "check_main.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -172,9 +173,9 @@ START_TEST(test_axes_and_legend)
 }
 END_TEST
 
-int main(void)
+static Suite *raster_suite(void)
 {
-    Suite *s = suite_create("raster");
+    Suite *s = suite_create("outputs.raster");
     TCase *tc = tcase_create("raster");
     tcase_add_test(tc, test_font_glyphs);
     tcase_add_test(tc, test_text_draws_its_glyphs);
@@ -182,9 +183,7 @@ int main(void)
     tcase_add_test(tc, test_colorbar_ends_and_labels);
     tcase_add_test(tc, test_axes_and_legend);
     suite_add_tcase(s, tc);
-    SRunner *r = srunner_create(s);
-    srunner_run_all(r, CK_NORMAL);
-    int failed = srunner_ntests_failed(r);
-    srunner_free(r);
-    return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+    return s;
 }
+
+CHECK_MAIN(raster_suite)

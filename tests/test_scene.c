@@ -14,6 +14,7 @@
  * still must fail and name file, line and key, and the test prints a note.
  */
 #include <check.h>
+#include "check_main.h"
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -603,15 +604,9 @@ static Suite *scene_suite(void)
     tcase_add_test(good, scene_numbers_round_trip);
     tcase_set_timeout(good, 60);
     suite_add_tcase(s, good);
+    printf("%d scene cases, %d particle CSV cases\n", N_SCENE_CASES, N_CSV_CASES);
+    fflush(stdout);   /* before the runner forks: the children would print it again */
     return s;
 }
 
-int main(void)
-{
-    SRunner *sr = srunner_create(scene_suite());
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    printf("%d scene cases, %d particle CSV cases\n", N_SCENE_CASES, N_CSV_CASES);
-    return failed ? EXIT_FAILURE : EXIT_SUCCESS;
-}
+CHECK_MAIN(scene_suite)
