@@ -54,10 +54,14 @@ if have['fit']
   lib_src += files('src/fit/lm.c', 'src/fit/roll.c', 'src/fit/compaction.c')
 endif
 if have['hydro']
-  lib_src += files('src/hydro/hydro.c')
+  lib_src += files('src/hydro/config.c', 'src/hydro/ghosts.c', 'src/hydro/derived.c', 'src/hydro/limits.c',
+                   'src/hydro/stress.c', 'src/hydro/step.c', 'src/hydro/mass.c', 'src/hydro/state.c',
+                   'src/hydro/advance.c', 'src/hydro/view.c')
 endif
 if have['mix']
-  lib_src += files('src/mix/mix.c', 'src/mix/dispersion.c')
+  lib_src += files('src/mix/plan.c', 'src/mix/build.c', 'src/mix/project.c', 'src/mix/interp.c',
+                   'src/mix/advect.c', 'src/mix/seed.c', 'src/mix/indices.c', 'src/mix/ftle.c',
+                   'src/mix/dispersion.c')
 endif
 if have['online']
   lib_src += files('src/online/envelope.c')

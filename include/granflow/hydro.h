@@ -19,8 +19,8 @@
  * cells, vx on the (nx + 1) x nz vertical faces, vz on the nx x (nz + 1)
  * horizontal faces. Every array the stepper uses lives in the caller's buffer
  * (gf_hydro_bytes, gf_hydro_init); nothing is allocated, printed or timed.
- * The math block on top of src/hydro/hydro.c gives the discretisation and
- * the derivation of the stability limits.
+ * The math block on top of src/hydro/hydro_internal.h gives the
+ * discretisation and the derivation of the stability limits.
  *
  * Regularisation, all set by the caller and never silent:
  *  - rho / rho_c is bounded by rho_max_frac in p, eta and zeta (not in the
@@ -247,7 +247,8 @@ long gf_hydro_next_passes(const gf_hydro *h, double t_end);
 
 /**
  * The sub-step the stepper takes from the present state: cfl times the
- * combined limit of the scheme (see hydro.c), with RKL2 the super-step.
+ * combined limit of the scheme (see src/hydro/hydro_internal.h), with RKL2
+ * the super-step.
  * The raw limits, without cfl, go to the pointers that are not NULL:
  * @param adv       1 / (largest outflow rate of a cell): donor-cell positivity
  * @param acoustic  2 / sqrt(largest acoustic eigenvalue bound)

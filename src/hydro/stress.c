@@ -1,0 +1,83 @@
+/*
+ * Hydrodynamic stepper: the stresses of a velocity field (viscous,
+ * pressure, noise) on the cells and the corners.
+ */
+#include "hydro_internal.h"
+
+/* ----------------------------------------------------------------- noise */
+
+static inline uint64_t hash64(uint64_t x)
+{
+    x ^= x >> 31; x *= 0x7fb5d329728ea185ull;
+    x ^= x >> 27; x *= 0x81dadef4bc2dd44dull;
+    x ^= x >> 33;
+    return x;
+}
+
+#if GF_HAVE_NOISE
+/* Two standard normal numbers for (seed, step, place, component). */
+static inline void normal2(uint64_t seed, uint64_t step, uint64_t place, uint64_t comp, float *n1, float *n2)
+{
+    uint64_t x = hash64(seed ^ hash64(step * 0x9e3779b97f4a7c15ull + (place << 2) + comp + 1));
+    float u1 = ((float)(x >> 40) + 0.5f) * 0x1.0p-24f;
+    float u2 = ((float)(x & 0xffffffu) + 0.5f) * 0x1.0p-24f;
+    float r = sqrtf(-2.0f * logf(u1));
+    float a = 6.28318530717958648f * u2;
+    *n1 = r * cosf(a);
+    *n2 = r * sinf(a);
+}
+#endif
+
+/* --------------------------------------------------------------- kernels */
+
+/* Stresses of (vx, vz) into sxx, szz (cells) and sxz (corners): the viscous
+ * part if visc, minus p if pres, plus noise of amplitude ns if ns > 0. */
+void gf__hydro_stress(gf_hydro *h, const float *vx, const float *vz, int visc, int pres, float ns)
+{
+    const int nx = h->nx, nz = h->nz, P = h->P;
+    const float idx = h->idx, idz = h->idz, kk = stress_k(h);
+    const float *eta = h->eta, *zeta = h->zeta, *p = h->p, *etac = h->etac;
+    float *sxx = h->sxx, *szz = h->szz, *sxz = h->sxz;
+    const uint64_t seed = h->c.seed, step = (uint64_t)h->steps;
+    for (int k = 0; k < nz; ++k) {
+        for (int i = 0; i < nx; ++i) {
+            size_t c = AT(h, i, k);
+            float a = 0.0f, b = 0.0f;
+            if (visc) {
+                float exx = (vx[c + 1] - vx[c]) * idx, ezz = (vz[c + P] - vz[c]) * idz;
+                float e = eta[c], d = (zeta[c] - kk * e) * (exx + ezz);
+                a = 2.0f * e * exx + d;
+                b = 2.0f * e * ezz + d;
+            }
+            if (pres) { a -= p[c]; b -= p[c]; }
+#if GF_HAVE_NOISE
+            if (ns > 0.0f) {
+                float n1, n2;
+                normal2(seed, step, (uint64_t)k * (uint64_t)nx + (uint64_t)i, 0, &n1, &n2);
+                a += ns * n1;
+                b += ns * n2;
+            }
+#endif
+            sxx[c] = a;
+            szz[c] = b;
+        }
+        if (h->c.periodic_x) sxx[AT(h, -1, k)] = sxx[AT(h, nx - 1, k)];
+    }
+    const int per = h->c.periodic_x, ilast = per ? nx - 1 : nx;
+    for (int k = 0; k <= nz; ++k) {
+        for (int i = 0; i <= ilast; ++i) {
+            size_t c = AT(h, i, k);
+            float s = 0.0f;
+            if (visc) s = etac[c] * ((vx[c] - vx[c - P]) * idz + (vz[c] - vz[c - 1]) * idx);
+#if GF_HAVE_NOISE
+            if (ns > 0.0f && k > 0 && k < nz && (per || (i > 0 && i < nx))) {
+                float n1, n2;
+                normal2(seed, step, (uint64_t)k * (uint64_t)(nx + 1) + (uint64_t)i, 1, &n1, &n2);
+                s += ns * n1;
+            }
+#endif
+            sxz[c] = s;
+        }
+        if (per) sxz[AT(h, nx, k)] = sxz[AT(h, 0, k)];
+    }
+}
