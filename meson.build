@@ -69,6 +69,10 @@ if have['online']
     lib_src += files('src/online/refine.c')
   endif
 endif
+# the calibration (fields to the continuum model's laws) needs all three
+if have['fields'] and have['fit'] and have['hydro']
+  lib_src += files('src/calib/calib.c')
+endif
 conf = configuration_data()
 foreach st, on : have
   conf.set10('GF_HAVE_' + st.to_upper(), on)

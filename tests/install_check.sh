@@ -7,7 +7,8 @@
 #
 # MESON the meson that configured BUILD_DIR; VERSION the project's version;
 # BINDIR the absolute install directory of the executables (prefix/bindir);
-# EXAMPLE.c the program to build (tools/examples/embed.c); EXE... the
+# EXAMPLE.c the program to build (tools/examples/embed.c; chain.c beside it
+# is built and run the same way); EXE... the
 # executables that must be installed in BINDIR. The compiler is $GF_CC (the
 # build's C compiler; default cc), the pkg-config $GF_PKG_CONFIG (default
 # pkg-config).
@@ -75,46 +76,54 @@ done
 # (pkgconf puts the sysroot in front of a --variable too, pkg-config does not)
 incdir=$("$pkgconfig" --variable=includedir granflow)
 [[ $incdir == "$stage"/* ]] || incdir=$stage$incdir
-for h in granflow.h config.h core.h scene.h; do
+for h in granflow.h config.h core.h scene.h calib.h; do
     if [[ -f $incdir/granflow/$h ]]; then ok "header ${incdir#"$stage"}/granflow/$h"; else bad "no header ${incdir#"$stage"}/granflow/$h"; fi
 done
 for e in "$@"; do
     if [[ -x $stage$bindir/$e ]]; then ok "executable $bindir/$e"; else bad "no executable $bindir/$e"; fi
 done
 
-# 4. the example against the stage, strictly, with pkg-config's plain and
-# --static lines
-for mode in plain static; do
-    exe=$scratch/embed-$mode dep=$scratch/embed-$mode.d
-    if [[ $mode == static ]]; then l=$slibs; else l=$libs; fi
-    read -r -a cf <<<"$cflags"
-    read -r -a lf <<<"$l"
-    cmd=("${cc[@]}" -std=c11 -pedantic -Wall -Wextra -Werror "$example" "${cf[@]}" "${lf[@]}" -o "$exe")
-    echo "+ ${cmd[*]}"
-    if ! "${cmd[@]}" -MD -MF "$dep" -Wl,--trace >"$scratch/link-$mode.log" 2>&1; then
-        cat "$scratch/link-$mode.log"
-        bad "the example does not build ($mode)"
-        continue
-    fi
-    ok "the example builds ($mode)"
-    # the granflow headers the compiler read, and the archive the linker took
-    mapfile -t hs < <(tr ' \\' '\n\n' <"$dep" | grep 'granflow/[a-z_]*\.h$')
-    foreign=0
-    for h in "${hs[@]}"; do
-        [[ $(realpath -- "$h") == "$stage"/* ]] || { bad "header $h from outside the stage"; foreign=1; }
+# 4. the examples against the stage, strictly, with pkg-config's plain and
+# --static lines: EXAMPLE.c and, beside it, chain.c (particles -> fields ->
+# calibration -> model) when there is one; each prints "NAME: granflow
+# VERSION ..." first and "NAME: ok" last
+examples=("$example")
+chain=$(dirname -- "$example")/chain.c
+[[ -f $chain && $(realpath -- "$chain") != $(realpath -- "$example") ]] && examples+=("$chain")
+for ex in "${examples[@]}"; do
+    name=$(basename -- "$ex" .c)
+    for mode in plain static; do
+        exe=$scratch/$name-$mode dep=$scratch/$name-$mode.d
+        if [[ $mode == static ]]; then l=$slibs; else l=$libs; fi
+        read -r -a cf <<<"$cflags"
+        read -r -a lf <<<"$l"
+        cmd=("${cc[@]}" -std=c11 -pedantic -Wall -Wextra -Werror "$ex" "${cf[@]}" "${lf[@]}" -o "$exe")
+        echo "+ ${cmd[*]}"
+        if ! "${cmd[@]}" -MD -MF "$dep" -Wl,--trace >"$scratch/link-$name-$mode.log" 2>&1; then
+            cat "$scratch/link-$name-$mode.log"
+            bad "$name.c does not build ($mode)"
+            continue
+        fi
+        ok "$name.c builds ($mode)"
+        # the granflow headers the compiler read, and the archive the linker took
+        mapfile -t hs < <(tr ' \\' '\n\n' <"$dep" | grep 'granflow/[a-z_]*\.h$')
+        foreign=0
+        for h in "${hs[@]}"; do
+            [[ $(realpath -- "$h") == "$stage"/* ]] || { bad "header $h from outside the stage"; foreign=1; }
+        done
+        [[ ${#hs[@]} -gt 0 && $foreign == 0 ]] && ok "${#hs[@]} granflow headers, all from the stage"
+        a=$(grep -m1 'libgranflow\.a' "$scratch/link-$name-$mode.log" | sed 's/^[^/]*//; s/[)(].*//')
+        if [[ -n $a && $(realpath -- "$a") == "$stage"/* ]]; then ok "libgranflow.a from the stage"
+        else bad "libgranflow.a not from the stage ('$a')"; fi
+        out=$("$exe" 2>&1)
+        rc=$?
+        printf '%s\n' "$out" | sed 's/^/    /'
+        if [[ $rc == 0 ]] && grep -qx "$name: ok" <<<"$out" && grep -q "^$name: granflow $version " <<<"$out"; then
+            ok "$name runs ($mode)"
+        else
+            bad "$name ($mode) exits $rc or does not print '$name: ok' and granflow $version"
+        fi
     done
-    [[ ${#hs[@]} -gt 0 && $foreign == 0 ]] && ok "${#hs[@]} granflow headers, all from the stage"
-    a=$(grep -m1 'libgranflow\.a' "$scratch/link-$mode.log" | sed 's/^[^/]*//; s/[)(].*//')
-    if [[ -n $a && $(realpath -- "$a") == "$stage"/* ]]; then ok "libgranflow.a from the stage"
-    else bad "libgranflow.a not from the stage ('$a')"; fi
-    out=$("$exe" 2>&1)
-    rc=$?
-    printf '%s\n' "$out" | sed 's/^/    /'
-    if [[ $rc == 0 ]] && grep -qx 'embed: ok' <<<"$out" && grep -q "^embed: granflow $version " <<<"$out"; then
-        ok "the example runs ($mode)"
-    else
-        bad "the example ($mode) exits $rc or does not print 'embed: ok' and granflow $version"
-    fi
 done
 
 if [[ $fail != 0 ]]; then echo "install: FAILED"; exit 1; fi

@@ -1,5 +1,8 @@
 /*
- * granflow calibrate against synthetic accumulators.
+ * The library's calibration (gf_calib_fit, include/granflow/calib.h, which
+ * granflow calibrate and envelope run) against synthetic accumulators. The
+ * scenes are read by the tools' parser; the accumulators, the fit and the
+ * hydro configuration go through the public API alone.
  *
  * test_recovers_laws: fields that follow the model's laws exactly in the
  * calibrator's own discrete terms (shear stress eta(rho) times the central
@@ -17,7 +20,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "calibrate.h"
+#include "granflow/granflow.h"
+#include "scene_io.h"
 
 static const char SCENE[] =
     "[scene]\nname = synth\ndimension = 2\nseed = 1\n"
@@ -34,17 +38,46 @@ static double vz_at(int ix) { return 0.2 * sin(2.0 * PI * (ix + 0.5) / 24.0); }
 static double shape(double phi) { return exp(C / (1.0 - phi / RHO_C)); }
 static int64_t fx(double v) { return (int64_t)llround(v * 16777216.0); }
 
-START_TEST(test_recovers_laws)
+/* an empty accumulator of the scene text's grid, in a buffer of its own */
+typedef struct synth { scene_file sf; gf_fields *f; void *fbuf; } synth;
+
+static void synth_new(synth *y, const char *name, const char *text)
 {
-    scene_file sf;
     char err[2048];
-    ck_assert_int_eq(scene_parse(&sf, "synth.ini", SCENE, NULL, 0, err, sizeof err), 0);
-    fields_file ff;
-    ck_assert_int_eq(fields_file_new(&ff, &sf, err, sizeof err), 0);
-    gf_fields_dims k = gf_fields_get_dims(ff.f);
+    ck_assert_msg(scene_parse(&y->sf, name, text, NULL, 0, err, sizeof err) == 0, "%s", err);
+    size_t nb = gf_fields_bytes(&y->sf.s);
+    ck_assert_uint_gt(nb, 0);
+    y->fbuf = malloc(nb);
+    ck_assert_ptr_nonnull(y->fbuf);
+    ck_assert_int_eq(gf_fields_init(&y->f, &y->sf.s, y->fbuf, nb), GF_OK);
+}
+
+static void synth_free(synth *y)
+{
+    free(y->fbuf);
+    scene_free(&y->sf);
+}
+
+/* gf_calib_fit of the cycle average in a buffer of the size it asks for;
+ * the buffer (which r->tau_wall, r->eta_grad point into) is the caller's to free */
+static void *calib(const synth *y, gf_calib_result *r)
+{
+    size_t nb = gf_calib_bytes(y->f, -1, -1);
+    ck_assert_uint_gt(nb, 0);
+    void *buf = malloc(nb);
+    ck_assert_ptr_nonnull(buf);
+    ck_assert_int_eq(gf_calib_fit(y->f, &y->sf.s, -1, -1, buf, nb, r), GF_OK);
+    return buf;
+}
+
+/* the accumulator of test_recovers_laws: the laws exactly, in the
+ * calibrator's own discrete terms, one sample in frame 0 */
+static void fill_laws(synth *y)
+{
+    gf_fields_dims k = gf_fields_get_dims(y->f);
     ck_assert_int_eq(k.nx, 24);
     ck_assert_int_eq(k.ny, 20);
-    int64_t *s = gf_fields_sums_mut(ff.f);
+    int64_t *s = gf_fields_sums_mut(y->f);
     s[0] = 1;   /* one sample, in frame 0 */
     int64_t *cells = s + 1, *walls = cells + (size_t)k.nx * k.ny * GF_FS_COUNT;
     for (int iy = 0; iy < k.ny; ++iy)
@@ -67,8 +100,16 @@ START_TEST(test_recovers_laws)
             double tau = ETA0 * shape(phi_at(i0, iy)) * fabs(vz_at(i1) - vz_at(i0));
             walls[2 * (2 * k.nx + side * k.ny + iy) + 1] = fx(side ? -tau : tau);
         }
-    calib_result r;
-    ck_assert_int_eq(calibrate_fields(&ff, -1, -1, &r), 0);
+}
+
+START_TEST(test_recovers_laws)
+{
+    synth y;
+    synth_new(&y, "synth.ini", SCENE);
+    fill_laws(&y);
+    gf_fields_dims k = gf_fields_get_dims(y.f);
+    gf_calib_result r;
+    void *buf = calib(&y, &r);
     ck_assert_int_eq(r.st_pressure, GF_OK);
     ck_assert_int_eq(r.st_visc, GF_OK);
     ck_assert_msg(fabs(r.p0 / P0 - 1) < 1e-5 && fabs(r.rho_c / RHO_C - 1) < 1e-6, "p0 %.9g rho_c %.9g", r.p0, r.rho_c);
@@ -77,9 +118,8 @@ START_TEST(test_recovers_laws)
     ck_assert_int_gt(r.n_pressure, 100);
     ck_assert_int_gt(r.n_visc, 50);
     ck_assert_int_eq(r.n_wall, 2 * k.ny);
-    calib_result_free(&r);
-    fields_file_free(&ff);
-    scene_free(&sf);
+    free(buf);
+    synth_free(&y);
 }
 END_TEST
 
@@ -87,7 +127,7 @@ END_TEST
  * An analytic flow, independent of the calibrator's discrete formulas, on
  * cells that are neither unit nor square (cx = width / nx differs from
  * cy = [grid] cell), so a cell size dropped, doubled or swapped in
- * tools/calibrate.c changes what it measures.
+ * src/calib/calib.c changes what it measures.
  *
  * The flow (container frame, x from the left wall, z above the floor, W the
  * width, values taken at the cell centres; a sampled one, not a solution of
@@ -132,7 +172,7 @@ static double phi_of(double z) { return 0.80 - 0.014 * z; }
 START_TEST(test_analytic_flow)
 {
     const analytic *a = &FLOWS[_i];
-    char text[2048], err[2048];
+    char text[2048];
     snprintf(text, sizeof text,
              "[scene]\nname = analytic\ndimension = 2\nseed = 1\n"
              "[particles]\ncount = 200\ndiameter_min = 0.8\ndiameter_max = 1.2\nareal_density = 1.2732395447351628\n"
@@ -141,11 +181,9 @@ START_TEST(test_analytic_flow)
              "[container]\nwidth = %.17g\nheight = 20\n[drive]\nmode = vertical\ngamma = %.17g\nperiod = %.17g\n"
              "[gravity]\ng = 1\n[run]\ndt = 1.4e-4\nsettle_time = 1\ncycles = 1\nframes_per_cycle = %d\n"
              "[grid]\ncell = %.17g\n", a->width, GAMMA, PERIOD, FRAMES, a->cell);
-    scene_file sf;
-    ck_assert_int_eq(scene_parse(&sf, "analytic.ini", text, NULL, 0, err, sizeof err), 0);
-    fields_file ff;
-    ck_assert_int_eq(fields_file_new(&ff, &sf, err, sizeof err), 0);
-    const gf_fields_dims k = gf_fields_get_dims(ff.f);
+    synth y;
+    synth_new(&y, "analytic.ini", text);
+    const gf_fields_dims k = gf_fields_get_dims(y.f);
     const int nx = k.nx, ny = k.ny;
     const double cx = a->width / nx, cy = a->cell, A = cx * cy, W = a->width;
     ck_assert_int_eq(nx, (int)floor(a->width / a->cell + 0.5));
@@ -157,7 +195,7 @@ START_TEST(test_analytic_flow)
      * moves as A (1 - cos(omega t)), A = Gamma g / omega^2 */
     const double om = 2.0 * PI / PERIOD, tmid = (FRAME + 0.5) * PERIOD / FRAMES;
     const double vw = -(GAMMA * 1.0 / om) * sin(om * tmid);
-    int64_t *base = gf_fields_sums_mut(ff.f) + (size_t)FRAME * (1 + (size_t)nx * ny * GF_FS_COUNT + 2 * (size_t)k.wall_cells);
+    int64_t *base = gf_fields_sums_mut(y.f) + (size_t)FRAME * (1 + (size_t)nx * ny * GF_FS_COUNT + 2 * (size_t)k.wall_cells);
     base[0] = 1;
     int64_t *cells = base + 1, *walls = cells + (size_t)nx * ny * GF_FS_COUNT;
     for (int iy = 0; iy < ny; ++iy)
@@ -180,7 +218,7 @@ START_TEST(test_analytic_flow)
         }
     /* side walls: the upward force on the medium is -eta U k cy on both
      * (the wall holds back the faster medium); stored along +z on the left
-     * wall, along -z on the right (tools/calibrate.c, src/fields) */
+     * wall, along -z on the right (src/calib/calib.c, src/fields) */
     double mean_eta = 0.0, mean_phi = 0.0;
     for (int iy = 0; iy < ny; ++iy) {
         const double phi = phi_of((iy + 0.5) * cy), up = -eta_of(phi) * U_Z * kx * cy;
@@ -189,8 +227,8 @@ START_TEST(test_analytic_flow)
         mean_eta += eta_of(phi) / ny;
         mean_phi += phi / ny;
     }
-    calib_result r;
-    ck_assert_int_eq(calibrate_fields(&ff, -1, -1, &r), 0);
+    gf_calib_result r;
+    void *buf = calib(&y, &r);
     ck_assert_int_eq(r.st_pressure, GF_OK);
     ck_assert_int_eq(r.st_visc, GF_OK);
     const double sinc = sin(theta) / theta, sinc2 = sin(0.5 * theta) / (0.5 * theta);
@@ -208,9 +246,8 @@ START_TEST(test_analytic_flow)
     ck_assert_msg(fabs(r.beta / (kx * mean_eta / (sin(0.5 * theta) + kx * SLIP_B)) - 1) < 1e-4, "beta %.9g", r.beta);
     ck_assert_int_gt(r.n_pressure, 100);
     ck_assert_int_gt(r.n_visc, 50);
-    calib_result_free(&r);
-    fields_file_free(&ff);
-    scene_free(&sf);
+    free(buf);
+    synth_free(&y);
 }
 END_TEST
 
@@ -218,13 +255,10 @@ END_TEST
  * fitted number, no crash. */
 START_TEST(test_empty)
 {
-    scene_file sf;
-    char err[2048];
-    ck_assert_int_eq(scene_parse(&sf, "synth.ini", SCENE, NULL, 0, err, sizeof err), 0);
-    fields_file ff;
-    ck_assert_int_eq(fields_file_new(&ff, &sf, err, sizeof err), 0);
-    calib_result r;
-    ck_assert_int_eq(calibrate_fields(&ff, -1, -1, &r), 0);
+    synth y;
+    synth_new(&y, "synth.ini", SCENE);
+    gf_calib_result r;
+    void *buf = calib(&y, &r);
     ck_assert_int_eq(r.st_pressure, GF_ERR_ARG);
     ck_assert_int_ne(r.st_visc, GF_OK);
     /* no fit, so no numbers: NaN, not whatever the unfilled results held */
@@ -232,9 +266,134 @@ START_TEST(test_empty)
                   r.rms_pressure);
     ck_assert_msg(isnan(r.eta0) && isnan(r.c) && isnan(r.se_c) && isnan(r.rms_visc), "eta0 %g c %g", r.eta0, r.c);
     ck_assert(isnan(r.eta0_wall) && isnan(r.slip_length));
-    calib_result_free(&r);
-    fields_file_free(&ff);
-    scene_free(&sf);
+    /* and no hydro configuration from it: refused, nothing changed */
+    gf_hydro_config hc = gf_hydro_default_config(), h0 = hc;
+    ck_assert_int_eq(gf_calib_to_hydro(&r, &hc), GF_ERR_ARG);
+    ck_assert(memcmp(&hc, &h0, sizeof hc) == 0);
+    free(buf);
+    synth_free(&y);
+}
+END_TEST
+
+/*
+ * The size query is the contract: one byte short is GF_ERR_CAPACITY with
+ * nothing written (not the buffer, not the result), whatever the buffer's
+ * alignment; the exact size works at any alignment and gives the same bits.
+ * Bad ranges and a scene of another grid are refused the same way. A range
+ * of the one sampled frame fits what the cycle average fits.
+ */
+START_TEST(test_size_query)
+{
+    synth y;
+    synth_new(&y, "synth.ini", SCENE);
+    fill_laws(&y);
+    const gf_scene *s = &y.sf.s;
+    gf_calib_result ref;
+    void *refbuf = calib(&y, &ref);
+    const int ranges[][2] = { { -1, -1 }, { 0, 0 }, { 1, 3 }, { 0, 3 } };
+    size_t prev = 0;
+    for (int t = 0; t < 4; ++t) {
+        const int lo = ranges[t][0], hi = ranges[t][1];
+        const size_t nb = gf_calib_bytes(y.f, lo, hi);
+        ck_assert_uint_gt(nb, 0);
+        if (t > 0) ck_assert_uint_ge(nb, prev);   /* more frames, more room */
+        prev = nb;
+        unsigned char *mem = malloc(nb + 64), *copy = malloc(nb + 64);
+        ck_assert(mem && copy);
+        for (int off = 0; off < 64; off += 9) {
+            memset(mem, 0xA5, nb + 64);
+            memcpy(copy, mem, nb + 64);
+            gf_calib_result r, r0;
+            memset(&r, 0x5A, sizeof r);
+            r0 = r;
+            ck_assert_int_eq(gf_calib_fit(y.f, s, lo, hi, mem + off, nb - 1, &r), GF_ERR_CAPACITY);
+            ck_assert_msg(memcmp(mem, copy, nb + 64) == 0, "range %d..%d offset %d: the short buffer was written", lo, hi,
+                          off);
+            ck_assert(memcmp(&r, &r0, sizeof r) == 0);
+            ck_assert_int_eq(gf_calib_fit(y.f, s, lo, hi, NULL, nb, &r), GF_ERR_CAPACITY);
+            ck_assert_int_eq(gf_calib_fit(y.f, s, lo, hi, mem + off, nb, &r), GF_OK);
+            ck_assert_int_eq(r.frame_lo, lo);
+            ck_assert_int_eq(r.frame_hi, hi);
+            ck_assert(r.tau_wall >= (const double *)(mem + off) && r.tau_wall + r.n_wall <= (const double *)(mem + off + nb));
+            if (lo <= 0) {   /* frame 0 holds the one sample: the cycle average's bits */
+                ck_assert_int_eq(r.st_pressure, GF_OK);
+                ck_assert(memcmp(&r.p0, &ref.p0, sizeof r.p0) == 0 && memcmp(&r.eta0, &ref.eta0, sizeof r.eta0) == 0);
+                ck_assert(memcmp(&r.slip_length, &ref.slip_length, sizeof r.slip_length) == 0);
+                for (long i = 0; i < r.n_wall; ++i) ck_assert(r.tau_wall[i] == ref.tau_wall[i]);
+            } else {         /* no samples in frames 1..3: nothing to fit */
+                ck_assert_int_eq(r.st_pressure, GF_ERR_ARG);
+                ck_assert_int_eq(r.n_wall, 0);
+            }
+        }
+        free(mem);
+        free(copy);
+    }
+    /* refused: ranges outside the 4 frames, NULL, another grid */
+    ck_assert_uint_eq(gf_calib_bytes(y.f, 0, 4), 0);
+    ck_assert_uint_eq(gf_calib_bytes(y.f, 2, 1), 0);
+    ck_assert_uint_eq(gf_calib_bytes(y.f, -1, 0), 0);
+    ck_assert_uint_eq(gf_calib_bytes(NULL, -1, -1), 0);
+    const size_t nb = gf_calib_bytes(y.f, -1, -1);
+    void *buf = malloc(nb);
+    gf_calib_result r;
+    ck_assert_int_eq(gf_calib_fit(y.f, s, 0, 4, buf, nb, &r), GF_ERR_ARG);
+    ck_assert_int_eq(gf_calib_fit(NULL, s, -1, -1, buf, nb, &r), GF_ERR_ARG);
+    ck_assert_int_eq(gf_calib_fit(y.f, NULL, -1, -1, buf, nb, &r), GF_ERR_ARG);
+    ck_assert_int_eq(gf_calib_fit(y.f, s, -1, -1, buf, nb, NULL), GF_ERR_ARG);
+    gf_scene other = *s;
+    other.cell = 2.0;
+    ck_assert_int_eq(gf_calib_fit(y.f, &other, -1, -1, buf, nb, &r), GF_ERR_ARG);
+    other = *s;
+    other.frames_per_cycle = 5;
+    ck_assert_int_eq(gf_calib_fit(y.f, &other, -1, -1, buf, nb, &r), GF_ERR_ARG);
+    free(buf);
+    free(refbuf);
+    synth_free(&y);
+}
+END_TEST
+
+/* The fitted laws into a hydro configuration: the figures as fitted, the
+ * grid and drive untouched; without a slip fit (the laws' accumulator has
+ * none) no-slip walls, with one Navier walls of its slip length. (The slip
+ * fit itself: test_analytic_flow.) */
+START_TEST(test_to_hydro)
+{
+    synth y;
+    synth_new(&y, "synth.ini", SCENE);
+    fill_laws(&y);
+    gf_calib_result r;
+    void *buf = calib(&y, &r);
+    gf_hydro_config c = gf_hydro_default_config();
+    c.nx = 24; c.nz = 20; c.width = 24.0; c.height = 20.0; c.drive = GF_DRIVE_VERTICAL;
+    const gf_hydro_config c0 = c;
+    ck_assert_int_eq(gf_calib_to_hydro(&r, &c), GF_OK);
+    ck_assert(c.p0 == r.p0 && c.rho_c == r.rho_c && c.c == r.c && c.eta0 == r.eta0 && c.zeta0 == r.eta0);
+    ck_assert(c.rho_s == 1.2732395447351628 && c.eta_max == r.eta_max);
+    ck_assert_msg(fabs(c.eta_max / (20.0 * ETA0 * shape(r.rho_max)) - 1) < 1e-3, "eta_max %g", c.eta_max);
+    ck_assert(c.nx == c0.nx && c.nz == c0.nz && c.width == c0.width && c.height == c0.height && c.drive == c0.drive);
+    ck_assert(c.gamma == c0.gamma && c.period == c0.period && c.g == c0.g && c.lid == c0.lid);
+    /* walls that do not slide past the bed: no slip fit, no-slip walls */
+    ck_assert_msg(isnan(r.slip_length), "slip %g", r.slip_length);
+    for (int w = 0; w < 4; ++w) ck_assert(c.wall[w] == GF_HYDRO_NOSLIP && c.slip[w] == 0.0);
+    ck_assert_int_eq(gf_hydro_check(&c, NULL), GF_OK);
+    /* the bed of the laws' accumulator: rho from 0.52 to 0.80 over the grid */
+    ck_assert_msg(r.fill_phi > 0.6 && r.fill_phi < 0.75, "fill_phi %g", r.fill_phi);
+    ck_assert_msg(fabs(r.domain_height - 20.0) < 1e-12 && r.fill_height > 15 && r.fill_height < 20, "fill %g of %g",
+                  r.fill_height, r.domain_height);
+    gf_calib_result slip = r;
+    slip.slip_length = 1.5;
+    ck_assert_int_eq(gf_calib_to_hydro(&slip, &c), GF_OK);
+    for (int w = 0; w < 4; ++w) ck_assert(c.wall[w] == GF_HYDRO_NAVIER && c.slip[w] == 1.5);
+    ck_assert_int_eq(gf_hydro_check(&c, NULL), GF_OK);
+    gf_calib_result bad = r;
+    bad.eta0 = INFINITY;
+    gf_hydro_config c1 = c;
+    ck_assert_int_eq(gf_calib_to_hydro(&bad, &c), GF_ERR_NANINF);
+    ck_assert(memcmp(&c, &c1, sizeof c) == 0);
+    ck_assert_int_eq(gf_calib_to_hydro(NULL, &c), GF_ERR_ARG);
+    ck_assert_int_eq(gf_calib_to_hydro(&r, NULL), GF_ERR_ARG);
+    free(buf);
+    synth_free(&y);
 }
 END_TEST
 
@@ -245,6 +404,8 @@ int main(void)
     tcase_add_test(tc, test_recovers_laws);
     tcase_add_loop_test(tc, test_analytic_flow, 0, (int)(sizeof FLOWS / sizeof FLOWS[0]));
     tcase_add_test(tc, test_empty);
+    tcase_add_test(tc, test_size_query);
+    tcase_add_test(tc, test_to_hydro);
     tcase_set_timeout(tc, 60);
     suite_add_tcase(su, tc);
     SRunner *sr = srunner_create(su);

@@ -448,6 +448,41 @@ START_TEST(test_fits)
 }
 END_TEST
 
+/* the calibration (fields -> laws -> hydro configuration) on a short run's
+ * fields, a refused short buffer among the calls */
+START_TEST(test_calib)
+{
+    gf_scene s = small_scene();
+    size_t nb = gf_dem_bytes(&s), nf = gf_fields_bytes(&s), nc = 0;
+    void *bd = malloc(nb), *bf = malloc(nf);
+    ck_assert(bd && bf);
+    gf_dem *d = NULL;
+    gf_fields *f = NULL;
+    ck_assert_int_eq(gf_dem_init(&d, &s, bd, nb), GF_OK);
+    ck_assert_int_eq(gf_dem_place_lattice(d), GF_OK);
+    ck_assert_int_eq(gf_fields_init(&f, &s, bf, nf), GF_OK);
+    ck_assert_int_eq(gf_dem_step(d, gf_scene_settle_steps(&s)), GF_OK);
+    for (int k = 0; k < 20; ++k) {
+        int added = 0;
+        ck_assert_int_eq(gf_dem_step(d, 50), GF_OK);
+        ck_assert_int_eq(gf_fields_sample(f, d, &added), GF_OK);
+    }
+    gf_status st = GF_OK;
+    IN_LIB(nc = gf_calib_bytes(f, -1, -1));
+    ck_assert_uint_gt(nc, 0);
+    void *bc = malloc(nc);
+    ck_assert_ptr_nonnull(bc);
+    gf_calib_result r;
+    gf_hydro_config c;
+    IN_LIB(st = gf_calib_fit(f, &s, -1, -1, bc, nc - 1, &r));
+    ck_assert_int_eq(st, GF_ERR_CAPACITY);
+    IN_LIB(st = gf_calib_fit(f, &s, -1, -1, bc, nc, &r));
+    ck_assert_int_eq(st, GF_OK);
+    IN_LIB(c = gf_hydro_default_config(); st = gf_calib_to_hydro(&r, &c));
+    free(bc); free(bf); free(bd);
+}
+END_TEST
+
 static Suite *nolibc_suite(void)
 {
     Suite *su = suite_create("safety.nolibc");
@@ -458,6 +493,7 @@ static Suite *nolibc_suite(void)
     tcase_add_test(tc, test_hydro);
     tcase_add_test(tc, test_fits);
     tcase_add_test(tc, test_mix);
+    tcase_add_test(tc, test_calib);
     suite_add_tcase(su, tc);
     return su;
 }

@@ -1,5 +1,6 @@
-/* granflow calibrate DIR: runs calibrate_fields() (tools/calibrate.c) on
- * DIR/fields.gff, prints the figures as JSON and writes a [hydro] section. */
+/* granflow calibrate DIR: runs the library's calibration (gf_calib_fit,
+ * include/granflow/calib.h, through tools/calibrate.c) on DIR/fields.gff,
+ * prints the figures as JSON and writes a [hydro] section. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -90,8 +91,14 @@ int cmd_calibrate(int argc, char **argv)
         }
         fa = (int)a; fb = (int)b;
     }
-    calib_result R;
-    if (calibrate_fields(&ff, fa, fb, &R)) { fprintf(stderr, "granflow calibrate: out of memory\n"); fields_file_free(&ff); return 1; }
+    gf_calib_result R;
+    void *cbuf = NULL;
+    gf_status cst = calibrate_fields(&ff, fa, fb, &R, &cbuf);
+    if (cst != GF_OK) {
+        fprintf(stderr, "granflow calibrate: %s\n", cst == GF_ERR_CAPACITY ? "out of memory" : gf_status_describe(cst));
+        fields_file_free(&ff);
+        return 1;
+    }
     const gf_scene *s = &ff.sf.s;
     const double rho_max = R.rho_max, p0 = R.p0, rho_c = R.rho_c, cc = R.c, eta0 = R.eta0;
     const gf_status stp = R.st_pressure, stv = R.st_visc;
@@ -150,21 +157,11 @@ int cmd_calibrate(int argc, char **argv)
             fprintf(fp, "zeta0 = %.6g       ; not measured: taken equal to eta0\n", eta0);
             fprintf(fp, "material_density = %.17g\n", s->areal_density);
             /* the initial fill: the bed's solid area at its mean density */
-            double area = 0.0, sphi = 0.0, sw = 0.0;
-            for (int iy = 0; iy < k.ny; ++iy)
-                for (int ix = 0; ix < k.nx; ++ix) {
-                    gf_field_cell c;
-                    gf_fields_cell(ff.f, -1, ix, iy, &c);
-                    area += c.phi * k.cx * k.cy;
-                    if (c.phi >= 0.3) { sphi += c.phi * c.phi; sw += c.phi; }
-                }
-            double fill_phi = sw > 0 ? sphi / sw : 0.0;
-            if (fill_phi > 0)
+            if (R.fill_phi > 0)
                 fprintf(fp, "fill_phi = %.6g        ; the bed's mean solid fraction\nfill_height = %.6g     ; its solid "
-                        "area over width x fill_phi\ndomain_height = %.6g   ; the fields' grid\n", fill_phi,
-                        area / (k.nx * k.cx * fill_phi), k.ny * k.cy);
-            fprintf(fp, "eta_max = %.6g       ; regularisation: 20 x eta at the densest state seen\n",
-                    20.0 * eta0 * exp(cc / (1.0 - rho_max / rho_c)));
+                        "area over width x fill_phi\ndomain_height = %.6g   ; the fields' grid\n", R.fill_phi,
+                        R.fill_height, R.domain_height);
+            fprintf(fp, "eta_max = %.6g       ; regularisation: 20 x eta at the densest state seen\n", R.eta_max);
             if (isfinite(R.slip_length) && R.slip_length >= 0.0)
                 fprintf(fp, "wall_bc = navier\nslip_length = %.6g   ; wall friction %.3g (tau = -beta v_slip, correlation %.2f)\n",
                         R.slip_length, R.beta, R.slip_corr);
@@ -175,7 +172,7 @@ int cmd_calibrate(int argc, char **argv)
         }
         if (!fp) { fprintf(stderr, "%s\n", err); rc = 1; }
     }
-    calib_result_free(&R);
+    free(cbuf);
     fields_file_free(&ff);
     return rc;
 }

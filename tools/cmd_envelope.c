@@ -188,7 +188,7 @@ static void json_num(FILE *fp, double v)
 }
 
 /* DIR/settings/NAME/setting.json */
-static int write_setting(envelope *e, int k, const setting_res *s, const calib_result *cr, const real_res *rr,
+static int write_setting(envelope *e, int k, const setting_res *s, const gf_calib_result *cr, const real_res *rr,
                          double seconds, char *err, size_t errlen)
 {
     char dir[1100], path[1200], tmp[1300], name[64];
@@ -336,10 +336,9 @@ static int do_realization(envelope *e, int t)
     scene_free(&sf);
     if (rc) return -1;
     real_res *q = &e->rr[(size_t)i * e->R + r];
-    calib_result cr;
-    if (calibrate_fields(&ff, -1, -1, &cr)) { fields_file_free(&ff); fprintf(stderr, "out of memory\n"); return -1; }
+    gf_calib_result cr;
+    if (calibrate_fields(&ff, -1, -1, &cr, NULL)) { fields_file_free(&ff); fprintf(stderr, "out of memory\n"); return -1; }
     q->slip = cr.slip_length;
-    calib_result_free(&cr);
     fields_file_free(&ff);
     mix_result mr;
     if (mix_fields(gff, &e->mo, mixdir, &mr, err, sizeof err)) {
@@ -463,16 +462,15 @@ static int do_setting(envelope *e, int i)
     }
     snprintf(path, sizeof path, "%s/fields.gff", dir);
     if (!rc && fields_file_write(path, &total, err, sizeof err)) { fprintf(stderr, "granflow envelope: %s\n", err); rc = -1; }
-    calib_result cr;
+    gf_calib_result cr;
     memset(&cr, 0, sizeof cr);
-    if (!rc && calibrate_fields(&total, -1, -1, &cr)) { fprintf(stderr, "out of memory\n"); rc = -1; }
+    if (!rc && calibrate_fields(&total, -1, -1, &cr, NULL)) { fprintf(stderr, "out of memory\n"); rc = -1; }
     fields_file_free(&total);
     if (rc) return -1;
     snprintf(mixdir, sizeof mixdir, "%s/mix", dir);
     mix_result mr;
     if (mix_fields(dir, &e->mo, mixdir, &mr, err, sizeof err)) {
         fprintf(stderr, "granflow envelope: setting %d (%s): %s\n", k, name, err);
-        calib_result_free(&cr);
         return -1;
     }
     double v[5][1024];
@@ -499,7 +497,6 @@ static int do_setting(envelope *e, int i)
     const double secs = e->seconds[i];
     pthread_mutex_unlock(&e->lock);
     rc = write_setting(e, k, &s, &cr, rr, secs, err, sizeof err);
-    calib_result_free(&cr);
     if (rc) { fprintf(stderr, "granflow envelope: %s\n", err); return -1; }
     if (!e->quiet) {
         pthread_mutex_lock(&e->lock);
