@@ -39,6 +39,9 @@ void gf__hydro_stress(gf_hydro *h, const float *vx, const float *vz, int visc, i
     const float *eta = h->eta, *zeta = h->zeta, *p = h->p, *etac = h->etac;
     float *sxx = h->sxx, *szz = h->szz, *sxz = h->sxz;
     const uint64_t seed = h->c.seed, step = (uint64_t)h->steps;
+#if !GF_HAVE_NOISE
+    (void)seed; (void)step; (void)ns;   /* the noise is compiled out (-Dnoise=false) */
+#endif
     for (int k = 0; k < nz; ++k) {
         for (int i = 0; i < nx; ++i) {
             size_t c = AT(h, i, k);
