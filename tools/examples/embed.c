@@ -48,6 +48,11 @@ int main(void)
     s.diameter_min = s.diameter_max = 1.0; /* a tenth of a diameter above the floor: no disk lands */
     s.width = 10.0;
     s.drive = GF_DRIVE_NONE;
+#if !GF_HAVE_FRICTION
+    s.mu = 0.0; /* a build without friction takes frictionless scenes only */
+    s.kt = 0.0;
+    s.gamma_t = 0.0;
+#endif
     gf_scene_issue issue;
     if (gf_scene_check(&s, &issue) != GF_OK) {
         fprintf(stderr, "embed: scene rejected at %s (%s)\n", issue.key, issue.accepted);
