@@ -172,3 +172,13 @@ if have_tools
 test('cli_help', find_program('bash'), args: [files('cli_help.sh'), granflow_exe, meson.current_build_dir() / 'cli_help_tmp'],
      suite: 'scene', depends: [host_exe], timeout: 180)
 endif
+# every public header alone (twice: its guard), as C11 and as C++11, -pedantic
+# -Werror, against the build's config.h and every GF_HAVE_* 0 and 1 (issue 22);
+# skipped (77) without a C++ compiler
+gf_cxx_found = add_languages('cpp', required: false, native: false)
+test('headers', find_program('bash'),
+     args: [files('headers_check.sh'), meson.project_source_root() / 'include', meson.project_build_root() / 'include',
+            meson.current_build_dir() / 'headers_tmp'],
+     env: ['GF_CC=' + ' '.join(cc.cmd_array()),
+           'GF_CXX=' + (gf_cxx_found ? ' '.join(meson.get_compiler('cpp').cmd_array()) : '')],
+     suite: 'safety', timeout: 120)
