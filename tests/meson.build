@@ -156,8 +156,14 @@ endif
 # sanitizers or coverage, whose runtimes the .pc does not name.
 pkg_config_prog = find_program('pkg-config', 'pkgconf', required: false)
 if pkg_config_prog.found() and not meson.is_cross_build() and get_option('b_sanitize') == 'none' and not get_option('b_coverage')
-  install_exes = have_tools ? ['granflow'] : ['granflow-plan']
-  if have['online']
+  # the programs this build makes (none when tools/ is left out, -Dtools=false)
+  install_exes = []
+  if is_variable('granflow_exe')
+    install_exes += 'granflow'
+  elif is_variable('plan_exe')
+    install_exes += 'granflow-plan'
+  endif
+  if is_variable('host_exe')
     install_exes += 'granflow-host'
   endif
   test('install', find_program('bash'),
