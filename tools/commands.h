@@ -19,7 +19,7 @@ int cmd_envelope_query(int argc, char **argv);
 int cmd_report(int argc, char **argv);
 int cmd_regress(int argc, char **argv);
 
-/* The hydrodynamic model's configuration from a scene's keys (cmd_hydro.c);
+/* The hydrodynamic model's configuration from a scene's keys (hydro_config.c);
  * driven = 0: the settling phase's (no drive). */
 #include "scene_io.h"
 #if GF_HAVE_HYDRO
