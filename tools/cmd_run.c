@@ -431,6 +431,85 @@ out:
     return rc;
 }
 
+/* Why a run stopped early, with the key to change and what is accepted */
+static void say_stopped(scene_file *sf, const char *scene, gf_status st, long step)
+{
+    if (st == GF_ERR_CAPACITY) {
+        char where[600];
+        fprintf(stderr, "%s: run stopped at step %ld: a particle has more than solver.neighbors = %d neighbours; "
+                "accepted: a larger solver.neighbors (at most 1024; crowded or very polydisperse packings, "
+                "e.g. diameters 1:5, need about 24)\n",
+                scene_where(sf, "solver.neighbors", where, sizeof where), step, sf->s.neighbors);
+    }
+    else if (st == GF_ERR_UNSTABLE) {
+        char where[600];
+        fprintf(stderr, "%s: run stopped in the steps after step %ld (kept): an overlap passed diameter_min / 4 = %g, the run blew up "
+                "at run.dt = %g (run.allow_unstable_dt = true lets dt exceed the contact law's stability limit "
+                "%.4g); accepted: dt <= %.4g\n", scene_where(sf, "run.allow_unstable_dt", where, sizeof where),
+                step, 0.25 * sf->s.diameter_min, sf->s.dt, gf_dem_dt_limit(&sf->s), gf_dem_dt_limit(&sf->s));
+    } else if (st != GF_OK)
+        fprintf(stderr, "%s: run stopped at step %ld: %s (%s)\n", scene, step, gf_status_str(st),
+                gf_status_describe(st));
+}
+
+/* What a run writes once it has stepped: --dump, and under --out the
+ * scene, the fields and their pictures, the first half's fields, taps.csv,
+ * the grains' mixing and their dispersion. 0, or 1 when one of them could
+ * not be written (said on stderr; the others are still written). */
+static int write_after_run(const run_args *a, const gf_scene *s, gf_dem *dem, fields_file *ff, fields_file *ff_first,
+                           const tap_log *taps, particle_mix *pmix, long samples, const char *json)
+{
+    char err[2048];
+    int bad = 0;
+    if (a->dump) {
+        gf_dem_view v = gf_dem_get_view(dem);
+        if (particles_write(a->dump, &v, err, sizeof err)) { fprintf(stderr, "%s\n", err); bad = 1; }
+    }
+    if (a->out) {
+        if (ff->nreal == 0 && samples > 0) {
+            realization r = { s->seed, s->cycles, samples, fields_phi_max(ff->f) };
+            ff->real = malloc(sizeof r);
+            if (ff->real) { ff->real[0] = r; ff->nreal = 1; }
+        }
+        if (write_run_outputs(a->out, ff, json, a->formats, err, sizeof err)) { fprintf(stderr, "%s\n", err); bad = 1; }
+        if (ff_first->f && ff->real) {
+            char path[1100];
+            ff_first->real = malloc(sizeof *ff_first->real);
+            if (ff_first->real) {
+                ff_first->real[0] = ff->real[0];
+                ff_first->real[0].cycles = s->cycles / 2;
+                ff_first->real[0].samples = gf_fields_samples(ff_first->f, -1);
+                ff_first->nreal = 1;
+            }
+            snprintf(path, sizeof path, "%s/fields-first.gff", a->out);
+            if (fields_file_write(path, ff_first, err, sizeof err)) { fprintf(stderr, "%s\n", err); bad = 1; }
+        }
+        if (s->drive == GF_DRIVE_TAPS) {
+            char path[1100], tmp[1200];
+            snprintf(path, sizeof path, "%s/taps.csv", a->out);
+            FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, sizeof err);
+            if (fp) {
+                fprintf(fp, "tap,phi\n");
+                for (long q = 0; q < taps->n; ++q) fprintf(fp, "%ld,%.8g\n", q + 1, taps->phi[q]);
+                if (file_commit(fp, tmp, path, err, sizeof err)) fp = NULL;
+            }
+            if (!fp) { fprintf(stderr, "%s\n", err); bad = 1; }
+        }
+    }
+    if (a->out && pmix->n > 0) {
+        char path[1100];
+        snprintf(path, sizeof path, "%s/particle_mixing.csv", a->out);
+        if (particle_mix_write_curve(pmix, path, err, sizeof err)) { fprintf(stderr, "%s\n", err); bad = 1; }
+        snprintf(path, sizeof path, "%s/dispersion.csv", a->out);
+        pmix->disp.pair_r2 = particle_mix_pair_r2(pmix);
+        if (pmix->disp.cycles > 0 && dispersion_write(path, &pmix->disp, err, sizeof err)) {
+            fprintf(stderr, "%s\n", err);
+            bad = 1;
+        }
+    }
+    return bad;
+}
+
 /* SIGINT and SIGTERM: the first asks the loop to stop at the end of the
  * cycle in progress; a second one ends the process at once. */
 static volatile sig_atomic_t run_stop;
@@ -566,22 +645,7 @@ int cmd_run(int argc, char **argv)
         return 0;
     }
     gf_dem_stats ds = gf_dem_get_stats(dem);
-    if (st == GF_ERR_CAPACITY) {
-        char where[600];
-        fprintf(stderr, "%s: run stopped at step %ld: a particle has more than solver.neighbors = %d neighbours; "
-                "accepted: a larger solver.neighbors (at most 1024; crowded or very polydisperse packings, "
-                "e.g. diameters 1:5, need about 24)\n",
-                scene_where(&sf, "solver.neighbors", where, sizeof where), ds.step, s->neighbors);
-    }
-    else if (st == GF_ERR_UNSTABLE) {
-        char where[600];
-        fprintf(stderr, "%s: run stopped in the steps after step %ld (kept): an overlap passed diameter_min / 4 = %g, the run blew up "
-                "at run.dt = %g (run.allow_unstable_dt = true lets dt exceed the contact law's stability limit "
-                "%.4g); accepted: dt <= %.4g\n", scene_where(&sf, "run.allow_unstable_dt", where, sizeof where),
-                ds.step, 0.25 * s->diameter_min, s->dt, gf_dem_dt_limit(s), gf_dem_dt_limit(s));
-    } else if (st != GF_OK)
-        fprintf(stderr, "%s: run stopped at step %ld: %s (%s)\n", a.scene, ds.step, gf_status_str(st),
-                gf_status_describe(st));
+    say_stopped(&sf, a.scene, st, ds.step);
     double dmean = 0.5 * (s->diameter_min + s->diameter_max);
     const double cyc = s->cycles > 0 ? s->cycles : 1;
     char json[2048];
@@ -626,53 +690,7 @@ int cmd_run(int argc, char **argv)
     }
     int outputs_failed = 0;
     free(scene_text);
-    if (a.dump) {
-        gf_dem_view v = gf_dem_get_view(dem);
-        if (particles_write(a.dump, &v, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; outputs_failed = 1; }
-    }
-    if (a.out) {
-        if (ff.nreal == 0 && res.samples > 0) {
-            realization r = { s->seed, s->cycles, res.samples, fields_phi_max(ff.f) };
-            ff.real = malloc(sizeof r);
-            if (ff.real) { ff.real[0] = r; ff.nreal = 1; }
-        }
-        if (write_run_outputs(a.out, &ff, json, a.formats, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; outputs_failed = 1; }
-        if (ff_first.f && ff.real) {
-            char path[1100];
-            ff_first.real = malloc(sizeof *ff_first.real);
-            if (ff_first.real) {
-                ff_first.real[0] = ff.real[0];
-                ff_first.real[0].cycles = s->cycles / 2;
-                ff_first.real[0].samples = gf_fields_samples(ff_first.f, -1);
-                ff_first.nreal = 1;
-            }
-            snprintf(path, sizeof path, "%s/fields-first.gff", a.out);
-            if (fields_file_write(path, &ff_first, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; outputs_failed = 1; }
-        }
-        if (s->drive == GF_DRIVE_TAPS) {
-            char path[1100], tmp[1200];
-            snprintf(path, sizeof path, "%s/taps.csv", a.out);
-            FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, sizeof err);
-            if (fp) {
-                fprintf(fp, "tap,phi\n");
-                for (long q = 0; q < taps.n; ++q) fprintf(fp, "%ld,%.8g\n", q + 1, taps.phi[q]);
-                if (file_commit(fp, tmp, path, err, sizeof err)) fp = NULL;
-            }
-            if (!fp) { fprintf(stderr, "%s\n", err); rc = 1; outputs_failed = 1; }
-        }
-    }
-    if (a.out && pmix.n > 0) {
-        char path[1100];
-        snprintf(path, sizeof path, "%s/particle_mixing.csv", a.out);
-        if (particle_mix_write_curve(&pmix, path, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; outputs_failed = 1; }
-        snprintf(path, sizeof path, "%s/dispersion.csv", a.out);
-        pmix.disp.pair_r2 = particle_mix_pair_r2(&pmix);
-        if (pmix.disp.cycles > 0 && dispersion_write(path, &pmix.disp, err, sizeof err)) {
-            fprintf(stderr, "%s\n", err);
-            rc = 1;
-            outputs_failed = 1;
-        }
-    }
+    if (write_after_run(&a, s, dem, &ff, &ff_first, &taps, &pmix, res.samples, json)) { rc = 1; outputs_failed = 1; }
     if (pmix.failed) { fprintf(stderr, "%s: out of memory for the particles' mixing indices\n", a.scene); rc = 1; }
     particle_mix_free(&pmix);
     free(taps.phi);
