@@ -880,6 +880,50 @@ static void json_cycles(FILE *fp, const char *key, int c)
     else fprintf(fp, "  \"%s\": %d,\n", key, c);
 }
 
+/* The lag of the grains' dispersion the mixer uses: the lag asked for, or
+ * the longest shorter one with samples (a run of fewer cycles than the lag
+ * has none at it); auto (o->dlag 0): the lag whose tracers follow the run's
+ * own grains best over the run's cycles (both starts, rms; each lag's in
+ * rms[l]), lag 4 when the run recorded no grains' indices. *dtot_out gets
+ * the lag's sums (malloc'd, also on failure). 0, or -1 with err. */
+static int choose_lag(const fields_file *ff, const mix_opts *o, dispersion *dsp, const truth *tr, double **dtot_out,
+                      int *dlag_used, int *dlag_idx, int *lag_chosen, double r_lag_rms[][2], char *err, size_t errlen)
+{
+    double *dtot = *dtot_out = malloc(sizeof(double) * (size_t)dsp->nx * dsp->ny * GF_DISP_SUMS);
+    if (!dtot) { snprintf(err, errlen, "out of memory"); return -1; }
+    int l = 0;
+    while (l + 1 < DISP_LAGS && dispersion_lags[l] < (o->dlag ? o->dlag : 4)) ++l;
+    while (!lag_sums(dsp, l, dtot) && l > 0) --l;
+    if (o->dlag == 0 && tr->n >= 5) {
+        double best = INFINITY;
+        int lbest = l;
+        mix_opts oc = *o;
+        oc.cycles = tr->n - 1;
+        oc.pair_r2 = dsp->pair_r2;
+        double *cv = malloc(sizeof(double) * 2 * (size_t)tr->n);
+        for (int q = 0; cv && q < DISP_LAGS; ++q) {
+            r_lag_rms[q][0] = r_lag_rms[q][1] = -1.0;
+            if (!lag_sums(dsp, q, dtot)) continue;
+            oc.dlag = dispersion_lags[q];
+            if (curve_with(ff, &oc, dtot, cv, NULL, err, errlen)) { free(cv); cv = NULL; break; }
+            double e[2] = { 0.0, 0.0 };
+            for (long c = 0; c < tr->n; ++c)
+                for (int w = 0; w < 2; ++w) e[w] += (cv[2 * c + w] - tr->l[2 * c + w]) * (cv[2 * c + w] - tr->l[2 * c + w]);
+            r_lag_rms[q][0] = sqrt(e[0] / tr->n);
+            r_lag_rms[q][1] = sqrt(e[1] / tr->n);
+            if (r_lag_rms[q][0] + r_lag_rms[q][1] < best) { best = r_lag_rms[q][0] + r_lag_rms[q][1]; lbest = q; }
+        }
+        if (!cv) return -1;
+        free(cv);
+        l = lbest;
+        *lag_chosen = (int)tr->n - 1;
+        dispersion_get(dsp, l, -1, dtot);
+    }
+    *dlag_used = dispersion_lags[l];
+    *dlag_idx = l;
+    return 0;
+}
+
 int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *r, char *err, size_t errlen)
 {
     char path[1100];
@@ -896,47 +940,9 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     double *dtot = NULL;
     int dlag_used = 0, dlag_idx = 0, lag_chosen = 0;   /* lag_chosen: the cycles auto chose the lag over */
     double r_lag_rms[DISP_LAGS][2];
-    if (dsp.sums[0][0]) {
-        dtot = malloc(sizeof(double) * (size_t)dsp.nx * dsp.ny * GF_DISP_SUMS);
-        if (!dtot) {
-            snprintf(err, errlen, "out of memory");
-            free(tr.l); dispersion_free(&dsp); fields_file_free(&ff);
-            return -1;
-        }
-        /* the lag asked for, or the longest shorter one with samples (a run
-         * of fewer cycles than the lag has none at it); auto: the lag whose
-         * tracers follow the run's own grains best over the run's cycles
-         * (both starts, rms), lag 4 when the run recorded no grains' indices */
-        int l = 0;
-        while (l + 1 < DISP_LAGS && dispersion_lags[l] < (o->dlag ? o->dlag : 4)) ++l;
-        while (!lag_sums(&dsp, l, dtot) && l > 0) --l;
-        if (o->dlag == 0 && tr.n >= 5) {
-            double best = INFINITY;
-            int lbest = l;
-            mix_opts oc = *o;
-            oc.cycles = tr.n - 1;
-            oc.pair_r2 = dsp.pair_r2;
-            double *cv = malloc(sizeof(double) * 2 * (size_t)tr.n);
-            for (int q = 0; cv && q < DISP_LAGS; ++q) {
-                r_lag_rms[q][0] = r_lag_rms[q][1] = -1.0;
-                if (!lag_sums(&dsp, q, dtot)) continue;
-                oc.dlag = dispersion_lags[q];
-                if (curve_with(&ff, &oc, dtot, cv, NULL, err, errlen)) { free(cv); cv = NULL; break; }
-                double e[2] = { 0.0, 0.0 };
-                for (long c = 0; c < tr.n; ++c)
-                    for (int w = 0; w < 2; ++w) e[w] += (cv[2 * c + w] - tr.l[2 * c + w]) * (cv[2 * c + w] - tr.l[2 * c + w]);
-                r_lag_rms[q][0] = sqrt(e[0] / tr.n);
-                r_lag_rms[q][1] = sqrt(e[1] / tr.n);
-                if (r_lag_rms[q][0] + r_lag_rms[q][1] < best) { best = r_lag_rms[q][0] + r_lag_rms[q][1]; lbest = q; }
-            }
-            if (!cv) { free(tr.l); free(dtot); dispersion_free(&dsp); fields_file_free(&ff); return -1; }
-            free(cv);
-            l = lbest;
-            lag_chosen = (int)tr.n - 1;
-            dispersion_get(&dsp, l, -1, dtot);
-        }
-        dlag_used = dispersion_lags[l];
-        dlag_idx = l;
+    if (dsp.sums[0][0] && choose_lag(&ff, o, &dsp, &tr, &dtot, &dlag_used, &dlag_idx, &lag_chosen, r_lag_rms, err, errlen)) {
+        free(tr.l); free(dtot); dispersion_free(&dsp); fields_file_free(&ff);
+        return -1;
     }
     flow_data fd;
     mix_opts ou = *o;
