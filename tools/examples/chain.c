@@ -19,6 +19,12 @@
  *    calibration says, a tenth of a period of driving; check: the mass is
  *    the disks' mass within 1 % and conserved to its rounding, no cell
  *    above rho_c, a bed on the floor (the top row about empty).
+ * 5. mixer (a build with the mixing stage): 4000 tracers through the
+ *    particles' phase-resolved flow for 20 periods, a bottom/top start;
+ *    check: the start is segregated (Lacey below 0.1) and mixing raised it.
+ * 6. envelope (a build with the online stage): a 2 x 2 table of the
+ *    calibration around this drive, written, opened in place and queried
+ *    between its nodes; check: inside, and p0 is the fit's.
  * Exit 0 and the line "chain: ok" when all holds (or, in a build without
  * one of the stages, when the scene is accepted), 1 otherwise.
  */
@@ -178,6 +184,73 @@ int main(void)
           0.0);
     check(rmax <= c.rho_c, "the model's densest cell", rmax, c.rho_c);
     check(h1.top_rho < 0.01, "the model's top row", h1.top_rho, 0.0);
+#if GF_HAVE_MIX
+    /* mixer: tracers through the particles' phase-resolved flow, a
+     * bottom/top start; mixing can only raise the Lacey index from the
+     * segregated start */
+    const int nfr = k.frames, ncell = k.nx * k.ny;
+    float *fl = room(sizeof(float) * 3 * (size_t)nfr * ncell, "the flow's frames");
+    if (!fl) return 1;
+    for (int fr = 0; fr < nfr; ++fr)
+        for (int q = 0; q < ncell; ++q) {
+            gf_field_cell cell;
+            if (!call(gf_fields_cell(f, fr, q % k.nx, q / k.nx, &cell), "gf_fields_cell")) return 1;
+            const size_t at = (size_t)fr * ncell + q;
+            fl[at] = (float)cell.vx;
+            fl[(size_t)nfr * ncell + at] = (float)cell.vy;
+            fl[2 * (size_t)nfr * ncell + at] = (float)cell.phi;
+        }
+    gf_flow_desc fd = { .nx = k.nx, .ny = k.ny, .frames = nfr, .cx = (float)k.cx, .cy = (float)k.cy,
+                        .period = (float)s.period, .vx = fl, .vy = fl + (size_t)nfr * ncell,
+                        .rho = fl + 2 * (size_t)nfr * ncell, .rho_min = 0.05f, .diffusivity = GF_HAVE_NOISE ? 0.01f : 0.0f,
+                        .sample_cell = 2.0f, .seed = 1, .project = 1, .interp = GF_MIX_CONSERVATIVE };
+    const size_t nm = gf_mix_bytes(&fd);
+    void *bm = room(nm, "gf_mix_bytes");
+    enum { NTR = 4000 };
+    float *tx = room(sizeof(float) * 2 * NTR, "tracers"), *ty = tx ? tx + NTR : NULL;
+    uint8_t *col = room(NTR, "colours");
+    gf_mixer *m = NULL;
+    if (!bm || !tx || !col || !call(gf_mix_init(&m, &fd, bm, nm, NULL), "gf_mix_init")) return 1;
+    double lacey0 = 0.0, lacey1 = 0.0;
+    const int steps = gf_mix_steps_per_period(m), periods = 20;
+    if (!call(gf_mix_seed(m, tx, ty, NTR), "gf_mix_seed") ||
+        !call(gf_mix_colour_halves(m, tx, ty, NTR, 1, col), "gf_mix_colour_halves") ||
+        !call(gf_mix_indices(m, tx, ty, col, NTR, &lacey0, NULL), "gf_mix_indices") ||
+        !call(gf_mix_advect(m, tx, ty, NTR, 0.0, periods, steps, 1), "gf_mix_advect") ||
+        !call(gf_mix_indices(m, tx, ty, col, NTR, &lacey1, NULL), "gf_mix_indices"))
+        return 1;
+    printf("chain: mixer: %d tracers in %zu bytes, %d periods of %d steps: Lacey (bottom/top) %.3f -> %.3f\n", NTR, nm,
+           periods, steps, lacey0, lacey1);
+    check(lacey0 < 0.1, "the segregated start's Lacey index", lacey0, 0.0);
+    check(lacey1 > lacey0, "the Lacey index after mixing, above the start's", lacey1, lacey0);
+    free(col); free(tx); free(bm); free(fl);
+#endif
+#if GF_HAVE_ONLINE
+    /* envelope: a 2 x 2 table of the calibration around this drive, read
+     * back in place and queried between its nodes (all nodes alike: the
+     * query gives the node's values) */
+    const float gam[2] = { (float)(0.9 * s.gamma), (float)(1.1 * s.gamma) };
+    const float per[2] = { (float)(0.9 * s.period), (float)(1.1 * s.period) };
+    gf_env_node node = { .censored = 0 };
+    const double slip = isfinite(r.slip_length) && r.slip_length > 0.0 ? r.slip_length : 0.0;
+    const double nv[GF_ENV_NQ] = { r.p0, r.rho_c, r.c, r.eta0, slip, 0.01, 100.0, 50.0, 0.5 };
+    for (int q = 0; q < GF_ENV_NQ; ++q) { node.value[q] = (float)nv[q]; node.sigma[q] = (float)(0.1 * nv[q]); }
+    const gf_env_node nodes[4] = { node, node, node, node };
+    const size_t ne = gf_env_table_bytes(2, 2);
+    void *be = room(ne, "gf_env_table_bytes");
+    gf_env_table tab;
+    gf_env_estimate est;
+    const char *why = NULL;
+    if (!be || !call(gf_env_table_write(be, ne, 2, gam, 2, per, nodes, 0u, 1u), "gf_env_table_write")) return 1;
+    if (gf_env_table_open(&tab, be, ne, &why) != GF_OK) { fprintf(stderr, "chain: table refused: %s\n", why); return 1; }
+    if (!call(gf_env_query(&tab, (float)s.gamma, (float)s.period, &est), "gf_env_query")) return 1;
+    printf("chain: envelope: 2 x 2 table in %zu bytes; at Gamma %.2f, T %.2f (inside %d): p0 %.4f, eta0 %.4f\n", ne,
+           est.gamma, est.period, est.inside, est.value[GF_ENV_P0], est.value[GF_ENV_ETA0]);
+    check(est.inside == 1, "the query inside the table", est.inside, 1);
+    check(fabs(est.value[GF_ENV_P0] / (float)r.p0 - 1.0) < 1e-6, "the table's p0 against the fit's", est.value[GF_ENV_P0],
+          r.p0);
+    free(be);
+#endif
     free(rho); free(bh); free(bc); free(bf); free(bd);
     if (fails) return 1;
 #else
