@@ -243,3 +243,26 @@ int gf_parse(const gf_cmd *c, int argc, char **argv, gf_arg_fn fn, void *ctx)
     }
     return 0;
 }
+
+int gf_arg_one(const gf_arg *a, const char **slot, const char *noun, const char *accepted)
+{
+    if (*slot) {
+        char label[128];
+        fprintf(stderr, "%s: a second %s '%s'; accepted: %s\n", gf_label(a->cmd, label, sizeof label), noun, a->val,
+                accepted);
+        return -1;
+    }
+    *slot = a->val;
+    return 0;
+}
+
+int gf_arg_push(const gf_arg *a, char **list, int *n, int max)
+{
+    if (*n >= max) {
+        char label[128];
+        fprintf(stderr, "%s: more than %d %s options\n", gf_label(a->cmd, label, sizeof label), max, a->name);
+        return -1;
+    }
+    list[(*n)++] = (char *)a->val;
+    return 0;
+}

@@ -79,6 +79,12 @@ const char *gf_label(const gf_cmd *c, char *buf, size_t n);
 const char *gf_accepted(const gf_opt *o, char *buf, size_t n);
 /* Every option of the command, "--out DIR, --quiet, ...", into buf. */
 const char *gf_option_list(const gf_cmd *c, char *buf, size_t n);
+/* A command's single positional word (the scene, say) into *slot: 0, or -1
+ * after "LABEL: a second NOUN 'WORD'; accepted: ACCEPTED" when it has one. */
+int gf_arg_one(const gf_arg *a, const char **slot, const char *noun, const char *accepted);
+/* A repeated option's value (--set) onto list[*n]: 0, or -1 after "LABEL:
+ * more than MAX OPT options" when the list is full. */
+int gf_arg_push(const gf_arg *a, char **list, int *n, int max);
 /* "LABEL: OPT 'VALUE'; accepted: ..." for a value the command refuses
  * (the accepted part from the table). Returns -1. */
 int gf_arg_bad(const gf_arg *a);

@@ -126,9 +126,7 @@ static int ensemble_arg(void *ctx, const gf_arg *g)
     ensemble_args *a = ctx;
     switch (g->key) {
     case 0:
-        if (a->scene) { fprintf(stderr, "granflow ensemble: a second scene '%s'; accepted: one SCENE.ini\n", g->val); return -1; }
-        a->scene = g->val;
-        return 0;
+        return gf_arg_one(g, &a->scene, "scene", "one SCENE.ini");
     case E_REAL: a->n = g->l; return 0;
     case E_THREADS: a->threads = g->l; return 0;
     case E_SPF: a->spf = g->l; return 0;
@@ -139,9 +137,7 @@ static int ensemble_arg(void *ctx, const gf_arg *g)
     case FIELDS_OPT_CSV: a->formats |= FIELDS_CSV; return 0;
     case FIELDS_OPT_VTK: a->formats |= FIELDS_VTK; return 0;
     case E_SET:
-        if (a->nsets == 64) { fprintf(stderr, "granflow ensemble: more than 64 --set options\n"); return -1; }
-        a->sets[a->nsets++] = (char *)g->val;
-        return 0;
+        return gf_arg_push(g, a->sets, &a->nsets, 64);
     }
     return -1;
 }

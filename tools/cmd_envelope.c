@@ -719,9 +719,7 @@ static int envelope_arg(void *ctx, const gf_arg *g)
     if (g->key >= MIX_KEY_FIRST) return mix_set_option(&e->mo, g);
     switch (g->key) {
     case 0:
-        if (e->scene) { fprintf(stderr, "granflow envelope: a second scene '%s'; accepted: one SCENE.ini\n", g->val); return -1; }
-        e->scene = g->val;
-        return 0;
+        return gf_arg_one(g, &e->scene, "scene", "one SCENE.ini");
     case EN_GAMMA: a->have_g = 1; return parse_axis(g->name, g->val, g->opt->accepted, 0.0, 0, &e->ga);
     case EN_PERIOD: a->have_p = 1; return parse_axis(g->name, g->val, g->opt->accepted, 0.0, 1, &e->pa);
     case EN_THREADS: a->threads = g->l; return 0;
@@ -732,14 +730,12 @@ static int envelope_arg(void *ctx, const gf_arg *g)
     case EN_QUIET: e->quiet = 1; return 0;
     case EN_SET: {
         const char *v = g->val;
-        if (e->nsets == 64) { fprintf(stderr, "granflow envelope: more than 64 --set options\n"); return -1; }
         if (!strncmp(v, "drive.gamma=", 12) || !strncmp(v, "drive.period=", 13)) {
             fprintf(stderr, "granflow envelope: --set %s: the grid gives drive.gamma and drive.period; accepted: "
                     "--gamma A:B:N and --period P:Q:M for them, --set for any other key\n", v);
             return -1;
         }
-        a->sets[e->nsets++] = (char *)v;
-        return 0;
+        return gf_arg_push(g, a->sets, &e->nsets, 64);
     }
     }
     return -1;

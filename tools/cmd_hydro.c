@@ -59,13 +59,9 @@ static int hydro_arg(void *ctx, const gf_arg *g)
     hydro_args *a = ctx;
     switch (g->key) {
     case 0:
-        if (a->scene) { fprintf(stderr, "granflow hydro: a second scene '%s'; accepted: one SCENE.ini\n", g->val); return -1; }
-        a->scene = g->val;
-        return 0;
+        return gf_arg_one(g, &a->scene, "scene", "one SCENE.ini");
     case H_SET:
-        if (a->nsets == 64) { fprintf(stderr, "granflow hydro: more than 64 --set options\n"); return -1; }
-        a->sets[a->nsets++] = (char *)g->val;
-        return 0;
+        return gf_arg_push(g, a->sets, &a->nsets, 64);
     case H_OUT: a->out = g->val; return 0;
     case H_COMPARE: a->compare = g->val; return 0;
     case H_QUIET: a->quiet = 1; return 0;

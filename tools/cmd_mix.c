@@ -226,9 +226,7 @@ static int compare_mixers_arg(void *ctx, const gf_arg *g)
     case MX_QUIET: a->o.quiet = 1; return 0;
     case MX_THREADS: a->threads = g->l; return 0;
     case MX_SET:
-        if (a->nsets == 64) { fprintf(stderr, "granflow compare-mixers: more than 64 --set options\n"); return -1; }
-        a->sets[a->nsets++] = (char *)g->val;
-        return 0;
+        return gf_arg_push(g, a->sets, &a->nsets, 64);
     }
     return -1;
 }

@@ -77,13 +77,9 @@ static int plan_arg(void *ctx, const gf_arg *g)
     plan_args *a = ctx;
     switch (g->key) {
     case 0:
-        if (a->path) { fprintf(stderr, "granflow plan: a second scene '%s'; accepted: one SCENE.ini\n", g->val); return -1; }
-        a->path = g->val;
-        return 0;
+        return gf_arg_one(g, &a->path, "scene", "one SCENE.ini");
     case P_SET:
-        if (a->nsets == 64) { fprintf(stderr, "granflow plan: more than 64 --set options\n"); return -1; }
-        a->sets[a->nsets++] = (char *)g->val;
-        return 0;
+        return gf_arg_push(g, a->sets, &a->nsets, 64);
     case P_TRACERS: a->tracers = g->l; return 0;
     }
     return -1;
