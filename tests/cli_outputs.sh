@@ -105,12 +105,17 @@ else bad "default outputs: fields.gff and pictures, no CSV or VTK" "$(ls "$T/thr
 
 for sig in INT TERM; do
     d=$T/int_$sig
-    "$GF" run "$SMOKE" --set run.cycles=40 --out "$d" --checkpoint-every 1000 --quiet >"$T/$sig.json" 2>"$T/$sig.err" &
+    "$GF" run "$SMOKE" --set run.cycles=40 --out "$d" --checkpoint-every 1000 >"$T/$sig.json" 2>"$T/$sig.err" &
     pid=$!
-    # settling of smoke-200 takes about half a second and 40 cycles about
-    # five: 1.5 s is inside driving, long before the end; the first regular
-    # checkpoint (cycle 1000) is never reached, so the interruption writes it
-    sleep 1.5
+    # the signal once driving has begun (the progress line says "driven";
+    # 40 cycles take about five seconds here, many times that under the
+    # sanitizers); the first regular checkpoint (cycle 1000) is never
+    # reached, so the interruption writes it
+    for _ in $(seq 1 600); do
+        grep -q "driven, cycle" "$T/$sig.err" 2>/dev/null && break
+        kill -0 $pid 2>/dev/null || break
+        sleep 0.1
+    done
     kill -$sig $pid
     wait $pid
     rc=$?
