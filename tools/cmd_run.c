@@ -682,7 +682,6 @@ int cmd_run(int argc, char **argv)
                 cycles_done ? "at the end of a driven cycle" : "while settling", cycles_done,
                 res.interrupt_checkpoint ? "it goes on with --resume " : "no checkpoint was written (--checkpoint-every N "
                 "makes one on interruption)", res.interrupt_checkpoint ? ck_path : "");
-        rc = 128 + res.interrupted;
     }
     int outputs_failed = 0;
     free(scene_text);
@@ -690,7 +689,7 @@ int cmd_run(int argc, char **argv)
     if (pmix.failed) { fprintf(stderr, "%s: out of memory for the particles' mixing indices\n", a.scene); rc = 1; }
     particle_mix_free(&pmix);
     free(taps.phi);
-    if (res.interrupted && rc == 1) rc = 128 + res.interrupted;   /* the signal's status wins */
+    if (res.interrupted) rc = 128 + res.interrupted;   /* the signal's status wins over a failed output */
     printf("{%s,\"outputs\":\"%s\"}\n", json, outputs_failed || pout_failed || ck.failed ? "failed" : "ok");
     fields_file_free(&ff);
     fields_file_free(&ff_first);

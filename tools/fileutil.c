@@ -53,19 +53,25 @@ int file_slurp(const char *path, char **text, size_t max_bytes, char *err, size_
     return 0;
 }
 
+/* The folder holding path: "." for a bare name, "/" for one at the root
+ * (out may be path itself). */
+static void parent_of(const char *path, char *out, size_t n)
+{
+    if (out != path) snprintf(out, n, "%s", path);
+    char *slash = strrchr(out, '/');
+    if (!slash) snprintf(out, n, ".");
+    else if (slash == out) out[1] = '\0';
+    else *slash = '\0';
+}
+
 FILE *file_open_tmp(const char *path, char *tmp, size_t tmplen, char *err, size_t errlen)
 {
     snprintf(tmp, tmplen, "%s.tmp.%ld", path, (long)getpid());
     FILE *fp = fopen(tmp, "wb");
     if (!fp && errno == ENOENT) {   /* its folder not made yet: make it, as the path checks promise */
-        char dir[1024];
-        snprintf(dir, sizeof dir, "%s", path);
-        char *slash = strrchr(dir, '/');
-        if (slash && slash != dir) {
-            *slash = '\0';
-            char e2[1200];
-            if (file_mkdirs(dir, e2, sizeof e2) == 0) fp = fopen(tmp, "wb");
-        }
+        char dir[1024], e2[1200];
+        parent_of(path, dir, sizeof dir);
+        if (file_mkdirs(dir, e2, sizeof e2) == 0) fp = fopen(tmp, "wb");
     }
     if (!fp)
         snprintf(err, errlen, "%s: cannot write (through the temporary %s): %s; accepted: a path in an existing, "
@@ -141,11 +147,7 @@ int file_check_writable(const char *path, char *err, size_t errlen)
     /* its folder, or where that does not exist yet the nearest parent that
      * does (the writers make the folders on the way) */
     char dir[1024];
-    snprintf(dir, sizeof dir, "%s", path);
-    char *slash = strrchr(dir, '/');
-    if (!slash) snprintf(dir, sizeof dir, ".");
-    else if (slash == dir) dir[1] = '\0';
-    else *slash = '\0';
+    parent_of(path, dir, sizeof dir);
     if (stat(dir, &sb) != 0) {
         if (file_check_dir_writable(dir, err, errlen)) {
             char why[1100];
@@ -171,13 +173,7 @@ int file_check_dir_writable(const char *dir, char *err, size_t errlen)
     char buf[1024];
     snprintf(buf, sizeof buf, "%s", dir);
     struct stat sb;
-    for (;;) {
-        if (stat(buf, &sb) == 0) break;
-        char *slash = strrchr(buf, '/');
-        if (!slash) { snprintf(buf, sizeof buf, "."); continue; }
-        if (slash == buf) { buf[1] = '\0'; continue; }
-        *slash = '\0';
-    }
+    while (stat(buf, &sb) != 0) parent_of(buf, buf, sizeof buf);
     if (!S_ISDIR(sb.st_mode)) {
         snprintf(err, errlen, "%s: %s%s is not a folder; accepted: a folder, or a path where one can be made", dir,
                  strcmp(buf, dir) ? "its part " : "", strcmp(buf, dir) ? buf : "exists and");
