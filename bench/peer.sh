@@ -3,7 +3,17 @@
 # count, one after the other, on this machine.
 #
 #   bench/peer.sh [--granflow PATH] [--scene vshake-2000] [--repeats N] [--seeds N]
-#                 [--threads T] [--drive-steps S]
+#                 [--threads T] [--drive-steps S] [--table]
+#
+# --table: the speed table of the project (bench/README.md), in one run, each
+# repeat interleaving: granflow one worker, LAMMPS serial, granflow --threads 2,
+# LAMMPS on two MPI ranks (mpirun -np 2), then, while a busy loop keeps one
+# core busy, granflow one worker and two. Wall times are of the whole process
+# (start-up included), medians over the repeats; the ratios:
+#   lammps serial / granflow one worker
+#   lammps two ranks / granflow two workers
+#   granflow two workers / one, as it is
+#   granflow two workers / one, one core kept busy
 #
 # Timing: for each repeat, granflow then LAMMPS on the default seed; prints the
 # median wall time of each and their ratio (particle-steps per second).
@@ -19,6 +29,7 @@ repeats=3
 seeds=0
 threads=1
 drive=""
+table=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --granflow) gf=$2; shift 2 ;;
@@ -27,6 +38,7 @@ while [ $# -gt 0 ]; do
     --seeds) seeds=$2; shift 2 ;;
     --threads) threads=$2; shift 2 ;;
     --drive-steps) drive=$2; shift 2 ;;
+    --table) table=1; shift ;;
     *) echo "peer.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -71,6 +83,42 @@ run_lmp() { # seed -> prints "wall mean_ke mean_com_y" (driven phase, thermo sam
       '$1 ~ /^[0-9]+$/ && NF == 5 && $1 > s {k += $4; c += $5; m++} END {print w, k/m, c/m}' "$tmp/screen.txt"
 }
 median() { sort -g | awk '{a[NR]=$1} END{ if (NR%2) print a[(NR+1)/2]; else print (a[NR/2]+a[NR/2+1])/2 }'; }
+
+wall_of() { # command... -> prints the process wall time in seconds
+  local t0 t1
+  t0=$(date +%s.%N)
+  "$@" > /dev/null 2>&1 || { echo "peer.sh: failed: $*" >&2; exit 1; }
+  t1=$(date +%s.%N)
+  awk -v a="$t0" -v b="$t1" 'BEGIN{printf "%.3f", b-a}'
+}
+if [ "$table" = 1 ]; then
+  [ $have_lmp = 1 ] || { echo "peer.sh: --table needs lmp and mpirun (apt-get install lammps openmpi-bin)" >&2; exit 2; }
+  cp "$lin" "$tmp/in.lmp"
+  gfrun() { "$gf" run "$ini" --quiet --set run.cycles="$cycles" --threads "$1"; }
+  lmp1() { lmp -in "$tmp/in.lmp" -var settle_steps "$settle_steps" -var drive_steps "$drive" -var thermo_every 1000 -log none -screen none; }
+  lmp2() { mpirun --allow-run-as-root -np 2 lmp -in "$tmp/in.lmp" -var settle_steps "$settle_steps" -var drive_steps "$drive" \
+             -var thermo_every 1000 -log none -screen none; }
+  for f in g1 l1 g2 l2 b1 b2; do : > "$tmp/$f"; done
+  for r in $(seq 1 "$repeats"); do
+    a=$(wall_of gfrun 1); echo "$a" >> "$tmp/g1"
+    b=$(wall_of lmp1); echo "$b" >> "$tmp/l1"
+    c=$(wall_of gfrun 2); echo "$c" >> "$tmp/g2"
+    e=$(wall_of lmp2); echo "$e" >> "$tmp/l2"
+    sh -c 'while :; do :; done' & hog=$!
+    f=$(wall_of gfrun 1); echo "$f" >> "$tmp/b1"
+    g=$(wall_of gfrun 2); echo "$g" >> "$tmp/b2"
+    kill $hog; wait $hog 2>/dev/null || true
+    echo "repeat $r wall_s: granflow 1 worker $a, lammps serial $b, granflow 2 workers $c, lammps 2 ranks $e; one core busy: granflow 1 worker $f, 2 workers $g"
+  done
+  for f in g1 l1 g2 l2 b1 b2; do eval "m_$f=$(median < "$tmp/$f")"; done
+  echo "median wall_s: granflow 1 worker $m_g1, lammps serial $m_l1, granflow 2 workers $m_g2, lammps 2 ranks $m_l2; one core busy: granflow 1 worker $m_b1, 2 workers $m_b2"
+  awk -v g1="$m_g1" -v l1="$m_l1" -v g2="$m_g2" -v l2="$m_l2" -v b1="$m_b1" -v b2="$m_b2" 'BEGIN{
+    printf "lammps serial / granflow one worker     %.2f\n", l1 / g1
+    printf "lammps two ranks / granflow two workers %.2f\n", l2 / g2
+    printf "granflow two workers / one              %.2f\n", g1 / g2
+    printf "the same, one core kept busy            %.2f\n", b1 / b2 }'
+  exit 0
+fi
 
 if [ "$repeats" -gt 0 ]; then
   : > "$tmp/gf.t"; : > "$tmp/lmp.t"

@@ -31,7 +31,7 @@ endforeach
 # stiff contacts, the time-step limit, Gamma = 20, a full lid, a tall column,
 # diameters 1:5 (each test says what it asserts)
 test('extreme', executable('test_extreme', 'test_extreme.c', dependencies: [granflow_dep, check_dep, m_dep],
-     c_args: simd_args), suite: 'dem', timeout: 300)
+     include_directories: test_inc, c_args: simd_args), suite: 'dem', timeout: 300)
 endif
 if have_tools
 test('scene', executable('test_scene', 'test_scene.c', dependencies: [tools_dep, check_dep]), suite: 'scene')

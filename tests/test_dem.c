@@ -795,6 +795,39 @@ START_TEST(test_threads_same_bits)
 }
 END_TEST
 
+/* A team that leaves its calls (as it does when another process holds the
+ * cores: here forced by a leave score below zero, so that it leaves at the
+ * second step of every call) hands the rest of each call, and the next
+ * calls, to one worker: the same bits as one worker all along, every step
+ * past the first two of each team call counted as solo (GF_SOLO_CALLS = 16
+ * calls alone after each). A failure in the solo part: dem.extreme's
+ * test_allow_unstable_dt. */
+START_TEST(test_threads_leave_same_bits)
+{
+    gf_scene s = dense_bed_scene();
+    s.count = 600; s.width = 30.0; s.settle_time = 12.0;
+    const long settle = gf_scene_settle_steps(&s);
+    solver a = make(&s), b = make(&s);
+    ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
+    step_to(a.d, settle, 20000);
+    const size_t nck = gf_dem_checkpoint_bytes(a.d);
+    void *ck = malloc(nck);
+    ck_assert_int_eq(gf_dem_checkpoint(a.d, ck, nck), GF_OK);
+    ck_assert_int_eq(gf_dem_restore(b.d, ck, nck), GF_OK);
+    b.d->leave_at = -1;
+    assert_dense_driven(a.d, settle + 8000, "leave");
+    /* 40 calls of 200: calls 0, 17 and 34 start a team, which leaves after 2 steps */
+    for (int k = 0; k < 40; ++k) ck_assert_int_eq(gf_dem_step_threads(b.d, 200, 2), GF_OK);
+    ck_assert_uint_eq(particle_hash(a.d, 0), particle_hash(b.d, 0));
+    gf_dem_stats sa = gf_dem_get_stats(a.d), sb = gf_dem_get_stats(b.d);
+    ck_assert(sa.ke == sb.ke && sa.com_y == sb.com_y && sa.contacts == sb.contacts && sa.step == sb.step);
+    ck_assert(sa.mean_ke_driven == sb.mean_ke_driven);
+    ck_assert_int_eq(sa.solo_steps, 0);
+    ck_assert_int_eq(sb.solo_steps, 8000 - 3 * 2);
+    free(ck); free(a.buf); free(b.buf);
+}
+END_TEST
+
 /* Too little memory is a status; the lattice fills rows from the floor. */
 /* Taps: each cycle is one period of the vertical wall motion A (1 - cos w t)
  * followed by tap_rest at rest (the floor back at 0, at rest); the cycle is
@@ -1077,6 +1110,7 @@ static Suite *dem_suite(void)
     tcase_set_timeout(det, 300);
     tcase_add_test(det, test_determinism);
     tcase_add_test(det, test_threads_same_bits);
+    tcase_add_test(det, test_threads_leave_same_bits);
     tcase_add_test(det, test_determinism_variants);
     suite_add_tcase(su, det);
     /* the variants alone, for the reduced profiles (CK_RUN_CASE=variants):

@@ -30,6 +30,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "granflow/granflow.h"
+#include "dem/dem_internal.h"
 
 #include "builders.h"
 #include "test_solver.h"
@@ -591,7 +592,11 @@ END_TEST
  * Measured: at 0.9 the call from step 40 to 50 failed (at step 40, kept,
  * KE was already 5.8e3 against 1.6e-3 at the start, overlap 0.11; without
  * the watch KE reached 1e5 and overlaps 0.6 within 1000 steps); at 0.5,
- * GF_OK after 4000 steps, overlap 7.7e-4, KE 1.6e-3. */
+ * GF_OK after 4000 steps, overlap 7.7e-4, KE 1.6e-3. The blow-up at 0.9 also
+ * inside the one-worker part of a threaded call: a team of two told to
+ * leave at once (leave score below zero) hands steps 3 onwards of a call of
+ * 100 to one worker, which meets the blow-up there; the state is that of
+ * the call's start all the same. */
 START_TEST(test_allow_unstable_dt)
 {
     gf_scene s = gf_scene_default();
@@ -639,6 +644,16 @@ START_TEST(test_allow_unstable_dt)
                 "%.3g, KE %.3g\n", fracs[q], u.dt / gf_dem_dt_limit(&u), gf_status_str(st), k, t.max_overlap, t.ke);
         if (q == 0) {
             ck_assert_int_eq(st, GF_ERR_UNSTABLE);
+            ck_assert_int_eq(gf_dem_init(&dm, &u, buf, n), GF_OK);
+            ck_assert_int_eq(gf_dem_set_particles(dm, N, x, y, vx, vy, w, d, 0.05f, NULL), GF_OK);
+            dm->leave_at = -1;
+            gf_dem_view b = gf_dem_get_view(dm);
+            const float y0 = b.y[0], vy0 = b.vy[0];
+            ck_assert_int_eq(gf_dem_step_threads(dm, 100, 2), GF_ERR_UNSTABLE);
+            gf_dem_view c = gf_dem_get_view(dm);
+            ck_assert_int_eq(gf_dem_get_stats(dm).step, 0);
+            ck_assert(c.y[0] == y0 && c.vy[0] == vy0);
+            ck_assert_int_eq(gf_dem_get_stats(dm).solo_steps, 98);
         } else {
             ck_assert_int_eq(st, GF_OK);
             ck_assert_msg(t.max_overlap < 2.0 * ov_settled, "overlap %g", t.max_overlap);

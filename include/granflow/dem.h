@@ -79,6 +79,8 @@ typedef struct gf_dem_stats {
     long driven_steps;     /**< steps taken with the drive on */
     double mean_ke_driven; /**< total translational KE averaged over the driven steps */
     double mean_com_y_driven; /**< centre-of-mass height averaged over the driven steps */
+    long solo_steps;       /**< steps gf_dem_step_threads ran on one worker because the cores were busy
+                                (another process held them); the bits are the same either way */
 } gf_dem_stats;
 
 /**
@@ -163,6 +165,13 @@ gf_status gf_dem_step_worker(gf_dem *dem, long nsteps, int tid, int nthreads);
  * Only in builds with the `threads` option; elsewhere it returns GF_ERR_ARG
  * for nthreads > 1. Thread stacks are mapped by the C library's
  * pthread_create, the only memory not taken from the caller's buffer.
+ * A worker that waits long at a barrier hands its core back (sched_yield).
+ * When the workers keep doing so (about eight steps in a row: another
+ * process holds a core, and a team would step at the pace of its slowest
+ * time slice), the team ends at the next step, the calling thread does the
+ * rest of the call alone, and so do the next 16 calls before a team is
+ * tried again. gf_dem_stats.solo_steps counts those steps. The bits do not
+ * depend on any of it.
  */
 gf_status gf_dem_step_threads(gf_dem *dem, long nsteps, int nthreads);
 

@@ -239,6 +239,7 @@ gf_status gf_dem_init(gf_dem **out, const gf_scene *s, void *buf, size_t size)
     gf_dem *d = GF_TAKE(&a, gf_dem, 1);
     if (!d) return GF_ERR_CAPACITY;
     memset(d, 0, sizeof *d);
+    d->leave_at = GF_LEAVE_AT;
     layout(&a, d, &k);
     if (a.overflow) return GF_ERR_CAPACITY;
     /* every array starts at zero: an instance stepped before its particles
@@ -436,6 +437,7 @@ gf_dem_stats gf_dem_get_stats(const gf_dem *d)
     st.driven_steps = d->driven_steps;
     st.mean_ke_driven = d->driven_steps ? d->sum_ke / d->driven_steps : 0.0;
     st.mean_com_y_driven = d->driven_steps ? d->sum_com_y / d->driven_steps : 0.0;
+    st.solo_steps = d->solo_steps;
     return st;
 }
 

@@ -49,7 +49,11 @@ typedef struct gf_worker_out {
     float max_disp_sq;
     int contacts;
     int finite;
+    int yields;      /* times the worker handed its core back at the step barrier before */
 } gf_worker_out;
+
+/* The hand-back score past which a team leaves its call (see step.c). */
+#define GF_LEAVE_AT 400
 
 /* Spins a worker has waited at barriers, published on a line of its own. */
 typedef struct gf_wait { _Alignas(64) long spins; } gf_wait;
@@ -178,12 +182,22 @@ struct gf_dem {
     gf_barrier barrier;
     int team;                  /* workers of the current gf_dem_step_worker call */
     int team_forces_valid, team_need_rebuild, team_relayout; /* flags as the call began */
+    int team_may_leave;        /* the team may end the call early when its waits outgrow its work */
+    long team_left;            /* steps the last call's team left to one worker (0: none) */
+    int solo_calls;            /* gf_dem_step_threads: calls still to run on one worker */
+    int leave_at;              /* the hand-back score past which a team leaves (GF_LEAVE_AT; tests lower it) */
+    long solo_steps;           /* steps gf_dem_step_threads ran on one worker for a busy machine */
     _Alignas(64) _Atomic int fail; /* gf_status set by any worker */
     gf_worker_out wout[3][GF_MAX_THREADS]; /* by step parity; [2] for the first forces of a call */
     gf_wait waited[GF_MAX_THREADS];
     float max_overlap;
     gf_dem_undo undo;
 };
+
+/* step.c: the rest of a call whose team left early (team_left steps), on
+ * one worker; a failure puts back the state of the call's start, kept by
+ * the team's gf_dem_team_begin (no new copy is taken) */
+gf_status gf_dem_team_carry_on(gf_dem *d, long nsteps);
 
 /* neighbor.c: rebuild (renumbering the particles) laid out for nt workers */
 gf_status gf_dem_rebuild(gf_dem *d, int nt);

@@ -23,11 +23,25 @@ static inline void spin_pause(void) { __asm__ __volatile__("yield"); }
 static inline void spin_pause(void) {}
 #endif
 
+/* Spins at a barrier before the worker hands its core back. */
+#define GF_SPINS_BEFORE_YIELD 4096u
+
+/* When the team gives up (team_may_leave: POSIX threads, which hand their
+ * cores back). Every step, each worker's hand-backs at the step barrier
+ * before are known to all workers alike (wout, read after a barrier); a
+ * step in which any worker handed its core back adds GF_LEAVE_MARK to a
+ * score that loses a sixteenth a step. Past GF_LEAVE_AT (about eight such
+ * steps in a row, or half the steps for a while) another process holds the
+ * cores: the team ends the call at the next step and one worker does the
+ * rest (the bits do not depend on the team). On an idle machine a step
+ * barrier waits a few microseconds, far below a hand-back. */
+#define GF_LEAVE_MARK 64
+
 /* Spins; after a while hands the core back through the team's yield hook
  * (sched_yield under POSIX threads), so a machine with fewer free cores than
  * workers degrades gracefully instead of burning whole time slices.
- * Returns the spins it waited. */
-static long barrier_wait(gf_barrier *b, int tid, long *mine)
+ * Returns the spins it waited; *yields (when given) counts the hand-backs. */
+static long barrier_wait(gf_barrier *b, int tid, long *mine, int *yields)
 {
     if (b->n <= 1) return 0;
     long e = ++*mine, total = 0;
@@ -38,7 +52,11 @@ static long barrier_wait(gf_barrier *b, int tid, long *mine)
         while (atomic_load_explicit(&b->epoch[t].v, memory_order_acquire) < e) {
             spin_pause();
             total++;
-            if (++spins >= 4096u && b->yield) { b->yield(); spins = 0; }
+            if (++spins >= GF_SPINS_BEFORE_YIELD && b->yield) {
+                b->yield();
+                spins = 0;
+                if (yields) ++*yields;
+            }
         }
     }
     return total;
@@ -112,10 +130,12 @@ typedef struct worker {
     int tid, nt;
     long sense;            /* barriers reached */
     long waited;           /* spins waited at step barriers, in all calls */
+    int yields;            /* hand-backs at the last step barrier */
+    int score;             /* hand-back score of the team (the same in every worker) */
     gf_pstate cur, nxt;    /* the buffers this step reads and writes */
 } worker;
 
-static void wait_all(worker *k) { barrier_wait(&k->d->barrier, k->tid, &k->sense); }
+static void wait_all(worker *k) { barrier_wait(&k->d->barrier, k->tid, &k->sense, NULL); }
 
 /* Worker 0, while no other worker runs: the instance takes the worker's
  * buffers as its current and spare state. */
@@ -162,8 +182,10 @@ static void force_phase(worker *k, long step, int kick, int drift, int par, int 
     o->max_disp_sq = po.max_disp_sq;
     o->contacts = contacts;
     o->finite = po.finite;
+    o->yields = k->yields;
     d->waited[t].spins = k->waited;      /* read by worker 0 at a rebuild */
-    k->waited += barrier_wait(&d->barrier, t, &k->sense);
+    k->yields = 0;
+    k->waited += barrier_wait(&d->barrier, t, &k->sense, &k->yields);
     if (kick || drift) { gf_pstate s = k->cur; k->cur = k->nxt; k->nxt = s; }
 }
 
@@ -178,6 +200,8 @@ gf_status gf_dem_team_begin(gf_dem *d, int nthreads)
     d->team_forces_valid = d->forces_valid;
     d->team_need_rebuild = d->need_rebuild;
     d->team_relayout = d->seg_team != nthreads;
+    d->team_may_leave = 0;
+    d->team_left = 0;
     atomic_store(&d->fail, GF_OK);
     /* the state as the call begins, put back if the call fails; a state
      * that is not finite is refused before anything changes */
@@ -189,7 +213,7 @@ gf_status gf_dem_step_worker(gf_dem *d, long nsteps, int tid, int nt)
 {
     if (!d || nsteps < 0 || nt != d->team || tid < 0 || tid >= nt) return GF_ERR_ARG;
     if (d->undo.refused != GF_OK) return d->undo.refused;   /* nothing was changed */
-    worker k = { d, tid, nt, 0, d->waited[tid].spins, gf_dem_cur(d), gf_dem_alt(d) };
+    worker k = { d, tid, nt, 0, d->waited[tid].spins, 0, 0, gf_dem_cur(d), gf_dem_alt(d) };
     long step = d->step;
     /* a list laid out for another team is laid out again: same pairs, same
      * order, no change of bits */
@@ -223,8 +247,10 @@ gf_status gf_dem_step_worker(gf_dem *d, long nsteps, int tid, int nt)
         gf_pstate s = k.cur; k.cur = k.nxt; k.nxt = s;
         rebuild = rebuild || any_moved_far(d, nt, out);
     }
+    int leave = 0;
     for (long s = 0; s < nsteps; ++s) {
-        int more = s + 1 < nsteps;
+        /* the last step of the call does not drift: the next call opens with it */
+        int more = s + 1 < nsteps && !leave;
         ++step;
         int par = (int)(step & 1);
         if (rebuild && !rebuild_phase(&k)) break;
@@ -237,6 +263,16 @@ gf_status gf_dem_step_worker(gf_dem *d, long nsteps, int tid, int nt)
         }
         if (!finite) { if (tid == 0) set_fail(d, GF_ERR_NANINF); break; }
         if (blown_up(d, nt, par)) { if (tid == 0) set_fail(d, GF_ERR_UNSTABLE); break; }
+        if (leave) {
+            if (tid == 0) d->team_left = nsteps - 1 - s;
+            break;
+        }
+        if (d->team_may_leave && nt > 1) {
+            int y = 0;
+            for (int q = 0; q < nt; ++q) y += d->wout[par][q].yields;
+            k.score += (y > 0 ? GF_LEAVE_MARK : 0) - k.score / 16;
+            leave = k.score > d->leave_at && s + 2 < nsteps;
+        }
         /* what was read here from wout[par] and chunk_sums[par] is written
          * again two steps on, after the next barrier */
     }
@@ -251,6 +287,22 @@ done:
         if (st != GF_OK) gf_dem_undo_restore(d);
     }
     return st;
+}
+
+gf_status gf_dem_team_carry_on(gf_dem *d, long nsteps)
+{
+    if (!d || nsteps < 0) return GF_ERR_ARG;
+    atomic_store(&d->barrier.epoch[0].v, 0);
+    d->barrier.n = 1;
+    d->barrier.yield = NULL;
+    d->team = 1;
+    d->team_forces_valid = d->forces_valid;
+    d->team_need_rebuild = d->need_rebuild;
+    d->team_relayout = d->seg_team != 1;
+    d->team_may_leave = 0;
+    d->team_left = 0;
+    atomic_store(&d->fail, GF_OK);
+    return gf_dem_step_worker(d, nsteps, 0, 1);
 }
 
 gf_status gf_dem_step(gf_dem *d, long nsteps)

@@ -27,13 +27,25 @@ static void *worker_main(void *p)
     return NULL;
 }
 
+/* Calls run on one worker after a team has left one early, before a team is
+ * tried again: a team that leaves costs its first dozen steps at the pace
+ * of the busiest core, so it is tried one call in GF_SOLO_CALLS + 1 while
+ * the cores stay busy. */
+#define GF_SOLO_CALLS 16
+
 gf_status gf_dem_step_threads(gf_dem *d, long nsteps, int nthreads)
 {
     if (!d || nthreads < 1 || nthreads > GF_MAX_THREADS) return GF_ERR_ARG;
     if (nthreads == 1) return gf_dem_step(d, nsteps);
+    if (d->solo_calls > 0) {
+        d->solo_calls--;
+        d->solo_steps += nsteps;
+        return gf_dem_step(d, nsteps);
+    }
     gf_status st = gf_dem_team_begin(d, nthreads);
     if (st != GF_OK) return st;
     d->barrier.yield = yield_core;
+    d->team_may_leave = 1;
     pthread_t th[GF_MAX_THREADS];
     worker_arg args[GF_MAX_THREADS];
     _Atomic int gate = 0;
@@ -51,7 +63,15 @@ gf_status gf_dem_step_threads(gf_dem *d, long nsteps, int nthreads)
     atomic_store(&gate, started == nthreads ? 1 : 2);
     if (started == nthreads) worker_main(&args[0]);
     for (int t = 1; t < started; ++t) pthread_join(th[t], NULL);
-    return started == nthreads ? args[0].st : gf_dem_step(d, nsteps);
+    if (started != nthreads) return gf_dem_step(d, nsteps);
+    st = args[0].st;
+    if (st == GF_OK && d->team_left > 0) {
+        /* the team met another process on its cores: one worker does the rest */
+        d->solo_calls = GF_SOLO_CALLS;
+        d->solo_steps += d->team_left;
+        st = gf_dem_team_carry_on(d, d->team_left);
+    }
+    return st;
 }
 #else
 gf_status gf_dem_step_threads(gf_dem *d, long nsteps, int nthreads)
