@@ -149,7 +149,11 @@ check(max(mk) <= 0.1, 'particles: mean_ke within 0.1 of the t_c/200 run at every
 # fields: the standard error of the mean of N samples of a cell is sigma /
 # sqrt(N), and the report divides out the c4(N) bias of the sample standard
 # deviation, so the mean over the bed falls as N^-1/2 for independent cycles
-# (or realizations). The exponent from N = 2 to 8: the relative spread of a
+# (or realizations); it averages every disjoint block of N of the 8 cycles,
+# since the cells of one block move together (from the first N cycles
+# alone, a change of the particles' bits moved the velocity's exponent from
+# -0.62 to -0.95, and -0.45 to -0.15 over realizations; with the blocks
+# -0.56 and -0.48). The exponent from N = 2 to 8: the relative spread of a
 # cell's s at N = 2 is sqrt(1 - c4^2) / c4 = 0.76, over some 50 independent
 # bed cells 0.11, which makes 0.08 in the exponent over a factor 4 in N:
 # -0.5 +- 0.25 is 3 of those (correlated cycles would make it shallower).

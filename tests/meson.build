@@ -5,9 +5,9 @@
 # failing test shows up.
 test('canary', find_program('bash'), args: ['-c', 'test "${GF_CI_CANARY:-0}" != 1'], suite: 'canary')
 test_inc = include_directories('../src')
-golden = '-DGF_TEST_GOLDEN_HASH=0x81cdd1e04a9a5249ull'
+golden = '-DGF_TEST_GOLDEN_HASH=0x4a48b21907fdcb80ull'
 # the kernel variants' goldens (test_determinism_variants)
-golden_variants = '-DGF_TEST_GOLDEN_VARIANTS={0xf7b9785a97aa3901ull,0x67e40ea078443ebfull,0xcde705d6dbff038dull}'
+golden_variants = '-DGF_TEST_GOLDEN_VARIANTS={0xafb99ff0bd08959dull,0xb82e85172a43c8ceull,0x32d147d30f6c0bb1ull}'
 test_args = simd_args + [golden, golden_variants]
 if have['particles'] and not have['friction']
   # the frictionless cases only: the others need friction

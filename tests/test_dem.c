@@ -795,6 +795,77 @@ START_TEST(test_threads_same_bits)
 }
 END_TEST
 
+/* The drive in float (gf_dem_walls_at, for cores whose FPU is single
+ * precision): against A (1 - cos omega t), A omega sin omega t in double at
+ * t = n dt, 20 001 steps spread over the first 10^7 driven steps (and the
+ * 1000 around step 10^7), vertical, horizontal and taps (the rest of a tap
+ * exactly at rest). Tolerance 1e-6 A and 1e-6 A omega: the phase is exact in
+ * fixed point, cut to 2^-24 period (3.7e-7 rad), then two float sines.
+ * Measured: largest errors printed. */
+START_TEST(test_drive_float)
+{
+    const gf_drive_mode drives[3] = { GF_DRIVE_VERTICAL, GF_DRIVE_HORIZONTAL, GF_DRIVE_TAPS };
+    for (int q = 0; q < 3; ++q) {
+        gf_scene s = gf_scene_default();
+        s.drive = drives[q];
+        s.count = 64; s.width = 12.0; s.settle_time = 1.0;
+        s.period = 7.0; s.gamma = 2.0; s.tap_rest = q == 2 ? 3.3 : 0.0;
+        solver a = make(&s);
+        const gf_dem *d = a.d;
+        const double A = gf_scene_amplitude(&s), w = 2.0 * 3.14159265358979323846 / s.period;
+        const long settle = gf_scene_settle_steps(&s), cyc = gf_scene_cycle_steps(&s);
+        const long motion = lround(s.period / s.dt);
+        double e_off = 0.0, e_vel = 0.0;
+        for (long k = 0; k <= 21000; ++k) {
+            const long n = k <= 20000 ? k * 500 + 1 : 10000000 - 500 + (k - 20000);
+            gf_wall_state ws = gf_dem_walls_at(d, settle + n);
+            long in = q == 2 ? n % cyc : n;
+            double t = (q == 2 && in >= motion) ? 0.0 : (double)in * (double)d->dt;
+            const double off = A * (1.0 - cos(w * t)), vel = A * w * sin(w * t);
+            const double got_off = q == 1 ? ws.left_x : ws.floor_y, got_vel = q == 1 ? ws.vx : ws.vy;
+            if (q == 2 && in >= motion) ck_assert(got_off == 0.0 && got_vel == 0.0);
+            e_off = fmax(e_off, fabs(got_off - off));
+            e_vel = fmax(e_vel, fabs(got_vel - vel));
+        }
+        fprintf(stderr, "drive in float (%s): largest error %.2e A in the offset, %.2e A omega in the velocity\n",
+                q == 0 ? "vertical" : q == 1 ? "horizontal" : "taps", e_off / A, e_vel / (A * w));
+        ck_assert_msg(e_off <= 1e-6 * A && e_vel <= 1e-6 * A * w, "drive %d: %g %g", q, e_off / A, e_vel / (A * w));
+        gf_wall_state z = gf_dem_walls_at(d, settle);
+        ck_assert(z.floor_y == 0.0f && z.vy == 0.0f && z.vx == 0.0f);
+        free(a.buf);
+    }
+}
+END_TEST
+
+/* The step's sums in float pairs (gf_ff_add, take_figures): 10^6 terms of
+ * mixed size (a float sum of them is off by about 1e-4) summed within
+ * 1e-11 of the exact sum (measured 8e-13; a plain float sum 2e-3); and a pair goes through a double and
+ * back unchanged (checkpoints store the figures as doubles). */
+START_TEST(test_figures_float_pairs)
+{
+    gf_ff s = { 0.0f, 0.0f };
+    double exact = 0.0, comp = 0.0;   /* compensated (Neumaier) double sum: the reference */
+    float plain = 0.0f;
+    uint32_t z = 12345u;
+    for (int k = 0; k < 1000000; ++k) {
+        z = z * 1664525u + 1013904223u;
+        const float v = (float)(z >> 8) * 0x1p-24f * (k % 7 == 0 ? 1000.0f : 0.37f);
+        s = gf_ff_add(s, (gf_ff){ v, 0.0f });
+        const double t = exact + v;
+        comp += fabs(exact) >= fabs((double)v) ? (exact - t) + v : ((double)v - t) + exact;
+        exact = t;
+        plain += v;
+    }
+    exact += comp;
+    const double rel = fabs(gf_ff_double(s) - exact) / exact;
+    fprintf(stderr, "float pairs: relative error %.2e over 1e6 terms (plain float %.2e)\n", rel,
+            fabs(plain - exact) / exact);
+    ck_assert_msg(rel < 1e-11, "relative error %g", rel);
+    const gf_ff back = gf_ff_of(gf_ff_double(s));
+    ck_assert(back.hi == s.hi && back.lo == s.lo);
+}
+END_TEST
+
 /* A team that leaves its calls (as it does when another process holds the
  * cores: here forced by a leave score below zero, so that it leaves at the
  * second step of every call) hands the rest of each call, and the next
@@ -933,9 +1004,11 @@ static void assert_kernels_same_bits(const gf_scene *s, solver *spec, solver *ge
     ck_assert_int_eq(gf_dem_place_lattice(spec->d), GF_OK);
     ck_assert_int_eq(gf_dem_place_lattice(gen->d), GF_OK);
     int most = 0;
-    for (int k = 0; k < 40; ++k) {
-        ck_assert_int_eq(gf_dem_step(spec->d, 1000), GF_OK);
-        ck_assert_int_eq(gf_dem_step(gen->d, 1000), GF_OK);
+    /* the contacts looked at every 100 steps (a shaken bed is in flight for
+     * part of each period, and one look in 1000 steps may miss the impacts) */
+    for (int k = 0; k < 400; ++k) {
+        ck_assert_int_eq(gf_dem_step(spec->d, 100), GF_OK);
+        ck_assert_int_eq(gf_dem_step(gen->d, 100), GF_OK);
         gf_dem_stats st = gf_dem_get_stats(spec->d);
         most = st.contacts > most ? st.contacts : most;
     }
@@ -1111,6 +1184,8 @@ static Suite *dem_suite(void)
     tcase_add_test(det, test_determinism);
     tcase_add_test(det, test_threads_same_bits);
     tcase_add_test(det, test_threads_leave_same_bits);
+    tcase_add_test(det, test_drive_float);
+    tcase_add_test(det, test_figures_float_pairs);
     tcase_add_test(det, test_determinism_variants);
     suite_add_tcase(su, det);
     /* the variants alone, for the reduced profiles (CK_RUN_CASE=variants):

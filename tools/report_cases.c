@@ -304,7 +304,11 @@ static double mean_se(const cycle_rec *q, int n, int k)
 {
     /* the sample standard deviation underestimates sigma by c4(n) on average
      * (0.80 for n = 2, 0.97 for 8): divided out, so that the mean over cells
-     * of independent samples falls as n^-1/2 exactly */
+     * of independent samples falls as n^-1/2 exactly. Every block of n
+     * cycles of the run counts (cycles / n of them, disjoint): the bed's
+     * cells move together (the sloshing of the whole bed), so one block's
+     * cells are far fewer independent samples than cells, and a standard
+     * error from the first two cycles alone would hang on those two. */
     const double c4 = sqrt(2.0 / (n - 1)) * exp(lgamma(0.5 * n) - lgamma(0.5 * (n - 1)));
     double sum = 0.0;
     int cnt = 0;
@@ -312,15 +316,17 @@ static double mean_se(const cycle_rec *q, int n, int k)
         double all = 0.0;
         for (int c = 0; c < q->cycles; ++c) all += q->val[3 * ((size_t)c * q->cells + i)];
         if (all / q->cycles < 0.3) continue;
-        double m = 0.0, s2 = 0.0;
-        for (int c = 0; c < n; ++c) m += q->val[3 * ((size_t)c * q->cells + i) + k];
-        m /= n;
-        for (int c = 0; c < n; ++c) {
-            double d = q->val[3 * ((size_t)c * q->cells + i) + k] - m;
-            s2 += d * d;
+        for (int b = 0; b + n <= q->cycles; b += n) {
+            double m = 0.0, s2 = 0.0;
+            for (int c = b; c < b + n; ++c) m += q->val[3 * ((size_t)c * q->cells + i) + k];
+            m /= n;
+            for (int c = b; c < b + n; ++c) {
+                double d = q->val[3 * ((size_t)c * q->cells + i) + k] - m;
+                s2 += d * d;
+            }
+            sum += sqrt(s2 / (n - 1) / n) / c4;
+            cnt++;
         }
-        sum += sqrt(s2 / (n - 1) / n) / c4;
-        cnt++;
     }
     return cnt ? sum / cnt : NAN;
 }

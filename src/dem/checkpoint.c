@@ -136,8 +136,8 @@ gf_status gf_dem_checkpoint(const gf_dem *d, void *buf, size_t size)
     c.step = d->step; c.rebuilds = d->rebuilds; c.driven_steps = d->driven_steps;
     c.need_rebuild = d->need_rebuild; c.forces_valid = d->forces_valid; c.contacts = d->contacts;
     c.npairs = d->npairs; c.seg_team = d->seg_team; c.entries = e; c.cut_step = d->cut_step;
-    c.ke = d->ke; c.ke_rot = d->ke_rot; c.com_y = d->com_y; c.total_mass = d->total_mass;
-    c.sum_ke = d->sum_ke; c.sum_com_y = d->sum_com_y; c.max_overlap = d->max_overlap;
+    c.ke = gf_ff_double(d->ke); c.ke_rot = gf_ff_double(d->ke_rot); c.com_y = d->com_y; c.total_mass = d->total_mass;
+    c.sum_ke = gf_ff_double(d->sum_ke); c.sum_com_y = gf_ff_double(d->sum_com_y); c.max_overlap = d->max_overlap;
     for (int t = 0; t < GF_MAX_THREADS; ++t) {
         c.seg_lo[t] = d->seg_lo[t]; c.seg_own[t] = d->seg_own[t]; c.seg_hi[t] = d->seg_hi[t];
         c.part_lo[t] = d->part_lo[t]; c.part_hi[t] = d->part_hi[t];
@@ -479,8 +479,9 @@ gf_status gf_dem_restore(gf_dem *d, const void *buf, size_t size)
     d->step = c.step; d->rebuilds = c.rebuilds; d->driven_steps = c.driven_steps;
     d->need_rebuild = c.need_rebuild; d->forces_valid = c.forces_valid; d->contacts = c.contacts;
     d->npairs = c.npairs; d->seg_team = c.seg_team; d->cut_step = c.cut_step;
-    d->ke = c.ke; d->ke_rot = c.ke_rot; d->com_y = c.com_y; d->total_mass = c.total_mass;
-    d->sum_ke = c.sum_ke; d->sum_com_y = c.sum_com_y; d->max_overlap = c.max_overlap;
+    d->ke = gf_ff_of(c.ke); d->ke_rot = gf_ff_of(c.ke_rot); d->com_y = (float)c.com_y; d->total_mass = c.total_mass;
+    d->inv_mass = c.total_mass > 0.0 ? (float)(1.0 / c.total_mass) : 0.0f;
+    d->sum_ke = gf_ff_of(c.sum_ke); d->sum_com_y = gf_ff_of(c.sum_com_y); d->max_overlap = c.max_overlap;
     for (int t = 0; t < GF_MAX_THREADS; ++t) {
         d->seg_lo[t] = c.seg_lo[t]; d->seg_own[t] = c.seg_own[t]; d->seg_hi[t] = c.seg_hi[t];
         d->part_lo[t] = c.part_lo[t]; d->part_hi[t] = c.part_hi[t];

@@ -102,8 +102,8 @@ static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
     d->cell_start = GF_TAKE(a, int32_t, nc + 1);
     d->cell_idx = GF_TAKE(a, int32_t, np);
     d->pcell = GF_TAKE(a, int32_t, np);
-    d->chunk_sums[0] = GF_TAKE(a, double, 3 * (np / GF_W));
-    d->chunk_sums[1] = GF_TAKE(a, double, 3 * (np / GF_W));
+    d->chunk_sums[0] = GF_TAKE(a, float, 3 * (np / GF_W));
+    d->chunk_sums[1] = GF_TAKE(a, float, 3 * (np / GF_W));
     gf_dem_undo *u = &d->undo;
     for (int q = 0; q < GF_UNDO_PART; ++q) {
         int keep = q == GF_UNDO_W || q == GF_UNDO_TQ ? S : (q >= GF_UNDO_WALL ? H : 1);
@@ -264,9 +264,21 @@ gf_status gf_dem_init(gf_dem **out, const gf_scene *s, void *buf, size_t size)
     d->kt = (float)s->kt; d->gt = (float)s->gamma_t;
     d->mu = (float)s->mu; d->dt = (float)s->dt; d->g = (float)s->g;
     d->half_skin_sq = (float)(0.25 * s->skin * s->skin);
+    d->skin = (float)s->skin;
     d->lid_y = (float)s->height;
-    d->amp = gf_scene_amplitude(s);
-    d->omega = 2.0 * GF_PI / s->period;
+    d->width = (float)s->width;
+    d->blowup_overlap = 0.25f * (float)s->diameter_min;
+    {
+        /* the drive: the phase of a step exactly in 64-bit fixed point (a
+         * wrapping product gives the phase of any step), the sines in float */
+        const double amp = gf_scene_amplitude(s), omega = 2.0 * GF_PI / s->period;
+        const double inc = (double)d->dt / s->period;   /* periods a step, < 1 */
+        d->amp = (float)amp;
+        d->amp_w = (float)(amp * omega);
+        d->phase_inc = inc > 0.0 && inc < 1.0 ? (uint64_t)ldexp(inc, 64) : 0;
+        d->cycle_steps = gf_scene_cycle_steps(s);
+        d->motion_steps = lround(s->period / s->dt);
+    }
     d->settle_steps = gf_scene_settle_steps(s);
 
     set_mono(d);
@@ -304,10 +316,11 @@ static void reset_dynamics(gf_dem *d)
     d->forces_valid = 0;
     d->step = 0;
     d->max_overlap = 0.0f;
-    d->sum_ke = d->sum_com_y = 0.0;
+    d->sum_ke = d->sum_com_y = (gf_ff){ 0.0f, 0.0f };
     d->driven_steps = 0;
     d->total_mass = 0.0;
     for (int i = 0; i < d->n; ++i) d->total_mass += gf_dem_m(d, i);
+    d->inv_mass = d->total_mass > 0.0 ? (float)(1.0 / d->total_mass) : 0.0f;
 }
 
 gf_status gf_dem_place_lattice(gf_dem *d)
@@ -425,8 +438,8 @@ gf_dem_stats gf_dem_get_stats(const gf_dem *d)
     st.step = d->step;
     st.time = (double)d->step * d->scene.dt;
     st.drive_time = d->step > d->settle_steps ? (double)(d->step - d->settle_steps) * d->scene.dt : 0.0;
-    st.ke = d->ke;
-    st.ke_rot = d->ke_rot;
+    st.ke = gf_ff_double(d->ke);
+    st.ke_rot = gf_ff_double(d->ke_rot);
     st.com_y = d->com_y;
     st.max_overlap = d->max_overlap;
     st.wall_y = ws.floor_y;
@@ -435,8 +448,8 @@ gf_dem_stats gf_dem_get_stats(const gf_dem *d)
     st.pairs = d->npairs;
     st.contacts = d->contacts;
     st.driven_steps = d->driven_steps;
-    st.mean_ke_driven = d->driven_steps ? d->sum_ke / d->driven_steps : 0.0;
-    st.mean_com_y_driven = d->driven_steps ? d->sum_com_y / d->driven_steps : 0.0;
+    st.mean_ke_driven = d->driven_steps ? gf_ff_double(d->sum_ke) / d->driven_steps : 0.0;
+    st.mean_com_y_driven = d->driven_steps ? gf_ff_double(d->sum_com_y) / d->driven_steps : 0.0;
     st.solo_steps = d->solo_steps;
     return st;
 }

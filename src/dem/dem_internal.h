@@ -44,6 +44,34 @@ typedef struct gf_pstate { float *x, *y, *vx, *vy, *w; } gf_pstate;
 enum { GF_ROW_R, GF_ROW_M, GF_ROW_HDTM, GF_ROW_HDTI, GF_ROW_Q };
 
 /* What each worker reports from its share of a phase (one cache line each). */
+/* A float pair hi + lo (|lo| at most half an ulp of hi) holding a sum to
+ * about 48 bits with float arithmetic alone (Knuth's two-sum, then
+ * Dekker's fast two-sum to renormalize); exact in a double. */
+typedef struct gf_ff { float hi, lo; } gf_ff;
+
+static inline gf_ff gf_ff_norm(float s, float e)
+{
+    const float h = s + e;
+    return (gf_ff){ h, e - (h - s) };
+}
+
+/* a + b, b a float pair too (a float: { b, 0 }) */
+static inline gf_ff gf_ff_add(gf_ff a, gf_ff b)
+{
+    const float s = a.hi + b.hi, bb = s - a.hi;
+    const float e = (a.hi - (s - bb)) + (b.hi - bb);
+    return gf_ff_norm(s, e + (a.lo + b.lo));
+}
+
+static inline double gf_ff_double(gf_ff a) { return (double)a.hi + (double)a.lo; }
+
+/* the pair nearest a double (the inverse of gf_ff_double for a normalized pair) */
+static inline gf_ff gf_ff_of(double v)
+{
+    const float h = (float)v;
+    return (gf_ff){ h, (float)(v - (double)h) };
+}
+
 typedef struct gf_worker_out {
     _Alignas(64) float max_overlap;
     float max_disp_sq;
@@ -91,7 +119,8 @@ typedef struct gf_dem_undo {
     gf_status refused;                 /* the state at the call's start was not finite */
     long step, rebuilds, driven_steps;
     int need_rebuild, forces_valid, contacts, npairs, seg_team, cut_step;
-    double ke, ke_rot, com_y, sum_ke, sum_com_y;
+    gf_ff ke, ke_rot, sum_ke, sum_com_y;
+    float com_y;
     float max_overlap;
     int cut_frac[GF_MAX_THREADS + 1], cut_sign[GF_MAX_THREADS + 1];
     long wait_mark[GF_MAX_THREADS];
@@ -160,9 +189,16 @@ struct gf_dem {
 
     /* constants */
     float kn, gn, kt, gt, mu, dt, g;
-    float half_skin_sq;
+    float half_skin_sq, skin;
     float lid_y;           /* rest height of the lid, 0 without lid */
-    double amp, omega;     /* drive */
+    float width;           /* of the container */
+    float blowup_overlap;  /* diameter_min / 4: past it a run let past the dt limit has blown up */
+    /* drive, in float and integers only (gf_dem_walls_at): amplitude A,
+     * A omega, the phase a step advances in units of 2^-64 period, and for
+     * taps the steps of a cycle and of its motion */
+    float amp, amp_w;
+    uint64_t phase_inc;
+    long cycle_steps, motion_steps;
     long settle_steps;
 
     /* time and figures: written by worker 0 every step, so kept off the cache
@@ -172,11 +208,15 @@ struct gf_dem {
     int need_rebuild;
     int forces_valid;      /* f holds the forces of the current state */
     int contacts;
-    double ke, ke_rot, com_y;
+    /* the step's figures in float only (the step has no double arithmetic,
+     * for cores whose FPU is single precision): sums as float pairs */
+    gf_ff ke, ke_rot;
+    float com_y;
     double total_mass;
-    double sum_ke, sum_com_y;  /* over driven steps */
+    float inv_mass;            /* 1 / total_mass */
+    gf_ff sum_ke, sum_com_y;   /* over driven steps */
     long driven_steps;
-    _Alignas(64) double *chunk_sums[2]; /* by step parity, 3 per GF_W particles: ke, ke_rot, m y */
+    _Alignas(64) float *chunk_sums[2]; /* by step parity, 3 per GF_W particles: ke, ke_rot, m y */
 
     /* workers */
     gf_barrier barrier;

@@ -19,36 +19,85 @@
 #include <math.h>
 #include "dem_internal.h"
 
+/* sin theta, cos theta and 1 - cos theta for 0 <= theta <= pi / 4, by their
+ * Taylor series to theta^9 (sin: error below theta^11 / 11! = 1.8e-9) and
+ * theta^8 (1 - cos: below theta^10 / 10! = 2.5e-8) */
+static inline void sincos_octant(float t, float *s, float *c, float *omc)
+{
+    const float t2 = t * t;
+    *s = t * (1.0f - t2 * (1.0f / 6.0f - t2 * (1.0f / 120.0f - t2 * (1.0f / 5040.0f - t2 * (1.0f / 362880.0f)))));
+    *omc = t2 * (0.5f - t2 * (1.0f / 24.0f - t2 * (1.0f / 720.0f - t2 * (1.0f / 40320.0f))));
+    *c = 1.0f - *omc;
+}
+
+/* sin a and 1 - cos a for the angle a = 2 pi p / 2^64 of a 64-bit phase,
+ * with float additions and multiplications alone (no libm: the same bits on
+ * every IEEE target): the octant from the top 3 bits, the angle within it
+ * from the next 24 (2^-27 of a turn, 4.7e-8 rad), its complement in the
+ * odd octants so that the series always runs on [0, pi / 4]. */
+static void drive_sine(uint64_t p, float *sin_a, float *omc_a)
+{
+    const int oct = (int)(p >> 61), q = oct >> 1;
+    const uint32_t f = (uint32_t)(p >> 37) & 0xFFFFFFu;
+    const float quarter_pi = 0.785398163f;
+    float s, c, omc;
+    if (oct & 1) {
+        /* phi = pi / 2 - psi, psi = (1 - f) pi / 4 */
+        float ss, cc, oo;
+        sincos_octant((float)(0x1000000u - f) * 0x1p-24f * quarter_pi, &ss, &cc, &oo);
+        s = cc; c = ss; omc = 1.0f - ss;
+    } else {
+        sincos_octant((float)f * 0x1p-24f * quarter_pi, &s, &c, &omc);
+    }
+    /* a = q pi / 2 + phi */
+    switch (q) {
+    case 0: *sin_a = s; *omc_a = omc; break;
+    case 1: *sin_a = c; *omc_a = 1.0f + s; break;
+    case 2: *sin_a = -s; *omc_a = 2.0f - omc; break;
+    default: *sin_a = -c; *omc_a = 1.0f - s; break;
+    }
+}
+
 gf_wall_state gf_dem_walls_at(const gf_dem *d, long step)
 {
     gf_wall_state ws;
-    double t = step > d->settle_steps ? (double)(step - d->settle_steps) * d->dt : 0.0;
-    double off = 0.0, vel = 0.0;
-    if (d->scene.drive == GF_DRIVE_TAPS && step > d->settle_steps) {
-        /* one period of motion, then the rest (the floor back at 0), counted
-         * in whole steps so that every cycle is gf_scene_cycle_steps long */
-        long in = (step - d->settle_steps) % gf_scene_cycle_steps(&d->scene);
-        t = in * (double)d->dt;
-        if (in >= lround(d->scene.period / d->scene.dt)) t = 0.0;
-    }
-    if (d->amp > 0.0 && step > d->settle_steps) {
-        off = d->amp * (1.0 - cos(d->omega * t));
-        vel = d->amp * d->omega * sin(d->omega * t);
+    float off = 0.0f, vel = 0.0f;
+    if (d->amp > 0.0f && step > d->settle_steps) {
+        uint64_t n = (uint64_t)(step - d->settle_steps);
+        int moving = 1;
+        if (d->scene.drive == GF_DRIVE_TAPS) {
+            /* one period of motion, then the rest (the floor back at 0),
+             * counted in whole steps so that every cycle is
+             * gf_scene_cycle_steps long */
+            n %= (uint64_t)d->cycle_steps;
+            moving = n < (uint64_t)d->motion_steps;
+        }
+        if (moving) {
+            /* omega t = 2 pi p / 2^64, p the step's phase: exact in 64-bit
+             * fixed point for any step (the product wraps at whole periods);
+             * the wall at A (1 - cos omega t), moving at A omega sin omega t,
+             * in float (error: about 1e-7 of A, whatever the step:
+             * tests/test_dem.c test_drive_float) */
+            float sn, omc;
+            drive_sine(n * d->phase_inc, &sn, &omc);
+            off = d->amp * omc;
+            vel = d->amp_w * sn;
+        }
     }
     ws.moving_vertical = gf_drive_moves_floor(d->scene.drive);
     ws.floor_y = 0.0f;
     ws.lid_y = d->lid_y;
     ws.left_x = 0.0f;
-    ws.right_x = (float)d->scene.width;
+    ws.right_x = d->width;
     ws.vx = ws.vy = 0.0f;
     if (gf_drive_moves_floor(d->scene.drive)) {
-        ws.floor_y = (float)off;
-        ws.lid_y = (float)(d->lid_y + off);
-        ws.vy = (float)vel;
+        ws.floor_y = off;
+        ws.lid_y = d->lid_y + off;
+        ws.vy = vel;
     } else if (d->scene.drive == GF_DRIVE_HORIZONTAL) {
-        ws.left_x = (float)off;
-        ws.right_x = (float)(d->scene.width + off);
-        ws.vx = (float)vel;
+        ws.left_x = off;
+        ws.right_x = d->width + off;
+        ws.vx = vel;
     }
     return ws;
 }
@@ -193,20 +242,21 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
             if (spin) w = gf_addw(w, gf_mulw(hi, tq));
         }
         {
-            /* full-step figures, summed in double per chunk; the chunks are
-             * added in index order later, so thread count never changes bits */
+            /* full-step figures, summed in float per chunk in lane order; the
+             * chunks are added in index order later (as float pairs), so the
+             * thread count never changes bits */
             _Alignas(64) float ke[GF_W], kr[GF_W], my[GF_W];
             gf_storew(ke, gf_mulw(m, gf_addw(gf_mulw(vx, vx), gf_mulw(vy, vy))));
             if (spin) gf_storew(kr, gf_mulw(gf_mulw(m, gf_mulw(r, r)), gf_mulw(w, w)));
             else gf_storew(kr, gf_zerow());
             gf_storew(my, gf_mulw(m, y));
-            double ske = 0.0, skr = 0.0, smy = 0.0;
+            float ske = 0.0f, skr = 0.0f, smy = 0.0f;
             for (int l = 0; l < GF_W; ++l) {
-                ske += 0.5 * ke[l];
-                skr += 0.25 * kr[l];
+                ske += 0.5f * ke[l];
+                skr += 0.25f * kr[l];
                 smy += my[l];
             }
-            double *cp = d->chunk_sums[par] + 3 * (base / GF_W);
+            float *cp = d->chunk_sums[par] + 3 * (base / GF_W);
             cp[0] = ske; cp[1] = skr; cp[2] = smy;
         }
         if (drift) {

@@ -298,7 +298,7 @@ static gf_status plan_layout(gf_dem *d, int nt, const gf_pairs *G)
 static int list_pairs(const gf_dem *d, const int32_t *perm, const float *sx, const float *sy, const float *sr,
                       const gf_pairs *old, gf_pairs *nw)
 {
-    const float skin = (float)d->scene.skin;
+    const float skin = d->skin;
     /* one radius: no radii to read or pair masses to keep (folded in a
      * build without polydispersity) */
     const int mono = !GF_HAVE_POLYDISPERSE || !sr;

@@ -71,13 +71,13 @@ static void set_fail(gf_dem *d, gf_status st)
 /* Worker 0 after a step's barrier: figures of the step, in a fixed order. */
 static void take_figures(gf_dem *d, int nt, int par, int out)
 {
-    double ke = 0.0, kr = 0.0, my = 0.0;
+    gf_ff ke = { 0.0f, 0.0f }, kr = ke, my = ke;
     const int chunks = d->np / GF_W;
-    const double *cs = d->chunk_sums[par];
+    const float *cs = d->chunk_sums[par];
     for (int c = 0; c < chunks; ++c) {
-        ke += cs[3 * c];
-        kr += cs[3 * c + 1];
-        my += cs[3 * c + 2];
+        ke = gf_ff_add(ke, (gf_ff){ cs[3 * c], 0.0f });
+        kr = gf_ff_add(kr, (gf_ff){ cs[3 * c + 1], 0.0f });
+        my = gf_ff_add(my, (gf_ff){ cs[3 * c + 2], 0.0f });
     }
     int contacts = 0;
     float ov = d->max_overlap;
@@ -87,12 +87,12 @@ static void take_figures(gf_dem *d, int nt, int par, int out)
     }
     d->ke = ke;
     d->ke_rot = kr;
-    d->com_y = d->total_mass > 0.0 ? my / d->total_mass : 0.0;
+    d->com_y = (my.hi + my.lo) * d->inv_mass;
     d->contacts = contacts;
     d->max_overlap = ov;
     if (d->step > d->settle_steps) {
-        d->sum_ke += d->ke;
-        d->sum_com_y += d->com_y;
+        d->sum_ke = gf_ff_add(d->sum_ke, d->ke);
+        d->sum_com_y = gf_ff_add(d->sum_com_y, (gf_ff){ d->com_y, 0.0f });
         d->driven_steps++;
     }
 }
@@ -118,7 +118,7 @@ static int all_finite(const gf_dem *d, int nt, int out)
 static int blown_up(const gf_dem *d, int nt, int out)
 {
     if (!d->scene.allow_unstable_dt) return 0;
-    const float lim = 0.25f * (float)d->scene.diameter_min;
+    const float lim = d->blowup_overlap;
     for (int t = 0; t < nt; ++t)
         if (d->wout[out][t].max_overlap > lim) return 1;
     return 0;
