@@ -870,8 +870,8 @@ END_TEST
  * cores: here forced by a leave score below zero, so that it leaves at the
  * second step of every call) hands the rest of each call, and the next
  * calls, to one worker: the same bits as one worker all along, every step
- * past the first two of each team call counted as solo (GF_SOLO_CALLS = 16
- * calls alone after each). A failure in the solo part: dem.extreme's
+ * past the first two of each team call counted as solo (16 calls alone
+ * after the first leave, 32 after the second in a row). A failure in the solo part: dem.extreme's
  * test_allow_unstable_dt. */
 START_TEST(test_threads_leave_same_bits)
 {
@@ -887,14 +887,20 @@ START_TEST(test_threads_leave_same_bits)
     ck_assert_int_eq(gf_dem_restore(b.d, ck, nck), GF_OK);
     b.d->leave_at = -1;
     assert_dense_driven(a.d, settle + 8000, "leave");
-    /* 40 calls of 200: calls 0, 17 and 34 start a team, which leaves after 2 steps */
+    /* 40 calls of 200: calls 0 and 17 start a team, which leaves after 2 steps
+     * (then 16 and 32 calls alone) */
     for (int k = 0; k < 40; ++k) ck_assert_int_eq(gf_dem_step_threads(b.d, 200, 2), GF_OK);
     ck_assert_uint_eq(particle_hash(a.d, 0), particle_hash(b.d, 0));
     gf_dem_stats sa = gf_dem_get_stats(a.d), sb = gf_dem_get_stats(b.d);
     ck_assert(sa.ke == sb.ke && sa.com_y == sb.com_y && sa.contacts == sb.contacts && sa.step == sb.step);
     ck_assert(sa.mean_ke_driven == sb.mean_ke_driven);
     ck_assert_int_eq(sa.solo_steps, 0);
-    ck_assert_int_eq(sb.solo_steps, 8000 - 3 * 2);
+    ck_assert_int_eq(sb.solo_steps, 8000 - 2 * 2);
+    /* a team that keeps its call (told never to leave) starts the count again */
+    b.d->leave_at = 1 << 30;
+    b.d->solo_calls = 0;
+    ck_assert_int_eq(gf_dem_step_threads(b.d, 20, 2), GF_OK);
+    ck_assert_int_eq(b.d->solo_backoff, 0);
     free(ck); free(a.buf); free(b.buf);
 }
 END_TEST

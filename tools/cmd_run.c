@@ -655,6 +655,11 @@ int cmd_run(int argc, char **argv)
              ds.mean_com_y_driven, ds.max_overlap / dmean, ds.rebuilds, gf_simd_level(), a.threads, res.samples,
              res.fields_s, res.fields_s / cyc, (res.wall_s - res.fields_s) / cyc,
              res.interrupted ? "interrupted" : st == GF_OK ? "ok" : gf_status_str(st));
+    if (a.threads > 1) {
+        /* steps the workers left to one because other processes held the cores */
+        size_t l = strlen(json);
+        snprintf(json + l, sizeof json - l, ",\"solo_steps\":%ld", ds.solo_steps);
+    }
     if (s->drive == GF_DRIVE_TAPS) {
         size_t l = strlen(json);
         snprintf(json + l, sizeof json - l, ",\"taps\":%ld,\"phi_first\":%.6g,\"phi_last\":%.6g", taps.n,

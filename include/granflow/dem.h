@@ -170,7 +170,9 @@ gf_status gf_dem_step_worker(gf_dem *dem, long nsteps, int tid, int nthreads);
  * process holds a core, and a team would step at the pace of its slowest
  * time slice), the team ends at the next step, the calling thread does the
  * rest of the call alone, and so do the next 16 calls before a team is
- * tried again. gf_dem_stats.solo_steps counts those steps. The bits do not
+ * tried again (32, 64, ... up to 1024 while teams keep leaving; 16 again
+ * after a team keeps its call). gf_dem_stats.solo_steps counts those
+ * steps. The bits do not
  * depend on any of it.
  */
 gf_status gf_dem_step_threads(gf_dem *dem, long nsteps, int nthreads);

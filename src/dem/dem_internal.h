@@ -225,6 +225,7 @@ struct gf_dem {
     int team_may_leave;        /* the team may end the call early when its waits outgrow its work */
     long team_left;            /* steps the last call's team left to one worker (0: none) */
     int solo_calls;            /* gf_dem_step_threads: calls still to run on one worker */
+    int solo_backoff;          /* the last such count (doubled while teams keep leaving) */
     int leave_at;              /* the hand-back score past which a team leaves (GF_LEAVE_AT; tests lower it) */
     long solo_steps;           /* steps gf_dem_step_threads ran on one worker for a busy machine */
     _Alignas(64) _Atomic int fail; /* gf_status set by any worker */

@@ -29,9 +29,11 @@ static void *worker_main(void *p)
 
 /* Calls run on one worker after a team has left one early, before a team is
  * tried again: a team that leaves costs its first dozen steps at the pace
- * of the busiest core, so it is tried one call in GF_SOLO_CALLS + 1 while
- * the cores stay busy. */
+ * of the busiest core. GF_SOLO_CALLS after the first leave, twice as many
+ * after each further one in a row, up to GF_SOLO_CALLS_MAX; a team that
+ * keeps its call starts the count again. */
 #define GF_SOLO_CALLS 16
+#define GF_SOLO_CALLS_MAX 1024
 
 gf_status gf_dem_step_threads(gf_dem *d, long nsteps, int nthreads)
 {
@@ -65,9 +67,12 @@ gf_status gf_dem_step_threads(gf_dem *d, long nsteps, int nthreads)
     for (int t = 1; t < started; ++t) pthread_join(th[t], NULL);
     if (started != nthreads) return gf_dem_step(d, nsteps);
     st = args[0].st;
+    if (st == GF_OK && d->team_left == 0) d->solo_backoff = 0;
     if (st == GF_OK && d->team_left > 0) {
         /* the team met another process on its cores: one worker does the rest */
-        d->solo_calls = GF_SOLO_CALLS;
+        d->solo_backoff = d->solo_backoff ? (d->solo_backoff < GF_SOLO_CALLS_MAX ? 2 * d->solo_backoff : d->solo_backoff)
+                                          : GF_SOLO_CALLS;
+        d->solo_calls = d->solo_backoff;
         d->solo_steps += d->team_left;
         st = gf_dem_team_carry_on(d, d->team_left);
     }
