@@ -171,7 +171,7 @@ static inline void init_flow(flow *fl)
     size_t bytes = gf_mix_bytes(&fl->d);
     ck_assert_uint_gt(bytes, 0);
     fl->buf = malloc(bytes);
-    gf_mix_fault w;
+    gf_fault w;
     ck_assert_int_eq(gf_mix_init(&fl->m, &fl->d, fl->buf, bytes, &w), GF_OK);
 }
 

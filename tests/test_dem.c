@@ -831,7 +831,7 @@ START_TEST(test_taps_drive)
     double ke_rest = gf_dem_get_stats(d).ke;
     ck_assert_msg(ke_rest < 0.05 * ke_tap, "after the rest ke %g, during the tap %g", ke_rest, ke_tap);
     s.tap_rest = -1.0;
-    gf_scene_issue is;
+    gf_fault is;
     ck_assert_int_eq(gf_scene_check(&s, &is), GF_ERR_ARG);
     ck_assert_str_eq(is.key, "drive.tap_rest");
     free(buf);
@@ -1058,13 +1058,14 @@ START_TEST(test_spin_refused_without_spin)
     }
     const float x3 = v0.x[v0.slot[3]];
     w[7] = 0.5f;
-    int bad[2];
-    ck_assert_int_eq(gf_dem_set_particles(v.d, n, x, y, vx, vy, w, d, 0.01f, bad), GF_ERR_ARG);
-    ck_assert_int_eq(bad[0], 7);
+    gf_fault bad;
+    ck_assert_int_eq(gf_dem_set_particles(v.d, n, x, y, vx, vy, w, d, 0.01f, &bad), GF_ERR_ARG);
+    ck_assert_int_eq(bad.index, 7);
+    ck_assert_str_eq(bad.key, "w");
     gf_dem_view v1 = gf_dem_get_view(v.d);
     ck_assert(v1.x[v1.slot[3]] == x3 && v1.vx[v1.slot[3]] == 0.0f);   /* the lattice, at rest, is kept */
     w[7] = 0.0f;   /* zero spins are what the instance holds: accepted */
-    ck_assert_int_eq(gf_dem_set_particles(v.d, n, x, y, vx, vy, w, d, 0.01f, bad), GF_OK);
+    ck_assert_int_eq(gf_dem_set_particles(v.d, n, x, y, vx, vy, w, d, 0.01f, &bad), GF_OK);
     free(x);
     free(v.buf);
 }

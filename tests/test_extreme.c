@@ -384,8 +384,8 @@ START_TEST(test_lid_full)
         }
     ck_assert_int_eq(n, N);
     solver v = make(&s);
-    int bad[2];
-    ck_assert_int_eq(gf_dem_set_particles(v.d, N, x, y, z, z, NULL, d, 0.01f, bad), GF_OK);
+    gf_fault bad;
+    ck_assert_int_eq(gf_dem_set_particles(v.d, N, x, y, z, z, NULL, d, 0.01f, &bad), GF_OK);
     const double M = N * mass_of(&s, 1.0), V = s.gamma * s.g * s.period / (2.0 * PI);
     const double ov_bound = 6.0 * ROWS * mass_of(&s, 1.0) * (s.gamma + 1.0) * s.g / s.kn;
     double ke_max = 0.0, ov = 0.0, dv_max = 0.0, dv_rms = 0.0;

@@ -498,7 +498,7 @@ START_TEST(test_bad_grid)
 {
     gf_scene s = gf_scene_default();
     s.cell = 0.1 * s.diameter_min;          /* finer than a quarter of the smallest disk */
-    gf_scene_issue is;
+    gf_fault is;
     ck_assert_int_eq(gf_scene_check(&s, &is), GF_ERR_ARG);
     ck_assert_str_eq(is.key, "grid.cell");
     ck_assert_uint_eq(gf_fields_bytes(&s), 0);

@@ -738,17 +738,17 @@ END_TEST
 START_TEST(test_bad_input)
 {
     flow fl = make_flow(6, 5, 3, 6.0, 5.0, 1.0, shear, NULL);
-    gf_mix_fault w;
+    gf_fault w;
     /* NaN and infinity in a velocity: named with their index */
     fl.vx[17] = NAN;
     ck_assert_int_eq(gf_mix_check(&fl.d, &w), GF_ERR_NANINF);
-    ck_assert_str_eq(w.array, "vx");
+    ck_assert_str_eq(w.key, "vx");
     ck_assert_int_eq(w.index, 17);
     ck_assert_uint_eq(gf_mix_bytes(&fl.d), 0);
     fl.vx[17] = 0.0f;
     fl.vy[89] = INFINITY;
     ck_assert_int_eq(gf_mix_check(&fl.d, &w), GF_ERR_NANINF);
-    ck_assert_str_eq(w.array, "vy");
+    ck_assert_str_eq(w.key, "vy");
     ck_assert_int_eq(w.index, 89);
     fl.vy[89] = 0.0f;
     /* the wrong size: a grid of one cell, no frames, no period */
@@ -764,7 +764,7 @@ START_TEST(test_bad_input)
     ck_assert_str_eq(w.key, "period");
     d = fl.d; d.vy = NULL;
     ck_assert_int_eq(gf_mix_check(&d, &w), GF_ERR_ARG);
-    ck_assert_str_eq(w.array, "vy");
+    ck_assert_str_eq(w.key, "vy");
     d = fl.d; d.diffusivity = NAN;
     ck_assert_int_eq(gf_mix_check(&d, &w), GF_ERR_ARG);
     ck_assert_str_eq(w.key, "diffusivity");

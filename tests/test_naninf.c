@@ -374,19 +374,21 @@ START_TEST(test_dem_set_particles_keeps_state)
     for (int c = 0; c < 6; ++c) {
         float keep = cols[c][5];
         cols[c][5] = c % 2 ? INFINITY : NAN;
-        int bad[2];
-        ck_assert_int_eq(gf_dem_set_particles(a.d, n, x, y, vx, vy, w, dia, 0.5f, bad), GF_ERR_NANINF);
-        ck_assert_int_eq(bad[0], 5);
+        gf_fault bad;
+        ck_assert_int_eq(gf_dem_set_particles(a.d, n, x, y, vx, vy, w, dia, 0.5f, &bad), GF_ERR_NANINF);
+        ck_assert_int_eq(bad.index, 5);
+        ck_assert_str_eq(bad.key, names[c]);
         ASSERT_INTACT(a.d, before, names[c]);
         cols[c][5] = keep;
     }
     /* an overlap is found after the list is built: the old state comes back */
     x[9] = x[10];
     y[9] = y[10] + 0.5f;   /* above it, inside the container, overlapping by 0.3 at least */
-    int bad[2];
-    gf_status st = gf_dem_set_particles(a.d, n, x, y, vx, vy, w, dia, 0.01f, bad);
-    ck_assert_msg(st == GF_ERR_OVERLAP, "status %s, particle %d (x %g y %g d %g)", gf_status_str(st), bad[0], bad[0] >= 0 ? x[bad[0]] : 0.0, bad[0] >= 0 ? y[bad[0]] : 0.0, bad[0] >= 0 ? dia[bad[0]] : 0.0);
-    ck_assert(bad[0] == 9 || bad[1] == 9);
+    gf_fault bad;
+    gf_status st = gf_dem_set_particles(a.d, n, x, y, vx, vy, w, dia, 0.01f, &bad);
+    ck_assert_msg(st == GF_ERR_OVERLAP, "status %s, particle %ld (x %g y %g d %g)", gf_status_str(st), bad.index, bad.index >= 0 ? x[bad.index] : 0.0, bad.index >= 0 ? y[bad.index] : 0.0, bad.index >= 0 ? dia[bad.index] : 0.0);
+    ck_assert(bad.index == 9 || bad.other == 9);
+    ck_assert(bad.index < bad.other);
     ASSERT_INTACT(a.d, before, "overlap");
     snap_free(&before);
     free(buf);

@@ -239,7 +239,8 @@ START_TEST(test_dem_and_fields)
     ck_assert_int_eq(st, GF_OK);
     IN_LIB(gf_fields_clear(g));
     /* particles from arrays, good and bad */
-    int n = s.count, bad[2];
+    int n = s.count;
+    gf_fault bad;
     float *a = malloc(sizeof(float) * 6 * (size_t)n);
     float *x = a, *y = a + n, *vx = a + 2 * n, *vy = a + 3 * n, *w = a + 4 * n, *dia = a + 5 * n;
     for (int p = 0; p < n; ++p) {
@@ -247,16 +248,16 @@ START_TEST(test_dem_and_fields)
         x[p] = v.x[k]; y[p] = v.y[k]; vx[p] = v.vx[k]; vy[p] = v.vy[k]; w[p] = gf_dem_view_w(&v, k);
         dia[p] = 2.0f * v.r[k];
     }
-    IN_LIB(st = gf_dem_set_particles(d, n, x, y, vx, vy, w, dia, 0.5f, bad));
+    IN_LIB(st = gf_dem_set_particles(d, n, x, y, vx, vy, w, dia, 0.5f, &bad));
     ck_assert_int_eq(st, GF_OK);
     IN_LIB(st = gf_dem_step_threads(d, 30, TEAM));
     ck_assert_int_eq(st, GF_OK);
     x[7] = NAN;
-    IN_LIB(st = gf_dem_set_particles(d, n, x, y, vx, vy, w, dia, 0.5f, bad));
+    IN_LIB(st = gf_dem_set_particles(d, n, x, y, vx, vy, w, dia, 0.5f, &bad));
     ck_assert_int_eq(st, GF_ERR_NANINF);
     x[7] = x[8];
     y[7] = y[8];
-    IN_LIB(st = gf_dem_set_particles(d, n, x, y, vx, vy, w, dia, 0.01f, bad));
+    IN_LIB(st = gf_dem_set_particles(d, n, x, y, vx, vy, w, dia, 0.01f, &bad));
     ck_assert_int_eq(st, GF_ERR_OVERLAP);
     /* checkpoint, a refused and a good restore, the bounded step */
     size_t nc = 0;
@@ -364,7 +365,7 @@ START_TEST(test_mix)
     ck_assert_uint_gt(nb, 0);
     void *buf = malloc(nb);
     gf_mixer *m = NULL;
-    gf_mix_fault w;
+    gf_fault w;
     IN_LIB(st = gf_mix_init(&m, &d, buf, nb, &w));
     ck_assert_int_eq(st, GF_OK);
     double l = 0.0, sg = 0.0;

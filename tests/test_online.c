@@ -160,8 +160,9 @@ static void reseal(unsigned char *b, size_t n) { uint64_t h = fnv1a(FNV1A_BASIS,
 static void expect_format(const void *b, size_t n, const char *want, const char *what)
 {
     gf_env_table t;
-    const char *why = NULL;
-    gf_status st = gf_env_table_open(&t, b, n, &why);
+    gf_fault f;
+    gf_status st = gf_env_table_open(&t, b, n, &f);
+    const char *why = f.problem;
     ck_assert_msg(st == GF_ERR_FORMAT, "%s: status %s", what, gf_status_str(st));
     ck_assert_msg(why && strstr(why, want), "%s: reason '%s', expected '%s'", what, why ? why : "(none)", want);
 }
@@ -244,12 +245,14 @@ static void refused_at(const unsigned char *b, size_t n, size_t off, const void 
     memcpy(c + off, word, 4);
     reseal(c, n);
     gf_env_table t;
-    const char *why = NULL;
-    gf_status st = gf_env_table_open(&t, c, n, &why);
+    gf_fault f;
+    gf_status st = gf_env_table_open(&t, c, n, &f);
+    const char *why = f.problem;
     ck_assert_msg(st == GF_ERR_FORMAT, "%s: status %s", what, gf_status_str(st));
     ck_assert_msg(why && !strcmp(why, want), "%s: reason '%s', expected '%s'", what, why ? why : "(none)", want);
     ck_assert_msg(t.fault_g == fg && t.fault_p == fp && t.fault_q == fq, "%s: fault at (%d, %d, %d), expected (%d, %d, %d)",
                   what, t.fault_g, t.fault_p, t.fault_q, fg, fp, fq);
+    if (fq >= 0) ck_assert_str_eq(f.key, gf_env_qty_name(fq));
     gf_env_estimate e;
     ck_assert_int_eq(gf_env_query(&t, GAM[1], PER[1], &e), GF_ERR_ARG);
     free(c);
@@ -416,8 +419,8 @@ START_TEST(test_extreme_edges_finite)
     unsigned char *b = malloc(n);
     ck_assert_int_eq(gf_env_table_write(b, n, G, gam, P, per, nodes, LOG_MASK, 1u), GF_OK);
     gf_env_table t;
-    const char *why = NULL;
-    ck_assert_msg(gf_env_table_open(&t, b, n, &why) == GF_OK, "refused: %s", why);
+    gf_fault f;
+    ck_assert_msg(gf_env_table_open(&t, b, n, &f) == GF_OK, "refused: %s", f.problem);
     float lo[GF_ENV_NQ], hi[GF_ENV_NQ];
     for (int q = 0; q < GF_ENV_NQ; ++q) {
         lo[q] = (LOG_MASK >> q & 1u) ? GF_ENV_TINY : -GF_ENV_MAX;
@@ -565,8 +568,9 @@ START_TEST(test_extreme_blocks_property)
         }
         reseal(blk, n);
         gf_env_table t;
-        const char *why = NULL;
-        const gf_status st = gf_env_table_open(&t, blk, n, &why);
+        gf_fault f;
+        const gf_status st = gf_env_table_open(&t, blk, n, &f);
+        const char *why = f.problem;
         const gf_status wst = gf_env_table_write(w, n, ng, gam, np, per, nodes, log_mask, sid);
         if ((st == GF_OK) != (wst == GF_OK))
             ck_abort_msg("block %d: open %s (%s), write %s", it, gf_status_str(st), why ? why : "", gf_status_str(wst));

@@ -920,12 +920,14 @@ int cmd_envelope_query(int argc, char **argv)
         return 2;
     }
     gf_env_table t;
-    const char *why = NULL;
+    gf_fault why;
     gf_status st = gf_env_table_open(&t, block, n, &why);
     if (st != GF_OK) {
-        fprintf(stderr, "granflow envelope-query: %s: refused: %s (%s); accepted: an envelope table (version %u) as "
-                "granflow envelope writes it, whole and unchanged\n", argv[0], why ? why : gf_status_describe(st),
-                gf_status_str(st), GF_ENV_VERSION);
+        char at[96] = "";
+        if (why.key) snprintf(at, sizeof at, " at %s node %ld", why.key, why.index);
+        fprintf(stderr, "granflow envelope-query: %s: refused: %s%s (%s); accepted: an envelope table (version %u) as "
+                "granflow envelope writes it, whole and unchanged\n", argv[0],
+                why.problem ? why.problem : gf_status_describe(st), at, gf_status_str(st), GF_ENV_VERSION);
         free(block);
         return 2;
     }

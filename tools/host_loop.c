@@ -153,10 +153,10 @@ int main(int argc, char **argv)
     unsigned char *block = load_table(table_path, &bytes);
     if (!block) return 2;
     gf_env_table table;
-    const char *why = NULL;
+    gf_fault why;
     if (gf_env_table_open(&table, block, bytes, &why) != GF_OK) {
         fprintf(stderr, "granflow-host: %s: refused: %s; accepted: an envelope table as granflow envelope writes it\n",
-                table_path, why ? why : "bad argument");
+                table_path, why.problem ? why.problem : "bad argument");
         free(block);
         return 2;
     }

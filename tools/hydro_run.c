@@ -56,10 +56,11 @@ int hydro_run(const scene_file *sf, int quiet, int skip_cycles, fields_file *ff,
     const gf_scene *s = &sf->s;
     const hydro_keys *h = &sf->hydro;
     gf_hydro_config cs = hydro_config(sf, 0), cd = hydro_config(sf, 1);
-    const char *bad = NULL;
+    gf_fault bad;
     if (gf_hydro_check(&cd, &bad) != GF_OK) {
         snprintf(err, errlen, "%s: the model's configuration is out of range at '%s' (from [hydro], [grid] cell, "
-                 "[container] and [drive]); see SCENES.md for the accepted values", s->name, bad ? bad : "?");
+                 "[container] and [drive]); accepted: %s", s->name, bad.key ? bad.key : "?",
+                 bad.accepted ? bad.accepted : "see tools/README.md, \"Scene files\"");
         return -1;
     }
     const size_t hb = gf_hydro_bytes(&cd);

@@ -397,7 +397,7 @@ static int flow_from_fields(const fields_file *ff, const char *path, const mix_o
 /* A mixer for the flow in a fresh buffer (*buf, to free); NULL with err. */
 static gf_mixer *mixer_new(const flow_data *fd, const char *path, void **buf, char *err, size_t errlen)
 {
-    gf_mix_fault where;
+    gf_fault where;
     gf_mixer *m = NULL;
     *buf = NULL;
     const size_t bytes = gf_mix_bytes(&fd->d);
@@ -405,9 +405,8 @@ static gf_mixer *mixer_new(const flow_data *fd, const char *path, void **buf, ch
     if (st == GF_OK && !(*buf = malloc(bytes))) { snprintf(err, errlen, "out of memory (%zu bytes)", bytes); return NULL; }
     if (st == GF_OK) st = gf_mix_init(&m, &fd->d, *buf, bytes, &where);
     if (st != GF_OK) {
-        snprintf(err, errlen, "%s: the flow is refused (%s: %s%s%s, index %ld)", path, gf_status_str(st),
-                 where.array ? where.array : "", where.array && where.key ? " " : "", where.key ? where.key : "",
-                 where.index);
+        snprintf(err, errlen, "%s: the flow is refused (%s: %s, index %ld; accepted: %s)", path, gf_status_str(st),
+                 where.key ? where.key : "", where.index, where.accepted ? where.accepted : "?");
         return NULL;
     }
     return m;

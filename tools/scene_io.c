@@ -301,7 +301,7 @@ static int finish(scene_file *sf, char *err, size_t errlen)
             return -1;
         }
     }
-    gf_scene_issue is;
+    gf_fault is;
     if (gf_scene_check(&sf->s, &is) != GF_OK) {
         char where[600];
         scene_where(sf, is.key, where, sizeof where);

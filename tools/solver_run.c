@@ -56,7 +56,7 @@ gf_dem *make_solver(scene_file *sf, void **buf_out)
             free(buf);
             return NULL;
         }
-        int bad[2];
+        gf_fault bad;
         char where[600];
         scene_where(sf, "particles.file", where, sizeof where);
         if (ps.n != s->count) {
@@ -65,14 +65,14 @@ gf_dem *make_solver(scene_file *sf, void **buf_out)
             particles_free(&ps); free(buf);
             return NULL;
         }
-        st = gf_dem_set_particles(dem, ps.n, ps.x, ps.y, ps.vx, ps.vy, ps.w, ps.d, 0.01f, bad);
+        st = gf_dem_set_particles(dem, ps.n, ps.x, ps.y, ps.vx, ps.vy, ps.w, ps.d, 0.01f, &bad);
         if (st != GF_OK) {
             if (st == GF_ERR_OVERLAP)
                 fprintf(stderr, "%s:%d: particles %d and %d (data lines %d and %d) overlap by more than 1%% "
-                        "of a diameter; accepted: overlaps <= 0.01\n", sf->particle_file, ps.line[bad[1]], bad[0],
-                        bad[1], ps.line[bad[0]], ps.line[bad[1]]);
-            else if (st == GF_ERR_ARG && bad[0] >= 0) {
-                int i = bad[0];
+                        "of a diameter; accepted: overlaps <= 0.01\n", sf->particle_file, ps.line[bad.other], (int)bad.index,
+                        (int)bad.other, ps.line[bad.index], ps.line[bad.other]);
+            else if (st == GF_ERR_ARG && bad.index >= 0) {
+                int i = (int)bad.index;
                 float dmin = (float)s->diameter_min, dmax = (float)s->diameter_max;
                 if (ps.w[i] != 0.0f && !gf_dem_get_view(dem).w)
                     fprintf(stderr, "%s:%d: particle %d has spin %g, but this scene keeps no spins "

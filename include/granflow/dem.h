@@ -109,16 +109,18 @@ gf_status gf_dem_place_lattice(gf_dem *dem);
  * Sets the particles from caller arrays of length @p n (= scene count).
  * Diameters @p d, each within [diameter_min, diameter_max] of the scene; spins @p w (may be NULL for 0). Masses follow from the
  * scene's areal density. @return GF_OK; GF_ERR_ARG for a wrong n, a diameter
- * <= 0, a particle outside the container, or a spin other than 0 for an
- * instance without spin (index in *bad); GF_ERR_NANINF for
- * a non-finite value; GF_ERR_OVERLAP when two particles overlap by more than
- * @p max_overlap (indices in bad[0], bad[1]; bad may be NULL);
+ * outside the scene's range, a particle outside the container, or a spin
+ * other than 0 for an instance without spin; GF_ERR_NANINF for a non-finite
+ * value (@p fault, may be NULL: the array in key, "x", "y", "vx", "vy", "w"
+ * or "d", the particle in index, what is accepted); GF_ERR_OVERLAP when two
+ * particles overlap by more than @p max_overlap (key "max_overlap", the
+ * particles in index and other, the smaller first);
  * GF_ERR_CAPACITY when a particle has more neighbours than the scene allows.
  * On every failure the particles the solver had are kept.
  */
 gf_status gf_dem_set_particles(gf_dem *dem, int n, const float *x, const float *y,
                                const float *vx, const float *vy, const float *w,
-                               const float *d, float max_overlap, int bad[2]);
+                               const float *d, float max_overlap, gf_fault *fault);
 
 /**
  * Advances @p nsteps time steps. The phase (settling, then driven) follows

@@ -131,14 +131,18 @@ typedef struct gf_env_table {
  * then every node in the order of the block, every quantity in order: value,
  * uncertainty, then its censor mask (the ranges above).
  * @return GF_OK; GF_ERR_ARG for NULL; GF_ERR_FORMAT for anything else (the
- *         first fault found is in @p why when not NULL: a short text, which
- *         for a node's value or uncertainty starts with the quantity's
- *         name, e.g. "eta0: a node value not finite or beyond +-1e30"; the
- *         node is in t->fault_g, fault_p, the quantity in fault_q). On a
+ *         first fault found is in @p fault when not NULL: problem a short
+ *         text, which for a node's value or uncertainty starts with the
+ *         quantity's name, e.g. "eta0: a node value not finite or beyond
+ *         +-1e30"; key "gamma" or "period" with the node's index, or the
+ *         quantity's name (gf_env_qty_name, "censored" for the mask) with
+ *         the node's flat index g + ng p, NULL for the header, size or
+ *         checksum; the node is also in t->fault_g, fault_p, the quantity
+ *         in fault_q). On a
  *         refusal @p t is cleared but for the fault_* fields, so
  *         gf_env_query() on it is GF_ERR_ARG.
  */
-gf_status gf_env_table_open(gf_env_table *t, const void *block, size_t size, const char **why);
+gf_status gf_env_table_open(gf_env_table *t, const void *block, size_t size, gf_fault *fault);
 
 /** The estimate at one setting. */
 typedef struct gf_env_estimate {

@@ -162,12 +162,13 @@ gf_hydro_config gf_hydro_default_config(void);
 
 /**
  * Checks every field of a configuration.
- * @param c        the configuration
- * @param bad_key  set to the name of the first offending field ("nx",
- *                 "rho_c", "wall[2]", ...) on failure; may be NULL
+ * @param c      the configuration
+ * @param fault  on failure: the first offending field in key ("nx", "rho_c",
+ *               "wall[2]", ...) and what it accepts ("an integer in 2 ..
+ *               16384"); may be NULL
  * @return GF_OK or GF_ERR_ARG.
  */
-gf_status gf_hydro_check(const gf_hydro_config *c, const char **bad_key);
+gf_status gf_hydro_check(const gf_hydro_config *c, gf_fault *fault);
 
 /** Bytes of caller memory a stepper for @p c needs (0 if @p c is invalid):
  *  about 4 (nx + 3)(nz + 3) bytes times 19 arrays, 25 with RKL2. */

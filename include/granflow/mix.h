@@ -102,18 +102,13 @@ typedef struct gf_flow_desc {
     gf_mix_interp interp;   /**< how velocities are read between faces */
 } gf_flow_desc;
 
-/** Where gf_mix_check found a fault: the array ("vx", "rho", ...; NULL for a
- *  scalar setting, then key names it) and the flat index of the value. */
-typedef struct gf_mix_fault {
-    const char *array;
-    const char *key;
-    long index;
-} gf_mix_fault;
-
 /** Checks a description: sizes and settings in range (GF_ERR_ARG), every
  *  array value finite (GF_ERR_NANINF), rho and diff not negative
- *  (GF_ERR_ARG). On a fault fills @p where (may be NULL). */
-gf_status gf_mix_check(const gf_flow_desc *d, gf_mix_fault *where);
+ *  (GF_ERR_ARG). On a fault fills @p where (may be NULL): key names the
+ *  array ("vx", "rho", ...) or the setting ("nx", "period", ...), index the
+ *  flat index of the value in the array (-1 for a setting), accepted what
+ *  it accepts. */
+gf_status gf_mix_check(const gf_flow_desc *d, gf_fault *where);
 
 /** Bytes a mixer for @p d needs; 0 when gf_mix_check fails. */
 size_t gf_mix_bytes(const gf_flow_desc *d);
@@ -128,7 +123,7 @@ size_t gf_mix_bytes_plan(const gf_flow_desc *d);
  *  are not used afterwards. The same as gf_mix_build_start, a
  *  gf_mix_build_frame for every frame and gf_mix_build_finish, after
  *  gf_mix_check of every array (nothing is placed for a refused one). */
-gf_status gf_mix_init(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_mix_fault *where);
+gf_status gf_mix_init(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_fault *where);
 
 /**
  * The build of gf_mix_init in pieces of bounded work, for a control loop
@@ -143,9 +138,9 @@ gf_status gf_mix_init(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t s
  * ftle (GF_ERR_ARG). A frame whose arrays are refused (GF_ERR_NANINF or
  * GF_ERR_ARG with @p where) is not taken: a corrected one may be given.
  */
-gf_status gf_mix_build_start(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_mix_fault *where);
-gf_status gf_mix_build_frame(gf_mixer *m, const gf_flow_desc *d, gf_mix_fault *where);
-gf_status gf_mix_build_finish(gf_mixer *m, const gf_flow_desc *d, gf_mix_fault *where);
+gf_status gf_mix_build_start(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_fault *where);
+gf_status gf_mix_build_frame(gf_mixer *m, const gf_flow_desc *d, gf_fault *where);
+gf_status gf_mix_build_finish(gf_mixer *m, const gf_flow_desc *d, gf_fault *where);
 
 
 /** The projection (gf_flow_desc.project): a velocity sampled from particles

@@ -97,19 +97,15 @@ typedef struct gf_scene {
 /** A scene with every key at its documented default (the smoke-200 values). */
 gf_scene gf_scene_default(void);
 
-/** Where a scene check failed: the key and what it would accept. */
-typedef struct gf_scene_issue {
-    const char *key;       /**< "section.key", e.g. "particles.lattice_spacing" */
-    const char *accepted;  /**< what the key accepts, e.g. "a number > diameter_max" */
-} gf_scene_issue;
-
 /**
  * Checks every value and every relation between values of a scene.
  * @param s      the scene
- * @param issue  filled with the first offending key when the scene is rejected (may be NULL)
- * @return GF_OK, or GF_ERR_ARG with @p issue set.
+ * @param fault  filled with the first offending key ("section.key", e.g.
+ *               "particles.lattice_spacing") and what it accepts (e.g. "a
+ *               number > diameter_max") when the scene is rejected; may be NULL
+ * @return GF_OK, or GF_ERR_ARG with @p fault set.
  */
-gf_status gf_scene_check(const gf_scene *s, gf_scene_issue *issue);
+gf_status gf_scene_check(const gf_scene *s, gf_fault *fault);
 
 /** 1 when the drive moves the floor and lid (vertical shaking or taps). */
 int gf_drive_moves_floor(gf_drive_mode m);

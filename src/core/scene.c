@@ -6,6 +6,7 @@
 #include <string.h>
 #include "granflow/scene.h"
 #include "granflow/config.h"
+#include "core/fault.h"
 
 static const double GF_PI = 3.14159265358979323846;
 
@@ -60,11 +61,12 @@ double gf_scene_cycle_time(const gf_scene *s) { return s->period + (s->drive == 
 
 long gf_scene_cycle_steps(const gf_scene *s) { return lround(gf_scene_cycle_time(s) / s->dt); }
 
-#define REJECT(k, a) do { if (issue) { issue->key = (k); issue->accepted = (a); } return GF_ERR_ARG; } while (0)
+#define REJECT(k, a) return gf__fault(fault, GF_ERR_ARG, (k), -1, -1, (a), NULL)
 #define NUM_OK(v) (isfinite(v))
 
-gf_status gf_scene_check(const gf_scene *s, gf_scene_issue *issue)
+gf_status gf_scene_check(const gf_scene *s, gf_fault *fault)
 {
+    gf__fault_clear(fault);
     if (!s) REJECT("scene", "a scene (NULL given)");
     if (s->name[0] == '\0') REJECT("scene.name", "a non-empty identifier");
     if (s->dimension != 2) REJECT("scene.dimension", "2 (disks; 3 is reserved and not implemented)");

@@ -6,6 +6,7 @@
 #include "dem_internal.h"
 #include "../core/arena.h"
 #include "../core/finite.h"
+#include "../core/fault.h"
 
 static const double GF_PI = 3.14159265358979323846;
 
@@ -338,33 +339,35 @@ gf_status gf_dem_place_lattice(gf_dem *d)
 
 gf_status gf_dem_set_particles(gf_dem *d, int n, const float *x, const float *y,
                                const float *vx, const float *vy, const float *w,
-                               const float *dia, float max_overlap, int bad[2])
+                               const float *dia, float max_overlap, gf_fault *fault)
 {
-    if (!d || !x || !y || !vx || !vy || !dia) return GF_ERR_ARG;
-    if (bad) bad[0] = bad[1] = -1;
-    if (n != d->n) return GF_ERR_ARG;
+    gf__fault_clear(fault);
+    if (!d || !x || !y || !vx || !vy || !dia) {
+        const char *key = !d ? "dem" : !x ? "x" : !y ? "y" : !vx ? "vx" : !vy ? "vy" : "d";
+        return gf__fault(fault, GF_ERR_ARG, key, -1, -1, "an array of n floats (NULL given)", NULL);
+    }
+    if (n != d->n) return gf__fault(fault, GF_ERR_ARG, "n", -1, -1, "the scene's particle count", NULL);
     const gf_scene *s = &d->scene;
     for (int i = 0; i < n; ++i) {
         float wi = w ? w[i] : 0.0f;
         if (!isfinite(x[i]) || !isfinite(y[i]) || !isfinite(vx[i]) || !isfinite(vy[i]) ||
             !isfinite(wi) || !isfinite(dia[i])) {
-            if (bad) bad[0] = i;
-            return GF_ERR_NANINF;
+            const char *key = !isfinite(x[i]) ? "x" : !isfinite(y[i]) ? "y" : !isfinite(vx[i]) ? "vx"
+                            : !isfinite(vy[i]) ? "vy" : !isfinite(wi) ? "w" : "d";
+            return gf__fault(fault, GF_ERR_NANINF, key, i, -1, "finite values", NULL);
         }
         /* an instance without spin (no friction, or no rotation built in)
          * cannot hold one: it would be lost */
-        if (wi != 0.0f && !d->w) {
-            if (bad) bad[0] = i;
-            return GF_ERR_ARG;
-        }
+        if (wi != 0.0f && !d->w)
+            return gf__fault(fault, GF_ERR_ARG, "w", i, -1, "spin 0 (this instance keeps no spins)", NULL);
         float r = 0.5f * dia[i];
         /* diameters within the scene's range keep the cell list valid */
-        if (!(dia[i] >= (float)s->diameter_min * (1.0f - 1e-6f)) ||
-            !(dia[i] <= (float)s->diameter_max * (1.0f + 1e-6f)) || x[i] - r < -max_overlap || x[i] + r > (float)s->width + max_overlap ||
-            y[i] - r < -max_overlap || (s->height > 0.0 && y[i] + r > (float)s->height + max_overlap)) {
-            if (bad) bad[0] = i;
-            return GF_ERR_ARG;
-        }
+        if (!(dia[i] >= (float)s->diameter_min * (1.0f - 1e-6f)) || !(dia[i] <= (float)s->diameter_max * (1.0f + 1e-6f)))
+            return gf__fault(fault, GF_ERR_ARG, "d", i, -1, "diameters in [diameter_min, diameter_max]", NULL);
+        if (x[i] - r < -max_overlap || x[i] + r > (float)s->width + max_overlap)
+            return gf__fault(fault, GF_ERR_ARG, "x", i, -1, "disks within [0, width], max_overlap allowed", NULL);
+        if (y[i] - r < -max_overlap || (s->height > 0.0 && y[i] + r > (float)s->height + max_overlap))
+            return gf__fault(fault, GF_ERR_ARG, "y", i, -1, "disks above the floor (and below the lid), max_overlap allowed", NULL);
     }
     /* overlap check through the solver's own cell list (cells >= d_max + skin);
      * the rebuild renumbers the slots, id[] gives back the caller's numbers.
@@ -381,7 +384,9 @@ gf_status gf_dem_set_particles(gf_dem *d, int n, const float *x, const float *y,
     gf_status st = gf_dem_rebuild(d, 1);
     if (st != GF_OK) {
         gf_dem_undo_restore(d);
-        return st;
+        return st == GF_ERR_CAPACITY ? gf__fault(fault, st, "neighbors", -1, -1,
+                                                 "at most the scene's solver.neighbors neighbours a particle", NULL)
+                                     : st;
     }
     const gf_pairs *P = &d->pairs[d->cur];
     for (int p = 0; p < d->npairs; ++p) {
@@ -390,9 +395,9 @@ gf_status gf_dem_set_particles(gf_dem *d, int n, const float *x, const float *y,
         float ov = gf_dem_r(d, i) + gf_dem_r(d, j) - sqrtf(dx * dx + dy * dy);
         if (ov > max_overlap) {
             int a = d->id[i], b = d->id[j];
-            if (bad) { bad[0] = a < b ? a : b; bad[1] = a < b ? b : a; }
             gf_dem_undo_restore(d);
-            return GF_ERR_OVERLAP;
+            return gf__fault(fault, GF_ERR_OVERLAP, "max_overlap", a < b ? a : b, a < b ? b : a,
+                             "pairs overlapping by at most max_overlap", NULL);
         }
     }
     for (int i = 0; i < n; ++i) {

@@ -3,6 +3,7 @@
  * layout of the caller's buffer and gf_hydro_init (see hydro_internal.h).
  */
 #include "hydro_internal.h"
+#include "../core/fault.h"
 
 gf_hydro_config gf_hydro_default_config(void)
 {
@@ -27,54 +28,55 @@ gf_hydro_config gf_hydro_default_config(void)
 
 static int real_in(double v, double lo, double hi) { return v >= lo && v <= hi; }
 
-gf_status gf_hydro_check(const gf_hydro_config *c, const char **bad_key)
+gf_status gf_hydro_check(const gf_hydro_config *c, gf_fault *fault)
 {
     static const char *wall_key[4] = { "wall[0]", "wall[1]", "wall[2]", "wall[3]" };
     static const char *slip_key[4] = { "slip[0]", "slip[1]", "slip[2]", "slip[3]" };
-    const char *bad = NULL;
+    const char *bad = NULL, *acc = NULL;
     const double B = GF_HYDRO_BIG;
-    if (!c) bad = "config";
-    else if (c->nx < 2 || c->nx > 16384) bad = "nx";
-    else if (c->nz < 2 || c->nz > 16384) bad = "nz";
-    else if ((double)c->nx * (double)c->nz > 16777216.0) bad = "nz";
-    else if (!real_in(c->width, 1e-30, B)) bad = "width";
-    else if (!real_in(c->height, 1e-30, B)) bad = "height";
-    else if (!real_in(c->p0, 0.0, B)) bad = "p0";
-    else if (!(c->rho_c > 0.0 && c->rho_c <= 1.0)) bad = "rho_c";
-    else if (!real_in(c->c, 0.0, B)) bad = "c";
-    else if (!real_in(c->eta0, 0.0, B)) bad = "eta0";
-    else if (!real_in(c->zeta0, 0.0, B)) bad = "zeta0";
-    else if (!real_in(c->rho_s, 1e-30, B)) bad = "rho_s";
-    else if (!real_in(c->g, -B, B)) bad = "g";
-    else if (!real_in(c->g_x, -B, B)) bad = "g_x";
+    if (!c) bad = "config", acc = "a configuration (NULL given)";
+    else if (c->nx < 2 || c->nx > 16384) bad = "nx", acc = "an integer in 2 .. 16384";
+    else if (c->nz < 2 || c->nz > 16384) bad = "nz", acc = "an integer in 2 .. 16384, with nx * nz <= 16777216";
+    else if ((double)c->nx * (double)c->nz > 16777216.0) bad = "nz", acc = "an integer in 2 .. 16384, with nx * nz <= 16777216";
+    else if (!real_in(c->width, 1e-30, B)) bad = "width", acc = "a number in [1e-30, 1e30]";
+    else if (!real_in(c->height, 1e-30, B)) bad = "height", acc = "a number in [1e-30, 1e30]";
+    else if (!real_in(c->p0, 0.0, B)) bad = "p0", acc = "a number in [0, 1e30]";
+    else if (!(c->rho_c > 0.0 && c->rho_c <= 1.0)) bad = "rho_c", acc = "a number in (0, 1]";
+    else if (!real_in(c->c, 0.0, B)) bad = "c", acc = "a number in [0, 1e30]";
+    else if (!real_in(c->eta0, 0.0, B)) bad = "eta0", acc = "a number in [0, 1e30]";
+    else if (!real_in(c->zeta0, 0.0, B)) bad = "zeta0", acc = "a number in [0, 1e30]";
+    else if (!real_in(c->rho_s, 1e-30, B)) bad = "rho_s", acc = "a number in [1e-30, 1e30]";
+    else if (!real_in(c->g, -B, B)) bad = "g", acc = "a number in [-1e30, 1e30]";
+    else if (!real_in(c->g_x, -B, B)) bad = "g_x", acc = "a number in [-1e30, 1e30]";
     else if (c->drive != GF_DRIVE_NONE && c->drive != GF_DRIVE_VERTICAL && c->drive != GF_DRIVE_HORIZONTAL)
-        bad = "drive";
-    else if (!real_in(c->gamma, 0.0, B)) bad = "gamma";
-    else if (!real_in(c->period, 1e-30, B)) bad = "period";
-    else if (!real_in(c->phase, -B, B)) bad = "phase";
-    else if (c->lid != 0 && c->lid != 1) bad = "lid";
-    else if (!GF_HAVE_LID && c->lid) bad = "lid";   /* compiled out (-Dlid=false) */
-    else if (c->periodic_x != 0 && c->periodic_x != 1) bad = "periodic_x";
-    else if (c->walls_in_lab != 0 && c->walls_in_lab != 1) bad = "walls_in_lab";
-    else if (c->advection != 0 && c->advection != 1) bad = "advection";
-    else if (c->viscous_scheme != GF_HYDRO_PLAIN && c->viscous_scheme != GF_HYDRO_RKL2) bad = "viscous_scheme";
-    else if (c->stress != GF_HYDRO_STRESS_PAPER && c->stress != GF_HYDRO_STRESS_2D) bad = "stress";
-    else if (c->allow_unstable != 0 && c->allow_unstable != 1) bad = "allow_unstable";
-    else if (!(c->cfl > 0.0 && c->cfl <= (c->allow_unstable ? GF_HYDRO_CFL_UNSTABLE_MAX : 1.0))) bad = "cfl";
-    else if (!(c->rho_max_frac > 0.0 && c->rho_max_frac <= 0.999999)) bad = "rho_max_frac";
-    else if (!real_in(c->eta_max, 1e-30, B)) bad = "eta_max";
-    else if (!(c->rho_floor > 0.0 && c->rho_floor <= 0.5 * c->rho_c)) bad = "rho_floor";
-    else if (!real_in(c->noise, 0.0, B)) bad = "noise";
-    else if (!GF_HAVE_NOISE && c->noise != 0.0) bad = "noise";   /* compiled out (-Dnoise=false) */
+        bad = "drive", acc = "GF_DRIVE_NONE, GF_DRIVE_VERTICAL or GF_DRIVE_HORIZONTAL";
+    else if (!real_in(c->gamma, 0.0, B)) bad = "gamma", acc = "a number in [0, 1e30]";
+    else if (!real_in(c->period, 1e-30, B)) bad = "period", acc = "a number in [1e-30, 1e30]";
+    else if (!real_in(c->phase, -B, B)) bad = "phase", acc = "a number in [-1e30, 1e30]";
+    else if (c->lid != 0 && c->lid != 1) bad = "lid", acc = "0 or 1";
+    else if (!GF_HAVE_LID && c->lid) bad = "lid", acc = "0 (this build leaves the lid out, -Dlid=false)";
+    else if (c->periodic_x != 0 && c->periodic_x != 1) bad = "periodic_x", acc = "0 or 1";
+    else if (c->walls_in_lab != 0 && c->walls_in_lab != 1) bad = "walls_in_lab", acc = "0 or 1";
+    else if (c->advection != 0 && c->advection != 1) bad = "advection", acc = "0 or 1";
+    else if (c->viscous_scheme != GF_HYDRO_PLAIN && c->viscous_scheme != GF_HYDRO_RKL2) bad = "viscous_scheme", acc = "GF_HYDRO_PLAIN or GF_HYDRO_RKL2";
+    else if (c->stress != GF_HYDRO_STRESS_PAPER && c->stress != GF_HYDRO_STRESS_2D) bad = "stress", acc = "GF_HYDRO_STRESS_PAPER or GF_HYDRO_STRESS_2D";
+    else if (c->allow_unstable != 0 && c->allow_unstable != 1) bad = "allow_unstable", acc = "0 or 1";
+    else if (!(c->cfl > 0.0 && c->cfl <= (c->allow_unstable ? GF_HYDRO_CFL_UNSTABLE_MAX : 1.0))) bad = "cfl",
+        acc = c->allow_unstable ? "a number in (0, 64] (allow_unstable = 1)" : "a number in (0, 1] (up to 64 with allow_unstable = 1)";
+    else if (!(c->rho_max_frac > 0.0 && c->rho_max_frac <= 0.999999)) bad = "rho_max_frac", acc = "a number in (0, 0.999999]";
+    else if (!real_in(c->eta_max, 1e-30, B)) bad = "eta_max", acc = "a number in [1e-30, 1e30]";
+    else if (!(c->rho_floor > 0.0 && c->rho_floor <= 0.5 * c->rho_c)) bad = "rho_floor", acc = "a number in (0, rho_c / 2]";
+    else if (!real_in(c->noise, 0.0, B)) bad = "noise", acc = "a number in [0, 1e30]";
+    else if (!GF_HAVE_NOISE && c->noise != 0.0) bad = "noise", acc = "0 (this build leaves the noise out, -Dnoise=false)";
     if (!bad && c) {
         for (int k = 0; k < 4 && !bad; ++k) {
             if (c->wall[k] != GF_HYDRO_NOSLIP && c->wall[k] != GF_HYDRO_FREESLIP && c->wall[k] != GF_HYDRO_NAVIER)
-                bad = wall_key[k];
-            else if (!real_in(c->slip[k], 0.0, B)) bad = slip_key[k];
+                bad = wall_key[k], acc = "GF_HYDRO_NOSLIP, GF_HYDRO_FREESLIP or GF_HYDRO_NAVIER";
+            else if (!real_in(c->slip[k], 0.0, B)) bad = slip_key[k], acc = "a number in [0, 1e30]";
         }
     }
-    if (bad_key) *bad_key = bad;
-    return bad ? GF_ERR_ARG : GF_OK;
+    if (!bad) return gf__fault(fault, GF_OK, NULL, -1, -1, NULL, NULL);
+    return gf__fault(fault, GF_ERR_ARG, bad, -1, -1, acc, NULL);
 }
 
 /* The one layout, planned (a->base NULL) or placed. */

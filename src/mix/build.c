@@ -107,7 +107,7 @@ static void ghosts(float *g, int nx, int ny, int odd_x, int odd_y)
     }
 }
 
-static gf_status check_frame(const gf_flow_desc *d, int k, gf_mix_fault *w)
+static gf_status check_frame(const gf_flow_desc *d, int k, gf_fault *w)
 {
     const long cells = (long)d->nx * d->ny, off = (long)k * cells;
     const float *arr[3] = { d->vx, d->vy, d->rho };
@@ -120,19 +120,19 @@ static gf_status check_frame(const gf_flow_desc *d, int k, gf_mix_fault *w)
     return GF_OK;
 }
 
-gf_status gf_mix_build_start(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_mix_fault *where)
+gf_status gf_mix_build_start(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_fault *where)
 {
-    if (!out || !buf) return fault(where, GF_ERR_ARG, NULL, out ? "buf" : "out", -1);
+    if (!out || !buf) return fault(where, GF_ERR_ARG, out ? "buf" : "out", -1, out ? "a buffer (NULL given)" : "a place for the mixer (NULL given)");
     *out = NULL;
     gf_status s = gf__mix_check_settings(d, where);
     if (s != GF_OK) return s;
-    if (!d->vx) return fault(where, GF_ERR_ARG, "vx", NULL, -1);
-    if (!d->vy) return fault(where, GF_ERR_ARG, "vy", NULL, -1);
+    if (!d->vx) return fault(where, GF_ERR_ARG, "vx", -1, "an array of nx ny frames floats (NULL given)");
+    if (!d->vy) return fault(where, GF_ERR_ARG, "vy", -1, "an array of nx ny frames floats (NULL given)");
     if (d->diff && (s = check_array(d->diff, (long)d->nx * d->ny, 1, "diff", where)) != GF_OK) return s;
     gf_arena a = gf_arena_make(buf, size);
     gf_mixer *m;
     gf__mix_layout(&a, &m, d);
-    if (a.overflow || !m) return fault(where, GF_ERR_CAPACITY, NULL, "size", -1);
+    if (a.overflow || !m) return fault(where, GF_ERR_CAPACITY, "size", -1, "a buffer of gf_mix_bytes() bytes");
     const int nx = d->nx, ny = d->ny;
     m->nx = nx; m->ny = ny; m->frames = d->frames; m->px = nx + 2; m->py = ny + 2;
     m->cx = d->cx; m->cy = d->cy; m->icx = 1.0f / d->cx; m->icy = 1.0f / d->cy;
@@ -146,7 +146,7 @@ gf_status gf_mix_build_start(gf_mixer **out, const gf_flow_desc *d, void *buf, s
     gf__mix_flux_zero(m, m->mfu, m->mfv, m->mru, m->mrv);
     for (long c = 0; c < (long)nx * ny; ++c) m->wcum[c] = 0.0;
     *out = m;
-    return fault(where, GF_OK, NULL, NULL, -1);
+    return fault(where, GF_OK, NULL, -1, NULL);
 }
 
 /* Frame k: velocities copied, empty cells filled, averaged onto the faces;
@@ -154,10 +154,11 @@ gf_status gf_mix_build_start(gf_mixer **out, const gf_flow_desc *d, void *buf, s
  * density weights. The fill's marks (a 16-bit layer number per cell), the
  * cell arrays and the fill's queue borrow the noise grids and bu, free
  * until the finish. */
-gf_status gf_mix_build_frame(gf_mixer *m, const gf_flow_desc *d, gf_mix_fault *where)
+gf_status gf_mix_build_frame(gf_mixer *m, const gf_flow_desc *d, gf_fault *where)
 {
     if (!m || !d || d->nx != m->nx || d->ny != m->ny || d->frames != m->frames || m->built >= m->frames)
-        return fault(where, GF_ERR_ARG, NULL, m && m->built >= m->frames ? "frames" : "desc", -1);
+        return fault(where, GF_ERR_ARG, m && m->built >= m->frames ? "frames" : "desc", -1,
+                     m && m->built >= m->frames ? "no frame beyond the description's frames" : "a mixer being built and its description");
     const int k = m->built, nx = m->nx, ny = m->ny;
     gf_status s = check_frame(d, k, where);
     if (s != GF_OK) return s;
@@ -182,14 +183,15 @@ gf_status gf_mix_build_frame(gf_mixer *m, const gf_flow_desc *d, gf_mix_fault *w
         if (q >= d->rho_min) m->wcum[c] += q;
     }
     m->built = k + 1;
-    return fault(where, GF_OK, NULL, NULL, -1);
+    return fault(where, GF_OK, NULL, -1, NULL);
 }
 /* The period-mean parts: the mean flux's divergence (and the projection
  * when asked), the largest speed, the seeding weights and the noise. */
-gf_status gf_mix_build_finish(gf_mixer *m, const gf_flow_desc *d, gf_mix_fault *where)
+gf_status gf_mix_build_finish(gf_mixer *m, const gf_flow_desc *d, gf_fault *where)
 {
     if (!m || !d || d->nx != m->nx || d->ny != m->ny || d->frames != m->frames || m->built != m->frames)
-        return fault(where, GF_ERR_ARG, NULL, m && m->built != m->frames ? "frames" : "desc", -1);
+        return fault(where, GF_ERR_ARG, m && m->built != m->frames ? "frames" : "desc", -1,
+                     m && m->built != m->frames ? "every frame built before the finish" : "a mixer being built and its description");
     const int nx = m->nx, ny = m->ny, pxs = nx + 2;
     const size_t pad = (size_t)pxs * (ny + 2), cells = (size_t)nx * ny;
     gf__mix_flux_scale(m, m->mfu, m->mfv, m->mru, m->mrv);
@@ -245,12 +247,12 @@ gf_status gf_mix_build_finish(gf_mixer *m, const gf_flow_desc *d, gf_mix_fault *
     ghosts(m->dry, nx, ny, 0, 0);
     ghosts(m->sig, nx, ny, 0, 0);
     m->built = m->frames + 1;
-    return fault(where, GF_OK, NULL, NULL, -1);
+    return fault(where, GF_OK, NULL, -1, NULL);
 }
 
-gf_status gf_mix_init(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_mix_fault *where)
+gf_status gf_mix_init(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_fault *where)
 {
-    if (!out || !buf) return fault(where, GF_ERR_ARG, NULL, out ? "buf" : "out", -1);
+    if (!out || !buf) return fault(where, GF_ERR_ARG, out ? "buf" : "out", -1, out ? "a buffer (NULL given)" : "a place for the mixer (NULL given)");
     *out = NULL;
     gf_mixer *m = NULL;
     gf_status s = gf_mix_check(d, where);   /* every array before anything is placed */

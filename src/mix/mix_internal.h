@@ -34,6 +34,7 @@
 #include "granflow/config.h"
 #include "core/arena.h"
 #include "core/rng.h"
+#include "core/fault.h"
 
 #define CHUNK 2048
 #define FTLE_PTS 5
@@ -64,23 +65,23 @@ struct gf_mixer {
 
 /* ---- checks ------------------------------------------------------------- */
 
-static inline gf_status fault(gf_mix_fault *w, gf_status s, const char *array, const char *key, long index)
+/* Fills the caller's fault: the array or setting, the element, what is accepted. */
+static inline gf_status fault(gf_fault *w, gf_status s, const char *key, long index, const char *accepted)
 {
-    if (w) { w->array = array; w->key = key; w->index = index; }
-    return s;
+    return gf__fault(w, s, key, index, -1, accepted, NULL);
 }
 
-static inline gf_status check_array(const float *a, long n, int nonneg, const char *name, gf_mix_fault *w)
+static inline gf_status check_array(const float *a, long n, int nonneg, const char *name, gf_fault *w)
 {
     for (long i = 0; i < n; ++i) {
-        if (!isfinite(a[i])) return fault(w, GF_ERR_NANINF, name, NULL, i);
-        if (nonneg && a[i] < 0.0f) return fault(w, GF_ERR_ARG, name, NULL, i);
+        if (!isfinite(a[i])) return fault(w, GF_ERR_NANINF, name, i, nonneg ? "finite values >= 0" : "finite values");
+        if (nonneg && a[i] < 0.0f) return fault(w, GF_ERR_ARG, name, i, "finite values >= 0");
     }
     return GF_OK;
 }
 
 /* The sizes and scalar settings of a description, not its arrays (plan.c). */
-gf_status gf__mix_check_settings(const gf_flow_desc *d, gf_mix_fault *w);
+gf_status gf__mix_check_settings(const gf_flow_desc *d, gf_fault *w);
 /* The one layout of the buffer, planned or placed (plan.c). */
 void gf__mix_layout(gf_arena *a, gf_mixer **m, const gf_flow_desc *d);
 

@@ -26,6 +26,7 @@
 #include <math.h>
 #include <string.h>
 #include "granflow/envelope.h"
+#include "core/fault.h"
 
 #define ENV_MAGIC "GFENV1\0"     /* 7 characters and the NUL: 8 bytes */
 #define ENV_ENDIAN 0x01020304u
@@ -112,19 +113,24 @@ gf_status gf_env_table_write(void *buf, size_t size, int ng, const float *gamma,
     return GF_OK;
 }
 
-static gf_status bad(const char **why, const char *what)
+/* A fault of the block as a whole (its header, size or checksum). */
+static gf_status bad(gf_fault *f, const char *what)
 {
-    if (why) *why = what;
-    return GF_ERR_FORMAT;
+    return gf__fault(f, GF_ERR_FORMAT, NULL, -1, -1, NULL, what);
 }
 
-/* A fault at node (g, p), quantity q (-1: not of one), said in t. */
-static gf_status bad_at(gf_env_table *t, int g, int p, int q, const char **why, const char *what)
+/* A fault at node (g, p), quantity q (-1: not of one), said in t and in
+ * the caller's fault: key "gamma" with the Gamma node's index, "period"
+ * with the period node's, or the quantity's name (or "censored") with the
+ * node's flat index g + ng p. */
+static gf_status bad_at(gf_env_table *t, int g, int p, int q, gf_fault *f, const char *what)
 {
     t->fault_g = g;
     t->fault_p = p;
     t->fault_q = q;
-    return bad(why, what);
+    const char *key = p < 0 ? "gamma" : g < 0 ? "period" : q < 0 ? "censored" : gf_env_qty_name(q);
+    const long index = p < 0 ? g : g < 0 ? p : (long)g + (long)t->ng * p;
+    return gf__fault(f, GF_ERR_FORMAT, key, index, -1, NULL, what);
 }
 
 /* The faults of a quantity, each starting with its name (QTY_NAMES). */
@@ -153,7 +159,7 @@ static uint32_t node_censor(const gf_env_table *t, int g, int p)
 static float gamma_node(const gf_env_table *t, int g) { return get_f(gamma_at(t) + 4u * g); }
 static float period_node(const gf_env_table *t, int p) { return get_f(period_at(t) + 4u * p); }
 
-static gf_status open_block(gf_env_table *t, const void *block, size_t size, const char **why)
+static gf_status open_block(gf_env_table *t, const void *block, size_t size, gf_fault *why)
 {
     memset(t, 0, sizeof *t);
     t->fault_g = t->fault_p = t->fault_q = -1;
@@ -208,10 +214,10 @@ static gf_status open_block(gf_env_table *t, const void *block, size_t size, con
     return GF_OK;
 }
 
-gf_status gf_env_table_open(gf_env_table *t, const void *block, size_t size, const char **why)
+gf_status gf_env_table_open(gf_env_table *t, const void *block, size_t size, gf_fault *why)
 {
-    if (why) *why = NULL;
-    if (!t || !block) return GF_ERR_ARG;
+    gf__fault_clear(why);
+    if (!t || !block) return gf__fault(why, GF_ERR_ARG, t ? "block" : "table", -1, -1, t ? "a block (NULL given)" : "a table to describe it in (NULL given)", NULL);
     gf_status st = open_block(t, block, size, why);
     /* a refused block leaves no table behind (but where its fault is):
      * gf_env_query() then refuses t (GF_ERR_ARG) instead of reading the

@@ -137,12 +137,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         memcpy(b + size - 8u, &h, 8);
     }
     gf_env_table t;
-    const char *why = NULL;
-    gf_status st = gf_env_table_open(&t, b, size, &why);
+    gf_fault f;
+    gf_status st = gf_env_table_open(&t, b, size, &f);
+    const char *why = f.problem;
     if (fuzz_verbose()) fprintf(stderr, "  open: %s%s%s\n", gf_status_str(st), why ? ": " : "", why ? why : "");
     FUZZ_REQUIRE(st == GF_OK || st == GF_ERR_FORMAT, "open: %s", gf_status_str(st));
     if (st != GF_OK) {
         FUZZ_REQUIRE(why && why[0], "a refusal without a reason");
+        FUZZ_REQUIRE((f.key == NULL) == (t.fault_g < 0 && t.fault_p < 0) && f.index >= -1, "a fault's key without its node");
         FUZZ_REQUIRE(t.block == NULL && t.ng == 0, "a refused table is not cleared");
         FUZZ_REQUIRE(t.fault_g >= -1 && t.fault_g < MAXN && t.fault_p >= -1 && t.fault_p < MAXN && t.fault_q >= -1 &&
                      t.fault_q < GF_ENV_NQ, "fault at (%d, %d, %d)", t.fault_g, t.fault_p, t.fault_q);
@@ -151,7 +153,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         free(b);
         return 0;
     }
-    FUZZ_REQUIRE(why == NULL && t.fault_g == -1 && t.fault_p == -1 && t.fault_q == -1, "accepted with a fault");
+    FUZZ_REQUIRE(why == NULL && f.key == NULL && f.index == -1 && t.fault_g == -1 && t.fault_p == -1 && t.fault_q == -1, "accepted with a fault");
     FUZZ_REQUIRE(t.ng >= 2 && t.ng <= MAXN && t.np >= 2 && t.np <= MAXN && t.bytes == size, "counts %d x %d", t.ng,
                  t.np);
     ctx c = { &t, b, { 0 }, { 0 } };

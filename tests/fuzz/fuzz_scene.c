@@ -43,7 +43,7 @@ static void one_mode(parse_fn parse, const char *mode, const char *text, char *c
         scene_free(&sf);
         return;
     }
-    gf_scene_issue is;
+    gf_fault is;
     FUZZ_REQUIRE(gf_scene_check(&sf.s, &is) == GF_OK, "%s: accepted scene fails gf_scene_check at %s", mode, is.key);
     (void)gf_dem_bytes(&sf.s);
     (void)gf_fields_bytes(&sf.s);

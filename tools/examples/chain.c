@@ -77,7 +77,7 @@ int main(void)
     s.kt = 0.0;
     s.gamma_t = 0.0;
 #endif
-    gf_scene_issue issue;
+    gf_fault issue;
     if (gf_scene_check(&s, &issue) != GF_OK) {
         fprintf(stderr, "chain: scene rejected at %s (%s)\n", issue.key, issue.accepted);
         return 1;
@@ -152,9 +152,12 @@ int main(void)
     c.phase = -0.5 * 3.14159265358979323846;   /* the particle floor's A (1 - cos w t) */
     c.lid = s.height > 0.0;
     c.viscous_scheme = GF_HYDRO_RKL2;
-    const char *bad = NULL;
+    gf_fault fault;
     if (!call(gf_calib_to_hydro(&r, &c), "gf_calib_to_hydro")) return 1;
-    if (gf_hydro_check(&c, &bad) != GF_OK) { fprintf(stderr, "chain: hydro configuration refused at %s\n", bad); return 1; }
+    if (gf_hydro_check(&c, &fault) != GF_OK) {
+        fprintf(stderr, "chain: hydro configuration refused at %s (accepted: %s)\n", fault.key, fault.accepted);
+        return 1;
+    }
     const size_t nh = gf_hydro_bytes(&c);
     void *bh = room(nh, "gf_hydro_bytes");
     float *rho = room(sizeof(float) * (size_t)c.nx * c.nz, "density");
@@ -240,9 +243,9 @@ int main(void)
     void *be = room(ne, "gf_env_table_bytes");
     gf_env_table tab;
     gf_env_estimate est;
-    const char *why = NULL;
+    gf_fault why;
     if (!be || !call(gf_env_table_write(be, ne, 2, gam, 2, per, nodes, 0u, 1u), "gf_env_table_write")) return 1;
-    if (gf_env_table_open(&tab, be, ne, &why) != GF_OK) { fprintf(stderr, "chain: table refused: %s\n", why); return 1; }
+    if (gf_env_table_open(&tab, be, ne, &why) != GF_OK) { fprintf(stderr, "chain: table refused: %s\n", why.problem); return 1; }
     if (!call(gf_env_query(&tab, (float)s.gamma, (float)s.period, &est), "gf_env_query")) return 1;
     printf("chain: envelope: 2 x 2 table in %zu bytes; at Gamma %.2f, T %.2f (inside %d): p0 %.4f, eta0 %.4f\n", ne,
            est.gamma, est.period, est.inside, est.value[GF_ENV_P0], est.value[GF_ENV_ETA0]);

@@ -53,7 +53,7 @@ int main(void)
     s.kt = 0.0;
     s.gamma_t = 0.0;
 #endif
-    gf_scene_issue issue;
+    gf_fault issue;
     if (gf_scene_check(&s, &issue) != GF_OK) {
         fprintf(stderr, "embed: scene rejected at %s (%s)\n", issue.key, issue.accepted);
         return 1;
