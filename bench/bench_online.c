@@ -82,12 +82,12 @@ int main(int argc, char **argv)
     bench_figure("online", "query_worst_us", 1e6 * best_worst, "us (the slowest of 4096 settings, each its best of 20; clock read included)");
     bench_figure("online", "table_bytes", (double)tb, "B (16 x 16 settings)");
     /* refinement of the vshake-2000-hydro model at its calibration */
-    gf_hydro_config m = gf_hydro_default_config();
+    gf_hydro_config m = gf_hydro_config_defaults();
     m.nx = nx; m.nz = nz; m.width = 50.0; m.height = 80.0;
     m.drive = GF_DRIVE_VERTICAL; m.phase = -0.5 * 3.14159265358979323846; m.walls_in_lab = 1;
     m.eta_max = 1e4; m.cfl = 0.5; m.viscous_scheme = rkl2 ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN;
     for (int w = 0; w < 4; ++w) m.wall[w] = GF_HYDRO_NAVIER;
-    gf_refine_config c = gf_refine_default_config(&m);
+    gf_refine_config c = gf_refine_config_defaults(&m);
     c.fill_height = 39.8f; c.fill_phi = 0.8f; c.settle_periods = 1; c.frames = 20; c.tracers = 4000;
     c.max_periods = 20; c.steps_per_period = 100;
     gf_env_estimate e;

@@ -44,7 +44,7 @@ static inline double mass_of(const gf_scene *s, double d) { return s->areal_dens
  * law and dt are the default scene's until the caller sets them. */
 static inline gf_scene free_scene(int count, double box, double dmin, double dmax)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = count;
     s.diameter_min = dmin;
     s.diameter_max = dmax;

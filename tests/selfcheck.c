@@ -271,7 +271,7 @@ typedef struct hydro_rules { const char *mass, *sum_rho, *sum_rho2, *sum_p, *sum
 static int run_hydro(gf_hydro_scheme scheme, int ticks, double tick, const hydro_rules *rule)
 {
     static gf_hydro_config hc;
-    hc = gf_hydro_default_config();
+    hc = gf_hydro_config_defaults();
     hc.nx = 20; hc.nz = 24;
     hc.width = 20.0; hc.height = 40.0;
     hc.p0 = 1.01957; hc.rho_c = 0.847511; hc.c = 0.141786;

@@ -267,7 +267,7 @@ START_TEST(test_empty)
     ck_assert_msg(isnan(r.eta0) && isnan(r.c) && isnan(r.se_c) && isnan(r.rms_visc), "eta0 %g c %g", r.eta0, r.c);
     ck_assert(isnan(r.eta0_wall) && isnan(r.slip_length));
     /* and no hydro configuration from it: refused, nothing changed */
-    gf_hydro_config hc = gf_hydro_default_config(), h0 = hc;
+    gf_hydro_config hc = gf_hydro_config_defaults(), h0 = hc;
     ck_assert_int_eq(gf_calib_to_hydro(&r, &hc), GF_ERR_ARG);
     ck_assert(memcmp(&hc, &h0, sizeof hc) == 0);
     free(buf);
@@ -363,7 +363,7 @@ START_TEST(test_to_hydro)
     fill_laws(&y);
     gf_calib_result r;
     void *buf = calib(&y, &r);
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     c.nx = 24; c.nz = 20; c.width = 24.0; c.height = 20.0; c.drive = GF_DRIVE_VERTICAL;
     const gf_hydro_config c0 = c;
     ck_assert_int_eq(gf_calib_to_hydro(&r, &c), GF_OK);

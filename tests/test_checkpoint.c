@@ -58,7 +58,7 @@ static unsigned char *snapshot(const gf_dem *d, size_t *size)
  * vertical shaking, friction on (springs carried across rebuilds). */
 static gf_scene short_scene(void)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.settle_time = 0.3;
     return s;
 }
@@ -398,7 +398,7 @@ static uint64_t hydro_hash(const gf_hydro *h, const gf_hydro_config *c)
  * other grids, advanced tick by tick alternately: the same bits as alone. */
 START_TEST(test_two_hydro_instances)
 {
-    gf_hydro_config c1 = gf_hydro_default_config(), c2 = gf_hydro_default_config();
+    gf_hydro_config c1 = gf_hydro_config_defaults(), c2 = gf_hydro_config_defaults();
     c2.nx = c1.nx / 2 + 3;
     c2.drive = GF_DRIVE_HORIZONTAL;
     c2.gamma = 0.7;
@@ -431,7 +431,7 @@ END_TEST
  * never refused. */
 START_TEST(test_hydro_budget_resumes)
 {
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     hydro_rig a = make_hydro(&c), ref = make_hydro(&c);
     for (int k = 0; k < 5; ++k) {   /* a moving bed first */
         ck_assert_int_eq(gf_hydro_advance(a.h, 0.01, 100000), GF_OK);

@@ -352,10 +352,10 @@ START_TEST(test_degenerate)
     ck_assert_int_eq(gf_fit_knight(t, NULL, NULL, NK, 0.0, NULL, &f), GF_ERR_ARG);
     ck_assert_int_eq(gf_fit_knight(t, rho, NULL, NK, 0.0, NULL, NULL), GF_ERR_ARG);
     ck_assert_int_eq(gf_fit_knight(t, rho, NULL, NK, NAN, NULL, &f), GF_ERR_ARG);
-    gf_lm_options o = gf_lm_default_options();
+    gf_lm_options o = gf_lm_options_defaults();
     o.max_iter = 0;
     ck_assert_int_eq(gf_fit_knight(t, rho, NULL, NK, 0.0, &o, &f), GF_ERR_ARG);
-    o = gf_lm_default_options();
+    o = gf_lm_options_defaults();
     o.max_iter = 1;
     ck_assert_int_eq(gf_fit_knight(t, rho, NULL, NK, 0.0, &o, &f), GF_ERR_NOCONV);
     ck_assert_int_eq(f.issue, GF_COMPACTION_FIT_NOCONV);
@@ -523,7 +523,7 @@ START_TEST(test_ensemble_single_and_pair)
     double rc[2] = { 0.64, 0.66 }, c[2] = { 0.1, 0.15 }, w[2] = { 0.3, 0.9 };
     for (int law = 0; law < 2; ++law)
         for (int meth = 0; meth < 2; ++meth) {
-            gf_compaction_ensemble_def e = gf_default_compaction_ensemble_def();
+            gf_compaction_ensemble_desc e = gf_compaction_ensemble_desc_defaults();
             e.law = (gf_compaction_law)law;
             e.method = (gf_compaction_method)meth;
             e.r = r;
@@ -586,7 +586,7 @@ START_TEST(test_ensemble_many)
         c[j] = 0.1 * exp(0.2 * tr_gauss(&g));
         w[j] = j < S / 2 ? 1.0 : 0.0;
     }
-    gf_compaction_ensemble_def e = gf_default_compaction_ensemble_def();
+    gf_compaction_ensemble_desc e = gf_compaction_ensemble_desc_defaults();
     e.r = 0.05;
     e.rho0 = 0.58;
     e.rho_c = rc;
@@ -677,7 +677,7 @@ START_TEST(test_column_reduced_equation)
 {
     const int nz = 8;
     const double rc = 0.85, cc = 0.3;
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     c.nx = 2; c.nz = nz; c.width = 2.0; c.height = 8.0; c.periodic_x = 1; c.lid = 1;
     c.p0 = 0.0; c.rho_c = rc; c.c = cc; c.eta0 = 1.0; c.zeta0 = 0.0; c.rho_s = 1.0; c.g = 1.0;
     c.drive = GF_DRIVE_VERTICAL; c.gamma = 0.5; c.period = 1.0;

@@ -16,7 +16,7 @@
 
 static void rolls(uint64_t seed)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.seed = seed;
     s.count = 400;
     s.width = 20.0;

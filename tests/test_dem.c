@@ -127,7 +127,7 @@ static double total_energy(const gf_dem *dm, const gf_scene *s)
 START_TEST(test_energy_conservation)
 {
     /* a dense closed box: 300 disks at solid fraction ~0.5, random velocities */
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = 300;
     s.kn = 1e5; s.gamma_n = 0.0; s.kt = 0.0; s.gamma_t = 0.0; s.mu = 0.0;
     s.width = 20.0; s.height = 25.0;
@@ -165,7 +165,7 @@ START_TEST(test_slide_to_roll)
 {
     const double mus[2] = { 0.5, 0.2 };
     for (int q = 0; q < 2; ++q) {
-        gf_scene s = gf_scene_default();
+        gf_scene s = gf_scene_defaults();
         s.count = 1;
         s.placement = GF_PLACE_FILE;
         s.mu = mus[q];
@@ -268,7 +268,7 @@ START_TEST(test_tangential_ringing)
 {
     const double gts[2] = { 0.0, 15.0 };
     for (int q = 0; q < 2; ++q) {
-        gf_scene s = gf_scene_default();
+        gf_scene s = gf_scene_defaults();
         s.count = 1;
         s.placement = GF_PLACE_FILE;
         s.diameter_min = s.diameter_max = 1.0;
@@ -327,7 +327,7 @@ END_TEST
 START_TEST(test_drive_followed)
 {
     for (int mode = 0; mode < 2; ++mode) {
-        gf_scene s = gf_scene_default();
+        gf_scene s = gf_scene_defaults();
         const int n = mode ? 3 : 1;
         s.count = n;
         s.placement = GF_PLACE_FILE;
@@ -429,7 +429,7 @@ END_TEST
  * floor, away from the side walls, feels no drag (the floor is at rest). */
 START_TEST(test_static_walls_stay_static)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = 1;
     s.placement = GF_PLACE_FILE;
     s.width = 30.0;
@@ -461,7 +461,7 @@ static int cell_of(const gf_dem *d, float x, float y)
 START_TEST(test_cells_vs_brute_force)
 {
     for (int trial = 0; trial < 6; ++trial) {
-        gf_scene s = gf_scene_default();
+        gf_scene s = gf_scene_defaults();
         s.count = 400;
         s.diameter_min = 0.5; s.diameter_max = 1.5;
         s.placement = GF_PLACE_FILE;
@@ -526,7 +526,7 @@ END_TEST
  * the one before, bit for bit, including pairs whose slot order flipped. */
 START_TEST(test_history_follows_renumbering)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = 600; s.width = 25.0; s.settle_time = 0.3;
     solver v = make(&s);
     gf_dem *d = v.d;
@@ -580,7 +580,7 @@ END_TEST
  * 1e-4 m g d per particle, and the centre of mass stops sinking. */
 START_TEST(test_settled_bed_rests)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = 2000; s.width = 50.0;
     s.drive = GF_DRIVE_NONE;
     s.seed = 12345;
@@ -802,7 +802,7 @@ END_TEST
  * against the formula; and a tapped bed ends every rest near rest. */
 START_TEST(test_taps_drive)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.drive = GF_DRIVE_TAPS;
     s.period = 1.0;
     s.tap_rest = 3.0;
@@ -840,7 +840,7 @@ END_TEST
 
 START_TEST(test_memory_and_lattice)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     size_t n = gf_dem_bytes(&s);
     char *raw = malloc(n + 2 * GF_ALIGN);
     /* the worst alignment: one byte past a 64-byte boundary */
@@ -940,7 +940,7 @@ enum { MONO_F = 6, MONO_Q = 9, MONO_A = MONO_F + MONO_Q };
  * integrates spins whose torques are zero. */
 START_TEST(test_frictionless_kernel_same_bits)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.mu = 0.0;
     s.settle_time = 3.0;   /* the lattice falls and packs, then the floor shakes */
     solver a, b;
@@ -970,7 +970,7 @@ END_TEST
 START_TEST(test_monodisperse_kernel_same_bits)
 {
     for (int fr = GF_HAVE_FRICTION ? 0 : 1; fr < 2; ++fr) {
-        gf_scene s = gf_scene_default();
+        gf_scene s = gf_scene_defaults();
         s.diameter_min = s.diameter_max = 1.0;
         s.count = fr == 0 ? 207 : 200;
         s.mu = fr == 0 ? 0.5 : 0.0;
@@ -1003,7 +1003,7 @@ END_TEST
  * the same bits; it is smaller than the general kernel's. */
 START_TEST(test_checkpoint_mono_frictionless)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.diameter_min = s.diameter_max = 1.0;
     s.mu = 0.0; s.kt = 0.0; s.gamma_t = 0.0;
     s.settle_time = 0.3;
@@ -1040,7 +1040,7 @@ END_TEST
  * the particles the solver had are kept. */
 START_TEST(test_spin_refused_without_spin)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.mu = 0.0;
     s.kt = 0.0;
     if (!GF_HAVE_POLYDISPERSE) s.diameter_min = s.diameter_max = 1.0;

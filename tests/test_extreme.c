@@ -181,7 +181,7 @@ END_TEST
  * KE 0.10 and 215 contacts (settled: asserted more contacts than disks). */
 START_TEST(test_stiff_bed)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     stiffen(&s, 100.0);
     s.drive = GF_DRIVE_NONE;
     s.dt = tc_lightest(&s) / 50.0;
@@ -222,7 +222,7 @@ END_TEST
  * time -1.3 %); asserted within 3 %. */
 START_TEST(test_dt_limit)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     double meff = 0.5 * mass_of(&s, s.diameter_min);
     double lim = gf_dem_dt_limit(&s);
     ck_assert_msg(fabs(lim / (0.1 * PI / sqrt(s.kn / meff)) - 1.0) < 1e-12, "limit %g", lim);
@@ -231,11 +231,11 @@ START_TEST(test_dt_limit)
     ck_assert(fabs(gf_dem_dt_limit(&s) / (0.1 * PI / sqrt(3.0 * s.kt / meff)) - 1.0) < 1e-12);
     s.mu = 0.0;  /* no tangential spring */
     ck_assert(fabs(gf_dem_dt_limit(&s) / lim - 1.0) < 1e-12);
-    s = gf_scene_default();
+    s = gf_scene_defaults();
     s.gamma_n = 5000.0; /* overdamped: the dashpot's bound */
     ck_assert(fabs(gf_dem_dt_limit(&s) - 0.5 / 5000.0) < 1e-15);
 
-    gf_scene a = gf_scene_default();
+    gf_scene a = gf_scene_defaults();
     stiffen(&a, 100.0);
     a.dt = 1.001 * gf_dem_dt_limit(&a);
     size_t n = gf_dem_bytes(&a);
@@ -319,7 +319,7 @@ static run_figures run_checked(solver v, const gf_scene *s, long steps, long chu
 START_TEST(test_gamma20)
 {
     for (int mode = 0; mode < 2; ++mode) {
-        gf_scene s = gf_scene_default();
+        gf_scene s = gf_scene_defaults();
         s.drive = mode ? GF_DRIVE_HORIZONTAL : GF_DRIVE_VERTICAL;
         s.gamma = 20.0; s.period = 1.0; s.settle_time = 4.0;
         solver v = make(&s);
@@ -365,7 +365,7 @@ END_TEST
  * from period to period. */
 START_TEST(test_lid_full)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     enum { ROWS = 10, N = 10 * 20 - 5 };
     s.count = N;
     s.diameter_min = s.diameter_max = 1.0;
@@ -440,7 +440,7 @@ END_TEST
 START_TEST(test_column_10000)
 {
     enum { COLS = 10, ROWS = 1000, N = COLS * ROWS };
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = N;
     s.diameter_min = s.diameter_max = 1.0;
     s.placement = GF_PLACE_FILE;
@@ -510,7 +510,7 @@ START_TEST(test_ratio_1_5)
         }
         for (int k = 0; k < N; ++k) { y[k] += 0.001f; z[k] = 0.0f; }
         for (int pass = 0; pass < 2; ++pass) {
-            gf_scene s = gf_scene_default();
+            gf_scene s = gf_scene_defaults();
             s.count = N;
             s.diameter_min = 0.4; s.diameter_max = 2.0;
             s.placement = GF_PLACE_FILE; s.drive = GF_DRIVE_NONE; s.settle_time = 0.0;
@@ -539,7 +539,7 @@ START_TEST(test_ratio_1_5)
         }
     }
     {
-        gf_scene s = gf_scene_default();
+        gf_scene s = gf_scene_defaults();
         s.diameter_min = 0.4; s.diameter_max = 2.0;
         s.lattice_spacing = 2.05; s.width = 40.0;
         s.drive = GF_DRIVE_NONE; s.settle_time = 14.0;
@@ -594,7 +594,7 @@ END_TEST
  * GF_OK after 4000 steps, overlap 7.7e-4, KE 1.6e-3. */
 START_TEST(test_allow_unstable_dt)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.drive = GF_DRIVE_NONE; s.settle_time = 0.0;
     solver a = make(&s);
     ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);

@@ -29,7 +29,7 @@ static void drop(rig *g) { free(g->b1); free(g->b2); }
 /* a closed, undriven box without gravity: a sample is the state as placed */
 static gf_scene box(int count, double w, double h, double cell, double dmin, double dmax)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = count;
     s.placement = GF_PLACE_FILE;
     s.diameter_min = dmin; s.diameter_max = dmax;
@@ -250,7 +250,7 @@ END_TEST
  * how the bed came to rest), and the side walls push equally hard. */
 START_TEST(test_floor_carries_weight)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = 200; s.width = 20.0;
     s.drive = GF_DRIVE_NONE;
     s.settle_time = 0.0;
@@ -496,7 +496,7 @@ END_TEST
 
 START_TEST(test_bad_grid)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.cell = 0.1 * s.diameter_min;          /* finer than a quarter of the smallest disk */
     gf_fault is;
     ck_assert_int_eq(gf_scene_check(&s, &is), GF_ERR_ARG);
@@ -505,12 +505,12 @@ START_TEST(test_bad_grid)
     char buf[256];
     gf_fields *f;
     ck_assert_int_eq(gf_fields_init(&f, &s, buf, sizeof buf), GF_ERR_ARG);
-    s = gf_scene_default();
+    s = gf_scene_defaults();
     s.frames_per_cycle = 0;
     ck_assert_int_eq(gf_scene_check(&s, &is), GF_ERR_ARG);
     ck_assert_str_eq(is.key, "run.frames_per_cycle");
     ck_assert_uint_eq(gf_fields_bytes(&s), 0);
-    s = gf_scene_default();
+    s = gf_scene_defaults();
     ck_assert_int_eq(gf_fields_init(&f, &s, buf, sizeof buf), GF_ERR_CAPACITY);  /* buffer too small */
 }
 END_TEST

@@ -234,14 +234,14 @@ START_TEST(test_bad_arguments)
     ck_assert_int_eq(gf_lm_fit(&q, NULL, p0, &r), GF_ERR_ARG);
     const double pnan[3] = { 1.0, NAN, 0.0 };
     ck_assert_int_eq(gf_lm_fit(&pr, NULL, pnan, &r), GF_ERR_ARG);
-    gf_lm_options o = gf_lm_default_options();
+    gf_lm_options o = gf_lm_options_defaults();
     o.lower[1] = 2.0; o.upper[1] = 1.0;
     ck_assert_int_eq(gf_lm_fit(&pr, &o, p0, &r), GF_ERR_ARG);
-    o = gf_lm_default_options(); o.max_iter = 0;
+    o = gf_lm_options_defaults(); o.max_iter = 0;
     ck_assert_int_eq(gf_lm_fit(&pr, &o, p0, &r), GF_ERR_ARG);
-    o = gf_lm_default_options(); o.fd_step = 0.0;
+    o = gf_lm_options_defaults(); o.fd_step = 0.0;
     ck_assert_int_eq(gf_lm_fit(&pr, &o, p0, &r), GF_ERR_ARG);
-    o = gf_lm_default_options(); o.lambda0 = NAN;
+    o = gf_lm_options_defaults(); o.lambda0 = NAN;
     ck_assert_int_eq(gf_lm_fit(&pr, &o, p0, &r), GF_ERR_ARG);
 }
 END_TEST
@@ -326,7 +326,7 @@ START_TEST(test_max_iter)
 {
     gf_lm_problem pr = { 2, 2, m_rosen, 1, NULL, NULL, NULL };
     const double p0[2] = { -1.2, 1.0 };
-    gf_lm_options o = gf_lm_default_options();
+    gf_lm_options o = gf_lm_options_defaults();
     o.max_iter = 1;
     gf_lm_result r;
     ck_assert_int_eq(gf_lm_fit(&pr, &o, p0, &r), GF_ERR_NOCONV);
@@ -348,7 +348,7 @@ START_TEST(test_bounds)
     const double p0[3] = { 1.0, 0.2, 0.0 };
     gf_lm_result r;
     /* the decay rate held below its true value: ends on the bound */
-    gf_lm_options o = gf_lm_default_options();
+    gf_lm_options o = gf_lm_options_defaults();
     o.upper[1] = 0.5;
     gf_status s = gf_lm_fit(&pr, &o, p0, &r);
     ck_assert_int_eq(s, GF_OK);
@@ -363,7 +363,7 @@ START_TEST(test_bounds)
     ck_assert(r.p[1] == 0.5);
     /* lower == upper fixes a parameter: the others fit, its se is 0 */
     pr.analytic = 1;
-    o = gf_lm_default_options();
+    o = gf_lm_options_defaults();
     o.lower[2] = o.upper[2] = 0.3;
     ck_assert_int_eq(gf_lm_fit(&pr, &o, p0, &r), GF_OK);
     ck_assert(close_rel(r.p[0], 2.5, 1e-6) && close_rel(r.p[1], 0.7, 1e-6) && r.p[2] == 0.3);
@@ -571,7 +571,7 @@ START_TEST(test_roll_bad_input)
     ck_assert_int_eq(gf_fit_roll(x, z, v, NULL, GN, 0.0, NULL, &f), GF_ERR_ARG);
     ck_assert_int_eq(gf_fit_roll(x, z, v, NULL, GN, NAN, NULL, &f), GF_ERR_ARG);
     ck_assert_int_eq(gf_fit_roll(x, z, v, NULL, GN, GL, NULL, NULL), GF_ERR_ARG);
-    gf_lm_options o = gf_lm_default_options();
+    gf_lm_options o = gf_lm_options_defaults();
     o.max_iter = 0;
     ck_assert_int_eq(gf_fit_roll(x, z, v, NULL, GN, GL, &o, &f), GF_ERR_ARG);
     v[17] = NAN;

@@ -73,7 +73,7 @@ static double project(const gf_hydro *h, const float *mx, const float *mz)
 
 static gf_hydro_config wave_config(gf_hydro_scheme scheme)
 {
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     c.nx = 16; c.nz = 16; c.width = 16.0; c.height = 16.0;
     c.p0 = 0.0; c.c = 0.0;            /* constant eta = eta0, no pressure */
     c.eta0 = 0.5; c.zeta0 = 0.3; c.rho_s = 1.0; c.g = 0.0;
@@ -165,7 +165,7 @@ END_TEST
  * of the exact hydrostatic profile in every cell the bed fills. */
 START_TEST(test_default_budget_settles)
 {
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     c.p0 = 1.0; c.rho_c = 1.0; c.c = 0.1; c.eta0 = 0.1; c.zeta0 = 0.1; c.g = 1.0; c.rho_s = 1.0;
     c.viscous_scheme = GF_HYDRO_RKL2;
     c.width = c.nx * 0.2; c.height = c.nz * 0.2;
@@ -246,7 +246,7 @@ END_TEST
  * solution with the same mass within 1 % in every cell (measured: 0.01 %). */
 START_TEST(test_hydrostatic_column)
 {
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     c.nx = 2; c.nz = 64; c.width = 20.0; c.height = 6.0;
     c.p0 = 1.0; c.rho_c = 1.0; c.c = 0.1; c.eta0 = 0.3; c.zeta0 = 0.3; c.rho_s = 1.0; c.g = 1.0;
     c.wall[GF_HYDRO_LEFT] = c.wall[GF_HYDRO_RIGHT] = GF_HYDRO_FREESLIP;
@@ -301,7 +301,7 @@ START_TEST(test_channel_flow)
 {
     const channel q = { 0.3, 0.55, 1.0, 0.5, 1.0, 1.0 };
     for (int scheme = 0; scheme < 2; ++scheme) {
-        gf_hydro_config c = gf_hydro_default_config();
+        gf_hydro_config c = gf_hydro_config_defaults();
         c.nx = 2; c.nz = 48; c.width = 2.0; c.height = q.H;
         c.periodic_x = 1; c.lid = 1;
         c.p0 = 0.0; c.g = 0.0; c.g_x = 1.0; c.rho_s = 1.0;
@@ -340,7 +340,7 @@ END_TEST
  * the peak on 32 cells (measured: 0.07 %). */
 START_TEST(test_navier_slip)
 {
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     const double H = 1.0, L = 0.1, eta = 2.0, rho = 0.5;
     c.nx = 2; c.nz = 32; c.width = 2.0; c.height = H;
     c.periodic_x = 1; c.lid = 1;
@@ -373,7 +373,7 @@ START_TEST(test_rkl2_against_plain)
     float prof[2][48];
     long evals[2];
     for (int scheme = 0; scheme < 2; ++scheme) {
-        gf_hydro_config c = gf_hydro_default_config();
+        gf_hydro_config c = gf_hydro_config_defaults();
         c.nx = 2; c.nz = 48; c.width = 2.0; c.height = q.H;
         c.periodic_x = 1; c.lid = 1;
         c.p0 = 0.0; c.g = 0.0; c.g_x = 1.0; c.rho_s = 1.0;
@@ -414,7 +414,7 @@ static double bed(double z, const void *p)
  * flux differences cancel exactly). */
 START_TEST(test_mass_conservation)
 {
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     c.nx = 32; c.nz = 32; c.width = 32.0; c.height = 32.0; c.lid = 1;
     c.drive = GF_DRIVE_HORIZONTAL; c.gamma = 1.0; c.period = 7.0;
     c.advection = 1; c.noise = 0.02; c.seed = 99;
@@ -453,7 +453,7 @@ static double stiff_rho(double z, const void *p)
 
 static gf_hydro_config stiff_config(gf_hydro_scheme scheme, double cfl)
 {
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     c.nx = 16; c.nz = 16; c.width = 16.0; c.height = 16.0; c.lid = 1;
     c.p0 = STIFF_P0; c.rho_c = 0.85;
     /* eta from 1e-6 (u = 0) to 1e4 (u = 0.999): ten decades */
@@ -828,7 +828,7 @@ START_TEST(test_walls_in_lab)
 {
     for (int run = 0; run < 3; ++run) {
         const int lab = run > 0;
-        gf_hydro_config c = gf_hydro_default_config();
+        gf_hydro_config c = gf_hydro_config_defaults();
         c.nx = 2; c.nz = 16; c.width = 2.0; c.height = 4.0;
         c.periodic_x = 1; c.lid = 1; c.walls_in_lab = lab;
         c.p0 = 0.0; c.g = 1.0; c.rho_s = 1.0; c.c = 0.0; c.eta0 = 0.5; c.zeta0 = 0.0;
@@ -854,7 +854,7 @@ END_TEST
 START_TEST(test_bad_config)
 {
     gf_fault f;
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     ck_assert_int_eq(gf_hydro_check(&c, &f), GF_OK);
     ck_assert_ptr_null(f.key);
     gf_hydro_config b;

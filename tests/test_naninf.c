@@ -164,7 +164,7 @@ static const char *snap_diff(const dem_snap *a, const dem_snap *b)
  * with friction, springs on the floor and between disks */
 static gf_scene bed_scene(void)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = 300;
     s.drive = GF_DRIVE_NONE;
     s.settle_time = 0.0;
@@ -313,7 +313,7 @@ END_TEST
 START_TEST(test_dem_undoes_capacity)
 {
     const int workers = 1 + _i;
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = 300;
     s.neighbors = 4;
     s.lattice_spacing = 1.6;
@@ -513,7 +513,7 @@ static void hsnap_free(hsnap *s) { free(s->rho); free(s->vx); free(s->vz); free(
 
 START_TEST(test_hydro_refuses_nonfinite)
 {
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     c.nx = 16; c.nz = 20; c.width = 16.0; c.height = 40.0;
     c.drive = GF_DRIVE_VERTICAL;
     size_t nb = gf_hydro_bytes(&c);

@@ -181,7 +181,7 @@ END_TEST
 
 static gf_scene small_scene(void)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = 300;
     s.width = 20.0;
     s.settle_time = 0.05;
@@ -291,7 +291,7 @@ END_TEST
 START_TEST(test_hydro)
 {
     gf_hydro_config c;
-    IN_LIB(c = gf_hydro_default_config());
+    IN_LIB(c = gf_hydro_config_defaults());
     c.nx = 24; c.nz = 20; c.width = 24.0; c.height = 40.0;
     c.drive = GF_DRIVE_VERTICAL;
     c.viscous_scheme = GF_HYDRO_RKL2;
@@ -404,7 +404,7 @@ START_TEST(test_fits)
     const double p0[3] = { 1.0, 1.0, 0.0 };
     gf_lm_result r;
     gf_lm_options o;
-    IN_LIB(o = gf_lm_default_options());
+    IN_LIB(o = gf_lm_options_defaults());
     IN_LIB(st = gf_lm_fit(&pr, &o, p0, &r));
     ck_assert_int_eq(st, GF_OK);
     pr.analytic = 0;
@@ -441,8 +441,8 @@ START_TEST(test_fits)
     IN_LIB(st = gf_compaction_ode(0.1, 1.0, 0.2, GF_COMPACTION_RK45, 1e-8, N, t, out, &os));
     ck_assert_int_eq(st, GF_OK);
     const double rc[3] = { 0.62, 0.64, 0.66 }, cc[3] = { 0.2, 0.25, 0.3 };
-    gf_compaction_ensemble_def def;
-    IN_LIB(def = gf_default_compaction_ensemble_def());
+    gf_compaction_ensemble_desc def;
+    IN_LIB(def = gf_compaction_ensemble_desc_defaults());
     def.n_samples = 3; def.rho_c = rc; def.c = cc;
     IN_LIB(st = gf_compaction_ensemble(&def, N, t, out, sd));
     ck_assert_int_eq(st, GF_OK);
@@ -479,7 +479,7 @@ START_TEST(test_calib)
     ck_assert_int_eq(st, GF_ERR_CAPACITY);
     IN_LIB(st = gf_calib_fit(f, &s, -1, -1, bc, nc, &r));
     ck_assert_int_eq(st, GF_OK);
-    IN_LIB(c = gf_hydro_default_config(); st = gf_calib_to_hydro(&r, &c));
+    IN_LIB(c = gf_hydro_config_defaults(); st = gf_calib_to_hydro(&r, &c));
     free(bc); free(bf); free(bd);
 }
 END_TEST

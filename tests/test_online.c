@@ -611,7 +611,7 @@ END_TEST
  * estimate of vshake-2000-hydro's calibration. */
 static gf_refine_config small_refine(int tracers, int periods)
 {
-    gf_hydro_config m = gf_hydro_default_config();
+    gf_hydro_config m = gf_hydro_config_defaults();
     m.nx = 16; m.nz = 24; m.width = 50.0; m.height = 75.0;
     m.drive = GF_DRIVE_VERTICAL;
     m.phase = -0.5 * 3.14159265358979323846;
@@ -619,7 +619,7 @@ static gf_refine_config small_refine(int tracers, int periods)
     m.eta_max = 1e4;
     m.cfl = 0.5;
     for (int w = 0; w < 4; ++w) m.wall[w] = GF_HYDRO_NAVIER;
-    gf_refine_config c = gf_refine_default_config(&m);
+    gf_refine_config c = gf_refine_config_defaults(&m);
     c.fill_height = 39.8f;
     c.fill_phi = 0.8f;
     c.settle_periods = 1;

@@ -13,7 +13,7 @@ gf_hydro_config hydro_config(const scene_file *sf, int driven)
 {
     const gf_scene *s = &sf->s;
     const hydro_keys *h = &sf->hydro;
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     c.nx = (int)floor(s->width / s->cell + 0.5);
     if (c.nx < 2) c.nx = 2;
     c.width = s->width;

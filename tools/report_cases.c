@@ -682,7 +682,7 @@ static gf_hydro *hydro_new(const gf_hydro_config *c, void **buf)
 static hcase column_case(int nz, gf_hydro_scheme scheme)
 {
     hcase r = { NAN, 0, 0, GF_OK };
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     c.nx = 2; c.nz = nz; c.width = 20.0; c.height = 6.0;
     c.p0 = 1.0; c.rho_c = 1.0; c.c = 0.1; c.eta0 = 0.3; c.zeta0 = 0.3; c.rho_s = 1.0; c.g = 1.0;
     c.wall[GF_HYDRO_LEFT] = c.wall[GF_HYDRO_RIGHT] = GF_HYDRO_FREESLIP;
@@ -723,7 +723,7 @@ static hcase channel_case(int nz, gf_hydro_scheme scheme)
 {
     hcase r = { NAN, 0, 0, GF_OK };
     const channel_ref q = { 0.3, 0.55, 1.0, 0.5, 1.0, 1.0 };
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     c.nx = 2; c.nz = nz; c.width = 2.0; c.height = q.H;
     c.periodic_x = 1; c.lid = 1;
     c.p0 = 0.0; c.g = 0.0; c.g_x = 1.0; c.rho_s = 1.0;
@@ -1031,7 +1031,7 @@ static int hyd_ok(const void *ctx, double x)
 int report_stability(report *r, char *err, size_t errlen)
 {
     /* the particles: smoke-200's bed settled 8 time units, no drive */
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.drive = GF_DRIVE_NONE; s.settle_time = 0.0;
     size_t nb = gf_dem_bytes(&s);
     void *buf = malloc(nb);
@@ -1089,7 +1089,7 @@ int report_stability(report *r, char *err, size_t errlen)
         meas[nf - 1] / spring[nf - 1], meas[0] / lim[0], meas[nf - 1] / lim[nf - 1]);
 
     /* the hydro stepper: plain scheme, a closed 16 x 16 box at rest, no gravity */
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     c.nx = c.nz = 16; c.width = c.height = 16.0; c.lid = 1; c.g = 0.0;
     static const double CC[] = { 0.05, 0.1, 0.2, 0.5, 1.0 }, RR[] = { 0.5, 0.7, 0.8, 0.9, 0.95 };
     double xc[5], mc[5], lc[5], vc[5], ac[5], xr[5], mr[5], lr[5], vr[5], ar[5];

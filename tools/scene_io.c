@@ -340,7 +340,7 @@ static int parse_text(scene_file *sf, const char *path, const char *text, char *
                       char *err, size_t errlen)
 {
     memset(sf, 0, sizeof *sf);
-    sf->s = gf_scene_default();
+    sf->s = gf_scene_defaults();
     hydro_defaults(&sf->hydro);
     sf->hydro_mode = hydro;
     if (ini_parse(&sf->ini, path, text, err, errlen)) return -1;
@@ -364,7 +364,7 @@ int scene_parse_hydro(scene_file *sf, const char *path, const char *text, char *
 static int load(scene_file *sf, const char *path, char *const *sets, int nsets, int hydro, char *err, size_t errlen)
 {
     memset(sf, 0, sizeof *sf);
-    sf->s = gf_scene_default();
+    sf->s = gf_scene_defaults();
     hydro_defaults(&sf->hydro);
     sf->hydro_mode = hydro;
     if (ini_load(&sf->ini, path, err, errlen)) return -1;

@@ -120,7 +120,7 @@ gf_status gf_calib_fit(const gf_fields *f, const gf_scene *s, int frame_lo, int 
 
 /**
  * Puts the fitted laws into the hydro configuration @p c (start from
- * gf_hydro_default_config() with the grid and drive set; those are left
+ * gf_hydro_config_defaults() with the grid and drive set; those are left
  * alone): p0, rho_c, c, eta0, zeta0 = eta0 (not measured), rho_s, eta_max,
  * and every wall GF_HYDRO_NAVIER with slip[] = slip_length when that is
  * finite and >= 0, else GF_HYDRO_NOSLIP with slip 0.

@@ -260,8 +260,8 @@ typedef enum gf_compaction_law {
 } gf_compaction_law;
 
 /** An ensemble of columns that differ in (rho_c, c): quenched, non-local
- *  noise given as samples with weights. Take gf_default_compaction_ensemble_def(). */
-typedef struct gf_compaction_ensemble_def {
+ *  noise given as samples with weights. Take gf_compaction_ensemble_desc_defaults(). */
+typedef struct gf_compaction_ensemble_desc {
     long n_samples;            /**< samples, >= 1 */
     const double *rho_c;       /**< n_samples close-packing densities (not NULL) */
     const double *c;           /**< n_samples values of c, > 0 (not NULL) */
@@ -271,10 +271,10 @@ typedef struct gf_compaction_ensemble_def {
     gf_compaction_law law;     /**< default GF_COMPACTION_LAW_ODE */
     gf_compaction_method method; /**< ODE: default GF_COMPACTION_QUADRATURE */
     double rtol;               /**< ODE with RK45: see gf_compaction_ode(); default 0 (1e-10) */
-} gf_compaction_ensemble_def;
+} gf_compaction_ensemble_desc;
 
 /** Defaults: no samples, r = 1, rho0 = 0.5, the ODE by quadrature. */
-gf_compaction_ensemble_def gf_default_compaction_ensemble_def(void);
+gf_compaction_ensemble_desc gf_compaction_ensemble_desc_defaults(void);
 
 /**
  * Weighted mean and standard deviation of rho(t) over the ensemble:
@@ -297,7 +297,7 @@ gf_compaction_ensemble_def gf_default_compaction_ensemble_def(void);
  *         with the ODE, negative or all-zero weights, non-finite values) or
  *         times; GF_ERR_BUDGET as gf_compaction_ode().
  */
-gf_status gf_compaction_ensemble(const gf_compaction_ensemble_def *def, long n_out, const double *t_out,
+gf_status gf_compaction_ensemble(const gf_compaction_ensemble_desc *def, long n_out, const double *t_out,
                                  double *mean_out, double *std_out);
 
 #ifdef __cplusplus

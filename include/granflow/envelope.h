@@ -215,7 +215,7 @@ typedef struct gf_refine_config {
 /** Defaults for @p model: 4 settle periods, 20 frames, 4000 tracers, 400
  *  periods at most, steps from the flow, target 0.9, sample cells of 2.5
  *  cells, rho_min 0.05, noise on; fill_height and fill_phi 0 (set them). */
-gf_refine_config gf_refine_default_config(const gf_hydro_config *model);
+gf_refine_config gf_refine_config_defaults(const gf_hydro_config *model);
 
 /** Bytes of a refiner (0 when the configuration is refused). */
 size_t gf_refine_bytes(const gf_refine_config *c);

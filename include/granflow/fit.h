@@ -51,7 +51,7 @@ typedef struct gf_lm_problem {
     void *ctx;             /**< passed to model untouched */
 } gf_lm_problem;
 
-/** Options of gf_lm_fit(); take gf_lm_default_options() and change fields. */
+/** Options of gf_lm_fit(); take gf_lm_options_defaults() and change fields. */
 typedef struct gf_lm_options {
     int max_iter;          /**< most iterations (Jacobian evaluations), >= 1; default 200 */
     double xtol;           /**< converged when |S dp| <= xtol |S p|, S = sqrt(diag(J^T W J)); default 1e-10 */
@@ -92,7 +92,7 @@ typedef struct gf_lm_result {
 
 /** Default options: 200 iterations, xtol 1e-10, ftol 1e-12, lambda0 1e-3,
  *  fd_step cbrt(DBL_EPSILON), fd_floor 1e-6, rank_tol 1e-10, no bounds. */
-gf_lm_options gf_lm_default_options(void);
+gf_lm_options gf_lm_options_defaults(void);
 
 /**
  * Fits @p pr from the start point @p p0 (nparams values) by Levenberg-Marquardt.
@@ -122,7 +122,7 @@ gf_lm_options gf_lm_default_options(void);
  * standard errors with those held fixed.
  *
  * @param pr   the problem (not NULL)
- * @param opt  options, or NULL for gf_lm_default_options()
+ * @param opt  options, or NULL for gf_lm_options_defaults()
  * @param p0   start point, nparams finite values (not NULL)
  * @param res  result (not NULL), filled on every return
  * @return GF_OK converged (xtol or ftol test, SSR == 0 or no step improves p);

@@ -7,7 +7,7 @@
  * stage in a buffer of the size it asks for (statuses unchecked here;
  * tools/examples/chain.c is the same with every check):
  *
- *   gf_scene s = gf_scene_default();                  // smoke-200: 200 disks, shaken
+ *   gf_scene s = gf_scene_defaults();                  // smoke-200: 200 disks, shaken
  *   size_t nd = gf_dem_bytes(&s), nf = gf_fields_bytes(&s);
  *   gf_dem *d; gf_fields *f; int added;
  *   gf_dem_init(&d, &s, malloc(nd), nd); gf_dem_place_lattice(d); gf_fields_init(&f, &s, malloc(nf), nf);
@@ -17,7 +17,7 @@
  *   }
  *   size_t nc = gf_calib_bytes(f, -1, -1); gf_calib_result r;   // -1, -1: the cycle average
  *   gf_calib_fit(f, &s, -1, -1, malloc(nc), nc, &r);  // p0, rho_c, c, eta0, slip length
- *   gf_fields_dims k = gf_fields_get_dims(f); gf_hydro_config c = gf_hydro_default_config();
+ *   gf_fields_dims k = gf_fields_get_dims(f); gf_hydro_config c = gf_hydro_config_defaults();
  *   c.nx = k.nx; c.nz = k.ny; c.width = k.nx * k.cx; c.height = r.domain_height; c.drive = s.drive;
  *   gf_calib_to_hydro(&r, &c);                        // the fitted laws, the walls' slip
  *   size_t nh = gf_hydro_bytes(&c); gf_hydro *h; gf_hydro_init(&h, &c, malloc(nh), nh);

@@ -99,7 +99,7 @@ typedef enum gf_hydro_scheme {
  *  (zeta + (2 - k) eta) k_x^2 / (rho_s rho). */
 typedef enum gf_hydro_stress { GF_HYDRO_STRESS_PAPER = 0, GF_HYDRO_STRESS_2D = 1 } gf_hydro_stress;
 
-/** Everything the stepper needs; start from gf_hydro_default_config(). */
+/** Everything the stepper needs; start from gf_hydro_config_defaults(). */
 typedef struct gf_hydro_config {
     int nx, nz;            /**< cells across and up, 2 .. 16384 each, nx nz <= 2^24 */
     double width, height;  /**< domain [0, width] x [0, height] (lid or not), > 0 */
@@ -158,7 +158,7 @@ typedef struct gf_hydro_config {
  *  vshake-like material (p0 1, rho_c 0.85, c 0.15, eta0 = zeta0 = 0.1,
  *  rho_s 4/pi, g 1), drive off (gamma 2, period 7 preset), plain scheme,
  *  cfl 0.8, rho_max_frac 0.999, eta_max 1e6, rho_floor 1e-3, no noise. */
-gf_hydro_config gf_hydro_default_config(void);
+gf_hydro_config gf_hydro_config_defaults(void);
 
 /**
  * Checks every field of a configuration.

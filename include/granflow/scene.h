@@ -4,7 +4,7 @@
  *
  * A scene mirrors the scene file format (tools/README.md, "Scene files"). The
  * library never reads files: the tools parse the file into this struct, and an
- * embedded caller may fill it directly, starting from gf_scene_default().
+ * embedded caller may fill it directly, starting from gf_scene_defaults().
  * All quantities are dimensionless (mean diameter 1, mass of a diameter-1 disk
  * 1, g = 1, time unit sqrt(d/g)).
  */
@@ -95,7 +95,7 @@ typedef struct gf_scene {
 #define GF_MAX_PARTICLES 10000000
 
 /** A scene with every key at its documented default (the smoke-200 values). */
-gf_scene gf_scene_default(void);
+gf_scene gf_scene_defaults(void);
 
 /**
  * Checks every value and every relation between values of a scene.

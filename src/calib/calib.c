@@ -221,7 +221,7 @@ gf_status gf_calib_fit(const gf_fields *f, const gf_scene *s, int fa, int fb, vo
     }
     /* 1. pressure */
     gf_lm_problem pp = { 2, P.n, model_pressure, 1, P.y, NULL, &P };
-    gf_lm_options o = gf_lm_default_options();
+    gf_lm_options o = gf_lm_options_defaults();
     o.lower[1] = rho_max * (1.0 + 1e-6);
     o.upper[1] = 1.0;
     /* start: for a fixed rho_c, ln p0 is the mean of ln P + ln(1 - rho/rho_c);

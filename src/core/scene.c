@@ -10,7 +10,7 @@
 
 static const double GF_PI = 3.14159265358979323846;
 
-gf_scene gf_scene_default(void)
+gf_scene gf_scene_defaults(void)
 {
     gf_scene s;
     memset(&s, 0, sizeof s);

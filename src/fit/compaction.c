@@ -340,7 +340,7 @@ static gf_status fit_law(const double *t, const double *rho, const double *w, lo
     out->scan_ssr = best;
     if (!isfinite(best)) return stop(out, GF_ERR_NOCONV, GF_COMPACTION_FIT_NOCONV);
 
-    gf_lm_options o = opt ? *opt : gf_lm_default_options();
+    gf_lm_options o = opt ? *opt : gf_lm_options_defaults();
     for (int j = 0; j < GF_LM_MAX_PARAMS; ++j) {
         o.lower[j] = -INFINITY;
         o.upper[j] = INFINITY;
@@ -580,9 +580,9 @@ gf_status gf_compaction_ode(double delta0, double r, double c, gf_compaction_met
 
 /* ---- ensemble ---------------------------------------------------------- */
 
-gf_compaction_ensemble_def gf_default_compaction_ensemble_def(void)
+gf_compaction_ensemble_desc gf_compaction_ensemble_desc_defaults(void)
 {
-    gf_compaction_ensemble_def d;
+    gf_compaction_ensemble_desc d;
     memset(&d, 0, sizeof d);
     d.r = 1.0;
     d.rho0 = 0.5;
@@ -592,7 +592,7 @@ gf_compaction_ensemble_def gf_default_compaction_ensemble_def(void)
     return d;
 }
 
-gf_status gf_compaction_ensemble(const gf_compaction_ensemble_def *def, long n_out, const double *t_out,
+gf_status gf_compaction_ensemble(const gf_compaction_ensemble_desc *def, long n_out, const double *t_out,
                                  double *mean_out, double *std_out)
 {
     if (!def || def->n_samples < 1 || !def->rho_c || !def->c || n_out < 0) return GF_ERR_ARG;

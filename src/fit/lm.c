@@ -56,7 +56,7 @@ typedef struct lm_work {
     double b[NP];       /* right-hand side at the current point */
 } lm_work;
 
-gf_lm_options gf_lm_default_options(void)
+gf_lm_options gf_lm_options_defaults(void)
 {
     gf_lm_options o;
     o.max_iter = 200;
@@ -302,7 +302,7 @@ gf_status gf_lm_fit(const gf_lm_problem *pr, const gf_lm_options *opt, const dou
     res->ssr = res->s2 = res->rms = res->r2 = NAN;
     if (!pr || !p0 || !pr->model || pr->nparams < 1 || pr->nparams > NP || pr->n < pr->nparams)
         return finish(res, GF_ERR_ARG);
-    const gf_lm_options defaults = gf_lm_default_options();
+    const gf_lm_options defaults = gf_lm_options_defaults();
     const gf_lm_options *o = opt ? opt : &defaults;
     const int np = pr->nparams;
     for (int j = 0; j < np; ++j) res->p[j] = p0[j];

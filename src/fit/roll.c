@@ -144,7 +144,7 @@ gf_status gf_fit_roll(const double *x, const double *z, const double *v, const d
     }
     if (nonfinite) return done(out, GF_ERR_NANINF);
     if (m < 3) return done(out, GF_ERR_ARG);
-    gf_lm_options o = opt ? *opt : gf_lm_default_options();
+    gf_lm_options o = opt ? *opt : gf_lm_options_defaults();
     if (o.max_iter < 1) return done(out, GF_ERR_ARG);   /* before the scan's work */
 
     /* scan: for every u, Bn_i once, then exp(a_j dz_i) by repeated products */

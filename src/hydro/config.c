@@ -5,7 +5,7 @@
 #include "hydro_internal.h"
 #include "../core/fault.h"
 
-gf_hydro_config gf_hydro_default_config(void)
+gf_hydro_config gf_hydro_config_defaults(void)
 {
     gf_hydro_config c;
     memset(&c, 0, sizeof c);

@@ -44,7 +44,7 @@ struct gf_refiner {
     gf_refine_status st;
 };
 
-gf_refine_config gf_refine_default_config(const gf_hydro_config *model)
+gf_refine_config gf_refine_config_defaults(const gf_hydro_config *model)
 {
     gf_refine_config c;
     memset(&c, 0, sizeof c);

@@ -52,7 +52,7 @@ static const double PI = 3.14159265358979323846;
 
 static gf_scene the_scene(void)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = 16;
     s.diameter_min = 0.8;
     s.diameter_max = 1.0;

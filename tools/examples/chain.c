@@ -66,7 +66,7 @@ static void *room(size_t n, const char *what)
 int main(void)
 {
     printf("chain: granflow %s (SIMD %s)\n", gf_version(), gf_simd_level());
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.cycles = 2;
     s.settle_time = 3.0;
 #if !GF_HAVE_POLYDISPERSE
@@ -140,7 +140,7 @@ int main(void)
     check(fabs(fill_mass / mass - 1.0) < 0.01, "the fill's mass over the disks'", fill_mass / mass, 1.0);
 
     /* 4. the continuum model on the fields' grid, with the fitted laws */
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     c.nx = k.nx;
     c.nz = k.ny;
     c.width = k.nx * k.cx;

@@ -43,7 +43,7 @@ static double com_height(const gf_dem_view *v, double *mass)
 int main(void)
 {
     printf("embed: granflow %s (SIMD %s)\n", gf_version(), gf_simd_level());
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = 48;
     s.diameter_min = s.diameter_max = 1.0; /* a tenth of a diameter above the floor: no disk lands */
     s.width = 10.0;
