@@ -50,15 +50,15 @@ int main(void)
     double best[4] = { 1e30, 1e30, 1e30, 1e30 };
     for (int rep = 0; rep < 3; ++rep) {
         double t = now();
-        gf_mix_advect(m, x, y, N, 0.0, 2, STEPS, 0);
+        gf_mix_advect(m, x, y, N, &(gf_mix_advect_desc){ .t0 = 0.0, .periods = 2, .steps = STEPS, .noise = 0 });
         t = now() - t;
         if (t < best[0]) best[0] = t;
         t = now();
-        gf_mix_advect(m, x, y, N, 0.0, 2, STEPS, 1);
+        gf_mix_advect(m, x, y, N, &(gf_mix_advect_desc){ .t0 = 0.0, .periods = 2, .steps = STEPS, .noise = 1 });
         t = now() - t;
         if (t < best[1]) best[1] = t;
         t = now();
-        gf_mix_ftle(m, x, y, 2000, 0.0, 2, STEPS, 0.05f, lam);
+        gf_mix_ftle(m, x, y, 2000, &(gf_mix_ftle_desc){ .t0 = 0.0, .periods = 2, .steps = STEPS, .delta = 0.05f }, lam);
         t = now() - t;
         if (t < best[2]) best[2] = t;
         double l, s;

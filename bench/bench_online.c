@@ -47,7 +47,8 @@ int main(int argc, char **argv)
         }
     const size_t tb = gf_env_table_bytes(NG, NP);
     void *block = malloc(tb);
-    if (gf_env_table_write(block, tb, NG, gam, NP, per, nodes, 0x1d9u, 7u) != GF_OK) return 1;
+    if (gf_env_table_write(block, tb, &(gf_env_table_desc){ .ng = NG, .gamma = gam, .np = NP, .period = per,
+            .nodes = nodes, .log_mask = 0x1d9u, .scene_id = 7u }) != GF_OK) return 1;
     gf_env_table t;
     if (gf_env_table_open(&t, block, tb, NULL) != GF_OK) return 1;
     /* queries: 4096 settings, a quarter outside */

@@ -617,7 +617,8 @@ static int assemble(envelope *e)
     for (int p = 0; p < e->pa.n; ++p) per[p] = (float)e->pa.v[p];
     const size_t bytes = gf_env_table_bytes(e->ga.n, e->pa.n);
     unsigned char *block = malloc(bytes);
-    gf_status st = block ? gf_env_table_write(block, bytes, e->ga.n, gam, e->pa.n, per, nodes, mask, e->scene_id)
+    gf_status st = block ? gf_env_table_write(block, bytes, &(gf_env_table_desc){ .ng = e->ga.n, .gamma = gam,
+            .np = e->pa.n, .period = per, .nodes = nodes, .log_mask = mask, .scene_id = e->scene_id })
                          : GF_ERR_CAPACITY;
     if (st != GF_OK) {
         fprintf(stderr, "granflow envelope: the table is refused: %s (%s)\n", gf_status_str(st), gf_status_describe(st));

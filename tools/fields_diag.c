@@ -219,7 +219,8 @@ void fields_summary_json(FILE *fp, const fields_file *ff)
                 m++;
             }
         gf_roll_fit rf;
-        gf_status st = gf_fit_roll(px, pz, pv, NULL, (long)m, 0.5 * w, NULL, &rf);
+        gf_status st = gf_fit_roll(&(gf_fit_roll_desc){ .x = px, .z = pz, .v = pv, .n = (long)m,
+                .L = 0.5 * w }, NULL, &rf);
         fprintf(fp, ",\n \"roll_fit\":{\"status\":\"%s\",\"cells\":%zu,\"v0\":", gf_status_str(st), m);
         json_num(fp, rf.v0);
         fprintf(fp, ",\"k\":"); json_num(fp, rf.k);

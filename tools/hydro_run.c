@@ -132,7 +132,8 @@ int hydro_run(const scene_file *sf, int quiet, int skip_cycles, fields_file *ff,
         if (frame >= s->frames_per_cycle) frame = s->frames_per_cycle - 1;
         if (r->ticks <= (long)skip_cycles * per_cycle) continue;
         cell_fields(hd, &cd, phi, vx, vz, sxx, sxy, syy);
-        if (gf_fields_add_cells(ff->f, frame, cd.rho_s, phi, vx, vz, sxx, sxy, syy) == GF_OK) r->samples++;
+        if (gf_fields_add_cells(ff->f, frame, &(gf_fields_cells_desc){ .rho_s = cd.rho_s, .phi = phi, .vx = vx,
+                .vz = vz, .sxx = sxx, .sxy = sxy, .syy = syy }) == GF_OK) r->samples++;
         double t = now_seconds();
         if (!quiet && t - last > 1.0) {
             fprintf(stderr, "\r%s (hydro): cycle %ld/%d, %.0f s left   ", s->name, r->ticks / per_cycle, s->cycles,

@@ -280,13 +280,15 @@ static int flow_pair_sums(const flow_data *fd, const char *path, double r2, int 
     for (int l = 0; l < 4 && (1 << l) <= maxlag; ++l) {
         const int L = 1 << l;   /* 1, 2, 4, 8 */
         if (!(out[l] = calloc(cells * GF_DISP_SUMS, sizeof(double)))) { snprintf(err, errlen, "out of memory"); goto done; }
-        gf_mix_advect(m, x, y, 2 * npairs, (double)done_p * d->period, L - done_p, steps, 0);
+        gf_mix_advect(m, x, y, 2 * npairs, &(gf_mix_advect_desc){ .t0 = (double)done_p * d->period,
+                .periods = L - done_p, .steps = steps, .noise = 0 });
         done_p = L;
         for (size_t k = 0; k < np; ++k) {
             ex[k] = (float)(mx[k] + 0.70710678 * ((double)(x[2 * k] - x[2 * k + 1]) - sx[k]));
             ey[k] = (float)(my[k] + 0.70710678 * ((double)(y[2 * k] - y[2 * k + 1]) - sy[k]));
         }
-        gf_mix_dispersion_add(d->nx, d->ny, d->cx, d->cy, mx, my, ex, ey, npairs, out[l]);
+        gf_mix_dispersion_add(&(gf_mix_moves_desc){ .nx = d->nx, .ny = d->ny, .cx = d->cx, .cy = d->cy, .x0 = mx,
+                .y0 = my, .x1 = ex, .y1 = ey, .n = npairs }, out[l]);
     }
     rc = 0;
 done:
@@ -357,8 +359,9 @@ static int flow_from_fields(const fields_file *ff, const char *path, const mix_o
             return -1;
         }
     }
-    if (dsums && gf_mix_dispersion_field(k.nx, k.ny, (float)k.cx, (float)k.cy, lag_t, dsums, fd->fsums[li],
-                                         (int)o->dpool, 30.0, fd->diff, NULL, NULL, NULL) != GF_OK) {
+    if (dsums && gf_mix_dispersion_field(&(gf_mix_dispersion_desc){ .nx = k.nx, .ny = k.ny, .cx = (float)k.cx,
+            .cy = (float)k.cy, .period = lag_t, .sums = dsums, .flow_sums = fd->fsums[li], .pool = (int)o->dpool,
+            .min_dof = 30.0 }, fd->diff, NULL, NULL, NULL) != GF_OK) {
         flow_free(fd);
         snprintf(err, errlen, "%s: the dispersion sums are refused (a negative count or square, or a non-finite "
                  "sum); accepted: dispersion.csv as granflow run writes it", path);
@@ -417,7 +420,8 @@ static gf_mixer *mixer_new(const flow_data *fd, const char *path, void **buf, ch
 static void tracer_cycle(gf_mixer *m, const flow_data *fd, float *x, float *y, int n, long c, int steps, int noise,
                          const uint8_t *clr, const uint8_t *ctb, double *l1, double *s1, double *l2, double *s2)
 {
-    if (c > 0) gf_mix_advect(m, x, y, n, (double)(c - 1) * fd->d.period, 1, steps, noise);
+    if (c > 0) gf_mix_advect(m, x, y, n, &(gf_mix_advect_desc){ .t0 = (double)(c - 1) * fd->d.period, .periods = 1,
+            .steps = steps, .noise = noise });
     gf_mix_indices(m, x, y, clr, n, l1, s1);
     gf_mix_indices(m, x, y, ctb, n, l2, s2);
 }
@@ -741,7 +745,8 @@ static int write_poincare(const char *out, const flow_data *fd, const char *scen
     rs_title(&c, title, sub);
     bed_background(&c, fd, ml, mt, S);
     for (long p = 0; p < periods; ++p) {
-        gf_mix_advect(m, px, py, NP, (double)p * fd->d.period, 1, steps, 0);
+        gf_mix_advect(m, px, py, NP, &(gf_mix_advect_desc){ .t0 = (double)p * fd->d.period, .periods = 1,
+                .steps = steps, .noise = 0 });
         for (int k = 0; k < NP; ++k) {
             uint8_t rgb[3];
             hue(k * 0.618034, rgb);
@@ -1072,7 +1077,8 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
             sy[ns] = (float)(((double)(i / fd.d.nx) + 0.5) * fd.d.cy);
             seed_cell[ns++] = (int)i;
         }
-    gf_mix_ftle(m, sx, sy, ns, 0.0, K, steps, 0.05f * fd.d.cx, lam);
+    gf_mix_ftle(m, sx, sy, ns, &(gf_mix_ftle_desc){ .t0 = 0.0, .periods = K, .steps = steps,
+            .delta = 0.05f * fd.d.cx }, lam);
     const double thr = gf_mix_ftle_threshold(K);
     double wreg = 0.0, wall = 0.0, lmean = 0.0;
     for (int s = 0; s < ns; ++s) {
@@ -1140,9 +1146,9 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
         for (int l = 0; tmp_s && tmp_d && l < DISP_LAGS; ++l) {
             gf_dispersion_stats st;
             dispersion_get(&dsp, l, -1, tmp_s);
-            if (gf_mix_dispersion_field(dsp.nx, dsp.ny, (float)dsp.cx, (float)dsp.cy,
-                                        (float)(dispersion_lags[l] * dsp.period), tmp_s, fd.fsums[l], 0, 30.0, tmp_d,
-                                        NULL, NULL, &st) != GF_OK)
+            if (gf_mix_dispersion_field(&(gf_mix_dispersion_desc){ .nx = dsp.nx, .ny = dsp.ny, .cx = (float)dsp.cx,
+                    .cy = (float)dsp.cy, .period = (float)(dispersion_lags[l] * dsp.period), .sums = tmp_s,
+                    .flow_sums = fd.fsums[l], .pool = 0, .min_dof = 30.0 }, tmp_d, NULL, NULL, &st) != GF_OK)
                 continue;
             fprintf(js, "%s\n    { \"lag\": %d, \"samples\": %.0f, \"dx\": %.5g, \"dy\": %.5g, \"flow_dx\": %.5g, "
                     "\"flow_dy\": %.5g, \"bias_share\": %.3f }", l ? "," : "", dispersion_lags[l], st.samples, st.dx,

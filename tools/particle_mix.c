@@ -140,8 +140,8 @@ void particle_mix_on_cycle(void *ctx, const gf_dem *dem, long cycle)
             pm->x1[i] = pm->x0[i] + 0.70710678f * ((pm->cxi[i] - hx[i]) - (pm->cxi[j] - hx[j]));
             pm->y1[i] = pm->y0[i] + 0.70710678f * ((pm->cyi[i] - hy[i]) - (pm->cyi[j] - hy[j]));
         }
-        gf_mix_dispersion_add(d->nx, d->ny, (float)d->cx, (float)d->cy, pm->x0, pm->y0, pm->x1, pm->y1, n,
-                              d->sums[l][half]);
+        gf_mix_dispersion_add(&(gf_mix_moves_desc){ .nx = d->nx, .ny = d->ny, .cx = (float)d->cx, .cy = (float)d->cy,
+                .x0 = pm->x0, .y0 = pm->y0, .x1 = pm->x1, .y1 = pm->y1, .n = n }, d->sums[l][half]);
     }
     if (pm->have > 0) d->cycles++;
     const size_t r = (size_t)(cycle & 7) * n;
@@ -151,8 +151,10 @@ void particle_mix_on_cycle(void *ctx, const gf_dem *dem, long cycle)
     if (pm->have < 8) pm->have++;
     if (pmix_reserve(pm, pm->n + 1)) return;
     double *l = pm->lacey + 2 * pm->n;
-    if (gf_mix_indices_counted(pm->x, pm->y, pm->lr, n, pm->width, pm->height, pm->sample, pm->counts, &l[0], NULL)
-        || gf_mix_indices_counted(pm->x, pm->y, pm->tb, n, pm->width, pm->height, pm->sample, pm->counts, &l[1], NULL))
+    if (gf_mix_indices_counted(&(gf_mix_sample_desc){ .x = pm->x, .y = pm->y, .colour = pm->lr, .n = n,
+            .width = pm->width, .height = pm->height, .sample = pm->sample }, pm->counts, &l[0], NULL)
+        || gf_mix_indices_counted(&(gf_mix_sample_desc){ .x = pm->x, .y = pm->y, .colour = pm->tb, .n = n,
+                .width = pm->width, .height = pm->height, .sample = pm->sample }, pm->counts, &l[1], NULL))
         l[0] = l[1] = NAN;
     pm->n++;
 }

@@ -87,7 +87,8 @@ static collision collide_library(const gf_scene *base, double dt, double v0, flo
     if (!buf || (c.st = gf_dem_init(&d, &s, buf, n)) != GF_OK) { free(buf); if (c.st == GF_OK) c.st = GF_ERR_CAPACITY; return c; }
     const float x[2] = { xmid - 0.51f, xmid + 0.51f }, y[2] = { 5.0f, 5.0f }, vx[2] = { (float)(0.5 * v0), (float)(-0.5 * v0) };
     const float vy[2] = { 0, 0 }, dd[2] = { 1.0f, 1.0f };
-    if ((c.st = gf_dem_set_particles(d, 2, x, y, vx, vy, NULL, dd, 0.0f, NULL)) != GF_OK) { free(buf); return c; }
+    if ((c.st = gf_dem_set_particles(d, &(gf_dem_particles_desc){ .n = 2, .x = x, .y = y, .vx = vx, .vy = vy, .d = dd,
+            .max_overlap = 0.0f }, NULL)) != GF_OK) { free(buf); return c; }
     gf_dem_view v = gf_dem_get_view(d);
     const double m1 = gf_dem_view_m(&v, v.slot[0]), m2 = gf_dem_view_m(&v, v.slot[1]), me = m1 * m2 / (m1 + m2);
     const double E0 = 0.5 * (m1 + m2) * 0.25 * v0 * v0;
@@ -939,7 +940,8 @@ static int dem_stable(const gf_scene *s, double dt, const float *const a[6], lon
     gf_dem *d = NULL;
     int ok = 0;
     if (buf && gf_dem_init(&d, &u, buf, n) == GF_OK &&
-        gf_dem_set_particles(d, u.count, a[0], a[1], a[2], a[3], a[4], a[5], 0.5f, NULL) == GF_OK) {
+        gf_dem_set_particles(d, &(gf_dem_particles_desc){ .n = u.count, .x = a[0], .y = a[1], .vx = a[2], .vy = a[3],
+                .w = a[4], .d = a[5], .max_overlap = 0.5f }, NULL) == GF_OK) {
         gf_status st = GF_OK;
         for (long k = 0; k < steps && st == GF_OK; k += 100) st = gf_dem_step(d, 100);
         ok = st == GF_OK;

@@ -65,7 +65,9 @@ gf_dem *make_solver(scene_file *sf, void **buf_out)
             particles_free(&ps); free(buf);
             return NULL;
         }
-        st = gf_dem_set_particles(dem, ps.n, ps.x, ps.y, ps.vx, ps.vy, ps.w, ps.d, 0.01f, &bad);
+        const gf_dem_particles_desc given = { .n = ps.n, .x = ps.x, .y = ps.y, .vx = ps.vx, .vy = ps.vy,
+                                              .w = ps.w, .d = ps.d, .max_overlap = 0.01f };
+        st = gf_dem_set_particles(dem, &given, &bad);
         if (st != GF_OK) {
             if (st == GF_ERR_OVERLAP)
                 fprintf(stderr, "%s:%d: particles %d and %d (data lines %d and %d) overlap by more than 1%% "

@@ -213,6 +213,15 @@ typedef struct gf_compaction_ode_stats {
     long evaluations;  /**< right-hand side (RK45) or integrand (quadrature) evaluations */
 } gf_compaction_ode_stats;
 
+/** The equation gf_compaction_ode() solves and how (see there). */
+typedef struct gf_compaction_ode_desc {
+    double delta0;                /**< initial distance to close packing, > 0, with c / delta0 <= 690 */
+    double r;                     /**< F / eta0, > 0, units of rho per tap */
+    double c;                     /**< > 0, units of rho */
+    gf_compaction_method method;  /**< GF_COMPACTION_QUADRATURE or GF_COMPACTION_RK45 */
+    double rtol;                  /**< RK45 per-step relative tolerance in [1e-13, 1e-3]; 0 for 1e-10 */
+} gf_compaction_ode_desc;
+
 /**
  * delta(t) of d delta/dt = -r exp(-c / delta), r = F / eta0, delta(0) = delta0,
  * at the caller's times.
@@ -235,11 +244,7 @@ typedef struct gf_compaction_ode_stats {
  * equation contracts, so the global error stays near rtol (measured against
  * the quadrature over K t = 1e-3 .. 1e20: 4e-11 at rtol 1e-10, 7e-7 at 1e-6).
  *
- * @param delta0   initial distance to close packing, > 0, with c / delta0 <= 690
- * @param r        F / eta0, > 0, units of rho per tap
- * @param c        > 0, units of rho
- * @param method   GF_COMPACTION_QUADRATURE or GF_COMPACTION_RK45
- * @param rtol     RK45 per-step relative tolerance in [1e-13, 1e-3]; 0 for 1e-10
+ * @param ode      delta0, r, c, method and rtol (gf_compaction_ode_desc)
  * @param n_out    number of output times, >= 0
  * @param t_out    n_out times, finite, >= 0, non-decreasing, r t / c <= 1e290
  * @param delta_out n_out values delta(t_out[k]) (may not alias t_out)
@@ -248,8 +253,8 @@ typedef struct gf_compaction_ode_stats {
  *         n_out > 0 or unsorted times; GF_ERR_BUDGET when RK45 takes more
  *         than 10^6 steps (outputs from there on are NaN).
  */
-gf_status gf_compaction_ode(double delta0, double r, double c, gf_compaction_method method, double rtol, long n_out,
-                            const double *t_out, double *delta_out, gf_compaction_ode_stats *stats);
+gf_status gf_compaction_ode(const gf_compaction_ode_desc *ode, long n_out, const double *t_out, double *delta_out,
+                            gf_compaction_ode_stats *stats);
 
 /* ---- average over quenched noise --------------------------------------- */
 

@@ -105,22 +105,31 @@ gf_status gf_dem_init(gf_dem **dem, const gf_scene *s, void *buf, size_t size);
  */
 gf_status gf_dem_place_lattice(gf_dem *dem);
 
+/** Particles a caller gives gf_dem_set_particles(): arrays of n, in the
+ *  caller's order (particle p is the p-th of every array). */
+typedef struct gf_dem_particles_desc {
+    int n;                  /**< particle count, the scene's count */
+    const float *x, *y;     /**< centres */
+    const float *vx, *vy;   /**< velocities */
+    const float *w;         /**< spins, or NULL for 0 */
+    const float *d;         /**< diameters */
+    float max_overlap;      /**< the largest overlap accepted between two disks or a disk and a wall */
+} gf_dem_particles_desc;
+
 /**
- * Sets the particles from caller arrays of length @p n (= scene count).
- * Diameters @p d, each within [diameter_min, diameter_max] of the scene; spins @p w (may be NULL for 0). Masses follow from the
+ * Sets the particles from the caller's arrays of length p->n (= scene count).
+ * Diameters p->d, each within [diameter_min, diameter_max] of the scene; spins p->w (may be NULL for 0). Masses follow from the
  * scene's areal density. @return GF_OK; GF_ERR_ARG for a wrong n, a diameter
  * outside the scene's range, a particle outside the container, or a spin
  * other than 0 for an instance without spin; GF_ERR_NANINF for a non-finite
  * value (@p fault, may be NULL: the array in key, "x", "y", "vx", "vy", "w"
  * or "d", the particle in index, what is accepted); GF_ERR_OVERLAP when two
- * particles overlap by more than @p max_overlap (key "max_overlap", the
+ * particles overlap by more than p->max_overlap (key "max_overlap", the
  * particles in index and other, the smaller first);
  * GF_ERR_CAPACITY when a particle has more neighbours than the scene allows.
  * On every failure the particles the solver had are kept.
  */
-gf_status gf_dem_set_particles(gf_dem *dem, int n, const float *x, const float *y,
-                               const float *vx, const float *vy, const float *w,
-                               const float *d, float max_overlap, gf_fault *fault);
+gf_status gf_dem_set_particles(gf_dem *dem, const gf_dem_particles_desc *p, gf_fault *fault);
 
 /**
  * Advances @p nsteps time steps. The phase (settling, then driven) follows

@@ -94,17 +94,27 @@ typedef struct gf_env_node {
 /** Bytes of a table of ng x np nodes (0 when out of range). */
 size_t gf_env_table_bytes(int ng, int np);
 
+/** What gf_env_table_write() writes: the grid, its nodes, how they are read. */
+typedef struct gf_env_table_desc {
+    int ng;                     /**< Gamma nodes, 2 .. */
+    const float *gamma;         /**< ng ascending Gamma nodes */
+    int np;                     /**< period nodes, 2 .. */
+    const float *period;        /**< np ascending period nodes */
+    const gf_env_node *nodes;   /**< ng np nodes, nodes[g + ng p] at gamma[g], period[p] */
+    uint32_t log_mask;          /**< bit q: quantity q is interpolated in log */
+    uint64_t scene_id;          /**< the scene's identity, kept in the header */
+} gf_env_table_desc;
+
 /**
- * Writes a table block into @p buf: nodes[g + ng p] at gamma[g], period[p].
+ * Writes a table block into @p buf: t->nodes[g + ng p] at t->gamma[g], t->period[p].
  * @return GF_OK; GF_ERR_CAPACITY when size < gf_env_table_bytes(ng, np);
  *         GF_ERR_ARG for sizes out of range, nodes not strictly ascending,
  *         anything else out of the accepted ranges above (censor bits beyond
- *         GF_ENV_NQ included; those of @p log_mask are dropped);
+ *         GF_ENV_NQ included; those of t->log_mask are dropped);
  *         GF_ERR_NANINF for a value or uncertainty that is not finite (a
  *         lower bound is a finite value with its censor bit).
  */
-gf_status gf_env_table_write(void *buf, size_t size, int ng, const float *gamma, int np, const float *period,
-                             const gf_env_node *nodes, uint32_t log_mask, uint64_t scene_id);
+gf_status gf_env_table_write(void *buf, size_t size, const gf_env_table_desc *t);
 
 /** A table read in place: it points into the caller's block, which must
  *  outlive it and not change. */

@@ -89,16 +89,21 @@ void gf_fields_clear(gf_fields *f);
  *  term (a value that large means a run out of control). */
 gf_status gf_fields_sample(gf_fields *f, const gf_dem *dem, int *added);
 
-/** Adds one sample of cell-centred fields on the accumulator's own grid to
- *  @p frame: a continuum model's state, so that its outputs and a particle
- *  run's are formed alike. Arrays hold nx ny values, row by row from the
- *  floor: solid fraction, velocity, and the stress (compression positive,
- *  or NULL for none); @p rho_s is the mass per area of solid (mass = rho_s
- *  phi per cell area). The temperature of such a sample is 0.
+/** Cell-centred fields on an accumulator's own grid (gf_fields_add_cells):
+ *  arrays of nx ny values, row by row from the floor. */
+typedef struct gf_fields_cells_desc {
+    double rho_s;                    /**< mass per area of solid (mass = rho_s phi per cell area), > 0 */
+    const float *phi;                /**< solid fraction */
+    const float *vx, *vz;            /**< velocity */
+    const float *sxx, *sxy, *syy;    /**< stress, compression positive; NULL for none */
+} gf_fields_cells_desc;
+
+/** Adds one sample of cell-centred fields @p c to @p frame: a continuum
+ *  model's state, so that its outputs and a particle run's are formed
+ *  alike. The temperature of such a sample is 0.
  *  GF_ERR_ARG for a frame out of range, NULL phi/vx/vz or rho_s <= 0;
  *  GF_ERR_NANINF (nothing added) for a non-finite value. */
-gf_status gf_fields_add_cells(gf_fields *f, int frame, double rho_s, const float *phi, const float *vx, const float *vz,
-                              const float *sxx, const float *sxy, const float *syy);
+gf_status gf_fields_add_cells(gf_fields *f, int frame, const gf_fields_cells_desc *c);
 
 /** Adds the sums of @p from to @p into (same scene grid), exactly. */
 gf_status gf_fields_merge(gf_fields *into, const gf_fields *from);

@@ -180,6 +180,14 @@ typedef struct gf_roll_fit {
                                 rank, degenerate, undetermined bits refer to q) */
 } gf_roll_fit;
 
+/** The samples gf_fit_roll() fits. */
+typedef struct gf_fit_roll_desc {
+    const double *x, *z, *v;   /**< n samples each (not NULL); x from the centre, z from the floor */
+    const double *w;           /**< n weights >= 0, or NULL (all 1) */
+    long n;                    /**< samples; at least 3 with w_i > 0 */
+    double L;                  /**< half width of the container, > 0 and finite */
+} gf_fit_roll_desc;
+
 /**
  * Fits gf_roll_profile() to samples (x_i, z_i, v_i) with weights w_i.
  *
@@ -201,10 +209,7 @@ typedef struct gf_roll_fit {
  * only indicative. The fit may then end on the bound kL = 1e-3 (see
  * out->lm.at_bound).
  *
- * @param x, z, v  n samples each (not NULL); x from the centre, z from the floor
- * @param w        n weights >= 0, or NULL (all 1)
- * @param n        samples; at least 3 with w_i > 0
- * @param L        half width of the container, > 0 and finite
+ * @param in       the samples x, z, v, weights w, count n and half width L (gf_fit_roll_desc)
  * @param opt      LM options (iterations, tolerances) or NULL for the defaults;
  *                 its bounds are ignored (the fit sets its own, above)
  * @param out      result (not NULL), filled on every return
@@ -214,8 +219,7 @@ typedef struct gf_roll_fit {
  *         converge or the data do not determine the three parameters
  *         (out->lm.degenerate), e.g. all samples at one height.
  */
-gf_status gf_fit_roll(const double *x, const double *z, const double *v, const double *w, long n, double L,
-                      const gf_lm_options *opt, gf_roll_fit *out);
+gf_status gf_fit_roll(const gf_fit_roll_desc *in, const gf_lm_options *opt, gf_roll_fit *out);
 
 #ifdef __cplusplus
 }

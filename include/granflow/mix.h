@@ -167,15 +167,23 @@ int gf_mix_steps_per_period(const gf_mixer *m);
  *  square per axis. */
 enum { GF_DISP_N, GF_DISP_X, GF_DISP_Y, GF_DISP_XX, GF_DISP_YY, GF_DISP_SUMS };
 
+/** The moves of n particles over one period on a grid of nx x ny cells
+ *  of cx x cy (gf_mix_dispersion_add): positions at the same phase of
+ *  consecutive periods, in the container's frame. */
+typedef struct gf_mix_moves_desc {
+    int nx, ny;                 /**< cells, 1 .. */
+    float cx, cy;               /**< cell sides, > 0 */
+    const float *x0, *y0;       /**< n starts */
+    const float *x1, *y1;       /**< n ends, a period later */
+    int n;                      /**< particles, >= 0 */
+} gf_mix_moves_desc;
+
 /** The particles' own dispersion, measured: adds the displacements
- *  (x1 - x0, y1 - y0) of n particles over one period, each to the cell of
- *  its start (x0, y0) on the grid of nx x ny cells of cx x cy (a start
- *  outside the grid counts in the nearest edge cell), to
+ *  (x1 - x0, y1 - y0) of the moves @p mv, each to the cell of its start
+ *  (x0, y0) (a start outside the grid counts in the nearest edge cell), to
  *  sums[cell GF_DISP_SUMS + k] (nx ny GF_DISP_SUMS doubles, the caller's).
- *  Positions at the same phase of consecutive periods, in the container's
- *  frame. GF_ERR_NANINF, nothing added, for a non-finite position. */
-gf_status gf_mix_dispersion_add(int nx, int ny, float cx, float cy, const float *x0, const float *y0,
-                                const float *x1, const float *y1, int n, double *sums);
+ *  GF_ERR_NANINF, nothing added, for a non-finite position. */
+gf_status gf_mix_dispersion_add(const gf_mix_moves_desc *mv, double *sums);
 
 /** What gf_mix_dispersion_field saw over the whole grid. */
 typedef struct gf_dispersion_stats {
@@ -187,14 +195,25 @@ typedef struct gf_dispersion_stats {
     double raw_dx, raw_dy;   /**< the grains' variance over 2 period, per axis, nothing taken off */
 } gf_dispersion_stats;
 
+/** The dispersion sums gf_mix_dispersion_field() reads and how it pools them. */
+typedef struct gf_mix_dispersion_desc {
+    int nx, ny;                 /**< cells, as the sums were added */
+    float cx, cy;               /**< cell sides */
+    float period;               /**< the lag of the displacements, > 0 */
+    const double *sums;         /**< nx ny GF_DISP_SUMS sums of gf_mix_dispersion_add */
+    const double *flow_sums;    /**< the same of the mean flow alone, or NULL (see gf_mix_dispersion_field) */
+    int pool;                   /**< pooling half width in cells, 0 .. 64 */
+    double min_dof;             /**< fewest degrees of freedom a block's own value needs, >= 0 */
+} gf_mix_dispersion_desc;
+
 /**
  * The self-diffusivity of the particles per cell from dispersion sums: in a
- * cell, the variance of the displacements over a lag of @p period per axis
+ * cell, the variance of the displacements over a lag of d->period per axis
  * about the cell's mean, less what the mean flow does alone, pooled over
- * the (2 pool + 1)^2 block of cells around it weighted by degrees of
+ * the (2 d->pool + 1)^2 block of cells around it weighted by degrees of
  * freedom (samples - 1 per cell), over 2 period: D_x and D_y.
  *
- * What the mean flow does alone: with @p flow_sums (may be NULL; sums of
+ * What the mean flow does alone: with d->flow_sums (may be NULL; sums of
  * the same kind and grid: the same displacements made by the mean flow's
  * period map, e.g. of tracer pairs as far apart as the grains' neighbours),
  * the block's mean variance of those is taken off the grains'. Without, the
@@ -205,15 +224,14 @@ typedef struct gf_dispersion_stats {
  *
  * @p diff gets (D_x + D_y) / 2, the isotropic diffusivity gf_flow_desc.diff
  * takes; @p dx_out, @p dy_out (may be NULL) each axis. A block of fewer than
- * @p min_dof degrees of freedom (a cell the particles hardly visit) takes
+ * d->min_dof degrees of freedom (a cell the particles hardly visit) takes
  * the whole grid's pooled value. The relative standard error of a pooled
  * value is about sqrt(2 / dof). GF_ERR_ARG for a size out of range, pool
  * outside [0, 64], a negative count or square; GF_ERR_NANINF for a
  * non-finite sum.
  */
-gf_status gf_mix_dispersion_field(int nx, int ny, float cx, float cy, float period, const double *sums,
-                                  const double *flow_sums, int pool, double min_dof, float *diff, float *dx_out,
-                                  float *dy_out, gf_dispersion_stats *st);
+gf_status gf_mix_dispersion_field(const gf_mix_dispersion_desc *d, float *diff, float *dx_out, float *dy_out,
+                                  gf_dispersion_stats *st);
 
 /** Self-diffusivity of a dense gas of disks of @p diameter at solid
  *  fraction phi and granular temperature T (velocity variance per axis), in
@@ -231,21 +249,36 @@ void gf_mix_velocity(const gf_mixer *m, float x, float y, double t, float *vx, f
  *  share to within one tracer), uniformly inside each cell. */
 gf_status gf_mix_seed(gf_mixer *m, float *x, float *y, int n);
 
-/** Advances n tracers from time t0 by @p periods periods of @p steps steps
- *  each: RK4, then with @p noise an Euler-Maruyama kick per step. Positions
- *  stay in the container. GF_ERR_NANINF (nothing moved) for a non-finite
- *  position, GF_ERR_ARG for n < 0, steps < 1, periods < 0. */
-gf_status gf_mix_advect(gf_mixer *m, float *x, float *y, int n, double t0, int periods, int steps, int noise);
+/** How gf_mix_advect() moves tracers. */
+typedef struct gf_mix_advect_desc {
+    double t0;        /**< start time (its phase is t0 / period) */
+    int periods;      /**< periods to advance, >= 0 */
+    int steps;        /**< steps a period, >= 1 */
+    int noise;        /**< nonzero: an Euler-Maruyama kick per step (where the mixer has noise) */
+} gf_mix_advect_desc;
 
-/** Part of one period of gf_mix_advect: steps @p first <= s < @p last of
- *  the @p steps of the period that starts at @p t0 (the same times, so
+/** Advances n tracers from time a->t0 by a->periods periods of a->steps
+ *  steps each: RK4, then with a->noise an Euler-Maruyama kick per step.
+ *  Positions stay in the container. GF_ERR_NANINF (nothing moved) for a
+ *  non-finite position, GF_ERR_ARG for n < 0, steps < 1, periods < 0. */
+gf_status gf_mix_advect(gf_mixer *m, float *x, float *y, int n, const gf_mix_advect_desc *a);
+
+/** Which steps of one period gf_mix_advect_steps() takes. */
+typedef struct gf_mix_steps_desc {
+    double t0;        /**< start of the period */
+    int steps;        /**< steps of the whole period, >= 1 */
+    int first, last;  /**< the part: steps first <= s < last */
+    int noise;        /**< as gf_mix_advect_desc.noise */
+} gf_mix_steps_desc;
+
+/** Part of one period of gf_mix_advect: steps s->first <= k < s->last of
+ *  the s->steps of the period that starts at s->t0 (the same times, so
  *  without noise the steps of a period taken in any parts give the same
  *  bits as gf_mix_advect over it). A call costs its tracers' steps and,
  *  per step, about three blends of two frames' faces (cheap beside the
  *  steps of a few hundred tracers). GF_ERR_ARG for first < 0, last <
  *  first or last > steps. */
-gf_status gf_mix_advect_steps(gf_mixer *m, float *x, float *y, int n, double t0, int steps, int first, int last,
-                              int noise);
+gf_status gf_mix_advect_steps(gf_mixer *m, float *x, float *y, int n, const gf_mix_steps_desc *s);
 
 /** Colour 0 / 1 of a two-colour start: axis 0 splits left from right at the
  *  container's middle, axis 1 bottom from top at the tracers' median height. */
@@ -265,20 +298,36 @@ gf_status gf_mix_indices(gf_mixer *m, const float *x, const float *y, const uint
  *  row cut by the wall); 0 for a size out of range. */
 long gf_mix_sample_cells(float width, float height, float sample);
 
-/** The indices of any two-colour set of points in [0, width] x [0, height]
- *  (particles, say), without a mixer: @p counts holds
- *  2 gf_mix_sample_cells(width, height, sample) ints of scratch. */
-gf_status gf_mix_indices_counted(const float *x, const float *y, const uint8_t *colour, int n, float width,
-                                 float height, float sample, int *counts, double *lacey, double *segregation);
+/** A two-colour set of points in [0, width] x [0, height] and its sample
+ *  cells (gf_mix_indices_counted). */
+typedef struct gf_mix_sample_desc {
+    const float *x, *y;         /**< n points */
+    const uint8_t *colour;      /**< n colours, 0 or 1 */
+    int n;                      /**< points, >= 2 */
+    float width, height;        /**< the region */
+    float sample;               /**< side of the sample cells, > 0 */
+} gf_mix_sample_desc;
+
+/** The indices of any two-colour set of points (particles, say), without a
+ *  mixer: @p counts holds 2 gf_mix_sample_cells(width, height, sample)
+ *  ints of scratch. */
+gf_status gf_mix_indices_counted(const gf_mix_sample_desc *pts, int *counts, double *lacey, double *segregation);
+
+/** The map gf_mix_ftle() measures. */
+typedef struct gf_mix_ftle_desc {
+    double t0;        /**< start time */
+    int periods;      /**< periods of the map, >= 1 */
+    int steps;        /**< steps a period, >= 1 */
+    float delta;      /**< distance of the neighbours, > 0, below half the container's smaller side */
+} gf_mix_ftle_desc;
 
 /** Finite-time Lyapunov exponent per period of the deterministic map over
- *  @p periods periods (@p steps each) from t0 for n seeds, neighbours at
- *  distance delta (> 0, below a cell). Seeds are not moved. The map is that
+ *  f->periods periods (f->steps each) from f->t0 for n seeds, neighbours at
+ *  distance f->delta (> 0, below a cell). Seeds are not moved. The map is that
  *  of the bilinear read of the mixer's faces whatever its gf_mix_interp (the
  *  conservative read jumps along faces, which a small stencil would take
  *  for stretching). */
-gf_status gf_mix_ftle(gf_mixer *m, const float *x, const float *y, int n, double t0, int periods, int steps,
-                      float delta, float *lambda);
+gf_status gf_mix_ftle(gf_mixer *m, const float *x, const float *y, int n, const gf_mix_ftle_desc *f, float *lambda);
 
 /** The dividing exponent after K periods: 2 ln(K) / K. A seed below it
  *  separated from its neighbours no faster than K^2 (a sheared regular

@@ -337,11 +337,13 @@ gf_status gf_dem_place_lattice(gf_dem *d)
     return GF_OK;
 }
 
-gf_status gf_dem_set_particles(gf_dem *d, int n, const float *x, const float *y,
-                               const float *vx, const float *vy, const float *w,
-                               const float *dia, float max_overlap, gf_fault *fault)
+gf_status gf_dem_set_particles(gf_dem *d, const gf_dem_particles_desc *in, gf_fault *fault)
 {
     gf__fault_clear(fault);
+    if (!in) return gf__fault(fault, GF_ERR_ARG, "particles", -1, -1, "a description of the particles (NULL given)", NULL);
+    const int n = in->n;
+    const float *x = in->x, *y = in->y, *vx = in->vx, *vy = in->vy, *w = in->w, *dia = in->d;
+    const float max_overlap = in->max_overlap;
     if (!d || !x || !y || !vx || !vy || !dia) {
         const char *key = !d ? "dem" : !x ? "x" : !y ? "y" : !vx ? "vx" : !vy ? "vy" : "d";
         return gf__fault(fault, GF_ERR_ARG, key, -1, -1, "an array of n floats (NULL given)", NULL);

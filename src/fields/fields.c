@@ -340,9 +340,11 @@ gf_status gf_fields_sample(gf_fields *f, const gf_dem *d, int *added)
     return GF_OK;
 }
 
-gf_status gf_fields_add_cells(gf_fields *f, int frame, double rho_s, const float *phi, const float *vx, const float *vz,
-                              const float *sxx, const float *sxy, const float *syy)
+gf_status gf_fields_add_cells(gf_fields *f, int frame, const gf_fields_cells_desc *c)
 {
+    if (!c) return GF_ERR_ARG;
+    const double rho_s = c->rho_s;
+    const float *phi = c->phi, *vx = c->vx, *vz = c->vz, *sxx = c->sxx, *sxy = c->sxy, *syy = c->syy;
     if (!f || !phi || !vx || !vz || frame < 0 || frame >= f->k.frames || !(rho_s > 0.0)) return GF_ERR_ARG;
     const size_t n = (size_t)f->k.nx * f->k.ny;
     for (size_t c = 0; c < n; ++c)

@@ -561,10 +561,13 @@ static int times_ok(long n_out, const double *t_out, double r, double c)
     return 1;
 }
 
-gf_status gf_compaction_ode(double delta0, double r, double c, gf_compaction_method method, double rtol, long n_out,
-                            const double *t_out, double *delta_out, gf_compaction_ode_stats *stats)
+gf_status gf_compaction_ode(const gf_compaction_ode_desc *ode, long n_out, const double *t_out, double *delta_out,
+                            gf_compaction_ode_stats *stats)
 {
     if (stats) memset(stats, 0, sizeof *stats);
+    if (!ode) return GF_ERR_ARG;
+    const double delta0 = ode->delta0, r = ode->r, c = ode->c, rtol = ode->rtol;
+    const gf_compaction_method method = ode->method;
     if (n_out > 0 && !delta_out) return GF_ERR_ARG;
     ode_state o;
     gf_status s = ode_start(&o, delta0, r, c, method, rtol);

@@ -116,10 +116,12 @@ static gf_status done(gf_roll_fit *out, gf_status s)
     return s;
 }
 
-gf_status gf_fit_roll(const double *x, const double *z, const double *v, const double *w, long n, double L,
-                      const gf_lm_options *opt, gf_roll_fit *out)
+gf_status gf_fit_roll(const gf_fit_roll_desc *in, const gf_lm_options *opt, gf_roll_fit *out)
 {
     if (!out) return GF_ERR_ARG;
+    const double *x = in ? in->x : NULL, *z = in ? in->z : NULL, *v = in ? in->v : NULL, *w = in ? in->w : NULL;
+    const long n = in ? in->n : 0;
+    const double L = in ? in->L : 0.0;
     memset(out, 0, sizeof *out);
     out->v0 = out->k = out->lz = NAN;
     out->se_v0 = out->se_k = out->se_lz = NAN;

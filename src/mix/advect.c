@@ -97,8 +97,12 @@ void gf__mix_advect_chunk(gf_mixer *m, float *x, float *y, int n, double t0, int
         }
 }
 
-gf_status gf_mix_advect(gf_mixer *m, float *x, float *y, int n, double t0, int periods, int steps, int noise)
+gf_status gf_mix_advect(gf_mixer *m, float *x, float *y, int n, const gf_mix_advect_desc *a)
 {
+    if (!a) return GF_ERR_ARG;
+    const double t0 = a->t0;
+    const int periods = a->periods, steps = a->steps;
+    int noise = a->noise;
     gf_status st = check_points(m, x, y, n);
     if (st != GF_OK) return st;
     if (steps < 1 || periods < 0 || !isfinite(t0)) return GF_ERR_ARG;
@@ -112,9 +116,12 @@ gf_status gf_mix_advect(gf_mixer *m, float *x, float *y, int n, double t0, int p
     return GF_OK;
 }
 
-gf_status gf_mix_advect_steps(gf_mixer *m, float *x, float *y, int n, double t0, int steps, int first, int last,
-                              int noise)
+gf_status gf_mix_advect_steps(gf_mixer *m, float *x, float *y, int n, const gf_mix_steps_desc *s)
 {
+    if (!s) return GF_ERR_ARG;
+    const double t0 = s->t0;
+    const int steps = s->steps, first = s->first, last = s->last;
+    int noise = s->noise;
     gf_status st = check_points(m, x, y, n);
     if (st != GF_OK) return st;
     if (steps < 1 || first < 0 || last < first || last > steps || !isfinite(t0)) return GF_ERR_ARG;

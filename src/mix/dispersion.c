@@ -12,9 +12,12 @@ static int grid_ok(int nx, int ny, float cx, float cy)
            isfinite(cy);
 }
 
-gf_status gf_mix_dispersion_add(int nx, int ny, float cx, float cy, const float *x0, const float *y0,
-                                const float *x1, const float *y1, int n, double *sums)
+gf_status gf_mix_dispersion_add(const gf_mix_moves_desc *mv, double *sums)
 {
+    if (!mv) return GF_ERR_ARG;
+    const int nx = mv->nx, ny = mv->ny, n = mv->n;
+    const float cx = mv->cx, cy = mv->cy;
+    const float *x0 = mv->x0, *y0 = mv->y0, *x1 = mv->x1, *y1 = mv->y1;
     if (!grid_ok(nx, ny, cx, cy) || n < 0 || !sums || (n > 0 && (!x0 || !y0 || !x1 || !y1))) return GF_ERR_ARG;
     for (int k = 0; k < n; ++k)
         if (!isfinite(x0[k]) || !isfinite(y0[k]) || !isfinite(x1[k]) || !isfinite(y1[k])) return GF_ERR_NANINF;
@@ -129,10 +132,14 @@ static gf_status sums_ok(const double *s, size_t cells)
     return GF_OK;
 }
 
-gf_status gf_mix_dispersion_field(int nx, int ny, float cx, float cy, float period, const double *sums,
-                                  const double *flow_sums, int pool, double min_dof, float *diff, float *dx_out,
-                                  float *dy_out, gf_dispersion_stats *st)
+gf_status gf_mix_dispersion_field(const gf_mix_dispersion_desc *d, float *diff, float *dx_out, float *dy_out,
+                                  gf_dispersion_stats *st)
 {
+    if (!d) return GF_ERR_ARG;
+    const int nx = d->nx, ny = d->ny, pool = d->pool;
+    const float cx = d->cx, cy = d->cy, period = d->period;
+    const double *sums = d->sums, *flow_sums = d->flow_sums;
+    const double min_dof = d->min_dof;
     if (!grid_ok(nx, ny, cx, cy) || !(period > 0.0f) || !isfinite(period) || !sums || !diff || pool < 0 ||
         pool > 64 || !(min_dof >= 0.0) || !isfinite(min_dof))
         return GF_ERR_ARG;

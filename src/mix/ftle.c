@@ -27,9 +27,12 @@ static void place_stencil(const gf_mixer *m, float *px, float *py, int ns, float
     }
 }
 
-gf_status gf_mix_ftle(gf_mixer *m, const float *x, const float *y, int n, double t0, int periods, int steps,
-                      float delta, float *lambda)
+gf_status gf_mix_ftle(gf_mixer *m, const float *x, const float *y, int n, const gf_mix_ftle_desc *f, float *lambda)
 {
+    if (!f) return GF_ERR_ARG;
+    const double t0 = f->t0;
+    const int periods = f->periods, steps = f->steps;
+    const float delta = f->delta;
     gf_status st = check_points(m, x, y, n);
     if (st != GF_OK) return st;
     const float dmax = 0.5f * (m->width < m->height ? m->width : m->height);

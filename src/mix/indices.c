@@ -15,9 +15,13 @@ long gf_mix_sample_cells(float width, float height, float sample)
     return a * b > 1e8 ? 0 : (long)(a * b);
 }
 
-gf_status gf_mix_indices_counted(const float *x, const float *y, const uint8_t *colour, int n, float width,
-                                 float height, float sample, int *counts, double *lacey, double *segregation)
+gf_status gf_mix_indices_counted(const gf_mix_sample_desc *pts, int *counts, double *lacey, double *segregation)
 {
+    if (!pts) return GF_ERR_ARG;
+    const float *x = pts->x, *y = pts->y;
+    const uint8_t *colour = pts->colour;
+    const int n = pts->n;
+    const float width = pts->width, height = pts->height, sample = pts->sample;
     const long ncell = gf_mix_sample_cells(width, height, sample);
     if (!x || !y || !colour || !counts || n < 2 || ncell < 1) return GF_ERR_ARG;
     for (int i = 0; i < n; ++i)
@@ -58,5 +62,6 @@ gf_status gf_mix_indices(gf_mixer *m, const float *x, const float *y, const uint
                          double *lacey, double *segregation)
 {
     if (!ready(m)) return GF_ERR_ARG;
-    return gf_mix_indices_counted(x, y, colour, n, m->width, m->height, m->sample, m->counts, lacey, segregation);
+    return gf_mix_indices_counted(&(gf_mix_sample_desc){ .x = x, .y = y, .colour = colour, .n = n, .width = m->width,
+            .height = m->height, .sample = m->sample }, m->counts, lacey, segregation);
 }

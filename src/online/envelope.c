@@ -73,9 +73,14 @@ static uint32_t get_u32(const unsigned char *p) { uint32_t v; memcpy(&v, p, 4); 
 static uint64_t get_u64(const unsigned char *p) { uint64_t v; memcpy(&v, p, 8); return v; }
 static float get_f(const unsigned char *p) { float v; memcpy(&v, p, 4); return v; }
 
-gf_status gf_env_table_write(void *buf, size_t size, int ng, const float *gamma, int np, const float *period,
-                             const gf_env_node *nodes, uint32_t log_mask, uint64_t scene_id)
+gf_status gf_env_table_write(void *buf, size_t size, const gf_env_table_desc *t)
 {
+    if (!t) return GF_ERR_ARG;
+    const int ng = t->ng, np = t->np;
+    const float *gamma = t->gamma, *period = t->period;
+    const gf_env_node *nodes = t->nodes;
+    const uint32_t log_mask = t->log_mask;
+    const uint64_t scene_id = t->scene_id;
     if (!buf || !gamma || !period || !nodes) return GF_ERR_ARG;
     const size_t total = gf_env_table_bytes(ng, np);
     if (!total) return GF_ERR_ARG;

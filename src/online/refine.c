@@ -391,8 +391,9 @@ gf_status gf_refine_tick(gf_refiner *r, long budget, gf_refine_status *out)
             r->st.next_work = blend + per;   /* one tracer's step */
             if (k < 1) break;
             const double t0 = (double)r->st.periods_mixed * r->model.period;
-            fail = gf_mix_advect_steps(r->mix, r->x + r->tracer_done, r->y + r->tracer_done, k, t0, r->steps,
-                                       r->step, r->step + 1, r->diffusivity > 0.0f);
+            fail = gf_mix_advect_steps(r->mix, r->x + r->tracer_done, r->y + r->tracer_done, k, &(gf_mix_steps_desc){
+                    .t0 = t0, .steps = r->steps, .first = r->step, .last = r->step + 1,
+                    .noise = r->diffusivity > 0.0f });
             if (fail != GF_OK) break;
             left -= blend + (long)k * per;
             r->st.work_tick += blend + (long)k * per;

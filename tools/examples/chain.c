@@ -219,7 +219,8 @@ int main(void)
     if (!call(gf_mix_seed(m, tx, ty, NTR), "gf_mix_seed") ||
         !call(gf_mix_colour_halves(m, tx, ty, NTR, 1, col), "gf_mix_colour_halves") ||
         !call(gf_mix_indices(m, tx, ty, col, NTR, &lacey0, NULL), "gf_mix_indices") ||
-        !call(gf_mix_advect(m, tx, ty, NTR, 0.0, periods, steps, 1), "gf_mix_advect") ||
+        !call(gf_mix_advect(m, tx, ty, NTR, &(gf_mix_advect_desc){ .t0 = 0.0, .periods = periods, .steps = steps,
+                .noise = 1 }), "gf_mix_advect") ||
         !call(gf_mix_indices(m, tx, ty, col, NTR, &lacey1, NULL), "gf_mix_indices"))
         return 1;
     printf("chain: mixer: %d tracers in %zu bytes, %d periods of %d steps: Lacey (bottom/top) %.3f -> %.3f\n", NTR, nm,
@@ -244,7 +245,8 @@ int main(void)
     gf_env_table tab;
     gf_env_estimate est;
     gf_fault why;
-    if (!be || !call(gf_env_table_write(be, ne, 2, gam, 2, per, nodes, 0u, 1u), "gf_env_table_write")) return 1;
+    if (!be || !call(gf_env_table_write(be, ne, &(gf_env_table_desc){ .ng = 2, .gamma = gam, .np = 2, .period = per,
+            .nodes = nodes, .log_mask = 0u, .scene_id = 1u }), "gf_env_table_write")) return 1;
     if (gf_env_table_open(&tab, be, ne, &why) != GF_OK) { fprintf(stderr, "chain: table refused: %s\n", why.problem); return 1; }
     if (!call(gf_env_query(&tab, (float)s.gamma, (float)s.period, &est), "gf_env_query")) return 1;
     printf("chain: envelope: 2 x 2 table in %zu bytes; at Gamma %.2f, T %.2f (inside %d): p0 %.4f, eta0 %.4f\n", ne,
