@@ -25,7 +25,7 @@ static void figure(const char *name, double v, const char *unit) { bench_figure(
 static gf_hydro_config vshake(gf_hydro_scheme scheme)
 {
     gf_hydro_config c = gf_hydro_config_defaults();   /* 50 x 40 on 50 x 80, vshake material */
-    c.drive = GF_DRIVE_VERTICAL; c.gamma = 2.0; c.period = 7.0;
+    c.drive = GF_SCENE_DRIVE_VERTICAL; c.gamma = 2.0; c.period = 7.0;
     c.viscous_scheme = scheme;
     return c;
 }

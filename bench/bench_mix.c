@@ -35,7 +35,7 @@ int main(void)
                 vy[(k * NY + j) * NX + i] = (float)(PI * 0.3 * cos(PI * f) * sin(PI * y) * df * 40.0 / 25.0 * 25.0 / 40.0);
             }
     }
-    gf_flow_desc d = { 0 };
+    gf_mix_flow_desc d = { 0 };
     d.nx = NX; d.ny = NY; d.frames = F; d.cx = 1.0f; d.cy = 1.0f; d.period = 7.0f;
     d.vx = vx; d.vy = vy; d.sample_cell = 2.5f; d.diffusivity = 0.05f; d.seed = 3;
     size_t bytes = gf_mix_bytes(&d);

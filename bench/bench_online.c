@@ -85,7 +85,7 @@ int main(int argc, char **argv)
     /* refinement of the vshake-2000-hydro model at its calibration */
     gf_hydro_config m = gf_hydro_config_defaults();
     m.nx = nx; m.nz = nz; m.width = 50.0; m.height = 80.0;
-    m.drive = GF_DRIVE_VERTICAL; m.phase = -0.5 * 3.14159265358979323846; m.walls_in_lab = 1;
+    m.drive = GF_SCENE_DRIVE_VERTICAL; m.phase = -0.5 * 3.14159265358979323846; m.walls_in_lab = 1;
     m.eta_max = 1e4; m.cfl = 0.5; m.viscous_scheme = rkl2 ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN;
     for (int w = 0; w < 4; ++w) m.wall[w] = GF_HYDRO_NAVIER;
     gf_refine_config c = gf_refine_config_defaults(&m);

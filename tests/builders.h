@@ -48,10 +48,10 @@ static inline gf_scene free_scene(int count, double box, double dmin, double dma
     s.count = count;
     s.diameter_min = dmin;
     s.diameter_max = dmax;
-    s.placement = GF_PLACE_FILE;
+    s.placement = GF_SCENE_PLACE_FILE;
     s.kt = 0.0; s.gamma_t = 0.0; s.mu = 0.0;
     s.width = box; s.height = GF_HAVE_LID ? box : 0.0;
-    s.drive = GF_DRIVE_NONE;
+    s.drive = GF_SCENE_DRIVE_NONE;
     s.g = 0.0;
     s.settle_time = 0.0;
     return s;
@@ -126,7 +126,7 @@ static inline void drop_hydro(hydro_rig *r) { free(r->buf); }
 /* A gridded flow owned by a test: its frames, the optional density (rho,
  * freed with the rest) and, once init_flow has run, the mixer. */
 typedef struct flow {
-    gf_flow_desc d;
+    gf_mix_flow_desc d;
     float *vx, *vy, *rho;
     gf_mixer *m;
     void *buf;

@@ -220,7 +220,7 @@ static int stage_fields(context *c)
     double area = 0.0, mass = 0.0, px = 0.0, py = 0.0, temp = 0.0, pressure = 0.0, diss = 0.0;
     for (int iy = 0; iy < dm.ny; ++iy)
         for (int ix = 0; ix < dm.nx; ++ix) {
-            gf_field_cell cell;
+            gf_fields_cell_values cell;
             if (!ok(gf_fields_cell(f, -1, ix, iy, &cell), "cell")) return 1;
             area += cell.phi * dm.cx * dm.cy;
             mass += cell.mass;
@@ -240,7 +240,7 @@ static int stage_fields(context *c)
     double fn = 0.0, ft = 0.0;
     for (int k = 0; k < dm.nx; ++k) {
         double n1, t1;
-        if (!ok(gf_fields_wall(f, -1, GF_FW_FLOOR, k, &n1, &t1), "wall")) return 1;
+        if (!ok(gf_fields_wall(f, -1, GF_FIELDS_WALL_FLOOR, k, &n1, &t1), "wall")) return 1;
         fn += n1;
         ft += t1;
     }
@@ -277,7 +277,7 @@ static int run_hydro(gf_hydro_scheme scheme, int ticks, double tick, const hydro
     hc.p0 = 1.01957; hc.rho_c = 0.847511; hc.c = 0.141786;
     hc.eta0 = 2.81373; hc.zeta0 = 2.81373;
     for (int w = 0; w < 4; ++w) { hc.wall[w] = GF_HYDRO_NAVIER; hc.slip[w] = 2.75512; }
-    hc.drive = GF_DRIVE_VERTICAL; hc.gamma = 2.0; hc.period = 7.0;
+    hc.drive = GF_SCENE_DRIVE_VERTICAL; hc.gamma = 2.0; hc.period = 7.0;
     hc.phase = -0.5 * 3.14159265358979323846;
     hc.walls_in_lab = 1;
     hc.advection = 1;
@@ -376,21 +376,21 @@ static int stage_fit(context *c)
         s = s * 6364136223846793005ull + 1442695040888963407ull;
         double u = (double)(s >> 11) * 0x1.0p-53 - 0.5;     /* exact in double */
         t[i] = tk;
-        rho[i] = gf_knight_rho(tk, 0.86, 0.12, 0.6, 3.0) + 2e-4 * u;
+        rho[i] = gf_compaction_knight_rho(tk, 0.86, 0.12, 0.6, 3.0) + 2e-4 * u;
         tk *= 1.2;
     }
     gf_compaction_fit kf, lf;
-    if (!ok(gf_fit_knight(t, rho, NULL, N, 0.0, NULL, &kf), "knight")) return 1;
-    put_real("knight_rho_c", "rel=1e-9", kf.p[GF_KNIGHT_RHO_C]);
-    put_real("knight_A", "rel=1e-8", kf.p[GF_KNIGHT_A]);
-    put_real("knight_B", "rel=1e-7", kf.p[GF_KNIGHT_B]);
-    put_real("knight_tau", "rel=1e-7", kf.p[GF_KNIGHT_TAU]);
+    if (!ok(gf_compaction_fit_knight(t, rho, NULL, N, 0.0, NULL, &kf), "knight")) return 1;
+    put_real("knight_rho_c", "rel=1e-9", kf.p[GF_COMPACTION_KNIGHT_RHO_C]);
+    put_real("knight_A", "rel=1e-8", kf.p[GF_COMPACTION_KNIGHT_A]);
+    put_real("knight_B", "rel=1e-7", kf.p[GF_COMPACTION_KNIGHT_B]);
+    put_real("knight_tau", "rel=1e-7", kf.p[GF_COMPACTION_KNIGHT_TAU]);
     put_real("knight_rms", "rel=1e-11", kf.rms);
-    if (!ok(gf_fit_loglaw(t, rho, NULL, N, 100.0, NULL, &lf), "loglaw")) return 1;
+    if (!ok(gf_compaction_fit_loglaw(t, rho, NULL, N, 100.0, NULL, &lf), "loglaw")) return 1;
     put_int("loglaw_used", "exact", lf.n_used);
-    put_real("loglaw_rho_c", "rel=1e-10", lf.p[GF_LOGLAW_RHO_C]);
-    put_real("loglaw_c", "rel=1e-8", lf.p[GF_LOGLAW_C]);
-    put_real("loglaw_K", "rel=1e-8", lf.p[GF_LOGLAW_K]);
+    put_real("loglaw_rho_c", "rel=1e-10", lf.p[GF_COMPACTION_LOGLAW_RHO_C]);
+    put_real("loglaw_c", "rel=1e-8", lf.p[GF_COMPACTION_LOGLAW_C]);
+    put_real("loglaw_K", "rel=1e-8", lf.p[GF_COMPACTION_LOGLAW_K]);
     put_real("loglaw_rms", "rel=1e-11", lf.rms);
     return 0;
 }
@@ -437,7 +437,7 @@ static int stage_mix(context *c)
     static float vx[NX * NY * F], vy[NX * NY * F], x[N], y[N], lam[200];
     static uint8_t col[N];
     gyre_sample(vx, vy, NX, NY, F);
-    gf_flow_desc d;
+    gf_mix_flow_desc d;
     memset(&d, 0, sizeof d);
     d.nx = NX; d.ny = NY; d.frames = F; d.cx = 2.0f / NX; d.cy = 1.0f / NY; d.period = 10.0f;
     d.vx = vx; d.vy = vy; d.sample_cell = 0.1f; d.seed = 5; d.project = 1; d.interp = GF_MIX_CONSERVATIVE;

@@ -20,7 +20,7 @@ static inline gf_scene dense_bed_scene(void)
 {
     gf_scene s = gf_scene_defaults();
     s.settle_time = 8.0;
-    s.drive = GF_DRIVE_HORIZONTAL;
+    s.drive = GF_SCENE_DRIVE_HORIZONTAL;
     s.gamma = 1.0;
     s.period = 2.0;
     s.cycles = 1;

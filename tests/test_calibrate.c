@@ -79,20 +79,20 @@ static void fill_laws(synth *y)
     ck_assert_int_eq(k.ny, 20);
     int64_t *s = gf_fields_sums_mut(y->f);
     s[0] = 1;   /* one sample, in frame 0 */
-    int64_t *cells = s + 1, *walls = cells + (size_t)k.nx * k.ny * GF_FS_COUNT;
+    int64_t *cells = s + 1, *walls = cells + (size_t)k.nx * k.ny * GF_FIELDS_SUM_COUNT;
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
-            int64_t *c = cells + ((size_t)iy * k.nx + ix) * GF_FS_COUNT;
+            int64_t *c = cells + ((size_t)iy * k.nx + ix) * GF_FIELDS_SUM_COUNT;
             double phi = phi_at(ix, iy), M = 1.2732395447351628 * phi, v = vz_at(ix);
             double rate = ix > 0 && ix + 1 < k.nx ? (vz_at(ix + 1) - vz_at(ix - 1)) / 2.0 : 0.0;
             double p = P0 / (1.0 - phi / RHO_C), eta = ETA0 * shape(phi);
-            c[GF_FS_AREA] = fx(phi);
-            c[GF_FS_MASS] = fx(M);
-            c[GF_FS_PY] = fx(M * v);
-            c[GF_FS_KYY] = fx(M * v * v);
-            c[GF_FS_CXX] = fx(p);
-            c[GF_FS_CYY] = fx(p);
-            c[GF_FS_CXY] = fx(-eta * rate);   /* sigma_xz = eta rate, s = -sigma */
+            c[GF_FIELDS_SUM_AREA] = fx(phi);
+            c[GF_FIELDS_SUM_MASS] = fx(M);
+            c[GF_FIELDS_SUM_PY] = fx(M * v);
+            c[GF_FIELDS_SUM_KYY] = fx(M * v * v);
+            c[GF_FIELDS_SUM_CXX] = fx(p);
+            c[GF_FIELDS_SUM_CYY] = fx(p);
+            c[GF_FIELDS_SUM_CXY] = fx(-eta * rate);   /* sigma_xz = eta rate, s = -sigma */
         }
     for (int side = 0; side < 2; ++side)
         for (int iy = 0; iy < k.ny; ++iy) {
@@ -195,26 +195,26 @@ START_TEST(test_analytic_flow)
      * moves as A (1 - cos(omega t)), A = Gamma g / omega^2 */
     const double om = 2.0 * PI / PERIOD, tmid = (FRAME + 0.5) * PERIOD / FRAMES;
     const double vw = -(GAMMA * 1.0 / om) * sin(om * tmid);
-    int64_t *base = gf_fields_sums_mut(y.f) + (size_t)FRAME * (1 + (size_t)nx * ny * GF_FS_COUNT + 2 * (size_t)k.wall_cells);
+    int64_t *base = gf_fields_sums_mut(y.f) + (size_t)FRAME * (1 + (size_t)nx * ny * GF_FIELDS_SUM_COUNT + 2 * (size_t)k.wall_cells);
     base[0] = 1;
-    int64_t *cells = base + 1, *walls = cells + (size_t)nx * ny * GF_FS_COUNT;
+    int64_t *cells = base + 1, *walls = cells + (size_t)nx * ny * GF_FIELDS_SUM_COUNT;
     for (int iy = 0; iy < ny; ++iy)
         for (int ix = 0; ix < nx; ++ix) {
             const double x = (ix + 0.5) * cx, z = (iy + 0.5) * cy, phi = phi_of(z), M = 1.2732395447351628 * phi * A;
             const double vz = vw + U_Z * (sin(kx * x) + kx * SLIP_B), vx = V_X * sin(kx * x) * sin(kz * z);
             const double rate = V_X * kz * sin(kx * x) * cos(kz * z) + U_Z * kx * cos(kx * x);   /* exact */
             const double p = P0 / (1.0 - phi / RHO_C);
-            int64_t *c = cells + ((size_t)iy * nx + ix) * GF_FS_COUNT;
-            c[GF_FS_AREA] = fx(phi * A);
-            c[GF_FS_MASS] = fx(M);
-            c[GF_FS_PX] = fx(M * vx);
-            c[GF_FS_PY] = fx(M * vz);
-            c[GF_FS_KXX] = fx(M * vx * vx);   /* no fluctuations: T = 0, no kinetic stress */
-            c[GF_FS_KXY] = fx(M * vx * vz);
-            c[GF_FS_KYY] = fx(M * vz * vz);
-            c[GF_FS_CXX] = fx(p * A);
-            c[GF_FS_CYY] = fx(p * A);
-            c[GF_FS_CXY] = fx(-eta_of(phi) * rate * A);   /* s = -sigma */
+            int64_t *c = cells + ((size_t)iy * nx + ix) * GF_FIELDS_SUM_COUNT;
+            c[GF_FIELDS_SUM_AREA] = fx(phi * A);
+            c[GF_FIELDS_SUM_MASS] = fx(M);
+            c[GF_FIELDS_SUM_PX] = fx(M * vx);
+            c[GF_FIELDS_SUM_PY] = fx(M * vz);
+            c[GF_FIELDS_SUM_KXX] = fx(M * vx * vx);   /* no fluctuations: T = 0, no kinetic stress */
+            c[GF_FIELDS_SUM_KXY] = fx(M * vx * vz);
+            c[GF_FIELDS_SUM_KYY] = fx(M * vz * vz);
+            c[GF_FIELDS_SUM_CXX] = fx(p * A);
+            c[GF_FIELDS_SUM_CYY] = fx(p * A);
+            c[GF_FIELDS_SUM_CXY] = fx(-eta_of(phi) * rate * A);   /* s = -sigma */
         }
     /* side walls: the upward force on the medium is -eta U k cy on both
      * (the wall holds back the faster medium); stored along +z on the left
@@ -364,7 +364,7 @@ START_TEST(test_to_hydro)
     gf_calib_result r;
     void *buf = calib(&y, &r);
     gf_hydro_config c = gf_hydro_config_defaults();
-    c.nx = 24; c.nz = 20; c.width = 24.0; c.height = 20.0; c.drive = GF_DRIVE_VERTICAL;
+    c.nx = 24; c.nz = 20; c.width = 24.0; c.height = 20.0; c.drive = GF_SCENE_DRIVE_VERTICAL;
     const gf_hydro_config c0 = c;
     ck_assert_int_eq(gf_calib_to_hydro(&r, &c), GF_OK);
     ck_assert(c.p0 == r.p0 && c.rho_c == r.rho_c && c.c == r.c && c.eta0 == r.eta0 && c.zeta0 == r.eta0);

@@ -365,7 +365,7 @@ START_TEST(test_two_dem_instances)
     gf_scene s1 = short_scene();
     gf_scene s2 = short_scene();
     s2.count = 120;
-    s2.drive = GF_DRIVE_HORIZONTAL;
+    s2.drive = GF_SCENE_DRIVE_HORIZONTAL;
     s2.mu = 0.3;
     s2.seed = 11;
     solver a1 = placed(&s1), a2 = placed(&s2), b1 = placed(&s1), b2 = placed(&s2);
@@ -400,7 +400,7 @@ START_TEST(test_two_hydro_instances)
 {
     gf_hydro_config c1 = gf_hydro_config_defaults(), c2 = gf_hydro_config_defaults();
     c2.nx = c1.nx / 2 + 3;
-    c2.drive = GF_DRIVE_HORIZONTAL;
+    c2.drive = GF_SCENE_DRIVE_HORIZONTAL;
     c2.gamma = 0.7;
     hydro_rig a1 = make_hydro(&c1), a2 = make_hydro(&c2), b1 = make_hydro(&c1), b2 = make_hydro(&c2);
     const uint64_t h1 = hydro_hash(a1.h, &c1), h2 = hydro_hash(a2.h, &c2);

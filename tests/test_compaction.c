@@ -36,29 +36,29 @@ static void logspace(double *t, int n, double lo, double hi)
 
 static void knight_curve(const double *t, double *rho, int n, const double *p)
 {
-    for (int i = 0; i < n; ++i) rho[i] = gf_knight_rho(t[i], p[0], p[1], p[2], p[3]);
+    for (int i = 0; i < n; ++i) rho[i] = gf_compaction_knight_rho(t[i], p[0], p[1], p[2], p[3]);
 }
 
 /* ---- the laws ---------------------------------------------------------- */
 
 START_TEST(test_laws)
 {
-    ck_assert(gf_knight_rho(0.0, 0.64, 0.07, 0.3, 2.0) == 0.64 - 0.07);
+    ck_assert(gf_compaction_knight_rho(0.0, 0.64, 0.07, 0.3, 2.0) == 0.64 - 0.07);
     double t = 50.0, v = 0.64 - 0.07 / (1.0 + 0.3 * log(1.0 + 25.0));
-    ck_assert(close_rel(gf_knight_rho(t, 0.64, 0.07, 0.3, 2.0), v, 1e-15));
-    ck_assert(isnan(gf_knight_rho(1.0, 0.64, 0.07, 0.3, 0.0)));      /* tau > 0 */
-    ck_assert(isnan(gf_knight_rho(-3.0, 0.64, 0.07, 0.3, 2.0)));     /* t > -tau */
-    ck_assert(isnan(gf_knight_rho(NAN, 0.64, 0.07, 0.3, 2.0)));
-    ck_assert(close_rel(gf_loglaw_rho(100.0, 0.64, 0.2, 0.5), 0.64 - 0.2 / log(50.0), 1e-15));
-    ck_assert(isnan(gf_loglaw_rho(2.0, 0.64, 0.2, 0.5)));             /* K t = 1: diverges */
-    ck_assert(isnan(gf_loglaw_rho(1.0, 0.64, 0.2, 0.5)));             /* K t < 1 */
-    ck_assert(isnan(gf_loglaw_rho(0.0, 0.64, 0.2, 0.5)));
-    ck_assert(isnan(gf_loglaw_rho(10.0, 0.64, 0.2, -1.0)));
+    ck_assert(close_rel(gf_compaction_knight_rho(t, 0.64, 0.07, 0.3, 2.0), v, 1e-15));
+    ck_assert(isnan(gf_compaction_knight_rho(1.0, 0.64, 0.07, 0.3, 0.0)));      /* tau > 0 */
+    ck_assert(isnan(gf_compaction_knight_rho(-3.0, 0.64, 0.07, 0.3, 2.0)));     /* t > -tau */
+    ck_assert(isnan(gf_compaction_knight_rho(NAN, 0.64, 0.07, 0.3, 2.0)));
+    ck_assert(close_rel(gf_compaction_loglaw_rho(100.0, 0.64, 0.2, 0.5), 0.64 - 0.2 / log(50.0), 1e-15));
+    ck_assert(isnan(gf_compaction_loglaw_rho(2.0, 0.64, 0.2, 0.5)));             /* K t = 1: diverges */
+    ck_assert(isnan(gf_compaction_loglaw_rho(1.0, 0.64, 0.2, 0.5)));             /* K t < 1 */
+    ck_assert(isnan(gf_compaction_loglaw_rho(0.0, 0.64, 0.2, 0.5)));
+    ck_assert(isnan(gf_compaction_loglaw_rho(10.0, 0.64, 0.2, -1.0)));
     /* Knight's law is the log law in t + tau: c = A/B, K = exp(1/B) / tau */
     for (int i = 0; i <= 20; ++i) {
         double ti = pow(10.0, -1.0 + 0.3 * i);
-        double k = gf_knight_rho(ti, KN[0], KN[1], KN[2], KN[3]);
-        double l = gf_loglaw_rho(ti + KN[3], KN[0], KN[1] / KN[2], exp(1.0 / KN[2]) / KN[3]);
+        double k = gf_compaction_knight_rho(ti, KN[0], KN[1], KN[2], KN[3]);
+        double l = gf_compaction_loglaw_rho(ti + KN[3], KN[0], KN[1] / KN[2], exp(1.0 / KN[2]) / KN[3]);
         ck_assert_msg(fabs(k - l) < 1e-15, "t %g: Knight %.17g, log law in t + tau %.17g", ti, k, l);
     }
 }
@@ -72,7 +72,7 @@ START_TEST(test_knight_exact)
     logspace(t, NK, 1.0, 1e4);
     knight_curve(t, rho, NK, KN);
     gf_compaction_fit f;
-    ck_assert_int_eq(gf_fit_knight(t, rho, NULL, NK, 0.0, NULL, &f), GF_OK);
+    ck_assert_int_eq(gf_compaction_fit_knight(t, rho, NULL, NK, 0.0, NULL, &f), GF_OK);
     ck_assert_int_eq(f.status, GF_OK);
     ck_assert_int_eq(f.issue, GF_COMPACTION_FIT_OK);
     ck_assert_int_eq(f.nparams, 4);
@@ -87,7 +87,7 @@ START_TEST(test_knight_exact)
     t0[0] = 0.0;
     memcpy(t0 + 1, t, sizeof t);
     knight_curve(t0, r0, NK + 1, KN);
-    ck_assert_int_eq(gf_fit_knight(t0, r0, NULL, NK + 1, 0.0, NULL, &f), GF_OK);
+    ck_assert_int_eq(gf_compaction_fit_knight(t0, r0, NULL, NK + 1, 0.0, NULL, &f), GF_OK);
     for (int j = 0; j < 4; ++j) ck_assert(close_rel(f.p[j], KN[j], 1e-6));
 }
 END_TEST
@@ -103,10 +103,10 @@ START_TEST(test_knight_noise)
         for (int i = 0; i < NK; ++i) {
             double sig = weighted ? 1e-3 * (0.5 + tr_unif(&g)) : 1e-3;
             w[i] = 1.0 / (sig * sig);
-            rho[i] = gf_knight_rho(t[i], KN[0], KN[1], KN[2], KN[3]) + sig * tr_gauss(&g);
+            rho[i] = gf_compaction_knight_rho(t[i], KN[0], KN[1], KN[2], KN[3]) + sig * tr_gauss(&g);
         }
         gf_compaction_fit f;
-        gf_status s = gf_fit_knight(t, rho, weighted ? w : NULL, NK, 0.0, NULL, &f);
+        gf_status s = gf_compaction_fit_knight(t, rho, weighted ? w : NULL, NK, 0.0, NULL, &f);
         ck_assert_msg(s == GF_OK && f.issue == GF_COMPACTION_FIT_OK, "seed %d: %s %s", (int)seed, gf_status_str(s),
                       gf_compaction_issue_str(f.issue));
         for (int j = 0; j < 4; ++j)
@@ -124,12 +124,12 @@ typedef struct tdata { const double *t; } tdata;
 static double m_knight_plain(void *ctx, long i, const double *p, double *d)
 {
     (void)d;
-    return gf_knight_rho(((const tdata *)ctx)->t[i], p[0], p[1], p[2], p[3]);
+    return gf_compaction_knight_rho(((const tdata *)ctx)->t[i], p[0], p[1], p[2], p[3]);
 }
 static double m_loglaw_plain(void *ctx, long i, const double *p, double *d)
 {
     (void)d;
-    return gf_loglaw_rho(((const tdata *)ctx)->t[i], p[0], p[1], p[2]);
+    return gf_compaction_loglaw_rho(((const tdata *)ctx)->t[i], p[0], p[1], p[2]);
 }
 
 START_TEST(test_jacobians_and_errors)
@@ -140,13 +140,13 @@ START_TEST(test_jacobians_and_errors)
     double t[NK], rho[NK];
     logspace(t, NK, 1.0, 1e4);
     trng g = { 4711 };
-    for (int i = 0; i < NK; ++i) rho[i] = gf_knight_rho(t[i], KN[0], KN[1], KN[2], KN[3]) + 1e-3 * tr_gauss(&g);
+    for (int i = 0; i < NK; ++i) rho[i] = gf_compaction_knight_rho(t[i], KN[0], KN[1], KN[2], KN[3]) + 1e-3 * tr_gauss(&g);
     gf_compaction_fit f;
-    ck_assert_int_eq(gf_fit_knight(t, rho, NULL, NK, 0.0, NULL, &f), GF_OK);
+    ck_assert_int_eq(gf_compaction_fit_knight(t, rho, NULL, NK, 0.0, NULL, &f), GF_OK);
     tdata c = { t };
-    gf_lm_problem pr = { 4, NK, m_knight_plain, 0, rho, NULL, &c };
-    gf_lm_result r;
-    ck_assert_int_eq(gf_lm_fit(&pr, NULL, f.p, &r), GF_OK);
+    gf_fit_problem pr = { 4, NK, m_knight_plain, 0, rho, NULL, &c };
+    gf_fit_result r;
+    ck_assert_int_eq(gf_fit_lm(&pr, NULL, f.p, &r), GF_OK);
     for (int j = 0; j < 4; ++j) {
         ck_assert_msg(close_rel(r.p[j], f.p[j], 1e-6), "p%d %.12g vs %.12g", j, r.p[j], f.p[j]);
         ck_assert_msg(close_rel(r.se[j], f.se[j], 1e-4), "se%d %.12g vs %.12g", j, r.se[j], f.se[j]);
@@ -154,11 +154,11 @@ START_TEST(test_jacobians_and_errors)
     /* the log law the same way, t >= 10 */
     double tl[NK], rl[NK];
     logspace(tl, NK, 10.0, 1e5);
-    for (int i = 0; i < NK; ++i) rl[i] = gf_loglaw_rho(tl[i], 0.64, 0.2, 0.3) + 5e-4 * tr_gauss(&g);
-    ck_assert_int_eq(gf_fit_loglaw(tl, rl, NULL, NK, 0.0, NULL, &f), GF_OK);
+    for (int i = 0; i < NK; ++i) rl[i] = gf_compaction_loglaw_rho(tl[i], 0.64, 0.2, 0.3) + 5e-4 * tr_gauss(&g);
+    ck_assert_int_eq(gf_compaction_fit_loglaw(tl, rl, NULL, NK, 0.0, NULL, &f), GF_OK);
     tdata cl = { tl };
-    gf_lm_problem pl = { 3, NK, m_loglaw_plain, 0, rl, NULL, &cl };
-    ck_assert_int_eq(gf_lm_fit(&pl, NULL, f.p, &r), GF_OK);
+    gf_fit_problem pl = { 3, NK, m_loglaw_plain, 0, rl, NULL, &cl };
+    ck_assert_int_eq(gf_fit_lm(&pl, NULL, f.p, &r), GF_OK);
     for (int j = 0; j < 3; ++j) {
         ck_assert_msg(close_rel(r.p[j], f.p[j], 1e-6), "log law p%d %.12g vs %.12g", j, r.p[j], f.p[j]);
         ck_assert_msg(close_rel(r.se[j], f.se[j], 1e-4), "log law se%d %.12g vs %.12g", j, r.se[j], f.se[j]);
@@ -178,7 +178,7 @@ START_TEST(test_from_t)
     rho[3] = NAN;                                           /* even a NaN */
     double from = t[10];
     gf_compaction_fit f;
-    ck_assert_int_eq(gf_fit_knight(t, rho, NULL, NK, from, NULL, &f), GF_OK);
+    ck_assert_int_eq(gf_compaction_fit_knight(t, rho, NULL, NK, from, NULL, &f), GF_OK);
     ck_assert_int_eq(f.first, 10);
     ck_assert_int_eq(f.n_used, NK - 10);
     ck_assert(f.t_min == from && f.t_max == t[NK - 1]);
@@ -188,7 +188,7 @@ START_TEST(test_from_t)
     for (int i = 0; i < NK; ++i) w[i] = i % 3 ? 1.0 : 0.0;
     rho[30] = NAN;
     w[30] = 0.0;
-    ck_assert_int_eq(gf_fit_knight(t, rho, w, NK, from, NULL, &f), GF_OK);
+    ck_assert_int_eq(gf_compaction_fit_knight(t, rho, w, NK, from, NULL, &f), GF_OK);
     ck_assert_int_eq(f.n_used, 34);   /* 10 .. 59 less the 16 multiples of 3 */
     for (int j = 0; j < 4; ++j) ck_assert(close_rel(f.p[j], KN[j], 1e-5));
 }
@@ -201,16 +201,16 @@ START_TEST(test_loglaw_exact_and_noise)
     double t[NK], rho[NK];
     const double P[3] = { 0.62, 0.15, 0.8 };
     logspace(t, NK, 2.0, 1e6);
-    for (int i = 0; i < NK; ++i) rho[i] = gf_loglaw_rho(t[i], P[0], P[1], P[2]);
+    for (int i = 0; i < NK; ++i) rho[i] = gf_compaction_loglaw_rho(t[i], P[0], P[1], P[2]);
     gf_compaction_fit f;
-    ck_assert_int_eq(gf_fit_loglaw(t, rho, NULL, NK, 0.0, NULL, &f), GF_OK);
+    ck_assert_int_eq(gf_compaction_fit_loglaw(t, rho, NULL, NK, 0.0, NULL, &f), GF_OK);
     ck_assert_int_eq(f.issue, GF_COMPACTION_FIT_OK);
     ck_assert_int_eq(f.nparams, 3);
     for (int j = 0; j < 3; ++j) ck_assert_msg(close_rel(f.p[j], P[j], 1e-6), "p%d = %.12g", j, f.p[j]);
     for (uint64_t seed = 11; seed <= 14; ++seed) {
         trng g = { seed * 0xD1B54A32D192ED03ull };
-        for (int i = 0; i < NK; ++i) rho[i] = gf_loglaw_rho(t[i], P[0], P[1], P[2]) + 1e-3 * tr_gauss(&g);
-        ck_assert_int_eq(gf_fit_loglaw(t, rho, NULL, NK, 0.0, NULL, &f), GF_OK);
+        for (int i = 0; i < NK; ++i) rho[i] = gf_compaction_loglaw_rho(t[i], P[0], P[1], P[2]) + 1e-3 * tr_gauss(&g);
+        ck_assert_int_eq(gf_compaction_fit_loglaw(t, rho, NULL, NK, 0.0, NULL, &f), GF_OK);
         for (int j = 0; j < 3; ++j)
             ck_assert_msg(fabs(f.p[j] - P[j]) < 3.0 * f.se[j], "seed %d p%d: %.6g +- %.3g, true %g", (int)seed, j,
                           f.p[j], f.se[j], P[j]);
@@ -219,8 +219,8 @@ START_TEST(test_loglaw_exact_and_noise)
     double t0[NK + 1], r0[NK + 1];
     t0[0] = 0.0;
     r0[0] = 0.5;
-    for (int i = 0; i < NK; ++i) { t0[i + 1] = t[i]; r0[i + 1] = gf_loglaw_rho(t[i], P[0], P[1], P[2]); }
-    ck_assert_int_eq(gf_fit_loglaw(t0, r0, NULL, NK + 1, 0.0, NULL, &f), GF_OK);
+    for (int i = 0; i < NK; ++i) { t0[i + 1] = t[i]; r0[i + 1] = gf_compaction_loglaw_rho(t[i], P[0], P[1], P[2]); }
+    ck_assert_int_eq(gf_compaction_fit_loglaw(t0, r0, NULL, NK + 1, 0.0, NULL, &f), GF_OK);
     ck_assert_int_eq(f.first, 1);
     ck_assert_int_eq(f.n_used, NK);
     for (int j = 0; j < 3; ++j) ck_assert(close_rel(f.p[j], P[j], 1e-6));
@@ -241,22 +241,22 @@ START_TEST(test_identity_c_is_A_over_B)
     logspace(t, NK, 1.0, 1e4);
     knight_curve(t, rho, NK, KN);
     gf_compaction_fit f;
-    ck_assert_int_eq(gf_fit_loglaw(t, rho, NULL, NK, 1000.0, NULL, &f), GF_OK);
+    ck_assert_int_eq(gf_compaction_fit_loglaw(t, rho, NULL, NK, 1000.0, NULL, &f), GF_OK);
     ck_assert_int_eq(f.n_used, 15);
-    ck_assert_msg(close_rel(f.p[GF_LOGLAW_C], cab, 0.01), "c %.6g, A/B %.6g", f.p[GF_LOGLAW_C], cab);
-    ck_assert_msg(close_rel(f.p[GF_LOGLAW_K], Kk, 0.1), "K %.6g, exp(1/B)/tau %.6g", f.p[GF_LOGLAW_K], Kk);
+    ck_assert_msg(close_rel(f.p[GF_COMPACTION_LOGLAW_C], cab, 0.01), "c %.6g, A/B %.6g", f.p[GF_COMPACTION_LOGLAW_C], cab);
+    ck_assert_msg(close_rel(f.p[GF_COMPACTION_LOGLAW_K], Kk, 0.1), "K %.6g, exp(1/B)/tau %.6g", f.p[GF_COMPACTION_LOGLAW_K], Kk);
     enum { NL = 91 };
     double tl[NL], rl[NL];
     logspace(tl, NL, 1.0, 1e6);
     knight_curve(tl, rl, NL, KN);
-    ck_assert_int_eq(gf_fit_loglaw(tl, rl, NULL, NL, 1000.0, NULL, &f), GF_OK);
-    ck_assert_msg(close_rel(f.p[GF_LOGLAW_C], cab, 0.005), "c %.6g, A/B %.6g", f.p[GF_LOGLAW_C], cab);
-    ck_assert_msg(close_rel(f.p[GF_LOGLAW_K], Kk, 0.03), "K %.6g, exp(1/B)/tau %.6g", f.p[GF_LOGLAW_K], Kk);
-    ck_assert(close_rel(f.p[GF_LOGLAW_RHO_C], KN[0], 1e-4));
+    ck_assert_int_eq(gf_compaction_fit_loglaw(tl, rl, NULL, NL, 1000.0, NULL, &f), GF_OK);
+    ck_assert_msg(close_rel(f.p[GF_COMPACTION_LOGLAW_C], cab, 0.005), "c %.6g, A/B %.6g", f.p[GF_COMPACTION_LOGLAW_C], cab);
+    ck_assert_msg(close_rel(f.p[GF_COMPACTION_LOGLAW_K], Kk, 0.03), "K %.6g, exp(1/B)/tau %.6g", f.p[GF_COMPACTION_LOGLAW_K], Kk);
+    ck_assert(close_rel(f.p[GF_COMPACTION_LOGLAW_RHO_C], KN[0], 1e-4));
     /* and the error shrinks as T grows (the misfit is ~ tau / T) */
-    double e3 = fabs(f.p[GF_LOGLAW_C] / cab - 1.0);
-    ck_assert_int_eq(gf_fit_loglaw(tl, rl, NULL, NL, 1e4, NULL, &f), GF_OK);
-    ck_assert(fabs(f.p[GF_LOGLAW_C] / cab - 1.0) < 0.5 * e3);
+    double e3 = fabs(f.p[GF_COMPACTION_LOGLAW_C] / cab - 1.0);
+    ck_assert_int_eq(gf_compaction_fit_loglaw(tl, rl, NULL, NL, 1e4, NULL, &f), GF_OK);
+    ck_assert(fabs(f.p[GF_COMPACTION_LOGLAW_C] / cab - 1.0) < 0.5 * e3);
 }
 END_TEST
 
@@ -269,101 +269,101 @@ START_TEST(test_degenerate)
     gf_compaction_fit f;
     /* too few points: Knight needs 5, the log law 4 */
     knight_curve(t, rho, NK, KN);
-    ck_assert_int_eq(gf_fit_knight(t, rho, NULL, 4, 0.0, NULL, &f), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_fit_knight(t, rho, NULL, 4, 0.0, NULL, &f), GF_ERR_ARG);
     ck_assert_int_eq(f.issue, GF_COMPACTION_FIT_FEW_POINTS);
     ck_assert(isnan(f.p[0]));
-    ck_assert_int_eq(gf_fit_loglaw(t, rho, NULL, 3, 0.0, NULL, &f), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_fit_loglaw(t, rho, NULL, 3, 0.0, NULL, &f), GF_ERR_ARG);
     ck_assert_int_eq(f.issue, GF_COMPACTION_FIT_FEW_POINTS);
     double t5[5] = { 1, 10, 100, 1000, 10000 }, r5[5];
     knight_curve(t5, r5, 5, KN);
-    ck_assert_int_eq(gf_fit_knight(t5, r5, NULL, 5, 0.0, NULL, &f), GF_OK);    /* 5 do */
+    ck_assert_int_eq(gf_compaction_fit_knight(t5, r5, NULL, 5, 0.0, NULL, &f), GF_OK);    /* 5 do */
     for (int j = 0; j < 4; ++j) ck_assert(close_rel(f.p[j], KN[j], 1e-6));
     /* 4 noise-free log-law points over three decades: the straight line's
      * scatter is the curvature (z = 2.56), too little to call a trend;
      * a status, not a crash */
-    for (int i = 0; i < 4; ++i) r5[i] = gf_loglaw_rho(t5[i + 1], 0.64, 0.2, 0.5);
-    ck_assert_int_eq(gf_fit_loglaw(t5 + 1, r5, NULL, 4, 0.0, NULL, &f), GF_ERR_NOCONV);
+    for (int i = 0; i < 4; ++i) r5[i] = gf_compaction_loglaw_rho(t5[i + 1], 0.64, 0.2, 0.5);
+    ck_assert_int_eq(gf_compaction_fit_loglaw(t5 + 1, r5, NULL, 4, 0.0, NULL, &f), GF_ERR_NOCONV);
     ck_assert_int_eq(f.issue, GF_COMPACTION_FIT_NO_TREND);
-    ck_assert_int_eq(gf_fit_knight(t, rho, NULL, 0, 0.0, NULL, &f), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_fit_knight(t, rho, NULL, 0, 0.0, NULL, &f), GF_ERR_ARG);
     ck_assert_int_eq(f.issue, GF_COMPACTION_FIT_FEW_POINTS);
     /* from_t beyond the data */
-    ck_assert_int_eq(gf_fit_knight(t, rho, NULL, NK, 2e4, NULL, &f), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_fit_knight(t, rho, NULL, NK, 2e4, NULL, &f), GF_ERR_ARG);
     ck_assert_int_eq(f.issue, GF_COMPACTION_FIT_FEW_POINTS);
     ck_assert_int_eq(f.n_used, 0);
     ck_assert_int_eq(f.first, NK);
     /* all at one t */
     double same[8] = { 5, 5, 5, 5, 5, 5, 5, 5 }, r8[8] = { 0.60, 0.61, 0.62, 0.63, 0.6, 0.61, 0.62, 0.6 };
-    ck_assert_int_eq(gf_fit_knight(same, r8, NULL, 8, 0.0, NULL, &f), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_fit_knight(same, r8, NULL, 8, 0.0, NULL, &f), GF_ERR_ARG);
     ck_assert_int_eq(f.issue, GF_COMPACTION_FIT_FEW_POINTS);
     /* constant rho */
     for (int i = 0; i < NK; ++i) rho[i] = 0.62;
-    ck_assert_int_eq(gf_fit_knight(t, rho, NULL, NK, 0.0, NULL, &f), GF_ERR_NOCONV);
+    ck_assert_int_eq(gf_compaction_fit_knight(t, rho, NULL, NK, 0.0, NULL, &f), GF_ERR_NOCONV);
     ck_assert_int_eq(f.issue, GF_COMPACTION_FIT_CONSTANT);
-    ck_assert_int_eq(gf_fit_loglaw(t, rho, NULL, NK, 0.0, NULL, &f), GF_ERR_NOCONV);
+    ck_assert_int_eq(gf_compaction_fit_loglaw(t, rho, NULL, NK, 0.0, NULL, &f), GF_ERR_NOCONV);
     ck_assert_int_eq(f.issue, GF_COMPACTION_FIT_CONSTANT);
     /* pure noise without a trend, several seeds */
     for (uint64_t seed = 1; seed <= 8; ++seed) {
         trng g = { seed * 0xBF58476D1CE4E5B9ull };
         for (int i = 0; i < NK; ++i) rho[i] = 0.62 + 1e-3 * tr_gauss(&g);
-        gf_status s = gf_fit_knight(t, rho, NULL, NK, 0.0, NULL, &f);
+        gf_status s = gf_compaction_fit_knight(t, rho, NULL, NK, 0.0, NULL, &f);
         ck_assert_msg(s == GF_ERR_NOCONV && f.issue == GF_COMPACTION_FIT_NO_TREND, "seed %d: %s %s z %g", (int)seed,
                       gf_status_str(s), gf_compaction_issue_str(f.issue), f.trend_z);
         ck_assert(isfinite(f.trend_z) && isnan(f.p[0]));
-        ck_assert_int_eq(gf_fit_loglaw(t, rho, NULL, NK, 0.0, NULL, &f), GF_ERR_NOCONV);
+        ck_assert_int_eq(gf_compaction_fit_loglaw(t, rho, NULL, NK, 0.0, NULL, &f), GF_ERR_NOCONV);
         ck_assert_int_eq(f.issue, GF_COMPACTION_FIT_NO_TREND);
     }
     /* dilation: rho falls */
     for (int i = 0; i < NK; ++i) rho[i] = 0.64 - 0.01 * log(t[i]);
-    ck_assert_int_eq(gf_fit_knight(t, rho, NULL, NK, 0.0, NULL, &f), GF_ERR_NOCONV);
+    ck_assert_int_eq(gf_compaction_fit_knight(t, rho, NULL, NK, 0.0, NULL, &f), GF_ERR_NOCONV);
     ck_assert_int_eq(f.issue, GF_COMPACTION_FIT_NO_TREND);
     ck_assert(f.trend_z < 0.0);
     /* NaN and infinities */
     knight_curve(t, rho, NK, KN);
     rho[20] = NAN;
-    ck_assert_int_eq(gf_fit_knight(t, rho, NULL, NK, 0.0, NULL, &f), GF_ERR_NANINF);
+    ck_assert_int_eq(gf_compaction_fit_knight(t, rho, NULL, NK, 0.0, NULL, &f), GF_ERR_NANINF);
     ck_assert_int_eq(f.issue, GF_COMPACTION_FIT_NANINF);
-    ck_assert_int_eq(gf_fit_loglaw(t, rho, NULL, NK, 0.0, NULL, &f), GF_ERR_NANINF);
+    ck_assert_int_eq(gf_compaction_fit_loglaw(t, rho, NULL, NK, 0.0, NULL, &f), GF_ERR_NANINF);
     rho[20] = INFINITY;
-    ck_assert_int_eq(gf_fit_knight(t, rho, NULL, NK, 0.0, NULL, &f), GF_ERR_NANINF);
+    ck_assert_int_eq(gf_compaction_fit_knight(t, rho, NULL, NK, 0.0, NULL, &f), GF_ERR_NANINF);
     knight_curve(t, rho, NK, KN);
     double tn[NK];
     memcpy(tn, t, sizeof t);
     tn[7] = NAN;
-    ck_assert_int_eq(gf_fit_knight(tn, rho, NULL, NK, 0.0, NULL, &f), GF_ERR_NANINF);
+    ck_assert_int_eq(gf_compaction_fit_knight(tn, rho, NULL, NK, 0.0, NULL, &f), GF_ERR_NANINF);
     double w[NK];
     for (int i = 0; i < NK; ++i) w[i] = 1.0;
     w[9] = NAN;
-    ck_assert_int_eq(gf_fit_knight(t, rho, w, NK, 0.0, NULL, &f), GF_ERR_NANINF);
+    ck_assert_int_eq(gf_compaction_fit_knight(t, rho, w, NK, 0.0, NULL, &f), GF_ERR_NANINF);
     w[9] = -1.0;
-    ck_assert_int_eq(gf_fit_knight(t, rho, w, NK, 0.0, NULL, &f), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_fit_knight(t, rho, w, NK, 0.0, NULL, &f), GF_ERR_ARG);
     ck_assert_int_eq(f.issue, GF_COMPACTION_FIT_ARG);
     /* order, sign of t, arguments */
     memcpy(tn, t, sizeof t);
     tn[30] = tn[31] + 1.0;
-    ck_assert_int_eq(gf_fit_knight(tn, rho, NULL, NK, 0.0, NULL, &f), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_fit_knight(tn, rho, NULL, NK, 0.0, NULL, &f), GF_ERR_ARG);
     ck_assert_int_eq(f.issue, GF_COMPACTION_FIT_UNSORTED);
     memcpy(tn, t, sizeof t);
     tn[0] = -1.0;
-    ck_assert_int_eq(gf_fit_knight(tn, rho, NULL, NK, -INFINITY, NULL, &f), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_fit_knight(tn, rho, NULL, NK, -INFINITY, NULL, &f), GF_ERR_ARG);
     ck_assert_int_eq(f.issue, GF_COMPACTION_FIT_NEGATIVE_T);
-    ck_assert_int_eq(gf_fit_knight(tn, rho, NULL, NK, 0.0, NULL, &f), GF_OK);   /* t < from_t: not used */
-    ck_assert_int_eq(gf_fit_knight(NULL, rho, NULL, NK, 0.0, NULL, &f), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_fit_knight(tn, rho, NULL, NK, 0.0, NULL, &f), GF_OK);   /* t < from_t: not used */
+    ck_assert_int_eq(gf_compaction_fit_knight(NULL, rho, NULL, NK, 0.0, NULL, &f), GF_ERR_ARG);
     ck_assert_int_eq(f.issue, GF_COMPACTION_FIT_ARG);
-    ck_assert_int_eq(gf_fit_knight(t, NULL, NULL, NK, 0.0, NULL, &f), GF_ERR_ARG);
-    ck_assert_int_eq(gf_fit_knight(t, rho, NULL, NK, 0.0, NULL, NULL), GF_ERR_ARG);
-    ck_assert_int_eq(gf_fit_knight(t, rho, NULL, NK, NAN, NULL, &f), GF_ERR_ARG);
-    gf_lm_options o = gf_lm_options_defaults();
+    ck_assert_int_eq(gf_compaction_fit_knight(t, NULL, NULL, NK, 0.0, NULL, &f), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_fit_knight(t, rho, NULL, NK, 0.0, NULL, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_fit_knight(t, rho, NULL, NK, NAN, NULL, &f), GF_ERR_ARG);
+    gf_fit_options o = gf_fit_options_defaults();
     o.max_iter = 0;
-    ck_assert_int_eq(gf_fit_knight(t, rho, NULL, NK, 0.0, &o, &f), GF_ERR_ARG);
-    o = gf_lm_options_defaults();
+    ck_assert_int_eq(gf_compaction_fit_knight(t, rho, NULL, NK, 0.0, &o, &f), GF_ERR_ARG);
+    o = gf_fit_options_defaults();
     o.max_iter = 1;
-    ck_assert_int_eq(gf_fit_knight(t, rho, NULL, NK, 0.0, &o, &f), GF_ERR_NOCONV);
+    ck_assert_int_eq(gf_compaction_fit_knight(t, rho, NULL, NK, 0.0, &o, &f), GF_ERR_NOCONV);
     ck_assert_int_eq(f.issue, GF_COMPACTION_FIT_NOCONV);
     ck_assert(isfinite(f.p[0]) && isfinite(f.rms));
     /* a straight line in ln t rises, but has no Knight bend: never a crash,
      * always a status and finite figures */
     for (int i = 0; i < NK; ++i) rho[i] = 0.55 + 0.005 * log(t[i]);
-    gf_status s = gf_fit_knight(t, rho, NULL, NK, 0.0, NULL, &f);
+    gf_status s = gf_compaction_fit_knight(t, rho, NULL, NK, 0.0, NULL, &f);
     ck_assert_int_eq(f.status, s);
     ck_assert(isfinite(f.p[0]) && isfinite(f.rms));
     ck_assert_msg(f.issue != GF_COMPACTION_FIT_OK || f.rms < 1e-6, "%s %s rms %g", gf_status_str(s),
@@ -539,7 +539,7 @@ START_TEST(test_ensemble_single_and_pair)
                     ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = rc[j] - rho0, .r = r, .c = c[j], .method = e.method, .rtol = 0.0 }), N, t, d, NULL), GF_OK);
                     for (int i = 0; i < N; ++i) cur[i] = rc[j] - d[i];
                 } else {
-                    for (int i = 0; i < N; ++i) cur[i] = gf_loglaw_rho(t[i], rc[j], c[j], r / c[j]);
+                    for (int i = 0; i < N; ++i) cur[i] = gf_compaction_loglaw_rho(t[i], rc[j], c[j], r / c[j]);
                 }
             }
             for (int i = 0; i < N; ++i) {
@@ -640,13 +640,13 @@ START_TEST(test_onset)
     long first_law = -1;
     for (int i = 0; i < 80; ++i) {
         t[i] = pow(10.0, 4.0 * i / 79.0);   /* 1 .. 1e4 */
-        rho[i] = gf_loglaw_rho(t[i], rc, c, K);
+        rho[i] = gf_compaction_loglaw_rho(t[i], rc, c, K);
         if (t[i] < 100.0) rho[i] *= 0.98;
         else if (first_law < 0) first_law = i;
     }
     gf_compaction_fit f;
-    ck_assert_int_eq(gf_fit_loglaw(t, rho, NULL, 80, 200.0, NULL, &f), GF_OK);
-    ck_assert(close_rel(f.p[GF_LOGLAW_C], c, 1e-6));
+    ck_assert_int_eq(gf_compaction_fit_loglaw(t, rho, NULL, 80, 200.0, NULL, &f), GF_OK);
+    ck_assert(close_rel(f.p[GF_COMPACTION_LOGLAW_C], c, 1e-6));
     gf_compaction_onset o;
     ck_assert_int_eq(gf_compaction_find_onset(t, rho, 80, &f, 1.0, &o), GF_OK);
     ck_assert_int_eq(o.index, first_law);
@@ -680,7 +680,7 @@ START_TEST(test_column_reduced_equation)
     gf_hydro_config c = gf_hydro_config_defaults();
     c.nx = 2; c.nz = nz; c.width = 2.0; c.height = 8.0; c.periodic_x = 1; c.lid = 1;
     c.p0 = 0.0; c.rho_c = rc; c.c = cc; c.eta0 = 1.0; c.zeta0 = 0.0; c.rho_s = 1.0; c.g = 1.0;
-    c.drive = GF_DRIVE_VERTICAL; c.gamma = 0.5; c.period = 1.0;
+    c.drive = GF_SCENE_DRIVE_VERTICAL; c.gamma = 0.5; c.period = 1.0;
     c.viscous_scheme = GF_HYDRO_RKL2; c.eta_max = 1e30; c.rho_max_frac = 0.999999;
     size_t b = gf_hydro_bytes(&c);
     void *buf = malloc(b);

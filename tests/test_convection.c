@@ -43,7 +43,7 @@ static void rolls(uint64_t seed)
     int nu = 0, nd = 0, nb = 0;
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
-            gf_field_cell c;
+            gf_fields_cell_values c;
             ck_assert_int_eq(gf_fields_cell(f, -1, ix, iy, &c), GF_OK);
             if (c.phi < 0.3) continue;
             double x = (ix + 0.5) * k.cx, wall = fmin(x, s.width - x);
@@ -60,7 +60,7 @@ static void rolls(uint64_t seed)
                   (unsigned long long)seed, up, rms);
     ck_assert_msg(down < -0.1 * rms, "seed %llu: walls %g (rms %g): grains do not sink at the walls",
                   (unsigned long long)seed, down, rms);
-    gf_roll_fit rf;
+    gf_fit_roll_result rf;
     ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = fx, .z = fz, .v = fv, .n = nf, .L = 0.5 * s.width }), NULL, &rf), GF_OK);
     ck_assert_msg(rf.r2 > 0.6 && rf.v0 > 0, "seed %llu: roll fit R^2 %g, v0 %g", (unsigned long long)seed, rf.r2, rf.v0);
     free(fx);

@@ -32,7 +32,7 @@ START_TEST(test_head_on)
             if (!GF_HAVE_POLYDISPERSE && lo != hi) continue;
             gf_scene s0 = free_scene(2, 40.0, lo, hi);
             double m1 = mass_of(&s0, diam[q][0]), m2 = mass_of(&s0, diam[q][1]);
-            double tc = gf_contact_time(kn, gn, m1, m2);
+            double tc = gf_dem_contact_time(kn, gn, m1, m2);
             gf_scene s = free_scene(2, 40.0, lo, hi);
             s.kn = kn; s.gamma_n = gn; s.dt = tc / 500.0;
             solver v = make(&s);
@@ -53,7 +53,7 @@ START_TEST(test_head_on)
             gf_dem_view w = gf_dem_get_view(v.d);
             int a = w.slot[0], b = w.slot[1];
             double e = (w.vx[b] - w.vx[a]) / 2.0;
-            double e_th = gf_contact_restitution(kn, gn, m1, m2);
+            double e_th = gf_dem_contact_restitution(kn, gn, m1, m2);
             ck_assert_msg(fabs(e / e_th - 1.0) < 0.005, "restitution %g vs %g (kn %g, d %g/%g)", e, e_th, kn,
                           diam[q][0], diam[q][1]);
             ck_assert_msg(fabs((c.t_out - c.t_in) / tc - 1.0) < 0.005, "contact time %g vs %g",
@@ -68,7 +68,7 @@ START_TEST(test_head_on)
             double dia = diam[q][1];
             gf_scene s0 = free_scene(1, 40.0, dia, dia);
             double m = mass_of(&s0, dia);
-            double tc = gf_contact_time(kn, gn, m, 0.0);
+            double tc = gf_dem_contact_time(kn, gn, m, 0.0);
             gf_scene s = free_scene(1, 40.0, dia, dia);
             s.kn = kn; s.gamma_n = gn; s.dt = tc / 500.0;
             solver v = make(&s);
@@ -82,7 +82,7 @@ START_TEST(test_head_on)
             }
             ck_assert(c.have_out);
             gf_dem_view w = gf_dem_get_view(v.d);
-            double e = w.vy[0] / 1.0, e_th = gf_contact_restitution(kn, gn, m, 0.0);
+            double e = w.vy[0] / 1.0, e_th = gf_dem_contact_restitution(kn, gn, m, 0.0);
             ck_assert_msg(fabs(e / e_th - 1.0) < 0.005, "wall restitution %g vs %g", e, e_th);
             ck_assert_msg(fabs((c.t_out - c.t_in) / tc - 1.0) < 0.005, "wall contact time %g vs %g",
                           c.t_out - c.t_in, tc);
@@ -94,11 +94,11 @@ START_TEST(test_head_on)
      * figures (SCENES.md: kn 1e5, gamma_n 63.4, two diameter-1 disks of mass
      * 1: e = 0.7999, t_c = 7.04e-3) and against e = exp(-gamma_n t_c / 2),
      * t_c = pi / sqrt(kn / m_eff - gamma_n^2 / 4) written out here */
-    ck_assert_msg(fabs(gf_contact_restitution(1e5, 63.4, 1.0, 1.0) - 0.7999) < 1e-4, "e of the reference pair");
-    ck_assert_msg(fabs(gf_contact_time(1e5, 63.4, 1.0, 1.0) - 7.04e-3) < 0.005e-3, "t_c of the reference pair");
+    ck_assert_msg(fabs(gf_dem_contact_restitution(1e5, 63.4, 1.0, 1.0) - 0.7999) < 1e-4, "e of the reference pair");
+    ck_assert_msg(fabs(gf_dem_contact_time(1e5, 63.4, 1.0, 1.0) - 7.04e-3) < 0.005e-3, "t_c of the reference pair");
     const double tc_ref = PI / sqrt(2.0 * 4.0e4 / 1.5 - 0.25 * 20.0 * 20.0);   /* m_eff = 0.75 */
-    ck_assert(fabs(gf_contact_time(4.0e4, 20.0, 1.0, 3.0) / tc_ref - 1.0) < 1e-12);
-    ck_assert(fabs(gf_contact_restitution(4.0e4, 20.0, 1.0, 3.0) / exp(-0.5 * 20.0 * tc_ref) - 1.0) < 1e-12);
+    ck_assert(fabs(gf_dem_contact_time(4.0e4, 20.0, 1.0, 3.0) / tc_ref - 1.0) < 1e-12);
+    ck_assert(fabs(gf_dem_contact_restitution(4.0e4, 20.0, 1.0, 3.0) / exp(-0.5 * 20.0 * tc_ref) - 1.0) < 1e-12);
 }
 END_TEST
 
@@ -131,7 +131,7 @@ START_TEST(test_energy_conservation)
     s.count = 300;
     s.kn = 1e5; s.gamma_n = 0.0; s.kt = 0.0; s.gamma_t = 0.0; s.mu = 0.0;
     s.width = 20.0; s.height = 25.0;
-    s.drive = GF_DRIVE_NONE;
+    s.drive = GF_SCENE_DRIVE_NONE;
     s.g = 0.0;
     s.settle_time = 0.0;
     solver v = make(&s);
@@ -167,10 +167,10 @@ START_TEST(test_slide_to_roll)
     for (int q = 0; q < 2; ++q) {
         gf_scene s = gf_scene_defaults();
         s.count = 1;
-        s.placement = GF_PLACE_FILE;
+        s.placement = GF_SCENE_PLACE_FILE;
         s.mu = mus[q];
         s.width = 60.0;
-        s.drive = GF_DRIVE_NONE;
+        s.drive = GF_SCENE_DRIVE_NONE;
         s.settle_time = 0.0;
         solver v = make(&s);
         float x = 5.0f, d = 1.0f, vx = 2.0f, vy = 0.0f;
@@ -270,9 +270,9 @@ START_TEST(test_tangential_ringing)
     for (int q = 0; q < 2; ++q) {
         gf_scene s = gf_scene_defaults();
         s.count = 1;
-        s.placement = GF_PLACE_FILE;
+        s.placement = GF_SCENE_PLACE_FILE;
         s.diameter_min = s.diameter_max = 1.0;
-        s.drive = GF_DRIVE_NONE;
+        s.drive = GF_SCENE_DRIVE_NONE;
         s.gamma_t = gts[q];
         s.settle_time = 0.0;
         solver v = make(&s);
@@ -330,9 +330,9 @@ START_TEST(test_drive_followed)
         gf_scene s = gf_scene_defaults();
         const int n = mode ? 3 : 1;
         s.count = n;
-        s.placement = GF_PLACE_FILE;
+        s.placement = GF_SCENE_PLACE_FILE;
         s.diameter_min = s.diameter_max = 1.0;
-        s.drive = mode ? GF_DRIVE_HORIZONTAL : GF_DRIVE_VERTICAL;
+        s.drive = mode ? GF_SCENE_DRIVE_HORIZONTAL : GF_SCENE_DRIVE_VERTICAL;
         s.gamma = mode ? 3.0 : 0.5;
         s.period = mode ? 3.5 : 7.0;
         s.width = mode ? 2.996 : 10.0;
@@ -388,7 +388,7 @@ START_TEST(test_moving_wall_rebound)
     for (int mode = 0; mode < 2; ++mode) {
         gf_scene s = free_scene(1, 40.0, 1.0, 1.0);
         s.kn = 1e5; s.gamma_n = 63.4; s.dt = 1.4e-4;
-        s.drive = mode ? GF_DRIVE_HORIZONTAL : GF_DRIVE_VERTICAL;
+        s.drive = mode ? GF_SCENE_DRIVE_HORIZONTAL : GF_SCENE_DRIVE_VERTICAL;
         s.period = 7.0;
         s.g = 1.0;
         const double om = 2.0 * PI / s.period, A = 1.0 / om;   /* peak wall speed 1 */
@@ -403,8 +403,8 @@ START_TEST(test_moving_wall_rebound)
         float vx = mode ? -0.5f : 0.0f, vy = mode ? 0.0f : -0.5f;
         ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx, .vy = &vy, .d = &d, .max_overlap = 0.01f }), NULL), GF_OK);
         gf_dem_view w = gf_dem_get_view(v.d);
-        const double m = gf_dem_view_m(&w, 0), e = gf_contact_restitution(s.kn, s.gamma_n, m, 0.0);
-        const double tc = gf_contact_time(s.kn, s.gamma_n, m, 0.0);
+        const double m = gf_dem_view_m(&w, 0), e = gf_dem_contact_restitution(s.kn, s.gamma_n, m, 0.0);
+        const double tc = gf_dem_contact_time(s.kn, s.gamma_n, m, 0.0);
         ck_assert_int_eq(gf_dem_step(v.d, lround((meet - 20.0 * tc) / s.dt)), GF_OK);
         int in = 0, out = 0;
         for (int k = 0; k < 100000 && !out; ++k) {   /* to the step the contact ends */
@@ -431,9 +431,9 @@ START_TEST(test_static_walls_stay_static)
 {
     gf_scene s = gf_scene_defaults();
     s.count = 1;
-    s.placement = GF_PLACE_FILE;
+    s.placement = GF_SCENE_PLACE_FILE;
     s.width = 30.0;
-    s.drive = GF_DRIVE_HORIZONTAL;
+    s.drive = GF_SCENE_DRIVE_HORIZONTAL;
     s.gamma = 9.0; s.period = 3.5;
     s.settle_time = 0.0;
     solver v = make(&s);
@@ -464,7 +464,7 @@ START_TEST(test_cells_vs_brute_force)
         gf_scene s = gf_scene_defaults();
         s.count = 400;
         s.diameter_min = 0.5; s.diameter_max = 1.5;
-        s.placement = GF_PLACE_FILE;
+        s.placement = GF_SCENE_PLACE_FILE;
         s.width = 20.0; s.height = trial % 2 ? 0.0 : 30.0;
         s.skin = trial < 3 ? 0.2 : 0.5;
         s.neighbors = 40;   /* random, overlapping configurations are crowded */
@@ -582,7 +582,7 @@ START_TEST(test_settled_bed_rests)
 {
     gf_scene s = gf_scene_defaults();
     s.count = 2000; s.width = 50.0;
-    s.drive = GF_DRIVE_NONE;
+    s.drive = GF_SCENE_DRIVE_NONE;
     s.seed = 12345;
     solver v = make(&s);
     ck_assert_int_eq(gf_dem_place_lattice(v.d), GF_OK);
@@ -803,7 +803,7 @@ END_TEST
 START_TEST(test_taps_drive)
 {
     gf_scene s = gf_scene_defaults();
-    s.drive = GF_DRIVE_TAPS;
+    s.drive = GF_SCENE_DRIVE_TAPS;
     s.period = 1.0;
     s.tap_rest = 3.0;
     s.settle_time = 4.0;

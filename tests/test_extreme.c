@@ -46,7 +46,7 @@ static void stiffen(gf_scene *s, double f)
 static double tc_lightest(const gf_scene *s)
 {
     double m = mass_of(s, s->diameter_min);
-    return gf_contact_time(s->kn, s->gamma_n, m, m);
+    return gf_dem_contact_time(s->kn, s->gamma_n, m, m);
 }
 
 /* Energy of translation, rotation and height (no elastic part: it is >= 0,
@@ -153,8 +153,8 @@ START_TEST(test_stiff_collisions)
         double meff = m2 > 0.0 ? m1 * m2 / (m1 + m2) : m1;
         if (m2 == 0.0) sq.count = 1;
         collision c = collide(sq, pairs[q][0], pairs[q][1]);
-        double e_th = gf_contact_restitution(s.kn, s.gamma_n, m1, m2);
-        double tc_th = gf_contact_time(s.kn, s.gamma_n, m1, m2);
+        double e_th = gf_dem_contact_restitution(s.kn, s.gamma_n, m1, m2);
+        double tc_th = gf_dem_contact_time(s.kn, s.gamma_n, m1, m2);
         double v = m2 > 0.0 ? 2.0 : 1.0, pk_th = peak_overlap(s.kn, s.gamma_n, meff, v);
         fprintf(stderr, "stiff collision %.1f/%.1f: e %.5f (th %.5f), t_c %.4g (th %.4g), peak %.4g (th %.4g, "
                 "impact estimate %.4g)\n", pairs[q][0], pairs[q][1], c.e, e_th, c.tc, tc_th, c.peak, pk_th,
@@ -183,7 +183,7 @@ START_TEST(test_stiff_bed)
 {
     gf_scene s = gf_scene_defaults();
     stiffen(&s, 100.0);
-    s.drive = GF_DRIVE_NONE;
+    s.drive = GF_SCENE_DRIVE_NONE;
     s.dt = tc_lightest(&s) / 50.0;
     solver v = make(&s);
     ck_assert_int_eq(gf_dem_place_lattice(v.d), GF_OK);
@@ -252,9 +252,9 @@ START_TEST(test_dt_limit)
     c.dt = gf_dem_dt_limit(&c);
     double m = mass_of(&c, 0.8);
     collision r = collide(c, 0.8, 0.8);
-    double e_th = gf_contact_restitution(c.kn, c.gamma_n, m, m);
+    double e_th = gf_dem_contact_restitution(c.kn, c.gamma_n, m, m);
     fprintf(stderr, "at the limit dt %.4g = t_c / %.1f: e %.4f (th %.4f), t_c %.4g (th %.4g)\n", c.dt,
-            gf_contact_time(c.kn, c.gamma_n, m, m) / c.dt, r.e, e_th, r.tc, gf_contact_time(c.kn, c.gamma_n, m, m));
+            gf_dem_contact_time(c.kn, c.gamma_n, m, m) / c.dt, r.e, e_th, r.tc, gf_dem_contact_time(c.kn, c.gamma_n, m, m));
     ck_assert_msg(fabs(r.e / e_th - 1.0) < 0.03, "restitution at the limit %g vs %g", r.e, e_th);
 }
 END_TEST
@@ -267,7 +267,7 @@ END_TEST
 static double bounce_bound(const gf_scene *s)
 {
     double m = mass_of(s, s->diameter_min);
-    double e = gf_contact_restitution(s->kn, s->gamma_n, m, m);
+    double e = gf_dem_contact_restitution(s->kn, s->gamma_n, m, m);
     double V = s->gamma * s->g * s->period / (2.0 * PI);
     return (1.0 + e) / (1.0 - e) * V;
 }
@@ -320,7 +320,7 @@ START_TEST(test_gamma20)
 {
     for (int mode = 0; mode < 2; ++mode) {
         gf_scene s = gf_scene_defaults();
-        s.drive = mode ? GF_DRIVE_HORIZONTAL : GF_DRIVE_VERTICAL;
+        s.drive = mode ? GF_SCENE_DRIVE_HORIZONTAL : GF_SCENE_DRIVE_VERTICAL;
         s.gamma = 20.0; s.period = 1.0; s.settle_time = 4.0;
         solver v = make(&s);
         ck_assert_int_eq(gf_dem_place_lattice(v.d), GF_OK);
@@ -369,7 +369,7 @@ START_TEST(test_lid_full)
     enum { ROWS = 10, N = 10 * 20 - 5 };
     s.count = N;
     s.diameter_min = s.diameter_max = 1.0;
-    s.placement = GF_PLACE_FILE;
+    s.placement = GF_SCENE_PLACE_FILE;
     s.width = 20.0;
     s.height = 0.5 + (ROWS - 1) * 0.5 * sqrt(3.0) + 0.5 - 1e-4;
     s.gamma = 20.0; s.period = 1.0; s.settle_time = 0.0;
@@ -443,9 +443,9 @@ START_TEST(test_column_10000)
     gf_scene s = gf_scene_defaults();
     s.count = N;
     s.diameter_min = s.diameter_max = 1.0;
-    s.placement = GF_PLACE_FILE;
+    s.placement = GF_SCENE_PLACE_FILE;
     s.width = COLS;
-    s.drive = GF_DRIVE_NONE; s.settle_time = 0.0;
+    s.drive = GF_SCENE_DRIVE_NONE; s.settle_time = 0.0;
     float *x = malloc(sizeof(float) * N), *y = malloc(sizeof(float) * N), *z = calloc(N, sizeof(float));
     float *d = malloc(sizeof(float) * N);
     const double m = mass_of(&s, 1.0), f = m * s.g / s.kn;
@@ -513,7 +513,7 @@ START_TEST(test_ratio_1_5)
             gf_scene s = gf_scene_defaults();
             s.count = N;
             s.diameter_min = 0.4; s.diameter_max = 2.0;
-            s.placement = GF_PLACE_FILE; s.drive = GF_DRIVE_NONE; s.settle_time = 0.0;
+            s.placement = GF_SCENE_PLACE_FILE; s.drive = GF_SCENE_DRIVE_NONE; s.settle_time = 0.0;
             s.neighbors = pass ? 24 : 12;
             solver v = make(&s);
             gf_status st = gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = N, .x = x, .y = y, .vx = z, .vy = z, .d = d, .max_overlap = 0.01f }), NULL);
@@ -542,7 +542,7 @@ START_TEST(test_ratio_1_5)
         gf_scene s = gf_scene_defaults();
         s.diameter_min = 0.4; s.diameter_max = 2.0;
         s.lattice_spacing = 2.05; s.width = 40.0;
-        s.drive = GF_DRIVE_NONE; s.settle_time = 14.0;
+        s.drive = GF_SCENE_DRIVE_NONE; s.settle_time = 14.0;
         solver v = make(&s);
         ck_assert_int_eq(gf_dem_place_lattice(v.d), GF_OK);
         const double e0 = mech_energy(v.d, s.g);
@@ -595,7 +595,7 @@ END_TEST
 START_TEST(test_allow_unstable_dt)
 {
     gf_scene s = gf_scene_defaults();
-    s.drive = GF_DRIVE_NONE; s.settle_time = 0.0;
+    s.drive = GF_SCENE_DRIVE_NONE; s.settle_time = 0.0;
     solver a = make(&s);
     ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
     ck_assert_int_eq(gf_dem_step(a.d, (long)(8.0 / s.dt)), GF_OK);

@@ -31,10 +31,10 @@ static gf_scene box(int count, double w, double h, double cell, double dmin, dou
 {
     gf_scene s = gf_scene_defaults();
     s.count = count;
-    s.placement = GF_PLACE_FILE;
+    s.placement = GF_SCENE_PLACE_FILE;
     s.diameter_min = dmin; s.diameter_max = dmax;
     s.width = w; s.height = h;
-    s.drive = GF_DRIVE_NONE;
+    s.drive = GF_SCENE_DRIVE_NONE;
     s.g = 0.0;
     s.settle_time = 0.0;
     s.cell = cell;
@@ -64,15 +64,15 @@ static double strip_area(double x0, double y0, double r, double xa, double xb, d
 START_TEST(test_disk_rect_area)
 {
     const double r = 0.6;
-    ck_assert(fabs(gf_disk_rect_area(1, 1, r, -5, 5, -5, 5) - PI * r * r) < 1e-12);
-    ck_assert(fabs(gf_disk_rect_area(1, 1, r, 1, 5, -5, 5) - 0.5 * PI * r * r) < 1e-12);
-    ck_assert(fabs(gf_disk_rect_area(1, 1, r, 1, 5, 1, 5) - 0.25 * PI * r * r) < 1e-12);
-    ck_assert(gf_disk_rect_area(1, 1, r, 2, 5, -5, 5) == 0.0);
+    ck_assert(fabs(gf_fields_disk_rect_area(1, 1, r, -5, 5, -5, 5) - PI * r * r) < 1e-12);
+    ck_assert(fabs(gf_fields_disk_rect_area(1, 1, r, 1, 5, -5, 5) - 0.5 * PI * r * r) < 1e-12);
+    ck_assert(fabs(gf_fields_disk_rect_area(1, 1, r, 1, 5, 1, 5) - 0.25 * PI * r * r) < 1e-12);
+    ck_assert(gf_fields_disk_rect_area(1, 1, r, 2, 5, -5, 5) == 0.0);
     unsigned seed = 7;
     for (int k = 0; k < 200; ++k) {
         double xa = 2.0 * unif(&seed) - 0.3, ya = 2.0 * unif(&seed) - 0.3;
         double xb = xa + 1.5 * unif(&seed), yb = ya + 1.5 * unif(&seed);
-        double exact = gf_disk_rect_area(1, 1, r, xa, xb, ya, yb);
+        double exact = gf_fields_disk_rect_area(1, 1, r, xa, xb, ya, yb);
         double quad = strip_area(1, 1, r, xa, xb, ya, yb);
         ck_assert_msg(fabs(exact - quad) < 2e-6, "rect [%g %g]x[%g %g]: %g vs quadrature %g", xa, xb, ya, yb, exact,
                       quad);
@@ -103,7 +103,7 @@ START_TEST(test_lattice_solid_fraction)
     int checked = 0;
     for (int iy = 1; iy < NY - 1; ++iy)
         for (int ix = 0; ix < NX; ++ix) {
-            gf_field_cell c;
+            gf_fields_cell_values c;
             ck_assert_int_eq(gf_fields_cell(g.f, 0, ix, iy, &c), GF_OK);
             ck_assert_msg(fabs(c.phi / (PI / 4.0) - 1.0) < 0.01, "cell %d %d: phi %g", ix, iy, c.phi);
             checked++;
@@ -144,7 +144,7 @@ START_TEST(test_momentum_sum)
     double cpx = 0.0, cpy = 0.0, cm = 0.0;
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
-            gf_field_cell c;
+            gf_fields_cell_values c;
             gf_fields_cell(g.f, 0, ix, iy, &c);
             cpx += c.mass * c.vx; cpy += c.mass * c.vy; cm += c.mass;
         }
@@ -162,7 +162,7 @@ START_TEST(test_uniform_translation)
     int occupied = 0;
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
-            gf_field_cell c;
+            gf_fields_cell_values c;
             gf_fields_cell(g.f, 0, ix, iy, &c);
             if (c.mass < 1e-3) continue;
             occupied++;
@@ -197,7 +197,7 @@ START_TEST(test_maxwellian_temperature)
         }
         ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = 300, .x = x, .y = y, .vx = vx, .vy = vy, .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
         ck_assert_int_eq(gf_fields_sample(g.f, g.d, NULL), GF_OK);
-        gf_field_cell c;
+        gf_fields_cell_values c;
         gf_fields_cell(g.f, 0, 0, 0, &c);
         T += c.T / R;
         drop(&g);
@@ -252,7 +252,7 @@ START_TEST(test_floor_carries_weight)
 {
     gf_scene s = gf_scene_defaults();
     s.count = 200; s.width = 20.0;
-    s.drive = GF_DRIVE_NONE;
+    s.drive = GF_SCENE_DRIVE_NONE;
     s.settle_time = 0.0;
     rig g = make(&s);
     ck_assert_int_eq(gf_dem_place_lattice(g.d), GF_OK);
@@ -265,13 +265,13 @@ START_TEST(test_floor_carries_weight)
     double F = 0.0, side = 0.0, lift = 0.0;
     for (int q = 0; q < k.nx; ++q) {
         double fn, ft;
-        gf_fields_wall(g.f, 0, GF_FW_FLOOR, q, &fn, &ft);
+        gf_fields_wall(g.f, 0, GF_FIELDS_WALL_FLOOR, q, &fn, &ft);
         F += fn;
     }
     for (int q = 0; q < k.ny; ++q) {
         double fl, fr, tl, tr;
-        gf_fields_wall(g.f, 0, GF_FW_LEFT, q, &fl, &tl);
-        gf_fields_wall(g.f, 0, GF_FW_RIGHT, q, &fr, &tr);
+        gf_fields_wall(g.f, 0, GF_FIELDS_WALL_LEFT, q, &fl, &tl);
+        gf_fields_wall(g.f, 0, GF_FIELDS_WALL_RIGHT, q, &fr, &tr);
         side += fl - fr;
         lift += tl - tr;   /* tangents: +y on the left wall, -y on the right */
     }
@@ -301,10 +301,10 @@ START_TEST(test_sample_cell_areas)
         double total = 0.0;
         for (int iy = 0; iy < k.ny; ++iy)
             for (int ix = 0; ix < k.nx; ++ix) {
-                gf_field_cell c;
+                gf_fields_cell_values c;
                 gf_fields_cell(g.f, 0, ix, iy, &c);
                 double a = c.phi * k.cx * k.cy;
-                double e = gf_disk_rect_area(x, y, 0.5 * d, ix * k.cx, (ix + 1) * k.cx, iy * k.cy, (iy + 1) * k.cy);
+                double e = gf_fields_disk_rect_area(x, y, 0.5 * d, ix * k.cx, (ix + 1) * k.cx, iy * k.cy, (iy + 1) * k.cy);
                 ck_assert_msg(fabs(a - e) < 1e-7, "cell %g: (%d, %d) area %.9g, exact %.9g", k.cx, ix, iy, a, e);
                 total += a;
             }
@@ -340,7 +340,7 @@ START_TEST(test_collision_dissipation)
         double P = 0.0;   /* mean dissipated power over the samples */
         for (int iy = 0; iy < k.ny; ++iy)
             for (int ix = 0; ix < k.nx; ++ix) {
-                gf_field_cell c;
+                gf_fields_cell_values c;
                 gf_fields_cell(g.f, 0, ix, iy, &c);
                 P += c.diss * k.cx * k.cy;
             }
@@ -372,7 +372,7 @@ START_TEST(test_add_cells)
     ck_assert_int_eq(gf_fields_add_cells(f, 0, (&(gf_fields_cells_desc){ .rho_s = 1.5, .phi = phi, .vx = vx, .vz = vz, .sxx = sxx, .sxy = sxy, .syy = syy })), GF_OK);
     ck_assert_int_eq(gf_fields_add_cells(f, 0, (&(gf_fields_cells_desc){ .rho_s = 1.5, .phi = phi, .vx = vx, .vz = vz, .sxx = sxx, .sxy = sxy, .syy = syy })), GF_OK);
     for (int c = 0; c < 48; ++c) {
-        gf_field_cell q;
+        gf_fields_cell_values q;
         gf_fields_cell(f, 0, c % k.nx, c / k.nx, &q);
         ck_assert(fabs(q.phi - phi[c]) < 1e-6 && fabs(q.vx - vx[c]) < 1e-6 && fabs(q.vy - vz[c]) < 1e-6);
         ck_assert(fabs(q.sxx - sxx[c]) < 1e-5 && fabs(q.sxy - sxy[c]) < 1e-5 && fabs(q.syy - syy[c]) < 1e-5);
@@ -426,7 +426,7 @@ START_TEST(test_nonsquare_cells_phi)
     double total = 0.0;
     for (int iy = 0; iy < 4; ++iy)
         for (int ix = 0; ix < 3; ++ix) {
-            gf_field_cell c;
+            gf_fields_cell_values c;
             ck_assert_int_eq(gf_fields_cell(g.f, 0, ix, iy, &c), GF_OK);
             ck_assert_msg(fabs(c.phi - expect[iy * 3 + ix]) < 1e-6, "cell %d %d: phi %.9g, expected %.9g", ix, iy, c.phi,
                           expect[iy * 3 + ix]);
@@ -476,7 +476,7 @@ START_TEST(test_contact_point_unequal)
     double txx = 0.0, txy = 0.0, tyy = 0.0;
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
-            gf_field_cell c;
+            gf_fields_cell_values c;
             ck_assert_int_eq(gf_fields_cell(g.f, 0, ix, iy, &c), GF_OK);
             txx += c.sxx; txy += c.sxy; tyy += c.syy;
             if (ix == 4 && iy == 5) {

@@ -69,10 +69,10 @@ START_TEST(test_exp_exact)
     grid(x, N, 0.0, 10.0);
     for (int i = 0; i < N; ++i) y[i] = tru[0] * exp(-tru[1] * x[i]) + tru[2];
     xy c = { x };
-    gf_lm_problem pr = { 3, N, m_exp, 1, y, NULL, &c };
+    gf_fit_problem pr = { 3, N, m_exp, 1, y, NULL, &c };
     const double p0[3] = { 1.0, 1.0, 0.0 };
-    gf_lm_result r;
-    ck_assert_int_eq(gf_lm_fit(&pr, NULL, p0, &r), GF_OK);
+    gf_fit_result r;
+    ck_assert_int_eq(gf_fit_lm(&pr, NULL, p0, &r), GF_OK);
     ck_assert_int_eq(r.status, GF_OK);
     for (int j = 0; j < 3; ++j) ck_assert_msg(close_rel(r.p[j], tru[j], 1e-6), "p%d = %.12g, true %g", j, r.p[j], tru[j]);
     ck_assert(r.ssr < 1e-20);
@@ -137,10 +137,10 @@ START_TEST(test_quadratic_matches_ols)
     ols3(x, y, w, N, c, se, &ssr);
     xy ctx = { x };
     for (int analytic = 1; analytic >= 0; --analytic) {
-        gf_lm_problem pr = { 3, N, m_quad, analytic, y, w, &ctx };
+        gf_fit_problem pr = { 3, N, m_quad, analytic, y, w, &ctx };
         const double p0[3] = { 0.0, 0.0, 0.0 };
-        gf_lm_result r;
-        ck_assert_int_eq(gf_lm_fit(&pr, NULL, p0, &r), GF_OK);
+        gf_fit_result r;
+        ck_assert_int_eq(gf_fit_lm(&pr, NULL, p0, &r), GF_OK);
         for (int j = 0; j < 3; ++j) {
             ck_assert_msg(close_rel(r.p[j], c[j], 1e-6), "analytic %d: c%d = %.12g, OLS %.12g", analytic, j, r.p[j],
                           c[j]);
@@ -166,10 +166,10 @@ END_TEST
 START_TEST(test_rosenbrock)
 {
     for (int analytic = 1; analytic >= 0; --analytic) {
-        gf_lm_problem pr = { 2, 2, m_rosen, analytic, NULL, NULL, NULL };
+        gf_fit_problem pr = { 2, 2, m_rosen, analytic, NULL, NULL, NULL };
         const double p0[2] = { -1.2, 1.0 };
-        gf_lm_result r;
-        ck_assert_int_eq(gf_lm_fit(&pr, NULL, p0, &r), GF_OK);
+        gf_fit_result r;
+        ck_assert_int_eq(gf_fit_lm(&pr, NULL, p0, &r), GF_OK);
         ck_assert_msg(fabs(r.p[0] - 1.0) < 1e-6 && fabs(r.p[1] - 1.0) < 1e-6, "analytic %d: (%.12g, %.12g)", analytic,
                       r.p[0], r.p[1]);
         ck_assert(r.ssr < 1e-20);
@@ -189,11 +189,11 @@ START_TEST(test_fd_matches_analytic)
     for (int i = 0; i < N; ++i) y[i] = 3.0 * exp(-0.45 * x[i]) - 0.2 + 0.02 * tr_gauss(&g);
     xy c = { x };
     const double p0[3] = { 1.0, 1.0, 0.0 };
-    gf_lm_problem pa = { 3, N, m_exp, 1, y, NULL, &c }, pf = pa;
+    gf_fit_problem pa = { 3, N, m_exp, 1, y, NULL, &c }, pf = pa;
     pf.analytic = 0;
-    gf_lm_result ra, rf;
-    ck_assert_int_eq(gf_lm_fit(&pa, NULL, p0, &ra), GF_OK);
-    ck_assert_int_eq(gf_lm_fit(&pf, NULL, p0, &rf), GF_OK);
+    gf_fit_result ra, rf;
+    ck_assert_int_eq(gf_fit_lm(&pa, NULL, p0, &ra), GF_OK);
+    ck_assert_int_eq(gf_fit_lm(&pf, NULL, p0, &rf), GF_OK);
     for (int j = 0; j < 3; ++j) {
         ck_assert_msg(close_rel(rf.p[j], ra.p[j], 1e-6), "p%d: differences %.12g, analytic %.12g", j, rf.p[j], ra.p[j]);
         ck_assert_msg(close_rel(rf.se[j], ra.se[j], 1e-6), "se%d: differences %.12g, analytic %.12g", j, rf.se[j],
@@ -211,38 +211,38 @@ START_TEST(test_bad_arguments)
     for (int i = 0; i < N; ++i) y[i] = 2.0 * exp(-x[i]) + 1.0;
     xy c = { x };
     const double p0[3] = { 1.0, 1.0, 0.0 };
-    gf_lm_result r;
-    gf_lm_problem pr = { 3, N, m_exp, 1, y, NULL, &c };
-    ck_assert_int_eq(gf_lm_fit(NULL, NULL, p0, &r), GF_ERR_ARG);
+    gf_fit_result r;
+    gf_fit_problem pr = { 3, N, m_exp, 1, y, NULL, &c };
+    ck_assert_int_eq(gf_fit_lm(NULL, NULL, p0, &r), GF_ERR_ARG);
     ck_assert_int_eq(r.status, GF_ERR_ARG);
-    ck_assert_int_eq(gf_lm_fit(&pr, NULL, NULL, &r), GF_ERR_ARG);
-    ck_assert_int_eq(gf_lm_fit(&pr, NULL, p0, NULL), GF_ERR_ARG);
-    gf_lm_problem q = pr;
+    ck_assert_int_eq(gf_fit_lm(&pr, NULL, NULL, &r), GF_ERR_ARG);
+    ck_assert_int_eq(gf_fit_lm(&pr, NULL, p0, NULL), GF_ERR_ARG);
+    gf_fit_problem q = pr;
     q.model = NULL;
-    ck_assert_int_eq(gf_lm_fit(&q, NULL, p0, &r), GF_ERR_ARG);
+    ck_assert_int_eq(gf_fit_lm(&q, NULL, p0, &r), GF_ERR_ARG);
     q = pr; q.nparams = 0;
-    ck_assert_int_eq(gf_lm_fit(&q, NULL, p0, &r), GF_ERR_ARG);
-    q = pr; q.nparams = GF_LM_MAX_PARAMS + 1; q.n = 100;
-    ck_assert_int_eq(gf_lm_fit(&q, NULL, p0, &r), GF_ERR_ARG);
+    ck_assert_int_eq(gf_fit_lm(&q, NULL, p0, &r), GF_ERR_ARG);
+    q = pr; q.nparams = GF_FIT_MAX_PARAMS + 1; q.n = 100;
+    ck_assert_int_eq(gf_fit_lm(&q, NULL, p0, &r), GF_ERR_ARG);
     q = pr; q.n = 2;                              /* fewer points than parameters */
-    ck_assert_int_eq(gf_lm_fit(&q, NULL, p0, &r), GF_ERR_ARG);
+    ck_assert_int_eq(gf_fit_lm(&q, NULL, p0, &r), GF_ERR_ARG);
     double w[N];
     for (int i = 0; i < N; ++i) w[i] = i < 2 ? 1.0 : 0.0;   /* only two points count */
     q = pr; q.w = w;
-    ck_assert_int_eq(gf_lm_fit(&q, NULL, p0, &r), GF_ERR_ARG);
+    ck_assert_int_eq(gf_fit_lm(&q, NULL, p0, &r), GF_ERR_ARG);
     w[5] = -1.0;
-    ck_assert_int_eq(gf_lm_fit(&q, NULL, p0, &r), GF_ERR_ARG);
+    ck_assert_int_eq(gf_fit_lm(&q, NULL, p0, &r), GF_ERR_ARG);
     const double pnan[3] = { 1.0, NAN, 0.0 };
-    ck_assert_int_eq(gf_lm_fit(&pr, NULL, pnan, &r), GF_ERR_ARG);
-    gf_lm_options o = gf_lm_options_defaults();
+    ck_assert_int_eq(gf_fit_lm(&pr, NULL, pnan, &r), GF_ERR_ARG);
+    gf_fit_options o = gf_fit_options_defaults();
     o.lower[1] = 2.0; o.upper[1] = 1.0;
-    ck_assert_int_eq(gf_lm_fit(&pr, &o, p0, &r), GF_ERR_ARG);
-    o = gf_lm_options_defaults(); o.max_iter = 0;
-    ck_assert_int_eq(gf_lm_fit(&pr, &o, p0, &r), GF_ERR_ARG);
-    o = gf_lm_options_defaults(); o.fd_step = 0.0;
-    ck_assert_int_eq(gf_lm_fit(&pr, &o, p0, &r), GF_ERR_ARG);
-    o = gf_lm_options_defaults(); o.lambda0 = NAN;
-    ck_assert_int_eq(gf_lm_fit(&pr, &o, p0, &r), GF_ERR_ARG);
+    ck_assert_int_eq(gf_fit_lm(&pr, &o, p0, &r), GF_ERR_ARG);
+    o = gf_fit_options_defaults(); o.max_iter = 0;
+    ck_assert_int_eq(gf_fit_lm(&pr, &o, p0, &r), GF_ERR_ARG);
+    o = gf_fit_options_defaults(); o.fd_step = 0.0;
+    ck_assert_int_eq(gf_fit_lm(&pr, &o, p0, &r), GF_ERR_ARG);
+    o = gf_fit_options_defaults(); o.lambda0 = NAN;
+    ck_assert_int_eq(gf_fit_lm(&pr, &o, p0, &r), GF_ERR_ARG);
 }
 END_TEST
 
@@ -254,26 +254,26 @@ START_TEST(test_nonfinite)
     for (int i = 0; i < N; ++i) { y[i] = 2.0 * exp(-x[i]) + 1.0; w[i] = 1.0; }
     xy c = { x };
     const double p0[3] = { 1.0, 1.0, 0.0 };
-    gf_lm_result r;
+    gf_fit_result r;
     y[7] = NAN;
-    gf_lm_problem pr = { 3, N, m_exp, 1, y, w, &c };
-    ck_assert_int_eq(gf_lm_fit(&pr, NULL, p0, &r), GF_ERR_NANINF);
+    gf_fit_problem pr = { 3, N, m_exp, 1, y, w, &c };
+    ck_assert_int_eq(gf_fit_lm(&pr, NULL, p0, &r), GF_ERR_NANINF);
     ck_assert_int_eq(r.status, GF_ERR_NANINF);
     w[7] = 0.0;                                   /* a masked point may hold anything */
-    ck_assert_int_eq(gf_lm_fit(&pr, NULL, p0, &r), GF_OK);
+    ck_assert_int_eq(gf_fit_lm(&pr, NULL, p0, &r), GF_OK);
     ck_assert(close_rel(r.p[0], 2.0, 1e-6) && close_rel(r.p[1], 1.0, 1e-6) && close_rel(r.p[2], 1.0, 1e-6));
     w[3] = INFINITY;
-    ck_assert_int_eq(gf_lm_fit(&pr, NULL, p0, &r), GF_ERR_NANINF);
+    ck_assert_int_eq(gf_fit_lm(&pr, NULL, p0, &r), GF_ERR_NANINF);
     /* model undefined at the start point */
     for (int i = 0; i < N; ++i) y[i] = log(3.0 * x[i]);
-    gf_lm_problem pl = { 1, N, m_log, 1, y, NULL, &c };
+    gf_fit_problem pl = { 1, N, m_log, 1, y, NULL, &c };
     const double bad = -1.0, good = 1.0;
-    ck_assert_int_eq(gf_lm_fit(&pl, NULL, &bad, &r), GF_ERR_NANINF);
-    ck_assert_int_eq(gf_lm_fit(&pl, NULL, &good, &r), GF_OK);
+    ck_assert_int_eq(gf_fit_lm(&pl, NULL, &bad, &r), GF_ERR_NANINF);
+    ck_assert_int_eq(gf_fit_lm(&pl, NULL, &good, &r), GF_OK);
     ck_assert(close_rel(r.p[0], 3.0, 1e-9));
     /* ... and by differences */
     pl.analytic = 0;
-    ck_assert_int_eq(gf_lm_fit(&pl, NULL, &good, &r), GF_OK);
+    ck_assert_int_eq(gf_fit_lm(&pl, NULL, &good, &r), GF_OK);
     ck_assert(close_rel(r.p[0], 3.0, 1e-9));
 }
 END_TEST
@@ -287,10 +287,10 @@ START_TEST(test_singular)
     for (int i = 0; i < N; ++i) y[i] = 0.5 + 2.0 * x[i] + 0.1 * tr_gauss(&g);
     xy c = { x };
     const double p0[3] = { 0.0, 0.0, 1.0 };
-    gf_lm_result r;
+    gf_fit_result r;
     /* c2 has no influence on the model */
-    gf_lm_problem pr = { 3, N, m_line_dead, 1, y, NULL, &c };
-    ck_assert_int_eq(gf_lm_fit(&pr, NULL, p0, &r), GF_ERR_NOCONV);
+    gf_fit_problem pr = { 3, N, m_line_dead, 1, y, NULL, &c };
+    ck_assert_int_eq(gf_fit_lm(&pr, NULL, p0, &r), GF_ERR_NOCONV);
     ck_assert_int_eq(r.degenerate, 1);
     ck_assert_int_eq(r.rank, 2);
     ck_assert_uint_eq(r.undetermined, 1u << 2);
@@ -310,12 +310,12 @@ START_TEST(test_singular)
     ck_assert(close_rel(r.se[0], sqrt(s2 * sxx / det), 1e-6));
     /* same by differences */
     pr.analytic = 0;
-    ck_assert_int_eq(gf_lm_fit(&pr, NULL, p0, &r), GF_ERR_NOCONV);
+    ck_assert_int_eq(gf_fit_lm(&pr, NULL, p0, &r), GF_ERR_NOCONV);
     ck_assert_int_eq(r.degenerate, 1);
     /* every point at the same x: intercept and slope are one combination */
     for (int i = 0; i < N; ++i) x[i] = 1.5;
-    gf_lm_problem pq = { 3, N, m_quad, 1, y, NULL, &c };
-    ck_assert_int_eq(gf_lm_fit(&pq, NULL, p0, &r), GF_ERR_NOCONV);
+    gf_fit_problem pq = { 3, N, m_quad, 1, y, NULL, &c };
+    ck_assert_int_eq(gf_fit_lm(&pq, NULL, p0, &r), GF_ERR_NOCONV);
     ck_assert_int_eq(r.degenerate, 1);
     ck_assert_int_eq(r.rank, 1);
     ck_assert(fabs(r.p[0] + 1.5 * r.p[1] + 2.25 * r.p[2] - sy / N) < 1e-9);  /* fits the mean */
@@ -324,12 +324,12 @@ END_TEST
 
 START_TEST(test_max_iter)
 {
-    gf_lm_problem pr = { 2, 2, m_rosen, 1, NULL, NULL, NULL };
+    gf_fit_problem pr = { 2, 2, m_rosen, 1, NULL, NULL, NULL };
     const double p0[2] = { -1.2, 1.0 };
-    gf_lm_options o = gf_lm_options_defaults();
+    gf_fit_options o = gf_fit_options_defaults();
     o.max_iter = 1;
-    gf_lm_result r;
-    ck_assert_int_eq(gf_lm_fit(&pr, &o, p0, &r), GF_ERR_NOCONV);
+    gf_fit_result r;
+    ck_assert_int_eq(gf_fit_lm(&pr, &o, p0, &r), GF_ERR_NOCONV);
     ck_assert_int_eq(r.degenerate, 0);
     ck_assert_int_eq(r.iterations, 1);
     ck_assert(isfinite(r.p[0]) && isfinite(r.p[1]) && isfinite(r.ssr));
@@ -344,28 +344,28 @@ START_TEST(test_bounds)
     grid(x, N, 0.0, 10.0);
     for (int i = 0; i < N; ++i) y[i] = 2.5 * exp(-0.7 * x[i]) + 0.3;
     xy c = { x };
-    gf_lm_problem pr = { 3, N, m_exp, 1, y, NULL, &c };
+    gf_fit_problem pr = { 3, N, m_exp, 1, y, NULL, &c };
     const double p0[3] = { 1.0, 0.2, 0.0 };
-    gf_lm_result r;
+    gf_fit_result r;
     /* the decay rate held below its true value: ends on the bound */
-    gf_lm_options o = gf_lm_options_defaults();
+    gf_fit_options o = gf_fit_options_defaults();
     o.upper[1] = 0.5;
-    gf_status s = gf_lm_fit(&pr, &o, p0, &r);
+    gf_status s = gf_fit_lm(&pr, &o, p0, &r);
     ck_assert_int_eq(s, GF_OK);
     ck_assert(r.p[1] == 0.5);
     ck_assert_uint_eq(r.at_bound, 1u << 1);
     pr.analytic = 0;                              /* one-sided differences at the bound */
-    ck_assert_int_eq(gf_lm_fit(&pr, &o, p0, &r), GF_OK);
+    ck_assert_int_eq(gf_fit_lm(&pr, &o, p0, &r), GF_OK);
     ck_assert(r.p[1] == 0.5);
     /* a start outside the box is clamped into it */
     const double out[3] = { 1.0, 3.0, 0.0 };
-    ck_assert_int_eq(gf_lm_fit(&pr, &o, out, &r), GF_OK);
+    ck_assert_int_eq(gf_fit_lm(&pr, &o, out, &r), GF_OK);
     ck_assert(r.p[1] == 0.5);
     /* lower == upper fixes a parameter: the others fit, its se is 0 */
     pr.analytic = 1;
-    o = gf_lm_options_defaults();
+    o = gf_fit_options_defaults();
     o.lower[2] = o.upper[2] = 0.3;
-    ck_assert_int_eq(gf_lm_fit(&pr, &o, p0, &r), GF_OK);
+    ck_assert_int_eq(gf_fit_lm(&pr, &o, p0, &r), GF_OK);
     ck_assert(close_rel(r.p[0], 2.5, 1e-6) && close_rel(r.p[1], 0.7, 1e-6) && r.p[2] == 0.3);
     ck_assert(r.se[2] == 0.0);
     ck_assert_int_eq(r.rank, 3);
@@ -398,23 +398,23 @@ START_TEST(test_roll_profile)
         for (int t = 0; t <= 10; ++t) {
             double s = -1.0 + 0.2 * t, s2 = s * s;
             double lim = u * u / 6.0 * (1.0 - 3.0 * s2) - u * u * u * u * (s2 * s2 / 24.0 - s2 / 12.0 + 7.0 / 360.0);
-            double v = gf_roll_profile(1.0, k, 0.0, L, s * L, 0.0);
+            double v = gf_fit_roll_profile(1.0, k, 0.0, L, s * L, 0.0);
             ck_assert_msg(fabs(v - lim) <= 1e-9 * u * u, "u %g s %g: %.17g vs limit %.17g", u, s, v, lim);
         }
     }
-    ck_assert(gf_roll_profile(1.0, 0.0, 0.0, L, 3.0, 0.0) == 0.0);
+    ck_assert(gf_fit_roll_profile(1.0, 0.0, 0.0, L, 3.0, 0.0) == 0.0);
     /* moderate kL: the textbook form has no cancellation there */
     for (int t = 0; t <= 10; ++t) {
         double u = 0.5 + 0.4 * t, s = -1.0 + 0.2 * t;
         double direct = 1.0 - u * cosh(u * s) / sinh(u);
-        double v = gf_roll_profile(1.0, u / L, 0.0, L, s * L, 0.0);
+        double v = gf_fit_roll_profile(1.0, u / L, 0.0, L, s * L, 0.0);
         ck_assert_msg(fabs(v - direct) <= 1e-13 * fmax(1.0, fabs(direct)), "u %g s %g: %.17g vs %.17g", u, s, v, direct);
     }
     /* both sides of the branch switch at kL = 1 */
     for (int t = 0; t <= 10; ++t) {
         double s = 0.1 * t;
-        double a = gf_roll_profile(1.0, (1.0 - 1e-13) / L, 0.0, L, s * L, 0.0);
-        double b = gf_roll_profile(1.0, (1.0 + 1e-13) / L, 0.0, L, s * L, 0.0);
+        double a = gf_fit_roll_profile(1.0, (1.0 - 1e-13) / L, 0.0, L, s * L, 0.0);
+        double b = gf_fit_roll_profile(1.0, (1.0 + 1e-13) / L, 0.0, L, s * L, 0.0);
         ck_assert_msg(fabs(a - b) < 1e-12, "s %g: %.17g | %.17g", s, a, b);
     }
     /* zero mean over the width (Simpson, 2000 intervals), height factor exp(k^2 l_z z) */
@@ -422,17 +422,17 @@ START_TEST(test_roll_profile)
         double u = q == 0 ? 0.01 : (q == 1 ? 0.7 : (q == 2 ? 3.0 : 30.0)), k = u / L;
         double h = 2.0 * L / 2000, sum = 0.0, amp = 0.0;
         for (int i = 0; i <= 2000; ++i) {
-            double v = gf_roll_profile(1.0, k, 0.0, L, -L + i * h, 0.0);
+            double v = gf_fit_roll_profile(1.0, k, 0.0, L, -L + i * h, 0.0);
             sum += (i == 0 || i == 2000 ? 1.0 : (i % 2 ? 4.0 : 2.0)) * v;
             amp = fmax(amp, fabs(v));
         }
         ck_assert_msg(fabs(sum * h / 3.0) < 1e-6 * amp * 2.0 * L, "u %g: mean %g", u, sum * h / 3.0 / (2 * L));
         double z = 7.0, lz = 1.5;
-        ck_assert(close_rel(gf_roll_profile(0.3, k, lz, L, 4.0, z), 0.3 * exp(k * k * lz * z) *
-                            gf_roll_profile(1.0, k, 0.0, L, 4.0, 0.0), 1e-14));
+        ck_assert(close_rel(gf_fit_roll_profile(0.3, k, lz, L, 4.0, z), 0.3 * exp(k * k * lz * z) *
+                            gf_fit_roll_profile(1.0, k, 0.0, L, 4.0, 0.0), 1e-14));
     }
     /* large kL: no overflow; flat in the centre, 1 - kL at the wall */
-    double c = gf_roll_profile(1.0, 400.0 / L, 0.0, L, 0.0, 0.0), wall = gf_roll_profile(1.0, 400.0 / L, 0.0, L, L, 0.0);
+    double c = gf_fit_roll_profile(1.0, 400.0 / L, 0.0, L, 0.0, 0.0), wall = gf_fit_roll_profile(1.0, 400.0 / L, 0.0, L, L, 0.0);
     ck_assert(isfinite(c) && fabs(c - 1.0) < 1e-12);
     ck_assert(close_rel(wall, 1.0 - 400.0, 1e-12));
 }
@@ -459,8 +459,8 @@ START_TEST(test_roll_exact)
     roll_grid(x, z);
     for (int q = 0; q < 4; ++q) {
         const double *t = sets[q];
-        for (int i = 0; i < GN; ++i) v[i] = gf_roll_profile(t[0], t[1], t[2], GL, x[i], z[i]);
-        gf_roll_fit f;
+        for (int i = 0; i < GN; ++i) v[i] = gf_fit_roll_profile(t[0], t[1], t[2], GL, x[i], z[i]);
+        gf_fit_roll_result f;
         ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN, .L = GL }), NULL, &f), GF_OK);
         ck_assert_int_eq(f.status, GF_OK);
         ck_assert_msg(close_rel(f.v0, t[0], 1e-4) && close_rel(f.k, t[1], 1e-4) && close_rel(f.lz, t[2], 1e-4),
@@ -471,9 +471,9 @@ START_TEST(test_roll_exact)
     /* the same samples 100 above the floor: v0 is the value extrapolated to z = 0 */
     for (int i = 0; i < GN; ++i) {
         z[i] += 100.0;
-        v[i] = gf_roll_profile(0.05, 0.08, 2.0, GL, x[i], z[i]);
+        v[i] = gf_fit_roll_profile(0.05, 0.08, 2.0, GL, x[i], z[i]);
     }
-    gf_roll_fit f;
+    gf_fit_roll_result f;
     ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN, .L = GL }), NULL, &f), GF_OK);
     ck_assert(close_rel(f.v0, 0.05, 1e-4) && close_rel(f.k, 0.08, 1e-4) && close_rel(f.lz, 2.0, 1e-4));
     ck_assert(close_rel(f.z_ref, 110.0, 1e-12));
@@ -492,9 +492,9 @@ START_TEST(test_roll_noise)
         for (int i = 0; i < GN; ++i) {
             double si = sig * (0.5 + tr_unif(&g));   /* unequal errors, known weights */
             w[i] = 1.0 / (si * si);
-            v[i] = gf_roll_profile(t[0], t[1], t[2], GL, x[i], z[i]) + si * tr_gauss(&g);
+            v[i] = gf_fit_roll_profile(t[0], t[1], t[2], GL, x[i], z[i]) + si * tr_gauss(&g);
         }
-        gf_roll_fit f;
+        gf_fit_roll_result f;
         ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .w = w, .n = GN, .L = GL }), NULL, &f), GF_OK);
         double est[3] = { f.v0, f.k, f.lz }, se[3] = { f.se_v0, f.se_k, f.se_lz };
         for (int j = 0; j < 3; ++j)
@@ -512,7 +512,7 @@ static double m_roll(void *ctx, long i, const double *p, double *d)
 {
     const roll_data *c = ctx;
     (void)d;
-    return gf_roll_profile(p[0], p[1], p[2], GL, c->x[i], c->z[i]);
+    return gf_fit_roll_profile(p[0], p[1], p[2], GL, c->x[i], c->z[i]);
 }
 
 START_TEST(test_roll_jacobian)
@@ -520,14 +520,14 @@ START_TEST(test_roll_jacobian)
     double x[GN], z[GN], v[GN];
     roll_grid(x, z);
     trng g = { 31 };
-    for (int i = 0; i < GN; ++i) v[i] = gf_roll_profile(0.03, 0.12, 1.0, GL, x[i], z[i]) + 0.003 * tr_gauss(&g);
-    gf_roll_fit f;
+    for (int i = 0; i < GN; ++i) v[i] = gf_fit_roll_profile(0.03, 0.12, 1.0, GL, x[i], z[i]) + 0.003 * tr_gauss(&g);
+    gf_fit_roll_result f;
     ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN, .L = GL }), NULL, &f), GF_OK);
     roll_data c = { x, z };
-    gf_lm_problem pr = { 3, GN, m_roll, 0, v, NULL, &c };
+    gf_fit_problem pr = { 3, GN, m_roll, 0, v, NULL, &c };
     const double p0[3] = { f.v0, f.k, f.lz };
-    gf_lm_result r;
-    ck_assert_int_eq(gf_lm_fit(&pr, NULL, p0, &r), GF_OK);
+    gf_fit_result r;
+    ck_assert_int_eq(gf_fit_lm(&pr, NULL, p0, &r), GF_OK);
     const double est[3] = { f.v0, f.k, f.lz }, se[3] = { f.se_v0, f.se_k, f.se_lz };
     for (int j = 0; j < 3; ++j) {
         ck_assert_msg(close_rel(r.p[j], est[j], 1e-6), "p%d %.12g vs %.12g", j, r.p[j], est[j]);
@@ -542,7 +542,7 @@ START_TEST(test_roll_pure_noise)
     roll_grid(x, z);
     trng g = { 5 };
     for (int i = 0; i < GN; ++i) v[i] = 0.01 * tr_gauss(&g);
-    gf_roll_fit f;
+    gf_fit_roll_result f;
     gf_status s = gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN, .L = GL }), NULL, &f);
     ck_assert(s == GF_OK || s == GF_ERR_NOCONV);
     ck_assert_int_eq(f.status, s);
@@ -561,8 +561,8 @@ START_TEST(test_roll_bad_input)
 {
     double x[GN], z[GN], v[GN], w[GN];
     roll_grid(x, z);
-    for (int i = 0; i < GN; ++i) { v[i] = gf_roll_profile(0.05, 0.08, 2.0, GL, x[i], z[i]); w[i] = 1.0; }
-    gf_roll_fit f;
+    for (int i = 0; i < GN; ++i) { v[i] = gf_fit_roll_profile(0.05, 0.08, 2.0, GL, x[i], z[i]); w[i] = 1.0; }
+    gf_fit_roll_result f;
     ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = 2, .L = GL }), NULL, &f), GF_ERR_ARG);   /* too few points */
     ck_assert_int_eq(f.status, GF_ERR_ARG);
     for (int i = 2; i < GN; ++i) w[i] = 0.0;
@@ -571,14 +571,14 @@ START_TEST(test_roll_bad_input)
     ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN, .L = 0.0 }), NULL, &f), GF_ERR_ARG);
     ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN, .L = NAN }), NULL, &f), GF_ERR_ARG);
     ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN, .L = GL }), NULL, NULL), GF_ERR_ARG);
-    gf_lm_options o = gf_lm_options_defaults();
+    gf_fit_options o = gf_fit_options_defaults();
     o.max_iter = 0;
     ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN, .L = GL }), &o, &f), GF_ERR_ARG);
     v[17] = NAN;
     ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN, .L = GL }), NULL, &f), GF_ERR_NANINF);
     /* every sample at one height: l_z is not determined */
     v[17] = 0.0;
-    for (int i = 0; i < GN; ++i) { z[i] = 5.0; v[i] = gf_roll_profile(0.05, 0.08, 2.0, GL, x[i], z[i]); }
+    for (int i = 0; i < GN; ++i) { z[i] = 5.0; v[i] = gf_fit_roll_profile(0.05, 0.08, 2.0, GL, x[i], z[i]); }
     ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN, .L = GL }), NULL, &f), GF_ERR_NOCONV);
     ck_assert_int_eq(f.lm.degenerate, 1);
 }

@@ -416,7 +416,7 @@ START_TEST(test_mass_conservation)
 {
     gf_hydro_config c = gf_hydro_config_defaults();
     c.nx = 32; c.nz = 32; c.width = 32.0; c.height = 32.0; c.lid = 1;
-    c.drive = GF_DRIVE_HORIZONTAL; c.gamma = 1.0; c.period = 7.0;
+    c.drive = GF_SCENE_DRIVE_HORIZONTAL; c.gamma = 1.0; c.period = 7.0;
     c.advection = 1; c.noise = 0.02; c.seed = 99;
     hydro_rig r = make_hydro(&c);
     set_profile(&r, bed, NULL);
@@ -459,7 +459,7 @@ static gf_hydro_config stiff_config(gf_hydro_scheme scheme, double cfl)
     /* eta from 1e-6 (u = 0) to 1e4 (u = 0.999): ten decades */
     c.eta0 = 1e-6; c.zeta0 = 1e-6; c.c = log(1e10) / (1.0 / (1.0 - STIFF_U0) - 1.0);
     c.eta_max = 1e5; c.rho_max_frac = 0.9995;
-    c.drive = GF_DRIVE_HORIZONTAL; c.gamma = 0.5; c.period = 1.0;
+    c.drive = GF_SCENE_DRIVE_HORIZONTAL; c.gamma = 0.5; c.period = 1.0;
     c.viscous_scheme = scheme; c.cfl = cfl;
     return c;
 }
@@ -832,7 +832,7 @@ START_TEST(test_walls_in_lab)
         c.nx = 2; c.nz = 16; c.width = 2.0; c.height = 4.0;
         c.periodic_x = 1; c.lid = 1; c.walls_in_lab = lab;
         c.p0 = 0.0; c.g = 1.0; c.rho_s = 1.0; c.c = 0.0; c.eta0 = 0.5; c.zeta0 = 0.0;
-        c.drive = GF_DRIVE_HORIZONTAL; c.gamma = 1.0; c.period = 2.0; c.phase = -0.5 * PI;
+        c.drive = GF_SCENE_DRIVE_HORIZONTAL; c.gamma = 1.0; c.period = 2.0; c.phase = -0.5 * PI;
         c.viscous_scheme = run == 2 ? GF_HYDRO_PLAIN : GF_HYDRO_RKL2;
         hydro_rig r = make_hydro(&c);
         set_uniform(&r, 0.6f);
@@ -890,7 +890,7 @@ START_TEST(test_bad_config)
     ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "eta_max");
     b = c; b.width = INFINITY;
     ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "width");
-    b = c; b.drive = (gf_drive_mode)7;
+    b = c; b.drive = (gf_scene_drive)7;
     ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "drive");
     b = c; b.wall[GF_HYDRO_RIGHT] = (gf_hydro_wall)9;
     ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "wall[2]");

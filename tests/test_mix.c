@@ -600,7 +600,7 @@ START_TEST(test_dispersion_recovers_diffusivity)
     enum { NX = 10, NY = 8, PER_CELL = 1000 };
     const float cx = 1.0f, cy = 1.0f, T = 2.0f;
     const double D0 = 0.02, sh = 0.8, amp = 0.3, W = NX * cx;
-    double *sums = calloc((size_t)NX * NY * GF_DISP_SUMS, sizeof(double));
+    double *sums = calloc((size_t)NX * NY * GF_MIX_DISP_SUMS, sizeof(double));
     const int n = NX * NY * PER_CELL;
     float *x0 = malloc(sizeof(float) * n), *y0 = malloc(sizeof(float) * n);
     float *x1 = malloc(sizeof(float) * n), *y1 = malloc(sizeof(float) * n);
@@ -615,7 +615,7 @@ START_TEST(test_dispersion_recovers_diffusivity)
     ck_assert_int_eq(gf_mix_dispersion_add((&(gf_mix_moves_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy, .x0 = x0, .y0 = y0, .x1 = x1, .y1 = y1, .n = n }), sums), GF_OK);
     float *D = malloc(sizeof(float) * NX * NY), *Dx = malloc(sizeof(float) * NX * NY);
     float *Dy = malloc(sizeof(float) * NX * NY);
-    gf_dispersion_stats st;
+    gf_mix_dispersion_stats st;
     ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy, .period = T, .sums = sums, .pool = 1, .min_dof = 100.0 }), D, Dx, Dy, &st), GF_OK);
     ck_assert_double_eq_tol(st.samples, n, 0.5);
     /* interior cells: a 3 x 3 block pools about 9000 samples, whose raw
@@ -638,13 +638,13 @@ START_TEST(test_dispersion_recovers_diffusivity)
      * variance of 2 (1.5 D0) T + 2 (3 D0) T plus that: 0.057 / 0.417 = 0.137 */
     ck_assert_msg(fabs(st.bias_share - 0.137) < 0.01, "bias share %g, want 0.137", st.bias_share);
     /* a cell never visited takes the grid's value */
-    memset(sums + (size_t)(3 * NX + 4) * GF_DISP_SUMS, 0, sizeof(double) * GF_DISP_SUMS);
+    memset(sums + (size_t)(3 * NX + 4) * GF_MIX_DISP_SUMS, 0, sizeof(double) * GF_MIX_DISP_SUMS);
     ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy, .period = T, .sums = sums, .pool = 0, .min_dof = 100.0 }), D, Dx, Dy, &st), GF_OK);
     ck_assert_float_eq_tol(Dx[3 * NX + 4], (float)st.dx, 1e-6f);
     /* bad input: named statuses, nothing added */
     x0[7] = NAN;
     ck_assert_int_eq(gf_mix_dispersion_add((&(gf_mix_moves_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy, .x0 = x0, .y0 = y0, .x1 = x1, .y1 = y1, .n = n }), sums), GF_ERR_NANINF);
-    ck_assert_double_eq(sums[GF_DISP_N], sums[GF_DISP_N]);
+    ck_assert_double_eq(sums[GF_MIX_DISP_N], sums[GF_MIX_DISP_N]);
     const double before = st.samples;
     ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy, .period = T, .sums = sums, .pool = 0, .min_dof = 100.0 }), D, NULL, NULL, &st), GF_OK);
     ck_assert_double_eq(st.samples, before);
@@ -652,9 +652,9 @@ START_TEST(test_dispersion_recovers_diffusivity)
     ck_assert_int_eq(gf_mix_dispersion_add((&(gf_mix_moves_desc){ .nx = NX, .ny = NY, .cx = -1.0f, .cy = cy, .x0 = x0, .y0 = y0, .x1 = x1, .y1 = y1, .n = n }), sums), GF_ERR_ARG);
     ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy, .period = 0.0f, .sums = sums, .pool = 0, .min_dof = 1.0 }), D, NULL, NULL, NULL), GF_ERR_ARG);
     ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy, .period = T, .sums = sums, .pool = 65, .min_dof = 1.0 }), D, NULL, NULL, NULL), GF_ERR_ARG);
-    sums[5 * GF_DISP_SUMS + GF_DISP_XX] = -1.0;
+    sums[5 * GF_MIX_DISP_SUMS + GF_MIX_DISP_XX] = -1.0;
     ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy, .period = T, .sums = sums, .pool = 0, .min_dof = 1.0 }), D, NULL, NULL, NULL), GF_ERR_ARG);
-    sums[5 * GF_DISP_SUMS + GF_DISP_XX] = INFINITY;
+    sums[5 * GF_MIX_DISP_SUMS + GF_MIX_DISP_XX] = INFINITY;
     ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy, .period = T, .sums = sums, .pool = 0, .min_dof = 1.0 }), D, NULL, NULL, NULL), GF_ERR_NANINF);
     free(sums); free(x0); free(y0); free(x1); free(y1); free(D); free(Dx); free(Dy);
 }
@@ -689,14 +689,14 @@ START_TEST(test_dispersion_less_the_flow)
     enum { NX = 10, NY = 8, PER_CELL = 1000 };
     const float T = 2.0f;
     const double D0 = 0.02;
-    double *g = calloc((size_t)NX * NY * GF_DISP_SUMS, sizeof(double));
-    double *f = calloc((size_t)NX * NY * GF_DISP_SUMS, sizeof(double));
+    double *g = calloc((size_t)NX * NY * GF_MIX_DISP_SUMS, sizeof(double));
+    double *f = calloc((size_t)NX * NY * GF_MIX_DISP_SUMS, sizeof(double));
     trng r = { 0x243f6a8885a308d3ull };
     strained_pairs(g, NX, NY, NX * NY * PER_CELL, D0, 1, &r);
     strained_pairs(f, NX, NY, NX * NY * 2 * PER_CELL, D0, 0, &r);
     float *D = malloc(sizeof(float) * NX * NY), *Dx = malloc(sizeof(float) * NX * NY);
     float *Dy = malloc(sizeof(float) * NX * NY);
-    gf_dispersion_stats st;
+    gf_mix_dispersion_stats st;
     ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = 1.0f, .cy = 1.0f, .period = T, .sums = g, .flow_sums = f, .pool = 1, .min_dof = 100.0 }), D, Dx, Dy, &st), GF_OK);
     /* the flow's own: (s l)^2 / 4 and (a l)^2 / 4 over 2 T */
     ck_assert_msg(close_rel(st.flow_dx, 0.25 * 0.25 / 4.0, 0.02), "flow D_x %g, want %g", st.flow_dx, 0.25 / 16.0);
@@ -719,17 +719,17 @@ START_TEST(test_dispersion_less_the_flow)
     ck_assert_msg(close_rel(st.dy, 3.0 * D0, 0.03), "grid D_y %g, want %g", st.dy, 3.0 * D0);
     /* without the flow's pairs the strain counts as diffusion: D_x too
      * large by the flow's 0.0156, half the grains' own */
-    gf_dispersion_stats s0;
+    gf_mix_dispersion_stats s0;
     ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = 1.0f, .cy = 1.0f, .period = T, .sums = g, .pool = 1, .min_dof = 100.0 }), D, Dx, Dy, &s0), GF_OK);
     ck_assert_msg(s0.dx > 1.3 * st.dx, "without the flow D_x %g, with %g", s0.dx, st.dx);
     /* a flow stronger than the grains' motion: 0, never negative */
     ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = 1.0f, .cy = 1.0f, .period = T, .sums = f, .flow_sums = g, .pool = 1, .min_dof = 100.0 }), D, Dx, Dy, &st), GF_OK);
     for (int c = 0; c < NX * NY; ++c) ck_assert_float_eq(D[c], 0.0f);
     /* bad flow sums: named statuses */
-    f[3 * GF_DISP_SUMS + GF_DISP_YY] = NAN;
+    f[3 * GF_MIX_DISP_SUMS + GF_MIX_DISP_YY] = NAN;
     ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = 1.0f, .cy = 1.0f, .period = T, .sums = g, .flow_sums = f, .pool = 1, .min_dof = 100.0 }), D, NULL, NULL, NULL),
                      GF_ERR_NANINF);
-    f[3 * GF_DISP_SUMS + GF_DISP_YY] = -1.0;
+    f[3 * GF_MIX_DISP_SUMS + GF_MIX_DISP_YY] = -1.0;
     ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = 1.0f, .cy = 1.0f, .period = T, .sums = g, .flow_sums = f, .pool = 1, .min_dof = 100.0 }), D, NULL, NULL, NULL), GF_ERR_ARG);
     free(g); free(f); free(D); free(Dx); free(Dy);
 }
@@ -752,7 +752,7 @@ START_TEST(test_bad_input)
     ck_assert_int_eq(w.index, 89);
     fl.vy[89] = 0.0f;
     /* the wrong size: a grid of one cell, no frames, no period */
-    gf_flow_desc d = fl.d;
+    gf_mix_flow_desc d = fl.d;
     d.nx = 1;
     ck_assert_int_eq(gf_mix_check(&d, &w), GF_ERR_ARG);
     ck_assert_str_eq(w.key, "nx");

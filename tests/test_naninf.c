@@ -166,7 +166,7 @@ static gf_scene bed_scene(void)
 {
     gf_scene s = gf_scene_defaults();
     s.count = 300;
-    s.drive = GF_DRIVE_NONE;
+    s.drive = GF_SCENE_DRIVE_NONE;
     s.settle_time = 0.0;
     s.lattice_spacing = 1.21;   /* rows close together: a bed within 30000 steps */
     s.lattice_jitter = 0.002;
@@ -515,7 +515,7 @@ START_TEST(test_hydro_refuses_nonfinite)
 {
     gf_hydro_config c = gf_hydro_config_defaults();
     c.nx = 16; c.nz = 20; c.width = 16.0; c.height = 40.0;
-    c.drive = GF_DRIVE_VERTICAL;
+    c.drive = GF_SCENE_DRIVE_VERTICAL;
     size_t nb = gf_hydro_bytes(&c);
     void *buf = malloc(nb), *buf2 = malloc(nb);
     gf_hydro *h, *twin;

@@ -229,12 +229,12 @@ START_TEST(test_dem_and_fields)
     IN_LIB(ds = gf_dem_get_stats(d));
     IN_LIB(v = gf_dem_get_view(d));
     ck_assert_int_eq(ds.step, settle + 150);
-    gf_field_cell cell;
+    gf_fields_cell_values cell;
     double fn = 0, ft = 0;
     IN_LIB(st = gf_fields_cell(f, -1, 3, 0, &cell));
     ck_assert_int_eq(st, GF_OK);
     ck_assert(cell.mass > 0.0);
-    IN_LIB(st = gf_fields_wall(f, -1, GF_FW_FLOOR, 3, &fn, &ft));
+    IN_LIB(st = gf_fields_wall(f, -1, GF_FIELDS_WALL_FLOOR, 3, &fn, &ft));
     IN_LIB(st = gf_fields_merge(g, f));
     ck_assert_int_eq(st, GF_OK);
     IN_LIB(gf_fields_clear(g));
@@ -293,7 +293,7 @@ START_TEST(test_hydro)
     gf_hydro_config c;
     IN_LIB(c = gf_hydro_config_defaults());
     c.nx = 24; c.nz = 20; c.width = 24.0; c.height = 40.0;
-    c.drive = GF_DRIVE_VERTICAL;
+    c.drive = GF_SCENE_DRIVE_VERTICAL;
     c.viscous_scheme = GF_HYDRO_RKL2;
     c.noise = 0.01;
     gf_status st = GF_OK;
@@ -354,7 +354,7 @@ START_TEST(test_mix)
                 vy[c] = -0.05f * (float)(i - NX / 2);
                 rho[c] = j < 8 ? 0.7f : 0.0f;
             }
-    gf_flow_desc d;
+    gf_mix_flow_desc d;
     memset(&d, 0, sizeof d);
     d.nx = NX; d.ny = NY; d.frames = F; d.cx = 1.0f; d.cy = 1.0f; d.period = 5.0f;
     d.vx = vx; d.vy = vy; d.rho = rho; d.rho_min = 0.05f; d.sample_cell = 2.0f;
@@ -396,19 +396,19 @@ START_TEST(test_fits)
         x[i] = 10.0 * i / (N - 1);
         y[i] = 2.5 * exp(-0.7 * x[i]) + 0.3;
         t[i] = pow(10.0, 4.0 * i / (N - 1));
-        rho[i] = gf_knight_rho(t[i], 0.64, 0.07, 0.3, 2.0);
+        rho[i] = gf_compaction_knight_rho(t[i], 0.64, 0.07, 0.3, 2.0);
     }
     /* Levenberg-Marquardt, analytic and by differences */
     xy lc = { x };
-    gf_lm_problem pr = { 3, N, m_exp, 1, y, NULL, &lc };
+    gf_fit_problem pr = { 3, N, m_exp, 1, y, NULL, &lc };
     const double p0[3] = { 1.0, 1.0, 0.0 };
-    gf_lm_result r;
-    gf_lm_options o;
-    IN_LIB(o = gf_lm_options_defaults());
-    IN_LIB(st = gf_lm_fit(&pr, &o, p0, &r));
+    gf_fit_result r;
+    gf_fit_options o;
+    IN_LIB(o = gf_fit_options_defaults());
+    IN_LIB(st = gf_fit_lm(&pr, &o, p0, &r));
     ck_assert_int_eq(st, GF_OK);
     pr.analytic = 0;
-    IN_LIB(st = gf_lm_fit(&pr, NULL, p0, &r));
+    IN_LIB(st = gf_fit_lm(&pr, NULL, p0, &r));
     ck_assert_int_eq(st, GF_OK);
     double r2 = 0.0;
     IN_LIB(r2 = gf_fit_r2(y, NULL, N, r.ssr));
@@ -417,18 +417,18 @@ START_TEST(test_fits)
     for (int i = 0; i < N; ++i) {
         x[i] = -9.0 + 18.0 * (i % 6) / 5.0;
         z[i] = 1.0 + (i / 6);
-        IN_LIB(v[i] = gf_roll_profile(0.1, 0.4, 0.5, 10.0, x[i], z[i]));
+        IN_LIB(v[i] = gf_fit_roll_profile(0.1, 0.4, 0.5, 10.0, x[i], z[i]));
     }
-    gf_roll_fit rf;
+    gf_fit_roll_result rf;
     IN_LIB(st = gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = N, .L = 10.0 }), NULL, &rf));
     ck_assert_int_eq(st, GF_OK);
     /* compaction laws, their fits, the onset, the reduced equation */
     gf_compaction_fit kf, lf;
     gf_compaction_onset on;
-    IN_LIB(st = gf_fit_knight(t, rho, NULL, N, 0.0, NULL, &kf));
+    IN_LIB(st = gf_compaction_fit_knight(t, rho, NULL, N, 0.0, NULL, &kf));
     ck_assert_int_eq(st, GF_OK);
-    for (int i = 0; i < N; ++i) IN_LIB(rho[i] = gf_loglaw_rho(t[i] + 10.0, 0.64, 0.2, 0.5));
-    IN_LIB(st = gf_fit_loglaw(t, rho, NULL, N, 0.0, NULL, &lf));
+    for (int i = 0; i < N; ++i) IN_LIB(rho[i] = gf_compaction_loglaw_rho(t[i] + 10.0, 0.64, 0.2, 0.5));
+    IN_LIB(st = gf_compaction_fit_loglaw(t, rho, NULL, N, 0.0, NULL, &lf));
     ck_assert_int_eq(st, GF_OK);
     IN_LIB(st = gf_compaction_find_onset(t, rho, N, &lf, 1.0, &on));
     const char *txt = NULL;

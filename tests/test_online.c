@@ -613,7 +613,7 @@ static gf_refine_config small_refine(int tracers, int periods)
 {
     gf_hydro_config m = gf_hydro_config_defaults();
     m.nx = 16; m.nz = 24; m.width = 50.0; m.height = 75.0;
-    m.drive = GF_DRIVE_VERTICAL;
+    m.drive = GF_SCENE_DRIVE_VERTICAL;
     m.phase = -0.5 * 3.14159265358979323846;
     m.walls_in_lab = 1;
     m.eta_max = 1e4;

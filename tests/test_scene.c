@@ -378,8 +378,8 @@ START_TEST(scene_smoke_parses)
     ck_assert_str_eq(sf.s.name, "smoke-200");
     ck_assert_int_eq(sf.s.count, 200);
     ck_assert(sf.s.kn == 1e5);
-    ck_assert_int_eq(sf.s.drive, GF_DRIVE_VERTICAL);
-    ck_assert_int_eq(sf.s.placement, GF_PLACE_LATTICE);
+    ck_assert_int_eq(sf.s.drive, GF_SCENE_DRIVE_VERTICAL);
+    ck_assert_int_eq(sf.s.placement, GF_SCENE_PLACE_LATTICE);
     ck_assert(sf.s.lattice_jitter == 0.02);
     ck_assert_int_eq(sf.s.cycles, 2);
     ck_assert(sf.s.dt == 1.4e-4);
@@ -397,7 +397,7 @@ START_TEST(scene_set_applies)
     int rc = scene_parse(&sf, "scenes/smoke-200.ini", SMOKE, sets, 3, err, sizeof err);
     ck_assert_msg(rc == 0, "--set rejected: %s", err);
     ck_assert_int_eq(sf.s.cycles, 5);
-    ck_assert_int_eq(sf.s.drive, GF_DRIVE_HORIZONTAL);
+    ck_assert_int_eq(sf.s.drive, GF_SCENE_DRIVE_HORIZONTAL);
     ck_assert(sf.s.skin == 0.3);
     ck_assert_int_eq(sf.s.count, 200);
     char where[600];
@@ -455,7 +455,7 @@ static void smoke_all_keys(scene_file *sf)
 {
     char err[2048] = "";
     ck_assert_msg(scene_parse(sf, "scenes/smoke-200.ini", SMOKE, NULL, 0, err, sizeof err) == 0, "%s", err);
-    sf->s.drive = GF_DRIVE_TAPS;
+    sf->s.drive = GF_SCENE_DRIVE_TAPS;
     sf->hydro.present = 1;
 }
 

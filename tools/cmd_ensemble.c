@@ -162,7 +162,7 @@ int cmd_ensemble(int argc, char **argv)
     }
     char err[2048], path[1100];
     if (scene_load(&e.sf, scene, sets, nsets, err, sizeof err)) { fprintf(stderr, "%s\n", err); scene_free(&e.sf); return 2; }
-    if (e.sf.s.drive == GF_DRIVE_NONE || e.sf.s.cycles < 1) {
+    if (e.sf.s.drive == GF_SCENE_DRIVE_NONE || e.sf.s.cycles < 1) {
         fprintf(stderr, "%s: an ensemble of phase-resolved fields needs a driven scene; accepted: drive.mode = vertical "
                 "or horizontal and run.cycles >= 1\n", scene);
         scene_free(&e.sf);

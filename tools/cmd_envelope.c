@@ -780,7 +780,7 @@ int cmd_envelope(int argc, char **argv)
     char err[2048];
     scene_file sf;
     if (scene_load(&sf, e.scene, sets, e.nsets, err, sizeof err)) { fprintf(stderr, "%s\n", err); scene_free(&sf); return 2; }
-    if (sf.s.drive != GF_DRIVE_VERTICAL && sf.s.drive != GF_DRIVE_HORIZONTAL) {
+    if (sf.s.drive != GF_SCENE_DRIVE_VERTICAL && sf.s.drive != GF_SCENE_DRIVE_HORIZONTAL) {
         fprintf(stderr, "%s: drive.mode: an envelope over Gamma and period needs a shaken scene; accepted: drive.mode = "
                 "vertical or horizontal\n", e.scene);
         scene_free(&sf);

@@ -295,7 +295,7 @@ typedef struct curve {
 static double curve_at(const curve *c, double t)
 {
     const double *p = c->f->p;
-    return c->knight ? gf_knight_rho(t, p[0], p[1], p[2], p[3]) : gf_loglaw_rho(t, p[0], p[1], p[2]);
+    return c->knight ? gf_compaction_knight_rho(t, p[0], p[1], p[2], p[3]) : gf_compaction_loglaw_rho(t, p[0], p[1], p[2]);
 }
 
 static int write_plot(const char *svg, const char *csv, const series *S, double from, const curve *cv, int ncv)
@@ -501,7 +501,7 @@ static int cmd_onset(int argc, char **argv)
         series S;
         if (read_series(files[k], &S)) { printf("]}\n"); return 2; }
         gf_compaction_fit f;
-        gf_fit_loglaw(S.t, S.rho, NULL, S.n, from, NULL, &f);
+        gf_compaction_fit_loglaw(S.t, S.rho, NULL, S.n, from, NULL, &f);
         gf_compaction_onset o;
         gf_compaction_find_onset(S.t, S.rho, S.n, &f, percent, &o);
         ok[k] = o.status == GF_OK;
@@ -510,9 +510,9 @@ static int cmd_onset(int argc, char **argv)
         printf("%s\n {\"gamma\":%g,\"file\":", k ? "," : "", gam[k]);
         jstr(stdout, files[k]);
         printf(",\"fit\":\"%s\",\"rho_c\":", fit_status(&f));
-        jnum(stdout, f.p[GF_LOGLAW_RHO_C]);
-        printf(",\"c\":"); jnum(stdout, f.p[GF_LOGLAW_C]);
-        printf(",\"K\":"); jnum(stdout, f.p[GF_LOGLAW_K]);
+        jnum(stdout, f.p[GF_COMPACTION_LOGLAW_RHO_C]);
+        printf(",\"c\":"); jnum(stdout, f.p[GF_COMPACTION_LOGLAW_C]);
+        printf(",\"K\":"); jnum(stdout, f.p[GF_COMPACTION_LOGLAW_K]);
         printf(",\"onset_status\":\"%s\",\"onset_t\":", gf_status_str(o.status));
         jnum(stdout, o.t);
         printf(",\"onset_rho\":"); jnum(stdout, o.rho);
@@ -658,9 +658,9 @@ int cmd_fit(int argc, char **argv)
     if (!S.sorted) fprintf(stderr, "granflow fit: %s: rows not in increasing t; sorted by t\n", path);
 
     gf_compaction_fit main_fit, kfit;
-    if (knight) gf_fit_knight(S.t, S.rho, NULL, S.n, from, NULL, &main_fit);
-    else gf_fit_loglaw(S.t, S.rho, NULL, S.n, from, NULL, &main_fit);
-    if (also_knight) gf_fit_knight(S.t, S.rho, NULL, S.n, 0.0, NULL, &kfit);
+    if (knight) gf_compaction_fit_knight(S.t, S.rho, NULL, S.n, from, NULL, &main_fit);
+    else gf_compaction_fit_loglaw(S.t, S.rho, NULL, S.n, from, NULL, &main_fit);
+    if (also_knight) gf_compaction_fit_knight(S.t, S.rho, NULL, S.n, 0.0, NULL, &kfit);
 
     printf("{\"file\":");
     jstr(stdout, path);
@@ -668,7 +668,7 @@ int cmd_fit(int argc, char **argv)
     json_fit(stdout, &main_fit, knight, from);
     if (loglaw) {
         printf(",\"one_over_K\":");
-        jnum(stdout, 1.0 / main_fit.p[GF_LOGLAW_K]);
+        jnum(stdout, 1.0 / main_fit.p[GF_COMPACTION_LOGLAW_K]);
     }
     if (also_knight) {
         printf(",\"knight\":{");
@@ -676,27 +676,27 @@ int cmd_fit(int argc, char **argv)
         /* Knight = log law in t + tau: c = A/B, K = exp(1/B) / tau. The
          * hydrodynamic reading tau = c eta0 / F = 1 / K holds for B >> 1. */
         const double *k = kfit.p, *l = main_fit.p;
-        double ab = k[GF_KNIGHT_A] / k[GF_KNIGHT_B], Kk = exp(1.0 / k[GF_KNIGHT_B]) / k[GF_KNIGHT_TAU];
+        double ab = k[GF_COMPACTION_KNIGHT_A] / k[GF_COMPACTION_KNIGHT_B], Kk = exp(1.0 / k[GF_COMPACTION_KNIGHT_B]) / k[GF_COMPACTION_KNIGHT_TAU];
         printf("},\"mapping\":{\"c\":");
-        jnum(stdout, l[GF_LOGLAW_C]);
+        jnum(stdout, l[GF_COMPACTION_LOGLAW_C]);
         printf(",\"A_over_B\":");
         jnum(stdout, ab);
         printf(",\"c_rel_diff\":");
-        jnum(stdout, l[GF_LOGLAW_C] / ab - 1.0);
+        jnum(stdout, l[GF_COMPACTION_LOGLAW_C] / ab - 1.0);
         printf(",\"tau_knight\":");
-        jnum(stdout, k[GF_KNIGHT_TAU]);
+        jnum(stdout, k[GF_COMPACTION_KNIGHT_TAU]);
         printf(",\"tau_hydro\":");   /* c eta0 / F = 1 / K */
-        jnum(stdout, 1.0 / l[GF_LOGLAW_K]);
+        jnum(stdout, 1.0 / l[GF_COMPACTION_LOGLAW_K]);
         printf(",\"tau_late_time\":");   /* exp(1/B) / K, the exact late-time identity */
-        jnum(stdout, exp(1.0 / k[GF_KNIGHT_B]) / l[GF_LOGLAW_K]);
+        jnum(stdout, exp(1.0 / k[GF_COMPACTION_KNIGHT_B]) / l[GF_COMPACTION_LOGLAW_K]);
         printf(",\"K\":");
-        jnum(stdout, l[GF_LOGLAW_K]);
+        jnum(stdout, l[GF_COMPACTION_LOGLAW_K]);
         printf(",\"K_knight\":");
         jnum(stdout, Kk);
         printf(",\"K_rel_diff\":");
-        jnum(stdout, l[GF_LOGLAW_K] / Kk - 1.0);
+        jnum(stdout, l[GF_COMPACTION_LOGLAW_K] / Kk - 1.0);
         printf(",\"rho_c_diff\":");
-        jnum(stdout, l[GF_LOGLAW_RHO_C] - k[GF_KNIGHT_RHO_C]);
+        jnum(stdout, l[GF_COMPACTION_LOGLAW_RHO_C] - k[GF_COMPACTION_KNIGHT_RHO_C]);
         printf("}");
     }
     int rc = fit_failed(&main_fit) || (also_knight && fit_failed(&kfit)) ? 1 : 0;

@@ -162,7 +162,7 @@ static int plan(plan_args *a, int argc, char **argv)
         row("hydro", what, (double)gf_hydro_bytes(&c), &tb, &tt);
         if (!nx) {   /* no fields stage: the flow is the model's, on its grid */
             nx = c.nx; ny = c.nz; cx = c.width / c.nx; cy = c.height / c.nz;
-            frames = s->drive == GF_DRIVE_NONE ? 1 : s->frames_per_cycle;
+            frames = s->drive == GF_SCENE_DRIVE_NONE ? 1 : s->frames_per_cycle;
         }
     } else {
         row("hydro", "(no [hydro] section)", 0, &tb, &tt);
@@ -181,7 +181,7 @@ static int plan(plan_args *a, int argc, char **argv)
         const size_t n = (size_t)nx * ny * frames;
         float *z = calloc(n ? n : 1, sizeof(float));
         if (!z) { fprintf(stderr, "granflow plan: out of memory\n"); scene_free(&sf); return 1; }
-        gf_flow_desc d;
+        gf_mix_flow_desc d;
         memset(&d, 0, sizeof d);
         d.nx = nx; d.ny = ny; d.frames = frames; d.cx = (float)cx; d.cy = (float)cy;
         d.period = (float)gf_scene_cycle_time(s); d.vx = z; d.vy = z;

@@ -371,7 +371,7 @@ static int gff_l2(const char *path, flat_doc *d, char *err, size_t errlen)
     for (int fr = 0; fr < k.frames; ++fr)
         for (int iy = 0; iy < k.ny; ++iy)
             for (int ix = 0; ix < k.nx; ++ix) {
-                gf_field_cell c;
+                gf_fields_cell_values c;
                 if (gf_fields_cell(ff.f, fr, ix, iy, &c) != GF_OK || !(c.mass > 0)) continue;
                 const double q[4] = { c.phi, c.vx, c.vy, c.T };
                 for (int j = 0; j < 4; ++j) sum[j] += q[j] * q[j];

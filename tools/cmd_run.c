@@ -203,7 +203,7 @@ static double bulk_packing(const gf_dem *dem, const gf_scene *s)
     double xa = 2 * d, xb = s->width - 2 * d, ya = 2 * d, yb = top - 3 * d;
     if (!(xb > xa && yb > ya)) return NAN;
     double a = 0.0;
-    for (int i = 0; i < n; ++i) a += gf_disk_rect_area(v.x[i], v.y[i], gf_dem_view_r(&v, i), xa, xb, ya, yb);
+    for (int i = 0; i < n; ++i) a += gf_fields_disk_rect_area(v.x[i], v.y[i], gf_dem_view_r(&v, i), xa, xb, ya, yb);
     return a / ((xb - xa) * (yb - ya));
 }
 
@@ -267,7 +267,7 @@ static int on_checkpoint(void *ctx, const gf_dem *dem, long done, long samples)
         if (cnt) memcpy(mix + sizeof m + 2 * n, c->pm->lacey, 2 * sizeof(double) * cnt);
         parts[np++] = (ck_part){ "mix", mix, mb };
         const dispersion *d = &c->pm->disp;
-        const size_t cells = (size_t)d->nx * d->ny * GF_DISP_SUMS;
+        const size_t cells = (size_t)d->nx * d->ny * GF_MIX_DISP_SUMS;
         const size_t db2 = 2 * sizeof(int64_t) + 16 * sizeof(float) * n + 8 * sizeof(int) * n +
                            2 * DISP_LAGS * sizeof(double) * cells;
         dsp = malloc(db2);
@@ -383,7 +383,7 @@ static int resume_from(const char *path, const run_ckpt *c, gf_dem *dem, fields_
         /* the dispersion so far; a checkpoint of a build before it has none:
          * the sums then start with the next cycle */
         dispersion *d = &pm->disp;
-        const size_t cells = (size_t)d->nx * d->ny * GF_DISP_SUMS;
+        const size_t cells = (size_t)d->nx * d->ny * GF_MIX_DISP_SUMS;
         p = ckfile_find(&f, "dispersion", &b);
         if (p) {
             int64_t dc[2];
@@ -480,7 +480,7 @@ static int write_after_run(const run_args *a, const gf_scene *s, gf_dem *dem, fi
             snprintf(path, sizeof path, "%s/fields-first.gff", a->out);
             if (fields_file_write(path, ff_first, err, sizeof err)) { fprintf(stderr, "%s\n", err); bad = 1; }
         }
-        if (s->drive == GF_DRIVE_TAPS) {
+        if (s->drive == GF_SCENE_DRIVE_TAPS) {
             char path[1100], tmp[1200];
             snprintf(path, sizeof path, "%s/taps.csv", a->out);
             FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, sizeof err);
@@ -553,7 +553,7 @@ int cmd_run(int argc, char **argv)
     /* the first half's samples, for the estimate's own spread (fields-first.gff) */
     fields_file ff_first;
     memset(&ff_first, 0, sizeof ff_first);
-    if (a.out && s->drive != GF_DRIVE_TAPS && s->drive != GF_DRIVE_NONE && s->cycles >= 2 &&
+    if (a.out && s->drive != GF_SCENE_DRIVE_TAPS && s->drive != GF_SCENE_DRIVE_NONE && s->cycles >= 2 &&
         fields_file_new(&ff_first, &sf, err, sizeof err)) {
         fprintf(stderr, "%s\n", err);
         fields_file_free(&ff); free(buf); scene_free(&sf);
@@ -563,10 +563,10 @@ int cmd_run(int argc, char **argv)
     drive_opts o;
     memset(&o, 0, sizeof o);
     o.threads = a.threads; o.quiet = a.quiet; o.samples_per_frame = a.samples_per_frame;
-    if (s->drive == GF_DRIVE_TAPS) { o.on_cycle = on_tap; o.ctx = &taps; }
+    if (s->drive == GF_SCENE_DRIVE_TAPS) { o.on_cycle = on_tap; o.ctx = &taps; }
     particle_mix pmix;
     memset(&pmix, 0, sizeof pmix);
-    if (a.out && s->drive != GF_DRIVE_TAPS && s->drive != GF_DRIVE_NONE) {
+    if (a.out && s->drive != GF_SCENE_DRIVE_TAPS && s->drive != GF_SCENE_DRIVE_NONE) {
         if (particle_mix_init(&pmix, s)) {
             fprintf(stderr, "%s: out of memory\n", a.scene);
             fields_file_free(&ff); free(buf); scene_free(&sf);
@@ -655,7 +655,7 @@ int cmd_run(int argc, char **argv)
              ds.mean_com_y_driven, ds.max_overlap / dmean, ds.rebuilds, gf_simd_level(), a.threads, res.samples,
              res.fields_s, res.fields_s / cyc, (res.wall_s - res.fields_s) / cyc,
              res.interrupted ? "interrupted" : st == GF_OK ? "ok" : gf_status_str(st));
-    if (s->drive == GF_DRIVE_TAPS) {
+    if (s->drive == GF_SCENE_DRIVE_TAPS) {
         size_t l = strlen(json);
         snprintf(json + l, sizeof json - l, ",\"taps\":%ld,\"phi_first\":%.6g,\"phi_last\":%.6g", taps.n,
                  taps.n ? taps.phi[0] : NAN, taps.n ? taps.phi[taps.n - 1] : NAN);

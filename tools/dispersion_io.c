@@ -16,7 +16,7 @@ int dispersion_new(dispersion *d, int nx, int ny, double cx, double cy, double p
 {
     memset(d, 0, sizeof *d);
     d->nx = nx; d->ny = ny; d->cx = cx; d->cy = cy; d->period = period;
-    const size_t n = (size_t)nx * ny * GF_DISP_SUMS;
+    const size_t n = (size_t)nx * ny * GF_MIX_DISP_SUMS;
     for (int l = 0; l < DISP_LAGS; ++l)
         for (int h = 0; h < 2; ++h)
             if (!(d->sums[l][h] = calloc(n, sizeof(double)))) { dispersion_free(d); return -1; }
@@ -32,7 +32,7 @@ void dispersion_free(dispersion *d)
 int dispersion_add(dispersion *d, const dispersion *a)
 {
     if (a->nx != d->nx || a->ny != d->ny || a->cx != d->cx || a->cy != d->cy || a->period != d->period) return -1;
-    const size_t n = (size_t)d->nx * d->ny * GF_DISP_SUMS;
+    const size_t n = (size_t)d->nx * d->ny * GF_MIX_DISP_SUMS;
     for (int l = 0; l < DISP_LAGS; ++l)
         for (int h = 0; h < 2; ++h)
             for (size_t k = 0; k < n; ++k) d->sums[l][h][k] += a->sums[l][h][k];
@@ -44,7 +44,7 @@ int dispersion_add(dispersion *d, const dispersion *a)
 
 void dispersion_get(const dispersion *d, int l, int h, double *out)
 {
-    const size_t n = (size_t)d->nx * d->ny * GF_DISP_SUMS;
+    const size_t n = (size_t)d->nx * d->ny * GF_MIX_DISP_SUMS;
     for (size_t k = 0; k < n; ++k)
         out[k] = h < 0 ? d->sums[l][0][k] + d->sums[l][1][k] : d->sums[l][h][k];
 }
@@ -64,10 +64,10 @@ int dispersion_write(const char *path, const dispersion *d, char *err, size_t er
         for (int h = 0; h < 2; ++h)
             for (int j = 0; j < d->ny; ++j)
                 for (int i = 0; i < d->nx; ++i) {
-                    const double *s = d->sums[l][h] + ((size_t)j * d->nx + i) * GF_DISP_SUMS;
-                    if (s[GF_DISP_N] == 0.0) continue;
+                    const double *s = d->sums[l][h] + ((size_t)j * d->nx + i) * GF_MIX_DISP_SUMS;
+                    if (s[GF_MIX_DISP_N] == 0.0) continue;
                     fprintf(fp, "%d,%d,%d,%d,%.17g,%.17g,%.17g,%.17g,%.17g\n", dispersion_lags[l], h, i, j,
-                            s[GF_DISP_N], s[GF_DISP_X], s[GF_DISP_Y], s[GF_DISP_XX], s[GF_DISP_YY]);
+                            s[GF_MIX_DISP_N], s[GF_MIX_DISP_X], s[GF_MIX_DISP_Y], s[GF_MIX_DISP_XX], s[GF_MIX_DISP_YY]);
                 }
     return file_commit(fp, tmp, path, err, errlen);
 }
@@ -136,7 +136,7 @@ int dispersion_read(const char *path, dispersion *d, char *err, size_t errlen)
                      ny);
             goto out;
         }
-        memcpy(d->sums[l][h] + ((size_t)j * nx + i) * GF_DISP_SUMS, v, sizeof v);
+        memcpy(d->sums[l][h] + ((size_t)j * nx + i) * GF_MIX_DISP_SUMS, v, sizeof v);
     }
     if (r < 0) { snprintf(err, errlen, "%s:%d: a line longer than %zu bytes", path, ln + 1, sizeof line); goto out; }
     rc = 0;

@@ -16,7 +16,7 @@ typedef struct dispersion {
     double cx, cy, period;
     long cycles;                   /* driven cycles the sums have seen */
     double pair_r2;                /* mean square distance of the pairs' neighbours (0: not recorded) */
-    double *sums[DISP_LAGS][2];    /* nx ny GF_DISP_SUMS each: per lag, half 0 and half 1 */
+    double *sums[DISP_LAGS][2];    /* nx ny GF_MIX_DISP_SUMS each: per lag, half 0 and half 1 */
 } dispersion;
 
 /* Zeroed sums for a grid. 0, or -1 (out of memory). */
@@ -26,7 +26,7 @@ void dispersion_free(dispersion *d);
  * for another grid or period. */
 int dispersion_add(dispersion *d, const dispersion *a);
 /* The sums of lag index l, half h (0, 1; -1: both added), into out (nx ny
- * GF_DISP_SUMS doubles). */
+ * GF_MIX_DISP_SUMS doubles). */
 void dispersion_get(const dispersion *d, int l, int h, double *out);
 int dispersion_write(const char *path, const dispersion *d, char *err, size_t errlen);
 /* Reads path; every line checked (what, which line, what is accepted).

@@ -15,13 +15,13 @@
 #include "raster.h"
 #include "fileutil.h"
 
-static double pick(const gf_field_cell *c, int q) { return q == 0 ? c->vx : q == 1 ? c->vy : c->phi; }
+static double pick(const gf_fields_cell_values *c, int q) { return q == 0 ? c->vx : q == 1 ? c->vy : c->phi; }
 
 /* The cell of a (the model) at the centre of cell (ix, iy) of b (the
  * reference): the same cell on one grid, the coarse cell holding it when the
  * model's grid is coarser, a cell of the fine grid when finer (the grids
  * cover the same container: fields_compare checks). */
-static void model_cell(const gf_fields *a, const gf_fields *b, int fr, int ix, int iy, gf_field_cell *m)
+static void model_cell(const gf_fields *a, const gf_fields *b, int fr, int ix, int iy, gf_fields_cell_values *m)
 {
     const gf_fields_dims ka = gf_fields_get_dims(a), kb = gf_fields_get_dims(b);
     int i = ix, j = iy;
@@ -53,7 +53,7 @@ static void frame_sums(const gf_fields *a, const gf_fields *b, int fr, double sq
     den[0] = den[1] = den[2] = 0.0;
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
-            gf_field_cell m, r;
+            gf_fields_cell_values m, r;
             model_cell(a, b, fr, ix, iy, &m);
             gf_fields_cell(b, fr, ix, iy, &r);
             if (r.mass <= 0) continue;
@@ -96,7 +96,7 @@ static double percentile(const gf_fields *b, int q, int fr, int pct)
     for (int f = f0; f <= f1; ++f)
         for (int iy = 0; iy < k.ny; ++iy)
             for (int ix = 0; ix < k.nx; ++ix) {
-                gf_field_cell c;
+                gf_fields_cell_values c;
                 gf_fields_cell(b, f, ix, iy, &c);
                 if (c.mass > 0 && (fr != -1 || c.phi >= 0.3)) v[n++] = fabs(pick(&c, q));
             }
@@ -144,7 +144,7 @@ static int picture(const gf_fields *a, const gf_fields *b, int q, int rows, cons
             const int oy = mt + row * (th + gy);
             for (int iy = 0; iy < rows; ++iy)
                 for (int ix = 0; ix < k.nx; ++ix) {
-                    gf_field_cell c;
+                    gf_fields_cell_values c;
                     if (row) gf_fields_cell(src, fr, ix, iy, &c);
                     else model_cell(a, b, fr, ix, iy, &c);
                     uint8_t rgb[3];

@@ -29,7 +29,7 @@ static const double BED_PHI = 0.3;
 typedef struct grid_view {
     gf_fields_dims k;
     int frames;
-    gf_field_cell *cyc;   /* cycle average per cell */
+    gf_fields_cell_values *cyc;   /* cycle average per cell */
 } grid_view;
 
 static int load(grid_view *g, const gf_fields *f)
@@ -60,7 +60,7 @@ convection_check fields_convection(const gf_fields *f, const gf_scene *s)
     const double near = 2.0 * mean_diameter(s), w = g.k.nx * g.k.cx;
     for (int iy = 0; iy < g.k.ny; ++iy)
         for (int ix = 0; ix < g.k.nx; ++ix) {
-            const gf_field_cell *q = &g.cyc[(size_t)iy * g.k.nx + ix];
+            const gf_fields_cell_values *q = &g.cyc[(size_t)iy * g.k.nx + ix];
             if (q->phi < BED_PHI) continue;
             double x = (ix + 0.5) * g.k.cx;
             if (x > w / 3.0 && x < 2.0 * w / 3.0) { c.vz_center += q->vy; c.cells_center++; }
@@ -106,7 +106,7 @@ void fields_summary_json(FILE *fp, const fields_file *ff)
         for (int iy = 0; iy < k.ny; ++iy)
             for (int ix = 0; ix < k.nx; ++ix) {
                 if (g.cyc[(size_t)iy * k.nx + ix].phi < BED_PHI) continue;
-                gf_field_cell c;
+                gf_fields_cell_values c;
                 gf_fields_cell(f, fr, ix, iy, &c);
                 if (c.mass <= 0.0) continue;
                 double y = (iy + 0.5) * k.cy, dwall = side_dist(&k, ix);
@@ -162,7 +162,7 @@ void fields_summary_json(FILE *fp, const fields_file *ff)
                     for (int ix = a; ix < b; ++ix) {
                         double x = (ix + 0.5) * k.cx;
                         if (which == 2 && !(x > w / 3.0 && x < 2.0 * w / 3.0)) continue;
-                        gf_field_cell c;
+                        gf_fields_cell_values c;
                         gf_fields_cell(f, fr, ix, iy, &c);
                         sum += c.phi;
                         m++;
@@ -211,14 +211,14 @@ void fields_summary_json(FILE *fp, const fields_file *ff)
         double *pz = px + nc, *pv = pz + nc;
         for (int iy = 0; iy < k.ny; ++iy)
             for (int ix = 0; ix < k.nx; ++ix) {
-                const gf_field_cell *c = &g.cyc[(size_t)iy * k.nx + ix];
+                const gf_fields_cell_values *c = &g.cyc[(size_t)iy * k.nx + ix];
                 if (c->phi < BED_PHI) continue;
                 px[m] = (ix + 0.5) * k.cx - 0.5 * w;
                 pz[m] = (iy + 0.5) * k.cy;
                 pv[m] = c->vy;
                 m++;
             }
-        gf_roll_fit rf;
+        gf_fit_roll_result rf;
         gf_status st = gf_fit_roll(&(gf_fit_roll_desc){ .x = px, .z = pz, .v = pv, .n = (long)m,
                 .L = 0.5 * w }, NULL, &rf);
         fprintf(fp, ",\n \"roll_fit\":{\"status\":\"%s\",\"cells\":%zu,\"v0\":", gf_status_str(st), m);

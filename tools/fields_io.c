@@ -41,7 +41,7 @@ double fields_phi_max(const gf_fields *f)
                 double s = 0.0;
                 for (int b = 0; b < 3; ++b)
                     for (int a = 0; a < 3; ++a) {
-                        gf_field_cell c;
+                        gf_fields_cell_values c;
                         gf_fields_cell(f, fr, ix + a, iy + b, &c);
                         s += c.phi;
                     }

@@ -11,7 +11,7 @@
 #include "raster.h"
 
 /* Fields of every cell of frame fr (-1: the cycle average), row by row. */
-static void load_frame(const gf_fields *f, int fr, gf_field_cell *cells)
+static void load_frame(const gf_fields *f, int fr, gf_fields_cell_values *cells)
 {
     gf_fields_dims k = gf_fields_get_dims(f);
     for (int iy = 0; iy < k.ny; ++iy)
@@ -20,11 +20,11 @@ static void load_frame(const gf_fields *f, int fr, gf_field_cell *cells)
 
 static const char CSV_HEAD[] = "ix,iy,x,y,phi,vx,vy,T,sxx,sxy,syy\n";
 
-static void csv_rows(FILE *fp, const gf_fields_dims *k, int fr, const gf_field_cell *cells)
+static void csv_rows(FILE *fp, const gf_fields_dims *k, int fr, const gf_fields_cell_values *cells)
 {
     for (int iy = 0; iy < k->ny; ++iy)
         for (int ix = 0; ix < k->nx; ++ix) {
-            const gf_field_cell *c = &cells[(size_t)iy * k->nx + ix];
+            const gf_fields_cell_values *c = &cells[(size_t)iy * k->nx + ix];
             if (fr >= 0) fprintf(fp, "%d,", fr);
             fprintf(fp, "%d,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", ix, iy, (ix + 0.5) * k->cx,
                     (iy + 0.5) * k->cy, c->phi, c->vx, c->vy, c->T, c->sxx, c->sxy, c->syy);
@@ -32,7 +32,7 @@ static void csv_rows(FILE *fp, const gf_fields_dims *k, int fr, const gf_field_c
 }
 
 /* legacy VTK, structured points with cell data */
-static int write_vtk(const char *dir, const gf_fields_dims *k, int fr, const gf_field_cell *cells, char *err,
+static int write_vtk(const char *dir, const gf_fields_dims *k, int fr, const gf_fields_cell_values *cells, char *err,
                      size_t errlen)
 {
     char path[1100], tmp[1200];
@@ -63,7 +63,7 @@ static int cmp_double(const void *p, const void *q)
     return a < b ? -1 : (a > b ? 1 : 0);
 }
 
-static double pick(const gf_field_cell *c, int q) { return q == 0 ? c->vx : q == 1 ? c->vy : q == 2 ? c->T : c->phi; }
+static double pick(const gf_fields_cell_values *c, int q) { return q == 0 ? c->vx : q == 1 ? c->vy : q == 2 ? c->T : c->phi; }
 
 /* 10 x 10 montage of the frames of one cycle (fewer frames: as many tiles as
  * frames). Signed fields: black = -max, mid grey = 0, white = +max; T and phi
@@ -165,7 +165,7 @@ static int write_montage(const char *dir, const gf_fields_dims *kp, int nshow, i
 /* cycle-averaged velocity as arrows (red) over phi (grey, white = the
  * largest phi); an arrow of a cell's width is the 95th percentile of the
  * speed in the bed (phi >= 0.3), longer ones are drawn at 1.5 widths */
-static int write_velocity(const char *dir, const gf_fields_dims *kp, int nshow, const gf_field_cell *avg,
+static int write_velocity(const char *dir, const gf_fields_dims *kp, int nshow, const gf_fields_cell_values *avg,
                           double *speed_scale, char *err, size_t errlen)
 {
     const gf_fields_dims k = *kp;
@@ -176,7 +176,7 @@ static int write_velocity(const char *dir, const gf_fields_dims *kp, int nshow, 
     size_t ns = 0;
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
-            const gf_field_cell c = avg[(size_t)iy * k.nx + ix];
+            const gf_fields_cell_values c = avg[(size_t)iy * k.nx + ix];
             if (c.phi >= 0.3) sp[ns++] = hypot(c.vx, c.vy);
             if (c.phi > pmax) pmax = c.phi;
         }
@@ -199,7 +199,7 @@ static int write_velocity(const char *dir, const gf_fields_dims *kp, int nshow, 
     const int ox = ml, oy = mt;
     for (int iy = 0; iy < nshow; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
-            const gf_field_cell c = avg[(size_t)iy * k.nx + ix];
+            const gf_fields_cell_values c = avg[(size_t)iy * k.nx + ix];
             uint8_t g[3];
             rs_map_grey(c.phi / pmax, NULL, g);
             rs_fill(&cv, ox + ix * S, oy + (nshow - 1 - iy) * S, S, S, g);
@@ -207,7 +207,7 @@ static int write_velocity(const char *dir, const gf_fields_dims *kp, int nshow, 
     static const uint8_t red[3] = { 220, 30, 30 }, blue[3] = { 30, 30, 220 };
     for (int iy = 0; iy < nshow; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
-            const gf_field_cell c = avg[(size_t)iy * k.nx + ix];
+            const gf_fields_cell_values c = avg[(size_t)iy * k.nx + ix];
             if (c.phi < 0.05) continue;
             double cx = ox + (ix + 0.5) * S, cy = oy + (nshow - 1 - iy + 0.5) * S;
             double len = S * hypot(c.vx, c.vy) / vref, ang = atan2(-c.vy, c.vx);
@@ -258,7 +258,7 @@ int fields_rows_shown(const gf_fields *f)
         for (int fr = 0; fr < k.frames && top <= iy; ++fr) {
             double a = 0.0;
             for (int ix = 0; ix < k.nx; ++ix) {
-                gf_field_cell c;
+                gf_fields_cell_values c;
                 gf_fields_cell(f, fr, ix, iy, &c);
                 a += c.phi;
             }
@@ -283,7 +283,7 @@ int fields_write_all(const char *dir, const gf_fields *f, int formats, char *err
 {
     const gf_fields_dims k = gf_fields_get_dims(f);
     const size_t n = (size_t)k.nx * k.ny, ncell = n * k.frames;
-    gf_field_cell *cells = malloc(sizeof(gf_field_cell) * n);
+    gf_fields_cell_values *cells = malloc(sizeof(gf_fields_cell_values) * n);
     double *vals = malloc(sizeof(double) * 4 * ncell);
     char path[1100], tmp[1200];
     FILE *fp = NULL;

@@ -25,7 +25,7 @@ gf_hydro_config hydro_config(const scene_file *sf, int driven)
     c.p0 = h->p0; c.rho_c = h->rho_c; c.c = h->c; c.eta0 = h->eta0; c.zeta0 = h->zeta0;
     c.rho_s = h->material_density;
     c.g = s->g;
-    c.drive = driven ? s->drive : GF_DRIVE_NONE;
+    c.drive = driven ? s->drive : GF_SCENE_DRIVE_NONE;
     c.gamma = s->gamma;
     c.period = s->period;
     c.phase = -0.5 * PI;   /* the particle walls: offset A (1 - cos w t), acceleration A w^2 cos w t */

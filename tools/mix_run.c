@@ -166,7 +166,7 @@ int mix_set_option(mix_opts *o, const gf_arg *a)
 /* ---- the flow ----------------------------------------------------------- */
 
 typedef struct flow_data {
-    gf_flow_desc d;
+    gf_mix_flow_desc d;
     float *vx, *vy, *rho, *diff;
     double *phi_avg;        /* cycle-averaged solid fraction per cell */
     int nshow;              /* rows the pictures show */
@@ -249,7 +249,7 @@ static int dispersion_for(const char *src, const mix_opts *o, const fields_file 
 static int flow_pair_sums(const flow_data *fd, const char *path, double r2, int npairs, long steps_opt, int maxlag,
                           double *out[4], char *err, size_t errlen)
 {
-    const gf_flow_desc *d = &fd->d;
+    const gf_mix_flow_desc *d = &fd->d;
     const size_t cells = (size_t)d->nx * d->ny, np = (size_t)npairs;
     void *buf = NULL;
     float *x = malloc(sizeof(float) * 2 * np), *y = malloc(sizeof(float) * 2 * np);
@@ -279,7 +279,7 @@ static int flow_pair_sums(const flow_data *fd, const char *path, double r2, int 
     int done_p = 0;
     for (int l = 0; l < 4 && (1 << l) <= maxlag; ++l) {
         const int L = 1 << l;   /* 1, 2, 4, 8 */
-        if (!(out[l] = calloc(cells * GF_DISP_SUMS, sizeof(double)))) { snprintf(err, errlen, "out of memory"); goto done; }
+        if (!(out[l] = calloc(cells * GF_MIX_DISP_SUMS, sizeof(double)))) { snprintf(err, errlen, "out of memory"); goto done; }
         gf_mix_advect(m, x, y, 2 * npairs, &(gf_mix_advect_desc){ .t0 = (double)done_p * d->period,
                 .periods = L - done_p, .steps = steps, .noise = 0 });
         done_p = L;
@@ -329,14 +329,14 @@ static int flow_from_fields(const fields_file *ff, const char *path, const mix_o
     for (int fr = 0; fr < F; ++fr)
         for (int iy = 0; iy < k.ny; ++iy)
             for (int ix = 0; ix < k.nx; ++ix) {
-                gf_field_cell c;
+                gf_fields_cell_values c;
                 gf_fields_cell(ff->f, o->average ? -1 : fr, ix, iy, &c);
                 const size_t i = (size_t)fr * cells + (size_t)iy * k.nx + ix;
                 fd->vx[i] = (float)c.vx;
                 fd->vy[i] = (float)c.vy;
                 fd->rho[i] = (float)c.phi;
             }
-    gf_flow_desc *d = &fd->d;
+    gf_mix_flow_desc *d = &fd->d;
     d->nx = k.nx; d->ny = k.ny; d->frames = F;
     d->cx = (float)k.cx; d->cy = (float)k.cy;
     d->period = (float)gf_scene_cycle_time(sc);
@@ -369,7 +369,7 @@ static int flow_from_fields(const fields_file *ff, const char *path, const mix_o
     }
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
-            gf_field_cell c;
+            gf_fields_cell_values c;
             gf_fields_cell(ff->f, -1, ix, iy, &c);
             const size_t i = (size_t)iy * k.nx + ix;
             fd->phi_avg[i] = c.phi;
@@ -503,7 +503,7 @@ static int half_curves(const char *gff, const dispersion *dsp, int l, const mix_
     for (int fr = 0; fr < ka.frames; ++fr)
         if (gf_fields_samples(fa.f, fr) <= 0 || gf_fields_samples(fb.f, fr) <= 0) { rc = 1; goto out; }
     if (dsp && dsp->sums[0][0]) {
-        ds = malloc(sizeof(double) * (size_t)dsp->nx * dsp->ny * GF_DISP_SUMS);
+        ds = malloc(sizeof(double) * (size_t)dsp->nx * dsp->ny * GF_MIX_DISP_SUMS);
         if (!ds) { snprintf(err, errlen, "out of memory"); goto out; }
     }
     for (int h = 0; h < 2; ++h) {
@@ -523,7 +523,7 @@ static int lag_sums(const dispersion *d, int l, double *out)
 {
     dispersion_get(d, l, -1, out);
     double cnt = 0.0;
-    for (size_t c = 0; c < (size_t)d->nx * d->ny; ++c) cnt += out[c * GF_DISP_SUMS + GF_DISP_N];
+    for (size_t c = 0; c < (size_t)d->nx * d->ny; ++c) cnt += out[c * GF_MIX_DISP_SUMS + GF_MIX_DISP_N];
     return cnt > 0.0;
 }
 
@@ -893,7 +893,7 @@ static void json_cycles(FILE *fp, const char *key, int c)
 static int choose_lag(const fields_file *ff, const mix_opts *o, dispersion *dsp, const truth *tr, double **dtot_out,
                       int *dlag_used, int *dlag_idx, int *lag_chosen, double r_lag_rms[][2], char *err, size_t errlen)
 {
-    double *dtot = *dtot_out = malloc(sizeof(double) * (size_t)dsp->nx * dsp->ny * GF_DISP_SUMS);
+    double *dtot = *dtot_out = malloc(sizeof(double) * (size_t)dsp->nx * dsp->ny * GF_MIX_DISP_SUMS);
     if (!dtot) { snprintf(err, errlen, "out of memory"); return -1; }
     int l = 0;
     while (l + 1 < DISP_LAGS && dispersion_lags[l] < (o->dlag ? o->dlag : 4)) ++l;
@@ -1141,10 +1141,10 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
         fprintf(js, "  \"dispersion_cycles\": %ld,\n  \"dispersion_pool\": %ld,\n  \"dispersion_lag\": %ld,\n"
                 "  \"dispersion_flow_pairs\": %ld,\n  \"dispersion_pair_r2\": %.5g,\n"
                 "  \"dispersion_by_lag\": [", dsp.cycles, o->dpool, (long)dlag_used, o->flow_pairs, dsp.pair_r2);
-        double *tmp_s = malloc(sizeof(double) * (size_t)dsp.nx * dsp.ny * GF_DISP_SUMS);
+        double *tmp_s = malloc(sizeof(double) * (size_t)dsp.nx * dsp.ny * GF_MIX_DISP_SUMS);
         float *tmp_d = malloc(sizeof(float) * (size_t)dsp.nx * dsp.ny);
         for (int l = 0; tmp_s && tmp_d && l < DISP_LAGS; ++l) {
-            gf_dispersion_stats st;
+            gf_mix_dispersion_stats st;
             dispersion_get(&dsp, l, -1, tmp_s);
             if (gf_mix_dispersion_field(&(gf_mix_dispersion_desc){ .nx = dsp.nx, .ny = dsp.ny, .cx = (float)dsp.cx,
                     .cy = (float)dsp.cy, .period = (float)(dispersion_lags[l] * dsp.period), .sums = tmp_s,

@@ -26,7 +26,7 @@ typedef struct mix_opts {
     double rho_min;       /* solid fraction below which a cell is empty */
     int average;          /* the cycle-averaged flow instead of the phase frames */
     int bilinear;         /* GF_MIX_BILINEAR instead of GF_MIX_CONSERVATIVE */
-    int no_project;       /* keep the flow's mean divergence (gf_flow_desc.project off) */
+    int no_project;       /* keep the flow's mean divergence (gf_mix_flow_desc.project off) */
     int quiet;
 } mix_opts;
 

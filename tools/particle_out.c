@@ -250,10 +250,10 @@ static int begin_snapshots(particle_out *po, long start, long total, char *err, 
 {
     const particle_out_opts *o = &po->o;
     const gf_scene *s = po->s;
-    if (s->drive == GF_DRIVE_NONE || s->cycles < 1) {
+    if (s->drive == GF_SCENE_DRIVE_NONE || s->cycles < 1) {
         snprintf(err, errlen, "granflow run: --snapshot-png needs driven cycles (phases of the drive cycle); this "
                  "run has %s; accepted: a scene with drive.mode other than none and run.cycles >= 1",
-                 s->drive == GF_DRIVE_NONE ? "drive.mode = none" : "run.cycles = 0");
+                 s->drive == GF_SCENE_DRIVE_NONE ? "drive.mode = none" : "run.cycles = 0");
         return -1;
     }
     long lo = o->have_cycles ? o->cyc_lo : s->cycles, hi = o->have_cycles ? o->cyc_hi : s->cycles;
@@ -302,7 +302,7 @@ static int begin_snapshots(particle_out *po, long start, long total, char *err, 
     }
     /* a fixed view for every picture: the container over its whole stroke */
     const double A = gf_scene_amplitude(s), pad = 0.04 * s->width + s->diameter_max;
-    const int horiz = s->drive == GF_DRIVE_HORIZONTAL;
+    const int horiz = s->drive == GF_SCENE_DRIVE_HORIZONTAL;
     po->view_x0 = -pad;
     po->view_x1 = s->width + (horiz ? 2 * A : 0.0) + pad;
     po->view_y0 = -pad;

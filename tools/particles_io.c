@@ -46,7 +46,7 @@ int particles_parse(particle_set *ps, const char *path, const char *text, char *
         }
         if (ps->n == cap) {
             cap = cap ? 2 * cap : 1024;
-            if (cap > GF_MAX_PARTICLES * 2 || grow(ps, cap)) {
+            if (cap > GF_SCENE_MAX_PARTICLES * 2 || grow(ps, cap)) {
                 snprintf(err, errlen, "%s:%d: out of memory", path, line);
                 return -1;
             }

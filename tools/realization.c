@@ -25,7 +25,7 @@ int realization_fields(const scene_file *sf0, uint64_t seed, const char *path, i
     scene_file sf = *sf0;
     sf.s.seed = seed;
     memset(&sf.ini, 0, sizeof sf.ini);   /* messages without line numbers; the caller's ini stays */
-    const int drives = sf0->s.drive != GF_DRIVE_TAPS && sf0->s.drive != GF_DRIVE_NONE;
+    const int drives = sf0->s.drive != GF_SCENE_DRIVE_TAPS && sf0->s.drive != GF_SCENE_DRIVE_NONE;
     if (!drives) disp_path = NULL;
     /* a run kept from before its dispersion was recorded is made again */
     if (resume && access(path, F_OK) == 0 &&

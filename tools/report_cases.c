@@ -150,10 +150,10 @@ int report_particles(report *r, char *err, size_t errlen)
     if (load_scene(r, "smoke-200.ini", 0, &sf, err, errlen)) return -1;
     /* the collision: two disks, no gravity, no drive, walls far away */
     gf_scene s = sf.s;
-    s.count = 2; s.diameter_min = s.diameter_max = 1.0; s.g = 0.0; s.drive = GF_DRIVE_NONE;
+    s.count = 2; s.diameter_min = s.diameter_max = 1.0; s.g = 0.0; s.drive = GF_SCENE_DRIVE_NONE;
     s.settle_time = 0.0; s.cycles = 0; s.allow_unstable_dt = 1;
     const double m = s.areal_density * PI * 0.25;
-    const double tc = gf_contact_time(s.kn, s.gamma_n, m, m), e_exact = gf_contact_restitution(s.kn, s.gamma_n, m, m);
+    const double tc = gf_dem_contact_time(s.kn, s.gamma_n, m, m), e_exact = gf_dem_contact_restitution(s.kn, s.gamma_n, m, m);
     static const int div[] = { 10, 20, 50, 100, 200 };
     enum { ND = 5 };
     double tl[ND], el[ND], td[ND], ed[ND], ee[ND], dfl[ND], t2[ND], e2[ND], d2[ND];
@@ -235,7 +235,7 @@ int report_particles(report *r, char *err, size_t errlen)
     report_figure(r, "particles", &P,
         "An isolated head-on collision of two diameter-1 disks of smoke-200's contacts (kn %.3g, gamma_n %.3g) at "
         "dt = t_c/10 ... t_c/200: the measured restitution against e = exp(-gamma_n t_c/2) = %.5f "
-        "(gf_contact_restitution), the largest departure of the energy balance (kinetic + elastic + dissipated) from "
+        "(gf_dem_contact_restitution), the largest departure of the energy balance (kinetic + elastic + dissipated) from "
         "its start, and the same velocity-Verlet collision stepped in double precision in tools/ as an independent "
         "reference (fastest of five repeats each). The double scheme's error falls steadily: %.2g at t_c/10, %.2g at "
         "t_c/50, %.2g at t_c/200. The float library's, with the pair meeting at x = 10 (mid-container), does not: "
@@ -279,7 +279,7 @@ static void on_cycle_rec(void *ctx, const gf_dem *dem, long c)
         for (size_t i = 0; i < q->nsums; ++i) dst[i] = cur[i] - q->prev[i];
         for (int iy = 0; iy < q->ny; ++iy)
             for (int ix = 0; ix < q->nx; ++ix) {
-                gf_field_cell fc;
+                gf_fields_cell_values fc;
                 gf_fields_cell(q->scratch.f, -1, ix, iy, &fc);
                 double *v = q->val + 3 * ((size_t)(c - 1) * q->cells + (size_t)iy * q->nx + ix);
                 v[0] = fc.phi; v[1] = fc.vx; v[2] = fc.vy;
@@ -344,7 +344,7 @@ static void model_vs_particles(const gf_fields *model, const gf_fields *part, in
     double nv = 0.0, dv = 0.0, np = 0.0, dp = 0.0;
     for (int iy = 0; iy < P.ny; ++iy)
         for (int ix = 0; ix < P.nx; ++ix) {
-            gf_field_cell pc;
+            gf_fields_cell_values pc;
             gf_fields_cell(part, -1, ix, iy, &pc);
             if (pc.phi < 0.3) continue;
             double phi = 0.0, mvx = 0.0, mvy = 0.0;
@@ -353,7 +353,7 @@ static void model_vs_particles(const gf_fields *model, const gf_fields *part, in
                 for (int b = 0; b < f; ++b) {
                     int mx = ix * f + a, my = iy * f + b;
                     if (mx >= M.nx || my >= M.ny) continue;
-                    gf_field_cell mc;
+                    gf_fields_cell_values mc;
                     gf_fields_cell(model, -1, mx, my, &mc);
                     phi += mc.phi; mvx += mc.phi * mc.vx; mvy += mc.phi * mc.vy;
                     n++;
@@ -465,7 +465,7 @@ int report_fields_mixing(report *r, char *err, size_t errlen)
             }
             rt[i + 1] = rt[i] + r1.wall_s;
             for (int c = 0; c < q.cells; ++c) {
-                gf_field_cell fc;
+                gf_fields_cell_values fc;
                 gf_fields_cell(f1.f, -1, c % q.nx, c / q.nx, &fc);
                 double *v = rq.val + 3 * ((size_t)i * q.cells + c);
                 v[0] = fc.phi; v[1] = fc.vx; v[2] = fc.vy;
@@ -1034,7 +1034,7 @@ int report_stability(report *r, char *err, size_t errlen)
 {
     /* the particles: smoke-200's bed settled 8 time units, no drive */
     gf_scene s = gf_scene_defaults();
-    s.drive = GF_DRIVE_NONE; s.settle_time = 0.0;
+    s.drive = GF_SCENE_DRIVE_NONE; s.settle_time = 0.0;
     size_t nb = gf_dem_bytes(&s);
     void *buf = malloc(nb);
     gf_dem *d = NULL;

@@ -36,7 +36,7 @@ static const key_def KEYS[] = {
     { "particles", "diameter_min", K_NUM, OFF(diameter_min), 1, "a number in (0, 100]", {0}, {0}, 0 },
     { "particles", "diameter_max", K_NUM, OFF(diameter_max), 1, "a number in [diameter_min, 100]", {0}, {0}, 0 },
     { "particles", "areal_density", K_NUM, OFF(areal_density), 1, "a number in (0, 1e6]", {0}, {0}, 0 },
-    { "particles", "placement", K_ENUM, OFF(placement), 1, "lattice or file", { "lattice", "file" }, { GF_PLACE_LATTICE, GF_PLACE_FILE }, 0 },
+    { "particles", "placement", K_ENUM, OFF(placement), 1, "lattice or file", { "lattice", "file" }, { GF_SCENE_PLACE_LATTICE, GF_SCENE_PLACE_FILE }, 0 },
     { "particles", "lattice_spacing", K_NUM, OFF(lattice_spacing), 2, "a number in (diameter_max, container.width]", {0}, {0}, 0 },
     { "particles", "lattice_jitter", K_NUM, OFF(lattice_jitter), 0, "a number >= 0 with 2 jitter + diameter_max < lattice_spacing", {0}, {0}, 0 },
     { "particles", "file", K_PATH, 0, 3, "a path to a CSV with header x,y,vx,vy,w,d", {0}, {0}, 0 },
@@ -48,7 +48,7 @@ static const key_def KEYS[] = {
     { "contact", "mu", K_NUM, OFF(mu), 1, "a number in [0, 100]", {0}, {0}, 0 },
     { "container", "width", K_NUM, OFF(width), 1, "a number in [2 diameter_max, 1e6]", {0}, {0}, 0 },
     { "container", "height", K_NUM, OFF(height), 1, "0 (open top) or a number in [2 diameter_max, 1e6]", {0}, {0}, 0 },
-    { "drive", "mode", K_ENUM, OFF(drive), 1, "vertical, horizontal, taps or none", { "none", "vertical", "horizontal", "taps" }, { GF_DRIVE_NONE, GF_DRIVE_VERTICAL, GF_DRIVE_HORIZONTAL, GF_DRIVE_TAPS }, 0 },
+    { "drive", "mode", K_ENUM, OFF(drive), 1, "vertical, horizontal, taps or none", { "none", "vertical", "horizontal", "taps" }, { GF_SCENE_DRIVE_NONE, GF_SCENE_DRIVE_VERTICAL, GF_SCENE_DRIVE_HORIZONTAL, GF_SCENE_DRIVE_TAPS }, 0 },
     { "drive", "tap_rest", K_NUM, OFF(tap_rest), 0, "a number in [0, 1e6] (time at rest after each tap)", {0}, {0}, 0 },
     { "drive", "gamma", K_NUM, OFF(gamma), 4, "a number in [0, 1000]", {0}, {0}, 0 },
     { "drive", "period", K_NUM, OFF(period), 1, "a number in (0, 1e6]", {0}, {0}, 0 },
@@ -131,7 +131,7 @@ static int parse_entry(scene_file *sf, const key_def *k, ini_entry *e, char *err
     switch (k->type) {
     case K_STR: {
         size_t len = strlen(v);
-        int ok = len > 0 && len < GF_NAME_MAX;
+        int ok = len > 0 && len < GF_SCENE_NAME_MAX;
         for (const char *c = v; *c && ok; ++c)
             ok = isalnum((unsigned char)*c) || *c == '-' || *c == '_' || *c == '.';
         if (!ok) goto bad;
@@ -292,9 +292,9 @@ static int finish(scene_file *sf, char *err, size_t errlen)
         const key_def *k = &KEYS[q];
         const int particle_key = !strcmp(k->section, "particles") || !strcmp(k->section, "contact");
         int need = (k->required == 1 && !(sf->hydro_mode && particle_key)) || (k->required == 5 && sf->hydro_mode) ||
-                   (k->required == 2 && sf->s.placement == GF_PLACE_LATTICE && !sf->hydro_mode) ||
-                   (k->required == 3 && sf->s.placement == GF_PLACE_FILE && !sf->hydro_mode) ||
-                   (k->required == 4 && sf->s.drive != GF_DRIVE_NONE);
+                   (k->required == 2 && sf->s.placement == GF_SCENE_PLACE_LATTICE && !sf->hydro_mode) ||
+                   (k->required == 3 && sf->s.placement == GF_SCENE_PLACE_FILE && !sf->hydro_mode) ||
+                   (k->required == 4 && sf->s.drive != GF_SCENE_DRIVE_NONE);
         if (need && !ini_find(f, k->section, k->key)) {
             snprintf(err, errlen, "%s: missing key '%s' in [%s]; accepted: %s", f->path, k->key,
                      k->section, k->accepted);
@@ -315,7 +315,7 @@ static int finish(scene_file *sf, char *err, size_t errlen)
     }
     for (int i = 0; i < f->nsec; ++i) sf->hydro.present |= !strcmp(f->sec[i].name, "hydro");
     if (sf->hydro.present && hydro_check(sf, err, errlen)) return -1;
-    if (sf->s.placement == GF_PLACE_LATTICE && !sf->hydro_mode) {
+    if (sf->s.placement == GF_SCENE_PLACE_LATTICE && !sf->hydro_mode) {
         const gf_scene *s = &sf->s;
         /* gf_scene_check holds lattice_spacing <= width: one column at least */
         double cd = floor(s->width / s->lattice_spacing);
@@ -409,7 +409,7 @@ void scene_write(FILE *fp, const scene_file *sf)
     fprintf(fp, "[scene]\nname = %s\ndimension = %d\nseed = %" PRIu64 "\n\n", s->name, s->dimension, s->seed);
     fprintf(fp, "[particles]\ncount = %d\ndiameter_min = %s\ndiameter_max = %s\nareal_density = %s\n",
             s->count, num(s->diameter_min).s, num(s->diameter_max).s, num(s->areal_density).s);
-    if (s->placement == GF_PLACE_LATTICE)
+    if (s->placement == GF_SCENE_PLACE_LATTICE)
         fprintf(fp, "placement = lattice\nlattice_spacing = %s\nlattice_jitter = %s\n\n",
                 num(s->lattice_spacing).s, num(s->lattice_jitter).s);
     else
@@ -418,7 +418,7 @@ void scene_write(FILE *fp, const scene_file *sf)
             num(s->kn).s, num(s->gamma_n).s, num(s->kt).s, num(s->gamma_t).s, num(s->mu).s);
     fprintf(fp, "[container]\nwidth = %s\nheight = %s\n\n", num(s->width).s, num(s->height).s);
     fprintf(fp, "[drive]\nmode = %s\ngamma = %s\nperiod = %s\n", drives[s->drive], num(s->gamma).s, num(s->period).s);
-    if (s->drive == GF_DRIVE_TAPS) fprintf(fp, "tap_rest = %s\n", num(s->tap_rest).s);
+    if (s->drive == GF_SCENE_DRIVE_TAPS) fprintf(fp, "tap_rest = %s\n", num(s->tap_rest).s);
     fprintf(fp, "\n");
     fprintf(fp, "[gravity]\ng = %s\n\n", num(s->g).s);
     fprintf(fp, "[run]\ndt = %s\nsettle_time = %s\ncycles = %d\nframes_per_cycle = %d\n",

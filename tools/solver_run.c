@@ -33,7 +33,7 @@ gf_dem *make_solver(scene_file *sf, void **buf_out)
                 "see gf_dem_dt_limit); accepted: dt <= %.4g (t_c / 50 = %.4g for the lightest pair is the "
                 "usual choice)\n",
                 scene_where(sf, "run.dt", where, sizeof where), s->dt, gf_dem_dt_limit(s), gf_dem_dt_limit(s),
-                gf_contact_time(s->kn, s->gamma_n, mmin, mmin) / 50.0);
+                gf_dem_contact_time(s->kn, s->gamma_n, mmin, mmin) / 50.0);
         free(buf);
         return NULL;
     }
@@ -42,7 +42,7 @@ gf_dem *make_solver(scene_file *sf, void **buf_out)
         free(buf);
         return NULL;
     }
-    if (s->placement == GF_PLACE_LATTICE) {
+    if (s->placement == GF_SCENE_PLACE_LATTICE) {
         st = gf_dem_place_lattice(dem);
         if (st != GF_OK) {
             fprintf(stderr, "%s: the lattice does not fit the container\n", sf->ini.path);
@@ -126,7 +126,7 @@ gf_status drive_solver(gf_dem *dem, const gf_scene *s, gf_fields *fld, const dri
 {
     long settle = gf_scene_settle_steps(s), per = gf_scene_cycle_steps(s);
     long total = settle + per * (long)s->cycles;
-    int frames = s->drive == GF_DRIVE_NONE ? 1 : s->frames_per_cycle;
+    int frames = s->drive == GF_SCENE_DRIVE_NONE ? 1 : s->frames_per_cycle;
     long every = per / ((long)(o->samples_per_frame > 0 ? o->samples_per_frame : 5) * frames);
     if (every < 1) every = 1;
     memset(r, 0, sizeof *r);

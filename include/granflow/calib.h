@@ -12,7 +12,7 @@
  *     kinetic) of the bed's interior (frame, cell)s against rho, fitted as
  *     ln P = ln p0 - ln(1 - rho/rho_c) (relative errors: P spans decades);
  *     the start point scans rho_c / rho_max over 1.0005 .. 1.5 (201 values,
- *     ln p0 in closed form for each), gf_lm_fit polishes it with
+ *     ln p0 in closed form for each), gf_fit_lm polishes it with
  *     rho_c in (rho_max, 1].
  *  2. c, eta0: local viscosities eta_i = -s_xz / (dv_x/dz + dv_z/dx), the
  *     derivatives by central differences over the neighbouring cells, over
@@ -33,7 +33,7 @@
  *
  * Only (frame, cell)s whose cycle-averaged rho >= 0.3 count (the bed);
  * "interior" leaves out two mean diameters along every wall (the lid only
- * when the scene has one). Standard errors are gf_lm_fit's, carried to p0
+ * when the scene has one). Standard errors are gf_fit_lm's, carried to p0
  * and eta0 by the delta method (se_p0 = p0 se(ln p0)).
  *
  * Memory: gf_calib_bytes; every array lives in the caller's buffer, nothing
@@ -66,7 +66,7 @@ typedef struct gf_calib_result {
     int frame_lo, frame_hi;    /**< the frames fitted; -1, -1: the cycle average */
     double rho_max;            /**< largest rho of the bed's interior */
 
-    gf_status st_pressure;     /**< the pressure fit's gf_lm_fit status (GF_ERR_ARG: under 3 points) */
+    gf_status st_pressure;     /**< the pressure fit's gf_fit_lm status (GF_ERR_ARG: under 3 points) */
     long n_pressure;           /**< (frame, cell)s of the fit */
     double p0, se_p0;          /**< pressure scale */
     double rho_c, se_rho_c;    /**< close packing (1.01 rho_max when the fit failed) */

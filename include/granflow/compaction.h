@@ -19,7 +19,7 @@
  * B >> 1; for B = 0.3 the two taus differ by exp(3.3) = 28.
  *
  * Memory: nothing to plan. The fits keep their state on the stack (a
- * gf_lm_fit() and a scan over a fixed grid), the integrators a few doubles;
+ * gf_fit_lm() and a scan over a fixed grid), the integrators a few doubles;
  * every array is the caller's. Nothing is allocated, printed or timed.
  *
  * Data order: the fits take time series in non-decreasing t, so the points
@@ -43,21 +43,21 @@ extern "C" {
  * t >= 0 and B >= 0); NaN elsewhere or for a NaN argument. Units: t and tau
  * the same (taps); rho_c and A the unit of rho; B dimensionless.
  */
-double gf_knight_rho(double t, double rho_c, double A, double B, double tau);
+double gf_compaction_knight_rho(double t, double rho_c, double A, double B, double tau);
 
 /**
  * The log law rho_c - c / ln(K t). Defined for K t > 1 (the logarithm must
  * be positive; at K t = 1 it diverges); NaN for K t <= 1 or a NaN argument.
  * Units: K is 1 / (unit of t); c the unit of rho.
  */
-double gf_loglaw_rho(double t, double rho_c, double c, double K);
+double gf_compaction_loglaw_rho(double t, double rho_c, double c, double K);
 
 /* ---- fits -------------------------------------------------------------- */
 
-/** Parameter indices of gf_compaction_fit::p for gf_fit_knight(). */
-enum { GF_KNIGHT_RHO_C = 0, GF_KNIGHT_A = 1, GF_KNIGHT_B = 2, GF_KNIGHT_TAU = 3 };
-/** Parameter indices of gf_compaction_fit::p for gf_fit_loglaw(). */
-enum { GF_LOGLAW_RHO_C = 0, GF_LOGLAW_C = 1, GF_LOGLAW_K = 2 };
+/** Parameter indices of gf_compaction_fit::p for gf_compaction_fit_knight(). */
+enum { GF_COMPACTION_KNIGHT_RHO_C = 0, GF_COMPACTION_KNIGHT_A = 1, GF_COMPACTION_KNIGHT_B = 2, GF_COMPACTION_KNIGHT_TAU = 3 };
+/** Parameter indices of gf_compaction_fit::p for gf_compaction_fit_loglaw(). */
+enum { GF_COMPACTION_LOGLAW_RHO_C = 0, GF_COMPACTION_LOGLAW_C = 1, GF_COMPACTION_LOGLAW_K = 2 };
 
 /** A trend is significant when the slope of rho against ln(1 + t / t_ref)
  *  is this many of its standard errors above zero (one-sided p ~ 0.0013
@@ -88,13 +88,13 @@ const char *gf_compaction_issue_str(gf_compaction_issue issue);
 /** Human description of an issue. Never NULL. */
 const char *gf_compaction_issue_describe(gf_compaction_issue issue);
 
-/** Outcome of gf_fit_knight() and gf_fit_loglaw(). Filled on every return;
+/** Outcome of gf_compaction_fit_knight() and gf_compaction_fit_loglaw(). Filled on every return;
  *  parameters are NaN when no fit was made (issues ARG .. NO_TREND). */
 typedef struct gf_compaction_fit {
     gf_status status;           /**< the value the fit returned */
     gf_compaction_issue issue;  /**< what the fit found (see gf_compaction_issue) */
     int nparams;                /**< 4 (Knight) or 3 (log law) */
-    double p[4];                /**< Knight: rho_c, A, B, tau; log law: rho_c, c, K (GF_KNIGHT_*, GF_LOGLAW_*) */
+    double p[4];                /**< Knight: rho_c, A, B, tau; log law: rho_c, c, K (GF_COMPACTION_KNIGHT_*, GF_COMPACTION_LOGLAW_*) */
     double se[4];               /**< standard errors of p (delta method from the fitted form, see below) */
     double cov[4][4];           /**< covariance of p */
     double rms;                 /**< sqrt(SSR / sum w), units of rho (plain rms for unit weights) */
@@ -109,7 +109,7 @@ typedef struct gf_compaction_fit {
                                      t_ref the smallest positive used t (see GF_COMPACTION_TREND_Z) */
     double scan_ssr;            /**< SSR at the best grid point of the start scan */
     int iterations;             /**< Levenberg-Marquardt iterations */
-    gf_lm_result lm;            /**< the fit in its own parameters q: Knight (rho_c, ln A, ln B, ln tau),
+    gf_fit_result lm;            /**< the fit in its own parameters q: Knight (rho_c, ln A, ln B, ln tau),
                                      log law (rho_c, ln c, ln K); bits of at_bound / undetermined refer to q */
 } gf_compaction_fit;
 
@@ -136,7 +136,7 @@ typedef struct gf_compaction_fit {
  * A > 0 (rho_c free: it is the curve's asymptote, and noisy data scatter
  * above the curve). On more than 2000 points the scan uses every k-th.
  *
- * Polish: gf_lm_fit() with the analytic Jacobian in q = (rho_c, ln A, ln B,
+ * Polish: gf_fit_lm() with the analytic Jacobian in q = (rho_c, ln A, ln B,
  * ln tau), so A, B, tau > 0 by construction. The
  * covariance of p = (rho_c, A, B, tau) is G cov(q) G, G = diag(1, A, B, tau)
  * (the linearised covariance does not depend on the parametrisation).
@@ -149,27 +149,27 @@ typedef struct gf_compaction_fit {
  * @return GF_OK (issue OK, WEAK or AT_BOUND); GF_ERR_ARG, GF_ERR_NANINF or
  *         GF_ERR_NOCONV with the issue saying why (see gf_compaction_issue).
  */
-gf_status gf_fit_knight(const double *t, const double *rho, const double *w, long n, double from_t,
-                        const gf_lm_options *opt, gf_compaction_fit *out);
+gf_status gf_compaction_fit_knight(const double *t, const double *rho, const double *w, long n, double from_t,
+                        const gf_fit_options *opt, gf_compaction_fit *out);
 
 /**
  * Fits the log law rho_c - c / ln(K t) to the points with t >= @p from_t and
  * t > 0 (t <= 0 lies outside the law's domain and is not used). At least 4
- * used points. Checks as gf_fit_knight().
+ * used points. Checks as gf_compaction_fit_knight().
  *
  * Start point: for fixed K the law is linear in (rho_c, c); ln(K t_min) is
  * scanned over 160 log-spaced values in [1e-2, 1e3] (K t_min > 1 keeps every
  * used point in the domain) with c > 0.
  *
- * Polish: gf_lm_fit() with the analytic Jacobian in q = (rho_c, ln c, ln K),
+ * Polish: gf_fit_lm() with the analytic Jacobian in q = (rho_c, ln c, ln K),
  * ln K >= -ln t_min (a trial point on that bound has an
  * infinite residual and is rejected). Covariance of p = (rho_c, c, K) by
  * G = diag(1, c, K).
  *
- * Parameters and return as gf_fit_knight().
+ * Parameters and return as gf_compaction_fit_knight().
  */
-gf_status gf_fit_loglaw(const double *t, const double *rho, const double *w, long n, double from_t,
-                        const gf_lm_options *opt, gf_compaction_fit *out);
+gf_status gf_compaction_fit_loglaw(const double *t, const double *rho, const double *w, long n, double from_t,
+                        const gf_fit_options *opt, gf_compaction_fit *out);
 
 /* ---- where the late-time law starts to hold --------------------------- */
 
@@ -183,7 +183,7 @@ typedef struct gf_compaction_onset {
 } gf_compaction_onset;
 
 /**
- * Given a late-time log-law fit @p fit (from gf_fit_loglaw on t >= some T),
+ * Given a late-time log-law fit @p fit (from gf_compaction_fit_loglaw on t >= some T),
  * walks back from the last point and stops at the first point where the fit
  * deviates from the data by more than @p percent per cent of the data,
  * |rho_fit(t_i) - rho_i| > percent / 100 rho_i (or where the law is not

@@ -268,10 +268,10 @@ void gf_dem_reset_max_overlap(gf_dem *dem);
 double gf_dem_dt_limit(const gf_scene *s);
 
 /** Contact time t_c = pi / sqrt(kn/m_eff - gamma_n^2/4) of a pair of masses m1, m2. */
-double gf_contact_time(double kn, double gamma_n, double m1, double m2);
+double gf_dem_contact_time(double kn, double gamma_n, double m1, double m2);
 
 /** Restitution e = exp(-gamma_n t_c / 2) of a pair (linear spring-dashpot). */
-double gf_contact_restitution(double kn, double gamma_n, double m1, double m2);
+double gf_dem_contact_restitution(double kn, double gamma_n, double m1, double m2);
 
 #ifdef __cplusplus
 }

@@ -29,7 +29,7 @@
  * Cost (bench_fields): a sample costs about 170 ns a particle against 14 ns
  * a particle for a step; at five samples a frame (vshake-2000: 500 samples a
  * cycle of 50 000 steps) that is 12 % on top of the stepping. Memory: frames
- * x cells x (GF_FS_COUNT + the wall sums) 64-bit integers, 35.6 MB for
+ * x cells x (GF_FIELDS_SUM_COUNT + the wall sums) 64-bit integers, 35.6 MB for
  * vshake-2000 (100 frames of 50 x 80 cells).
  */
 #ifndef GRANFLOW_FIELDS_H
@@ -46,10 +46,10 @@ extern "C" {
 typedef struct gf_fields gf_fields;
 
 /** Sums per (frame, cell). */
-enum { GF_FS_AREA, GF_FS_MASS, GF_FS_PX, GF_FS_PY, GF_FS_KXX, GF_FS_KXY, GF_FS_KYY,
-       GF_FS_CXX, GF_FS_CXY, GF_FS_CYY, GF_FS_DISS, GF_FS_COUNT };
+enum { GF_FIELDS_SUM_AREA, GF_FIELDS_SUM_MASS, GF_FIELDS_SUM_PX, GF_FIELDS_SUM_PY, GF_FIELDS_SUM_KXX, GF_FIELDS_SUM_KXY, GF_FIELDS_SUM_KYY,
+       GF_FIELDS_SUM_CXX, GF_FIELDS_SUM_CXY, GF_FIELDS_SUM_CYY, GF_FIELDS_SUM_DISS, GF_FIELDS_SUM_COUNT };
 /** Walls of the wall cells. */
-enum { GF_FW_FLOOR, GF_FW_LID, GF_FW_LEFT, GF_FW_RIGHT, GF_FW_COUNT };
+enum { GF_FIELDS_WALL_FLOOR, GF_FIELDS_WALL_LID, GF_FIELDS_WALL_LEFT, GF_FIELDS_WALL_RIGHT, GF_FIELDS_WALL_COUNT };
 
 /** Grid of an accumulator. */
 typedef struct gf_fields_dims {
@@ -57,16 +57,16 @@ typedef struct gf_fields_dims {
     int nx, ny;            /**< cells across and up */
     double cx, cy;         /**< cell edges (cx = width / nx, cy = [grid] cell) */
     int wall_cells;        /**< 2 nx + 2 ny */
-    size_t nsums;          /**< integers in the sums: frames (1 + nx ny GF_FS_COUNT + 2 wall_cells) */
+    size_t nsums;          /**< integers in the sums: frames (1 + nx ny GF_FIELDS_SUM_COUNT + 2 wall_cells) */
 } gf_fields_dims;
 
 /** One cell's fields. Cells no particle touched have mass 0 and zero fields. */
-typedef struct gf_field_cell {
+typedef struct gf_fields_cell_values {
     double phi, vx, vy, T;
     double sxx, sxy, syy;  /**< total stress (kinetic + contact), compression positive */
     double mass;           /**< mean mass in the cell */
     double diss;           /**< dissipated power per area */
-} gf_field_cell;
+} gf_fields_cell_values;
 
 /** Grid of @p s: nx = round(width / cell), ny from the height of the
  *  container (or, with an open top, twice the height of the packed bed). */
@@ -119,14 +119,14 @@ long gf_fields_samples(const gf_fields *f, int frame);
 
 /** Fields of cell (ix, iy) in @p frame, or the cycle average with frame = -1
  *  (every frame weighted by its samples). */
-gf_status gf_fields_cell(const gf_fields *f, int frame, int ix, int iy, gf_field_cell *out);
+gf_status gf_fields_cell(const gf_fields *f, int frame, int ix, int iy, gf_fields_cell_values *out);
 
 /** Mean normal and tangential force on wall cell @p k of @p wall in @p frame
  *  (-1: cycle average). The normal force pushes the wall outwards when > 0. */
 gf_status gf_fields_wall(const gf_fields *f, int frame, int wall, int k, double *fn, double *ft);
 
 /** Area of the disk (x0, y0, r) inside the rectangle [xa, xb] x [ya, yb], exact. */
-double gf_disk_rect_area(double x0, double y0, double r, double xa, double xb, double ya, double yb);
+double gf_fields_disk_rect_area(double x0, double y0, double r, double xa, double xb, double ya, double yb);
 
 #ifdef __cplusplus
 }

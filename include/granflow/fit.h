@@ -5,7 +5,7 @@
  *
  * Memory: nothing to plan. The fitter calls the model one point at a time
  * and accumulates the normal equations as it goes, so it keeps no per-point
- * storage; its whole state (at most GF_LM_MAX_PARAMS^2 doubles) lives on the
+ * storage; its whole state (at most GF_FIT_MAX_PARAMS^2 doubles) lives on the
  * stack of the call. The caller's data arrays are only read.
  *
  * Determinism: points are always visited in index order, so the same inputs
@@ -21,7 +21,7 @@ extern "C" {
 #endif
 
 /** Most parameters one fit can have. */
-#define GF_LM_MAX_PARAMS 8
+#define GF_FIT_MAX_PARAMS 8
 
 /**
  * Model of point @p i at parameters @p p (nparams values).
@@ -31,7 +31,7 @@ extern "C" {
  * start point that is an error (GF_ERR_NANINF); at a trial point the step is
  * rejected and a shorter one tried.
  */
-typedef double (*gf_lm_model_fn)(void *ctx, long i, const double *p, double *dfdp);
+typedef double (*gf_fit_model_fn)(void *ctx, long i, const double *p, double *dfdp);
 
 /**
  * A least-squares problem: minimise
@@ -41,18 +41,18 @@ typedef double (*gf_lm_model_fn)(void *ctx, long i, const double *p, double *dfd
  * With w == NULL every w_i is 1. Points with w_i == 0 are skipped entirely
  * (the model is not called there and y_i may be anything, NaN included).
  */
-typedef struct gf_lm_problem {
-    int nparams;           /**< parameters, 1 .. GF_LM_MAX_PARAMS */
+typedef struct gf_fit_problem {
+    int nparams;           /**< parameters, 1 .. GF_FIT_MAX_PARAMS */
     long n;                /**< points; at least nparams of them with w_i > 0 */
-    gf_lm_model_fn model;  /**< required */
+    gf_fit_model_fn model;  /**< required */
     int analytic;          /**< nonzero: model fills dfdp; 0: central differences */
     const double *y;       /**< n data values, or NULL (all 0) */
     const double *w;       /**< n weights >= 0 (typically 1 / sigma_i^2), or NULL (all 1) */
     void *ctx;             /**< passed to model untouched */
-} gf_lm_problem;
+} gf_fit_problem;
 
-/** Options of gf_lm_fit(); take gf_lm_options_defaults() and change fields. */
-typedef struct gf_lm_options {
+/** Options of gf_fit_lm(); take gf_fit_options_defaults() and change fields. */
+typedef struct gf_fit_options {
     int max_iter;          /**< most iterations (Jacobian evaluations), >= 1; default 200 */
     double xtol;           /**< converged when |S dp| <= xtol |S p|, S = sqrt(diag(J^T W J)); default 1e-10 */
     double ftol;           /**< converged when the actual and the predicted reduction of SSR
@@ -64,18 +64,18 @@ typedef struct gf_lm_options {
                                 a step); default 1e-6 */
     double rank_tol;       /**< a pivot of the unit-diagonal normal matrix below this marks a
                                 parameter the data do not determine; default 1e-10 */
-    double lower[GF_LM_MAX_PARAMS]; /**< lower bounds; default -INFINITY */
-    double upper[GF_LM_MAX_PARAMS]; /**< upper bounds; default +INFINITY */
-} gf_lm_options;
+    double lower[GF_FIT_MAX_PARAMS]; /**< lower bounds; default -INFINITY */
+    double upper[GF_FIT_MAX_PARAMS]; /**< upper bounds; default +INFINITY */
+} gf_fit_options;
 
-/** Outcome of gf_lm_fit(). Filled on every return; on GF_ERR_ARG and on
+/** Outcome of gf_fit_lm(). Filled on every return; on GF_ERR_ARG and on
  *  GF_ERR_NANINF at the start point, p is the start point (or NaN) and the
  *  figures are NaN. */
-typedef struct gf_lm_result {
-    gf_status status;      /**< the value gf_lm_fit() returned */
-    double p[GF_LM_MAX_PARAMS];   /**< best parameters found (within the bounds) */
-    double se[GF_LM_MAX_PARAMS];  /**< standard errors sqrt(cov_jj) */
-    double cov[GF_LM_MAX_PARAMS][GF_LM_MAX_PARAMS]; /**< covariance s^2 (J^T W J)^-1 at p */
+typedef struct gf_fit_result {
+    gf_status status;      /**< the value gf_fit_lm() returned */
+    double p[GF_FIT_MAX_PARAMS];   /**< best parameters found (within the bounds) */
+    double se[GF_FIT_MAX_PARAMS];  /**< standard errors sqrt(cov_jj) */
+    double cov[GF_FIT_MAX_PARAMS][GF_FIT_MAX_PARAMS]; /**< covariance s^2 (J^T W J)^-1 at p */
     double ssr;            /**< sum_i w_i (y_i - f_i(p))^2 at p */
     double s2;             /**< residual variance SSR / (m - r), m = points with w_i > 0,
                                 r = free parameters the data determine (nparams less the
@@ -88,11 +88,11 @@ typedef struct gf_lm_result {
     int degenerate;        /**< 1 when rank < nparams (singular J^T W J at p) */
     unsigned undetermined; /**< bit j set: parameter j is not determined by the data */
     unsigned at_bound;     /**< bit j set: p_j is at one of its bounds */
-} gf_lm_result;
+} gf_fit_result;
 
 /** Default options: 200 iterations, xtol 1e-10, ftol 1e-12, lambda0 1e-3,
  *  fd_step cbrt(DBL_EPSILON), fd_floor 1e-6, rank_tol 1e-10, no bounds. */
-gf_lm_options gf_lm_options_defaults(void);
+gf_fit_options gf_fit_options_defaults(void);
 
 /**
  * Fits @p pr from the start point @p p0 (nparams values) by Levenberg-Marquardt.
@@ -102,7 +102,7 @@ gf_lm_options gf_lm_options_defaults(void);
  * by a Cholesky factorisation in double precision, tries p + dp and keeps it
  * when SSR decreases (lambda then shrinks), else raises lambda and tries again.
  * Jacobian: the model's (analytic) or central differences with step h_j (see
- * gf_lm_options; one-sided next to a bound), 2 nparams + 1 model calls per
+ * gf_fit_options; one-sided next to a bound), 2 nparams + 1 model calls per
  * point and iteration.
  *
  * Bounds: the start point and every trial point are clamped into
@@ -122,11 +122,11 @@ gf_lm_options gf_lm_options_defaults(void);
  * standard errors with those held fixed.
  *
  * @param pr   the problem (not NULL)
- * @param opt  options, or NULL for gf_lm_options_defaults()
+ * @param opt  options, or NULL for gf_fit_options_defaults()
  * @param p0   start point, nparams finite values (not NULL)
  * @param res  result (not NULL), filled on every return
  * @return GF_OK converged (xtol or ftol test, SSR == 0 or no step improves p);
- *         GF_ERR_ARG for NULL pointers, nparams out of 1..GF_LM_MAX_PARAMS,
+ *         GF_ERR_ARG for NULL pointers, nparams out of 1..GF_FIT_MAX_PARAMS,
  *         fewer than nparams points with w_i > 0, w_i < 0, a non-finite p0,
  *         lower > upper or bad options;
  *         GF_ERR_NANINF for a non-finite w_i, or y_i at a point with w_i > 0,
@@ -136,7 +136,7 @@ gf_lm_options gf_lm_options_defaults(void);
  *         data do not determine all parameters (res->degenerate == 1, checked
  *         after convergence); res holds the best point found.
  */
-gf_status gf_lm_fit(const gf_lm_problem *pr, const gf_lm_options *opt, const double *p0, gf_lm_result *res);
+gf_status gf_fit_lm(const gf_fit_problem *pr, const gf_fit_options *opt, const double *p0, gf_fit_result *res);
 
 /**
  * Coefficient of determination R^2 = 1 - SSR / SStot with
@@ -162,23 +162,23 @@ double gf_fit_r2(const double *y, const double *w, long n, double ssr);
  * Evaluated without overflow or cancellation for any kL > 0 (series below
  * kL = 1, exponential forms above); 0 for k == 0.
  */
-double gf_roll_profile(double v0, double k, double lz, double L, double x, double z);
+double gf_fit_roll_profile(double v0, double k, double lz, double L, double x, double z);
 
 /** Outcome of gf_fit_roll(). */
-typedef struct gf_roll_fit {
+typedef struct gf_fit_roll_result {
     gf_status status;      /**< the value gf_fit_roll() returned */
     double v0, k, lz;      /**< fitted parameters */
-    double se_v0, se_k, se_lz; /**< their standard errors (see gf_lm_fit()) */
+    double se_v0, se_k, se_lz; /**< their standard errors (see gf_fit_lm()) */
     double r2;             /**< weighted R^2 */
     double rms;            /**< weighted rms residual, units of v */
     double ssr;            /**< weighted sum of squared residuals */
     double cov[3][3];      /**< covariance of (v0, k, l_z) (INFINITY / NaN where undetermined) */
     double z_ref;          /**< reference height of the polish, (z_min + z_max) / 2 */
     double scan_kL, scan_a; /**< best grid point of the scan: kL and a = k^2 l_z */
-    gf_lm_result lm;       /**< the polishing fit in its own parameters q = (c, k, a):
+    gf_fit_result lm;       /**< the polishing fit in its own parameters q = (c, k, a):
                                 c the centre velocity at z_ref, a = k^2 l_z (iterations,
                                 rank, degenerate, undetermined bits refer to q) */
-} gf_roll_fit;
+} gf_fit_roll_result;
 
 /** The samples gf_fit_roll() fits. */
 typedef struct gf_fit_roll_desc {
@@ -189,13 +189,13 @@ typedef struct gf_fit_roll_desc {
 } gf_fit_roll_desc;
 
 /**
- * Fits gf_roll_profile() to samples (x_i, z_i, v_i) with weights w_i.
+ * Fits gf_fit_roll_profile() to samples (x_i, z_i, v_i) with weights w_i.
  *
  * No start point is needed. For fixed k and a = k^2 l_z the model is linear
  * in its amplitude, whose best value and SSR follow in closed form; the fit scans
  * kL over 48 log-spaced values in [0.05, 8] and a (z_max - z_min) over 41
  * values in [-8, 8] (z range of the points with w_i > 0), takes the grid
- * point of least SSR and polishes it with gf_lm_fit() (analytic Jacobian)
+ * point of least SSR and polishes it with gf_fit_lm() (analytic Jacobian)
  * with kL held in [1e-3, 50]. The polish works in q = (c, k, a),
  *     v = c exp(a (z - z_ref)) B(kL, x/L) / B(kL, 0),   B the bracket above,
  * where the three are nearly independent even for small kL (in (v0, k, l_z)
@@ -219,7 +219,7 @@ typedef struct gf_fit_roll_desc {
  *         converge or the data do not determine the three parameters
  *         (out->lm.degenerate), e.g. all samples at one height.
  */
-gf_status gf_fit_roll(const gf_fit_roll_desc *in, const gf_lm_options *opt, gf_roll_fit *out);
+gf_status gf_fit_roll(const gf_fit_roll_desc *in, const gf_fit_options *opt, gf_fit_roll_result *out);
 
 #ifdef __cplusplus
 }

@@ -22,7 +22,7 @@
  *   gf_calib_to_hydro(&r, &c);                        // the fitted laws, the walls' slip
  *   size_t nh = gf_hydro_bytes(&c); gf_hydro *h; gf_hydro_init(&h, &c, malloc(nh), nh);
  *   // rho[]: r.fill_phi up to r.fill_height;  gf_hydro_set_density(h, rho); gf_hydro_advance(h, 0.1, 100000);
- *   // mixer: a gf_flow_desc of the frames' vx, vy, phi (gf_fields_cell), gf_mix_bytes, gf_mix_init,
+ *   // mixer: a gf_mix_flow_desc of the frames' vx, vy, phi (gf_fields_cell), gf_mix_bytes, gf_mix_init,
  *   //        gf_mix_seed, gf_mix_colour_halves, gf_mix_advect, gf_mix_indices (the Lacey index)
  *   // envelope: gf_env_table_write of such figures over drive settings; in the controller
  *   //        gf_env_table_open on the block and gf_env_query(&t, gamma, period, &estimate)
@@ -50,6 +50,7 @@
 #endif
 #if GF_HAVE_ONLINE
 #include "envelope.h"
+#include "refine.h"
 #endif
 #if GF_HAVE_FIELDS && GF_HAVE_FIT && GF_HAVE_HYDRO
 #include "calib.h"

@@ -111,7 +111,7 @@ typedef struct gf_hydro_config {
     double g;              /**< gravity along -z, any sign */
     double g_x;            /**< constant body acceleration along +x (a tilt or a
                                 channel's driving), any sign; default 0 */
-    gf_drive_mode drive;   /**< GF_DRIVE_NONE, _VERTICAL or _HORIZONTAL */
+    gf_scene_drive drive;   /**< GF_SCENE_DRIVE_NONE, _VERTICAL or _HORIZONTAL */
     double gamma;          /**< peak drive acceleration over g, >= 0 */
     double period;         /**< drive period, > 0 */
     double phase;          /**< drive phase [rad], default 0 (the form above);

@@ -6,4 +6,4 @@ configure_file(output: 'config.h', configuration: conf, input: 'config.h.in',
 # stages config.h says the build holds, and a left-out stage's header only
 # declares what this build's library lacks
 install_headers('granflow.h', 'core.h', 'scene.h', 'dem.h', 'fields.h', 'fit.h', 'compaction.h', 'hydro.h', 'mix.h',
-  'envelope.h', 'calib.h', subdir: 'granflow')
+  'envelope.h', 'refine.h', 'calib.h', subdir: 'granflow')

@@ -85,7 +85,7 @@ typedef enum gf_mix_interp {
 
 /** A gridded flow and the mixer's settings. Arrays are row by row from the
  *  floor, frame after frame: frames * ny * nx values. */
-typedef struct gf_flow_desc {
+typedef struct gf_mix_flow_desc {
     int nx, ny;             /**< cells across and up, each at least 2 */
     int frames;             /**< 1 (steady) or the phase frames of one period */
     float cx, cy;           /**< cell edges, > 0 */
@@ -100,7 +100,7 @@ typedef struct gf_flow_desc {
     uint64_t seed;          /**< noise and seeding draws */
     int project;            /**< nonzero: make the period-mean mass flux divergence-free (see below) */
     gf_mix_interp interp;   /**< how velocities are read between faces */
-} gf_flow_desc;
+} gf_mix_flow_desc;
 
 /** Checks a description: sizes and settings in range (GF_ERR_ARG), every
  *  array value finite (GF_ERR_NANINF), rho and diff not negative
@@ -108,22 +108,22 @@ typedef struct gf_flow_desc {
  *  array ("vx", "rho", ...) or the setting ("nx", "period", ...), index the
  *  flat index of the value in the array (-1 for a setting), accepted what
  *  it accepts. */
-gf_status gf_mix_check(const gf_flow_desc *d, gf_fault *where);
+gf_status gf_mix_check(const gf_mix_flow_desc *d, gf_fault *where);
 
 /** Bytes a mixer for @p d needs; 0 when gf_mix_check fails. */
-size_t gf_mix_bytes(const gf_flow_desc *d);
+size_t gf_mix_bytes(const gf_mix_flow_desc *d);
 
 /** The same for a description whose arrays are not filled yet (they are
  *  not read; the layout depends on the sizes and settings only): what
  *  gf_mix_bytes gives once they are. 0 when a size or setting is refused. */
-size_t gf_mix_bytes_plan(const gf_flow_desc *d);
+size_t gf_mix_bytes_plan(const gf_mix_flow_desc *d);
 
 /** Places a mixer in @p buf (GF_ALIGN-aligned or not): copies the flow,
  *  fills empty cells and forms the noise fields. The description's arrays
  *  are not used afterwards. The same as gf_mix_build_start, a
  *  gf_mix_build_frame for every frame and gf_mix_build_finish, after
  *  gf_mix_check of every array (nothing is placed for a refused one). */
-gf_status gf_mix_init(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_fault *where);
+gf_status gf_mix_init(gf_mixer **out, const gf_mix_flow_desc *d, void *buf, size_t size, gf_fault *where);
 
 /**
  * The build of gf_mix_init in pieces of bounded work, for a control loop
@@ -138,12 +138,12 @@ gf_status gf_mix_init(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t s
  * ftle (GF_ERR_ARG). A frame whose arrays are refused (GF_ERR_NANINF or
  * GF_ERR_ARG with @p where) is not taken: a corrected one may be given.
  */
-gf_status gf_mix_build_start(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_fault *where);
-gf_status gf_mix_build_frame(gf_mixer *m, const gf_flow_desc *d, gf_fault *where);
-gf_status gf_mix_build_finish(gf_mixer *m, const gf_flow_desc *d, gf_fault *where);
+gf_status gf_mix_build_start(gf_mixer **out, const gf_mix_flow_desc *d, void *buf, size_t size, gf_fault *where);
+gf_status gf_mix_build_frame(gf_mixer *m, const gf_mix_flow_desc *d, gf_fault *where);
+gf_status gf_mix_build_finish(gf_mixer *m, const gf_mix_flow_desc *d, gf_fault *where);
 
 
-/** The projection (gf_flow_desc.project): a velocity sampled from particles
+/** The projection (gf_mix_flow_desc.project): a velocity sampled from particles
  *  carries noise whose period mean has a divergence, and over hundreds of
  *  periods tracers pile up in its sinks (a real bed keeps its density). So
  *  a potential phi with div(rho_f grad phi) = div <rho u> (the period-mean
@@ -165,7 +165,7 @@ int gf_mix_steps_per_period(const gf_mixer *m);
 
 /** Sums per cell of gf_mix_dispersion_add: samples, displacement and its
  *  square per axis. */
-enum { GF_DISP_N, GF_DISP_X, GF_DISP_Y, GF_DISP_XX, GF_DISP_YY, GF_DISP_SUMS };
+enum { GF_MIX_DISP_N, GF_MIX_DISP_X, GF_MIX_DISP_Y, GF_MIX_DISP_XX, GF_MIX_DISP_YY, GF_MIX_DISP_SUMS };
 
 /** The moves of n particles over one period on a grid of nx x ny cells
  *  of cx x cy (gf_mix_dispersion_add): positions at the same phase of
@@ -181,26 +181,26 @@ typedef struct gf_mix_moves_desc {
 /** The particles' own dispersion, measured: adds the displacements
  *  (x1 - x0, y1 - y0) of the moves @p mv, each to the cell of its start
  *  (x0, y0) (a start outside the grid counts in the nearest edge cell), to
- *  sums[cell GF_DISP_SUMS + k] (nx ny GF_DISP_SUMS doubles, the caller's).
+ *  sums[cell GF_MIX_DISP_SUMS + k] (nx ny GF_MIX_DISP_SUMS doubles, the caller's).
  *  GF_ERR_NANINF, nothing added, for a non-finite position. */
 gf_status gf_mix_dispersion_add(const gf_mix_moves_desc *mv, double *sums);
 
 /** What gf_mix_dispersion_field saw over the whole grid. */
-typedef struct gf_dispersion_stats {
+typedef struct gf_mix_dispersion_stats {
     double samples;      /**< displacements summed */
     double dof;          /**< their degrees of freedom (samples less one per cell used) */
     double dx, dy;       /**< the grid's pooled diffusivity per axis */
     double bias_share;   /**< share of the raw variance taken off as the mean flow's (its spread in a cell, or its pairs') */
     double flow_dx, flow_dy; /**< with flow sums: the mean flow's own pairs' variance over 2 period, per axis */
     double raw_dx, raw_dy;   /**< the grains' variance over 2 period, per axis, nothing taken off */
-} gf_dispersion_stats;
+} gf_mix_dispersion_stats;
 
 /** The dispersion sums gf_mix_dispersion_field() reads and how it pools them. */
 typedef struct gf_mix_dispersion_desc {
     int nx, ny;                 /**< cells, as the sums were added */
     float cx, cy;               /**< cell sides */
     float period;               /**< the lag of the displacements, > 0 */
-    const double *sums;         /**< nx ny GF_DISP_SUMS sums of gf_mix_dispersion_add */
+    const double *sums;         /**< nx ny GF_MIX_DISP_SUMS sums of gf_mix_dispersion_add */
     const double *flow_sums;    /**< the same of the mean flow alone, or NULL (see gf_mix_dispersion_field) */
     int pool;                   /**< pooling half width in cells, 0 .. 64 */
     double min_dof;             /**< fewest degrees of freedom a block's own value needs, >= 0 */
@@ -222,7 +222,7 @@ typedef struct gf_mix_dispersion_desc {
  * direction, what a period map that varies linearly across the cell gives)
  * is taken off each cell's. Never below 0.
  *
- * @p diff gets (D_x + D_y) / 2, the isotropic diffusivity gf_flow_desc.diff
+ * @p diff gets (D_x + D_y) / 2, the isotropic diffusivity gf_mix_flow_desc.diff
  * takes; @p dx_out, @p dy_out (may be NULL) each axis. A block of fewer than
  * d->min_dof degrees of freedom (a cell the particles hardly visit) takes
  * the whole grid's pooled value. The relative standard error of a pooled
@@ -231,7 +231,7 @@ typedef struct gf_mix_dispersion_desc {
  * non-finite sum.
  */
 gf_status gf_mix_dispersion_field(const gf_mix_dispersion_desc *d, float *diff, float *dx_out, float *dy_out,
-                                  gf_dispersion_stats *st);
+                                  gf_mix_dispersion_stats *st);
 
 /** Self-diffusivity of a dense gas of disks of @p diameter at solid
  *  fraction phi and granular temperature T (velocity variance per axis), in

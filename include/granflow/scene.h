@@ -18,37 +18,37 @@ extern "C" {
 #endif
 
 /** How particles are placed at the start. */
-typedef enum gf_placement {
-    GF_PLACE_LATTICE = 0, /**< square lattice from the floor, with jitter */
-    GF_PLACE_FILE         /**< caller supplies the particles (tools read a CSV) */
-} gf_placement;
+typedef enum gf_scene_placement {
+    GF_SCENE_PLACE_LATTICE = 0, /**< square lattice from the floor, with jitter */
+    GF_SCENE_PLACE_FILE         /**< caller supplies the particles (tools read a CSV) */
+} gf_scene_placement;
 
 /** How the container is driven. */
-typedef enum gf_drive_mode {
-    GF_DRIVE_NONE = 0,    /**< walls at rest */
-    GF_DRIVE_VERTICAL,    /**< floor and lid move: A (1 - cos(2 pi t / T)) */
-    GF_DRIVE_HORIZONTAL,  /**< both side walls move together */
-    GF_DRIVE_TAPS         /**< taps: the floor (and lid) makes one period of the
+typedef enum gf_scene_drive {
+    GF_SCENE_DRIVE_NONE = 0,    /**< walls at rest */
+    GF_SCENE_DRIVE_VERTICAL,    /**< floor and lid move: A (1 - cos(2 pi t / T)) */
+    GF_SCENE_DRIVE_HORIZONTAL,  /**< both side walls move together */
+    GF_SCENE_DRIVE_TAPS         /**< taps: the floor (and lid) makes one period of the
                                vertical motion, then rests for tap_rest; a cycle
                                is one tap and its rest */
-} gf_drive_mode;
+} gf_scene_drive;
 
 /** Longest scene name kept, including the terminating NUL. */
-#define GF_NAME_MAX 64
+#define GF_SCENE_NAME_MAX 64
 
 /** One run, exactly as the scene file describes it. */
 typedef struct gf_scene {
     /* [scene] */
-    char name[GF_NAME_MAX];   /**< identifier used in output names */
+    char name[GF_SCENE_NAME_MAX];   /**< identifier used in output names */
     int dimension;            /**< 2 (disks); 3 is reserved */
     uint64_t seed;            /**< seed for every random draw of the run */
 
     /* [particles] */
-    int count;                /**< number of particles, 1 .. GF_MAX_PARTICLES */
+    int count;                /**< number of particles, 1 .. GF_SCENE_MAX_PARTICLES */
     double diameter_min;      /**< diameters drawn uniformly from [min, max] */
     double diameter_max;
     double areal_density;     /**< mass per unit area, mass = rho_a pi r^2 */
-    gf_placement placement;
+    gf_scene_placement placement;
     double lattice_spacing;   /**< s > diameter_max */
     double lattice_jitter;    /**< j >= 0 with 2 j + diameter_max < s */
 
@@ -65,7 +65,7 @@ typedef struct gf_scene {
     double height;            /**< lid at y = height; 0 for an open top */
 
     /* [drive] */
-    gf_drive_mode drive;
+    gf_scene_drive drive;
     double gamma;             /**< peak wall acceleration over g */
     double period;            /**< T */
     double tap_rest;          /**< taps: time at rest after each tap (>= 0) */
@@ -92,7 +92,7 @@ typedef struct gf_scene {
 } gf_scene;
 
 /** Largest particle count a scene may ask for. */
-#define GF_MAX_PARTICLES 10000000
+#define GF_SCENE_MAX_PARTICLES 10000000
 
 /** A scene with every key at its documented default (the smoke-200 values). */
 gf_scene gf_scene_defaults(void);
@@ -108,7 +108,7 @@ gf_scene gf_scene_defaults(void);
 gf_status gf_scene_check(const gf_scene *s, gf_fault *fault);
 
 /** 1 when the drive moves the floor and lid (vertical shaking or taps). */
-int gf_drive_moves_floor(gf_drive_mode m);
+int gf_scene_drive_moves_floor(gf_scene_drive m);
 
 /** Length of a driven cycle: period, plus tap_rest for taps. */
 double gf_scene_cycle_time(const gf_scene *s);

@@ -54,11 +54,11 @@ static double model_visc(void *ctx, long i, const double *q, double *d)
 }
 
 /* the result of a fit that was not run (too few points): NaN throughout */
-static void lm_not_run(gf_lm_result *r)
+static void lm_not_run(gf_fit_result *r)
 {
     memset(r, 0, sizeof *r);
     r->status = GF_ERR_ARG;
-    for (int i = 0; i < GF_LM_MAX_PARAMS; ++i) r->p[i] = r->se[i] = NAN;
+    for (int i = 0; i < GF_FIT_MAX_PARAMS; ++i) r->p[i] = r->se[i] = NAN;
     r->ssr = r->s2 = r->rms = r->r2 = NAN;
 }
 
@@ -97,7 +97,7 @@ static double quantile(double *v, long n, double q)
 
 /* the arrays of one fit, placed (or, with a planning arena, counted) */
 typedef struct calib_mem {
-    gf_field_cell *cyc, *fr;
+    gf_fields_cell_values *cyc, *fr;
     calib_pts P, V, W, S;
     double *absr, *e0, *taus, *grads;
 } calib_mem;
@@ -113,8 +113,8 @@ static void layout(gf_arena *a, const gf_fields_dims *k, int lo, int hi, calib_m
     const size_t cells = (size_t)k->nx * k->ny;
     const size_t in = nfr * (size_t)(k->nx > 2 ? k->nx - 2 : 0) * (size_t)(k->ny > 2 ? k->ny - 2 : 0);
     const size_t wall = nfr * 2 * (size_t)k->ny, slip = (size_t)k->frames * 2 * (size_t)k->ny;
-    m->cyc = GF_TAKE(a, gf_field_cell, cells);
-    m->fr = GF_TAKE(a, gf_field_cell, cells);
+    m->cyc = GF_TAKE(a, gf_fields_cell_values, cells);
+    m->fr = GF_TAKE(a, gf_fields_cell_values, cells);
     m->P.x = GF_TAKE(a, double, in);
     m->P.y = GF_TAKE(a, double, in);
     m->V.x = GF_TAKE(a, double, 2 * in);
@@ -162,7 +162,7 @@ gf_status gf_calib_fit(const gf_fields *f, const gf_scene *s, int fa, int fb, vo
     r->frame_hi = fb;
     const double dmean = 0.5 * (s->diameter_min + s->diameter_max), band = 2.0 * dmean;
     const int nx = k.nx, ny = k.ny;
-    gf_field_cell *cyc = m.cyc, *fr = m.fr;
+    gf_fields_cell_values *cyc = m.cyc, *fr = m.fr;
     calib_pts P = m.P, V = m.V, W = m.W, S = m.S;   /* pressure, viscosity, wall eta0, slip */
     for (int iy = 0; iy < ny; ++iy)
         for (int ix = 0; ix < nx; ++ix) gf_fields_cell(f, -1, ix, iy, &cyc[(size_t)iy * nx + ix]);
@@ -173,14 +173,14 @@ gf_status gf_calib_fit(const gf_fields *f, const gf_scene *s, int fa, int fb, vo
             for (int ix = 0; ix < nx; ++ix) gf_fields_cell(f, q, ix, iy, &fr[(size_t)iy * nx + ix]);
         for (int iy = 1; iy + 1 < ny; ++iy)
             for (int ix = 1; ix + 1 < nx; ++ix) {
-                const gf_field_cell *c = &fr[(size_t)iy * nx + ix];
+                const gf_fields_cell_values *c = &fr[(size_t)iy * nx + ix];
                 if (cyc[(size_t)iy * nx + ix].phi < 0.3 || c->mass <= 0) continue;
                 double x = (ix + 0.5) * k.cx, z = (iy + 0.5) * k.cy;
                 if (x < band || nx * k.cx - x < band || z < band || (s->height > 0 && s->height - z < band)) continue;
                 if (c->phi > rho_max) rho_max = c->phi;
                 double Pm = 0.5 * (c->sxx + c->syy);
                 if (Pm > 0) push(&P, c->phi, log(Pm));
-                const gf_field_cell *l = c - 1, *r = c + 1, *d = c - nx, *u = c + nx;
+                const gf_fields_cell_values *l = c - 1, *r = c + 1, *d = c - nx, *u = c + nx;
                 if (l->mass <= 0 || r->mass <= 0 || d->mass <= 0 || u->mass <= 0) continue;
                 double rate = (u->vx - d->vx) / (2 * k.cy) + (r->vy - l->vy) / (2 * k.cx);
                 push(&V, c->phi, rate);
@@ -191,10 +191,10 @@ gf_status gf_calib_fit(const gf_fields *f, const gf_scene *s, int fa, int fb, vo
         for (int side = 0; side < 2; ++side)
             for (int iy = 0; iy < ny; ++iy) {
                 int i0 = side ? nx - 1 : 0, i1 = side ? nx - 2 : 1;
-                const gf_field_cell *c0 = &fr[(size_t)iy * nx + i0], *c1 = &fr[(size_t)iy * nx + i1];
+                const gf_fields_cell_values *c0 = &fr[(size_t)iy * nx + i0], *c1 = &fr[(size_t)iy * nx + i1];
                 if (cyc[(size_t)iy * nx + i0].phi < 0.3 || c0->mass <= 0 || c1->mass <= 0) continue;
                 double fn, ft;
-                gf_fields_wall(f, q, side ? GF_FW_RIGHT : GF_FW_LEFT, iy, &fn, &ft);
+                gf_fields_wall(f, q, side ? GF_FIELDS_WALL_RIGHT : GF_FIELDS_WALL_LEFT, iy, &fn, &ft);
                 push(&W, c0->phi, fabs(ft) / k.cy);
                 push(&W, fabs(c1->vy - c0->vy) / k.cx, 0.0);
             }
@@ -205,23 +205,23 @@ gf_status gf_calib_fit(const gf_fields *f, const gf_scene *s, int fa, int fb, vo
     const double A = gf_scene_amplitude(s), om = 2.0 * 3.14159265358979323846 / s->period;
     for (int q = 0; q < k.frames; ++q) {
         if (gf_fields_samples(f, q) == 0) continue;
-        double vw = s->drive == GF_DRIVE_VERTICAL ? -A * om * sin(om * (q + 0.5) * s->period / k.frames) : 0.0;
+        double vw = s->drive == GF_SCENE_DRIVE_VERTICAL ? -A * om * sin(om * (q + 0.5) * s->period / k.frames) : 0.0;
         for (int side = 0; side < 2; ++side)
             for (int iy = 0; iy < ny; ++iy) {
                 int i0 = side ? nx - 1 : 0;
                 if (cyc[(size_t)iy * nx + i0].phi < 0.3) continue;
-                gf_field_cell c0;
+                gf_fields_cell_values c0;
                 gf_fields_cell(f, q, i0, iy, &c0);
                 if (c0.mass <= 0) continue;
                 double fn, ft;
-                gf_fields_wall(f, q, side ? GF_FW_RIGHT : GF_FW_LEFT, iy, &fn, &ft);
+                gf_fields_wall(f, q, side ? GF_FIELDS_WALL_RIGHT : GF_FIELDS_WALL_LEFT, iy, &fn, &ft);
                 /* ft is along +y on the left wall, -y on the right: upward on the medium */
                 push(&S, c0.vy - vw, (side ? -ft : ft) / k.cy);
             }
     }
     /* 1. pressure */
-    gf_lm_problem pp = { 2, P.n, model_pressure, 1, P.y, NULL, &P };
-    gf_lm_options o = gf_lm_options_defaults();
+    gf_fit_problem pp = { 2, P.n, model_pressure, 1, P.y, NULL, &P };
+    gf_fit_options o = gf_fit_options_defaults();
     o.lower[1] = rho_max * (1.0 + 1e-6);
     o.upper[1] = 1.0;
     /* start: for a fixed rho_c, ln p0 is the mean of ln P + ln(1 - rho/rho_c);
@@ -235,9 +235,9 @@ gf_status gf_calib_fit(const gf_fields *f, const gf_scene *s, int fa, int fb, vo
         for (long i = 0; i < P.n; ++i) { double e = P.y[i] - mp + log(1.0 - P.x[i] / rc_try); ss += e * e; }
         if (ss < best) { best = ss; q0[0] = mp; q0[1] = rc_try; }
     }
-    gf_lm_result rp;
+    gf_fit_result rp;
     lm_not_run(&rp);
-    gf_status stp = P.n >= 3 ? gf_lm_fit(&pp, &o, q0, &rp) : GF_ERR_ARG;
+    gf_status stp = P.n >= 3 ? gf_fit_lm(&pp, &o, q0, &rp) : GF_ERR_ARG;
     double p0 = exp(rp.p[0]), rho_c = rp.p[1];
     if (stp != GF_OK && stp != GF_ERR_NOCONV) rho_c = 1.01 * rho_max;
     /* 2. viscosity from the local shear: pairs (phi, rate), (stress, 0);
@@ -253,11 +253,11 @@ gf_status gf_calib_fit(const gf_fields *f, const gf_scene *s, int fa, int fb, vo
         push(&E, phi, log(tau / rate));
     }
     visc_ctx vc = { &E, rho_c };
-    gf_lm_problem pv = { 2, E.n, model_visc, 1, E.y, NULL, &vc };
+    gf_fit_problem pv = { 2, E.n, model_visc, 1, E.y, NULL, &vc };
     double v0[2] = { 0.0, 0.1 };
-    gf_lm_result rv;
+    gf_fit_result rv;
     lm_not_run(&rv);
-    gf_status stv = E.n >= 3 ? gf_lm_fit(&pv, NULL, v0, &rv) : GF_ERR_ARG;
+    gf_status stv = E.n >= 3 ? gf_fit_lm(&pv, NULL, v0, &rv) : GF_ERR_ARG;
     double eta0 = exp(rv.p[0]), cc = rv.p[1];
     /* 3. eta0 at the walls */
     long nw = W.n / 2, ne = 0;
@@ -285,7 +285,7 @@ gf_status gf_calib_fit(const gf_fields *f, const gf_scene *s, int fa, int fb, vo
     double area = 0.0, sphi = 0.0, sw = 0.0;
     for (int iy = 0; iy < ny; ++iy)
         for (int ix = 0; ix < nx; ++ix) {
-            const gf_field_cell *c = &cyc[(size_t)iy * nx + ix];
+            const gf_fields_cell_values *c = &cyc[(size_t)iy * nx + ix];
             area += c->phi * k.cx * k.cy;
             if (c->phi >= 0.3) { sphi += c->phi * c->phi; sw += c->phi; }
         }

@@ -21,7 +21,7 @@ gf_scene gf_scene_defaults(void)
     s.diameter_min = 0.8;
     s.diameter_max = 1.2;
     s.areal_density = 4.0 / GF_PI;
-    s.placement = GF_PLACE_LATTICE;
+    s.placement = GF_SCENE_PLACE_LATTICE;
     s.lattice_spacing = 1.25;
     s.lattice_jitter = 0.02;
     s.kn = 1.0e5;
@@ -31,7 +31,7 @@ gf_scene gf_scene_defaults(void)
     s.mu = 0.5;
     s.width = 20.0;
     s.height = 0.0;
-    s.drive = GF_DRIVE_VERTICAL;
+    s.drive = GF_SCENE_DRIVE_VERTICAL;
     s.gamma = 2.0;
     s.period = 7.0;
     s.tap_rest = 0.0;
@@ -48,16 +48,16 @@ gf_scene gf_scene_defaults(void)
 
 double gf_scene_amplitude(const gf_scene *s)
 {
-    if (s->drive == GF_DRIVE_NONE) return 0.0;
+    if (s->drive == GF_SCENE_DRIVE_NONE) return 0.0;
     double w = 2.0 * GF_PI / s->period;
     return s->gamma * s->g / (w * w);
 }
 
 long gf_scene_settle_steps(const gf_scene *s) { return lround(s->settle_time / s->dt); }
 
-int gf_drive_moves_floor(gf_drive_mode m) { return m == GF_DRIVE_VERTICAL || m == GF_DRIVE_TAPS; }
+int gf_scene_drive_moves_floor(gf_scene_drive m) { return m == GF_SCENE_DRIVE_VERTICAL || m == GF_SCENE_DRIVE_TAPS; }
 
-double gf_scene_cycle_time(const gf_scene *s) { return s->period + (s->drive == GF_DRIVE_TAPS ? s->tap_rest : 0.0); }
+double gf_scene_cycle_time(const gf_scene *s) { return s->period + (s->drive == GF_SCENE_DRIVE_TAPS ? s->tap_rest : 0.0); }
 
 long gf_scene_cycle_steps(const gf_scene *s) { return lround(gf_scene_cycle_time(s) / s->dt); }
 
@@ -70,7 +70,7 @@ gf_status gf_scene_check(const gf_scene *s, gf_fault *fault)
     if (!s) REJECT("scene", "a scene (NULL given)");
     if (s->name[0] == '\0') REJECT("scene.name", "a non-empty identifier");
     if (s->dimension != 2) REJECT("scene.dimension", "2 (disks; 3 is reserved and not implemented)");
-    if (s->count < 1 || s->count > GF_MAX_PARTICLES) REJECT("particles.count", "an integer in 1 .. 10000000");
+    if (s->count < 1 || s->count > GF_SCENE_MAX_PARTICLES) REJECT("particles.count", "an integer in 1 .. 10000000");
     if (!NUM_OK(s->diameter_min) || !(s->diameter_min > 0.0) || s->diameter_min > 100.0)
         REJECT("particles.diameter_min", "a number in (0, 100]");
     if (!NUM_OK(s->diameter_max) || s->diameter_max < s->diameter_min || s->diameter_max > 100.0)
@@ -79,9 +79,9 @@ gf_status gf_scene_check(const gf_scene *s, gf_fault *fault)
         REJECT("particles.diameter_max", "equal to particles.diameter_min (this build leaves polydispersity out, -Dpolydisperse=false)");
     if (!NUM_OK(s->areal_density) || !(s->areal_density > 0.0) || s->areal_density > 1e6)
         REJECT("particles.areal_density", "a number in (0, 1e6]");
-    if (s->placement != GF_PLACE_LATTICE && s->placement != GF_PLACE_FILE)
+    if (s->placement != GF_SCENE_PLACE_LATTICE && s->placement != GF_SCENE_PLACE_FILE)
         REJECT("particles.placement", "lattice or file");
-    if (s->placement == GF_PLACE_LATTICE) {
+    if (s->placement == GF_SCENE_PLACE_LATTICE) {
         if (!NUM_OK(s->lattice_spacing) || !(s->lattice_spacing > s->diameter_max) ||
             !(s->lattice_spacing <= s->width))
             REJECT("particles.lattice_spacing", "a number in (diameter_max, container.width]");
@@ -105,8 +105,8 @@ gf_status gf_scene_check(const gf_scene *s, gf_fault *fault)
         REJECT("container.height", "0 (open top) or a number in [2 diameter_max, 1e6]");
     if (!GF_HAVE_LID && s->height != 0.0)
         REJECT("container.height", "0 (open top): this build leaves the lid out (-Dlid=false)");
-    if (s->drive != GF_DRIVE_NONE && s->drive != GF_DRIVE_VERTICAL && s->drive != GF_DRIVE_HORIZONTAL &&
-        s->drive != GF_DRIVE_TAPS)
+    if (s->drive != GF_SCENE_DRIVE_NONE && s->drive != GF_SCENE_DRIVE_VERTICAL && s->drive != GF_SCENE_DRIVE_HORIZONTAL &&
+        s->drive != GF_SCENE_DRIVE_TAPS)
         REJECT("drive.mode", "vertical, horizontal, taps or none");
     if (!NUM_OK(s->tap_rest) || s->tap_rest < 0.0 || s->tap_rest > 1e6) REJECT("drive.tap_rest", "a number in [0, 1e6]");
     if (!NUM_OK(s->gamma) || s->gamma < 0.0 || s->gamma > 1000.0) REJECT("drive.gamma", "a number in [0, 1000]");

@@ -40,7 +40,7 @@ static dem_dims dims_of(const gf_scene *s)
     k.cap_pairs = round_up((int)(((long)s->count * s->neighbors + 1) / 2), GF_W) + GF_W;
     double A = gf_scene_amplitude(s);
     k.cell = s->diameter_max + s->skin;
-    double xr = s->width + (s->drive == GF_DRIVE_HORIZONTAL ? 2.0 * A : 0.0);
+    double xr = s->width + (s->drive == GF_SCENE_DRIVE_HORIZONTAL ? 2.0 * A : 0.0);
     double top;
     if (s->height > 0.0) {
         top = s->height;
@@ -48,14 +48,14 @@ static dem_dims dims_of(const gf_scene *s)
         /* open top: an estimate of the bed height; particles above it are
          * clamped into the top row, which costs speed, never correctness */
         top = (double)s->count * s->diameter_max * s->diameter_max / s->width;
-        if (s->placement == GF_PLACE_LATTICE) {
+        if (s->placement == GF_SCENE_PLACE_LATTICE) {
             int cols = lattice_columns(s);
             double rows = ceil((double)s->count / cols);
             if (rows * s->lattice_spacing > top) top = rows * s->lattice_spacing;
         }
         top = 1.1 * top + 4.0 * s->diameter_max;
     }
-    top += (gf_drive_moves_floor(s->drive) ? 2.0 * A : 0.0);
+    top += (gf_scene_drive_moves_floor(s->drive) ? 2.0 * A : 0.0);
     k.y_top = top;
     /* at most 2^16 cells across and 2^24 in all: beyond, positions are
      * clamped into the border cells (correct, only slower) */
@@ -150,16 +150,16 @@ double gf_dem_dt_limit(const gf_scene *s)
     return g > 0.0 && 0.5 / g < lim ? 0.5 / g : lim;
 }
 
-double gf_contact_time(double kn, double gamma_n, double m1, double m2)
+double gf_dem_contact_time(double kn, double gamma_n, double m1, double m2)
 {
     double meff = m2 > 0.0 ? m1 * m2 / (m1 + m2) : m1;
     double w2 = kn / meff - 0.25 * gamma_n * gamma_n;
     return w2 > 0.0 ? GF_PI / sqrt(w2) : INFINITY;
 }
 
-double gf_contact_restitution(double kn, double gamma_n, double m1, double m2)
+double gf_dem_contact_restitution(double kn, double gamma_n, double m1, double m2)
 {
-    double tc = gf_contact_time(kn, gamma_n, m1, m2);
+    double tc = gf_dem_contact_time(kn, gamma_n, m1, m2);
     return isfinite(tc) ? exp(-0.5 * gamma_n * tc) : 0.0;
 }
 
@@ -312,7 +312,7 @@ static void reset_dynamics(gf_dem *d)
 
 gf_status gf_dem_place_lattice(gf_dem *d)
 {
-    if (!d || d->scene.placement != GF_PLACE_LATTICE) return GF_ERR_ARG;
+    if (!d || d->scene.placement != GF_SCENE_PLACE_LATTICE) return GF_ERR_ARG;
     const gf_scene *s = &d->scene;
     const double sp = s->lattice_spacing, j = s->lattice_jitter;
     if (!(s->width >= sp)) return GF_ERR_ARG;

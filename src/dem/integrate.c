@@ -24,7 +24,7 @@ gf_wall_state gf_dem_walls_at(const gf_dem *d, long step)
     gf_wall_state ws;
     double t = step > d->settle_steps ? (double)(step - d->settle_steps) * d->dt : 0.0;
     double off = 0.0, vel = 0.0;
-    if (d->scene.drive == GF_DRIVE_TAPS && step > d->settle_steps) {
+    if (d->scene.drive == GF_SCENE_DRIVE_TAPS && step > d->settle_steps) {
         /* one period of motion, then the rest (the floor back at 0), counted
          * in whole steps so that every cycle is gf_scene_cycle_steps long */
         long in = (step - d->settle_steps) % gf_scene_cycle_steps(&d->scene);
@@ -35,17 +35,17 @@ gf_wall_state gf_dem_walls_at(const gf_dem *d, long step)
         off = d->amp * (1.0 - cos(d->omega * t));
         vel = d->amp * d->omega * sin(d->omega * t);
     }
-    ws.moving_vertical = gf_drive_moves_floor(d->scene.drive);
+    ws.moving_vertical = gf_scene_drive_moves_floor(d->scene.drive);
     ws.floor_y = 0.0f;
     ws.lid_y = d->lid_y;
     ws.left_x = 0.0f;
     ws.right_x = (float)d->scene.width;
     ws.vx = ws.vy = 0.0f;
-    if (gf_drive_moves_floor(d->scene.drive)) {
+    if (gf_scene_drive_moves_floor(d->scene.drive)) {
         ws.floor_y = (float)off;
         ws.lid_y = (float)(d->lid_y + off);
         ws.vy = (float)vel;
-    } else if (d->scene.drive == GF_DRIVE_HORIZONTAL) {
+    } else if (d->scene.drive == GF_SCENE_DRIVE_HORIZONTAL) {
         ws.left_x = (float)off;
         ws.right_x = (float)(d->scene.width + off);
         ws.vx = (float)vel;

@@ -2,7 +2,7 @@
  * Phase-resolved coarse-grained fields (see include/granflow/fields.h).
  *
  * Layout of the sums, all int64 in units of 2^-24: for every frame, one
- * sample counter (in whole samples), then nx ny cells of GF_FS_COUNT sums,
+ * sample counter (in whole samples), then nx ny cells of GF_FIELDS_SUM_COUNT sums,
  * then 2 wall_cells sums (normal, tangential force).
  */
 #include <math.h>
@@ -27,7 +27,7 @@ gf_fields_dims gf_fields_dims_of(const gf_scene *s)
 {
     gf_fields_dims k;
     memset(&k, 0, sizeof k);
-    k.frames = s->drive == GF_DRIVE_NONE ? 1 : s->frames_per_cycle;
+    k.frames = s->drive == GF_SCENE_DRIVE_NONE ? 1 : s->frames_per_cycle;
     /* cells from real ratios, as ints in [1, 2^20] (a larger value would
      * not convert; such a grid would not fit in memory anyway) */
     const double cmax = 1048576.0;
@@ -43,7 +43,7 @@ gf_fields_dims gf_fields_dims_of(const gf_scene *s)
     double nyd = ceil(h / k.cy);
     k.ny = !(nyd >= 1.0) ? 1 : (nyd > cmax ? (int)cmax : (int)nyd);
     k.wall_cells = 2 * k.nx + 2 * k.ny;
-    k.nsums = (size_t)k.frames * (1 + (size_t)k.nx * k.ny * GF_FS_COUNT + 2 * (size_t)k.wall_cells);
+    k.nsums = (size_t)k.frames * (1 + (size_t)k.nx * k.ny * GF_FIELDS_SUM_COUNT + 2 * (size_t)k.wall_cells);
     return k;
 }
 
@@ -72,7 +72,7 @@ gf_status gf_fields_init(gf_fields **out, const gf_scene *s, void *buf, size_t s
     f->height = k.ny * k.cy;
     f->period = gf_scene_cycle_time(s);
     f->drive = (int)s->drive;
-    f->frame_len = 1 + (size_t)k.nx * k.ny * GF_FS_COUNT + 2 * (size_t)k.wall_cells;
+    f->frame_len = 1 + (size_t)k.nx * k.ny * GF_FIELDS_SUM_COUNT + 2 * (size_t)k.wall_cells;
     f->sums = sums;
     gf_fields_clear(f);
     *out = f;
@@ -118,7 +118,7 @@ static double quadrant(double u, double v, double r)
     return area;
 }
 
-double gf_disk_rect_area(double x0, double y0, double r, double xa, double xb, double ya, double yb)
+double gf_fields_disk_rect_area(double x0, double y0, double r, double xa, double xb, double ya, double yb)
 {
     if (!(r > 0.0) || !(xb > xa) || !(yb > ya)) return 0.0;
     xa -= x0; xb -= x0; ya -= y0; yb -= y0;
@@ -155,13 +155,13 @@ static inline int cell_index(double v, double c)
 /* adds to one cell's sums a share: area A, mass m moving at (vx, vy) */
 static inline void add_share(int64_t *c, double A, double m, double vx, double vy)
 {
-    c[GF_FS_AREA] += fix(A);
-    c[GF_FS_MASS] += fix(m);
-    c[GF_FS_PX] += fix(m * vx);
-    c[GF_FS_PY] += fix(m * vy);
-    c[GF_FS_KXX] += fix(m * vx * vx);
-    c[GF_FS_KXY] += fix(m * vx * vy);
-    c[GF_FS_KYY] += fix(m * vy * vy);
+    c[GF_FIELDS_SUM_AREA] += fix(A);
+    c[GF_FIELDS_SUM_MASS] += fix(m);
+    c[GF_FIELDS_SUM_PX] += fix(m * vx);
+    c[GF_FIELDS_SUM_PY] += fix(m * vy);
+    c[GF_FIELDS_SUM_KXX] += fix(m * vx * vx);
+    c[GF_FIELDS_SUM_KXY] += fix(m * vx * vy);
+    c[GF_FIELDS_SUM_KYY] += fix(m * vy * vy);
 }
 
 /* Areas of the disk (x, y, r) in the cells [ix0, ix0 + mu) x [iy0, iy0 + mv)
@@ -222,11 +222,11 @@ gf_status gf_fields_sample(gf_fields *f, const gf_dem *d, int *added)
 {
     if (added) *added = 0;
     if (!f || !d) return GF_ERR_ARG;
-    if (d->scene.drive != GF_DRIVE_NONE && d->step <= d->settle_steps) return GF_OK;
+    if (d->scene.drive != GF_SCENE_DRIVE_NONE && d->step <= d->settle_steps) return GF_OK;
     const int fr = frame_of(f, d);
     int64_t *base = f->sums + (size_t)fr * f->frame_len;
     int64_t *cells = base + 1;
-    int64_t *walls = cells + (size_t)f->k.nx * f->k.ny * GF_FS_COUNT;
+    int64_t *walls = cells + (size_t)f->k.nx * f->k.ny * GF_FIELDS_SUM_COUNT;
     const gf_wall_state ws = gf_dem_walls_at(d, d->step);
     const double ox = ws.left_x, oy = ws.floor_y;
     const double cx = f->k.cx, cy = f->k.cy;
@@ -264,8 +264,8 @@ gf_status gf_fields_sample(gf_fields *f, const gf_dem *d, int *added)
             /* a disk over more than SPAN_MAX cells: cell by cell (slow, exact) */
             for (int iy = iy0; iy <= iy1; ++iy)
                 for (int ix = ix0; ix <= ix1; ++ix) {
-                    double a = gf_disk_rect_area(x, y, r, ix * cx, (ix + 1) * cx, iy * cy, (iy + 1) * cy);
-                    if (a > 0.0) add_share(cells + ((size_t)iy * nx + ix) * GF_FS_COUNT, a, mpa * a, vx, vy);
+                    double a = gf_fields_disk_rect_area(x, y, r, ix * cx, (ix + 1) * cx, iy * cy, (iy + 1) * cy);
+                    if (a > 0.0) add_share(cells + ((size_t)iy * nx + ix) * GF_FIELDS_SUM_COUNT, a, mpa * a, vx, vy);
                 }
             mu = 0;
         }
@@ -273,7 +273,7 @@ gf_status gf_fields_sample(gf_fields *f, const gf_dem *d, int *added)
             for (int a = 0; a < mu; ++a) {
                 const double A = area[b * mu + a];
                 if (A <= 0.0) continue;
-                add_share(cells + ((size_t)(iy0 + b) * nx + ix0 + a) * GF_FS_COUNT, A, mpa * A, vx, vy);
+                add_share(cells + ((size_t)(iy0 + b) * nx + ix0 + a) * GF_FIELDS_SUM_COUNT, A, mpa * A, vx, vy);
             }
         /* walls: floor and lid cells along x, side cells along y; a wall
          * contact dissipates in the particle's cell */
@@ -304,7 +304,7 @@ gf_status gf_fields_sample(gf_fields *f, const gf_dem *d, int *added)
             diss += P;
         }
         if (diss > 0.0 && ky < ny && y >= 0.0 && y < ny * cy)
-            cells[((size_t)ky * nx + kx) * GF_FS_COUNT + GF_FS_DISS] += fix(diss);
+            cells[((size_t)ky * nx + kx) * GF_FIELDS_SUM_COUNT + GF_FIELDS_SUM_DISS] += fix(diss);
     }
     /* contacts of the live list: each worker's own entries hold every pair once */
     const gf_pairs *P = &d->pairs[d->cur];
@@ -322,10 +322,10 @@ gf_status gf_fields_sample(gf_fields *f, const gf_dem *d, int *added)
             double px = d->x[j] - ox + s * lx, py = d->y[j] - oy + s * ly;
             int ix = cell_index(px, cx), iy = cell_index(py, cy);
             if (ix < 0 || ix >= nx || iy < 0 || iy >= ny) continue;
-            int64_t *c = cells + ((size_t)iy * nx + ix) * GF_FS_COUNT;
-            c[GF_FS_CXX] += fix(fx * lx);
-            c[GF_FS_CXY] += fix(0.5 * (fx * ly + fy * lx));
-            c[GF_FS_CYY] += fix(fy * ly);
+            int64_t *c = cells + ((size_t)iy * nx + ix) * GF_FIELDS_SUM_COUNT;
+            c[GF_FIELDS_SUM_CXX] += fix(fx * lx);
+            c[GF_FIELDS_SUM_CXY] += fix(0.5 * (fx * ly + fy * lx));
+            c[GF_FIELDS_SUM_CYY] += fix(fy * ly);
             /* relative velocity of the contact point, split as the contact law does */
             const double nxu = lx / l, nyu = ly / l;
             const double vrx = (double)d->vx[i] - d->vx[j], vry = (double)d->vy[i] - d->vy[j];
@@ -333,7 +333,7 @@ gf_status gf_fields_sample(gf_fields *f, const gf_dem *d, int *added)
             const double wr = ri * gf_dem_w(d, i) + rj * gf_dem_w(d, j);
             const double vtx = vrx - vn * nxu + nyu * wr, vty = vry - vn * nyu - nxu * wr;
             const double fn = fx * nxu + fy * nyu;
-            c[GF_FS_DISS] += fix(contact_dissipation(d, gf_dem_meff(d, P, p), fn, fx - fn * nxu, fy - fn * nyu, vn, vtx, vty));
+            c[GF_FIELDS_SUM_DISS] += fix(contact_dissipation(d, gf_dem_meff(d, P, p), fn, fx - fn * nxu, fy - fn * nyu, vn, vtx, vty));
         }
     base[0] += 1;
     if (added) *added = 1;
@@ -355,11 +355,11 @@ gf_status gf_fields_add_cells(gf_fields *f, int frame, const gf_fields_cells_des
     int64_t *cells = base + 1;
     const double A = f->k.cx * f->k.cy;
     for (size_t c = 0; c < n; ++c) {
-        int64_t *q = cells + c * GF_FS_COUNT;
+        int64_t *q = cells + c * GF_FIELDS_SUM_COUNT;
         add_share(q, phi[c] * A, rho_s * phi[c] * A, vx[c], vz[c]);
-        if (sxx) q[GF_FS_CXX] += fix(sxx[c] * A);
-        if (sxy) q[GF_FS_CXY] += fix(sxy[c] * A);
-        if (syy) q[GF_FS_CYY] += fix(syy[c] * A);
+        if (sxx) q[GF_FIELDS_SUM_CXX] += fix(sxx[c] * A);
+        if (sxy) q[GF_FIELDS_SUM_CXY] += fix(sxy[c] * A);
+        if (syy) q[GF_FIELDS_SUM_CYY] += fix(syy[c] * A);
     }
     base[0] += 1;
     return GF_OK;
@@ -384,35 +384,35 @@ long gf_fields_samples(const gf_fields *f, int frame)
     return n;
 }
 
-gf_status gf_fields_cell(const gf_fields *f, int frame, int ix, int iy, gf_field_cell *out)
+gf_status gf_fields_cell(const gf_fields *f, int frame, int ix, int iy, gf_fields_cell_values *out)
 {
     if (!f || !out || frame < -1 || frame >= f->k.frames || ix < 0 || ix >= f->k.nx || iy < 0 || iy >= f->k.ny)
         return GF_ERR_ARG;
-    double s[GF_FS_COUNT] = { 0 };
+    double s[GF_FIELDS_SUM_COUNT] = { 0 };
     long n = 0;
     for (int fr = 0; fr < f->k.frames; ++fr) {
         if (frame != -1 && fr != frame) continue;
         const int64_t *b = f->sums + (size_t)fr * f->frame_len;
         n += (long)b[0];
-        const int64_t *c = b + 1 + ((size_t)iy * f->k.nx + ix) * GF_FS_COUNT;
-        for (int q = 0; q < GF_FS_COUNT; ++q) s[q] += (double)c[q] / FIX;
+        const int64_t *c = b + 1 + ((size_t)iy * f->k.nx + ix) * GF_FIELDS_SUM_COUNT;
+        for (int q = 0; q < GF_FIELDS_SUM_COUNT; ++q) s[q] += (double)c[q] / FIX;
     }
     memset(out, 0, sizeof *out);
     if (n == 0) return GF_OK;
     const double A = f->k.cx * f->k.cy;
-    out->phi = s[GF_FS_AREA] / (n * A);
-    out->mass = s[GF_FS_MASS] / n;
-    out->sxx = s[GF_FS_CXX] / (n * A);
-    out->sxy = s[GF_FS_CXY] / (n * A);
-    out->syy = s[GF_FS_CYY] / (n * A);
-    out->diss = s[GF_FS_DISS] / (n * A);
-    if (s[GF_FS_MASS] > 0.0) {
-        const double M = s[GF_FS_MASS];
-        out->vx = s[GF_FS_PX] / M;
-        out->vy = s[GF_FS_PY] / M;
-        double kxx = s[GF_FS_KXX] - M * out->vx * out->vx;
-        double kxy = s[GF_FS_KXY] - M * out->vx * out->vy;
-        double kyy = s[GF_FS_KYY] - M * out->vy * out->vy;
+    out->phi = s[GF_FIELDS_SUM_AREA] / (n * A);
+    out->mass = s[GF_FIELDS_SUM_MASS] / n;
+    out->sxx = s[GF_FIELDS_SUM_CXX] / (n * A);
+    out->sxy = s[GF_FIELDS_SUM_CXY] / (n * A);
+    out->syy = s[GF_FIELDS_SUM_CYY] / (n * A);
+    out->diss = s[GF_FIELDS_SUM_DISS] / (n * A);
+    if (s[GF_FIELDS_SUM_MASS] > 0.0) {
+        const double M = s[GF_FIELDS_SUM_MASS];
+        out->vx = s[GF_FIELDS_SUM_PX] / M;
+        out->vy = s[GF_FIELDS_SUM_PY] / M;
+        double kxx = s[GF_FIELDS_SUM_KXX] - M * out->vx * out->vx;
+        double kxy = s[GF_FIELDS_SUM_KXY] - M * out->vx * out->vy;
+        double kyy = s[GF_FIELDS_SUM_KYY] - M * out->vy * out->vy;
         out->T = 0.5 * (kxx + kyy) / M;
         if (out->T < 0.0) out->T = 0.0;   /* rounding of an exactly uniform flow */
         out->sxx += kxx / (n * A);
@@ -424,11 +424,11 @@ gf_status gf_fields_cell(const gf_fields *f, int frame, int ix, int iy, gf_field
 
 gf_status gf_fields_wall(const gf_fields *f, int frame, int wall, int k, double *fn, double *ft)
 {
-    if (!f || !fn || !ft || frame < -1 || frame >= f->k.frames || wall < 0 || wall >= GF_FW_COUNT || k < 0)
+    if (!f || !fn || !ft || frame < -1 || frame >= f->k.frames || wall < 0 || wall >= GF_FIELDS_WALL_COUNT || k < 0)
         return GF_ERR_ARG;
-    const int len = wall < GF_FW_LEFT ? f->k.nx : f->k.ny;
+    const int len = wall < GF_FIELDS_WALL_LEFT ? f->k.nx : f->k.ny;
     if (k >= len) return GF_ERR_ARG;
-    const int off = wall == GF_FW_FLOOR ? 0 : wall == GF_FW_LID ? f->k.nx : wall == GF_FW_LEFT ? 2 * f->k.nx
+    const int off = wall == GF_FIELDS_WALL_FLOOR ? 0 : wall == GF_FIELDS_WALL_LID ? f->k.nx : wall == GF_FIELDS_WALL_LEFT ? 2 * f->k.nx
                                                                                                : 2 * f->k.nx + f->k.ny;
     double a = 0.0, b = 0.0;
     long n = 0;
@@ -436,7 +436,7 @@ gf_status gf_fields_wall(const gf_fields *f, int frame, int wall, int k, double 
         if (frame != -1 && fr != frame) continue;
         const int64_t *base = f->sums + (size_t)fr * f->frame_len;
         n += (long)base[0];
-        const int64_t *w = base + 1 + (size_t)f->k.nx * f->k.ny * GF_FS_COUNT;
+        const int64_t *w = base + 1 + (size_t)f->k.nx * f->k.ny * GF_FIELDS_SUM_COUNT;
         a += (double)w[2 * (off + k)] / FIX;
         b += (double)w[2 * (off + k) + 1] / FIX;
     }

@@ -43,7 +43,7 @@
 
 /* ---- laws -------------------------------------------------------------- */
 
-double gf_knight_rho(double t, double rho_c, double A, double B, double tau)
+double gf_compaction_knight_rho(double t, double rho_c, double A, double B, double tau)
 {
     if (!(tau > 0.0) || !(t > -tau)) return NAN;
     double D = 1.0 + B * log1p(t / tau);
@@ -51,7 +51,7 @@ double gf_knight_rho(double t, double rho_c, double A, double B, double tau)
     return rho_c - A / D;
 }
 
-double gf_loglaw_rho(double t, double rho_c, double c, double K)
+double gf_compaction_loglaw_rho(double t, double rho_c, double c, double K)
 {
     double kt = K * t;
     if (!(kt > 1.0)) return NAN;
@@ -325,7 +325,7 @@ static double scan_loglaw(const double *t, const double *rho, const double *w, l
 }
 
 static gf_status fit_law(const double *t, const double *rho, const double *w, long n, double from_t,
-                         const gf_lm_options *opt, gf_compaction_fit *out, int law)
+                         const gf_fit_options *opt, gf_compaction_fit *out, int law)
 {
     const int np = law == LAW_KNIGHT ? 4 : 3;
     if (!out) return GF_ERR_ARG;
@@ -340,16 +340,16 @@ static gf_status fit_law(const double *t, const double *rho, const double *w, lo
     out->scan_ssr = best;
     if (!isfinite(best)) return stop(out, GF_ERR_NOCONV, GF_COMPACTION_FIT_NOCONV);
 
-    gf_lm_options o = opt ? *opt : gf_lm_options_defaults();
-    for (int j = 0; j < GF_LM_MAX_PARAMS; ++j) {
+    gf_fit_options o = opt ? *opt : gf_fit_options_defaults();
+    for (int j = 0; j < GF_FIT_MAX_PARAMS; ++j) {
         o.lower[j] = -INFINITY;
         o.upper[j] = INFINITY;
     }
     if (law == LAW_LOG) o.lower[2] = -log(ti.t_min);
     law_ctx cx = { t + ti.first };
-    gf_lm_problem pr = { np, n - ti.first, law == LAW_KNIGHT ? knight_model : loglaw_model, 1, rho + ti.first,
+    gf_fit_problem pr = { np, n - ti.first, law == LAW_KNIGHT ? knight_model : loglaw_model, 1, rho + ti.first,
                          w ? w + ti.first : NULL, &cx };
-    s = gf_lm_fit(&pr, &o, q0, &out->lm);
+    s = gf_fit_lm(&pr, &o, q0, &out->lm);
     out->iterations = out->lm.iterations;
     if (s == GF_ERR_ARG) return stop(out, s, GF_COMPACTION_FIT_ARG);
 
@@ -376,14 +376,14 @@ static gf_status fit_law(const double *t, const double *rho, const double *w, lo
     return stop(out, GF_OK, GF_COMPACTION_FIT_OK);
 }
 
-gf_status gf_fit_knight(const double *t, const double *rho, const double *w, long n, double from_t,
-                        const gf_lm_options *opt, gf_compaction_fit *out)
+gf_status gf_compaction_fit_knight(const double *t, const double *rho, const double *w, long n, double from_t,
+                        const gf_fit_options *opt, gf_compaction_fit *out)
 {
     return fit_law(t, rho, w, n, from_t, opt, out, LAW_KNIGHT);
 }
 
-gf_status gf_fit_loglaw(const double *t, const double *rho, const double *w, long n, double from_t,
-                        const gf_lm_options *opt, gf_compaction_fit *out)
+gf_status gf_compaction_fit_loglaw(const double *t, const double *rho, const double *w, long n, double from_t,
+                        const gf_fit_options *opt, gf_compaction_fit *out)
 {
     return fit_law(t, rho, w, n, from_t, opt, out, LAW_LOG);
 }
@@ -638,7 +638,7 @@ gf_status gf_compaction_ensemble(const gf_compaction_ensemble_desc *def, long n_
                 if (s != GF_OK) return s;
                 x = def->rho_c[j] - d;
             } else {
-                x = gf_loglaw_rho(t_out[k], def->rho_c[j], def->c[j], def->r / def->c[j]);
+                x = gf_compaction_loglaw_rho(t_out[k], def->rho_c[j], def->c[j], def->r / def->c[j]);
             }
             if (Wrun == 0.0) {
                 mean_out[k] = x;
@@ -665,10 +665,10 @@ gf_status gf_compaction_find_onset(const double *t, const double *rho, long n, c
     out->t = out->rho = out->worst_before = NAN;
     if (!t || !rho || !fit || n < 1 || !(percent > 0.0) || fit->nparams != 3) return GF_ERR_ARG;
     if (fit->status != GF_OK) { out->status = fit->status; return GF_ERR_ARG; }
-    const double rc = fit->p[GF_LOGLAW_RHO_C], c = fit->p[GF_LOGLAW_C], K = fit->p[GF_LOGLAW_K];
+    const double rc = fit->p[GF_COMPACTION_LOGLAW_RHO_C], c = fit->p[GF_COMPACTION_LOGLAW_C], K = fit->p[GF_COMPACTION_LOGLAW_K];
     long i = n;
     while (i > 0) {
-        double r = gf_loglaw_rho(t[i - 1], rc, c, K);
+        double r = gf_compaction_loglaw_rho(t[i - 1], rc, c, K);
         double dev = isfinite(r) ? fabs(r - rho[i - 1]) / fabs(rho[i - 1]) : INFINITY;
         if (!(dev <= 0.01 * percent)) { out->worst_before = dev; break; }
         --i;

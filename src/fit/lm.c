@@ -45,20 +45,20 @@
 #include <string.h>
 #include "granflow/fit.h"
 
-enum { NP = GF_LM_MAX_PARAMS };
+enum { NP = GF_FIT_MAX_PARAMS };
 
 typedef struct lm_work {
-    const gf_lm_problem *pr;
-    const gf_lm_options *o;
+    const gf_fit_problem *pr;
+    const gf_fit_options *o;
     int np;
     long nfev;
     double A[NP][NP];   /* normal matrix at the current point */
     double b[NP];       /* right-hand side at the current point */
 } lm_work;
 
-gf_lm_options gf_lm_options_defaults(void)
+gf_fit_options gf_fit_options_defaults(void)
 {
-    gf_lm_options o;
+    gf_fit_options o;
     o.max_iter = 200;
     o.xtol = 1e-10;
     o.ftol = 1e-12;
@@ -73,13 +73,13 @@ gf_lm_options gf_lm_options_defaults(void)
     return o;
 }
 
-static double weight(const gf_lm_problem *pr, long i) { return pr->w ? pr->w[i] : 1.0; }
-static double datum(const gf_lm_problem *pr, long i) { return pr->y ? pr->y[i] : 0.0; }
+static double weight(const gf_fit_problem *pr, long i) { return pr->w ? pr->w[i] : 1.0; }
+static double datum(const gf_fit_problem *pr, long i) { return pr->y ? pr->y[i] : 0.0; }
 
 /* SSR at p; NaN or an infinity when the model is not finite somewhere. */
 static double ssr_at(lm_work *wk, const double *p)
 {
-    const gf_lm_problem *pr = wk->pr;
+    const gf_fit_problem *pr = wk->pr;
     double s = 0.0;
     for (long i = 0; i < pr->n; ++i) {
         double w = weight(pr, i);
@@ -94,8 +94,8 @@ static double ssr_at(lm_work *wk, const double *p)
 /* Derivatives of f_i at p by differences; f0 = f_i(p). Returns 0 if any is not finite. */
 static int fd_gradient(lm_work *wk, long i, const double *p, double f0, double *d)
 {
-    const gf_lm_problem *pr = wk->pr;
-    const gf_lm_options *o = wk->o;
+    const gf_fit_problem *pr = wk->pr;
+    const gf_fit_options *o = wk->o;
     double q[NP];
     memcpy(q, p, sizeof(double) * (size_t)wk->np);
     for (int j = 0; j < wk->np; ++j) {
@@ -122,7 +122,7 @@ static int fd_gradient(lm_work *wk, long i, const double *p, double f0, double *
 /* A, b and SSR at p. Returns 0 when a value or derivative is not finite. */
 static int normal_at(lm_work *wk, const double *p, double *ssr)
 {
-    const gf_lm_problem *pr = wk->pr;
+    const gf_fit_problem *pr = wk->pr;
     const int np = wk->np;
     double s = 0.0;
     memset(wk->A, 0, sizeof wk->A);
@@ -189,7 +189,7 @@ static void cholesky_solve(double L[NP][NP], int n, const double *r, double *x)
     }
 }
 
-static int options_ok(const gf_lm_options *o, int np)
+static int options_ok(const gf_fit_options *o, int np)
 {
     if (o->max_iter < 1) return 0;
     if (!(o->xtol >= 0.0) || !(o->ftol >= 0.0) || !isfinite(o->xtol) || !isfinite(o->ftol)) return 0;
@@ -207,10 +207,10 @@ static int options_ok(const gf_lm_options *o, int np)
 static double clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
 /* Fills se, cov, rank, undetermined from A at the result. */
-static void covariance(const lm_work *wk, double ssr, long m, gf_lm_result *res)
+static void covariance(const lm_work *wk, double ssr, long m, gf_fit_result *res)
 {
     const int np = wk->np;
-    const gf_lm_options *o = wk->o;
+    const gf_fit_options *o = wk->o;
     double sc[NP], C[NP][NP];
     int idx[NP], nk = 0, nfree = 0;
     unsigned undet = 0;
@@ -285,13 +285,13 @@ double gf_fit_r2(const double *y, const double *w, long n, double ssr)
     return 1.0 - ssr / tot;
 }
 
-static gf_status finish(gf_lm_result *res, gf_status s)
+static gf_status finish(gf_fit_result *res, gf_status s)
 {
     res->status = s;
     return s;
 }
 
-gf_status gf_lm_fit(const gf_lm_problem *pr, const gf_lm_options *opt, const double *p0, gf_lm_result *res)
+gf_status gf_fit_lm(const gf_fit_problem *pr, const gf_fit_options *opt, const double *p0, gf_fit_result *res)
 {
     if (!res) return GF_ERR_ARG;
     memset(res, 0, sizeof *res);
@@ -302,8 +302,8 @@ gf_status gf_lm_fit(const gf_lm_problem *pr, const gf_lm_options *opt, const dou
     res->ssr = res->s2 = res->rms = res->r2 = NAN;
     if (!pr || !p0 || !pr->model || pr->nparams < 1 || pr->nparams > NP || pr->n < pr->nparams)
         return finish(res, GF_ERR_ARG);
-    const gf_lm_options defaults = gf_lm_options_defaults();
-    const gf_lm_options *o = opt ? opt : &defaults;
+    const gf_fit_options defaults = gf_fit_options_defaults();
+    const gf_fit_options *o = opt ? opt : &defaults;
     const int np = pr->nparams;
     for (int j = 0; j < np; ++j) res->p[j] = p0[j];
     if (!options_ok(o, np)) return finish(res, GF_ERR_ARG);

@@ -75,7 +75,7 @@ static double bracket(double u, double s, double *dbdu)
     return 1.0 - u * R;
 }
 
-double gf_roll_profile(double v0, double k, double lz, double L, double x, double z)
+double gf_fit_roll_profile(double v0, double k, double lz, double L, double x, double z)
 {
     double u = fabs(k) * L;
     return v0 * exp(k * k * lz * z) * bracket(u, x / L, NULL);
@@ -110,13 +110,13 @@ static double roll_model(void *vctx, long i, const double *q, double *d)
     return q[0] * e * bn;
 }
 
-static gf_status done(gf_roll_fit *out, gf_status s)
+static gf_status done(gf_fit_roll_result *out, gf_status s)
 {
     out->status = s;
     return s;
 }
 
-gf_status gf_fit_roll(const gf_fit_roll_desc *in, const gf_lm_options *opt, gf_roll_fit *out)
+gf_status gf_fit_roll(const gf_fit_roll_desc *in, const gf_fit_options *opt, gf_fit_roll_result *out)
 {
     if (!out) return GF_ERR_ARG;
     const double *x = in ? in->x : NULL, *z = in ? in->z : NULL, *v = in ? in->v : NULL, *w = in ? in->w : NULL;
@@ -146,7 +146,7 @@ gf_status gf_fit_roll(const gf_fit_roll_desc *in, const gf_lm_options *opt, gf_r
     }
     if (nonfinite) return done(out, GF_ERR_NANINF);
     if (m < 3) return done(out, GF_ERR_ARG);
-    gf_lm_options o = opt ? *opt : gf_lm_options_defaults();
+    gf_fit_options o = opt ? *opt : gf_fit_options_defaults();
     if (o.max_iter < 1) return done(out, GF_ERR_ARG);   /* before the scan's work */
 
     /* scan: for every u, Bn_i once, then exp(a_j dz_i) by repeated products */
@@ -189,7 +189,7 @@ gf_status gf_fit_roll(const gf_fit_roll_desc *in, const gf_lm_options *opt, gf_r
     out->scan_kL = best_u;
     out->scan_a = best_a;
 
-    for (int j = 0; j < GF_LM_MAX_PARAMS; ++j) {
+    for (int j = 0; j < GF_FIT_MAX_PARAMS; ++j) {
         o.lower[j] = -INFINITY;
         o.upper[j] = INFINITY;
     }
@@ -197,10 +197,10 @@ gf_status gf_fit_roll(const gf_fit_roll_desc *in, const gf_lm_options *opt, gf_r
     o.upper[1] = POLISH_U_HI / L;
     const double q0[3] = { best_c, best_u / L, best_a };
     roll_ctx c = { x, z, L, zref };
-    gf_lm_problem pr = { 3, n, roll_model, 1, v, w, &c };
-    gf_status s = gf_lm_fit(&pr, &o, q0, &out->lm);
+    gf_fit_problem pr = { 3, n, roll_model, 1, v, w, &c };
+    gf_status s = gf_fit_lm(&pr, &o, q0, &out->lm);
     if (s == GF_ERR_ARG) return done(out, s);   /* options the caller gave */
-    const gf_lm_result *r = &out->lm;
+    const gf_fit_result *r = &out->lm;
 
     /* back to (v0, k, l_z): v0 = c exp(-a zref) / B(kL, 0), l_z = a / k^2;
      * G = d(v0, k, l_z) / d(c, k, a), cov = G cov_q G^T */

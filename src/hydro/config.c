@@ -14,7 +14,7 @@ gf_hydro_config gf_hydro_config_defaults(void)
     c.p0 = 1.0; c.rho_c = 0.85; c.c = 0.15; c.eta0 = 0.1; c.zeta0 = 0.1;
     c.rho_s = 4.0 / 3.14159265358979323846;
     c.g = 1.0; c.g_x = 0.0;
-    c.drive = GF_DRIVE_NONE; c.gamma = 2.0; c.period = 7.0; c.phase = 0.0;
+    c.drive = GF_SCENE_DRIVE_NONE; c.gamma = 2.0; c.period = 7.0; c.phase = 0.0;
     for (int k = 0; k < 4; ++k) { c.wall[k] = GF_HYDRO_NOSLIP; c.slip[k] = 0.0; }
     c.lid = 0; c.periodic_x = 0; c.walls_in_lab = 0; c.advection = 0;
     c.viscous_scheme = GF_HYDRO_PLAIN;
@@ -48,8 +48,8 @@ gf_status gf_hydro_check(const gf_hydro_config *c, gf_fault *fault)
     else if (!real_in(c->rho_s, 1e-30, B)) bad = "rho_s", acc = "a number in [1e-30, 1e30]";
     else if (!real_in(c->g, -B, B)) bad = "g", acc = "a number in [-1e30, 1e30]";
     else if (!real_in(c->g_x, -B, B)) bad = "g_x", acc = "a number in [-1e30, 1e30]";
-    else if (c->drive != GF_DRIVE_NONE && c->drive != GF_DRIVE_VERTICAL && c->drive != GF_DRIVE_HORIZONTAL)
-        bad = "drive", acc = "GF_DRIVE_NONE, GF_DRIVE_VERTICAL or GF_DRIVE_HORIZONTAL";
+    else if (c->drive != GF_SCENE_DRIVE_NONE && c->drive != GF_SCENE_DRIVE_VERTICAL && c->drive != GF_SCENE_DRIVE_HORIZONTAL)
+        bad = "drive", acc = "GF_SCENE_DRIVE_NONE, GF_SCENE_DRIVE_VERTICAL or GF_SCENE_DRIVE_HORIZONTAL";
     else if (!real_in(c->gamma, 0.0, B)) bad = "gamma", acc = "a number in [0, 1e30]";
     else if (!real_in(c->period, 1e-30, B)) bad = "period", acc = "a number in [1e-30, 1e30]";
     else if (!real_in(c->phase, -B, B)) bad = "phase", acc = "a number in [-1e30, 1e30]";
@@ -155,7 +155,7 @@ gf_status gf_hydro_init(gf_hydro **out, const gf_hydro_config *c, void *buf, siz
         h->zeta0f = (float)c->zeta0;
     }
     h->omega = 2.0 * 3.14159265358979323846 / c->period;
-    h->amp_w2 = c->drive == GF_DRIVE_NONE ? 0.0 : c->gamma * c->g;   /* A w^2 = Gamma g */
+    h->amp_w2 = c->drive == GF_SCENE_DRIVE_NONE ? 0.0 : c->gamma * c->g;   /* A w^2 = Gamma g */
     h->stages_last = 1;
     (void)gf__hydro_prepare(h);
     *out = h;

@@ -56,7 +56,7 @@ double gf__hydro_step_size(const gf_hydro *h)
     }
     /* a driven model samples its forcing (and the walls' motion, which is
      * held for a sub-step) at least GF_HYDRO_DRIVE_STEPS times a period */
-    if (h->c.drive != GF_DRIVE_NONE && h->amp_w2 > 0.0) {
+    if (h->c.drive != GF_SCENE_DRIVE_NONE && h->amp_w2 > 0.0) {
         double most = h->c.period / GF_HYDRO_DRIVE_STEPS;
         if (dt > most) dt = most;
     }

@@ -145,12 +145,12 @@ void gf__hydro_sub_begin(gf_hydro *h, double dt, int s)
     if (h->c.walls_in_lab && h->omega > 0.0) {
         /* the walls at rest in the lab slide at -v_drive in the model's frame */
         float u = (float)(-(h->amp_w2 / h->omega) * (cos(ph) - cos(h->c.phase)));
-        int vert = h->c.drive == GF_DRIVE_VERTICAL, horiz = h->c.drive == GF_DRIVE_HORIZONTAL;
+        int vert = h->c.drive == GF_SCENE_DRIVE_VERTICAL, horiz = h->c.drive == GF_SCENE_DRIVE_HORIZONTAL;
         h->wall_u[GF_HYDRO_LEFT] = h->wall_u[GF_HYDRO_RIGHT] = vert ? u : 0.0f;
         h->wall_u[GF_HYDRO_FLOOR] = h->wall_u[GF_HYDRO_LID] = horiz ? u : 0.0f;
     }
-    float bx = (float)(h->c.g_x + (h->c.drive == GF_DRIVE_HORIZONTAL ? drive : 0.0));
-    float bz = (float)(-h->c.g + (h->c.drive == GF_DRIVE_VERTICAL ? drive : 0.0));
+    float bx = (float)(h->c.g_x + (h->c.drive == GF_SCENE_DRIVE_HORIZONTAL ? drive : 0.0));
+    float bz = (float)(-h->c.g + (h->c.drive == GF_SCENE_DRIVE_VERTICAL ? drive : 0.0));
     float ns = h->c.noise > 0.0 ? (float)(h->c.noise / sqrt(dt * h->dx * h->dz)) : 0.0f;
     h->ss_dt = dt;
     if (h->c.viscous_scheme == GF_HYDRO_PLAIN) {

@@ -62,7 +62,7 @@ static void fill_frame(float *u, float *v, uint16_t *mark, int nx, int ny, int32
 /* Faces of frame k from its filled cell velocities uc, vc and densities:
  * the mass-weighted mean of the two cells (the plain mean where both are
  * empty), 0 on the walls, ghost rows / columns along the walls repeated. */
-static void faces_of(gf_mixer *m, const gf_flow_desc *d, int k, const float *uc, const float *vc)
+static void faces_of(gf_mixer *m, const gf_mix_flow_desc *d, int k, const float *uc, const float *vc)
 {
     const int nx = m->nx, ny = m->ny, su = nx + 1, sv = nx + 2;
     const long off = (long)k * nx * ny;
@@ -107,7 +107,7 @@ static void ghosts(float *g, int nx, int ny, int odd_x, int odd_y)
     }
 }
 
-static gf_status check_frame(const gf_flow_desc *d, int k, gf_fault *w)
+static gf_status check_frame(const gf_mix_flow_desc *d, int k, gf_fault *w)
 {
     const long cells = (long)d->nx * d->ny, off = (long)k * cells;
     const float *arr[3] = { d->vx, d->vy, d->rho };
@@ -120,7 +120,7 @@ static gf_status check_frame(const gf_flow_desc *d, int k, gf_fault *w)
     return GF_OK;
 }
 
-gf_status gf_mix_build_start(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_fault *where)
+gf_status gf_mix_build_start(gf_mixer **out, const gf_mix_flow_desc *d, void *buf, size_t size, gf_fault *where)
 {
     if (!out || !buf) return fault(where, GF_ERR_ARG, out ? "buf" : "out", -1, out ? "a buffer (NULL given)" : "a place for the mixer (NULL given)");
     *out = NULL;
@@ -154,7 +154,7 @@ gf_status gf_mix_build_start(gf_mixer **out, const gf_flow_desc *d, void *buf, s
  * density weights. The fill's marks (a 16-bit layer number per cell), the
  * cell arrays and the fill's queue borrow the noise grids and bu, free
  * until the finish. */
-gf_status gf_mix_build_frame(gf_mixer *m, const gf_flow_desc *d, gf_fault *where)
+gf_status gf_mix_build_frame(gf_mixer *m, const gf_mix_flow_desc *d, gf_fault *where)
 {
     if (!m || !d || d->nx != m->nx || d->ny != m->ny || d->frames != m->frames || m->built >= m->frames)
         return fault(where, GF_ERR_ARG, m && m->built >= m->frames ? "frames" : "desc", -1,
@@ -187,7 +187,7 @@ gf_status gf_mix_build_frame(gf_mixer *m, const gf_flow_desc *d, gf_fault *where
 }
 /* The period-mean parts: the mean flux's divergence (and the projection
  * when asked), the largest speed, the seeding weights and the noise. */
-gf_status gf_mix_build_finish(gf_mixer *m, const gf_flow_desc *d, gf_fault *where)
+gf_status gf_mix_build_finish(gf_mixer *m, const gf_mix_flow_desc *d, gf_fault *where)
 {
     if (!m || !d || d->nx != m->nx || d->ny != m->ny || d->frames != m->frames || m->built != m->frames)
         return fault(where, GF_ERR_ARG, m && m->built != m->frames ? "frames" : "desc", -1,
@@ -250,7 +250,7 @@ gf_status gf_mix_build_finish(gf_mixer *m, const gf_flow_desc *d, gf_fault *wher
     return fault(where, GF_OK, NULL, -1, NULL);
 }
 
-gf_status gf_mix_init(gf_mixer **out, const gf_flow_desc *d, void *buf, size_t size, gf_fault *where)
+gf_status gf_mix_init(gf_mixer **out, const gf_mix_flow_desc *d, void *buf, size_t size, gf_fault *where)
 {
     if (!out || !buf) return fault(where, GF_ERR_ARG, out ? "buf" : "out", -1, out ? "a buffer (NULL given)" : "a place for the mixer (NULL given)");
     *out = NULL;

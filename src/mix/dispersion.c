@@ -27,12 +27,12 @@ gf_status gf_mix_dispersion_add(const gf_mix_moves_desc *mv, double *sums)
         const int i = gx < 0.0 ? 0 : (gx >= nx ? nx - 1 : (int)gx);
         const int j = gy < 0.0 ? 0 : (gy >= ny ? ny - 1 : (int)gy);
         const double dx = (double)x1[k] - x0[k], dy = (double)y1[k] - y0[k];
-        double *s = sums + ((size_t)j * nx + i) * GF_DISP_SUMS;
-        s[GF_DISP_N] += 1.0;
-        s[GF_DISP_X] += dx;
-        s[GF_DISP_Y] += dy;
-        s[GF_DISP_XX] += dx * dx;
-        s[GF_DISP_YY] += dy * dy;
+        double *s = sums + ((size_t)j * nx + i) * GF_MIX_DISP_SUMS;
+        s[GF_MIX_DISP_N] += 1.0;
+        s[GF_MIX_DISP_X] += dx;
+        s[GF_MIX_DISP_Y] += dy;
+        s[GF_MIX_DISP_XX] += dx * dx;
+        s[GF_MIX_DISP_YY] += dy * dy;
     }
     return GF_OK;
 }
@@ -41,8 +41,8 @@ gf_status gf_mix_dispersion_add(const gf_mix_moves_desc *mv, double *sums)
  * fewer than two samples, *ok 0 then */
 static double mean_of(const double *s, int a, int *ok)
 {
-    *ok = s[GF_DISP_N] >= 2.0;
-    return *ok ? s[a ? GF_DISP_Y : GF_DISP_X] / s[GF_DISP_N] : 0.0;
+    *ok = s[GF_MIX_DISP_N] >= 2.0;
+    return *ok ? s[a ? GF_MIX_DISP_Y : GF_MIX_DISP_X] / s[GF_MIX_DISP_N] : 0.0;
 }
 
 /* derivative of the cell means along one direction, per cell: central
@@ -50,11 +50,11 @@ static double mean_of(const double *s, int a, int *ok)
 static double slope(const double *sums, int nx, int ny, int i, int j, int di, int dj, int a)
 {
     int oc, op, om;
-    const double mc = mean_of(sums + ((size_t)j * nx + i) * GF_DISP_SUMS, a, &oc);
+    const double mc = mean_of(sums + ((size_t)j * nx + i) * GF_MIX_DISP_SUMS, a, &oc);
     double mp = 0.0, mm = 0.0;
     op = om = 0;
-    if (i + di < nx && j + dj < ny) mp = mean_of(sums + ((size_t)(j + dj) * nx + i + di) * GF_DISP_SUMS, a, &op);
-    if (i - di >= 0 && j - dj >= 0) mm = mean_of(sums + ((size_t)(j - dj) * nx + i - di) * GF_DISP_SUMS, a, &om);
+    if (i + di < nx && j + dj < ny) mp = mean_of(sums + ((size_t)(j + dj) * nx + i + di) * GF_MIX_DISP_SUMS, a, &op);
+    if (i - di >= 0 && j - dj >= 0) mm = mean_of(sums + ((size_t)(j - dj) * nx + i - di) * GF_MIX_DISP_SUMS, a, &om);
     if (op && om) return 0.5 * (mp - mm);
     if (op && oc) return mp - mc;
     if (om && oc) return mc - mm;
@@ -68,12 +68,12 @@ static double slope(const double *sums, int nx, int ny, int i, int j, int di, in
  * cell of fewer than two samples, v and b then untouched). */
 static double cell_variance(const double *sums, int nx, int ny, int i, int j, double v[2], double b[2])
 {
-    const double *s = sums + ((size_t)j * nx + i) * GF_DISP_SUMS;
-    const double N = s[GF_DISP_N];
+    const double *s = sums + ((size_t)j * nx + i) * GF_MIX_DISP_SUMS;
+    const double N = s[GF_MIX_DISP_N];
     if (N < 2.0) return 0.0;
-    const double mx = s[GF_DISP_X] / N, my = s[GF_DISP_Y] / N;
-    v[0] = fmax(0.0, (s[GF_DISP_XX] - N * mx * mx) / (N - 1.0));
-    v[1] = fmax(0.0, (s[GF_DISP_YY] - N * my * my) / (N - 1.0));
+    const double mx = s[GF_MIX_DISP_X] / N, my = s[GF_MIX_DISP_Y] / N;
+    v[0] = fmax(0.0, (s[GF_MIX_DISP_XX] - N * mx * mx) / (N - 1.0));
+    v[1] = fmax(0.0, (s[GF_MIX_DISP_YY] - N * my * my) / (N - 1.0));
     const double gxx = slope(sums, nx, ny, i, j, 1, 0, 0), gxy = slope(sums, nx, ny, i, j, 0, 1, 0);
     const double gyx = slope(sums, nx, ny, i, j, 1, 0, 1), gyy = slope(sums, nx, ny, i, j, 0, 1, 1);
     b[0] = (gxx * gxx + gxy * gxy) / 12.0;
@@ -123,17 +123,17 @@ static void block_d(const block *a, double i2p, double *Dx, double *Dy)
 
 static gf_status sums_ok(const double *s, size_t cells)
 {
-    for (size_t c = 0; c < cells * GF_DISP_SUMS; ++c)
+    for (size_t c = 0; c < cells * GF_MIX_DISP_SUMS; ++c)
         if (!isfinite(s[c])) return GF_ERR_NANINF;
     for (size_t c = 0; c < cells; ++c)
-        if (s[c * GF_DISP_SUMS + GF_DISP_N] < 0.0 || s[c * GF_DISP_SUMS + GF_DISP_XX] < 0.0 ||
-            s[c * GF_DISP_SUMS + GF_DISP_YY] < 0.0)
+        if (s[c * GF_MIX_DISP_SUMS + GF_MIX_DISP_N] < 0.0 || s[c * GF_MIX_DISP_SUMS + GF_MIX_DISP_XX] < 0.0 ||
+            s[c * GF_MIX_DISP_SUMS + GF_MIX_DISP_YY] < 0.0)
             return GF_ERR_ARG;
     return GF_OK;
 }
 
 gf_status gf_mix_dispersion_field(const gf_mix_dispersion_desc *d, float *diff, float *dx_out, float *dy_out,
-                                  gf_dispersion_stats *st)
+                                  gf_mix_dispersion_stats *st)
 {
     if (!d) return GF_ERR_ARG;
     const int nx = d->nx, ny = d->ny, pool = d->pool;
@@ -168,7 +168,7 @@ gf_status gf_mix_dispersion_field(const gf_mix_dispersion_desc *d, float *diff, 
     if (st) {
         memset(st, 0, sizeof *st);
         double n = 0.0;
-        for (size_t c = 0; c < cells; ++c) n += sums[c * GF_DISP_SUMS + GF_DISP_N];
+        for (size_t c = 0; c < cells; ++c) n += sums[c * GF_MIX_DISP_SUMS + GF_MIX_DISP_N];
         st->samples = n;
         st->dof = g.dof;
         st->dx = gdx;

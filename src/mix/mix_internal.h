@@ -81,9 +81,9 @@ static inline gf_status check_array(const float *a, long n, int nonneg, const ch
 }
 
 /* The sizes and scalar settings of a description, not its arrays (plan.c). */
-gf_status gf__mix_check_settings(const gf_flow_desc *d, gf_fault *w);
+gf_status gf__mix_check_settings(const gf_mix_flow_desc *d, gf_fault *w);
 /* The one layout of the buffer, planned or placed (plan.c). */
-void gf__mix_layout(gf_arena *a, gf_mixer **m, const gf_flow_desc *d);
+void gf__mix_layout(gf_arena *a, gf_mixer **m, const gf_mix_flow_desc *d);
 
 /* a mixer whose build is not finished is refused as no mixer */
 static inline int ready(const gf_mixer *m) { return m && m->built == m->frames + 1; }
@@ -98,10 +98,10 @@ static inline gf_status check_points(const gf_mixer *m, const float *x, const fl
 
 /* ---- the build's densities ---------------------------------------------- */
 
-static inline float rho_at(const gf_flow_desc *d, long i) { return d->rho ? d->rho[i] : 1.0f; }
+static inline float rho_at(const gf_mix_flow_desc *d, long i) { return d->rho ? d->rho[i] : 1.0f; }
 
 /* Density of frame k's cell c as the flux sees it: 0 in an empty cell. */
-static inline float flux_rho(const gf_flow_desc *d, long i)
+static inline float flux_rho(const gf_mix_flow_desc *d, long i)
 {
     float r = rho_at(d, i);
     return r >= d->rho_min && r > 0.0f ? r : 0.0f;
@@ -110,15 +110,15 @@ static inline float flux_rho(const gf_flow_desc *d, long i)
 /* ---- mass-consistent mean flow (project.c) ------------------------------ */
 
 /* Adds frame k's mass flux and face densities to fu, fv, ru, rv. */
-void gf__mix_flux_frame(const gf_mixer *m, const gf_flow_desc *d, int k, float *fu, float *fv, float *ru, float *rv);
+void gf__mix_flux_frame(const gf_mixer *m, const gf_mix_flow_desc *d, int k, float *fu, float *fv, float *ru, float *rv);
 void gf__mix_flux_zero(const gf_mixer *m, float *fu, float *fv, float *ru, float *rv);
 void gf__mix_flux_scale(const gf_mixer *m, float *fu, float *fv, float *ru, float *rv);
 /* rms divergence of a period-mean mass flux relative to its mean |flux|. */
 float gf__mix_flux_divergence_norm(gf_mixer *m, const float *fu, const float *fv);
 /* The same of the period-mean flux of the present frames. */
-float gf__mix_mean_flux_divergence(gf_mixer *m, const gf_flow_desc *d);
+float gf__mix_mean_flux_divergence(gf_mixer *m, const gf_mix_flow_desc *d);
 /* Takes the gradient of a potential off every frame; returns the iterations. */
-int gf__mix_project_flow(gf_mixer *m, const gf_flow_desc *d);
+int gf__mix_project_flow(gf_mixer *m, const gf_mix_flow_desc *d);
 
 /* ---- interpolation (interp.c) ------------------------------------------- */
 

@@ -7,7 +7,7 @@
 /* ---- checks and layout ------------------------------------------------ */
 
 /* The sizes and scalar settings of a description, not its arrays. */
-gf_status gf__mix_check_settings(const gf_flow_desc *d, gf_fault *w)
+gf_status gf__mix_check_settings(const gf_mix_flow_desc *d, gf_fault *w)
 {
     if (!d) return fault(w, GF_ERR_ARG, "desc", -1, "a description (NULL given, or not the one the build started with)");
     if (d->nx < 2 || d->nx > 1 << 16) return fault(w, GF_ERR_ARG, "nx", -1, "an integer in 2 .. 65536");
@@ -28,7 +28,7 @@ gf_status gf__mix_check_settings(const gf_flow_desc *d, gf_fault *w)
     return GF_OK;
 }
 
-gf_status gf_mix_check(const gf_flow_desc *d, gf_fault *w)
+gf_status gf_mix_check(const gf_mix_flow_desc *d, gf_fault *w)
 {
     gf_status s0 = gf__mix_check_settings(d, w);
     if (s0 != GF_OK) return s0;
@@ -43,7 +43,7 @@ gf_status gf_mix_check(const gf_flow_desc *d, gf_fault *w)
     return fault(w, GF_OK, NULL, -1, NULL);
 }
 
-void gf__mix_layout(gf_arena *a, gf_mixer **m, const gf_flow_desc *d)
+void gf__mix_layout(gf_arena *a, gf_mixer **m, const gf_mix_flow_desc *d)
 {
     const size_t pad = (size_t)(d->nx + 2) * (d->ny + 2);
     const size_t nu = (size_t)(d->nx + 1) * (d->ny + 2), nv = (size_t)(d->nx + 2) * (d->ny + 1);
@@ -71,7 +71,7 @@ void gf__mix_layout(gf_arena *a, gf_mixer **m, const gf_flow_desc *d)
     *m = mm;
 }
 
-size_t gf_mix_bytes_plan(const gf_flow_desc *d)
+size_t gf_mix_bytes_plan(const gf_mix_flow_desc *d)
 {
     if (gf__mix_check_settings(d, NULL) != GF_OK) return 0;   /* the arrays are not read */
     gf_arena a = gf_arena_plan();
@@ -80,7 +80,7 @@ size_t gf_mix_bytes_plan(const gf_flow_desc *d)
     return gf_arena_bytes(&a);
 }
 
-size_t gf_mix_bytes(const gf_flow_desc *d)
+size_t gf_mix_bytes(const gf_mix_flow_desc *d)
 {
     if (gf_mix_check(d, NULL) != GF_OK) return 0;
     gf_arena a = gf_arena_plan();

@@ -11,7 +11,7 @@
  * as v, plain (nx + 1) x ny and nx x (ny + 1) arrays) and the face
  * densities (ru, rv), from the face velocities and the cells' densities. */
 /* Adds frame k's mass flux and face densities to fu, fv, ru, rv. */
-void gf__mix_flux_frame(const gf_mixer *m, const gf_flow_desc *d, int k, float *fu, float *fv, float *ru, float *rv)
+void gf__mix_flux_frame(const gf_mixer *m, const gf_mix_flow_desc *d, int k, float *fu, float *fv, float *ru, float *rv)
 {
     const int nx = m->nx, ny = m->ny, su = nx + 1, sv = nx + 2;
     const size_t cells = (size_t)nx * ny;
@@ -46,7 +46,7 @@ void gf__mix_flux_scale(const gf_mixer *m, float *fu, float *fv, float *ru, floa
     for (int q = 0; q < nx * (ny + 1); ++q) { fv[q] *= f; rv[q] *= f; }
 }
 
-static void mean_flux(const gf_mixer *m, const gf_flow_desc *d, float *fu, float *fv, float *ru, float *rv)
+static void mean_flux(const gf_mixer *m, const gf_mix_flow_desc *d, float *fu, float *fv, float *ru, float *rv)
 {
     gf__mix_flux_zero(m, fu, fv, ru, rv);
     for (int k = 0; k < m->frames; ++k) gf__mix_flux_frame(m, d, k, fu, fv, ru, rv);
@@ -78,7 +78,7 @@ float gf__mix_flux_divergence_norm(gf_mixer *m, const float *fu, const float *fv
     return f > 0.0 ? (float)(sqrt(s2 / (nx * ny)) / (f / faces / h)) : 0.0f;
 }
 
-float gf__mix_mean_flux_divergence(gf_mixer *m, const gf_flow_desc *d)
+float gf__mix_mean_flux_divergence(gf_mixer *m, const gf_mix_flow_desc *d)
 {
     float *fu = m->sig, *fv = m->drx, *ru = m->dry, *rv = m->bu;
     mean_flux(m, d, fu, fv, ru, rv);
@@ -92,7 +92,7 @@ float gf__mix_mean_flux_divergence(gf_mixer *m, const gf_flow_desc *d)
  * taken off every frame's face velocity, and the period-mean flux keeps a
  * divergence only next to faces below the 1e-3 floor. Returns the
  * iterations. */
-int gf__mix_project_flow(gf_mixer *m, const gf_flow_desc *d)
+int gf__mix_project_flow(gf_mixer *m, const gf_mix_flow_desc *d)
 {
     const int nx = m->nx, ny = m->ny, su = nx + 1, sv = nx + 2;
     const size_t cells = (size_t)nx * ny;

@@ -1,6 +1,6 @@
 /*
  * Refinement of the tabulated mixing estimate in ticks of bounded work (see
- * granflow/envelope.h): drive the calibrated model, record one period as
+ * granflow/refine.h): drive the calibrated model, record one period as
  * phase frames (sampled at the frame centres, (k + 1/2) T / F, where the
  * mixer reads them), build the mixer, then follow tracers period by period.
  *
@@ -10,7 +10,7 @@
  */
 #include <math.h>
 #include <string.h>
-#include "granflow/envelope.h"
+#include "granflow/refine.h"
 #include "../core/arena.h"
 
 #define MIX_CHUNK 2048   /* tracers advanced by one call at most */
@@ -63,10 +63,10 @@ gf_refine_config gf_refine_config_defaults(const gf_hydro_config *model)
 }
 
 /* The flow description of a refiner's frames (arrays may be NULL: planning). */
-static gf_flow_desc flow_of(const gf_refine_config *c, const gf_hydro_config *m, const float *vx, const float *vy,
+static gf_mix_flow_desc flow_of(const gf_refine_config *c, const gf_hydro_config *m, const float *vx, const float *vy,
                             const float *phi, float diffusivity)
 {
-    gf_flow_desc d;
+    gf_mix_flow_desc d;
     memset(&d, 0, sizeof d);
     d.nx = m->nx;
     d.ny = m->nz;
@@ -122,7 +122,7 @@ static gf_hydro_config model_of(const gf_refine_config *c, const gf_env_estimate
     gf_hydro_config m = c->model;
     m.gamma = e->gamma;
     m.period = e->period;
-    if (m.drive == GF_DRIVE_NONE) m.drive = GF_DRIVE_VERTICAL;
+    if (m.drive == GF_SCENE_DRIVE_NONE) m.drive = GF_SCENE_DRIVE_VERTICAL;
     m.p0 = e->value[GF_ENV_P0];
     m.rho_c = e->value[GF_ENV_RHO_C];
     m.c = e->value[GF_ENV_C];
@@ -143,7 +143,7 @@ size_t gf_refine_bytes(const gf_refine_config *c)
 {
     if (!c || !config_ok(c)) return 0;
     const size_t hb = gf_hydro_bytes(&c->model);
-    const gf_flow_desc d = flow_of(c, &c->model, NULL, NULL, NULL, 0.0f);
+    const gf_mix_flow_desc d = flow_of(c, &c->model, NULL, NULL, NULL, 0.0f);
     const size_t mb = gf_mix_bytes_plan(&d);
     if (!hb || !mb) return 0;
     gf_arena a = gf_arena_plan();
@@ -162,7 +162,7 @@ gf_status gf_refine_init(gf_refiner **out, const gf_refine_config *c, const gf_e
     if (gf_hydro_check(&m, NULL) != GF_OK) return GF_ERR_ARG;
     const size_t hb = gf_hydro_bytes(&m);
     const float diff = c->noise && GF_HAVE_NOISE ? e->value[GF_ENV_DIFF] : 0.0f;
-    const gf_flow_desc d = flow_of(c, &m, NULL, NULL, NULL, diff);
+    const gf_mix_flow_desc d = flow_of(c, &m, NULL, NULL, NULL, diff);
     const size_t mb = gf_mix_bytes_plan(&d);
     if (!hb || !mb) return GF_ERR_ARG;
     gf_arena a = gf_arena_make(buf, size);
@@ -293,7 +293,7 @@ static long build_piece_units(const gf_refiner *r)
 /* One piece of the build; 1 when the mixer is ready. */
 static gf_status build_piece(gf_refiner *r, int *ready)
 {
-    const gf_flow_desc d = flow_of(&r->c, &r->model, r->fvx, r->fvy, r->fphi, r->diffusivity);
+    const gf_mix_flow_desc d = flow_of(&r->c, &r->model, r->fvx, r->fvy, r->fphi, r->diffusivity);
     gf_status st;
     *ready = 0;
     if (!r->mix) return gf_mix_build_start(&r->mix, &d, r->mix_buf, r->mix_bytes, NULL);

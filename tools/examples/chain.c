@@ -115,7 +115,7 @@ int main(void)
     double fmass = 0.0;
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
-            gf_field_cell c;
+            gf_fields_cell_values c;
             if (call(gf_fields_cell(f, -1, ix, iy, &c), "gf_fields_cell")) fmass += c.mass;
         }
     printf("chain: fields: %d x %d cells, %d frames, %ld samples in %zu bytes; mass %.6f\n", k.nx, k.ny, k.frames,
@@ -196,14 +196,14 @@ int main(void)
     if (!fl) return 1;
     for (int fr = 0; fr < nfr; ++fr)
         for (int q = 0; q < ncell; ++q) {
-            gf_field_cell cell;
+            gf_fields_cell_values cell;
             if (!call(gf_fields_cell(f, fr, q % k.nx, q / k.nx, &cell), "gf_fields_cell")) return 1;
             const size_t at = (size_t)fr * ncell + q;
             fl[at] = (float)cell.vx;
             fl[(size_t)nfr * ncell + at] = (float)cell.vy;
             fl[2 * (size_t)nfr * ncell + at] = (float)cell.phi;
         }
-    gf_flow_desc fd = { .nx = k.nx, .ny = k.ny, .frames = nfr, .cx = (float)k.cx, .cy = (float)k.cy,
+    gf_mix_flow_desc fd = { .nx = k.nx, .ny = k.ny, .frames = nfr, .cx = (float)k.cx, .cy = (float)k.cy,
                         .period = (float)s.period, .vx = fl, .vy = fl + (size_t)nfr * ncell,
                         .rho = fl + 2 * (size_t)nfr * ncell, .rho_min = 0.05f, .diffusivity = GF_HAVE_NOISE ? 0.01f : 0.0f,
                         .sample_cell = 2.0f, .seed = 1, .project = 1, .interp = GF_MIX_CONSERVATIVE };

@@ -47,7 +47,7 @@ int main(void)
     s.count = 48;
     s.diameter_min = s.diameter_max = 1.0; /* a tenth of a diameter above the floor: no disk lands */
     s.width = 10.0;
-    s.drive = GF_DRIVE_NONE;
+    s.drive = GF_SCENE_DRIVE_NONE;
 #if !GF_HAVE_FRICTION
     s.mu = 0.0; /* a build without friction takes frictionless scenes only */
     s.kt = 0.0;
