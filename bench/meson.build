@@ -5,16 +5,16 @@ bench_scenes = [meson.project_source_root() / 'scenes/vshake-2000.ini',
 if get_option('tools')
   foreach level, vdep : simd_variants
     exe = executable('bench_dem_' + level, 'bench_dem.c',
-      dependencies: [vdep, tools_dep], include_directories: include_directories('../src', '../tools'),
+      dependencies: [vdep, tools_dep], include_directories: include_directories('../src', '../tools/cli', '../tools/formats', '../tools/drivers'),
       c_args: simd_variant_args[level] + ['-D_GNU_SOURCE'])
     benchmark('dem_' + level, exe, args: bench_scenes, timeout: 1200)
   endforeach
   # the kernels specialised to a scene against the general one, side by side
   benchmark('kernels', executable('bench_kernels', 'bench_kernels.c', dependencies: [granflow_dep, tools_dep],
-    include_directories: include_directories('../tools'), c_args: ['-D_GNU_SOURCE']), args: [bench_scenes[0], '5'],
+    include_directories: include_directories('../tools/cli', '../tools/formats', '../tools/drivers'), c_args: ['-D_GNU_SOURCE']), args: [bench_scenes[0], '5'],
     timeout: 1200)
   benchmark('fields', executable('bench_fields', 'bench_fields.c', dependencies: [granflow_dep, tools_dep],
-    include_directories: include_directories('../tools')), args: bench_scenes[0])
+    include_directories: include_directories('../tools/cli', '../tools/formats', '../tools/drivers')), args: bench_scenes[0])
   py = find_program('python3', required: false)
   if py.found()
     benchmark('hydro_convergence', py, args: [files('hydro_convergence.py'), granflow_exe,

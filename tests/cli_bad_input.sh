@@ -712,10 +712,10 @@ host_fail "host: schedule times not ascending" "$T/sched_time.csv:4:" "accepted:
 host_fail "host: a schedule without its header" "$T/sched_head.csv:1:" "accepted: a first line 'time,gamma,period'" -- \
     "$G" "$T/sched_head.csv"
 host_fail "host: a missing schedule" "$T/no-such.csv" "cannot open" -- "$G" "$T/no-such.csv"
-host_fail "host: a damaged table" "$T/flip.gfe" "checksum does not match" -- "$T/flip.gfe" "$HERE/../tools/host_schedule_example.csv"
-host_fail "host: a truncated table" "$T/trunc.gfe" "truncated" -- "$T/trunc.gfe" "$HERE/../tools/host_schedule_example.csv"
-host_fail "host: a missing table" "$T/no-such.gfe" "cannot open" -- "$T/no-such.gfe" "$HERE/../tools/host_schedule_example.csv"
-host_fail "host: --rate 0" "--rate '0'" "accepted: control ticks a second" -- "$G" "$HERE/../tools/host_schedule_example.csv" --rate 0
+host_fail "host: a damaged table" "$T/flip.gfe" "checksum does not match" -- "$T/flip.gfe" "$HERE/../tools/examples/host_schedule_example.csv"
+host_fail "host: a truncated table" "$T/trunc.gfe" "truncated" -- "$T/trunc.gfe" "$HERE/../tools/examples/host_schedule_example.csv"
+host_fail "host: a missing table" "$T/no-such.gfe" "cannot open" -- "$T/no-such.gfe" "$HERE/../tools/examples/host_schedule_example.csv"
+host_fail "host: --rate 0" "--rate '0'" "accepted: control ticks a second" -- "$G" "$HERE/../tools/examples/host_schedule_example.csv" --rate 0
 # granflow report: every bad option is refused before any case runs
 expect_fail "report: unknown option" "granflow report" "'--bogus'" "accepted: --quick, --out DIR" -- report --bogus
 expect_fail "report: a scene given" "unexpected argument" "takes no scene" "accepted" -- report "$SMOKE"

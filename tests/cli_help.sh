@@ -5,7 +5,7 @@
 # --opt=VALUE the same as --opt VALUE, a value left out said to be missing,
 # unknown commands and options refused with a pointer to the help, and
 # --version. The commands come from `granflow --help`, checked against the
-# ones tools/granflow.c dispatches.
+# ones tools/cli/granflow.c dispatches.
 #
 # usage: cli_help.sh GRANFLOW_BINARY SCRATCH_DIR
 set -u
@@ -71,13 +71,13 @@ TOP=$OUT
 mapfile -t CMDS < <(printf '%s\n' "$TOP" | sed -n '/^commands:/,$s/^  \([a-z][a-z-]*\)  .*/\1/p')
 if [ ${#CMDS[@]} -ge 10 ]; then ok "granflow --help lists ${#CMDS[@]} commands: ${CMDS[*]}"
 else bad "granflow --help lists the commands" "$TOP"; fi
-mapfile -t DISPATCHED < <(sed -n 's/^ *{ "\([a-z-]*\)", cmd_[a-z_]*,.*/\1/p' "$SRC/tools/granflow.c")
+mapfile -t DISPATCHED < <(sed -n 's/^ *{ "\([a-z-]*\)", cmd_[a-z_]*,.*/\1/p' "$SRC/tools/cli/granflow.c")
 missing=""
 for c in "${DISPATCHED[@]}"; do [[ " ${CMDS[*]} " == *" $c "* ]] || missing+=" $c"; done
 if [ ${#DISPATCHED[@]} -ge 10 ] && [ -z "$missing" ]; then
-    ok "every command tools/granflow.c dispatches (${#DISPATCHED[@]}) is in granflow --help"
+    ok "every command tools/cli/granflow.c dispatches (${#DISPATCHED[@]}) is in granflow --help"
 else
-    bad "every command tools/granflow.c dispatches is in granflow --help" "dispatched: ${DISPATCHED[*]}" "missing:$missing"
+    bad "every command tools/cli/granflow.c dispatches is in granflow --help" "dispatched: ${DISPATCHED[*]}" "missing:$missing"
 fi
 for form in -h help; do
     run "$GF" $form

@@ -22,7 +22,7 @@ HOST=${2:?usage: envelope_e2e.sh GRANFLOW GRANFLOW_HOST SCRATCH_DIR}
 T=${3:?usage: envelope_e2e.sh GRANFLOW GRANFLOW_HOST SCRATCH_DIR}
 HERE=$(cd "$(dirname "$0")" && pwd)
 SMOKE=$HERE/../scenes/smoke-200.ini
-SCHED=$HERE/../tools/host_schedule_example.csv
+SCHED=$HERE/../tools/examples/host_schedule_example.csv
 rm -rf "$T" && mkdir -p "$T" || exit 1
 D=$T/env
 

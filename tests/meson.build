@@ -88,7 +88,7 @@ test('calibrate', executable('test_calibrate', 'test_calibrate.c', dependencies:
 endif
 if have['hydro']
 test('hydro', executable('test_hydro', 'test_hydro.c', dependencies: [granflow_dep, check_dep, m_dep],
-     include_directories: include_directories('../tools')),
+     include_directories: include_directories('../tools/cli', '../tools/formats', '../tools/drivers')),
      suite: 'hydro', timeout: 600)
 endif
 if have['fit'] and have['hydro']

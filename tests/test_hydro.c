@@ -239,7 +239,7 @@ END_TEST
 
 /* ------------------------------------------------------ hydrostatic column */
 
-/* The exact profile: tools/hydro_ref.h. */
+/* The exact profile: tools/drivers/hydro_ref.h. */
 
 /* Closed column of 64 cells (two wide, free-slip sides) from a uniform
  * start, damped by viscosity to rest: the profile matches the implicit

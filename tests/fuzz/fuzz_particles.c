@@ -1,5 +1,5 @@
 /*
- * Fuzz target of the particle CSV reader (tools/particles_io.c,
+ * Fuzz target of the particle CSV reader (tools/formats/particles_io.c,
  * particles_parse). Properties checked beyond "no crash, no undefined
  * behaviour, no leak":
  *  - a rejection has a message that says where and what is accepted;

@@ -1,5 +1,5 @@
 /*
- * Fuzz target of the scene reader (tools/scene_io.c, scene_parse and
+ * Fuzz target of the scene reader (tools/formats/scene_io.c, scene_parse and
  * scene_parse_hydro). Input: a scene file; after a line "%%" the rest are
  * --set assignments, one a line. Both modes (particle and hydrodynamic runs)
  * read every input. Properties checked beyond "no crash, no undefined

@@ -1,5 +1,5 @@
 /* granflow calibrate DIR: runs the library's calibration (gf_calib_fit,
- * include/granflow/calib.h, through tools/calibrate.c) on DIR/fields.gff,
+ * include/granflow/calib.h, through tools/drivers/calibrate.c) on DIR/fields.gff,
  * prints the figures as JSON and writes a [hydro] section. */
 #include <math.h>
 #include <stdio.h>

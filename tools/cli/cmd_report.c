@@ -13,6 +13,7 @@
 #include <time.h>
 #include "args.h"
 #include "commands.h"
+#include "solver_run.h"
 #include "fileutil.h"
 #include "report.h"
 

@@ -1,10 +1,10 @@
 /*
- * The hydrodynamic model's configuration from a scene's keys (commands.h):
+ * The hydrodynamic model's configuration from a scene's keys (hydro_config.h):
  * apart from the commands, since granflow plan needs it in every profile
  * that holds the hydrodynamic stage.
  */
 #include <math.h>
-#include "commands.h"
+#include "hydro_config.h"
 
 static const double PI = 3.14159265358979323846;
 

@@ -29,7 +29,7 @@
  * nearest edge, clamped: treat them as unknown).
  *
  * Only this file, the library and the C library's stdio: no other granflow
- * tool code but the command line's parser (tools/args.c, as every granflow
+ * tool code but the command line's parser (tools/cli/args.c, as every granflow
  * program's), so the loop here is the whole of what an integration needs.
  */
 #include <math.h>
@@ -106,7 +106,7 @@ static int load_schedule(const char *path, row *rows, int *nrows)
     return rc;
 }
 
-/* the command line: one table gives the parser and --help (tools/args.h) */
+/* the command line: one table gives the parser and --help (tools/cli/args.h) */
 static const gf_opt HOST_OPTS[] = {
     { .name = "--rate", .type = GF_NUM, .metavar = "HZ", .key = 1, .lo = 0.01, .hi = 1e5,
       .help = "control ticks a second", .def = "10", .accepted = "control ticks a second, 0.01 .. 1e5" },

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "fields_out.h"
+#include "fields_diag.h"
 #include "fileutil.h"
 #include "raster.h"
 
@@ -338,5 +339,33 @@ done:
     if (fp) { fclose(fp); remove(tmp); }   /* a file left half written */
     free(cells);
     free(vals);
+    return rc;
+}
+
+/* Writes DIR/scene.ini, DIR/fields.gff, the field outputs and DIR/summary.json
+ * (run figures in run_json, an object's members without braces). */
+int write_run_outputs(const char *dir, const fields_file *ff, const char *run_json, int formats, char *err,
+                      size_t errlen)
+{
+    char path[1100], tmp[1200];
+    int rc = 0;
+    snprintf(path, sizeof path, "%s/scene.ini", dir);
+    FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen);
+    if (!fp || fputs(ff->scene_text, fp) < 0 || file_commit(fp, tmp, path, err, errlen)) return -1;
+    if (gf_fields_samples(ff->f, -1) > 0) {
+        snprintf(path, sizeof path, "%s/fields.gff", dir);
+        if (fields_file_write(path, ff, err, errlen)) return -1;
+        if (fields_write_all(dir, ff->f, formats, err, errlen)) return -1;
+    }
+    snprintf(path, sizeof path, "%s/summary.json", dir);
+    fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen);
+    if (!fp) return -1;
+    fprintf(fp, "{%s", run_json);
+    if (gf_fields_samples(ff->f, -1) > 0) {
+        fprintf(fp, ",\n\"fields\":");
+        fields_summary_json(fp, ff);
+    }
+    fprintf(fp, "}\n");
+    if (file_commit(fp, tmp, path, err, errlen)) rc = -1;
     return rc;
 }

@@ -149,34 +149,6 @@ static int parse_args(run_args *a, int argc, char **argv)
     return 0;
 }
 
-/* Writes DIR/scene.ini, DIR/fields.gff, the field outputs and DIR/summary.json
- * (run figures in run_json, an object's members without braces). */
-int write_run_outputs(const char *dir, const fields_file *ff, const char *run_json, int formats, char *err,
-                      size_t errlen)
-{
-    char path[1100], tmp[1200];
-    int rc = 0;
-    snprintf(path, sizeof path, "%s/scene.ini", dir);
-    FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen);
-    if (!fp || fputs(ff->scene_text, fp) < 0 || file_commit(fp, tmp, path, err, errlen)) return -1;
-    if (gf_fields_samples(ff->f, -1) > 0) {
-        snprintf(path, sizeof path, "%s/fields.gff", dir);
-        if (fields_file_write(path, ff, err, errlen)) return -1;
-        if (fields_write_all(dir, ff->f, formats, err, errlen)) return -1;
-    }
-    snprintf(path, sizeof path, "%s/summary.json", dir);
-    fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen);
-    if (!fp) return -1;
-    fprintf(fp, "{%s", run_json);
-    if (gf_fields_samples(ff->f, -1) > 0) {
-        fprintf(fp, ",\n\"fields\":");
-        fields_summary_json(fp, ff);
-    }
-    fprintf(fp, "}\n");
-    if (file_commit(fp, tmp, path, err, errlen)) rc = -1;
-    return rc;
-}
-
 /* Taps: the packing fraction of the bulk after every tap and its rest, over
  * x in [2 d, width - 2 d] and y in [2 d, top - 3 d] above the floor, d the
  * largest diameter and top the mean height of the highest 2 % of the disks'

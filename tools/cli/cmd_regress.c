@@ -31,6 +31,7 @@
 #include <fcntl.h>
 #include "args.h"
 #include "commands.h"
+#include "solver_run.h"
 #include "fields_io.h"
 #include "fileutil.h"
 #include "flatjson.h"

@@ -3,7 +3,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "commands.h"
 #include "particles_io.h"
 #include "solver_run.h"
 #include <time.h>

@@ -11,6 +11,7 @@
 #include "args.h"
 #include "commands.h"
 #include "scene_io.h"
+#include "hydro_config.h"
 #include "stage_sizes.h"
 
 static const struct stage_size *code_of(const char *stage)

@@ -1,7 +1,7 @@
 /*
  * granflow: the command-line front end. All file work, clocks and printing
  * live here and in the other files of tools/; the library does none of it.
- * Every command's options are its own table (tools/args.h), which gives
+ * Every command's options are its own table (tools/cli/args.h), which gives
  * both its parser and its --help.
  */
 #include <stdio.h>

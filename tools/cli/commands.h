@@ -1,3 +1,4 @@
+/* The commands of the granflow program (cli/cmd_*.c), dispatched by cli/granflow.c. */
 #ifndef GF_TOOLS_COMMANDS_H
 #define GF_TOOLS_COMMANDS_H
 #include "granflow/granflow.h"
@@ -18,15 +19,5 @@ int cmd_envelope(int argc, char **argv);
 int cmd_envelope_query(int argc, char **argv);
 int cmd_report(int argc, char **argv);
 int cmd_regress(int argc, char **argv);
-
-/* The hydrodynamic model's configuration from a scene's keys (hydro_config.c);
- * driven = 0: the settling phase's (no drive). */
-#include "scene_io.h"
-#if GF_HAVE_HYDRO
-gf_hydro_config hydro_config(const scene_file *sf, int driven);
-#endif
-
-/* Seconds from a monotonic clock. */
-double now_seconds(void);
 
 #endif

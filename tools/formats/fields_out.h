@@ -16,7 +16,7 @@ int fields_write_all(const char *dir, const gf_fields *f, int formats, char *err
 enum { FIELDS_OPT_CSV = 900, FIELDS_OPT_VTK };
 extern const gf_opt FIELD_FORMAT_OPTS[];
 /* scene.ini, fields.gff, the pictures (and formats), summary.json with the
- * run's JSON and the fields' diagnostics, under dir (cmd_run.c). */
+ * run's JSON and the fields' diagnostics, under dir. 0, or -1 with err. */
 int write_run_outputs(const char *dir, const fields_file *ff, const char *run_json, int formats, char *err,
                       size_t errlen);
 /* Rows the pictures show: up to two above the highest row any frame fills

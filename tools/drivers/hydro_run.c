@@ -13,7 +13,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "commands.h"
+#include "hydro_config.h"
+#include "solver_run.h"
 #include "hydro_run.h"
 
 

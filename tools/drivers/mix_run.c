@@ -10,7 +10,7 @@
 #include <string.h>
 #include <unistd.h>
 #include "args.h"
-#include "commands.h"
+#include "solver_run.h"
 #include "fields_io.h"
 #include "fields_out.h"
 #include "fileutil.h"

@@ -1,7 +1,7 @@
 /*
  * granflow envelope: the offline side of the online mixer estimate. For every
  * drive setting (Gamma, period) of a grid, R realizations of the particles
- * and their fields (tools/realization.c, as granflow ensemble), merged; the
+ * and their fields (tools/drivers/realization.c, as granflow ensemble), merged; the
  * model's calibration of the merged fields (calibrate_fields) and the mixing
  * stage (mix_fields) on the merged fields and on every realization. The
  * settings' results go to DIR/settings/gG_pP/setting.json, then into the
@@ -29,6 +29,7 @@
 #include "args.h"
 #include "calibrate.h"
 #include "commands.h"
+#include "solver_run.h"
 #include "fields_io.h"
 #include "dispersion_io.h"
 #include "particle_mix.h"

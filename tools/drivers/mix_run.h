@@ -55,7 +55,7 @@ typedef struct mix_result {
 } mix_result;
 
 void mix_opts_default(mix_opts *o);
-/* The mixing options: one table (tools/args.h) that mix, compare-mixers and
+/* The mixing options: one table (tools/cli/args.h) that mix, compare-mixers and
  * envelope append to their own; its keys are MIX_KEY_FIRST and above. */
 enum {
     MIX_KEY_FIRST = 1000, MIX_CYCLES = MIX_KEY_FIRST, MIX_TRACERS, MIX_DIFFUSIVITY, MIX_DISPERSION, MIX_DPOOL,

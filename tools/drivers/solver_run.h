@@ -9,6 +9,9 @@
  * places the particles; prints why on failure and returns NULL. */
 gf_dem *make_solver(scene_file *sf, void **buf_out);
 
+/* Seconds from a monotonic clock. */
+double now_seconds(void);
+
 typedef struct drive_opts {
     int threads;            /* workers of the solver */
     int quiet;              /* no progress line */

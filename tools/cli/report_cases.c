@@ -785,7 +785,7 @@ int report_hydro(report *r, char *err, size_t errlen)
     svg_plot P = { "hydro: grids of 16 to 128 cells against the exact solutions", "wall seconds", "relative error",
                    NULL, 700, 460, 0, 1, 1, S, 4 };
     report_figure(r, "hydro", &P,
-        "The two exact steady states of tests/test_hydro.c (formulas in tools/hydro_ref.h) on %d to %d cells: a "
+        "The two exact steady states of tests/test_hydro.c (formulas in tools/drivers/hydro_ref.h) on %d to %d cells: a "
         "closed column of height 6 settling from uniform phi 0.5 to the implicit hydrostatic profile of "
         "p = p0/(1 - rho/rho_c) (largest relative error of rho; run until the speed is below 1e-7), and the channel "
         "between no-slip walls driven by a body force with eta varying 14-fold across (largest error of vx over the "

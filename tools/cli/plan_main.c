@@ -1,7 +1,7 @@
 /*
  * granflow-plan: granflow plan alone, for the reduced profiles, where the
  * full tool (which needs every stage) is not built. Its options and --help
- * are those of granflow plan (tools/cmd_plan.c).
+ * are those of granflow plan (tools/cli/cmd_plan.c).
  */
 #include "commands.h"
 
