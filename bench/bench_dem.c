@@ -8,7 +8,7 @@
  * 100 steps; the fixed cost of a call (call_setup_us) against a step
  * (step_us); memory: bytes of the plan.
  *
- *   bench_dem [SCENE.ini ...]   (default: scenes/vshake-2000.ini scenes/hshake-2000.ini)
+ *   bench_dem [SCENE.ini ...]   (default: tools/scenes/vshake-2000.ini tools/scenes/hshake-2000.ini)
  */
 #include <pthread.h>
 #include <stdio.h>
@@ -171,7 +171,7 @@ static int bench_scene(const char *path)
 int main(int argc, char **argv)
 {
     read_cpu();
-    const char *def[] = { "scenes/vshake-2000.ini", "scenes/hshake-2000.ini" };
+    const char *def[] = { "tools/scenes/vshake-2000.ini", "tools/scenes/hshake-2000.ini" };
     int rc = 0;
     if (argc > 1)
         for (int i = 1; i < argc; ++i) rc |= bench_scene(argv[i]);

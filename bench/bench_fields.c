@@ -6,7 +6,7 @@
  * and per shaking cycle, at the rate granflow run samples with --out (five
  * samples a frame), the seconds of accumulation and of stepping and their ratio.
  *
- *   bench_fields [SCENE.ini ...]   (default: scenes/vshake-2000.ini)
+ *   bench_fields [SCENE.ini ...]   (default: tools/scenes/vshake-2000.ini)
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -72,6 +72,6 @@ int main(int argc, char **argv)
     if (argc > 1)
         for (int i = 1; i < argc; ++i) rc |= bench_scene(argv[i]);
     else
-        rc = bench_scene("scenes/vshake-2000.ini");
+        rc = bench_scene("tools/scenes/vshake-2000.ini");
     return rc;
 }

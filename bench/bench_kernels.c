@@ -6,7 +6,7 @@
  * interleaved (rounds of A then B, best of the rounds), their ratio, the
  * bytes each needs, and whether both ended with the same bits.
  *
- *   bench_kernels [SCENE.ini] [ROUNDS]   (default scenes/vshake-2000.ini, 5)
+ *   bench_kernels [SCENE.ini] [ROUNDS]   (default tools/scenes/vshake-2000.ini, 5)
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -43,7 +43,7 @@ static int same_state(const gf_dem *a, const gf_dem *b)
 
 int main(int argc, char **argv)
 {
-    const char *path = argc > 1 ? argv[1] : "scenes/vshake-2000.ini";
+    const char *path = argc > 1 ? argv[1] : "tools/scenes/vshake-2000.ini";
     const int rounds = argc > 2 ? atoi(argv[2]) : 5;
     read_cpu();
     scene_file sf;

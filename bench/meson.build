@@ -1,7 +1,7 @@
 # Benchmarks: `meson test -C build --benchmark` (or `ninja -C build benchmark`).
 # Never part of the test suite: timings on a shared machine are not pass/fail.
-bench_scenes = [meson.project_source_root() / 'scenes/vshake-2000.ini',
-                meson.project_source_root() / 'scenes/hshake-2000.ini']
+bench_scenes = [meson.project_source_root() / 'tools/scenes/vshake-2000.ini',
+                meson.project_source_root() / 'tools/scenes/hshake-2000.ini']
 if get_option('tools')
   foreach level, vdep : simd_variants
     exe = executable('bench_dem_' + level, 'bench_dem.c',
@@ -18,7 +18,7 @@ if get_option('tools')
   py = find_program('python3', required: false)
   if py.found()
     benchmark('hydro_convergence', py, args: [files('hydro_convergence.py'), granflow_exe,
-      meson.project_source_root() / 'scenes/vshake-2000-hydro.ini', meson.current_build_dir() / 'hydro_convergence'],
+      meson.project_source_root() / 'tools/scenes/vshake-2000-hydro.ini', meson.current_build_dir() / 'hydro_convergence'],
       timeout: 3600)
   endif
   # the full accuracy-against-run-time report (granflow report; --quick is the test 'report')

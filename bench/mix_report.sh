@@ -7,7 +7,7 @@
 #   VS_ENS, HS_ENS   granflow ensemble SCENE --realizations 2 (2 x 100 cycles)
 #   VS_RUN, HS_RUN   granflow run SCENE --out DIR (100 cycles, with the
 #                    particles' own mixing, particle_mixing.csv)
-#   VS_HYDRO         granflow hydro scenes/vshake-2000-hydro.ini --out DIR
+#   VS_HYDRO         granflow hydro tools/scenes/vshake-2000-hydro.ini --out DIR
 # Then, into OUT (about 25 minutes on one core):
 #   nonoise/         compare-mixers of the ensembles, no noise, 500 cycles
 #   enskog/          the same with the Enskog diffusivity
@@ -22,11 +22,11 @@ O=${1:?usage: mix_report.sh OUT [VS_ENS HS_ENS VS_RUN HS_RUN VS_HYDRO]}
 mkdir -p "$O"
 VS_ENS=${2:-$O/vs-ens}; HS_ENS=${3:-$O/hs-ens}
 VS_RUN=${4:-$O/vs-run}; HS_RUN=${5:-$O/hs-run}; VS_HYDRO=${6:-$O/vs-hydro}
-[ -f "$VS_ENS/fields.gff" ] || "$G" ensemble scenes/vshake-2000.ini --realizations 2 --threads 2 --out "$VS_ENS"
-[ -f "$HS_ENS/fields.gff" ] || "$G" ensemble scenes/hshake-2000.ini --realizations 2 --threads 2 --out "$HS_ENS"
-[ -f "$VS_RUN/particle_mixing.csv" ] || "$G" run scenes/vshake-2000.ini --threads 2 --quiet --out "$VS_RUN" >/dev/null
-[ -f "$HS_RUN/particle_mixing.csv" ] || "$G" run scenes/hshake-2000.ini --threads 2 --quiet --out "$HS_RUN" >/dev/null
-[ -f "$VS_HYDRO/fields.gff" ] || "$G" hydro scenes/vshake-2000-hydro.ini --quiet --out "$VS_HYDRO" >/dev/null
+[ -f "$VS_ENS/fields.gff" ] || "$G" ensemble tools/scenes/vshake-2000.ini --realizations 2 --threads 2 --out "$VS_ENS"
+[ -f "$HS_ENS/fields.gff" ] || "$G" ensemble tools/scenes/hshake-2000.ini --realizations 2 --threads 2 --out "$HS_ENS"
+[ -f "$VS_RUN/particle_mixing.csv" ] || "$G" run tools/scenes/vshake-2000.ini --threads 2 --quiet --out "$VS_RUN" >/dev/null
+[ -f "$HS_RUN/particle_mixing.csv" ] || "$G" run tools/scenes/hshake-2000.ini --threads 2 --quiet --out "$HS_RUN" >/dev/null
+[ -f "$VS_HYDRO/fields.gff" ] || "$G" hydro tools/scenes/vshake-2000-hydro.ini --quiet --out "$VS_HYDRO" >/dev/null
 
 "$G" compare-mixers "$VS_ENS" "$HS_ENS" --cycles 500 --quiet --out "$O/nonoise" >"$O/nonoise.txt"
 "$G" compare-mixers "$VS_ENS" "$HS_ENS" --cycles 500 --diffusivity enskog --quiet --out "$O/enskog" >"$O/enskog.txt"

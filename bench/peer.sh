@@ -30,7 +30,7 @@ while [ $# -gt 0 ]; do
     *) echo "peer.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
-ini="$top/scenes/$scene.ini"
+ini="$top/tools/scenes/$scene.ini"
 lin="$here/peers/$scene.in"
 [ -f "$ini" ] || { echo "peer.sh: no scene $ini" >&2; exit 2; }
 dt=$(sed -n 's/^dt *= *\([0-9.eE+-]*\).*/\1/p' "$ini" | head -1)

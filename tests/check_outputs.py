@@ -10,7 +10,7 @@ usage: check_outputs.py GRANFLOW SCRATCH_DIR"""
 import configparser, csv, glob, json, math, os, random, shutil, statistics, struct, subprocess, sys, zlib
 
 gf, scratch = sys.argv[1], sys.argv[2]
-scene = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'scenes', 'smoke-200.ini')
+scene = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'tools', 'scenes', 'smoke-200.ini')
 out = os.path.join(scratch, 'outputs')
 shutil.rmtree(out, ignore_errors=True)
 subprocess.run([gf, 'run', scene, '--quiet', '--csv', '--vtk', '--out', out], check=True, stdout=subprocess.DEVNULL)

@@ -90,7 +90,7 @@ def slope(xs, ys):
     mx, my = sum(lx) / len(lx), sum(ly) / len(ly)
     return sum((a - mx) * (b - my) for a, b in zip(lx, ly)) / sum((a - mx) ** 2 for a in lx)
 
-scenes = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'scenes')
+scenes = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'tools', 'scenes')
 smoke = configparser.ConfigParser(inline_comment_prefixes=(';',))
 smoke.read(os.path.join(scenes, 'smoke-200.ini'))
 kn, gn = float(smoke['contact']['kn']), float(smoke['contact']['gamma_n'])

@@ -9,7 +9,7 @@ set -u
 GF=${1:?usage: cli_bad_input.sh GRANFLOW_BINARY SCRATCH_DIR}
 T=${2:?usage: cli_bad_input.sh GRANFLOW_BINARY SCRATCH_DIR}
 HERE=$(cd "$(dirname "$0")" && pwd)
-SMOKE=$HERE/../scenes/smoke-200.ini
+SMOKE=$HERE/../tools/scenes/smoke-200.ini
 
 mkdir -p "$T" || exit 1
 T=$(cd "$T" && pwd)
@@ -730,7 +730,7 @@ expect_fail "report: --out is a file" "--out $T/rep_file/sub" "is not a folder" 
     report --only stability --out "$T/rep_file/sub"
 if [ ! -e "$T/rep_bad" ]; then ok "report: refused options write nothing"; else bad "report: refused options write nothing"; fi
 # --- particle output: trajectories and snapshots ---
-VS=$HERE/../scenes/vshake-2000.ini
+VS=$HERE/../tools/scenes/vshake-2000.ini
 expect_fail "trajectory of an unknown format" "--trajectory '$T/t.dcd'" "unknown format" "accepted: a name ending in .xyz" -- \
     run "$SMOKE" --trajectory "$T/t.dcd" --every 100
 expect_fail "trajectory without --every" "without --every" "accepted: --every N" -- run "$SMOKE" --trajectory "$T/t.xyz"

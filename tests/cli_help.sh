@@ -14,7 +14,7 @@ GF=${1:?usage: cli_help.sh GRANFLOW_BINARY SCRATCH_DIR}
 T=${2:?usage: cli_help.sh GRANFLOW_BINARY SCRATCH_DIR}
 HERE=$(cd "$(dirname "$0")" && pwd)
 SRC=$HERE/..
-SMOKE=$SRC/scenes/smoke-200.ini
+SMOKE=$SRC/tools/scenes/smoke-200.ini
 BIN=$(dirname "$GF")
 
 mkdir -p "$T" || exit 1

@@ -15,7 +15,7 @@ set -u
 GF=${1:?usage: cli_outputs.sh GRANFLOW_BINARY SCRATCH_DIR}
 T=${2:?usage: cli_outputs.sh GRANFLOW_BINARY SCRATCH_DIR}
 HERE=$(cd "$(dirname "$0")" && pwd)
-SMOKE=$HERE/../scenes/smoke-200.ini
+SMOKE=$HERE/../tools/scenes/smoke-200.ini
 rm -rf "$T" && mkdir -p "$T" || exit 1
 T=$(cd "$T" && pwd)
 pass=0 fail=0
@@ -72,7 +72,7 @@ other_cmd() {
 other_cmd "mix --out an existing file" "--out $T/keep.txt: exists and is not a folder" -- mix "$T" --out "$T/keep.txt"
 other_cmd "ensemble --out=unreachable" "--out $T/keep.txt/sub" -- \
     ensemble "$SMOKE" --realizations 1 --out="$T/keep.txt/sub"
-other_cmd "hydro --out an existing file" "--out $T/keep.txt" -- hydro "$HERE/../scenes/vshake-2000-hydro.ini" --out "$T/keep.txt"
+other_cmd "hydro --out an existing file" "--out $T/keep.txt" -- hydro "$HERE/../tools/scenes/vshake-2000-hydro.ini" --out "$T/keep.txt"
 other_cmd "merge -o a folder" "-o $T: is a folder" -- merge "$T/a.gff" -o "$T"
 other_cmd "calibrate -o under a file" "-o $T/keep.txt/m.ini: cannot be written" -- calibrate "$T" -o "$T/keep.txt/m.ini"
 other_cmd "fit --plot in /proc" "--plot /proc/none/p.svg: cannot be written" -- \

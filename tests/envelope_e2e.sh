@@ -21,7 +21,7 @@ GF=${1:?usage: envelope_e2e.sh GRANFLOW GRANFLOW_HOST SCRATCH_DIR}
 HOST=${2:?usage: envelope_e2e.sh GRANFLOW GRANFLOW_HOST SCRATCH_DIR}
 T=${3:?usage: envelope_e2e.sh GRANFLOW GRANFLOW_HOST SCRATCH_DIR}
 HERE=$(cd "$(dirname "$0")" && pwd)
-SMOKE=$HERE/../scenes/smoke-200.ini
+SMOKE=$HERE/../tools/scenes/smoke-200.ini
 SCHED=$HERE/../tools/examples/host_schedule_example.csv
 rm -rf "$T" && mkdir -p "$T" || exit 1
 D=$T/env

@@ -21,7 +21,7 @@ import xml.etree.ElementTree as ET
 
 gf, scratch = sys.argv[1], os.path.abspath(sys.argv[2])
 here = os.path.dirname(os.path.abspath(__file__))
-smoke = os.path.join(here, '..', 'scenes', 'smoke-200.ini')
+smoke = os.path.join(here, '..', 'tools', 'scenes', 'smoke-200.ini')
 shutil.rmtree(scratch, ignore_errors=True)
 os.makedirs(scratch)
 fails = []

@@ -78,7 +78,7 @@ else:
     d = os.path.join(scratch, 'self')
     shutil.rmtree(d, ignore_errors=True)
     os.makedirs(d)
-    smoke = os.path.join(root, 'scenes', 'smoke-200.ini')
+    smoke = os.path.join(root, 'tools', 'scenes', 'smoke-200.ini')
     man = os.path.join(d, 'one.manifest')
     with open(man, 'w') as f:
         f.write('tolerance = rel 1e-6\ntolerance mean_ke = exact\n[smoke]\ncommand = run %s --set run.cycles=1\n'

@@ -5,7 +5,7 @@
  * the key, and the accepted values ("accepted").
  *
  * Each case is one table entry: a few edits of the verbatim text of
- * scenes/smoke-200.ini (or a whole CSV text) and the substrings the message
+ * tools/scenes/smoke-200.ini (or a whole CSV text) and the substrings the message
  * must hold. In expected substrings, "{PREFIX}" stands for "PATH:N:" where N
  * is the line of the edited text that starts with PREFIX, so the tables do
  * not hard-code line numbers.
@@ -23,10 +23,10 @@
 #include "particles_io.h"
 #include "scene_io.h"
 
-#define SCENE_PATH "scenes/t.ini"
+#define SCENE_PATH "tools/scenes/t.ini"
 #define CSV_PATH "data/p.csv"
 
-/* Verbatim copy of scenes/smoke-200.ini. */
+/* Verbatim copy of tools/scenes/smoke-200.ini. */
 static const char SMOKE[] =
     "; smoke-200: a small, fast scene for tests and CI (seconds, not minutes).\n"
     "[scene]\n"
@@ -372,7 +372,7 @@ START_TEST(scene_smoke_parses)
 {
     scene_file sf;
     char err[2048] = "";
-    int rc = scene_parse(&sf, "scenes/smoke-200.ini", SMOKE, NULL, 0, err, sizeof err);
+    int rc = scene_parse(&sf, "tools/scenes/smoke-200.ini", SMOKE, NULL, 0, err, sizeof err);
     ck_assert_msg(rc == 0, "smoke-200 rejected: %s", err);
     ck_assert_int_eq(gf_scene_check(&sf.s, NULL), GF_OK);
     ck_assert_str_eq(sf.s.name, "smoke-200");
@@ -384,7 +384,7 @@ START_TEST(scene_smoke_parses)
     ck_assert_int_eq(sf.s.cycles, 2);
     ck_assert(sf.s.dt == 1.4e-4);
     char where[600];
-    ck_assert_str_eq(scene_where(&sf, "contact.kn", where, sizeof where), "scenes/smoke-200.ini:18");
+    ck_assert_str_eq(scene_where(&sf, "contact.kn", where, sizeof where), "tools/scenes/smoke-200.ini:18");
     scene_free(&sf);
 }
 END_TEST
@@ -394,7 +394,7 @@ START_TEST(scene_set_applies)
     scene_file sf;
     char err[2048] = "";
     char *sets[] = { "run.cycles=5", "drive.mode=horizontal", "solver.skin=0.3" };
-    int rc = scene_parse(&sf, "scenes/smoke-200.ini", SMOKE, sets, 3, err, sizeof err);
+    int rc = scene_parse(&sf, "tools/scenes/smoke-200.ini", SMOKE, sets, 3, err, sizeof err);
     ck_assert_msg(rc == 0, "--set rejected: %s", err);
     ck_assert_int_eq(sf.s.cycles, 5);
     ck_assert_int_eq(sf.s.drive, GF_SCENE_DRIVE_HORIZONTAL);
@@ -454,7 +454,7 @@ static int scene_num_keys(scene_file *sf, num_key *k)
 static void smoke_all_keys(scene_file *sf)
 {
     char err[2048] = "";
-    ck_assert_msg(scene_parse(sf, "scenes/smoke-200.ini", SMOKE, NULL, 0, err, sizeof err) == 0, "%s", err);
+    ck_assert_msg(scene_parse(sf, "tools/scenes/smoke-200.ini", SMOKE, NULL, 0, err, sizeof err) == 0, "%s", err);
     sf->s.drive = GF_SCENE_DRIVE_TAPS;
     sf->hydro.present = 1;
 }

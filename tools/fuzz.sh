@@ -11,7 +11,7 @@
 #     --merge  afterwards, add the new inputs that reach new code to
 #              tests/fuzz/corpus/TARGET/ (libFuzzer's -merge=1)
 #
-# Seeds: tests/fuzz/corpus/TARGET/ (and scenes/ for the scene target). New
+# Seeds: tests/fuzz/corpus/TARGET/ (and tools/scenes/ for the scene target). New
 # inputs go to build-fuzz/corpus-TARGET/, crashing ones to
 # build-fuzz/artifacts/ (replay one with build/tests/fuzz/fuzz_TARGET_corpus
 # FILE; once fixed, add it to tests/fuzz/corpus/TARGET/). The last lines of

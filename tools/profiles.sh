@@ -5,7 +5,7 @@
 #   smallest        the particle solver only, and of it only what a frictionless
 #                   bed of equal disks in an open box needs: no friction, rotation,
 #                   polydispersity, lid or noise (with granflow-plan, whose table
-#                   for scenes/smallest-400.ini tools/README.md shows)
+#                   for tools/scenes/smallest-400.ini tools/README.md shows)
 # (the full profile is build/, or $GF_BUILD_DIR, which tools/test.sh runs),
 # and prints the code size of every stage of every profile (size(1) on the
 # archive's objects, host compiler, release). Extra arguments go to meson

@@ -83,7 +83,7 @@ if [ ! -x "$GF" ]; then
   meson compile -C "$bd" >/dev/null || die "meson compile -C $bd"
 fi
 case $GF in /*) ;; *) GF=$top/$GF ;; esac
-SCENE=$top/scenes/smoke-200.ini
+SCENE=$top/tools/scenes/smoke-200.ini
 say "step binary: $GF ($(since "$ts") s)"
 
 # ---- the cluster ----------------------------------------------------------

@@ -4,7 +4,7 @@
 # through the targets as a regression test; with -Dfuzz=true (clang, see
 # tools/fuzz.sh) the same targets are also linked with libFuzzer.
 fuzz_targets = {
-  'scene': [meson.current_source_dir() / 'corpus/scene', meson.project_source_root() / 'scenes'],
+  'scene': [meson.current_source_dir() / 'corpus/scene', meson.project_source_root() / 'tools/scenes'],
   'particles': [meson.current_source_dir() / 'corpus/particles'],
   'envelope': [meson.current_source_dir() / 'corpus/envelope'],
   'checkpoint': [meson.current_source_dir() / 'corpus/checkpoint'],

@@ -18,7 +18,7 @@
 #include "report.h"
 
 #ifndef GF_SCENES_DIR
-#define GF_SCENES_DIR "scenes"
+#define GF_SCENES_DIR "tools/scenes"
 #endif
 
 enum { RP_QUICK = 1, RP_OUT, RP_SCENES, RP_THREADS, RP_ONLY };
@@ -269,7 +269,7 @@ int cmd_report(int argc, char **argv)
         snprintf(probe, sizeof probe, "%s/smoke-200.ini", r.scenes);
         FILE *fp = fopen(probe, "r");
         if (!fp) {
-            fprintf(stderr, "granflow report: --scenes %s: no smoke-200.ini there; accepted: the project's scenes/ "
+            fprintf(stderr, "granflow report: --scenes %s: no smoke-200.ini there; accepted: the project's tools/scenes/ "
                     "folder (smoke-200.ini and vshake-2000-hydro.ini)\n", r.scenes);
             return 2;
         }

@@ -641,7 +641,7 @@ int report_fields_mixing(report *r, char *err, size_t errlen)
         svg_plot P = { "hydro: the continuum model of smoke-200 against its particle fields", "wall seconds (model run)",
                        "relative L2 error of the cycle average", NULL, 700, 460, 0, 1, 1, S, 2 };
         report_figure(r, "hydro_particles", &P,
-            "The continuum model with vshake-2000's calibrated material keys (scenes/vshake-2000-hydro.ini: the same "
+            "The continuum model with vshake-2000's calibrated material keys (tools/scenes/vshake-2000-hydro.ini: the same "
             "disks and contacts) on smoke-200's container, filled with its 200 disks at phi 0.8, settled 7 time units, "
             "driven one cycle unsampled (the start-up, in which the bed dilates: sampled, it doubles the error) and one "
             "sampled, on grids 1, 2%s times finer than the particle fields' %d x %d cells; its cycle average is "
@@ -899,7 +899,7 @@ int report_online(report *r, char *err, size_t errlen)
                    "wall seconds per estimate (one control tick)", "relative error of cycles to Lacey 0.9 (vs the grains)",
                    "10 Hz: 100 ms", 720, 460, 0.1, 1, 1, S, 3 };
     report_figure(r, "online", &P,
-        "The calibrated model of vshake-2000 (scenes/vshake-2000-hydro.ini, RKL2) on grids %d to %d cells across, "
+        "The calibrated model of vshake-2000 (tools/scenes/vshake-2000-hydro.ini, RKL2) on grids %d to %d cells across, "
         "settled, one driven period (ticks of period/500), then tracers (uniform D = 0.0244, the particles' Enskog "
         "mean) through that period's phase-resolved flow until the top/bottom Lacey index reaches 0.9; the error is "
         "the relative difference of that cycle count from the grains' own: three particle runs of vshake-2000 of "
