@@ -591,6 +591,64 @@ static int law_arg(void *ctx, const gf_arg *g)
     return 0;
 }
 
+/* --knight of the log law: Knight's fit read as the log law (c = A / B,
+ * K = exp(1/B) / tau) against the log law's own, the "mapping" object. */
+static void json_knight_mapping(const gf_compaction_fit *kfit, const gf_compaction_fit *main_fit)
+{
+    /* Knight = log law in t + tau: c = A/B, K = exp(1/B) / tau. The
+     * hydrodynamic reading tau = c eta0 / F = 1 / K holds for B >> 1. */
+    const double *k = kfit->p, *l = main_fit->p;
+    double ab = k[GF_COMPACTION_KNIGHT_A] / k[GF_COMPACTION_KNIGHT_B], Kk = exp(1.0 / k[GF_COMPACTION_KNIGHT_B]) / k[GF_COMPACTION_KNIGHT_TAU];
+    printf("},\"mapping\":{\"c\":");
+    jnum(stdout, l[GF_COMPACTION_LOGLAW_C]);
+    printf(",\"A_over_B\":");
+    jnum(stdout, ab);
+    printf(",\"c_rel_diff\":");
+    jnum(stdout, l[GF_COMPACTION_LOGLAW_C] / ab - 1.0);
+    printf(",\"tau_knight\":");
+    jnum(stdout, k[GF_COMPACTION_KNIGHT_TAU]);
+    printf(",\"tau_hydro\":");   /* c eta0 / F = 1 / K */
+    jnum(stdout, 1.0 / l[GF_COMPACTION_LOGLAW_K]);
+    printf(",\"tau_late_time\":");   /* exp(1/B) / K, the exact late-time identity */
+    jnum(stdout, exp(1.0 / k[GF_COMPACTION_KNIGHT_B]) / l[GF_COMPACTION_LOGLAW_K]);
+    printf(",\"K\":");
+    jnum(stdout, l[GF_COMPACTION_LOGLAW_K]);
+    printf(",\"K_knight\":");
+    jnum(stdout, Kk);
+    printf(",\"K_rel_diff\":");
+    jnum(stdout, l[GF_COMPACTION_LOGLAW_K] / Kk - 1.0);
+    printf(",\"rho_c_diff\":");
+    jnum(stdout, l[GF_COMPACTION_LOGLAW_RHO_C] - k[GF_COMPACTION_KNIGHT_RHO_C]);
+    printf("}");
+}
+
+/* --plot: the data and the fitted curves (Knight's, the log law's) as an
+ * SVG; the "plot" member on success. 0, or 1 when it was not written. */
+static int plot_fits(const char *plot, const char *path, const series *S, double from, int knight, int loglaw,
+                     const gf_compaction_fit *main_fit, const gf_compaction_fit *kfit)
+{
+    curve cv[2];
+    int ncv = 0;
+    char lab[2][160];
+    const gf_compaction_fit *kf = knight ? main_fit : kfit;
+    if (kf && isfinite(kf->p[0])) {
+        snprintf(lab[ncv], sizeof lab[ncv], "Knight: rho_c %.4g, A %.3g, B %.3g, tau %.3g", kf->p[0], kf->p[1],
+                 kf->p[2], kf->p[3]);
+        cv[ncv] = (curve){ kf, 1, knight ? from : 0.0, lab[ncv], "#c0392b", NULL };
+        ncv++;
+    }
+    if (loglaw && isfinite(main_fit->p[0])) {
+        snprintf(lab[ncv], sizeof lab[ncv], "log law: rho_c %.4g, c %.3g, K %.3g", main_fit->p[0], main_fit->p[1],
+                 main_fit->p[2]);
+        cv[ncv] = (curve){ main_fit, 0, main_fit->t_min, lab[ncv], "#1e8449", "7 4" };
+        ncv++;
+    }
+    if (write_plot(plot, path, S, from, cv, ncv)) return 1;
+    printf(",\"plot\":");
+    jstr(stdout, plot);
+    return 0;
+}
+
 int cmd_fit(int argc, char **argv)
 {
     if (argc < 1) {
@@ -673,56 +731,10 @@ int cmd_fit(int argc, char **argv)
     if (also_knight) {
         printf(",\"knight\":{");
         json_fit(stdout, &kfit, 1, 0.0);
-        /* Knight = log law in t + tau: c = A/B, K = exp(1/B) / tau. The
-         * hydrodynamic reading tau = c eta0 / F = 1 / K holds for B >> 1. */
-        const double *k = kfit.p, *l = main_fit.p;
-        double ab = k[GF_COMPACTION_KNIGHT_A] / k[GF_COMPACTION_KNIGHT_B], Kk = exp(1.0 / k[GF_COMPACTION_KNIGHT_B]) / k[GF_COMPACTION_KNIGHT_TAU];
-        printf("},\"mapping\":{\"c\":");
-        jnum(stdout, l[GF_COMPACTION_LOGLAW_C]);
-        printf(",\"A_over_B\":");
-        jnum(stdout, ab);
-        printf(",\"c_rel_diff\":");
-        jnum(stdout, l[GF_COMPACTION_LOGLAW_C] / ab - 1.0);
-        printf(",\"tau_knight\":");
-        jnum(stdout, k[GF_COMPACTION_KNIGHT_TAU]);
-        printf(",\"tau_hydro\":");   /* c eta0 / F = 1 / K */
-        jnum(stdout, 1.0 / l[GF_COMPACTION_LOGLAW_K]);
-        printf(",\"tau_late_time\":");   /* exp(1/B) / K, the exact late-time identity */
-        jnum(stdout, exp(1.0 / k[GF_COMPACTION_KNIGHT_B]) / l[GF_COMPACTION_LOGLAW_K]);
-        printf(",\"K\":");
-        jnum(stdout, l[GF_COMPACTION_LOGLAW_K]);
-        printf(",\"K_knight\":");
-        jnum(stdout, Kk);
-        printf(",\"K_rel_diff\":");
-        jnum(stdout, l[GF_COMPACTION_LOGLAW_K] / Kk - 1.0);
-        printf(",\"rho_c_diff\":");
-        jnum(stdout, l[GF_COMPACTION_LOGLAW_RHO_C] - k[GF_COMPACTION_KNIGHT_RHO_C]);
-        printf("}");
+        json_knight_mapping(&kfit, &main_fit);
     }
     int rc = fit_failed(&main_fit) || (also_knight && fit_failed(&kfit)) ? 1 : 0;
-    if (plot) {
-        curve cv[2];
-        int ncv = 0;
-        char lab[2][160];
-        const gf_compaction_fit *kf = knight ? &main_fit : (also_knight ? &kfit : NULL);
-        if (kf && isfinite(kf->p[0])) {
-            snprintf(lab[ncv], sizeof lab[ncv], "Knight: rho_c %.4g, A %.3g, B %.3g, tau %.3g", kf->p[0], kf->p[1],
-                     kf->p[2], kf->p[3]);
-            cv[ncv] = (curve){ kf, 1, knight ? from : 0.0, lab[ncv], "#c0392b", NULL };
-            ncv++;
-        }
-        if (loglaw && isfinite(main_fit.p[0])) {
-            snprintf(lab[ncv], sizeof lab[ncv], "log law: rho_c %.4g, c %.3g, K %.3g", main_fit.p[0], main_fit.p[1],
-                     main_fit.p[2]);
-            cv[ncv] = (curve){ &main_fit, 0, main_fit.t_min, lab[ncv], "#1e8449", "7 4" };
-            ncv++;
-        }
-        if (write_plot(plot, path, &S, from, cv, ncv)) rc = rc ? rc : 1;
-        else {
-            printf(",\"plot\":");
-            jstr(stdout, plot);
-        }
-    }
+    if (plot && plot_fits(plot, path, &S, from, knight, loglaw, &main_fit, also_knight ? &kfit : NULL)) rc = rc ? rc : 1;
     printf("}\n");
     report_issue(path, knight ? "Knight" : "log-law", &main_fit);
     if (also_knight) report_issue(path, "Knight (every point)", &kfit);

@@ -901,6 +901,46 @@ static int regress_arg(void *ctx, const gf_arg *g)
     return -1;
 }
 
+/* --update: what moved against the baseline b (bl 0: there is one) in the
+ * figures now of the manifest's cases, a line each; the count of lines. */
+static int say_moved(const manifest *m, const baseline *b, int bl, const figs *now)
+{
+    int moved = 0;
+    if (bl == 0) printf("\nwhat moved against %s:\n", m->baseline);
+    else {
+        printf("\nno baseline before: writing");
+        for (int k = 0; k < m->n; ++k) printf(" [%s] %d figures%s", m->c[k].name, now[k].n, k + 1 < m->n ? "," : "\n");
+        moved = 1;
+    }
+    for (int k = 0; bl == 0 && k < m->n; ++k) {
+        const bcase *bc = bl == 0 ? baseline_find(b, m->c[k].name) : NULL;
+        for (int i = 0; i < now[k].n; ++i) {
+            const fig *g = &now[k].f[i], *o = bc ? figs_find(&bc->f, g->name) : NULL;
+            if (g->timing) continue;
+            if (!o) { printf("  [%s] %s: new, %s\n", m->c[k].name, g->name, g->text); moved++; }
+            else if (strcmp(o->text, g->text)) {
+                if (g->is_number && o->is_number && o->num != 0)
+                    printf("  [%s] %s: %s -> %s (%+.3g %%)\n", m->c[k].name, g->name, o->text, g->text,
+                           100.0 * (g->num - o->num) / fabs(o->num));
+                else printf("  [%s] %s: %s -> %s\n", m->c[k].name, g->name, o->text, g->text);
+                moved++;
+            }
+        }
+        for (int i = 0; bc && i < bc->f.n; ++i)
+            if (!bc->f.f[i].timing && !figs_find(&now[k], bc->f.f[i].name)) {
+                printf("  [%s] %s: removed (was %s)\n", m->c[k].name, bc->f.f[i].name, bc->f.f[i].text);
+                moved++;
+            }
+    }
+    if (bl == 0)
+        for (int i = 0; i < b->n; ++i) {
+            int found = 0;
+            for (int k = 0; k < m->n; ++k) found |= !strcmp(m->c[k].name, b->c[i].name);
+            if (!found) { printf("  [%s]: case removed\n", b->c[i].name); moved++; }
+        }
+    return moved;
+}
+
 int cmd_regress(int argc, char **argv)
 {
     regress_args ra = { NULL, NULL, "out/regress_work", NULL, 0, 0, 0 };
@@ -978,43 +1018,12 @@ int cmd_regress(int argc, char **argv)
         rc = 2;
     }
     if (update) {
-        int moved = 0;
+        int moved;
         if (total_fail) {
             fprintf(stderr, "granflow regress: %d case%s failed to run; the baseline %s is left as it was\n",
                     total_fail, total_fail == 1 ? "" : "s", m.baseline);
         } else {
-            if (bl == 0) printf("\nwhat moved against %s:\n", m.baseline);
-            else {
-                printf("\nno baseline before: writing");
-                for (int k = 0; k < m.n; ++k) printf(" [%s] %d figures%s", m.c[k].name, now[k].n, k + 1 < m.n ? "," : "\n");
-                moved = 1;
-            }
-            for (int k = 0; bl == 0 && k < m.n; ++k) {
-                const bcase *bc = bl == 0 ? baseline_find(&b, m.c[k].name) : NULL;
-                for (int i = 0; i < now[k].n; ++i) {
-                    const fig *g = &now[k].f[i], *o = bc ? figs_find(&bc->f, g->name) : NULL;
-                    if (g->timing) continue;
-                    if (!o) { printf("  [%s] %s: new, %s\n", m.c[k].name, g->name, g->text); moved++; }
-                    else if (strcmp(o->text, g->text)) {
-                        if (g->is_number && o->is_number && o->num != 0)
-                            printf("  [%s] %s: %s -> %s (%+.3g %%)\n", m.c[k].name, g->name, o->text, g->text,
-                                   100.0 * (g->num - o->num) / fabs(o->num));
-                        else printf("  [%s] %s: %s -> %s\n", m.c[k].name, g->name, o->text, g->text);
-                        moved++;
-                    }
-                }
-                for (int i = 0; bc && i < bc->f.n; ++i)
-                    if (!bc->f.f[i].timing && !figs_find(&now[k], bc->f.f[i].name)) {
-                        printf("  [%s] %s: removed (was %s)\n", m.c[k].name, bc->f.f[i].name, bc->f.f[i].text);
-                        moved++;
-                    }
-            }
-            if (bl == 0)
-                for (int i = 0; i < b.n; ++i) {
-                    int found = 0;
-                    for (int k = 0; k < m.n; ++k) found |= !strcmp(m.c[k].name, b.c[i].name);
-                    if (!found) { printf("  [%s]: case removed\n", b.c[i].name); moved++; }
-                }
+            moved = say_moved(&m, &b, bl, now);
             if (!moved) printf("  nothing\n");
             if (baseline_write(m.baseline, &m, now, err, sizeof err)) {
                 fprintf(stderr, "granflow regress: %s\n", err);

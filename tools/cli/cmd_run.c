@@ -498,6 +498,58 @@ static void catch_stop_signals(void)
     sigaction(SIGTERM, &sa, NULL);
 }
 
+/* The run's figures as the members of a JSON object, without braces (its
+ * last stdout line and summary.json). */
+static void run_json(char *json, size_t n, const run_args *a, const gf_scene *s, const gf_dem_stats *ds,
+                     const drive_result *res, long start, gf_status st, const tap_log *taps, const particle_mix *pmix,
+                     long pout_frames, long pout_pictures)
+{
+    double dmean = 0.5 * (s->diameter_min + s->diameter_max);
+    const double cyc = s->cycles > 0 ? s->cycles : 1;
+    snprintf(json, n,
+             "\"scene\":\"%s\",\"seed\":%" PRIu64 ",\"particles\":%d,\"steps\":%ld,\"wall_s\":%.4f,"
+             "\"particle_steps_per_s\":%.6g,\"mean_ke\":%.8g,\"mean_com_y\":%.8g,\"max_overlap\":%.6g,"
+             "\"rebuilds\":%ld,\"simd\":\"%s\",\"threads\":%d,\"field_samples\":%ld,\"fields_s\":%.4f,"
+             "\"fields_s_per_cycle\":%.5g,\"stepping_s_per_cycle\":%.5g,\"status\":\"%s\"",
+             s->name, s->seed, s->count, ds->step, res->wall_s,
+             res->wall_s > 0 ? (double)(ds->step - start) * s->count / res->wall_s : 0.0, ds->mean_ke_driven / s->count,
+             ds->mean_com_y_driven, ds->max_overlap / dmean, ds->rebuilds, gf_simd_level(), a->threads, res->samples,
+             res->fields_s, res->fields_s / cyc, (res->wall_s - res->fields_s) / cyc,
+             res->interrupted ? "interrupted" : st == GF_OK ? "ok" : gf_status_str(st));
+    if (s->drive == GF_SCENE_DRIVE_TAPS) {
+        size_t l = strlen(json);
+        snprintf(json + l, n - l, ",\"taps\":%ld,\"phi_first\":%.6g,\"phi_last\":%.6g", taps->n,
+                 taps->n ? taps->phi[0] : NAN, taps->n ? taps->phi[taps->n - 1] : NAN);
+    }
+    if (pmix->n > 0) {
+        size_t l = strlen(json);
+        int c1 = particle_mix_first(pmix, 0, 0.9), c2 = particle_mix_first(pmix, 1, 0.9);
+        char b1[16], b2[16];
+        snprintf(b1, sizeof b1, c1 < 0 ? "null" : "%d", c1);
+        snprintf(b2, sizeof b2, c2 < 0 ? "null" : "%d", c2);
+        snprintf(json + l, n - l, ",\"particle_cycles_to_lacey_0.9_left_right\":%s,"
+                 "\"particle_cycles_to_lacey_0.9_top_bottom\":%s,\"particle_lacey_end\":[%.4f,%.4f]", b1, b2,
+                 pmix->lacey[2 * (pmix->n - 1)], pmix->lacey[2 * (pmix->n - 1) + 1]);
+    }
+    if (a->po.traj || a->po.png_dir) {
+        size_t l = strlen(json);
+        snprintf(json + l, n - l, ",\"trajectory_frames\":%ld,\"snapshots\":%ld", pout_frames, pout_pictures);
+    }
+}
+
+/* What an interrupted run tells: the signal, the cycles its outputs hold
+ * and how it goes on. */
+static void say_interrupted(const char *scene, const drive_result *res, long step, long settle, long per,
+                            const char *ck_path)
+{
+    const long cycles_done = step > settle ? (step - settle) / per : 0;
+    fprintf(stderr, "granflow run: %s: interrupted by %s %s; the outputs hold the %ld driven cycles done and "
+            "say \"status\":\"interrupted\"; %s%s\n", scene, res->interrupted == SIGINT ? "SIGINT" : "SIGTERM",
+            cycles_done ? "at the end of a driven cycle" : "while settling", cycles_done,
+            res->interrupt_checkpoint ? "it goes on with --resume " : "no checkpoint was written (--checkpoint-every N "
+            "makes one on interruption)", res->interrupt_checkpoint ? ck_path : "");
+}
+
 int cmd_run(int argc, char **argv)
 {
     run_args a;
@@ -614,47 +666,10 @@ int cmd_run(int argc, char **argv)
     }
     gf_dem_stats ds = gf_dem_get_stats(dem);
     say_stopped(&sf, a.scene, st, ds.step);
-    double dmean = 0.5 * (s->diameter_min + s->diameter_max);
-    const double cyc = s->cycles > 0 ? s->cycles : 1;
     char json[2048];
-    snprintf(json, sizeof json,
-             "\"scene\":\"%s\",\"seed\":%" PRIu64 ",\"particles\":%d,\"steps\":%ld,\"wall_s\":%.4f,"
-             "\"particle_steps_per_s\":%.6g,\"mean_ke\":%.8g,\"mean_com_y\":%.8g,\"max_overlap\":%.6g,"
-             "\"rebuilds\":%ld,\"simd\":\"%s\",\"threads\":%d,\"field_samples\":%ld,\"fields_s\":%.4f,"
-             "\"fields_s_per_cycle\":%.5g,\"stepping_s_per_cycle\":%.5g,\"status\":\"%s\"",
-             s->name, s->seed, s->count, ds.step, res.wall_s,
-             res.wall_s > 0 ? (double)(ds.step - o.start) * s->count / res.wall_s : 0.0, ds.mean_ke_driven / s->count,
-             ds.mean_com_y_driven, ds.max_overlap / dmean, ds.rebuilds, gf_simd_level(), a.threads, res.samples,
-             res.fields_s, res.fields_s / cyc, (res.wall_s - res.fields_s) / cyc,
-             res.interrupted ? "interrupted" : st == GF_OK ? "ok" : gf_status_str(st));
-    if (s->drive == GF_SCENE_DRIVE_TAPS) {
-        size_t l = strlen(json);
-        snprintf(json + l, sizeof json - l, ",\"taps\":%ld,\"phi_first\":%.6g,\"phi_last\":%.6g", taps.n,
-                 taps.n ? taps.phi[0] : NAN, taps.n ? taps.phi[taps.n - 1] : NAN);
-    }
-    if (pmix.n > 0) {
-        size_t l = strlen(json);
-        int c1 = particle_mix_first(&pmix, 0, 0.9), c2 = particle_mix_first(&pmix, 1, 0.9);
-        char b1[16], b2[16];
-        snprintf(b1, sizeof b1, c1 < 0 ? "null" : "%d", c1);
-        snprintf(b2, sizeof b2, c2 < 0 ? "null" : "%d", c2);
-        snprintf(json + l, sizeof json - l, ",\"particle_cycles_to_lacey_0.9_left_right\":%s,"
-                 "\"particle_cycles_to_lacey_0.9_top_bottom\":%s,\"particle_lacey_end\":[%.4f,%.4f]", b1, b2,
-                 pmix.lacey[2 * (pmix.n - 1)], pmix.lacey[2 * (pmix.n - 1) + 1]);
-    }
-    if (a.po.traj || a.po.png_dir) {
-        size_t l = strlen(json);
-        snprintf(json + l, sizeof json - l, ",\"trajectory_frames\":%ld,\"snapshots\":%ld", pout_frames, pout_pictures);
-    }
+    run_json(json, sizeof json, &a, s, &ds, &res, o.start, st, &taps, &pmix, pout_frames, pout_pictures);
     int rc = st == GF_OK && !ck.failed && !pout_failed ? 0 : 1;
-    if (res.interrupted) {
-        const long cycles_done = ds.step > ck.settle ? (ds.step - ck.settle) / ck.per : 0;
-        fprintf(stderr, "granflow run: %s: interrupted by %s %s; the outputs hold the %ld driven cycles done and "
-                "say \"status\":\"interrupted\"; %s%s\n", a.scene, res.interrupted == SIGINT ? "SIGINT" : "SIGTERM",
-                cycles_done ? "at the end of a driven cycle" : "while settling", cycles_done,
-                res.interrupt_checkpoint ? "it goes on with --resume " : "no checkpoint was written (--checkpoint-every N "
-                "makes one on interruption)", res.interrupt_checkpoint ? ck_path : "");
-    }
+    if (res.interrupted) say_interrupted(a.scene, &res, ds.step, ck.settle, ck.per, ck_path);
     int outputs_failed = 0;
     free(scene_text);
     if (write_after_run(&a, s, dem, &ff, &ff_first, &taps, &pmix, res.samples, json)) { rc = 1; outputs_failed = 1; }

@@ -391,6 +391,256 @@ static int model_of(const report *r, const scene_file *part, double cell, int cy
     return 0;
 }
 
+/* The fields' statistical error of smoke-200 (sf, its driven run's cycles
+ * in q, C of them on a grid of dims) against cycles of one run and against
+ * independent realizations: rows, the figure "fields" and a note. */
+static int fields_error_figure(report *r, const scene_file *sf, const cycle_rec *q, gf_fields_dims dims, int C,
+                               char *err, size_t errlen)
+{
+    double ns[16], sp[16], sv[16], tt[16];
+    labels L;
+    memset(&L, 0, sizeof L);
+    int k = 0;
+    for (int n = 2; n <= C && k < 16; n *= 2, ++k) {
+        ns[k] = n;
+        sp[k] = mean_se(q, n, 0);
+        sv[k] = 0.5 * (mean_se(q, n, 1) + mean_se(q, n, 2));
+        tt[k] = q->t[n] - q->t[0];
+        label_set(&L, k, "%d", n);
+        char p[48];
+        snprintf(p, sizeof p, "cycles=%d", n);
+        report_add(r, "fields", "se_phi", p, n, sp[k], tt[k]);
+        report_add(r, "fields", "se_velocity", p, n, sv[k], tt[k]);
+    }
+    const double slope = log(sp[k - 1] / sp[0]) / log(ns[k - 1] / ns[0]);
+    /* realizations: independent seeds of the scene, one driven cycle each,
+     * every one paying its own settling */
+    const int RN = r->quick ? 8 : 16;
+    cycle_rec rq;
+    memset(&rq, 0, sizeof rq);
+    rq.cells = q->cells; rq.nx = q->nx; rq.ny = q->ny; rq.cycles = RN;
+    rq.val = calloc(3 * (size_t)q->cells * RN, sizeof(double));
+    if (!rq.val) { snprintf(err, errlen, "report: out of memory"); return -1; }
+    double rt[17];
+    rt[0] = 0.0;
+    const drive_opts oq = o1_quiet_make(r);
+    for (int i = 0; i < RN; ++i) {
+        scene_file one = *sf;
+        one.s.seed = sf->s.seed + 1000u + (uint64_t)i;
+        one.s.cycles = 1;
+        fields_file f1;
+        void *b1 = NULL;
+        if (fields_file_new(&f1, &one, err, errlen)) { free(rq.val); return -1; }
+        gf_dem *d1 = make_solver(&one, &b1);
+        drive_result r1;
+        gf_status s1 = d1 ? drive_solver(d1, &one.s, f1.f, &oq, &r1) : GF_ERR_ARG;
+        if (s1 != GF_OK) {
+            snprintf(err, errlen, "report: realization %d of smoke-200 failed (%s)", i, gf_status_str(s1));
+            free(b1); fields_file_free(&f1); free(rq.val);
+            return -1;
+        }
+        rt[i + 1] = rt[i] + r1.wall_s;
+        for (int c = 0; c < q->cells; ++c) {
+            gf_fields_cell_values fc;
+            gf_fields_cell(f1.f, -1, c % q->nx, c / q->nx, &fc);
+            double *v = rq.val + 3 * ((size_t)i * q->cells + c);
+            v[0] = fc.phi; v[1] = fc.vx; v[2] = fc.vy;
+        }
+        free(b1);
+        fields_file_free(&f1);
+    }
+    double rn[8], rp[8], rv[8], rtt[8];
+    labels LR;
+    memset(&LR, 0, sizeof LR);
+    int kr = 0;
+    for (int n = 2; n <= RN && kr < 8; n *= 2, ++kr) {
+        rn[kr] = n;
+        rp[kr] = mean_se(&rq, n, 0);
+        rv[kr] = 0.5 * (mean_se(&rq, n, 1) + mean_se(&rq, n, 2));
+        rtt[kr] = rt[n];
+        label_set(&LR, kr, "%d", n);
+        char p[48];
+        snprintf(p, sizeof p, "realizations=%d", n);
+        report_add(r, "fields", "se_phi_realizations", p, n, rp[kr], rtt[kr]);
+        report_add(r, "fields", "se_velocity_realizations", p, n, rv[kr], rtt[kr]);
+    }
+    free(rq.val);
+    const double rslope = log(rp[kr - 1] / rp[0]) / log(rn[kr - 1] / rn[0]);
+    svg_series S[4] = {
+        { "phi, N cycles of one run", COLOUR[0], NULL, tt, sp, L.p, k, 0 },
+        { "v (vx, vy), N cycles of one run", COLOUR[1], NULL, tt, sv, L.p, k, 1 },
+        { "phi, N realizations of 1 cycle", COLOUR[0], "5 3", rtt, rp, LR.p, kr, 2 },
+        { "v, N realizations of 1 cycle", COLOUR[1], "5 3", rtt, rv, NULL, kr, 2 },
+    };
+    svg_plot P = { "fields: cycles and realizations of smoke-200 against the statistical error", "wall seconds",
+                   "standard error per cell (phi; v in sqrt(g d))", NULL, 720, 480, 0, 1, 1, S, 4 };
+    report_figure(r, "fields", &P,
+        "smoke-200 (200 disks, Gamma 2) on %d x %d cells, %d phase frames. Solid: one run of %d driven cycles, "
+        "every cycle's cycle-averaged phi and velocity per cell, and for the first N cycles (N = 2, 4, ...) the "
+        "standard error of their mean (sample standard deviation, unbiased by c4(N), over sqrt(N)), averaged over the bed's cells "
+        "(mean phi >= 0.3); times are the driven cycles' (settling excluded). Dashed: N independent realizations "
+        "(seeds), each settled and driven one cycle, their cycle averages treated alike; times include every "
+        "realization's settling. Over cycles the error of phi falls as N^%.2f, from %.3g at N = 2 to %.3g at "
+        "N = %d (v: %.3g to %.3g), %s; over realizations as N^%.2f (%.3g to %.3g at N = %d). The exponents come "
+        "from few samples (one run, N up to %d), so they are good to about 0.1. Per cost, error x sqrt(seconds) "
+        "(constant for independent samples): %.3g for the cycles of one run, %.3g for realizations, which pay "
+        "their own settling (%.2f s for %d realizations, %.2f s for %d cycles).",
+        dims.nx, dims.ny, dims.frames, C, slope, sp[0], sp[k - 1], (int)ns[k - 1], sv[0], sv[k - 1],
+        fabs(slope + 0.5) < 0.1 ? "close to the N^-0.5 of independent samples"
+                                : "not the N^-0.5 of independent samples: consecutive cycles are correlated",
+        rslope, rp[0], rp[kr - 1], (int)rn[kr - 1], C, sp[k - 1] * sqrt(tt[k - 1]), rp[kr - 1] * sqrt(rtt[kr - 1]),
+        rtt[kr - 1], (int)rn[kr - 1], tt[k - 1], (int)ns[k - 1]);
+    report_note(r, "fields: standard error of phi %.3g after 2 cycles, %.3g after %d (slope %.2f); over "
+                "realizations %.3g to %.3g (slope %.2f)", sp[0], sp[k - 1], (int)ns[k - 1], slope, rp[0],
+                rp[kr - 1], rslope);
+    return 0;
+}
+
+/* Mixing: tracers and step through the fields ff of smoke-200, each
+ * against a reference run of the Lacey curves: rows, the figure "mixing"
+ * and a note. */
+static int mixing_error_figure(report *r, fields_file *ff, char *err, size_t errlen)
+{
+    mix_opts mo;
+    mix_opts_default(&mo);
+    mo.cycles = r->quick ? 12 : 30;
+    const long R = r->quick ? 8000 : 32000;
+    double *curve = malloc(sizeof(double) * 2 * (size_t)(mo.cycles + 1));
+    double *ref = malloc(sizeof(double) * 2 * (size_t)(mo.cycles + 1));
+    double *ref_fine = malloc(sizeof(double) * 2 * (size_t)(mo.cycles + 1));
+    if (!curve || !ref || !ref_fine) { free(ref_fine); snprintf(err, errlen, "report: out of memory"); goto fail; }
+    int s0 = 0;
+    mo.tracers = R;
+    double t0 = now_seconds();
+    if (mix_curve(ff, &mo, ref, &s0, err, errlen)) { free(ref_fine); goto fail; }
+    const double t_ref = now_seconds() - t0;
+    mo.steps = 4L * s0;
+    t0 = now_seconds();
+    if (mix_curve(ff, &mo, ref_fine, NULL, err, errlen)) { free(ref_fine); goto fail; }
+    const double t_fine = now_seconds() - t0;
+    static const long NT[] = { 250, 500, 1000, 2000, 4000, 8000, 16000 };
+    double xt[8], et[8], xs[8], es[8];
+    long ntr[8];
+    labels LT, LS;
+    memset(&LT, 0, sizeof LT);
+    memset(&LS, 0, sizeof LS);
+    int kt = 0, ks = 0;
+    mo.steps = 0;
+    for (int i = 0; i < 7 && NT[i] < R; ++i) {
+        if (r->quick && (i % 2)) continue;
+        mo.tracers = NT[i];
+        t0 = now_seconds();
+        if (mix_curve(ff, &mo, curve, NULL, err, errlen)) { free(ref_fine); goto fail; }
+        xt[kt] = now_seconds() - t0;
+        et[kt] = curve_rms(curve, ref, mo.cycles);
+        label_set(&LT, kt, "%ld", NT[i]);
+        ntr[kt] = NT[i];
+        char p[48];
+        snprintf(p, sizeof p, "tracers=%ld", NT[i]);
+        report_add(r, "mixing", "tracers", p, (double)NT[i], et[kt], xt[kt]);
+        kt++;
+    }
+    static const double SF[] = { 0.125, 0.25, 0.5, 1.0, 2.0 };
+    mo.tracers = R;
+    for (int i = 0; i < 5; ++i) {
+        mo.steps = (long)ceil(SF[i] * s0);
+        if (mo.steps < 2) continue;
+        t0 = now_seconds();
+        if (mix_curve(ff, &mo, curve, NULL, err, errlen)) { free(ref_fine); goto fail; }
+        xs[ks] = now_seconds() - t0;
+        es[ks] = curve_rms(curve, ref_fine, mo.cycles);
+        label_set(&LS, ks, "%ld/T", mo.steps);
+        char p[48];
+        snprintf(p, sizeof p, "steps=%ld", mo.steps);
+        report_add(r, "mixing", "steps", p, (double)mo.steps, es[ks], xs[ks]);
+        ks++;
+    }
+    const double e_ref = curve_rms(ref, ref_fine, mo.cycles);
+    report_add(r, "mixing", "reference_step", "steps=default", s0, e_ref, t_ref);
+    svg_series S[2] = {
+        { "tracers (default step) vs the reference", COLOUR[0], NULL, xt, et, LT.p, kt, 0 },
+        { "RK4 steps per period vs 4x default", COLOUR[1], NULL, xs, es, LS.p, ks, 1 },
+    };
+    char title[160];
+    snprintf(title, sizeof title, "mixing: tracers and step against the Lacey curves (%ld cycles)", mo.cycles);
+    svg_plot P = { title, "wall seconds", "rms error of the Lacey index", NULL, 700, 460, 0, 1, 1, S, 2 };
+    report_figure(r, "mixing", &P,
+        "Tracers through the phase-resolved flow of the smoke-200 fields above (granflow mix's defaults: no "
+        "diffusivity, conservative interpolation, the projection on), %ld cycles; the error is the rms over "
+        "cycles and both indices (left/right, top/bottom halves) of the Lacey index against a reference run. "
+        "Tracers: N tracers at the default step (%d RK4 steps a period, from the flow's speed) against %ld tracers "
+        "at that step (%.2f s); the error falls from %.3g (%ld tracers) to %.3g (%ld), sampling noise that goes "
+        "as 1/sqrt(N). Steps: %ld tracers at 1/8 .. 2 times the default step count against 4 times it (%.2f s); "
+        "the same seeds and no noise, so only the step differs: %.3g at %ld steps to %.3g at %ld. The default "
+        "step is %.3g off the 4x run, far below the tracers' sampling error at any affordable count.",
+        mo.cycles, s0, R, t_ref, et[0], NT[0], et[kt - 1], ntr[kt - 1],
+        R, t_fine, es[0], (long)ceil(SF[0] * s0), es[ks - 1], (long)ceil(SF[4] * s0), e_ref);
+    report_note(r, "mixing: Lacey rms error %.3g with %s tracers, %.3g with %s; step error at the default %d "
+                "steps a period %.3g", et[0], LT.text[0], et[kt - 1], LT.text[kt - 1], s0, e_ref);
+    free(ref_fine);
+    free(curve); free(ref);
+    return 0;
+fail:
+    free(curve); free(ref);
+    return -1;
+}
+
+/* The continuum model of smoke-200 (sf) against its particle fields ff
+ * (C cycles on a grid of dims), on grids 1, 2 and 4 times finer: rows, the
+ * figure "hydro_particles", the stage's time since t_stage and a note. */
+static int hydro_particles_figure(report *r, const scene_file *sf, const fields_file *ff, gf_fields_dims dims, int C,
+                                  double t_stage, char *err, size_t errlen)
+{
+    static const int F[] = { 1, 2, 4 };
+    const int SKIP = 1;   /* the first driven cycle is the start-up: the bed dilates */
+    const int nf = r->quick ? 1 : 3;   /* quick: the particle grid only (the finer one costs a minute) */
+    double xv[3], ev[3], ep[3];
+    labels LV;
+    memset(&LV, 0, sizeof LV);
+    for (int i = 0; i < nf; ++i) {
+        scene_file m;
+        if (model_of(r, sf, sf->s.cell / F[i], 1, &m, err, errlen)) return -1;
+        fields_file mf;
+        hydro_run_result hr;
+        if (hydro_run(&m, 1, SKIP, &mf, &hr, err, errlen)) { scene_free(&m); return -1; }
+        if (hr.status != GF_OK) {
+            snprintf(err, errlen, "report: the model of smoke-200 at %d x %d stopped (%s)", hr.nx, hr.nz,
+                     gf_status_str(hr.status));
+            fields_file_free(&mf); scene_free(&m);
+            return -1;
+        }
+        model_vs_particles(mf.f, ff->f, F[i], &ev[i], &ep[i]);
+        xv[i] = hr.wall_s;
+        label_set(&LV, i, "%d x %d", hr.nx, hr.nz);
+        char p[48];
+        snprintf(p, sizeof p, "grid=%dx%d", hr.nx, hr.nz);
+        report_add(r, "hydro", "model_vs_particles_v", p, hr.nx, ev[i], xv[i]);
+        report_add(r, "hydro", "model_vs_particles_phi", p, hr.nx, ep[i], xv[i]);
+        fields_file_free(&mf);
+        scene_free(&m);
+    }
+    svg_series S[2] = {
+        { "velocity (mass-weighted relative L2)", COLOUR[0], NULL, xv, ev, LV.p, nf, 0 },
+        { "phi (relative L2)", COLOUR[1], NULL, xv, ep, LV.p, nf, 1 },
+    };
+    svg_plot P = { "hydro: the continuum model of smoke-200 against its particle fields", "wall seconds (model run)",
+                   "relative L2 error of the cycle average", NULL, 700, 460, 0, 1, 1, S, 2 };
+    report_figure(r, "hydro_particles", &P,
+        "The continuum model with vshake-2000's calibrated material keys (tools/scenes/vshake-2000-hydro.ini: the same "
+        "disks and contacts) on smoke-200's container, filled with its 200 disks at phi 0.8, settled 7 time units, "
+        "driven one cycle unsampled (the start-up, in which the bed dilates: sampled, it doubles the error) and one "
+        "sampled, on grids 1, 2%s times finer than the particle fields' %d x %d cells; its cycle average is "
+        "averaged onto the particles' cells and compared over the bed (particle phi >= 0.3) with the %d-cycle "
+        "particle fields above. The velocity's error, %.2g to %.2g, hardly moves with the grid: it is the "
+        "model's (a continuum for a bed 10 disks deep, one cycle against the particles' %d), not the grid's; "
+        "phi is within %.2g.",
+        nf > 2 ? " and 4" : "", dims.nx, dims.ny, C, ev[0], ev[nf - 1], C, ep[nf - 1]);
+    r->stage_s[2] += now_seconds() - t_stage;
+    report_note(r, "hydro vs particles (smoke-200): velocity L2 %.2g, phi L2 %.2g on the finest model grid", ev[nf - 1],
+                ep[nf - 1]);
+    return 0;
+}
+
 int report_fields_mixing(report *r, char *err, size_t errlen)
 {
     scene_file sf;
@@ -409,7 +659,6 @@ int report_fields_mixing(report *r, char *err, size_t errlen)
     q.prev = calloc(q.nsums, sizeof(int64_t));
     q.val = calloc(3 * (size_t)q.cells * C, sizeof(double));
     q.t = calloc((size_t)C + 1, sizeof(double));
-    double *curve = NULL, *ref = NULL;
     if (!q.prev || !q.val || !q.t) { snprintf(err, errlen, "report: out of memory"); goto done; }
     double t_stage = now_seconds();
     gf_dem *d = make_solver(&sf, &buf);
@@ -420,243 +669,17 @@ int report_fields_mixing(report *r, char *err, size_t errlen)
     drive_result dr;
     gf_status st = drive_solver(d, &sf.s, ff.f, &o, &dr);
     if (st != GF_OK) { snprintf(err, errlen, "report: smoke-200 stopped (%s)", gf_status_str(st)); goto done; }
-    {
-        double ns[16], sp[16], sv[16], tt[16];
-        labels L;
-        memset(&L, 0, sizeof L);
-        int k = 0;
-        for (int n = 2; n <= C && k < 16; n *= 2, ++k) {
-            ns[k] = n;
-            sp[k] = mean_se(&q, n, 0);
-            sv[k] = 0.5 * (mean_se(&q, n, 1) + mean_se(&q, n, 2));
-            tt[k] = q.t[n] - q.t[0];
-            label_set(&L, k, "%d", n);
-            char p[48];
-            snprintf(p, sizeof p, "cycles=%d", n);
-            report_add(r, "fields", "se_phi", p, n, sp[k], tt[k]);
-            report_add(r, "fields", "se_velocity", p, n, sv[k], tt[k]);
-        }
-        const double slope = log(sp[k - 1] / sp[0]) / log(ns[k - 1] / ns[0]);
-        /* realizations: independent seeds of the scene, one driven cycle each,
-         * every one paying its own settling */
-        const int RN = r->quick ? 8 : 16;
-        cycle_rec rq;
-        memset(&rq, 0, sizeof rq);
-        rq.cells = q.cells; rq.nx = q.nx; rq.ny = q.ny; rq.cycles = RN;
-        rq.val = calloc(3 * (size_t)q.cells * RN, sizeof(double));
-        if (!rq.val) { snprintf(err, errlen, "report: out of memory"); goto done; }
-        double rt[17];
-        rt[0] = 0.0;
-        const drive_opts oq = o1_quiet_make(r);
-        for (int i = 0; i < RN; ++i) {
-            scene_file one = sf;
-            one.s.seed = sf.s.seed + 1000u + (uint64_t)i;
-            one.s.cycles = 1;
-            fields_file f1;
-            void *b1 = NULL;
-            if (fields_file_new(&f1, &one, err, errlen)) { free(rq.val); goto done; }
-            gf_dem *d1 = make_solver(&one, &b1);
-            drive_result r1;
-            gf_status s1 = d1 ? drive_solver(d1, &one.s, f1.f, &oq, &r1) : GF_ERR_ARG;
-            if (s1 != GF_OK) {
-                snprintf(err, errlen, "report: realization %d of smoke-200 failed (%s)", i, gf_status_str(s1));
-                free(b1); fields_file_free(&f1); free(rq.val);
-                goto done;
-            }
-            rt[i + 1] = rt[i] + r1.wall_s;
-            for (int c = 0; c < q.cells; ++c) {
-                gf_fields_cell_values fc;
-                gf_fields_cell(f1.f, -1, c % q.nx, c / q.nx, &fc);
-                double *v = rq.val + 3 * ((size_t)i * q.cells + c);
-                v[0] = fc.phi; v[1] = fc.vx; v[2] = fc.vy;
-            }
-            free(b1);
-            fields_file_free(&f1);
-        }
-        double rn[8], rp[8], rv[8], rtt[8];
-        labels LR;
-        memset(&LR, 0, sizeof LR);
-        int kr = 0;
-        for (int n = 2; n <= RN && kr < 8; n *= 2, ++kr) {
-            rn[kr] = n;
-            rp[kr] = mean_se(&rq, n, 0);
-            rv[kr] = 0.5 * (mean_se(&rq, n, 1) + mean_se(&rq, n, 2));
-            rtt[kr] = rt[n];
-            label_set(&LR, kr, "%d", n);
-            char p[48];
-            snprintf(p, sizeof p, "realizations=%d", n);
-            report_add(r, "fields", "se_phi_realizations", p, n, rp[kr], rtt[kr]);
-            report_add(r, "fields", "se_velocity_realizations", p, n, rv[kr], rtt[kr]);
-        }
-        free(rq.val);
-        const double rslope = log(rp[kr - 1] / rp[0]) / log(rn[kr - 1] / rn[0]);
-        svg_series S[4] = {
-            { "phi, N cycles of one run", COLOUR[0], NULL, tt, sp, L.p, k, 0 },
-            { "v (vx, vy), N cycles of one run", COLOUR[1], NULL, tt, sv, L.p, k, 1 },
-            { "phi, N realizations of 1 cycle", COLOUR[0], "5 3", rtt, rp, LR.p, kr, 2 },
-            { "v, N realizations of 1 cycle", COLOUR[1], "5 3", rtt, rv, NULL, kr, 2 },
-        };
-        svg_plot P = { "fields: cycles and realizations of smoke-200 against the statistical error", "wall seconds",
-                       "standard error per cell (phi; v in sqrt(g d))", NULL, 720, 480, 0, 1, 1, S, 4 };
-        report_figure(r, "fields", &P,
-            "smoke-200 (200 disks, Gamma 2) on %d x %d cells, %d phase frames. Solid: one run of %d driven cycles, "
-            "every cycle's cycle-averaged phi and velocity per cell, and for the first N cycles (N = 2, 4, ...) the "
-            "standard error of their mean (sample standard deviation, unbiased by c4(N), over sqrt(N)), averaged over the bed's cells "
-            "(mean phi >= 0.3); times are the driven cycles' (settling excluded). Dashed: N independent realizations "
-            "(seeds), each settled and driven one cycle, their cycle averages treated alike; times include every "
-            "realization's settling. Over cycles the error of phi falls as N^%.2f, from %.3g at N = 2 to %.3g at "
-            "N = %d (v: %.3g to %.3g), %s; over realizations as N^%.2f (%.3g to %.3g at N = %d). The exponents come "
-            "from few samples (one run, N up to %d), so they are good to about 0.1. Per cost, error x sqrt(seconds) "
-            "(constant for independent samples): %.3g for the cycles of one run, %.3g for realizations, which pay "
-            "their own settling (%.2f s for %d realizations, %.2f s for %d cycles).",
-            dims.nx, dims.ny, dims.frames, C, slope, sp[0], sp[k - 1], (int)ns[k - 1], sv[0], sv[k - 1],
-            fabs(slope + 0.5) < 0.1 ? "close to the N^-0.5 of independent samples"
-                                    : "not the N^-0.5 of independent samples: consecutive cycles are correlated",
-            rslope, rp[0], rp[kr - 1], (int)rn[kr - 1], C, sp[k - 1] * sqrt(tt[k - 1]), rp[kr - 1] * sqrt(rtt[kr - 1]),
-            rtt[kr - 1], (int)rn[kr - 1], tt[k - 1], (int)ns[k - 1]);
-        report_note(r, "fields: standard error of phi %.3g after 2 cycles, %.3g after %d (slope %.2f); over "
-                    "realizations %.3g to %.3g (slope %.2f)", sp[0], sp[k - 1], (int)ns[k - 1], slope, rp[0],
-                    rp[kr - 1], rslope);
-    }
-
+    if (fields_error_figure(r, &sf, &q, dims, C, err, errlen)) goto done;
     r->stage_s[1] += now_seconds() - t_stage;   /* the page's sections: fields, hydro, mixing */
     t_stage = now_seconds();
     /* mixing: tracers and step through these fields */
-    {
-        mix_opts mo;
-        mix_opts_default(&mo);
-        mo.cycles = r->quick ? 12 : 30;
-        const long R = r->quick ? 8000 : 32000;
-        curve = malloc(sizeof(double) * 2 * (size_t)(mo.cycles + 1));
-        ref = malloc(sizeof(double) * 2 * (size_t)(mo.cycles + 1));
-        double *ref_fine = malloc(sizeof(double) * 2 * (size_t)(mo.cycles + 1));
-        if (!curve || !ref || !ref_fine) { free(ref_fine); snprintf(err, errlen, "report: out of memory"); goto done; }
-        int s0 = 0;
-        mo.tracers = R;
-        double t0 = now_seconds();
-        if (mix_curve(&ff, &mo, ref, &s0, err, errlen)) { free(ref_fine); goto done; }
-        const double t_ref = now_seconds() - t0;
-        mo.steps = 4L * s0;
-        t0 = now_seconds();
-        if (mix_curve(&ff, &mo, ref_fine, NULL, err, errlen)) { free(ref_fine); goto done; }
-        const double t_fine = now_seconds() - t0;
-        static const long NT[] = { 250, 500, 1000, 2000, 4000, 8000, 16000 };
-        double xt[8], et[8], xs[8], es[8];
-        long ntr[8];
-        labels LT, LS;
-        memset(&LT, 0, sizeof LT);
-        memset(&LS, 0, sizeof LS);
-        int kt = 0, ks = 0;
-        mo.steps = 0;
-        for (int i = 0; i < 7 && NT[i] < R; ++i) {
-            if (r->quick && (i % 2)) continue;
-            mo.tracers = NT[i];
-            t0 = now_seconds();
-            if (mix_curve(&ff, &mo, curve, NULL, err, errlen)) { free(ref_fine); goto done; }
-            xt[kt] = now_seconds() - t0;
-            et[kt] = curve_rms(curve, ref, mo.cycles);
-            label_set(&LT, kt, "%ld", NT[i]);
-            ntr[kt] = NT[i];
-            char p[48];
-            snprintf(p, sizeof p, "tracers=%ld", NT[i]);
-            report_add(r, "mixing", "tracers", p, (double)NT[i], et[kt], xt[kt]);
-            kt++;
-        }
-        static const double SF[] = { 0.125, 0.25, 0.5, 1.0, 2.0 };
-        mo.tracers = R;
-        for (int i = 0; i < 5; ++i) {
-            mo.steps = (long)ceil(SF[i] * s0);
-            if (mo.steps < 2) continue;
-            t0 = now_seconds();
-            if (mix_curve(&ff, &mo, curve, NULL, err, errlen)) { free(ref_fine); goto done; }
-            xs[ks] = now_seconds() - t0;
-            es[ks] = curve_rms(curve, ref_fine, mo.cycles);
-            label_set(&LS, ks, "%ld/T", mo.steps);
-            char p[48];
-            snprintf(p, sizeof p, "steps=%ld", mo.steps);
-            report_add(r, "mixing", "steps", p, (double)mo.steps, es[ks], xs[ks]);
-            ks++;
-        }
-        const double e_ref = curve_rms(ref, ref_fine, mo.cycles);
-        report_add(r, "mixing", "reference_step", "steps=default", s0, e_ref, t_ref);
-        svg_series S[2] = {
-            { "tracers (default step) vs the reference", COLOUR[0], NULL, xt, et, LT.p, kt, 0 },
-            { "RK4 steps per period vs 4x default", COLOUR[1], NULL, xs, es, LS.p, ks, 1 },
-        };
-        char title[160];
-        snprintf(title, sizeof title, "mixing: tracers and step against the Lacey curves (%ld cycles)", mo.cycles);
-        svg_plot P = { title, "wall seconds", "rms error of the Lacey index", NULL, 700, 460, 0, 1, 1, S, 2 };
-        report_figure(r, "mixing", &P,
-            "Tracers through the phase-resolved flow of the smoke-200 fields above (granflow mix's defaults: no "
-            "diffusivity, conservative interpolation, the projection on), %ld cycles; the error is the rms over "
-            "cycles and both indices (left/right, top/bottom halves) of the Lacey index against a reference run. "
-            "Tracers: N tracers at the default step (%d RK4 steps a period, from the flow's speed) against %ld tracers "
-            "at that step (%.2f s); the error falls from %.3g (%ld tracers) to %.3g (%ld), sampling noise that goes "
-            "as 1/sqrt(N). Steps: %ld tracers at 1/8 .. 2 times the default step count against 4 times it (%.2f s); "
-            "the same seeds and no noise, so only the step differs: %.3g at %ld steps to %.3g at %ld. The default "
-            "step is %.3g off the 4x run, far below the tracers' sampling error at any affordable count.",
-            mo.cycles, s0, R, t_ref, et[0], NT[0], et[kt - 1], ntr[kt - 1],
-            R, t_fine, es[0], (long)ceil(SF[0] * s0), es[ks - 1], (long)ceil(SF[4] * s0), e_ref);
-        report_note(r, "mixing: Lacey rms error %.3g with %s tracers, %.3g with %s; step error at the default %d "
-                    "steps a period %.3g", et[0], LT.text[0], et[kt - 1], LT.text[kt - 1], s0, e_ref);
-        free(ref_fine);
-    }
-
+    if (mixing_error_figure(r, &ff, err, errlen)) goto done;
     r->stage_s[3] += now_seconds() - t_stage;
     t_stage = now_seconds();
     /* the model of smoke-200 against its particle fields */
-    {
-        static const int F[] = { 1, 2, 4 };
-        const int SKIP = 1;   /* the first driven cycle is the start-up: the bed dilates */
-        const int nf = r->quick ? 1 : 3;   /* quick: the particle grid only (the finer one costs a minute) */
-        double xv[3], ev[3], ep[3];
-        labels LV;
-        memset(&LV, 0, sizeof LV);
-        for (int i = 0; i < nf; ++i) {
-            scene_file m;
-            if (model_of(r, &sf, sf.s.cell / F[i], 1, &m, err, errlen)) goto done;
-            fields_file mf;
-            hydro_run_result hr;
-            if (hydro_run(&m, 1, SKIP, &mf, &hr, err, errlen)) { scene_free(&m); goto done; }
-            if (hr.status != GF_OK) {
-                snprintf(err, errlen, "report: the model of smoke-200 at %d x %d stopped (%s)", hr.nx, hr.nz,
-                         gf_status_str(hr.status));
-                fields_file_free(&mf); scene_free(&m);
-                goto done;
-            }
-            model_vs_particles(mf.f, ff.f, F[i], &ev[i], &ep[i]);
-            xv[i] = hr.wall_s;
-            label_set(&LV, i, "%d x %d", hr.nx, hr.nz);
-            char p[48];
-            snprintf(p, sizeof p, "grid=%dx%d", hr.nx, hr.nz);
-            report_add(r, "hydro", "model_vs_particles_v", p, hr.nx, ev[i], xv[i]);
-            report_add(r, "hydro", "model_vs_particles_phi", p, hr.nx, ep[i], xv[i]);
-            fields_file_free(&mf);
-            scene_free(&m);
-        }
-        svg_series S[2] = {
-            { "velocity (mass-weighted relative L2)", COLOUR[0], NULL, xv, ev, LV.p, nf, 0 },
-            { "phi (relative L2)", COLOUR[1], NULL, xv, ep, LV.p, nf, 1 },
-        };
-        svg_plot P = { "hydro: the continuum model of smoke-200 against its particle fields", "wall seconds (model run)",
-                       "relative L2 error of the cycle average", NULL, 700, 460, 0, 1, 1, S, 2 };
-        report_figure(r, "hydro_particles", &P,
-            "The continuum model with vshake-2000's calibrated material keys (tools/scenes/vshake-2000-hydro.ini: the same "
-            "disks and contacts) on smoke-200's container, filled with its 200 disks at phi 0.8, settled 7 time units, "
-            "driven one cycle unsampled (the start-up, in which the bed dilates: sampled, it doubles the error) and one "
-            "sampled, on grids 1, 2%s times finer than the particle fields' %d x %d cells; its cycle average is "
-            "averaged onto the particles' cells and compared over the bed (particle phi >= 0.3) with the %d-cycle "
-            "particle fields above. The velocity's error, %.2g to %.2g, hardly moves with the grid: it is the "
-            "model's (a continuum for a bed 10 disks deep, one cycle against the particles' %d), not the grid's; "
-            "phi is within %.2g.",
-            nf > 2 ? " and 4" : "", dims.nx, dims.ny, C, ev[0], ev[nf - 1], C, ep[nf - 1]);
-        r->stage_s[2] += now_seconds() - t_stage;
-        report_note(r, "hydro vs particles (smoke-200): velocity L2 %.2g, phi L2 %.2g on the finest model grid", ev[nf - 1],
-                    ep[nf - 1]);
-    }
+    if (hydro_particles_figure(r, &sf, &ff, dims, C, t_stage, err, errlen)) goto done;
     rc = 0;
 done:
-    free(curve); free(ref);
     free(buf); free(q.prev); free(q.val); free(q.t);
     fields_file_free(&q.scratch);
     fields_file_free(&ff);

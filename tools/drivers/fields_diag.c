@@ -84,20 +84,11 @@ static double pearson(double n, double sx, double sy, double sxx, double syy, do
     return vx > 0 && vy > 0 ? (n * sxy - sx * sy) / sqrt(vx * vy) : NAN;
 }
 
-void fields_summary_json(FILE *fp, const fields_file *ff)
+/* summary.json's fields: the fluctuations near the walls and in the bulk,
+ * and the dissipation against T^(3/2) over the bed's (frame, cell)s. */
+static void json_fluctuations(FILE *fp, const gf_fields *f, const gf_scene *s, const grid_view *g, double near)
 {
-    const gf_fields *f = ff->f;
-    const gf_scene *s = &ff->sf.s;
-    grid_view g;
-    if (load(&g, f)) { fprintf(fp, "null"); return; }
-    const gf_fields_dims k = g.k;
-    const double near = 2.0 * mean_diameter(s);
-    const double w = k.nx * k.cx;
-    fprintf(fp, "{\"samples\":%ld,\"frames\":%d,\"nx\":%d,\"ny\":%d,\"cell_x\":%.6g,\"cell_y\":%.6g,"
-            "\"realizations\":%d,\"bed_phi\":%.3g", gf_fields_samples(f, -1), k.frames, k.nx, k.ny, k.cx, k.cy,
-            ff->nreal, BED_PHI);
-
-    /* fluctuations and dissipation over the bed's (frame, cell)s */
+    const gf_fields_dims k = g->k;
     double fl[3] = { 0, 0, 0 }, mn[3] = { 0, 0, 0 };   /* [0] bulk, [1] side walls, [2] floor (or lid) */
     double n = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0, sz = 0, szz = 0, syz = 0;
     double ln = 0, lx = 0, ly = 0, lxx = 0, lxy = 0;
@@ -105,7 +96,7 @@ void fields_summary_json(FILE *fp, const fields_file *ff)
         if (gf_fields_samples(f, fr) == 0) continue;
         for (int iy = 0; iy < k.ny; ++iy)
             for (int ix = 0; ix < k.nx; ++ix) {
-                if (g.cyc[(size_t)iy * k.nx + ix].phi < BED_PHI) continue;
+                if (g->cyc[(size_t)iy * k.nx + ix].phi < BED_PHI) continue;
                 gf_fields_cell_values c;
                 gf_fields_cell(f, fr, ix, iy, &c);
                 if (c.mass <= 0.0) continue;
@@ -140,14 +131,19 @@ void fields_summary_json(FILE *fp, const fields_file *ff)
     fprintf(fp, ",\"loglog_slope_T\":");
     json_num(fp, den > 0 ? (ln * lxy - lx * ly) / den : NAN);
     fprintf(fp, "}");
+}
 
-    /* density next to the side walls, by phase, over the rows of the bed */
+/* summary.json's fields: the density next to the side walls (and in the
+ * middle third), by phase, over the rows of the bed. */
+static void json_wall_density(FILE *fp, const gf_fields *f, const grid_view *g, double w)
+{
+    const gf_fields_dims k = g->k;
     int *rows = calloc((size_t)k.ny, sizeof *rows);
     if (rows) {
         for (int iy = 0; iy < k.ny; ++iy)
             for (int ix = 0; ix < k.nx; ++ix) {
                 double x = (ix + 0.5) * k.cx;
-                if (x > w / 3.0 && x < 2.0 * w / 3.0 && g.cyc[(size_t)iy * k.nx + ix].phi >= BED_PHI) rows[iy] = 1;
+                if (x > w / 3.0 && x < 2.0 * w / 3.0 && g->cyc[(size_t)iy * k.nx + ix].phi >= BED_PHI) rows[iy] = 1;
             }
         const char *names[3] = { "left", "right", "center" };
         fprintf(fp, ",\n \"wall_density_by_frame\":{");
@@ -176,8 +172,11 @@ void fields_summary_json(FILE *fp, const fields_file *ff)
         fputc('}', fp);
         free(rows);
     }
+}
 
-    /* maximum density over realizations */
+/* summary.json's fields: the maximum density over realizations. */
+static void json_phi_max(FILE *fp, const fields_file *ff)
+{
     fprintf(fp, ",\n \"phi_max\":{\"realizations\":%d", ff->nreal);
     if (ff->nreal > 0) {
         double lo = 1e30, hi = -1e30, m = 0, v = 0;
@@ -203,15 +202,20 @@ void fields_summary_json(FILE *fp, const fields_file *ff)
         fprintf(fp, "]");
     }
     fprintf(fp, "}");
+}
 
-    /* the analytic roll profile against the cycle-averaged vertical velocity */
+/* summary.json's fields: the analytic roll profile fitted to the
+ * cycle-averaged vertical velocity of the bed's cells. */
+static void json_roll_fit(FILE *fp, const grid_view *g, double w)
+{
+    const gf_fields_dims k = g->k;
     size_t nc = (size_t)k.nx * k.ny, m = 0;
     double *px = malloc(sizeof(double) * 3 * nc);
     if (px) {
         double *pz = px + nc, *pv = pz + nc;
         for (int iy = 0; iy < k.ny; ++iy)
             for (int ix = 0; ix < k.nx; ++ix) {
-                const gf_fields_cell_values *c = &g.cyc[(size_t)iy * k.nx + ix];
+                const gf_fields_cell_values *c = &g->cyc[(size_t)iy * k.nx + ix];
                 if (c->phi < BED_PHI) continue;
                 px[m] = (ix + 0.5) * k.cx - 0.5 * w;
                 pz[m] = (iy + 0.5) * k.cy;
@@ -234,6 +238,25 @@ void fields_summary_json(FILE *fp, const fields_file *ff)
         fprintf(fp, "}");
         free(px);
     }
+}
+
+void fields_summary_json(FILE *fp, const fields_file *ff)
+{
+    const gf_fields *f = ff->f;
+    const gf_scene *s = &ff->sf.s;
+    grid_view g;
+    if (load(&g, f)) { fprintf(fp, "null"); return; }
+    const gf_fields_dims k = g.k;
+    const double near = 2.0 * mean_diameter(s);
+    const double w = k.nx * k.cx;
+    fprintf(fp, "{\"samples\":%ld,\"frames\":%d,\"nx\":%d,\"ny\":%d,\"cell_x\":%.6g,\"cell_y\":%.6g,"
+            "\"realizations\":%d,\"bed_phi\":%.3g", gf_fields_samples(f, -1), k.frames, k.nx, k.ny, k.cx, k.cy,
+            ff->nreal, BED_PHI);
+
+    json_fluctuations(fp, f, s, &g, near);
+    json_wall_density(fp, f, &g, w);
+    json_phi_max(fp, ff);
+    json_roll_fit(fp, &g, w);
 
     convection_check cc = fields_convection(f, s);
     fprintf(fp, ",\n \"convection\":{\"vz_center\":%.5g,\"vz_walls\":%.5g,\"cells_center\":%d,\"cells_walls\":%d,"

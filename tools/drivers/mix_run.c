@@ -928,6 +928,170 @@ static int choose_lag(const fields_file *ff, const mix_opts *o, dispersion *dsp,
     return 0;
 }
 
+/* The spread of the estimate from the two halves in time of the run (ca,
+ * cb: their curves, 2 (cycles + 1) values each): per start, the rms of
+ * half their difference, the halves' cycles to 0.9 and their spread, and
+ * the particle cycles a run would need for 0.05 in Lacey and 20 % in
+ * cycles. */
+static void halves_spread(mix_result *r, const double *ca, const double *cb, long cycles)
+{
+    double need = 0.0;
+    for (int w = 0; w < 2; ++w) {
+        double e2 = 0.0;
+        for (long c = 0; c <= cycles; ++c) {
+            const double e = 0.5 * (ca[2 * c + w] - cb[2 * c + w]);
+            e2 += e * e;
+        }
+        r->sigma_rms[w] = sqrt(e2 / (double)(cycles + 1));
+        r->cyc_half[w][0] = first_09(ca, cycles, w);
+        r->cyc_half[w][1] = first_09(cb, cycles, w);
+        const int cw = w ? r->cyc_tb : r->cyc_lr;
+        const int a = r->cyc_half[w][0], b = r->cyc_half[w][1];
+        r->sigma_cyc[w] = a >= 0 && b >= 0 ? 0.5 * fabs((double)a - b) : -1.0;
+        if (r->sigma_rms[w] > 0.05) need = fmax(need, r->field_cycles * pow(r->sigma_rms[w] / 0.05, 2.0));
+        if (cw > 0 && r->sigma_cyc[w] > 0.2 * cw)
+            need = fmax(need, r->field_cycles * pow(r->sigma_cyc[w] / (0.2 * cw), 2.0));
+        if ((cw >= 0 || a >= 0 || b >= 0) && r->sigma_cyc[w] < 0.0) r->noisy = 1;
+    }
+    if (need > 0.0) r->noisy = 1;
+    r->need_cycles = r->noisy ? ceil(fmax(need, 2.0 * r->field_cycles)) : 0.0;
+}
+
+/* The FTLE over K periods of a seed at every bed cell's centre (phi_avg at
+ * least rho_min; arrays of the grid's cells): the seeds' count, the
+ * phi-weighted share below the threshold of regular orbits in *unmixed and
+ * the weighted mean exponent in *lmean. */
+static int ftle_of_bed(gf_mixer *m, const flow_data *fd, int K, int steps, float *sx, float *sy, float *lam,
+                       int *seed_cell, double *unmixed, double *lmean)
+{
+    const size_t cells = (size_t)fd->d.nx * fd->d.ny;
+    int ns = 0;
+    for (size_t i = 0; i < cells; ++i)
+        if (fd->phi_avg[i] >= fd->d.rho_min) {
+            sx[ns] = (float)(((double)(i % fd->d.nx) + 0.5) * fd->d.cx);
+            sy[ns] = (float)(((double)(i / fd->d.nx) + 0.5) * fd->d.cy);
+            seed_cell[ns++] = (int)i;
+        }
+    gf_mix_ftle(m, sx, sy, ns, &(gf_mix_ftle_desc){ .t0 = 0.0, .periods = K, .steps = steps,
+            .delta = 0.05f * fd->d.cx }, lam);
+    const double thr = gf_mix_ftle_threshold(K);
+    double wreg = 0.0, wall = 0.0, lm = 0.0;
+    for (int s = 0; s < ns; ++s) {
+        const double w = fd->phi_avg[seed_cell[s]];
+        wall += w;
+        lm += w * lam[s];
+        if (lam[s] < thr) wreg += w;
+    }
+    *unmixed = wall > 0.0 ? wreg / wall : 0.0;
+    *lmean = wall > 0.0 ? lm / wall : 0.0;
+    return ns;
+}
+
+/* The estimate's curve (2 (cycles + 1) values) against the particles' own
+ * indices over the cycles both have: their rms per start into r, whether
+ * the model departs from its own grains, the grains' cycles to 0.9 in pc
+ * (-1: not reached). Returns the cycles compared plus one (0: none). */
+static long against_truth(mix_result *r, const double *curve, long cycles, const truth *tr, int pc[2])
+{
+    double rms[2] = { 0.0, 0.0 };
+    const long common = tr->n < cycles + 1 ? tr->n : cycles + 1;
+    pc[0] = pc[1] = -1;
+    for (long c = 0; c < common; ++c)
+        for (int w = 0; w < 2; ++w) {
+            double e = curve[2 * c + w] - tr->l[2 * c + w];
+            rms[w] += e * e;
+            if (pc[w] < 0 && tr->l[2 * c + w] >= 0.9) pc[w] = (int)c;
+        }
+    if (common > 0) { rms[0] = sqrt(rms[0] / common); rms[1] = sqrt(rms[1] / common); }
+    r->truth_cycles = common > 0 ? common - 1 : 0;
+    r->truth_rms[0] = rms[0];
+    r->truth_rms[1] = rms[1];
+    /* the model's own error where it can be seen: against the run's grains
+     * over the run's cycles (beyond them it is larger, not smaller) */
+    r->departs = r->truth_cycles >= 4 && fmax(rms[0], rms[1]) > 0.05;
+    return common;
+}
+
+/* summary.json: the measured dispersion, each lag's pooled figures and the
+ * automatic lag's choice. */
+static void json_dispersion(FILE *js, const dispersion *dsp, const mix_opts *o, const flow_data *fd,
+                            int dlag_used, int lag_chosen, double r_lag_rms[DISP_LAGS][2])
+{
+    fprintf(js, "  \"dispersion_cycles\": %ld,\n  \"dispersion_pool\": %ld,\n  \"dispersion_lag\": %ld,\n"
+            "  \"dispersion_flow_pairs\": %ld,\n  \"dispersion_pair_r2\": %.5g,\n"
+            "  \"dispersion_by_lag\": [", dsp->cycles, o->dpool, (long)dlag_used, o->flow_pairs, dsp->pair_r2);
+    double *tmp_s = malloc(sizeof(double) * (size_t)dsp->nx * dsp->ny * GF_MIX_DISP_SUMS);
+    float *tmp_d = malloc(sizeof(float) * (size_t)dsp->nx * dsp->ny);
+    for (int l = 0; tmp_s && tmp_d && l < DISP_LAGS; ++l) {
+        gf_mix_dispersion_stats st;
+        dispersion_get(dsp, l, -1, tmp_s);
+        if (gf_mix_dispersion_field(&(gf_mix_dispersion_desc){ .nx = dsp->nx, .ny = dsp->ny, .cx = (float)dsp->cx,
+                .cy = (float)dsp->cy, .period = (float)(dispersion_lags[l] * dsp->period), .sums = tmp_s,
+                .flow_sums = fd->fsums[l], .pool = 0, .min_dof = 30.0 }, tmp_d, NULL, NULL, &st) != GF_OK)
+            continue;
+        fprintf(js, "%s\n    { \"lag\": %d, \"samples\": %.0f, \"dx\": %.5g, \"dy\": %.5g, \"flow_dx\": %.5g, "
+                "\"flow_dy\": %.5g, \"bias_share\": %.3f }", l ? "," : "", dispersion_lags[l], st.samples, st.dx,
+                st.dy, st.flow_dx, st.flow_dy, st.bias_share);
+    }
+    fprintf(js, " ],\n");
+    free(tmp_s); free(tmp_d);
+    if (lag_chosen) {
+        fprintf(js, "  \"dispersion_lag_choice\": { \"method\": \"auto: the lag whose tracers follow the run's own "
+                "grains best over its %d cycles (sum of both starts' rms; the own-grains figures below are then "
+                "fitted ones, held-out checks are other seeds and longer horizons)\", \"rms\": [", lag_chosen);
+        int first = 1;
+        for (int q = 0; q < DISP_LAGS; ++q) {
+            if (r_lag_rms[q][0] < 0.0) continue;
+            fprintf(js, "%s{ \"lag\": %d, \"left_right\": %.4f, \"top_bottom\": %.4f }", first ? "" : ", ",
+                    dispersion_lags[q], r_lag_rms[q][0], r_lag_rms[q][1]);
+            first = 0;
+        }
+        fprintf(js, "] },\n");
+    }
+}
+
+/* summary.json: the estimate's uncertainty from the run's halves. */
+static void json_uncertainty(FILE *js, const mix_result *r)
+{
+    if (r->halves) {
+        fprintf(js, "  \"uncertainty\": { \"method\": \"the two halves in time of the particle run, each mixed alone; "
+                "sigma = |A - B| / 2\",\n    \"sigma_lacey_rms_left_right\": %.4f, \"sigma_lacey_rms_top_bottom\": %.4f,\n",
+                r->sigma_rms[0], r->sigma_rms[1]);
+        for (int w = 0; w < 2; ++w) {
+            fprintf(js, "    \"cycles_to_lacey_0.9_halves_%s\": [", w ? "top_bottom" : "left_right");
+            for (int h = 0; h < 2; ++h)
+                if (r->cyc_half[w][h] < 0) fprintf(js, "%snull", h ? ", " : "");
+                else fprintf(js, "%s%d", h ? ", " : "", r->cyc_half[w][h]);
+            fprintf(js, "], \"sigma_cycles_%s\": ", w ? "top_bottom" : "left_right");
+            if (r->sigma_cyc[w] < 0.0) fprintf(js, "null,\n"); else fprintf(js, "%.1f,\n", r->sigma_cyc[w]);
+        }
+        /* the error stated: the halves' spread and the model's departure
+         * from the run's own grains, in quadrature */
+        if (r->truth_cycles > 0)
+            fprintf(js, "    \"model_rms_own_grains_left_right\": %.4f, \"model_rms_own_grains_top_bottom\": %.4f, "
+                    "\"own_grains_cycles\": %ld,\n    \"sigma_lacey_total_left_right\": %.4f, "
+                    "\"sigma_lacey_total_top_bottom\": %.4f,\n", r->truth_rms[0], r->truth_rms[1], r->truth_cycles,
+                    hypot(r->sigma_rms[0], r->truth_rms[0]), hypot(r->sigma_rms[1], r->truth_rms[1]));
+        fprintf(js, "    \"verdict\": \"%s\", \"particle_cycles_needed\": %.0f },\n",
+                r->departs ? "departs from its own grains" : r->noisy ? "too noisy"
+                           : "within 0.05 in Lacey and 20 % in cycles", r->need_cycles);
+    } else
+        fprintf(js, "  \"uncertainty\": null,\n");
+}
+
+/* summary.json: the particles' own indices against the estimate. */
+static void json_particles(FILE *js, const mix_result *r, long common, const truth *tr, const int pc[2])
+{
+    fprintf(js, "  \"particles\": { \"cycles_compared\": %ld, \"rms_lacey_left_right\": %.4f, "
+            "\"rms_lacey_top_bottom\": %.4f, \"lacey_end_left_right\": %.4f, \"lacey_end_top_bottom\": %.4f,\n",
+            common - 1, r->truth_rms[0], r->truth_rms[1], tr->l[2 * (common - 1)], tr->l[2 * (common - 1) + 1]);
+    fprintf(js, "    \"cycles_to_lacey_0.9_left_right\": ");
+    if (pc[0] < 0) fprintf(js, "null"); else fprintf(js, "%d", pc[0]);
+    fprintf(js, ", \"cycles_to_lacey_0.9_top_bottom\": ");
+    if (pc[1] < 0) fprintf(js, "null"); else fprintf(js, "%d", pc[1]);
+    fprintf(js, " },\n");
+}
+
 int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *r, char *err, size_t errlen)
 {
     char path[1100];
@@ -1040,28 +1204,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
         if (file_commit(csv, tmp, path, err, errlen)) { csv = NULL; goto done; }
         csv = NULL;
     }
-    if (r->halves) {
-        double need = 0.0;
-        for (int w = 0; w < 2; ++w) {
-            double e2 = 0.0;
-            for (long c = 0; c <= o->cycles; ++c) {
-                const double e = 0.5 * (ca[2 * c + w] - cb[2 * c + w]);
-                e2 += e * e;
-            }
-            r->sigma_rms[w] = sqrt(e2 / (double)(o->cycles + 1));
-            r->cyc_half[w][0] = first_09(ca, o->cycles, w);
-            r->cyc_half[w][1] = first_09(cb, o->cycles, w);
-            const int cw = w ? r->cyc_tb : r->cyc_lr;
-            const int a = r->cyc_half[w][0], b = r->cyc_half[w][1];
-            r->sigma_cyc[w] = a >= 0 && b >= 0 ? 0.5 * fabs((double)a - b) : -1.0;
-            if (r->sigma_rms[w] > 0.05) need = fmax(need, r->field_cycles * pow(r->sigma_rms[w] / 0.05, 2.0));
-            if (cw > 0 && r->sigma_cyc[w] > 0.2 * cw)
-                need = fmax(need, r->field_cycles * pow(r->sigma_cyc[w] / (0.2 * cw), 2.0));
-            if ((cw >= 0 || a >= 0 || b >= 0) && r->sigma_cyc[w] < 0.0) r->noisy = 1;
-        }
-        if (need > 0.0) r->noisy = 1;
-        r->need_cycles = r->noisy ? ceil(fmax(need, 2.0 * r->field_cycles)) : 0.0;
-    }
+    if (r->halves) halves_spread(r, ca, cb, o->cycles);
     const double t_tracers = now_seconds() - t_start;
 
     /* FTLE: a seed at every cell centre of the bed, weighted by its phi */
@@ -1070,25 +1213,9 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     sx = malloc(sizeof(float) * cells); sy = malloc(sizeof(float) * cells);
     lam = malloc(sizeof(float) * cells); seed_cell = malloc(sizeof(int) * cells);
     if (!sx || !sy || !lam || !seed_cell) { snprintf(err, errlen, "out of memory"); goto done; }
-    int ns = 0;
-    for (size_t i = 0; i < cells; ++i)
-        if (fd.phi_avg[i] >= fd.d.rho_min) {
-            sx[ns] = (float)(((double)(i % fd.d.nx) + 0.5) * fd.d.cx);
-            sy[ns] = (float)(((double)(i / fd.d.nx) + 0.5) * fd.d.cy);
-            seed_cell[ns++] = (int)i;
-        }
-    gf_mix_ftle(m, sx, sy, ns, &(gf_mix_ftle_desc){ .t0 = 0.0, .periods = K, .steps = steps,
-            .delta = 0.05f * fd.d.cx }, lam);
+    double lmean = 0.0;
+    const int ns = ftle_of_bed(m, &fd, K, steps, sx, sy, lam, seed_cell, &r->unmixed, &lmean);
     const double thr = gf_mix_ftle_threshold(K);
-    double wreg = 0.0, wall = 0.0, lmean = 0.0;
-    for (int s = 0; s < ns; ++s) {
-        const double w = fd.phi_avg[seed_cell[s]];
-        wall += w;
-        lmean += w * lam[s];
-        if (lam[s] < thr) wreg += w;
-    }
-    r->unmixed = wall > 0.0 ? wreg / wall : 0.0;
-    lmean = wall > 0.0 ? lmean / wall : 0.0;
     const double t_ftle = now_seconds() - t_start - t_tracers;
 
     /* pictures */
@@ -1100,22 +1227,8 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     r->seconds = now_seconds() - t_start;
 
     /* against the particles' own indices, when the run recorded them */
-    double rms[2] = { 0.0, 0.0 };
-    long common = tr.n < o->cycles + 1 ? tr.n : o->cycles + 1;
-    int pc[2] = { -1, -1 };
-    for (long c = 0; c < common; ++c)
-        for (int w = 0; w < 2; ++w) {
-            double e = curve[2 * c + w] - tr.l[2 * c + w];
-            rms[w] += e * e;
-            if (pc[w] < 0 && tr.l[2 * c + w] >= 0.9) pc[w] = (int)c;
-        }
-    if (common > 0) { rms[0] = sqrt(rms[0] / common); rms[1] = sqrt(rms[1] / common); }
-    r->truth_cycles = common > 0 ? common - 1 : 0;
-    r->truth_rms[0] = rms[0];
-    r->truth_rms[1] = rms[1];
-    /* the model's own error where it can be seen: against the run's grains
-     * over the run's cycles (beyond them it is larger, not smaller) */
-    r->departs = r->truth_cycles >= 4 && fmax(rms[0], rms[1]) > 0.05;
+    int pc[2];
+    const long common = against_truth(r, curve, o->cycles, &tr, pc);
     {
         char title[200];
         if (dtot)
@@ -1137,39 +1250,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
             o->cycles, n, steps, gf_mix_max_speed(m));
     fprintf(js, "  \"diffusivity\": \"%s\",\n  \"diffusivity_factor\": %.6g,\n  \"diffusivity_mean\": %.6g,\n",
             r->dsource, dfactor, fd.d.diffusivity);
-    if (dtot) {
-        fprintf(js, "  \"dispersion_cycles\": %ld,\n  \"dispersion_pool\": %ld,\n  \"dispersion_lag\": %ld,\n"
-                "  \"dispersion_flow_pairs\": %ld,\n  \"dispersion_pair_r2\": %.5g,\n"
-                "  \"dispersion_by_lag\": [", dsp.cycles, o->dpool, (long)dlag_used, o->flow_pairs, dsp.pair_r2);
-        double *tmp_s = malloc(sizeof(double) * (size_t)dsp.nx * dsp.ny * GF_MIX_DISP_SUMS);
-        float *tmp_d = malloc(sizeof(float) * (size_t)dsp.nx * dsp.ny);
-        for (int l = 0; tmp_s && tmp_d && l < DISP_LAGS; ++l) {
-            gf_mix_dispersion_stats st;
-            dispersion_get(&dsp, l, -1, tmp_s);
-            if (gf_mix_dispersion_field(&(gf_mix_dispersion_desc){ .nx = dsp.nx, .ny = dsp.ny, .cx = (float)dsp.cx,
-                    .cy = (float)dsp.cy, .period = (float)(dispersion_lags[l] * dsp.period), .sums = tmp_s,
-                    .flow_sums = fd.fsums[l], .pool = 0, .min_dof = 30.0 }, tmp_d, NULL, NULL, &st) != GF_OK)
-                continue;
-            fprintf(js, "%s\n    { \"lag\": %d, \"samples\": %.0f, \"dx\": %.5g, \"dy\": %.5g, \"flow_dx\": %.5g, "
-                    "\"flow_dy\": %.5g, \"bias_share\": %.3f }", l ? "," : "", dispersion_lags[l], st.samples, st.dx,
-                    st.dy, st.flow_dx, st.flow_dy, st.bias_share);
-        }
-        fprintf(js, " ],\n");
-        free(tmp_s); free(tmp_d);
-        if (lag_chosen) {
-            fprintf(js, "  \"dispersion_lag_choice\": { \"method\": \"auto: the lag whose tracers follow the run's own "
-                    "grains best over its %d cycles (sum of both starts' rms; the own-grains figures below are then "
-                    "fitted ones, held-out checks are other seeds and longer horizons)\", \"rms\": [", lag_chosen);
-            int first = 1;
-            for (int q = 0; q < DISP_LAGS; ++q) {
-                if (r_lag_rms[q][0] < 0.0) continue;
-                fprintf(js, "%s{ \"lag\": %d, \"left_right\": %.4f, \"top_bottom\": %.4f }", first ? "" : ", ",
-                        dispersion_lags[q], r_lag_rms[q][0], r_lag_rms[q][1]);
-                first = 0;
-            }
-            fprintf(js, "] },\n");
-        }
-    }
+    if (dtot) json_dispersion(js, &dsp, o, &fd, dlag_used, lag_chosen, r_lag_rms);
     {
         int pit;
         float d0, d1;
@@ -1188,44 +1269,12 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
                                            : (r->cyc_lr > r->cyc_tb ? r->cyc_lr : r->cyc_tb));
     fprintf(js, "  \"lacey_end_left_right\": %.6f,\n  \"lacey_end_top_bottom\": %.6f,\n", r->lacey_lr, r->lacey_tb);
     fprintf(js, "  \"field_cycles\": %ld,\n", r->field_cycles);
-    if (r->halves) {
-        fprintf(js, "  \"uncertainty\": { \"method\": \"the two halves in time of the particle run, each mixed alone; "
-                "sigma = |A - B| / 2\",\n    \"sigma_lacey_rms_left_right\": %.4f, \"sigma_lacey_rms_top_bottom\": %.4f,\n",
-                r->sigma_rms[0], r->sigma_rms[1]);
-        for (int w = 0; w < 2; ++w) {
-            fprintf(js, "    \"cycles_to_lacey_0.9_halves_%s\": [", w ? "top_bottom" : "left_right");
-            for (int h = 0; h < 2; ++h)
-                if (r->cyc_half[w][h] < 0) fprintf(js, "%snull", h ? ", " : "");
-                else fprintf(js, "%s%d", h ? ", " : "", r->cyc_half[w][h]);
-            fprintf(js, "], \"sigma_cycles_%s\": ", w ? "top_bottom" : "left_right");
-            if (r->sigma_cyc[w] < 0.0) fprintf(js, "null,\n"); else fprintf(js, "%.1f,\n", r->sigma_cyc[w]);
-        }
-        /* the error stated: the halves' spread and the model's departure
-         * from the run's own grains, in quadrature */
-        if (r->truth_cycles > 0)
-            fprintf(js, "    \"model_rms_own_grains_left_right\": %.4f, \"model_rms_own_grains_top_bottom\": %.4f, "
-                    "\"own_grains_cycles\": %ld,\n    \"sigma_lacey_total_left_right\": %.4f, "
-                    "\"sigma_lacey_total_top_bottom\": %.4f,\n", r->truth_rms[0], r->truth_rms[1], r->truth_cycles,
-                    hypot(r->sigma_rms[0], r->truth_rms[0]), hypot(r->sigma_rms[1], r->truth_rms[1]));
-        fprintf(js, "    \"verdict\": \"%s\", \"particle_cycles_needed\": %.0f },\n",
-                r->departs ? "departs from its own grains" : r->noisy ? "too noisy"
-                           : "within 0.05 in Lacey and 20 % in cycles", r->need_cycles);
-    } else
-        fprintf(js, "  \"uncertainty\": null,\n");
+    json_uncertainty(js, r);
     fprintf(js, "  \"unmixed_fraction\": %.6f,\n  \"unmixed_method\": \"mass fraction of bed cells whose FTLE over "
             "ftle_periods is below 2 ln(K) / K per period\",\n", r->unmixed);
     fprintf(js, "  \"ftle_periods\": %d,\n  \"ftle_threshold\": %.6g,\n  \"ftle_mean\": %.6g,\n  \"ftle_seeds\": %d,\n",
             K, thr, lmean, ns);
-    if (common > 0) {
-        fprintf(js, "  \"particles\": { \"cycles_compared\": %ld, \"rms_lacey_left_right\": %.4f, "
-                "\"rms_lacey_top_bottom\": %.4f, \"lacey_end_left_right\": %.4f, \"lacey_end_top_bottom\": %.4f,\n",
-                common - 1, rms[0], rms[1], tr.l[2 * (common - 1)], tr.l[2 * (common - 1) + 1]);
-        fprintf(js, "    \"cycles_to_lacey_0.9_left_right\": ");
-        if (pc[0] < 0) fprintf(js, "null"); else fprintf(js, "%d", pc[0]);
-        fprintf(js, ", \"cycles_to_lacey_0.9_top_bottom\": ");
-        if (pc[1] < 0) fprintf(js, "null"); else fprintf(js, "%d", pc[1]);
-        fprintf(js, " },\n");
-    }
+    if (common > 0) json_particles(js, r, common, &tr, pc);
     fprintf(js, "  \"seconds_tracers\": %.3f,\n  \"seconds_ftle\": %.3f,\n  \"seconds\": %.3f\n}\n", t_tracers, t_ftle,
             r->seconds);
     if (file_commit(js, tmp, path, err, errlen)) { js = NULL; goto done; }
