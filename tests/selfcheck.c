@@ -453,7 +453,8 @@ static int stage_mix(context *c)
     if (!ok(gf_mix_seed(m, x, y, N), "seed") || !ok(gf_mix_colour_halves(m, x, y, N, 0, col), "colour")) return 1;
     const int steps = gf_mix_steps_per_period(m);
     put_int("steps_per_period", "exact", steps);
-    if (!ok(gf_mix_advect(m, x, y, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 2, .steps = steps, .noise = 0 })), "advect")) return 1;
+    if (!ok(gf_mix_advect(m, x, y, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 2, .steps = steps,
+            .noise = 0 })), "advect")) return 1;
     hash h = hash_start();
     for (int i = 0; i < N; ++i) { hash_float(&h, x[i]); hash_float(&h, y[i]); }
     put_hash("tracers", "exact", h.h);
@@ -461,7 +462,8 @@ static int stage_mix(context *c)
     if (!ok(gf_mix_indices(m, x, y, col, N, &lac, &seg), "indices")) return 1;
     put_real("lacey", "exact", lac);
     put_real("segregation", "exact", seg);
-    if (!ok(gf_mix_ftle(m, x, y, 200, (&(gf_mix_ftle_desc){ .t0 = 0.0, .periods = 2, .steps = steps, .delta = 1e-3f }), lam), "ftle")) return 1;
+    if (!ok(gf_mix_ftle(m, x, y, 200, (&(gf_mix_ftle_desc){ .t0 = 0.0, .periods = 2, .steps = steps,
+            .delta = 1e-3f }), lam), "ftle")) return 1;
     double ls = 0.0;
     for (int i = 0; i < 200; ++i) ls += lam[i];
     put_real("ftle_mean", "rel=1e-5", ls / 200.0);
@@ -476,7 +478,8 @@ static int stage_mix(context *c)
     d.frames = 1; d.diffusivity = 1e-5f; d.project = 0; d.interp = GF_MIX_BILINEAR;
     if (!ok(gf_mix_init(&m, &d, mix_mem, sizeof mix_mem, NULL), "init_rotation")) return 1;
     for (int i = 0; i < N; ++i) { x[i] = 0.8f + 0.4f * (float)(i % 40) / 40.0f; y[i] = 0.3f + 0.4f * (float)(i / 40) / 50.0f; }
-    if (!ok(gf_mix_advect(m, x, y, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 1, .steps = 40, .noise = 1 })), "advect_noise")) return 1;
+    if (!ok(gf_mix_advect(m, x, y, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 1, .steps = 40,
+            .noise = 1 })), "advect_noise")) return 1;
     double r = 0.0;
     for (int i = 0; i < N; ++i) r += sqrt((double)(x[i] - 1.0f) * (x[i] - 1.0f) + (double)(y[i] - 0.5f) * (y[i] - 0.5f));
     put_real("noisy_mean_radius", "rel=1e-5", r / N);

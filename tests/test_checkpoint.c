@@ -499,11 +499,15 @@ START_TEST(test_two_mixers)
     ck_assert_int_eq(gf_mix_seed(a2.m, x[1], y[1], NTR), GF_OK);
     ck_assert_int_eq(gf_mix_seed(b1.m, x[2], y[2], NTR), GF_OK);
     ck_assert_int_eq(gf_mix_seed(b2.m, x[3], y[3], NTR), GF_OK);
-    for (int p = 0; p < 6; ++p) ck_assert_int_eq(gf_mix_advect(a1.m, x[0], y[0], NTR, (&(gf_mix_advect_desc){ .t0 = p, .periods = 1, .steps = 20, .noise = noise })), GF_OK);
-    for (int p = 0; p < 6; ++p) ck_assert_int_eq(gf_mix_advect(a2.m, x[1], y[1], NTR, (&(gf_mix_advect_desc){ .t0 = p, .periods = 1, .steps = 20, .noise = noise })), GF_OK);
+    for (int p = 0; p < 6; ++p) ck_assert_int_eq(gf_mix_advect(a1.m, x[0], y[0], NTR, (&(gf_mix_advect_desc){ .t0 = p,
+            .periods = 1, .steps = 20, .noise = noise })), GF_OK);
+    for (int p = 0; p < 6; ++p) ck_assert_int_eq(gf_mix_advect(a2.m, x[1], y[1], NTR, (&(gf_mix_advect_desc){ .t0 = p,
+            .periods = 1, .steps = 20, .noise = noise })), GF_OK);
     for (int p = 0; p < 6; ++p) {
-        ck_assert_int_eq(gf_mix_advect(b1.m, x[2], y[2], NTR, (&(gf_mix_advect_desc){ .t0 = p, .periods = 1, .steps = 20, .noise = noise })), GF_OK);
-        ck_assert_int_eq(gf_mix_advect(b2.m, x[3], y[3], NTR, (&(gf_mix_advect_desc){ .t0 = p, .periods = 1, .steps = 20, .noise = noise })), GF_OK);
+        ck_assert_int_eq(gf_mix_advect(b1.m, x[2], y[2], NTR, (&(gf_mix_advect_desc){ .t0 = p, .periods = 1,
+                .steps = 20, .noise = noise })), GF_OK);
+        ck_assert_int_eq(gf_mix_advect(b2.m, x[3], y[3], NTR, (&(gf_mix_advect_desc){ .t0 = p, .periods = 1,
+                .steps = 20, .noise = noise })), GF_OK);
     }
     ck_assert(!memcmp(x[0], x[2], sizeof x[0]) && !memcmp(y[0], y[2], sizeof y[0]));
     ck_assert(!memcmp(x[1], x[3], sizeof x[1]) && !memcmp(y[1], y[3], sizeof y[1]));

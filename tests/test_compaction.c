@@ -402,7 +402,8 @@ START_TEST(test_ode_exact)
     double t[N], d[N];
     for (int i = 0; i < N; ++i) t[i] = pow(10.0, -2.0 + 14.0 * i / (N - 1)) / K;
     gf_compaction_ode_stats st;
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = d0, .r = r, .c = c, .method = GF_COMPACTION_QUADRATURE, .rtol = 0.0 }), N, t, d, &st), GF_OK);
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = d0, .r = r, .c = c,
+            .method = GF_COMPACTION_QUADRATURE, .rtol = 0.0 }), N, t, d, &st), GF_OK);
     double worst = 0.0;
     for (int i = 0; i < N; ++i) {
         double s = c / d[i], te = (c / r) * (J(s) - J(c / d0));
@@ -414,11 +415,13 @@ START_TEST(test_ode_exact)
     ck_assert_int_le(st.steps, 6 * N);        /* Newton: 3 to 5 a point */
     /* t = 0 gives delta0; repeated times repeat the value */
     double t2[3] = { 0.0, 5.0, 5.0 }, d2[3];
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = d0, .r = r, .c = c, .method = GF_COMPACTION_QUADRATURE, .rtol = 0.0 }), 3, t2, d2, NULL), GF_OK);
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = d0, .r = r, .c = c,
+            .method = GF_COMPACTION_QUADRATURE, .rtol = 0.0 }), 3, t2, d2, NULL), GF_OK);
     ck_assert(d2[0] == d0 && d2[1] == d2[2] && d2[1] < d0);
     /* early on, delta = delta0 - r e^{-s0} t + O(t^2) */
     double te[1] = { 1e-6 }, de[1];
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = d0, .r = r, .c = c, .method = GF_COMPACTION_QUADRATURE, .rtol = 0.0 }), 1, te, de, NULL), GF_OK);
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = d0, .r = r, .c = c,
+            .method = GF_COMPACTION_QUADRATURE, .rtol = 0.0 }), 1, te, de, NULL), GF_OK);
     ck_assert(close_rel(d0 - de[0], r * exp(-c / d0) * 1e-6, 1e-5));
 }
 END_TEST
@@ -435,11 +438,13 @@ START_TEST(test_ode_methods_agree)
         double t[N], dq[N], dr[N];
         t[0] = 0.0;
         for (int i = 1; i < N; ++i) t[i] = pow(10.0, -3.0 + 23.0 * (i - 1) / (N - 2)) / K;
-        ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = d0, .r = r, .c = c, .method = GF_COMPACTION_QUADRATURE, .rtol = 0.0 }), N, t, dq, NULL), GF_OK);
+        ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = d0, .r = r, .c = c,
+                .method = GF_COMPACTION_QUADRATURE, .rtol = 0.0 }), N, t, dq, NULL), GF_OK);
         const double tols[2] = { 1e-10, 1e-6 };
         for (int k = 0; k < 2; ++k) {
             gf_compaction_ode_stats st;
-            ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = d0, .r = r, .c = c, .method = GF_COMPACTION_RK45, .rtol = tols[k] }), N, t, dr, &st), GF_OK);
+            ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = d0, .r = r, .c = c,
+                    .method = GF_COMPACTION_RK45, .rtol = tols[k] }), N, t, dr, &st), GF_OK);
             double worst = 0.0;
             for (int i = 0; i < N; ++i) worst = fmax(worst, fabs(dr[i] - dq[i]) / dq[i]);
             ck_assert_msg(worst < 10.0 * tols[k], "start %d rtol %g: %g", q, tols[k], worst);
@@ -465,7 +470,8 @@ START_TEST(test_ode_late_time)
     const double c = 0.1, r = 0.05, d0 = 0.1, K = r / c;
     double t[N], d[N];
     for (int i = 0; i < N; ++i) t[i] = pow(10.0, 4.0 + 16.0 * i / (N - 1)) / K;
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = d0, .r = r, .c = c, .method = GF_COMPACTION_QUADRATURE, .rtol = 0.0 }), N, t, d, NULL), GF_OK);
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = d0, .r = r, .c = c,
+            .method = GF_COMPACTION_QUADRATURE, .rtol = 0.0 }), N, t, d, NULL), GF_OK);
     double prev = INFINITY;
     for (int i = 0; i < N; ++i) {
         double s = c / d[i], S = log(K * t[i]), e = (c / S - d[i]) / d[i];
@@ -483,31 +489,49 @@ START_TEST(test_ode_bad_input)
 {
     double t[3] = { 0.0, 1.0, 2.0 }, d[3];
     const gf_compaction_method Q = GF_COMPACTION_QUADRATURE, R = GF_COMPACTION_RK45;
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.0, .r = 1.0, .c = 0.1, .method = Q, .rtol = 0.0 }), 3, t, d, NULL), GF_ERR_ARG);
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 0.0, .c = 0.1, .method = Q, .rtol = 0.0 }), 3, t, d, NULL), GF_ERR_ARG);
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = -0.1, .method = Q, .rtol = 0.0 }), 3, t, d, NULL), GF_ERR_ARG);
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = NAN, .method = Q, .rtol = 0.0 }), 3, t, d, NULL), GF_ERR_ARG);
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = (gf_compaction_method)7, .rtol = 0.0 }), 3, t, d, NULL), GF_ERR_ARG);
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = R, .rtol = 1e-20 }), 3, t, d, NULL), GF_ERR_ARG);
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = R, .rtol = 0.1 }), 3, t, d, NULL), GF_ERR_ARG);
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 1e-4, .r = 1.0, .c = 0.1, .method = Q, .rtol = 0.0 }), 3, t, d, NULL), GF_ERR_ARG);   /* c/delta0 > 690 */
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = Q, .rtol = 0.0 }), 3, NULL, d, NULL), GF_ERR_ARG);
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = Q, .rtol = 0.0 }), 3, t, NULL, NULL), GF_ERR_ARG);
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = Q, .rtol = 0.0 }), -1, t, d, NULL), GF_ERR_ARG);
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = Q, .rtol = 0.0 }), 0, NULL, NULL, NULL), GF_OK);
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.0, .r = 1.0, .c = 0.1, .method = Q,
+            .rtol = 0.0 }), 3, t, d, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 0.0, .c = 0.1, .method = Q,
+            .rtol = 0.0 }), 3, t, d, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = -0.1, .method = Q,
+            .rtol = 0.0 }), 3, t, d, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = NAN, .method = Q,
+            .rtol = 0.0 }), 3, t, d, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1,
+            .method = (gf_compaction_method)7, .rtol = 0.0 }), 3, t, d, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = R,
+            .rtol = 1e-20 }), 3, t, d, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = R,
+            .rtol = 0.1 }), 3, t, d, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 1e-4, .r = 1.0, .c = 0.1, .method = Q,
+            .rtol = 0.0 }), 3, t, d, NULL), GF_ERR_ARG);   /* c/delta0 > 690 */
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = Q,
+            .rtol = 0.0 }), 3, NULL, d, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = Q,
+            .rtol = 0.0 }), 3, t, NULL, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = Q,
+            .rtol = 0.0 }), -1, t, d, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = Q,
+            .rtol = 0.0 }), 0, NULL, NULL, NULL), GF_OK);
     double tb[3] = { 0.0, 2.0, 1.0 };
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = Q, .rtol = 0.0 }), 3, tb, d, NULL), GF_ERR_ARG);   /* unsorted */
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = Q,
+            .rtol = 0.0 }), 3, tb, d, NULL), GF_ERR_ARG);   /* unsorted */
     tb[2] = NAN;
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = Q, .rtol = 0.0 }), 3, tb, d, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = Q,
+            .rtol = 0.0 }), 3, tb, d, NULL), GF_ERR_ARG);
     tb[2] = 1e300;
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = Q, .rtol = 0.0 }), 3, tb, d, NULL), GF_ERR_ARG);   /* r t / c > 1e290 */
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = Q,
+            .rtol = 0.0 }), 3, tb, d, NULL), GF_ERR_ARG);   /* r t / c > 1e290 */
     tb[0] = -1.0;
     tb[2] = 3.0;
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = Q, .rtol = 0.0 }), 3, tb, d, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = Q,
+            .rtol = 0.0 }), 3, tb, d, NULL), GF_ERR_ARG);
     /* the far end of the range works, both ways */
     double tf[2] = { 0.0, 1e289 }, df[2], dg[2];
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = Q, .rtol = 0.0 }), 2, tf, df, NULL), GF_OK);
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = R, .rtol = 1e-10 }), 2, tf, dg, NULL), GF_OK);
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = Q,
+            .rtol = 0.0 }), 2, tf, df, NULL), GF_OK);
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.1, .method = R,
+            .rtol = 1e-10 }), 2, tf, dg, NULL), GF_OK);
     ck_assert(isfinite(df[1]) && df[1] > 0.0 && close_rel(dg[1], df[1], 1e-9));
 }
 END_TEST
@@ -536,7 +560,8 @@ START_TEST(test_ensemble_single_and_pair)
             for (int j = 0; j < 2; ++j) {
                 double *cur = j ? two : one;
                 if (law == GF_COMPACTION_LAW_ODE) {
-                    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = rc[j] - rho0, .r = r, .c = c[j], .method = e.method, .rtol = 0.0 }), N, t, d, NULL), GF_OK);
+                    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = rc[j] - rho0, .r = r,
+                            .c = c[j], .method = e.method, .rtol = 0.0 }), N, t, d, NULL), GF_OK);
                     for (int i = 0; i < N; ++i) cur[i] = rc[j] - d[i];
                 } else {
                     for (int i = 0; i < N; ++i) cur[i] = gf_compaction_loglaw_rho(t[i], rc[j], c[j], r / c[j]);
@@ -701,7 +726,8 @@ START_TEST(test_column_reduced_equation)
     for (int k = 0; k < nz; ++k) M += v.rho[k * v.stride] * v.dz;
     const double S = (M - 0.5 * v.rho[0] * v.dz) * c.g, r = (1.0 - dl[3]) * S * 0.75 / c.eta0;
     double ode[4];
-    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.2, .r = r, .c = cc, .method = GF_COMPACTION_QUADRATURE, .rtol = 1e-10 }), 4, ts, ode, NULL), GF_OK);
+    ck_assert_int_eq(gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.2, .r = r, .c = cc,
+            .method = GF_COMPACTION_QUADRATURE, .rtol = 1e-10 }), 4, ts, ode, NULL), GF_OK);
     double prev_gap = INFINITY, prev_log = INFINITY;
     for (int q = 0; q < 4; ++q) {
         double gap = fabs(dl[q] / ode[q] - 1.0), lg = cc / log(ts[q] * r / cc), off = lg / ode[q] - 1.0;

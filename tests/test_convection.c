@@ -61,7 +61,8 @@ static void rolls(uint64_t seed)
     ck_assert_msg(down < -0.1 * rms, "seed %llu: walls %g (rms %g): grains do not sink at the walls",
                   (unsigned long long)seed, down, rms);
     gf_fit_roll_result rf;
-    ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = fx, .z = fz, .v = fv, .n = nf, .L = 0.5 * s.width }), NULL, &rf), GF_OK);
+    ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = fx, .z = fz, .v = fv, .n = nf,
+            .L = 0.5 * s.width }), NULL, &rf), GF_OK);
     ck_assert_msg(rf.r2 > 0.6 && rf.v0 > 0, "seed %llu: roll fit R^2 %g, v0 %g", (unsigned long long)seed, rf.r2, rf.v0);
     free(fx);
     free(b1);

@@ -41,7 +41,8 @@ START_TEST(test_head_on)
             float x[2] = { 1.2f, 1.2f + 0.5f * (float)(diam[q][0] + diam[q][1]) + 0.002f };
             float y[2] = { 20.0f, 20.0f }, vx[2] = { 1.0f, -1.0f }, vy[2] = { 0, 0 };
             float d[2] = { (float)diam[q][0], (float)diam[q][1] };
-            ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 2, .x = x, .y = y, .vx = vx, .vy = vy, .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
+            ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 2, .x = x, .y = y, .vx = vx,
+                    .vy = vy, .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
             crossing c = { 0 };
             for (int k = 0; k < 20000 && !c.have_out; ++k) {
                 gf_dem_view w = gf_dem_get_view(v.d);
@@ -73,7 +74,8 @@ START_TEST(test_head_on)
             s.kn = kn; s.gamma_n = gn; s.dt = tc / 500.0;
             solver v = make(&s);
             float x = 20.0f, y = 0.5f * (float)dia + 0.002f, vx = 0.0f, vy = -1.0f, d = (float)dia;
-            ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx, .vy = &vy, .d = &d, .max_overlap = 0.0f }), NULL), GF_OK);
+            ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx,
+                    .vy = &vy, .d = &d, .max_overlap = 0.0f }), NULL), GF_OK);
             crossing c = { 0 };
             for (int k = 0; k < 20000 && !c.have_out; ++k) {
                 gf_dem_view w = gf_dem_get_view(v.d);
@@ -146,7 +148,8 @@ START_TEST(test_energy_conservation)
         int k = w.slot[i];
         x[i] = w.x[k]; y[i] = w.y[k]; d[i] = 2.0f * w.r[k];
     }
-    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 300, .x = x, .y = y, .vx = vx, .vy = vy, .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
+    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 300, .x = x, .y = y, .vx = vx, .vy = vy,
+            .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
     ck_assert_int_eq(gf_dem_step(v.d, 0), GF_OK);
     double e0 = total_energy(v.d, &s), worst = 0.0;
     for (int k = 0; k < 100; ++k) {
@@ -175,7 +178,8 @@ START_TEST(test_slide_to_roll)
         solver v = make(&s);
         float x = 5.0f, d = 1.0f, vx = 2.0f, vy = 0.0f;
         float y = (float)(0.5 - 1.0 / s.kn); /* resting overlap m g / kn */
-        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx, .vy = &vy, .d = &d, .max_overlap = 0.01f }), NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx,
+                .vy = &vy, .d = &d, .max_overlap = 0.01f }), NULL), GF_OK);
         /* sliding lasts v0 / (3 mu g); run five times that */
         long steps = (long)(5.0 * 2.0 / (3.0 * mus[q]) / s.dt);
         ck_assert_int_eq(gf_dem_step(v.d, steps), GF_OK);
@@ -215,7 +219,8 @@ START_TEST(test_sliding_impulse_mu)
             float x[2] = { 10.0f, 11.002f }, y[2] = { 20.0f, 20.0f };
             float vx[2] = { 0.5f, -0.5f }, vy[2] = { 5.0f, -5.0f }, d[2] = { 1.0f, 1.0f };
             if (wall) { x[0] = 10.0f; y[0] = 0.502f; vx[0] = 10.0f; vy[0] = -1.0f; }
-            ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = wall ? 1 : 2, .x = x, .y = y, .vx = vx, .vy = vy, .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
+            ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = wall ? 1 : 2, .x = x, .y = y,
+                    .vx = vx, .vy = vy, .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
             gf_dem_view w = gf_dem_get_view(v.d);
             const int a = w.slot[0];
             const double m = gf_dem_view_m(&w, a), u0 = w.vx[a], w0 = w.vy[a];
@@ -277,7 +282,8 @@ START_TEST(test_tangential_ringing)
         s.settle_time = 0.0;
         solver v = make(&s);
         float x = 5.0f, y = (float)(0.5 - 1.0 / s.kn), vx = 0.002f, vy = 0.0f, d = 1.0f;
-        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx, .vy = &vy, .d = &d, .max_overlap = 0.01f }), NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx,
+                .vy = &vy, .d = &d, .max_overlap = 0.01f }), NULL), GF_OK);
         const double m = 1.0, w0 = sqrt(3.0 * s.kt / m), z = 3.0 * s.gamma_t / (2.0 * w0);
         double prev = 0.0, t_first = -1.0, t_last = -1.0, peak = 0.0, peaks[8];
         int crossings = 0, npk = 0;
@@ -342,7 +348,8 @@ START_TEST(test_drive_followed)
         const float yr = (float)(0.5 - 1.0 / s.kn);
         float x[3] = { mode ? 0.499f : 5.0f, 1.498f, 2.497f }, y[3] = { yr, yr, yr }, z[3] = { 0, 0, 0 };
         float d[3] = { 1, 1, 1 };
-        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = z, .vy = z, .d = d, .max_overlap = 0.01f }), NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = z, .vy = z,
+                .d = d, .max_overlap = 0.01f }), NULL), GF_OK);
         ck_assert_int_eq(gf_dem_step(v.d, gf_scene_settle_steps(&s)), GF_OK);
         const double om = 2.0 * PI / s.period, A = s.gamma * s.g / (om * om);
         double rest = 0.0;
@@ -401,7 +408,8 @@ START_TEST(test_moving_wall_rebound)
         const double at = A + 0.5 + 0.5 * meet + fall + 1e-3;
         float x = mode ? (float)at : 20.0f, y = mode ? (float)(0.5 - 1.0 / s.kn) : (float)at, d = 1.0f;
         float vx = mode ? -0.5f : 0.0f, vy = mode ? 0.0f : -0.5f;
-        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx, .vy = &vy, .d = &d, .max_overlap = 0.01f }), NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx,
+                .vy = &vy, .d = &d, .max_overlap = 0.01f }), NULL), GF_OK);
         gf_dem_view w = gf_dem_get_view(v.d);
         const double m = gf_dem_view_m(&w, 0), e = gf_dem_contact_restitution(s.kn, s.gamma_n, m, 0.0);
         const double tc = gf_dem_contact_time(s.kn, s.gamma_n, m, 0.0);
@@ -438,7 +446,8 @@ START_TEST(test_static_walls_stay_static)
     s.settle_time = 0.0;
     solver v = make(&s);
     float x = 15.0f, d = 1.0f, z = 0.0f, y = (float)(0.5 - 1.0 / s.kn);
-    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &z, .vy = &z, .d = &d, .max_overlap = 0.01f }), NULL), GF_OK);
+    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &z, .vy = &z,
+            .d = &d, .max_overlap = 0.01f }), NULL), GF_OK);
     ck_assert_int_eq(gf_dem_step(v.d, gf_scene_cycle_steps(&s) / 2), GF_OK);
     gf_dem_view w = gf_dem_get_view(v.d);
     gf_dem_stats st = gf_dem_get_stats(v.d);
@@ -479,7 +488,8 @@ START_TEST(test_cells_vs_brute_force)
             y[i] = 0.75f + (trial % 2 ? 200.0f : 28.5f) * (float)(seed >> 8) / 16777216.0f;
             z[i] = 0.0f;
         }
-        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 400, .x = x, .y = y, .vx = z, .vy = z, .d = d, .max_overlap = 10.0f }), NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 400, .x = x, .y = y, .vx = z,
+                .vy = z, .d = d, .max_overlap = 10.0f }), NULL), GF_OK);
         ck_assert_int_eq(gf_dem_step(v.d, 0), GF_OK); /* builds the list for the first forces */
         const gf_dem *dm = v.d;
         const gf_pairs *P = &dm->pairs[dm->cur];
@@ -514,7 +524,8 @@ START_TEST(test_cells_vs_brute_force)
             /* the dense crowd with room for only 4 pairs a particle: a status, not a crash */
             s.neighbors = 4;
             v = make(&s);
-            ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 400, .x = x, .y = y, .vx = z, .vy = z, .d = d, .max_overlap = 10.0f }), NULL), GF_ERR_CAPACITY);
+            ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 400, .x = x, .y = y, .vx = z,
+                    .vy = z, .d = d, .max_overlap = 10.0f }), NULL), GF_ERR_CAPACITY);
             free(v.buf);
         }
     }
@@ -1059,13 +1070,15 @@ START_TEST(test_spin_refused_without_spin)
     const float x3 = v0.x[v0.slot[3]];
     w[7] = 0.5f;
     gf_fault bad;
-    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx, .vy = vy, .w = w, .d = d, .max_overlap = 0.01f }), &bad), GF_ERR_ARG);
+    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx, .vy = vy,
+            .w = w, .d = d, .max_overlap = 0.01f }), &bad), GF_ERR_ARG);
     ck_assert_int_eq(bad.index, 7);
     ck_assert_str_eq(bad.key, "w");
     gf_dem_view v1 = gf_dem_get_view(v.d);
     ck_assert(v1.x[v1.slot[3]] == x3 && v1.vx[v1.slot[3]] == 0.0f);   /* the lattice, at rest, is kept */
     w[7] = 0.0f;   /* zero spins are what the instance holds: accepted */
-    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx, .vy = vy, .w = w, .d = d, .max_overlap = 0.01f }), &bad), GF_OK);
+    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx, .vy = vy,
+            .w = w, .d = d, .max_overlap = 0.01f }), &bad), GF_OK);
     free(x);
     free(v.buf);
 }

@@ -105,7 +105,8 @@ static collision collide(gf_scene s, double d1, double d2)
     if (d2 > 0.0) {
         float x[2] = { 1.2f, 1.2f + 0.5f * (float)(d1 + d2) + 0.01f }, y[2] = { 3.0f, 3.0f };
         float vx[2] = { 1.0f, -1.0f }, vy[2] = { 0, 0 }, d[2] = { (float)d1, (float)d2 };
-        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 2, .x = x, .y = y, .vx = vx, .vy = vy, .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 2, .x = x, .y = y, .vx = vx,
+                .vy = vy, .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
         for (int k = 0; k < 100000 && !c.have_out; ++k) {
             gf_dem_view w = gf_dem_get_view(v.d);
             int a = w.slot[0], b = w.slot[1];
@@ -116,7 +117,8 @@ static collision collide(gf_scene s, double d1, double d2)
         out.e = ((double)w.vx[w.slot[1]] - w.vx[w.slot[0]]) / 2.0;
     } else {
         float x = 5.0f, y = 0.5f * (float)d1 + 0.01f, vx = 0.0f, vy = -1.0f, d = (float)d1;
-        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx, .vy = &vy, .d = &d, .max_overlap = 0.0f }), NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx,
+                .vy = &vy, .d = &d, .max_overlap = 0.0f }), NULL), GF_OK);
         for (int k = 0; k < 100000 && !c.have_out; ++k) {
             gf_dem_view w = gf_dem_get_view(v.d);
             crossing_feed(&c, (double)w.r[0] - w.y[0], s.dt);
@@ -385,7 +387,8 @@ START_TEST(test_lid_full)
     ck_assert_int_eq(n, N);
     solver v = make(&s);
     gf_fault bad;
-    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = N, .x = x, .y = y, .vx = z, .vy = z, .d = d, .max_overlap = 0.01f }), &bad), GF_OK);
+    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = N, .x = x, .y = y, .vx = z, .vy = z,
+            .d = d, .max_overlap = 0.01f }), &bad), GF_OK);
     const double M = N * mass_of(&s, 1.0), V = s.gamma * s.g * s.period / (2.0 * PI);
     const double ov_bound = 6.0 * ROWS * mass_of(&s, 1.0) * (s.gamma + 1.0) * s.g / s.kn;
     double ke_max = 0.0, ov = 0.0, dv_max = 0.0, dv_rms = 0.0;
@@ -458,7 +461,8 @@ START_TEST(test_column_10000)
         }
     }
     solver v = make(&s);
-    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = N, .x = x, .y = y, .vx = z, .vy = z, .d = d, .max_overlap = 0.02f }), NULL), GF_OK);
+    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = N, .x = x, .y = y, .vx = z, .vy = z,
+            .d = d, .max_overlap = 0.02f }), NULL), GF_OK);
     double ke_max = 0.0;
     for (int c = 0; c < 4; ++c) {
         gf_status st = gf_dem_step(v.d, 500);
@@ -516,7 +520,8 @@ START_TEST(test_ratio_1_5)
             s.placement = GF_SCENE_PLACE_FILE; s.drive = GF_SCENE_DRIVE_NONE; s.settle_time = 0.0;
             s.neighbors = pass ? 24 : 12;
             solver v = make(&s);
-            gf_status st = gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = N, .x = x, .y = y, .vx = z, .vy = z, .d = d, .max_overlap = 0.01f }), NULL);
+            gf_status st = gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = N, .x = x, .y = y, .vx = z,
+                    .vy = z, .d = d, .max_overlap = 0.01f }), NULL);
             if (!pass) {
                 ck_assert_int_eq(st, GF_ERR_CAPACITY);
                 gf_dem_view w = gf_dem_get_view(v.d);
@@ -620,7 +625,8 @@ START_TEST(test_allow_unstable_dt)
         ck_assert_int_eq(gf_dem_init(&dm, &u, buf, n), GF_ERR_UNSTABLE);
         u.allow_unstable_dt = 1;
         ck_assert_int_eq(gf_dem_init(&dm, &u, buf, n), GF_OK);
-        ck_assert_int_eq(gf_dem_set_particles(dm, (&(gf_dem_particles_desc){ .n = N, .x = x, .y = y, .vx = vx, .vy = vy, .w = w, .d = d, .max_overlap = 0.05f }), NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(dm, (&(gf_dem_particles_desc){ .n = N, .x = x, .y = y, .vx = vx, .vy = vy,
+                .w = w, .d = d, .max_overlap = 0.05f }), NULL), GF_OK);
         gf_status st = GF_OK;
         long k;
         for (k = 0; k < 4000 && st == GF_OK; k += 10) {

@@ -93,7 +93,8 @@ START_TEST(test_lattice_solid_fraction)
         y[k] = (float)(0.8 + k / NX);   /* rows straddle the cell rows */
         z[k] = 0.0f; d[k] = 1.0f;
     }
-    ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = NX * NY, .x = x, .y = y, .vx = z, .vy = z, .d = d, .max_overlap = 1e-4f }), NULL), GF_OK);
+    ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = NX * NY, .x = x, .y = y, .vx = z,
+            .vy = z, .d = d, .max_overlap = 1e-4f }), NULL), GF_OK);
     ck_assert_int_eq(gf_dem_step(g.d, 0), GF_OK);
     int added = 0;
     ck_assert_int_eq(gf_fields_sample(g.f, g.d, &added), GF_OK);
@@ -127,7 +128,8 @@ static rig random_box(unsigned seed, float vx0, float vy0, double spread, float 
         vy[k] = vy0 + (float)(spread * gauss(&seed));
         if (xs) { xs[k] = vx[k]; ys[k] = vy[k]; }
     }
-    ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = 300, .x = x, .y = y, .vx = vx, .vy = vy, .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
+    ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = 300, .x = x, .y = y, .vx = vx, .vy = vy,
+            .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
     ck_assert_int_eq(gf_dem_step(g.d, 0), GF_OK);
     return g;
 }
@@ -195,7 +197,8 @@ START_TEST(test_maxwellian_temperature)
             vx[k] = (float)(sigma * gauss(&seed));
             vy[k] = (float)(sigma * gauss(&seed));
         }
-        ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = 300, .x = x, .y = y, .vx = vx, .vy = vy, .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = 300, .x = x, .y = y, .vx = vx,
+                .vy = vy, .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
         ck_assert_int_eq(gf_fields_sample(g.f, g.d, NULL), GF_OK);
         gf_fields_cell_values c;
         gf_fields_cell(g.f, 0, 0, 0, &c);
@@ -295,7 +298,8 @@ START_TEST(test_sample_cell_areas)
         gf_scene s = box(1, 10.0, 10.0, cells[g2], 0.8, 1.2);
         rig g = make(&s);
         float x = 4.3f, y = 5.7f, vx = 0.0f, vy = 0.0f, d = 1.17f;
-        ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx, .vy = &vy, .d = &d, .max_overlap = 0.0f }), NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx,
+                .vy = &vy, .d = &d, .max_overlap = 0.0f }), NULL), GF_OK);
         ck_assert_int_eq(gf_fields_sample(g.f, g.d, NULL), GF_OK);
         gf_fields_dims k = gf_fields_get_dims(g.f);
         double total = 0.0;
@@ -327,7 +331,8 @@ START_TEST(test_collision_dissipation)
         rig g = make(&s);
         float x[2] = { 9.0f, 10.05f }, y[2] = { 10.0f, oblique ? 10.4f : 10.0f };
         float vx[2] = { 0.5f, -0.5f }, vy[2] = { 0.0f, 0.0f }, d[2] = { 1.0f, 1.0f };
-        ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = 2, .x = x, .y = y, .vx = vx, .vy = vy, .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = 2, .x = x, .y = y, .vx = vx,
+                .vy = vy, .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
         ck_assert_int_eq(gf_dem_step(g.d, 0), GF_OK);
         gf_dem_stats a = gf_dem_get_stats(g.d);
         const int steps = 4000;
@@ -369,8 +374,10 @@ START_TEST(test_add_cells)
         phi[c] = 0.1f + 0.015f * c; vx[c] = 0.01f * c - 0.2f; vz[c] = 0.3f - 0.02f * c;
         sxx[c] = 2.0f + c; sxy[c] = -0.5f * c; syy[c] = 3.0f - c;
     }
-    ck_assert_int_eq(gf_fields_add_cells(f, 0, (&(gf_fields_cells_desc){ .rho_s = 1.5, .phi = phi, .vx = vx, .vz = vz, .sxx = sxx, .sxy = sxy, .syy = syy })), GF_OK);
-    ck_assert_int_eq(gf_fields_add_cells(f, 0, (&(gf_fields_cells_desc){ .rho_s = 1.5, .phi = phi, .vx = vx, .vz = vz, .sxx = sxx, .sxy = sxy, .syy = syy })), GF_OK);
+    ck_assert_int_eq(gf_fields_add_cells(f, 0, (&(gf_fields_cells_desc){ .rho_s = 1.5, .phi = phi, .vx = vx, .vz = vz,
+            .sxx = sxx, .sxy = sxy, .syy = syy })), GF_OK);
+    ck_assert_int_eq(gf_fields_add_cells(f, 0, (&(gf_fields_cells_desc){ .rho_s = 1.5, .phi = phi, .vx = vx, .vz = vz,
+            .sxx = sxx, .sxy = sxy, .syy = syy })), GF_OK);
     for (int c = 0; c < 48; ++c) {
         gf_fields_cell_values q;
         gf_fields_cell(f, 0, c % k.nx, c / k.nx, &q);
@@ -380,9 +387,11 @@ START_TEST(test_add_cells)
     }
     ck_assert_int_eq(gf_fields_samples(f, 0), 2);
     phi[7] = NAN;
-    ck_assert_int_eq(gf_fields_add_cells(f, 0, (&(gf_fields_cells_desc){ .rho_s = 1.5, .phi = phi, .vx = vx, .vz = vz })), GF_ERR_NANINF);
+    ck_assert_int_eq(gf_fields_add_cells(f, 0, (&(gf_fields_cells_desc){ .rho_s = 1.5, .phi = phi, .vx = vx,
+            .vz = vz })), GF_ERR_NANINF);
     ck_assert_int_eq(gf_fields_samples(f, 0), 2);   /* nothing added */
-    ck_assert_int_eq(gf_fields_add_cells(f, 1, (&(gf_fields_cells_desc){ .rho_s = 1.5, .phi = phi, .vx = vx, .vz = vz })), GF_ERR_ARG);  /* one frame only */
+    ck_assert_int_eq(gf_fields_add_cells(f, 1, (&(gf_fields_cells_desc){ .rho_s = 1.5, .phi = phi, .vx = vx,
+            .vz = vz })), GF_ERR_ARG);  /* one frame only */
     free(b);
 }
 END_TEST
@@ -407,7 +416,8 @@ START_TEST(test_nonsquare_cells_phi)
     const int cix[N - 1] = { 0, 1, 1, 2, 1 }, ciy[N - 1] = { 0, 0, 0, 1, 2 };
     float x[N] = { 0.8f, 2.2f, 2.8f, 4.2f, 2.5f, 1.9f }, y[N] = { 1.1f, 0.8f, 1.45f, 2.9f, 5.0f, 7.0f };
     float v[N] = { 0 }, d[N] = { 1.2f, 0.8f, 0.9f, 1.1f, 1.0f, 1.2f };
-    ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = N, .x = x, .y = y, .vx = v, .vy = v, .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
+    ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = N, .x = x, .y = y, .vx = v, .vy = v,
+            .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
     ck_assert_int_eq(gf_fields_sample(g.f, g.d, NULL), GF_OK);
     const double A = k.cx * k.cy;
     double expect[3 * 4] = { 0 }, disks = 0.0;
@@ -452,7 +462,8 @@ START_TEST(test_contact_point_unequal)
     const double l0 = 0.98, ux = 0.8, uy = 0.6;
     float x[2] = { 4.6f, (float)(4.6 + l0 * ux) }, y[2] = { 5.7f, (float)(5.7 + l0 * uy) };
     float v[2] = { 0.0f, 0.0f }, d[2] = { 0.8f, 1.2f };
-    ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = 2, .x = x, .y = y, .vx = v, .vy = v, .d = d, .max_overlap = 0.05f }), NULL), GF_OK);
+    ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = 2, .x = x, .y = y, .vx = v, .vy = v,
+            .d = d, .max_overlap = 0.05f }), NULL), GF_OK);
     ck_assert_int_eq(gf_dem_step(g.d, 0), GF_OK);
     ck_assert_int_eq(gf_dem_get_stats(g.d).contacts, 1);
     ck_assert_int_eq(gf_fields_sample(g.f, g.d, NULL), GF_OK);

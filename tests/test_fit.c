@@ -461,7 +461,8 @@ START_TEST(test_roll_exact)
         const double *t = sets[q];
         for (int i = 0; i < GN; ++i) v[i] = gf_fit_roll_profile(t[0], t[1], t[2], GL, x[i], z[i]);
         gf_fit_roll_result f;
-        ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN, .L = GL }), NULL, &f), GF_OK);
+        ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN,
+                .L = GL }), NULL, &f), GF_OK);
         ck_assert_int_eq(f.status, GF_OK);
         ck_assert_msg(close_rel(f.v0, t[0], 1e-4) && close_rel(f.k, t[1], 1e-4) && close_rel(f.lz, t[2], 1e-4),
                       "set %d: (%.10g, %.10g, %.10g)", q, f.v0, f.k, f.lz);
@@ -495,7 +496,8 @@ START_TEST(test_roll_noise)
             v[i] = gf_fit_roll_profile(t[0], t[1], t[2], GL, x[i], z[i]) + si * tr_gauss(&g);
         }
         gf_fit_roll_result f;
-        ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .w = w, .n = GN, .L = GL }), NULL, &f), GF_OK);
+        ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .w = w, .n = GN,
+                .L = GL }), NULL, &f), GF_OK);
         double est[3] = { f.v0, f.k, f.lz }, se[3] = { f.se_v0, f.se_k, f.se_lz };
         for (int j = 0; j < 3; ++j)
             ck_assert_msg(fabs(est[j] - t[j]) < 3.0 * se[j] && se[j] < 0.2 * fabs(t[j]),
@@ -563,23 +565,31 @@ START_TEST(test_roll_bad_input)
     roll_grid(x, z);
     for (int i = 0; i < GN; ++i) { v[i] = gf_fit_roll_profile(0.05, 0.08, 2.0, GL, x[i], z[i]); w[i] = 1.0; }
     gf_fit_roll_result f;
-    ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = 2, .L = GL }), NULL, &f), GF_ERR_ARG);   /* too few points */
+    ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = 2,
+            .L = GL }), NULL, &f), GF_ERR_ARG);   /* too few points */
     ck_assert_int_eq(f.status, GF_ERR_ARG);
     for (int i = 2; i < GN; ++i) w[i] = 0.0;
-    ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .w = w, .n = GN, .L = GL }), NULL, &f), GF_ERR_ARG);    /* two that count */
+    ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .w = w, .n = GN,
+            .L = GL }), NULL, &f), GF_ERR_ARG);    /* two that count */
     ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .z = z, .v = v, .n = GN, .L = GL }), NULL, &f), GF_ERR_ARG);
-    ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN, .L = 0.0 }), NULL, &f), GF_ERR_ARG);
-    ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN, .L = NAN }), NULL, &f), GF_ERR_ARG);
-    ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN, .L = GL }), NULL, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN,
+            .L = 0.0 }), NULL, &f), GF_ERR_ARG);
+    ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN,
+            .L = NAN }), NULL, &f), GF_ERR_ARG);
+    ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN,
+            .L = GL }), NULL, NULL), GF_ERR_ARG);
     gf_fit_options o = gf_fit_options_defaults();
     o.max_iter = 0;
-    ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN, .L = GL }), &o, &f), GF_ERR_ARG);
+    ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN,
+            .L = GL }), &o, &f), GF_ERR_ARG);
     v[17] = NAN;
-    ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN, .L = GL }), NULL, &f), GF_ERR_NANINF);
+    ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN,
+            .L = GL }), NULL, &f), GF_ERR_NANINF);
     /* every sample at one height: l_z is not determined */
     v[17] = 0.0;
     for (int i = 0; i < GN; ++i) { z[i] = 5.0; v[i] = gf_fit_roll_profile(0.05, 0.08, 2.0, GL, x[i], z[i]); }
-    ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN, .L = GL }), NULL, &f), GF_ERR_NOCONV);
+    ck_assert_int_eq(gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = GN,
+            .L = GL }), NULL, &f), GF_ERR_NOCONV);
     ck_assert_int_eq(f.lm.degenerate, 1);
 }
 END_TEST

@@ -62,7 +62,8 @@ START_TEST(test_rotation_closed_orbits)
     memcpy(x0, x, sizeof x); memcpy(y0, y, sizeof y);
     double worst = 0.0, worst_r = 0.0;
     for (int turn = 0; turn < 8; ++turn) {
-        ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, (&(gf_mix_advect_desc){ .t0 = turn * 80.0, .periods = 8, .steps = 20, .noise = 0 })), GF_OK);
+        ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, (&(gf_mix_advect_desc){ .t0 = turn * 80.0, .periods = 8,
+                .steps = 20, .noise = 0 })), GF_OK);
         for (int i = 0; i < N; ++i) {
             worst = fmax(worst, hypot(x[i] - x0[i], y[i] - y0[i]));
             double r = hypot(x[i] - 20.0, y[i] - 20.0), r0 = hypot(x0[i] - 20.0, y0[i] - 20.0);
@@ -76,7 +77,8 @@ START_TEST(test_rotation_closed_orbits)
      * a rotation, every singular value 1 (float differences at delta = 0.01
      * over 8 periods: |lambda| below 1e-3) */
     float lam[200];
-    ck_assert_int_eq(gf_mix_ftle(fl.m, x0, y0, 200, (&(gf_mix_ftle_desc){ .t0 = 0.0, .periods = 8, .steps = 20, .delta = 0.01f }), lam), GF_OK);
+    ck_assert_int_eq(gf_mix_ftle(fl.m, x0, y0, 200, (&(gf_mix_ftle_desc){ .t0 = 0.0, .periods = 8, .steps = 20,
+            .delta = 0.01f }), lam), GF_OK);
     for (int i = 0; i < 200; ++i) ck_assert_msg(fabsf(lam[i]) < 1e-3f, "lambda %g at seed %d", lam[i], i);
     ck_assert(gf_mix_ftle_threshold(8) > 1e-3);
     drop_flow(&fl);
@@ -103,7 +105,8 @@ START_TEST(test_rotation_no_mixing_without_noise)
     ck_assert_msg(fabs(lac) < 0.01, "segregated start: Lacey %g", lac);
     double x0 = 0, y0 = 0;
     for (int per = 1; per <= 12; ++per) {
-        ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, (&(gf_mix_advect_desc){ .t0 = (per - 1) * 10.0, .periods = 1, .steps = 20, .noise = 1 })), GF_OK);
+        ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, (&(gf_mix_advect_desc){ .t0 = (per - 1) * 10.0, .periods = 1,
+                .steps = 20, .noise = 1 })), GF_OK);
         /* exact rotation of the start by Omega t */
         disk_points(xe, ye, N, 20.0, 20.0, 13.0, 2);
         double th = p.om * per * 10.0;
@@ -161,7 +164,8 @@ START_TEST(test_rotation_noise_diffuses)
     int done = 0;
     double prev = 0.0;
     for (int k = 0; k < 3; ++k) {
-        ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, (&(gf_mix_advect_desc){ .t0 = done, .periods = at[k] - done, .steps = 4, .noise = 1 })), GF_OK);
+        ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, (&(gf_mix_advect_desc){ .t0 = done, .periods = at[k] - done,
+                .steps = 4, .noise = 1 })), GF_OK);
         done = at[k];
         double lac, seg;
         ck_assert_int_eq(gf_mix_indices(fl.m, x, y, col, N, &lac, &seg), GF_OK);
@@ -264,7 +268,8 @@ static double gyre_area_error(flow *fl)
         }
         a0[r] = 0.5 * a;
     }
-    ck_assert_int_eq(gf_mix_advect(fl->m, x, y, B * R, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 1, .steps = 200, .noise = 0 })), GF_OK);
+    ck_assert_int_eq(gf_mix_advect(fl->m, x, y, B * R, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 1, .steps = 200,
+            .noise = 0 })), GF_OK);
     double sum = 0.0;
     int used = 0;
     for (int r = 0; r < R; ++r) {
@@ -319,7 +324,8 @@ START_TEST(test_gyre_chaos_and_islands)
         x[s] = (float)(2.0 * ((s % SX) + 0.5) / SX);
         y[s] = (float)(1.0 * ((s / SX) + 0.5) / SY);
     }
-    ck_assert_int_eq(gf_mix_ftle(fl.m, x, y, S, (&(gf_mix_ftle_desc){ .t0 = 0.0, .periods = K, .steps = 100, .delta = 1e-3f }), lam), GF_OK);
+    ck_assert_int_eq(gf_mix_ftle(fl.m, x, y, S, (&(gf_mix_ftle_desc){ .t0 = 0.0, .periods = K, .steps = 100,
+            .delta = 1e-3f }), lam), GF_OK);
     const double thr = gf_mix_ftle_threshold(K);
     int agree = 0, chaotic = 0, chaotic_ref = 0, island = 0;
     for (int s = 0; s < S; ++s) {
@@ -355,8 +361,10 @@ START_TEST(test_gyre_mixes_steady_does_not)
     ck_assert_int_eq(gf_mix_seed(fl.m, x, y, N), GF_OK);
     memcpy(x2, x, N * sizeof(float)); memcpy(y2, y, N * sizeof(float));
     ck_assert_int_eq(gf_mix_colour_halves(fl.m, x, y, N, 0, col), GF_OK);
-    ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 30, .steps = 100, .noise = 0 })), GF_OK);
-    ck_assert_int_eq(gf_mix_advect(st.m, x2, y2, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 30, .steps = 100, .noise = 0 })), GF_OK);
+    ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 30, .steps = 100,
+            .noise = 0 })), GF_OK);
+    ck_assert_int_eq(gf_mix_advect(st.m, x2, y2, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 30, .steps = 100,
+            .noise = 0 })), GF_OK);
     double lt, ls, seg;
     ck_assert_int_eq(gf_mix_indices(fl.m, x, y, col, N, &lt, &seg), GF_OK);
     ck_assert_int_eq(gf_mix_indices(st.m, x2, y2, col, N, &ls, &seg), GF_OK);
@@ -416,8 +424,10 @@ START_TEST(test_projection_keeps_density)
     ck_assert_int_eq(gf_mix_seed(a.m, x, y, N), GF_OK);
     memcpy(x2, x, N * sizeof(float)); memcpy(y2, y, N * sizeof(float));
     const int sa = gf_mix_steps_per_period(a.m), sb = gf_mix_steps_per_period(b.m);
-    ck_assert_int_eq(gf_mix_advect(a.m, x, y, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = P, .steps = sa, .noise = 0 })), GF_OK);
-    ck_assert_int_eq(gf_mix_advect(b.m, x2, y2, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = P, .steps = sb, .noise = 0 })), GF_OK);
+    ck_assert_int_eq(gf_mix_advect(a.m, x, y, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = P, .steps = sa,
+            .noise = 0 })), GF_OK);
+    ck_assert_int_eq(gf_mix_advect(b.m, x2, y2, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = P, .steps = sb,
+            .noise = 0 })), GF_OK);
     double ua = uniform_deviation(x, y, N), ub = uniform_deviation(x2, y2, N);
     fprintf(stderr, "projection: divergence %g -> %g in %d iterations; deviation from uniform after %d periods "
             "(%d, %d steps each): %.3f without, %.3f with\n", d0, d1, it, P, sa, sb, ua, ub);
@@ -448,7 +458,8 @@ START_TEST(test_tracers_stay_inside)
     trng g = { 0x9E3779B97F4A7C15ull ^ (uint64_t)(7) };
     for (int i = 0; i < N; ++i) { x[i] = (float)(10.0 * tr_unif(&g)); y[i] = (float)(4.0 * tr_unif(&g)); }
     for (int rep = 0; rep < 20; ++rep) {
-        ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, (&(gf_mix_advect_desc){ .t0 = rep * 2.0, .periods = 1, .steps = 7, .noise = rep & 1 })), GF_OK);
+        ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, (&(gf_mix_advect_desc){ .t0 = rep * 2.0, .periods = 1, .steps = 7,
+                .noise = rep & 1 })), GF_OK);
         for (int i = 0; i < N; ++i)
             ck_assert_msg(x[i] >= 0.0f && x[i] <= 10.0f && y[i] >= 0.0f && y[i] <= 4.0f,
                           "tracer %d at (%g, %g)", i, x[i], y[i]);
@@ -489,7 +500,8 @@ START_TEST(test_drift_keeps_density)
     enum { N = 40000 };
     float *x = malloc(N * sizeof(float)), *y = malloc(N * sizeof(float));
     ck_assert_int_eq(gf_mix_seed(fl.m, x, y, N), GF_OK);
-    ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 2000, .steps = 2, .noise = 1 })), GF_OK);
+    ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 2000, .steps = 2,
+            .noise = 1 })), GF_OK);
     double chi = 0.0;
     for (int b = 0; b < 10; ++b) {
         long k = 0;
@@ -612,11 +624,13 @@ START_TEST(test_dispersion_recovers_diffusivity)
         x1[k] = (float)(x0[k] + sh * y0[k] + sqrt(2.0 * Dx * T) * tr_gauss(&r));
         y1[k] = (float)(y0[k] + amp * sin(x0[k]) + sqrt(2.0 * Dy * T) * tr_gauss(&r));
     }
-    ck_assert_int_eq(gf_mix_dispersion_add((&(gf_mix_moves_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy, .x0 = x0, .y0 = y0, .x1 = x1, .y1 = y1, .n = n }), sums), GF_OK);
+    ck_assert_int_eq(gf_mix_dispersion_add((&(gf_mix_moves_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy, .x0 = x0,
+            .y0 = y0, .x1 = x1, .y1 = y1, .n = n }), sums), GF_OK);
     float *D = malloc(sizeof(float) * NX * NY), *Dx = malloc(sizeof(float) * NX * NY);
     float *Dy = malloc(sizeof(float) * NX * NY);
     gf_mix_dispersion_stats st;
-    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy, .period = T, .sums = sums, .pool = 1, .min_dof = 100.0 }), D, Dx, Dy, &st), GF_OK);
+    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy,
+            .period = T, .sums = sums, .pool = 1, .min_dof = 100.0 }), D, Dx, Dy, &st), GF_OK);
     ck_assert_double_eq_tol(st.samples, n, 0.5);
     /* interior cells: a 3 x 3 block pools about 9000 samples, whose raw
      * variance (1.5 times 2 D_x T with the shear's spread) has a relative
@@ -639,23 +653,32 @@ START_TEST(test_dispersion_recovers_diffusivity)
     ck_assert_msg(fabs(st.bias_share - 0.137) < 0.01, "bias share %g, want 0.137", st.bias_share);
     /* a cell never visited takes the grid's value */
     memset(sums + (size_t)(3 * NX + 4) * GF_MIX_DISP_SUMS, 0, sizeof(double) * GF_MIX_DISP_SUMS);
-    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy, .period = T, .sums = sums, .pool = 0, .min_dof = 100.0 }), D, Dx, Dy, &st), GF_OK);
+    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy,
+            .period = T, .sums = sums, .pool = 0, .min_dof = 100.0 }), D, Dx, Dy, &st), GF_OK);
     ck_assert_float_eq_tol(Dx[3 * NX + 4], (float)st.dx, 1e-6f);
     /* bad input: named statuses, nothing added */
     x0[7] = NAN;
-    ck_assert_int_eq(gf_mix_dispersion_add((&(gf_mix_moves_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy, .x0 = x0, .y0 = y0, .x1 = x1, .y1 = y1, .n = n }), sums), GF_ERR_NANINF);
+    ck_assert_int_eq(gf_mix_dispersion_add((&(gf_mix_moves_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy, .x0 = x0,
+            .y0 = y0, .x1 = x1, .y1 = y1, .n = n }), sums), GF_ERR_NANINF);
     ck_assert_double_eq(sums[GF_MIX_DISP_N], sums[GF_MIX_DISP_N]);
     const double before = st.samples;
-    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy, .period = T, .sums = sums, .pool = 0, .min_dof = 100.0 }), D, NULL, NULL, &st), GF_OK);
+    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy,
+            .period = T, .sums = sums, .pool = 0, .min_dof = 100.0 }), D, NULL, NULL, &st), GF_OK);
     ck_assert_double_eq(st.samples, before);
-    ck_assert_int_eq(gf_mix_dispersion_add((&(gf_mix_moves_desc){ .nx = 0, .ny = NY, .cx = cx, .cy = cy, .x0 = x0, .y0 = y0, .x1 = x1, .y1 = y1, .n = n }), sums), GF_ERR_ARG);
-    ck_assert_int_eq(gf_mix_dispersion_add((&(gf_mix_moves_desc){ .nx = NX, .ny = NY, .cx = -1.0f, .cy = cy, .x0 = x0, .y0 = y0, .x1 = x1, .y1 = y1, .n = n }), sums), GF_ERR_ARG);
-    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy, .period = 0.0f, .sums = sums, .pool = 0, .min_dof = 1.0 }), D, NULL, NULL, NULL), GF_ERR_ARG);
-    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy, .period = T, .sums = sums, .pool = 65, .min_dof = 1.0 }), D, NULL, NULL, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_mix_dispersion_add((&(gf_mix_moves_desc){ .nx = 0, .ny = NY, .cx = cx, .cy = cy, .x0 = x0,
+            .y0 = y0, .x1 = x1, .y1 = y1, .n = n }), sums), GF_ERR_ARG);
+    ck_assert_int_eq(gf_mix_dispersion_add((&(gf_mix_moves_desc){ .nx = NX, .ny = NY, .cx = -1.0f, .cy = cy, .x0 = x0,
+            .y0 = y0, .x1 = x1, .y1 = y1, .n = n }), sums), GF_ERR_ARG);
+    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy,
+            .period = 0.0f, .sums = sums, .pool = 0, .min_dof = 1.0 }), D, NULL, NULL, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy,
+            .period = T, .sums = sums, .pool = 65, .min_dof = 1.0 }), D, NULL, NULL, NULL), GF_ERR_ARG);
     sums[5 * GF_MIX_DISP_SUMS + GF_MIX_DISP_XX] = -1.0;
-    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy, .period = T, .sums = sums, .pool = 0, .min_dof = 1.0 }), D, NULL, NULL, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy,
+            .period = T, .sums = sums, .pool = 0, .min_dof = 1.0 }), D, NULL, NULL, NULL), GF_ERR_ARG);
     sums[5 * GF_MIX_DISP_SUMS + GF_MIX_DISP_XX] = INFINITY;
-    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy, .period = T, .sums = sums, .pool = 0, .min_dof = 1.0 }), D, NULL, NULL, NULL), GF_ERR_NANINF);
+    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = cx, .cy = cy,
+            .period = T, .sums = sums, .pool = 0, .min_dof = 1.0 }), D, NULL, NULL, NULL), GF_ERR_NANINF);
     free(sums); free(x0); free(y0); free(x1); free(y1); free(D); free(Dx); free(Dy);
 }
 END_TEST
@@ -680,7 +703,8 @@ static void strained_pairs(double *sums, int nx, int ny, int n, double D, int no
         x1[k] = (float)(x0[k] + s * ry / sqrt(2.0) + (noisy ? sqrt(2.0 * Dx * T) * tr_gauss(r) : 0.0));
         y1[k] = (float)(y0[k] + a * rx / sqrt(2.0) + (noisy ? sqrt(2.0 * Dy * T) * tr_gauss(r) : 0.0));
     }
-    ck_assert_int_eq(gf_mix_dispersion_add((&(gf_mix_moves_desc){ .nx = nx, .ny = ny, .cx = 1.0f, .cy = 1.0f, .x0 = x0, .y0 = y0, .x1 = x1, .y1 = y1, .n = n }), sums), GF_OK);
+    ck_assert_int_eq(gf_mix_dispersion_add((&(gf_mix_moves_desc){ .nx = nx, .ny = ny, .cx = 1.0f, .cy = 1.0f, .x0 = x0,
+            .y0 = y0, .x1 = x1, .y1 = y1, .n = n }), sums), GF_OK);
     free(x0); free(y0); free(x1); free(y1);
 }
 
@@ -697,7 +721,8 @@ START_TEST(test_dispersion_less_the_flow)
     float *D = malloc(sizeof(float) * NX * NY), *Dx = malloc(sizeof(float) * NX * NY);
     float *Dy = malloc(sizeof(float) * NX * NY);
     gf_mix_dispersion_stats st;
-    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = 1.0f, .cy = 1.0f, .period = T, .sums = g, .flow_sums = f, .pool = 1, .min_dof = 100.0 }), D, Dx, Dy, &st), GF_OK);
+    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = 1.0f, .cy = 1.0f,
+            .period = T, .sums = g, .flow_sums = f, .pool = 1, .min_dof = 100.0 }), D, Dx, Dy, &st), GF_OK);
     /* the flow's own: (s l)^2 / 4 and (a l)^2 / 4 over 2 T */
     ck_assert_msg(close_rel(st.flow_dx, 0.25 * 0.25 / 4.0, 0.02), "flow D_x %g, want %g", st.flow_dx, 0.25 / 16.0);
     ck_assert_msg(close_rel(st.flow_dy, 0.16 * 0.25 / 4.0, 0.02), "flow D_y %g, want %g", st.flow_dy, 0.16 / 16.0);
@@ -720,17 +745,21 @@ START_TEST(test_dispersion_less_the_flow)
     /* without the flow's pairs the strain counts as diffusion: D_x too
      * large by the flow's 0.0156, half the grains' own */
     gf_mix_dispersion_stats s0;
-    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = 1.0f, .cy = 1.0f, .period = T, .sums = g, .pool = 1, .min_dof = 100.0 }), D, Dx, Dy, &s0), GF_OK);
+    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = 1.0f, .cy = 1.0f,
+            .period = T, .sums = g, .pool = 1, .min_dof = 100.0 }), D, Dx, Dy, &s0), GF_OK);
     ck_assert_msg(s0.dx > 1.3 * st.dx, "without the flow D_x %g, with %g", s0.dx, st.dx);
     /* a flow stronger than the grains' motion: 0, never negative */
-    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = 1.0f, .cy = 1.0f, .period = T, .sums = f, .flow_sums = g, .pool = 1, .min_dof = 100.0 }), D, Dx, Dy, &st), GF_OK);
+    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = 1.0f, .cy = 1.0f,
+            .period = T, .sums = f, .flow_sums = g, .pool = 1, .min_dof = 100.0 }), D, Dx, Dy, &st), GF_OK);
     for (int c = 0; c < NX * NY; ++c) ck_assert_float_eq(D[c], 0.0f);
     /* bad flow sums: named statuses */
     f[3 * GF_MIX_DISP_SUMS + GF_MIX_DISP_YY] = NAN;
-    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = 1.0f, .cy = 1.0f, .period = T, .sums = g, .flow_sums = f, .pool = 1, .min_dof = 100.0 }), D, NULL, NULL, NULL),
+    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = 1.0f, .cy = 1.0f,
+            .period = T, .sums = g, .flow_sums = f, .pool = 1, .min_dof = 100.0 }), D, NULL, NULL, NULL),
                      GF_ERR_NANINF);
     f[3 * GF_MIX_DISP_SUMS + GF_MIX_DISP_YY] = -1.0;
-    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = 1.0f, .cy = 1.0f, .period = T, .sums = g, .flow_sums = f, .pool = 1, .min_dof = 100.0 }), D, NULL, NULL, NULL), GF_ERR_ARG);
+    ck_assert_int_eq(gf_mix_dispersion_field((&(gf_mix_dispersion_desc){ .nx = NX, .ny = NY, .cx = 1.0f, .cy = 1.0f,
+            .period = T, .sums = g, .flow_sums = f, .pool = 1, .min_dof = 100.0 }), D, NULL, NULL, NULL), GF_ERR_ARG);
     free(g); free(f); free(D); free(Dx); free(Dy);
 }
 END_TEST
@@ -777,14 +806,18 @@ START_TEST(test_bad_input)
     ck_assert_int_eq(gf_mix_init(&m, &fl.d, buf, bytes, &w), GF_OK);
     /* a NaN tracer: refused, nothing moved */
     float x[3] = { 1.0f, NAN, 2.0f }, y[3] = { 1.0f, 1.0f, 1.0f };
-    ck_assert_int_eq(gf_mix_advect(m, x, y, 3, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 1, .steps = 4, .noise = 0 })), GF_ERR_NANINF);
+    ck_assert_int_eq(gf_mix_advect(m, x, y, 3, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 1, .steps = 4,
+            .noise = 0 })), GF_ERR_NANINF);
     ck_assert_float_eq(x[0], 1.0f);
     ck_assert_float_eq(x[2], 2.0f);
-    ck_assert_int_eq(gf_mix_advect(m, x, y, 3, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 1, .steps = 0, .noise = 0 })), GF_ERR_NANINF);
+    ck_assert_int_eq(gf_mix_advect(m, x, y, 3, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 1, .steps = 0,
+            .noise = 0 })), GF_ERR_NANINF);
     x[1] = 3.0f;
-    ck_assert_int_eq(gf_mix_advect(m, x, y, 3, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 1, .steps = 0, .noise = 0 })), GF_ERR_ARG);
+    ck_assert_int_eq(gf_mix_advect(m, x, y, 3, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 1, .steps = 0,
+            .noise = 0 })), GF_ERR_ARG);
     float lam[3];
-    ck_assert_int_eq(gf_mix_ftle(m, x, y, 3, (&(gf_mix_ftle_desc){ .t0 = 0.0, .periods = 1, .steps = 4, .delta = 0.0f }), lam), GF_ERR_ARG);
+    ck_assert_int_eq(gf_mix_ftle(m, x, y, 3, (&(gf_mix_ftle_desc){ .t0 = 0.0, .periods = 1, .steps = 4,
+            .delta = 0.0f }), lam), GF_ERR_ARG);
     uint8_t col[3] = { 1, 1, 1 };
     double l, s;
     ck_assert_int_eq(gf_mix_indices(m, x, y, col, 3, &l, &s), GF_ERR_ARG);   /* one colour only */
@@ -873,7 +906,8 @@ START_TEST(test_frame_phase_centres)
     static const int lasts[4] = { 16, 32, 64, 96 };
     for (int c = 0; c < 4; ++c) {
         float x = x0, y = y0;
-        ck_assert_int_eq(gf_mix_advect_steps(fl.m, &x, &y, 1, (&(gf_mix_steps_desc){ .t0 = 0.0, .steps = STEPS, .first = 0, .last = lasts[c], .noise = 0 })), GF_OK);
+        ck_assert_int_eq(gf_mix_advect_steps(fl.m, &x, &y, 1, (&(gf_mix_steps_desc){ .t0 = 0.0, .steps = STEPS,
+                .first = 0, .last = lasts[c], .noise = 0 })), GF_OK);
         const double t = lasts[c] * p.T / STEPS;
         const double exact = p.U * p.T / (2.0 * PI) * sin(2.0 * PI * t / p.T);
         const double interp = osc_interp_integral(&p, F, t);
@@ -902,7 +936,8 @@ START_TEST(test_determinism)
     enum { N = 3000 };
     float x[N], y[N];
     ck_assert_int_eq(gf_mix_seed(fl.m, x, y, N), GF_OK);
-    ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 3, .steps = 37, .noise = 1 })), GF_OK);
+    ck_assert_int_eq(gf_mix_advect(fl.m, x, y, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 3, .steps = 37,
+            .noise = 1 })), GF_OK);
     uint64_t h = 0xcbf29ce484222325ull;
     for (int i = 0; i < N; ++i) {
         uint32_t a, b;

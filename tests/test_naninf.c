@@ -375,7 +375,8 @@ START_TEST(test_dem_set_particles_keeps_state)
         float keep = cols[c][5];
         cols[c][5] = c % 2 ? INFINITY : NAN;
         gf_fault bad;
-        ck_assert_int_eq(gf_dem_set_particles(a.d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx, .vy = vy, .w = w, .d = dia, .max_overlap = 0.5f }), &bad), GF_ERR_NANINF);
+        ck_assert_int_eq(gf_dem_set_particles(a.d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx,
+                .vy = vy, .w = w, .d = dia, .max_overlap = 0.5f }), &bad), GF_ERR_NANINF);
         ck_assert_int_eq(bad.index, 5);
         ck_assert_str_eq(bad.key, names[c]);
         ASSERT_INTACT(a.d, before, names[c]);
@@ -385,7 +386,8 @@ START_TEST(test_dem_set_particles_keeps_state)
     x[9] = x[10];
     y[9] = y[10] + 0.5f;   /* above it, inside the container, overlapping by 0.3 at least */
     gf_fault bad;
-    gf_status st = gf_dem_set_particles(a.d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx, .vy = vy, .w = w, .d = dia, .max_overlap = 0.01f }), &bad);
+    gf_status st = gf_dem_set_particles(a.d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx, .vy = vy,
+            .w = w, .d = dia, .max_overlap = 0.01f }), &bad);
     ck_assert_msg(st == GF_ERR_OVERLAP, "status %s, particle %ld (x %g y %g d %g)", gf_status_str(st), bad.index, bad.index >= 0 ? x[bad.index] : 0.0, bad.index >= 0 ? y[bad.index] : 0.0, bad.index >= 0 ? dia[bad.index] : 0.0);
     ck_assert(bad.index == 9 || bad.other == 9);
     ck_assert(bad.index < bad.other);
@@ -448,7 +450,8 @@ START_TEST(test_fields_refuse_nonfinite)
     for (int arr = 0; arr < 6; ++arr)
         for (int b = 0; b < 3; ++b) {
             c[arr * nc + nc / 2] = bad[b];
-            gf_status st = gf_fields_add_cells(f, 0, (&(gf_fields_cells_desc){ .rho_s = 1.27, .phi = c, .vx = c + nc, .vz = c + 2 * nc, .sxx = c + 3 * nc, .sxy = c + 4 * nc, .syy = c + 5 * nc }));
+            gf_status st = gf_fields_add_cells(f, 0, (&(gf_fields_cells_desc){ .rho_s = 1.27, .phi = c, .vx = c + nc,
+                    .vz = c + 2 * nc, .sxx = c + 3 * nc, .sxy = c + 4 * nc, .syy = c + 5 * nc }));
             ck_assert_msg(st == GF_ERR_NANINF, "cell array %d = %g: status %s", arr, (double)bad[b], gf_status_str(st));
             ck_assert_msg(same(before, gf_fields_sums(f), sizeof(int64_t) * ns), "cell array %d: the sums changed", arr);
             c[arr * nc + nc / 2] = arr == 0 ? 0.5f : 0.0f;

@@ -248,16 +248,19 @@ START_TEST(test_dem_and_fields)
         x[p] = v.x[k]; y[p] = v.y[k]; vx[p] = v.vx[k]; vy[p] = v.vy[k]; w[p] = gf_dem_view_w(&v, k);
         dia[p] = 2.0f * v.r[k];
     }
-    IN_LIB(st = gf_dem_set_particles(d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx, .vy = vy, .w = w, .d = dia, .max_overlap = 0.5f }), &bad));
+    IN_LIB(st = gf_dem_set_particles(d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx, .vy = vy, .w = w,
+            .d = dia, .max_overlap = 0.5f }), &bad));
     ck_assert_int_eq(st, GF_OK);
     IN_LIB(st = gf_dem_step_threads(d, 30, TEAM));
     ck_assert_int_eq(st, GF_OK);
     x[7] = NAN;
-    IN_LIB(st = gf_dem_set_particles(d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx, .vy = vy, .w = w, .d = dia, .max_overlap = 0.5f }), &bad));
+    IN_LIB(st = gf_dem_set_particles(d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx, .vy = vy, .w = w,
+            .d = dia, .max_overlap = 0.5f }), &bad));
     ck_assert_int_eq(st, GF_ERR_NANINF);
     x[7] = x[8];
     y[7] = y[8];
-    IN_LIB(st = gf_dem_set_particles(d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx, .vy = vy, .w = w, .d = dia, .max_overlap = 0.01f }), &bad));
+    IN_LIB(st = gf_dem_set_particles(d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx, .vy = vy, .w = w,
+            .d = dia, .max_overlap = 0.01f }), &bad));
     ck_assert_int_eq(st, GF_ERR_OVERLAP);
     /* checkpoint, a refused and a good restore, the bounded step */
     size_t nc = 0;
@@ -373,9 +376,11 @@ START_TEST(test_mix)
     int steps = 0;
     IN_LIB(st = gf_mix_seed(m, x, y, N); steps = gf_mix_steps_per_period(m);
            gf_mix_colour_halves(m, x, y, N, 0, col);
-           st = st != GF_OK ? st : gf_mix_advect(m, x, y, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 3, .steps = steps, .noise = 1 }));
+           st = st != GF_OK ? st : gf_mix_advect(m, x, y, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 3,
+                   .steps = steps, .noise = 1 }));
            st = st != GF_OK ? st : gf_mix_indices(m, x, y, col, N, &l, &sg);
-           st = st != GF_OK ? st : gf_mix_ftle(m, x, y, 50, (&(gf_mix_ftle_desc){ .t0 = 0.0, .periods = 2, .steps = steps, .delta = 0.05f }), lam);
+           st = st != GF_OK ? st : gf_mix_ftle(m, x, y, 50, (&(gf_mix_ftle_desc){ .t0 = 0.0, .periods = 2,
+                   .steps = steps, .delta = 0.05f }), lam);
            D = gf_mix_enskog_diffusivity(0.6f, 0.01f, 1.0f));
     ck_assert_int_eq(st, GF_OK);
     ck_assert(D > 0.0f);
@@ -436,9 +441,11 @@ START_TEST(test_fits)
     IN_LIB(txt = gf_compaction_issue_describe(kf.issue));
     ck_assert_ptr_nonnull(txt);
     gf_compaction_ode_stats os;
-    IN_LIB(st = gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.2, .method = GF_COMPACTION_QUADRATURE, .rtol = 0.0 }), N, t, out, &os));
+    IN_LIB(st = gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.2,
+            .method = GF_COMPACTION_QUADRATURE, .rtol = 0.0 }), N, t, out, &os));
     ck_assert_int_eq(st, GF_OK);
-    IN_LIB(st = gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.2, .method = GF_COMPACTION_RK45, .rtol = 1e-8 }), N, t, out, &os));
+    IN_LIB(st = gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.2,
+            .method = GF_COMPACTION_RK45, .rtol = 1e-8 }), N, t, out, &os));
     ck_assert_int_eq(st, GF_OK);
     const double rc[3] = { 0.62, 0.64, 0.66 }, cc[3] = { 0.2, 0.25, 0.3 };
     gf_compaction_ensemble_desc def;

@@ -45,7 +45,8 @@ static void *make_table(size_t *n, int smooth, uint32_t log_mask)
     *n = gf_env_table_bytes(NG, NP);
     ck_assert_uint_gt(*n, 0);
     void *b = malloc(*n);
-    ck_assert_int_eq(gf_env_table_write(b, *n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = PER, .nodes = nodes, .log_mask = log_mask, .scene_id = 42u })), GF_OK);
+    ck_assert_int_eq(gf_env_table_write(b, *n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = PER,
+            .nodes = nodes, .log_mask = log_mask, .scene_id = 42u })), GF_OK);
     return b;
 }
 
@@ -210,13 +211,17 @@ START_TEST(test_malformed_blocks)
     for (int k = 0; k < NG * NP; ++k)
         for (int q = 0; q < GF_ENV_NQ; ++q) nodes[k].value[q] = 1.0f;
     float per_bad[NP] = { 4.0f, 4.0f, 8.0f, 10.0f };
-    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = per_bad, .nodes = nodes, .log_mask = 0u, .scene_id = 0u })), GF_ERR_ARG);
-    ck_assert_int_eq(gf_env_table_write(c, n - 1, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = PER, .nodes = nodes, .log_mask = 0u, .scene_id = 0u })), GF_ERR_CAPACITY);
+    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP,
+            .period = per_bad, .nodes = nodes, .log_mask = 0u, .scene_id = 0u })), GF_ERR_ARG);
+    ck_assert_int_eq(gf_env_table_write(c, n - 1, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP,
+            .period = PER, .nodes = nodes, .log_mask = 0u, .scene_id = 0u })), GF_ERR_CAPACITY);
     nodes[3].sigma[1] = INFINITY;
-    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = PER, .nodes = nodes, .log_mask = 0u, .scene_id = 0u })), GF_ERR_NANINF);
+    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = PER,
+            .nodes = nodes, .log_mask = 0u, .scene_id = 0u })), GF_ERR_NANINF);
     nodes[3].sigma[1] = 0.0f;
     nodes[5].value[GF_ENV_ETA0] = -1.0f;
-    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = PER, .nodes = nodes, .log_mask = 1u << GF_ENV_ETA0, .scene_id = 0u })), GF_ERR_ARG);
+    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = PER,
+            .nodes = nodes, .log_mask = 1u << GF_ENV_ETA0, .scene_id = 0u })), GF_ERR_ARG);
     ck_assert_uint_eq(gf_env_table_bytes(1, 4), 0);
     free(b);
     free(c);
@@ -346,29 +351,38 @@ START_TEST(test_refused_ranges)
         for (int q = 0; q < GF_ENV_NQ; ++q) { nodes[k].value[q] = 1.0f; nodes[k].sigma[q] = 0.1f; }
         nodes[k].censored = 0;
     }
-    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = PER, .nodes = nodes, .log_mask = LOG_MASK, .scene_id = 0u })), GF_OK);
+    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = PER,
+            .nodes = nodes, .log_mask = LOG_MASK, .scene_id = 0u })), GF_OK);
     nodes[7].value[GF_ENV_SLIP] = 5.7e34f;
-    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = PER, .nodes = nodes, .log_mask = LOG_MASK, .scene_id = 0u })), GF_ERR_ARG);
+    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = PER,
+            .nodes = nodes, .log_mask = LOG_MASK, .scene_id = 0u })), GF_ERR_ARG);
     nodes[7].value[GF_ENV_SLIP] = 1.0f;
     nodes[7].sigma[GF_ENV_C] = 2e30f;
-    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = PER, .nodes = nodes, .log_mask = LOG_MASK, .scene_id = 0u })), GF_ERR_ARG);
+    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = PER,
+            .nodes = nodes, .log_mask = LOG_MASK, .scene_id = 0u })), GF_ERR_ARG);
     nodes[7].sigma[GF_ENV_C] = 0.1f;
     nodes[7].value[GF_ENV_ETA0] = 1e-31f;
-    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = PER, .nodes = nodes, .log_mask = LOG_MASK, .scene_id = 0u })), GF_ERR_ARG);
-    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = PER, .nodes = nodes, .log_mask = LOG_MASK & ~(1u << GF_ENV_ETA0), .scene_id = 0u })), GF_OK);
+    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = PER,
+            .nodes = nodes, .log_mask = LOG_MASK, .scene_id = 0u })), GF_ERR_ARG);
+    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = PER,
+            .nodes = nodes, .log_mask = LOG_MASK & ~(1u << GF_ENV_ETA0), .scene_id = 0u })), GF_OK);
     nodes[7].value[GF_ENV_ETA0] = 1.0f;
     nodes[7].censored = 1u << GF_ENV_NQ;
-    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = PER, .nodes = nodes, .log_mask = LOG_MASK, .scene_id = 0u })), GF_ERR_ARG);
+    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = PER,
+            .nodes = nodes, .log_mask = LOG_MASK, .scene_id = 0u })), GF_ERR_ARG);
     nodes[7].censored = 0;
     float gam[NG], per[NP];
     memcpy(gam, GAM, sizeof gam);
     memcpy(per, PER, sizeof per);
     gam[0] = subnormal;
-    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = gam, .np = NP, .period = PER, .nodes = nodes, .log_mask = LOG_MASK, .scene_id = 0u })), GF_ERR_ARG);
+    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = gam, .np = NP, .period = PER,
+            .nodes = nodes, .log_mask = LOG_MASK, .scene_id = 0u })), GF_ERR_ARG);
     gam[0] = 0.0f;
-    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = gam, .np = NP, .period = PER, .nodes = nodes, .log_mask = LOG_MASK, .scene_id = 0u })), GF_OK);
+    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = gam, .np = NP, .period = PER,
+            .nodes = nodes, .log_mask = LOG_MASK, .scene_id = 0u })), GF_OK);
     per[NP - 1] = 2e30f;
-    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = per, .nodes = nodes, .log_mask = LOG_MASK, .scene_id = 0u })), GF_ERR_ARG);
+    ck_assert_int_eq(gf_env_table_write(c, n, (&(gf_env_table_desc){ .ng = NG, .gamma = GAM, .np = NP, .period = per,
+            .nodes = nodes, .log_mask = LOG_MASK, .scene_id = 0u })), GF_ERR_ARG);
     free(b);
     free(c);
 }
@@ -417,7 +431,8 @@ START_TEST(test_extreme_edges_finite)
     }
     const size_t n = gf_env_table_bytes(G, P);
     unsigned char *b = malloc(n);
-    ck_assert_int_eq(gf_env_table_write(b, n, (&(gf_env_table_desc){ .ng = G, .gamma = gam, .np = P, .period = per, .nodes = nodes, .log_mask = LOG_MASK, .scene_id = 1u })), GF_OK);
+    ck_assert_int_eq(gf_env_table_write(b, n, (&(gf_env_table_desc){ .ng = G, .gamma = gam, .np = P, .period = per,
+            .nodes = nodes, .log_mask = LOG_MASK, .scene_id = 1u })), GF_OK);
     gf_env_table t;
     gf_fault f;
     ck_assert_msg(gf_env_table_open(&t, b, n, &f) == GF_OK, "refused: %s", f.problem);
@@ -571,7 +586,8 @@ START_TEST(test_extreme_blocks_property)
         gf_fault f;
         const gf_status st = gf_env_table_open(&t, blk, n, &f);
         const char *why = f.problem;
-        const gf_status wst = gf_env_table_write(w, n, (&(gf_env_table_desc){ .ng = ng, .gamma = gam, .np = np, .period = per, .nodes = nodes, .log_mask = log_mask, .scene_id = sid }));
+        const gf_status wst = gf_env_table_write(w, n, (&(gf_env_table_desc){ .ng = ng, .gamma = gam, .np = np,
+                .period = per, .nodes = nodes, .log_mask = log_mask, .scene_id = sid }));
         if ((st == GF_OK) != (wst == GF_OK))
             ck_abort_msg("block %d: open %s (%s), write %s", it, gf_status_str(st), why ? why : "", gf_status_str(wst));
         if (st != GF_OK) {

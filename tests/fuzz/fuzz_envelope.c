@@ -72,7 +72,8 @@ static void write_table(const char *dir, const char *name, int ng, const float *
 {
     const size_t n = gf_env_table_bytes(ng, np);
     unsigned char *b = malloc(n);
-    FUZZ_REQUIRE(b && gf_env_table_write(b, n, (&(gf_env_table_desc){ .ng = ng, .gamma = gam, .np = np, .period = per, .nodes = nodes, .log_mask = log_mask, .scene_id = 0x5eedull })) == GF_OK,
+    FUZZ_REQUIRE(b && gf_env_table_write(b, n, (&(gf_env_table_desc){ .ng = ng, .gamma = gam, .np = np, .period = per,
+            .nodes = nodes, .log_mask = log_mask, .scene_id = 0x5eedull })) == GF_OK,
                  "seed %s refused", name);
     char path[1024];
     snprintf(path, sizeof path, "%s/%s", dir, name);
@@ -178,7 +179,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 c.hi[q] = fmaxf(c.hi[q], o->value[q]);
             }
         }
-    st = gf_env_table_write(w, size, (&(gf_env_table_desc){ .ng = ng, .gamma = gam, .np = np, .period = per, .nodes = nodes, .log_mask = t.log_mask, .scene_id = t.scene_id }));
+    st = gf_env_table_write(w, size, (&(gf_env_table_desc){ .ng = ng, .gamma = gam, .np = np, .period = per,
+            .nodes = nodes, .log_mask = t.log_mask, .scene_id = t.scene_id }));
     FUZZ_REQUIRE(st == GF_OK, "the writer refuses an accepted table: %s", gf_status_str(st));
     FUZZ_REQUIRE(!memcmp(w, b, size), "the writer writes other bytes");
     /* at every node, the node's values; between the nodes and around */
