@@ -7,7 +7,7 @@
  * stage in a buffer of the size it asks for (statuses unchecked here;
  * tools/examples/chain.c is the same with every check):
  *
- *   gf_scene s = gf_scene_defaults();                  // smoke-200: 200 disks, shaken
+ *   gf_scene s = gf_scene_defaults();                 // smoke-200: 200 disks, shaken
  *   size_t nd = gf_dem_bytes(&s), nf = gf_fields_bytes(&s);
  *   gf_dem *d; gf_fields *f; int added;
  *   gf_dem_init(&d, &s, malloc(nd), nd); gf_dem_place_lattice(d); gf_fields_init(&f, &s, malloc(nf), nf);
