@@ -35,7 +35,7 @@ int main(void)
                 vy[(k * NY + j) * NX + i] = (float)(PI * 0.3 * cos(PI * f) * sin(PI * y) * df * 40.0 / 25.0 * 25.0 / 40.0);
             }
     }
-    gf_flow_desc d = { 0 };
+    gf_mix_flow_desc d = { 0 };
     d.nx = NX; d.ny = NY; d.frames = F; d.cx = 1.0f; d.cy = 1.0f; d.period = 7.0f;
     d.vx = vx; d.vy = vy; d.sample_cell = 2.5f; d.diffusivity = 0.05f; d.seed = 3;
     size_t bytes = gf_mix_bytes(&d);
@@ -50,15 +50,15 @@ int main(void)
     double best[4] = { 1e30, 1e30, 1e30, 1e30 };
     for (int rep = 0; rep < 3; ++rep) {
         double t = now();
-        gf_mix_advect(m, x, y, N, 0.0, 2, STEPS, 0);
+        gf_mix_advect(m, x, y, N, &(gf_mix_advect_desc){ .t0 = 0.0, .periods = 2, .steps = STEPS, .noise = 0 });
         t = now() - t;
         if (t < best[0]) best[0] = t;
         t = now();
-        gf_mix_advect(m, x, y, N, 0.0, 2, STEPS, 1);
+        gf_mix_advect(m, x, y, N, &(gf_mix_advect_desc){ .t0 = 0.0, .periods = 2, .steps = STEPS, .noise = 1 });
         t = now() - t;
         if (t < best[1]) best[1] = t;
         t = now();
-        gf_mix_ftle(m, x, y, 2000, 0.0, 2, STEPS, 0.05f, lam);
+        gf_mix_ftle(m, x, y, 2000, &(gf_mix_ftle_desc){ .t0 = 0.0, .periods = 2, .steps = STEPS, .delta = 0.05f }, lam);
         t = now() - t;
         if (t < best[2]) best[2] = t;
         double l, s;

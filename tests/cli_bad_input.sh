@@ -9,7 +9,7 @@ set -u
 GF=${1:?usage: cli_bad_input.sh GRANFLOW_BINARY SCRATCH_DIR}
 T=${2:?usage: cli_bad_input.sh GRANFLOW_BINARY SCRATCH_DIR}
 HERE=$(cd "$(dirname "$0")" && pwd)
-SMOKE=$HERE/../scenes/smoke-200.ini
+SMOKE=$HERE/../tools/scenes/smoke-200.ini
 
 mkdir -p "$T" || exit 1
 T=$(cd "$T" && pwd)
@@ -712,10 +712,10 @@ host_fail "host: schedule times not ascending" "$T/sched_time.csv:4:" "accepted:
 host_fail "host: a schedule without its header" "$T/sched_head.csv:1:" "accepted: a first line 'time,gamma,period'" -- \
     "$G" "$T/sched_head.csv"
 host_fail "host: a missing schedule" "$T/no-such.csv" "cannot open" -- "$G" "$T/no-such.csv"
-host_fail "host: a damaged table" "$T/flip.gfe" "checksum does not match" -- "$T/flip.gfe" "$HERE/../tools/host_schedule_example.csv"
-host_fail "host: a truncated table" "$T/trunc.gfe" "truncated" -- "$T/trunc.gfe" "$HERE/../tools/host_schedule_example.csv"
-host_fail "host: a missing table" "$T/no-such.gfe" "cannot open" -- "$T/no-such.gfe" "$HERE/../tools/host_schedule_example.csv"
-host_fail "host: --rate 0" "--rate '0'" "accepted: control ticks a second" -- "$G" "$HERE/../tools/host_schedule_example.csv" --rate 0
+host_fail "host: a damaged table" "$T/flip.gfe" "checksum does not match" -- "$T/flip.gfe" "$HERE/../tools/examples/host_schedule_example.csv"
+host_fail "host: a truncated table" "$T/trunc.gfe" "truncated" -- "$T/trunc.gfe" "$HERE/../tools/examples/host_schedule_example.csv"
+host_fail "host: a missing table" "$T/no-such.gfe" "cannot open" -- "$T/no-such.gfe" "$HERE/../tools/examples/host_schedule_example.csv"
+host_fail "host: --rate 0" "--rate '0'" "accepted: control ticks a second" -- "$G" "$HERE/../tools/examples/host_schedule_example.csv" --rate 0
 # granflow report: every bad option is refused before any case runs
 expect_fail "report: unknown option" "granflow report" "'--bogus'" "accepted: --quick, --out DIR" -- report --bogus
 expect_fail "report: a scene given" "unexpected argument" "takes no scene" "accepted" -- report "$SMOKE"
@@ -730,7 +730,7 @@ expect_fail "report: --out is a file" "--out $T/rep_file/sub" "is not a folder" 
     report --only stability --out "$T/rep_file/sub"
 if [ ! -e "$T/rep_bad" ]; then ok "report: refused options write nothing"; else bad "report: refused options write nothing"; fi
 # --- particle output: trajectories and snapshots ---
-VS=$HERE/../scenes/vshake-2000.ini
+VS=$HERE/../tools/scenes/vshake-2000.ini
 expect_fail "trajectory of an unknown format" "--trajectory '$T/t.dcd'" "unknown format" "accepted: a name ending in .xyz" -- \
     run "$SMOKE" --trajectory "$T/t.dcd" --every 100
 expect_fail "trajectory without --every" "without --every" "accepted: --every N" -- run "$SMOKE" --trajectory "$T/t.xyz"

@@ -58,7 +58,7 @@ static unsigned char *snapshot(const gf_dem *d, size_t *size)
  * vertical shaking, friction on (springs carried across rebuilds). */
 static gf_scene short_scene(void)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.settle_time = 0.3;
     return s;
 }
@@ -365,7 +365,7 @@ START_TEST(test_two_dem_instances)
     gf_scene s1 = short_scene();
     gf_scene s2 = short_scene();
     s2.count = 120;
-    s2.drive = GF_DRIVE_HORIZONTAL;
+    s2.drive = GF_SCENE_DRIVE_HORIZONTAL;
     s2.mu = 0.3;
     s2.seed = 11;
     solver a1 = placed(&s1), a2 = placed(&s2), b1 = placed(&s1), b2 = placed(&s2);
@@ -398,9 +398,9 @@ static uint64_t hydro_hash(const gf_hydro *h, const gf_hydro_config *c)
  * other grids, advanced tick by tick alternately: the same bits as alone. */
 START_TEST(test_two_hydro_instances)
 {
-    gf_hydro_config c1 = gf_hydro_default_config(), c2 = gf_hydro_default_config();
+    gf_hydro_config c1 = gf_hydro_config_defaults(), c2 = gf_hydro_config_defaults();
     c2.nx = c1.nx / 2 + 3;
-    c2.drive = GF_DRIVE_HORIZONTAL;
+    c2.drive = GF_SCENE_DRIVE_HORIZONTAL;
     c2.gamma = 0.7;
     hydro_rig a1 = make_hydro(&c1), a2 = make_hydro(&c2), b1 = make_hydro(&c1), b2 = make_hydro(&c2);
     const uint64_t h1 = hydro_hash(a1.h, &c1), h2 = hydro_hash(a2.h, &c2);
@@ -431,7 +431,7 @@ END_TEST
  * never refused. */
 START_TEST(test_hydro_budget_resumes)
 {
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     hydro_rig a = make_hydro(&c), ref = make_hydro(&c);
     for (int k = 0; k < 5; ++k) {   /* a moving bed first */
         ck_assert_int_eq(gf_hydro_advance(a.h, 0.01, 100000), GF_OK);
@@ -499,11 +499,15 @@ START_TEST(test_two_mixers)
     ck_assert_int_eq(gf_mix_seed(a2.m, x[1], y[1], NTR), GF_OK);
     ck_assert_int_eq(gf_mix_seed(b1.m, x[2], y[2], NTR), GF_OK);
     ck_assert_int_eq(gf_mix_seed(b2.m, x[3], y[3], NTR), GF_OK);
-    for (int p = 0; p < 6; ++p) ck_assert_int_eq(gf_mix_advect(a1.m, x[0], y[0], NTR, p, 1, 20, noise), GF_OK);
-    for (int p = 0; p < 6; ++p) ck_assert_int_eq(gf_mix_advect(a2.m, x[1], y[1], NTR, p, 1, 20, noise), GF_OK);
+    for (int p = 0; p < 6; ++p) ck_assert_int_eq(gf_mix_advect(a1.m, x[0], y[0], NTR, (&(gf_mix_advect_desc){ .t0 = p,
+            .periods = 1, .steps = 20, .noise = noise })), GF_OK);
+    for (int p = 0; p < 6; ++p) ck_assert_int_eq(gf_mix_advect(a2.m, x[1], y[1], NTR, (&(gf_mix_advect_desc){ .t0 = p,
+            .periods = 1, .steps = 20, .noise = noise })), GF_OK);
     for (int p = 0; p < 6; ++p) {
-        ck_assert_int_eq(gf_mix_advect(b1.m, x[2], y[2], NTR, p, 1, 20, noise), GF_OK);
-        ck_assert_int_eq(gf_mix_advect(b2.m, x[3], y[3], NTR, p, 1, 20, noise), GF_OK);
+        ck_assert_int_eq(gf_mix_advect(b1.m, x[2], y[2], NTR, (&(gf_mix_advect_desc){ .t0 = p, .periods = 1,
+                .steps = 20, .noise = noise })), GF_OK);
+        ck_assert_int_eq(gf_mix_advect(b2.m, x[3], y[3], NTR, (&(gf_mix_advect_desc){ .t0 = p, .periods = 1,
+                .steps = 20, .noise = noise })), GF_OK);
     }
     ck_assert(!memcmp(x[0], x[2], sizeof x[0]) && !memcmp(y[0], y[2], sizeof y[0]));
     ck_assert(!memcmp(x[1], x[3], sizeof x[1]) && !memcmp(y[1], y[3], sizeof y[1]));

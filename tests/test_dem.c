@@ -32,7 +32,7 @@ START_TEST(test_head_on)
             if (!GF_HAVE_POLYDISPERSE && lo != hi) continue;
             gf_scene s0 = free_scene(2, 40.0, lo, hi);
             double m1 = mass_of(&s0, diam[q][0]), m2 = mass_of(&s0, diam[q][1]);
-            double tc = gf_contact_time(kn, gn, m1, m2);
+            double tc = gf_dem_contact_time(kn, gn, m1, m2);
             gf_scene s = free_scene(2, 40.0, lo, hi);
             s.kn = kn; s.gamma_n = gn; s.dt = tc / 500.0;
             solver v = make(&s);
@@ -41,7 +41,8 @@ START_TEST(test_head_on)
             float x[2] = { 1.2f, 1.2f + 0.5f * (float)(diam[q][0] + diam[q][1]) + 0.002f };
             float y[2] = { 20.0f, 20.0f }, vx[2] = { 1.0f, -1.0f }, vy[2] = { 0, 0 };
             float d[2] = { (float)diam[q][0], (float)diam[q][1] };
-            ck_assert_int_eq(gf_dem_set_particles(v.d, 2, x, y, vx, vy, NULL, d, 0.0f, NULL), GF_OK);
+            ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 2, .x = x, .y = y, .vx = vx,
+                    .vy = vy, .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
             crossing c = { 0 };
             for (int k = 0; k < 20000 && !c.have_out; ++k) {
                 gf_dem_view w = gf_dem_get_view(v.d);
@@ -53,7 +54,7 @@ START_TEST(test_head_on)
             gf_dem_view w = gf_dem_get_view(v.d);
             int a = w.slot[0], b = w.slot[1];
             double e = (w.vx[b] - w.vx[a]) / 2.0;
-            double e_th = gf_contact_restitution(kn, gn, m1, m2);
+            double e_th = gf_dem_contact_restitution(kn, gn, m1, m2);
             ck_assert_msg(fabs(e / e_th - 1.0) < 0.005, "restitution %g vs %g (kn %g, d %g/%g)", e, e_th, kn,
                           diam[q][0], diam[q][1]);
             ck_assert_msg(fabs((c.t_out - c.t_in) / tc - 1.0) < 0.005, "contact time %g vs %g",
@@ -68,12 +69,13 @@ START_TEST(test_head_on)
             double dia = diam[q][1];
             gf_scene s0 = free_scene(1, 40.0, dia, dia);
             double m = mass_of(&s0, dia);
-            double tc = gf_contact_time(kn, gn, m, 0.0);
+            double tc = gf_dem_contact_time(kn, gn, m, 0.0);
             gf_scene s = free_scene(1, 40.0, dia, dia);
             s.kn = kn; s.gamma_n = gn; s.dt = tc / 500.0;
             solver v = make(&s);
             float x = 20.0f, y = 0.5f * (float)dia + 0.002f, vx = 0.0f, vy = -1.0f, d = (float)dia;
-            ck_assert_int_eq(gf_dem_set_particles(v.d, 1, &x, &y, &vx, &vy, NULL, &d, 0.0f, NULL), GF_OK);
+            ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx,
+                    .vy = &vy, .d = &d, .max_overlap = 0.0f }), NULL), GF_OK);
             crossing c = { 0 };
             for (int k = 0; k < 20000 && !c.have_out; ++k) {
                 gf_dem_view w = gf_dem_get_view(v.d);
@@ -82,7 +84,7 @@ START_TEST(test_head_on)
             }
             ck_assert(c.have_out);
             gf_dem_view w = gf_dem_get_view(v.d);
-            double e = w.vy[0] / 1.0, e_th = gf_contact_restitution(kn, gn, m, 0.0);
+            double e = w.vy[0] / 1.0, e_th = gf_dem_contact_restitution(kn, gn, m, 0.0);
             ck_assert_msg(fabs(e / e_th - 1.0) < 0.005, "wall restitution %g vs %g", e, e_th);
             ck_assert_msg(fabs((c.t_out - c.t_in) / tc - 1.0) < 0.005, "wall contact time %g vs %g",
                           c.t_out - c.t_in, tc);
@@ -94,11 +96,11 @@ START_TEST(test_head_on)
      * figures (SCENES.md: kn 1e5, gamma_n 63.4, two diameter-1 disks of mass
      * 1: e = 0.7999, t_c = 7.04e-3) and against e = exp(-gamma_n t_c / 2),
      * t_c = pi / sqrt(kn / m_eff - gamma_n^2 / 4) written out here */
-    ck_assert_msg(fabs(gf_contact_restitution(1e5, 63.4, 1.0, 1.0) - 0.7999) < 1e-4, "e of the reference pair");
-    ck_assert_msg(fabs(gf_contact_time(1e5, 63.4, 1.0, 1.0) - 7.04e-3) < 0.005e-3, "t_c of the reference pair");
+    ck_assert_msg(fabs(gf_dem_contact_restitution(1e5, 63.4, 1.0, 1.0) - 0.7999) < 1e-4, "e of the reference pair");
+    ck_assert_msg(fabs(gf_dem_contact_time(1e5, 63.4, 1.0, 1.0) - 7.04e-3) < 0.005e-3, "t_c of the reference pair");
     const double tc_ref = PI / sqrt(2.0 * 4.0e4 / 1.5 - 0.25 * 20.0 * 20.0);   /* m_eff = 0.75 */
-    ck_assert(fabs(gf_contact_time(4.0e4, 20.0, 1.0, 3.0) / tc_ref - 1.0) < 1e-12);
-    ck_assert(fabs(gf_contact_restitution(4.0e4, 20.0, 1.0, 3.0) / exp(-0.5 * 20.0 * tc_ref) - 1.0) < 1e-12);
+    ck_assert(fabs(gf_dem_contact_time(4.0e4, 20.0, 1.0, 3.0) / tc_ref - 1.0) < 1e-12);
+    ck_assert(fabs(gf_dem_contact_restitution(4.0e4, 20.0, 1.0, 3.0) / exp(-0.5 * 20.0 * tc_ref) - 1.0) < 1e-12);
 }
 END_TEST
 
@@ -127,11 +129,11 @@ static double total_energy(const gf_dem *dm, const gf_scene *s)
 START_TEST(test_energy_conservation)
 {
     /* a dense closed box: 300 disks at solid fraction ~0.5, random velocities */
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = 300;
     s.kn = 1e5; s.gamma_n = 0.0; s.kt = 0.0; s.gamma_t = 0.0; s.mu = 0.0;
     s.width = 20.0; s.height = 25.0;
-    s.drive = GF_DRIVE_NONE;
+    s.drive = GF_SCENE_DRIVE_NONE;
     s.g = 0.0;
     s.settle_time = 0.0;
     solver v = make(&s);
@@ -146,7 +148,8 @@ START_TEST(test_energy_conservation)
         int k = w.slot[i];
         x[i] = w.x[k]; y[i] = w.y[k]; d[i] = 2.0f * w.r[k];
     }
-    ck_assert_int_eq(gf_dem_set_particles(v.d, 300, x, y, vx, vy, NULL, d, 0.0f, NULL), GF_OK);
+    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 300, .x = x, .y = y, .vx = vx, .vy = vy,
+            .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
     ck_assert_int_eq(gf_dem_step(v.d, 0), GF_OK);
     double e0 = total_energy(v.d, &s), worst = 0.0;
     for (int k = 0; k < 100; ++k) {
@@ -165,17 +168,18 @@ START_TEST(test_slide_to_roll)
 {
     const double mus[2] = { 0.5, 0.2 };
     for (int q = 0; q < 2; ++q) {
-        gf_scene s = gf_scene_default();
+        gf_scene s = gf_scene_defaults();
         s.count = 1;
-        s.placement = GF_PLACE_FILE;
+        s.placement = GF_SCENE_PLACE_FILE;
         s.mu = mus[q];
         s.width = 60.0;
-        s.drive = GF_DRIVE_NONE;
+        s.drive = GF_SCENE_DRIVE_NONE;
         s.settle_time = 0.0;
         solver v = make(&s);
         float x = 5.0f, d = 1.0f, vx = 2.0f, vy = 0.0f;
         float y = (float)(0.5 - 1.0 / s.kn); /* resting overlap m g / kn */
-        ck_assert_int_eq(gf_dem_set_particles(v.d, 1, &x, &y, &vx, &vy, NULL, &d, 0.01f, NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx,
+                .vy = &vy, .d = &d, .max_overlap = 0.01f }), NULL), GF_OK);
         /* sliding lasts v0 / (3 mu g); run five times that */
         long steps = (long)(5.0 * 2.0 / (3.0 * mus[q]) / s.dt);
         ck_assert_int_eq(gf_dem_step(v.d, steps), GF_OK);
@@ -215,7 +219,8 @@ START_TEST(test_sliding_impulse_mu)
             float x[2] = { 10.0f, 11.002f }, y[2] = { 20.0f, 20.0f };
             float vx[2] = { 0.5f, -0.5f }, vy[2] = { 5.0f, -5.0f }, d[2] = { 1.0f, 1.0f };
             if (wall) { x[0] = 10.0f; y[0] = 0.502f; vx[0] = 10.0f; vy[0] = -1.0f; }
-            ck_assert_int_eq(gf_dem_set_particles(v.d, wall ? 1 : 2, x, y, vx, vy, NULL, d, 0.0f, NULL), GF_OK);
+            ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = wall ? 1 : 2, .x = x, .y = y,
+                    .vx = vx, .vy = vy, .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
             gf_dem_view w = gf_dem_get_view(v.d);
             const int a = w.slot[0];
             const double m = gf_dem_view_m(&w, a), u0 = w.vx[a], w0 = w.vy[a];
@@ -268,16 +273,17 @@ START_TEST(test_tangential_ringing)
 {
     const double gts[2] = { 0.0, 15.0 };
     for (int q = 0; q < 2; ++q) {
-        gf_scene s = gf_scene_default();
+        gf_scene s = gf_scene_defaults();
         s.count = 1;
-        s.placement = GF_PLACE_FILE;
+        s.placement = GF_SCENE_PLACE_FILE;
         s.diameter_min = s.diameter_max = 1.0;
-        s.drive = GF_DRIVE_NONE;
+        s.drive = GF_SCENE_DRIVE_NONE;
         s.gamma_t = gts[q];
         s.settle_time = 0.0;
         solver v = make(&s);
         float x = 5.0f, y = (float)(0.5 - 1.0 / s.kn), vx = 0.002f, vy = 0.0f, d = 1.0f;
-        ck_assert_int_eq(gf_dem_set_particles(v.d, 1, &x, &y, &vx, &vy, NULL, &d, 0.01f, NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx,
+                .vy = &vy, .d = &d, .max_overlap = 0.01f }), NULL), GF_OK);
         const double m = 1.0, w0 = sqrt(3.0 * s.kt / m), z = 3.0 * s.gamma_t / (2.0 * w0);
         double prev = 0.0, t_first = -1.0, t_last = -1.0, peak = 0.0, peaks[8];
         int crossings = 0, npk = 0;
@@ -327,12 +333,12 @@ END_TEST
 START_TEST(test_drive_followed)
 {
     for (int mode = 0; mode < 2; ++mode) {
-        gf_scene s = gf_scene_default();
+        gf_scene s = gf_scene_defaults();
         const int n = mode ? 3 : 1;
         s.count = n;
-        s.placement = GF_PLACE_FILE;
+        s.placement = GF_SCENE_PLACE_FILE;
         s.diameter_min = s.diameter_max = 1.0;
-        s.drive = mode ? GF_DRIVE_HORIZONTAL : GF_DRIVE_VERTICAL;
+        s.drive = mode ? GF_SCENE_DRIVE_HORIZONTAL : GF_SCENE_DRIVE_VERTICAL;
         s.gamma = mode ? 3.0 : 0.5;
         s.period = mode ? 3.5 : 7.0;
         s.width = mode ? 2.996 : 10.0;
@@ -342,7 +348,8 @@ START_TEST(test_drive_followed)
         const float yr = (float)(0.5 - 1.0 / s.kn);
         float x[3] = { mode ? 0.499f : 5.0f, 1.498f, 2.497f }, y[3] = { yr, yr, yr }, z[3] = { 0, 0, 0 };
         float d[3] = { 1, 1, 1 };
-        ck_assert_int_eq(gf_dem_set_particles(v.d, n, x, y, z, z, NULL, d, 0.01f, NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = z, .vy = z,
+                .d = d, .max_overlap = 0.01f }), NULL), GF_OK);
         ck_assert_int_eq(gf_dem_step(v.d, gf_scene_settle_steps(&s)), GF_OK);
         const double om = 2.0 * PI / s.period, A = s.gamma * s.g / (om * om);
         double rest = 0.0;
@@ -388,7 +395,7 @@ START_TEST(test_moving_wall_rebound)
     for (int mode = 0; mode < 2; ++mode) {
         gf_scene s = free_scene(1, 40.0, 1.0, 1.0);
         s.kn = 1e5; s.gamma_n = 63.4; s.dt = 1.4e-4;
-        s.drive = mode ? GF_DRIVE_HORIZONTAL : GF_DRIVE_VERTICAL;
+        s.drive = mode ? GF_SCENE_DRIVE_HORIZONTAL : GF_SCENE_DRIVE_VERTICAL;
         s.period = 7.0;
         s.g = 1.0;
         const double om = 2.0 * PI / s.period, A = 1.0 / om;   /* peak wall speed 1 */
@@ -401,10 +408,11 @@ START_TEST(test_moving_wall_rebound)
         const double at = A + 0.5 + 0.5 * meet + fall + 1e-3;
         float x = mode ? (float)at : 20.0f, y = mode ? (float)(0.5 - 1.0 / s.kn) : (float)at, d = 1.0f;
         float vx = mode ? -0.5f : 0.0f, vy = mode ? 0.0f : -0.5f;
-        ck_assert_int_eq(gf_dem_set_particles(v.d, 1, &x, &y, &vx, &vy, NULL, &d, 0.01f, NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx,
+                .vy = &vy, .d = &d, .max_overlap = 0.01f }), NULL), GF_OK);
         gf_dem_view w = gf_dem_get_view(v.d);
-        const double m = gf_dem_view_m(&w, 0), e = gf_contact_restitution(s.kn, s.gamma_n, m, 0.0);
-        const double tc = gf_contact_time(s.kn, s.gamma_n, m, 0.0);
+        const double m = gf_dem_view_m(&w, 0), e = gf_dem_contact_restitution(s.kn, s.gamma_n, m, 0.0);
+        const double tc = gf_dem_contact_time(s.kn, s.gamma_n, m, 0.0);
         ck_assert_int_eq(gf_dem_step(v.d, lround((meet - 20.0 * tc) / s.dt)), GF_OK);
         int in = 0, out = 0;
         for (int k = 0; k < 100000 && !out; ++k) {   /* to the step the contact ends */
@@ -429,16 +437,17 @@ END_TEST
  * floor, away from the side walls, feels no drag (the floor is at rest). */
 START_TEST(test_static_walls_stay_static)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = 1;
-    s.placement = GF_PLACE_FILE;
+    s.placement = GF_SCENE_PLACE_FILE;
     s.width = 30.0;
-    s.drive = GF_DRIVE_HORIZONTAL;
+    s.drive = GF_SCENE_DRIVE_HORIZONTAL;
     s.gamma = 9.0; s.period = 3.5;
     s.settle_time = 0.0;
     solver v = make(&s);
     float x = 15.0f, d = 1.0f, z = 0.0f, y = (float)(0.5 - 1.0 / s.kn);
-    ck_assert_int_eq(gf_dem_set_particles(v.d, 1, &x, &y, &z, &z, NULL, &d, 0.01f, NULL), GF_OK);
+    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &z, .vy = &z,
+            .d = &d, .max_overlap = 0.01f }), NULL), GF_OK);
     ck_assert_int_eq(gf_dem_step(v.d, gf_scene_cycle_steps(&s) / 2), GF_OK);
     gf_dem_view w = gf_dem_get_view(v.d);
     gf_dem_stats st = gf_dem_get_stats(v.d);
@@ -461,10 +470,10 @@ static int cell_of(const gf_dem *d, float x, float y)
 START_TEST(test_cells_vs_brute_force)
 {
     for (int trial = 0; trial < 6; ++trial) {
-        gf_scene s = gf_scene_default();
+        gf_scene s = gf_scene_defaults();
         s.count = 400;
         s.diameter_min = 0.5; s.diameter_max = 1.5;
-        s.placement = GF_PLACE_FILE;
+        s.placement = GF_SCENE_PLACE_FILE;
         s.width = 20.0; s.height = trial % 2 ? 0.0 : 30.0;
         s.skin = trial < 3 ? 0.2 : 0.5;
         s.neighbors = 40;   /* random, overlapping configurations are crowded */
@@ -479,7 +488,8 @@ START_TEST(test_cells_vs_brute_force)
             y[i] = 0.75f + (trial % 2 ? 200.0f : 28.5f) * (float)(seed >> 8) / 16777216.0f;
             z[i] = 0.0f;
         }
-        ck_assert_int_eq(gf_dem_set_particles(v.d, 400, x, y, z, z, NULL, d, 10.0f, NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 400, .x = x, .y = y, .vx = z,
+                .vy = z, .d = d, .max_overlap = 10.0f }), NULL), GF_OK);
         ck_assert_int_eq(gf_dem_step(v.d, 0), GF_OK); /* builds the list for the first forces */
         const gf_dem *dm = v.d;
         const gf_pairs *P = &dm->pairs[dm->cur];
@@ -514,7 +524,8 @@ START_TEST(test_cells_vs_brute_force)
             /* the dense crowd with room for only 4 pairs a particle: a status, not a crash */
             s.neighbors = 4;
             v = make(&s);
-            ck_assert_int_eq(gf_dem_set_particles(v.d, 400, x, y, z, z, NULL, d, 10.0f, NULL), GF_ERR_CAPACITY);
+            ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 400, .x = x, .y = y, .vx = z,
+                    .vy = z, .d = d, .max_overlap = 10.0f }), NULL), GF_ERR_CAPACITY);
             free(v.buf);
         }
     }
@@ -526,7 +537,7 @@ END_TEST
  * the one before, bit for bit, including pairs whose slot order flipped. */
 START_TEST(test_history_follows_renumbering)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = 600; s.width = 25.0; s.settle_time = 0.3;
     solver v = make(&s);
     gf_dem *d = v.d;
@@ -580,9 +591,9 @@ END_TEST
  * 1e-4 m g d per particle, and the centre of mass stops sinking. */
 START_TEST(test_settled_bed_rests)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = 2000; s.width = 50.0;
-    s.drive = GF_DRIVE_NONE;
+    s.drive = GF_SCENE_DRIVE_NONE;
     s.seed = 12345;
     solver v = make(&s);
     ck_assert_int_eq(gf_dem_place_lattice(v.d), GF_OK);
@@ -804,9 +815,9 @@ END_TEST
  * Measured: largest errors printed. */
 START_TEST(test_drive_float)
 {
-    const gf_drive_mode drives[3] = { GF_DRIVE_VERTICAL, GF_DRIVE_HORIZONTAL, GF_DRIVE_TAPS };
+    const gf_scene_drive drives[3] = { GF_SCENE_DRIVE_VERTICAL, GF_SCENE_DRIVE_HORIZONTAL, GF_SCENE_DRIVE_TAPS };
     for (int q = 0; q < 3; ++q) {
-        gf_scene s = gf_scene_default();
+        gf_scene s = gf_scene_defaults();
         s.drive = drives[q];
         s.count = 64; s.width = 12.0; s.settle_time = 1.0;
         s.period = 7.0; s.gamma = 2.0; s.tap_rest = q == 2 ? 3.3 : 0.0;
@@ -912,8 +923,8 @@ END_TEST
  * against the formula; and a tapped bed ends every rest near rest. */
 START_TEST(test_taps_drive)
 {
-    gf_scene s = gf_scene_default();
-    s.drive = GF_DRIVE_TAPS;
+    gf_scene s = gf_scene_defaults();
+    s.drive = GF_SCENE_DRIVE_TAPS;
     s.period = 1.0;
     s.tap_rest = 3.0;
     s.settle_time = 4.0;
@@ -941,7 +952,7 @@ START_TEST(test_taps_drive)
     double ke_rest = gf_dem_get_stats(d).ke;
     ck_assert_msg(ke_rest < 0.05 * ke_tap, "after the rest ke %g, during the tap %g", ke_rest, ke_tap);
     s.tap_rest = -1.0;
-    gf_scene_issue is;
+    gf_fault is;
     ck_assert_int_eq(gf_scene_check(&s, &is), GF_ERR_ARG);
     ck_assert_str_eq(is.key, "drive.tap_rest");
     free(buf);
@@ -950,7 +961,7 @@ END_TEST
 
 START_TEST(test_memory_and_lattice)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     size_t n = gf_dem_bytes(&s);
     char *raw = malloc(n + 2 * GF_ALIGN);
     /* the worst alignment: one byte past a 64-byte boundary */
@@ -1052,7 +1063,7 @@ enum { MONO_F = 6, MONO_Q = 9, MONO_A = MONO_F + MONO_Q };
  * integrates spins whose torques are zero. */
 START_TEST(test_frictionless_kernel_same_bits)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.mu = 0.0;
     s.settle_time = 3.0;   /* the lattice falls and packs, then the floor shakes */
     solver a, b;
@@ -1082,7 +1093,7 @@ END_TEST
 START_TEST(test_monodisperse_kernel_same_bits)
 {
     for (int fr = GF_HAVE_FRICTION ? 0 : 1; fr < 2; ++fr) {
-        gf_scene s = gf_scene_default();
+        gf_scene s = gf_scene_defaults();
         s.diameter_min = s.diameter_max = 1.0;
         s.count = fr == 0 ? 207 : 200;
         s.mu = fr == 0 ? 0.5 : 0.0;
@@ -1115,7 +1126,7 @@ END_TEST
  * the same bits; it is smaller than the general kernel's. */
 START_TEST(test_checkpoint_mono_frictionless)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.diameter_min = s.diameter_max = 1.0;
     s.mu = 0.0; s.kt = 0.0; s.gamma_t = 0.0;
     s.settle_time = 0.3;
@@ -1152,7 +1163,7 @@ END_TEST
  * the particles the solver had are kept. */
 START_TEST(test_spin_refused_without_spin)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.mu = 0.0;
     s.kt = 0.0;
     if (!GF_HAVE_POLYDISPERSE) s.diameter_min = s.diameter_max = 1.0;
@@ -1170,13 +1181,16 @@ START_TEST(test_spin_refused_without_spin)
     }
     const float x3 = v0.x[v0.slot[3]];
     w[7] = 0.5f;
-    int bad[2];
-    ck_assert_int_eq(gf_dem_set_particles(v.d, n, x, y, vx, vy, w, d, 0.01f, bad), GF_ERR_ARG);
-    ck_assert_int_eq(bad[0], 7);
+    gf_fault bad;
+    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx, .vy = vy,
+            .w = w, .d = d, .max_overlap = 0.01f }), &bad), GF_ERR_ARG);
+    ck_assert_int_eq(bad.index, 7);
+    ck_assert_str_eq(bad.key, "w");
     gf_dem_view v1 = gf_dem_get_view(v.d);
     ck_assert(v1.x[v1.slot[3]] == x3 && v1.vx[v1.slot[3]] == 0.0f);   /* the lattice, at rest, is kept */
     w[7] = 0.0f;   /* zero spins are what the instance holds: accepted */
-    ck_assert_int_eq(gf_dem_set_particles(v.d, n, x, y, vx, vy, w, d, 0.01f, bad), GF_OK);
+    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx, .vy = vy,
+            .w = w, .d = d, .max_overlap = 0.01f }), &bad), GF_OK);
     free(x);
     free(v.buf);
 }

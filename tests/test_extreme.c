@@ -47,7 +47,7 @@ static void stiffen(gf_scene *s, double f)
 static double tc_lightest(const gf_scene *s)
 {
     double m = mass_of(s, s->diameter_min);
-    return gf_contact_time(s->kn, s->gamma_n, m, m);
+    return gf_dem_contact_time(s->kn, s->gamma_n, m, m);
 }
 
 /* Energy of translation, rotation and height (no elastic part: it is >= 0,
@@ -106,7 +106,8 @@ static collision collide(gf_scene s, double d1, double d2)
     if (d2 > 0.0) {
         float x[2] = { 1.2f, 1.2f + 0.5f * (float)(d1 + d2) + 0.01f }, y[2] = { 3.0f, 3.0f };
         float vx[2] = { 1.0f, -1.0f }, vy[2] = { 0, 0 }, d[2] = { (float)d1, (float)d2 };
-        ck_assert_int_eq(gf_dem_set_particles(v.d, 2, x, y, vx, vy, NULL, d, 0.0f, NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 2, .x = x, .y = y, .vx = vx,
+                .vy = vy, .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
         for (int k = 0; k < 100000 && !c.have_out; ++k) {
             gf_dem_view w = gf_dem_get_view(v.d);
             int a = w.slot[0], b = w.slot[1];
@@ -117,7 +118,8 @@ static collision collide(gf_scene s, double d1, double d2)
         out.e = ((double)w.vx[w.slot[1]] - w.vx[w.slot[0]]) / 2.0;
     } else {
         float x = 5.0f, y = 0.5f * (float)d1 + 0.01f, vx = 0.0f, vy = -1.0f, d = (float)d1;
-        ck_assert_int_eq(gf_dem_set_particles(v.d, 1, &x, &y, &vx, &vy, NULL, &d, 0.0f, NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx,
+                .vy = &vy, .d = &d, .max_overlap = 0.0f }), NULL), GF_OK);
         for (int k = 0; k < 100000 && !c.have_out; ++k) {
             gf_dem_view w = gf_dem_get_view(v.d);
             crossing_feed(&c, (double)w.r[0] - w.y[0], s.dt);
@@ -154,8 +156,8 @@ START_TEST(test_stiff_collisions)
         double meff = m2 > 0.0 ? m1 * m2 / (m1 + m2) : m1;
         if (m2 == 0.0) sq.count = 1;
         collision c = collide(sq, pairs[q][0], pairs[q][1]);
-        double e_th = gf_contact_restitution(s.kn, s.gamma_n, m1, m2);
-        double tc_th = gf_contact_time(s.kn, s.gamma_n, m1, m2);
+        double e_th = gf_dem_contact_restitution(s.kn, s.gamma_n, m1, m2);
+        double tc_th = gf_dem_contact_time(s.kn, s.gamma_n, m1, m2);
         double v = m2 > 0.0 ? 2.0 : 1.0, pk_th = peak_overlap(s.kn, s.gamma_n, meff, v);
         fprintf(stderr, "stiff collision %.1f/%.1f: e %.5f (th %.5f), t_c %.4g (th %.4g), peak %.4g (th %.4g, "
                 "impact estimate %.4g)\n", pairs[q][0], pairs[q][1], c.e, e_th, c.tc, tc_th, c.peak, pk_th,
@@ -182,9 +184,9 @@ END_TEST
  * KE 0.10 and 215 contacts (settled: asserted more contacts than disks). */
 START_TEST(test_stiff_bed)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     stiffen(&s, 100.0);
-    s.drive = GF_DRIVE_NONE;
+    s.drive = GF_SCENE_DRIVE_NONE;
     s.dt = tc_lightest(&s) / 50.0;
     solver v = make(&s);
     ck_assert_int_eq(gf_dem_place_lattice(v.d), GF_OK);
@@ -223,7 +225,7 @@ END_TEST
  * time -1.3 %); asserted within 3 %. */
 START_TEST(test_dt_limit)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     double meff = 0.5 * mass_of(&s, s.diameter_min);
     double lim = gf_dem_dt_limit(&s);
     ck_assert_msg(fabs(lim / (0.1 * PI / sqrt(s.kn / meff)) - 1.0) < 1e-12, "limit %g", lim);
@@ -232,11 +234,11 @@ START_TEST(test_dt_limit)
     ck_assert(fabs(gf_dem_dt_limit(&s) / (0.1 * PI / sqrt(3.0 * s.kt / meff)) - 1.0) < 1e-12);
     s.mu = 0.0;  /* no tangential spring */
     ck_assert(fabs(gf_dem_dt_limit(&s) / lim - 1.0) < 1e-12);
-    s = gf_scene_default();
+    s = gf_scene_defaults();
     s.gamma_n = 5000.0; /* overdamped: the dashpot's bound */
     ck_assert(fabs(gf_dem_dt_limit(&s) - 0.5 / 5000.0) < 1e-15);
 
-    gf_scene a = gf_scene_default();
+    gf_scene a = gf_scene_defaults();
     stiffen(&a, 100.0);
     a.dt = 1.001 * gf_dem_dt_limit(&a);
     size_t n = gf_dem_bytes(&a);
@@ -253,9 +255,9 @@ START_TEST(test_dt_limit)
     c.dt = gf_dem_dt_limit(&c);
     double m = mass_of(&c, 0.8);
     collision r = collide(c, 0.8, 0.8);
-    double e_th = gf_contact_restitution(c.kn, c.gamma_n, m, m);
+    double e_th = gf_dem_contact_restitution(c.kn, c.gamma_n, m, m);
     fprintf(stderr, "at the limit dt %.4g = t_c / %.1f: e %.4f (th %.4f), t_c %.4g (th %.4g)\n", c.dt,
-            gf_contact_time(c.kn, c.gamma_n, m, m) / c.dt, r.e, e_th, r.tc, gf_contact_time(c.kn, c.gamma_n, m, m));
+            gf_dem_contact_time(c.kn, c.gamma_n, m, m) / c.dt, r.e, e_th, r.tc, gf_dem_contact_time(c.kn, c.gamma_n, m, m));
     ck_assert_msg(fabs(r.e / e_th - 1.0) < 0.03, "restitution at the limit %g vs %g", r.e, e_th);
 }
 END_TEST
@@ -268,7 +270,7 @@ END_TEST
 static double bounce_bound(const gf_scene *s)
 {
     double m = mass_of(s, s->diameter_min);
-    double e = gf_contact_restitution(s->kn, s->gamma_n, m, m);
+    double e = gf_dem_contact_restitution(s->kn, s->gamma_n, m, m);
     double V = s->gamma * s->g * s->period / (2.0 * PI);
     return (1.0 + e) / (1.0 - e) * V;
 }
@@ -320,8 +322,8 @@ static run_figures run_checked(solver v, const gf_scene *s, long steps, long chu
 START_TEST(test_gamma20)
 {
     for (int mode = 0; mode < 2; ++mode) {
-        gf_scene s = gf_scene_default();
-        s.drive = mode ? GF_DRIVE_HORIZONTAL : GF_DRIVE_VERTICAL;
+        gf_scene s = gf_scene_defaults();
+        s.drive = mode ? GF_SCENE_DRIVE_HORIZONTAL : GF_SCENE_DRIVE_VERTICAL;
         s.gamma = 20.0; s.period = 1.0; s.settle_time = 4.0;
         solver v = make(&s);
         ck_assert_int_eq(gf_dem_place_lattice(v.d), GF_OK);
@@ -366,11 +368,11 @@ END_TEST
  * from period to period. */
 START_TEST(test_lid_full)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     enum { ROWS = 10, N = 10 * 20 - 5 };
     s.count = N;
     s.diameter_min = s.diameter_max = 1.0;
-    s.placement = GF_PLACE_FILE;
+    s.placement = GF_SCENE_PLACE_FILE;
     s.width = 20.0;
     s.height = 0.5 + (ROWS - 1) * 0.5 * sqrt(3.0) + 0.5 - 1e-4;
     s.gamma = 20.0; s.period = 1.0; s.settle_time = 0.0;
@@ -385,8 +387,9 @@ START_TEST(test_lid_full)
         }
     ck_assert_int_eq(n, N);
     solver v = make(&s);
-    int bad[2];
-    ck_assert_int_eq(gf_dem_set_particles(v.d, N, x, y, z, z, NULL, d, 0.01f, bad), GF_OK);
+    gf_fault bad;
+    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = N, .x = x, .y = y, .vx = z, .vy = z,
+            .d = d, .max_overlap = 0.01f }), &bad), GF_OK);
     const double M = N * mass_of(&s, 1.0), V = s.gamma * s.g * s.period / (2.0 * PI);
     const double ov_bound = 6.0 * ROWS * mass_of(&s, 1.0) * (s.gamma + 1.0) * s.g / s.kn;
     double ke_max = 0.0, ov = 0.0, dv_max = 0.0, dv_rms = 0.0;
@@ -441,12 +444,12 @@ END_TEST
 START_TEST(test_column_10000)
 {
     enum { COLS = 10, ROWS = 1000, N = COLS * ROWS };
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = N;
     s.diameter_min = s.diameter_max = 1.0;
-    s.placement = GF_PLACE_FILE;
+    s.placement = GF_SCENE_PLACE_FILE;
     s.width = COLS;
-    s.drive = GF_DRIVE_NONE; s.settle_time = 0.0;
+    s.drive = GF_SCENE_DRIVE_NONE; s.settle_time = 0.0;
     float *x = malloc(sizeof(float) * N), *y = malloc(sizeof(float) * N), *z = calloc(N, sizeof(float));
     float *d = malloc(sizeof(float) * N);
     const double m = mass_of(&s, 1.0), f = m * s.g / s.kn;
@@ -459,7 +462,8 @@ START_TEST(test_column_10000)
         }
     }
     solver v = make(&s);
-    ck_assert_int_eq(gf_dem_set_particles(v.d, N, x, y, z, z, NULL, d, 0.02f, NULL), GF_OK);
+    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = N, .x = x, .y = y, .vx = z, .vy = z,
+            .d = d, .max_overlap = 0.02f }), NULL), GF_OK);
     double ke_max = 0.0;
     for (int c = 0; c < 4; ++c) {
         gf_status st = gf_dem_step(v.d, 500);
@@ -511,13 +515,14 @@ START_TEST(test_ratio_1_5)
         }
         for (int k = 0; k < N; ++k) { y[k] += 0.001f; z[k] = 0.0f; }
         for (int pass = 0; pass < 2; ++pass) {
-            gf_scene s = gf_scene_default();
+            gf_scene s = gf_scene_defaults();
             s.count = N;
             s.diameter_min = 0.4; s.diameter_max = 2.0;
-            s.placement = GF_PLACE_FILE; s.drive = GF_DRIVE_NONE; s.settle_time = 0.0;
+            s.placement = GF_SCENE_PLACE_FILE; s.drive = GF_SCENE_DRIVE_NONE; s.settle_time = 0.0;
             s.neighbors = pass ? 24 : 12;
             solver v = make(&s);
-            gf_status st = gf_dem_set_particles(v.d, N, x, y, z, z, NULL, d, 0.01f, NULL);
+            gf_status st = gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = N, .x = x, .y = y, .vx = z,
+                    .vy = z, .d = d, .max_overlap = 0.01f }), NULL);
             if (!pass) {
                 ck_assert_int_eq(st, GF_ERR_CAPACITY);
                 gf_dem_view w = gf_dem_get_view(v.d);
@@ -540,10 +545,10 @@ START_TEST(test_ratio_1_5)
         }
     }
     {
-        gf_scene s = gf_scene_default();
+        gf_scene s = gf_scene_defaults();
         s.diameter_min = 0.4; s.diameter_max = 2.0;
         s.lattice_spacing = 2.05; s.width = 40.0;
-        s.drive = GF_DRIVE_NONE; s.settle_time = 14.0;
+        s.drive = GF_SCENE_DRIVE_NONE; s.settle_time = 14.0;
         solver v = make(&s);
         ck_assert_int_eq(gf_dem_place_lattice(v.d), GF_OK);
         const double e0 = mech_energy(v.d, s.g);
@@ -599,8 +604,8 @@ END_TEST
  * the call's start all the same. */
 START_TEST(test_allow_unstable_dt)
 {
-    gf_scene s = gf_scene_default();
-    s.drive = GF_DRIVE_NONE; s.settle_time = 0.0;
+    gf_scene s = gf_scene_defaults();
+    s.drive = GF_SCENE_DRIVE_NONE; s.settle_time = 0.0;
     solver a = make(&s);
     ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
     ck_assert_int_eq(gf_dem_step(a.d, (long)(8.0 / s.dt)), GF_OK);
@@ -625,7 +630,8 @@ START_TEST(test_allow_unstable_dt)
         ck_assert_int_eq(gf_dem_init(&dm, &u, buf, n), GF_ERR_UNSTABLE);
         u.allow_unstable_dt = 1;
         ck_assert_int_eq(gf_dem_init(&dm, &u, buf, n), GF_OK);
-        ck_assert_int_eq(gf_dem_set_particles(dm, N, x, y, vx, vy, w, d, 0.05f, NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(dm, (&(gf_dem_particles_desc){ .n = N, .x = x, .y = y, .vx = vx, .vy = vy,
+                .w = w, .d = d, .max_overlap = 0.05f }), NULL), GF_OK);
         gf_status st = GF_OK;
         long k;
         for (k = 0; k < 4000 && st == GF_OK; k += 10) {
@@ -645,7 +651,8 @@ START_TEST(test_allow_unstable_dt)
         if (q == 0) {
             ck_assert_int_eq(st, GF_ERR_UNSTABLE);
             ck_assert_int_eq(gf_dem_init(&dm, &u, buf, n), GF_OK);
-            ck_assert_int_eq(gf_dem_set_particles(dm, N, x, y, vx, vy, w, d, 0.05f, NULL), GF_OK);
+            ck_assert_int_eq(gf_dem_set_particles(dm, (&(gf_dem_particles_desc){ .n = N, .x = x, .y = y, .vx = vx,
+                    .vy = vy, .w = w, .d = d, .max_overlap = 0.05f }), NULL), GF_OK);
             dm->leave_at = -1;
             gf_dem_view b = gf_dem_get_view(dm);
             const float y0 = b.y[0], vy0 = b.vy[0];

@@ -29,12 +29,12 @@ static void drop(rig *g) { free(g->b1); free(g->b2); }
 /* a closed, undriven box without gravity: a sample is the state as placed */
 static gf_scene box(int count, double w, double h, double cell, double dmin, double dmax)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = count;
-    s.placement = GF_PLACE_FILE;
+    s.placement = GF_SCENE_PLACE_FILE;
     s.diameter_min = dmin; s.diameter_max = dmax;
     s.width = w; s.height = h;
-    s.drive = GF_DRIVE_NONE;
+    s.drive = GF_SCENE_DRIVE_NONE;
     s.g = 0.0;
     s.settle_time = 0.0;
     s.cell = cell;
@@ -64,15 +64,15 @@ static double strip_area(double x0, double y0, double r, double xa, double xb, d
 START_TEST(test_disk_rect_area)
 {
     const double r = 0.6;
-    ck_assert(fabs(gf_disk_rect_area(1, 1, r, -5, 5, -5, 5) - PI * r * r) < 1e-12);
-    ck_assert(fabs(gf_disk_rect_area(1, 1, r, 1, 5, -5, 5) - 0.5 * PI * r * r) < 1e-12);
-    ck_assert(fabs(gf_disk_rect_area(1, 1, r, 1, 5, 1, 5) - 0.25 * PI * r * r) < 1e-12);
-    ck_assert(gf_disk_rect_area(1, 1, r, 2, 5, -5, 5) == 0.0);
+    ck_assert(fabs(gf_fields_disk_rect_area(1, 1, r, -5, 5, -5, 5) - PI * r * r) < 1e-12);
+    ck_assert(fabs(gf_fields_disk_rect_area(1, 1, r, 1, 5, -5, 5) - 0.5 * PI * r * r) < 1e-12);
+    ck_assert(fabs(gf_fields_disk_rect_area(1, 1, r, 1, 5, 1, 5) - 0.25 * PI * r * r) < 1e-12);
+    ck_assert(gf_fields_disk_rect_area(1, 1, r, 2, 5, -5, 5) == 0.0);
     unsigned seed = 7;
     for (int k = 0; k < 200; ++k) {
         double xa = 2.0 * unif(&seed) - 0.3, ya = 2.0 * unif(&seed) - 0.3;
         double xb = xa + 1.5 * unif(&seed), yb = ya + 1.5 * unif(&seed);
-        double exact = gf_disk_rect_area(1, 1, r, xa, xb, ya, yb);
+        double exact = gf_fields_disk_rect_area(1, 1, r, xa, xb, ya, yb);
         double quad = strip_area(1, 1, r, xa, xb, ya, yb);
         ck_assert_msg(fabs(exact - quad) < 2e-6, "rect [%g %g]x[%g %g]: %g vs quadrature %g", xa, xb, ya, yb, exact,
                       quad);
@@ -93,7 +93,8 @@ START_TEST(test_lattice_solid_fraction)
         y[k] = (float)(0.8 + k / NX);   /* rows straddle the cell rows */
         z[k] = 0.0f; d[k] = 1.0f;
     }
-    ck_assert_int_eq(gf_dem_set_particles(g.d, NX * NY, x, y, z, z, NULL, d, 1e-4f, NULL), GF_OK);
+    ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = NX * NY, .x = x, .y = y, .vx = z,
+            .vy = z, .d = d, .max_overlap = 1e-4f }), NULL), GF_OK);
     ck_assert_int_eq(gf_dem_step(g.d, 0), GF_OK);
     int added = 0;
     ck_assert_int_eq(gf_fields_sample(g.f, g.d, &added), GF_OK);
@@ -103,7 +104,7 @@ START_TEST(test_lattice_solid_fraction)
     int checked = 0;
     for (int iy = 1; iy < NY - 1; ++iy)
         for (int ix = 0; ix < NX; ++ix) {
-            gf_field_cell c;
+            gf_fields_cell_values c;
             ck_assert_int_eq(gf_fields_cell(g.f, 0, ix, iy, &c), GF_OK);
             ck_assert_msg(fabs(c.phi / (PI / 4.0) - 1.0) < 0.01, "cell %d %d: phi %g", ix, iy, c.phi);
             checked++;
@@ -127,7 +128,8 @@ static rig random_box(unsigned seed, float vx0, float vy0, double spread, float 
         vy[k] = vy0 + (float)(spread * gauss(&seed));
         if (xs) { xs[k] = vx[k]; ys[k] = vy[k]; }
     }
-    ck_assert_int_eq(gf_dem_set_particles(g.d, 300, x, y, vx, vy, NULL, d, 0.0f, NULL), GF_OK);
+    ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = 300, .x = x, .y = y, .vx = vx, .vy = vy,
+            .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
     ck_assert_int_eq(gf_dem_step(g.d, 0), GF_OK);
     return g;
 }
@@ -144,7 +146,7 @@ START_TEST(test_momentum_sum)
     double cpx = 0.0, cpy = 0.0, cm = 0.0;
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
-            gf_field_cell c;
+            gf_fields_cell_values c;
             gf_fields_cell(g.f, 0, ix, iy, &c);
             cpx += c.mass * c.vx; cpy += c.mass * c.vy; cm += c.mass;
         }
@@ -162,7 +164,7 @@ START_TEST(test_uniform_translation)
     int occupied = 0;
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
-            gf_field_cell c;
+            gf_fields_cell_values c;
             gf_fields_cell(g.f, 0, ix, iy, &c);
             if (c.mass < 1e-3) continue;
             occupied++;
@@ -195,9 +197,10 @@ START_TEST(test_maxwellian_temperature)
             vx[k] = (float)(sigma * gauss(&seed));
             vy[k] = (float)(sigma * gauss(&seed));
         }
-        ck_assert_int_eq(gf_dem_set_particles(g.d, 300, x, y, vx, vy, NULL, d, 0.0f, NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = 300, .x = x, .y = y, .vx = vx,
+                .vy = vy, .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
         ck_assert_int_eq(gf_fields_sample(g.f, g.d, NULL), GF_OK);
-        gf_field_cell c;
+        gf_fields_cell_values c;
         gf_fields_cell(g.f, 0, 0, 0, &c);
         T += c.T / R;
         drop(&g);
@@ -250,9 +253,9 @@ END_TEST
  * how the bed came to rest), and the side walls push equally hard. */
 START_TEST(test_floor_carries_weight)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = 200; s.width = 20.0;
-    s.drive = GF_DRIVE_NONE;
+    s.drive = GF_SCENE_DRIVE_NONE;
     s.settle_time = 0.0;
     rig g = make(&s);
     ck_assert_int_eq(gf_dem_place_lattice(g.d), GF_OK);
@@ -265,13 +268,13 @@ START_TEST(test_floor_carries_weight)
     double F = 0.0, side = 0.0, lift = 0.0;
     for (int q = 0; q < k.nx; ++q) {
         double fn, ft;
-        gf_fields_wall(g.f, 0, GF_FW_FLOOR, q, &fn, &ft);
+        gf_fields_wall(g.f, 0, GF_FIELDS_WALL_FLOOR, q, &fn, &ft);
         F += fn;
     }
     for (int q = 0; q < k.ny; ++q) {
         double fl, fr, tl, tr;
-        gf_fields_wall(g.f, 0, GF_FW_LEFT, q, &fl, &tl);
-        gf_fields_wall(g.f, 0, GF_FW_RIGHT, q, &fr, &tr);
+        gf_fields_wall(g.f, 0, GF_FIELDS_WALL_LEFT, q, &fl, &tl);
+        gf_fields_wall(g.f, 0, GF_FIELDS_WALL_RIGHT, q, &fr, &tr);
         side += fl - fr;
         lift += tl - tr;   /* tangents: +y on the left wall, -y on the right */
     }
@@ -295,16 +298,17 @@ START_TEST(test_sample_cell_areas)
         gf_scene s = box(1, 10.0, 10.0, cells[g2], 0.8, 1.2);
         rig g = make(&s);
         float x = 4.3f, y = 5.7f, vx = 0.0f, vy = 0.0f, d = 1.17f;
-        ck_assert_int_eq(gf_dem_set_particles(g.d, 1, &x, &y, &vx, &vy, NULL, &d, 0.0f, NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx,
+                .vy = &vy, .d = &d, .max_overlap = 0.0f }), NULL), GF_OK);
         ck_assert_int_eq(gf_fields_sample(g.f, g.d, NULL), GF_OK);
         gf_fields_dims k = gf_fields_get_dims(g.f);
         double total = 0.0;
         for (int iy = 0; iy < k.ny; ++iy)
             for (int ix = 0; ix < k.nx; ++ix) {
-                gf_field_cell c;
+                gf_fields_cell_values c;
                 gf_fields_cell(g.f, 0, ix, iy, &c);
                 double a = c.phi * k.cx * k.cy;
-                double e = gf_disk_rect_area(x, y, 0.5 * d, ix * k.cx, (ix + 1) * k.cx, iy * k.cy, (iy + 1) * k.cy);
+                double e = gf_fields_disk_rect_area(x, y, 0.5 * d, ix * k.cx, (ix + 1) * k.cx, iy * k.cy, (iy + 1) * k.cy);
                 ck_assert_msg(fabs(a - e) < 1e-7, "cell %g: (%d, %d) area %.9g, exact %.9g", k.cx, ix, iy, a, e);
                 total += a;
             }
@@ -327,7 +331,8 @@ START_TEST(test_collision_dissipation)
         rig g = make(&s);
         float x[2] = { 9.0f, 10.05f }, y[2] = { 10.0f, oblique ? 10.4f : 10.0f };
         float vx[2] = { 0.5f, -0.5f }, vy[2] = { 0.0f, 0.0f }, d[2] = { 1.0f, 1.0f };
-        ck_assert_int_eq(gf_dem_set_particles(g.d, 2, x, y, vx, vy, NULL, d, 0.0f, NULL), GF_OK);
+        ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = 2, .x = x, .y = y, .vx = vx,
+                .vy = vy, .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
         ck_assert_int_eq(gf_dem_step(g.d, 0), GF_OK);
         gf_dem_stats a = gf_dem_get_stats(g.d);
         const int steps = 4000;
@@ -340,7 +345,7 @@ START_TEST(test_collision_dissipation)
         double P = 0.0;   /* mean dissipated power over the samples */
         for (int iy = 0; iy < k.ny; ++iy)
             for (int ix = 0; ix < k.nx; ++ix) {
-                gf_field_cell c;
+                gf_fields_cell_values c;
                 gf_fields_cell(g.f, 0, ix, iy, &c);
                 P += c.diss * k.cx * k.cy;
             }
@@ -369,10 +374,12 @@ START_TEST(test_add_cells)
         phi[c] = 0.1f + 0.015f * c; vx[c] = 0.01f * c - 0.2f; vz[c] = 0.3f - 0.02f * c;
         sxx[c] = 2.0f + c; sxy[c] = -0.5f * c; syy[c] = 3.0f - c;
     }
-    ck_assert_int_eq(gf_fields_add_cells(f, 0, 1.5, phi, vx, vz, sxx, sxy, syy), GF_OK);
-    ck_assert_int_eq(gf_fields_add_cells(f, 0, 1.5, phi, vx, vz, sxx, sxy, syy), GF_OK);
+    ck_assert_int_eq(gf_fields_add_cells(f, 0, (&(gf_fields_cells_desc){ .rho_s = 1.5, .phi = phi, .vx = vx, .vz = vz,
+            .sxx = sxx, .sxy = sxy, .syy = syy })), GF_OK);
+    ck_assert_int_eq(gf_fields_add_cells(f, 0, (&(gf_fields_cells_desc){ .rho_s = 1.5, .phi = phi, .vx = vx, .vz = vz,
+            .sxx = sxx, .sxy = sxy, .syy = syy })), GF_OK);
     for (int c = 0; c < 48; ++c) {
-        gf_field_cell q;
+        gf_fields_cell_values q;
         gf_fields_cell(f, 0, c % k.nx, c / k.nx, &q);
         ck_assert(fabs(q.phi - phi[c]) < 1e-6 && fabs(q.vx - vx[c]) < 1e-6 && fabs(q.vy - vz[c]) < 1e-6);
         ck_assert(fabs(q.sxx - sxx[c]) < 1e-5 && fabs(q.sxy - sxy[c]) < 1e-5 && fabs(q.syy - syy[c]) < 1e-5);
@@ -380,9 +387,11 @@ START_TEST(test_add_cells)
     }
     ck_assert_int_eq(gf_fields_samples(f, 0), 2);
     phi[7] = NAN;
-    ck_assert_int_eq(gf_fields_add_cells(f, 0, 1.5, phi, vx, vz, NULL, NULL, NULL), GF_ERR_NANINF);
+    ck_assert_int_eq(gf_fields_add_cells(f, 0, (&(gf_fields_cells_desc){ .rho_s = 1.5, .phi = phi, .vx = vx,
+            .vz = vz })), GF_ERR_NANINF);
     ck_assert_int_eq(gf_fields_samples(f, 0), 2);   /* nothing added */
-    ck_assert_int_eq(gf_fields_add_cells(f, 1, 1.5, phi, vx, vz, NULL, NULL, NULL), GF_ERR_ARG);  /* one frame only */
+    ck_assert_int_eq(gf_fields_add_cells(f, 1, (&(gf_fields_cells_desc){ .rho_s = 1.5, .phi = phi, .vx = vx,
+            .vz = vz })), GF_ERR_ARG);  /* one frame only */
     free(b);
 }
 END_TEST
@@ -407,7 +416,8 @@ START_TEST(test_nonsquare_cells_phi)
     const int cix[N - 1] = { 0, 1, 1, 2, 1 }, ciy[N - 1] = { 0, 0, 0, 1, 2 };
     float x[N] = { 0.8f, 2.2f, 2.8f, 4.2f, 2.5f, 1.9f }, y[N] = { 1.1f, 0.8f, 1.45f, 2.9f, 5.0f, 7.0f };
     float v[N] = { 0 }, d[N] = { 1.2f, 0.8f, 0.9f, 1.1f, 1.0f, 1.2f };
-    ck_assert_int_eq(gf_dem_set_particles(g.d, N, x, y, v, v, NULL, d, 0.0f, NULL), GF_OK);
+    ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = N, .x = x, .y = y, .vx = v, .vy = v,
+            .d = d, .max_overlap = 0.0f }), NULL), GF_OK);
     ck_assert_int_eq(gf_fields_sample(g.f, g.d, NULL), GF_OK);
     const double A = k.cx * k.cy;
     double expect[3 * 4] = { 0 }, disks = 0.0;
@@ -426,7 +436,7 @@ START_TEST(test_nonsquare_cells_phi)
     double total = 0.0;
     for (int iy = 0; iy < 4; ++iy)
         for (int ix = 0; ix < 3; ++ix) {
-            gf_field_cell c;
+            gf_fields_cell_values c;
             ck_assert_int_eq(gf_fields_cell(g.f, 0, ix, iy, &c), GF_OK);
             ck_assert_msg(fabs(c.phi - expect[iy * 3 + ix]) < 1e-6, "cell %d %d: phi %.9g, expected %.9g", ix, iy, c.phi,
                           expect[iy * 3 + ix]);
@@ -452,7 +462,8 @@ START_TEST(test_contact_point_unequal)
     const double l0 = 0.98, ux = 0.8, uy = 0.6;
     float x[2] = { 4.6f, (float)(4.6 + l0 * ux) }, y[2] = { 5.7f, (float)(5.7 + l0 * uy) };
     float v[2] = { 0.0f, 0.0f }, d[2] = { 0.8f, 1.2f };
-    ck_assert_int_eq(gf_dem_set_particles(g.d, 2, x, y, v, v, NULL, d, 0.05f, NULL), GF_OK);
+    ck_assert_int_eq(gf_dem_set_particles(g.d, (&(gf_dem_particles_desc){ .n = 2, .x = x, .y = y, .vx = v, .vy = v,
+            .d = d, .max_overlap = 0.05f }), NULL), GF_OK);
     ck_assert_int_eq(gf_dem_step(g.d, 0), GF_OK);
     ck_assert_int_eq(gf_dem_get_stats(g.d).contacts, 1);
     ck_assert_int_eq(gf_fields_sample(g.f, g.d, NULL), GF_OK);
@@ -476,7 +487,7 @@ START_TEST(test_contact_point_unequal)
     double txx = 0.0, txy = 0.0, tyy = 0.0;
     for (int iy = 0; iy < k.ny; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {
-            gf_field_cell c;
+            gf_fields_cell_values c;
             ck_assert_int_eq(gf_fields_cell(g.f, 0, ix, iy, &c), GF_OK);
             txx += c.sxx; txy += c.sxy; tyy += c.syy;
             if (ix == 4 && iy == 5) {
@@ -496,21 +507,21 @@ END_TEST
 
 START_TEST(test_bad_grid)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.cell = 0.1 * s.diameter_min;          /* finer than a quarter of the smallest disk */
-    gf_scene_issue is;
+    gf_fault is;
     ck_assert_int_eq(gf_scene_check(&s, &is), GF_ERR_ARG);
     ck_assert_str_eq(is.key, "grid.cell");
     ck_assert_uint_eq(gf_fields_bytes(&s), 0);
     char buf[256];
     gf_fields *f;
     ck_assert_int_eq(gf_fields_init(&f, &s, buf, sizeof buf), GF_ERR_ARG);
-    s = gf_scene_default();
+    s = gf_scene_defaults();
     s.frames_per_cycle = 0;
     ck_assert_int_eq(gf_scene_check(&s, &is), GF_ERR_ARG);
     ck_assert_str_eq(is.key, "run.frames_per_cycle");
     ck_assert_uint_eq(gf_fields_bytes(&s), 0);
-    s = gf_scene_default();
+    s = gf_scene_defaults();
     ck_assert_int_eq(gf_fields_init(&f, &s, buf, sizeof buf), GF_ERR_CAPACITY);  /* buffer too small */
 }
 END_TEST

@@ -73,7 +73,7 @@ static double project(const gf_hydro *h, const float *mx, const float *mz)
 
 static gf_hydro_config wave_config(gf_hydro_scheme scheme)
 {
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     c.nx = 16; c.nz = 16; c.width = 16.0; c.height = 16.0;
     c.p0 = 0.0; c.c = 0.0;            /* constant eta = eta0, no pressure */
     c.eta0 = 0.5; c.zeta0 = 0.3; c.rho_s = 1.0; c.g = 0.0;
@@ -165,7 +165,7 @@ END_TEST
  * of the exact hydrostatic profile in every cell the bed fills. */
 START_TEST(test_default_budget_settles)
 {
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     c.p0 = 1.0; c.rho_c = 1.0; c.c = 0.1; c.eta0 = 0.1; c.zeta0 = 0.1; c.g = 1.0; c.rho_s = 1.0;
     c.viscous_scheme = GF_HYDRO_RKL2;
     c.width = c.nx * 0.2; c.height = c.nz * 0.2;
@@ -239,14 +239,14 @@ END_TEST
 
 /* ------------------------------------------------------ hydrostatic column */
 
-/* The exact profile: tools/hydro_ref.h. */
+/* The exact profile: tools/drivers/hydro_ref.h. */
 
 /* Closed column of 64 cells (two wide, free-slip sides) from a uniform
  * start, damped by viscosity to rest: the profile matches the implicit
  * solution with the same mass within 1 % in every cell (measured: 0.01 %). */
 START_TEST(test_hydrostatic_column)
 {
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     c.nx = 2; c.nz = 64; c.width = 20.0; c.height = 6.0;
     c.p0 = 1.0; c.rho_c = 1.0; c.c = 0.1; c.eta0 = 0.3; c.zeta0 = 0.3; c.rho_s = 1.0; c.g = 1.0;
     c.wall[GF_HYDRO_LEFT] = c.wall[GF_HYDRO_RIGHT] = GF_HYDRO_FREESLIP;
@@ -301,7 +301,7 @@ START_TEST(test_channel_flow)
 {
     const channel q = { 0.3, 0.55, 1.0, 0.5, 1.0, 1.0 };
     for (int scheme = 0; scheme < 2; ++scheme) {
-        gf_hydro_config c = gf_hydro_default_config();
+        gf_hydro_config c = gf_hydro_config_defaults();
         c.nx = 2; c.nz = 48; c.width = 2.0; c.height = q.H;
         c.periodic_x = 1; c.lid = 1;
         c.p0 = 0.0; c.g = 0.0; c.g_x = 1.0; c.rho_s = 1.0;
@@ -340,7 +340,7 @@ END_TEST
  * the peak on 32 cells (measured: 0.07 %). */
 START_TEST(test_navier_slip)
 {
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     const double H = 1.0, L = 0.1, eta = 2.0, rho = 0.5;
     c.nx = 2; c.nz = 32; c.width = 2.0; c.height = H;
     c.periodic_x = 1; c.lid = 1;
@@ -373,7 +373,7 @@ START_TEST(test_rkl2_against_plain)
     float prof[2][48];
     long evals[2];
     for (int scheme = 0; scheme < 2; ++scheme) {
-        gf_hydro_config c = gf_hydro_default_config();
+        gf_hydro_config c = gf_hydro_config_defaults();
         c.nx = 2; c.nz = 48; c.width = 2.0; c.height = q.H;
         c.periodic_x = 1; c.lid = 1;
         c.p0 = 0.0; c.g = 0.0; c.g_x = 1.0; c.rho_s = 1.0;
@@ -414,9 +414,9 @@ static double bed(double z, const void *p)
  * flux differences cancel exactly). */
 START_TEST(test_mass_conservation)
 {
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     c.nx = 32; c.nz = 32; c.width = 32.0; c.height = 32.0; c.lid = 1;
-    c.drive = GF_DRIVE_HORIZONTAL; c.gamma = 1.0; c.period = 7.0;
+    c.drive = GF_SCENE_DRIVE_HORIZONTAL; c.gamma = 1.0; c.period = 7.0;
     c.advection = 1; c.noise = 0.02; c.seed = 99;
     hydro_rig r = make_hydro(&c);
     set_profile(&r, bed, NULL);
@@ -453,13 +453,13 @@ static double stiff_rho(double z, const void *p)
 
 static gf_hydro_config stiff_config(gf_hydro_scheme scheme, double cfl)
 {
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     c.nx = 16; c.nz = 16; c.width = 16.0; c.height = 16.0; c.lid = 1;
     c.p0 = STIFF_P0; c.rho_c = 0.85;
     /* eta from 1e-6 (u = 0) to 1e4 (u = 0.999): ten decades */
     c.eta0 = 1e-6; c.zeta0 = 1e-6; c.c = log(1e10) / (1.0 / (1.0 - STIFF_U0) - 1.0);
     c.eta_max = 1e5; c.rho_max_frac = 0.9995;
-    c.drive = GF_DRIVE_HORIZONTAL; c.gamma = 0.5; c.period = 1.0;
+    c.drive = GF_SCENE_DRIVE_HORIZONTAL; c.gamma = 0.5; c.period = 1.0;
     c.viscous_scheme = scheme; c.cfl = cfl;
     return c;
 }
@@ -828,11 +828,11 @@ START_TEST(test_walls_in_lab)
 {
     for (int run = 0; run < 3; ++run) {
         const int lab = run > 0;
-        gf_hydro_config c = gf_hydro_default_config();
+        gf_hydro_config c = gf_hydro_config_defaults();
         c.nx = 2; c.nz = 16; c.width = 2.0; c.height = 4.0;
         c.periodic_x = 1; c.lid = 1; c.walls_in_lab = lab;
         c.p0 = 0.0; c.g = 1.0; c.rho_s = 1.0; c.c = 0.0; c.eta0 = 0.5; c.zeta0 = 0.0;
-        c.drive = GF_DRIVE_HORIZONTAL; c.gamma = 1.0; c.period = 2.0; c.phase = -0.5 * PI;
+        c.drive = GF_SCENE_DRIVE_HORIZONTAL; c.gamma = 1.0; c.period = 2.0; c.phase = -0.5 * PI;
         c.viscous_scheme = run == 2 ? GF_HYDRO_PLAIN : GF_HYDRO_RKL2;
         hydro_rig r = make_hydro(&c);
         set_uniform(&r, 0.6f);
@@ -853,53 +853,53 @@ END_TEST
 
 START_TEST(test_bad_config)
 {
-    const char *key = NULL;
-    gf_hydro_config c = gf_hydro_default_config();
-    ck_assert_int_eq(gf_hydro_check(&c, &key), GF_OK);
-    ck_assert_ptr_null(key);
+    gf_fault f;
+    gf_hydro_config c = gf_hydro_config_defaults();
+    ck_assert_int_eq(gf_hydro_check(&c, &f), GF_OK);
+    ck_assert_ptr_null(f.key);
     gf_hydro_config b;
     b = c; b.nx = 1;
-    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "nx");
+    ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "nx"); ck_assert_str_eq(f.accepted, "an integer in 2 .. 16384");
     ck_assert_uint_eq(gf_hydro_bytes(&b), 0);
     b = c; b.nz = 0;
-    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "nz");
+    ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "nz");
     b = c; b.rho_c = 0.0;
-    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "rho_c");
+    ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "rho_c");
     b = c; b.rho_c = -0.5;
-    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "rho_c");
+    ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "rho_c");
     b = c; b.eta0 = -1e-3;
-    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "eta0");
+    ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "eta0");
     b = c; b.zeta0 = NAN;
-    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "zeta0");
+    ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "zeta0");
     b = c; b.rho_max_frac = 1.0;
-    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "rho_max_frac");
+    ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "rho_max_frac");
     b = c; b.rho_max_frac = 0.0;
-    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "rho_max_frac");
+    ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "rho_max_frac");
     b = c; b.cfl = 1.5;
-    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "cfl");
+    ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "cfl");
     /* allow_unstable lifts the cap to GF_HYDRO_CFL_UNSTABLE_MAX, no further */
     b = c; b.cfl = 1.5; b.allow_unstable = 1;
-    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_OK);
+    ck_assert_int_eq(gf_hydro_check(&b, &f), GF_OK);
     b.cfl = 2.0 * GF_HYDRO_CFL_UNSTABLE_MAX;
-    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "cfl");
+    ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "cfl");
     b = c; b.allow_unstable = 2;
-    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "allow_unstable");
+    ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "allow_unstable");
     b = c; b.rho_floor = 0.0;
-    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "rho_floor");
+    ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "rho_floor");
     b = c; b.eta_max = 0.0;
-    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "eta_max");
+    ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "eta_max");
     b = c; b.width = INFINITY;
-    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "width");
-    b = c; b.drive = (gf_drive_mode)7;
-    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "drive");
+    ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "width");
+    b = c; b.drive = (gf_scene_drive)7;
+    ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "drive");
     b = c; b.wall[GF_HYDRO_RIGHT] = (gf_hydro_wall)9;
-    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "wall[2]");
+    ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "wall[2]");
     b = c; b.slip[GF_HYDRO_LID] = -1.0;
-    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "slip[3]");
+    ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "slip[3]");
     b = c; b.viscous_scheme = (gf_hydro_scheme)3;
-    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "viscous_scheme");
+    ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "viscous_scheme");
     b = c; b.noise = -1.0;
-    ck_assert_int_eq(gf_hydro_check(&b, &key), GF_ERR_ARG); ck_assert_str_eq(key, "noise");
+    ck_assert_int_eq(gf_hydro_check(&b, &f), GF_ERR_ARG); ck_assert_str_eq(f.key, "noise");
     /* init refuses the same configurations, and a short buffer */
     gf_hydro *h;
     char small[256];

@@ -164,9 +164,9 @@ static const char *snap_diff(const dem_snap *a, const dem_snap *b)
  * with friction, springs on the floor and between disks */
 static gf_scene bed_scene(void)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = 300;
-    s.drive = GF_DRIVE_NONE;
+    s.drive = GF_SCENE_DRIVE_NONE;
     s.settle_time = 0.0;
     s.lattice_spacing = 1.21;   /* rows close together: a bed within 30000 steps */
     s.lattice_jitter = 0.002;
@@ -313,7 +313,7 @@ END_TEST
 START_TEST(test_dem_undoes_capacity)
 {
     const int workers = 1 + _i;
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = 300;
     s.neighbors = 4;
     s.lattice_spacing = 1.6;
@@ -374,19 +374,23 @@ START_TEST(test_dem_set_particles_keeps_state)
     for (int c = 0; c < 6; ++c) {
         float keep = cols[c][5];
         cols[c][5] = c % 2 ? INFINITY : NAN;
-        int bad[2];
-        ck_assert_int_eq(gf_dem_set_particles(a.d, n, x, y, vx, vy, w, dia, 0.5f, bad), GF_ERR_NANINF);
-        ck_assert_int_eq(bad[0], 5);
+        gf_fault bad;
+        ck_assert_int_eq(gf_dem_set_particles(a.d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx,
+                .vy = vy, .w = w, .d = dia, .max_overlap = 0.5f }), &bad), GF_ERR_NANINF);
+        ck_assert_int_eq(bad.index, 5);
+        ck_assert_str_eq(bad.key, names[c]);
         ASSERT_INTACT(a.d, before, names[c]);
         cols[c][5] = keep;
     }
     /* an overlap is found after the list is built: the old state comes back */
     x[9] = x[10];
     y[9] = y[10] + 0.5f;   /* above it, inside the container, overlapping by 0.3 at least */
-    int bad[2];
-    gf_status st = gf_dem_set_particles(a.d, n, x, y, vx, vy, w, dia, 0.01f, bad);
-    ck_assert_msg(st == GF_ERR_OVERLAP, "status %s, particle %d (x %g y %g d %g)", gf_status_str(st), bad[0], bad[0] >= 0 ? x[bad[0]] : 0.0, bad[0] >= 0 ? y[bad[0]] : 0.0, bad[0] >= 0 ? dia[bad[0]] : 0.0);
-    ck_assert(bad[0] == 9 || bad[1] == 9);
+    gf_fault bad;
+    gf_status st = gf_dem_set_particles(a.d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx, .vy = vy,
+            .w = w, .d = dia, .max_overlap = 0.01f }), &bad);
+    ck_assert_msg(st == GF_ERR_OVERLAP, "status %s, particle %ld (x %g y %g d %g)", gf_status_str(st), bad.index, bad.index >= 0 ? x[bad.index] : 0.0, bad.index >= 0 ? y[bad.index] : 0.0, bad.index >= 0 ? dia[bad.index] : 0.0);
+    ck_assert(bad.index == 9 || bad.other == 9);
+    ck_assert(bad.index < bad.other);
     ASSERT_INTACT(a.d, before, "overlap");
     snap_free(&before);
     free(buf);
@@ -446,7 +450,8 @@ START_TEST(test_fields_refuse_nonfinite)
     for (int arr = 0; arr < 6; ++arr)
         for (int b = 0; b < 3; ++b) {
             c[arr * nc + nc / 2] = bad[b];
-            gf_status st = gf_fields_add_cells(f, 0, 1.27, c, c + nc, c + 2 * nc, c + 3 * nc, c + 4 * nc, c + 5 * nc);
+            gf_status st = gf_fields_add_cells(f, 0, (&(gf_fields_cells_desc){ .rho_s = 1.27, .phi = c, .vx = c + nc,
+                    .vz = c + 2 * nc, .sxx = c + 3 * nc, .sxy = c + 4 * nc, .syy = c + 5 * nc }));
             ck_assert_msg(st == GF_ERR_NANINF, "cell array %d = %g: status %s", arr, (double)bad[b], gf_status_str(st));
             ck_assert_msg(same(before, gf_fields_sums(f), sizeof(int64_t) * ns), "cell array %d: the sums changed", arr);
             c[arr * nc + nc / 2] = arr == 0 ? 0.5f : 0.0f;
@@ -511,9 +516,9 @@ static void hsnap_free(hsnap *s) { free(s->rho); free(s->vx); free(s->vz); free(
 
 START_TEST(test_hydro_refuses_nonfinite)
 {
-    gf_hydro_config c = gf_hydro_default_config();
+    gf_hydro_config c = gf_hydro_config_defaults();
     c.nx = 16; c.nz = 20; c.width = 16.0; c.height = 40.0;
-    c.drive = GF_DRIVE_VERTICAL;
+    c.drive = GF_SCENE_DRIVE_VERTICAL;
     size_t nb = gf_hydro_bytes(&c);
     void *buf = malloc(nb), *buf2 = malloc(nb);
     gf_hydro *h, *twin;

@@ -181,7 +181,7 @@ END_TEST
 
 static gf_scene small_scene(void)
 {
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = 300;
     s.width = 20.0;
     s.settle_time = 0.05;
@@ -229,17 +229,18 @@ START_TEST(test_dem_and_fields)
     IN_LIB(ds = gf_dem_get_stats(d));
     IN_LIB(v = gf_dem_get_view(d));
     ck_assert_int_eq(ds.step, settle + 150);
-    gf_field_cell cell;
+    gf_fields_cell_values cell;
     double fn = 0, ft = 0;
     IN_LIB(st = gf_fields_cell(f, -1, 3, 0, &cell));
     ck_assert_int_eq(st, GF_OK);
     ck_assert(cell.mass > 0.0);
-    IN_LIB(st = gf_fields_wall(f, -1, GF_FW_FLOOR, 3, &fn, &ft));
+    IN_LIB(st = gf_fields_wall(f, -1, GF_FIELDS_WALL_FLOOR, 3, &fn, &ft));
     IN_LIB(st = gf_fields_merge(g, f));
     ck_assert_int_eq(st, GF_OK);
     IN_LIB(gf_fields_clear(g));
     /* particles from arrays, good and bad */
-    int n = s.count, bad[2];
+    int n = s.count;
+    gf_fault bad;
     float *a = malloc(sizeof(float) * 6 * (size_t)n);
     float *x = a, *y = a + n, *vx = a + 2 * n, *vy = a + 3 * n, *w = a + 4 * n, *dia = a + 5 * n;
     for (int p = 0; p < n; ++p) {
@@ -247,16 +248,19 @@ START_TEST(test_dem_and_fields)
         x[p] = v.x[k]; y[p] = v.y[k]; vx[p] = v.vx[k]; vy[p] = v.vy[k]; w[p] = gf_dem_view_w(&v, k);
         dia[p] = 2.0f * v.r[k];
     }
-    IN_LIB(st = gf_dem_set_particles(d, n, x, y, vx, vy, w, dia, 0.5f, bad));
+    IN_LIB(st = gf_dem_set_particles(d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx, .vy = vy, .w = w,
+            .d = dia, .max_overlap = 0.5f }), &bad));
     ck_assert_int_eq(st, GF_OK);
     IN_LIB(st = gf_dem_step_threads(d, 30, TEAM));
     ck_assert_int_eq(st, GF_OK);
     x[7] = NAN;
-    IN_LIB(st = gf_dem_set_particles(d, n, x, y, vx, vy, w, dia, 0.5f, bad));
+    IN_LIB(st = gf_dem_set_particles(d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx, .vy = vy, .w = w,
+            .d = dia, .max_overlap = 0.5f }), &bad));
     ck_assert_int_eq(st, GF_ERR_NANINF);
     x[7] = x[8];
     y[7] = y[8];
-    IN_LIB(st = gf_dem_set_particles(d, n, x, y, vx, vy, w, dia, 0.01f, bad));
+    IN_LIB(st = gf_dem_set_particles(d, (&(gf_dem_particles_desc){ .n = n, .x = x, .y = y, .vx = vx, .vy = vy, .w = w,
+            .d = dia, .max_overlap = 0.01f }), &bad));
     ck_assert_int_eq(st, GF_ERR_OVERLAP);
     /* checkpoint, a refused and a good restore, the bounded step */
     size_t nc = 0;
@@ -290,9 +294,9 @@ END_TEST
 START_TEST(test_hydro)
 {
     gf_hydro_config c;
-    IN_LIB(c = gf_hydro_default_config());
+    IN_LIB(c = gf_hydro_config_defaults());
     c.nx = 24; c.nz = 20; c.width = 24.0; c.height = 40.0;
-    c.drive = GF_DRIVE_VERTICAL;
+    c.drive = GF_SCENE_DRIVE_VERTICAL;
     c.viscous_scheme = GF_HYDRO_RKL2;
     c.noise = 0.01;
     gf_status st = GF_OK;
@@ -353,7 +357,7 @@ START_TEST(test_mix)
                 vy[c] = -0.05f * (float)(i - NX / 2);
                 rho[c] = j < 8 ? 0.7f : 0.0f;
             }
-    gf_flow_desc d;
+    gf_mix_flow_desc d;
     memset(&d, 0, sizeof d);
     d.nx = NX; d.ny = NY; d.frames = F; d.cx = 1.0f; d.cy = 1.0f; d.period = 5.0f;
     d.vx = vx; d.vy = vy; d.rho = rho; d.rho_min = 0.05f; d.sample_cell = 2.0f;
@@ -364,7 +368,7 @@ START_TEST(test_mix)
     ck_assert_uint_gt(nb, 0);
     void *buf = malloc(nb);
     gf_mixer *m = NULL;
-    gf_mix_fault w;
+    gf_fault w;
     IN_LIB(st = gf_mix_init(&m, &d, buf, nb, &w));
     ck_assert_int_eq(st, GF_OK);
     double l = 0.0, sg = 0.0;
@@ -372,9 +376,11 @@ START_TEST(test_mix)
     int steps = 0;
     IN_LIB(st = gf_mix_seed(m, x, y, N); steps = gf_mix_steps_per_period(m);
            gf_mix_colour_halves(m, x, y, N, 0, col);
-           st = st != GF_OK ? st : gf_mix_advect(m, x, y, N, 0.0, 3, steps, 1);
+           st = st != GF_OK ? st : gf_mix_advect(m, x, y, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = 3,
+                   .steps = steps, .noise = 1 }));
            st = st != GF_OK ? st : gf_mix_indices(m, x, y, col, N, &l, &sg);
-           st = st != GF_OK ? st : gf_mix_ftle(m, x, y, 50, 0.0, 2, steps, 0.05f, lam);
+           st = st != GF_OK ? st : gf_mix_ftle(m, x, y, 50, (&(gf_mix_ftle_desc){ .t0 = 0.0, .periods = 2,
+                   .steps = steps, .delta = 0.05f }), lam);
            D = gf_mix_enskog_diffusivity(0.6f, 0.01f, 1.0f));
     ck_assert_int_eq(st, GF_OK);
     ck_assert(D > 0.0f);
@@ -395,19 +401,19 @@ START_TEST(test_fits)
         x[i] = 10.0 * i / (N - 1);
         y[i] = 2.5 * exp(-0.7 * x[i]) + 0.3;
         t[i] = pow(10.0, 4.0 * i / (N - 1));
-        rho[i] = gf_knight_rho(t[i], 0.64, 0.07, 0.3, 2.0);
+        rho[i] = gf_compaction_knight_rho(t[i], 0.64, 0.07, 0.3, 2.0);
     }
     /* Levenberg-Marquardt, analytic and by differences */
     xy lc = { x };
-    gf_lm_problem pr = { 3, N, m_exp, 1, y, NULL, &lc };
+    gf_fit_problem pr = { 3, N, m_exp, 1, y, NULL, &lc };
     const double p0[3] = { 1.0, 1.0, 0.0 };
-    gf_lm_result r;
-    gf_lm_options o;
-    IN_LIB(o = gf_lm_default_options());
-    IN_LIB(st = gf_lm_fit(&pr, &o, p0, &r));
+    gf_fit_result r;
+    gf_fit_options o;
+    IN_LIB(o = gf_fit_options_defaults());
+    IN_LIB(st = gf_fit_lm(&pr, &o, p0, &r));
     ck_assert_int_eq(st, GF_OK);
     pr.analytic = 0;
-    IN_LIB(st = gf_lm_fit(&pr, NULL, p0, &r));
+    IN_LIB(st = gf_fit_lm(&pr, NULL, p0, &r));
     ck_assert_int_eq(st, GF_OK);
     double r2 = 0.0;
     IN_LIB(r2 = gf_fit_r2(y, NULL, N, r.ssr));
@@ -416,18 +422,18 @@ START_TEST(test_fits)
     for (int i = 0; i < N; ++i) {
         x[i] = -9.0 + 18.0 * (i % 6) / 5.0;
         z[i] = 1.0 + (i / 6);
-        IN_LIB(v[i] = gf_roll_profile(0.1, 0.4, 0.5, 10.0, x[i], z[i]));
+        IN_LIB(v[i] = gf_fit_roll_profile(0.1, 0.4, 0.5, 10.0, x[i], z[i]));
     }
-    gf_roll_fit rf;
-    IN_LIB(st = gf_fit_roll(x, z, v, NULL, N, 10.0, NULL, &rf));
+    gf_fit_roll_result rf;
+    IN_LIB(st = gf_fit_roll((&(gf_fit_roll_desc){ .x = x, .z = z, .v = v, .n = N, .L = 10.0 }), NULL, &rf));
     ck_assert_int_eq(st, GF_OK);
     /* compaction laws, their fits, the onset, the reduced equation */
     gf_compaction_fit kf, lf;
     gf_compaction_onset on;
-    IN_LIB(st = gf_fit_knight(t, rho, NULL, N, 0.0, NULL, &kf));
+    IN_LIB(st = gf_compaction_fit_knight(t, rho, NULL, N, 0.0, NULL, &kf));
     ck_assert_int_eq(st, GF_OK);
-    for (int i = 0; i < N; ++i) IN_LIB(rho[i] = gf_loglaw_rho(t[i] + 10.0, 0.64, 0.2, 0.5));
-    IN_LIB(st = gf_fit_loglaw(t, rho, NULL, N, 0.0, NULL, &lf));
+    for (int i = 0; i < N; ++i) IN_LIB(rho[i] = gf_compaction_loglaw_rho(t[i] + 10.0, 0.64, 0.2, 0.5));
+    IN_LIB(st = gf_compaction_fit_loglaw(t, rho, NULL, N, 0.0, NULL, &lf));
     ck_assert_int_eq(st, GF_OK);
     IN_LIB(st = gf_compaction_find_onset(t, rho, N, &lf, 1.0, &on));
     const char *txt = NULL;
@@ -435,13 +441,15 @@ START_TEST(test_fits)
     IN_LIB(txt = gf_compaction_issue_describe(kf.issue));
     ck_assert_ptr_nonnull(txt);
     gf_compaction_ode_stats os;
-    IN_LIB(st = gf_compaction_ode(0.1, 1.0, 0.2, GF_COMPACTION_QUADRATURE, 0.0, N, t, out, &os));
+    IN_LIB(st = gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.2,
+            .method = GF_COMPACTION_QUADRATURE, .rtol = 0.0 }), N, t, out, &os));
     ck_assert_int_eq(st, GF_OK);
-    IN_LIB(st = gf_compaction_ode(0.1, 1.0, 0.2, GF_COMPACTION_RK45, 1e-8, N, t, out, &os));
+    IN_LIB(st = gf_compaction_ode((&(gf_compaction_ode_desc){ .delta0 = 0.1, .r = 1.0, .c = 0.2,
+            .method = GF_COMPACTION_RK45, .rtol = 1e-8 }), N, t, out, &os));
     ck_assert_int_eq(st, GF_OK);
     const double rc[3] = { 0.62, 0.64, 0.66 }, cc[3] = { 0.2, 0.25, 0.3 };
-    gf_compaction_ensemble_def def;
-    IN_LIB(def = gf_default_compaction_ensemble_def());
+    gf_compaction_ensemble_desc def;
+    IN_LIB(def = gf_compaction_ensemble_desc_defaults());
     def.n_samples = 3; def.rho_c = rc; def.c = cc;
     IN_LIB(st = gf_compaction_ensemble(&def, N, t, out, sd));
     ck_assert_int_eq(st, GF_OK);
@@ -478,7 +486,7 @@ START_TEST(test_calib)
     ck_assert_int_eq(st, GF_ERR_CAPACITY);
     IN_LIB(st = gf_calib_fit(f, &s, -1, -1, bc, nc, &r));
     ck_assert_int_eq(st, GF_OK);
-    IN_LIB(c = gf_hydro_default_config(); st = gf_calib_to_hydro(&r, &c));
+    IN_LIB(c = gf_hydro_config_defaults(); st = gf_calib_to_hydro(&r, &c));
     free(bc); free(bf); free(bd);
 }
 END_TEST

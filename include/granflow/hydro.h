@@ -99,7 +99,7 @@ typedef enum gf_hydro_scheme {
  *  (zeta + (2 - k) eta) k_x^2 / (rho_s rho). */
 typedef enum gf_hydro_stress { GF_HYDRO_STRESS_PAPER = 0, GF_HYDRO_STRESS_2D = 1 } gf_hydro_stress;
 
-/** Everything the stepper needs; start from gf_hydro_default_config(). */
+/** Everything the stepper needs; start from gf_hydro_config_defaults(). */
 typedef struct gf_hydro_config {
     int nx, nz;            /**< cells across and up, 2 .. 16384 each, nx nz <= 2^24 */
     double width, height;  /**< domain [0, width] x [0, height] (lid or not), > 0 */
@@ -111,7 +111,7 @@ typedef struct gf_hydro_config {
     double g;              /**< gravity along -z, any sign */
     double g_x;            /**< constant body acceleration along +x (a tilt or a
                                 channel's driving), any sign; default 0 */
-    gf_drive_mode drive;   /**< GF_DRIVE_NONE, _VERTICAL or _HORIZONTAL */
+    gf_scene_drive drive;   /**< GF_SCENE_DRIVE_NONE, _VERTICAL or _HORIZONTAL */
     double gamma;          /**< peak drive acceleration over g, >= 0 */
     double period;         /**< drive period, > 0 */
     double phase;          /**< drive phase [rad], default 0 (the form above);
@@ -158,16 +158,17 @@ typedef struct gf_hydro_config {
  *  vshake-like material (p0 1, rho_c 0.85, c 0.15, eta0 = zeta0 = 0.1,
  *  rho_s 4/pi, g 1), drive off (gamma 2, period 7 preset), plain scheme,
  *  cfl 0.8, rho_max_frac 0.999, eta_max 1e6, rho_floor 1e-3, no noise. */
-gf_hydro_config gf_hydro_default_config(void);
+gf_hydro_config gf_hydro_config_defaults(void);
 
 /**
  * Checks every field of a configuration.
- * @param c        the configuration
- * @param bad_key  set to the name of the first offending field ("nx",
- *                 "rho_c", "wall[2]", ...) on failure; may be NULL
+ * @param c      the configuration
+ * @param fault  on failure: the first offending field in key ("nx", "rho_c",
+ *               "wall[2]", ...) and what it accepts ("an integer in 2 ..
+ *               16384"); may be NULL
  * @return GF_OK or GF_ERR_ARG.
  */
-gf_status gf_hydro_check(const gf_hydro_config *c, const char **bad_key);
+gf_status gf_hydro_check(const gf_hydro_config *c, gf_fault *fault);
 
 /** Bytes of caller memory a stepper for @p c needs (0 if @p c is invalid):
  *  about 4 (nx + 3)(nz + 3) bytes times 19 arrays, 25 with RKL2. */

@@ -6,6 +6,7 @@
 #include "dem_internal.h"
 #include "../core/arena.h"
 #include "../core/finite.h"
+#include "../core/fault.h"
 
 static const double GF_PI = 3.14159265358979323846;
 
@@ -39,7 +40,7 @@ static dem_dims dims_of(const gf_scene *s)
     k.cap_pairs = round_up((int)(((long)s->count * s->neighbors + 1) / 2), GF_W) + GF_W;
     double A = gf_scene_amplitude(s);
     k.cell = s->diameter_max + s->skin;
-    double xr = s->width + (s->drive == GF_DRIVE_HORIZONTAL ? 2.0 * A : 0.0);
+    double xr = s->width + (s->drive == GF_SCENE_DRIVE_HORIZONTAL ? 2.0 * A : 0.0);
     double top;
     if (s->height > 0.0) {
         top = s->height;
@@ -47,14 +48,14 @@ static dem_dims dims_of(const gf_scene *s)
         /* open top: an estimate of the bed height; particles above it are
          * clamped into the top row, which costs speed, never correctness */
         top = (double)s->count * s->diameter_max * s->diameter_max / s->width;
-        if (s->placement == GF_PLACE_LATTICE) {
+        if (s->placement == GF_SCENE_PLACE_LATTICE) {
             int cols = lattice_columns(s);
             double rows = ceil((double)s->count / cols);
             if (rows * s->lattice_spacing > top) top = rows * s->lattice_spacing;
         }
         top = 1.1 * top + 4.0 * s->diameter_max;
     }
-    top += (gf_drive_moves_floor(s->drive) ? 2.0 * A : 0.0);
+    top += (gf_scene_drive_moves_floor(s->drive) ? 2.0 * A : 0.0);
     k.y_top = top;
     /* at most 2^16 cells across and 2^24 in all: beyond, positions are
      * clamped into the border cells (correct, only slower) */
@@ -149,16 +150,16 @@ double gf_dem_dt_limit(const gf_scene *s)
     return g > 0.0 && 0.5 / g < lim ? 0.5 / g : lim;
 }
 
-double gf_contact_time(double kn, double gamma_n, double m1, double m2)
+double gf_dem_contact_time(double kn, double gamma_n, double m1, double m2)
 {
     double meff = m2 > 0.0 ? m1 * m2 / (m1 + m2) : m1;
     double w2 = kn / meff - 0.25 * gamma_n * gamma_n;
     return w2 > 0.0 ? GF_PI / sqrt(w2) : INFINITY;
 }
 
-double gf_contact_restitution(double kn, double gamma_n, double m1, double m2)
+double gf_dem_contact_restitution(double kn, double gamma_n, double m1, double m2)
 {
-    double tc = gf_contact_time(kn, gamma_n, m1, m2);
+    double tc = gf_dem_contact_time(kn, gamma_n, m1, m2);
     return isfinite(tc) ? exp(-0.5 * gamma_n * tc) : 0.0;
 }
 
@@ -325,7 +326,7 @@ static void reset_dynamics(gf_dem *d)
 
 gf_status gf_dem_place_lattice(gf_dem *d)
 {
-    if (!d || d->scene.placement != GF_PLACE_LATTICE) return GF_ERR_ARG;
+    if (!d || d->scene.placement != GF_SCENE_PLACE_LATTICE) return GF_ERR_ARG;
     const gf_scene *s = &d->scene;
     const double sp = s->lattice_spacing, j = s->lattice_jitter;
     if (!(s->width >= sp)) return GF_ERR_ARG;
@@ -350,35 +351,39 @@ gf_status gf_dem_place_lattice(gf_dem *d)
     return GF_OK;
 }
 
-gf_status gf_dem_set_particles(gf_dem *d, int n, const float *x, const float *y,
-                               const float *vx, const float *vy, const float *w,
-                               const float *dia, float max_overlap, int bad[2])
+gf_status gf_dem_set_particles(gf_dem *d, const gf_dem_particles_desc *in, gf_fault *fault)
 {
-    if (!d || !x || !y || !vx || !vy || !dia) return GF_ERR_ARG;
-    if (bad) bad[0] = bad[1] = -1;
-    if (n != d->n) return GF_ERR_ARG;
+    gf__fault_clear(fault);
+    if (!in) return gf__fault(fault, GF_ERR_ARG, "particles", -1, -1, "a description of the particles (NULL given)", NULL);
+    const int n = in->n;
+    const float *x = in->x, *y = in->y, *vx = in->vx, *vy = in->vy, *w = in->w, *dia = in->d;
+    const float max_overlap = in->max_overlap;
+    if (!d || !x || !y || !vx || !vy || !dia) {
+        const char *key = !d ? "dem" : !x ? "x" : !y ? "y" : !vx ? "vx" : !vy ? "vy" : "d";
+        return gf__fault(fault, GF_ERR_ARG, key, -1, -1, "an array of n floats (NULL given)", NULL);
+    }
+    if (n != d->n) return gf__fault(fault, GF_ERR_ARG, "n", -1, -1, "the scene's particle count", NULL);
     const gf_scene *s = &d->scene;
     for (int i = 0; i < n; ++i) {
         float wi = w ? w[i] : 0.0f;
         if (!isfinite(x[i]) || !isfinite(y[i]) || !isfinite(vx[i]) || !isfinite(vy[i]) ||
             !isfinite(wi) || !isfinite(dia[i])) {
-            if (bad) bad[0] = i;
-            return GF_ERR_NANINF;
+            const char *key = !isfinite(x[i]) ? "x" : !isfinite(y[i]) ? "y" : !isfinite(vx[i]) ? "vx"
+                            : !isfinite(vy[i]) ? "vy" : !isfinite(wi) ? "w" : "d";
+            return gf__fault(fault, GF_ERR_NANINF, key, i, -1, "finite values", NULL);
         }
         /* an instance without spin (no friction, or no rotation built in)
          * cannot hold one: it would be lost */
-        if (wi != 0.0f && !d->w) {
-            if (bad) bad[0] = i;
-            return GF_ERR_ARG;
-        }
+        if (wi != 0.0f && !d->w)
+            return gf__fault(fault, GF_ERR_ARG, "w", i, -1, "spin 0 (this instance keeps no spins)", NULL);
         float r = 0.5f * dia[i];
         /* diameters within the scene's range keep the cell list valid */
-        if (!(dia[i] >= (float)s->diameter_min * (1.0f - 1e-6f)) ||
-            !(dia[i] <= (float)s->diameter_max * (1.0f + 1e-6f)) || x[i] - r < -max_overlap || x[i] + r > (float)s->width + max_overlap ||
-            y[i] - r < -max_overlap || (s->height > 0.0 && y[i] + r > (float)s->height + max_overlap)) {
-            if (bad) bad[0] = i;
-            return GF_ERR_ARG;
-        }
+        if (!(dia[i] >= (float)s->diameter_min * (1.0f - 1e-6f)) || !(dia[i] <= (float)s->diameter_max * (1.0f + 1e-6f)))
+            return gf__fault(fault, GF_ERR_ARG, "d", i, -1, "diameters in [diameter_min, diameter_max]", NULL);
+        if (x[i] - r < -max_overlap || x[i] + r > (float)s->width + max_overlap)
+            return gf__fault(fault, GF_ERR_ARG, "x", i, -1, "disks within [0, width], max_overlap allowed", NULL);
+        if (y[i] - r < -max_overlap || (s->height > 0.0 && y[i] + r > (float)s->height + max_overlap))
+            return gf__fault(fault, GF_ERR_ARG, "y", i, -1, "disks above the floor (and below the lid), max_overlap allowed", NULL);
     }
     /* overlap check through the solver's own cell list (cells >= d_max + skin);
      * the rebuild renumbers the slots, id[] gives back the caller's numbers.
@@ -395,7 +400,9 @@ gf_status gf_dem_set_particles(gf_dem *d, int n, const float *x, const float *y,
     gf_status st = gf_dem_rebuild(d, 1);
     if (st != GF_OK) {
         gf_dem_undo_restore(d);
-        return st;
+        return st == GF_ERR_CAPACITY ? gf__fault(fault, st, "neighbors", -1, -1,
+                                                 "at most the scene's solver.neighbors neighbours a particle", NULL)
+                                     : st;
     }
     const gf_pairs *P = &d->pairs[d->cur];
     for (int p = 0; p < d->npairs; ++p) {
@@ -404,9 +411,9 @@ gf_status gf_dem_set_particles(gf_dem *d, int n, const float *x, const float *y,
         float ov = gf_dem_r(d, i) + gf_dem_r(d, j) - sqrtf(dx * dx + dy * dy);
         if (ov > max_overlap) {
             int a = d->id[i], b = d->id[j];
-            if (bad) { bad[0] = a < b ? a : b; bad[1] = a < b ? b : a; }
             gf_dem_undo_restore(d);
-            return GF_ERR_OVERLAP;
+            return gf__fault(fault, GF_ERR_OVERLAP, "max_overlap", a < b ? a : b, a < b ? b : a,
+                             "pairs overlapping by at most max_overlap", NULL);
         }
     }
     for (int i = 0; i < n; ++i) {

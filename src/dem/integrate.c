@@ -65,7 +65,7 @@ gf_wall_state gf_dem_walls_at(const gf_dem *d, long step)
     if (d->amp > 0.0f && step > d->settle_steps) {
         uint64_t n = (uint64_t)(step - d->settle_steps);
         int moving = 1;
-        if (d->scene.drive == GF_DRIVE_TAPS) {
+        if (d->scene.drive == GF_SCENE_DRIVE_TAPS) {
             /* one period of motion, then the rest (the floor back at 0),
              * counted in whole steps so that every cycle is
              * gf_scene_cycle_steps long */
@@ -84,17 +84,17 @@ gf_wall_state gf_dem_walls_at(const gf_dem *d, long step)
             vel = d->amp_w * sn;
         }
     }
-    ws.moving_vertical = gf_drive_moves_floor(d->scene.drive);
+    ws.moving_vertical = gf_scene_drive_moves_floor(d->scene.drive);
     ws.floor_y = 0.0f;
     ws.lid_y = d->lid_y;
     ws.left_x = 0.0f;
     ws.right_x = d->width;
     ws.vx = ws.vy = 0.0f;
-    if (gf_drive_moves_floor(d->scene.drive)) {
+    if (gf_scene_drive_moves_floor(d->scene.drive)) {
         ws.floor_y = off;
         ws.lid_y = d->lid_y + off;
         ws.vy = vel;
-    } else if (d->scene.drive == GF_DRIVE_HORIZONTAL) {
+    } else if (d->scene.drive == GF_SCENE_DRIVE_HORIZONTAL) {
         ws.left_x = off;
         ws.right_x = d->width + off;
         ws.vx = vel;

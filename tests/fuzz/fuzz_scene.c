@@ -1,5 +1,5 @@
 /*
- * Fuzz target of the scene reader (tools/scene_io.c, scene_parse and
+ * Fuzz target of the scene reader (tools/formats/scene_io.c, scene_parse and
  * scene_parse_hydro). Input: a scene file; after a line "%%" the rest are
  * --set assignments, one a line. Both modes (particle and hydrodynamic runs)
  * read every input. Properties checked beyond "no crash, no undefined
@@ -43,7 +43,7 @@ static void one_mode(parse_fn parse, const char *mode, const char *text, char *c
         scene_free(&sf);
         return;
     }
-    gf_scene_issue is;
+    gf_fault is;
     FUZZ_REQUIRE(gf_scene_check(&sf.s, &is) == GF_OK, "%s: accepted scene fails gf_scene_check at %s", mode, is.key);
     (void)gf_dem_bytes(&sf.s);
     (void)gf_fields_bytes(&sf.s);

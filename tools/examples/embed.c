@@ -43,17 +43,17 @@ static double com_height(const gf_dem_view *v, double *mass)
 int main(void)
 {
     printf("embed: granflow %s (SIMD %s)\n", gf_version(), gf_simd_level());
-    gf_scene s = gf_scene_default();
+    gf_scene s = gf_scene_defaults();
     s.count = 48;
     s.diameter_min = s.diameter_max = 1.0; /* a tenth of a diameter above the floor: no disk lands */
     s.width = 10.0;
-    s.drive = GF_DRIVE_NONE;
+    s.drive = GF_SCENE_DRIVE_NONE;
 #if !GF_HAVE_FRICTION
     s.mu = 0.0; /* a build without friction takes frictionless scenes only */
     s.kt = 0.0;
     s.gamma_t = 0.0;
 #endif
-    gf_scene_issue issue;
+    gf_fault issue;
     if (gf_scene_check(&s, &issue) != GF_OK) {
         fprintf(stderr, "embed: scene rejected at %s (%s)\n", issue.key, issue.accepted);
         return 1;

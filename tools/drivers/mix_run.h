@@ -1,0 +1,78 @@
+/* The mixing stage on a run's fields: granflow mix and compare-mixers. */
+#ifndef GF_TOOLS_MIX_RUN_H
+#define GF_TOOLS_MIX_RUN_H
+#include <stddef.h>
+#include "args.h"
+
+typedef struct mix_opts {
+    long cycles;          /* periods the tracers are followed */
+    long tracers;
+    long steps;           /* RK4 steps per period (0: from the flow's speed) */
+    long bands;           /* bands of the band pictures */
+    long ftle_periods;    /* 0: cycles */
+    long poincare_periods;
+    long seed;
+    double diffusivity;   /* uniform D; with enskog, a factor on the Enskog D */
+    int enskog;           /* D per cell from phi and T */
+    int measured;         /* D per cell from the grains' own dispersion, times diffusivity (-1: when the run
+                             measured it, else none) */
+    const char *dispersion;  /* --dispersion PATH: the dispersion.csv (or its run directory) to read (NULL: SRC's) */
+    long dpool;           /* cells each side pooled into a cell's dispersion (--dispersion-pool) */
+    long dlag;            /* periods of the displacements D is measured over (--dispersion-lag: 1, 2, 4, 8) */
+    long flow_pairs;      /* tracer pairs that measure the mean flow's own part of the grains' dispersion
+                             (--dispersion-flow-pairs; 0: none taken off) */
+    double pair_r2;       /* not an option: the grains' pairs' mean square distance, from the dispersion */
+    double sample_cell;   /* side of the index's sample cells, in grid cells' x edge (0: 2.5 mean diameters) */
+    double rho_min;       /* solid fraction below which a cell is empty */
+    int average;          /* the cycle-averaged flow instead of the phase frames */
+    int bilinear;         /* GF_MIX_BILINEAR instead of GF_MIX_CONSERVATIVE */
+    int no_project;       /* keep the flow's mean divergence (gf_mix_flow_desc.project off) */
+    int quiet;
+} mix_opts;
+
+typedef struct mix_result {
+    char name[64];
+    int cycles;
+    double period;        /* of one cycle */
+    int cyc_lr, cyc_tb;   /* first cycle with Lacey >= 0.9, -1: never within cycles */
+    double lacey_lr, lacey_tb;  /* at the end */
+    double unmixed;       /* mass fraction of regular seeds */
+    double diffusivity;   /* mean D over the bed */
+    char dsource[32];     /* where D came from: none, uniform, enskog, measured */
+    double seconds;
+    double density_dev[2];  /* tracers against the bed's mass over the sample cells, start and end */
+    long truth_cycles;    /* cycles compared with the particles' own indices (0: none recorded) */
+    double truth_rms[2];  /* rms difference of Lacey, left/right and top/bottom */
+    /* the estimate's own spread, from the two halves in time of the particle run */
+    int halves;           /* 1: the run kept them and both were mixed */
+    double sigma_rms[2];  /* rms over the cycles of |A - B| / 2, the standard error of the whole's Lacey */
+    int cyc_half[2][2];   /* cycles to 0.9 of half A and B, left/right and top/bottom (-1: never) */
+    double sigma_cyc[2];  /* |cA - cB| / 2 (-1: a half never reaches 0.9 where the whole does, or neither) */
+    long field_cycles;    /* particle cycles behind the fields */
+    int noisy;            /* 1: the spread exceeds 0.05 in Lacey or 20 % in cycles */
+    int departs;          /* 1: the tracers depart from the run's own grains by more than 0.05 rms (4+ cycles) */
+    double need_cycles;   /* particle cycles that would bring it within (0: enough) */
+} mix_result;
+
+void mix_opts_default(mix_opts *o);
+/* The mixing options: one table (tools/cli/args.h) that mix, compare-mixers and
+ * envelope append to their own; its keys are MIX_KEY_FIRST and above. */
+enum {
+    MIX_KEY_FIRST = 1000, MIX_CYCLES = MIX_KEY_FIRST, MIX_TRACERS, MIX_DIFFUSIVITY, MIX_DISPERSION, MIX_DPOOL,
+    MIX_DLAG, MIX_FLOW_PAIRS, MIX_FLOW, MIX_STEPS, MIX_SAMPLE_CELL, MIX_RHO_MIN, MIX_BANDS, MIX_FTLE, MIX_POINCARE,
+    MIX_SEED, MIX_INTERP, MIX_NO_PROJECT
+};
+extern const gf_opt MIX_OPTS[];
+/* Sets the mixing option a (a->key >= MIX_KEY_FIRST, its number checked by
+ * the parser): 0, or -1 after printing what is wrong. */
+int mix_set_option(mix_opts *o, const gf_arg *a);
+/* Runs the mixing stage on SRC (a directory of granflow run / ensemble /
+ * hydro, or its .gff) into OUT. 0, or -1 with err. */
+int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *r, char *err, size_t errlen);
+/* The Lacey curves alone, no files: tracers through the flow of ff for
+ * o->cycles periods, curve[2 c] left/right and curve[2 c + 1] top/bottom for
+ * c = 0 .. cycles (2 (cycles + 1) values); *steps_used the RK4 steps per
+ * period taken (may be NULL). 0, or -1 with err. */
+struct fields_file;
+int mix_curve(const struct fields_file *ff, const mix_opts *o, double *curve, int *steps_used, char *err, size_t errlen);
+#endif
