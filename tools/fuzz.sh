@@ -90,7 +90,7 @@ status=0
 failed=()
 for t in "${targets[@]}"; do
     seeds=("$top/tests/fuzz/corpus/$t")
-    [ "$t" = scene ] && seeds+=("$top/scenes")
+    [ "$t" = scene ] && seeds+=("$top/tools/scenes")
     if [ "$canary" = 1 ]; then
         bin=$probe/canary work=$probe/corpus-$t log=$probe/fuzz-$t.log art=$probe/$t-
     else

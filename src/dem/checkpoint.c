@@ -181,6 +181,10 @@ static int scalars_valid(const gf_dem *d, const ck_scalars *c)
     const double fig[] = { c->ke, c->ke_rot, c->com_y, c->total_mass, c->sum_ke, c->sum_com_y, c->max_overlap };
     for (size_t k = 0; k < sizeof fig / sizeof fig[0]; ++k)
         if (!isfinite(fig[k])) return 0;
+    /* the step holds them in float (pairs): within float's range */
+    const double held[] = { c->ke, c->ke_rot, c->com_y, c->sum_ke, c->sum_com_y, c->max_overlap };
+    for (size_t k = 0; k < sizeof held / sizeof held[0]; ++k)
+        if (!(fabs(held[k]) <= (double)FLT_MAX)) return 0;
     /* the team's load balance (neighbor.c, rebalance and cut_bands): shares
      * ascending from 0 to GF_CUT_ONE over the layout's team, directions of
      * -1, 0, 1, a step within the range rebalance keeps, waits counted up */
