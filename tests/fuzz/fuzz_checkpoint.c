@@ -186,6 +186,8 @@ static void write_seeds(const char *dir)
         { "edit-pair-j-ghost", 2, 1, { { F_PJ, 0, 20 + g0, 0 } } },
         { "edit-pair-j-huge", 2, 1, { { F_PJ, 0, 255, 0x7fffffffu } } },
         { "edit-ke-nan", 1, 1, { { F_SCALARS, 15, 19, 0 } } },   /* high half 0xffffffff */
+        /* ke = 1e300: finite, but beyond the float pair the step holds it in */
+        { "edit-ke-beyond-float", 1, 2, { { F_SCALARS, 14, 255, 0x8800759Cu }, { F_SCALARS, 15, 255, 0x7E37E43Cu } } },
         { "edit-step-huge", 1, 2, { { F_SCALARS, 0, 255, 0xfffffff0u }, { F_SCALARS, 1, 255, 0x7fffffffu } } },
         { "edit-cut-step", 2, 1, { { F_SCALARS, 12, 16, 0 } } },
     };
