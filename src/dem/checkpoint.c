@@ -178,10 +178,8 @@ static int scalars_valid(const gf_dem *d, const ck_scalars *c)
      * are beyond any run), the figures finite */
     const int64_t far = (int64_t)1 << 62;
     if (c->step >= far || c->rebuilds >= far || c->contacts < 0) return 0;
-    const double fig[] = { c->ke, c->ke_rot, c->com_y, c->total_mass, c->sum_ke, c->sum_com_y, c->max_overlap };
-    for (size_t k = 0; k < sizeof fig / sizeof fig[0]; ++k)
-        if (!isfinite(fig[k])) return 0;
-    /* the step holds them in float (pairs): within float's range */
+    if (!isfinite(c->total_mass)) return 0;
+    /* the others the step holds in float (pairs): within float's range */
     const double held[] = { c->ke, c->ke_rot, c->com_y, c->sum_ke, c->sum_com_y, c->max_overlap };
     for (size_t k = 0; k < sizeof held / sizeof held[0]; ++k)
         if (!(fabs(held[k]) <= (double)FLT_MAX)) return 0;

@@ -189,9 +189,11 @@ static void force_phase(worker *k, long step, int kick, int drift, int par, int 
     if (kick || drift) { gf_pstate s = k->cur; k->cur = k->nxt; k->nxt = s; }
 }
 
-gf_status gf_dem_team_begin(gf_dem *d, int nthreads)
+/* The team of a call: barrier, size and the flags the workers decide from;
+ * the undo copy is the caller's (gf_dem_team_begin takes one, the carry-on
+ * of a call keeps the call's). */
+static void team_setup(gf_dem *d, int nthreads)
 {
-    if (!d || nthreads < 1 || nthreads > GF_MAX_THREADS) return GF_ERR_ARG;
     for (int t = 0; t < nthreads; ++t) atomic_store(&d->barrier.epoch[t].v, 0);
     d->barrier.n = nthreads;
     d->barrier.yield = NULL;
@@ -203,6 +205,12 @@ gf_status gf_dem_team_begin(gf_dem *d, int nthreads)
     d->team_may_leave = 0;
     d->team_left = 0;
     atomic_store(&d->fail, GF_OK);
+}
+
+gf_status gf_dem_team_begin(gf_dem *d, int nthreads)
+{
+    if (!d || nthreads < 1 || nthreads > GF_MAX_THREADS) return GF_ERR_ARG;
+    team_setup(d, nthreads);
     /* the state as the call begins, put back if the call fails; a state
      * that is not finite is refused before anything changes */
     d->undo.refused = gf_dem_undo_save(d);
@@ -292,16 +300,7 @@ done:
 gf_status gf_dem_team_carry_on(gf_dem *d, long nsteps)
 {
     if (!d || nsteps < 0) return GF_ERR_ARG;
-    atomic_store(&d->barrier.epoch[0].v, 0);
-    d->barrier.n = 1;
-    d->barrier.yield = NULL;
-    d->team = 1;
-    d->team_forces_valid = d->forces_valid;
-    d->team_need_rebuild = d->need_rebuild;
-    d->team_relayout = d->seg_team != 1;
-    d->team_may_leave = 0;
-    d->team_left = 0;
-    atomic_store(&d->fail, GF_OK);
+    team_setup(d, 1);
     return gf_dem_step_worker(d, nsteps, 0, 1);
 }
 
