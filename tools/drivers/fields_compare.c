@@ -129,11 +129,10 @@ static int picture(const gf_fields *a, const gf_fields *b, int q, int rows, cons
     const int gw = tiles * tw + (tiles - 2) * gx + gavg, gh = 2 * th + gy;
     const int bars = 2 * 96;
     int W = ml + gw + 24 + bars, H = mt + gh + mb;
-    if (W < rs_title_width(title, sub)) W = rs_title_width(title, sub);
     if (H < mt + 200) H = mt + 200;
     rs_canvas cv;
-    if (rs_init(&cv, W, H, RS_PAPER, err, errlen)) return -1;
-    rs_title(&cv, title, sub);
+    if (rs_init_titled(&cv, W, H, title, sub, err, errlen)) return -1;
+    W = cv.w;   /* widened to the title: the SVG below frames the PNG at its size */
     const double s_frames = percentile(b, q, -2, 99), s_cycle = percentile(b, q, -1, 95);
     for (int t = 0; t < tiles; ++t) {
         int fr = t == tiles - 1 ? -1 : t * k.frames / (tiles - 1);

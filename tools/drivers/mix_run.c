@@ -599,11 +599,9 @@ static int write_bands(const char *out, const flow_data *fd, const char *scene, 
              "at cycles 0, 1 and %ld\nof the flow; x, y in grain diameters d", n, bands, bands, cycles);
     const int ml = RS_AX_MARGIN_LEFT + 8, mt = rs_title_height(sub) + 14, mb = RS_AX_MARGIN_BOTTOM + 74;
     int W = ml + 3 * pw + 2 * gx + 16, H = mt + 2 * ph + gy + mb;
-    if (W < rs_title_width(title, sub)) W = rs_title_width(title, sub);
     if (W < ml + 330) W = ml + 330;
     rs_canvas c;
-    if (rs_init(&c, W, H, RS_PAPER, err, errlen)) return -1;
-    rs_title(&c, title, sub);
+    if (rs_init_titled(&c, W, H, title, sub, err, errlen)) return -1;
     double bed = 0.0;
     for (size_t i = 0; i < (size_t)fd->d.nx * fd->d.ny; ++i) bed += fd->phi_avg[i] >= fd->d.rho_min;
     const double r = fmax(1.0, 1.1 * sqrt(bed * S * S / (3.14159 * n)));
@@ -671,11 +669,9 @@ static int write_ftle(const char *out, const flow_data *fd, const char *scene, c
              K, thr);
     const int ml = RS_AX_MARGIN_LEFT + 8, mt = rs_title_height(sub) + 8, mb = RS_AX_MARGIN_BOTTOM + 56;
     int W = ml + pw + 170, H = mt + ph + mb;
-    if (W < rs_title_width(title, sub)) W = rs_title_width(title, sub);
     if (H < mt + 220) H = mt + 220;
     rs_canvas c;
-    if (rs_init(&c, W, H, RS_PAPER, err, errlen)) return -1;
-    rs_title(&c, title, sub);
+    if (rs_init_titled(&c, W, H, title, sub, err, errlen)) return -1;
     rs_fill(&c, ml, mt, pw, ph, none);
     for (int s = 0; s < ns; ++s) {
         const int ix = cell_of_seed[s] % fd->d.nx, iy = cell_of_seed[s] / fd->d.nx;
@@ -739,10 +735,8 @@ static int write_poincare(const char *out, const flow_data *fd, const char *scen
              "(unmixed), scatter is chaos\nx, y in grain diameters d", NP, NH, NV, periods);
     const int ml = RS_AX_MARGIN_LEFT + 8, mt = rs_title_height(sub) + 8, mb = RS_AX_MARGIN_BOTTOM + 40;
     int W = ml + pw + 24, H = mt + ph + mb;
-    if (W < rs_title_width(title, sub)) W = rs_title_width(title, sub);
     rs_canvas c;
-    if (rs_init(&c, W, H, RS_PAPER, err, errlen)) return -1;
-    rs_title(&c, title, sub);
+    if (rs_init_titled(&c, W, H, title, sub, err, errlen)) return -1;
     bed_background(&c, fd, ml, mt, S);
     for (long p = 0; p < periods; ++p) {
         gf_mix_advect(m, px, py, NP, &(gf_mix_advect_desc){ .t0 = (double)p * fd->d.period, .periods = 1,

@@ -124,11 +124,9 @@ static int write_montage(const char *dir, const gf_fields_dims *kp, int nshow, i
     const int ml = RS_AX_MARGIN_LEFT + 8, mt = rs_title_height(sub) + 14, mr = 130, mb = RS_AX_MARGIN_BOTTOM + 8;
     const int gw = cols * tw + (cols - 1) * gx, gh = rows * th + (rows - 1) * gy;
     int W = ml + gw + mr, H = mt + gh + mb;
-    if (W < rs_title_width(title, sub)) W = rs_title_width(title, sub);
     if (H < mt + 190) H = mt + 190;
     rs_canvas c;
-    if (rs_init(&c, W, H, RS_PAPER, err, errlen)) return -1;
-    rs_title(&c, title, sub);
+    if (rs_init_titled(&c, W, H, title, sub, err, errlen)) return -1;
     for (int fr = 0; fr < tiles; ++fr) {
         const int col = fr % cols, row = fr / cols;
         const int ox = ml + col * (tw + gx), oy = mt + row * (th + gy);
@@ -192,11 +190,9 @@ static int write_velocity(const char *dir, const gf_fields_dims *kp, int nshow, 
                       "x, y in grain diameters d";
     const int ml = RS_AX_MARGIN_LEFT + 8, mt = rs_title_height(sub) + 6, mr = 250, mb = RS_AX_MARGIN_BOTTOM + 8;
     int W = ml + pw + mr, H = mt + ph + mb;
-    if (W < rs_title_width(title, sub)) W = rs_title_width(title, sub);
     if (H < mt + 200) H = mt + 200;
     rs_canvas cv;
-    if (rs_init(&cv, W, H, RS_PAPER, err, errlen)) return -1;
-    rs_title(&cv, title, sub);
+    if (rs_init_titled(&cv, W, H, title, sub, err, errlen)) return -1;
     const int ox = ml, oy = mt;
     for (int iy = 0; iy < nshow; ++iy)
         for (int ix = 0; ix < k.nx; ++ix) {

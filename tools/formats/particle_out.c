@@ -544,13 +544,11 @@ static int framed(const particle_out *po, long step, double time, const struct s
                         : "speed relative to the disks' mean velocity");
     const int ml = RS_AX_MARGIN_LEFT + 8, mt = rs_title_height(sub) + 6, mr = 190, mb = RS_AX_MARGIN_BOTTOM + 8;
     int CW = ml + W + mr, CH = mt + H + mb;
-    if (CW < rs_title_width(title, sub)) CW = rs_title_width(title, sub);
     const int bh = H - 40 < 120 ? 120 : (H - 40 > 260 ? 260 : H - 40);
     if (CH < mt + 14 + bh + 8 + 3 * RS_LINE + 6) CH = mt + 14 + bh + 8 + 3 * RS_LINE + 6;
     rs_canvas c;
-    if (rs_init(&c, CW, CH, RS_PAPER, err, errlen)) return -1;
-    rs_title(&c, title, sub);
-    for (int y = 0; y < H; ++y) memcpy(c.pix + ((size_t)(mt + y) * CW + ml) * 3, scene + (size_t)y * W * 3, (size_t)W * 3);
+    if (rs_init_titled(&c, CW, CH, title, sub, err, errlen)) return -1;
+    for (int y = 0; y < H; ++y) memcpy(c.pix + ((size_t)(mt + y) * c.w + ml) * 3, scene + (size_t)y * W * 3, (size_t)W * 3);
     rs_axes(&c, ml, mt, W, H, po->view_x0 / d, po->view_x1 / d, po->view_y0 / d, po->view_y1 / d,
             RS_AX_LEFT | RS_AX_BOTTOM | RS_AX_NAMES, "x [d]", "y [d]");
     const int bx = ml + W + 24, by = mt + 14;

@@ -140,6 +140,14 @@ int rs_title_width(const char *title, const char *sub)
     return 16 + (a > b ? a : b);
 }
 
+int rs_init_titled(rs_canvas *c, int w, int h, const char *title, const char *sub, char *err, size_t errlen)
+{
+    const int tw = rs_title_width(title, sub);
+    if (rs_init(c, w < tw ? tw : w, h, RS_PAPER, err, errlen)) return -1;
+    rs_title(c, title, sub);
+    return 0;
+}
+
 int rs_title_height(const char *sub) { return 30 + (sub ? rs_text_lines(sub) * RS_LINE : 0) + 4; }
 
 int rs_title(rs_canvas *c, const char *title, const char *sub)

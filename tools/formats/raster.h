@@ -38,6 +38,9 @@ void rs_free(rs_canvas *c);
 int rs_title(rs_canvas *c, const char *title, const char *sub);
 int rs_title_height(const char *sub);
 int rs_title_width(const char *title, const char *sub);
+/* A picture on paper of w x h pixels, widened to its title's width, with
+ * the title drawn: 0, or -1 with a message in err (see rs_init). */
+int rs_init_titled(rs_canvas *c, int w, int h, const char *title, const char *sub, char *err, size_t errlen);
 
 /* the 9 rows of a printable ASCII glyph (bit 4 the left column); NULL otherwise */
 const uint8_t *rs_glyph(int ch);
