@@ -482,8 +482,9 @@ static int fields_error_figure(report *r, const scene_file *sf, const cycle_rec 
                    "standard error per cell (phi; v in sqrt(g d))", NULL, 720, 480, 0, 1, 1, S, 4 };
     report_figure(r, "fields", &P,
         "smoke-200 (200 disks, Gamma 2) on %d x %d cells, %d phase frames. Solid: one run of %d driven cycles, "
-        "every cycle's cycle-averaged phi and velocity per cell, and for the first N cycles (N = 2, 4, ...) the "
-        "standard error of their mean (sample standard deviation, unbiased by c4(N), over sqrt(N)), averaged over the bed's cells "
+        "every cycle's cycle-averaged phi and velocity per cell, and for every disjoint block of N cycles (N = 2, "
+        "4, ...) the standard error of their mean (sample standard deviation, unbiased by c4(N), over sqrt(N)), "
+        "averaged over the blocks and the bed's cells "
         "(mean phi >= 0.3); times are the driven cycles' (settling excluded). Dashed: N independent realizations "
         "(seeds), each settled and driven one cycle, their cycle averages treated alike; times include every "
         "realization's settling. Over cycles the error of phi falls as N^%.2f, from %.3g at N = 2 to %.3g at "
