@@ -95,7 +95,7 @@ static int bench_scene(const char *path)
 
     int contacts = 0;
     gf_pstate cur = gf_dem_cur(d), alt = gf_dem_alt(d);
-    double t = BEST_OF(5, 200, gf_dem_pair_forces(d, &cur, d->seg_lo[0], d->seg_hi[0], &contacts));
+    double t = BEST_OF(5, 200, gf_dem_pair_forces(d, &cur, d->seg_lo[0], d->seg_hi[0], d->mu, &contacts));
     figure(name, "contact_kernel_ns_per_pair", 1e9 * t / d->npairs, "ns");
     gf_wall_state ws = gf_dem_walls_at(d, d->step);
     t = BEST_OF(5, 200, gf_dem_particle_pass(d, &cur, &alt, 0, d->np, &ws, 1, 0, 0));

@@ -194,6 +194,139 @@ START_TEST(test_slide_to_roll)
 }
 END_TEST
 
+/* The settling friction (contact.settle_mu) holds for the settling steps
+ * and mu after them, in the wall law: a disk sliding on the floor from
+ * v0 = 1 without spin decelerates at mu g while its spin w r grows at
+ * 2 mu g (I = m r^2 / 2). With settle_mu 0.2 for the first 0.5 time units
+ * and mu 0.6 after: v = 0.9 and w r = 0.2 at t = 0.5, then
+ * v = 0.9 - 0.6 (t - 0.5) until it rolls at t = 0.889; v(0.8) = 0.72 (one
+ * friction for both phases would give 0.84 or 0.52). Within 0.003. The
+ * pair law by an impact that slides while settling; and settle_mu = mu
+ * gives the default's bits. */
+START_TEST(test_settle_friction)
+{
+    gf_scene s = gf_scene_defaults();
+    s.count = 1;
+    s.placement = GF_SCENE_PLACE_FILE;
+    s.mu = 0.6;
+    s.settle_mu = 0.2;
+    s.width = 60.0;
+    s.drive = GF_SCENE_DRIVE_NONE;
+    s.settle_time = 0.5;
+    ck_assert_double_eq(gf_scene_settle_mu(&s), 0.2);
+    solver v = make(&s);
+    float x = 5.0f, d = 1.0f, vx = 1.0f, vy = 0.0f;
+    float y = (float)(0.5 - 1.0 / s.kn); /* resting overlap m g / kn */
+    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx,
+            .vy = &vy, .d = &d, .max_overlap = 0.01f }), NULL), GF_OK);
+    ck_assert_int_eq(gf_dem_step(v.d, gf_scene_settle_steps(&s)), GF_OK);
+    gf_dem_view w = gf_dem_get_view(v.d);
+    ck_assert_msg(fabs(w.vx[0] - 0.9) < 0.003, "after settling at settle_mu 0.2: v = %g, expected 0.9", w.vx[0]);
+    ck_assert_msg(fabs(-w.w[0] * w.r[0] - 0.2) < 0.003, "after settling: w r = %g, expected 0.2", -w.w[0] * w.r[0]);
+    ck_assert_int_eq(gf_dem_step(v.d, lround(0.3 / s.dt)), GF_OK);
+    w = gf_dem_get_view(v.d);
+    ck_assert_msg(fabs(w.vx[0] - 0.72) < 0.003, "0.3 after settling at mu 0.6: v = %g, expected 0.72", w.vx[0]);
+    free(v.buf);
+
+    /* the pair law: an oblique impact of two disks in free space that
+     * slides throughout (test_sliding_impulse_mu), while settling at
+     * settle_mu 0.2 with mu 0.8: sum |F_t| = 0.2 sum |F_n| within 0.2 % */
+    gf_scene p = free_scene(2, 40.0, 1.0, 1.0);
+    p.kt = 2.0 / 7.0 * 1e5; p.gamma_t = 31.7; p.mu = 0.8; p.settle_mu = 0.2; p.settle_time = 1.0;
+    solver u = make(&p);
+    float px[2] = { 10.0f, 11.002f }, py[2] = { 20.0f, 20.0f }, pvx[2] = { 0.5f, -0.5f }, pvy[2] = { 5.0f, -5.0f };
+    float pd[2] = { 1.0f, 1.0f };
+    ck_assert_int_eq(gf_dem_set_particles(u.d, (&(gf_dem_particles_desc){ .n = 2, .x = px, .y = py, .vx = pvx,
+            .vy = pvy, .d = pd, .max_overlap = 0.0f }), NULL), GF_OK);
+    double ft_sum = 0.0, fn_sum = 0.0;
+    for (long k = 0; k < gf_scene_settle_steps(&p); ++k) {
+        ck_assert_int_eq(gf_dem_step(u.d, 1), GF_OK);
+        gf_dem_view q = gf_dem_get_view(u.d);
+        const int ia = q.slot[0], ib = q.slot[1];
+        const double dx = (double)q.x[ia] - q.x[ib], dy = (double)q.y[ia] - q.y[ib], r = sqrt(dx * dx + dy * dy);
+        const double fn = (q.fx[ia] * dx + q.fy[ia] * dy) / r, ft = (-q.fx[ia] * dy + q.fy[ia] * dx) / r;
+        if (fabs(fn) < 0.05 * p.kn * 1e-3) continue;   /* out of contact, or its first and last steps */
+        ft_sum += fabs(ft);
+        fn_sum += fabs(fn);
+    }
+    ck_assert(fn_sum > 0.0);
+    ck_assert_msg(fabs(ft_sum / (0.2 * fn_sum) - 1.0) < 0.002, "pair contact while settling: sum |F_t| / sum |F_n| = %g, "
+                  "expected settle_mu 0.2 (mu is 0.8)", ft_sum / fn_sum);
+    free(u.buf);
+
+    /* settle_mu = mu is the default: the same bits (the smoke bed, 20000
+     * steps of settling) */
+    gf_scene b = gf_scene_defaults();
+    b.settle_time = 20000 * b.dt;
+    uint64_t h[2];
+    for (int q = 0; q < 2; ++q) {
+        gf_scene c = b;
+        c.settle_mu = q == 0 ? -1.0 : c.mu;
+        solver w2 = make(&c);
+        ck_assert_int_eq(gf_dem_place_lattice(w2.d), GF_OK);
+        ck_assert_int_eq(gf_dem_step(w2.d, 20000), GF_OK);
+        h[q] = particle_hash(w2.d, 0);
+        free(w2.buf);
+    }
+    ck_assert_msg(h[0] == h[1], "settle_mu = mu changed the bits");
+}
+END_TEST
+
+/* The rain (placement = rain): every disk inside the container and above
+ * the floor, no two overlapping, diameters within the scene's range, at
+ * rest; the same seed gives the same column and another seed another; the
+ * column's packing fraction (disk area over width times the top of the
+ * highest disk) within [0.8, 1.0] of rain_fraction; a lid below the column
+ * refused. */
+START_TEST(test_rain_placement)
+{
+    const double fr[2] = { 0.2, 0.45 };
+    for (int q = 0; q < 2; ++q) {
+        gf_scene s = gf_scene_defaults();
+        s.count = 600;
+        s.width = 25.0;
+        s.placement = GF_SCENE_PLACE_RAIN;
+        s.rain_fraction = fr[q];
+        solver v = make(&s);
+        ck_assert_int_eq(gf_dem_place_rain(v.d), GF_OK);
+        ck_assert_int_eq(gf_dem_place_lattice(v.d), GF_ERR_ARG);   /* not this scene's placement */
+        gf_dem_view w = gf_dem_get_view(v.d);
+        double area = 0.0, top = 0.0;
+        for (int p = 0; p < w.n; ++p) {
+            const int i = w.slot[p];
+            const double r = gf_dem_view_r(&w, i);
+            ck_assert(2.0 * r >= s.diameter_min - 1e-6 && 2.0 * r <= s.diameter_max + 1e-6);
+            ck_assert_msg(w.x[i] >= r - 1e-6 && w.x[i] <= s.width - r + 1e-6 && w.y[i] >= r - 1e-6,
+                          "disk %d at (%g, %g), r %g, outside the container", p, w.x[i], w.y[i], r);
+            ck_assert(w.vx[i] == 0.0f && w.vy[i] == 0.0f);
+            for (int o = 0; o < p; ++o) {
+                const int j = w.slot[o];
+                const double dx = (double)w.x[i] - w.x[j], dy = (double)w.y[i] - w.y[j];
+                const double rr = r + gf_dem_view_r(&w, j);
+                ck_assert_msg(dx * dx + dy * dy >= rr * rr * (1.0 - 1e-6), "disks %d and %d overlap", p, o);
+            }
+            area += PI * r * r;
+            if (w.y[i] + r > top) top = w.y[i] + r;
+        }
+        const double phi = area / (s.width * top);
+        ck_assert_msg(phi >= 0.8 * fr[q] && phi <= fr[q], "rain_fraction %g: the column is at %g", fr[q], phi);
+        const uint64_t h = particle_hash(v.d, 0);
+        ck_assert_int_eq(gf_dem_place_rain(v.d), GF_OK);
+        ck_assert(particle_hash(v.d, 0) == h);
+        free(v.buf);
+        s.seed += 1;
+        v = make(&s);
+        ck_assert_int_eq(gf_dem_place_rain(v.d), GF_OK);
+        ck_assert(particle_hash(v.d, 0) != h);
+        free(v.buf);
+        s.height = 0.5 * top;
+        v = make(&s);
+        ck_assert_int_eq(gf_dem_place_rain(v.d), GF_ERR_ARG);
+        free(v.buf);
+    }
+}
+END_TEST
+
 /* The friction coefficient, independently of the rolling end state: an
  * oblique impact whose tangential slip is large enough to last the whole
  * contact (relative tangential speed 10 against the 3 mu (1 + e) v_n that
@@ -1236,6 +1369,8 @@ static Suite *dem_suite(void)
     tcase_set_timeout(tc, 300);
     tcase_add_test(tc, test_slide_to_roll);
     tcase_add_test(tc, test_sliding_impulse_mu);
+    tcase_add_test(tc, test_settle_friction);
+    tcase_add_test(tc, test_rain_placement);
     tcase_add_test(tc, test_tangential_ringing);
     tcase_add_test(tc, test_drive_followed);
     tcase_add_test(tc, test_moving_wall_rebound);

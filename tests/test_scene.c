@@ -188,7 +188,11 @@ static const scene_case SCENE_CASES[] = {
       { "{dimension =}", "scene.dimension = 3", "accepted: 2" }, 0 },
     /* --- enums --- */
     { "placement = spiral", { { "placement =", "placement = spiral" } }, { 0 },
-      { "{placement =}", "particles.placement", "'spiral'", "accepted: lattice or file" }, 0 },
+      { "{placement =}", "particles.placement", "'spiral'", "accepted: lattice, rain or file" }, 0 },
+    { "rain_fraction above 0.5", { { "placement =", "placement = rain\nrain_fraction = 0.9" } }, { 0 },
+      { "{rain_fraction =}", "particles.rain_fraction = 0.9", "accepted: a number in [0.01, 0.5]" }, 0 },
+    { "settle_mu < 0 (not -1)", { { "mu =", "mu = 0.5\nsettle_mu = -0.5" } }, { 0 },
+      { "{settle_mu =}", "contact.settle_mu = -0.5", "accepted: a number in [0, 100], or -1 for contact.mu" }, 0 },
     { "drive mode = diagonal", { { "mode =", "mode = diagonal" } }, { 0 },
       { "{mode =}", "drive.mode", "'diagonal'", "accepted: vertical, horizontal, taps or none" }, 0 },
     { "contact model = hertz", { { "model =", "model = hertz" } }, { 0 },

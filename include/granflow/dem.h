@@ -107,6 +107,18 @@ gf_status gf_dem_init(gf_dem **dem, const gf_scene *s, void *buf, size_t size);
  */
 gf_status gf_dem_place_lattice(gf_dem *dem);
 
+/**
+ * Places the scene's particles for a loose start (placement = rain): at
+ * random and at rest in a column above the floor, filled band by band (a
+ * band diameter_max tall) to the packing fraction rain_fraction without
+ * overlaps; diameters uniform in [diameter_min, diameter_max]; the same
+ * seed, the same column. The disks fall while the scene settles; a settling
+ * friction settle_mu above mu then leaves a loose packing.
+ * @return GF_OK; GF_ERR_ARG when the placement is not rain or the column
+ *         does not fit under the lid.
+ */
+gf_status gf_dem_place_rain(gf_dem *dem);
+
 /** Particles a caller gives gf_dem_set_particles(): arrays of n, in the
  *  caller's order (particle p is the p-th of every array). */
 typedef struct gf_dem_particles_desc {

@@ -20,7 +20,10 @@ extern "C" {
 /** How particles are placed at the start. */
 typedef enum gf_scene_placement {
     GF_SCENE_PLACE_LATTICE = 0, /**< square lattice from the floor, with jitter */
-    GF_SCENE_PLACE_FILE         /**< caller supplies the particles (tools read a CSV) */
+    GF_SCENE_PLACE_FILE,        /**< caller supplies the particles (tools read a CSV) */
+    GF_SCENE_PLACE_RAIN         /**< a loose start: disks at random, at rest, in a column
+                                     above the floor filled to rain_fraction; they fall
+                                     while settling (gf_dem_place_rain) */
 } gf_scene_placement;
 
 /** How the container is driven. */
@@ -51,9 +54,15 @@ typedef struct gf_scene {
     gf_scene_placement placement;
     double lattice_spacing;   /**< s > diameter_max */
     double lattice_jitter;    /**< j >= 0 with 2 j + diameter_max < s */
+    double rain_fraction;     /**< rain: packing fraction of the column the disks start in,
+                                   in [0.01, 0.5] (default 0.2) */
 
     /* [contact] model = hooke_history */
     double kn, gamma_n, kt, gamma_t, mu;
+    double settle_mu;         /**< friction coefficient while settling (the steps up to
+                                   settle_time); -1 (default): mu. A frictional settling
+                                   followed by a lower mu makes a loose packing; with
+                                   settle_mu > 0 and mu = 0 the pairs keep springs */
     int general_kernel;       /**< 1: the full particle kernel (tangential springs and their history,
                                    spins and torques, per-particle and per-pair radii and masses) whatever
                                    the scene; 0 (default): the kernel specialised to the scene, which keeps
@@ -112,6 +121,9 @@ int gf_scene_drive_moves_floor(gf_scene_drive m);
 
 /** Length of a driven cycle: period, plus tap_rest for taps. */
 double gf_scene_cycle_time(const gf_scene *s);
+
+/** Friction coefficient of the settling steps: settle_mu, or mu when it is -1. */
+double gf_scene_settle_mu(const gf_scene *s);
 
 /** Drive amplitude A = Gamma g (T / 2 pi)^2 (0 when the drive is off). */
 double gf_scene_amplitude(const gf_scene *s);

@@ -24,11 +24,13 @@ gf_scene gf_scene_defaults(void)
     s.placement = GF_SCENE_PLACE_LATTICE;
     s.lattice_spacing = 1.25;
     s.lattice_jitter = 0.02;
+    s.rain_fraction = 0.2;
     s.kn = 1.0e5;
     s.gamma_n = 63.4;
     s.kt = 2.0 / 7.0 * 1.0e5;
     s.gamma_t = 31.7;
     s.mu = 0.5;
+    s.settle_mu = -1.0;
     s.width = 20.0;
     s.height = 0.0;
     s.drive = GF_SCENE_DRIVE_VERTICAL;
@@ -52,6 +54,8 @@ double gf_scene_amplitude(const gf_scene *s)
     double w = 2.0 * GF_PI / s->period;
     return s->gamma * s->g / (w * w);
 }
+
+double gf_scene_settle_mu(const gf_scene *s) { return s->settle_mu == -1.0 ? s->mu : s->settle_mu; }
 
 long gf_scene_settle_steps(const gf_scene *s) { return lround(s->settle_time / s->dt); }
 
@@ -79,8 +83,12 @@ gf_status gf_scene_check(const gf_scene *s, gf_fault *fault)
         REJECT("particles.diameter_max", "equal to particles.diameter_min (this build leaves polydispersity out, -Dpolydisperse=false)");
     if (!NUM_OK(s->areal_density) || !(s->areal_density > 0.0) || s->areal_density > 1e6)
         REJECT("particles.areal_density", "a number in (0, 1e6]");
-    if (s->placement != GF_SCENE_PLACE_LATTICE && s->placement != GF_SCENE_PLACE_FILE)
-        REJECT("particles.placement", "lattice or file");
+    if (s->placement != GF_SCENE_PLACE_LATTICE && s->placement != GF_SCENE_PLACE_FILE &&
+        s->placement != GF_SCENE_PLACE_RAIN)
+        REJECT("particles.placement", "lattice, rain or file");
+    if (s->placement == GF_SCENE_PLACE_RAIN &&
+        (!NUM_OK(s->rain_fraction) || !(s->rain_fraction >= 0.01) || !(s->rain_fraction <= 0.5)))
+        REJECT("particles.rain_fraction", "a number in [0.01, 0.5]");
     if (s->placement == GF_SCENE_PLACE_LATTICE) {
         if (!NUM_OK(s->lattice_spacing) || !(s->lattice_spacing > s->diameter_max) ||
             !(s->lattice_spacing <= s->width))
@@ -94,9 +102,13 @@ gf_status gf_scene_check(const gf_scene *s, gf_fault *fault)
     if (!NUM_OK(s->mu) || s->mu < 0.0 || s->mu > 100.0) REJECT("contact.mu", "a number in [0, 100]");
     if (!GF_HAVE_FRICTION && s->mu != 0.0)
         REJECT("contact.mu", "0: this build leaves friction out (-Dfriction=false)");
+    if (s->settle_mu != -1.0 && (!NUM_OK(s->settle_mu) || s->settle_mu < 0.0 || s->settle_mu > 100.0))
+        REJECT("contact.settle_mu", "a number in [0, 100], or -1 for contact.mu");
+    if (!GF_HAVE_FRICTION && gf_scene_settle_mu(s) != 0.0)
+        REJECT("contact.settle_mu", "0 or -1: this build leaves friction out (-Dfriction=false)");
     if (s->general_kernel != 0 && s->general_kernel != 1) REJECT("solver.general_kernel", "0 or 1");
-    if (!NUM_OK(s->kt) || s->kt < 0.0 || s->kt > 1e12 || (s->mu > 0.0 && !(s->kt > 0.0)))
-        REJECT("contact.kt", "a number in [0, 1e12], > 0 when mu > 0");
+    if (!NUM_OK(s->kt) || s->kt < 0.0 || s->kt > 1e12 || ((s->mu > 0.0 || gf_scene_settle_mu(s) > 0.0) && !(s->kt > 0.0)))
+        REJECT("contact.kt", "a number in [0, 1e12], > 0 when mu or settle_mu > 0");
     if (!NUM_OK(s->gamma_t) || s->gamma_t < 0.0 || s->gamma_t > 1e9) REJECT("contact.gamma_t", "a number in [0, 1e9]");
     if (!NUM_OK(s->width) || !(s->width >= 2.0 * s->diameter_max) || s->width > 1e6)
         REJECT("container.width", "a number in [2 diameter_max, 1e6]");

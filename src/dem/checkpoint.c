@@ -70,7 +70,11 @@ static uint64_t fingerprint(const gf_dem *d)
                          s->dt, s->settle_time, s->skin };
     const int64_t k[] = { s->count, s->neighbors, (int64_t)s->drive, d->n, d->np, d->cap_pairs, d->inc_k,
                           d->ncx, d->ncy, (int64_t)sizeof(ck_scalars), d->pairs[0].hx != NULL, d->spin, d->mono };
-    return fnv(fnv(FNV0, v, sizeof v), k, sizeof k);
+    uint64_t h = fnv(fnv(FNV0, v, sizeof v), k, sizeof k);
+    /* a settling friction of its own (most scenes settle at mu: their
+     * fingerprints stay as they were) */
+    const double smu = gf_scene_settle_mu(s);
+    return smu != s->mu ? fnv(h, &smu, sizeof smu) : h;
 }
 
 /* The arrays of the state of d, with e live list entries. */

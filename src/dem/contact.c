@@ -25,7 +25,7 @@
  */
 #include "dem_internal.h"
 
-GF_VARIANT float pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *contacts,
+GF_VARIANT float pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, float mu_now, int *contacts,
                       const int with_friction, const int with_spin, const int with_mono)
 {
     /* what a build leaves out folds here, whether or not the body is inlined */
@@ -35,7 +35,7 @@ GF_VARIANT float pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, in
     const gf_floatw kn = gf_setw(d->kn), gn = gf_setw(d->gn);
     const gf_floatw kt = gf_setw(d->kt), gt = gf_setw(d->gt);
     const gf_floatw ikt = gf_setw(d->kt > 0.0f ? 1.0f / d->kt : 0.0f);
-    const gf_floatw mu = gf_setw(d->mu), dt = gf_setw(d->dt);
+    const gf_floatw mu = gf_setw(mu_now), dt = gf_setw(d->dt);
     const gf_floatw zero = gf_zerow(), one = gf_setw(1.0f);
     const gf_floatw mono_r = gf_setw(d->mono_r), mono_meff = gf_setw(d->mono_meff);
     gf_floatw maxov = zero;
@@ -143,13 +143,13 @@ GF_VARIANT float pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, in
  * 0), spins where the instance keeps them, constants for one radius. A
  * build without friction, rotation or polydispersity folds the variants it
  * cannot reach. */
-float gf_dem_pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *contacts)
+float gf_dem_pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, float mu, int *contacts)
 {
     const int friction = GF_HAVE_FRICTION && d->pairs[d->cur].hx != NULL;
     const int spin = GF_DEM_CAN_SPIN && d->spin, mono = !GF_HAVE_POLYDISPERSE || d->mono;
     if (friction) {
-        if (spin) return mono ? pair_forces(d, cur, p0, p1, contacts, 1, 1, 1) : pair_forces(d, cur, p0, p1, contacts, 1, 1, 0);
-        return mono ? pair_forces(d, cur, p0, p1, contacts, 1, 0, 1) : pair_forces(d, cur, p0, p1, contacts, 1, 0, 0);
+        if (spin) return mono ? pair_forces(d, cur, p0, p1, mu, contacts, 1, 1, 1) : pair_forces(d, cur, p0, p1, mu, contacts, 1, 1, 0);
+        return mono ? pair_forces(d, cur, p0, p1, mu, contacts, 1, 0, 1) : pair_forces(d, cur, p0, p1, mu, contacts, 1, 0, 0);
     }
-    return mono ? pair_forces(d, cur, p0, p1, contacts, 0, 0, 1) : pair_forces(d, cur, p0, p1, contacts, 0, 0, 0);
+    return mono ? pair_forces(d, cur, p0, p1, mu, contacts, 0, 0, 1) : pair_forces(d, cur, p0, p1, mu, contacts, 0, 0, 0);
 }

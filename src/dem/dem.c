@@ -25,6 +25,22 @@ static int round_up(int v, int m) { return (v + m - 1) / m * m; }
  * amplitude) would be undefined. */
 static int count_of(double v, int hi) { return !(v >= 1.0) ? 1 : (v >= (double)hi ? hi : (int)v); }
 
+/* The rain's column: disks of the mean area at rain_fraction, band by band
+ * (a band is diameter_max tall); the top of its last full band. */
+static double rain_mean_area(const gf_scene *s)
+{
+    const double a = s->diameter_min, b = s->diameter_max;
+    return 0.25 * GF_PI * (a * a + a * b + b * b) / 3.0;
+}
+static int rain_band_quota(const gf_scene *s)
+{
+    return count_of(s->rain_fraction * s->width * s->diameter_max / rain_mean_area(s), s->count);
+}
+static double rain_top(const gf_scene *s)
+{
+    return ceil((double)s->count / rain_band_quota(s)) * s->diameter_max;
+}
+
 /* Columns of the scene's lattice (at least one, at most the particles). */
 static int lattice_columns(const gf_scene *s) { return count_of(floor(s->width / s->lattice_spacing), s->count); }
 
@@ -52,6 +68,8 @@ static dem_dims dims_of(const gf_scene *s)
             int cols = lattice_columns(s);
             double rows = ceil((double)s->count / cols);
             if (rows * s->lattice_spacing > top) top = rows * s->lattice_spacing;
+        } else if (s->placement == GF_SCENE_PLACE_RAIN && rain_top(s) > top) {
+            top = rain_top(s);
         }
         top = 1.1 * top + 4.0 * s->diameter_max;
     }
@@ -144,8 +162,9 @@ double gf_dem_dt_limit(const gf_scene *s)
     double mmin = s->areal_density * GF_PI * rmin * rmin;
     double meff = 0.5 * mmin;
     double k = s->kn, g = s->gamma_n;
-    if (s->mu > 0.0 && 3.0 * s->kt > k) k = 3.0 * s->kt; /* tangential mode with rolling */
-    if (s->mu > 0.0 && 3.0 * s->gamma_t > g) g = 3.0 * s->gamma_t;
+    const int fric = s->mu > 0.0 || gf_scene_settle_mu(s) > 0.0;
+    if (fric && 3.0 * s->kt > k) k = 3.0 * s->kt; /* tangential mode with rolling */
+    if (fric && 3.0 * s->gamma_t > g) g = 3.0 * s->gamma_t;
     double lim = 0.1 * GF_PI / sqrt(k / meff);
     return g > 0.0 && 0.5 / g < lim ? 0.5 / g : lim;
 }
@@ -263,7 +282,7 @@ gf_status gf_dem_init(gf_dem **out, const gf_scene *s, void *buf, size_t size)
     d->grid_y0 = 0.0f;
     d->kn = (float)s->kn; d->gn = (float)s->gamma_n;
     d->kt = (float)s->kt; d->gt = (float)s->gamma_t;
-    d->mu = (float)s->mu; d->dt = (float)s->dt; d->g = (float)s->g;
+    d->mu = (float)s->mu; d->mu_settle = (float)gf_scene_settle_mu(s); d->dt = (float)s->dt; d->g = (float)s->g;
     d->half_skin_sq = (float)(0.25 * s->skin * s->skin);
     d->skin = (float)s->skin;
     d->lid_y = (float)s->height;
@@ -346,6 +365,57 @@ gf_status gf_dem_place_lattice(gf_dem *d)
         d->vx[i] = d->vy[i] = 0.0f;
         if (d->w) d->w[i] = 0.0f;
         set_mass(d, i, (float)dia);
+    }
+    reset_dynamics(d);
+    return GF_OK;
+}
+
+/* Random sequential addition band by band: a disk of band b can touch only
+ * disks of bands b - 1 and b (the bands above are still empty), so each try
+ * checks the disks placed since band b - 1 began. A band takes its quota or
+ * as many as 64 tries a disk allow, then the next band opens. */
+gf_status gf_dem_place_rain(gf_dem *d)
+{
+    if (!d || d->scene.placement != GF_SCENE_PLACE_RAIN) return GF_ERR_ARG;
+    const gf_scene *s = &d->scene;
+    const double W = s->width, hb = s->diameter_max;
+    const int quota = rain_band_quota(s);
+    gf_rng rng = gf_rng_seed(s->seed);
+    reset_ids(d);
+    int band_prev = 0, band_cur = 0, in_band = 0;
+    double yb = 0.0;
+    for (int i = 0; i < d->n; ++i) {
+        const double dia = s->diameter_min + (s->diameter_max - s->diameter_min) * gf_rng_uniform(&rng);
+        const double r = 0.5 * dia;
+        for (;;) {
+            int placed = 0;
+            for (int t = 0; t < 64 && in_band < quota && !placed; ++t) {
+                /* the check sees the float positions the disks keep */
+                const double y0 = yb > r ? yb : r;
+                const double x = (float)(r + (W - 2.0 * r) * gf_rng_uniform(&rng));
+                const double y = (float)(y0 + (yb + hb - y0) * gf_rng_uniform(&rng));
+                int free = 1;
+                for (int j = band_prev; j < i && free; ++j) {
+                    double dx = x - d->x[j], dy = y - d->y[j], rr = r + (double)gf_dem_r(d, j);
+                    free = dx * dx + dy * dy >= rr * rr;
+                }
+                if (free) {
+                    d->x[i] = (float)x;
+                    d->y[i] = (float)y;
+                    placed = 1;
+                }
+            }
+            if (placed) break;
+            band_prev = band_cur;   /* the band is full: the next one opens */
+            band_cur = i;
+            in_band = 0;
+            yb += hb;
+        }
+        ++in_band;
+        d->vx[i] = d->vy[i] = 0.0f;
+        if (d->w) d->w[i] = 0.0f;
+        set_mass(d, i, (float)dia);
+        if (s->height > 0.0 && d->y[i] + r > s->height) return GF_ERR_ARG;
     }
     reset_dynamics(d);
     return GF_OK;

@@ -189,6 +189,7 @@ struct gf_dem {
 
     /* constants */
     float kn, gn, kt, gt, mu, dt, g;
+    float mu_settle;       /* friction of the settling steps (mu unless the scene says) */
     float half_skin_sq, skin;
     float lid_y;           /* rest height of the lid, 0 without lid */
     float width;           /* of the container */
@@ -270,13 +271,14 @@ static inline gf_pstate gf_dem_alt(const gf_dem *d)
 /* contact.c: pair forces over list entries [p0, p1), multiples of GF_W, at
  * the state cur. Returns the largest overlap seen and adds the number of
  * touching pairs. */
-float gf_dem_pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, int *contacts);
+float gf_dem_pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, float mu, int *contacts);
 
-/* Whether the pairs of a scene keep tangential springs: with friction, or
- * when the general kernel is asked for; never in a build without friction. */
+/* Whether the pairs of a scene keep tangential springs: with friction (while
+ * settling or driven), or when the general kernel is asked for; never in a
+ * build without friction. */
 static inline int gf_dem_scene_history(const gf_scene *s)
 {
-    return GF_HAVE_FRICTION && (s->mu > 0.0 || s->general_kernel);
+    return GF_HAVE_FRICTION && (s->mu > 0.0 || gf_scene_settle_mu(s) > 0.0 || s->general_kernel);
 }
 
 /* Whether an instance of the scene keeps spins: rotation built in and a
@@ -326,6 +328,7 @@ typedef struct gf_wall_state {
     float floor_y, lid_y, left_x, right_x;   /* positions */
     float vx, vy;                            /* velocity of the moving walls */
     int moving_vertical;                     /* 1: floor and lid move, 0: side walls */
+    float mu;                                /* the step's friction: settle_mu while settling */
 } gf_wall_state;
 
 gf_wall_state gf_dem_walls_at(const gf_dem *d, long step);

@@ -85,6 +85,7 @@ gf_wall_state gf_dem_walls_at(const gf_dem *d, long step)
         }
     }
     ws.moving_vertical = gf_scene_drive_moves_floor(d->scene.drive);
+    ws.mu = step > d->settle_steps ? d->mu : d->mu_settle;
     ws.floor_y = 0.0f;
     ws.lid_y = d->lid_y;
     ws.left_x = 0.0f;
@@ -171,8 +172,8 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
     const int spin = GF_DEM_CAN_SPIN && with_spin;   /* folded in a build that cannot spin */
     wall_consts c;
     c.kn = gf_setw(d->kn); c.gn = gf_setw(d->gn); c.kt = gf_setw(d->kt); c.gt = gf_setw(d->gt);
-    c.mu = gf_setw(d->mu); c.dt = gf_setw(d->dt); c.zero = gf_zerow(); c.one = gf_setw(1.0f);
-    c.friction = GF_HAVE_FRICTION && d->mu > 0.0f;
+    c.mu = gf_setw(ws->mu); c.dt = gf_setw(d->dt); c.zero = gf_zerow(); c.one = gf_setw(1.0f);
+    c.friction = GF_HAVE_FRICTION && ws->mu > 0.0f;
     const gf_floatw g = gf_setw(d->g), dt = gf_setw(d->dt);
     const gf_floatw floor_y = gf_setw(ws->floor_y), lid_y = gf_setw(ws->lid_y);
     const gf_floatw left_x = gf_setw(ws->left_x), right_x = gf_setw(ws->right_x);

@@ -171,10 +171,10 @@ static void force_phase(worker *k, long step, int kick, int drift, int par, int 
     int dummy = 0, contacts = 0;
     /* entries of pairs whose first particle another worker owns: computed
      * here too, counted there */
-    float ov = gf_dem_pair_forces(d, &k->cur, d->seg_lo[t], d->seg_own[t], &dummy);
-    float ov2 = gf_dem_pair_forces(d, &k->cur, d->seg_own[t], d->seg_hi[t], &contacts);
-    if (ov2 > ov) ov = ov2;
     gf_wall_state ws = gf_dem_walls_at(d, step);
+    float ov = gf_dem_pair_forces(d, &k->cur, d->seg_lo[t], d->seg_own[t], ws.mu, &dummy);
+    float ov2 = gf_dem_pair_forces(d, &k->cur, d->seg_own[t], d->seg_hi[t], ws.mu, &contacts);
+    if (ov2 > ov) ov = ov2;
     gf_pass_out po = gf_dem_particle_pass(d, &k->cur, &k->nxt, d->part_lo[t], d->part_hi[t], &ws, kick, drift,
                                           par);
     gf_worker_out *o = &d->wout[out][t];

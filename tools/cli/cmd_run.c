@@ -153,7 +153,7 @@ static int parse_args(run_args *a, int argc, char **argv)
  * x in [2 d, width - 2 d] and y in [2 d, top - 3 d] above the floor, d the
  * largest diameter and top the mean height of the highest 2 % of the disks'
  * tops (away from the walls and from the loose surface); exact disk areas. */
-typedef struct tap_log { long n, cap; double *phi; const gf_scene *s; } tap_log;
+typedef struct tap_log { long n, cap; double *phi; const gf_scene *s; double phi_settled; } tap_log;
 
 static double bulk_packing(const gf_dem *dem, const gf_scene *s)
 {
@@ -182,7 +182,7 @@ static double bulk_packing(const gf_dem *dem, const gf_scene *s)
 static void on_tap(void *ctx, const gf_dem *dem, long cycle)
 {
     tap_log *t = ctx;
-    if (cycle == 0) return;   /* the start, before the first tap */
+    if (cycle == 0) { t->phi_settled = bulk_packing(dem, t->s); return; }   /* the start, before the first tap */
     if (t->n == t->cap) {
         long cap = t->cap ? 2 * t->cap : 256;
         double *p = realloc(t->phi, sizeof(double) * (size_t)cap);
@@ -523,8 +523,13 @@ static void run_json(char *json, size_t n, const run_args *a, const gf_scene *s,
     }
     if (s->drive == GF_SCENE_DRIVE_TAPS) {
         size_t l = strlen(json);
-        snprintf(json + l, n - l, ",\"taps\":%ld,\"phi_first\":%.6g,\"phi_last\":%.6g", taps->n,
-                 taps->n ? taps->phi[0] : NAN, taps->n ? taps->phi[taps->n - 1] : NAN);
+        /* a packing fraction that could not be measured (the bed too thin
+         * for a bulk, or a resumed run that never saw its start) is null */
+        const double v[3] = { taps->phi_settled, taps->n ? taps->phi[0] : NAN, taps->n ? taps->phi[taps->n - 1] : NAN };
+        char b[3][32];
+        for (int q = 0; q < 3; ++q) snprintf(b[q], sizeof b[q], isfinite(v[q]) ? "%.6g" : "null", v[q]);
+        snprintf(json + l, n - l, ",\"taps\":%ld,\"phi_settled\":%s,\"phi_first\":%s,\"phi_last\":%s", taps->n, b[0],
+                 b[1], b[2]);
     }
     if (pmix->n > 0) {
         size_t l = strlen(json);
@@ -588,7 +593,7 @@ int cmd_run(int argc, char **argv)
         fields_file_free(&ff); free(buf); scene_free(&sf);
         return 2;
     }
-    tap_log taps = { 0, 0, NULL, s };
+    tap_log taps = { 0, 0, NULL, s, NAN };
     drive_opts o;
     memset(&o, 0, sizeof o);
     o.threads = a.threads; o.quiet = a.quiet; o.samples_per_frame = a.samples_per_frame;

@@ -41,10 +41,13 @@ gf_dem *make_solver(scene_file *sf, void **buf_out)
         free(buf);
         return NULL;
     }
-    if (s->placement == GF_SCENE_PLACE_LATTICE) {
-        st = gf_dem_place_lattice(dem);
+    if (s->placement == GF_SCENE_PLACE_LATTICE || s->placement == GF_SCENE_PLACE_RAIN) {
+        const int rain = s->placement == GF_SCENE_PLACE_RAIN;
+        st = rain ? gf_dem_place_rain(dem) : gf_dem_place_lattice(dem);
         if (st != GF_OK) {
-            fprintf(stderr, "%s: the lattice does not fit the container\n", sf->ini.path);
+            fprintf(stderr, "%s: the %s does not fit the container%s\n", sf->ini.path,
+                    rain ? "rain's column (particles.rain_fraction)" : "lattice",
+                    rain ? "; accepted: a higher rain_fraction, a taller container or fewer particles" : "");
             free(buf);
             return NULL;
         }

@@ -36,9 +36,10 @@ static const key_def KEYS[] = {
     { "particles", "diameter_min", K_NUM, OFF(diameter_min), 1, "a number in (0, 100]", {0}, {0}, 0 },
     { "particles", "diameter_max", K_NUM, OFF(diameter_max), 1, "a number in [diameter_min, 100]", {0}, {0}, 0 },
     { "particles", "areal_density", K_NUM, OFF(areal_density), 1, "a number in (0, 1e6]", {0}, {0}, 0 },
-    { "particles", "placement", K_ENUM, OFF(placement), 1, "lattice or file", { "lattice", "file" }, { GF_SCENE_PLACE_LATTICE, GF_SCENE_PLACE_FILE }, 0 },
+    { "particles", "placement", K_ENUM, OFF(placement), 1, "lattice, rain or file", { "lattice", "file", "rain" }, { GF_SCENE_PLACE_LATTICE, GF_SCENE_PLACE_FILE, GF_SCENE_PLACE_RAIN }, 0 },
     { "particles", "lattice_spacing", K_NUM, OFF(lattice_spacing), 2, "a number in (diameter_max, container.width]", {0}, {0}, 0 },
     { "particles", "lattice_jitter", K_NUM, OFF(lattice_jitter), 0, "a number >= 0 with 2 jitter + diameter_max < lattice_spacing", {0}, {0}, 0 },
+    { "particles", "rain_fraction", K_NUM, OFF(rain_fraction), 0, "a number in [0.01, 0.5] (packing fraction of the column the disks fall from)", {0}, {0}, 0 },
     { "particles", "file", K_PATH, 0, 3, "a path to a CSV with header x,y,vx,vy,w,d", {0}, {0}, 0 },
     { "contact", "model", K_ENUM, 0, 1, "hooke_history", { "hooke_history" }, { 0 }, 0 },
     { "contact", "kn", K_NUM, OFF(kn), 1, "a number in (0, 1e12]", {0}, {0}, 0 },
@@ -46,6 +47,7 @@ static const key_def KEYS[] = {
     { "contact", "kt", K_NUM, OFF(kt), 1, "a number in [0, 1e12]", {0}, {0}, 0 },
     { "contact", "gamma_t", K_NUM, OFF(gamma_t), 1, "a number in [0, 1e9]", {0}, {0}, 0 },
     { "contact", "mu", K_NUM, OFF(mu), 1, "a number in [0, 100]", {0}, {0}, 0 },
+    { "contact", "settle_mu", K_NUM, OFF(settle_mu), 0, "a number in [0, 100] (friction while settling), or -1 for mu", {0}, {0}, 0 },
     { "container", "width", K_NUM, OFF(width), 1, "a number in [2 diameter_max, 1e6]", {0}, {0}, 0 },
     { "container", "height", K_NUM, OFF(height), 1, "0 (open top) or a number in [2 diameter_max, 1e6]", {0}, {0}, 0 },
     { "drive", "mode", K_ENUM, OFF(drive), 1, "vertical, horizontal, taps or none", { "none", "vertical", "horizontal", "taps" }, { GF_SCENE_DRIVE_NONE, GF_SCENE_DRIVE_VERTICAL, GF_SCENE_DRIVE_HORIZONTAL, GF_SCENE_DRIVE_TAPS }, 0 },
@@ -412,10 +414,14 @@ void scene_write(FILE *fp, const scene_file *sf)
     if (s->placement == GF_SCENE_PLACE_LATTICE)
         fprintf(fp, "placement = lattice\nlattice_spacing = %s\nlattice_jitter = %s\n\n",
                 num(s->lattice_spacing).s, num(s->lattice_jitter).s);
+    else if (s->placement == GF_SCENE_PLACE_RAIN)
+        fprintf(fp, "placement = rain\nrain_fraction = %s\n\n", num(s->rain_fraction).s);
     else
         fprintf(fp, "placement = file\nfile = %s\n\n", sf->particle_file);
-    fprintf(fp, "[contact]\nmodel = hooke_history\nkn = %s\ngamma_n = %s\nkt = %s\ngamma_t = %s\nmu = %s\n\n",
+    fprintf(fp, "[contact]\nmodel = hooke_history\nkn = %s\ngamma_n = %s\nkt = %s\ngamma_t = %s\nmu = %s\n",
             num(s->kn).s, num(s->gamma_n).s, num(s->kt).s, num(s->gamma_t).s, num(s->mu).s);
+    if (s->settle_mu != -1.0) fprintf(fp, "settle_mu = %s\n", num(s->settle_mu).s);
+    fprintf(fp, "\n");
     fprintf(fp, "[container]\nwidth = %s\nheight = %s\n\n", num(s->width).s, num(s->height).s);
     fprintf(fp, "[drive]\nmode = %s\ngamma = %s\nperiod = %s\n", drives[s->drive], num(s->gamma).s, num(s->period).s);
     if (s->drive == GF_SCENE_DRIVE_TAPS) fprintf(fp, "tap_rest = %s\n", num(s->tap_rest).s);
