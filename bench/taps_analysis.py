@@ -103,7 +103,7 @@ def log_bins(t, p, per_decade=10):
     return out
 
 
-def svg_curves(path, title, curves, tmax):
+def svg_curves(path, title, curves, tmax, legend=None):
     """curves: list of (gamma, binned mean, band lo, band hi, knight params or None, long binned or None)."""
     W, H, ml, mr, mt, mb = 1000, 560, 70, 290, 50, 60
     pw, ph = W - ml - mr, H - mt - mb
@@ -151,13 +151,15 @@ def svg_curves(path, title, curves, tmax):
                      % ' '.join(pts))
     lx, ly = ml + pw + 14, mt + 10
     items = [(COLOURS.get(c[0], 'black'), 'Gamma %s: mean of the seeds' % c[0], 2, '') for c in curves]
-    items += [('#888', 'band: mean +- 2 standard errors', 8, ''), ('#888', 'the longest seed (log-binned)', 1, '2 2'),
-              ('black', "Knight's law fitted to the mean", 1, '6 3')]
+    items += legend if legend is not None else [
+        ('#888', 'band: mean +- 2 standard errors', 8, ''), ('#888', 'the longest seed (log-binned)', 1, '2 2'),
+        ('black', "Knight's law fitted to the mean", 1, '6 3')]
     for k, (c, text, w, dash) in enumerate(items):
         y = ly + 18 * k
-        o.append('<line x1="%d" y1="%d" x2="%d" y2="%d" stroke="%s" stroke-width="%d"%s%s/>'
-                 % (lx, y, lx + 22, y, c, w, ' stroke-dasharray="%s"' % dash if dash else '',
-                    ' stroke-opacity="0.3"' if w == 8 else ''))
+        if w:
+            o.append('<line x1="%d" y1="%d" x2="%d" y2="%d" stroke="%s" stroke-width="%d"%s%s/>'
+                     % (lx, y, lx + 22, y, c, w, ' stroke-dasharray="%s"' % dash if dash else '',
+                        ' stroke-opacity="0.3"' if w == 8 else ''))
         o.append('<text x="%d" y="%d" font-size="11">%s</text>' % (lx + 28, y + 4, text))
     o.append('</svg>')
     open(path, 'w').write('\n'.join(o) + '\n')

@@ -541,6 +541,39 @@ expect_fail "fit onset with a curve lacking its Gamma" "accepted: GAMMA=FILE.csv
 expect_fail "fit onset with a bad percentage" "--percent '0'" "accepted: a percentage > 0" -- \
     fit onset 1=$T/onset_1.csv --percent 0
 
+# fit column: the 1D hydrodynamic column. Against the reduced equation it is
+# set by, cell by cell (d delta/dt = -r (rho/phi0) (S/S_mid) exp(-c/delta)
+# for each bulk cell of weight S above it, integrated here by awk): the bulk's
+# gain after 1 and 5 taps within 5 % and 15 % (the column's surface spreads
+# as it sinks, which the cells near it feel); it never passes rho_c, and a
+# rate 10 times larger is denser at every tap
+ode_gain() {   # taps: the reduced equation's bulk gain
+    awk -v T="$1" 'BEGIN { H = 20; r = 0.02; c = 0.05; rc = 0.85; p0 = 0.75; n = 0; s = 0
+        for (i = 0; i < H; i++) { z = i + 0.5; if (z < 2 || z > H - 3) continue
+            d = 1 - p0 / rc; S = p0 * (H - z); Sm = p0 * H / 2; N = 20000; h = T / N
+            for (k = 0; k < N; k++) d -= h * r * ((1 - d) * rc / p0) * (S / Sm) * exp(-c / d)
+            s += rc * (1 - d); n++ }
+        printf "%.8f\n", s / n - p0 }'
+}
+if "$GF" fit column --rho-c 0.85 --c 0.05 --rate 0.02 --phi0 0.75 --taps 5 --height 20 --out "$T/col1.csv" 2>"$T/col.err" &&
+    "$GF" fit column --rho-c 0.85 --c 0.05 --rate=0.2 --phi0=0.75 --taps 5 --height 20 >"$T/col10.csv" 2>>"$T/col.err" &&
+    awk -F, -v g1="$(ode_gain 1)" -v g5="$(ode_gain 5)" 'NR == FNR { if (FNR > 1) a[$1] = $2; next }
+         FNR > 1 { if (!(a[$1] < $2) || !(a[$1] > 0.75) || !($2 < 0.85)) bad = 1 }
+         END { e1 = (a[1] - 0.75) / g1 - 1; e5 = (a[5] - 0.75) / g5 - 1
+               if (e1 < -0.05 || e1 > 0.05 || e5 < -0.15 || e5 > 0.15) bad = 1
+               printf "gain after 1 tap %.5f (reduced equation %.5f), after 5 %.5f (%.5f)\n", a[1] - 0.75, g1, a[5] - 0.75, g5 > "/dev/stderr"
+               exit bad }' "$T/col1.csv" "$T/col10.csv" 2>>"$T/col.err"; then
+    ok "fit column: follows its reduced equation (1 tap within 5 %, 5 within 15 %), below rho_c, faster at a larger rate"
+else
+    bad "fit column: follows its reduced equation, below rho_c, faster at a larger rate" "$(cat "$T/col.err")"
+fi
+expect_fail "fit column without --rate" "--rate is required" -- fit column --rho-c 0.85 --c 0.05 --phi0 0.7
+expect_fail "fit column with phi0 at rho_c" "--phi0 0.85 is not below --rho-c 0.85" "accepted: a start looser" -- \
+    fit column --rho-c 0.85 --c 0.05 --rate 1 --phi0 0.85
+expect_fail "fit column with no taps" "--taps" "accepted" -- fit column --rho-c 0.85 --c 0.05 --rate 1 --phi0 0.7 --taps 0
+expect_fail "fit column with a bed of 3 cells" "accepted: at least 6 cells" -- \
+    fit column --rho-c 0.85 --c 0.05 --rate 1 --phi0 0.7 --height 6 --cell 2
+
 # ---- checkpoints: a run stopped after cycle 1 and resumed ends with the bits
 # of one that ran through (fields.gff checksum, particle_mixing.csv, figures)
 CK="--quiet --set run.settle_time=1 --set run.cycles=3"

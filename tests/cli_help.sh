@@ -50,6 +50,7 @@ declare -A WANT=(
     [fit knight]="--from --plot"
     [fit loglaw]="--from --plot --knight"
     [fit onset]="--from --percent --plot"
+    [fit column]="--rho-c --c --rate --phi0 --taps --tap-time --height --cell --out"
     [mix]="--out --fit-diffusivity --quiet $MIX"
     [compare-mixers]="--out --threads --set --quiet $MIX"
     [envelope]="--gamma --period --realizations --threads --out --only --assemble --set --quiet $MIX"

@@ -22,7 +22,7 @@ tools_lib = static_library('granflow_tools',
 tools_dep = declare_dependency(link_with: tools_lib, include_directories: tools_inc,
   dependencies: granflow_dep)
 granflow_exe = executable('granflow', 'cli/granflow.c', 'cli/cmd_plan.c', stage_sizes_h, 'cli/cmd_run.c',
-  'cli/cmd_ensemble.c', 'cli/cmd_calibrate.c', 'cli/cmd_hydro.c', 'cli/cmd_fit.c', 'cli/cmd_mix.c',
+  'cli/cmd_ensemble.c', 'cli/cmd_calibrate.c', 'cli/cmd_hydro.c', 'cli/cmd_fit.c', 'cli/cmd_fit_column.c', 'cli/cmd_mix.c',
   'cli/cmd_envelope.c', 'cli/cmd_report.c', 'cli/report_cases.c', 'cli/cmd_regress.c',
   c_args: ['-DGF_SCENES_DIR="' + meson.project_source_root() / 'tools/scenes' + '"'],
   dependencies: [tools_dep, dependency('threads')], install: true)

@@ -134,6 +134,13 @@ typedef struct gf_hydro_config {
                                 moving walls' velocity; 0 (default): every wall is
                                 at rest in the container's frame */
     int advection;         /**< 1: include rho_s rho v.grad v (upwind); default 0 */
+    int empty_inviscid;    /**< 1: an empty cell (rho < rho_floor) carries no viscous
+                                stress, so the bed's surface is stress-free; 0
+                                (default, the paper's model): it keeps eta0 e^c, and
+                                a bed under a thin dilute layer and a wall (the lid,
+                                or the closed top of an open domain) is held by the
+                                layer's viscosity: a compacting 1D column of c = 0.05
+                                then settles 6 times slower than its reduced equation */
     gf_hydro_scheme viscous_scheme;
     gf_hydro_stress stress; /**< the isotropic part of tau (below); default the paper's */
     double cfl;            /**< fraction of the stability limit taken, (0, 1]

@@ -58,6 +58,7 @@ gf_status gf_hydro_check(const gf_hydro_config *c, gf_fault *fault)
     else if (c->periodic_x != 0 && c->periodic_x != 1) bad = "periodic_x", acc = "0 or 1";
     else if (c->walls_in_lab != 0 && c->walls_in_lab != 1) bad = "walls_in_lab", acc = "0 or 1";
     else if (c->advection != 0 && c->advection != 1) bad = "advection", acc = "0 or 1";
+    else if (c->empty_inviscid != 0 && c->empty_inviscid != 1) bad = "empty_inviscid", acc = "0 or 1";
     else if (c->viscous_scheme != GF_HYDRO_PLAIN && c->viscous_scheme != GF_HYDRO_RKL2) bad = "viscous_scheme", acc = "GF_HYDRO_PLAIN or GF_HYDRO_RKL2";
     else if (c->stress != GF_HYDRO_STRESS_PAPER && c->stress != GF_HYDRO_STRESS_2D) bad = "stress", acc = "GF_HYDRO_STRESS_PAPER or GF_HYDRO_STRESS_2D";
     else if (c->allow_unstable != 0 && c->allow_unstable != 1) bad = "allow_unstable", acc = "0 or 1";

@@ -49,6 +49,7 @@ gf_status gf__hydro_prepare(gf_hydro *h)
                 zeta[c] = cz ? emax : expf(yz);
             }
             nce += ce | cz;
+            if (h->c.empty_inviscid && r < h->rho_floor) eta[c] = zeta[c] = 0.0f;   /* a stress-free surface */
         }
         if (k == nz - 1)
             for (int i = 0; i < nx; ++i) top = maxf(top, rho[AT(h, i, k)]);

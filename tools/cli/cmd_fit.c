@@ -21,7 +21,8 @@
 #define FIT_USAGE "usage: granflow fit knight FILE.csv [--from T] [--plot FILE.svg]\n" \
                   "       granflow fit loglaw FILE.csv [--from T] [--knight] [--plot FILE.svg]\n" \
                   "       granflow fit onset GAMMA=FILE.csv ... [--from T] [--percent P] [--plot FILE.svg]\n" \
-                  "       granflow fit knight|loglaw|onset --help: the options\n"
+                  "       granflow fit column --rho-c R --c C --rate R --phi0 PHI [options]\n" \
+                  "       granflow fit knight|loglaw|onset|column --help: the options\n"
 
 /* ---- the options of the three forms ----------------------------------- */
 
@@ -657,18 +658,21 @@ int cmd_fit(int argc, char **argv)
     }
     const char *law = argv[0];
     if (!strcmp(law, "--help") || !strcmp(law, "-h")) {
-        printf("usage: granflow fit knight|loglaw|onset ARGS [options]; the three forms:\n\n");
+        printf("usage: granflow fit knight|loglaw|onset|column ARGS [options]; the four forms:\n\n");
         gf_help(stdout, &FIT_KNIGHT_CMD);
         printf("\n");
         gf_help(stdout, &FIT_LOGLAW_CMD);
         printf("\n");
         gf_help(stdout, &FIT_ONSET_CMD);
+        printf("\n");
+        gf_help(stdout, &FIT_COLUMN_CMD);
         return 0;
     }
     if (!strcmp(law, "onset")) return cmd_onset(argc, argv);
+    if (!strcmp(law, "column")) return cmd_fit_column(argc, argv);
     int knight = !strcmp(law, "knight"), loglaw = !strcmp(law, "loglaw");
     if (!knight && !loglaw) {
-        fprintf(stderr, "granflow fit: unknown law '%s'; accepted: knight, loglaw, onset\n" FIT_USAGE, law);
+        fprintf(stderr, "granflow fit: unknown law '%s'; accepted: knight, loglaw, onset, column\n" FIT_USAGE, law);
         return 2;
     }
     law_args la = { knight ? &FIT_KNIGHT_CMD : &FIT_LOGLAW_CMD, NULL, NULL, 0.0, 0 };

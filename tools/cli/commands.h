@@ -10,6 +10,9 @@ int cmd_calibrate(int argc, char **argv);
 int cmd_compare(int argc, char **argv);
 int cmd_hydro(int argc, char **argv);
 int cmd_fit(int argc, char **argv);
+/* granflow fit column (cmd_fit_column.c), reached through cmd_fit */
+int cmd_fit_column(int argc, char **argv);
+extern const struct gf_cmd FIT_COLUMN_CMD;
 int cmd_mix(int argc, char **argv);
 int cmd_compare_mixers(int argc, char **argv);
 int cmd_plan(int argc, char **argv);
