@@ -28,6 +28,7 @@ Exit 0; 2 on bad arguments; 1 when a fit command fails.
 """
 import csv, glob, json, math, os, re, subprocess, sys
 
+PERCENT = 0.5   # the onset: the relaxation within this % of its steady state
 COLOURS = {'1.4': '#1f77b4', '1.8': '#2ca02c', '2.3': '#ff7f0e', '2.7': '#d62728'}
 
 
@@ -88,6 +89,65 @@ def spread(vals):
     return math.sqrt(sum((v - m) ** 2 for v in vals) / (len(vals) - 1))
 
 
+def nelder_mead(f, x0, step, iters):
+    n = len(x0)
+    pts = [list(x0)] + [[x0[j] + (step[j] if j == i else 0.0) for j in range(n)] for i in range(n)]
+    vals = [f(p) for p in pts]
+    for _ in range(iters):
+        order = sorted(range(n + 1), key=lambda i: vals[i])
+        pts, vals = [pts[i] for i in order], [vals[i] for i in order]
+        cen = [sum(p[j] for p in pts[:-1]) / n for j in range(n)]
+        xr = [cen[j] + (cen[j] - pts[-1][j]) for j in range(n)]
+        fr = f(xr)
+        if fr < vals[0]:
+            xe = [cen[j] + 2 * (cen[j] - pts[-1][j]) for j in range(n)]
+            fe = f(xe)
+            pts[-1], vals[-1] = (xe, fe) if fe < fr else (xr, fr)
+        elif fr < vals[-2]:
+            pts[-1], vals[-1] = xr, fr
+        else:
+            xc = [cen[j] + 0.5 * (pts[-1][j] - cen[j]) for j in range(n)]
+            fc = f(xc)
+            if fc < vals[-1]:
+                pts[-1], vals[-1] = xc, fc
+            else:
+                pts = [pts[0]] + [[pts[0][j] + 0.5 * (p[j] - pts[0][j]) for j in range(n)] for p in pts[1:]]
+                vals = [vals[0]] + [f(p) for p in pts[1:]]
+    return pts[min(range(n + 1), key=lambda i: vals[i])]
+
+
+
+def fit_relax(t, phi, phi0):
+    """The stretched exponential phi_inf - (phi_inf - phi0) exp(-(t / tau)^beta)
+    by least squares (Nelder-Mead over phi_inf, ln tau, ln beta from a few
+    starts); returns dict(phi_inf, tau, beta, rms, t_within) with t_within the
+    tap where the law comes within PERCENT % of phi_inf (as `granflow fit onset
+    --percent` measures the deviation from a late-time law)."""
+    n = len(phi)
+    late = sum(phi[-max(1, n // 5):]) / max(1, n // 5)
+
+    def model(p, tk):
+        pi, lt, lb = p
+        return pi - (pi - phi0) * math.exp(-(tk / math.exp(lt)) ** math.exp(lb))
+
+    def cost(p):
+        if not (0.0 < p[0] < 1.0) or abs(p[1]) > 30 or abs(p[2]) > 5:
+            return 1e9
+        return math.sqrt(sum((model(p, tk) - v) ** 2 for tk, v in zip(t, phi)) / n)
+    best = None
+    for lt in (math.log(3.0), math.log(30.0), math.log(300.0)):
+        for lb in (math.log(0.4), 0.0):
+            p = nelder_mead(cost, [late, lt, lb], [0.003, 0.7, 0.3], 250)
+            v = cost(p)
+            if best is None or v < best[0]:
+                best = (v, p)
+    v, (pi, lt, lb) = best
+    tau, beta = math.exp(lt), math.exp(lb)
+    gap = (pi - phi0) / (0.01 * PERCENT * pi)
+    t_within = tau * math.log(gap) ** (1.0 / beta) if gap > 1.0 else 0.0
+    return {'phi_inf': pi, 'tau': tau, 'beta': beta, 'rms': v, 't_within': t_within, 'phi0': phi0}
+
+
 def log_bins(t, p, per_decade=10):
     """Means of p over log-spaced bins of t: (t_mid, mean) pairs."""
     out, k = [], 0
@@ -129,7 +189,9 @@ def svg_curves(path, title, curves, tmax, legend=None):
     o.append('<text x="%d" y="%d" text-anchor="middle">taps t</text>' % (ml + pw // 2, H - 16))
     o.append('<text x="18" y="%d" transform="rotate(-90 18 %d)" text-anchor="middle">bulk packing fraction after tap t</text>'
              % (mt + ph // 2, mt + ph // 2))
-    for gam, mean, lo, hi, kn, lng in curves:
+    for cv in curves:
+        gam, mean, lo, hi, kn, lng = cv[:6]
+        rx = cv[6] if len(cv) > 6 else None
         c = COLOURS.get(gam, 'black')
         if lo and hi:
             pts = ['%.1f,%.1f' % (X(t), Y(v)) for t, v in hi] + ['%.1f,%.1f' % (X(t), Y(v)) for t, v in reversed(lo)]
@@ -149,6 +211,12 @@ def svg_curves(path, title, curves, tmax, legend=None):
                     pts.append('%.1f,%.1f' % (X(t), Y(min(y1, max(y0, rc - A / d)))))
             o.append('<polyline points="%s" fill="none" stroke="black" stroke-width="1" stroke-dasharray="6 3"/>'
                      % ' '.join(pts))
+        if rx:
+            ts = [10 ** (lx1 * k / 200.0) for k in range(201)]
+            pts = ['%.1f,%.1f' % (X(t), Y(min(y1, max(y0, rx['phi_inf'] - (rx['phi_inf'] - rx['phi0'])
+                                                  * math.exp(-(t / rx['tau']) ** rx['beta']))))) for t in ts]
+            o.append('<polyline points="%s" fill="none" stroke="%s" stroke-width="1.2" stroke-dasharray="1 3"/>'
+                     % (' '.join(pts), '#333'))
     lx, ly = ml + pw + 14, mt + 10
     items = [(COLOURS.get(c[0], 'black'), 'Gamma %s: mean of the seeds' % c[0], 2, '') for c in curves]
     items += legend if legend is not None else [
@@ -165,6 +233,60 @@ def svg_curves(path, title, curves, tmax, legend=None):
     open(path, 'w').write('\n'.join(o) + '\n')
 
 
+def svg_onset_map(path, title, pts):
+    """pts: (gamma, phi0, phi_inf, sd_inf, phi_onset, t_onset). Packing fraction
+    against Gamma: the start, the steady state (with the seeds' spread) and
+    the density where the curve comes within 0.5 % of its steady state."""
+    W, H, ml, mr, mt, mb = 800, 460, 70, 290, 50, 60
+    pw, ph = W - ml - mr, H - mt - mb
+    gs = [p[0] for p in pts]
+    x0, x1 = math.floor(min(gs) * 2 - 1) / 2.0, math.ceil(max(gs) * 2 + 1) / 2.0
+    ys = [v for p in pts for v in (p[1], p[2], p[4])]
+    y0, y1 = math.floor(min(ys) * 100 - 0.5) / 100.0, math.ceil(max(ys) * 100 + 0.5) / 100.0
+    X = lambda g: ml + pw * (g - x0) / (x1 - x0)
+    Y = lambda v: mt + ph * (1.0 - (v - y0) / (y1 - y0))
+    o = ['<svg xmlns="http://www.w3.org/2000/svg" width="%d" height="%d" font-family="sans-serif" font-size="12">'
+         % (W, H), '<rect width="100%" height="100%" fill="white"/>',
+         '<text x="%d" y="24" font-size="15" text-anchor="middle">%s</text>' % (W // 2, title),
+         '<rect x="%d" y="%d" width="%d" height="%d" fill="none" stroke="black"/>' % (ml, mt, pw, ph)]
+    g = x0
+    while g <= x1 + 1e-9:
+        o.append('<line x1="%.1f" y1="%d" x2="%.1f" y2="%d" stroke="#ddd"/>' % (X(g), mt, X(g), mt + ph))
+        o.append('<text x="%.1f" y="%d" text-anchor="middle">%.1f</text>' % (X(g), mt + ph + 18, g))
+        g += 0.5
+    v = y0
+    while v <= y1 + 1e-9:
+        o.append('<line x1="%d" y1="%.1f" x2="%d" y2="%.1f" stroke="#ddd"/>' % (ml, Y(v), ml + pw, Y(v)))
+        o.append('<text x="%d" y="%.1f" text-anchor="end">%.2f</text>' % (ml - 5, Y(v) + 4, v))
+        v += 0.01
+    o.append('<text x="%d" y="%d" text-anchor="middle">Gamma (peak floor acceleration over g)</text>' % (ml + pw // 2, H - 16))
+    o.append('<text x="18" y="%d" transform="rotate(-90 18 %d)" text-anchor="middle">bulk packing fraction</text>'
+             % (mt + ph // 2, mt + ph // 2))
+    pts = sorted(pts)
+    # the region between the onset and the steady state: the slow approach
+    poly = ['%.1f,%.1f' % (X(p[0]), Y(p[4])) for p in pts] + ['%.1f,%.1f' % (X(p[0]), Y(p[2])) for p in reversed(pts)]
+    o.append('<polygon points="%s" fill="#1f77b4" fill-opacity="0.15" stroke="none"/>' % ' '.join(poly))
+    for key, col, dash in ((1, '#555', '4 3'), (2, '#d62728', ''), (4, '#1f77b4', '')):
+        o.append('<polyline points="%s" fill="none" stroke="%s" stroke-width="1.5"%s/>' % (
+            ' '.join('%.1f,%.1f' % (X(p[0]), Y(p[key])) for p in pts), col, ' stroke-dasharray="%s"' % dash if dash else ''))
+        for p in pts:
+            o.append('<circle cx="%.1f" cy="%.1f" r="3.5" fill="%s"/>' % (X(p[0]), Y(p[key]), col))
+    for p in pts:
+        o.append('<line x1="%.1f" y1="%.1f" x2="%.1f" y2="%.1f" stroke="#d62728"/>' % (X(p[0]), Y(p[2] - p[3]), X(p[0]), Y(p[2] + p[3])))
+        o.append('<text x="%.1f" y="%.1f" font-size="10" text-anchor="middle" fill="#1f77b4">t = %.0f</text>'
+                 % (X(p[0]), Y(p[4]) + 15, p[5]))
+    lx, ly = ml + pw + 14, mt + 10
+    items = [('#d62728', 'steady state phi_inf (+- seeds\' spread)'), ('#1f77b4', 'within 0.5 % of it, after t taps'),
+             ('#555', 'the settled loose start'), ('#1f77b4', 'shaded: the approach to steady state')]
+    for k, (c, text) in enumerate(items):
+        y = ly + 18 * k
+        o.append('<line x1="%d" y1="%d" x2="%d" y2="%d" stroke="%s" stroke-width="%d"%s/>' % (
+            lx, y, lx + 22, y, c, 8 if k == 3 else 2, ' stroke-opacity="0.2"' if k == 3 else ''))
+        o.append('<text x="%d" y="%d" font-size="11">%s</text>' % (lx + 28, y + 4, text))
+    o.append('</svg>')
+    open(path, 'w').write('\n'.join(o) + '\n')
+
+
 def campaign(gf, out, d, label, from_t, onset_from):
     runs = {}
     for p in glob.glob(os.path.join(d, 'taps_G*_s*.csv')):
@@ -176,7 +298,7 @@ def campaign(gf, out, d, label, from_t, onset_from):
     od = os.path.join(out, label)
     os.makedirs(od, exist_ok=True)
     md = ['## %s (%s)' % (label, d), '']
-    rows_k, rows_l, rows_s, curves, onset_args, summary = [], [], [], [], [], {}
+    rows_k, rows_l, rows_s, rows_r, curves, onset_args, summary, onset_pts = [], [], [], [], [], [], {}, []
     tmax = 1
     for gam in sorted(runs, key=float):
         seeds = runs[gam]
@@ -213,7 +335,22 @@ def campaign(gf, out, d, label, from_t, onset_from):
         lo = log_bins(t, [m - 2 * (s or 0) / math.sqrt(ns) for m, s in zip(mean, se)])
         hi = log_bins(t, [m + 2 * (s or 0) / math.sqrt(ns) for m, s in zip(mean, se)])
         kp = (kn['rho_c'], kn['A'], kn['B'], kn['tau']) if kn.get('A') is not None else None
+        st0 = [v for v in settled.values() if v is not None]
+        phi0 = sum(st0) / len(st0) if st0 else mean[0]
+        rx = fit_relax(t, mean, phi0)
+        rxs = [fit_relax(data[s][0][:n], data[s][1][:n], settled[s] if settled[s] is not None else phi0) for s in data]
+        rxl = fit_relax(*data[longest], phi0) if lng else None
         curves.append((gam, binned, lo, hi, kp, lng))
+        onset_pts.append((float(gam), phi0, rx['phi_inf'], spread([q['phi_inf'] for q in rxs]) or 0.0,
+                          rx['phi_inf'] * (1.0 - 0.01 * PERCENT), rx['t_within']))
+        rows_r.append('| %s | mean of %d | %.4f | %.4f +- %.4f | %.3g +- %.2g | %.3g +- %.2g | %.4f | %s | %.0f |' % (
+            gam, ns, phi0, rx['phi_inf'], spread([q['phi_inf'] for q in rxs]) or 0, rx['tau'],
+            spread([q['tau'] for q in rxs]) or 0, rx['beta'], spread([q['beta'] for q in rxs]) or 0, rx['rms'],
+            g(kn.get('rms')), rx['t_within']))
+        if rxl:
+            rows_r.append('| %s | seed %d, %d taps | %.4f | %.4f | %.3g | %.3g | %.4f | %s | %.0f |' % (
+                gam, longest, len(data[longest][0]), phi0, rxl['phi_inf'], rxl['tau'], rxl['beta'], rxl['rms'],
+                g(lk.get('rms')) if lk else '-', rxl['t_within']))
         onset_args.append('%s=%s' % (gam, mpath))
 
         def at(k):
@@ -246,12 +383,22 @@ def campaign(gf, out, d, label, from_t, onset_from):
         rows_l.append('| %s | seeds (sd) | %s | %s | %s | %s | - | - | - | - |' % (
             gam, ', '.join(f['status'] for f in perl), g(spread([f.get('rho_c') for f in perl])),
             g(spread([f.get('c') for f in perl])), g(spread([f.get('K') for f in perl]))))
-        summary[gam] = {'mean_knight': kn, 'mean_loglaw': ll, 'seeds_knight': per, 'seeds_loglaw': perl,
+        summary[gam] = {'relax_mean': rx, 'relax_seeds': rxs, 'relax_long': rxl, 'mean_knight': kn, 'mean_loglaw': ll, 'seeds_knight': per, 'seeds_loglaw': perl,
                         'long_knight': lk, 'long_loglaw': lfit, 'phi_settled': settled}
     onset = fit(gf, 'onset', onset_args[0], onset_args[1:] + ['--from', str(onset_from),
                                                                '--plot', os.path.join(od, 'onset.svg')])
     json.dump(onset, open(os.path.join(od, 'onset.json'), 'w'), indent=1)
     json.dump(summary, open(os.path.join(od, 'fits.json'), 'w'), indent=1)
+    svg_onset_map(os.path.join(od, 'onset_map.svg'), 'Tapping from a loose start, %s: onset of the steady state' % label,
+                  onset_pts)
+    # the relaxation rate against the forcing: 1/tau = a Gamma^p by least squares in logs
+    lg = [(math.log(p[0]), math.log(1.0 / summary[gm]['relax_mean']['tau'])) for gm, p in
+          zip(sorted(runs, key=float), sorted(onset_pts))]
+    if len(lg) >= 2:
+        mx, my = sum(a for a, _ in lg) / len(lg), sum(b for _, b in lg) / len(lg)
+        sxx = sum((a - mx) ** 2 for a, _ in lg)
+        pw_ = sum((a - mx) * (b - my) for a, b in lg) / sxx if sxx > 0 else float('nan')
+        summary['rate_power'] = {'p': pw_, 'a': math.exp(my - pw_ * mx)}
     svg_curves(os.path.join(od, 'curves.svg'), 'Tapping from a loose start, %s: packing fraction against taps' % label,
                curves, tmax)
     md += ['Packing fractions (bulk, after the tap): the settled start, the seeds\' mean after 1, 10, 100 and the last '
@@ -265,6 +412,16 @@ def campaign(gf, out, d, label, from_t, onset_from):
            'and the late-time tau = exp(1/B) tau_Knight... (granflow fit loglaw --knight\'s mapping).' % from_t, '',
            '| Gamma | curve | status | rho_c | c | K | r2 | A / B | (c - A/B) / c | 1 / K_Knight |',
            '|---|---|---|---|---|---|---|---|---|---|'] + rows_l + ['']
+    md += ['The relaxation that does describe the curves: a stretched exponential phi_inf - (phi_inf - phi0) '
+           'exp(-(t / tau)^beta) from the settled start phi0 (least squares; +-: the spread of the per-seed fits); '
+           'rms beside Knight\'s; t_0.5%: the tap where it comes within 0.5 % of phi_inf (the onset of the steady state, '
+           'as `granflow fit onset` measures the onset of a late-time law).', '',
+           '| Gamma | curve | phi0 | phi_inf | tau (taps) | beta | rms | Knight rms | t_0.5% |',
+           '|---|---|---|---|---|---|---|---|---|'] + rows_r + ['']
+    if 'rate_power' in summary:
+        md += ['The relaxation rate against the forcing: 1 / tau = %.3g Gamma^%.2f (least squares in logs over the '
+               'Gammas above; the floor\'s peak speed and acceleration both grow as Gamma at a fixed tap period, its '
+               'energy as Gamma^2).' % (summary['rate_power']['a'], summary['rate_power']['p']), '']
     oc = onset.get('curves', [])
     md += ['Onset (`granflow fit onset`, the log law fitted from tap %d, within %s %%):' % (onset_from, onset.get('percent')),
            '', '| Gamma | fit | rho_c | c | K | onset status | onset t | onset rho |', '|---|---|---|---|---|---|---|---|']
@@ -272,7 +429,7 @@ def campaign(gf, out, d, label, from_t, onset_from):
         md.append('| %s | %s | %s | %s | %s | %s | %s | %s |' % (c.get('gamma'), c.get('fit'), g(c.get('rho_c')), g(c.get('c')),
                                                             g(c.get('K')), c.get('onset_status'), g(c.get('onset_t')),
                                                             g(c.get('onset_rho'))))
-    md += ['', '![curves](curves.svg)', '', '![onset](onset.svg)', '']
+    md += ['', '![curves](curves.svg)', '', '![onset map](onset_map.svg)', '', '![onset of the log law](onset.svg)', '']
     open(os.path.join(od, 'table.md'), 'w').write('\n'.join(md) + '\n')
     return md
 

@@ -1,10 +1,12 @@
 #!/usr/bin/env python3
 """The 1D hydrodynamic column against the particles' tapping (issue 24).
 
-usage: taps_column.py GRANFLOW OUT DIR [--train G,G] [--test G,G] [--label L]
+usage: taps_column.py GRANFLOW OUT DIR [--train G,G] [--test G,G] [--label L] [--taps N]
 
 DIR is a campaign of bench/taps_campaign.sh. For every Gamma the seeds' mean
-packing fraction tap by tap (over the taps every seed ran) is fitted with the
+packing fraction tap by tap (over the first N taps, default 300, which the
+particles' relaxation and plateau fill; the column's cost grows with its
+viscosity, that is with the taps) is fitted with the
 reduced equation of the column,
     d delta/dt = -r exp(-c / delta),  delta = 1 - phi / rho_c,  t in taps,
 from the settled start (delta0 = 1 - phi_settled / rho_c at t = 0, the seeds'
@@ -102,39 +104,12 @@ def fit_ode(t, phi, phi0):
     best = None
     for rc0 in (late + 0.002, late + 0.01, late + 0.03):
         for lc0 in (math.log(0.02), math.log(0.1)):
-            p = nelder_mead(cost, [rc0, lc0, math.log(0.05)], [0.004, 0.5, 1.0], 300)
+            p = ta.nelder_mead(cost, [rc0, lc0, math.log(0.05)], [0.004, 0.5, 1.0], 300)
             v = cost(p)
             if best is None or v < best[0]:
                 best = (v, p)
     v, (rc, lc, lr) = best
     return v, rc, math.exp(lc), math.exp(lr)
-
-
-def nelder_mead(f, x0, step, iters):
-    n = len(x0)
-    pts = [list(x0)] + [[x0[j] + (step[j] if j == i else 0.0) for j in range(n)] for i in range(n)]
-    vals = [f(p) for p in pts]
-    for _ in range(iters):
-        order = sorted(range(n + 1), key=lambda i: vals[i])
-        pts, vals = [pts[i] for i in order], [vals[i] for i in order]
-        cen = [sum(p[j] for p in pts[:-1]) / n for j in range(n)]
-        xr = [cen[j] + (cen[j] - pts[-1][j]) for j in range(n)]
-        fr = f(xr)
-        if fr < vals[0]:
-            xe = [cen[j] + 2 * (cen[j] - pts[-1][j]) for j in range(n)]
-            fe = f(xe)
-            pts[-1], vals[-1] = (xe, fe) if fe < fr else (xr, fr)
-        elif fr < vals[-2]:
-            pts[-1], vals[-1] = xr, fr
-        else:
-            xc = [cen[j] + 0.5 * (pts[-1][j] - cen[j]) for j in range(n)]
-            fc = f(xc)
-            if fc < vals[-1]:
-                pts[-1], vals[-1] = xc, fc
-            else:
-                pts = [pts[0]] + [[pts[0][j] + 0.5 * (p[j] - pts[0][j]) for j in range(n)] for p in pts[1:]]
-                vals = [vals[0]] + [f(p) for p in pts[1:]]
-    return pts[min(range(n + 1), key=lambda i: vals[i])]
 
 
 def child_cpu():
@@ -148,12 +123,17 @@ def main(argv):
         return 0 if argv and argv[0] in ('-h', '--help') else 2
     gf, out, d = argv[0], argv[1], argv[2]
     train, test, label = ['1.4', '2.7'], ['1.8', '2.3'], os.path.basename(os.path.normpath(d))
+    ntaps = 300
     k = 3
     while k < len(argv):
-        if argv[k] in ('--train', '--test', '--label') and k + 1 < len(argv):
+        if argv[k] in ('--train', '--test', '--label', '--taps') and k + 1 < len(argv):
             v = argv[k + 1]
             if argv[k] == '--label':
                 label = v
+            elif argv[k] == '--taps':
+                if not v.isdigit() or int(v) < 10:
+                    ta.die("--taps '%s': accepted: a whole number >= 10" % v)
+                ntaps = int(v)
             else:
                 (train if argv[k] == '--train' else test)[:] = v.split(',')
             k += 2
@@ -172,7 +152,7 @@ def main(argv):
                 seeds[s] = ta.read_taps(p)[1]
         if not seeds:
             ta.die('%s: no runs at Gamma %s' % (d, gam), 1)
-        n = min(len(v) for v in seeds.values())
+        n = min([len(v) for v in seeds.values()] + [ntaps])
         mean = [sum(v[i] for v in seeds.values()) / len(seeds) for i in range(n)]
         se = [ta.spread([v[i] for v in seeds.values()]) or 0.0 for i in range(n)]
         floor = math.sqrt(sum(x * x for x in se) / n / len(seeds))

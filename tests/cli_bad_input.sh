@@ -544,9 +544,9 @@ expect_fail "fit onset with a bad percentage" "--percent '0'" "accepted: a perce
 # fit column: the 1D hydrodynamic column. Against the reduced equation it is
 # set by, cell by cell (d delta/dt = -r (rho/phi0) (S/S_mid) exp(-c/delta)
 # for each bulk cell of weight S above it, integrated here by awk): the bulk's
-# gain after 1 and 5 taps within 5 % and 15 % (the column's surface spreads
-# as it sinks, which the cells near it feel); it never passes rho_c, and a
-# rate 10 times larger is denser at every tap
+# gain after 1 and 5 taps within 5 % and 3 % (measured: -3.0 % and -0.8 %;
+# the column's weight moves down as it compacts, the awk cells keep theirs);
+# it never passes rho_c, and a rate 10 times larger is denser at every tap
 ode_gain() {   # taps: the reduced equation's bulk gain
     awk -v T="$1" 'BEGIN { H = 20; r = 0.02; c = 0.05; rc = 0.85; p0 = 0.75; n = 0; s = 0
         for (i = 0; i < H; i++) { z = i + 0.5; if (z < 2 || z > H - 3) continue
@@ -560,10 +560,10 @@ if "$GF" fit column --rho-c 0.85 --c 0.05 --rate 0.02 --phi0 0.75 --taps 5 --hei
     awk -F, -v g1="$(ode_gain 1)" -v g5="$(ode_gain 5)" 'NR == FNR { if (FNR > 1) a[$1] = $2; next }
          FNR > 1 { if (!(a[$1] < $2) || !(a[$1] > 0.75) || !($2 < 0.85)) bad = 1 }
          END { e1 = (a[1] - 0.75) / g1 - 1; e5 = (a[5] - 0.75) / g5 - 1
-               if (e1 < -0.05 || e1 > 0.05 || e5 < -0.15 || e5 > 0.15) bad = 1
+               if (e1 < -0.05 || e1 > 0.05 || e5 < -0.03 || e5 > 0.03) bad = 1
                printf "gain after 1 tap %.5f (reduced equation %.5f), after 5 %.5f (%.5f)\n", a[1] - 0.75, g1, a[5] - 0.75, g5 > "/dev/stderr"
                exit bad }' "$T/col1.csv" "$T/col10.csv" 2>>"$T/col.err"; then
-    ok "fit column: follows its reduced equation (1 tap within 5 %, 5 within 15 %), below rho_c, faster at a larger rate"
+    ok "fit column: follows its reduced equation (1 tap within 5 %, 5 within 3 %), below rho_c, faster at a larger rate"
 else
     bad "fit column: follows its reduced equation, below rho_c, faster at a larger rate" "$(cat "$T/col.err")"
 fi

@@ -11,8 +11,10 @@
  *     eta0 = (3/4) (phi0 / rho_c) S_mid T_tap / r,
  * S_mid = phi0 g H / 2 the weight above the middle of the bed. The column
  * reports, after every tap, the mean density of the cells whose centres lie
- * in [2, H - 3] (the bulk the particle runs measure: 2 diameters above the
- * floor, 3 below the surface). CSV tap,phi on stdout or into --out.
+ * in [2, top - 3] (the bulk the particle runs measure: 2 diameters above the
+ * floor, 3 below the surface), top = the column's mass over the density of
+ * the cell at a third of the bed's height (the surface sinks as the bed
+ * compacts). CSV tap,phi on stdout or into --out.
  */
 #include <math.h>
 #include <stdio.h>
@@ -141,11 +143,14 @@ int cmd_fit_column(int argc, char **argv)
         st = gf_hydro_advance(h, a.tap_time, 100000000);
         if (st != GF_OK) break;
         gf_hydro_view v = gf_hydro_get_view(h);
-        double sum = 0.0;
+        double mass = 0.0, sum = 0.0;
+        for (int iz = 0; iz < nz; ++iz) mass += 0.5 * ((double)v.rho[iz * v.stride] + v.rho[iz * v.stride + 1]) * v.dz;
+        const int iref = fill / 3;
+        const double top = mass / (0.5 * ((double)v.rho[iref * v.stride] + v.rho[iref * v.stride + 1]));
         int m = 0;
         for (int iz = 0; iz < fill; ++iz) {
             const double zc = (iz + 0.5) * v.dz;
-            if (zc < 2.0 || zc > H - 3.0) continue;
+            if (zc < 2.0 || zc > top - 3.0) continue;
             sum += 0.5 * ((double)v.rho[iz * v.stride] + v.rho[iz * v.stride + 1]);
             ++m;
         }
