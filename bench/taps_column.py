@@ -4,7 +4,7 @@
 usage: taps_column.py GRANFLOW OUT DIR [--train G,G] [--test G,G] [--label L] [--taps N]
 
 DIR is a campaign of bench/taps_campaign.sh. For every Gamma the seeds' mean
-packing fraction tap by tap (over the first N taps, default 300, which the
+packing fraction tap by tap (over the first N taps, default 100, which the
 particles' relaxation and plateau fill; the column's cost grows with its
 viscosity, that is with the taps) is fitted with the
 reduced equation of the column,
@@ -123,7 +123,7 @@ def main(argv):
         return 0 if argv and argv[0] in ('-h', '--help') else 2
     gf, out, d = argv[0], argv[1], argv[2]
     train, test, label = ['1.4', '2.7'], ['1.8', '2.3'], os.path.basename(os.path.normpath(d))
-    ntaps = 300
+    ntaps = 100
     k = 3
     while k < len(argv):
         if argv[k] in ('--train', '--test', '--label', '--taps') and k + 1 < len(argv):

@@ -2,7 +2,8 @@
 # The packing fractions the particle starts reach (issue 24): the bulk
 # packing fraction (granflow run's phi_settled: the disks' area inside
 # x in [2 d, W - 2 d], y in [2 d, top - 3 d]) after settling taps-500 for
-# 40 time units, by placement and settling friction, over three seeds.
+# 40 time units (dt 2e-4, as bench/taps_campaign.sh), by placement and
+# settling friction, over three seeds.
 # Frictionless settling from the rain estimates random close packing; the
 # loosest frictional start estimates random loose packing.
 #   bench/taps_packing.sh [BUILD]      prints a Markdown table
@@ -19,7 +20,7 @@ for place in "rain 0.2" "rain 0.4" "lattice -"; do
     row="| $1${2:+ }$([ "$2" = - ] || echo "$2") | $smu |"; sum=0
     for seed in 1 2 3; do
       args=(--set particles.placement=$1 --set contact.settle_mu=$smu --set scene.seed=$seed
-            --set run.cycles=1 --set run.settle_time=40 --set run.dt=4e-4 --threads 1)
+            --set run.cycles=1 --set run.settle_time=40 --set run.dt=2e-4 --threads 1)
       [ "$2" = - ] || args+=(--set particles.rain_fraction=$2)
       "$gf" run "$scene" "${args[@]}" --out "$tmp/o" > "$tmp/j" 2> "$tmp/e" || { cat "$tmp/e" >&2; exit 1; }
       phi=$(grep -o '"phi_settled":[0-9.]*' "$tmp/j" | cut -d: -f2)

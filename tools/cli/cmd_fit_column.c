@@ -24,7 +24,7 @@
 #include "args.h"
 #include "commands.h"
 
-enum { C_RHO_C = 1, C_C, C_RATE, C_PHI0, C_TAPS, C_TAP_TIME, C_HEIGHT, C_CELL, C_OUT };
+enum { C_RHO_C = 1, C_C, C_RATE, C_PHI0, C_TAPS, C_TAP_TIME, C_HEIGHT, C_CELL, C_CAP, C_OUT };
 
 static const gf_opt COLUMN_OPTS[] = {
     { .name = "--rho-c", .type = GF_NUM, .metavar = "R", .key = C_RHO_C, .lo = 0.05, .hi = 1.0,
@@ -44,6 +44,9 @@ static const gf_opt COLUMN_OPTS[] = {
       .help = "the bed's height (taps-loose-500: about 19.5)", .def = "19.5" },
     { .name = "--cell", .type = GF_NUM, .metavar = "DZ", .key = C_CELL, .lo = 0.05, .hi = 2.0,
       .help = "cell height", .def = "1" },
+    { .name = "--eta-cap", .type = GF_NUM, .metavar = "X", .key = C_CAP, .lo = 1.0, .hi = 1e30,
+      .help = "the viscosity capped at X eta0 (the cost of a tap grows as the square root of the largest viscosity; "
+              "at the cap the bed is c / ln X from rho_c in delta)", .def = "1e4", .accepted = "a number in [1, 1e30]" },
     { .name = "--out", .type = GF_STR, .metavar = "FILE.csv", .key = C_OUT, .writes = GF_WRITES_FILE,
       .help = "the curve (tap,phi) into this file instead of stdout", .def = "stdout", .accepted = "a file path (replaced whole)" },
     { .name = NULL }
@@ -59,7 +62,7 @@ const gf_cmd FIT_COLUMN_CMD = {
 };
 
 typedef struct column_args {
-    double rho_c, c, rate, phi0, tap_time, height, cell;
+    double rho_c, c, rate, phi0, tap_time, height, cell, cap;
     long taps;
     const char *out;
     int have;   /* bits of the required options given */
@@ -77,6 +80,7 @@ static int column_arg(void *ctx, const gf_arg *g)
     case C_TAP_TIME: a->tap_time = g->d; return 0;
     case C_HEIGHT: a->height = g->d; return 0;
     case C_CELL: a->cell = g->d; return 0;
+    case C_CAP: a->cap = g->d; return 0;
     case C_OUT: a->out = g->val; return 0;
     }
     fprintf(stderr, "granflow fit column: '%s' is not an option; accepted: %s\n", g->val,
@@ -86,7 +90,7 @@ static int column_arg(void *ctx, const gf_arg *g)
 
 int cmd_fit_column(int argc, char **argv)
 {
-    column_args a = { .taps = 1000, .tap_time = 3.0, .height = 19.5, .cell = 1.0 };
+    column_args a = { .taps = 1000, .tap_time = 3.0, .height = 19.5, .cell = 1.0, .cap = 1e4 };
     int pr = gf_parse(&FIT_COLUMN_CMD, argc - 1, argv + 1, column_arg, &a);
     if (pr) return GF_PARSE_EXIT(pr);
     static const char *names[4] = { "--rho-c", "--c", "--rate", "--phi0" };
@@ -115,7 +119,7 @@ int cmd_fit_column(int argc, char **argv)
     c.nx = 2; c.nz = nz; c.width = 2.0 * a.cell; c.height = nz * a.cell; c.periodic_x = 1; c.lid = 1;
     c.p0 = 0.0; c.rho_c = a.rho_c; c.c = a.c; c.eta0 = eta0; c.zeta0 = 0.0; c.rho_s = 1.0; c.g = 1.0;
     c.drive = GF_SCENE_DRIVE_NONE;
-    c.viscous_scheme = GF_HYDRO_RKL2; c.eta_max = 1e30; c.rho_max_frac = 0.999999;
+    c.viscous_scheme = GF_HYDRO_RKL2; c.eta_max = a.cap * eta0 < 1e30 ? a.cap * eta0 : 1e30; c.rho_max_frac = 0.999999;
     c.empty_inviscid = 1;   /* the bed's surface free of stress (a viscous dilute layer would hold it) */
     c.rho_floor = 0.25 * a.rho_c;   /* the dilute top: forces over at least this mass (else the stiffest cells) */
     size_t bytes = gf_hydro_bytes(&c);
@@ -138,10 +142,11 @@ int cmd_fit_column(int argc, char **argv)
         return 1;
     }
     fprintf(fp, "tap,phi\n");
-    long k = 1;
+    long k = 1, capped = 0;
     for (; k <= a.taps; ++k) {
         st = gf_hydro_advance(h, a.tap_time, 100000000);
         if (st != GF_OK) break;
+        if (gf_hydro_get_stats(h).clamped_eta > capped) capped = gf_hydro_get_stats(h).clamped_eta;
         gf_hydro_view v = gf_hydro_get_view(h);
         double mass = 0.0, sum = 0.0;
         for (int iz = 0; iz < nz; ++iz) mass += 0.5 * ((double)v.rho[iz * v.stride] + v.rho[iz * v.stride + 1]) * v.dz;
@@ -157,8 +162,9 @@ int cmd_fit_column(int argc, char **argv)
         fprintf(fp, "%ld,%.8g\n", k, m ? sum / m : NAN);
     }
     gf_hydro_stats hs = gf_hydro_get_stats(h);
-    fprintf(stderr, "granflow fit column: rho_c %g, c %g, rate %g per tap -> eta0 %g; %ld taps of %g in %ld "
-            "sub-steps%s%s\n", a.rho_c, a.c, a.rate, eta0, k - 1, a.tap_time, hs.steps,
+    fprintf(stderr, "granflow fit column: rho_c %g, c %g, rate %g per tap -> eta0 %g (capped at %g: at most %ld "
+            "cells); %ld taps of %g in %ld sub-steps%s%s\n", a.rho_c, a.c, a.rate, eta0, c.eta_max, capped, k - 1,
+            a.tap_time, hs.steps,
             st != GF_OK ? "; stopped: " : "", st != GF_OK ? gf_status_describe(st) : "");
     int bad = fp != stdout ? fclose(fp) != 0 : fflush(fp) != 0;
     free(buf); free(rho);
