@@ -66,6 +66,22 @@ static inline int gf_finitew(gf_floatw a)
     gf_floatw z = _mm512_sub_ps(a, a);
     return _mm512_cmp_ps_mask(z, z, _CMP_UNORD_Q) == 0;
 }
+/* Gathers from a window: indices idx[l] all within [lo, lo + 2 GF_W), lo a
+ * multiple of GF_W, read as two aligned loads and one permutation (on the
+ * cores measured a gather costs several times as much). The values are
+ * those of gf_gatherw: only how they are fetched differs. */
+#define GF_NEAR 1
+typedef __m512i gf_intw;
+/* rel = idx - lo; whether every rel lies in [0, 2 GF_W) */
+static inline int gf_near2(const int32_t *idx, int32_t lo, gf_intw *rel)
+{
+    *rel = _mm512_sub_epi32(_mm512_load_si512((const void *)idx), _mm512_set1_epi32(lo));
+    return _mm512_test_epi32_mask(*rel, _mm512_set1_epi32(~(2 * GF_W - 1))) == 0;
+}
+static inline gf_floatw gf_near2w(const float *base, int32_t lo, gf_intw rel)
+{
+    return _mm512_permutex2var_ps(_mm512_load_ps(base + lo), rel, _mm512_load_ps(base + lo + GF_W));
+}
 #define GF_SIMD_NAME "avx512"
 
 #elif defined(GF_SIMD_AVX2)
@@ -104,6 +120,20 @@ static inline int gf_finitew(gf_floatw a)
     gf_floatw z = _mm256_sub_ps(a, a);
     return _mm256_movemask_ps(_mm256_cmp_ps(z, z, _CMP_UNORD_Q)) == 0;
 }
+#define GF_NEAR 1
+typedef __m256i gf_intw;
+static inline int gf_near2(const int32_t *idx, int32_t lo, gf_intw *rel)
+{
+    *rel = _mm256_sub_epi32(_mm256_load_si256((const __m256i *)idx), _mm256_set1_epi32(lo));
+    return _mm256_testz_si256(*rel, _mm256_set1_epi32(~(2 * GF_W - 1)));
+}
+static inline gf_floatw gf_near2w(const float *base, int32_t lo, gf_intw rel)
+{
+    /* each half permuted by the low 3 bits of rel, bit 3 picks the half */
+    const __m256 a = _mm256_permutevar8x32_ps(_mm256_load_ps(base + lo), rel);
+    const __m256 b = _mm256_permutevar8x32_ps(_mm256_load_ps(base + lo + GF_W), rel);
+    return _mm256_blendv_ps(a, b, _mm256_castsi256_ps(_mm256_slli_epi32(rel, 28)));
+}
 #define GF_SIMD_NAME "avx2"
 
 #else
@@ -138,6 +168,18 @@ static inline gf_floatw gf_selectw(gf_maskw m, gf_floatw a, gf_floatw b) { GF_LA
 static inline int gf_anym(gf_maskw m) { int any = 0; GF_LANES(any |= m.v[l_]); return any; }
 static inline int gf_countm(gf_maskw m) { int n = 0; GF_LANES(n += m.v[l_] != 0); return n; }
 static inline int gf_finitew(gf_floatw a) { int ok = 1; GF_LANES(ok &= isfinite(a.v[l_]) != 0); return ok; }
+/* no window gathers: the kernels fold them away and gather as they always did */
+#define GF_NEAR 0
+typedef struct { int32_t v[GF_W]; } gf_intw;
+static inline int gf_near2(const int32_t *idx, int32_t lo, gf_intw *rel)
+{
+    (void)idx; (void)lo; (void)rel;
+    return 0;
+}
+static inline gf_floatw gf_near2w(const float *base, int32_t lo, gf_intw rel)
+{
+    gf_floatw r; GF_LANES(r.v[l_] = base[lo + rel.v[l_]]); return r;
+}
 #define GF_SIMD_NAME "none"
 #endif
 

@@ -42,10 +42,19 @@ GF_VARIANT float pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, in
     int touching = 0;
     const float *X = cur->x, *Y = cur->y, *VX = cur->vx, *VY = cur->vy, *WS = cur->w;
 
+    const int32_t ilast = d->np - 2 * GF_W;   /* the last window start within the particle arrays */
+
     for (int p = p0; p < p1; p += GF_W) {
         const int32_t *ii = P->i + p, *jj = P->j + p;
-        gf_floatw dx = gf_subw(gf_gatherw(X, ii), gf_gatherw(X, jj));
-        gf_floatw dy = gf_subw(gf_gatherw(Y, ii), gf_gatherw(Y, jj));
+        /* the list is grouped by first particle, so the first particles of
+         * GF_W entries are a few consecutive slots: read from a window of
+         * 2 GF_W slots where they all fit (the same values as a gather) */
+        const int32_t ilo = ii[0] & ~(int32_t)(GF_W - 1);
+        gf_intw irel;
+        const int inear = GF_NEAR && ilo <= ilast && gf_near2(ii, ilo, &irel);
+#define GATHER_I(A) (inear ? gf_near2w(A, ilo, irel) : gf_gatherw(A, ii))
+        gf_floatw dx = gf_subw(GATHER_I(X), gf_gatherw(X, jj));
+        gf_floatw dy = gf_subw(GATHER_I(Y), gf_gatherw(Y, jj));
         /* radii are fixed per pair: plain loads from the pair list, not gathers */
         gf_floatw ri = mono ? mono_r : gf_loadw(P->ri + p), rj = mono ? mono_r : gf_loadw(P->rj + p);
         gf_floatw rsq = gf_addw(gf_mulw(dx, dx), gf_mulw(dy, dy));
@@ -69,8 +78,8 @@ GF_VARIANT float pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, in
         gf_floatw rsqinv = gf_mulw(rinv, rinv);
         gf_floatw meff = mono ? mono_meff : gf_loadw(P->meff + p);
 
-        gf_floatw vrx = gf_subw(gf_gatherw(VX, ii), gf_gatherw(VX, jj));
-        gf_floatw vry = gf_subw(gf_gatherw(VY, ii), gf_gatherw(VY, jj));
+        gf_floatw vrx = gf_subw(GATHER_I(VX), gf_gatherw(VX, jj));
+        gf_floatw vry = gf_subw(GATHER_I(VY), gf_gatherw(VY, jj));
         gf_floatw vnnr = gf_addw(gf_mulw(vrx, dx), gf_mulw(vry, dy));
         gf_floatw damp = gf_mulw(gf_mulw(gf_mulw(meff, gn), vnnr), rsqinv);
         gf_floatw ccel = gf_subw(gf_mulw(gf_mulw(kn, gf_subw(radsum, r)), rinv), damp);
@@ -84,7 +93,7 @@ GF_VARIANT float pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, in
             gf_floatw vtx = gf_subw(vrx, vnx), vty = gf_subw(vry, vny);
             gf_floatw vtrx = vtx, vtry = vty;
             if (spin) {
-                gf_floatw wi = gf_gatherw(WS, ii), wj = gf_gatherw(WS, jj);
+                gf_floatw wi = GATHER_I(WS), wj = gf_gatherw(WS, jj);
                 gf_floatw wr = gf_mulw(gf_addw(gf_mulw(ri, wi), gf_mulw(rj, wj)), rinv);
                 /* v_tr = v_t - (dz wr2 - dy wr3, dx wr3 - dz wr1): in 2D +dy wr, -dx wr */
                 vtrx = gf_addw(vtx, gf_mulw(dy, wr));
@@ -128,6 +137,7 @@ GF_VARIANT float pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, in
         gf_storew(d->pfy + p, gf_selectw(touch, fy, zero));
         if (spin) gf_storew(d->ptq + p, gf_selectw(touch, tq, zero));
         touching += gf_countm(touch);
+#undef GATHER_I
     }
     _Alignas(64) float m[GF_W];
     float best = 0.0f;
