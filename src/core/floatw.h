@@ -82,6 +82,23 @@ static inline gf_floatw gf_near2w(const float *base, int32_t lo, gf_intw rel)
 {
     return _mm512_permutex2var_ps(_mm512_load_ps(base + lo), rel, _mm512_load_ps(base + lo + GF_W));
 }
+/* A window of 4 GF_W values from base (aligned), loaded once, read at
+ * rel[l] in [0, 4 GF_W) many times: two permutations and a blend a read.
+ * A lane whose rel lies outside reads some value of the window. */
+typedef struct { __m512 a, b, c, e; } gf_win4w;
+static inline gf_win4w gf_win4(const float *base)
+{
+    gf_win4w w = { _mm512_load_ps(base), _mm512_load_ps(base + GF_W), _mm512_load_ps(base + 2 * GF_W),
+                   _mm512_load_ps(base + 3 * GF_W) };
+    return w;
+}
+static inline gf_floatw gf_win4_at(const gf_win4w *w, gf_intw rel)
+{
+    const __m512 lo = _mm512_permutex2var_ps(w->a, rel, w->b), hi = _mm512_permutex2var_ps(w->c, rel, w->e);
+    return _mm512_mask_blend_ps(_mm512_test_epi32_mask(rel, _mm512_set1_epi32(2 * GF_W)), lo, hi);
+}
+static inline gf_intw gf_loadiw(const int32_t *p) { return _mm512_load_si512((const void *)p); }
+static inline gf_intw gf_inciw(gf_intw a) { return _mm512_add_epi32(a, _mm512_set1_epi32(1)); }
 #define GF_SIMD_NAME "avx512"
 
 #elif defined(GF_SIMD_AVX2)
@@ -134,6 +151,23 @@ static inline gf_floatw gf_near2w(const float *base, int32_t lo, gf_intw rel)
     const __m256 b = _mm256_permutevar8x32_ps(_mm256_load_ps(base + lo + GF_W), rel);
     return _mm256_blendv_ps(a, b, _mm256_castsi256_ps(_mm256_slli_epi32(rel, 28)));
 }
+typedef struct { __m256 a, b, c, e; } gf_win4w;
+static inline gf_win4w gf_win4(const float *base)
+{
+    gf_win4w w = { _mm256_load_ps(base), _mm256_load_ps(base + GF_W), _mm256_load_ps(base + 2 * GF_W),
+                   _mm256_load_ps(base + 3 * GF_W) };
+    return w;
+}
+static inline gf_floatw gf_win4_at(const gf_win4w *w, gf_intw rel)
+{
+    /* the low 3 bits of rel within each part, bit 3 picks within a half, bit 4 the half */
+    const __m256 b3 = _mm256_castsi256_ps(_mm256_slli_epi32(rel, 28)), b4 = _mm256_castsi256_ps(_mm256_slli_epi32(rel, 27));
+    const __m256 lo = _mm256_blendv_ps(_mm256_permutevar8x32_ps(w->a, rel), _mm256_permutevar8x32_ps(w->b, rel), b3);
+    const __m256 hi = _mm256_blendv_ps(_mm256_permutevar8x32_ps(w->c, rel), _mm256_permutevar8x32_ps(w->e, rel), b3);
+    return _mm256_blendv_ps(lo, hi, b4);
+}
+static inline gf_intw gf_loadiw(const int32_t *p) { return _mm256_load_si256((const __m256i *)p); }
+static inline gf_intw gf_inciw(gf_intw a) { return _mm256_add_epi32(a, _mm256_set1_epi32(1)); }
 #define GF_SIMD_NAME "avx2"
 
 #else
@@ -180,6 +214,14 @@ static inline gf_floatw gf_near2w(const float *base, int32_t lo, gf_intw rel)
 {
     gf_floatw r; GF_LANES(r.v[l_] = base[lo + rel.v[l_]]); return r;
 }
+typedef struct { const float *p; } gf_win4w;
+static inline gf_win4w gf_win4(const float *base) { gf_win4w w = { base }; return w; }
+static inline gf_floatw gf_win4_at(const gf_win4w *w, gf_intw rel)
+{
+    gf_floatw r; GF_LANES(r.v[l_] = w->p[rel.v[l_] & (4 * GF_W - 1)]); return r;
+}
+static inline gf_intw gf_loadiw(const int32_t *p) { gf_intw r; GF_LANES(r.v[l_] = p[l_]); return r; }
+static inline gf_intw gf_inciw(gf_intw a) { GF_LANES(a.v[l_] += 1); return a; }
 #define GF_SIMD_NAME "none"
 #endif
 

@@ -478,6 +478,7 @@ gf_status gf_dem_restore(gf_dem *d, const void *buf, size_t size)
     /* everything is checked: from here on nothing fails */
     for (int q = 0; q < ns; ++q) { memcpy(sec[q].p, in, sec[q].bytes); in += sec[q].bytes; }
     for (int k = 0; k < d->np; ++k) d->slot[d->id[k]] = k;
+    gf_dem_pass_plan(d);   /* derived from the table, not kept in the block */
     d->step = c.step; d->rebuilds = c.rebuilds; d->driven_steps = c.driven_steps;
     d->need_rebuild = c.need_rebuild; d->forces_valid = c.forces_valid; d->contacts = c.contacts;
     d->npairs = c.npairs; d->seg_team = c.seg_team; d->cut_step = c.cut_step;

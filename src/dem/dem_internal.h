@@ -168,6 +168,16 @@ struct gf_dem {
     float *inc_sign_t;     /* np K: +1 where the particle is i, -1 where it is j */
     float *inc_cnt;        /* np: slots in use (as float, for lane compares) */
     int32_t *chunk_kmax;   /* np / GF_W: largest count in the chunk */
+    /* The same sums in two runs (gf_dem_pass_plan; derived from the table,
+     * never saved): a particle's slots are first the entries where it is
+     * the second disk (sign -1), gathered, then those where it is the first,
+     * which are consecutive entries (the list is grouped by first disk), so
+     * the first-disk entries of a chunk lie in a few aligned vectors, read
+     * from a window of 4 GF_W entries instead of gathered. Same slots, same
+     * order, same operations: the same bits. */
+    float *inc_nj;         /* np: leading second-disk slots */
+    int32_t *inc_irel;     /* np: first first-disk entry, from the chunk's window start */
+    int32_t *chunk_split;  /* 3 np / GF_W: largest second-disk and first-disk counts, window start (-1: one run) */
     int32_t *chunk_cost;   /* np / GF_W + 1: prefix sum of the pass cost of the chunks */
 
     /* cell list */
@@ -246,6 +256,10 @@ gf_status gf_dem_rebuild(gf_dem *d, int nt);
 gf_status gf_dem_relayout(gf_dem *d, int nt);
 /* the live list built again at x0, y0 in the present order (see neighbor.c) */
 gf_status gf_dem_relist(gf_dem *d, int nt);
+/* the two runs of the particle pass from the incidence table (inc_nj,
+ * inc_irel, chunk_split); a chunk whose slots are not in that form, or whose
+ * first-disk entries do not fit a window, is summed in one run */
+void gf_dem_pass_plan(gf_dem *d);
 
 /* dem.c: the state at the start of a call, kept and put back (gf_dem_undo).
  * save: GF_ERR_NANINF (nothing kept, nothing changed) when a position,

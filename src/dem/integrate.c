@@ -190,7 +190,37 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
          * pair order; lanes past their count keep their sum (select, so even
          * the sign of a zero matches a one-particle-at-a-time sum) */
         gf_floatw fx = gf_zerow(), fy = gf_zerow(), tq = gf_zerow();
-        {
+        const int32_t *split = d->chunk_split + 3 * (base / GF_W);
+        if (GF_NEAR && split[2] >= 0) {
+            /* two runs (see gf_dem_pass_plan): the second-disk slots
+             * gathered, then the first-disk entries, consecutive, from a
+             * window; the sign of those is +1 */
+            const gf_floatw rr = gf_loadw(gf_dem_row(d, d->r, GF_ROW_R, base)), nj = gf_loadw(d->inc_nj + base);
+            const int32_t *it = d->inc_t + (size_t)base * d->inc_k;
+            const float *sg = d->inc_sign_t + (size_t)base * d->inc_k;
+            const int kj = split[0], ki = split[1];
+            for (int k = 0; k < kj; ++k) {
+                gf_maskw m = gf_ltw(gf_setw((float)k), nj);
+                gf_floatw s = gf_loadw(sg + k * GF_W);
+                const int32_t *ix = it + k * GF_W;
+                fx = gf_selectw(m, gf_addw(fx, gf_mulw(s, gf_gatherw(pfx, ix))), fx);
+                fy = gf_selectw(m, gf_addw(fy, gf_mulw(s, gf_gatherw(pfy, ix))), fy);
+                if (spin) tq = gf_selectw(m, gf_addw(tq, gf_mulw(rr, gf_gatherw(ptq, ix))), tq);
+            }
+            if (ki > 0) {
+                const gf_floatw n1 = gf_subw(gf_loadw(d->inc_cnt + base), nj), one = gf_setw(1.0f);
+                const gf_win4w wx = gf_win4(pfx + split[2]), wy = gf_win4(pfy + split[2]);
+                const gf_win4w wt = gf_win4(spin ? ptq + split[2] : pfx + split[2]);
+                gf_intw rel = gf_loadiw(d->inc_irel + base);
+                for (int k = 0; k < ki; ++k) {
+                    gf_maskw m = gf_ltw(gf_setw((float)k), n1);
+                    fx = gf_selectw(m, gf_addw(fx, gf_mulw(one, gf_win4_at(&wx, rel))), fx);
+                    fy = gf_selectw(m, gf_addw(fy, gf_mulw(one, gf_win4_at(&wy, rel))), fy);
+                    if (spin) tq = gf_selectw(m, gf_addw(tq, gf_mulw(rr, gf_win4_at(&wt, rel))), tq);
+                    rel = gf_inciw(rel);
+                }
+            }
+        } else {
             const gf_floatw rr = gf_loadw(gf_dem_row(d, d->r, GF_ROW_R, base)), cnt = gf_loadw(d->inc_cnt + base);
             const int32_t *it = d->inc_t + (size_t)base * d->inc_k;
             const float *sg = d->inc_sign_t + (size_t)base * d->inc_k;

@@ -234,6 +234,47 @@ static void lay_out(gf_dem *d, int nt, int g)
             }
         }
     }
+    gf_dem_pass_plan(d);
+}
+
+void gf_dem_pass_plan(gf_dem *d)
+{
+    const int K = d->inc_k, chunks = d->np / GF_W;
+    for (int c = 0; c < chunks; ++c) {
+        int kj = 0, ki = 0, ok = GF_NEAR;
+        long lo = -1, hi = -1;
+        long first[GF_W];
+        int n1[GF_W];
+        for (int l = 0; l < GF_W; ++l) {
+            const int k = c * GF_W + l;
+            const float cf = d->inc_cnt[k];
+            const int cnt = cf >= 0.0f && cf <= (float)K ? (int)cf : 0;
+            if ((float)cnt != cf) ok = 0;
+            /* slot s of particle k */
+            const size_t s0 = (size_t)c * (size_t)K * GF_W + (size_t)l;
+            int nj = 0;
+            while (nj < cnt && d->inc_sign_t[s0 + (size_t)nj * GF_W] == -1.0f) nj++;
+            n1[l] = cnt - nj;
+            first[l] = n1[l] > 0 ? d->inc_t[s0 + (size_t)nj * GF_W] : 0;
+            for (int s = nj; s < cnt; ++s)
+                if (d->inc_sign_t[s0 + (size_t)s * GF_W] != 1.0f || d->inc_t[s0 + (size_t)s * GF_W] != first[l] + (s - nj))
+                    ok = 0;
+            if (n1[l] > 0) {
+                if (lo < 0 || first[l] < lo) lo = first[l];
+                if (first[l] + n1[l] > hi) hi = first[l] + n1[l];
+            }
+            d->inc_nj[k] = (float)nj;
+            kj = nj > kj ? nj : kj;
+            ki = n1[l] > ki ? n1[l] : ki;
+        }
+        /* the window: 4 GF_W entries from an aligned start, inside the pair arrays */
+        const long wb = lo < 0 ? 0 : lo - lo % GF_W;
+        if (ki > 0 && (lo < 0 || hi - wb > 4 * GF_W || wb + 4 * GF_W > d->cap_pairs)) ok = 0;
+        for (int l = 0; l < GF_W; ++l) d->inc_irel[c * GF_W + l] = ok && n1[l] > 0 ? (int32_t)(first[l] - wb) : 0;
+        d->chunk_split[3 * c] = kj;
+        d->chunk_split[3 * c + 1] = ki;
+        d->chunk_split[3 * c + 2] = ok ? (int32_t)wb : -1;
+    }
 }
 
 /* Moves the band boundaries towards balance from the waits of the workers
