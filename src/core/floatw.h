@@ -99,6 +99,41 @@ static inline gf_floatw gf_win4_at(const gf_win4w *w, gf_intw rel)
 }
 static inline gf_intw gf_loadiw(const int32_t *p) { return _mm512_load_si512((const void *)p); }
 static inline gf_intw gf_inciw(gf_intw a) { return _mm512_add_epi32(a, _mm512_set1_epi32(1)); }
+/* Four values side by side (aos[4 k .. 4 k + 3]) of GF_W slots idx: one
+ * 16-byte load a slot, then a transposition in registers, instead of four
+ * gathers; and the store of GF_W slots' four values from base on. */
+static inline void gf_aos4_load(const float *aos, const int32_t *idx, gf_floatw *a, gf_floatw *b, gf_floatw *c,
+                                gf_floatw *e)
+{
+    __m512 z[4];
+    for (int g = 0; g < 4; ++g) {
+        __m512 t = _mm512_castps128_ps512(_mm_load_ps(aos + 4 * (size_t)idx[g]));
+        t = _mm512_insertf32x4(t, _mm_load_ps(aos + 4 * (size_t)idx[g + 4]), 1);
+        t = _mm512_insertf32x4(t, _mm_load_ps(aos + 4 * (size_t)idx[g + 8]), 2);
+        z[g] = _mm512_insertf32x4(t, _mm_load_ps(aos + 4 * (size_t)idx[g + 12]), 3);
+    }
+    /* 128-bit lane m of z[g] holds slot 4 m + g */
+    const __m512 t0 = _mm512_unpacklo_ps(z[0], z[1]), t1 = _mm512_unpackhi_ps(z[0], z[1]);
+    const __m512 t2 = _mm512_unpacklo_ps(z[2], z[3]), t3 = _mm512_unpackhi_ps(z[2], z[3]);
+    *a = _mm512_shuffle_ps(t0, t2, 0x44);
+    *b = _mm512_shuffle_ps(t0, t2, 0xEE);
+    *c = _mm512_shuffle_ps(t1, t3, 0x44);
+    *e = _mm512_shuffle_ps(t1, t3, 0xEE);
+}
+static inline void gf_aos4_store(float *aos, gf_floatw a, gf_floatw b, gf_floatw c, gf_floatw e)
+{
+    const __m512 t0 = _mm512_unpacklo_ps(a, b), t1 = _mm512_unpackhi_ps(a, b);
+    const __m512 t2 = _mm512_unpacklo_ps(c, e), t3 = _mm512_unpackhi_ps(c, e);
+    /* 128-bit lane m of q[g] holds slot 4 m + g */
+    const __m512 q0 = _mm512_shuffle_ps(t0, t2, 0x44), q1 = _mm512_shuffle_ps(t0, t2, 0xEE);
+    const __m512 q2 = _mm512_shuffle_ps(t1, t3, 0x44), q3 = _mm512_shuffle_ps(t1, t3, 0xEE);
+    const __m512 r0 = _mm512_shuffle_f32x4(q0, q1, 0x44), r1 = _mm512_shuffle_f32x4(q2, q3, 0x44);
+    const __m512 r2 = _mm512_shuffle_f32x4(q0, q1, 0xEE), r3 = _mm512_shuffle_f32x4(q2, q3, 0xEE);
+    _mm512_store_ps(aos, _mm512_shuffle_f32x4(r0, r1, 0x88));
+    _mm512_store_ps(aos + 16, _mm512_shuffle_f32x4(r0, r1, 0xDD));
+    _mm512_store_ps(aos + 32, _mm512_shuffle_f32x4(r2, r3, 0x88));
+    _mm512_store_ps(aos + 48, _mm512_shuffle_f32x4(r2, r3, 0xDD));
+}
 #define GF_SIMD_NAME "avx512"
 
 #elif defined(GF_SIMD_AVX2)
@@ -168,6 +203,31 @@ static inline gf_floatw gf_win4_at(const gf_win4w *w, gf_intw rel)
 }
 static inline gf_intw gf_loadiw(const int32_t *p) { return _mm256_load_si256((const __m256i *)p); }
 static inline gf_intw gf_inciw(gf_intw a) { return _mm256_add_epi32(a, _mm256_set1_epi32(1)); }
+static inline void gf_aos4_load(const float *aos, const int32_t *idx, gf_floatw *a, gf_floatw *b, gf_floatw *c,
+                                gf_floatw *e)
+{
+    __m256 z[4];
+    for (int g = 0; g < 4; ++g)
+        z[g] = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_load_ps(aos + 4 * (size_t)idx[g])),
+                                    _mm_load_ps(aos + 4 * (size_t)idx[g + 4]), 1);
+    const __m256 t0 = _mm256_unpacklo_ps(z[0], z[1]), t1 = _mm256_unpackhi_ps(z[0], z[1]);
+    const __m256 t2 = _mm256_unpacklo_ps(z[2], z[3]), t3 = _mm256_unpackhi_ps(z[2], z[3]);
+    *a = _mm256_shuffle_ps(t0, t2, 0x44);
+    *b = _mm256_shuffle_ps(t0, t2, 0xEE);
+    *c = _mm256_shuffle_ps(t1, t3, 0x44);
+    *e = _mm256_shuffle_ps(t1, t3, 0xEE);
+}
+static inline void gf_aos4_store(float *aos, gf_floatw a, gf_floatw b, gf_floatw c, gf_floatw e)
+{
+    const __m256 t0 = _mm256_unpacklo_ps(a, b), t1 = _mm256_unpackhi_ps(a, b);
+    const __m256 t2 = _mm256_unpacklo_ps(c, e), t3 = _mm256_unpackhi_ps(c, e);
+    const __m256 q0 = _mm256_shuffle_ps(t0, t2, 0x44), q1 = _mm256_shuffle_ps(t0, t2, 0xEE);
+    const __m256 q2 = _mm256_shuffle_ps(t1, t3, 0x44), q3 = _mm256_shuffle_ps(t1, t3, 0xEE);
+    _mm256_store_ps(aos, _mm256_permute2f128_ps(q0, q1, 0x20));
+    _mm256_store_ps(aos + 8, _mm256_permute2f128_ps(q2, q3, 0x20));
+    _mm256_store_ps(aos + 16, _mm256_permute2f128_ps(q0, q1, 0x31));
+    _mm256_store_ps(aos + 24, _mm256_permute2f128_ps(q2, q3, 0x31));
+}
 #define GF_SIMD_NAME "avx2"
 
 #else
@@ -222,6 +282,16 @@ static inline gf_floatw gf_win4_at(const gf_win4w *w, gf_intw rel)
 }
 static inline gf_intw gf_loadiw(const int32_t *p) { gf_intw r; GF_LANES(r.v[l_] = p[l_]); return r; }
 static inline gf_intw gf_inciw(gf_intw a) { GF_LANES(a.v[l_] += 1); return a; }
+static inline void gf_aos4_load(const float *aos, const int32_t *idx, gf_floatw *a, gf_floatw *b, gf_floatw *c,
+                                gf_floatw *e)
+{
+    GF_LANES(a->v[l_] = aos[4 * idx[l_]]; b->v[l_] = aos[4 * idx[l_] + 1]; c->v[l_] = aos[4 * idx[l_] + 2];
+             e->v[l_] = aos[4 * idx[l_] + 3]);
+}
+static inline void gf_aos4_store(float *aos, gf_floatw a, gf_floatw b, gf_floatw c, gf_floatw e)
+{
+    GF_LANES(aos[4 * l_] = a.v[l_]; aos[4 * l_ + 1] = b.v[l_]; aos[4 * l_ + 2] = c.v[l_]; aos[4 * l_ + 3] = e.v[l_]);
+}
 #define GF_SIMD_NAME "none"
 #endif
 

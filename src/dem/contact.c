@@ -40,7 +40,7 @@ GF_VARIANT float pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, in
     const gf_floatw mono_r = gf_setw(d->mono_r), mono_meff = gf_setw(d->mono_meff);
     gf_floatw maxov = zero;
     int touching = 0;
-    const float *X = cur->x, *Y = cur->y, *VX = cur->vx, *VY = cur->vy, *WS = cur->w;
+    const float *X = cur->x, *Y = cur->y, *VX = cur->vx, *VY = cur->vy, *WS = cur->w, *XV = cur->xv;
 
     const int32_t ilast = d->np - 2 * GF_W;   /* the last window start within the particle arrays */
 
@@ -53,8 +53,17 @@ GF_VARIANT float pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, in
         gf_intw irel;
         const int inear = GF_NEAR && ilo <= ilast && gf_near2(ii, ilo, &irel);
 #define GATHER_I(A) (inear ? gf_near2w(A, ilo, irel) : gf_gatherw(A, ii))
-        gf_floatw dx = gf_subw(GATHER_I(X), gf_gatherw(X, jj));
-        gf_floatw dy = gf_subw(GATHER_I(Y), gf_gatherw(Y, jj));
+        /* the second disks are spread over a row of cells: their x, y, vx,
+         * vy with one load each from xv where the build keeps it */
+        gf_floatw xj, yj, vxj, vyj;
+        if (GF_NEAR && XV) {
+            gf_aos4_load(XV, jj, &xj, &yj, &vxj, &vyj);
+        } else {
+            xj = gf_gatherw(X, jj);
+            yj = gf_gatherw(Y, jj);
+        }
+        gf_floatw dx = gf_subw(GATHER_I(X), xj);
+        gf_floatw dy = gf_subw(GATHER_I(Y), yj);
         /* radii are fixed per pair: plain loads from the pair list, not gathers */
         gf_floatw ri = mono ? mono_r : gf_loadw(P->ri + p), rj = mono ? mono_r : gf_loadw(P->rj + p);
         gf_floatw rsq = gf_addw(gf_mulw(dx, dx), gf_mulw(dy, dy));
@@ -78,8 +87,12 @@ GF_VARIANT float pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, in
         gf_floatw rsqinv = gf_mulw(rinv, rinv);
         gf_floatw meff = mono ? mono_meff : gf_loadw(P->meff + p);
 
-        gf_floatw vrx = gf_subw(GATHER_I(VX), gf_gatherw(VX, jj));
-        gf_floatw vry = gf_subw(GATHER_I(VY), gf_gatherw(VY, jj));
+        if (!(GF_NEAR && XV)) {
+            vxj = gf_gatherw(VX, jj);
+            vyj = gf_gatherw(VY, jj);
+        }
+        gf_floatw vrx = gf_subw(GATHER_I(VX), vxj);
+        gf_floatw vry = gf_subw(GATHER_I(VY), vyj);
         gf_floatw vnnr = gf_addw(gf_mulw(vrx, dx), gf_mulw(vry, dy));
         gf_floatw damp = gf_mulw(gf_mulw(gf_mulw(meff, gn), vnnr), rsqinv);
         gf_floatw ccel = gf_subw(gf_mulw(gf_mulw(kn, gf_subw(radsum, r)), rinv), damp);

@@ -36,7 +36,12 @@ typedef struct gf_pairs {
 } gf_pairs;
 
 /* The positions and velocities one step reads (cur) or writes (nxt). */
-typedef struct gf_pstate { float *x, *y, *vx, *vy, *w; } gf_pstate;
+/* xv: the same x, y, vx, vy side by side (4 floats a slot; GF_NEAR builds,
+ * NULL otherwise), derived: packed at the start of every call
+ * (gf_dem_pack) and after a rebuild, and written by the step with the rest,
+ * so that the contact kernel reads a second disk's four values with one
+ * load. */
+typedef struct gf_pstate { float *x, *y, *vx, *vy, *w, *xv; } gf_pstate;
 
 #define GF_MAX_THREADS 64
 
@@ -140,6 +145,7 @@ struct gf_dem {
     float *xlo, *ylo;            /* rounding error carried by the drift */
     float *wall_h[GF_WALLS];     /* per-particle wall spring (scalar along the wall); NULL without history */
     float *x_alt, *y_alt, *vx_alt, *vy_alt, *w_alt; /* the other buffer: a step reads one, writes the other */
+    float *xv, *xv_alt;          /* x, y, vx, vy side by side, of each buffer (see gf_pstate) */
     int32_t *id;                 /* particle held by slot k (rebuilds renumber the slots) */
     int32_t *slot;               /* slot of particle p: slot[id[k]] = k */
     float *sort_x, *sort_y, *sort_r; /* rebuild: positions and radii in the new order; spares after */
@@ -272,12 +278,12 @@ void gf_dem_undo_restore(gf_dem *d);
 /* current state of the particle arrays */
 static inline gf_pstate gf_dem_cur(const gf_dem *d)
 {
-    gf_pstate s = { d->x, d->y, d->vx, d->vy, d->w };
+    gf_pstate s = { d->x, d->y, d->vx, d->vy, d->w, d->xv };
     return s;
 }
 static inline gf_pstate gf_dem_alt(const gf_dem *d)
 {
-    gf_pstate s = { d->x_alt, d->y_alt, d->vx_alt, d->vy_alt, d->w_alt };
+    gf_pstate s = { d->x_alt, d->y_alt, d->vx_alt, d->vy_alt, d->w_alt, d->xv_alt };
     return s;
 }
 
@@ -356,6 +362,10 @@ typedef struct gf_pass_out {
 
 gf_pass_out gf_dem_particle_pass(gf_dem *d, const gf_pstate *cur, const gf_pstate *nxt, int a, int b,
                                  const gf_wall_state *ws, int kick, int drift, int par);
+
+/* The current state's x, y, vx, vy side by side into xv (nothing where the
+ * build keeps no xv) */
+void gf_dem_pack(gf_dem *d);
 
 /* Opening kick and drift from stored forces over [a, b), cur to nxt; returns
  * the largest squared displacement since the rebuild. */

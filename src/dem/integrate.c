@@ -305,6 +305,7 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
             gf_storew(nxt->vx + base, vx);
             gf_storew(nxt->vy + base, vy);
             if (spin) gf_storew(nxt->w + base, w);
+            if (GF_NEAR && nxt->xv) gf_aos4_store(nxt->xv + 4 * (size_t)base, x, y, vx, vy);
         }
         /* non-finite detection: 0 * x is NaN for inf and NaN */
         fin = gf_addw(fin, gf_mulw(gf_zerow(), gf_addw(gf_addw(x, y), gf_addw(gf_addw(vx, vy), w))));
@@ -345,6 +346,7 @@ float gf_dem_open_drift(gf_dem *d, const gf_pstate *cur, const gf_pstate *nxt, i
         gf_storew(nxt->vy + base, vy);
         gf_storew(nxt->x + base, x);
         gf_storew(nxt->y + base, y);
+        if (GF_NEAR && nxt->xv) gf_aos4_store(nxt->xv + 4 * (size_t)base, x, y, vx, vy);
         gf_floatw ddx = gf_subw(x, gf_loadw(d->x0 + base));
         gf_floatw ddy = gf_subw(y, gf_loadw(d->y0 + base));
         maxdisp = gf_maxw(gf_addw(gf_mulw(ddx, ddx), gf_mulw(ddy, ddy)), maxdisp);
@@ -354,4 +356,12 @@ float gf_dem_open_drift(gf_dem *d, const gf_pstate *cur, const gf_pstate *nxt, i
     float best = 0.0f;
     for (int l = 0; l < GF_W; ++l) best = t[l] > best ? t[l] : best;
     return best;
+}
+
+void gf_dem_pack(gf_dem *d)
+{
+    if (!GF_NEAR || !d->xv) return;
+    for (int base = 0; base < d->np; base += GF_W)
+        gf_aos4_store(d->xv + 4 * (size_t)base, gf_loadw(d->x + base), gf_loadw(d->y + base), gf_loadw(d->vx + base),
+                      gf_loadw(d->vy + base));
 }

@@ -432,6 +432,7 @@ gf_status gf_dem_rebuild(gf_dem *d, int nt)
 
     lay_out(d, nt, g);
     for (int i = 0; i < d->n; ++i) { d->x0[i] = d->x[i]; d->y0[i] = d->y[i]; }
+    gf_dem_pack(d);   /* the particles moved to new slots */
     d->rebuilds++;
     d->need_rebuild = 0;
     return GF_OK;

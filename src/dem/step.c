@@ -144,6 +144,7 @@ static void publish_state(const worker *k)
     gf_dem *d = k->d;
     d->x = k->cur.x; d->y = k->cur.y; d->vx = k->cur.vx; d->vy = k->cur.vy; d->w = k->cur.w;
     d->x_alt = k->nxt.x; d->y_alt = k->nxt.y; d->vx_alt = k->nxt.vx; d->vy_alt = k->nxt.vy; d->w_alt = k->nxt.w;
+    d->xv = k->cur.xv; d->xv_alt = k->nxt.xv;
 }
 
 /* Worker 0 rebuilds while the others wait; then all take the new pointers. */
@@ -205,6 +206,7 @@ static void team_setup(gf_dem *d, int nthreads)
     d->team_may_leave = 0;
     d->team_left = 0;
     atomic_store(&d->fail, GF_OK);
+    gf_dem_pack(d);   /* whatever changed the state since the last call */
 }
 
 gf_status gf_dem_team_begin(gf_dem *d, int nthreads)
