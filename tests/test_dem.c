@@ -1196,6 +1196,208 @@ START_TEST(test_spin_refused_without_spin)
 }
 END_TEST
 
+/* ---- the kernels read what the list names -------------------------------
+ * However a kernel fetches its operands (the contact kernel: first disks
+ * from a window of slots, the second disks' x, y, vx, vy from xv, four side
+ * by side; the particle pass: second-disk slots gathered, then the
+ * first-disk entries from a window of the pair forces; gathers wherever a
+ * window does not fit), its results are checked here against a scalar
+ * evaluation of the same law, operation by operation in the same order,
+ * straight from the particle arrays and the pair list: every pair force,
+ * torque factor and spring, and every particle's force and torque sum
+ * (those of the disks no wall touches). */
+
+/* xv holds x, y, vx, vy of every slot of the current state */
+static void assert_xv_fresh(const gf_dem *d, const char *what)
+{
+    if (!d->xv) return;   /* a build that keeps none */
+    for (int k = 0; k < d->np; ++k)
+        ck_assert_msg(d->xv[4 * k] == d->x[k] && d->xv[4 * k + 1] == d->y[k] && d->xv[4 * k + 2] == d->vx[k] &&
+                      d->xv[4 * k + 3] == d->vy[k], "%s: xv of slot %d is stale", what, k);
+}
+
+typedef struct { float fx, fy, tq, hx, hy; } pair_ref;
+
+/* The contact law of src/dem/contact.c for entry p of the live list, in
+ * scalar float, from springs h (the list's before the call) */
+static pair_ref pair_law(const gf_dem *d, int p, float hx0, float hy0)
+{
+    const gf_pairs *P = &d->pairs[d->cur];
+    const int i = P->i[p], j = P->j[p];
+    const int mono = d->mono, friction = P->hx != NULL, spin = d->spin;
+    const float ri = mono ? d->mono_r : P->ri[p], rj = mono ? d->mono_r : P->rj[p];
+    const float meff = mono ? d->mono_meff : P->meff[p];
+    pair_ref o = { 0.0f, 0.0f, 0.0f, 0.0f, 0.0f };
+    const float dx = d->x[i] - d->x[j], dy = d->y[i] - d->y[j];
+    const float rsq = dx * dx + dy * dy, radsum = ri + rj;
+    if (!(rsq < radsum * radsum)) return o;
+    const float r = sqrtf(rsq), rinv = 1.0f / r, rsqinv = rinv * rinv;
+    const float vrx = d->vx[i] - d->vx[j], vry = d->vy[i] - d->vy[j];
+    const float vnnr = vrx * dx + vry * dy;
+    const float damp = meff * d->gn * vnnr * rsqinv;
+    const float ccel = d->kn * (radsum - r) * rinv - damp;
+    float fx = dx * ccel, fy = dy * ccel;
+    if (friction) {
+        const float vtx = vrx - dx * vnnr * rsqinv, vty = vry - dy * vnnr * rsqinv;
+        float vtrx = vtx, vtry = vty;
+        if (spin) {
+            const float wr = (ri * d->w[i] + rj * d->w[j]) * rinv;
+            vtrx = vtx + dy * wr;
+            vtry = vty - dx * wr;
+        }
+        float hx = hx0 + vtrx * d->dt, hy = hy0 + vtry * d->dt;
+        const float shrsq = hx * hx + hy * hy;
+        const float rsht = (hx * dx + hy * dy) * rsqinv;
+        hx = hx - rsht * dx;
+        hy = hy - rsht * dy;
+        const float mgt = meff * d->gt, ikt = d->kt > 0.0f ? 1.0f / d->kt : 0.0f;
+        float fs1 = 0.0f - (d->kt * hx + mgt * vtrx), fs2 = 0.0f - (d->kt * hy + mgt * vtry);
+        const float fs = sqrtf(fs1 * fs1 + fs2 * fs2), fn = d->mu * fabsf(ccel * r);
+        if (fs > fn) {
+            const float ratio = fn / fs, ax = mgt * vtrx * ikt, ay = mgt * vtry * ikt;
+            if (shrsq != 0.0f) {
+                hx = ratio * (hx + ax) - ax;
+                hy = ratio * (hy + ay) - ay;
+                fs1 = fs1 * ratio;
+                fs2 = fs2 * ratio;
+            } else {
+                fs1 = fs2 = 0.0f;
+            }
+        }
+        fx = fx + fs1;
+        fy = fy + fs2;
+        if (spin) o.tq = 0.0f - rinv * (dx * fs2 - dy * fs1);
+        o.hx = hx;
+        o.hy = hy;
+    }
+    o.fx = fx;
+    o.fy = fy;
+    return o;
+}
+
+typedef struct { long near_i, far_i, split, whole; } read_paths;
+
+/* One force evaluation of the current state checked entry by entry and
+ * particle by particle; counts which way the kernels read. */
+static void check_reads(gf_dem *d, read_paths *rp, const char *what)
+{
+    assert_xv_fresh(d, what);
+    gf_pairs *P = &d->pairs[d->cur];
+    const int e = d->seg_hi[d->seg_team - 1], n = d->n;
+    ck_assert_msg(d->npairs > 0, "%s: no pairs", what);
+    pair_ref *ref = malloc(sizeof(pair_ref) * (size_t)e);
+    double *sum = calloc(3 * (size_t)d->np, sizeof(double));
+    float *fs = calloc(3 * (size_t)d->np, sizeof(float));
+    ck_assert(ref && sum && fs);
+    for (int p = 0; p < e; ++p) ref[p] = pair_law(d, p, P->hx ? P->hx[p] : 0.0f, P->hy ? P->hy[p] : 0.0f);
+    /* which way the contact kernel reads the first disks (contact.c) */
+    for (int p = 0; p < e; p += GF_W) {
+        const int lo = P->i[p] & ~(GF_W - 1);
+        int fits = GF_NEAR && lo <= d->np - 2 * GF_W;
+        for (int l = 0; l < GF_W; ++l) fits &= P->i[p + l] >= lo && P->i[p + l] < lo + 2 * GF_W;
+        if (fits) rp->near_i++; else rp->far_i++;
+    }
+    gf_pstate cur = gf_dem_cur(d), alt = gf_dem_alt(d);
+    int contacts = 0;
+    (void)gf_dem_pair_forces(d, &cur, 0, e, &contacts);
+    for (int p = 0; p < e; ++p) {
+        ck_assert_msg(d->pfx[p] == ref[p].fx && d->pfy[p] == ref[p].fy, "%s: pair force of entry %d (%d, %d): %a %a, law %a %a",
+                      what, p, P->i[p], P->j[p], (double)d->pfx[p], (double)d->pfy[p], (double)ref[p].fx, (double)ref[p].fy);
+        if (d->ptq) ck_assert_msg(d->ptq[p] == ref[p].tq, "%s: torque factor of entry %d", what, p);
+        if (P->hx) ck_assert_msg(P->hx[p] == ref[p].hx && P->hy[p] == ref[p].hy, "%s: spring of entry %d", what, p);
+    }
+    /* each particle's sum: its entries of its own worker's segment in
+     * ascending order, + where it is the first disk, - where the second;
+     * torques times its radius */
+    for (int t = 0; t < d->seg_team; ++t)
+        for (int p = d->seg_lo[t]; p < d->seg_hi[t]; ++p) {
+            const int ends[2] = { P->i[p], P->j[p] };
+            if (ends[0] >= n) continue;   /* padding */
+            for (int q = 0; q < 2; ++q) {
+                const int k = ends[q];
+                if (k < d->part_lo[t] || k >= d->part_hi[t]) continue;
+                const float sg = q == 0 ? 1.0f : -1.0f;
+                fs[3 * k] = fs[3 * k] + sg * d->pfx[p];
+                fs[3 * k + 1] = fs[3 * k + 1] + sg * d->pfy[p];
+                if (d->ptq) fs[3 * k + 2] = fs[3 * k + 2] + gf_dem_r(d, k) * d->ptq[p];
+            }
+        }
+    gf_wall_state ws = gf_dem_walls_at(d, d->step);
+    for (int t = 0; t < d->seg_team; ++t)
+        (void)gf_dem_particle_pass(d, &cur, &alt, d->part_lo[t], d->part_hi[t], &ws, 0, 0, 0);
+    int checked = 0;
+    for (int k = 0; k < n; ++k) {
+        const float r = gf_dem_r(d, k);
+        const int wall = d->x[k] - ws.left_x < r || ws.right_x - d->x[k] < r || d->y[k] - ws.floor_y < r ||
+                         (d->lid_y > 0.0f && ws.lid_y - d->y[k] < r);
+        if (wall) continue;
+        checked++;
+        ck_assert_msg(d->fx[k] == fs[3 * k] && d->fy[k] == fs[3 * k + 1] - gf_dem_m(d, k) * d->g,
+                      "%s: force sum of slot %d: %a %a, expected %a %a", what, k, (double)d->fx[k], (double)d->fy[k],
+                      (double)fs[3 * k], (double)(fs[3 * k + 1] - gf_dem_m(d, k) * d->g));
+        if (d->tq) ck_assert_msg(d->tq[k] == fs[3 * k + 2], "%s: torque sum of slot %d", what, k);
+    }
+    ck_assert_msg(checked >= n / 2, "%s: only %d of %d disks away from the walls", what, checked, n);
+    for (int c = 0; c < d->np / GF_W; ++c) {
+        if (d->chunk_split[3 * c + 2] >= 0) rp->split++; else rp->whole++;
+    }
+    free(ref); free(sum); free(fs);
+}
+
+START_TEST(test_kernel_reads)
+{
+    read_paths rp = { 0, 0, 0, 0 };
+    /* the dense bed, settled and shaken for a while: most disks touch and
+     * turn, contacts slide; its first-disk runs fit the windows */
+    gf_scene s = dense_bed_scene();
+    s.settle_time = 3.0;
+    solver a = make(&s);
+    ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
+    step_to(a.d, gf_scene_settle_steps(&s) + 3000, 1000);
+    check_reads(a.d, &rp, "dense bed");
+    /* after a rebuild (the particles in new slots) and after a checkpoint
+     * restored into a fresh instance */
+    ck_assert_int_eq(gf_dem_rebuild(a.d, 1), GF_OK);
+    check_reads(a.d, &rp, "dense bed, rebuilt");
+    size_t cb = gf_dem_checkpoint_bytes(a.d);
+    void *ck = malloc(cb);
+    ck_assert_int_eq(gf_dem_checkpoint(a.d, ck, cb), GF_OK);
+    solver b = make(&s);
+    ck_assert_int_eq(gf_dem_restore(b.d, ck, cb), GF_OK);
+    ck_assert_int_eq(gf_dem_step(b.d, 1), GF_OK);
+    check_reads(b.d, &rp, "dense bed, restored");
+    /* two workers' layout: every band's entries and particles */
+    ck_assert_int_eq(gf_dem_step_threads(b.d, 300, 2), GF_OK);
+    check_reads(b.d, &rp, "dense bed, two workers' layout");
+    free(ck); free(a.buf); free(b.buf);
+    /* a wide skin: a chunk's first-disk entries overflow the pass's window */
+    s.skin = 2.0;
+    s.neighbors = 64;
+    a = make(&s);
+    ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
+    step_to(a.d, 4000, 1000);
+    check_reads(a.d, &rp, "wide skin");
+    free(a.buf);
+    /* a sparse fall: few pairs, so the first disks of GF_W entries lie
+     * beyond a window of slots */
+    s = dense_bed_scene();
+    s.skin = 0.15;
+    s.lattice_spacing = 1.3;
+    s.lattice_jitter = 0.02;
+    a = make(&s);
+    ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
+    step_to(a.d, 1000, 1000);
+    check_reads(a.d, &rp, "sparse fall");
+    free(a.buf);
+    fprintf(stderr, "kernel reads: first disks from a window %ld, gathered %ld; chunks in two runs %ld, in one %ld\n",
+            rp.near_i, rp.far_i, rp.split, rp.whole);
+    if (GF_NEAR) {
+        ck_assert_msg(rp.near_i > 0 && rp.far_i > 0, "both ways of reading the first disks are checked");
+        ck_assert_msg(rp.split > 0 && rp.whole > 0, "both ways of summing a chunk are checked");
+    }
+}
+END_TEST
+
 static Suite *dem_suite(void)
 {
     Suite *su = suite_create("dem");
@@ -1207,6 +1409,7 @@ static Suite *dem_suite(void)
     tcase_add_test(det, test_drive_float);
     tcase_add_test(det, test_figures_float_pairs);
     tcase_add_test(det, test_determinism_variants);
+    tcase_add_test(det, test_kernel_reads);   /* here: on every SIMD level */
     suite_add_tcase(su, det);
     /* the variants alone, for the reduced profiles (CK_RUN_CASE=variants):
      * a build that compiles features out gives the full build's bits */
