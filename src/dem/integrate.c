@@ -305,7 +305,7 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
             gf_storew(nxt->vx + base, vx);
             gf_storew(nxt->vy + base, vy);
             if (spin) gf_storew(nxt->w + base, w);
-            if (GF_NEAR && nxt->xv) gf_aos4_store(nxt->xv + 4 * (size_t)base, x, y, vx, vy);
+            if (GF_NEAR && nxt->xv) gf_aos4_store(nxt->xv + 4 * (size_t)base, x, y, vx, vy);   /* xv with the rest */
         }
         /* non-finite detection: 0 * x is NaN for inf and NaN */
         fin = gf_addw(fin, gf_mulw(gf_zerow(), gf_addw(gf_addw(x, y), gf_addw(gf_addw(vx, vy), w))));
