@@ -83,6 +83,8 @@ typedef struct gf_worker_out {
     int contacts;
     int finite;
     int yields;      /* times the worker handed its core back at the step barrier before */
+    int chained;     /* the figures' sums over chunks 0 .. chained - 1 (gf_pass_out) */
+    gf_ff ke, kr, my;
 } gf_worker_out;
 
 /* The hand-back score past which a team leaves its call (see step.c). */
@@ -358,6 +360,12 @@ typedef struct gf_pass_out {
     float max_overlap;       /* wall overlaps */
     float max_disp_sq;       /* largest squared displacement since the rebuild */
     int finite;
+    /* a pass from slot 0 on: its chunks' figures summed as take_figures
+     * (step.c) sums them, chunk by chunk in index order, over chunks
+     * 0 .. chained - 1, so that worker 0 sums only the rest after the
+     * barrier; chained 0 and the sums 0 otherwise */
+    int chained;
+    gf_ff ke, kr, my;
 } gf_pass_out;
 
 gf_pass_out gf_dem_particle_pass(gf_dem *d, const gf_pstate *cur, const gf_pstate *nxt, int a, int b,

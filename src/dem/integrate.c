@@ -182,7 +182,9 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
     const gf_floatw flat_uy = ws->moving_vertical ? gf_setw(ws->vy) : zero;
     const int has_lid = GF_HAVE_LID && d->lid_y > 0.0f;
     const float *pfx = d->pfx, *pfy = d->pfy, *ptq = d->ptq;
-    gf_pass_out out = { 0.0f, 0.0f, 1 };
+    gf_pass_out out = { 0.0f, 0.0f, 1, 0, { 0.0f, 0.0f }, { 0.0f, 0.0f }, { 0.0f, 0.0f } };
+    const int chain = a == 0;
+    gf_ff cke = out.ke, ckr = out.kr, cmy = out.my;
     gf_floatw maxov = gf_zerow(), maxdisp = gf_zerow(), fin = gf_zerow();
 
     for (int base = a; base < b; base += GF_W) {
@@ -288,6 +290,11 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
             }
             float *cp = d->chunk_sums[par] + 3 * (base / GF_W);
             cp[0] = ske; cp[1] = skr; cp[2] = smy;
+            if (chain) {
+                cke = gf_ff_add(cke, (gf_ff){ ske, 0.0f });
+                ckr = gf_ff_add(ckr, (gf_ff){ skr, 0.0f });
+                cmy = gf_ff_add(cmy, (gf_ff){ smy, 0.0f });
+            }
         }
         if (drift) {
             vx = gf_addw(vx, gf_mulw(hm, fx));
@@ -318,6 +325,10 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
         if (t2[l] > out.max_disp_sq) out.max_disp_sq = t2[l];
     }
     out.finite = gf_finitew(fin);
+    if (chain) {
+        out.chained = b / GF_W;
+        out.ke = cke; out.kr = ckr; out.my = cmy;
+    }
     return out;
 }
 

@@ -71,10 +71,12 @@ static void set_fail(gf_dem *d, gf_status st)
 /* Worker 0 after a step's barrier: figures of the step, in a fixed order. */
 static void take_figures(gf_dem *d, int nt, int par, int out)
 {
-    gf_ff ke = { 0.0f, 0.0f }, kr = ke, my = ke;
+    /* worker 0's pass has summed its own chunks (gf_pass_out): the rest */
+    const gf_worker_out *w0 = &d->wout[out][0];
+    gf_ff ke = w0->ke, kr = w0->kr, my = w0->my;
     const int chunks = d->np / GF_W;
     const float *cs = d->chunk_sums[par];
-    for (int c = 0; c < chunks; ++c) {
+    for (int c = w0->chained; c < chunks; ++c) {
         ke = gf_ff_add(ke, (gf_ff){ cs[3 * c], 0.0f });
         kr = gf_ff_add(kr, (gf_ff){ cs[3 * c + 1], 0.0f });
         my = gf_ff_add(my, (gf_ff){ cs[3 * c + 2], 0.0f });
@@ -183,6 +185,8 @@ static void force_phase(worker *k, long step, int kick, int drift, int par, int 
     o->max_disp_sq = po.max_disp_sq;
     o->contacts = contacts;
     o->finite = po.finite;
+    o->chained = po.chained;
+    o->ke = po.ke; o->kr = po.kr; o->my = po.my;
     o->yields = k->yields;
     d->waited[t].spins = k->waited;      /* read by worker 0 at a rebuild */
     k->yields = 0;
