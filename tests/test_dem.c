@@ -1275,7 +1275,7 @@ static pair_ref pair_law(const gf_dem *d, int p, float hx0, float hy0)
     return o;
 }
 
-typedef struct { long near_i, far_i, split, whole; } read_paths;
+typedef struct { long near_i, far_i, split, whole, over; } read_paths;
 
 /* One force evaluation of the current state checked entry by entry and
  * particle by particle; counts which way the kernels read. */
@@ -1340,13 +1340,21 @@ static void check_reads(gf_dem *d, read_paths *rp, const char *what)
     ck_assert_msg(checked >= n / 2, "%s: only %d of %d disks away from the walls", what, checked, n);
     for (int c = 0; c < d->np / GF_W; ++c) {
         if (d->chunk_split[3 * c + 2] >= 0) rp->split++; else rp->whole++;
+        /* chunks whose first-disk entries span just over the window */
+        int lo = -1, hi = -1;
+        for (int k = c * GF_W; k < (c + 1) * GF_W && k < n; ++k) {
+            if (P->stop[k] == P->start[k]) continue;
+            if (lo < 0) lo = P->start[k];
+            hi = P->stop[k];
+        }
+        if (lo >= 0 && hi - (lo - lo % GF_W) > 4 * GF_W && hi - (lo - lo % GF_W) <= 5 * GF_W) rp->over++;
     }
     free(ref); free(sum); free(fs);
 }
 
 START_TEST(test_kernel_reads)
 {
-    read_paths rp = { 0, 0, 0, 0 };
+    read_paths rp = { 0, 0, 0, 0, 0 };
     /* the dense bed, settled and shaken for a while: most disks touch and
      * turn, contacts slide; its first-disk runs fit the windows */
     gf_scene s = dense_bed_scene();
@@ -1364,14 +1372,17 @@ START_TEST(test_kernel_reads)
     ck_assert_int_eq(gf_dem_checkpoint(a.d, ck, cb), GF_OK);
     solver b = make(&s);
     ck_assert_int_eq(gf_dem_restore(b.d, ck, cb), GF_OK);
-    ck_assert_int_eq(gf_dem_step(b.d, 1), GF_OK);
+    ck_assert_int_eq(gf_dem_step(b.d, 0), GF_OK);   /* a call of no steps: the restored state as it is */
     check_reads(b.d, &rp, "dense bed, restored");
+    ck_assert_int_eq(gf_dem_step(b.d, 1), GF_OK);
+    check_reads(b.d, &rp, "dense bed, restored, a step on");
     /* two workers' layout: every band's entries and particles */
     ck_assert_int_eq(gf_dem_step_threads(b.d, 300, 2), GF_OK);
     check_reads(b.d, &rp, "dense bed, two workers' layout");
     free(ck); free(a.buf); free(b.buf);
-    /* a wide skin: a chunk's first-disk entries overflow the pass's window */
-    s.skin = 2.0;
+    /* a wide skin: a chunk's first-disk entries overflow the pass's window,
+     * some of them by less than GF_W */
+    s.skin = 1.0;
     s.neighbors = 64;
     a = make(&s);
     ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
@@ -1389,11 +1400,12 @@ START_TEST(test_kernel_reads)
     step_to(a.d, 1000, 1000);
     check_reads(a.d, &rp, "sparse fall");
     free(a.buf);
-    fprintf(stderr, "kernel reads: first disks from a window %ld, gathered %ld; chunks in two runs %ld, in one %ld\n",
-            rp.near_i, rp.far_i, rp.split, rp.whole);
+    fprintf(stderr, "kernel reads: first disks from a window %ld, gathered %ld; chunks in two runs %ld, in one %ld "
+            "(%ld just over the window)\n", rp.near_i, rp.far_i, rp.split, rp.whole, rp.over);
     if (GF_NEAR) {
         ck_assert_msg(rp.near_i > 0 && rp.far_i > 0, "both ways of reading the first disks are checked");
-        ck_assert_msg(rp.split > 0 && rp.whole > 0, "both ways of summing a chunk are checked");
+        ck_assert_msg(rp.split > 0 && rp.whole > 0 && rp.over > 0,
+                      "both ways of summing a chunk are checked, and chunks just over the window");
     }
 }
 END_TEST

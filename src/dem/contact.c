@@ -41,6 +41,7 @@ GF_VARIANT float pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, in
     gf_floatw maxov = zero;
     int touching = 0;
     const float *X = cur->x, *Y = cur->y, *VX = cur->vx, *VY = cur->vy, *WS = cur->w, *XV = cur->xv;
+    float *const PF4 = d->pf4;
 
     const int32_t ilast = d->np - 2 * GF_W;   /* the last window start within the particle arrays */
 
@@ -74,6 +75,7 @@ GF_VARIANT float pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, in
             gf_storew(d->pfx + p, zero);
             gf_storew(d->pfy + p, zero);
             if (spin) gf_storew(d->ptq + p, zero);
+            if (GF_NEAR && PF4) gf_aos4_store(PF4 + 4 * (size_t)p, zero, zero, zero, zero);
             if (friction) {
                 gf_storew(P->hx + p, zero);
                 gf_storew(P->hy + p, zero);
@@ -146,9 +148,13 @@ GF_VARIANT float pair_forces(gf_dem *d, const gf_pstate *cur, int p0, int p1, in
             gf_storew(P->hx + p, gf_selectw(touch, hx, zero));
             gf_storew(P->hy + p, gf_selectw(touch, hy, zero));
         }
-        gf_storew(d->pfx + p, gf_selectw(touch, fx, zero));
-        gf_storew(d->pfy + p, gf_selectw(touch, fy, zero));
-        if (spin) gf_storew(d->ptq + p, gf_selectw(touch, tq, zero));
+        fx = gf_selectw(touch, fx, zero);
+        fy = gf_selectw(touch, fy, zero);
+        tq = spin ? gf_selectw(touch, tq, zero) : zero;
+        gf_storew(d->pfx + p, fx);
+        gf_storew(d->pfy + p, fy);
+        if (spin) gf_storew(d->ptq + p, tq);
+        if (GF_NEAR && PF4) gf_aos4_store(PF4 + 4 * (size_t)p, fx, fy, tq, zero);
         touching += gf_countm(touch);
 #undef GATHER_I
     }

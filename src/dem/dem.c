@@ -93,6 +93,7 @@ static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
     d->pfx = GF_TAKE(a, float, P);
     d->pfy = GF_TAKE(a, float, P);
     d->ptq = S ? GF_TAKE(a, float, P) : NULL;
+    d->pf4 = GF_NEAR ? GF_TAKE(a, float, 4 * (size_t)P) : NULL;
     d->xv = GF_NEAR ? GF_TAKE(a, float, 4 * (size_t)np) : NULL;
     d->xv_alt = GF_NEAR ? GF_TAKE(a, float, 4 * (size_t)np) : NULL;
     d->inc_t = GF_TAKE(a, int32_t, (size_t)np * k->inc_k);

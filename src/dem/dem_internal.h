@@ -169,6 +169,9 @@ struct gf_dem {
     int cut_sign[GF_MAX_THREADS + 1]; /* direction of its last move */
     long wait_mark[GF_MAX_THREADS];   /* waits of each worker at the last rebuild */
     float *pfx, *pfy, *ptq;/* per-pair force on i and torque factor */
+    float *pf4;            /* the same side by side, 4 floats an entry: pfx, pfy, ptq (0 without spin), 0
+                            * (GF_NEAR builds; NULL otherwise); written with them by the contact kernel, so
+                            * that the pass reads an entry's three with one load */
     /* incidence, transposed for GF_W-wide gathers: slot k of particle i is
      * at [(i / GF_W) K + k] GF_W + i % GF_W, K = scene.neighbors */
     int inc_k;

@@ -205,9 +205,18 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
                 gf_maskw m = gf_ltw(gf_setw((float)k), nj);
                 gf_floatw s = gf_loadw(sg + k * GF_W);
                 const int32_t *ix = it + k * GF_W;
-                fx = gf_selectw(m, gf_addw(fx, gf_mulw(s, gf_gatherw(pfx, ix))), fx);
-                fy = gf_selectw(m, gf_addw(fy, gf_mulw(s, gf_gatherw(pfy, ix))), fy);
-                if (spin) tq = gf_selectw(m, gf_addw(tq, gf_mulw(rr, gf_gatherw(ptq, ix))), tq);
+                gf_floatw gx, gy, gt, g0;
+                if (d->pf4) {
+                    /* an entry's pfx, pfy, ptq with one load (pf4) */
+                    gf_aos4_load(d->pf4, ix, &gx, &gy, &gt, &g0);
+                } else {
+                    gx = gf_gatherw(pfx, ix);
+                    gy = gf_gatherw(pfy, ix);
+                    gt = spin ? gf_gatherw(ptq, ix) : gf_zerow();
+                }
+                fx = gf_selectw(m, gf_addw(fx, gf_mulw(s, gx)), fx);
+                fy = gf_selectw(m, gf_addw(fy, gf_mulw(s, gy)), fy);
+                if (spin) tq = gf_selectw(m, gf_addw(tq, gf_mulw(rr, gt)), tq);
             }
             if (ki > 0) {
                 const gf_floatw n1 = gf_subw(gf_loadw(d->inc_cnt + base), nj), one = gf_setw(1.0f);
