@@ -192,7 +192,7 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
          * pair order; lanes past their count keep their sum (select, so even
          * the sign of a zero matches a one-particle-at-a-time sum) */
         gf_floatw fx = gf_zerow(), fy = gf_zerow(), tq = gf_zerow();
-        const int32_t *split = d->chunk_split + 3 * (base / GF_W);
+        const int32_t *split = GF_NEAR ? d->chunk_split + 3 * (base / GF_W) : NULL;
         if (GF_NEAR && split[2] >= 0) {
             /* two runs (see gf_dem_pass_plan): the second-disk slots
              * gathered, then the first-disk entries, consecutive, from a

@@ -239,6 +239,7 @@ static void lay_out(gf_dem *d, int nt, int g)
 
 void gf_dem_pass_plan(gf_dem *d)
 {
+    if (!GF_NEAR || !d->chunk_split) return;   /* a build without window reads sums in one run */
     const int K = d->inc_k, chunks = d->np / GF_W;
     for (int c = 0; c < chunks; ++c) {
         int kj = 0, ki = 0, ok = GF_NEAR;
