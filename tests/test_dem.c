@@ -1339,7 +1339,7 @@ static void check_reads(gf_dem *d, read_paths *rp, const char *what)
     }
     ck_assert_msg(checked >= n / 2, "%s: only %d of %d disks away from the walls", what, checked, n);
     for (int c = 0; c < d->np / GF_W; ++c) {
-        if (d->chunk_split && d->chunk_split[3 * c + 2] >= 0) rp->split++; else rp->whole++;
+        if (d->chunk_split && d->chunk_split[4 * c + 2] >= 0) rp->split++; else rp->whole++;
         /* chunks whose first-disk entries span just over the window */
         int lo = -1, hi = -1;
         for (int k = c * GF_W; k < (c + 1) * GF_W && k < n; ++k) {

@@ -86,10 +86,12 @@ static inline gf_floatw gf_near2w(const float *base, int32_t lo, gf_intw rel)
  * rel[l] in [0, 4 GF_W) many times: two permutations and a blend a read.
  * A lane whose rel lies outside reads some value of the window. */
 typedef struct { __m512 a, b, c, e; } gf_win4w;
-static inline gf_win4w gf_win4(const float *base)
+/* the first n (1 .. 4) vectors loaded: nothing is read past them */
+static inline gf_win4w gf_win4(const float *base, int n)
 {
-    gf_win4w w = { _mm512_load_ps(base), _mm512_load_ps(base + GF_W), _mm512_load_ps(base + 2 * GF_W),
-                   _mm512_load_ps(base + 3 * GF_W) };
+    const __m512 a = _mm512_load_ps(base);
+    gf_win4w w = { a, n > 1 ? _mm512_load_ps(base + GF_W) : a, n > 2 ? _mm512_load_ps(base + 2 * GF_W) : a,
+                   n > 3 ? _mm512_load_ps(base + 3 * GF_W) : a };
     return w;
 }
 static inline gf_floatw gf_win4_at(const gf_win4w *w, gf_intw rel)
@@ -187,10 +189,11 @@ static inline gf_floatw gf_near2w(const float *base, int32_t lo, gf_intw rel)
     return _mm256_blendv_ps(a, b, _mm256_castsi256_ps(_mm256_slli_epi32(rel, 28)));
 }
 typedef struct { __m256 a, b, c, e; } gf_win4w;
-static inline gf_win4w gf_win4(const float *base)
+static inline gf_win4w gf_win4(const float *base, int n)
 {
-    gf_win4w w = { _mm256_load_ps(base), _mm256_load_ps(base + GF_W), _mm256_load_ps(base + 2 * GF_W),
-                   _mm256_load_ps(base + 3 * GF_W) };
+    const __m256 a = _mm256_load_ps(base);
+    gf_win4w w = { a, n > 1 ? _mm256_load_ps(base + GF_W) : a, n > 2 ? _mm256_load_ps(base + 2 * GF_W) : a,
+                   n > 3 ? _mm256_load_ps(base + 3 * GF_W) : a };
     return w;
 }
 static inline gf_floatw gf_win4_at(const gf_win4w *w, gf_intw rel)
@@ -274,11 +277,11 @@ static inline gf_floatw gf_near2w(const float *base, int32_t lo, gf_intw rel)
 {
     gf_floatw r; GF_LANES(r.v[l_] = base[lo + rel.v[l_]]); return r;
 }
-typedef struct { const float *p; } gf_win4w;
-static inline gf_win4w gf_win4(const float *base) { gf_win4w w = { base }; return w; }
+typedef struct { const float *p; int n; } gf_win4w;
+static inline gf_win4w gf_win4(const float *base, int n) { gf_win4w w = { base, n }; return w; }
 static inline gf_floatw gf_win4_at(const gf_win4w *w, gf_intw rel)
 {
-    gf_floatw r; GF_LANES(r.v[l_] = w->p[rel.v[l_] & (4 * GF_W - 1)]); return r;
+    gf_floatw r; GF_LANES(r.v[l_] = w->p[(rel.v[l_] & (4 * GF_W - 1)) % (w->n * GF_W)]); return r;
 }
 static inline gf_intw gf_loadiw(const int32_t *p) { gf_intw r; GF_LANES(r.v[l_] = p[l_]); return r; }
 static inline gf_intw gf_inciw(gf_intw a) { GF_LANES(a.v[l_] += 1); return a; }

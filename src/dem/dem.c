@@ -103,7 +103,7 @@ static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
     /* the pass's two runs, xv and pf4: builds with window reads only */
     d->inc_nj = GF_NEAR ? GF_TAKE(a, float, np) : NULL;
     d->inc_irel = GF_NEAR ? GF_TAKE(a, int32_t, np) : NULL;
-    d->chunk_split = GF_NEAR ? GF_TAKE(a, int32_t, 3 * (np / GF_W)) : NULL;
+    d->chunk_split = GF_NEAR ? GF_TAKE(a, int32_t, 4 * (np / GF_W)) : NULL;
     d->chunk_cost = GF_TAKE(a, int32_t, np / GF_W + 1);
     d->id = GF_TAKE(a, int32_t, np);
     d->slot = GF_TAKE(a, int32_t, np);
@@ -235,7 +235,7 @@ static void clear_lists(gf_dem *d)
     d->part_lo[0] = 0;
     d->part_hi[0] = d->np;
     if (d->chunk_split)
-        for (int c = 0; c < d->np / GF_W; ++c) d->chunk_split[3 * c + 2] = -1;
+        for (int c = 0; c < d->np / GF_W; ++c) d->chunk_split[4 * c + 2] = -1;
 }
 
 gf_status gf_dem_init(gf_dem **out, const gf_scene *s, void *buf, size_t size)

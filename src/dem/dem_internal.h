@@ -188,7 +188,8 @@ struct gf_dem {
      * order, same operations: the same bits. */
     float *inc_nj;         /* np: leading second-disk slots */
     int32_t *inc_irel;     /* np: first first-disk entry, from the chunk's window start */
-    int32_t *chunk_split;  /* 3 np / GF_W: largest second-disk and first-disk counts, window start (-1: one run);
+    int32_t *chunk_split;  /* 4 np / GF_W: largest second-disk and first-disk counts, window start (-1: one run)
+                            * and its vectors (1 .. 4);
                             * these three NULL in a build without window reads (GF_NEAR 0) */
     int32_t *chunk_cost;   /* np / GF_W + 1: prefix sum of the pass cost of the chunks */
 

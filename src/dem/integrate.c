@@ -192,7 +192,7 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
          * pair order; lanes past their count keep their sum (select, so even
          * the sign of a zero matches a one-particle-at-a-time sum) */
         gf_floatw fx = gf_zerow(), fy = gf_zerow(), tq = gf_zerow();
-        const int32_t *split = GF_NEAR ? d->chunk_split + 3 * (base / GF_W) : NULL;
+        const int32_t *split = GF_NEAR ? d->chunk_split + 4 * (base / GF_W) : NULL;
         if (GF_NEAR && split[2] >= 0) {
             /* two runs (see gf_dem_pass_plan): the second-disk slots
              * gathered, then the first-disk entries, consecutive, from a
@@ -220,8 +220,8 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
             }
             if (ki > 0) {
                 const gf_floatw n1 = gf_subw(gf_loadw(d->inc_cnt + base), nj), one = gf_setw(1.0f);
-                const gf_win4w wx = gf_win4(pfx + split[2]), wy = gf_win4(pfy + split[2]);
-                const gf_win4w wt = gf_win4(spin ? ptq + split[2] : pfx + split[2]);
+                const gf_win4w wx = gf_win4(pfx + split[2], split[3]), wy = gf_win4(pfy + split[2], split[3]);
+                const gf_win4w wt = gf_win4(spin ? ptq + split[2] : pfx + split[2], split[3]);
                 gf_intw rel = gf_loadiw(d->inc_irel + base);
                 for (int k = 0; k < ki; ++k) {
                     gf_maskw m = gf_ltw(gf_setw((float)k), n1);

@@ -268,13 +268,17 @@ void gf_dem_pass_plan(gf_dem *d)
             kj = nj > kj ? nj : kj;
             ki = n1[l] > ki ? n1[l] : ki;
         }
-        /* the window: 4 GF_W entries from an aligned start, inside the pair arrays */
-        const long wb = lo < 0 ? 0 : lo - lo % GF_W;
-        if (ki > 0 && (lo < 0 || hi - wb > 4 * GF_W || wb + 4 * GF_W > d->cap_pairs)) ok = 0;
+        /* the window: up to 4 GF_W entries from an aligned start, as many
+         * vectors as the entries take (nothing is read past the last
+         * vector that holds one: entries of another worker's segment are
+         * never read) */
+        const long wb = lo < 0 ? 0 : lo - lo % GF_W, nvec = (hi - wb + GF_W - 1) / GF_W;
+        if (ki > 0 && (lo < 0 || hi - wb > 4 * GF_W)) ok = 0;
         for (int l = 0; l < GF_W; ++l) d->inc_irel[c * GF_W + l] = ok && n1[l] > 0 ? (int32_t)(first[l] - wb) : 0;
-        d->chunk_split[3 * c] = kj;
-        d->chunk_split[3 * c + 1] = ki;
-        d->chunk_split[3 * c + 2] = ok ? (int32_t)wb : -1;
+        d->chunk_split[4 * c] = kj;
+        d->chunk_split[4 * c + 1] = ki;
+        d->chunk_split[4 * c + 2] = ok ? (int32_t)wb : -1;
+        d->chunk_split[4 * c + 3] = ok && ki > 0 ? (int32_t)nvec : 1;
     }
 }
 
