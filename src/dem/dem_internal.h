@@ -360,7 +360,8 @@ gf_wall_state gf_dem_walls_at(const gf_dem *d, long step);
 /* Sums forces of particles [a, b) (multiples of GF_W), adds walls and gravity;
  * then, if kick != 0, the closing half kick; if drift != 0 the opening half
  * kick of the next step and the drift. Reads cur; when kick or drift, writes
- * the whole new state of [a, b) to nxt; the figures go to chunk_sums[par]. */
+ * the whole new state of [a, b) to nxt; the figures go to chunk_sums[par]
+ * (par -1: no figures, for a step whose figures nobody reads). */
 typedef struct gf_pass_out {
     float max_overlap;       /* wall overlaps */
     float max_disp_sq;       /* largest squared displacement since the rebuild */

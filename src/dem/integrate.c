@@ -183,7 +183,7 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
     const int has_lid = GF_HAVE_LID && d->lid_y > 0.0f;
     const float *pfx = d->pfx, *pfy = d->pfy, *ptq = d->ptq;
     gf_pass_out out = { 0.0f, 0.0f, 1, 0, { 0.0f, 0.0f }, { 0.0f, 0.0f }, { 0.0f, 0.0f } };
-    const int chain = a == 0;
+    const int figs = par >= 0, chain = a == 0 && figs;
     gf_ff cke = out.ke, ckr = out.kr, cmy = out.my;
     gf_floatw maxov = gf_zerow(), maxdisp = gf_zerow(), fin = gf_zerow();
 
@@ -282,7 +282,7 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
             vy = gf_addw(vy, gf_mulw(hm, fy));
             if (spin) w = gf_addw(w, gf_mulw(hi, tq));
         }
-        {
+        if (figs) {
             /* full-step figures, summed in float per chunk in lane order; the
              * chunks are added in index order later (as float pairs), so the
              * thread count never changes bits */

@@ -68,9 +68,22 @@ static void set_fail(gf_dem *d, gf_status st)
     atomic_compare_exchange_strong(&d->fail, &expected, (int)st);
 }
 
-/* Worker 0 after a step's barrier: figures of the step, in a fixed order. */
-static void take_figures(gf_dem *d, int nt, int par, int out)
+/* Worker 0 after a step's barrier: figures of the step, in a fixed order.
+ * figs 0: a settling step before the last of its call, whose energy and
+ * centre of mass nobody reads (the next step's replace them, and only
+ * driven steps are summed): the pass did not form them, and they stay as
+ * they were; contacts and the largest overlap are taken at every step. */
+static void take_figures(gf_dem *d, int nt, int par, int out, int figs)
 {
+    int contacts = 0;
+    float ov = d->max_overlap;
+    for (int t = 0; t < nt; ++t) {
+        contacts += d->wout[out][t].contacts;
+        if (d->wout[out][t].max_overlap > ov) ov = d->wout[out][t].max_overlap;
+    }
+    d->contacts = contacts;
+    d->max_overlap = ov;
+    if (!figs) return;
     /* worker 0's pass has summed its own chunks (gf_pass_out): the rest */
     const gf_worker_out *w0 = &d->wout[out][0];
     gf_ff ke = w0->ke, kr = w0->kr, my = w0->my;
@@ -81,17 +94,9 @@ static void take_figures(gf_dem *d, int nt, int par, int out)
         kr = gf_ff_add(kr, (gf_ff){ cs[3 * c + 1], 0.0f });
         my = gf_ff_add(my, (gf_ff){ cs[3 * c + 2], 0.0f });
     }
-    int contacts = 0;
-    float ov = d->max_overlap;
-    for (int t = 0; t < nt; ++t) {
-        contacts += d->wout[out][t].contacts;
-        if (d->wout[out][t].max_overlap > ov) ov = d->wout[out][t].max_overlap;
-    }
     d->ke = ke;
     d->ke_rot = kr;
     d->com_y = (my.hi + my.lo) * d->inv_mass;
-    d->contacts = contacts;
-    d->max_overlap = ov;
     if (d->step > d->settle_steps) {
         d->sum_ke = gf_ff_add(d->sum_ke, d->ke);
         d->sum_com_y = gf_ff_add(d->sum_com_y, (gf_ff){ d->com_y, 0.0f });
@@ -166,8 +171,9 @@ static int rebuild_phase(worker *k)
     return 1;
 }
 
-/* Pair forces and the particle pass of one step; out is the wout buffer. */
-static void force_phase(worker *k, long step, int kick, int drift, int par, int out)
+/* Pair forces and the particle pass of one step; out is the wout buffer;
+ * figs 0: without the step's figures (take_figures) */
+static void force_phase(worker *k, long step, int kick, int drift, int par, int out, int figs)
 {
     gf_dem *d = k->d;
     const int t = k->tid;
@@ -179,7 +185,7 @@ static void force_phase(worker *k, long step, int kick, int drift, int par, int 
     if (ov2 > ov) ov = ov2;
     gf_wall_state ws = gf_dem_walls_at(d, step);
     gf_pass_out po = gf_dem_particle_pass(d, &k->cur, &k->nxt, d->part_lo[t], d->part_hi[t], &ws, kick, drift,
-                                          par);
+                                          figs ? par : -1);
     gf_worker_out *o = &d->wout[out][t];
     o->max_overlap = po.max_overlap > ov ? po.max_overlap : ov;
     o->max_disp_sq = po.max_disp_sq;
@@ -244,12 +250,12 @@ gf_status gf_dem_step_worker(gf_dem *d, long nsteps, int tid, int nt)
     if (!d->team_forces_valid) {
         if (rebuild && !rebuild_phase(&k)) goto done;
         rebuild = 0;
-        force_phase(&k, step, 0, 0, (int)(step & 1), 2);
+        force_phase(&k, step, 0, 0, (int)(step & 1), 2, 1);
         if (!all_finite(d, nt, 2)) {
             if (tid == 0) set_fail(d, GF_ERR_NANINF);
             goto done;
         }
-        if (tid == 0) take_figures(d, nt, (int)(step & 1), 2);
+        if (tid == 0) take_figures(d, nt, (int)(step & 1), 2, 1);
         if (tid == 0) d->forces_valid = 1;
     }
     if (nsteps == 0) goto done;   /* worker 0 has taken the figures by the barrier there */
@@ -268,12 +274,14 @@ gf_status gf_dem_step_worker(gf_dem *d, long nsteps, int tid, int nt)
         ++step;
         int par = (int)(step & 1);
         if (rebuild && !rebuild_phase(&k)) break;
-        force_phase(&k, step, 1, more, par, par);
+        /* the figures of a settling step are read only when it ends the call */
+        const int figs = step > d->settle_steps || s + 1 == nsteps;
+        force_phase(&k, step, 1, more, par, par, figs);
         int finite = all_finite(d, nt, par);
         rebuild = any_moved_far(d, nt, par);
         if (tid == 0) {
             d->step = step;
-            if (finite) take_figures(d, nt, par, par);
+            if (finite) take_figures(d, nt, par, par, figs);
         }
         if (!finite) { if (tid == 0) set_fail(d, GF_ERR_NANINF); break; }
         if (blown_up(d, nt, par)) { if (tid == 0) set_fail(d, GF_ERR_UNSTABLE); break; }
