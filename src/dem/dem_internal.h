@@ -181,7 +181,8 @@ struct gf_dem {
     int32_t *chunk_kmax;   /* np / GF_W: largest count in the chunk */
     /* The same sums in two runs (gf_dem_pass_plan; derived from the table,
      * never saved): a particle's slots are first the entries where it is
-     * the second disk (sign -1), gathered, then those where it is the first,
+     * the second disk (sign -1), read through the table (from pf4), then
+     * those where it is the first,
      * which are consecutive entries (the list is grouped by first disk), so
      * the first-disk entries of a chunk lie in a few aligned vectors, read
      * from a window of 4 GF_W entries instead of gathered. Same slots, same

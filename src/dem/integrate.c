@@ -194,8 +194,8 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
         gf_floatw fx = gf_zerow(), fy = gf_zerow(), tq = gf_zerow();
         const int32_t *split = GF_NEAR ? d->chunk_split + 4 * (base / GF_W) : NULL;
         if (GF_NEAR && split[2] >= 0) {
-            /* two runs (see gf_dem_pass_plan): the second-disk slots
-             * gathered, then the first-disk entries, consecutive, from a
+            /* two runs (see gf_dem_pass_plan): the second-disk slots (from
+             * pf4), then the first-disk entries, consecutive, from a
              * window; the sign of those is +1 */
             const gf_floatw rr = gf_loadw(gf_dem_row(d, d->r, GF_ROW_R, base)), nj = gf_loadw(d->inc_nj + base);
             const int32_t *it = d->inc_t + (size_t)base * d->inc_k;
