@@ -1410,6 +1410,38 @@ START_TEST(test_kernel_reads)
 }
 END_TEST
 
+/* A settling step forms its figures only when it ends its call (nobody
+ * reads the others): after calls of 1, 7, 250 and 1000 steps, all within
+ * the settling, the kinetic energies and the centre of mass are those of
+ * the state the call left, summed here in double. */
+START_TEST(test_figures_end_of_settling_call)
+{
+    gf_scene s = dense_bed_scene();
+    solver a = make(&s);
+    gf_dem *d = a.d;
+    ck_assert_int_eq(gf_dem_place_lattice(d), GF_OK);
+    const long lens[] = { 1, 7, 250, 1000 };
+    for (int q = 0; q < 4; ++q) {
+        ck_assert_int_eq(gf_dem_step(d, lens[q]), GF_OK);
+        const gf_dem_stats st = gf_dem_get_stats(d);
+        ck_assert_int_lt(st.step, gf_scene_settle_steps(&s));
+        double ke = 0.0, kr = 0.0, my = 0.0, mass = 0.0;
+        for (int k = 0; k < d->n; ++k) {
+            const double m = gf_dem_m(d, k), r = gf_dem_r(d, k), w = gf_dem_w(d, k);
+            ke += 0.5 * m * ((double)d->vx[k] * d->vx[k] + (double)d->vy[k] * d->vy[k]);
+            kr += 0.25 * m * r * r * w * w;
+            my += m * d->y[k];
+            mass += m;
+        }
+        ck_assert_msg(fabs(st.ke - ke) <= 1e-5 * ke && fabs(st.ke_rot - kr) <= 1e-5 * kr + 1e-30 &&
+                      fabs(st.com_y - my / mass) <= 1e-5 * (my / mass),
+                      "after %ld steps: ke %.9g (state %.9g), ke_rot %.9g (%.9g), com_y %.9g (%.9g)", st.step, st.ke, ke,
+                      st.ke_rot, kr, st.com_y, my / mass);
+    }
+    free(a.buf);
+}
+END_TEST
+
 static Suite *dem_suite(void)
 {
     Suite *su = suite_create("dem");
@@ -1422,6 +1454,7 @@ static Suite *dem_suite(void)
     tcase_add_test(det, test_figures_float_pairs);
     tcase_add_test(det, test_determinism_variants);
     tcase_add_test(det, test_kernel_reads);   /* here: on every SIMD level */
+    tcase_add_test(det, test_figures_end_of_settling_call);
     suite_add_tcase(su, det);
     /* the variants alone, for the reduced profiles (CK_RUN_CASE=variants):
      * a build that compiles features out gives the full build's bits */
