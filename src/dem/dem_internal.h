@@ -36,7 +36,12 @@ typedef struct gf_pairs {
 } gf_pairs;
 
 /* The positions and velocities one step reads (cur) or writes (nxt). */
-typedef struct gf_pstate { float *x, *y, *vx, *vy, *w; } gf_pstate;
+/* xv: the same x, y, vx, vy side by side (4 floats a slot; GF_NEAR builds,
+ * NULL otherwise), derived: packed at the start of every call
+ * (gf_dem_pack) and after a rebuild, and written by the step with the rest,
+ * so that the contact kernel reads a second disk's four values with one
+ * load. */
+typedef struct gf_pstate { float *x, *y, *vx, *vy, *w, *xv; } gf_pstate;
 
 #define GF_MAX_THREADS 64
 
@@ -78,6 +83,8 @@ typedef struct gf_worker_out {
     int contacts;
     int finite;
     int yields;      /* times the worker handed its core back at the step barrier before */
+    int chained;     /* the figures' sums over chunks 0 .. chained - 1 (gf_pass_out) */
+    gf_ff ke, kr, my;
 } gf_worker_out;
 
 /* The hand-back score past which a team leaves its call (see step.c). */
@@ -140,6 +147,7 @@ struct gf_dem {
     float *xlo, *ylo;            /* rounding error carried by the drift */
     float *wall_h[GF_WALLS];     /* per-particle wall spring (scalar along the wall); NULL without history */
     float *x_alt, *y_alt, *vx_alt, *vy_alt, *w_alt; /* the other buffer: a step reads one, writes the other */
+    float *xv, *xv_alt;          /* x, y, vx, vy side by side, of each buffer (see gf_pstate) */
     int32_t *id;                 /* particle held by slot k (rebuilds renumber the slots) */
     int32_t *slot;               /* slot of particle p: slot[id[k]] = k */
     float *sort_x, *sort_y, *sort_r; /* rebuild: positions and radii in the new order; spares after */
@@ -161,6 +169,9 @@ struct gf_dem {
     int cut_sign[GF_MAX_THREADS + 1]; /* direction of its last move */
     long wait_mark[GF_MAX_THREADS];   /* waits of each worker at the last rebuild */
     float *pfx, *pfy, *ptq;/* per-pair force on i and torque factor */
+    float *pf4;            /* the same side by side, 4 floats an entry: pfx, pfy, ptq (0 without spin), 0
+                            * (GF_NEAR builds; NULL otherwise); written with them by the contact kernel, so
+                            * that the pass reads an entry's three with one load */
     /* incidence, transposed for GF_W-wide gathers: slot k of particle i is
      * at [(i / GF_W) K + k] GF_W + i % GF_W, K = scene.neighbors */
     int inc_k;
@@ -168,6 +179,19 @@ struct gf_dem {
     float *inc_sign_t;     /* np K: +1 where the particle is i, -1 where it is j */
     float *inc_cnt;        /* np: slots in use (as float, for lane compares) */
     int32_t *chunk_kmax;   /* np / GF_W: largest count in the chunk */
+    /* The same sums in two runs (gf_dem_pass_plan; derived from the table,
+     * never saved): a particle's slots are first the entries where it is
+     * the second disk (sign -1), read through the table (from pf4), then
+     * those where it is the first,
+     * which are consecutive entries (the list is grouped by first disk), so
+     * the first-disk entries of a chunk lie in a few aligned vectors, read
+     * from a window of 4 GF_W entries instead of gathered. Same slots, same
+     * order, same operations: the same bits. */
+    float *inc_nj;         /* np: leading second-disk slots */
+    int32_t *inc_irel;     /* np: first first-disk entry, from the chunk's window start */
+    int32_t *chunk_split;  /* 4 np / GF_W: largest second-disk and first-disk counts, window start (-1: one run)
+                            * and its vectors (1 .. 4);
+                            * these three NULL in a build without window reads (GF_NEAR 0) */
     int32_t *chunk_cost;   /* np / GF_W + 1: prefix sum of the pass cost of the chunks */
 
     /* cell list */
@@ -247,6 +271,10 @@ gf_status gf_dem_rebuild(gf_dem *d, int nt);
 gf_status gf_dem_relayout(gf_dem *d, int nt);
 /* the live list built again at x0, y0 in the present order (see neighbor.c) */
 gf_status gf_dem_relist(gf_dem *d, int nt);
+/* the two runs of the particle pass from the incidence table (inc_nj,
+ * inc_irel, chunk_split); a chunk whose slots are not in that form, or whose
+ * first-disk entries do not fit a window, is summed in one run */
+void gf_dem_pass_plan(gf_dem *d);
 
 /* dem.c: the state at the start of a call, kept and put back (gf_dem_undo).
  * save: GF_ERR_NANINF (nothing kept, nothing changed) when a position,
@@ -259,12 +287,12 @@ void gf_dem_undo_restore(gf_dem *d);
 /* current state of the particle arrays */
 static inline gf_pstate gf_dem_cur(const gf_dem *d)
 {
-    gf_pstate s = { d->x, d->y, d->vx, d->vy, d->w };
+    gf_pstate s = { d->x, d->y, d->vx, d->vy, d->w, d->xv };
     return s;
 }
 static inline gf_pstate gf_dem_alt(const gf_dem *d)
 {
-    gf_pstate s = { d->x_alt, d->y_alt, d->vx_alt, d->vy_alt, d->w_alt };
+    gf_pstate s = { d->x_alt, d->y_alt, d->vx_alt, d->vy_alt, d->w_alt, d->xv_alt };
     return s;
 }
 
@@ -336,15 +364,26 @@ gf_wall_state gf_dem_walls_at(const gf_dem *d, long step);
 /* Sums forces of particles [a, b) (multiples of GF_W), adds walls and gravity;
  * then, if kick != 0, the closing half kick; if drift != 0 the opening half
  * kick of the next step and the drift. Reads cur; when kick or drift, writes
- * the whole new state of [a, b) to nxt; the figures go to chunk_sums[par]. */
+ * the whole new state of [a, b) to nxt; the figures go to chunk_sums[par]
+ * (par -1: no figures, for a step whose figures nobody reads). */
 typedef struct gf_pass_out {
     float max_overlap;       /* wall overlaps */
     float max_disp_sq;       /* largest squared displacement since the rebuild */
     int finite;
+    /* a pass from slot 0 on: its chunks' figures summed as take_figures
+     * (step.c) sums them, chunk by chunk in index order, over chunks
+     * 0 .. chained - 1, so that worker 0 sums only the rest after the
+     * barrier; chained 0 and the sums 0 otherwise */
+    int chained;
+    gf_ff ke, kr, my;
 } gf_pass_out;
 
 gf_pass_out gf_dem_particle_pass(gf_dem *d, const gf_pstate *cur, const gf_pstate *nxt, int a, int b,
                                  const gf_wall_state *ws, int kick, int drift, int par);
+
+/* The current state's x, y, vx, vy side by side into xv (nothing where the
+ * build keeps no xv) */
+void gf_dem_pack(gf_dem *d);
 
 /* Opening kick and drift from stored forces over [a, b), cur to nxt; returns
  * the largest squared displacement since the rebuild. */

@@ -183,7 +183,9 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
     const gf_floatw flat_uy = ws->moving_vertical ? gf_setw(ws->vy) : zero;
     const int has_lid = GF_HAVE_LID && d->lid_y > 0.0f;
     const float *pfx = d->pfx, *pfy = d->pfy, *ptq = d->ptq;
-    gf_pass_out out = { 0.0f, 0.0f, 1 };
+    gf_pass_out out = { 0.0f, 0.0f, 1, 0, { 0.0f, 0.0f }, { 0.0f, 0.0f }, { 0.0f, 0.0f } };
+    const int figs = par >= 0, chain = a == 0 && figs;
+    gf_ff cke = out.ke, ckr = out.kr, cmy = out.my;
     gf_floatw maxov = gf_zerow(), maxdisp = gf_zerow(), fin = gf_zerow();
 
     for (int base = a; base < b; base += GF_W) {
@@ -191,7 +193,46 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
          * pair order; lanes past their count keep their sum (select, so even
          * the sign of a zero matches a one-particle-at-a-time sum) */
         gf_floatw fx = gf_zerow(), fy = gf_zerow(), tq = gf_zerow();
-        {
+        const int32_t *split = GF_NEAR ? d->chunk_split + 4 * (base / GF_W) : NULL;
+        if (GF_NEAR && split[2] >= 0) {
+            /* two runs (see gf_dem_pass_plan): the second-disk slots (from
+             * pf4), then the first-disk entries, consecutive, from a
+             * window; the sign of those is +1 */
+            const gf_floatw rr = gf_loadw(gf_dem_row(d, d->r, GF_ROW_R, base)), nj = gf_loadw(d->inc_nj + base);
+            const int32_t *it = d->inc_t + (size_t)base * d->inc_k;
+            const float *sg = d->inc_sign_t + (size_t)base * d->inc_k;
+            const int kj = split[0], ki = split[1];
+            for (int k = 0; k < kj; ++k) {
+                gf_maskw m = gf_ltw(gf_setw((float)k), nj);
+                gf_floatw s = gf_loadw(sg + k * GF_W);
+                const int32_t *ix = it + k * GF_W;
+                gf_floatw gx, gy, gt, g0;
+                if (d->pf4) {
+                    /* an entry's pfx, pfy, ptq with one load (pf4) */
+                    gf_aos4_load(d->pf4, ix, &gx, &gy, &gt, &g0);
+                } else {
+                    gx = gf_gatherw(pfx, ix);
+                    gy = gf_gatherw(pfy, ix);
+                    gt = spin ? gf_gatherw(ptq, ix) : gf_zerow();
+                }
+                fx = gf_selectw(m, gf_addw(fx, gf_mulw(s, gx)), fx);
+                fy = gf_selectw(m, gf_addw(fy, gf_mulw(s, gy)), fy);
+                if (spin) tq = gf_selectw(m, gf_addw(tq, gf_mulw(rr, gt)), tq);
+            }
+            if (ki > 0) {
+                const gf_floatw n1 = gf_subw(gf_loadw(d->inc_cnt + base), nj), one = gf_setw(1.0f);
+                const gf_win4w wx = gf_win4(pfx + split[2], split[3]), wy = gf_win4(pfy + split[2], split[3]);
+                const gf_win4w wt = gf_win4(spin ? ptq + split[2] : pfx + split[2], split[3]);
+                gf_intw rel = gf_loadiw(d->inc_irel + base);
+                for (int k = 0; k < ki; ++k) {
+                    gf_maskw m = gf_ltw(gf_setw((float)k), n1);
+                    fx = gf_selectw(m, gf_addw(fx, gf_mulw(one, gf_win4_at(&wx, rel))), fx);
+                    fy = gf_selectw(m, gf_addw(fy, gf_mulw(one, gf_win4_at(&wy, rel))), fy);
+                    if (spin) tq = gf_selectw(m, gf_addw(tq, gf_mulw(rr, gf_win4_at(&wt, rel))), tq);
+                    rel = gf_inciw(rel);
+                }
+            }
+        } else {
             const gf_floatw rr = gf_loadw(gf_dem_row(d, d->r, GF_ROW_R, base)), cnt = gf_loadw(d->inc_cnt + base);
             const int32_t *it = d->inc_t + (size_t)base * d->inc_k;
             const float *sg = d->inc_sign_t + (size_t)base * d->inc_k;
@@ -242,7 +283,7 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
             vy = gf_addw(vy, gf_mulw(hm, fy));
             if (spin) w = gf_addw(w, gf_mulw(hi, tq));
         }
-        {
+        if (figs) {
             /* full-step figures, summed in float per chunk in lane order; the
              * chunks are added in index order later (as float pairs), so the
              * thread count never changes bits */
@@ -259,6 +300,11 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
             }
             float *cp = d->chunk_sums[par] + 3 * (base / GF_W);
             cp[0] = ske; cp[1] = skr; cp[2] = smy;
+            if (chain) {
+                cke = gf_ff_add(cke, (gf_ff){ ske, 0.0f });
+                ckr = gf_ff_add(ckr, (gf_ff){ skr, 0.0f });
+                cmy = gf_ff_add(cmy, (gf_ff){ smy, 0.0f });
+            }
         }
         if (drift) {
             vx = gf_addw(vx, gf_mulw(hm, fx));
@@ -276,6 +322,7 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
             gf_storew(nxt->vx + base, vx);
             gf_storew(nxt->vy + base, vy);
             if (spin) gf_storew(nxt->w + base, w);
+            if (GF_NEAR && nxt->xv) gf_aos4_store(nxt->xv + 4 * (size_t)base, x, y, vx, vy);   /* xv with the rest */
         }
         /* non-finite detection: 0 * x is NaN for inf and NaN */
         fin = gf_addw(fin, gf_mulw(gf_zerow(), gf_addw(gf_addw(x, y), gf_addw(gf_addw(vx, vy), w))));
@@ -288,6 +335,10 @@ GF_VARIANT gf_pass_out particle_pass(gf_dem *d, const gf_pstate *cur, const gf_p
         if (t2[l] > out.max_disp_sq) out.max_disp_sq = t2[l];
     }
     out.finite = gf_finitew(fin);
+    if (chain) {
+        out.chained = b / GF_W;
+        out.ke = cke; out.kr = ckr; out.my = cmy;
+    }
     return out;
 }
 
@@ -316,6 +367,7 @@ float gf_dem_open_drift(gf_dem *d, const gf_pstate *cur, const gf_pstate *nxt, i
         gf_storew(nxt->vy + base, vy);
         gf_storew(nxt->x + base, x);
         gf_storew(nxt->y + base, y);
+        if (GF_NEAR && nxt->xv) gf_aos4_store(nxt->xv + 4 * (size_t)base, x, y, vx, vy);
         gf_floatw ddx = gf_subw(x, gf_loadw(d->x0 + base));
         gf_floatw ddy = gf_subw(y, gf_loadw(d->y0 + base));
         maxdisp = gf_maxw(gf_addw(gf_mulw(ddx, ddx), gf_mulw(ddy, ddy)), maxdisp);
@@ -325,4 +377,12 @@ float gf_dem_open_drift(gf_dem *d, const gf_pstate *cur, const gf_pstate *nxt, i
     float best = 0.0f;
     for (int l = 0; l < GF_W; ++l) best = t[l] > best ? t[l] : best;
     return best;
+}
+
+void gf_dem_pack(gf_dem *d)
+{
+    if (!GF_NEAR || !d->xv) return;
+    for (int base = 0; base < d->np; base += GF_W)
+        gf_aos4_store(d->xv + 4 * (size_t)base, gf_loadw(d->x + base), gf_loadw(d->y + base), gf_loadw(d->vx + base),
+                      gf_loadw(d->vy + base));
 }

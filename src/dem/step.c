@@ -68,28 +68,35 @@ static void set_fail(gf_dem *d, gf_status st)
     atomic_compare_exchange_strong(&d->fail, &expected, (int)st);
 }
 
-/* Worker 0 after a step's barrier: figures of the step, in a fixed order. */
-static void take_figures(gf_dem *d, int nt, int par, int out)
+/* Worker 0 after a step's barrier: figures of the step, in a fixed order.
+ * figs 0: a settling step before the last of its call, whose energy and
+ * centre of mass nobody reads (the next step's replace them, and only
+ * driven steps are summed): the pass did not form them, and they stay as
+ * they were; contacts and the largest overlap are taken at every step. */
+static void take_figures(gf_dem *d, int nt, int par, int out, int figs)
 {
-    gf_ff ke = { 0.0f, 0.0f }, kr = ke, my = ke;
-    const int chunks = d->np / GF_W;
-    const float *cs = d->chunk_sums[par];
-    for (int c = 0; c < chunks; ++c) {
-        ke = gf_ff_add(ke, (gf_ff){ cs[3 * c], 0.0f });
-        kr = gf_ff_add(kr, (gf_ff){ cs[3 * c + 1], 0.0f });
-        my = gf_ff_add(my, (gf_ff){ cs[3 * c + 2], 0.0f });
-    }
     int contacts = 0;
     float ov = d->max_overlap;
     for (int t = 0; t < nt; ++t) {
         contacts += d->wout[out][t].contacts;
         if (d->wout[out][t].max_overlap > ov) ov = d->wout[out][t].max_overlap;
     }
+    d->contacts = contacts;
+    d->max_overlap = ov;
+    if (!figs) return;
+    /* worker 0's pass has summed its own chunks (gf_pass_out): the rest */
+    const gf_worker_out *w0 = &d->wout[out][0];
+    gf_ff ke = w0->ke, kr = w0->kr, my = w0->my;
+    const int chunks = d->np / GF_W;
+    const float *cs = d->chunk_sums[par];
+    for (int c = w0->chained; c < chunks; ++c) {
+        ke = gf_ff_add(ke, (gf_ff){ cs[3 * c], 0.0f });
+        kr = gf_ff_add(kr, (gf_ff){ cs[3 * c + 1], 0.0f });
+        my = gf_ff_add(my, (gf_ff){ cs[3 * c + 2], 0.0f });
+    }
     d->ke = ke;
     d->ke_rot = kr;
     d->com_y = (my.hi + my.lo) * d->inv_mass;
-    d->contacts = contacts;
-    d->max_overlap = ov;
     if (d->step > d->settle_steps) {
         d->sum_ke = gf_ff_add(d->sum_ke, d->ke);
         d->sum_com_y = gf_ff_add(d->sum_com_y, (gf_ff){ d->com_y, 0.0f });
@@ -144,6 +151,7 @@ static void publish_state(const worker *k)
     gf_dem *d = k->d;
     d->x = k->cur.x; d->y = k->cur.y; d->vx = k->cur.vx; d->vy = k->cur.vy; d->w = k->cur.w;
     d->x_alt = k->nxt.x; d->y_alt = k->nxt.y; d->vx_alt = k->nxt.vx; d->vy_alt = k->nxt.vy; d->w_alt = k->nxt.w;
+    d->xv = k->cur.xv; d->xv_alt = k->nxt.xv;
 }
 
 /* Worker 0 rebuilds while the others wait; then all take the new pointers. */
@@ -163,8 +171,9 @@ static int rebuild_phase(worker *k)
     return 1;
 }
 
-/* Pair forces and the particle pass of one step; out is the wout buffer. */
-static void force_phase(worker *k, long step, int kick, int drift, int par, int out)
+/* Pair forces and the particle pass of one step; out is the wout buffer;
+ * figs 0: without the step's figures (take_figures) */
+static void force_phase(worker *k, long step, int kick, int drift, int par, int out, int figs)
 {
     gf_dem *d = k->d;
     const int t = k->tid;
@@ -176,12 +185,14 @@ static void force_phase(worker *k, long step, int kick, int drift, int par, int 
     float ov2 = gf_dem_pair_forces(d, &k->cur, d->seg_own[t], d->seg_hi[t], ws.mu, &contacts);
     if (ov2 > ov) ov = ov2;
     gf_pass_out po = gf_dem_particle_pass(d, &k->cur, &k->nxt, d->part_lo[t], d->part_hi[t], &ws, kick, drift,
-                                          par);
+                                          figs ? par : -1);
     gf_worker_out *o = &d->wout[out][t];
     o->max_overlap = po.max_overlap > ov ? po.max_overlap : ov;
     o->max_disp_sq = po.max_disp_sq;
     o->contacts = contacts;
     o->finite = po.finite;
+    o->chained = po.chained;
+    o->ke = po.ke; o->kr = po.kr; o->my = po.my;
     o->yields = k->yields;
     d->waited[t].spins = k->waited;      /* read by worker 0 at a rebuild */
     k->yields = 0;
@@ -205,6 +216,7 @@ static void team_setup(gf_dem *d, int nthreads)
     d->team_may_leave = 0;
     d->team_left = 0;
     atomic_store(&d->fail, GF_OK);
+    gf_dem_pack(d);   /* whatever changed the state since the last call */
 }
 
 gf_status gf_dem_team_begin(gf_dem *d, int nthreads)
@@ -238,12 +250,12 @@ gf_status gf_dem_step_worker(gf_dem *d, long nsteps, int tid, int nt)
     if (!d->team_forces_valid) {
         if (rebuild && !rebuild_phase(&k)) goto done;
         rebuild = 0;
-        force_phase(&k, step, 0, 0, (int)(step & 1), 2);
+        force_phase(&k, step, 0, 0, (int)(step & 1), 2, 1);
         if (!all_finite(d, nt, 2)) {
             if (tid == 0) set_fail(d, GF_ERR_NANINF);
             goto done;
         }
-        if (tid == 0) take_figures(d, nt, (int)(step & 1), 2);
+        if (tid == 0) take_figures(d, nt, (int)(step & 1), 2, 1);
         if (tid == 0) d->forces_valid = 1;
     }
     if (nsteps == 0) goto done;   /* worker 0 has taken the figures by the barrier there */
@@ -262,12 +274,14 @@ gf_status gf_dem_step_worker(gf_dem *d, long nsteps, int tid, int nt)
         ++step;
         int par = (int)(step & 1);
         if (rebuild && !rebuild_phase(&k)) break;
-        force_phase(&k, step, 1, more, par, par);
+        /* the figures of a settling step are read only when it ends the call */
+        const int figs = step > d->settle_steps || s + 1 == nsteps;
+        force_phase(&k, step, 1, more, par, par, figs);
         int finite = all_finite(d, nt, par);
         rebuild = any_moved_far(d, nt, par);
         if (tid == 0) {
             d->step = step;
-            if (finite) take_figures(d, nt, par, par);
+            if (finite) take_figures(d, nt, par, par, figs);
         }
         if (!finite) { if (tid == 0) set_fail(d, GF_ERR_NANINF); break; }
         if (blown_up(d, nt, par)) { if (tid == 0) set_fail(d, GF_ERR_UNSTABLE); break; }
