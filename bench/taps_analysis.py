@@ -219,9 +219,10 @@ def svg_curves(path, title, curves, tmax, legend=None):
                      % (' '.join(pts), '#333'))
     lx, ly = ml + pw + 14, mt + 10
     items = [(COLOURS.get(c[0], 'black'), 'Gamma %s: mean of the seeds' % c[0], 2, '') for c in curves]
-    items += legend if legend is not None else [
-        ('#888', 'band: mean +- 2 standard errors', 8, ''), ('#888', 'the longest seed (log-binned)', 1, '2 2'),
-        ('black', "Knight's law fitted to the mean", 1, '6 3')]
+    items += legend if legend is not None else (
+        [('#888', 'band: mean +- 2 standard errors', 8, '')] +
+        ([('#888', 'the longest seed (log-binned)', 1, '2 2')] if any(c[5] for c in curves) else []) +
+        [('black', "Knight's law fitted to the mean", 1, '6 3')])
     for k, (c, text, w, dash) in enumerate(items):
         y = ly + 18 * k
         if w:

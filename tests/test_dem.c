@@ -1432,7 +1432,7 @@ static void check_reads(gf_dem *d, read_paths *rp, const char *what)
     }
     gf_pstate cur = gf_dem_cur(d), alt = gf_dem_alt(d);
     int contacts = 0;
-    (void)gf_dem_pair_forces(d, &cur, 0, e, &contacts);
+    (void)gf_dem_pair_forces(d, &cur, 0, e, gf_dem_walls_at(d, d->step).mu, &contacts);
     for (int p = 0; p < e; ++p) {
         ck_assert_msg(d->pfx[p] == ref[p].fx && d->pfy[p] == ref[p].fy, "%s: pair force of entry %d (%d, %d): %a %a, law %a %a",
                       what, p, P->i[p], P->j[p], (double)d->pfx[p], (double)d->pfy[p], (double)ref[p].fx, (double)ref[p].fy);
