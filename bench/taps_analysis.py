@@ -389,7 +389,6 @@ def campaign(gf, out, d, label, from_t, onset_from):
     onset = fit(gf, 'onset', onset_args[0], onset_args[1:] + ['--from', str(onset_from),
                                                                '--plot', os.path.join(od, 'onset.svg')])
     json.dump(onset, open(os.path.join(od, 'onset.json'), 'w'), indent=1)
-    json.dump(summary, open(os.path.join(od, 'fits.json'), 'w'), indent=1)
     svg_onset_map(os.path.join(od, 'onset_map.svg'), 'Tapping from a loose start, %s: onset of the steady state' % label,
                   onset_pts)
     # the relaxation rate against the forcing: 1/tau = a Gamma^p by least squares in logs
@@ -400,6 +399,7 @@ def campaign(gf, out, d, label, from_t, onset_from):
         sxx = sum((a - mx) ** 2 for a, _ in lg)
         pw_ = sum((a - mx) * (b - my) for a, b in lg) / sxx if sxx > 0 else float('nan')
         summary['rate_power'] = {'p': pw_, 'a': math.exp(my - pw_ * mx)}
+    json.dump(summary, open(os.path.join(od, 'fits.json'), 'w'), indent=1)
     svg_curves(os.path.join(od, 'curves.svg'), 'Tapping from a loose start, %s: packing fraction against taps' % label,
                curves, tmax)
     md += ['Packing fractions (bulk, after the tap): the settled start, the seeds\' mean after 1, 10, 100 and the last '
