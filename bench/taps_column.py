@@ -228,8 +228,9 @@ def svg(path, title, res):
         curves.append((gam, ta.log_bins(t, r['particles']), None, None, None, ta.log_bins(t, r['column'])))
     # reuse the tapping plot: the particles solid, the column dashed
     ta.svg_curves(path, title, curves, max(len(r['particles']) for r in res.values()),
-                  legend=[('#888', 'the 1D column (dashed): trained at the ends,', 1, '2 2'),
-                          ('#888', '  interpolated between (held out)', 0, '')])
+                  legend=[('#888', 'the 1D column, dotted in the same colour:', 1, '2 2'),
+                          ('#888', 'fitted at the lowest and highest Gamma,', 0, ''),
+                          ('#888', 'interpolated to those between (held out)', 0, '')])
 
 
 if __name__ == '__main__':
