@@ -163,6 +163,41 @@ def log_bins(t, p, per_decade=10):
     return out
 
 
+def svg_frame(W, H, box, title, title_x, xticks, yrange, Y, xlabel, ylabel):
+    """The opening of a plot: the canvas, its title, the frame of the plot
+    box (ml, mt, pw, ph), grid lines and labels at xticks (x, label markup)
+    and every 0.01 of yrange (y0, y1), and the axis titles. A list of SVG lines."""
+    ml, mt, pw, ph = box
+    o = ['<svg xmlns="http://www.w3.org/2000/svg" width="%d" height="%d" font-family="sans-serif" font-size="12">'
+         % (W, H), '<rect width="100%" height="100%" fill="white"/>',
+         '<text x="%d" y="24" font-size="15" text-anchor="middle">%s</text>' % (title_x, title),
+         '<rect x="%d" y="%d" width="%d" height="%d" fill="none" stroke="black"/>' % (ml, mt, pw, ph)]
+    for x, label in xticks:
+        o.append('<line x1="%.1f" y1="%d" x2="%.1f" y2="%d" stroke="#ddd"/>' % (x, mt, x, mt + ph))
+        o.append('<text x="%.1f" y="%d" text-anchor="middle">%s</text>' % (x, mt + ph + 18, label))
+    v = yrange[0]
+    while v <= yrange[1] + 1e-9:
+        o.append('<line x1="%d" y1="%.1f" x2="%d" y2="%.1f" stroke="#ddd"/>' % (ml, Y(v), ml + pw, Y(v)))
+        o.append('<text x="%d" y="%.1f" text-anchor="end">%.2f</text>' % (ml - 5, Y(v) + 4, v))
+        v += 0.01
+    o.append('<text x="%d" y="%d" text-anchor="middle">%s</text>' % (ml + pw // 2, H - 16, xlabel))
+    o.append('<text x="18" y="%d" transform="rotate(-90 18 %d)" text-anchor="middle">%s</text>'
+             % (mt + ph // 2, mt + ph // 2, ylabel))
+    return o
+
+
+def svg_legend(o, lx, ly, items):
+    """Legend rows from (lx, ly) down: (colour, text, stroke width (0: text
+    alone), dash ('' solid), opacity (None: opaque))."""
+    for k, (c, text, w, dash, op) in enumerate(items):
+        y = ly + 18 * k
+        if w:
+            o.append('<line x1="%d" y1="%d" x2="%d" y2="%d" stroke="%s" stroke-width="%d"%s%s/>'
+                     % (lx, y, lx + 22, y, c, w, ' stroke-dasharray="%s"' % dash if dash else '',
+                        ' stroke-opacity="%s"' % op if op else ''))
+        o.append('<text x="%d" y="%d" font-size="11">%s</text>' % (lx + 28, y + 4, text))
+
+
 def svg_curves(path, title, curves, tmax, legend=None):
     """curves: list of (gamma, binned mean, band lo, band hi, knight params or None, long binned or None)."""
     W, H, ml, mr, mt, mb = 1000, 560, 70, 290, 50, 60
@@ -172,23 +207,9 @@ def svg_curves(path, title, curves, tmax, legend=None):
     lx1 = math.log10(tmax)
     X = lambda t: ml + pw * math.log10(max(t, 1.0)) / lx1
     Y = lambda v: mt + ph * (1.0 - (v - y0) / (y1 - y0))
-    o = ['<svg xmlns="http://www.w3.org/2000/svg" width="%d" height="%d" font-family="sans-serif" font-size="12">'
-         % (W, H), '<rect width="100%" height="100%" fill="white"/>',
-         '<text x="%d" y="24" font-size="15" text-anchor="middle">%s</text>' % (ml + pw // 2, title),
-         '<rect x="%d" y="%d" width="%d" height="%d" fill="none" stroke="black"/>' % (ml, mt, pw, ph)]
-    for e in range(0, int(lx1) + 1):
-        x = X(10 ** e)
-        o.append('<line x1="%.1f" y1="%d" x2="%.1f" y2="%d" stroke="#ddd"/>' % (x, mt, x, mt + ph))
-        o.append('<text x="%.1f" y="%d" text-anchor="middle">10<tspan dy="-6" font-size="9">%d</tspan></text>'
-                 % (x, mt + ph + 18, e))
-    v = y0
-    while v <= y1 + 1e-9:
-        o.append('<line x1="%d" y1="%.1f" x2="%d" y2="%.1f" stroke="#ddd"/>' % (ml, Y(v), ml + pw, Y(v)))
-        o.append('<text x="%d" y="%.1f" text-anchor="end">%.2f</text>' % (ml - 5, Y(v) + 4, v))
-        v += 0.01
-    o.append('<text x="%d" y="%d" text-anchor="middle">taps t</text>' % (ml + pw // 2, H - 16))
-    o.append('<text x="18" y="%d" transform="rotate(-90 18 %d)" text-anchor="middle">bulk packing fraction after tap t</text>'
-             % (mt + ph // 2, mt + ph // 2))
+    xticks = [(X(10 ** e), '10<tspan dy="-6" font-size="9">%d</tspan>' % e) for e in range(0, int(lx1) + 1)]
+    o = svg_frame(W, H, (ml, mt, pw, ph), title, ml + pw // 2, xticks, (y0, y1), Y, 'taps t',
+                  'bulk packing fraction after tap t')
     for cv in curves:
         gam, mean, lo, hi, kn, lng = cv[:6]
         rx = cv[6] if len(cv) > 6 else None
@@ -218,18 +239,12 @@ def svg_curves(path, title, curves, tmax, legend=None):
             o.append('<polyline points="%s" fill="none" stroke="%s" stroke-width="1.2" stroke-dasharray="1 3"/>'
                      % (' '.join(pts), '#333'))
     lx, ly = ml + pw + 14, mt + 10
-    items = [(COLOURS.get(c[0], 'black'), 'Gamma %s: mean of the seeds' % c[0], 2, '') for c in curves]
+    items = [(COLOURS.get(c[0], 'black'), 'Gamma %s: mean of the seeds' % c[0], 2, '', None) for c in curves]
     items += legend if legend is not None else (
-        [('#888', 'band: mean +- 2 standard errors', 8, '')] +
-        ([('#888', 'the longest seed (log-binned)', 1, '2 2')] if any(c[5] for c in curves) else []) +
-        [('black', "Knight's law fitted to the mean", 1, '6 3')])
-    for k, (c, text, w, dash) in enumerate(items):
-        y = ly + 18 * k
-        if w:
-            o.append('<line x1="%d" y1="%d" x2="%d" y2="%d" stroke="%s" stroke-width="%d"%s%s/>'
-                     % (lx, y, lx + 22, y, c, w, ' stroke-dasharray="%s"' % dash if dash else '',
-                        ' stroke-opacity="0.3"' if w == 8 else ''))
-        o.append('<text x="%d" y="%d" font-size="11">%s</text>' % (lx + 28, y + 4, text))
+        [('#888', 'band: mean +- 2 standard errors', 8, '', '0.3')] +
+        ([('#888', 'the longest seed (log-binned)', 1, '2 2', None)] if any(c[5] for c in curves) else []) +
+        [('black', "Knight's law fitted to the mean", 1, '6 3', None)])
+    svg_legend(o, lx, ly, items)
     o.append('</svg>')
     open(path, 'w').write('\n'.join(o) + '\n')
 
@@ -246,23 +261,12 @@ def svg_onset_map(path, title, pts):
     y0, y1 = math.floor(min(ys) * 100 - 0.5) / 100.0, math.ceil(max(ys) * 100 + 0.5) / 100.0
     X = lambda g: ml + pw * (g - x0) / (x1 - x0)
     Y = lambda v: mt + ph * (1.0 - (v - y0) / (y1 - y0))
-    o = ['<svg xmlns="http://www.w3.org/2000/svg" width="%d" height="%d" font-family="sans-serif" font-size="12">'
-         % (W, H), '<rect width="100%" height="100%" fill="white"/>',
-         '<text x="%d" y="24" font-size="15" text-anchor="middle">%s</text>' % (W // 2, title),
-         '<rect x="%d" y="%d" width="%d" height="%d" fill="none" stroke="black"/>' % (ml, mt, pw, ph)]
-    g = x0
+    xticks, g = [], x0
     while g <= x1 + 1e-9:
-        o.append('<line x1="%.1f" y1="%d" x2="%.1f" y2="%d" stroke="#ddd"/>' % (X(g), mt, X(g), mt + ph))
-        o.append('<text x="%.1f" y="%d" text-anchor="middle">%.1f</text>' % (X(g), mt + ph + 18, g))
+        xticks.append((X(g), '%.1f' % g))
         g += 0.5
-    v = y0
-    while v <= y1 + 1e-9:
-        o.append('<line x1="%d" y1="%.1f" x2="%d" y2="%.1f" stroke="#ddd"/>' % (ml, Y(v), ml + pw, Y(v)))
-        o.append('<text x="%d" y="%.1f" text-anchor="end">%.2f</text>' % (ml - 5, Y(v) + 4, v))
-        v += 0.01
-    o.append('<text x="%d" y="%d" text-anchor="middle">Gamma (peak floor acceleration over g)</text>' % (ml + pw // 2, H - 16))
-    o.append('<text x="18" y="%d" transform="rotate(-90 18 %d)" text-anchor="middle">bulk packing fraction</text>'
-             % (mt + ph // 2, mt + ph // 2))
+    o = svg_frame(W, H, (ml, mt, pw, ph), title, W // 2, xticks, (y0, y1), Y,
+                  'Gamma (peak floor acceleration over g)', 'bulk packing fraction')
     pts = sorted(pts)
     # the region between the onset and the steady state: the slow approach
     poly = ['%.1f,%.1f' % (X(p[0]), Y(p[4])) for p in pts] + ['%.1f,%.1f' % (X(p[0]), Y(p[2])) for p in reversed(pts)]
@@ -277,23 +281,46 @@ def svg_onset_map(path, title, pts):
         o.append('<text x="%.1f" y="%.1f" font-size="10" text-anchor="middle" fill="#1f77b4">t = %.0f</text>'
                  % (X(p[0]), Y(p[4]) + 15, p[5]))
     lx, ly = ml + pw + 14, mt + 10
-    items = [('#d62728', 'steady state phi_inf (+- seeds\' spread)'), ('#1f77b4', 'within 0.5 % of it, after t taps'),
-             ('#555', 'the settled loose start'), ('#1f77b4', 'shaded: the approach to steady state')]
-    for k, (c, text) in enumerate(items):
-        y = ly + 18 * k
-        o.append('<line x1="%d" y1="%d" x2="%d" y2="%d" stroke="%s" stroke-width="%d"%s/>' % (
-            lx, y, lx + 22, y, c, 8 if k == 3 else 2, ' stroke-opacity="0.2"' if k == 3 else ''))
-        o.append('<text x="%d" y="%d" font-size="11">%s</text>' % (lx + 28, y + 4, text))
+    svg_legend(o, lx, ly, [('#d62728', 'steady state phi_inf (+- seeds\' spread)', 2, '', None),
+                           ('#1f77b4', 'within 0.5 % of it, after t taps', 2, '', None),
+                           ('#555', 'the settled loose start', 2, '', None),
+                           ('#1f77b4', 'shaded: the approach to steady state', 8, '', '0.2')])
     o.append('</svg>')
     open(path, 'w').write('\n'.join(o) + '\n')
 
 
-def campaign(gf, out, d, label, from_t, onset_from):
+def find_runs(d):
+    """A campaign's runs: {Gamma (as written): {seed: taps_G<Gamma>_s<seed>.csv}}."""
     runs = {}
     for p in glob.glob(os.path.join(d, 'taps_G*_s*.csv')):
         m = re.match(r'taps_G([0-9.]+)_s([0-9]+)\.csv$', os.path.basename(p))
         if m:
             runs.setdefault(m.group(1), {})[int(m.group(2))] = p
+    return runs
+
+
+def load_gamma(seeds, nmax=None):
+    """The runs of one Gamma ({seed: csv path}): each seed's (t, phi), the
+    taps every seed ran (at most nmax), the seeds' mean and spread tap by tap
+    (None for one seed), each seed's phi_settled from its .json (None if
+    missing) and their mean phi0 (the first tap's mean if none)."""
+    data = {s: read_taps(seeds[s]) for s in sorted(seeds)}   # seed order: the same sums on any file system
+    settled = {}
+    for s in seeds:
+        try:
+            settled[s] = json.load(open(seeds[s][:-4] + '.json')).get('phi_settled')
+        except (OSError, ValueError):
+            settled[s] = None
+    n = min([len(t) for t, _ in data.values()] + ([nmax] if nmax else []))
+    mean = [sum(data[s][1][k] for s in data) / len(data) for k in range(n)]
+    se = [spread([data[s][1][k] for s in data]) for k in range(n)]
+    st = [v for v in settled.values() if v is not None]
+    return {'data': data, 'n': n, 'mean': mean, 'se': se, 'settled': settled,
+            'phi0': sum(st) / len(st) if st else mean[0]}
+
+
+def campaign(gf, out, d, label, from_t, onset_from):
+    runs = find_runs(d)
     if not runs:
         die('%s: no taps_G*_s*.csv' % d, 1)
     od = os.path.join(out, label)
@@ -303,17 +330,9 @@ def campaign(gf, out, d, label, from_t, onset_from):
     tmax = 1
     for gam in sorted(runs, key=float):
         seeds = runs[gam]
-        data = {s: read_taps(p) for s, p in seeds.items()}
-        settled = {}
-        for s in seeds:
-            try:
-                settled[s] = json.load(open(seeds[s][:-4] + '.json')).get('phi_settled')
-            except (OSError, ValueError):
-                settled[s] = None
-        n = min(len(t) for t, _ in data.values())
+        L = load_gamma(seeds)
+        data, n, mean, se, settled, phi0 = L['data'], L['n'], L['mean'], L['se'], L['settled'], L['phi0']
         t = list(range(1, n + 1))
-        mean = [sum(data[s][1][k] for s in data) / len(data) for k in range(n)]
-        se = [spread([data[s][1][k] for s in data]) for k in range(n)]
         mpath = os.path.join(od, 'taps_G%s_mean.csv' % gam)
         write_taps(mpath, t, mean)
         kn = fit(gf, 'knight', mpath)
@@ -336,8 +355,6 @@ def campaign(gf, out, d, label, from_t, onset_from):
         lo = log_bins(t, [m - 2 * (s or 0) / math.sqrt(ns) for m, s in zip(mean, se)])
         hi = log_bins(t, [m + 2 * (s or 0) / math.sqrt(ns) for m, s in zip(mean, se)])
         kp = (kn['rho_c'], kn['A'], kn['B'], kn['tau']) if kn.get('A') is not None else None
-        st0 = [v for v in settled.values() if v is not None]
-        phi0 = sum(st0) / len(st0) if st0 else mean[0]
         rx = fit_relax(t, mean, phi0)
         rxs = [fit_relax(data[s][0][:n], data[s][1][:n], settled[s] if settled[s] is not None else phi0) for s in data]
         rxl = fit_relax(*data[longest], phi0) if lng else None

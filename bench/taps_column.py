@@ -143,29 +143,14 @@ def main(argv):
         ta.die("'%s': no such directory" % d)
     od = os.path.join(out, label)
     os.makedirs(od, exist_ok=True)
-    curves = {}
+    curves, runs = {}, ta.find_runs(d)
     for gam in train + test:
-        seeds = {}
-        for s in range(1, 10):
-            p = os.path.join(d, 'taps_G%s_s%d.csv' % (gam, s))
-            if os.path.exists(p):
-                seeds[s] = ta.read_taps(p)[1]
-        if not seeds:
+        if gam not in runs:
             ta.die('%s: no runs at Gamma %s' % (d, gam), 1)
-        n = min([len(v) for v in seeds.values()] + [ntaps])
-        mean = [sum(v[i] for v in seeds.values()) / len(seeds) for i in range(n)]
-        se = [ta.spread([v[i] for v in seeds.values()]) or 0.0 for i in range(n)]
-        floor = math.sqrt(sum(x * x for x in se) / n / len(seeds))
-        st = []
-        for s in seeds:
-            try:
-                v = json.load(open(os.path.join(d, 'taps_G%s_s%d.json' % (gam, s)))).get('phi_settled')
-                if v is not None:
-                    st.append(v)
-            except (OSError, ValueError):
-                pass
-        phi0 = sum(st) / len(st) if st else mean[0]
-        curves[gam] = {'mean': mean, 'n': n, 'seeds': len(seeds), 'floor': floor, 'phi0': phi0}
+        L = ta.load_gamma(runs[gam], ntaps)
+        n, ns = L['n'], len(L['data'])
+        floor = math.sqrt(sum((x or 0.0) ** 2 for x in L['se']) / n / ns)
+        curves[gam] = {'mean': L['mean'], 'n': n, 'seeds': ns, 'floor': floor, 'phi0': L['phi0']}
     params = {}
     for gam in train + test:
         c = curves[gam]
@@ -228,9 +213,9 @@ def svg(path, title, res):
         curves.append((gam, ta.log_bins(t, r['particles']), None, None, None, ta.log_bins(t, r['column'])))
     # reuse the tapping plot: the particles solid, the column dashed
     ta.svg_curves(path, title, curves, max(len(r['particles']) for r in res.values()),
-                  legend=[('#888', 'the 1D column, dotted in the same colour:', 1, '2 2'),
-                          ('#888', 'fitted at the lowest and highest Gamma,', 0, ''),
-                          ('#888', 'interpolated to those between (held out)', 0, '')])
+                  legend=[('#888', 'the 1D column, dotted in the same colour:', 1, '2 2', None),
+                          ('#888', 'fitted at the lowest and highest Gamma,', 0, '', None),
+                          ('#888', 'interpolated to those between (held out)', 0, '', None)])
 
 
 if __name__ == '__main__':

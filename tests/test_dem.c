@@ -163,23 +163,32 @@ START_TEST(test_energy_conservation)
 }
 END_TEST
 
+/* One disk of diameter 1 resting on the floor of a still box 60 wide at
+ * x = 5, sliding at vx without spin; s gives the contact law and the
+ * settling (count, placement, width and drive are set here). */
+static solver floor_disk(gf_scene s, float vx)
+{
+    s.count = 1;
+    s.placement = GF_SCENE_PLACE_FILE;
+    s.width = 60.0;
+    s.drive = GF_SCENE_DRIVE_NONE;
+    solver v = make(&s);
+    float x = 5.0f, d = 1.0f, vy = 0.0f;
+    float y = (float)(0.5 - 1.0 / s.kn); /* resting overlap m g / kn */
+    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx,
+            .vy = &vy, .d = &d, .max_overlap = 0.01f }), NULL), GF_OK);
+    return v;
+}
+
 /* A disk sliding without spin ends rolling at 2/3 of its speed (I = m r^2 / 2). */
 START_TEST(test_slide_to_roll)
 {
     const double mus[2] = { 0.5, 0.2 };
     for (int q = 0; q < 2; ++q) {
         gf_scene s = gf_scene_defaults();
-        s.count = 1;
-        s.placement = GF_SCENE_PLACE_FILE;
         s.mu = mus[q];
-        s.width = 60.0;
-        s.drive = GF_SCENE_DRIVE_NONE;
         s.settle_time = 0.0;
-        solver v = make(&s);
-        float x = 5.0f, d = 1.0f, vx = 2.0f, vy = 0.0f;
-        float y = (float)(0.5 - 1.0 / s.kn); /* resting overlap m g / kn */
-        ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx,
-                .vy = &vy, .d = &d, .max_overlap = 0.01f }), NULL), GF_OK);
+        solver v = floor_disk(s, 2.0f);
         /* sliding lasts v0 / (3 mu g); run five times that */
         long steps = (long)(5.0 * 2.0 / (3.0 * mus[q]) / s.dt);
         ck_assert_int_eq(gf_dem_step(v.d, steps), GF_OK);
@@ -206,19 +215,11 @@ END_TEST
 START_TEST(test_settle_friction)
 {
     gf_scene s = gf_scene_defaults();
-    s.count = 1;
-    s.placement = GF_SCENE_PLACE_FILE;
     s.mu = 0.6;
     s.settle_mu = 0.2;
-    s.width = 60.0;
-    s.drive = GF_SCENE_DRIVE_NONE;
     s.settle_time = 0.5;
     ck_assert_double_eq(gf_scene_settle_mu(&s), 0.2);
-    solver v = make(&s);
-    float x = 5.0f, d = 1.0f, vx = 1.0f, vy = 0.0f;
-    float y = (float)(0.5 - 1.0 / s.kn); /* resting overlap m g / kn */
-    ck_assert_int_eq(gf_dem_set_particles(v.d, (&(gf_dem_particles_desc){ .n = 1, .x = &x, .y = &y, .vx = &vx,
-            .vy = &vy, .d = &d, .max_overlap = 0.01f }), NULL), GF_OK);
+    solver v = floor_disk(s, 1.0f);
     ck_assert_int_eq(gf_dem_step(v.d, gf_scene_settle_steps(&s)), GF_OK);
     gf_dem_view w = gf_dem_get_view(v.d);
     ck_assert_msg(fabs(w.vx[0] - 0.9) < 0.003, "after settling at settle_mu 0.2: v = %g, expected 0.9", w.vx[0]);

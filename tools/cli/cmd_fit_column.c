@@ -146,7 +146,8 @@ int cmd_fit_column(int argc, char **argv)
     for (; k <= a.taps; ++k) {
         st = gf_hydro_advance(h, a.tap_time, 100000000);
         if (st != GF_OK) break;
-        if (gf_hydro_get_stats(h).clamped_eta > capped) capped = gf_hydro_get_stats(h).clamped_eta;
+        const long ce = gf_hydro_get_stats(h).clamped_eta;
+        if (ce > capped) capped = ce;
         gf_hydro_view v = gf_hydro_get_view(h);
         double mass = 0.0, sum = 0.0;
         for (int iz = 0; iz < nz; ++iz) mass += 0.5 * ((double)v.rho[iz * v.stride] + v.rho[iz * v.stride + 1]) * v.dz;
