@@ -43,12 +43,18 @@ typedef struct ck_scalars {
     int64_t step, rebuilds, driven_steps;
     int32_t need_rebuild, forces_valid, contacts, npairs, seg_team, entries, cut_step, pad0;
     double ke, ke_rot, com_y, total_mass, sum_ke, sum_com_y;
-    float max_overlap, pad1;
+    float max_overlap;
+    int32_t pad1;
     int32_t seg_lo[GF_MAX_THREADS], seg_own[GF_MAX_THREADS], seg_hi[GF_MAX_THREADS];
     int32_t part_lo[GF_MAX_THREADS], part_hi[GF_MAX_THREADS];
     int32_t cut_frac[GF_MAX_THREADS + 1], cut_sign[GF_MAX_THREADS + 1];
     int64_t wait_mark[GF_MAX_THREADS], waited[GF_MAX_THREADS];
 } ck_scalars;
+/* no padding but pad0 and pad1, which the writer zeroes and restore checks:
+ * a restored block's scalars are the ones its own checkpoint writes */
+_Static_assert(sizeof(ck_scalars) == 3 * 8 + 8 * 4 + 6 * 8 + 2 * 4 + (5 * GF_MAX_THREADS + 2 * (GF_MAX_THREADS + 1)) * 4 +
+                                         2 * GF_MAX_THREADS * 8,
+               "ck_scalars has padding of its own");
 
 /* One array of the state: where it is and how many bytes. */
 typedef struct ck_section { void *p; size_t bytes; } ck_section;
@@ -158,6 +164,14 @@ gf_status gf_dem_checkpoint(const gf_dem *d, void *buf, size_t size)
     return GF_OK;
 }
 
+static int same_bits(double a, double b)
+{
+    uint64_t ua, ub;
+    memcpy(&ua, &a, sizeof a);
+    memcpy(&ub, &b, sizeof b);
+    return ua == ub;
+}
+
 /* The scalars are those a run of this instance can reach: counts within the
  * capacities, the bands in order. */
 static int scalars_valid(const gf_dem *d, const ck_scalars *c)
@@ -166,7 +180,7 @@ static int scalars_valid(const gf_dem *d, const ck_scalars *c)
     if (c->entries < 0 || c->entries > d->cap_pairs || c->entries % GF_W) return 0;
     if (c->npairs < 0 || c->npairs > c->entries) return 0;
     if (c->step < 0 || c->driven_steps < 0 || c->driven_steps > c->step || c->rebuilds < 0) return 0;
-    if ((c->need_rebuild | 1) != 1 || (c->forces_valid | 1) != 1) return 0;
+    if ((c->need_rebuild | 1) != 1 || (c->forces_valid | 1) != 1 || c->pad0 || c->pad1) return 0;
     /* the kernels take entries and particles in blocks of GF_W */
     int prev = 0, pprev = 0;
     for (int t = 0; t < c->seg_team; ++t) {
@@ -183,10 +197,16 @@ static int scalars_valid(const gf_dem *d, const ck_scalars *c)
     const int64_t far = (int64_t)1 << 62;
     if (c->step >= far || c->rebuilds >= far || c->contacts < 0) return 0;
     if (!isfinite(c->total_mass)) return 0;
-    /* the others the step holds in float (pairs): within float's range */
-    const double held[] = { c->ke, c->ke_rot, c->com_y, c->sum_ke, c->sum_com_y, c->max_overlap };
-    for (size_t k = 0; k < sizeof held / sizeof held[0]; ++k)
-        if (!(fabs(held[k]) <= (double)FLT_MAX)) return 0;
+    /* the others the step holds in float pairs (ke, ke_rot, the sums) or
+     * floats (com_y): within float's range, and each one a value it can
+     * hold, so that the state's own checkpoint gives the same bytes (a
+     * double below float's range, or of more bits than a pair carries, is
+     * refused; a checkpoint of this build always round-trips) */
+    const double pairs[] = { c->ke, c->ke_rot, c->sum_ke, c->sum_com_y };
+    for (size_t k = 0; k < sizeof pairs / sizeof pairs[0]; ++k)
+        if (!(fabs(pairs[k]) <= (double)FLT_MAX) || !same_bits(gf_ff_double(gf_ff_of(pairs[k])), pairs[k])) return 0;
+    if (!(fabs(c->com_y) <= (double)FLT_MAX) || !same_bits((double)(float)c->com_y, c->com_y)) return 0;
+    if (!(fabs(c->max_overlap) <= (double)FLT_MAX)) return 0;
     /* the team's load balance (neighbor.c, rebalance and cut_bands): shares
      * ascending from 0 to GF_CUT_ONE over the layout's team, directions of
      * -1, 0, 1, a step within the range rebalance keeps, waits counted up */

@@ -28,7 +28,9 @@
  *    the radii, centres within the walls at the state's step, no speed (or
  *    spin's surface speed) above r_min sqrt(kn / m_max), finite figures, a
  *    step count a run reaches (below 2^62);
- *  - its checkpoint restores again to the same checkpoint;
+ *  - its checkpoint restores again to the same checkpoint, and holds the
+ *    block's own scalars (counters, figures, bands), bit for bit: restore
+ *    rounds nothing it accepts;
  *  - from it a few steps (1, 1, 1, 20) each either keep every particle
  *    finite and inside the box (within a diameter of its walls, which move
  *    with the drive), or return a status, and then the step count and
@@ -188,6 +190,13 @@ static void write_seeds(const char *dir)
         { "edit-ke-nan", 1, 1, { { F_SCALARS, 15, 19, 0 } } },   /* high half 0xffffffff */
         /* ke = 1e300: finite, but beyond the float pair the step holds it in */
         { "edit-ke-beyond-float", 1, 2, { { F_SCALARS, 14, 255, 0x8800759Cu }, { F_SCALARS, 15, 255, 0x7E37E43Cu } } },
+        /* ke = -0 (a pair gives +0 back) and ke = 1 + 2^-25 + 2^-52 (more
+         * bits than a float pair holds): refused */
+        { "edit-ke-minus-zero", 1, 2, { { F_SCALARS, 14, 255, 0 }, { F_SCALARS, 15, 255, 0x80000000u } } },
+        { "edit-ke-beyond-pair", 1, 2, { { F_SCALARS, 14, 255, 0x08000001u }, { F_SCALARS, 15, 255, 0x3ff00000u } } },
+        /* the scalars' padding (words 13 and 27), which the writer zeroes */
+        { "edit-pad0", 2, 1, { { F_SCALARS, 13, 21, 0 } } },
+        { "edit-pad1", 2, 1, { { F_SCALARS, 27, 21, 0 } } },
         { "edit-step-huge", 1, 2, { { F_SCALARS, 0, 255, 0xfffffff0u }, { F_SCALARS, 1, 255, 0x7fffffffu } } },
         { "edit-cut-step", 2, 1, { { F_SCALARS, 12, 16, 0 } } },
     };
@@ -356,9 +365,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         return 0;
     }
     placeable();
-    /* what it holds now restores to itself */
+    /* what it holds now restores to itself, and its scalars are the
+     * block's, bit for bit (a figure restore accepted but rounded would
+     * differ) */
     size_t n1;
     unsigned char *c1 = snapshot(&n1);
+    if (n1 >= HEADER + SCALARS && n >= HEADER + SCALARS)
+        for (size_t i = HEADER; i < HEADER + SCALARS; ++i)
+            FUZZ_REQUIRE(c1[i] == b[i], "an accepted block's scalars come back changed: byte %zu", i);
     FUZZ_REQUIRE(gf_dem_restore(dem, c1, n1) == GF_OK, "the checkpoint of a restored state is refused");
     const long at = differs(c1, n1);
     FUZZ_REQUIRE(at < 0, "the checkpoint of a restored state restores to another: byte %ld", at);
