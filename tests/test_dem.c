@@ -905,6 +905,102 @@ START_TEST(test_determinism_variants)
 }
 END_TEST
 
+/* What a team's layout keeps apart so that no worker reads what another
+ * writes in the same step (neighbor.c, lay_out; dem.c, layout), on a
+ * settled bed of 1200 disks laid out for 2 and 3 workers:
+ *  - every incidence slot past a particle's count (the pass loads them for
+ *    all lanes of a chunk and masks them off) names the first entry of its
+ *    own worker's segment, and every slot within the count an entry of
+ *    that segment;
+ *  - in a build with threads (gf_dem_step_threads takes a team), the
+ *    arrays a step touches start at least a page (GF_DEM_GAP) after the end
+ *    of the array before them, so that no prefetch past one array's end
+ *    (the last band) reaches another's start (the first band); a scene of
+ *    200 disks, whose arrays are under a page, keeps them packed (under 64
+ *    bytes of alignment apart). */
+static long gap_after(const void *end, const void *next)
+{
+    return (long)((const char *)next - (const char *)end);
+}
+
+START_TEST(test_team_layout_apart)
+{
+    gf_scene s = dense_bed_scene();
+    s.count = 1200; s.width = 40.0; s.settle_time = 4.0;
+    solver a = make(&s);
+    ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
+    step_to(a.d, gf_scene_settle_steps(&s), 10000);
+    gf_dem *d = a.d;
+    for (int nt = 2; nt <= 3; ++nt) {
+        ck_assert_int_eq(gf_dem_rebuild(d, nt), GF_OK);
+        long unused = 0;
+        for (int t = 0; t < nt; ++t) {
+            ck_assert_int_lt(d->seg_lo[t], d->seg_hi[t]);
+            for (int k = d->part_lo[t]; k < d->part_hi[t]; ++k) {
+                const int cnt = k < d->n ? (int)d->inc_cnt[k] : 0;
+                for (int q = 0; q < d->inc_k; ++q) {
+                    const int e = d->inc_t[((size_t)(k / GF_W) * d->inc_k + q) * GF_W + k % GF_W];
+                    if (q >= cnt) {
+                        ck_assert_msg(e == d->seg_lo[t], "%d workers: particle %d (band %d) slot %d past its count %d "
+                                      "names entry %d, not its segment's first, %d", nt, k, t, q, cnt, e, d->seg_lo[t]);
+                        unused++;
+                    } else {
+                        ck_assert(e >= d->seg_lo[t] && e < d->seg_hi[t]);
+                    }
+                }
+            }
+        }
+        ck_assert_int_gt(unused, d->n);   /* most of the K slots are past the counts */
+    }
+    /* the arrays of a step, of a page or more, in the order of their
+     * addresses (rebuilds swap the particle arrays with their spares) */
+    const size_t np = (size_t)d->np, cp = (size_t)d->cap_pairs;
+    struct { const char *p; size_t n; } arr[64];
+    int na = 0;
+    const float *pa[] = { d->x, d->y, d->vx, d->vy, d->w, d->r, d->m, d->hdtm, d->hdti, d->fx, d->fy, d->tq,
+                          d->x0, d->y0, d->xlo, d->ylo, d->wall_h[0], d->wall_h[1], d->wall_h[2], d->wall_h[3],
+                          d->sort_x, d->sort_y, d->sort_r, d->x_alt, d->y_alt, d->vx_alt, d->vy_alt, d->w_alt };
+    for (size_t q = 0; q < sizeof pa / sizeof pa[0]; ++q)
+        if (pa[q]) { arr[na].p = (const char *)pa[q]; arr[na++].n = 4 * np; }
+    for (int b = 0; b < 2; ++b) {
+        const gf_pairs *P = &d->pairs[b];
+        const void *pp[] = { P->i, P->j, P->meff, P->ri, P->rj, P->hx, P->hy };
+        for (size_t q = 0; q < sizeof pp / sizeof pp[0]; ++q)
+            if (pp[q]) { arr[na].p = pp[q]; arr[na++].n = 4 * cp; }
+    }
+    const float *pe[] = { d->pfx, d->pfy, d->ptq };
+    for (size_t q = 0; q < sizeof pe / sizeof pe[0]; ++q)
+        if (pe[q]) { arr[na].p = (const char *)pe[q]; arr[na++].n = 4 * cp; }
+    for (int q = 1; q < na; ++q)   /* insertion sort by address */
+        for (int r = q; r > 0 && arr[r].p < arr[r - 1].p; --r) {
+            const char *tp = arr[r].p; size_t tn = arr[r].n;
+            arr[r].p = arr[r - 1].p; arr[r].n = arr[r - 1].n; arr[r - 1].p = tp; arr[r - 1].n = tn;
+        }
+    long least = -1, most = -1;
+    for (int q = 0; q + 1 < na; ++q) {
+        const long g = gap_after(arr[q].p + arr[q].n, arr[q + 1].p);
+        ck_assert_int_ge(g, 0);
+        if (least < 0 || g < least) least = g;
+        if (g > most) most = g;
+    }
+    ck_assert_int_ge(na, 30);
+    const int team = gf_dem_step_threads(d, 0, 2) == GF_OK;
+    printf("team layout: %d arrays, %ld to %ld bytes apart, team %d\n", na, least, most, team);
+    /* (the test is built without GF_HAVE_PTHREADS, so its GF_DEM_GAP is 0:
+     * the page is written out) */
+    if (team) ck_assert_msg(least >= 4096, "%d arrays, %ld bytes apart at the least, under a page", na, least);
+    else ck_assert_msg(least < 64, "%d arrays, packed, but %ld bytes apart at the least", na, least);
+    free(a.buf);
+    /* a small scene packs them */
+    gf_scene small = gf_scene_defaults();
+    small.count = 200;
+    solver b = make(&small);
+    const long g = gap_after(b.d->x + b.d->np, b.d->y);
+    ck_assert_msg(g >= 0 && g < 64, "200 disks: x and y %ld bytes apart", g);
+    free(b.buf);
+}
+END_TEST
+
 /* Two workers give the same bits as one, whatever the chunking of calls,
  * on a dense bed of 600 disks: settled once (12 time units), restored from
  * its checkpoint into every instance, then shaken for 8000 steps. */
@@ -1136,8 +1232,11 @@ END_TEST
  * all), at most that and the 64-byte alignment slack of each array. */
 static void assert_saving(size_t spec, size_t gen, const gf_dem *d, int f, int q, int a, const char *what)
 {
+    /* each array left out saves its bytes, its alignment (under 64) and,
+     * in a build with threads and a scene of 1024 disks on, its gap
+     * (GF_DEM_GAP and a stagger of up to 6 lines) */
     const size_t lo = sizeof(float) * ((size_t)f * d->cap_pairs + (size_t)q * d->np);
-    const size_t hi = lo + 64u * (size_t)a;
+    const size_t hi = lo + (64u + 4096u + 6u * 64u) * (size_t)a;
     ck_assert_msg(gen > spec && gen - spec >= lo && gen - spec <= hi,
                   "%s: specialised %zu bytes, general %zu: saving %zu outside [%zu, %zu]", what, spec, gen,
                   gen - spec, lo, hi);
@@ -1583,6 +1682,7 @@ static Suite *dem_suite(void)
     tcase_set_timeout(det, 300);
     tcase_add_test(det, test_determinism);
     tcase_add_test(det, test_threads_same_bits);
+    tcase_add_test(det, test_team_layout_apart);
     tcase_add_test(det, test_threads_leave_same_bits);
     tcase_add_test(det, test_drive_float);
     tcase_add_test(det, test_figures_float_pairs);

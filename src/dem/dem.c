@@ -82,6 +82,23 @@ static dem_dims dims_of(const gf_scene *s)
     return k;
 }
 
+/* The arrays a step touches, placed apart (GF_DEM_GAP, dem_internal.h)
+ * when *q >= 0: keep 0 leaves one out (NULL); every array counts for the
+ * stagger, kept or not, so that leaving one out saves its bytes and its gap
+ * and moves no other array's stagger. */
+static void *take_apart(gf_arena *a, int keep, size_t bytes, int *q)
+{
+    const int k = *q >= 0 ? (*q)++ : -1;
+    if (!keep) return NULL;
+#if GF_DEM_GAP
+    if (k >= 0 && bytes >= GF_DEM_GAP) (void)gf_arena_take(a, GF_DEM_GAP + GF_ALIGN * (size_t)(k % 7));
+#else
+    (void)k;
+#endif
+    return gf_arena_take(a, bytes);
+}
+#define GF_TAKE_APART(a, keep, type, count) ((type *)take_apart((a), (keep), sizeof(type) * (size_t)(count), &apart))
+
 /* One layout for both planning (a.base == NULL) and placing. What the
  * scene does not need is left out (NULL): the springs and wall springs
  * without history, the spins and torques without spin, the per-particle and
@@ -90,46 +107,54 @@ static void layout(gf_arena *a, gf_dem *d, const dem_dims *k)
 {
     const int np = k->np, P = k->cap_pairs, nc = k->ncx * k->ncy;
     const int S = k->spin, R = !k->mono, H = k->history;
+    /* arrays taken apart so far (the stagger); -1: packed, in a build
+     * without threads or a scene whose particle arrays are under a page
+     * (a few hundred disks, too few for a team to pay) */
+#if GF_DEM_GAP
+    int apart = sizeof(float) * (size_t)np >= GF_DEM_GAP ? 0 : -1;
+#else
+    int apart = -1;
+#endif
     struct { float **p; int keep; } pf[] = {
         { &d->x, 1 }, { &d->y, 1 }, { &d->vx, 1 }, { &d->vy, 1 }, { &d->w, S }, { &d->r, R }, { &d->m, R },
         { &d->hdtm, R }, { &d->hdti, R && S }, { &d->fx, 1 }, { &d->fy, 1 }, { &d->tq, S }, { &d->x0, 1 },
         { &d->y0, 1 }, { &d->xlo, 1 }, { &d->ylo, 1 }, { &d->wall_h[0], H }, { &d->wall_h[1], H },
         { &d->wall_h[2], H }, { &d->wall_h[3], H }, { &d->sort_x, 1 }, { &d->sort_y, 1 }, { &d->sort_r, R },
         { &d->x_alt, 1 }, { &d->y_alt, 1 }, { &d->vx_alt, 1 }, { &d->vy_alt, 1 }, { &d->w_alt, S } };
-    for (size_t q = 0; q < sizeof pf / sizeof pf[0]; ++q) *pf[q].p = pf[q].keep ? GF_TAKE(a, float, np) : NULL;
+    for (size_t q = 0; q < sizeof pf / sizeof pf[0]; ++q) *pf[q].p = GF_TAKE_APART(a, pf[q].keep, float, np);
     for (int b = 0; b < 2; ++b) {
-        d->pairs[b].i = GF_TAKE(a, int32_t, P);
-        d->pairs[b].j = GF_TAKE(a, int32_t, P);
-        d->pairs[b].meff = R ? GF_TAKE(a, float, P) : NULL;
-        d->pairs[b].ri = R ? GF_TAKE(a, float, P) : NULL;
-        d->pairs[b].rj = R ? GF_TAKE(a, float, P) : NULL;
-        d->pairs[b].hx = H ? GF_TAKE(a, float, P) : NULL;
-        d->pairs[b].hy = H ? GF_TAKE(a, float, P) : NULL;
-        d->pairs[b].start = GF_TAKE(a, int32_t, np);
-        d->pairs[b].stop = GF_TAKE(a, int32_t, np);
+        d->pairs[b].i = GF_TAKE_APART(a, 1, int32_t, P);
+        d->pairs[b].j = GF_TAKE_APART(a, 1, int32_t, P);
+        d->pairs[b].meff = GF_TAKE_APART(a, R, float, P);
+        d->pairs[b].ri = GF_TAKE_APART(a, R, float, P);
+        d->pairs[b].rj = GF_TAKE_APART(a, R, float, P);
+        d->pairs[b].hx = GF_TAKE_APART(a, H, float, P);
+        d->pairs[b].hy = GF_TAKE_APART(a, H, float, P);
+        d->pairs[b].start = GF_TAKE_APART(a, 1, int32_t, np);
+        d->pairs[b].stop = GF_TAKE_APART(a, 1, int32_t, np);
     }
-    d->pfx = GF_TAKE(a, float, P);
-    d->pfy = GF_TAKE(a, float, P);
-    d->ptq = S ? GF_TAKE(a, float, P) : NULL;
-    d->pf4 = GF_NEAR ? GF_TAKE(a, float, 4 * (size_t)P) : NULL;
-    d->xv = GF_NEAR ? GF_TAKE(a, float, 4 * (size_t)np) : NULL;
-    d->xv_alt = GF_NEAR ? GF_TAKE(a, float, 4 * (size_t)np) : NULL;
-    d->inc_t = GF_TAKE(a, int32_t, (size_t)np * k->inc_k);
-    d->inc_sign_t = GF_TAKE(a, float, (size_t)np * k->inc_k);
-    d->inc_cnt = GF_TAKE(a, float, np);
-    d->chunk_kmax = GF_TAKE(a, int32_t, np / GF_W);
+    d->pfx = GF_TAKE_APART(a, 1, float, P);
+    d->pfy = GF_TAKE_APART(a, 1, float, P);
+    d->ptq = GF_TAKE_APART(a, S, float, P);
+    d->pf4 = GF_TAKE_APART(a, GF_NEAR, float, 4 * (size_t)P);
+    d->xv = GF_TAKE_APART(a, GF_NEAR, float, 4 * (size_t)np);
+    d->xv_alt = GF_TAKE_APART(a, GF_NEAR, float, 4 * (size_t)np);
+    d->inc_t = GF_TAKE_APART(a, 1, int32_t, (size_t)np * k->inc_k);
+    d->inc_sign_t = GF_TAKE_APART(a, 1, float, (size_t)np * k->inc_k);
+    d->inc_cnt = GF_TAKE_APART(a, 1, float, np);
+    d->chunk_kmax = GF_TAKE_APART(a, 1, int32_t, np / GF_W);
     /* the pass's two runs, xv and pf4: builds with window reads only */
-    d->inc_nj = GF_NEAR ? GF_TAKE(a, float, np) : NULL;
-    d->inc_irel = GF_NEAR ? GF_TAKE(a, int32_t, np) : NULL;
-    d->chunk_split = GF_NEAR ? GF_TAKE(a, int32_t, 4 * (np / GF_W)) : NULL;
-    d->chunk_cost = GF_TAKE(a, int32_t, np / GF_W + 1);
-    d->id = GF_TAKE(a, int32_t, np);
-    d->slot = GF_TAKE(a, int32_t, np);
-    d->cell_start = GF_TAKE(a, int32_t, nc + 1);
-    d->cell_idx = GF_TAKE(a, int32_t, np);
-    d->pcell = GF_TAKE(a, int32_t, np);
-    d->chunk_sums[0] = GF_TAKE(a, float, 3 * (np / GF_W));
-    d->chunk_sums[1] = GF_TAKE(a, float, 3 * (np / GF_W));
+    d->inc_nj = GF_TAKE_APART(a, GF_NEAR, float, np);
+    d->inc_irel = GF_TAKE_APART(a, GF_NEAR, int32_t, np);
+    d->chunk_split = GF_TAKE_APART(a, GF_NEAR, int32_t, 4 * (np / GF_W));
+    d->chunk_cost = GF_TAKE_APART(a, 1, int32_t, np / GF_W + 1);
+    d->id = GF_TAKE_APART(a, 1, int32_t, np);
+    d->slot = GF_TAKE_APART(a, 1, int32_t, np);
+    d->cell_start = GF_TAKE_APART(a, 1, int32_t, nc + 1);
+    d->cell_idx = GF_TAKE_APART(a, 1, int32_t, np);
+    d->pcell = GF_TAKE_APART(a, 1, int32_t, np);
+    d->chunk_sums[0] = GF_TAKE_APART(a, 1, float, 3 * (np / GF_W));
+    d->chunk_sums[1] = GF_TAKE_APART(a, 1, float, 3 * (np / GF_W));
     gf_dem_undo *u = &d->undo;
     for (int q = 0; q < GF_UNDO_PART; ++q) {
         int keep = q == GF_UNDO_W || q == GF_UNDO_TQ ? S : (q >= GF_UNDO_WALL ? H : 1);

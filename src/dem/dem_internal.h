@@ -87,6 +87,24 @@ typedef struct gf_worker_out {
     gf_ff ke, kr, my;
 } gf_worker_out;
 
+/* The arrays a step touches (of 4 KiB and more) are kept a page apart in a
+ * build that runs teams on threads, for scenes whose particle arrays are a
+ * page or more (dem.c, layout; 1024 disks on): a core's hardware
+ * prefetcher streams a few lines past the end of what it reads, though not
+ * into the next page, and with the arrays end to end the lines past one
+ * array's end (the last worker's band) are the next array's first ones
+ * (worker 0's band). Worker 1's streams then pulled worker 0's lines to
+ * its core every step, and worker 0's writes to them waited for them to
+ * come back: two workers on vshake-2000 took 2.42 to 2.49 s where they
+ * take 2.22 (one worker 2.66 s either way; bench/README.md). Each gap is
+ * staggered by a line an array, so that the arrays' starts do not all fall
+ * on the same cache sets. A build without threads packs the arrays. */
+#ifdef GF_HAVE_PTHREADS
+#define GF_DEM_GAP 4096
+#else
+#define GF_DEM_GAP 0
+#endif
+
 /* The hand-back score past which a team leaves its call (see step.c). */
 #define GF_LEAVE_AT 400
 

@@ -233,6 +233,22 @@ static void lay_out(gf_dem *d, int nt, int g)
                 d->inc_sign_t[si] = k == 0 ? 1.0f : -1.0f;
             }
         }
+        /* The slots past a particle's count: the pass loads them for all
+         * GF_W lanes of a chunk and masks them off, so they name the first
+         * entry of this worker's own segment. Left as they were (entries of
+         * older layouts), they pointed into other workers' segments, whose
+         * pair forces those workers write every step: each such load
+         * pulled a line from the other core and made its next write miss
+         * (two workers ran at 1.2 times one). */
+        const int fill = d->seg_lo[t];
+        for (int i = lo; i < hi; ++i) {
+            const int used = i < d->n ? cnt[i] : 0;
+            for (int s = used; s < K; ++s) {
+                size_t si = ((size_t)(i / GF_W) * K + s) * GF_W + i % GF_W;
+                d->inc_t[si] = fill;
+                d->inc_sign_t[si] = 0.0f;
+            }
+        }
     }
     gf_dem_pass_plan(d);
 }
