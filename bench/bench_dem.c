@@ -6,11 +6,14 @@
  * per second of whole steps on 1 and 2 workers, and of two independent
  * instances at once (the two cores' capacity), and of calls of 1, 10 and
  * 100 steps; the fixed cost of a call (call_setup_us) against a step
- * (step_us); memory: bytes of the plan.
+ * (step_us); memory: bytes of the plan; machine: the time a cache line
+ * takes from one core to the other and back (core_round_trip_ns).
  *
  *   bench_dem [SCENE.ini ...]   (default: tools/scenes/vshake-2000.ini tools/scenes/hshake-2000.ini)
  */
 #include <pthread.h>
+#include <stdatomic.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -168,9 +171,46 @@ static int bench_scene(const char *path)
     return 0;
 }
 
+/* The time for a cache line to go from one core to the other and back:
+ * two threads take turns writing a counter on a line of its own and
+ * waiting for the other's. A team step crosses cores at least twice (its
+ * barrier, the boundary particles): on a machine where this is a
+ * microsecond, a step of a few microseconds per worker cannot scale. */
+typedef struct bounce { _Alignas(64) _Atomic long v; } bounce;
+static bounce bounce_line[2];
+enum { BOUNCES = 200000 };
+static void *bounce_main(void *p)
+{
+    const int t = (int)(intptr_t)p;
+    for (long i = 1; i <= BOUNCES; ++i) {
+        if (t == 0) {
+            atomic_store(&bounce_line[0].v, i);
+            while (atomic_load(&bounce_line[1].v) < i) {}
+        } else {
+            while (atomic_load(&bounce_line[0].v) < i) {}
+            atomic_store(&bounce_line[1].v, i);
+        }
+    }
+    return NULL;
+}
+
+static void core_round_trip(void)
+{
+    pthread_t th;
+    atomic_store(&bounce_line[0].v, 0);
+    atomic_store(&bounce_line[1].v, 0);
+    if (pthread_create(&th, NULL, bounce_main, (void *)(intptr_t)1) != 0) return;
+    double t0 = now();
+    bounce_main((void *)(intptr_t)0);
+    double t = now() - t0;
+    pthread_join(th, NULL);
+    figure("machine", "core_round_trip_ns", 1e9 * t / BOUNCES, "ns");
+}
+
 int main(int argc, char **argv)
 {
     read_cpu();
+    core_round_trip();
     const char *def[] = { "tools/scenes/vshake-2000.ini", "tools/scenes/hshake-2000.ini" };
     int rc = 0;
     if (argc > 1)
