@@ -8,7 +8,10 @@ test_inc = include_directories('../src')
 golden = '-DGF_TEST_GOLDEN_HASH=0x4a48b21907fdcb80ull'
 # the kernel variants' goldens (test_determinism_variants)
 golden_variants = '-DGF_TEST_GOLDEN_VARIANTS={0xafb99ff0bd08959dull,0xb82e85172a43c8ceull,0x32d147d30f6c0bb1ull}'
-test_args = simd_args + [golden, golden_variants]
+# whether the library runs teams on threads (test_dem asserts that
+# gf_dem_step_threads agrees, and skips the tests of threads without them)
+threads_arg = '-DGF_TEST_THREADS=' + (thread_dep.found() ? '1' : '0')
+test_args = simd_args + [golden, golden_variants, threads_arg]
 if have['particles'] and not have['friction']
   # the frictionless cases only: the others need friction
   test('dem_frictionless', executable('test_dem', 'test_dem.c', dependencies: [granflow_dep, check_dep, m_dep],
@@ -25,7 +28,7 @@ test('dem', executable('test_dem', 'test_dem.c', dependencies: [granflow_dep, ch
 foreach level, vdep : simd_variants
   test('dem_determinism_' + level,
        executable('test_dem_' + level, 'test_dem.c', dependencies: [vdep, check_dep, m_dep],
-                  include_directories: test_inc, c_args: simd_variant_args[level] + [golden, golden_variants]),
+                  include_directories: test_inc, c_args: simd_variant_args[level] + [golden, golden_variants, threads_arg]),
        env: ['CK_RUN_CASE=determinism'], suite: 'simd', timeout: 600)
 endforeach
 # stiff contacts, the time-step limit, Gamma = 20, a full lid, a tall column,

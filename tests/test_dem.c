@@ -905,6 +905,26 @@ START_TEST(test_determinism_variants)
 }
 END_TEST
 
+/* Whether this build runs teams on threads (GF_TEST_THREADS, from meson):
+ * gf_dem_step_threads must take two workers where it does and refuse them
+ * with GF_ERR_ARG where it does not; the tests of the threads skip
+ * themselves there. */
+#ifndef GF_TEST_THREADS
+#define GF_TEST_THREADS 1
+#endif
+static int threads_built(void)
+{
+    gf_scene s = gf_scene_defaults();
+    s.count = 50;
+    solver a = make(&s);
+    ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
+    const gf_status st = gf_dem_step_threads(a.d, 1, 2);
+    ck_assert_int_eq(st, GF_TEST_THREADS ? GF_OK : GF_ERR_ARG);
+    free(a.buf);
+    if (st != GF_OK) printf("this build runs no threads: the test of two workers on threads is skipped\n");
+    return st == GF_OK;
+}
+
 /* What a team's layout keeps apart so that no worker reads what another
  * writes in the same step (neighbor.c, lay_out; dem.c, layout), on a
  * settled bed of 1200 disks laid out for 2 and 3 workers:
@@ -984,7 +1004,7 @@ START_TEST(test_team_layout_apart)
         if (g > most) most = g;
     }
     ck_assert_int_ge(na, 30);
-    const int team = gf_dem_step_threads(d, 0, 2) == GF_OK;
+    const int team = threads_built();
     printf("team layout: %d arrays, %ld to %ld bytes apart, team %d\n", na, least, most, team);
     /* (the test is built without GF_HAVE_PTHREADS, so its GF_DEM_GAP is 0:
      * the page is written out) */
@@ -1006,6 +1026,7 @@ END_TEST
  * its checkpoint into every instance, then shaken for 8000 steps. */
 START_TEST(test_threads_same_bits)
 {
+    if (!threads_built()) return;
     gf_scene s = dense_bed_scene();
     s.count = 600; s.width = 30.0; s.settle_time = 12.0;
     const long settle = gf_scene_settle_steps(&s);
@@ -1116,6 +1137,7 @@ END_TEST
  * test_allow_unstable_dt. */
 START_TEST(test_threads_leave_same_bits)
 {
+    if (!threads_built()) return;
     gf_scene s = dense_bed_scene();
     s.count = 600; s.width = 30.0; s.settle_time = 12.0;
     const long settle = gf_scene_settle_steps(&s);
@@ -1609,8 +1631,10 @@ START_TEST(test_kernel_reads)
     check_reads(b.d, &rp, "dense bed, restored");
     ck_assert_int_eq(gf_dem_step(b.d, 1), GF_OK);
     check_reads(b.d, &rp, "dense bed, restored, a step on");
-    /* two workers' layout: every band's entries and particles */
-    ck_assert_int_eq(gf_dem_step_threads(b.d, 300, 2), GF_OK);
+    /* two workers' layout: every band's entries and particles (laid out
+     * alone where the build runs no threads) */
+    if (threads_built()) ck_assert_int_eq(gf_dem_step_threads(b.d, 300, 2), GF_OK);
+    else ck_assert_int_eq(gf_dem_relayout(b.d, 2), GF_OK);
     check_reads(b.d, &rp, "dense bed, two workers' layout");
     free(ck); free(a.buf); free(b.buf);
     /* a wide skin: a chunk's first-disk entries overflow the pass's window,
