@@ -239,7 +239,7 @@ static void lay_out(gf_dem *d, int nt, int g)
          * older layouts), they pointed into other workers' segments, whose
          * pair forces those workers write every step: each such load
          * pulled a line from the other core and made its next write miss
-         * (two workers ran at 1.2 times one). */
+         * (bench/README.md, "Two workers: lines that crossed cores"). */
         const int fill = d->seg_lo[t];
         for (int i = lo; i < hi; ++i) {
             const int used = i < d->n ? cnt[i] : 0;
