@@ -8,10 +8,11 @@ test_inc = include_directories('../src')
 golden = '-DGF_TEST_GOLDEN_HASH=0x4a48b21907fdcb80ull'
 # the kernel variants' goldens (test_determinism_variants)
 golden_variants = '-DGF_TEST_GOLDEN_VARIANTS={0xafb99ff0bd08959dull,0xb82e85172a43c8ceull,0x32d147d30f6c0bb1ull}'
-# whether the library runs teams on threads (test_dem asserts that
-# gf_dem_step_threads agrees, and skips the tests of threads without them)
-threads_arg = '-DGF_TEST_THREADS=' + (thread_dep.found() ? '1' : '0')
-test_args = simd_args + [golden, golden_variants, threads_arg]
+# GF_TEST_THREADS where the library runs teams on threads (builders.h's
+# TEAM; test_dem asserts that gf_dem_step_threads agrees, and skips the
+# tests of threads without them)
+team_args = thread_dep.found() ? ['-DGF_TEST_THREADS'] : []
+test_args = simd_args + [golden, golden_variants] + team_args
 if have['particles'] and not have['friction']
   # the frictionless cases only: the others need friction
   test('dem_frictionless', executable('test_dem', 'test_dem.c', dependencies: [granflow_dep, check_dep, m_dep],
@@ -28,7 +29,7 @@ test('dem', executable('test_dem', 'test_dem.c', dependencies: [granflow_dep, ch
 foreach level, vdep : simd_variants
   test('dem_determinism_' + level,
        executable('test_dem_' + level, 'test_dem.c', dependencies: [vdep, check_dep, m_dep],
-                  include_directories: test_inc, c_args: simd_variant_args[level] + [golden, golden_variants, threads_arg]),
+                  include_directories: test_inc, c_args: simd_variant_args[level] + [golden, golden_variants] + team_args),
        env: ['CK_RUN_CASE=determinism'], suite: 'simd', timeout: 600)
 endforeach
 # stiff contacts, the time-step limit, Gamma = 20, a full lid, a tall column,
@@ -129,7 +130,6 @@ nolibc_wrapped = ['malloc', 'calloc', 'realloc', 'reallocarray', 'aligned_alloc'
   'printf', 'fprintf', 'snprintf', 'sprintf', 'vprintf', 'vfprintf', 'vsnprintf', 'vsprintf', 'fscanf', 'sscanf',
   'vfscanf', 'vsscanf', 'open', 'open64', 'close', 'read', 'write', 'time', 'clock', 'clock_gettime', 'gettimeofday',
   'abort', 'exit']
-team_args = thread_dep.found() ? ['-DGF_TEST_THREADS'] : []
 if have['particles']
 if have['friction'] and have['lid']
 test('checkpoint', executable('test_checkpoint', 'test_checkpoint.c', dependencies: [granflow_dep, check_dep, m_dep],

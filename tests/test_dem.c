@@ -905,13 +905,10 @@ START_TEST(test_determinism_variants)
 }
 END_TEST
 
-/* Whether this build runs teams on threads (GF_TEST_THREADS, from meson):
- * gf_dem_step_threads must take two workers where it does and refuse them
- * with GF_ERR_ARG where it does not; the tests of the threads skip
- * themselves there. */
-#ifndef GF_TEST_THREADS
-#define GF_TEST_THREADS 1
-#endif
+/* Whether this build runs teams on threads (TEAM, builders.h, from meson's
+ * GF_TEST_THREADS): gf_dem_step_threads must take two workers where it does
+ * and refuse them with GF_ERR_ARG where it does not; the tests of the
+ * threads skip themselves there. */
 static int threads_built(void)
 {
     gf_scene s = gf_scene_defaults();
@@ -919,7 +916,7 @@ static int threads_built(void)
     solver a = make(&s);
     ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
     const gf_status st = gf_dem_step_threads(a.d, 1, 2);
-    ck_assert_int_eq(st, GF_TEST_THREADS ? GF_OK : GF_ERR_ARG);
+    ck_assert_int_eq(st, TEAM == 2 ? GF_OK : GF_ERR_ARG);
     free(a.buf);
     if (st != GF_OK) printf("this build runs no threads: the test of two workers on threads is skipped\n");
     return st == GF_OK;
@@ -1607,6 +1604,17 @@ static void check_reads(gf_dem *d, read_paths *rp, const char *what)
     free(ref); free(sum); free(fs);
 }
 
+/* check_reads on a fresh instance of s placed on its lattice and run for
+ * steps (calls of 1000) */
+static void check_reads_after(const gf_scene *s, long steps, read_paths *rp, const char *what)
+{
+    solver a = make(s);
+    ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
+    step_to(a.d, steps, 1000);
+    check_reads(a.d, rp, what);
+    free(a.buf);
+}
+
 START_TEST(test_kernel_reads)
 {
     read_paths rp = { 0, 0, 0, 0, 0 };
@@ -1641,22 +1649,14 @@ START_TEST(test_kernel_reads)
      * some of them by less than GF_W */
     s.skin = 1.0;
     s.neighbors = 64;
-    a = make(&s);
-    ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
-    step_to(a.d, 4000, 1000);
-    check_reads(a.d, &rp, "wide skin");
-    free(a.buf);
+    check_reads_after(&s, 4000, &rp, "wide skin");
     /* a sparse fall: few pairs, so the first disks of GF_W entries lie
      * beyond a window of slots */
     s = dense_bed_scene();
     s.skin = 0.15;
     s.lattice_spacing = 1.3;
     s.lattice_jitter = 0.02;
-    a = make(&s);
-    ck_assert_int_eq(gf_dem_place_lattice(a.d), GF_OK);
-    step_to(a.d, 1000, 1000);
-    check_reads(a.d, &rp, "sparse fall");
-    free(a.buf);
+    check_reads_after(&s, 1000, &rp, "sparse fall");
     fprintf(stderr, "kernel reads: first disks from a window %ld, gathered %ld; chunks in two runs %ld, in one %ld "
             "(%ld just over the window)\n", rp.near_i, rp.far_i, rp.split, rp.whole, rp.over);
     if (GF_NEAR) {
