@@ -3,11 +3,15 @@
 
 usage: model_fit.py GRANFLOW MODEL.ini PARTICLE_RUN [--cell C] [--evals N]
            [--check RUN]... [--held GAMMA:PERIOD:RUN]... [--set section.key=value]...
+           [--free KEY=START]... [--fixed KEY]... [--cycles N] [--skip N]
 
 Runs `granflow hydro MODEL.ini --compare PARTICLE_RUN` (2 driven cycles on
-cells of C, default 5) inside a Nelder-Mead search over p0, rho_c, c, eta0,
+cells of C, default 5, after --skip N driven cycles that are not recorded:
+the start-up from the settled bed, default 0) inside a Nelder-Mead search over p0, rho_c, c, eta0,
 zeta0 and the Navier slip length (wall_bc = navier), from MODEL.ini's
-values, minimising the misfit to the particle fields: the sum of the
+values (--free adds a [hydro] key to the search from START, e.g.
+rho_onset=0.74 or wall_friction=0.5; --fixed takes one out of it, at its
+value in MODEL.ini or --set), minimising the misfit to the particle fields: the sum of the
 squared relative L2 errors, each over its target (frames: vx 0.5, vy 0.5,
 phi 0.1; cycle averages: 0.3, 0.3, 0.1). Prints the start and the best
 point with their errors, then the best point against each --check run
@@ -17,7 +21,10 @@ arguments; 1 when a model run fails at the start.
 """
 import json, math, subprocess, sys
 
-KEYS = ('p0', 'rho_c', 'c', 'eta0', 'zeta0', 'slip_length')
+KEYS = ['p0', 'rho_c', 'c', 'eta0', 'zeta0', 'slip_length']
+FIXED = {}
+CYCLES = [2]
+SKIP = [0]
 TARGET = {'frames': (0.5, 0.5, 0.1), 'cycle_average': (0.3, 0.3, 0.1)}
 
 
@@ -38,20 +45,26 @@ def read_hydro(path):
     return vals
 
 
+def free_keys():
+    return [k for k in KEYS if k not in FIXED]
+
+
 def to_x(p):
     """the search's coordinates: logs, and rho_c in (0.5, 1) by its logit"""
-    return [math.log(p['p0']), math.log((p['rho_c'] - 0.5) / (1.0 - p['rho_c'] + 1e-9)), math.log(p['c']),
-            math.log(p['eta0']), math.log(max(p['zeta0'], 1e-6)), math.log(p['slip_length'])]
+    return [math.log((p[k] - 0.5) / (1.0 - p[k] + 1e-9)) if k == 'rho_c' else math.log(max(p[k], 1e-6))
+            for k in free_keys()]
 
 
 def to_p(x):
-    return {'p0': math.exp(x[0]), 'rho_c': 0.5 + 0.5 / (1.0 + math.exp(-x[1])), 'c': math.exp(x[2]), 'eta0': math.exp(x[3]),
-            'zeta0': math.exp(x[4]), 'slip_length': math.exp(x[5])}
+    p = dict(FIXED)
+    for k, v in zip(free_keys(), x):
+        p[k] = 0.5 + 0.5 / (1.0 + math.exp(-v)) if k == 'rho_c' else math.exp(v)
+    return p
 
 
 def run(gf, ini, ref, p, cell, sets, drive=None):
-    cmd = [gf, 'hydro', ini, '--set', 'run.cycles=2', '--set', 'grid.cell=%g' % cell, '--set', 'hydro.wall_bc=navier',
-           '--quiet', '--compare', ref]
+    cmd = [gf, 'hydro', ini, '--set', 'run.cycles=%d' % CYCLES[0], '--set', 'grid.cell=%g' % cell, '--set', 'hydro.wall_bc=navier',
+           '--skip-cycles', str(SKIP[0]), '--quiet', '--compare', ref]
     for k in KEYS:
         cmd += ['--set', 'hydro.%s=%.9g' % (k, p[k])]
     if drive:
@@ -113,7 +126,7 @@ def main(a):
         sys.stdout.write(__doc__)
         sys.exit(0 if a[:1] in (['-h'], ['--help']) else 2)
     gf, ini, ref = a[:3]
-    cell, evals, checks, held, sets = 5.0, 150, [], [], []
+    cell, evals, checks, held, sets, extra, fixed = 5.0, 150, [], [], [], {}, []
     i = 3
     while i < len(a):
         k = a[i]
@@ -125,11 +138,23 @@ def main(a):
             g, t, r = v.split(':', 2)
             held.append((float(g), float(t), r))
         elif k == '--set': sets.append(v)
-        else: die("unknown option '%s' (accepted: --cell, --evals, --check, --held, --set)" % k)
+        elif k == '--free':
+            key, start = v.split('=', 1)
+            KEYS.append(key)
+            extra[key] = float(start)
+        elif k == '--fixed': fixed.append(v)
+        elif k == '--cycles': CYCLES[0] = int(v)
+        elif k == '--skip': SKIP[0] = int(v)
+        else: die("unknown option '%s' (accepted: --cell, --evals, --check, --held, --set, --free, --fixed, --cycles, --skip)" % k)
         i += 2
     h = read_hydro(ini)
-    p0 = {k: float(h.get(k, h.get('eta0') if k == 'zeta0' else 1.0)) for k in KEYS}
+    for v in sets:
+        if v.startswith('hydro.'):
+            h[v[6:].split('=', 1)[0]] = v.split('=', 1)[1]
+    p0 = {k: extra[k] if k in extra else float(h.get(k, h.get('eta0') if k == 'zeta0' else 1.0)) for k in KEYS}
     p0['rho_c'] = min(p0['rho_c'], 0.999)
+    for k in fixed:
+        FIXED[k] = p0[k]
     e0 = run(gf, ini, ref, p0, cell, sets)
     if e0 is None:
         sys.stderr.write('model_fit.py: the model at its start fails\n')

@@ -322,12 +322,27 @@ expect_fail "hydro with an unknown [hydro] key" "unknown key 'viscosity' in [hyd
     hydro "$H" --set hydro.viscosity=3
 expect_fail "hydro with an unknown stress form" "hydro.stress" "accepted: paper (zeta - 2/3 eta, the reference) or 2d" \
     -- hydro "$H" --set hydro.stress=3d
+expect_fail "hydro with an unknown tension" "hydro.tension" "accepted: viscous (the paper's" -- \
+    hydro "$H" --set hydro.tension=some
+expect_fail "hydro with the pressure's onset above rho_c" "hydro.rho_onset = 0.9 is out of range" \
+    "accepted: 0 (the paper's pressure law) or a number in (0, rho_c)" -- hydro "$H" --set hydro.rho_onset=0.9
+expect_fail "hydro with a negative wall friction" "hydro.wall_friction = -1 is out of range" \
+    "accepted: 0 (none) or a number in (0, 1e6]" -- hydro "$H" --set hydro.wall_friction=-1
+expect_fail "hydro with empty_inviscid not a boolean" "hydro.empty_inviscid" "accepted: false (the paper's" -- \
+    hydro "$H" --set hydro.empty_inviscid=2
+expect_fail "hydro skipping a negative number of cycles" "--skip-cycles" "accepted: an integer in 0 .. 100000" -- \
+    hydro "$H" --skip-cycles -1
 expect_fail "hydro over its work budget" "GF_ERR_BUDGET" "accepted: a larger hydro.max_substeps" -- \
     hydro "$H" --quiet --set run.settle_time=0.1 --set hydro.max_substeps=1 --set hydro.tick=1
 if "$GF" hydro "$H" --quiet --set run.settle_time=1 --set run.cycles=1 --out "$T/hydro-out" >"$T/hydro.json" 2>"$T/hydro.err" &&
     [ -s "$T/hydro-out/fields.gff" ] && [ ! -e "$T/hydro-out/fields.csv" ] && [ -s "$T/hydro-out/velocity.png" ] && grep -q '"status":"ok"' "$T/hydro.json" &&
     "$GF" hydro "$H" --quiet --set run.settle_time=1 --set run.cycles=1 --set hydro.stress=2d --out "$T/hydro-2d" \
-        >/dev/null 2>>"$T/hydro.err" && grep -q '^stress = 2d$' "$T/hydro-2d/scene.ini"; then
+        >/dev/null 2>>"$T/hydro.err" && grep -q '^stress = 2d$' "$T/hydro-2d/scene.ini" &&
+    "$GF" hydro "$H" --quiet --set run.settle_time=1 --set run.cycles=1 --skip-cycles 1 --set hydro.tension=none \
+        --set hydro.rho_onset=0.7 --set hydro.wall_friction=0.5 --set hydro.empty_inviscid=true --out "$T/hydro-flight" \
+        >"$T/hydro-flight.json" 2>>"$T/hydro.err" && grep -q '^tension = none$' "$T/hydro-flight/scene.ini" &&
+    grep -q '^rho_onset = 0.7$' "$T/hydro-flight/scene.ini" && grep -q '^wall_friction = 0.5$' "$T/hydro-flight/scene.ini" &&
+    grep -q '^empty_inviscid = true$' "$T/hydro-flight/scene.ini" && grep -q '"status":"ok"' "$T/hydro-flight.json"; then
     ok "hydro run of one cycle writes the particle run's outputs"
 else
     bad "hydro run of one cycle writes the particle run's outputs" "$(cat "$T/hydro.err")"

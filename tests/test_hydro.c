@@ -851,6 +851,146 @@ START_TEST(test_walls_in_lab)
 }
 END_TEST
 
+/* A bed pulled off the floor (g = -1: gravity away from it, no pressure,
+ * periodic in x, so the floor is the only body that can hold it). Grains
+ * have no cohesion: with no_tension nothing holds the bed, every face
+ * inside it accelerates at |g| (within 1 %: the cells keep their length and
+ * the stretched floor cell's pull is cut to p = 0; measured 0.2 %, from the
+ * donor-cell smearing of the bed's top into the empty cell above it, whose
+ * compression reaches down the viscous bed) and its centre of mass
+ * rises by |g| t^2 / 2 (within 10 %, measured 6.6 % too far: the same
+ * smearing carries mass ahead of the top). The paper's viscous stress pulls on the floor instead: the bed
+ * stays, its faces slower than a quarter of |g| t (measured 0.16). Both schemes. */
+START_TEST(test_no_tension_lift_off)
+{
+    for (int run = 0; run < 4; ++run) {
+        const int cut = run & 1;
+        gf_hydro_config c = gf_hydro_config_defaults();
+        c.nx = 2; c.nz = 32; c.width = 0.5; c.height = 8.0;
+        c.periodic_x = 1; c.lid = 0;
+        c.p0 = 0.0; c.g = -1.0; c.rho_s = 1.0; c.c = 0.0; c.eta0 = 20.0; c.zeta0 = 20.0;
+        c.no_tension = cut; c.empty_inviscid = 1;
+        c.viscous_scheme = run < 2 ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN;
+        hydro_rig r = make_hydro(&c);
+        float a[2 * 32];
+        for (int k = 0; k < 32; ++k) a[2 * k] = a[2 * k + 1] = k < 16 ? 0.5f : 0.0f;
+        ck_assert_int_eq(gf_hydro_set_density(r.h, a), GF_OK);
+        const double dz = c.height / c.nz, t = 0.5;
+        double m0 = 0.0, z0 = 0.0, m1 = 0.0, z1 = 0.0;
+        for (int k = 0; k < 32; ++k) { m0 += a[2 * k]; z0 += a[2 * k] * (k + 0.5) * dz; }
+        ck_assert_int_eq(gf_hydro_advance(r.h, t, 1000000), GF_OK);
+        gf_hydro_view v = gf_hydro_get_view(r.h);
+        double worst = 0.0, most = 0.0;
+        for (int k = 2; k <= 12; ++k) {
+            double w = v.vz_face[k * v.stride];
+            worst = fmax(worst, fabs(w - t));
+            most = fmax(most, fabs(w));
+        }
+        for (int k = 0; k < 32; ++k) { m1 += v.rho[k * v.stride]; z1 += v.rho[k * v.stride] * (k + 0.5) * dz; }
+        double rise = z1 / m1 - z0 / m0, exact = 0.5 * t * t;
+        ck_assert_msg(fabs(m1 / m0 - 1.0) < 1e-6, "mass %g -> %g", m0, m1);
+        if (cut) {
+            ck_assert_msg(worst < 0.01 * t, "%s, no tension: the bed's faces off |g| t = %g by %g",
+                          run < 2 ? "RKL2" : "plain", t, worst);
+            ck_assert_msg(fabs(rise / exact - 1.0) < 0.1, "%s, no tension: the centre of mass rose %g, exact %g",
+                          run < 2 ? "RKL2" : "plain", rise, exact);
+        } else {
+            ck_assert_msg(most < 0.25 * t && rise < 0.25 * exact,
+                          "%s, viscous tension: the floor should hold the bed (faces up to %g, rise %g)",
+                          run < 2 ? "RKL2" : "plain", most, rise);
+        }
+        drop_hydro(&r);
+    }
+}
+END_TEST
+
+/* x-momentum of the medium: rho_s sum rho_face vx dx dz over the vx faces
+ * (periodic x: faces 0 .. nx - 1) */
+static double momentum_x(const gf_hydro_config *c, const gf_hydro *h)
+{
+    gf_hydro_view v = gf_hydro_get_view(h);
+    double sum = 0.0;
+    for (int k = 0; k < c->nz; ++k)
+        for (int i = 0; i < c->nx; ++i) {
+            int il = i == 0 ? c->nx - 1 : i - 1;
+            sum += 0.5 * (v.rho[k * v.stride + il] + v.rho[k * v.stride + i]) * v.vx_face[k * v.stride + i];
+        }
+    return sum * c->rho_s * v.dx * v.dz;
+}
+
+/* The floor's friction force over the width, mu sum_i p(i, 0) dx: the
+ * normal stress the floor cells press with, their viscous normal stress
+ * being nil in a bed at vertical rest that slides along x. */
+static double floor_grip(const gf_hydro_config *c, const gf_hydro *h, double mu)
+{
+    gf_hydro_view v = gf_hydro_get_view(h);
+    double sum = 0.0;
+    for (int i = 0; i < c->nx; ++i) sum += v.p[i];
+    return mu * sum * v.dx;
+}
+
+/* A block on a rough floor under a tilt (g_x along the floor, periodic x,
+ * no side walls): with Coulomb friction mu and g_x > mu g the bed slides,
+ * and its x-momentum grows at M g_x less the floor's grip, mu times the
+ * normal stress on it (the only force along x: the internal stresses
+ * cancel), exactly in the momentum balance: within 1 % over t 10 .. 14,
+ * both schemes, the grip integrated from the pressures the view shows. A
+ * no-slip floor without friction holds the same bed in viscous creep: its
+ * momentum levels off (grows at less than a fifth of M g_x). Under the
+ * threshold (g_x = 0.1 g, mu = 0.5) the friction never binds: the same
+ * bits as no friction. */
+START_TEST(test_wall_coulomb_friction)
+{
+    for (int run = 0; run < 5; ++run) {
+        const double mu = run < 4 ? (run & 1 ? 0.2 : 0.0) : 0.5, gx = run < 4 ? 0.5 : 0.1;
+        gf_hydro_config c = gf_hydro_config_defaults();
+        c.nx = 4; c.nz = 16; c.width = 1.0; c.height = 4.0;
+        c.periodic_x = 1; c.lid = 0;
+        c.p0 = 1.0; c.rho_c = 1.0; c.rho_onset = 0.3; c.rho_s = 1.0; c.g = 1.0; c.g_x = gx;
+        c.c = 0.1; c.eta0 = 1.0; c.zeta0 = 1.0; c.empty_inviscid = 1;
+        c.friction[GF_HYDRO_FLOOR] = mu;
+        c.viscous_scheme = run < 2 || run == 4 ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN;
+        hydro_rig r = make_hydro(&c);
+        float a[4 * 16];
+        for (int j = 0; j < 4 * 16; ++j) a[j] = j < 4 * 8 ? 0.5f : 0.0f;
+        ck_assert_int_eq(gf_hydro_set_density(r.h, a), GF_OK);
+        const double M = 0.5 * 8 * 4 * c.rho_s * 0.25 * 0.25;
+        ck_assert_int_eq(gf_hydro_advance(r.h, 10.0, 10000000), GF_OK);
+        double p_start = momentum_x(&c, r.h), grip = 0.0, g_prev = floor_grip(&c, r.h, mu);
+        const double tick = 0.01;
+        for (int q = 0; q < 400; ++q) {
+            ck_assert_int_eq(gf_hydro_advance(r.h, tick, 1000000), GF_OK);
+            double g_now = floor_grip(&c, r.h, mu);
+            grip += 0.5 * (g_prev + g_now) * tick;
+            g_prev = g_now;
+        }
+        double gain = momentum_x(&c, r.h) - p_start, drive = M * gx * 4.0;
+        const char *sch = c.viscous_scheme == GF_HYDRO_RKL2 ? "RKL2" : "plain";
+        if (run == 4) {
+            c.friction[GF_HYDRO_FLOOR] = 0.0;
+            hydro_rig q = make_hydro(&c);
+            ck_assert_int_eq(gf_hydro_set_density(q.h, a), GF_OK);
+            ck_assert_int_eq(gf_hydro_advance(q.h, 10.0, 10000000), GF_OK);
+            for (int n = 0; n < 400; ++n) ck_assert_int_eq(gf_hydro_advance(q.h, tick, 1000000), GF_OK);
+            gf_hydro_view v1 = gf_hydro_get_view(r.h), v2 = gf_hydro_get_view(q.h);
+            for (int k = 0; k < c.nz; ++k)
+                for (int i = 0; i <= c.nx; ++i)
+                    ck_assert_msg(v1.vx_face[k * v1.stride + i] == v2.vx_face[k * v2.stride + i],
+                                  "under the threshold the friction changed vx(%d, %d): %.9g against %.9g", i, k,
+                                  v1.vx_face[k * v1.stride + i], v2.vx_face[k * v2.stride + i]);
+            drop_hydro(&q);
+        } else if (mu > 0.0) {
+            ck_assert_msg(grip > 0.1 * drive && grip < 0.9 * drive, "%s: the grip %g against the drive %g", sch, grip, drive);
+            ck_assert_msg(fabs(gain / (drive - grip) - 1.0) < 0.01,
+                          "%s, friction %g: momentum gained %.6g, M g_x t - grip = %.6g", sch, mu, gain, drive - grip);
+        } else {
+            ck_assert_msg(gain < 0.2 * drive, "%s, no-slip without friction: the bed slid (momentum %g of %g)", sch, gain, drive);
+        }
+        drop_hydro(&r);
+    }
+}
+END_TEST
+
 START_TEST(test_bad_config)
 {
     gf_fault f;
@@ -937,6 +1077,8 @@ static Suite *hydro_suite(void)
     tcase_add_test(tc, test_naninf);
     tcase_add_test(tc, test_noise_reproducible);
     tcase_add_test(tc, test_walls_in_lab);
+    tcase_add_test(tc, test_no_tension_lift_off);
+    tcase_add_test(tc, test_wall_coulomb_friction);
     tcase_add_test(tc, test_advance_within_same_bits);
     suite_add_tcase(su, tc);
     return su;

@@ -7,7 +7,8 @@
  *   d(rho)/dt + div(rho v) = 0
  *   rho_s rho dv/dt = div sigma + f            (+ optional rho_s rho v.grad v)
  *   sigma = -p I + eta (grad v + grad v^T - (2/3) I div v) + zeta I div v + xi
- *   p = p0 / (1 - rho/rho_c),  eta = eta0 e^(c / (1 - rho/rho_c)),
+ *   p = p0 / (1 - rho/rho_c) (less its value at rho_onset, and 0 below it,
+ *   when rho_onset > 0),  eta = eta0 e^(c / (1 - rho/rho_c)),
  *   zeta = zeta0 e^(c / (1 - rho/rho_c))
  *   f = rho_s rho (-g z + g_x x - a_wall(t)),  a_wall = -A w^2 sin(w t + phase)
  *     along z (vertical drive) or x (horizontal), A = Gamma g / w^2, w = 2 pi / period
@@ -119,6 +120,14 @@ typedef struct gf_hydro_config {
                                 A (1 - cos w t) of the particle simulation */
     gf_hydro_wall wall[4]; /**< indexed by GF_HYDRO_FLOOR .. GF_HYDRO_LID */
     double slip[4];        /**< Navier slip length of each wall, >= 0 */
+    double friction[4];    /**< Coulomb friction coefficient of each wall, >= 0: 0
+                                (default, the paper's model) leaves the wall's
+                                condition as it is; above 0 the wall's shear
+                                stress is bounded by friction times the
+                                compressive normal stress on it (-sigma_nn of the
+                                cells beside it, 0 when they pull or are empty),
+                                so the wall holds a loaded bed and lets a bed in
+                                flight, which presses on nothing, slide freely */
     int lid;               /**< 1: the top is a wall (wall[GF_HYDRO_LID]); 0: open
                                 top: no material crosses the top edge and there is
                                 no shear stress there; size height so the bed stays
@@ -141,6 +150,20 @@ typedef struct gf_hydro_config {
                                 or the closed top of an open domain) is held by the
                                 layer's viscosity: a compacting 1D column of c = 0.05
                                 then settles 6 times slower than its reduced equation */
+    double rho_onset;      /**< density where the pressure sets in, [0, rho_c):
+                                0 (default): the paper's p = p0 / (1 - rho/rho_c);
+                                above 0: p = p0 (1 / (1 - rho/rho_c) - 1 / (1 -
+                                rho_onset/rho_c)) where rho > rho_onset and 0 below,
+                                the paper's law less a constant (which moves nothing)
+                                but with no pressure in a bed looser than the onset:
+                                a bed in flight, whose grains carry no load, does
+                                not expand as a gas */
+    int no_tension;        /**< 1: the normal stresses never pull (grains have no
+                                cohesion): each viscous normal stress is capped at
+                                the cell's pressure, so sigma_xx, sigma_zz <= 0 and a
+                                bed can leave the floor and open gaps; 0 (default,
+                                the paper's model): the viscous stress resists a
+                                dilation as much as a compression */
     gf_hydro_scheme viscous_scheme;
     gf_hydro_stress stress; /**< the isotropic part of tau (below); default the paper's */
     double cfl;            /**< fraction of the stability limit taken, (0, 1]

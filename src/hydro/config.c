@@ -15,7 +15,7 @@ gf_hydro_config gf_hydro_config_defaults(void)
     c.rho_s = 4.0 / 3.14159265358979323846;
     c.g = 1.0; c.g_x = 0.0;
     c.drive = GF_SCENE_DRIVE_NONE; c.gamma = 2.0; c.period = 7.0; c.phase = 0.0;
-    for (int k = 0; k < 4; ++k) { c.wall[k] = GF_HYDRO_NOSLIP; c.slip[k] = 0.0; }
+    for (int k = 0; k < 4; ++k) { c.wall[k] = GF_HYDRO_NOSLIP; c.slip[k] = 0.0; c.friction[k] = 0.0; }
     c.lid = 0; c.periodic_x = 0; c.walls_in_lab = 0; c.advection = 0;
     c.viscous_scheme = GF_HYDRO_PLAIN;
     c.cfl = 0.8;
@@ -32,6 +32,7 @@ gf_status gf_hydro_check(const gf_hydro_config *c, gf_fault *fault)
 {
     static const char *wall_key[4] = { "wall[0]", "wall[1]", "wall[2]", "wall[3]" };
     static const char *slip_key[4] = { "slip[0]", "slip[1]", "slip[2]", "slip[3]" };
+    static const char *friction_key[4] = { "friction[0]", "friction[1]", "friction[2]", "friction[3]" };
     const char *bad = NULL, *acc = NULL;
     const double B = GF_HYDRO_BIG;
     if (!c) bad = "config", acc = "a configuration (NULL given)";
@@ -59,6 +60,8 @@ gf_status gf_hydro_check(const gf_hydro_config *c, gf_fault *fault)
     else if (c->walls_in_lab != 0 && c->walls_in_lab != 1) bad = "walls_in_lab", acc = "0 or 1";
     else if (c->advection != 0 && c->advection != 1) bad = "advection", acc = "0 or 1";
     else if (c->empty_inviscid != 0 && c->empty_inviscid != 1) bad = "empty_inviscid", acc = "0 or 1";
+    else if (!(c->rho_onset >= 0.0 && c->rho_onset < c->rho_c)) bad = "rho_onset", acc = "a number in [0, rho_c)";
+    else if (c->no_tension != 0 && c->no_tension != 1) bad = "no_tension", acc = "0 or 1";
     else if (c->viscous_scheme != GF_HYDRO_PLAIN && c->viscous_scheme != GF_HYDRO_RKL2) bad = "viscous_scheme", acc = "GF_HYDRO_PLAIN or GF_HYDRO_RKL2";
     else if (c->stress != GF_HYDRO_STRESS_PAPER && c->stress != GF_HYDRO_STRESS_2D) bad = "stress", acc = "GF_HYDRO_STRESS_PAPER or GF_HYDRO_STRESS_2D";
     else if (c->allow_unstable != 0 && c->allow_unstable != 1) bad = "allow_unstable", acc = "0 or 1";
@@ -74,6 +77,7 @@ gf_status gf_hydro_check(const gf_hydro_config *c, gf_fault *fault)
             if (c->wall[k] != GF_HYDRO_NOSLIP && c->wall[k] != GF_HYDRO_FREESLIP && c->wall[k] != GF_HYDRO_NAVIER)
                 bad = wall_key[k], acc = "GF_HYDRO_NOSLIP, GF_HYDRO_FREESLIP or GF_HYDRO_NAVIER";
             else if (!real_in(c->slip[k], 0.0, B)) bad = slip_key[k], acc = "a number in [0, 1e30]";
+            else if (!real_in(c->friction[k], 0.0, B)) bad = friction_key[k], acc = "a number in [0, 1e30]";
         }
     }
     if (!bad) return gf__fault(fault, GF_OK, NULL, -1, -1, NULL, NULL);
@@ -133,6 +137,9 @@ gf_status gf_hydro_init(gf_hydro **out, const gf_hydro_config *c, void *buf, siz
     for (int w = 0; w < 4; ++w) h->wall_u[w] = 0.0f;
     h->p0 = (float)c->p0;
     h->inv_rc = (float)(1.0 / c->rho_c);
+    h->any_friction = 0;
+    for (int w = 0; w < 4; ++w) { h->fric[w] = (float)c->friction[w]; h->any_friction |= c->friction[w] > 0.0; }
+    h->iv_onset = c->rho_onset > 0.0 ? (float)(1.0 / (1.0 - c->rho_onset / c->rho_c)) : 0.0f;
     h->umax = (float)c->rho_max_frac;
     h->rho_s = (float)c->rho_s;
     h->rho_floor = (float)c->rho_floor;

@@ -13,7 +13,7 @@
 gf_status gf__hydro_prepare(gf_hydro *h)
 {
     const int nx = h->nx, nz = h->nz, P = h->P;
-    const float p0 = h->p0, inv_rc = h->inv_rc, umax = h->umax, cexp = h->cexp;
+    const float p0 = h->p0, inv_rc = h->inv_rc, umax = h->umax, cexp = h->cexp, ivl = h->iv_onset;
     const float le = h->log_eta0, lz = h->log_zeta0, cap = h->log_cap, emax = (float)h->c.eta_max;
     const int one_exp = h->one_exp;
     float *rho = h->rho, *p = h->p, *eta = h->eta, *zeta = h->zeta, *dp = h->sxz, *ie = h->sxx;
@@ -31,8 +31,9 @@ gf_status gf__hydro_prepare(gf_hydro *h)
             u = u > 0.0f ? u : 0.0f;
             if (u > umax) { u = umax; ncr++; }
             float iv = 1.0f / (1.0f - u);
-            p[c] = p0 * iv;
-            dp[c] = p0 * inv_rc * iv * iv;
+            int on = iv >= ivl;   /* always without an onset (ivl = 0) */
+            p[c] = on ? p0 * (iv - ivl) : 0.0f;
+            dp[c] = on ? p0 * inv_rc * iv * iv : 0.0f;
             float x = cexp * iv;
             int ce, cz;
             if (one_exp) {   /* eta0 e^x <= eta_max iff x <= th_eta; e^x_top is finite */

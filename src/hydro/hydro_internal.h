@@ -160,6 +160,9 @@ struct gf_hydro {
     float alpha[4];      /* ghost factor of each wall (floor, left, right, top) */
     float wall_u[4];     /* tangential velocity of each wall in the model's frame (walls_in_lab) */
     float p0, inv_rc, umax, rho_s, rho_floor, inv_floor, cexp;
+    float iv_onset;      /* 1 / (1 - rho_onset / rho_c), 0 without an onset */
+    float fric[4];       /* Coulomb friction of each wall (gf_hydro_config.friction) */
+    int any_friction;    /* some wall has friction > 0 */
     float log_eta0, log_zeta0, log_cap;
     float th_eta, th_zeta, x_top, eta0f, zeta0f;   /* one-exp path, see gf__hydro_prepare */
     int one_exp;

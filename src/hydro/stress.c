@@ -30,12 +30,51 @@ static inline void normal2(uint64_t seed, uint64_t step, uint64_t place, uint64_
 
 /* --------------------------------------------------------------- kernels */
 
+/* The total normal stress -sigma_nn a cell presses on a wall with: the
+ * cell's normal stress along the wall's normal (sxx for a side wall, szz for
+ * the floor and the lid), which holds -p already when pres and not
+ * otherwise (an RKL2 stage, whose pressure is frozen apart). */
+static inline float pressing(const gf_hydro *h, const float *s, size_t c, int pres)
+{
+    return pres ? -s[c] : h->p[c] - s[c];
+}
+
+/* The shear stress s of wall corner (i, k) bounded by the wall's Coulomb
+ * friction times the mean normal stress the two cells beside the corner
+ * press on the wall with (never below 0: a cell that pulls or is empty
+ * gives the wall no grip). Corners off the walls, and the ends of a wall
+ * (shared with the next wall, read by no moving face), are left alone. */
+static inline float coulomb(const gf_hydro *h, int i, int k, float s, int pres)
+{
+    const int nx = h->nx, nz = h->nz;
+    float mu, n;
+    if (!h->c.periodic_x && (i == 0 || i == nx) && k > 0 && k < nz) {
+        int ic = i == 0 ? 0 : nx - 1;
+        mu = h->fric[i == 0 ? GF_HYDRO_LEFT : GF_HYDRO_RIGHT];
+        n = 0.5f * (pressing(h, h->sxx, AT(h, ic, k - 1), pres) + pressing(h, h->sxx, AT(h, ic, k), pres));
+    } else if ((k == 0 || (k == nz && h->c.lid)) && i > 0 && (i < nx || h->c.periodic_x)) {
+        int kc = k == 0 ? 0 : nz - 1;
+        mu = h->fric[k == 0 ? GF_HYDRO_FLOOR : GF_HYDRO_LID];
+        n = 0.5f * (pressing(h, h->szz, AT(h, i - 1, kc), pres) + pressing(h, h->szz, AT(h, i, kc), pres));
+    } else if ((k == 0 || (k == nz && h->c.lid)) && i == 0 && h->c.periodic_x) {
+        int kc = k == 0 ? 0 : nz - 1;
+        mu = h->fric[k == 0 ? GF_HYDRO_FLOOR : GF_HYDRO_LID];
+        n = 0.5f * (pressing(h, h->szz, AT(h, nx - 1, kc), pres) + pressing(h, h->szz, AT(h, 0, kc), pres));
+    } else {
+        return s;
+    }
+    if (mu <= 0.0f) return s;
+    float b = mu * maxf(n, 0.0f);
+    return s > b ? b : (s < -b ? -b : s);
+}
+
 /* Stresses of (vx, vz) into sxx, szz (cells) and sxz (corners): the viscous
  * part if visc, minus p if pres, plus noise of amplitude ns if ns > 0. */
 void gf__hydro_stress(gf_hydro *h, const float *vx, const float *vz, int visc, int pres, float ns)
 {
     const int nx = h->nx, nz = h->nz, P = h->P;
     const float idx = h->idx, idz = h->idz, kk = stress_k(h);
+    const int cut = h->c.no_tension;
     const float *eta = h->eta, *zeta = h->zeta, *p = h->p, *etac = h->etac;
     float *sxx = h->sxx, *szz = h->szz, *sxz = h->sxz;
     const uint64_t seed = h->c.seed, step = (uint64_t)h->steps;
@@ -51,6 +90,7 @@ void gf__hydro_stress(gf_hydro *h, const float *vx, const float *vz, int visc, i
                 float e = eta[c], d = (zeta[c] - kk * e) * (exx + ezz);
                 a = 2.0f * e * exx + d;
                 b = 2.0f * e * ezz + d;
+                if (cut) { a = minf(a, p[c]); b = minf(b, p[c]); }   /* no pull: -p + tau <= 0 */
             }
             if (pres) { a -= p[c]; b -= p[c]; }
 #if GF_HAVE_NOISE
@@ -66,12 +106,13 @@ void gf__hydro_stress(gf_hydro *h, const float *vx, const float *vz, int visc, i
         }
         if (h->c.periodic_x) sxx[AT(h, -1, k)] = sxx[AT(h, nx - 1, k)];
     }
-    const int per = h->c.periodic_x, ilast = per ? nx - 1 : nx;
+    const int per = h->c.periodic_x, ilast = per ? nx - 1 : nx, fric = h->any_friction;
     for (int k = 0; k <= nz; ++k) {
         for (int i = 0; i <= ilast; ++i) {
             size_t c = AT(h, i, k);
             float s = 0.0f;
             if (visc) s = etac[c] * ((vx[c] - vx[c - P]) * idz + (vz[c] - vz[c - 1]) * idx);
+            if (visc && fric) s = coulomb(h, i, k, s, pres);
 #if GF_HAVE_NOISE
             if (ns > 0.0f && k > 0 && k < nz && (per || (i > 0 && i < nx))) {
                 float n1, n2;

@@ -29,10 +29,10 @@
 typedef struct hydro_args {
     const char *scene, *out, *compare;
     char *sets[64];
-    int nsets, quiet, formats;
+    int nsets, quiet, formats, skip;
 } hydro_args;
 
-enum { H_SET = 1, H_OUT, H_COMPARE, H_QUIET };
+enum { H_SET = 1, H_OUT, H_COMPARE, H_QUIET, H_SKIP };
 
 static const gf_opt HYDRO_OPTS[] = {
     { .name = "--set", .type = GF_STR, .metavar = "section.key=value", .key = H_SET,
@@ -44,6 +44,9 @@ static const gf_opt HYDRO_OPTS[] = {
     { .name = "--compare", .type = GF_STR, .metavar = "DIR", .key = H_COMPARE,
       .help = "the model's errors against a particle run's fields (JSON; pictures with --out)", .def = "none",
       .accepted = "a directory holding fields.gff, or a .gff file" },
+    { .name = "--skip-cycles", .type = GF_INT, .metavar = "N", .key = H_SKIP, .lo = 0, .hi = 100000,
+      .help = "driven cycles run before the fields are recorded (the start-up from the settled bed; the fields "
+              "then hold the run.cycles after them)", .def = "0" },
     { .name = "--quiet", .type = GF_FLAG, .key = H_QUIET, .help = "no progress on stderr" },
     { .name = NULL }
 };
@@ -65,6 +68,7 @@ static int hydro_arg(void *ctx, const gf_arg *g)
     case H_OUT: a->out = g->val; return 0;
     case H_COMPARE: a->compare = g->val; return 0;
     case H_QUIET: a->quiet = 1; return 0;
+    case H_SKIP: a->skip = (int)g->l; return 0;
     case FIELDS_OPT_CSV: a->formats |= FIELDS_CSV; return 0;
     case FIELDS_OPT_VTK: a->formats |= FIELDS_VTK; return 0;
     }
@@ -102,7 +106,7 @@ int cmd_hydro(int argc, char **argv)
     const gf_scene *s = &sf.s;
     fields_file ff;
     hydro_run_result r;
-    if (hydro_run(&sf, a.quiet, 0, &ff, &r, err, sizeof err)) {
+    if (hydro_run(&sf, a.quiet, a.skip, &ff, &r, err, sizeof err)) {
         fprintf(stderr, "%s\n", err);
         scene_free(&sf);
         return 2;

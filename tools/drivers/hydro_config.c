@@ -30,12 +30,15 @@ gf_hydro_config hydro_config(const scene_file *sf, int driven)
     c.period = s->period;
     c.phase = -0.5 * PI;   /* the particle walls: offset A (1 - cos w t), acceleration A w^2 cos w t */
     static const gf_hydro_wall bc[3] = { GF_HYDRO_NOSLIP, GF_HYDRO_FREESLIP, GF_HYDRO_NAVIER };
-    for (int w = 0; w < 4; ++w) { c.wall[w] = bc[h->wall_bc]; c.slip[w] = h->slip_length; }
+    for (int w = 0; w < 4; ++w) { c.wall[w] = bc[h->wall_bc]; c.slip[w] = h->slip_length; c.friction[w] = h->wall_friction; }
     c.lid = s->height > 0.0;
     c.walls_in_lab = h->walls_in_lab;
     c.advection = h->advection;
     c.viscous_scheme = h->scheme == HYDRO_RKL2 ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN;
     c.stress = h->stress_2d ? GF_HYDRO_STRESS_2D : GF_HYDRO_STRESS_PAPER;
+    c.no_tension = h->no_tension;
+    c.rho_onset = h->rho_onset;
+    c.empty_inviscid = h->empty_inviscid;
     c.cfl = h->cfl;
     c.rho_max_frac = h->rho_max_ratio;
     c.eta_max = h->eta_max > 0.0 ? h->eta_max : GF_HYDRO_BIG;

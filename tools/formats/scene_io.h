@@ -24,6 +24,10 @@ typedef struct hydro_keys {
     double tick;               /* control tick the model is advanced by (0: period / (5 frames_per_cycle)) */
     long max_substeps;         /* work budget per tick */
     int walls_in_lab;          /* the walls the drive does not move stay in the lab (as the particle walls) */
+    double wall_friction;      /* Coulomb friction of the walls (gf_hydro_config.friction); 0: none */
+    double rho_onset;          /* density where the pressure sets in (gf_hydro_config.rho_onset); 0: none */
+    int no_tension;            /* 1: the normal stresses never pull (gf_hydro_config.no_tension) */
+    int empty_inviscid;        /* 1: empty cells carry no viscous stress (gf_hydro_config.empty_inviscid) */
 } hydro_keys;
 
 typedef struct scene_file {
