@@ -9,7 +9,7 @@ Runs `granflow hydro MODEL.ini --compare PARTICLE_RUN` (2 driven cycles on
 cells of C, default 5, after --skip N driven cycles that are not recorded:
 the start-up from the settled bed, default 0) inside a Nelder-Mead search over p0, rho_c, c, eta0,
 zeta0 and the Navier slip length (wall_bc = navier), from MODEL.ini's
-values (--free adds a [hydro] key to the search from START, e.g.
+values (--set hydro.KEY=V of a searched key starts it at V; --free adds a [hydro] key to the search from START, e.g.
 rho_onset=0.74 or wall_friction=0.5; --fixed takes one out of it, at its
 value in MODEL.ini or --set), minimising the misfit to the particle fields: the sum of the
 squared relative L2 errors, each over its target (frames: vx 0.5, vy 0.5,
@@ -148,9 +148,10 @@ def main(a):
         else: die("unknown option '%s' (accepted: --cell, --evals, --check, --held, --set, --free, --fixed, --cycles, --skip)" % k)
         i += 2
     h = read_hydro(ini)
-    for v in sets:
-        if v.startswith('hydro.'):
-            h[v[6:].split('=', 1)[0]] = v.split('=', 1)[1]
+    starts = [v for v in sets if v.startswith('hydro.') and v[6:].split('=', 1)[0] in KEYS]
+    for v in starts:   # a searched key's --set is its start, not a setting that would pin it
+        h[v[6:].split('=', 1)[0]] = v.split('=', 1)[1]
+    sets[:] = [v for v in sets if v not in starts]
     p0 = {k: extra[k] if k in extra else float(h.get(k, h.get('eta0') if k == 'zeta0' else 1.0)) for k in KEYS}
     p0['rho_c'] = min(p0['rho_c'], 0.999)
     for k in fixed:
