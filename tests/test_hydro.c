@@ -938,7 +938,7 @@ static double floor_grip(const gf_hydro_config *c, const gf_hydro *h, double mu)
  * no-slip floor without friction holds the same bed in viscous creep: its
  * momentum levels off (grows at less than a fifth of M g_x). Under the
  * threshold (g_x = 0.1 g, mu = 0.5) the friction never binds: the same
- * bits as no friction. */
+ * bits as no friction. And a floor cell that pulls gives no grip (below). */
 START_TEST(test_wall_coulomb_friction)
 {
     for (int run = 0; run < 5; ++run) {
@@ -986,6 +986,34 @@ START_TEST(test_wall_coulomb_friction)
         } else {
             ck_assert_msg(gain < 0.2 * drive, "%s, no-slip without friction: the bed slid (momentum %g of %g)", sch, gain, drive);
         }
+        drop_hydro(&r);
+    }
+    /* A floor cell that pulls gives the floor no grip: the bed of
+     * test_no_tension_lift_off, held on the floor by the paper's viscous
+     * tension (g = -1, no pressure), under a tilt g_x = 0.5 along a floor of
+     * friction 0.5: nothing acts along x but g_x, so the bed's faces move at
+     * g_x t (within 1 %, measured 0.1 %: the smeared top's dilute faces, whose
+ * body force is scaled down by rho_floor, drag a little; a grip of mu |N|
+ * slows them by 98 %). */
+    for (int sch = 0; sch < 2; ++sch) {
+        gf_hydro_config c = gf_hydro_config_defaults();
+        c.nx = 2; c.nz = 32; c.width = 0.5; c.height = 8.0;
+        c.periodic_x = 1; c.lid = 0;
+        c.p0 = 0.0; c.g = -1.0; c.g_x = 0.5; c.rho_s = 1.0; c.c = 0.0; c.eta0 = 20.0; c.zeta0 = 20.0;
+        c.empty_inviscid = 1; c.friction[GF_HYDRO_FLOOR] = 0.5;
+        c.viscous_scheme = sch ? GF_HYDRO_PLAIN : GF_HYDRO_RKL2;
+        hydro_rig r = make_hydro(&c);
+        float a[2 * 32];
+        for (int k = 0; k < 32; ++k) a[2 * k] = a[2 * k + 1] = k < 16 ? 0.5f : 0.0f;
+        ck_assert_int_eq(gf_hydro_set_density(r.h, a), GF_OK);
+        const double t = 0.5;
+        ck_assert_int_eq(gf_hydro_advance(r.h, t, 1000000), GF_OK);
+        gf_hydro_view v = gf_hydro_get_view(r.h);
+        double worst = 0.0;
+        for (int k = 0; k <= 12; ++k)
+            for (int i = 0; i < 2; ++i) worst = fmax(worst, fabs(v.vx_face[k * v.stride + i] - c.g_x * t));
+        ck_assert_msg(worst < 0.01 * c.g_x * t, "%s: a floor pulled on gripped the bed: vx off g_x t = %g by %g",
+                      sch ? "plain" : "RKL2", c.g_x * t, worst);
         drop_hydro(&r);
     }
 }
