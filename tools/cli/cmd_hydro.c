@@ -123,7 +123,7 @@ int cmd_hydro(int argc, char **argv)
              "\"wall_s\":%.4f,\"settle_s\":%.4f,\"model_s_per_cycle\":%.5g,\"max_substeps_per_tick\":%ld,"
              "\"substeps\":%ld,\"rhs_evals\":%ld,\"scheme\":\"%s\",\"clamped_rho_max\":%ld,\"clamped_eta_max\":%ld,"
              "\"mass_drift\":%.3g,\"settle_substeps\":%ld,\"samples\":%ld,\"status\":\"%s\"",
-             s->name, r.nx, r.nz, r.bytes, r.tick, r.ticks, r.wall_s, r.settle_s, s->cycles ? r.model_s / s->cycles : 0.0,
+             s->name, r.nx, r.nz, r.bytes, r.tick, r.ticks, r.wall_s, r.settle_s, r.ticks ? r.model_s * (double)r.per_cycle / (double)r.ticks : 0.0,
              r.max_sub, r.last.steps, r.last.rhs_evals, r.rkl2 ? "rkl2" : "plain", r.clamped_rho, r.clamped_eta,
              r.mass_drift, r.settle_steps, r.samples, st == GF_OK ? "ok" : gf_status_str(st));
     if (st != GF_OK) rc = 1;
