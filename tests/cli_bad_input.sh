@@ -328,6 +328,8 @@ expect_fail "hydro with the pressure's onset above rho_c" "hydro.rho_onset = 0.9
     "accepted: 0 (the paper's pressure law) or a number in (0, rho_c)" -- hydro "$H" --set hydro.rho_onset=0.9
 expect_fail "hydro with a negative wall friction" "hydro.wall_friction = -1 is out of range" \
     "accepted: 0 (none) or a number in (0, 1e6]" -- hydro "$H" --set hydro.wall_friction=-1
+expect_fail "hydro with a negative internal friction" "hydro.internal_friction = -0.5 is out of range" \
+    "accepted: 0 (none) or a number in (0, 1e6]" -- hydro "$H" --set hydro.internal_friction=-0.5
 expect_fail "hydro with empty_inviscid not a boolean" "hydro.empty_inviscid" "accepted: false (the paper's" -- \
     hydro "$H" --set hydro.empty_inviscid=2
 expect_fail "hydro skipping a negative number of cycles" "--skip-cycles" "accepted: an integer in 0 .. 100000" -- \

@@ -1019,6 +1019,82 @@ START_TEST(test_wall_coulomb_friction)
 }
 END_TEST
 
+/* Internal Coulomb friction: the same bed on a rough (no-slip) floor under
+ * a tilt g_x = 0.5 g with internal_friction 0.2. Above the corner row k = 4
+ * the bed yields (and above row 1, the first off the floor): its x-momentum
+ * grows at its weight's share of g_x less the grip of that row, 0.2 times the corners' pressure (the mean of their four
+ * cells' p) over the width, within 1 % over t 10 .. 14, both schemes. With
+ * no internal friction the same part creeps (less than a fifth of that). */
+static double momentum_x_above(const gf_hydro_config *c, const gf_hydro *h, int k0)
+{
+    gf_hydro_view v = gf_hydro_get_view(h);
+    double sum = 0.0;
+    for (int k = k0; k < c->nz; ++k)
+        for (int i = 0; i < c->nx; ++i) {
+            int il = i == 0 ? c->nx - 1 : i - 1;
+            sum += 0.5 * (v.rho[k * v.stride + il] + v.rho[k * v.stride + i]) * v.vx_face[k * v.stride + i];
+        }
+    return sum * c->rho_s * v.dx * v.dz;
+}
+
+static double row_grip(const gf_hydro_config *c, const gf_hydro *h, int k, double mu)
+{
+    gf_hydro_view v = gf_hydro_get_view(h);
+    double sum = 0.0;
+    for (int i = 0; i < c->nx; ++i) {
+        int il = i == 0 ? c->nx - 1 : i - 1;
+        sum += 0.25 * (v.p[(k - 1) * v.stride + il] + v.p[(k - 1) * v.stride + i] + v.p[k * v.stride + il] +
+                       v.p[k * v.stride + i]);
+    }
+    return mu * sum * v.dx;
+}
+
+START_TEST(test_internal_friction)
+{
+    for (int run = 0; run < 4; ++run) {
+        const double mu = run < 2 || run == 3 ? 0.2 : 0.0, gx = 0.5;
+        const int k0 = run == 3 ? 1 : 4;
+        gf_hydro_config c = gf_hydro_config_defaults();
+        c.nx = 4; c.nz = 16; c.width = 1.0; c.height = 4.0;
+        c.periodic_x = 1; c.lid = 0;
+        c.p0 = 1.0; c.rho_c = 1.0; c.rho_onset = 0.3; c.rho_s = 1.0; c.g = 1.0; c.g_x = gx;
+        c.c = 0.1; c.eta0 = 1.0; c.zeta0 = 1.0; c.empty_inviscid = 1;
+        c.internal_friction = mu;
+        c.viscous_scheme = run == 1 ? GF_HYDRO_PLAIN : GF_HYDRO_RKL2;
+        hydro_rig r = make_hydro(&c);
+        float a[4 * 16];
+        for (int j = 0; j < 4 * 16; ++j) a[j] = j < 4 * 8 ? 0.5f : 0.0f;
+        ck_assert_int_eq(gf_hydro_set_density(r.h, a), GF_OK);
+        ck_assert_int_eq(gf_hydro_advance(r.h, 10.0, 10000000), GF_OK);
+        const double tick = 0.01;
+        double p_start = momentum_x_above(&c, r.h, k0), grip = 0.0, g_prev = row_grip(&c, r.h, k0, mu), drive = 0.0;
+        gf_hydro_view v0 = gf_hydro_get_view(r.h);
+        double m_above = 0.0;
+        for (int k = k0; k < c.nz; ++k)
+            for (int i = 0; i < c.nx; ++i) m_above += v0.rho[k * v0.stride + i];
+        m_above *= c.rho_s * v0.dx * v0.dz;
+        for (int q = 0; q < 400; ++q) {
+            ck_assert_int_eq(gf_hydro_advance(r.h, tick, 1000000), GF_OK);
+            double g_now = row_grip(&c, r.h, k0, mu);
+            grip += 0.5 * (g_prev + g_now) * tick;
+            g_prev = g_now;
+        }
+        drive = m_above * gx * 4.0;
+        double gain = momentum_x_above(&c, r.h, k0) - p_start;
+        const char *sch = run == 1 ? "plain" : "RKL2";
+        if (mu > 0.0) {
+            ck_assert_msg(grip > 0.1 * drive && grip < 0.9 * drive, "%s: the grip %g against the drive %g", sch, grip, drive);
+            ck_assert_msg(fabs(gain / (drive - grip) - 1.0) < 0.01,
+                          "%s, internal friction %g: momentum above row %d gained %.6g, M g_x t - grip = %.6g", sch,
+                          mu, k0, gain, drive - grip);
+        } else {
+            ck_assert_msg(gain < 0.2 * drive, "%s, no internal friction: the bed yielded (momentum %g of %g)", sch, gain, drive);
+        }
+        drop_hydro(&r);
+    }
+}
+END_TEST
+
 START_TEST(test_bad_config)
 {
     gf_fault f;
@@ -1107,6 +1183,7 @@ static Suite *hydro_suite(void)
     tcase_add_test(tc, test_walls_in_lab);
     tcase_add_test(tc, test_no_tension_lift_off);
     tcase_add_test(tc, test_wall_coulomb_friction);
+    tcase_add_test(tc, test_internal_friction);
     tcase_add_test(tc, test_advance_within_same_bits);
     suite_add_tcase(su, tc);
     return su;

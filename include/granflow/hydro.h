@@ -150,6 +150,13 @@ typedef struct gf_hydro_config {
                                 or the closed top of an open domain) is held by the
                                 layer's viscosity: a compacting 1D column of c = 0.05
                                 then settles 6 times slower than its reduced equation */
+    double internal_friction; /**< Coulomb friction inside the medium, >= 0: 0
+                                (default, the paper's model) leaves the viscous
+                                shear stress as it is; above 0 the shear stress
+                                tau_xz at every corner off the walls is bounded by
+                                internal_friction times the pressure there (the
+                                mean of the four cells' p), so shear localises
+                                where the load is small, as in a grain pile */
     double rho_onset;      /**< density where the pressure sets in, [0, rho_c):
                                 0 (default): the paper's p = p0 / (1 - rho/rho_c);
                                 above 0: p = p0 (1 / (1 - rho/rho_c) - 1 / (1 -

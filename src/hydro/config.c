@@ -60,6 +60,7 @@ gf_status gf_hydro_check(const gf_hydro_config *c, gf_fault *fault)
     else if (c->walls_in_lab != 0 && c->walls_in_lab != 1) bad = "walls_in_lab", acc = "0 or 1";
     else if (c->advection != 0 && c->advection != 1) bad = "advection", acc = "0 or 1";
     else if (c->empty_inviscid != 0 && c->empty_inviscid != 1) bad = "empty_inviscid", acc = "0 or 1";
+    else if (!real_in(c->internal_friction, 0.0, B)) bad = "internal_friction", acc = "a number in [0, 1e30]";
     else if (!(c->rho_onset >= 0.0 && c->rho_onset < c->rho_c)) bad = "rho_onset", acc = "a number in [0, rho_c)";
     else if (c->no_tension != 0 && c->no_tension != 1) bad = "no_tension", acc = "0 or 1";
     else if (c->viscous_scheme != GF_HYDRO_PLAIN && c->viscous_scheme != GF_HYDRO_RKL2) bad = "viscous_scheme", acc = "GF_HYDRO_PLAIN or GF_HYDRO_RKL2";
@@ -139,6 +140,7 @@ gf_status gf_hydro_init(gf_hydro **out, const gf_hydro_config *c, void *buf, siz
     h->inv_rc = (float)(1.0 / c->rho_c);
     h->any_friction = 0;
     for (int w = 0; w < 4; ++w) { h->fric[w] = (float)c->friction[w]; h->any_friction |= c->friction[w] > 0.0; }
+    h->mu_in = (float)c->internal_friction;
     h->iv_onset = c->rho_onset > 0.0 ? (float)(1.0 / (1.0 - c->rho_onset / c->rho_c)) : 0.0f;
     h->umax = (float)c->rho_max_frac;
     h->rho_s = (float)c->rho_s;

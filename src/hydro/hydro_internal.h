@@ -163,6 +163,7 @@ struct gf_hydro {
     float iv_onset;      /* 1 / (1 - rho_onset / rho_c), 0 without an onset */
     float fric[4];       /* Coulomb friction of each wall (gf_hydro_config.friction) */
     int any_friction;    /* some wall has friction > 0 */
+    float mu_in;         /* Coulomb friction inside the medium (gf_hydro_config.internal_friction) */
     float log_eta0, log_zeta0, log_cap;
     float th_eta, th_zeta, x_top, eta0f, zeta0f;   /* one-exp path, see gf__hydro_prepare */
     int one_exp;

@@ -106,13 +106,19 @@ void gf__hydro_stress(gf_hydro *h, const float *vx, const float *vz, int visc, i
         }
         if (h->c.periodic_x) sxx[AT(h, -1, k)] = sxx[AT(h, nx - 1, k)];
     }
-    const int per = h->c.periodic_x, ilast = per ? nx - 1 : nx, fric = h->any_friction;
+    const int per = h->c.periodic_x, ilast = per ? nx - 1 : nx, fric = h->any_friction, inner = h->mu_in > 0.0f;
+    const float mu_in = h->mu_in;
     for (int k = 0; k <= nz; ++k) {
         for (int i = 0; i <= ilast; ++i) {
             size_t c = AT(h, i, k);
             float s = 0.0f;
             if (visc) s = etac[c] * ((vx[c] - vx[c - P]) * idz + (vz[c] - vz[c - 1]) * idx);
             if (visc && fric) s = coulomb(h, i, k, s, pres);
+            if (visc && inner && k > 0 && k < nz && (per || (i > 0 && i < nx))) {
+                /* inside the medium: |tau_xz| <= mu p at the corner */
+                float b = mu_in * maxf(0.25f * (p[c] + p[c - 1] + p[c - P] + p[c - P - 1]), 0.0f);
+                s = s > b ? b : (s < -b ? -b : s);
+            }
 #if GF_HAVE_NOISE
             if (ns > 0.0f && k > 0 && k < nz && (per || (i > 0 && i < nx))) {
                 float n1, n2;

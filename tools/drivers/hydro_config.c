@@ -38,6 +38,7 @@ gf_hydro_config hydro_config(const scene_file *sf, int driven)
     c.stress = h->stress_2d ? GF_HYDRO_STRESS_2D : GF_HYDRO_STRESS_PAPER;
     c.no_tension = h->no_tension;
     c.rho_onset = h->rho_onset;
+    c.internal_friction = h->internal_friction;
     c.empty_inviscid = h->empty_inviscid;
     c.cfl = h->cfl;
     c.rho_max_frac = h->rho_max_ratio;

@@ -91,6 +91,8 @@ static const key_def KEYS[] = {
       "as in the particle scenes) or false (all walls move with the container)", { "false", "true" }, { 0, 1 }, 1 },
     NUM_H(wall_friction, 0, "0 (the wall's condition alone, the paper's) or a number > 0: the Coulomb coefficient bounding "
           "the walls' shear stress by the normal stress on them"),
+    NUM_H(internal_friction, 0, "0 (the viscous shear stress alone, the paper's) or a number > 0: the Coulomb "
+          "coefficient bounding the shear stress inside the medium by its pressure"),
     NUM_H(rho_onset, 0, "0 (the paper's pressure law) or a number in (0, rho_c): the density below which the pressure is 0"),
     { "hydro", "tension", K_ENUM, HOFF(no_tension), 0, "viscous (the paper's: the viscous stress resists a dilation as a compression) "
       "or none (the normal stresses never pull, so the bed can leave the floor)", { "viscous", "none" }, { 0, 1 }, 1 },
@@ -240,6 +242,7 @@ static int hydro_check(scene_file *sf, char *err, size_t errlen)
     HCHK(h->slip_length >= 0, "slip_length", "a number >= 0");
     HCHK(h->noise >= 0, "noise", "a number >= 0");
     HCHK(h->wall_friction >= 0 && h->wall_friction <= 1e6, "wall_friction", "0 (none) or a number in (0, 1e6]");
+    HCHK(h->internal_friction >= 0 && h->internal_friction <= 1e6, "internal_friction", "0 (none) or a number in (0, 1e6]");
     HCHK(h->rho_onset >= 0 && h->rho_onset < h->rho_c, "rho_onset", "0 (the paper's pressure law) or a number in (0, rho_c)");
     HCHK(h->cfl > 0 && h->cfl <= 1, "cfl", "a number in (0, 1]");
     HCHK(h->tick >= 0, "tick", "0 (period / (5 frames_per_cycle)) or a number > 0");
@@ -450,13 +453,13 @@ void scene_write(FILE *fp, const scene_file *sf)
                 "zeta0 = %s\ndomain_height = %s\nfill_phi = %s\nfill_height = %s\nrho_floor = %s\n"
                 "rho_max_ratio = %s\neta_max = %s\nwall_bc = %s\nslip_length = %s\nnoise = %s\n"
                 "advection = %s\nscheme = %s\nstress = %s\ncfl = %s\ntick = %s\nmax_substeps = %ld\n"
-                "walls_in_lab = %s\nwall_friction = %s\nrho_onset = %s\ntension = %s\nempty_inviscid = %s\n",
+                "walls_in_lab = %s\nwall_friction = %s\ninternal_friction = %s\nrho_onset = %s\ntension = %s\nempty_inviscid = %s\n",
                 num(h->material_density).s, num(h->p0).s, num(h->rho_c).s, num(h->c).s, num(h->eta0).s,
                 num(h->zeta0).s, num(h->domain_height).s, num(h->fill_phi).s, num(h->fill_height).s,
                 num(h->rho_floor).s, num(h->rho_max_ratio).s, num(h->eta_max).s, bcs[h->wall_bc],
                 num(h->slip_length).s, num(h->noise).s, h->advection ? "true" : "false", schemes[h->scheme],
                 h->stress_2d ? "2d" : "paper", num(h->cfl).s, num(h->tick).s, h->max_substeps,
-                h->walls_in_lab ? "true" : "false", num(h->wall_friction).s, num(h->rho_onset).s, h->no_tension ? "none" : "viscous",
+                h->walls_in_lab ? "true" : "false", num(h->wall_friction).s, num(h->internal_friction).s, num(h->rho_onset).s, h->no_tension ? "none" : "viscous",
                 h->empty_inviscid ? "true" : "false");
     }
 }

@@ -25,6 +25,7 @@ typedef struct hydro_keys {
     long max_substeps;         /* work budget per tick */
     int walls_in_lab;          /* the walls the drive does not move stay in the lab (as the particle walls) */
     double wall_friction;      /* Coulomb friction of the walls (gf_hydro_config.friction); 0: none */
+    double internal_friction;  /* Coulomb friction inside the medium (gf_hydro_config.internal_friction); 0: none */
     double rho_onset;          /* density where the pressure sets in (gf_hydro_config.rho_onset); 0: none */
     int no_tension;            /* 1: the normal stresses never pull (gf_hydro_config.no_tension) */
     int empty_inviscid;        /* 1: empty cells carry no viscous stress (gf_hydro_config.empty_inviscid) */
