@@ -42,7 +42,7 @@ test('scene', executable('test_scene', 'test_scene.c', dependencies: [tools_dep,
 # the pictures' raster: font, text, ticks, axes, colour bar, legend read back pixel by pixel
 test('raster', executable('test_raster', 'test_raster.c', dependencies: [tools_dep, check_dep, m_dep]), suite: 'outputs')
 test('cli_bad_input', find_program('bash'), args: [files('cli_bad_input.sh'), granflow_exe, meson.current_build_dir() / 'cli_tmp'], suite: 'scene',
-     timeout: 180)
+     depends: is_variable('host_exe') ? [host_exe] : [], timeout: 180)
 # every command and option the docs name is one granflow's --help lists
 python3_docs = find_program('python3', required: false)
 if python3_docs.found()
