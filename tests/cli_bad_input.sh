@@ -443,6 +443,26 @@ expect_fail "mix of a dispersion with a negative pair distance" "$T/disp-bad/dis
     "accepted: a number >= 0" -- mix "$T/disp-bad" --out "$T/disp-bad/m"
 expect_fail "mix with a negative count of flow pairs" "--dispersion-flow-pairs" -- \
     mix "$T/disp" --dispersion-flow-pairs -5
+# a model on coarser cells (2 x 2 grains) takes the grains' dispersion measured on the particles' cells:
+# shared out by the cells' overlaps, every sample counted once (the samples of each lag as the run's own)
+if "$GF" hydro "$H" --quiet --set run.settle_time=1 --set run.cycles=1 --set grid.cell=2 --out "$T/hydro-coarse" \
+        >/dev/null 2>"$T/coarse.err" &&
+    "$GF" mix "$T/hydro-coarse" --dispersion "$T/disp" --cycles 2 --tracers 500 --ftle-periods 2 --poincare-periods 1 \
+        --out "$T/coarse-mix" --quiet >/dev/null 2>>"$T/coarse.err" &&
+    python3 - "$T/coarse-mix/summary.json" "$T/disp-mix/summary.json" >>"$T/coarse.err" 2>&1 <<'PY'
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+la, lb = a["dispersion_by_lag"], b["dispersion_by_lag"]
+assert len(la) == len(lb) == 4, (la, lb)
+for x, y in zip(la, lb):
+    assert x["lag"] == y["lag"] and abs(x["samples"] - y["samples"]) <= 1e-6 * y["samples"], (x, y)
+    assert y["samples"] == 0 or (x["dx"] > 0 and x["dy"] > 0), x
+PY
+then
+    ok "a model on coarser cells mixes with the grains' dispersion, every sample counted once"
+else
+    bad "a model on coarser cells mixes with the grains' dispersion" "$(cat "$T/coarse.err")"
+fi
 expect_fail "mix with a dispersion lag it does not measure" "--dispersion-lag 3" "accepted: auto, 1, 2, 4 or 8" -- \
     mix "$T/disp" --dispersion-lag 3
 [ ! -e "$T/disp-bad/m" ] && ok "a refused dispersion writes nothing" || bad "a refused dispersion writes nothing"

@@ -47,7 +47,8 @@ const gf_opt MIX_OPTS[] = {
                   "dispersion.csv of the run), enskog or enskog:F (F times the Enskog diffusivity of each cell's phi "
                   "and T)" },
     { .name = "--dispersion", .type = GF_STR, .metavar = "PATH", .key = MIX_DISPERSION,
-      .help = "the grains' dispersion to read", .def = "the run's own, beside its fields.gff",
+      .help = "the grains' dispersion to read (a model's fields on coarser cells of the same container take a "
+              "particle run's, its sums shared out by the cells' overlaps)", .def = "the run's own, beside its fields.gff",
       .accepted = "a dispersion.csv, or the run directory holding one" },
     { .name = "--dispersion-pool", .type = GF_INT, .metavar = "K", .key = MIX_DPOOL, .lo = 0, .hi = 64,
       .help = "cells each side pooled into a cell's measured dispersion", .def = "2" },
@@ -226,11 +227,25 @@ static int dispersion_for(const char *src, const mix_opts *o, const fields_file 
     if (rc) { snprintf(err, errlen, "%s", e2); return -1; }
     const gf_fields_dims k = gf_fields_get_dims(ff->f);
     const double per = gf_scene_cycle_time(&ff->sf.s);
+    /* fields on other cells of the same container (a continuum model's
+     * coarser grid): the grains' sums shared out by the cells' overlaps */
+    const double W = d->nx * d->cx, H = d->ny * d->cy;
+    if ((d->nx != k.nx || d->ny != k.ny) && fabs(k.nx * k.cx - W) <= 1e-6 * W && fabs(k.ny * k.cy - H) <= 1e-6 * H &&
+        k.cx >= d->cx * (1.0 - 1e-6) && k.cy >= d->cy * (1.0 - 1e-6) && fabs(d->period - per) <= 1e-6 * per) {
+        dispersion c;
+        if (dispersion_regrid(d, k.nx, k.ny, k.cx, k.cy, &c)) {
+            snprintf(err, errlen, "%s: out of memory putting the dispersion on the fields' cells", path);
+            dispersion_free(d);
+            return -1;
+        }
+        dispersion_free(d);
+        *d = c;
+    }
     if (d->nx != k.nx || d->ny != k.ny || fabs(d->cx - k.cx) > 1e-6 * k.cx || fabs(d->cy - k.cy) > 1e-6 * k.cy ||
         fabs(d->period - per) > 1e-6 * per) {
         snprintf(err, errlen, "%s: a dispersion on %d x %d cells of %g x %g over a period %g, but the fields are on "
                  "%d x %d cells of %g x %g with a period %g; accepted: the dispersion of a run of the same scene "
-                 "grid and drive period", path, d->nx, d->ny, d->cx, d->cy, d->period, k.nx, k.ny, k.cx, k.cy, per);
+                 "grid and drive period, or of one on finer cells of the same container (a model's coarser grid)", path, d->nx, d->ny, d->cx, d->cy, d->period, k.nx, k.ny, k.cx, k.cy, per);
         dispersion_free(d);
         return -1;
     }

@@ -42,6 +42,44 @@ int dispersion_add(dispersion *d, const dispersion *a)
     return 0;
 }
 
+/* overlap of [a0, a1] and [b0, b1] */
+static double overlap(double a0, double a1, double b0, double b1)
+{
+    double lo = a0 > b0 ? a0 : b0, hi = a1 < b1 ? a1 : b1;
+    return hi > lo ? hi - lo : 0.0;
+}
+
+int dispersion_regrid(const dispersion *d, int nx, int ny, double cx, double cy, dispersion *out)
+{
+    const double W = d->nx * d->cx, H = d->ny * d->cy;
+    if (nx < 1 || ny < 1 || !(cx > 0.0) || !(cy > 0.0) || fabs(nx * cx - W) > 1e-6 * W || fabs(ny * cy - H) > 1e-6 * H)
+        return -1;
+    if (dispersion_new(out, nx, ny, cx, cy, d->period)) return -1;
+    out->cycles = d->cycles;
+    out->pair_r2 = d->pair_r2;
+    const double area = d->cx * d->cy;
+    for (int j = 0; j < d->ny; ++j) {
+        const double y0 = j * d->cy, y1 = y0 + d->cy;
+        const int J0 = (int)floor(y0 / cy), J1 = (int)ceil(y1 / cy) - 1;
+        for (int i = 0; i < d->nx; ++i) {
+            const double x0 = i * d->cx, x1 = x0 + d->cx;
+            const int I0 = (int)floor(x0 / cx), I1 = (int)ceil(x1 / cx) - 1;
+            for (int J = J0 < 0 ? 0 : J0; J <= J1 && J < ny; ++J)
+                for (int I = I0 < 0 ? 0 : I0; I <= I1 && I < nx; ++I) {
+                    const double w = overlap(x0, x1, I * cx, (I + 1) * cx) * overlap(y0, y1, J * cy, (J + 1) * cy) / area;
+                    if (w <= 0.0) continue;
+                    for (int l = 0; l < DISP_LAGS; ++l)
+                        for (int h = 0; h < 2; ++h) {
+                            const double *a = d->sums[l][h] + ((size_t)j * d->nx + i) * GF_MIX_DISP_SUMS;
+                            double *b = out->sums[l][h] + ((size_t)J * nx + I) * GF_MIX_DISP_SUMS;
+                            for (int k = 0; k < GF_MIX_DISP_SUMS; ++k) b[k] += w * a[k];
+                        }
+                }
+        }
+    }
+    return 0;
+}
+
 void dispersion_get(const dispersion *d, int l, int h, double *out)
 {
     const size_t n = (size_t)d->nx * d->ny * GF_MIX_DISP_SUMS;

@@ -25,6 +25,14 @@ void dispersion_free(dispersion *d);
 /* Adds a's sums and cycles to d's (pair_r2 their mean by cycles). 0, or -1
  * for another grid or period. */
 int dispersion_add(dispersion *d, const dispersion *a);
+/* The sums of d on another grid of the same container, nx x ny cells of
+ * cx x cy (a continuum model's coarser cells): each of d's cells shares its
+ * sums among the cells it overlaps by the overlap's share of its area (the
+ * samples taken as spread evenly over it); where the new cells tile d's
+ * (cx, cy whole multiples of d's) this is the exact sum of the cells each
+ * covers, the sums adding over samples. 0, or -1 (out of memory, or not the
+ * same container to 1e-6). */
+int dispersion_regrid(const dispersion *d, int nx, int ny, double cx, double cy, dispersion *out);
 /* The sums of lag index l, half h (0, 1; -1: both added), into out (nx ny
  * GF_MIX_DISP_SUMS doubles). */
 void dispersion_get(const dispersion *d, int l, int h, double *out);
