@@ -39,6 +39,9 @@ static inline float pressing(const gf_hydro *h, const float *s, size_t c, int pr
     return pres ? -s[c] : h->p[c] - s[c];
 }
 
+/* s bounded to [-b, b] (b >= 0; a NaN s stays NaN, for the caller's check) */
+static inline float bounded(float s, float b) { return s > b ? b : (s < -b ? -b : s); }
+
 /* The shear stress s of wall corner (i, k) bounded by the wall's Coulomb
  * friction times the mean normal stress the two cells beside the corner
  * press on the wall with (never below 0: a cell that pulls or is empty
@@ -46,26 +49,23 @@ static inline float pressing(const gf_hydro *h, const float *s, size_t c, int pr
  * (shared with the next wall, read by no moving face), are left alone. */
 static inline float coulomb(const gf_hydro *h, int i, int k, float s, int pres)
 {
-    const int nx = h->nx, nz = h->nz;
+    const int nx = h->nx, nz = h->nz, per = h->c.periodic_x;
     float mu, n;
-    if (!h->c.periodic_x && (i == 0 || i == nx) && k > 0 && k < nz) {
+    if (!per && (i == 0 || i == nx) && k > 0 && k < nz) {
         int ic = i == 0 ? 0 : nx - 1;
         mu = h->fric[i == 0 ? GF_HYDRO_LEFT : GF_HYDRO_RIGHT];
         n = 0.5f * (pressing(h, h->sxx, AT(h, ic, k - 1), pres) + pressing(h, h->sxx, AT(h, ic, k), pres));
-    } else if ((k == 0 || (k == nz && h->c.lid)) && i > 0 && (i < nx || h->c.periodic_x)) {
-        int kc = k == 0 ? 0 : nz - 1;
+    } else if ((k == 0 || (k == nz && h->c.lid)) && (per || (i > 0 && i < nx))) {
+        /* the cells left and right of the corner; periodic corner 0 has
+         * cell nx - 1 on its left (the stress arrays' ghosts hold no copy) */
+        int kc = k == 0 ? 0 : nz - 1, il = i > 0 ? i - 1 : nx - 1;
         mu = h->fric[k == 0 ? GF_HYDRO_FLOOR : GF_HYDRO_LID];
-        n = 0.5f * (pressing(h, h->szz, AT(h, i - 1, kc), pres) + pressing(h, h->szz, AT(h, i, kc), pres));
-    } else if ((k == 0 || (k == nz && h->c.lid)) && i == 0 && h->c.periodic_x) {
-        int kc = k == 0 ? 0 : nz - 1;
-        mu = h->fric[k == 0 ? GF_HYDRO_FLOOR : GF_HYDRO_LID];
-        n = 0.5f * (pressing(h, h->szz, AT(h, nx - 1, kc), pres) + pressing(h, h->szz, AT(h, 0, kc), pres));
+        n = 0.5f * (pressing(h, h->szz, AT(h, il, kc), pres) + pressing(h, h->szz, AT(h, i, kc), pres));
     } else {
         return s;
     }
     if (mu <= 0.0f) return s;
-    float b = mu * maxf(n, 0.0f);
-    return s > b ? b : (s < -b ? -b : s);
+    return bounded(s, mu * maxf(n, 0.0f));
 }
 
 /* Stresses of (vx, vz) into sxx, szz (cells) and sxz (corners): the viscous
@@ -113,14 +113,12 @@ void gf__hydro_stress(gf_hydro *h, const float *vx, const float *vz, int visc, i
             size_t c = AT(h, i, k);
             float s = 0.0f;
             if (visc) s = etac[c] * ((vx[c] - vx[c - P]) * idz + (vz[c] - vz[c - 1]) * idx);
+            const int inside = k > 0 && k < nz && (per || (i > 0 && i < nx));   /* a corner off the walls */
             if (visc && fric) s = coulomb(h, i, k, s, pres);
-            if (visc && inner && k > 0 && k < nz && (per || (i > 0 && i < nx))) {
-                /* inside the medium: |tau_xz| <= mu p at the corner */
-                float b = mu_in * maxf(0.25f * (p[c] + p[c - 1] + p[c - P] + p[c - P - 1]), 0.0f);
-                s = s > b ? b : (s < -b ? -b : s);
-            }
+            if (visc && inner && inside)   /* inside the medium: |tau_xz| <= mu p at the corner */
+                s = bounded(s, mu_in * maxf(0.25f * (p[c] + p[c - 1] + p[c - P] + p[c - P - 1]), 0.0f));
 #if GF_HAVE_NOISE
-            if (ns > 0.0f && k > 0 && k < nz && (per || (i > 0 && i < nx))) {
+            if (ns > 0.0f && inside) {
                 float n1, n2;
                 normal2(seed, step, (uint64_t)k * (uint64_t)(nx + 1) + (uint64_t)i, 1, &n1, &n2);
                 s += ns * n1;
