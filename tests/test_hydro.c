@@ -851,6 +851,29 @@ START_TEST(test_walls_in_lab)
 }
 END_TEST
 
+/* The bed of the lift-off cases: 2 x 32 cells of 0.25, periodic in x, open
+ * top, no pressure, gravity away from the floor (g = -1), a viscous medium
+ * (eta0 = zeta0 = 20, c = 0) whose empty cells carry no stress. */
+static gf_hydro_config lift_config(gf_hydro_scheme scheme)
+{
+    gf_hydro_config c = gf_hydro_config_defaults();
+    c.nx = 2; c.nz = 32; c.width = 0.5; c.height = 8.0;
+    c.periodic_x = 1; c.lid = 0;
+    c.p0 = 0.0; c.g = -1.0; c.rho_s = 1.0; c.c = 0.0; c.eta0 = 20.0; c.zeta0 = 20.0;
+    c.empty_inviscid = 1;
+    c.viscous_scheme = scheme;
+    return c;
+}
+
+/* Its stepper, the lower 16 rows at 0.5 and the rest empty (into a, 64 values). */
+static hydro_rig lift_bed(const gf_hydro_config *c, float *a)
+{
+    hydro_rig r = make_hydro(c);
+    for (int k = 0; k < 32; ++k) a[2 * k] = a[2 * k + 1] = k < 16 ? 0.5f : 0.0f;
+    ck_assert_int_eq(gf_hydro_set_density(r.h, a), GF_OK);
+    return r;
+}
+
 /* A bed pulled off the floor (g = -1: gravity away from it, no pressure,
  * periodic in x, so the floor is the only body that can hold it). Grains
  * have no cohesion: with no_tension nothing holds the bed, every face
@@ -859,22 +882,17 @@ END_TEST
  * donor-cell smearing of the bed's top into the empty cell above it, whose
  * compression reaches down the viscous bed) and its centre of mass
  * rises by |g| t^2 / 2 (within 10 %, measured 6.6 % too far: the same
- * smearing carries mass ahead of the top). The paper's viscous stress pulls on the floor instead: the bed
- * stays, its faces slower than a quarter of |g| t (measured 0.16). Both schemes. */
+ * smearing carries mass ahead of the top). The paper's viscous stress pulls
+ * on the floor instead: the bed stays, its faces slower than a quarter of
+ * |g| t (measured 0.16). Both schemes. */
 START_TEST(test_no_tension_lift_off)
 {
     for (int run = 0; run < 4; ++run) {
         const int cut = run & 1;
-        gf_hydro_config c = gf_hydro_config_defaults();
-        c.nx = 2; c.nz = 32; c.width = 0.5; c.height = 8.0;
-        c.periodic_x = 1; c.lid = 0;
-        c.p0 = 0.0; c.g = -1.0; c.rho_s = 1.0; c.c = 0.0; c.eta0 = 20.0; c.zeta0 = 20.0;
-        c.no_tension = cut; c.empty_inviscid = 1;
-        c.viscous_scheme = run < 2 ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN;
-        hydro_rig r = make_hydro(&c);
+        gf_hydro_config c = lift_config(run < 2 ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN);
+        c.no_tension = cut;
         float a[2 * 32];
-        for (int k = 0; k < 32; ++k) a[2 * k] = a[2 * k + 1] = k < 16 ? 0.5f : 0.0f;
-        ck_assert_int_eq(gf_hydro_set_density(r.h, a), GF_OK);
+        hydro_rig r = lift_bed(&c, a);
         const double dz = c.height / c.nz, t = 0.5;
         double m0 = 0.0, z0 = 0.0, m1 = 0.0, z1 = 0.0;
         for (int k = 0; k < 32; ++k) { m0 += a[2 * k]; z0 += a[2 * k] * (k + 0.5) * dz; }
@@ -904,13 +922,14 @@ START_TEST(test_no_tension_lift_off)
 }
 END_TEST
 
-/* x-momentum of the medium: rho_s sum rho_face vx dx dz over the vx faces
- * (periodic x: faces 0 .. nx - 1) */
-static double momentum_x(const gf_hydro_config *c, const gf_hydro *h)
+/* x-momentum of the medium above corner row k0 (0: all of it): rho_s sum
+ * rho_face vx dx dz over the vx faces of rows k0 .. nz - 1 (periodic x:
+ * faces 0 .. nx - 1) */
+static double momentum_x(const gf_hydro_config *c, const gf_hydro *h, int k0)
 {
     gf_hydro_view v = gf_hydro_get_view(h);
     double sum = 0.0;
-    for (int k = 0; k < c->nz; ++k)
+    for (int k = k0; k < c->nz; ++k)
         for (int i = 0; i < c->nx; ++i) {
             int il = i == 0 ? c->nx - 1 : i - 1;
             sum += 0.5 * (v.rho[k * v.stride + il] + v.rho[k * v.stride + i]) * v.vx_face[k * v.stride + i];
@@ -918,15 +937,62 @@ static double momentum_x(const gf_hydro_config *c, const gf_hydro *h)
     return sum * c->rho_s * v.dx * v.dz;
 }
 
-/* The floor's friction force over the width, mu sum_i p(i, 0) dx: the
- * normal stress the floor cells press with, their viscous normal stress
- * being nil in a bed at vertical rest that slides along x. */
-static double floor_grip(const gf_hydro_config *c, const gf_hydro *h, double mu)
+/* The grip of corner row k over the width, mu times the pressure there:
+ * the floor's (k = 0), mu sum_i p(i, 0) dx, the normal stress the floor
+ * cells press with, their viscous normal stress being nil in a bed at
+ * vertical rest that slides along x; inside (k > 0), the corners' pressure,
+ * the mean of their four cells' p. */
+static double row_grip(const gf_hydro_config *c, const gf_hydro *h, int k, double mu)
 {
     gf_hydro_view v = gf_hydro_get_view(h);
     double sum = 0.0;
-    for (int i = 0; i < c->nx; ++i) sum += v.p[i];
+    for (int i = 0; i < c->nx; ++i) {
+        int il = i == 0 ? c->nx - 1 : i - 1;
+        sum += k == 0 ? v.p[i]
+                      : 0.25 * (v.p[(k - 1) * v.stride + il] + v.p[(k - 1) * v.stride + i] + v.p[k * v.stride + il] +
+                                v.p[k * v.stride + i]);
+    }
     return mu * sum * v.dx;
+}
+
+/* The bed of the tilt cases: 4 x 16 cells of 0.25, periodic in x, open top,
+ * the pressure setting in at 0.3, g = 1 and the tilt g_x. */
+static gf_hydro_config tilt_config(double gx, gf_hydro_scheme scheme)
+{
+    gf_hydro_config c = gf_hydro_config_defaults();
+    c.nx = 4; c.nz = 16; c.width = 1.0; c.height = 4.0;
+    c.periodic_x = 1; c.lid = 0;
+    c.p0 = 1.0; c.rho_c = 1.0; c.rho_onset = 0.3; c.rho_s = 1.0; c.g = 1.0; c.g_x = gx;
+    c.c = 0.1; c.eta0 = 1.0; c.zeta0 = 1.0; c.empty_inviscid = 1;
+    c.viscous_scheme = scheme;
+    return c;
+}
+
+/* Its stepper, the lower 8 rows at 0.5 and the rest empty, settled (and
+ * sliding) for 10 time units. */
+static hydro_rig tilt_bed(const gf_hydro_config *c)
+{
+    hydro_rig r = make_hydro(c);
+    float a[4 * 16];
+    for (int j = 0; j < 4 * 16; ++j) a[j] = j < 4 * 8 ? 0.5f : 0.0f;
+    ck_assert_int_eq(gf_hydro_set_density(r.h, a), GF_OK);
+    ck_assert_int_eq(gf_hydro_advance(r.h, 10.0, 10000000), GF_OK);
+    return r;
+}
+
+/* 400 ticks of 0.01 from the present state; the grip of corner row k
+ * integrated over them (trapezoid) */
+static double gripped_interval(hydro_rig *r, int k, double mu)
+{
+    const double tick = 0.01;
+    double grip = 0.0, g_prev = row_grip(&r->c, r->h, k, mu);
+    for (int q = 0; q < 400; ++q) {
+        ck_assert_int_eq(gf_hydro_advance(r->h, tick, 1000000), GF_OK);
+        double g_now = row_grip(&r->c, r->h, k, mu);
+        grip += 0.5 * (g_prev + g_now) * tick;
+        g_prev = g_now;
+    }
+    return grip;
 }
 
 /* A block on a rough floor under a tilt (g_x along the floor, periodic x,
@@ -943,35 +1009,17 @@ START_TEST(test_wall_coulomb_friction)
 {
     for (int run = 0; run < 5; ++run) {
         const double mu = run < 4 ? (run & 1 ? 0.2 : 0.0) : 0.5, gx = run < 4 ? 0.5 : 0.1;
-        gf_hydro_config c = gf_hydro_config_defaults();
-        c.nx = 4; c.nz = 16; c.width = 1.0; c.height = 4.0;
-        c.periodic_x = 1; c.lid = 0;
-        c.p0 = 1.0; c.rho_c = 1.0; c.rho_onset = 0.3; c.rho_s = 1.0; c.g = 1.0; c.g_x = gx;
-        c.c = 0.1; c.eta0 = 1.0; c.zeta0 = 1.0; c.empty_inviscid = 1;
+        gf_hydro_config c = tilt_config(gx, run < 2 || run == 4 ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN);
         c.friction[GF_HYDRO_FLOOR] = mu;
-        c.viscous_scheme = run < 2 || run == 4 ? GF_HYDRO_RKL2 : GF_HYDRO_PLAIN;
-        hydro_rig r = make_hydro(&c);
-        float a[4 * 16];
-        for (int j = 0; j < 4 * 16; ++j) a[j] = j < 4 * 8 ? 0.5f : 0.0f;
-        ck_assert_int_eq(gf_hydro_set_density(r.h, a), GF_OK);
+        hydro_rig r = tilt_bed(&c);
         const double M = 0.5 * 8 * 4 * c.rho_s * 0.25 * 0.25;
-        ck_assert_int_eq(gf_hydro_advance(r.h, 10.0, 10000000), GF_OK);
-        double p_start = momentum_x(&c, r.h), grip = 0.0, g_prev = floor_grip(&c, r.h, mu);
-        const double tick = 0.01;
-        for (int q = 0; q < 400; ++q) {
-            ck_assert_int_eq(gf_hydro_advance(r.h, tick, 1000000), GF_OK);
-            double g_now = floor_grip(&c, r.h, mu);
-            grip += 0.5 * (g_prev + g_now) * tick;
-            g_prev = g_now;
-        }
-        double gain = momentum_x(&c, r.h) - p_start, drive = M * gx * 4.0;
+        double p_start = momentum_x(&c, r.h, 0), grip = gripped_interval(&r, 0, mu);
+        double gain = momentum_x(&c, r.h, 0) - p_start, drive = M * gx * 4.0;
         const char *sch = c.viscous_scheme == GF_HYDRO_RKL2 ? "RKL2" : "plain";
         if (run == 4) {
             c.friction[GF_HYDRO_FLOOR] = 0.0;
-            hydro_rig q = make_hydro(&c);
-            ck_assert_int_eq(gf_hydro_set_density(q.h, a), GF_OK);
-            ck_assert_int_eq(gf_hydro_advance(q.h, 10.0, 10000000), GF_OK);
-            for (int n = 0; n < 400; ++n) ck_assert_int_eq(gf_hydro_advance(q.h, tick, 1000000), GF_OK);
+            hydro_rig q = tilt_bed(&c);
+            (void)gripped_interval(&q, 0, 0.0);
             gf_hydro_view v1 = gf_hydro_get_view(r.h), v2 = gf_hydro_get_view(q.h);
             for (int k = 0; k < c.nz; ++k)
                 for (int i = 0; i <= c.nx; ++i)
@@ -993,19 +1041,13 @@ START_TEST(test_wall_coulomb_friction)
      * tension (g = -1, no pressure), under a tilt g_x = 0.5 along a floor of
      * friction 0.5: nothing acts along x but g_x, so the bed's faces move at
      * g_x t (within 1 %, measured 0.1 %: the smeared top's dilute faces, whose
- * body force is scaled down by rho_floor, drag a little; a grip of mu |N|
- * slows them by 98 %). */
+     * body force is scaled down by rho_floor, drag a little; a grip of mu |N|
+     * slows them by 98 %). */
     for (int sch = 0; sch < 2; ++sch) {
-        gf_hydro_config c = gf_hydro_config_defaults();
-        c.nx = 2; c.nz = 32; c.width = 0.5; c.height = 8.0;
-        c.periodic_x = 1; c.lid = 0;
-        c.p0 = 0.0; c.g = -1.0; c.g_x = 0.5; c.rho_s = 1.0; c.c = 0.0; c.eta0 = 20.0; c.zeta0 = 20.0;
-        c.empty_inviscid = 1; c.friction[GF_HYDRO_FLOOR] = 0.5;
-        c.viscous_scheme = sch ? GF_HYDRO_PLAIN : GF_HYDRO_RKL2;
-        hydro_rig r = make_hydro(&c);
+        gf_hydro_config c = lift_config(sch ? GF_HYDRO_PLAIN : GF_HYDRO_RKL2);
+        c.g_x = 0.5; c.friction[GF_HYDRO_FLOOR] = 0.5;
         float a[2 * 32];
-        for (int k = 0; k < 32; ++k) a[2 * k] = a[2 * k + 1] = k < 16 ? 0.5f : 0.0f;
-        ck_assert_int_eq(gf_hydro_set_density(r.h, a), GF_OK);
+        hydro_rig r = lift_bed(&c, a);
         const double t = 0.5;
         ck_assert_int_eq(gf_hydro_advance(r.h, t, 1000000), GF_OK);
         gf_hydro_view v = gf_hydro_get_view(r.h);
@@ -1022,65 +1064,25 @@ END_TEST
 /* Internal Coulomb friction: the same bed on a rough (no-slip) floor under
  * a tilt g_x = 0.5 g with internal_friction 0.2. Above the corner row k = 4
  * the bed yields (and above row 1, the first off the floor): its x-momentum
- * grows at its weight's share of g_x less the grip of that row, 0.2 times the corners' pressure (the mean of their four
- * cells' p) over the width, within 1 % over t 10 .. 14, both schemes. With
+ * grows at its weight's share of g_x less the grip of that row, 0.2 times
+ * the corners' pressure (the mean of their four cells' p) over the width,
+ * within 1 % over t 10 .. 14, both schemes. With
  * no internal friction the same part creeps (less than a fifth of that). */
-static double momentum_x_above(const gf_hydro_config *c, const gf_hydro *h, int k0)
-{
-    gf_hydro_view v = gf_hydro_get_view(h);
-    double sum = 0.0;
-    for (int k = k0; k < c->nz; ++k)
-        for (int i = 0; i < c->nx; ++i) {
-            int il = i == 0 ? c->nx - 1 : i - 1;
-            sum += 0.5 * (v.rho[k * v.stride + il] + v.rho[k * v.stride + i]) * v.vx_face[k * v.stride + i];
-        }
-    return sum * c->rho_s * v.dx * v.dz;
-}
-
-static double row_grip(const gf_hydro_config *c, const gf_hydro *h, int k, double mu)
-{
-    gf_hydro_view v = gf_hydro_get_view(h);
-    double sum = 0.0;
-    for (int i = 0; i < c->nx; ++i) {
-        int il = i == 0 ? c->nx - 1 : i - 1;
-        sum += 0.25 * (v.p[(k - 1) * v.stride + il] + v.p[(k - 1) * v.stride + i] + v.p[k * v.stride + il] +
-                       v.p[k * v.stride + i]);
-    }
-    return mu * sum * v.dx;
-}
-
 START_TEST(test_internal_friction)
 {
     for (int run = 0; run < 4; ++run) {
         const double mu = run < 2 || run == 3 ? 0.2 : 0.0, gx = 0.5;
         const int k0 = run == 3 ? 1 : 4;
-        gf_hydro_config c = gf_hydro_config_defaults();
-        c.nx = 4; c.nz = 16; c.width = 1.0; c.height = 4.0;
-        c.periodic_x = 1; c.lid = 0;
-        c.p0 = 1.0; c.rho_c = 1.0; c.rho_onset = 0.3; c.rho_s = 1.0; c.g = 1.0; c.g_x = gx;
-        c.c = 0.1; c.eta0 = 1.0; c.zeta0 = 1.0; c.empty_inviscid = 1;
+        gf_hydro_config c = tilt_config(gx, run == 1 ? GF_HYDRO_PLAIN : GF_HYDRO_RKL2);
         c.internal_friction = mu;
-        c.viscous_scheme = run == 1 ? GF_HYDRO_PLAIN : GF_HYDRO_RKL2;
-        hydro_rig r = make_hydro(&c);
-        float a[4 * 16];
-        for (int j = 0; j < 4 * 16; ++j) a[j] = j < 4 * 8 ? 0.5f : 0.0f;
-        ck_assert_int_eq(gf_hydro_set_density(r.h, a), GF_OK);
-        ck_assert_int_eq(gf_hydro_advance(r.h, 10.0, 10000000), GF_OK);
-        const double tick = 0.01;
-        double p_start = momentum_x_above(&c, r.h, k0), grip = 0.0, g_prev = row_grip(&c, r.h, k0, mu), drive = 0.0;
+        hydro_rig r = tilt_bed(&c);
         gf_hydro_view v0 = gf_hydro_get_view(r.h);
         double m_above = 0.0;
         for (int k = k0; k < c.nz; ++k)
             for (int i = 0; i < c.nx; ++i) m_above += v0.rho[k * v0.stride + i];
         m_above *= c.rho_s * v0.dx * v0.dz;
-        for (int q = 0; q < 400; ++q) {
-            ck_assert_int_eq(gf_hydro_advance(r.h, tick, 1000000), GF_OK);
-            double g_now = row_grip(&c, r.h, k0, mu);
-            grip += 0.5 * (g_prev + g_now) * tick;
-            g_prev = g_now;
-        }
-        drive = m_above * gx * 4.0;
-        double gain = momentum_x_above(&c, r.h, k0) - p_start;
+        double p_start = momentum_x(&c, r.h, k0), grip = gripped_interval(&r, k0, mu);
+        double drive = m_above * gx * 4.0, gain = momentum_x(&c, r.h, k0) - p_start;
         const char *sch = run == 1 ? "plain" : "RKL2";
         if (mu > 0.0) {
             ck_assert_msg(grip > 0.1 * drive && grip < 0.9 * drive, "%s: the grip %g against the drive %g", sch, grip, drive);
