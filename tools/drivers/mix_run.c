@@ -229,17 +229,16 @@ static int dispersion_for(const char *src, const mix_opts *o, const fields_file 
     const double per = gf_scene_cycle_time(&ff->sf.s);
     /* fields on other cells of the same container (a continuum model's
      * coarser grid): the grains' sums shared out by the cells' overlaps */
-    const double W = d->nx * d->cx, H = d->ny * d->cy;
-    if ((d->nx != k.nx || d->ny != k.ny) && fabs(k.nx * k.cx - W) <= 1e-6 * W && fabs(k.ny * k.cy - H) <= 1e-6 * H &&
-        k.cx >= d->cx * (1.0 - 1e-6) && k.cy >= d->cy * (1.0 - 1e-6) && fabs(d->period - per) <= 1e-6 * per) {
+    if ((d->nx != k.nx || d->ny != k.ny) && k.cx >= d->cx * (1.0 - 1e-6) && k.cy >= d->cy * (1.0 - 1e-6) &&
+        fabs(d->period - per) <= 1e-6 * per) {
         dispersion c;
-        if (dispersion_regrid(d, k.nx, k.ny, k.cx, k.cy, &c)) {
+        const int g = dispersion_regrid(d, k.nx, k.ny, k.cx, k.cy, &c);   /* 1: another container (refused below) */
+        if (g < 0) {
             snprintf(err, errlen, "%s: out of memory putting the dispersion on the fields' cells", path);
             dispersion_free(d);
             return -1;
         }
-        dispersion_free(d);
-        *d = c;
+        if (g == 0) { dispersion_free(d); *d = c; }
     }
     if (d->nx != k.nx || d->ny != k.ny || fabs(d->cx - k.cx) > 1e-6 * k.cx || fabs(d->cy - k.cy) > 1e-6 * k.cy ||
         fabs(d->period - per) > 1e-6 * per) {

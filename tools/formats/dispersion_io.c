@@ -53,7 +53,7 @@ int dispersion_regrid(const dispersion *d, int nx, int ny, double cx, double cy,
 {
     const double W = d->nx * d->cx, H = d->ny * d->cy;
     if (nx < 1 || ny < 1 || !(cx > 0.0) || !(cy > 0.0) || fabs(nx * cx - W) > 1e-6 * W || fabs(ny * cy - H) > 1e-6 * H)
-        return -1;
+        return 1;
     if (dispersion_new(out, nx, ny, cx, cy, d->period)) return -1;
     out->cycles = d->cycles;
     out->pair_r2 = d->pair_r2;

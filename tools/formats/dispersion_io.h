@@ -30,8 +30,8 @@ int dispersion_add(dispersion *d, const dispersion *a);
  * sums among the cells it overlaps by the overlap's share of its area (the
  * samples taken as spread evenly over it); where the new cells tile d's
  * (cx, cy whole multiples of d's) this is the exact sum of the cells each
- * covers, the sums adding over samples. 0, or -1 (out of memory, or not the
- * same container to 1e-6). */
+ * covers, the sums adding over samples. 0; 1, out untouched, when the grid
+ * is not of the same container (to 1e-6); -1 out of memory. */
 int dispersion_regrid(const dispersion *d, int nx, int ny, double cx, double cy, dispersion *out);
 /* The sums of lag index l, half h (0, 1; -1: both added), into out (nx ny
  * GF_MIX_DISP_SUMS doubles). */
