@@ -141,6 +141,37 @@ static int bench_scene(const char *path)
         rc[rep] = (double)steps * s->count / tt[0] + (double)steps * s->count / tt[1];
     }
     double m1 = median3(r1), m2 = median3(r2), mc = median3(rc);
+
+    /* What a team step costs beyond its work: the same scene cut to 40 disks
+     * (the box narrowed with it), so a step is almost all barrier and
+     * crossings. overhead = t2 - t1 / 2 for the small bed; with it, the
+     * fastest two workers can be on this scene is t1 / (t1 / 2 + overhead),
+     * whatever the step's work is split into (a halo that saves crossings
+     * adds work in proportion). */
+    gf_scene small = *s;
+    small.count = 40;
+    small.width = s->width * 40.0 / s->count < 5.0 ? 5.0 : s->width * 40.0 / s->count;
+    void *buf3 = malloc(gf_dem_bytes(&small));
+    gf_dem *f;
+    if (buf3 && gf_dem_init(&f, &small, buf3, gf_dem_bytes(&small)) == GF_OK && gf_dem_place_lattice(f) == GF_OK) {
+        const long fsteps = 100000;
+        gf_dem_step(f, gf_scene_settle_steps(&small));
+        double o[REPS];
+        for (int rep = 0; rep < REPS; ++rep) {
+            double t0 = now();
+            gf_dem_step(f, fsteps);
+            double a = now() - t0;
+            t0 = now();
+            gf_dem_step_threads(f, fsteps, 2);
+            double b = now() - t0;
+            o[rep] = (b - a / 2) / fsteps;
+        }
+        double ov = median3(o), t1 = s->count / m1;
+        figure(name, "team_step_overhead_us", 1e6 * ov, "us");
+        figure(name, "step_us_threads1", 1e6 * t1, "us");
+        figure(name, "speedup_threads2_bound", t1 / (t1 / 2 + ov), "x");
+    }
+    free(buf3);
     figure(name, "particle_steps_per_s_threads1", m1, "1/s");
     figure(name, "particle_steps_per_s_threads2", m2, "1/s");
     figure(name, "particle_steps_per_s_two_instances", mc, "1/s");
