@@ -955,6 +955,123 @@ START_TEST(test_determinism)
 }
 END_TEST
 
+/* ---- the bed's collective motion (gf_mix_eddies) ------------------------ */
+
+#if GF_HAVE_NOISE
+/* A lattice of n = 100 x 80 tracers over [0, 50] x [0, 40] (cell centres). */
+static void eddy_lattice(float *x, float *y)
+{
+    for (int j = 0; j < 80; ++j)
+        for (int i = 0; i < 100; ++i) { x[j * 100 + i] = (i + 0.5f) * 0.5f; y[j * 100 + i] = (j + 0.5f) * 0.5f; }
+}
+
+START_TEST(test_eddies_mean_square)
+{
+    /* The box mean of dx^2 and of dy^2 is msd in expectation: over 300
+     * periods' draws of a lattice it is within 8 % (measured: 0.0394, with
+     * dx^2 0.0411 and dy^2 0.0377). dx and dy each carry half of it within 25 % (the box has
+     * 1.25 times more modes across than up). */
+    flow fl = make_flow(10, 8, 1, 50.0, 40.0, 1.0, at_rest, NULL);
+    fl.d.diffusivity = 0.01f;
+    init_flow(&fl);
+    enum { N = 100 * 80 };
+    float *x0 = malloc(N * sizeof(float)), *y0 = malloc(N * sizeof(float));
+    float *x = malloc(N * sizeof(float)), *y = malloc(N * sizeof(float));
+    eddy_lattice(x0, y0);
+    const gf_mix_eddy_desc e = { .msd = 0.04f, .length = 7.0f, .height = 40.0f, .seed = 5 };
+    double sx = 0.0, sy = 0.0;
+    for (uint64_t p = 0; p < 300; ++p) {
+        memcpy(x, x0, sizeof(float) * N); memcpy(y, y0, sizeof(float) * N);
+        ck_assert_int_eq(gf_mix_eddies(fl.m, x, y, N, &e, p), GF_OK);
+        for (int i = 0; i < N; ++i) {
+            sx += (double)(x[i] - x0[i]) * (x[i] - x0[i]);
+            sy += (double)(y[i] - y0[i]) * (y[i] - y0[i]);
+        }
+    }
+    sx /= 300.0 * N; sy /= 300.0 * N;
+    ck_assert_msg(fabs(0.5 * (sx + sy) / 0.04 - 1.0) < 0.08, "mean square %g per component, expected 0.04", 0.5 * (sx + sy));
+    ck_assert_msg(sx > 0.75 * 0.04 && sy > 0.75 * 0.04 && sx < 1.25 * 0.04 && sy < 1.25 * 0.04,
+                  "dx^2 %g, dy^2 %g: not near 0.04 each", sx, sy);
+    free(x0); free(y0); free(x); free(y);
+    drop_flow(&fl);
+}
+END_TEST
+
+START_TEST(test_eddies_keep_density)
+{
+    /* Divergence-free: 150 periods of displacements of rms 0.7 (as large as
+     * the grains' collective motion in a period at Gamma 2.5) keep a uniform
+     * lattice uniform: the total variation distance from uniform over
+     * 10 x 8 boxes stays below 0.05 (measured 0.010; independent draws of
+     * 8000 tracers would give about 0.04). The field with its y part's sign
+     * reversed (divergent) gives 0.48. A tracer on a wall or the floor stays
+     * on it. */
+    flow fl = make_flow(10, 8, 1, 50.0, 40.0, 1.0, at_rest, NULL);
+    fl.d.diffusivity = 0.01f;
+    init_flow(&fl);
+    enum { N = 100 * 80 };
+    float *x = malloc(N * sizeof(float)), *y = malloc(N * sizeof(float));
+    eddy_lattice(x, y);
+    x[0] = 0.0f; y[1] = 0.0f; x[2] = 50.0f;
+    const gf_mix_eddy_desc e = { .msd = 0.25f, .length = 7.0f, .height = 40.0f, .seed = 11 };
+    for (uint64_t p = 0; p < 150; ++p) ck_assert_int_eq(gf_mix_eddies(fl.m, x, y, N, &e, p), GF_OK);
+    int cnt[80] = { 0 };
+    for (int i = 0; i < N; ++i) {
+        int a = (int)(x[i] / 5.0f), b = (int)(y[i] / 5.0f);
+        a = a > 9 ? 9 : a; b = b > 7 ? 7 : b;
+        cnt[b * 10 + a]++;
+    }
+    double d = 0.0;
+    for (int c = 0; c < 80; ++c) d += fabs((double)cnt[c] / N - 1.0 / 80);
+    ck_assert_msg(0.5 * d < 0.05, "distance from uniform %g after 150 periods", 0.5 * d);
+    ck_assert_msg(x[0] == 0.0f && y[1] == 0.0f && x[2] == 50.0f, "off the wall: %g, %g, %g", x[0], y[1], x[2]);
+    free(x); free(y);
+    drop_flow(&fl);
+}
+END_TEST
+
+START_TEST(test_eddies_draw)
+{
+    /* The draw depends on (seed, period) only: the tracers in two parts
+     * get the same bits as all at once; another period, another field;
+     * msd 0 moves nothing; above the height nothing moves. Bad settings
+     * are refused with nothing moved. */
+    flow fl = make_flow(10, 8, 1, 50.0, 40.0, 1.0, at_rest, NULL);
+    fl.d.diffusivity = 0.01f;
+    init_flow(&fl);
+    enum { N = 100 * 80 };
+    float *x = malloc(N * sizeof(float)), *y = malloc(N * sizeof(float));
+    float *a = malloc(N * sizeof(float)), *b = malloc(N * sizeof(float));
+    eddy_lattice(x, y);
+    memcpy(a, x, sizeof(float) * N); memcpy(b, y, sizeof(float) * N);
+    gf_mix_eddy_desc e = { .msd = 0.25f, .length = 7.0f, .height = 30.0f, .seed = 3 };
+    ck_assert_int_eq(gf_mix_eddies(fl.m, x, y, N, &e, 7), GF_OK);
+    ck_assert_int_eq(gf_mix_eddies(fl.m, a, b, 1000, &e, 7), GF_OK);
+    ck_assert_int_eq(gf_mix_eddies(fl.m, a + 1000, b + 1000, N - 1000, &e, 7), GF_OK);
+    ck_assert(!memcmp(x, a, sizeof(float) * N) && !memcmp(y, b, sizeof(float) * N));
+    for (int i = 0; i < N; ++i)
+        if ((i / 100 + 0.5f) * 0.5f >= 30.0f) ck_assert(y[i] == (i / 100 + 0.5f) * 0.5f && x[i] == (i % 100 + 0.5f) * 0.5f);
+    ck_assert_int_eq(gf_mix_eddies(fl.m, a, b, N, &e, 8), GF_OK);
+    ck_assert(memcmp(x, a, sizeof(float) * N));
+    memcpy(a, x, sizeof(float) * N); memcpy(b, y, sizeof(float) * N);
+    e.msd = 0.0f;
+    ck_assert_int_eq(gf_mix_eddies(fl.m, x, y, N, &e, 9), GF_OK);
+    ck_assert(!memcmp(x, a, sizeof(float) * N) && !memcmp(y, b, sizeof(float) * N));
+    const gf_mix_eddy_desc bad[] = { { -1.0f, 7.0f, 30.0f, 1 }, { 0.1f, 0.0f, 30.0f, 1 }, { 0.1f, 7.0f, 0.0f, 1 },
+                                     { NAN, 7.0f, 30.0f, 1 }, { 0.1f, INFINITY, 30.0f, 1 } };
+    const gf_status want[] = { GF_ERR_ARG, GF_ERR_ARG, GF_ERR_ARG, GF_ERR_NANINF, GF_ERR_NANINF };
+    for (int k = 0; k < 5; ++k) ck_assert_int_eq(gf_mix_eddies(fl.m, x, y, N, &bad[k], 1), want[k]);
+    ck_assert_int_eq(gf_mix_eddies(fl.m, x, y, N, NULL, 1), GF_ERR_ARG);
+    x[5] = NAN;
+    e.msd = 0.25f;
+    ck_assert_int_eq(gf_mix_eddies(fl.m, x, y, N, &e, 1), GF_ERR_NANINF);
+    ck_assert(!memcmp(y, b, sizeof(float) * N));
+    free(x); free(y); free(a); free(b);
+    drop_flow(&fl);
+}
+END_TEST
+#endif
+
 static Suite *mix_suite(void)
 {
     Suite *su = suite_create("mix");
@@ -981,6 +1098,11 @@ static Suite *mix_suite(void)
     tcase_add_test(misc, test_dispersion_less_the_flow);
     tcase_add_test(misc, test_bad_input);
     tcase_add_test(misc, test_frame_phase_centres);
+#if GF_HAVE_NOISE
+    tcase_add_test(misc, test_eddies_mean_square);
+    tcase_add_test(misc, test_eddies_keep_density);
+    tcase_add_test(misc, test_eddies_draw);
+#endif
     TCase *det = tcase_create("determinism");
     tcase_add_test(det, test_determinism);
     tcase_set_timeout(det, 60);

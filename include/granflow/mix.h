@@ -263,6 +263,37 @@ typedef struct gf_mix_advect_desc {
  *  non-finite position, GF_ERR_ARG for n < 0, steps < 1, periods < 0. */
 gf_status gf_mix_advect(gf_mixer *m, float *x, float *y, int n, const gf_mix_advect_desc *a);
 
+/** The bed's collective motion (gf_mix_eddies): a grain run's residual
+ *  displacements about its mean cycle map are large-scale (correlated over
+ *  about 7 grain diameters at vshake-2000) and, apart from the bounded
+ *  sloshing, grow like a random walk; the phase-averaged flow and the
+ *  neighbours' relative dispersion both leave them out. A period's
+ *  collective motion is modelled as a random divergence-free displacement
+ *  d = (dpsi/dy, -dpsi/dx) with psi a sum of modes
+ *  b_mn sin(m pi x / W) sin(n pi y / H) on the container's width W and the
+ *  bed's height H (no displacement through the walls, the floor or the
+ *  height H), b_mn Gaussian with variance proportional to
+ *  exp(-k^2 length^2 / 2) / k^2 (a Gaussian spectrum of the displacement),
+ *  m, n = 1 .. GF_MIX_EDDY_MODES at most (modes to k length = 4), scaled so
+ *  that the mean square displacement per component over the box is msd. */
+typedef struct gf_mix_eddy_desc {
+    float msd;        /**< mean square displacement per component a period, >= 0 (0: none; the only value a
+                           build without noise accepts) */
+    float length;     /**< correlation length of the displacement, > 0 */
+    float height;     /**< H: the bed's top, > 0 (tracers above it are not moved) */
+    uint64_t seed;    /**< with the period, the draw: the same (seed, period) gives the same displacement */
+} gf_mix_eddy_desc;
+
+/** Most modes along each axis. */
+#define GF_MIX_EDDY_MODES 16
+
+/** One period's collective displacement of n tracers: the draw of period
+ *  @p period of e->seed, whatever the tracers are split into. Positions
+ *  stay in the container (reflected as gf_mix_advect does). GF_ERR_ARG for
+ *  a setting out of range (e->msd > 0 in a build without noise), GF_ERR_NANINF for
+ *  a non-finite setting or position (nothing moved). */
+gf_status gf_mix_eddies(const gf_mixer *m, float *x, float *y, int n, const gf_mix_eddy_desc *e, uint64_t period);
+
 /** Which steps of one period gf_mix_advect_steps() takes. */
 typedef struct gf_mix_steps_desc {
     double t0;        /**< start of the period */

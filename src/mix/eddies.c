@@ -1,0 +1,105 @@
+/*
+ * The bed's collective motion: a random divergence-free displacement a
+ * period (gf_mix_eddies, see mix.h).
+ */
+#include "mix_internal.h"
+
+#if GF_HAVE_NOISE
+/* A standard normal draw (Marsaglia's polar method, the second value dropped). */
+static float normal(gf_rng *r)
+{
+    float u, v, s;
+    do {
+        uint64_t z = gf_rng_next(r);
+        u = (float)(int32_t)((uint32_t)(z >> 40) - 0x800000u) * 0x1.0p-23f;
+        v = (float)(int32_t)((uint32_t)((z >> 16) & 0xFFFFFFu) - 0x800000u) * 0x1.0p-23f;
+        s = u * u + v * v;
+    } while (s >= 1.0f || s == 0.0f);
+    return u * sqrtf(-2.0f * logf(s) / s);
+}
+
+/* Modes along a side of extent L: those with k length <= 4, at least one. */
+static int modes(float L, float length)
+{
+    const float k = 4.0f * L / (3.14159265f * length);
+    return k >= (float)GF_MIX_EDDY_MODES ? GF_MIX_EDDY_MODES : (int)k + 1;
+}
+/* The field of a period's draw at (x, y). */
+typedef struct eddy_field { int M, N; float W, H; const float *b; } eddy_field;
+static void eddy_at(const eddy_field *f, float x, float y, float *dx, float *dy)
+{
+    const float pi = 3.14159265f;
+    float sx[GF_MIX_EDDY_MODES], cx[GF_MIX_EDDY_MODES], sy[GF_MIX_EDDY_MODES], cy[GF_MIX_EDDY_MODES];
+    /* sin and cos of the multiples by the angle-addition recurrence */
+    const float ax = pi * x / f->W, ay = pi * y / f->H;
+    const float s1x = sinf(ax), c1x = cosf(ax), s1y = sinf(ay), c1y = cosf(ay);
+    sx[0] = s1x; cx[0] = c1x; sy[0] = s1y; cy[0] = c1y;
+    for (int i = 1; i < f->M; ++i) { sx[i] = sx[i - 1] * c1x + cx[i - 1] * s1x; cx[i] = cx[i - 1] * c1x - sx[i - 1] * s1x; }
+    for (int j = 1; j < f->N; ++j) { sy[j] = sy[j - 1] * c1y + cy[j - 1] * s1y; cy[j] = cy[j - 1] * c1y - sy[j - 1] * s1y; }
+    float ox = 0.0f, oy = 0.0f;
+    for (int i = 0; i < f->M; ++i) {
+        const float *bi = f->b + i * GF_MIX_EDDY_MODES;
+        float ux = 0.0f, uy = 0.0f;
+        for (int j = 0; j < f->N; ++j) {
+            ux += bi[j] * ((float)(j + 1) * pi / f->H) * cy[j];
+            uy += bi[j] * sy[j];
+        }
+        ox += sx[i] * ux;
+        oy -= ((float)(i + 1) * pi / f->W) * cx[i] * uy;
+    }
+    *dx = ox;
+    *dy = oy;
+}
+#endif
+
+gf_status gf_mix_eddies(const gf_mixer *m, float *x, float *y, int n, const gf_mix_eddy_desc *e, uint64_t period)
+{
+    if (!e) return GF_ERR_ARG;
+    gf_status st = check_points(m, x, y, n);
+    if (st != GF_OK) return st;
+    if (!isfinite(e->msd) || !isfinite(e->length) || !isfinite(e->height)) return GF_ERR_NANINF;
+    if (e->msd < 0.0f || !(e->length > 0.0f) || !(e->height > 0.0f)) return GF_ERR_ARG;
+    if (e->msd == 0.0f) return GF_OK;
+#if GF_HAVE_NOISE
+    const float W = m->width, H = e->height < m->height ? e->height : m->height, pi = 3.14159265f;
+    const int M = modes(W, e->length), N = modes(H, e->length);
+    /* psi's amplitudes: variance exp(-k^2 l^2 / 2) / k^2, then one factor
+     * so that the box mean of dx^2 + dy^2 (a quarter of k^2 b^2 a mode) is 2 msd */
+    float b[GF_MIX_EDDY_MODES][GF_MIX_EDDY_MODES];
+    gf_rng r = gf_rng_seed(e->seed ^ (period * 0xD1B54A32D192ED03ull + 0x8CB92BA72F3D8DD7ull));
+    double tot = 0.0;
+    for (int i = 0; i < M; ++i)
+        for (int j = 0; j < N; ++j) {
+            const float km = (float)(i + 1) * pi / W, kn = (float)(j + 1) * pi / H, k2 = km * km + kn * kn;
+            const float a2 = expf(-0.5f * k2 * e->length * e->length) / k2;
+            b[i][j] = sqrtf(a2) * normal(&r);
+            tot += 0.25 * (double)k2 * (double)a2;
+        }
+    const float f = (float)sqrt(2.0 * (double)e->msd / tot);
+    for (int i = 0; i < M; ++i)
+        for (int j = 0; j < N; ++j) b[i][j] *= f;
+    /* the displacement is the flow of the steady field d over a unit time,
+     * by midpoint steps of at most a tenth of the length each, so that it
+     * keeps areas (a single jump x + d(x) has the Jacobian 1 + det grad d) */
+    const int K = (int)ceilf(10.0f * sqrtf(2.0f * e->msd) / e->length) + 1;
+    const float h = 1.0f / (float)K;
+    const eddy_field fd = { M, N, W, H, &b[0][0] };
+    for (int p = 0; p < n; ++p) {
+        if (y[p] >= H) continue;
+        float px = x[p], py = y[p];
+        for (int k = 0; k < K; ++k) {
+            float ux, uy, vx, vy;
+            eddy_at(&fd, px, py, &ux, &uy);
+            eddy_at(&fd, px + 0.5f * h * ux, py + 0.5f * h * uy, &vx, &vy);
+            px += h * vx;
+            py += h * vy;
+        }
+        x[p] = keep_in(px, W);
+        y[p] = keep_in(py, m->height);
+    }
+    return GF_OK;
+#else
+    (void)period;
+    return GF_ERR_ARG;
+#endif
+}
