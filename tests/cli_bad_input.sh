@@ -463,6 +463,45 @@ then
 else
     bad "a model on coarser cells mixes with the grains' dispersion" "$(cat "$T/coarse.err")"
 fi
+# the bed's collective motion: a run of 9 cycles or more has the single grains' spread at lags 2 and 8;
+# mix gives the tracers F times its growth beyond their own (0 when theirs is larger), and a file of
+# version 3 (no single grains) mixes without it, or is refused when --collective asks for it
+if "$GF" run "$SMOKE" --quiet --set run.settle_time=1 --set run.cycles=10 --out "$T/coll" >/dev/null 2>"$T/coll.err" &&
+    grep -q '^# granflow dispersion 4' "$T/coll/dispersion.csv" && grep -q '^8,2,' "$T/coll/dispersion.csv" &&
+    "$GF" mix "$T/coll" --cycles 3 --tracers 500 --ftle-periods 2 --poincare-periods 2 --out "$T/coll-m" --quiet \
+        >/dev/null 2>>"$T/coll.err" &&
+    "$GF" mix "$T/coll" --collective 3 --collective-length 2 --cycles 3 --tracers 500 --ftle-periods 2 \
+        --poincare-periods 2 --out "$T/coll-m3" --quiet >/dev/null 2>>"$T/coll.err" &&
+    python3 - "$T/coll-m/summary.json" "$T/coll-m3/summary.json" >>"$T/coll.err" 2>&1 <<'PY'
+import json, sys
+for path, f, l in ((sys.argv[1], 0.25, 7.0), (sys.argv[2], 3.0, 2.0)):
+    c = json.load(open(path))["collective"]
+    assert c["factor"] == f and abs(c["length"] - l) < 1e-6 and c["grains_growth"] > 0 and c["height"] > 0, c
+    want = f * max(0.0, c["grains_growth"] - c["tracers_growth"])
+    assert abs(c["msd"] - want) <= 1e-4 * max(want, 1e-3), (c, want)
+PY
+then
+    ok "a run of 10 cycles gives the collective spread; mix's eddies are F times its growth beyond the tracers'"
+else
+    bad "a run of 10 cycles gives the collective spread" "$(cat "$T/coll.err")"
+fi
+rm -rf "$T/coll3"; mkdir -p "$T/coll3"
+cp "$T/coll/fields.gff" "$T/coll3/"
+sed '1s/dispersion 4/dispersion 3/' "$T/coll/dispersion.csv" | awk -F, '$2 != 2 || NR <= 3' >"$T/coll3/dispersion.csv"
+if "$GF" mix "$T/coll3" --cycles 2 --tracers 500 --ftle-periods 2 --poincare-periods 1 --out "$T/coll3-m" --quiet \
+        >/dev/null 2>"$T/coll.err" && grep -q '"collective": { "factor": 0,' "$T/coll3-m/summary.json"; then
+    ok "a dispersion of version 3 (no single grains) mixes without the collective motion"
+else
+    bad "a dispersion of version 3 mixes without the collective motion" "$(cat "$T/coll.err")"
+fi
+expect_fail "mix --collective with a dispersion of version 3" "needs the single grains' sums of dispersion.csv" \
+    "accepted: --collective 0" -- mix "$T/coll3" --collective 0.5 --out "$T/coll3/m"
+sed '1s/dispersion 4/dispersion 3/' "$T/coll/dispersion.csv" >"$T/coll3/dispersion.csv"
+expect_fail "a dispersion of version 3 with single grains' rows" "$T/coll3/dispersion.csv:" \
+    "half (0 or 1 in a file of version 3)" -- mix "$T/coll3" --out "$T/coll3/m"
+expect_fail "mix with a negative collective factor" "--collective" -- mix "$T/coll" --collective -1
+expect_fail "mix with a collective length of 0" "--collective-length" -- mix "$T/coll" --collective-length 0
+[ ! -e "$T/coll3/m" ] && ok "a refused collective setting writes nothing" || bad "a refused collective setting writes nothing"
 expect_fail "mix with a dispersion lag it does not measure" "--dispersion-lag 3" "accepted: auto, 1, 2, 4 or 8" -- \
     mix "$T/disp" --dispersion-lag 3
 [ ! -e "$T/disp-bad/m" ] && ok "a refused dispersion writes nothing" || bad "a refused dispersion writes nothing"

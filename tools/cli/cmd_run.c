@@ -241,7 +241,7 @@ static int on_checkpoint(void *ctx, const gf_dem *dem, long done, long samples)
         const dispersion *d = &c->pm->disp;
         const size_t cells = (size_t)d->nx * d->ny * GF_MIX_DISP_SUMS;
         const size_t db2 = 2 * sizeof(int64_t) + 16 * sizeof(float) * n + 8 * sizeof(int) * n +
-                           2 * DISP_LAGS * sizeof(double) * cells;
+                           DISP_KINDS * DISP_LAGS * sizeof(double) * cells;
         dsp = malloc(db2);
         if (!dsp) { snprintf(err, sizeof err, "%s: out of memory", c->path); goto out; }
         const int64_t dc[2] = { d->cycles, c->pm->have };
@@ -251,7 +251,7 @@ static int on_checkpoint(void *ctx, const gf_dem *dem, long done, long samples)
         memcpy(q, c->pm->hy, 8 * sizeof(float) * n); q += 8 * sizeof(float) * n;
         memcpy(q, c->pm->nnh, 8 * sizeof(int) * n); q += 8 * sizeof(int) * n;
         for (int l = 0; l < DISP_LAGS; ++l)
-            for (int h = 0; h < 2; ++h) { memcpy(q, d->sums[l][h], sizeof(double) * cells); q += sizeof(double) * cells; }
+            for (int h = 0; h < DISP_KINDS; ++h) { memcpy(q, d->sums[l][h], sizeof(double) * cells); q += sizeof(double) * cells; }
         parts[np++] = (ck_part){ "dispersion", dsp, db2 };
     }
     if (c->taps->n) parts[np++] = (ck_part){ "taps", c->taps->phi, sizeof(double) * (size_t)c->taps->n };
@@ -359,7 +359,11 @@ static int resume_from(const char *path, const run_ckpt *c, gf_dem *dem, fields_
         p = ckfile_find(&f, "dispersion", &b);
         if (p) {
             int64_t dc[2];
-            if (b != sizeof dc + 16 * sizeof(float) * n + 8 * sizeof(int) * n + 2 * DISP_LAGS * sizeof(double) * cells) {
+            /* a checkpoint of a build before the single grains holds two kinds (they start at none) */
+            const size_t head = sizeof dc + 16 * sizeof(float) * n + 8 * sizeof(int) * n;
+            const int kinds = b == head + DISP_KINDS * DISP_LAGS * sizeof(double) * cells ? DISP_KINDS
+                            : b == head + 2 * DISP_LAGS * sizeof(double) * cells ? 2 : 0;
+            if (!kinds) {
                 what = "a dispersion part of the wrong size";
                 goto bad;
             }
@@ -371,7 +375,7 @@ static int resume_from(const char *path, const run_ckpt *c, gf_dem *dem, fields_
             for (size_t q = 0; q < 8 * n; ++q)
                 if (pm->nnh[q] < 0 || pm->nnh[q] >= (int)n) { what = "a dispersion part with bad neighbours"; goto bad; }
             for (int l = 0; l < DISP_LAGS; ++l)
-                for (int h = 0; h < 2; ++h) { memcpy(d->sums[l][h], p, sizeof(double) * cells); p += sizeof(double) * cells; }
+                for (int h = 0; h < kinds; ++h) { memcpy(d->sums[l][h], p, sizeof(double) * cells); p += sizeof(double) * cells; }
             d->cycles = (long)dc[0];
             pm->have = (long)dc[1];
         }

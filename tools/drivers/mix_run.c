@@ -80,6 +80,15 @@ const gf_opt MIX_OPTS[] = {
       .accepted = "conservative (divergence-free in every cell) or bilinear (smoother, second order)" },
     { .name = "--no-project", .type = GF_FLAG, .key = MIX_NO_PROJECT,
       .help = "keeps the flow's mean divergence (no projection onto a divergence-free flow)" },
+    { .name = "--collective", .type = GF_NUM, .metavar = "F", .key = MIX_COLLECTIVE, .lo = 0.0, .hi = 100.0,
+      .help = "the bed's collective motion, a random divergence-free displacement each period (gf_mix_eddies) whose "
+              "mean square is F times the grains' spread about their start cells' mean beyond the tracers' own "
+              "(its growth from 2 to 8 periods; the single grains' sums of dispersion.csv); 0: none",
+      .def = "0.25 when the dispersion has the single grains' sums (fitted at vshake Gamma 2 and 2.5, see "
+             "bench/results/mixing_validation), else 0" },
+    { .name = "--collective-length", .type = GF_NUM, .metavar = "L", .key = MIX_COLLECTIVE_LEN, .lo = 0.1, .hi = 1e4,
+      .help = "the collective motion's correlation length, in mean grain diameters", .def = "7 (measured at vshake "
+              "Gamma 2.5)" },
     { .name = NULL }
 };
 
@@ -96,6 +105,8 @@ void mix_opts_default(mix_opts *o)
     o->dpool = 2;
     o->dlag = 4;   /* auto (0) fits the first cycles and fails beyond them: see bench/results/mixing_validation */
     o->flow_pairs = 4000;
+    o->collective = -1.0;
+    o->collective_len = 7.0;
 }
 
 int mix_set_option(mix_opts *o, const gf_arg *a)
@@ -115,6 +126,8 @@ int mix_set_option(mix_opts *o, const gf_arg *a)
     case MIX_DPOOL: o->dpool = a->l; return 0;
     case MIX_FLOW_PAIRS: o->flow_pairs = a->l; return 0;
     case MIX_NO_PROJECT: o->no_project = 1; return 0;
+    case MIX_COLLECTIVE: o->collective = a->d; return 0;
+    case MIX_COLLECTIVE_LEN: o->collective_len = a->d; return 0;
     case MIX_DLAG: {
         if (!strcmp(v, "auto")) { o->dlag = 0; return 0; }
         char *end;
@@ -204,10 +217,70 @@ static void beside_source(const char *src, const char *name, char *out, size_t n
  * left to the default; their grid must be that of the fields. 0, or -1
  * with err (--diffusivity measured without a file, a bad file, another
  * grid). */
-static int dispersion_for(const char *src, const mix_opts *o, const fields_file *ff, dispersion *d, char *err,
-                          size_t errlen)
+/* The grains' collective spread (kind DISP_SINGLE of dispersion.csv): the
+ * mean square spread per component of each grain's displacement about the
+ * mean of its start block (blocks of about two mean diameters), at lags 2
+ * and 8 periods; its growth a period between them leaves out the bounded
+ * part (the bed's sloshing, the flight's height from cycle to cycle). */
+typedef struct collective_src {
+    int have;                 /* the single grains' sums are there */
+    double growth;            /* (spread(8) - spread(2)) / 6 */
+    int nx, ny, pool;
+    double cx, cy;
+} collective_src;
+
+static void collective_of(const dispersion *d, const fields_file *ff, collective_src *c)
+{
+    memset(c, 0, sizeof *c);
+    const double dmean = 0.5 * (ff->sf.s.diameter_min + ff->sf.s.diameter_max);
+    c->nx = d->nx; c->ny = d->ny; c->cx = d->cx; c->cy = d->cy;
+    c->pool = (int)lround(2.0 * dmean / d->cx);
+    if (c->pool < 1) c->pool = 1;
+    double n2, n8;
+    const double s2 = dispersion_spread(d, 1, DISP_SINGLE, c->pool, &n2), s8 = dispersion_spread(d, 3, DISP_SINGLE, c->pool, &n8);
+    c->have = n2 > 0.0 && n8 > 0.0;
+    c->growth = c->have ? (s8 - s2) / 6.0 : 0.0;
+}
+
+/* The tracers' own collective spread growth, measured as the grains' is:
+ * NT tracers seeded over the bed, moved through m (with the noise) for
+ * CYC periods, their displacements over 2 and 8 periods summed on the
+ * grains' cells. -1 out of memory. */
+enum { COLL_TRACERS = 4000, COLL_CYCLES = 40 };
+static double collective_tracers(gf_mixer *m, const flow_data *fd, const collective_src *c, int steps, int noise)
+{
+    dispersion t;
+    if (dispersion_new(&t, c->nx, c->ny, c->cx, c->cy, fd->d.period)) return -1.0;
+    float *h = malloc(sizeof(float) * 2 * COLL_TRACERS * 9);
+    if (!h) { dispersion_free(&t); return -1.0; }
+    float *x = h, *y = h + COLL_TRACERS;   /* row r (2 NT floats) holds period r mod 9 */
+    gf_mix_seed(m, x, y, COLL_TRACERS);
+    for (int p = 1; p <= COLL_CYCLES; ++p) {
+        float *px = h + (size_t)2 * COLL_TRACERS * ((p - 1) % 9), *qx = h + (size_t)2 * COLL_TRACERS * (p % 9);
+        memcpy(qx, px, sizeof(float) * 2 * COLL_TRACERS);
+        gf_mix_advect(m, qx, qx + COLL_TRACERS, COLL_TRACERS, &(gf_mix_advect_desc){ .t0 = (double)(p - 1) *
+                fd->d.period, .periods = 1, .steps = steps, .noise = noise });
+        const int lags[2] = { 2, 8 }, li[2] = { 1, 3 };
+        for (int q = 0; q < 2; ++q) {
+            if (p < lags[q]) continue;
+            const float *ox = h + (size_t)2 * COLL_TRACERS * ((p - lags[q]) % 9);
+            gf_mix_dispersion_add(&(gf_mix_moves_desc){ .nx = c->nx, .ny = c->ny, .cx = (float)c->cx,
+                    .cy = (float)c->cy, .x0 = ox, .y0 = ox + COLL_TRACERS, .x1 = qx, .y1 = qx + COLL_TRACERS,
+                    .n = COLL_TRACERS }, t.sums[li[q]][DISP_SINGLE]);
+        }
+    }
+    const double g = (dispersion_spread(&t, 3, DISP_SINGLE, c->pool, NULL) -
+                      dispersion_spread(&t, 1, DISP_SINGLE, c->pool, NULL)) / 6.0;
+    free(h);
+    dispersion_free(&t);
+    return g;
+}
+
+static int dispersion_for(const char *src, const mix_opts *o, const fields_file *ff, dispersion *d,
+                          collective_src *coll, char *err, size_t errlen)
 {
     memset(d, 0, sizeof *d);
+    if (coll) memset(coll, 0, sizeof *coll);
     if (o->measured == 0 && !o->dispersion) return 0;
     char path[1200];
     const char *a = o->dispersion ? o->dispersion : src;
@@ -225,6 +298,7 @@ static int dispersion_for(const char *src, const mix_opts *o, const fields_file 
         return -1;
     }
     if (rc) { snprintf(err, errlen, "%s", e2); return -1; }
+    if (coll) collective_of(d, ff, coll);   /* on the grains' own cells, before any regrid */
     const gf_fields_dims k = gf_fields_get_dims(ff->f);
     const double per = gf_scene_cycle_time(&ff->sf.s);
     /* fields on other cells of the same container (a continuum model's
@@ -431,11 +505,13 @@ static gf_mixer *mixer_new(const flow_data *fd, const char *path, void **buf, ch
 
 /* Cycle c of the tracers: c = 0 measures the start, c > 0 first advances
  * one period; Lacey and segregation of the left/right and top/bottom halves. */
-static void tracer_cycle(gf_mixer *m, const flow_data *fd, float *x, float *y, int n, long c, int steps, int noise,
-                         const uint8_t *clr, const uint8_t *ctb, double *l1, double *s1, double *l2, double *s2)
+static void tracer_cycle(gf_mixer *m, const flow_data *fd, const mix_opts *o, float *x, float *y, int n, long c,
+                         int steps, int noise, const uint8_t *clr, const uint8_t *ctb, double *l1, double *s1,
+                         double *l2, double *s2)
 {
     if (c > 0) gf_mix_advect(m, x, y, n, &(gf_mix_advect_desc){ .t0 = (double)(c - 1) * fd->d.period, .periods = 1,
             .steps = steps, .noise = noise });
+    if (c > 0 && o->eddy.msd > 0.0f) gf_mix_eddies(m, x, y, n, &o->eddy, (uint64_t)(c - 1));
     gf_mix_indices(m, x, y, clr, n, l1, s1);
     gf_mix_indices(m, x, y, ctb, n, l2, s2);
 }
@@ -463,7 +539,7 @@ static int curve_with(const fields_file *ff, const mix_opts *o, const double *ds
     gf_mix_colour_halves(m, x, y, n, 1, ctb);
     for (long c = 0; c <= o->cycles; ++c) {
         double s1, s2;
-        tracer_cycle(m, &fd, x, y, n, c, steps, fd.d.diffusivity > 0.0f, clr, ctb, &curve[2 * c], &s1,
+        tracer_cycle(m, &fd, o, x, y, n, c, steps, fd.d.diffusivity > 0.0f, clr, ctb, &curve[2 * c], &s1,
                      &curve[2 * c + 1], &s2);
     }
     if (steps_used) *steps_used = steps;
@@ -1112,7 +1188,8 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     truth tr;
     truth_read(src, &tr);
     dispersion dsp;
-    if (dispersion_for(src, o, &ff, &dsp, err, errlen)) { free(tr.l); fields_file_free(&ff); return -1; }
+    collective_src csrc;
+    if (dispersion_for(src, o, &ff, &dsp, &csrc, err, errlen)) { free(tr.l); fields_file_free(&ff); return -1; }
     double *dtot = NULL;
     int dlag_used = 0, dlag_idx = 0, lag_chosen = 0;   /* lag_chosen: the cycles auto chose the lag over */
     double r_lag_rms[DISP_LAGS][2];
@@ -1163,6 +1240,29 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     memcpy(snap, x, sizeof(float) * n);
     memcpy(snap + n, y, sizeof(float) * n);
     r->density_dev[0] = density_deviation(&fd, x, y, n);
+    /* the bed's collective motion: F times the grains' spread growth beyond
+     * the tracers' own (measured first, the same way), as eddies each period */
+    r->coll_factor = o->collective >= 0.0 ? o->collective : csrc.have ? 0.25 : 0.0;
+    if (r->coll_factor > 0.0 && !csrc.have) {
+        snprintf(err, errlen, "%s: --collective needs the single grains' sums of dispersion.csv (granflow run of "
+                 "this version writes them: a first line '# granflow dispersion 4'); accepted: --collective 0, or "
+                 "--dispersion RUN of such a run", path);
+        goto done;
+    }
+    if (r->coll_factor > 0.0) {
+        const double tg = collective_tracers(m, &fd, &csrc, steps, noise);
+        if (tg < -0.5) { snprintf(err, errlen, "out of memory"); goto done; }
+        r->coll_grains = csrc.growth;
+        r->coll_tracers = tg;
+        const double ex = csrc.growth - tg;
+        float top = 0.0f;
+        for (int i = 0; i < fd.d.nx * fd.d.ny; ++i)
+            if (fd.phi_avg[i] >= 0.3 && (float)((i / fd.d.nx) + 1) * fd.d.cy > top) top = (float)((i / fd.d.nx) + 1) * fd.d.cy;
+        ou.eddy = (gf_mix_eddy_desc){ .msd = (float)(r->coll_factor * (ex > 0.0 ? ex : 0.0)),
+                                      .length = (float)(o->collective_len * fd.dmean), .height = top > 0.0f ? top : 1.0f,
+                                      .seed = (uint64_t)o->seed ^ 0x5851F42D4C957F2Dull };
+        r->coll = ou.eddy;
+    }
 
     if (file_mkdirs(out, err, errlen)) goto done;
     snprintf(path, sizeof path, "%s/mixing.csv", out);
@@ -1174,7 +1274,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     for (long c = 0; c <= o->cycles; ++c) {
         double l1, s1, l2, s2;
         if (c < o->cycles) mix_progress(o, ff.sf.s.name, "tracers, cycle", c, o->cycles, t_start, &shown);
-        tracer_cycle(m, &fd, x, y, n, c, steps, noise, clr, ctb, &l1, &s1, &l2, &s2);
+        tracer_cycle(m, &fd, &ou, x, y, n, c, steps, noise, clr, ctb, &l1, &s1, &l2, &s2);
         if (c == 1) { memcpy(snap + 2 * (size_t)n, x, sizeof(float) * n); memcpy(snap + 3 * (size_t)n, y, sizeof(float) * n); }
         if (r->cyc_lr < 0 && l1 >= 0.9) r->cyc_lr = (int)c;
         if (r->cyc_tb < 0 && l2 >= 0.9) r->cyc_tb = (int)c;
@@ -1278,6 +1378,9 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     fprintf(js, "  \"lacey_end_left_right\": %.6f,\n  \"lacey_end_top_bottom\": %.6f,\n", r->lacey_lr, r->lacey_tb);
     fprintf(js, "  \"field_cycles\": %ld,\n", r->field_cycles);
     json_uncertainty(js, r);
+    fprintf(js, "  \"collective\": { \"factor\": %.4g, \"grains_growth\": %.5g, \"tracers_growth\": %.5g, "
+            "\"msd\": %.5g, \"length\": %.4g, \"height\": %.4g },\n", r->coll_factor, r->coll_grains, r->coll_tracers,
+            r->coll.msd, r->coll.length, r->coll.height);
     fprintf(js, "  \"unmixed_fraction\": %.6f,\n  \"unmixed_method\": \"mass fraction of bed cells whose FTLE over "
             "ftle_periods is below 2 ln(K) / K per period\",\n", r->unmixed);
     fprintf(js, "  \"ftle_periods\": %d,\n  \"ftle_threshold\": %.6g,\n  \"ftle_mean\": %.6g,\n  \"ftle_seeds\": %d,\n",

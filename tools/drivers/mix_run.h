@@ -3,6 +3,7 @@
 #define GF_TOOLS_MIX_RUN_H
 #include <stddef.h>
 #include "args.h"
+#include "granflow/granflow.h"
 
 typedef struct mix_opts {
     long cycles;          /* periods the tracers are followed */
@@ -22,6 +23,9 @@ typedef struct mix_opts {
     long flow_pairs;      /* tracer pairs that measure the mean flow's own part of the grains' dispersion
                              (--dispersion-flow-pairs; 0: none taken off) */
     double pair_r2;       /* not an option: the grains' pairs' mean square distance, from the dispersion */
+    double collective;    /* --collective F: the factor on the grains' collective spread (-1: the default) */
+    double collective_len;   /* --collective-length: its correlation length in mean diameters */
+    gf_mix_eddy_desc eddy;   /* not an option: the collective motion the tracers are given (msd 0: none) */
     double sample_cell;   /* side of the index's sample cells, in grid cells' x edge (0: 2.5 mean diameters) */
     double rho_min;       /* solid fraction below which a cell is empty */
     int average;          /* the cycle-averaged flow instead of the phase frames */
@@ -52,6 +56,10 @@ typedef struct mix_result {
     int noisy;            /* 1: the spread exceeds 0.05 in Lacey or 20 % in cycles */
     int departs;          /* 1: the tracers depart from the run's own grains by more than 0.05 rms (4+ cycles) */
     double need_cycles;   /* particle cycles that would bring it within (0: enough) */
+    /* the collective motion (--collective): the grains' and the tracers' spread about their start blocks'
+     * mean, its growth a period from lag 2 to 8 (per component), the factor and what the tracers got */
+    double coll_grains, coll_tracers, coll_factor;
+    gf_mix_eddy_desc coll;
 } mix_result;
 
 void mix_opts_default(mix_opts *o);
@@ -60,7 +68,7 @@ void mix_opts_default(mix_opts *o);
 enum {
     MIX_KEY_FIRST = 1000, MIX_CYCLES = MIX_KEY_FIRST, MIX_TRACERS, MIX_DIFFUSIVITY, MIX_DISPERSION, MIX_DPOOL,
     MIX_DLAG, MIX_FLOW_PAIRS, MIX_FLOW, MIX_STEPS, MIX_SAMPLE_CELL, MIX_RHO_MIN, MIX_BANDS, MIX_FTLE, MIX_POINCARE,
-    MIX_SEED, MIX_INTERP, MIX_NO_PROJECT
+    MIX_SEED, MIX_INTERP, MIX_NO_PROJECT, MIX_COLLECTIVE, MIX_COLLECTIVE_LEN
 };
 extern const gf_opt MIX_OPTS[];
 /* Sets the mixing option a (a->key >= MIX_KEY_FIRST, its number checked by

@@ -142,6 +142,9 @@ void particle_mix_on_cycle(void *ctx, const gf_dem *dem, long cycle)
         }
         gf_mix_dispersion_add(&(gf_mix_moves_desc){ .nx = d->nx, .ny = d->ny, .cx = (float)d->cx, .cy = (float)d->cy,
                 .x0 = pm->x0, .y0 = pm->y0, .x1 = pm->x1, .y1 = pm->y1, .n = n }, d->sums[l][half]);
+        /* each grain's own displacement over the lag, from its start */
+        gf_mix_dispersion_add(&(gf_mix_moves_desc){ .nx = d->nx, .ny = d->ny, .cx = (float)d->cx, .cy = (float)d->cy,
+                .x0 = hx, .y0 = hy, .x1 = pm->cxi, .y1 = pm->cyi, .n = n }, d->sums[l][DISP_SINGLE]);
     }
     if (pm->have > 0) d->cycles++;
     const size_t r = (size_t)(cycle & 7) * n;

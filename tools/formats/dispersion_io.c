@@ -8,7 +8,8 @@
 #include "dispersion_io.h"
 #include "fileutil.h"
 
-static const char HEAD[] = "# granflow dispersion 3";
+static const char HEAD[] = "# granflow dispersion 4";
+static const char HEAD3[] = "# granflow dispersion 3";   /* before the single grains: read as none */
 static const char COLS[] = "lag,half,ix,iy,n,sum_dx,sum_dy,sum_dx2,sum_dy2";
 const int dispersion_lags[DISP_LAGS] = { 1, 2, 4, 8 };
 
@@ -18,7 +19,7 @@ int dispersion_new(dispersion *d, int nx, int ny, double cx, double cy, double p
     d->nx = nx; d->ny = ny; d->cx = cx; d->cy = cy; d->period = period;
     const size_t n = (size_t)nx * ny * GF_MIX_DISP_SUMS;
     for (int l = 0; l < DISP_LAGS; ++l)
-        for (int h = 0; h < 2; ++h)
+        for (int h = 0; h < DISP_KINDS; ++h)
             if (!(d->sums[l][h] = calloc(n, sizeof(double)))) { dispersion_free(d); return -1; }
     return 0;
 }
@@ -26,7 +27,7 @@ int dispersion_new(dispersion *d, int nx, int ny, double cx, double cy, double p
 void dispersion_free(dispersion *d)
 {
     for (int l = 0; l < DISP_LAGS; ++l)
-        for (int h = 0; h < 2; ++h) { free(d->sums[l][h]); d->sums[l][h] = NULL; }
+        for (int h = 0; h < DISP_KINDS; ++h) { free(d->sums[l][h]); d->sums[l][h] = NULL; }
 }
 
 int dispersion_add(dispersion *d, const dispersion *a)
@@ -34,7 +35,7 @@ int dispersion_add(dispersion *d, const dispersion *a)
     if (a->nx != d->nx || a->ny != d->ny || a->cx != d->cx || a->cy != d->cy || a->period != d->period) return -1;
     const size_t n = (size_t)d->nx * d->ny * GF_MIX_DISP_SUMS;
     for (int l = 0; l < DISP_LAGS; ++l)
-        for (int h = 0; h < 2; ++h)
+        for (int h = 0; h < DISP_KINDS; ++h)
             for (size_t k = 0; k < n; ++k) d->sums[l][h][k] += a->sums[l][h][k];
     const long c = d->cycles + a->cycles;
     d->pair_r2 = c > 0 ? (d->pair_r2 * (double)d->cycles + a->pair_r2 * (double)a->cycles) / (double)c : 0.0;
@@ -69,7 +70,7 @@ int dispersion_regrid(const dispersion *d, int nx, int ny, double cx, double cy,
                     const double w = overlap(x0, x1, I * cx, (I + 1) * cx) * overlap(y0, y1, J * cy, (J + 1) * cy) / area;
                     if (w <= 0.0) continue;
                     for (int l = 0; l < DISP_LAGS; ++l)
-                        for (int h = 0; h < 2; ++h) {
+                        for (int h = 0; h < DISP_KINDS; ++h) {
                             const double *a = d->sums[l][h] + ((size_t)j * d->nx + i) * GF_MIX_DISP_SUMS;
                             double *b = out->sums[l][h] + ((size_t)J * nx + I) * GF_MIX_DISP_SUMS;
                             for (int k = 0; k < GF_MIX_DISP_SUMS; ++k) b[k] += w * a[k];
@@ -95,11 +96,12 @@ int dispersion_write(const char *path, const dispersion *d, char *err, size_t er
     fprintf(fp, "%s: relative displacements of neighbours (a particle less its nearest neighbour at the start, "
             "over sqrt 2) over a lag of 1, 2, 4 and 8 periods (container frame), summed by the cell of the pair's "
             "start; half 0: those whose window's middle lies in the first half of the driven cycles, half 1: in the "
-            "second; pair_r2: the mean square distance of a particle to its nearest neighbour\n", HEAD);
+            "second; half 2: each grain's own displacement, the whole run; pair_r2: the mean square distance of a particle to "
+            "its nearest neighbour\n", HEAD);
     fprintf(fp, "# nx %d ny %d cx %.17g cy %.17g period %.17g cycles %ld pair_r2 %.17g\n%s\n", d->nx, d->ny, d->cx,
             d->cy, d->period, d->cycles, d->pair_r2, COLS);
     for (int l = 0; l < DISP_LAGS; ++l)
-        for (int h = 0; h < 2; ++h)
+        for (int h = 0; h < DISP_KINDS; ++h)
             for (int j = 0; j < d->ny; ++j)
                 for (int i = 0; i < d->nx; ++i) {
                     const double *s = d->sums[l][h] + ((size_t)j * d->nx + i) * GF_MIX_DISP_SUMS;
@@ -124,11 +126,13 @@ int dispersion_read(const char *path, dispersion *d, char *err, size_t errlen)
     const char *p = text;
     char line[512];
     int ln = 0, rc = -1;
-    if (text_next_line(&p, line, sizeof line) != 1 || strncmp(line, HEAD, sizeof HEAD - 1)) {
-        snprintf(err, errlen, "%s:1: not a dispersion file of granflow run; accepted: a first line starting '%s'",
-                 path, HEAD);
+    if (text_next_line(&p, line, sizeof line) != 1 ||
+        (strncmp(line, HEAD, sizeof HEAD - 1) && strncmp(line, HEAD3, sizeof HEAD3 - 1))) {
+        snprintf(err, errlen, "%s:1: not a dispersion file of granflow run; accepted: a first line starting '%s' "
+                 "(or '%s')", path, HEAD, HEAD3);
         goto out;
     }
+    const int kinds = strncmp(line, HEAD, sizeof HEAD - 1) ? 2 : DISP_KINDS;
     ln = 2;
     int nx, ny;
     double cx, cy, per;
@@ -166,12 +170,12 @@ int dispersion_read(const char *path, dispersion *d, char *err, size_t errlen)
                          &v[4], &used);
         for (int q = 0; q < DISP_LAGS; ++q)
             if (got == 9 && lag == dispersion_lags[q]) l = q;
-        if (got != 9 || l < 0 || line[used] != '\0' || h < 0 || h > 1 || i < 0 || i >= nx || j < 0 || j >= ny || !isfinite(v[0]) ||
+        if (got != 9 || l < 0 || line[used] != '\0' || h < 0 || h >= kinds || i < 0 || i >= nx || j < 0 || j >= ny || !isfinite(v[0]) ||
             !isfinite(v[1]) || !isfinite(v[2]) || !isfinite(v[3]) || !isfinite(v[4]) || v[0] < 0.0 || v[3] < 0.0 ||
             v[4] < 0.0) {
-            snprintf(err, errlen, "%s:%d: '%s'; accepted: lag (1, 2, 4 or 8), half (0 or 1), ix in [0, %d), iy in "
-                     "[0, %d), then five finite sums, the count and the two squares not negative", path, ln, line, nx,
-                     ny);
+            snprintf(err, errlen, "%s:%d: '%s'; accepted: lag (1, 2, 4 or 8), half (%s), ix in [0, %d), iy in "
+                     "[0, %d), then five finite sums, the count and the two squares not negative", path, ln, line,
+                     kinds == 2 ? "0 or 1 in a file of version 3" : "0, 1 or 2", nx, ny);
             goto out;
         }
         memcpy(d->sums[l][h] + ((size_t)j * nx + i) * GF_MIX_DISP_SUMS, v, sizeof v);
@@ -182,4 +186,27 @@ out:
     if (rc) dispersion_free(d);
     free(text);
     return rc;
+}
+
+double dispersion_spread(const dispersion *d, int l, int k, int pool, double *n)
+{
+    if (n) *n = 0.0;
+    if (!d->sums[l][k] || pool < 1) return 0.0;
+    double v = 0.0, m = 0.0;
+    for (int J = 0; J < d->ny; J += pool)
+        for (int I = 0; I < d->nx; I += pool) {
+            double b[GF_MIX_DISP_SUMS] = { 0 };
+            for (int j = J; j < J + pool && j < d->ny; ++j)
+                for (int i = I; i < I + pool && i < d->nx; ++i) {
+                    const double *s = d->sums[l][k] + ((size_t)j * d->nx + i) * GF_MIX_DISP_SUMS;
+                    for (int q = 0; q < GF_MIX_DISP_SUMS; ++q) b[q] += s[q];
+                }
+            const double c = b[GF_MIX_DISP_N];
+            if (c < 2.0) continue;
+            v += b[GF_MIX_DISP_XX] - b[GF_MIX_DISP_X] * b[GF_MIX_DISP_X] / c + b[GF_MIX_DISP_YY] -
+                 b[GF_MIX_DISP_Y] * b[GF_MIX_DISP_Y] / c;
+            m += c;
+        }
+    if (n) *n = m;
+    return m > 0.0 ? 0.5 * v / m : 0.0;
 }

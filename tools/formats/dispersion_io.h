@@ -1,14 +1,17 @@
 /* The particles' dispersion sums of a run (dispersion.csv): the
  * displacements of the grains over a lag of L periods (L = 1, 2, 4, 8), by
- * the cell of their start (gf_mix_dispersion_add), in two halves: the
- * displacements whose window's middle lies in the first half of the driven
- * cycles and in the second, so that an estimate can be made of each half and its spread be
- * seen. */
+ * the cell of their start (gf_mix_dispersion_add). Kinds 0 and 1 are the
+ * relative displacements of neighbours in two halves: those whose window's
+ * middle lies in the first half of the driven cycles and in the second, so
+ * that an estimate can be made of each half and its spread be seen. Kind 2
+ * (DISP_SINGLE) is each grain's own displacement, the whole run: its spread
+ * about the mean of its start cell is the collective motion the neighbours'
+ * relative displacement leaves out (granflow mix --collective). */
 #ifndef GF_TOOLS_DISPERSION_IO_H
 #define GF_TOOLS_DISPERSION_IO_H
 #include <stddef.h>
 
-enum { DISP_LAGS = 4 };
+enum { DISP_LAGS = 4, DISP_KINDS = 3, DISP_SINGLE = 2 };
 extern const int dispersion_lags[DISP_LAGS];   /* 1, 2, 4, 8 periods */
 
 typedef struct dispersion {
@@ -16,7 +19,7 @@ typedef struct dispersion {
     double cx, cy, period;
     long cycles;                   /* driven cycles the sums have seen */
     double pair_r2;                /* mean square distance of the pairs' neighbours (0: not recorded) */
-    double *sums[DISP_LAGS][2];    /* nx ny GF_MIX_DISP_SUMS each: per lag, half 0 and half 1 */
+    double *sums[DISP_LAGS][DISP_KINDS];   /* nx ny GF_MIX_DISP_SUMS each: per lag, half 0, half 1, single grains */
 } dispersion;
 
 /* Zeroed sums for a grid. 0, or -1 (out of memory). */
@@ -40,4 +43,9 @@ int dispersion_write(const char *path, const dispersion *d, char *err, size_t er
 /* Reads path; every line checked (what, which line, what is accepted).
  * 0, -1 with err; 1 when the file does not exist (err says so too). */
 int dispersion_read(const char *path, dispersion *d, char *err, size_t errlen);
+/* The mean square spread per component of the displacements of kind k at
+ * lag index l about the mean of their start's block of pool x pool cells
+ * (blocks of fewer than two displacements left out), and the displacements
+ * counted (*n, may be NULL). 0 when none. */
+double dispersion_spread(const dispersion *d, int l, int k, int pool, double *n);
 #endif
