@@ -472,11 +472,37 @@ if "$GF" run "$SMOKE" --quiet --set run.settle_time=1 --set run.cycles=10 --out 
         >/dev/null 2>>"$T/coll.err" &&
     "$GF" mix "$T/coll" --collective 3 --collective-length 2 --cycles 3 --tracers 500 --ftle-periods 2 \
         --poincare-periods 2 --out "$T/coll-m3" --quiet >/dev/null 2>>"$T/coll.err" &&
-    python3 - "$T/coll-m/summary.json" "$T/coll-m3/summary.json" >>"$T/coll.err" 2>&1 <<'PY'
+    python3 - "$T/coll-m/summary.json" "$T/coll-m3/summary.json" "$T/coll/dispersion.csv" >>"$T/coll.err" 2>&1 <<'PY'
 import json, sys
+# the grains' spread growth again from dispersion.csv: each grain's displacement (half 2) about the mean of
+# its start block of 2 x 2 cells (two mean diameters of smoke-200), per component, (lag 8 - lag 2) / 6
+blk = {}
+for line in open(sys.argv[3]):
+    if line[0] == '#' or line.startswith('lag'):
+        continue
+    lag, half, ix, iy, n, sx, sy, sxx, syy = line.split(',')
+    if half != '2' or lag not in ('2', '8'):
+        continue
+    b = blk.setdefault((lag, int(ix) // 2, int(iy) // 2), [0.0] * 5)
+    for k, v in enumerate((n, sx, sy, sxx, syy)):
+        b[k] += float(v)
+spread = {}
+for lag in ('2', '8'):
+    v = m = 0.0
+    for (l, _, _), b in blk.items():
+        if l == lag and b[0] >= 2:
+            v += b[3] - b[1] ** 2 / b[0] + b[4] - b[2] ** 2 / b[0]
+            m += b[0]
+    spread[lag] = 0.5 * v / m
+growth = (spread['8'] - spread['2']) / 6
+# every grain once a window: cycle ends 0 .. 10, so 9 windows of 2 cycles and 3 of 8
+count = {lag: sum(b[0] for (l, _, _), b in blk.items() if l == lag) for lag in ('2', '8')}
+assert count == {'2': 9 * 200, '8': 3 * 200}, count
+assert growth > 0, spread
 for path, f, l in ((sys.argv[1], 0.25, 7.0), (sys.argv[2], 3.0, 2.0)):
     c = json.load(open(path))["collective"]
-    assert c["factor"] == f and abs(c["length"] - l) < 1e-6 and c["grains_growth"] > 0 and c["height"] > 0, c
+    assert c["factor"] == f and abs(c["length"] - l) < 1e-6 and c["height"] > 0, c
+    assert abs(c["grains_growth"] - growth) <= 1e-4 * abs(growth), (c, growth)
     want = f * max(0.0, c["grains_growth"] - c["tracers_growth"])
     assert abs(c["msd"] - want) <= 1e-4 * max(want, 1e-3), (c, want)
 PY
