@@ -1262,6 +1262,11 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
                                       .length = (float)(o->collective_len * fd.dmean), .height = top > 0.0f ? top : 1.0f,
                                       .seed = (uint64_t)o->seed ^ 0x5851F42D4C957F2Dull };
         r->coll = ou.eddy;
+        if (ou.eddy.msd > 0.0f && gf_mix_eddies(m, x, y, 0, &ou.eddy, 0) != GF_OK) {
+            snprintf(err, errlen, "%s: --collective %g: this build's mixer has no noise (-Dnoise=false), and the "
+                     "collective motion is noise; accepted: --collective 0", path, r->coll_factor);
+            goto done;
+        }
     }
 
     if (file_mkdirs(out, err, errlen)) goto done;
