@@ -503,6 +503,7 @@ for path, f, l in ((sys.argv[1], 0.25, 7.0), (sys.argv[2], 3.0, 2.0)):
     c = json.load(open(path))["collective"]
     assert c["factor"] == f and abs(c["length"] - l) < 1e-6 and c["height"] > 0, c
     assert abs(c["grains_growth"] - growth) <= 1e-4 * abs(growth), (c, growth)
+    assert c["particle_cycles"] == 10 and c["settled"] is False, c
     want = f * max(0.0, c["grains_growth"] - c["tracers_growth"])
     assert abs(c["msd"] - want) <= 1e-4 * max(want, 1e-3), (c, want)
 PY

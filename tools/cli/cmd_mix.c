@@ -22,6 +22,15 @@ static void print_result(const mix_result *r)
            "D %.3g; %.1f s\n", r->name, a, b, r->cycles, r->lacey_lr, r->lacey_tb, r->unmixed, r->diffusivity,
            r->seconds);
     printf("%s: diffusivity: %s\n", r->name, r->dsource);
+    if (r->coll_factor > 0.0) {
+        printf("%s: collective motion: %.3g x (grains' spread growth %.3g - the tracers' %.3g) = %.3g a period "
+               "(mean square per component), length %.3g, up to %.3g\n", r->name, r->coll_factor, r->coll_grains,
+               r->coll_tracers, (double)r->coll.msd, (double)r->coll.length, (double)r->coll.height);
+        if (r->coll_cycles < GF_COLL_SETTLED)
+            printf("%s: the grains' spread growth is from %ld particle cycles, and it does not settle under %d (12 "
+                   "cycles of vshake Gamma 2.5 gave 1.9 to 7.9 where 120 give 7.2): run %d or more\n", r->name,
+                   r->coll_cycles, GF_COLL_SETTLED, GF_COLL_SETTLED);
+    }
     if (r->halves) {
         char c[2][64];
         for (int w = 0; w < 2; ++w) {

@@ -1253,6 +1253,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
         const double tg = collective_tracers(m, &fd, &csrc, steps, noise);
         if (tg < -0.5) { snprintf(err, errlen, "out of memory"); goto done; }
         r->coll_grains = csrc.growth;
+        r->coll_cycles = dsp.cycles;
         r->coll_tracers = tg;
         const double ex = csrc.growth - tg;
         float top = 0.0f;
@@ -1384,8 +1385,9 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     fprintf(js, "  \"field_cycles\": %ld,\n", r->field_cycles);
     json_uncertainty(js, r);
     fprintf(js, "  \"collective\": { \"factor\": %.4g, \"grains_growth\": %.5g, \"tracers_growth\": %.5g, "
-            "\"msd\": %.5g, \"length\": %.4g, \"height\": %.4g },\n", r->coll_factor, r->coll_grains, r->coll_tracers,
-            r->coll.msd, r->coll.length, r->coll.height);
+            "\"msd\": %.5g, \"length\": %.4g, \"height\": %.4g, \"particle_cycles\": %ld, \"settled\": %s },\n",
+            r->coll_factor, r->coll_grains, r->coll_tracers, r->coll.msd, r->coll.length, r->coll.height,
+            r->coll_cycles, r->coll_cycles >= GF_COLL_SETTLED ? "true" : "false");
     fprintf(js, "  \"unmixed_fraction\": %.6f,\n  \"unmixed_method\": \"mass fraction of bed cells whose FTLE over "
             "ftle_periods is below 2 ln(K) / K per period\",\n", r->unmixed);
     fprintf(js, "  \"ftle_periods\": %d,\n  \"ftle_threshold\": %.6g,\n  \"ftle_mean\": %.6g,\n  \"ftle_seeds\": %d,\n",

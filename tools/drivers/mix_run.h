@@ -59,9 +59,14 @@ typedef struct mix_result {
     /* the collective motion (--collective): the grains' and the tracers' spread about their start blocks'
      * mean, its growth a period from lag 2 to 8 (per component), the factor and what the tracers got */
     double coll_grains, coll_tracers, coll_factor;
+    long coll_cycles;     /* the particle cycles the grains' spread is from */
     gf_mix_eddy_desc coll;
 } mix_result;
 
+/* Particle cycles from which the grains' collective spread growth settles:
+ * from 12, two seeds of vshake Gamma 2.5 gave 1.9 and 7.9 where 120 give
+ * 7.2, and Gamma 2 0.63 to 0.98 where 120 give 1.74 (bench/results/mixing_validation). */
+#define GF_COLL_SETTLED 24
 void mix_opts_default(mix_opts *o);
 /* The mixing options: one table (tools/cli/args.h) that mix, compare-mixers and
  * envelope append to their own; its keys are MIX_KEY_FIRST and above. */
