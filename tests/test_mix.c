@@ -959,10 +959,24 @@ END_TEST
 
 #if GF_HAVE_NOISE
 /* A lattice of n = 100 x 80 tracers over [0, 50] x [0, 40] (cell centres). */
+enum { EDDY_N = 100 * 80 };
 static void eddy_lattice(float *x, float *y)
 {
     for (int j = 0; j < 80; ++j)
         for (int i = 0; i < 100; ++i) { x[j * 100 + i] = (i + 0.5f) * 0.5f; y[j * 100 + i] = (j + 0.5f) * 0.5f; }
+}
+
+/* A mixer at rest over [0, 50] x [0, 40] (with noise, so that eddies are
+ * allowed) and the lattice in *x, *y (to free). */
+static flow eddy_bed(float **x, float **y)
+{
+    flow fl = make_flow(10, 8, 1, 50.0, 40.0, 1.0, at_rest, NULL);
+    fl.d.diffusivity = 0.01f;
+    init_flow(&fl);
+    *x = malloc(EDDY_N * sizeof(float));
+    *y = malloc(EDDY_N * sizeof(float));
+    eddy_lattice(*x, *y);
+    return fl;
 }
 
 START_TEST(test_eddies_mean_square)
@@ -971,13 +985,10 @@ START_TEST(test_eddies_mean_square)
      * periods' draws of a lattice it is within 8 % (measured: 0.0394, with
      * dx^2 0.0411 and dy^2 0.0377). dx and dy each carry half of it within 25 % (the box has
      * 1.25 times more modes across than up). */
-    flow fl = make_flow(10, 8, 1, 50.0, 40.0, 1.0, at_rest, NULL);
-    fl.d.diffusivity = 0.01f;
-    init_flow(&fl);
-    enum { N = 100 * 80 };
-    float *x0 = malloc(N * sizeof(float)), *y0 = malloc(N * sizeof(float));
+    enum { N = EDDY_N };
+    float *x0, *y0;
+    flow fl = eddy_bed(&x0, &y0);
     float *x = malloc(N * sizeof(float)), *y = malloc(N * sizeof(float));
-    eddy_lattice(x0, y0);
     const gf_mix_eddy_desc e = { .msd = 0.04f, .length = 7.0f, .height = 40.0f, .seed = 5 };
     double sx = 0.0, sy = 0.0;
     for (uint64_t p = 0; p < 300; ++p) {
@@ -1006,12 +1017,9 @@ START_TEST(test_eddies_keep_density)
      * 8000 tracers would give about 0.04). The field with its y part's sign
      * reversed (divergent) gives 0.48. A tracer on a wall or the floor stays
      * on it. */
-    flow fl = make_flow(10, 8, 1, 50.0, 40.0, 1.0, at_rest, NULL);
-    fl.d.diffusivity = 0.01f;
-    init_flow(&fl);
-    enum { N = 100 * 80 };
-    float *x = malloc(N * sizeof(float)), *y = malloc(N * sizeof(float));
-    eddy_lattice(x, y);
+    enum { N = EDDY_N };
+    float *x, *y;
+    flow fl = eddy_bed(&x, &y);
     x[0] = 0.0f; y[1] = 0.0f; x[2] = 50.0f;
     const gf_mix_eddy_desc e = { .msd = 0.25f, .length = 7.0f, .height = 40.0f, .seed = 11 };
     for (uint64_t p = 0; p < 150; ++p) ck_assert_int_eq(gf_mix_eddies(fl.m, x, y, N, &e, p), GF_OK);
@@ -1036,13 +1044,10 @@ START_TEST(test_eddies_draw)
      * get the same bits as all at once; another period, another field;
      * msd 0 moves nothing; above the height nothing moves. Bad settings
      * are refused with nothing moved. */
-    flow fl = make_flow(10, 8, 1, 50.0, 40.0, 1.0, at_rest, NULL);
-    fl.d.diffusivity = 0.01f;
-    init_flow(&fl);
-    enum { N = 100 * 80 };
-    float *x = malloc(N * sizeof(float)), *y = malloc(N * sizeof(float));
+    enum { N = EDDY_N };
+    float *x, *y;
+    flow fl = eddy_bed(&x, &y);
     float *a = malloc(N * sizeof(float)), *b = malloc(N * sizeof(float));
-    eddy_lattice(x, y);
     memcpy(a, x, sizeof(float) * N); memcpy(b, y, sizeof(float) * N);
     gf_mix_eddy_desc e = { .msd = 0.25f, .length = 7.0f, .height = 30.0f, .seed = 3 };
     ck_assert_int_eq(gf_mix_eddies(fl.m, x, y, N, &e, 7), GF_OK);
