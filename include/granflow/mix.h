@@ -264,8 +264,8 @@ typedef struct gf_mix_advect_desc {
 gf_status gf_mix_advect(gf_mixer *m, float *x, float *y, int n, const gf_mix_advect_desc *a);
 
 /** The bed's collective motion (gf_mix_eddies): a grain run's residual
- *  displacements about its mean cycle map are large-scale (correlated over
- *  about 7 grain diameters at vshake-2000) and, apart from the bounded
+ *  displacements about its mean cycle map are large-scale (half correlated
+ *  8 to 10 grain diameters apart at vshake-2000) and, apart from the bounded
  *  sloshing, grow like a random walk; the phase-averaged flow and the
  *  neighbours' relative dispersion both leave them out. A period's
  *  collective motion is modelled as a random divergence-free displacement
