@@ -512,6 +512,19 @@ then
 else
     bad "a run of 10 cycles gives the collective spread" "$(cat "$T/coll.err")"
 fi
+# under horizontal shaking the default leaves the collective motion out; asked for, it is there
+if "$GF" run "$SMOKE" --quiet --set run.settle_time=1 --set run.cycles=10 --set drive.mode=horizontal --out "$T/collh" \
+        >/dev/null 2>"$T/coll.err" &&
+    "$GF" mix "$T/collh" --cycles 2 --tracers 500 --ftle-periods 2 --poincare-periods 1 --out "$T/collh-m" --quiet \
+        >/dev/null 2>>"$T/coll.err" &&
+    "$GF" mix "$T/collh" --collective 0.25 --cycles 2 --tracers 500 --ftle-periods 2 --poincare-periods 1 \
+        --out "$T/collh-m2" --quiet >/dev/null 2>>"$T/coll.err" &&
+    grep -q '"collective": { "factor": 0,' "$T/collh-m/summary.json" &&
+    grep -q '"collective": { "factor": 0.25,' "$T/collh-m2/summary.json"; then
+    ok "a horizontal drive mixes without the collective motion by default, and with it when asked"
+else
+    bad "a horizontal drive mixes without the collective motion by default" "$(cat "$T/coll.err")"
+fi
 rm -rf "$T/coll3"; mkdir -p "$T/coll3"
 cp "$T/coll/fields.gff" "$T/coll3/"
 sed '1s/dispersion 4/dispersion 3/' "$T/coll/dispersion.csv" | awk -F, '$2 != 2 || NR <= 3' >"$T/coll3/dispersion.csv"

@@ -84,8 +84,8 @@ const gf_opt MIX_OPTS[] = {
       .help = "the bed's collective motion, a random divergence-free displacement each period (gf_mix_eddies) whose "
               "mean square is F times the grains' spread about their start cells' mean beyond the tracers' own "
               "(its growth from 2 to 8 periods; the single grains' sums of dispersion.csv); 0: none",
-      .def = "0.25 when the dispersion has the single grains' sums (fitted at vshake Gamma 2 and 2.5, see "
-             "bench/results/mixing_validation), else 0" },
+      .def = "0.25 for a vertical drive whose dispersion has the single grains' sums (fitted at vshake Gamma 2 "
+             "and 2.5; under horizontal shaking it made bottom/top worse: bench/results/mixing_validation), else 0" },
     { .name = "--collective-length", .type = GF_NUM, .metavar = "L", .key = MIX_COLLECTIVE_LEN, .lo = 0.1, .hi = 1e4,
       .help = "the collective motion's correlation length, in mean grain diameters", .def = "7 (measured at vshake "
               "Gamma 2.5)" },
@@ -1242,7 +1242,10 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     r->density_dev[0] = density_deviation(&fd, x, y, n);
     /* the bed's collective motion: F times the grains' spread growth beyond
      * the tracers' own (measured first, the same way), as eddies each period */
-    r->coll_factor = o->collective >= 0.0 ? o->collective : csrc.have ? 0.25 : 0.0;
+    /* the default: 0.25, fitted at vshake Gamma 2 and 2.5; under horizontal
+     * shaking it made bottom/top worse at both drives measured (Gamma 9, 12) */
+    r->coll_factor = o->collective >= 0.0 ? o->collective
+                   : csrc.have && ff.sf.s.drive == GF_SCENE_DRIVE_VERTICAL ? 0.25 : 0.0;
     if (r->coll_factor > 0.0 && !csrc.have) {
         snprintf(err, errlen, "%s: --collective needs the single grains' sums of dispersion.csv (granflow run of "
                  "this version writes them: a first line '# granflow dispersion 4'); accepted: --collective 0, or "
