@@ -45,23 +45,6 @@ static void rk4_step(gf_mixer *m, float *restrict x, float *restrict y, int n, d
 }
 
 #if GF_HAVE_NOISE
-/* Two standard normal draws (Marsaglia's polar method, float): a point
- * uniform in the unit disk from 24-bit coordinates of one 64-bit number,
- * redrawn outside it (a fifth of the time); no sine or cosine. */
-static inline void normal_pair(gf_rng *r, float *a, float *b)
-{
-    float u, v, s;
-    do {
-        uint64_t z = gf_rng_next(r);
-        u = (float)(int32_t)((uint32_t)(z >> 40) - 0x800000u) * 0x1.0p-23f;   /* [-1, 1) */
-        v = (float)(int32_t)((uint32_t)((z >> 16) & 0xFFFFFFu) - 0x800000u) * 0x1.0p-23f;
-        s = u * u + v * v;
-    } while (s >= 1.0f || s == 0.0f);
-    const float f = sqrtf(-2.0f * logf(s) / s);
-    *a = u * f;
-    *b = v * f;
-}
-
 static void noise_step(gf_mixer *m, float *restrict x, float *restrict y, int n, float h)
 {
     float *restrict gx = m->work, *restrict gy = gx + CHUNK;

@@ -5,27 +5,19 @@
 #include "mix_internal.h"
 
 #if GF_HAVE_NOISE
-/* A standard normal draw (Marsaglia's polar method, the second value dropped). */
-static float normal(gf_rng *r)
-{
-    float u, v, s;
-    do {
-        uint64_t z = gf_rng_next(r);
-        u = (float)(int32_t)((uint32_t)(z >> 40) - 0x800000u) * 0x1.0p-23f;
-        v = (float)(int32_t)((uint32_t)((z >> 16) & 0xFFFFFFu) - 0x800000u) * 0x1.0p-23f;
-        s = u * u + v * v;
-    } while (s >= 1.0f || s == 0.0f);
-    return u * sqrtf(-2.0f * logf(s) / s);
-}
-
 /* Modes along a side of extent L: those with k length <= 4, at least one. */
 static int modes(float L, float length)
 {
     const float k = 4.0f * L / (3.14159265f * length);
     return k >= (float)GF_MIX_EDDY_MODES ? GF_MIX_EDDY_MODES : (int)k + 1;
 }
-/* The field of a period's draw at (x, y). */
-typedef struct eddy_field { int M, N; float W, H; const float *b; } eddy_field;
+/* The field of a period's draw at (x, y): bx = b n pi / H and by = b
+ * (its x and y parts' coefficients), kxm = m pi / W, formed once a period. */
+typedef struct eddy_field {
+    int M, N;
+    float W, H;
+    const float *bx, *by, *kxm;
+} eddy_field;
 static void eddy_at(const eddy_field *f, float x, float y, float *dx, float *dy)
 {
     const float pi = 3.14159265f;
@@ -38,14 +30,14 @@ static void eddy_at(const eddy_field *f, float x, float y, float *dx, float *dy)
     for (int j = 1; j < f->N; ++j) { sy[j] = sy[j - 1] * c1y + cy[j - 1] * s1y; cy[j] = cy[j - 1] * c1y - sy[j - 1] * s1y; }
     float ox = 0.0f, oy = 0.0f;
     for (int i = 0; i < f->M; ++i) {
-        const float *bi = f->b + i * GF_MIX_EDDY_MODES;
+        const float *bxi = f->bx + i * GF_MIX_EDDY_MODES, *byi = f->by + i * GF_MIX_EDDY_MODES;
         float ux = 0.0f, uy = 0.0f;
         for (int j = 0; j < f->N; ++j) {
-            ux += bi[j] * ((float)(j + 1) * pi / f->H) * cy[j];
-            uy += bi[j] * sy[j];
+            ux += bxi[j] * cy[j];
+            uy += byi[j] * sy[j];
         }
         ox += sx[i] * ux;
-        oy -= ((float)(i + 1) * pi / f->W) * cx[i] * uy;
+        oy -= f->kxm[i] * cx[i] * uy;
     }
     *dx = ox;
     *dy = oy;
@@ -72,18 +64,26 @@ gf_status gf_mix_eddies(const gf_mixer *m, float *x, float *y, int n, const gf_m
         for (int j = 0; j < N; ++j) {
             const float km = (float)(i + 1) * pi / W, kn = (float)(j + 1) * pi / H, k2 = km * km + kn * kn;
             const float a2 = expf(-0.5f * k2 * e->length * e->length) / k2;
-            b[i][j] = sqrtf(a2) * normal(&r);
+            float g, unused;
+            normal_pair(&r, &g, &unused);   /* the first of the pair only */
+            b[i][j] = sqrtf(a2) * g;
             tot += 0.25 * (double)k2 * (double)a2;
         }
     const float f = (float)sqrt(2.0 * (double)e->msd / tot);
-    for (int i = 0; i < M; ++i)
-        for (int j = 0; j < N; ++j) b[i][j] *= f;
+    float bx[GF_MIX_EDDY_MODES][GF_MIX_EDDY_MODES], kxm[GF_MIX_EDDY_MODES];
+    for (int i = 0; i < M; ++i) {
+        kxm[i] = (float)(i + 1) * pi / W;
+        for (int j = 0; j < N; ++j) {
+            b[i][j] *= f;
+            bx[i][j] = b[i][j] * ((float)(j + 1) * pi / H);
+        }
+    }
     /* the displacement is the flow of the steady field d over a unit time,
      * by midpoint steps of at most a tenth of the length each, so that it
      * keeps areas (a single jump x + d(x) has the Jacobian 1 + det grad d) */
     const int K = (int)ceilf(10.0f * sqrtf(2.0f * e->msd) / e->length) + 1;
     const float h = 1.0f / (float)K;
-    const eddy_field fd = { M, N, W, H, &b[0][0] };
+    const eddy_field fd = { M, N, W, H, &bx[0][0], &b[0][0], kxm };
     for (int p = 0; p < n; ++p) {
         if (y[p] >= H) continue;
         float px = x[p], py = y[p];

@@ -161,6 +161,25 @@ static inline float keep_in(float x, float w)
     return x < 0.0f ? 0.0f : (x > w ? w : x);
 }
 
+#if GF_HAVE_NOISE
+/* Two standard normal draws (Marsaglia's polar method, float): a point
+ * uniform in the unit disk from 24-bit coordinates of one 64-bit number,
+ * redrawn outside it (a fifth of the time); no sine or cosine. */
+static inline void normal_pair(gf_rng *r, float *a, float *b)
+{
+    float u, v, s;
+    do {
+        uint64_t z = gf_rng_next(r);
+        u = (float)(int32_t)((uint32_t)(z >> 40) - 0x800000u) * 0x1.0p-23f;   /* [-1, 1) */
+        v = (float)(int32_t)((uint32_t)((z >> 16) & 0xFFFFFFu) - 0x800000u) * 0x1.0p-23f;
+        s = u * u + v * v;
+    } while (s >= 1.0f || s == 0.0f);
+    const float f = sqrtf(-2.0f * logf(s) / s);
+    *a = u * f;
+    *b = v * f;
+}
+#endif
+
 /* Advances n <= CHUNK points from t0 over periods of steps each; with
  * periods = 1, steps s0 <= s < s1 of the period only. */
 void gf__mix_advect_chunk(gf_mixer *m, float *x, float *y, int n, double t0, int periods, int steps, int s0, int s1,

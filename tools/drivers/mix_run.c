@@ -211,17 +211,10 @@ static void beside_source(const char *src, const char *name, char *out, size_t n
     } else snprintf(out, n, "%s/%s", src, name);
 }
 
-/* The dispersion sums for SRC (*d->sums[0] NULL: none): o->dispersion (a
- * dispersion.csv or the run directory holding one) when given, else SRC's
- * own (beside its fields.gff), read when the diffusivity is measured or
- * left to the default; their grid must be that of the fields. 0, or -1
- * with err (--diffusivity measured without a file, a bad file, another
- * grid). */
 /* The grains' collective spread (kind DISP_SINGLE of dispersion.csv): the
  * mean square spread per component of each grain's displacement about the
- * mean of its start block (blocks of about two mean diameters), at lags 2
- * and 8 periods; its growth a period between them leaves out the bounded
- * part (the bed's sloshing, the flight's height from cycle to cycle). */
+ * mean of its start block (blocks of about two mean diameters), its growth
+ * a period from lag 2 to 8 (dispersion_single_growth). */
 typedef struct collective_src {
     int have;                 /* the single grains' sums are there */
     double growth;            /* (spread(8) - spread(2)) / 6 */
@@ -236,10 +229,7 @@ static void collective_of(const dispersion *d, const fields_file *ff, collective
     c->nx = d->nx; c->ny = d->ny; c->cx = d->cx; c->cy = d->cy;
     c->pool = (int)lround(2.0 * dmean / d->cx);
     if (c->pool < 1) c->pool = 1;
-    double n2, n8;
-    const double s2 = dispersion_spread(d, 1, DISP_SINGLE, c->pool, &n2), s8 = dispersion_spread(d, 3, DISP_SINGLE, c->pool, &n8);
-    c->have = n2 > 0.0 && n8 > 0.0;
-    c->growth = c->have ? (s8 - s2) / 6.0 : 0.0;
+    c->have = dispersion_single_growth(d, c->pool, &c->growth);
 }
 
 /* The tracers' own collective spread growth, measured as the grains' is:
@@ -269,13 +259,19 @@ static double collective_tracers(gf_mixer *m, const flow_data *fd, const collect
                     .n = COLL_TRACERS }, t.sums[li[q]][DISP_SINGLE]);
         }
     }
-    const double g = (dispersion_spread(&t, 3, DISP_SINGLE, c->pool, NULL) -
-                      dispersion_spread(&t, 1, DISP_SINGLE, c->pool, NULL)) / 6.0;
+    double g;
+    dispersion_single_growth(&t, c->pool, &g);
     free(h);
     dispersion_free(&t);
     return g;
 }
 
+/* The dispersion sums for SRC (*d->sums[0] NULL: none): o->dispersion (a
+ * dispersion.csv or the run directory holding one) when given, else SRC's
+ * own (beside its fields.gff), read when the diffusivity is measured or
+ * left to the default; their grid must be that of the fields. 0, or -1
+ * with err (--diffusivity measured without a file, a bad file, another
+ * grid). With coll, the grains' collective spread as read (collective_of). */
 static int dispersion_for(const char *src, const mix_opts *o, const fields_file *ff, dispersion *d,
                           collective_src *coll, char *err, size_t errlen)
 {
@@ -1241,8 +1237,8 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     memcpy(snap + n, y, sizeof(float) * n);
     r->density_dev[0] = density_deviation(&fd, x, y, n);
     /* the bed's collective motion: F times the grains' spread growth beyond
-     * the tracers' own (measured first, the same way), as eddies each period */
-    /* the default: 0.25, fitted at vshake Gamma 2 and 2.5; under horizontal
+     * the tracers' own (measured first, the same way), as eddies each period.
+     * The default F: 0.25, fitted at vshake Gamma 2 and 2.5; under horizontal
      * shaking it made bottom/top worse at both drives measured (Gamma 9, 12) */
     r->coll_factor = o->collective >= 0.0 ? o->collective
                    : csrc.have && ff.sf.s.drive == GF_SCENE_DRIVE_VERTICAL ? 0.25 : 0.0;

@@ -210,3 +210,12 @@ double dispersion_spread(const dispersion *d, int l, int k, int pool, double *n)
     if (n) *n = m;
     return m > 0.0 ? 0.5 * v / m : 0.0;
 }
+
+int dispersion_single_growth(const dispersion *d, int pool, double *growth)
+{
+    double n2, n8;
+    const double s2 = dispersion_spread(d, 1, DISP_SINGLE, pool, &n2), s8 = dispersion_spread(d, 3, DISP_SINGLE, pool, &n8);
+    const int have = n2 > 0.0 && n8 > 0.0;
+    *growth = have ? (s8 - s2) / 6.0 : 0.0;
+    return have;
+}

@@ -48,4 +48,9 @@ int dispersion_read(const char *path, dispersion *d, char *err, size_t errlen);
  * (blocks of fewer than two displacements left out), and the displacements
  * counted (*n, may be NULL). 0 when none. */
 double dispersion_spread(const dispersion *d, int l, int k, int pool, double *n);
+/* The growth a period of the single grains' spread (kind DISP_SINGLE) from
+ * lag 2 to lag 8: (spread(8) - spread(2)) / 6, which leaves out the bounded
+ * part (the bed's sloshing, the flight's height from cycle to cycle). 1
+ * when both lags hold displacements, else 0 (and *growth 0). */
+int dispersion_single_growth(const dispersion *d, int pool, double *growth);
 #endif
