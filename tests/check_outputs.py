@@ -234,28 +234,30 @@ def lacey_of(xs, ys, colour, w, h, side):
     s0 = p * (1 - p)
     return (s0 - s2) / (s0 - s0 * sum(1 for a in n if a) / N)
 
-# The tracers' start, predicted from fields.csv alone: gf_mix_seed places
-# them in proportion to the frame-averaged phi of the cells with phi >=
-# rho_min (stratified: cell k of the cumulative weight gets its share to
-# within one tracer), uniformly inside each cell (include/granflow/mix.h),
-# and mixing.csv's cycle 0 is before any step. Re-seeded here with the same
-# counts and 60 sets of uniform positions (Python's generator): the
-# top/bottom index at the median height has a mean and a spread over the
-# positions (the cells the sample-cell edges and the median cut); the run's
-# must lie within 5 of those standard deviations. (Tracers seeded with the
-# wrong weights, or a wrong median, index or sample cell, move it by far
-# more: 0.45 instead of 0.25 for the weights the projection's scratch
-# overwrote.)
+# The tracers' start, predicted from fields.csv alone: they start at phase
+# 0 (where the grains are coloured: a cycle's start), which lies halfway
+# between the last frame's centre and the first's, so granflow mix seeds
+# them (gf_mix_seed_density) in proportion to the mean phi of frames 0 and
+# F - 1, counted where that mean reaches rho_min (stratified: cell k of the
+# cumulative weight gets its share to within one tracer), uniformly inside
+# each cell (include/granflow/mix.h), and mixing.csv's cycle 0 is before
+# any step. Re-seeded here with the same counts and 60 sets of uniform
+# positions (Python's generator): the top/bottom index at the median height
+# has a mean and a spread over the positions (the cells the sample-cell
+# edges and the median cut); the run's must lie within 5 of those standard
+# deviations. (Tracers seeded with the wrong weights, or a wrong median,
+# index or sample cell, move it by far more: 0.45 instead of 0.25 for the
+# weights the projection's scratch overwrote.)
 ntr, side = int(ms['tracers']), float(ms['sample_cell'])
 nxf, nyf, frames = f['nx'], f['ny'], f['frames']
 wts = [0.0] * (nxf * nyf)
 for r in csv.DictReader(open(os.path.join(out, 'fields.csv'))):
-    q = float(r['phi'])
-    if q >= ms['rho_min']:
-        wts[int(r['iy']) * nxf + int(r['ix'])] += q
+    if int(r['frame']) in (0, frames - 1):
+        wts[int(r['iy']) * nxf + int(r['ix'])] += 0.5 * float(r['phi']) * (2 if frames == 1 else 1)
+wts = [v if v >= ms['rho_min'] else 0.0 for v in wts]
 cum, tot = [], 0.0
 for v in wts:
-    tot += v / frames
+    tot += v
     cum.append(tot)
 seeded, c = [], 0
 for k in range(ntr):

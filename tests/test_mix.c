@@ -516,6 +516,45 @@ START_TEST(test_drift_keeps_density)
 }
 END_TEST
 
+START_TEST(test_seed_density)
+{
+    /* Seeding by a given density, not the frames' average: the frames say
+     * rho = 1 everywhere, the given density is 0 in the bottom half and
+     * rises linearly (0 to 3) along x in the top half. Every tracer lies in
+     * the top half, and the counts of the 8 columns of cells follow the
+     * linear profile, N (2 c + 1) / 64, to within one tracer per cell (the
+     * seeding is stratified: a cell gets its share to within one; 5 cells a
+     * column). Bad input: a negative, a non-finite or an all-zero
+     * density, a NULL array. */
+    flow fl = make_flow(8, 10, 1, 8.0, 10.0, 1.0, at_rest, NULL);
+    init_flow(&fl);
+    enum { N = 4000 };
+    float rho[80], *x = malloc(N * sizeof(float)), *y = malloc(N * sizeof(float));
+    for (int j = 0; j < 10; ++j)
+        for (int i = 0; i < 8; ++i) rho[j * 8 + i] = j < 5 ? 0.0f : 3.0f * (i + 0.5f) / 8.0f;
+    ck_assert_int_eq(gf_mix_seed_density(fl.m, rho, x, y, N), GF_OK);
+    int col[8] = { 0 }, below = 0;
+    for (int k = 0; k < N; ++k) {
+        below += y[k] < 5.0f;
+        col[(int)x[k] < 8 ? (int)x[k] : 7]++;
+    }
+    ck_assert_int_eq(below, 0);
+    for (int c = 0; c < 8; ++c) {
+        const double e = N * (2.0 * c + 1.0) / 64.0;
+        ck_assert_msg(fabs(col[c] - e) <= 5.0, "column %d: %d tracers, expected %g", c, col[c], e);
+    }
+    rho[13] = -1.0f;
+    ck_assert_int_eq(gf_mix_seed_density(fl.m, rho, x, y, N), GF_ERR_ARG);
+    rho[13] = NAN;
+    ck_assert_int_eq(gf_mix_seed_density(fl.m, rho, x, y, N), GF_ERR_NANINF);
+    for (int c = 0; c < 80; ++c) rho[c] = 0.0f;
+    ck_assert_int_eq(gf_mix_seed_density(fl.m, rho, x, y, N), GF_ERR_ARG);
+    ck_assert_int_eq(gf_mix_seed_density(fl.m, NULL, x, y, N), GF_ERR_ARG);
+    free(x); free(y);
+    drop_flow(&fl);
+}
+END_TEST
+
 static void shear(double x, double y, double t, const void *ctx, double *u, double *v)
 {
     (void)x; (void)t; (void)ctx;
@@ -1096,6 +1135,7 @@ static Suite *mix_suite(void)
     TCase *misc = tcase_create("misc");
     tcase_add_test(misc, test_tracers_stay_inside);
     tcase_add_test(misc, test_drift_keeps_density);
+    tcase_add_test(misc, test_seed_density);
     tcase_add_test(misc, test_empty_cells_filled);
     tcase_add_test(misc, test_indices_exact);
     tcase_add_test(misc, test_enskog);

@@ -249,6 +249,14 @@ void gf_mix_velocity(const gf_mixer *m, float x, float y, double t, float *vx, f
  *  share to within one tracer), uniformly inside each cell. */
 gf_status gf_mix_seed(gf_mixer *m, float *x, float *y, int n);
 
+/** The same with the density @p rho per cell (ny * nx, row by row, >= 0,
+ *  not all 0) instead of the frames' average: tracers that start at one
+ *  phase of a period take that phase's density (a bed in flight at the
+ *  start has none on its floor). GF_ERR_ARG for a mixer not built, n < 0,
+ *  a NULL array, a negative or all-zero rho; GF_ERR_NANINF for a
+ *  non-finite rho (nothing seeded). */
+gf_status gf_mix_seed_density(gf_mixer *m, const float *rho, float *x, float *y, int n);
+
 /** How gf_mix_advect() moves tracers. */
 typedef struct gf_mix_advect_desc {
     double t0;        /**< start time (its phase is t0 / period) */

@@ -23,6 +23,29 @@ gf_status gf_mix_seed(gf_mixer *m, float *x, float *y, int n)
     return GF_OK;
 }
 
+gf_status gf_mix_seed_density(gf_mixer *m, const float *rho, float *x, float *y, int n)
+{
+    if (!ready(m) || !rho || n < 0 || (n > 0 && (!x || !y))) return GF_ERR_ARG;
+    const size_t cells = (size_t)m->nx * m->ny;
+    double tot = 0.0;
+    for (size_t c = 0; c < cells; ++c) {
+        if (!isfinite(rho[c])) return GF_ERR_NANINF;
+        if (rho[c] < 0.0f) return GF_ERR_ARG;
+        tot += rho[c];
+    }
+    if (!(tot > 0.0)) return GF_ERR_ARG;
+    size_t c = 0;
+    double below = rho[0];   /* the density of cells 0 .. c */
+    for (int k = 0; k < n; ++k) {
+        const double q = (k + 0.5) / n * tot;
+        while (c + 1 < cells && below <= q) below += rho[++c];
+        const int i = (int)(c % (size_t)m->nx), j = (int)(c / (size_t)m->nx);
+        x[k] = ((float)i + (float)gf_rng_uniform(&m->rng)) * m->cx;
+        y[k] = ((float)j + (float)gf_rng_uniform(&m->rng)) * m->cy;
+    }
+    return GF_OK;
+}
+
 /* Height below which a fraction q of the tracers lie (bisection on counts). */
 static float quantile_y(const gf_mixer *m, const float *y, int n, double q)
 {

@@ -183,6 +183,9 @@ typedef struct flow_data {
     gf_mix_flow_desc d;
     float *vx, *vy, *rho, *diff;
     double *phi_avg;        /* cycle-averaged solid fraction per cell */
+    float *rho0;            /* the solid fraction at phase 0, where the tracers start (the grains are coloured
+                               at a cycle's start): the frames' blend there, 0 below rho_min; the average for
+                               a steady flow */
     int nshow;              /* rows the pictures show */
     double dmean;
     double *fsums[4];       /* the mean flow's own pairs' dispersion sums at lags 1, 2, 4, 8 (NULL: not made) */
@@ -190,11 +193,19 @@ typedef struct flow_data {
 
 static void flow_free(flow_data *fd)
 {
-    free(fd->vx); free(fd->vy); free(fd->rho); free(fd->diff); free(fd->phi_avg);
+    free(fd->vx); free(fd->vy); free(fd->rho); free(fd->diff); free(fd->phi_avg); free(fd->rho0);
     for (int l = 0; l < 4; ++l) { free(fd->fsums[l]); fd->fsums[l] = NULL; }
 }
 
 static gf_mixer *mixer_new(const flow_data *fd, const char *path, void **buf, char *err, size_t errlen);
+
+/* n tracers at phase 0 by the density there (gf_mix_seed_density), as the
+ * grains are when they are coloured; by the frames' average when the
+ * phase-0 blend is empty (a flow of frames not read from fields). */
+static void seed_start(gf_mixer *m, const flow_data *fd, float *x, float *y, int n)
+{
+    if (!fd->rho0 || gf_mix_seed_density(m, fd->rho0, x, y, n) != GF_OK) gf_mix_seed(m, x, y, n);
+}
 
 /* The file `name` of the run SRC names: in SRC (a run directory); beside
  * SRC when it is a .gff file: DIR/name for DIR/fields.gff (granflow run's),
@@ -244,7 +255,7 @@ static double collective_tracers(gf_mixer *m, const flow_data *fd, const collect
     float *h = malloc(sizeof(float) * 2 * COLL_TRACERS * 9);
     if (!h) { dispersion_free(&t); return -1.0; }
     float *x = h, *y = h + COLL_TRACERS;   /* row r (2 NT floats) holds period r mod 9 */
-    gf_mix_seed(m, x, y, COLL_TRACERS);
+    seed_start(m, fd, x, y, COLL_TRACERS);
     for (int p = 1; p <= COLL_CYCLES; ++p) {
         float *px = h + (size_t)2 * COLL_TRACERS * ((p - 1) % 9), *qx = h + (size_t)2 * COLL_TRACERS * (p % 9);
         memcpy(qx, px, sizeof(float) * 2 * COLL_TRACERS);
@@ -344,7 +355,7 @@ static int flow_pair_sums(const flow_data *fd, const char *path, double r2, int 
     gf_mixer *m = NULL;
     if (!x || !y || !mx || !my || !sx || !sy || !ex || !ey) { snprintf(err, errlen, "out of memory"); goto done; }
     if (!(m = mixer_new(fd, path, &buf, err, errlen))) goto done;
-    gf_mix_seed(m, mx, my, npairs);
+    seed_start(m, fd, mx, my, npairs);
     /* partners inside the container (one at a wall moves its midpoint a little) */
     const double h = 0.5 * sqrt(r2), turn = 2.399963229728653;   /* pi (3 - sqrt 5) */
     const float W = (float)d->nx * d->cx, H = (float)d->ny * d->cy;
@@ -402,7 +413,8 @@ static int flow_from_fields(const fields_file *ff, const char *path, const mix_o
     fd->rho = malloc(n * sizeof(float));
     fd->diff = calloc(cells, sizeof(float));
     fd->phi_avg = malloc(cells * sizeof(double));
-    if (!fd->vx || !fd->vy || !fd->rho || !fd->diff || !fd->phi_avg) {
+    fd->rho0 = malloc(cells * sizeof(float));
+    if (!fd->vx || !fd->vy || !fd->rho || !fd->diff || !fd->phi_avg || !fd->rho0) {
         flow_free(fd);
         snprintf(err, errlen, "out of memory for a flow of %zu values", n);
         return -1;
@@ -420,6 +432,11 @@ static int flow_from_fields(const fields_file *ff, const char *path, const mix_o
                 fd->vy[i] = (float)c.vy;
                 fd->rho[i] = (float)c.phi;
             }
+    /* phase 0 lies halfway between the last frame's centre and the first's */
+    for (size_t i = 0; i < cells; ++i) {
+        const float r = 0.5f * (fd->rho[i] + fd->rho[(size_t)(F - 1) * cells + i]);
+        fd->rho0[i] = r >= (float)o->rho_min ? r : 0.0f;
+    }
     gf_mix_flow_desc *d = &fd->d;
     d->nx = k.nx; d->ny = k.ny; d->frames = F;
     d->cx = (float)k.cx; d->cy = (float)k.cy;
@@ -530,7 +547,7 @@ static int curve_with(const fields_file *ff, const mix_opts *o, const double *ds
     x = malloc(sizeof(float) * n); y = malloc(sizeof(float) * n);
     clr = malloc(n); ctb = malloc(n);
     if (!x || !y || !clr || !ctb) { snprintf(err, errlen, "out of memory"); goto done; }
-    gf_mix_seed(m, x, y, n);
+    seed_start(m, &fd, x, y, n);
     gf_mix_colour_halves(m, x, y, n, 0, clr);
     gf_mix_colour_halves(m, x, y, n, 1, ctb);
     for (long c = 0; c <= o->cycles; ++c) {
@@ -916,9 +933,10 @@ static int write_curves(const char *out, const double *lac, long ncyc, const tru
     return file_commit(fp, tmp, path, err, errlen);
 }
 
-/* Half the summed |tracer share - mass share| over the sample cells: 0 when
- * the tracers are spread as the bed's period-mean mass, 1 when they sit where
- * it has none. */
+/* Half the summed |tracer share - mass share| over the sample cells, the
+ * mass at phase 0 (rho0: the tracers are counted at cycle ends): 0 when the
+ * tracers are spread as the bed's mass is then, 1 when they sit where it has
+ * none. */
 static double density_deviation(const flow_data *fd, const float *x, const float *y, int n)
 {
     const float s = fd->d.sample_cell;
@@ -930,8 +948,8 @@ static double density_deviation(const flow_data *fd, const float *x, const float
     const int scy = (int)(nc / scx);
     for (int iy = 0; iy < fd->d.ny; ++iy)
         for (int ix = 0; ix < fd->d.nx; ++ix) {
-            const double ph = fd->phi_avg[(size_t)iy * fd->d.nx + ix];
-            if (ph < fd->d.rho_min) continue;
+            const double ph = fd->rho0[(size_t)iy * fd->d.nx + ix];   /* the tracers are counted at phase 0 */
+            if (!(ph > 0.0)) continue;
             /* the cell's mass shared by overlap area among the sample cells */
             const double x0 = ix * fd->d.cx, x1 = x0 + fd->d.cx, y0 = iy * fd->d.cy, y1 = y0 + fd->d.cy;
             for (int b = (int)(y0 / s); b <= (int)(y1 / s) && b < scy; ++b)
@@ -1228,7 +1246,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     snap = malloc(sizeof(float) * 4 * (size_t)n);
     clr = malloc(n); ctb = malloc(n); cbv = malloc(n); cbh = malloc(n);
     if (!x || !y || !snap || !clr || !ctb || !cbv || !cbh) { snprintf(err, errlen, "out of memory"); goto done; }
-    gf_mix_seed(m, x, y, n);
+    seed_start(m, &fd, x, y, n);
     gf_mix_colour_halves(m, x, y, n, 0, clr);
     gf_mix_colour_halves(m, x, y, n, 1, ctb);
     gf_mix_colour_bands(m, x, y, n, 0, (int)o->bands, cbv);
