@@ -467,7 +467,8 @@ fi
 # mix gives the tracers F times its growth beyond their own (0 when theirs is larger), and a file of
 # version 3 (no single grains) mixes without it, or is refused when --collective asks for it
 if "$GF" run "$SMOKE" --quiet --set run.settle_time=1 --set run.cycles=10 --out "$T/coll" >/dev/null 2>"$T/coll.err" &&
-    grep -q '^# granflow dispersion 4' "$T/coll/dispersion.csv" && grep -q '^8,2,' "$T/coll/dispersion.csv" &&
+    grep -q '^# granflow dispersion 5' "$T/coll/dispersion.csv" && grep -q '^8,2,' "$T/coll/dispersion.csv" &&
+    grep -q '^8,3,' "$T/coll/dispersion.csv" &&
     "$GF" mix "$T/coll" --cycles 3 --tracers 500 --ftle-periods 2 --poincare-periods 2 --out "$T/coll-m" --quiet \
         >/dev/null 2>>"$T/coll.err" &&
     "$GF" mix "$T/coll" --collective 3 --collective-length 2 --cycles 3 --tracers 500 --ftle-periods 2 \
@@ -476,29 +477,42 @@ if "$GF" run "$SMOKE" --quiet --set run.settle_time=1 --set run.cycles=10 --out 
 import json, sys
 # the grains' spread growth again from dispersion.csv: each grain's displacement (half 2) about the mean of
 # its start block of 2 x 2 cells (two mean diameters of smoke-200), per component, (lag 8 - lag 2) / 6
-blk = {}
+# kind 2: the whole run; kind 3: the windows whose middle lies in the first half; the second half: 2 less 3
+cells = {}
 for line in open(sys.argv[3]):
     if line[0] == '#' or line.startswith('lag'):
         continue
     lag, half, ix, iy, n, sx, sy, sxx, syy = line.split(',')
-    if half != '2' or lag not in ('2', '8'):
+    if half not in ('2', '3') or lag not in ('2', '8'):
         continue
-    b = blk.setdefault((lag, int(ix) // 2, int(iy) // 2), [0.0] * 5)
-    for k, v in enumerate((n, sx, sy, sxx, syy)):
-        b[k] += float(v)
-spread = {}
-for lag in ('2', '8'):
-    v = m = 0.0
-    for (l, _, _), b in blk.items():
-        if l == lag and b[0] >= 2:
-            v += b[3] - b[1] ** 2 / b[0] + b[4] - b[2] ** 2 / b[0]
-            m += b[0]
-    spread[lag] = 0.5 * v / m
-growth = (spread['8'] - spread['2']) / 6
-# every grain once a window: cycle ends 0 .. 10, so 9 windows of 2 cycles and 3 of 8
-count = {lag: sum(b[0] for (l, _, _), b in blk.items() if l == lag) for lag in ('2', '8')}
+    cells.setdefault((lag, half, int(ix), int(iy)), [float(v) for v in (n, sx, sy, sxx, syy)])
+def growth_of(kind):
+    blk = {}
+    for (lag, half, ix, iy), s in cells.items():
+        if half != '2':
+            continue
+        f = cells.get((lag, '3', ix, iy), [0.0] * 5)
+        s = s if kind == 'whole' else f if kind == 'first' else [a - b for a, b in zip(s, f)]
+        b = blk.setdefault((lag, ix // 2, iy // 2), [0.0] * 5)
+        for k in range(5):
+            b[k] += s[k]
+    spread = {}
+    for lag in ('2', '8'):
+        v = m = 0.0
+        for (l, _, _), b in blk.items():
+            if l == lag and b[0] >= 2:
+                v += b[3] - b[1] ** 2 / b[0] + b[4] - b[2] ** 2 / b[0]
+                m += b[0]
+        spread[lag] = 0.5 * v / m
+    count = {lag: round(sum(b[0] for (l, _, _), b in blk.items() if l == lag)) for lag in ('2', '8')}
+    return (spread['8'] - spread['2']) / 6, count
+growth, count = growth_of('whole')
+# every grain once a window: cycle ends 0 .. 10, so 9 windows of 2 cycles and 3 of 8; a window's middle
+# (2 c - L) / 2 in the first half (2 c - L <= 10): ends 2 .. 6 of lag 2 and 8, 9 of lag 8
 assert count == {'2': 9 * 200, '8': 3 * 200}, count
-assert growth > 0, spread
+assert growth > 0, growth
+halves = [growth_of('first'), growth_of('second')]
+assert halves[0][1] == {'2': 5 * 200, '8': 2 * 200} and halves[1][1] == {'2': 4 * 200, '8': 1 * 200}, halves
 for path, f, l in ((sys.argv[1], 0.25, 7.0), (sys.argv[2], 3.0, 2.0)):
     c = json.load(open(path))["collective"]
     assert c["factor"] == f and abs(c["length"] - l) < 1e-6 and c["height"] > 0, c
@@ -506,9 +520,15 @@ for path, f, l in ((sys.argv[1], 0.25, 7.0), (sys.argv[2], 3.0, 2.0)):
     assert c["particle_cycles"] == 10 and c["settled"] is False, c
     want = f * max(0.0, c["grains_growth"] - c["tracers_growth"])
     assert abs(c["msd"] - want) <= 1e-4 * max(want, 1e-3), (c, want)
+    # the estimate's halves: each given its own grains' growth beyond its own flow's tracers'
+    for h in range(2):
+        g = c["grains_growth_halves"][h]
+        assert abs(g - halves[h][0]) <= 1e-4 * abs(halves[h][0]), (c, halves)
+        want = f * max(0.0, g - c["tracers_growth_halves"][h])
+        assert abs(c["msd_halves"][h] - want) <= 1e-4 * max(want, 1e-3), (c, want)
 PY
 then
-    ok "a run of 10 cycles gives the collective spread; mix's eddies are F times its growth beyond the tracers'"
+    ok "a run of 10 cycles gives the collective spread, whole and by halves; mix's eddies (and each half's) are F times its growth beyond the tracers'"
 else
     bad "a run of 10 cycles gives the collective spread" "$(cat "$T/coll.err")"
 fi
@@ -527,7 +547,7 @@ else
 fi
 rm -rf "$T/coll3"; mkdir -p "$T/coll3"
 cp "$T/coll/fields.gff" "$T/coll3/"
-sed '1s/dispersion 4/dispersion 3/' "$T/coll/dispersion.csv" | awk -F, '$2 != 2 || NR <= 3' >"$T/coll3/dispersion.csv"
+sed '1s/dispersion 5/dispersion 3/' "$T/coll/dispersion.csv" | awk -F, '($2 != 2 && $2 != 3) || NR <= 3' >"$T/coll3/dispersion.csv"
 if "$GF" mix "$T/coll3" --cycles 2 --tracers 500 --ftle-periods 2 --poincare-periods 1 --out "$T/coll3-m" --quiet \
         >/dev/null 2>"$T/coll.err" && grep -q '"collective": { "factor": 0,' "$T/coll3-m/summary.json"; then
     ok "a dispersion of version 3 (no single grains) mixes without the collective motion"
@@ -536,9 +556,27 @@ else
 fi
 expect_fail "mix --collective with a dispersion of version 3" "needs the single grains' sums of dispersion.csv" \
     "accepted: --collective 0" -- mix "$T/coll3" --collective 0.5 --out "$T/coll3/m"
-sed '1s/dispersion 4/dispersion 3/' "$T/coll/dispersion.csv" >"$T/coll3/dispersion.csv"
+sed '1s/dispersion 5/dispersion 3/' "$T/coll/dispersion.csv" | awk -F, '$2 != 3 || NR <= 3' >"$T/coll3/dispersion.csv"
 expect_fail "a dispersion of version 3 with single grains' rows" "$T/coll3/dispersion.csv:" \
     "half (0 or 1 in a file of version 3)" -- mix "$T/coll3" --out "$T/coll3/m"
+# version 4: the single grains of the whole run, no halves; each half of the estimate gets the run's msd
+rm -rf "$T/coll4"; mkdir -p "$T/coll4"
+cp "$T/coll/fields.gff" "$T/coll/fields-first.gff" "$T/coll4/"
+sed '1s/dispersion 5/dispersion 4/' "$T/coll/dispersion.csv" | awk -F, '$2 != 3 || NR <= 3' >"$T/coll4/dispersion.csv"
+if "$GF" mix "$T/coll4" --cycles 2 --tracers 500 --ftle-periods 2 --poincare-periods 1 --out "$T/coll4-m" --quiet \
+        >/dev/null 2>"$T/coll.err" &&
+    python3 -c '
+import json, sys
+c = json.load(open(sys.argv[1]))["collective"]
+assert c["factor"] == 0.25 and c["grains_growth_halves"] == [None, None] and c["msd_halves"] == [c["msd"], c["msd"]], c
+' "$T/coll4-m/summary.json" 2>>"$T/coll.err"; then
+    ok "a dispersion of version 4 (no single grains' halves) gives both halves the run's collective motion"
+else
+    bad "a dispersion of version 4 gives both halves the run's collective motion" "$(cat "$T/coll.err")"
+fi
+sed '1s/dispersion 5/dispersion 4/' "$T/coll/dispersion.csv" >"$T/coll4/dispersion.csv"
+expect_fail "a dispersion of version 4 with the single grains' halves" "$T/coll4/dispersion.csv:" \
+    "half (0, 1 or 2 in a file of version 4)" -- mix "$T/coll4" --out "$T/coll4/m"
 expect_fail "mix with a negative collective factor" "--collective" -- mix "$T/coll" --collective -1
 expect_fail "mix with a collective length of 0" "--collective-length" -- mix "$T/coll" --collective-length 0
 [ ! -e "$T/coll3/m" ] && ok "a refused collective setting writes nothing" || bad "a refused collective setting writes nothing"

@@ -359,9 +359,12 @@ static int resume_from(const char *path, const run_ckpt *c, gf_dem *dem, fields_
         p = ckfile_find(&f, "dispersion", &b);
         if (p) {
             int64_t dc[2];
-            /* a checkpoint of a build before the single grains holds two kinds (they start at none) */
+            /* a checkpoint of a build before the single grains holds two kinds (they start at none), one
+             * before their halves three (the first half's start at none, or as the whole when every
+             * window so far lies in the first half) */
             const size_t head = sizeof dc + 16 * sizeof(float) * n + 8 * sizeof(int) * n;
             const int kinds = b == head + DISP_KINDS * DISP_LAGS * sizeof(double) * cells ? DISP_KINDS
+                            : b == head + 3 * DISP_LAGS * sizeof(double) * cells ? 3
                             : b == head + 2 * DISP_LAGS * sizeof(double) * cells ? 2 : 0;
             if (!kinds) {
                 what = "a dispersion part of the wrong size";
@@ -376,6 +379,8 @@ static int resume_from(const char *path, const run_ckpt *c, gf_dem *dem, fields_
                 if (pm->nnh[q] < 0 || pm->nnh[q] >= (int)n) { what = "a dispersion part with bad neighbours"; goto bad; }
             for (int l = 0; l < DISP_LAGS; ++l)
                 for (int h = 0; h < kinds; ++h) { memcpy(d->sums[l][h], p, sizeof(double) * cells); p += sizeof(double) * cells; }
+            if (kinds == 3 && 2 * dc[0] <= (int64_t)pm->s->cycles)
+                for (int l = 0; l < DISP_LAGS; ++l) memcpy(d->sums[l][DISP_SINGLE_FIRST], d->sums[l][DISP_SINGLE], sizeof(double) * cells);
             d->cycles = (long)dc[0];
             pm->have = (long)dc[1];
         }

@@ -229,6 +229,7 @@ static void beside_source(const char *src, const char *name, char *out, size_t n
 typedef struct collective_src {
     int have;                 /* the single grains' sums are there */
     double growth;            /* (spread(8) - spread(2)) / 6 */
+    double growth_half[2];    /* the same for each half of the run (-1: none, a dispersion of version 4) */
     int nx, ny, pool;
     double cx, cy;
 } collective_src;
@@ -241,6 +242,8 @@ static void collective_of(const dispersion *d, const fields_file *ff, collective
     c->pool = (int)lround(2.0 * dmean / d->cx);
     if (c->pool < 1) c->pool = 1;
     c->have = dispersion_single_growth(d, c->pool, &c->growth);
+    for (int h = 0; h < 2; ++h)
+        if (dispersion_single_growth_half(d, c->pool, h, &c->growth_half[h]) != 1) c->growth_half[h] = -1.0;
 }
 
 /* The tracers' own collective spread growth, measured as the grains' is:
@@ -531,10 +534,12 @@ static void tracer_cycle(gf_mixer *m, const flow_data *fd, const mix_opts *o, fl
 
 /* The Lacey curves of the tracers through ff's flow, D from dsums when
  * given (see mix_curve). */
-static int curve_with(const fields_file *ff, const mix_opts *o, const double *dsums, double *curve, int *steps_used,
-                      char *err, size_t errlen)
+static int curve_with(const fields_file *ff, const mix_opts *o0, const double *dsums, double *curve, int *steps_used,
+                      double coll_out[2], char *err, size_t errlen)
 {
     flow_data fd;
+    mix_opts oc = *o0;
+    const mix_opts *o = &oc;
     if (flow_from_fields(ff, ff->sf.s.name, o, dsums, 0, &fd, err, errlen)) return -1;
     void *buf = NULL;
     float *x = NULL, *y = NULL;
@@ -544,6 +549,17 @@ static int curve_with(const fields_file *ff, const mix_opts *o, const double *ds
     if (!m) goto done;
     const int n = (int)o->tracers;
     const int steps = o->steps ? (int)o->steps : gf_mix_steps_per_period(m);
+    if (o->coll_use > 0.0 && o->coll_grains >= 0.0) {
+        /* a half's collective motion: its grains' growth beyond its own flow's tracers' */
+        collective_src cs = { .have = 1, .growth = o->coll_grains, .nx = fd.d.nx, .ny = fd.d.ny, .cx = fd.d.cx,
+                              .cy = fd.d.cy, .pool = (int)lround(2.0 * fd.dmean / fd.d.cx) };
+        if (cs.pool < 1) cs.pool = 1;
+        const double tg = collective_tracers(m, &fd, &cs, steps, fd.d.diffusivity > 0.0f);
+        if (tg < -0.5) { snprintf(err, errlen, "out of memory"); goto done; }
+        const double ex = o->coll_grains - tg;
+        oc.eddy.msd = (float)(o->coll_use * (ex > 0.0 ? ex : 0.0));
+        if (coll_out) { coll_out[0] = tg; coll_out[1] = oc.eddy.msd; }
+    }
     x = malloc(sizeof(float) * n); y = malloc(sizeof(float) * n);
     clr = malloc(n); ctb = malloc(n);
     if (!x || !y || !clr || !ctb) { snprintf(err, errlen, "out of memory"); goto done; }
@@ -570,7 +586,7 @@ int mix_curve(const fields_file *ff, const mix_opts *o, double *curve, int *step
                  ff->sf.s.name);
         return -1;
     }
-    return curve_with(ff, o, NULL, curve, steps_used, err, errlen);
+    return curve_with(ff, o, NULL, curve, steps_used, NULL, err, errlen);
 }
 
 /* The estimate's own spread: the curves of the two halves in time of the
@@ -578,8 +594,8 @@ int mix_curve(const fields_file *ff, const mix_opts *o, double *curve, int *step
  * the rest (the whole less the first), each with its half of the
  * dispersion (lag index l, when dsp holds one). 1 when the run kept no
  * halves, 0 with ca, cb (2 (cycles + 1) each), -1 with err. */
-static int half_curves(const char *gff, const dispersion *dsp, int l, const mix_opts *o, double *ca, double *cb,
-                       char *err, size_t errlen)
+static int half_curves(const char *gff, const dispersion *dsp, int l, const mix_opts *o, const collective_src *cs,
+                       double *ca, double *cb, mix_result *r, char *err, size_t errlen)
 {
     char fp[1200];
     const size_t L = strlen(gff);
@@ -611,7 +627,15 @@ static int half_curves(const char *gff, const dispersion *dsp, int l, const mix_
     }
     for (int h = 0; h < 2; ++h) {
         if (ds) dispersion_get(dsp, l, h, ds);
-        if (curve_with(h ? &fb : &fa, o, ds, h ? cb : ca, NULL, err, errlen)) goto out;
+        /* each half's collective motion from its own grains (a dispersion of version 4: the run's) */
+        mix_opts oh = *o;
+        oh.coll_use = r->coll_factor;
+        oh.coll_grains = cs && r->coll_factor > 0.0 ? cs->growth_half[h] : -1.0;
+        double co[2] = { -1.0, -1.0 };
+        if (curve_with(h ? &fb : &fa, &oh, ds, h ? cb : ca, NULL, co, err, errlen)) goto out;
+        r->coll_half_grains[h] = oh.coll_grains;
+        r->coll_half_tracers[h] = co[0];
+        r->coll_half_msd[h] = oh.coll_grains >= 0.0 ? co[1] : (double)o->eddy.msd;
     }
     rc = 0;
 out:
@@ -1007,7 +1031,7 @@ static int choose_lag(const fields_file *ff, const mix_opts *o, dispersion *dsp,
             r_lag_rms[q][0] = r_lag_rms[q][1] = -1.0;
             if (!lag_sums(dsp, q, dtot)) continue;
             oc.dlag = dispersion_lags[q];
-            if (curve_with(ff, &oc, dtot, cv, NULL, err, errlen)) { free(cv); cv = NULL; break; }
+            if (curve_with(ff, &oc, dtot, cv, NULL, NULL, err, errlen)) { free(cv); cv = NULL; break; }
             double e[2] = { 0.0, 0.0 };
             for (long c = 0; c < tr->n; ++c)
                 for (int w = 0; w < 2; ++w) e[w] += (cv[2 * c + w] - tr->l[2 * c + w]) * (cv[2 * c + w] - tr->l[2 * c + w]);
@@ -1258,6 +1282,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
      * the tracers' own (measured first, the same way), as eddies each period.
      * The default F: 0.25, fitted at vshake Gamma 2 and 2.5; under horizontal
      * shaking it made bottom/top worse at both drives measured (Gamma 9, 12) */
+    for (int h = 0; h < 2; ++h) r->coll_half_grains[h] = r->coll_half_tracers[h] = -1.0;
     r->coll_factor = o->collective >= 0.0 ? o->collective
                    : csrc.have && ff.sf.s.drive == GF_SCENE_DRIVE_VERTICAL ? 0.25 : 0.0;
     if (r->coll_factor > 0.0 && !csrc.have) {
@@ -1322,7 +1347,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     {
         char gff[1100];
         fields_gff_path(src, gff, sizeof gff);
-        const int hr = half_curves(gff, dtot ? &dsp : NULL, dlag_idx, &ou, ca, cb, err, errlen);
+        const int hr = half_curves(gff, dtot ? &dsp : NULL, dlag_idx, &ou, &csrc, ca, cb, r, err, errlen);
         if (hr < 0) goto done;
         r->halves = hr == 0;
     }
@@ -1402,9 +1427,23 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     fprintf(js, "  \"field_cycles\": %ld,\n", r->field_cycles);
     json_uncertainty(js, r);
     fprintf(js, "  \"collective\": { \"factor\": %.4g, \"grains_growth\": %.5g, \"tracers_growth\": %.5g, "
-            "\"msd\": %.5g, \"length\": %.4g, \"height\": %.4g, \"particle_cycles\": %ld, \"settled\": %s },\n",
+            "\"msd\": %.5g, \"length\": %.4g, \"height\": %.4g, \"particle_cycles\": %ld, \"settled\": %s",
             r->coll_factor, r->coll_grains, r->coll_tracers, r->coll.msd, r->coll.length, r->coll.height,
             r->coll_cycles, r->coll_cycles >= GF_COLL_SETTLED ? "true" : "false");
+    /* each half's own, which the estimate's halves were given (null: the run's dispersion has no halves,
+     * and they were given the whole run's msd) */
+    if (r->halves && r->coll_factor > 0.0) {
+        const char *nm[3] = { "grains_growth_halves", "tracers_growth_halves", "msd_halves" };
+        const double *v[3] = { r->coll_half_grains, r->coll_half_tracers, r->coll_half_msd };
+        for (int q = 0; q < 3; ++q) {
+            fprintf(js, ", \"%s\": [", nm[q]);
+            for (int h = 0; h < 2; ++h)
+                if (q < 2 && r->coll_half_grains[h] < 0.0) fprintf(js, "%snull", h ? ", " : "");
+                else fprintf(js, "%s%.5g", h ? ", " : "", v[q][h]);
+            fprintf(js, "]");
+        }
+    }
+    fprintf(js, " },\n");
     fprintf(js, "  \"unmixed_fraction\": %.6f,\n  \"unmixed_method\": \"mass fraction of bed cells whose FTLE over "
             "ftle_periods is below 2 ln(K) / K per period\",\n", r->unmixed);
     fprintf(js, "  \"ftle_periods\": %d,\n  \"ftle_threshold\": %.6g,\n  \"ftle_mean\": %.6g,\n  \"ftle_seeds\": %d,\n",

@@ -26,6 +26,9 @@ typedef struct mix_opts {
     double collective;    /* --collective F: the factor on the grains' collective spread (-1: the default) */
     double collective_len;   /* --collective-length: its correlation length in mean diameters */
     gf_mix_eddy_desc eddy;   /* not an option: the collective motion the tracers are given (msd 0: none) */
+    double coll_use;      /* not an option: with coll_grains >= 0, the factor on (coll_grains less the flow's own
+                             tracers' growth) that sets eddy.msd for a half's flow (0: eddy as given) */
+    double coll_grains;   /* not an option: a half's grains' collective growth a period (< 0: none) */
     double sample_cell;   /* side of the index's sample cells, in grid cells' x edge (0: 2.5 mean diameters) */
     double rho_min;       /* solid fraction below which a cell is empty */
     int average;          /* the cycle-averaged flow instead of the phase frames */
@@ -60,6 +63,8 @@ typedef struct mix_result {
      * mean, its growth a period from lag 2 to 8 (per component), the factor and what the tracers got */
     double coll_grains, coll_tracers, coll_factor;
     long coll_cycles;     /* the particle cycles the grains' spread is from */
+    double coll_half_grains[2], coll_half_tracers[2], coll_half_msd[2];   /* the same per half (grains < 0: the
+                                                                           run's dispersion has no halves) */
     gf_mix_eddy_desc coll;
 } mix_result;
 

@@ -145,6 +145,9 @@ void particle_mix_on_cycle(void *ctx, const gf_dem *dem, long cycle)
         /* each grain's own displacement over the lag, from its start */
         gf_mix_dispersion_add(&(gf_mix_moves_desc){ .nx = d->nx, .ny = d->ny, .cx = (float)d->cx, .cy = (float)d->cy,
                 .x0 = hx, .y0 = hy, .x1 = pm->cxi, .y1 = pm->cyi, .n = n }, d->sums[l][DISP_SINGLE]);
+        if (!half)   /* and by the half, as the pairs are */
+            gf_mix_dispersion_add(&(gf_mix_moves_desc){ .nx = d->nx, .ny = d->ny, .cx = (float)d->cx, .cy = (float)d->cy,
+                    .x0 = hx, .y0 = hy, .x1 = pm->cxi, .y1 = pm->cyi, .n = n }, d->sums[l][DISP_SINGLE_FIRST]);
     }
     if (pm->have > 0) d->cycles++;
     const size_t r = (size_t)(cycle & 7) * n;

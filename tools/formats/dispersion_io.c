@@ -8,7 +8,8 @@
 #include "dispersion_io.h"
 #include "fileutil.h"
 
-static const char HEAD[] = "# granflow dispersion 4";
+static const char HEAD[] = "# granflow dispersion 5";
+static const char HEAD4[] = "# granflow dispersion 4";   /* before the single grains' halves: read as none */
 static const char HEAD3[] = "# granflow dispersion 3";   /* before the single grains: read as none */
 static const char COLS[] = "lag,half,ix,iy,n,sum_dx,sum_dy,sum_dx2,sum_dy2";
 const int dispersion_lags[DISP_LAGS] = { 1, 2, 4, 8 };
@@ -96,7 +97,8 @@ int dispersion_write(const char *path, const dispersion *d, char *err, size_t er
     fprintf(fp, "%s: relative displacements of neighbours (a particle less its nearest neighbour at the start, "
             "over sqrt 2) over a lag of 1, 2, 4 and 8 periods (container frame), summed by the cell of the pair's "
             "start; half 0: those whose window's middle lies in the first half of the driven cycles, half 1: in the "
-            "second; half 2: each grain's own displacement, the whole run; pair_r2: the mean square distance of a particle to "
+            "second; half 2: each grain's own displacement, the whole run; half 3: the same, the windows whose middle lies "
+            "in the first half; pair_r2: the mean square distance of a particle to "
             "its nearest neighbour\n", HEAD);
     fprintf(fp, "# nx %d ny %d cx %.17g cy %.17g period %.17g cycles %ld pair_r2 %.17g\n%s\n", d->nx, d->ny, d->cx,
             d->cy, d->period, d->cycles, d->pair_r2, COLS);
@@ -124,15 +126,16 @@ int dispersion_read(const char *path, dispersion *d, char *err, size_t errlen)
     char *text = NULL;
     if (file_slurp(path, &text, (size_t)1 << 30, err, errlen)) return -1;
     const char *p = text;
-    char line[512];
+    char line[1024];   /* the first line is the longest, about 560 bytes */
     int ln = 0, rc = -1;
     if (text_next_line(&p, line, sizeof line) != 1 ||
-        (strncmp(line, HEAD, sizeof HEAD - 1) && strncmp(line, HEAD3, sizeof HEAD3 - 1))) {
+        (strncmp(line, HEAD, sizeof HEAD - 1) && strncmp(line, HEAD4, sizeof HEAD4 - 1) &&
+         strncmp(line, HEAD3, sizeof HEAD3 - 1))) {
         snprintf(err, errlen, "%s:1: not a dispersion file of granflow run; accepted: a first line starting '%s' "
-                 "(or '%s')", path, HEAD, HEAD3);
+                 "(or '%s', '%s')", path, HEAD, HEAD4, HEAD3);
         goto out;
     }
-    const int kinds = strncmp(line, HEAD, sizeof HEAD - 1) ? 2 : DISP_KINDS;
+    const int kinds = !strncmp(line, HEAD, sizeof HEAD - 1) ? DISP_KINDS : !strncmp(line, HEAD4, sizeof HEAD4 - 1) ? 3 : 2;
     ln = 2;
     int nx, ny;
     double cx, cy, per;
@@ -175,7 +178,8 @@ int dispersion_read(const char *path, dispersion *d, char *err, size_t errlen)
             v[4] < 0.0) {
             snprintf(err, errlen, "%s:%d: '%s'; accepted: lag (1, 2, 4 or 8), half (%s), ix in [0, %d), iy in "
                      "[0, %d), then five finite sums, the count and the two squares not negative", path, ln, line,
-                     kinds == 2 ? "0 or 1 in a file of version 3" : "0, 1 or 2", nx, ny);
+                     kinds == 2 ? "0 or 1 in a file of version 3" : kinds == 3 ? "0, 1 or 2 in a file of version 4"
+                     : "0, 1, 2 or 3", nx, ny);
             goto out;
         }
         memcpy(d->sums[l][h] + ((size_t)j * nx + i) * GF_MIX_DISP_SUMS, v, sizeof v);
@@ -188,17 +192,18 @@ out:
     return rc;
 }
 
-double dispersion_spread(const dispersion *d, int l, int k, int pool, double *n)
+/* dispersion_spread of one array of sums */
+static double spread_of(const dispersion *d, const double *sums, int pool, double *n)
 {
     if (n) *n = 0.0;
-    if (!d->sums[l][k] || pool < 1) return 0.0;
+    if (!sums || pool < 1) return 0.0;
     double v = 0.0, m = 0.0;
     for (int J = 0; J < d->ny; J += pool)
         for (int I = 0; I < d->nx; I += pool) {
             double b[GF_MIX_DISP_SUMS] = { 0 };
             for (int j = J; j < J + pool && j < d->ny; ++j)
                 for (int i = I; i < I + pool && i < d->nx; ++i) {
-                    const double *s = d->sums[l][k] + ((size_t)j * d->nx + i) * GF_MIX_DISP_SUMS;
+                    const double *s = sums + ((size_t)j * d->nx + i) * GF_MIX_DISP_SUMS;
                     for (int q = 0; q < GF_MIX_DISP_SUMS; ++q) b[q] += s[q];
                 }
             const double c = b[GF_MIX_DISP_N];
@@ -211,11 +216,43 @@ double dispersion_spread(const dispersion *d, int l, int k, int pool, double *n)
     return m > 0.0 ? 0.5 * v / m : 0.0;
 }
 
+double dispersion_spread(const dispersion *d, int l, int k, int pool, double *n)
+{
+    return spread_of(d, d->sums[l][k], pool, n);
+}
+
 int dispersion_single_growth(const dispersion *d, int pool, double *growth)
 {
     double n2, n8;
     const double s2 = dispersion_spread(d, 1, DISP_SINGLE, pool, &n2), s8 = dispersion_spread(d, 3, DISP_SINGLE, pool, &n8);
     const int have = n2 > 0.0 && n8 > 0.0;
     *growth = have ? (s8 - s2) / 6.0 : 0.0;
+    return have;
+}
+
+int dispersion_single_growth_half(const dispersion *d, int pool, int h, double *growth)
+{
+    *growth = 0.0;
+    if (!d->sums[1][DISP_SINGLE_FIRST] || !d->sums[3][DISP_SINGLE_FIRST]) return 0;
+    const size_t n = (size_t)d->nx * d->ny * GF_MIX_DISP_SUMS;
+    double *t = h ? malloc(2 * n * sizeof(double)) : NULL;
+    if (h && !t) return -1;
+    const int lag[2] = { 1, 3 };   /* lag indices of 2 and 8 periods */
+    double s[2], cnt[2];
+    for (int q = 0; q < 2; ++q) {
+        const double *a = d->sums[lag[q]][DISP_SINGLE_FIRST];
+        if (h) {
+            for (size_t k = 0; k < n; ++k) t[q * n + k] = d->sums[lag[q]][DISP_SINGLE][k] - a[k];
+            a = t + q * n;
+        }
+        s[q] = spread_of(d, a, pool, &cnt[q]);
+    }
+    free(t);
+    /* a file without the halves (version 4) has none in the first: then neither half is there */
+    double f2 = 0.0, f8 = 0.0;
+    spread_of(d, d->sums[1][DISP_SINGLE_FIRST], pool, &f2);
+    spread_of(d, d->sums[3][DISP_SINGLE_FIRST], pool, &f8);
+    const int have = cnt[0] > 0.0 && cnt[1] > 0.0 && f2 > 0.0 && f8 > 0.0;
+    *growth = have ? (s[1] - s[0]) / 6.0 : 0.0;
     return have;
 }

@@ -6,12 +6,15 @@
  * that an estimate can be made of each half and its spread be seen. Kind 2
  * (DISP_SINGLE) is each grain's own displacement, the whole run: its spread
  * about the mean of its start cell is the collective motion the neighbours'
- * relative displacement leaves out (granflow mix --collective). */
+ * relative displacement leaves out (granflow mix --collective). Kind 3
+ * (DISP_SINGLE_FIRST) is the same for the windows whose middle lies in the
+ * first half (the second half: kind 2 less kind 3), so that the collective
+ * term's own sampling error reaches the estimate's halves. */
 #ifndef GF_TOOLS_DISPERSION_IO_H
 #define GF_TOOLS_DISPERSION_IO_H
 #include <stddef.h>
 
-enum { DISP_LAGS = 4, DISP_KINDS = 3, DISP_SINGLE = 2 };
+enum { DISP_LAGS = 4, DISP_KINDS = 4, DISP_SINGLE = 2, DISP_SINGLE_FIRST = 3 };
 extern const int dispersion_lags[DISP_LAGS];   /* 1, 2, 4, 8 periods */
 
 typedef struct dispersion {
@@ -19,7 +22,8 @@ typedef struct dispersion {
     double cx, cy, period;
     long cycles;                   /* driven cycles the sums have seen */
     double pair_r2;                /* mean square distance of the pairs' neighbours (0: not recorded) */
-    double *sums[DISP_LAGS][DISP_KINDS];   /* nx ny GF_MIX_DISP_SUMS each: per lag, half 0, half 1, single grains */
+    double *sums[DISP_LAGS][DISP_KINDS];   /* nx ny GF_MIX_DISP_SUMS each: per lag, half 0, half 1, single grains,
+                                              single grains of the first half */
 } dispersion;
 
 /* Zeroed sums for a grid. 0, or -1 (out of memory). */
@@ -53,4 +57,8 @@ double dispersion_spread(const dispersion *d, int l, int k, int pool, double *n)
  * part (the bed's sloshing, the flight's height from cycle to cycle). 1
  * when both lags hold displacements, else 0 (and *growth 0). */
 int dispersion_single_growth(const dispersion *d, int pool, double *growth);
+/* The same for half h of the run (0: kind DISP_SINGLE_FIRST, 1: DISP_SINGLE
+ * less it). 1 when both lags of that half hold displacements (a file of
+ * version 4 has no halves: 0), -1 out of memory. */
+int dispersion_single_growth_half(const dispersion *d, int pool, int h, double *growth);
 #endif
