@@ -41,6 +41,9 @@ static void print_result(const mix_result *r)
         }
         printf("%s: uncertainty (the two halves of the %ld particle cycles): Lacey +- %.3f / %.3f (rms), cycles to "
                "0.9 %s / %s\n", r->name, r->field_cycles, r->sigma_rms[0], r->sigma_rms[1], c[0], c[1]);
+        if (r->coll_factor > 0.0 && r->coll_half_grains[0] >= 0.0 && r->coll_half_grains[1] >= 0.0)
+            printf("%s: each half's own collective motion: grains' growth %.3g and %.3g, msd %.3g and %.3g a period\n",
+                   r->name, r->coll_half_grains[0], r->coll_half_grains[1], r->coll_half_msd[0], r->coll_half_msd[1]);
         if (r->noisy)
             printf("%s: too noisy to say: the fields of %ld particle cycles give the Lacey curve within %.3f%s; "
                    "about %.0f particle cycles would bring it within 0.05 and 20 %% (at least twice these)\n",
