@@ -506,7 +506,28 @@ def growth_of(kind):
         spread[lag] = 0.5 * v / m
     count = {lag: round(sum(b[0] for (l, _, _), b in blk.items() if l == lag)) for lag in ('2', '8')}
     return (spread['8'] - spread['2']) / 6, count
+def growth_xy():
+    blk = {}
+    for (lag, half, ix, iy), s in cells.items():
+        if half == '2':
+            b = blk.setdefault((lag, ix // 2, iy // 2), [0.0] * 5)
+            for k in range(5):
+                b[k] += s[k]
+    g = []
+    for c in (1, 2):
+        sp = {}
+        for lag in ('2', '8'):
+            v = m = 0.0
+            for (l, _, _), b in blk.items():
+                if l == lag and b[0] >= 2:
+                    v += b[2 + c] - b[c] ** 2 / b[0]
+                    m += b[0]
+            sp[lag] = v / m
+        g.append((sp['8'] - sp['2']) / 6)
+    return g
+gxy = growth_xy()
 growth, count = growth_of('whole')
+assert abs(0.5 * (gxy[0] + gxy[1]) - growth) <= 1e-9 * abs(growth), (gxy, growth)
 # every grain once a window: cycle ends 0 .. 10, so 9 windows of 2 cycles and 3 of 8; a window's middle
 # (2 c - L) / 2 in the first half (2 c - L <= 10): ends 2 .. 6 of lag 2 and 8, 9 of lag 8
 assert count == {'2': 9 * 200, '8': 3 * 200}, count
@@ -520,6 +541,13 @@ for path, f, l in ((sys.argv[1], 0.25, 7.0), (sys.argv[2], 3.0, 2.0)):
     assert c["particle_cycles"] == 10 and c["settled"] is False, c
     want = f * max(0.0, c["grains_growth"] - c["tracers_growth"])
     assert abs(c["msd"] - want) <= 1e-4 * max(want, 1e-3), (c, want)
+    # its shape: the y part's excess over the x part's, within 0.01 .. 100
+    for q in range(2):
+        assert abs(c["grains_growth_xy"][q] - gxy[q]) <= 1e-4 * abs(gxy[q]), (c, gxy)
+    ex = [c["grains_growth_xy"][q] - c["tracers_growth_xy"][q] for q in range(2)]
+    want = (min(100.0, max(0.01, ex[1] / ex[0])) if ex[0] > 0 and ex[1] > 0 else 100.0 if ex[1] > 0
+            else 0.01 if ex[0] > 0 else 0.0)
+    assert abs(c["ratio"] - want) <= 1e-4 * max(want, 1e-3), (c, want)
     # the estimate's halves: each given its own grains' growth beyond its own flow's tracers'
     for h in range(2):
         g = c["grains_growth_halves"][h]
@@ -532,18 +560,42 @@ then
 else
     bad "a run of 10 cycles gives the collective spread" "$(cat "$T/coll.err")"
 fi
-# under horizontal shaking the default leaves the collective motion out; asked for, it is there
+# under horizontal shaking too the default has the collective motion; --collective 0 leaves it out, and
+# --collective-isotropic gives it equal parts along x and y (ratio 0)
 if "$GF" run "$SMOKE" --quiet --set run.settle_time=1 --set run.cycles=10 --set drive.mode=horizontal --out "$T/collh" \
         >/dev/null 2>"$T/coll.err" &&
     "$GF" mix "$T/collh" --cycles 2 --tracers 500 --ftle-periods 2 --poincare-periods 1 --out "$T/collh-m" --quiet \
         >/dev/null 2>>"$T/coll.err" &&
-    "$GF" mix "$T/collh" --collective 0.25 --cycles 2 --tracers 500 --ftle-periods 2 --poincare-periods 1 \
+    "$GF" mix "$T/collh" --collective 0 --cycles 2 --tracers 500 --ftle-periods 2 --poincare-periods 1 \
         --out "$T/collh-m2" --quiet >/dev/null 2>>"$T/coll.err" &&
-    grep -q '"collective": { "factor": 0,' "$T/collh-m/summary.json" &&
-    grep -q '"collective": { "factor": 0.25,' "$T/collh-m2/summary.json"; then
-    ok "a horizontal drive mixes without the collective motion by default, and with it when asked"
+    "$GF" mix "$T/collh" --collective-isotropic --cycles 2 --tracers 500 --ftle-periods 2 --poincare-periods 1 \
+        --out "$T/collh-m3" --quiet >/dev/null 2>>"$T/coll.err" &&
+    grep -q '"collective": { "factor": 0.25,' "$T/collh-m/summary.json" &&
+    grep -q '"collective": { "factor": 0,' "$T/collh-m2/summary.json" &&
+    grep -Eq '"ratio": 0[,} ]' "$T/collh-m3/summary.json" && ! grep -Eq '"ratio": 0[,} ]' "$T/collh-m/summary.json"; then
+    ok "a horizontal drive mixes with the collective motion by default, shaped by the grains; --collective 0 and --collective-isotropic"
 else
-    bad "a horizontal drive mixes without the collective motion by default" "$(cat "$T/coll.err")"
+    bad "a horizontal drive mixes with the collective motion by default" "$(cat "$T/coll.err")"
+fi
+# the shape with both excesses positive: the single grains' displacements doubled (their sums by 2, the
+# squares by 4) make the grains' growth 4 times larger along both axes
+rm -rf "$T/collh4"; mkdir -p "$T/collh4"
+cp "$T/collh/fields.gff" "$T/collh4/"
+awk -F, -v OFS=, '($2 == 2 || $2 == 3) && NR > 3 { $6 *= 2; $7 *= 2; $8 *= 4; $9 *= 4; $6 = sprintf("%.17g", $6) } { print }' \
+    "$T/collh/dispersion.csv" >"$T/collh4/dispersion.csv"
+if "$GF" mix "$T/collh4" --cycles 2 --tracers 500 --ftle-periods 2 --poincare-periods 1 --out "$T/collh4-m" --quiet \
+        >/dev/null 2>"$T/coll.err" &&
+    python3 -c '
+import json, sys
+c = json.load(open(sys.argv[1]))["collective"]
+ex = [c["grains_growth_xy"][q] - c["tracers_growth_xy"][q] for q in range(2)]
+assert ex[0] > 0 and ex[1] > 0, c
+want = min(100.0, max(0.01, ex[1] / ex[0]))
+assert abs(c["ratio"] - want) <= 1e-4 * want and abs(want - 1) > 0.05, (c, want)
+' "$T/collh4-m/summary.json" 2>>"$T/coll.err"; then
+    ok "the collective motion's shape is the grains' excess along y over that along x"
+else
+    bad "the collective motion's shape is the grains' excess along y over that along x" "$(cat "$T/coll.err")"
 fi
 rm -rf "$T/coll3"; mkdir -p "$T/coll3"
 cp "$T/coll/fields.gff" "$T/coll3/"

@@ -1047,6 +1047,54 @@ START_TEST(test_eddies_mean_square)
 }
 END_TEST
 
+START_TEST(test_eddies_ratio)
+{
+    /* With a ratio the spectrum is stretched along one axis: over 300
+     * periods' draws of a lattice, dy^2 / dx^2 is the ratio asked for (10
+     * and 0.1) within 25 %, the mean of the two is msd within 8 %, and the
+     * field stays divergence-free (a uniform lattice stays uniform after
+     * 100 periods of ratio 10: distance from uniform below 0.05). */
+    enum { N = EDDY_N };
+    float *x0, *y0;
+    flow fl = eddy_bed(&x0, &y0);
+    float *x = malloc(N * sizeof(float)), *y = malloc(N * sizeof(float));
+    const float ratios[2] = { 10.0f, 0.1f };
+    for (int q = 0; q < 2; ++q) {
+        const gf_mix_eddy_desc e = { .msd = 0.04f, .length = 7.0f, .height = 40.0f, .seed = 5, .ratio = ratios[q] };
+        double sx = 0.0, sy = 0.0;
+        for (uint64_t p = 0; p < 300; ++p) {
+            memcpy(x, x0, sizeof(float) * N); memcpy(y, y0, sizeof(float) * N);
+            ck_assert_int_eq(gf_mix_eddies(fl.m, x, y, N, &e, p), GF_OK);
+            for (int i = 0; i < N; ++i) {
+                sx += (double)(x[i] - x0[i]) * (x[i] - x0[i]);
+                sy += (double)(y[i] - y0[i]) * (y[i] - y0[i]);
+            }
+        }
+        sx /= 300.0 * N; sy /= 300.0 * N;
+        fprintf(stderr, "eddies of ratio %g: dx^2 %g, dy^2 %g (ratio %g)\n", ratios[q], sx, sy, sy / sx);
+        ck_assert_msg(fabs(sy / sx / ratios[q] - 1.0) < 0.25, "ratio %g, asked %g", sy / sx, ratios[q]);
+        ck_assert_msg(fabs(0.5 * (sx + sy) / 0.04 - 1.0) < 0.08, "mean square %g per component", 0.5 * (sx + sy));
+    }
+    const gf_mix_eddy_desc e = { .msd = 0.5f, .length = 7.0f, .height = 40.0f, .seed = 9, .ratio = 10.0f };
+    memcpy(x, x0, sizeof(float) * N); memcpy(y, y0, sizeof(float) * N);
+    for (uint64_t p = 0; p < 100; ++p) ck_assert_int_eq(gf_mix_eddies(fl.m, x, y, N, &e, p), GF_OK);
+    int cnt[80] = { 0 };
+    int inside = 0;
+    for (int i = 0; i < N; ++i) {
+        if (y[i] >= 40.0f) continue;
+        const int a = (int)(x[i] / 5.0f) > 9 ? 9 : (int)(x[i] / 5.0f), b = (int)(y[i] / 5.0f) > 7 ? 7 : (int)(y[i] / 5.0f);
+        cnt[b * 10 + a]++;
+        ++inside;
+    }
+    double dist = 0.0;
+    for (int c = 0; c < 80; ++c) dist += fabs((double)cnt[c] / inside - 1.0 / 80.0);
+    fprintf(stderr, "eddies of ratio 10, 100 periods: distance from uniform %g\n", 0.5 * dist);
+    ck_assert_msg(0.5 * dist < 0.05, "distance from uniform %g", 0.5 * dist);
+    free(x0); free(y0); free(x); free(y);
+    drop_flow(&fl);
+}
+END_TEST
+
 START_TEST(test_eddies_keep_density)
 {
     /* Divergence-free: 150 periods of displacements of rms 0.7 (as large as
@@ -1101,10 +1149,13 @@ START_TEST(test_eddies_draw)
     e.msd = 0.0f;
     ck_assert_int_eq(gf_mix_eddies(fl.m, x, y, N, &e, 9), GF_OK);
     ck_assert(!memcmp(x, a, sizeof(float) * N) && !memcmp(y, b, sizeof(float) * N));
-    const gf_mix_eddy_desc bad[] = { { -1.0f, 7.0f, 30.0f, 1 }, { 0.1f, 0.0f, 30.0f, 1 }, { 0.1f, 7.0f, 0.0f, 1 },
-                                     { NAN, 7.0f, 30.0f, 1 }, { 0.1f, INFINITY, 30.0f, 1 } };
-    const gf_status want[] = { GF_ERR_ARG, GF_ERR_ARG, GF_ERR_ARG, GF_ERR_NANINF, GF_ERR_NANINF };
-    for (int k = 0; k < 5; ++k) ck_assert_int_eq(gf_mix_eddies(fl.m, x, y, N, &bad[k], 1), want[k]);
+    const gf_mix_eddy_desc bad[] = { { -1.0f, 7.0f, 30.0f, 1, 0.0f }, { 0.1f, 0.0f, 30.0f, 1, 0.0f },
+                                     { 0.1f, 7.0f, 0.0f, 1, 0.0f }, { NAN, 7.0f, 30.0f, 1, 0.0f },
+                                     { 0.1f, INFINITY, 30.0f, 1, 0.0f }, { 0.1f, 7.0f, 30.0f, 1, -1.0f },
+                                     { 0.1f, 7.0f, 30.0f, 1, NAN } };
+    const gf_status want[] = { GF_ERR_ARG, GF_ERR_ARG, GF_ERR_ARG, GF_ERR_NANINF, GF_ERR_NANINF, GF_ERR_ARG,
+                               GF_ERR_NANINF };
+    for (int k = 0; k < 7; ++k) ck_assert_int_eq(gf_mix_eddies(fl.m, x, y, N, &bad[k], 1), want[k]);
     ck_assert_int_eq(gf_mix_eddies(fl.m, x, y, N, NULL, 1), GF_ERR_ARG);
     x[5] = NAN;
     e.msd = 0.25f;
@@ -1145,6 +1196,7 @@ static Suite *mix_suite(void)
     tcase_add_test(misc, test_frame_phase_centres);
 #if GF_HAVE_NOISE
     tcase_add_test(misc, test_eddies_mean_square);
+    tcase_add_test(misc, test_eddies_ratio);
     tcase_add_test(misc, test_eddies_keep_density);
     tcase_add_test(misc, test_eddies_draw);
 #endif

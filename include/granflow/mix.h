@@ -290,6 +290,10 @@ typedef struct gf_mix_eddy_desc {
     float length;     /**< correlation length of the displacement, > 0 */
     float height;     /**< H: the bed's top, > 0 (tracers above it are not moved) */
     uint64_t seed;    /**< with the period, the draw: the same (seed, period) gives the same displacement */
+    float ratio;      /**< the y part's mean square over the x part's, 0 .. 1e4 (0: the spectrum's own, about 1):
+                           the spectrum then takes a length along each axis, length / s and length s, the
+                           stretch s set so that the ratio holds (a grain run's collective motion under
+                           horizontal shaking is far from isotropic) */
 } gf_mix_eddy_desc;
 
 /** Most modes along each axis. */

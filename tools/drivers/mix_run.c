@@ -84,8 +84,11 @@ const gf_opt MIX_OPTS[] = {
       .help = "the bed's collective motion, a random divergence-free displacement each period (gf_mix_eddies) whose "
               "mean square is F times the grains' spread about their start cells' mean beyond the tracers' own "
               "(its growth from 2 to 8 periods; the single grains' sums of dispersion.csv); 0: none",
-      .def = "0.25 for a vertical drive whose dispersion has the single grains' sums (fitted at vshake Gamma 2 "
-             "and 2.5; under horizontal shaking it made bottom/top worse: bench/results/mixing_validation), else 0" },
+      .def = "0.25 when the dispersion has the single grains' sums (fitted at vshake Gamma 2 and 2.5; held out at "
+             "vshake Gamma 1.5 and 3 and hshake Gamma 9 and 12: bench/results/mixing_validation), else 0" },
+    { .name = "--collective-isotropic", .type = GF_FLAG, .key = MIX_COLLECTIVE_ISO,
+      .help = "the collective motion with equal parts along x and y (by default its y part's mean square over its x "
+              "part's is the grains' excess over the tracers' along y over that along x, 0.01 .. 100)" },
     { .name = "--collective-length", .type = GF_NUM, .metavar = "L", .key = MIX_COLLECTIVE_LEN, .lo = 0.1, .hi = 1e4,
       .help = "the collective motion's correlation length, in mean grain diameters", .def = "7 (measured at vshake "
               "Gamma 2.5)" },
@@ -128,6 +131,7 @@ int mix_set_option(mix_opts *o, const gf_arg *a)
     case MIX_NO_PROJECT: o->no_project = 1; return 0;
     case MIX_COLLECTIVE: o->collective = a->d; return 0;
     case MIX_COLLECTIVE_LEN: o->collective_len = a->d; return 0;
+    case MIX_COLLECTIVE_ISO: o->collective_iso = 1; return 0;
     case MIX_DLAG: {
         if (!strcmp(v, "auto")) { o->dlag = 0; return 0; }
         char *end;
@@ -230,6 +234,7 @@ typedef struct collective_src {
     int have;                 /* the single grains' sums are there */
     double growth;            /* (spread(8) - spread(2)) / 6 */
     double growth_half[2];    /* the same for each half of the run (-1: none, a dispersion of version 4) */
+    double growth_xy[2];      /* the whole run's per component (x, y) */
     int nx, ny, pool;
     double cx, cy;
 } collective_src;
@@ -242,6 +247,7 @@ static void collective_of(const dispersion *d, const fields_file *ff, collective
     c->pool = (int)lround(2.0 * dmean / d->cx);
     if (c->pool < 1) c->pool = 1;
     c->have = dispersion_single_growth(d, c->pool, &c->growth);
+    dispersion_single_growth_xy(d, c->pool, c->growth_xy);
     for (int h = 0; h < 2; ++h)
         if (dispersion_single_growth_half(d, c->pool, h, &c->growth_half[h]) != 1) c->growth_half[h] = -1.0;
 }
@@ -251,7 +257,8 @@ static void collective_of(const dispersion *d, const fields_file *ff, collective
  * CYC periods, their displacements over 2 and 8 periods summed on the
  * grains' cells. -1 out of memory. */
 enum { COLL_TRACERS = 4000, COLL_CYCLES = 40 };
-static double collective_tracers(gf_mixer *m, const flow_data *fd, const collective_src *c, int steps, int noise)
+static double collective_tracers(gf_mixer *m, const flow_data *fd, const collective_src *c, int steps, int noise,
+                                 double txy[2])
 {
     dispersion t;
     if (dispersion_new(&t, c->nx, c->ny, c->cx, c->cy, fd->d.period)) return -1.0;
@@ -275,6 +282,7 @@ static double collective_tracers(gf_mixer *m, const flow_data *fd, const collect
     }
     double g;
     dispersion_single_growth(&t, c->pool, &g);
+    if (txy) dispersion_single_growth_xy(&t, c->pool, txy);
     free(h);
     dispersion_free(&t);
     return g;
@@ -554,7 +562,7 @@ static int curve_with(const fields_file *ff, const mix_opts *o0, const double *d
         collective_src cs = { .have = 1, .growth = o->coll_grains, .nx = fd.d.nx, .ny = fd.d.ny, .cx = fd.d.cx,
                               .cy = fd.d.cy, .pool = (int)lround(2.0 * fd.dmean / fd.d.cx) };
         if (cs.pool < 1) cs.pool = 1;
-        const double tg = collective_tracers(m, &fd, &cs, steps, fd.d.diffusivity > 0.0f);
+        const double tg = collective_tracers(m, &fd, &cs, steps, fd.d.diffusivity > 0.0f, NULL);
         if (tg < -0.5) { snprintf(err, errlen, "out of memory"); goto done; }
         const double ex = o->coll_grains - tg;
         oc.eddy.msd = (float)(o->coll_use * (ex > 0.0 ? ex : 0.0));
@@ -1280,11 +1288,12 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     r->density_dev[0] = density_deviation(&fd, x, y, n);
     /* the bed's collective motion: F times the grains' spread growth beyond
      * the tracers' own (measured first, the same way), as eddies each period.
-     * The default F: 0.25, fitted at vshake Gamma 2 and 2.5; under horizontal
-     * shaking it made bottom/top worse at both drives measured (Gamma 9, 12) */
+     * The default F: 0.25, fitted at vshake Gamma 2 and 2.5, for every drive:
+     * with the measured shape (below) it holds under horizontal shaking too,
+     * where the isotropic term had made bottom/top worse */
     for (int h = 0; h < 2; ++h) r->coll_half_grains[h] = r->coll_half_tracers[h] = -1.0;
     r->coll_factor = o->collective >= 0.0 ? o->collective
-                   : csrc.have && ff.sf.s.drive == GF_SCENE_DRIVE_VERTICAL ? 0.25 : 0.0;
+                   : csrc.have ? 0.25 : 0.0;
     if (r->coll_factor > 0.0 && !csrc.have) {
         snprintf(err, errlen, "%s: --collective needs the single grains' sums of dispersion.csv (granflow run of "
                  "this version writes them: a first line '# granflow dispersion 4'); accepted: --collective 0, or "
@@ -1292,7 +1301,8 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
         goto done;
     }
     if (r->coll_factor > 0.0) {
-        const double tg = collective_tracers(m, &fd, &csrc, steps, noise);
+        double txy[2];
+        const double tg = collective_tracers(m, &fd, &csrc, steps, noise, txy);
         if (tg < -0.5) { snprintf(err, errlen, "out of memory"); goto done; }
         r->coll_grains = csrc.growth;
         r->coll_cycles = dsp.cycles;
@@ -1301,9 +1311,17 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
         float top = 0.0f;
         for (int i = 0; i < fd.d.nx * fd.d.ny; ++i)
             if (fd.phi_avg[i] >= 0.3 && (float)((i / fd.d.nx) + 1) * fd.d.cy > top) top = (float)((i / fd.d.nx) + 1) * fd.d.cy;
+        /* its shape: the y part's excess over the x part's (under horizontal shaking far from 1),
+         * unless --collective-isotropic */
+        const double ex_x = csrc.growth_xy[0] - txy[0], ex_y = csrc.growth_xy[1] - txy[1];
+        double ratio = 0.0;
+        if (!o->collective_iso)
+            ratio = ex_x > 0.0 && ex_y > 0.0 ? fmin(100.0, fmax(0.01, ex_y / ex_x)) : ex_y > 0.0 ? 100.0
+                  : ex_x > 0.0 ? 0.01 : 0.0;
+        for (int q = 0; q < 2; ++q) { r->coll_grains_xy[q] = csrc.growth_xy[q]; r->coll_tracers_xy[q] = txy[q]; }
         ou.eddy = (gf_mix_eddy_desc){ .msd = (float)(r->coll_factor * (ex > 0.0 ? ex : 0.0)),
                                       .length = (float)(o->collective_len * fd.dmean), .height = top > 0.0f ? top : 1.0f,
-                                      .seed = (uint64_t)o->seed ^ 0x5851F42D4C957F2Dull };
+                                      .seed = (uint64_t)o->seed ^ 0x5851F42D4C957F2Dull, .ratio = (float)ratio };
         r->coll = ou.eddy;
         if (ou.eddy.msd > 0.0f && gf_mix_eddies(m, x, y, 0, &ou.eddy, 0) != GF_OK) {
             snprintf(err, errlen, "%s: --collective %g: this build's mixer has no noise (-Dnoise=false), and the "
@@ -1427,9 +1445,11 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     fprintf(js, "  \"field_cycles\": %ld,\n", r->field_cycles);
     json_uncertainty(js, r);
     fprintf(js, "  \"collective\": { \"factor\": %.4g, \"grains_growth\": %.5g, \"tracers_growth\": %.5g, "
-            "\"msd\": %.5g, \"length\": %.4g, \"height\": %.4g, \"particle_cycles\": %ld, \"settled\": %s",
+            "\"msd\": %.5g, \"length\": %.4g, \"height\": %.4g, \"particle_cycles\": %ld, \"settled\": %s, "
+            "\"grains_growth_xy\": [%.5g, %.5g], \"tracers_growth_xy\": [%.5g, %.5g], \"ratio\": %.5g",
             r->coll_factor, r->coll_grains, r->coll_tracers, r->coll.msd, r->coll.length, r->coll.height,
-            r->coll_cycles, r->coll_cycles >= GF_COLL_SETTLED ? "true" : "false");
+            r->coll_cycles, r->coll_cycles >= GF_COLL_SETTLED ? "true" : "false", r->coll_grains_xy[0],
+            r->coll_grains_xy[1], r->coll_tracers_xy[0], r->coll_tracers_xy[1], r->coll.ratio);
     /* each half's own, which the estimate's halves were given (null: the run's dispersion has no halves,
      * and they were given the whole run's msd) */
     if (r->halves && r->coll_factor > 0.0) {

@@ -25,6 +25,7 @@ typedef struct mix_opts {
     double pair_r2;       /* not an option: the grains' pairs' mean square distance, from the dispersion */
     double collective;    /* --collective F: the factor on the grains' collective spread (-1: the default) */
     double collective_len;   /* --collective-length: its correlation length in mean diameters */
+    int collective_iso;   /* --collective-isotropic: equal parts along x and y (eddy.ratio 0) */
     gf_mix_eddy_desc eddy;   /* not an option: the collective motion the tracers are given (msd 0: none) */
     double coll_use;      /* not an option: with coll_grains >= 0, the factor on (coll_grains less the flow's own
                              tracers' growth) that sets eddy.msd for a half's flow (0: eddy as given) */
@@ -63,6 +64,7 @@ typedef struct mix_result {
      * mean, its growth a period from lag 2 to 8 (per component), the factor and what the tracers got */
     double coll_grains, coll_tracers, coll_factor;
     long coll_cycles;     /* the particle cycles the grains' spread is from */
+    double coll_grains_xy[2], coll_tracers_xy[2];   /* the growths per component (x, y) */
     double coll_half_grains[2], coll_half_tracers[2], coll_half_msd[2];   /* the same per half (grains < 0: the
                                                                            run's dispersion has no halves) */
     gf_mix_eddy_desc coll;
@@ -78,7 +80,7 @@ void mix_opts_default(mix_opts *o);
 enum {
     MIX_KEY_FIRST = 1000, MIX_CYCLES = MIX_KEY_FIRST, MIX_TRACERS, MIX_DIFFUSIVITY, MIX_DISPERSION, MIX_DPOOL,
     MIX_DLAG, MIX_FLOW_PAIRS, MIX_FLOW, MIX_STEPS, MIX_SAMPLE_CELL, MIX_RHO_MIN, MIX_BANDS, MIX_FTLE, MIX_POINCARE,
-    MIX_SEED, MIX_INTERP, MIX_NO_PROJECT, MIX_COLLECTIVE, MIX_COLLECTIVE_LEN
+    MIX_SEED, MIX_INTERP, MIX_NO_PROJECT, MIX_COLLECTIVE, MIX_COLLECTIVE_LEN, MIX_COLLECTIVE_ISO
 };
 extern const gf_opt MIX_OPTS[];
 /* Sets the mixing option a (a->key >= MIX_KEY_FIRST, its number checked by

@@ -193,11 +193,12 @@ out:
 }
 
 /* dispersion_spread of one array of sums */
-static double spread_of(const dispersion *d, const double *sums, int pool, double *n)
+static double spread_of(const dispersion *d, const double *sums, int pool, double *n, double vxy[2])
 {
     if (n) *n = 0.0;
+    if (vxy) vxy[0] = vxy[1] = 0.0;
     if (!sums || pool < 1) return 0.0;
-    double v = 0.0, m = 0.0;
+    double v = 0.0, m = 0.0, vx = 0.0;
     for (int J = 0; J < d->ny; J += pool)
         for (int I = 0; I < d->nx; I += pool) {
             double b[GF_MIX_DISP_SUMS] = { 0 };
@@ -210,15 +211,17 @@ static double spread_of(const dispersion *d, const double *sums, int pool, doubl
             if (c < 2.0) continue;
             v += b[GF_MIX_DISP_XX] - b[GF_MIX_DISP_X] * b[GF_MIX_DISP_X] / c + b[GF_MIX_DISP_YY] -
                  b[GF_MIX_DISP_Y] * b[GF_MIX_DISP_Y] / c;
+            vx += b[GF_MIX_DISP_XX] - b[GF_MIX_DISP_X] * b[GF_MIX_DISP_X] / c;
             m += c;
         }
     if (n) *n = m;
+    if (vxy && m > 0.0) { vxy[0] = vx / m; vxy[1] = (v - vx) / m; }
     return m > 0.0 ? 0.5 * v / m : 0.0;
 }
 
 double dispersion_spread(const dispersion *d, int l, int k, int pool, double *n)
 {
-    return spread_of(d, d->sums[l][k], pool, n);
+    return spread_of(d, d->sums[l][k], pool, n, NULL);
 }
 
 int dispersion_single_growth(const dispersion *d, int pool, double *growth)
@@ -245,14 +248,24 @@ int dispersion_single_growth_half(const dispersion *d, int pool, int h, double *
             for (size_t k = 0; k < n; ++k) t[q * n + k] = d->sums[lag[q]][DISP_SINGLE][k] - a[k];
             a = t + q * n;
         }
-        s[q] = spread_of(d, a, pool, &cnt[q]);
+        s[q] = spread_of(d, a, pool, &cnt[q], NULL);
     }
     free(t);
     /* a file without the halves (version 4) has none in the first: then neither half is there */
     double f2 = 0.0, f8 = 0.0;
-    spread_of(d, d->sums[1][DISP_SINGLE_FIRST], pool, &f2);
-    spread_of(d, d->sums[3][DISP_SINGLE_FIRST], pool, &f8);
+    spread_of(d, d->sums[1][DISP_SINGLE_FIRST], pool, &f2, NULL);
+    spread_of(d, d->sums[3][DISP_SINGLE_FIRST], pool, &f8, NULL);
     const int have = cnt[0] > 0.0 && cnt[1] > 0.0 && f2 > 0.0 && f8 > 0.0;
     *growth = have ? (s[1] - s[0]) / 6.0 : 0.0;
+    return have;
+}
+
+int dispersion_single_growth_xy(const dispersion *d, int pool, double growth[2])
+{
+    double a[2], b[2], n2, n8;
+    spread_of(d, d->sums[1][DISP_SINGLE], pool, &n2, a);
+    spread_of(d, d->sums[3][DISP_SINGLE], pool, &n8, b);
+    const int have = n2 > 0.0 && n8 > 0.0;
+    for (int q = 0; q < 2; ++q) growth[q] = have ? (b[q] - a[q]) / 6.0 : 0.0;
     return have;
 }

@@ -61,4 +61,7 @@ int dispersion_single_growth(const dispersion *d, int pool, double *growth);
  * less it). 1 when both lags of that half hold displacements (a file of
  * version 4 has no halves: 0), -1 out of memory. */
 int dispersion_single_growth_half(const dispersion *d, int pool, int h, double *growth);
+/* The same growth per component (x, y), the whole run: the mean of the two
+ * is dispersion_single_growth's. 1 when both lags hold displacements. */
+int dispersion_single_growth_xy(const dispersion *d, int pool, double growth[2]);
 #endif
