@@ -1018,6 +1018,24 @@ static flow eddy_bed(float **x, float **y)
     return fl;
 }
 
+/* The box means of dx^2 and dy^2 of e's displacement of the lattice x0, y0
+ * (EDDY_N points), over the draws of periods 0 .. 299; x, y scratch. */
+static void eddy_mean_squares(const flow *fl, const float *x0, const float *y0, float *x, float *y,
+                              const gf_mix_eddy_desc *e, double *sx, double *sy)
+{
+    enum { N = EDDY_N };
+    *sx = *sy = 0.0;
+    for (uint64_t p = 0; p < 300; ++p) {
+        memcpy(x, x0, sizeof(float) * N); memcpy(y, y0, sizeof(float) * N);
+        ck_assert_int_eq(gf_mix_eddies(fl->m, x, y, N, e, p), GF_OK);
+        for (int i = 0; i < N; ++i) {
+            *sx += (double)(x[i] - x0[i]) * (x[i] - x0[i]);
+            *sy += (double)(y[i] - y0[i]) * (y[i] - y0[i]);
+        }
+    }
+    *sx /= 300.0 * N; *sy /= 300.0 * N;
+}
+
 START_TEST(test_eddies_mean_square)
 {
     /* The box mean of dx^2 and of dy^2 is msd in expectation: over 300
@@ -1029,16 +1047,8 @@ START_TEST(test_eddies_mean_square)
     flow fl = eddy_bed(&x0, &y0);
     float *x = malloc(N * sizeof(float)), *y = malloc(N * sizeof(float));
     const gf_mix_eddy_desc e = { .msd = 0.04f, .length = 7.0f, .height = 40.0f, .seed = 5 };
-    double sx = 0.0, sy = 0.0;
-    for (uint64_t p = 0; p < 300; ++p) {
-        memcpy(x, x0, sizeof(float) * N); memcpy(y, y0, sizeof(float) * N);
-        ck_assert_int_eq(gf_mix_eddies(fl.m, x, y, N, &e, p), GF_OK);
-        for (int i = 0; i < N; ++i) {
-            sx += (double)(x[i] - x0[i]) * (x[i] - x0[i]);
-            sy += (double)(y[i] - y0[i]) * (y[i] - y0[i]);
-        }
-    }
-    sx /= 300.0 * N; sy /= 300.0 * N;
+    double sx, sy;
+    eddy_mean_squares(&fl, x0, y0, x, y, &e, &sx, &sy);
     ck_assert_msg(fabs(0.5 * (sx + sy) / 0.04 - 1.0) < 0.08, "mean square %g per component, expected 0.04", 0.5 * (sx + sy));
     ck_assert_msg(sx > 0.75 * 0.04 && sy > 0.75 * 0.04 && sx < 1.25 * 0.04 && sy < 1.25 * 0.04,
                   "dx^2 %g, dy^2 %g: not near 0.04 each", sx, sy);
@@ -1061,16 +1071,8 @@ START_TEST(test_eddies_ratio)
     const float ratios[2] = { 10.0f, 0.1f };
     for (int q = 0; q < 2; ++q) {
         const gf_mix_eddy_desc e = { .msd = 0.04f, .length = 7.0f, .height = 40.0f, .seed = 5, .ratio = ratios[q] };
-        double sx = 0.0, sy = 0.0;
-        for (uint64_t p = 0; p < 300; ++p) {
-            memcpy(x, x0, sizeof(float) * N); memcpy(y, y0, sizeof(float) * N);
-            ck_assert_int_eq(gf_mix_eddies(fl.m, x, y, N, &e, p), GF_OK);
-            for (int i = 0; i < N; ++i) {
-                sx += (double)(x[i] - x0[i]) * (x[i] - x0[i]);
-                sy += (double)(y[i] - y0[i]) * (y[i] - y0[i]);
-            }
-        }
-        sx /= 300.0 * N; sy /= 300.0 * N;
+        double sx, sy;
+        eddy_mean_squares(&fl, x0, y0, x, y, &e, &sx, &sy);
         fprintf(stderr, "eddies of ratio %g: dx^2 %g, dy^2 %g (ratio %g)\n", ratios[q], sx, sy, sy / sx);
         ck_assert_msg(fabs(sy / sx / ratios[q] - 1.0) < 0.25, "ratio %g, asked %g", sy / sx, ratios[q]);
         ck_assert_msg(fabs(0.5 * (sx + sy) / 0.04 - 1.0) < 0.08, "mean square %g per component", 0.5 * (sx + sy));

@@ -239,13 +239,19 @@ typedef struct collective_src {
     double cx, cy;
 } collective_src;
 
+/* Cells each side of a block of about two mean diameters dmean, at least one. */
+static int collective_pool(double dmean, double cx)
+{
+    const int p = (int)lround(2.0 * dmean / cx);
+    return p < 1 ? 1 : p;
+}
+
 static void collective_of(const dispersion *d, const fields_file *ff, collective_src *c)
 {
     memset(c, 0, sizeof *c);
     const double dmean = 0.5 * (ff->sf.s.diameter_min + ff->sf.s.diameter_max);
     c->nx = d->nx; c->ny = d->ny; c->cx = d->cx; c->cy = d->cy;
-    c->pool = (int)lround(2.0 * dmean / d->cx);
-    if (c->pool < 1) c->pool = 1;
+    c->pool = collective_pool(dmean, d->cx);
     c->have = dispersion_single_growth(d, c->pool, &c->growth);
     dispersion_single_growth_xy(d, c->pool, c->growth_xy);
     for (int h = 0; h < 2; ++h)
@@ -559,9 +565,8 @@ static int curve_with(const fields_file *ff, const mix_opts *o0, const double *d
     const int steps = o->steps ? (int)o->steps : gf_mix_steps_per_period(m);
     if (o->coll_use > 0.0 && o->coll_grains >= 0.0) {
         /* a half's collective motion: its grains' growth beyond its own flow's tracers' */
-        collective_src cs = { .have = 1, .growth = o->coll_grains, .nx = fd.d.nx, .ny = fd.d.ny, .cx = fd.d.cx,
-                              .cy = fd.d.cy, .pool = (int)lround(2.0 * fd.dmean / fd.d.cx) };
-        if (cs.pool < 1) cs.pool = 1;
+        const collective_src cs = { .have = 1, .growth = o->coll_grains, .nx = fd.d.nx, .ny = fd.d.ny, .cx = fd.d.cx,
+                                    .cy = fd.d.cy, .pool = collective_pool(fd.dmean, fd.d.cx) };
         const double tg = collective_tracers(m, &fd, &cs, steps, fd.d.diffusivity > 0.0f, NULL);
         if (tg < -0.5) { snprintf(err, errlen, "out of memory"); goto done; }
         const double ex = o->coll_grains - tg;
@@ -1296,7 +1301,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
                    : csrc.have ? 0.25 : 0.0;
     if (r->coll_factor > 0.0 && !csrc.have) {
         snprintf(err, errlen, "%s: --collective needs the single grains' sums of dispersion.csv (granflow run of "
-                 "this version writes them: a first line '# granflow dispersion 4'); accepted: --collective 0, or "
+                 "this version writes them: a first line '# granflow dispersion 4' or later); accepted: --collective 0, or "
                  "--dispersion RUN of such a run", path);
         goto done;
     }

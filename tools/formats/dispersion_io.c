@@ -237,25 +237,23 @@ int dispersion_single_growth_half(const dispersion *d, int pool, int h, double *
 {
     *growth = 0.0;
     if (!d->sums[1][DISP_SINGLE_FIRST] || !d->sums[3][DISP_SINGLE_FIRST]) return 0;
-    const size_t n = (size_t)d->nx * d->ny * GF_MIX_DISP_SUMS;
-    double *t = h ? malloc(2 * n * sizeof(double)) : NULL;
-    if (h && !t) return -1;
     const int lag[2] = { 1, 3 };   /* lag indices of 2 and 8 periods */
     double s[2], cnt[2];
-    for (int q = 0; q < 2; ++q) {
-        const double *a = d->sums[lag[q]][DISP_SINGLE_FIRST];
-        if (h) {
-            for (size_t k = 0; k < n; ++k) t[q * n + k] = d->sums[lag[q]][DISP_SINGLE][k] - a[k];
-            a = t + q * n;
-        }
-        s[q] = spread_of(d, a, pool, &cnt[q], NULL);
-    }
-    free(t);
+    for (int q = 0; q < 2; ++q) s[q] = spread_of(d, d->sums[lag[q]][DISP_SINGLE_FIRST], pool, &cnt[q], NULL);
     /* a file without the halves (version 4) has none in the first: then neither half is there */
-    double f2 = 0.0, f8 = 0.0;
-    spread_of(d, d->sums[1][DISP_SINGLE_FIRST], pool, &f2, NULL);
-    spread_of(d, d->sums[3][DISP_SINGLE_FIRST], pool, &f8, NULL);
-    const int have = cnt[0] > 0.0 && cnt[1] > 0.0 && f2 > 0.0 && f8 > 0.0;
+    if (!(cnt[0] > 0.0 && cnt[1] > 0.0)) return 0;
+    if (h) {   /* the second: the whole less the first */
+        const size_t n = (size_t)d->nx * d->ny * GF_MIX_DISP_SUMS;
+        double *t = malloc(n * sizeof(double));
+        if (!t) return -1;
+        for (int q = 0; q < 2; ++q) {
+            const double *w = d->sums[lag[q]][DISP_SINGLE], *f = d->sums[lag[q]][DISP_SINGLE_FIRST];
+            for (size_t k = 0; k < n; ++k) t[k] = w[k] - f[k];
+            s[q] = spread_of(d, t, pool, &cnt[q], NULL);
+        }
+        free(t);
+    }
+    const int have = cnt[0] > 0.0 && cnt[1] > 0.0;
     *growth = have ? (s[1] - s[0]) / 6.0 : 0.0;
     return have;
 }
