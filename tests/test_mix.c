@@ -438,6 +438,158 @@ START_TEST(test_projection_keeps_density)
 }
 END_TEST
 
+/* u = A(x) cos(w t) + B(x) sin(w t), A = U sin(k x), B = U sin(2 k x): no
+ * Eulerian mean, but a Lagrangian one (to second order in U / w)
+ * u_S = (A B' - A' B) / (2 w) = -U^2 k sin^3(k x) / w, towards the left wall */
+typedef struct drift1d { double U, k, w; } drift1d;
+
+static void drift_field(double x, double y, double t, const void *ctx, double *u, double *v)
+{
+    (void)y;
+    const drift1d *p = ctx;
+    *u = p->U * (sin(p->k * x) * cos(p->w * t) + sin(2.0 * p->k * x) * sin(p->w * t));
+    *v = 0.0;
+}
+
+/* 0.5 sum |fraction - 1/10| over ten columns of a width w */
+static double column_deviation(const float *x, int n, double w)
+{
+    int cnt[10] = { 0 };
+    for (int i = 0; i < n; ++i) {
+        int a = (int)(x[i] / w * 10.0);
+        cnt[a < 0 ? 0 : (a > 9 ? 9 : a)]++;
+    }
+    double d = 0.0;
+    for (int c = 0; c < 10; ++c) d += fabs((double)cnt[c] / n - 0.1);
+    return 0.5 * d;
+}
+
+START_TEST(test_restore_density)
+{
+    /* An oscillating flow along x on 40 x 4 cells of 0.25 (32 frames, period
+     * 1, U = 0.6, k = pi / 10; the top row empty): its period-mean flux is 0, so the projection
+     * has nothing to take off, and yet its period map carries tracers
+     * towards the left wall at the Stokes drift u_S above (0.018 at most).
+     * The restore must find the steady correction -u_S (measured: rms
+     * departure 0.012 of its rms, held to 0.1) and the tracers then keep their density:
+     * uniform ones spread over ten columns are counted after 60 periods. */
+    const double W = 10.0;
+    drift1d p = { 0.6, PI / W, 2.0 * PI };
+    flow a = make_flow(40, 4, 32, W, 1.0, 1.0, drift_field, &p), b = make_flow(40, 4, 32, W, 1.0, 1.0, drift_field, &p);
+    /* the top row empty (a free surface: the probes' cloud-in-cell deposit
+     * at the start is not rho there, and the gain is taken against it) */
+    float rho[160];
+    for (int c = 0; c < 160; ++c) rho[c] = c < 120 ? 0.6f : 0.0f;
+    a.rho = malloc(sizeof(float) * 160 * 32);
+    b.rho = malloc(sizeof(float) * 160 * 32);
+    for (int k = 0; k < 32; ++k) { memcpy(a.rho + 160 * k, rho, sizeof rho); memcpy(b.rho + 160 * k, rho, sizeof rho); }
+    a.d.rho = a.rho; b.d.rho = b.rho;
+    a.d.rho_min = b.d.rho_min = 0.1f;
+    a.d.project = b.d.project = 1;
+    init_flow(&a);
+    init_flow(&b);
+    const int steps = 64;
+    gf_mix_restore_desc rd = { rho, 4, 8, 3, steps };
+    const size_t bytes = gf_mix_restore_bytes(b.m, &rd);
+    ck_assert_uint_gt(bytes, 0);
+    void *work = malloc(bytes);
+    gf_mix_restore_report rep;
+    gf_fault where;
+    ck_assert_int_eq(gf_mix_restore_density(b.m, &rd, work, bytes, &rep, &where), GF_OK);
+    /* the added flow is steady: the change of every frame's face values */
+    double e2 = 0.0, s2 = 0.0, vmax = 0.0;
+    for (int i = 1; i < 40; ++i)
+        for (int f = 0; f < 3; ++f) {
+            const float x = (float)(i * 0.25), y = 0.3f;
+            const double t = (f + 0.3) / 3.0;
+            float ua, va, ub, vb;
+            gf_mix_velocity(a.m, x, y, t, &ua, &va);
+            gf_mix_velocity(b.m, x, y, t, &ub, &vb);
+            const double sk = sin(p.k * x), want = p.U * p.U * p.k * sk * sk * sk / p.w;
+            e2 += (ub - ua - want) * (ub - ua - want);
+            s2 += want * want;
+            vmax = fmax(vmax, fabs(vb - va));
+        }
+    const double rel = sqrt(e2 / s2);
+    enum { N = 20000, P = 60 };
+    float *x = malloc(N * sizeof(float)), *y = malloc(N * sizeof(float));
+    float *x2 = malloc(N * sizeof(float)), *y2 = malloc(N * sizeof(float));
+    ck_assert_int_eq(gf_mix_seed_density(a.m, rho, x, y, N), GF_OK);
+    memcpy(x2, x, N * sizeof(float)); memcpy(y2, y, N * sizeof(float));
+    ck_assert_int_eq(gf_mix_advect(a.m, x, y, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = P, .steps = steps })), GF_OK);
+    ck_assert_int_eq(gf_mix_advect(b.m, x2, y2, N, (&(gf_mix_advect_desc){ .t0 = 0.0, .periods = P, .steps = steps })), GF_OK);
+    const double da = column_deviation(x, N, W), db = column_deviation(x2, N, W);
+    fprintf(stderr, "restore: gain %.3g -> %.3g a period in %d rounds (%d iterations); correction against -u_S: "
+            "rms %.3f of its rms; after %d periods the columns' deviation %.4f without, %.4f with\n",
+            rep.gain_before, rep.gain_after, rep.rounds, rep.iterations, rel, P, da, db);
+    ck_assert_msg(rel < 0.1, "correction departs from -u_S by %g of its rms", rel);
+    ck_assert_msg(vmax < 1e-4, "the correction has a y part %g", vmax);   /* u_S is 0.018 at most */
+    ck_assert_msg(rep.rounds >= 1 && rep.gain_after < 0.2f * rep.gain_before, "gain %g -> %g", rep.gain_before,
+                  rep.gain_after);
+    ck_assert_msg(da > 0.05, "the drift gathers too few tracers to test (%g)", da);
+    ck_assert_msg(db < 0.15 * da && db < 0.01, "restored: deviation %g against %g", db, da);
+    free(x); free(y); free(x2); free(y2); free(work);
+    drop_flow(&a); drop_flow(&b);
+}
+END_TEST
+
+START_TEST(test_restore_bad_input)
+{
+    /* each refusal names what it refuses and leaves the mixer as it was */
+    drift1d p = { 0.6, PI / 10.0, 2.0 * PI };
+    flow fl = make_flow(40, 4, 8, 10.0, 1.0, 1.0, drift_field, &p);
+    init_flow(&fl);
+    float rho[160], vx0, vy0, vx1, vy1;
+    for (int c = 0; c < 160; ++c) rho[c] = 0.5f;
+    gf_mix_velocity(fl.m, 2.6f, 0.5f, 0.3, &vx0, &vy0);
+    const gf_mix_restore_desc good = { rho, 2, 2, 1, 16 };
+    const size_t bytes = gf_mix_restore_bytes(fl.m, &good);
+    ck_assert_uint_gt(bytes, 0);
+    char *work = malloc(bytes);
+    gf_fault w;
+    gf_mix_restore_desc r;
+    struct { int field, value; const char *key; } bad[] = {
+        { 0, 0, "lattice" }, { 0, 17, "lattice" }, { 1, 0, "periods" }, { 1, 1001, "periods" },
+        { 2, -1, "rounds" }, { 2, 101, "rounds" }, { 3, 0, "steps" } };
+    for (size_t k = 0; k < sizeof bad / sizeof bad[0]; ++k) {
+        r = good;
+        int *f[] = { &r.lattice, &r.periods, &r.rounds, &r.steps };
+        *f[bad[k].field] = bad[k].value;
+        ck_assert_int_eq(gf_mix_restore_density(fl.m, &r, work, bytes, NULL, &w), GF_ERR_ARG);
+        ck_assert_str_eq(w.key, bad[k].key);
+        ck_assert_ptr_nonnull(w.accepted);
+    }
+    ck_assert_uint_eq(gf_mix_restore_bytes(fl.m, &(gf_mix_restore_desc){ rho, 0, 2, 1, 16 }), 0);
+    ck_assert_uint_eq(gf_mix_restore_bytes(NULL, &good), 0);
+    ck_assert_int_eq(gf_mix_restore_density(NULL, &good, work, bytes, NULL, &w), GF_ERR_ARG);
+    ck_assert_str_eq(w.key, "mixer");
+    ck_assert_int_eq(gf_mix_restore_density(fl.m, NULL, work, bytes, NULL, &w), GF_ERR_ARG);
+    r = good; r.rho = NULL;
+    ck_assert_int_eq(gf_mix_restore_density(fl.m, &r, work, bytes, NULL, &w), GF_ERR_ARG);
+    ck_assert_str_eq(w.key, "rho");
+    rho[77] = NAN;
+    ck_assert_int_eq(gf_mix_restore_density(fl.m, &good, work, bytes, NULL, &w), GF_ERR_NANINF);
+    ck_assert_str_eq(w.key, "rho");
+    ck_assert_int_eq(w.index, 77);
+    rho[77] = -0.1f;
+    ck_assert_int_eq(gf_mix_restore_density(fl.m, &good, work, bytes, NULL, &w), GF_ERR_ARG);
+    ck_assert_int_eq(w.index, 77);
+    for (int c = 0; c < 160; ++c) rho[c] = 0.0f;
+    ck_assert_int_eq(gf_mix_restore_density(fl.m, &good, work, bytes, NULL, &w), GF_ERR_ARG);
+    ck_assert_str_eq(w.key, "rho");
+    for (int c = 0; c < 160; ++c) rho[c] = 0.5f;
+    ck_assert_int_eq(gf_mix_restore_density(fl.m, &good, NULL, bytes, NULL, &w), GF_ERR_ARG);
+    ck_assert_str_eq(w.key, "work");
+    ck_assert_int_eq(gf_mix_restore_density(fl.m, &good, work, bytes / 2, NULL, &w), GF_ERR_CAPACITY);
+    ck_assert_str_eq(w.key, "size");
+    gf_mix_velocity(fl.m, 2.6f, 0.5f, 0.3, &vx1, &vy1);
+    ck_assert(vx1 == vx0 && vy1 == vy0);
+    ck_assert_int_eq(gf_mix_restore_density(fl.m, &good, work + 1, bytes - 1, NULL, &w), GF_OK);   /* unaligned */
+    free(work);
+    drop_flow(&fl);
+}
+END_TEST
+
 /* ---- walls, noise drift, fill, indices ---------------------------------- */
 
 static void push_out(double x, double y, double t, const void *ctx, double *u, double *v)
@@ -1183,6 +1335,8 @@ static Suite *mix_suite(void)
     tcase_add_test(gy, test_gyre_chaos_and_islands);
     tcase_add_test(gy, test_gyre_mixes_steady_does_not);
     tcase_add_test(gy, test_projection_keeps_density);
+    tcase_add_test(gy, test_restore_density);
+    tcase_add_test(gy, test_restore_bad_input);
     tcase_set_timeout(gy, 120);
     suite_add_tcase(su, gy);
     TCase *misc = tcase_create("misc");

@@ -153,6 +153,54 @@ gf_status gf_mix_build_finish(gf_mixer *m, const gf_mix_flow_desc *d, gf_fault *
  *  flux, relative to |flux| / cell, before and after. */
 void gf_mix_projection(const gf_mixer *m, int *iterations, float *div_before, float *div_after);
 
+/**
+ * The tracers' density over periods (gf_mix_restore_density). The
+ * projection makes the period-mean mass flux divergence-free, but tracers
+ * follow the frames, and the map of one period (a Lagrangian mean, drift
+ * included) need not keep a density: under a shaken bed tracers thin out
+ * along the channel between two rolls where the grains' density is
+ * uniform. The restore measures that and takes it off: probes on a
+ * lattice x lattice lattice in every cell of r->rho > 0, each weighing its
+ * share of the cell's rho, are carried r->periods periods without noise
+ * and deposited cloud-in-cell onto the cell centres; their gain a period
+ * g (the deposit after against the same deposit at the start) gives a
+ * steady potential psi with div(rho_f grad psi) = g / period (rho_f the
+ * faces' period-mean density, floored as the projection's), and grad psi
+ * is added to every frame's faces, so the added mass flux carries the
+ * gain off. That is one round; r->rounds of them, each measured anew, and
+ * a round that leaves the gain no smaller is taken back and ends the
+ * restore. Cost: (rounds + 1) periods of lattice^2 probes a filled cell,
+ * and a conjugate-gradient solve a round. The noise is not touched.
+ */
+typedef struct gf_mix_restore_desc {
+    const float *rho;   /**< the density the tracers should keep, per cell (ny * nx), >= 0, not all 0
+                             (the one they are seeded with, gf_mix_seed_density) */
+    int lattice;        /**< probes per cell along each axis, 1 .. 16 */
+    int periods;        /**< periods a round carries the probes, 1 .. 1000 */
+    int rounds;         /**< corrections, 0 .. 100 (0: the gain is measured only) */
+    int steps;          /**< steps a period, 1 .. 1e6 (gf_mix_steps_per_period) */
+} gf_mix_restore_desc;
+
+/** What gf_mix_restore_density did. */
+typedef struct gf_mix_restore_report {
+    float gain_before;  /**< rms gain a period over the cells of rho > 0, relative to their mean rho, at the start */
+    float gain_after;   /**< the same after the rounds kept */
+    int rounds;         /**< rounds kept */
+    int iterations;     /**< conjugate-gradient iterations, summed over the rounds */
+} gf_mix_restore_report;
+
+/** Bytes of work gf_mix_restore_density needs: 3 lattice^2 + 6 floats a
+ *  cell and the faces' 2; 0 for a mixer not built or a lattice out of range. */
+size_t gf_mix_restore_bytes(const gf_mixer *m, const gf_mix_restore_desc *r);
+
+/** Restores the tracers' density as above. GF_ERR_ARG (with @p where: the
+ *  setting, or "rho" and the cell) for a mixer not built or a setting out
+ *  of range, a negative or all-zero rho; GF_ERR_NANINF for a non-finite
+ *  rho; GF_ERR_CAPACITY for a work buffer below gf_mix_restore_bytes. The
+ *  mixer is not touched on a fault. @p rep may be NULL. */
+gf_status gf_mix_restore_density(gf_mixer *m, const gf_mix_restore_desc *r, void *work, size_t size,
+                                 gf_mix_restore_report *rep, gf_fault *where);
+
 /** Container size nx cx by ny cy. */
 void gf_mix_extent(const gf_mixer *m, float *width, float *height);
 

@@ -4,8 +4,9 @@
  * faces, the fill of empty cells, the finish), project.c (the period-mean
  * mass flux and its projection), interp.c (reads of the grids in space and
  * time), advect.c (RK4 and the noise), seed.c (seeding and colours),
- * indices.c (Lacey and segregation indices) and ftle.c (finite-time
- * Lyapunov exponents).
+ * indices.c (Lacey and segregation indices), ftle.c (finite-time
+ * Lyapunov exponents) and restore.c (the tracers' density kept over
+ * periods).
  *
  * Storage, all in the caller's buffer:
  *   u, v       frames staggered grids: u on the x-faces of the cells,
@@ -119,6 +120,11 @@ float gf__mix_flux_divergence_norm(gf_mixer *m, const float *fu, const float *fv
 float gf__mix_mean_flux_divergence(gf_mixer *m, const gf_mix_flow_desc *d);
 /* Takes the gradient of a potential off every frame; returns the iterations. */
 int gf__mix_project_flow(gf_mixer *m, const gf_mix_flow_desc *d);
+/* phi with div(ru, rv grad phi) = t - mean t (ru, rv floored in place, t
+ * overwritten, p and aq scratch); returns the iterations. */
+int gf__mix_solve_potential(const gf_mixer *m, float *ru, float *rv, float *t, float *phi, float *p, float *aq);
+/* Adds s grad phi to every frame's faces; the largest speeds anew. */
+void gf__mix_add_gradient(gf_mixer *m, const float *phi, float s);
 
 /* ---- interpolation (interp.c) ------------------------------------------- */
 

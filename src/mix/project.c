@@ -85,22 +85,17 @@ float gf__mix_mean_flux_divergence(gf_mixer *m, const gf_mix_flow_desc *d)
     return gf__mix_flux_divergence_norm(m, fu, fv);
 }
 
-/* A potential phi per cell with div(rho_f grad phi) = div <rho u> (rho_f
- * the faces' period-mean density, at least 1e-3 of its largest value so
- * that empty regions stay coupled; no flux through the walls), by conjugate
- * gradients with a diagonal preconditioner; grad phi on every face is then
- * taken off every frame's face velocity, and the period-mean flux keeps a
- * divergence only next to faces below the 1e-3 floor. Returns the
- * iterations. */
-int gf__mix_project_flow(gf_mixer *m, const gf_mix_flow_desc *d)
+/* A potential phi per cell with div(rho_f grad phi) = t - mean(t) (rho_f
+ * the faces' densities ru, rv, raised here to at least 1e-3 of their
+ * largest value so that empty regions stay coupled; no flux through the
+ * walls), by conjugate gradients with a diagonal preconditioner. t is
+ * overwritten (the residual); p and aq are scratch of a cell each.
+ * Returns the iterations. */
+int gf__mix_solve_potential(const gf_mixer *m, float *ru, float *rv, float *t, float *phi, float *p, float *aq)
 {
-    const int nx = m->nx, ny = m->ny, su = nx + 1, sv = nx + 2;
+    const int nx = m->nx, ny = m->ny, su = nx + 1;
     const size_t cells = (size_t)nx * ny;
-    /* scratch: face fluxes and densities first, then the solver's vectors */
-    float *ru = m->sig, *rv = m->drx, *fu = m->dry, *fv = m->bu, *r = m->bv;
-    mean_flux(m, d, fu, fv, ru, rv);
-    divergence(m, fu, fv, r);
-    float *phi = fu, *p = fv;
+    float *r = t;
     float rmax = 0.0f;
     for (int k = 0; k < (nx + 1) * ny; ++k) rmax = ru[k] > rmax ? ru[k] : rmax;
     for (int k = 0; k < nx * (ny + 1); ++k) rmax = rv[k] > rmax ? rv[k] : rmax;
@@ -108,7 +103,7 @@ int gf__mix_project_flow(gf_mixer *m, const gf_mix_flow_desc *d)
     for (int k = 0; k < (nx + 1) * ny; ++k) ru[k] = ru[k] > eps ? ru[k] : eps;
     for (int k = 0; k < nx * (ny + 1); ++k) rv[k] = rv[k] > eps ? rv[k] : eps;
     const float ix2 = 1.0f / (m->cx * m->cx), iy2 = 1.0f / (m->cy * m->cy);
-    /* A phi = -div(rho_f grad phi) (the wall faces carry none), b = -div F with its mean removed */
+    /* A phi = -div(rho_f grad phi) (the wall faces carry none), b = -(t - mean t) */
 #define AW(i, j) ((i) > 0 ? ru[(j) * su + (i)] * ix2 : 0.0f)
 #define AE(i, j) ((i) < nx - 1 ? ru[(j) * su + (i) + 1] * ix2 : 0.0f)
 #define AS(i, j) ((j) > 0 ? rv[(j) * nx + (i)] * iy2 : 0.0f)
@@ -123,10 +118,6 @@ int gf__mix_project_flow(gf_mixer *m, const gf_mix_flow_desc *d)
         rr0 += (double)r[c] * r[c];
     }
     if (!(rr0 > 0.0)) return 0;
-    /* one more vector (A p, then z): the build's period-mean flux, whose
-     * divergence is taken before the projection (not the seeding weights:
-     * gf_mix_build_frame has summed them into wcum already) */
-    float *aq = m->mfu;
     double rz = 0.0;
     for (int j = 0; j < ny; ++j)
         for (int i = 0; i < nx; ++i) {
@@ -173,15 +164,43 @@ int gf__mix_project_flow(gf_mixer *m, const gf_mix_flow_desc *d)
 #undef AE
 #undef AS
 #undef AN
+    return it;
+}
+
+/* Adds s grad phi to every frame's face velocities (the wall faces keep 0,
+ * the ghosts follow), and sets the largest speeds anew. */
+void gf__mix_add_gradient(gf_mixer *m, const float *phi, float s)
+{
+    const int nx = m->nx, ny = m->ny, su = nx + 1, sv = nx + 2;
     for (int k = 0; k < m->frames; ++k) {
         float *u = m->u + (size_t)k * m->nu, *v = m->v + (size_t)k * m->nv;
         for (int j = 0; j < ny; ++j)
-            for (int i = 1; i < nx; ++i) u[(j + 1) * su + i] -= (phi[j * nx + i] - phi[j * nx + i - 1]) / m->cx;
+            for (int i = 1; i < nx; ++i) u[(j + 1) * su + i] += s * (phi[j * nx + i] - phi[j * nx + i - 1]) / m->cx;
         for (int i = 0; i <= nx; ++i) { u[i] = u[su + i]; u[(ny + 1) * su + i] = u[ny * su + i]; }
         for (int j = 1; j < ny; ++j)
-            for (int i = 0; i < nx; ++i) v[j * sv + i + 1] -= (phi[j * nx + i] - phi[(j - 1) * nx + i]) / m->cy;
+            for (int i = 0; i < nx; ++i) v[j * sv + i + 1] += s * (phi[j * nx + i] - phi[(j - 1) * nx + i]) / m->cy;
         for (int j = 0; j <= ny; ++j) { v[j * sv] = v[j * sv + 1]; v[j * sv + nx + 1] = v[j * sv + nx]; }
     }
+    float umax = 0.0f, vmax = 0.0f;
+    for (size_t c = 0; c < m->nu * m->frames; ++c) umax = fabsf(m->u[c]) > umax ? fabsf(m->u[c]) : umax;
+    for (size_t c = 0; c < m->nv * m->frames; ++c) vmax = fabsf(m->v[c]) > vmax ? fabsf(m->v[c]) : vmax;
+    m->max_u = umax;
+    m->max_v = vmax;
+    m->blended = NAN;   /* the blend cache holds the old faces */
+}
+
+/* The projection: phi with div(rho_f grad phi) = div <rho u>, grad phi
+ * taken off every frame (the period-mean flux then keeps a divergence only
+ * next to faces below the 1e-3 floor). Scratch: the noise grids, bu, bv
+ * and the build's mean flux (mfu; its divergence is taken before). */
+int gf__mix_project_flow(gf_mixer *m, const gf_mix_flow_desc *d)
+{
+    float *ru = m->sig, *rv = m->drx, *fu = m->dry, *fv = m->bu, *r = m->bv;
+    mean_flux(m, d, fu, fv, ru, rv);
+    divergence(m, fu, fv, r);
+    float *phi = fu, *p = fv;
+    const int it = gf__mix_solve_potential(m, ru, rv, r, phi, p, m->mfu);
+    gf__mix_add_gradient(m, phi, -1.0f);
     return it;
 }
 
