@@ -631,6 +631,27 @@ expect_fail "a dispersion of version 4 with the single grains' halves" "$T/coll4
     "half (0, 1 or 2 in a file of version 4)" -- mix "$T/coll4" --out "$T/coll4/m"
 expect_fail "mix with a negative collective factor" "--collective" -- mix "$T/coll" --collective -1
 expect_fail "mix with a collective length of 0" "--collective-length" -- mix "$T/coll" --collective-length 0
+# the density restore: rounds kept at most those asked, the gain a period no larger after them, none by default
+if "$GF" mix "$T/coll" --restore-density 2 --cycles 3 --tracers 500 --ftle-periods 2 --poincare-periods 2 \
+        --out "$T/coll-r" --quiet >/dev/null 2>"$T/coll-r.err" &&
+    python3 - "$T/coll-r/summary.json" "$T/coll-m/summary.json" >>"$T/coll-r.err" 2>&1 <<'PY'
+import json, sys
+r, d = (json.load(open(p))["restore_density"] for p in sys.argv[1:3])
+assert r["rounds_asked"] == 2 and 0 <= r["rounds"] <= 2, r
+assert r["gain_before"] > 0 and r["gain_after"] <= r["gain_before"], r
+assert r["rounds"] == 0 or r["gain_after"] < r["gain_before"], r
+assert d == {"rounds_asked": 0, "rounds": 0, "gain_before": 0, "gain_after": 0, "iterations": 0}, d
+print(r)
+PY
+then
+    ok "mix --restore-density 2: $(tail -n 1 "$T/coll-r.err")"
+else
+    bad "mix --restore-density 2" "$(cat "$T/coll-r.err")"
+fi
+expect_fail "mix with a density restore of 101 rounds" "--restore-density" "0 .. 100" -- mix "$T/coll" \
+    --restore-density 101 --out "$T/coll3/m"
+expect_fail "mix with a density restore of no number" "--restore-density" -- mix "$T/coll" --restore-density=x \
+    --out "$T/coll3/m"
 [ ! -e "$T/coll3/m" ] && ok "a refused collective setting writes nothing" || bad "a refused collective setting writes nothing"
 expect_fail "mix with a dispersion lag it does not measure" "--dispersion-lag 3" "accepted: auto, 1, 2, 4 or 8" -- \
     mix "$T/disp" --dispersion-lag 3

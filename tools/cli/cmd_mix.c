@@ -31,6 +31,9 @@ static void print_result(const mix_result *r)
                    "cycles of vshake Gamma 2.5 gave 1.9 to 7.9 where 120 give 7.2): run %d or more\n", r->name,
                    r->coll_cycles, GF_COLL_SETTLED, GF_COLL_SETTLED);
     }
+    if (r->restore.gain_before > 0.0f)
+        printf("%s: density restore: the tracers' gain a period %.3g -> %.3g of the bed's mean density (%d rounds "
+               "kept)\n", r->name, (double)r->restore.gain_before, (double)r->restore.gain_after, r->restore.rounds);
     if (r->halves) {
         char c[2][64];
         for (int w = 0; w < 2; ++w) {

@@ -92,6 +92,10 @@ const gf_opt MIX_OPTS[] = {
     { .name = "--collective-length", .type = GF_NUM, .metavar = "L", .key = MIX_COLLECTIVE_LEN, .lo = 0.1, .hi = 1e4,
       .help = "the collective motion's correlation length, in mean grain diameters", .def = "7 (measured at vshake "
               "Gamma 2.5)" },
+    { .name = "--restore-density", .type = GF_INT, .metavar = "N", .key = MIX_RESTORE, .lo = 0, .hi = 100,
+      .help = "rounds of the density restore (gf_mix_restore_density): probes, 4 x 4 a cell weighted by phase 0's "
+              "density, carried 8 periods without noise; their gain a period taken off by a steady potential flow; "
+              "0: none", .def = "0" },
     { .name = NULL }
 };
 
@@ -132,6 +136,7 @@ int mix_set_option(mix_opts *o, const gf_arg *a)
     case MIX_COLLECTIVE: o->collective = a->d; return 0;
     case MIX_COLLECTIVE_LEN: o->collective_len = a->d; return 0;
     case MIX_COLLECTIVE_ISO: o->collective_iso = 1; return 0;
+    case MIX_RESTORE: o->restore = a->l; return 0;
     case MIX_DLAG: {
         if (!strcmp(v, "auto")) { o->dlag = 0; return 0; }
         char *end;
@@ -191,6 +196,8 @@ typedef struct flow_data {
                                at a cycle's start): the frames' blend there, 0 below rho_min; the average for
                                a steady flow */
     int nshow;              /* rows the pictures show */
+    int restore;            /* rounds of the density restore against rho0 (0: none) */
+    int steps;              /* steps a period asked (0: from the flow's speed) */
     double dmean;
     double *fsums[4];       /* the mean flow's own pairs' dispersion sums at lags 1, 2, 4, 8 (NULL: not made) */
 } flow_data;
@@ -201,7 +208,8 @@ static void flow_free(flow_data *fd)
     for (int l = 0; l < 4; ++l) { free(fd->fsums[l]); fd->fsums[l] = NULL; }
 }
 
-static gf_mixer *mixer_new(const flow_data *fd, const char *path, void **buf, char *err, size_t errlen);
+static gf_mixer *mixer_new(const flow_data *fd, const char *path, void **buf, gf_mix_restore_report *rep, char *err,
+                           size_t errlen);
 
 /* n tracers at phase 0 by the density there (gf_mix_seed_density), as the
  * grains are when they are coloured; by the frames' average when the
@@ -371,7 +379,7 @@ static int flow_pair_sums(const flow_data *fd, const char *path, double r2, int 
     int rc = -1;
     gf_mixer *m = NULL;
     if (!x || !y || !mx || !my || !sx || !sy || !ex || !ey) { snprintf(err, errlen, "out of memory"); goto done; }
-    if (!(m = mixer_new(fd, path, &buf, err, errlen))) goto done;
+    if (!(m = mixer_new(fd, path, &buf, NULL, err, errlen))) goto done;
     seed_start(m, fd, mx, my, npairs);
     /* partners inside the container (one at a wall moves its midpoint a little) */
     const double h = 0.5 * sqrt(r2), turn = 2.399963229728653;   /* pi (3 - sqrt 5) */
@@ -465,6 +473,8 @@ static int flow_from_fields(const fields_file *ff, const char *path, const mix_o
     d->seed = (uint64_t)o->seed;
     d->project = !o->no_project;
     d->interp = o->bilinear ? GF_MIX_BILINEAR : GF_MIX_CONSERVATIVE;
+    fd->restore = (int)o->restore;
+    fd->steps = (int)o->steps;
     int li = 0;
     while (li < 3 && (1 << li) < o->dlag) ++li;
     const float lag_t = (float)((1 << li) * gf_scene_cycle_time(sc));
@@ -515,12 +525,16 @@ static int flow_from_fields(const fields_file *ff, const char *path, const mix_o
 
 /* ---- the tracers --------------------------------------------------------- */
 
-/* A mixer for the flow in a fresh buffer (*buf, to free); NULL with err. */
-static gf_mixer *mixer_new(const flow_data *fd, const char *path, void **buf, char *err, size_t errlen)
+/* A mixer for the flow in a fresh buffer (*buf, to free), its density
+ * restored when fd->restore asks (rep: what the restore did, may be NULL);
+ * NULL with err. */
+static gf_mixer *mixer_new(const flow_data *fd, const char *path, void **buf, gf_mix_restore_report *rep, char *err,
+                           size_t errlen)
 {
     gf_fault where;
     gf_mixer *m = NULL;
     *buf = NULL;
+    if (rep) memset(rep, 0, sizeof *rep);
     const size_t bytes = gf_mix_bytes(&fd->d);
     gf_status st = bytes ? GF_OK : gf_mix_check(&fd->d, &where);
     if (st == GF_OK && !(*buf = malloc(bytes))) { snprintf(err, errlen, "out of memory (%zu bytes)", bytes); return NULL; }
@@ -529,6 +543,20 @@ static gf_mixer *mixer_new(const flow_data *fd, const char *path, void **buf, ch
         snprintf(err, errlen, "%s: the flow is refused (%s: %s, index %ld; accepted: %s)", path, gf_status_str(st),
                  where.key ? where.key : "", where.index, where.accepted ? where.accepted : "?");
         return NULL;
+    }
+    if (fd->restore > 0 && fd->rho0) {
+        const gf_mix_restore_desc rd = { .rho = fd->rho0, .lattice = 4, .periods = 8, .rounds = fd->restore,
+                                         .steps = fd->steps > 0 ? fd->steps : gf_mix_steps_per_period(m) };
+        const size_t wb = gf_mix_restore_bytes(m, &rd);
+        void *work = wb ? malloc(wb) : NULL;
+        if (!work) { snprintf(err, errlen, "out of memory (%zu bytes) for the density restore", wb); return NULL; }
+        st = gf_mix_restore_density(m, &rd, work, wb, rep, &where);
+        free(work);
+        if (st != GF_OK) {
+            snprintf(err, errlen, "%s: the density restore is refused (%s: %s, index %ld; accepted: %s)", path,
+                     gf_status_str(st), where.key ? where.key : "", where.index, where.accepted ? where.accepted : "?");
+            return NULL;
+        }
     }
     return m;
 }
@@ -559,7 +587,7 @@ static int curve_with(const fields_file *ff, const mix_opts *o0, const double *d
     float *x = NULL, *y = NULL;
     uint8_t *clr = NULL, *ctb = NULL;
     int rc = -1;
-    gf_mixer *m = mixer_new(&fd, ff->sf.s.name, &buf, err, errlen);
+    gf_mixer *m = mixer_new(&fd, ff->sf.s.name, &buf, NULL, err, errlen);
     if (!m) goto done;
     const int n = (int)o->tracers;
     const int steps = o->steps ? (int)o->steps : gf_mix_steps_per_period(m);
@@ -1274,7 +1302,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     double *curve = NULL, *ca = NULL, *cb = NULL;
     FILE *csv = NULL, *js = NULL;
     char tmp[1200];
-    gf_mixer *m = mixer_new(&fd, path, &buf, err, errlen);
+    gf_mixer *m = mixer_new(&fd, path, &buf, &r->restore, err, errlen);
     if (!m) goto done;
     const int n = (int)o->tracers;
     const int steps = o->steps ? (int)o->steps : gf_mix_steps_per_period(m);
@@ -1469,6 +1497,9 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
         }
     }
     fprintf(js, " },\n");
+    fprintf(js, "  \"restore_density\": { \"rounds_asked\": %ld, \"rounds\": %d, \"gain_before\": %.5g, "
+            "\"gain_after\": %.5g, \"iterations\": %d },\n", o->restore, r->restore.rounds,
+            (double)r->restore.gain_before, (double)r->restore.gain_after, r->restore.iterations);
     fprintf(js, "  \"unmixed_fraction\": %.6f,\n  \"unmixed_method\": \"mass fraction of bed cells whose FTLE over "
             "ftle_periods is below 2 ln(K) / K per period\",\n", r->unmixed);
     fprintf(js, "  \"ftle_periods\": %d,\n  \"ftle_threshold\": %.6g,\n  \"ftle_mean\": %.6g,\n  \"ftle_seeds\": %d,\n",

@@ -26,6 +26,7 @@ typedef struct mix_opts {
     double collective;    /* --collective F: the factor on the grains' collective spread (-1: the default) */
     double collective_len;   /* --collective-length: its correlation length in mean diameters */
     int collective_iso;   /* --collective-isotropic: equal parts along x and y (eddy.ratio 0) */
+    long restore;         /* --restore-density N: rounds of gf_mix_restore_density against phase 0's density (0: none) */
     gf_mix_eddy_desc eddy;   /* not an option: the collective motion the tracers are given (msd 0: none) */
     double coll_use;      /* not an option: with coll_grains >= 0, the factor on (coll_grains less the flow's own
                              tracers' growth) that sets eddy.msd for a half's flow (0: eddy as given) */
@@ -68,6 +69,7 @@ typedef struct mix_result {
     double coll_half_grains[2], coll_half_tracers[2], coll_half_msd[2];   /* the same per half (grains < 0: the
                                                                            run's dispersion has no halves) */
     gf_mix_eddy_desc coll;
+    gf_mix_restore_report restore;   /* the main flow's density restore (rounds 0 and gains 0: none asked) */
 } mix_result;
 
 /* Particle cycles from which the grains' collective spread growth settles:
@@ -80,7 +82,8 @@ void mix_opts_default(mix_opts *o);
 enum {
     MIX_KEY_FIRST = 1000, MIX_CYCLES = MIX_KEY_FIRST, MIX_TRACERS, MIX_DIFFUSIVITY, MIX_DISPERSION, MIX_DPOOL,
     MIX_DLAG, MIX_FLOW_PAIRS, MIX_FLOW, MIX_STEPS, MIX_SAMPLE_CELL, MIX_RHO_MIN, MIX_BANDS, MIX_FTLE, MIX_POINCARE,
-    MIX_SEED, MIX_INTERP, MIX_NO_PROJECT, MIX_COLLECTIVE, MIX_COLLECTIVE_LEN, MIX_COLLECTIVE_ISO
+    MIX_SEED, MIX_INTERP, MIX_NO_PROJECT, MIX_COLLECTIVE, MIX_COLLECTIVE_LEN, MIX_COLLECTIVE_ISO,
+    MIX_RESTORE
 };
 extern const gf_opt MIX_OPTS[];
 /* Sets the mixing option a (a->key >= MIX_KEY_FIRST, its number checked by
