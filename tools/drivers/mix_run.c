@@ -93,9 +93,13 @@ const gf_opt MIX_OPTS[] = {
       .help = "the collective motion's correlation length, in mean grain diameters", .def = "7 (measured at vshake "
               "Gamma 2.5)" },
     { .name = "--restore-density", .type = GF_INT, .metavar = "N", .key = MIX_RESTORE, .lo = 0, .hi = 100,
-      .help = "rounds of the density restore (gf_mix_restore_density): probes, 4 x 4 a cell weighted by phase 0's "
-              "density, carried 8 periods without noise; their gain a period taken off by a steady potential flow; "
-              "0: none", .def = "0" },
+      .help = "rounds of the density restore (gf_mix_restore_density): probes weighted by phase 0's density are "
+              "carried without noise, and their gain a period is taken off by a steady potential flow; 0: none",
+      .def = "0" },
+    { .name = "--restore-periods", .type = GF_INT, .metavar = "P", .key = MIX_RESTORE_PERIODS, .lo = 1, .hi = 1000,
+      .help = "periods the restore's probes are carried a round", .def = "1" },
+    { .name = "--restore-lattice", .type = GF_INT, .metavar = "L", .key = MIX_RESTORE_LATTICE, .lo = 1, .hi = 16,
+      .help = "the restore's probes per cell along each axis", .def = "4" },
     { .name = NULL }
 };
 
@@ -114,6 +118,8 @@ void mix_opts_default(mix_opts *o)
     o->flow_pairs = 4000;
     o->collective = -1.0;
     o->collective_len = 7.0;
+    o->restore_periods = 1;
+    o->restore_lattice = 4;
 }
 
 int mix_set_option(mix_opts *o, const gf_arg *a)
@@ -137,6 +143,8 @@ int mix_set_option(mix_opts *o, const gf_arg *a)
     case MIX_COLLECTIVE_LEN: o->collective_len = a->d; return 0;
     case MIX_COLLECTIVE_ISO: o->collective_iso = 1; return 0;
     case MIX_RESTORE: o->restore = a->l; return 0;
+    case MIX_RESTORE_PERIODS: o->restore_periods = a->l; return 0;
+    case MIX_RESTORE_LATTICE: o->restore_lattice = a->l; return 0;
     case MIX_DLAG: {
         if (!strcmp(v, "auto")) { o->dlag = 0; return 0; }
         char *end;
@@ -197,6 +205,7 @@ typedef struct flow_data {
                                a steady flow */
     int nshow;              /* rows the pictures show */
     int restore;            /* rounds of the density restore against rho0 (0: none) */
+    int restore_periods, restore_lattice;
     int steps;              /* steps a period asked (0: from the flow's speed) */
     double dmean;
     double *fsums[4];       /* the mean flow's own pairs' dispersion sums at lags 1, 2, 4, 8 (NULL: not made) */
@@ -474,6 +483,8 @@ static int flow_from_fields(const fields_file *ff, const char *path, const mix_o
     d->project = !o->no_project;
     d->interp = o->bilinear ? GF_MIX_BILINEAR : GF_MIX_CONSERVATIVE;
     fd->restore = (int)o->restore;
+    fd->restore_periods = (int)o->restore_periods;
+    fd->restore_lattice = (int)o->restore_lattice;
     fd->steps = (int)o->steps;
     int li = 0;
     while (li < 3 && (1 << li) < o->dlag) ++li;
@@ -545,7 +556,7 @@ static gf_mixer *mixer_new(const flow_data *fd, const char *path, void **buf, gf
         return NULL;
     }
     if (fd->restore > 0 && fd->rho0) {
-        const gf_mix_restore_desc rd = { .rho = fd->rho0, .lattice = 4, .periods = 8, .rounds = fd->restore,
+        const gf_mix_restore_desc rd = { .rho = fd->rho0, .lattice = fd->restore_lattice, .periods = fd->restore_periods, .rounds = fd->restore,
                                          .steps = fd->steps > 0 ? fd->steps : gf_mix_steps_per_period(m) };
         const size_t wb = gf_mix_restore_bytes(m, &rd);
         void *work = wb ? malloc(wb) : NULL;

@@ -27,6 +27,7 @@ typedef struct mix_opts {
     double collective_len;   /* --collective-length: its correlation length in mean diameters */
     int collective_iso;   /* --collective-isotropic: equal parts along x and y (eddy.ratio 0) */
     long restore;         /* --restore-density N: rounds of gf_mix_restore_density against phase 0's density (0: none) */
+    long restore_periods, restore_lattice;   /* --restore-periods, --restore-lattice */
     gf_mix_eddy_desc eddy;   /* not an option: the collective motion the tracers are given (msd 0: none) */
     double coll_use;      /* not an option: with coll_grains >= 0, the factor on (coll_grains less the flow's own
                              tracers' growth) that sets eddy.msd for a half's flow (0: eddy as given) */
@@ -83,7 +84,7 @@ enum {
     MIX_KEY_FIRST = 1000, MIX_CYCLES = MIX_KEY_FIRST, MIX_TRACERS, MIX_DIFFUSIVITY, MIX_DISPERSION, MIX_DPOOL,
     MIX_DLAG, MIX_FLOW_PAIRS, MIX_FLOW, MIX_STEPS, MIX_SAMPLE_CELL, MIX_RHO_MIN, MIX_BANDS, MIX_FTLE, MIX_POINCARE,
     MIX_SEED, MIX_INTERP, MIX_NO_PROJECT, MIX_COLLECTIVE, MIX_COLLECTIVE_LEN, MIX_COLLECTIVE_ISO,
-    MIX_RESTORE
+    MIX_RESTORE, MIX_RESTORE_PERIODS, MIX_RESTORE_LATTICE
 };
 extern const gf_opt MIX_OPTS[];
 /* Sets the mixing option a (a->key >= MIX_KEY_FIRST, its number checked by
