@@ -584,7 +584,9 @@ START_TEST(test_restore_bad_input)
     ck_assert_str_eq(w.key, "size");
     gf_mix_velocity(fl.m, 2.6f, 0.5f, 0.3, &vx1, &vy1);
     ck_assert(vx1 == vx0 && vy1 == vy0);
-    ck_assert_int_eq(gf_mix_restore_density(fl.m, &good, work + 1, bytes - 1, NULL, &w), GF_OK);   /* unaligned */
+    char *odd = malloc(bytes + 1);   /* any base: gf_mix_restore_bytes holds the slack of aligning it */
+    ck_assert_int_eq(gf_mix_restore_density(fl.m, &good, odd + 1, bytes, NULL, &w), GF_OK);
+    free(odd);
     free(work);
     drop_flow(&fl);
 }
