@@ -61,7 +61,7 @@ endif
 if have['mix']
   lib_src += files('src/mix/plan.c', 'src/mix/build.c', 'src/mix/project.c', 'src/mix/interp.c',
                    'src/mix/advect.c', 'src/mix/seed.c', 'src/mix/indices.c', 'src/mix/ftle.c',
-                   'src/mix/dispersion.c', 'src/mix/eddies.c', 'src/mix/restore.c')
+                   'src/mix/dispersion.c', 'src/mix/eddies.c', 'src/mix/restore.c', 'src/mix/confine.c')
 endif
 if have['online']
   lib_src += files('src/online/envelope.c')

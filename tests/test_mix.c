@@ -592,6 +592,78 @@ START_TEST(test_restore_bad_input)
 }
 END_TEST
 
+static void still_field(double x, double y, double t, const void *ctx, double *u, double *v)
+{
+    (void)x; (void)y; (void)t; (void)ctx;
+    *u = 0.0;
+    *v = 0.0;
+}
+
+START_TEST(test_confine)
+{
+    /* 10 x 10 cells of 0.5: the bed fills rows 0 .. 4 from column 2 on
+     * (rows 0 .. 1 only in columns 0 .. 1); every tracer outside goes to
+     * the nearest point of the nearest filled cell, every one inside stays
+     * (the same bits) */
+    flow fl = make_flow(10, 10, 1, 5.0, 5.0, 1.0, still_field, NULL);
+    init_flow(&fl);
+    float rho[100];
+    for (int j = 0; j < 10; ++j)
+        for (int i = 0; i < 10; ++i) rho[j * 10 + i] = (j < 5 && i >= 2) || j < 2 ? 0.6f : 0.0f;
+    enum { N = 6 };
+    float x[N] = { 2.3f, 4.1f, 0.3f, 0.7f, 1.3f, 3.9f }, y[N] = { 4.2f, 1.1f, 0.4f, 1.8f, 1.2f, 2.4f };
+    /* above the bed (col 4, row 8): to row 4, x kept; inside; inside (col 0, row 0); col 1, row 3: to
+     * row 1 straight down (2 steps) before col 2 (1 step): col 2, y kept; col 2, row 2: inside; inside */
+    const float wx[N] = { 2.3f, 4.1f, 0.3f, 1.0005f, 1.3f, 3.9f };
+    const float wy[N] = { 2.4995f, 1.1f, 0.4f, 1.8f, 1.2f, 2.4f };
+    const size_t bytes = gf_mix_confine_bytes(fl.m);
+    ck_assert_uint_gt(bytes, 0);
+    void *work = malloc(bytes);
+    long moved = -1;
+    gf_fault w;
+    ck_assert_int_eq(gf_mix_confine(fl.m, rho, x, y, N, work, bytes, &moved, &w), GF_OK);
+    ck_assert_int_eq(moved, 2);
+    for (int k = 0; k < N; ++k) {
+        ck_assert_msg(fabsf(x[k] - wx[k]) < 1e-5f && fabsf(y[k] - wy[k]) < 1e-5f, "tracer %d at (%g, %g), want (%g, %g)",
+                      k, x[k], y[k], wx[k], wy[k]);
+        const int i = (int)(x[k] / 0.5f), j = (int)(y[k] / 0.5f);
+        ck_assert_msg(rho[j * 10 + i] > 0.0f, "tracer %d left outside", k);
+    }
+    /* refusals leave the tracers as they are */
+    float x0[N], y0[N];
+    memcpy(x0, x, sizeof x); memcpy(y0, y, sizeof y);
+    x[0] = 4.9f; y[0] = 4.9f;   /* outside: would move */
+    x0[0] = x[0]; y0[0] = y[0];
+    ck_assert_int_eq(gf_mix_confine(fl.m, NULL, x, y, N, work, bytes, NULL, &w), GF_ERR_ARG);
+    ck_assert_str_eq(w.key, "rho");
+    ck_assert_int_eq(gf_mix_confine(NULL, rho, x, y, N, work, bytes, NULL, &w), GF_ERR_ARG);
+    ck_assert_str_eq(w.key, "mixer");
+    ck_assert_int_eq(gf_mix_confine(fl.m, rho, x, y, N, NULL, bytes, NULL, &w), GF_ERR_ARG);
+    ck_assert_str_eq(w.key, "work");
+    ck_assert_int_eq(gf_mix_confine(fl.m, rho, x, y, N, work, bytes / 4, NULL, &w), GF_ERR_CAPACITY);
+    ck_assert_int_eq(gf_mix_confine(fl.m, rho, x, y, -1, work, bytes, NULL, &w), GF_ERR_ARG);
+    rho[55] = NAN;
+    ck_assert_int_eq(gf_mix_confine(fl.m, rho, x, y, N, work, bytes, NULL, &w), GF_ERR_NANINF);
+    ck_assert_int_eq(w.index, 55);
+    rho[55] = -1.0f;
+    ck_assert_int_eq(gf_mix_confine(fl.m, rho, x, y, N, work, bytes, NULL, &w), GF_ERR_ARG);
+    ck_assert_int_eq(w.index, 55);
+    rho[55] = 0.0f;
+    y[3] = INFINITY;
+    ck_assert_int_eq(gf_mix_confine(fl.m, rho, x, y, N, work, bytes, NULL, &w), GF_ERR_NANINF);
+    ck_assert_int_eq(w.index, 3);
+    y[3] = y0[3];
+    float zero[100] = { 0 };
+    ck_assert_int_eq(gf_mix_confine(fl.m, zero, x, y, N, work, bytes, NULL, &w), GF_ERR_ARG);
+    ck_assert(!memcmp(x, x0, sizeof x) && !memcmp(y, y0, sizeof y));
+    ck_assert_int_eq(gf_mix_confine(fl.m, rho, x, y, N, work, bytes, &moved, &w), GF_OK);
+    ck_assert_int_eq(moved, 1);   /* (4.9, 4.9): col 9, row 9, to row 4 */
+    ck_assert(fabsf(x[0] - 4.9f) < 1e-6f && fabsf(y[0] - 2.4995f) < 1e-5f);
+    free(work);
+    drop_flow(&fl);
+}
+END_TEST
+
 /* ---- walls, noise drift, fill, indices ---------------------------------- */
 
 static void push_out(double x, double y, double t, const void *ctx, double *u, double *v)
@@ -1345,6 +1417,7 @@ static Suite *mix_suite(void)
     tcase_add_test(misc, test_tracers_stay_inside);
     tcase_add_test(misc, test_drift_keeps_density);
     tcase_add_test(misc, test_seed_density);
+    tcase_add_test(misc, test_confine);
     tcase_add_test(misc, test_empty_cells_filled);
     tcase_add_test(misc, test_indices_exact);
     tcase_add_test(misc, test_enskog);

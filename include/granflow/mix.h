@@ -201,6 +201,22 @@ size_t gf_mix_restore_bytes(const gf_mixer *m, const gf_mix_restore_desc *r);
 gf_status gf_mix_restore_density(gf_mixer *m, const gf_mix_restore_desc *r, void *work, size_t size,
                                  gf_mix_restore_report *rep, gf_fault *where);
 
+/** Bytes of work gf_mix_confine needs (two ints a cell); 0 for a mixer not built. */
+size_t gf_mix_confine_bytes(const gf_mixer *m);
+
+/** Keeps tracers inside a density: a tracer in a cell of @p rho == 0 (above
+ *  the bed, say, at the phase the tracers are counted at, where no grain
+ *  is) is moved to the nearest point of the nearest cell of rho > 0 (the
+ *  nearest by steps to the four neighbours, found breadth first); the flow
+ *  filled into empty cells and the noise can carry tracers out of the bed
+ *  where nothing brings them back. @p moved (may be NULL) counts them.
+ *  Cost: a pass over the cells and one over the tracers. GF_ERR_ARG (with
+ *  @p where) for a mixer not built, a NULL or all-zero rho, a negative rho,
+ *  n < 0; GF_ERR_NANINF for a non-finite rho or position (nothing moved);
+ *  GF_ERR_CAPACITY for work below gf_mix_confine_bytes. */
+gf_status gf_mix_confine(const gf_mixer *m, const float *rho, float *x, float *y, int n, void *work, size_t size,
+                         long *moved, gf_fault *where);
+
 /** Container size nx cx by ny cy. */
 void gf_mix_extent(const gf_mixer *m, float *width, float *height);
 

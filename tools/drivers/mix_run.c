@@ -100,6 +100,9 @@ const gf_opt MIX_OPTS[] = {
       .help = "periods the restore's probes are carried a round", .def = "1" },
     { .name = "--restore-lattice", .type = GF_INT, .metavar = "L", .key = MIX_RESTORE_LATTICE, .lo = 1, .hi = 16,
       .help = "the restore's probes per cell along each axis", .def = "4" },
+    { .name = "--confine", .type = GF_FLAG, .key = MIX_CONFINE,
+      .help = "puts the tracers found outside phase 0's density at a period's end (above the bed, where no grain "
+              "is then) back at the nearest point of the bed (gf_mix_confine)" },
     { .name = NULL }
 };
 
@@ -143,6 +146,7 @@ int mix_set_option(mix_opts *o, const gf_arg *a)
     case MIX_COLLECTIVE_LEN: o->collective_len = a->d; return 0;
     case MIX_COLLECTIVE_ISO: o->collective_iso = 1; return 0;
     case MIX_RESTORE: o->restore = a->l; return 0;
+    case MIX_CONFINE: o->confine = 1; return 0;
     case MIX_RESTORE_PERIODS: o->restore_periods = a->l; return 0;
     case MIX_RESTORE_LATTICE: o->restore_lattice = a->l; return 0;
     case MIX_DLAG: {
@@ -206,6 +210,9 @@ typedef struct flow_data {
     int nshow;              /* rows the pictures show */
     int restore;            /* rounds of the density restore against rho0 (0: none) */
     int restore_periods, restore_lattice;
+    int confine;            /* tracers outside rho0 put back at each period's end */
+    void *cwork;            /* gf_mix_confine's work (cbytes) */
+    size_t cbytes;
     int steps;              /* steps a period asked (0: from the flow's speed) */
     double dmean;
     double *fsums[4];       /* the mean flow's own pairs' dispersion sums at lags 1, 2, 4, 8 (NULL: not made) */
@@ -213,7 +220,8 @@ typedef struct flow_data {
 
 static void flow_free(flow_data *fd)
 {
-    free(fd->vx); free(fd->vy); free(fd->rho); free(fd->diff); free(fd->phi_avg); free(fd->rho0);
+    free(fd->vx); free(fd->vy); free(fd->rho); free(fd->diff); free(fd->phi_avg); free(fd->rho0); free(fd->cwork);
+    fd->cwork = NULL;
     for (int l = 0; l < 4; ++l) { free(fd->fsums[l]); fd->fsums[l] = NULL; }
 }
 
@@ -226,6 +234,20 @@ static gf_mixer *mixer_new(const flow_data *fd, const char *path, void **buf, gf
 static void seed_start(gf_mixer *m, const flow_data *fd, float *x, float *y, int n)
 {
     if (!fd->rho0 || gf_mix_seed_density(m, fd->rho0, x, y, n) != GF_OK) gf_mix_seed(m, x, y, n);
+}
+
+/* With fd->confine, the tracers outside phase 0's density put back
+ * (gf_mix_confine); returns how many (0 without, or when the work cannot
+ * be had: then nothing is moved). */
+static long confine_period(const gf_mixer *m, flow_data *fd, float *x, float *y, int n)
+{
+    if (!fd->confine || !fd->rho0) return 0;
+    if (!fd->cwork) {
+        fd->cbytes = gf_mix_confine_bytes(m);
+        if (!fd->cbytes || !(fd->cwork = malloc(fd->cbytes))) return 0;
+    }
+    long moved = 0;
+    return gf_mix_confine(m, fd->rho0, x, y, n, fd->cwork, fd->cbytes, &moved, NULL) == GF_OK ? moved : 0;
 }
 
 /* The file `name` of the run SRC names: in SRC (a run directory); beside
@@ -280,7 +302,7 @@ static void collective_of(const dispersion *d, const fields_file *ff, collective
  * CYC periods, their displacements over 2 and 8 periods summed on the
  * grains' cells. -1 out of memory. */
 enum { COLL_TRACERS = 4000, COLL_CYCLES = 40 };
-static double collective_tracers(gf_mixer *m, const flow_data *fd, const collective_src *c, int steps, int noise,
+static double collective_tracers(gf_mixer *m, flow_data *fd, const collective_src *c, int steps, int noise,
                                  double txy[2])
 {
     dispersion t;
@@ -294,6 +316,7 @@ static double collective_tracers(gf_mixer *m, const flow_data *fd, const collect
         memcpy(qx, px, sizeof(float) * 2 * COLL_TRACERS);
         gf_mix_advect(m, qx, qx + COLL_TRACERS, COLL_TRACERS, &(gf_mix_advect_desc){ .t0 = (double)(p - 1) *
                 fd->d.period, .periods = 1, .steps = steps, .noise = noise });
+        confine_period(m, fd, qx, qx + COLL_TRACERS, COLL_TRACERS);
         const int lags[2] = { 2, 8 }, li[2] = { 1, 3 };
         for (int q = 0; q < 2; ++q) {
             if (p < lags[q]) continue;
@@ -483,6 +506,7 @@ static int flow_from_fields(const fields_file *ff, const char *path, const mix_o
     d->project = !o->no_project;
     d->interp = o->bilinear ? GF_MIX_BILINEAR : GF_MIX_CONSERVATIVE;
     fd->restore = (int)o->restore;
+    fd->confine = o->confine;
     fd->restore_periods = (int)o->restore_periods;
     fd->restore_lattice = (int)o->restore_lattice;
     fd->steps = (int)o->steps;
@@ -574,13 +598,17 @@ static gf_mixer *mixer_new(const flow_data *fd, const char *path, void **buf, gf
 
 /* Cycle c of the tracers: c = 0 measures the start, c > 0 first advances
  * one period; Lacey and segregation of the left/right and top/bottom halves. */
-static void tracer_cycle(gf_mixer *m, const flow_data *fd, const mix_opts *o, float *x, float *y, int n, long c,
+static void tracer_cycle(gf_mixer *m, flow_data *fd, const mix_opts *o, float *x, float *y, int n, long c,
                          int steps, int noise, const uint8_t *clr, const uint8_t *ctb, double *l1, double *s1,
-                         double *l2, double *s2)
+                         double *l2, double *s2, long *moved)
 {
     if (c > 0) gf_mix_advect(m, x, y, n, &(gf_mix_advect_desc){ .t0 = (double)(c - 1) * fd->d.period, .periods = 1,
             .steps = steps, .noise = noise });
     if (c > 0 && o->eddy.msd > 0.0f) gf_mix_eddies(m, x, y, n, &o->eddy, (uint64_t)(c - 1));
+    if (c > 0) {
+        const long k = confine_period(m, fd, x, y, n);
+        if (moved) *moved += k;
+    }
     gf_mix_indices(m, x, y, clr, n, l1, s1);
     gf_mix_indices(m, x, y, ctb, n, l2, s2);
 }
@@ -621,7 +649,7 @@ static int curve_with(const fields_file *ff, const mix_opts *o0, const double *d
     for (long c = 0; c <= o->cycles; ++c) {
         double s1, s2;
         tracer_cycle(m, &fd, o, x, y, n, c, steps, fd.d.diffusivity > 0.0f, clr, ctb, &curve[2 * c], &s1,
-                     &curve[2 * c + 1], &s2);
+                     &curve[2 * c + 1], &s2, NULL);
     }
     if (steps_used) *steps_used = steps;
     rc = 0;
@@ -1381,10 +1409,11 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     if (!(curve = malloc(sizeof(double) * 2 * (size_t)(o->cycles + 1)))) { snprintf(err, errlen, "out of memory"); goto done; }
     r->cyc_lr = r->cyc_tb = -1;
     double shown = 0.0;
+    long confined = 0;
     for (long c = 0; c <= o->cycles; ++c) {
         double l1, s1, l2, s2;
         if (c < o->cycles) mix_progress(o, ff.sf.s.name, "tracers, cycle", c, o->cycles, t_start, &shown);
-        tracer_cycle(m, &fd, &ou, x, y, n, c, steps, noise, clr, ctb, &l1, &s1, &l2, &s2);
+        tracer_cycle(m, &fd, &ou, x, y, n, c, steps, noise, clr, ctb, &l1, &s1, &l2, &s2, &confined);
         if (c == 1) { memcpy(snap + 2 * (size_t)n, x, sizeof(float) * n); memcpy(snap + 3 * (size_t)n, y, sizeof(float) * n); }
         if (r->cyc_lr < 0 && l1 >= 0.9) r->cyc_lr = (int)c;
         if (r->cyc_tb < 0 && l2 >= 0.9) r->cyc_tb = (int)c;
@@ -1399,6 +1428,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     if (file_commit(csv, tmp, path, err, errlen)) { csv = NULL; goto done; }
     csv = NULL;
     r->density_dev[1] = density_deviation(&fd, x, y, n);
+    r->confined = o->cycles > 0 && n > 0 ? (double)confined / ((double)o->cycles * n) : 0.0;
     if (!o->quiet && now_seconds() - t_start > 2.0)
         fprintf(stderr, "granflow mix %s: the estimate again on each half of the run's cycles (its spread), then "
                 "the FTLE over %ld periods\n", ff.sf.s.name, o->ftle_periods ? o->ftle_periods : o->cycles);
@@ -1508,6 +1538,8 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
         }
     }
     fprintf(js, " },\n");
+    fprintf(js, "  \"confine\": { \"on\": %s, \"fraction_a_period\": %.6g },\n", o->confine ? "true" : "false",
+            r->confined);
     fprintf(js, "  \"restore_density\": { \"rounds_asked\": %ld, \"rounds\": %d, \"gain_before\": %.5g, "
             "\"gain_after\": %.5g, \"iterations\": %d },\n", o->restore, r->restore.rounds,
             (double)r->restore.gain_before, (double)r->restore.gain_after, r->restore.iterations);

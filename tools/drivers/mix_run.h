@@ -28,6 +28,7 @@ typedef struct mix_opts {
     int collective_iso;   /* --collective-isotropic: equal parts along x and y (eddy.ratio 0) */
     long restore;         /* --restore-density N: rounds of gf_mix_restore_density against phase 0's density (0: none) */
     long restore_periods, restore_lattice;   /* --restore-periods, --restore-lattice */
+    int confine;          /* --confine: tracers outside phase 0's density put back each period (gf_mix_confine) */
     gf_mix_eddy_desc eddy;   /* not an option: the collective motion the tracers are given (msd 0: none) */
     double coll_use;      /* not an option: with coll_grains >= 0, the factor on (coll_grains less the flow's own
                              tracers' growth) that sets eddy.msd for a half's flow (0: eddy as given) */
@@ -71,6 +72,7 @@ typedef struct mix_result {
                                                                            run's dispersion has no halves) */
     gf_mix_eddy_desc coll;
     gf_mix_restore_report restore;   /* the main flow's density restore (rounds 0 and gains 0: none asked) */
+    double confined;      /* with --confine: the tracers put back a period, a fraction of them (mean over the cycles) */
 } mix_result;
 
 /* Particle cycles from which the grains' collective spread growth settles:
@@ -84,7 +86,7 @@ enum {
     MIX_KEY_FIRST = 1000, MIX_CYCLES = MIX_KEY_FIRST, MIX_TRACERS, MIX_DIFFUSIVITY, MIX_DISPERSION, MIX_DPOOL,
     MIX_DLAG, MIX_FLOW_PAIRS, MIX_FLOW, MIX_STEPS, MIX_SAMPLE_CELL, MIX_RHO_MIN, MIX_BANDS, MIX_FTLE, MIX_POINCARE,
     MIX_SEED, MIX_INTERP, MIX_NO_PROJECT, MIX_COLLECTIVE, MIX_COLLECTIVE_LEN, MIX_COLLECTIVE_ISO,
-    MIX_RESTORE, MIX_RESTORE_PERIODS, MIX_RESTORE_LATTICE
+    MIX_RESTORE, MIX_RESTORE_PERIODS, MIX_RESTORE_LATTICE, MIX_CONFINE
 };
 extern const gf_opt MIX_OPTS[];
 /* Sets the mixing option a (a->key >= MIX_KEY_FIRST, its number checked by
