@@ -641,13 +641,17 @@ assert r["rounds_asked"] == 2 and 0 <= r["rounds"] <= 2, r
 assert r["gain_before"] > 0 and r["gain_after"] <= r["gain_before"], r
 assert r["rounds"] == 0 or r["gain_after"] < r["gain_before"], r
 assert d == {"rounds_asked": 0, "rounds": 0, "gain_before": 0, "gain_after": 0, "iterations": 0}, d
-print(r)
+c = json.load(open(sys.argv[2]))["confine"]
+assert c["against"] == "bed" and 0 <= c["fraction_a_period"] < 0.2, c
+print(r, c)
 PY
 then
     ok "mix --restore-density 2: $(tail -n 1 "$T/coll-r.err")"
 else
     bad "mix --restore-density 2" "$(cat "$T/coll-r.err")"
 fi
+expect_fail "mix with a confinement it does not know" "--confine" "accepted: bed (the cells of the cycle-averaged bed), phase0" -- \
+    mix "$T/coll" --confine=inside --out "$T/coll3/m"
 expect_fail "mix with a density restore of 101 rounds" "--restore-density" "0 .. 100" -- mix "$T/coll" \
     --restore-density 101 --out "$T/coll3/m"
 expect_fail "mix with a density restore of no number" "--restore-density" -- mix "$T/coll" --restore-density=x \

@@ -36,7 +36,7 @@ run() {
 # The options every form of every command takes: the contract the help and
 # the parser are both held to (a new option goes here too).
 MIX="--cycles --tracers --diffusivity --dispersion --dispersion-pool --dispersion-lag --dispersion-flow-pairs --flow
-     --steps --sample-cell --rho-min --bands --ftle-periods --poincare-periods --seed --interp --no-project --collective --collective-isotropic --collective-length --restore-density --restore-periods --restore-lattice"
+     --steps --sample-cell --rho-min --bands --ftle-periods --poincare-periods --seed --interp --no-project --collective --collective-isotropic --collective-length --restore-density --restore-periods --restore-lattice --confine"
 FORMATS="--csv --vtk"   # the field outputs' tables and VTK, on request
 declare -A WANT=(
     [run]="--set --dump --out --threads --samples-per-frame --checkpoint-every --checkpoint --resume --stop-after

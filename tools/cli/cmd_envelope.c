@@ -801,10 +801,10 @@ int cmd_envelope(int argc, char **argv)
              "realizations=%d cycles=%ld tracers=%ld steps=%ld ftle_periods=%ld seed=%ld diffusivity=%.17g enskog=%d "
              "measured=%d dispersion_pool=%ld dispersion_lag=%ld dispersion_flow_pairs=%ld "
              "sample_cell=%.17g rho_min=%.17g average=%d bilinear=%d no_project=%d collective=%.17g "
-             "collective_length=%.17g collective_isotropic=%d restore_density=%ld:%ld:%ld", e.R, m->cycles, m->tracers,
+             "collective_length=%.17g collective_isotropic=%d restore_density=%ld:%ld:%ld confine=%d", e.R, m->cycles, m->tracers,
              m->steps, m->ftle_periods, m->seed, m->diffusivity, m->enskog, m->measured, m->dpool, m->dlag,
              m->flow_pairs, m->sample_cell, m->rho_min, m->average, m->bilinear, m->no_project, m->collective,
-             m->collective_len, m->collective_iso, m->restore, m->restore_periods, m->restore_lattice);
+             m->collective_len, m->collective_iso, m->restore, m->restore_periods, m->restore_lattice, m->confine);
     char *text = scene_to_text(&sf);
     scene_free(&sf);
     if (!text) { fprintf(stderr, "out of memory\n"); return 1; }

@@ -32,8 +32,7 @@ static void print_result(const mix_result *r)
                    r->coll_cycles, GF_COLL_SETTLED, GF_COLL_SETTLED);
     }
     if (r->confined > 0.0)
-        printf("%s: confine: %.4f of the tracers a period were outside phase 0's density and put back\n", r->name,
-               r->confined);
+        printf("%s: confine: %.4f of the tracers a period were outside the bed and put back\n", r->name, r->confined);
     if (r->restore.gain_before > 0.0f)
         printf("%s: density restore: the tracers' gain a period %.3g -> %.3g of the bed's mean density (%d rounds "
                "kept)\n", r->name, (double)r->restore.gain_before, (double)r->restore.gain_after, r->restore.rounds);

@@ -100,9 +100,12 @@ const gf_opt MIX_OPTS[] = {
       .help = "periods the restore's probes are carried a round", .def = "1" },
     { .name = "--restore-lattice", .type = GF_INT, .metavar = "L", .key = MIX_RESTORE_LATTICE, .lo = 1, .hi = 16,
       .help = "the restore's probes per cell along each axis", .def = "4" },
-    { .name = "--confine", .type = GF_FLAG, .key = MIX_CONFINE,
-      .help = "puts the tracers found outside phase 0's density at a period's end (above the bed, where no grain "
-              "is then) back at the nearest point of the bed (gf_mix_confine)" },
+    { .name = "--confine", .type = GF_STR, .metavar = "bed|phase0|none", .key = MIX_CONFINE,
+      .help = "at each period's end, puts the tracers found outside the bed back at its nearest point "
+              "(gf_mix_confine): the flow filled into empty cells and the noise carry some out, where no grain is "
+              "(under horizontal shaking 2 to 10 % a period)", .def = "bed",
+      .accepted = "bed (the cells of the cycle-averaged bed), phase0 (the cells filled at phase 0, where the "
+                  "tracers are counted) or none" },
     { .name = NULL }
 };
 
@@ -122,6 +125,7 @@ void mix_opts_default(mix_opts *o)
     o->collective = -1.0;
     o->collective_len = 7.0;
     o->restore_periods = 1;
+    o->confine = 2;   /* the cycle-averaged bed: bench/results/mixing_validation, eleventh results */
     o->restore_lattice = 4;
 }
 
@@ -146,7 +150,12 @@ int mix_set_option(mix_opts *o, const gf_arg *a)
     case MIX_COLLECTIVE_LEN: o->collective_len = a->d; return 0;
     case MIX_COLLECTIVE_ISO: o->collective_iso = 1; return 0;
     case MIX_RESTORE: o->restore = a->l; return 0;
-    case MIX_CONFINE: o->confine = 1; return 0;
+    case MIX_CONFINE:
+        if (!strcmp(v, "none")) o->confine = 0;
+        else if (!strcmp(v, "phase0")) o->confine = 1;
+        else if (!strcmp(v, "bed")) o->confine = 2;
+        else return gf_arg_bad(a);
+        return 0;
     case MIX_RESTORE_PERIODS: o->restore_periods = a->l; return 0;
     case MIX_RESTORE_LATTICE: o->restore_lattice = a->l; return 0;
     case MIX_DLAG: {
@@ -210,8 +219,9 @@ typedef struct flow_data {
     int nshow;              /* rows the pictures show */
     int restore;            /* rounds of the density restore against rho0 (0: none) */
     int restore_periods, restore_lattice;
-    int confine;            /* tracers outside rho0 put back at each period's end */
+    int confine;            /* tracers put back at each period's end: 1 outside rho0, 2 outside the bed */
     void *cwork;            /* gf_mix_confine's work (cbytes) */
+    float *bed_avg;         /* 1 in the cells of the cycle-averaged bed (confine 2) */
     size_t cbytes;
     int steps;              /* steps a period asked (0: from the flow's speed) */
     double dmean;
@@ -220,8 +230,9 @@ typedef struct flow_data {
 
 static void flow_free(flow_data *fd)
 {
-    free(fd->vx); free(fd->vy); free(fd->rho); free(fd->diff); free(fd->phi_avg); free(fd->rho0); free(fd->cwork);
+    free(fd->vx); free(fd->vy); free(fd->rho); free(fd->diff); free(fd->phi_avg); free(fd->rho0); free(fd->cwork); free(fd->bed_avg);
     fd->cwork = NULL;
+    fd->bed_avg = NULL;
     for (int l = 0; l < 4; ++l) { free(fd->fsums[l]); fd->fsums[l] = NULL; }
 }
 
@@ -236,9 +247,9 @@ static void seed_start(gf_mixer *m, const flow_data *fd, float *x, float *y, int
     if (!fd->rho0 || gf_mix_seed_density(m, fd->rho0, x, y, n) != GF_OK) gf_mix_seed(m, x, y, n);
 }
 
-/* With fd->confine, the tracers outside phase 0's density put back
- * (gf_mix_confine); returns how many (0 without, or when the work cannot
- * be had: then nothing is moved). */
+/* With fd->confine, the tracers outside phase 0's density (1) or outside
+ * the cycle-averaged bed (2) put back (gf_mix_confine); returns how many
+ * (0 without, or when the work cannot be had: then nothing is moved). */
 static long confine_period(const gf_mixer *m, flow_data *fd, float *x, float *y, int n)
 {
     if (!fd->confine || !fd->rho0) return 0;
@@ -247,7 +258,15 @@ static long confine_period(const gf_mixer *m, flow_data *fd, float *x, float *y,
         if (!fd->cbytes || !(fd->cwork = malloc(fd->cbytes))) return 0;
     }
     long moved = 0;
-    return gf_mix_confine(m, fd->rho0, x, y, n, fd->cwork, fd->cbytes, &moved, NULL) == GF_OK ? moved : 0;
+    const float *target = fd->rho0;
+    if (fd->confine == 2) {   /* the bed of the cycle average: its cells, weight 1 */
+        const size_t cells = (size_t)fd->d.nx * fd->d.ny;
+        if (!fd->bed_avg && (fd->bed_avg = malloc(sizeof(float) * cells)))
+            for (size_t i = 0; i < cells; ++i) fd->bed_avg[i] = fd->phi_avg[i] >= fd->d.rho_min ? 1.0f : 0.0f;
+        if (!fd->bed_avg) return 0;
+        target = fd->bed_avg;
+    }
+    return gf_mix_confine(m, target, x, y, n, fd->cwork, fd->cbytes, &moved, NULL) == GF_OK ? moved : 0;
 }
 
 /* The file `name` of the run SRC names: in SRC (a run directory); beside
@@ -1538,8 +1557,8 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
         }
     }
     fprintf(js, " },\n");
-    fprintf(js, "  \"confine\": { \"on\": %s, \"fraction_a_period\": %.6g },\n", o->confine ? "true" : "false",
-            r->confined);
+    fprintf(js, "  \"confine\": { \"against\": \"%s\", \"fraction_a_period\": %.6g },\n",
+            o->confine == 2 ? "bed" : o->confine == 1 ? "phase0" : "none", r->confined);
     fprintf(js, "  \"restore_density\": { \"rounds_asked\": %ld, \"rounds\": %d, \"gain_before\": %.5g, "
             "\"gain_after\": %.5g, \"iterations\": %d },\n", o->restore, r->restore.rounds,
             (double)r->restore.gain_before, (double)r->restore.gain_after, r->restore.iterations);

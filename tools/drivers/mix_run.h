@@ -28,7 +28,8 @@ typedef struct mix_opts {
     int collective_iso;   /* --collective-isotropic: equal parts along x and y (eddy.ratio 0) */
     long restore;         /* --restore-density N: rounds of gf_mix_restore_density against phase 0's density (0: none) */
     long restore_periods, restore_lattice;   /* --restore-periods, --restore-lattice */
-    int confine;          /* --confine: tracers outside phase 0's density put back each period (gf_mix_confine) */
+    int confine;          /* --confine: tracers put back each period (gf_mix_confine) from outside 2: the
+                             cycle-averaged bed (the default), 1: phase 0's density; 0: none */
     gf_mix_eddy_desc eddy;   /* not an option: the collective motion the tracers are given (msd 0: none) */
     double coll_use;      /* not an option: with coll_grains >= 0, the factor on (coll_grains less the flow's own
                              tracers' growth) that sets eddy.msd for a half's flow (0: eddy as given) */
@@ -72,7 +73,7 @@ typedef struct mix_result {
                                                                            run's dispersion has no halves) */
     gf_mix_eddy_desc coll;
     gf_mix_restore_report restore;   /* the main flow's density restore (rounds 0 and gains 0: none asked) */
-    double confined;      /* with --confine: the tracers put back a period, a fraction of them (mean over the cycles) */
+    double confined;      /* the tracers put back a period (--confine), a fraction of them (mean over the cycles) */
 } mix_result;
 
 /* Particle cycles from which the grains' collective spread growth settles:
