@@ -592,11 +592,10 @@ START_TEST(test_restore_bad_input)
 }
 END_TEST
 
-static void still_field(double x, double y, double t, const void *ctx, double *u, double *v)
+static void at_rest(double x, double y, double t, const void *ctx, double *u, double *v)
 {
     (void)x; (void)y; (void)t; (void)ctx;
-    *u = 0.0;
-    *v = 0.0;
+    *u = 0.0; *v = 0.0;
 }
 
 START_TEST(test_confine)
@@ -605,7 +604,7 @@ START_TEST(test_confine)
      * (rows 0 .. 1 only in columns 0 .. 1); every tracer outside goes to
      * the nearest point of the nearest filled cell, every one inside stays
      * (the same bits) */
-    flow fl = make_flow(10, 10, 1, 5.0, 5.0, 1.0, still_field, NULL);
+    flow fl = make_flow(10, 10, 1, 5.0, 5.0, 1.0, at_rest, NULL);
     init_flow(&fl);
     float rho[100];
     for (int j = 0; j < 10; ++j)
@@ -701,12 +700,6 @@ START_TEST(test_tracers_stay_inside)
     drop_flow(&fl);
 }
 END_TEST
-
-static void at_rest(double x, double y, double t, const void *ctx, double *u, double *v)
-{
-    (void)x; (void)y; (void)t; (void)ctx;
-    *u = 0.0; *v = 0.0;
-}
 
 START_TEST(test_drift_keeps_density)
 {
