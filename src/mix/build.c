@@ -199,12 +199,7 @@ gf_status gf_mix_build_finish(gf_mixer *m, const gf_mix_flow_desc *d, gf_fault *
     m->div_before = m->div_after = gf__mix_flux_divergence_norm(m, m->mfu, m->mfv);
     if (d->project) {
         m->proj_iters = gf__mix_project_flow(m, d);
-        m->div_after = gf__mix_mean_flux_divergence(m, d);
-        float umax = 0.0f, vmax = 0.0f;
-        for (size_t c = 0; c < m->nu * d->frames; ++c) umax = fabsf(m->u[c]) > umax ? fabsf(m->u[c]) : umax;
-        for (size_t c = 0; c < m->nv * d->frames; ++c) vmax = fabsf(m->v[c]) > vmax ? fabsf(m->v[c]) : vmax;
-        m->max_u = umax;
-        m->max_v = vmax;
+        m->div_after = gf__mix_mean_flux_divergence(m, d);   /* the largest speeds: set by the projection */
     }
     m->umax = sqrtf(m->max_u * m->max_u + m->max_v * m->max_v);
 

@@ -123,7 +123,7 @@ int gf__mix_project_flow(gf_mixer *m, const gf_mix_flow_desc *d);
 /* phi with div(ru, rv grad phi) = t - mean t (ru, rv floored in place, t
  * overwritten, p and aq scratch); returns the iterations. */
 int gf__mix_solve_potential(const gf_mixer *m, float *ru, float *rv, float *t, float *phi, float *p, float *aq);
-/* Adds s grad phi to every frame's faces; the largest speeds anew. */
+/* Adds s grad phi to every frame's faces; the largest speeds anew (max_u, max_v, umax). */
 void gf__mix_add_gradient(gf_mixer *m, const float *phi, float s);
 
 /* ---- interpolation (interp.c) ------------------------------------------- */

@@ -168,7 +168,7 @@ int gf__mix_solve_potential(const gf_mixer *m, float *ru, float *rv, float *t, f
 }
 
 /* Adds s grad phi to every frame's face velocities (the wall faces keep 0,
- * the ghosts follow), and sets the largest speeds anew. */
+ * the ghosts follow), and sets the largest speeds anew (max_u, max_v, umax). */
 void gf__mix_add_gradient(gf_mixer *m, const float *phi, float s)
 {
     const int nx = m->nx, ny = m->ny, su = nx + 1, sv = nx + 2;
@@ -186,6 +186,7 @@ void gf__mix_add_gradient(gf_mixer *m, const float *phi, float s)
     for (size_t c = 0; c < m->nv * m->frames; ++c) vmax = fabsf(m->v[c]) > vmax ? fabsf(m->v[c]) : vmax;
     m->max_u = umax;
     m->max_v = vmax;
+    m->umax = sqrtf(umax * umax + vmax * vmax);
     m->blended = NAN;   /* the blend cache holds the old faces */
 }
 

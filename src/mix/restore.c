@@ -147,7 +147,6 @@ gf_status gf_mix_restore_density(gf_mixer *m, const gf_mix_restore_desc *r, void
         g = g1;
         out.rounds = round + 1;
     }
-    m->umax = sqrtf(m->max_u * m->max_u + m->max_v * m->max_v);
     out.gain_after = g;
     if (rep) *rep = out;
     return fault(where, GF_OK, NULL, -1, NULL);

@@ -125,8 +125,8 @@ void mix_opts_default(mix_opts *o)
     o->collective = -1.0;
     o->collective_len = 7.0;
     o->restore_periods = 1;
-    o->confine = 2;   /* the cycle-averaged bed: bench/results/mixing_validation, eleventh results */
     o->restore_lattice = 4;
+    o->confine = 2;   /* the cycle-averaged bed: bench/results/mixing_validation, eleventh results */
 }
 
 int mix_set_option(mix_opts *o, const gf_arg *a)
@@ -230,7 +230,8 @@ typedef struct flow_data {
 
 static void flow_free(flow_data *fd)
 {
-    free(fd->vx); free(fd->vy); free(fd->rho); free(fd->diff); free(fd->phi_avg); free(fd->rho0); free(fd->cwork); free(fd->bed_avg);
+    free(fd->vx); free(fd->vy); free(fd->rho); free(fd->diff); free(fd->phi_avg); free(fd->rho0);
+    free(fd->cwork); free(fd->bed_avg);
     fd->cwork = NULL;
     fd->bed_avg = NULL;
     for (int l = 0; l < 4; ++l) { free(fd->fsums[l]); fd->fsums[l] = NULL; }
@@ -252,20 +253,18 @@ static void seed_start(gf_mixer *m, const flow_data *fd, float *x, float *y, int
  * (0 without, or when the work cannot be had: then nothing is moved). */
 static long confine_period(const gf_mixer *m, flow_data *fd, float *x, float *y, int n)
 {
-    if (!fd->confine || !fd->rho0) return 0;
+    if (fd->confine == 2 && !fd->bed_avg) {   /* the bed of the cycle average: its cells, weight 1 */
+        const size_t cells = (size_t)fd->d.nx * fd->d.ny;
+        if ((fd->bed_avg = malloc(sizeof(float) * cells)))
+            for (size_t i = 0; i < cells; ++i) fd->bed_avg[i] = fd->phi_avg[i] >= fd->d.rho_min ? 1.0f : 0.0f;
+    }
+    const float *target = fd->confine == 2 ? fd->bed_avg : fd->confine == 1 ? fd->rho0 : NULL;
+    if (!target) return 0;
     if (!fd->cwork) {
         fd->cbytes = gf_mix_confine_bytes(m);
         if (!fd->cbytes || !(fd->cwork = malloc(fd->cbytes))) return 0;
     }
     long moved = 0;
-    const float *target = fd->rho0;
-    if (fd->confine == 2) {   /* the bed of the cycle average: its cells, weight 1 */
-        const size_t cells = (size_t)fd->d.nx * fd->d.ny;
-        if (!fd->bed_avg && (fd->bed_avg = malloc(sizeof(float) * cells)))
-            for (size_t i = 0; i < cells; ++i) fd->bed_avg[i] = fd->phi_avg[i] >= fd->d.rho_min ? 1.0f : 0.0f;
-        if (!fd->bed_avg) return 0;
-        target = fd->bed_avg;
-    }
     return gf_mix_confine(m, target, x, y, n, fd->cwork, fd->cbytes, &moved, NULL) == GF_OK ? moved : 0;
 }
 
@@ -599,8 +598,8 @@ static gf_mixer *mixer_new(const flow_data *fd, const char *path, void **buf, gf
         return NULL;
     }
     if (fd->restore > 0 && fd->rho0) {
-        const gf_mix_restore_desc rd = { .rho = fd->rho0, .lattice = fd->restore_lattice, .periods = fd->restore_periods, .rounds = fd->restore,
-                                         .steps = fd->steps > 0 ? fd->steps : gf_mix_steps_per_period(m) };
+        const gf_mix_restore_desc rd = { .rho = fd->rho0, .lattice = fd->restore_lattice,
+                                         .periods = fd->restore_periods, .rounds = fd->restore, .steps = fd->steps > 0 ? fd->steps : gf_mix_steps_per_period(m) };
         const size_t wb = gf_mix_restore_bytes(m, &rd);
         void *work = wb ? malloc(wb) : NULL;
         if (!work) { snprintf(err, errlen, "out of memory (%zu bytes) for the density restore", wb); return NULL; }
