@@ -42,7 +42,7 @@ static int one(ensemble *e, int k)
     fields_file ff;
     double t0 = now_seconds();
     realization_cost cost;
-    if (realization_fields(&e->sf, seed, path, 0, e->resume, e->samples_per_frame, &ff, &cost)) {
+    if (realization_fields(&e->sf, seed, path, 1, e->resume, e->samples_per_frame, &ff, &cost)) {
         fprintf(stderr, "ensemble: seed %" PRIu64 " failed\n", seed);
         return -1;
     }
@@ -84,6 +84,29 @@ static void *worker(void *p)
     }
 }
 
+/* Beside the merged fields: the realizations' grains (their mean Lacey
+ * curve, their dispersions summed) and, from two realizations on, the first
+ * half of them merged (fields-first.gff), so that granflow mix DIR states
+ * its error from two groups of realizations: the spread between
+ * realizations, which two halves in time of one run do not see. */
+static int beside_fields(const ensemble *e, char *err, size_t errlen)
+{
+    char (*paths)[1200] = malloc(sizeof *paths * (size_t)e->n);
+    const char **gp = malloc(sizeof *gp * (size_t)e->n);
+    int rc = -1;
+    if (!paths || !gp) snprintf(err, errlen, "out of memory");
+    else {
+        for (int k = 0; k < e->n; ++k) {
+            snprintf(paths[k], sizeof paths[k], "%s/realizations/seed_%" PRIu64 ".gff", e->dir, e->seed0 + (uint64_t)k);
+            gp[k] = paths[k];
+        }
+        rc = realizations_beside(gp, e->n, e->n / 2, 1, e->dir, err, errlen) < 0 ? -1 : 0;
+    }
+    free(paths);
+    free((void *)gp);
+    return rc;
+}
+
 enum { E_REAL = 1, E_THREADS, E_SPF, E_SEED, E_OUT, E_RESUME, E_QUIET, E_SET };
 
 static const gf_opt ENSEMBLE_OPTS[] = {
@@ -111,7 +134,9 @@ static const gf_cmd ENSEMBLE_CMD = {
     .prog = "granflow", .name = "ensemble", .synopsis = "SCENE.ini --realizations N [options]",
     .tables = ENSEMBLE_TABLES,
     .about = "N seeds of a driven scene, T at a time, merged into DIR/fields.gff and its outputs; every\n"
-             "realization's accumulator is kept under DIR/realizations/seed_S.gff",
+             "realization's accumulator is kept under DIR/realizations/seed_S.gff with its grains' mixing beside\n"
+             "it; DIR/particle_mixing.csv holds their mean, DIR/dispersion.csv their sum, and from N = 2 on\n"
+             "DIR/fields-first.gff the first N/2 merged: granflow mix DIR states its error from the two groups",
 };
 
 typedef struct ensemble_args {
@@ -195,6 +220,7 @@ int cmd_ensemble(int argc, char **argv)
              e.fields_s, e.failed ? "incomplete" : "ok");
     int rc = e.failed ? 1 : 0;
     if (e.done > 0 && write_run_outputs(dir, &e.total, json, a.formats, err, sizeof err)) { fprintf(stderr, "%s\n", err); rc = 1; }
+    if (!rc && beside_fields(&e, err, sizeof err)) { fprintf(stderr, "granflow ensemble: %s\n", err); rc = 1; }
     printf("{%s}\n", json);
     pthread_mutex_destroy(&e.lock);
     fields_file_free(&e.total);

@@ -364,47 +364,6 @@ static int do_realization(envelope *e, int t)
     return 0;
 }
 
-/* DIR/particle_mixing.csv of setting k: the mean over the realizations of
- * their grains' Lacey indices (seed_N_particle_mixing.csv), over the cycles
- * all of them have, the truth the merged fields' tracers are held to. 1
- * when a realization has none (nothing written), 0, -1 with err. */
-static int mean_particle_curves(const envelope *e, int k, const char *out, char *err, size_t errlen)
-{
-    double *sum = NULL;
-    long n = -1;
-    int rc;
-    for (int r = 0; r < e->R; ++r) {
-        char gff[1300], md[1300], dp[1300], path[1400];
-        realization_paths(e, k, r, gff, sizeof gff, md, sizeof md, dp, sizeof dp);
-        snprintf(path, sizeof path, "%.*s_particle_mixing.csv", (int)strlen(gff) - 4, gff);
-        if (access(path, F_OK) != 0) { free(sum); return 1; }
-        double *l;
-        const long c = particle_mix_read_curve(path, &l);
-        if (c <= 0) {
-            free(l); free(sum);
-            snprintf(err, errlen, "%s: no Lacey indices; accepted: cycle,lacey_lr,lacey_tb lines", path);
-            return -1;
-        }
-        const long m = n < 0 || c < n ? c : n;   /* the cycles every realization has */
-        if (!sum && !(sum = calloc(2 * (size_t)m, sizeof(double)))) {
-            free(l);
-            snprintf(err, errlen, "out of memory");
-            return -1;
-        }
-        for (long q = 0; q < 2 * m; ++q) sum[q] += l[q];
-        free(l);
-        n = m;
-    }
-    char tmp[1300];
-    FILE *fp = file_open_tmp(out, tmp, sizeof tmp, err, errlen);
-    if (!fp) { free(sum); return -1; }
-    fprintf(fp, "cycle,lacey_lr,lacey_tb\n");
-    for (long c = 0; c < n; ++c) fprintf(fp, "%ld,%.6f,%.6f\n", c, sum[2 * c] / e->R, sum[2 * c + 1] / e->R);
-    rc = file_commit(fp, tmp, out, err, errlen);
-    free(sum);
-    return rc;
-}
-
 /* Phase 1, task i: setting todo[i]: merge, calibrate, mix, setting.json. */
 static int do_setting(envelope *e, int i)
 {
@@ -428,39 +387,29 @@ static int do_setting(envelope *e, int i)
     if (fields_file_new(&total, &sf, err, sizeof err)) { scene_free(&sf); fprintf(stderr, "%s\n", err); return -1; }
     scene_free(&sf);
     int rc = 0;
-    dispersion dtot;   /* the realizations' dispersions summed: the setting's, beside its fields */
-    memset(&dtot, 0, sizeof dtot);
+    char (*gffs)[1300] = malloc(sizeof *gffs * (size_t)e->R);
+    const char **gp = malloc(sizeof *gp * (size_t)e->R);
+    if (!gffs || !gp) { fprintf(stderr, "out of memory\n"); rc = -1; }
     for (int r = 0; r < e->R && !rc; ++r) {
-        char gff[1300], md[1300], dp[1300];
-        realization_paths(e, k, r, gff, sizeof gff, md, sizeof md, dp, sizeof dp);
+        char md[1300], dp[1300];
+        realization_paths(e, k, r, gffs[r], sizeof gffs[r], md, sizeof md, dp, sizeof dp);
+        gp[r] = gffs[r];
         fields_file ff;
-        if (fields_file_read(gff, &ff, err, sizeof err)) { fprintf(stderr, "granflow envelope: %s\n", err); rc = -1; break; }
-        if (fields_file_merge(&total, "the setting's fields", &ff, gff, 0, err, sizeof err)) {
+        if (fields_file_read(gp[r], &ff, err, sizeof err)) { fprintf(stderr, "granflow envelope: %s\n", err); rc = -1; break; }
+        if (fields_file_merge(&total, "the setting's fields", &ff, gp[r], 0, err, sizeof err)) {
             fprintf(stderr, "granflow envelope: setting %d (%s): %s\n", k, name, err);
             rc = -1;
         }
         fields_file_free(&ff);
-        if (rc || e->mo.measured == 0 || access(dp, F_OK) != 0) continue;
-        dispersion d1;
-        if (dispersion_read(dp, &d1, err, sizeof err)) { fprintf(stderr, "granflow envelope: %s\n", err); rc = -1; break; }
-        if (!dtot.sums[0][0] ? dispersion_new(&dtot, d1.nx, d1.ny, d1.cx, d1.cy, d1.period) : 0) rc = -1;
-        if (!rc && dispersion_add(&dtot, &d1)) {
-            fprintf(stderr, "granflow envelope: %s: another grid than the setting's other realizations\n", dp);
-            rc = -1;
-        }
-        dispersion_free(&d1);
     }
-    snprintf(path, sizeof path, "%s/dispersion.csv", dir);
-    if (!rc && dtot.sums[0][0] && dispersion_write(path, &dtot, err, sizeof err)) {
-        fprintf(stderr, "granflow envelope: %s\n", err);
+    /* beside the setting's fields: the realizations' dispersions summed
+     * (for the measured diffusivity), their grains' mean Lacey curve */
+    if (!rc && realizations_beside(gp, e->R, 0, e->mo.measured != 0, dir, err, sizeof err) < 0) {
+        fprintf(stderr, "granflow envelope: setting %d (%s): %s\n", k, name, err);
         rc = -1;
     }
-    dispersion_free(&dtot);
-    snprintf(path, sizeof path, "%s/particle_mixing.csv", dir);
-    if (!rc && mean_particle_curves(e, k, path, err, sizeof err) < 0) {
-        fprintf(stderr, "granflow envelope: %s\n", err);
-        rc = -1;
-    }
+    free(gffs);
+    free((void *)gp);
     snprintf(path, sizeof path, "%s/fields.gff", dir);
     if (!rc && fields_file_write(path, &total, err, sizeof err)) { fprintf(stderr, "granflow envelope: %s\n", err); rc = -1; }
     gf_calib_result cr;

@@ -44,8 +44,12 @@ static void print_result(const mix_result *r)
                 snprintf(c[w], sizeof c[w], "no half reaches 0.9");
             else snprintf(c[w], sizeof c[w], "a half does not reach 0.9");
         }
-        printf("%s: uncertainty (the two halves of the %ld particle cycles): Lacey +- %.3f / %.3f (rms), cycles to "
-               "0.9 %s / %s\n", r->name, r->field_cycles, r->sigma_rms[0], r->sigma_rms[1], c[0], c[1]);
+        char by[96];
+        if (r->halves_real[0] > 0)
+            snprintf(by, sizeof by, "two groups of the realizations, %d and %d,", r->halves_real[0], r->halves_real[1]);
+        else snprintf(by, sizeof by, "the two halves");
+        printf("%s: uncertainty (%s of the %ld particle cycles): Lacey +- %.3f / %.3f (rms), cycles to 0.9 %s / %s\n",
+               r->name, by, r->field_cycles, r->sigma_rms[0], r->sigma_rms[1], c[0], c[1]);
         if (r->coll_factor > 0.0 && r->coll_half_grains[0] >= 0.0 && r->coll_half_grains[1] >= 0.0)
             printf("%s: each half's own collective motion: grains' growth %.3g and %.3g, msd %.3g and %.3g a period\n",
                    r->name, r->coll_half_grains[0], r->coll_half_grains[1], r->coll_half_msd[0], r->coll_half_msd[1]);
@@ -58,9 +62,13 @@ static void print_result(const mix_result *r)
                    (r->cyc_tb < 0 && (r->cyc_half[1][0] >= 0 || r->cyc_half[1][1] >= 0))
                        ? ", and the cycles to 0.9 not at all (one half gets there, the other not)" : "",
                    r->need_cycles);
+        if (r->noisy && r->halves_real[0] > 0)
+            printf("%s: that is about %.0f realizations of %.0f cycles (granflow ensemble --realizations)\n", r->name,
+                   ceil(r->need_cycles * (r->halves_real[0] + r->halves_real[1]) / (double)r->field_cycles),
+                   (double)r->field_cycles / (r->halves_real[0] + r->halves_real[1]));
     } else
         printf("%s: uncertainty: unknown (the run kept no halves: fields-first.gff, a run of granflow before them, "
-               "an ensemble or a model)\n", r->name);
+               "an ensemble of one realization or a model)\n", r->name);
     if (r->truth_cycles > 0)
         printf("%s: against the particles' own indices over %ld cycles: rms difference of Lacey %.3f (left/right), "
                "%.3f (top/bottom)\n", r->name, r->truth_cycles, r->truth_rms[0], r->truth_rms[1]);

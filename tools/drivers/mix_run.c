@@ -714,6 +714,19 @@ static int half_curves(const char *gff, const dispersion *dsp, int l, const mix_
                  gff);
         goto out;
     }
+    /* halves that are two groups of realizations (granflow ensemble): the
+     * whole's standard error is |A - B| sqrt(n1 n2) / (n1 + n2) for n1 and
+     * n2 cycles (|A - B| / 2 for equal groups, as for halves in time) */
+    long n1 = 0, nall = 0;
+    for (int q = 0; q < fa.nreal; ++q) n1 += fa.real[q].cycles;
+    for (int q = 0; q < fb.nreal; ++q) nall += fb.real[q].cycles;
+    r->halves_real[0] = r->halves_real[1] = 0;
+    r->half_w = 0.5;
+    if (fb.nreal >= 2 && fa.nreal >= 1 && fa.nreal < fb.nreal) {
+        r->halves_real[0] = fa.nreal;
+        r->halves_real[1] = fb.nreal - fa.nreal;
+        if (n1 > 0 && nall > n1) r->half_w = sqrt((double)n1 * (double)(nall - n1)) / (double)nall;
+    }
     int64_t *sb = gf_fields_sums_mut(fb.f);
     const int64_t *sa = gf_fields_sums(fa.f);
     for (size_t k = 0; k < kb.nsums; ++k) sb[k] -= sa[k];
@@ -1159,7 +1172,7 @@ static void halves_spread(mix_result *r, const double *ca, const double *cb, lon
     for (int w = 0; w < 2; ++w) {
         double e2 = 0.0;
         for (long c = 0; c <= cycles; ++c) {
-            const double e = 0.5 * (ca[2 * c + w] - cb[2 * c + w]);
+            const double e = r->half_w * (ca[2 * c + w] - cb[2 * c + w]);
             e2 += e * e;
         }
         r->sigma_rms[w] = sqrt(e2 / (double)(cycles + 1));
@@ -1167,7 +1180,7 @@ static void halves_spread(mix_result *r, const double *ca, const double *cb, lon
         r->cyc_half[w][1] = first_09(cb, cycles, w);
         const int cw = w ? r->cyc_tb : r->cyc_lr;
         const int a = r->cyc_half[w][0], b = r->cyc_half[w][1];
-        r->sigma_cyc[w] = a >= 0 && b >= 0 ? 0.5 * fabs((double)a - b) : -1.0;
+        r->sigma_cyc[w] = a >= 0 && b >= 0 ? r->half_w * fabs((double)a - b) : -1.0;
         if (r->sigma_rms[w] > 0.05) need = fmax(need, r->field_cycles * pow(r->sigma_rms[w] / 0.05, 2.0));
         if (cw > 0 && r->sigma_cyc[w] > 0.2 * cw)
             need = fmax(need, r->field_cycles * pow(r->sigma_cyc[w] / (0.2 * cw), 2.0));
@@ -1274,8 +1287,13 @@ static void json_dispersion(FILE *js, const dispersion *dsp, const mix_opts *o, 
 static void json_uncertainty(FILE *js, const mix_result *r)
 {
     if (r->halves) {
-        fprintf(js, "  \"uncertainty\": { \"method\": \"the two halves in time of the particle run, each mixed alone; "
-                "sigma = |A - B| / 2\",\n    \"sigma_lacey_rms_left_right\": %.4f, \"sigma_lacey_rms_top_bottom\": %.4f,\n",
+        if (r->halves_real[0] > 0)
+            fprintf(js, "  \"uncertainty\": { \"method\": \"two groups of the realizations (%d and %d), each mixed alone; "
+                    "sigma = %.4f |A - B|\",\n", r->halves_real[0], r->halves_real[1], r->half_w);
+        else
+            fprintf(js, "  \"uncertainty\": { \"method\": \"the two halves in time of the particle run, each mixed "
+                    "alone; sigma = |A - B| / 2\",\n");
+        fprintf(js, "    \"sigma_lacey_rms_left_right\": %.4f, \"sigma_lacey_rms_top_bottom\": %.4f,\n",
                 r->sigma_rms[0], r->sigma_rms[1]);
         for (int w = 0; w < 2; ++w) {
             fprintf(js, "    \"cycles_to_lacey_0.9_halves_%s\": [", w ? "top_bottom" : "left_right");

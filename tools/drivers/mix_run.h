@@ -55,11 +55,14 @@ typedef struct mix_result {
     double density_dev[2];  /* tracers against the bed's mass over the sample cells, start and end */
     long truth_cycles;    /* cycles compared with the particles' own indices (0: none recorded) */
     double truth_rms[2];  /* rms difference of Lacey, left/right and top/bottom */
-    /* the estimate's own spread, from the two halves in time of the particle run */
+    /* the estimate's own spread, from the two halves in time of the particle run, or from two groups of
+     * realizations (an ensemble's fields-first.gff) */
     int halves;           /* 1: the run kept them and both were mixed */
-    double sigma_rms[2];  /* rms over the cycles of |A - B| / 2, the standard error of the whole's Lacey */
+    int halves_real[2];   /* the realizations in each group (0, 0: halves in time) */
+    double half_w;        /* sigma = half_w |A - B|: 1/2, or sqrt(n1 n2) / (n1 + n2) for groups of n1, n2 cycles */
+    double sigma_rms[2];  /* rms over the cycles of half_w |A - B|, the standard error of the whole's Lacey */
     int cyc_half[2][2];   /* cycles to 0.9 of half A and B, left/right and top/bottom (-1: never) */
-    double sigma_cyc[2];  /* |cA - cB| / 2 (-1: a half never reaches 0.9 where the whole does, or neither) */
+    double sigma_cyc[2];  /* half_w |cA - cB| (-1: a half never reaches 0.9 where the whole does, or neither) */
     long field_cycles;    /* particle cycles behind the fields */
     int noisy;            /* 1: the spread exceeds 0.05 in Lacey or 20 % in cycles */
     int departs;          /* 1: the tracers depart from the run's own grains by more than 0.05 rms (4+ cycles) */

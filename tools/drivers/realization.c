@@ -7,6 +7,8 @@
 #include <unistd.h>
 #include "solver_run.h"
 #include "particle_mix.h"
+#include "dispersion_io.h"
+#include "fileutil.h"
 
 int realization_fields(const scene_file *sf0, uint64_t seed, const char *path, int grains, int resume,
                        int samples_per_frame, fields_file *ff, realization_cost *cost)
@@ -83,4 +85,105 @@ int realization_fields(const scene_file *sf0, uint64_t seed, const char *path, i
     cost->step_s = r.wall_s - r.fields_s;
     cost->fields_s = r.fields_s;
     return 0;
+}
+
+/* X.gff -> X_SUFFIX */
+static void beside_gff(const char *gff, const char *suffix, char *out, size_t n)
+{
+    const size_t L = strlen(gff);
+    snprintf(out, n, "%.*s_%s", (int)(L > 4 ? L - 4 : L), gff, suffix);
+}
+
+/* dir/particle_mixing.csv: the mean of the realizations' grains' curves.
+ * 1 when one has none (nothing written), 0, -1 with err. */
+static int mean_curves(const char *const *gff, int n, const char *dir, char *err, size_t errlen)
+{
+    double *sum = NULL;
+    long m = -1;
+    for (int r = 0; r < n; ++r) {
+        char path[1300];
+        beside_gff(gff[r], "particle_mixing.csv", path, sizeof path);
+        if (access(path, F_OK) != 0) { free(sum); return 1; }
+        double *l = NULL;
+        const long c = particle_mix_read_curve(path, &l);
+        if (c <= 0) {
+            free(l); free(sum);
+            snprintf(err, errlen, "%s: no Lacey indices; accepted: cycle,lacey_lr,lacey_tb lines", path);
+            return -1;
+        }
+        if (m < 0 || c < m) m = c;   /* the cycles every realization has */
+        if (!sum && !(sum = calloc(2 * (size_t)m, sizeof(double)))) {
+            free(l);
+            snprintf(err, errlen, "out of memory");
+            return -1;
+        }
+        for (long q = 0; q < 2 * m; ++q) sum[q] += l[q];
+        free(l);
+    }
+    char path[1200], tmp[1300];
+    snprintf(path, sizeof path, "%s/particle_mixing.csv", dir);
+    FILE *fp = file_open_tmp(path, tmp, sizeof tmp, err, errlen);
+    if (!fp) { free(sum); return -1; }
+    fprintf(fp, "cycle,lacey_lr,lacey_tb\n");
+    for (long c = 0; c < m; ++c) fprintf(fp, "%ld,%.6f,%.6f\n", c, sum[2 * c] / n, sum[2 * c + 1] / n);
+    const int rc = file_commit(fp, tmp, path, err, errlen);
+    free(sum);
+    return rc;
+}
+
+/* dir/dispersion.csv: the realizations' dispersions summed (by groups when
+ * nfirst splits them). 1 when one has none, 0, -1 with err. */
+static int sum_dispersions(const char *const *gff, int n, int nfirst, const char *dir, char *err, size_t errlen)
+{
+    dispersion tot;
+    memset(&tot, 0, sizeof tot);
+    const int groups = nfirst >= 1 && nfirst < n;
+    int rc = 0;
+    for (int r = 0; r < n && !rc; ++r) {
+        char path[1300];
+        beside_gff(gff[r], "dispersion.csv", path, sizeof path);
+        if (access(path, F_OK) != 0) { rc = 1; break; }
+        dispersion d1;
+        if (dispersion_read(path, &d1, err, errlen)) { rc = -1; break; }
+        if (!tot.sums[0][0] && dispersion_new(&tot, d1.nx, d1.ny, d1.cx, d1.cy, d1.period)) {
+            snprintf(err, errlen, "out of memory");
+            rc = -1;
+        } else if (groups ? dispersion_add_half(&tot, &d1, r >= nfirst) : dispersion_add(&tot, &d1)) {
+            snprintf(err, errlen, "%s: another grid or period than %s's", path, gff[0]);
+            rc = -1;
+        }
+        dispersion_free(&d1);
+    }
+    char path[1200];
+    snprintf(path, sizeof path, "%s/dispersion.csv", dir);
+    if (!rc && dispersion_write(path, &tot, err, errlen)) rc = -1;
+    dispersion_free(&tot);
+    return rc;
+}
+
+int realizations_beside(const char *const *gff, int n, int nfirst, int dispersion, const char *dir, char *err,
+                        size_t errlen)
+{
+    if (n < 1) { snprintf(err, errlen, "no realizations"); return -1; }
+    char path[1200];
+    snprintf(path, sizeof path, "%s/fields-first.gff", dir);
+    if (nfirst >= 1 && nfirst < n) {
+        fields_file first, ff;
+        if (fields_file_read(gff[0], &first, err, errlen)) return -1;
+        for (int r = 1; r < nfirst; ++r) {
+            if (fields_file_read(gff[r], &ff, err, errlen)) { fields_file_free(&first); return -1; }
+            const int bad = fields_file_merge(&first, gff[0], &ff, gff[r], 0, err, errlen);
+            fields_file_free(&ff);
+            if (bad) { fields_file_free(&first); return -1; }
+        }
+        const int bad = fields_file_write(path, &first, err, errlen);
+        fields_file_free(&first);
+        if (bad) return -1;
+    } else if (remove(path) != 0 && access(path, F_OK) == 0) {   /* a stale one of an earlier ensemble */
+        snprintf(err, errlen, "%s: cannot remove the first half of an earlier set of realizations", path);
+        return -1;
+    }
+    const int rc = dispersion ? sum_dispersions(gff, n, nfirst, dir, err, errlen) : 0;
+    if (rc) return rc;
+    return mean_curves(gff, n, dir, err, errlen);
 }

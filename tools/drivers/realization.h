@@ -22,4 +22,21 @@ typedef struct realization_cost {
  * after printing why on stderr. */
 int realization_fields(const scene_file *sf, uint64_t seed, const char *path, int grains, int resume,
                        int samples_per_frame, fields_file *ff, realization_cost *cost);
+/* What a set of realizations shares beside its merged fields in dir
+ * (granflow ensemble, granflow envelope): gff[0 .. n-1] are X.gff files of
+ * realization_fields with grains, whose X_dispersion.csv and
+ * X_particle_mixing.csv lie beside them.
+ *   dir/particle_mixing.csv: the mean of their grains' Lacey indices over
+ *     the cycles every one has, the truth their merged fields are held to;
+ *   dir/dispersion.csv (with dispersion set): their dispersions summed.
+ *     With nfirst in 1 .. n-1 the first nfirst realizations are its first
+ *     half and the rest its second (dispersion_add_half); else each run's
+ *     halves in time are kept (dispersion_add);
+ *   dir/fields-first.gff (nfirst in 1 .. n-1): the fields of the first
+ *     nfirst merged, so that granflow mix dir states its error from two
+ *     groups of independent realizations instead of two halves in time.
+ * A realization without its grains' files: nothing written but
+ * fields-first.gff, and 1. 0, 1, or -1 with err. */
+int realizations_beside(const char *const *gff, int n, int nfirst, int dispersion, const char *dir, char *err,
+                        size_t errlen);
 #endif

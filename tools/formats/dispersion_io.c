@@ -31,16 +31,41 @@ void dispersion_free(dispersion *d)
         for (int h = 0; h < DISP_KINDS; ++h) { free(d->sums[l][h]); d->sums[l][h] = NULL; }
 }
 
+static int same_grid(const dispersion *d, const dispersion *a)
+{
+    return a->nx == d->nx && a->ny == d->ny && a->cx == d->cx && a->cy == d->cy && a->period == d->period;
+}
+
+/* d's cycles gain a's, pair_r2 their mean by cycles */
+static void add_cycles(dispersion *d, const dispersion *a)
+{
+    const long c = d->cycles + a->cycles;
+    d->pair_r2 = c > 0 ? (d->pair_r2 * (double)d->cycles + a->pair_r2 * (double)a->cycles) / (double)c : 0.0;
+    d->cycles = c;
+}
+
 int dispersion_add(dispersion *d, const dispersion *a)
 {
-    if (a->nx != d->nx || a->ny != d->ny || a->cx != d->cx || a->cy != d->cy || a->period != d->period) return -1;
+    if (!same_grid(d, a)) return -1;
     const size_t n = (size_t)d->nx * d->ny * GF_MIX_DISP_SUMS;
     for (int l = 0; l < DISP_LAGS; ++l)
         for (int h = 0; h < DISP_KINDS; ++h)
             for (size_t k = 0; k < n; ++k) d->sums[l][h][k] += a->sums[l][h][k];
-    const long c = d->cycles + a->cycles;
-    d->pair_r2 = c > 0 ? (d->pair_r2 * (double)d->cycles + a->pair_r2 * (double)a->cycles) / (double)c : 0.0;
-    d->cycles = c;
+    add_cycles(d, a);
+    return 0;
+}
+
+int dispersion_add_half(dispersion *d, const dispersion *a, int h)
+{
+    if (!same_grid(d, a) || (h != 0 && h != 1)) return -1;
+    const size_t n = (size_t)d->nx * d->ny * GF_MIX_DISP_SUMS;
+    for (int l = 0; l < DISP_LAGS; ++l)
+        for (size_t k = 0; k < n; ++k) {
+            d->sums[l][h][k] += a->sums[l][0][k] + a->sums[l][1][k];
+            d->sums[l][DISP_SINGLE][k] += a->sums[l][DISP_SINGLE][k];
+            if (h == 0) d->sums[l][DISP_SINGLE_FIRST][k] += a->sums[l][DISP_SINGLE][k];
+        }
+    add_cycles(d, a);
     return 0;
 }
 

@@ -32,6 +32,12 @@ void dispersion_free(dispersion *d);
 /* Adds a's sums and cycles to d's (pair_r2 their mean by cycles). 0, or -1
  * for another grid or period. */
 int dispersion_add(dispersion *d, const dispersion *a);
+/* Adds run a's sums to d's as half h (0, 1) of a set of realizations: a's
+ * two halves in time both into d's half h, its single grains into d's
+ * (and, for h = 0, into the first half's single grains too), so that d's
+ * halves are two groups of independent realizations. 0, or -1 for another
+ * grid or period or h not 0 or 1. */
+int dispersion_add_half(dispersion *d, const dispersion *a, int h);
 /* The sums of d on another grid of the same container, nx x ny cells of
  * cx x cy (a continuum model's coarser cells): each of d's cells shares its
  * sums among the cells it overlaps by the overlap's share of its area (the
