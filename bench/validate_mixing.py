@@ -2,7 +2,8 @@
 """Validation of the mixing estimate against the grains' own mixing.
 
 usage: validate_mixing.py GRANFLOW SCENE.ini OUT [--setting GAMMA:PERIOD[:NAME]]...
-           [--seeds N] [--horizon H] [--field-cycles F] [--no-model] [--table TABLE.gfe]
+           [--seeds N] [--horizon H] [--field-cycles F] [--field-realizations K] [--no-model]
+           [--table TABLE.gfe]
            [--mix-opt OPT]... [--set section.key=value]... [--model-set section.key=value]...
 
 For every drive setting (the scene's own when none is given):
@@ -10,7 +11,9 @@ For every drive setting (the scene's own when none is given):
              particle_mixing.csv is the truth: the Lacey index of the disks
              coloured by halves (left/right, bottom/top) when driving starts
   fields     one more particle run of F cycles (seed 2001), its fields mixed by
-             `granflow mix --cycles H` (estimate a)
+             `granflow mix --cycles H` (estimate a); with K > 1, an ensemble of K
+             runs of F cycles (`granflow ensemble`, seeds 2001 .. 2000 + K), whose
+             stated error comes from two groups of its realizations
   model      `granflow calibrate` on those fields, the calibrated continuum model
              driven 2 cycles (`granflow hydro`, with the --model-set overrides, e.g.
              hydro.eta_max=1e4: the calibrated cap makes the stepper very stiff),
@@ -46,7 +49,7 @@ def parse(argv):
         sys.stdout.write(__doc__)
         sys.exit(0 if argv[:1] in (['-h'], ['--help']) else 2)
     o = {'gf': argv[0], 'scene': argv[1], 'out': argv[2], 'settings': [], 'seeds': 3, 'horizon': 30,
-         'field_cycles': 6, 'model': True, 'table': None, 'mix': [], 'set': [], 'model_set': []}
+         'field_cycles': 6, 'field_realizations': 1, 'model': True, 'table': None, 'mix': [], 'set': [], 'model_set': []}
     a = argv[3:]
     i = 0
     while i < len(a):
@@ -67,7 +70,7 @@ def parse(argv):
             except (ValueError, IndexError):
                 die("--setting '%s': accepted GAMMA:PERIOD[:NAME], numbers" % v)
             o['settings'].append((g, t, p[2] if len(p) > 2 else 'G%g-T%g' % (g, t)))
-        elif k in ('--seeds', '--horizon', '--field-cycles'):
+        elif k in ('--seeds', '--horizon', '--field-cycles', '--field-realizations'):
             try:
                 n = int(v)
             except ValueError:
@@ -86,7 +89,8 @@ def parse(argv):
         elif k == '--model-set':
             o['model_set'].append(v)
         else:
-            die("unknown option '%s' (accepted: --setting, --seeds, --horizon, --field-cycles, --no-model, "
+            die("unknown option '%s' (accepted: --setting, --seeds, --horizon, --field-cycles, --field-realizations, "
+                "--no-model, "
                 "--table, --mix-opt, --set, --model-set)" % k)
     return o
 
@@ -226,13 +230,15 @@ def main(argv):
     if not o['settings']:
         o['settings'] = [(None, None, 'scene')]
     rows, ranks = [], {}
+    K = o['field_realizations']
     # the mixing outputs of each option set apart, so that runs of other
     # options reuse the particle and model runs
     mixdir = 'mix' + ('' if not o['mix'] else '-' + ''.join(ch if ch.isalnum() or ch in '.:' else '_'
                                                          for ch in '_'.join(o['mix'])))
     md = ['# Mixing estimate against the grains', '',
-          'scene %s, %d seeds, horizon %d cycles, fields from %d cycles, mix options: %s' %
-          (o['scene'], o['seeds'], h, o['field_cycles'], ' '.join(o['mix']) or '(defaults)'), '']
+          'scene %s, %d seeds, horizon %d cycles, fields from %s, mix options: %s' %
+          (o['scene'], o['seeds'], h, '%d cycles' % o['field_cycles'] if K == 1 else
+           '%d realizations of %d cycles' % (K, o['field_cycles']), ' '.join(o['mix']) or '(defaults)'), '']
     for g, t, name in o['settings']:
         d = os.path.join(o['out'], name)
         drive = [] if g is None else ['--set', 'drive.gamma=%g' % g, '--set', 'drive.period=%g' % t]
@@ -255,17 +261,23 @@ def main(argv):
             band.append(([min(c[q] for c in cs) for q in range(n)], [max(c[q] for c in cs) for q in range(n)],
                          [sum(c[q] for c in cs) / len(cs) for q in range(n)]))
         # estimate (a): the fields of a short independent run, mixed over the horizon
-        fd = os.path.join(d, 'fields')
-        fc = cached_run([gf, 'run', o['scene']] + sets + drive +
-                        ['--set', 'scene.seed=2001', '--set', 'run.cycles=%d' % o['field_cycles'], '--quiet',
-                         '--out', fd], fd, 'summary.json')
+        if K == 1:
+            fd = os.path.join(d, 'fields')
+            fc = cached_run([gf, 'run', o['scene']] + sets + drive +
+                            ['--set', 'scene.seed=2001', '--set', 'run.cycles=%d' % o['field_cycles'], '--quiet',
+                             '--out', fd], fd, 'summary.json')
+        else:
+            fd = os.path.join(d, 'fields-%dx%d' % (K, o['field_cycles']))
+            fc = cached_run([gf, 'ensemble', o['scene']] + sets + drive +
+                            ['--realizations', str(K), '--seed', '2001', '--threads', '2',
+                             '--set', 'run.cycles=%d' % o['field_cycles'], '--quiet', '--out', fd], fd, 'summary.json')
         slim(fd)
         ests, costs = {}, {}
         mc = cached_run([gf, 'mix', fd, '--cycles', str(h), '--out', os.path.join(fd, mixdir)] + o['mix'],
                         os.path.join(fd, mixdir), 'summary.json')
         ests['fields'] = read_curve(os.path.join(fd, mixdir, 'mixing.csv'), ('lacey_lr', 'lacey_tb'))
         stated = {'fields': json.load(open(os.path.join(fd, mixdir, 'summary.json'))).get('uncertainty')}
-        costs['fields'] = (fc['cpu_s'] + mc['cpu_s'], fc['cpu_s'], o['field_cycles'])
+        costs['fields'] = (fc['cpu_s'] + mc['cpu_s'], fc['cpu_s'], K * o['field_cycles'])
         # estimate (b): the continuum model calibrated on those fields
         if o['model']:
             md_dir = os.path.join(d, 'model')
@@ -295,7 +307,7 @@ def main(argv):
             mm = cached_run([gf, 'mix', hd, '--cycles', str(h), '--out', os.path.join(hd, mixdir)] + mopt,
                             os.path.join(hd, mixdir), 'summary.json')
             ests['model'] = read_curve(os.path.join(hd, mixdir, 'mixing.csv'), ('lacey_lr', 'lacey_tb'))
-            costs['model'] = (fc['cpu_s'] + cc['cpu_s'] + hc['cpu_s'] + mm['cpu_s'], fc['cpu_s'], o['field_cycles'])
+            costs['model'] = (fc['cpu_s'] + cc['cpu_s'] + hc['cpu_s'] + mm['cpu_s'], fc['cpu_s'], K * o['field_cycles'])
         # estimate (c): the table, cycles only
         table = None
         if o['table'] and g is not None:

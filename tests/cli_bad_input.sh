@@ -408,6 +408,81 @@ if "$GF" run "$SMOKE" --quiet --set run.settle_time=1 --set run.cycles=6 --out "
 else
     bad "a driven run's dispersion and halves, mixed by default with their spread" "$(cat "$T/disp.err")"
 fi
+# an ensemble of 3 realizations: beside its fields the grains' mean curve,
+# the dispersions summed by groups (the first realization, the other two)
+# and the first group's fields; mix states its error from those two groups,
+# sigma = sqrt(n1 n2) / (n1 + n2) |A - B| (n1 = 4, n2 = 8 cycles: 0.4714)
+R=$T/ens-groups
+rm -rf "$R"
+if "$GF" ensemble "$SMOKE" --realizations 3 --seed 40 --quiet --set run.settle_time=1 --set run.cycles=4 \
+        --out "$R" >/dev/null 2>"$T/ensg.err" &&
+    [ "$(grep -a '^checksum' "$R/fields-first.gff")" = "$(grep -a '^checksum' "$R/realizations/seed_40.gff")" ] &&
+    "$GF" mix "$R" --cycles 4 --tracers 500 --ftle-periods 2 --poincare-periods 1 --out "$R/mix" \
+        >"$T/ensg.txt" 2>>"$T/ensg.err" &&
+    grep -q "uncertainty (two groups of the realizations, 1 and 2, of the 12 particle cycles)" "$T/ensg.txt" &&
+    python3 - "$R" >>"$T/ensg.err" 2>&1 <<'PY'
+import csv, json, math, sys
+d = sys.argv[1]
+seeds = (40, 41, 42)
+def curve(p):
+    return [(float(r['lacey_lr']), float(r['lacey_tb'])) for r in csv.DictReader(open(p))]
+def sums(p):
+    out = {}
+    for r in csv.DictReader(l for l in open(p) if not l.startswith('#')):
+        k = (r['lag'], int(r['half']), r['ix'], r['iy'])
+        out[k] = [float(r[c]) for c in ('n', 'sum_dx', 'sum_dy', 'sum_dx2', 'sum_dy2')]
+    return out
+# the grains' mean curve
+cs = [curve('%s/realizations/seed_%d_particle_mixing.csv' % (d, s)) for s in seeds]
+m = curve(d + '/particle_mixing.csv')
+assert len(m) == len(cs[0]) == 5, len(m)
+for c in range(len(m)):
+    for w in (0, 1):
+        want = sum(x[c][w] for x in cs) / 3
+        assert abs(m[c][w] - want) < 2e-6, (c, w, m[c][w], want)
+# the dispersion by groups
+rs = [sums('%s/realizations/seed_%d_dispersion.csv' % (d, s)) for s in seeds]
+tot = sums(d + '/dispersion.csv')
+want = {}
+def add(k, v):
+    a = want.setdefault(k, [0.0] * 5)
+    for i in range(5): a[i] += v[i]
+for g, r in enumerate(rs):
+    for (lag, h, ix, iy), v in r.items():
+        if h in (0, 1): add((lag, 0 if g == 0 else 1, ix, iy), v)
+        if h == 2:
+            add((lag, 2, ix, iy), v)
+            if g == 0: add((lag, 3, ix, iy), v)
+assert any(k[1] == 1 for k in want) and any(k[1] == 3 for k in want)
+for k in set(want) | set(tot):
+    a, b = want.get(k, [0.0] * 5), tot.get(k, [0.0] * 5)
+    for i in range(5):
+        assert abs(a[i] - b[i]) <= 1e-9 * (1 + abs(a[i])), (k, i, a[i], b[i])
+# the error stated from the two groups' curves
+s = json.load(open(d + '/mix/summary.json'))['uncertainty']
+assert s['method'].startswith('two groups of the realizations (1 and 2)'), s['method']
+h = list(csv.DictReader(open(d + '/mix/mixing_halves.csv')))
+f = math.sqrt(4 * 8) / 12
+for w, nm in ((0, 'lr'), (1, 'tb')):
+    e = math.sqrt(sum((f * (float(r['lacey_%s_first' % nm]) - float(r['lacey_%s_second' % nm]))) ** 2 for r in h) / len(h))
+    got = s['sigma_lacey_rms_%s' % ('left_right' if w == 0 else 'top_bottom')]
+    assert e > 1e-3 and abs(got - e) < 1e-4 + 1e-3 * e, (nm, got, e)
+PY
+then
+    ok "ensemble: the grains' mean, the dispersions by groups, the first group's fields; mix's error from the groups"
+else
+    bad "ensemble: the grains' mean, the dispersions by groups, the first group's fields; mix's error from the groups" \
+        "$(cat "$T/ensg.err" "$T/ensg.txt" 2>/dev/null | tail -20)"
+fi
+# one realization: no groups, and a stale first group of an earlier ensemble in DIR is removed
+if "$GF" ensemble "$SMOKE" --realizations 1 --seed 40 --quiet --set run.settle_time=1 --set run.cycles=4 \
+        --out "$R" >/dev/null 2>"$T/ensg1.err" && [ ! -e "$R/fields-first.gff" ] &&
+    python3 -c 'import sys; a, b = (open(p).read().replace("-0.000000", "0.000000") for p in sys.argv[1:]); sys.exit(a != b)' \
+        "$R/particle_mixing.csv" "$R/realizations/seed_40_particle_mixing.csv"; then
+    ok "ensemble of one realization: no first group, its grains' curve as the ensemble's"
+else
+    bad "ensemble of one realization: no first group" "$(cat "$T/ensg1.err"; ls "$R")"
+fi
 # the tracers' departure from the run's own grains: smoke-200's top/bottom
 # runs 0.096 rms off its grains over the 6 cycles (0.10 before the drive
 # was evaluated in float), and the estimate says it is not to be trusted

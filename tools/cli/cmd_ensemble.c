@@ -1,8 +1,10 @@
 /*
  * granflow ensemble: N realizations (seeds) of a scene, T at a time, each on
  * one core; every realization's accumulator is kept under
- * DIR/realizations/seed_S.gff and all are merged into DIR/fields.gff with the
- * outputs of granflow run. granflow merge: the same merge over files made
+ * DIR/realizations/seed_S.gff with its grains' mixing beside it, and all are
+ * merged into DIR/fields.gff with the outputs of granflow run, the grains'
+ * mean curve, their dispersions and the first half of the realizations
+ * (realizations_beside). granflow merge: the same merge over files made
  * anywhere (for example by the tasks of a batch job array).
  */
 #include <inttypes.h>
