@@ -409,18 +409,29 @@ else
     bad "a driven run's dispersion and halves, mixed by default with their spread" "$(cat "$T/disp.err")"
 fi
 # an ensemble of 3 realizations: beside its fields the grains' mean curve,
-# the dispersions summed by groups (the first realization, the other two)
-# and the first group's fields; mix states its error from those two groups,
-# sigma = sqrt(n1 n2) / (n1 + n2) |A - B| (n1 = 4, n2 = 8 cycles: 0.4714)
+# the dispersions summed by halves (the first realization, the other two)
+# and the first half's fields; mix states its error from the 3
+# realizations, each mixed alone with its own grains' dispersion (group 1
+# the same curve as seed 41 mixed as an ensemble of one; without the
+# collective motion, whose shape the groups take from the whole, and the
+# flow pairs, which the whole integrates over all lags): sigma = sd / sqrt 3
+# of the Lacey curves
 R=$T/ens-groups
 rm -rf "$R"
 if "$GF" ensemble "$SMOKE" --realizations 3 --seed 40 --quiet --set run.settle_time=1 --set run.cycles=4 \
         --out "$R" >/dev/null 2>"$T/ensg.err" &&
     [ "$(grep -a '^checksum' "$R/fields-first.gff")" = "$(grep -a '^checksum' "$R/realizations/seed_40.gff")" ] &&
-    "$GF" mix "$R" --cycles 4 --tracers 500 --ftle-periods 2 --poincare-periods 1 --out "$R/mix" \
+    "$GF" mix "$R" --cycles 4 --tracers 500 --ftle-periods 2 --poincare-periods 1 --collective 0 \
+        --dispersion-flow-pairs 0 --out "$R/mix" \
         >"$T/ensg.txt" 2>>"$T/ensg.err" &&
-    grep -q "uncertainty (two groups of the realizations, 1 and 2, of the 12 particle cycles)" "$T/ensg.txt" &&
-    python3 - "$R" >>"$T/ensg.err" 2>&1 <<'PY'
+    grep -q "uncertainty (3 groups of the 3 realizations of the 12 particle cycles)" "$T/ensg.txt" &&
+    "$GF" ensemble "$SMOKE" --realizations 1 --seed 41 --quiet --set run.settle_time=1 --set run.cycles=4 \
+        --out "$R-41" >/dev/null 2>>"$T/ensg.err" &&
+    "$GF" mix "$R-41" --cycles 4 --tracers 500 --ftle-periods 2 --poincare-periods 1 --collective 0 \
+        --dispersion-flow-pairs 0 --out "$R-41/mix" \
+        >"$T/ensg1.txt" 2>>"$T/ensg.err" &&
+    grep -q "uncertainty: unknown" "$T/ensg1.txt" &&
+    python3 - "$R" "$R-41" >>"$T/ensg.err" 2>&1 <<'PY'
 import csv, json, math, sys
 d = sys.argv[1]
 seeds = (40, 41, 42)
@@ -458,30 +469,39 @@ for k in set(want) | set(tot):
     a, b = want.get(k, [0.0] * 5), tot.get(k, [0.0] * 5)
     for i in range(5):
         assert abs(a[i] - b[i]) <= 1e-9 * (1 + abs(a[i])), (k, i, a[i], b[i])
-# the error stated from the two groups' curves
+# the error stated from the 3 realizations' curves, each mixed alone
 s = json.load(open(d + '/mix/summary.json'))['uncertainty']
-assert s['method'].startswith('two groups of the realizations (1 and 2)'), s['method']
-h = list(csv.DictReader(open(d + '/mix/mixing_halves.csv')))
-f = math.sqrt(4 * 8) / 12
+assert s['method'].startswith('3 groups of the ensemble'), s['method']
+h = list(csv.DictReader(open(d + '/mix/mixing_groups.csv')))
+one = list(csv.DictReader(open(sys.argv[2] + '/mix/mixing.csv')))
+assert len(h) == len(one) == 5
+for r, q in zip(h, one):
+    for nm in ('lr', 'tb'):
+        assert abs(float(r['lacey_%s_1' % nm]) - float(q['lacey_%s' % nm])) < 2e-6, (nm, r, q)
 for w, nm in ((0, 'lr'), (1, 'tb')):
-    e = math.sqrt(sum((f * (float(r['lacey_%s_first' % nm]) - float(r['lacey_%s_second' % nm]))) ** 2 for r in h) / len(h))
+    e2 = 0.0
+    for r in h:
+        v = [float(r['lacey_%s_%d' % (nm, g)]) for g in range(3)]
+        m = sum(v) / 3
+        e2 += sum((x - m) ** 2 for x in v) / 2 / 3
+    e = math.sqrt(e2 / len(h))
     got = s['sigma_lacey_rms_%s' % ('left_right' if w == 0 else 'top_bottom')]
     assert e > 1e-3 and abs(got - e) < 1e-4 + 1e-3 * e, (nm, got, e)
 PY
 then
-    ok "ensemble: the grains' mean, the dispersions by groups, the first group's fields; mix's error from the groups"
+    ok "ensemble: the grains' mean, the dispersions by halves, the first half's fields; mix's error from the realizations"
 else
-    bad "ensemble: the grains' mean, the dispersions by groups, the first group's fields; mix's error from the groups" \
+    bad "ensemble: the grains' mean, the dispersions by halves, the first half's fields; mix's error from the realizations" \
         "$(cat "$T/ensg.err" "$T/ensg.txt" 2>/dev/null | tail -20)"
 fi
-# one realization: no groups, and a stale first group of an earlier ensemble in DIR is removed
+# one realization: no halves, and a stale first half of an earlier ensemble in DIR is removed
 if "$GF" ensemble "$SMOKE" --realizations 1 --seed 40 --quiet --set run.settle_time=1 --set run.cycles=4 \
         --out "$R" >/dev/null 2>"$T/ensg1.err" && [ ! -e "$R/fields-first.gff" ] &&
     python3 -c 'import sys; a, b = (open(p).read().replace("-0.000000", "0.000000") for p in sys.argv[1:]); sys.exit(a != b)' \
         "$R/particle_mixing.csv" "$R/realizations/seed_40_particle_mixing.csv"; then
-    ok "ensemble of one realization: no first group, its grains' curve as the ensemble's"
+    ok "ensemble of one realization: no first half, its grains' curve as the ensemble's"
 else
-    bad "ensemble of one realization: no first group" "$(cat "$T/ensg1.err"; ls "$R")"
+    bad "ensemble of one realization: no first half" "$(cat "$T/ensg1.err"; ls "$R")"
 fi
 # the tracers' departure from the run's own grains: smoke-200's top/bottom
 # runs 0.096 rms off its grains over the 6 cycles (0.10 before the drive

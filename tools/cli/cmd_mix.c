@@ -38,18 +38,25 @@ static void print_result(const mix_result *r)
                "kept)\n", r->name, (double)r->restore.gain_before, (double)r->restore.gain_after, r->restore.rounds);
     if (r->halves) {
         char c[2][64];
+        const char *part = r->ngroups ? "group" : r->halves_real ? "realization" : "half";
         for (int w = 0; w < 2; ++w) {
+            int any = (w ? r->cyc_tb : r->cyc_lr) >= 0;
+            for (int g = 0; g < (r->ngroups ? r->ngroups : 2); ++g)
+                any |= (r->ngroups ? r->cyc_group[g][w] : r->cyc_half[w][g]) >= 0;
             if (r->sigma_cyc[w] >= 0.0) snprintf(c[w], sizeof c[w], "+- %.1f cycles", r->sigma_cyc[w]);
-            else if (r->cyc_half[w][0] < 0 && r->cyc_half[w][1] < 0 && (w ? r->cyc_tb : r->cyc_lr) < 0)
-                snprintf(c[w], sizeof c[w], "no half reaches 0.9");
-            else snprintf(c[w], sizeof c[w], "a half does not reach 0.9");
+            else if (!any) snprintf(c[w], sizeof c[w], "no %s reaches 0.9", part);
+            else snprintf(c[w], sizeof c[w], "a %s does not reach 0.9", part);
         }
         char by[96];
-        if (r->halves_real[0] > 0)
-            snprintf(by, sizeof by, "two groups of the realizations, %d and %d,", r->halves_real[0], r->halves_real[1]);
+        if (r->ngroups)
+            snprintf(by, sizeof by, "%d groups of the %d realizations", r->ngroups, r->nreal);
+        else if (r->halves_real) snprintf(by, sizeof by, "the two realizations");
         else snprintf(by, sizeof by, "the two halves");
         printf("%s: uncertainty (%s of the %ld particle cycles): Lacey +- %.3f / %.3f (rms), cycles to 0.9 %s / %s\n",
                r->name, by, r->field_cycles, r->sigma_rms[0], r->sigma_rms[1], c[0], c[1]);
+        if (!r->ngroups)
+            printf("%s: (two estimates are one degree of freedom: the true error lies between 0.5 and 16 times "
+                   "this one at 90 %% confidence; an ensemble of 3 or more realizations states it better)\n", r->name);
         if (r->coll_factor > 0.0 && r->coll_half_grains[0] >= 0.0 && r->coll_half_grains[1] >= 0.0)
             printf("%s: each half's own collective motion: grains' growth %.3g and %.3g, msd %.3g and %.3g a period\n",
                    r->name, r->coll_half_grains[0], r->coll_half_grains[1], r->coll_half_msd[0], r->coll_half_msd[1]);
@@ -57,15 +64,12 @@ static void print_result(const mix_result *r)
             printf("%s: too noisy to say: the fields of %ld particle cycles give the Lacey curve within %.3f%s; "
                    "about %.0f particle cycles would bring it within 0.05 and 20 %% (at least twice these)\n",
                    r->name, r->field_cycles, fmax(r->sigma_rms[0], r->sigma_rms[1]),
-                   (r->cyc_lr >= 0 && r->sigma_cyc[0] < 0.0) || (r->cyc_tb >= 0 && r->sigma_cyc[1] < 0.0) ||
-                   (r->cyc_lr < 0 && (r->cyc_half[0][0] >= 0 || r->cyc_half[0][1] >= 0)) ||
-                   (r->cyc_tb < 0 && (r->cyc_half[1][0] >= 0 || r->cyc_half[1][1] >= 0))
-                       ? ", and the cycles to 0.9 not at all (one half gets there, the other not)" : "",
+                   r->cyc_open[0] || r->cyc_open[1]
+                       ? ", and the cycles to 0.9 not at all (some halves or groups get there, others not)" : "",
                    r->need_cycles);
-        if (r->noisy && r->halves_real[0] > 0)
+        if (r->noisy && r->nreal > 1)
             printf("%s: that is about %.0f realizations of %.0f cycles (granflow ensemble --realizations)\n", r->name,
-                   ceil(r->need_cycles * (r->halves_real[0] + r->halves_real[1]) / (double)r->field_cycles),
-                   (double)r->field_cycles / (r->halves_real[0] + r->halves_real[1]));
+                   ceil(r->need_cycles * r->nreal / (double)r->field_cycles), (double)r->field_cycles / r->nreal);
     } else
         printf("%s: uncertainty: unknown (the run kept no halves: fields-first.gff, a run of granflow before them, "
                "an ensemble of one realization or a model)\n", r->name);

@@ -4,6 +4,7 @@
  * finite-time Lyapunov exponents, and the pictures.
  */
 #include "mix_run.h"
+#include <inttypes.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -714,19 +715,8 @@ static int half_curves(const char *gff, const dispersion *dsp, int l, const mix_
                  gff);
         goto out;
     }
-    /* halves that are two groups of realizations (granflow ensemble): the
-     * whole's standard error is |A - B| sqrt(n1 n2) / (n1 + n2) for n1 and
-     * n2 cycles (|A - B| / 2 for equal groups, as for halves in time) */
-    long n1 = 0, nall = 0;
-    for (int q = 0; q < fa.nreal; ++q) n1 += fa.real[q].cycles;
-    for (int q = 0; q < fb.nreal; ++q) nall += fb.real[q].cycles;
-    r->halves_real[0] = r->halves_real[1] = 0;
-    r->half_w = 0.5;
-    if (fb.nreal >= 2 && fa.nreal >= 1 && fa.nreal < fb.nreal) {
-        r->halves_real[0] = fa.nreal;
-        r->halves_real[1] = fb.nreal - fa.nreal;
-        if (n1 > 0 && nall > n1) r->half_w = sqrt((double)n1 * (double)(nall - n1)) / (double)nall;
-    }
+    /* halves that are two realizations (an ensemble of two) */
+    r->halves_real = fb.nreal == 2 && fa.nreal == 1;
     int64_t *sb = gf_fields_sums_mut(fb.f);
     const int64_t *sa = gf_fields_sums(fa.f);
     for (size_t k = 0; k < kb.nsums; ++k) sb[k] -= sa[k];
@@ -771,6 +761,79 @@ static int first_09(const double *c, long cycles, int w)
     for (long q = 0; q <= cycles; ++q)
         if (c[2 * q + w] >= 0.9) return (int)q;
     return -1;
+}
+
+/* The estimate's spread over the realizations of an ensemble (three or
+ * more, their files DIR/realizations/seed_S.gff beside gff): G groups (each
+ * realization alone, or dealt round into GF_MIX_GROUPS when there are
+ * more), each mixed alone with its own grains' dispersion (lag index l) and
+ * collective growth, or with dsp whole when the dispersion was given from
+ * elsewhere (given). 1 when gff is no such ensemble (or a realization's
+ * files are missing), 0 with G curves of 2 (cycles + 1) in cg and
+ * r->ngroups, -1 with err. */
+static int group_curves(const char *gff, const fields_file *ff, const dispersion *dsp, int given, int l,
+                        const mix_opts *o, const collective_src *cs, double *cg, mix_result *r, char *err,
+                        size_t errlen)
+{
+    const size_t L = strlen(gff);
+    if (ff->nreal < 3 || L < 10 || strcmp(gff + L - 10, "fields.gff")) return 1;
+    const int G = ff->nreal < GF_MIX_GROUPS ? ff->nreal : GF_MIX_GROUPS;
+    char path[1300], dp[1300];
+    for (int q = 0; q < ff->nreal; ++q) {
+        snprintf(path, sizeof path, "%.*srealizations/seed_%" PRIu64 ".gff", (int)(L - 10), gff, ff->real[q].seed);
+        snprintf(dp, sizeof dp, "%.*srealizations/seed_%" PRIu64 "_dispersion.csv", (int)(L - 10), gff,
+                 ff->real[q].seed);
+        if (access(path, R_OK) != 0 || (dsp && !given && access(dp, R_OK) != 0)) return 1;
+    }
+    const gf_fields_dims k = gf_fields_get_dims(ff->f);
+    const size_t nd = (size_t)k.nx * k.ny * GF_MIX_DISP_SUMS;
+    double *ds = dsp ? malloc(sizeof(double) * nd) : NULL;
+    if (dsp && !ds) { snprintf(err, errlen, "out of memory"); return -1; }
+    if (dsp && given) dispersion_get(dsp, l, -1, ds);
+    int rc = 0;
+    for (int g = 0; g < G && !rc; ++g) {
+        fields_file fg, f1;
+        dispersion dg;
+        memset(&fg, 0, sizeof fg);
+        memset(&dg, 0, sizeof dg);
+        for (int q = g; q < ff->nreal && !rc; q += G) {
+            snprintf(path, sizeof path, "%.*srealizations/seed_%" PRIu64 ".gff", (int)(L - 10), gff, ff->real[q].seed);
+            if (q == g) rc = fields_file_read(path, &fg, err, errlen);
+            else if (!(rc = fields_file_read(path, &f1, err, errlen))) {
+                rc = fields_file_merge(&fg, gff, &f1, path, 0, err, errlen);
+                fields_file_free(&f1);
+            }
+            if (rc || !dsp || given) continue;
+            snprintf(dp, sizeof dp, "%.*srealizations/seed_%" PRIu64 "_dispersion.csv", (int)(L - 10), gff,
+                     ff->real[q].seed);
+            dispersion d1;
+            if ((rc = dispersion_read(dp, &d1, err, errlen))) continue;
+            if (!dg.sums[0][0] && dispersion_new(&dg, d1.nx, d1.ny, d1.cx, d1.cy, d1.period)) {
+                snprintf(err, errlen, "out of memory");
+                rc = -1;
+            } else if (dispersion_add(&dg, &d1) || d1.nx != k.nx || d1.ny != k.ny) {
+                snprintf(err, errlen, "%s: another grid than %s's", dp, gff);
+                rc = -1;
+            }
+            dispersion_free(&d1);
+        }
+        mix_opts og = *o;
+        og.coll_use = r->coll_factor;
+        og.coll_grains = cs && r->coll_factor > 0.0 ? cs->growth : -1.0;
+        if (!rc && dg.sums[0][0]) {
+            collective_src c1;
+            collective_of(&dg, &fg, &c1);
+            if (cs && r->coll_factor > 0.0) og.coll_grains = c1.have ? c1.growth : -1.0;
+            dispersion_get(&dg, l, -1, ds);
+        }
+        if (!rc) rc = curve_with(&fg, &og, ds, cg + (size_t)g * 2 * (o->cycles + 1), NULL, NULL, err, errlen);
+        fields_file_free(&fg);
+        dispersion_free(&dg);
+    }
+    free(ds);
+    if (rc) return -1;
+    r->ngroups = G;
+    return 0;
 }
 
 /* ---- pictures ----------------------------------------------------------- */
@@ -1161,33 +1224,65 @@ static int choose_lag(const fields_file *ff, const mix_opts *o, dispersion *dsp,
     return 0;
 }
 
-/* The spread of the estimate from the two halves in time of the run (ca,
- * cb: their curves, 2 (cycles + 1) values each): per start, the rms of
- * half their difference, the halves' cycles to 0.9 and their spread, and
- * the particle cycles a run would need for 0.05 in Lacey and 20 % in
- * cycles. */
-static void halves_spread(mix_result *r, const double *ca, const double *cb, long cycles)
+/* The verdict on a spread in r (sigma_rms, sigma_cyc): noisy where it
+ * exceeds 0.05 in Lacey or 20 % of the cycles to 0.9, or where a half or
+ * group reaches 0.9 and another not (open[w]), and the particle cycles that
+ * would bring it within (the spread falls as one over their square root;
+ * at least twice these). */
+static void spread_verdict(mix_result *r, const int open[2])
 {
     double need = 0.0;
     for (int w = 0; w < 2; ++w) {
-        double e2 = 0.0;
-        for (long c = 0; c <= cycles; ++c) {
-            const double e = r->half_w * (ca[2 * c + w] - cb[2 * c + w]);
-            e2 += e * e;
-        }
-        r->sigma_rms[w] = sqrt(e2 / (double)(cycles + 1));
-        r->cyc_half[w][0] = first_09(ca, cycles, w);
-        r->cyc_half[w][1] = first_09(cb, cycles, w);
         const int cw = w ? r->cyc_tb : r->cyc_lr;
-        const int a = r->cyc_half[w][0], b = r->cyc_half[w][1];
-        r->sigma_cyc[w] = a >= 0 && b >= 0 ? r->half_w * fabs((double)a - b) : -1.0;
         if (r->sigma_rms[w] > 0.05) need = fmax(need, r->field_cycles * pow(r->sigma_rms[w] / 0.05, 2.0));
         if (cw > 0 && r->sigma_cyc[w] > 0.2 * cw)
             need = fmax(need, r->field_cycles * pow(r->sigma_cyc[w] / (0.2 * cw), 2.0));
-        if ((cw >= 0 || a >= 0 || b >= 0) && r->sigma_cyc[w] < 0.0) r->noisy = 1;
+        if (open[w]) r->noisy = 1;
     }
     if (need > 0.0) r->noisy = 1;
     r->need_cycles = r->noisy ? ceil(fmax(need, 2.0 * r->field_cycles)) : 0.0;
+}
+
+/* The spread of the estimate from G curves of 2 (cycles + 1) values each
+ * (cg: two halves in time of the run, or groups of an ensemble's
+ * realizations), per start: the rms over the cycles of the standard error
+ * of their mean (|A - B| / 2 for two, sd / sqrt G; G - 1 degrees of
+ * freedom), their cycles to 0.9 (cyc_half for two, cyc_group) and the
+ * standard error of those, and the verdict. */
+static void curves_spread(mix_result *r, const double *cg, int G, long cycles)
+{
+    const size_t stride = 2 * (size_t)(cycles + 1);
+    int open[2];
+    for (int w = 0; w < 2; ++w) {
+        double e2 = 0.0;
+        for (long c = 0; c <= cycles; ++c) {
+            double m = 0.0, v = 0.0;
+            for (int g = 0; g < G; ++g) m += cg[g * stride + 2 * c + w];
+            m /= G;
+            for (int g = 0; g < G; ++g) v += (cg[g * stride + 2 * c + w] - m) * (cg[g * stride + 2 * c + w] - m);
+            e2 += v / (G - 1) / G;
+        }
+        r->sigma_rms[w] = sqrt(e2 / (double)(cycles + 1));
+        const int whole = (w ? r->cyc_tb : r->cyc_lr) >= 0;
+        int all = 1, part = 0;
+        double m = 0.0, v = 0.0;
+        for (int g = 0; g < G; ++g) {
+            const int c = first_09(cg + g * stride, cycles, w);
+            if (G == 2) r->cyc_half[w][g] = c; else r->cyc_group[g][w] = c;
+            all &= c >= 0;
+            part |= c >= 0;
+            m += c;
+        }
+        m /= G;
+        for (int g = 0; g < G; ++g) {
+            const int c = G == 2 ? r->cyc_half[w][g] : r->cyc_group[g][w];
+            v += (c - m) * (c - m);
+        }
+        r->sigma_cyc[w] = all ? sqrt(v / (G - 1) / G) : -1.0;
+        open[w] = (whole || part) && !all;
+        r->cyc_open[w] = whole ? !all : part;   /* the whole gets there and a part not, or the other way */
+    }
+    spread_verdict(r, open);
 }
 
 /* The FTLE over K periods of a seed at every bed cell's centre (phi_avg at
@@ -1287,19 +1382,25 @@ static void json_dispersion(FILE *js, const dispersion *dsp, const mix_opts *o, 
 static void json_uncertainty(FILE *js, const mix_result *r)
 {
     if (r->halves) {
-        if (r->halves_real[0] > 0)
-            fprintf(js, "  \"uncertainty\": { \"method\": \"two groups of the realizations (%d and %d), each mixed alone; "
-                    "sigma = %.4f |A - B|\",\n", r->halves_real[0], r->halves_real[1], r->half_w);
+        if (r->ngroups)
+            fprintf(js, "  \"uncertainty\": { \"method\": \"%d groups of the ensemble's %d realizations, each mixed "
+                    "alone; sigma = sd / sqrt %d (%d degrees of freedom)\",\n", r->ngroups, r->nreal, r->ngroups,
+                    r->ngroups - 1);
         else
-            fprintf(js, "  \"uncertainty\": { \"method\": \"the two halves in time of the particle run, each mixed "
-                    "alone; sigma = |A - B| / 2\",\n");
+            fprintf(js, "  \"uncertainty\": { \"method\": \"%s, each mixed alone; sigma = |A - B| / 2 (1 degree of "
+                    "freedom)\",\n", r->halves_real ? "the ensemble's two realizations"
+                                                     : "the two halves in time of the particle run");
         fprintf(js, "    \"sigma_lacey_rms_left_right\": %.4f, \"sigma_lacey_rms_top_bottom\": %.4f,\n",
                 r->sigma_rms[0], r->sigma_rms[1]);
         for (int w = 0; w < 2; ++w) {
-            fprintf(js, "    \"cycles_to_lacey_0.9_halves_%s\": [", w ? "top_bottom" : "left_right");
-            for (int h = 0; h < 2; ++h)
-                if (r->cyc_half[w][h] < 0) fprintf(js, "%snull", h ? ", " : "");
-                else fprintf(js, "%s%d", h ? ", " : "", r->cyc_half[w][h]);
+            const int G = r->ngroups ? r->ngroups : 2;
+            fprintf(js, "    \"cycles_to_lacey_0.9_%s_%s\": [", r->ngroups ? "groups" : "halves",
+                    w ? "top_bottom" : "left_right");
+            for (int h = 0; h < G; ++h) {
+                const int c = r->ngroups ? r->cyc_group[h][w] : r->cyc_half[w][h];
+                if (c < 0) fprintf(js, "%snull", h ? ", " : "");
+                else fprintf(js, "%s%d", h ? ", " : "", c);
+            }
             fprintf(js, "], \"sigma_cycles_%s\": ", w ? "top_bottom" : "left_right");
             if (r->sigma_cyc[w] < 0.0) fprintf(js, "null,\n"); else fprintf(js, "%.1f,\n", r->sigma_cyc[w]);
         }
@@ -1374,7 +1475,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
     float *x = NULL, *y = NULL, *snap = NULL, *sx = NULL, *sy = NULL, *lam = NULL;
     uint8_t *clr = NULL, *ctb = NULL, *cbv = NULL, *cbh = NULL;
     int *seed_cell = NULL;
-    double *curve = NULL, *ca = NULL, *cb = NULL;
+    double *curve = NULL, *ca = NULL, *cb = NULL, *cg = NULL;
     FILE *csv = NULL, *js = NULL;
     char tmp[1200];
     gf_mixer *m = mixer_new(&fd, path, &buf, &r->restore, err, errlen);
@@ -1470,16 +1571,41 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
                 "the FTLE over %ld periods\n", ff.sf.s.name, o->ftle_periods ? o->ftle_periods : o->cycles);
     /* the estimate's own spread: the two halves in time of the particle run */
     for (int q = 0; q < ff.nreal; ++q) r->field_cycles += ff.real[q].cycles;
+    r->nreal = ff.nreal;
     if (!(ca = malloc(sizeof(double) * 4 * (size_t)(o->cycles + 1)))) { snprintf(err, errlen, "out of memory"); goto done; }
     cb = ca + 2 * (o->cycles + 1);
     {
         char gff[1100];
         fields_gff_path(src, gff, sizeof gff);
-        const int hr = half_curves(gff, dtot ? &dsp : NULL, dlag_idx, &ou, &csrc, ca, cb, r, err, errlen);
+        /* an ensemble of three or more: groups of its realizations */
+        if (ff.nreal >= 3 && !(cg = malloc(sizeof(double) * 2 * GF_MIX_GROUPS * (size_t)(o->cycles + 1)))) {
+            snprintf(err, errlen, "out of memory");
+            goto done;
+        }
+        const int gr = cg ? group_curves(gff, &ff, dtot ? &dsp : NULL, o->dispersion != NULL, dlag_idx, &ou, &csrc, cg,
+                                         r, err, errlen) : 1;
+        if (gr < 0) goto done;
+        const int hr = gr == 0 ? 1 : half_curves(gff, dtot ? &dsp : NULL, dlag_idx, &ou, &csrc, ca, cb, r, err, errlen);
         if (hr < 0) goto done;
-        r->halves = hr == 0;
+        r->halves = hr == 0 || gr == 0;
     }
-    if (r->halves) {
+    if (r->ngroups) {
+        snprintf(path, sizeof path, "%s/mixing_groups.csv", out);
+        if (!(csv = file_open_tmp(path, tmp, sizeof tmp, err, errlen))) goto done;
+        fprintf(csv, "cycle");
+        for (int g = 0; g < r->ngroups; ++g) fprintf(csv, ",lacey_lr_%d,lacey_tb_%d", g, g);
+        fprintf(csv, "\n");
+        const size_t stride = 2 * (size_t)(o->cycles + 1);
+        for (long c = 0; c <= o->cycles; ++c) {
+            fprintf(csv, "%ld", c);
+            for (int g = 0; g < r->ngroups; ++g)
+                fprintf(csv, ",%.6f,%.6f", cg[g * stride + 2 * c], cg[g * stride + 2 * c + 1]);
+            fprintf(csv, "\n");
+        }
+        if (file_commit(csv, tmp, path, err, errlen)) { csv = NULL; goto done; }
+        csv = NULL;
+        curves_spread(r, cg, r->ngroups, o->cycles);
+    } else if (r->halves) {
         snprintf(path, sizeof path, "%s/mixing_halves.csv", out);
         if (!(csv = file_open_tmp(path, tmp, sizeof tmp, err, errlen))) goto done;
         fprintf(csv, "cycle,lacey_lr_first,lacey_tb_first,lacey_lr_second,lacey_tb_second\n");
@@ -1488,7 +1614,7 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
         if (file_commit(csv, tmp, path, err, errlen)) { csv = NULL; goto done; }
         csv = NULL;
     }
-    if (r->halves) halves_spread(r, ca, cb, o->cycles);
+    if (r->halves && !r->ngroups) curves_spread(r, ca, 2, o->cycles);
     const double t_tracers = now_seconds() - t_start;
 
     /* FTLE: a seed at every cell centre of the bed, weighted by its phi */
@@ -1593,7 +1719,7 @@ done:
     if (csv) { fclose(csv); remove(tmp); }
     if (js) { fclose(js); remove(tmp); }
     free(buf); free(x); free(y); free(snap); free(sx); free(sy); free(lam); free(seed_cell);
-    free(clr); free(ctb); free(cbv); free(cbh); free(curve); free(ca); free(tr.l);
+    free(clr); free(ctb); free(cbv); free(cbh); free(curve); free(ca); free(cg); free(tr.l);
     flow_free(&fd);
     free(dtot);
     dispersion_free(&dsp);

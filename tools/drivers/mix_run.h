@@ -5,6 +5,8 @@
 #include "args.h"
 #include "granflow/granflow.h"
 
+enum { GF_MIX_GROUPS = 8 };   /* the most groups of realizations an ensemble's error is taken from */
+
 typedef struct mix_opts {
     long cycles;          /* periods the tracers are followed */
     long tracers;
@@ -55,14 +57,20 @@ typedef struct mix_result {
     double density_dev[2];  /* tracers against the bed's mass over the sample cells, start and end */
     long truth_cycles;    /* cycles compared with the particles' own indices (0: none recorded) */
     double truth_rms[2];  /* rms difference of Lacey, left/right and top/bottom */
-    /* the estimate's own spread, from the two halves in time of the particle run, or from two groups of
-     * realizations (an ensemble's fields-first.gff) */
-    int halves;           /* 1: the run kept them and both were mixed */
-    int halves_real[2];   /* the realizations in each group (0, 0: halves in time) */
-    double half_w;        /* sigma = half_w |A - B|: 1/2, or sqrt(n1 n2) / (n1 + n2) for groups of n1, n2 cycles */
-    double sigma_rms[2];  /* rms over the cycles of half_w |A - B|, the standard error of the whole's Lacey */
+    /* the estimate's own spread: from the two halves in time of the particle run, the two realizations of
+     * an ensemble of two, or G groups of the realizations of a larger one (each realization alone up to
+     * GF_MIX_GROUPS) */
+    int halves;           /* 1: the run kept them (or the ensemble its realizations) and all were mixed */
+    int halves_real;      /* 1: the halves are an ensemble's two realizations */
+    int ngroups;          /* G >= 3: groups of realizations (sigma = sd / sqrt G); 0: two halves */
+    int nreal;            /* the realizations behind the fields */
+    int cyc_group[GF_MIX_GROUPS][2];   /* the groups' cycles to 0.9, left/right and top/bottom (-1: never) */
+    double sigma_rms[2];  /* rms over the cycles of |A - B| / 2 (or sd / sqrt G), the standard error of the
+                             whole's Lacey */
     int cyc_half[2][2];   /* cycles to 0.9 of half A and B, left/right and top/bottom (-1: never) */
-    double sigma_cyc[2];  /* half_w |cA - cB| (-1: a half never reaches 0.9 where the whole does, or neither) */
+    double sigma_cyc[2];  /* |cA - cB| / 2, or sd / sqrt G (-1: a half or group never reaches 0.9 where the
+                             whole does, or none does) */
+    int cyc_open[2];      /* 1: the whole reaches 0.9 and a half or group not, or a part does and the whole not */
     long field_cycles;    /* particle cycles behind the fields */
     int noisy;            /* 1: the spread exceeds 0.05 in Lacey or 20 % in cycles */
     int departs;          /* 1: the tracers depart from the run's own grains by more than 0.05 rms (4+ cycles) */
