@@ -820,7 +820,7 @@ static int group_curves(const char *gff, const fields_file *ff, const dispersion
         mix_opts og = *o;
         og.coll_use = r->coll_factor;
         og.coll_grains = cs && r->coll_factor > 0.0 ? cs->growth : -1.0;
-        if (!rc && dg.sums[0][0]) {
+        if (!rc && dsp && !given) {   /* the group's own grains (every realization read has them) */
             collective_src c1;
             collective_of(&dg, &fg, &c1);
             if (cs && r->coll_factor > 0.0) og.coll_grains = c1.have ? c1.growth : -1.0;
