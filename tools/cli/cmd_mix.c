@@ -146,7 +146,8 @@ static const gf_opt *const MIX_CMD_TABLES[] = { MIX_CMD_OPTS, MIX_OPTS, NULL };
 static const gf_cmd MIX_CMD = {
     .prog = "granflow", .name = "mix", .synopsis = "DIR|FILE.gff [options]", .tables = MIX_CMD_TABLES,
     .about = "tracers through the flow of DIR/fields.gff (granflow run, ensemble or hydro --out): Lacey indices\n"
-             "per cycle, their uncertainty from the run's halves, the Poincare section and the FTLE",
+             "per cycle, their uncertainty (from the run's two halves, or from an ensemble's realizations, each\n"
+             "mixed alone), the Poincare section and the FTLE",
 };
 
 typedef struct mix_args {

@@ -1378,7 +1378,7 @@ static void json_dispersion(FILE *js, const dispersion *dsp, const mix_opts *o, 
     }
 }
 
-/* summary.json: the estimate's uncertainty from the run's halves. */
+/* summary.json: the estimate's uncertainty (halves or groups of realizations). */
 static void json_uncertainty(FILE *js, const mix_result *r)
 {
     if (r->halves) {
