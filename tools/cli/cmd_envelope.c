@@ -419,7 +419,9 @@ static int do_setting(envelope *e, int i)
     if (rc) return -1;
     snprintf(mixdir, sizeof mixdir, "%s/mix", dir);
     mix_result mr;
-    if (mix_fields(dir, &e->mo, mixdir, &mr, err, sizeof err)) {
+    mix_opts mo = e->mo;
+    mo.no_groups = 1;   /* the realizations' spread: their own mixes above (phase 0) */
+    if (mix_fields(dir, &mo, mixdir, &mr, err, sizeof err)) {
         fprintf(stderr, "granflow envelope: setting %d (%s): %s\n", k, name, err);
         return -1;
     }

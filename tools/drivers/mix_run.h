@@ -32,6 +32,8 @@ typedef struct mix_opts {
     long restore_periods, restore_lattice;   /* --restore-periods, --restore-lattice */
     int confine;          /* --confine: tracers put back each period (gf_mix_confine) from outside 2: the
                              cycle-averaged bed (the default), 1: phase 0's density; 0: none */
+    int no_groups;        /* not an option: an ensemble's error not from its realizations mixed alone (the
+                             envelope mixes each realization itself) */
     gf_mix_eddy_desc eddy;   /* not an option: the collective motion the tracers are given (msd 0: none) */
     double coll_use;      /* not an option: with coll_grains >= 0, the factor on (coll_grains less the flow's own
                              tracers' growth) that sets eddy.msd for a half's flow (0: eddy as given) */
