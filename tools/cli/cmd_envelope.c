@@ -395,7 +395,11 @@ static int do_setting(envelope *e, int i)
         realization_paths(e, k, r, gffs[r], sizeof gffs[r], md, sizeof md, dp, sizeof dp);
         gp[r] = gffs[r];
         fields_file ff;
-        if (fields_file_read(gp[r], &ff, err, sizeof err)) { fprintf(stderr, "granflow envelope: %s\n", err); rc = -1; break; }
+        if (fields_file_read(gp[r], &ff, err, sizeof err)) {
+            fprintf(stderr, "granflow envelope: %s\n", err);
+            rc = -1;
+            break;
+        }
         if (fields_file_merge(&total, "the setting's fields", &ff, gp[r], 0, err, sizeof err)) {
             fprintf(stderr, "granflow envelope: setting %d (%s): %s\n", k, name, err);
             rc = -1;

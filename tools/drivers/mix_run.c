@@ -1578,7 +1578,8 @@ int mix_fields(const char *src, const mix_opts *o, const char *out, mix_result *
         char gff[1100];
         fields_gff_path(src, gff, sizeof gff);
         /* an ensemble of three or more: groups of its realizations */
-        if (ff.nreal >= 3 && !o->no_groups && !(cg = malloc(sizeof(double) * 2 * GF_MIX_GROUPS * (size_t)(o->cycles + 1)))) {
+        const size_t gsize = sizeof(double) * 2 * GF_MIX_GROUPS * (size_t)(o->cycles + 1);
+        if (ff.nreal >= 3 && !o->no_groups && !(cg = malloc(gsize))) {
             snprintf(err, errlen, "out of memory");
             goto done;
         }
