@@ -472,6 +472,7 @@ for k in set(want) | set(tot):
 # the error stated from the 3 realizations' curves, each mixed alone
 s = json.load(open(d + '/mix/summary.json'))['uncertainty']
 assert s['method'].startswith('3 groups of the ensemble'), s['method']
+assert s['degrees_of_freedom'] == 2, s['degrees_of_freedom']
 h = list(csv.DictReader(open(d + '/mix/mixing_groups.csv')))
 one = list(csv.DictReader(open(sys.argv[2] + '/mix/mixing.csv')))
 assert len(h) == len(one) == 5

@@ -1390,8 +1390,9 @@ static void json_uncertainty(FILE *js, const mix_result *r)
             fprintf(js, "  \"uncertainty\": { \"method\": \"%s, each mixed alone; sigma = |A - B| / 2 (1 degree of "
                     "freedom)\",\n", r->halves_real ? "the ensemble's two realizations"
                                                      : "the two halves in time of the particle run");
-        fprintf(js, "    \"sigma_lacey_rms_left_right\": %.4f, \"sigma_lacey_rms_top_bottom\": %.4f,\n",
-                r->sigma_rms[0], r->sigma_rms[1]);
+        fprintf(js, "    \"degrees_of_freedom\": %d, \"sigma_lacey_rms_left_right\": %.4f, "
+                "\"sigma_lacey_rms_top_bottom\": %.4f,\n", r->ngroups ? r->ngroups - 1 : 1, r->sigma_rms[0],
+                r->sigma_rms[1]);
         for (int w = 0; w < 2; ++w) {
             const int G = r->ngroups ? r->ngroups : 2;
             fprintf(js, "    \"cycles_to_lacey_0.9_%s_%s\": [", r->ngroups ? "groups" : "halves",
