@@ -320,8 +320,9 @@ def main(argv):
                     table[p[0]] = (float(p[1]), float(p[2]), p[4] == 'lower')
                 if line.startswith('status'):
                     table['status'] = line.split(':')[0].split()[1]
-        title = '%s: %s, %d seeds (grains) against the estimates' % (
-            name, 'the scene\'s drive' if g is None else 'Gamma %g, period %g' % (g, t), o['seeds'])
+        title = '%s: %s, %d seeds (grains) against the estimates from %s' % (
+            name, 'the scene\'s drive' if g is None else 'Gamma %g, period %g' % (g, t), o['seeds'],
+            '%d particle cycles' % o['field_cycles'] if K == 1 else '%d x %d particle cycles' % (K, o['field_cycles']))
         svg_plot(os.path.join(o['out'], name + '.svg'), title, h, band, ests, table)
         md += ['## %s' % title, '',
                '| start | source | cycles to Lacey 0.9 | rms Lacey difference over %d cycles | stated error (verdict) | core-seconds |' % h,
