@@ -40,7 +40,7 @@ static int one(ensemble *e, int k)
 {
     char err[2048], path[1200];
     const uint64_t seed = e->seed0 + (uint64_t)k;
-    snprintf(path, sizeof path, "%s/realizations/seed_%" PRIu64 ".gff", e->dir, seed);
+    realization_path(e->dir, seed, path, sizeof path);
     fields_file ff;
     double t0 = now_seconds();
     realization_cost cost;
@@ -89,8 +89,9 @@ static void *worker(void *p)
 /* Beside the merged fields: the realizations' grains (their mean Lacey
  * curve, their dispersions summed) and, from two realizations on, the first
  * half of them merged (fields-first.gff), so that granflow mix DIR states
- * its error from two groups of realizations: the spread between
- * realizations, which two halves in time of one run do not see. */
+ * its error from the realizations (from three on it mixes each alone): the
+ * spread between realizations, which two halves in time of one run do not
+ * see. */
 static int beside_fields(const ensemble *e, char *err, size_t errlen)
 {
     char (*paths)[1200] = malloc(sizeof *paths * (size_t)e->n);
@@ -99,7 +100,7 @@ static int beside_fields(const ensemble *e, char *err, size_t errlen)
     if (!paths || !gp) snprintf(err, errlen, "out of memory");
     else {
         for (int k = 0; k < e->n; ++k) {
-            snprintf(paths[k], sizeof paths[k], "%s/realizations/seed_%" PRIu64 ".gff", e->dir, e->seed0 + (uint64_t)k);
+            realization_path(e->dir, e->seed0 + (uint64_t)k, paths[k], sizeof paths[k]);
             gp[k] = paths[k];
         }
         rc = realizations_beside(gp, e->n, e->n / 2, 1, e->dir, err, errlen) < 0 ? -1 : 0;
@@ -138,7 +139,8 @@ static const gf_cmd ENSEMBLE_CMD = {
     .about = "N seeds of a driven scene, T at a time, merged into DIR/fields.gff and its outputs; every\n"
              "realization's accumulator is kept under DIR/realizations/seed_S.gff with its grains' mixing beside\n"
              "it; DIR/particle_mixing.csv holds their mean, DIR/dispersion.csv their sum, and from N = 2 on\n"
-             "DIR/fields-first.gff the first N/2 merged: granflow mix DIR states its error from the two groups",
+             "DIR/fields-first.gff the first N/2 merged; granflow mix DIR states its error from the realizations\n"
+             "(the two of N = 2, each mixed alone from N = 3)",
 };
 
 typedef struct ensemble_args {

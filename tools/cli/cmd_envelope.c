@@ -304,14 +304,13 @@ static double std_err(const double *v, int n)
     return sqrt(ss / (m - 1) / m);
 }
 
-static void realization_paths(const envelope *e, int k, int r, char *gff, size_t n1, char *mixdir, size_t n2,
-                              char *disp, size_t n3)
+/* Realization r of setting k: its fields' file, and its mixing's directory (mixdir may be NULL) */
+static void realization_paths(const envelope *e, int k, int r, char *gff, size_t n1, char *mixdir, size_t n2)
 {
     char dir[1100];
     setting_dir(e, k, dir, sizeof dir);
-    snprintf(gff, n1, "%s/realizations/seed_%" PRIu64 ".gff", dir, e->seed0 + (uint64_t)r);
-    snprintf(mixdir, n2, "%s/realizations/seed_%" PRIu64 "_mix", dir, e->seed0 + (uint64_t)r);
-    snprintf(disp, n3, "%s/realizations/seed_%" PRIu64 "_dispersion.csv", dir, e->seed0 + (uint64_t)r);
+    realization_path(dir, e->seed0 + (uint64_t)r, gff, n1);
+    if (mixdir) realization_beside(gff, "mix", mixdir, n2);
 }
 
 /* Phase 0, task t: realization t % R of setting todo[t / R]: its fields,
@@ -319,10 +318,9 @@ static void realization_paths(const envelope *e, int k, int r, char *gff, size_t
 static int do_realization(envelope *e, int t)
 {
     const int i = t / e->R, r = t % e->R, k = e->todo[i];
-    char err[2048], gff[1300], mixdir[1300], disp[1300], name[64];
+    char err[2048], gff[1300], mixdir[1300], name[64];
     setting_name(e, k, name, sizeof name);
-    realization_paths(e, k, r, gff, sizeof gff, mixdir, sizeof mixdir, disp, sizeof disp);
-    (void)disp;
+    realization_paths(e, k, r, gff, sizeof gff, mixdir, sizeof mixdir);
     scene_file sf;
     if (setting_scene(e, k, &sf, err, sizeof err)) { fprintf(stderr, "granflow envelope: %s\n", err); return -1; }
     char rdir[1300];
@@ -391,8 +389,7 @@ static int do_setting(envelope *e, int i)
     const char **gp = malloc(sizeof *gp * (size_t)e->R);
     if (!gffs || !gp) { fprintf(stderr, "out of memory\n"); rc = -1; }
     for (int r = 0; r < e->R && !rc; ++r) {
-        char md[1300], dp[1300];
-        realization_paths(e, k, r, gffs[r], sizeof gffs[r], md, sizeof md, dp, sizeof dp);
+        realization_paths(e, k, r, gffs[r], sizeof gffs[r], NULL, 0);
         gp[r] = gffs[r];
         fields_file ff;
         if (fields_file_read(gp[r], &ff, err, sizeof err)) {

@@ -39,12 +39,9 @@ static void print_result(const mix_result *r)
     if (r->halves) {
         char c[2][64];
         const char *part = r->ngroups ? "group" : r->halves_real ? "realization" : "half";
-        for (int w = 0; w < 2; ++w) {
-            int any = (w ? r->cyc_tb : r->cyc_lr) >= 0;
-            for (int g = 0; g < (r->ngroups ? r->ngroups : 2); ++g)
-                any |= (r->ngroups ? r->cyc_group[g][w] : r->cyc_half[w][g]) >= 0;
+        for (int w = 0; w < 2; ++w) {   /* without a spread in cycles: the whole or a part gets there, or none */
             if (r->sigma_cyc[w] >= 0.0) snprintf(c[w], sizeof c[w], "+- %.1f cycles", r->sigma_cyc[w]);
-            else if (!any) snprintf(c[w], sizeof c[w], "no %s reaches 0.9", part);
+            else if (!r->cyc_open[w]) snprintf(c[w], sizeof c[w], "no %s reaches 0.9", part);
             else snprintf(c[w], sizeof c[w], "a %s does not reach 0.9", part);
         }
         char by[96];

@@ -4,7 +4,6 @@
  * finite-time Lyapunov exponents, and the pictures.
  */
 #include "mix_run.h"
-#include <inttypes.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -18,6 +17,7 @@
 #include "raster.h"
 #include "dispersion_io.h"
 #include "particle_mix.h"
+#include "realization.h"
 
 /* A progress line on stderr for the long parts of a mix: rewritten in place
  * on a terminal, a line every 10 s in a log; nothing with --quiet or in the
@@ -778,49 +778,34 @@ static int group_curves(const char *gff, const fields_file *ff, const dispersion
     const size_t L = strlen(gff);
     if (ff->nreal < 3 || L < 10 || strcmp(gff + L - 10, "fields.gff")) return 1;
     const int G = ff->nreal < GF_MIX_GROUPS ? ff->nreal : GF_MIX_GROUPS;
-    char path[1300], dp[1300];
-    for (int q = 0; q < ff->nreal; ++q) {
-        snprintf(path, sizeof path, "%.*srealizations/seed_%" PRIu64 ".gff", (int)(L - 10), gff, ff->real[q].seed);
-        snprintf(dp, sizeof dp, "%.*srealizations/seed_%" PRIu64 "_dispersion.csv", (int)(L - 10), gff,
-                 ff->real[q].seed);
-        if (access(path, R_OK) != 0 || (dsp && !given && access(dp, R_OK) != 0)) return 1;
-    }
+    char dir[1100], (*paths)[1300] = malloc(sizeof *paths * (size_t)ff->nreal);
+    const char **member = malloc(sizeof *member * (size_t)ff->nreal);
     const gf_fields_dims k = gf_fields_get_dims(ff->f);
-    const size_t nd = (size_t)k.nx * k.ny * GF_MIX_DISP_SUMS;
-    double *ds = dsp ? malloc(sizeof(double) * nd) : NULL;
-    if (dsp && !ds) { snprintf(err, errlen, "out of memory"); return -1; }
-    if (dsp && given) dispersion_get(dsp, l, -1, ds);
+    double *ds = dsp ? malloc(sizeof(double) * (size_t)k.nx * k.ny * GF_MIX_DISP_SUMS) : NULL;
     int rc = 0;
+    if (!paths || !member || (dsp && !ds)) { snprintf(err, errlen, "out of memory"); rc = -1; }
+    snprintf(dir, sizeof dir, "%.*s", L > 10 ? (int)(L - 11) : 1, L > 10 ? gff : ".");
+    for (int q = 0; q < ff->nreal && !rc; ++q) {
+        char dp[1400];
+        realization_path(dir, ff->real[q].seed, paths[q], sizeof paths[q]);
+        realization_beside(paths[q], "dispersion.csv", dp, sizeof dp);
+        if (access(paths[q], R_OK) != 0 || (dsp && !given && access(dp, R_OK) != 0)) rc = 1;
+    }
+    if (!rc && dsp && given) dispersion_get(dsp, l, -1, ds);
     for (int g = 0; g < G && !rc; ++g) {
-        fields_file fg, f1;
+        int nm = 0;
+        for (int q = g; q < ff->nreal; q += G) member[nm++] = paths[q];
+        fields_file fg;
         dispersion dg;
-        memset(&fg, 0, sizeof fg);
-        memset(&dg, 0, sizeof dg);
-        for (int q = g; q < ff->nreal && !rc; q += G) {
-            snprintf(path, sizeof path, "%.*srealizations/seed_%" PRIu64 ".gff", (int)(L - 10), gff, ff->real[q].seed);
-            if (q == g) rc = fields_file_read(path, &fg, err, errlen);
-            else if (!(rc = fields_file_read(path, &f1, err, errlen))) {
-                rc = fields_file_merge(&fg, gff, &f1, path, 0, err, errlen);
-                fields_file_free(&f1);
-            }
-            if (rc || !dsp || given) continue;
-            snprintf(dp, sizeof dp, "%.*srealizations/seed_%" PRIu64 "_dispersion.csv", (int)(L - 10), gff,
-                     ff->real[q].seed);
-            dispersion d1;
-            if ((rc = dispersion_read(dp, &d1, err, errlen))) continue;
-            if (!dg.sums[0][0] && dispersion_new(&dg, d1.nx, d1.ny, d1.cx, d1.cy, d1.period)) {
-                snprintf(err, errlen, "out of memory");
-                rc = -1;
-            } else if (dispersion_add(&dg, &d1) || d1.nx != k.nx || d1.ny != k.ny) {
-                snprintf(err, errlen, "%s: another grid than %s's", dp, gff);
-                rc = -1;
-            }
-            dispersion_free(&d1);
-        }
+        const int own = dsp && !given;   /* the group's own grains */
+        if (realizations_merge(member, nm, &fg, own ? &dg : NULL, err, errlen)) { rc = -1; break; }
         mix_opts og = *o;
         og.coll_use = r->coll_factor;
         og.coll_grains = cs && r->coll_factor > 0.0 ? cs->growth : -1.0;
-        if (!rc && dsp && !given) {   /* the group's own grains (every realization read has them) */
+        if (own && (dg.nx != k.nx || dg.ny != k.ny)) {
+            snprintf(err, errlen, "%s: another grid than %s's", member[0], gff);
+            rc = -1;
+        } else if (own) {
             collective_src c1;
             collective_of(&dg, &fg, &c1);
             if (cs && r->coll_factor > 0.0) og.coll_grains = c1.have ? c1.growth : -1.0;
@@ -828,10 +813,12 @@ static int group_curves(const char *gff, const fields_file *ff, const dispersion
         }
         if (!rc) rc = curve_with(&fg, &og, ds, cg + (size_t)g * 2 * (o->cycles + 1), NULL, NULL, err, errlen);
         fields_file_free(&fg);
-        dispersion_free(&dg);
+        if (own) dispersion_free(&dg);
     }
+    free(paths);
+    free((void *)member);
     free(ds);
-    if (rc) return -1;
+    if (rc) return rc;
     r->ngroups = G;
     return 0;
 }
@@ -1224,35 +1211,20 @@ static int choose_lag(const fields_file *ff, const mix_opts *o, dispersion *dsp,
     return 0;
 }
 
-/* The verdict on a spread in r (sigma_rms, sigma_cyc): noisy where it
- * exceeds 0.05 in Lacey or 20 % of the cycles to 0.9, or where a half or
- * group reaches 0.9 and another not (open[w]), and the particle cycles that
- * would bring it within (the spread falls as one over their square root;
- * at least twice these). */
-static void spread_verdict(mix_result *r, const int open[2])
-{
-    double need = 0.0;
-    for (int w = 0; w < 2; ++w) {
-        const int cw = w ? r->cyc_tb : r->cyc_lr;
-        if (r->sigma_rms[w] > 0.05) need = fmax(need, r->field_cycles * pow(r->sigma_rms[w] / 0.05, 2.0));
-        if (cw > 0 && r->sigma_cyc[w] > 0.2 * cw)
-            need = fmax(need, r->field_cycles * pow(r->sigma_cyc[w] / (0.2 * cw), 2.0));
-        if (open[w]) r->noisy = 1;
-    }
-    if (need > 0.0) r->noisy = 1;
-    r->need_cycles = r->noisy ? ceil(fmax(need, 2.0 * r->field_cycles)) : 0.0;
-}
-
 /* The spread of the estimate from G curves of 2 (cycles + 1) values each
  * (cg: two halves in time of the run, or groups of an ensemble's
  * realizations), per start: the rms over the cycles of the standard error
  * of their mean (|A - B| / 2 for two, sd / sqrt G; G - 1 degrees of
- * freedom), their cycles to 0.9 (cyc_half for two, cyc_group) and the
- * standard error of those, and the verdict. */
+ * freedom), their cycles to 0.9 and the standard error of those. Then the
+ * verdict: noisy where the spread exceeds 0.05 in Lacey or 20 % of the
+ * cycles to 0.9, or where a part reaches 0.9 and another (or the whole)
+ * not, and the particle cycles that would bring it within (the spread falls
+ * as one over their square root; at least twice these). */
 static void curves_spread(mix_result *r, const double *cg, int G, long cycles)
 {
     const size_t stride = 2 * (size_t)(cycles + 1);
-    int open[2];
+    double need = 0.0;
+    r->nparts = G;
     for (int w = 0; w < 2; ++w) {
         double e2 = 0.0;
         for (long c = 0; c <= cycles; ++c) {
@@ -1263,26 +1235,26 @@ static void curves_spread(mix_result *r, const double *cg, int G, long cycles)
             e2 += v / (G - 1) / G;
         }
         r->sigma_rms[w] = sqrt(e2 / (double)(cycles + 1));
-        const int whole = (w ? r->cyc_tb : r->cyc_lr) >= 0;
+        const int cw = w ? r->cyc_tb : r->cyc_lr;
         int all = 1, part = 0;
         double m = 0.0, v = 0.0;
         for (int g = 0; g < G; ++g) {
-            const int c = first_09(cg + g * stride, cycles, w);
-            if (G == 2) r->cyc_half[w][g] = c; else r->cyc_group[g][w] = c;
+            const int c = r->cyc_part[g][w] = first_09(cg + g * stride, cycles, w);
             all &= c >= 0;
             part |= c >= 0;
             m += c;
         }
         m /= G;
-        for (int g = 0; g < G; ++g) {
-            const int c = G == 2 ? r->cyc_half[w][g] : r->cyc_group[g][w];
-            v += (c - m) * (c - m);
-        }
+        for (int g = 0; g < G; ++g) v += (r->cyc_part[g][w] - m) * (r->cyc_part[g][w] - m);
         r->sigma_cyc[w] = all ? sqrt(v / (G - 1) / G) : -1.0;
-        open[w] = (whole || part) && !all;
-        r->cyc_open[w] = whole ? !all : part;   /* the whole gets there and a part not, or the other way */
+        r->cyc_open[w] = cw >= 0 ? !all : part;   /* the whole gets there and a part not, or the other way */
+        if (r->sigma_rms[w] > 0.05) need = fmax(need, r->field_cycles * pow(r->sigma_rms[w] / 0.05, 2.0));
+        if (cw > 0 && r->sigma_cyc[w] > 0.2 * cw)
+            need = fmax(need, r->field_cycles * pow(r->sigma_cyc[w] / (0.2 * cw), 2.0));
+        if (r->cyc_open[w] && !all) r->noisy = 1;
     }
-    spread_verdict(r, open);
+    if (need > 0.0) r->noisy = 1;
+    r->need_cycles = r->noisy ? ceil(fmax(need, 2.0 * r->field_cycles)) : 0.0;
 }
 
 /* The FTLE over K periods of a seed at every bed cell's centre (phi_avg at
@@ -1394,14 +1366,11 @@ static void json_uncertainty(FILE *js, const mix_result *r)
                 "\"sigma_lacey_rms_top_bottom\": %.4f,\n", r->ngroups ? r->ngroups - 1 : 1, r->sigma_rms[0],
                 r->sigma_rms[1]);
         for (int w = 0; w < 2; ++w) {
-            const int G = r->ngroups ? r->ngroups : 2;
             fprintf(js, "    \"cycles_to_lacey_0.9_%s_%s\": [", r->ngroups ? "groups" : "halves",
                     w ? "top_bottom" : "left_right");
-            for (int h = 0; h < G; ++h) {
-                const int c = r->ngroups ? r->cyc_group[h][w] : r->cyc_half[w][h];
-                if (c < 0) fprintf(js, "%snull", h ? ", " : "");
-                else fprintf(js, "%s%d", h ? ", " : "", c);
-            }
+            for (int h = 0; h < r->nparts; ++h)
+                if (r->cyc_part[h][w] < 0) fprintf(js, "%snull", h ? ", " : "");
+                else fprintf(js, "%s%d", h ? ", " : "", r->cyc_part[h][w]);
             fprintf(js, "], \"sigma_cycles_%s\": ", w ? "top_bottom" : "left_right");
             if (r->sigma_cyc[w] < 0.0) fprintf(js, "null,\n"); else fprintf(js, "%.1f,\n", r->sigma_cyc[w]);
         }

@@ -66,10 +66,11 @@ typedef struct mix_result {
     int halves_real;      /* 1: the halves are an ensemble's two realizations */
     int ngroups;          /* G >= 3: groups of realizations (sigma = sd / sqrt G); 0: two halves */
     int nreal;            /* the realizations behind the fields */
-    int cyc_group[GF_MIX_GROUPS][2];   /* the groups' cycles to 0.9, left/right and top/bottom (-1: never) */
+    int nparts;           /* the halves or groups mixed (2 for halves) */
+    int cyc_part[GF_MIX_GROUPS][2];   /* each half's or group's cycles to 0.9, left/right and top/bottom (-1:
+                                         never) */
     double sigma_rms[2];  /* rms over the cycles of |A - B| / 2 (or sd / sqrt G), the standard error of the
                              whole's Lacey */
-    int cyc_half[2][2];   /* cycles to 0.9 of half A and B, left/right and top/bottom (-1: never) */
     double sigma_cyc[2];  /* |cA - cB| / 2, or sd / sqrt G (-1: a half or group never reaches 0.9 where the
                              whole does, or none does) */
     int cyc_open[2];      /* 1: the whole reaches 0.9 and a half or group not, or a part does and the whole not */

@@ -18,8 +18,8 @@ int realization_fields(const scene_file *sf0, uint64_t seed, const char *path, i
     const char *disp_path = NULL;
     const size_t L = strlen(path);
     if (grains && L > 4 && !strcmp(path + L - 4, ".gff")) {
-        snprintf(disp_buf, sizeof disp_buf, "%.*s_dispersion.csv", (int)(L - 4), path);
-        snprintf(curve_path, sizeof curve_path, "%.*s_particle_mixing.csv", (int)(L - 4), path);
+        realization_beside(path, "dispersion.csv", disp_buf, sizeof disp_buf);
+        realization_beside(path, "particle_mixing.csv", curve_path, sizeof curve_path);
         disp_path = disp_buf;
     }
     char err[2048];
@@ -87,11 +87,47 @@ int realization_fields(const scene_file *sf0, uint64_t seed, const char *path, i
     return 0;
 }
 
-/* X.gff -> X_SUFFIX */
-static void beside_gff(const char *gff, const char *suffix, char *out, size_t n)
+void realization_path(const char *dir, uint64_t seed, char *out, size_t n)
+{
+    snprintf(out, n, "%s/realizations/seed_%" PRIu64 ".gff", dir, seed);
+}
+
+void realization_beside(const char *gff, const char *suffix, char *out, size_t n)
 {
     const size_t L = strlen(gff);
     snprintf(out, n, "%.*s_%s", (int)(L > 4 ? L - 4 : L), gff, suffix);
+}
+
+int realizations_merge(const char *const *gff, int n, fields_file *ff, dispersion *d, char *err, size_t errlen)
+{
+    memset(ff, 0, sizeof *ff);
+    if (d) memset(d, 0, sizeof *d);
+    int rc = 0;
+    for (int r = 0; r < n && !rc; ++r) {
+        fields_file f1;
+        if (r == 0) rc = fields_file_read(gff[0], ff, err, errlen);
+        else if (!(rc = fields_file_read(gff[r], &f1, err, errlen))) {
+            rc = fields_file_merge(ff, gff[0], &f1, gff[r], 0, err, errlen);
+            fields_file_free(&f1);
+        }
+        if (rc || !d) continue;
+        char path[1300];
+        realization_beside(gff[r], "dispersion.csv", path, sizeof path);
+        dispersion d1;
+        if ((rc = dispersion_read(path, &d1, err, errlen))) continue;
+        if (!d->sums[0][0] && dispersion_new(d, d1.nx, d1.ny, d1.cx, d1.cy, d1.period)) {
+            snprintf(err, errlen, "out of memory");
+            rc = -1;
+        } else if (dispersion_add(d, &d1)) {
+            snprintf(err, errlen, "%s: another grid or period than %s's", path, gff[0]);
+            rc = -1;
+        }
+        dispersion_free(&d1);
+    }
+    if (!rc) return 0;
+    fields_file_free(ff);
+    if (d) dispersion_free(d);
+    return -1;
 }
 
 /* dir/particle_mixing.csv: the mean of the realizations' grains' curves.
@@ -102,7 +138,7 @@ static int mean_curves(const char *const *gff, int n, const char *dir, char *err
     long m = -1;
     for (int r = 0; r < n; ++r) {
         char path[1300];
-        beside_gff(gff[r], "particle_mixing.csv", path, sizeof path);
+        realization_beside(gff[r], "particle_mixing.csv", path, sizeof path);
         if (access(path, F_OK) != 0) { free(sum); return 1; }
         double *l = NULL;
         const long c = particle_mix_read_curve(path, &l);
@@ -141,7 +177,7 @@ static int sum_dispersions(const char *const *gff, int n, int nfirst, const char
     int rc = 0;
     for (int r = 0; r < n && !rc; ++r) {
         char path[1300];
-        beside_gff(gff[r], "dispersion.csv", path, sizeof path);
+        realization_beside(gff[r], "dispersion.csv", path, sizeof path);
         if (access(path, F_OK) != 0) { rc = 1; break; }
         dispersion d1;
         if (dispersion_read(path, &d1, err, errlen)) { rc = -1; break; }
@@ -168,14 +204,8 @@ int realizations_beside(const char *const *gff, int n, int nfirst, int dispersio
     char path[1200];
     snprintf(path, sizeof path, "%s/fields-first.gff", dir);
     if (nfirst >= 1 && nfirst < n) {
-        fields_file first, ff;
-        if (fields_file_read(gff[0], &first, err, errlen)) return -1;
-        for (int r = 1; r < nfirst; ++r) {
-            if (fields_file_read(gff[r], &ff, err, errlen)) { fields_file_free(&first); return -1; }
-            const int bad = fields_file_merge(&first, gff[0], &ff, gff[r], 0, err, errlen);
-            fields_file_free(&ff);
-            if (bad) { fields_file_free(&first); return -1; }
-        }
+        fields_file first;
+        if (realizations_merge(gff, nfirst, &first, NULL, err, errlen)) return -1;
         const int bad = fields_file_write(path, &first, err, errlen);
         fields_file_free(&first);
         if (bad) return -1;

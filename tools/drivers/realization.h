@@ -3,6 +3,7 @@
 #ifndef GF_TOOLS_REALIZATION_H
 #define GF_TOOLS_REALIZATION_H
 #include <stdint.h>
+#include "dispersion_io.h"
 #include "fields_io.h"
 #include "scene_io.h"
 
@@ -22,6 +23,16 @@ typedef struct realization_cost {
  * after printing why on stderr. */
 int realization_fields(const scene_file *sf, uint64_t seed, const char *path, int grains, int resume,
                        int samples_per_frame, fields_file *ff, realization_cost *cost);
+/* dir/realizations/seed_S.gff: where granflow ensemble and granflow
+ * envelope keep realization S, and granflow mix finds it. */
+void realization_path(const char *dir, uint64_t seed, char *out, size_t n);
+/* X.gff -> X_suffix: the files kept beside a realization (X_dispersion.csv,
+ * X_particle_mixing.csv, X_mix). */
+void realization_beside(const char *gff, const char *suffix, char *out, size_t n);
+/* The fields of gff[0 .. n-1] (n >= 1) merged into *ff and, with d, their
+ * grains' dispersions (X_dispersion.csv) summed into *d; both to free,
+ * nothing to free after an error. 0, or -1 with err. */
+int realizations_merge(const char *const *gff, int n, fields_file *ff, dispersion *d, char *err, size_t errlen);
 /* What a set of realizations shares beside its merged fields in dir
  * (granflow ensemble, granflow envelope): gff[0 .. n-1] are X.gff files of
  * realization_fields with grains, whose X_dispersion.csv and
