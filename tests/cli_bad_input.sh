@@ -495,6 +495,17 @@ else
     bad "ensemble: the grains' mean, the dispersions by halves, the first half's fields; mix's error from the realizations" \
         "$(cat "$T/ensg.err" "$T/ensg.txt" 2>/dev/null | tail -20)"
 fi
+# a realization's file missing: the error from the ensemble's two halves of realizations instead, named so
+rm -rf "$R-missing" && cp -r "$R" "$R-missing" && rm -f "$R-missing/realizations/seed_42.gff"
+if "$GF" mix "$R-missing" --cycles 2 --tracers 500 --ftle-periods 2 --poincare-periods 1 --out "$R-missing/mix" \
+        >"$T/ensm.txt" 2>"$T/ensm.err" &&
+    grep -q "uncertainty (two halves of the realizations, 1 and 2, of the 12 particle cycles)" "$T/ensm.txt" &&
+    grep -q '"method": "two halves of the ensemble.s realizations, each mixed alone' "$R-missing/mix/summary.json"; then
+    ok "ensemble with a realization's file missing: its error from the two halves of the realizations"
+else
+    bad "ensemble with a realization's file missing: its error from the two halves of the realizations" \
+        "$(cat "$T/ensm.err" "$T/ensm.txt")"
+fi
 # one realization: no halves, and a stale first half of an earlier ensemble in DIR is removed
 if "$GF" ensemble "$SMOKE" --realizations 1 --seed 40 --quiet --set run.settle_time=1 --set run.cycles=4 \
         --out "$R" >/dev/null 2>"$T/ensg1.err" && [ ! -e "$R/fields-first.gff" ] &&

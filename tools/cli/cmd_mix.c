@@ -38,7 +38,7 @@ static void print_result(const mix_result *r)
                "kept)\n", r->name, (double)r->restore.gain_before, (double)r->restore.gain_after, r->restore.rounds);
     if (r->halves) {
         char c[2][64];
-        const char *part = r->ngroups ? "group" : r->halves_real ? "realization" : "half";
+        const char *part = r->ngroups ? "group" : "half";
         for (int w = 0; w < 2; ++w) {   /* without a spread in cycles: the whole or a part gets there, or none */
             if (r->sigma_cyc[w] >= 0.0) snprintf(c[w], sizeof c[w], "+- %.1f cycles", r->sigma_cyc[w]);
             else if (!r->cyc_open[w]) snprintf(c[w], sizeof c[w], "no %s reaches 0.9", part);
@@ -47,7 +47,9 @@ static void print_result(const mix_result *r)
         char by[96];
         if (r->ngroups)
             snprintf(by, sizeof by, "%d groups of the %d realizations", r->ngroups, r->nreal);
-        else if (r->halves_real) snprintf(by, sizeof by, "the two realizations");
+        else if (r->halves_real)
+            snprintf(by, sizeof by, "two halves of the realizations, %d and %d,", r->halves_real,
+                     r->nreal - r->halves_real);
         else snprintf(by, sizeof by, "the two halves");
         printf("%s: uncertainty (%s of the %ld particle cycles): Lacey +- %.3f / %.3f (rms), cycles to 0.9 %s / %s\n",
                r->name, by, r->field_cycles, r->sigma_rms[0], r->sigma_rms[1], c[0], c[1]);

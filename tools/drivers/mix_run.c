@@ -715,8 +715,8 @@ static int half_curves(const char *gff, const dispersion *dsp, int l, const mix_
                  gff);
         goto out;
     }
-    /* halves that are two realizations (an ensemble of two) */
-    r->halves_real = fb.nreal == 2 && fa.nreal == 1;
+    /* halves that are two sets of an ensemble's realizations (fields-first.gff holds some of them) */
+    r->halves_real = fa.nreal >= 1 && fb.nreal > fa.nreal ? fa.nreal : 0;
     int64_t *sb = gf_fields_sums_mut(fb.f);
     const int64_t *sa = gf_fields_sums(fa.f);
     for (size_t k = 0; k < kb.nsums; ++k) sb[k] -= sa[k];
@@ -1360,7 +1360,7 @@ static void json_uncertainty(FILE *js, const mix_result *r)
                     r->ngroups - 1);
         else
             fprintf(js, "  \"uncertainty\": { \"method\": \"%s, each mixed alone; sigma = |A - B| / 2 (1 degree of "
-                    "freedom)\",\n", r->halves_real ? "the ensemble's two realizations"
+                    "freedom)\",\n", r->halves_real ? "two halves of the ensemble's realizations"
                                                      : "the two halves in time of the particle run");
         fprintf(js, "    \"degrees_of_freedom\": %d, \"sigma_lacey_rms_left_right\": %.4f, "
                 "\"sigma_lacey_rms_top_bottom\": %.4f,\n", r->ngroups ? r->ngroups - 1 : 1, r->sigma_rms[0],

@@ -59,11 +59,11 @@ typedef struct mix_result {
     double density_dev[2];  /* tracers against the bed's mass over the sample cells, start and end */
     long truth_cycles;    /* cycles compared with the particles' own indices (0: none recorded) */
     double truth_rms[2];  /* rms difference of Lacey, left/right and top/bottom */
-    /* the estimate's own spread: from the two halves in time of the particle run, the two realizations of
-     * an ensemble of two, or G groups of the realizations of a larger one (each realization alone up to
+    /* the estimate's own spread: from the two halves in time of the particle run, two halves of an
+     * ensemble's realizations, or G groups of the realizations of a larger one (each realization alone up to
      * GF_MIX_GROUPS) */
     int halves;           /* 1: the run kept them (or the ensemble its realizations) and all were mixed */
-    int halves_real;      /* 1: the halves are an ensemble's two realizations */
+    int halves_real;      /* > 0: the halves are sets of an ensemble's realizations, this many in the first */
     int ngroups;          /* G >= 3: groups of realizations (sigma = sd / sqrt G); 0: two halves */
     int nreal;            /* the realizations behind the fields */
     int nparts;           /* the halves or groups mixed (2 for halves) */
